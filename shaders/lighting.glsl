@@ -1,0 +1,140 @@
+// Local illumination: the Phong and Blinn-Phong lighting models.
+//
+//   L_o = k_a L_a + sum_i F_att(d_i) L_s,i ( k_d max(n.l_i, 0) + S_i )
+//   Phong: S_i = k_s max(v.r_i, 0)^shininess,  r_i = 2(n.l_i)n - l_i
+//   Blinn: S_i = k_s max(n.h_i, 0)^shininess,  h_i = (l_i + v)/|l_i + v|
+//   S_i = 0 wherever n.l_i <= 0
+//
+// Twin: viewer/reference/lighting.py has every function below with the same
+// name, arguments and guards (tests/test_lighting_twin.py keeps them paired).
+// The guards are listed once, in README.md ("Numerical guards").
+//
+// Feature defines (viewer/features.py) decide which code exists at all:
+//   SPECULAR_MODEL      0 none (no material is shiny), 1 Phong, 2 Blinn
+//   LIGHT_ATTENUATION   0 no point light attenuates, 1 some do
+//   EYE_ATTENUATION     0 / 1
+//   AMBIENT             0 / 1
+//   UBER_SHADER         1: every effect compiled in, switched by uniforms
+
+#define SPECULAR_NONE 0
+#define SPECULAR_PHONG 1
+#define SPECULAR_BLINN 2
+// Which specular code exists: the scene's model, or both in the uber shader.
+#define PHONG_CODE (UBER_SHADER || SPECULAR_MODEL == SPECULAR_PHONG)
+#define BLINN_CODE (UBER_SHADER || SPECULAR_MODEL == SPECULAR_BLINN)
+#define ATTENUATION_CODE (UBER_SHADER || LIGHT_ATTENUATION || EYE_ATTENUATION)
+
+// Vectors shorter than this have no direction (1e-15 units; float32 squares stay normal).
+const float MIN_LENGTH_SQUARED = 1e-30;
+// F_att's denominator is kept at or above this, so F_att <= 1e12 (light touching the surface).
+const float ATTENUATION_DENOMINATOR_MIN = 1e-12;
+
+struct Material {
+    vec3 ka;
+    vec3 kd;
+    vec3 ks;
+    float shininess;
+};
+
+// x/|x|, or fallback where |x| is (numerically) zero.
+vec3 safe_normalize(vec3 x, vec3 fallback) {
+    float length_squared = dot(x, x);
+    return length_squared > MIN_LENGTH_SQUARED ? x * inversesqrt(length_squared) : fallback;
+}
+
+// Lambert's cosine: max(n.l, 0).
+float lambert(vec3 n, vec3 l) {
+    return max(dot(n, l), 0.0);
+}
+
+#if PHONG_CODE
+// Mirror direction of l about n: r = 2(n.l)n - l.
+vec3 reflect_light(vec3 n, vec3 l) {
+    return 2.0 * dot(n, l) * n - l;
+}
+
+#endif
+#if BLINN_CODE
+// h = (l + v)/|l + v|; where l = -v, h is undefined and n is used (S is 0 there anyway).
+vec3 half_vector(vec3 l, vec3 v, vec3 n) {
+    return safe_normalize(l + v, n);
+}
+
+#endif
+#if PHONG_CODE || BLINN_CODE
+// max(c, 0)^shininess, with 0^0 = 1 and c clamped to 1 (rounding can push a cosine past 1,
+// which pow(c, 1e6) would blow up).
+float specular_power(float c, float shininess) {
+    if (shininess <= 0.0) {
+        return 1.0;
+    }
+    c = min(c, 1.0);
+    return c > 0.0 ? pow(c, shininess) : 0.0;
+}
+
+#endif
+#if PHONG_CODE
+// Phong: max(v.r, 0)^shininess, 0 where n.l <= 0 (v.r can be positive behind the surface).
+float phong_specular(vec3 n, vec3 l, vec3 v, float shininess) {
+    if (dot(n, l) <= 0.0) {
+        return 0.0;
+    }
+    vec3 r = reflect_light(n, l);
+    return specular_power(dot(v, r), shininess);
+}
+
+#endif
+#if BLINN_CODE
+// Blinn: max(n.h, 0)^shininess, 0 where n.l <= 0.
+float blinn_specular(vec3 n, vec3 l, vec3 v, float shininess) {
+    if (dot(n, l) <= 0.0) {
+        return 0.0;
+    }
+    vec3 h = half_vector(l, v, n);
+    return specular_power(dot(n, h), shininess);
+}
+
+#endif
+#if ATTENUATION_CODE
+// F_att(d) = 1/(F0 + F1 d + F2 d^2); physical 1/d^2 is F = (0, 0, 1), none is F = (1, 0, 0).
+float distance_attenuation(float d, vec3 F) {
+    return 1.0 / max(F.x + F.y * d + F.z * d * d, ATTENUATION_DENOMINATOR_MIN);
+}
+
+#endif
+
+// One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S).
+vec3 light_contribution(vec3 n, vec3 l, vec3 v, vec3 radiance, Material material, int specular_model) {
+    vec3 diffuse = material.kd * lambert(n, l);
+#if PHONG_CODE && BLINN_CODE
+    vec3 specular = material.ks * (specular_model == SPECULAR_PHONG ? phong_specular(n, l, v, material.shininess)
+                                                                    : blinn_specular(n, l, v, material.shininess));
+    return radiance * (diffuse + specular);
+#elif PHONG_CODE
+    vec3 specular = material.ks * phong_specular(n, l, v, material.shininess);
+    return radiance * (diffuse + specular);
+#elif BLINN_CODE
+    vec3 specular = material.ks * blinn_specular(n, l, v, material.shininess);
+    return radiance * (diffuse + specular);
+#else
+    return radiance * diffuse;
+#endif
+}
+
+// Point light at position (view space): l = (position - p)/d, d = |position - p|.
+// Where d = 0 the light sits on the surface; l = n (head-on) is used.
+vec3 shade_point_light(vec3 p, vec3 n, vec3 v, vec3 position, vec3 radiance, vec3 F,
+                       Material material, int specular_model) {
+    vec3 to_light = position - p;
+    vec3 l = safe_normalize(to_light, n);
+    vec3 reflected = light_contribution(n, l, v, radiance, material, specular_model);
+#if LIGHT_ATTENUATION || UBER_SHADER
+    reflected *= distance_attenuation(length(to_light), F);
+#endif
+    return reflected;
+}
+
+// Directional light: l = -direction/|direction| (precomputed on the CPU), no attenuation.
+vec3 shade_directional_light(vec3 n, vec3 v, vec3 l, vec3 radiance, Material material, int specular_model) {
+    return light_contribution(n, l, v, radiance, material, specular_model);
+}

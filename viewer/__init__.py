@@ -1,0 +1,35 @@
+"""Real-time Phong / Blinn-Phong shading viewer with a float64 NumPy reference.
+
+    import viewer
+    scene = viewer.load_scene("scene.toml")
+    img = viewer.render(scene, size=(w, h))          # headless OpenGL (EGL)
+    with viewer.HeadlessRenderer(size=(w, h)) as r:
+        img = r.render(scene)
+    ref = viewer.reference.render(scene, size=(w, h))
+
+Images are float32 (H, W, 4): linear radiance L_e and alpha = coverage, row 0 on top.
+"""
+
+from __future__ import annotations
+
+from .errors import ContextError, MeshError, SceneError, ShaderError, ViewerError
+from .features import Features, derive_features
+from .scene import Scene, load_scene, scene_from_dict
+
+__all__ = ["load_scene", "scene_from_dict", "render", "HeadlessRenderer", "reference", "Scene",
+           "Features", "derive_features", "SceneError", "MeshError", "ShaderError", "ContextError",
+           "ViewerError"]
+__version__ = "0.1.0"
+
+
+def __getattr__(name):
+    # moderngl and the reference load on first use, so `import viewer` stays fast.
+    if name in ("render", "HeadlessRenderer"):
+        from . import renderer
+
+        return getattr(renderer, name)
+    if name == "reference":
+        import importlib
+
+        return importlib.import_module(".reference", __name__)
+    raise AttributeError(f"module 'viewer' has no attribute {name!r}")

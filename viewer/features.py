@@ -1,0 +1,80 @@
+"""The effects a scene actually uses, and the shader defines that compile exactly those.
+
+Both renderers take a :class:`Features`: the GPU as preprocessor defines
+(injected after ``#version``), the NumPy reference as plain flags, so neither
+computes an effect the scene does not call for.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+
+from .scene import MAX_LIGHTS, Scene
+
+SPECULAR_CODES = {"none": 0, "phong": 1, "blinn": 2}
+
+
+@dataclass(frozen=True)
+class Features:
+    point_lights: int = 1
+    directional_lights: int = 0
+    light_attenuation: bool = False
+    attenuation_models: tuple[str, ...] = ()  # models among enabled point lights, sorted
+    eye_attenuation: bool = False
+    specular: str = "blinn"        # "none" (no material shiny) | "phong" | "blinn"
+    shading: str = "fragment"      # "fragment" | "vertex" (Gouraud)
+    ambient: bool = True
+    renormalize_normal: bool = True
+    uber: bool = False             # every effect compiled in, uniforms switch them
+
+    def defines(self) -> dict[str, str]:
+        """Preprocessor defines, in a fixed order (part of the program cache key)."""
+        if self.uber:
+            return {"UBER_SHADER": "1", "NUM_POINT_LIGHTS": str(MAX_LIGHTS),
+                    "NUM_DIRECTIONAL_LIGHTS": str(MAX_LIGHTS), "SPECULAR_MODEL": "2",
+                    "LIGHT_ATTENUATION": "1", "EYE_ATTENUATION": "1", "AMBIENT": "1",
+                    "SHADING_GOURAUD": "0", "RENORMALIZE_NORMAL": "1"}
+        return {
+            "UBER_SHADER": "0",
+            "NUM_POINT_LIGHTS": str(self.point_lights),
+            "NUM_DIRECTIONAL_LIGHTS": str(self.directional_lights),
+            "SPECULAR_MODEL": str(SPECULAR_CODES[self.specular]),
+            "LIGHT_ATTENUATION": str(int(self.light_attenuation)),
+            "EYE_ATTENUATION": str(int(self.eye_attenuation)),
+            "AMBIENT": str(int(self.ambient)),
+            "SHADING_GOURAUD": str(int(self.shading == "vertex")),
+            "RENORMALIZE_NORMAL": str(int(self.renormalize_normal)),
+        }
+
+    def describe(self) -> str:
+        """Human-readable feature set (``python -m viewer shaders SCENE --features``)."""
+        rows = asdict(self)
+        rows["attenuation_models"] = ", ".join(self.attenuation_models) or "-"
+        width = max(map(len, rows))
+        return "\n".join(f"{k.ljust(width)}  {v}" for k, v in rows.items())
+
+    def with_(self, **changes) -> "Features":
+        return replace(self, **changes)
+
+
+def derive_features(scene: Scene, specular: str | None = None, shading: str | None = None,
+                    uber: bool = False, renormalize_normal: bool = True) -> Features:
+    """The feature set of ``scene`` (its render settings overridden by the arguments)."""
+    lights = scene.active_lights
+    point = [light for light in lights if light.type == "point"]
+    directional = [light for light in lights if light.type == "directional"]
+    models = sorted({light.attenuation.model for light in point} - {"none"})
+    shiny = any(max(o.material.ks) > 0.0 for o in scene.objects) and bool(lights)
+    ambient = max(scene.ambient) > 0.0 and any(max(o.material.ka) > 0.0 for o in scene.objects)
+    return Features(
+        point_lights=len(point),
+        directional_lights=len(directional),
+        light_attenuation=bool(models),
+        attenuation_models=tuple(models),
+        eye_attenuation=scene.eye_attenuation.model != "none",
+        specular=(specular or scene.render.specular) if shiny else "none",
+        shading=shading or scene.render.shading,
+        ambient=ambient,
+        renormalize_normal=renormalize_normal,
+        uber=uber,
+    )

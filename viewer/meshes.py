@@ -1,0 +1,248 @@
+"""Triangle meshes: the built-ins, files read through trimesh, and normals.
+
+A :class:`Mesh` is plain data in float64 (positions, per-vertex normals,
+triangle indices) that both renderers consume. trimesh is imported only when a
+mesh file is read, so start-up stays fast for built-in meshes.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from .errors import MeshError
+
+# A mesh larger than this is refused before it is turned into GPU buffers
+# (about 8 M faces is ~0.6 GB of float64 working arrays).
+MAX_FACES = 8_000_000
+MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
+
+# Normals shorter than this (after area-weighted averaging) are "degenerate":
+# a thin sheet whose faces cancel, or a vertex used only by zero-area faces.
+DEGENERATE_NORMAL_LENGTH = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """Indexed triangles. ``positions`` and ``normals`` (V, 3) float64, ``indices`` (F, 3) int64."""
+
+    positions: np.ndarray
+    normals: np.ndarray
+    indices: np.ndarray
+    name: str = ""
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def face_count(self) -> int:
+        return int(self.indices.shape[0])
+
+    @property
+    def vertex_count(self) -> int:
+        return int(self.positions.shape[0])
+
+
+def face_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """Unnormalised face normals (p1 - p0) x (p2 - p0); length = twice the area."""
+    p0, p1, p2 = (positions[indices[:, k]] for k in range(3))
+    return np.cross(p1 - p0, p2 - p0)
+
+
+def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(v, axis=-1, keepdims=True)
+    ok = length > DEGENERATE_NORMAL_LENGTH
+    return np.where(ok, v / np.where(ok, length, 1.0), fallback)
+
+
+def build_mesh(positions, indices, smooth: bool = True, name: str = "") -> Mesh:
+    """Vertex normals for a triangle soup.
+
+    smooth: n_v = normalize(sum over faces at p_v of (p1-p0)x(p2-p0)), area-weighted,
+    accumulated over vertices at the same position (so UV seams stay smooth).
+    A vertex whose sum vanishes takes the unit normal of one of its faces.
+    flat: every face gets its own three vertices with the face's unit normal.
+    """
+    positions = np.ascontiguousarray(positions, dtype=np.float64)
+    indices = np.ascontiguousarray(indices, dtype=np.int64)
+    fn = face_normals(positions, indices)
+    up = np.array([0.0, 0.0, 1.0])
+    fn_unit = _unit(fn, up)
+    degenerate_faces = int(np.count_nonzero(np.linalg.norm(fn, axis=1) <= DEGENERATE_NORMAL_LENGTH))
+    if not smooth:
+        flat_positions = positions[indices].reshape(-1, 3)
+        flat_normals = np.repeat(fn_unit, 3, axis=0)
+        flat_indices = np.arange(flat_positions.shape[0], dtype=np.int64).reshape(-1, 3)
+        return Mesh(flat_positions, flat_normals, flat_indices, name,
+                    {"degenerate_faces": degenerate_faces, "degenerate_normals": 0})
+    _, weld = np.unique(positions, axis=0, return_inverse=True)
+    weld = weld.reshape(-1)
+    accum = np.zeros((weld.max() + 1 if weld.size else 0, 3))
+    for k in range(3):
+        np.add.at(accum, weld[indices[:, k]], fn)
+    # Fallback for cancelled sums: the unit normal of the last face seen at that vertex.
+    any_face = np.tile(up, (accum.shape[0], 1))
+    for k in range(3):
+        any_face[weld[indices[:, k]]] = fn_unit
+    vertex_normals = _unit(accum, any_face)[weld]
+    referenced = np.zeros(accum.shape[0], dtype=bool)
+    referenced[weld[indices.ravel()]] = True
+    degenerate = int(np.count_nonzero(referenced & (np.linalg.norm(accum, axis=1) <= DEGENERATE_NORMAL_LENGTH)))
+    return Mesh(positions, vertex_normals, indices, name,
+                {"degenerate_faces": degenerate_faces, "degenerate_normals": degenerate})
+
+
+# --- built-in meshes -------------------------------------------------------------
+
+
+def icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
+    """Unit icosphere: 20 * 4**subdivisions faces."""
+    t = (1.0 + math.sqrt(5.0)) / 2.0
+    verts = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
+             (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
+    faces = np.array([(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9),
+                      (5, 11, 4), (11, 10, 2), (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2),
+                      (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5), (2, 4, 11), (6, 2, 10),
+                      (8, 6, 7), (9, 8, 1)], dtype=np.int64)
+    v = np.array(verts, dtype=float)
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    for _ in range(subdivisions):
+        edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+        unique_edges, edge_index = np.unique(edges, axis=0, return_inverse=True)
+        edge_index = edge_index.reshape(3, -1)
+        mid = v[unique_edges[:, 0]] + v[unique_edges[:, 1]]
+        mid /= np.linalg.norm(mid, axis=1, keepdims=True)
+        m01, m12, m20 = (edge_index[k] + len(v) for k in range(3))
+        a, b, c = faces[:, 0], faces[:, 1], faces[:, 2]
+        faces = np.concatenate([np.stack(f, axis=1) for f in
+                                ((a, m01, m20), (b, m12, m01), (c, m20, m12), (m01, m12, m20))])
+        v = np.concatenate([v, mid])
+    return v, faces
+
+
+def uv_sphere(stacks: int, slices: int) -> tuple[np.ndarray, np.ndarray]:
+    theta = np.linspace(0, math.pi, stacks + 1)
+    phi = np.linspace(0, 2 * math.pi, slices + 1)
+    th, ph = np.meshgrid(theta, phi, indexing="ij")
+    v = np.stack([np.sin(th) * np.cos(ph), np.cos(th), -np.sin(th) * np.sin(ph)], axis=-1).reshape(-1, 3)
+    idx = np.arange((stacks + 1) * (slices + 1)).reshape(stacks + 1, slices + 1)
+    a, b = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel()
+    c, d = idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    p = v[faces]
+    keep = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1) > 1e-12  # pole slivers
+    return v, faces[keep]
+
+
+def cube() -> tuple[np.ndarray, np.ndarray]:
+    """Cube [-1, 1]^3, 12 faces, CCW seen from outside."""
+    v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+    faces = np.array([(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
+                      (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)], dtype=np.int64)
+    return v, faces
+
+
+def torus(major: float = 1.0, minor: float = 0.35, rings: int = 64, sides: int = 32):
+    u = np.linspace(0, 2 * math.pi, rings, endpoint=False)
+    w = np.linspace(0, 2 * math.pi, sides, endpoint=False)
+    uu, ww = np.meshgrid(u, w, indexing="ij")
+    r = major + minor * np.cos(ww)
+    v = np.stack([r * np.cos(uu), minor * np.sin(ww), -r * np.sin(uu)], axis=-1).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(rings), np.arange(sides), indexing="ij")
+    a = (i * sides + j).ravel()
+    b = (((i + 1) % rings) * sides + j).ravel()
+    c = (((i + 1) % rings) * sides + (j + 1) % sides).ravel()
+    d = (i * sides + (j + 1) % sides).ravel()
+    faces = np.concatenate([np.stack([a, d, c], 1), np.stack([a, c, b], 1)])
+    return v, faces
+
+
+def plane(n: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Square [-1, 1]^2 in the XZ plane facing +y, n x n quads."""
+    g = np.linspace(-1, 1, n + 1)
+    x, z = np.meshgrid(g, g, indexing="ij")
+    v = np.stack([x, np.zeros_like(x), z], axis=-1).reshape(-1, 3)
+    idx = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
+    a, b = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel()
+    c, d = idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    faces = np.concatenate([np.stack([a, d, c], 1), np.stack([a, c, b], 1)])
+    return v, faces
+
+
+BUILTINS = {
+    "sphere": lambda: icosphere(4),          # 5,120 faces
+    "sphere_coarse": lambda: icosphere(1),   # 80 faces: shows Gouraud's limits
+    "sphere_fine": lambda: icosphere(6),     # 81,920 faces
+    "uv_sphere": lambda: uv_sphere(32, 64),
+    "cube": cube,
+    "torus": torus,
+    "plane": lambda: plane(1),
+    "plane_fine": lambda: plane(64),
+}
+_ICOSPHERE = re.compile(r"icosphere([0-7])$")
+
+
+def builtin_names() -> list[str]:
+    return sorted(BUILTINS) + [f"icosphere{k}" for k in range(8)]
+
+
+@lru_cache(maxsize=64)
+def _builtin_arrays(name: str):
+    m = _ICOSPHERE.match(name)
+    if m:
+        return icosphere(int(m.group(1)))
+    return BUILTINS[name]()
+
+
+@lru_cache(maxsize=32)
+def _file_arrays(path: str, mtime_ns: int, size: int):
+    import trimesh  # slow to import: only when a mesh file is read
+
+    try:
+        loaded = trimesh.load(path, force="mesh", process=False)
+    except Exception as exc:  # trimesh raises many kinds; all mean "cannot read"
+        raise MeshError(path, None, f"cannot read mesh: {type(exc).__name__}: {exc}") from None
+    if not isinstance(loaded, trimesh.Trimesh):
+        raise MeshError(path, None, "file holds no triangle mesh")
+    positions = np.asarray(loaded.vertices, dtype=np.float64)
+    faces = np.asarray(loaded.faces, dtype=np.int64)
+    return positions, faces
+
+
+def validate_arrays(positions: np.ndarray, faces: np.ndarray, where: str) -> None:
+    """Refuse what no renderer can draw: no faces, bad indices, non-finite vertices."""
+    if faces.ndim != 2 or faces.shape[1] != 3 or faces.shape[0] == 0:
+        raise MeshError(where, None, "mesh has no triangle faces")
+    if faces.shape[0] > MAX_FACES:
+        raise MeshError(where, None, f"mesh has {faces.shape[0]} faces, more than the limit {MAX_FACES}")
+    if positions.ndim != 2 or positions.shape[1] != 3 or positions.shape[0] == 0:
+        raise MeshError(where, None, "mesh has no vertices")
+    if faces.min() < 0 or faces.max() >= positions.shape[0]:
+        raise MeshError(where, None, f"face index out of range (mesh has {positions.shape[0]} vertices)")
+    if not np.isfinite(positions).all():
+        raise MeshError(where, None, "mesh has non-finite (NaN or Inf) vertex coordinates")
+
+
+def load_mesh(spec: str, base_dir: str, smooth: bool = True, where: str | None = None) -> Mesh:
+    """Resolve ``builtin:NAME`` or a file path (relative to ``base_dir``) to a :class:`Mesh`."""
+    if spec.startswith("builtin:"):
+        name = spec[len("builtin:"):]
+        if name not in BUILTINS and not _ICOSPHERE.match(name):
+            raise MeshError(where, None, f"unknown built-in mesh {spec!r}; known: "
+                            + ", ".join("builtin:" + n for n in builtin_names()))
+        positions, faces = _builtin_arrays(name)
+        return build_mesh(positions, faces, smooth, spec)
+    path = spec if os.path.isabs(spec) else os.path.join(base_dir, spec)
+    if not os.path.exists(path):
+        raise MeshError(path, None, "mesh file not found")
+    if os.path.isdir(path):
+        raise MeshError(path, None, "mesh path is a directory, not a file")
+    if not path.lower().endswith(MESH_SUFFIXES):
+        raise MeshError(path, None, "unsupported mesh format; use one of " + " ".join(MESH_SUFFIXES))
+    st = os.stat(path)
+    positions, faces = _file_arrays(path, st.st_mtime_ns, st.st_size)
+    validate_arrays(positions, faces, path)
+    return build_mesh(positions, faces, smooth, os.path.basename(path))

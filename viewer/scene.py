@@ -1,0 +1,399 @@
+"""Scene data: plain dataclasses, loaded from TOML and validated in full.
+
+A scene either loads completely or raises :class:`SceneError` naming the file
+and the field; nothing is half-loaded. Loading is plain TOML and data only:
+no code in a scene file is ever run.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import transforms
+from .errors import MeshError, SceneError
+from .meshes import Mesh, load_mesh
+
+SPECULAR_MODELS = ("phong", "blinn")
+SHADING_MODES = ("fragment", "vertex")
+ATTENUATION_MODELS = ("none", "physical", "plausible")
+LIGHT_TYPES = ("point", "directional")
+MSAA_SAMPLES = (1, 2, 4, 8)
+MAX_IMAGE_SIZE = 8192
+# Same order as the shader's point-light uniform block (viewer/renderer.py).
+MAX_LIGHTS = 64
+
+RGB = tuple[float, float, float]
+
+
+@dataclass
+class RenderSettings:
+    size: tuple[int, int] = (640, 480)
+    specular: str = "blinn"
+    shading: str = "fragment"
+    background: RGB = (0.0, 0.0, 0.0)
+    samples: int = 1  # MSAA samples per pixel (1 = off)
+
+
+@dataclass
+class Camera:
+    eye: tuple[float, float, float] = (0.0, 0.0, 4.0)
+    target: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    fov_y: float = 40.0
+    near: float = 0.1
+    far: float = 100.0
+
+    def view_matrix(self) -> np.ndarray:
+        return transforms.look_at(self.eye, self.target, self.up)
+
+    def projection_matrix(self, aspect: float) -> np.ndarray:
+        return transforms.perspective(self.fov_y, aspect, self.near, self.far)
+
+
+@dataclass
+class Attenuation:
+    """F_att(d): none = 1; physical = 1/d^2; plausible = 1/(F0 + F1 d + F2 d^2)."""
+
+    model: str = "none"
+    coefficients: tuple[float, float, float] = (1.0, 0.0, 0.0)
+
+    def polynomial(self) -> tuple[float, float, float]:
+        """(F0, F1, F2) with F_att = 1/(F0 + F1 d + F2 d^2) for every model."""
+        if self.model == "none":
+            return (1.0, 0.0, 0.0)
+        if self.model == "physical":
+            return (0.0, 0.0, 1.0)
+        return tuple(self.coefficients)
+
+
+@dataclass
+class Light:
+    type: str = "point"
+    position: tuple[float, float, float] = (3.0, 3.0, 3.0)
+    direction: tuple[float, float, float] = (-1.0, -1.0, -1.0)  # the way the light travels
+    color: RGB = (1.0, 1.0, 1.0)
+    intensity: float = 1.0
+    attenuation: Attenuation = field(default_factory=Attenuation)
+    enabled: bool = True
+
+    @property
+    def radiance(self) -> np.ndarray:
+        """L_s = color * intensity."""
+        return np.asarray(self.color, dtype=float) * self.intensity
+
+
+@dataclass
+class Material:
+    ka: RGB = (1.0, 1.0, 1.0)
+    kd: RGB = (0.8, 0.8, 0.8)
+    ks: RGB = (0.5, 0.5, 0.5)
+    shininess: float = 32.0
+
+
+@dataclass
+class SceneObject:
+    mesh: str
+    translate: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rotate: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    smooth: bool = True
+    material: Material = field(default_factory=Material)
+    geometry: Mesh | None = None  # resolved by load_scene
+
+    def model_matrix(self) -> np.ndarray:
+        return transforms.model_matrix(self.translate, self.rotate, self.scale)
+
+
+@dataclass
+class Scene:
+    objects: list[SceneObject]
+    render: RenderSettings = field(default_factory=RenderSettings)
+    camera: Camera = field(default_factory=Camera)
+    ambient: RGB = (0.05, 0.05, 0.05)
+    eye_attenuation: Attenuation = field(default_factory=Attenuation)
+    lights: list[Light] = field(default_factory=lambda: [Light()])
+    path: str | None = None
+
+    def copy(self) -> "Scene":
+        """A deep copy that shares the (read-only) mesh arrays."""
+        memo = {id(o.geometry): o.geometry for o in self.objects if o.geometry is not None}
+        return copy.deepcopy(self, memo)
+
+    @property
+    def active_lights(self) -> list[Light]:
+        return [light for light in self.lights if light.enabled]
+
+
+# --- validation helpers ---------------------------------------------------------
+
+
+class _Reader:
+    """Reads one TOML table, tracking the field path for error messages."""
+
+    def __init__(self, file: str | None, table: dict, where: str):
+        self.file, self.table, self.where = file, table, where
+        if not isinstance(table, dict):
+            self.fail(None, f"must be a table, got {_typename(table)}")
+
+    def name(self, key: str | None) -> str:
+        if key is None:
+            return self.where or "scene"
+        return f"{self.where}.{key}" if self.where else key
+
+    def fail(self, key: str | None, message: str):
+        raise SceneError(self.file, self.name(key), message)
+
+    def check_keys(self, allowed) -> None:
+        for key in self.table:
+            if key not in allowed:
+                self.fail(key, "unknown field; expected one of " + ", ".join(sorted(allowed)))
+
+    def number(self, key, default, minimum=None, exclusive_min=None, maximum=None) -> float:
+        value = self.table.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(key, f"must be a number, got {_typename(value)}")
+        value = float(value)
+        if not math.isfinite(value):
+            self.fail(key, f"must be finite, got {value}")
+        if minimum is not None and value < minimum:
+            self.fail(key, f"must be >= {minimum:g}, got {value:g}")
+        if exclusive_min is not None and value <= exclusive_min:
+            self.fail(key, f"must be > {exclusive_min:g}, got {value:g}")
+        if maximum is not None and value > maximum:
+            self.fail(key, f"must be <= {maximum:g}, got {value:g}")
+        return value
+
+    def integer(self, key, default, allowed=None, minimum=None, maximum=None) -> int:
+        value = self.table.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(key, f"must be an integer, got {_typename(value)}")
+        if allowed is not None and value not in allowed:
+            self.fail(key, f"must be one of {', '.join(map(str, allowed))}, got {value}")
+        if minimum is not None and value < minimum:
+            self.fail(key, f"must be >= {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            self.fail(key, f"must be <= {maximum}, got {value}")
+        return value
+
+    def vector(self, key, default, length=3, minimum=None, nonzero=False) -> tuple:
+        value = self.table.get(key, default)
+        if not isinstance(value, (list, tuple)) or len(value) != length:
+            self.fail(key, f"must be an array of {length} numbers, got {_describe(value)}")
+        out = []
+        for i, x in enumerate(value):
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                self.fail(key, f"element {i} must be a number, got {_typename(x)}")
+            x = float(x)
+            if not math.isfinite(x):
+                self.fail(key, f"element {i} must be finite, got {x}")
+            if minimum is not None and x < minimum:
+                self.fail(key, f"element {i} must be >= {minimum:g}, got {x:g}")
+            out.append(x)
+        if nonzero and not any(out):
+            self.fail(key, "must not be the zero vector")
+        return tuple(out)
+
+    def color(self, key, default) -> RGB:
+        """A colour: a number (monochrome, r = g = b) or [r, g, b]; finite and >= 0."""
+        value = self.table.get(key, default)
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            v = self.number(key, default, minimum=0.0)
+            return (v, v, v)
+        if isinstance(value, (list, tuple)):
+            return self.vector(key, default, 3, minimum=0.0)
+        self.fail(key, f"must be a number or an array [r, g, b], got {_typename(value)}")
+
+    def choice(self, key, default, options) -> str:
+        value = self.table.get(key, default)
+        if not isinstance(value, str) or value not in options:
+            self.fail(key, f"must be one of {', '.join(repr(o) for o in options)}, got {_describe(value)}")
+        return value
+
+    def boolean(self, key, default) -> bool:
+        value = self.table.get(key, default)
+        if not isinstance(value, bool):
+            self.fail(key, f"must be true or false, got {_typename(value)}")
+        return value
+
+    def string(self, key) -> str:
+        if key not in self.table:
+            self.fail(key, "is required")
+        value = self.table[key]
+        if not isinstance(value, str) or not value.strip():
+            self.fail(key, f"must be a non-empty string, got {_describe(value)}")
+        return value
+
+    def sub(self, key) -> "_Reader":
+        return _Reader(self.file, self.table.get(key, {}), self.name(key))
+
+
+def _typename(value) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
+            list: "an array", dict: "a table"}.get(type(value), type(value).__name__)
+
+
+def _describe(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+# --- sections -------------------------------------------------------------------
+
+
+def _read_attenuation(r: _Reader, model_key: str, default_coefficients) -> Attenuation:
+    model = r.choice(model_key, "none", ATTENUATION_MODELS)
+    coefficients = r.vector("coefficients", default_coefficients, 3, minimum=0.0)
+    if model == "plausible" and not any(coefficients):
+        r.fail("coefficients", "F0, F1, F2 must not all be zero (1/(F0 + F1 d + F2 d^2) would be infinite)")
+    return Attenuation(model, coefficients)
+
+
+def _read_render(r: _Reader) -> RenderSettings:
+    r.check_keys({"size", "specular", "shading", "background", "samples"})
+    size = r.table.get("size", [640, 480])
+    if (not isinstance(size, (list, tuple)) or len(size) != 2
+            or any(isinstance(s, bool) or not isinstance(s, int) for s in size)):
+        r.fail("size", f"must be [width, height] in whole pixels, got {_describe(size)}")
+    if not all(1 <= s <= MAX_IMAGE_SIZE for s in size):
+        r.fail("size", f"each side must be between 1 and {MAX_IMAGE_SIZE}, got {list(size)}")
+    return RenderSettings(
+        size=(int(size[0]), int(size[1])),
+        specular=r.choice("specular", "blinn", SPECULAR_MODELS),
+        shading=r.choice("shading", "fragment", SHADING_MODES),
+        background=r.color("background", 0.0),
+        samples=r.integer("samples", 1, allowed=MSAA_SAMPLES),
+    )
+
+
+def _read_camera(r: _Reader) -> Camera:
+    r.check_keys({"eye", "target", "up", "fov_y", "near", "far"})
+    cam = Camera(
+        eye=r.vector("eye", [0.0, 0.0, 4.0]),
+        target=r.vector("target", [0.0, 0.0, 0.0]),
+        up=r.vector("up", [0.0, 1.0, 0.0], nonzero=True),
+        fov_y=r.number("fov_y", 40.0, exclusive_min=0.0, maximum=179.0),
+        near=r.number("near", 0.1, exclusive_min=0.0),
+        far=r.number("far", 100.0, exclusive_min=0.0),
+    )
+    if cam.far <= cam.near:
+        r.fail("far", f"must be greater than near ({cam.near:g}), got {cam.far:g}")
+    view = np.subtract(cam.target, cam.eye)
+    if np.linalg.norm(view) <= 1e-12 * max(1.0, np.linalg.norm(cam.eye)):
+        r.fail("target", "must differ from eye (the view direction is undefined)")
+    up = np.asarray(cam.up)
+    sine = np.linalg.norm(np.cross(view, up)) / (np.linalg.norm(view) * np.linalg.norm(up))
+    if sine < 1e-6:
+        r.fail("up", "must not be parallel to the view direction (target - eye)")
+    return cam
+
+
+def _read_light(r: _Reader) -> Light:
+    kind = r.choice("type", "point", LIGHT_TYPES)
+    common = {"type", "color", "intensity", "enabled"}
+    if kind == "point":
+        r.check_keys(common | {"position", "attenuation", "coefficients"})
+        attenuation = _read_attenuation(r, "attenuation", [1.0, 0.09, 0.032])
+        return Light("point", position=r.vector("position", [3.0, 3.0, 3.0]),
+                     color=r.color("color", 1.0), intensity=r.number("intensity", 1.0, minimum=0.0),
+                     attenuation=attenuation, enabled=r.boolean("enabled", True))
+    r.check_keys(common | {"direction"})
+    if "direction" not in r.table:
+        r.fail("direction", "is required for a directional light")
+    return Light("directional", direction=r.vector("direction", None, nonzero=True),
+                 color=r.color("color", 1.0), intensity=r.number("intensity", 1.0, minimum=0.0),
+                 enabled=r.boolean("enabled", True))
+
+
+def _read_material(r: _Reader) -> Material:
+    r.check_keys({"ka", "kd", "ks", "shininess"})
+    return Material(ka=r.color("ka", 1.0), kd=r.color("kd", 0.8), ks=r.color("ks", 0.5),
+                    shininess=r.number("shininess", 32.0, minimum=0.0, maximum=1e7))
+
+
+def _read_object(r: _Reader, base_dir: str, file: str | None) -> SceneObject:
+    r.check_keys({"mesh", "translate", "rotate", "scale", "smooth", "material"})
+    mesh_spec = r.string("mesh")
+    scale = r.table.get("scale", 1.0)
+    if isinstance(scale, (int, float)) and not isinstance(scale, bool):
+        s = r.number("scale", 1.0)
+        scale = (s, s, s)
+    else:
+        scale = r.vector("scale", scale)
+    if any(abs(s) < 1e-30 for s in scale):
+        r.fail("scale", "must be non-zero on every axis (a flat object has no normal matrix)")
+    obj = SceneObject(mesh=mesh_spec, translate=r.vector("translate", [0.0, 0.0, 0.0]),
+                      rotate=r.vector("rotate", [0.0, 0.0, 0.0]), scale=scale,
+                      smooth=r.boolean("smooth", True), material=_read_material(r.sub("material")))
+    try:
+        obj.geometry = load_mesh(mesh_spec, base_dir, obj.smooth, where=file)
+    except MeshError as exc:
+        # Name the scene field too, so the user knows which object's mesh failed.
+        raise SceneError(exc.file, r.name("mesh"), exc.message) from None
+    return obj
+
+
+def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None) -> Scene:
+    """Validate a parsed scene document (the TOML's dict) into a :class:`Scene`."""
+    top = _Reader(file, data, "")
+    top.check_keys({"render", "camera", "ambient", "eye_attenuation", "lights", "objects"})
+    render = _read_render(top.sub("render"))
+    camera = _read_camera(top.sub("camera"))
+    amb = top.sub("ambient")
+    amb.check_keys({"color"})
+    ambient = amb.color("color", 0.05)
+    eye_r = top.sub("eye_attenuation")
+    eye_r.check_keys({"model", "coefficients"})
+    eye_attenuation = _read_attenuation(eye_r, "model", [1.0, 0.0, 0.01])
+
+    lights_data = data.get("lights", None)
+    if lights_data is None:
+        lights = [Light()]
+    else:
+        if not isinstance(lights_data, list):
+            top.fail("lights", f"must be an array of tables ([[lights]]), got {_typename(lights_data)}")
+        if len(lights_data) > MAX_LIGHTS:
+            top.fail("lights", f"at most {MAX_LIGHTS} lights are supported, got {len(lights_data)}")
+        lights = [_read_light(_Reader(file, t, f"lights[{i}]")) for i, t in enumerate(lights_data)]
+
+    objects_data = data.get("objects")
+    if objects_data is None:
+        top.fail("objects", "is required: at least one [[objects]] table")
+    if not isinstance(objects_data, list) or not objects_data:
+        top.fail("objects", "must be a non-empty array of tables ([[objects]])")
+    objects = [_read_object(_Reader(file, t, f"objects[{i}]"), base_dir, file)
+               for i, t in enumerate(objects_data)]
+    return Scene(objects=objects, render=render, camera=camera, ambient=ambient,
+                 eye_attenuation=eye_attenuation, lights=lights, path=file)
+
+
+def load_scene(path) -> Scene:
+    """Read and validate a TOML scene file; raises :class:`SceneError` on any fault."""
+    path = os.fspath(path)
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read()
+    except FileNotFoundError:
+        raise SceneError(path, None, "scene file not found") from None
+    except IsADirectoryError:
+        raise SceneError(path, None, "is a directory, not a scene file") from None
+    except OSError as exc:
+        raise SceneError(path, None, f"cannot read scene file: {exc.strerror or exc}") from None
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise SceneError(path, None, f"not UTF-8 text (byte {exc.start})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(path, None, f"TOML syntax error: {exc}") from None
+    return scene_from_dict(data, os.path.dirname(os.path.abspath(path)), path)
+
+
+def default_scene_path() -> str:
+    from .resources import asset_path
+
+    return asset_path("scenes", "default.toml")

@@ -1,0 +1,161 @@
+"""GLSL sources: includes, injected defines, and errors mapped back to files.
+
+Layout of a compiled stage (the moderngl-window ShaderSource idea, extended):
+
+    #version 330 core            <- the main file's #version, moved first
+    #define NAME VALUE           <- the feature defines
+    #line 1 0                    <- back to line 1 of file 0 (the #version line is blanked)
+    ...main file...
+    #line 1 1                    <- start of included file 1
+    ...included file...
+    #line K 0                    <- back in file 0, at the line after the #include
+    ...
+
+The second number of ``#line`` is GLSL's source-string number; we use it as a
+file id, and :attr:`ShaderSource.files` maps ids back to paths, so a driver
+message ``1:42(7): error`` becomes ``.../lighting.glsl:42: error``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+
+from .errors import ShaderError
+
+_INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*(//.*)?$')
+_VERSION = re.compile(r"^\s*#\s*version\b")
+# Mesa: "0:12(5): error: ..."; NVIDIA: "0(12) : error C0000: ..."; AMD/others: "ERROR: 0:12: ..."
+_LOG_PATTERNS = (
+    re.compile(r"^(?P<file>\d+):(?P<line>\d+)\(\d+\):\s*(?P<msg>.*)$"),
+    re.compile(r"^(?P<file>\d+)\((?P<line>\d+)\)\s*:\s*(?P<msg>.*)$"),
+    re.compile(r"^(?:ERROR|WARNING):\s*(?P<file>\d+):(?P<line>\d+):\s*(?P<msg>.*)$"),
+)
+MAX_INCLUDE_DEPTH = 16
+
+
+class ShaderSource:
+    """One shader stage: ``path`` with its includes resolved and ``defines`` injected."""
+
+    def __init__(self, path: str, defines: dict[str, str] | None = None, search_dirs=()):
+        self.path = os.path.abspath(path)
+        self.defines = dict(defines or {})
+        self.search_dirs = [os.path.dirname(self.path)] + [os.path.abspath(d) for d in search_dirs]
+        self.files: list[str] = []      # file id -> absolute path
+        self.contents: dict[str, str] = {}
+        body = self._expand(self.path, depth=0, stack=())
+        version, body = self._split_version(body)
+        lines = [version] + [f"#define {k} {v}" for k, v in self.defines.items()] + ["#line 1 0"] + body
+        self.text = "\n".join(lines) + "\n"
+
+    # -- building --------------------------------------------------------------
+
+    def _read(self, path: str) -> str:
+        try:
+            with open(path, encoding="utf-8") as fh:
+                text = fh.read()
+        except OSError as exc:
+            raise ShaderError("preprocess", [(path, 0, f"cannot read shader: {exc.strerror or exc}")], str(exc))
+        self.contents[path] = text
+        return text
+
+    def _resolve(self, name: str, including: str) -> str | None:
+        for d in [os.path.dirname(including)] + self.search_dirs:
+            candidate = os.path.join(d, name)
+            if os.path.isfile(candidate):
+                return os.path.abspath(candidate)
+        return None
+
+    def _expand(self, path: str, depth: int, stack: tuple) -> list[str]:
+        file_id = len(self.files)
+        self.files.append(path)
+        out = []
+        for number, line in enumerate(self._read(path).splitlines(), start=1):
+            m = _INCLUDE.match(line)
+            if not m:
+                if depth > 0 and _VERSION.match(line):
+                    raise ShaderError("preprocess", [(path, number, "#version is only allowed in the main file")], line)
+                out.append(line)
+                continue
+            target = self._resolve(m.group(1), path)
+            if target is None:
+                raise ShaderError("preprocess", [(path, number, f'#include "{m.group(1)}": file not found')], line)
+            if target in stack or target == path or depth + 1 > MAX_INCLUDE_DEPTH:
+                raise ShaderError("preprocess", [(path, number, f'#include "{m.group(1)}": circular include')], line)
+            if target in self.files:  # each file once per stage (an implicit include guard)
+                out.append(f"// {m.group(1)} already included")
+                continue
+            child_id = len(self.files)
+            out.append(f"#line 1 {child_id}")
+            out.extend(self._expand(target, depth + 1, stack + (path,)))
+            out.append(f"#line {number + 1} {file_id}")
+        return out
+
+    def _split_version(self, body: list[str]) -> tuple[str, list[str]]:
+        for i, line in enumerate(body):
+            if line.startswith("#line"):
+                break  # an include came first: no #version before it
+            if _VERSION.match(line):
+                return line.strip(), body[:i] + [""] + body[i + 1:]
+        raise ShaderError("preprocess", [(self.path, 1, "missing #version directive (it must come first)")], "")
+
+    # -- errors ------------------------------------------------------------------
+
+    def map_log(self, log: str) -> list[tuple[str, int, str]]:
+        """Driver log lines -> ``(file, line, message)`` in the files the user edits."""
+        mapped = []
+        for raw in log.splitlines():
+            raw = raw.strip()
+            if not raw:
+                continue
+            for pattern in _LOG_PATTERNS:
+                m = pattern.match(raw)
+                if m:
+                    file_id = int(m.group("file"))
+                    path = self.files[file_id] if file_id < len(self.files) else self.path
+                    mapped.append((path, int(m.group("line")), m.group("msg").strip()))
+                    break
+        return mapped
+
+    @property
+    def digest(self) -> str:
+        return hashlib.sha1(self.text.encode()).hexdigest()
+
+
+def program_sources(shader_dir: str, defines: dict[str, str], name: str = "mesh") -> tuple[ShaderSource, ShaderSource]:
+    """The vertex and fragment stages of program ``name`` (``name.vert`` + ``name.frag``)."""
+    vert = ShaderSource(os.path.join(shader_dir, f"{name}.vert"), defines, [shader_dir])
+    frag = ShaderSource(os.path.join(shader_dir, f"{name}.frag"), defines, [shader_dir])
+    return vert, frag
+
+
+def _split_moderngl_log(message: str) -> dict[str, str]:
+    """moderngl's error text has sections titled vertex_shader / fragment_shader / Program."""
+    sections, current = {}, None
+    for line in message.splitlines():
+        if line in ("vertex_shader", "fragment_shader", "geometry_shader", "Program"):
+            current = line
+            sections[current] = ""
+        elif current and not set(line) <= {"="}:
+            sections[current] += line + "\n"
+    return sections
+
+
+def compile_program(ctx, vert: ShaderSource, frag: ShaderSource):
+    """Compile and link; a failure raises :class:`ShaderError` with errors mapped to files."""
+    try:
+        return ctx.program(vertex_shader=vert.text, fragment_shader=frag.text)
+    except Exception as exc:  # moderngl.Error: compile or link failure
+        message = str(exc)
+        sections = _split_moderngl_log(message)
+        errors: list[tuple[str, int, str]] = []
+        for section, source in (("vertex_shader", vert), ("fragment_shader", frag)):
+            if section in sections:
+                errors += source.map_log(sections[section])
+        if "Program" in sections:
+            for line in sections["Program"].splitlines():
+                if line.strip():
+                    errors.append((frag.path, 0, "link: " + line.strip()))
+        stage = "link" if "Linker" in message else "compile"
+        raise ShaderError(stage, errors, message) from None
