@@ -46,7 +46,9 @@ class ShaderSource:
         self.contents: dict[str, str] = {}
         body = self._expand(self.path, depth=0, stack=())
         version, body = self._split_version(body)
-        lines = [version] + [f"#define {k} {v}" for k, v in self.defines.items()] + ["#line 1 0"] + body
+        file_table = [f"// source {i}: {os.path.basename(f)}" for i, f in enumerate(self.files)]
+        lines = ([version] + [f"#define {k} {v}" for k, v in self.defines.items()] + file_table
+                 + ["#line 1 0"] + body)
         self.text = "\n".join(lines) + "\n"
 
     # -- building --------------------------------------------------------------

@@ -1,0 +1,155 @@
+"""Command line: ``python -m viewer [view|render|shaders|bench] ...`` (see CONTRACT.md).
+
+Exit status 0 on success; 2 on bad input, with one line on stderr that names
+the file and the field, no traceback, and no output file written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from .errors import ViewerError
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2 (argparse prints usage + message by default)
+        raise ViewerError(f"{self.prog}: {message}")
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--size must be WIDTHxHEIGHT, e.g. 640x480, got {text!r}") from None
+    if not (1 <= w <= 8192 and 1 <= h <= 8192):
+        raise argparse.ArgumentTypeError(f"--size sides must be between 1 and 8192, got {text!r}")
+    return w, h
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="python -m viewer", description="Phong / Blinn-Phong shading viewer.")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+
+    view = sub.add_parser("view", help="open the interactive viewer (the default command)")
+    view.add_argument("scene", nargs="?", help="scene file (default: the shipped default scene)")
+    view.add_argument("--shader-dir", help="load and hot-reload shaders from this folder")
+    view.add_argument("--size", type=_size, help="window size WxH")
+
+    render = sub.add_parser("render", help="render a scene headless (EGL) to a PNG")
+    render.add_argument("scene")
+    render.add_argument("-o", "--output", required=True, help="output PNG (sRGB of clamp(L_e, 0, 1))")
+    render.add_argument("--npy", help="also write the float32 (H, W, 4) linear image")
+    render.add_argument("--size", type=_size, help="image size WxH (default: the scene's)")
+    render.add_argument("--specular", choices=("phong", "blinn"))
+    render.add_argument("--shading", choices=("fragment", "vertex"))
+    render.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
+    render.add_argument("--uber", action="store_true", help="use the all-features uber shader")
+    render.add_argument("--shader-dir", help="load shaders from this folder")
+
+    shaders = sub.add_parser("shaders", help="print the fragment shader exactly as compiled for a scene")
+    shaders.add_argument("scene")
+    shaders.add_argument("--features", action="store_true", help="print the derived feature set instead")
+    shaders.add_argument("--stage", choices=("frag", "vert"), default="frag")
+    shaders.add_argument("--specular", choices=("phong", "blinn"))
+    shaders.add_argument("--shading", choices=("fragment", "vertex"))
+    shaders.add_argument("--uber", action="store_true")
+    shaders.add_argument("--shader-dir")
+
+    bench = sub.add_parser("bench", help="measure what accuracy costs in time")
+    bench.add_argument("--quick", action="store_true", help="a reduced sweep (under two minutes)")
+    bench.add_argument("--out", default="bench-results", help="folder for results.csv and the plots")
+    bench.add_argument("--study", default="accuracy", help="which study to run (accuracy, specialise, peers)")
+    return parser
+
+
+def _check_shader_dir(path: str | None) -> str | None:
+    if path is None:
+        return None
+    if not os.path.isdir(path):
+        raise ViewerError(f"--shader-dir {path}: not a directory")
+    for name in ("mesh.vert", "mesh.frag"):
+        if not os.path.isfile(os.path.join(path, name)):
+            raise ViewerError(f"--shader-dir {path}: {name} not found there")
+    return path
+
+
+def cmd_render(args) -> int:
+    from .scene import load_scene
+
+    scene = load_scene(args.scene)
+    shader_dir = _check_shader_dir(args.shader_dir)
+    for path in (args.output, args.npy):
+        if path and os.path.isdir(path):
+            raise ViewerError(f"{path}: is a directory, cannot write an image there")
+    if args.reference:
+        from . import reference
+
+        image = reference.render(scene, size=args.size, specular=args.specular, shading=args.shading)
+    else:
+        from .features import derive_features
+        from .renderer import HeadlessRenderer
+
+        with HeadlessRenderer(shader_dir=shader_dir) as renderer:
+            features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
+            image = renderer.render(scene, size=args.size, features=features)
+    from .imageio import write_npy, write_png
+
+    write_png(args.output, image)
+    if args.npy:
+        write_npy(args.npy, image)
+    return 0
+
+
+def cmd_shaders(args) -> int:
+    from . import resources
+    from .features import derive_features
+    from .scene import load_scene
+    from .shaders import program_sources
+
+    scene = load_scene(args.scene)
+    features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
+    if args.features:
+        print(features.describe())
+        return 0
+    shader_dir = _check_shader_dir(args.shader_dir) or resources.shader_dir()
+    vert, frag = program_sources(shader_dir, features.defines())
+    sys.stdout.write((frag if args.stage == "frag" else vert).text)
+    return 0
+
+
+def cmd_view(args) -> int:
+    from .app import run_viewer
+
+    return run_viewer(args.scene, shader_dir=_check_shader_dir(args.shader_dir), size=args.size)
+
+
+def cmd_bench(args) -> int:
+    from .bench import run_bench
+
+    return run_bench(study=args.study, quick=args.quick, out_dir=args.out)
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        args = build_parser().parse_args(argv)
+        command = args.command or "view"
+        if args.command is None:
+            args = build_parser().parse_args(["view"] + argv)
+        return {"view": cmd_view, "render": cmd_render, "shaders": cmd_shaders, "bench": cmd_bench}[command](args)
+    except ViewerError as exc:
+        message = " ".join(str(exc).split()) if not isinstance(exc, _multiline_errors()) else str(exc)
+        print(f"error: {message}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        return 130
+
+
+def _multiline_errors():
+    from .errors import ShaderError
+
+    return (ShaderError,)

@@ -1,0 +1,111 @@
+"""Twin of ``shaders/lighting.glsl`` in NumPy: same names, arguments, symbols and guards.
+
+Every function takes arrays of shape (..., 3) for vectors and (...) for scalars
+(or broadcastable), in any float dtype; the reference renderer uses float64.
+tests/test_lighting_twin.py checks that this file and the GLSL agree, function
+by function, on many random and adversarial inputs.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+SPECULAR_NONE = 0
+SPECULAR_PHONG = 1
+SPECULAR_BLINN = 2
+
+# Vectors shorter than this have no direction (1e-15 units; float32 squares stay normal).
+MIN_LENGTH_SQUARED = 1e-30
+# F_att's denominator is kept at or above this, so F_att <= 1e12 (light touching the surface).
+ATTENUATION_DENOMINATOR_MIN = 1e-12
+
+
+class Material(NamedTuple):
+    ka: np.ndarray
+    kd: np.ndarray
+    ks: np.ndarray
+    shininess: np.ndarray
+
+
+def dot(a, b):
+    return np.sum(a * b, axis=-1)
+
+
+def safe_normalize(x, fallback):
+    """x/|x|, or fallback where |x|^2 <= MIN_LENGTH_SQUARED."""
+    length_squared = dot(x, x)
+    ok = length_squared > MIN_LENGTH_SQUARED
+    scale = 1.0 / np.sqrt(np.where(ok, length_squared, 1.0))
+    return np.where(ok[..., None], x * scale[..., None], fallback)
+
+
+def lambert(n, l):
+    """Lambert's cosine: max(n.l, 0)."""
+    return np.maximum(dot(n, l), 0.0)
+
+
+def reflect_light(n, l):
+    """Mirror direction of l about n: r = 2(n.l)n - l."""
+    return 2.0 * dot(n, l)[..., None] * n - l
+
+
+def half_vector(l, v, n):
+    """h = (l + v)/|l + v|; where l = -v, h is undefined and n is used."""
+    return safe_normalize(l + v, n)
+
+
+def specular_power(c, shininess):
+    """max(c, 0)^shininess, with 0^0 = 1 and c clamped to 1."""
+    c = np.minimum(c, 1.0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        powered = np.where(c > 0.0, np.power(np.where(c > 0.0, c, 1.0), shininess), 0.0)
+    return np.where(shininess <= 0.0, 1.0, powered)
+
+
+def phong_specular(n, l, v, shininess):
+    """Phong: max(v.r, 0)^shininess, 0 where n.l <= 0."""
+    r = reflect_light(n, l)
+    return np.where(dot(n, l) <= 0.0, 0.0, specular_power(dot(v, r), shininess))
+
+
+def blinn_specular(n, l, v, shininess):
+    """Blinn: max(n.h, 0)^shininess, 0 where n.l <= 0."""
+    h = half_vector(l, v, n)
+    return np.where(dot(n, l) <= 0.0, 0.0, specular_power(dot(n, h), shininess))
+
+
+def distance_attenuation(d, F):
+    """F_att(d) = 1/(F0 + F1 d + F2 d^2), denominator kept >= ATTENUATION_DENOMINATOR_MIN.
+
+    physical 1/d^2 is F = (0, 0, 1); none is F = (1, 0, 0).
+    """
+    F = np.asarray(F)
+    return 1.0 / np.maximum(F[..., 0] + F[..., 1] * d + F[..., 2] * d * d, ATTENUATION_DENOMINATOR_MIN)
+
+
+def light_contribution(n, l, v, radiance, material: Material, specular_model: int):
+    """One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S)."""
+    diffuse = material.kd * lambert(n, l)[..., None]
+    if specular_model == SPECULAR_PHONG:
+        return radiance * (diffuse + material.ks * phong_specular(n, l, v, material.shininess)[..., None])
+    if specular_model == SPECULAR_BLINN:
+        return radiance * (diffuse + material.ks * blinn_specular(n, l, v, material.shininess)[..., None])
+    return radiance * diffuse
+
+
+def shade_point_light(p, n, v, position, radiance, F, material: Material, specular_model: int,
+                      light_attenuation: bool = True):
+    """Point light: l = (position - p)/d, d = |position - p|; l = n where d = 0."""
+    to_light = position - p
+    l = safe_normalize(to_light, n)
+    reflected = light_contribution(n, l, v, radiance, material, specular_model)
+    if light_attenuation:
+        reflected = reflected * distance_attenuation(np.sqrt(dot(to_light, to_light)), F)[..., None]
+    return reflected
+
+
+def shade_directional_light(n, v, l, radiance, material: Material, specular_model: int):
+    """Directional light: l = -direction/|direction|, no attenuation."""
+    return light_contribution(n, l, v, radiance, material, specular_model)
