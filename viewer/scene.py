@@ -334,7 +334,8 @@ def _read_object(r: _Reader, base_dir: str, file: str | None) -> SceneObject:
         obj.geometry = load_mesh(mesh_spec, base_dir, obj.smooth, where=file)
     except MeshError as exc:
         # Name the scene field too, so the user knows which object's mesh failed.
-        raise SceneError(exc.file, r.name("mesh"), exc.message) from None
+        detail = exc.message if exc.file in (None, file) else f"{exc.file}: {exc.message}"
+        raise SceneError(file, r.name("mesh"), detail) from None
     return obj
 
 

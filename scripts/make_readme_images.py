@@ -1,0 +1,28 @@
+"""Renders the README's pictures: docs/images/default.png and the scene gallery docs/images/scenes.png."""
+
+import os
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+import viewer
+from viewer.imageio import srgb_encode, write_png
+
+ROOT = os.path.join(os.path.dirname(__file__), "..")
+NAMES = ["diffuse_only", "diffuse_specular", "phong", "blinn", "coloured_lights", "many_lights",
+         "attenuation_physical", "attenuation_plausible", "eye_attenuation", "gouraud", "default"]
+TILE = (256, 192)
+
+with viewer.HeadlessRenderer() as renderer:
+    write_png(os.path.join(ROOT, "docs/images/default.png"), renderer.render(viewer.load_scene(
+        os.path.join(ROOT, "assets/scenes/default.toml"))))
+    columns = 4
+    rows = -(-len(NAMES) // columns)
+    canvas = Image.new("RGB", (TILE[0] * columns, TILE[1] * rows))
+    for i, name in enumerate(NAMES):
+        scene = viewer.load_scene(os.path.join(ROOT, f"assets/scenes/{name}.toml"))
+        scene.render.samples = 4
+        tile = Image.fromarray(srgb_encode(renderer.render(scene, size=TILE)[..., :3]))
+        ImageDraw.Draw(tile).text((6, 4), name, fill=(230, 230, 230))
+        canvas.paste(tile, ((i % columns) * TILE[0], (i // columns) * TILE[1]))
+    canvas.save(os.path.join(ROOT, "docs/images/scenes.png"))

@@ -1,0 +1,68 @@
+"""Shared fixtures: the one place that creates the GL context (as moderngl's own tests do).
+
+GL tests never skip: a missing EGL is a broken set-up, and the fixture fails loudly.
+Every test that used the context is checked for a clean ``ctx.error`` afterwards.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import numpy as np
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SCENES = os.path.join(ROOT, "assets", "scenes")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture(scope="session")
+def gl_ctx():
+    from viewer.context import create_headless_context
+
+    ctx = create_headless_context()  # raises ContextError (test error, not skip) without EGL
+    yield ctx
+    ctx.release()
+
+
+@pytest.fixture(scope="session")
+def headless(gl_ctx):
+    from viewer.renderer import HeadlessRenderer
+
+    renderer = HeadlessRenderer(ctx=gl_ctx)
+    yield renderer
+    renderer.release()
+
+
+@pytest.fixture(autouse=True)
+def _gl_error_check(request):
+    yield
+    if "gl_ctx" in request.fixturenames or "headless" in request.fixturenames:
+        ctx = request.getfixturevalue("gl_ctx")
+        assert ctx.error == "GL_NO_ERROR", f"GL error after {request.node.name}: {ctx.error}"
+
+
+def shipped_scenes() -> list[str]:
+    return sorted(os.path.join(SCENES, f) for f in os.listdir(SCENES) if f.endswith(".toml"))
+
+
+def scene_id(path: str) -> str:
+    return os.path.splitext(os.path.basename(path))[0]
+
+
+@pytest.fixture
+def tiny_scene():
+    """A one-sphere scene built in code (fast), with one point light."""
+    from viewer import scene_from_dict
+
+    return scene_from_dict({
+        "render": {"size": [64, 48]},
+        "lights": [{"type": "point", "position": [2.0, 2.0, 3.0]}],
+        "objects": [{"mesh": "builtin:sphere_coarse", "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5}}],
+    })
+
+
+def assert_finite(image: np.ndarray, what: str = "image") -> None:
+    bad = ~np.isfinite(image)
+    assert not bad.any(), f"{what}: {bad.sum()} non-finite values"

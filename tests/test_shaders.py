@@ -1,0 +1,124 @@
+"""The GLSL preprocessor: includes, defines, #line mapping, errors pointing at the right file."""
+
+from __future__ import annotations
+
+import os
+import shutil
+
+import pytest
+
+from viewer import ShaderError, resources
+from viewer.features import Features
+from viewer.renderer import ProgramCache
+from viewer.shaders import ShaderSource, compile_program, program_sources
+
+
+@pytest.fixture
+def shader_copy(tmp_path):
+    target = tmp_path / "shaders"
+    shutil.copytree(resources.shader_dir(), target)
+    return target
+
+
+def test_version_first_then_defines_then_line(shader_copy):
+    src = ShaderSource(str(shader_copy / "mesh.frag"), {"NUM_POINT_LIGHTS": "3"}, [str(shader_copy)])
+    lines = src.text.splitlines()
+    assert lines[0] == "#version 330 core"
+    assert lines[1] == "#define NUM_POINT_LIGHTS 3"
+    assert "#line 1 0" in lines
+    assert [os.path.basename(f) for f in src.files] == ["mesh.frag", "lighting.glsl", "frame.glsl"]
+    assert "#line 1 1" in lines and "#line 1 2" in lines
+
+
+def _lines_per_file(src: ShaderSource):
+    """Follow the #line directives: which (file id, line) each output line claims to be."""
+    file_id, line, out = 0, 0, []
+    for text in src.text.splitlines():
+        if text.startswith("#line "):
+            _, ln, fid = text.split()
+            line, file_id = int(ln), int(fid)
+            continue
+        out.append((file_id, line, text))
+        if line:
+            line += 1
+    return out
+
+
+def test_line_directives_map_every_line_back_to_its_file(shader_copy):
+    src = ShaderSource(str(shader_copy / "mesh.frag"), Features().defines(), [str(shader_copy)])
+    originals = {i: open(f).read().splitlines() for i, f in enumerate(src.files)}
+    checked = 0
+    for file_id, line, text in _lines_per_file(src):
+        if line == 0:
+            continue  # #version and defines, before the first #line
+        original = originals[file_id][line - 1]
+        if original.lstrip().startswith(("#include", "#version")):
+            continue  # replaced by the included text / moved first
+        assert text == original, (src.files[file_id], line)
+        checked += 1
+    assert checked > 150
+
+
+@pytest.mark.parametrize("target,marker", [("lighting.glsl", "float lambert(vec3 n, vec3 l) {"),
+                                           ("mesh.frag", "void main() {"),
+                                           ("frame.glsl", "vec3 shade_surface(vec3 p, vec3 n) {")])
+def test_compile_error_points_at_the_edited_file_and_line(gl_ctx, shader_copy, target, marker):
+    path = shader_copy / target
+    lines = path.read_text().splitlines()
+    index = next(i for i, text in enumerate(lines) if text.startswith(marker))
+    lines.insert(index + 1, "    this is not glsl;")
+    path.write_text("\n".join(lines) + "\n")
+    vert, frag = program_sources(str(shader_copy), Features().defines())
+    with pytest.raises(ShaderError) as info:
+        compile_program(gl_ctx, vert, frag)
+    first = info.value.errors[0]
+    assert os.path.basename(first[0]) == target
+    assert first[1] == index + 2, info.value.errors  # 1-based line of the inserted text
+    assert f"{path}:{index + 2}:" in str(info.value)
+
+
+def test_missing_include_and_missing_version(shader_copy):
+    (shader_copy / "broken.frag").write_text('#version 330 core\n#include "nothere.glsl"\n')
+    with pytest.raises(ShaderError, match=r"broken.frag:2: #include \"nothere.glsl\": file not found"):
+        ShaderSource(str(shader_copy / "broken.frag"))
+    (shader_copy / "nover.frag").write_text("void main() {}\n")
+    with pytest.raises(ShaderError, match="missing #version"):
+        ShaderSource(str(shader_copy / "nover.frag"))
+
+
+def test_circular_include(shader_copy):
+    (shader_copy / "a.glsl").write_text('#include "b.glsl"\n')
+    (shader_copy / "b.glsl").write_text('#include "a.glsl"\n')
+    (shader_copy / "c.frag").write_text('#version 330 core\n#include "a.glsl"\n')
+    with pytest.raises(ShaderError, match="circular include"):
+        ShaderSource(str(shader_copy / "c.frag"))
+
+
+def test_link_error_is_reported(gl_ctx, shader_copy):
+    path = shader_copy / "mesh.frag"
+    text = path.read_text().replace("void main() {", "vec3 undefined_helper(vec3 x);\nvoid main() {\n"
+                                                     "    frag_color.rgb = undefined_helper(v_normal);", 1)
+    path.write_text(text)
+    vert, frag = program_sources(str(shader_copy), Features().defines())
+    with pytest.raises(ShaderError) as info:
+        compile_program(gl_ctx, vert, frag)
+    assert info.value.stage == "link" and "undefined_helper" in str(info.value)
+
+
+def test_program_cache_keys_on_sources_and_defines(gl_ctx, shader_copy):
+    cache = ProgramCache(gl_ctx, str(shader_copy))
+    a = cache.get(Features(point_lights=1))
+    assert cache.get(Features(point_lights=1)) is a
+    b = cache.get(Features(point_lights=2))
+    assert b is not a
+    # same defines after invalidation, same text: the compiled program is reused
+    cache.invalidate()
+    assert cache.get(Features(point_lights=1)) is a
+    # an edit changes the text: a new program
+    path = shader_copy / "lighting.glsl"
+    path.write_text(path.read_text() + "\n// edited\n")
+    cache.invalidate()
+    assert cache.get(Features(point_lights=1)) is not a
+    assert {os.path.basename(f) for f in cache.watched_files()} == {"mesh.vert", "mesh.frag", "lighting.glsl",
+                                                                     "frame.glsl"}
+    cache.release()
