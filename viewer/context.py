@@ -32,6 +32,9 @@ def create_headless_context():
         ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL)
     except Exception as exc:  # glcontext raises plain Exceptions with the EGL error
         message = " ".join(str(exc).split()) or type(exc).__name__
+        if "eglCreateContext" in message:  # a display and driver exist, but not GL 3.3 core
+            raise ContextError(f"the EGL driver offers no OpenGL 3.3 core context ({message}); "
+                               f"OpenGL 3.3 or newer is required") from None
         raise ContextError(f"cannot create a headless OpenGL context through EGL ({message}); {_SETUP_HINT}") from None
     check_version(ctx)
     return ctx
