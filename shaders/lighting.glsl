@@ -28,6 +28,10 @@
 const float MIN_LENGTH_SQUARED = 1e-30;
 // F_att's denominator is kept at or above this, so F_att <= 1e12 (light touching the surface).
 const float ATTENUATION_DENOMINATOR_MIN = 1e-12;
+// specular_lobe: vectors whose |x|^2 is this close to 1 are unit (a normalised float32 vector
+// is off by at most ~3.5e-7); below LOBE_SERIES_LIMIT the cosine comes from k = 1 - cos.
+const float UNIT_LENGTH_TOLERANCE = 1e-5;
+const float LOBE_SERIES_LIMIT = 0.05;
 
 struct Material {
     vec3 ka;
@@ -72,6 +76,22 @@ float specular_power(float c, float shininess) {
     return c > 0.0 ? pow(c, shininess) : 0.0;
 }
 
+// max(a.b, 0)^shininess. Near the peak, for unit a and b, from k = 1 - a.b = |a - b|^2/2:
+// float32 holds k to full relative precision where a.b itself is only good to ~1e-7, an error
+// that pow(c, shininess) multiplies by shininess (0.2 at 10^6). There
+// c^shininess = exp(shininess ln(1 - k)), ln(1 - k) = -k(1 + k/2 + k^2/3 + k^3/4 + k^4/5) (k < 0.05).
+float specular_lobe(vec3 a, vec3 b, float shininess) {
+    float c = dot(a, b);
+    vec3 d = a - b;
+    float k = 0.5 * dot(d, d);
+    bool unit = abs(dot(a, a) - 1.0) <= UNIT_LENGTH_TOLERANCE && abs(dot(b, b) - 1.0) <= UNIT_LENGTH_TOLERANCE;
+    if (!unit || k >= LOBE_SERIES_LIMIT || shininess <= 0.0) {
+        return specular_power(c, shininess);
+    }
+    float log_cosine = -k * (1.0 + k * (0.5 + k * (1.0 / 3.0 + k * (0.25 + k * 0.2))));
+    return exp(shininess * log_cosine);
+}
+
 #endif
 #if PHONG_CODE
 // Phong: max(v.r, 0)^shininess, 0 where n.l <= 0 (v.r can be positive behind the surface).
@@ -80,7 +100,7 @@ float phong_specular(vec3 n, vec3 l, vec3 v, float shininess) {
         return 0.0;
     }
     vec3 r = reflect_light(n, l);
-    return specular_power(dot(v, r), shininess);
+    return specular_lobe(v, r, shininess);
 }
 
 #endif
@@ -91,7 +111,7 @@ float blinn_specular(vec3 n, vec3 l, vec3 v, float shininess) {
         return 0.0;
     }
     vec3 h = half_vector(l, v, n);
-    return specular_power(dot(n, h), shininess);
+    return specular_lobe(n, h, shininess);
 }
 
 #endif

@@ -92,6 +92,9 @@ class GlslTwin:
         result = [np.frombuffer(t.read(), dtype="f4").reshape(-1, 4)[:count].astype(np.float64) for t in outputs]
         for obj in textures + outputs + [fbo]:
             obj.release()
+        # moderngl still tracks the released framebuffer as bound; the next Framebuffer.use()
+        # elsewhere would then raise GL_INVALID_OPERATION. Rebind what GL now has bound (0).
+        ctx.detect_framebuffer().use()
         s, a, nz, ct = result
         return {"lambert": s[:, 0], "phong_specular": s[:, 1], "blinn_specular": s[:, 2],
                 "specular_power": s[:, 3], "distance_attenuation": a[:, 0], "reflect_length": a[:, 1],

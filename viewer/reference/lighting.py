@@ -20,6 +20,10 @@ SPECULAR_BLINN = 2
 MIN_LENGTH_SQUARED = 1e-30
 # F_att's denominator is kept at or above this, so F_att <= 1e12 (light touching the surface).
 ATTENUATION_DENOMINATOR_MIN = 1e-12
+# specular_lobe: vectors whose |x|^2 is this close to 1 are unit (a normalised float32 vector
+# is off by at most ~3.5e-7); below LOBE_SERIES_LIMIT the cosine comes from k = 1 - cos.
+UNIT_LENGTH_TOLERANCE = 1e-5
+LOBE_SERIES_LIMIT = 0.05
 
 
 class Material(NamedTuple):
@@ -64,16 +68,33 @@ def specular_power(c, shininess):
     return np.where(shininess <= 0.0, 1.0, powered)
 
 
+def specular_lobe(a, b, shininess):
+    """max(a.b, 0)^shininess; near the peak, for unit a and b, from k = 1 - a.b = |a - b|^2/2.
+
+    c^shininess = exp(shininess ln(1 - k)), ln(1 - k) = -k(1 + k/2 + k^2/3 + k^3/4 + k^4/5)
+    where k < LOBE_SERIES_LIMIT: float32 keeps k to full relative precision where a.b is only
+    good to ~1e-7, an error that pow(c, shininess) multiplies by shininess.
+    """
+    c = dot(a, b)
+    d = a - b
+    k = 0.5 * dot(d, d)
+    unit = (np.abs(dot(a, a) - 1.0) <= UNIT_LENGTH_TOLERANCE) & (np.abs(dot(b, b) - 1.0) <= UNIT_LENGTH_TOLERANCE)
+    near = unit & (k < LOBE_SERIES_LIMIT) & (shininess > 0.0)
+    log_cosine = -k * (1.0 + k * (0.5 + k * (1.0 / 3.0 + k * (0.25 + k * 0.2))))
+    with np.errstate(over="ignore", under="ignore"):
+        return np.where(near, np.exp(shininess * log_cosine), specular_power(c, shininess))
+
+
 def phong_specular(n, l, v, shininess):
     """Phong: max(v.r, 0)^shininess, 0 where n.l <= 0."""
     r = reflect_light(n, l)
-    return np.where(dot(n, l) <= 0.0, 0.0, specular_power(dot(v, r), shininess))
+    return np.where(dot(n, l) <= 0.0, 0.0, specular_lobe(v, r, shininess))
 
 
 def blinn_specular(n, l, v, shininess):
     """Blinn: max(n.h, 0)^shininess, 0 where n.l <= 0."""
     h = half_vector(l, v, n)
-    return np.where(dot(n, l) <= 0.0, 0.0, specular_power(dot(n, h), shininess))
+    return np.where(dot(n, l) <= 0.0, 0.0, specular_lobe(n, h, shininess))
 
 
 def distance_attenuation(d, F):
