@@ -156,7 +156,7 @@ def torus(major: float = 1.0, minor: float = 0.35, rings: int = 64, sides: int =
     b = (((i + 1) % rings) * sides + j).ravel()
     c = (((i + 1) % rings) * sides + (j + 1) % sides).ravel()
     d = (i * sides + (j + 1) % sides).ravel()
-    faces = np.concatenate([np.stack([a, d, c], 1), np.stack([a, c, b], 1)])
+    faces = np.concatenate([np.stack([a, c, d], 1), np.stack([a, b, c], 1)])  # CCW seen from outside
     return v, faces
 
 

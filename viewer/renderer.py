@@ -133,7 +133,8 @@ def _std140_frame(scene: Scene, features: Features, view: np.ndarray, projection
     for i, light in enumerate(directional):
         o = base + DIRECTIONAL_LIGHT_WORDS * i
         d = np.asarray(light.direction, dtype=float)
-        words[o:o + 3] = -(view[:3, :3] @ (d / np.linalg.norm(d)))
+        # A zero direction (the loader refuses it; code may build one) gives l = 0: no light.
+        words[o:o + 3] = -(view[:3, :3] @ (d / max(np.linalg.norm(d), 1e-300)))
         words[o + 4:o + 7] = light.radiance
     return words
 

@@ -50,10 +50,29 @@ class Camera:
     far: float = 100.0
 
     def view_matrix(self) -> np.ndarray:
+        """look_at(eye, target, up); a camera built in code without an orientation (the loader
+        refuses one) raises SceneError here rather than giving both renderers a NaN matrix."""
+        problem = camera_orientation_problem(self.eye, self.target, self.up)
+        if problem:
+            raise SceneError(None, *problem)
         return transforms.look_at(self.eye, self.target, self.up)
 
     def projection_matrix(self, aspect: float) -> np.ndarray:
         return transforms.perspective(self.fov_y, aspect, self.near, self.far)
+
+
+def camera_orientation_problem(eye, target, up) -> tuple[str, str] | None:
+    """(field, message) when eye, target and up define no view orientation, else None."""
+    view = np.subtract(target, eye)
+    if np.linalg.norm(view) <= 1e-12 * max(1.0, np.linalg.norm(eye)):
+        return "camera.target", "must differ from eye (the view direction is undefined)"
+    up = np.asarray(up, dtype=float)
+    if not up.any():
+        return "camera.up", "must not be the zero vector"
+    sine = np.linalg.norm(np.cross(view, up)) / (np.linalg.norm(view) * np.linalg.norm(up))
+    if sine < 1e-6:
+        return "camera.up", "must not be parallel to the view direction (target - eye)"
+    return None
 
 
 @dataclass
@@ -283,13 +302,9 @@ def _read_camera(r: _Reader) -> Camera:
     )
     if cam.far <= cam.near:
         r.fail("far", f"must be greater than near ({cam.near:g}), got {cam.far:g}")
-    view = np.subtract(cam.target, cam.eye)
-    if np.linalg.norm(view) <= 1e-12 * max(1.0, np.linalg.norm(cam.eye)):
-        r.fail("target", "must differ from eye (the view direction is undefined)")
-    up = np.asarray(cam.up)
-    sine = np.linalg.norm(np.cross(view, up)) / (np.linalg.norm(view) * np.linalg.norm(up))
-    if sine < 1e-6:
-        r.fail("up", "must not be parallel to the view direction (target - eye)")
+    problem = camera_orientation_problem(cam.eye, cam.target, cam.up)
+    if problem:
+        r.fail(problem[0].split(".")[-1], problem[1])
     return cam
 
 

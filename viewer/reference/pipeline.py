@@ -46,7 +46,9 @@ class LightSet:
             return np.array(rows, dtype=np.float64).reshape(-1, width)
 
         dirs = arr([x.direction for x in directional])
-        dirs = -(dirs @ view[:3, :3].T) / np.linalg.norm(dirs, axis=1, keepdims=True) if len(dirs) else dirs
+        # A zero direction (the loader refuses it; code may build one) gives l = 0: no light.
+        lengths = np.maximum(np.linalg.norm(dirs, axis=1, keepdims=True), 1e-300)
+        dirs = -(dirs @ view[:3, :3].T) / lengths if len(dirs) else dirs
         positions = arr([(view @ np.append(x.position, 1.0))[:3] for x in point])
         return cls(*(a.astype(dtype) for a in (
             positions, arr([x.radiance for x in point]), arr([x.attenuation.polynomial() for x in point]),
