@@ -31,6 +31,9 @@ const float ATTENUATION_DENOMINATOR_MIN = 1e-12;
 // specular_lobe: vectors whose |x|^2 is this close to 1 are unit (a normalised float32 vector
 // is off by at most ~3.5e-7); below LOBE_SERIES_LIMIT the cosine comes from k = 1 - cos.
 const float UNIT_LENGTH_TOLERANCE = 1e-5;
+// Shininess below this counts as 0 (0^0 = 1): GPUs flush float32 subnormals to zero, so a
+// shininess of 1e-45 would be 0 on the GPU and not in float64, and 0^s jumps from 0 to 1 there.
+const float MIN_SHININESS = 1e-30;
 const float LOBE_SERIES_LIMIT = 0.05;
 
 struct Material {
@@ -69,7 +72,7 @@ vec3 half_vector(vec3 l, vec3 v, vec3 n) {
 // max(c, 0)^shininess, with 0^0 = 1 and c clamped to 1 (rounding can push a cosine past 1,
 // which pow(c, 1e6) would blow up).
 float specular_power(float c, float shininess) {
-    if (shininess <= 0.0) {
+    if (shininess < MIN_SHININESS) {
         return 1.0;
     }
     c = min(c, 1.0);
@@ -85,7 +88,7 @@ float specular_lobe(vec3 a, vec3 b, float shininess) {
     vec3 d = a - b;
     float k = 0.5 * dot(d, d);
     bool unit = abs(dot(a, a) - 1.0) <= UNIT_LENGTH_TOLERANCE && abs(dot(b, b) - 1.0) <= UNIT_LENGTH_TOLERANCE;
-    if (!unit || k >= LOBE_SERIES_LIMIT || shininess <= 0.0) {
+    if (!unit || k >= LOBE_SERIES_LIMIT || shininess < MIN_SHININESS) {
         return specular_power(c, shininess);
     }
     float log_cosine = -k * (1.0 + k * (0.5 + k * (1.0 / 3.0 + k * (0.25 + k * 0.2))));

@@ -24,6 +24,9 @@ ATTENUATION_DENOMINATOR_MIN = 1e-12
 # is off by at most ~3.5e-7); below LOBE_SERIES_LIMIT the cosine comes from k = 1 - cos.
 UNIT_LENGTH_TOLERANCE = 1e-5
 LOBE_SERIES_LIMIT = 0.05
+# Shininess below this counts as 0 (0^0 = 1): GPUs flush float32 subnormals to zero, so a
+# shininess of 1e-45 would be 0 on the GPU and not in float64, and 0^s jumps from 0 to 1 there.
+MIN_SHININESS = 1e-30
 
 
 class Material(NamedTuple):
@@ -61,11 +64,11 @@ def half_vector(l, v, n):
 
 
 def specular_power(c, shininess):
-    """max(c, 0)^shininess, with 0^0 = 1 and c clamped to 1."""
+    """max(c, 0)^shininess, with 0^0 = 1 (shininess < MIN_SHININESS) and c clamped to 1."""
     c = np.minimum(c, 1.0)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         powered = np.where(c > 0.0, np.power(np.where(c > 0.0, c, 1.0), shininess), 0.0)
-    return np.where(shininess <= 0.0, 1.0, powered)
+    return np.where(shininess < MIN_SHININESS, 1.0, powered)
 
 
 def specular_lobe(a, b, shininess):
@@ -77,9 +80,9 @@ def specular_lobe(a, b, shininess):
     """
     c = dot(a, b)
     d = a - b
-    k = 0.5 * dot(d, d)
     unit = (np.abs(dot(a, a) - 1.0) <= UNIT_LENGTH_TOLERANCE) & (np.abs(dot(b, b) - 1.0) <= UNIT_LENGTH_TOLERANCE)
-    near = unit & (k < LOBE_SERIES_LIMIT) & (shininess > 0.0)
+    k = np.where(unit, 0.5 * dot(d, d), 1.0)       # only unit vectors take the series
+    near = (k < LOBE_SERIES_LIMIT) & (shininess >= MIN_SHININESS)
     log_cosine = -k * (1.0 + k * (0.5 + k * (1.0 / 3.0 + k * (0.25 + k * 0.2))))
     with np.errstate(over="ignore", under="ignore"):
         return np.where(near, np.exp(shininess * log_cosine), specular_power(c, shininess))
