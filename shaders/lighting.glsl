@@ -28,6 +28,13 @@
 const float MIN_LENGTH_SQUARED = 1e-30;
 // F_att's denominator is kept at or above this, so F_att <= 1e12 (light touching the surface).
 const float ATTENUATION_DENOMINATOR_MIN = 1e-12;
+// specular_lobe: vectors whose |x|^2 is this close to 1 are unit (a normalised float32 vector
+// is off by at most ~3.5e-7); below LOBE_SERIES_LIMIT the cosine comes from k = 1 - cos.
+const float UNIT_LENGTH_TOLERANCE = 1e-5;
+// Shininess below this counts as 0 (0^0 = 1): GPUs flush float32 subnormals to zero, so a
+// shininess of 1e-45 would be 0 on the GPU and not in float64, and 0^s jumps from 0 to 1 there.
+const float MIN_SHININESS = 1e-30;
+const float LOBE_SERIES_LIMIT = 0.05;
 
 struct Material {
     vec3 ka;
@@ -65,11 +72,27 @@ vec3 half_vector(vec3 l, vec3 v, vec3 n) {
 // max(c, 0)^shininess, with 0^0 = 1 and c clamped to 1 (rounding can push a cosine past 1,
 // which pow(c, 1e6) would blow up).
 float specular_power(float c, float shininess) {
-    if (shininess <= 0.0) {
+    if (shininess < MIN_SHININESS) {
         return 1.0;
     }
     c = min(c, 1.0);
     return c > 0.0 ? pow(c, shininess) : 0.0;
+}
+
+// max(a.b, 0)^shininess. Near the peak, for unit a and b, from k = 1 - a.b = |a - b|^2/2:
+// float32 holds k to full relative precision where a.b itself is only good to ~1e-7, an error
+// that pow(c, shininess) multiplies by shininess (0.2 at 10^6). There
+// c^shininess = exp(shininess ln(1 - k)), ln(1 - k) = -k(1 + k/2 + k^2/3 + k^3/4 + k^4/5) (k < 0.05).
+float specular_lobe(vec3 a, vec3 b, float shininess) {
+    float c = dot(a, b);
+    vec3 d = a - b;
+    float k = 0.5 * dot(d, d);
+    bool unit = abs(dot(a, a) - 1.0) <= UNIT_LENGTH_TOLERANCE && abs(dot(b, b) - 1.0) <= UNIT_LENGTH_TOLERANCE;
+    if (!unit || k >= LOBE_SERIES_LIMIT || shininess < MIN_SHININESS) {
+        return specular_power(c, shininess);
+    }
+    float log_cosine = -k * (1.0 + k * (0.5 + k * (1.0 / 3.0 + k * (0.25 + k * 0.2))));
+    return exp(shininess * log_cosine);
 }
 
 #endif
@@ -80,7 +103,7 @@ float phong_specular(vec3 n, vec3 l, vec3 v, float shininess) {
         return 0.0;
     }
     vec3 r = reflect_light(n, l);
-    return specular_power(dot(v, r), shininess);
+    return specular_lobe(v, r, shininess);
 }
 
 #endif
@@ -91,7 +114,7 @@ float blinn_specular(vec3 n, vec3 l, vec3 v, float shininess) {
         return 0.0;
     }
     vec3 h = half_vector(l, v, n);
-    return specular_power(dot(n, h), shininess);
+    return specular_lobe(n, h, shininess);
 }
 
 #endif
