@@ -52,6 +52,9 @@ Material object_material() {
 // L_e = F_eye(|p|) (k_a L_a + sum over lights), p and n in view space (the eye at the origin).
 vec3 shade_surface(vec3 p, vec3 n) {
     Material material = object_material();
+#if PRECISION_HALF
+    p = to_half(p);            // mediump-like position (n, l, v: in light_contribution)
+#endif
     vec3 v = safe_normalize(-p, n);
     vec3 radiance = vec3(0.0);
 #if AMBIENT || UBER_SHADER

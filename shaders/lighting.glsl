@@ -15,6 +15,10 @@
 //   EYE_ATTENUATION     0 / 1
 //   AMBIENT             0 / 1
 //   UBER_SHADER         1: every effect compiled in, switched by uniforms
+//   PRECISION_HALF      1: n, l, v, p and the specular cosine rounded to binary16 (mediump-like)
+//   SPECULAR_POW_SCHLICK 1: Schlick's rational c/(s - s c + c) instead of pow(c, s)
+// The last two are cheaper approximations, never derived from a scene: `python -m viewer bench`
+// measures what they cost in accuracy. Off, they leave the compiled code as it was.
 
 #define SPECULAR_NONE 0
 #define SPECULAR_PHONG 1
@@ -23,6 +27,12 @@
 #define PHONG_CODE (UBER_SHADER || SPECULAR_MODEL == SPECULAR_PHONG)
 #define BLINN_CODE (UBER_SHADER || SPECULAR_MODEL == SPECULAR_BLINN)
 #define ATTENUATION_CODE (UBER_SHADER || LIGHT_ATTENUATION || EYE_ATTENUATION)
+#ifndef PRECISION_HALF
+#define PRECISION_HALF 0
+#endif
+#ifndef SPECULAR_POW_SCHLICK
+#define SPECULAR_POW_SCHLICK 0
+#endif
 
 // Vectors shorter than this have no direction (1e-15 units; float32 squares stay normal).
 const float MIN_LENGTH_SQUARED = 1e-30;
@@ -36,6 +46,26 @@ struct Material {
     float shininess;
 };
 
+#if PRECISION_HALF
+// x rounded to the nearest binary16 value, ties to even: 11 significant bits, spacing 2^-24 below
+// 2^-14 (half's subnormals), saturated at +-65504 (so the emulation stays finite).
+float to_half(float x) {
+    float a = min(abs(x), 65504.0);
+    if (a < 6.103515625e-05) {
+        a = roundEven(a * 16777216.0) / 16777216.0;
+    } else {
+        uint bits = floatBitsToUint(a);
+        bits += 0x0FFFu + ((bits >> 13) & 1u);     // round the 13 dropped mantissa bits to even
+        a = uintBitsToFloat(bits & 0xFFFFE000u);
+    }
+    return x < 0.0 ? -a : a;
+}
+
+vec3 to_half(vec3 x) {
+    return vec3(to_half(x.x), to_half(x.y), to_half(x.z));
+}
+
+#endif
 // x/|x|, or fallback where |x| is (numerically) zero.
 vec3 safe_normalize(vec3 x, vec3 fallback) {
     float length_squared = dot(x, x);
@@ -69,7 +99,15 @@ float specular_power(float c, float shininess) {
         return 1.0;
     }
     c = min(c, 1.0);
+#if PRECISION_HALF
+    c = to_half(c);            // a mediump dot product: near 1, steps of 2^-11 that pow amplifies
+#endif
+#if SPECULAR_POW_SCHLICK
+    // Schlick's rational approximation of c^s: exact at c = 0 and 1, no pow (no exp2/log2).
+    return c > 0.0 ? c / (shininess - shininess * c + c) : 0.0;
+#else
     return c > 0.0 ? pow(c, shininess) : 0.0;
+#endif
 }
 
 #endif
@@ -105,6 +143,11 @@ float distance_attenuation(float d, vec3 F) {
 
 // One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S).
 vec3 light_contribution(vec3 n, vec3 l, vec3 v, vec3 radiance, Material material, int specular_model) {
+#if PRECISION_HALF
+    n = to_half(n);            // mediump-like inputs (p is rounded in shade_surface)
+    l = to_half(l);
+    v = to_half(v);
+#endif
     vec3 diffuse = material.kd * lambert(n, l);
 #if PHONG_CODE && BLINN_CODE
     vec3 specular = material.ks * (specular_model == SPECULAR_PHONG ? phong_specular(n, l, v, material.shininess)

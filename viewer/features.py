@@ -25,6 +25,9 @@ class Features:
     shading: str = "fragment"      # "fragment" | "vertex" (Gouraud)
     ambient: bool = True
     renormalize_normal: bool = True
+    # Cheaper approximations, compiled in only when asked for (`python -m viewer bench` measures them):
+    precision: str = "float32"     # "float32" | "half": lighting inputs rounded to binary16 (mediump-like)
+    specular_power: str = "pow"    # "pow" | "schlick": c/(s - s c + c) instead of pow(c, s)
     uber: bool = False             # every effect compiled in, uniforms switch them
 
     def defines(self) -> dict[str, str]:
@@ -33,7 +36,8 @@ class Features:
             return {"UBER_SHADER": "1", "NUM_POINT_LIGHTS": str(MAX_LIGHTS),
                     "NUM_DIRECTIONAL_LIGHTS": str(MAX_LIGHTS), "SPECULAR_MODEL": "2",
                     "LIGHT_ATTENUATION": "1", "EYE_ATTENUATION": "1", "AMBIENT": "1",
-                    "SHADING_GOURAUD": "0", "RENORMALIZE_NORMAL": "1"}
+                    "SHADING_GOURAUD": "0", "RENORMALIZE_NORMAL": "1", "PRECISION_HALF": "0",
+                    "SPECULAR_POW_SCHLICK": "0"}
         return {
             "UBER_SHADER": "0",
             "NUM_POINT_LIGHTS": str(self.point_lights),
@@ -44,6 +48,8 @@ class Features:
             "AMBIENT": str(int(self.ambient)),
             "SHADING_GOURAUD": str(int(self.shading == "vertex")),
             "RENORMALIZE_NORMAL": str(int(self.renormalize_normal)),
+            "PRECISION_HALF": str(int(self.precision == "half")),
+            "SPECULAR_POW_SCHLICK": str(int(self.specular_power == "schlick")),
         }
 
     def describe(self) -> str:

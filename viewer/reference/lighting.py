@@ -8,6 +8,7 @@ by function, on many random and adversarial inputs.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from typing import NamedTuple
 
 import numpy as np
@@ -22,6 +23,24 @@ MIN_LENGTH_SQUARED = 1e-30
 ATTENUATION_DENOMINATOR_MIN = 1e-12
 
 
+# The GLSL's PRECISION_HALF and SPECULAR_POW_SCHLICK defines switch approximations on for a whole
+# program; their twin is this module state, set for one frame by `compiled_with` (the reference
+# pipeline does it from Features). Both off by default, like the defines.
+_DEFINES = {"PRECISION_HALF": False, "SPECULAR_POW_SCHLICK": False}
+HALF_MAX = 65504.0
+
+
+@contextmanager
+def compiled_with(precision_half: bool = False, specular_pow_schlick: bool = False):
+    """Evaluate the functions below as lighting.glsl compiled with these defines."""
+    saved = dict(_DEFINES)
+    _DEFINES.update(PRECISION_HALF=bool(precision_half), SPECULAR_POW_SCHLICK=bool(specular_pow_schlick))
+    try:
+        yield
+    finally:
+        _DEFINES.update(saved)
+
+
 class Material(NamedTuple):
     ka: np.ndarray
     kd: np.ndarray
@@ -31,6 +50,13 @@ class Material(NamedTuple):
 
 def dot(a, b):
     return np.sum(a * b, axis=-1)
+
+
+def to_half(x):
+    """x rounded to the nearest binary16 value (ties to even), saturated at +-65504, in x's dtype."""
+    x = np.asarray(x)
+    dtype = x.dtype if x.dtype.kind == "f" else np.float64
+    return np.clip(x, -HALF_MAX, HALF_MAX).astype(np.float16).astype(dtype)
 
 
 def safe_normalize(x, fallback):
@@ -57,10 +83,19 @@ def half_vector(l, v, n):
 
 
 def specular_power(c, shininess):
-    """max(c, 0)^shininess, with 0^0 = 1 and c clamped to 1."""
+    """max(c, 0)^shininess, with 0^0 = 1 and c clamped to 1.
+
+    Under SPECULAR_POW_SCHLICK: Schlick's rational c/(s - s c + c) for c > 0 (exact at c = 0, 1).
+    """
     c = np.minimum(c, 1.0)
+    if _DEFINES["PRECISION_HALF"]:
+        c = to_half(c)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        powered = np.where(c > 0.0, np.power(np.where(c > 0.0, c, 1.0), shininess), 0.0)
+        positive = np.where(c > 0.0, c, 1.0)
+        if _DEFINES["SPECULAR_POW_SCHLICK"]:
+            powered = np.where(c > 0.0, positive / (shininess - shininess * positive + positive), 0.0)
+        else:
+            powered = np.where(c > 0.0, np.power(positive, shininess), 0.0)
     return np.where(shininess <= 0.0, 1.0, powered)
 
 
@@ -87,6 +122,8 @@ def distance_attenuation(d, F):
 
 def light_contribution(n, l, v, radiance, material: Material, specular_model: int):
     """One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S)."""
+    if _DEFINES["PRECISION_HALF"]:
+        n, l, v = to_half(n), to_half(l), to_half(v)
     diffuse = material.kd * lambert(n, l)[..., None]
     if specular_model == SPECULAR_PHONG:
         return radiance * (diffuse + material.ks * phong_specular(n, l, v, material.shininess)[..., None])

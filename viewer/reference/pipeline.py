@@ -59,6 +59,8 @@ def shade_surface(p, n, material: L.Material, lights: LightSet, features: Featur
 
     Twin of ``shade_surface`` in shaders/frame.glsl; computes only the features' effects.
     """
+    if features.precision == "half":
+        p = L.to_half(p)
     v = L.safe_normalize(-p, n)
     specular_model = SPECULAR_CODES[features.specular]
     radiance = np.zeros_like(p)
@@ -269,6 +271,12 @@ def render_frame(scene: Scene, width: int, height: int, features: Features, came
     ``buffers``, if given, receives the depth buffer's planes (H, W): ``depth`` (window
     depth, inf on background), ``object`` (index, -1 on background) and ``front``.
     """
+    with L.compiled_with(precision_half=features.precision == "half",
+                         specular_pow_schlick=features.specular_power == "schlick"):
+        return _render_frame(scene, width, height, features, camera, dtype, buffers)
+
+
+def _render_frame(scene, width, height, features, camera, dtype, buffers):
     view = camera.view_matrix()
     projection = camera.projection_matrix(width / height)
     lights = LightSet.from_scene(scene, view, dtype)
