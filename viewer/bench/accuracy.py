@@ -4,9 +4,10 @@
 
 One scene, a sphere lit by one point light, rendered by every variant on the same machine in
 one run, each compared with the same ground truth: the analytic sphere (rays meet the true
-sphere, exact normals), float64, TRUTH x TRUTH samples per pixel, with the variant's own
-exact lighting model (Blinn-Phong with shininess 4s is judged against Phong with s, the
-look it imitates). Regions and metrics: :mod:`viewer.bench.metrics`; times: :mod:`viewer.bench.gpu`.
+sphere, exact normals), float64, k x k samples per pixel (16 x 16 in the full sweep), with
+the variant's own exact lighting model (Blinn-Phong with shininess 4s is judged against Phong
+with s, the look it imitates). Regions and metrics: :mod:`viewer.bench.metrics`; times:
+:mod:`viewer.bench.gpu` and :class:`Timing`.
 """
 
 from __future__ import annotations
