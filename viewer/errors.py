@@ -13,6 +13,14 @@ class ViewerError(Exception):
     exit_code = 2
 
 
+def one_line(text) -> str:
+    """``text`` with control characters escaped, so a message stays one line."""
+    text = str(text)
+    if text.isprintable():
+        return text
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
+
+
 class SceneError(ViewerError):
     """An unreadable or invalid scene file, or a mesh it names.
 
@@ -23,7 +31,7 @@ class SceneError(ViewerError):
         self.file = file
         self.field = field
         self.message = " ".join(str(message).split())  # always one line
-        parts = [p for p in (file, field) if p]
+        parts = [one_line(p) for p in (file, field) if p]
         super().__init__(": ".join(parts + [self.message]))
 
 

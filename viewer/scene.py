@@ -163,6 +163,8 @@ class _Reader:
     def name(self, key: str | None) -> str:
         if key is None:
             return self.where or "scene"
+        if not (isinstance(key, str) and key.isidentifier()):
+            return f"{self.where}[{key!r}]"  # a key no TOML bare key could be, quoted
         return f"{self.where}.{key}" if self.where else key
 
     def fail(self, key: str | None, message: str):
