@@ -44,3 +44,35 @@ def wrap_current_context():
     ctx = moderngl.create_context(require=REQUIRED_GL)
     check_version(ctx)
     return ctx
+
+
+def detach_current_egl():
+    """Make no EGL context current on this thread (it is not destroyed) and return a
+    function that makes it current again; a no-op pair where none is current.
+
+    A window's GLX context cannot be made current while an EGL context is: Mesa fails
+    the GLX MakeCurrent with an X BadAccess error, which ends the process. A process that
+    rendered headless before opening the viewer (a notebook, the test suite) needs this.
+    """
+    import ctypes
+
+    try:
+        egl = ctypes.CDLL("libEGL.so.1")
+    except OSError:
+        return lambda: None
+    for name in ("eglGetCurrentContext", "eglGetCurrentDisplay", "eglGetCurrentSurface"):
+        getattr(egl, name).restype = ctypes.c_void_p
+    egl.eglGetCurrentSurface.argtypes = [ctypes.c_int]
+    egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+    egl.eglMakeCurrent.restype = ctypes.c_uint
+    context = egl.eglGetCurrentContext()
+    if not context:
+        return lambda: None
+    display = egl.eglGetCurrentDisplay()
+    draw, read = egl.eglGetCurrentSurface(0x3059), egl.eglGetCurrentSurface(0x305A)  # EGL_DRAW, EGL_READ
+    egl.eglMakeCurrent(display, None, None, None)
+
+    def reattach() -> None:
+        egl.eglMakeCurrent(display, draw, read, context)
+
+    return reattach

@@ -47,6 +47,9 @@ class ProgramCache:
         hit = self._by_defines.get(key)
         if hit is not None:
             return hit[0]
+        return self._load(key, features)
+
+    def _load(self, key: tuple, features: Features):
         vert, frag = self.sources(features)
         text_key = (vert.text, frag.text)
         program = self._by_text.get(text_key)
@@ -58,6 +61,40 @@ class ProgramCache:
             self._by_text[text_key] = program
         self._by_defines[key] = (program, vert, frag)
         return program
+
+    def cached(self, features: Features):
+        """The program cached for ``features``, or None; never reads files or compiles."""
+        hit = self._by_defines.get(tuple(features.defines().items()))
+        return hit[0] if hit is not None else None
+
+    def refresh(self, features: Features):
+        """Re-read the files of variant ``features`` and recompile it if their text changed
+        (hot reload). On failure :class:`ShaderError` propagates and the cached program,
+        the last good one, stays in place."""
+        return self._load(tuple(features.defines().items()), features)
+
+    def sources_of(self, features: Features):
+        """(vertex, fragment) :class:`ShaderSource` the cached ``features`` program was built from."""
+        hit = self._by_defines.get(tuple(features.defines().items()))
+        return (hit[1], hit[2]) if hit is not None else None
+
+    def retain(self, keep, on_release=None) -> int:
+        """Forget every variant but those in ``keep`` and release the programs no kept variant
+        uses (after calling ``on_release(program)``, e.g. to drop its VAOs first). Returns how
+        many programs were released. Long hot-reload sessions stay flat in GL objects this way."""
+        keep_keys = {tuple(f.defines().items()) for f in keep}
+        for key in [k for k in self._by_defines if k not in keep_keys]:
+            del self._by_defines[key]
+        used = {id(program) for program, _, _ in self._by_defines.values()}
+        released = 0
+        for text_key, program in list(self._by_text.items()):
+            if id(program) not in used:
+                if on_release is not None:
+                    on_release(program)
+                program.release()
+                del self._by_text[text_key]
+                released += 1
+        return released
 
     def watched_files(self) -> set[str]:
         """Every shader file (includes too) of the programs in use."""
@@ -166,6 +203,10 @@ class Renderer:
     def forget_program(self, program) -> None:
         for entry in self._meshes.values():
             entry.forget_program(program)
+
+    def retain_programs(self, keep) -> int:
+        """Keep only the variants in ``keep``; release other programs and their VAOs."""
+        return self.programs.retain(keep, on_release=self.forget_program)
 
     def _upload(self, words: np.ndarray):
         data = words.tobytes()

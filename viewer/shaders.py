@@ -18,6 +18,7 @@ message ``1:42(7): error`` becomes ``.../lighting.glsl:42: error``.
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import re
@@ -144,8 +145,136 @@ def _split_moderngl_log(message: str) -> dict[str, str]:
     return sections
 
 
+_GL_VERTEX_SHADER = 0x8B31
+_GL_FRAGMENT_SHADER = 0x8B30
+_GL_COMPILE_STATUS = 0x8B81
+_GL_INFO_LOG_LENGTH = 0x8B84
+
+
+class _StageCompiler:
+    """Compiles single shader stages with raw GL calls, deleting every object it makes.
+
+    moderngl's ``ctx.program`` leaks a program and a shader object each time a stage
+    fails to compile (measured on Mesa 22.3: +1 program, +1 shader per failure), which a
+    hot-reload session full of typos would pile up. Checking each stage first keeps
+    failed compiles leak-free; link failures in moderngl do not leak.
+    The entry points come from eglGetProcAddress or glXGetProcAddress, whichever API has
+    the context current on this thread (libglvnd's stubs dispatch to it).
+    """
+
+    _loaded: dict[str, "_StageCompiler | None"] = {}
+
+    def __init__(self, proc):
+        def fn(name, restype, *argtypes):
+            address = proc(name.encode())
+            if not address:
+                raise OSError(f"{name} not found")
+            return ctypes.CFUNCTYPE(restype, *argtypes)(address)
+
+        u, i, p = ctypes.c_uint, ctypes.c_int, ctypes.c_void_p
+        self.create = fn("glCreateShader", u, u)
+        self.source = fn("glShaderSource", None, u, i, ctypes.POINTER(ctypes.c_char_p), p)
+        self.compile = fn("glCompileShader", None, u)
+        self.get = fn("glGetShaderiv", None, u, u, ctypes.POINTER(i))
+        self.log = fn("glGetShaderInfoLog", None, u, i, ctypes.POINTER(i), ctypes.c_char_p)
+        self.delete = fn("glDeleteShader", None, u)
+
+    @classmethod
+    def current(cls) -> "_StageCompiler | None":
+        """The compiler for the context current on this thread, or None where raw GL is unavailable."""
+        for api, library, current, getproc in (("egl", "libEGL.so.1", "eglGetCurrentContext", "eglGetProcAddress"),
+                                               ("glx", "libGL.so.1", "glXGetCurrentContext", "glXGetProcAddressARB")):
+            try:
+                lib = ctypes.CDLL(library)
+                getattr(lib, current).restype = ctypes.c_void_p
+                if not getattr(lib, current)():
+                    continue
+                if api not in cls._loaded:
+                    proc = getattr(lib, getproc)
+                    proc.restype, proc.argtypes = ctypes.c_void_p, [ctypes.c_char_p]
+                    try:
+                        cls._loaded[api] = cls(proc)
+                    except OSError:
+                        cls._loaded[api] = None
+                return cls._loaded[api]
+            except (OSError, AttributeError):
+                continue
+        return None
+
+    def check(self, kind: int, text: str) -> str | None:
+        """The info log if ``text`` fails to compile as a ``kind`` stage, else None."""
+        shader = self.create(kind)
+        if not shader:
+            return None  # cannot check: let the real compile report
+        try:
+            self.source(shader, 1, (ctypes.c_char_p * 1)(text.encode()), None)
+            self.compile(shader)
+            status, length = ctypes.c_int(0), ctypes.c_int(0)
+            self.get(shader, _GL_COMPILE_STATUS, ctypes.byref(status))
+            if status.value:
+                return None
+            self.get(shader, _GL_INFO_LOG_LENGTH, ctypes.byref(length))
+            buffer = ctypes.create_string_buffer(max(length.value, 1))
+            self.log(shader, len(buffer), None, buffer)
+            return buffer.value.decode(errors="replace") or "compile failed (no log)"
+        finally:
+            self.delete(shader)
+
+
+def _identifier_lines(source: ShaderSource, names) -> list[tuple[str, int]]:
+    """Where ``names`` first occur in ``source``'s files, as (file, line), following its #line."""
+    found = []
+    file_id, line = 0, 0
+    pattern = re.compile(r"\b(" + "|".join(re.escape(n) for n in names) + r")\b") if names else None
+    for text in source.text.splitlines():
+        if text.startswith("#line "):
+            _, number, fid = text.split()
+            line, file_id = int(number), int(fid)
+            continue
+        if line and pattern is not None and pattern.search(text.split("//")[0]):
+            found.append((source.files[file_id], line))
+            break
+        if line:
+            line += 1
+    return found
+
+
+def _link_errors(lines: str, vert: ShaderSource, frag: ShaderSource) -> list[tuple[str, int, str]]:
+    """Linker messages name no line; point each at the first use of the identifier it quotes."""
+    errors = []
+    for line in lines.splitlines():
+        line = line.strip()
+        if not line:
+            continue
+        names = re.findall(r"[`'\"]([A-Za-z_]\w*)'", line)
+        where = []
+        for source in (frag, vert):
+            where = _identifier_lines(source, names)
+            if where:
+                break
+        path, number = where[0] if where else (frag.path, 0)
+        errors.append((path, number, "link: " + line))
+    return errors
+
+
 def compile_program(ctx, vert: ShaderSource, frag: ShaderSource):
-    """Compile and link; a failure raises :class:`ShaderError` with errors mapped to files."""
+    """Compile and link; a failure raises :class:`ShaderError` with errors mapped to files.
+
+    Compile errors give the file and line of the edited file (through includes and the
+    injected defines); link errors point at the first line using the identifier they name.
+    A failed compile leaves no GL object behind.
+    """
+    checker = _StageCompiler.current()
+    if checker is not None:
+        errors, logs = [], []
+        for name, kind, source in (("vertex_shader", _GL_VERTEX_SHADER, vert),
+                                   ("fragment_shader", _GL_FRAGMENT_SHADER, frag)):
+            log = checker.check(kind, source.text)
+            if log is not None:
+                logs.append(f"{name}\n{'=' * len(name)}\n{log}")
+                errors += source.map_log(log) or [(source.path, 0, log.strip())]
+        if errors:
+            raise ShaderError("compile", errors, "GLSL Compiler failed\n\n" + "\n".join(logs))
     try:
         return ctx.program(vertex_shader=vert.text, fragment_shader=frag.text)
     except Exception as exc:  # moderngl.Error: compile or link failure
@@ -156,8 +285,6 @@ def compile_program(ctx, vert: ShaderSource, frag: ShaderSource):
             if section in sections:
                 errors += source.map_log(sections[section])
         if "Program" in sections:
-            for line in sections["Program"].splitlines():
-                if line.strip():
-                    errors.append((frag.path, 0, "link: " + line.strip()))
+            errors += _link_errors(sections["Program"], vert, frag)
         stage = "link" if "Linker" in message else "compile"
         raise ShaderError(stage, errors, message) from None
