@@ -1,0 +1,182 @@
+"""Support for the desktop viewer's tests: a private Xvfb, a real glfw window, an App on it,
+and a count of the live GL objects.
+
+Xvfb is started with ``-displayfd``, so the X server itself picks a free display number
+(no race with other test runs on the machine) and reports it once it accepts clients.
+GLFW reads DISPLAY in glfw.init, so DISPLAY is set before the window opens and restored
+after. A missing Xvfb is a set-up failure (an error, never a skip).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import select
+import shutil
+import subprocess
+import time
+
+import numpy as np
+
+XVFB_SCREEN = "1280x1024x24"
+
+
+@contextlib.contextmanager
+def private_display():
+    """Start ``Xvfb :N -screen 0 1280x1024x24`` on a free N; yield ":N"; stop it."""
+    if shutil.which("Xvfb") is None:
+        raise RuntimeError("Xvfb is not installed (Debian: apt-get install xvfb; scripts/setup.sh --test does it)")
+    read_end, write_end = os.pipe()
+    process = subprocess.Popen(["Xvfb", "-displayfd", str(write_end), "-screen", "0", XVFB_SCREEN,
+                                "-nolisten", "tcp", "-noreset"], pass_fds=(write_end,),
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(write_end)
+    try:
+        number = b""
+        deadline = time.monotonic() + 20.0
+        while not number.endswith(b"\n"):
+            ready, _, _ = select.select([read_end], [], [], max(0.0, deadline - time.monotonic()))
+            if not ready:
+                raise RuntimeError("Xvfb did not report a display within 20 s")
+            chunk = os.read(read_end, 16)
+            if not chunk:
+                raise RuntimeError(f"Xvfb exited (status {process.poll()}) before reporting a display")
+            number += chunk
+        display = ":" + number.decode().strip()
+        previous = os.environ.get("DISPLAY")
+        os.environ["DISPLAY"] = display
+        try:
+            yield display
+        finally:
+            if previous is None:
+                os.environ.pop("DISPLAY", None)
+            else:
+                os.environ["DISPLAY"] = previous
+    finally:
+        os.close(read_end)
+        process.terminate()
+        try:
+            process.wait(5)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait(5)
+
+
+class Session:
+    """A window (kept for a whole test module) and the App currently on it."""
+
+    def __init__(self, display: str, size=(320, 240)):
+        from viewer.app.window import GlfwWindow
+
+        self.display = display
+        self.window = GlfwWindow(size, visible=True, position=(0, 0))
+        self.app = None
+
+    def open(self, scene, scene_path=None, shader_dir=None, log=None, panel=True, frames=2):
+        """A fresh App on the window (the previous one is released first)."""
+        from viewer.app.app import App
+
+        self.close_app()
+        self.app = App(self.window, scene, scene_path=scene_path, shader_dir=shader_dir, log=log,
+                       with_panel=panel)
+        self.window.attach(self.app)
+        self.pump(frames)
+        return self.app
+
+    def pump(self, frames: int = 1) -> None:
+        for _ in range(frames):
+            self.window.poll_events()
+            self.app.frame()
+
+    def click(self, x: float, y: float, button: int = 0, mods: int = 0) -> None:
+        """Move there, press, release, with a frame after each (as imgui needs)."""
+        app = self.app
+        app.on_cursor_pos(x, y)
+        self.pump()
+        app.on_mouse_button(button, 1, mods)
+        self.pump()
+        app.on_mouse_button(button, 0, mods)
+        self.pump()
+
+    def drag(self, start, end, button: int = 0, mods: int = 0, steps: int = 4) -> None:
+        app = self.app
+        app.on_cursor_pos(*start)
+        self.pump()
+        app.on_mouse_button(button, 1, mods)
+        for k in range(1, steps + 1):
+            t = k / steps
+            app.on_cursor_pos(start[0] + t * (end[0] - start[0]), start[1] + t * (end[1] - start[1]))
+        self.pump()
+        app.on_mouse_button(button, 0, mods)
+        self.pump()
+
+    def click_widget(self, key: str) -> None:
+        """Click the centre of the panel widget ``key`` (see Panel.rects)."""
+        rects = self.app.panel.rects
+        assert key in rects, f"widget {key!r} not on screen; visible: {sorted(rects)[:40]}"
+        x0, y0, x1, y1 = rects[key]
+        self.click((x0 + x1) / 2, (y0 + y1) / 2)
+
+    def screen(self) -> np.ndarray:
+        """The window's back buffer as shown: (H, W, 3) uint8, row 0 = top."""
+        ctx = self.app.ctx
+        width, height = self.app.framebuffer_size
+        rb = ctx.renderbuffer((width, height), 4)
+        fbo = ctx.framebuffer([rb])
+        try:
+            ctx.copy_framebuffer(fbo, ctx.screen)  # ctx.screen.read() raises a GL error on Mesa
+            pixels = np.frombuffer(fbo.read(components=3), np.uint8).reshape(height, width, 3)
+        finally:
+            fbo.release()
+            rb.release()
+        return pixels[::-1]
+
+    def close_app(self) -> None:
+        if self.app is not None:
+            self.app.release()
+            self.app = None
+
+    def close(self) -> None:
+        self.close_app()
+        self.window.close()
+
+
+@contextlib.contextmanager
+def session(size=(320, 240)):
+    with private_display() as display:
+        s = Session(display, size)
+        try:
+            yield s
+        finally:
+            s.close()
+
+
+def live_gl_objects() -> dict[str, int]:
+    """Live objects of each kind in the current context, asked of GL itself (glIs* over
+    every name up to a freshly generated one; Mesa hands out names in increasing order)."""
+    import OpenGL.GL as gl
+
+    def bound(gen, delete):
+        name = int(np.ravel(gen())[0])
+        delete(name)
+        return name + 64
+
+    kinds = {
+        "program": (gl.glIsProgram, bound(gl.glCreateProgram, gl.glDeleteProgram)),
+        "shader": (gl.glIsShader, bound(gl.glCreateProgram, gl.glDeleteProgram)),  # same namespace
+        "buffer": (gl.glIsBuffer, bound(lambda: gl.glGenBuffers(1), lambda n: gl.glDeleteBuffers(1, [n]))),
+        "vertex array": (gl.glIsVertexArray,
+                         bound(lambda: gl.glGenVertexArrays(1), lambda n: gl.glDeleteVertexArrays(1, [n]))),
+        "texture": (gl.glIsTexture, bound(lambda: gl.glGenTextures(1), lambda n: gl.glDeleteTextures([n]))),
+        "framebuffer": (gl.glIsFramebuffer,
+                        bound(lambda: gl.glGenFramebuffers(1), lambda n: gl.glDeleteFramebuffers(1, [n]))),
+        "renderbuffer": (gl.glIsRenderbuffer,
+                         bound(lambda: gl.glGenRenderbuffers(1), lambda n: gl.glDeleteRenderbuffers(1, [n]))),
+        "query": (gl.glIsQuery, bound(lambda: gl.glGenQueries(1), lambda n: gl.glDeleteQueries(1, [n]))),
+    }
+    return {kind: sum(1 for name in range(1, limit) if is_kind(name)) for kind, (is_kind, limit) in kinds.items()}
+
+
+def rss_bytes() -> int:
+    with open("/proc/self/statm") as fh:
+        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")

@@ -1,0 +1,296 @@
+"""The viewer's GL-free logic: the file watcher, the orbit camera, picking and the vector
+terms, the error view's tiles and statistics, and the controls' validation."""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import numpy as np
+import pytest
+
+import viewer
+from viewer import reference
+from viewer.app import state as S
+from viewer.app.camera import MIN_POLAR_ANGLE, OrbitCamera, scene_bounds
+from viewer.app.errorview import error_stats, heat_colors, heat_legend, render_reference
+from viewer.app.picking import camera_ray, pick, surface_report
+from viewer.features import derive_features
+from viewer.scene import Camera
+from viewer import watch
+from viewer.watch import SETTLE_NS, FileWatcher
+
+
+def settled(watcher):
+    """Poll once the last write is older than the watcher's settle time."""
+    time.sleep(SETTLE_NS / 1e9 + 0.002)
+    return watcher.poll()
+
+
+def sphere_scene(**material):
+    return viewer.scene_from_dict({
+        "camera": {"eye": [0.4, 0.3, 3.0]},
+        "ambient": {"color": 0.1},
+        "eye_attenuation": {"model": "plausible", "coefficients": [1.0, 0.0, 0.02]},
+        "lights": [{"type": "point", "position": [2.0, 2.0, 3.0], "attenuation": "physical", "intensity": 12.0},
+                   {"type": "directional", "direction": [1.0, -0.5, -0.6], "color": [0.3, 0.4, 0.7]}],
+        "objects": [{"mesh": "builtin:sphere", "rotate": [10.0, 20.0, 0.0], "scale": [1.0, 0.8, 1.2],
+                     "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5, "shininess": 40.0, **material}}],
+    })
+
+
+# --- the watcher -------------------------------------------------------------------
+
+
+def test_watcher_reports_content_changes_once(tmp_path):
+    path = tmp_path / "a.glsl"
+    path.write_text("one")
+    w = FileWatcher([str(path)])
+    assert settled(w) == []
+    path.write_text("two")
+    assert settled(w) == [str(path)]
+    assert settled(w) == []                     # once
+    os.utime(path)                              # a touch is not an edit
+    path.write_text("two")                      # nor is saving the same text
+    assert settled(w) == []
+
+
+def test_watcher_sees_a_same_size_save_within_one_timestamp_tick(tmp_path):
+    path = tmp_path / "a.glsl"
+    path.write_text("aaaa")
+    w = FileWatcher([str(path)])
+    st = os.stat(path)
+    path.write_text("bbbb")
+    os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns))  # as if the clock had not ticked
+    assert settled(w) == [str(path)]
+
+
+def test_watcher_waits_for_a_save_in_progress(tmp_path, monkeypatch):
+    """An editor truncates, then writes: the empty file in between is not a reload."""
+    monkeypatch.setattr(watch, "EMPTY_GRACE_NS", 100_000_000)  # the test need not wait 1 s
+    path = tmp_path / "a.glsl"
+    path.write_text("old text")
+    w = FileWatcher([str(path)])
+    path.write_text("")                         # truncated...
+    assert settled(w) == []                     # ...an empty file gets a grace period
+    path.write_text("new text")                 # ...written
+    assert w.poll() == []                       # modified this instant: not yet
+    assert settled(w) == [str(path)]            # once, complete
+    path.write_text("")                         # really emptied: reported after the grace
+    time.sleep(watch.EMPTY_GRACE_NS / 1e9 + 0.01)
+    assert w.poll() == [str(path)]
+
+
+def test_watcher_sees_saves_by_rename_and_deletion(tmp_path):
+    path = tmp_path / "a.glsl"
+    path.write_text("one")
+    w = FileWatcher([str(path)])
+    tmp = tmp_path / "a.glsl.tmp"
+    tmp.write_text("three")
+    os.replace(tmp, path)                       # how many editors save
+    assert settled(w) == [str(path)]
+    path.unlink()
+    assert w.poll() == [str(path)]              # gone: a change (its content is "none")
+    assert w.poll() == []
+    path.write_text("three")
+    assert settled(w) == [str(path)]            # back
+
+
+def test_watcher_baseline_is_the_text_actually_used(tmp_path):
+    """A save between compiling a file and starting to watch it is not lost."""
+    path = tmp_path / "a.glsl"
+    path.write_text("compiled text")
+    compiled = path.read_text()
+    path.write_text("saved meanwhile")
+    w = FileWatcher()
+    w.watch(str(path), content=compiled)
+    assert settled(w) == [str(path)]
+    w.set_paths([])
+    assert w.paths == set()
+
+
+# --- the camera ----------------------------------------------------------------------
+
+
+def test_orbit_keeps_target_and_distance_and_stays_off_the_pole():
+    home = Camera(eye=(0.0, 1.0, 4.0), target=(0.2, 0.1, 0.0), fov_y=40.0)
+    c = OrbitCamera(home)
+    d = c.distance
+    c.orbit(80.0, 30.0)
+    assert c.camera.target == home.target
+    assert c.distance == pytest.approx(d, rel=1e-12)
+    assert c.camera.eye[0] < home.eye[0]          # dragging right moves the eye left
+    for dy, limit in ((1e6, MIN_POLAR_ANGLE), (-1e6, math.pi - MIN_POLAR_ANGLE)):  # far past the top, bottom
+        c.orbit(0.0, dy)
+        offset = np.subtract(c.camera.eye, c.camera.target)
+        assert math.acos(offset[1] / np.linalg.norm(offset)) == pytest.approx(limit, abs=1e-9)
+        assert np.isfinite(c.camera.view_matrix()).all()   # look_at still well defined
+        assert c.distance == pytest.approx(d, rel=1e-12)
+    c.reset()
+    assert c.camera == home
+
+
+def test_pan_moves_the_target_with_the_cursor():
+    c = OrbitCamera(Camera(eye=(0.0, 0.0, 4.0), fov_y=40.0))
+    c.pan(-100.0, 0.0, viewport_height=200)        # drag left by half the viewport height
+    per_pixel = 2 * 4.0 * math.tan(math.radians(20.0)) / 200
+    np.testing.assert_allclose(c.camera.target, (100 * per_pixel, 0.0, 0.0), atol=1e-12)
+    np.testing.assert_allclose(np.subtract(c.camera.eye, c.camera.target), (0.0, 0.0, 4.0), atol=1e-12)
+
+
+def test_zoom_and_fit():
+    scene = sphere_scene()
+    c = OrbitCamera(scene.camera)
+    d = c.distance
+    c.zoom(3.0)
+    assert c.distance == pytest.approx(d * 0.9 ** 3)
+    c.zoom(-1e6)
+    assert c.distance == pytest.approx(d * 1e3)   # clamped
+    center, radius = scene_bounds(scene)
+    c.fit(center, radius, aspect=0.5)              # a tall window: the horizontal view is narrower
+    cam = c.camera
+    positions = scene.objects[0].geometry.positions
+    m = scene.objects[0].model_matrix()
+    world = positions @ m[:3, :3].T + m[:3, 3]
+    clip = np.hstack([world, np.ones((len(world), 1))]) @ (cam.projection_matrix(0.5) @ cam.view_matrix()).T
+    ndc = clip[:, :3] / clip[:, 3:]
+    assert np.abs(ndc).max() < 1.0                 # every vertex inside the view
+    assert np.abs(ndc[:, 0]).max() > 0.6           # and it fills it
+
+
+# --- picking and the vector overlay ---------------------------------------------------
+
+
+@pytest.mark.parametrize("specular", ["phong", "blinn"])
+def test_picked_terms_reproduce_the_reference_pixel(specular):
+    """The ray through a pixel centre meets the surface where the rasteriser samples it, so
+    the terms add up to the reference's pixel value (float64 both: 1e-9)."""
+    scene = sphere_scene()
+    size = (64, 48)
+    features = derive_features(scene, specular=specular)
+    ref = reference.render(scene, size=size, features=features, dtype=np.float64)
+    image_float64 = reference.pipeline.render_frame(scene, *size, features, scene.camera, np.float64)
+    checked = 0
+    for row, col in [(24, 32), (14, 25), (30, 40), (20, 20)]:
+        hit = pick(scene, scene.camera, size, (col + 0.5, row + 0.5))
+        assert hit is not None and ref[row, col, 3] == 1.0
+        report = surface_report(scene, scene.camera, hit, features)
+        np.testing.assert_allclose(report.radiance, image_float64[row, col, :3], rtol=1e-9, atol=1e-12)
+        total = report.eye_attenuation * (report.ambient + sum(t.diffuse + t.specular for t in report.lights))
+        np.testing.assert_allclose(total, report.radiance, rtol=1e-12, atol=1e-15)
+        for t in report.lights:
+            assert np.linalg.norm(t.l) == pytest.approx(1.0)
+            np.testing.assert_allclose(t.r, 2 * t.n_dot_l * report.n - t.l, atol=1e-12)
+            np.testing.assert_allclose(t.h, (t.l + report.v) / np.linalg.norm(t.l + report.v), atol=1e-12)
+        checked += 1
+    assert checked == 4
+
+
+def test_pick_misses_the_background_and_maps_view_vectors_to_world():
+    scene = sphere_scene()
+    assert pick(scene, scene.camera, (64, 48), (0.5, 0.5)) is None
+    origin, direction = camera_ray(scene.camera, (64, 48), (32.0, 24.0))
+    view_dir = np.subtract(scene.camera.target, scene.camera.eye)
+    np.testing.assert_allclose(direction, view_dir / np.linalg.norm(view_dir), atol=1e-12)
+    hit = pick(scene, scene.camera, (64, 48), (32.0, 24.0))
+    report = surface_report(scene, scene.camera, hit, derive_features(scene))
+    to_eye = np.subtract(scene.camera.eye, hit.point)
+    np.testing.assert_allclose(report.world(report.v), to_eye / np.linalg.norm(to_eye), atol=1e-12)
+
+
+# --- the error view ---------------------------------------------------------------------
+
+
+def test_tiles_assemble_the_exact_reference_frame():
+    scene = sphere_scene()
+    size = (53, 37)  # odd sizes: uneven tiles
+    phong, blinn = derive_features(scene, specular="phong"), derive_features(scene, specular="blinn")
+    image, planes = render_reference(scene, scene.camera, size, [(phong, 0, 20), (blinn, 20, 33)], strips=5)
+    full_phong, buffers = reference.render_buffers(scene, size=size, features=phong)
+    full_blinn = reference.render(scene, size=size, features=blinn)
+    np.testing.assert_array_equal(image[:, :20], full_phong[:, :20])
+    np.testing.assert_array_equal(image[:, 20:], full_blinn[:, 20:])
+    np.testing.assert_array_equal(planes["object"], buffers["object"])
+    progress = []
+    assert render_reference(scene, scene.camera, size, phong, strips=4, progress=progress.append) is not None
+    assert progress == [0.25, 0.5, 0.75, 1.0]
+    assert render_reference(scene, scene.camera, size, phong, cancelled=lambda: True) is None
+
+
+def test_error_stats_and_heat_colours():
+    scene = sphere_scene()
+    size = (40, 30)
+    ref, buffers = reference.render_buffers(scene, size=size)
+    interior = (ref[..., 3] > 0) & ~reference.silhouette_mask(buffers)
+    row, col = np.argwhere(interior)[interior.sum() // 2]
+    gpu = ref.copy()
+    gpu[row, col, 0] += 0.25            # one wrong pixel, inside the sphere
+    stats = error_stats(gpu, ref, buffers)
+    assert stats.worst_pixel == (row, col)
+    assert stats.max_error == pytest.approx(0.25 / max(1.0, abs(ref[row, col, 0])), rel=1e-6)
+    assert stats.max_off_silhouette == stats.max_error
+    assert stats.rms_error == pytest.approx(stats.max_error / math.sqrt(stats.covered), rel=1e-6)
+    gpu[0, 0, 1] += 0.5                 # a background pixel: counted, but it is not interior
+    stats = error_stats(gpu, ref, buffers)
+    assert stats.max_error == pytest.approx(0.5, rel=1e-6) and stats.max_off_silhouette < 0.5
+    colours = heat_colors(np.array([[0.0, 1e-7, 1e-4, 1e-2, 1.0, 10.0]]))
+    brightness = colours[0, :, :3].astype(int).sum(axis=-1)
+    assert list(brightness) == sorted(brightness) and brightness[0] == 0 and brightness[-1] == 3 * 255
+    assert heat_legend(16).shape == (1, 16, 4)
+
+
+# --- controls ---------------------------------------------------------------------------
+
+
+def test_controls_cover_every_editable_quantity():
+    scene = sphere_scene()
+    keys = {c.key for c in S.scene_controls(scene, S.ViewOptions())}
+    assert {"render.specular", "render.shading", "view.uber", "ambient", "eye_attenuation.model",
+            "eye_attenuation.coefficients"} <= keys
+    for name in ("ka", "kd", "ks", "shininess"):
+        assert f"objects[0].material.{name}" in keys
+    for j in (0, 1):
+        for name in ("enabled", "type", "color", "intensity", "position", "direction", "attenuation", "coefficients"):
+            assert f"lights[{j}].{name}" in keys
+    shininess = next(c for c in S.scene_controls(scene, S.ViewOptions()) if c.key.endswith("shininess"))
+    assert shininess.logarithmic and shininess.minimum == 0.0 and shininess.maximum >= 1e4
+
+
+def test_controls_apply_only_where_they_mean_something():
+    scene = sphere_scene()
+    controls = {c.key: c for c in S.scene_controls(scene, S.ViewOptions())}
+    applies = {k for k, c in controls.items() if S.control_applies(c, scene)}
+    assert "lights[0].position" in applies and "lights[0].direction" not in applies
+    assert "lights[1].direction" in applies and "lights[1].attenuation" not in applies
+    assert "lights[0].coefficients" not in applies          # physical: no F0 F1 F2
+    controls["lights[0].attenuation"].set("plausible")
+    assert S.control_applies(controls["lights[0].coefficients"], scene)
+    assert "eye_attenuation.coefficients" in applies
+
+
+def test_adding_and_removing_lights():
+    scene = sphere_scene()
+    light = S.add_light(scene, "directional")
+    assert scene.lights[-1] is light and light.type == "directional"
+    S.remove_light(scene, 0)
+    assert len(scene.lights) == 2
+    with pytest.raises(ValueError):
+        S.remove_light(scene, 5)
+    while len(scene.lights) < viewer.scene.MAX_LIGHTS:
+        S.add_light(scene)
+    with pytest.raises(ValueError, match="at most"):
+        S.add_light(scene)
+
+
+def test_scene_signature_sees_every_edit():
+    scene = sphere_scene()
+    before = S.scene_signature(scene)
+    for edit in (lambda s: setattr(s.objects[0].material, "shininess", 41.0),
+                 lambda s: setattr(s.lights[1], "enabled", False),
+                 lambda s: setattr(s.eye_attenuation, "coefficients", (1.0, 0.0, 0.03)),
+                 lambda s: setattr(s.render, "background", (0.1, 0.0, 0.0)),
+                 lambda s: setattr(s.objects[0], "translate", (0.0, 0.1, 0.0))):
+        copy = scene.copy()
+        edit(copy)
+        assert S.scene_signature(copy) != before

@@ -1,0 +1,134 @@
+"""The viewer's mouse camera: a turntable orbit about the target, pan and zoom (pyrr maths).
+
+GL-free; it edits a :class:`viewer.scene.Camera`, the same one both renderers take, so
+a screenshot, the reference and the window all see one view. Until the first move the
+camera *is* the scene's (bit for bit), and :meth:`OrbitCamera.reset` returns to it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pyrr
+
+from ..scene import Camera, Scene
+
+ORBIT_RADIANS_PER_PIXEL = 0.008
+ZOOM_PER_STEP = 0.9           # one wheel notch brings the eye 10% closer to the target
+# The eye stays this far from the up axis: look_at(eye, target, up) needs up x (target - eye) != 0.
+MIN_POLAR_ANGLE = math.radians(1.0)
+FIT_MARGIN = 1.15             # fit leaves the bounding sphere 15% smaller than the view
+
+
+def _unit(v) -> np.ndarray:
+    return pyrr.vector.normalise(np.asarray(v, dtype=np.float64))
+
+
+def scene_bounds(scene: Scene) -> tuple[np.ndarray, float]:
+    """World-space bounding sphere (centre, radius) of every object's transformed vertices:
+    centred on their bounding box, radius = the farthest vertex from that centre."""
+    points = []
+    for obj in scene.objects:
+        if obj.geometry is None:
+            continue
+        m = obj.model_matrix()
+        points.append(obj.geometry.positions @ m[:3, :3].T + m[:3, 3])
+    if not points:
+        return np.zeros(3), 1.0
+    low = np.min([p.min(axis=0) for p in points], axis=0)
+    high = np.max([p.max(axis=0) for p in points], axis=0)
+    center = (low + high) / 2.0
+    radius = max(float(np.sqrt(((p - center) ** 2).sum(axis=1).max())) for p in points)
+    return center, max(radius, 1e-9)
+
+
+class OrbitCamera:
+    """Turntable camera: the eye orbits ``target`` about the scene camera's ``up`` axis.
+
+    Pixel arguments are framebuffer pixels (the caller converts window coordinates).
+    """
+
+    def __init__(self, home: Camera):
+        self.home = replace(home)
+        self.current = replace(home)
+
+    # -- state -------------------------------------------------------------------
+
+    @property
+    def camera(self) -> Camera:
+        return self.current
+
+    @property
+    def distance(self) -> float:
+        return float(np.linalg.norm(np.subtract(self.current.eye, self.current.target)))
+
+    def _set(self, eye, target=None, **changes) -> None:
+        target = self.current.target if target is None else target
+        self.current = replace(self.current, eye=tuple(float(x) for x in eye),
+                               target=tuple(float(x) for x in target), **changes)
+
+    def _basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(right, screen up, forward) unit vectors of the current view, in world space."""
+        forward = _unit(np.subtract(self.current.target, self.current.eye))
+        right = _unit(np.cross(forward, self.current.up))
+        return right, np.cross(right, forward), forward
+
+    # -- moves -------------------------------------------------------------------
+
+    def orbit(self, dx: float, dy: float) -> None:
+        """Drag by (dx, dy) pixels: yaw about ``up``, then pitch about the view's right axis.
+
+        Dragging right turns the scene right (the eye goes left); the polar angle between
+        the eye offset and ``up`` stays within [MIN_POLAR_ANGLE, pi - MIN_POLAR_ANGLE].
+        """
+        up = _unit(self.current.up)
+        offset = np.subtract(self.current.eye, self.current.target)
+        yaw = pyrr.quaternion.create_from_axis_rotation(up, -dx * ORBIT_RADIANS_PER_PIXEL)
+        offset = pyrr.quaternion.apply_to_vector(yaw, offset)
+        polar = math.acos(float(np.clip(np.dot(_unit(offset), up), -1.0, 1.0)))
+        new_polar = float(np.clip(polar - dy * ORBIT_RADIANS_PER_PIXEL, MIN_POLAR_ANGLE, math.pi - MIN_POLAR_ANGLE))
+        right = _unit(np.cross(-offset, up))
+        pitch = pyrr.quaternion.create_from_axis_rotation(right, new_polar - polar)  # + = away from up
+        offset = pyrr.quaternion.apply_to_vector(pitch, offset)
+        self._set(np.add(self.current.target, offset))
+
+    def pan(self, dx: float, dy: float, viewport_height: int) -> None:
+        """Move eye and target in the view plane so the target's depth follows the cursor:
+        a pixel is 2 d tan(fov_y/2) / viewport_height world units at distance d."""
+        right, screen_up, _ = self._basis()
+        per_pixel = 2.0 * self.distance * math.tan(math.radians(self.current.fov_y) / 2.0) / max(viewport_height, 1)
+        shift = (-dx * right + dy * screen_up) * per_pixel
+        self._set(np.add(self.current.eye, shift), np.add(self.current.target, shift))
+
+    def zoom(self, steps: float) -> None:
+        """Wheel ``steps`` notches (positive = closer): d <- d * ZOOM_PER_STEP^steps, within
+        [1e-3, 1e3] times the home distance."""
+        home = float(np.linalg.norm(np.subtract(self.home.eye, self.home.target)))
+        steps = float(np.clip(steps, -1000.0, 1000.0))  # beyond the clamp anyway; no overflow
+        distance = float(np.clip(self.distance * ZOOM_PER_STEP ** steps, 1e-3 * home, 1e3 * home))
+        direction = _unit(np.subtract(self.current.eye, self.current.target))
+        self._set(np.add(self.current.target, direction * distance))
+
+    def fit(self, center, radius: float, aspect: float) -> None:
+        """Look at the sphere (center, radius) from the current direction, filling the
+        narrower field of view: d = radius / sin(half angle) * FIT_MARGIN."""
+        half_y = math.radians(self.current.fov_y) / 2.0
+        half = min(half_y, math.atan(math.tan(half_y) * aspect))
+        distance = radius / math.sin(half) * FIT_MARGIN
+        direction = _unit(np.subtract(self.current.eye, self.current.target))
+        eye = np.add(center, direction * distance)
+        near, far = self.current.near, self.current.far
+        if distance - radius < near * 2.0:
+            near = max((distance - radius) / 2.0, distance * 1e-4)
+        far = max(far, distance + 2.0 * radius)
+        self._set(eye, center, near=float(near), far=float(far))
+
+    def reset(self) -> None:
+        self.current = replace(self.home)
+
+    def rehome(self, home: Camera) -> None:
+        """A new scene camera: make it home and go there."""
+        self.home = replace(home)
+        self.current = replace(home)

@@ -1,0 +1,379 @@
+"""The imgui control panel (imgui-bundle; its Python glfw backend draws with PyOpenGL in
+the window's context, beside moderngl). UI only: every widget reads and writes a
+:class:`~viewer.app.state.Control` or calls an :class:`~viewer.app.app.App` action.
+
+Each widget's screen rectangle is kept in :attr:`Panel.rects` (by control key or button
+label), so tests can click exactly where a user would.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from . import state as S
+
+PANEL_WIDTH = 400              # window units; the 3D view sits right of it in wide windows
+LABEL_WIDTH = 120              # room for a widget's label right of it
+ERROR_RED = (1.0, 0.45, 0.4, 1.0)
+OK_GREEN = (0.5, 0.9, 0.5, 1.0)
+DIM = (0.7, 0.7, 0.7, 1.0)
+
+
+def _vec(v) -> str:
+    return "(" + ", ".join(f"{x:+.3f}" for x in v) + ")"
+
+
+class Panel:
+    def __init__(self, app, glfw_window):
+        from imgui_bundle import imgui
+        from imgui_bundle.python_backends.glfw_backend import GlfwRenderer
+
+        self.imgui = imgui
+        self.app = app
+        self.context = imgui.create_context()
+        imgui.set_current_context(self.context)
+        io = imgui.get_io()
+        io.set_ini_filename(None)  # no imgui.ini written into the user's folder
+        imgui.style_colors_dark()
+        self.impl = GlfwRenderer(glfw_window, attach_callbacks=False)
+        self.rects: dict[str, tuple[float, float, float, float]] = {}
+        self.load_path = ""
+        self.want_mouse = False
+        self.want_keyboard = False
+        self._built = False
+
+    # -- input (forwarded by the App) ------------------------------------------------
+
+    def _io(self):
+        self.imgui.set_current_context(self.context)
+        return self.imgui.get_io()
+
+    def mouse_pos(self, x: float, y: float) -> None:
+        self._io().add_mouse_pos_event(float(x), float(y))
+
+    def mouse_button(self, button: int, down: bool) -> None:
+        if 0 <= button < 5:
+            self._io().add_mouse_button_event(button, down)
+
+    def scroll(self, dx: float, dy: float) -> None:
+        self._io().add_mouse_wheel_event(float(dx), float(dy))
+
+    def key(self, key: int, scancode: int, action: int, mods: int) -> None:
+        self._io()
+        self.impl.keyboard_callback(None, key, scancode, action, mods)
+
+    def char(self, codepoint: int) -> None:
+        if 0 < codepoint < 0x10000:
+            self._io().add_input_character(codepoint)
+
+    def focus(self, focused: bool) -> None:
+        self._io().add_focus_event(bool(focused))
+
+    # -- drawing -------------------------------------------------------------------------
+
+    def _track(self, key: str) -> None:
+        lo, hi = self.imgui.get_item_rect_min(), self.imgui.get_item_rect_max()
+        self.rects[key] = (lo.x, lo.y, hi.x, hi.y)
+
+    def build(self, visible: bool = True) -> None:
+        """Start an imgui frame and lay out the panel (applies what the user changed)."""
+        imgui = self.imgui
+        self._io()
+        self.impl.process_inputs()
+        imgui.new_frame()
+        self._built = True
+        self.rects = {}
+        if visible:
+            self._panel()
+        self._labels()
+        if self.app.options.help:
+            self._help()
+        io = imgui.get_io()
+        self.want_mouse = bool(io.want_capture_mouse)
+        self.want_keyboard = bool(io.want_text_input)
+
+    def render(self) -> None:
+        if not self._built:
+            return
+        self._io()
+        self.imgui.render()
+        self.impl.render(self.imgui.get_draw_data())
+        self._built = False
+
+    def shutdown(self) -> None:
+        self._io()
+        if self._built:
+            self.imgui.end_frame()
+            self._built = False
+        self.impl.shutdown()
+        self.imgui.destroy_context(self.context)
+
+    # -- the panel -------------------------------------------------------------------------
+
+    def _panel(self) -> None:
+        imgui, app = self.imgui, self.app
+        _, wh = app.window_size
+        imgui.set_next_window_pos((0, 0), imgui.Cond_.always)
+        imgui.set_next_window_size((min(PANEL_WIDTH, max(app.window_size[0], 1)), max(wh, 1)), imgui.Cond_.always)
+        imgui.set_next_window_bg_alpha(0.82)
+        flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
+        imgui.begin("Phong viewer  (H: help, Tab: hide)", None, flags)
+        imgui.push_item_width(-LABEL_WIDTH)
+        self._stats()
+        self._shader_status()
+        if imgui.collapsing_header("View", imgui.TreeNodeFlags_.default_open):
+            self._view()
+        if imgui.collapsing_header("Shading", imgui.TreeNodeFlags_.default_open):
+            for control in app.controls:
+                if control.group == "Shading" and S.control_applies(control, app.scene):
+                    self._control(control)
+        for i, obj in enumerate(app.scene.objects):
+            if imgui.collapsing_header(f"Object {i + 1}: {os.path.basename(obj.mesh)}###object{i}",
+                                       imgui.TreeNodeFlags_.default_open if i == 0 else 0):
+                for control in app.controls:
+                    if control.key.startswith(f"objects[{i}]."):
+                        self._control(control)
+        if imgui.collapsing_header("Lights", imgui.TreeNodeFlags_.default_open):
+            self._lights()
+        if app.pick_report is not None and imgui.collapsing_header("Vectors at the picked point",
+                                                                   imgui.TreeNodeFlags_.default_open):
+            self._vectors()
+        if app.options.error_view and imgui.collapsing_header("Error vs reference", imgui.TreeNodeFlags_.default_open):
+            self._error_view()
+        if imgui.collapsing_header("Files and screenshots", imgui.TreeNodeFlags_.default_open):
+            self._files()
+        if app.messages:
+            imgui.separator()
+            for message in list(app.messages)[-5:]:
+                imgui.push_style_color(imgui.Col_.text, ERROR_RED if message.level == "error" else DIM)
+                imgui.text_wrapped(message.text)
+                imgui.pop_style_color()
+        imgui.pop_item_width()
+        imgui.end()
+
+    def _stats(self) -> None:
+        imgui, app = self.imgui, self.app
+        times = list(app.frame_times)
+        fps = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 2 and times[-1] > times[0] else 0.0
+        gpu = f"{app.timer.last_ms:.2f} ms" if app.timer.last_ms is not None else "-"
+        cpu = f"{app.cpu_ms:.1f} ms" if app.cpu_ms is not None else "-"
+        w, h = app.view_size
+        imgui.text(f"{w}x{h}   GPU (3D view) {gpu}   frame {cpu}")
+        imgui.text(f"{fps:.0f} FPS" + ("" if app.options.continuous else " (draws on change; C: continuous)"))
+        variants = ", ".join(sorted({"uber" if f.uber else f"{f.specular}/{f.shading}" for f in app.drawn_features}))
+        imgui.text_colored(DIM, f"program: {variants or 'none (see the errors below)'}")
+
+    def _shader_status(self) -> None:
+        imgui, reloader = self.imgui, self.app.reloader
+        if reloader.errors:
+            imgui.text_colored(ERROR_RED, "Shader errors (the last good program keeps drawing):")
+            for path, line, message in reloader.errors[:12]:
+                imgui.text_wrapped(f"{os.path.basename(path)}:{line}: {message}")
+        elif reloader.history:
+            event = reloader.history[-1]
+            imgui.text_colored(OK_GREEN, f"shaders reloaded: {', '.join(event.files)} ({event.seconds * 1e3:.1f} ms)")
+        else:
+            imgui.text_colored(DIM, f"watching {len(reloader.watcher.paths)} shader files for edits")
+
+    def _view(self) -> None:
+        imgui, app, o = self.imgui, self.app, self.app.options
+        if imgui.button("Reset view (R)"):
+            app.orbit.reset()
+        self._track("button:reset")
+        imgui.same_line()
+        if imgui.button("Fit (F)"):
+            app.fit_view()
+        self._track("button:fit")
+        imgui.same_line()
+        if imgui.button("Help (H)"):
+            o.help = not o.help
+        for attribute, label in (("split", "split view Phong | Blinn (V)"), ("vectors", "vector overlay (N)"),
+                                 ("error_view", "error vs reference (E)"), ("markers", "light markers (M)"),
+                                 ("continuous", "continuous redraw (C)")):
+            changed, value = imgui.checkbox(label, getattr(o, attribute))
+            self._track(f"view.{attribute}")
+            if changed:
+                setattr(o, attribute, value)
+        if o.split:
+            changed, value = imgui.slider_float("divider", o.divider, 0.0, 1.0)
+            if changed:
+                o.divider = value
+
+    def _control(self, control: S.Control) -> None:
+        imgui, app = self.imgui, self.app
+        imgui.push_id(control.key)
+        value = control.get()
+        changed, new = False, value
+        if control.kind == "choice":
+            imgui.text(control.label)
+            for option, label in zip(control.options, control.option_labels or control.options):
+                imgui.same_line()
+                if imgui.radio_button(label, value == option):
+                    changed, new = value != option, option
+                self._track(f"{control.key}={option}")
+        elif control.kind == "bool":
+            changed, new = imgui.checkbox(control.label, bool(value))
+            self._track(control.key)
+        elif control.kind == "color":
+            mono = control.key in app.options.monochrome
+            toggled, mono_now = imgui.checkbox("mono", mono)
+            self._track(control.key + ":mono")
+            if toggled:
+                (app.options.monochrome.add if mono_now else app.options.monochrome.discard)(control.key)
+                if mono_now:
+                    grey = float(np.mean(value))
+                    changed, new = True, (grey, grey, grey)
+            imgui.same_line()
+            if mono_now:
+                c, grey = imgui.slider_float(control.label, float(np.mean(value)), 0.0, 1.0)
+                if c:
+                    changed, new = True, (grey, grey, grey)
+            else:
+                flags = imgui.ColorEditFlags_.float | imgui.ColorEditFlags_.hdr
+                c, rgb = imgui.color_edit3(control.label, list(value), flags)
+                if c:
+                    changed, new = True, tuple(max(0.0, float(x)) for x in rgb)
+            self._track(control.key)
+        elif control.kind == "float":
+            if control.logarithmic:
+                flags = imgui.SliderFlags_.logarithmic | imgui.SliderFlags_.no_round_to_format
+                changed, new = imgui.slider_float(control.label, float(value), control.minimum, control.maximum,
+                                                  "%.2f", flags)
+            else:
+                changed, new = imgui.drag_float(control.label, float(value), control.speed, control.minimum,
+                                                control.maximum, "%.3f")
+            self._track(control.key)
+        elif control.kind == "vec3":
+            changed, v = imgui.drag_float3(control.label, list(value), control.speed, control.minimum, 0.0, "%.3f")
+            new = tuple(float(x) for x in v)
+            self._track(control.key)
+        if changed:
+            app.set_control(control.key, new)
+        imgui.pop_id()
+
+    def _lights(self) -> None:
+        imgui, app = self.imgui, self.app
+        if imgui.button("+ point light"):
+            app.add_light("point")
+        self._track("button:add_point")
+        imgui.same_line()
+        if imgui.button("+ directional light"):
+            app.add_light("directional")
+        self._track("button:add_directional")
+        remove = None
+        for j, light in enumerate(app.scene.lights):
+            state = "on" if light.enabled else "off"
+            if imgui.tree_node_ex(f"Light {j + 1}: {light.type}, {state}###light{j}",
+                                  imgui.TreeNodeFlags_.default_open if j < 2 else 0):
+                for control in app.controls:
+                    if control.key.startswith(f"lights[{j}].") and S.control_applies(control, app.scene):
+                        self._control(control)
+                imgui.push_id(f"remove{j}")
+                if imgui.button("remove this light"):
+                    remove = j
+                self._track(f"button:remove_light{j}")
+                imgui.pop_id()
+                imgui.tree_pop()
+        if remove is not None:
+            app.remove_light(remove)
+
+    def _vectors(self) -> None:
+        imgui, report = self.imgui, self.app.pick_report
+        hit = report.hit
+        imgui.text(f"object {hit.object_index + 1}, triangle {hit.triangle}, "
+                   f"{'front' if report.front_facing else 'back'} face")
+        imgui.text_colored(DIM, "view space; colours as drawn in the scene")
+        imgui.text(f"n {_vec(report.n)}")
+        imgui.text(f"v {_vec(report.v)}")
+        for t in report.lights:
+            imgui.separator()
+            imgui.text(f"light {t.index + 1} ({t.type})   F_att {t.attenuation:.4g}")
+            imgui.text(f"  l {_vec(t.l)}")
+            imgui.text(f"  r {_vec(t.r)}   v.r {t.v_dot_r:+.4f}")
+            imgui.text(f"  h {_vec(t.h)}   n.h {t.n_dot_h:+.4f}")
+            imgui.text(f"  n.l {t.n_dot_l:+.4f}")
+            imgui.text(f"  diffuse  {_vec(t.diffuse)}")
+            imgui.text(f"  specular {_vec(t.specular)}")
+        imgui.separator()
+        imgui.text(f"k_a L_a {_vec(report.ambient)}   F_eye {report.eye_attenuation:.4g}")
+        imgui.text(f"L_e {_vec(report.radiance)}")
+        if self.app.scene.render.shading == "vertex":
+            imgui.text_colored(DIM, "Gouraud: the pixel interpolates vertex colours; these are the per-fragment terms")
+
+    def _error_view(self) -> None:
+        imgui, app = self.imgui, self.app
+        changed, scale = imgui.slider_int("size 1/k", app.options.error_scale, 1, 8)
+        if changed:
+            app.options.error_scale = scale
+        job = app.error_job
+        if job is not None and not job.done:
+            imgui.progress_bar(job.progress, (-1, 0), f"reference {job.progress * 100:.0f}%")
+        result = app.error_result[1] if app.error_result is not None else None
+        if result is not None:
+            imgui.text(f"max {result.max_error:.3g}   RMS {result.rms_error:.3g}   ({result.covered} px covered)")
+            imgui.text(f"max away from silhouettes {result.max_off_silhouette:.3g}")
+            imgui.text(f"worst pixel (row, column) {result.worst_pixel}")
+            imgui.text_colored(DIM, "log scale: black 1e-7, purple, red,")
+            imgui.text_colored(DIM, "yellow, white 1 (relative error)")
+
+    def _files(self) -> None:
+        imgui, app, o = self.imgui, self.app, self.app.options
+        imgui.text_wrapped(f"scene: {app.scene_path or '(none)'}")
+        changed, self.load_path = imgui.input_text("path", self.load_path)
+        self._track("files.path")
+        if imgui.button("Load scene or mesh") and self.load_path.strip():
+            app.load(os.path.expanduser(self.load_path.strip()))
+        self._track("button:load")
+        imgui.text_colored(DIM, "or drop a .toml / mesh file on the window")
+        from ..resources import asset_path
+
+        try:
+            shipped = sorted(f for f in os.listdir(asset_path("scenes")) if f.endswith(".toml"))
+        except OSError:
+            shipped = []
+        if shipped:
+            changed, index = imgui.combo("shipped scenes", -1, shipped)
+            if changed and index >= 0:
+                app.load(asset_path("scenes", shipped[index]))
+        imgui.separator()
+        changed, value = imgui.checkbox("at window size", o.screenshot_at_window_size)
+        if changed:
+            o.screenshot_at_window_size = value
+        if not o.screenshot_at_window_size:
+            changed, size = imgui.input_int2("size WxH", list(o.screenshot_size))
+            if changed:
+                o.screenshot_size = (max(1, size[0]), max(1, size[1]))
+        changed, directory = imgui.input_text("folder", o.screenshot_dir)
+        if changed:
+            o.screenshot_dir = directory
+        if imgui.button("Screenshot (S): PNG + .npy"):
+            app.screenshot()
+        self._track("button:screenshot")
+        if app.last_screenshot:
+            imgui.text_wrapped(f"last: {app.last_screenshot[0]}")
+
+    def _labels(self) -> None:
+        imgui = self.imgui
+        draw = imgui.get_foreground_draw_list()
+        for x, y, rgba, text in self.app.labels():
+            draw.add_text((x, y), imgui.get_color_u32(tuple(rgba)), text)
+
+    def _help(self) -> None:
+        imgui, app = self.imgui, self.app
+        ww, wh = app.window_size
+        imgui.set_next_window_pos((ww / 2, wh / 2), imgui.Cond_.always, (0.5, 0.5))
+        imgui.set_next_window_bg_alpha(0.92)
+        flags = imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_collapse
+        expanded, opened = imgui.begin("Keyboard and mouse (Esc closes)", True, flags)
+        if expanded:
+            from .app import SHORTCUTS
+
+            for keys, what in SHORTCUTS:
+                imgui.text_colored(OK_GREEN, f"{keys:>14}")
+                imgui.same_line()
+                imgui.text(what)
+        imgui.end()
+        if opened is False:
+            app.options.help = False

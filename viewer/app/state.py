@@ -1,0 +1,230 @@
+"""What the viewer shows, as plain data (no GL, no imgui): view options and the controls.
+
+Every panel widget is a :class:`Control`: a getter and a validating setter on the live
+:class:`~viewer.scene.Scene`. The panel draws them; the tests set them the same way and
+check the frame against the reference. A setter either applies a valid value or raises
+``ValueError`` with a one-line message, so the scene stays something the scene loader
+would accept.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from ..scene import ATTENUATION_MODELS, LIGHT_TYPES, MAX_LIGHTS, Attenuation, Light, Scene
+
+SHININESS_SLIDER_MAX = 1e4     # the log slider's range; typed values may go up to the loader's 1e7
+SHININESS_MAX = 1e7
+
+
+@dataclass
+class ViewOptions:
+    split: bool = False            # Phong on the left, Blinn on the right
+    divider: float = 0.5           # share of the width on the Phong side
+    vectors: bool = False          # vector overlay: a click picks a surface point
+    error_view: bool = False       # heat map of |GPU - reference|
+    error_scale: int = 2           # the reference renders at 1/error_scale of the view size
+    uber: bool = False             # draw with the all-features uber shader
+    markers: bool = True           # light markers in the scene
+    help: bool = False
+    panel: bool = True
+    continuous: bool = False       # redraw every frame (for FPS); else only on change
+    screenshot_at_window_size: bool = True
+    screenshot_size: tuple[int, int] = (1920, 1080)
+    screenshot_dir: str = "."
+    monochrome: set = field(default_factory=set)  # control keys edited as one grey value
+
+
+@dataclass
+class Control:
+    key: str                       # stable id, e.g. "objects[0].material.kd"
+    label: str
+    kind: str                      # "choice" | "bool" | "color" | "float" | "vec3"
+    get: Callable[[], Any]
+    set: Callable[[Any], None]
+    group: str = ""
+    options: tuple = ()            # choice: the values; labels in option_labels
+    option_labels: tuple = ()
+    minimum: float = 0.0
+    maximum: float = 0.0           # 0 = unbounded
+    logarithmic: bool = False
+    speed: float = 0.01
+
+
+def scene_signature(scene: Scene) -> tuple:
+    """Everything about ``scene`` that changes its picture, as a hashable tuple (cheap)."""
+    objects = tuple((id(o.geometry), o.translate, o.rotate, o.scale, o.material.ka, o.material.kd, o.material.ks,
+                     o.material.shininess) for o in scene.objects)
+    lights = tuple((x.type, x.position, x.direction, x.color, x.intensity, x.attenuation.model,
+                    x.attenuation.coefficients, x.enabled) for x in scene.lights)
+    r = scene.render
+    return (objects, lights, scene.ambient, scene.eye_attenuation.model, scene.eye_attenuation.coefficients,
+            r.specular, r.shading, r.background, r.samples)
+
+
+# --- validation -------------------------------------------------------------------
+
+
+def _finite(x, what: str) -> float:
+    x = float(x)
+    if not math.isfinite(x):
+        raise ValueError(f"{what} must be finite, got {x}")
+    return x
+
+
+def _color(value, what: str) -> tuple[float, float, float]:
+    if isinstance(value, (int, float)):
+        value = (value, value, value)
+    rgb = tuple(_finite(c, what) for c in value)
+    if len(rgb) != 3 or min(rgb) < 0.0:
+        raise ValueError(f"{what} must be three numbers >= 0, got {value}")
+    return rgb
+
+
+def _vector(value, what: str, nonzero: bool = False) -> tuple[float, float, float]:
+    v = tuple(_finite(c, what) for c in value)
+    if len(v) != 3:
+        raise ValueError(f"{what} must have 3 components")
+    if nonzero and not any(v):
+        raise ValueError(f"{what} must not be the zero vector")
+    return v
+
+
+def _coefficients(value, model: str, what: str) -> tuple[float, float, float]:
+    f = tuple(_finite(c, what) for c in value)
+    if len(f) != 3 or min(f) < 0.0:
+        raise ValueError(f"{what}: F0, F1, F2 must be >= 0")
+    if model == "plausible" and not any(f):
+        raise ValueError(f"{what}: F0, F1, F2 must not all be zero (1/(F0 + F1 d + F2 d^2) would be infinite)")
+    return f
+
+
+def _choice(value, options, what: str):
+    if value not in options:
+        raise ValueError(f"{what} must be one of {', '.join(map(str, options))}, got {value!r}")
+    return value
+
+
+# --- controls ---------------------------------------------------------------------
+
+
+def _setter(obj, attribute: str, convert: Callable[[Any], Any]):
+    def set_value(value):
+        setattr(obj, attribute, convert(value))
+    return set_value
+
+
+def scene_controls(scene: Scene, options: ViewOptions) -> list[Control]:
+    """The panel's controls for ``scene`` (rebuilt when lights or objects are added or removed)."""
+    controls = [
+        Control("render.specular", "specular model", "choice", lambda: scene.render.specular,
+                _setter(scene.render, "specular", lambda v: _choice(v, ("phong", "blinn"), "specular model")),
+                group="Shading", options=("phong", "blinn"), option_labels=("Phong", "Blinn")),
+        Control("render.shading", "shading", "choice", lambda: scene.render.shading,
+                _setter(scene.render, "shading", lambda v: _choice(v, ("fragment", "vertex"), "shading")),
+                group="Shading", options=("fragment", "vertex"), option_labels=("per fragment", "Gouraud")),
+        Control("view.uber", "uber shader (all features, switched by uniforms)", "bool", lambda: options.uber,
+                _setter(options, "uber", bool), group="Shading"),
+        Control("ambient", "ambient L_a", "color", lambda: scene.ambient,
+                _setter(scene, "ambient", lambda v: _color(v, "ambient L_a")), group="Shading"),
+    ]
+    eye = scene.eye_attenuation
+
+    def set_eye_model(value):
+        model = _choice(value, ATTENUATION_MODELS, "eye attenuation")
+        _coefficients(eye.coefficients, model, "eye attenuation")
+        eye.model = model
+
+    controls += [
+        Control("eye_attenuation.model", "eye attenuation", "choice", lambda: eye.model, set_eye_model,
+                group="Shading", options=ATTENUATION_MODELS, option_labels=ATTENUATION_MODELS),
+        Control("eye_attenuation.coefficients", "eye F0 F1 F2", "vec3", lambda: eye.coefficients,
+                _setter(eye, "coefficients", lambda v: _coefficients(v, eye.model, "eye attenuation")),
+                group="Shading", minimum=0.0, speed=0.005),
+    ]
+    for i, obj in enumerate(scene.objects):
+        group = f"Object {i}: {obj.mesh}"
+        m = obj.material
+        for name, label in (("ka", "k_a ambient"), ("kd", "k_d diffuse"), ("ks", "k_s specular")):
+            controls.append(Control(f"objects[{i}].material.{name}", label, "color",
+                                    (lambda m=m, name=name: getattr(m, name)),
+                                    _setter(m, name, lambda v, label=label: _color(v, label)), group=group))
+        controls.append(Control(
+            f"objects[{i}].material.shininess", "shininess", "float", lambda m=m: m.shininess,
+            _setter(m, "shininess", lambda v: min(max(_finite(v, "shininess"), 0.0), SHININESS_MAX)),
+            group=group, minimum=0.0, maximum=SHININESS_SLIDER_MAX, logarithmic=True))
+    for j, light in enumerate(scene.lights):
+        controls += light_controls(j, light)
+    return controls
+
+
+def light_controls(j: int, light: Light) -> list[Control]:
+    group = f"Light {j}"
+    att = light.attenuation
+
+    def set_model(value):
+        model = _choice(value, ATTENUATION_MODELS, "attenuation")
+        _coefficients(att.coefficients, model, "attenuation")
+        att.model = model
+
+    controls = [
+        Control(f"lights[{j}].enabled", "on", "bool", lambda: light.enabled, _setter(light, "enabled", bool),
+                group=group),
+        Control(f"lights[{j}].type", "type", "choice", lambda: light.type,
+                _setter(light, "type", lambda v: _choice(v, LIGHT_TYPES, "light type")), group=group,
+                options=LIGHT_TYPES, option_labels=LIGHT_TYPES),
+        Control(f"lights[{j}].color", "colour", "color", lambda: light.color,
+                _setter(light, "color", lambda v: _color(v, "light colour")), group=group),
+        Control(f"lights[{j}].intensity", "intensity", "float", lambda: light.intensity,
+                _setter(light, "intensity", lambda v: max(_finite(v, "intensity"), 0.0)), group=group,
+                minimum=0.0, maximum=0.0, speed=0.01),
+        Control(f"lights[{j}].position", "position", "vec3", lambda: light.position,
+                _setter(light, "position", lambda v: _vector(v, "light position")), group=group, speed=0.02),
+        Control(f"lights[{j}].direction", "direction", "vec3", lambda: light.direction,
+                _setter(light, "direction", lambda v: _vector(v, "light direction", nonzero=True)), group=group,
+                speed=0.01),
+        Control(f"lights[{j}].attenuation", "attenuation", "choice", lambda: att.model, set_model, group=group,
+                options=ATTENUATION_MODELS, option_labels=ATTENUATION_MODELS),
+        Control(f"lights[{j}].coefficients", "F0 F1 F2", "vec3", lambda: att.coefficients,
+                _setter(att, "coefficients", lambda v: _coefficients(v, att.model, "attenuation")), group=group,
+                minimum=0.0, speed=0.005),
+    ]
+    return controls
+
+
+def control_applies(control: Control, scene: Scene) -> bool:
+    """Whether a control matters for the scene as it is (the panel hides the others):
+    position and attenuation for point lights, direction for directional ones, F0 F1 F2
+    only for the plausible model."""
+    key = control.key
+    if key.startswith("lights["):
+        light = scene.lights[int(key[7:key.index("]")])]
+        if key.endswith((".position", ".attenuation")):
+            return light.type == "point"
+        if key.endswith(".direction"):
+            return light.type == "directional"
+        if key.endswith(".coefficients"):
+            return light.type == "point" and light.attenuation.model == "plausible"
+    if key == "eye_attenuation.coefficients":
+        return scene.eye_attenuation.model == "plausible"
+    return True
+
+
+def add_light(scene: Scene, kind: str = "point", center=(0.0, 0.0, 0.0), radius: float = 1.0) -> Light:
+    """A new white light above and in front of the scene's bounding sphere."""
+    if len(scene.lights) >= MAX_LIGHTS:
+        raise ValueError(f"at most {MAX_LIGHTS} lights are supported")
+    _choice(kind, LIGHT_TYPES, "light type")
+    position = tuple(float(c + radius * k) for c, k in zip(center, (2.0, 2.5, 2.5)))
+    light = Light(kind, position=position, direction=(-1.0, -1.0, -1.0), color=(1.0, 1.0, 1.0), intensity=1.0,
+                  attenuation=Attenuation("none", (1.0, 0.09, 0.032)))
+    scene.lights.append(light)
+    return light
+
+
+def remove_light(scene: Scene, index: int) -> None:
+    if not 0 <= index < len(scene.lights):
+        raise ValueError(f"no light {index}")
+    del scene.lights[index]

@@ -1,0 +1,131 @@
+"""The glfw window: creates it (OpenGL 3.3 core), wraps its context for moderngl through
+:func:`viewer.context.wrap_current_context`, and forwards every callback to the
+:class:`~viewer.app.app.App` handlers. Nothing else lives here.
+"""
+
+from __future__ import annotations
+
+import os
+
+from ..errors import ContextError
+
+DEFAULT_SIZE = (1280, 800)
+TITLE = "Phong viewer"
+
+
+class GlfwWindow:
+    """A glfw window and its moderngl context. ``visible=False`` for tests and benchmarks."""
+
+    def __init__(self, size=DEFAULT_SIZE, title: str = TITLE, visible: bool = True, position=None):
+        import glfw
+
+        from ..context import detach_current_egl, wrap_current_context
+
+        self.glfw = glfw
+        self._errors: list[str] = []
+        glfw.set_error_callback(lambda code, text: self._errors.append(
+            text.decode(errors="replace") if isinstance(text, bytes) else str(text)))
+        display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") or "?"
+        if not glfw.init():
+            raise ContextError(f"cannot open a window on display {display} ({self._last_error()}); "
+                               "for headless images use: python -m viewer render SCENE -o OUT.png")
+        glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
+        glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+        glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+        glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+        glfw.window_hint(glfw.SCALE_TO_MONITOR, True)   # high-DPI: a larger framebuffer
+        glfw.window_hint(glfw.VISIBLE, bool(visible))
+        glfw.window_hint(glfw.DEPTH_BITS, 0)            # the 3D view has its own depth buffer
+        width, height = (int(s) for s in size)
+        # before create_window: glfw makes the new context current to read its attributes
+        self._reattach_egl = detach_current_egl()
+        self.handle = glfw.create_window(width, height, title, None, None)
+        if not self.handle:
+            message = self._last_error()
+            glfw.terminate()
+            self._reattach_egl()
+            raise ContextError(f"cannot create an OpenGL 3.3 core window ({message})")
+        if position is not None:
+            glfw.set_window_pos(self.handle, *position)
+        glfw.make_context_current(self.handle)
+        glfw.swap_interval(1)
+        try:
+            self.ctx = wrap_current_context()
+        except Exception:
+            self.close()
+            raise
+
+    def _last_error(self) -> str:
+        return self._errors[-1] if self._errors else "no reason given"
+
+    # -- what the App uses -------------------------------------------------------------
+
+    def framebuffer_size(self) -> tuple[int, int]:
+        return tuple(self.glfw.get_framebuffer_size(self.handle))
+
+    def window_size(self) -> tuple[int, int]:
+        return tuple(self.glfw.get_window_size(self.handle))
+
+    def swap_buffers(self) -> None:
+        self.glfw.swap_buffers(self.handle)
+
+    def poll_events(self) -> None:
+        self.glfw.poll_events()
+
+    def wait_events(self, timeout: float) -> None:
+        self.glfw.wait_events_timeout(timeout)
+
+    def should_close(self) -> bool:
+        return bool(self.glfw.window_should_close(self.handle))
+
+    def set_title(self, title: str) -> None:
+        self.glfw.set_window_title(self.handle, title)
+
+    # -- wiring ----------------------------------------------------------------------------
+
+    def attach(self, app) -> None:
+        """Forward every glfw callback to ``app``'s handlers (and nothing else)."""
+        glfw, h = self.glfw, self.handle
+        glfw.set_cursor_pos_callback(h, lambda _w, x, y: app.on_cursor_pos(x, y))
+        glfw.set_mouse_button_callback(h, lambda _w, button, action, mods: app.on_mouse_button(button, action, mods))
+        glfw.set_scroll_callback(h, lambda _w, dx, dy: app.on_scroll(dx, dy))
+        glfw.set_key_callback(h, lambda _w, key, scancode, action, mods: app.on_key(key, scancode, action, mods))
+        glfw.set_char_callback(h, lambda _w, codepoint: app.on_char(codepoint))
+        glfw.set_drop_callback(h, lambda _w, paths: app.on_drop(list(paths)))
+        glfw.set_framebuffer_size_callback(h, lambda _w, w, hh: app.on_framebuffer_size(w, hh))
+        glfw.set_window_size_callback(h, lambda _w, w, hh: app.on_window_size(w, hh))
+        glfw.set_window_focus_callback(h, lambda _w, focused: app.on_focus(bool(focused)))
+        glfw.set_window_iconify_callback(h, lambda _w, iconified: app.wake())
+        glfw.set_window_refresh_callback(h, lambda _w: app.wake())
+
+    def close(self) -> None:
+        glfw = self.glfw
+        if getattr(self, "ctx", None) is not None:
+            self.ctx.release()
+            self.ctx = None
+        if self.handle:
+            glfw.make_context_current(None)
+            glfw.destroy_window(self.handle)
+            self.handle = None
+        glfw.terminate()
+        self._reattach_egl()
+
+
+def run(scene_path=None, shader_dir=None, size=None) -> int:
+    """``python -m viewer view``: open the scene (default: the shipped default) and loop."""
+    from ..scene import default_scene_path, load_scene
+    from .app import App
+
+    path = scene_path or default_scene_path()
+    scene = load_scene(path)  # a bad scene fails here, before any window opens
+    window = GlfwWindow(size or DEFAULT_SIZE, title=f"{TITLE}: {os.path.basename(path)}")
+    app = None
+    try:
+        app = App(window, scene, scene_path=path, shader_dir=shader_dir)
+        window.attach(app)
+        app.run()
+    finally:
+        if app is not None:
+            app.release()
+        window.close()
+    return 0
