@@ -467,6 +467,7 @@ def test_drop_mesh_and_scene_files(viewer_session, tmp_path):
     app.on_drop([mesh])
     app.wait_for_load()
     assert [o.mesh for o in app.scene.objects] == [mesh] and len(app.scene.lights) == 2
+    assert app.scene_path is None and app.scene_watcher.paths == set()
     viewer_session.pump()
     check_against_reference(app)
     assert app.view_image()[..., 3].mean() > 0.1  # fitted into view

@@ -91,10 +91,11 @@ def test_refresh_swaps_or_keeps_the_last_good_program_and_retain_releases(gl_ctx
     cache.release()
 
 
-def test_renderer_retain_programs_releases_their_vertex_arrays(gl_ctx, shader_copy, tiny_scene):
+def test_renderer_retain_programs_releases_their_vertex_arrays(gl_ctx, headless, shader_copy, tiny_scene):
     renderer = Renderer(gl_ctx, str(shader_copy))
-    target = gl_ctx.simple_framebuffer((32, 24))
-    target.use()
+    # the session's target: releasing a bound framebuffer here would leave moderngl re-binding
+    # a deleted name later (GL_INVALID_OPERATION in some other test)
+    headless.target((32, 24))[0].use()
     features = renderer.features(tiny_scene)
     renderer.draw(tiny_scene, (32, 24), features)
     gpu = renderer.gpu_mesh(tiny_scene.objects[0].geometry)
@@ -106,4 +107,3 @@ def test_renderer_retain_programs_releases_their_vertex_arrays(gl_ctx, shader_co
     assert renderer.retain_programs([features]) == 1
     assert len(gpu.vaos) == 1
     renderer.release()
-    target.release()

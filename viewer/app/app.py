@@ -469,7 +469,7 @@ class App:
             material = replace(self.scene.objects[0].material) if self.scene.objects else Material()
             new = self.scene.copy()
             new.objects = [SceneObject(mesh=job.path, material=material, geometry=job.result)]
-            self._set_scene(new, self.scene_path, fit=True)
+            self._set_scene(new, None, fit=True)  # no longer the scene file's: stop watching it
             self.message(f"mesh {os.path.basename(job.path)}: {job.result.face_count} faces")
         else:
             keep_camera = job.keep_camera_if_same is not None and job.result.camera == job.keep_camera_if_same
