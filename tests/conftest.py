@@ -30,16 +30,35 @@ def gl_ctx():
 def headless(gl_ctx):
     from viewer.renderer import HeadlessRenderer
 
-    renderer = HeadlessRenderer(ctx=gl_ctx)
+    with gl_ctx:  # session fixtures are made before a test's autouse fixture makes gl_ctx current
+        renderer = HeadlessRenderer(ctx=gl_ctx)
     yield renderer
-    renderer.release()
+    with gl_ctx:
+        renderer.release()
+
+
+@pytest.fixture(scope="session")
+def glsl_twin(gl_ctx, tmp_path_factory):
+    """The lighting.glsl harness (tests/glsl_twin.py), compiled once for the session."""
+    from glsl_twin import GlslTwin
+
+    with gl_ctx:
+        twin = GlslTwin(gl_ctx, str(tmp_path_factory.mktemp("twin")))
+    yield twin
+    with gl_ctx:
+        twin.release()
 
 
 @pytest.fixture(autouse=True)
 def _gl_error_check(request):
-    yield
-    if "gl_ctx" in request.fixturenames or "headless" in request.fixturenames:
-        ctx = request.getfixturevalue("gl_ctx")
+    if not {"gl_ctx", "headless", "glsl_twin"} & set(request.fixturenames):
+        yield
+        return
+    # Make the session context current for the test (an earlier test may have made and
+    # released contexts of its own), and restore whatever was current afterwards.
+    ctx = request.getfixturevalue("gl_ctx")
+    with ctx:
+        yield
         assert ctx.error == "GL_NO_ERROR", f"GL error after {request.node.name}: {ctx.error}"
 
 

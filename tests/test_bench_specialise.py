@@ -7,11 +7,15 @@ import math
 
 from conftest import shipped_scenes
 
-from viewer.bench import run_bench
+import subprocess
+import sys
 
 
-def test_specialise_quick_writes_csv_and_table(tmp_path, gl_ctx):
-    assert run_bench("specialise", quick=True, out_dir=str(tmp_path)) == 0
+def test_specialise_quick_writes_csv_and_table(tmp_path):
+    # A subprocess: the study makes and releases its own GL context.
+    r = subprocess.run([sys.executable, "-m", "viewer", "bench", "--study", "specialise", "--quick",
+                        "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
     rows = list(csv.DictReader(open(tmp_path / "specialise.csv")))
     assert len(rows) == len(shipped_scenes())
     for row in rows:

@@ -8,7 +8,7 @@ import re
 
 import numpy as np
 import pytest
-from glsl_twin import GlslTwin, numpy_twin
+from glsl_twin import numpy_twin
 
 from viewer import resources
 from viewer.reference import lighting as L
@@ -128,11 +128,9 @@ def test_guard_constants_are_the_same():
 
 # -- GLSL vs NumPy on many random vectors ------------------------------------------------
 
-@pytest.fixture(scope="module")
-def twin(gl_ctx, tmp_path_factory):
-    t = GlslTwin(gl_ctx, str(tmp_path_factory.mktemp("twin")))
-    yield t
-    t.release()
+@pytest.fixture
+def twin(glsl_twin):
+    return glsl_twin
 
 
 def random_cases(rng, count):

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 import pytest
-from glsl_twin import FAMILIES, GlslTwin, adversarial_batch, numpy_twin
+from glsl_twin import FAMILIES, adversarial_batch, numpy_twin
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
@@ -25,11 +25,9 @@ SHININESS = st.one_of(st.sampled_from([0.0, 0.25, 0.5, 1.0, 8.0, 128.0, 1e4, 1e6
 WORST: dict[str, tuple] = {}
 
 
-@pytest.fixture(scope="module")
-def twin(gl_ctx, tmp_path_factory):
-    t = GlslTwin(gl_ctx, str(tmp_path_factory.mktemp("stability_twin")))
-    yield t
-    t.release()
+@pytest.fixture
+def twin(glsl_twin):
+    return glsl_twin
 
 
 def norm(x):
