@@ -607,3 +607,17 @@ def test_a_process_that_rendered_headless_can_open_the_viewer_and_go_on(tmp_path
         r = subprocess.run([sys.executable, "-c", EGL_THEN_WINDOW], env=dict(os.environ, DISPLAY=display),
                            capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
+
+
+def test_a_4096_square_framebuffer_renders_like_the_headless_renderer(viewer_session, window_headless):
+    """Issue 8: the largest size we promise for a window; X lets a window exceed the screen."""
+    app = viewer_session.open(make_scene(), panel=False)
+    try:
+        resize(viewer_session, (4096, 4096))
+        assert app.view_size == (4096, 4096) and app.target.size == (4096, 4096)
+        image = app.view_image()
+        np.testing.assert_array_equal(image, window_headless.render(app.scene, size=(4096, 4096), camera=app.camera))
+        assert np.isfinite(image).all() and image[..., 3].mean() > 0.05
+    finally:
+        resize(viewer_session, (320, 240))
+    check_against_reference(app)

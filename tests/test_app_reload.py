@@ -3,7 +3,7 @@
 Edits are made to a copy of shaders/ (the viewer's --shader-dir). Each test checks what
 the window draws: the new output after a good edit, exactly the old output after a
 broken one (with the error at the right file and line, in the panel and on stderr),
-and recovery after the fix; then 200 edit cycles with the GL object count and the
+and recovery after the fix; then 1,000 edit cycles with the GL object count and the
 process memory flat.
 """
 
@@ -232,10 +232,16 @@ CYCLE = [
 ]
 
 
-def test_200_reload_cycles_leave_gl_objects_and_memory_flat(viewer_session, app, shaders):
+# Issue 8: 1,000 cycles alternating good, syntax-error, link-error and uniform-missing versions;
+# the first 200 warm up (every kind seen many times, Mesa's shader cache filled).
+RELOAD_CYCLES = 1000
+WARM_UP = 200
+
+
+def test_1000_reload_cycles_leave_gl_objects_and_memory_flat(viewer_session, app, shaders):
     originals = {name: (shaders / name).read_text() for name in ("mesh.frag", "lighting.glsl")}
     gl_counts, rss = {}, {}
-    for cycle in range(200):
+    for cycle in range(RELOAD_CYCLES):
         kind, change = CYCLE[cycle % len(CYCLE)]
         # each cycle differs from the last (a real compile and link every time); four versions
         # of each kind, so after the first rounds Mesa's shader cache spares llvmpipe's JIT
@@ -245,12 +251,14 @@ def test_200_reload_cycles_leave_gl_objects_and_memory_flat(viewer_session, app,
             edit(shaders / change[0], change[1], change[2])
         reload(viewer_session, app)
         assert bool(app.reloader.errors) == (kind in BREAKS), (cycle, kind, app.reloader.errors)
-        if cycle in (39, 199):  # after warm-up (every kind seen 5 times), and at the end
+        if cycle in (WARM_UP - 1, RELOAD_CYCLES - 1):  # after warm-up, and at the end
             gl_counts[cycle], rss[cycle] = live_gl_objects(), rss_bytes()
-    assert gl_counts[199] == gl_counts[39]
+    assert gl_counts[RELOAD_CYCLES - 1] == gl_counts[WARM_UP - 1]
     # Margin: keeping the replaced programs (release disabled) grew RSS by ~1.1 MiB per good
-    # reload on llvmpipe, ~90 MiB over these 160 cycles; with them released the growth
+    # reload on llvmpipe, ~0.5 GiB over the 500 good reloads among these 800 cycles; with them released the growth
     # measured 0.7 MiB, plus one-off steps of up to 11 MiB that then stayed flat (seen while
     # other processes loaded the 2 cores), so 24 MiB separates noise from a leak.
-    growth = rss[199] - rss[39]
-    assert growth < 24 * 2**20, f"RSS grew {growth / 2**20:.1f} MiB over 160 reload cycles"
+    growth = rss[RELOAD_CYCLES - 1] - rss[WARM_UP - 1]
+    print(f"\nreload cycles {WARM_UP}..{RELOAD_CYCLES}: GL objects {gl_counts[WARM_UP - 1]} -> "
+          f"{gl_counts[RELOAD_CYCLES - 1]}, RSS {rss[WARM_UP - 1] / 2**20:.1f} -> {rss[RELOAD_CYCLES - 1] / 2**20:.1f} MiB")
+    assert growth < 24 * 2**20, f"RSS grew {growth / 2**20:.1f} MiB over {RELOAD_CYCLES - WARM_UP} reload cycles"
