@@ -8,6 +8,7 @@ by function, on many random and adversarial inputs.
 
 from __future__ import annotations
 
+import contextvars
 from contextlib import contextmanager
 from typing import NamedTuple
 
@@ -31,21 +32,22 @@ MIN_SHININESS = 1e-30
 
 
 # The GLSL's PRECISION_HALF and SPECULAR_POW_SCHLICK defines switch approximations on for a whole
-# program; their twin is this module state, set for one frame by `compiled_with` (the reference
-# pipeline does it from Features). Both off by default, like the defines.
-_DEFINES = {"PRECISION_HALF": False, "SPECULAR_POW_SCHLICK": False}
+# program; their twin is this context variable, set for one frame by `compiled_with` (the reference
+# pipeline does it from Features). A ContextVar, not module state: the viewer runs the reference in
+# a background thread, and each thread sees only its own setting. Both off by default, like the defines.
+_DEFINES: contextvars.ContextVar[dict] = contextvars.ContextVar(
+    "lighting_defines", default={"PRECISION_HALF": False, "SPECULAR_POW_SCHLICK": False})
 HALF_MAX = 65504.0
 
 
 @contextmanager
 def compiled_with(precision_half: bool = False, specular_pow_schlick: bool = False):
     """Evaluate the functions below as lighting.glsl compiled with these defines."""
-    saved = dict(_DEFINES)
-    _DEFINES.update(PRECISION_HALF=bool(precision_half), SPECULAR_POW_SCHLICK=bool(specular_pow_schlick))
+    token = _DEFINES.set({"PRECISION_HALF": bool(precision_half), "SPECULAR_POW_SCHLICK": bool(specular_pow_schlick)})
     try:
         yield
     finally:
-        _DEFINES.update(saved)
+        _DEFINES.reset(token)
 
 
 class Material(NamedTuple):
@@ -95,11 +97,11 @@ def specular_power(c, shininess):
     Under SPECULAR_POW_SCHLICK: Schlick's rational c/(s - s c + c) for c > 0 (exact at c = 0, 1).
     """
     c = np.minimum(c, 1.0)
-    if _DEFINES["PRECISION_HALF"]:
+    if _DEFINES.get()["PRECISION_HALF"]:
         c = to_half(c)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         positive = np.where(c > 0.0, c, 1.0)
-        if _DEFINES["SPECULAR_POW_SCHLICK"]:
+        if _DEFINES.get()["SPECULAR_POW_SCHLICK"]:
             powered = np.where(c > 0.0, positive / (shininess - shininess * positive + positive), 0.0)
         else:
             powered = np.where(c > 0.0, np.power(positive, shininess), 0.0)
@@ -114,7 +116,7 @@ def specular_lobe(a, b, shininess):
     good to ~1e-7, an error that pow(c, shininess) multiplies by shininess.
     """
     c = dot(a, b)
-    if _DEFINES["SPECULAR_POW_SCHLICK"] or _DEFINES["PRECISION_HALF"]:
+    if _DEFINES.get()["SPECULAR_POW_SCHLICK"] or _DEFINES.get()["PRECISION_HALF"]:
         return specular_power(c, shininess)  # the cheap variants model the plain pow path
     d = a - b
     unit = (np.abs(dot(a, a) - 1.0) <= UNIT_LENGTH_TOLERANCE) & (np.abs(dot(b, b) - 1.0) <= UNIT_LENGTH_TOLERANCE)
@@ -148,7 +150,7 @@ def distance_attenuation(d, F):
 
 def light_contribution(n, l, v, radiance, material: Material, specular_model: int):
     """One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S)."""
-    if _DEFINES["PRECISION_HALF"]:
+    if _DEFINES.get()["PRECISION_HALF"]:
         n, l, v = to_half(n), to_half(l), to_half(v)
     diffuse = material.kd * lambert(n, l)[..., None]
     if specular_model == SPECULAR_PHONG:
