@@ -26,28 +26,35 @@ Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 
 
 class ProgramCache:
-    """Compiled mesh programs, cached by (preprocessed sources, defines).
+    """Compiled programs, cached by (preprocessed sources, defines).
 
-    ``get`` is cheap once a feature set has been seen (no file reads);
+    ``get`` is cheap once a feature set has been seen (one dict lookup, no file reads);
     :meth:`invalidate` (hot reload) re-reads the files on the next ``get`` and
-    recompiles only the sources whose text changed.
+    recompiles only the sources whose text changed. ``name`` picks the program:
+    ``mesh`` (mesh.vert + mesh.frag, the lighting) or ``flat`` (a constant colour, the
+    benchmarks' floor).
     """
 
     def __init__(self, ctx, shader_dir: str | None = None):
         self.ctx = ctx
         self.shader_dir = shader_dir or resources.shader_dir()
+        self._by_features: dict[tuple, object] = {}  # (Features, name) -> program: the per-frame path
         self._by_defines: dict[tuple, tuple] = {}
         self._by_text: dict[tuple[str, str], object] = {}
 
-    def sources(self, features: Features) -> tuple[ShaderSource, ShaderSource]:
-        return program_sources(self.shader_dir, features.defines())
+    def sources(self, features: Features, name: str = "mesh") -> tuple[ShaderSource, ShaderSource]:
+        return program_sources(self.shader_dir, features.defines(), name)
 
-    def get(self, features: Features):
-        key = tuple(features.defines().items())
+    def get(self, features: Features, name: str = "mesh"):
+        program = self._by_features.get((features, name))
+        if program is not None:
+            return program
+        key = (name,) + tuple(features.defines().items())
         hit = self._by_defines.get(key)
         if hit is not None:
+            self._by_features[(features, name)] = hit[0]
             return hit[0]
-        vert, frag = self.sources(features)
+        vert, frag = self.sources(features, name)
         text_key = (vert.text, frag.text)
         program = self._by_text.get(text_key)
         if program is None:
@@ -57,6 +64,7 @@ class ProgramCache:
                     program[name].binding = binding
             self._by_text[text_key] = program
         self._by_defines[key] = (program, vert, frag)
+        self._by_features[(features, name)] = program
         return program
 
     def watched_files(self) -> set[str]:
@@ -64,6 +72,7 @@ class ProgramCache:
         return {f for _, v, fr in self._by_defines.values() for f in v.files + fr.files}
 
     def invalidate(self) -> None:
+        self._by_features.clear()
         self._by_defines.clear()
 
     def release(self) -> None:
@@ -71,20 +80,30 @@ class ProgramCache:
             program.release()
         self._by_text.clear()
         self._by_defines.clear()
+        self._by_features.clear()
 
 
 class GpuMesh:
     """Vertex and index buffers of one mesh; positions are stored relative to the mesh's
     centre (folded back into the model matrix in float64) so float32 keeps its precision
-    for meshes far from the origin."""
+    for meshes far from the origin.
+
+    The buffers hold the triangles in a spatially coherent order (:func:`coherent_order`),
+    which lets the GL's vertex cache shade each vertex about once; ``face_order[k]`` is the
+    mesh face drawn as the k-th triangle (the mesh itself is not changed).
+    ``closed`` says whether back faces may be culled (:func:`encloses_volume`)."""
 
     def __init__(self, ctx, mesh):
         self.mesh = mesh  # keeps id(mesh) valid for the cache
-        self.center = (mesh.positions.min(axis=0) + mesh.positions.max(axis=0)) / 2.0
-        interleaved = np.hstack([mesh.positions - self.center, mesh.normals]).astype("f4")
-        self.vbo = ctx.buffer(interleaved.tobytes())
-        self.ibo = ctx.buffer(mesh.indices.astype("u4").tobytes())
+        lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
+        self.center = (lo + hi) / 2.0
+        self.half_extent = (hi - lo) / 2.0
+        self.face_order, vertex_order, indices = coherent_order(mesh.positions, mesh.indices)
+        interleaved = np.hstack([mesh.positions[vertex_order] - self.center, mesh.normals[vertex_order]]).astype("f4")
+        self.vbo = ctx.buffer(interleaved)
+        self.ibo = ctx.buffer(indices.astype("u4"))
         self.index_count = mesh.indices.size
+        self.closed = encloses_volume(mesh.positions - self.center, mesh.indices)
         self.vaos: dict[int, object] = {}
 
     def vao(self, ctx, program):
@@ -110,36 +129,106 @@ class GpuMesh:
         self.ibo.release()
 
 
-def _std140_frame(scene: Scene, features: Features, view: np.ndarray, projection: np.ndarray) -> np.ndarray:
-    lights = scene.active_lights
-    point = [light for light in lights if light.type == "point"]
-    directional = [light for light in lights if light.type == "directional"]
-    # The uber shader declares MAX_LIGHTS of each; a specialised one exactly the scene's counts.
-    n_point = MAX_LIGHTS if features.uber else len(point)
-    n_dir = MAX_LIGHTS if features.uber else len(directional)
-    words = np.zeros(FRAME_HEADER_WORDS + POINT_LIGHT_WORDS * n_point + DIRECTIONAL_LIGHT_WORDS * n_dir, "f4")
-    words[0:16] = projection.T.ravel()
-    words[16:19] = scene.ambient
-    words[20:23] = scene.eye_attenuation.polynomial()
-    words[24:28].view(np.int32)[:] = (len(point), len(directional), SPECULAR_CODES[features.specular],
-                                      int(features.shading == "vertex"))
-    base = FRAME_HEADER_WORDS
-    for i, light in enumerate(point):
-        o = base + POINT_LIGHT_WORDS * i
-        words[o:o + 3] = (view @ np.append(light.position, 1.0))[:3]
-        words[o + 4:o + 7] = light.radiance
-        words[o + 8:o + 11] = light.attenuation.polynomial()
-    base += POINT_LIGHT_WORDS * n_point
-    for i, light in enumerate(directional):
-        o = base + DIRECTIONAL_LIGHT_WORDS * i
-        d = np.asarray(light.direction, dtype=float)
-        words[o:o + 3] = -(view[:3, :3] @ (d / np.linalg.norm(d)))
-        words[o + 4:o + 7] = light.radiance
-    return words
+def _spread_bits(x: np.ndarray) -> np.ndarray:
+    """10-bit integers -> every third bit (the Morton interleave)."""
+    x = x & 0x3FF
+    x = (x | (x << 16)) & 0x30000FF
+    x = (x | (x << 8)) & 0x300F00F
+    x = (x | (x << 4)) & 0x30C30C3
+    return (x | (x << 2)) & 0x9249249
+
+
+def coherent_order(positions: np.ndarray, indices: np.ndarray):
+    """(face order, vertex order, renumbered indices): triangles sorted along a Morton curve
+    of their centroids, vertices renumbered in order of first use.
+
+    Neighbouring triangles then share vertices within the GL's small post-transform cache
+    (llvmpipe: about a third fewer vertex-shader runs and fetches on the built-in meshes,
+    whose subdivision order scatters neighbours). Only the order changes, so a pixel can come
+    out differently only where two triangles tie exactly in depth."""
+    centroids = positions[indices].mean(axis=1)
+    lo, hi = centroids.min(axis=0), centroids.max(axis=0)
+    cells = ((centroids - lo) / np.maximum(hi - lo, 1e-300) * 1023.0).astype(np.int64)
+    code = _spread_bits(cells[:, 0]) | (_spread_bits(cells[:, 1]) << 1) | (_spread_bits(cells[:, 2]) << 2)
+    face_order = np.argsort(code, kind="stable")
+    faces = indices[face_order]
+    used, first = np.unique(faces.ravel(), return_index=True)
+    vertex_order = used[np.argsort(first, kind="stable")]
+    renumber = np.empty(positions.shape[0], dtype=np.int64)
+    renumber[vertex_order] = np.arange(vertex_order.size)
+    return face_order, vertex_order, renumber[faces]
+
+
+def encloses_volume(positions: np.ndarray, indices: np.ndarray) -> bool:
+    """True when the triangles bound solids seen from outside by their front faces.
+
+    Conditions, after welding vertices at equal positions (seams) and dropping triangles
+    that collapse in the weld: every directed edge (a, b) occurs exactly once and so does
+    (b, a) (closed, consistently oriented), and every connected piece encloses a positive
+    signed volume V = sum p0.(p1 x p2) / 6 (front faces outward). A ray from an eye
+    outside such a surface enters it through a front face before it can reach a back face,
+    so with the depth test, culling back faces changes no pixel.
+    """
+    _, weld = np.unique(positions, axis=0, return_inverse=True)
+    faces = weld.reshape(-1)[indices]
+    keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0])
+    faces = faces[keep]
+    if faces.shape[0] < 4:
+        return False
+    n = int(weld.max()) + 1
+    start, end = faces.ravel(), faces[:, [1, 2, 0]].ravel()
+    forward = np.sort(start * n + end)
+    if np.any(forward[1:] == forward[:-1]) or not np.array_equal(forward, np.sort(end * n + start)):
+        return False
+    piece = _connected_pieces(n, start, end)[faces[:, 0]]
+    p = positions[indices[keep]]
+    signed = np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0
+    volumes = np.bincount(piece, weights=signed)
+    scale = float(np.ptp(positions, axis=0).max()) ** 3
+    return bool(np.all(volumes[np.unique(piece)] > 1e-9 * scale))
+
+
+def _connected_pieces(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Connected-component label of each of ``n`` vertices under edges (a, b): hook each
+    root onto the smallest root it touches, then jump pointers until every vertex points
+    at a root; repeat until no edge spans two components."""
+    parent = np.arange(n)
+    while True:
+        pa, pb = parent[a], parent[b]
+        differ = pa != pb
+        if not differ.any():
+            return parent
+        np.minimum.at(parent, np.maximum(pa, pb)[differ], np.minimum(pa, pb)[differ])
+        while True:
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
+
+
+class _FramePlan:
+    """What :meth:`Renderer.prepare` computed for one frame: the program, the packed
+    uniform words, and per object (GPU mesh, byte offset of its Object block, front
+    face winding, whether back faces may be culled)."""
+
+    __slots__ = ("program", "words", "frame_bytes", "object_bytes", "draws")
+
+    def __init__(self, program, words, frame_bytes, object_bytes, draws):
+        self.program, self.words, self.frame_bytes = program, words, frame_bytes
+        self.object_bytes, self.draws = object_bytes, draws
 
 
 class Renderer:
-    """Draws scenes into framebuffers of ``ctx`` with the scene-specialised program."""
+    """Draws scenes into framebuffers of ``ctx`` with the scene-specialised program.
+
+    Per frame: one lookup of the compiled program, the matrices and the lights packed into
+    one persistent std140 staging array (Frame block, then one Object block per object),
+    one buffer write, and a draw per object. Back faces of closed meshes that lie wholly
+    beyond the near plane are culled (``cull_closed_back_faces``): they are hidden by the
+    mesh's own front faces, so the image is the same and the GL rasterises half the triangles.
+    """
+
+    cull_closed_back_faces = True
 
     def __init__(self, ctx, shader_dir: str | None = None):
         self.ctx = ctx
@@ -147,6 +236,11 @@ class Renderer:
         self._meshes: dict[int, GpuMesh] = {}
         self._ubo = None
         self._ubo_alignment = max(16, int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)))
+        self._staging = np.zeros(0, "f4")
+        # Matrices cached by the values they are made of (scene vectors are tuples), so an
+        # unchanged camera or object costs a dict lookup instead of a look-at or five products.
+        self._models: dict[tuple, np.ndarray] = {}  # (GpuMesh, translate, rotate, scale) -> model @ T(centre)
+        self._cameras: dict[tuple, tuple] = {}      # (camera values, aspect, flip_y) -> (view, projection)
 
     # -- resources ---------------------------------------------------------------
 
@@ -162,86 +256,184 @@ class Renderer:
         keep_ids = {id(m) for m in keep}
         for key in [k for k in self._meshes if k not in keep_ids]:
             self._meshes.pop(key).release()
+        self._models.clear()
 
     def forget_program(self, program) -> None:
         for entry in self._meshes.values():
             entry.forget_program(program)
 
     def _upload(self, words: np.ndarray):
-        data = words.tobytes()
-        if self._ubo is None or self._ubo.size < len(data):
+        nbytes = words.nbytes
+        if self._ubo is None or self._ubo.size < nbytes:
             if self._ubo is not None:
                 self._ubo.release()
-            self._ubo = self.ctx.buffer(reserve=max(len(data), 4096) * 2, dynamic=True)
-        self._ubo.write(data)
+            self._ubo = self.ctx.buffer(reserve=max(nbytes, 4096) * 2, dynamic=True)
+        self._ubo.write(words)
         return self._ubo
+
+    def _words(self, count: int) -> np.ndarray:
+        """The persistent staging array, zeroed, at least ``count`` words long."""
+        if self._staging.size < count:
+            self._staging = np.zeros(max(count, 1024), "f4")
+        words = self._staging[:count]
+        words.fill(0.0)
+        return words
+
+    def _model(self, obj, gpu: GpuMesh) -> np.ndarray:
+        """M T(centre), float64."""
+        return _cached(self._models, (gpu, obj.translate, obj.rotate, obj.scale),
+                       lambda: obj.model_matrix() @ _translation(gpu.center))
+
+    def _camera(self, camera: Camera, aspect: float, flip_y: bool) -> tuple[np.ndarray, np.ndarray]:
+        """(view, projection), float64; the projection flipped in y when asked."""
+        def make():
+            projection = camera.projection_matrix(aspect)
+            return camera.view_matrix(), (Y_FLIP @ projection if flip_y else projection)
+
+        key = (camera.eye, camera.target, camera.up, camera.fov_y, camera.near, camera.far, aspect, flip_y)
+        return _cached(self._cameras, key, make)
 
     # -- drawing -----------------------------------------------------------------
 
     def features(self, scene: Scene, specular=None, shading=None, uber=False) -> Features:
         return derive_features(scene, specular=specular, shading=shading, uber=uber)
 
+    def prepare(self, scene: Scene, size: tuple[int, int], features: Features | None = None,
+                camera: Camera | None = None, flip_y: bool = False, program: str = "mesh") -> _FramePlan:
+        """The CPU side of a frame (no GL calls but mesh uploads on first sight): the program,
+        view-space lights and per-object matrices packed as std140 words."""
+        features = features or derive_features(scene)
+        compiled = self.programs.get(features, program)
+        camera = camera or scene.camera
+        width, height = size
+        view, projection = self._camera(camera, width / height, flip_y)
+
+        lights = scene.active_lights
+        point = [light for light in lights if light.type == "point"]
+        directional = [light for light in lights if light.type == "directional"]
+        # The uber shader declares MAX_LIGHTS of each; a specialised one exactly the scene's counts.
+        n_point = MAX_LIGHTS if features.uber else len(point)
+        n_dir = MAX_LIGHTS if features.uber else len(directional)
+        frame_size = FRAME_HEADER_WORDS + POINT_LIGHT_WORDS * n_point + DIRECTIONAL_LIGHT_WORDS * n_dir
+        align_words = self._ubo_alignment // 4
+        frame_words = -(-frame_size // align_words) * align_words
+        object_stride = -(-OBJECT_WORDS // align_words) * align_words
+        words = self._words(frame_words + object_stride * len(scene.objects))
+        _pack_frame(words, scene, features, view, projection, point, directional, n_point)
+
+        draws = []
+        near = camera.near
+        for i, obj in enumerate(scene.objects):
+            gpu = self.gpu_mesh(obj.geometry)
+            model_view = view @ self._model(obj, gpu)
+            linear = model_view[:3, :3]
+            o = frame_words + object_stride * i
+            block = words[o:o + OBJECT_WORDS]
+            block[0:16] = model_view.T.ravel()
+            block[16:32].reshape(4, 4)[:3, :3] = np.linalg.inv(linear)  # (M^-1)^T, stored transposed
+            block[31] = 1.0
+            m = obj.material
+            block[32:35] = m.ka
+            block[36:39] = m.kd
+            block[40:43] = m.ks
+            block[43] = m.shininess
+            # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
+            mirrored = np.linalg.det(linear) < 0.0
+            front = "cw" if (mirrored != flip_y) else "ccw"
+            # Wholly beyond the near plane: the eye is outside the mesh and nothing is clipped.
+            farthest_z = model_view[2, 3] + np.abs(model_view[2, :3]) @ gpu.half_extent
+            cull = self.cull_closed_back_faces and gpu.closed and farthest_z < -near
+            draws.append((gpu, o * 4, front, cull))
+        return _FramePlan(compiled, words, frame_size * 4, OBJECT_WORDS * 4, draws)
+
     def draw(self, scene: Scene, size: tuple[int, int], features: Features | None = None,
-             camera: Camera | None = None, flip_y: bool = False) -> None:
+             camera: Camera | None = None, flip_y: bool = False, program: str = "mesh") -> None:
         """Draw ``scene`` into the bound framebuffer (viewport ``size``), depth-tested.
 
         ``flip_y`` renders upside down so a readback's row 0 is the image's top row.
+        ``program``: ``mesh`` (the lighting) or ``flat`` (constant k_d, the benchmarks' floor).
         """
-        features = features or derive_features(scene)
-        program = self.programs.get(features)
-        camera = camera or scene.camera
-        width, height = size
-        view = camera.view_matrix()
-        projection = camera.projection_matrix(width / height)
-        if flip_y:
-            projection = Y_FLIP @ projection
-
-        frame = _std140_frame(scene, features, view, projection)
-        align_words = self._ubo_alignment // 4
-        frame_words = -(-frame.size // align_words) * align_words
-        object_stride = -(-OBJECT_WORDS // align_words) * align_words
-        words = np.zeros(frame_words + object_stride * len(scene.objects), "f4")
-        words[:frame.size] = frame
-        meshes, mirrored = [], []
-        for i, obj in enumerate(scene.objects):
-            gpu = self.gpu_mesh(obj.geometry)
-            model = obj.model_matrix() @ _translation(gpu.center)
-            model_view = view @ model
-            normal = np.linalg.inv(model_view[:3, :3]).T
-            o = frame_words + object_stride * i
-            words[o:o + 16] = model_view.T.ravel()
-            nm = np.eye(4)
-            nm[:3, :3] = normal
-            words[o + 16:o + 32] = nm.T.ravel()
-            m = obj.material
-            words[o + 32:o + 35] = m.ka
-            words[o + 36:o + 39] = m.kd
-            words[o + 40:o + 43] = m.ks
-            words[o + 43] = m.shininess
-            meshes.append(gpu)
-            mirrored.append(np.linalg.det(model_view[:3, :3]) < 0.0)
-        ubo = self._upload(words)
-
+        plan = self.prepare(scene, size, features, camera, flip_y, program)
+        ubo = self._upload(plan.words)
         ctx = self.ctx
-        ctx.viewport = (0, 0, width, height)
+        ctx.viewport = (0, 0, size[0], size[1])
         ctx.enable_only(ctx.DEPTH_TEST)
-        ubo.bind_to_uniform_block(FRAME_BINDING, offset=0, size=frame.size * 4)
-        for i, gpu in enumerate(meshes):
-            # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
-            ctx.front_face = "cw" if (mirrored[i] != flip_y) else "ccw"
-            ubo.bind_to_uniform_block(OBJECT_BINDING, offset=(frame_words + object_stride * i) * 4,
-                                      size=OBJECT_WORDS * 4)
-            gpu.vao(ctx, program).render()
+        culling = False
+        ubo.bind_to_uniform_block(FRAME_BINDING, offset=0, size=plan.frame_bytes)
+        for gpu, offset, front, cull in plan.draws:
+            ctx.front_face = front
+            if cull != culling:
+                ctx.enable_only(ctx.DEPTH_TEST | ctx.CULL_FACE if cull else ctx.DEPTH_TEST)
+                culling = cull
+            ubo.bind_to_uniform_block(OBJECT_BINDING, offset=offset, size=plan.object_bytes)
+            gpu.vao(ctx, plan.program).render()
         ctx.front_face = "ccw"
+        if culling:
+            ctx.enable_only(ctx.DEPTH_TEST)
 
     def release(self) -> None:
         for entry in self._meshes.values():
             entry.release()
         self._meshes.clear()
+        self._models.clear()
+        self._cameras.clear()
         self.programs.release()
         if self._ubo is not None:
             self._ubo.release()
             self._ubo = None
+
+
+def _pack_frame(words: np.ndarray, scene: Scene, features: Features, view: np.ndarray, projection: np.ndarray,
+                point: list, directional: list, n_point: int) -> None:
+    """The Frame block (frame.glsl) into ``words``: projection, L_a, F_eye, switches, then the
+    lights in view space (point: position, L_s, F; directional: l = -d/|d|, L_s)."""
+    words[0:16] = projection.T.ravel()
+    words[16:19] = scene.ambient
+    words[20:23] = scene.eye_attenuation.polynomial()
+    words[24:28].view(np.int32)[:] = (len(point), len(directional), SPECULAR_CODES[features.specular],
+                                      int(features.shading == "vertex"))
+    base = FRAME_HEADER_WORDS
+    if point:
+        block = words[base:base + POINT_LIGHT_WORDS * len(point)].reshape(len(point), POINT_LIGHT_WORDS)
+        positions = np.array([light.position for light in point], dtype=float)
+        block[:, 0:3] = positions @ view[:3, :3].T + view[:3, 3]
+        block[:, 4:7] = np.array([light.color for light in point], dtype=float) * \
+            np.array([light.intensity for light in point], dtype=float)[:, None]
+        block[:, 8:11] = [light.attenuation.polynomial() for light in point]
+    base += POINT_LIGHT_WORDS * n_point
+    if directional:
+        block = words[base:base + DIRECTIONAL_LIGHT_WORDS * len(directional)].reshape(len(directional),
+                                                                                       DIRECTIONAL_LIGHT_WORDS)
+        d = np.array([light.direction for light in directional], dtype=float)
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        block[:, 0:3] = -(d @ view[:3, :3].T)
+        block[:, 4:7] = np.array([light.color for light in directional], dtype=float) * \
+            np.array([light.intensity for light in directional], dtype=float)[:, None]
+
+
+def _std140_frame(scene: Scene, features: Features, view: np.ndarray, projection: np.ndarray) -> np.ndarray:
+    """The Frame block alone, as a new array (kept for callers outside the renderer)."""
+    lights = scene.active_lights
+    point = [light for light in lights if light.type == "point"]
+    directional = [light for light in lights if light.type == "directional"]
+    n_point = MAX_LIGHTS if features.uber else len(point)
+    n_dir = MAX_LIGHTS if features.uber else len(directional)
+    words = np.zeros(FRAME_HEADER_WORDS + POINT_LIGHT_WORDS * n_point + DIRECTIONAL_LIGHT_WORDS * n_dir, "f4")
+    _pack_frame(words, scene, features, view, projection, point, directional, n_point)
+    return words
+
+
+def _cached(cache: dict, key: tuple, make):
+    """cache[key], made on a miss; a key holding a list or array (unhashable) is not cached."""
+    try:
+        hit = cache.get(key)
+    except TypeError:
+        return make()
+    if hit is None:
+        if len(cache) > 4096:  # a camera flying about: keep memory bounded
+            cache.clear()
+        hit = cache[key] = make()
+    return hit
 
 
 def _translation(t) -> np.ndarray:
@@ -294,8 +486,12 @@ class HeadlessRenderer:
 
     def render(self, scene: Scene, size=None, specular: str | None = None, shading: str | None = None,
                features: Features | None = None, camera: Camera | None = None, samples: int | None = None,
-               out: np.ndarray | None = None) -> np.ndarray:
-        """Render ``scene`` and read it back: (H, W, 4) float32 linear L_e, alpha = coverage."""
+               out: np.ndarray | None = None, program: str = "mesh") -> np.ndarray:
+        """Render ``scene`` and read it back: (H, W, 4) float32 linear L_e, alpha = coverage.
+
+        ``out``: a C-contiguous (H, W, 4) float32 array to read into (no allocation per frame).
+        The frame is drawn upside down, so the GL's bottom-up readback lands with row 0 on top.
+        """
         size = tuple(size or self.size or scene.render.size)
         samples = samples or scene.render.samples
         features = features or derive_features(scene, specular=specular, shading=shading)
@@ -303,7 +499,7 @@ class HeadlessRenderer:
         draw.use()
         bg = scene.render.background
         draw.clear(bg[0], bg[1], bg[2], 0.0, depth=1.0)
-        self.renderer.draw(scene, size, features, camera, flip_y=True)
+        self.renderer.draw(scene, size, features, camera, flip_y=True, program=program)
         if resolve is not None:
             self.ctx.copy_framebuffer(resolve, draw)
             draw = resolve

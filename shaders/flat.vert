@@ -1,0 +1,13 @@
+#version 330 core
+// Constant-colour program: mesh.vert's transform and nothing else. bench/peers.py draws the
+// same geometry with it to measure the floor (vertex work, rasterising, depth, readback)
+// under the lighting's cost. The includes give it the same Frame and Object blocks.
+
+#include "lighting.glsl"
+#include "frame.glsl"
+
+in vec3 in_position;
+
+void main() {
+    gl_Position = projection * (model_view * vec4(in_position, 1.0));
+}

@@ -1,0 +1,145 @@
+"""The renderer's fast paths change no image: back-face culling of closed meshes, the
+coherent triangle order, the cached matrices, and the flat (floor) program."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import scene_id, shipped_scenes
+
+import viewer
+from viewer import meshes, reference
+from viewer.reference import silhouette_mask
+from viewer.renderer import coherent_order, encloses_volume
+
+
+def _mesh(name, smooth=True):
+    return meshes.load_mesh(name, ".", smooth=smooth)
+
+
+@pytest.mark.parametrize("name", ["builtin:cube", "builtin:icosphere3", "builtin:sphere_coarse"])
+def test_closed_outward_meshes_enclose_volume(name):
+    m = _mesh(name)
+    assert encloses_volume(m.positions, m.indices)
+    flat = _mesh(name, smooth=False)  # unwelded copies of every vertex: welded again by position
+    assert encloses_volume(flat.positions, flat.indices)
+
+
+def test_open_inverted_or_mixed_meshes_do_not():
+    m = _mesh("builtin:icosphere2")
+    assert not encloses_volume(m.positions, m.indices[1:])              # a hole
+    assert not encloses_volume(m.positions, m.indices[:, ::-1])         # front faces inward
+    plane = _mesh("builtin:plane_fine")
+    assert not encloses_volume(plane.positions, plane.indices)
+    # two pieces, the second inside out: a visible back face from outside, so no culling
+    positions = np.vstack([m.positions, m.positions * 0.5 + 3.0])
+    mixed = np.vstack([m.indices, m.indices[:, ::-1] + len(m.positions)])
+    assert not encloses_volume(positions, mixed)
+    both = np.vstack([m.indices, m.indices + len(m.positions)])
+    assert encloses_volume(positions, both)
+    # a doubled face (an edge used three times and more) is not a closed surface
+    assert not encloses_volume(m.positions, np.vstack([m.indices, m.indices[:1]]))
+
+
+def test_coherent_order_is_a_renumbering_of_the_same_triangles():
+    m = _mesh("builtin:icosphere3")
+    face_order, vertex_order, indices = coherent_order(m.positions, m.indices)
+    assert sorted(face_order) == list(range(m.face_count))
+    assert sorted(vertex_order) == list(range(m.vertex_count))
+    np.testing.assert_array_equal(m.positions[vertex_order][indices], m.positions[m.indices[face_order]])
+
+
+@pytest.mark.parametrize("path", shipped_scenes(), ids=scene_id)
+def test_culling_changes_only_silhouette_pixels(headless, path):
+    """Culled and unculled frames are equal but on silhouettes the reference marks, where the
+    unculled GL can show a back face through the crack between two front faces' coverage
+    (seen: one pixel of coloured_lights at full size, where the culled frame equals the reference)."""
+    scene = viewer.load_scene(path)
+    size = tuple(max(16, s // 2) for s in scene.render.size)
+    renderer = headless.renderer
+    try:
+        culled = headless.render(scene, size=size).copy()
+        renderer.cull_closed_back_faces = False
+        plain = headless.render(scene, size=size).copy()
+    finally:
+        renderer.cull_closed_back_faces = True
+    differ = (culled != plain).any(axis=-1)
+    if differ.any():
+        ref, buffers = reference.render_buffers(scene, size=size)
+        assert not (differ & ~silhouette_mask(buffers)).any()
+        assert differ.mean() < 1e-3
+
+
+def test_which_objects_are_culled(headless):
+    scene = viewer.load_scene(shipped_scenes()[[scene_id(p) for p in shipped_scenes()].index("default")])
+    plan = headless.renderer.prepare(scene, scene.render.size, flip_y=True)
+    # the built-in torus is wound inside out (front faces inward): never culled; the sphere is
+    assert [cull for _, _, _, cull in plan.draws] == [False, True]
+
+
+def test_eye_inside_a_closed_mesh_sees_its_back_faces(headless):
+    """Inside a sphere every pixel shows a back face: culling there would blank the frame."""
+    scene = viewer.scene_from_dict({"render": {"size": [32, 24]}, "camera": {"eye": [0.0, 0.0, 0.5]},
+                                    "objects": [{"mesh": "builtin:icosphere3", "scale": 3.0}]})
+    img = headless.render(scene)
+    assert (img[..., 3] == 1.0).all()
+    ref = reference.render(scene)
+    assert np.abs(img - ref).max() < 1e-3
+
+
+def test_near_plane_cutting_a_closed_mesh_is_not_culled(headless):
+    """The near plane slices the sphere open: its inside (back faces) shows through the cut."""
+    scene = viewer.scene_from_dict({"render": {"size": [32, 32]},
+                                    "camera": {"eye": [0.0, 0.0, 1.05], "near": 0.2},
+                                    "objects": [{"mesh": "builtin:icosphere3"}]})
+    plan = headless.renderer.prepare(scene, (32, 32), flip_y=True)
+    assert not plan.draws[0][3]
+    img = headless.render(scene)
+    ref = reference.render(scene)
+    assert (img[..., 3] == ref[..., 3]).mean() > 0.99
+
+
+def test_cached_matrices_follow_scene_edits(headless, tiny_scene):
+    first = headless.render(tiny_scene).copy()
+    tiny_scene.camera.eye = (0.5, 0.3, 4.0)
+    moved_camera = headless.render(tiny_scene).copy()
+    tiny_scene.objects[0].translate = [0.3, 0.0, 0.0]  # a list: not hashable, drawn uncached
+    moved_object = headless.render(tiny_scene).copy()
+    tiny_scene.objects[0].translate = (0.3, 0.0, 0.0)
+    again = headless.render(tiny_scene).copy()
+    assert not np.array_equal(first, moved_camera) and not np.array_equal(moved_camera, moved_object)
+    np.testing.assert_array_equal(moved_object, again)
+    with viewer.HeadlessRenderer(ctx=headless.ctx) as fresh:  # no caches: the same pixels
+        np.testing.assert_array_equal(fresh.render(tiny_scene), again)
+
+
+def test_flat_program_is_the_constant_diffuse_colour_with_the_same_coverage(headless, tiny_scene):
+    shaded = headless.render(tiny_scene).copy()
+    flat = headless.render(tiny_scene, program="flat")
+    np.testing.assert_array_equal(flat[..., 3], shaded[..., 3])
+    covered = flat[..., 3] == 1.0
+    kd = np.float32(tiny_scene.objects[0].material.kd)
+    np.testing.assert_array_equal(flat[covered][:, :3], np.broadcast_to(kd, (covered.sum(), 3)))
+
+
+def test_readback_into_a_given_array(headless, tiny_scene):
+    out = np.full((48, 64, 4), -1.0, dtype=np.float32)
+    assert headless.render(tiny_scene, out=out) is out
+    np.testing.assert_array_equal(out, headless.render(tiny_scene))
+
+
+def test_mirrored_closed_mesh_is_culled_and_still_matches_the_reference(headless):
+    """A negative scale turns the winding round; the front face follows, so culling removes
+    the far side, not the near one."""
+    from frames import assert_frames_agree, frame_tolerance
+
+    scene = viewer.scene_from_dict({"render": {"size": [64, 48]},
+                                    "lights": [{"type": "point", "position": [2.0, 2.0, 3.0]}],
+                                    "objects": [{"mesh": "builtin:sphere_coarse",
+                                                 "scale": [-1.0, 1.0, 1.0], "rotate": [20.0, 30.0, 0.0],
+                                                 "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5}}]})
+    plan = headless.renderer.prepare(scene, (64, 48), flip_y=True)
+    assert plan.draws[0][3] and plan.draws[0][2] == "ccw"  # mirrored and flipped in y: ccw again
+    gpu = headless.render(scene)
+    ref, buffers = reference.render_buffers(scene)
+    assert_frames_agree(gpu, ref, buffers, frame_tolerance(scene))
