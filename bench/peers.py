@@ -452,9 +452,10 @@ def _median_ms(fn, count: int) -> float:
 
 
 def study_overhead(args) -> list[str]:
-    """Python's share of a frame with 16 lights: the per-frame preparation alone (matrices,
-    uniform block), and a whole render() call of a 20-triangle mesh into 1x1 pixels, where
-    the GL work is next to nothing."""
+    """Python's share of a frame with 16 lights: the per-frame preparation alone (program
+    lookup, matrices, the packed uniform block), and whole render() calls of a 20-triangle
+    mesh into 1x1 pixels, where the GL work is next to nothing (forward: one pass; deferred:
+    G-buffer pass plus lighting pass)."""
     import numpy as np
 
     from viewer import meshes
@@ -464,16 +465,22 @@ def study_overhead(args) -> list[str]:
     scene = our_scene(meshes.load_mesh("builtin:icosphere0", "."), "icosphere0", light_ring(16))
     features = derive_features(scene)
     out = np.empty((1, 1, 4), np.float32)
-    count = 5 if args.tiny else 50 if args.quick else 200
+    count = 5 if args.tiny else 50 if args.quick else 300
     with HeadlessRenderer() as r:
-        r.render(scene, size=(1, 1), features=features, out=out)
+        results = {}
+        for mode in (False, True):
+            r.renderer.deferred = mode
+            r.render(scene, size=(1, 1), features=features, out=out)
+            results[mode] = _median_ms(lambda: r.render(scene, size=(1, 1), features=features, out=out), count)
+        r.renderer.deferred = "auto"
         prepare = _median_ms(lambda: r.renderer.prepare(scene, (512, 512), features, None, True), count)
-        whole = _median_ms(lambda: r.render(scene, size=(1, 1), features=features, out=out), count)
         derive = _median_ms(lambda: derive_features(scene), count)
-        whole_derive = _median_ms(lambda: r.render(scene, size=(1, 1), out=out), count)
-    return [f"16 lights, per frame: prepare (matrices + uniform block, Python) {prepare:.3f} ms; "
-            f"whole render() of 20 triangles at 1x1 with features given {whole:.3f} ms; "
-            f"derive_features {derive:.3f} ms; whole render() deriving features {whole_derive:.3f} ms"]
+    return [f"16 point lights, one object, per frame (median of {count}):",
+            f"- Renderer.prepare (program lookup, matrices, lights and materials packed into the uniform "
+            f"block): {prepare:.3f} ms",
+            f"- whole HeadlessRenderer.render, 20 triangles into 1x1 pixels, forward: {results[False]:.3f} ms; "
+            f"deferred: {results[True]:.3f} ms",
+            f"- derive_features (when render() is not given features): {derive:.3f} ms"]
 
 
 def study_startup(args) -> list[str]:
@@ -528,49 +535,57 @@ print(json.dumps({"import numpy": t1 - t0, "load scene (+ meshes)": t2 - t1, "im
 
 
 def study_scaling(args) -> list[str]:
-    """Frame time against triangles, pixels and lights, each with the constant-colour floor."""
+    """Frame time against triangles, pixels and lights: forward shading, deferred shading
+    (forced; "auto" picks between them, see viewer.renderer.DEFERRED_RULES), and the floor:
+    the same geometry with the constant-colour program (shaders/flat.*). Shaded minus floor
+    is the lighting's cost."""
     import numpy as np
 
     from viewer import meshes
     from viewer.features import derive_features
     from viewer.renderer import HeadlessRenderer
 
-    count = args.frames * args.rounds
+    count = args.frames
     lines = []
     with HeadlessRenderer() as r:
-        def timed(scene, size, program="mesh"):
+        def timed(scene, size, mode):
             features = derive_features(scene)
             out = np.empty((size, size, 4), np.float32)
-            return _median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out,
-                                               program=program), count)
+            r.renderer.deferred = mode == "deferred"
+            program = "flat" if mode == "floor" else "mesh"
+            try:
+                return _median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out,
+                                                   program=program), count)
+            finally:
+                r.renderer.deferred = "auto"
 
-        def pair(scene, size):  # alternate shaded and floor, twice, keep the medians' median
-            a, b = [], []
-            for _ in range(2):
-                a.append(timed(scene, size))
-                b.append(timed(scene, size, "flat"))
-            return statistics.median(a), statistics.median(b)
+        def row(label, scene, size):  # the three modes in turn, for args.rounds rounds
+            times = {mode: [] for mode in ("forward", "deferred", "floor")}
+            for _ in range(args.rounds):
+                for mode in times:
+                    times[mode].append(timed(scene, size, mode))
+            fwd, dfr, flo = (statistics.median(times[m]) for m in ("forward", "deferred", "floor"))
+            return f"| {label} | {fwd:.2f} | {dfr:.2f} | {flo:.2f} | {fwd - flo:.2f} |"
 
+        head = " | forward ms | deferred ms | floor ms | forward - floor |"
+        rule = "|---|---|---|---|---|"
         subdivisions = (1, 2) if args.tiny else (2, 3, 4) if args.quick else (2, 3, 4, 5, 6, 7)
-        lines.append(f"| triangles (icosphere, {args.scale_size}², 1 light) | shaded ms | floor ms | shading ms |")
-        lines.append("|---|---|---|---|")
+        lines += [f"| triangles (icosphere, {args.scale_size}², 1 light)" + head, rule]
         for k in subdivisions:
             mesh = meshes.load_mesh(f"builtin:icosphere{k}", ".")
-            s, f = pair(our_scene(mesh, "icosphere", light_ring(1)), args.scale_size)
-            lines.append(f"| {mesh.face_count:,} | {s:.2f} | {f:.2f} | {s - f:.2f} |")
-        mesh = meshes.load_mesh("builtin:icosphere5", ".")
-        lines.append("")
-        lines.append("| pixels (icosphere5, 1 light) | shaded ms | floor ms | shading ms |")
-        lines.append("|---|---|---|---|")
+            lines.append(row(f"{mesh.face_count:,}", our_scene(mesh, "icosphere", light_ring(1)), args.scale_size))
+        mesh = meshes.load_mesh("builtin:icosphere2" if args.tiny else "builtin:icosphere5", ".")
+        lines += ["", f"| pixels ({mesh.name[8:]}, 1 light)" + head, rule]
         for size in ((16, 32) if args.tiny else (128, 256, 512) if args.quick else (128, 256, 512, 1024, 2048)):
-            s, f = pair(our_scene(mesh, "icosphere", light_ring(1)), size)
-            lines.append(f"| {size}² = {size * size:,} | {s:.2f} | {f:.2f} | {s - f:.2f} |")
-        lines.append("")
-        lines.append(f"| lights (icosphere5, {args.scale_size}²) | shaded ms | floor ms | shading ms |")
-        lines.append("|---|---|---|---|")
+            lines.append(row(f"{size}² = {size * size:,}", our_scene(mesh, "icosphere", light_ring(1)), size))
+        lines += ["", f"| lights ({mesh.name[8:]}, {args.scale_size}²)" + head, rule]
         for n in ((1, 2) if args.tiny else (1, 4, 16) if args.quick else (1, 2, 4, 8, 16)):
-            s, f = pair(our_scene(mesh, "icosphere", light_ring(n)), args.scale_size)
-            lines.append(f"| {n} | {s:.2f} | {f:.2f} | {s - f:.2f} |")
+            lines.append(row(str(n), our_scene(mesh, "icosphere", light_ring(n)), args.scale_size))
+        if not args.tiny:
+            torus = bench_meshes()["torus164k"]
+            lines += ["", f"| lights (torus164k, {args.scale_size}²)" + head, rule]
+            for n in ((1, 4, 16) if args.quick else (1, 2, 4, 8, 16)):
+                lines.append(row(str(n), our_scene(torus, "torus164k", light_ring(n)), args.scale_size))
     return lines
 
 

@@ -50,8 +50,7 @@ Material object_material() {
 }
 
 // L_e = F_eye(|p|) (k_a L_a + sum over lights), p and n in view space (the eye at the origin).
-vec3 shade_surface(vec3 p, vec3 n) {
-    Material material = object_material();
+vec3 shade_surface_material(vec3 p, vec3 n, Material material) {
     vec3 v = safe_normalize(-p, n);
     vec3 radiance = vec3(0.0);
 #if AMBIENT || UBER_SHADER
@@ -73,4 +72,9 @@ vec3 shade_surface(vec3 p, vec3 n) {
     radiance *= distance_attenuation(length(p), eye_attenuation.xyz);       // eye attenuation
 #endif
     return radiance;
+}
+
+// The same, with the drawn object's material (the Object block).
+vec3 shade_surface(vec3 p, vec3 n) {
+    return shade_surface_material(p, n, object_material());
 }

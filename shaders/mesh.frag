@@ -13,6 +13,11 @@ in vec3 v_radiance_back;
 #endif
 
 out vec4 frag_color;
+#ifdef DEFERRED_GBUFFER
+// The G-buffer pass of deferred shading (viewer/renderer.py): frag_color holds the view-space
+// position and the object's slot (ka.w), g_normal the normal as lit; deferred.frag lights it.
+layout(location = 1) out vec4 g_normal;
+#endif
 
 // The triangle's own normal, turned towards the eye: the fallback for a normal that
 // interpolates to zero (opposite vertex normals on a thin sheet).
@@ -33,6 +38,11 @@ void main() {
 #if RENORMALIZE_NORMAL
     n = safe_normalize(n, facing_face_normal(v_position));
 #endif
+#ifdef DEFERRED_GBUFFER
+    frag_color = vec4(v_position, ka.w);
+    g_normal = vec4(n, 0.0);
+#else
     frag_color = vec4(shade_surface(v_position, n), 1.0);
+#endif
 #endif
 }

@@ -143,3 +143,37 @@ def test_mirrored_closed_mesh_is_culled_and_still_matches_the_reference(headless
     gpu = headless.render(scene)
     ref, buffers = reference.render_buffers(scene)
     assert_frames_agree(gpu, ref, buffers, frame_tolerance(scene))
+
+
+@pytest.mark.parametrize("path", shipped_scenes(), ids=scene_id)
+def test_deferred_shading_gives_the_forward_image(headless, path):
+    """Deferred (G-buffer, then one lighting pass) against forward shading, every shipped scene
+    forced through both. The lighting inputs are the same float32 values and the same
+    shade_surface code, so only a compiler's different contraction of the arithmetic could
+    separate them (llvmpipe: identical bits); 1e-6 of max(1, |L|) allows one or two roundings."""
+    scene = viewer.load_scene(path)
+    size = tuple(max(16, s // 2) for s in scene.render.size)
+    renderer = headless.renderer
+    features = viewer.derive_features(scene, shading="fragment")
+    try:
+        renderer.deferred = True
+        assert renderer.deferrable(scene, features, size)
+        deferred = headless.render(scene, size=size, features=features).copy()
+        renderer.deferred = False
+        forward = headless.render(scene, size=size, features=features).copy()
+    finally:
+        renderer.deferred = "auto"
+    np.testing.assert_array_equal(deferred[..., 3], forward[..., 3])
+    assert (np.abs(deferred - forward) / np.maximum(1.0, np.abs(forward))).max() <= 1e-6
+
+
+def test_deferred_shading_only_where_it_applies(headless):
+    scene = viewer.load_scene(shipped_scenes()[[scene_id(p) for p in shipped_scenes()].index("many_lights")])
+    renderer = headless.renderer
+    size = scene.render.size  # 512 x 384 and 12,288 triangles: 1 per 16 pixels
+    assert renderer.deferrable(scene, viewer.derive_features(scene), size)       # 16 lights, per fragment
+    assert not renderer.deferrable(scene, viewer.derive_features(scene, shading="vertex"), size)
+    assert not renderer.deferrable(scene, viewer.derive_features(scene, uber=True), size)
+    assert not renderer.deferrable(scene, viewer.derive_features(scene), (2048, 2048))  # large triangles
+    scene.lights = scene.lights[:2]
+    assert not renderer.deferrable(scene, viewer.derive_features(scene), size)   # two lights: forward pays

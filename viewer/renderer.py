@@ -7,16 +7,35 @@ RGBA target and returns the contract's (H, W, 4) arrays.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from . import resources
 from .errors import ViewerError
 from .features import SPECULAR_CODES, Features, derive_features
 from .scene import MAX_LIGHTS, Camera, Scene
-from .shaders import ShaderSource, compile_program, program_sources
+from .shaders import ShaderSource, compile_program
 
 FRAME_BINDING = 0
 OBJECT_BINDING = 1
+MATERIALS_BINDING = 2
+# name -> (vertex stage, fragment stage, defines added to the features' own)
+PROGRAMS = {
+    "mesh": ("mesh.vert", "mesh.frag", {}),
+    "flat": ("flat.vert", "flat.frag", {}),
+    "gbuffer": ("mesh.vert", "mesh.frag", {"DEFERRED_GBUFFER": "1"}),
+    "deferred": ("deferred.vert", "deferred.frag", {}),
+}
+# Deferred shading (lighting once per covered pixel) needs every object's material in one
+# block: k_a, k_d, (k_s, shininess) as three vec4 rows. See Renderer.deferrable.
+DEFERRED_MAX_OBJECTS = 64
+MATERIAL_WORDS = 12
+# Deferred shading pays (measured on llvmpipe, bench/peers.py) from (lights, triangles per
+# pixel of the viewport): forward lights every fragment of every 4x4 block a triangle touches,
+# so its waste grows with the lights and with smaller triangles, while the G-buffer costs
+# about 20 ns per pixel (two float32 RGBA writes and reads). Large triangles: always forward.
+DEFERRED_RULES = ((8, 1.0 / 64.0), (3, 1.0 / 8.0))
 # std140 sizes in float32 words
 FRAME_HEADER_WORDS = 16 + 4 + 4 + 4   # projection, ambient, eye_attenuation, switches
 POINT_LIGHT_WORDS = 12
@@ -30,9 +49,9 @@ class ProgramCache:
 
     ``get`` is cheap once a feature set has been seen (one dict lookup, no file reads);
     :meth:`invalidate` (hot reload) re-reads the files on the next ``get`` and
-    recompiles only the sources whose text changed. ``name`` picks the program:
-    ``mesh`` (mesh.vert + mesh.frag, the lighting) or ``flat`` (a constant colour, the
-    benchmarks' floor).
+    recompiles only the sources whose text changed. ``name`` picks the program
+    (:data:`PROGRAMS`): ``mesh`` (the lighting), ``flat`` (a constant colour, the
+    benchmarks' floor), ``gbuffer`` and ``deferred`` (the two passes of deferred shading).
     """
 
     def __init__(self, ctx, shader_dir: str | None = None):
@@ -43,7 +62,11 @@ class ProgramCache:
         self._by_text: dict[tuple[str, str], object] = {}
 
     def sources(self, features: Features, name: str = "mesh") -> tuple[ShaderSource, ShaderSource]:
-        return program_sources(self.shader_dir, features.defines(), name)
+        vert_name, frag_name, extra = PROGRAMS[name]
+        defines = features.defines()
+        d = self.shader_dir
+        return (ShaderSource(os.path.join(d, vert_name), defines, [d]),
+                ShaderSource(os.path.join(d, frag_name), {**defines, **extra}, [d]))
 
     def get(self, features: Features, name: str = "mesh"):
         program = self._by_features.get((features, name))
@@ -59,9 +82,13 @@ class ProgramCache:
         program = self._by_text.get(text_key)
         if program is None:
             program = compile_program(self.ctx, vert, frag)
-            for name, binding in (("Frame", FRAME_BINDING), ("Object", OBJECT_BINDING)):
-                if name in program:  # a block the compiler dropped is simply not bound
-                    program[name].binding = binding
+            for block, binding in (("Frame", FRAME_BINDING), ("Object", OBJECT_BINDING),
+                                   ("Materials", MATERIALS_BINDING)):
+                if block in program:  # a block the compiler dropped is simply not bound
+                    program[block].binding = binding
+            for unit, sampler in enumerate(("g_position_map", "g_normal_map")):
+                if sampler in program:
+                    program[sampler].value = unit
             self._by_text[text_key] = program
         self._by_defines[key] = (program, vert, frag)
         self._by_features[(features, name)] = program
@@ -211,11 +238,11 @@ class _FramePlan:
     uniform words, and per object (GPU mesh, byte offset of its Object block, front
     face winding, whether back faces may be culled)."""
 
-    __slots__ = ("program", "words", "frame_bytes", "object_bytes", "draws")
+    __slots__ = ("program", "words", "frame_bytes", "object_bytes", "draws", "materials_offset")
 
-    def __init__(self, program, words, frame_bytes, object_bytes, draws):
+    def __init__(self, program, words, frame_bytes, object_bytes, draws, materials_offset):
         self.program, self.words, self.frame_bytes = program, words, frame_bytes
-        self.object_bytes, self.draws = object_bytes, draws
+        self.object_bytes, self.draws, self.materials_offset = object_bytes, draws, materials_offset
 
 
 class Renderer:
@@ -229,6 +256,8 @@ class Renderer:
     """
 
     cull_closed_back_faces = True
+    # Deferred shading, when draw() is given its target: "auto" (DEFERRED_RULES), True, False.
+    deferred: bool | str = "auto"
 
     def __init__(self, ctx, shader_dir: str | None = None):
         self.ctx = ctx
@@ -237,6 +266,8 @@ class Renderer:
         self._ubo = None
         self._ubo_alignment = max(16, int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)))
         self._staging = np.zeros(0, "f4")
+        self._gbuffers: dict[tuple, tuple] = {}
+        self._fullscreen: dict[int, object] = {}
         # Matrices cached by the values they are made of (scene vectors are tuples), so an
         # unchanged camera or object costs a dict lookup instead of a look-at or five products.
         self._models: dict[tuple, np.ndarray] = {}  # (GpuMesh, translate, rotate, scale) -> model @ T(centre)
@@ -318,7 +349,9 @@ class Renderer:
         align_words = self._ubo_alignment // 4
         frame_words = -(-frame_size // align_words) * align_words
         object_stride = -(-OBJECT_WORDS // align_words) * align_words
-        words = self._words(frame_words + object_stride * len(scene.objects))
+        materials = frame_words + object_stride * len(scene.objects)  # the deferred pass's Materials block
+        with_materials = program == "gbuffer"
+        words = self._words(materials + (MATERIAL_WORDS * DEFERRED_MAX_OBJECTS if with_materials else 0))
         _pack_frame(words, scene, features, view, projection, point, directional, n_point)
 
         draws = []
@@ -334,9 +367,12 @@ class Renderer:
             block[31] = 1.0
             m = obj.material
             block[32:35] = m.ka
+            block[35] = i  # ka.w: the object's slot, which the G-buffer pass stores per pixel
             block[36:39] = m.kd
             block[40:43] = m.ks
             block[43] = m.shininess
+            if with_materials:
+                words[materials + MATERIAL_WORDS * i:materials + MATERIAL_WORDS * (i + 1)] = block[32:44]
             # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
             mirrored = np.linalg.det(linear) < 0.0
             front = "cw" if (mirrored != flip_y) else "ccw"
@@ -344,16 +380,44 @@ class Renderer:
             farthest_z = model_view[2, 3] + np.abs(model_view[2, :3]) @ gpu.half_extent
             cull = self.cull_closed_back_faces and gpu.closed and farthest_z < -near
             draws.append((gpu, o * 4, front, cull))
-        return _FramePlan(compiled, words, frame_size * 4, OBJECT_WORDS * 4, draws)
+        return _FramePlan(compiled, words, frame_size * 4, OBJECT_WORDS * 4, draws, materials * 4)
+
+    def deferrable(self, scene: Scene, features: Features, size: tuple[int, int]) -> bool:
+        """Whether this frame is shaded deferred: it gives the same image where the lighting
+        is per fragment and specialised (not uber) and the objects' materials fit one block;
+        under ``deferred = "auto"`` only where it pays on llvmpipe (:data:`DEFERRED_RULES`):
+        many lights, and triangles small enough that forward shading wastes lanes."""
+        if not self.deferred or features.uber or features.shading != "fragment" \
+                or len(scene.objects) > DEFERRED_MAX_OBJECTS:
+            return False
+        lights = features.point_lights + features.directional_lights
+        if self.deferred != "auto":
+            return lights > 0
+        faces = sum(obj.geometry.face_count for obj in scene.objects)
+        density = faces / float(size[0] * size[1])
+        return any(lights >= n and density >= d for n, d in DEFERRED_RULES)
 
     def draw(self, scene: Scene, size: tuple[int, int], features: Features | None = None,
-             camera: Camera | None = None, flip_y: bool = False, program: str = "mesh") -> None:
+             camera: Camera | None = None, flip_y: bool = False, program: str = "mesh", target=None) -> None:
         """Draw ``scene`` into the bound framebuffer (viewport ``size``), depth-tested.
 
         ``flip_y`` renders upside down so a readback's row 0 is the image's top row.
         ``program``: ``mesh`` (the lighting) or ``flat`` (constant k_d, the benchmarks' floor).
+        ``target``: the bound framebuffer, cleared, single-sampled; given, a scene with many
+        lights is shaded deferred (:meth:`deferrable`): its surfaces first go to a G-buffer
+        (view-space position and slot, renormalised two-sided normal, as mesh.frag computes
+        them), then one full-screen pass lights each covered pixel once. Forward shading runs
+        the lighting for every fragment of every triangle llvmpipe touches, in 4x4 blocks,
+        and small triangles leave most of a block's lanes wasted.
         """
+        features = features or derive_features(scene)
+        if target is not None and program == "mesh" and self.deferrable(scene, features, size):
+            self._draw_deferred(scene, size, features, camera, flip_y, target)
+            return
         plan = self.prepare(scene, size, features, camera, flip_y, program)
+        self._draw_objects(plan, size)
+
+    def _draw_objects(self, plan: _FramePlan, size) -> None:
         ubo = self._upload(plan.words)
         ctx = self.ctx
         ctx.viewport = (0, 0, size[0], size[1])
@@ -371,7 +435,54 @@ class Renderer:
         if culling:
             ctx.enable_only(ctx.DEPTH_TEST)
 
+    def _draw_deferred(self, scene, size, features, camera, flip_y, target) -> None:
+        plan = self.prepare(scene, size, features, camera, flip_y, "gbuffer")
+        gbuffer, position_map, normal_map = self._gbuffer(target, size)
+        gbuffer.use()  # shares the target's depth buffer, which the caller cleared
+        self._draw_objects(plan, size)
+        ctx = self.ctx
+        target.use()
+        # The full-screen triangle lies at depth 1: the test "1 > stored depth" passes exactly
+        # on covered pixels, and llvmpipe skips whole background blocks before shading. The
+        # G-buffer's colours are therefore never cleared: only covered texels are read.
+        ctx.enable_only(ctx.DEPTH_TEST)
+        ctx.depth_func = ">"
+        ctx.depth_mask = False
+        position_map.use(0)
+        normal_map.use(1)
+        self._ubo.bind_to_uniform_block(MATERIALS_BINDING, offset=plan.materials_offset,
+                                        size=MATERIAL_WORDS * DEFERRED_MAX_OBJECTS * 4)
+        lighting = self.programs.get(features, "deferred")
+        vao = self._fullscreen.get(id(lighting))
+        if vao is None:
+            vao = self._fullscreen[id(lighting)] = self.ctx.vertex_array(lighting, [])
+        vao.render(vertices=3)
+        ctx.depth_func = "<"
+        ctx.depth_mask = True
+
+    def _gbuffer(self, target, size):
+        """(framebuffer, position texture, normal texture) for ``target``, made once: two
+        float32 RGBA textures of ``size`` and the target's own depth buffer."""
+        key = (id(target), tuple(size))
+        hit = self._gbuffers.get(key)
+        if hit is None:
+            ctx = self.ctx
+            position_map = ctx.texture(size, 4, dtype="f4")
+            normal_map = ctx.texture(size, 4, dtype="f4")
+            for texture in (position_map, normal_map):
+                texture.filter = (ctx.NEAREST, ctx.NEAREST)
+            fbo = ctx.framebuffer([position_map, normal_map], target.depth_attachment)
+            hit = self._gbuffers[key] = (fbo, position_map, normal_map, target)
+        return hit[:3]
+
     def release(self) -> None:
+        for fbo, position_map, normal_map, _ in self._gbuffers.values():
+            for item in (position_map, normal_map, fbo):  # the depth buffer is the target's
+                item.release()
+        self._gbuffers.clear()
+        for vao in self._fullscreen.values():
+            vao.release()
+        self._fullscreen.clear()
         for entry in self._meshes.values():
             entry.release()
         self._meshes.clear()
@@ -499,7 +610,8 @@ class HeadlessRenderer:
         draw.use()
         bg = scene.render.background
         draw.clear(bg[0], bg[1], bg[2], 0.0, depth=1.0)
-        self.renderer.draw(scene, size, features, camera, flip_y=True, program=program)
+        self.renderer.draw(scene, size, features, camera, flip_y=True, program=program,
+                           target=draw if samples == 1 else None)
         if resolve is not None:
             self.ctx.copy_framebuffer(resolve, draw)
             draw = resolve
