@@ -7,7 +7,7 @@ run in worker subprocesses of this script (one per peer, each keeping its own EG
     /tmp/peers-venv/bin/pip install pyrender polyscope numpy
     PYTHONPATH=$PWD python bench/peers.py                 # everything (about 5 minutes on 2 cores)
     PYTHONPATH=$PWD python bench/peers.py --quick         # smaller sweep (about a minute)
-    PYTHONPATH=$PWD python bench/peers.py --study peers   # one study: peers | overhead | startup | scaling
+    PYTHONPATH=$PWD python bench/peers.py --study peers   # one: peers | overhead | startup | ablation | scaling
 
 Options: --peers-python PATH (default: $PEERS_PYTHON or /tmp/peers-venv/bin/python; "none" to
 run ours alone), --out DIR (default bench-results/peers): peers.md / peers.csv (the table),
@@ -88,12 +88,12 @@ def light_ring(count: int) -> list[dict]:
     return lights
 
 
-def our_scene(mesh, mesh_name: str, lights: list[dict]):
+def our_scene(mesh, mesh_name: str, lights: list[dict], camera: dict | None = None):
     import viewer
 
     scene = viewer.scene_from_dict({
         "render": {"specular": "blinn", "shading": "fragment"},
-        "camera": dict(camera_for(mesh_name), fov_y=FOV_Y, near=0.1, far=100.0),
+        "camera": dict(camera or camera_for(mesh_name), fov_y=FOV_Y, near=0.1, far=100.0),
         "ambient": {"color": 0.03},
         "lights": [{"type": "point", "position": l["position"], "color": l["color"], "intensity": l["intensity"],
                     "attenuation": "physical"} for l in lights],
@@ -110,14 +110,16 @@ def our_scene(mesh, mesh_name: str, lights: list[dict]):
 class OurRenderer:
     """Our HeadlessRenderer with a preallocated readback array per size."""
 
-    name = "ours"
-
-    def __init__(self, samples: int = 1):
+    def __init__(self, samples: int = 1, name: str | None = None, cull: bool = True, reorder: bool = True,
+                 deferred="auto"):
         from viewer.renderer import HeadlessRenderer
 
         self.samples = samples
-        self.name = "ours" if samples == 1 else f"ours {samples}x"
+        self.name = name or ("ours" if samples == 1 else f"ours {samples}x")
         self.renderer = HeadlessRenderer()
+        self.renderer.renderer.cull_closed_back_faces = cull
+        self.renderer.renderer.reorder_meshes = reorder
+        self.renderer.renderer.deferred = deferred
         self.scene = None
         self.out = None
 
@@ -153,16 +155,20 @@ class OurRenderer:
 class PeerProcess:
     """A worker (this file with --worker NAME) under the peers' Python, spoken to in JSON lines."""
 
-    def __init__(self, name: str, python: str, mesh_files: dict[str, str]):
+    def __init__(self, name: str, python: str, mesh_files: dict[str, str], kind: str | None = None,
+                 pythonpath: str | None = None):
         self.name = name
+        kind = kind or name
         self.mesh_files = mesh_files
         env = dict(os.environ)
-        env.pop("PYTHONPATH", None)  # the worker needs neither the project nor its dependencies
-        if name == "pyrender":
+        env.pop("PYTHONPATH", None)  # a peer needs neither the project nor its dependencies
+        if pythonpath:
+            env["PYTHONPATH"] = os.path.abspath(pythonpath)
+        if kind == "pyrender":
             env["PYOPENGL_PLATFORM"] = "egl"
         # In a scratch folder: polyscope (imgui) writes an imgui.ini into the working directory.
         self.scratch = tempfile.mkdtemp(prefix=f"{name}-worker-")
-        self.proc = subprocess.Popen([python, os.path.abspath(__file__), "--worker", name],
+        self.proc = subprocess.Popen([python, os.path.abspath(__file__), "--worker", kind],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                      text=True, env=env, cwd=self.scratch)
         self.version = self._call({"cmd": "hello"})["version"]
@@ -284,6 +290,35 @@ def _worker_polyscope():
     return importlib.metadata.version("polyscope"), setup, frame, coverage
 
 
+def _worker_viewer():
+    """Our renderer from whatever checkout is on PYTHONPATH (--baseline: the code before)."""
+    import numpy as np
+
+    import viewer
+    from viewer.features import derive_features
+    from viewer.meshes import Mesh
+    from viewer.renderer import HeadlessRenderer
+
+    renderer = HeadlessRenderer()
+    state = {}
+
+    def setup(msg):
+        data = np.load(msg["mesh"])
+        mesh = Mesh(data["positions"], data["normals"], data["indices"], "bench")
+        scene = our_scene(mesh, "bench", msg["lights"], msg["camera"])
+        size = msg["size"]
+        state.update(scene=scene, features=derive_features(scene), size=(size, size),
+                     out=np.empty((size, size, 4), np.float32))
+
+    def frame():
+        return renderer.render(state["scene"], size=state["size"], features=state["features"], out=state["out"])
+
+    def coverage():
+        return float((state["out"][..., 3] > 0).mean())
+
+    return f"{viewer.__version__} from {os.path.dirname(os.path.dirname(viewer.__file__))}", setup, frame, coverage
+
+
 def _look_at(eye, target, up):
     import numpy as np
 
@@ -312,7 +347,8 @@ def run_worker(name: str) -> int:
         replies.write(json.dumps(fields) + "\n")
 
     try:
-        version, setup, frame, coverage = {"pyrender": _worker_pyrender, "polyscope": _worker_polyscope}[name]()
+        version, setup, frame, coverage = {"pyrender": _worker_pyrender, "polyscope": _worker_polyscope,
+                                           "viewer": _worker_viewer}[name]()
     except Exception as exc:
         for line in sys.stdin:  # answer the hello with the reason, then stop
             reply(ok=False, error=f"{type(exc).__name__}: {exc}")
@@ -369,40 +405,71 @@ def study_peers(args, mesh_dict) -> dict:
         np.savez(path, positions=mesh.positions, normals=mesh.normals, indices=mesh.indices)
         mesh_files[name] = path
     peers, missing = start_peers(args.peers_python, mesh_files)
+    if args.baseline:
+        peers.append(PeerProcess("before", sys.executable, mesh_files, kind="viewer", pythonpath=args.baseline))
     renderers = [OurRenderer(1), OurRenderer(4)] + peers
-    rows = []
     try:
-        for mesh_name, mesh in mesh_dict.items():
-            for n_lights in args.lights:
-                lights = light_ring(n_lights)
-                for size in args.sizes:
-                    times = {r.name: [] for r in renderers}
-                    coverage = {}
-                    failed = {}
-                    active = list(renderers)
-                    for r in list(active):
-                        try:
-                            r.setup(mesh, mesh_name, size, lights)
-                            r.frames(1)  # warm-up
-                        except RuntimeError as exc:
-                            failed[r.name] = str(exc)
-                            active.remove(r)
-                    for k in range(args.rounds):
-                        order = active[k % len(active):] + active[:k % len(active)]
-                        for r in order:
-                            times[r.name] += r.frames(args.frames)
-                    for r in active:
-                        coverage[r.name] = r.coverage()
-                    row = {"mesh": mesh_name, "faces": mesh.face_count, "lights": n_lights, "size": size,
-                           "median_ms": {n: statistics.median(t) for n, t in times.items() if t},
-                           "n": {n: len(t) for n, t in times.items()}, "coverage": coverage, "failed": failed}
-                    rows.append(row)
-                    print(_row_line(row), flush=True)
+        rows = run_rounds(renderers, mesh_dict, args.lights, args.sizes, args)
     finally:
         versions = {p.name: p.version for p in peers}
         for r in renderers:
             r.close()
     return {"rows": rows, "missing": missing, "peer_versions": versions}
+
+
+def run_rounds(renderers, mesh_dict, light_counts, sizes, args) -> list[dict]:
+    """Per configuration: set every renderer up, then ``args.rounds`` rounds in which each
+    renders ``args.frames`` frames in turn (the order rotating); medians per renderer."""
+    rows = []
+    for mesh_name, mesh in mesh_dict.items():
+        for n_lights in light_counts:
+            lights = light_ring(n_lights)
+            for size in sizes:
+                times = {r.name: [] for r in renderers}
+                coverage = {}
+                failed = {}
+                active = list(renderers)
+                for r in list(active):
+                    try:
+                        r.setup(mesh, mesh_name, size, lights)
+                        r.frames(1)  # warm-up
+                    except RuntimeError as exc:
+                        failed[r.name] = str(exc)
+                        active.remove(r)
+                for k in range(args.rounds):
+                    order = active[k % len(active):] + active[:k % len(active)]
+                    for r in order:
+                        times[r.name] += r.frames(args.frames)
+                for r in active:
+                    coverage[r.name] = r.coverage()
+                row = {"mesh": mesh_name, "faces": mesh.face_count, "lights": n_lights, "size": size,
+                       "median_ms": {n: statistics.median(t) for n, t in times.items() if t},
+                       "n": {n: len(t) for n, t in times.items()}, "coverage": coverage, "failed": failed}
+                rows.append(row)
+                print(_row_line(row), flush=True)
+    return rows
+
+
+def study_ablation(args) -> list[str]:
+    """What each change is worth: our renderer with all of them, and with one switched off
+    at a time (culling, triangle order, deferred shading), then with all three off; same
+    rounds, 512², the peers' two meshes."""
+    variants = [OurRenderer(name="all"), OurRenderer(name="no culling", cull=False),
+                OurRenderer(name="no reorder", reorder=False), OurRenderer(name="forward only", deferred=False),
+                OurRenderer(name="none", cull=False, reorder=False, deferred=False)]
+    try:
+        rows = run_rounds(variants, bench_meshes(args.tiny), args.lights, [args.scale_size], args)
+    finally:
+        for r in variants:
+            r.close()
+    names = [r.name for r in variants]
+    lines = [f"| mesh | lights | size | " + " | ".join(f"{n} ms" for n in names) + " |",
+             "|" + "---|" * (3 + len(names))]
+    for row in rows:
+        med = row["median_ms"]
+        lines.append(f"| {row['mesh']} | {row['lights']} | {row['size']}² | "
+                     + " | ".join(f"{med[n]:.1f}" for n in names) + " |")
+    return lines
 
 
 def _row_line(row) -> str:
@@ -415,9 +482,11 @@ def _row_line(row) -> str:
 
 
 def peers_table(result: dict) -> str:
-    names = ["ours", "ours 4x"] + [p for p in PEERS if p not in result["missing"]]
-    head = "| mesh (faces) | lights | size | " + " | ".join(f"{n} ms" for n in names)
     peer_names = [p for p in PEERS if p not in result["missing"]]
+    if "before" in result["peer_versions"]:
+        peer_names.append("before")
+    names = ["ours", "ours 4x"] + peer_names
+    head = "| mesh (faces) | lights | size | " + " | ".join(f"{n} ms" for n in names)
     head += "".join(f" | {p} / ours" for p in peer_names)
     if "pyrender" in peer_names:
         head += " | pyrender / ours 4x"
@@ -605,7 +674,7 @@ def machine_line() -> str:
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--quick", action="store_true", help="256 and 512 only, fewer frames")
-    p.add_argument("--study", default="all", choices=("all", "peers", "overhead", "startup", "scaling"))
+    p.add_argument("--study", default="all", choices=("all", "peers", "overhead", "startup", "ablation", "scaling"))
     p.add_argument("--peers-python", default=os.environ.get("PEERS_PYTHON", DEFAULT_PEERS_PYTHON))
     p.add_argument("--out", default=os.path.join("bench-results", "peers"))
     p.add_argument("--sizes", type=int, nargs="+")
@@ -613,7 +682,9 @@ def parse_args(argv=None):
     p.add_argument("--rounds", type=int)
     p.add_argument("--frames", type=int, help="frames per renderer per round")
     p.add_argument("--tiny", action="store_true", help="tiny meshes (for the test)")
-    p.add_argument("--worker", choices=PEERS, help=argparse.SUPPRESS)
+    p.add_argument("--baseline", help="a checkout of this project (e.g. `git archive 94ea27f | tar -x -C DIR`): "
+                                      "its renderer runs as a column 'before', in the same rounds")
+    p.add_argument("--worker", choices=PEERS + ("viewer",), help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.peers_python in ("none", ""):
         args.peers_python = None
@@ -649,7 +720,8 @@ def main(argv=None) -> int:
                              f"{row['n'][name]},{row['coverage'].get(name, float('nan')):.4f}\n")
         print(table)
     studies = []
-    for name, fn in (("overhead", study_overhead), ("startup", study_startup), ("scaling", study_scaling)):
+    for name, fn in (("overhead", study_overhead), ("startup", study_startup), ("ablation", study_ablation),
+                     ("scaling", study_scaling)):
         if args.study in ("all", name):
             lines = fn(args)
             results[name] = lines

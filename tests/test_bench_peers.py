@@ -47,7 +47,7 @@ def test_benchmark_runs_and_writes_its_tables(tmp_path):
         assert max(shares) - min(shares) < 0.1, shares
 
     studies = (tmp_path / "studies.md").read_text()
-    for section in ("## overhead", "## startup", "## scaling", "floor ms", "python -m viewer render"):
+    for section in ("## overhead", "## startup", "## ablation", "## scaling", "floor ms", "python -m viewer render"):
         assert section in studies
     assert (tmp_path / "results.json").exists()
     assert not (tmp_path / "imgui.ini").exists()  # the polyscope worker writes in a scratch folder

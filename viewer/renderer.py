@@ -120,12 +120,17 @@ class GpuMesh:
     mesh face drawn as the k-th triangle (the mesh itself is not changed).
     ``closed`` says whether back faces may be culled (:func:`encloses_volume`)."""
 
-    def __init__(self, ctx, mesh):
+    def __init__(self, ctx, mesh, reorder: bool = True):
         self.mesh = mesh  # keeps id(mesh) valid for the cache
         lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
         self.center = (lo + hi) / 2.0
         self.half_extent = (hi - lo) / 2.0
-        self.face_order, vertex_order, indices = coherent_order(mesh.positions, mesh.indices)
+        if reorder:
+            self.face_order, vertex_order, indices = coherent_order(mesh.positions, mesh.indices)
+        else:
+            self.face_order = np.arange(mesh.indices.shape[0])
+            vertex_order = np.arange(mesh.positions.shape[0])
+            indices = mesh.indices
         interleaved = np.hstack([mesh.positions[vertex_order] - self.center, mesh.normals[vertex_order]]).astype("f4")
         self.vbo = ctx.buffer(interleaved)
         self.ibo = ctx.buffer(indices.astype("u4"))
@@ -256,6 +261,7 @@ class Renderer:
     """
 
     cull_closed_back_faces = True
+    reorder_meshes = True  # False: upload triangles in the mesh's own order (to measure the gain)
     # Deferred shading, when draw() is given its target: "auto" (DEFERRED_RULES), True, False.
     deferred: bool | str = "auto"
 
@@ -278,7 +284,7 @@ class Renderer:
     def gpu_mesh(self, mesh) -> GpuMesh:
         entry = self._meshes.get(id(mesh))
         if entry is None or entry.mesh is not mesh:
-            entry = GpuMesh(self.ctx, mesh)
+            entry = GpuMesh(self.ctx, mesh, self.reorder_meshes)
             self._meshes[id(mesh)] = entry
         return entry
 
