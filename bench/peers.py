@@ -7,7 +7,7 @@ run in worker subprocesses of this script (one per peer, each keeping its own EG
     /tmp/peers-venv/bin/pip install pyrender polyscope numpy
     PYTHONPATH=$PWD python bench/peers.py                 # everything (about 5 minutes on 2 cores)
     PYTHONPATH=$PWD python bench/peers.py --quick         # smaller sweep (about a minute)
-    PYTHONPATH=$PWD python bench/peers.py --study peers   # one: peers | overhead | startup | ablation | scaling
+    PYTHONPATH=$PWD python bench/peers.py --study peers   # one: peers overhead breakdown startup ablation scaling
 
 Options: --peers-python PATH (default: $PEERS_PYTHON or /tmp/peers-venv/bin/python; "none" to
 run ours alone), --out DIR (default bench-results/peers): peers.md / peers.csv (the table),
@@ -552,6 +552,50 @@ def study_overhead(args) -> list[str]:
             f"- derive_features (when render() is not given features): {derive:.3f} ms"]
 
 
+def study_breakdown(args) -> list[str]:
+    """Where one frame's time goes (icosphere5, the peers' camera, forward and deferred at
+    1 and 16 lights): the CPU preparation, the GL's clear and float32 readback (no format
+    conversion: the float32 RGBA target is read straight into the preallocated array), the
+    vertex and triangle work (the same frame into 8x8 pixels), the floor (constant colour at
+    full size) and the lighting above it."""
+    import numpy as np
+
+    from viewer.features import derive_features
+    from viewer.renderer import HeadlessRenderer
+
+    size = args.scale_size
+    mesh = bench_meshes(args.tiny)
+    mesh_name, mesh = next(iter(mesh.items()))
+    count = args.frames * args.rounds
+    lines = [f"| {mesh_name}, {size}² | lights | frame ms | Python prepare | clear + readback | geometry (8x8 frame) "
+             f"| floor (flat, full size) | lighting = frame - floor |", "|---|---|---|---|---|---|---|---|"]
+    with HeadlessRenderer() as r:
+        out = np.empty((size, size, 4), np.float32)
+        small = np.empty((8, 8, 4), np.float32)
+        draw, _ = r.target((size, size), 1)
+
+        def clear_read():
+            draw.use()
+            draw.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+            draw.read_into(out, components=4, dtype="f4")
+
+        for n in args.lights:
+            scene = our_scene(mesh, mesh_name, light_ring(n))
+            features = derive_features(scene)
+            for mode in ("forward", "deferred"):
+                r.renderer.deferred = mode == "deferred"
+                frame = _median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out), count)
+                prep = _median_ms(lambda: r.renderer.prepare(scene, (size, size), features, None, True), count)
+                fixed = _median_ms(clear_read, count)
+                geometry = _median_ms(lambda: r.render(scene, size=(8, 8), features=features, out=small), count)
+                floor = _median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out,
+                                                    program="flat"), count)
+                lines.append(f"| {mode} | {n} | {frame:.2f} | {prep:.3f} | {fixed:.2f} | {geometry:.2f} | "
+                             f"{floor:.2f} | {frame - floor:.2f} |")
+        r.renderer.deferred = "auto"
+    return lines
+
+
 def study_startup(args) -> list[str]:
     """`python -m viewer render` of the default scene, whole process, median of N runs."""
     out = os.path.join(tempfile.mkdtemp(prefix="startup-"), "default.png")
@@ -674,7 +718,8 @@ def machine_line() -> str:
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--quick", action="store_true", help="256 and 512 only, fewer frames")
-    p.add_argument("--study", default="all", choices=("all", "peers", "overhead", "startup", "ablation", "scaling"))
+    p.add_argument("--study", default="all",
+                   choices=("all", "peers", "overhead", "breakdown", "startup", "ablation", "scaling"))
     p.add_argument("--peers-python", default=os.environ.get("PEERS_PYTHON", DEFAULT_PEERS_PYTHON))
     p.add_argument("--out", default=os.path.join("bench-results", "peers"))
     p.add_argument("--sizes", type=int, nargs="+")
@@ -720,8 +765,8 @@ def main(argv=None) -> int:
                              f"{row['n'][name]},{row['coverage'].get(name, float('nan')):.4f}\n")
         print(table)
     studies = []
-    for name, fn in (("overhead", study_overhead), ("startup", study_startup), ("ablation", study_ablation),
-                     ("scaling", study_scaling)):
+    for name, fn in (("overhead", study_overhead), ("breakdown", study_breakdown), ("startup", study_startup),
+                     ("ablation", study_ablation), ("scaling", study_scaling)):
         if args.study in ("all", name):
             lines = fn(args)
             results[name] = lines

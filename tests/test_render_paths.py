@@ -177,3 +177,25 @@ def test_deferred_shading_only_where_it_applies(headless):
     assert not renderer.deferrable(scene, viewer.derive_features(scene), (2048, 2048))  # large triangles
     scene.lights = scene.lights[:2]
     assert not renderer.deferrable(scene, viewer.derive_features(scene), size)   # two lights: forward pays
+
+
+def test_shaders_from_another_folder_are_always_drawn_forward(gl_ctx, tmp_path):
+    """An edited mesh.frag knows nothing of the G-buffer pass: --shader-dir means forward."""
+    import shutil
+
+    from viewer import resources
+    from viewer.renderer import Renderer
+
+    for name in ("mesh.vert", "mesh.frag", "lighting.glsl", "frame.glsl"):
+        shutil.copy(f"{resources.shader_dir()}/{name}", tmp_path / name)
+    scene = viewer.load_scene(shipped_scenes()[[scene_id(p) for p in shipped_scenes()].index("many_lights")])
+    features = viewer.derive_features(scene)
+    elsewhere, shipped = Renderer(gl_ctx, str(tmp_path)), Renderer(gl_ctx)
+    elsewhere.deferred = shipped.deferred = True
+    assert shipped.deferrable(scene, features, scene.render.size)
+    assert not elsewhere.deferrable(scene, features, scene.render.size)
+    with viewer.HeadlessRenderer(ctx=gl_ctx, shader_dir=str(tmp_path), size=(64, 48)) as r:
+        r.renderer.deferred = True
+        assert r.render(scene)[..., 3].any()  # drawn (forward), no deferred.* needed in that folder
+    elsewhere.release()
+    shipped.release()

@@ -31,11 +31,12 @@ PROGRAMS = {
 # block: k_a, k_d, (k_s, shininess) as three vec4 rows. See Renderer.deferrable.
 DEFERRED_MAX_OBJECTS = 64
 MATERIAL_WORDS = 12
-# Deferred shading pays (measured on llvmpipe, bench/peers.py) from (lights, triangles per
-# pixel of the viewport): forward lights every fragment of every 4x4 block a triangle touches,
-# so its waste grows with the lights and with smaller triangles, while the G-buffer costs
-# about 20 ns per pixel (two float32 RGBA writes and reads). Large triangles: always forward.
-DEFERRED_RULES = ((8, 1.0 / 64.0), (3, 1.0 / 8.0))
+# Deferred shading pays from (lights, triangles per pixel of the viewport) on llvmpipe
+# (measured with bench/peers.py, README "Speed"): forward shading lights every fragment of
+# every 4x4 block a triangle touches, so its waste grows with the lights and with smaller
+# triangles, while the G-buffer costs about 20 ns per pixel (two float32 RGBA writes and
+# reads). Two big triangles covering the frame: forward at any light count.
+DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
 # std140 sizes in float32 words
 FRAME_HEADER_WORDS = 16 + 4 + 4 + 4   # projection, ambient, eye_attenuation, switches
 POINT_LIGHT_WORDS = 12
@@ -182,10 +183,12 @@ def coherent_order(positions: np.ndarray, indices: np.ndarray):
     lo, hi = centroids.min(axis=0), centroids.max(axis=0)
     cells = ((centroids - lo) / np.maximum(hi - lo, 1e-300) * 1023.0).astype(np.int64)
     code = _spread_bits(cells[:, 0]) | (_spread_bits(cells[:, 1]) << 1) | (_spread_bits(cells[:, 2]) << 2)
-    face_order = np.argsort(code, kind="stable")
+    face_order = np.argsort(code)
     faces = indices[face_order]
-    used, first = np.unique(faces.ravel(), return_index=True)
-    vertex_order = used[np.argsort(first, kind="stable")]
+    flat = faces.ravel()
+    first = np.full(positions.shape[0], flat.size)  # first use of each vertex; unused: last
+    np.minimum.at(first, flat, np.arange(flat.size))
+    vertex_order = np.argsort(first)[:np.count_nonzero(first < flat.size)]
     renumber = np.empty(positions.shape[0], dtype=np.int64)
     renumber[vertex_order] = np.arange(vertex_order.size)
     return face_order, vertex_order, renumber[faces]
@@ -201,7 +204,10 @@ def encloses_volume(positions: np.ndarray, indices: np.ndarray) -> bool:
     outside such a surface enters it through a front face before it can reach a back face,
     so with the depth test, culling back faces changes no pixel.
     """
-    _, weld = np.unique(positions, axis=0, return_inverse=True)
+    # Weld by the bytes of each row (+ 0.0 turns -0.0 into 0.0): the same classes as
+    # np.unique(axis=0), several times faster.
+    rows = np.ascontiguousarray(positions + 0.0).view(np.dtype((np.void, positions.dtype.itemsize * 3)))
+    _, weld = np.unique(rows.ravel(), return_inverse=True)
     faces = weld.reshape(-1)[indices]
     keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0])
     faces = faces[keep]
@@ -212,7 +218,8 @@ def encloses_volume(positions: np.ndarray, indices: np.ndarray) -> bool:
     forward = np.sort(start * n + end)
     if np.any(forward[1:] == forward[:-1]) or not np.array_equal(forward, np.sort(end * n + start)):
         return False
-    piece = _connected_pieces(n, start, end)[faces[:, 0]]
+    once = start < end  # each edge is there in both directions: one is enough to connect
+    piece = _connected_pieces(n, start[once], end[once])[faces[:, 0]]
     p = positions[indices[keep]]
     signed = np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0
     volumes = np.bincount(piece, weights=signed)
@@ -268,6 +275,9 @@ class Renderer:
     def __init__(self, ctx, shader_dir: str | None = None):
         self.ctx = ctx
         self.programs = ProgramCache(ctx, shader_dir)
+        # Deferred shading relies on the shipped mesh.frag's G-buffer variant and deferred.*:
+        # shaders from another folder (--shader-dir, being edited) are always drawn forward.
+        self._shipped_shaders = os.path.realpath(self.programs.shader_dir) == os.path.realpath(resources.shader_dir())
         self._meshes: dict[int, GpuMesh] = {}
         self._ubo = None
         self._ubo_alignment = max(16, int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)))
@@ -390,10 +400,11 @@ class Renderer:
 
     def deferrable(self, scene: Scene, features: Features, size: tuple[int, int]) -> bool:
         """Whether this frame is shaded deferred: it gives the same image where the lighting
-        is per fragment and specialised (not uber) and the objects' materials fit one block;
+        is per fragment and specialised (not uber), the objects' materials fit one block, and
+        the shaders are the shipped ones;
         under ``deferred = "auto"`` only where it pays on llvmpipe (:data:`DEFERRED_RULES`):
         many lights, and triangles small enough that forward shading wastes lanes."""
-        if not self.deferred or features.uber or features.shading != "fragment" \
+        if not self.deferred or not self._shipped_shaders or features.uber or features.shading != "fragment" \
                 or len(scene.objects) > DEFERRED_MAX_OBJECTS:
             return False
         lights = features.point_lights + features.directional_lights
