@@ -327,7 +327,8 @@ class Renderer:
         return words
 
     def _model(self, obj, gpu: GpuMesh) -> np.ndarray:
-        """M T(centre), float64."""
+        """M T(centre), float64 (SceneObject.model_matrix reads translate, rotate and scale:
+        the cache key)."""
         return _cached(self._models, (gpu, obj.translate, obj.rotate, obj.scale),
                        lambda: obj.model_matrix() @ _translation(gpu.center))
 
@@ -337,8 +338,7 @@ class Renderer:
             projection = camera.projection_matrix(aspect)
             return camera.view_matrix(), (Y_FLIP @ projection if flip_y else projection)
 
-        key = (camera.eye, camera.target, camera.up, camera.fov_y, camera.near, camera.far, aspect, flip_y)
-        return _cached(self._cameras, key, make)
+        return _cached(self._cameras, (*vars(camera).values(), aspect, flip_y), make)  # every field: new ones too
 
     # -- drawing -----------------------------------------------------------------
 
