@@ -5,13 +5,18 @@ run in worker subprocesses of this script (one per peer, each keeping its own EG
 
     python -m venv /tmp/peers-venv
     /tmp/peers-venv/bin/pip install pyrender polyscope numpy
-    PYTHONPATH=$PWD python bench/peers.py                 # everything (about 5 minutes on 2 cores)
-    PYTHONPATH=$PWD python bench/peers.py --quick         # smaller sweep (about a minute)
-    PYTHONPATH=$PWD python bench/peers.py --study peers   # one: peers overhead breakdown startup ablation scaling
+    PYTHONPATH=$PWD python bench/peers.py                  # everything, about 9 minutes on 2 cores
+    PYTHONPATH=$PWD python bench/peers.py --quick          # 256² and 512², fewer frames
+    PYTHONPATH=$PWD python bench/peers.py --study peers    # one study (see below)
+    mkdir /tmp/base && git archive 94ea27f | tar -x -C /tmp/base
+    PYTHONPATH=$PWD python bench/peers.py --baseline /tmp/base   # + the code before, in the same rounds
 
-Options: --peers-python PATH (default: $PEERS_PYTHON or /tmp/peers-venv/bin/python; "none" to
-run ours alone), --out DIR (default bench-results/peers): peers.md / peers.csv (the table),
-studies.md (overhead, start-up, scaling) and results.json.
+Studies: peers (the table), overhead (Python per frame), breakdown (where a frame's time
+goes), startup (`python -m viewer render`, whole process), ablation (each speed-up switched
+off in turn), scaling (triangles, pixels, lights; forward, deferred and the constant-colour
+floor). Options: --peers-python PATH (default: $PEERS_PYTHON or /tmp/peers-venv/bin/python;
+"none": ours alone), --out DIR (default bench-results/peers): peers.md and peers.csv (the
+table), studies.md (the other studies) and results.json (everything).
 
 What is timed is one frame plus its readback into a NumPy array, per call, with
 ``time.perf_counter``; each configuration is run in rounds in which our renderer and the
@@ -544,12 +549,23 @@ def study_overhead(args) -> list[str]:
         r.renderer.deferred = "auto"
         prepare = _median_ms(lambda: r.renderer.prepare(scene, (512, 512), features, None, True), count)
         derive = _median_ms(lambda: derive_features(scene), count)
-    return [f"16 point lights, one object, per frame (median of {count}):",
-            f"- Renderer.prepare (program lookup, matrices, lights and materials packed into the uniform "
-            f"block): {prepare:.3f} ms",
-            f"- whole HeadlessRenderer.render, 20 triangles into 1x1 pixels, forward: {results[False]:.3f} ms; "
-            f"deferred: {results[True]:.3f} ms",
-            f"- derive_features (when render() is not given features): {derive:.3f} ms"]
+    lines = [f"16 point lights, one object, per frame (median of {count}):",
+             f"- Renderer.prepare (program lookup, matrices, lights and materials packed into the uniform "
+             f"block): {prepare:.3f} ms",
+             f"- whole HeadlessRenderer.render, 20 triangles into 1x1 pixels, forward: {results[False]:.3f} ms; "
+             f"deferred: {results[True]:.3f} ms",
+             f"- derive_features (when render() is not given features): {derive:.3f} ms"]
+    if args.baseline:
+        code = ("import sys; sys.path.insert(0, %r); import peers, numpy as np; from viewer import meshes; "
+                "from viewer.features import derive_features; from viewer.renderer import HeadlessRenderer; "
+                "s = peers.our_scene(meshes.load_mesh('builtin:icosphere0', '.'), 'icosphere0', peers.light_ring(16)); "
+                "f = derive_features(s); o = np.empty((1, 1, 4), np.float32); r = HeadlessRenderer(); "
+                "print(peers._median_ms(lambda: r.render(s, size=(1, 1), features=f, out=o), %d))") % (HERE, count)
+        res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                             env=dict(os.environ, PYTHONPATH=os.path.abspath(args.baseline)))
+        lines.append(f"- the same whole render() call with the baseline ({args.baseline}): "
+                     f"{float(res.stdout.split()[-1]):.3f} ms")
+    return lines
 
 
 def study_breakdown(args) -> list[str]:
@@ -599,23 +615,26 @@ def study_breakdown(args) -> list[str]:
 def study_startup(args) -> list[str]:
     """`python -m viewer render` of the default scene, whole process, median of N runs."""
     out = os.path.join(tempfile.mkdtemp(prefix="startup-"), "default.png")
-    env = dict(os.environ, PYTHONPATH=ROOT)
     runs = 1 if args.tiny else 3 if args.quick else 7
-    cmd = [sys.executable, "-m", "viewer", "render", os.path.join(ROOT, "assets", "scenes", "default.toml"), "-o", out]
-    times = []
-    for _ in range(runs):
-        t = time.perf_counter()
-        subprocess.run(cmd, check=True, env=env, cwd=ROOT)
-        times.append(time.perf_counter() - t)
+    roots = {"ours": ROOT} | ({"baseline": os.path.abspath(args.baseline)} if args.baseline else {})
+    times = {name: [] for name in roots}
+    for _ in range(runs):  # alternating, when there is a baseline
+        for name, root in roots.items():
+            t = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "viewer", "render", os.path.join(root, "assets", "scenes",
+                                                                                   "default.toml"), "-o", out],
+                           check=True, env=dict(os.environ, PYTHONPATH=root), cwd=root)
+            times[name].append(time.perf_counter() - t)
     bare = []
     for _ in range(runs):
         t = time.perf_counter()
-        subprocess.run([sys.executable, "-c", "pass"], check=True, env=env)
+        subprocess.run([sys.executable, "-c", "pass"], check=True)
         bare.append(time.perf_counter() - t)
     phases = _startup_phases()
-    return [f"python -m viewer render default.toml -o default.png: median {statistics.median(times):.3f} s "
-            f"(min {min(times):.3f}, n={runs}); a bare `python -c pass` {statistics.median(bare):.3f} s",
-            "in-process phases: " + ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in phases.items())]
+    lines = [f"python -m viewer render default.toml -o default.png ({name}): median {statistics.median(t):.3f} s "
+             f"(min {min(t):.3f}, n={runs})" for name, t in times.items()]
+    return lines + [f"a bare `python -c pass`: {statistics.median(bare):.3f} s",
+                    "in-process phases: " + ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in phases.items())]
 
 
 def _startup_phases() -> dict[str, float]:

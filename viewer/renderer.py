@@ -204,11 +204,8 @@ def encloses_volume(positions: np.ndarray, indices: np.ndarray) -> bool:
     outside such a surface enters it through a front face before it can reach a back face,
     so with the depth test, culling back faces changes no pixel.
     """
-    # Weld by the bytes of each row (+ 0.0 turns -0.0 into 0.0): the same classes as
-    # np.unique(axis=0), several times faster.
-    rows = np.ascontiguousarray(positions + 0.0).view(np.dtype((np.void, positions.dtype.itemsize * 3)))
-    _, weld = np.unique(rows.ravel(), return_inverse=True)
-    faces = weld.reshape(-1)[indices]
+    weld = _weld(positions)
+    faces = weld[indices]
     keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0])
     faces = faces[keep]
     if faces.shape[0] < 4:
@@ -224,7 +221,22 @@ def encloses_volume(positions: np.ndarray, indices: np.ndarray) -> bool:
     signed = np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0
     volumes = np.bincount(piece, weights=signed)
     scale = float(np.ptp(positions, axis=0).max()) ** 3
-    return bool(np.all(volumes[np.unique(piece)] > 1e-9 * scale))
+    return bool(np.all(volumes[np.bincount(piece) > 0] > 1e-9 * scale))
+
+
+def _weld(positions: np.ndarray) -> np.ndarray:
+    """An id per vertex, equal for vertices at equal positions: rows sorted by their bytes
+    (+ 0.0 turns -0.0 into 0.0). Several times faster than np.unique(axis=0), and it keeps
+    numpy.ma (imported by np.unique, 14 ms) out of the start-up."""
+    rows = np.ascontiguousarray(positions + 0.0).view(np.dtype((np.void, positions.dtype.itemsize * 3))).ravel()
+    order = np.argsort(rows)
+    ordered = rows[order]
+    first = np.empty(rows.size, dtype=bool)
+    first[:1] = True
+    first[1:] = ordered[1:] != ordered[:-1]
+    weld = np.empty(rows.size, dtype=np.int64)
+    weld[order] = np.cumsum(first) - 1
+    return weld
 
 
 def _connected_pieces(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
