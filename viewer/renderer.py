@@ -34,7 +34,7 @@ MATERIAL_WORDS = 12
 # Deferred shading pays from (lights, triangles per pixel of the viewport) on llvmpipe
 # (measured with bench/peers.py, README "Speed"): forward shading lights every fragment of
 # every 4x4 block a triangle touches, so its waste grows with the lights and with smaller
-# triangles, while the G-buffer costs about 20 ns per pixel (two float32 RGBA writes and
+# triangles, while the G-buffer costs 10-20 ns per covered pixel (two float32 RGBA writes and
 # reads). Two big triangles covering the frame: forward at any light count.
 DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
 # std140 sizes in float32 words
