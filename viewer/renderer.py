@@ -551,18 +551,6 @@ def _pack_frame(words: np.ndarray, scene: Scene, features: Features, view: np.nd
             np.array([light.intensity for light in directional], dtype=float)[:, None]
 
 
-def _std140_frame(scene: Scene, features: Features, view: np.ndarray, projection: np.ndarray) -> np.ndarray:
-    """The Frame block alone, as a new array (kept for callers outside the renderer)."""
-    lights = scene.active_lights
-    point = [light for light in lights if light.type == "point"]
-    directional = [light for light in lights if light.type == "directional"]
-    n_point = MAX_LIGHTS if features.uber else len(point)
-    n_dir = MAX_LIGHTS if features.uber else len(directional)
-    words = np.zeros(FRAME_HEADER_WORDS + POINT_LIGHT_WORDS * n_point + DIRECTIONAL_LIGHT_WORDS * n_dir, "f4")
-    _pack_frame(words, scene, features, view, projection, point, directional, n_point)
-    return words
-
-
 def _cached(cache: dict, key: tuple, make):
     """cache[key], made on a miss; a key holding a list or array (unhashable) is not cached."""
     try:
