@@ -193,7 +193,7 @@ LARGE_MESH_MEMORY_LIMIT_MB = 1500
 
 def test_two_million_face_mesh_loads_within_bounded_memory(tmp_path):
     script = f"""
-import resource, sys, numpy as np, trimesh
+import sys, numpy as np, trimesh
 sys.path.insert(0, {os.getcwd()!r})
 from viewer import meshes
 n = 1000
@@ -205,9 +205,13 @@ a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), i
 f = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
 trimesh.Trimesh(v, f, process=False).export({str(tmp_path / 'big.ply')!r})
 del v, f, a, b, c, d, idx, x, y
-before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+def high_water_kib():
+    # VmHWM belongs to this process image; ru_maxrss would also count the forking parent's
+    # peak (Linux keeps it across exec), i.e. the whole pytest run's.
+    return int(next(l for l in open("/proc/self/status") if l.startswith("VmHWM:")).split()[1])
+before = high_water_kib()
 m = meshes.load_mesh({str(tmp_path / 'big.ply')!r}, ".")
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+peak = high_water_kib()
 print(m.face_count, before // 1024, peak // 1024)
 """
     r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)

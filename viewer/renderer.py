@@ -7,16 +7,36 @@ RGBA target and returns the contract's (H, W, 4) arrays.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from . import resources
 from .errors import ViewerError
 from .features import SPECULAR_CODES, Features, derive_features
 from .scene import MAX_LIGHTS, Camera, Scene
-from .shaders import ShaderSource, compile_program, program_sources
+from .shaders import ShaderSource, compile_program
 
 FRAME_BINDING = 0
 OBJECT_BINDING = 1
+MATERIALS_BINDING = 2
+# name -> (vertex stage, fragment stage, defines added to the features' own)
+PROGRAMS = {
+    "mesh": ("mesh.vert", "mesh.frag", {}),
+    "flat": ("flat.vert", "flat.frag", {}),
+    "gbuffer": ("mesh.vert", "mesh.frag", {"DEFERRED_GBUFFER": "1"}),
+    "deferred": ("deferred.vert", "deferred.frag", {}),
+}
+# Deferred shading (lighting once per covered pixel) needs every object's material in one
+# block: k_a, k_d, (k_s, shininess) as three vec4 rows. See Renderer.deferrable.
+DEFERRED_MAX_OBJECTS = 64
+MATERIAL_WORDS = 12
+# Deferred shading pays from (lights, triangles per pixel of the viewport) on llvmpipe
+# (measured with bench/peers.py, README "Speed"): forward shading lights every fragment of
+# every 4x4 block a triangle touches, so its waste grows with the lights and with smaller
+# triangles, while the G-buffer costs 10-20 ns per covered pixel (two float32 RGBA writes and
+# reads). Two big triangles covering the frame: forward at any light count.
+DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
 # std140 sizes in float32 words
 FRAME_HEADER_WORDS = 16 + 4 + 4 + 4   # projection, ambient, eye_attenuation, switches
 POINT_LIGHT_WORDS = 12
@@ -26,66 +46,89 @@ Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 
 
 class ProgramCache:
-    """Compiled mesh programs, cached by (preprocessed sources, defines).
+    """Compiled programs, cached by (preprocessed sources, defines).
 
-    ``get`` is cheap once a feature set has been seen (no file reads);
+    ``get`` is cheap once a feature set has been seen (one dict lookup, no file reads);
     :meth:`invalidate` (hot reload) re-reads the files on the next ``get`` and
-    recompiles only the sources whose text changed.
+    recompiles only the sources whose text changed. ``name`` picks the program
+    (:data:`PROGRAMS`): ``mesh`` (the lighting), ``flat`` (a constant colour, the
+    benchmarks' floor), ``gbuffer`` and ``deferred`` (the two passes of deferred shading).
     """
 
     def __init__(self, ctx, shader_dir: str | None = None):
         self.ctx = ctx
         self.shader_dir = shader_dir or resources.shader_dir()
+        self._by_features: dict[tuple, object] = {}  # (Features, name) -> program: the per-frame path
         self._by_defines: dict[tuple, tuple] = {}
         self._by_text: dict[tuple[str, str], object] = {}
 
-    def sources(self, features: Features) -> tuple[ShaderSource, ShaderSource]:
-        return program_sources(self.shader_dir, features.defines())
+    def sources(self, features: Features, name: str = "mesh") -> tuple[ShaderSource, ShaderSource]:
+        vert_name, frag_name, extra = PROGRAMS[name]
+        defines = features.defines()
+        d = self.shader_dir
+        return (ShaderSource(os.path.join(d, vert_name), defines, [d]),
+                ShaderSource(os.path.join(d, frag_name), {**defines, **extra}, [d]))
 
-    def get(self, features: Features):
-        key = tuple(features.defines().items())
+    @staticmethod
+    def _key(features: Features, name: str) -> tuple:
+        return (name,) + tuple(features.defines().items())
+
+    def get(self, features: Features, name: str = "mesh"):
+        program = self._by_features.get((features, name))
+        if program is not None:
+            return program
+        key = self._key(features, name)
         hit = self._by_defines.get(key)
         if hit is not None:
+            self._by_features[(features, name)] = hit[0]
             return hit[0]
-        return self._load(key, features)
+        return self._load(key, features, name)
 
-    def _load(self, key: tuple, features: Features):
-        vert, frag = self.sources(features)
+    def _load(self, key: tuple, features: Features, name: str = "mesh"):
+        vert, frag = self.sources(features, name)
         text_key = (vert.text, frag.text)
         program = self._by_text.get(text_key)
         if program is None:
             program = compile_program(self.ctx, vert, frag)
-            for name, binding in (("Frame", FRAME_BINDING), ("Object", OBJECT_BINDING)):
-                if name in program:  # a block the compiler dropped is simply not bound
-                    program[name].binding = binding
+            for block, binding in (("Frame", FRAME_BINDING), ("Object", OBJECT_BINDING),
+                                   ("Materials", MATERIALS_BINDING)):
+                if block in program:  # a block the compiler dropped is simply not bound
+                    program[block].binding = binding
+            for unit, sampler in enumerate(("g_position_map", "g_normal_map")):
+                if sampler in program:
+                    program[sampler].value = unit
             self._by_text[text_key] = program
         self._by_defines[key] = (program, vert, frag)
+        self._by_features[(features, name)] = program
         return program
 
-    def cached(self, features: Features):
+    def cached(self, features: Features, name: str = "mesh"):
         """The program cached for ``features``, or None; never reads files or compiles."""
-        hit = self._by_defines.get(tuple(features.defines().items()))
+        hit = self._by_defines.get(self._key(features, name))
         return hit[0] if hit is not None else None
 
-    def refresh(self, features: Features):
+    def refresh(self, features: Features, name: str = "mesh"):
         """Re-read the files of variant ``features`` and recompile it if their text changed
         (hot reload). On failure :class:`ShaderError` propagates and the cached program,
         the last good one, stays in place."""
-        return self._load(tuple(features.defines().items()), features)
+        return self._load(self._key(features, name), features, name)
 
-    def sources_of(self, features: Features):
+    def sources_of(self, features: Features, name: str = "mesh"):
         """(vertex, fragment) :class:`ShaderSource` the cached ``features`` program was built from."""
-        hit = self._by_defines.get(tuple(features.defines().items()))
+        hit = self._by_defines.get(self._key(features, name))
         return (hit[1], hit[2]) if hit is not None else None
 
     def retain(self, keep, on_release=None) -> int:
-        """Forget every variant but those in ``keep`` and release the programs no kept variant
-        uses (after calling ``on_release(program)``, e.g. to drop its VAOs first). Returns how
-        many programs were released. Long hot-reload sessions stay flat in GL objects this way."""
-        keep_keys = {tuple(f.defines().items()) for f in keep}
-        for key in [k for k in self._by_defines if k not in keep_keys]:
+        """Forget every variant but those in ``keep`` (any program name) and release the
+        programs no kept variant uses (after calling ``on_release(program)``, e.g. to drop its
+        VAOs first). Returns how many programs were released. Long hot-reload sessions stay
+        flat in GL objects this way."""
+        keep_defines = {tuple(f.defines().items()) for f in keep}
+        for key in [k for k in self._by_defines if k[1:] not in keep_defines]:
             del self._by_defines[key]
         used = {id(program) for program, _, _ in self._by_defines.values()}
+        for key in [k for k, program in self._by_features.items() if id(program) not in used]:
+            del self._by_features[key]
         released = 0
         for text_key, program in list(self._by_text.items()):
             if id(program) not in used:
@@ -101,6 +144,7 @@ class ProgramCache:
         return {f for _, v, fr in self._by_defines.values() for f in v.files + fr.files}
 
     def invalidate(self) -> None:
+        self._by_features.clear()
         self._by_defines.clear()
 
     def release(self) -> None:
@@ -108,20 +152,35 @@ class ProgramCache:
             program.release()
         self._by_text.clear()
         self._by_defines.clear()
+        self._by_features.clear()
 
 
 class GpuMesh:
     """Vertex and index buffers of one mesh; positions are stored relative to the mesh's
     centre (folded back into the model matrix in float64) so float32 keeps its precision
-    for meshes far from the origin."""
+    for meshes far from the origin.
 
-    def __init__(self, ctx, mesh):
+    The buffers hold the triangles in a spatially coherent order (:func:`coherent_order`),
+    which lets the GL's vertex cache shade each vertex about once; ``face_order[k]`` is the
+    mesh face drawn as the k-th triangle (the mesh itself is not changed).
+    ``closed`` says whether back faces may be culled (:func:`encloses_volume`)."""
+
+    def __init__(self, ctx, mesh, reorder: bool = True):
         self.mesh = mesh  # keeps id(mesh) valid for the cache
-        self.center = (mesh.positions.min(axis=0) + mesh.positions.max(axis=0)) / 2.0
-        interleaved = np.hstack([mesh.positions - self.center, mesh.normals]).astype("f4")
-        self.vbo = ctx.buffer(interleaved.tobytes())
-        self.ibo = ctx.buffer(mesh.indices.astype("u4").tobytes())
+        lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
+        self.center = (lo + hi) / 2.0
+        self.half_extent = (hi - lo) / 2.0
+        if reorder:
+            self.face_order, vertex_order, indices = coherent_order(mesh.positions, mesh.indices)
+        else:
+            self.face_order = np.arange(mesh.indices.shape[0])
+            vertex_order = np.arange(mesh.positions.shape[0])
+            indices = mesh.indices
+        interleaved = np.hstack([mesh.positions[vertex_order] - self.center, mesh.normals[vertex_order]]).astype("f4")
+        self.vbo = ctx.buffer(interleaved)
+        self.ibo = ctx.buffer(indices.astype("u4"))
         self.index_count = mesh.indices.size
+        self.closed = encloses_volume(mesh.positions - self.center, mesh.indices)
         self.vaos: dict[int, object] = {}
 
     def vao(self, ctx, program):
@@ -147,51 +206,151 @@ class GpuMesh:
         self.ibo.release()
 
 
-def _std140_frame(scene: Scene, features: Features, view: np.ndarray, projection: np.ndarray) -> np.ndarray:
-    lights = scene.active_lights
-    point = [light for light in lights if light.type == "point"]
-    directional = [light for light in lights if light.type == "directional"]
-    # The uber shader declares MAX_LIGHTS of each; a specialised one exactly the scene's counts.
-    n_point = MAX_LIGHTS if features.uber else len(point)
-    n_dir = MAX_LIGHTS if features.uber else len(directional)
-    words = np.zeros(FRAME_HEADER_WORDS + POINT_LIGHT_WORDS * n_point + DIRECTIONAL_LIGHT_WORDS * n_dir, "f4")
-    words[0:16] = projection.T.ravel()
-    words[16:19] = scene.ambient
-    words[20:23] = scene.eye_attenuation.polynomial()
-    words[24:28].view(np.int32)[:] = (len(point), len(directional), SPECULAR_CODES[features.specular],
-                                      int(features.shading == "vertex"))
-    base = FRAME_HEADER_WORDS
-    for i, light in enumerate(point):
-        o = base + POINT_LIGHT_WORDS * i
-        words[o:o + 3] = (view @ np.append(light.position, 1.0))[:3]
-        words[o + 4:o + 7] = light.radiance
-        words[o + 8:o + 11] = light.attenuation.polynomial()
-    base += POINT_LIGHT_WORDS * n_point
-    for i, light in enumerate(directional):
-        o = base + DIRECTIONAL_LIGHT_WORDS * i
-        d = np.asarray(light.direction, dtype=float)
-        # A zero direction (the loader refuses it; code may build one) gives l = 0: no light.
-        words[o:o + 3] = -(view[:3, :3] @ (d / max(np.linalg.norm(d), 1e-300)))
-        words[o + 4:o + 7] = light.radiance
-    return words
+def _spread_bits(x: np.ndarray) -> np.ndarray:
+    """10-bit integers -> every third bit (the Morton interleave)."""
+    x = x & 0x3FF
+    x = (x | (x << 16)) & 0x30000FF
+    x = (x | (x << 8)) & 0x300F00F
+    x = (x | (x << 4)) & 0x30C30C3
+    return (x | (x << 2)) & 0x9249249
+
+
+def coherent_order(positions: np.ndarray, indices: np.ndarray):
+    """(face order, vertex order, renumbered indices): triangles sorted along a Morton curve
+    of their centroids, vertices renumbered in order of first use.
+
+    Neighbouring triangles then share vertices within the GL's small post-transform cache
+    (llvmpipe: about a third fewer vertex-shader runs and fetches on the built-in meshes,
+    whose subdivision order scatters neighbours). Only the order changes, so a pixel can come
+    out differently only where two triangles tie exactly in depth."""
+    centroids = positions[indices].mean(axis=1)
+    lo, hi = centroids.min(axis=0), centroids.max(axis=0)
+    cells = ((centroids - lo) / np.maximum(hi - lo, 1e-300) * 1023.0).astype(np.int64)
+    code = _spread_bits(cells[:, 0]) | (_spread_bits(cells[:, 1]) << 1) | (_spread_bits(cells[:, 2]) << 2)
+    face_order = np.argsort(code)
+    faces = indices[face_order]
+    flat = faces.ravel()
+    first = np.full(positions.shape[0], flat.size)  # first use of each vertex; unused: last
+    np.minimum.at(first, flat, np.arange(flat.size))
+    vertex_order = np.argsort(first)[:np.count_nonzero(first < flat.size)]
+    renumber = np.empty(positions.shape[0], dtype=np.int64)
+    renumber[vertex_order] = np.arange(vertex_order.size)
+    return face_order, vertex_order, renumber[faces]
+
+
+def encloses_volume(positions: np.ndarray, indices: np.ndarray) -> bool:
+    """True when the triangles bound solids seen from outside by their front faces.
+
+    Conditions, after welding vertices at equal positions (seams) and dropping triangles
+    that collapse in the weld: every directed edge (a, b) occurs exactly once and so does
+    (b, a) (closed, consistently oriented), and every connected piece encloses a positive
+    signed volume V = sum p0.(p1 x p2) / 6 (front faces outward). A ray from an eye
+    outside such a surface enters it through a front face before it can reach a back face,
+    so with the depth test, culling back faces changes no pixel.
+    """
+    weld = _weld(positions)
+    faces = weld[indices]
+    keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0])
+    faces = faces[keep]
+    if faces.shape[0] < 4:
+        return False
+    n = int(weld.max()) + 1
+    start, end = faces.ravel(), faces[:, [1, 2, 0]].ravel()
+    forward = np.sort(start * n + end)
+    if np.any(forward[1:] == forward[:-1]) or not np.array_equal(forward, np.sort(end * n + start)):
+        return False
+    once = start < end  # each edge is there in both directions: one is enough to connect
+    piece = _connected_pieces(n, start[once], end[once])[faces[:, 0]]
+    p = positions[indices[keep]]
+    signed = np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0
+    volumes = np.bincount(piece, weights=signed)
+    scale = float(np.ptp(positions, axis=0).max()) ** 3
+    return bool(np.all(volumes[np.bincount(piece) > 0] > 1e-9 * scale))
+
+
+def _weld(positions: np.ndarray) -> np.ndarray:
+    """An id per vertex, equal for vertices at equal positions: rows sorted by their bytes
+    (+ 0.0 turns -0.0 into 0.0). Several times faster than np.unique(axis=0), and it keeps
+    numpy.ma (imported by np.unique, 14 ms) out of the start-up."""
+    rows = np.ascontiguousarray(positions + 0.0).view(np.dtype((np.void, positions.dtype.itemsize * 3))).ravel()
+    order = np.argsort(rows)
+    ordered = rows[order]
+    first = np.empty(rows.size, dtype=bool)
+    first[:1] = True
+    first[1:] = ordered[1:] != ordered[:-1]
+    weld = np.empty(rows.size, dtype=np.int64)
+    weld[order] = np.cumsum(first) - 1
+    return weld
+
+
+def _connected_pieces(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Connected-component label of each of ``n`` vertices under edges (a, b): hook each
+    root onto the smallest root it touches, then jump pointers until every vertex points
+    at a root; repeat until no edge spans two components."""
+    parent = np.arange(n)
+    while True:
+        pa, pb = parent[a], parent[b]
+        differ = pa != pb
+        if not differ.any():
+            return parent
+        np.minimum.at(parent, np.maximum(pa, pb)[differ], np.minimum(pa, pb)[differ])
+        while True:
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
+
+
+class _FramePlan:
+    """What :meth:`Renderer.prepare` computed for one frame: the program, the packed
+    uniform words, and per object (GPU mesh, byte offset of its Object block, front
+    face winding, whether back faces may be culled)."""
+
+    __slots__ = ("program", "words", "frame_bytes", "object_bytes", "draws", "materials_offset")
+
+    def __init__(self, program, words, frame_bytes, object_bytes, draws, materials_offset):
+        self.program, self.words, self.frame_bytes = program, words, frame_bytes
+        self.object_bytes, self.draws, self.materials_offset = object_bytes, draws, materials_offset
 
 
 class Renderer:
-    """Draws scenes into framebuffers of ``ctx`` with the scene-specialised program."""
+    """Draws scenes into framebuffers of ``ctx`` with the scene-specialised program.
+
+    Per frame: one lookup of the compiled program, the matrices and the lights packed into
+    one persistent std140 staging array (Frame block, then one Object block per object),
+    one buffer write, and a draw per object. Back faces of closed meshes that lie wholly
+    beyond the near plane are culled (``cull_closed_back_faces``): they are hidden by the
+    mesh's own front faces, so the image is the same and the GL rasterises half the triangles.
+    """
+
+    cull_closed_back_faces = True
+    reorder_meshes = True  # False: upload triangles in the mesh's own order (to measure the gain)
+    # Deferred shading, when draw() is given its target: "auto" (DEFERRED_RULES), True, False.
+    deferred: bool | str = "auto"
 
     def __init__(self, ctx, shader_dir: str | None = None):
         self.ctx = ctx
         self.programs = ProgramCache(ctx, shader_dir)
+        # Deferred shading relies on the shipped mesh.frag's G-buffer variant and deferred.*:
+        # shaders from another folder (--shader-dir, being edited) are always drawn forward.
+        self._shipped_shaders = os.path.realpath(self.programs.shader_dir) == os.path.realpath(resources.shader_dir())
         self._meshes: dict[int, GpuMesh] = {}
         self._ubo = None
         self._ubo_alignment = max(16, int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)))
+        self._staging = np.zeros(0, "f4")
+        self._gbuffers: dict[tuple, tuple] = {}
+        self._fullscreen: dict[int, object] = {}
+        # Matrices cached by the values they are made of (scene vectors are tuples), so an
+        # unchanged camera or object costs a dict lookup instead of a look-at or five products.
+        self._models: dict[tuple, np.ndarray] = {}  # (GpuMesh, translate, rotate, scale) -> model @ T(centre)
+        self._cameras: dict[tuple, tuple] = {}      # (camera values, aspect, flip_y) -> (view, projection)
 
     # -- resources ---------------------------------------------------------------
 
     def gpu_mesh(self, mesh) -> GpuMesh:
         entry = self._meshes.get(id(mesh))
         if entry is None or entry.mesh is not mesh:
-            entry = GpuMesh(self.ctx, mesh)
+            entry = GpuMesh(self.ctx, mesh, self.reorder_meshes)
             self._meshes[id(mesh)] = entry
         return entry
 
@@ -200,6 +359,7 @@ class Renderer:
         keep_ids = {id(m) for m in keep}
         for key in [k for k in self._meshes if k not in keep_ids]:
             self._meshes.pop(key).release()
+        self._models.clear()
 
     def forget_program(self, program) -> None:
         for entry in self._meshes.values():
@@ -210,80 +370,247 @@ class Renderer:
         return self.programs.retain(keep, on_release=self.forget_program)
 
     def _upload(self, words: np.ndarray):
-        data = words.tobytes()
-        if self._ubo is None or self._ubo.size < len(data):
+        nbytes = words.nbytes
+        if self._ubo is None or self._ubo.size < nbytes:
             if self._ubo is not None:
                 self._ubo.release()
-            self._ubo = self.ctx.buffer(reserve=max(len(data), 4096) * 2, dynamic=True)
-        self._ubo.write(data)
+            self._ubo = self.ctx.buffer(reserve=max(nbytes, 4096) * 2, dynamic=True)
+        self._ubo.write(words)
         return self._ubo
+
+    def _words(self, count: int) -> np.ndarray:
+        """The persistent staging array, zeroed, at least ``count`` words long."""
+        if self._staging.size < count:
+            self._staging = np.zeros(max(count, 1024), "f4")
+        words = self._staging[:count]
+        words.fill(0.0)
+        return words
+
+    def _model(self, obj, gpu: GpuMesh) -> np.ndarray:
+        """M T(centre), float64 (SceneObject.model_matrix reads translate, rotate and scale:
+        the cache key)."""
+        return _cached(self._models, (gpu, obj.translate, obj.rotate, obj.scale),
+                       lambda: obj.model_matrix() @ _translation(gpu.center))
+
+    def _camera(self, camera: Camera, aspect: float, flip_y: bool) -> tuple[np.ndarray, np.ndarray]:
+        """(view, projection), float64; the projection flipped in y when asked."""
+        def make():
+            projection = camera.projection_matrix(aspect)
+            return camera.view_matrix(), (Y_FLIP @ projection if flip_y else projection)
+
+        return _cached(self._cameras, (*vars(camera).values(), aspect, flip_y), make)  # every field: new ones too
 
     # -- drawing -----------------------------------------------------------------
 
     def features(self, scene: Scene, specular=None, shading=None, uber=False) -> Features:
         return derive_features(scene, specular=specular, shading=shading, uber=uber)
 
+    def prepare(self, scene: Scene, size: tuple[int, int], features: Features | None = None,
+                camera: Camera | None = None, flip_y: bool = False, program: str = "mesh") -> _FramePlan:
+        """The CPU side of a frame (no GL calls but mesh uploads on first sight): the program,
+        view-space lights and per-object matrices packed as std140 words."""
+        features = features or derive_features(scene)
+        compiled = self.programs.get(features, program)
+        camera = camera or scene.camera
+        width, height = size
+        view, projection = self._camera(camera, width / height, flip_y)
+
+        lights = scene.active_lights
+        point = [light for light in lights if light.type == "point"]
+        directional = [light for light in lights if light.type == "directional"]
+        # The uber shader declares MAX_LIGHTS of each; a specialised one exactly the scene's counts.
+        n_point = MAX_LIGHTS if features.uber else len(point)
+        n_dir = MAX_LIGHTS if features.uber else len(directional)
+        frame_size = FRAME_HEADER_WORDS + POINT_LIGHT_WORDS * n_point + DIRECTIONAL_LIGHT_WORDS * n_dir
+        align_words = self._ubo_alignment // 4
+        frame_words = -(-frame_size // align_words) * align_words
+        object_stride = -(-OBJECT_WORDS // align_words) * align_words
+        materials = frame_words + object_stride * len(scene.objects)  # the deferred pass's Materials block
+        with_materials = program == "gbuffer"
+        words = self._words(materials + (MATERIAL_WORDS * DEFERRED_MAX_OBJECTS if with_materials else 0))
+        _pack_frame(words, scene, features, view, projection, point, directional, n_point)
+
+        draws = []
+        near = camera.near
+        for i, obj in enumerate(scene.objects):
+            gpu = self.gpu_mesh(obj.geometry)
+            model_view = view @ self._model(obj, gpu)
+            linear = model_view[:3, :3]
+            o = frame_words + object_stride * i
+            block = words[o:o + OBJECT_WORDS]
+            block[0:16] = model_view.T.ravel()
+            block[16:32].reshape(4, 4)[:3, :3] = np.linalg.inv(linear)  # (M^-1)^T, stored transposed
+            block[31] = 1.0
+            m = obj.material
+            block[32:35] = m.ka
+            block[35] = i  # ka.w: the object's slot, which the G-buffer pass stores per pixel
+            block[36:39] = m.kd
+            block[40:43] = m.ks
+            block[43] = m.shininess
+            if with_materials:
+                words[materials + MATERIAL_WORDS * i:materials + MATERIAL_WORDS * (i + 1)] = block[32:44]
+            # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
+            mirrored = np.linalg.det(linear) < 0.0
+            front = "cw" if (mirrored != flip_y) else "ccw"
+            # Wholly beyond the near plane: the eye is outside the mesh and nothing is clipped.
+            farthest_z = model_view[2, 3] + np.abs(model_view[2, :3]) @ gpu.half_extent
+            cull = self.cull_closed_back_faces and gpu.closed and farthest_z < -near
+            draws.append((gpu, o * 4, front, cull))
+        return _FramePlan(compiled, words, frame_size * 4, OBJECT_WORDS * 4, draws, materials * 4)
+
+    def deferrable(self, scene: Scene, features: Features, size: tuple[int, int]) -> bool:
+        """Whether this frame is shaded deferred: it gives the same image where the lighting
+        is per fragment and specialised (not uber), the objects' materials fit one block, and
+        the shaders are the shipped ones;
+        under ``deferred = "auto"`` only where it pays on llvmpipe (:data:`DEFERRED_RULES`):
+        many lights, and triangles small enough that forward shading wastes lanes."""
+        if not self.deferred or not self._shipped_shaders or features.uber or features.shading != "fragment" \
+                or len(scene.objects) > DEFERRED_MAX_OBJECTS:
+            return False
+        lights = features.point_lights + features.directional_lights
+        if self.deferred != "auto":
+            return lights > 0
+        faces = sum(obj.geometry.face_count for obj in scene.objects)
+        density = faces / float(size[0] * size[1])
+        return any(lights >= n and density >= d for n, d in DEFERRED_RULES)
+
     def draw(self, scene: Scene, size: tuple[int, int], features: Features | None = None,
-             camera: Camera | None = None, flip_y: bool = False) -> None:
+             camera: Camera | None = None, flip_y: bool = False, program: str = "mesh", target=None) -> None:
         """Draw ``scene`` into the bound framebuffer (viewport ``size``), depth-tested.
 
         ``flip_y`` renders upside down so a readback's row 0 is the image's top row.
+        ``program``: ``mesh`` (the lighting) or ``flat`` (constant k_d, the benchmarks' floor).
+        ``target``: the bound framebuffer, cleared, single-sampled; given, a scene with many
+        lights is shaded deferred (:meth:`deferrable`): its surfaces first go to a G-buffer
+        (view-space position and slot, renormalised two-sided normal, as mesh.frag computes
+        them), then one full-screen pass lights each covered pixel once. Forward shading runs
+        the lighting for every fragment of every triangle llvmpipe touches, in 4x4 blocks,
+        and small triangles leave most of a block's lanes wasted.
         """
         features = features or derive_features(scene)
-        program = self.programs.get(features)
-        camera = camera or scene.camera
-        width, height = size
-        view = camera.view_matrix()
-        projection = camera.projection_matrix(width / height)
-        if flip_y:
-            projection = Y_FLIP @ projection
+        if target is not None and program == "mesh" and self.deferrable(scene, features, size):
+            self._draw_deferred(scene, size, features, camera, flip_y, target)
+            return
+        plan = self.prepare(scene, size, features, camera, flip_y, program)
+        self._draw_objects(plan, size)
 
-        frame = _std140_frame(scene, features, view, projection)
-        align_words = self._ubo_alignment // 4
-        frame_words = -(-frame.size // align_words) * align_words
-        object_stride = -(-OBJECT_WORDS // align_words) * align_words
-        words = np.zeros(frame_words + object_stride * len(scene.objects), "f4")
-        words[:frame.size] = frame
-        meshes, mirrored = [], []
-        for i, obj in enumerate(scene.objects):
-            gpu = self.gpu_mesh(obj.geometry)
-            model = obj.model_matrix() @ _translation(gpu.center)
-            model_view = view @ model
-            normal = np.linalg.inv(model_view[:3, :3]).T
-            o = frame_words + object_stride * i
-            words[o:o + 16] = model_view.T.ravel()
-            nm = np.eye(4)
-            nm[:3, :3] = normal
-            words[o + 16:o + 32] = nm.T.ravel()
-            m = obj.material
-            words[o + 32:o + 35] = m.ka
-            words[o + 36:o + 39] = m.kd
-            words[o + 40:o + 43] = m.ks
-            words[o + 43] = m.shininess
-            meshes.append(gpu)
-            mirrored.append(np.linalg.det(model_view[:3, :3]) < 0.0)
-        ubo = self._upload(words)
-
+    def _draw_objects(self, plan: _FramePlan, size) -> None:
+        ubo = self._upload(plan.words)
         ctx = self.ctx
-        ctx.viewport = (0, 0, width, height)
+        ctx.viewport = (0, 0, size[0], size[1])
         ctx.enable_only(ctx.DEPTH_TEST)
-        ubo.bind_to_uniform_block(FRAME_BINDING, offset=0, size=frame.size * 4)
-        for i, gpu in enumerate(meshes):
-            # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
-            ctx.front_face = "cw" if (mirrored[i] != flip_y) else "ccw"
-            ubo.bind_to_uniform_block(OBJECT_BINDING, offset=(frame_words + object_stride * i) * 4,
-                                      size=OBJECT_WORDS * 4)
-            gpu.vao(ctx, program).render()
+        culling = False
+        ubo.bind_to_uniform_block(FRAME_BINDING, offset=0, size=plan.frame_bytes)
+        for gpu, offset, front, cull in plan.draws:
+            ctx.front_face = front
+            if cull != culling:
+                ctx.enable_only(ctx.DEPTH_TEST | ctx.CULL_FACE if cull else ctx.DEPTH_TEST)
+                culling = cull
+            ubo.bind_to_uniform_block(OBJECT_BINDING, offset=offset, size=plan.object_bytes)
+            gpu.vao(ctx, plan.program).render()
         ctx.front_face = "ccw"
+        if culling:
+            ctx.enable_only(ctx.DEPTH_TEST)
+
+    def _draw_deferred(self, scene, size, features, camera, flip_y, target) -> None:
+        plan = self.prepare(scene, size, features, camera, flip_y, "gbuffer")
+        gbuffer, position_map, normal_map = self._gbuffer(target, size)
+        gbuffer.use()  # shares the target's depth buffer, which the caller cleared
+        self._draw_objects(plan, size)
+        ctx = self.ctx
+        target.use()
+        # The full-screen triangle lies at depth 1: the test "1 > stored depth" passes exactly
+        # on covered pixels, and llvmpipe skips whole background blocks before shading. The
+        # G-buffer's colours are therefore never cleared: only covered texels are read.
+        ctx.enable_only(ctx.DEPTH_TEST)
+        ctx.depth_func = ">"
+        ctx.depth_mask = False
+        position_map.use(0)
+        normal_map.use(1)
+        self._ubo.bind_to_uniform_block(MATERIALS_BINDING, offset=plan.materials_offset,
+                                        size=MATERIAL_WORDS * DEFERRED_MAX_OBJECTS * 4)
+        lighting = self.programs.get(features, "deferred")
+        vao = self._fullscreen.get(id(lighting))
+        if vao is None:
+            vao = self._fullscreen[id(lighting)] = self.ctx.vertex_array(lighting, [])
+        vao.render(vertices=3)
+        ctx.depth_func = "<"
+        ctx.depth_mask = True
+
+    def _gbuffer(self, target, size):
+        """(framebuffer, position texture, normal texture) for ``target``, made once: two
+        float32 RGBA textures of ``size`` and the target's own depth buffer."""
+        key = (id(target), tuple(size))
+        hit = self._gbuffers.get(key)
+        if hit is None:
+            ctx = self.ctx
+            position_map = ctx.texture(size, 4, dtype="f4")
+            normal_map = ctx.texture(size, 4, dtype="f4")
+            for texture in (position_map, normal_map):
+                texture.filter = (ctx.NEAREST, ctx.NEAREST)
+            fbo = ctx.framebuffer([position_map, normal_map], target.depth_attachment)
+            hit = self._gbuffers[key] = (fbo, position_map, normal_map, target)
+        return hit[:3]
 
     def release(self) -> None:
+        for fbo, position_map, normal_map, _ in self._gbuffers.values():
+            for item in (position_map, normal_map, fbo):  # the depth buffer is the target's
+                item.release()
+        self._gbuffers.clear()
+        for vao in self._fullscreen.values():
+            vao.release()
+        self._fullscreen.clear()
         for entry in self._meshes.values():
             entry.release()
         self._meshes.clear()
+        self._models.clear()
+        self._cameras.clear()
         self.programs.release()
         if self._ubo is not None:
             self._ubo.release()
             self._ubo = None
+
+
+def _pack_frame(words: np.ndarray, scene: Scene, features: Features, view: np.ndarray, projection: np.ndarray,
+                point: list, directional: list, n_point: int) -> None:
+    """The Frame block (frame.glsl) into ``words``: projection, L_a, F_eye, switches, then the
+    lights in view space (point: position, L_s, F; directional: l = -d/|d|, L_s)."""
+    words[0:16] = projection.T.ravel()
+    words[16:19] = scene.ambient
+    words[20:23] = scene.eye_attenuation.polynomial()
+    words[24:28].view(np.int32)[:] = (len(point), len(directional), SPECULAR_CODES[features.specular],
+                                      int(features.shading == "vertex"))
+    base = FRAME_HEADER_WORDS
+    if point:
+        block = words[base:base + POINT_LIGHT_WORDS * len(point)].reshape(len(point), POINT_LIGHT_WORDS)
+        positions = np.array([light.position for light in point], dtype=float)
+        block[:, 0:3] = positions @ view[:3, :3].T + view[:3, 3]
+        block[:, 4:7] = np.array([light.color for light in point], dtype=float) * \
+            np.array([light.intensity for light in point], dtype=float)[:, None]
+        block[:, 8:11] = [light.attenuation.polynomial() for light in point]
+    base += POINT_LIGHT_WORDS * n_point
+    if directional:
+        block = words[base:base + DIRECTIONAL_LIGHT_WORDS * len(directional)].reshape(len(directional),
+                                                                                       DIRECTIONAL_LIGHT_WORDS)
+        d = np.array([light.direction for light in directional], dtype=float)
+        # A zero direction (the loader refuses it; code may build one) gives l = 0: no light.
+        d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
+        block[:, 0:3] = -(d @ view[:3, :3].T)
+        block[:, 4:7] = np.array([light.color for light in directional], dtype=float) * \
+            np.array([light.intensity for light in directional], dtype=float)[:, None]
+
+
+def _cached(cache: dict, key: tuple, make):
+    """cache[key], made on a miss; a key holding a list or array (unhashable) is not cached."""
+    try:
+        hit = cache.get(key)
+    except TypeError:
+        return make()
+    if hit is None:
+        if len(cache) > 4096:  # a camera flying about: keep memory bounded
+            cache.clear()
+        hit = cache[key] = make()
+    return hit
 
 
 def _translation(t) -> np.ndarray:
@@ -336,8 +663,12 @@ class HeadlessRenderer:
 
     def render(self, scene: Scene, size=None, specular: str | None = None, shading: str | None = None,
                features: Features | None = None, camera: Camera | None = None, samples: int | None = None,
-               out: np.ndarray | None = None) -> np.ndarray:
-        """Render ``scene`` and read it back: (H, W, 4) float32 linear L_e, alpha = coverage."""
+               out: np.ndarray | None = None, program: str = "mesh") -> np.ndarray:
+        """Render ``scene`` and read it back: (H, W, 4) float32 linear L_e, alpha = coverage.
+
+        ``out``: a C-contiguous (H, W, 4) float32 array to read into (no allocation per frame).
+        The frame is drawn upside down, so the GL's bottom-up readback lands with row 0 on top.
+        """
         size = tuple(size or self.size or scene.render.size)
         samples = samples or scene.render.samples
         features = features or derive_features(scene, specular=specular, shading=shading)
@@ -345,7 +676,8 @@ class HeadlessRenderer:
         draw.use()
         bg = scene.render.background
         draw.clear(bg[0], bg[1], bg[2], 0.0, depth=1.0)
-        self.renderer.draw(scene, size, features, camera, flip_y=True)
+        self.renderer.draw(scene, size, features, camera, flip_y=True, program=program,
+                           target=draw if samples == 1 else None)
         if resolve is not None:
             self.ctx.copy_framebuffer(resolve, draw)
             draw = resolve
@@ -356,6 +688,10 @@ class HeadlessRenderer:
         return out
 
     def release(self) -> None:
+        if not self._owns_ctx:
+            # moderngl re-binds the last bound framebuffer after making a new one: releasing a
+            # bound one would make the shared context's next framebuffer creation fail.
+            self.ctx.detect_framebuffer(0).use()
         for draw, resolve in self._targets.values():
             for fbo in (draw, resolve):
                 if fbo is not None:
