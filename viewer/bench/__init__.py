@@ -18,6 +18,7 @@ from ..errors import ViewerError
 STUDIES: dict[str, str | Callable[[bool, str], int]] = {
     "accuracy": "viewer.bench.accuracy:run",      # what accuracy costs in time (issue 5)
     "specialise": "viewer.bench.specialise:run",  # scene-specialised vs uber shader (issue 4)
+    "peers": "viewer.bench.peers:run",            # against pyrender and polyscope (issue 7, bench/peers.py)
 }
 
 
