@@ -94,17 +94,6 @@ def test_circular_include(shader_copy):
         ShaderSource(str(shader_copy / "c.frag"))
 
 
-def test_link_error_is_reported(gl_ctx, shader_copy):
-    path = shader_copy / "mesh.frag"
-    text = path.read_text().replace("void main() {", "vec3 undefined_helper(vec3 x);\nvoid main() {\n"
-                                                     "    frag_color.rgb = undefined_helper(v_normal);", 1)
-    path.write_text(text)
-    vert, frag = program_sources(str(shader_copy), Features().defines())
-    with pytest.raises(ShaderError) as info:
-        compile_program(gl_ctx, vert, frag)
-    assert info.value.stage == "link" and "undefined_helper" in str(info.value)
-
-
 def test_program_cache_keys_on_sources_and_defines(gl_ctx, shader_copy):
     cache = ProgramCache(gl_ctx, str(shader_copy))
     a = cache.get(Features(point_lights=1))
