@@ -325,6 +325,7 @@ def _worker_viewer():
 
 
 def _look_at(eye, target, up):
+    # viewer.transforms.look_at, copied: the workers run under the peers' Python without the project.
     import numpy as np
 
     eye = np.asarray(eye, float)
