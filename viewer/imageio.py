@@ -21,12 +21,6 @@ def srgb_encode(linear: np.ndarray) -> np.ndarray:
     return np.round(encoded * 255.0).astype(np.uint8)
 
 
-def srgb_decode(encoded: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`srgb_encode` (before rounding), for 8-bit inputs."""
-    c = np.asarray(encoded, dtype=np.float64) / 255.0
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-
-
 def _atomic_write(path: str, write) -> None:
     path = os.fspath(path)
     directory = os.path.dirname(os.path.abspath(path))

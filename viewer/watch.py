@@ -110,11 +110,6 @@ class FileWatcher:
         for path in wanted:
             self.watch(path)
 
-    def rebase(self, path: str, content: bytes | str | None) -> None:
-        """Declare ``content`` the last seen version of ``path`` (after a reload read it)."""
-        path = os.path.abspath(path)
-        self._seen[path] = _Seen(None, content_digest(content), True)
-
     @staticmethod
     def _is_racy(signature) -> bool:
         return signature is not None and abs(time.time_ns() - signature[0]) < RACY_WINDOW_NS
