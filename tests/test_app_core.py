@@ -13,6 +13,7 @@ import pytest
 from viewer import ShaderError, resources
 from viewer.features import Features
 from viewer.renderer import ProgramCache, Renderer
+import viewer
 from viewer.shaders import compile_program, program_sources
 
 
@@ -96,7 +97,7 @@ def test_renderer_retain_programs_releases_their_vertex_arrays(gl_ctx, headless,
     # the session's target: releasing a bound framebuffer here would leave moderngl re-binding
     # a deleted name later (GL_INVALID_OPERATION in some other test)
     headless.target((32, 24))[0].use()
-    features = renderer.features(tiny_scene)
+    features = viewer.derive_features(tiny_scene)
     renderer.draw(tiny_scene, (32, 24), features)
     gpu = renderer.gpu_mesh(tiny_scene.objects[0].geometry)
     assert len(gpu.vaos) == 1

@@ -402,9 +402,6 @@ class Renderer:
 
     # -- drawing -----------------------------------------------------------------
 
-    def features(self, scene: Scene, specular=None, shading=None, uber=False) -> Features:
-        return derive_features(scene, specular=specular, shading=shading, uber=uber)
-
     def prepare(self, scene: Scene, size: tuple[int, int], features: Features | None = None,
                 camera: Camera | None = None, flip_y: bool = False, program: str = "mesh") -> _FramePlan:
         """The CPU side of a frame (no GL calls but mesh uploads on first sight): the program,
