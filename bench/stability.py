@@ -23,12 +23,10 @@ import tempfile
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "tests"))
 sys.path.insert(0, ROOT)
 
-from glsl_twin import GlslTwin, numpy_twin  # noqa: E402
-
 from viewer.context import create_headless_context  # noqa: E402
+from viewer.glsl_twin import GlslTwin, numpy_twin  # noqa: E402
 from viewer.reference import lighting as L  # noqa: E402
 
 COUNT = 4096

@@ -8,7 +8,7 @@ import re
 
 import numpy as np
 import pytest
-from glsl_twin import numpy_twin
+from viewer.glsl_twin import numpy_twin
 
 from viewer import resources
 from viewer.reference import lighting as L
