@@ -20,7 +20,7 @@ from conftest import ROOT
 from frames import compare, frame_tolerance
 
 from viewer import reference, resources, scene_from_dict
-from viewer.bench import accuracy, metrics
+from viewer.bench import metrics, results, variants
 from viewer.bench.analytic import render_sphere
 from viewer.features import Features, derive_features
 from viewer.reference import lighting as L
@@ -41,7 +41,7 @@ def quick_run(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def rows(quick_run):
-    return accuracy.read_csv(str(quick_run[0] / "results.csv"))
+    return results.read_csv(str(quick_run[0] / "results.csv"))
 
 
 def pick(rows, **match):
@@ -66,12 +66,12 @@ def test_csv_is_well_formed(quick_run, rows):
     out, _ = quick_run
     with open(out / "results.csv") as fh:
         header = fh.readline().strip().split(",")
-    assert header == accuracy.COLUMN_NAMES
-    assert len(rows) == len(accuracy.build_variants(accuracy.QUICK))
+    assert header == results.COLUMN_NAMES
+    assert len(rows) == len(variants.build_variants(variants.QUICK))
     assert len({r["variant"] for r in rows}) == len(rows), "variant names must be unique"
     assert {r["group"] for r in rows} == {"tessellation", "normalisation", "specular", "precision", "power",
                                           "sampling", "reference"}
-    types = {name: kind for name, kind, _ in accuracy.COLUMNS}
+    types = {name: kind for name, kind, _ in results.COLUMNS}
     for r in rows:
         for name, value in r.items():
             assert value is None or isinstance(value, types[name]), (r["variant"], name, value)
@@ -104,8 +104,8 @@ def test_plots_and_summary_are_written(quick_run):
 
 
 def test_per_fragment_beats_gouraud_at_coarse_tessellation_and_high_shininess(rows):
-    s = max(accuracy.QUICK.shininess)
-    coarse = f"icosphere{min(accuracy.QUICK.meshes)}"
+    s = max(variants.QUICK.shininess)
+    coarse = f"icosphere{min(variants.QUICK.meshes)}"
     fragment = one(rows, group="tessellation", shading="fragment", mesh=coarse, shininess=s)
     gouraud = one(rows, group="tessellation", shading="vertex", mesh=coarse, shininess=s)
     # Gouraud misses a highlight that falls between vertices: measured about 2x here.
@@ -115,9 +115,9 @@ def test_per_fragment_beats_gouraud_at_coarse_tessellation_and_high_shininess(ro
 
 @pytest.mark.parametrize("shading", ["fragment", "vertex"])
 def test_error_falls_with_tessellation(rows, shading):
-    for s in accuracy.QUICK.shininess:
+    for s in variants.QUICK.shininess:
         series = sorted(pick(rows, group="tessellation", shading=shading, shininess=s), key=lambda r: r["faces"])
-        assert len(series) == len(accuracy.QUICK.meshes)
+        assert len(series) == len(variants.QUICK.meshes)
         for key in ("interior_rms", "rms"):
             values = [r[key] for r in series]
             assert all(b < a for a, b in zip(values, values[1:])), (shading, s, key, values)
@@ -126,14 +126,14 @@ def test_error_falls_with_tessellation(rows, shading):
 
 
 def test_supersampling_and_msaa_lower_edge_error(rows):
-    for s in {accuracy.QUICK.base_shininess, max(accuracy.QUICK.shininess)}:
-        single = one(rows, group="tessellation", shading="fragment", mesh=f"icosphere{accuracy.QUICK.base_mesh}",
+    for s in {variants.QUICK.base_shininess, max(variants.QUICK.shininess)}:
+        single = one(rows, group="tessellation", shading="fragment", mesh=f"icosphere{variants.QUICK.base_mesh}",
                      shininess=s)
         msaa4 = one(rows, group="sampling", samples=4, shininess=s)
         assert msaa4["samples_effective"] == 4
         assert msaa4["edge_rms"] < 0.6 * single["edge_rms"]
         previous = single["edge_rms"]
-        for k in accuracy.QUICK.supersample:
+        for k in variants.QUICK.supersample:
             ssaa = one(rows, group="sampling", supersample=k, shininess=s)
             assert ssaa["samples_effective"] == k * k
             assert ssaa["edge_rms"] < 0.6 * previous, (k, ssaa["edge_rms"], previous)
@@ -156,15 +156,15 @@ def test_float64_reference_is_more_exact_than_float32(rows):
 def test_reference_based_truth_agrees_with_the_analytic_sphere(rows):
     # The float64 reference on a fine mesh, supersampled, is the other ground truth: it must be
     # closer to the analytic sphere than any one-sample GPU frame.
-    k, ss = accuracy.QUICK.mesh_truth
+    k, ss = variants.QUICK.mesh_truth
     mesh_truth = one(rows, variant=f"NumPy reference float64 icosphere{k} {ss}x{ss}")
     single = [r for r in rows if r["renderer"] == "gpu" and r["status"] == "ok" and r["samples_effective"] == 1]
     assert mesh_truth["rms"] < min(r["rms"] for r in single)
 
 
 def test_approximations_cost_accuracy(rows):
-    s = max(accuracy.QUICK.shininess)
-    exact = one(rows, group="tessellation", shading="fragment", mesh=f"icosphere{accuracy.QUICK.base_mesh}",
+    s = max(variants.QUICK.shininess)
+    exact = one(rows, group="tessellation", shading="fragment", mesh=f"icosphere{variants.QUICK.base_mesh}",
                 shininess=s)
     half = one(rows, group="precision", shininess=s)
     schlick = one(rows, group="power", shininess=s)
@@ -203,7 +203,7 @@ def test_effective_samples_from_coverage():
 # -- the analytic sphere ---------------------------------------------------------------------
 
 def test_analytic_sphere_matches_the_reference_on_a_fine_mesh():
-    scene = accuracy.study_scene(5, 64.0, 48)
+    scene = variants.study_scene(5, 64.0, 48)
     features = derive_features(scene)
     exact = render_sphere(scene, features, samples=1).image
     ref, buffers = reference.render_buffers(scene, features=features)

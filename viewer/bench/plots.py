@@ -13,8 +13,8 @@ import os
 import numpy as np
 
 from ..errors import ViewerError
-from .accuracy import in_front
 from .metrics import pareto_front
+from .pareto import in_front
 
 GROUP_STYLE = {   # colour, marker
     "tessellation": ("tab:blue", "o"), "normalisation": ("tab:cyan", "v"), "specular": ("tab:purple", "D"),
@@ -23,7 +23,8 @@ GROUP_STYLE = {   # colour, marker
 }
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib.pyplot on the Agg backend, or a one-line error naming the extra to install."""
     try:
         import matplotlib
     except ImportError:
@@ -38,11 +39,16 @@ def _ok(rows):
     return [r for r in rows if r["status"] == "ok"]
 
 
-def _save(fig, out_dir: str, name: str) -> str:
-    path = os.path.join(out_dir, name)
-    tmp = os.path.join(out_dir, f".tmp-{os.getpid()}-{name}")
-    fig.savefig(tmp, dpi=110, format="png")
+def save_figure(fig, path: str, dpi: int = 110) -> None:
+    """``fig`` as a PNG at ``path``, written atomically (a temporary file beside it, then a rename)."""
+    folder, name = os.path.split(path)
+    tmp = os.path.join(folder, f".tmp-{os.getpid()}-{name}")
+    fig.savefig(tmp, dpi=dpi, format="png")
     os.replace(tmp, path)
+
+
+def _save(fig, out_dir: str, name: str) -> str:
+    save_figure(fig, os.path.join(out_dir, name))
     return name
 
 
@@ -71,7 +77,7 @@ def _positive(values):
 
 def plot_pareto(plt, rows, out_dir: str) -> str:
     """Rows: object RMS, highlight RMS; columns: shininess. The front runs over the GPU variants
-    that render Blinn-Phong at that shininess (accuracy.in_front); the rest is shown for scale."""
+    that render Blinn-Phong at that shininess (pareto.in_front); the rest is shown for scale."""
     rows = _ok(rows)
     shininess = sorted({r["truth_shininess"] for r in rows})
     panels = (("rms", "object RMS error (linear)"), ("highlight_rms", "highlight RMS error (linear)"))
@@ -190,6 +196,6 @@ def plot_sampling(plt, rows, out_dir: str, base_mesh: int) -> str:
 
 
 def write_plots(rows, out_dir: str, base_mesh: int = 4) -> list[str]:
-    plt = _pyplot()
+    plt = pyplot()
     return [plot_pareto(plt, rows, out_dir), plot_tessellation(plt, rows, out_dir),
             plot_shininess(plt, rows, out_dir, base_mesh), plot_sampling(plt, rows, out_dir, base_mesh)]
