@@ -1,8 +1,8 @@
 """Hot-reload latency of the viewer: from a shader save to the first frame drawn with the new
 program; and the cost of switching shader variants from the panel.
 
-    python bench/reload_latency.py                 # 40 saves, the default window (1280x800)
-    python bench/reload_latency.py --saves 20 --size 640x480
+    python -m viewer bench --study reload [--quick]   # 40 saves (quick: 10), the default window (1280x800)
+    python -m viewer.bench.reload --saves 20 --size 640x480
 
 The viewer runs its real event loop (App.run: it sleeps in glfw's event wait and checks
 the watched files every 5 ms). A separate "editor" process saves mesh.frag of a copy of
@@ -25,9 +25,8 @@ import tempfile
 import threading
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.join(ROOT, "tests"))
+from .. import resources
+from ..xvfb import private_display
 
 FRAG_OUTPUT = "    frag_color = vec4(shade_surface(v_position, n), 1.0);"
 EDITOR = r'''
@@ -54,7 +53,6 @@ def measure(saves: int, size: tuple[int, int], mode: str) -> None:
     """``mode`` "new": every save is a text never compiled (typing); "revisit": the saves
     alternate between two texts (undo / redo, reverting a broken edit)."""
     import viewer
-    from viewer import resources
     from viewer.app.app import App
     from viewer.app.window import GlfwWindow
 
@@ -70,7 +68,7 @@ def measure(saves: int, size: tuple[int, int], mode: str) -> None:
         with open(versions[-1], "w") as fh:
             fh.write(text + "\n// SAVE\n")
 
-    scene_path = os.path.join(ROOT, "assets", "scenes", "default.toml")
+    scene_path = resources.asset_path("scenes", "default.toml")
     window = GlfwWindow(size, visible=True)
     app = App(window, viewer.load_scene(scene_path), scene_path=scene_path, shader_dir=shaders, log=sys.stderr)
     window.attach(app)
@@ -150,7 +148,7 @@ def variant_switches(size: tuple[int, int]) -> None:
     from viewer.app.app import App
     from viewer.app.window import GlfwWindow
 
-    scene_path = os.path.join(ROOT, "assets", "scenes", "default.toml")
+    scene_path = resources.asset_path("scenes", "default.toml")
     window = GlfwWindow(size, visible=True)
     app = App(window, viewer.load_scene(scene_path), scene_path=scene_path)
     window.attach(app)
@@ -196,12 +194,8 @@ def variant_switches(size: tuple[int, int]) -> None:
     print(f"  a change that keeps the variant (a colour): median {statistics.median(plain):.1f} ms")
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--saves", type=int, default=40)
-    parser.add_argument("--size", default="1280x800")
-    args = parser.parse_args()
-    size = tuple(int(x) for x in args.size.split("x"))
+def measure_all(saves: int, size: tuple[int, int]) -> None:
+    """Both reload cases and the variant switches, in a private Xvfb unless DISPLAY is set."""
     import contextlib
     import platform
 
@@ -209,24 +203,34 @@ def main() -> None:
     # nothing compiled in an earlier run helps), on for the revisit case (what it is for).
     cache_dir = tempfile.mkdtemp(prefix="reload-bench-mesa-")
     os.environ["MESA_SHADER_CACHE_DIR"] = cache_dir
-    if os.environ.get("DISPLAY"):
-        context = contextlib.nullcontext()
-    else:
-        from app_harness import private_display
-
-        context = private_display()
+    context = contextlib.nullcontext() if os.environ.get("DISPLAY") else private_display()
     with context:
         import OpenGL.GL  # noqa: F401  (imgui's backend; loaded before timing)
 
         os.environ["MESA_SHADER_CACHE_DISABLE"] = "true"
-        measure(args.saves, size, "new")
+        measure(saves, size, "new")
         variant_switches(size)
         os.environ["MESA_SHADER_CACHE_DISABLE"] = "false"
-        measure(args.saves, size, "revisit")
+        measure(saves, size, "revisit")
     shutil.rmtree(cache_dir, ignore_errors=True)
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}, Python "
           f"{platform.python_version()}, {time.strftime('%Y-%m-%d')}")
 
 
+def run(quick: bool, out_dir: str) -> int:
+    """``python -m viewer bench --study reload``: prints its findings (nothing to write)."""
+    measure_all(10 if quick else 40, (1280, 800))
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--saves", type=int, default=40)
+    parser.add_argument("--size", default="1280x800")
+    args = parser.parse_args(argv)
+    measure_all(args.saves, tuple(int(x) for x in args.size.split("x")))
+    return 0
+
+
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
