@@ -1,7 +1,8 @@
-"""bench/peers.py runs end to end at tiny sizes and writes its tables.
+"""The speed studies (viewer/bench/speed.py: the peers table and the five others) run end to
+end at tiny sizes and write their tables.
 
-Nothing here is timed: speed is measured by running the script, and written down in the
-README. The peers (pyrender, polyscope) are not needed: without their virtual environment
+Nothing here is timed: speed is measured by running the studies, and written down in
+docs/speed.md. The peers (pyrender, polyscope) are not needed: without their virtual environment
 the table says why they are missing and still holds our renderer's rows.
 """
 
@@ -13,13 +14,12 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SCRIPT = os.path.join(ROOT, "bench", "peers.py")
 
 
 def test_benchmark_runs_and_writes_its_tables(tmp_path):
-    # A subprocess: the script makes its own GL contexts, which must not disturb the suite's.
+    # A subprocess: the studies make their own GL contexts, which must not disturb the suite's.
     result = subprocess.run(
-        [sys.executable, SCRIPT, "--tiny", "--quick", "--sizes", "16", "--rounds", "1", "--frames", "1",
+        [sys.executable, "-m", "viewer.bench.speed", "--tiny", "--quick", "--sizes", "16", "--rounds", "1", "--frames", "1",
          "--out", str(tmp_path)],
         capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=ROOT), cwd=str(tmp_path), timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
@@ -49,5 +49,5 @@ def test_benchmark_runs_and_writes_its_tables(tmp_path):
     studies = (tmp_path / "studies.md").read_text()
     for section in ("## overhead", "## startup", "## ablation", "## scaling", "floor ms", "python -m viewer render"):
         assert section in studies
-    assert (tmp_path / "results.json").exists()
+    assert (tmp_path / "speed.json").exists()
     assert not (tmp_path / "imgui.ini").exists()  # the polyscope worker writes in a scratch folder

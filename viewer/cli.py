@@ -12,9 +12,6 @@ import sys
 
 from .errors import ViewerError
 
-EXIT_BAD_INPUT = 2
-
-
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2 (argparse prints usage + message by default)
         raise ViewerError(f"{self.prog}: {message}")
@@ -59,10 +56,12 @@ def build_parser() -> argparse.ArgumentParser:
     shaders.add_argument("--uber", action="store_true")
     shaders.add_argument("--shader-dir")
 
-    bench = sub.add_parser("bench", help="measure what accuracy costs in time")
-    bench.add_argument("--quick", action="store_true", help="a reduced sweep (under two minutes)")
-    bench.add_argument("--out", default="bench-results", help="folder for results.csv and the plots")
-    bench.add_argument("--study", default="accuracy", help="which study to run (accuracy, specialise, peers)")
+    from .bench import STUDIES
+
+    bench = sub.add_parser("bench", help="measure what accuracy costs in time, and speed")
+    bench.add_argument("--quick", action="store_true", help="a reduced run (under two minutes)")
+    bench.add_argument("--out", default="bench-results", help="folder for the study's results")
+    bench.add_argument("--study", default="accuracy", help=f"which study to run ({', '.join(STUDIES)})")
     return parser
 
 

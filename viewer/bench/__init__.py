@@ -2,34 +2,36 @@
 
 Each study is a function ``run(quick: bool, out_dir: str) -> int`` (exit status) that prints
 its findings and writes its files under ``out_dir``. Studies are registered by name in
-:data:`STUDIES` as ``"module:function"`` (imported only when run, so one study's
-dependencies never slow down another), or at run time with :func:`register`.
-Results are printed and written down (README), never asserted in tests.
+:data:`STUDIES` as ``"module:function"``, imported only when run, so one study's
+dependencies never slow down another. Results are printed and written down (docs/), never
+asserted in tests.
 """
 
 from __future__ import annotations
 
 import importlib
 import os
-from typing import Callable
 
 from ..errors import ViewerError
 
-STUDIES: dict[str, str | Callable[[bool, str], int]] = {
-    "accuracy": "viewer.bench.accuracy:run",      # what accuracy costs in time (issue 5)
-    "specialise": "viewer.bench.specialise:run",  # scene-specialised vs uber shader (issue 4)
-    "peers": "viewer.bench.peers:run",            # against pyrender and polyscope (issue 7, bench/peers.py)
+STUDIES: dict[str, str] = {
+    "accuracy": "viewer.bench.accuracy:run",          # what accuracy costs in time (docs/accuracy.md)
+    "specialise": "viewer.bench.specialise:run",      # scene-specialised vs uber shader (docs/specialisation.md)
+    # speed (docs/speed.md): all six below, or one of them
+    "speed": "viewer.bench.speed:run_all",
+    "peers": "viewer.bench.speed:run_peers",          # against pyrender and polyscope
+    "overhead": "viewer.bench.speed:run_overhead",    # Python's share of a frame
+    "breakdown": "viewer.bench.speed:run_breakdown",  # where a frame's time goes
+    "startup": "viewer.bench.speed:run_startup",      # `python -m viewer render`, whole process
+    "ablation": "viewer.bench.speed:run_ablation",    # each speed-up switched off in turn
+    "scaling": "viewer.bench.speed:run_scaling",      # triangles, pixels, lights
+    "stability": "viewer.bench.stability:run",        # float32 lighting error on the GPU (docs/stability.md)
+    "reference-time": "viewer.bench.reference_time:run",  # the NumPy reference's frame time (docs/accuracy.md)
+    "reload": "viewer.bench.reload:run",              # hot-reload latency in a window (docs/viewer.md)
 }
 
 
-def register(name: str, run: str | Callable[[bool, str], int]) -> None:
-    """Add a study: ``run`` is a callable or a ``"module:function"`` string."""
-    STUDIES[name] = run
-
-
-def _resolve(entry):
-    if callable(entry):
-        return entry
+def _resolve(entry: str):
     module, _, function = entry.partition(":")
     return getattr(importlib.import_module(module), function)
 

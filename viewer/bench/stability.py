@@ -1,6 +1,6 @@
 """float32 error of the GLSL lighting functions against the float64 reference, measured on the GPU.
 
-    python bench/stability.py [--out docs/images/stability.png]
+    python -m viewer bench --study stability [--quick] [--out DIR]   # DIR/stability.png
 
 Prints two tables and writes one plot (needs matplotlib: the `bench` extra):
   - vs shininess: worst |S_gpu - S_ref| of Phong and Blinn over their lobes (angles up to
@@ -14,20 +14,16 @@ All inputs are float32-rounded first, so both renderers see the same numbers.
 
 from __future__ import annotations
 
-import argparse
 import datetime
 import os
-import sys
 import tempfile
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-
-from viewer.context import create_headless_context  # noqa: E402
-from viewer.glsl_twin import GlslTwin, numpy_twin  # noqa: E402
-from viewer.reference import lighting as L  # noqa: E402
+from ..context import create_headless_context
+from ..glsl_twin import GlslTwin, numpy_twin
+from ..reference import lighting as L
+from .plots import pyplot, save_figure
 
 COUNT = 4096
 
@@ -87,11 +83,7 @@ def grazing_sweep(twin, rng):
 
 
 def plot(shininess_rows, grazing_rows, out):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     s = [r[0] for r in shininess_rows]
     a.loglog(s, [r[3] for r in shininess_rows], "o--", label="pow(dot, s) (before)")
@@ -111,30 +103,30 @@ def plot(shininess_rows, grazing_rows, out):
     b.legend(fontsize=8)
     fig.suptitle(f"float32 (llvmpipe) vs float64, 4096 cases per point, {datetime.date.today()}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(out, dpi=90)
+    save_figure(fig, out, dpi=90)
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=os.path.join(ROOT, "docs", "images", "stability.png"))
-    args = parser.parse_args(argv)
+def run(quick: bool, out_dir: str) -> int:
+    """The two tables (printed) and ``out_dir``/stability.png. Already quick (~2 s): ``quick``
+    changes nothing."""
     ctx = create_headless_context()
-    with tempfile.TemporaryDirectory() as tmp:
-        twin = GlslTwin(ctx, tmp)
-        rng = np.random.default_rng(2024)
-        shininess_rows = shininess_sweep(twin, rng)
-        grazing_rows = grazing_sweep(twin, rng)
-        twin.release()
-    print(f"GL_RENDERER: {ctx.info['GL_RENDERER']}")
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            twin = GlslTwin(ctx, tmp)
+            rng = np.random.default_rng(2024)
+            shininess_rows = shininess_sweep(twin, rng)
+            grazing_rows = grazing_sweep(twin, rng)
+            twin.release()
+        print(f"GL_RENDERER: {ctx.info['GL_RENDERER']}")
+    finally:
+        ctx.release()
     print("\nshininess | Phong lobe | Blinn lobe | pow(dot, s)   (worst |S_gpu - S_ref| over the lobe)")
     for s, phong, blinn, power in shininess_rows:
         print(f"{s:9g} | {phong:10.2g} | {blinn:10.2g} | {power:10.2g}")
     print("\ngrazing angle | abs error n.l | rel error n.l | largest GPU value behind: lambert, Phong S")
     for angle, absolute, relative, lam, pho in grazing_rows:
         print(f"{angle:13.1e} | {absolute:13.2g} | {relative:13.2g} | {lam:.2g}, {pho:.2g}")
-    plot(shininess_rows, grazing_rows, args.out)
-    print(f"\nwrote {os.path.relpath(args.out, ROOT)}")
-
-
-if __name__ == "__main__":
-    main()
+    out = os.path.join(out_dir, "stability.png")
+    plot(shininess_rows, grazing_rows, out)
+    print(f"\nwrote {out}")
+    return 0
