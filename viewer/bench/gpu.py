@@ -18,33 +18,12 @@ import time
 
 import numpy as np
 
+from .. import resources
 from ..errors import ViewerError
 from ..features import Features
 from ..renderer import HeadlessRenderer
 from ..scene import Scene
-
-DOWNSAMPLE_VERT = """#version 330 core
-void main() {   // one triangle covering the viewport
-    vec2 corner = vec2(float((gl_VertexID & 1) << 2), float((gl_VertexID & 2) << 1)) - 1.0;
-    gl_Position = vec4(corner, 0.0, 1.0);
-}
-"""
-DOWNSAMPLE_FRAG = """#version 330 core
-// Box filter: the mean of the factor x factor texels of the supersampled frame under this pixel.
-uniform sampler2D supersampled;
-uniform int factor;
-out vec4 color;
-void main() {
-    ivec2 base = ivec2(gl_FragCoord.xy) * factor;
-    vec4 sum = vec4(0.0);
-    for (int b = 0; b < factor; ++b) {
-        for (int a = 0; a < factor; ++a) {
-            sum += texelFetch(supersampled, base + ivec2(a, b), 0);
-        }
-    }
-    color = sum / float(factor * factor);
-}
-"""
+from ..shaders import compile_program, program_sources
 
 
 class Unavailable(Exception):
@@ -92,7 +71,7 @@ class GpuBench:
 
     def downsample_program(self):
         if self._downsample is None:
-            program = self.ctx.program(vertex_shader=DOWNSAMPLE_VERT, fragment_shader=DOWNSAMPLE_FRAG)
+            program = compile_program(self.ctx, *program_sources(resources.shader_dir(), {}, "downsample"))
             self._downsample = (program, self.ctx.vertex_array(program, []))
         return self._downsample
 

@@ -1,0 +1,8 @@
+#version 330 core
+// Supersampling (viewer/bench/gpu.py): one triangle that covers the viewport (no vertex buffer);
+// downsample.frag box-filters the supersampled frame under each pixel.
+
+void main() {
+    vec2 corner = vec2(float((gl_VertexID & 1) << 2), float((gl_VertexID & 2) << 1)) - 1.0;
+    gl_Position = vec4(corner, 0.0, 1.0);
+}
