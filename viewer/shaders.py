@@ -19,7 +19,6 @@ message ``1:42(7): error`` becomes ``.../lighting.glsl:42: error``.
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import os
 import re
 
@@ -120,10 +119,6 @@ class ShaderSource:
                     mapped.append((path, int(m.group("line")), m.group("msg").strip()))
                     break
         return mapped
-
-    @property
-    def digest(self) -> str:
-        return hashlib.sha1(self.text.encode()).hexdigest()
 
 
 def program_sources(shader_dir: str, defines: dict[str, str], name: str = "mesh") -> tuple[ShaderSource, ShaderSource]:
