@@ -6,8 +6,8 @@
 //   S_i = 0 wherever n.l_i <= 0
 //
 // Twin: viewer/reference/lighting.py has every function below with the same
-// name, arguments and guards (tests/test_lighting_twin.py keeps them paired).
-// The guards are listed once, in README.md ("Numerical guards").
+// name, arguments and guards (tests/test_lighting.py keeps them paired).
+// The guards are described in docs/lighting.md ("Numerical guards").
 //
 // Feature defines (viewer/features.py) decide which code exists at all:
 //   SPECULAR_MODEL      0 none (no material is shiny), 1 Phong, 2 Blinn
@@ -125,7 +125,7 @@ float specular_lobe(vec3 a, vec3 b, float shininess) {
     float c = dot(a, b);
 #if SPECULAR_POW_SCHLICK || PRECISION_HALF
     return specular_power(c, shininess);  // the cheap variants model the plain pow path
-#endif
+#else
     vec3 d = a - b;
     float k = 0.5 * dot(d, d);
     bool unit = abs(dot(a, a) - 1.0) <= UNIT_LENGTH_TOLERANCE && abs(dot(b, b) - 1.0) <= UNIT_LENGTH_TOLERANCE;
@@ -134,6 +134,7 @@ float specular_lobe(vec3 a, vec3 b, float shininess) {
     }
     float log_cosine = -k * (1.0 + k * (0.5 + k * (1.0 / 3.0 + k * (0.25 + k * 0.2))));
     return exp(shininess * log_cosine);
+#endif
 }
 
 #endif
@@ -167,8 +168,9 @@ float distance_attenuation(float d, vec3 F) {
 
 #endif
 
-// One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S).
-vec3 light_contribution(vec3 n, vec3 l, vec3 v, vec3 radiance, Material material, int specular_model) {
+// One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S), where
+// light_radiance is the light's L_s (its colour times intensity).
+vec3 light_contribution(vec3 n, vec3 l, vec3 v, vec3 light_radiance, Material material, int specular_model) {
 #if PRECISION_HALF
     n = to_half(n);            // mediump-like inputs (p is rounded in shade_surface)
     l = to_half(l);
@@ -176,27 +178,25 @@ vec3 light_contribution(vec3 n, vec3 l, vec3 v, vec3 radiance, Material material
 #endif
     vec3 diffuse = material.kd * lambert(n, l);
 #if PHONG_CODE && BLINN_CODE
-    vec3 specular = material.ks * (specular_model == SPECULAR_PHONG ? phong_specular(n, l, v, material.shininess)
-                                                                    : blinn_specular(n, l, v, material.shininess));
-    return radiance * (diffuse + specular);
+    float S = specular_model == SPECULAR_PHONG ? phong_specular(n, l, v, material.shininess)
+                                               : blinn_specular(n, l, v, material.shininess);
 #elif PHONG_CODE
-    vec3 specular = material.ks * phong_specular(n, l, v, material.shininess);
-    return radiance * (diffuse + specular);
+    float S = phong_specular(n, l, v, material.shininess);
 #elif BLINN_CODE
-    vec3 specular = material.ks * blinn_specular(n, l, v, material.shininess);
-    return radiance * (diffuse + specular);
+    float S = blinn_specular(n, l, v, material.shininess);
 #else
-    return radiance * diffuse;
+    float S = 0.0;             // no specular code: the compiler drops the term
 #endif
+    return light_radiance * (diffuse + material.ks * S);
 }
 
 // Point light at position (view space): l = (position - p)/d, d = |position - p|.
 // Where d = 0 the light sits on the surface; l = n (head-on) is used.
-vec3 shade_point_light(vec3 p, vec3 n, vec3 v, vec3 position, vec3 radiance, vec3 F,
+vec3 shade_point_light(vec3 p, vec3 n, vec3 v, vec3 position, vec3 light_radiance, vec3 F,
                        Material material, int specular_model) {
     vec3 to_light = position - p;
     vec3 l = safe_normalize(to_light, n);
-    vec3 reflected = light_contribution(n, l, v, radiance, material, specular_model);
+    vec3 reflected = light_contribution(n, l, v, light_radiance, material, specular_model);
 #if LIGHT_ATTENUATION || UBER_SHADER
     reflected *= distance_attenuation(length(to_light), F);
 #endif
@@ -204,6 +204,6 @@ vec3 shade_point_light(vec3 p, vec3 n, vec3 v, vec3 position, vec3 radiance, vec
 }
 
 // Directional light: l = -direction/|direction| (precomputed on the CPU), no attenuation.
-vec3 shade_directional_light(vec3 n, vec3 v, vec3 l, vec3 radiance, Material material, int specular_model) {
-    return light_contribution(n, l, v, radiance, material, specular_model);
+vec3 shade_directional_light(vec3 n, vec3 v, vec3 l, vec3 light_radiance, Material material, int specular_model) {
+    return light_contribution(n, l, v, light_radiance, material, specular_model);
 }

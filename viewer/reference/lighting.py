@@ -2,8 +2,8 @@
 
 Every function takes arrays of shape (..., 3) for vectors and (...) for scalars
 (or broadcastable), in any float dtype; the reference renderer uses float64.
-tests/test_lighting_twin.py checks that this file and the GLSL agree, function
-by function, on many random and adversarial inputs.
+tests/test_lighting.py keeps the two paired (names, arguments, guard constants) and checks
+that they agree on many random inputs; tests/test_stability_lighting.py on adversarial ones.
 """
 
 from __future__ import annotations
@@ -148,29 +148,32 @@ def distance_attenuation(d, F):
     return 1.0 / np.maximum(F[..., 0] + F[..., 1] * d + F[..., 2] * d * d, ATTENUATION_DENOMINATOR_MIN)
 
 
-def light_contribution(n, l, v, radiance, material: Material, specular_model: int):
-    """One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S)."""
+def light_contribution(n, l, v, light_radiance, material: Material, specular_model: int):
+    """One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S), where
+    ``light_radiance`` is the light's L_s (its colour times intensity)."""
     if _DEFINES.get()["PRECISION_HALF"]:
         n, l, v = to_half(n), to_half(l), to_half(v)
     diffuse = material.kd * lambert(n, l)[..., None]
     if specular_model == SPECULAR_PHONG:
-        return radiance * (diffuse + material.ks * phong_specular(n, l, v, material.shininess)[..., None])
-    if specular_model == SPECULAR_BLINN:
-        return radiance * (diffuse + material.ks * blinn_specular(n, l, v, material.shininess)[..., None])
-    return radiance * diffuse
+        S = phong_specular(n, l, v, material.shininess)[..., None]
+    elif specular_model == SPECULAR_BLINN:
+        S = blinn_specular(n, l, v, material.shininess)[..., None]
+    else:
+        S = 0.0
+    return light_radiance * (diffuse + material.ks * S)
 
 
-def shade_point_light(p, n, v, position, radiance, F, material: Material, specular_model: int,
+def shade_point_light(p, n, v, position, light_radiance, F, material: Material, specular_model: int,
                       light_attenuation: bool = True):
     """Point light: l = (position - p)/d, d = |position - p|; l = n where d = 0."""
     to_light = position - p
     l = safe_normalize(to_light, n)
-    reflected = light_contribution(n, l, v, radiance, material, specular_model)
+    reflected = light_contribution(n, l, v, light_radiance, material, specular_model)
     if light_attenuation:
         reflected = reflected * distance_attenuation(np.sqrt(dot(to_light, to_light)), F)[..., None]
     return reflected
 
 
-def shade_directional_light(n, v, l, radiance, material: Material, specular_model: int):
+def shade_directional_light(n, v, l, light_radiance, material: Material, specular_model: int):
     """Directional light: l = -direction/|direction|, no attenuation."""
-    return light_contribution(n, l, v, radiance, material, specular_model)
+    return light_contribution(n, l, v, light_radiance, material, specular_model)
