@@ -1,5 +1,5 @@
 #version 330 core
-// Constant-colour program: mesh.vert's transform and nothing else. bench/peers.py draws the
+// Constant-colour program: mesh.vert's transform and nothing else. viewer/bench/speed.py draws the
 // same geometry with it to measure the floor (vertex work, rasterising, depth, readback)
 // under the lighting's cost. The includes give it the same Frame and Object blocks.
 
