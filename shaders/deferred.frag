@@ -23,5 +23,5 @@ void main() {
     int row = 3 * int(surface.w);
     Material material = Material(material_rows[row].rgb, material_rows[row + 1].rgb, material_rows[row + 2].rgb,
                                  material_rows[row + 2].w);
-    frag_color = vec4(shade_surface_material(surface.xyz, texelFetch(g_normal_map, texel, 0).xyz, material), 1.0);
+    frag_color = vec4(shade_surface(surface.xyz, texelFetch(g_normal_map, texel, 0).xyz, material), 1.0);
 }

@@ -49,35 +49,35 @@ Material object_material() {
     return Material(ka.rgb, kd.rgb, ks.rgb, ks.w);
 }
 
-// L_e = F_eye(|p|) (k_a L_a + sum over lights), p and n in view space (the eye at the origin).
-vec3 shade_surface_material(vec3 p, vec3 n, Material material) {
+// L_e = F_eye(|p|) L_o, L_o = k_a L_a + sum over lights; p and n in view space (the eye at the origin).
+vec3 shade_surface(vec3 p, vec3 n, Material material) {
 #if PRECISION_HALF
     p = to_half(p);            // mediump-like position (n, l, v: in light_contribution)
 #endif
     vec3 v = safe_normalize(-p, n);
-    vec3 radiance = vec3(0.0);
+    vec3 outgoing = vec3(0.0);                                               // L_o, then L_e
 #if AMBIENT || UBER_SHADER
-    radiance += material.ka * ambient.rgb;                                   // ambient
+    outgoing += material.ka * ambient.rgb;                                   // ambient
 #endif
 #if NUM_POINT_LIGHTS > 0
     for (int i = 0; i < ACTIVE_POINT_LIGHTS; ++i) {                          // diffuse + specular
-        radiance += shade_point_light(p, n, v, point_lights[i].position.xyz, point_lights[i].radiance.rgb,
+        outgoing += shade_point_light(p, n, v, point_lights[i].position.xyz, point_lights[i].radiance.rgb,
                                       point_lights[i].attenuation.xyz, material, ACTIVE_SPECULAR_MODEL);
     }
 #endif
 #if NUM_DIRECTIONAL_LIGHTS > 0
     for (int i = 0; i < ACTIVE_DIRECTIONAL_LIGHTS; ++i) {
-        radiance += shade_directional_light(n, v, directional_lights[i].to_light.xyz,
+        outgoing += shade_directional_light(n, v, directional_lights[i].to_light.xyz,
                                             directional_lights[i].radiance.rgb, material, ACTIVE_SPECULAR_MODEL);
     }
 #endif
 #if EYE_ATTENUATION || UBER_SHADER
-    radiance *= distance_attenuation(length(p), eye_attenuation.xyz);       // eye attenuation
+    outgoing *= distance_attenuation(length(p), eye_attenuation.xyz);       // eye attenuation
 #endif
-    return radiance;
+    return outgoing;
 }
 
 // The same, with the drawn object's material (the Object block).
 vec3 shade_surface(vec3 p, vec3 n) {
-    return shade_surface_material(p, n, object_material());
+    return shade_surface(p, n, object_material());
 }

@@ -59,25 +59,26 @@ class LightSet:
 def shade_surface(p, n, material: L.Material, lights: LightSet, features: Features):
     """L_e = F_eye(|p|) (k_a L_a + sum_i F_att(d_i) L_s,i (k_d max(n.l_i, 0) + S_i)), view space.
 
-    Twin of ``shade_surface`` in shaders/frame.glsl; computes only the features' effects.
+    Twin of ``shade_surface(p, n, material)`` in shaders/frame.glsl (its lights and features are
+    the GLSL's uniform blocks and defines); computes only the features' effects.
     """
     if features.precision == "half":
         p = L.to_half(p)
     v = L.safe_normalize(-p, n)
     specular_model = SPECULAR_CODES[features.specular]
-    radiance = np.zeros_like(p)
+    outgoing = np.zeros_like(p)                                                 # L_o, then L_e
     if features.ambient:
-        radiance = radiance + material.ka * lights.ambient                       # ambient
+        outgoing = outgoing + material.ka * lights.ambient                       # ambient
     for i in range(features.point_lights):                                       # diffuse + specular
-        radiance = radiance + L.shade_point_light(
+        outgoing = outgoing + L.shade_point_light(
             p, n, v, lights.point_positions[i], lights.point_radiance[i], lights.point_attenuation[i],
             material, specular_model, features.light_attenuation)
     for i in range(features.directional_lights):
-        radiance = radiance + L.shade_directional_light(
+        outgoing = outgoing + L.shade_directional_light(
             n, v, lights.directional_l[i], lights.directional_radiance[i], material, specular_model)
     if features.eye_attenuation:                                                 # eye attenuation
-        radiance = radiance * L.distance_attenuation(np.sqrt(L.dot(p, p)), lights.eye_attenuation)[..., None]
-    return radiance
+        outgoing = outgoing * L.distance_attenuation(np.sqrt(L.dot(p, p)), lights.eye_attenuation)[..., None]
+    return outgoing
 
 
 def object_material(obj, dtype) -> L.Material:
