@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import os
 import re
 
 import numpy as np
@@ -12,6 +13,7 @@ from viewer.glsl_twin import numpy_twin
 
 from viewer import resources
 from viewer.reference import lighting as L
+from viewer.reference import pipeline
 
 
 def unit(v):
@@ -93,37 +95,51 @@ def test_safe_normalize_fallback():
     np.testing.assert_allclose(L.safe_normalize(np.array([1e-10, 0, 0]), fallback), [1, 0, 0])
 
 
-# -- the twins are paired: same names, same arguments ---------------------------------
+# -- the twins are paired: same names, same arguments, same guards -----------------------
 
-GLSL_FUNCTION = re.compile(r"^(?:float|vec3|vec4|int|bool)\s+(\w+)\s*\(([^)]*)\)\s*\{", re.MULTILINE)
-
-
-def glsl_functions():
-    with open(f"{resources.shader_dir()}/lighting.glsl") as fh:
-        text = fh.read()
-    out = {}
-    for m in GLSL_FUNCTION.finditer(text):
-        args = [a.split()[-1] for a in m.group(2).split(",") if a.strip()]
-        out[m.group(1)] = args
-    return out
+GLSL_FUNCTION = re.compile(r"^(\w+)\s+(\w+)\s*\(([^)]*)\)\s*\{", re.MULTILINE)
+GLSL_CONSTANT = re.compile(r"^const float (\w+) = ([0-9.e+-]+);", re.MULTILINE)
+GLSL_DEFINE = re.compile(r"^#define (SPECULAR_(?:NONE|PHONG|BLINN)) (\d+)$", re.MULTILINE)
+# Each shader file's twin module: the functions of the first in the second, same names.
+TWINS = (("lighting.glsl", L), ("frame.glsl", pipeline))
 
 
-def test_every_glsl_function_has_a_numpy_twin_with_the_same_arguments():
-    functions = glsl_functions()
-    assert len(functions) >= 10
-    for name, args in functions.items():
-        twin = getattr(L, name, None)
-        assert twin is not None, f"lighting.glsl's {name} has no twin in viewer/reference/lighting.py"
+def shader_text(name: str) -> str:
+    with open(os.path.join(resources.shader_dir(), name)) as fh:
+        return fh.read()
+
+
+def glsl_functions(name: str) -> list[tuple[str, list[str]]]:
+    """(function, argument names) for every function defined in the shader file, overloads too."""
+    return [(m.group(2), [a.split()[-1] for a in m.group(3).split(",") if a.strip()])
+            for m in GLSL_FUNCTION.finditer(shader_text(name))]
+
+
+@pytest.mark.parametrize("shader, module", TWINS, ids=[t[0] for t in TWINS])
+def test_every_glsl_function_has_a_numpy_twin_with_the_same_arguments(shader, module):
+    """The GLSL's arguments are the first of the twin's (the reference passes what the GLSL
+    reads from uniform blocks and defines, such as the lights and the features, after them)."""
+    functions = glsl_functions(shader)
+    assert len(functions) >= {"lighting.glsl": 10, "frame.glsl": 3}[shader]
+    for name, args in functions:
+        twin = getattr(module, name, None)
+        assert twin is not None, f"{shader}'s {name} has no twin in {module.__name__}"
         params = list(inspect.signature(twin).parameters)[:len(args)]
         assert params == args, f"{name}: GLSL ({', '.join(args)}) vs NumPy ({', '.join(params)})"
 
 
 def test_guard_constants_are_the_same():
-    with open(f"{resources.shader_dir()}/lighting.glsl") as fh:
-        text = fh.read()
-    for name in ("MIN_LENGTH_SQUARED", "ATTENUATION_DENOMINATOR_MIN"):
-        m = re.search(rf"const float {name} = ([0-9.e+-]+);", text)
-        assert m and float(m.group(1)) == getattr(L, name), name
+    """Every float constant of lighting.glsl (the guards) has the twin's value, and so do the
+    specular model codes."""
+    text = shader_text("lighting.glsl")
+    constants = GLSL_CONSTANT.findall(text)
+    assert len(constants) >= 5
+    for name, value in constants:
+        assert float(value) == getattr(L, name), name
+    codes = GLSL_DEFINE.findall(text)
+    assert {name for name, _ in codes} == {"SPECULAR_NONE", "SPECULAR_PHONG", "SPECULAR_BLINN"}
+    for name, value in codes:
+        assert int(value) == getattr(L, name), name
 
 
 # -- GLSL vs NumPy on many random vectors ------------------------------------------------
