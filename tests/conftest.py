@@ -49,6 +49,24 @@ def glsl_twin(gl_ctx, tmp_path_factory):
         twin.release()
 
 
+WORST_ERRORS = pytest.StashKey[dict]()
+
+
+@pytest.fixture(scope="session")
+def worst_errors(pytestconfig):
+    """{what: (worst error, where)} that tests fill in; printed in the run's terminal summary,
+    whatever order the tests ran in."""
+    return pytestconfig.stash.setdefault(WORST_ERRORS, {})
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    worst = config.stash.get(WORST_ERRORS, {})
+    if worst:
+        terminalreporter.section("worst GLSL-vs-float64 error / max(1, |ref|), over the hypothesis examples")
+        for name, (error, where) in sorted(worst.items()):
+            terminalreporter.write_line(f"  {name:22s} {error:.3g}  ({where})")
+
+
 @pytest.fixture(autouse=True)
 def _gl_error_check(request):
     if not {"gl_ctx", "headless", "glsl_twin"} & set(request.fixturenames):

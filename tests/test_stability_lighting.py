@@ -4,7 +4,8 @@ float64 NumPy twins, on random and adversarial inputs that hypothesis chooses pe
 
 Both twins get the same float32-rounded inputs, so what is measured is float32 arithmetic and
 the guards; every output must be finite, and within the bound stated next to each check.
-The worst errors seen (relative to max(1, |reference|)) are printed by the last test.
+The worst errors seen (relative to max(1, |reference|)) are printed in the run's summary
+(tests/conftest.py's worst_errors).
 """
 
 from __future__ import annotations
@@ -22,7 +23,6 @@ from viewer.reference import lighting as L
 BATCH = 4096
 SHININESS = st.one_of(st.sampled_from([0.0, 0.25, 0.5, 1.0, 8.0, 128.0, 1e4, 1e6, 1e7]),
                       st.floats(0.0, 1e7, allow_nan=False))
-WORST: dict[str, tuple] = {}
 
 
 @pytest.fixture
@@ -34,15 +34,15 @@ def norm(x):
     return np.linalg.norm(x, axis=-1)
 
 
-def record(name, error, ref, family, shininess):
-    """Keep the worst error / max(1, |ref|) per function, and where it was."""
+def record(worst, name, error, ref, family, shininess):
+    """Keep the worst error / max(1, |ref|) per function in ``worst``, and where it was."""
     scaled = error / np.maximum(1.0, np.abs(ref))
     i = int(np.argmax(scaled))
-    if name not in WORST or scaled[i] > WORST[name][0]:
-        WORST[name] = (float(scaled[i]), family, float(np.atleast_1d(shininess)[i]))
+    if name not in worst or scaled[i] > worst[name][0]:
+        worst[name] = (float(scaled[i]), f"{family}, shininess {float(np.atleast_1d(shininess)[i]):g}")
 
 
-def check(name, gpu, ref, allowed, family, shininess, mask=None):
+def check(worst, name, gpu, ref, allowed, family, shininess, mask=None):
     assert np.isfinite(gpu).all(), f"{name}: non-finite GPU values ({family})"
     error = np.abs(gpu - ref)
     if error.ndim > 1:
@@ -52,7 +52,7 @@ def check(name, gpu, ref, allowed, family, shininess, mask=None):
         shininess = np.broadcast_to(shininess, mask.shape)[mask]
     if not error.size:
         return
-    record(name, error, ref, family, shininess)
+    record(worst, name, error, ref, family, shininess)
     bad = error > allowed
     assert not bad.any(), (f"{name} ({family}): {bad.sum()} cases over the bound; worst "
                            f"{error[bad].max():.3g} vs {np.broadcast_to(allowed, bad.shape)[bad].min():.3g}")
@@ -63,7 +63,7 @@ def check(name, gpu, ref, allowed, family, shininess, mask=None):
 @settings(max_examples=24, deadline=None, phases=[Phase.explicit, Phase.reuse, Phase.generate],
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(family=st.sampled_from(FAMILIES), shininess=SHININESS, seed=st.integers(0, 2**32 - 1))
-def test_glsl_twin_matches_float64_on_hard_inputs(twin, family, shininess, seed):
+def test_glsl_twin_matches_float64_on_hard_inputs(twin, worst_errors, family, shininess, seed):
     cases = adversarial_batch(family, np.random.default_rng(seed), BATCH, shininess)
     n, l, v, s, d, c, F, model = cases
     gpu, ref = twin.evaluate(*cases), numpy_twin(*cases)
@@ -76,16 +76,17 @@ def test_glsl_twin_matches_float64_on_hard_inputs(twin, family, shininess, seed)
             assert np.isfinite(ref[name]).all(), f"{name}: non-finite reference values"
 
     # Dot products and normalisation: a few float32 roundings, relative to the lengths involved.
-    check("lambert", gpu["lambert"], ref["lambert"], 3e-7 * norm(n) * norm(l) + 1e-30, family, s)
-    check("safe_normalize", gpu["safe_normalize"], ref["safe_normalize"],
+    check(worst_errors, "lambert", gpu["lambert"], ref["lambert"], 3e-7 * norm(n) * norm(l) + 1e-30, family, s)
+    check(worst_errors, "safe_normalize", gpu["safe_normalize"], ref["safe_normalize"],
           np.where(L.dot(n, n) > L.MIN_LENGTH_SQUARED, 4e-7, 0.0), family, s)
     # F_att: 1/(F0 + F1 d + F2 d^2), capped at 1e12 (continuous in d): relative roundoff only.
-    check("distance_attenuation", gpu["distance_attenuation"] / ref["distance_attenuation"], 1.0, 6e-7, family, s)
+    check(worst_errors, "distance_attenuation", gpu["distance_attenuation"] / ref["distance_attenuation"], 1.0, 6e-7,
+          family, s)
     # pow(c, s) = exp2(s log2 c): the exponent's rounding, plus log2's absolute error near c = 1
     # (up to ~1e-7 on llvmpipe) times s: relative error up to ~s x 1e-7, 1 at s = 10^7. The reason the
     # specular functions take the lobe from 1 - cos instead.
     exponent = np.abs(s * np.log(np.clip(c, 1e-30, 1.0)))
-    check("specular_power", gpu["specular_power"], ref["specular_power"],
+    check(worst_errors, "specular_power", gpu["specular_power"], ref["specular_power"],
           np.expm1(1e-6 + 3e-7 * exponent + 2e-7 * s) * ref["specular_power"] + 1e-30, family, s)
 
     if family == "non_unit":
@@ -98,10 +99,11 @@ def test_glsl_twin_matches_float64_on_hard_inputs(twin, family, shininess, seed)
     # For 0 < s < 1, c^s has an infinite slope at c = 0: a cosine off by ~3e-7 moves S by up to
     # (3e-7)^s there (0.023 at s = 0.25), at the rim of the lobe.
     lobe_bound = 2e-6 + 3e-7 * np.sqrt(s) + np.where((s > 0.0) & (s < 1.0), 3e-7 ** s, 0.0)
-    check("specular_lobe", gpu["specular_lobe"], ref["specular_lobe"], lobe_bound, family, s)
-    check("phong_specular", gpu["phong_specular"], ref["phong_specular"], lobe_bound, family, s, decided)
-    check("blinn_specular", gpu["blinn_specular"], ref["blinn_specular"], lobe_bound * kappa, family, s, decided)
-    check("light_contribution", gpu["light_contribution"], ref["light_contribution"],
+    check(worst_errors, "specular_lobe", gpu["specular_lobe"], ref["specular_lobe"], lobe_bound, family, s)
+    check(worst_errors, "phong_specular", gpu["phong_specular"], ref["phong_specular"], lobe_bound, family, s, decided)
+    check(worst_errors, "blinn_specular", gpu["blinn_specular"], ref["blinn_specular"], lobe_bound * kappa, family, s,
+          decided)
+    check(worst_errors, "light_contribution", gpu["light_contribution"], ref["light_contribution"],
           3e-7 + 0.9 * lobe_bound * np.where(model == L.SPECULAR_BLINN, kappa, 1.0), family, s, decided)
     for name in ("phong_specular", "blinn_specular"):
         assert ((gpu[name] >= 0.0) & (gpu[name] <= 1.0)).all(), name
@@ -123,12 +125,4 @@ def test_high_shininess_lobe_is_shininess_independent(twin):
         error = np.abs(gpu["phong_specular"] - ref["phong_specular"]).max()
         assert error <= 2e-6 + 1e-7 * math.sqrt(shininess), (shininess, error)
         if shininess == 1e6:
-            assert error < 1e-3 < 0.1 * 6e-8 * shininess     # pow(c, s) from the cosine: ~0.17
-
-
-def test_zz_report_worst_errors():
-    """Print the worst errors the property test found (pytest -s shows them)."""
-    assert WORST, "the property test ran first and recorded its errors"
-    print("\nworst GLSL-vs-float64 error / max(1, |ref|), over the hypothesis examples:")
-    for name, (error, family, shininess) in sorted(WORST.items()):
-        print(f"  {name:22s} {error:.3g}  ({family}, shininess {shininess:g})")
+            assert error < 1e-3        # pow(c, s) from the float32 cosine: ~6e-8 s = 0.06 or more
