@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from viewer.reference import silhouette_mask
+from viewer.reference.compare import pixel_error
 
 # float32 arithmetic: unit roundoff 6e-8; the lighting chain (normalise, dot, reflect)
 # accumulates ~10 roundings, so a cosine is good to ~1e-6 relative. Diffuse and ambient
@@ -34,13 +35,13 @@ def frame_tolerance(scene) -> float:
 
 
 def compare(gpu: np.ndarray, ref: np.ndarray, buffers: dict, tolerance: float) -> Comparison:
-    """Errors measured relative to max(1, |L_ref|) so HDR values are judged fairly."""
+    """Errors (viewer.reference.compare.pixel_error: relative to max(1, |L_ref|), so HDR values
+    are judged fairly) over the pixels both frames cover, off silhouettes."""
     silhouette = silhouette_mask(buffers)
     covered_gpu, covered_ref = gpu[..., 3] > 0.5, ref[..., 3] > 0.5
     mismatch = covered_gpu != covered_ref
     interior = covered_gpu & covered_ref & ~silhouette
-    error = (np.abs(gpu[..., :3] - ref[..., :3]) / np.maximum(1.0, np.abs(ref[..., :3]))).max(axis=-1)
-    error = np.where(interior, error, 0.0)
+    error = np.where(interior, pixel_error(gpu, ref), 0.0)
     worst = np.unravel_index(np.argmax(error), error.shape)
     return Comparison(float(error.max()), int(interior.sum()), tolerance, float(mismatch.mean()),
                       int((mismatch & ~silhouette).sum()), tuple(int(i) for i in worst))

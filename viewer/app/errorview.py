@@ -15,6 +15,7 @@ import numpy as np
 
 from ..features import Features
 from ..reference import silhouette_mask
+from ..reference.compare import pixel_error
 from ..reference.pipeline import render_frame
 from ..scene import Camera, Scene
 
@@ -83,7 +84,7 @@ def render_reference(scene: Scene, camera: Camera, size: tuple[int, int], column
 
 @dataclass
 class ErrorStats:
-    """Per-pixel error e = max over RGB of |L_gpu - L_ref| / max(1, |L_ref|) (as tests/frames.py)."""
+    """Per-pixel error e = max over RGB of |L_gpu - L_ref| / max(1, |L_ref|) (viewer.reference.compare)."""
 
     error: np.ndarray        # (H, W)
     max_error: float
@@ -94,8 +95,7 @@ class ErrorStats:
 
 
 def error_stats(gpu: np.ndarray, ref: np.ndarray, planes: dict) -> ErrorStats:
-    difference = np.abs(gpu[..., :3].astype(np.float64) - ref[..., :3]) / np.maximum(1.0, np.abs(ref[..., :3]))
-    error = difference.max(axis=-1)
+    error = pixel_error(gpu, ref)
     covered = (gpu[..., 3] > 0) | (ref[..., 3] > 0)
     interior = covered & ~silhouette_mask(planes)
     worst = np.unravel_index(int(np.argmax(error)), error.shape)
