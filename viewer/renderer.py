@@ -32,7 +32,7 @@ PROGRAMS = {
 DEFERRED_MAX_OBJECTS = 64
 MATERIAL_WORDS = 12
 # Deferred shading pays from (lights, triangles per pixel of the viewport) on llvmpipe
-# (measured with bench/peers.py, README "Speed"): forward shading lights every fragment of
+# (measured with `python -m viewer bench --study scaling`, docs/speed.md): forward shading lights every fragment of
 # every 4x4 block a triangle touches, so its waste grows with the lights and with smaller
 # triangles, while the G-buffer costs 10-20 ns per covered pixel (two float32 RGBA writes and
 # reads). Two big triangles covering the frame: forward at any light count.

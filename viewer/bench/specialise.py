@@ -43,7 +43,7 @@ def time_frames(renderer: HeadlessRenderer, scene, size, variants: dict, frames:
 
 
 def run(quick: bool, out_dir: str) -> int:
-    """The study: ``specialise.csv`` and ``specialise.md`` (the README table) in ``out_dir``."""
+    """The study: ``specialise.csv`` and ``specialise.md`` (the table in docs/specialisation.md) in ``out_dir``."""
     size, frames = ((96, 96), 3) if quick else ((1024, 1024), 9)
     rows = []
     with HeadlessRenderer() as renderer:

@@ -30,7 +30,7 @@ peer / ours from the same run. Every renderer draws the same mesh arrays (positi
 normals, triangles) from the same camera; the covered fraction of pixels is printed per
 renderer as a check that they frame the same image.
 
-What each renderer computes (not identical, stated in the README):
+What each renderer computes (not identical; docs/speed.md says so beside the tables):
 - ours: per-fragment Blinn-Phong, point lights with 1/d^2 attenuation, float32 RGBA target
   and float32 readback (the project's contract), 1 sample per pixel; "ours 4x" is the same
   with 4x MSAA (what pyrender always does).
