@@ -1,4 +1,4 @@
-"""Command line: ``python -m viewer [view|render|shaders|bench] ...`` (see CONTRACT.md).
+"""Command line: ``python -m viewer [view|render|shaders|bench] ...`` (README.md lists the commands).
 
 Exit status 0 on success; 2 on bad input, with one line on stderr that names
 the file and the field, no traceback, and no output file written.
