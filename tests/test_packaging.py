@@ -1,4 +1,5 @@
-"""A plain (non-editable) install must carry the shaders and the shipped assets."""
+"""A plain (non-editable) install must carry the shaders, the shipped assets and what the
+benchmarks run by path (the peers' worker)."""
 
 from __future__ import annotations
 
@@ -17,5 +18,6 @@ def test_wheel_contains_shaders_and_assets(tmp_path):
     names = set(zipfile.ZipFile(wheel).namelist())
     for required in ("viewer/shaders/mesh.vert", "viewer/shaders/mesh.frag", "viewer/shaders/lighting.glsl",
                      "viewer/shaders/frame.glsl", "viewer/assets/scenes/default.toml",
-                     "viewer/assets/meshes/trefoil.obj", "viewer/reference/pipeline.py"):
+                     "viewer/assets/meshes/trefoil.obj", "viewer/reference/pipeline.py",
+                     "viewer/shaders/downsample.frag", "viewer/bench/peer_worker.py", "viewer/bench/workload.py"):
         assert required in names, required
