@@ -126,7 +126,7 @@ def numpy_twin(n, l, v, shininess, d, c, F, specular_model) -> dict[str, np.ndar
             "light_contribution": contribution}
 
 
-# -- adversarial inputs (tests/test_stability_lighting.py, bench/stability.py) -------------------
+# -- adversarial inputs (tests/test_stability_lighting.py) ----------------------------------------
 
 FAMILIES = ("random", "grazing_light", "grazing_view", "opposite", "behind", "peak", "distance", "non_unit")
 
