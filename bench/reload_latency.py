@@ -80,12 +80,12 @@ def measure(saves: int, size: tuple[int, int], mode: str) -> None:
 
     def timed_frame():
         start = time.monotonic()
-        renders = app.view_renders
+        renders = app.view.renders
         drew = draw()
-        if drew and app.drawn_features:
-            sources = app.renderer.programs.sources_of(app.drawn_features[0])
+        if drew and app.view.drawn_features:
+            sources = app.renderer.programs.sources_of(app.view.drawn_features[0])
             found = marker.search(sources[1].text) if sources else None
-            frames.append((start, time.monotonic(), int(found.group(1)) if found else -1, app.view_renders > renders))
+            frames.append((start, time.monotonic(), int(found.group(1)) if found else -1, app.view.renders > renders))
         return drew
 
     app.frame = timed_frame

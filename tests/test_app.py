@@ -22,7 +22,7 @@ from frames import assert_frames_agree, frame_tolerance
 
 import viewer
 from viewer import reference
-from viewer.app import app as A
+from viewer.app import keymap as K
 from viewer.app.state import ViewOptions
 from viewer.imageio import srgb_encode
 from viewer.renderer import HeadlessRenderer
@@ -103,7 +103,7 @@ def test_first_frame_is_the_headless_render_and_agrees_with_the_reference(viewer
 
 def test_the_window_shows_the_srgb_of_the_view(viewer_session):
     app = viewer_session.open(viewer.load_scene(DEFAULT))
-    app.on_key(A.KEY_TAB)      # hide the panel: the whole window is the 3D view
+    app.on_key(K.KEY_TAB)      # hide the panel: the whole window is the 3D view
     app.on_key(ord("M"))       # and the light markers
     viewer_session.pump(2)
     shown = viewer_session.screen().astype(int)
@@ -156,7 +156,7 @@ def test_every_control_changes_the_frame_as_the_reference_predicts(viewer_sessio
         assert app.set_control("view.uber", True)
         viewer_session.pump()
         check_against_reference(app)
-        assert all(f.uber for f in app.drawn_features)
+        assert all(f.uber for f in app.view.drawn_features)
         app.set_control("view.uber", False)
         # add and remove lights
         for action in (lambda: app.add_light("point"), lambda: app.add_light("directional"),
@@ -195,7 +195,11 @@ def test_panel_widgets_drive_the_scene(viewer_session, window_headless):
 
 
 def check_panel_widgets(viewer_session, app, window_headless):
-    assert app.view_rect == (400, 0, 400, 760)
+    # the view sits right of the panel and above the status bar, in framebuffer pixels
+    px0, py0, px1, py1 = app.panel.rects["panel"]
+    sx0, sy0, sx1, sy1 = app.panel.rects["status"]
+    assert (px0, py0, sx0, sx1, sy1) == (0, 0, 0, 800, 760) and py1 == sy0
+    assert app.view_rect == (round(px1), round(sy1 - sy0), 800 - round(px1), round(sy0))
     assert app.scene.render.specular == "blinn"
     viewer_session.click_widget("render.specular=phong")
     assert app.scene.render.specular == "phong"
@@ -227,7 +231,7 @@ def test_mouse_orbit_pan_zoom_and_views(viewer_session, window_headless):
     orbited = app.camera
     assert orbited.eye != home.eye and orbited.target == home.target
     assert app.orbit.distance == pytest.approx(distance, rel=1e-12)
-    viewer_session.drag((100, 120), (130, 120), button=A.MOUSE_RIGHT)
+    viewer_session.drag((100, 120), (130, 120), button=K.MOUSE_RIGHT)
     assert app.camera.target != home.target
     app.on_scroll(0.0, 2.0)
     viewer_session.pump()
@@ -249,14 +253,14 @@ def test_mouse_orbit_pan_zoom_and_views(viewer_session, window_headless):
 def test_focus_loss_mid_drag_ends_the_drag(viewer_session):
     app = viewer_session.open(make_scene(), panel=False)
     app.on_cursor_pos(100, 100)
-    app.on_mouse_button(A.MOUSE_LEFT, A.PRESS)
+    app.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
     app.on_cursor_pos(120, 100)
     moved = app.camera
     app.on_focus(False)          # e.g. Alt+Tab: the release goes to another window
     app.on_cursor_pos(200, 150)
     viewer_session.pump()
     assert app.camera == moved and app.drag is None
-    app.on_mouse_button(A.MOUSE_LEFT, A.RELEASE)  # a stray release is ignored
+    app.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)  # a stray release is ignored
     app.on_focus(True)
     viewer_session.drag((100, 100), (110, 100))  # and the next drag works
     assert app.camera != moved
@@ -313,24 +317,24 @@ def test_keyboard_shortcuts(viewer_session):
     app.on_key(ord("2"))
     assert not app.scene.lights[1].enabled
     app.on_key(ord("9"))  # no ninth light: nothing happens
-    app.on_key(A.KEY_F1)
+    app.on_key(K.KEY_F1)
     assert o.help
-    app.on_key(A.KEY_ESCAPE)
+    app.on_key(K.KEY_ESCAPE)
     assert not o.help
-    app.on_key(ord("Q"), mods=A.MOD_CONTROL)
+    app.on_key(ord("Q"), mods=K.MOD_CONTROL)
     assert app.quit_requested
     # the help overlay lists every shortcut handled above
-    listed = " ".join(keys for keys, _ in A.SHORTCUTS)
+    listed = " ".join(keys for keys, _ in K.help_rows())
     for key in list(toggles) + ["P", "B", "G", "R", "F", "S", "F5", "F12", "Esc", "Tab", "1 .. 9"]:
         assert key in listed, key
 
 
 def test_help_overlay_is_drawn(viewer_session):
     app = viewer_session.open(make_scene())
-    app.on_key(A.KEY_TAB)  # the help shows with the panel hidden too
+    app.on_key(K.KEY_TAB)  # the help shows with the panel hidden too
     viewer_session.pump()
     plain = viewer_session.screen()
-    app.on_key(A.KEY_F1)
+    app.on_key(K.KEY_F1)
     viewer_session.pump(2)
     assert (viewer_session.screen() != plain).any(axis=-1).mean() > 0.05
 
@@ -352,7 +356,7 @@ def test_screenshots_are_the_headless_render_and_written_atomically(viewer_sessi
     # the S key writes into the chosen folder, with fresh names
     app.options.screenshot_dir = str(tmp_path)
     app.on_key(ord("S"))
-    app.on_key(A.KEY_F12)
+    app.on_key(K.KEY_F12)
     shots = sorted(p for p in os.listdir(tmp_path) if p.startswith("screenshot-"))
     assert len(shots) == 4 and {os.path.splitext(p)[1] for p in shots} == {".png", ".npy"}
     # a path that cannot be written: a clear message, no file, the old file intact
@@ -397,7 +401,7 @@ def test_vector_overlay_shows_the_terms_of_the_clicked_pixel(viewer_session):
     app = viewer_session.open(make_scene(), panel=False)
     plain = viewer_session.screen()
     row, col = 100, 150
-    viewer_session.click(col + 0.5, row + 0.5, mods=A.MOD_CONTROL)  # the pixel's centre
+    viewer_session.click(col + 0.5, row + 0.5, mods=K.MOD_CONTROL)  # the pixel's centre
     report = app.pick_report
     assert report is not None and report.front_facing and app.options.vectors
     assert app.camera == app.scene.camera  # a click does not orbit
@@ -418,11 +422,11 @@ def test_vector_overlay_shows_the_terms_of_the_clicked_pixel(viewer_session):
 def test_error_view_heat_map(viewer_session):
     app = viewer_session.open(make_scene(), panel=False)
     plain = viewer_session.screen()
-    app.error_settle_s = 0.0
+    app.errors.settle_s = 0.0
     app.options.error_scale = 1
     app.on_key(ord("E"))
     assert app.wait_for_error_view(timeout=60)
-    stats = app.error_result[1]
+    stats = app.errors.stats()
     # away from silhouettes the GPU agrees with the reference within the frames tolerance
     assert stats.max_off_silhouette <= frame_tolerance(app.scene)
     assert 0 < stats.rms_error <= stats.max_error
@@ -456,7 +460,7 @@ def test_high_dpi_framebuffer_maps_the_cursor(viewer_session):
     app.on_framebuffer_size(640, 480)  # as glfw reports on a 200% screen
     assert app.to_pixels(100.0, 50.0) == (200.0, 100.0)
     viewer_session.pump()
-    assert app.view_size == (640, 480) and app.target.size == (640, 480)
+    assert app.view_size == (640, 480) and app.view.target.size == (640, 480)
     app.on_framebuffer_size(320, 240)
     viewer_session.pump()
 
@@ -614,7 +618,7 @@ def test_a_4096_square_framebuffer_renders_like_the_headless_renderer(viewer_ses
     app = viewer_session.open(make_scene(), panel=False)
     try:
         resize(viewer_session, (4096, 4096))
-        assert app.view_size == (4096, 4096) and app.target.size == (4096, 4096)
+        assert app.view_size == (4096, 4096) and app.view.target.size == (4096, 4096)
         image = app.view_image()
         np.testing.assert_array_equal(image, window_headless.render(app.scene, size=(4096, 4096), camera=app.camera))
         assert np.isfinite(image).all() and image[..., 3].mean() > 0.05

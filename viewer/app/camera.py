@@ -15,7 +15,8 @@ import pyrr
 
 from ..scene import Camera, Scene
 
-ORBIT_RADIANS_PER_PIXEL = 0.008
+# A 200 px drag turns the view about 45 degrees at speed 1 (the View section's orbit speed).
+ORBIT_RADIANS_PER_PIXEL = 0.004
 ZOOM_PER_STEP = 0.9           # one wheel notch brings the eye 10% closer to the target
 # The eye stays this far from the up axis: look_at(eye, target, up) needs up x (target - eye) != 0.
 MIN_POLAR_ANGLE = math.radians(1.0)
@@ -77,18 +78,20 @@ class OrbitCamera:
 
     # -- moves -------------------------------------------------------------------
 
-    def orbit(self, dx: float, dy: float) -> None:
+    def orbit(self, dx: float, dy: float, speed: float = 1.0) -> None:
         """Drag by (dx, dy) pixels: yaw about ``up``, then pitch about the view's right axis.
 
-        Dragging right turns the scene right (the eye goes left); the polar angle between
-        the eye offset and ``up`` stays within [MIN_POLAR_ANGLE, pi - MIN_POLAR_ANGLE].
+        ``speed`` scales ORBIT_RADIANS_PER_PIXEL. Dragging right turns the scene right (the
+        eye goes left); the polar angle between the eye offset and ``up`` stays within
+        [MIN_POLAR_ANGLE, pi - MIN_POLAR_ANGLE].
         """
+        step = ORBIT_RADIANS_PER_PIXEL * speed
         up = _unit(self.current.up)
         offset = np.subtract(self.current.eye, self.current.target)
-        yaw = pyrr.quaternion.create_from_axis_rotation(up, -dx * ORBIT_RADIANS_PER_PIXEL)
+        yaw = pyrr.quaternion.create_from_axis_rotation(up, -dx * step)
         offset = pyrr.quaternion.apply_to_vector(yaw, offset)
         polar = math.acos(float(np.clip(np.dot(_unit(offset), up), -1.0, 1.0)))
-        new_polar = float(np.clip(polar - dy * ORBIT_RADIANS_PER_PIXEL, MIN_POLAR_ANGLE, math.pi - MIN_POLAR_ANGLE))
+        new_polar = float(np.clip(polar - dy * step, MIN_POLAR_ANGLE, math.pi - MIN_POLAR_ANGLE))
         right = _unit(np.cross(-offset, up))
         pitch = pyrr.quaternion.create_from_axis_rotation(right, new_polar - polar)  # + = away from up
         offset = pyrr.quaternion.apply_to_vector(pitch, offset)

@@ -130,13 +130,14 @@ class ErrorJob:
     """
 
     def __init__(self, scene: Scene, camera: Camera, columns, gpu_image: np.ndarray,
-                 signature=None, strips: int = 16):
+                 signature=None, strips: int = 16, on_done=None):
         self.scene = scene.copy()      # the UI may edit the live scene meanwhile
         self.camera = camera
         self.columns = columns         # Features, or [(features, first column, columns)]
         self.gpu_image = gpu_image
         self.signature = signature
         self.strips = strips
+        self.on_done = on_done         # called from the thread when the job ends (wakes the loop)
         self.progress = 0.0
         self.result: ErrorStats | None = None
         self.reference: np.ndarray | None = None
@@ -171,6 +172,8 @@ class ErrorJob:
             self.error = f"{type(exc).__name__}: {exc}"
         finally:
             self._done.set()
+            if self.on_done is not None:
+                self.on_done(self)
 
     def _set_progress(self, fraction: float) -> None:
         self.progress = fraction

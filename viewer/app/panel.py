@@ -1,6 +1,10 @@
-"""The imgui control panel (imgui-bundle; its Python glfw backend draws with PyOpenGL in
-the window's context, beside moderngl). UI only: every widget reads and writes a
-:class:`~viewer.app.state.Control` or calls an :class:`~viewer.app.app.App` action.
+"""The imgui control panel and the status bar (imgui-bundle; its Python glfw backend
+draws with PyOpenGL in the window's context, beside moderngl). UI only: every widget
+reads and writes a :class:`~viewer.app.state.Control` or calls an app action; what it
+shows about the app's state comes from one :class:`~viewer.app.status.StatusView`.
+
+The panel is docked on the left (drag its right edge to change its width); the status
+bar is pinned along the bottom, whatever the panel's scroll.
 
 Each widget's screen rectangle is kept in :attr:`Panel.rects` (by control key or button
 label), so tests can click exactly where a user would.
@@ -13,9 +17,11 @@ import os
 import numpy as np
 
 from . import state as S
+from .keymap import help_rows
+from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
+from .status import StatusView
 
-PANEL_WIDTH = 400              # window units; the 3D view sits right of it in wide windows
-LABEL_WIDTH = 120              # room for a widget's label right of it
+LABEL_WIDTH = 110              # room for a widget's label right of it
 ERROR_RED = (1.0, 0.45, 0.4, 1.0)
 OK_GREEN = (0.5, 0.9, 0.5, 1.0)
 DIM = (0.7, 0.7, 0.7, 1.0)
@@ -42,7 +48,19 @@ class Panel:
         self.load_path = ""
         self.want_mouse = False
         self.want_keyboard = False
+        self.status = StatusView()
         self._built = False
+        self._asked_width: float | None = None   # the width the panel was last set to
+        self._open_lights: set[int] = set()       # light sections to open on the next frame
+
+    @property
+    def input_pending(self) -> bool:
+        """imgui still holds input it has not applied (it trickles bursts one event a frame):
+        the loop keeps drawing until this is False, so no key of a burst is applied late."""
+        return len(self.context.input_events_queue) > 0
+
+    def open_light(self, index: int) -> None:
+        self._open_lights.add(index)
 
     # -- input (forwarded by the App) ------------------------------------------------
 
@@ -77,16 +95,20 @@ class Panel:
         lo, hi = self.imgui.get_item_rect_min(), self.imgui.get_item_rect_max()
         self.rects[key] = (lo.x, lo.y, hi.x, hi.y)
 
-    def build(self, visible: bool = True) -> None:
-        """Start an imgui frame and lay out the panel (applies what the user changed)."""
+    def build(self, status: StatusView | None = None, visible: bool = True) -> None:
+        """Start an imgui frame and lay out the panel and the status bar (applies what the
+        user changed)."""
         imgui = self.imgui
         self._io()
         self.impl.process_inputs()
         imgui.new_frame()
         self._built = True
         self.rects = {}
+        if status is not None:
+            self.status = status
         if visible:
             self._panel()
+            self._status_bar()
         self._labels()
         if self.app.options.help:
             self._help()
@@ -114,14 +136,25 @@ class Panel:
 
     def _panel(self) -> None:
         imgui, app = self.imgui, self.app
-        _, wh = app.window_size
+        ww, wh = app.window_size
+        height = max(wh - STATUS_HEIGHT, 1)
+        width = app.panel_width
+        upper = panel_width_within(1e9, ww)
         imgui.set_next_window_pos((0, 0), imgui.Cond_.always)
-        imgui.set_next_window_size((min(PANEL_WIDTH, max(app.window_size[0], 1)), max(wh, 1)), imgui.Cond_.always)
-        imgui.set_next_window_bg_alpha(0.82)
-        flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
-        imgui.begin("Phong viewer  (H: help, Tab: hide)", None, flags)
+        imgui.set_next_window_size_constraints((PANEL_MIN_WIDTH, height), (upper, height))
+        if self._asked_width is None or abs(width - self._asked_width) > 0.5:
+            imgui.set_next_window_size((width, height), imgui.Cond_.always)
+            self._asked_width = width
+        imgui.set_next_window_bg_alpha(0.92)
+        flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_collapse
+        imgui.begin("Phong viewer  (H: help, Tab: hide)###panel", None, flags)
+        dragged = imgui.get_window_width()
+        if abs(dragged - self._asked_width) > 0.5:  # the user dragged the panel's edge
+            app.options.panel_width = self._asked_width = panel_width_within(dragged, ww)
+            app.wake()
+        lo, hi = imgui.get_window_pos(), imgui.get_window_size()
+        self.rects["panel"] = (lo.x, lo.y, lo.x + hi.x, lo.y + hi.y)
         imgui.push_item_width(-LABEL_WIDTH)
-        self._stats()
         self._shader_status()
         if imgui.collapsing_header("View", imgui.TreeNodeFlags_.default_open):
             self._view()
@@ -144,38 +177,50 @@ class Panel:
             self._error_view()
         if imgui.collapsing_header("Files and screenshots", imgui.TreeNodeFlags_.default_open):
             self._files()
-        if app.messages:
+        if self.status.messages:
             imgui.separator()
-            for message in list(app.messages)[-5:]:
+            for message in self.status.messages[-5:]:
                 imgui.push_style_color(imgui.Col_.text, ERROR_RED if message.level == "error" else DIM)
                 imgui.text_wrapped(message.text)
                 imgui.pop_style_color()
         imgui.pop_item_width()
         imgui.end()
 
-    def _stats(self) -> None:
-        imgui, app = self.imgui, self.app
-        times = list(app.frame_times)
-        fps = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 2 and times[-1] > times[0] else 0.0
-        gpu = f"{app.timer.last_ms:.2f} ms" if app.timer.last_ms is not None else "-"
-        cpu = f"{app.cpu_ms:.1f} ms" if app.cpu_ms is not None else "-"
-        w, h = app.view_size
-        imgui.text(f"{w}x{h}   GPU (3D view) {gpu}   frame {cpu}")
-        imgui.text(f"{fps:.0f} FPS" + ("" if app.options.continuous else " (draws on change; C: continuous)"))
-        variants = ", ".join(sorted({"uber" if f.uber else f"{f.specular}/{f.shading}" for f in app.drawn_features}))
-        imgui.text_colored(DIM, f"program: {variants or 'none (see the errors below)'}")
+    def _status_bar(self) -> None:
+        """Pinned along the bottom: the figures, the latest error or message, the last screenshot."""
+        imgui, status = self.imgui, self.status
+        ww, wh = self.app.window_size
+        imgui.set_next_window_pos((0, max(wh - STATUS_HEIGHT, 0)), imgui.Cond_.always)
+        imgui.set_next_window_size((max(ww, 1), STATUS_HEIGHT), imgui.Cond_.always)
+        imgui.set_next_window_bg_alpha(0.96)
+        flags = (imgui.WindowFlags_.no_decoration | imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_saved_settings
+                 | imgui.WindowFlags_.no_focus_on_appearing | imgui.WindowFlags_.no_nav)
+        imgui.begin("###status", None, flags)
+        lo, hi = imgui.get_window_pos(), imgui.get_window_size()
+        self.rects["status"] = (lo.x, lo.y, lo.x + hi.x, lo.y + hi.y)
+        imgui.text(status.figures)
+        self._track("status.figures")
+        latest = status.latest
+        if latest is not None:
+            imgui.text_colored(ERROR_RED if latest.level == "error" else DIM, latest.text)
+        else:
+            imgui.text_colored(OK_GREEN if status.reload_line.startswith("shaders reloaded") else DIM,
+                               status.reload_line)
+        self._track("status.latest")
+        where = f"screenshot: {status.last_screenshot}" if status.last_screenshot else f"scene: {status.scene_name}"
+        imgui.text_colored(DIM, where)
+        self._track("status.where")
+        imgui.end()
 
     def _shader_status(self) -> None:
-        imgui, reloader = self.imgui, self.app.reloader
-        if reloader.errors:
+        imgui, status = self.imgui, self.status
+        if status.shader_errors:
             imgui.text_colored(ERROR_RED, "Shader errors (the last good program keeps drawing):")
-            for path, line, message in reloader.errors[:12]:
-                imgui.text_wrapped(f"{os.path.basename(path)}:{line}: {message}")
-        elif reloader.history:
-            event = reloader.history[-1]
-            imgui.text_colored(OK_GREEN, f"shaders reloaded: {', '.join(event.files)} ({event.seconds * 1e3:.1f} ms)")
+            for line in status.shader_errors[:12]:
+                imgui.text_wrapped(line)
         else:
-            imgui.text_colored(DIM, f"watching {len(reloader.watcher.paths)} shader files for edits")
+            imgui.text_colored(OK_GREEN if status.reload_line.startswith("shaders reloaded") else DIM,
+                               status.reload_line)
 
     def _view(self) -> None:
         imgui, app, o = self.imgui, self.app, self.app.options
@@ -200,6 +245,11 @@ class Panel:
             changed, value = imgui.slider_float("divider", o.divider, 0.0, 1.0)
             if changed:
                 o.divider = value
+        changed, value = imgui.slider_float("orbit speed", o.orbit_speed, 0.1, 4.0, "%.2f",
+                                            imgui.SliderFlags_.logarithmic)
+        self._track("view.orbit_speed")
+        if changed:
+            o.orbit_speed = value
 
     def _control(self, control: S.Control) -> None:
         imgui, app = self.imgui, self.app
@@ -265,6 +315,9 @@ class Panel:
         remove = None
         for j, light in enumerate(app.scene.lights):
             state = "on" if light.enabled else "off"
+            if j in self._open_lights:
+                imgui.set_next_item_open(True)
+                self._open_lights.discard(j)
             if imgui.tree_node_ex(f"Light {j + 1}: {light.type}, {state}###light{j}",
                                   imgui.TreeNodeFlags_.default_open if j < 2 else 0):
                 for control in app.controls:
@@ -307,10 +360,10 @@ class Panel:
         changed, scale = imgui.slider_int("size 1/k", app.options.error_scale, 1, 8)
         if changed:
             app.options.error_scale = scale
-        job = app.error_job
-        if job is not None and not job.done:
-            imgui.progress_bar(job.progress, (-1, 0), f"reference {job.progress * 100:.0f}%")
-        result = app.error_result[1] if app.error_result is not None else None
+        progress = self.status.error_progress
+        if progress is not None:
+            imgui.progress_bar(progress, (-1, 0), f"reference {progress * 100:.0f}%")
+        result = self.status.error_stats
         if result is not None:
             imgui.text(f"max {result.max_error:.3g}   RMS {result.rms_error:.3g}   ({result.covered} px covered)")
             imgui.text(f"max away from silhouettes {result.max_off_silhouette:.3g}")
@@ -320,7 +373,8 @@ class Panel:
 
     def _files(self) -> None:
         imgui, app, o = self.imgui, self.app, self.app.options
-        imgui.text_wrapped(f"scene: {app.scene_path or '(none)'}")
+        imgui.text_wrapped(f"scene: {app.scene_path or self.status.scene_name}")
+        self._track("files.scene")
         changed, self.load_path = imgui.input_text("path", self.load_path)
         self._track("files.path")
         if imgui.button("Load scene or mesh") and self.load_path.strip():
@@ -351,14 +405,18 @@ class Panel:
         if imgui.button("Screenshot (S): PNG + .npy"):
             app.screenshot()
         self._track("button:screenshot")
-        if app.last_screenshot:
-            imgui.text_wrapped(f"last: {app.last_screenshot[0]}")
+        if self.status.last_screenshot:
+            imgui.text_wrapped(f"last: {self.status.last_screenshot}")
 
     def _labels(self) -> None:
         imgui = self.imgui
-        draw = imgui.get_foreground_draw_list()
+        # Behind every imgui window and clipped to the 3D view: no label over the panel.
+        draw = imgui.get_background_draw_list()
+        x0, y0, x1, y1 = self.app.layout.view_window_rect
+        draw.push_clip_rect((x0, y0), (x1, y1), False)
         for x, y, rgba, text in self.app.labels():
             draw.add_text((x, y), imgui.get_color_u32(tuple(rgba)), text)
+        draw.pop_clip_rect()
 
     def _help(self) -> None:
         imgui, app = self.imgui, self.app
@@ -368,9 +426,7 @@ class Panel:
         flags = imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_collapse
         expanded, opened = imgui.begin("Keyboard and mouse (Esc closes)", True, flags)
         if expanded:
-            from .app import SHORTCUTS
-
-            for keys, what in SHORTCUTS:
+            for keys, what in help_rows():
                 imgui.text_colored(OK_GREEN, f"{keys:>14}")
                 imgui.same_line()
                 imgui.text(what)

@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+import numpy as np
+
 from ..scene import ATTENUATION_MODELS, LIGHT_TYPES, MAX_LIGHTS, Attenuation, Light, Scene
 
 SHININESS_SLIDER_MAX = 1e4     # the log slider's range; typed values may go up to the loader's 1e7
@@ -35,6 +37,8 @@ class ViewOptions:
     screenshot_size: tuple[int, int] = (1920, 1080)
     screenshot_dir: str = "."
     monochrome: set = field(default_factory=set)  # control keys edited as one grey value
+    orbit_speed: float = 1.0       # times camera.ORBIT_RADIANS_PER_PIXEL
+    panel_width: float | None = None  # window units, once the user dragged the panel's edge
 
 
 @dataclass
@@ -212,13 +216,39 @@ def control_applies(control: Control, scene: Scene) -> bool:
     return True
 
 
-def add_light(scene: Scene, kind: str = "point", center=(0.0, 0.0, 0.0), radius: float = 1.0) -> Light:
-    """A new white light above and in front of the scene's bounding sphere."""
+def new_light_position(center, radius: float, camera=None) -> tuple[float, float, float]:
+    """Where a new light goes: half way from the scene's centre to the eye, a little up and
+    right in the view (inside the frustum, so its marker shows), on the seen side of the
+    objects (so it lights what the user looks at). Without a camera: above and in front."""
+    center = np.asarray(center, dtype=float)
+    if camera is None:
+        return tuple(float(c) for c in center + radius * np.array([2.0, 2.5, 2.5]))
+    eye, up = np.asarray(camera.eye, dtype=float), np.asarray(camera.up, dtype=float)
+    to_eye = eye - center
+    distance = float(np.linalg.norm(to_eye))
+    if distance <= 1e-9:
+        return tuple(float(c) for c in center + radius * np.array([2.0, 2.5, 2.5]))
+    forward = -to_eye / distance
+    right = np.cross(forward, up)
+    right = right / (np.linalg.norm(right) or 1.0)
+    screen_up = np.cross(right, forward)
+    along = 0.5 * distance                    # from the eye
+    half_height = along * math.tan(math.radians(camera.fov_y) / 2.0)
+    p = eye + forward * along + (0.45 * right + 0.55 * screen_up) * half_height
+    return tuple(float(c) for c in p)
+
+
+def add_light(scene: Scene, kind: str = "point", center=(0.0, 0.0, 0.0), radius: float = 1.0, camera=None) -> Light:
+    """A new white light at :func:`new_light_position`; a directional one shines from
+    there towards the scene's centre."""
     if len(scene.lights) >= MAX_LIGHTS:
         raise ValueError(f"at most {MAX_LIGHTS} lights are supported")
     _choice(kind, LIGHT_TYPES, "light type")
-    position = tuple(float(c + radius * k) for c, k in zip(center, (2.0, 2.5, 2.5)))
-    light = Light(kind, position=position, direction=(-1.0, -1.0, -1.0), color=(1.0, 1.0, 1.0), intensity=1.0,
+    position = new_light_position(center, radius, camera)
+    direction = tuple(float(c) for c in np.subtract(center, position))
+    if not any(direction):
+        direction = (-1.0, -1.0, -1.0)
+    light = Light(kind, position=position, direction=direction, color=(1.0, 1.0, 1.0), intensity=1.0,
                   attenuation=Attenuation("none", (1.0, 0.09, 0.032)))
     scene.lights.append(light)
     return light

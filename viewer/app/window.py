@@ -9,8 +9,10 @@ import os
 
 from ..errors import ContextError
 
+from .status import TITLE
+
 DEFAULT_SIZE = (1280, 800)
-TITLE = "Phong viewer"
+MIN_SIZE = (640, 480)          # the smallest window the layout is made for
 
 
 class GlfwWindow:
@@ -47,6 +49,8 @@ class GlfwWindow:
             raise ContextError(f"cannot create an OpenGL 3.3 core window ({message})")
         if position is not None:
             glfw.set_window_pos(self.handle, *position)
+        if width >= MIN_SIZE[0] and height >= MIN_SIZE[1]:  # tests open smaller windows on purpose
+            glfw.set_window_size_limits(self.handle, *MIN_SIZE, glfw.DONT_CARE, glfw.DONT_CARE)
         glfw.make_context_current(self.handle)
         glfw.swap_interval(1)
         try:
@@ -75,11 +79,20 @@ class GlfwWindow:
     def wait_events(self, timeout: float) -> None:
         self.glfw.wait_events_timeout(timeout)
 
+    def post_empty_event(self) -> None:
+        """Wake wait_events from any thread (background work finished)."""
+        self.glfw.post_empty_event()
+
     def should_close(self) -> bool:
         return bool(self.glfw.window_should_close(self.handle))
 
     def set_title(self, title: str) -> None:
+        """The app names the scene or mesh it shows (it changes with every load)."""
         self.glfw.set_window_title(self.handle, title)
+
+    def title(self) -> str | None:
+        getter = getattr(self.glfw, "get_window_title", None)  # glfw 3.4+
+        return getter(self.handle) if getter is not None else None
 
     # -- wiring ----------------------------------------------------------------------------
 

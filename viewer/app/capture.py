@@ -1,0 +1,68 @@
+"""Screenshots: where they go and how they are written (PNG + float .npy, atomically)."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from ..errors import OutputError, ViewerError
+from ..imageio import write_npy, write_png
+
+
+def next_screenshot_stem(directory: str) -> str:
+    """An absolute ``DIR/screenshot-STAMP-NNN`` that names no existing .png or .npy."""
+    directory = os.path.abspath(os.path.expanduser(directory or "."))
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    for n in range(1000):
+        stem = os.path.join(directory, f"screenshot-{stamp}-{n:03d}")
+        if not os.path.exists(stem + ".png") and not os.path.exists(stem + ".npy"):
+            return stem
+    return os.path.join(directory, f"screenshot-{stamp}-{time.time_ns()}")
+
+
+def write_screenshot(stem: str, image) -> tuple[str, str]:
+    """``stem.png`` (sRGB of clamp(L_e, 0, 1)) and ``stem.npy`` (float32 as rendered); absolute paths."""
+    png, npy = os.path.abspath(stem + ".png"), os.path.abspath(stem + ".npy")
+    write_png(png, image)
+    write_npy(npy, image)
+    return png, npy
+
+
+class Screenshots:
+    """Mixed into :class:`~viewer.app.app.App`: the view as an image, and screenshots of it."""
+
+    def view_image(self) -> np.ndarray:
+        """The current 3D view as rendered: (H, W, 4) float32 linear L_e, row 0 = top."""
+        if self.view.target is None or self.view.target.size != self.view_size:
+            self._render_view()
+        return self.view.target.read()
+
+    def render_image(self, size: tuple[int, int]) -> np.ndarray:
+        """The current view rendered off screen at ``size`` with the same renderer and state."""
+        return self.view.render_image(self.scene, self.camera, self.options, size, self.message)
+
+    def screenshot(self, stem: str | None = None, size: tuple[int, int] | None = None) -> tuple[str, str] | None:
+        """Write the view as ``stem.png`` and ``stem.npy``, each atomically (absolute paths
+        returned). ``size`` None: the panel's choice (window or chosen size)."""
+        if size is None and not self.options.screenshot_at_window_size:
+            size = tuple(self.options.screenshot_size)
+        try:
+            if size is None or tuple(size) == self.view_size:
+                if not all(self.view_size):
+                    raise OutputError("the window is minimised: nothing to take a screenshot of")
+                image = self.view_image()
+            else:
+                w, h = (int(s) for s in size)
+                if not (1 <= w <= self.max_texture and 1 <= h <= self.max_texture):
+                    raise OutputError(f"screenshot size {w}x{h}: each side must be 1 to {self.max_texture}")
+                image = self.render_image((w, h))
+            png, npy = write_screenshot(stem or next_screenshot_stem(self.options.screenshot_dir), image)
+        except ViewerError as exc:
+            self.message(str(exc), "error")
+            return None
+        self.last_screenshot = (png, npy)
+        self.message(f"screenshot {png} ({image.shape[1]}x{image.shape[0]}) + .npy")
+        return png, npy
+

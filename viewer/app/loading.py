@@ -1,0 +1,126 @@
+"""Loading scenes and meshes in the background (trimesh can take seconds).
+
+A :class:`LoadJob` reads in a thread and posts a ``"load"`` event when it is done; the
+frame loop then applies it (:func:`scene_with_mesh` for a mesh). A failure is a message,
+and the current scene stays.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from dataclasses import replace
+
+from ..errors import ViewerError
+from ..meshes import MESH_SUFFIXES
+from ..scene import Material, Scene, SceneObject, load_scene
+from .status import TITLE, scene_label
+
+
+def load_kind(path: str) -> str | None:
+    """"scene" for a .toml, "mesh" for a mesh file, None for anything else."""
+    lower = path.lower()
+    if lower.endswith(".toml"):
+        return "scene"
+    if lower.endswith(MESH_SUFFIXES):
+        return "mesh"
+    return None
+
+
+def not_loadable_message(path: str) -> str:
+    return f"{path}: not a scene (.toml) or a mesh ({' '.join(MESH_SUFFIXES)})"
+
+
+class LoadJob:
+    """A scene or mesh read in a thread; ``events`` (an EventQueue) hears when it is done."""
+
+    def __init__(self, kind: str, path: str, events=None, keep_camera_if_same=None):
+        self.kind, self.path, self.keep_camera_if_same = kind, path, keep_camera_if_same
+        self.result = None
+        self.error: str | None = None
+        self.done = threading.Event()
+        self._events = events
+        threading.Thread(target=self._run, name=f"load-{kind}", daemon=True).start()
+
+    def _run(self):
+        try:
+            if self.kind == "mesh":
+                from ..meshes import load_mesh
+
+                self.result = load_mesh(os.path.abspath(self.path), ".", True, where=self.path)
+            else:
+                self.result = load_scene(self.path)
+        except ViewerError as exc:
+            self.error = str(exc)
+        except Exception as exc:  # an unexpected reader failure is still just a message
+            self.error = f"{self.path}: {type(exc).__name__}: {exc}"
+        finally:
+            self.done.set()
+            if self._events is not None:
+                self._events.post("load", self)
+
+
+def scene_with_mesh(scene: Scene, path: str, mesh) -> Scene:
+    """``scene`` with its objects replaced by ``mesh`` (keeping the first object's material)."""
+    material = replace(scene.objects[0].material) if scene.objects else Material()
+    new = scene.copy()
+    new.objects = [SceneObject(mesh=path, material=material, geometry=mesh)]
+    new.path = None
+    return new
+
+
+class SceneLoading:
+    """Mixed into :class:`~viewer.app.app.App`: loading files and switching scenes."""
+
+    def load(self, path: str) -> None:
+        """Load a scene (.toml) or a mesh file in the background; errors keep the current scene."""
+        kind = load_kind(path)
+        if kind is None:
+            self.message(not_loadable_message(path), "error")
+            return
+        self.load_job = LoadJob(kind, path, self.events)
+        self.message(f"loading {os.path.basename(path)} ...")
+
+    def wait_for_load(self, timeout: float = 30.0) -> None:
+        """Block until a background load finished and apply it (scripts and tests)."""
+        if self.load_job is not None:
+            self.load_job.done.wait(timeout)
+        self._apply_load()
+
+    def _apply_load(self) -> None:
+        job = self.load_job
+        if job is None or not job.done.is_set():
+            return
+        self.load_job = None
+        if job.error:
+            self.message(job.error, "error")
+        elif job.kind == "mesh":
+            self._set_scene(scene_with_mesh(self.scene, job.path, job.result), None, fit=True)
+            self.message(f"mesh {os.path.basename(job.path)}: {job.result.face_count} faces")
+        else:
+            keep_camera = job.keep_camera_if_same is not None and job.result.camera == job.keep_camera_if_same
+            self._set_scene(job.result, job.path, keep_camera=keep_camera)
+            self.message(f"scene {os.path.basename(job.path)} loaded")
+
+    def _set_scene(self, scene: Scene, path: str | None, keep_camera: bool = False, fit: bool = False) -> None:
+        self.scene = scene
+        self.scene_path = os.path.abspath(path) if path else None  # a mesh: no scene file to watch
+        self.scene_watcher.set_paths([self.scene_path] if self.scene_path else [])
+        if not keep_camera:
+            self.orbit.rehome(scene.camera)
+        if fit:
+            self.fit_view()
+            self.orbit.home = replace(self.orbit.current)
+        self.renderer.forget_meshes(keep=[o.geometry for o in scene.objects])
+        self.clear_pick()
+        self.errors.forget()
+        self._refresh_controls()
+        self._update_title()
+        self._dirty = True
+
+    def _update_title(self) -> None:
+        title = f"{TITLE}: {scene_label(self.scene_path, self.scene)}"
+        if title != self._title and hasattr(self.window, "set_title"):
+            self.window.set_title(title)
+        self._title = title
+

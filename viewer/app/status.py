@@ -1,0 +1,89 @@
+"""The status view-model: everything the panel and the status bar show about the app's
+state, gathered by the app in one place (:meth:`viewer.app.app.App.status`), so the UI
+never reaches into the timer, the reloader or the error view.
+
+To show something new, add a field here and fill it in ``App.status``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+TITLE = "Phong viewer"
+
+
+@dataclass
+class Message:
+    at: float
+    level: str   # "info" | "error"
+    text: str
+
+
+@dataclass
+class StatusView:
+    view_size: tuple[int, int] = (0, 0)
+    gpu_ms: float | None = None            # the last valid GPU time of the 3D view
+    frame_ms: float | None = None          # CPU time of the last frame
+    fps: float = 0.0
+    continuous: bool = False
+    programs: str = ""                     # the variants that drew the last frame
+    shader_errors: list[str] = field(default_factory=list)   # "FILE:LINE: message"
+    reload_line: str = ""                  # "shaders reloaded: ..." or "watching N shader files"
+    messages: list[Message] = field(default_factory=list)    # newest last
+    last_screenshot: str | None = None     # absolute path of the PNG
+    scene_name: str = "(none)"             # the scene file, or the mesh loaded
+    loading: str | None = None             # the file being read in the background
+    error_progress: float | None = None    # 0..1 while the reference renders
+    error_stats: object = None             # ErrorStats of the current view, or None
+
+    @property
+    def figures(self) -> str:
+        w, h = self.view_size
+        gpu = f"{self.gpu_ms:.2f} ms" if self.gpu_ms is not None else "-"
+        frame = f"{self.frame_ms:.1f} ms" if self.frame_ms is not None else "-"
+        mode = "continuous" if self.continuous else "on change"
+        return f"{w}x{h}  GPU {gpu}  frame {frame}  {self.fps:.0f} FPS ({mode})  program {self.programs or 'none'}"
+
+    @property
+    def latest(self) -> Message | None:
+        """What the status bar's second line shows: a shader error first, else the newest message."""
+        if self.shader_errors:
+            more = f"  (+{len(self.shader_errors) - 1} more in the panel)" if len(self.shader_errors) > 1 else ""
+            return Message(0.0, "error", self.shader_errors[0] + more)
+        return self.messages[-1] if self.messages else None
+
+
+def scene_label(scene_path: str | None, scene) -> str:
+    """The scene's name for the title and the panel: its file, else its (single) mesh."""
+    if scene_path:
+        return os.path.basename(scene_path)
+    meshes = [os.path.basename(o.mesh) for o in scene.objects]
+    if meshes:
+        return meshes[0] + (f" (+{len(meshes) - 1} objects)" if len(meshes) > 1 else "")
+    return "(none)"
+
+
+def build_status(app) -> StatusView:
+    """What the panel and the status bar show, gathered once a frame."""
+    times = list(app.frame_times)
+    fps = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 2 and times[-1] > times[0] else 0.0
+    reloader = app.reloader
+    if reloader.history and not reloader.errors:
+        event = reloader.history[-1]
+        reload_line = f"shaders reloaded: {', '.join(event.files)} ({event.seconds * 1e3:.1f} ms)"
+    else:
+        reload_line = f"watching {len(reloader.watcher.paths)} shader files for edits"
+    job = app.errors.job
+    return StatusView(
+        view_size=app.view_size, gpu_ms=app.gpu_ms, frame_ms=app.cpu_ms, fps=fps,
+        continuous=app.options.continuous,
+        programs=", ".join(sorted({"uber" if f.uber else f"{f.specular}/{f.shading}"
+                                   for f in app.view.drawn_features})),
+        shader_errors=[f"{os.path.basename(p)}:{line}: {text}" for p, line, text in reloader.errors],
+        reload_line=reload_line, messages=list(app.messages),
+        last_screenshot=app.last_screenshot[0] if app.last_screenshot else None,
+        scene_name=scene_label(app.scene_path, app.scene),
+        loading=app.load_job.path if app.load_job is not None else None,
+        error_progress=job.progress if job is not None and not job.done else None,
+        error_stats=app.errors.stats() if app.errors.shows(app.signature) else None)

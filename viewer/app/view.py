@@ -1,0 +1,92 @@
+"""Drawing the 3D view: the scene (both halves in split view) into a float32 target with
+:class:`~viewer.renderer.Renderer`, exactly as the headless renderer draws, so a
+screenshot of the window is the headless render bit for bit. A broken shader falls back
+to the uber shader's last good program (:meth:`ShaderReloader.resolve`).
+"""
+
+from __future__ import annotations
+
+from ..errors import ShaderError
+from ..features import derive_features
+from .gpu import ViewTarget
+
+MAX_VIEW_BYTES = 1 << 30       # the window target (plus MSAA) stays under 1 GiB: fewer samples if needed
+
+
+def halves(scene, options, width: int) -> list[tuple[str, int, int]]:
+    """(specular model, first column, columns) of each part of the view."""
+    if options.split:
+        left = int(round(options.divider * width))
+        return [("phong", 0, left), ("blinn", left, width - left)]
+    return [(scene.render.specular, 0, width)]
+
+
+class ViewDrawer:
+    def __init__(self, ctx, renderer, reloader):
+        self.ctx, self.renderer, self.reloader = ctx, renderer, reloader
+        self.max_samples = int(ctx.info.get("GL_MAX_SAMPLES", 1))
+        self.target: ViewTarget | None = None
+        self.renders = 0                   # how often the window's view was drawn
+        self.drawn_features = []           # features of the last draw
+        self.drawn_generation = -1         # reloader generation of the last draw
+
+    def samples_for(self, scene, size) -> int:
+        samples = max(1, min(scene.render.samples, self.max_samples))
+        while samples > 1 and size[0] * size[1] * 16 * (samples + 1) > MAX_VIEW_BYTES:
+            samples //= 2
+        return samples
+
+    def draw(self, target: ViewTarget, scene, camera, options, size, report, record: bool = True) -> None:
+        """Draw the scene into ``target``; ``report(text, level)`` hears why a part could not draw."""
+        target.begin(scene.render.background)
+        width, height = size
+        parts = halves(scene, options, width)
+        requested, drawn = [], []
+        for specular, x, w in parts:
+            if w <= 0:
+                continue
+            want = derive_features(scene, specular=specular, uber=options.uber)
+            requested.append(want)
+            use = self.reloader.resolve(want, derive_features(scene, specular=specular, uber=True))
+            if use is None:
+                continue  # nothing compiles: the panel shows why
+            drawn.append(use)
+            if len(parts) > 1:
+                self.ctx.scissor = (x, 0, w, height)
+            try:
+                self.renderer.draw(scene, size, use, camera, flip_y=True)
+            except (ShaderError, ValueError, KeyError) as exc:
+                report(f"cannot draw with this program: {exc}", "error")
+            except Exception as exc:  # moderngl.Error (e.g. a shader with no inputs left)
+                report(f"cannot draw with this program: {type(exc).__name__}: {exc}", "error")
+            finally:
+                self.ctx.scissor = None
+        target.finish()
+        if record:
+            self.reloader.set_in_use(requested)
+            self.drawn_features = drawn
+
+    def render_window_view(self, scene, camera, options, size, timer, report) -> None:
+        """Draw the window's view into its own target (made or remade for ``size``)."""
+        samples = self.samples_for(scene, size)
+        if self.target is None or self.target.size != size or self.target.samples != samples:
+            self.release()
+            self.target = ViewTarget(self.ctx, size, samples)
+        with timer:
+            self.draw(self.target, scene, camera, options, size, report)
+        self.renders += 1
+        self.drawn_generation = self.reloader.generation
+
+    def render_image(self, scene, camera, options, size, report):
+        """The view rendered off screen at ``size``: (H, W, 4) float32, row 0 = top."""
+        target = ViewTarget(self.ctx, size, self.samples_for(scene, size))
+        try:
+            self.draw(target, scene, camera, options, tuple(size), report, record=False)
+            return target.read()
+        finally:
+            target.release()
+
+    def release(self) -> None:
+        if self.target is not None:
+            self.target.release()
+            self.target = None
