@@ -107,7 +107,7 @@ def test_an_edit_in_an_included_file_reloads(viewer_session, app, shaders):
     reload(viewer_session, app)
     assert app.reloader.history[-1].files == ["lighting.glsl"] and app.reloader.errors == []
     assert not np.array_equal(before, app.view_image())
-    assert "0.25 *" in app.renderer.programs.sources_of(app.drawn_features[0])[1].text
+    assert "0.25 *" in app.renderer.programs.sources_of(app.view.drawn_features[0])[1].text
     # only the variant in use was compiled before the frame; the uber fallback follows on
     # the next poll, so a broken edit can still fall back to what the files now say
     assert app.reloader.history[-1].swapped == 1
@@ -159,9 +159,9 @@ def test_a_shader_that_drops_uniforms_and_inputs_does_not_crash(viewer_session, 
     edit(shaders / "mesh.frag", FRAG_OUTPUT, "    frag_color = vec4(kd.rgb, 1.0);")
     edit(shaders / "mesh.vert", "    v_normal = mat3(normal_matrix) * in_normal;", "    v_normal = vec3(0.0, 0.0, 1.0);")
     reload(viewer_session, app)
-    vert, frag = app.renderer.programs.sources_of(app.drawn_features[0])
+    vert, frag = app.renderer.programs.sources_of(app.view.drawn_features[0])
     assert "kd.rgb" in frag.text and "v_normal = vec3(0.0, 0.0, 1.0);" in vert.text
-    assert "in_normal" not in app.renderer.programs.cached(app.drawn_features[0])  # dropped by the compiler
+    assert "in_normal" not in app.renderer.programs.cached(app.view.drawn_features[0])  # dropped by the compiler
     assert app.reloader.errors == []
     image = app.view_image()
     covered = image[..., 3] > 0
@@ -184,7 +184,7 @@ def test_a_new_variant_while_the_shader_is_broken_draws_with_the_uber_fallback(v
     # Gouraud needs a variant never compiled: the broken files cannot give it
     assert app.set_control("render.shading", "vertex")
     viewer_session.pump()
-    assert [f.uber for f in app.drawn_features] == [True]
+    assert [f.uber for f in app.view.drawn_features] == [True]
     gpu = app.view_image()
     ref, buffers = reference.render_buffers(app.scene, size=app.view_size, features=app.features(), camera=app.camera)
     assert_frames_agree(gpu, ref, buffers, frame_tolerance(app.scene))
@@ -192,7 +192,7 @@ def test_a_new_variant_while_the_shader_is_broken_draws_with_the_uber_fallback(v
     reload(viewer_session, app)
     viewer_session.pump()
     assert app.reloader.errors == []
-    assert [f.uber for f in app.drawn_features] == [False] and app.drawn_features[0].shading == "vertex"
+    assert [f.uber for f in app.view.drawn_features] == [False] and app.view.drawn_features[0].shading == "vertex"
 
 
 def test_saves_are_seen_once_and_touches_not_at_all(viewer_session, app, shaders):
