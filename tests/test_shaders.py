@@ -10,7 +10,7 @@ import pytest
 from viewer import ShaderError, resources
 from viewer.features import Features
 from viewer.renderer import ProgramCache
-from viewer.shaders import ShaderSource, compile_program, program_sources
+from viewer.shaders import ShaderSource, compile_program, program_sources, source_line
 
 
 @pytest.fixture
@@ -27,7 +27,8 @@ def test_version_first_then_defines_then_line(shader_copy):
     assert lines[1] == "#define NUM_POINT_LIGHTS 3"
     assert "#line 1 0" in lines
     assert [os.path.basename(f) for f in src.files] == ["mesh.frag", "lighting.glsl", "frame.glsl"]
-    assert "#line 1 1" in lines and "#line 1 2" in lines
+    # each file's lines are numbered apart from every other file's (see viewer/shaders.py)
+    assert "#line 100001 1" in lines and "#line 200001 2" in lines
 
 
 def _lines_per_file(src: ShaderSource):
@@ -36,7 +37,7 @@ def _lines_per_file(src: ShaderSource):
     for text in src.text.splitlines():
         if text.startswith("#line "):
             _, ln, fid = text.split()
-            line, file_id = int(ln), int(fid)
+            file_id, line = source_line(int(fid), int(ln))
             continue
         out.append((file_id, line, text))
         if line:
@@ -111,3 +112,54 @@ def test_program_cache_keys_on_sources_and_defines(gl_ctx, shader_copy):
     assert {os.path.basename(f) for f in cache.watched_files()} == {"mesh.vert", "mesh.frag", "lighting.glsl",
                                                                      "frame.glsl"}
     cache.release()
+
+
+# Each kind of compiler and linker message, made in lighting.glsl (included by both stages):
+# (what to put in place of lambert's body line, the text on the line the error must name).
+LIGHTING_BODY = "    return max(dot(n, l), 0.0);"
+MESSAGE_KINDS = {
+    "syntax error": ("    return max(dot(n, l), 0.0)\n    oops;", "    oops;"),
+    "undeclared identifier": ("    return max(dot(n, undeclared_thing), 0.0);", "undeclared_thing"),
+    "type mismatch": ("    vec2 wrong = n;\n    return max(dot(n, l), 0.0);", "vec2 wrong = n;"),
+    "wrong argument count": ("    return max(dot(n, l, l), 0.0);", "dot(n, l, l)"),
+    "redefinition": ("    float n = 1.0;\n    return max(dot(l, l), 0.0);", "float n = 1.0;"),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(MESSAGE_KINDS))
+def test_every_message_kind_names_the_included_file_once(gl_ctx, shader_copy, kind):
+    """Mesa reports source string 0 for some of these; the line numbers still name the file."""
+    replacement, marker = MESSAGE_KINDS[kind]
+    path = shader_copy / "lighting.glsl"
+    text = path.read_text()
+    assert LIGHTING_BODY in text
+    path.write_text(text.replace(LIGHTING_BODY, replacement, 1))
+    expected = next(i for i, line in enumerate(path.read_text().splitlines(), start=1) if marker in line)
+    vert, frag = program_sources(str(shader_copy), Features().defines())
+    with pytest.raises(ShaderError) as info:
+        compile_program(gl_ctx, vert, frag)
+    errors = info.value.errors
+    assert errors, info.value.raw_log
+    assert {(os.path.basename(f), line) for f, line, _ in errors} == {("lighting.glsl", expected)}, errors
+    assert len(errors) == len({(f, line, m) for f, line, m in errors})  # each message once
+    assert f"{path}:{expected}: " in str(info.value)
+
+
+def test_a_link_error_in_an_included_file_names_it(gl_ctx, shader_copy):
+    path = shader_copy / "lighting.glsl"
+    text = path.read_text()
+    path.write_text(text.replace("float lambert(vec3 n, vec3 l) {\n" + LIGHTING_BODY,
+                                 "float never_defined(vec3 x);\nfloat lambert(vec3 n, vec3 l) {\n"
+                                 "    return never_defined(n) * max(dot(n, l), 0.0);", 1))
+    expected = path.read_text().splitlines().index("float never_defined(vec3 x);") + 1
+    vert, frag = program_sources(str(shader_copy), Features().defines())
+    with pytest.raises(ShaderError) as info:
+        compile_program(gl_ctx, vert, frag)
+    assert info.value.stage == "link"
+    assert {(os.path.basename(f), line) for f, line, _ in info.value.errors} == {("lighting.glsl", expected)}
+
+
+def test_source_line_takes_the_file_from_the_line_number():
+    assert source_line(0, 100085) == (1, 85)      # Mesa's string 0 for an included file
+    assert source_line(1, 200003) == (2, 3)
+    assert source_line(1, 42) == (1, 42)          # a driver that numbers lines itself

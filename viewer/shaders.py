@@ -6,14 +6,17 @@ Layout of a compiled stage (the moderngl-window ShaderSource idea, extended):
     #define NAME VALUE           <- the feature defines
     #line 1 0                    <- back to line 1 of file 0 (the #version line is blanked)
     ...main file...
-    #line 1 1                    <- start of included file 1
+    #line 100001 1               <- start of included file 1
     ...included file...
     #line K 0                    <- back in file 0, at the line after the #include
     ...
 
-The second number of ``#line`` is GLSL's source-string number; we use it as a
-file id, and :attr:`ShaderSource.files` maps ids back to paths, so a driver
-message ``1:42(7): error`` becomes ``.../lighting.glsl:42: error``.
+The second number of ``#line`` is GLSL's source-string number; we use it as a file id,
+and :attr:`ShaderSource.files` maps ids back to paths. Drivers do not always report it
+(Mesa says source string 0 for an undeclared identifier in any file), so the line
+numbers carry the file too: file k's line n is numbered k * LINE_STRIDE + n, unique in
+the compiled text. A driver message ``0:100042(7): error`` becomes
+``.../lighting.glsl:42: error`` whatever string number it names.
 """
 
 from __future__ import annotations
@@ -34,6 +37,20 @@ _LOG_PATTERNS = (
     re.compile(r"^(?:ERROR|WARNING):\s*(?P<file>\d+):(?P<line>\d+):\s*(?P<msg>.*)$"),
 )
 MAX_INCLUDE_DEPTH = 16
+LINE_STRIDE = 100_000          # file k's lines are numbered from k * LINE_STRIDE + 1
+
+
+def compiled_line(file_id: int, line: int) -> int:
+    """The number the compiled text gives line ``line`` of file ``file_id``."""
+    return file_id * LINE_STRIDE + line
+
+
+def source_line(reported_file: int, reported_line: int) -> tuple[int, int]:
+    """(file id, line in that file) of a driver's (source string, line): the line
+    alone names the file; the string number only counts for lines below LINE_STRIDE."""
+    if reported_line > LINE_STRIDE:
+        return reported_line // LINE_STRIDE, reported_line % LINE_STRIDE
+    return reported_file, reported_line
 
 
 class ShaderSource:
@@ -74,7 +91,10 @@ class ShaderSource:
         file_id = len(self.files)
         self.files.append(path)
         out = []
-        for number, line in enumerate(self._read(path).splitlines(), start=1):
+        lines = self._read(path).splitlines()
+        if len(lines) >= LINE_STRIDE:
+            raise ShaderError("preprocess", [(path, LINE_STRIDE, f"longer than {LINE_STRIDE - 1} lines")], path)
+        for number, line in enumerate(lines, start=1):
             m = _INCLUDE.match(line)
             if not m:
                 if depth > 0 and _VERSION.match(line):
@@ -90,9 +110,9 @@ class ShaderSource:
                 out.append(f"// {m.group(1)} already included")
                 continue
             child_id = len(self.files)
-            out.append(f"#line 1 {child_id}")
+            out.append(f"#line {compiled_line(child_id, 1)} {child_id}")
             out.extend(self._expand(target, depth + 1, stack + (path,)))
-            out.append(f"#line {number + 1} {file_id}")
+            out.append(f"#line {compiled_line(file_id, number + 1)} {file_id}")
         return out
 
     def _split_version(self, body: list[str]) -> tuple[str, list[str]]:
@@ -115,9 +135,9 @@ class ShaderSource:
             for pattern in _LOG_PATTERNS:
                 m = pattern.match(raw)
                 if m:
-                    file_id = int(m.group("file"))
+                    file_id, line = source_line(int(m.group("file")), int(m.group("line")))
                     path = self.files[file_id] if file_id < len(self.files) else self.path
-                    mapped.append((path, int(m.group("line")), m.group("msg").strip()))
+                    mapped.append((path, line, m.group("msg").strip()))
                     break
         return mapped
 
@@ -229,7 +249,7 @@ def _identifier_lines(source: ShaderSource, names) -> list[tuple[str, int]]:
     for text in source.text.splitlines():
         if text.startswith("#line "):
             _, number, fid = text.split()
-            line, file_id = int(number), int(fid)
+            file_id, line = source_line(int(fid), int(number))
             continue
         if line and pattern is not None and pattern.search(text.split("//")[0]):
             found.append((source.files[file_id], line))
@@ -257,6 +277,16 @@ def _link_errors(lines: str, vert: ShaderSource, frag: ShaderSource) -> list[tup
     return errors
 
 
+def _once(errors) -> list[tuple[str, int, str]]:
+    """Each error once: a file both stages include reports the same error in each."""
+    seen, out = set(), []
+    for error in errors:
+        if error not in seen:
+            seen.add(error)
+            out.append(error)
+    return out
+
+
 def compile_program(ctx, vert: ShaderSource, frag: ShaderSource):
     """Compile and link; a failure raises :class:`ShaderError` with errors mapped to files.
 
@@ -274,7 +304,7 @@ def compile_program(ctx, vert: ShaderSource, frag: ShaderSource):
                 logs.append(f"{name}\n{'=' * len(name)}\n{log}")
                 errors += source.map_log(log) or [(source.path, 0, log.strip())]
         if errors:
-            raise ShaderError("compile", errors, "GLSL Compiler failed\n\n" + "\n".join(logs))
+            raise ShaderError("compile", _once(errors), "GLSL Compiler failed\n\n" + "\n".join(logs))
     try:
         return ctx.program(vertex_shader=vert.text, fragment_shader=frag.text)
     except Exception as exc:  # moderngl.Error: compile or link failure
@@ -287,4 +317,4 @@ def compile_program(ctx, vert: ShaderSource, frag: ShaderSource):
         if "Program" in sections:
             errors += _link_errors(sections["Program"], vert, frag)
         stage = "link" if "Linker" in message else "compile"
-        raise ShaderError(stage, errors, message) from None
+        raise ShaderError(stage, _once(errors), message) from None
