@@ -61,6 +61,7 @@ class App(InputHandlers, SceneLoading, Screenshots):
         self.events = EventQueue(getattr(window, "post_empty_event", None))
         self.renderer = Renderer(self.ctx, shader_dir)
         self.reloader = ShaderReloader(self.renderer, log=self.log)
+        self.reloader.on_reload = lambda event: self.events.post("reload", event)
         self.presenter = Presenter(self.ctx)
         self.lines = LineOverlay(self.ctx)
         self.timer = GpuTimer(self.ctx)

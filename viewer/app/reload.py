@@ -56,6 +56,7 @@ class ShaderReloader:
         self._failed: dict[tuple, int] = {}   # variant -> file_version at which it failed
         self._uber: Features | None = None
         self._fallback_stale = False
+        self.on_reload = None      # on_reload(ReloadEvent) after every attempt, failed ones too
 
     # -- choosing what to draw with ------------------------------------------------
 
@@ -169,9 +170,11 @@ class ShaderReloader:
             self._print(errors)
         if swapped:
             self.generation += 1
-        self.history.append(ReloadEvent(time.perf_counter(), [os.path.basename(p) for p in changed], seconds,
-                                        swapped, errors))
+        event = ReloadEvent(time.perf_counter(), [os.path.basename(p) for p in changed], seconds, swapped, errors)
+        self.history.append(event)
         del self.history[:-50]
+        if self.on_reload is not None:
+            self.on_reload(event)
         return swapped > 0
 
     def _report(self, exc: ShaderError) -> None:
