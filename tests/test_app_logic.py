@@ -5,12 +5,16 @@ from __future__ import annotations
 
 import math
 import os
+import stat
+import subprocess
+import sys
 import time
 
 import numpy as np
 import pytest
 
 import viewer
+from conftest import SCENES
 from viewer import reference
 from viewer.app import state as S
 from viewer.app.camera import MIN_POLAR_ANGLE, OrbitCamera, scene_bounds
@@ -294,3 +298,30 @@ def test_scene_signature_sees_every_edit():
         copy = scene.copy()
         edit(copy)
         assert S.scene_signature(copy) != before
+
+
+@pytest.mark.parametrize("umask,mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+def test_outputs_get_the_mode_an_ordinary_write_gives(tmp_path, umask, mode):
+    from viewer.imageio import write_npy, write_png
+
+    image = np.zeros((2, 3, 4), dtype=np.float32)
+    previous = os.umask(umask)
+    try:
+        write_png(str(tmp_path / "a.png"), image)
+        write_npy(str(tmp_path / "a.npy"), image)
+        with open(tmp_path / "plain", "w"):
+            pass
+    finally:
+        os.umask(previous)
+    assert stat.S_IMODE(os.stat(tmp_path / "plain").st_mode) == mode
+    for name in ("a.png", "a.npy"):
+        assert stat.S_IMODE(os.stat(tmp_path / name).st_mode) == mode, name
+
+
+def test_render_output_is_0644_under_umask_022(tmp_path):
+    out = tmp_path / "out.png"
+    scene = os.path.join(SCENES, "default.toml")
+    result = subprocess.run([sys.executable, "-m", "viewer", "render", scene, "-o", str(out), "--size", "16x12"],
+                            preexec_fn=lambda: os.umask(0o022), capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert stat.S_IMODE(os.stat(out).st_mode) == 0o644

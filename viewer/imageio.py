@@ -1,13 +1,16 @@
 """Image output: sRGB-encoded PNGs and float .npy files, written atomically.
 
 A write goes to a temporary file beside the target and is renamed over it, so
-a failure leaves no partial file and an existing file intact.
+a failure leaves no partial file and an existing file intact. The file gets the mode an
+ordinary ``open(path, "w")`` would give it (0666 less the umask; 0644 under umask 022),
+not the temporary file's private 0600.
 """
 
 from __future__ import annotations
 
 import os
 import tempfile
+import threading
 
 import numpy as np
 
@@ -19,6 +22,17 @@ def srgb_encode(linear: np.ndarray) -> np.ndarray:
     c = np.clip(np.nan_to_num(linear, nan=0.0, posinf=1.0, neginf=0.0), 0.0, 1.0)
     encoded = np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
     return np.round(encoded * 255.0).astype(np.uint8)
+
+
+_UMASK_LOCK = threading.Lock()
+
+
+def ordinary_file_mode() -> int:
+    """0o666 less the process umask: the mode open() gives a new file."""
+    with _UMASK_LOCK:  # reading the umask means setting it; no other thread may see the 0
+        umask = os.umask(0)
+        os.umask(umask)
+    return 0o666 & ~umask
 
 
 def _atomic_write(path: str, write) -> None:
@@ -34,6 +48,7 @@ def _atomic_write(path: str, write) -> None:
         raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from None
     try:
         with os.fdopen(fd, "wb") as fh:
+            os.fchmod(fh.fileno(), ordinary_file_mode())
             write(fh)
         os.replace(tmp, path)
     except OSError as exc:
