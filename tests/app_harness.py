@@ -110,6 +110,43 @@ class Session:
         app.on_mouse_button(button, 0, mods)
         self.pump()
 
+    def run_loop(self, until=None, timeout: float = 20.0, stop_when_idle: bool = False) -> list:
+        """Run the app's own event loop (App.run) with no input from the test, until
+        ``until()`` holds after a frame, or the loop goes idle (``stop_when_idle``: it waits
+        for events with nothing to draw), or ``timeout``. Returns [(perf_counter, StatusView)]
+        of every frame drawn."""
+        app, window = self.app, self.window
+        frames, deadline = [], time.perf_counter() + timeout
+        draw, wait = app.frame, window.wait_events
+
+        def frame():
+            drawn = draw()
+            status = app.panel.status if app.panel is not None else None
+            frames.append((time.perf_counter(), status))
+            if (until is not None and until()) or time.perf_counter() > deadline:
+                app.quit_requested = True
+            return drawn
+
+        def wait_events(seconds):
+            if time.perf_counter() > deadline:
+                app.quit_requested = True
+            elif stop_when_idle:
+                window.poll_events()  # what X has queued is input, not idleness
+                if not (app.needs_frame() or app.poll()):
+                    app.quit_requested = True
+            else:
+                wait(seconds)
+
+        app.frame, window.wait_events = frame, wait_events
+        try:
+            app.quit_requested = False
+            app.run()
+        finally:
+            del app.frame
+            del window.wait_events
+            app.quit_requested = False
+        return frames
+
     def click_widget(self, key: str) -> None:
         """Click the centre of the panel widget ``key`` (see Panel.rects)."""
         rects = self.app.panel.rects

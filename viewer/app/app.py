@@ -25,7 +25,7 @@ from ..scene import Scene
 from ..watch import FileWatcher
 from . import overlays
 from . import state as S
-from .camera import OrbitCamera, scene_bounds
+from .camera import OrbitCamera, framed_for_view, scene_bounds
 from .capture import Screenshots
 from .error_controller import ErrorViewController
 from .errorview import ErrorJob
@@ -113,7 +113,8 @@ class App(InputHandlers, SceneLoading, Screenshots):
 
     @property
     def camera(self):
-        return self.orbit.camera
+        """The orbit's camera, its field widened in a view narrower than the scene's image."""
+        return framed_for_view(self.orbit.camera, self.view_size, self.scene.render.size)
 
     @property
     def ui_visible(self) -> bool:

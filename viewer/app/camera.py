@@ -135,3 +135,18 @@ class OrbitCamera:
         """A new scene camera: make it home and go there."""
         self.home = replace(home)
         self.current = replace(home)
+
+
+MAX_FRAMED_FOV_Y = 150.0       # degrees: framing a very narrow view widens the field this far at most
+
+
+def framed_for_view(camera: Camera, view_size, scene_size) -> Camera:
+    """``camera`` for a view narrower than the scene's own image (``[render] size``): the
+    vertical field widens so the horizontal one stays the scene's,
+    tan(fov_y'/2) = tan(fov_y/2) * (W_s/H_s) / (W_v/H_v); so what the scene frames stays in
+    a narrow window. Views as wide or wider keep the camera as it is."""
+    (vw, vh), (sw, sh) = view_size, scene_size
+    if not (vw and vh and sw and sh) or vw * sh >= sw * vh:
+        return camera
+    half = math.atan(math.tan(math.radians(camera.fov_y) / 2.0) * (sw / sh) / (vw / vh))
+    return replace(camera, fov_y=min(math.degrees(2.0 * half), MAX_FRAMED_FOV_Y))

@@ -198,10 +198,13 @@ class GpuTimer:
     def __exit__(self, *exc):
         self.queries[self.index].__exit__(None, None, None)
         self.used[self.index] = True
+        latest = self.index
         self.index = (self.index + 1) % self.RING
         oldest = self.index  # the query written RING - 1 frames ago
         if self.used[oldest]:
             self.last_ms = self.queries[oldest].elapsed / 1e6
+        elif self.last_ms is None:  # the first draws: wait for this one, so a figure shows at once
+            self.last_ms = self.queries[latest].elapsed / 1e6
 
     def release(self) -> None:
         for q in self.queries:

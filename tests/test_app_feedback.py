@@ -1,0 +1,359 @@
+"""The viewer keeps the user informed, in a real window (a private Xvfb) running its own
+event loop (App.run) with no input from the test unless it says so: background events
+reach the screen, bursts of X input all arrive, the status bar stays pinned, overlays
+stay inside the 3D view, the layout works from 640x480 up.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import shutil
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+from app_harness import session
+from conftest import SCENES
+
+import viewer
+from viewer import resources
+from viewer.app import keymap as K
+from viewer.app import overlays
+from viewer.app import app as app_module
+from viewer.app import present as present_module
+from viewer.app.layout import STATUS_HEIGHT
+
+LAMBERT_BODY = "    return max(dot(n, l), 0.0);"
+
+
+@pytest.fixture(scope="module")
+def viewer_session():
+    with session((640, 480)) as s:
+        yield s
+
+
+@pytest.fixture(autouse=True)
+def _window_checks(viewer_session):
+    yield
+    app = viewer_session.app
+    if app is not None:
+        assert app.ctx.error == "GL_NO_ERROR"
+        viewer_session.close_app()
+    if viewer_session.window.window_size() != (640, 480):
+        resize(viewer_session, (640, 480))
+
+
+def resize(s, size) -> None:
+    s.window.glfw.set_window_size(s.window.handle, *size)
+    for _ in range(200):
+        s.window.poll_events()
+        if s.window.window_size() == tuple(size):
+            break
+        time.sleep(0.005)
+    if s.app is not None:
+        s.app.on_window_size(*s.window.window_size())
+        s.app.on_framebuffer_size(*s.window.framebuffer_size())
+        s.pump(3)
+
+
+def make_scene():
+    return viewer.scene_from_dict({
+        "camera": {"eye": [0.3, 0.4, 3.2]},
+        "lights": [{"type": "point", "position": [2.0, 2.0, 3.0]},
+                   {"type": "directional", "direction": [1.0, -0.5, -0.6], "color": [0.3, 0.4, 0.7]}],
+        "objects": [{"mesh": "builtin:sphere", "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5, "shininess": 40.0}}],
+    })
+
+
+def xdotool(s, *args):
+    assert shutil.which("xdotool"), "xdotool is not installed (scripts/setup.sh --test installs it)"
+    subprocess.run(["xdotool", *args], env=dict(os.environ, DISPLAY=s.display), check=True, timeout=30)
+
+
+# -- background events reach the screen ---------------------------------------------------
+
+
+def test_a_broken_save_reaches_the_status_bar_without_input(viewer_session, tmp_path):
+    shaders = tmp_path / "shaders"
+    shutil.copytree(resources.shader_dir(), shaders)
+    log = io.StringIO()
+    app = viewer_session.open(make_scene(), shader_dir=str(shaders), log=log)
+    viewer_session.run_loop(stop_when_idle=True)   # settle: the loop is idle, waiting
+    lighting = shaders / "lighting.glsl"
+    broken = lighting.read_text().replace(LAMBERT_BODY, "    return max(dot(n, undeclared_thing), 0.0);", 1)
+    line = next(i for i, t in enumerate(broken.splitlines(), start=1) if "undeclared_thing" in t)
+    saved = {}
+
+    def save():
+        lighting.write_text(broken)
+        saved["at"] = time.perf_counter()
+
+    threading.Timer(0.2, save).start()
+    frames = viewer_session.run_loop(until=lambda: bool(app.reloader.errors) and app.last_draw_at > app.reloader.history[-1].at,
+                                     timeout=30)
+    assert app.reloader.errors, "the broken save was not seen"
+    event = app.reloader.history[-1]
+    shown = [(t, st) for t, st in frames if st is not None and st.latest is not None
+             and st.latest.text.startswith(f"lighting.glsl:{line}: ")]
+    assert shown, [st.latest for _, st in frames if st is not None]
+    # the first frame drawn after the reload attempt already shows it: no frame in between
+    first_after = next(t for t, _ in frames if t >= event.at)
+    assert shown[0][0] == first_after
+    # each message names lighting.glsl:LINE, once (both stages include the file), on stderr too
+    errors = app.reloader.errors
+    assert {(os.path.basename(f), n) for f, n, _ in errors} == {("lighting.glsl", line)}, errors
+    assert len(errors) == len(set(errors)) and "undeclared_thing" in errors[0][2]
+    printed = [text for text in log.getvalue().splitlines() if text.startswith(f"{lighting}:{line}: ")]
+    assert len(printed) == len(errors) == len(set(printed))
+    latency = shown[0][0] - saved["at"]
+    print(f"save -> status bar: {latency * 1e3:.1f} ms (reload itself {event.seconds * 1e3:.1f} ms)")
+
+
+def test_the_error_views_figures_appear_without_input(viewer_session):
+    app = viewer_session.open(make_scene())
+    app.errors.settle_s = 0.05
+    app.on_key(ord("E"))
+    frames = viewer_session.run_loop(until=lambda: app.panel.status.error_stats is not None, timeout=60)
+    assert frames[-1][1].error_stats is not None
+    assert frames[-1][1].error_stats.max_error < 1.0
+
+
+def test_a_finished_background_load_appears_without_input(viewer_session):
+    app = viewer_session.open(make_scene())
+    app.load(os.path.join(SCENES, "default.toml"))
+    frames = viewer_session.run_loop(until=lambda: app.panel.status.scene_name == "default.toml", timeout=30)
+    assert frames[-1][1].scene_name == "default.toml"
+    assert viewer_session.window.title() == "Phong viewer: default.toml"
+
+
+# -- bursts of input ---------------------------------------------------------------------
+
+
+def _focus_path_field(s):
+    app = s.app
+    for _ in range(40):  # scroll the panel until the field is on screen
+        s.pump()
+        x0, y0, x1, y1 = app.panel.rects["files.path"]
+        if y1 < app.window_size[1] - STATUS_HEIGHT - 4:
+            break
+        app.on_cursor_pos(50, 200)
+        app.on_scroll(0.0, -3.0)
+    xdotool(s, "mousemove", "--sync", "600", "100")   # a motion the new app sees, then to the field
+    xdotool(s, "mousemove", "--sync", str(int((x0 + x1) / 2)), str(int((y0 + y1) / 2)))
+    xdotool(s, "click", "1")
+    s.run_loop(stop_when_idle=True)
+    assert app.panel.want_keyboard, "the text field did not take the keyboard"
+
+
+def test_a_burst_of_60_backspaces_all_arrive(viewer_session):
+    app = viewer_session.open(make_scene())
+    app.panel.load_path = "x" * 70
+    _focus_path_field(viewer_session)
+    xdotool(viewer_session, "key", "End")
+    viewer_session.run_loop(stop_when_idle=True)
+    # 5 ms apart (closer, X timestamps tie and glfw reads a press after a release as
+    # auto-repeat); all queued while the app is not polling: they arrive as one burst
+    xdotool(viewer_session, "key", "--delay", "5", *["BackSpace"] * 60)
+    frames = viewer_session.run_loop(stop_when_idle=True)
+    assert app.panel.load_path == "x" * 10
+    assert len(frames) >= 60  # imgui applies one press a frame: the loop kept drawing
+
+
+def test_typing_at_20_ms_a_key_and_ctrl_a(viewer_session):
+    app = viewer_session.open(make_scene())
+    app.panel.load_path = "old text"
+    _focus_path_field(viewer_session)
+    xdotool(viewer_session, "key", "ctrl+a", "BackSpace")
+    viewer_session.run_loop(stop_when_idle=True)
+    assert app.panel.load_path == ""
+    typed = "assets/scenes/default"
+    done = threading.Event()
+    threading.Thread(target=lambda: (xdotool(viewer_session, "type", "--delay", "20", typed), done.set()),
+                     daemon=True).start()
+    viewer_session.run_loop(until=lambda: done.is_set() and not app.panel.input_pending, timeout=30)
+    viewer_session.run_loop(stop_when_idle=True)
+    assert app.panel.load_path == typed
+    assert app.scene.render.specular == "blinn"  # the letters went to the field, not the shortcuts
+
+
+# -- the status bar and the layout -----------------------------------------------------------
+
+
+def test_the_status_bar_is_pinned_whatever_the_panel_scroll(viewer_session, tmp_path):
+    app = viewer_session.open(make_scene())
+    app.options.screenshot_dir = str(tmp_path)
+    app.on_key(ord("S"))
+    viewer_session.pump(2)
+    before = dict(app.panel.rects)
+    app.on_cursor_pos(50, 200)
+    for _ in range(10):
+        app.on_scroll(0.0, -5.0)
+        viewer_session.pump()
+    assert app.panel.rects["files.path"][1] < before["files.path"][1], "the panel did not scroll"
+    for key in ("status", "status.figures", "status.latest", "status.where"):
+        assert app.panel.rects[key][:2] == before[key][:2], key  # the text's width may change
+    x0, y0, x1, y1 = app.panel.rects["status"]
+    assert (x0, x1, y1) == (0, 640, 480) and y1 - y0 == STATUS_HEIGHT
+    status = app.panel.status
+    assert status.last_screenshot == os.path.join(str(tmp_path), os.path.basename(status.last_screenshot))
+    assert os.path.isabs(status.last_screenshot) and os.path.exists(status.last_screenshot)
+    assert status.gpu_ms is not None and "GPU -" not in status.figures
+
+
+def test_a_refusal_shows_in_the_status_bar(viewer_session):
+    app = viewer_session.open(viewer.scene_from_dict({
+        "lights": [{"type": "point", "attenuation": "plausible", "coefficients": [1.0, 0.1, 0.0]}],
+        "objects": [{"mesh": "builtin:sphere"}]}))
+    assert not app.set_control("lights[0].coefficients", (0.0, 0.0, 0.0))
+    viewer_session.pump()
+    assert app.panel.status.latest.level == "error" and "must not all be zero" in app.panel.status.latest.text
+
+
+def test_after_a_mesh_load_the_title_and_panel_name_the_mesh(viewer_session, tmp_path):
+    import trimesh
+
+    path = tmp_path / "tetra.obj"
+    trimesh.creation.icosphere(subdivisions=1).export(path)
+    app = viewer_session.open(make_scene(), scene_path=os.path.join(SCENES, "default.toml"))
+    assert viewer_session.window.title() == "Phong viewer: default.toml"
+    app.load(str(path))
+    viewer_session.run_loop(until=lambda: app.load_job is None and app.scene.objects[0].mesh == str(path))
+    viewer_session.pump()
+    assert viewer_session.window.title() == "Phong viewer: tetra.obj"
+    assert app.panel.status.scene_name == "tetra.obj"
+    assert "files.scene" in app.panel.rects
+
+
+@pytest.mark.parametrize("size", [(640, 480), (700, 500), (800, 600), (1280, 800)])
+def test_the_object_is_visible_beside_the_panel(viewer_session, size):
+    app = viewer_session.open(viewer.load_scene(os.path.join(SCENES, "default.toml")))
+    resize(viewer_session, size)
+    assert app.window_size == size
+    x0, y0, w, h = app.view_rect
+    px0, py0, px1, py1 = app.panel.rects["panel"]
+    assert x0 == round(px1) and w >= 0.5 * size[0] and y0 == STATUS_HEIGHT
+    covered = app.view_image()[..., 3] > 0
+    assert covered.mean() > 0.05
+    rows, cols = np.nonzero(covered)
+    # the objects are not cut off by the view's edges
+    assert rows.min() > 0 and cols.min() > 0 and rows.max() < h - 1 and cols.max() < w - 1
+
+
+def test_the_panel_width_follows_a_drag_of_its_edge(viewer_session):
+    app = viewer_session.open(make_scene())
+    _, _, x1, _ = app.panel.rects["panel"]
+    y = 200
+    app.on_cursor_pos(x1 - 1, y)
+    viewer_session.pump(2)
+    app.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
+    viewer_session.pump()
+    for k in range(1, 6):
+        app.on_cursor_pos(x1 - 1 + 12 * k, y)
+        viewer_session.pump()
+    app.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)
+    viewer_session.pump(2)
+    assert app.options.panel_width == pytest.approx(x1 + 60, abs=2)
+    assert app.view_rect[0] == round(app.panel.rects["panel"][2])
+    assert app.orbit.camera == app.scene.camera  # the drag went to the panel, not the orbit
+
+
+# -- overlays stay in the 3D view -------------------------------------------------------------
+
+
+def test_no_overlay_pixel_is_drawn_in_the_panel_or_the_status_bar(viewer_session, monkeypatch):
+    scene = make_scene()
+    # lights to the left and below the view: their markers and labels would fall on the UI
+    scene.lights += [viewer.scene_from_dict({"lights": [{"type": "point", "position": p}],
+                                             "objects": [{"mesh": "builtin:sphere"}]}).lights[0]
+                     for p in ([-2.5, 0.3, 0.5], [-3.2, -1.0, 0.0], [0.0, -1.6, 1.0])]
+    app = viewer_session.open(scene)
+    app.set_control("render.specular", "phong")
+    app.options.split, app.options.divider = True, 0.0   # the divider on the view's left edge
+    viewer_session.pump(4)
+    frozen = app_module.build_status(app)  # the status bar's figures would change between frames
+    monkeypatch.setattr(app_module, "build_status", lambda _app: frozen)
+    viewer_session.pump(4)
+    with_overlays = viewer_session.screen()
+    # the same frame without any overlay (the panel unchanged: no option is toggled)
+    monkeypatch.setattr(app, "labels", lambda: [])
+    monkeypatch.setattr(present_module.overlays, "world_segments", lambda *a: np.zeros((0, 7), "f4"))
+    monkeypatch.setattr(present_module.overlays, "divider_segment", lambda *a: None)
+    app.wake()
+    viewer_session.pump(4)
+    without = viewer_session.screen()
+    ui = np.zeros(with_overlays.shape[:2], dtype=bool)
+    px0, py0, px1, py1 = (int(round(v)) for v in app.panel.rects["panel"])
+    ui[py0:py1, px0:px1] = True
+    sx0, sy0, sx1, sy1 = (int(round(v)) for v in app.panel.rects["status"])
+    ui[sy0:sy1, sx0:sx1] = True
+    changed = (with_overlays != without).any(axis=-1)
+    assert changed[~ui].any(), "the markers drew nothing at all"
+    assert not changed[ui].any(), np.argwhere(changed & ui)[:5]
+    # and the lights do project into the panel: this checks clipping, not luck
+    from viewer.app.layout import project
+
+    inside_panel = [p for p in (project(app.camera, app.layout, light.position) for light in app.scene.lights
+                                if light.type == "point") if p is not None and p[0] < px1]
+    assert inside_panel
+
+
+def test_vector_labels_never_overlap(viewer_session):
+    app = viewer_session.open(make_scene())
+    app.set_control("render.specular", "phong")
+    # the highlight of light 1 on the sphere: there n and h, and v and r, nearly coincide
+    w, h = app.view_size
+    image = app.view_image()
+    row, col = np.unravel_index(int(np.argmax(image[..., :3].sum(axis=-1))), image.shape[:2])
+    assert app.pick_at(col + 0.5, row + 0.5)
+    viewer_session.pump(2)
+    labels = app.labels()
+    boxes = [overlays.label_box(x, y, text) for x, y, _, text in labels]
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1:]:
+            assert not (a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]), (labels, a, b)
+    assert {"n", "v", "l1", "r1", "h1"} <= {text for *_, text in labels}
+
+
+# -- lights and orbit ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", ["point", "directional"])
+def test_a_new_light_lights_the_view_and_opens_its_section(viewer_session, kind):
+    scene = make_scene()
+    for light in scene.lights:
+        light.enabled = False
+    app = viewer_session.open(scene)
+    dark = app.view_image()
+    app.add_light(kind)
+    viewer_session.pump(2)
+    lit = app.view_image()
+    covered = dark[..., 3] > 0
+    assert lit[covered][:, :3].mean() > dark[covered][:, :3].mean() + 0.1
+    index = len(app.scene.lights) - 1
+    assert f"lights[{index}].color" in app.panel.rects  # its section is open
+    if kind == "point":
+        from viewer.app.layout import project
+
+        x, y = project(app.camera, app.layout, app.scene.lights[index].position)
+        vx0, vy0, vx1, vy1 = app.layout.view_window_rect
+        assert vx0 < x < vx1 and vy0 < y < vy1  # its marker shows
+
+
+def test_orbit_speed_scales_a_drag(viewer_session):
+    app = viewer_session.open(make_scene(), panel=False)
+
+    def turn_after_drag(pixels):
+        app.orbit.reset()
+        viewer_session.pump()
+        before = np.subtract(app.camera.eye, app.camera.target)
+        viewer_session.drag((100, 200), (100 + pixels, 200), steps=8)
+        after = np.subtract(app.camera.eye, app.camera.target)
+        # the yaw about up (+y): the angle between the offsets' horizontal parts
+        return abs(np.degrees(np.arctan2(after[0], after[2]) - np.arctan2(before[0], before[2])))
+
+    assert turn_after_drag(200) == pytest.approx(45.8, abs=1.0)   # 200 px * 0.004 rad at speed 1
+    app.options.orbit_speed = 0.5
+    assert turn_after_drag(200) == pytest.approx(22.9, abs=1.0)
