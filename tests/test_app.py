@@ -220,7 +220,7 @@ def check_panel_widgets(viewer_session, app, window_headless):
     kd = app.scene.objects[0].material.kd
     assert kd[0] == kd[1] == kd[2] == pytest.approx(np.mean((0.8, 0.4, 0.2)))
     # the camera does not move while the panel has the mouse
-    assert app.camera == app.scene.camera
+    assert app.orbit.camera == app.scene.camera
 
 
 def test_mouse_orbit_pan_zoom_and_views(viewer_session, window_headless):

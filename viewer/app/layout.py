@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-PANEL_MIN_WIDTH = 220          # window units: narrower and the widgets' labels do not fit
+PANEL_MIN_WIDTH = 270          # window units: narrower and the widgets' labels do not fit
 PANEL_MAX_WIDTH = 520
-PANEL_SHARE = 0.34             # the panel's width before the user drags it: this share of the window
+PANEL_SHARE = 0.36             # the panel's width before the user drags it: this share of the window
 VIEW_MIN_WIDTH = 160           # the panel never leaves the 3D view less than this
 VIEW_MIN_HEIGHT = 120
 STATUS_LINES = 3               # figures; the latest message or error; the last screenshot

@@ -146,7 +146,7 @@ class Panel:
             imgui.set_next_window_size((width, height), imgui.Cond_.always)
             self._asked_width = width
         imgui.set_next_window_bg_alpha(0.92)
-        flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_collapse
+        flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.horizontal_scrollbar
         imgui.begin("Phong viewer  (H: help, Tab: hide)###panel", None, flags)
         dragged = imgui.get_window_width()
         if abs(dragged - self._asked_width) > 0.5:  # the user dragged the panel's edge
@@ -154,7 +154,7 @@ class Panel:
             app.wake()
         lo, hi = imgui.get_window_pos(), imgui.get_window_size()
         self.rects["panel"] = (lo.x, lo.y, lo.x + hi.x, lo.y + hi.y)
-        imgui.push_item_width(-LABEL_WIDTH)
+        imgui.push_item_width(-min(LABEL_WIDTH, 0.36 * width))  # narrow panels: room for the widgets too
         self._shader_status()
         if imgui.collapsing_header("View", imgui.TreeNodeFlags_.default_open):
             self._view()
@@ -282,6 +282,8 @@ class Panel:
                     changed, new = True, (grey, grey, grey)
             else:
                 flags = imgui.ColorEditFlags_.float | imgui.ColorEditFlags_.hdr
+                if imgui.calc_item_width() < 150:  # too narrow for three fields: the swatch opens a picker
+                    flags |= imgui.ColorEditFlags_.no_inputs
                 c, rgb = imgui.color_edit3(control.label, list(value), flags)
                 if c:
                     changed, new = True, tuple(max(0.0, float(x)) for x in rgb)

@@ -42,8 +42,8 @@ class StatusView:
         w, h = self.view_size
         gpu = f"{self.gpu_ms:.2f} ms" if self.gpu_ms is not None else "-"
         frame = f"{self.frame_ms:.1f} ms" if self.frame_ms is not None else "-"
-        mode = "continuous" if self.continuous else "on change"
-        return f"{w}x{h}  GPU {gpu}  frame {frame}  {self.fps:.0f} FPS ({mode})  program {self.programs or 'none'}"
+        fps = f"{self.fps:.0f} FPS" + (" (continuous)" if self.continuous else "")
+        return f"{w}x{h} | GPU {gpu} | frame {frame} | {fps} | {self.programs or 'no program'}"
 
     @property
     def latest(self) -> Message | None:
