@@ -4,6 +4,7 @@ terms, the error view's tiles and statistics, and the controls' validation."""
 from __future__ import annotations
 
 import math
+import re
 import os
 import stat
 import subprocess
@@ -287,17 +288,47 @@ def test_adding_and_removing_lights():
         S.add_light(scene)
 
 
-def test_scene_signature_sees_every_edit():
+def _leaf_fields(obj, path=""):
+    """(path, owner, field name, value) of every non-dataclass field under ``obj``."""
+    import dataclasses
+
+    items = [(f"{path}[{i}]", v) for i, v in enumerate(obj)] if isinstance(obj, list) else \
+        [(f"{path}.{f.name}", getattr(obj, f.name)) for f in dataclasses.fields(obj)]
+    for where, value in items:
+        if (dataclasses.is_dataclass(value) and type(value).__module__ == "viewer.scene") or isinstance(value, list):
+            yield from _leaf_fields(value, where)
+        elif not isinstance(obj, list):
+            yield where, obj, where.rsplit(".", 1)[1], value
+
+
+def _changed(value):
+    if isinstance(value, bool):
+        return not value
+    if isinstance(value, (int, float)):
+        return value + 1
+    if isinstance(value, str):
+        return value + "-changed"
+    if isinstance(value, tuple):
+        return tuple(_changed(v) for v in value)
+    if value is None:
+        return "set"
+    return object()  # a mesh: another object
+
+
+def test_scene_signature_sees_a_change_of_every_field():
     scene = sphere_scene()
     before = S.scene_signature(scene)
-    for edit in (lambda s: setattr(s.objects[0].material, "shininess", 41.0),
-                 lambda s: setattr(s.lights[1], "enabled", False),
-                 lambda s: setattr(s.eye_attenuation, "coefficients", (1.0, 0.0, 0.03)),
-                 lambda s: setattr(s.render, "background", (0.1, 0.0, 0.0)),
-                 lambda s: setattr(s.objects[0], "translate", (0.0, 0.1, 0.0))):
+    leaves = list(_leaf_fields(scene))
+    assert len(leaves) > 30 and any(w.endswith(".geometry") for w, *_ in leaves)
+    for where, _, name, value in leaves:
         copy = scene.copy()
-        edit(copy)
-        assert S.scene_signature(copy) != before
+        owner = next(o for w, o, n, _ in _leaf_fields(copy) if w == where)
+        setattr(owner, name, _changed(value))
+        if where == ".path":
+            assert S.scene_signature(copy) == before  # the file's name does not change the picture
+        else:
+            assert S.scene_signature(copy) != before, where
+    assert S.scene_signature(scene.copy()) == before
 
 
 @pytest.mark.parametrize("umask,mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
@@ -325,3 +356,55 @@ def test_render_output_is_0644_under_umask_022(tmp_path):
                             preexec_fn=lambda: os.umask(0o022), capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert stat.S_IMODE(os.stat(out).st_mode) == 0o644
+
+
+# (control key, the scene file's field for the same value, a value both must refuse)
+SAME_RULES = [
+    ("ambient", "ambient.color", (-0.5, 0.0, 0.0)),
+    ("objects[0].material.kd", "objects[0].material.kd", (0.5, float("nan"), 0.5)),
+    ("lights[1].direction", "lights[1].direction", (0.0, 0.0, 0.0)),
+    ("lights[0].coefficients", "lights[0].coefficients", (0.0, 0.0, 0.0)),
+    ("lights[0].position", "lights[0].position", (1.0, 2.0, "x")),
+    ("render.specular", "render.specular", "cook"),
+    ("eye_attenuation.coefficients", "eye_attenuation.coefficients", (1.0, -0.1, 0.0)),
+]
+
+
+def _set_field(data: dict, path: str, value):
+    keys = [int(k) if k.isdigit() else k for k in re.findall(r"\w+", path)]
+    for key in keys[:-1]:
+        data = data[key]
+    data[keys[-1]] = list(value) if isinstance(value, tuple) else value
+
+
+@pytest.mark.parametrize("key,field,bad", SAME_RULES, ids=[k for k, _, _ in SAME_RULES])
+def test_the_loader_and_the_controls_refuse_with_the_same_words(key, field, bad):
+    """One rulebook (viewer/rules.py): the loader's "FILE: FIELD: message" and the control's
+    "LABEL: message" end in the same message."""
+    data = {"render": {}, "eye_attenuation": {"model": "plausible", "coefficients": [1.0, 0.0, 0.1]},
+            "ambient": {"color": 0.1},
+            "lights": [{"type": "point", "attenuation": "plausible", "coefficients": [1.0, 0.1, 0.0]},
+                       {"type": "directional", "direction": [0.0, -1.0, 0.0]}],
+            "objects": [{"mesh": "builtin:sphere", "material": {"kd": [0.5, 0.5, 0.5]}}]}
+    scene = viewer.scene_from_dict(data)
+    control = next(c for c in S.scene_controls(scene, S.ViewOptions()) if c.key == key)
+    with pytest.raises(ValueError) as refused:
+        control.set(bad)
+    _set_field(data, field, bad)
+    with pytest.raises(viewer.SceneError) as loaded:
+        viewer.scene_from_dict(data, file="scene.toml")
+    assert str(loaded.value).startswith(f"scene.toml: {field}: ")
+    loader_words = str(loaded.value).split(f"{field}: ", 1)[1]
+    control_words = str(refused.value).split(": ", 1)[1]
+    assert loader_words == control_words
+
+
+def test_one_shininess_limit():
+    from viewer import rules
+
+    with pytest.raises(viewer.SceneError, match=re.escape(f"<= {rules.MAX_SHININESS:g}")):
+        viewer.scene_from_dict({"objects": [{"mesh": "builtin:sphere", "material": {"shininess": 2e7}}]})
+    scene = sphere_scene()
+    control = next(c for c in S.scene_controls(scene, S.ViewOptions()) if c.key.endswith("shininess"))
+    control.set(1e9)  # a drag past the limit stops at it
+    assert scene.objects[0].material.shininess == rules.MAX_SHININESS

@@ -8,14 +8,13 @@ no code in a scene file is ever run.
 from __future__ import annotations
 
 import copy
-import math
 import os
 import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import transforms
+from . import rules, transforms
 from .errors import MeshError, SceneError
 from .meshes import Mesh, load_mesh
 
@@ -175,72 +174,30 @@ class _Reader:
             if key not in allowed:
                 self.fail(key, "unknown field; expected one of " + ", ".join(sorted(allowed)))
 
+    def rule(self, key, rule, default, *args):
+        """``rule(value, *args)`` (:mod:`viewer.rules`) on the field; a refusal fails naming it."""
+        try:
+            return rule(self.table.get(key, default), *args)
+        except rules.RuleError as exc:
+            self.fail(key, str(exc))
+
     def number(self, key, default, minimum=None, exclusive_min=None, maximum=None) -> float:
-        value = self.table.get(key, default)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(key, f"must be a number, got {_typename(value)}")
-        value = float(value)
-        if not math.isfinite(value):
-            self.fail(key, f"must be finite, got {value}")
-        if minimum is not None and value < minimum:
-            self.fail(key, f"must be >= {minimum:g}, got {value:g}")
-        if exclusive_min is not None and value <= exclusive_min:
-            self.fail(key, f"must be > {exclusive_min:g}, got {value:g}")
-        if maximum is not None and value > maximum:
-            self.fail(key, f"must be <= {maximum:g}, got {value:g}")
-        return value
+        return self.rule(key, rules.number, default, minimum, exclusive_min, maximum)
 
     def integer(self, key, default, allowed=None, minimum=None, maximum=None) -> int:
-        value = self.table.get(key, default)
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(key, f"must be an integer, got {_typename(value)}")
-        if allowed is not None and value not in allowed:
-            self.fail(key, f"must be one of {', '.join(map(str, allowed))}, got {value}")
-        if minimum is not None and value < minimum:
-            self.fail(key, f"must be >= {minimum}, got {value}")
-        if maximum is not None and value > maximum:
-            self.fail(key, f"must be <= {maximum}, got {value}")
-        return value
+        return self.rule(key, rules.integer, default, allowed, minimum, maximum)
 
     def vector(self, key, default, length=3, minimum=None, nonzero=False) -> tuple:
-        value = self.table.get(key, default)
-        if not isinstance(value, (list, tuple)) or len(value) != length:
-            self.fail(key, f"must be an array of {length} numbers, got {_describe(value)}")
-        out = []
-        for i, x in enumerate(value):
-            if isinstance(x, bool) or not isinstance(x, (int, float)):
-                self.fail(key, f"element {i} must be a number, got {_typename(x)}")
-            x = float(x)
-            if not math.isfinite(x):
-                self.fail(key, f"element {i} must be finite, got {x}")
-            if minimum is not None and x < minimum:
-                self.fail(key, f"element {i} must be >= {minimum:g}, got {x:g}")
-            out.append(x)
-        if nonzero and not any(out):
-            self.fail(key, "must not be the zero vector")
-        return tuple(out)
+        return self.rule(key, rules.vector, default, length, minimum, nonzero)
 
     def color(self, key, default) -> RGB:
-        """A colour: a number (monochrome, r = g = b) or [r, g, b]; finite and >= 0."""
-        value = self.table.get(key, default)
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            v = self.number(key, default, minimum=0.0)
-            return (v, v, v)
-        if isinstance(value, (list, tuple)):
-            return self.vector(key, default, 3, minimum=0.0)
-        self.fail(key, f"must be a number or an array [r, g, b], got {_typename(value)}")
+        return self.rule(key, rules.color, default)
 
     def choice(self, key, default, options) -> str:
-        value = self.table.get(key, default)
-        if not isinstance(value, str) or value not in options:
-            self.fail(key, f"must be one of {', '.join(repr(o) for o in options)}, got {_describe(value)}")
-        return value
+        return self.rule(key, rules.choice, default, options)
 
     def boolean(self, key, default) -> bool:
-        value = self.table.get(key, default)
-        if not isinstance(value, bool):
-            self.fail(key, f"must be true or false, got {_typename(value)}")
-        return value
+        return self.rule(key, rules.boolean, default)
 
     def string(self, key) -> str:
         if key not in self.table:
@@ -254,14 +211,7 @@ class _Reader:
         return _Reader(self.file, self.table.get(key, {}), self.name(key))
 
 
-def _typename(value) -> str:
-    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
-            list: "an array", dict: "a table"}.get(type(value), type(value).__name__)
-
-
-def _describe(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
+_typename, _describe = rules.typename, rules.describe
 
 
 # --- sections -------------------------------------------------------------------
@@ -269,9 +219,7 @@ def _describe(value) -> str:
 
 def _read_attenuation(r: _Reader, model_key: str, default_coefficients) -> Attenuation:
     model = r.choice(model_key, "none", ATTENUATION_MODELS)
-    coefficients = r.vector("coefficients", default_coefficients, 3, minimum=0.0)
-    if model == "plausible" and not any(coefficients):
-        r.fail("coefficients", "F0, F1, F2 must not all be zero (1/(F0 + F1 d + F2 d^2) would be infinite)")
+    coefficients = r.rule("coefficients", rules.coefficients, default_coefficients, model)
     return Attenuation(model, coefficients)
 
 
@@ -317,20 +265,20 @@ def _read_light(r: _Reader) -> Light:
         r.check_keys(common | {"position", "attenuation", "coefficients"})
         attenuation = _read_attenuation(r, "attenuation", [1.0, 0.09, 0.032])
         return Light("point", position=r.vector("position", [3.0, 3.0, 3.0]),
-                     color=r.color("color", 1.0), intensity=r.number("intensity", 1.0, minimum=0.0),
+                     color=r.color("color", 1.0), intensity=r.rule("intensity", rules.intensity, 1.0),
                      attenuation=attenuation, enabled=r.boolean("enabled", True))
     r.check_keys(common | {"direction"})
     if "direction" not in r.table:
         r.fail("direction", "is required for a directional light")
-    return Light("directional", direction=r.vector("direction", None, nonzero=True),
-                 color=r.color("color", 1.0), intensity=r.number("intensity", 1.0, minimum=0.0),
+    return Light("directional", direction=r.rule("direction", rules.direction, None),
+                 color=r.color("color", 1.0), intensity=r.rule("intensity", rules.intensity, 1.0),
                  enabled=r.boolean("enabled", True))
 
 
 def _read_material(r: _Reader) -> Material:
     r.check_keys({"ka", "kd", "ks", "shininess"})
     return Material(ka=r.color("ka", 1.0), kd=r.color("kd", 0.8), ks=r.color("ks", 0.5),
-                    shininess=r.number("shininess", 32.0, minimum=0.0, maximum=1e7))
+                    shininess=r.rule("shininess", rules.shininess, 32.0))
 
 
 def _read_object(r: _Reader, base_dir: str, file: str | None) -> SceneObject:

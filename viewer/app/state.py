@@ -9,16 +9,18 @@ would accept.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
 
-from ..scene import ATTENUATION_MODELS, LIGHT_TYPES, MAX_LIGHTS, Attenuation, Light, Scene
+from .. import rules
+from ..scene import (ATTENUATION_MODELS, LIGHT_TYPES, MAX_LIGHTS, SHADING_MODES, SPECULAR_MODELS, Attenuation,
+                     Light, Scene)
 
-SHININESS_SLIDER_MAX = 1e4     # the log slider's range; typed values may go up to the loader's 1e7
-SHININESS_MAX = 1e7
+SHININESS_SLIDER_MAX = 1e4     # the log slider's range; typed values may go up to rules.MAX_SHININESS
 
 
 @dataclass
@@ -57,58 +59,55 @@ class Control:
     speed: float = 0.01
 
 
+# Fields that never change the picture (every other dataclass field does, new ones included).
+SIGNATURE_IGNORES = {("Scene", "path")}
+
+
+def _signature_of(value):
+    if dataclasses.is_dataclass(value) and type(value).__module__ == Scene.__module__:
+        name = type(value).__name__
+        return (name,) + tuple(_signature_of(getattr(value, f.name)) for f in dataclasses.fields(value)
+                               if (name, f.name) not in SIGNATURE_IGNORES)
+    if isinstance(value, (list, tuple)):
+        return tuple(_signature_of(v) for v in value)
+    if isinstance(value, (str, int, float, bool, type(None))):
+        return value
+    return ("id", id(value))  # a mesh: read-only once loaded, so its identity says it all
+
+
 def scene_signature(scene: Scene) -> tuple:
-    """Everything about ``scene`` that changes its picture, as a hashable tuple (cheap)."""
-    objects = tuple((id(o.geometry), o.translate, o.rotate, o.scale, o.material.ka, o.material.kd, o.material.ks,
-                     o.material.shininess) for o in scene.objects)
-    lights = tuple((x.type, x.position, x.direction, x.color, x.intensity, x.attenuation.model,
-                    x.attenuation.coefficients, x.enabled) for x in scene.lights)
-    r = scene.render
-    return (objects, lights, scene.ambient, scene.eye_attenuation.model, scene.eye_attenuation.coefficients,
-            r.specular, r.shading, r.background, r.samples)
+    """Everything about ``scene`` that changes its picture, as a hashable tuple: every field
+    of the scene's dataclasses, walked recursively (meshes by identity), but SIGNATURE_IGNORES."""
+    return _signature_of(scene)
 
 
-# --- validation -------------------------------------------------------------------
+# --- validation: viewer/rules.py's rules, the control's label in front of the message -----
 
 
-def _finite(x, what: str) -> float:
-    x = float(x)
-    if not math.isfinite(x):
-        raise ValueError(f"{what} must be finite, got {x}")
-    return x
+def _ruled(rule, what: str, *args):
+    """A converter that applies ``rule`` and says which control refused what."""
+    def convert(value):
+        try:
+            return rule(value, *args)
+        except rules.RuleError as exc:
+            raise ValueError(f"{what}: {exc}") from None
+    return convert
 
 
-def _color(value, what: str) -> tuple[float, float, float]:
-    if isinstance(value, (int, float)):
-        value = (value, value, value)
-    rgb = tuple(_finite(c, what) for c in value)
-    if len(rgb) != 3 or min(rgb) < 0.0:
-        raise ValueError(f"{what} must be three numbers >= 0, got {value}")
-    return rgb
+def _clamped(rule, what: str, low: float, high: float = math.inf):
+    """``rule`` after clamping into [low, high]: a drag past a limit stops at it (a typed
+    NaN or a non-number is still refused by the rule)."""
+    check = _ruled(rule, what)
 
-
-def _vector(value, what: str, nonzero: bool = False) -> tuple[float, float, float]:
-    v = tuple(_finite(c, what) for c in value)
-    if len(v) != 3:
-        raise ValueError(f"{what} must have 3 components")
-    if nonzero and not any(v):
-        raise ValueError(f"{what} must not be the zero vector")
-    return v
+    def convert(value):
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+            value = min(max(float(value), low), high)
+        return check(value)
+    return convert
 
 
 def _coefficients(value, model: str, what: str) -> tuple[float, float, float]:
-    f = tuple(_finite(c, what) for c in value)
-    if len(f) != 3 or min(f) < 0.0:
-        raise ValueError(f"{what}: F0, F1, F2 must be >= 0")
-    if model == "plausible" and not any(f):
-        raise ValueError(f"{what}: F0, F1, F2 must not all be zero (1/(F0 + F1 d + F2 d^2) would be infinite)")
-    return f
-
-
-def _choice(value, options, what: str):
-    if value not in options:
-        raise ValueError(f"{what} must be one of {', '.join(map(str, options))}, got {value!r}")
-    return value
+    return _ruled(rules.coefficients, what, model)(value)
 
 
 # --- controls ---------------------------------------------------------------------
@@ -124,20 +123,20 @@ def scene_controls(scene: Scene, options: ViewOptions) -> list[Control]:
     """The panel's controls for ``scene`` (rebuilt when lights or objects are added or removed)."""
     controls = [
         Control("render.specular", "specular model", "choice", lambda: scene.render.specular,
-                _setter(scene.render, "specular", lambda v: _choice(v, ("phong", "blinn"), "specular model")),
+                _setter(scene.render, "specular", _ruled(rules.choice, "specular model", SPECULAR_MODELS)),
                 group="Shading", options=("phong", "blinn"), option_labels=("Phong", "Blinn")),
         Control("render.shading", "shading", "choice", lambda: scene.render.shading,
-                _setter(scene.render, "shading", lambda v: _choice(v, ("fragment", "vertex"), "shading")),
+                _setter(scene.render, "shading", _ruled(rules.choice, "shading", SHADING_MODES)),
                 group="Shading", options=("fragment", "vertex"), option_labels=("per fragment", "Gouraud")),
         Control("view.uber", "uber shader (all features, switched by uniforms)", "bool", lambda: options.uber,
                 _setter(options, "uber", bool), group="Shading"),
         Control("ambient", "ambient L_a", "color", lambda: scene.ambient,
-                _setter(scene, "ambient", lambda v: _color(v, "ambient L_a")), group="Shading"),
+                _setter(scene, "ambient", _ruled(rules.color, "ambient L_a")), group="Shading"),
     ]
     eye = scene.eye_attenuation
 
     def set_eye_model(value):
-        model = _choice(value, ATTENUATION_MODELS, "eye attenuation")
+        model = _ruled(rules.choice, "eye attenuation", ATTENUATION_MODELS)(value)
         _coefficients(eye.coefficients, model, "eye attenuation")
         eye.model = model
 
@@ -154,10 +153,10 @@ def scene_controls(scene: Scene, options: ViewOptions) -> list[Control]:
         for name, label in (("ka", "k_a ambient"), ("kd", "k_d diffuse"), ("ks", "k_s specular")):
             controls.append(Control(f"objects[{i}].material.{name}", label, "color",
                                     (lambda m=m, name=name: getattr(m, name)),
-                                    _setter(m, name, lambda v, label=label: _color(v, label)), group=group))
+                                    _setter(m, name, _ruled(rules.color, label)), group=group))
         controls.append(Control(
             f"objects[{i}].material.shininess", "shininess", "float", lambda m=m: m.shininess,
-            _setter(m, "shininess", lambda v: min(max(_finite(v, "shininess"), 0.0), SHININESS_MAX)),
+            _setter(m, "shininess", _clamped(rules.shininess, "shininess", 0.0, rules.MAX_SHININESS)),
             group=group, minimum=0.0, maximum=SHININESS_SLIDER_MAX, logarithmic=True))
     for j, light in enumerate(scene.lights):
         controls += light_controls(j, light)
@@ -169,7 +168,7 @@ def light_controls(j: int, light: Light) -> list[Control]:
     att = light.attenuation
 
     def set_model(value):
-        model = _choice(value, ATTENUATION_MODELS, "attenuation")
+        model = _ruled(rules.choice, "attenuation", ATTENUATION_MODELS)(value)
         _coefficients(att.coefficients, model, "attenuation")
         att.model = model
 
@@ -177,17 +176,17 @@ def light_controls(j: int, light: Light) -> list[Control]:
         Control(f"lights[{j}].enabled", "on", "bool", lambda: light.enabled, _setter(light, "enabled", bool),
                 group=group),
         Control(f"lights[{j}].type", "type", "choice", lambda: light.type,
-                _setter(light, "type", lambda v: _choice(v, LIGHT_TYPES, "light type")), group=group,
+                _setter(light, "type", _ruled(rules.choice, "light type", LIGHT_TYPES)), group=group,
                 options=LIGHT_TYPES, option_labels=LIGHT_TYPES),
         Control(f"lights[{j}].color", "colour", "color", lambda: light.color,
-                _setter(light, "color", lambda v: _color(v, "light colour")), group=group),
+                _setter(light, "color", _ruled(rules.color, "light colour")), group=group),
         Control(f"lights[{j}].intensity", "intensity", "float", lambda: light.intensity,
-                _setter(light, "intensity", lambda v: max(_finite(v, "intensity"), 0.0)), group=group,
+                _setter(light, "intensity", _clamped(rules.intensity, "intensity", 0.0)), group=group,
                 minimum=0.0, maximum=0.0, speed=0.01),
         Control(f"lights[{j}].position", "position", "vec3", lambda: light.position,
-                _setter(light, "position", lambda v: _vector(v, "light position")), group=group, speed=0.02),
+                _setter(light, "position", _ruled(rules.vector, "light position")), group=group, speed=0.02),
         Control(f"lights[{j}].direction", "direction", "vec3", lambda: light.direction,
-                _setter(light, "direction", lambda v: _vector(v, "light direction", nonzero=True)), group=group,
+                _setter(light, "direction", _ruled(rules.direction, "light direction")), group=group,
                 speed=0.01),
         Control(f"lights[{j}].attenuation", "attenuation", "choice", lambda: att.model, set_model, group=group,
                 options=ATTENUATION_MODELS, option_labels=ATTENUATION_MODELS),
@@ -243,7 +242,7 @@ def add_light(scene: Scene, kind: str = "point", center=(0.0, 0.0, 0.0), radius:
     there towards the scene's centre."""
     if len(scene.lights) >= MAX_LIGHTS:
         raise ValueError(f"at most {MAX_LIGHTS} lights are supported")
-    _choice(kind, LIGHT_TYPES, "light type")
+    _ruled(rules.choice, "light type", LIGHT_TYPES)(kind)
     position = new_light_position(center, radius, camera)
     direction = tuple(float(c) for c in np.subtract(center, position))
     if not any(direction):
