@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..resources import shader_dir
+from ..shaders import program_sources
+
 _FULLSCREEN_VERTEX = """
 #version 330 core
 out vec2 uv;
@@ -42,28 +45,6 @@ void main() {
     color = vec4(mode == 0 ? srgb_encode(texel.rgb) : texel.rgb, 1.0);
 }
 """
-
-_LINE_VERTEX = """
-#version 330 core
-uniform mat4 mvp;
-in vec3 in_position;
-in vec4 in_color;
-out vec4 v_color;
-void main() {
-    v_color = in_color;
-    gl_Position = mvp * vec4(in_position, 1.0);
-}
-"""
-
-_LINE_FRAGMENT = """
-#version 330 core
-in vec4 v_color;
-out vec4 color;
-void main() {
-    color = v_color;
-}
-"""
-
 
 class ViewTarget:
     """A float32 RGBA colour texture and a depth buffer of one size (MSAA: plus a resolve)."""
@@ -158,7 +139,8 @@ class LineOverlay:
 
     def __init__(self, ctx):
         self.ctx = ctx
-        self.program = ctx.program(vertex_shader=_LINE_VERTEX, fragment_shader=_LINE_FRAGMENT)
+        vert, frag = program_sources(shader_dir(), {}, "overlay")  # shaders/overlay.vert + .frag
+        self.program = ctx.program(vertex_shader=vert.text, fragment_shader=frag.text)
         self.buffer = ctx.buffer(reserve=self.MAX_VERTICES * self.FLOATS * 4, dynamic=True)
         self.vao = ctx.vertex_array(self.program, [(self.buffer, "3f 4f", "in_position", "in_color")])
 
