@@ -119,6 +119,7 @@ def test_the_error_views_figures_appear_without_input(viewer_session):
     frames = viewer_session.run_loop(until=lambda: app.panel.status.error_stats is not None, timeout=60)
     assert frames[-1][1].error_stats is not None
     assert frames[-1][1].error_stats.max_error < 1.0
+    assert "vs reference: max" in frames[-1][1].figures  # shown in the status bar
 
 
 def test_a_finished_background_load_appears_without_input(viewer_session):

@@ -43,7 +43,12 @@ class StatusView:
         gpu = f"{self.gpu_ms:.2f} ms" if self.gpu_ms is not None else "-"
         frame = f"{self.frame_ms:.1f} ms" if self.frame_ms is not None else "-"
         fps = f"{self.fps:.0f} FPS" + (" (continuous)" if self.continuous else "")
-        return f"{w}x{h} | GPU {gpu} | frame {frame} | {fps} | {self.programs or 'no program'}"
+        text = f"{w}x{h} | GPU {gpu} | frame {frame} | {fps} | {self.programs or 'no program'}"
+        if self.error_stats is not None:
+            text += f" | vs reference: max {self.error_stats.max_error:.2g} RMS {self.error_stats.rms_error:.2g}"
+        elif self.error_progress is not None:
+            text += f" | reference {self.error_progress * 100:.0f}%"
+        return text
 
     @property
     def latest(self) -> Message | None:
