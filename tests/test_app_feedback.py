@@ -109,7 +109,8 @@ def test_a_broken_save_reaches_the_status_bar_without_input(viewer_session, tmp_
     printed = [text for text in log.getvalue().splitlines() if text.startswith(f"{lighting}:{line}: ")]
     assert len(printed) == len(errors) == len(set(printed))
     latency = shown[0][0] - saved["at"]
-    print(f"save -> status bar: {latency * 1e3:.1f} ms (reload itself {event.seconds * 1e3:.1f} ms)")
+    print(f"save -> status bar: {latency * 1e3:.1f} ms (save -> reload done {(event.at - saved['at']) * 1e3:.1f} ms,"
+          f" of which the reload {event.seconds * 1e3:.1f} ms; then one frame)")
 
 
 def test_the_error_views_figures_appear_without_input(viewer_session):
