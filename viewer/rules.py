@@ -66,14 +66,10 @@ def vector(value, length: int = 3, minimum=None, nonzero: bool = False) -> tuple
         raise RuleError(f"must be an array of {length} numbers, got {describe(value)}")
     out = []
     for i, x in enumerate(value):
-        if not _is_number(x):
-            raise RuleError(f"element {i} must be a number, got {typename(x)}")
-        x = float(x)
-        if not math.isfinite(x):
-            raise RuleError(f"element {i} must be finite, got {x}")
-        if minimum is not None and x < minimum:
-            raise RuleError(f"element {i} must be >= {minimum:g}, got {x:g}")
-        out.append(x)
+        try:
+            out.append(number(x, minimum))
+        except RuleError as exc:
+            raise RuleError(f"element {i} {exc}") from None
     if nonzero and not any(out):
         raise RuleError("must not be the zero vector")
     return tuple(out)

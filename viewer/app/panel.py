@@ -17,14 +17,12 @@ import os
 import numpy as np
 
 from . import state as S
-from .keymap import help_rows
+from . import hud
+from .hud import DIM, ERROR_RED, OK_GREEN
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
 from .status import StatusView
 
 LABEL_WIDTH = 110              # room for a widget's label right of it
-ERROR_RED = (1.0, 0.45, 0.4, 1.0)
-OK_GREEN = (0.5, 0.9, 0.5, 1.0)
-DIM = (0.7, 0.7, 0.7, 1.0)
 
 
 def _vec(v) -> str:
@@ -108,10 +106,10 @@ class Panel:
             self.status = status
         if visible:
             self._panel()
-            self._status_bar()
-        self._labels()
+            hud.status_bar(self.imgui, self.status, self.app.window_size, self.rects)
+        hud.labels(self.imgui, self.app.layout.view_window_rect, self.app.labels())
         if self.app.options.help:
-            self._help()
+            hud.help_window(self.imgui, self.app.window_size, self.app.options)
         io = imgui.get_io()
         self.want_mouse = bool(io.want_capture_mouse)
         self.want_keyboard = bool(io.want_text_input)
@@ -184,32 +182,6 @@ class Panel:
                 imgui.text_wrapped(message.text)
                 imgui.pop_style_color()
         imgui.pop_item_width()
-        imgui.end()
-
-    def _status_bar(self) -> None:
-        """Pinned along the bottom: the figures, the latest error or message, the last screenshot."""
-        imgui, status = self.imgui, self.status
-        ww, wh = self.app.window_size
-        imgui.set_next_window_pos((0, max(wh - STATUS_HEIGHT, 0)), imgui.Cond_.always)
-        imgui.set_next_window_size((max(ww, 1), STATUS_HEIGHT), imgui.Cond_.always)
-        imgui.set_next_window_bg_alpha(0.96)
-        flags = (imgui.WindowFlags_.no_decoration | imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_saved_settings
-                 | imgui.WindowFlags_.no_focus_on_appearing | imgui.WindowFlags_.no_nav)
-        imgui.begin("###status", None, flags)
-        lo, hi = imgui.get_window_pos(), imgui.get_window_size()
-        self.rects["status"] = (lo.x, lo.y, lo.x + hi.x, lo.y + hi.y)
-        imgui.text(status.figures)
-        self._track("status.figures")
-        latest = status.latest
-        if latest is not None:
-            imgui.text_colored(ERROR_RED if latest.level == "error" else DIM, latest.text)
-        else:
-            imgui.text_colored(OK_GREEN if status.reload_line.startswith("shaders reloaded") else DIM,
-                               status.reload_line)
-        self._track("status.latest")
-        where = f"screenshot: {status.last_screenshot}" if status.last_screenshot else f"scene: {status.scene_name}"
-        imgui.text_colored(DIM, where)
-        self._track("status.where")
         imgui.end()
 
     def _shader_status(self) -> None:
@@ -409,29 +381,3 @@ class Panel:
         self._track("button:screenshot")
         if self.status.last_screenshot:
             imgui.text_wrapped(f"last: {self.status.last_screenshot}")
-
-    def _labels(self) -> None:
-        imgui = self.imgui
-        # Behind every imgui window and clipped to the 3D view: no label over the panel.
-        draw = imgui.get_background_draw_list()
-        x0, y0, x1, y1 = self.app.layout.view_window_rect
-        draw.push_clip_rect((x0, y0), (x1, y1), False)
-        for x, y, rgba, text in self.app.labels():
-            draw.add_text((x, y), imgui.get_color_u32(tuple(rgba)), text)
-        draw.pop_clip_rect()
-
-    def _help(self) -> None:
-        imgui, app = self.imgui, self.app
-        ww, wh = app.window_size
-        imgui.set_next_window_pos((ww / 2, wh / 2), imgui.Cond_.always, (0.5, 0.5))
-        imgui.set_next_window_bg_alpha(0.92)
-        flags = imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_collapse
-        expanded, opened = imgui.begin("Keyboard and mouse (Esc closes)", True, flags)
-        if expanded:
-            for keys, what in help_rows():
-                imgui.text_colored(OK_GREEN, f"{keys:>14}")
-                imgui.same_line()
-                imgui.text(what)
-        imgui.end()
-        if opened is False:
-            app.options.help = False
