@@ -146,7 +146,7 @@ def _focus_path_field(s):
     xdotool(s, "mousemove", "--sync", "600", "100")   # a motion the new app sees, then to the field
     xdotool(s, "mousemove", "--sync", str(int((x0 + x1) / 2)), str(int((y0 + y1) / 2)))
     xdotool(s, "click", "1")
-    s.run_loop(stop_when_idle=True)
+    s.run_loop(until=lambda: app.panel.want_keyboard, timeout=20)
     assert app.panel.want_keyboard, "the text field did not take the keyboard"
 
 
@@ -154,12 +154,11 @@ def test_a_burst_of_60_backspaces_all_arrive(viewer_session):
     app = viewer_session.open(make_scene())
     app.panel.load_path = "x" * 70
     _focus_path_field(viewer_session)
-    xdotool(viewer_session, "key", "End")
-    viewer_session.run_loop(stop_when_idle=True)
     # 5 ms apart (closer, X timestamps tie and glfw reads a press after a release as
     # auto-repeat); all queued while the app is not polling: they arrive as one burst
-    xdotool(viewer_session, "key", "--delay", "5", *["BackSpace"] * 60)
-    frames = viewer_session.run_loop(stop_when_idle=True)
+    xdotool(viewer_session, "key", "--delay", "5", "End", *["BackSpace"] * 60)
+    frames = viewer_session.run_loop(until=lambda: app.panel.load_path == "x" * 10 and not app.panel.input_pending)
+    viewer_session.run_loop(stop_when_idle=True)  # and nothing more comes
     assert app.panel.load_path == "x" * 10
     assert len(frames) >= 60  # imgui applies one press a frame: the loop kept drawing
 
@@ -169,13 +168,13 @@ def test_typing_at_20_ms_a_key_and_ctrl_a(viewer_session):
     app.panel.load_path = "old text"
     _focus_path_field(viewer_session)
     xdotool(viewer_session, "key", "ctrl+a", "BackSpace")
-    viewer_session.run_loop(stop_when_idle=True)
+    viewer_session.run_loop(until=lambda: app.panel.load_path == "", timeout=20)
     assert app.panel.load_path == ""
     typed = "assets/scenes/default"
     done = threading.Event()
     threading.Thread(target=lambda: (xdotool(viewer_session, "type", "--delay", "20", typed), done.set()),
                      daemon=True).start()
-    viewer_session.run_loop(until=lambda: done.is_set() and not app.panel.input_pending, timeout=30)
+    viewer_session.run_loop(until=lambda: done.is_set() and app.panel.load_path == typed, timeout=30)
     viewer_session.run_loop(stop_when_idle=True)
     assert app.panel.load_path == typed
     assert app.scene.render.specular == "blinn"  # the letters went to the field, not the shortcuts

@@ -1,14 +1,15 @@
-"""The viewer's logic: input dispatch, the frame, and the loop; the rooms it uses do the rest.
+"""The viewer's logic: its state, its actions, the frame and the loop; the rooms it uses do the rest.
 
 :class:`App` knows nothing about where its events come from: the glfw callbacks in
 :mod:`viewer.app.window` forward to ``on_mouse_button``, ``on_cursor_pos``, ``on_scroll``,
 ``on_key``, ``on_char``, ``on_drop``, ``on_framebuffer_size``, ``on_window_size`` and
 ``on_focus``, and tests call the same methods. ``frame()`` draws one frame.
 
-Keys are :mod:`viewer.app.keymap`, drags :mod:`viewer.app.mouse`, overlays
-:mod:`viewer.app.overlays`, background loads :mod:`viewer.app.loading`, the error view
-:mod:`viewer.app.error_controller`, warming :mod:`viewer.app.prewarm`, the window's
-arrangement :mod:`viewer.app.layout`, and what the UI shows :mod:`viewer.app.status`.
+The handlers are :mod:`viewer.app.input`, keys :mod:`viewer.app.keymap`, drags
+:mod:`viewer.app.mouse`, overlays :mod:`viewer.app.overlays`, background loads
+:mod:`viewer.app.loading`, the error view :mod:`viewer.app.error_controller`, warming
+:mod:`viewer.app.prewarm`, the window's arrangement :mod:`viewer.app.layout`, and what the
+UI shows :mod:`viewer.app.status`.
 Background work posts to one :class:`~viewer.app.events.EventQueue` that wakes the loop.
 """
 
