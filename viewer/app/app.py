@@ -183,9 +183,11 @@ class App(InputHandlers, SceneLoading, Screenshots):
     # -- actions --------------------------------------------------------------------
 
     def fit_view(self) -> None:
+        """Frame the objects. In a view narrower than the scene's image, ``camera`` keeps the
+        scene's horizontal field (framed_for_view), so the fit is for the scene's aspect."""
         center, radius = scene_bounds(self.scene)
-        w, h = self.view_size
-        self.orbit.fit(center, radius, w / h if w and h else 1.0)
+        (w, h), (sw, sh) = self.view_size, self.scene.render.size
+        self.orbit.fit(center, radius, max(w / h if w and h else 1.0, sw / sh))
 
     def add_light(self, kind: str = "point") -> None:
         """A new light where it visibly lights the scene (see state.add_light); its panel
