@@ -76,7 +76,7 @@ def world_segments(scene, options, report=None) -> np.ndarray:
     out = marker_segments(scene) if options.markers else []
     if report is not None:
         out += vector_segments(scene, report)
-    return np.array(out, dtype="f4").reshape(-1, 7)
+    return np.array(out, dtype=np.float64).reshape(-1, 7)  # LineOverlay rounds them to float32 itself
 
 
 def divider_segment(options) -> np.ndarray | None:
