@@ -8,9 +8,11 @@ To show something new, add a field here and fill it in ``App.status``.
 from __future__ import annotations
 
 import os
+import time
 from dataclasses import dataclass, field
 
 TITLE = "Phong viewer"
+FPS_WINDOW_S = 1.0
 
 
 @dataclass
@@ -25,7 +27,7 @@ class StatusView:
     view_size: tuple[int, int] = (0, 0)
     gpu_ms: float | None = None            # the last valid GPU time of the 3D view
     frame_ms: float | None = None          # CPU time of the last frame
-    fps: float = 0.0
+    fps: float | None = None               # frames drawn in the last second, per second; None: idle
     continuous: bool = False
     programs: str = ""                     # the variants that drew the last frame
     shader_errors: list[str] = field(default_factory=list)   # "FILE:LINE: message"
@@ -42,7 +44,7 @@ class StatusView:
         w, h = self.view_size
         gpu = f"{self.gpu_ms:.2f} ms" if self.gpu_ms is not None else "-"
         frame = f"{self.frame_ms:.1f} ms" if self.frame_ms is not None else "-"
-        fps = f"{self.fps:.0f} FPS" + (" (continuous)" if self.continuous else "")
+        fps = "idle" if self.fps is None else f"{self.fps:.0f} FPS" + (" (continuous)" if self.continuous else "")
         text = f"{w}x{h} | GPU {gpu} | frame {frame} | {fps} | {self.programs or 'no program'}"
         if self.error_stats is not None:
             text += f" | vs reference: max {self.error_stats.max_error:.2g} RMS {self.error_stats.rms_error:.2g}"
@@ -71,8 +73,9 @@ def scene_label(scene_path: str | None, scene) -> str:
 
 def build_status(app) -> StatusView:
     """What the panel and the status bar show, gathered once a frame."""
-    times = list(app.frame_times)
-    fps = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 2 and times[-1] > times[0] else 0.0
+    # the rate over the last second only: the viewer draws on change, so older gaps are idleness
+    recent = [t for t in app.frame_times if t > time.perf_counter() - FPS_WINDOW_S]
+    fps = (len(recent) - 1) / (recent[-1] - recent[0]) if len(recent) > 2 and recent[-1] > recent[0] else None
     reloader = app.reloader
     if reloader.history and not reloader.errors:
         event = reloader.history[-1]
