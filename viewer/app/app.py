@@ -360,6 +360,7 @@ class App(InputHandlers, SceneLoading, Screenshots):
                 self.prewarm()
 
     def release(self) -> None:
+        self.events.wake = lambda: None  # a job finishing after this must not touch the window
         self.errors.cancel()
         if self.panel is not None:
             self.panel.shutdown()
