@@ -16,8 +16,8 @@ import os
 
 import numpy as np
 
-from . import hud
 from . import state as S
+from . import hud
 from .hud import DIM, ERROR_RED, OK_GREEN
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
 from .status import StatusView
