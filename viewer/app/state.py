@@ -9,14 +9,18 @@ would accept.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from ..scene import ATTENUATION_MODELS, LIGHT_TYPES, MAX_LIGHTS, Attenuation, Light, Scene
+import numpy as np
 
-SHININESS_SLIDER_MAX = 1e4     # the log slider's range; typed values may go up to the loader's 1e7
-SHININESS_MAX = 1e7
+from .. import rules
+from ..scene import (ATTENUATION_MODELS, LIGHT_TYPES, MAX_LIGHTS, SHADING_MODES, SPECULAR_MODELS, Attenuation,
+                     Light, Scene)
+
+SHININESS_SLIDER_MAX = 1e4     # the log slider's range; typed values may go up to rules.MAX_SHININESS
 
 
 @dataclass
@@ -35,6 +39,8 @@ class ViewOptions:
     screenshot_size: tuple[int, int] = (1920, 1080)
     screenshot_dir: str = "."
     monochrome: set = field(default_factory=set)  # control keys edited as one grey value
+    orbit_speed: float = 1.0       # times camera.ORBIT_RADIANS_PER_PIXEL
+    panel_width: float | None = None  # window units, once the user dragged the panel's edge
 
 
 @dataclass
@@ -53,58 +59,55 @@ class Control:
     speed: float = 0.01
 
 
+# Fields that never change the picture (every other dataclass field does, new ones included).
+SIGNATURE_IGNORES = {("Scene", "path")}
+
+
+def _signature_of(value):
+    if dataclasses.is_dataclass(value) and type(value).__module__ == Scene.__module__:
+        name = type(value).__name__
+        return (name,) + tuple(_signature_of(getattr(value, f.name)) for f in dataclasses.fields(value)
+                               if (name, f.name) not in SIGNATURE_IGNORES)
+    if isinstance(value, (list, tuple)):
+        return tuple(_signature_of(v) for v in value)
+    if isinstance(value, (str, int, float, bool, type(None))):
+        return value
+    return ("id", id(value))  # a mesh: read-only once loaded, so its identity says it all
+
+
 def scene_signature(scene: Scene) -> tuple:
-    """Everything about ``scene`` that changes its picture, as a hashable tuple (cheap)."""
-    objects = tuple((id(o.geometry), o.translate, o.rotate, o.scale, o.material.ka, o.material.kd, o.material.ks,
-                     o.material.shininess) for o in scene.objects)
-    lights = tuple((x.type, x.position, x.direction, x.color, x.intensity, x.attenuation.model,
-                    x.attenuation.coefficients, x.enabled) for x in scene.lights)
-    r = scene.render
-    return (objects, lights, scene.ambient, scene.eye_attenuation.model, scene.eye_attenuation.coefficients,
-            r.specular, r.shading, r.background, r.samples)
+    """Everything about ``scene`` that changes its picture, as a hashable tuple: every field
+    of the scene's dataclasses, walked recursively (meshes by identity), but SIGNATURE_IGNORES."""
+    return _signature_of(scene)
 
 
-# --- validation -------------------------------------------------------------------
+# --- validation: viewer/rules.py's rules, the control's label in front of the message -----
 
 
-def _finite(x, what: str) -> float:
-    x = float(x)
-    if not math.isfinite(x):
-        raise ValueError(f"{what} must be finite, got {x}")
-    return x
+def _ruled(rule, what: str, *args):
+    """A converter that applies ``rule`` and says which control refused what."""
+    def convert(value):
+        try:
+            return rule(value, *args)
+        except rules.RuleError as exc:
+            raise ValueError(f"{what}: {exc}") from None
+    return convert
 
 
-def _color(value, what: str) -> tuple[float, float, float]:
-    if isinstance(value, (int, float)):
-        value = (value, value, value)
-    rgb = tuple(_finite(c, what) for c in value)
-    if len(rgb) != 3 or min(rgb) < 0.0:
-        raise ValueError(f"{what} must be three numbers >= 0, got {value}")
-    return rgb
+def _clamped(rule, what: str, low: float, high: float = math.inf):
+    """``rule`` after clamping into [low, high]: a drag past a limit stops at it (a typed
+    NaN or a non-number is still refused by the rule)."""
+    check = _ruled(rule, what)
 
-
-def _vector(value, what: str, nonzero: bool = False) -> tuple[float, float, float]:
-    v = tuple(_finite(c, what) for c in value)
-    if len(v) != 3:
-        raise ValueError(f"{what} must have 3 components")
-    if nonzero and not any(v):
-        raise ValueError(f"{what} must not be the zero vector")
-    return v
+    def convert(value):
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+            value = min(max(float(value), low), high)
+        return check(value)
+    return convert
 
 
 def _coefficients(value, model: str, what: str) -> tuple[float, float, float]:
-    f = tuple(_finite(c, what) for c in value)
-    if len(f) != 3 or min(f) < 0.0:
-        raise ValueError(f"{what}: F0, F1, F2 must be >= 0")
-    if model == "plausible" and not any(f):
-        raise ValueError(f"{what}: F0, F1, F2 must not all be zero (1/(F0 + F1 d + F2 d^2) would be infinite)")
-    return f
-
-
-def _choice(value, options, what: str):
-    if value not in options:
-        raise ValueError(f"{what} must be one of {', '.join(map(str, options))}, got {value!r}")
-    return value
+    return _ruled(rules.coefficients, what, model)(value)
 
 
 # --- controls ---------------------------------------------------------------------
@@ -120,20 +123,20 @@ def scene_controls(scene: Scene, options: ViewOptions) -> list[Control]:
     """The panel's controls for ``scene`` (rebuilt when lights or objects are added or removed)."""
     controls = [
         Control("render.specular", "specular model", "choice", lambda: scene.render.specular,
-                _setter(scene.render, "specular", lambda v: _choice(v, ("phong", "blinn"), "specular model")),
+                _setter(scene.render, "specular", _ruled(rules.choice, "specular model", SPECULAR_MODELS)),
                 group="Shading", options=("phong", "blinn"), option_labels=("Phong", "Blinn")),
         Control("render.shading", "shading", "choice", lambda: scene.render.shading,
-                _setter(scene.render, "shading", lambda v: _choice(v, ("fragment", "vertex"), "shading")),
+                _setter(scene.render, "shading", _ruled(rules.choice, "shading", SHADING_MODES)),
                 group="Shading", options=("fragment", "vertex"), option_labels=("per fragment", "Gouraud")),
         Control("view.uber", "uber shader (all features, switched by uniforms)", "bool", lambda: options.uber,
                 _setter(options, "uber", bool), group="Shading"),
         Control("ambient", "ambient L_a", "color", lambda: scene.ambient,
-                _setter(scene, "ambient", lambda v: _color(v, "ambient L_a")), group="Shading"),
+                _setter(scene, "ambient", _ruled(rules.color, "ambient L_a")), group="Shading"),
     ]
     eye = scene.eye_attenuation
 
     def set_eye_model(value):
-        model = _choice(value, ATTENUATION_MODELS, "eye attenuation")
+        model = _ruled(rules.choice, "eye attenuation", ATTENUATION_MODELS)(value)
         _coefficients(eye.coefficients, model, "eye attenuation")
         eye.model = model
 
@@ -150,10 +153,10 @@ def scene_controls(scene: Scene, options: ViewOptions) -> list[Control]:
         for name, label in (("ka", "k_a ambient"), ("kd", "k_d diffuse"), ("ks", "k_s specular")):
             controls.append(Control(f"objects[{i}].material.{name}", label, "color",
                                     (lambda m=m, name=name: getattr(m, name)),
-                                    _setter(m, name, lambda v, label=label: _color(v, label)), group=group))
+                                    _setter(m, name, _ruled(rules.color, label)), group=group))
         controls.append(Control(
             f"objects[{i}].material.shininess", "shininess", "float", lambda m=m: m.shininess,
-            _setter(m, "shininess", lambda v: min(max(_finite(v, "shininess"), 0.0), SHININESS_MAX)),
+            _setter(m, "shininess", _clamped(rules.shininess, "shininess", 0.0, rules.MAX_SHININESS)),
             group=group, minimum=0.0, maximum=SHININESS_SLIDER_MAX, logarithmic=True))
     for j, light in enumerate(scene.lights):
         controls += light_controls(j, light)
@@ -165,7 +168,7 @@ def light_controls(j: int, light: Light) -> list[Control]:
     att = light.attenuation
 
     def set_model(value):
-        model = _choice(value, ATTENUATION_MODELS, "attenuation")
+        model = _ruled(rules.choice, "attenuation", ATTENUATION_MODELS)(value)
         _coefficients(att.coefficients, model, "attenuation")
         att.model = model
 
@@ -173,17 +176,17 @@ def light_controls(j: int, light: Light) -> list[Control]:
         Control(f"lights[{j}].enabled", "on", "bool", lambda: light.enabled, _setter(light, "enabled", bool),
                 group=group),
         Control(f"lights[{j}].type", "type", "choice", lambda: light.type,
-                _setter(light, "type", lambda v: _choice(v, LIGHT_TYPES, "light type")), group=group,
+                _setter(light, "type", _ruled(rules.choice, "light type", LIGHT_TYPES)), group=group,
                 options=LIGHT_TYPES, option_labels=LIGHT_TYPES),
         Control(f"lights[{j}].color", "colour", "color", lambda: light.color,
-                _setter(light, "color", lambda v: _color(v, "light colour")), group=group),
+                _setter(light, "color", _ruled(rules.color, "light colour")), group=group),
         Control(f"lights[{j}].intensity", "intensity", "float", lambda: light.intensity,
-                _setter(light, "intensity", lambda v: max(_finite(v, "intensity"), 0.0)), group=group,
+                _setter(light, "intensity", _clamped(rules.intensity, "intensity", 0.0)), group=group,
                 minimum=0.0, maximum=0.0, speed=0.01),
         Control(f"lights[{j}].position", "position", "vec3", lambda: light.position,
-                _setter(light, "position", lambda v: _vector(v, "light position")), group=group, speed=0.02),
+                _setter(light, "position", _ruled(rules.vector, "light position")), group=group, speed=0.02),
         Control(f"lights[{j}].direction", "direction", "vec3", lambda: light.direction,
-                _setter(light, "direction", lambda v: _vector(v, "light direction", nonzero=True)), group=group,
+                _setter(light, "direction", _ruled(rules.direction, "light direction")), group=group,
                 speed=0.01),
         Control(f"lights[{j}].attenuation", "attenuation", "choice", lambda: att.model, set_model, group=group,
                 options=ATTENUATION_MODELS, option_labels=ATTENUATION_MODELS),
@@ -212,13 +215,39 @@ def control_applies(control: Control, scene: Scene) -> bool:
     return True
 
 
-def add_light(scene: Scene, kind: str = "point", center=(0.0, 0.0, 0.0), radius: float = 1.0) -> Light:
-    """A new white light above and in front of the scene's bounding sphere."""
+def new_light_position(center, radius: float, camera=None) -> tuple[float, float, float]:
+    """Where a new light goes: half way from the scene's centre to the eye, a little up and
+    right in the view (inside the frustum, so its marker shows), on the seen side of the
+    objects (so it lights what the user looks at). Without a camera: above and in front."""
+    center = np.asarray(center, dtype=float)
+    if camera is None:
+        return tuple(float(c) for c in center + radius * np.array([2.0, 2.5, 2.5]))
+    eye, up = np.asarray(camera.eye, dtype=float), np.asarray(camera.up, dtype=float)
+    to_eye = eye - center
+    distance = float(np.linalg.norm(to_eye))
+    if distance <= 1e-9:
+        return tuple(float(c) for c in center + radius * np.array([2.0, 2.5, 2.5]))
+    forward = -to_eye / distance
+    right = np.cross(forward, up)
+    right = right / (np.linalg.norm(right) or 1.0)
+    screen_up = np.cross(right, forward)
+    along = 0.5 * distance                    # from the eye
+    half_height = along * math.tan(math.radians(camera.fov_y) / 2.0)
+    p = eye + forward * along + (0.45 * right + 0.55 * screen_up) * half_height
+    return tuple(float(c) for c in p)
+
+
+def add_light(scene: Scene, kind: str = "point", center=(0.0, 0.0, 0.0), radius: float = 1.0, camera=None) -> Light:
+    """A new white light at :func:`new_light_position`; a directional one shines from
+    there towards the scene's centre."""
     if len(scene.lights) >= MAX_LIGHTS:
         raise ValueError(f"at most {MAX_LIGHTS} lights are supported")
-    _choice(kind, LIGHT_TYPES, "light type")
-    position = tuple(float(c + radius * k) for c, k in zip(center, (2.0, 2.5, 2.5)))
-    light = Light(kind, position=position, direction=(-1.0, -1.0, -1.0), color=(1.0, 1.0, 1.0), intensity=1.0,
+    _ruled(rules.choice, "light type", LIGHT_TYPES)(kind)
+    position = new_light_position(center, radius, camera)
+    direction = tuple(float(c) for c in np.subtract(center, position))
+    if not any(direction):
+        direction = (-1.0, -1.0, -1.0)
+    light = Light(kind, position=position, direction=direction, color=(1.0, 1.0, 1.0), intensity=1.0,
                   attenuation=Attenuation("none", (1.0, 0.09, 0.032)))
     scene.lights.append(light)
     return light
