@@ -78,10 +78,7 @@ def test_the_cycle_finder_finds_a_cycle():
 
 
 def test_no_import_cycle_in_the_package():
-    # viewer/bench is being reorganised on another branch (its accuracy <-> plots cycle goes
-    # there); every other module is checked here.
-    graph = {m: {t for t in ts if not t.startswith("viewer.bench")}
-             for m, ts in import_graph().items() if not m.startswith("viewer.bench")}
+    graph = import_graph()
     assert "viewer.app.app" in graph and "viewer.app.panel" in graph["viewer.app.app"]
     assert find_cycle(graph) is None, " -> ".join(find_cycle(graph))
 
