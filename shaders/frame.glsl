@@ -44,6 +44,23 @@ layout(std140) uniform Object {
 #define ACTIVE_SPECULAR_MODEL SPECULAR_MODEL
 #define ACTIVE_GOURAUD (SHADING_GOURAUD != 0)
 #endif
+// The lights the loops run over: all, none (ambient term view) or one (light term view).
+#if TERM_VIEW == TERM_LIGHT
+#define FIRST_POINT_LIGHT max(TERM_POINT_LIGHT, 0)
+#define END_POINT_LIGHT (TERM_POINT_LIGHT + 1)
+#define FIRST_DIRECTIONAL_LIGHT max(TERM_DIRECTIONAL_LIGHT, 0)
+#define END_DIRECTIONAL_LIGHT (TERM_DIRECTIONAL_LIGHT + 1)
+#elif TERM_VIEW == TERM_AMBIENT
+#define FIRST_POINT_LIGHT 0
+#define END_POINT_LIGHT 0
+#define FIRST_DIRECTIONAL_LIGHT 0
+#define END_DIRECTIONAL_LIGHT 0
+#else
+#define FIRST_POINT_LIGHT 0
+#define END_POINT_LIGHT ACTIVE_POINT_LIGHTS
+#define FIRST_DIRECTIONAL_LIGHT 0
+#define END_DIRECTIONAL_LIGHT ACTIVE_DIRECTIONAL_LIGHTS
+#endif
 
 Material object_material() {
     return Material(ka.rgb, kd.rgb, ks.rgb, ks.w);
@@ -56,17 +73,17 @@ vec3 shade_surface_material(vec3 p, vec3 n, Material material) {
 #endif
     vec3 v = safe_normalize(-p, n);
     vec3 radiance = vec3(0.0);
-#if AMBIENT || UBER_SHADER
+#if (AMBIENT || UBER_SHADER) && (TERM_VIEW == TERM_ALL || TERM_VIEW == TERM_AMBIENT)
     radiance += material.ka * ambient.rgb;                                   // ambient
 #endif
 #if NUM_POINT_LIGHTS > 0
-    for (int i = 0; i < ACTIVE_POINT_LIGHTS; ++i) {                          // diffuse + specular
+    for (int i = FIRST_POINT_LIGHT; i < END_POINT_LIGHT; ++i) {                          // diffuse + specular
         radiance += shade_point_light(p, n, v, point_lights[i].position.xyz, point_lights[i].radiance.rgb,
                                       point_lights[i].attenuation.xyz, material, ACTIVE_SPECULAR_MODEL);
     }
 #endif
 #if NUM_DIRECTIONAL_LIGHTS > 0
-    for (int i = 0; i < ACTIVE_DIRECTIONAL_LIGHTS; ++i) {
+    for (int i = FIRST_DIRECTIONAL_LIGHT; i < END_DIRECTIONAL_LIGHT; ++i) {
         radiance += shade_directional_light(n, v, directional_lights[i].to_light.xyz,
                                             directional_lights[i].radiance.rgb, material, ACTIVE_SPECULAR_MODEL);
     }

@@ -17,6 +17,8 @@
 //   UBER_SHADER         1: every effect compiled in, switched by uniforms
 //   PRECISION_HALF      1: n, l, v, p and the specular cosine rounded to binary16 (mediump-like)
 //   SPECULAR_POW_SCHLICK 1: Schlick's rational c/(s - s c + c) instead of pow(c, s)
+//   TERM_VIEW           one term of L_o drawn alone: 1 ambient, 2 diffuse, 3 specular, 4 one light
+//                       (TERM_POINT_LIGHT or TERM_DIRECTIONAL_LIGHT, the other -1); absent: all
 // The last two are cheaper approximations, never derived from a scene: `python -m viewer bench`
 // measures what they cost in accuracy. Off, they leave the compiled code as it was.
 
@@ -32,6 +34,14 @@
 #endif
 #ifndef SPECULAR_POW_SCHLICK
 #define SPECULAR_POW_SCHLICK 0
+#endif
+#define TERM_ALL 0
+#define TERM_AMBIENT 1
+#define TERM_DIFFUSE 2
+#define TERM_SPECULAR 3
+#define TERM_LIGHT 4
+#ifndef TERM_VIEW
+#define TERM_VIEW TERM_ALL
 #endif
 
 // Vectors shorter than this have no direction (1e-15 units; float32 squares stay normal).
@@ -175,19 +185,23 @@ vec3 light_contribution(vec3 n, vec3 l, vec3 v, vec3 radiance, Material material
     v = to_half(v);
 #endif
     vec3 diffuse = material.kd * lambert(n, l);
+#if TERM_VIEW == TERM_DIFFUSE
+    return radiance * diffuse;
+#endif
 #if PHONG_CODE && BLINN_CODE
     vec3 specular = material.ks * (specular_model == SPECULAR_PHONG ? phong_specular(n, l, v, material.shininess)
                                                                     : blinn_specular(n, l, v, material.shininess));
-    return radiance * (diffuse + specular);
 #elif PHONG_CODE
     vec3 specular = material.ks * phong_specular(n, l, v, material.shininess);
-    return radiance * (diffuse + specular);
 #elif BLINN_CODE
     vec3 specular = material.ks * blinn_specular(n, l, v, material.shininess);
-    return radiance * (diffuse + specular);
 #else
-    return radiance * diffuse;
+    vec3 specular = vec3(0.0);  // no material is shiny
 #endif
+#if TERM_VIEW == TERM_SPECULAR
+    return radiance * specular;
+#endif
+    return radiance * (diffuse + specular);
 }
 
 // Point light at position (view space): l = (position - p)/d, d = |position - p|.

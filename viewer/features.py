@@ -9,9 +9,14 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, replace
 
+from .errors import ViewerError
 from .scene import MAX_LIGHTS, Scene
 
 SPECULAR_CODES = {"none": 0, "phong": 1, "blinn": 2}
+# Term views: one term of L_o drawn alone (TERM_VIEW in shaders/lighting.glsl). "all" is the
+# full image and adds no define, so the default shaders stay exactly as they were.
+TERM_CODES = {"all": 0, "ambient": 1, "diffuse": 2, "specular": 3, "light": 4}
+TERM_CHOICES = "ambient|diffuse|specular|light:N"
 
 
 @dataclass(frozen=True)
@@ -29,9 +34,22 @@ class Features:
     precision: str = "float32"     # "float32" | "half": lighting inputs rounded to binary16 (mediump-like)
     specular_power: str = "pow"    # "pow" | "schlick": c/(s - s c + c) instead of pow(c, s)
     uber: bool = False             # every effect compiled in, uniforms switch them
+    # Term view (TERM_CODES): "light" draws one light, the term_*_light-th point or directional one.
+    term: str = "all"
+    term_point_light: int = -1
+    term_directional_light: int = -1
 
     def defines(self) -> dict[str, str]:
         """Preprocessor defines, in a fixed order (part of the program cache key)."""
+        return {**self._effect_defines(), **self._term_defines()}
+
+    def _term_defines(self) -> dict[str, str]:
+        if self.term == "all":
+            return {}
+        return {"TERM_VIEW": str(TERM_CODES[self.term]), "TERM_POINT_LIGHT": str(self.term_point_light),
+                "TERM_DIRECTIONAL_LIGHT": str(self.term_directional_light)}
+
+    def _effect_defines(self) -> dict[str, str]:
         if self.uber:
             return {"UBER_SHADER": "1", "NUM_POINT_LIGHTS": str(MAX_LIGHTS),
                     "NUM_DIRECTIONAL_LIGHTS": str(MAX_LIGHTS), "SPECULAR_MODEL": "2",
@@ -56,6 +74,9 @@ class Features:
         """Human-readable feature set (``python -m viewer shaders SCENE --features``)."""
         rows = asdict(self)
         rows["attenuation_models"] = ", ".join(self.attenuation_models) or "-"
+        point, directional = rows.pop("term_point_light"), rows.pop("term_directional_light")
+        if self.term == "light":
+            rows["term"] = f"light (point light {point})" if point >= 0 else f"light (directional light {directional})"
         width = max(map(len, rows))
         return "\n".join(f"{k.ljust(width)}  {v}" for k, v in rows.items())
 
@@ -64,8 +85,11 @@ class Features:
 
 
 def derive_features(scene: Scene, specular: str | None = None, shading: str | None = None,
-                    uber: bool = False, renormalize_normal: bool = True) -> Features:
-    """The feature set of ``scene`` (its render settings overridden by the arguments)."""
+                    uber: bool = False, renormalize_normal: bool = True, term: str | None = None) -> Features:
+    """The feature set of ``scene`` (its render settings overridden by the arguments).
+
+    ``term``: draw one term of L_o alone (see :func:`term_fields`); None or "all" the full image.
+    """
     lights = scene.active_lights
     point = [light for light in lights if light.type == "point"]
     directional = [light for light in lights if light.type == "directional"]
@@ -83,4 +107,28 @@ def derive_features(scene: Scene, specular: str | None = None, shading: str | No
         ambient=ambient,
         renormalize_normal=renormalize_normal,
         uber=uber,
+        **term_fields(scene, term or "all"),
     )
+
+
+def term_fields(scene: Scene, term: str) -> dict:
+    """Features fields of a term view: ``ambient`` (k_a L_a), ``diffuse`` or ``specular``
+    (summed over lights), ``light:N`` (the scene's N-th light, 1-based, diffuse + specular).
+    Eye attenuation applies to each, so ambient + diffuse + specular = the full image.
+    Raises ViewerError (one line) for an unknown term or a light the scene does not have."""
+    name, _, number = term.partition(":")
+    if name not in TERM_CODES or (name == "light") != bool(number):
+        raise ViewerError(f"--term {term}: expected all|{TERM_CHOICES}")
+    fields = {"term": name}
+    if name != "light":
+        return fields
+    count = len(scene.lights)
+    if not number.isdigit() or not 1 <= int(number) <= count:
+        raise ViewerError(f"--term {term}: the scene has {count} light{'s' * (count != 1)} (light:1 to light:{count})")
+    light = scene.lights[int(number) - 1]
+    if not light.enabled:
+        raise ViewerError(f"--term {term}: lights[{int(number) - 1}] is disabled (enabled = false)")
+    same_type = [x for x in scene.active_lights if x.type == light.type]
+    index = next(i for i, x in enumerate(same_type) if x is light)
+    fields["term_point_light" if light.type == "point" else "term_directional_light"] = index
+    return fields

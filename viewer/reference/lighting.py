@@ -31,19 +31,27 @@ LOBE_SERIES_LIMIT = 0.05
 MIN_SHININESS = 1e-30
 
 
-# The GLSL's PRECISION_HALF and SPECULAR_POW_SCHLICK defines switch approximations on for a whole
+# Term views (TERM_VIEW): which term of L_o light_contribution returns; codes as in lighting.glsl.
+TERM_ALL = 0
+TERM_AMBIENT = 1
+TERM_DIFFUSE = 2
+TERM_SPECULAR = 3
+TERM_LIGHT = 4
+
+# The GLSL's PRECISION_HALF, SPECULAR_POW_SCHLICK and TERM_VIEW defines switch code on for a whole
 # program; their twin is this context variable, set for one frame by `compiled_with` (the reference
 # pipeline does it from Features). A ContextVar, not module state: the viewer runs the reference in
-# a background thread, and each thread sees only its own setting. Both off by default, like the defines.
+# a background thread, and each thread sees only its own setting. All off by default, like the defines.
 _DEFINES: contextvars.ContextVar[dict] = contextvars.ContextVar(
-    "lighting_defines", default={"PRECISION_HALF": False, "SPECULAR_POW_SCHLICK": False})
+    "lighting_defines", default={"PRECISION_HALF": False, "SPECULAR_POW_SCHLICK": False, "TERM_VIEW": TERM_ALL})
 HALF_MAX = 65504.0
 
 
 @contextmanager
-def compiled_with(precision_half: bool = False, specular_pow_schlick: bool = False):
+def compiled_with(precision_half: bool = False, specular_pow_schlick: bool = False, term_view: int = TERM_ALL):
     """Evaluate the functions below as lighting.glsl compiled with these defines."""
-    token = _DEFINES.set({"PRECISION_HALF": bool(precision_half), "SPECULAR_POW_SCHLICK": bool(specular_pow_schlick)})
+    token = _DEFINES.set({"PRECISION_HALF": bool(precision_half), "SPECULAR_POW_SCHLICK": bool(specular_pow_schlick),
+                          "TERM_VIEW": int(term_view)})
     try:
         yield
     finally:
@@ -149,15 +157,25 @@ def distance_attenuation(d, F):
 
 
 def light_contribution(n, l, v, radiance, material: Material, specular_model: int):
-    """One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S)."""
+    """One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S).
+
+    Under TERM_VIEW diffuse L_s k_d max(n.l, 0) alone, under specular L_s S alone.
+    """
     if _DEFINES.get()["PRECISION_HALF"]:
         n, l, v = to_half(n), to_half(l), to_half(v)
+    term = _DEFINES.get()["TERM_VIEW"]
     diffuse = material.kd * lambert(n, l)[..., None]
+    if term == TERM_DIFFUSE:
+        return radiance * diffuse
     if specular_model == SPECULAR_PHONG:
-        return radiance * (diffuse + material.ks * phong_specular(n, l, v, material.shininess)[..., None])
-    if specular_model == SPECULAR_BLINN:
-        return radiance * (diffuse + material.ks * blinn_specular(n, l, v, material.shininess)[..., None])
-    return radiance * diffuse
+        specular = material.ks * phong_specular(n, l, v, material.shininess)[..., None]
+    elif specular_model == SPECULAR_BLINN:
+        specular = material.ks * blinn_specular(n, l, v, material.shininess)[..., None]
+    else:
+        specular = np.zeros_like(diffuse)   # no material is shiny
+    if term == TERM_SPECULAR:
+        return radiance * specular
+    return radiance * (diffuse + specular)
 
 
 def shade_point_light(p, n, v, position, radiance, F, material: Material, specular_model: int,

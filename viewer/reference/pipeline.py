@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..features import SPECULAR_CODES, Features
+from ..features import SPECULAR_CODES, TERM_CODES, Features
 from ..scene import Scene
 from . import lighting as L
 
@@ -66,18 +66,30 @@ def shade_surface(p, n, material: L.Material, lights: LightSet, features: Featur
     v = L.safe_normalize(-p, n)
     specular_model = SPECULAR_CODES[features.specular]
     radiance = np.zeros_like(p)
-    if features.ambient:
+    if features.ambient and features.term in ("all", "ambient"):
         radiance = radiance + material.ka * lights.ambient                       # ambient
-    for i in range(features.point_lights):                                       # diffuse + specular
+    point, directional = _lights_drawn(features)
+    for i in point:                                                              # diffuse + specular
         radiance = radiance + L.shade_point_light(
             p, n, v, lights.point_positions[i], lights.point_radiance[i], lights.point_attenuation[i],
             material, specular_model, features.light_attenuation)
-    for i in range(features.directional_lights):
+    for i in directional:
         radiance = radiance + L.shade_directional_light(
             n, v, lights.directional_l[i], lights.directional_radiance[i], material, specular_model)
     if features.eye_attenuation:                                                 # eye attenuation
         radiance = radiance * L.distance_attenuation(np.sqrt(L.dot(p, p)), lights.eye_attenuation)[..., None]
     return radiance
+
+
+def _lights_drawn(features: Features) -> tuple[range, range]:
+    """The point and directional lights the loops run over (frame.glsl's FIRST_/END_ macros):
+    all, none (ambient term view) or the one light of a light term view."""
+    if features.term == "ambient":
+        return range(0), range(0)
+    if features.term == "light":
+        p, d = features.term_point_light, features.term_directional_light
+        return range(max(p, 0), p + 1), range(max(d, 0), d + 1)
+    return range(features.point_lights), range(features.directional_lights)
 
 
 def object_material(obj, dtype) -> L.Material:
@@ -274,7 +286,8 @@ def render_frame(scene: Scene, width: int, height: int, features: Features, came
     depth, inf on background), ``object`` (index, -1 on background) and ``front``.
     """
     with L.compiled_with(precision_half=features.precision == "half",
-                         specular_pow_schlick=features.specular_power == "schlick"):
+                         specular_pow_schlick=features.specular_power == "schlick",
+                         term_view=TERM_CODES[features.term]):
         return _render_frame(scene, width, height, features, camera, dtype, buffers)
 
 
