@@ -105,3 +105,26 @@ def test_view_without_display_says_so(tmp_path):
     assert r.returncode == 2
     assert "display" in r.stderr.lower() and "render" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_render_term_on_gpu_and_reference(tmp_path):
+    images = {}
+    for extra in ([], ["--reference"]):
+        for term in ("all", "ambient", "diffuse", "specular"):
+            out = tmp_path / f"{term}{len(extra)}.npy"
+            r = run("render", DEFAULT, "-o", str(tmp_path / "x.png"), "--npy", str(out), "--size", "64x48",
+                    "--term", term, *extra)
+            assert r.returncode == 0, r.stderr
+            images[term, bool(extra)] = np.load(out)
+    for ref in (False, True):
+        full = images["all", ref]
+        covered = full[..., 3] > 0
+        total = sum(images[t, ref][..., :3] for t in ("ambient", "diffuse", "specular"))
+        np.testing.assert_allclose(total[covered], full[covered][:, :3], rtol=0, atol=12 * 2.0 ** -24 * 3)
+
+
+def test_render_bad_term_is_one_line_and_writes_nothing(tmp_path):
+    out = tmp_path / "x.png"
+    r = run("render", DEFAULT, "-o", str(out), "--term", "light:9")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--term light:9" in r.stderr
+    assert not out.exists()

@@ -49,6 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
     render.add_argument("--uber", action="store_true", help="use the all-features uber shader")
     render.add_argument("--shader-dir", help="load shaders from this folder")
+    render.add_argument("--term", help="draw one term of L_o: ambient|diffuse|specular|light:N (1-based)")
 
     shaders = sub.add_parser("shaders", help="print the fragment shader exactly as compiled for a scene")
     shaders.add_argument("scene")
@@ -88,13 +89,17 @@ def cmd_render(args) -> int:
     if args.reference:
         from . import reference
 
-        image = reference.render(scene, size=args.size, specular=args.specular, shading=args.shading)
+    from .features import derive_features
+
+    features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber, term=args.term)
+    if args.reference:
+        from . import reference
+
+        image = reference.render(scene, size=args.size, features=features.with_(uber=False))
     else:
-        from .features import derive_features
         from .renderer import HeadlessRenderer
 
         with HeadlessRenderer(shader_dir=shader_dir) as renderer:
-            features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
             image = renderer.render(scene, size=args.size, features=features)
     from .imageio import write_npy, write_png
 
