@@ -14,11 +14,12 @@ import numpy as np
 from .errors import OutputError
 
 
-def srgb_encode(linear: np.ndarray) -> np.ndarray:
-    """8-bit sRGB of clamp(L, 0, 1): 12.92 L below 0.0031308, else 1.055 L^(1/2.4) - 0.055."""
-    c = np.clip(np.nan_to_num(linear, nan=0.0, posinf=1.0, neginf=0.0), 0.0, 1.0)
-    encoded = np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
-    return np.round(encoded * 255.0).astype(np.uint8)
+def srgb_encode(linear: np.ndarray, exposure_stops: float = 0.0, tonemap: str = "clamp") -> np.ndarray:
+    """8-bit sRGB of the tone-mapped L (viewer/tonemap.py; by default clamp(L, 0, 1)):
+    12.92 c below 0.0031308, else 1.055 c^(1/2.4) - 0.055."""
+    from .tonemap import display_pixels
+
+    return display_pixels(linear, exposure_stops, tonemap)
 
 
 def _atomic_write(path: str, write) -> None:
@@ -43,14 +44,52 @@ def _atomic_write(path: str, write) -> None:
             os.unlink(tmp)
 
 
-def write_png(path: str, image: np.ndarray) -> None:
-    """PNG of the (H, W, 3 or 4) linear image: sRGB-encoded clamp(L_e, 0, 1), RGB."""
+def write_png(path: str, image: np.ndarray, exposure_stops: float = 0.0, tonemap: str = "clamp") -> None:
+    """PNG of the (H, W, 3 or 4) linear image: sRGB-encoded tone-mapped L_e (default clamp(L_e, 0, 1)), RGB."""
     from PIL import Image
 
-    pixels = srgb_encode(image[..., :3])
+    pixels = srgb_encode(image[..., :3], exposure_stops, tonemap)
     _atomic_write(path, lambda fh: Image.fromarray(pixels, "RGB").save(fh, format="PNG"))
 
 
 def write_npy(path: str, image: np.ndarray) -> None:
     """The float32 (H, W, 4) array as rendered (linear, unclamped)."""
     _atomic_write(path, lambda fh: np.save(fh, np.asarray(image, dtype=np.float32)))
+
+
+def write_exr(path: str, image: np.ndarray) -> None:
+    """OpenEXR of the (H, W, 4) image as rendered: float32 R, G, B linear L_e and A = coverage,
+    ZIP-compressed (lossless), so reading it back gives the array bit for bit."""
+    import OpenEXR
+
+    pixels = np.ascontiguousarray(image, dtype=np.float32)
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+
+    def write(fh):
+        with OpenEXR.File(header, {"RGBA": pixels}) as exr:
+            exr.write(fh)
+
+    _atomic_write(path, write)
+
+
+def read_exr(path: str) -> np.ndarray:
+    """The (H, W, 4) float32 RGBA of an EXR written by :func:`write_exr`."""
+    import OpenEXR
+
+    with OpenEXR.File(os.fspath(path)) as exr:
+        return np.array(exr.channels()["RGBA"].pixels, dtype=np.float32)
+
+
+IMAGE_FORMATS = (".png", ".exr")
+
+
+def image_writer(path: str, exposure_stops: float = 0.0, tonemap: str = "clamp"):
+    """A function writing one (H, W, 4) image to ``path`` in the format its extension names
+    (PNG: tone-mapped 8-bit sRGB; EXR: linear float); OutputError for any other extension."""
+    extension = os.path.splitext(os.fspath(path))[1].lower()
+    if extension == ".png":
+        return lambda image: write_png(path, image, exposure_stops, tonemap)
+    if extension == ".exr":
+        return lambda image: write_exr(path, image)
+    raise OutputError(f"{path}: unknown image format {extension or '(no extension)'}; "
+                      f"expected one of {', '.join(IMAGE_FORMATS)}")
