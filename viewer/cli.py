@@ -41,7 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     render = sub.add_parser("render", help="render a scene headless (EGL) to a PNG")
     render.add_argument("scene")
-    render.add_argument("-o", "--output", required=True, help="output PNG (sRGB of clamp(L_e, 0, 1))")
+    render.add_argument("-o", "--output", required=True,
+                        help="output .png (sRGB of the tone-mapped L_e) or .exr (linear float, alpha = coverage)")
     render.add_argument("--npy", help="also write the float32 (H, W, 4) linear image")
     render.add_argument("--size", type=_size, help="image size WxH (default: the scene's)")
     render.add_argument("--specular", choices=("phong", "blinn"))
@@ -50,6 +51,9 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--uber", action="store_true", help="use the all-features uber shader")
     render.add_argument("--shader-dir", help="load shaders from this folder")
     render.add_argument("--term", help="draw one term of L_o: ambient|diffuse|specular|light:N (1-based)")
+    render.add_argument("--exposure", type=float, default=0.0, help="PNG exposure in stops (the .npy/.exr stay linear)")
+    render.add_argument("--tonemap", choices=("clamp", "reinhard", "aces"), default="clamp",
+                        help="PNG tone mapping (default clamp)")
 
     shaders = sub.add_parser("shaders", help="print the fragment shader exactly as compiled for a scene")
     shaders.add_argument("scene")
@@ -81,8 +85,12 @@ def _check_shader_dir(path: str | None) -> str | None:
 def cmd_render(args) -> int:
     from .scene import load_scene
 
+    from .imageio import image_writer
+    from .tonemap import check_exposure
+
     scene = load_scene(args.scene)
     shader_dir = _check_shader_dir(args.shader_dir)
+    write = image_writer(args.output, check_exposure(args.exposure), args.tonemap)
     for path in (args.output, args.npy):
         if path and os.path.isdir(path):
             raise ViewerError(f"{path}: is a directory, cannot write an image there")
@@ -101,9 +109,9 @@ def cmd_render(args) -> int:
 
         with HeadlessRenderer(shader_dir=shader_dir) as renderer:
             image = renderer.render(scene, size=args.size, features=features)
-    from .imageio import write_npy, write_png
+    from .imageio import write_npy
 
-    write_png(args.output, image)
+    write(image)
     if args.npy:
         write_npy(args.npy, image)
     return 0
