@@ -64,6 +64,12 @@ def build_parser() -> argparse.ArgumentParser:
     shaders.add_argument("--uber", action="store_true")
     shaders.add_argument("--shader-dir")
 
+    sweep = sub.add_parser("sweep", help="render a labelled grid of a scene with fields varied")
+    from .sweep import add_arguments
+
+    add_arguments(sweep)
+    sweep.add_argument("--size", type=_size, help="cell size WxH (default: the scene's)")
+
     bench = sub.add_parser("bench", help="measure what accuracy costs in time")
     bench.add_argument("--quick", action="store_true", help="a reduced sweep (under two minutes)")
     bench.add_argument("--out", default="bench-results", help="folder for results.csv and the plots")
@@ -140,6 +146,12 @@ def cmd_view(args) -> int:
     return run_viewer(args.scene, shader_dir=_check_shader_dir(args.shader_dir), size=args.size)
 
 
+def cmd_sweep(args) -> int:
+    from .sweep import run
+
+    return run(args, args.size)
+
+
 def cmd_bench(args) -> int:
     from .bench import run_bench
 
@@ -153,7 +165,8 @@ def main(argv=None) -> int:
         command = args.command or "view"
         if args.command is None:
             args = build_parser().parse_args(["view"] + argv)
-        return {"view": cmd_view, "render": cmd_render, "shaders": cmd_shaders, "bench": cmd_bench}[command](args)
+        return {"view": cmd_view, "render": cmd_render, "shaders": cmd_shaders, "sweep": cmd_sweep,
+                "bench": cmd_bench}[command](args)
     except ViewerError as exc:
         message = " ".join(str(exc).split()) if not isinstance(exc, _multiline_errors()) else str(exc)
         print(f"error: {message}", file=sys.stderr)
