@@ -93,3 +93,58 @@ def image_writer(path: str, exposure_stops: float = 0.0, tonemap: str = "clamp")
         return lambda image: write_exr(path, image)
     raise OutputError(f"{path}: unknown image format {extension or '(no extension)'}; "
                       f"expected one of {', '.join(IMAGE_FORMATS)}")
+
+
+ANIMATION_FORMATS = (".gif", ".webp", ".png", ".mp4")
+
+
+def animation_writer(path: str, fps: float):
+    """A function writing (N, H, W, 3) uint8 sRGB frames to ``path``, looping once through them:
+    GIF (256 colours a frame), lossless WebP, APNG for .png, H.264 MP4 where imageio-ffmpeg is
+    installed. Checked before anything is rendered: OutputError for another extension or MP4
+    without imageio-ffmpeg."""
+    extension = os.path.splitext(os.fspath(path))[1].lower()
+    if extension not in ANIMATION_FORMATS:
+        raise OutputError(f"{path}: unknown animation format {extension or '(no extension)'}; "
+                          f"expected one of {', '.join(ANIMATION_FORMATS)}")
+    if extension == ".mp4":
+        try:
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError:
+            raise OutputError(f"{path}: MP4 needs imageio-ffmpeg (pip install 'phong-viewer[video]'); "
+                              f"or write .gif, .webp or .png") from None
+        return lambda frames: _write_mp4(path, frames, fps)
+    return lambda frames: _write_pillow_animation(path, frames, fps, extension)
+
+
+def _write_pillow_animation(path: str, frames: np.ndarray, fps: float, extension: str) -> None:
+    from PIL import Image
+
+    images = [Image.fromarray(np.ascontiguousarray(f), "RGB") for f in frames]
+    options = {"save_all": True, "append_images": images[1:], "duration": round(1000.0 / fps), "loop": 0}
+    fmt = {".gif": "GIF", ".webp": "WEBP", ".png": "PNG"}[extension]
+    if fmt == "WEBP":
+        options.update(lossless=True, quality=100, method=4)
+    if fmt == "GIF":
+        options.update(optimize=False, disposal=1)
+    _atomic_write(path, lambda fh: images[0].save(fh, format=fmt, **options))
+
+
+def _write_mp4(path: str, frames: np.ndarray, fps: float) -> None:
+    """H.264 (yuv420p, so each side padded to an even size by repeating the last row/column);
+    ffmpeg writes a file by name: into a private temporary, copied into the atomic write."""
+    import imageio_ffmpeg
+
+    count, height, width = frames.shape[:3]
+    frames = np.pad(frames, ((0, 0), (0, height % 2), (0, width % 2), (0, 0)), mode="edge")
+    with tempfile.TemporaryDirectory(prefix="viewer-mp4-") as scratch:
+        movie = os.path.join(scratch, "movie.mp4")
+        writer = imageio_ffmpeg.write_frames(movie, (frames.shape[2], frames.shape[1]), fps=fps, quality=8,
+                                             macro_block_size=1)
+        writer.send(None)
+        for frame in frames:
+            writer.send(np.ascontiguousarray(frame))
+        writer.close()
+        with open(movie, "rb") as fh:
+            data = fh.read()
+    _atomic_write(path, lambda fh: fh.write(data))
