@@ -50,6 +50,8 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
     render.add_argument("--uber", action="store_true", help="use the all-features uber shader")
     render.add_argument("--shader-dir", help="load shaders from this folder")
+    render.add_argument("--turntable", type=int, metavar="N",
+                        help="N frames orbiting once about the camera's up axis (-o .gif, .webp, .png, .mp4)")
     render.add_argument("--term", help="draw one term of L_o: ambient|diffuse|specular|light:N (1-based)")
     render.add_argument("--exposure", type=float, default=0.0, help="PNG exposure in stops (the .npy/.exr stay linear)")
     render.add_argument("--tonemap", choices=("clamp", "reinhard", "aces"), default="clamp",
@@ -89,34 +91,34 @@ def _check_shader_dir(path: str | None) -> str | None:
 
 
 def cmd_render(args) -> int:
+    from .features import derive_features
+    from .imageio import image_writer, write_npy
     from .scene import load_scene
-
-    from .imageio import image_writer
     from .tonemap import check_exposure
 
     scene = load_scene(args.scene)
     shader_dir = _check_shader_dir(args.shader_dir)
-    write = image_writer(args.output, check_exposure(args.exposure), args.tonemap)
+    args.exposure = check_exposure(args.exposure)
     for path in (args.output, args.npy):
         if path and os.path.isdir(path):
             raise ViewerError(f"{path}: is a directory, cannot write an image there")
-    if args.reference:
-        from . import reference
-
-    from .features import derive_features
-
     features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber, term=args.term)
     if args.reference:
+        features = features.with_(uber=False)
+    if args.turntable is not None:
+        from .turntable import run
+
+        return run(args, scene, features, shader_dir)
+    write = image_writer(args.output, args.exposure, args.tonemap)
+    if args.reference:
         from . import reference
 
-        image = reference.render(scene, size=args.size, features=features.with_(uber=False))
+        image = reference.render(scene, size=args.size, features=features)
     else:
         from .renderer import HeadlessRenderer
 
         with HeadlessRenderer(shader_dir=shader_dir) as renderer:
             image = renderer.render(scene, size=args.size, features=features)
-    from .imageio import write_npy
-
     write(image)
     if args.npy:
         write_npy(args.npy, image)
