@@ -111,6 +111,7 @@ def test_a_turntable_frame_is_a_render_from_the_orbit_camera(headless):
     from viewer.turntable import render_turntable
 
     frames = {}
-    render_turntable(scene, 8, (40, 30), on_frame=lambda k, image: frames.setdefault(k, image.copy()))
+    render_turntable(scene, 8, (40, 30), on_frame=lambda k, image: frames.setdefault(k, image.copy()),
+                     renderer=headless)
     assert sorted(frames) == list(range(8))
     np.testing.assert_array_equal(frames[3], headless.render(scene, size=(40, 30), camera=turned))

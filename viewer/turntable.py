@@ -41,9 +41,10 @@ def turntable_cameras(camera: Camera, count: int) -> list[Camera]:
 
 
 def render_turntable(scene, count: int, size=None, features=None, reference: bool = False,
-                     shader_dir: str | None = None, on_frame=None) -> None:
+                     shader_dir: str | None = None, on_frame=None, renderer=None) -> None:
     """Render the N frames; ``on_frame(k, image)`` receives each (H, W, 4) float32 frame as
-    ``render`` gives it (the image may be reused for the next frame)."""
+    ``render`` gives it (the image may be reused for the next frame). ``renderer``: a
+    HeadlessRenderer to draw with (default: one made for the turntable)."""
     size = tuple(size or scene.render.size)
     cameras = turntable_cameras(scene.camera, count)
     if reference:
@@ -55,9 +56,12 @@ def render_turntable(scene, count: int, size=None, features=None, reference: boo
     from .renderer import HeadlessRenderer
 
     frame = np.empty((size[1], size[0], 4), dtype=np.float32)
-    with HeadlessRenderer(shader_dir=shader_dir) as renderer:
+    if renderer is not None:
         for k, camera in enumerate(cameras):
             on_frame(k, renderer.render(scene, size=size, features=features, camera=camera, out=frame))
+        return
+    with HeadlessRenderer(shader_dir=shader_dir) as own:
+        render_turntable(scene, count, size, features, on_frame=on_frame, renderer=own)
 
 
 def run(args, scene, features, shader_dir) -> int:
