@@ -1,0 +1,194 @@
+"""A Jupyter widget: ``viewer.notebook.Viewer(scene_or_mesh)``.
+
+The view is a jupyter-rfb remote frame buffer drawn headless (EGL) by the same renderer as
+``python -m viewer render``; drag to orbit about the target, wheel to zoom. Below it,
+ipywidgets sliders for the objects' shininess and k_s, the specular model and each light's
+intensity. Needs the ``notebook`` extra (jupyter-rfb, ipywidgets).
+
+    from viewer.notebook import Viewer
+    v = Viewer("assets/scenes/default.toml")
+    v                     # shows the widget
+    v.image()             # the current (H, W, 4) float32 frame, as viewer.render gives it
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from .scene import Camera, Light, Scene, SceneObject
+from .turntable import orbit_camera
+
+# Radians of orbit per pixel dragged; zoom factor per wheel step (jupyter-rfb's dy ~ 100 a notch).
+ORBIT_PER_PIXEL = 0.01
+ZOOM_PER_WHEEL_UNIT = 1.001
+# The eye stays this far (radians) from the up axis, so the view never flips over the pole.
+POLE_MARGIN = 0.05
+SHININESS_MAX_EXPONENT = 4       # the shininess slider runs from 10^0 to 10^4
+
+
+def scene_of(x) -> Scene:
+    """A Scene from a Scene, a scene path (.toml), a mesh path, a trimesh.Trimesh or
+    (vertices, faces) arrays; a bare mesh gets a framing camera and one light over the eye."""
+    from .meshes import build_mesh, load_mesh
+    from .scene import load_scene
+
+    if isinstance(x, Scene):
+        return x.copy()
+    if isinstance(x, (str, os.PathLike)):
+        path = os.fspath(x)
+        if path.lower().endswith(".toml"):
+            return load_scene(path)
+        mesh = load_mesh(os.path.abspath(path), ".")
+    elif hasattr(x, "vertices") and hasattr(x, "faces"):
+        mesh = build_mesh(np.asarray(x.vertices, float), np.asarray(x.faces, np.int64), name="trimesh")
+    else:
+        vertices, faces = x
+        mesh = build_mesh(np.asarray(vertices, float), np.asarray(faces, np.int64), name="arrays")
+    return framed_scene(mesh)
+
+
+def framed_scene(mesh) -> Scene:
+    """One object, a camera that frames its bounding sphere, a point light above the eye."""
+    lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
+    center, radius = (lo + hi) / 2.0, max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-6)
+    fov_y = 40.0
+    distance = 1.1 * radius / math.sin(math.radians(fov_y) / 2.0)
+    eye = center + np.array([0.0, 0.0, distance])
+    camera = Camera(eye=tuple(eye), target=tuple(center), fov_y=fov_y, near=distance / 100.0,
+                    far=distance * 10.0)
+    light = Light(position=tuple(center + np.array([radius, 2.0 * radius, distance])))
+    return Scene(objects=[SceneObject(mesh=mesh.name or "mesh", geometry=mesh)], camera=camera, lights=[light])
+
+
+def orbit(camera: Camera, dx: float, dy: float) -> Camera:
+    """Drag by (dx, dy) pixels: turn about the up axis (dx) and about the camera's right axis
+    (dy), keeping the eye off the up axis by POLE_MARGIN."""
+    turned = orbit_camera(camera, -dx * ORBIT_PER_PIXEL)
+    up = np.asarray(turned.up, float) / np.linalg.norm(turned.up)
+    offset = np.subtract(turned.eye, turned.target)
+    distance = np.linalg.norm(offset)
+    polar = math.acos(max(-1.0, min(1.0, float(np.dot(offset, up)) / distance)))
+    new_polar = min(max(polar - dy * ORBIT_PER_PIXEL, POLE_MARGIN), math.pi - POLE_MARGIN)
+    right = np.cross(up, offset)
+    if np.linalg.norm(right) < 1e-12 or new_polar == polar:
+        return turned
+    right /= np.linalg.norm(right)
+    return _rotate_eye(turned, right, polar - new_polar)
+
+
+def _rotate_eye(camera: Camera, axis: np.ndarray, angle: float) -> Camera:
+    from dataclasses import replace
+
+    offset = np.subtract(camera.eye, camera.target)
+    c, s = math.cos(angle), math.sin(angle)
+    turned = offset * c + np.cross(axis, offset) * s + axis * np.dot(axis, offset) * (1.0 - c)
+    return replace(camera, eye=tuple(float(v) for v in np.add(camera.target, turned)))
+
+
+def zoom(camera: Camera, wheel: float) -> Camera:
+    """Wheel by ``wheel`` units: the eye moves along the view ray, the target stays."""
+    from dataclasses import replace
+
+    factor = ZOOM_PER_WHEEL_UNIT ** wheel
+    offset = np.subtract(camera.eye, camera.target) * factor
+    return replace(camera, eye=tuple(float(v) for v in np.add(camera.target, offset)))
+
+
+class Viewer:
+    """The widget: a remote frame buffer view of the scene and its sliders (see the module)."""
+
+    def __init__(self, scene_or_mesh, size: tuple[int, int] = (480, 360)):
+        import ipywidgets as widgets
+
+        from .renderer import HeadlessRenderer
+
+        self.scene = scene_of(scene_or_mesh)
+        self.size = tuple(size)
+        self._renderer = HeadlessRenderer()
+        self._drag = None
+        self.canvas = _canvas_class()(self)
+        self.canvas.css_width, self.canvas.css_height = f"{self.size[0]}px", f"{self.size[1]}px"
+        material = self.scene.objects[0].material
+        self.shininess = widgets.FloatLogSlider(value=material.shininess, base=10, min=0,
+                                                max=SHININESS_MAX_EXPONENT, step=0.01, description="shininess")
+        self.ks = widgets.FloatSlider(value=float(max(material.ks)), min=0.0, max=1.0, step=0.01, description="k_s")
+        self.specular = widgets.ToggleButtons(options=["phong", "blinn"], value=self.scene.render.specular,
+                                              description="specular")
+        self.intensities = [widgets.FloatSlider(value=light.intensity, min=0.0, max=4.0, step=0.05,
+                                                description=f"light {i + 1}")
+                            for i, light in enumerate(self.scene.lights)]
+        for control in [self.shininess, self.ks, self.specular, *self.intensities]:
+            control.observe(self._changed, names="value")
+        self.widget = widgets.VBox([self.canvas, widgets.HBox([widgets.VBox([self.shininess, self.ks, self.specular]),
+                                                               widgets.VBox(self.intensities)])])
+
+    def _repr_mimebundle_(self, **kwargs):
+        return self.widget._repr_mimebundle_(**kwargs)
+
+    def _changed(self, _change=None) -> None:
+        """Copy the sliders into the scene (every object gets the shininess and a grey k_s)."""
+        for obj in self.scene.objects:
+            obj.material.shininess = float(self.shininess.value)
+            obj.material.ks = (float(self.ks.value),) * 3
+        self.scene.render.specular = self.specular.value
+        for light, slider in zip(self.scene.lights, self.intensities):
+            light.intensity = float(slider.value)
+        self.canvas.request_draw()
+
+    def image(self) -> np.ndarray:
+        """The current frame: (H, W, 4) float32 linear L_e and coverage, as viewer.render gives it."""
+        with self._renderer.ctx:   # its own EGL context, current only while it draws
+            return self._renderer.render(self.scene, size=self.size)
+
+    def frame(self) -> np.ndarray:
+        """The current frame as the widget shows it: (H, W, 3) uint8 sRGB of clamp(L_e, 0, 1)."""
+        from .tonemap import display_pixels
+
+        return display_pixels(self.image()[..., :3])
+
+    def handle_event(self, event: dict) -> None:
+        """jupyter-rfb events: resize, drag to orbit, wheel to zoom."""
+        kind = event.get("type", event.get("event_type"))   # jupyter-rfb's new and old event names
+        if kind == "resize":
+            self.size = (max(1, int(event["width"])), max(1, int(event["height"])))
+        elif kind == "pointer_down":
+            self._drag = (event["x"], event["y"])
+            return
+        elif kind == "pointer_up":
+            self._drag = None
+            return
+        elif kind == "pointer_move" and self._drag is not None:
+            x, y = event["x"], event["y"]
+            self.scene.camera = orbit(self.scene.camera, x - self._drag[0], y - self._drag[1])
+            self._drag = (x, y)
+        elif kind == "wheel":
+            self.scene.camera = zoom(self.scene.camera, float(event.get("dy", 0.0)))
+        else:
+            return
+        self.canvas.request_draw()
+
+    def close(self) -> None:
+        self.widget.close()
+        self._renderer.ctx.__enter__()   # current for the release, which ends it
+        self._renderer.release()
+
+
+def _canvas_class():
+    """The RemoteFrameBuffer subclass (imported only when a Viewer is made)."""
+    from jupyter_rfb import RemoteFrameBuffer
+
+    class ViewerCanvas(RemoteFrameBuffer):
+        def __init__(self, owner: Viewer):
+            super().__init__()
+            self._owner = owner
+
+        def get_frame(self):
+            return self._owner.frame()
+
+        def handle_event(self, event):
+            self._owner.handle_event(event)
+
+    return ViewerCanvas
