@@ -146,7 +146,7 @@ class App(InputHandlers, SceneLoading, Screenshots):
         return self.layout.to_view_pixels(x, y)
 
     def features(self, specular: str | None = None):
-        return derive_features(self.scene, specular=specular, uber=self.options.uber)
+        return derive_features(self.scene, specular=specular, uber=self.options.uber, term=self.options.term)
 
     def control(self, key: str) -> S.Control:
         self._refresh_controls()
@@ -253,7 +253,7 @@ class App(InputHandlers, SceneLoading, Screenshots):
     def _render_signature(self) -> tuple:
         o = self.options
         return (S.scene_signature(self.scene), self.camera, self.view_size, o.split, o.divider if o.split else None,
-                o.uber, self.reloader.generation, self.reloader.file_version)
+                o.uber, o.term, self.reloader.generation, self.reloader.file_version)
 
     def frame(self) -> bool:
         """Draw one frame (poll, panel, 3D view if it changed, present, swap). False if the

@@ -22,10 +22,11 @@ def next_screenshot_stem(directory: str) -> str:
     return os.path.join(directory, f"screenshot-{stamp}-{time.time_ns()}")
 
 
-def write_screenshot(stem: str, image) -> tuple[str, str]:
-    """``stem.png`` (sRGB of clamp(L_e, 0, 1)) and ``stem.npy`` (float32 as rendered); absolute paths."""
+def write_screenshot(stem: str, image, exposure_stops: float = 0.0, tonemap: str = "clamp") -> tuple[str, str]:
+    """``stem.png`` (sRGB of the tone-mapped L_e, as the window shows it) and ``stem.npy``
+    (float32 as rendered); absolute paths."""
     png, npy = os.path.abspath(stem + ".png"), os.path.abspath(stem + ".npy")
-    write_png(png, image)
+    write_png(png, image, exposure_stops, tonemap)
     write_npy(npy, image)
     return png, npy
 
@@ -58,7 +59,8 @@ class Screenshots:
                 if not (1 <= w <= self.max_texture and 1 <= h <= self.max_texture):
                     raise OutputError(f"screenshot size {w}x{h}: each side must be 1 to {self.max_texture}")
                 image = self.render_image((w, h))
-            png, npy = write_screenshot(stem or next_screenshot_stem(self.options.screenshot_dir), image)
+            png, npy = write_screenshot(stem or next_screenshot_stem(self.options.screenshot_dir), image,
+                                        self.options.exposure, self.options.tonemap)
         except ViewerError as exc:
             self.message(str(exc), "error")
             return None

@@ -3,10 +3,13 @@
 The 3D view is drawn by :class:`viewer.renderer.Renderer` into a float32 RGBA target
 exactly as :class:`~viewer.renderer.HeadlessRenderer` draws (same formats, y flipped so
 row 0 is the top), so a screenshot of the window is the headless render bit for bit.
-The present pass then shows it on the window: sRGB of clamp(L_e, 0, 1), as the PNG.
+The present pass then shows it on the window through the display transform of the PNGs
+(exposure, tone map, sRGB: shaders/present.frag and tonemap.glsl).
 """
 
 from __future__ import annotations
+
+import os
 
 import numpy as np
 
@@ -17,29 +20,6 @@ void main() {
     vec2 corner = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));  // one triangle over the screen
     uv = corner;
     gl_Position = vec4(corner * 2.0 - 1.0, 0.0, 1.0);
-}
-"""
-
-_PRESENT_FRAGMENT = """
-#version 330 core
-uniform sampler2D image;   // row 0 = top of the picture
-uniform int mode;          // 0: linear radiance -> sRGB; 1: already 8-bit sRGB colours (heat map)
-in vec2 uv;
-out vec4 color;
-
-// Same as viewer.imageio.srgb_encode: NaN -> 0, clamp to [0, 1], then the sRGB curve.
-vec3 srgb_encode(vec3 c) {
-    c = vec3(isnan(c.r) ? 0.0 : c.r, isnan(c.g) ? 0.0 : c.g, isnan(c.b) ? 0.0 : c.b);
-    c = clamp(c, 0.0, 1.0);
-    vec3 low = 12.92 * c;
-    vec3 high = 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055;
-    return vec3(c.r <= 0.0031308 ? low.r : high.r, c.g <= 0.0031308 ? low.g : high.g,
-                c.b <= 0.0031308 ? low.b : high.b);
-}
-
-void main() {
-    vec4 texel = texture(image, vec2(uv.x, 1.0 - uv.y));
-    color = vec4(mode == 0 ? srgb_encode(texel.rgb) : texel.rgb, 1.0);
 }
 """
 
@@ -119,15 +99,24 @@ class Presenter:
 
     def __init__(self, ctx):
         self.ctx = ctx
-        self.program = ctx.program(vertex_shader=_FULLSCREEN_VERTEX, fragment_shader=_PRESENT_FRAGMENT)
+        from .. import resources
+        from ..shaders import ShaderSource
+
+        fragment = ShaderSource(os.path.join(resources.shader_dir(), "present.frag"), {}, [resources.shader_dir()])
+        self.program = ctx.program(vertex_shader=_FULLSCREEN_VERTEX, fragment_shader=fragment.text)
         self.vao = ctx.vertex_array(self.program, [])
         self.heat = None  # RGBA8 texture of the error view, replaced per result
 
-    def draw(self, texture, mode: int = 0) -> None:
+    def draw(self, texture, mode: int = 0, exposure_stops: float = 0.0, tonemap: str = "clamp") -> None:
+        """``mode`` 0: linear radiance through the display transform (shaders/present.frag)."""
+        from ..tonemap import TONEMAP_CODES
+
         self.ctx.disable(self.ctx.DEPTH_TEST | self.ctx.BLEND | self.ctx.CULL_FACE)
         texture.use(location=0)
         self.program["image"].value = 0
         self.program["mode"].value = mode
+        self.program["exposure_stops"].value = exposure_stops
+        self.program["tonemap_operator"].value = TONEMAP_CODES[tonemap]
         self.vao.render(self.ctx.TRIANGLES, vertices=3)
 
     def set_heat(self, rgba8: np.ndarray):

@@ -52,6 +52,9 @@ class Panel:
         self._built = False
         self._asked_width: float | None = None   # the width the panel was last set to
         self._open_lights: set[int] = set()       # light sections to open on the next frame
+        from .plots import Plots
+
+        self.plots = Plots(imgui)                 # the Display and Plots sections (viewer/app/plots.py)
 
     @property
     def input_pending(self) -> bool:
@@ -130,6 +133,7 @@ class Panel:
             self.imgui.end_frame()
             self._built = False
         self.impl.shutdown()
+        self.plots.release()
         self.imgui.destroy_context(self.context)
 
     # -- the panel -------------------------------------------------------------------------
@@ -158,6 +162,10 @@ class Panel:
         self._shader_status()
         if imgui.collapsing_header("View", imgui.TreeNodeFlags_.default_open):
             self._view()
+        if imgui.collapsing_header("Display", imgui.TreeNodeFlags_.default_open):
+            self.plots.draw_display(self, app)
+        if imgui.collapsing_header("Plots", imgui.TreeNodeFlags_.default_open if app.options.plots else 0):
+            self.plots.draw_plots(self, app)
         if imgui.collapsing_header("Shading", imgui.TreeNodeFlags_.default_open):
             for control in app.controls:
                 if control.group == "Shading" and S.control_applies(control, app.scene):

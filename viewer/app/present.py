@@ -25,7 +25,7 @@ def present(ctx, layout, scene, camera, options, pick_report, texture, is_heat: 
         ctx.viewport = (0, 0, *layout.framebuffer)
         ctx.screen.clear(*srgb_display(scene.render.background), 1.0)
     ctx.viewport = (x0, y0, width, height)
-    presenter.draw(texture, mode=1 if is_heat else 0)
+    presenter.draw(texture, mode=1 if is_heat else 0, exposure_stops=options.exposure, tonemap=options.tonemap)
     ctx.scissor = (x0, y0, width, height)  # no overlay line leaves the 3D view
     segments = overlays.world_segments(scene, options, pick_report)
     if len(segments):

@@ -45,9 +45,9 @@ class ViewDrawer:
         for specular, x, w in parts:
             if w <= 0:
                 continue
-            want = derive_features(scene, specular=specular, uber=options.uber)
+            want = derive_features(scene, specular=specular, uber=options.uber, term=options.term)
             requested.append(want)
-            use = self.reloader.resolve(want, derive_features(scene, specular=specular, uber=True))
+            use = self.reloader.resolve(want, derive_features(scene, specular=specular, uber=True, term=options.term))
             if use is None:
                 continue  # nothing compiles: the panel shows why
             drawn.append(use)
