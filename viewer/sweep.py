@@ -134,6 +134,7 @@ def sweep_scenes(path: str, variations: list[Variation]):
     axes = [v.values for v in variations] if len(variations) == 2 else [(None,), variations[0].values]
     varied = variations if len(variations) == 2 else [None, variations[0]]
     base_dir = os.path.dirname(os.path.abspath(path))
+    meshes: dict = {}   # (mesh, smooth) -> the first cell's Mesh: one upload to the GPU for all cells
     grid = []
     for row_value in axes[0]:
         row = []
@@ -143,11 +144,14 @@ def sweep_scenes(path: str, variations: list[Variation]):
                 if variation is not None:
                     apply_variation(data, variation, value)
             try:
-                row.append(scene_from_dict(data, base_dir, path))
+                scene = scene_from_dict(data, base_dir, path)
             except SceneError as exc:
                 spec = ", ".join(f"{v.path}={_label_value(x)}" for v, x in zip(varied, (row_value, col_value))
                                  if v is not None)
                 raise ViewerError(f"--vary {spec}: {exc}") from None
+            for obj in scene.objects:
+                obj.geometry = meshes.setdefault((obj.mesh, obj.smooth), obj.geometry)
+            row.append(scene)
         grid.append(row)
     return grid
 
