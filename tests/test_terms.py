@@ -138,3 +138,13 @@ def test_bad_terms_are_one_line_naming_the_option(tiny_scene, term, words):
     with pytest.raises(ViewerError, match=re.escape(words)) as info:
         derive_features(tiny_scene, term=term)
     assert str(info.value).startswith(f"--term {term}:") and "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("term", ["ambient", "specular", "light:2"])
+def test_the_uber_shader_draws_the_same_term_views(headless, term):
+    scene = viewer.load_scene(f"{SCENES}/coloured_lights.toml")
+    specialised = headless.render(scene, size=SIZE, features=derive_features(scene, term=term))
+    uber = headless.render(scene, size=SIZE, features=derive_features(scene, term=term, uber=True))
+    # same equations, other code around them: float32 rounding only (frames.py's tolerance)
+    assert np.abs(uber - specialised).max() <= frame_tolerance(scene)
+    assert np.abs(specialised[..., :3]).max() > 1e-3
