@@ -39,6 +39,11 @@ def test_the_widget_frame_is_the_render(gl_ctx, headless):
         with gl_ctx:
             expected = headless.render(scene, size=(64, 48))
         np.testing.assert_array_equal(v.image(), expected)
+        from viewer.tonemap import display_pixels
+
+        np.testing.assert_array_equal(v.canvas.get_frame(), display_pixels(expected[..., :3]))  # what is sent
+        v.handle_event({"type": "resize", "width": 80, "height": 60, "ratio": 1.0})
+        assert v.image().shape == (60, 80, 4)
         v.ks.value = 0.0
         assert all(o.material.ks == (0.0, 0.0, 0.0) for o in v.scene.objects)
         v.specular.value = "phong"
