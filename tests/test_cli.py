@@ -128,3 +128,12 @@ def test_render_bad_term_is_one_line_and_writes_nothing(tmp_path):
     r = run("render", DEFAULT, "-o", str(out), "--term", "light:9")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--term light:9" in r.stderr
     assert not out.exists()
+
+
+def test_shaders_prints_a_term_view_with_its_define():
+    plain = run("shaders", DEFAULT)
+    term = run("shaders", DEFAULT, "--term", "light:1")
+    assert plain.returncode == term.returncode == 0
+    injected = [text.split("// source 0")[0] for text in (plain.stdout, term.stdout)]   # the defines
+    assert "TERM" not in injected[0]
+    assert "#define TERM_VIEW 4\n#define TERM_POINT_LIGHT 0\n" in injected[1]

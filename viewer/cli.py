@@ -64,6 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
     shaders.add_argument("--specular", choices=("phong", "blinn"))
     shaders.add_argument("--shading", choices=("fragment", "vertex"))
     shaders.add_argument("--uber", action="store_true")
+    shaders.add_argument("--term", help="the shader of a term view: ambient|diffuse|specular|light:N")
     shaders.add_argument("--shader-dir")
 
     sweep = sub.add_parser("sweep", help="render a labelled grid of a scene with fields varied")
@@ -132,7 +133,7 @@ def cmd_shaders(args) -> int:
     from .shaders import program_sources
 
     scene = load_scene(args.scene)
-    features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
+    features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber, term=args.term)
     if args.features:
         print(features.describe())
         return 0
