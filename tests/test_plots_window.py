@@ -80,7 +80,9 @@ def test_the_plots_are_drawn_in_the_panel(big_session, tmp_path):
     app.options.plots = True
     x0, y0, width, height = app.view_rect
     top = app.window_size[1] - (y0 + height)          # the view's top row in window coordinates
-    big_session.click(x0 + 0.42 * width, top + 0.5 * height, mods=K.MOD_CONTROL)   # pick on the torus
+    rows, cols = np.nonzero(app.view_image()[..., 3] > 0.5)
+    k = np.argsort(cols)[len(cols) // 4]               # a covered pixel, left of the middle (the torus)
+    big_session.click(x0 + cols[k] + 0.5, top + rows[k] + 0.5, mods=K.MOD_CONTROL)
     big_session.pump(4)
     assert app.pick_report is not None
     plots = app.panel.plots
@@ -101,7 +103,8 @@ def test_the_term_selector_draws_one_term(big_session):
     app.options.term = "specular"
     big_session.pump(2)
     with HeadlessRenderer(ctx=app.ctx) as headless:
-        expected = headless.render(app.scene, size=app.view_size, features=derive_features(app.scene, term="specular"))
+        expected = headless.render(app.scene, size=app.view_size, features=derive_features(app.scene, term="specular"),
+                                   camera=app.camera)
     np.testing.assert_array_equal(app.view_image(), expected)
     assert "view.term" in app.panel.rects and "view.exposure" in app.panel.rects
 
