@@ -19,7 +19,7 @@ import os
 import numpy as np
 
 from .scene import Camera, Light, Scene, SceneObject
-from .turntable import orbit_camera
+from .turntable import orbit_camera, rotate_eye
 
 # Radians of orbit per pixel dragged; zoom factor per wheel step (jupyter-rfb's dy ~ 100 a notch).
 ORBIT_PER_PIXEL = 0.01
@@ -76,16 +76,7 @@ def orbit(camera: Camera, dx: float, dy: float) -> Camera:
     if np.linalg.norm(right) < 1e-12 or new_polar == polar:
         return turned
     right /= np.linalg.norm(right)
-    return _rotate_eye(turned, right, polar - new_polar)
-
-
-def _rotate_eye(camera: Camera, axis: np.ndarray, angle: float) -> Camera:
-    from dataclasses import replace
-
-    offset = np.subtract(camera.eye, camera.target)
-    c, s = math.cos(angle), math.sin(angle)
-    turned = offset * c + np.cross(axis, offset) * s + axis * np.dot(axis, offset) * (1.0 - c)
-    return replace(camera, eye=tuple(float(v) for v in np.add(camera.target, turned)))
+    return rotate_eye(turned, right, polar - new_polar)
 
 
 def zoom(camera: Camera, wheel: float) -> Camera:

@@ -24,15 +24,21 @@ def check_frame_count(count: int) -> int:
     return count
 
 
-def orbit_camera(camera: Camera, angle: float) -> Camera:
-    """``camera`` with its eye turned by ``angle`` radians about the axis along ``up`` through
-    the target (Rodrigues: e' = t + R(up, angle) (e - t)); the view stays on the target."""
-    axis = np.asarray(camera.up, dtype=float)
-    axis = axis / np.linalg.norm(axis)
+def rotate_eye(camera: Camera, axis, angle: float) -> Camera:
+    """``camera`` with its eye turned by ``angle`` radians about the unit ``axis`` through the
+    target (Rodrigues: e' = t + R(axis, angle) (e - t)); target, up and the lens stay."""
+    axis = np.asarray(axis, dtype=float)
     offset = np.subtract(camera.eye, camera.target)
     c, s = math.cos(angle), math.sin(angle)
     turned = offset * c + np.cross(axis, offset) * s + axis * np.dot(axis, offset) * (1.0 - c)
     return replace(camera, eye=tuple(float(x) for x in np.add(camera.target, turned)))
+
+
+def orbit_camera(camera: Camera, angle: float) -> Camera:
+    """``camera`` with its eye turned by ``angle`` radians about the axis along ``up`` through
+    the target; the view stays on the target."""
+    axis = np.asarray(camera.up, dtype=float)
+    return rotate_eye(camera, axis / np.linalg.norm(axis), angle)
 
 
 def turntable_cameras(camera: Camera, count: int) -> list[Camera]:
