@@ -38,7 +38,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     render = sub.add_parser("render", help="render a scene headless (EGL) to a PNG")
     render.add_argument("scene")
-    render.add_argument("-o", "--output", required=True, help="output PNG (sRGB of clamp(L_e, 0, 1))")
+    render.add_argument("-o", "--output", required=True,
+                        help="output .png (sRGB of the tone-mapped L_e) or .exr (linear float, alpha = coverage)")
     render.add_argument("--npy", help="also write the float32 (H, W, 4) linear image")
     render.add_argument("--size", type=_size, help="image size WxH (default: the scene's)")
     render.add_argument("--specular", choices=("phong", "blinn"))
@@ -46,6 +47,12 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
     render.add_argument("--uber", action="store_true", help="use the all-features uber shader")
     render.add_argument("--shader-dir", help="load shaders from this folder")
+    render.add_argument("--turntable", type=int, metavar="N",
+                        help="N frames orbiting once about the camera's up axis (-o .gif, .webp, .png, .mp4)")
+    render.add_argument("--term", help="draw one term of L_o: ambient|diffuse|specular|light:N (1-based)")
+    render.add_argument("--exposure", type=float, default=0.0, help="PNG exposure in stops (the .npy/.exr stay linear)")
+    render.add_argument("--tonemap", choices=("clamp", "reinhard", "aces"), default="clamp",
+                        help="PNG tone mapping (default clamp)")
 
     shaders = sub.add_parser("shaders", help="print the fragment shader exactly as compiled for a scene")
     shaders.add_argument("scene")
@@ -54,7 +61,14 @@ def build_parser() -> argparse.ArgumentParser:
     shaders.add_argument("--specular", choices=("phong", "blinn"))
     shaders.add_argument("--shading", choices=("fragment", "vertex"))
     shaders.add_argument("--uber", action="store_true")
+    shaders.add_argument("--term", help="the shader of a term view: ambient|diffuse|specular|light:N")
     shaders.add_argument("--shader-dir")
+
+    sweep = sub.add_parser("sweep", help="render a labelled grid of a scene with fields varied")
+    from .sweep import add_arguments
+
+    add_arguments(sweep)
+    sweep.add_argument("--size", type=_size, help="cell size WxH (default: the scene's)")
 
     from .bench import STUDIES
 
@@ -77,27 +91,35 @@ def _check_shader_dir(path: str | None) -> str | None:
 
 
 def cmd_render(args) -> int:
+    from .features import derive_features
+    from .imageio import image_writer, write_npy
     from .scene import load_scene
+    from .tonemap import check_exposure
 
     scene = load_scene(args.scene)
     shader_dir = _check_shader_dir(args.shader_dir)
+    args.exposure = check_exposure(args.exposure)
     for path in (args.output, args.npy):
         if path and os.path.isdir(path):
             raise ViewerError(f"{path}: is a directory, cannot write an image there")
+    features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber, term=args.term)
+    if args.reference:
+        features = features.with_(uber=False)
+    if args.turntable is not None:
+        from .turntable import run
+
+        return run(args, scene, features, shader_dir)
+    write = image_writer(args.output, args.exposure, args.tonemap)
     if args.reference:
         from . import reference
 
-        image = reference.render(scene, size=args.size, specular=args.specular, shading=args.shading)
+        image = reference.render(scene, size=args.size, features=features)
     else:
-        from .features import derive_features
         from .renderer import HeadlessRenderer
 
         with HeadlessRenderer(shader_dir=shader_dir) as renderer:
-            features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
             image = renderer.render(scene, size=args.size, features=features)
-    from .imageio import write_npy, write_png
-
-    write_png(args.output, image)
+    write(image)
     if args.npy:
         write_npy(args.npy, image)
     return 0
@@ -110,7 +132,7 @@ def cmd_shaders(args) -> int:
     from .shaders import program_sources
 
     scene = load_scene(args.scene)
-    features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
+    features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber, term=args.term)
     if args.features:
         print(features.describe())
         return 0
@@ -126,6 +148,12 @@ def cmd_view(args) -> int:
     return run_viewer(args.scene, shader_dir=_check_shader_dir(args.shader_dir), size=args.size)
 
 
+def cmd_sweep(args) -> int:
+    from .sweep import run
+
+    return run(args, args.size)
+
+
 def cmd_bench(args) -> int:
     from .bench import run_bench
 
@@ -139,7 +167,8 @@ def main(argv=None) -> int:
         command = args.command or "view"
         if args.command is None:
             args = build_parser().parse_args(["view"] + argv)
-        return {"view": cmd_view, "render": cmd_render, "shaders": cmd_shaders, "bench": cmd_bench}[command](args)
+        return {"view": cmd_view, "render": cmd_render, "shaders": cmd_shaders, "sweep": cmd_sweep,
+                "bench": cmd_bench}[command](args)
     except ViewerError as exc:
         message = " ".join(str(exc).split()) if not isinstance(exc, _multiline_errors()) else str(exc)
         print(f"error: {message}", file=sys.stderr)
