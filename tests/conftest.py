@@ -2,6 +2,7 @@
 
 GL tests never skip: a missing EGL is a broken set-up, and the fixture fails loudly.
 Every test that used the context is checked for a clean ``ctx.error`` afterwards.
+The GL-vs-reference suites (DRIVER_SUITES) run once per OpenGL driver in ``--gl-drivers``.
 """
 
 from __future__ import annotations
@@ -16,12 +17,66 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENES = os.path.join(ROOT, "assets", "scenes")
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
+import worst_errors  # noqa: E402  (tests/ is on the path from here on)
+
+
+# -- OpenGL drivers ------------------------------------------------------------------------------
+# These suites compare OpenGL with the reference (frames, hard cases, the GLSL twin): each of their
+# GL tests runs once per driver in --gl-drivers, default Mesa's llvmpipe (an LLVM JIT) and
+# softpipe (an interpreter: independent arithmetic, ~2x slower). Other GL tests use the first.
+DRIVER_SUITES = frozenset({"test_frames", "test_features", "test_render_paths", "test_lighting",
+                           "test_stability_frames", "test_stability_lighting"})
+DEFAULT_DRIVERS = "llvmpipe,softpipe"
+
+
+def pytest_addoption(parser):
+    parser.addoption("--gl-drivers", default=os.environ.get("VIEWER_TEST_GL_DRIVERS", DEFAULT_DRIVERS),
+                     help="comma-separated OpenGL drivers (viewer.context.DRIVERS) for the "
+                          f"GL-vs-reference suites; default {DEFAULT_DRIVERS}")
+    parser.addoption("--worst-errors-json", metavar="FILE",
+                     help="also write the worst errors per suite and driver to FILE (JSON)")
+
+
+def gl_drivers(config) -> list[str]:
+    from viewer.context import requested_driver
+
+    return [requested_driver(d) for d in config.getoption("--gl-drivers").split(",") if d.strip()]
+
+
+def pytest_generate_tests(metafunc):
+    if "gl_driver" in metafunc.fixturenames and metafunc.module.__name__ in DRIVER_SUITES:
+        # Session scope: pytest groups the tests by driver, so each driver's context is made once.
+        metafunc.parametrize("gl_driver", gl_drivers(metafunc.config), indirect=True, scope="session")
+
 
 @pytest.fixture(scope="session")
-def gl_ctx():
+def gl_driver(request):
+    """The OpenGL driver the test's context runs on: a --gl-drivers entry."""
+    return getattr(request, "param", gl_drivers(request.config)[0])
+
+
+@pytest.fixture
+def record_worst(request, gl_driver):
+    """record_worst(quantity, error): keep the worst error per suite, quantity and driver."""
+    suite = request.module.__name__.removeprefix("test_")
+    return lambda quantity, error: worst_errors.record(suite, quantity, error, request.node.name, gl_driver)
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    if worst_errors.WORST:
+        terminalreporter.write_sep("-", "worst GL-vs-reference errors per suite and driver")
+        for line in worst_errors.lines():
+            terminalreporter.write_line(line)
+    if config.getoption("--worst-errors-json"):
+        worst_errors.write_json(config.getoption("--worst-errors-json"))
+# -- end of OpenGL drivers -----------------------------------------------------------------------
+
+
+@pytest.fixture(scope="session")
+def gl_ctx(gl_driver):
     from viewer.context import create_headless_context
 
-    ctx = create_headless_context()  # raises ContextError (test error, not skip) without EGL
+    ctx = create_headless_context(gl_driver)  # raises ContextError (test error, not skip) without EGL
     yield ctx
     ctx.release()
 
@@ -57,6 +112,7 @@ def _gl_error_check(request):
     # Make the session context current for the test (an earlier test may have made and
     # released contexts of its own), and restore whatever was current afterwards.
     ctx = request.getfixturevalue("gl_ctx")
+    worst_errors.driver = request.getfixturevalue("gl_driver")
     with ctx:
         yield
         assert ctx.error == "GL_NO_ERROR", f"GL error after {request.node.name}: {ctx.error}"

@@ -10,6 +10,7 @@ from frames import assert_frames_agree, frame_tolerance
 
 import viewer
 from viewer import reference
+from viewer.errors import ViewerError
 
 # Half the shipped size keeps the suite fast on two cores; the pixel conventions are
 # the same at any size (test_full_size_default_scene checks one scene at full size).
@@ -64,6 +65,10 @@ def test_values_above_one_are_kept(headless, tiny_scene):
 
 def test_msaa_coverage_is_fractional(headless, tiny_scene):
     tiny_scene.render.samples = 4
+    if headless.max_samples < 4:  # softpipe has no multisampling: a clear error, not a plain frame
+        with pytest.raises(ViewerError, match=r"render.samples: 4 MSAA samples requested, .* at most"):
+            headless.render(tiny_scene)
+        return
     img = headless.render(tiny_scene)
     alpha = img[..., 3]
     partial = (alpha > 0) & (alpha < 1)

@@ -3,15 +3,38 @@
 Headless contexts come from EGL (Mesa's llvmpipe on machines without a GPU);
 the desktop app's window context comes from glfw in ``viewer.app``, which
 hands it to :func:`wrap_current_context`.
+
+Which OpenGL renders headless frames is a choice (:data:`DRIVER_ENV`, or the ``driver``
+argument): ``auto`` is whatever EGL offers first (a GPU where there is one); ``llvmpipe``
+and ``softpipe`` are Mesa's two CPU drivers (an LLVM JIT and an interpreter), reached
+through Mesa's software EGL device with ``GALLIUM_DRIVER``. Mesa reads that variable once,
+when an EGL display is initialised, so both cannot be live at once in one process: a
+switch re-initialises the display, and is refused while a context made here is alive
+(``auto`` then takes the driver those contexts run on).
 """
 
 from __future__ import annotations
 
+import ctypes
+import os
+import weakref
+
 from .errors import ContextError
 
 REQUIRED_GL = 330
+DRIVER_ENV = "VIEWER_GL_DRIVER"
+SOFTWARE_DRIVERS = ("llvmpipe", "softpipe")
+DRIVERS = ("auto",) + SOFTWARE_DRIVERS
 
 _SETUP_HINT = "install Mesa's EGL and GL drivers (Debian: apt-get install libegl1 libgl1-mesa-dri)"
+_EGL_EXTENSIONS = 0x3055
+_EGL_PLATFORM_DEVICE = 0x313F
+_EGL_SOFTWARE_DEVICE = "EGL_MESA_device_software"
+
+# Per EGL device index: (the GALLIUM_DRIVER its display was initialised with, the driver it
+# runs), and the live contexts made on it here (a re-initialisation would destroy them).
+_display_driver: dict[int, tuple[str | None, str]] = {}
+_live: dict[int, weakref.WeakSet] = {}
 
 
 def check_version(ctx) -> None:
@@ -22,22 +45,63 @@ def check_version(ctx) -> None:
                            f"this driver offers {version}")
 
 
-def create_headless_context():
-    """A standalone OpenGL 3.3+ core context through EGL; raises :class:`ContextError`."""
+def requested_driver(driver: str | None = None) -> str:
+    """``driver``, else $VIEWER_GL_DRIVER, else ``auto``; one of :data:`DRIVERS`."""
+    name = (driver or os.environ.get(DRIVER_ENV) or "auto").strip().lower()
+    if name not in DRIVERS:
+        where = "driver" if driver else DRIVER_ENV
+        raise ContextError(f"{where}: unknown OpenGL driver {name!r} (choose {', '.join(DRIVERS)})")
+    return name
+
+
+def create_headless_context(driver: str | None = None):
+    """A standalone OpenGL 3.3+ core context through EGL, on ``driver`` (see
+    :func:`requested_driver`); raises :class:`ContextError`."""
     try:
         import moderngl
     except ImportError as exc:  # pragma: no cover - a broken install
         raise ContextError(f"moderngl is not installed ({exc}); run: pip install .") from None
+    name = requested_driver(driver)
+    options, device, gallium = {}, None, os.environ.get("GALLIUM_DRIVER")
+    if name in SOFTWARE_DRIVERS:
+        device, gallium = _software_device(), name
+        if device is not None:
+            options["device_index"] = device
+    key = device if device is not None else int(os.environ.get("GLCONTEXT_DEVICE_INDEX", 0) or 0)
+    _prepare_display(key, name, gallium)
+    saved = os.environ.get("GALLIUM_DRIVER")
     try:
-        ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL)
+        # Set only while the display is made: windows (GLX) and child processes keep their own.
+        _set_env("GALLIUM_DRIVER", gallium)
+        ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL, **options)
     except Exception as exc:  # glcontext raises plain Exceptions with the EGL error
         message = " ".join(str(exc).split()) or type(exc).__name__
         if "eglCreateContext" in message:  # a display and driver exist, but not GL 3.3 core
             raise ContextError(f"the EGL driver offers no OpenGL 3.3 core context ({message}); "
                                f"OpenGL 3.3 or newer is required") from None
         raise ContextError(f"cannot create a headless OpenGL context through EGL ({message}); {_SETUP_HINT}") from None
+    finally:
+        _set_env("GALLIUM_DRIVER", saved)
     check_version(ctx)
+    renderer = ctx.info.get("GL_RENDERER", "")
+    _display_driver.setdefault(key, (gallium, driver_name(ctx)))  # what the display was made with
+    if name in SOFTWARE_DRIVERS and not renderer.startswith(name):
+        ctx.release()
+        raise ContextError(f"{DRIVER_ENV}: asked for {name}, EGL gave {renderer!r}")
+    _live.setdefault(key, weakref.WeakSet()).add(ctx)
     return ctx
+
+
+def driver_name(ctx) -> str:
+    """The driver's short name, the renderer string's first word: llvmpipe, softpipe, NVIDIA..."""
+    return (ctx.info.get("GL_RENDERER", "").split() or ["unknown"])[0]
+
+
+def describe_renderer(ctx) -> str:
+    """One line naming the OpenGL in use: renderer, version and vendor, as the driver reports them."""
+    info = ctx.info
+    return (f"{info.get('GL_RENDERER', '?')} | OpenGL {info.get('GL_VERSION', ctx.version_code)} "
+            f"| {info.get('GL_VENDOR', '?')}")
 
 
 def wrap_current_context():
@@ -79,3 +143,77 @@ def detach_current_egl():
         egl.eglMakeCurrent(display, draw, read, context)
 
     return reattach
+
+
+def _set_env(name: str, value: str | None) -> None:
+    if value is None:
+        os.environ.pop(name, None)
+    else:
+        os.environ[name] = value
+
+
+def _egl():
+    egl = ctypes.CDLL("libEGL.so.1")
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    return egl
+
+
+def _egl_devices() -> list[tuple[ctypes.c_void_p, str]]:
+    """(device, extension string) for each EGL device, in the order glcontext indexes them."""
+    try:
+        egl = _egl()
+    except OSError:
+        return []
+    query_address = egl.eglGetProcAddress(b"eglQueryDevicesEXT")
+    string_address = egl.eglGetProcAddress(b"eglQueryDeviceStringEXT")
+    if not query_address or not string_address:
+        return []
+    query = ctypes.CFUNCTYPE(ctypes.c_uint, ctypes.c_int, ctypes.POINTER(ctypes.c_void_p),
+                             ctypes.POINTER(ctypes.c_int))(query_address)
+    describe = ctypes.CFUNCTYPE(ctypes.c_char_p, ctypes.c_void_p, ctypes.c_int)(string_address)
+    devices, count = (ctypes.c_void_p * 32)(), ctypes.c_int(0)
+    if not query(32, devices, ctypes.byref(count)):
+        return []
+    return [(devices[i], (describe(devices[i], _EGL_EXTENSIONS) or b"").decode()) for i in range(count.value)]
+
+
+def _software_device() -> int | None:
+    """The index of Mesa's software EGL device (where GALLIUM_DRIVER applies), if listed."""
+    for index, (_, extensions) in enumerate(_egl_devices()):
+        if _EGL_SOFTWARE_DEVICE in extensions.split():
+            return index
+    return None
+
+
+def _prepare_display(device: int, name: str, gallium: str | None) -> None:
+    """Re-initialise device ``device``'s EGL display when ``name`` asks for another driver than
+    it runs (eglTerminate: Mesa makes a new screen, reading GALLIUM_DRIVER, at the next
+    eglInitialize). ``auto`` keeps the display while contexts live on it."""
+    if device not in _display_driver:
+        return
+    made_with, running = _display_driver[device]
+    live = [c for c in _live.get(device, ()) if not isinstance(c.mglo, _invalid_object())]
+    if name == running or (name == "auto" and (live or made_with == gallium)):
+        return
+    if live:
+        raise ContextError(f"{DRIVER_ENV}: this process's EGL display runs {running} with {len(live)} "
+                           f"live context(s); release them before switching to {name}")
+    devices = _egl_devices()
+    egl = _egl()
+    address = egl.eglGetProcAddress(b"eglGetPlatformDisplayEXT")
+    if device < len(devices) and address:
+        get_display = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p)(address)
+        display = get_display(_EGL_PLATFORM_DEVICE, devices[device][0], None)
+        egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+        egl.eglTerminate.argtypes = [ctypes.c_void_p]
+        if display:
+            egl.eglMakeCurrent(display, None, None, None)
+            egl.eglTerminate(display)
+    del _display_driver[device]
+
+
+def _invalid_object():
+    import moderngl
+
+    return moderngl.InvalidObject
