@@ -59,7 +59,8 @@ def gl_driver(request):
 def record_worst(request, gl_driver):
     """record_worst(quantity, error): keep the worst error per suite, quantity and driver."""
     suite = request.module.__name__.removeprefix("test_")
-    return lambda quantity, error: worst_errors.record(suite, quantity, error, request.node.name, gl_driver)
+    where = request.node.name.replace(f"[{gl_driver}-", "[").replace(f"[{gl_driver}]", "")
+    return lambda quantity, error: worst_errors.record(suite, quantity, error, where, gl_driver)
 
 
 def pytest_terminal_summary(terminalreporter, config):

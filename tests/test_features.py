@@ -124,7 +124,7 @@ COMBOS = combinations()
 
 
 @pytest.mark.parametrize("combo", COMBOS, ids=[_combo_id(c) for c in COMBOS])
-def test_specialised_equals_uber_and_reference(headless, combo):
+def test_specialised_equals_uber_and_reference(headless, record_worst, combo):
     scene = combination_scene(*combo)
     features = derive_features(scene)
     special = headless.render(scene, features=features)
@@ -132,8 +132,10 @@ def test_specialised_equals_uber_and_reference(headless, combo):
     # Same arithmetic except where the uber shader multiplies by a neutral factor (1/(1+0+0))
     # or adds a zero term, and the order the compiler schedules it: a few float32 ulps.
     np.testing.assert_allclose(special, uber, rtol=1e-6, atol=2e-6)
+    record_worst("specialised vs uber, absolute", float(np.abs(special - uber).max()))
     ref, buffers = reference.render_buffers(scene, features=features)
-    assert_frames_agree(special, ref, buffers, frame_tolerance(scene), min_interior=50)
+    c = assert_frames_agree(special, ref, buffers, frame_tolerance(scene), min_interior=50)
+    record_worst("specialised vs reference, / max(1, |ref|)", c.interior_max_error)
 
 
 @pytest.mark.parametrize("path", shipped_scenes(), ids=scene_id)

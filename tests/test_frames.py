@@ -20,21 +20,23 @@ SCALE = 0.5
 @pytest.mark.parametrize("shading", ["fragment", "vertex"])
 @pytest.mark.parametrize("specular", ["phong", "blinn"])
 @pytest.mark.parametrize("path", shipped_scenes(), ids=scene_id)
-def test_gpu_matches_reference(headless, path, specular, shading):
+def test_gpu_matches_reference(headless, record_worst, path, specular, shading):
     scene = viewer.load_scene(path)
     size = tuple(max(16, int(s * SCALE)) for s in scene.render.size)
     gpu = headless.render(scene, size=size, specular=specular, shading=shading)
     ref, buffers = reference.render_buffers(scene, size=size, specular=specular, shading=shading)
     assert gpu.shape == ref.shape == (size[1], size[0], 4)
     assert gpu.dtype == ref.dtype == np.float32
-    assert_frames_agree(gpu, ref, buffers, frame_tolerance(scene))
+    c = assert_frames_agree(gpu, ref, buffers, frame_tolerance(scene))
+    record_worst("GPU vs reference, / max(1, |ref|)", c.interior_max_error)
 
 
-def test_full_size_default_scene(headless):
+def test_full_size_default_scene(headless, record_worst):
     scene = viewer.load_scene(shipped_scenes()[[scene_id(p) for p in shipped_scenes()].index("default")])
     gpu = headless.render(scene)
     ref, buffers = reference.render_buffers(scene)
     c = assert_frames_agree(gpu, ref, buffers, frame_tolerance(scene))
+    record_worst("GPU vs reference, / max(1, |ref|)", c.interior_max_error)
     assert c.interior_pixels > 0.15 * gpu.shape[0] * gpu.shape[1]
 
 

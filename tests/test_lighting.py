@@ -145,7 +145,7 @@ def random_cases(rng, count):
     return n, l, v, shininess, d, c, F, model
 
 
-def test_glsl_and_numpy_twins_agree(twin, gl_ctx):
+def test_glsl_and_numpy_twins_agree(twin, gl_ctx, record_worst):
     rng = np.random.default_rng(7)
     cases = random_cases(rng, 4096)
     # Round inputs to float32 first, so both twins see identical inputs.
@@ -153,6 +153,8 @@ def test_glsl_and_numpy_twins_agree(twin, gl_ctx):
     gpu = twin.evaluate(*cases)
     ref = numpy_twin(*cases)
     shininess = cases[3]
+    for name, value in gpu.items():
+        record_worst(f"{name}, absolute", float(np.abs(value - ref[name]).max()))
     # float32: ~1e-6 relative on cosines; pow(c, s) scales the relative error by s.
     for name in ("lambert", "reflect_length", "n_dot_h", "safe_normalize", "distance_attenuation"):
         np.testing.assert_allclose(gpu[name], ref[name], rtol=2e-6, atol=2e-6, err_msg=name)

@@ -150,7 +150,7 @@ def test_mirrored_closed_mesh_is_culled_and_still_matches_the_reference(headless
 
 
 @pytest.mark.parametrize("path", shipped_scenes(), ids=scene_id)
-def test_deferred_shading_gives_the_forward_image(headless, path):
+def test_deferred_shading_gives_the_forward_image(headless, record_worst, path):
     """Deferred (G-buffer, then one lighting pass) against forward shading, every shipped scene
     forced through both. The lighting inputs are the same float32 values and the same
     shade_surface code, so only a compiler's different contraction of the arithmetic could
@@ -168,7 +168,9 @@ def test_deferred_shading_gives_the_forward_image(headless, path):
     finally:
         renderer.deferred = "auto"
     np.testing.assert_array_equal(deferred[..., 3], forward[..., 3])
-    assert (np.abs(deferred - forward) / np.maximum(1.0, np.abs(forward))).max() <= 1e-6
+    error = (np.abs(deferred - forward) / np.maximum(1.0, np.abs(forward))).max()
+    record_worst("deferred vs forward, / max(1, |L|)", error)
+    assert error <= 1e-6
 
 
 def test_deferred_shading_only_where_it_applies(headless):

@@ -80,12 +80,14 @@ def check_pair(gpu, ref, buffers, surface, scene, specular):
 @pytest.mark.parametrize("shading", ["fragment", "vertex"])
 @pytest.mark.parametrize("specular", ["phong", "blinn"])
 @pytest.mark.parametrize("name", HARD_SCENES)
-def test_hard_scene_gpu_matches_reference(headless, name, specular, shading):
+def test_hard_scene_gpu_matches_reference(headless, record_worst, name, specular, shading):
     scene = load_hard(name)
     size = scene.render.size
     gpu = headless.render(scene, specular=specular, shading=shading)
     ref, buffers = reference.render_buffers(scene, specular=specular, shading=shading)
     c = check_pair(gpu, ref, buffers, surface_samples(scene, size, shading), scene, specular)
+    record_worst("GPU vs reference, / max(1, |ref|, radiance)", c.worst_error)
+    record_worst("error / its pixel's tolerance", c.worst_margin)
     if (name, specular, shading) not in ALL_SINGULAR:
         assert c.compared >= 100, f"only {c.compared} pixels compared"
         assert c.singular <= SINGULAR_SHARE_LIMIT * c.compared, f"{c.singular} singular pixels"

@@ -4,7 +4,7 @@ float64 NumPy twins, on random and adversarial inputs that hypothesis chooses pe
 
 Both twins get the same float32-rounded inputs, so what is measured is float32 arithmetic and
 the guards; every output must be finite, and within the bound stated next to each check.
-The worst errors seen (relative to max(1, |reference|)) are printed by the last test.
+The worst errors seen (relative to max(1, |reference|)) per driver are printed after the run.
 """
 
 from __future__ import annotations
@@ -16,13 +16,13 @@ import pytest
 from glsl_twin import FAMILIES, adversarial_batch, numpy_twin
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
+import worst_errors
 
 from viewer.reference import lighting as L
 
 BATCH = 4096
 SHININESS = st.one_of(st.sampled_from([0.0, 0.25, 0.5, 1.0, 8.0, 128.0, 1e4, 1e6, 1e7]),
                       st.floats(0.0, 1e7, allow_nan=False))
-WORST: dict[str, tuple] = {}
 
 
 @pytest.fixture
@@ -35,11 +35,11 @@ def norm(x):
 
 
 def record(name, error, ref, family, shininess):
-    """Keep the worst error / max(1, |ref|) per function, and where it was."""
+    """Keep the worst error / max(1, |ref|) per function and driver, and where it was."""
     scaled = error / np.maximum(1.0, np.abs(ref))
     i = int(np.argmax(scaled))
-    if name not in WORST or scaled[i] > WORST[name][0]:
-        WORST[name] = (float(scaled[i]), family, float(np.atleast_1d(shininess)[i]))
+    where = f"{family}, shininess {float(np.broadcast_to(shininess, scaled.shape)[i]):g}"
+    worst_errors.record("stability_lighting", f"{name}, / max(1, |ref|)", float(scaled[i]), where)
 
 
 def check(name, gpu, ref, allowed, family, shininess, mask=None):
@@ -128,7 +128,7 @@ def test_high_shininess_lobe_is_shininess_independent(twin):
 
 def test_zz_report_worst_errors():
     """Print the worst errors the property test found (pytest -s shows them)."""
-    assert WORST, "the property test ran first and recorded its errors"
+    lines = [line for line in worst_errors.lines() if line.startswith("stability_lighting")]
+    assert lines, "the property test ran first and recorded its errors"
     print("\nworst GLSL-vs-float64 error / max(1, |ref|), over the hypothesis examples:")
-    for name, (error, family, shininess) in sorted(WORST.items()):
-        print(f"  {name:22s} {error:.3g}  ({family}, shininess {shininess:g})")
+    print("\n".join(lines))

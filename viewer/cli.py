@@ -10,6 +10,7 @@ import argparse
 import os
 import sys
 
+from .context import DRIVER_ENV, DRIVERS
 from .errors import ViewerError
 
 EXIT_BAD_INPUT = 2
@@ -49,6 +50,8 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
     render.add_argument("--uber", action="store_true", help="use the all-features uber shader")
     render.add_argument("--shader-dir", help="load shaders from this folder")
+    render.add_argument("--driver", choices=DRIVERS, help=f"OpenGL driver (default: ${DRIVER_ENV}, else auto)")
+    render.add_argument("--info", action="store_true", help="print the OpenGL renderer in use (one line)")
 
     shaders = sub.add_parser("shaders", help="print the fragment shader exactly as compiled for a scene")
     shaders.add_argument("scene")
@@ -89,13 +92,22 @@ def cmd_render(args) -> int:
         from . import reference
 
         image = reference.render(scene, size=args.size, specular=args.specular, shading=args.shading)
+        if args.info:
+            print("renderer: the NumPy float64 reference (no OpenGL)")
     else:
+        from .context import create_headless_context, describe_renderer
         from .features import derive_features
         from .renderer import HeadlessRenderer
 
-        with HeadlessRenderer(shader_dir=shader_dir) as renderer:
-            features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
-            image = renderer.render(scene, size=args.size, features=features)
+        ctx = create_headless_context(args.driver)
+        try:
+            if args.info:
+                print(f"renderer: {describe_renderer(ctx)}")
+            with HeadlessRenderer(shader_dir=shader_dir, ctx=ctx) as renderer:
+                features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
+                image = renderer.render(scene, size=args.size, features=features)
+        finally:
+            ctx.release()
     from .imageio import write_npy, write_png
 
     write_png(args.output, image)
