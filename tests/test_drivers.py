@@ -1,0 +1,123 @@
+"""OpenGL driver choice: viewer.context's driver switch, render --info, the suites' coverage on
+every driver (conftest.DRIVER_SUITES), and scripts/gpu_check.sh run end to end (quick, llvmpipe)."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+
+from conftest import DEFAULT_DRIVERS, ROOT, SCENES, scene_id, shipped_scenes
+
+DEFAULT = os.path.join(SCENES, "default.toml")
+HARD = os.path.join(ROOT, "tests", "scenes", "hard")
+
+
+def clean_env(**extra):
+    """The environment without a display or a driver choice, plus ``extra``."""
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "GALLIUM_DRIVER", "VIEWER_GL_DRIVER")}
+    return dict(env, **extra)
+
+
+def python(*args, env=None, timeout=300):
+    env = env or clean_env()
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT, env=env,
+                          timeout=timeout)
+
+
+SWITCH = r"""
+import os
+from viewer.context import create_headless_context, driver_name
+from viewer.errors import ContextError
+a = create_headless_context()
+print("auto", driver_name(a))
+try:
+    create_headless_context("softpipe")
+except ContextError as exc:
+    print("refused", exc)
+a.release()
+b = create_headless_context("softpipe")
+print("softpipe", driver_name(b), os.environ.get("GALLIUM_DRIVER"))
+c = create_headless_context()          # auto while softpipe lives: the same display
+print("auto-while-live", driver_name(c))
+b.release(); c.release()
+print("auto-after", driver_name(create_headless_context()))
+try:
+    create_headless_context("glide")
+except ContextError as exc:
+    print("unknown", exc)
+"""
+
+
+def test_context_switches_driver_only_when_no_context_lives():
+    r = python("-c", SWITCH)
+    assert r.returncode == 0, r.stderr
+    out = dict(line.split(" ", 1) for line in r.stdout.splitlines())
+    assert out["auto"].startswith("llvmpipe")
+    assert "runs llvmpipe with 1 live context(s); release them before switching to softpipe" in out["refused"]
+    assert out["softpipe"] == "softpipe None"        # GALLIUM_DRIVER is set only while the display is made
+    assert out["auto-while-live"] == "softpipe"
+    assert out["auto-after"].startswith("llvmpipe")
+    assert out["unknown"] == "driver: unknown OpenGL driver 'glide' (choose auto, llvmpipe, softpipe)"
+
+
+def test_render_info_names_the_renderer_in_one_line(tmp_path):
+    png = tmp_path / "x.png"
+    base = ["-m", "viewer", "render", DEFAULT, "-o", str(png), "--size", "32x24", "--info"]
+    for extra, variable, renderer in (([], None, "llvmpipe"), (["--driver", "softpipe"], None, "softpipe"),
+                                      ([], "softpipe", "softpipe"), (["--driver", "llvmpipe"], "softpipe", "llvmpipe")):
+        r = python(*base, *extra, env=clean_env(**({"VIEWER_GL_DRIVER": variable} if variable else {})))
+        assert r.returncode == 0 and r.stderr == "", r.stderr
+        lines = r.stdout.splitlines()
+        assert len(lines) == 1 and re.fullmatch(rf"renderer: {renderer}\b.* \| OpenGL \d\.\d.* \| .+", lines[0]), lines
+        assert png.stat().st_size > 0
+        png.unlink()
+    r = python(*base, env=clean_env(VIEWER_GL_DRIVER="glide"))
+    assert r.returncode == 2 and not png.exists()
+    assert r.stderr == "error: VIEWER_GL_DRIVER: unknown OpenGL driver 'glide' (choose auto, llvmpipe, softpipe)\n"
+
+
+def test_every_shipped_scene_and_hard_case_runs_on_every_driver():
+    r = python("-m", "pytest", "-q", "--collect-only", "-p", "no:cacheprovider",
+               "tests/test_frames.py", "tests/test_stability_frames.py", "tests/test_stability_lighting.py",
+               "tests/test_lighting.py", "tests/test_features.py", "tests/test_render_paths.py", timeout=120)
+    assert r.returncode == 0, r.stdout[-3000:]
+    ids = r.stdout.splitlines()
+    hard = sorted(f[:-5] for f in os.listdir(HARD) if f.endswith(".toml"))
+    for driver in DEFAULT_DRIVERS.split(","):
+        for name in map(scene_id, shipped_scenes()):
+            for variant in ("phong-fragment", "phong-vertex", "blinn-fragment", "blinn-vertex"):
+                assert f"tests/test_frames.py::test_gpu_matches_reference[{driver}-{name}-{variant}]" in ids
+                assert f"tests/test_stability_frames.py::test_hard_scene_gpu_matches_reference[{driver}-" \
+                       f"{hard[0]}-{variant}]" in ids
+        for name in hard:
+            assert sum(f"test_hard_scene_gpu_matches_reference[{driver}-{name}-" in i for i in ids) == 4, name
+        for test in ("test_stability_lighting.py::test_glsl_twin_matches_float64_on_hard_inputs",
+                     "test_lighting.py::test_glsl_and_numpy_twins_agree"):
+            assert f"tests/{test}[{driver}]" in ids
+
+
+def test_gpu_check_script_writes_its_report(tmp_path):
+    report = tmp_path / "check" / "report.md"
+    r = subprocess.run(["sh", os.path.join(ROOT, "scripts", "gpu_check.sh"), "--quick", "--out", str(report)],
+                       capture_output=True, text=True, timeout=480, env=clean_env())
+    assert r.returncode == 0, r.stderr[-3000:]
+    text = report.read_text()
+    assert re.search(r"^- GL renderer \(auto\): llvmpipe .*\| OpenGL 4\.5", text, re.M), text[:500]
+    for step in ("render --info", "frame, stability and GLSL-twin suites", "speed study", "hot-reload latency"):
+        assert re.search(rf"^- {step}.*: passed, \d+ s$", text, re.M), step
+    assert re.search(r"^pytest: \d+ passed", text, re.M)
+    for suite in ("frames", "stability_frames", "stability_lighting", "lighting"):
+        match = re.search(rf"^\| {suite} \| .* \| ([0-9.e+-]+) \(", text, re.M)
+        assert match and float(match.group(1)) >= 0.0, suite
+    for name in map(scene_id, shipped_scenes()):
+        assert re.search(rf"^\| {name} \| [0-9.]+ \| [0-9.]+ \|", text, re.M), name   # frame times
+    assert re.search(r"save -> first frame with the new program: median [0-9.]+ ms", text)
+    assert oct(report.stat().st_mode & 0o777) == oct(0o666 & ~_umask())
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
