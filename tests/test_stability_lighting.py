@@ -13,10 +13,10 @@ import math
 
 import numpy as np
 import pytest
+import worst_errors
 from glsl_twin import FAMILIES, adversarial_batch, numpy_twin
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
-import worst_errors
 
 from viewer.reference import lighting as L
 

@@ -87,7 +87,7 @@ def create_headless_context(driver: str | None = None):
     _display_driver.setdefault(key, (gallium, driver_name(ctx)))  # what the display was made with
     if name in SOFTWARE_DRIVERS and not renderer.startswith(name):
         ctx.release()
-        raise ContextError(f"{DRIVER_ENV}: asked for {name}, EGL gave {renderer!r}")
+        raise ContextError(f"OpenGL driver {name} requested, EGL gave {renderer!r}")
     _live.setdefault(key, weakref.WeakSet()).add(ctx)
     return ctx
 
@@ -121,8 +121,6 @@ def detach_current_egl():
     the GLX MakeCurrent with an X BadAccess error, which ends the process. A process that
     rendered headless before opening the viewer (a notebook, the test suite) needs this.
     """
-    import ctypes
-
     try:
         egl = ctypes.CDLL("libEGL.so.1")
     except OSError:
