@@ -48,9 +48,7 @@ suites() {  # SUITES is a list of paths: split on purpose
 if [ -n "$select" ]; then step suites suites -k "$select"; else step suites suites; fi
 step speed $PY -m viewer bench --study specialise $speed --out "$work/speed"
 # The window goes through GLX (a private Xvfb where DISPLAY is unset: Mesa, not the GPU).
-RELOAD=bench/reload_latency.py
-[ -f "$RELOAD" ] || RELOAD=viewer/bench/reload_latency.py
-step reload $PY "$RELOAD" --saves $saves --size $window
+step reload $PY -m viewer.bench.reload --saves $saves --size $window
 
 $PY - "$work" "$out" "$quick" "$drivers" <<'EOF'
 """Sum the steps up in a short Markdown report."""

@@ -17,7 +17,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENES = os.path.join(ROOT, "assets", "scenes")
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import worst_errors  # noqa: E402  (tests/ is on the path from here on)
+import worst_table  # noqa: E402  (tests/ is on the path from here on)
 
 
 # -- OpenGL drivers ------------------------------------------------------------------------------
@@ -55,21 +55,33 @@ def gl_driver(request):
     return getattr(request, "param", gl_drivers(request.config)[0])
 
 
+WORST_ERRORS = pytest.StashKey[dict]()   # {(suite, driver): {quantity: (worst error, where)}}
+
+
 @pytest.fixture
-def record_worst(request, gl_driver):
+def worst_errors(request, gl_driver):
+    """{quantity: (worst error, where)} of this test's suite on its driver, that tests fill in;
+    printed in the run's terminal summary, whatever order the tests ran in."""
+    store = request.config.stash.setdefault(WORST_ERRORS, {})
+    return store.setdefault((request.module.__name__.removeprefix("test_"), gl_driver), {})
+
+
+@pytest.fixture
+def record_worst(request, gl_driver, worst_errors):
     """record_worst(quantity, error): keep the worst error per suite, quantity and driver."""
-    suite = request.module.__name__.removeprefix("test_")
     where = request.node.name.replace(f"[{gl_driver}-", "[").replace(f"[{gl_driver}]", "")
-    return lambda quantity, error: worst_errors.record(suite, quantity, error, where, gl_driver)
+    return lambda quantity, error: worst_table.keep(worst_errors, quantity, error, where)
 
 
 def pytest_terminal_summary(terminalreporter, config):
-    if worst_errors.WORST:
-        terminalreporter.write_sep("-", "worst GL-vs-reference errors per suite and driver")
-        for line in worst_errors.lines():
+    store = config.stash.get(WORST_ERRORS, {})
+    if store:
+        terminalreporter.section("worst GL-vs-reference errors per suite and driver (relative as named; "
+                                 "stability_lighting: / max(1, |ref|), over the hypothesis examples)")
+        for line in worst_table.lines(store):
             terminalreporter.write_line(line)
     if config.getoption("--worst-errors-json"):
-        worst_errors.write_json(config.getoption("--worst-errors-json"))
+        worst_table.write_json(store, config.getoption("--worst-errors-json"))
 # -- end of OpenGL drivers -----------------------------------------------------------------------
 
 
@@ -95,8 +107,8 @@ def headless(gl_ctx):
 
 @pytest.fixture(scope="session")
 def glsl_twin(gl_ctx, tmp_path_factory):
-    """The lighting.glsl harness (tests/glsl_twin.py), compiled once for the session."""
-    from glsl_twin import GlslTwin
+    """The lighting.glsl harness (viewer/glsl_twin.py), compiled once for the session."""
+    from viewer.glsl_twin import GlslTwin
 
     with gl_ctx:
         twin = GlslTwin(gl_ctx, str(tmp_path_factory.mktemp("twin")))
@@ -113,7 +125,6 @@ def _gl_error_check(request):
     # Make the session context current for the test (an earlier test may have made and
     # released contexts of its own), and restore whatever was current afterwards.
     ctx = request.getfixturevalue("gl_ctx")
-    worst_errors.driver = request.getfixturevalue("gl_driver")
     with ctx:
         yield
         assert ctx.error == "GL_NO_ERROR", f"GL error after {request.node.name}: {ctx.error}"
