@@ -84,6 +84,8 @@ def cmd_render(args) -> int:
 
     scene = load_scene(args.scene)
     shader_dir = _check_shader_dir(args.shader_dir)
+    if args.driver:
+        os.environ[DRIVER_ENV] = args.driver   # every context this command makes
     for path in (args.output, args.npy):
         if path and os.path.isdir(path):
             raise ViewerError(f"{path}: is a directory, cannot write an image there")
@@ -94,19 +96,15 @@ def cmd_render(args) -> int:
         if args.info:
             print("renderer: the NumPy float64 reference (no OpenGL)")
     else:
-        from .context import create_headless_context, describe_renderer
+        from .context import describe_renderer
         from .features import derive_features
         from .renderer import HeadlessRenderer
 
-        ctx = create_headless_context(args.driver)
-        try:
+        with HeadlessRenderer(shader_dir=shader_dir) as renderer:
             if args.info:
-                print(f"renderer: {describe_renderer(ctx)}")
-            with HeadlessRenderer(shader_dir=shader_dir, ctx=ctx) as renderer:
-                features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
-                image = renderer.render(scene, size=args.size, features=features)
-        finally:
-            ctx.release()
+                print(f"renderer: {describe_renderer(renderer.ctx)}")
+            features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
+            image = renderer.render(scene, size=args.size, features=features)
     from .imageio import write_npy, write_png
 
     write_png(args.output, image)
