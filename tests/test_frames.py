@@ -10,6 +10,7 @@ from frames import assert_frames_agree, frame_tolerance
 
 import viewer
 from viewer import reference
+from viewer.errors import ViewerError
 
 # Half the shipped size keeps the suite fast on two cores; the pixel conventions are
 # the same at any size (test_full_size_default_scene checks one scene at full size).
@@ -19,21 +20,23 @@ SCALE = 0.5
 @pytest.mark.parametrize("shading", ["fragment", "vertex"])
 @pytest.mark.parametrize("specular", ["phong", "blinn"])
 @pytest.mark.parametrize("path", shipped_scenes(), ids=scene_id)
-def test_gpu_matches_reference(headless, path, specular, shading):
+def test_gpu_matches_reference(headless, record_worst, path, specular, shading):
     scene = viewer.load_scene(path)
     size = tuple(max(16, int(s * SCALE)) for s in scene.render.size)
     gpu = headless.render(scene, size=size, specular=specular, shading=shading)
     ref, buffers = reference.render_buffers(scene, size=size, specular=specular, shading=shading)
     assert gpu.shape == ref.shape == (size[1], size[0], 4)
     assert gpu.dtype == ref.dtype == np.float32
-    assert_frames_agree(gpu, ref, buffers, frame_tolerance(scene))
+    c = assert_frames_agree(gpu, ref, buffers, frame_tolerance(scene))
+    record_worst("GPU vs reference, / max(1, |ref|)", c.interior_max_error)
 
 
-def test_full_size_default_scene(headless):
+def test_full_size_default_scene(headless, record_worst):
     scene = viewer.load_scene(shipped_scenes()[[scene_id(p) for p in shipped_scenes()].index("default")])
     gpu = headless.render(scene)
     ref, buffers = reference.render_buffers(scene)
     c = assert_frames_agree(gpu, ref, buffers, frame_tolerance(scene))
+    record_worst("GPU vs reference, / max(1, |ref|)", c.interior_max_error)
     assert c.interior_pixels > 0.15 * gpu.shape[0] * gpu.shape[1]
 
 
@@ -64,6 +67,10 @@ def test_values_above_one_are_kept(headless, tiny_scene):
 
 def test_msaa_coverage_is_fractional(headless, tiny_scene):
     tiny_scene.render.samples = 4
+    if headless.max_samples < 4:  # softpipe has no multisampling: a clear error, not a plain frame
+        with pytest.raises(ViewerError, match=r"render.samples: 4 MSAA samples requested, .* at most"):
+            headless.render(tiny_scene)
+        return
     img = headless.render(tiny_scene)
     alpha = img[..., 3]
     partial = (alpha > 0) & (alpha < 1)

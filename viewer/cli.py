@@ -10,6 +10,7 @@ import argparse
 import os
 import sys
 
+from .context import DRIVER_ENV, DRIVERS
 from .errors import ViewerError
 
 class _Parser(argparse.ArgumentParser):
@@ -53,6 +54,8 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--exposure", type=float, default=0.0, help="PNG exposure in stops (the .npy/.exr stay linear)")
     render.add_argument("--tonemap", choices=("clamp", "reinhard", "aces"), default="clamp",
                         help="PNG tone mapping (default clamp)")
+    render.add_argument("--driver", choices=DRIVERS, help=f"OpenGL driver (default: ${DRIVER_ENV}, else auto)")
+    render.add_argument("--info", action="store_true", help="print the OpenGL renderer in use (one line)")
 
     shaders = sub.add_parser("shaders", help="print the fragment shader exactly as compiled for a scene")
     shaders.add_argument("scene")
@@ -99,6 +102,8 @@ def cmd_render(args) -> int:
     scene = load_scene(args.scene)
     shader_dir = _check_shader_dir(args.shader_dir)
     args.exposure = check_exposure(args.exposure)
+    if args.driver:
+        os.environ[DRIVER_ENV] = args.driver   # every context this command makes
     for path in (args.output, args.npy):
         if path and os.path.isdir(path):
             raise ViewerError(f"{path}: is a directory, cannot write an image there")
@@ -114,10 +119,15 @@ def cmd_render(args) -> int:
         from . import reference
 
         image = reference.render(scene, size=args.size, features=features)
+        if args.info:
+            print("renderer: the NumPy float64 reference (no OpenGL)")
     else:
+        from .context import describe_renderer
         from .renderer import HeadlessRenderer
 
         with HeadlessRenderer(shader_dir=shader_dir) as renderer:
+            if args.info:
+                print(f"renderer: {describe_renderer(renderer.ctx)}")
             image = renderer.render(scene, size=args.size, features=features)
     write(image)
     if args.npy:
