@@ -11,11 +11,11 @@ import os
 
 import numpy as np
 
-from . import resources
-from .errors import ViewerError
-from .features import SPECULAR_CODES, Features, derive_features
-from .scene import MAX_LIGHTS, Camera, Scene
-from .shaders import ShaderSource, compile_program
+from .. import resources
+from ..errors import ViewerError
+from ..features import SPECULAR_CODES, Features, derive_features
+from ..scene import MAX_LIGHTS, Camera, Scene
+from ..shaders import ShaderSource, compile_program
 
 FRAME_BINDING = 0
 OBJECT_BINDING = 1
@@ -624,7 +624,7 @@ class HeadlessRenderer:
     """
 
     def __init__(self, size: tuple[int, int] | None = None, shader_dir: str | None = None, ctx=None):
-        from .context import create_headless_context
+        from ..context import create_headless_context
 
         self.size = tuple(size) if size else None
         self._owns_ctx = ctx is None
