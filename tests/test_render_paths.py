@@ -10,7 +10,7 @@ from conftest import scene_id, shipped_scenes
 import viewer
 from viewer import meshes, reference
 from viewer.reference import silhouette_mask
-from viewer.renderer.draw import coherent_order, encloses_volume
+from viewer.mesh_analysis import coherent_order, encloses_volume
 
 
 def _mesh(name, smooth=True):

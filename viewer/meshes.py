@@ -16,6 +16,7 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import MeshError
+from .mesh_analysis import weld_positions
 
 # A mesh larger than this is refused before it is turned into GPU buffers
 # (about 8 M faces is ~0.6 GB of float64 working arrays).
@@ -78,8 +79,7 @@ def build_mesh(positions, indices, smooth: bool = True, name: str = "") -> Mesh:
         flat_indices = np.arange(flat_positions.shape[0], dtype=np.int64).reshape(-1, 3)
         return Mesh(flat_positions, flat_normals, flat_indices, name,
                     {"degenerate_faces": degenerate_faces, "degenerate_normals": 0})
-    _, weld = np.unique(positions, axis=0, return_inverse=True)
-    weld = weld.reshape(-1)
+    weld = weld_positions(positions)
     accum = np.zeros((weld.max() + 1 if weld.size else 0, 3))
     for k in range(3):
         np.add.at(accum, weld[indices[:, k]], fn)
