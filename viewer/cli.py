@@ -57,6 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
     shaders.add_argument("--specular", choices=("phong", "blinn"))
     shaders.add_argument("--shading", choices=("fragment", "vertex"))
     shaders.add_argument("--uber", action="store_true")
+    shaders.add_argument("--program", choices=("mesh", "flat", "gbuffer", "deferred"), default="mesh",
+                         help="which of the renderer's programs (default: the lighting, mesh)")
     shaders.add_argument("--shader-dir")
 
     bench = sub.add_parser("bench", help="measure what accuracy costs in time")
@@ -108,7 +110,7 @@ def cmd_shaders(args) -> int:
     from . import resources
     from .features import derive_features
     from .scene import load_scene
-    from .shaders import program_sources
+    from .renderer.programs import program_sources
 
     scene = load_scene(args.scene)
     features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
@@ -116,7 +118,7 @@ def cmd_shaders(args) -> int:
         print(features.describe())
         return 0
     shader_dir = _check_shader_dir(args.shader_dir) or resources.shader_dir()
-    vert, frag = program_sources(shader_dir, features.defines())
+    vert, frag = program_sources(features, args.program, shader_dir)
     sys.stdout.write((frag if args.stage == "frag" else vert).text)
     return 0
 

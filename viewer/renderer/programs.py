@@ -1,0 +1,142 @@
+"""The program table and the cache of compiled programs.
+
+Every program the renderer draws with is named in :data:`PROGRAMS`; its sources are
+built by :func:`program_sources` from the scene's feature defines, so what
+``python -m viewer shaders`` prints is exactly what :class:`ProgramCache` compiles.
+"""
+
+from __future__ import annotations
+
+import os
+
+from .. import resources
+from ..features import Features
+from ..shaders import ShaderSource, compile_program
+
+FRAME_BINDING = 0
+OBJECT_BINDING = 1
+MATERIALS_BINDING = 2
+# name -> (vertex stage, fragment stage, defines added to the features' own)
+PROGRAMS = {
+    "mesh": ("mesh.vert", "mesh.frag", {}),
+    "flat": ("flat.vert", "flat.frag", {}),
+    "gbuffer": ("mesh.vert", "mesh.frag", {"DEFERRED_GBUFFER": "1"}),
+    "deferred": ("deferred.vert", "deferred.frag", {}),
+}
+
+
+def program_sources(features: Features, name: str = "mesh",
+                    shader_dir: str | None = None) -> tuple[ShaderSource, ShaderSource]:
+    """(vertex, fragment) :class:`ShaderSource` of program ``name`` (:data:`PROGRAMS`) for
+    ``features``: the features' defines, plus the program's own in its fragment stage."""
+    vert_name, frag_name, extra = PROGRAMS[name]
+    defines = features.defines()
+    d = shader_dir or resources.shader_dir()
+    return (ShaderSource(os.path.join(d, vert_name), defines, [d]),
+            ShaderSource(os.path.join(d, frag_name), {**defines, **extra}, [d]))
+
+
+class ProgramCache:
+    """Compiled programs, cached by (preprocessed sources, defines).
+
+    ``get`` is cheap once a feature set has been seen (one dict lookup, no file reads);
+    :meth:`invalidate` (hot reload) re-reads the files on the next ``get`` and
+    recompiles only the sources whose text changed. ``name`` picks the program
+    (:data:`PROGRAMS`): ``mesh`` (the lighting), ``flat`` (a constant colour, the
+    benchmarks' floor), ``gbuffer`` and ``deferred`` (the two passes of deferred shading).
+    """
+
+    def __init__(self, ctx, shader_dir: str | None = None):
+        self.ctx = ctx
+        self.shader_dir = shader_dir or resources.shader_dir()
+        self._by_features: dict[tuple, object] = {}  # (Features, name) -> program: the per-frame path
+        self._by_defines: dict[tuple, tuple] = {}
+        self._by_text: dict[tuple[str, str], object] = {}
+
+    def sources(self, features: Features, name: str = "mesh") -> tuple[ShaderSource, ShaderSource]:
+        return program_sources(features, name, self.shader_dir)
+
+    @staticmethod
+    def _key(features: Features, name: str) -> tuple:
+        return (name,) + tuple(features.defines().items())
+
+    def get(self, features: Features, name: str = "mesh"):
+        program = self._by_features.get((features, name))
+        if program is not None:
+            return program
+        key = self._key(features, name)
+        hit = self._by_defines.get(key)
+        if hit is not None:
+            self._by_features[(features, name)] = hit[0]
+            return hit[0]
+        return self._load(key, features, name)
+
+    def _load(self, key: tuple, features: Features, name: str = "mesh"):
+        vert, frag = self.sources(features, name)
+        text_key = (vert.text, frag.text)
+        program = self._by_text.get(text_key)
+        if program is None:
+            program = compile_program(self.ctx, vert, frag)
+            for block, binding in (("Frame", FRAME_BINDING), ("Object", OBJECT_BINDING),
+                                   ("Materials", MATERIALS_BINDING)):
+                if block in program:  # a block the compiler dropped is simply not bound
+                    program[block].binding = binding
+            for unit, sampler in enumerate(("g_position_map", "g_normal_map")):
+                if sampler in program:
+                    program[sampler].value = unit
+            self._by_text[text_key] = program
+        self._by_defines[key] = (program, vert, frag)
+        self._by_features[(features, name)] = program
+        return program
+
+    def cached(self, features: Features, name: str = "mesh"):
+        """The program cached for ``features``, or None; never reads files or compiles."""
+        hit = self._by_defines.get(self._key(features, name))
+        return hit[0] if hit is not None else None
+
+    def refresh(self, features: Features, name: str = "mesh"):
+        """Re-read the files of variant ``features`` and recompile it if their text changed
+        (hot reload). On failure :class:`ShaderError` propagates and the cached program,
+        the last good one, stays in place."""
+        return self._load(self._key(features, name), features, name)
+
+    def sources_of(self, features: Features, name: str = "mesh"):
+        """(vertex, fragment) :class:`ShaderSource` the cached ``features`` program was built from."""
+        hit = self._by_defines.get(self._key(features, name))
+        return (hit[1], hit[2]) if hit is not None else None
+
+    def retain(self, keep, on_release=None) -> int:
+        """Forget every variant but those in ``keep`` (any program name) and release the
+        programs no kept variant uses (after calling ``on_release(program)``, e.g. to drop its
+        VAOs first). Returns how many programs were released. Long hot-reload sessions stay
+        flat in GL objects this way."""
+        keep_defines = {tuple(f.defines().items()) for f in keep}
+        for key in [k for k in self._by_defines if k[1:] not in keep_defines]:
+            del self._by_defines[key]
+        used = {id(program) for program, _, _ in self._by_defines.values()}
+        for key in [k for k, program in self._by_features.items() if id(program) not in used]:
+            del self._by_features[key]
+        released = 0
+        for text_key, program in list(self._by_text.items()):
+            if id(program) not in used:
+                if on_release is not None:
+                    on_release(program)
+                program.release()
+                del self._by_text[text_key]
+                released += 1
+        return released
+
+    def watched_files(self) -> set[str]:
+        """Every shader file (includes too) of the programs in use."""
+        return {f for _, v, fr in self._by_defines.values() for f in v.files + fr.files}
+
+    def invalidate(self) -> None:
+        self._by_features.clear()
+        self._by_defines.clear()
+
+    def release(self) -> None:
+        for program in self._by_text.values():
+            program.release()
+        self._by_text.clear()
+        self._by_defines.clear()
+        self._by_features.clear()
