@@ -10,6 +10,8 @@ target and returns the contract's (H, W, 4) arrays.
 
 from __future__ import annotations
 
-from .draw import HeadlessRenderer, ProgramCache, Renderer, render
+from .draw import Renderer
+from .headless import HeadlessRenderer, render
+from .programs import ProgramCache
 
 __all__ = ["Renderer", "HeadlessRenderer", "ProgramCache", "render"]

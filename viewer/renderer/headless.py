@@ -1,0 +1,106 @@
+"""Rendering without a window: an EGL context, float32 targets, arrays back.
+
+:class:`HeadlessRenderer` owns (or borrows) a moderngl context and returns the contract's
+(H, W, 4) float32 frames; :func:`render` is the one-shot form.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ViewerError
+from ..features import Features, derive_features
+from ..scene import Camera, Scene
+from .draw import Renderer
+
+
+class HeadlessRenderer:
+    """A reusable EGL context with a float32 RGBA target.
+
+    >>> with HeadlessRenderer(size=(256, 256)) as r:
+    ...     img = r.render(scene)          # (H, W, 4) float32, row 0 = top
+    """
+
+    def __init__(self, size: tuple[int, int] | None = None, shader_dir: str | None = None, ctx=None):
+        from ..context import create_headless_context
+
+        self.size = tuple(size) if size else None
+        self._owns_ctx = ctx is None
+        self.ctx = ctx or create_headless_context()
+        self.renderer = Renderer(self.ctx, shader_dir)
+        self._targets: dict[tuple, tuple] = {}
+        self.max_samples = int(self.ctx.info.get("GL_MAX_SAMPLES", 1))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.release()
+
+    def target(self, size: tuple[int, int], samples: int = 1):
+        """(draw framebuffer, resolve framebuffer or None), created once per size and samples."""
+        key = (tuple(size), samples)
+        hit = self._targets.get(key)
+        if hit is None:
+            ctx = self.ctx
+            if samples > 1:
+                if samples > self.max_samples:
+                    raise ViewerError(f"render.samples: {samples} MSAA samples requested, "
+                                      f"this OpenGL allows at most {self.max_samples}")
+                draw = ctx.framebuffer([ctx.renderbuffer(size, 4, samples=samples, dtype="f4")],
+                                       ctx.depth_renderbuffer(size, samples=samples))
+                resolve = ctx.framebuffer([ctx.renderbuffer(size, 4, dtype="f4")])
+            else:
+                draw = ctx.framebuffer([ctx.renderbuffer(size, 4, dtype="f4")], ctx.depth_renderbuffer(size))
+                resolve = None
+            hit = self._targets[key] = (draw, resolve)
+        return hit
+
+    def render(self, scene: Scene, size=None, specular: str | None = None, shading: str | None = None,
+               features: Features | None = None, camera: Camera | None = None, samples: int | None = None,
+               out: np.ndarray | None = None, program: str = "mesh") -> np.ndarray:
+        """Render ``scene`` and read it back: (H, W, 4) float32 linear L_e, alpha = coverage.
+
+        ``out``: a C-contiguous (H, W, 4) float32 array to read into (no allocation per frame).
+        The frame is drawn upside down, so the GL's bottom-up readback lands with row 0 on top.
+        """
+        size = tuple(size or self.size or scene.render.size)
+        samples = samples or scene.render.samples
+        features = features or derive_features(scene, specular=specular, shading=shading)
+        draw, resolve = self.target(size, samples)
+        draw.use()
+        bg = scene.render.background
+        draw.clear(bg[0], bg[1], bg[2], 0.0, depth=1.0)
+        self.renderer.draw(scene, size, features, camera, flip_y=True, program=program,
+                           target=draw if samples == 1 else None)
+        if resolve is not None:
+            self.ctx.copy_framebuffer(resolve, draw)
+            draw = resolve
+        width, height = size
+        if out is None:
+            out = np.empty((height, width, 4), dtype="f4")
+        draw.read_into(out, components=4, dtype="f4")
+        return out
+
+    def release(self) -> None:
+        if not self._owns_ctx:
+            # moderngl re-binds the last bound framebuffer after making a new one: releasing a
+            # bound one would make the shared context's next framebuffer creation fail.
+            self.ctx.detect_framebuffer(0).use()
+        for draw, resolve in self._targets.values():
+            for fbo in (draw, resolve):
+                if fbo is not None:
+                    for attachment in list(fbo.color_attachments) + [fbo.depth_attachment]:
+                        if attachment is not None:
+                            attachment.release()
+                    fbo.release()
+        self._targets.clear()
+        self.renderer.release()
+        if self._owns_ctx:
+            self.ctx.release()
+
+
+def render(scene: Scene, size=None, **options) -> np.ndarray:
+    """One-shot headless render (creates and releases a context)."""
+    with HeadlessRenderer(size=size) as renderer:
+        return renderer.render(scene, **options)
