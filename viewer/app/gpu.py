@@ -10,15 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-_FULLSCREEN_VERTEX = """
-#version 330 core
-out vec2 uv;
-void main() {
-    vec2 corner = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));  // one triangle over the screen
-    uv = corner;
-    gl_Position = vec4(corner * 2.0 - 1.0, 0.0, 1.0);
-}
-"""
+from ..renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
 
 _PRESENT_FRAGMENT = """
 #version 330 core
@@ -70,22 +62,10 @@ class ViewTarget:
 
     def __init__(self, ctx, size: tuple[int, int], samples: int = 1):
         self.ctx = ctx
-        self.size = (int(size[0]), int(size[1]))
-        self.samples = samples
-        self.color = ctx.texture(self.size, 4, dtype="f4")
-        self.color.filter = (ctx.NEAREST, ctx.NEAREST)
-        self._objects = [self.color]
-        if samples > 1:
-            color_ms = ctx.renderbuffer(self.size, 4, samples=samples, dtype="f4")
-            depth = ctx.depth_renderbuffer(self.size, samples=samples)
-            self.draw_fbo = ctx.framebuffer([color_ms], depth)
-            self.resolve_fbo = ctx.framebuffer([self.color])
-            self._objects += [color_ms, depth, self.draw_fbo, self.resolve_fbo]
-        else:
-            depth = ctx.depth_renderbuffer(self.size)
-            self.draw_fbo = ctx.framebuffer([self.color], depth)
-            self.resolve_fbo = None
-            self._objects += [depth, self.draw_fbo]
+        self._target = FloatTarget(ctx, size, samples, texture=True)
+        self.size, self.samples = self._target.size, samples
+        self.color = self._target.color
+        self.draw_fbo, self.resolve_fbo = self._target.draw, self._target.resolve
 
     def begin(self, background) -> None:
         self.draw_fbo.use()
@@ -93,25 +73,14 @@ class ViewTarget:
         self.draw_fbo.clear(background[0], background[1], background[2], 0.0, depth=1.0)
 
     def finish(self) -> None:
-        if self.resolve_fbo is not None:
-            self.ctx.copy_framebuffer(self.resolve_fbo, self.draw_fbo)
+        self._target.finish()
 
     def read(self, out: np.ndarray | None = None) -> np.ndarray:
         """(H, W, 4) float32, row 0 = top (the picture was drawn y-flipped)."""
-        width, height = self.size
-        if out is None:
-            out = np.empty((height, width, 4), dtype="f4")
-        (self.resolve_fbo or self.draw_fbo).read_into(out, components=4, dtype="f4")
-        return out
+        return self._target.read(out)
 
     def release(self) -> None:
-        # Unbind first: moderngl re-binds "the current framebuffer" after creating the next
-        # one, and binding a deleted name is GL_INVALID_OPERATION.
-        if self.ctx.fbo is self.draw_fbo or self.ctx.fbo is self.resolve_fbo:
-            self.ctx.screen.use()
-        for obj in reversed(self._objects):
-            obj.release()
-        self._objects.clear()
+        self._target.release()
 
 
 class Presenter:
@@ -119,8 +88,8 @@ class Presenter:
 
     def __init__(self, ctx):
         self.ctx = ctx
-        self.program = ctx.program(vertex_shader=_FULLSCREEN_VERTEX, fragment_shader=_PRESENT_FRAGMENT)
-        self.vao = ctx.vertex_array(self.program, [])
+        self.program = ctx.program(vertex_shader=fullscreen_vertex_source(), fragment_shader=_PRESENT_FRAGMENT)
+        self.full_screen = FullscreenPass(ctx, self.program)
         self.heat = None  # RGBA8 texture of the error view, replaced per result
 
     def draw(self, texture, mode: int = 0) -> None:
@@ -128,7 +97,7 @@ class Presenter:
         texture.use(location=0)
         self.program["image"].value = 0
         self.program["mode"].value = mode
-        self.vao.render(self.ctx.TRIANGLES, vertices=3)
+        self.full_screen.render()
 
     def set_heat(self, rgba8: np.ndarray):
         """Upload the heat map (H, W, 4) uint8, row 0 = top; reuses the texture for one size."""
@@ -143,7 +112,7 @@ class Presenter:
         return self.heat
 
     def release(self) -> None:
-        for obj in (self.heat, self.vao, self.program):
+        for obj in (self.heat, self.full_screen, self.program):
             if obj is not None:
                 obj.release()
         self.heat = None

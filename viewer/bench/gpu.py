@@ -21,14 +21,9 @@ import numpy as np
 from ..errors import ViewerError
 from ..features import Features
 from ..renderer import HeadlessRenderer
+from ..renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
 from ..scene import Scene
 
-DOWNSAMPLE_VERT = """#version 330 core
-void main() {   // one triangle covering the viewport
-    vec2 corner = vec2(float((gl_VertexID & 1) << 2), float((gl_VertexID & 2) << 1)) - 1.0;
-    gl_Position = vec4(corner, 0.0, 1.0);
-}
-"""
 DOWNSAMPLE_FRAG = """#version 330 core
 // Box filter: the mean of the factor x factor texels of the supersampled frame under this pixel.
 uniform sampler2D supersampled;
@@ -60,9 +55,6 @@ class GpuBench:
         self.query = self.ctx.query(time=True)
         self._downsample = None
         self._supersample_targets: dict[tuple, tuple] = {}
-        # Bound while our own framebuffers are released: releasing the bound framebuffer
-        # makes the next framebuffer creation fail (moderngl rebinds the deleted one).
-        self._keeper = self.headless.target((1, 1))[0]
 
     @property
     def max_samples(self) -> int:
@@ -78,36 +70,30 @@ class GpuBench:
         return GpuFrame(self, scene, tuple(size), features, samples, supersample)
 
     def supersample_target(self, size, factor: int):
+        """(the k x k size target, drawn into; the size's own, which the box filter writes)."""
         key = (tuple(size), factor)
         hit = self._supersample_targets.get(key)
         if hit is None:
-            ctx = self.ctx
             width, height = size
-            big = ctx.texture((width * factor, height * factor), 4, dtype="f4")
-            big.filter = (ctx.NEAREST, ctx.NEAREST)
-            draw = ctx.framebuffer([big], ctx.depth_renderbuffer((width * factor, height * factor)))
-            out = ctx.framebuffer([ctx.renderbuffer((width, height), 4, dtype="f4")])
-            hit = self._supersample_targets[key] = (draw, big, out)
+            hit = self._supersample_targets[key] = (
+                FloatTarget(self.ctx, (width * factor, height * factor), texture=True),
+                FloatTarget(self.ctx, size, depth=False))
         return hit
 
-    def downsample_program(self):
+    def downsample_program(self) -> FullscreenPass:
         if self._downsample is None:
-            program = self.ctx.program(vertex_shader=DOWNSAMPLE_VERT, fragment_shader=DOWNSAMPLE_FRAG)
-            self._downsample = (program, self.ctx.vertex_array(program, []))
+            program = self.ctx.program(vertex_shader=fullscreen_vertex_source(), fragment_shader=DOWNSAMPLE_FRAG)
+            self._downsample = FullscreenPass(self.ctx, program)
         return self._downsample
 
     def release(self) -> None:
-        self._keeper.use()
-        for draw, big, out in self._supersample_targets.values():
-            for fbo in (draw, out):
-                for attachment in list(fbo.color_attachments) + [fbo.depth_attachment]:
-                    if attachment is not None:
-                        attachment.release()
-                fbo.release()
+        for big, out in self._supersample_targets.values():
+            big.release()
+            out.release()
         self._supersample_targets.clear()
         if self._downsample is not None:
-            self._downsample[1].release()
-            self._downsample[0].release()
+            self._downsample.release()
+            self._downsample.program.release()
         # moderngl's Query has no release(); its GL object goes with the context.
         self.headless.release()
 
@@ -127,7 +113,8 @@ class GpuFrame:
         self.ctx = bench.ctx
         try:
             if supersample > 1:
-                self.draw_fbo, self.big, self.out_fbo = bench.supersample_target(size, supersample)
+                big, out = bench.supersample_target(size, supersample)
+                self.draw_fbo, self.big, self.out_fbo = big.draw, big.color, out.draw
             else:
                 self.draw_fbo, self.out_fbo = bench.headless.target(size, samples)
         except ViewerError as exc:  # e.g. the driver refuses a sample count
@@ -142,14 +129,14 @@ class GpuFrame:
         self.draw_fbo.clear(bg[0], bg[1], bg[2], 0.0, depth=1.0)
         self.bench.headless.renderer.draw(self.scene, (width * k, height * k), self.features, flip_y=True)
         if k > 1:
-            program, vao = self.bench.downsample_program()
+            downsample = self.bench.downsample_program()
             self.out_fbo.use()
             ctx.viewport = (0, 0, width, height)
             ctx.disable(ctx.DEPTH_TEST)
             self.big.use(0)
-            program["supersampled"].value = 0
-            program["factor"].value = k
-            vao.render(vertices=3)
+            downsample.program["supersampled"].value = 0
+            downsample.program["factor"].value = k
+            downsample.render()
         elif self.out_fbo is not None:
             ctx.copy_framebuffer(self.out_fbo, self.draw_fbo)
 

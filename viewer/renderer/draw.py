@@ -15,6 +15,7 @@ from .. import resources
 from ..features import SPECULAR_CODES, Features, derive_features
 from ..scene import MAX_LIGHTS, Camera, Scene
 from ..mesh_analysis import coherent_order, encloses_volume
+from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
 from .programs import FRAME_BINDING, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
 
 # Deferred shading (lighting once per covered pixel) needs every object's material in one
@@ -312,10 +313,10 @@ class Renderer:
         self._ubo.bind_to_uniform_block(MATERIALS_BINDING, offset=plan.materials_offset,
                                         size=MATERIAL_WORDS * DEFERRED_MAX_OBJECTS * 4)
         lighting = self.programs.get(features, "deferred")
-        vao = self._fullscreen.get(id(lighting))
-        if vao is None:
-            vao = self._fullscreen[id(lighting)] = self.ctx.vertex_array(lighting, [])
-        vao.render(vertices=3)
+        full_screen = self._fullscreen.get(id(lighting))
+        if full_screen is None:
+            full_screen = self._fullscreen[id(lighting)] = FullscreenPass(self.ctx, lighting)
+        full_screen.render()
         ctx.depth_func = "<"
         ctx.depth_mask = True
 
@@ -326,21 +327,19 @@ class Renderer:
         hit = self._gbuffers.get(key)
         if hit is None:
             ctx = self.ctx
-            position_map = ctx.texture(size, 4, dtype="f4")
-            normal_map = ctx.texture(size, 4, dtype="f4")
-            for texture in (position_map, normal_map):
-                texture.filter = (ctx.NEAREST, ctx.NEAREST)
+            position_map, normal_map = float_texture(ctx, size), float_texture(ctx, size)
             fbo = ctx.framebuffer([position_map, normal_map], target.depth_attachment)
             hit = self._gbuffers[key] = (fbo, position_map, normal_map, target)
         return hit[:3]
 
     def release(self) -> None:
         for fbo, position_map, normal_map, _ in self._gbuffers.values():
-            for item in (position_map, normal_map, fbo):  # the depth buffer is the target's
-                item.release()
+            release_framebuffers(self.ctx, [fbo], attachments=False)  # the depth buffer is the target's
+            position_map.release()
+            normal_map.release()
         self._gbuffers.clear()
-        for vao in self._fullscreen.values():
-            vao.release()
+        for full_screen in self._fullscreen.values():
+            full_screen.release()
         self._fullscreen.clear()
         for entry in self._meshes.values():
             entry.release()

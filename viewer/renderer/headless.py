@@ -12,6 +12,7 @@ from ..errors import ViewerError
 from ..features import Features, derive_features
 from ..scene import Camera, Scene
 from .draw import Renderer
+from .gl_helpers import FloatTarget
 
 
 class HeadlessRenderer:
@@ -28,7 +29,7 @@ class HeadlessRenderer:
         self._owns_ctx = ctx is None
         self.ctx = ctx or create_headless_context()
         self.renderer = Renderer(self.ctx, shader_dir)
-        self._targets: dict[tuple, tuple] = {}
+        self._targets: dict[tuple, FloatTarget] = {}
         self.max_samples = int(self.ctx.info.get("GL_MAX_SAMPLES", 1))
 
     def __enter__(self):
@@ -42,19 +43,11 @@ class HeadlessRenderer:
         key = (tuple(size), samples)
         hit = self._targets.get(key)
         if hit is None:
-            ctx = self.ctx
-            if samples > 1:
-                if samples > self.max_samples:
-                    raise ViewerError(f"render.samples: {samples} MSAA samples requested, "
-                                      f"this OpenGL allows at most {self.max_samples}")
-                draw = ctx.framebuffer([ctx.renderbuffer(size, 4, samples=samples, dtype="f4")],
-                                       ctx.depth_renderbuffer(size, samples=samples))
-                resolve = ctx.framebuffer([ctx.renderbuffer(size, 4, dtype="f4")])
-            else:
-                draw = ctx.framebuffer([ctx.renderbuffer(size, 4, dtype="f4")], ctx.depth_renderbuffer(size))
-                resolve = None
-            hit = self._targets[key] = (draw, resolve)
-        return hit
+            if samples > self.max_samples:
+                raise ViewerError(f"render.samples: {samples} MSAA samples requested, "
+                                  f"this OpenGL allows at most {self.max_samples}")
+            hit = self._targets[key] = FloatTarget(self.ctx, size, samples)
+        return hit.draw, hit.resolve
 
     def render(self, scene: Scene, size=None, specular: str | None = None, shading: str | None = None,
                features: Features | None = None, camera: Camera | None = None, samples: int | None = None,
@@ -83,17 +76,8 @@ class HeadlessRenderer:
         return out
 
     def release(self) -> None:
-        if not self._owns_ctx:
-            # moderngl re-binds the last bound framebuffer after making a new one: releasing a
-            # bound one would make the shared context's next framebuffer creation fail.
-            self.ctx.detect_framebuffer(0).use()
-        for draw, resolve in self._targets.values():
-            for fbo in (draw, resolve):
-                if fbo is not None:
-                    for attachment in list(fbo.color_attachments) + [fbo.depth_attachment]:
-                        if attachment is not None:
-                            attachment.release()
-                    fbo.release()
+        for target in self._targets.values():
+            target.release()
         self._targets.clear()
         self.renderer.release()
         if self._owns_ctx:

@@ -16,24 +16,24 @@ from ..shaders import ShaderSource, compile_program
 FRAME_BINDING = 0
 OBJECT_BINDING = 1
 MATERIALS_BINDING = 2
-# name -> (vertex stage, fragment stage, defines added to the features' own)
+# name -> (vertex stage, fragment stage, defines added to the features' own in both stages)
 PROGRAMS = {
     "mesh": ("mesh.vert", "mesh.frag", {}),
     "flat": ("flat.vert", "flat.frag", {}),
     "gbuffer": ("mesh.vert", "mesh.frag", {"DEFERRED_GBUFFER": "1"}),
-    "deferred": ("deferred.vert", "deferred.frag", {}),
+    "deferred": ("fullscreen.vert", "deferred.frag", {"FULLSCREEN_DEPTH": "1.0"}),
 }
 
 
 def program_sources(features: Features, name: str = "mesh",
                     shader_dir: str | None = None) -> tuple[ShaderSource, ShaderSource]:
     """(vertex, fragment) :class:`ShaderSource` of program ``name`` (:data:`PROGRAMS`) for
-    ``features``: the features' defines, plus the program's own in its fragment stage."""
+    ``features``: the features' defines, plus the program's own."""
     vert_name, frag_name, extra = PROGRAMS[name]
-    defines = features.defines()
+    defines = {**features.defines(), **extra}
     d = shader_dir or resources.shader_dir()
     return (ShaderSource(os.path.join(d, vert_name), defines, [d]),
-            ShaderSource(os.path.join(d, frag_name), {**defines, **extra}, [d]))
+            ShaderSource(os.path.join(d, frag_name), defines, [d]))
 
 
 class ProgramCache:
