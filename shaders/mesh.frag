@@ -4,9 +4,14 @@
 
 #include "lighting.glsl"
 #include "frame.glsl"
+#include "material.glsl"
 
 in vec3 v_position;
 in vec3 v_normal;
+#if MATERIAL_INPUTS
+in vec2 v_uv;
+in vec3 v_kd;
+#endif
 #if SHADING_GOURAUD || UBER_SHADER
 in vec3 v_radiance_front;
 in vec3 v_radiance_back;
@@ -41,6 +46,8 @@ void main() {
 #ifdef DEFERRED_GBUFFER
     frag_color = vec4(v_position, ka.w);
     g_normal = vec4(n, 0.0);
+#elif MATERIAL_INPUTS
+    frag_color = vec4(shade_surface_material(v_position, n, surface_material(v_uv, v_kd)), 1.0);
 #else
     frag_color = vec4(shade_surface(v_position, n), 1.0);
 #endif

@@ -4,9 +4,16 @@
 
 #include "lighting.glsl"
 #include "frame.glsl"
+#include "material.glsl"
 
 in vec3 in_position;
 in vec3 in_normal;
+#if MATERIAL_INPUTS
+in vec2 in_uv;          // texture coordinates, v up
+in vec3 in_color;       // the vertex colour (linear), a factor of k_d
+out vec2 v_uv;
+out vec3 v_kd;
+#endif
 
 out vec3 v_position;   // view space
 out vec3 v_normal;     // view space, not normalised (interpolated, then renormalised)
@@ -20,11 +27,23 @@ void main() {
     v_position = p.xyz;
     v_normal = mat3(normal_matrix) * in_normal;
     gl_Position = projection * p;
+#if MATERIAL_INPUTS
+    v_uv = in_uv;
+    v_kd = in_color;
+#endif
 #if SHADING_GOURAUD || UBER_SHADER
     if (ACTIVE_GOURAUD) {
         vec3 n = safe_normalize(v_normal, vec3(0.0, 0.0, 1.0));
+#if MATERIAL_INPUTS
+        // Gouraud with maps: the material too is taken at the vertex (its uv), then the radiance
+        // is interpolated, so a map shows only at vertex resolution.
+        Material material = surface_material(in_uv, in_color);
+        v_radiance_front = shade_surface_material(p.xyz, n, material);
+        v_radiance_back = shade_surface_material(p.xyz, -n, material);
+#else
         v_radiance_front = shade_surface(p.xyz, n);
         v_radiance_back = shade_surface(p.xyz, -n);
+#endif
     } else {
         v_radiance_front = vec3(0.0);
         v_radiance_back = vec3(0.0);

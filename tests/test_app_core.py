@@ -88,7 +88,7 @@ def test_refresh_swaps_or_keeps_the_last_good_program_and_retain_releases(gl_ctx
     assert cache.retain([one], on_release=released.append) == 2      # a (replaced) and b (not kept)
     assert {id(p) for p in released} == {id(a), id(b)} and cache.cached(two) is None
     assert {os.path.basename(f) for f in cache.watched_files()} == {"mesh.vert", "mesh.frag", "lighting.glsl",
-                                                                     "frame.glsl"}
+                                                                     "frame.glsl", "material.glsl", "texture.glsl"}
     cache.release()
 
 

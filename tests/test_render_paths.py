@@ -190,7 +190,7 @@ def test_shaders_from_another_folder_are_always_drawn_forward(gl_ctx, tmp_path):
     from viewer import resources
     from viewer.renderer import Renderer
 
-    for name in ("mesh.vert", "mesh.frag", "lighting.glsl", "frame.glsl"):
+    for name in ("mesh.vert", "mesh.frag", "lighting.glsl", "frame.glsl", "material.glsl", "texture.glsl"):
         shutil.copy(f"{resources.shader_dir()}/{name}", tmp_path / name)
     scene = viewer.load_scene(shipped_scenes()[[scene_id(p) for p in shipped_scenes()].index("many_lights")])
     features = viewer.derive_features(scene)

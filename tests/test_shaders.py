@@ -26,7 +26,8 @@ def test_version_first_then_defines_then_line(shader_copy):
     assert lines[0] == "#version 330 core"
     assert lines[1] == "#define NUM_POINT_LIGHTS 3"
     assert "#line 1 0" in lines
-    assert [os.path.basename(f) for f in src.files] == ["mesh.frag", "lighting.glsl", "frame.glsl"]
+    assert [os.path.basename(f) for f in src.files] == ["mesh.frag", "lighting.glsl", "frame.glsl",
+                                                          "material.glsl", "texture.glsl"]
     assert "#line 1 1" in lines and "#line 1 2" in lines
 
 
@@ -109,5 +110,5 @@ def test_program_cache_keys_on_sources_and_defines(gl_ctx, shader_copy):
     cache.invalidate()
     assert cache.get(Features(point_lights=1)) is not a
     assert {os.path.basename(f) for f in cache.watched_files()} == {"mesh.vert", "mesh.frag", "lighting.glsl",
-                                                                     "frame.glsl"}
+                                                                     "frame.glsl", "material.glsl", "texture.glsl"}
     cache.release()

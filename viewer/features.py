@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 
 from .scene import MAX_LIGHTS, Scene
+from .textures import MAP_NAMES
 
 SPECULAR_CODES = {"none": 0, "phong": 1, "blinn": 2}
 
@@ -25,6 +26,8 @@ class Features:
     shading: str = "fragment"      # "fragment" | "vertex" (Gouraud)
     ambient: bool = True
     renormalize_normal: bool = True
+    maps: tuple[str, ...] = ()     # material maps some part uses: of "kd", "ks", "shininess" (textures.MAP_NAMES)
+    vertex_colors: bool = False    # some part's k_d is times its vertex colours
     # Cheaper approximations, compiled in only when asked for (`python -m viewer bench` measures them):
     precision: str = "float32"     # "float32" | "half": lighting inputs rounded to binary16 (mediump-like)
     specular_power: str = "pow"    # "pow" | "schlick": c/(s - s c + c) instead of pow(c, s)
@@ -37,7 +40,7 @@ class Features:
                     "NUM_DIRECTIONAL_LIGHTS": str(MAX_LIGHTS), "SPECULAR_MODEL": "2",
                     "LIGHT_ATTENUATION": "1", "EYE_ATTENUATION": "1", "AMBIENT": "1",
                     "SHADING_GOURAUD": "0", "RENORMALIZE_NORMAL": "1", "PRECISION_HALF": "0",
-                    "SPECULAR_POW_SCHLICK": "0"}
+                    "SPECULAR_POW_SCHLICK": "0", **self._material_defines()}
         return {
             "UBER_SHADER": "0",
             "NUM_POINT_LIGHTS": str(self.point_lights),
@@ -50,7 +53,18 @@ class Features:
             "RENORMALIZE_NORMAL": str(int(self.renormalize_normal)),
             "PRECISION_HALF": str(int(self.precision == "half")),
             "SPECULAR_POW_SCHLICK": str(int(self.specular_power == "schlick")),
+            **self._material_defines(),
         }
+
+    def _material_defines(self) -> dict[str, str]:
+        # The material's inputs follow the scene in the uber shader too: they are data, not switches.
+        return {"KD_MAP": str(int("kd" in self.maps)), "KS_MAP": str(int("ks" in self.maps)),
+                "SHININESS_MAP": str(int("shininess" in self.maps)), "VERTEX_COLOR": str(int(self.vertex_colors))}
+
+    @property
+    def material_inputs(self) -> bool:
+        """Whether the shader reads texture coordinates or vertex colours (material.glsl)."""
+        return bool(self.maps) or self.vertex_colors
 
     def describe(self) -> str:
         """Human-readable feature set (``python -m viewer shaders SCENE --features``)."""
@@ -70,8 +84,10 @@ def derive_features(scene: Scene, specular: str | None = None, shading: str | No
     point = [light for light in lights if light.type == "point"]
     directional = [light for light in lights if light.type == "directional"]
     models = sorted({light.attenuation.model for light in point} - {"none"})
-    shiny = any(max(o.material.ks) > 0.0 for o in scene.objects) and bool(lights)
-    ambient = max(scene.ambient) > 0.0 and any(max(o.material.ka) > 0.0 for o in scene.objects)
+    materials = [material for _, _, material in scene.drawables()]
+    shiny = any(max(m.ks) > 0.0 for m in materials) and bool(lights)
+    ambient = max(scene.ambient) > 0.0 and any(max(m.ka) > 0.0 for m in materials)
+    used_maps = {name for m in materials for name in m.maps()}
     return Features(
         point_lights=len(point),
         directional_lights=len(directional),
@@ -82,5 +98,7 @@ def derive_features(scene: Scene, specular: str | None = None, shading: str | No
         shading=shading or scene.render.shading,
         ambient=ambient,
         renormalize_normal=renormalize_normal,
+        maps=tuple(name for name in MAP_NAMES if name in used_maps),
+        vertex_colors=any(m.vertex_colors for m in materials),
         uber=uber,
     )

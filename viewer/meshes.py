@@ -30,13 +30,17 @@ DEGENERATE_NORMAL_LENGTH = 1e-12
 
 @dataclass(frozen=True, eq=False)
 class Mesh:
-    """Indexed triangles. ``positions`` and ``normals`` (V, 3) float64, ``indices`` (F, 3) int64."""
+    """Indexed triangles. ``positions`` and ``normals`` (V, 3) float64, ``indices`` (F, 3) int64;
+    optional per-vertex ``uvs`` (V, 2) texture coordinates (v up) and ``colors`` (V, 3) linear
+    vertex colours (a factor of k_d where the material says so)."""
 
     positions: np.ndarray
     normals: np.ndarray
     indices: np.ndarray
     name: str = ""
     stats: dict = field(default_factory=dict)
+    uvs: np.ndarray | None = None
+    colors: np.ndarray | None = None
 
     @property
     def face_count(self) -> int:
@@ -59,13 +63,14 @@ def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     return np.where(ok, v / np.where(ok, length, 1.0), fallback)
 
 
-def build_mesh(positions, indices, smooth: bool = True, name: str = "") -> Mesh:
+def build_mesh(positions, indices, smooth: bool = True, name: str = "", uvs=None, colors=None) -> Mesh:
     """Vertex normals for a triangle soup.
 
     smooth: n_v = normalize(sum over faces at p_v of (p1-p0)x(p2-p0)), area-weighted,
     accumulated over vertices at the same position (so UV seams stay smooth).
     A vertex whose sum vanishes takes the unit normal of one of its faces.
     flat: every face gets its own three vertices with the face's unit normal.
+    ``uvs`` and ``colors`` (per vertex, optional) follow their vertices.
     """
     positions = np.ascontiguousarray(positions, dtype=np.float64)
     indices = np.ascontiguousarray(indices, dtype=np.int64)
@@ -78,7 +83,9 @@ def build_mesh(positions, indices, smooth: bool = True, name: str = "") -> Mesh:
         flat_normals = np.repeat(fn_unit, 3, axis=0)
         flat_indices = np.arange(flat_positions.shape[0], dtype=np.int64).reshape(-1, 3)
         return Mesh(flat_positions, flat_normals, flat_indices, name,
-                    {"degenerate_faces": degenerate_faces, "degenerate_normals": 0})
+                    {"degenerate_faces": degenerate_faces, "degenerate_normals": 0},
+                    *(None if a is None else np.asarray(a, np.float64)[indices].reshape(-1, a.shape[1])
+                      for a in (uvs, colors)))
     weld = weld_positions(positions)
     accum = np.zeros((weld.max() + 1 if weld.size else 0, 3))
     for k in range(3):
@@ -92,7 +99,8 @@ def build_mesh(positions, indices, smooth: bool = True, name: str = "") -> Mesh:
     referenced[weld[indices.ravel()]] = True
     degenerate = int(np.count_nonzero(referenced & (np.linalg.norm(accum, axis=1) <= DEGENERATE_NORMAL_LENGTH)))
     return Mesh(positions, vertex_normals, indices, name,
-                {"degenerate_faces": degenerate_faces, "degenerate_normals": degenerate})
+                {"degenerate_faces": degenerate_faces, "degenerate_normals": degenerate},
+                *(None if a is None else np.ascontiguousarray(a, np.float64) for a in (uvs, colors)))
 
 
 # --- built-in meshes -------------------------------------------------------------
@@ -226,6 +234,19 @@ def validate_arrays(positions: np.ndarray, faces: np.ndarray, where: str) -> Non
         raise MeshError(where, None, "mesh has non-finite (NaN or Inf) vertex coordinates")
 
 
+def check_mesh_path(spec: str, base_dir: str) -> str:
+    """The path of mesh file ``spec`` (relative to ``base_dir``); MeshError if it is missing,
+    a directory or of a format not read."""
+    path = spec if os.path.isabs(spec) else os.path.join(base_dir, spec)
+    if not os.path.exists(path):
+        raise MeshError(path, None, "mesh file not found")
+    if os.path.isdir(path):
+        raise MeshError(path, None, "mesh path is a directory, not a file")
+    if not path.lower().endswith(MESH_SUFFIXES):
+        raise MeshError(path, None, "unsupported mesh format; use one of " + " ".join(MESH_SUFFIXES))
+    return path
+
+
 def load_mesh(spec: str, base_dir: str, smooth: bool = True, where: str | None = None) -> Mesh:
     """Resolve ``builtin:NAME`` or a file path (relative to ``base_dir``) to a :class:`Mesh`."""
     if spec.startswith("builtin:"):
@@ -235,13 +256,7 @@ def load_mesh(spec: str, base_dir: str, smooth: bool = True, where: str | None =
                             + ", ".join("builtin:" + n for n in builtin_names()))
         positions, faces = _builtin_arrays(name)
         return build_mesh(positions, faces, smooth, spec)
-    path = spec if os.path.isabs(spec) else os.path.join(base_dir, spec)
-    if not os.path.exists(path):
-        raise MeshError(path, None, "mesh file not found")
-    if os.path.isdir(path):
-        raise MeshError(path, None, "mesh path is a directory, not a file")
-    if not path.lower().endswith(MESH_SUFFIXES):
-        raise MeshError(path, None, "unsupported mesh format; use one of " + " ".join(MESH_SUFFIXES))
+    path = check_mesh_path(spec, base_dir)
     st = os.stat(path)
     positions, faces = _file_arrays(path, st.st_mtime_ns, st.st_size)
     validate_arrays(positions, faces, path)

@@ -11,18 +11,21 @@ import copy
 import math
 import os
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from . import transforms
 from .errors import MeshError, SceneError
 from .meshes import Mesh, load_mesh
+from .textures import MAP_NAMES, Texture
 
 SPECULAR_MODELS = ("phong", "blinn")
 SHADING_MODES = ("fragment", "vertex")
 ATTENUATION_MODELS = ("none", "physical", "plausible")
 LIGHT_TYPES = ("point", "directional")
+MATERIAL_SOURCES = ("scene", "file")  # [[objects]] materials: the scene's table alone, or the mesh file's
+MATERIAL_FIELDS = ("ka", "kd", "ks", "shininess")
 MSAA_SAMPLES = (1, 2, 4, 8)
 MAX_IMAGE_SIZE = 8192
 # Same order as the shader's point-light uniform block (viewer/renderer.py).
@@ -109,10 +112,41 @@ class Light:
 
 @dataclass
 class Material:
+    """k_a, k_d, k_s, shininess; optionally maps that multiply them (k_d = kd kd_map(uv) and
+    so on, viewer/textures.py) and ``vertex_colors``: k_d also times the mesh's vertex colours."""
+
     ka: RGB = (1.0, 1.0, 1.0)
     kd: RGB = (0.8, 0.8, 0.8)
     ks: RGB = (0.5, 0.5, 0.5)
     shininess: float = 32.0
+    kd_map: Texture | None = None
+    ks_map: Texture | None = None
+    shininess_map: Texture | None = None
+    vertex_colors: bool = False
+
+    def maps(self) -> dict[str, Texture]:
+        """name ("kd", "ks", "shininess") -> Texture, for the maps this material has."""
+        return {name: getattr(self, f"{name}_map") for name in MAP_NAMES if getattr(self, f"{name}_map") is not None}
+
+    def overridden(self, scene_material: "Material", fields) -> "Material":
+        """This material with ``fields`` taken from ``scene_material``; a field given replaces
+        the file's value and its map (k_d: the vertex colours too)."""
+        changes = {name: getattr(scene_material, name) for name in fields}
+        for name in fields:
+            if name in MAP_NAMES:
+                changes[f"{name}_map"] = None
+        if "kd" in fields:
+            changes["vertex_colors"] = False
+        return replace(self, **changes)
+
+
+@dataclass
+class Part:
+    """One material's triangles of an object whose materials come from its file."""
+
+    geometry: Mesh
+    material: Material
+    name: str = ""
 
 
 @dataclass
@@ -124,9 +158,19 @@ class SceneObject:
     smooth: bool = True
     material: Material = field(default_factory=Material)
     geometry: Mesh | None = None  # resolved by load_scene
+    materials: str = "scene"      # "scene": ``material`` alone; "file": the parts' own (MATERIAL_SOURCES)
+    material_overrides: tuple[str, ...] = ()  # with "file": the fields [objects.material] gave
+    parts: list[Part] = field(default_factory=list)  # with "file": resolved by load_scene
 
     def model_matrix(self) -> np.ndarray:
         return transforms.model_matrix(self.translate, self.rotate, self.scale)
+
+    def drawables(self) -> list[tuple[Mesh, Material]]:
+        """(mesh, material) pairs to draw: the parts, each with the overridden fields taken from
+        ``material``, or the whole geometry with ``material``."""
+        if self.materials == "file" and self.parts:
+            return [(p.geometry, p.material.overridden(self.material, self.material_overrides)) for p in self.parts]
+        return [(self.geometry, self.material)]
 
 
 @dataclass
@@ -142,7 +186,16 @@ class Scene:
     def copy(self) -> "Scene":
         """A deep copy that shares the (read-only) mesh arrays."""
         memo = {id(o.geometry): o.geometry for o in self.objects if o.geometry is not None}
+        for o in self.objects:
+            for part in o.parts:
+                memo[id(part.geometry)] = part.geometry
+            for material in [o.material] + [p.material for p in o.parts]:
+                memo.update({id(t): t for t in material.maps().values()})
         return copy.deepcopy(self, memo)
+
+    def drawables(self) -> list[tuple[int, Mesh, Material]]:
+        """(object index, mesh, material) of every part drawn, in drawing order."""
+        return [(i, mesh, material) for i, obj in enumerate(self.objects) for mesh, material in obj.drawables()]
 
     @property
     def active_lights(self) -> list[Light]:
@@ -334,7 +387,7 @@ def _read_material(r: _Reader) -> Material:
 
 
 def _read_object(r: _Reader, base_dir: str, file: str | None) -> SceneObject:
-    r.check_keys({"mesh", "translate", "rotate", "scale", "smooth", "material"})
+    r.check_keys({"mesh", "translate", "rotate", "scale", "smooth", "material", "materials"})
     mesh_spec = r.string("mesh")
     scale = r.table.get("scale", 1.0)
     if isinstance(scale, (int, float)) and not isinstance(scale, bool):
@@ -346,14 +399,28 @@ def _read_object(r: _Reader, base_dir: str, file: str | None) -> SceneObject:
         r.fail("scale", "must be non-zero on every axis (a flat object has no normal matrix)")
     obj = SceneObject(mesh=mesh_spec, translate=r.vector("translate", [0.0, 0.0, 0.0]),
                       rotate=r.vector("rotate", [0.0, 0.0, 0.0]), scale=scale,
-                      smooth=r.boolean("smooth", True), material=_read_material(r.sub("material")))
+                      smooth=r.boolean("smooth", True), material=_read_material(r.sub("material")),
+                      materials=r.choice("materials", "scene", MATERIAL_SOURCES))
+    if obj.materials == "file":
+        given = r.table.get("material", {})
+        obj.material_overrides = tuple(name for name in MATERIAL_FIELDS if name in given)
     try:
-        obj.geometry = load_mesh(mesh_spec, base_dir, obj.smooth, where=file)
+        resolve_geometry(obj, base_dir, where=file)
     except MeshError as exc:
         # Name the scene field too, so the user knows which object's mesh failed.
         detail = exc.message if exc.file in (None, file) else f"{exc.file}: {exc.message}"
         raise SceneError(file, r.name("mesh"), detail) from None
     return obj
+
+
+def resolve_geometry(obj: SceneObject, base_dir: str, where: str | None = None) -> None:
+    """Load ``obj.mesh`` into ``obj.geometry`` (and, with ``materials = "file"``, its parts)."""
+    from .materials import load_file_parts
+
+    if obj.materials == "file" and not obj.mesh.startswith("builtin:"):
+        obj.geometry, obj.parts = load_file_parts(obj.mesh, base_dir, obj.smooth, where)
+    else:
+        obj.geometry, obj.parts = load_mesh(obj.mesh, base_dir, obj.smooth, where=where), []
 
 
 def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None) -> Scene:

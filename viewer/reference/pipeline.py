@@ -19,10 +19,12 @@ import numpy as np
 from ..features import SPECULAR_CODES, Features
 from ..scene import Scene
 from . import lighting as L
+from .texture import surface_material
 
 # Candidate (triangle, pixel) pairs tested per batch: bounds memory (~100 bytes a pair).
 PAIRS_PER_BATCH = 1 << 21
 FACING_FALLBACK = np.array([0.0, 0.0, 1.0])  # towards the eye in view space
+WHITE_TEXEL = np.ones((1, 1, 4))  # a part without a map the scene compiles in: factor x 1
 
 
 @dataclass
@@ -80,17 +82,27 @@ def shade_surface(p, n, material: L.Material, lights: LightSet, features: Featur
     return radiance
 
 
-def object_material(obj, dtype) -> L.Material:
-    m = obj.material
+def object_material(obj, dtype, material=None) -> L.Material:
+    """The lighting's Material of ``material`` (default: the object's own), in ``dtype``."""
+    m = obj.material if material is None else material
     return L.Material(np.asarray(m.ka, dtype), np.asarray(m.kd, dtype), np.asarray(m.ks, dtype),
                       dtype(m.shininess) if isinstance(dtype, type) else np.asarray(m.shininess, dtype))
 
 
-class VertexStage:
-    """Per-vertex work of one object: view-space varyings, clip positions, Gouraud radiance."""
+def material_maps(material, features: Features) -> dict:
+    """The texels the shader samples for ``material``: each map the features compile in, white
+    where this material has none."""
+    own = material.maps()
+    return {name: own[name].texels if name in own else WHITE_TEXEL for name in features.maps}
 
-    def __init__(self, obj, view, projection, features: Features, lights: LightSet, dtype):
-        mesh = obj.geometry
+
+class VertexStage:
+    """Per-vertex work of one part: view-space varyings, clip positions, Gouraud radiance."""
+
+    def __init__(self, obj, view, projection, features: Features, lights: LightSet, dtype,
+                 mesh=None, material=None):
+        mesh = obj.geometry if mesh is None else mesh
+        material = obj.material if material is None else material
         model_view = view @ obj.model_matrix()
         normal_matrix = np.linalg.inv(model_view[:3, :3]).T
         self.mirrored = bool(np.linalg.det(model_view[:3, :3]) < 0.0)
@@ -99,12 +111,26 @@ class VertexStage:
         self.normal = (mesh.normals @ normal_matrix.T).astype(dtype)
         homogeneous = np.hstack([self.position.astype(np.float64), np.ones((len(self.position), 1))])
         self.clip = homogeneous @ projection.T
-        self.material = object_material(obj, dtype)
+        self.material = object_material(obj, dtype, material)
+        self.maps = material_maps(material, features)
+        count = len(mesh.positions)
+        # The vertex inputs of material.glsl: (0, 0) without UVs, white without colours (draw.py).
+        self.uv = mesh.uvs.astype(dtype) if mesh.uvs is not None else np.zeros((count, 2), dtype)
+        self.vertex_kd = None
+        if features.vertex_colors:
+            self.vertex_kd = mesh.colors.astype(dtype) if mesh.colors is not None else np.ones((count, 3), dtype)
         self.radiance_front = self.radiance_back = None
         if features.shading == "vertex":
             n = L.safe_normalize(self.normal, FACING_FALLBACK.astype(dtype))
-            self.radiance_front = shade_surface(self.position, n, self.material, lights, features)
-            self.radiance_back = shade_surface(self.position, -n, self.material, lights, features)
+            material = self.material_at(self.uv, self.vertex_kd, features)
+            self.radiance_front = shade_surface(self.position, n, material, lights, features)
+            self.radiance_back = shade_surface(self.position, -n, material, lights, features)
+
+    def material_at(self, uv, vertex_kd, features: Features) -> L.Material:
+        """The material at surface points (material.glsl's surface_material), or the constant one."""
+        if not features.material_inputs:
+            return self.material
+        return surface_material(self.material, self.maps, uv, vertex_kd)
 
 
 def clip_near(clip: np.ndarray, indices: np.ndarray):
@@ -256,7 +282,12 @@ class FragmentStage:
         n = np.where(front[:, None], n, -n)                      # two-sided lighting
         if self.features.renormalize_normal:
             n = L.safe_normalize(n, facing_face_normal(stage.position[idx], p))
-        return shade_surface(p, n, stage.material, self.lights, self.features)
+        material = stage.material
+        if self.features.material_inputs:
+            uv = np.einsum("nk,nkc->nc", bary, stage.uv[idx])
+            vertex_kd = None if stage.vertex_kd is None else np.einsum("nk,nkc->nc", bary, stage.vertex_kd[idx])
+            material = stage.material_at(uv, vertex_kd, self.features)
+        return shade_surface(p, n, material, self.lights, self.features)
 
 
 def facing_face_normal(corners: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -271,7 +302,8 @@ def render_frame(scene: Scene, width: int, height: int, features: Features, came
     """Run the pipeline: (H, W, 4) linear L_e and coverage, row 0 on top.
 
     ``buffers``, if given, receives the depth buffer's planes (H, W): ``depth`` (window
-    depth, inf on background), ``object`` (index, -1 on background) and ``front``.
+    depth, inf on background), ``object`` (the index of the drawn part, Scene.drawables, -1 on
+    background) and ``front``.
     """
     with L.compiled_with(precision_half=features.precision == "half",
                          specular_pow_schlick=features.specular_power == "schlick"):
@@ -282,7 +314,8 @@ def _render_frame(scene, width, height, features, camera, dtype, buffers):
     view = camera.view_matrix()
     projection = camera.projection_matrix(width / height)
     lights = LightSet.from_scene(scene, view, dtype)
-    stages = [VertexStage(obj, view, projection, features, lights, dtype) for obj in scene.objects]
+    stages = [VertexStage(scene.objects[i], view, projection, features, lights, dtype, mesh, material)
+              for i, mesh, material in scene.drawables()]
     depth = DepthBuffer(width, height)
     rasterizer = Rasterizer(width, height, depth)
     for k, stage in enumerate(stages):

@@ -16,7 +16,7 @@ from ..features import SPECULAR_CODES, Features, derive_features
 from ..scene import MAX_LIGHTS, Camera, Scene
 from ..mesh_analysis import coherent_order, encloses_volume
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
-from .programs import FRAME_BINDING, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
+from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
 
 # Deferred shading (lighting once per covered pixel) needs every object's material in one
 # block: k_a, k_d, (k_s, shininess) as three vec4 rows. See Renderer.deferrable.
@@ -34,6 +34,7 @@ POINT_LIGHT_WORDS = 12
 DIRECTIONAL_LIGHT_WORDS = 8
 OBJECT_WORDS = 16 + 16 + 4 * 3        # model_view, normal_matrix, ka, kd, ks(+shininess)
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
+WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
 
 
 class GpuMesh:
@@ -62,14 +63,31 @@ class GpuMesh:
         self.ibo = ctx.buffer(indices.astype("u4"))
         self.index_count = mesh.indices.size
         self.closed = encloses_volume(mesh.positions - self.center, mesh.indices)
+        self.vertex_order = vertex_order
+        self.material_vbo = None  # texture coordinates and colours, made when a program reads them
         self.vaos: dict[int, object] = {}
+
+    def _material_buffer(self, ctx):
+        """(u, v, r, g, b) per vertex: (0, 0) without UVs, white without colours."""
+        if self.material_vbo is None:
+            mesh, count = self.mesh, self.mesh.vertex_count
+            uvs = mesh.uvs if mesh.uvs is not None else np.zeros((count, 2))
+            colors = mesh.colors if mesh.colors is not None else np.ones((count, 3))
+            self.material_vbo = ctx.buffer(np.hstack([uvs, colors])[self.vertex_order].astype("f4"))
+        return self.material_vbo
 
     def vao(self, ctx, program):
         vao = self.vaos.get(id(program))
         if vao is None:
             attributes = [name for name in ("in_position", "in_normal") if name in program]
             fmt = " ".join("3f" if name in attributes else "12x" for name in ("in_position", "in_normal"))
-            vao = ctx.vertex_array(program, [(self.vbo, fmt, *attributes)], self.ibo)
+            buffers = [(self.vbo, fmt, *attributes)]
+            material = [name for name in ("in_uv", "in_color") if name in program]
+            if material:
+                fmt = " ".join(f"{k}f" if name in material else f"{4 * k}x"
+                               for name, k in (("in_uv", 2), ("in_color", 3)))
+                buffers.append((self._material_buffer(ctx), fmt, *material))
+            vao = ctx.vertex_array(program, buffers, self.ibo)
             self.vaos[id(program)] = (vao, program)
             return vao
         return vao[0]
@@ -85,6 +103,8 @@ class GpuMesh:
         self.vaos.clear()
         self.vbo.release()
         self.ibo.release()
+        if self.material_vbo is not None:
+            self.material_vbo.release()
 
 
 class _FramePlan:
@@ -92,11 +112,12 @@ class _FramePlan:
     uniform words, and per object (GPU mesh, byte offset of its Object block, front
     face winding, whether back faces may be culled)."""
 
-    __slots__ = ("program", "words", "frame_bytes", "object_bytes", "draws", "materials_offset")
+    __slots__ = ("program", "words", "frame_bytes", "object_bytes", "draws", "materials_offset", "textures")
 
-    def __init__(self, program, words, frame_bytes, object_bytes, draws, materials_offset):
+    def __init__(self, program, words, frame_bytes, object_bytes, draws, materials_offset, textures=None):
         self.program, self.words, self.frame_bytes = program, words, frame_bytes
         self.object_bytes, self.draws, self.materials_offset = object_bytes, draws, materials_offset
+        self.textures = textures  # per draw: the GL textures of the features' maps, in MAP_NAMES order
 
 
 class Renderer:
@@ -121,6 +142,7 @@ class Renderer:
         # shaders from another folder (--shader-dir, being edited) are always drawn forward.
         self._shipped_shaders = os.path.realpath(self.programs.shader_dir) == os.path.realpath(resources.shader_dir())
         self._meshes: dict[int, GpuMesh] = {}
+        self._textures: dict[int, tuple] = {}  # id(Texture) -> (GL texture, Texture)
         self._ubo = None
         self._ubo_alignment = max(16, int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)))
         self._staging = np.zeros(0, "f4")
@@ -141,11 +163,30 @@ class Renderer:
         return entry
 
     def forget_meshes(self, keep=()) -> None:
-        """Release GPU buffers of meshes not in ``keep`` (after loading another scene)."""
+        """Release GPU buffers of meshes not in ``keep`` (after loading another scene), and
+        every texture (they are made again on first sight)."""
         keep_ids = {id(m) for m in keep}
         for key in [k for k in self._meshes if k not in keep_ids]:
             self._meshes.pop(key).release()
         self._models.clear()
+        self._release_textures()
+
+    def gl_texture(self, texture):
+        """The RGBA32F GL texture of a :class:`~viewer.textures.Texture` (None: one white
+        texel), made once. shaders/texture.glsl reads it with texelFetch: no GL filtering."""
+        key = id(texture)
+        hit = self._textures.get(key)
+        if hit is None or hit[1] is not texture:
+            texels = WHITE_TEXEL if texture is None else texture.texels
+            gl = self.ctx.texture((texels.shape[1], texels.shape[0]), 4, np.ascontiguousarray(texels, "f4"), dtype="f4")
+            gl.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
+            hit = self._textures[key] = (gl, texture)
+        return hit[0]
+
+    def _release_textures(self) -> None:
+        for gl, _ in self._textures.values():
+            gl.release()
+        self._textures.clear()
 
     def forget_program(self, program) -> None:
         for entry in self._meshes.values():
@@ -208,15 +249,17 @@ class Renderer:
         align_words = self._ubo_alignment // 4
         frame_words = -(-frame_size // align_words) * align_words
         object_stride = -(-OBJECT_WORDS // align_words) * align_words
-        materials = frame_words + object_stride * len(scene.objects)  # the deferred pass's Materials block
+        drawables = scene.drawables()
+        materials = frame_words + object_stride * len(drawables)  # the deferred pass's Materials block
         with_materials = program == "gbuffer"
         words = self._words(materials + (MATERIAL_WORDS * DEFERRED_MAX_OBJECTS if with_materials else 0))
         _pack_frame(words, scene, features, view, projection, point, directional, n_point)
 
-        draws = []
+        draws, textures = [], []
         near = camera.near
-        for i, obj in enumerate(scene.objects):
-            gpu = self.gpu_mesh(obj.geometry)
+        for i, (object_index, mesh, m) in enumerate(drawables):
+            obj = scene.objects[object_index]
+            gpu = self.gpu_mesh(mesh)
             model_view = view @ self._model(obj, gpu)
             linear = model_view[:3, :3]
             o = frame_words + object_stride * i
@@ -224,7 +267,6 @@ class Renderer:
             block[0:16] = model_view.T.ravel()
             block[16:32].reshape(4, 4)[:3, :3] = np.linalg.inv(linear)  # (M^-1)^T, stored transposed
             block[31] = 1.0
-            m = obj.material
             block[32:35] = m.ka
             block[35] = i  # ka.w: the object's slot, which the G-buffer pass stores per pixel
             block[36:39] = m.kd
@@ -239,7 +281,11 @@ class Renderer:
             farthest_z = model_view[2, 3] + np.abs(model_view[2, :3]) @ gpu.half_extent
             cull = self.cull_closed_back_faces and gpu.closed and farthest_z < -near
             draws.append((gpu, o * 4, front, cull))
-        return _FramePlan(compiled, words, frame_size * 4, OBJECT_WORDS * 4, draws, materials * 4)
+            if features.maps:
+                own = m.maps()
+                textures.append([self.gl_texture(own.get(name)) for name in features.maps])
+        return _FramePlan(compiled, words, frame_size * 4, OBJECT_WORDS * 4, draws, materials * 4,
+                          textures if features.maps else None)
 
     def deferrable(self, scene: Scene, features: Features, size: tuple[int, int]) -> bool:
         """Whether this frame is shaded deferred: it gives the same image where the lighting
@@ -248,12 +294,12 @@ class Renderer:
         under ``deferred = "auto"`` only where it pays on llvmpipe (:data:`DEFERRED_RULES`):
         many lights, and triangles small enough that forward shading wastes lanes."""
         if not self.deferred or not self._shipped_shaders or features.uber or features.shading != "fragment" \
-                or len(scene.objects) > DEFERRED_MAX_OBJECTS:
+                or features.material_inputs or len(scene.drawables()) > DEFERRED_MAX_OBJECTS:
             return False
         lights = features.point_lights + features.directional_lights
         if self.deferred != "auto":
             return lights > 0
-        faces = sum(obj.geometry.face_count for obj in scene.objects)
+        faces = sum(mesh.face_count for _, mesh, _ in scene.drawables())
         density = faces / float(size[0] * size[1])
         return any(lights >= n and density >= d for n, d in DEFERRED_RULES)
 
@@ -284,7 +330,10 @@ class Renderer:
         ctx.enable_only(ctx.DEPTH_TEST)
         culling = False
         ubo.bind_to_uniform_block(FRAME_BINDING, offset=0, size=plan.frame_bytes)
-        for gpu, offset, front, cull in plan.draws:
+        for k, (gpu, offset, front, cull) in enumerate(plan.draws):
+            if plan.textures is not None:
+                for unit, texture in zip(MAP_UNITS, plan.textures[k]):
+                    texture.use(unit)
             ctx.front_face = front
             if cull != culling:
                 ctx.enable_only(ctx.DEPTH_TEST | ctx.CULL_FACE if cull else ctx.DEPTH_TEST)
@@ -344,6 +393,7 @@ class Renderer:
         for entry in self._meshes.values():
             entry.release()
         self._meshes.clear()
+        self._release_textures()
         self._models.clear()
         self._cameras.clear()
         self.programs.release()

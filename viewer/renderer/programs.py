@@ -12,10 +12,14 @@ import os
 from .. import resources
 from ..features import Features
 from ..shaders import ShaderSource, compile_program
+from ..textures import MAP_NAMES
 
 FRAME_BINDING = 0
 OBJECT_BINDING = 1
 MATERIALS_BINDING = 2
+# Texture units of the material maps (shaders/material.glsl), in features.maps order: the
+# maps a scene uses take the first units after the G-buffer's two.
+MAP_UNITS = (2, 3, 4)
 # name -> (vertex stage, fragment stage, defines added to the features' own in both stages)
 PROGRAMS = {
     "mesh": ("mesh.vert", "mesh.frag", {}),
@@ -84,6 +88,10 @@ class ProgramCache:
             for unit, sampler in enumerate(("g_position_map", "g_normal_map")):
                 if sampler in program:
                     program[sampler].value = unit
+            used_maps = [name for name in MAP_NAMES if name in features.maps]
+            for unit, name in zip(MAP_UNITS, used_maps):
+                if f"{name}_map" in program:
+                    program[f"{name}_map"].value = unit
             self._by_text[text_key] = program
         self._by_defines[key] = (program, vert, frag)
         self._by_features[(features, name)] = program

@@ -1,0 +1,484 @@
+"""Materials from mesh files: OBJ + MTL, glTF / GLB, PLY / OFF vertex colours.
+
+A file (or a trimesh object) becomes a list of :class:`FilePart`: triangles with their
+texture coordinates, vertex colours and a :class:`~viewer.scene.Material`. The mapping:
+
+- MTL (read here, so values arrive as written): ``Ka Kd Ks Ns`` -> k_a, k_d, k_s, shininess;
+  ``map_Kd map_Ks map_Ns`` -> maps that multiply those factors (colour maps sRGB, ``map_Ns``
+  linear); each ``usemtl`` group is a part. A statement missing from a material takes
+  :class:`Material`'s default.
+- glTF metallic-roughness, as a Blinn-Phong lobe of the same width: GGX alpha = roughness^2,
+  shininess s = 2/alpha^2 - 2 (at most :data:`MAX_FILE_SHININESS`), k_d = base (1 - metallic),
+  k_s = F0 (s + 8)/8 with F0 = 0.04 (1 - metallic) + base metallic (the (s + 8)/8 keeps the
+  lobe's energy, on the k_d-is-albedo convention of the lighting equation), k_a = k_d.
+  ``baseColorTexture`` -> kd_map; a metallic-roughness texture is not used (the factors are).
+- Vertex colours (PLY, OFF, a trimesh with ColorVisuals): 8-bit sRGB, decoded, multiply k_d.
+
+Bad material input never stops a mesh from loading: one warning line names the file, and
+the documented fallback applies (a default material, a map dropped, UVs set to 0).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import struct
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+
+import numpy as np
+
+from .errors import MeshError
+from .textures import COLOUR_MAPS, Texture, image_values, load_texture, srgb_to_linear, texture_from_array, warn
+
+MAX_FILE_SHININESS = 1e4       # glTF roughness 0 would be a mirror (s infinite)
+MAX_SCENE_SHININESS = 1e7      # the scene file's own limit (viewer/scene.py)
+DIELECTRIC_F0 = 0.04
+MTL_COLOURS = {"ka": "ka", "kd": "kd", "ks": "ks"}
+MTL_MAPS = {"map_kd": "kd", "map_ks": "ks", "map_ns": "shininess"}
+# Statements of the MTL format this viewer has no use for: skipped without a warning.
+MTL_IGNORED = {"newmtl", "ke", "ni", "d", "tr", "tf", "illum", "map_ka", "map_d", "map_bump", "bump", "disp",
+               "decal", "refl", "map_ke", "pr", "pm", "ps", "pc", "pcr", "aniso", "anisor", "norm", "map_pr",
+               "map_pm", "map_refl", "sharpness"}
+
+
+@dataclass
+class FilePart:
+    """One material's triangles: positions (V, 3), faces (F, 3), uvs (V, 2) or None, colours
+    (V, 3) linear or None, and the material (its maps included)."""
+
+    positions: np.ndarray
+    faces: np.ndarray
+    material: object
+    uvs: np.ndarray | None = None
+    colors: np.ndarray | None = None
+    name: str = ""
+
+
+@dataclass
+class MtlMaterial:
+    values: dict = field(default_factory=dict)   # ka/kd/ks -> rgb, shininess -> float
+    maps: dict = field(default_factory=dict)     # kd/ks/shininess -> image path
+
+
+def _material_class():
+    from .scene import Material  # scene.py imports this module: resolved at call time
+
+    return Material
+
+
+# --- MTL ---------------------------------------------------------------------------
+
+
+def parse_mtl(path: str) -> dict[str, MtlMaterial]:
+    """The materials of an MTL file by name; unknown statements and bad values: one warning
+    line each (naming the file and line) and the default."""
+    try:
+        with open(path, "rb") as fh:
+            text = fh.read().decode("utf-8", errors="replace")
+    except OSError as exc:
+        warn(path, f"material library cannot be read ({exc.strerror or exc}); default materials are used")
+        return {}
+    materials: dict[str, MtlMaterial] = {}
+    current = None
+    unknown: dict[str, int] = {}
+    for number, line in enumerate(text.splitlines(), 1):
+        words = line.split("#", 1)[0].split()
+        if not words:
+            continue
+        key = words[0].lower()
+        if key == "newmtl":
+            current = materials.setdefault(" ".join(words[1:]) or f"unnamed{number}", MtlMaterial())
+            continue
+        if current is None or key in MTL_IGNORED:
+            continue
+        where = f"{path}:{number}"
+        if key in MTL_COLOURS:
+            rgb = _mtl_numbers(words[1:], where, key)
+            if rgb is not None:
+                if len(rgb) == 1:
+                    rgb = rgb * 3
+                if len(rgb) != 3:
+                    warn(where, f"{words[0]} needs 1 or 3 numbers, got {len(rgb)}; the default is used")
+                    continue
+                if min(rgb) < 0.0:
+                    warn(where, f"{words[0]} {' '.join(words[1:])}: negative values are set to 0")
+                    rgb = [max(x, 0.0) for x in rgb]
+                current.values[MTL_COLOURS[key]] = tuple(rgb)
+        elif key == "ns":
+            value = _mtl_numbers(words[1:2], where, key)
+            if value is not None:
+                s = value[0]
+                if not 0.0 <= s <= MAX_SCENE_SHININESS:
+                    clamped = min(max(s, 0.0), MAX_SCENE_SHININESS)
+                    warn(where, f"Ns {s:g} is outside [0, {MAX_SCENE_SHININESS:g}]; {clamped:g} is used")
+                    s = clamped
+                current.values["shininess"] = s
+        elif key in MTL_MAPS:
+            if len(words) < 2:
+                warn(where, f"{words[0]} names no image; ignored")
+                continue
+            current.maps[MTL_MAPS[key]] = os.path.join(os.path.dirname(path), words[-1])  # options skipped
+        else:
+            unknown.setdefault(words[0], number)
+    if unknown:
+        listed = ", ".join(f"{k} (line {n})" for k, n in unknown.items())
+        warn(path, f"unknown statements ignored: {listed}")
+    return materials
+
+
+def _mtl_numbers(words, where, key):
+    try:
+        values = [float(w) for w in words]
+    except ValueError:
+        warn(where, f"{key}: {' '.join(words)!r} is not a number; the default is used")
+        return None
+    if not values or not all(np.isfinite(values)):
+        warn(where, f"{key}: needs finite numbers; the default is used")
+        return None
+    return values
+
+
+def read_obj(path: str) -> tuple[list[str], list[tuple[str, np.ndarray, np.ndarray | None, np.ndarray]]]:
+    """(material libraries, groups): each ``usemtl`` name in order of first use with its
+    triangles as (name, positions, uvs or None, faces). Read here rather than by trimesh, which
+    drops every material name when one MTL value is malformed. Polygons are fans."""
+    with open(path, "rb") as fh:
+        text = fh.read().decode("utf-8", errors="replace")
+    positions, uvs, libraries = [], [], []
+    corners: dict[str, list] = {}
+    current = corners.setdefault("", [])
+    try:
+        for number, line in enumerate(text.splitlines(), 1):
+            if line.startswith("v "):
+                positions.append(line.split()[1:4])
+            elif line.startswith("vt"):
+                uvs.append((line.split()[1:3] + ["0"])[:2])
+            elif line.startswith("f "):
+                refs = [c.split("/") for c in line.split()[1:]]
+                vi = [int(c[0]) for c in refs]
+                ti = [int(c[1]) if len(c) > 1 and c[1] else 0 for c in refs]
+                for k in range(1, len(refs) - 1):
+                    current.append((vi[0], vi[k], vi[k + 1], ti[0], ti[k], ti[k + 1], number))
+            elif line.startswith("usemtl"):
+                current = corners.setdefault(line[6:].strip(), [])
+            elif line.startswith("mtllib"):
+                libraries += [os.path.join(os.path.dirname(path), w) for w in line.split()[1:]]
+        positions = np.array(positions, dtype=np.float64).reshape(-1, 3)
+        uvs = np.array(uvs, dtype=np.float64).reshape(-1, 2)
+    except ValueError as exc:
+        raise MeshError(path, None, f"cannot read mesh (line {number}): {exc}") from None
+    groups = []
+    for name, rows in corners.items():
+        if not rows:
+            continue
+        rows = np.array(rows, dtype=np.int64)
+        vi = _resolve(rows[:, 0:3], len(positions), path, rows[:, 6], "vertex")
+        has_uv = bool(len(uvs)) and (rows[:, 3:6] != 0).all()
+        ti = _resolve(rows[:, 3:6], len(uvs), path, rows[:, 6], "texture coordinate") if has_uv else np.zeros_like(vi)
+        keys = vi * (len(uvs) + 1) + ti
+        unique, inverse = np.unique(keys.ravel(), return_inverse=True)
+        groups.append((name, positions[unique // (len(uvs) + 1)],
+                       uvs[unique % (len(uvs) + 1)] if has_uv else None, inverse.reshape(-1, 3)))
+    return libraries, groups
+
+
+def _resolve(indices: np.ndarray, count: int, path: str, lines: np.ndarray, what: str) -> np.ndarray:
+    """OBJ's 1-based (negative: relative to the end) indices as 0-based; MeshError when out of range."""
+    out = np.where(indices < 0, indices + count, indices - 1)
+    bad = (out < 0) | (out >= count)
+    if bad.any():
+        line = int(lines[np.argmax(bad.any(axis=1))])
+        raise MeshError(path, None, f"line {line}: {what} index out of range (the file has {count})")
+    return out
+
+
+def mtl_material(spec: MtlMaterial | None, where: str, has_uvs: bool):
+    """A scene Material from a parsed MTL material (its maps loaded; dropped without UVs)."""
+    Material = _material_class()
+    if spec is None:
+        return Material()
+    material = Material(**spec.values)
+    maps = {}
+    for name, image in spec.maps.items():
+        if not has_uvs:
+            warn(where, f"map_{name.capitalize() if name != 'shininess' else 'Ns'} {os.path.basename(image)} "
+                 "needs texture coordinates (vt) and the mesh has none; the map is ignored")
+            continue
+        texture = load_texture(image, name in COLOUR_MAPS, where)
+        if texture is not None:
+            maps[name] = texture
+    return with_maps(material, maps)
+
+
+def with_maps(material, maps: dict):
+    return replace(material, **{f"{name}_map": texture for name, texture in maps.items()})
+
+
+# --- glTF ---------------------------------------------------------------------------
+
+
+def gltf_material_factors(path: str) -> tuple[dict[str, dict], int]:
+    """The glTF document's materials by name, their factors as written (trimesh keeps the base
+    colour factor as 8-bit), and how many materials it has (-1: the document is unreadable here)."""
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read()
+        if data[:4] == b"glTF":
+            length, _ = struct.unpack_from("<I4s", data, 12)
+            document = json.loads(data[20:20 + length].decode("utf-8"))
+        else:
+            document = json.loads(data.decode("utf-8"))
+        materials = document.get("materials", []) or []
+    except Exception:  # trimesh reports an unreadable file
+        return {}, -1
+    out = {}
+    for material in materials:
+        if isinstance(material, dict) and isinstance(material.get("name"), str):
+            out[material["name"]] = material.get("pbrMetallicRoughness", {}) or {}
+    return out, len(materials)
+
+
+def metallic_roughness_material(base, metallic: float, roughness: float):
+    """Blinn-Phong from glTF metallic-roughness (see the module docstring)."""
+    Material = _material_class()
+    base = np.clip(np.asarray(base, dtype=float)[:3], 0.0, None)
+    metallic = float(np.clip(metallic, 0.0, 1.0))
+    roughness = float(np.clip(roughness, 0.0, 1.0))
+    alpha = roughness * roughness
+    shininess = MAX_FILE_SHININESS if alpha <= 0.0 else min(2.0 / (alpha * alpha) - 2.0, MAX_FILE_SHININESS)
+    f0 = DIELECTRIC_F0 * (1.0 - metallic) + base * metallic
+    kd = base * (1.0 - metallic)
+    return Material(ka=tuple(kd), kd=tuple(kd), ks=tuple(f0 * (shininess + 8.0) / 8.0), shininess=shininess)
+
+
+def _pbr_material(visual_material, factors: dict, where: str, has_uvs: bool):
+    written = factors.get(getattr(visual_material, "name", None), None)
+    if written is not None:
+        base = written.get("baseColorFactor", [1.0, 1.0, 1.0, 1.0])
+        metallic = written.get("metallicFactor", 1.0)
+        roughness = written.get("roughnessFactor", 1.0)
+    else:
+        base = getattr(visual_material, "baseColorFactor", None)
+        base = [1.0, 1.0, 1.0] if base is None else np.asarray(base, float)[:3] / 255.0
+        metallic = getattr(visual_material, "metallicFactor", None)
+        roughness = getattr(visual_material, "roughnessFactor", None)
+        metallic = 1.0 if metallic is None else metallic
+        roughness = 1.0 if roughness is None else roughness
+    material = metallic_roughness_material(base, metallic, roughness)
+    image = getattr(visual_material, "baseColorTexture", None)
+    if image is not None:
+        texture = _image_texture(image, where, has_uvs, "baseColorTexture")
+        if texture is not None:
+            material = with_maps(material, {"kd": texture})
+    return material
+
+
+def _image_texture(image, where: str, has_uvs: bool, what: str) -> Texture | None:
+    from .textures import MAX_TEXTURE_SIDE
+
+    if not has_uvs:
+        warn(where, f"{what} needs texture coordinates and the mesh has none; the map is ignored")
+        return None
+    if max(image.size) > MAX_TEXTURE_SIDE:
+        warn(where, f"{what} is {image.size[0]}x{image.size[1]}, larger than {MAX_TEXTURE_SIDE} on a side; ignored")
+        return None
+    try:
+        return texture_from_array(image_values(image), True, what)
+    except Exception as exc:
+        warn(where, f"{what} cannot be decoded ({type(exc).__name__}: {exc}); the map is ignored")
+        return None
+
+
+# --- trimesh objects to parts ----------------------------------------------------------
+
+
+def _uvs(geometry, where: str) -> np.ndarray | None:
+    uv = getattr(geometry.visual, "uv", None)
+    if uv is None:
+        return None
+    uv = np.asarray(uv, dtype=np.float64)
+    if uv.ndim != 2 or uv.shape[0] != len(geometry.vertices) or uv.shape[1] < 2:
+        warn(where, "texture coordinates do not match the vertices; they are ignored")
+        return None
+    return _finite_uvs(uv[:, :2].copy(), where)
+
+
+def _vertex_colors(geometry) -> np.ndarray | None:
+    visual = geometry.visual
+    if getattr(visual, "kind", None) != "vertex":
+        return None
+    colours = np.asarray(visual.vertex_colors)
+    if colours.ndim != 2 or colours.shape[0] != len(geometry.vertices):
+        return None
+    return srgb_to_linear(colours[:, :3] / 255.0)
+
+
+def part_from_trimesh(geometry, where: str, mtl: dict | None = None, gltf: dict | None = None) -> FilePart:
+    """A FilePart from one trimesh.Trimesh, its material taken from the MTL materials ``mtl``,
+    the glTF factors ``gltf``, its own visual, or vertex colours."""
+    from trimesh.visual.material import PBRMaterial, SimpleMaterial
+
+    Material = _material_class()
+    uvs = _uvs(geometry, where)
+    colours = _vertex_colors(geometry)
+    visual_material = getattr(geometry.visual, "material", None)
+    name = getattr(visual_material, "name", None) or ""
+    if colours is not None:
+        material = Material(ka=(1.0, 1.0, 1.0), kd=(1.0, 1.0, 1.0), vertex_colors=True)
+    elif mtl is not None:
+        spec = mtl.get(name)
+        if spec is None and mtl:
+            warn(where, f"material {name!r} is not in the material library; the default material is used")
+        material = mtl_material(spec, where, uvs is not None)
+    elif isinstance(visual_material, PBRMaterial):
+        material = _pbr_material(visual_material, gltf or {}, where, uvs is not None)
+    elif isinstance(visual_material, SimpleMaterial):
+        material = _simple_material(visual_material, where, uvs is not None)
+    else:
+        material = Material()
+    positions = np.asarray(geometry.vertices, dtype=np.float64)
+    faces = np.asarray(geometry.faces, dtype=np.int64).reshape(-1, 3)
+    return FilePart(positions, faces, material, uvs, colours, name)
+
+
+def _simple_material(visual_material, where: str, has_uvs: bool):
+    """A trimesh SimpleMaterial built in code: its floats where trimesh kept them, else its 8-bit colours."""
+    Material = _material_class()
+    kwargs = getattr(visual_material, "kwargs", {}) or {}
+    values = {}
+    for key in ("ka", "kd", "ks"):
+        if key in kwargs:
+            values[key] = tuple(float(x) for x in np.broadcast_to(np.asarray(kwargs[key], float), (3,)))
+    if "kd" not in values and getattr(visual_material, "diffuse", None) is not None:
+        values["kd"] = tuple(np.asarray(visual_material.diffuse, float)[:3] / 255.0)
+    if "ns" in kwargs:
+        values["shininess"] = float(np.clip(float(kwargs["ns"]), 0.0, MAX_SCENE_SHININESS))
+    material = Material(**values)
+    image = getattr(visual_material, "image", None)
+    if image is not None:
+        texture = _image_texture(image, where, has_uvs, "image")
+        if texture is not None:
+            material = with_maps(material, {"kd": texture})
+    return material
+
+
+def parts_from_trimesh(loaded, where: str, mtl: dict | None = None, gltf: dict | None = None) -> list[FilePart]:
+    """Parts of a trimesh.Trimesh or trimesh.Scene (node transforms applied)."""
+    import trimesh
+
+    if isinstance(loaded, trimesh.Scene):
+        geometries = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
+    elif isinstance(loaded, trimesh.Trimesh):
+        geometries = [loaded]
+    else:
+        geometries = []
+    parts = [part_from_trimesh(g, where, mtl, gltf) for g in geometries if len(g.faces)]
+    if not parts:
+        raise MeshError(where, None, "file holds no triangle mesh")
+    return parts
+
+
+@lru_cache(maxsize=16)
+def _read_parts(path: str, mtime_ns: int, size: int) -> tuple:
+    import trimesh
+
+    lower = path.lower()
+    if lower.endswith(".obj"):
+        return tuple(obj_parts(path))
+    gltf = None
+    if lower.endswith((".glb", ".gltf")):
+        gltf, count = gltf_material_factors(path)
+    try:
+        loaded = trimesh.load(path, process=False)
+    except Exception as exc:  # trimesh raises many kinds; all mean "cannot read"
+        raise MeshError(path, None, f"cannot read mesh: {type(exc).__name__}: {exc}") from None
+    parts = parts_from_trimesh(loaded, path, None, gltf)
+    if gltf is not None and count == 0:
+        # glTF's own default (base 1, metallic 1, roughness 1) is a black rough metal here.
+        warn(path, "the glTF file has no materials; the default material is used")
+        Material = _material_class()
+        parts = [replace(p, material=Material(vertex_colors=p.colors is not None)) for p in parts]
+    return tuple(parts)
+
+
+def obj_parts(path: str) -> list[FilePart]:
+    """An OBJ's ``usemtl`` groups as parts, their materials from its MTL libraries."""
+    libraries, groups = read_obj(path)
+    mtl: dict[str, MtlMaterial] = {}
+    for library in libraries:
+        if not os.path.isfile(library):
+            warn(path, f"material library {os.path.basename(library)} not found; default materials are used")
+            continue
+        mtl.update(parse_mtl(library))
+    parts = []
+    for name, positions, uvs, faces in groups:
+        where = path
+        if uvs is not None:
+            uvs = _finite_uvs(uvs, where)
+        spec = mtl.get(name)
+        if spec is None and name and mtl:
+            warn(path, f"usemtl {name}: no such material in the material library; the default material is used")
+        parts.append(FilePart(positions, faces, mtl_material(spec, where, uvs is not None), uvs, None, name))
+    if not parts:
+        raise MeshError(path, None, "mesh has no triangle faces")
+    return parts
+
+
+def _finite_uvs(uv: np.ndarray, where: str) -> np.ndarray:
+    bad = ~np.isfinite(uv)
+    if bad.any():
+        warn(where, f"{int(bad.any(axis=1).sum())} texture coordinates are NaN or infinite; they are set to (0, 0)")
+        uv = np.where(bad, 0.0, uv)
+    return uv
+
+
+def read_file_parts(path: str) -> list[FilePart]:
+    """The parts of the mesh file at ``path`` (cached by path, modification time and size)."""
+    st = os.stat(path)
+    return list(_read_parts(path, st.st_mtime_ns, st.st_size))
+
+
+def mesh_parts(parts: list[FilePart], smooth: bool, name: str, where: str):
+    """(whole Mesh, [(part Mesh, Material, part name)]): normals are computed on the whole, so
+    they stay smooth across part boundaries; each part keeps the vertices its faces use."""
+    from .meshes import build_mesh, validate_arrays
+
+    offsets = np.cumsum([0] + [len(p.positions) for p in parts])
+    positions = np.concatenate([p.positions for p in parts])
+    faces = np.concatenate([p.faces + o for p, o in zip(parts, offsets)])
+    validate_arrays(positions, faces, where)
+    uvs = colors = None
+    if any(p.uvs is not None for p in parts):
+        uvs = np.concatenate([p.uvs if p.uvs is not None else np.zeros((len(p.positions), 2)) for p in parts])
+    if any(p.colors is not None for p in parts):
+        colors = np.concatenate([p.colors if p.colors is not None else np.ones((len(p.positions), 3)) for p in parts])
+    whole = build_mesh(positions, faces, smooth, name, uvs, colors)
+    stops = np.cumsum([len(p.faces) for p in parts])
+    out = []
+    for part, start, stop in zip(parts, np.concatenate([[0], stops[:-1]]), stops):
+        out.append((_sub_mesh(whole, int(start), int(stop), f"{name}:{part.name}"), part.material, part.name))
+    return whole, out
+
+
+def _sub_mesh(mesh, start: int, stop: int, name: str):
+    from .meshes import Mesh
+
+    faces = mesh.indices[start:stop]
+    used = np.flatnonzero(np.bincount(faces.ravel(), minlength=mesh.vertex_count))
+    remap = np.full(mesh.vertex_count, -1, dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    pick = (lambda a: None if a is None else np.ascontiguousarray(a[used]))
+    return Mesh(mesh.positions[used], mesh.normals[used], remap[faces], name, dict(mesh.stats),
+                pick(mesh.uvs), pick(mesh.colors))
+
+
+def load_file_parts(spec: str, base_dir: str, smooth: bool, where: str | None = None):
+    """(whole Mesh, [Part]) of the mesh file ``spec`` (relative to ``base_dir``), its materials
+    taken from the file; the same checks and messages as :func:`viewer.meshes.load_mesh`."""
+    from .meshes import check_mesh_path
+    from .scene import Part
+
+    path = check_mesh_path(spec, base_dir)
+    whole, parts = mesh_parts(read_file_parts(path), smooth, os.path.basename(path), path)
+    return whole, [Part(mesh, material, name) for mesh, material, name in parts]
