@@ -10,9 +10,16 @@
 uniform sampler2D g_position_map;   // xyz: view-space p, w: object slot
 uniform sampler2D g_normal_map;     // xyz: n, renormalised and turned for two-sided lighting
 
-// Per object k_a, k_d, (k_s, shininess): rows 3 i, 3 i + 1, 3 i + 2 (viewer/renderer.py).
+// Every object's material, by slot (viewer/renderer/uniforms.py: MATERIALS, which also sets
+// DEFERRED_MAX_OBJECTS).
+struct ObjectMaterial {
+    vec4 ka;
+    vec4 kd;
+    vec4 ks;           // w = shininess
+};
+
 layout(std140) uniform Materials {
-    vec4 material_rows[3 * 64];
+    ObjectMaterial materials[DEFERRED_MAX_OBJECTS];
 };
 
 out vec4 frag_color;
@@ -20,8 +27,7 @@ out vec4 frag_color;
 void main() {
     ivec2 texel = ivec2(gl_FragCoord.xy);
     vec4 surface = texelFetch(g_position_map, texel, 0);
-    int row = 3 * int(surface.w);
-    Material material = Material(material_rows[row].rgb, material_rows[row + 1].rgb, material_rows[row + 2].rgb,
-                                 material_rows[row + 2].w);
+    ObjectMaterial m = materials[int(surface.w)];
+    Material material = Material(m.ka.rgb, m.kd.rgb, m.ks.rgb, m.ks.w);
     frag_color = vec4(shade_surface_material(surface.xyz, texelFetch(g_normal_map, texel, 0).xyz, material), 1.0);
 }

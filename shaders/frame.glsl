@@ -1,4 +1,5 @@
-// Per-frame and per-object uniform blocks (std140), filled by viewer/renderer.py.
+// Per-frame and per-object uniform blocks (std140); viewer/renderer/uniforms.py states the same
+// layout as NumPy dtypes (tests/test_uniform_layout.py checks they agree) and fills them.
 // Array sizes are the scene's light counts, so loops have compile-time bounds.
 
 struct PointLight {

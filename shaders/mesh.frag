@@ -14,7 +14,7 @@ in vec3 v_radiance_back;
 
 out vec4 frag_color;
 #ifdef DEFERRED_GBUFFER
-// The G-buffer pass of deferred shading (viewer/renderer.py): frag_color holds the view-space
+// The G-buffer pass of deferred shading (viewer/renderer/draw.py): frag_color holds the view-space
 // position and the object's slot (ka.w), g_normal the normal as lit; deferred.frag lights it.
 layout(location = 1) out vec4 g_normal;
 #endif

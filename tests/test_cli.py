@@ -94,6 +94,21 @@ def test_shaders_output_compiles_as_printed(gl_ctx):
     program.release()
 
 
+@pytest.mark.parametrize("program", ["mesh", "flat", "gbuffer", "deferred"])
+def test_shaders_prints_every_program_as_the_renderer_compiles_it(program):
+    """--program names every program of the renderer's table, and prints the text its cache compiles."""
+    from viewer import load_scene
+    from viewer.features import derive_features
+    from viewer.renderer.programs import PROGRAMS, program_sources
+
+    assert sorted(PROGRAMS) == ["deferred", "flat", "gbuffer", "mesh"]
+    features = derive_features(load_scene(DEFAULT))
+    for stage, source in zip(("vert", "frag"), program_sources(features, program)):
+        r = run("shaders", DEFAULT, "--program", program, "--stage", stage)
+        assert r.returncode == 0, r.stderr
+        assert r.stdout == source.text
+
+
 def test_shaders_features():
     r = run("shaders", os.path.join(SCENES, "diffuse_only.toml"), "--features")
     assert r.returncode == 0

@@ -25,7 +25,7 @@ ATTENUATION_MODELS = ("none", "physical", "plausible")
 LIGHT_TYPES = ("point", "directional")
 MSAA_SAMPLES = (1, 2, 4, 8)
 MAX_IMAGE_SIZE = 8192
-# Same order as the shader's point-light uniform block (viewer/renderer.py).
+# Same order as the shader's point-light uniform block (viewer/renderer/uniforms.py).
 MAX_LIGHTS = 64
 
 RGB = tuple[float, float, float]

@@ -16,6 +16,7 @@ from ..features import SPECULAR_CODES, Features
 from ..reference import lighting as L
 from ..reference.pipeline import LightSet, object_material, shade_surface
 from ..scene import Camera, Scene
+from ..transforms import normal_matrix
 
 # Rays meeting a triangle's plane at |det| below this are parallel to it (no hit).
 PARALLEL_EPSILON = 1e-14
@@ -124,8 +125,7 @@ def surface_report(scene: Scene, camera: Camera, hit: Hit, features: Features) -
     corners = mesh.indices[hit.triangle]
     p_corners = mesh.positions[corners] @ model_view[:3, :3].T + model_view[:3, 3]
     p = hit.barycentric @ p_corners
-    normal_matrix = np.linalg.inv(model_view[:3, :3]).T
-    n = hit.barycentric @ (mesh.normals[corners] @ normal_matrix.T)
+    n = hit.barycentric @ (mesh.normals[corners] @ normal_matrix(model_view).T)
     # Front = counter-clockwise on screen, as gl_FrontFacing; a mirrored transform swaps it
     # and the renderer compensates, so "front" stays the mesh's outer side.
     face = np.cross(p_corners[1] - p_corners[0], p_corners[2] - p_corners[0])

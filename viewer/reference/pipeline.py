@@ -18,6 +18,7 @@ import numpy as np
 
 from ..features import SPECULAR_CODES, Features
 from ..scene import Scene
+from ..transforms import normal_matrix
 from . import lighting as L
 
 # Candidate (triangle, pixel) pairs tested per batch: bounds memory (~100 bytes a pair).
@@ -92,11 +93,10 @@ class VertexStage:
     def __init__(self, obj, view, projection, features: Features, lights: LightSet, dtype):
         mesh = obj.geometry
         model_view = view @ obj.model_matrix()
-        normal_matrix = np.linalg.inv(model_view[:3, :3]).T
         self.mirrored = bool(np.linalg.det(model_view[:3, :3]) < 0.0)
         self.indices = mesh.indices
         self.position = (mesh.positions @ model_view[:3, :3].T + model_view[:3, 3]).astype(dtype)
-        self.normal = (mesh.normals @ normal_matrix.T).astype(dtype)
+        self.normal = (mesh.normals @ normal_matrix(model_view).T).astype(dtype)
         homogeneous = np.hstack([self.position.astype(np.float64), np.ones((len(self.position), 1))])
         self.clip = homogeneous @ projection.T
         self.material = object_material(obj, dtype)

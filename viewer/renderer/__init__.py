@@ -1,11 +1,13 @@
 """The OpenGL renderer: takes a context and a target, never creates a window.
 
-    draw.py      Renderer: a Scene into any framebuffer of a moderngl context
-                 (forward, or deferred through a G-buffer)
+    programs.py    the program table, program_sources, ProgramCache
+    uniforms.py    the std140 blocks as NumPy structured dtypes, and their packing
+    draw.py        Renderer: a Scene into any framebuffer (forward, or deferred through a G-buffer)
+    headless.py    HeadlessRenderer (an EGL context, float32 targets, arrays back) and render
+    gl_helpers.py  the full-screen triangle, float32 targets, releasing framebuffers safely
 
-:class:`Renderer` draws a :class:`~viewer.scene.Scene` into any framebuffer of a
-moderngl context. :class:`HeadlessRenderer` owns an EGL context and a float32 RGBA
-target and returns the contract's (H, W, 4) arrays.
+The GL-free mesh analysis the renderer uses (welding, closed meshes, triangle order) is
+:mod:`viewer.mesh_analysis`.
 """
 
 from __future__ import annotations

@@ -1,8 +1,7 @@
-"""The OpenGL renderer: takes a context and a target, never creates a window.
+"""The renderer: a Scene into any framebuffer of a moderngl context, forward or deferred.
 
-:class:`Renderer` draws a :class:`~viewer.scene.Scene` into any framebuffer of
-a moderngl context. :class:`HeadlessRenderer` owns an EGL context and a float32
-RGBA target and returns the contract's (H, W, 4) arrays.
+:class:`Renderer` takes a context and a target and never creates a window; the headless
+form (an EGL context, arrays back) is :mod:`viewer.renderer.headless`.
 """
 
 from __future__ import annotations
@@ -12,27 +11,21 @@ import os
 import numpy as np
 
 from .. import resources
-from ..features import SPECULAR_CODES, Features, derive_features
-from ..scene import MAX_LIGHTS, Camera, Scene
+from ..features import Features, derive_features
 from ..mesh_analysis import coherent_order, encloses_volume
+from ..scene import MAX_LIGHTS, Camera, Scene
+from ..transforms import translation
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
 from .programs import FRAME_BINDING, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
+from .uniforms import (DEFERRED_MAX_OBJECTS, MATERIALS, OBJECT, OBJECT_MATERIAL, frame_dtype, pack_frame,
+                       pack_object, padded)
 
-# Deferred shading (lighting once per covered pixel) needs every object's material in one
-# block: k_a, k_d, (k_s, shininess) as three vec4 rows. See Renderer.deferrable.
-DEFERRED_MAX_OBJECTS = 64
-MATERIAL_WORDS = 12
 # Deferred shading pays from (lights, triangles per pixel of the viewport) on llvmpipe
 # (measured with bench/peers.py, README "Speed"): forward shading lights every fragment of
 # every 4x4 block a triangle touches, so its waste grows with the lights and with smaller
 # triangles, while the G-buffer costs 10-20 ns per covered pixel (two float32 RGBA writes and
 # reads). Two big triangles covering the frame: forward at any light count.
 DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
-# std140 sizes in float32 words
-FRAME_HEADER_WORDS = 16 + 4 + 4 + 4   # projection, ambient, eye_attenuation, switches
-POINT_LIGHT_WORDS = 12
-DIRECTIONAL_LIGHT_WORDS = 8
-OBJECT_WORDS = 16 + 16 + 4 * 3        # model_view, normal_matrix, ka, kd, ks(+shininess)
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 
 
@@ -89,13 +82,13 @@ class GpuMesh:
 
 class _FramePlan:
     """What :meth:`Renderer.prepare` computed for one frame: the program, the packed
-    uniform words, and per object (GPU mesh, byte offset of its Object block, front
+    uniform blocks (bytes, :mod:`viewer.renderer.uniforms`), and per object (GPU mesh, byte offset of its Object block, front
     face winding, whether back faces may be culled)."""
 
-    __slots__ = ("program", "words", "frame_bytes", "object_bytes", "draws", "materials_offset")
+    __slots__ = ("program", "data", "frame_bytes", "object_bytes", "draws", "materials_offset")
 
-    def __init__(self, program, words, frame_bytes, object_bytes, draws, materials_offset):
-        self.program, self.words, self.frame_bytes = program, words, frame_bytes
+    def __init__(self, program, data, frame_bytes, object_bytes, draws, materials_offset):
+        self.program, self.data, self.frame_bytes = program, data, frame_bytes
         self.object_bytes, self.draws, self.materials_offset = object_bytes, draws, materials_offset
 
 
@@ -123,7 +116,7 @@ class Renderer:
         self._meshes: dict[int, GpuMesh] = {}
         self._ubo = None
         self._ubo_alignment = max(16, int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)))
-        self._staging = np.zeros(0, "f4")
+        self._staging = np.zeros(0, np.uint8)
         self._gbuffers: dict[tuple, tuple] = {}
         self._fullscreen: dict[int, object] = {}
         # Matrices cached by the values they are made of (scene vectors are tuples), so an
@@ -155,28 +148,28 @@ class Renderer:
         """Keep only the variants in ``keep``; release other programs and their VAOs."""
         return self.programs.retain(keep, on_release=self.forget_program)
 
-    def _upload(self, words: np.ndarray):
-        nbytes = words.nbytes
+    def _upload(self, data: np.ndarray):
+        nbytes = data.nbytes
         if self._ubo is None or self._ubo.size < nbytes:
             if self._ubo is not None:
                 self._ubo.release()
             self._ubo = self.ctx.buffer(reserve=max(nbytes, 4096) * 2, dynamic=True)
-        self._ubo.write(words)
+        self._ubo.write(data)
         return self._ubo
 
-    def _words(self, count: int) -> np.ndarray:
-        """The persistent staging array, zeroed, at least ``count`` words long."""
+    def _staging_bytes(self, count: int) -> np.ndarray:
+        """The first ``count`` bytes of the persistent staging array, zeroed."""
         if self._staging.size < count:
-            self._staging = np.zeros(max(count, 1024), "f4")
-        words = self._staging[:count]
-        words.fill(0.0)
-        return words
+            self._staging = np.zeros(max(count, 4096), np.uint8)
+        data = self._staging[:count]
+        data.fill(0)
+        return data
 
     def _model(self, obj, gpu: GpuMesh) -> np.ndarray:
         """M T(centre), float64 (SceneObject.model_matrix reads translate, rotate and scale:
         the cache key)."""
         return _cached(self._models, (gpu, obj.translate, obj.rotate, obj.scale),
-                       lambda: obj.model_matrix() @ _translation(gpu.center))
+                       lambda: obj.model_matrix() @ translation(gpu.center))
 
     def _camera(self, camera: Camera, aspect: float, flip_y: bool) -> tuple[np.ndarray, np.ndarray]:
         """(view, projection), float64; the projection flipped in y when asked."""
@@ -191,7 +184,7 @@ class Renderer:
     def prepare(self, scene: Scene, size: tuple[int, int], features: Features | None = None,
                 camera: Camera | None = None, flip_y: bool = False, program: str = "mesh") -> _FramePlan:
         """The CPU side of a frame (no GL calls but mesh uploads on first sight): the program,
-        view-space lights and per-object matrices packed as std140 words."""
+        view-space lights and per-object matrices packed as the std140 blocks."""
         features = features or derive_features(scene)
         compiled = self.programs.get(features, program)
         camera = camera or scene.camera
@@ -202,44 +195,35 @@ class Renderer:
         point = [light for light in lights if light.type == "point"]
         directional = [light for light in lights if light.type == "directional"]
         # The uber shader declares MAX_LIGHTS of each; a specialised one exactly the scene's counts.
-        n_point = MAX_LIGHTS if features.uber else len(point)
-        n_dir = MAX_LIGHTS if features.uber else len(directional)
-        frame_size = FRAME_HEADER_WORDS + POINT_LIGHT_WORDS * n_point + DIRECTIONAL_LIGHT_WORDS * n_dir
-        align_words = self._ubo_alignment // 4
-        frame_words = -(-frame_size // align_words) * align_words
-        object_stride = -(-OBJECT_WORDS // align_words) * align_words
-        materials = frame_words + object_stride * len(scene.objects)  # the deferred pass's Materials block
+        frame_type = frame_dtype(MAX_LIGHTS if features.uber else len(point),
+                                 MAX_LIGHTS if features.uber else len(directional))
+        object_type = padded(OBJECT, self._ubo_alignment)
+        objects_offset = padded(frame_type, self._ubo_alignment).itemsize
+        materials_offset = objects_offset + object_type.itemsize * len(scene.objects)  # the deferred pass's
         with_materials = program == "gbuffer"
-        words = self._words(materials + (MATERIAL_WORDS * DEFERRED_MAX_OBJECTS if with_materials else 0))
-        _pack_frame(words, scene, features, view, projection, point, directional, n_point)
+        data = self._staging_bytes(materials_offset + (MATERIALS.itemsize if with_materials else 0))
+        pack_frame(data[:frame_type.itemsize].view(frame_type)[0], scene, features, view, projection,
+                   point, directional)
+        objects = data[objects_offset:materials_offset].view(object_type)
 
         draws = []
         near = camera.near
         for i, obj in enumerate(scene.objects):
             gpu = self.gpu_mesh(obj.geometry)
             model_view = view @ self._model(obj, gpu)
-            linear = model_view[:3, :3]
-            o = frame_words + object_stride * i
-            block = words[o:o + OBJECT_WORDS]
-            block[0:16] = model_view.T.ravel()
-            block[16:32].reshape(4, 4)[:3, :3] = np.linalg.inv(linear)  # (M^-1)^T, stored transposed
-            block[31] = 1.0
-            m = obj.material
-            block[32:35] = m.ka
-            block[35] = i  # ka.w: the object's slot, which the G-buffer pass stores per pixel
-            block[36:39] = m.kd
-            block[40:43] = m.ks
-            block[43] = m.shininess
-            if with_materials:
-                words[materials + MATERIAL_WORDS * i:materials + MATERIAL_WORDS * (i + 1)] = block[32:44]
+            pack_object(objects[i], model_view, obj.material, i)
             # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
-            mirrored = np.linalg.det(linear) < 0.0
+            mirrored = np.linalg.det(model_view[:3, :3]) < 0.0
             front = "cw" if (mirrored != flip_y) else "ccw"
             # Wholly beyond the near plane: the eye is outside the mesh and nothing is clipped.
             farthest_z = model_view[2, 3] + np.abs(model_view[2, :3]) @ gpu.half_extent
             cull = self.cull_closed_back_faces and gpu.closed and farthest_z < -near
-            draws.append((gpu, o * 4, front, cull))
-        return _FramePlan(compiled, words, frame_size * 4, OBJECT_WORDS * 4, draws, materials * 4)
+            draws.append((gpu, objects_offset + object_type.itemsize * i, front, cull))
+        if with_materials:
+            materials = data[materials_offset:].view(MATERIALS)[0]["materials"]
+            for name in OBJECT_MATERIAL.names:
+                materials[name][:len(scene.objects)] = objects[name]
+        return _FramePlan(compiled, data, frame_type.itemsize, OBJECT.itemsize, draws, materials_offset)
 
     def deferrable(self, scene: Scene, features: Features, size: tuple[int, int]) -> bool:
         """Whether this frame is shaded deferred: it gives the same image where the lighting
@@ -278,7 +262,7 @@ class Renderer:
         self._draw_objects(plan, size)
 
     def _draw_objects(self, plan: _FramePlan, size) -> None:
-        ubo = self._upload(plan.words)
+        ubo = self._upload(plan.data)
         ctx = self.ctx
         ctx.viewport = (0, 0, size[0], size[1])
         ctx.enable_only(ctx.DEPTH_TEST)
@@ -310,8 +294,7 @@ class Renderer:
         ctx.depth_mask = False
         position_map.use(0)
         normal_map.use(1)
-        self._ubo.bind_to_uniform_block(MATERIALS_BINDING, offset=plan.materials_offset,
-                                        size=MATERIAL_WORDS * DEFERRED_MAX_OBJECTS * 4)
+        self._ubo.bind_to_uniform_block(MATERIALS_BINDING, offset=plan.materials_offset, size=MATERIALS.itemsize)
         lighting = self.programs.get(features, "deferred")
         full_screen = self._fullscreen.get(id(lighting))
         if full_screen is None:
@@ -352,35 +335,6 @@ class Renderer:
             self._ubo = None
 
 
-def _pack_frame(words: np.ndarray, scene: Scene, features: Features, view: np.ndarray, projection: np.ndarray,
-                point: list, directional: list, n_point: int) -> None:
-    """The Frame block (frame.glsl) into ``words``: projection, L_a, F_eye, switches, then the
-    lights in view space (point: position, L_s, F; directional: l = -d/|d|, L_s)."""
-    words[0:16] = projection.T.ravel()
-    words[16:19] = scene.ambient
-    words[20:23] = scene.eye_attenuation.polynomial()
-    words[24:28].view(np.int32)[:] = (len(point), len(directional), SPECULAR_CODES[features.specular],
-                                      int(features.shading == "vertex"))
-    base = FRAME_HEADER_WORDS
-    if point:
-        block = words[base:base + POINT_LIGHT_WORDS * len(point)].reshape(len(point), POINT_LIGHT_WORDS)
-        positions = np.array([light.position for light in point], dtype=float)
-        block[:, 0:3] = positions @ view[:3, :3].T + view[:3, 3]
-        block[:, 4:7] = np.array([light.color for light in point], dtype=float) * \
-            np.array([light.intensity for light in point], dtype=float)[:, None]
-        block[:, 8:11] = [light.attenuation.polynomial() for light in point]
-    base += POINT_LIGHT_WORDS * n_point
-    if directional:
-        block = words[base:base + DIRECTIONAL_LIGHT_WORDS * len(directional)].reshape(len(directional),
-                                                                                       DIRECTIONAL_LIGHT_WORDS)
-        d = np.array([light.direction for light in directional], dtype=float)
-        # A zero direction (the loader refuses it; code may build one) gives l = 0: no light.
-        d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
-        block[:, 0:3] = -(d @ view[:3, :3].T)
-        block[:, 4:7] = np.array([light.color for light in directional], dtype=float) * \
-            np.array([light.intensity for light in directional], dtype=float)[:, None]
-
-
 def _cached(cache: dict, key: tuple, make):
     """cache[key], made on a miss; a key holding a list or array (unhashable) is not cached."""
     try:
@@ -392,9 +346,3 @@ def _cached(cache: dict, key: tuple, make):
             cache.clear()
         hit = cache[key] = make()
     return hit
-
-
-def _translation(t) -> np.ndarray:
-    m = np.eye(4)
-    m[:3, 3] = t
-    return m

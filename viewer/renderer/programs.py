@@ -12,6 +12,7 @@ import os
 from .. import resources
 from ..features import Features
 from ..shaders import ShaderSource, compile_program
+from .uniforms import capacity_defines
 
 FRAME_BINDING = 0
 OBJECT_BINDING = 1
@@ -21,7 +22,7 @@ PROGRAMS = {
     "mesh": ("mesh.vert", "mesh.frag", {}),
     "flat": ("flat.vert", "flat.frag", {}),
     "gbuffer": ("mesh.vert", "mesh.frag", {"DEFERRED_GBUFFER": "1"}),
-    "deferred": ("fullscreen.vert", "deferred.frag", {"FULLSCREEN_DEPTH": "1.0"}),
+    "deferred": ("fullscreen.vert", "deferred.frag", {"FULLSCREEN_DEPTH": "1.0", **capacity_defines()}),
 }
 
 
