@@ -28,7 +28,7 @@ MATERIAL_SOURCES = ("scene", "file")  # [[objects]] materials: the scene's table
 MATERIAL_FIELDS = ("ka", "kd", "ks", "shininess")
 MSAA_SAMPLES = (1, 2, 4, 8)
 MAX_IMAGE_SIZE = 8192
-# Same order as the shader's point-light uniform block (viewer/renderer.py).
+# Same order as the shader's point-light uniform block (viewer/renderer/uniforms.py).
 MAX_LIGHTS = 64
 
 RGB = tuple[float, float, float]

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..features import SPECULAR_CODES, Features
 from ..scene import Scene
+from ..transforms import normal_matrix
 from . import lighting as L
 from .texture import surface_material
 
@@ -104,11 +105,10 @@ class VertexStage:
         mesh = obj.geometry if mesh is None else mesh
         material = obj.material if material is None else material
         model_view = view @ obj.model_matrix()
-        normal_matrix = np.linalg.inv(model_view[:3, :3]).T
         self.mirrored = bool(np.linalg.det(model_view[:3, :3]) < 0.0)
         self.indices = mesh.indices
         self.position = (mesh.positions @ model_view[:3, :3].T + model_view[:3, 3]).astype(dtype)
-        self.normal = (mesh.normals @ normal_matrix.T).astype(dtype)
+        self.normal = (mesh.normals @ normal_matrix(model_view).T).astype(dtype)
         homogeneous = np.hstack([self.position.astype(np.float64), np.ones((len(self.position), 1))])
         self.clip = homogeneous @ projection.T
         self.material = object_material(obj, dtype, material)

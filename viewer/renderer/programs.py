@@ -13,6 +13,7 @@ from .. import resources
 from ..features import Features
 from ..shaders import ShaderSource, compile_program
 from ..textures import MAP_NAMES
+from .uniforms import capacity_defines
 
 FRAME_BINDING = 0
 OBJECT_BINDING = 1
@@ -25,7 +26,7 @@ PROGRAMS = {
     "mesh": ("mesh.vert", "mesh.frag", {}),
     "flat": ("flat.vert", "flat.frag", {}),
     "gbuffer": ("mesh.vert", "mesh.frag", {"DEFERRED_GBUFFER": "1"}),
-    "deferred": ("fullscreen.vert", "deferred.frag", {"FULLSCREEN_DEPTH": "1.0"}),
+    "deferred": ("fullscreen.vert", "deferred.frag", {"FULLSCREEN_DEPTH": "1.0", **capacity_defines()}),
 }
 
 
