@@ -7,19 +7,33 @@
         img = r.render(scene)
     ref = viewer.reference.render(scene, size=(w, h))
 
-Images are float32 (H, W, 4): linear radiance L_e and alpha = coverage, row 0 on top.
+    viewer.show(x)                                   # the interactive window; returns when closed
+
+x may be a Scene, a scene path, a mesh path, a trimesh.Trimesh / trimesh.Scene, or
+(vertices, faces[, normals, colours]) arrays (viewer/inputs.py); a bare mesh gets a framing
+camera and a default light rig. Images are float32 (H, W, 4): linear radiance L_e and
+alpha = coverage, row 0 on top.
 """
 
 from __future__ import annotations
 
 from .errors import ContextError, MeshError, SceneError, ShaderError, ViewerError
 from .features import Features, derive_features
-from .scene import Scene, load_scene, scene_from_dict
+from .scene import Camera, Light, Material, Scene, SceneObject, load_scene, scene_from_dict
 
-__all__ = ["load_scene", "scene_from_dict", "render", "HeadlessRenderer", "reference", "Scene",
+__all__ = ["load_scene", "scene_from_dict", "render", "show", "HeadlessRenderer", "reference", "Scene",
+           "SceneObject", "Material", "Light", "Camera",
            "Features", "derive_features", "SceneError", "MeshError", "ShaderError", "ContextError",
            "ViewerError"]
 __version__ = "0.1.0"
+
+
+def show(x, shader_dir: str | None = None, size=None) -> int:
+    """Open the interactive viewer on ``x`` (anything :func:`viewer.render` accepts) and
+    return when its window closes. Needs a display; raises ViewerError without one."""
+    from .app import run_viewer
+
+    return run_viewer(x, shader_dir=shader_dir, size=size)
 
 
 def __getattr__(name):

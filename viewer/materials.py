@@ -398,7 +398,8 @@ def _read_parts(path: str, mtime_ns: int, size: int) -> tuple:
         # glTF's own default (base 1, metallic 1, roughness 1) is a black rough metal here.
         warn(path, "the glTF file has no materials; the default material is used")
         Material = _material_class()
-        parts = [replace(p, material=Material(vertex_colors=p.colors is not None)) for p in parts]
+        parts = [replace(p, material=Material(kd=(1.0, 1.0, 1.0), vertex_colors=True) if p.colors is not None
+                         else Material()) for p in parts]
     return tuple(parts)
 
 

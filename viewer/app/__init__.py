@@ -19,6 +19,8 @@ def require_display() -> None:
 
 
 def run_viewer(scene_path=None, shader_dir=None, size=None) -> int:
+    """Open the window on ``scene_path``: a scene path, or anything viewer.inputs.as_scene
+    accepts (a Scene, a mesh path, a trimesh object, arrays); None: the default scene."""
     require_display()
     from .window import run
 

@@ -107,9 +107,9 @@ class _LoadJob:
     def _run(self):
         try:
             if self.kind == "mesh":
-                from ..meshes import load_mesh
+                from ..materials import load_file_parts  # a dropped mesh is shown with its own materials
 
-                self.result = load_mesh(os.path.abspath(self.path), ".", True, where=self.path)
+                self.result = load_file_parts(os.path.abspath(self.path), ".", True, where=self.path)
             else:
                 self.result = load_scene(self.path)
         except ViewerError as exc:
@@ -468,9 +468,11 @@ class App:
         if job.kind == "mesh":
             material = replace(self.scene.objects[0].material) if self.scene.objects else Material()
             new = self.scene.copy()
-            new.objects = [SceneObject(mesh=job.path, material=material, geometry=job.result)]
+            geometry, parts = job.result
+            new.objects = [SceneObject(mesh=job.path, material=material, geometry=geometry, materials="file",
+                                       parts=parts)]
             self._set_scene(new, None, fit=True)  # no longer the scene file's: stop watching it
-            self.message(f"mesh {os.path.basename(job.path)}: {job.result.face_count} faces")
+            self.message(f"mesh {os.path.basename(job.path)}: {geometry.face_count} faces")
         else:
             keep_camera = job.keep_camera_if_same is not None and job.result.camera == job.keep_camera_if_same
             self._set_scene(job.result, job.path, keep_camera=keep_camera)
@@ -486,7 +488,7 @@ class App:
         if fit:
             self.fit_view()
             self.orbit.home = replace(self.orbit.current)
-        self.renderer.forget_meshes(keep=[o.geometry for o in scene.objects])
+        self.renderer.forget_meshes(keep=[mesh for _, mesh, _ in scene.drawables()])
         self.pick_hit = self.pick_report = None
         self.error_result = None
         self._refresh_controls()

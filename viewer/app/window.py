@@ -112,13 +112,17 @@ class GlfwWindow:
 
 
 def run(scene_path=None, shader_dir=None, size=None) -> int:
-    """``python -m viewer view``: open the scene (default: the shipped default) and loop."""
-    from ..scene import default_scene_path, load_scene
+    """``python -m viewer view`` and ``viewer.show``: open the scene (default: the shipped
+    default; or anything viewer.inputs.as_scene accepts) and loop until the window closes."""
+    from ..inputs import as_scene
+    from ..scene import default_scene_path
     from .app import App
 
-    path = scene_path or default_scene_path()
-    scene = load_scene(path)  # a bad scene fails here, before any window opens
-    window = GlfwWindow(size or DEFAULT_SIZE, title=f"{TITLE}: {os.path.basename(path)}")
+    source = default_scene_path() if scene_path is None else scene_path
+    scene = as_scene(source)  # a bad scene fails here, before any window opens
+    path = scene.path  # only a scene file is watched and saved to
+    name = os.path.basename(os.fspath(source)) if isinstance(source, (str, os.PathLike)) else type(source).__name__
+    window = GlfwWindow(size or DEFAULT_SIZE, title=f"{TITLE}: {name}")
     app = None
     try:
         app = App(window, scene, scene_path=path, shader_dir=shader_dir)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..features import Features, derive_features
+from ..inputs import as_scene
 from ..scene import Camera, Scene
 from . import lighting
 from .pipeline import render_frame
@@ -18,14 +19,17 @@ from .pipeline import render_frame
 __all__ = ["render", "render_buffers", "silhouette_mask", "lighting"]
 
 
-def render(scene: Scene, size=None, specular: str | None = None, shading: str | None = None,
+def render(scene, size=None, specular: str | None = None, shading: str | None = None,
            features: Features | None = None, camera: Camera | None = None, supersample: int = 1,
            dtype=np.float64) -> np.ndarray:
     """Render ``scene`` in NumPy: (H, W, 4) float32, linear L_e and alpha = coverage.
 
+    ``scene``: a Scene or anything :func:`viewer.inputs.as_scene` accepts, like the GPU's render.
+
     ``supersample`` k renders k x k samples per pixel (ordered grid) and averages them
     (alpha then is the covered fraction). ``dtype`` float32 shows what float32 costs.
     """
+    scene = as_scene(scene, size)
     width, height = tuple(size or scene.render.size)
     features = features or derive_features(scene, specular=specular, shading=shading)
     camera = camera or scene.camera
@@ -40,6 +44,7 @@ def render(scene: Scene, size=None, specular: str | None = None, shading: str | 
 def render_buffers(scene: Scene, size=None, specular=None, shading=None, features=None, camera=None,
                    dtype=np.float64) -> tuple[np.ndarray, dict]:
     """Like :func:`render` (one sample per pixel), also returning the depth-buffer planes."""
+    scene = as_scene(scene, size)
     width, height = tuple(size or scene.render.size)
     features = features or derive_features(scene, specular=specular, shading=shading)
     buffers: dict = {}

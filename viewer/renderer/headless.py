@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ViewerError
+from ..inputs import as_scene
 from ..features import Features, derive_features
 from ..scene import Camera, Scene
 from .draw import Renderer
@@ -49,14 +50,18 @@ class HeadlessRenderer:
             hit = self._targets[key] = FloatTarget(self.ctx, size, samples)
         return hit.draw, hit.resolve
 
-    def render(self, scene: Scene, size=None, specular: str | None = None, shading: str | None = None,
+    def render(self, scene, size=None, specular: str | None = None, shading: str | None = None,
                features: Features | None = None, camera: Camera | None = None, samples: int | None = None,
                out: np.ndarray | None = None, program: str = "mesh") -> np.ndarray:
         """Render ``scene`` and read it back: (H, W, 4) float32 linear L_e, alpha = coverage.
 
+        ``scene``: a Scene, or anything :func:`viewer.inputs.as_scene` accepts (a scene or mesh
+        path, a trimesh object, (vertices, faces) arrays: a framing camera and default lights).
+
         ``out``: a C-contiguous (H, W, 4) float32 array to read into (no allocation per frame).
         The frame is drawn upside down, so the GL's bottom-up readback lands with row 0 on top.
         """
+        scene = as_scene(scene, size or self.size)
         size = tuple(size or self.size or scene.render.size)
         samples = samples or scene.render.samples
         features = features or derive_features(scene, specular=specular, shading=shading)
@@ -84,7 +89,8 @@ class HeadlessRenderer:
             self.ctx.release()
 
 
-def render(scene: Scene, size=None, **options) -> np.ndarray:
-    """One-shot headless render (creates and releases a context)."""
+def render(scene, size=None, **options) -> np.ndarray:
+    """One-shot headless render (creates and releases a context) of a Scene or anything
+    :func:`viewer.inputs.as_scene` accepts."""
     with HeadlessRenderer(size=size) as renderer:
         return renderer.render(scene, **options)

@@ -1,0 +1,129 @@
+"""What ``viewer.render(x)``, ``HeadlessRenderer.render(x)`` and ``viewer.show(x)`` accept.
+
+:func:`as_scene` turns any of these into a validated :class:`~viewer.scene.Scene`:
+
+- a Scene (returned as it is);
+- a scene path (``.toml``);
+- a mesh path (``.obj .ply .stl .off .glb .gltf``), drawn with the file's own materials;
+- a ``trimesh.Trimesh`` or ``trimesh.Scene`` (node transforms applied), with its materials;
+- arrays ``(vertices, faces)`` or ``(vertices, faces, normals)`` or ``(vertices, faces,
+  normals, colours)``; normals may be None (then smooth normals are computed); colours are
+  per vertex, floats in [0, 1] taken as linear k_d, or 8-bit integers taken as sRGB.
+
+A bare mesh gets :func:`framing_camera` (the whole mesh in view from the front, a little
+above and to the right) and :data:`DEFAULT_LIGHT_RIG`, and the Scene's other defaults.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+
+import numpy as np
+
+from .errors import MeshError, SceneError
+from .scene import Camera, Light, Material, Part, Scene, SceneObject, load_scene
+
+# Directional lights (so the rig does not depend on the mesh's size): a key light from the
+# upper right front, a dimmer fill from the left and a rim light from behind.
+DEFAULT_LIGHT_RIG = (
+    Light("directional", direction=(-1.0, -1.0, -1.0), color=(1.0, 1.0, 1.0), intensity=0.9),
+    Light("directional", direction=(1.0, -0.3, -0.6), color=(1.0, 1.0, 1.0), intensity=0.35),
+    Light("directional", direction=(0.0, -0.5, 1.0), color=(1.0, 1.0, 1.0), intensity=0.25),
+)
+FRAMING_DIRECTION = (0.35, 0.3, 1.0)  # from the mesh's centre towards the eye
+FRAMING_MARGIN = 1.15                 # the bounding sphere fills 1/1.15 of the narrower field
+
+
+def as_scene(x, size=None) -> Scene:
+    """A :class:`Scene` for any accepted input (see the module docstring); ``size`` sets
+    ``render.size`` of a scene made for a bare mesh (its camera is framed for that aspect)."""
+    if isinstance(x, Scene):
+        return x
+    if isinstance(x, (str, os.PathLike)):
+        path = os.fspath(x)
+        if path.lower().endswith(".toml"):
+            return load_scene(path)
+        from .materials import load_file_parts
+
+        geometry, parts = load_file_parts(os.path.abspath(path), ".", True, where=path)
+        return mesh_scene(SceneObject(mesh=path, geometry=geometry, materials="file", parts=parts), size)
+    kind = type(x).__module__.split(".")[0]
+    if kind == "trimesh":
+        return mesh_scene(_trimesh_object(x), size)
+    if isinstance(x, (tuple, list)) and 2 <= len(x) <= 4:
+        return mesh_scene(_array_object(*x), size)
+    raise SceneError(None, None, f"cannot show or render a {type(x).__name__}: give a Scene, a scene or mesh "
+                     "path, a trimesh.Trimesh or trimesh.Scene, or (vertices, faces[, normals, colours]) arrays")
+
+
+def _trimesh_object(mesh) -> SceneObject:
+    from .materials import mesh_parts, parts_from_trimesh
+
+    where = f"<{type(mesh).__name__}>"
+    geometry, parts = mesh_parts(parts_from_trimesh(mesh, where), True, where, where)
+    return SceneObject(mesh=where, geometry=geometry, materials="file",
+                       parts=[Part(m, material, name) for m, material, name in parts])
+
+
+def _array_object(vertices, faces, normals=None, colours=None) -> SceneObject:
+    from .meshes import build_mesh, Mesh, validate_arrays
+    from .textures import srgb_to_linear
+
+    where = "<arrays>"
+    try:
+        positions = np.asarray(vertices, dtype=np.float64)
+        indices = np.asarray(faces)
+        if indices.dtype.kind not in "iu":
+            raise MeshError(where, "faces", f"must be integer vertex indices, got {indices.dtype}")
+        indices = indices.astype(np.int64)
+    except (TypeError, ValueError) as exc:
+        raise MeshError(where, None, f"vertices and faces must be numeric arrays ({exc})") from None
+    validate_arrays(positions, indices, where)
+    colors = None
+    if colours is not None:
+        raw = np.asarray(colours)
+        if raw.ndim != 2 or raw.shape[0] != len(positions) or raw.shape[1] not in (3, 4):
+            raise MeshError(where, "colours", f"must be (V, 3) or (V, 4) per vertex, got shape {raw.shape}")
+        if raw.dtype.kind in "iu":
+            colors = srgb_to_linear(np.clip(raw[:, :3], 0, 255) / 255.0)
+        else:
+            colors = np.asarray(raw[:, :3], dtype=np.float64)
+            if not np.isfinite(colors).all() or colors.min() < 0.0:
+                raise MeshError(where, "colours", "must be finite and >= 0")
+    mesh = build_mesh(positions, indices, True, where, None, colors)
+    if normals is not None:
+        n = np.asarray(normals, dtype=np.float64)
+        if n.shape != positions.shape or not np.isfinite(n).all():
+            raise MeshError(where, "normals", f"must be finite (V, 3) like the vertices, got shape {n.shape}")
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        n = np.where(length > 1e-12, n / np.where(length > 1e-12, length, 1.0), mesh.normals)
+        mesh = Mesh(mesh.positions, n, mesh.indices, where, mesh.stats, None, colors)
+    material = Material(kd=(1.0, 1.0, 1.0), vertex_colors=True) if colors is not None else Material()
+    return SceneObject(mesh=where, geometry=mesh, materials="file", parts=[Part(mesh, material, "")])
+
+
+def mesh_scene(obj: SceneObject, size=None) -> Scene:
+    """A scene of one mesh with a framing camera and the default light rig."""
+    scene = Scene(objects=[obj], lights=copy.deepcopy(list(DEFAULT_LIGHT_RIG)))
+    if size is not None:
+        scene.render.size = (int(size[0]), int(size[1]))
+    width, height = scene.render.size
+    scene.camera = framing_camera(obj.geometry.positions, width / height)
+    return scene
+
+
+def framing_camera(positions: np.ndarray, aspect: float, fov_y: float = 40.0) -> Camera:
+    """A camera looking at the bounding sphere's centre c (radius r) from c + d w, w the unit
+    FRAMING_DIRECTION, d = FRAMING_MARGIN r / sin(min(fov_y, fov_x)/2); near and far bracket the sphere."""
+    lo, hi = positions.min(axis=0), positions.max(axis=0)
+    centre = (lo + hi) / 2.0
+    radius = max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-6 * max(1.0, float(np.abs(centre).max())))
+    half_y = math.radians(fov_y) / 2.0
+    half_x = math.atan(math.tan(half_y) * aspect)
+    distance = FRAMING_MARGIN * radius / math.sin(min(half_y, half_x))
+    w = np.asarray(FRAMING_DIRECTION) / np.linalg.norm(FRAMING_DIRECTION)
+    eye = centre + distance * w
+    return Camera(eye=tuple(float(v) for v in eye), target=tuple(float(v) for v in centre), up=(0.0, 1.0, 0.0),
+                  fov_y=fov_y, near=(distance - radius) * 0.5, far=(distance + radius) * 2.0)
