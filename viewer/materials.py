@@ -167,7 +167,7 @@ def read_obj(path: str) -> tuple[list[str], list[tuple[str, np.ndarray, np.ndarr
         positions = np.array(positions, dtype=np.float64).reshape(-1, 3)
         uvs = np.array(uvs, dtype=np.float64).reshape(-1, 2)
     except ValueError as exc:
-        raise MeshError(path, None, f"cannot read mesh (line {number}): {exc}") from None
+        raise MeshError(path, None, f"cannot read mesh (line {_first_bad_line(text, number)}): {exc}") from None
     groups = []
     for name, rows in corners.items():
         if not rows:
@@ -181,6 +181,17 @@ def read_obj(path: str) -> tuple[list[str], list[tuple[str, np.ndarray, np.ndarr
         groups.append((name, positions[unique // (len(uvs) + 1)],
                        uvs[unique % (len(uvs) + 1)] if has_uv else None, inverse.reshape(-1, 3)))
     return libraries, groups
+
+
+def _first_bad_line(text: str, default: int) -> int:
+    """The first v or vt line whose numbers do not parse (the arrays are converted at the end)."""
+    for number, line in enumerate(text.splitlines(), 1):
+        if line.startswith(("v ", "vt")):
+            try:
+                [float(w) for w in line.split()[1:]]
+            except ValueError:
+                return number
+    return default
 
 
 def _resolve(indices: np.ndarray, count: int, path: str, lines: np.ndarray, what: str) -> np.ndarray:
