@@ -98,8 +98,8 @@ def test_safe_normalize_fallback():
 GLSL_FUNCTION = re.compile(r"^(?:float|vec3|vec4|int|bool)\s+(\w+)\s*\(([^)]*)\)\s*\{", re.MULTILINE)
 
 
-def glsl_functions():
-    with open(f"{resources.shader_dir()}/lighting.glsl") as fh:
+def glsl_functions(name="lighting.glsl"):
+    with open(f"{resources.shader_dir()}/{name}") as fh:
         text = fh.read()
     out = {}
     for m in GLSL_FUNCTION.finditer(text):
@@ -116,6 +116,32 @@ def test_every_glsl_function_has_a_numpy_twin_with_the_same_arguments():
         assert twin is not None, f"lighting.glsl's {name} has no twin in viewer/reference/lighting.py"
         params = list(inspect.signature(twin).parameters)[:len(args)]
         assert params == args, f"{name}: GLSL ({', '.join(args)}) vs NumPy ({', '.join(params)})"
+
+
+def test_texture_sampling_and_material_have_numpy_twins():
+    """shaders/texture.glsl and material.glsl against viewer/reference/texture.py: the same
+    functions with the same arguments (surface_material's twin takes the factors and maps,
+    which the GLSL reads from the Object block and samplers, first)."""
+    from viewer.reference import texture as T
+
+    functions = {**glsl_functions("texture.glsl"), **GLSL_MATERIAL.findall_functions()}
+    assert set(functions) == {"sample_bilinear", "surface_material"}
+    for name, args in functions.items():
+        params = list(inspect.signature(getattr(T, name)).parameters)
+        assert params[-len(args):] == args, f"{name}: GLSL ({', '.join(args)}) vs NumPy ({', '.join(params)})"
+
+
+class GLSL_MATERIAL:
+    """material.glsl's functions (they return a Material, which GLSL_FUNCTION does not match)."""
+
+    PATTERN = re.compile(r"^Material\s+(\w+)\s*\(([^)]*)\)\s*\{", re.MULTILINE)
+
+    @classmethod
+    def findall_functions(cls):
+        with open(f"{resources.shader_dir()}/material.glsl") as fh:
+            text = fh.read()
+        return {m.group(1): [a.split()[-1] for a in m.group(2).split(",") if a.strip()]
+                for m in cls.PATTERN.finditer(text)}
 
 
 def test_guard_constants_are_the_same():

@@ -217,3 +217,65 @@ def test_bilinear_weights_texel_centres_and_wrap():
     assert at(0.0, 0.25) == 1.5                              # the left edge: texel 0 and (wrapped) texel 3
     assert at(1.125, -0.75) == at(0.125, 0.25)               # repeat
     assert at(0.125, 0.5) == 2.0                             # between the rows
+
+
+SAMPLER_FRAG = """#version 330 core
+#include "texture.glsl"
+uniform sampler2D uv_in;
+uniform sampler2D texels;
+out vec4 sampled;
+void main() { sampled = sample_bilinear(texels, texelFetch(uv_in, ivec2(gl_FragCoord.xy), 0).xy); }
+"""
+SAMPLER_VERT = """#version 330 core
+in vec2 in_vert;
+void main() { gl_Position = vec4(in_vert, 0.0, 1.0); }
+"""
+
+
+@pytest.mark.parametrize("shape", [(5, 7), (1, 1), (4, 4), (16, 3)])
+def test_glsl_sampling_equals_the_numpy_twin(gl_ctx, tmp_path, shape):
+    """The GLSL filter and its twin on float32-exact inputs: texel centres, edges, wraps, large
+    and negative uv. Both compute t = fract(uv) size - 0.5 and two lerps; in float32 the GPU's t is
+    off by ~size * 2^-24 and each lerp rounds once, so 4 size 2^-23 covers it (texels are in [0, 1])."""
+    from viewer import resources
+    from viewer.shaders import ShaderSource, compile_program
+
+    rng = np.random.default_rng(11)
+    h, w = shape
+    texels = rng.random((h, w, 4)).astype("f4")
+    centres = (np.stack(np.meshgrid(np.arange(w), np.arange(h)), -1).reshape(-1, 2) + 0.5) / [w, h]
+    uv = np.concatenate([rng.uniform(-3, 3, (3000, 2)), centres, centres + 1.0, [[0, 0], [1, 1], [0.5, 0.0],
+                                                                                   [-1e-7, 0.3], [7.25, -2.5]]])
+    uv = uv.astype("f4")
+    paths = {}
+    for name, text in (("s.frag", SAMPLER_FRAG), ("s.vert", SAMPLER_VERT)):
+        paths[name] = str(tmp_path / name)
+        (tmp_path / name).write_text(text)
+    program = compile_program(gl_ctx, ShaderSource(paths["s.vert"], {}, []),
+                              ShaderSource(paths["s.frag"], {}, [resources.shader_dir()]))
+    side = 64
+    rows = -(-len(uv) // side)
+    packed = np.zeros((rows * side, 4), "f4")
+    packed[:len(uv), :2] = uv
+    uv_tex = gl_ctx.texture((side, rows), 4, packed.tobytes(), dtype="f4")
+    map_tex = gl_ctx.texture((w, h), 4, texels.tobytes(), dtype="f4")
+    out = gl_ctx.texture((side, rows), 4, dtype="f4")
+    fbo = gl_ctx.framebuffer([out])
+    quad = gl_ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], "f4").tobytes())
+    vao = gl_ctx.vertex_array(program, [(quad, "2f", "in_vert")])
+    try:
+        for unit, (name, tex) in enumerate((("uv_in", uv_tex), ("texels", map_tex))):
+            tex.filter = (gl_ctx.NEAREST, gl_ctx.NEAREST)
+            tex.use(unit)
+            program[name].value = unit
+        fbo.use()
+        gl_ctx.viewport = (0, 0, side, rows)
+        vao.render(gl_ctx.TRIANGLE_STRIP)
+        gpu = np.frombuffer(out.read(), "f4").reshape(-1, 4)[:len(uv)]
+    finally:
+        for obj in (vao, quad, fbo, out, map_tex, uv_tex, program):
+            obj.release()
+        gl_ctx.detect_framebuffer().use()
+    ref = sample_bilinear(texels.astype(np.float64), uv.astype(np.float64))
+    tolerance = 4 * max(w, h) * 2.0 ** -23 * 8  # |uv| up to 7.25: fract() loses log2(8) bits
+    assert np.abs(gpu - ref).max() <= tolerance

@@ -161,6 +161,9 @@ def test_deferred_shading_gives_the_forward_image(headless, path):
     features = viewer.derive_features(scene, shading="fragment")
     try:
         renderer.deferred = True
+        if features.material_inputs:  # maps and vertex colours are not in the G-buffer: always forward
+            assert not renderer.deferrable(scene, features, size)
+            return
         assert renderer.deferrable(scene, features, size)
         deferred = headless.render(scene, size=size, features=features).copy()
         renderer.deferred = False
