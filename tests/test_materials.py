@@ -85,7 +85,7 @@ def test_bad_mtl_input_warns_one_line_each_and_loads(tmp_path, capsys):
     assert nowhere == viewer.Material()
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 6, lines
-    assert all(line.startswith("warning: ") and str(tmp_path) in line for line in lines)
+    assert all(line.startswith(f"warning: {tmp_path}/scene.toml: objects[0].mesh: {tmp_path}/bad.") for line in lines)
     text = "\n".join(lines)
     for needle in ("bad.mtl:2", "bad.mtl:3", "bad.mtl:4", "missing.png not found", "frobnicate (line 6)",
                    "usemtl nowhere"):

@@ -40,7 +40,7 @@ def as_scene(x, size=None) -> Scene:
     """A :class:`Scene` for any accepted input (see the module docstring); ``size`` sets
     ``render.size`` of a scene made for a bare mesh (its camera is framed for that aspect)."""
     if isinstance(x, Scene):
-        return x
+        return with_geometry(x)
     if isinstance(x, (str, os.PathLike)):
         path = os.fspath(x)
         if path.lower().endswith(".toml"):
@@ -56,6 +56,18 @@ def as_scene(x, size=None) -> Scene:
         return mesh_scene(_array_object(*x), size)
     raise SceneError(None, None, f"cannot show or render a {type(x).__name__}: give a Scene, a scene or mesh "
                      "path, a trimesh.Trimesh or trimesh.Scene, or (vertices, faces[, normals, colours]) arrays")
+
+
+def with_geometry(scene: Scene) -> Scene:
+    """``scene`` with the mesh of every object built in code without one loaded (``mesh``
+    relative to the scene file's folder, or the working directory)."""
+    from .scene import resolve_geometry
+
+    base = os.path.dirname(os.path.abspath(scene.path)) if scene.path else "."
+    for obj in scene.objects:
+        if obj.geometry is None:
+            resolve_geometry(obj, base, where=scene.path)
+    return scene
 
 
 def _trimesh_object(mesh) -> SceneObject:
@@ -115,11 +127,12 @@ def mesh_scene(obj: SceneObject, size=None) -> Scene:
 
 
 def framing_camera(positions: np.ndarray, aspect: float, fov_y: float = 40.0) -> Camera:
-    """A camera looking at the bounding sphere's centre c (radius r) from c + d w, w the unit
+    """A camera looking at the bounding box's centre c (r: the farthest vertex from it) from c + d w, w the unit
     FRAMING_DIRECTION, d = FRAMING_MARGIN r / sin(min(fov_y, fov_x)/2); near and far bracket the sphere."""
     lo, hi = positions.min(axis=0), positions.max(axis=0)
     centre = (lo + hi) / 2.0
-    radius = max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-6 * max(1.0, float(np.abs(centre).max())))
+    reach = float(np.sqrt(((positions - centre) ** 2).sum(axis=1).max()))  # about the box's centre
+    radius = max(reach, 1e-6 * max(1.0, float(np.abs(centre).max())))
     half_y = math.radians(fov_y) / 2.0
     half_x = math.atan(math.tan(half_y) * aspect)
     distance = FRAMING_MARGIN * radius / math.sin(min(half_y, half_x))

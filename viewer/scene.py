@@ -18,7 +18,7 @@ import numpy as np
 from . import transforms
 from .errors import MeshError, SceneError
 from .meshes import Mesh, load_mesh
-from .textures import MAP_NAMES, Texture
+from .textures import MAP_NAMES, WARNING_CONTEXT, Texture
 
 SPECULAR_MODELS = ("phong", "blinn")
 SHADING_MODES = ("fragment", "vertex")
@@ -151,6 +151,10 @@ class Part:
 
 @dataclass
 class SceneObject:
+    """One mesh in the scene. Built in code, ``SceneObject("builtin:sphere")`` is a unit sphere
+    at the origin with the default Material; its geometry loads on first render (or give
+    ``geometry``). ``materials="file"`` draws the mesh file's own materials (``parts``)."""
+
     mesh: str
     translate: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rotate: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -175,6 +179,10 @@ class SceneObject:
 
 @dataclass
 class Scene:
+    """A whole scene. ``Scene([SceneObject("builtin:cube")])`` renders with the defaults of each
+    part: RenderSettings (640x480, Blinn, per fragment), Camera (eye (0, 0, 4) looking at the
+    origin), ambient 0.05 and one white point light at (3, 3, 3)."""
+
     objects: list[SceneObject]
     render: RenderSettings = field(default_factory=RenderSettings)
     camera: Camera = field(default_factory=Camera)
@@ -404,12 +412,15 @@ def _read_object(r: _Reader, base_dir: str, file: str | None) -> SceneObject:
     if obj.materials == "file":
         given = r.table.get("material", {})
         obj.material_overrides = tuple(name for name in MATERIAL_FIELDS if name in given)
+    token = WARNING_CONTEXT.set(f"{file}: {r.name('mesh')}" if file else r.name("mesh"))
     try:
         resolve_geometry(obj, base_dir, where=file)
     except MeshError as exc:
         # Name the scene field too, so the user knows which object's mesh failed.
         detail = exc.message if exc.file in (None, file) else f"{exc.file}: {exc.message}"
         raise SceneError(file, r.name("mesh"), detail) from None
+    finally:
+        WARNING_CONTEXT.reset(token)
     return obj
 
 

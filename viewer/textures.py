@@ -12,6 +12,7 @@ None and one warning line names the file (:func:`warn`), and the material keeps 
 
 from __future__ import annotations
 
+import contextvars
 import os
 import sys
 from dataclasses import dataclass
@@ -28,9 +29,17 @@ MAP_NAMES = ("kd", "ks", "shininess")
 COLOUR_MAPS = ("kd", "ks")
 
 
+# The scene field whose mesh is being read ("scene.toml: objects[0].mesh"), set by the scene
+# loader, so a warning names the field too. A ContextVar: the viewer loads in a thread.
+WARNING_CONTEXT: contextvars.ContextVar[str | None] = contextvars.ContextVar("material_warning_context", default=None)
+
+
 def warn(file, message: str) -> None:
-    """One warning line on stderr, naming the file: bad material input has a fallback."""
-    sys.stderr.write(f"warning: {one_line(file)}: {' '.join(str(message).split())}\n")
+    """One warning line on stderr, naming the file (and the scene field being read): bad
+    material input has a fallback."""
+    where = WARNING_CONTEXT.get()
+    prefix = f"{one_line(where)}: " if where else ""
+    sys.stderr.write(f"warning: {prefix}{one_line(file)}: {' '.join(str(message).split())}\n")
 
 
 @dataclass(frozen=True, eq=False)
