@@ -80,9 +80,9 @@ def _check_shader_dir(path: str | None) -> str | None:
 
 
 def cmd_render(args) -> int:
-    from .scene import load_scene
+    from .inputs import as_scene
 
-    scene = load_scene(args.scene)
+    scene = as_scene(args.scene, args.size)  # a scene file, or a mesh file with its own materials
     shader_dir = _check_shader_dir(args.shader_dir)
     for path in (args.output, args.npy):
         if path and os.path.isdir(path):

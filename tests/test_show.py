@@ -1,0 +1,120 @@
+"""viewer.show(x) as a user calls it: a Python process opens a real window (a private Xvfb) for
+each kind of input in turn; xdotool types S (a screenshot) and Ctrl+Q; show returns and the
+next opens. Each screenshot is the frame the reference predicts for as_scene(x)."""
+
+from __future__ import annotations
+
+import glob
+import os
+import select
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+from app_harness import private_display
+from frames import assert_frames_agree, frame_tolerance
+from material_fixtures import coloured_ply, three_group_obj
+
+from viewer import reference
+from viewer.inputs import as_scene
+
+KINDS = ("scene", "scene path", "obj path", "ply path", "glb path", "trimesh", "trimesh scene", "arrays")
+WAIT_S = 120.0  # a bound for slow, loaded machines; every wait ends as soon as its condition holds
+
+CHILD = r"""
+import os, sys
+import numpy as np, trimesh
+import viewer
+sys.path.insert(0, {tests!r})
+
+def inputs():
+    mesh = trimesh.creation.icosphere(2)
+    yield viewer.Scene([viewer.SceneObject("builtin:torus", material=viewer.Material(kd=(0.2, 0.6, 0.3)))])
+    yield {default!r}
+    yield {obj!r}
+    yield {ply!r}
+    yield {glb!r}
+    yield mesh
+    yield trimesh.Scene([mesh])
+    yield (mesh.vertices, mesh.faces, None, np.abs(mesh.vertices))
+
+for k, x in enumerate(inputs()):
+    rc = viewer.show(x, size=(320, 240))
+    print("closed", k, rc, flush=True)
+"""
+
+
+def inputs_for_reference(tmp_path, paths):
+    import trimesh
+
+    import viewer
+
+    mesh = trimesh.creation.icosphere(2)
+    return [viewer.Scene([viewer.SceneObject("builtin:torus", material=viewer.Material(kd=(0.2, 0.6, 0.3)))]),
+            paths["default"], paths["obj"], paths["ply"], paths["glb"], mesh, trimesh.Scene([mesh]),
+            (mesh.vertices, mesh.faces, None, np.abs(mesh.vertices))]
+
+
+def test_show_opens_each_kind_of_input_and_returns_when_closed(tmp_path):
+    assert shutil.which("xdotool"), "xdotool is not installed (scripts/setup.sh --test installs it)"
+    here = os.path.dirname(os.path.abspath(__file__))
+    root = os.path.dirname(here)
+    paths = {"default": os.path.join(root, "assets", "scenes", "default.toml"),
+             "obj": three_group_obj(str(tmp_path)), "ply": coloured_ply(str(tmp_path)),
+             "glb": os.path.join(root, "assets", "meshes", "globe.glb")}
+    script = tmp_path / "child.py"
+    script.write_text(CHILD.format(tests=here, **paths))
+    shots = tmp_path / "shots"
+    shots.mkdir()
+    with private_display() as display:
+        env = dict(os.environ, DISPLAY=display)
+        child = subprocess.Popen([sys.executable, str(script)], cwd=shots, env=env, stdout=subprocess.PIPE,
+                                 stderr=subprocess.PIPE, text=True)
+        try:
+            def xdotool(*args):
+                return subprocess.run(["xdotool", *args], env=env, check=True, timeout=WAIT_S,
+                                      capture_output=True, text=True).stdout.split()
+
+            for k, kind in enumerate(KINDS):
+                window = xdotool("search", "--sync", "--onlyvisible", "--name", "Phong viewer")[0]
+                xdotool("mousemove", "--window", window, "60", "60")
+                xdotool("key", "s")
+                npy = wait_for(lambda: sorted(glob.glob(str(shots / "*.npy")))[k:k + 1], f"screenshot of {kind}")
+                xdotool("key", "ctrl+q")
+                line = read_line(child, f"show({kind}) to return")
+                assert line == f"closed {k} 0", (kind, line)
+                check_screenshot(np.load(npy[0]), inputs_for_reference(tmp_path, paths)[k], kind)
+            assert child.wait(WAIT_S) == 0
+        finally:
+            if child.poll() is None:
+                child.kill()
+                child.wait(10)
+            err = child.stderr.read()
+    assert "Traceback" not in err, err
+
+
+def wait_for(found, what):
+    deadline = time.monotonic() + WAIT_S
+    while time.monotonic() < deadline:
+        hit = found()
+        if hit:  # screenshots are renamed into place: a listed .npy is whole
+            return hit
+        time.sleep(0.05)
+    raise AssertionError(f"no {what} within {WAIT_S} s")
+
+
+def read_line(child, what) -> str:
+    ready, _, _ = select.select([child.stdout], [], [], WAIT_S)
+    assert ready, f"no {what} within {WAIT_S} s"
+    return child.stdout.readline().strip()
+
+
+def check_screenshot(image, x, kind):
+    """The window's view is the frame of as_scene(x)'s camera at the view's size."""
+    scene = as_scene(x)
+    height, width = image.shape[:2]
+    ref, buffers = reference.render_buffers(scene, size=(width, height))
+    assert image[..., 3].mean() > 0.02, kind
+    assert_frames_agree(image, ref, buffers, frame_tolerance(scene))
