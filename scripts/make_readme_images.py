@@ -26,3 +26,16 @@ with viewer.HeadlessRenderer() as renderer:
         ImageDraw.Draw(tile).text((6, 4), name, fill=(230, 230, 230))
         canvas.paste(tile, ((i % columns) * TILE[0], (i // columns) * TILE[1]))
     canvas.save(os.path.join(ROOT, "docs/images/scenes.png"))
+
+# docs/images/textured.png: the shipped textured models (OBJ + MTL maps, GLB), file materials.
+TEXTURED = ["textured_obj", "textured_glb"]
+with viewer.HeadlessRenderer() as renderer:
+    tiles = []
+    for name in TEXTURED:
+        scene = viewer.load_scene(os.path.join(ROOT, f"assets/scenes/{name}.toml"))
+        scene.render.samples = 4
+        tiles.append(Image.fromarray(srgb_encode(renderer.render(scene, size=(360, 270))[..., :3])))
+    canvas = Image.new("RGB", (360 * len(tiles), 270))
+    for i, tile in enumerate(tiles):
+        canvas.paste(tile, (360 * i, 0))
+    canvas.save(os.path.join(ROOT, "docs/images/textured.png"))
