@@ -129,7 +129,10 @@ def write_glb(path):
     theta = np.linspace(0, math.pi, stacks + 1)
     phi = np.linspace(0, 2 * math.pi, slices + 1)
     th, ph = np.meshgrid(theta, phi, indexing="ij")
-    p = np.stack([np.sin(th) * np.cos(ph), np.cos(th), -np.sin(th) * np.sin(ph)], -1).reshape(-1, 3)
+    # The seam column (phi = 2 pi) takes phi = 0's exact positions, so smooth normals weld across it
+    # (sin(2 pi) is -2.4e-16, not 0: the seam would be a crease in the normals).
+    at = np.where(ph >= 2 * math.pi, 0.0, ph)
+    p = np.stack([np.sin(th) * np.cos(at), np.cos(th), -np.sin(th) * np.sin(at)], -1).reshape(-1, 3)
     uv = np.stack([ph / (2 * math.pi), 1.0 - th / math.pi], -1).reshape(-1, 2)
     idx = np.arange((stacks + 1) * (slices + 1)).reshape(stacks + 1, slices + 1)
     a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()

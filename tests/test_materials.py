@@ -279,3 +279,20 @@ def test_glsl_sampling_equals_the_numpy_twin(gl_ctx, tmp_path, shape):
     ref = sample_bilinear(texels.astype(np.float64), uv.astype(np.float64))
     tolerance = 4 * max(w, h) * 2.0 ** -23 * 8  # |uv| up to 7.25: fract() loses log2(8) bits
     assert np.abs(gpu - ref).max() <= tolerance
+
+
+def test_command_line_renders_a_mesh_file_and_warns_once_for_a_missing_map(tmp_path):
+    import subprocess
+    import sys
+
+    three_group_obj(str(tmp_path))
+    (tmp_path / "kd.png").unlink()
+    (tmp_path / "scene.toml").write_text('[[objects]]\nmesh = "groups.obj"\nmaterials = "file"\n')
+    for source in ("groups.obj", "scene.toml"):
+        out = tmp_path / f"{source}.png"
+        run = subprocess.run([sys.executable, "-m", "viewer", "render", source, "-o", str(out), "--size", "64x48"],
+                             cwd=tmp_path, capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0 and out.exists(), run.stderr
+        lines = run.stderr.strip().splitlines()
+        assert len(lines) == 1 and "kd.png not found; the map is ignored" in lines[0], lines
+    assert lines[0].startswith("warning: scene.toml: objects[0].mesh: ")

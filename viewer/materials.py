@@ -23,23 +23,18 @@ from __future__ import annotations
 import json
 import os
 import struct
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
 
 from .errors import MeshError
+from .obj_files import MtlMaterial, parse_mtl, read_obj
+from .scene import MAX_SHININESS, Material, Part
 from .textures import COLOUR_MAPS, Texture, image_values, load_texture, srgb_to_linear, texture_from_array, warn
 
 MAX_FILE_SHININESS = 1e4       # glTF roughness 0 would be a mirror (s infinite)
-MAX_SCENE_SHININESS = 1e7      # the scene file's own limit (viewer/scene.py)
 DIELECTRIC_F0 = 0.04
-MTL_COLOURS = {"ka": "ka", "kd": "kd", "ks": "ks"}
-MTL_MAPS = {"map_kd": "kd", "map_ks": "ks", "map_ns": "shininess"}
-# Statements of the MTL format this viewer has no use for: skipped without a warning.
-MTL_IGNORED = {"newmtl", "ke", "ni", "d", "tr", "tf", "illum", "map_ka", "map_d", "map_bump", "bump", "disp",
-               "decal", "refl", "map_ke", "pr", "pm", "ps", "pc", "pcr", "aniso", "anisor", "norm", "map_pr",
-               "map_pm", "map_refl", "sharpness"}
 
 
 @dataclass
@@ -55,158 +50,8 @@ class FilePart:
     name: str = ""
 
 
-@dataclass
-class MtlMaterial:
-    values: dict = field(default_factory=dict)   # ka/kd/ks -> rgb, shininess -> float
-    maps: dict = field(default_factory=dict)     # kd/ks/shininess -> image path
-
-
-def _material_class():
-    from .scene import Material  # scene.py imports this module: resolved at call time
-
-    return Material
-
-
-# --- MTL ---------------------------------------------------------------------------
-
-
-def parse_mtl(path: str) -> dict[str, MtlMaterial]:
-    """The materials of an MTL file by name; unknown statements and bad values: one warning
-    line each (naming the file and line) and the default."""
-    try:
-        with open(path, "rb") as fh:
-            text = fh.read().decode("utf-8", errors="replace")
-    except OSError as exc:
-        warn(path, f"material library cannot be read ({exc.strerror or exc}); default materials are used")
-        return {}
-    materials: dict[str, MtlMaterial] = {}
-    current = None
-    unknown: dict[str, int] = {}
-    for number, line in enumerate(text.splitlines(), 1):
-        words = line.split("#", 1)[0].split()
-        if not words:
-            continue
-        key = words[0].lower()
-        if key == "newmtl":
-            current = materials.setdefault(" ".join(words[1:]) or f"unnamed{number}", MtlMaterial())
-            continue
-        if current is None or key in MTL_IGNORED:
-            continue
-        where = f"{path}:{number}"
-        if key in MTL_COLOURS:
-            rgb = _mtl_numbers(words[1:], where, key)
-            if rgb is not None:
-                if len(rgb) == 1:
-                    rgb = rgb * 3
-                if len(rgb) != 3:
-                    warn(where, f"{words[0]} needs 1 or 3 numbers, got {len(rgb)}; the default is used")
-                    continue
-                if min(rgb) < 0.0:
-                    warn(where, f"{words[0]} {' '.join(words[1:])}: negative values are set to 0")
-                    rgb = [max(x, 0.0) for x in rgb]
-                current.values[MTL_COLOURS[key]] = tuple(rgb)
-        elif key == "ns":
-            value = _mtl_numbers(words[1:2], where, key)
-            if value is not None:
-                s = value[0]
-                if not 0.0 <= s <= MAX_SCENE_SHININESS:
-                    clamped = min(max(s, 0.0), MAX_SCENE_SHININESS)
-                    warn(where, f"Ns {s:g} is outside [0, {MAX_SCENE_SHININESS:g}]; {clamped:g} is used")
-                    s = clamped
-                current.values["shininess"] = s
-        elif key in MTL_MAPS:
-            if len(words) < 2:
-                warn(where, f"{words[0]} names no image; ignored")
-                continue
-            current.maps[MTL_MAPS[key]] = os.path.join(os.path.dirname(path), words[-1])  # options skipped
-        else:
-            unknown.setdefault(words[0], number)
-    if unknown:
-        listed = ", ".join(f"{k} (line {n})" for k, n in unknown.items())
-        warn(path, f"unknown statements ignored: {listed}")
-    return materials
-
-
-def _mtl_numbers(words, where, key):
-    try:
-        values = [float(w) for w in words]
-    except ValueError:
-        warn(where, f"{key}: {' '.join(words)!r} is not a number; the default is used")
-        return None
-    if not values or not all(np.isfinite(values)):
-        warn(where, f"{key}: needs finite numbers; the default is used")
-        return None
-    return values
-
-
-def read_obj(path: str) -> tuple[list[str], list[tuple[str, np.ndarray, np.ndarray | None, np.ndarray]]]:
-    """(material libraries, groups): each ``usemtl`` name in order of first use with its
-    triangles as (name, positions, uvs or None, faces). Read here rather than by trimesh, which
-    drops every material name when one MTL value is malformed. Polygons are fans."""
-    with open(path, "rb") as fh:
-        text = fh.read().decode("utf-8", errors="replace")
-    positions, uvs, libraries = [], [], []
-    corners: dict[str, list] = {}
-    current = corners.setdefault("", [])
-    try:
-        for number, line in enumerate(text.splitlines(), 1):
-            if line.startswith("v "):
-                positions.append(line.split()[1:4])
-            elif line.startswith("vt"):
-                uvs.append((line.split()[1:3] + ["0"])[:2])
-            elif line.startswith("f "):
-                refs = [c.split("/") for c in line.split()[1:]]
-                vi = [int(c[0]) for c in refs]
-                ti = [int(c[1]) if len(c) > 1 and c[1] else 0 for c in refs]
-                for k in range(1, len(refs) - 1):
-                    current.append((vi[0], vi[k], vi[k + 1], ti[0], ti[k], ti[k + 1], number))
-            elif line.startswith("usemtl"):
-                current = corners.setdefault(line[6:].strip(), [])
-            elif line.startswith("mtllib"):
-                libraries += [os.path.join(os.path.dirname(path), w) for w in line.split()[1:]]
-        positions = np.array(positions, dtype=np.float64).reshape(-1, 3)
-        uvs = np.array(uvs, dtype=np.float64).reshape(-1, 2)
-    except ValueError as exc:
-        raise MeshError(path, None, f"cannot read mesh (line {_first_bad_line(text, number)}): {exc}") from None
-    groups = []
-    for name, rows in corners.items():
-        if not rows:
-            continue
-        rows = np.array(rows, dtype=np.int64)
-        vi = _resolve(rows[:, 0:3], len(positions), path, rows[:, 6], "vertex")
-        has_uv = bool(len(uvs)) and (rows[:, 3:6] != 0).all()
-        ti = _resolve(rows[:, 3:6], len(uvs), path, rows[:, 6], "texture coordinate") if has_uv else np.zeros_like(vi)
-        keys = vi * (len(uvs) + 1) + ti
-        unique, inverse = np.unique(keys.ravel(), return_inverse=True)
-        groups.append((name, positions[unique // (len(uvs) + 1)],
-                       uvs[unique % (len(uvs) + 1)] if has_uv else None, inverse.reshape(-1, 3)))
-    return libraries, groups
-
-
-def _first_bad_line(text: str, default: int) -> int:
-    """The first v or vt line whose numbers do not parse (the arrays are converted at the end)."""
-    for number, line in enumerate(text.splitlines(), 1):
-        if line.startswith(("v ", "vt")):
-            try:
-                [float(w) for w in line.split()[1:]]
-            except ValueError:
-                return number
-    return default
-
-
-def _resolve(indices: np.ndarray, count: int, path: str, lines: np.ndarray, what: str) -> np.ndarray:
-    """OBJ's 1-based (negative: relative to the end) indices as 0-based; MeshError when out of range."""
-    out = np.where(indices < 0, indices + count, indices - 1)
-    bad = (out < 0) | (out >= count)
-    if bad.any():
-        line = int(lines[np.argmax(bad.any(axis=1))])
-        raise MeshError(path, None, f"line {line}: {what} index out of range (the file has {count})")
-    return out
-
-
 def mtl_material(spec: MtlMaterial | None, where: str, has_uvs: bool):
     """A scene Material from a parsed MTL material (its maps loaded; dropped without UVs)."""
-    Material = _material_class()
     if spec is None:
         return Material()
     material = Material(**spec.values)
@@ -252,7 +97,6 @@ def gltf_material_factors(path: str) -> tuple[dict[str, dict], int]:
 
 def metallic_roughness_material(base, metallic: float, roughness: float):
     """Blinn-Phong from glTF metallic-roughness (see the module docstring)."""
-    Material = _material_class()
     base = np.clip(np.asarray(base, dtype=float)[:3], 0.0, None)
     metallic = float(np.clip(metallic, 0.0, 1.0))
     roughness = float(np.clip(roughness, 0.0, 1.0))
@@ -277,12 +121,14 @@ def _pbr_material(visual_material, factors: dict, where: str, has_uvs: bool):
         metallic = 1.0 if metallic is None else metallic
         roughness = 1.0 if roughness is None else roughness
     material = metallic_roughness_material(base, metallic, roughness)
-    image = getattr(visual_material, "baseColorTexture", None)
-    if image is not None:
-        texture = _image_texture(image, where, has_uvs, "baseColorTexture")
-        if texture is not None:
-            material = with_maps(material, {"kd": texture})
-    return material
+    return _with_kd_image(material, getattr(visual_material, "baseColorTexture", None), where, has_uvs,
+                          "baseColorTexture")
+
+
+def _with_kd_image(material, image, where: str, has_uvs: bool, what: str):
+    """``material`` with the PIL ``image`` (if any, and usable) as its kd_map."""
+    texture = None if image is None else _image_texture(image, where, has_uvs, what)
+    return material if texture is None else with_maps(material, {"kd": texture})
 
 
 def _image_texture(image, where: str, has_uvs: bool, what: str) -> Texture | None:
@@ -330,7 +176,6 @@ def part_from_trimesh(geometry, where: str, mtl: dict | None = None, gltf: dict 
     the glTF factors ``gltf``, its own visual, or vertex colours."""
     from trimesh.visual.material import PBRMaterial, SimpleMaterial
 
-    Material = _material_class()
     uvs = _uvs(geometry, where)
     colours = _vertex_colors(geometry)
     visual_material = getattr(geometry.visual, "material", None)
@@ -355,7 +200,6 @@ def part_from_trimesh(geometry, where: str, mtl: dict | None = None, gltf: dict 
 
 def _simple_material(visual_material, where: str, has_uvs: bool):
     """A trimesh SimpleMaterial built in code: its floats where trimesh kept them, else its 8-bit colours."""
-    Material = _material_class()
     kwargs = getattr(visual_material, "kwargs", {}) or {}
     values = {}
     for key in ("ka", "kd", "ks"):
@@ -364,14 +208,8 @@ def _simple_material(visual_material, where: str, has_uvs: bool):
     if "kd" not in values and getattr(visual_material, "diffuse", None) is not None:
         values["kd"] = tuple(np.asarray(visual_material.diffuse, float)[:3] / 255.0)
     if "ns" in kwargs:
-        values["shininess"] = float(np.clip(float(kwargs["ns"]), 0.0, MAX_SCENE_SHININESS))
-    material = Material(**values)
-    image = getattr(visual_material, "image", None)
-    if image is not None:
-        texture = _image_texture(image, where, has_uvs, "image")
-        if texture is not None:
-            material = with_maps(material, {"kd": texture})
-    return material
+        values["shininess"] = float(np.clip(float(kwargs["ns"]), 0.0, MAX_SHININESS))
+    return _with_kd_image(Material(**values), getattr(visual_material, "image", None), where, has_uvs, "image")
 
 
 def parts_from_trimesh(loaded, where: str, mtl: dict | None = None, gltf: dict | None = None) -> list[FilePart]:
@@ -408,7 +246,6 @@ def _read_parts(path: str, mtime_ns: int, size: int) -> tuple:
     if gltf is not None and count == 0:
         # glTF's own default (base 1, metallic 1, roughness 1) is a black rough metal here.
         warn(path, "the glTF file has no materials; the default material is used")
-        Material = _material_class()
         parts = [replace(p, material=Material(kd=(1.0, 1.0, 1.0), vertex_colors=True) if p.colors is not None
                          else Material()) for p in parts]
     return tuple(parts)
@@ -489,7 +326,6 @@ def load_file_parts(spec: str, base_dir: str, smooth: bool, where: str | None = 
     """(whole Mesh, [Part]) of the mesh file ``spec`` (relative to ``base_dir``), its materials
     taken from the file; the same checks and messages as :func:`viewer.meshes.load_mesh`."""
     from .meshes import check_mesh_path
-    from .scene import Part
 
     path = check_mesh_path(spec, base_dir)
     whole, parts = mesh_parts(read_file_parts(path), smooth, os.path.basename(path), path)

@@ -26,6 +26,7 @@ ATTENUATION_MODELS = ("none", "physical", "plausible")
 LIGHT_TYPES = ("point", "directional")
 MATERIAL_SOURCES = ("scene", "file")  # [[objects]] materials: the scene's table alone, or the mesh file's
 MATERIAL_FIELDS = ("ka", "kd", "ks", "shininess")
+MAX_SHININESS = 1e7
 MSAA_SAMPLES = (1, 2, 4, 8)
 MAX_IMAGE_SIZE = 8192
 # Same order as the shader's point-light uniform block (viewer/renderer/uniforms.py).
@@ -391,7 +392,7 @@ def _read_light(r: _Reader) -> Light:
 def _read_material(r: _Reader) -> Material:
     r.check_keys({"ka", "kd", "ks", "shininess"})
     return Material(ka=r.color("ka", 1.0), kd=r.color("kd", 0.8), ks=r.color("ks", 0.5),
-                    shininess=r.number("shininess", 32.0, minimum=0.0, maximum=1e7))
+                    shininess=r.number("shininess", 32.0, minimum=0.0, maximum=MAX_SHININESS))
 
 
 def _read_object(r: _Reader, base_dir: str, file: str | None) -> SceneObject:
