@@ -9,5 +9,5 @@
 in vec3 in_position;
 
 void main() {
-    gl_Position = projection * (model_view * vec4(in_position, 1.0));
+    gl_Position = model_view_projection * vec4(in_position, 1.0);
 }

@@ -1,20 +1,31 @@
 // Per-frame and per-object uniform blocks (std140); viewer/renderer/uniforms.py states the same
 // layout as NumPy dtypes (tests/test_uniform_layout.py checks they agree) and fills them.
 // Array sizes are the scene's light counts, so loops have compile-time bounds.
+//
+// Lighting is computed in shading coordinates: the view's axes, with the origin at the centre of
+// the object being drawn. Everything lit is then within the object's size of the origin, so
+// float32 keeps positions and l = light - p exact however far the eye is; the eye and the point
+// lights are placed in these coordinates in float64 on the CPU, per object.
 
 struct PointLight {
-    vec4 position;     // view space (w unused)
     vec4 radiance;     // L_s = colour * intensity
     vec4 attenuation;  // F0, F1, F2 of F_att
 };
 
 struct DirectionalLight {
-    vec4 to_light;     // l = -direction/|direction|, view space
+    vec4 to_light;     // l = -direction/|direction|, view (and shading) axes
     vec4 radiance;
 };
 
+// The eye and the point lights in one object's shading coordinates.
+struct ShadingFrame {
+    vec4 eye;
+#if NUM_POINT_LIGHTS > 0
+    vec4 point_positions[NUM_POINT_LIGHTS];
+#endif
+};
+
 layout(std140) uniform Frame {
-    mat4 projection;
     vec4 ambient;          // L_a
     vec4 eye_attenuation;  // F0, F1, F2 of F_eye
     ivec4 switches;        // uber shader only: point lights, directional lights, specular model, Gouraud
@@ -27,11 +38,13 @@ layout(std140) uniform Frame {
 };
 
 layout(std140) uniform Object {
-    mat4 model_view;
-    mat4 normal_matrix;    // inverse transpose of model_view's 3x3, in the upper left
+    mat4 model_view_projection;  // clip coordinates from mesh coordinates, composed in float64
+    mat4 model_to_shading;       // shading coordinates from mesh coordinates
+    mat4 normal_matrix;          // inverse transpose of model_to_shading's 3x3, in the upper left
     vec4 ka;
     vec4 kd;
-    vec4 ks;               // w = shininess
+    vec4 ks;                     // w = shininess
+    ShadingFrame shading;
 };
 
 #if UBER_SHADER
@@ -50,19 +63,21 @@ Material object_material() {
     return Material(ka.rgb, kd.rgb, ks.rgb, ks.w);
 }
 
-// L_e = F_eye(|p|) (k_a L_a + sum over lights), p and n in view space (the eye at the origin).
-vec3 shade_surface_material(vec3 p, vec3 n, Material material) {
+// L_e = F_eye(|e - p|) (k_a L_a + sum over lights), p, n, the eye e and the point lights in
+// shading coordinates (``lights``).
+vec3 shade_surface_material(vec3 p, vec3 n, Material material, ShadingFrame lights) {
 #if PRECISION_HALF
     p = to_half(p);            // mediump-like position (n, l, v: in light_contribution)
 #endif
-    vec3 v = safe_normalize(-p, n);
+    vec3 to_eye = lights.eye.xyz - p;
+    vec3 v = safe_normalize(to_eye, n);
     vec3 radiance = vec3(0.0);
 #if AMBIENT || UBER_SHADER
     radiance += material.ka * ambient.rgb;                                   // ambient
 #endif
 #if NUM_POINT_LIGHTS > 0
     for (int i = 0; i < ACTIVE_POINT_LIGHTS; ++i) {                          // diffuse + specular
-        radiance += shade_point_light(p, n, v, point_lights[i].position.xyz, point_lights[i].radiance.rgb,
+        radiance += shade_point_light(p, n, v, lights.point_positions[i].xyz, point_lights[i].radiance.rgb,
                                       point_lights[i].attenuation.xyz, material, ACTIVE_SPECULAR_MODEL);
     }
 #endif
@@ -73,12 +88,12 @@ vec3 shade_surface_material(vec3 p, vec3 n, Material material) {
     }
 #endif
 #if EYE_ATTENUATION || UBER_SHADER
-    radiance *= distance_attenuation(length(p), eye_attenuation.xyz);       // eye attenuation
+    radiance *= distance_attenuation(length(to_eye), eye_attenuation.xyz);  // eye attenuation
 #endif
     return radiance;
 }
 
-// The same, with the drawn object's material (the Object block).
+// The same, with the drawn object's material and shading coordinates (the Object block).
 vec3 shade_surface(vec3 p, vec3 n) {
-    return shade_surface_material(p, n, object_material());
+    return shade_surface_material(p, n, object_material(), shading);
 }

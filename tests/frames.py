@@ -85,7 +85,8 @@ COSINE_ERROR = 2e-7
 
 @dataclass
 class Surface:
-    """What the reference sees at each pixel (float64): view-space position ``p``, the
+    """What the reference sees at each pixel (float64): position ``p`` in its object's shading
+    coordinates (view axes, origin at the object's centre, where both renderers light it), the
     interpolated normal ``n`` before renormalising (two-sided), ``scale`` the radiance that
     reaches the pixel (F_eye (L_a + sum_i L_i F_att,i)), ``distance_ulps`` the smallest light
     distance in float32 position spacings and ``terminator`` the smallest |n.l| in units of its
@@ -115,12 +116,14 @@ def surface_samples(scene, size, shading: str = "fragment") -> Surface:
     for k, stage in enumerate(stages):
         rasterizer.draw(k, stage.clip, stage.indices, stage.mirrored)
 
-    def conditioning(q, normal):
+    def conditioning(q, normal, lights, magnitude):
         """Radiance scale, nearest light in float32 spacings, smallest |n.l| in units of its
-        error, at points q (N, 3) with normals ``normal``."""
+        error, at points q (N, 3) with normals ``normal``, both in the shading coordinates of
+        ``lights``. float32 holds q to |q| FLOAT32_EPSILON, and an interpolated q no better than
+        the corners it comes from: ``magnitude`` (N,) is the largest |corner|."""
         scale = np.full(len(q), float(np.max(lights.ambient)))
         ulps, terminator = np.full(len(q), np.inf), np.full(len(q), np.inf)
-        spacing = np.maximum(np.linalg.norm(q, axis=-1), 1e-300) * FLOAT32_EPSILON
+        spacing = np.maximum(np.maximum(np.linalg.norm(q, axis=-1), magnitude), 1e-300) * FLOAT32_EPSILON
         unit = L.safe_normalize(normal, np.zeros(3))
         for i in range(features.point_lights):
             to_light = lights.point_positions[i] - q
@@ -133,7 +136,7 @@ def surface_samples(scene, size, shading: str = "fragment") -> Surface:
             scale = scale + np.max(lights.directional_radiance[i])
             terminator = np.minimum(terminator, np.abs(L.dot(unit, lights.directional_l[i])) / COSINE_ERROR)
         if features.eye_attenuation:
-            scale = scale * L.distance_attenuation(np.linalg.norm(q, axis=-1), lights.eye_attenuation)
+            scale = scale * L.distance_attenuation(np.linalg.norm(lights.eye - q, axis=-1), lights.eye_attenuation)
         return scale, ulps, terminator
 
     count = width * height
@@ -146,11 +149,12 @@ def surface_samples(scene, size, shading: str = "fragment") -> Surface:
         p[pix] = np.einsum("nk,nkc->nc", bary, stage.position[idx])
         sign = np.where(depth.front[pix], 1.0, -1.0)[:, None]      # two-sided lighting
         n[pix] = sign * np.einsum("nk,nkc->nc", bary, stage.normal[idx])
-        scale[pix], ulps[pix], terminator[pix] = conditioning(p[pix], n[pix])
+        magnitude = np.linalg.norm(stage.position[idx], axis=-1).max(axis=1)
+        scale[pix], ulps[pix], terminator[pix] = conditioning(p[pix], n[pix], stage.lights, magnitude)
         if shading == "vertex":
             for corner in range(3):
                 c = idx[:, corner]
-                cs, cu, ct = conditioning(stage.position[c], sign * stage.normal[c])
+                cs, cu, ct = conditioning(stage.position[c], sign * stage.normal[c], stage.lights, 0.0)
                 scale[pix] = np.maximum(scale[pix], cs)
                 ulps[pix] = np.minimum(ulps[pix], cu)
                 terminator[pix] = np.minimum(terminator[pix], ct)

@@ -15,10 +15,11 @@ import re
 import numpy as np
 import pytest
 from conftest import ROOT
-from frames import compare, compare_hard, hard_tolerance, surface_samples
+from frames import assert_frames_agree, compare, compare_hard, frame_tolerance, hard_tolerance, surface_samples
 
 import viewer
 from viewer import reference
+from viewer.bench.distance import telephoto_scene
 from viewer.errors import SceneError
 from viewer.meshes import Mesh
 from viewer.reference import lighting as L
@@ -98,11 +99,12 @@ def test_light_behind_surface_adds_nothing(headless, shading):
     """Only k_a L_a = 0.05, also for Phong where v.r > 0 (the leak the n.l <= 0 guard stops)."""
     scene = load_hard("behind_light")
     surface = surface_samples(scene, scene.render.size)
-    view = scene.camera.view_matrix()
-    light = (view @ np.append(scene.lights[0].position, 1.0))[:3]
+    view, obj = scene.camera.view_matrix(), scene.objects[0]
+    origin = (view @ obj.model_matrix() @ np.append(obj.geometry.center, 1.0))[:3]  # of surface.p
+    light = (view @ np.append(scene.lights[0].position, 1.0))[:3] - origin
     p, n = surface.p[surface.covered], L.safe_normalize(surface.n[surface.covered], np.zeros(3))
     l = L.safe_normalize(light - p, n)
-    v = L.safe_normalize(-p, n)
+    v = L.safe_normalize(-origin - p, n)
     leak = (L.dot(n, l) < 0) & (L.dot(v, L.reflect_light(n, l)) > 0.1)
     assert leak.mean() > 0.2, "the scene should have pixels where an unguarded Phong would leak"
     for image in (headless.render(scene, shading=shading), reference.render(scene, shading=shading)):
@@ -280,6 +282,116 @@ def test_non_unit_normals(headless, factor):
     if factor != "random":
         for render in (headless.render, reference.render):
             assert compare(render(scene), render(base), buffers, 0.0).interior_max_error <= 1e-6
+
+
+# -- far and telephoto cameras ----------------------------------------------------------------
+# The measured family: a unit sphere, shininess 200, a 1/d^2 light, the camera at D on z with the
+# sphere filling the frame, near = D - 2, far = D + 2, 256 x 256 (viewer.bench.distance; the
+# table in docs/stability.md). Lighting in shading coordinates centred on the object keeps every
+# D within the suite's frame tolerance for ordinary scenes; in view space it fails from 1e4 on.
+
+TELEPHOTO_DISTANCES = (10.0, 1e3, 1e4, 1e5, 1e6, 1e7)
+
+
+@pytest.mark.parametrize("shading", ["fragment", "vertex"])
+@pytest.mark.parametrize("specular", ["phong", "blinn"])
+@pytest.mark.parametrize("distance", TELEPHOTO_DISTANCES)
+def test_telephoto_frames_meet_the_frame_tolerance(headless, distance, specular, shading):
+    scene = telephoto_scene(distance, specular, shading)
+    ref, buffers = reference.render_buffers(scene)
+    c = assert_frames_agree(headless.render(scene), ref, buffers, frame_tolerance(scene), min_interior=20000)
+    if distance >= 1e4:  # the same frame with lighting in view space: the test can fail
+        headless.renderer.shading_origin = "eye"
+        try:
+            view_space = compare(headless.render(scene), ref, buffers, frame_tolerance(scene))
+        finally:
+            headless.renderer.shading_origin = "object"
+        assert view_space.interior_max_error > frame_tolerance(scene) > c.interior_max_error
+
+
+@pytest.mark.parametrize("name", ["telephoto_1e5", "telephoto_1e7", "telephoto_far_scene"])
+def test_telephoto_hard_scenes_fail_with_view_space_lighting(headless, name):
+    """The hard telephoto scenes can fail: lit in view space, they miss hard_tolerance by far."""
+    scene = load_hard(name)
+    ref, buffers = reference.render_buffers(scene)
+    headless.renderer.shading_origin = "eye"
+    try:
+        gpu = headless.render(scene)
+    finally:
+        headless.renderer.shading_origin = "object"
+    c = compare_hard(gpu, ref, buffers, surface_samples(scene, scene.render.size), hard_tolerance(scene),
+                     scene.render.specular)
+    assert c.worst_margin > 10.0
+
+
+def test_far_scene_keeps_its_depth_order(headless):
+    """Sphere in front of a torus, 1e7 from the eye and 3.7e6 from the origin: the same pixels
+    show the sphere in both renderers (depth composed in float64, rounded once)."""
+    scene = load_hard("telephoto_far_scene")
+    _, buffers = reference.render_buffers(scene)
+    sphere = buffers["object"] == 0
+    torus_behind = buffers["object"] == 1
+    assert sphere.sum() > 300 and torus_behind.sum() > 300
+    only_sphere, only_torus = scene.copy(), scene.copy()
+    only_sphere.objects, only_torus.objects = scene.objects[:1], scene.objects[1:]
+    both = headless.render(scene)
+    alone = headless.render(only_sphere)
+    torus = headless.render(only_torus)
+    # Wherever the sphere covers, the frame is the sphere's; the torus shows only around it.
+    inside = sphere & ~reference.silhouette_mask(buffers)
+    np.testing.assert_array_equal(both[inside], alone[inside])
+    assert (torus[..., 3][inside] > 0).sum() > 100  # the torus really is behind those pixels
+
+
+def _far_scene_pixel():
+    """The far scene, its reference frame, and an interior pixel (row, column) on the sphere."""
+    scene = load_hard("telephoto_far_scene")
+    ref, buffers = reference.render_buffers(scene)
+    interior = (buffers["object"] == 0) & ~reference.silhouette_mask(buffers)
+    rows, cols = np.nonzero(interior)
+    return scene, ref, (int(rows[len(rows) // 3]), int(cols[len(cols) // 3]))
+
+
+def test_picking_agrees_with_the_far_frame(headless):
+    """A click on the far scene reports the radiance both renderers put in that pixel."""
+    from viewer.app.picking import pick, surface_report
+    from viewer.features import derive_features
+
+    scene, ref, (row, col) = _far_scene_pixel()
+    hit = pick(scene, scene.camera, scene.render.size, (col + 0.5, row + 0.5))
+    assert hit is not None and hit.object_index == 0
+    report = surface_report(scene, scene.camera, hit, derive_features(scene))
+    np.testing.assert_allclose(report.radiance, ref[row, col, :3], rtol=2e-7, atol=0)  # ref: stored as float32
+    gpu = headless.render(scene)
+    assert np.abs(gpu[row, col, :3] - report.radiance).max() <= hard_tolerance(scene)
+
+
+def test_vector_overlay_starts_at_the_picked_pixel_far_away(gl_ctx):
+    """The overlay's segments (world space, 3.7e6 from the origin, 1e7 from the eye) are drawn
+    where the frame shows the point they start at: within a pixel of the clicked one."""
+    from viewer.app.gpu import LineOverlay
+    from viewer.app.picking import pick
+    from viewer.renderer.gl_helpers import FloatTarget
+
+    scene, _, (row, col) = _far_scene_pixel()
+    width, height = scene.render.size
+    hit = pick(scene, scene.camera, (width, height), (col + 0.5, row + 0.5))
+    camera = scene.camera
+    pixel = 2.0 * np.linalg.norm(np.subtract(camera.eye, hit.point)) * np.tan(np.radians(camera.fov_y) / 2) / height
+    up = camera.view_matrix()[1, :3] * 2.0 * pixel          # a segment two pixels long, upwards
+    segment = np.array([[*hit.point, 1.0, 1.0, 1.0, 1.0], [*(hit.point + up), 1.0, 1.0, 1.0, 1.0]])
+    target, lines = FloatTarget(gl_ctx, (width, height)), LineOverlay(gl_ctx)
+    try:
+        target.draw.use()
+        target.draw.clear(0.0, 0.0, 0.0, 0.0)
+        gl_ctx.viewport = (0, 0, width, height)
+        lines.draw(segment, scene.camera.projection_matrix(width / height) @ scene.camera.view_matrix())
+        lit = np.argwhere(target.read()[::-1, :, 3] > 0)   # GL rows bottom-up: flip to image rows
+    finally:
+        lines.release()
+        target.release()
+    distance = np.abs(lit - (row, col)).max(axis=1)
+    assert len(lit) and distance.min() <= 1 and distance.max() <= 3, (lit, (row, col))
 
 
 # -- refused, or handled, never NaN ------------------------------------------------------------

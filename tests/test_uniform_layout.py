@@ -13,7 +13,7 @@ import pytest
 
 from viewer.features import Features
 from viewer.renderer.programs import PROGRAMS, ProgramCache
-from viewer.renderer.uniforms import MATERIALS, OBJECT, frame_dtype
+from viewer.renderer.uniforms import frame_dtype, materials_dtype, object_dtype
 from viewer.scene import MAX_LIGHTS
 
 GL_ACTIVE_UNIFORMS = 0x8B86
@@ -112,20 +112,29 @@ def introspection(gl_ctx):
 def test_expected_members_flattens_structs_and_arrays():
     """The flattening the layout test relies on, on a dtype whose GL names are known."""
     members = expected_members(frame_dtype(2, 0))
-    assert members["projection"] == (0, GL_FLOAT_MAT4, 1, 0, 16)
-    assert members["switches"] == (96, GL_INT_VEC4, 1, 0, 0)
-    assert members["point_lights[1].attenuation"] == (112 + 48 + 32, GL_FLOAT_VEC4, 1, 0, 0)
+    assert members["switches"] == (32, GL_INT_VEC4, 1, 0, 0)
+    assert members["point_lights[1].attenuation"] == (48 + 32 + 16, GL_FLOAT_VEC4, 1, 0, 0)
     assert "directional_lights[0].to_light" not in members
+    members = expected_members(object_dtype(3))
+    assert members["model_to_shading"] == (64, GL_FLOAT_MAT4, 1, 0, 16)
+    assert members["shading.eye"] == (240, GL_FLOAT_VEC4, 1, 0, 0)
+    assert members["shading.point_positions[0]"] == (256, GL_FLOAT_VEC4, 3, 16, 0)
 
 
-@pytest.mark.parametrize("variant", sorted(VARIANTS))
-@pytest.mark.parametrize("program", sorted(PROGRAMS))
+# Every (program, variant) the renderer can build; the uber shader is never shaded deferred
+# (Renderer.deferrable), and its Materials block (64 objects x 64 lights) would not link.
+PROGRAM_VARIANTS = [(program, variant) for program in sorted(PROGRAMS) for variant in sorted(VARIANTS)
+                    if (program, variant) != ("deferred", "uber")]
+
+
+@pytest.mark.parametrize("program, variant", PROGRAM_VARIANTS)
 def test_block_dtypes_match_the_driver(gl_ctx, introspection, program, variant):
     features = VARIANTS[variant]
     compiled = ProgramCache(gl_ctx).get(features, program)
     n_point = MAX_LIGHTS if features.uber else features.point_lights
     n_directional = MAX_LIGHTS if features.uber else features.directional_lights
-    blocks = {"Frame": frame_dtype(n_point, n_directional), "Object": OBJECT, "Materials": MATERIALS}
+    blocks = {"Frame": frame_dtype(n_point, n_directional), "Object": object_dtype(n_point),
+              "Materials": materials_dtype(n_point)}
     required = {"deferred": {"Frame", "Materials"}}.get(program, {"Frame", "Object"})
     checked = set()
     for name, dtype in blocks.items():

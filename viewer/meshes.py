@@ -11,7 +11,7 @@ import math
 import os
 import re
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -45,6 +45,12 @@ class Mesh:
     @property
     def vertex_count(self) -> int:
         return int(self.positions.shape[0])
+
+    @cached_property
+    def center(self) -> np.ndarray:
+        """The centre of the bounding box: where both renderers put the origin of the mesh's
+        positions and of the coordinates it is lit in, so float32 keeps them exact."""
+        return (self.positions.min(axis=0) + self.positions.max(axis=0)) / 2.0
 
 
 def face_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:

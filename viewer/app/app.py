@@ -733,7 +733,7 @@ class App:
             for vector, rgb in self.report_vectors(report):
                 end = p + length * report.world(vector)
                 out += [(*p, *rgb, 1.0), (*end, *rgb, 1.0)]
-        return np.array(out, dtype="f4").reshape(-1, 7)
+        return np.array(out, dtype=np.float64).reshape(-1, 7)  # LineOverlay rounds relative to their mean
 
     VECTOR_COLOURS = {"n": (1.0, 1.0, 1.0), "l": (1.0, 0.85, 0.2), "v": (0.3, 0.9, 1.0), "r": (1.0, 0.35, 0.8),
                       "h": (0.4, 1.0, 0.4)}

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
+from ..transforms import translation
 
 _PRESENT_FRAGMENT = """
 #version 330 core
@@ -132,12 +133,20 @@ class LineOverlay:
         self.vao = ctx.vertex_array(self.program, [(self.buffer, "3f 4f", "in_position", "in_color")])
 
     def draw(self, vertices: np.ndarray, mvp: np.ndarray) -> None:
-        """``vertices``: (N, 7) pairs of segment ends; ``mvp``: 4x4 (column vectors)."""
+        """``vertices``: (N, 7) pairs of segment ends; ``mvp``: 4x4 (column vectors).
+
+        The ends are drawn relative to their mean, with mvp T(mean) composed in float64 and
+        rounded once, so segments far from the origin or seen through a telephoto projection
+        land where the frame's own surfaces do (float32 would keep only |x| x 6e-8 of them)."""
         count = min(len(vertices), self.MAX_VERTICES) // 2 * 2
         if count == 0:
             return
-        self.buffer.write(np.ascontiguousarray(vertices[:count], dtype="f4").tobytes())
-        self.program["mvp"].write(np.asarray(mvp, dtype="f4").T.tobytes())
+        ends = np.asarray(vertices[:count, :3], dtype=np.float64)
+        origin = ends.mean(axis=0)
+        data = np.array(vertices[:count], dtype="f4")
+        data[:, :3] = ends - origin
+        self.buffer.write(data.tobytes())
+        self.program["mvp"].write((np.asarray(mvp, dtype=np.float64) @ translation(origin)).astype("f4").T.tobytes())
         self.ctx.enable_only(self.ctx.BLEND)
         self.ctx.blend_func = self.ctx.SRC_ALPHA, self.ctx.ONE_MINUS_SRC_ALPHA
         self.vao.render(self.ctx.LINES, vertices=count)

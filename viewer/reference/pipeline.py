@@ -1,6 +1,6 @@
 """The reference rasteriser: the GL pipeline in float64 NumPy, stage by stage.
 
-    VertexStage     model-view and projection; Gouraud lighting per vertex
+    VertexStage     model-view and projection; shading coordinates; Gouraud lighting per vertex
     clip_near       triangles cut by the near plane (clip space, z >= -w)
     Rasterizer      viewport, pixel centres (x + 0.5, y + 0.5), edge functions,
                     perspective-correct barycentrics, a LESS depth test
@@ -28,7 +28,9 @@ FACING_FALLBACK = np.array([0.0, 0.0, 1.0])  # towards the eye in view space
 
 @dataclass
 class LightSet:
-    """The scene's enabled lights in view space, as the shader's uniform block holds them."""
+    """The scene's enabled lights and the eye in shading coordinates (view axes, origin at
+    ``origin`` in view space; shaders/frame.glsl), as the shader's Frame block and an object's
+    ShadingFrame hold them. ``from_scene`` without an origin gives plain view space (eye at 0)."""
 
     point_positions: np.ndarray    # (P, 3)
     point_radiance: np.ndarray     # (P, 3)
@@ -37,9 +39,10 @@ class LightSet:
     directional_radiance: np.ndarray
     ambient: np.ndarray            # (3,)
     eye_attenuation: np.ndarray    # (3,)
+    eye: np.ndarray                # (3,)
 
     @classmethod
-    def from_scene(cls, scene: Scene, view: np.ndarray, dtype) -> "LightSet":
+    def from_scene(cls, scene: Scene, view: np.ndarray, dtype, origin=None) -> "LightSet":
         point = [x for x in scene.active_lights if x.type == "point"]
         directional = [x for x in scene.active_lights if x.type == "directional"]
 
@@ -54,17 +57,29 @@ class LightSet:
         return cls(*(a.astype(dtype) for a in (
             positions, arr([x.radiance for x in point]), arr([x.attenuation.polynomial() for x in point]),
             dirs, arr([x.radiance for x in directional]), np.asarray(scene.ambient, float),
-            np.asarray(scene.eye_attenuation.polynomial(), float))))
+            np.asarray(scene.eye_attenuation.polynomial(), float), np.zeros(3)))).relative_to(origin, dtype)
+
+    def relative_to(self, origin, dtype) -> "LightSet":
+        """The same lights with the origin moved to ``origin`` (in this set's coordinates):
+        positions and the eye shifted in float64, then rounded to ``dtype``."""
+        shift = np.zeros(3) if origin is None else np.asarray(origin, np.float64)
+        return LightSet(*((self.point_positions.astype(np.float64) - shift).astype(dtype),
+                          self.point_radiance.astype(dtype), self.point_attenuation.astype(dtype),
+                          self.directional_l.astype(dtype), self.directional_radiance.astype(dtype),
+                          self.ambient.astype(dtype), self.eye_attenuation.astype(dtype),
+                          (self.eye.astype(np.float64) - shift).astype(dtype)))
 
 
 def shade_surface(p, n, material: L.Material, lights: LightSet, features: Features):
-    """L_e = F_eye(|p|) (k_a L_a + sum_i F_att(d_i) L_s,i (k_d max(n.l_i, 0) + S_i)), view space.
+    """L_e = F_eye(|e - p|) (k_a L_a + sum_i F_att(d_i) L_s,i (k_d max(n.l_i, 0) + S_i)), p, n, the
+    eye e and the lights in the coordinates of ``lights`` (shading coordinates).
 
     Twin of ``shade_surface`` in shaders/frame.glsl; computes only the features' effects.
     """
     if features.precision == "half":
         p = L.to_half(p)
-    v = L.safe_normalize(-p, n)
+    to_eye = lights.eye - p
+    v = L.safe_normalize(to_eye, n)
     specular_model = SPECULAR_CODES[features.specular]
     radiance = np.zeros_like(p)
     if features.ambient:
@@ -77,7 +92,7 @@ def shade_surface(p, n, material: L.Material, lights: LightSet, features: Featur
         radiance = radiance + L.shade_directional_light(
             n, v, lights.directional_l[i], lights.directional_radiance[i], material, specular_model)
     if features.eye_attenuation:                                                 # eye attenuation
-        radiance = radiance * L.distance_attenuation(np.sqrt(L.dot(p, p)), lights.eye_attenuation)[..., None]
+        radiance = radiance * L.distance_attenuation(np.sqrt(L.dot(to_eye, to_eye)), lights.eye_attenuation)[..., None]
     return radiance
 
 
@@ -88,23 +103,30 @@ def object_material(obj, dtype) -> L.Material:
 
 
 class VertexStage:
-    """Per-vertex work of one object: view-space varyings, clip positions, Gouraud radiance."""
+    """Per-vertex work of one object: varyings in its shading coordinates (view axes, origin at
+    the mesh's centre, as the GPU lights it), clip positions, Gouraud radiance.
+
+    ``lights``: the frame's lights in view space, float64 (:meth:`LightSet.from_scene`);
+    ``self.lights`` holds them in this object's shading coordinates."""
 
     def __init__(self, obj, view, projection, features: Features, lights: LightSet, dtype):
         mesh = obj.geometry
         model_view = view @ obj.model_matrix()
         self.mirrored = bool(np.linalg.det(model_view[:3, :3]) < 0.0)
         self.indices = mesh.indices
-        self.position = (mesh.positions @ model_view[:3, :3].T + model_view[:3, 3]).astype(dtype)
+        self.origin = model_view[:3, :3] @ mesh.center + model_view[:3, 3]   # view space
+        centred = mesh.positions - mesh.center
+        self.position = (centred @ model_view[:3, :3].T).astype(dtype)
         self.normal = (mesh.normals @ normal_matrix(model_view).T).astype(dtype)
-        homogeneous = np.hstack([self.position.astype(np.float64), np.ones((len(self.position), 1))])
+        self.lights = lights.relative_to(self.origin, dtype)
+        homogeneous = np.hstack([centred @ model_view[:3, :3].T + self.origin, np.ones((len(centred), 1))])
         self.clip = homogeneous @ projection.T
         self.material = object_material(obj, dtype)
         self.radiance_front = self.radiance_back = None
         if features.shading == "vertex":
             n = L.safe_normalize(self.normal, FACING_FALLBACK.astype(dtype))
-            self.radiance_front = shade_surface(self.position, n, self.material, lights, features)
-            self.radiance_back = shade_surface(self.position, -n, self.material, lights, features)
+            self.radiance_front = shade_surface(self.position, n, self.material, self.lights, features)
+            self.radiance_back = shade_surface(self.position, -n, self.material, self.lights, features)
 
 
 def clip_near(clip: np.ndarray, indices: np.ndarray):
@@ -241,8 +263,8 @@ class Rasterizer:
 class FragmentStage:
     """Interpolated varyings and per-fragment lighting for the winning fragments."""
 
-    def __init__(self, features: Features, lights: LightSet, dtype):
-        self.features, self.lights, self.dtype = features, lights, dtype
+    def __init__(self, features: Features, dtype):
+        self.features, self.dtype = features, dtype
 
     def shade(self, stage: VertexStage, triangle: np.ndarray, bary: np.ndarray, front: np.ndarray):
         idx = stage.indices[triangle]                            # (N, 3) vertex indices
@@ -255,15 +277,15 @@ class FragmentStage:
         n = np.einsum("nk,nkc->nc", bary, stage.normal[idx])
         n = np.where(front[:, None], n, -n)                      # two-sided lighting
         if self.features.renormalize_normal:
-            n = L.safe_normalize(n, facing_face_normal(stage.position[idx], p))
-        return shade_surface(p, n, stage.material, self.lights, self.features)
+            n = L.safe_normalize(n, facing_face_normal(stage.position[idx], p, stage.lights.eye))
+        return shade_surface(p, n, stage.material, stage.lights, self.features)
 
 
-def facing_face_normal(corners: np.ndarray, p: np.ndarray) -> np.ndarray:
+def facing_face_normal(corners: np.ndarray, p: np.ndarray, eye: np.ndarray) -> np.ndarray:
     """The triangle's unit normal turned towards the eye (twin of mesh.frag's)."""
     face = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     face = L.safe_normalize(face, FACING_FALLBACK.astype(face.dtype))
-    return np.where((L.dot(face, -p) < 0.0)[:, None], -face, face)
+    return np.where((L.dot(face, eye - p) < 0.0)[:, None], -face, face)
 
 
 def render_frame(scene: Scene, width: int, height: int, features: Features, camera, dtype,
@@ -281,7 +303,7 @@ def render_frame(scene: Scene, width: int, height: int, features: Features, came
 def _render_frame(scene, width, height, features, camera, dtype, buffers):
     view = camera.view_matrix()
     projection = camera.projection_matrix(width / height)
-    lights = LightSet.from_scene(scene, view, dtype)
+    lights = LightSet.from_scene(scene, view, np.float64)
     stages = [VertexStage(obj, view, projection, features, lights, dtype) for obj in scene.objects]
     depth = DepthBuffer(width, height)
     rasterizer = Rasterizer(width, height, depth)
@@ -289,7 +311,7 @@ def _render_frame(scene, width, height, features, camera, dtype, buffers):
         rasterizer.draw(k, stage.clip, stage.indices, stage.mirrored)
     image = np.zeros((height * width, 4), dtype=np.float64)
     image[:, :3] = scene.render.background
-    fragments = FragmentStage(features, lights, dtype)
+    fragments = FragmentStage(features, dtype)
     for k, stage in enumerate(stages):
         pix = np.nonzero(depth.object == k)[0]
         if len(pix):

@@ -17,8 +17,8 @@ from ..scene import MAX_LIGHTS, Camera, Scene
 from ..transforms import translation
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
 from .programs import FRAME_BINDING, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
-from .uniforms import (DEFERRED_MAX_OBJECTS, MATERIALS, OBJECT, OBJECT_MATERIAL, frame_dtype, pack_frame,
-                       pack_object, padded)
+from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, materials_dtype, object_dtype,
+                       pack_frame, pack_object, padded)
 
 # Deferred shading pays from (lights, triangles per pixel of the viewport) on llvmpipe
 # (measured with bench/peers.py, README "Speed"): forward shading lights every fragment of
@@ -41,9 +41,8 @@ class GpuMesh:
 
     def __init__(self, ctx, mesh, reorder: bool = True):
         self.mesh = mesh  # keeps id(mesh) valid for the cache
-        lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
-        self.center = (lo + hi) / 2.0
-        self.half_extent = (hi - lo) / 2.0
+        self.center = mesh.center
+        self.half_extent = mesh.positions.max(axis=0) - mesh.center
         if reorder:
             self.face_order, vertex_order, indices = coherent_order(mesh.positions, mesh.indices)
         else:
@@ -85,11 +84,12 @@ class _FramePlan:
     uniform blocks (bytes, :mod:`viewer.renderer.uniforms`), and per object (GPU mesh, byte offset of its Object block, front
     face winding, whether back faces may be culled)."""
 
-    __slots__ = ("program", "data", "frame_bytes", "object_bytes", "draws", "materials_offset")
+    __slots__ = ("program", "data", "frame_bytes", "object_bytes", "draws", "materials_offset", "materials_bytes")
 
-    def __init__(self, program, data, frame_bytes, object_bytes, draws, materials_offset):
+    def __init__(self, program, data, frame_bytes, object_bytes, draws, materials_offset, materials_bytes):
         self.program, self.data, self.frame_bytes = program, data, frame_bytes
-        self.object_bytes, self.draws, self.materials_offset = object_bytes, draws, materials_offset
+        self.object_bytes, self.draws = object_bytes, draws
+        self.materials_offset, self.materials_bytes = materials_offset, materials_bytes
 
 
 class Renderer:
@@ -106,6 +106,10 @@ class Renderer:
     reorder_meshes = True  # False: upload triangles in the mesh's own order (to measure the gain)
     # Deferred shading, when draw() is given its target: "auto" (DEFERRED_RULES), True, False.
     deferred: bool | str = "auto"
+    # Where the coordinates lighting is computed in have their origin (frame.glsl): "object", each
+    # object's centre, exact for far and telephoto cameras; "eye" is plain view space, kept to
+    # measure the difference (python -m viewer bench --study distance).
+    shading_origin = "object"
 
     def __init__(self, ctx, shader_dir: str | None = None):
         self.ctx = ctx
@@ -116,6 +120,7 @@ class Renderer:
         self._meshes: dict[int, GpuMesh] = {}
         self._ubo = None
         self._ubo_alignment = max(16, int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)))
+        self._max_block_bytes = int(ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384))  # 16384: GL's minimum
         self._staging = np.zeros(0, np.uint8)
         self._gbuffers: dict[tuple, tuple] = {}
         self._fullscreen: dict[int, object] = {}
@@ -184,7 +189,7 @@ class Renderer:
     def prepare(self, scene: Scene, size: tuple[int, int], features: Features | None = None,
                 camera: Camera | None = None, flip_y: bool = False, program: str = "mesh") -> _FramePlan:
         """The CPU side of a frame (no GL calls but mesh uploads on first sight): the program,
-        view-space lights and per-object matrices packed as the std140 blocks."""
+        the lights, and per object its matrices and shading frame, packed as the std140 blocks."""
         features = features or derive_features(scene)
         compiled = self.programs.get(features, program)
         camera = camera or scene.camera
@@ -195,15 +200,15 @@ class Renderer:
         point = [light for light in lights if light.type == "point"]
         directional = [light for light in lights if light.type == "directional"]
         # The uber shader declares MAX_LIGHTS of each; a specialised one exactly the scene's counts.
-        frame_type = frame_dtype(MAX_LIGHTS if features.uber else len(point),
-                                 MAX_LIGHTS if features.uber else len(directional))
-        object_type = padded(OBJECT, self._ubo_alignment)
+        n_point = MAX_LIGHTS if features.uber else len(point)
+        frame_type = frame_dtype(n_point, MAX_LIGHTS if features.uber else len(directional))
+        object_type = padded(object_dtype(n_point), self._ubo_alignment)
         objects_offset = padded(frame_type, self._ubo_alignment).itemsize
         materials_offset = objects_offset + object_type.itemsize * len(scene.objects)  # the deferred pass's
-        with_materials = program == "gbuffer"
-        data = self._staging_bytes(materials_offset + (MATERIALS.itemsize if with_materials else 0))
-        pack_frame(data[:frame_type.itemsize].view(frame_type)[0], scene, features, view, projection,
-                   point, directional)
+        materials_type = materials_dtype(n_point) if program == "gbuffer" else None
+        data = self._staging_bytes(materials_offset + (materials_type.itemsize if materials_type else 0))
+        point_positions = pack_frame(data[:frame_type.itemsize].view(frame_type)[0], scene, features, view,
+                                     point, directional)
         objects = data[objects_offset:materials_offset].view(object_type)
 
         draws = []
@@ -211,7 +216,9 @@ class Renderer:
         for i, obj in enumerate(scene.objects):
             gpu = self.gpu_mesh(obj.geometry)
             model_view = view @ self._model(obj, gpu)
-            pack_object(objects[i], model_view, obj.material, i)
+            # Shading coordinates: view axes, origin at the object's centre (or at the eye: view space).
+            origin = model_view[:3, 3] if self.shading_origin == "object" else np.zeros(3)
+            pack_object(objects[i], model_view, projection, origin, point_positions, obj.material, i)
             # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
             mirrored = np.linalg.det(model_view[:3, :3]) < 0.0
             front = "cw" if (mirrored != flip_y) else "ccw"
@@ -219,20 +226,24 @@ class Renderer:
             farthest_z = model_view[2, 3] + np.abs(model_view[2, :3]) @ gpu.half_extent
             cull = self.cull_closed_back_faces and gpu.closed and farthest_z < -near
             draws.append((gpu, objects_offset + object_type.itemsize * i, front, cull))
-        if with_materials:
-            materials = data[materials_offset:].view(MATERIALS)[0]["materials"]
+        if materials_type is not None:
+            materials = data[materials_offset:].view(materials_type)[0]
+            count = len(scene.objects)
             for name in OBJECT_MATERIAL.names:
-                materials[name][:len(scene.objects)] = objects[name]
-        return _FramePlan(compiled, data, frame_type.itemsize, OBJECT.itemsize, draws, materials_offset)
+                materials["materials"][name][:count] = objects[name]
+            materials["shading_frames"][:count] = objects["shading"]
+        return _FramePlan(compiled, data, frame_type.itemsize, object_dtype(n_point).itemsize, draws, materials_offset,
+                          materials_type.itemsize if materials_type else 0)
 
     def deferrable(self, scene: Scene, features: Features, size: tuple[int, int]) -> bool:
         """Whether this frame is shaded deferred: it gives the same image where the lighting
-        is per fragment and specialised (not uber), the objects' materials fit one block, and
-        the shaders are the shipped ones;
+        is per fragment and specialised (not uber), the objects' materials and shading frames
+        fit one block, and the shaders are the shipped ones;
         under ``deferred = "auto"`` only where it pays on llvmpipe (:data:`DEFERRED_RULES`):
         many lights, and triangles small enough that forward shading wastes lanes."""
         if not self.deferred or not self._shipped_shaders or features.uber or features.shading != "fragment" \
-                or len(scene.objects) > DEFERRED_MAX_OBJECTS:
+                or len(scene.objects) > DEFERRED_MAX_OBJECTS \
+                or materials_dtype(features.point_lights).itemsize > self._max_block_bytes:
             return False
         lights = features.point_lights + features.directional_lights
         if self.deferred != "auto":
@@ -294,7 +305,7 @@ class Renderer:
         ctx.depth_mask = False
         position_map.use(0)
         normal_map.use(1)
-        self._ubo.bind_to_uniform_block(MATERIALS_BINDING, offset=plan.materials_offset, size=MATERIALS.itemsize)
+        self._ubo.bind_to_uniform_block(MATERIALS_BINDING, offset=plan.materials_offset, size=plan.materials_bytes)
         lighting = self.programs.get(features, "deferred")
         full_screen = self._fullscreen.get(id(lighting))
         if full_screen is None:

@@ -26,23 +26,14 @@ VEC4 = ("<f4", (4,))
 MAT4 = ("<f4", (4, 4))
 
 POINT_LIGHT = np.dtype([
-    ("position", *VEC4),      # view space (w unused)
     ("radiance", *VEC4),      # L_s = colour * intensity
     ("attenuation", *VEC4),   # F0, F1, F2 of F_att
 ])
 DIRECTIONAL_LIGHT = np.dtype([
-    ("to_light", *VEC4),      # l = -direction/|direction|, view space
+    ("to_light", *VEC4),      # l = -direction/|direction|, view (= shading) axes
     ("radiance", *VEC4),
 ])
-OBJECT = np.dtype([
-    ("model_view", *MAT4),
-    ("normal_matrix", *MAT4),  # inverse transpose of model_view's 3x3, in the upper left
-    ("ka", *VEC4),             # w: the object's slot, which the G-buffer pass stores per pixel
-    ("kd", *VEC4),
-    ("ks", *VEC4),             # w: shininess
-])
 OBJECT_MATERIAL = np.dtype([("ka", *VEC4), ("kd", *VEC4), ("ks", *VEC4)])   # ks.w: shininess
-MATERIALS = np.dtype([("materials", OBJECT_MATERIAL, (DEFERRED_MAX_OBJECTS,))])
 
 
 def capacity_defines() -> dict[str, str]:
@@ -53,8 +44,7 @@ def capacity_defines() -> dict[str, str]:
 @lru_cache(maxsize=None)
 def frame_dtype(point_lights: int, directional_lights: int) -> np.dtype:
     """The Frame block for these array lengths (the uber shader's: MAX_LIGHTS of each)."""
-    fields = [("projection", *MAT4),
-              ("ambient", *VEC4),          # L_a
+    fields = [("ambient", *VEC4),          # L_a
               ("eye_attenuation", *VEC4),  # F0, F1, F2 of F_eye
               ("switches", "<i4", (4,))]   # uber shader: point lights, directional lights, specular model, Gouraud
     if point_lights:
@@ -62,6 +52,36 @@ def frame_dtype(point_lights: int, directional_lights: int) -> np.dtype:
     if directional_lights:
         fields.append(("directional_lights", DIRECTIONAL_LIGHT, (directional_lights,)))
     return np.dtype(fields)
+
+
+@lru_cache(maxsize=None)
+def shading_frame_dtype(point_lights: int) -> np.dtype:
+    """frame.glsl's ShadingFrame: the eye and the point lights in one object's shading coordinates."""
+    fields = [("eye", *VEC4)]
+    if point_lights:
+        fields.append(("point_positions", "<f4", (point_lights, 4)))
+    return np.dtype(fields)
+
+
+@lru_cache(maxsize=None)
+def object_dtype(point_lights: int) -> np.dtype:
+    """The Object block: where the object is drawn (clip) and lit (shading coordinates)."""
+    return np.dtype([
+        ("model_view_projection", *MAT4),  # clip from mesh coordinates, composed in float64
+        ("model_to_shading", *MAT4),       # shading from mesh coordinates
+        ("normal_matrix", *MAT4),          # inverse transpose of model_to_shading's 3x3, upper left
+        ("ka", *VEC4),                     # w: the object's slot, which the G-buffer pass stores per pixel
+        ("kd", *VEC4),
+        ("ks", *VEC4),                     # w: shininess
+        ("shading", shading_frame_dtype(point_lights)),
+    ])
+
+
+@lru_cache(maxsize=None)
+def materials_dtype(point_lights: int) -> np.dtype:
+    """deferred.frag's Materials block: each object's material and shading frame, by slot."""
+    return np.dtype([("materials", OBJECT_MATERIAL, (DEFERRED_MAX_OBJECTS,)),
+                     ("shading_frames", shading_frame_dtype(point_lights), (DEFERRED_MAX_OBJECTS,))])
 
 
 @lru_cache(maxsize=None)
@@ -73,19 +93,19 @@ def padded(dtype: np.dtype, alignment: int) -> np.dtype:
                      "itemsize": -(-dtype.itemsize // alignment) * alignment})
 
 
-def pack_frame(frame: np.ndarray, scene: Scene, features: Features, view: np.ndarray, projection: np.ndarray,
-               point: list, directional: list) -> None:
-    """The Frame block into the zeroed record ``frame``: projection, L_a, F_eye, switches, then
-    the lights in view space (point: position, L_s, F; directional: l = -d/|d|, L_s)."""
-    frame["projection"] = projection.T
+def pack_frame(frame: np.ndarray, scene: Scene, features: Features, view: np.ndarray,
+               point: list, directional: list) -> np.ndarray:
+    """The Frame block into the zeroed record ``frame``: L_a, F_eye, switches, then the lights
+    (point: L_s, F; directional: l = -d/|d| in view axes, L_s). Returns the point lights'
+    view-space positions (P, 3), float64, which each object's shading frame is made from."""
     frame["ambient"][:3] = scene.ambient
     frame["eye_attenuation"][:3] = scene.eye_attenuation.polynomial()
     frame["switches"] = (len(point), len(directional), SPECULAR_CODES[features.specular],
                          int(features.shading == "vertex"))
+    positions = np.zeros((0, 3))
     if point:
         lights = frame["point_lights"][:len(point)]
-        positions = np.array([light.position for light in point], dtype=float)
-        lights["position"][:, :3] = positions @ view[:3, :3].T + view[:3, 3]
+        positions = np.array([light.position for light in point], dtype=float) @ view[:3, :3].T + view[:3, 3]
         lights["radiance"][:, :3] = [light.radiance for light in point]
         lights["attenuation"][:, :3] = [light.attenuation.polynomial() for light in point]
     if directional:
@@ -95,13 +115,27 @@ def pack_frame(frame: np.ndarray, scene: Scene, features: Features, view: np.nda
         d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
         lights["to_light"][:, :3] = -(d @ view[:3, :3].T)
         lights["radiance"][:, :3] = [light.radiance for light in directional]
+    return positions
 
 
-def pack_object(block: np.ndarray, model_view: np.ndarray, material, slot: int) -> None:
-    """The Object block into the zeroed record ``block``: M_view, its normal matrix, the material."""
-    block["model_view"] = model_view.T
+def pack_object(block: np.ndarray, model_view: np.ndarray, projection: np.ndarray, origin: np.ndarray,
+                point_positions: np.ndarray, material, slot: int) -> None:
+    """The Object block into the zeroed record ``block``, all in float64 and rounded once.
+
+    ``model_view`` maps mesh coordinates to view space; ``origin`` is the view-space origin of
+    the shading coordinates (view axes), so x_shading = model_view x - origin, the eye is at
+    -origin and point light i at point_positions[i] - origin; clip = projection model_view x.
+    """
+    block["model_view_projection"] = (projection @ model_view).T
+    to_shading = model_view.copy()
+    to_shading[:3, 3] -= origin
+    block["model_to_shading"] = to_shading.T
     block["normal_matrix"][:3, :3] = normal_matrix(model_view).T
     block["normal_matrix"][3, 3] = 1.0
     block["ka"] = (*material.ka, slot)
     block["kd"][:3] = material.kd
     block["ks"] = (*material.ks, material.shininess)
+    shading = block["shading"]
+    shading["eye"][:3] = -origin
+    if len(point_positions):
+        shading["point_positions"][:len(point_positions), :3] = point_positions - origin
