@@ -69,5 +69,6 @@ def perspective(fov_y_deg: float, aspect: float, near: float, far: float) -> np.
 
 
 def normal_matrix(model_view: np.ndarray) -> np.ndarray:
-    """N = (M_3x3^-1)^T: maps normals so they stay perpendicular to the surface."""
-    return np.linalg.inv(model_view[:3, :3]).T
+    """N = (M_3x3^-1)^T: maps normals so they stay perpendicular to the surface (of one 4x4
+    matrix, or of each in a stack (..., 4, 4))."""
+    return np.swapaxes(np.linalg.inv(model_view[..., :3, :3]), -1, -2)

@@ -18,7 +18,7 @@ from ..transforms import translation
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
 from .programs import FRAME_BINDING, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
 from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, materials_dtype, object_dtype,
-                       pack_frame, pack_object, padded)
+                       pack_frame, pack_objects, padded)
 
 # Deferred shading pays from (lights, triangles per pixel of the viewport) on llvmpipe
 # (measured with bench/peers.py, README "Speed"): forward shading lights every fragment of
@@ -211,21 +211,20 @@ class Renderer:
                                      point, directional)
         objects = data[objects_offset:materials_offset].view(object_type)
 
-        draws = []
-        near = camera.near
-        for i, obj in enumerate(scene.objects):
-            gpu = self.gpu_mesh(obj.geometry)
-            model_view = view @ self._model(obj, gpu)
-            # Shading coordinates: view axes, origin at the object's centre (or at the eye: view space).
-            origin = model_view[:3, 3] if self.shading_origin == "object" else np.zeros(3)
-            pack_object(objects[i], model_view, projection, origin, point_positions, obj.material, i)
-            # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
-            mirrored = np.linalg.det(model_view[:3, :3]) < 0.0
-            front = "cw" if (mirrored != flip_y) else "ccw"
-            # Wholly beyond the near plane: the eye is outside the mesh and nothing is clipped.
-            farthest_z = model_view[2, 3] + np.abs(model_view[2, :3]) @ gpu.half_extent
-            cull = self.cull_closed_back_faces and gpu.closed and farthest_z < -near
-            draws.append((gpu, objects_offset + object_type.itemsize * i, front, cull))
+        gpus = [self.gpu_mesh(obj.geometry) for obj in scene.objects]
+        model_views = view @ np.array([self._model(obj, gpu) for obj, gpu in zip(scene.objects, gpus)]).reshape(-1, 4, 4)
+        # Shading coordinates: view axes, origin at each object's centre (or at the eye: view space).
+        origins = model_views[:, :3, 3] if self.shading_origin == "object" else np.zeros((len(gpus), 3))
+        pack_objects(objects, model_views, projection, origins, point_positions, [o.material for o in scene.objects])
+        # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
+        mirrored = np.linalg.det(model_views[:, :3, :3]) < 0.0
+        # Wholly beyond the near plane: the eye is outside the mesh and nothing is clipped.
+        farthest_z = model_views[:, 2, 3] + np.einsum("ij,ij->i", np.abs(model_views[:, 2, :3]),
+                                                      np.array([gpu.half_extent for gpu in gpus]))
+        beyond_near = farthest_z < -camera.near
+        draws = [(gpu, objects_offset + object_type.itemsize * i, "cw" if (mirrored[i] != flip_y) else "ccw",
+                  bool(self.cull_closed_back_faces and gpu.closed and beyond_near[i]))
+                 for i, gpu in enumerate(gpus)]
         if materials_type is not None:
             materials = data[materials_offset:].view(materials_type)[0]
             count = len(scene.objects)

@@ -118,24 +118,30 @@ def pack_frame(frame: np.ndarray, scene: Scene, features: Features, view: np.nda
     return positions
 
 
-def pack_object(block: np.ndarray, model_view: np.ndarray, projection: np.ndarray, origin: np.ndarray,
-                point_positions: np.ndarray, material, slot: int) -> None:
-    """The Object block into the zeroed record ``block``, all in float64 and rounded once.
+def pack_objects(objects: np.ndarray, model_views: np.ndarray, projection: np.ndarray, origins: np.ndarray,
+                 point_positions: np.ndarray, materials: list) -> None:
+    """The Object blocks into the zeroed records ``objects`` (N,), one per object, all in float64
+    and rounded once; object i's slot (ka.w) is i.
 
-    ``model_view`` maps mesh coordinates to view space; ``origin`` is the view-space origin of
-    the shading coordinates (view axes), so x_shading = model_view x - origin, the eye is at
-    -origin and point light i at point_positions[i] - origin; clip = projection model_view x.
+    ``model_views`` (N, 4, 4) map mesh coordinates to view space; ``origins`` (N, 3) are the
+    view-space origins of the objects' shading coordinates (view axes), so x_shading =
+    model_view x - origin, the eye is at -origin and point light j at point_positions[j] -
+    origin; clip = projection model_view x.
     """
-    block["model_view_projection"] = (projection @ model_view).T
-    to_shading = model_view.copy()
-    to_shading[:3, 3] -= origin
-    block["model_to_shading"] = to_shading.T
-    block["normal_matrix"][:3, :3] = normal_matrix(model_view).T
-    block["normal_matrix"][3, 3] = 1.0
-    block["ka"] = (*material.ka, slot)
-    block["kd"][:3] = material.kd
-    block["ks"] = (*material.ks, material.shininess)
-    shading = block["shading"]
-    shading["eye"][:3] = -origin
+    count = len(materials)
+    objects["model_view_projection"] = np.swapaxes(projection @ model_views, 1, 2)
+    to_shading = model_views.copy()
+    to_shading[:, :3, 3] -= origins
+    objects["model_to_shading"] = np.swapaxes(to_shading, 1, 2)
+    normal = objects["normal_matrix"]
+    normal[:, :3, :3] = np.swapaxes(normal_matrix(model_views), 1, 2)
+    normal[:, 3, 3] = 1.0
+    objects["ka"][:, :3] = [m.ka for m in materials]
+    objects["ka"][:, 3] = np.arange(count)
+    objects["kd"][:, :3] = [m.kd for m in materials]
+    objects["ks"][:, :3] = [m.ks for m in materials]
+    objects["ks"][:, 3] = [m.shininess for m in materials]
+    shading = objects["shading"]
+    shading["eye"][:, :3] = -origins
     if len(point_positions):
-        shading["point_positions"][:len(point_positions), :3] = point_positions - origin
+        shading["point_positions"][:, :len(point_positions), :3] = point_positions[None] - origins[:, None]
