@@ -32,6 +32,6 @@ void main() {
     int slot = int(surface.w);
     ObjectMaterial m = materials[slot];
     Material material = Material(m.ka.rgb, m.kd.rgb, m.ks.rgb, m.ks.w);
-    frag_color = vec4(shade_surface_material(surface.xyz, texelFetch(g_normal_map, texel, 0).xyz, material,
-                                             shading_frames[slot]), 1.0);
+    frag_color = vec4(shade_surface(surface.xyz, texelFetch(g_normal_map, texel, 0).xyz, material,
+                                    shading_frames[slot]), 1.0);
 }

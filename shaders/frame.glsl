@@ -63,37 +63,37 @@ Material object_material() {
     return Material(ka.rgb, kd.rgb, ks.rgb, ks.w);
 }
 
-// L_e = F_eye(|e - p|) (k_a L_a + sum over lights), p, n, the eye e and the point lights in
-// shading coordinates (``lights``).
-vec3 shade_surface_material(vec3 p, vec3 n, Material material, ShadingFrame lights) {
+// L_e = F_eye(|e - p|) L_o, L_o = k_a L_a + sum over lights; p, n, the eye e and the point lights
+// in shading coordinates (``lights``).
+vec3 shade_surface(vec3 p, vec3 n, Material material, ShadingFrame lights) {
 #if PRECISION_HALF
     p = to_half(p);            // mediump-like position (n, l, v: in light_contribution)
 #endif
     vec3 to_eye = lights.eye.xyz - p;
     vec3 v = safe_normalize(to_eye, n);
-    vec3 radiance = vec3(0.0);
+    vec3 outgoing = vec3(0.0);                                               // L_o, then L_e
 #if AMBIENT || UBER_SHADER
-    radiance += material.ka * ambient.rgb;                                   // ambient
+    outgoing += material.ka * ambient.rgb;                                   // ambient
 #endif
 #if NUM_POINT_LIGHTS > 0
     for (int i = 0; i < ACTIVE_POINT_LIGHTS; ++i) {                          // diffuse + specular
-        radiance += shade_point_light(p, n, v, lights.point_positions[i].xyz, point_lights[i].radiance.rgb,
+        outgoing += shade_point_light(p, n, v, lights.point_positions[i].xyz, point_lights[i].radiance.rgb,
                                       point_lights[i].attenuation.xyz, material, ACTIVE_SPECULAR_MODEL);
     }
 #endif
 #if NUM_DIRECTIONAL_LIGHTS > 0
     for (int i = 0; i < ACTIVE_DIRECTIONAL_LIGHTS; ++i) {
-        radiance += shade_directional_light(n, v, directional_lights[i].to_light.xyz,
+        outgoing += shade_directional_light(n, v, directional_lights[i].to_light.xyz,
                                             directional_lights[i].radiance.rgb, material, ACTIVE_SPECULAR_MODEL);
     }
 #endif
 #if EYE_ATTENUATION || UBER_SHADER
-    radiance *= distance_attenuation(length(to_eye), eye_attenuation.xyz);  // eye attenuation
+    outgoing *= distance_attenuation(length(to_eye), eye_attenuation.xyz);  // eye attenuation
 #endif
-    return radiance;
+    return outgoing;
 }
 
 // The same, with the drawn object's material and shading coordinates (the Object block).
 vec3 shade_surface(vec3 p, vec3 n) {
-    return shade_surface_material(p, n, object_material(), shading);
+    return shade_surface(p, n, object_material(), shading);
 }

@@ -39,14 +39,32 @@ def headless(gl_ctx):
 
 @pytest.fixture(scope="session")
 def glsl_twin(gl_ctx, tmp_path_factory):
-    """The lighting.glsl harness (tests/glsl_twin.py), compiled once for the session."""
-    from glsl_twin import GlslTwin
+    """The lighting.glsl harness (viewer/glsl_twin.py), compiled once for the session."""
+    from viewer.glsl_twin import GlslTwin
 
     with gl_ctx:
         twin = GlslTwin(gl_ctx, str(tmp_path_factory.mktemp("twin")))
     yield twin
     with gl_ctx:
         twin.release()
+
+
+WORST_ERRORS = pytest.StashKey[dict]()
+
+
+@pytest.fixture(scope="session")
+def worst_errors(pytestconfig):
+    """{what: (worst error, where)} that tests fill in; printed in the run's terminal summary,
+    whatever order the tests ran in."""
+    return pytestconfig.stash.setdefault(WORST_ERRORS, {})
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    worst = config.stash.get(WORST_ERRORS, {})
+    if worst:
+        terminalreporter.section("worst GLSL-vs-float64 error / max(1, |ref|), over the hypothesis examples")
+        for name, (error, where) in sorted(worst.items()):
+            terminalreporter.write_line(f"  {name:22s} {error:.3g}  ({where})")
 
 
 @pytest.fixture(autouse=True)

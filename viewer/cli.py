@@ -1,4 +1,4 @@
-"""Command line: ``python -m viewer [view|render|shaders|bench] ...`` (see CONTRACT.md).
+"""Command line: ``python -m viewer [view|render|shaders|bench] ...`` (README.md lists the commands).
 
 Exit status 0 on success; 2 on bad input, with one line on stderr that names
 the file and the field, no traceback, and no output file written.
@@ -11,9 +11,6 @@ import os
 import sys
 
 from .errors import ViewerError
-
-EXIT_BAD_INPUT = 2
-
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2 (argparse prints usage + message by default)
@@ -61,10 +58,12 @@ def build_parser() -> argparse.ArgumentParser:
                          help="which of the renderer's programs (default: the lighting, mesh)")
     shaders.add_argument("--shader-dir")
 
-    bench = sub.add_parser("bench", help="measure what accuracy costs in time")
-    bench.add_argument("--quick", action="store_true", help="a reduced sweep (under two minutes)")
-    bench.add_argument("--out", default="bench-results", help="folder for results.csv and the plots")
-    bench.add_argument("--study", default="accuracy", help="which study to run (accuracy, specialise, peers)")
+    from .bench import STUDIES
+
+    bench = sub.add_parser("bench", help="measure what accuracy costs in time, and speed")
+    bench.add_argument("--quick", action="store_true", help="a reduced run (under two minutes)")
+    bench.add_argument("--out", default="bench-results", help="folder for the study's results")
+    bench.add_argument("--study", default="accuracy", help=f"which study to run ({', '.join(STUDIES)})")
     return parser
 
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from .. import reference
 from ..imageio import _atomic_write
+from ..reference.compare import pixel_error
 from ..scene import Scene, scene_from_dict
 
 DISTANCES = (10.0, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10)
@@ -59,10 +60,9 @@ def telephoto_scene(distance: float, specular: str = "phong", shading: str = "fr
 
 
 def relative_errors(gpu: np.ndarray, ref: np.ndarray, buffers: dict) -> np.ndarray:
-    """|L_gpu - L_ref| / max(1, |L_ref|), worst channel, on pixels both cover off silhouettes."""
+    """The frame metric (viewer.reference.compare.pixel_error) on pixels both cover off silhouettes."""
     interior = (gpu[..., 3] > 0.5) & (ref[..., 3] > 0.5) & ~reference.silhouette_mask(buffers)
-    error = np.abs(gpu[..., :3].astype(np.float64) - ref[..., :3]) / np.maximum(1.0, np.abs(ref[..., :3]))
-    return error.max(axis=-1)[interior]
+    return pixel_error(gpu, ref)[interior]
 
 
 def measure(headless, distances, size) -> list[dict]:

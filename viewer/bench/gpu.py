@@ -14,32 +14,18 @@ them in interleaved rounds, see :mod:`viewer.bench.accuracy`):
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
 
+from .. import resources
 from ..errors import ViewerError
 from ..features import Features
 from ..renderer import HeadlessRenderer
 from ..renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
 from ..scene import Scene
-
-DOWNSAMPLE_FRAG = """#version 330 core
-// Box filter: the mean of the factor x factor texels of the supersampled frame under this pixel.
-uniform sampler2D supersampled;
-uniform int factor;
-out vec4 color;
-void main() {
-    ivec2 base = ivec2(gl_FragCoord.xy) * factor;
-    vec4 sum = vec4(0.0);
-    for (int b = 0; b < factor; ++b) {
-        for (int a = 0; a < factor; ++a) {
-            sum += texelFetch(supersampled, base + ivec2(a, b), 0);
-        }
-    }
-    color = sum / float(factor * factor);
-}
-"""
+from ..shaders import ShaderSource
 
 
 class Unavailable(Exception):
@@ -82,7 +68,8 @@ class GpuBench:
 
     def downsample_program(self) -> FullscreenPass:
         if self._downsample is None:
-            program = self.ctx.program(vertex_shader=fullscreen_vertex_source(), fragment_shader=DOWNSAMPLE_FRAG)
+            frag = ShaderSource(os.path.join(resources.shader_dir(), "downsample.frag"))
+            program = self.ctx.program(vertex_shader=fullscreen_vertex_source(), fragment_shader=frag.text)
             self._downsample = FullscreenPass(self.ctx, program)
         return self._downsample
 

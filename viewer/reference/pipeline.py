@@ -74,26 +74,28 @@ def shade_surface(p, n, material: L.Material, lights: LightSet, features: Featur
     """L_e = F_eye(|e - p|) (k_a L_a + sum_i F_att(d_i) L_s,i (k_d max(n.l_i, 0) + S_i)), p, n, the
     eye e and the lights in the coordinates of ``lights`` (shading coordinates).
 
-    Twin of ``shade_surface`` in shaders/frame.glsl; computes only the features' effects.
+    Twin of ``shade_surface(p, n, material, lights)`` in shaders/frame.glsl (there ``lights`` is
+    the object's ShadingFrame, the rest of it and the features the uniform blocks and defines);
+    computes only the features' effects.
     """
     if features.precision == "half":
         p = L.to_half(p)
     to_eye = lights.eye - p
     v = L.safe_normalize(to_eye, n)
     specular_model = SPECULAR_CODES[features.specular]
-    radiance = np.zeros_like(p)
+    outgoing = np.zeros_like(p)                                                 # L_o, then L_e
     if features.ambient:
-        radiance = radiance + material.ka * lights.ambient                       # ambient
+        outgoing = outgoing + material.ka * lights.ambient                       # ambient
     for i in range(features.point_lights):                                       # diffuse + specular
-        radiance = radiance + L.shade_point_light(
+        outgoing = outgoing + L.shade_point_light(
             p, n, v, lights.point_positions[i], lights.point_radiance[i], lights.point_attenuation[i],
             material, specular_model, features.light_attenuation)
     for i in range(features.directional_lights):
-        radiance = radiance + L.shade_directional_light(
+        outgoing = outgoing + L.shade_directional_light(
             n, v, lights.directional_l[i], lights.directional_radiance[i], material, specular_model)
     if features.eye_attenuation:                                                 # eye attenuation
-        radiance = radiance * L.distance_attenuation(np.sqrt(L.dot(to_eye, to_eye)), lights.eye_attenuation)[..., None]
-    return radiance
+        outgoing = outgoing * L.distance_attenuation(np.sqrt(L.dot(to_eye, to_eye)), lights.eye_attenuation)[..., None]
+    return outgoing
 
 
 def object_material(obj, dtype) -> L.Material:

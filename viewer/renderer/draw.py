@@ -21,7 +21,7 @@ from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, mater
                        pack_frame, pack_objects, padded)
 
 # Deferred shading pays from (lights, triangles per pixel of the viewport) on llvmpipe
-# (measured with bench/peers.py, README "Speed"): forward shading lights every fragment of
+# (measured with `python -m viewer bench --study scaling`, docs/speed.md): forward shading lights every fragment of
 # every 4x4 block a triangle touches, so its waste grows with the lights and with smaller
 # triangles, while the G-buffer costs 10-20 ns per covered pixel (two float32 RGBA writes and
 # reads). Two big triangles covering the frame: forward at any light count.
