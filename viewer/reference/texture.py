@@ -31,11 +31,12 @@ def sample_bilinear(texels, uv):
     return bottom * (1.0 - fy) + top * fy
 
 
-def surface_material(material: L.Material, maps: dict, uv, vertex_kd) -> L.Material:
+def surface_material(uv, vertex_kd, material: L.Material, maps: dict) -> L.Material:
     """k_d = kd kd_map(uv) vertex_kd, k_s = ks ks_map(uv), shininess = s shininess_map(uv).
 
+    ``vertex_kd`` (N, 3) or None (no VERTEX_COLOR); ``material``: the Object block's factors;
     ``maps``: name ("kd", "ks", "shininess") -> texels, for the maps the scene compiles in (a part
-    without its own map passes a white texel); ``vertex_kd`` (N, 3) or None (no VERTEX_COLOR)."""
+    without its own map passes a white texel)."""
     count = len(uv)
     kd = np.broadcast_to(material.kd, (count, 3))
     ks = np.broadcast_to(material.ks, (count, 3))
