@@ -9,8 +9,10 @@ from conftest import scene_id, shipped_scenes
 
 import viewer
 from viewer import meshes, reference
-from viewer.reference import silhouette_mask
 from viewer.mesh_analysis import coherent_order, encloses_volume
+from viewer.reference import silhouette_mask
+from viewer.renderer.uniforms import materials_dtype
+from viewer.scene import MAX_LIGHTS, Light
 
 
 def _mesh(name, smooth=True):
@@ -181,6 +183,18 @@ def test_deferred_shading_only_where_it_applies(headless):
     assert not renderer.deferrable(scene, viewer.derive_features(scene), (2048, 2048))  # large triangles
     scene.lights = scene.lights[:2]
     assert not renderer.deferrable(scene, viewer.derive_features(scene), size)   # two lights: forward pays
+    # The Materials block holds every slot's shading frame (a position per point light): past the
+    # GL's block size limit (64 KiB on llvmpipe: 60 point lights) the frame goes forward.
+    limit = int(headless.ctx.info["GL_MAX_UNIFORM_BLOCK_SIZE"])
+    largest = max(n for n in range(1, MAX_LIGHTS + 1) if materials_dtype(n).itemsize <= limit)
+    assert largest < MAX_LIGHTS
+    renderer.deferred = True
+    try:
+        for count, fits in ((largest, True), (largest + 1, False)):
+            scene.lights = [Light(type="point", position=(float(i), 1.0, 3.0)) for i in range(count)]
+            assert renderer.deferrable(scene, viewer.derive_features(scene), size) == fits, count
+    finally:
+        renderer.deferred = "auto"
 
 
 def test_shaders_from_another_folder_are_always_drawn_forward(gl_ctx, tmp_path):

@@ -343,6 +343,26 @@ def test_far_scene_keeps_its_depth_order(headless):
     assert (torus[..., 3][inside] > 0).sum() > 100  # the torus really is behind those pixels
 
 
+@pytest.mark.parametrize("name", ["telephoto_far_scene", "telephoto_light_between"])
+def test_deferred_telephoto_frames_are_the_forward_ones(headless, name):
+    """Deferred shading keeps each object's shading frame by slot: the far scene's two objects
+    (two origins) and a light between eye and object come out as forward shading draws them
+    (1e-6 of max(1, |L|): one or two roundings, as tests/test_render_paths.py allows)."""
+    scene = load_hard(name)
+    features = viewer.derive_features(scene)
+    renderer = headless.renderer
+    try:
+        renderer.deferred = True
+        assert renderer.deferrable(scene, features, scene.render.size)
+        deferred = headless.render(scene, features=features).copy()
+        renderer.deferred = False
+        forward = headless.render(scene, features=features).copy()
+    finally:
+        renderer.deferred = "auto"
+    np.testing.assert_array_equal(deferred[..., 3], forward[..., 3])
+    assert (np.abs(deferred - forward) / np.maximum(1.0, np.abs(forward))).max() <= 1e-6
+
+
 def _far_scene_pixel():
     """The far scene, its reference frame, and an interior pixel (row, column) on the sphere."""
     scene = load_hard("telephoto_far_scene")
