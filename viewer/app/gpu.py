@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
+from ..resources import shader_dir
+from ..shaders import program_sources
 from ..transforms import translation
 
 _PRESENT_FRAGMENT = """
@@ -35,28 +37,6 @@ void main() {
     color = vec4(mode == 0 ? srgb_encode(texel.rgb) : texel.rgb, 1.0);
 }
 """
-
-_LINE_VERTEX = """
-#version 330 core
-uniform mat4 mvp;
-in vec3 in_position;
-in vec4 in_color;
-out vec4 v_color;
-void main() {
-    v_color = in_color;
-    gl_Position = mvp * vec4(in_position, 1.0);
-}
-"""
-
-_LINE_FRAGMENT = """
-#version 330 core
-in vec4 v_color;
-out vec4 color;
-void main() {
-    color = v_color;
-}
-"""
-
 
 class ViewTarget:
     """A float32 RGBA colour texture and a depth buffer of one size (MSAA: plus a resolve)."""
@@ -128,7 +108,8 @@ class LineOverlay:
 
     def __init__(self, ctx):
         self.ctx = ctx
-        self.program = ctx.program(vertex_shader=_LINE_VERTEX, fragment_shader=_LINE_FRAGMENT)
+        vert, frag = program_sources(shader_dir(), {}, "overlay")  # shaders/overlay.vert + .frag
+        self.program = ctx.program(vertex_shader=vert.text, fragment_shader=frag.text)
         self.buffer = ctx.buffer(reserve=self.MAX_VERTICES * self.FLOATS * 4, dynamic=True)
         self.vao = ctx.vertex_array(self.program, [(self.buffer, "3f 4f", "in_position", "in_color")])
 
@@ -176,10 +157,13 @@ class GpuTimer:
     def __exit__(self, *exc):
         self.queries[self.index].__exit__(None, None, None)
         self.used[self.index] = True
+        latest = self.index
         self.index = (self.index + 1) % self.RING
         oldest = self.index  # the query written RING - 1 frames ago
         if self.used[oldest]:
             self.last_ms = self.queries[oldest].elapsed / 1e6
+        elif self.last_ms is None:  # the first draws: wait for this one, so a figure shows at once
+            self.last_ms = self.queries[latest].elapsed / 1e6
 
     def release(self) -> None:
         for q in self.queries:
