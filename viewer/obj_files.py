@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import MeshError
-from .scene import MAX_SHININESS
+from .rules import MAX_SHININESS
 from .textures import warn
 
 MTL_COLOURS = {"ka": "ka", "kd": "kd", "ks": "ks"}
