@@ -295,7 +295,7 @@ def _leaf_fields(obj, path=""):
     items = [(f"{path}[{i}]", v) for i, v in enumerate(obj)] if isinstance(obj, list) else \
         [(f"{path}.{f.name}", getattr(obj, f.name)) for f in dataclasses.fields(obj)]
     for where, value in items:
-        if (dataclasses.is_dataclass(value) and type(value).__module__ == "viewer.scene") or isinstance(value, list):
+        if (dataclasses.is_dataclass(value) and type(value).__module__ in ("viewer.scene", "viewer.surface")) or isinstance(value, list):
             yield from _leaf_fields(value, where)
         elif not isinstance(obj, list):
             yield where, obj, where.rsplit(".", 1)[1], value

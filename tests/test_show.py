@@ -118,3 +118,25 @@ def check_screenshot(image, x, kind):
     ref, buffers = reference.render_buffers(scene, size=(width, height))
     assert image[..., 3].mean() > 0.02, kind
     assert_frames_agree(image, ref, buffers, frame_tolerance(scene))
+
+
+def test_a_dropped_mesh_is_drawn_with_its_file_materials(tmp_path):
+    """Dropping an OBJ + MTL on the window: its usemtl groups and maps, not the scene's material."""
+    from app_harness import session
+
+    import viewer
+
+    mesh = three_group_obj(str(tmp_path))
+    with session((320, 240)) as s:
+        app = s.open(viewer.scene_from_dict({"objects": [{"mesh": "builtin:sphere"}]}), panel=False)
+        app.on_drop([mesh])
+        app.wait_for_load()
+        obj = app.scene.objects[0]
+        assert obj.materials == "file" and [p.name for p in obj.parts] == ["checker", "red", "glossy"]
+        assert "kd" in obj.parts[0].material.maps()
+        s.pump()
+        image = app.view_image()
+        ref, buffers = reference.render_buffers(app.scene, size=app.view_size, features=app.features(),
+                                                camera=app.camera)
+        assert_frames_agree(image, ref, buffers, frame_tolerance(app.scene))
+        s.close_app()

@@ -31,7 +31,7 @@ import numpy as np
 from .errors import MeshError
 from .obj_files import MtlMaterial, parse_mtl, read_obj
 from .rules import MAX_SHININESS
-from .scene import Material, Part
+from .surface import Material, Part
 from .textures import COLOUR_MAPS, Texture, image_values, load_texture, srgb_to_linear, texture_from_array, warn
 
 MAX_FILE_SHININESS = 1e4       # glTF roughness 0 would be a mirror (s infinite)

@@ -10,14 +10,15 @@ from __future__ import annotations
 import copy
 import os
 import tomllib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import rules, transforms
 from .errors import MeshError, SceneError
 from .meshes import Mesh, load_mesh
-from .textures import MAP_NAMES, WARNING_CONTEXT, Texture
+from .surface import Material, Part
+from .textures import WARNING_CONTEXT
 
 SPECULAR_MODELS = ("phong", "blinn")
 SHADING_MODES = ("fragment", "vertex")
@@ -110,45 +111,6 @@ class Light:
 
 
 @dataclass
-class Material:
-    """k_a, k_d, k_s, shininess; optionally maps that multiply them (k_d = kd kd_map(uv) and
-    so on, viewer/textures.py) and ``vertex_colors``: k_d also times the mesh's vertex colours."""
-
-    ka: RGB = (1.0, 1.0, 1.0)
-    kd: RGB = (0.8, 0.8, 0.8)
-    ks: RGB = (0.5, 0.5, 0.5)
-    shininess: float = 32.0
-    kd_map: Texture | None = None
-    ks_map: Texture | None = None
-    shininess_map: Texture | None = None
-    vertex_colors: bool = False
-
-    def maps(self) -> dict[str, Texture]:
-        """name ("kd", "ks", "shininess") -> Texture, for the maps this material has."""
-        return {name: getattr(self, f"{name}_map") for name in MAP_NAMES if getattr(self, f"{name}_map") is not None}
-
-    def overridden(self, scene_material: "Material", fields) -> "Material":
-        """This material with ``fields`` taken from ``scene_material``; a field given replaces
-        the file's value and its map (k_d: the vertex colours too)."""
-        changes = {name: getattr(scene_material, name) for name in fields}
-        for name in fields:
-            if name in MAP_NAMES:
-                changes[f"{name}_map"] = None
-        if "kd" in fields:
-            changes["vertex_colors"] = False
-        return replace(self, **changes)
-
-
-@dataclass
-class Part:
-    """One material's triangles of an object whose materials come from its file."""
-
-    geometry: Mesh
-    material: Material
-    name: str = ""
-
-
-@dataclass
 class SceneObject:
     """One mesh in the scene. Built in code, ``SceneObject("builtin:sphere")`` is a unit sphere
     at the origin with the default Material; its geometry loads on first render (or give
@@ -162,7 +124,7 @@ class SceneObject:
     material: Material = field(default_factory=Material)
     geometry: Mesh | None = None  # resolved by load_scene
     materials: str = "scene"      # "scene": ``material`` alone; "file": the parts' own (MATERIAL_SOURCES)
-    material_overrides: tuple[str, ...] = ()  # with "file": the fields [objects.material] gave
+    material_overrides: tuple[str, ...] | None = None  # with "file": the fields [objects.material] gave
     parts: list[Part] = field(default_factory=list)  # with "file": resolved by load_scene
 
     def model_matrix(self) -> np.ndarray:
@@ -172,7 +134,8 @@ class SceneObject:
         """(mesh, material) pairs to draw: the parts, each with the overridden fields taken from
         ``material``, or the whole geometry with ``material``."""
         if self.materials == "file" and self.parts:
-            return [(p.geometry, p.material.overridden(self.material, self.material_overrides)) for p in self.parts]
+            return [(p.geometry, p.material.overridden(self.material, self.material_overrides or ()))
+                    for p in self.parts]
         return [(self.geometry, self.material)]
 
 
@@ -359,7 +322,7 @@ def _read_object(r: _Reader, base_dir: str, file: str | None) -> SceneObject:
                       materials=r.choice("materials", "scene", MATERIAL_SOURCES))
     if obj.materials == "file":
         given = r.table.get("material", {})
-        obj.material_overrides = tuple(name for name in MATERIAL_FIELDS if name in given)
+        obj.material_overrides = tuple(name for name in MATERIAL_FIELDS if name in given) or None
     token = WARNING_CONTEXT.set(f"{file}: {r.name('mesh')}" if file else r.name("mesh"))
     try:
         resolve_geometry(obj, base_dir, where=file)

@@ -19,6 +19,7 @@ import numpy as np
 from .. import rules
 from ..scene import (ATTENUATION_MODELS, LIGHT_TYPES, MAX_LIGHTS, SHADING_MODES, SPECULAR_MODELS, Attenuation,
                      Light, Scene)
+from ..surface import Material
 
 SHININESS_SLIDER_MAX = 1e4     # the log slider's range; typed values may go up to rules.MAX_SHININESS
 
@@ -63,8 +64,12 @@ class Control:
 SIGNATURE_IGNORES = {("Scene", "path")}
 
 
+# The modules whose dataclasses make up a scene (Material and Part live in viewer/surface.py).
+SCENE_MODULES = (Scene.__module__, Material.__module__)
+
+
 def _signature_of(value):
-    if dataclasses.is_dataclass(value) and type(value).__module__ == Scene.__module__:
+    if dataclasses.is_dataclass(value) and type(value).__module__ in SCENE_MODULES:
         name = type(value).__name__
         return (name,) + tuple(_signature_of(getattr(value, f.name)) for f in dataclasses.fields(value)
                                if (name, f.name) not in SIGNATURE_IGNORES)

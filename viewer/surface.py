@@ -1,0 +1,52 @@
+"""What a surface is made of: a :class:`Material` (factors, maps, vertex colours) and a
+:class:`Part` (one material's triangles of an object whose materials come from its file).
+Plain data shared by the scene (viewer/scene.py) and the file readers (viewer/materials.py).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from .meshes import Mesh
+from .textures import MAP_NAMES, Texture
+
+RGB = tuple[float, float, float]
+
+
+@dataclass
+class Material:
+    """k_a, k_d, k_s, shininess; optionally maps that multiply them (k_d = kd kd_map(uv) and
+    so on, viewer/textures.py) and ``vertex_colors``: k_d also times the mesh's vertex colours."""
+
+    ka: RGB = (1.0, 1.0, 1.0)
+    kd: RGB = (0.8, 0.8, 0.8)
+    ks: RGB = (0.5, 0.5, 0.5)
+    shininess: float = 32.0
+    kd_map: Texture | None = None
+    ks_map: Texture | None = None
+    shininess_map: Texture | None = None
+    vertex_colors: bool = False
+
+    def maps(self) -> dict[str, Texture]:
+        """name ("kd", "ks", "shininess") -> Texture, for the maps this material has."""
+        return {name: getattr(self, f"{name}_map") for name in MAP_NAMES if getattr(self, f"{name}_map") is not None}
+
+    def overridden(self, scene_material: "Material", fields) -> "Material":
+        """This material with ``fields`` taken from ``scene_material``; a field given replaces
+        the file's value and its map (k_d: the vertex colours too)."""
+        changes = {name: getattr(scene_material, name) for name in fields}
+        for name in fields:
+            if name in MAP_NAMES:
+                changes[f"{name}_map"] = None
+        if "kd" in fields:
+            changes["vertex_colors"] = False
+        return replace(self, **changes)
+
+
+@dataclass
+class Part:
+    """One material's triangles of an object whose materials come from its file."""
+
+    geometry: Mesh
+    material: Material
+    name: str = ""
