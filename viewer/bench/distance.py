@@ -21,9 +21,11 @@ import math
 import numpy as np
 
 from .. import reference
-from ..imageio import _atomic_write
+from ..errors import ViewerError
 from ..reference.compare import pixel_error
 from ..scene import Scene, scene_from_dict
+from .plots import pyplot, save_figure
+from .results import write_text
 
 DISTANCES = (10.0, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10)
 QUICK_DISTANCES = (10.0, 1e3, 1e5, 1e7)
@@ -92,18 +94,12 @@ def write_table(path: str, rows: list[dict]) -> None:
     writer = csv.DictWriter(buffer, COLUMNS, lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
-    _atomic_write(path, lambda fh: fh.write(buffer.getvalue().encode()))
+    write_text(path, buffer.getvalue())
 
 
-def write_plot(path: str, rows: list[dict]) -> bool:
-    """Max error against D, log-log, per origin, model and shading mode; False without matplotlib."""
-    try:
-        import matplotlib
-    except ImportError:
-        return False
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def write_plot(path: str, rows: list[dict]) -> None:
+    """Max error against D, log-log, per origin, model and shading mode."""
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 4.5))
     colours = {"eye": "tab:red", "object": "tab:blue"}
     styles = {("phong", "fragment"): "-o", ("blinn", "fragment"): "--s", ("phong", "vertex"): ":^",
@@ -123,9 +119,8 @@ def write_plot(path: str, rows: list[dict]) -> bool:
     ax.grid(True, which="major", alpha=0.3)
     ax.legend(fontsize=7, ncol=2, loc="upper left")
     fig.tight_layout()
-    _atomic_write(path, lambda fh: fig.savefig(fh, dpi=110, format="png"))
+    save_figure(fig, path)
     plt.close(fig)
-    return True
 
 
 def run(quick: bool, out_dir: str) -> int:
@@ -145,8 +140,10 @@ def run(quick: bool, out_dir: str) -> int:
               f"{r['median']:9.2e} {r['p99']:9.2e} {r['max']:9.2e}")
     print(f"wrote {table}")
     plot = os.path.join(out_dir, "distance.png")
-    if write_plot(plot, rows):
-        print(f"wrote {plot}")
-    else:
-        print("no plot: the bench plots need matplotlib (pip install '.[bench]')")
+    try:
+        write_plot(plot, rows)
+    except ViewerError as exc:  # no matplotlib: the table stands on its own
+        print(f"no plot: {exc}")
+        return 0
+    print(f"wrote {plot}")
     return 0
