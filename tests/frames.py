@@ -30,8 +30,53 @@ class Comparison:
 
 
 def frame_tolerance(scene) -> float:
-    shininess = max(o.material.shininess for o in scene.objects)
-    return ABSOLUTE_TOLERANCE + SHININESS_TOLERANCE * shininess
+    """ABSOLUTE_TOLERANCE + SHININESS_TOLERANCE s_max, plus :func:`texture_tolerance` where maps are drawn."""
+    shininess = max(material.shininess * _map_max(material, "shininess") for _, _, material in scene.drawables())
+    return ABSOLUTE_TOLERANCE + SHININESS_TOLERANCE * shininess + texture_tolerance(scene)
+
+
+# Textures: both renderers filter alike (shaders/texture.glsl and its twin), so they differ only
+# through the texture coordinate: the GPU's is interpolated (perspective-correct) and fract()ed in
+# float32, off by a few units in the last place of max(1, |uv|). The filter is Lipschitz in texel
+# units with constant Delta, the largest difference between neighbouring texels (wrap included),
+# so a map's value is off by at most Delta * size * TEXCOORD_ULPS * 2^-23 * max(1, |uv|).
+TEXCOORD_ULPS = 4.0
+
+
+def _map_max(material, name) -> float:
+    texture = material.maps().get(name)
+    return 1.0 if texture is None else float(texture.texels[..., :3].max())
+
+
+def _texel_step(texture, uv_max: float) -> float:
+    """Delta * size * TEXCOORD_ULPS * epsilon * max(1, |uv|): the map's error from the uv's."""
+    texels = texture.texels[..., :3].astype(np.float64)
+    delta = max(np.abs(texels - np.roll(texels, 1, axis=a)).max() for a in (0, 1))
+    return delta * max(texture.size) * TEXCOORD_ULPS * FLOAT32_EPSILON * max(1.0, uv_max)
+
+
+def texture_tolerance(scene) -> float:
+    """How far a map-sampled frame may differ from the reference beyond the lighting's own error:
+    per drawn part, the error of each map's value times the largest radiance it can scale:
+    k_d and k_s maps times their factor and sum_i max L_s,i; a shininess map's error in s times
+    max |d(c^s)/ds| = 1/(e s_low) (at c^s = 1/e), s_low the smallest shininess the map gives."""
+    light = sum(float(max(x.radiance)) for x in scene.active_lights)
+    total = 0.0
+    for _, mesh, material in scene.drawables():
+        maps = material.maps()
+        if not maps or mesh.uvs is None:
+            continue
+        uv_max = float(np.abs(mesh.uvs).max())
+        for name, texture in maps.items():
+            step = _texel_step(texture, uv_max)
+            if name == "kd":
+                total += max(material.kd) * step * light
+            elif name == "ks":
+                total += max(material.ks) * step * light
+            else:
+                s_low = max(material.shininess * float(texture.texels[..., 0].min()), 1.0)
+                total += max(material.ks) * _map_max(material, "ks") * material.shininess * step / (math.e * s_low) * light
+    return total
 
 
 def compare(gpu: np.ndarray, ref: np.ndarray, buffers: dict, tolerance: float) -> Comparison:
@@ -86,7 +131,8 @@ COSINE_ERROR = 2e-7
 
 @dataclass
 class Surface:
-    """What the reference sees at each pixel (float64): view-space position ``p``, the
+    """What the reference sees at each pixel (float64): position ``p`` in its object's shading
+    coordinates (view axes, origin at the object's centre, where both renderers light it), the
     interpolated normal ``n`` before renormalising (two-sided), ``scale`` the radiance that
     reaches the pixel (F_eye (L_a + sum_i L_i F_att,i)), ``distance_ulps`` the smallest light
     distance in float32 position spacings and ``terminator`` the smallest |n.l| in units of its
@@ -116,12 +162,14 @@ def surface_samples(scene, size, shading: str = "fragment") -> Surface:
     for k, stage in enumerate(stages):
         rasterizer.draw(k, stage.clip, stage.indices, stage.mirrored)
 
-    def conditioning(q, normal):
+    def conditioning(q, normal, lights, magnitude):
         """Radiance scale, nearest light in float32 spacings, smallest |n.l| in units of its
-        error, at points q (N, 3) with normals ``normal``."""
+        error, at points q (N, 3) with normals ``normal``, both in the shading coordinates of
+        ``lights``. float32 holds q to |q| FLOAT32_EPSILON, and an interpolated q no better than
+        the corners it comes from: ``magnitude`` (N,) is the largest |corner|."""
         scale = np.full(len(q), float(np.max(lights.ambient)))
         ulps, terminator = np.full(len(q), np.inf), np.full(len(q), np.inf)
-        spacing = np.maximum(np.linalg.norm(q, axis=-1), 1e-300) * FLOAT32_EPSILON
+        spacing = np.maximum(np.maximum(np.linalg.norm(q, axis=-1), magnitude), 1e-300) * FLOAT32_EPSILON
         unit = L.safe_normalize(normal, np.zeros(3))
         for i in range(features.point_lights):
             to_light = lights.point_positions[i] - q
@@ -134,7 +182,7 @@ def surface_samples(scene, size, shading: str = "fragment") -> Surface:
             scale = scale + np.max(lights.directional_radiance[i])
             terminator = np.minimum(terminator, np.abs(L.dot(unit, lights.directional_l[i])) / COSINE_ERROR)
         if features.eye_attenuation:
-            scale = scale * L.distance_attenuation(np.linalg.norm(q, axis=-1), lights.eye_attenuation)
+            scale = scale * L.distance_attenuation(np.linalg.norm(lights.eye - q, axis=-1), lights.eye_attenuation)
         return scale, ulps, terminator
 
     count = width * height
@@ -147,11 +195,12 @@ def surface_samples(scene, size, shading: str = "fragment") -> Surface:
         p[pix] = np.einsum("nk,nkc->nc", bary, stage.position[idx])
         sign = np.where(depth.front[pix], 1.0, -1.0)[:, None]      # two-sided lighting
         n[pix] = sign * np.einsum("nk,nkc->nc", bary, stage.normal[idx])
-        scale[pix], ulps[pix], terminator[pix] = conditioning(p[pix], n[pix])
+        magnitude = np.linalg.norm(stage.position[idx], axis=-1).max(axis=1)
+        scale[pix], ulps[pix], terminator[pix] = conditioning(p[pix], n[pix], stage.lights, magnitude)
         if shading == "vertex":
             for corner in range(3):
                 c = idx[:, corner]
-                cs, cu, ct = conditioning(stage.position[c], sign * stage.normal[c])
+                cs, cu, ct = conditioning(stage.position[c], sign * stage.normal[c], stage.lights, 0.0)
                 scale[pix] = np.maximum(scale[pix], cs)
                 ulps[pix] = np.minimum(ulps[pix], cu)
                 terminator[pix] = np.minimum(terminator[pix], ct)

@@ -13,40 +13,21 @@ import os
 
 import numpy as np
 
+from ..renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
 from ..resources import shader_dir
 from ..shaders import ShaderSource, program_sources
+from ..transforms import translation
 
-_FULLSCREEN_VERTEX = """
-#version 330 core
-out vec2 uv;
-void main() {
-    vec2 corner = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));  // one triangle over the screen
-    uv = corner;
-    gl_Position = vec4(corner * 2.0 - 1.0, 0.0, 1.0);
-}
-"""
 
 class ViewTarget:
     """A float32 RGBA colour texture and a depth buffer of one size (MSAA: plus a resolve)."""
 
     def __init__(self, ctx, size: tuple[int, int], samples: int = 1):
         self.ctx = ctx
-        self.size = (int(size[0]), int(size[1]))
-        self.samples = samples
-        self.color = ctx.texture(self.size, 4, dtype="f4")
-        self.color.filter = (ctx.NEAREST, ctx.NEAREST)
-        self._objects = [self.color]
-        if samples > 1:
-            color_ms = ctx.renderbuffer(self.size, 4, samples=samples, dtype="f4")
-            depth = ctx.depth_renderbuffer(self.size, samples=samples)
-            self.draw_fbo = ctx.framebuffer([color_ms], depth)
-            self.resolve_fbo = ctx.framebuffer([self.color])
-            self._objects += [color_ms, depth, self.draw_fbo, self.resolve_fbo]
-        else:
-            depth = ctx.depth_renderbuffer(self.size)
-            self.draw_fbo = ctx.framebuffer([self.color], depth)
-            self.resolve_fbo = None
-            self._objects += [depth, self.draw_fbo]
+        self._target = FloatTarget(ctx, size, samples, texture=True)
+        self.size, self.samples = self._target.size, samples
+        self.color = self._target.color
+        self.draw_fbo, self.resolve_fbo = self._target.draw, self._target.resolve
 
     def begin(self, background) -> None:
         self.draw_fbo.use()
@@ -54,25 +35,14 @@ class ViewTarget:
         self.draw_fbo.clear(background[0], background[1], background[2], 0.0, depth=1.0)
 
     def finish(self) -> None:
-        if self.resolve_fbo is not None:
-            self.ctx.copy_framebuffer(self.resolve_fbo, self.draw_fbo)
+        self._target.finish()
 
     def read(self, out: np.ndarray | None = None) -> np.ndarray:
         """(H, W, 4) float32, row 0 = top (the picture was drawn y-flipped)."""
-        width, height = self.size
-        if out is None:
-            out = np.empty((height, width, 4), dtype="f4")
-        (self.resolve_fbo or self.draw_fbo).read_into(out, components=4, dtype="f4")
-        return out
+        return self._target.read(out)
 
     def release(self) -> None:
-        # Unbind first: moderngl re-binds "the current framebuffer" after creating the next
-        # one, and binding a deleted name is GL_INVALID_OPERATION.
-        if self.ctx.fbo is self.draw_fbo or self.ctx.fbo is self.resolve_fbo:
-            self.ctx.screen.use()
-        for obj in reversed(self._objects):
-            obj.release()
-        self._objects.clear()
+        self._target.release()
 
 
 class Presenter:
@@ -81,8 +51,8 @@ class Presenter:
     def __init__(self, ctx):
         self.ctx = ctx
         fragment = ShaderSource(os.path.join(shader_dir(), "present.frag"), {}, [shader_dir()])  # + tonemap.glsl
-        self.program = ctx.program(vertex_shader=_FULLSCREEN_VERTEX, fragment_shader=fragment.text)
-        self.vao = ctx.vertex_array(self.program, [])
+        self.program = ctx.program(vertex_shader=fullscreen_vertex_source(), fragment_shader=fragment.text)
+        self.full_screen = FullscreenPass(ctx, self.program)
         self.heat = None  # RGBA8 texture of the error view, replaced per result
 
     def draw(self, texture, mode: int = 0, exposure_stops: float = 0.0, tonemap: str = "clamp") -> None:
@@ -95,7 +65,7 @@ class Presenter:
         self.program["mode"].value = mode
         self.program["exposure_stops"].value = exposure_stops
         self.program["tonemap_operator"].value = TONEMAP_CODES[tonemap]
-        self.vao.render(self.ctx.TRIANGLES, vertices=3)
+        self.full_screen.render()
 
     def set_heat(self, rgba8: np.ndarray):
         """Upload the heat map (H, W, 4) uint8, row 0 = top; reuses the texture for one size."""
@@ -110,7 +80,7 @@ class Presenter:
         return self.heat
 
     def release(self) -> None:
-        for obj in (self.heat, self.vao, self.program):
+        for obj in (self.heat, self.full_screen, self.program):
             if obj is not None:
                 obj.release()
         self.heat = None
@@ -131,12 +101,20 @@ class LineOverlay:
         self.vao = ctx.vertex_array(self.program, [(self.buffer, "3f 4f", "in_position", "in_color")])
 
     def draw(self, vertices: np.ndarray, mvp: np.ndarray) -> None:
-        """``vertices``: (N, 7) pairs of segment ends; ``mvp``: 4x4 (column vectors)."""
+        """``vertices``: (N, 7) pairs of segment ends; ``mvp``: 4x4 (column vectors).
+
+        The ends are drawn relative to their mean, with mvp T(mean) composed in float64 and
+        rounded once, so segments far from the origin or seen through a telephoto projection
+        land where the frame's own surfaces do (float32 would keep only |x| x 6e-8 of them)."""
         count = min(len(vertices), self.MAX_VERTICES) // 2 * 2
         if count == 0:
             return
-        self.buffer.write(np.ascontiguousarray(vertices[:count], dtype="f4").tobytes())
-        self.program["mvp"].write(np.asarray(mvp, dtype="f4").T.tobytes())
+        ends = np.asarray(vertices[:count, :3], dtype=np.float64)
+        origin = ends.mean(axis=0)
+        data = np.array(vertices[:count], dtype="f4")
+        data[:, :3] = ends - origin
+        self.buffer.write(data.tobytes())
+        self.program["mvp"].write((np.asarray(mvp, dtype=np.float64) @ translation(origin)).astype("f4").T.tobytes())
         self.ctx.enable_only(self.ctx.BLEND)
         self.ctx.blend_func = self.ctx.SRC_ALPHA, self.ctx.ONE_MINUS_SRC_ALPHA
         self.vao.render(self.ctx.LINES, vertices=count)

@@ -45,9 +45,9 @@ class LoadJob:
     def _run(self):
         try:
             if self.kind == "mesh":
-                from ..meshes import load_mesh
+                from ..materials import load_file_parts  # a dropped mesh is shown with its own materials
 
-                self.result = load_mesh(os.path.abspath(self.path), ".", True, where=self.path)
+                self.result = load_file_parts(os.path.abspath(self.path), ".", True, where=self.path)
             else:
                 self.result = load_scene(self.path)
         except ViewerError as exc:
@@ -60,11 +60,13 @@ class LoadJob:
                 self._events.post("load", self)
 
 
-def scene_with_mesh(scene: Scene, path: str, mesh) -> Scene:
-    """``scene`` with its objects replaced by ``mesh`` (keeping the first object's material)."""
+def scene_with_mesh(scene: Scene, path: str, mesh, parts=()) -> Scene:
+    """``scene`` with its objects replaced by ``mesh``: drawn with ``parts`` (the file's
+    materials) where given, else with the first object's material."""
     material = replace(scene.objects[0].material) if scene.objects else Material()
     new = scene.copy()
-    new.objects = [SceneObject(mesh=path, material=material, geometry=mesh)]
+    new.objects = [SceneObject(mesh=path, material=material, geometry=mesh, materials="file" if parts else "scene",
+                               parts=list(parts))]
     new.path = None
     return new
 
@@ -95,8 +97,9 @@ class SceneLoading:
         if job.error:
             self.message(job.error, "error")
         elif job.kind == "mesh":
-            self._set_scene(scene_with_mesh(self.scene, job.path, job.result), None, fit=True)
-            self.message(f"mesh {os.path.basename(job.path)}: {job.result.face_count} faces")
+            geometry, parts = job.result
+            self._set_scene(scene_with_mesh(self.scene, job.path, geometry, parts), None, fit=True)
+            self.message(f"mesh {os.path.basename(job.path)}: {geometry.face_count} faces")
         else:
             keep_camera = job.keep_camera_if_same is not None and job.result.camera == job.keep_camera_if_same
             self._set_scene(job.result, job.path, keep_camera=keep_camera)
@@ -111,7 +114,7 @@ class SceneLoading:
         if fit:
             self.fit_view()
             self.orbit.home = replace(self.orbit.current)
-        self.renderer.forget_meshes(keep=[o.geometry for o in scene.objects])
+        self.renderer.forget_meshes(keep=[mesh for _, mesh, _ in scene.drawables()])
         self.clear_pick()
         self.errors.forget()
         self._refresh_controls()

@@ -28,6 +28,7 @@ STUDIES: dict[str, str] = {
     "stability": "viewer.bench.stability:run",        # float32 lighting error on the GPU (docs/stability.md)
     "reference-time": "viewer.bench.reference_time:run",  # the NumPy reference's frame time (docs/accuracy.md)
     "reload": "viewer.bench.reload:run",              # hot-reload latency in a window (docs/viewer.md)
+    "distance": "viewer.bench.distance:run",          # lighting error against eye distance (docs/stability.md)
 }
 
 

@@ -239,7 +239,7 @@ print(json.dumps({"import numpy": t1 - t0, "load scene (+ meshes)": t2 - t1, "im
 
 def study_scaling(args) -> list[str]:
     """Frame time against triangles, pixels and lights: forward shading, deferred shading
-    (forced; "auto" picks between them, see viewer.renderer.DEFERRED_RULES), and the floor:
+    (forced; "auto" picks between them, see viewer.renderer.draw.DEFERRED_RULES), and the floor:
     the same geometry with the constant-colour program (shaders/flat.*). Shaded minus floor
     is the lighting's cost."""
     import numpy as np

@@ -1,0 +1,411 @@
+"""The renderer: a Scene into any framebuffer of a moderngl context, forward or deferred.
+
+:class:`Renderer` takes a context and a target and never creates a window; the headless
+form (an EGL context, arrays back) is :mod:`viewer.renderer.headless`.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from .. import resources
+from ..features import Features, derive_features
+from ..mesh_analysis import coherent_order, encloses_volume
+from ..scene import MAX_LIGHTS, Camera, Scene
+from ..transforms import translation
+from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
+from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
+from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, materials_dtype, object_dtype,
+                       pack_frame, pack_objects, padded)
+
+# Deferred shading pays from (lights, triangles per pixel of the viewport) on llvmpipe
+# (measured with `python -m viewer bench --study scaling`, docs/speed.md): forward shading lights every fragment of
+# every 4x4 block a triangle touches, so its waste grows with the lights and with smaller
+# triangles, while the G-buffer costs 10-20 ns per covered pixel (two float32 RGBA writes and
+# reads). Two big triangles covering the frame: forward at any light count.
+DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
+Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
+WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
+
+
+class GpuMesh:
+    """Vertex and index buffers of one mesh; positions are stored relative to the mesh's
+    centre (folded back into the model matrix in float64) so float32 keeps its precision
+    for meshes far from the origin.
+
+    The buffers hold the triangles in a spatially coherent order (:func:`coherent_order`),
+    which lets the GL's vertex cache shade each vertex about once; ``face_order[k]`` is the
+    mesh face drawn as the k-th triangle (the mesh itself is not changed).
+    ``closed`` says whether back faces may be culled (:func:`encloses_volume`)."""
+
+    def __init__(self, ctx, mesh, reorder: bool = True):
+        self.mesh = mesh  # keeps id(mesh) valid for the cache
+        self.center = mesh.center
+        self.half_extent = mesh.positions.max(axis=0) - mesh.center
+        if reorder:
+            self.face_order, vertex_order, indices = coherent_order(mesh.positions, mesh.indices)
+        else:
+            self.face_order = np.arange(mesh.indices.shape[0])
+            vertex_order = np.arange(mesh.positions.shape[0])
+            indices = mesh.indices
+        interleaved = np.hstack([mesh.positions[vertex_order] - self.center, mesh.normals[vertex_order]]).astype("f4")
+        self.vbo = ctx.buffer(interleaved)
+        self.ibo = ctx.buffer(indices.astype("u4"))
+        self.index_count = mesh.indices.size
+        self.closed = encloses_volume(mesh.positions - self.center, mesh.indices)
+        self.vertex_order = vertex_order
+        self.material_vbo = None  # texture coordinates and colours, made when a program reads them
+        self.vaos: dict[int, object] = {}
+
+    def _material_buffer(self, ctx):
+        """(u, v, r, g, b) per vertex: (0, 0) without UVs, white without colours."""
+        if self.material_vbo is None:
+            mesh, count = self.mesh, self.mesh.vertex_count
+            uvs = mesh.uvs if mesh.uvs is not None else np.zeros((count, 2))
+            colors = mesh.colors if mesh.colors is not None else np.ones((count, 3))
+            self.material_vbo = ctx.buffer(np.hstack([uvs, colors])[self.vertex_order].astype("f4"))
+        return self.material_vbo
+
+    def vao(self, ctx, program):
+        vao = self.vaos.get(id(program))
+        if vao is None:
+            attributes = [name for name in ("in_position", "in_normal") if name in program]
+            fmt = " ".join("3f" if name in attributes else "12x" for name in ("in_position", "in_normal"))
+            buffers = [(self.vbo, fmt, *attributes)]
+            material = [name for name in ("in_uv", "in_color") if name in program]
+            if material:
+                fmt = " ".join(f"{k}f" if name in material else f"{4 * k}x"
+                               for name, k in (("in_uv", 2), ("in_color", 3)))
+                buffers.append((self._material_buffer(ctx), fmt, *material))
+            vao = ctx.vertex_array(program, buffers, self.ibo)
+            self.vaos[id(program)] = (vao, program)
+            return vao
+        return vao[0]
+
+    def forget_program(self, program) -> None:
+        entry = self.vaos.pop(id(program), None)
+        if entry:
+            entry[0].release()
+
+    def release(self) -> None:
+        for vao, _ in self.vaos.values():
+            vao.release()
+        self.vaos.clear()
+        self.vbo.release()
+        self.ibo.release()
+        if self.material_vbo is not None:
+            self.material_vbo.release()
+
+
+class _FramePlan:
+    """What :meth:`Renderer.prepare` computed for one frame: the program, the packed
+    uniform blocks (bytes, :mod:`viewer.renderer.uniforms`), and per object (GPU mesh, byte offset of its Object block, front
+    face winding, whether back faces may be culled)."""
+
+    __slots__ = ("program", "data", "frame_bytes", "object_bytes", "draws", "materials_offset", "materials_bytes",
+                 "textures")
+
+    def __init__(self, program, data, frame_bytes, object_bytes, draws, materials_offset, materials_bytes,
+                 textures=None):
+        self.program, self.data, self.frame_bytes = program, data, frame_bytes
+        self.object_bytes, self.draws = object_bytes, draws
+        self.materials_offset, self.materials_bytes = materials_offset, materials_bytes
+        self.textures = textures  # per draw: the GL textures of the features' maps, in MAP_NAMES order
+
+
+class Renderer:
+    """Draws scenes into framebuffers of ``ctx`` with the scene-specialised program.
+
+    Per frame: one lookup of the compiled program, the matrices and the lights packed into
+    one persistent std140 staging array (Frame block, then one Object block per object),
+    one buffer write, and a draw per object. Back faces of closed meshes that lie wholly
+    beyond the near plane are culled (``cull_closed_back_faces``): they are hidden by the
+    mesh's own front faces, so the image is the same and the GL rasterises half the triangles.
+    """
+
+    cull_closed_back_faces = True
+    reorder_meshes = True  # False: upload triangles in the mesh's own order (to measure the gain)
+    # Deferred shading, when draw() is given its target: "auto" (DEFERRED_RULES), True, False.
+    deferred: bool | str = "auto"
+    # Where the coordinates lighting is computed in have their origin (frame.glsl): "object", each
+    # object's centre, exact for far and telephoto cameras; "eye" is plain view space, kept to
+    # measure the difference (python -m viewer bench --study distance).
+    shading_origin = "object"
+
+    def __init__(self, ctx, shader_dir: str | None = None):
+        self.ctx = ctx
+        self.programs = ProgramCache(ctx, shader_dir)
+        # Deferred shading relies on the shipped mesh.frag's G-buffer variant and deferred.*:
+        # shaders from another folder (--shader-dir, being edited) are always drawn forward.
+        self._shipped_shaders = os.path.realpath(self.programs.shader_dir) == os.path.realpath(resources.shader_dir())
+        self._meshes: dict[int, GpuMesh] = {}
+        self._textures: dict[int, tuple] = {}  # id(Texture) -> (GL texture, Texture)
+        self._ubo = None
+        self._ubo_alignment = max(16, int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)))
+        self._max_block_bytes = int(ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384))  # 16384: GL's minimum
+        self._staging = np.zeros(0, np.uint8)
+        self._gbuffers: dict[tuple, tuple] = {}
+        self._fullscreen: dict[int, object] = {}
+        # Matrices cached by the values they are made of (scene vectors are tuples), so an
+        # unchanged camera or object costs a dict lookup instead of a look-at or five products.
+        self._models: dict[tuple, np.ndarray] = {}  # (GpuMesh, translate, rotate, scale) -> model @ T(centre)
+        self._cameras: dict[tuple, tuple] = {}      # (camera values, aspect, flip_y) -> (view, projection)
+
+    # -- resources ---------------------------------------------------------------
+
+    def gpu_mesh(self, mesh) -> GpuMesh:
+        entry = self._meshes.get(id(mesh))
+        if entry is None or entry.mesh is not mesh:
+            entry = GpuMesh(self.ctx, mesh, self.reorder_meshes)
+            self._meshes[id(mesh)] = entry
+        return entry
+
+    def forget_meshes(self, keep=()) -> None:
+        """Release GPU buffers of meshes not in ``keep`` (after loading another scene), and
+        every texture (they are made again on first sight)."""
+        keep_ids = {id(m) for m in keep}
+        for key in [k for k in self._meshes if k not in keep_ids]:
+            self._meshes.pop(key).release()
+        self._models.clear()
+        self._release_textures()
+
+    def gl_texture(self, texture):
+        """The RGBA32F GL texture of a :class:`~viewer.textures.Texture` (None: one white
+        texel), made once. shaders/texture.glsl reads it with texelFetch: no GL filtering."""
+        key = id(texture)
+        hit = self._textures.get(key)
+        if hit is None or hit[1] is not texture:
+            texels = WHITE_TEXEL if texture is None else texture.texels
+            gl = self.ctx.texture((texels.shape[1], texels.shape[0]), 4, np.ascontiguousarray(texels, "f4"), dtype="f4")
+            gl.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
+            hit = self._textures[key] = (gl, texture)
+        return hit[0]
+
+    def _release_textures(self) -> None:
+        for gl, _ in self._textures.values():
+            gl.release()
+        self._textures.clear()
+
+    def forget_program(self, program) -> None:
+        for entry in self._meshes.values():
+            entry.forget_program(program)
+
+    def retain_programs(self, keep) -> int:
+        """Keep only the variants in ``keep``; release other programs and their VAOs."""
+        return self.programs.retain(keep, on_release=self.forget_program)
+
+    def _upload(self, data: np.ndarray):
+        nbytes = data.nbytes
+        if self._ubo is None or self._ubo.size < nbytes:
+            if self._ubo is not None:
+                self._ubo.release()
+            self._ubo = self.ctx.buffer(reserve=max(nbytes, 4096) * 2, dynamic=True)
+        self._ubo.write(data)
+        return self._ubo
+
+    def _staging_bytes(self, count: int) -> np.ndarray:
+        """The first ``count`` bytes of the persistent staging array, zeroed."""
+        if self._staging.size < count:
+            self._staging = np.zeros(max(count, 4096), np.uint8)
+        data = self._staging[:count]
+        data.fill(0)
+        return data
+
+    def _model(self, obj, gpu: GpuMesh) -> np.ndarray:
+        """M T(centre), float64 (SceneObject.model_matrix reads translate, rotate and scale:
+        the cache key)."""
+        return _cached(self._models, (gpu, obj.translate, obj.rotate, obj.scale),
+                       lambda: obj.model_matrix() @ translation(gpu.center))
+
+    def _camera(self, camera: Camera, aspect: float, flip_y: bool) -> tuple[np.ndarray, np.ndarray]:
+        """(view, projection), float64; the projection flipped in y when asked."""
+        def make():
+            projection = camera.projection_matrix(aspect)
+            return camera.view_matrix(), (Y_FLIP @ projection if flip_y else projection)
+
+        return _cached(self._cameras, (*vars(camera).values(), aspect, flip_y), make)  # every field: new ones too
+
+    # -- drawing -----------------------------------------------------------------
+
+    def prepare(self, scene: Scene, size: tuple[int, int], features: Features | None = None,
+                camera: Camera | None = None, flip_y: bool = False, program: str = "mesh") -> _FramePlan:
+        """The CPU side of a frame (no GL calls but mesh uploads on first sight): the program,
+        the lights, and per object its matrices and shading frame, packed as the std140 blocks."""
+        features = features or derive_features(scene)
+        compiled = self.programs.get(features, program)
+        camera = camera or scene.camera
+        width, height = size
+        view, projection = self._camera(camera, width / height, flip_y)
+
+        lights = scene.active_lights
+        point = [light for light in lights if light.type == "point"]
+        directional = [light for light in lights if light.type == "directional"]
+        # The uber shader declares MAX_LIGHTS of each; a specialised one exactly the scene's counts.
+        n_point = MAX_LIGHTS if features.uber else len(point)
+        frame_type = frame_dtype(n_point, MAX_LIGHTS if features.uber else len(directional))
+        object_type = padded(object_dtype(n_point), self._ubo_alignment)
+        objects_offset = padded(frame_type, self._ubo_alignment).itemsize
+        drawables = scene.drawables()
+        materials_offset = objects_offset + object_type.itemsize * len(drawables)  # the deferred pass's
+        materials_type = materials_dtype(n_point) if program == "gbuffer" else None
+        data = self._staging_bytes(materials_offset + (materials_type.itemsize if materials_type else 0))
+        point_positions = pack_frame(data[:frame_type.itemsize].view(frame_type)[0], scene, features, view,
+                                     point, directional)
+        objects = data[objects_offset:materials_offset].view(object_type)
+
+        # One Object block per drawn part (Scene.drawables: an object, or each material of one).
+        gpus = [self.gpu_mesh(mesh) for _, mesh, _ in drawables]
+        model_views = view @ np.array([self._model(scene.objects[i], gpu)
+                                       for (i, _, _), gpu in zip(drawables, gpus)]).reshape(-1, 4, 4)
+        # Shading coordinates: view axes, origin at each object's centre (or at the eye: view space).
+        origins = model_views[:, :3, 3] if self.shading_origin == "object" else np.zeros((len(gpus), 3))
+        pack_objects(objects, model_views, projection, origins, point_positions, [m for _, _, m in drawables])
+        # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
+        mirrored = np.linalg.det(model_views[:, :3, :3]) < 0.0
+        # Wholly beyond the near plane: the eye is outside the mesh and nothing is clipped.
+        farthest_z = model_views[:, 2, 3] + np.einsum("ij,ij->i", np.abs(model_views[:, 2, :3]),
+                                                      np.array([gpu.half_extent for gpu in gpus]))
+        beyond_near = farthest_z < -camera.near
+        draws = [(gpu, objects_offset + object_type.itemsize * i, "cw" if (mirrored[i] != flip_y) else "ccw",
+                  bool(self.cull_closed_back_faces and gpu.closed and beyond_near[i]))
+                 for i, gpu in enumerate(gpus)]
+        textures = None
+        if features.maps:
+            textures = [[self.gl_texture(m.maps().get(name)) for name in features.maps] for _, _, m in drawables]
+        if materials_type is not None:
+            materials = data[materials_offset:].view(materials_type)[0]
+            count = len(drawables)
+            for name in OBJECT_MATERIAL.names:
+                materials["materials"][name][:count] = objects[name]
+            materials["shading_frames"][:count] = objects["shading"]
+        return _FramePlan(compiled, data, frame_type.itemsize, object_dtype(n_point).itemsize, draws, materials_offset,
+                          materials_type.itemsize if materials_type else 0, textures)
+
+    def deferrable(self, scene: Scene, features: Features, size: tuple[int, int]) -> bool:
+        """Whether this frame is shaded deferred: it gives the same image where the lighting
+        is per fragment and specialised (not uber), the objects' materials and shading frames
+        fit one block, and the shaders are the shipped ones;
+        under ``deferred = "auto"`` only where it pays on llvmpipe (:data:`DEFERRED_RULES`):
+        many lights, and triangles small enough that forward shading wastes lanes."""
+        if not self.deferred or not self._shipped_shaders or features.uber or features.shading != "fragment" \
+                or features.material_inputs or len(scene.drawables()) > DEFERRED_MAX_OBJECTS \
+                or materials_dtype(features.point_lights).itemsize > self._max_block_bytes:
+            return False
+        lights = features.point_lights + features.directional_lights
+        if self.deferred != "auto":
+            return lights > 0
+        faces = sum(mesh.face_count for _, mesh, _ in scene.drawables())
+        density = faces / float(size[0] * size[1])
+        return any(lights >= n and density >= d for n, d in DEFERRED_RULES)
+
+    def draw(self, scene: Scene, size: tuple[int, int], features: Features | None = None,
+             camera: Camera | None = None, flip_y: bool = False, program: str = "mesh", target=None) -> None:
+        """Draw ``scene`` into the bound framebuffer (viewport ``size``), depth-tested.
+
+        ``flip_y`` renders upside down so a readback's row 0 is the image's top row.
+        ``program``: ``mesh`` (the lighting) or ``flat`` (constant k_d, the benchmarks' floor).
+        ``target``: the bound framebuffer, cleared, single-sampled; given, a scene with many
+        lights is shaded deferred (:meth:`deferrable`): its surfaces first go to a G-buffer
+        (view-space position and slot, renormalised two-sided normal, as mesh.frag computes
+        them), then one full-screen pass lights each covered pixel once. Forward shading runs
+        the lighting for every fragment of every triangle llvmpipe touches, in 4x4 blocks,
+        and small triangles leave most of a block's lanes wasted.
+        """
+        features = features or derive_features(scene)
+        if target is not None and program == "mesh" and self.deferrable(scene, features, size):
+            self._draw_deferred(scene, size, features, camera, flip_y, target)
+            return
+        plan = self.prepare(scene, size, features, camera, flip_y, program)
+        self._draw_objects(plan, size)
+
+    def _draw_objects(self, plan: _FramePlan, size) -> None:
+        ubo = self._upload(plan.data)
+        ctx = self.ctx
+        ctx.viewport = (0, 0, size[0], size[1])
+        ctx.enable_only(ctx.DEPTH_TEST)
+        culling = False
+        ubo.bind_to_uniform_block(FRAME_BINDING, offset=0, size=plan.frame_bytes)
+        for k, (gpu, offset, front, cull) in enumerate(plan.draws):
+            if plan.textures is not None:
+                for unit, texture in zip(MAP_UNITS, plan.textures[k]):
+                    texture.use(unit)
+            ctx.front_face = front
+            if cull != culling:
+                ctx.enable_only(ctx.DEPTH_TEST | ctx.CULL_FACE if cull else ctx.DEPTH_TEST)
+                culling = cull
+            ubo.bind_to_uniform_block(OBJECT_BINDING, offset=offset, size=plan.object_bytes)
+            gpu.vao(ctx, plan.program).render()
+        ctx.front_face = "ccw"
+        if culling:
+            ctx.enable_only(ctx.DEPTH_TEST)
+
+    def _draw_deferred(self, scene, size, features, camera, flip_y, target) -> None:
+        plan = self.prepare(scene, size, features, camera, flip_y, "gbuffer")
+        gbuffer, position_map, normal_map = self._gbuffer(target, size)
+        gbuffer.use()  # shares the target's depth buffer, which the caller cleared
+        self._draw_objects(plan, size)
+        ctx = self.ctx
+        target.use()
+        # The full-screen triangle lies at depth 1: the test "1 > stored depth" passes exactly
+        # on covered pixels, and llvmpipe skips whole background blocks before shading. The
+        # G-buffer's colours are therefore never cleared: only covered texels are read.
+        ctx.enable_only(ctx.DEPTH_TEST)
+        ctx.depth_func = ">"
+        ctx.depth_mask = False
+        position_map.use(0)
+        normal_map.use(1)
+        self._ubo.bind_to_uniform_block(MATERIALS_BINDING, offset=plan.materials_offset, size=plan.materials_bytes)
+        lighting = self.programs.get(features, "deferred")
+        full_screen = self._fullscreen.get(id(lighting))
+        if full_screen is None:
+            full_screen = self._fullscreen[id(lighting)] = FullscreenPass(self.ctx, lighting)
+        full_screen.render()
+        ctx.depth_func = "<"
+        ctx.depth_mask = True
+
+    def _gbuffer(self, target, size):
+        """(framebuffer, position texture, normal texture) for ``target``, made once: two
+        float32 RGBA textures of ``size`` and the target's own depth buffer."""
+        key = (id(target), tuple(size))
+        hit = self._gbuffers.get(key)
+        if hit is None:
+            ctx = self.ctx
+            position_map, normal_map = float_texture(ctx, size), float_texture(ctx, size)
+            fbo = ctx.framebuffer([position_map, normal_map], target.depth_attachment)
+            hit = self._gbuffers[key] = (fbo, position_map, normal_map, target)
+        return hit[:3]
+
+    def release(self) -> None:
+        for fbo, position_map, normal_map, _ in self._gbuffers.values():
+            release_framebuffers(self.ctx, [fbo], attachments=False)  # the depth buffer is the target's
+            position_map.release()
+            normal_map.release()
+        self._gbuffers.clear()
+        for full_screen in self._fullscreen.values():
+            full_screen.release()
+        self._fullscreen.clear()
+        for entry in self._meshes.values():
+            entry.release()
+        self._meshes.clear()
+        self._release_textures()
+        self._models.clear()
+        self._cameras.clear()
+        self.programs.release()
+        if self._ubo is not None:
+            self._ubo.release()
+            self._ubo = None
+
+
+def _cached(cache: dict, key: tuple, make):
+    """cache[key], made on a miss; a key holding a list or array (unhashable) is not cached."""
+    try:
+        hit = cache.get(key)
+    except TypeError:
+        return make()
+    if hit is None:
+        if len(cache) > 4096:  # a camera flying about: keep memory bounded
+            cache.clear()
+        hit = cache[key] = make()
+    return hit
