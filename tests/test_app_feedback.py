@@ -204,6 +204,20 @@ def test_the_status_bar_is_pinned_whatever_the_panel_scroll(viewer_session, tmp_
     assert status.gpu_ms is not None and "GPU -" not in status.figures
 
 
+def test_the_status_bar_shows_the_gpu_time_of_the_last_draw_once_idle(viewer_session):
+    # the viewer draws on change: its last draw's timer query must be read once it idles
+    # (the ring of queries alone showed the draw two changes back, until the next change)
+    app = viewer_session.open(make_scene())
+    for split in (True, False, True):
+        app.options.split = split
+        app.wake()
+        viewer_session.run_loop(stop_when_idle=True)
+        timer = app.timer
+        newest = timer.queries[(timer.index - 1) % timer.RING].elapsed / 1e6
+        assert not timer.unread and app.gpu_ms == newest
+        assert f"GPU {newest:.2f} ms" in app.panel.status.figures
+
+
 def test_a_refusal_shows_in_the_status_bar(viewer_session):
     app = viewer_session.open(viewer.scene_from_dict({
         "lights": [{"type": "point", "attenuation": "plausible", "coefficients": [1.0, 0.1, 0.0]}],

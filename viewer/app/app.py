@@ -251,6 +251,7 @@ class App(InputHandlers, SceneLoading, Screenshots):
         now = time.perf_counter()
         settle = self.errors.settle_deadline() if self.options.error_view else None
         return (self._dirty or self.options.continuous or now < self._redraw_until or self.drag is not None
+                or self.timer.unread
                 or self.errors.running or (settle is not None and now >= settle)
                 or (self.panel is not None and self.panel.input_pending))
 
@@ -276,6 +277,9 @@ class App(InputHandlers, SceneLoading, Screenshots):
                 or self.view.target.size != (width, height)):
             self._render_view()
             self.signature = signature
+        elif self.timer.unread:  # the view is still: read its last draw's time, and show it next frame
+            self.timer.collect()
+            self._dirty = True
         self.errors.update(self.options.error_view, signature, self.options.error_scale, self._start_error_job)
         if self.errors.failure:
             self.message(self.errors.failure, "error")

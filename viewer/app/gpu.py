@@ -126,8 +126,10 @@ class LineOverlay:
 
 
 class GpuTimer:
-    """GPU time of a block of work from GL timer queries, read one frame late so the
-    read does not wait for the GPU (a ring of queries)."""
+    """GPU time of a block of work from GL timer queries. While draws follow each other
+    (a drag, continuous redraw) a query is read two draws late, so the read does not wait
+    for the GPU (a ring of queries); once the view is still, :meth:`collect` reads the
+    newest, so a viewer that draws on change and then idles shows its last draw's time."""
 
     RING = 3
 
@@ -136,6 +138,7 @@ class GpuTimer:
         self.used = [False] * self.RING
         self.index = 0
         self.last_ms: float | None = None
+        self.unread = False        # the newest query's time is not in last_ms yet
 
     def __enter__(self):
         self.queries[self.index].__enter__()
@@ -149,8 +152,17 @@ class GpuTimer:
         oldest = self.index  # the query written RING - 1 frames ago
         if self.used[oldest]:
             self.last_ms = self.queries[oldest].elapsed / 1e6
+            self.unread = True
         elif self.last_ms is None:  # the first draws: wait for this one, so a figure shows at once
             self.last_ms = self.queries[latest].elapsed / 1e6
+        else:
+            self.unread = True
+
+    def collect(self) -> None:
+        """Read the newest query into last_ms (call it in a later frame: little or no wait)."""
+        if self.unread:
+            self.last_ms = self.queries[(self.index - 1) % self.RING].elapsed / 1e6
+            self.unread = False
 
     def release(self) -> None:
         for q in self.queries:
