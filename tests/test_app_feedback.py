@@ -180,6 +180,16 @@ def test_typing_at_20_ms_a_key_and_ctrl_a(viewer_session):
     assert app.scene.render.specular == "blinn"  # the letters went to the field, not the shortcuts
 
 
+def test_enter_in_the_path_field_loads_it(viewer_session):
+    app = viewer_session.open(make_scene())
+    _focus_path_field(viewer_session)
+    xdotool(viewer_session, "type", "--delay", "5", os.path.join(SCENES, "phong.toml"))
+    xdotool(viewer_session, "key", "Return")
+    viewer_session.run_loop(until=lambda: app.scene_path is not None and app.load_job is None, timeout=30)
+    assert app.scene_path == os.path.join(SCENES, "phong.toml")
+    assert app.messages[-1].text == "scene phong.toml loaded"
+
+
 # -- the status bar and the layout -----------------------------------------------------------
 
 

@@ -357,9 +357,9 @@ class Panel:
         imgui, app, o = self.imgui, self.app, self.app.options
         imgui.text_wrapped(f"scene: {app.scene_path or self.status.scene_name}")
         self._track("files.scene")
-        changed, self.load_path = imgui.input_text("path", self.load_path)
+        entered, self.load_path = imgui.input_text("path", self.load_path, imgui.InputTextFlags_.enter_returns_true)
         self._track("files.path")
-        if imgui.button("Load scene or mesh") and self.load_path.strip():
+        if (imgui.button("Load scene or mesh (Enter)") or entered) and self.load_path.strip():
             app.load(os.path.expanduser(self.load_path.strip()))
         self._track("button:load")
         imgui.text_colored(DIM, "or drop a .toml / mesh file on the window")
