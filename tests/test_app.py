@@ -316,7 +316,10 @@ def test_keyboard_shortcuts(viewer_session):
     assert not app.scene.lights[0].enabled
     app.on_key(ord("2"))
     assert not app.scene.lights[1].enabled
-    app.on_key(ord("9"))  # no ninth light: nothing happens
+    enabled = [light.enabled for light in app.scene.lights]
+    app.on_key(ord("9"))  # no ninth light: nothing changes, and the status bar says why
+    assert [light.enabled for light in app.scene.lights] == enabled
+    assert app.messages[-1].text == f"no light 9: the scene has {len(enabled)} lights"
     app.on_key(K.KEY_F1)
     assert o.help
     app.on_key(K.KEY_ESCAPE)

@@ -49,8 +49,11 @@ def _toggle_shading(app, _key):
 
 def _toggle_light(app, key):
     index = key - ord("1")
-    if index < len(app.scene.lights):
+    count = len(app.scene.lights)
+    if index < count:
         app.set_control(f"lights[{index}].enabled", not app.scene.lights[index].enabled)
+    else:  # say why the key did nothing
+        app.message(f"no light {index + 1}: the scene has {count} light{'' if count == 1 else 's'}")
 
 
 def _set_help(value: bool):
