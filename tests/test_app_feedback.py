@@ -325,6 +325,15 @@ def test_no_overlay_pixel_is_drawn_in_the_panel_or_the_status_bar(viewer_session
     assert inside_panel
 
 
+def test_every_light_in_the_default_scene_is_labelled(viewer_session):
+    # its directional light's arrow starts left of the view: the label goes to the arrow's head
+    app = viewer_session.open(viewer.load_scene(os.path.join(SCENES, "default.toml")))
+    labelled = {text for *_, text in app.labels()}
+    assert "L2" in labelled, labelled
+    x0, y0, x1, y1 = app.layout.view_window_rect
+    assert all(x0 <= x < x1 and y0 <= y < y1 for x, y, *_ in app.labels())
+
+
 def test_vector_labels_never_overlap(viewer_session):
     app = viewer_session.open(make_scene())
     app.set_control("render.specular", "phong")

@@ -31,6 +31,12 @@ def directional_anchor(light, center, radius) -> np.ndarray:
     return center - d * radius * 1.8
 
 
+def directional_tip(light, center, radius) -> np.ndarray:
+    """Where a directional light's arrow ends: its head, just outside the scene."""
+    d = np.asarray(light.direction) / np.linalg.norm(light.direction)
+    return center - d * radius * 1.1
+
+
 def marker_segments(scene) -> list[tuple]:
     """A small axis cross at each point light, an arrow towards the scene for each directional one."""
     center, radius = scene_bounds(scene)
@@ -43,7 +49,7 @@ def marker_segments(scene) -> list[tuple]:
                 out += [(*(p - MARKER_SIZE * radius * axis), *rgba), (*(p + MARKER_SIZE * radius * axis), *rgba)]
         else:
             d = np.asarray(light.direction) / np.linalg.norm(light.direction)
-            start, end = directional_anchor(light, center, radius), center - d * radius * 1.1
+            start, end = directional_anchor(light, center, radius), directional_tip(light, center, radius)
             side = np.cross(d, [0, 1, 0] if abs(d[1]) < 0.9 else [1, 0, 0])
             side = side / np.linalg.norm(side) * radius * MARKER_SIZE
             back = end - d * radius * 0.15
@@ -116,10 +122,15 @@ def labels(scene, camera, layout: Layout, options, report=None) -> list[tuple[fl
     (labels whose anchor falls outside it are left out)."""
     out = []
     center, radius = scene_bounds(scene)
+    x0, y0, x1, y1 = layout.view_window_rect
     if options.markers:
         for j, light in enumerate(scene.lights):
-            at = np.asarray(light.position) if light.type == "point" else directional_anchor(light, center, radius)
-            xy = project(camera, layout, at)
+            if light.type == "point":
+                anchors = [np.asarray(light.position)]
+            else:  # at the arrow's start, or at its head where the start is out of the view
+                anchors = [directional_anchor(light, center, radius), directional_tip(light, center, radius)]
+            points = [xy for xy in (project(camera, layout, at) for at in anchors) if xy]
+            xy = next((p for p in points if x0 <= p[0] < x1 and y0 <= p[1] < y1), points[0] if points else None)
             if xy:
                 out.append((xy[0] + 4, xy[1] - 14, (1, 1, 1, 0.9 if light.enabled else 0.5), f"L{j + 1}"))
     if report is not None:
@@ -130,6 +141,5 @@ def labels(scene, camera, layout: Layout, options, report=None) -> list[tuple[fl
     if options.split:
         x, _ = layout.to_window(options.divider * layout.view_size[0], 0)
         out += [(x - 52, 8, (1, 1, 1, 1), "Phong"), (x + 10, 8, (1, 1, 1, 1), "Blinn")]
-    x0, y0, x1, y1 = layout.view_window_rect
     inside = [(x, y, c, t) for x, y, c, t in out if x0 <= x and y0 <= y and x < x1 and y < y1]
     return separate_labels(inside)
