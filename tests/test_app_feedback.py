@@ -123,6 +123,20 @@ def test_the_error_views_figures_appear_without_input(viewer_session):
     assert "vs reference: max" in frames[-1][1].figures  # shown in the status bar
 
 
+def test_the_error_views_figures_fit_a_640_wide_status_bar_in_split_view(viewer_session):
+    app = viewer_session.open(make_scene())
+    app.errors.settle_s = 0.05
+    app.options.split = True   # two variants named at the line's end
+    app.on_key(ord("E"))
+    viewer_session.run_loop(until=lambda: app.panel.status.error_stats is not None, timeout=60)
+    figures = app.panel.status.figures
+    rms = figures.index("RMS ")
+    end = rms + len(f"RMS {app.panel.status.error_stats.rms_error:.2g}")
+XX
+    x0, _, x1, _ = app.panel.rects["status.figures"]
+    assert x0 + end * (x1 - x0) / len(figures) <= app.window_size[0], figures
+
+
 def test_a_finished_background_load_appears_without_input(viewer_session):
     app = viewer_session.open(make_scene())
     app.load(os.path.join(SCENES, "default.toml"))

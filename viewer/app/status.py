@@ -45,12 +45,13 @@ class StatusView:
         gpu = f"{self.gpu_ms:.2f} ms" if self.gpu_ms is not None else "-"
         frame = f"{self.frame_ms:.1f} ms" if self.frame_ms is not None else "-"
         fps = "idle" if self.fps is None else f"{self.fps:.0f} FPS" + (" (continuous)" if self.continuous else "")
-        text = f"{w}x{h} | GPU {gpu} | frame {frame} | {fps} | {self.programs or 'no program'}"
+        text = f"{w}x{h} | GPU {gpu} | frame {frame} | {fps} | "
+        # the error view's figures before the variants: on a narrow window the line's end is cut off
         if self.error_stats is not None:
-            text += f" | vs reference: max {self.error_stats.max_error:.2g} RMS {self.error_stats.rms_error:.2g}"
+            text += f"vs reference: max {self.error_stats.max_error:.2g} RMS {self.error_stats.rms_error:.2g} | "
         elif self.error_progress is not None:
-            text += f" | reference {self.error_progress * 100:.0f}%"
-        return text
+            text += f"reference {self.error_progress * 100:.0f}% | "
+        return text + (self.programs or "no program")
 
     @property
     def latest(self) -> Message | None:
