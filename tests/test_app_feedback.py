@@ -132,7 +132,7 @@ def test_the_error_views_figures_fit_a_640_wide_status_bar_in_split_view(viewer_
     figures = app.panel.status.figures
     rms = figures.index("RMS ")
     end = rms + len(f"RMS {app.panel.status.error_stats.rms_error:.2g}")
-XX
+    # imgui's default font is monospaced: the line's drawn width over its length is one character's
     x0, _, x1, _ = app.panel.rects["status.figures"]
     assert x0 + end * (x1 - x0) / len(figures) <= app.window_size[0], figures
 
