@@ -382,12 +382,16 @@ def test_a_new_light_lights_the_view_and_opens_its_section(viewer_session, kind)
     assert lit[covered][:, :3].mean() > dark[covered][:, :3].mean() + 0.1
     index = len(app.scene.lights) - 1
     assert f"lights[{index}].color" in app.panel.rects  # its section is open
+    assert app.panel.status.latest.text == f"light {index + 1} added ({kind})"
     if kind == "point":
         from viewer.app.layout import project
 
         x, y = project(app.camera, app.layout, app.scene.lights[index].position)
         vx0, vy0, vx1, vy1 = app.layout.view_window_rect
         assert vx0 < x < vx1 and vy0 < y < vy1  # its marker shows
+    app.remove_light(0)
+    viewer_session.pump()
+    assert app.panel.status.latest.text == f"light 1 removed ({index} left)"
 
 
 def test_orbit_speed_scales_a_drag(viewer_session):

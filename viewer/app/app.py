@@ -200,6 +200,7 @@ class App(InputHandlers, SceneLoading, Screenshots):
         else:
             if self.panel is not None:
                 self.panel.open_light(len(self.scene.lights) - 1)
+            self.message(f"light {len(self.scene.lights)} added ({kind})")  # an older line may count lights
         self._dirty = True
 
     def remove_light(self, index: int) -> None:
@@ -207,6 +208,8 @@ class App(InputHandlers, SceneLoading, Screenshots):
             S.remove_light(self.scene, index)
         except ValueError as exc:
             self.message(str(exc), "error")
+        else:
+            self.message(f"light {index + 1} removed ({len(self.scene.lights)} left)")
         self.pick_report = None
         self._dirty = True
 
