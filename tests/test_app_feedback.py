@@ -348,6 +348,21 @@ def test_every_light_in_the_default_scene_is_labelled(viewer_session):
     assert all(x0 <= x < x1 and y0 <= y < y1 for x, y, *_ in app.labels())
 
 
+def test_a_label_near_the_views_right_edge_is_not_cut_off(viewer_session):
+    app = viewer_session.open(make_scene())
+    x0, y0, x1, y1 = app.layout.view_window_rect
+    from viewer.app.layout import project
+
+    # a point light whose marker lands a few units left of the view's right edge
+    edge = next(p for p in ([k, 0.0, 0.0] for k in np.arange(0.5, 4.0, 0.005))
+                if x1 - 6 <= project(app.camera, app.layout, np.array(p))[0] < x1)
+    assert app.set_control("lights[0].position", tuple(edge))
+    viewer_session.pump()
+    (x, y, _, text), = [label for label in app.labels() if label[3] == "L1"]
+    bx0, _, bx1, _ = overlays.label_box(x, y, text)
+    assert x0 <= bx0 and bx1 <= x1, (bx0, bx1, x1)
+
+
 def test_vector_labels_never_overlap(viewer_session):
     app = viewer_session.open(make_scene())
     app.set_control("render.specular", "phong")

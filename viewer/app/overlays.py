@@ -141,5 +141,7 @@ def labels(scene, camera, layout: Layout, options, report=None) -> list[tuple[fl
     if options.split:
         x, _ = layout.to_window(options.divider * layout.view_size[0], 0)
         out += [(x - 52, 8, (1, 1, 1, 1), "Phong"), (x + 10, 8, (1, 1, 1, 1), "Blinn")]
-    inside = [(x, y, c, t) for x, y, c, t in out if x0 <= x and y0 <= y and x < x1 and y < y1]
+    # anchored inside, and moved left where the text would run past the view's right edge
+    inside = [(max(x0, min(x, x1 - CHAR_WIDTH * len(t))), y, c, t) for x, y, c, t in out
+              if x0 <= x and y0 <= y and x < x1 and y < y1]
     return separate_labels(inside)
