@@ -14,6 +14,7 @@ from viewer.glsl_twin import numpy_twin
 from viewer import resources
 from viewer.reference import lighting as L
 from viewer.reference import pipeline
+from viewer.reference import texture
 
 
 def unit(v):
@@ -101,7 +102,7 @@ GLSL_FUNCTION = re.compile(r"^(\w+)\s+(\w+)\s*\(([^)]*)\)\s*\{", re.MULTILINE)
 GLSL_CONSTANT = re.compile(r"^const float (\w+) = ([0-9.e+-]+);", re.MULTILINE)
 GLSL_DEFINE = re.compile(r"^#define (SPECULAR_(?:NONE|PHONG|BLINN)) (\d+)$", re.MULTILINE)
 # Each shader file's twin module: the functions of the first in the second, same names.
-TWINS = (("lighting.glsl", L), ("frame.glsl", pipeline))
+TWINS = (("lighting.glsl", L), ("frame.glsl", pipeline), ("texture.glsl", texture), ("material.glsl", texture))
 
 
 def shader_text(name: str) -> str:
@@ -120,7 +121,7 @@ def test_every_glsl_function_has_a_numpy_twin_with_the_same_arguments(shader, mo
     """The GLSL's arguments are the first of the twin's (the reference passes what the GLSL
     reads from uniform blocks and defines, such as the lights and the features, after them)."""
     functions = glsl_functions(shader)
-    assert len(functions) >= {"lighting.glsl": 10, "frame.glsl": 3}[shader]
+    assert len(functions) >= {"lighting.glsl": 10, "frame.glsl": 3, "texture.glsl": 1, "material.glsl": 1}[shader]
     for name, args in functions:
         twin = getattr(module, name, None)
         assert twin is not None, f"{shader}'s {name} has no twin in {module.__name__}"

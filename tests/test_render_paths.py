@@ -163,6 +163,9 @@ def test_deferred_shading_gives_the_forward_image(headless, record_worst, path):
     features = viewer.derive_features(scene, shading="fragment")
     try:
         renderer.deferred = True
+        if features.material_inputs:  # maps and vertex colours are not in the G-buffer: always forward
+            assert not renderer.deferrable(scene, features, size)
+            return
         assert renderer.deferrable(scene, features, size)
         deferred = headless.render(scene, size=size, features=features).copy()
         renderer.deferred = False
@@ -206,7 +209,7 @@ def test_shaders_from_another_folder_are_always_drawn_forward(gl_ctx, tmp_path):
     from viewer import resources
     from viewer.renderer import Renderer
 
-    for name in ("mesh.vert", "mesh.frag", "lighting.glsl", "frame.glsl"):
+    for name in ("mesh.vert", "mesh.frag", "lighting.glsl", "frame.glsl", "material.glsl", "texture.glsl"):
         shutil.copy(f"{resources.shader_dir()}/{name}", tmp_path / name)
     scene = viewer.load_scene(shipped_scenes()[[scene_id(p) for p in shipped_scenes()].index("many_lights")])
     features = viewer.derive_features(scene)

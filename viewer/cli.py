@@ -64,9 +64,9 @@ def build_parser() -> argparse.ArgumentParser:
     shaders.add_argument("--specular", choices=("phong", "blinn"))
     shaders.add_argument("--shading", choices=("fragment", "vertex"))
     shaders.add_argument("--uber", action="store_true")
+    shaders.add_argument("--term", help="the shader of a term view: ambient|diffuse|specular|light:N")
     shaders.add_argument("--program", choices=("mesh", "flat", "gbuffer", "deferred"), default="mesh",
                          help="which of the renderer's programs (default: the lighting, mesh)")
-    shaders.add_argument("--term", help="the shader of a term view: ambient|diffuse|specular|light:N")
     shaders.add_argument("--shader-dir")
 
     sweep = sub.add_parser("sweep", help="render a labelled grid of a scene with fields varied")
@@ -98,10 +98,10 @@ def _check_shader_dir(path: str | None) -> str | None:
 def cmd_render(args) -> int:
     from .features import derive_features
     from .imageio import image_writer, write_npy
-    from .scene import load_scene
+    from .inputs import as_scene
     from .tonemap import check_exposure
 
-    scene = load_scene(args.scene)
+    scene = as_scene(args.scene, args.size)  # a scene file, or a mesh file with its own materials
     shader_dir = _check_shader_dir(args.shader_dir)
     args.exposure = check_exposure(args.exposure)
     if args.driver:

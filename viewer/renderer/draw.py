@@ -16,7 +16,7 @@ from ..mesh_analysis import coherent_order, encloses_volume
 from ..scene import MAX_LIGHTS, Camera, Scene
 from ..transforms import translation
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
-from .programs import FRAME_BINDING, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
+from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
 from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, materials_dtype, object_dtype,
                        pack_frame, pack_objects, padded)
 
@@ -27,6 +27,7 @@ from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, mater
 # reads). Two big triangles covering the frame: forward at any light count.
 DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
+WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
 
 
 class GpuMesh:
@@ -54,14 +55,31 @@ class GpuMesh:
         self.ibo = ctx.buffer(indices.astype("u4"))
         self.index_count = mesh.indices.size
         self.closed = encloses_volume(mesh.positions - self.center, mesh.indices)
+        self.vertex_order = vertex_order
+        self.material_vbo = None  # texture coordinates and colours, made when a program reads them
         self.vaos: dict[int, object] = {}
+
+    def _material_buffer(self, ctx):
+        """(u, v, r, g, b) per vertex: (0, 0) without UVs, white without colours."""
+        if self.material_vbo is None:
+            mesh, count = self.mesh, self.mesh.vertex_count
+            uvs = mesh.uvs if mesh.uvs is not None else np.zeros((count, 2))
+            colors = mesh.colors if mesh.colors is not None else np.ones((count, 3))
+            self.material_vbo = ctx.buffer(np.hstack([uvs, colors])[self.vertex_order].astype("f4"))
+        return self.material_vbo
 
     def vao(self, ctx, program):
         vao = self.vaos.get(id(program))
         if vao is None:
             attributes = [name for name in ("in_position", "in_normal") if name in program]
             fmt = " ".join("3f" if name in attributes else "12x" for name in ("in_position", "in_normal"))
-            vao = ctx.vertex_array(program, [(self.vbo, fmt, *attributes)], self.ibo)
+            buffers = [(self.vbo, fmt, *attributes)]
+            material = [name for name in ("in_uv", "in_color") if name in program]
+            if material:
+                fmt = " ".join(f"{k}f" if name in material else f"{4 * k}x"
+                               for name, k in (("in_uv", 2), ("in_color", 3)))
+                buffers.append((self._material_buffer(ctx), fmt, *material))
+            vao = ctx.vertex_array(program, buffers, self.ibo)
             self.vaos[id(program)] = (vao, program)
             return vao
         return vao[0]
@@ -77,6 +95,8 @@ class GpuMesh:
         self.vaos.clear()
         self.vbo.release()
         self.ibo.release()
+        if self.material_vbo is not None:
+            self.material_vbo.release()
 
 
 class _FramePlan:
@@ -84,12 +104,15 @@ class _FramePlan:
     uniform blocks (bytes, :mod:`viewer.renderer.uniforms`), and per object (GPU mesh, byte offset of its Object block, front
     face winding, whether back faces may be culled)."""
 
-    __slots__ = ("program", "data", "frame_bytes", "object_bytes", "draws", "materials_offset", "materials_bytes")
+    __slots__ = ("program", "data", "frame_bytes", "object_bytes", "draws", "materials_offset", "materials_bytes",
+                 "textures")
 
-    def __init__(self, program, data, frame_bytes, object_bytes, draws, materials_offset, materials_bytes):
+    def __init__(self, program, data, frame_bytes, object_bytes, draws, materials_offset, materials_bytes,
+                 textures=None):
         self.program, self.data, self.frame_bytes = program, data, frame_bytes
         self.object_bytes, self.draws = object_bytes, draws
         self.materials_offset, self.materials_bytes = materials_offset, materials_bytes
+        self.textures = textures  # per draw: the GL textures of the features' maps, in MAP_NAMES order
 
 
 class Renderer:
@@ -118,6 +141,7 @@ class Renderer:
         # shaders from another folder (--shader-dir, being edited) are always drawn forward.
         self._shipped_shaders = os.path.realpath(self.programs.shader_dir) == os.path.realpath(resources.shader_dir())
         self._meshes: dict[int, GpuMesh] = {}
+        self._textures: dict[int, tuple] = {}  # id(Texture) -> (GL texture, Texture)
         self._ubo = None
         self._ubo_alignment = max(16, int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)))
         self._max_block_bytes = int(ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384))  # 16384: GL's minimum
@@ -139,11 +163,30 @@ class Renderer:
         return entry
 
     def forget_meshes(self, keep=()) -> None:
-        """Release GPU buffers of meshes not in ``keep`` (after loading another scene)."""
+        """Release GPU buffers of meshes not in ``keep`` (after loading another scene), and
+        every texture (they are made again on first sight)."""
         keep_ids = {id(m) for m in keep}
         for key in [k for k in self._meshes if k not in keep_ids]:
             self._meshes.pop(key).release()
         self._models.clear()
+        self._release_textures()
+
+    def gl_texture(self, texture):
+        """The RGBA32F GL texture of a :class:`~viewer.textures.Texture` (None: one white
+        texel), made once. shaders/texture.glsl reads it with texelFetch: no GL filtering."""
+        key = id(texture)
+        hit = self._textures.get(key)
+        if hit is None or hit[1] is not texture:
+            texels = WHITE_TEXEL if texture is None else texture.texels
+            gl = self.ctx.texture((texels.shape[1], texels.shape[0]), 4, np.ascontiguousarray(texels, "f4"), dtype="f4")
+            gl.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
+            hit = self._textures[key] = (gl, texture)
+        return hit[0]
+
+    def _release_textures(self) -> None:
+        for gl, _ in self._textures.values():
+            gl.release()
+        self._textures.clear()
 
     def forget_program(self, program) -> None:
         for entry in self._meshes.values():
@@ -204,18 +247,21 @@ class Renderer:
         frame_type = frame_dtype(n_point, MAX_LIGHTS if features.uber else len(directional))
         object_type = padded(object_dtype(n_point), self._ubo_alignment)
         objects_offset = padded(frame_type, self._ubo_alignment).itemsize
-        materials_offset = objects_offset + object_type.itemsize * len(scene.objects)  # the deferred pass's
+        drawables = scene.drawables()
+        materials_offset = objects_offset + object_type.itemsize * len(drawables)  # the deferred pass's
         materials_type = materials_dtype(n_point) if program == "gbuffer" else None
         data = self._staging_bytes(materials_offset + (materials_type.itemsize if materials_type else 0))
         point_positions = pack_frame(data[:frame_type.itemsize].view(frame_type)[0], scene, features, view,
                                      point, directional)
         objects = data[objects_offset:materials_offset].view(object_type)
 
-        gpus = [self.gpu_mesh(obj.geometry) for obj in scene.objects]
-        model_views = view @ np.array([self._model(obj, gpu) for obj, gpu in zip(scene.objects, gpus)]).reshape(-1, 4, 4)
+        # One Object block per drawn part (Scene.drawables: an object, or each material of one).
+        gpus = [self.gpu_mesh(mesh) for _, mesh, _ in drawables]
+        model_views = view @ np.array([self._model(scene.objects[i], gpu)
+                                       for (i, _, _), gpu in zip(drawables, gpus)]).reshape(-1, 4, 4)
         # Shading coordinates: view axes, origin at each object's centre (or at the eye: view space).
         origins = model_views[:, :3, 3] if self.shading_origin == "object" else np.zeros((len(gpus), 3))
-        pack_objects(objects, model_views, projection, origins, point_positions, [o.material for o in scene.objects])
+        pack_objects(objects, model_views, projection, origins, point_positions, [m for _, _, m in drawables])
         # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
         mirrored = np.linalg.det(model_views[:, :3, :3]) < 0.0
         # Wholly beyond the near plane: the eye is outside the mesh and nothing is clipped.
@@ -225,14 +271,17 @@ class Renderer:
         draws = [(gpu, objects_offset + object_type.itemsize * i, "cw" if (mirrored[i] != flip_y) else "ccw",
                   bool(self.cull_closed_back_faces and gpu.closed and beyond_near[i]))
                  for i, gpu in enumerate(gpus)]
+        textures = None
+        if features.maps:
+            textures = [[self.gl_texture(m.maps().get(name)) for name in features.maps] for _, _, m in drawables]
         if materials_type is not None:
             materials = data[materials_offset:].view(materials_type)[0]
-            count = len(scene.objects)
+            count = len(drawables)
             for name in OBJECT_MATERIAL.names:
                 materials["materials"][name][:count] = objects[name]
             materials["shading_frames"][:count] = objects["shading"]
         return _FramePlan(compiled, data, frame_type.itemsize, object_dtype(n_point).itemsize, draws, materials_offset,
-                          materials_type.itemsize if materials_type else 0)
+                          materials_type.itemsize if materials_type else 0, textures)
 
     def deferrable(self, scene: Scene, features: Features, size: tuple[int, int]) -> bool:
         """Whether this frame is shaded deferred: it gives the same image where the lighting
@@ -241,13 +290,13 @@ class Renderer:
         under ``deferred = "auto"`` only where it pays on llvmpipe (:data:`DEFERRED_RULES`):
         many lights, and triangles small enough that forward shading wastes lanes."""
         if not self.deferred or not self._shipped_shaders or features.uber or features.shading != "fragment" \
-                or len(scene.objects) > DEFERRED_MAX_OBJECTS \
+                or features.material_inputs or len(scene.drawables()) > DEFERRED_MAX_OBJECTS \
                 or materials_dtype(features.point_lights).itemsize > self._max_block_bytes:
             return False
         lights = features.point_lights + features.directional_lights
         if self.deferred != "auto":
             return lights > 0
-        faces = sum(obj.geometry.face_count for obj in scene.objects)
+        faces = sum(mesh.face_count for _, mesh, _ in scene.drawables())
         density = faces / float(size[0] * size[1])
         return any(lights >= n and density >= d for n, d in DEFERRED_RULES)
 
@@ -278,7 +327,10 @@ class Renderer:
         ctx.enable_only(ctx.DEPTH_TEST)
         culling = False
         ubo.bind_to_uniform_block(FRAME_BINDING, offset=0, size=plan.frame_bytes)
-        for gpu, offset, front, cull in plan.draws:
+        for k, (gpu, offset, front, cull) in enumerate(plan.draws):
+            if plan.textures is not None:
+                for unit, texture in zip(MAP_UNITS, plan.textures[k]):
+                    texture.use(unit)
             ctx.front_face = front
             if cull != culling:
                 ctx.enable_only(ctx.DEPTH_TEST | ctx.CULL_FACE if cull else ctx.DEPTH_TEST)
@@ -337,6 +389,7 @@ class Renderer:
         for entry in self._meshes.values():
             entry.release()
         self._meshes.clear()
+        self._release_textures()
         self._models.clear()
         self._cameras.clear()
         self.programs.release()
