@@ -177,12 +177,26 @@ def test_out_of_range_indices_and_no_faces(tmp_path):
         validate_arrays(np.zeros((3, 3)), np.zeros((0, 3), int), "x.ply")
 
 
-def test_face_limit_is_enforced():
-    from viewer import meshes
+def test_mesh_too_large_for_memory_is_refused_in_one_line(tmp_path, monkeypatch):
+    """No fixed face cap: a mesh is refused when its estimated load exceeds the available
+    memory (faked here at 1 GiB), before its arrays are read, in one line naming the file."""
+    from viewer import mesh_readers, meshes
     from viewer.errors import MeshError
+    from viewer.mesh_readers import write_binary_ply
 
-    with pytest.raises(MeshError, match="more than the limit"):
-        meshes.validate_arrays(np.zeros((3, 3)), np.zeros((meshes.MAX_FACES + 1, 3), np.int64), "big.ply")
+    path = tmp_path / "big.ply"
+    positions, faces = meshes.icosphere(3)
+    write_binary_ply(str(path), positions, faces)
+    faces_claimed = 20_000_000  # the header claims 20 M faces; the body is never read
+    body = path.read_bytes().replace(f"element face {len(faces)}".encode(), f"element face {faces_claimed}".encode())
+    path.write_bytes(body)
+    monkeypatch.setattr(mesh_readers, "available_memory", lambda: 2**30)
+    monkeypatch.setattr(np, "fromfile", None)  # reading the arrays would fail differently
+    with pytest.raises(MeshError) as info:
+        meshes.load_mesh(str(path), ".")
+    message = str(info.value)
+    assert "\n" not in message and "big.ply" in message and "too large for memory" in message
+    assert "20,000,000 faces" in message and "1.0 GiB is available" in message
 
 
 # Peak memory allowed for loading a 2-million-face mesh (binary PLY, 38 MB): the file's arrays

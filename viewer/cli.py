@@ -95,7 +95,7 @@ def cmd_render(args) -> int:
         from .features import derive_features
         from .renderer import HeadlessRenderer
 
-        with HeadlessRenderer(shader_dir=shader_dir) as renderer:
+        with HeadlessRenderer(shader_dir=shader_dir, expected_frames=1) as renderer:
             features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
             image = renderer.render(scene, size=args.size, features=features)
     from .imageio import write_npy, write_png

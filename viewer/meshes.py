@@ -1,8 +1,10 @@
-"""Triangle meshes: the built-ins, files read through trimesh, and normals.
+"""Triangle meshes: the built-ins, files (binary PLY and STL read directly, others through
+trimesh), and normals.
 
 A :class:`Mesh` is plain data in float64 (positions, per-vertex normals,
 triangle indices) that both renderers consume. trimesh is imported only when a
-mesh file is read, so start-up stays fast for built-in meshes.
+mesh file other than binary PLY or STL is read, so start-up stays fast.
+A mesh is refused only when it would not fit in memory (:func:`check_fits`).
 """
 
 from __future__ import annotations
@@ -17,26 +19,31 @@ import numpy as np
 
 from .errors import MeshError
 from .mesh_analysis import weld_positions
+from .mesh_readers import check_fits, read_direct
 
-# A mesh larger than this is refused before it is turned into GPU buffers
-# (about 8 M faces is ~0.6 GB of float64 working arrays).
-MAX_FACES = 8_000_000
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 
 # Normals shorter than this (after area-weighted averaging) are "degenerate":
 # a thin sheet whose faces cancel, or a vertex used only by zero-area faces.
 DEGENERATE_NORMAL_LENGTH = 1e-12
+# Faces per step of the normals' accumulation: its temporaries (a few MB) are reused from the
+# heap step after step instead of being faulted in afresh as one big array would be.
+NORMALS_CHUNK_FACES = 1 << 16
 
 
 @dataclass(frozen=True, eq=False)
 class Mesh:
-    """Indexed triangles. ``positions`` and ``normals`` (V, 3) float64, ``indices`` (F, 3) int64."""
+    """Indexed triangles. ``positions`` and ``normals`` (V, 3) float64, ``indices`` (F, 3) int64;
+    a mesh file stored in float32 keeps float32 positions and normals (its exact values, half
+    the memory) and int32 indices. Normals are computed in float64 either way."""
 
     positions: np.ndarray
     normals: np.ndarray
     indices: np.ndarray
     name: str = ""
     stats: dict = field(default_factory=dict)
+    # Welded vertex ids (equal for equal positions), kept from the normals for the analyses.
+    weld: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def face_count(self) -> int:
@@ -48,9 +55,11 @@ class Mesh:
 
 
 def face_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
-    """Unnormalised face normals (p1 - p0) x (p2 - p0); length = twice the area."""
-    p0, p1, p2 = (positions[indices[:, k]] for k in range(3))
-    return np.cross(p1 - p0, p2 - p0)
+    """Unnormalised face normals (p1 - p0) x (p2 - p0) in float64; length = twice the area."""
+    p0 = positions[indices[:, 0]]
+    e1 = np.subtract(positions[indices[:, 1]], p0, dtype=np.float64)
+    e2 = np.subtract(positions[indices[:, 2]], p0, dtype=np.float64)
+    return np.cross(e1, e2)
 
 
 def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
@@ -59,40 +68,86 @@ def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     return np.where(ok, v / np.where(ok, length, 1.0), fallback)
 
 
-def build_mesh(positions, indices, smooth: bool = True, name: str = "") -> Mesh:
+def _face_normal_columns(columns, faces) -> list[np.ndarray]:
+    """face_normals from the positions' three float64 columns: [n_x, n_y, n_z] of the faces."""
+    p0 = [np.take(c, faces[:, 0]) for c in columns]
+    e1 = [np.take(c, faces[:, 1]) - q for c, q in zip(columns, p0)]
+    e2 = [np.take(c, faces[:, 2]) - q for c, q in zip(columns, p0)]
+    return [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]]
+
+
+def _chunks(count: int):
+    """Slices of at most NORMALS_CHUNK_FACES faces: bounds the temporaries of a big mesh."""
+    for start in range(0, count, NORMALS_CHUNK_FACES):
+        yield slice(start, min(start + NORMALS_CHUNK_FACES, count))
+
+
+def build_mesh(positions, indices, smooth: bool = True, name: str = "", progress=None) -> Mesh:
     """Vertex normals for a triangle soup.
 
     smooth: n_v = normalize(sum over faces at p_v of (p1-p0)x(p2-p0)), area-weighted,
     accumulated over vertices at the same position (so UV seams stay smooth).
     A vertex whose sum vanishes takes the unit normal of one of its faces.
     flat: every face gets its own three vertices with the face's unit normal.
+    ``progress(fraction)``, if given, is called as the faces are worked through.
     """
-    positions = np.ascontiguousarray(positions, dtype=np.float64)
-    indices = np.ascontiguousarray(indices, dtype=np.int64)
-    fn = face_normals(positions, indices)
+    positions = np.asarray(positions)
+    positions = np.ascontiguousarray(positions, dtype=np.float32 if positions.dtype == np.float32 else np.float64)
+    indices = np.asarray(indices)
+    narrow = indices.dtype in (np.int32, np.uint32) and (indices.size == 0 or int(indices.max()) < 2**31)
+    indices = indices.view(np.int32) if narrow and indices.dtype == np.uint32 else indices
+    indices = np.ascontiguousarray(indices, dtype=np.int32 if narrow else np.int64)
     up = np.array([0.0, 0.0, 1.0])
-    fn_unit = _unit(fn, up)
-    degenerate_faces = int(np.count_nonzero(np.linalg.norm(fn, axis=1) <= DEGENERATE_NORMAL_LENGTH))
     if not smooth:
+        fn = face_normals(positions, indices)
+        degenerate_faces = int(np.count_nonzero(np.linalg.norm(fn, axis=1) <= DEGENERATE_NORMAL_LENGTH))
         flat_positions = positions[indices].reshape(-1, 3)
-        flat_normals = np.repeat(fn_unit, 3, axis=0)
-        flat_indices = np.arange(flat_positions.shape[0], dtype=np.int64).reshape(-1, 3)
+        flat_normals = np.repeat(_unit(fn, up), 3, axis=0).astype(positions.dtype, copy=False)
+        flat_indices = np.arange(flat_positions.shape[0], dtype=indices.dtype).reshape(-1, 3)
         return Mesh(flat_positions, flat_normals, flat_indices, name,
                     {"degenerate_faces": degenerate_faces, "degenerate_normals": 0})
     weld = weld_positions(positions)
-    accum = np.zeros((weld.max() + 1 if weld.size else 0, 3))
-    for k in range(3):
-        np.add.at(accum, weld[indices[:, k]], fn)
-    # Fallback for cancelled sums: the unit normal of the last face seen at that vertex.
-    any_face = np.tile(up, (accum.shape[0], 1))
-    for k in range(3):
-        any_face[weld[indices[:, k]]] = fn_unit
-    vertex_normals = _unit(accum, any_face)[weld]
-    referenced = np.zeros(accum.shape[0], dtype=bool)
+    welded = int(weld.max()) + 1 if weld.size else 0
+    accum = np.zeros((3, welded))  # one row per axis: each is a contiguous bincount target
+    columns = [np.ascontiguousarray(positions[:, axis], dtype=np.float64) for axis in range(3)]
+    degenerate_faces = 0
+    for part in _chunks(indices.shape[0]):
+        faces = indices[part]
+        corner = [np.take(weld, faces[:, k]) for k in range(3)]
+        fn = _face_normal_columns(columns, faces)
+        degenerate_faces += int(np.count_nonzero(np.sqrt(fn[0] * fn[0] + fn[1] * fn[1] + fn[2] * fn[2])
+                                                 <= DEGENERATE_NORMAL_LENGTH))
+        ids = np.concatenate(corner)
+        lo, hi = int(ids.min()), int(ids.max()) + 1
+        if hi - lo <= 4 * ids.size:  # neighbouring faces, nearby vertex ids: a short bincount
+            ids -= lo
+            for axis in range(3):
+                accum[axis, lo:hi] += np.bincount(ids, weights=np.tile(fn[axis], 3), minlength=hi - lo)
+        else:
+            for axis in range(3):
+                np.add.at(accum[axis], ids, np.tile(fn[axis], 3))
+        if progress:
+            progress(part.stop / indices.shape[0])
+    del columns
+    accum = np.ascontiguousarray(accum.T)
+    length = np.linalg.norm(accum, axis=1)
+    referenced = np.zeros(welded, dtype=bool)
     referenced[weld[indices.ravel()]] = True
-    degenerate = int(np.count_nonzero(referenced & (np.linalg.norm(accum, axis=1) <= DEGENERATE_NORMAL_LENGTH)))
+    vanished = length <= DEGENERATE_NORMAL_LENGTH
+    degenerate = int(np.count_nonzero(referenced & vanished))
+    # Fallback for cancelled sums: the unit normal of the last face seen at that vertex
+    # (corner 0 of every face, then corner 1, then corner 2), computed only for those faces.
+    fallback = np.tile(up, (welded, 1)) if vanished.any() else None
+    if fallback is not None:
+        for k in range(3):
+            at = np.flatnonzero(vanished[weld[indices[:, k]]])
+            fallback[weld[indices[at, k]]] = _unit(face_normals(positions, indices[at]), up)
+    accum /= np.where(vanished, 1.0, length)[:, None]
+    if fallback is not None:
+        accum[vanished] = fallback[vanished]
+    vertex_normals = accum.astype(positions.dtype, copy=False)[weld]
     return Mesh(positions, vertex_normals, indices, name,
-                {"degenerate_faces": degenerate_faces, "degenerate_normals": degenerate})
+                {"degenerate_faces": degenerate_faces, "degenerate_normals": degenerate}, weld)
 
 
 # --- built-in meshes -------------------------------------------------------------
@@ -197,9 +252,28 @@ def _builtin_arrays(name: str):
     return BUILTINS[name]()
 
 
-@lru_cache(maxsize=32)
+# Arrays read from files, by (path, mtime, size): a reloaded scene reuses them. Big meshes
+# are not kept (their arrays would double the memory of every later load).
+_FILE_CACHE: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+FILE_CACHE_ENTRIES = 32
+FILE_CACHE_MAX_FACES = 1_000_000
+
+
 def _file_arrays(path: str, mtime_ns: int, size: int):
-    import trimesh  # slow to import: only when a mesh file is read
+    key = (path, mtime_ns, size)
+    hit = _FILE_CACHE.get(key)
+    if hit is not None:
+        return hit
+    arrays = read_direct(path) or _trimesh_arrays(path)
+    if arrays[1].shape[0] <= FILE_CACHE_MAX_FACES:
+        if len(_FILE_CACHE) >= FILE_CACHE_ENTRIES:
+            _FILE_CACHE.pop(next(iter(_FILE_CACHE)))
+        _FILE_CACHE[key] = arrays
+    return arrays
+
+
+def _trimesh_arrays(path: str):
+    import trimesh  # slow to import: only when a mesh file is not binary PLY or STL
 
     try:
         loaded = trimesh.load(path, force="mesh", process=False)
@@ -209,6 +283,7 @@ def _file_arrays(path: str, mtime_ns: int, size: int):
         raise MeshError(path, None, "file holds no triangle mesh")
     positions = np.asarray(loaded.vertices, dtype=np.float64)
     faces = np.asarray(loaded.faces, dtype=np.int64)
+    check_fits(path, positions.shape[0], faces.shape[0])
     return positions, faces
 
 
@@ -216,11 +291,9 @@ def validate_arrays(positions: np.ndarray, faces: np.ndarray, where: str) -> Non
     """Refuse what no renderer can draw: no faces, bad indices, non-finite vertices."""
     if faces.ndim != 2 or faces.shape[1] != 3 or faces.shape[0] == 0:
         raise MeshError(where, None, "mesh has no triangle faces")
-    if faces.shape[0] > MAX_FACES:
-        raise MeshError(where, None, f"mesh has {faces.shape[0]} faces, more than the limit {MAX_FACES}")
     if positions.ndim != 2 or positions.shape[1] != 3 or positions.shape[0] == 0:
         raise MeshError(where, None, "mesh has no vertices")
-    if faces.min() < 0 or faces.max() >= positions.shape[0]:
+    if (faces.dtype.kind != "u" and faces.min() < 0) or faces.max() >= positions.shape[0]:
         raise MeshError(where, None, f"face index out of range (mesh has {positions.shape[0]} vertices)")
     if not np.isfinite(positions).all():
         raise MeshError(where, None, "mesh has non-finite (NaN or Inf) vertex coordinates")

@@ -19,6 +19,7 @@ STUDIES: dict[str, str | Callable[[bool, str], int]] = {
     "accuracy": "viewer.bench.accuracy:run",      # what accuracy costs in time (issue 5)
     "specialise": "viewer.bench.specialise:run",  # scene-specialised vs uber shader (issue 4)
     "peers": "viewer.bench.peers:run",            # against pyrender and polyscope (issue 7, bench/peers.py)
+    "bigmesh": "viewer.bench.bigmesh:run",        # first frame, memory, frame time vs faces, with polyscope
 }
 
 

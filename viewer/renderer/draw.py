@@ -28,6 +28,11 @@ MATERIAL_WORDS = 12
 # triangles, while the G-buffer costs 10-20 ns per covered pixel (two float32 RGBA writes and
 # reads). Two big triangles covering the frame: forward at any light count.
 DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
+# Mesh analyses (viewer/mesh_analysis.py) cost about as much as this many frames of the mesh
+# they speed up by a third at most (docs/speed.md, "Big meshes"), so a big mesh is analysed
+# only where that many frames are expected; below ANALYSE_ALWAYS_FACES they cost < 0.1 s.
+ANALYSIS_PAYBACK_FRAMES = 16
+ANALYSE_ALWAYS_FACES = 200_000
 # std140 sizes in float32 words
 FRAME_HEADER_WORDS = 16 + 4 + 4 + 4   # projection, ambient, eye_attenuation, switches
 POINT_LIGHT_WORDS = 12
@@ -43,25 +48,29 @@ class GpuMesh:
 
     The buffers hold the triangles in a spatially coherent order (:func:`coherent_order`),
     which lets the GL's vertex cache shade each vertex about once; ``face_order[k]`` is the
-    mesh face drawn as the k-th triangle (the mesh itself is not changed).
-    ``closed`` says whether back faces may be culled (:func:`encloses_volume`)."""
+    mesh face drawn as the k-th triangle (None: the mesh's own order; the mesh itself is
+    not changed).
+    ``closed`` says whether back faces may be culled (:func:`encloses_volume`).
+    ``analyse=False`` skips both analyses (a mesh drawn once: they would cost more than
+    they save); the buffers then hold the mesh's own order and nothing is culled."""
 
-    def __init__(self, ctx, mesh, reorder: bool = True):
+    def __init__(self, ctx, mesh, reorder: bool = True, analyse: bool = True):
         self.mesh = mesh  # keeps id(mesh) valid for the cache
         lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
         self.center = (lo + hi) / 2.0
         self.half_extent = (hi - lo) / 2.0
-        if reorder:
+        self.analysed = analyse
+        if reorder and analyse:
             self.face_order, vertex_order, indices = coherent_order(mesh.positions, mesh.indices)
         else:
-            self.face_order = np.arange(mesh.indices.shape[0])
-            vertex_order = np.arange(mesh.positions.shape[0])
-            indices = mesh.indices
-        interleaved = np.hstack([mesh.positions[vertex_order] - self.center, mesh.normals[vertex_order]]).astype("f4")
-        self.vbo = ctx.buffer(interleaved)
-        self.ibo = ctx.buffer(indices.astype("u4"))
+            self.face_order, vertex_order, indices = None, None, mesh.indices
+        self.vbo = ctx.buffer(_interleaved(mesh, self.center, vertex_order))
+        del vertex_order
+        # int32 indices (a file's, validated non-negative) go up as they are, without a copy.
+        self.ibo = ctx.buffer(indices.view("u4") if indices.dtype == np.int32 else indices.astype("u4"))
+        del indices
         self.index_count = mesh.indices.size
-        self.closed = encloses_volume(mesh.positions - self.center, mesh.indices)
+        self.closed = analyse and encloses_volume(mesh.positions - self.center, mesh.indices, mesh.weld)
         self.vaos: dict[int, object] = {}
 
     def vao(self, ctx, program):
@@ -85,6 +94,20 @@ class GpuMesh:
         self.vaos.clear()
         self.vbo.release()
         self.ibo.release()
+
+
+def _interleaved(mesh, center, vertex_order=None) -> np.ndarray:
+    """(V, 6) float32 rows (position - centre, normal), in ``vertex_order`` if given; the
+    float64 differences are rounded per step, without (V, 3) float64 temporaries."""
+    count = mesh.positions.shape[0] if vertex_order is None else vertex_order.size
+    out = np.empty((count, 6), dtype="f4")
+    step = 1 << 16  # small steps: their temporaries are reused from the heap, not faulted in
+    for start in range(0, count, step):
+        rows = slice(start, min(start + step, count))
+        pick = rows if vertex_order is None else vertex_order[rows]
+        np.subtract(mesh.positions[pick], center, out=out[rows, :3], casting="unsafe")
+        out[rows, 3:] = mesh.normals[pick]
+    return out
 
 
 class _FramePlan:
@@ -111,6 +134,11 @@ class Renderer:
 
     cull_closed_back_faces = True
     reorder_meshes = True  # False: upload triangles in the mesh's own order (to measure the gain)
+    # Frames this renderer expects to draw of each mesh (None: many, an interactive session);
+    # 1 for a one-shot render. With "auto" analysis, a big mesh drawn for fewer frames than
+    # its analyses take to repay is uploaded as it is (ANALYSIS_PAYBACK_FRAMES).
+    expected_frames: int | None = None
+    analyse_meshes: bool | str = "auto"
     # Deferred shading, when draw() is given its target: "auto" (DEFERRED_RULES), True, False.
     deferred: bool | str = "auto"
 
@@ -136,9 +164,19 @@ class Renderer:
     def gpu_mesh(self, mesh) -> GpuMesh:
         entry = self._meshes.get(id(mesh))
         if entry is None or entry.mesh is not mesh:
-            entry = GpuMesh(self.ctx, mesh, self.reorder_meshes)
+            entry = GpuMesh(self.ctx, mesh, self.reorder_meshes, self.analyses_pay(mesh))
             self._meshes[id(mesh)] = entry
         return entry
+
+    def analyses_pay(self, mesh) -> bool:
+        """Whether ``mesh`` is uploaded analysed (coherent order, closed-mesh culling): always
+        when ``analyse_meshes`` is True, never when False; under "auto" when the mesh is small
+        (ANALYSE_ALWAYS_FACES: the analyses cost milliseconds) or the frames expected reach
+        ANALYSIS_PAYBACK_FRAMES."""
+        if self.analyse_meshes != "auto":
+            return bool(self.analyse_meshes)
+        return mesh.face_count <= ANALYSE_ALWAYS_FACES or self.expected_frames is None \
+            or self.expected_frames >= ANALYSIS_PAYBACK_FRAMES
 
     def forget_meshes(self, keep=()) -> None:
         """Release GPU buffers of meshes not in ``keep`` (after loading another scene)."""

@@ -22,13 +22,15 @@ class HeadlessRenderer:
     ...     img = r.render(scene)          # (H, W, 4) float32, row 0 = top
     """
 
-    def __init__(self, size: tuple[int, int] | None = None, shader_dir: str | None = None, ctx=None):
+    def __init__(self, size: tuple[int, int] | None = None, shader_dir: str | None = None, ctx=None,
+                 expected_frames: int | None = None):
         from ..context import create_headless_context
 
         self.size = tuple(size) if size else None
         self._owns_ctx = ctx is None
         self.ctx = ctx or create_headless_context()
         self.renderer = Renderer(self.ctx, shader_dir)
+        self.renderer.expected_frames = expected_frames  # 1: one frame, analyses of big meshes skipped
         self._targets: dict[tuple, FloatTarget] = {}
         self.max_samples = int(self.ctx.info.get("GL_MAX_SAMPLES", 1))
 
@@ -86,5 +88,5 @@ class HeadlessRenderer:
 
 def render(scene: Scene, size=None, **options) -> np.ndarray:
     """One-shot headless render (creates and releases a context)."""
-    with HeadlessRenderer(size=size) as renderer:
+    with HeadlessRenderer(size=size, expected_frames=1) as renderer:
         return renderer.render(scene, **options)
