@@ -1,0 +1,151 @@
+"""Big-mesh paths on meshes of modest size: the direct readers, the weld, and the analysed
+and unanalysed uploads. (The 1M-16M face runs are the bigmesh benchmark, not tests.)"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import viewer
+from viewer import mesh_analysis, meshes, reference
+from viewer.reference import silhouette_mask
+from viewer.bench.bigmesh import torus_arrays
+from viewer.mesh_readers import read_binary_ply, read_binary_stl, write_binary_ply
+
+SCENE = """[render]
+size = [120, 100]
+[camera]
+eye = [0.0, 1.6, 3.2]
+fov_y = 40.0
+[[lights]]
+type = "point"
+position = [2.0, 3.0, 3.0]
+[[objects]]
+mesh = "{mesh}"
+rotate = [0.0, 30.0, 0.0]
+[objects.material]
+kd = [0.8, 0.6, 0.4]
+ks = 0.5
+"""
+
+
+def _scrambled_torus():
+    """A closed torus (128 x 64 x 2 faces) whose faces come in random order: the coherent
+    order then really changes the upload."""
+    positions, faces = torus_arrays(128, 64)
+    return positions, faces[np.random.default_rng(3).permutation(len(faces))]
+
+
+def test_binary_ply_reads_what_trimesh_reads(tmp_path):
+    import trimesh
+
+    positions, faces = _scrambled_torus()
+    path = str(tmp_path / "t.ply")
+    write_binary_ply(path, positions, faces)
+    ours = read_binary_ply(path)
+    theirs = trimesh.load(path, force="mesh", process=False)
+    assert ours[0].dtype == np.float32 and ours[1].dtype == np.int32
+    np.testing.assert_array_equal(ours[0], np.asarray(theirs.vertices))
+    np.testing.assert_array_equal(ours[1], np.asarray(theirs.faces))
+
+
+def test_binary_stl_reads_what_trimesh_reads(tmp_path):
+    import trimesh
+
+    positions, faces = torus_arrays(16, 8)
+    path = str(tmp_path / "t.stl")
+    trimesh.Trimesh(positions, faces, process=False).export(path)
+    ours = read_binary_stl(path)
+    theirs = trimesh.load(path, force="mesh", process=False)
+    np.testing.assert_array_equal(ours[0][ours[1]], np.asarray(theirs.vertices)[np.asarray(theirs.faces)])
+
+
+def test_files_the_direct_readers_do_not_handle_go_through_trimesh(tmp_path):
+    import trimesh
+
+    positions, faces = torus_arrays(16, 8)
+    path = str(tmp_path / "ascii.ply")
+    trimesh.Trimesh(positions, faces, process=False).export(path, encoding="ascii")
+    assert read_binary_ply(path) is None
+    mesh = meshes.load_mesh(path, ".")
+    assert mesh.face_count == len(faces) and mesh.positions.dtype == np.float64
+
+
+def _weld_by_unique(p):
+    """The definition: the smallest index of a vertex at the same position (-0.0 == 0.0)."""
+    _, inverse = np.unique(np.asarray(p, np.float64) + 0.0, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    smallest = np.full(inverse.max() + 1, len(p))
+    np.minimum.at(smallest, inverse, np.arange(len(p)))
+    return smallest[inverse]
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_weld_matches_its_definition_even_when_hashes_collide(monkeypatch, dtype):
+    rng = np.random.default_rng(0)
+    p = rng.random((3000, 3)).astype(dtype)
+    p[::7] = p[1::7][:len(p[::7])]   # repeated positions
+    p[5], p[6] = -0.0, 0.0           # signed zeros weld
+    grid = rng.integers(0, 3, (2000, 3)).astype(dtype)  # many repeats
+    for points in (p, grid):
+        np.testing.assert_array_equal(mesh_analysis.weld_positions(points), _weld_by_unique(points))
+    honest = mesh_analysis.sort_with_index
+    monkeypatch.setattr(mesh_analysis, "sort_with_index", lambda keys, bits: honest(keys & 3, bits))
+    for points in (p, grid):  # four hash values for thousands of positions: collisions everywhere
+        np.testing.assert_array_equal(mesh_analysis.weld_positions(points), _weld_by_unique(points))
+
+
+def test_smooth_normals_are_unchanged_by_the_float32_file_path():
+    """A float32 file's mesh keeps float32 arrays, with the normals of the float64 path rounded."""
+    positions, faces = _scrambled_torus()
+    narrow = meshes.build_mesh(positions, faces)
+    wide = meshes.build_mesh(positions.astype(np.float64), faces.astype(np.int64))
+    assert narrow.positions.dtype == narrow.normals.dtype == np.float32 and narrow.indices.dtype == np.int32
+    np.testing.assert_array_equal(narrow.normals, wide.normals.astype(np.float32))
+    np.testing.assert_array_equal(narrow.weld, wide.weld)
+
+
+def test_analysed_and_unanalysed_uploads_give_the_same_image(headless, tmp_path):
+    """Coherent order + culling (an interactive session) against the mesh as read (a one-shot
+    render of a big mesh): equal but on silhouette pixels the reference marks, where the
+    unculled GL can show a back face through a crack (test_render_paths says why)."""
+    positions, faces = _scrambled_torus()
+    write_binary_ply(str(tmp_path / "t.ply"), positions, faces)
+    (tmp_path / "s.toml").write_text(SCENE.format(mesh="t.ply"))
+    scene = viewer.load_scene(str(tmp_path / "s.toml"))
+    renderer = headless.renderer
+    try:
+        renderer.analyse_meshes = True
+        analysed = headless.render(scene).copy()
+        assert renderer.gpu_mesh(scene.objects[0].geometry).closed
+        renderer.forget_meshes()
+        renderer.analyse_meshes = False
+        plain = headless.render(scene).copy()
+        assert not renderer.gpu_mesh(scene.objects[0].geometry).analysed
+    finally:
+        renderer.analyse_meshes = "auto"
+        renderer.forget_meshes()
+    assert (analysed[..., 3] > 0).mean() > 0.3  # the torus is in view
+    differ = (analysed != plain).any(axis=-1)
+    if differ.any():
+        _, buffers = reference.render_buffers(scene)
+        assert not (differ & ~silhouette_mask(buffers)).any()
+        assert differ.mean() < 1e-3
+
+
+def test_one_shot_renders_skip_the_analyses_of_big_meshes_only():
+    from viewer.renderer.draw import ANALYSE_ALWAYS_FACES, ANALYSIS_PAYBACK_FRAMES, Renderer
+
+    class Big:
+        face_count = ANALYSE_ALWAYS_FACES + 1
+
+    class Small:
+        face_count = ANALYSE_ALWAYS_FACES
+
+    renderer = Renderer.__new__(Renderer)  # the policy needs no context
+    renderer.expected_frames = 1
+    assert not renderer.analyses_pay(Big) and renderer.analyses_pay(Small)
+    renderer.expected_frames = ANALYSIS_PAYBACK_FRAMES
+    assert renderer.analyses_pay(Big)
+    renderer.expected_frames = None  # an interactive session
+    assert renderer.analyses_pay(Big)
