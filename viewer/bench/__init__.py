@@ -20,6 +20,7 @@ STUDIES: dict[str, str | Callable[[bool, str], int]] = {
     "specialise": "viewer.bench.specialise:run",  # scene-specialised vs uber shader (issue 4)
     "peers": "viewer.bench.peers:run",            # against pyrender and polyscope (issue 7, bench/peers.py)
     "bigmesh": "viewer.bench.bigmesh:run",        # first frame, memory, frame time vs faces, with polyscope
+    "distance": "viewer.bench.distance:run",      # lighting error against eye distance (docs/stability.md)
 }
 
 
