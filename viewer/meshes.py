@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 import os
 import re
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 
@@ -29,6 +31,28 @@ DEGENERATE_NORMAL_LENGTH = 1e-12
 # Faces per step of the normals' accumulation: its temporaries (a few MB) are reused from the
 # heap step after step instead of being faulted in afresh as one big array would be.
 NORMALS_CHUNK_FACES = 1 << 16
+
+
+# Where a load reports its progress: progress(stage, fraction) with the stage "reading" or
+# "normals"; set per thread by :func:`reporting_progress` (a viewer's loading thread), so
+# load_scene and load_mesh need no extra parameter.
+_PROGRESS: ContextVar = ContextVar("mesh_load_progress", default=None)
+
+
+@contextmanager
+def reporting_progress(progress):
+    """Mesh loads in this thread (and context) call ``progress(stage, fraction)`` meanwhile."""
+    token = _PROGRESS.set(progress)
+    try:
+        yield
+    finally:
+        _PROGRESS.reset(token)
+
+
+def _report(stage: str, fraction: float) -> None:
+    progress = _PROGRESS.get()
+    if progress is not None:
+        progress(stage, fraction)
 
 
 @dataclass(frozen=True, eq=False)
@@ -322,6 +346,9 @@ def load_mesh(spec: str, base_dir: str, smooth: bool = True, where: str | None =
     if not path.lower().endswith(MESH_SUFFIXES):
         raise MeshError(path, None, "unsupported mesh format; use one of " + " ".join(MESH_SUFFIXES))
     st = os.stat(path)
+    _report("reading", 0.0)
     positions, faces = _file_arrays(path, st.st_mtime_ns, st.st_size)
     validate_arrays(positions, faces, path)
-    return build_mesh(positions, faces, smooth, os.path.basename(path))
+    _report("normals", 0.0)
+    return build_mesh(positions, faces, smooth, os.path.basename(path),
+                      progress=lambda fraction: _report("normals", fraction))

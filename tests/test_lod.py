@@ -1,0 +1,65 @@
+"""Stand-ins for big meshes while the camera moves (viewer/lod.py), on modest meshes."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from viewer import lod, meshes
+from viewer.bench.bigmesh import torus_arrays
+from viewer.scene import Scene, SceneObject
+
+MAJOR, MINOR = 1.0, 0.35
+
+
+def _torus_mesh():
+    positions, faces = torus_arrays(128, 64, MAJOR, MINOR)  # 16,384 faces
+    return meshes.build_mesh(positions, faces, True, "torus.ply")
+
+
+def test_simplified_mesh_keeps_the_shape_with_fewer_faces():
+    exact = _torus_mesh()
+    stand_in = lod.simplify(exact, faces=2000)
+    assert 1000 <= stand_in.face_count <= 2000 < exact.face_count
+    assert stand_in.stats["simplified_from"] == exact.face_count
+    assert stand_in.name == "torus.ply" + lod.SIMPLIFIED_SUFFIX
+    # Every vertex stays near the torus: distance to the core circle = the minor radius, within
+    # 2 % of it (an 8x coarser tessellation of this torus sags by ~0.5 % between vertices).
+    p = stand_in.positions
+    ring = np.hypot(p[:, 0], p[:, 2]) - MAJOR
+    np.testing.assert_allclose(np.hypot(ring, p[:, 1]), MINOR, rtol=0.02)
+    np.testing.assert_allclose(np.linalg.norm(stand_in.normals, axis=1), 1.0, rtol=1e-6)
+
+
+def test_moving_scene_swaps_in_ready_stand_ins_only(monkeypatch):
+    exact = _torus_mesh()
+    small = meshes.load_mesh("builtin:sphere", ".")
+    scene = Scene(objects=[SceneObject(mesh="torus.ply", geometry=exact),
+                           SceneObject(mesh="builtin:sphere", geometry=small)])
+    monkeypatch.setattr(lod, "SIMPLIFY_ABOVE_FACES", 10_000)  # the torus is "big", the sphere not
+    stand_ins = lod.StandIns(make=lambda mesh: lod.simplify(mesh, faces=2000))
+    drawn, label = lod.moving_scene(scene, stand_ins)
+    assert drawn is scene and label is None           # not ready yet: the exact mesh, no label
+    stand_ins.wait(60)
+    drawn, label = lod.moving_scene(scene, stand_ins)
+    assert drawn is not scene and drawn.objects[0].geometry.face_count <= 2000
+    assert drawn.objects[1].geometry is small
+    assert scene.objects[0].geometry is exact         # the scene itself keeps the exact mesh
+    assert label.startswith("simplified while moving") and f"{exact.face_count:,}" in label
+    stand_ins.forget(keep=[])
+    assert lod.moving_scene(scene, stand_ins)[1] is None
+
+
+def test_load_progress_reports_the_stages(tmp_path):
+    from viewer.mesh_readers import write_binary_ply
+
+    positions, faces = torus_arrays(512, 256)  # 262,144 faces: four steps of the normals
+    write_binary_ply(str(tmp_path / "t.ply"), positions, faces)
+    seen = []
+    with meshes.reporting_progress(lambda stage, fraction: seen.append((stage, fraction))):
+        meshes.load_mesh(str(tmp_path / "t.ply"), ".")
+    assert seen[0] == ("reading", 0.0) and seen[-1] == ("normals", 1.0)
+    normals = [f for stage, f in seen if stage == "normals"]
+    assert len(normals) > 2 and normals == sorted(normals)
+    seen.clear()
+    meshes.load_mesh(str(tmp_path / "t.ply"), ".")  # outside the block: nobody is told
+    assert seen == []
