@@ -149,3 +149,34 @@ def test_one_shot_renders_skip_the_analyses_of_big_meshes_only():
     assert renderer.analyses_pay(Big)
     renderer.expected_frames = None  # an interactive session
     assert renderer.analyses_pay(Big)
+
+
+def test_background_analyses_swap_in_the_analysed_upload(headless, tmp_path, monkeypatch):
+    """The viewer's renderer draws a big mesh at once as it is and swaps in the analysed
+    upload when the analyses' thread is done; the images agree as above."""
+    from viewer.renderer import draw
+
+    monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 1000)  # the 16k-face torus counts as big
+    positions, faces = _scrambled_torus()
+    write_binary_ply(str(tmp_path / "t.ply"), positions, faces)
+    (tmp_path / "s.toml").write_text(SCENE.format(mesh="t.ply"))
+    scene = viewer.load_scene(str(tmp_path / "s.toml"))
+    mesh = scene.objects[0].geometry
+    renderer = headless.renderer
+    try:
+        renderer.background_analyses = True
+        first = headless.render(scene).copy()
+        assert not renderer.gpu_mesh(mesh).analysed
+        renderer._analyses[id(mesh)].done.wait(60)
+        assert renderer.analyses_ready()
+        swapped = headless.render(scene).copy()
+        entry = renderer.gpu_mesh(mesh)
+        assert entry.analysed and entry.closed and not renderer.analyses_ready()
+    finally:
+        renderer.background_analyses = False
+        renderer.forget_meshes()
+    differ = (first != swapped).any(axis=-1)
+    if differ.any():
+        _, buffers = reference.render_buffers(scene)
+        assert not (differ & ~silhouette_mask(buffers)).any()
+        assert differ.mean() < 1e-3

@@ -27,12 +27,13 @@ def needs_stand_in(mesh: Mesh) -> bool:
     return mesh.face_count > SIMPLIFY_ABOVE_FACES
 
 
-def simplify(mesh: Mesh, faces: int = STAND_IN_FACES) -> Mesh:
+def simplify(mesh: Mesh, faces: int | None = None) -> Mesh:
     """A quadric-error simplification of ``mesh`` to about ``faces`` triangles, with smooth
     normals of its own (:func:`viewer.meshes.build_mesh`); ``stats["simplified_from"]`` is
     the exact mesh's face count."""
     import fast_simplification  # imported only when a big mesh is drawn while moving
 
+    faces = STAND_IN_FACES if faces is None else faces
     points, triangles = fast_simplification.simplify(
         np.asarray(mesh.positions, dtype=np.float64), np.asarray(mesh.indices, dtype=np.int32),
         target_count=min(faces, mesh.face_count))

@@ -18,6 +18,11 @@ def _spread_bits(x: np.ndarray) -> np.ndarray:
     return (x | (x << 2)) & 0x9249249
 
 
+def _index_type(count: int):
+    """int32 where ``count`` ids fit (half the memory of int64 for a big mesh's arrays)."""
+    return np.int32 if count < 2**31 else np.int64
+
+
 # Faces per step where a pass over the faces would otherwise make (F, 3, 3) temporaries.
 CHUNK_FACES = 1 << 20
 
@@ -58,7 +63,7 @@ def coherent_order(positions: np.ndarray, indices: np.ndarray):
     _, vertex_order = sort_with_index(first, max(1, (vertex_count - 1).bit_length()))
     vertex_order = vertex_order[:np.count_nonzero(first < flat.size)]
     del first
-    renumber = np.empty(vertex_count, dtype=np.int64)
+    renumber = np.empty(vertex_count, dtype=_index_type(vertex_count))
     renumber[vertex_order] = np.arange(vertex_order.size)
     return face_order, vertex_order, renumber[faces]
 
@@ -75,18 +80,19 @@ def encloses_volume(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray
     culling back faces changes no pixel.
     """
     weld = weld_positions(positions) if weld is None else weld
-    faces = weld[indices]
+    n = int(weld.max()) + 1
+    faces = weld.astype(_index_type(n), copy=False)[indices]
     keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0])
-    faces = faces[keep]
+    if not keep.all():
+        faces = faces[keep]
     if faces.shape[0] < 4:
         return False
-    n = int(weld.max()) + 1
-    start, end = faces.ravel(), faces[:, [1, 2, 0]].ravel()
+    start, end = faces.ravel(), np.roll(faces, -1, axis=1).ravel()
     # Each edge once as (low, high): the directed edges going up must be exactly the
     # directed edges going down, reversed, each once.
     up = start < end
-    upward = np.sort(start[up] * n + end[up])
-    downward = np.sort(end[~up] * n + start[~up])
+    upward = np.sort(start[up].astype(np.int64) * n + end[up])
+    downward = np.sort(end[~up].astype(np.int64) * n + start[~up])
     if np.any(upward[1:] == upward[:-1]) or not np.array_equal(upward, downward):
         return False
     del upward, downward
@@ -166,7 +172,7 @@ def _connected_pieces(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Connected-component label of each of ``n`` vertices under edges (a, b): hook each
     root onto the smallest root it touches, then jump pointers until every vertex points
     at a root; repeat until no edge spans two components."""
-    parent = np.arange(n)
+    parent = np.arange(n, dtype=_index_type(n))
     while True:
         pa, pb = parent[a], parent[b]
         differ = pa != pb

@@ -25,6 +25,7 @@ import numpy as np
 from ..errors import OutputError, ShaderError, ViewerError
 from ..features import derive_features
 from ..imageio import write_npy, write_png
+from ..lod import StandIns, moving_scene
 from ..renderer import Renderer
 from ..scene import Material, Scene, SceneObject, load_scene
 from ..watch import FileWatcher
@@ -101,10 +102,20 @@ class _LoadJob:
         self.kind, self.path, self.keep_camera_if_same = kind, path, keep_camera_if_same
         self.result = None
         self.error: str | None = None
+        self.stage, self.fraction = "reading", 0.0  # the mesh load's progress (the panel's bar)
         self.done = threading.Event()
         threading.Thread(target=self._run, name=f"load-{kind}", daemon=True).start()
 
+    def _progress(self, stage: str, fraction: float) -> None:
+        self.stage, self.fraction = stage, fraction
+
     def _run(self):
+        from ..meshes import reporting_progress
+
+        with reporting_progress(self._progress):
+            self._load()
+
+    def _load(self):
         try:
             if self.kind == "mesh":
                 from ..meshes import load_mesh
@@ -140,6 +151,12 @@ class App:
         self.options = S.ViewOptions()
         self.orbit = OrbitCamera(scene.camera)
         self.renderer = Renderer(self.ctx, shader_dir)
+        self.renderer.background_analyses = True  # a big mesh draws at once, analysed later
+        # Simplified stand-ins of big meshes for frames drawn while the camera moves; the
+        # status names them while they are drawn (drawn_simplified).
+        self.stand_ins = StandIns()
+        self.drawn_simplified: str | None = None
+        self._drawn_camera = None
         self.reloader = ShaderReloader(self.renderer, log=self.log)
         self.presenter = Presenter(self.ctx)
         self.lines = LineOverlay(self.ctx)
@@ -501,8 +518,8 @@ class App:
 
     def view_image(self) -> np.ndarray:
         """The current 3D view as rendered: (H, W, 4) float32 linear L_e, row 0 = top."""
-        if self.target is None or self.target.size != self.view_size:
-            self._render_view()
+        if self.target is None or self.target.size != self.view_size or self.drawn_simplified:
+            self._render_view(exact=True)  # screenshots always see the exact meshes
         return self.target.read()
 
     def render_image(self, size: tuple[int, int]) -> np.ndarray:
@@ -574,7 +591,9 @@ class App:
 
     def needs_frame(self) -> bool:
         return (self._dirty or self.options.continuous or time.perf_counter() < self._redraw_until
-                or self.drag is not None or (self.error_job is not None and not self.error_job.done))
+                or self.drag is not None or (self.error_job is not None and not self.error_job.done)
+                or self.load_job is not None or self.drawn_simplified is not None
+                or self.renderer.analyses_ready())
 
     def _render_signature(self) -> tuple:
         o = self.options
@@ -594,8 +613,10 @@ class App:
             return [("phong", 0, left), ("blinn", left, width - left)]
         return [(self.scene.render.specular, 0, width)]
 
-    def _draw_view(self, target: ViewTarget, size: tuple[int, int], record: bool = True) -> None:
-        """Draw the scene (both halves in split view) into ``target``."""
+    def _draw_view(self, target: ViewTarget, size: tuple[int, int], record: bool = True, scene=None) -> None:
+        """Draw the scene (both halves in split view) into ``target``; ``scene``: what to draw
+        instead of the app's scene (the stand-ins while moving)."""
+        scene = scene or self.scene
         target.begin(self.scene.render.background)
         width, height = size
         halves = self._halves(width)
@@ -612,7 +633,7 @@ class App:
             if len(halves) > 1:
                 self.ctx.scissor = (x, 0, w, height)
             try:
-                self.renderer.draw(self.scene, size, use, self.camera, flip_y=True)
+                self.renderer.draw(scene, size, use, self.camera, flip_y=True)
             except (ShaderError, ValueError, KeyError) as exc:
                 self.message(f"cannot draw with this program: {exc}", "error")
             except Exception as exc:  # moderngl.Error (e.g. a shader with no inputs left)
@@ -624,7 +645,13 @@ class App:
             self.reloader.set_in_use(requested)
             self.drawn_features = drawn
 
-    def _render_view(self) -> None:
+    def _render_view(self, exact: bool = False) -> None:
+        """Draw the window's view; while the camera moves (a drag, or a camera other than the
+        last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
+        camera = self.camera
+        moving = not exact and (self.drag is not None or camera != self._drawn_camera)
+        scene, self.drawn_simplified = moving_scene(self.scene, self.stand_ins) if moving else (self.scene, None)
+        self._drawn_camera = camera
         size = self.view_size
         samples = self._samples_for(size)
         if self.target is None or self.target.size != size or self.target.samples != samples:
@@ -632,7 +659,7 @@ class App:
                 self.target.release()
             self.target = ViewTarget(self.ctx, size, samples)
         with self.timer:
-            self._draw_view(self.target, size)
+            self._draw_view(self.target, size, scene=scene)
         self.view_renders += 1
         self.drawn_generation = self.reloader.generation
         self.pick_report = None
@@ -651,7 +678,8 @@ class App:
         self._refresh_controls()
         signature = self._render_signature()
         if (signature != self._signature or self.options.continuous or self.target is None
-                or self.target.size != (width, height)):
+                or self.target.size != (width, height) or self.drawn_simplified is not None
+                or self.renderer.analyses_ready()):
             self._render_view()
             self._signature = signature
         self._update_error_view(signature)

@@ -162,6 +162,11 @@ class Panel:
         w, h = app.view_size
         imgui.text(f"{w}x{h}   GPU (3D view) {gpu}   frame {cpu}")
         imgui.text(f"{fps:.0f} FPS" + ("" if app.options.continuous else " (draws on change; C: continuous)"))
+        if app.drawn_simplified:  # a stand-in drew this frame: say so
+            imgui.text_colored(DIM, app.drawn_simplified)
+        job = app.load_job
+        if job is not None and not job.done.is_set():  # the mesh being read: its stage and share
+            imgui.progress_bar(job.fraction, (-1, 0), f"loading {os.path.basename(job.path)}: {job.stage}")
         variants = ", ".join(sorted({"uber" if f.uber else f"{f.specular}/{f.shading}" for f in app.drawn_features}))
         imgui.text_colored(DIM, f"program: {variants or 'none (see the errors below)'}")
 

@@ -7,6 +7,7 @@ form (an EGL context, arrays back) is :mod:`viewer.renderer.headless`.
 from __future__ import annotations
 
 import os
+import threading
 
 import numpy as np
 
@@ -47,22 +48,20 @@ class GpuMesh:
     ``analyse=False`` skips both analyses (a mesh drawn once: they would cost more than
     they save); the buffers then hold the mesh's own order and nothing is culled."""
 
-    def __init__(self, ctx, mesh, reorder: bool = True, analyse: bool = True):
+    def __init__(self, ctx, mesh, reorder: bool = True, analyse: bool = True, analysis=None):
         self.mesh = mesh  # keeps id(mesh) valid for the cache
         self.center = mesh.center
         self.half_extent = mesh.positions.max(axis=0) - mesh.center
-        self.analysed = analyse
-        if reorder and analyse:
-            self.face_order, vertex_order, indices = coherent_order(mesh.positions, mesh.indices)
-        else:
-            self.face_order, vertex_order, indices = None, None, mesh.indices
+        if analysis is None and analyse:
+            analysis = analyse_for_upload(mesh, reorder)
+        self.analysed = analysis is not None
+        face_order, vertex_order, indices, closed = analysis or (None, None, mesh.indices, False)
+        self.face_order = face_order
         self.vbo = ctx.buffer(_interleaved(mesh, self.center, vertex_order))
-        del vertex_order
-        # int32 indices (a file's, validated non-negative) go up as they are, without a copy.
+        # int32 indices (validated non-negative) go up as they are, without a copy.
         self.ibo = ctx.buffer(indices.view("u4") if indices.dtype == np.int32 else indices.astype("u4"))
-        del indices
         self.index_count = mesh.indices.size
-        self.closed = analyse and encloses_volume(mesh.positions - self.center, mesh.indices, mesh.weld)
+        self.closed = closed
         self.vaos: dict[int, object] = {}
 
     def vao(self, ctx, program):
@@ -88,6 +87,17 @@ class GpuMesh:
         self.ibo.release()
 
 
+def analyse_for_upload(mesh, reorder: bool = True) -> tuple:
+    """(face order or None, vertex order or None, indices to upload, closed): the analyses of
+    :mod:`viewer.mesh_analysis` a GpuMesh needs; GL-free, so a thread can run them."""
+    if reorder:
+        face_order, vertex_order, indices = coherent_order(mesh.positions, mesh.indices)
+    else:
+        face_order, vertex_order, indices = None, None, mesh.indices
+    closed = encloses_volume(mesh.positions - mesh.center, mesh.indices, mesh.weld)
+    return face_order, vertex_order, indices, closed
+
+
 def _interleaved(mesh, center, vertex_order=None) -> np.ndarray:
     """(V, 6) float32 rows (position - centre, normal), in ``vertex_order`` if given; the
     float64 differences are rounded per step, without (V, 3) float64 temporaries."""
@@ -100,6 +110,23 @@ def _interleaved(mesh, center, vertex_order=None) -> np.ndarray:
         np.subtract(mesh.positions[pick], center, out=out[rows, :3], casting="unsafe")
         out[rows, 3:] = mesh.normals[pick]
     return out
+
+
+class _BackgroundAnalysis:
+    """analyse_for_upload of one mesh in a daemon thread; ``result`` None if it failed."""
+
+    def __init__(self, mesh, reorder: bool):
+        self.mesh, self.result = mesh, None
+        self.done = threading.Event()
+        threading.Thread(target=self._run, args=(reorder,), name="mesh-analysis", daemon=True).start()
+
+    def _run(self, reorder: bool) -> None:
+        try:
+            self.result = analyse_for_upload(self.mesh, reorder)
+        except Exception:  # the mesh stays drawn unanalysed (exact, only slower)
+            self.result = None
+        finally:
+            self.done.set()
 
 
 class _FramePlan:
@@ -132,6 +159,9 @@ class Renderer:
     # its analyses take to repay is uploaded as it is (ANALYSIS_PAYBACK_FRAMES).
     expected_frames: int | None = None
     analyse_meshes: bool | str = "auto"
+    # True (the viewer): a big mesh's analyses run in a thread; it draws at once unanalysed,
+    # and the analysed upload swaps in on the first draw after they finish (analyses_ready).
+    background_analyses = False
     # Deferred shading, when draw() is given its target: "auto" (DEFERRED_RULES), True, False.
     deferred: bool | str = "auto"
     # Where the coordinates lighting is computed in have their origin (frame.glsl): "object", each
@@ -146,6 +176,7 @@ class Renderer:
         # shaders from another folder (--shader-dir, being edited) are always drawn forward.
         self._shipped_shaders = os.path.realpath(self.programs.shader_dir) == os.path.realpath(resources.shader_dir())
         self._meshes: dict[int, GpuMesh] = {}
+        self._analyses: dict[int, _BackgroundAnalysis] = {}
         self._ubo = None
         self._ubo_alignment = max(16, int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)))
         self._max_block_bytes = int(ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384))  # 16384: GL's minimum
@@ -162,9 +193,28 @@ class Renderer:
     def gpu_mesh(self, mesh) -> GpuMesh:
         entry = self._meshes.get(id(mesh))
         if entry is None or entry.mesh is not mesh:
-            entry = GpuMesh(self.ctx, mesh, self.reorder_meshes, self.analyses_pay(mesh))
+            analyse = self.analyses_pay(mesh)
+            if analyse and self.background_analyses and mesh.face_count > ANALYSE_ALWAYS_FACES:
+                # Drawn at once as it is; the analysed upload replaces it when its thread is done.
+                entry = GpuMesh(self.ctx, mesh, self.reorder_meshes, analyse=False)
+                self._analyses[id(mesh)] = _BackgroundAnalysis(mesh, self.reorder_meshes)
+            else:
+                entry = GpuMesh(self.ctx, mesh, self.reorder_meshes, analyse)
             self._meshes[id(mesh)] = entry
+        elif not entry.analysed and id(mesh) in self._analyses:
+            job = self._analyses[id(mesh)]
+            if job.done.is_set() and job.mesh is mesh:
+                del self._analyses[id(mesh)]
+                if job.result is not None:
+                    entry.release()
+                    self._models.clear()  # its keys hold the replaced GpuMesh
+                    entry = self._meshes[id(mesh)] = GpuMesh(self.ctx, mesh, self.reorder_meshes,
+                                                             analysis=job.result)
         return entry
+
+    def analyses_ready(self) -> bool:
+        """Whether a background analysis finished since the last draw (a redraw swaps it in)."""
+        return any(job.done.is_set() for job in self._analyses.values())
 
     def analyses_pay(self, mesh) -> bool:
         """Whether ``mesh`` is uploaded analysed (coherent order, closed-mesh culling): always
@@ -181,6 +231,7 @@ class Renderer:
         keep_ids = {id(m) for m in keep}
         for key in [k for k in self._meshes if k not in keep_ids]:
             self._meshes.pop(key).release()
+        self._analyses = {k: job for k, job in self._analyses.items() if k in keep_ids}
         self._models.clear()
 
     def forget_program(self, program) -> None:
@@ -376,6 +427,7 @@ class Renderer:
         for entry in self._meshes.values():
             entry.release()
         self._meshes.clear()
+        self._analyses.clear()
         self._models.clear()
         self._cameras.clear()
         self.programs.release()
