@@ -18,8 +18,8 @@ from .meshes import Mesh, build_mesh
 
 # Meshes above this get a stand-in; below it the exact mesh draws at interactive rates.
 SIMPLIFY_ABOVE_FACES = 1_000_000
-# Faces of a stand-in: llvmpipe draws about this many at >= 10 FPS at 880 x 800 (docs/speed.md).
-STAND_IN_FACES = 200_000
+# Faces of a stand-in: llvmpipe draws it at >= 10 FPS at 880 x 800 on this machine (docs/speed.md).
+STAND_IN_FACES = 50_000
 SIMPLIFIED_SUFFIX = " (simplified)"
 
 

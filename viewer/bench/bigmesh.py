@@ -35,6 +35,8 @@ PEERS_PYTHON = os.environ.get("BIGMESH_PEERS_PYTHON", "/tmp/peers-venv/bin/pytho
 # (rings, sides): faces = 2 * rings * sides
 TORI = {"1M": (1024, 512), "4M": (2048, 1024), "16M": (4096, 2048)}
 QUICK_TORI = {"250k": (512, 256), "1M": (1024, 512)}
+ROUNDS = {"250k": 3, "1M": 3, "4M": 3, "16M": 1}  # fresh processes per round; medians reported
+ORBIT_SIZE = (880, 800)  # the viewer's window: frames of the stand-in drawn while orbiting
 SIZE = 512
 FRAMES = 5
 EYE, FOV_Y = (0.0, 1.6, 3.2), 40.0
@@ -155,6 +157,23 @@ def worker(kind: str, path: str, out: str) -> int:
                 times.append(time.perf_counter() - start)
             result["frame_s"] = sorted(times)[len(times) // 2]
             result["coverage"] = float((image[..., 3] > 0).mean())
+            from viewer import lod
+
+            mesh = scene.objects[0].geometry
+            if lod.needs_stand_in(mesh):  # what the viewer draws while orbiting, at its window size
+                start = time.perf_counter()
+                stand_in = lod.simplify(mesh)
+                result["simplify_s"] = time.perf_counter() - start
+                result["stand_in_faces"] = stand_in.face_count
+                scene.objects[0].geometry = stand_in
+                orbit = np.empty((ORBIT_SIZE[1], ORBIT_SIZE[0], 4), np.float32)
+                renderer.render(scene, size=ORBIT_SIZE, out=orbit)
+                times = []
+                for _ in range(FRAMES):
+                    start = time.perf_counter()
+                    renderer.render(scene, size=ORBIT_SIZE, out=orbit)
+                    times.append(time.perf_counter() - start)
+                result["orbit_frame_s"] = sorted(times)[len(times) // 2]
     elif kind == "ours-first":
         import runpy
 
@@ -172,9 +191,9 @@ def worker(kind: str, path: str, out: str) -> int:
 # --- the study --------------------------------------------------------------------------------
 
 
-def _run(args: list[str], env=None) -> dict:
+def _run(args: list[str], env=None, cwd=None) -> dict:
     start = time.perf_counter()
-    proc = subprocess.run(args, capture_output=True, text=True, env=env)
+    proc = subprocess.run(args, capture_output=True, text=True, env=env, cwd=cwd)
     wall = time.perf_counter() - start
     line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("BIGMESH ")), None)
     if proc.returncode != 0 or line is None:
@@ -183,8 +202,20 @@ def _run(args: list[str], env=None) -> dict:
     return dict(json.loads(line[len("BIGMESH "):]), wall_s=wall)
 
 
-def measure(label: str, rings: int, sides: int, scratch: str, peers_python: str | None) -> dict:
-    """One row: the mesh written, then ours and polyscope, first frame then frames."""
+def _median_of(rounds: list[dict]) -> dict:
+    """Per key, the median over the rounds that have it (errors: the first one)."""
+    ok = [r for r in rounds if "error" not in r]
+    if not ok:
+        return rounds[0]
+    keys = {k for r in ok for k, v in r.items() if isinstance(v, (int, float))}
+    out = {k: sorted(r[k] for r in ok if k in r)[len([r for r in ok if k in r]) // 2] for k in keys}
+    out["rounds"] = len(ok)
+    return out
+
+
+def measure(label: str, rings: int, sides: int, scratch: str, peers_python: str | None, rounds: int = 1) -> dict:
+    """One row: the mesh written, then per round ours and polyscope in turn, first frame
+    then frames, each in a fresh process; the medians over the rounds."""
     from viewer.mesh_readers import write_binary_ply
 
     mesh_path = os.path.join(scratch, f"torus_{label}.ply")
@@ -200,19 +231,17 @@ def measure(label: str, rings: int, sides: int, scratch: str, peers_python: str 
     here = os.path.abspath(__file__)
     root = os.path.dirname(os.path.dirname(os.path.dirname(here)))
     ours_env = dict(os.environ, PYTHONPATH=root + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    row["ours_first"] = _run([sys.executable, here, "--worker", "ours-first", scene_path, png], ours_env)
-    row["ours_frames"] = _run([sys.executable, here, "--worker", "ours-frames", scene_path, png], ours_env)
-    if peers_python:
-        peer_env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-        cwd = tempfile.mkdtemp(prefix="bigmesh-polyscope-")  # polyscope writes imgui.ini here
+    peer_env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    cwd = tempfile.mkdtemp(prefix="bigmesh-polyscope-")  # polyscope writes imgui.ini here
+    runs: dict[str, list[dict]] = {}
+    for _ in range(rounds):
         for kind in ("first", "frames"):
-            start = time.perf_counter()
-            proc = subprocess.run([peers_python, here, "--worker", f"polyscope-{kind}", mesh_path, png],
-                                  capture_output=True, text=True, env=peer_env, cwd=cwd)
-            wall = time.perf_counter() - start
-            line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("BIGMESH ")), None)
-            row[f"polyscope_{kind}"] = dict(json.loads(line[8:]), wall_s=wall) if line and proc.returncode == 0 \
-                else {"error": " | ".join(proc.stderr.strip().splitlines()[-3:])}
+            runs.setdefault(f"ours_{kind}", []).append(
+                _run([sys.executable, here, "--worker", f"ours-{kind}", scene_path, png], ours_env))
+            if peers_python:
+                runs.setdefault(f"polyscope_{kind}", []).append(
+                    _run([peers_python, here, "--worker", f"polyscope-{kind}", mesh_path, png], peer_env, cwd))
+    row.update({key: _median_of(values) for key, values in runs.items()})
     os.remove(mesh_path)
     return row
 
@@ -232,8 +261,9 @@ def table(rows: list[dict]) -> str:
     """The Markdown table: per face count, ours and polyscope, and the ratios polyscope / ours
     (ours / polyscope for memory)."""
     lines = ["| faces | file MB | first frame s: ours | polyscope | polyscope / ours | peak RSS MiB: ours"
-             " | polyscope | ours / polyscope | frame ms: ours | polyscope | polyscope / ours |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             " | polyscope | ours / polyscope | frame ms: ours | polyscope | polyscope / ours"
+             " | orbit at 880x800: stand-in faces | ms | simplify s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         of, pf = r["ours_first"], r.get("polyscope_first", {})
         om, pm = r["ours_frames"], r.get("polyscope_frames", {})
@@ -242,7 +272,9 @@ def table(rows: list[dict]) -> str:
                      f"{_cell(pf, 'wall_s', '.2f')} | {_ratio(pf, of, 'wall_s')} | {_cell(of, 'peak_mib', '.0f')} | "
                      f"{_cell(pf, 'peak_mib', '.0f')} | {_ratio(of, pf, 'peak_mib')} | "
                      f"{_cell(frame['o'], 'ms', '.0f')} | {_cell(frame['p'], 'ms', '.0f')} | "
-                     f"{_ratio(frame['p'], frame['o'], 'ms')} |")
+                     f"{_ratio(frame['p'], frame['o'], 'ms')} | {_cell(om, 'stand_in_faces', ',')} | "
+                     f"{_cell({'ms': om['orbit_frame_s'] * 1e3} if 'orbit_frame_s' in om else {}, 'ms', '.0f')} | "
+                     f"{_cell(om, 'simplify_s', '.1f')} |")
     errors = [f"- {r['label']} {k}: {v['error']}" for r in rows for k, v in r.items()
               if isinstance(v, dict) and "error" in v]
     return "\n".join(lines + ([""] + errors if errors else [])) + "\n"
@@ -278,7 +310,7 @@ def run(quick: bool, out_dir: str) -> int:
     scratch = tempfile.mkdtemp(prefix="bigmesh-")
     rows = []
     for label, (rings, sides) in (QUICK_TORI if quick else TORI).items():
-        rows.append(measure(label, rings, sides, scratch, peers_python))
+        rows.append(measure(label, rings, sides, scratch, peers_python, ROUNDS[label]))
         print(json.dumps(rows[-1]), flush=True)
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     text = f"{time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, load average {load} at the end\n\n" + table(rows)
