@@ -97,14 +97,27 @@ def encloses_volume(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray
         return False
     del upward, downward
     piece = _connected_pieces(n, start[up], end[up])[faces[:, 0]]
-    signed = np.zeros(faces.shape[0])
-    kept = np.flatnonzero(keep)
-    for first in range(0, kept.size, CHUNK_FACES):
-        p0, p1, p2 = (positions[indices[kept[first:first + CHUNK_FACES], k]] for k in range(3))
-        signed[first:first + p0.shape[0]] = np.einsum("ij,ij->i", p0, np.cross(p1, p2)) / 6.0
+    # p0 . (p1 x p2) = p0 . ((p1 - p0) x (p2 - p0)), from float64 coordinate columns in steps.
+    signed = np.empty(faces.shape[0])
+    columns = [np.ascontiguousarray(positions[:, axis], dtype=np.float64) for axis in range(3)]
+    kept = indices if keep.all() else indices[keep]
+    for first in range(0, kept.shape[0], 1 << 16):
+        part = kept[first:first + (1 << 16)]
+        n = face_normal_columns(columns, part)
+        signed[first:first + part.shape[0]] = sum(np.take(c, part[:, 0]) * n_axis
+                                                  for c, n_axis in zip(columns, n)) / 6.0
     volumes = np.bincount(piece, weights=signed)
     scale = float(np.ptp(positions, axis=0).max()) ** 3
     return bool(np.all(volumes[np.bincount(piece) > 0] > 1e-9 * scale))
+
+
+def face_normal_columns(columns, faces) -> list[np.ndarray]:
+    """(p1 - p0) x (p2 - p0) of ``faces`` from the positions' three float64 coordinate
+    columns: [n_x, n_y, n_z], 1-D arrays (no (F, 3) temporaries)."""
+    p0 = [np.take(c, faces[:, 0]) for c in columns]
+    e1 = [np.take(c, faces[:, 1]) - q for c, q in zip(columns, p0)]
+    e2 = [np.take(c, faces[:, 2]) - q for c, q in zip(columns, p0)]
+    return [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]]
 
 
 def sort_with_index(keys: np.ndarray, bits: int) -> tuple[np.ndarray, np.ndarray]:

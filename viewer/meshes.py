@@ -20,7 +20,7 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from .errors import MeshError
-from .mesh_analysis import weld_positions
+from .mesh_analysis import face_normal_columns, weld_positions
 from .mesh_readers import check_fits, read_direct
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
@@ -98,14 +98,6 @@ def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     return np.where(ok, v / np.where(ok, length, 1.0), fallback)
 
 
-def _face_normal_columns(columns, faces) -> list[np.ndarray]:
-    """face_normals from the positions' three float64 columns: [n_x, n_y, n_z] of the faces."""
-    p0 = [np.take(c, faces[:, 0]) for c in columns]
-    e1 = [np.take(c, faces[:, 1]) - q for c, q in zip(columns, p0)]
-    e2 = [np.take(c, faces[:, 2]) - q for c, q in zip(columns, p0)]
-    return [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]]
-
-
 def _chunks(count: int):
     """Slices of at most NORMALS_CHUNK_FACES faces: bounds the temporaries of a big mesh."""
     for start in range(0, count, NORMALS_CHUNK_FACES):
@@ -144,7 +136,7 @@ def build_mesh(positions, indices, smooth: bool = True, name: str = "", progress
     for part in _chunks(indices.shape[0]):
         faces = indices[part]
         corner = [np.take(weld, faces[:, k]) for k in range(3)]
-        fn = _face_normal_columns(columns, faces)
+        fn = face_normal_columns(columns, faces)
         degenerate_faces += int(np.count_nonzero(np.sqrt(fn[0] * fn[0] + fn[1] * fn[1] + fn[2] * fn[2])
                                                  <= DEGENERATE_NORMAL_LENGTH))
         ids = np.concatenate(corner)
