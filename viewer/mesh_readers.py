@@ -128,9 +128,12 @@ def read_binary_ply(path: str):
                     return None
                 kinds = {dtype["x"], dtype["y"], dtype["z"]}
                 out = np.float32 if kinds == {np.dtype(order + "f4")} else np.float64
-                positions = np.empty((count, 3), out)
-                for k, axis in enumerate("xyz"):
-                    positions[:, k] = data[axis]
+                if dtype.names == ("x", "y", "z") and out == np.float32 and dtype.isnative:
+                    positions = data.view(np.float32).reshape(count, 3)  # the file's rows as they are
+                else:
+                    positions = np.empty((count, 3), out)
+                    for k, axis in enumerate("xyz"):
+                        positions[:, k] = data[axis]
             else:
                 if "__corners" not in dtype.names or (count and not np.all(data["__count"] == 3)):
                     return None  # polygons: trimesh triangulates them
