@@ -1,8 +1,8 @@
 """Triangle meshes: the built-ins, files (binary PLY and STL read directly, others through
 trimesh), and normals.
 
-A :class:`Mesh` is plain data in float64 (positions, per-vertex normals,
-triangle indices) that both renderers consume. trimesh is imported only when a
+A :class:`Mesh` is plain data (positions, per-vertex normals, triangle indices; float64, or
+float32 as a file stored them) that both renderers consume. trimesh is imported only when a
 mesh file other than binary PLY or STL is read, so start-up stays fast.
 A mesh is refused only when it would not fit in memory (:func:`check_fits`).
 """
@@ -66,7 +66,8 @@ class Mesh:
     indices: np.ndarray
     name: str = ""
     stats: dict = field(default_factory=dict)
-    # Welded vertex ids (equal for equal positions), kept from the normals for the analyses.
+    # Per vertex the smallest index at the same position (weld_positions), kept from the
+    # normals for the analyses.
     weld: np.ndarray | None = field(default=None, repr=False)
 
     @property

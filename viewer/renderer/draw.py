@@ -29,7 +29,7 @@ from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, mater
 DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
 # Mesh analyses (viewer/mesh_analysis.py) cost about as much as this many frames of the mesh
 # they speed up by a third at most (docs/speed.md, "Big meshes"), so a big mesh is analysed
-# only where that many frames are expected; below ANALYSE_ALWAYS_FACES they cost < 0.1 s.
+# only where that many frames are expected; below ANALYSE_ALWAYS_FACES they cost about 0.1 s.
 ANALYSIS_PAYBACK_FRAMES = 16
 ANALYSE_ALWAYS_FACES = 200_000
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
