@@ -22,11 +22,11 @@ _PLY_TYPES = {
 }
 _STL_FACET = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
 
-# Bytes of process memory per face and per vertex from reading to the first frame: the
-# float64 positions and normals and int64 indices of a Mesh (48 B per vertex, 24 per face),
-# the GL's copies of the uploaded buffers (24 + 12), the arrays being read (about 12 + 13)
-# and the staging copies of the upload (24 + 12). Measured peaks stay below this
-# (docs/speed.md, "Big meshes").
+# Bytes of process memory per face and per vertex from reading to the first frame, an upper
+# bound: a Mesh in float64 and int64 (48 B per vertex, 24 per face; a float32 file's takes
+# half), the GL's copies of the uploaded buffers (24 + 12), the arrays being read (about
+# 12 + 13) and the staging copies of the upload (24 + 12). Measured peaks are about half of
+# it (docs/speed.md, "Big meshes").
 LOAD_BYTES_PER_FACE = 24 + 12 + 13 + 12 + 8
 LOAD_BYTES_PER_VERTEX = 48 + 24 + 12 + 24
 # Ceiling of the shared process overhead (interpreter, GL driver, shaders, frame targets).
