@@ -58,42 +58,59 @@ layout(std140) uniform Object {
 #define ACTIVE_SPECULAR_MODEL SPECULAR_MODEL
 #define ACTIVE_GOURAUD (SHADING_GOURAUD != 0)
 #endif
+// The lights the loops run over: all, none (ambient term view) or one (light term view).
+#if TERM_VIEW == TERM_LIGHT
+#define FIRST_POINT_LIGHT max(TERM_POINT_LIGHT, 0)
+#define END_POINT_LIGHT (TERM_POINT_LIGHT + 1)
+#define FIRST_DIRECTIONAL_LIGHT max(TERM_DIRECTIONAL_LIGHT, 0)
+#define END_DIRECTIONAL_LIGHT (TERM_DIRECTIONAL_LIGHT + 1)
+#elif TERM_VIEW == TERM_AMBIENT
+#define FIRST_POINT_LIGHT 0
+#define END_POINT_LIGHT 0
+#define FIRST_DIRECTIONAL_LIGHT 0
+#define END_DIRECTIONAL_LIGHT 0
+#else
+#define FIRST_POINT_LIGHT 0
+#define END_POINT_LIGHT ACTIVE_POINT_LIGHTS
+#define FIRST_DIRECTIONAL_LIGHT 0
+#define END_DIRECTIONAL_LIGHT ACTIVE_DIRECTIONAL_LIGHTS
+#endif
 
 Material object_material() {
     return Material(ka.rgb, kd.rgb, ks.rgb, ks.w);
 }
 
-// L_e = F_eye(|e - p|) (k_a L_a + sum over lights), p, n, the eye e and the point lights in
-// shading coordinates (``lights``).
-vec3 shade_surface_material(vec3 p, vec3 n, Material material, ShadingFrame lights) {
+// L_e = F_eye(|e - p|) L_o, L_o = k_a L_a + sum over lights; p, n, the eye e and the point lights
+// in shading coordinates (``lights``).
+vec3 shade_surface(vec3 p, vec3 n, Material material, ShadingFrame lights) {
 #if PRECISION_HALF
     p = to_half(p);            // mediump-like position (n, l, v: in light_contribution)
 #endif
     vec3 to_eye = lights.eye.xyz - p;
     vec3 v = safe_normalize(to_eye, n);
-    vec3 radiance = vec3(0.0);
-#if AMBIENT || UBER_SHADER
-    radiance += material.ka * ambient.rgb;                                   // ambient
+    vec3 outgoing = vec3(0.0);                                               // L_o, then L_e
+#if (AMBIENT || UBER_SHADER) && (TERM_VIEW == TERM_ALL || TERM_VIEW == TERM_AMBIENT)
+    outgoing += material.ka * ambient.rgb;                                   // ambient
 #endif
 #if NUM_POINT_LIGHTS > 0
-    for (int i = 0; i < ACTIVE_POINT_LIGHTS; ++i) {                          // diffuse + specular
-        radiance += shade_point_light(p, n, v, lights.point_positions[i].xyz, point_lights[i].radiance.rgb,
+    for (int i = FIRST_POINT_LIGHT; i < END_POINT_LIGHT; ++i) {                          // diffuse + specular
+        outgoing += shade_point_light(p, n, v, lights.point_positions[i].xyz, point_lights[i].radiance.rgb,
                                       point_lights[i].attenuation.xyz, material, ACTIVE_SPECULAR_MODEL);
     }
 #endif
 #if NUM_DIRECTIONAL_LIGHTS > 0
-    for (int i = 0; i < ACTIVE_DIRECTIONAL_LIGHTS; ++i) {
-        radiance += shade_directional_light(n, v, directional_lights[i].to_light.xyz,
+    for (int i = FIRST_DIRECTIONAL_LIGHT; i < END_DIRECTIONAL_LIGHT; ++i) {
+        outgoing += shade_directional_light(n, v, directional_lights[i].to_light.xyz,
                                             directional_lights[i].radiance.rgb, material, ACTIVE_SPECULAR_MODEL);
     }
 #endif
 #if EYE_ATTENUATION || UBER_SHADER
-    radiance *= distance_attenuation(length(to_eye), eye_attenuation.xyz);  // eye attenuation
+    outgoing *= distance_attenuation(length(to_eye), eye_attenuation.xyz);  // eye attenuation
 #endif
-    return radiance;
+    return outgoing;
 }
 
 // The same, with the drawn object's material and shading coordinates (the Object block).
 vec3 shade_surface(vec3 p, vec3 n) {
-    return shade_surface_material(p, n, object_material(), shading);
+    return shade_surface(p, n, object_material(), shading);
 }

@@ -6,8 +6,8 @@
 //   S_i = 0 wherever n.l_i <= 0
 //
 // Twin: viewer/reference/lighting.py has every function below with the same
-// name, arguments and guards (tests/test_lighting_twin.py keeps them paired).
-// The guards are listed once, in README.md ("Numerical guards").
+// name, arguments and guards (tests/test_lighting.py keeps them paired).
+// The guards are described in docs/lighting.md ("Numerical guards").
 //
 // Feature defines (viewer/features.py) decide which code exists at all:
 //   SPECULAR_MODEL      0 none (no material is shiny), 1 Phong, 2 Blinn
@@ -17,6 +17,8 @@
 //   UBER_SHADER         1: every effect compiled in, switched by uniforms
 //   PRECISION_HALF      1: n, l, v, p and the specular cosine rounded to binary16 (mediump-like)
 //   SPECULAR_POW_SCHLICK 1: Schlick's rational c/(s - s c + c) instead of pow(c, s)
+//   TERM_VIEW           one term of L_o drawn alone: 1 ambient, 2 diffuse, 3 specular, 4 one light
+//                       (TERM_POINT_LIGHT or TERM_DIRECTIONAL_LIGHT, the other -1); absent: all
 // The last two are cheaper approximations, never derived from a scene: `python -m viewer bench`
 // measures what they cost in accuracy. Off, they leave the compiled code as it was.
 
@@ -32,6 +34,14 @@
 #endif
 #ifndef SPECULAR_POW_SCHLICK
 #define SPECULAR_POW_SCHLICK 0
+#endif
+#define TERM_ALL 0
+#define TERM_AMBIENT 1
+#define TERM_DIFFUSE 2
+#define TERM_SPECULAR 3
+#define TERM_LIGHT 4
+#ifndef TERM_VIEW
+#define TERM_VIEW TERM_ALL
 #endif
 
 // Vectors shorter than this have no direction (1e-15 units; float32 squares stay normal).
@@ -125,7 +135,7 @@ float specular_lobe(vec3 a, vec3 b, float shininess) {
     float c = dot(a, b);
 #if SPECULAR_POW_SCHLICK || PRECISION_HALF
     return specular_power(c, shininess);  // the cheap variants model the plain pow path
-#endif
+#else
     vec3 d = a - b;
     float k = 0.5 * dot(d, d);
     bool unit = abs(dot(a, a) - 1.0) <= UNIT_LENGTH_TOLERANCE && abs(dot(b, b) - 1.0) <= UNIT_LENGTH_TOLERANCE;
@@ -134,6 +144,7 @@ float specular_lobe(vec3 a, vec3 b, float shininess) {
     }
     float log_cosine = -k * (1.0 + k * (0.5 + k * (1.0 / 3.0 + k * (0.25 + k * 0.2))));
     return exp(shininess * log_cosine);
+#endif
 }
 
 #endif
@@ -167,36 +178,41 @@ float distance_attenuation(float d, vec3 F) {
 
 #endif
 
-// One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S).
-vec3 light_contribution(vec3 n, vec3 l, vec3 v, vec3 radiance, Material material, int specular_model) {
+// One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S), where
+// light_radiance is the light's L_s (its colour times intensity).
+vec3 light_contribution(vec3 n, vec3 l, vec3 v, vec3 light_radiance, Material material, int specular_model) {
 #if PRECISION_HALF
     n = to_half(n);            // mediump-like inputs (p is rounded in shade_surface)
     l = to_half(l);
     v = to_half(v);
 #endif
     vec3 diffuse = material.kd * lambert(n, l);
+#if TERM_VIEW == TERM_DIFFUSE
+    return light_radiance * diffuse;
+#endif
 #if PHONG_CODE && BLINN_CODE
     vec3 specular = material.ks * (specular_model == SPECULAR_PHONG ? phong_specular(n, l, v, material.shininess)
                                                                     : blinn_specular(n, l, v, material.shininess));
-    return radiance * (diffuse + specular);
 #elif PHONG_CODE
     vec3 specular = material.ks * phong_specular(n, l, v, material.shininess);
-    return radiance * (diffuse + specular);
 #elif BLINN_CODE
     vec3 specular = material.ks * blinn_specular(n, l, v, material.shininess);
-    return radiance * (diffuse + specular);
 #else
-    return radiance * diffuse;
+    vec3 specular = vec3(0.0);  // no material is shiny
 #endif
+#if TERM_VIEW == TERM_SPECULAR
+    return light_radiance * specular;
+#endif
+    return light_radiance * (diffuse + specular);
 }
 
-// Point light at position (view space): l = (position - p)/d, d = |position - p|.
+// Point light at position (p's coordinates: frame.glsl's shading coordinates): l = (position - p)/d, d = |position - p|.
 // Where d = 0 the light sits on the surface; l = n (head-on) is used.
-vec3 shade_point_light(vec3 p, vec3 n, vec3 v, vec3 position, vec3 radiance, vec3 F,
+vec3 shade_point_light(vec3 p, vec3 n, vec3 v, vec3 position, vec3 light_radiance, vec3 F,
                        Material material, int specular_model) {
     vec3 to_light = position - p;
     vec3 l = safe_normalize(to_light, n);
-    vec3 reflected = light_contribution(n, l, v, radiance, material, specular_model);
+    vec3 reflected = light_contribution(n, l, v, light_radiance, material, specular_model);
 #if LIGHT_ATTENUATION || UBER_SHADER
     reflected *= distance_attenuation(length(to_light), F);
 #endif
@@ -204,6 +220,6 @@ vec3 shade_point_light(vec3 p, vec3 n, vec3 v, vec3 position, vec3 radiance, vec
 }
 
 // Directional light: l = -direction/|direction| (precomputed on the CPU), no attenuation.
-vec3 shade_directional_light(vec3 n, vec3 v, vec3 l, vec3 radiance, Material material, int specular_model) {
-    return light_contribution(n, l, v, radiance, material, specular_model);
+vec3 shade_directional_light(vec3 n, vec3 v, vec3 l, vec3 light_radiance, Material material, int specular_model) {
+    return light_contribution(n, l, v, light_radiance, material, specular_model);
 }

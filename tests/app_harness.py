@@ -1,65 +1,18 @@
 """Support for the desktop viewer's tests: a private Xvfb, a real glfw window, an App on it,
 and a count of the live GL objects.
 
-Xvfb is started with ``-displayfd``, so the X server itself picks a free display number
-(no race with other test runs on the machine) and reports it once it accepts clients.
-GLFW reads DISPLAY in glfw.init, so DISPLAY is set before the window opens and restored
-after. A missing Xvfb is a set-up failure (an error, never a skip).
+The private Xvfb is viewer/xvfb.py's (viewer/bench/reload.py uses it too).
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
-import select
-import shutil
-import subprocess
 import time
 
 import numpy as np
 
-XVFB_SCREEN = "1280x1024x24"
-
-
-@contextlib.contextmanager
-def private_display():
-    """Start ``Xvfb :N -screen 0 1280x1024x24`` on a free N; yield ":N"; stop it."""
-    if shutil.which("Xvfb") is None:
-        raise RuntimeError("Xvfb is not installed (Debian: apt-get install xvfb; scripts/setup.sh --test does it)")
-    read_end, write_end = os.pipe()
-    process = subprocess.Popen(["Xvfb", "-displayfd", str(write_end), "-screen", "0", XVFB_SCREEN,
-                                "-nolisten", "tcp", "-noreset"], pass_fds=(write_end,),
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(write_end)
-    try:
-        number = b""
-        deadline = time.monotonic() + 20.0
-        while not number.endswith(b"\n"):
-            ready, _, _ = select.select([read_end], [], [], max(0.0, deadline - time.monotonic()))
-            if not ready:
-                raise RuntimeError("Xvfb did not report a display within 20 s")
-            chunk = os.read(read_end, 16)
-            if not chunk:
-                raise RuntimeError(f"Xvfb exited (status {process.poll()}) before reporting a display")
-            number += chunk
-        display = ":" + number.decode().strip()
-        previous = os.environ.get("DISPLAY")
-        os.environ["DISPLAY"] = display
-        try:
-            yield display
-        finally:
-            if previous is None:
-                os.environ.pop("DISPLAY", None)
-            else:
-                os.environ["DISPLAY"] = previous
-    finally:
-        os.close(read_end)
-        process.terminate()
-        try:
-            process.wait(5)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait(5)
+from viewer.xvfb import private_display  # noqa: F401  (the tests import it from here)
 
 
 class Session:
@@ -109,6 +62,43 @@ class Session:
         self.pump()
         app.on_mouse_button(button, 0, mods)
         self.pump()
+
+    def run_loop(self, until=None, timeout: float = 20.0, stop_when_idle: bool = False) -> list:
+        """Run the app's own event loop (App.run) with no input from the test, until
+        ``until()`` holds after a frame, or the loop goes idle (``stop_when_idle``: it waits
+        for events with nothing to draw), or ``timeout``. Returns [(perf_counter, StatusView)]
+        of every frame drawn."""
+        app, window = self.app, self.window
+        frames, deadline = [], time.perf_counter() + timeout
+        draw, wait = app.frame, window.wait_events
+
+        def frame():
+            drawn = draw()
+            status = app.panel.status if app.panel is not None else None
+            frames.append((time.perf_counter(), status))
+            if (until is not None and until()) or time.perf_counter() > deadline:
+                app.quit_requested = True
+            return drawn
+
+        def wait_events(seconds):
+            if time.perf_counter() > deadline:
+                app.quit_requested = True
+            elif stop_when_idle:
+                window.poll_events()  # what X has queued is input, not idleness
+                if not (app.needs_frame() or app.poll()):
+                    app.quit_requested = True
+            else:
+                wait(seconds)
+
+        app.frame, window.wait_events = frame, wait_events
+        try:
+            app.quit_requested = False
+            app.run()
+        finally:
+            del app.frame
+            del window.wait_events
+            app.quit_requested = False
+        return frames
 
     def click_widget(self, key: str) -> None:
         """Click the centre of the panel widget ``key`` (see Panel.rects)."""

@@ -2,6 +2,7 @@
 
 GL tests never skip: a missing EGL is a broken set-up, and the fixture fails loudly.
 Every test that used the context is checked for a clean ``ctx.error`` afterwards.
+The GL-vs-reference suites (DRIVER_SUITES) run once per OpenGL driver in ``--gl-drivers``.
 """
 
 from __future__ import annotations
@@ -16,12 +17,79 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENES = os.path.join(ROOT, "assets", "scenes")
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
+import worst_table  # noqa: E402  (tests/ is on the path from here on)
+
+
+# -- OpenGL drivers ------------------------------------------------------------------------------
+# These suites compare OpenGL with the reference (frames, hard cases, the GLSL twin): each of their
+# GL tests runs once per driver in --gl-drivers, default Mesa's llvmpipe (an LLVM JIT) and
+# softpipe (an interpreter: independent arithmetic, ~2x slower). Other GL tests use the first.
+DRIVER_SUITES = frozenset({"test_frames", "test_features", "test_render_paths", "test_lighting",
+                           "test_stability_frames", "test_stability_lighting"})
+DEFAULT_DRIVERS = "llvmpipe,softpipe"
+
+
+def pytest_addoption(parser):
+    parser.addoption("--gl-drivers", default=os.environ.get("VIEWER_TEST_GL_DRIVERS", DEFAULT_DRIVERS),
+                     help="comma-separated OpenGL drivers (viewer.context.DRIVERS) for the "
+                          f"GL-vs-reference suites; default {DEFAULT_DRIVERS}")
+    parser.addoption("--worst-errors-json", metavar="FILE",
+                     help="also write the worst errors per suite and driver to FILE (JSON)")
+
+
+def gl_drivers(config) -> list[str]:
+    from viewer.context import requested_driver
+
+    return [requested_driver(d) for d in config.getoption("--gl-drivers").split(",") if d.strip()]
+
+
+def pytest_generate_tests(metafunc):
+    if "gl_driver" in metafunc.fixturenames and metafunc.module.__name__ in DRIVER_SUITES:
+        # Session scope: pytest groups the tests by driver, so each driver's context is made once.
+        metafunc.parametrize("gl_driver", gl_drivers(metafunc.config), indirect=True, scope="session")
+
 
 @pytest.fixture(scope="session")
-def gl_ctx():
+def gl_driver(request):
+    """The OpenGL driver the test's context runs on: a --gl-drivers entry."""
+    return getattr(request, "param", gl_drivers(request.config)[0])
+
+
+WORST_ERRORS = pytest.StashKey[dict]()   # {(suite, driver): {quantity: (worst error, where)}}
+
+
+@pytest.fixture
+def worst_errors(request, gl_driver):
+    """{quantity: (worst error, where)} of this test's suite on its driver, that tests fill in;
+    printed in the run's terminal summary, whatever order the tests ran in."""
+    store = request.config.stash.setdefault(WORST_ERRORS, {})
+    return store.setdefault((request.module.__name__.removeprefix("test_"), gl_driver), {})
+
+
+@pytest.fixture
+def record_worst(request, gl_driver, worst_errors):
+    """record_worst(quantity, error): keep the worst error per suite, quantity and driver."""
+    where = request.node.name.replace(f"[{gl_driver}-", "[").replace(f"[{gl_driver}]", "")
+    return lambda quantity, error: worst_table.keep(worst_errors, quantity, error, where)
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    store = config.stash.get(WORST_ERRORS, {})
+    if store:
+        terminalreporter.section("worst GL-vs-reference errors per suite and driver (relative as named; "
+                                 "stability_lighting: / max(1, |ref|), over the hypothesis examples)")
+        for line in worst_table.lines(store):
+            terminalreporter.write_line(line)
+    if config.getoption("--worst-errors-json"):
+        worst_table.write_json(store, config.getoption("--worst-errors-json"))
+# -- end of OpenGL drivers -----------------------------------------------------------------------
+
+
+@pytest.fixture(scope="session")
+def gl_ctx(gl_driver):
     from viewer.context import create_headless_context
 
-    ctx = create_headless_context()  # raises ContextError (test error, not skip) without EGL
+    ctx = create_headless_context(gl_driver)  # raises ContextError (test error, not skip) without EGL
     yield ctx
     ctx.release()
 
@@ -39,8 +107,8 @@ def headless(gl_ctx):
 
 @pytest.fixture(scope="session")
 def glsl_twin(gl_ctx, tmp_path_factory):
-    """The lighting.glsl harness (tests/glsl_twin.py), compiled once for the session."""
-    from glsl_twin import GlslTwin
+    """The lighting.glsl harness (viewer/glsl_twin.py), compiled once for the session."""
+    from viewer.glsl_twin import GlslTwin
 
     with gl_ctx:
         twin = GlslTwin(gl_ctx, str(tmp_path_factory.mktemp("twin")))

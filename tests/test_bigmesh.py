@@ -180,3 +180,21 @@ def test_background_analyses_swap_in_the_analysed_upload(headless, tmp_path, mon
         _, buffers = reference.render_buffers(scene)
         assert not (differ & ~silhouette_mask(buffers)).any()
         assert differ.mean() < 1e-3
+
+
+def test_bigmesh_study_table_takes_medians_and_ratios(tmp_path):
+    """The study's arithmetic on made-up rounds (the measurements themselves are benchmarks)."""
+    from viewer.bench import bigmesh
+
+    rounds = [{"wall_s": 3.0, "peak_mib": 100.0}, {"wall_s": 1.0, "peak_mib": 300.0},
+              {"wall_s": 2.0, "peak_mib": 200.0}, {"error": "exit 1: crashed"}]
+    median = bigmesh._median_of(rounds)
+    assert median == {"wall_s": 2.0, "peak_mib": 200.0, "rounds": 3}
+    row = {"label": "1M", "faces": 1_048_576, "file_mb": 20.0, "ours_first": median,
+           "polyscope_first": {"wall_s": 4.0, "peak_mib": 400.0},
+           "ours_frames": {"frame_s": 0.1, "stand_in_faces": 50_000, "orbit_frame_s": 0.04, "simplify_s": 1.5},
+           "polyscope_frames": {"error": "exit 1: no EGL"}}
+    line = bigmesh.table([row]).splitlines()[2]
+    assert line == "| 1,048,576 | 20 | 2.00 | 4.00 | 2.00 | 200 | 400 | 0.50 | 100 | — | — | 50,000 | 40 | 1.5 |"
+    assert "- 1M polyscope_frames: exit 1: no EGL" in bigmesh.table([row])
+    assert bigmesh.plot([row], str(tmp_path)) == "bigmesh.png" and (tmp_path / "bigmesh.png").stat().st_size > 0

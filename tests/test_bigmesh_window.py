@@ -12,6 +12,7 @@ from app_harness import session
 from viewer import lod
 from viewer.bench.bigmesh import torus_arrays
 from viewer.mesh_readers import write_binary_ply
+from viewer.app.status import build_status
 from viewer.renderer import HeadlessRenderer, draw
 
 
@@ -43,7 +44,9 @@ def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(vi
     app = viewer_session.open(make_scene(), panel=True)
     app.on_drop([big])
     assert app.load_job is not None and app.load_job.stage in ("reading", "normals")
-    viewer_session.pump()  # the panel draws the progress bar meanwhile
+    viewer_session.pump()  # the status bar draws the progress bar meanwhile
+    status = build_status(app)
+    assert status.loading == big or app.load_job is None
     app.wait_for_load()
     assert [o.geometry.face_count for o in app.scene.objects] == [65_536]
     exact_mesh = app.scene.objects[0].geometry
@@ -60,7 +63,8 @@ def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(vi
     app.on_cursor_pos(140, 110)
     viewer_session.pump()
     assert app.drawn_simplified is not None and "65,536" in app.drawn_simplified
-    moving = app.target.read()
+    assert app.drawn_simplified in build_status(app).figures  # the status bar's first line
+    moving = app.view.target.read()
     with HeadlessRenderer(ctx=app.ctx) as headless:
         exact = headless.render(app.scene, size=app.view_size, camera=app.camera, features=app.features())
         assert not np.array_equal(moving, exact)  # it really drew something else
@@ -70,7 +74,7 @@ def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(vi
         app.on_mouse_button(0, 0, 0)
         viewer_session.pump(2)
         assert app.drawn_simplified is None
-        np.testing.assert_array_equal(app.target.read(), exact)
+        np.testing.assert_array_equal(app.view.target.read(), exact)
     assert app.scene.objects[0].geometry is exact_mesh
     # A failed load leaves the scene as it was.
     broken = tmp_path / "broken.ply"

@@ -81,12 +81,14 @@ def check_pair(gpu, ref, buffers, surface, scene, specular):
 @pytest.mark.parametrize("shading", ["fragment", "vertex"])
 @pytest.mark.parametrize("specular", ["phong", "blinn"])
 @pytest.mark.parametrize("name", HARD_SCENES)
-def test_hard_scene_gpu_matches_reference(headless, name, specular, shading):
+def test_hard_scene_gpu_matches_reference(headless, record_worst, name, specular, shading):
     scene = load_hard(name)
     size = scene.render.size
     gpu = headless.render(scene, specular=specular, shading=shading)
     ref, buffers = reference.render_buffers(scene, specular=specular, shading=shading)
     c = check_pair(gpu, ref, buffers, surface_samples(scene, size, shading), scene, specular)
+    record_worst("GPU vs reference, / max(1, |ref|, radiance)", c.worst_error)
+    record_worst("error / its pixel's tolerance", c.worst_margin)
     if (name, specular, shading) not in ALL_SINGULAR:
         assert c.compared >= 100, f"only {c.compared} pixels compared"
         assert c.singular <= SINGULAR_SHARE_LIMIT * c.compared, f"{c.singular} singular pixels"
@@ -341,6 +343,26 @@ def test_far_scene_keeps_its_depth_order(headless):
     inside = sphere & ~reference.silhouette_mask(buffers)
     np.testing.assert_array_equal(both[inside], alone[inside])
     assert (torus[..., 3][inside] > 0).sum() > 100  # the torus really is behind those pixels
+
+
+@pytest.mark.parametrize("name", ["telephoto_far_scene", "telephoto_light_between"])
+def test_deferred_telephoto_frames_are_the_forward_ones(headless, name):
+    """Deferred shading keeps each object's shading frame by slot: the far scene's two objects
+    (two origins) and a light between eye and object come out as forward shading draws them
+    (1e-6 of max(1, |L|): one or two roundings, as tests/test_render_paths.py allows)."""
+    scene = load_hard(name)
+    features = viewer.derive_features(scene)
+    renderer = headless.renderer
+    try:
+        renderer.deferred = True
+        assert renderer.deferrable(scene, features, scene.render.size)
+        deferred = headless.render(scene, features=features).copy()
+        renderer.deferred = False
+        forward = headless.render(scene, features=features).copy()
+    finally:
+        renderer.deferred = "auto"
+    np.testing.assert_array_equal(deferred[..., 3], forward[..., 3])
+    assert (np.abs(deferred - forward) / np.maximum(1.0, np.abs(forward))).max() <= 1e-6
 
 
 def _far_scene_pixel():

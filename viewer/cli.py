@@ -1,4 +1,4 @@
-"""Command line: ``python -m viewer [view|render|shaders|bench] ...`` (see CONTRACT.md).
+"""Command line: ``python -m viewer [view|render|shaders|bench] ...`` (README.md lists the commands).
 
 Exit status 0 on success; 2 on bad input, with one line on stderr that names
 the file and the field, no traceback, and no output file written.
@@ -10,10 +10,8 @@ import argparse
 import os
 import sys
 
+from .context import DRIVER_ENV, DRIVERS
 from .errors import ViewerError
-
-EXIT_BAD_INPUT = 2
-
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2 (argparse prints usage + message by default)
@@ -41,7 +39,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     render = sub.add_parser("render", help="render a scene headless (EGL) to a PNG")
     render.add_argument("scene")
-    render.add_argument("-o", "--output", required=True, help="output PNG (sRGB of clamp(L_e, 0, 1))")
+    render.add_argument("-o", "--output", required=True,
+                        help="output .png (sRGB of the tone-mapped L_e) or .exr (linear float, alpha = coverage)")
     render.add_argument("--npy", help="also write the float32 (H, W, 4) linear image")
     render.add_argument("--size", type=_size, help="image size WxH (default: the scene's)")
     render.add_argument("--specular", choices=("phong", "blinn"))
@@ -49,6 +48,14 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
     render.add_argument("--uber", action="store_true", help="use the all-features uber shader")
     render.add_argument("--shader-dir", help="load shaders from this folder")
+    render.add_argument("--turntable", type=int, metavar="N",
+                        help="N frames orbiting once about the camera's up axis (-o .gif, .webp, .png, .mp4)")
+    render.add_argument("--term", help="draw one term of L_o: ambient|diffuse|specular|light:N (1-based)")
+    render.add_argument("--exposure", type=float, default=0.0, help="PNG exposure in stops (the .npy/.exr stay linear)")
+    render.add_argument("--tonemap", choices=("clamp", "reinhard", "aces"), default="clamp",
+                        help="PNG tone mapping (default clamp)")
+    render.add_argument("--driver", choices=DRIVERS, help=f"OpenGL driver (default: ${DRIVER_ENV}, else auto)")
+    render.add_argument("--info", action="store_true", help="print the OpenGL renderer in use (one line)")
 
     shaders = sub.add_parser("shaders", help="print the fragment shader exactly as compiled for a scene")
     shaders.add_argument("scene")
@@ -59,12 +66,21 @@ def build_parser() -> argparse.ArgumentParser:
     shaders.add_argument("--uber", action="store_true")
     shaders.add_argument("--program", choices=("mesh", "flat", "gbuffer", "deferred"), default="mesh",
                          help="which of the renderer's programs (default: the lighting, mesh)")
+    shaders.add_argument("--term", help="the shader of a term view: ambient|diffuse|specular|light:N")
     shaders.add_argument("--shader-dir")
 
-    bench = sub.add_parser("bench", help="measure what accuracy costs in time")
-    bench.add_argument("--quick", action="store_true", help="a reduced sweep (under two minutes)")
-    bench.add_argument("--out", default="bench-results", help="folder for results.csv and the plots")
-    bench.add_argument("--study", default="accuracy", help="which study to run (accuracy, specialise, peers)")
+    sweep = sub.add_parser("sweep", help="render a labelled grid of a scene with fields varied")
+    from .sweep import add_arguments
+
+    add_arguments(sweep)
+    sweep.add_argument("--size", type=_size, help="cell size WxH (default: the scene's)")
+
+    from .bench import STUDIES
+
+    bench = sub.add_parser("bench", help="measure what accuracy costs in time, and speed")
+    bench.add_argument("--quick", action="store_true", help="a reduced run (under two minutes)")
+    bench.add_argument("--out", default="bench-results", help="folder for the study's results")
+    bench.add_argument("--study", default="accuracy", help=f"which study to run ({', '.join(STUDIES)})")
     return parser
 
 
@@ -80,27 +96,42 @@ def _check_shader_dir(path: str | None) -> str | None:
 
 
 def cmd_render(args) -> int:
+    from .features import derive_features
+    from .imageio import image_writer, write_npy
     from .scene import load_scene
+    from .tonemap import check_exposure
 
     scene = load_scene(args.scene)
     shader_dir = _check_shader_dir(args.shader_dir)
+    args.exposure = check_exposure(args.exposure)
+    if args.driver:
+        os.environ[DRIVER_ENV] = args.driver   # every context this command makes
     for path in (args.output, args.npy):
         if path and os.path.isdir(path):
             raise ViewerError(f"{path}: is a directory, cannot write an image there")
+    features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber, term=args.term)
+    if args.reference:
+        features = features.with_(uber=False)
+    if args.turntable is not None:
+        from .turntable import run
+
+        return run(args, scene, features, shader_dir)
+    write = image_writer(args.output, args.exposure, args.tonemap)
     if args.reference:
         from . import reference
 
-        image = reference.render(scene, size=args.size, specular=args.specular, shading=args.shading)
+        image = reference.render(scene, size=args.size, features=features)
+        if args.info:
+            print("renderer: the NumPy float64 reference (no OpenGL)")
     else:
-        from .features import derive_features
+        from .context import describe_renderer
         from .renderer import HeadlessRenderer
 
         with HeadlessRenderer(shader_dir=shader_dir, expected_frames=1) as renderer:
-            features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
+            if args.info:
+                print(f"renderer: {describe_renderer(renderer.ctx)}")
             image = renderer.render(scene, size=args.size, features=features)
-    from .imageio import write_npy, write_png
-
-    write_png(args.output, image)
+    write(image)
     if args.npy:
         write_npy(args.npy, image)
     return 0
@@ -113,7 +144,7 @@ def cmd_shaders(args) -> int:
     from .renderer.programs import program_sources
 
     scene = load_scene(args.scene)
-    features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber)
+    features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber, term=args.term)
     if args.features:
         print(features.describe())
         return 0
@@ -129,6 +160,12 @@ def cmd_view(args) -> int:
     return run_viewer(args.scene, shader_dir=_check_shader_dir(args.shader_dir), size=args.size)
 
 
+def cmd_sweep(args) -> int:
+    from .sweep import run
+
+    return run(args, args.size)
+
+
 def cmd_bench(args) -> int:
     from .bench import run_bench
 
@@ -142,7 +179,8 @@ def main(argv=None) -> int:
         command = args.command or "view"
         if args.command is None:
             args = build_parser().parse_args(["view"] + argv)
-        return {"view": cmd_view, "render": cmd_render, "shaders": cmd_shaders, "bench": cmd_bench}[command](args)
+        return {"view": cmd_view, "render": cmd_render, "shaders": cmd_shaders, "sweep": cmd_sweep,
+                "bench": cmd_bench}[command](args)
     except ViewerError as exc:
         message = " ".join(str(exc).split()) if not isinstance(exc, _multiline_errors()) else str(exc)
         print(f"error: {message}", file=sys.stderr)

@@ -3,59 +3,20 @@
 The 3D view is drawn by :class:`viewer.renderer.Renderer` into a float32 RGBA target
 exactly as :class:`~viewer.renderer.HeadlessRenderer` draws (same formats, y flipped so
 row 0 is the top), so a screenshot of the window is the headless render bit for bit.
-The present pass then shows it on the window: sRGB of clamp(L_e, 0, 1), as the PNG.
+The present pass then shows it on the window through the display transform of the PNGs
+(exposure, tone map, sRGB: shaders/present.frag and tonemap.glsl).
 """
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from ..renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
+from ..resources import shader_dir
+from ..shaders import ShaderSource, program_sources
 from ..transforms import translation
-
-_PRESENT_FRAGMENT = """
-#version 330 core
-uniform sampler2D image;   // row 0 = top of the picture
-uniform int mode;          // 0: linear radiance -> sRGB; 1: already 8-bit sRGB colours (heat map)
-in vec2 uv;
-out vec4 color;
-
-// Same as viewer.imageio.srgb_encode: NaN -> 0, clamp to [0, 1], then the sRGB curve.
-vec3 srgb_encode(vec3 c) {
-    c = vec3(isnan(c.r) ? 0.0 : c.r, isnan(c.g) ? 0.0 : c.g, isnan(c.b) ? 0.0 : c.b);
-    c = clamp(c, 0.0, 1.0);
-    vec3 low = 12.92 * c;
-    vec3 high = 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055;
-    return vec3(c.r <= 0.0031308 ? low.r : high.r, c.g <= 0.0031308 ? low.g : high.g,
-                c.b <= 0.0031308 ? low.b : high.b);
-}
-
-void main() {
-    vec4 texel = texture(image, vec2(uv.x, 1.0 - uv.y));
-    color = vec4(mode == 0 ? srgb_encode(texel.rgb) : texel.rgb, 1.0);
-}
-"""
-
-_LINE_VERTEX = """
-#version 330 core
-uniform mat4 mvp;
-in vec3 in_position;
-in vec4 in_color;
-out vec4 v_color;
-void main() {
-    v_color = in_color;
-    gl_Position = mvp * vec4(in_position, 1.0);
-}
-"""
-
-_LINE_FRAGMENT = """
-#version 330 core
-in vec4 v_color;
-out vec4 color;
-void main() {
-    color = v_color;
-}
-"""
 
 
 class ViewTarget:
@@ -89,15 +50,21 @@ class Presenter:
 
     def __init__(self, ctx):
         self.ctx = ctx
-        self.program = ctx.program(vertex_shader=fullscreen_vertex_source(), fragment_shader=_PRESENT_FRAGMENT)
+        fragment = ShaderSource(os.path.join(shader_dir(), "present.frag"), {}, [shader_dir()])  # + tonemap.glsl
+        self.program = ctx.program(vertex_shader=fullscreen_vertex_source(), fragment_shader=fragment.text)
         self.full_screen = FullscreenPass(ctx, self.program)
         self.heat = None  # RGBA8 texture of the error view, replaced per result
 
-    def draw(self, texture, mode: int = 0) -> None:
+    def draw(self, texture, mode: int = 0, exposure_stops: float = 0.0, tonemap: str = "clamp") -> None:
+        """``mode`` 0: linear radiance through the display transform (shaders/present.frag)."""
+        from ..tonemap import TONEMAP_CODES
+
         self.ctx.disable(self.ctx.DEPTH_TEST | self.ctx.BLEND | self.ctx.CULL_FACE)
         texture.use(location=0)
         self.program["image"].value = 0
         self.program["mode"].value = mode
+        self.program["exposure_stops"].value = exposure_stops
+        self.program["tonemap_operator"].value = TONEMAP_CODES[tonemap]
         self.full_screen.render()
 
     def set_heat(self, rgba8: np.ndarray):
@@ -128,7 +95,8 @@ class LineOverlay:
 
     def __init__(self, ctx):
         self.ctx = ctx
-        self.program = ctx.program(vertex_shader=_LINE_VERTEX, fragment_shader=_LINE_FRAGMENT)
+        vert, frag = program_sources(shader_dir(), {}, "overlay")  # shaders/overlay.vert + .frag
+        self.program = ctx.program(vertex_shader=vert.text, fragment_shader=frag.text)
         self.buffer = ctx.buffer(reserve=self.MAX_VERTICES * self.FLOATS * 4, dynamic=True)
         self.vao = ctx.vertex_array(self.program, [(self.buffer, "3f 4f", "in_position", "in_color")])
 
@@ -176,10 +144,13 @@ class GpuTimer:
     def __exit__(self, *exc):
         self.queries[self.index].__exit__(None, None, None)
         self.used[self.index] = True
+        latest = self.index
         self.index = (self.index + 1) % self.RING
         oldest = self.index  # the query written RING - 1 frames ago
         if self.used[oldest]:
             self.last_ms = self.queries[oldest].elapsed / 1e6
+        elif self.last_ms is None:  # the first draws: wait for this one, so a figure shows at once
+            self.last_ms = self.queries[latest].elapsed / 1e6
 
     def release(self) -> None:
         for q in self.queries:

@@ -1,6 +1,10 @@
-"""The imgui control panel (imgui-bundle; its Python glfw backend draws with PyOpenGL in
-the window's context, beside moderngl). UI only: every widget reads and writes a
-:class:`~viewer.app.state.Control` or calls an :class:`~viewer.app.app.App` action.
+"""The imgui control panel and the status bar (imgui-bundle; its Python glfw backend
+draws with PyOpenGL in the window's context, beside moderngl). UI only: every widget
+reads and writes a :class:`~viewer.app.state.Control` or calls an app action; what it
+shows about the app's state comes from one :class:`~viewer.app.status.StatusView`.
+
+The panel is docked on the left (drag its right edge to change its width); the status
+bar is pinned along the bottom, whatever the panel's scroll.
 
 Each widget's screen rectangle is kept in :attr:`Panel.rects` (by control key or button
 label), so tests can click exactly where a user would.
@@ -13,12 +17,12 @@ import os
 import numpy as np
 
 from . import state as S
+from . import hud
+from .hud import DIM, ERROR_RED, OK_GREEN
+from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
+from .status import StatusView
 
-PANEL_WIDTH = 400              # window units; the 3D view sits right of it in wide windows
-LABEL_WIDTH = 120              # room for a widget's label right of it
-ERROR_RED = (1.0, 0.45, 0.4, 1.0)
-OK_GREEN = (0.5, 0.9, 0.5, 1.0)
-DIM = (0.7, 0.7, 0.7, 1.0)
+LABEL_WIDTH = 110              # room for a widget's label right of it
 
 
 def _vec(v) -> str:
@@ -42,7 +46,22 @@ class Panel:
         self.load_path = ""
         self.want_mouse = False
         self.want_keyboard = False
+        self.status = StatusView()
         self._built = False
+        self._asked_width: float | None = None   # the width the panel was last set to
+        self._open_lights: set[int] = set()       # light sections to open on the next frame
+        from .plots import Plots
+
+        self.plots = Plots(imgui)                 # the Display and Plots sections (viewer/app/plots.py)
+
+    @property
+    def input_pending(self) -> bool:
+        """imgui still holds input it has not applied (it trickles bursts one event a frame):
+        the loop keeps drawing until this is False, so no key of a burst is applied late."""
+        return len(self.context.input_events_queue) > 0
+
+    def open_light(self, index: int) -> None:
+        self._open_lights.add(index)
 
     # -- input (forwarded by the App) ------------------------------------------------
 
@@ -77,19 +96,23 @@ class Panel:
         lo, hi = self.imgui.get_item_rect_min(), self.imgui.get_item_rect_max()
         self.rects[key] = (lo.x, lo.y, hi.x, hi.y)
 
-    def build(self, visible: bool = True) -> None:
-        """Start an imgui frame and lay out the panel (applies what the user changed)."""
+    def build(self, status: StatusView | None = None, visible: bool = True) -> None:
+        """Start an imgui frame and lay out the panel and the status bar (applies what the
+        user changed)."""
         imgui = self.imgui
         self._io()
         self.impl.process_inputs()
         imgui.new_frame()
         self._built = True
         self.rects = {}
+        if status is not None:
+            self.status = status
         if visible:
             self._panel()
-        self._labels()
+            hud.status_bar(self.imgui, self.status, self.app.window_size, self.rects)
+        hud.labels(self.imgui, self.app.layout.view_window_rect, self.app.labels())
         if self.app.options.help:
-            self._help()
+            hud.help_window(self.imgui, self.app.window_size, self.app.options)
         io = imgui.get_io()
         self.want_mouse = bool(io.want_capture_mouse)
         self.want_keyboard = bool(io.want_text_input)
@@ -108,23 +131,39 @@ class Panel:
             self.imgui.end_frame()
             self._built = False
         self.impl.shutdown()
+        self.plots.release()
         self.imgui.destroy_context(self.context)
 
     # -- the panel -------------------------------------------------------------------------
 
     def _panel(self) -> None:
         imgui, app = self.imgui, self.app
-        _, wh = app.window_size
+        ww, wh = app.window_size
+        height = max(wh - STATUS_HEIGHT, 1)
+        width = app.panel_width
+        upper = panel_width_within(1e9, ww)
         imgui.set_next_window_pos((0, 0), imgui.Cond_.always)
-        imgui.set_next_window_size((min(PANEL_WIDTH, max(app.window_size[0], 1)), max(wh, 1)), imgui.Cond_.always)
-        imgui.set_next_window_bg_alpha(0.82)
-        flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
-        imgui.begin("Phong viewer  (H: help, Tab: hide)", None, flags)
-        imgui.push_item_width(-LABEL_WIDTH)
-        self._stats()
+        imgui.set_next_window_size_constraints((PANEL_MIN_WIDTH, height), (upper, height))
+        if self._asked_width is None or abs(width - self._asked_width) > 0.5:
+            imgui.set_next_window_size((width, height), imgui.Cond_.always)
+            self._asked_width = width
+        imgui.set_next_window_bg_alpha(0.92)
+        flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.horizontal_scrollbar
+        imgui.begin("Phong viewer  (H: help, Tab: hide)###panel", None, flags)
+        dragged = imgui.get_window_width()
+        if abs(dragged - self._asked_width) > 0.5:  # the user dragged the panel's edge
+            app.options.panel_width = self._asked_width = panel_width_within(dragged, ww)
+            app.wake()
+        lo, hi = imgui.get_window_pos(), imgui.get_window_size()
+        self.rects["panel"] = (lo.x, lo.y, lo.x + hi.x, lo.y + hi.y)
+        imgui.push_item_width(-min(LABEL_WIDTH, 0.36 * width))  # narrow panels: room for the widgets too
         self._shader_status()
         if imgui.collapsing_header("View", imgui.TreeNodeFlags_.default_open):
             self._view()
+        if imgui.collapsing_header("Display", imgui.TreeNodeFlags_.default_open):
+            self.plots.draw_display(self, app)
+        if imgui.collapsing_header("Plots", imgui.TreeNodeFlags_.default_open if app.options.plots else 0):
+            self.plots.draw_plots(self, app)
         if imgui.collapsing_header("Shading", imgui.TreeNodeFlags_.default_open):
             for control in app.controls:
                 if control.group == "Shading" and S.control_applies(control, app.scene):
@@ -144,43 +183,24 @@ class Panel:
             self._error_view()
         if imgui.collapsing_header("Files and screenshots", imgui.TreeNodeFlags_.default_open):
             self._files()
-        if app.messages:
+        if self.status.messages:
             imgui.separator()
-            for message in list(app.messages)[-5:]:
+            for message in self.status.messages[-5:]:
                 imgui.push_style_color(imgui.Col_.text, ERROR_RED if message.level == "error" else DIM)
                 imgui.text_wrapped(message.text)
                 imgui.pop_style_color()
         imgui.pop_item_width()
         imgui.end()
 
-    def _stats(self) -> None:
-        imgui, app = self.imgui, self.app
-        times = list(app.frame_times)
-        fps = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 2 and times[-1] > times[0] else 0.0
-        gpu = f"{app.timer.last_ms:.2f} ms" if app.timer.last_ms is not None else "-"
-        cpu = f"{app.cpu_ms:.1f} ms" if app.cpu_ms is not None else "-"
-        w, h = app.view_size
-        imgui.text(f"{w}x{h}   GPU (3D view) {gpu}   frame {cpu}")
-        imgui.text(f"{fps:.0f} FPS" + ("" if app.options.continuous else " (draws on change; C: continuous)"))
-        if app.drawn_simplified:  # a stand-in drew this frame: say so
-            imgui.text_colored(DIM, app.drawn_simplified)
-        job = app.load_job
-        if job is not None and not job.done.is_set():  # the mesh being read: its stage and share
-            imgui.progress_bar(job.fraction, (-1, 0), f"loading {os.path.basename(job.path)}: {job.stage}")
-        variants = ", ".join(sorted({"uber" if f.uber else f"{f.specular}/{f.shading}" for f in app.drawn_features}))
-        imgui.text_colored(DIM, f"program: {variants or 'none (see the errors below)'}")
-
     def _shader_status(self) -> None:
-        imgui, reloader = self.imgui, self.app.reloader
-        if reloader.errors:
+        imgui, status = self.imgui, self.status
+        if status.shader_errors:
             imgui.text_colored(ERROR_RED, "Shader errors (the last good program keeps drawing):")
-            for path, line, message in reloader.errors[:12]:
-                imgui.text_wrapped(f"{os.path.basename(path)}:{line}: {message}")
-        elif reloader.history:
-            event = reloader.history[-1]
-            imgui.text_colored(OK_GREEN, f"shaders reloaded: {', '.join(event.files)} ({event.seconds * 1e3:.1f} ms)")
+            for line in status.shader_errors[:12]:
+                imgui.text_wrapped(line)
         else:
-            imgui.text_colored(DIM, f"watching {len(reloader.watcher.paths)} shader files for edits")
+            imgui.text_colored(OK_GREEN if status.reload_line.startswith("shaders reloaded") else DIM,
+                               status.reload_line)
 
     def _view(self) -> None:
         imgui, app, o = self.imgui, self.app, self.app.options
@@ -205,6 +225,11 @@ class Panel:
             changed, value = imgui.slider_float("divider", o.divider, 0.0, 1.0)
             if changed:
                 o.divider = value
+        changed, value = imgui.slider_float("orbit speed", o.orbit_speed, 0.1, 4.0, "%.2f",
+                                            imgui.SliderFlags_.logarithmic)
+        self._track("view.orbit_speed")
+        if changed:
+            o.orbit_speed = value
 
     def _control(self, control: S.Control) -> None:
         imgui, app = self.imgui, self.app
@@ -237,6 +262,8 @@ class Panel:
                     changed, new = True, (grey, grey, grey)
             else:
                 flags = imgui.ColorEditFlags_.float | imgui.ColorEditFlags_.hdr
+                if imgui.calc_item_width() < 150:  # too narrow for three fields: the swatch opens a picker
+                    flags |= imgui.ColorEditFlags_.no_inputs
                 c, rgb = imgui.color_edit3(control.label, list(value), flags)
                 if c:
                     changed, new = True, tuple(max(0.0, float(x)) for x in rgb)
@@ -270,6 +297,9 @@ class Panel:
         remove = None
         for j, light in enumerate(app.scene.lights):
             state = "on" if light.enabled else "off"
+            if j in self._open_lights:
+                imgui.set_next_item_open(True)
+                self._open_lights.discard(j)
             if imgui.tree_node_ex(f"Light {j + 1}: {light.type}, {state}###light{j}",
                                   imgui.TreeNodeFlags_.default_open if j < 2 else 0):
                 for control in app.controls:
@@ -312,10 +342,10 @@ class Panel:
         changed, scale = imgui.slider_int("size 1/k", app.options.error_scale, 1, 8)
         if changed:
             app.options.error_scale = scale
-        job = app.error_job
-        if job is not None and not job.done:
-            imgui.progress_bar(job.progress, (-1, 0), f"reference {job.progress * 100:.0f}%")
-        result = app.error_result[1] if app.error_result is not None else None
+        progress = self.status.error_progress
+        if progress is not None:
+            imgui.progress_bar(progress, (-1, 0), f"reference {progress * 100:.0f}%")
+        result = self.status.error_stats
         if result is not None:
             imgui.text(f"max {result.max_error:.3g}   RMS {result.rms_error:.3g}   ({result.covered} px covered)")
             imgui.text(f"max away from silhouettes {result.max_off_silhouette:.3g}")
@@ -325,7 +355,8 @@ class Panel:
 
     def _files(self) -> None:
         imgui, app, o = self.imgui, self.app, self.app.options
-        imgui.text_wrapped(f"scene: {app.scene_path or '(none)'}")
+        imgui.text_wrapped(f"scene: {app.scene_path or self.status.scene_name}")
+        self._track("files.scene")
         changed, self.load_path = imgui.input_text("path", self.load_path)
         self._track("files.path")
         if imgui.button("Load scene or mesh") and self.load_path.strip():
@@ -356,29 +387,5 @@ class Panel:
         if imgui.button("Screenshot (S): PNG + .npy"):
             app.screenshot()
         self._track("button:screenshot")
-        if app.last_screenshot:
-            imgui.text_wrapped(f"last: {app.last_screenshot[0]}")
-
-    def _labels(self) -> None:
-        imgui = self.imgui
-        draw = imgui.get_foreground_draw_list()
-        for x, y, rgba, text in self.app.labels():
-            draw.add_text((x, y), imgui.get_color_u32(tuple(rgba)), text)
-
-    def _help(self) -> None:
-        imgui, app = self.imgui, self.app
-        ww, wh = app.window_size
-        imgui.set_next_window_pos((ww / 2, wh / 2), imgui.Cond_.always, (0.5, 0.5))
-        imgui.set_next_window_bg_alpha(0.92)
-        flags = imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_collapse
-        expanded, opened = imgui.begin("Keyboard and mouse (Esc closes)", True, flags)
-        if expanded:
-            from .app import SHORTCUTS
-
-            for keys, what in SHORTCUTS:
-                imgui.text_colored(OK_GREEN, f"{keys:>14}")
-                imgui.same_line()
-                imgui.text(what)
-        imgui.end()
-        if opened is False:
-            app.options.help = False
+        if self.status.last_screenshot:
+            imgui.text_wrapped(f"last: {self.status.last_screenshot}")

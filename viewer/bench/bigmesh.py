@@ -281,9 +281,9 @@ def table(rows: list[dict]) -> str:
 
 
 def plot(rows: list[dict], out_dir: str) -> str:
-    from .plots import _pyplot, _save
+    from .plots import pyplot, save_figure
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     faces = [r["faces"] for r in rows]
     for ax, (title, key, scale, kinds) in zip(axes, (
@@ -299,7 +299,9 @@ def plot(rows: list[dict], out_dir: str) -> str:
         ax.grid(True, which="both", alpha=0.25)
         ax.legend()
     fig.tight_layout()
-    return _save(fig, out_dir, "bigmesh.png")
+    save_figure(fig, os.path.join(out_dir, "bigmesh.png"))
+    plt.close(fig)
+    return "bigmesh.png"
 
 
 def run(quick: bool, out_dir: str) -> int:
@@ -314,11 +316,10 @@ def run(quick: bool, out_dir: str) -> int:
         print(json.dumps(rows[-1]), flush=True)
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     text = f"{time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, load average {load} at the end\n\n" + table(rows)
+    from .results import write_text
+
     for name, body in (("bigmesh.md", text), ("bigmesh.json", json.dumps(rows, indent=1))):
-        tmp = os.path.join(out_dir, f".tmp-{name}")
-        with open(tmp, "w") as f:
-            f.write(body)
-        os.replace(tmp, os.path.join(out_dir, name))
+        write_text(os.path.join(out_dir, name), body)
     print(text)
     print(f"wrote {os.path.join(out_dir, 'bigmesh.md')} and {os.path.join(out_dir, plot(rows, out_dir))}")
     return 0

@@ -2,8 +2,8 @@
 
 Every function takes arrays of shape (..., 3) for vectors and (...) for scalars
 (or broadcastable), in any float dtype; the reference renderer uses float64.
-tests/test_lighting_twin.py checks that this file and the GLSL agree, function
-by function, on many random and adversarial inputs.
+tests/test_lighting.py keeps the two paired (names, arguments, guard constants) and checks
+that they agree on many random inputs; tests/test_stability_lighting.py on adversarial ones.
 """
 
 from __future__ import annotations
@@ -31,19 +31,27 @@ LOBE_SERIES_LIMIT = 0.05
 MIN_SHININESS = 1e-30
 
 
-# The GLSL's PRECISION_HALF and SPECULAR_POW_SCHLICK defines switch approximations on for a whole
+# Term views (TERM_VIEW): which term of L_o light_contribution returns; codes as in lighting.glsl.
+TERM_ALL = 0
+TERM_AMBIENT = 1
+TERM_DIFFUSE = 2
+TERM_SPECULAR = 3
+TERM_LIGHT = 4
+
+# The GLSL's PRECISION_HALF, SPECULAR_POW_SCHLICK and TERM_VIEW defines switch code on for a whole
 # program; their twin is this context variable, set for one frame by `compiled_with` (the reference
 # pipeline does it from Features). A ContextVar, not module state: the viewer runs the reference in
-# a background thread, and each thread sees only its own setting. Both off by default, like the defines.
+# a background thread, and each thread sees only its own setting. All off by default, like the defines.
 _DEFINES: contextvars.ContextVar[dict] = contextvars.ContextVar(
-    "lighting_defines", default={"PRECISION_HALF": False, "SPECULAR_POW_SCHLICK": False})
+    "lighting_defines", default={"PRECISION_HALF": False, "SPECULAR_POW_SCHLICK": False, "TERM_VIEW": TERM_ALL})
 HALF_MAX = 65504.0
 
 
 @contextmanager
-def compiled_with(precision_half: bool = False, specular_pow_schlick: bool = False):
+def compiled_with(precision_half: bool = False, specular_pow_schlick: bool = False, term_view: int = TERM_ALL):
     """Evaluate the functions below as lighting.glsl compiled with these defines."""
-    token = _DEFINES.set({"PRECISION_HALF": bool(precision_half), "SPECULAR_POW_SCHLICK": bool(specular_pow_schlick)})
+    token = _DEFINES.set({"PRECISION_HALF": bool(precision_half), "SPECULAR_POW_SCHLICK": bool(specular_pow_schlick),
+                          "TERM_VIEW": int(term_view)})
     try:
         yield
     finally:
@@ -148,29 +156,40 @@ def distance_attenuation(d, F):
     return 1.0 / np.maximum(F[..., 0] + F[..., 1] * d + F[..., 2] * d * d, ATTENUATION_DENOMINATOR_MIN)
 
 
-def light_contribution(n, l, v, radiance, material: Material, specular_model: int):
-    """One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S)."""
+def light_contribution(n, l, v, light_radiance, material: Material, specular_model: int):
+    """One light's reflected radiance before attenuation: L_s (k_d max(n.l, 0) + S), where
+    ``light_radiance`` is the light's L_s (its colour times intensity).
+
+    Under TERM_VIEW diffuse L_s k_d max(n.l, 0) alone, under specular L_s S alone.
+    """
     if _DEFINES.get()["PRECISION_HALF"]:
         n, l, v = to_half(n), to_half(l), to_half(v)
+    term = _DEFINES.get()["TERM_VIEW"]
     diffuse = material.kd * lambert(n, l)[..., None]
+    if term == TERM_DIFFUSE:
+        return light_radiance * diffuse
     if specular_model == SPECULAR_PHONG:
-        return radiance * (diffuse + material.ks * phong_specular(n, l, v, material.shininess)[..., None])
-    if specular_model == SPECULAR_BLINN:
-        return radiance * (diffuse + material.ks * blinn_specular(n, l, v, material.shininess)[..., None])
-    return radiance * diffuse
+        specular = material.ks * phong_specular(n, l, v, material.shininess)[..., None]
+    elif specular_model == SPECULAR_BLINN:
+        specular = material.ks * blinn_specular(n, l, v, material.shininess)[..., None]
+    else:
+        specular = np.zeros_like(diffuse)   # no material is shiny
+    if term == TERM_SPECULAR:
+        return light_radiance * specular
+    return light_radiance * (diffuse + specular)
 
 
-def shade_point_light(p, n, v, position, radiance, F, material: Material, specular_model: int,
+def shade_point_light(p, n, v, position, light_radiance, F, material: Material, specular_model: int,
                       light_attenuation: bool = True):
     """Point light: l = (position - p)/d, d = |position - p|; l = n where d = 0."""
     to_light = position - p
     l = safe_normalize(to_light, n)
-    reflected = light_contribution(n, l, v, radiance, material, specular_model)
+    reflected = light_contribution(n, l, v, light_radiance, material, specular_model)
     if light_attenuation:
         reflected = reflected * distance_attenuation(np.sqrt(dot(to_light, to_light)), F)[..., None]
     return reflected
 
 
-def shade_directional_light(n, v, l, radiance, material: Material, specular_model: int):
+def shade_directional_light(n, v, l, light_radiance, material: Material, specular_model: int):
     """Directional light: l = -direction/|direction|, no attenuation."""
-    return light_contribution(n, l, v, radiance, material, specular_model)
+    return light_contribution(n, l, v, light_radiance, material, specular_model)

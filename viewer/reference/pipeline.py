@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..features import SPECULAR_CODES, Features
+from ..features import SPECULAR_CODES, TERM_CODES, Features
 from ..scene import Scene
 from ..transforms import normal_matrix
 from . import lighting as L
@@ -74,26 +74,40 @@ def shade_surface(p, n, material: L.Material, lights: LightSet, features: Featur
     """L_e = F_eye(|e - p|) (k_a L_a + sum_i F_att(d_i) L_s,i (k_d max(n.l_i, 0) + S_i)), p, n, the
     eye e and the lights in the coordinates of ``lights`` (shading coordinates).
 
-    Twin of ``shade_surface`` in shaders/frame.glsl; computes only the features' effects.
+    Twin of ``shade_surface(p, n, material, lights)`` in shaders/frame.glsl (there ``lights`` is
+    the object's ShadingFrame, the rest of it and the features the uniform blocks and defines);
+    computes only the features' effects.
     """
     if features.precision == "half":
         p = L.to_half(p)
     to_eye = lights.eye - p
     v = L.safe_normalize(to_eye, n)
     specular_model = SPECULAR_CODES[features.specular]
-    radiance = np.zeros_like(p)
-    if features.ambient:
-        radiance = radiance + material.ka * lights.ambient                       # ambient
-    for i in range(features.point_lights):                                       # diffuse + specular
-        radiance = radiance + L.shade_point_light(
+    outgoing = np.zeros_like(p)                                                 # L_o, then L_e
+    if features.ambient and features.term in ("all", "ambient"):
+        outgoing = outgoing + material.ka * lights.ambient                       # ambient
+    point, directional = _lights_drawn(features)
+    for i in point:                                                              # diffuse + specular
+        outgoing = outgoing + L.shade_point_light(
             p, n, v, lights.point_positions[i], lights.point_radiance[i], lights.point_attenuation[i],
             material, specular_model, features.light_attenuation)
-    for i in range(features.directional_lights):
-        radiance = radiance + L.shade_directional_light(
+    for i in directional:
+        outgoing = outgoing + L.shade_directional_light(
             n, v, lights.directional_l[i], lights.directional_radiance[i], material, specular_model)
     if features.eye_attenuation:                                                 # eye attenuation
-        radiance = radiance * L.distance_attenuation(np.sqrt(L.dot(to_eye, to_eye)), lights.eye_attenuation)[..., None]
-    return radiance
+        outgoing = outgoing * L.distance_attenuation(np.sqrt(L.dot(to_eye, to_eye)), lights.eye_attenuation)[..., None]
+    return outgoing
+
+
+def _lights_drawn(features: Features) -> tuple[range, range]:
+    """The point and directional lights the loops run over (frame.glsl's FIRST_/END_ macros):
+    all, none (ambient term view) or the one light of a light term view."""
+    if features.term == "ambient":
+        return range(0), range(0)
+    if features.term == "light":
+        p, d = features.term_point_light, features.term_directional_light
+        return range(max(p, 0), p + 1), range(max(d, 0), d + 1)
+    return range(features.point_lights), range(features.directional_lights)
 
 
 def object_material(obj, dtype) -> L.Material:
@@ -296,7 +310,8 @@ def render_frame(scene: Scene, width: int, height: int, features: Features, came
     depth, inf on background), ``object`` (index, -1 on background) and ``front``.
     """
     with L.compiled_with(precision_half=features.precision == "half",
-                         specular_pow_schlick=features.specular_power == "schlick"):
+                         specular_pow_schlick=features.specular_power == "schlick",
+                         term_view=TERM_CODES[features.term]):
         return _render_frame(scene, width, height, features, camera, dtype, buffers)
 
 

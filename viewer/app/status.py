@@ -1,0 +1,105 @@
+"""The status view-model: everything the panel and the status bar show about the app's
+state, gathered by the app in one place (:meth:`viewer.app.app.App.status`), so the UI
+never reaches into the timer, the reloader or the error view.
+
+To show something new, add a field here and fill it in ``App.status``.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+
+TITLE = "Phong viewer"
+FPS_WINDOW_S = 1.0
+
+
+@dataclass
+class Message:
+    at: float
+    level: str   # "info" | "error"
+    text: str
+
+
+@dataclass
+class StatusView:
+    view_size: tuple[int, int] = (0, 0)
+    gpu_ms: float | None = None            # the last valid GPU time of the 3D view
+    frame_ms: float | None = None          # CPU time of the last frame
+    fps: float | None = None               # frames drawn in the last second, per second; None: idle
+    continuous: bool = False
+    programs: str = ""                     # the variants that drew the last frame
+    shader_errors: list[str] = field(default_factory=list)   # "FILE:LINE: message"
+    reload_line: str = ""                  # "shaders reloaded: ..." or "watching N shader files"
+    messages: list[Message] = field(default_factory=list)    # newest last
+    last_screenshot: str | None = None     # absolute path of the PNG
+    scene_name: str = "(none)"             # the scene file, or the mesh loaded
+    loading: str | None = None             # the file being read in the background
+    loading_stage: str = ""                # its stage: reading, normals
+    loading_fraction: float = 0.0          # 0..1 of that stage
+    simplified: str | None = None          # what was drawn simplified while moving, or None
+    error_progress: float | None = None    # 0..1 while the reference renders
+    error_stats: object = None             # ErrorStats of the current view, or None
+
+    @property
+    def figures(self) -> str:
+        w, h = self.view_size
+        gpu = f"{self.gpu_ms:.2f} ms" if self.gpu_ms is not None else "-"
+        frame = f"{self.frame_ms:.1f} ms" if self.frame_ms is not None else "-"
+        fps = "idle" if self.fps is None else f"{self.fps:.0f} FPS" + (" (continuous)" if self.continuous else "")
+        text = f"{w}x{h} | GPU {gpu} | frame {frame} | {fps} | {self.programs or 'no program'}"
+        if self.simplified:
+            text += f" | {self.simplified}"
+        if self.error_stats is not None:
+            text += f" | vs reference: max {self.error_stats.max_error:.2g} RMS {self.error_stats.rms_error:.2g}"
+        elif self.error_progress is not None:
+            text += f" | reference {self.error_progress * 100:.0f}%"
+        return text
+
+    @property
+    def latest(self) -> Message | None:
+        """What the status bar's second line shows: a shader error first, else the newest message."""
+        if self.shader_errors:
+            more = f"  (+{len(self.shader_errors) - 1} more in the panel)" if len(self.shader_errors) > 1 else ""
+            return Message(0.0, "error", self.shader_errors[0] + more)
+        return self.messages[-1] if self.messages else None
+
+
+def scene_label(scene_path: str | None, scene) -> str:
+    """The scene's name for the title and the panel: its file, else its (single) mesh."""
+    if scene_path:
+        return os.path.basename(scene_path)
+    meshes = [os.path.basename(o.mesh) for o in scene.objects]
+    if meshes:
+        return meshes[0] + (f" (+{len(meshes) - 1} objects)" if len(meshes) > 1 else "")
+    return "(none)"
+
+
+def build_status(app) -> StatusView:
+    """What the panel and the status bar show, gathered once a frame."""
+    # the rate over the last second only: the viewer draws on change, so older gaps are idleness
+    recent = [t for t in app.frame_times if t > time.perf_counter() - FPS_WINDOW_S]
+    fps = (len(recent) - 1) / (recent[-1] - recent[0]) if len(recent) > 2 and recent[-1] > recent[0] else None
+    reloader = app.reloader
+    if reloader.history and not reloader.errors:
+        event = reloader.history[-1]
+        reload_line = f"shaders reloaded: {', '.join(event.files)} ({event.seconds * 1e3:.1f} ms)"
+    else:
+        reload_line = f"watching {len(reloader.watcher.paths)} shader files for edits"
+    job = app.errors.job
+    return StatusView(
+        view_size=app.view_size, gpu_ms=app.gpu_ms, frame_ms=app.cpu_ms, fps=fps,
+        continuous=app.options.continuous,
+        programs=", ".join(sorted({"uber" if f.uber else f"{f.specular}/{f.shading}"
+                                   for f in app.view.drawn_features})),
+        shader_errors=[f"{os.path.basename(p)}:{line}: {text}" for p, line, text in reloader.errors],
+        reload_line=reload_line, messages=list(app.messages),
+        last_screenshot=app.last_screenshot[0] if app.last_screenshot else None,
+        scene_name=scene_label(app.scene_path, app.scene),
+        loading=app.load_job.path if app.load_job is not None else None,
+        loading_stage=app.load_job.stage if app.load_job is not None else "",
+        loading_fraction=app.load_job.fraction if app.load_job is not None else 0.0,
+        simplified=app.drawn_simplified,
+        error_progress=job.progress if job is not None and not job.done else None,
+        error_stats=app.errors.stats() if app.errors.shows(app.signature) else None)
