@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -243,6 +244,7 @@ def measure(label: str, rings: int, sides: int, scratch: str, peers_python: str 
                     _run([peers_python, here, "--worker", f"polyscope-{kind}", mesh_path, png], peer_env, cwd))
     row.update({key: _median_of(values) for key, values in runs.items()})
     os.remove(mesh_path)
+    shutil.rmtree(cwd, ignore_errors=True)
     return row
 
 
@@ -314,6 +316,7 @@ def run(quick: bool, out_dir: str) -> int:
     for label, (rings, sides) in (QUICK_TORI if quick else TORI).items():
         rows.append(measure(label, rings, sides, scratch, peers_python, ROUNDS[label]))
         print(json.dumps(rows[-1]), flush=True)
+    shutil.rmtree(scratch, ignore_errors=True)
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     text = f"{time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, load average {load} at the end\n\n" + table(rows)
     from .results import write_text
