@@ -127,7 +127,7 @@ def cmd_render(args) -> int:
         from .context import describe_renderer
         from .renderer import HeadlessRenderer
 
-        with HeadlessRenderer(shader_dir=shader_dir) as renderer:
+        with HeadlessRenderer(shader_dir=shader_dir, expected_frames=1) as renderer:
             if args.info:
                 print(f"renderer: {describe_renderer(renderer.ctx)}")
             image = renderer.render(scene, size=args.size, features=features)

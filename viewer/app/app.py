@@ -21,6 +21,7 @@ import time
 from collections import deque
 
 from ..features import derive_features
+from ..lod import StandIns, moving_scene
 from ..renderer import Renderer
 from ..scene import Scene
 from ..watch import FileWatcher
@@ -61,6 +62,12 @@ class App(InputHandlers, SceneLoading, Screenshots):
         self.orbit = OrbitCamera(scene.camera)
         self.events = EventQueue(getattr(window, "post_empty_event", None))
         self.renderer = Renderer(self.ctx, shader_dir)
+        self.renderer.background_analyses = True  # a big mesh draws at once, analysed later
+        # Simplified stand-ins of big meshes for the frames drawn while the camera moves; the
+        # status bar names them while they are drawn (drawn_simplified).
+        self.stand_ins = StandIns()
+        self.drawn_simplified: str | None = None
+        self._drawn_camera = None
         self.reloader = ShaderReloader(self.renderer, log=self.log)
         self.reloader.on_reload = lambda event: self.events.post("reload", event)
         self.presenter = Presenter(self.ctx)
@@ -226,8 +233,14 @@ class App(InputHandlers, SceneLoading, Screenshots):
 
     # -- the frame ------------------------------------------------------------------
 
-    def _render_view(self) -> None:
-        self.view.render_window_view(self.scene, self.camera, self.options, self.view_size, self.timer, self.message)
+    def _render_view(self, exact: bool = False) -> None:
+        """Draw the window's view; while the camera moves (a drag, or a camera other than the
+        last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
+        camera = self.camera
+        moving = not exact and (self.drag is not None or camera != self._drawn_camera)
+        scene, self.drawn_simplified = moving_scene(self.scene, self.stand_ins) if moving else (self.scene, None)
+        self._drawn_camera = camera
+        self.view.render_window_view(scene, camera, self.options, self.view_size, self.timer, self.message)
         self.pick_report = None
 
     def poll(self) -> bool:
@@ -252,7 +265,9 @@ class App(InputHandlers, SceneLoading, Screenshots):
         settle = self.errors.settle_deadline() if self.options.error_view else None
         return (self._dirty or self.options.continuous or now < self._redraw_until or self.drag is not None
                 or self.errors.running or (settle is not None and now >= settle)
-                or (self.panel is not None and self.panel.input_pending))
+                or (self.panel is not None and self.panel.input_pending)
+                or self.load_job is not None or self.drawn_simplified is not None
+                or self.renderer.analyses_ready())
 
     def _render_signature(self) -> tuple:
         o = self.options
@@ -273,7 +288,8 @@ class App(InputHandlers, SceneLoading, Screenshots):
         self._refresh_controls()
         signature = self._render_signature()
         if (signature != self.signature or self.options.continuous or self.view.target is None
-                or self.view.target.size != (width, height)):
+                or self.view.target.size != (width, height) or self.drawn_simplified is not None
+                or self.renderer.analyses_ready()):
             self._render_view()
             self.signature = signature
         self.errors.update(self.options.error_view, signature, self.options.error_scale, self._start_error_job)

@@ -38,11 +38,21 @@ class LoadJob:
         self.kind, self.path, self.keep_camera_if_same = kind, path, keep_camera_if_same
         self.result = None
         self.error: str | None = None
+        self.stage, self.fraction = "reading", 0.0  # a mesh load's progress (the status bar's)
         self.done = threading.Event()
         self._events = events
         threading.Thread(target=self._run, name=f"load-{kind}", daemon=True).start()
 
+    def _progress(self, stage: str, fraction: float) -> None:
+        self.stage, self.fraction = stage, fraction
+
     def _run(self):
+        from ..meshes import reporting_progress
+
+        with reporting_progress(self._progress):
+            self._load()
+
+    def _load(self):
         try:
             if self.kind == "mesh":
                 from ..materials import load_file_parts  # a dropped mesh is shown with its own materials
@@ -114,7 +124,9 @@ class SceneLoading:
         if fit:
             self.fit_view()
             self.orbit.home = replace(self.orbit.current)
-        self.renderer.forget_meshes(keep=[mesh for _, mesh, _ in scene.drawables()])
+        kept = [mesh for _, mesh, _ in scene.drawables()]
+        self.renderer.forget_meshes(keep=kept)
+        self.stand_ins.forget(keep=kept)
         self.clear_pick()
         self.errors.forget()
         self._refresh_controls()

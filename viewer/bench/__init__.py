@@ -29,6 +29,7 @@ STUDIES: dict[str, str] = {
     "reference-time": "viewer.bench.reference_time:run",  # the NumPy reference's frame time (docs/accuracy.md)
     "reload": "viewer.bench.reload:run",              # hot-reload latency in a window (docs/viewer.md)
     "distance": "viewer.bench.distance:run",          # lighting error against eye distance (docs/stability.md)
+    "bigmesh": "viewer.bench.bigmesh:run",            # first frame, memory, frames vs faces, with polyscope (docs/speed.md)
 }
 
 
