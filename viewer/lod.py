@@ -11,6 +11,7 @@ call it.
 from __future__ import annotations
 
 import threading
+from dataclasses import replace
 
 import numpy as np
 
@@ -96,19 +97,24 @@ class StandIns:
 
 def moving_scene(scene, stand_ins: StandIns):
     """(scene to draw while the camera moves, label or None): a copy of ``scene`` whose big
-    meshes are replaced by their stand-ins where these are ready; the label names what is
-    drawn simplified (for the status line), None when everything drawn is exact."""
+    drawn meshes (an object's geometry, or its file parts) are replaced by their stand-ins
+    where these are ready; the label names what is drawn simplified (for the status line),
+    None when everything drawn is exact."""
     swapped, labels = None, []
     for i, obj in enumerate(scene.objects):
-        if obj.geometry is None or not needs_stand_in(obj.geometry):
-            continue
-        stand_in = stand_ins.get(obj.geometry)
-        if stand_in is None or stand_in is obj.geometry:
-            continue
-        if swapped is None:
-            swapped = scene.copy()
-        swapped.objects[i].geometry = stand_in
-        labels.append(f"{stand_in.face_count:,} of {obj.geometry.face_count:,} faces")
+        for mesh, _ in obj.drawables():
+            if mesh is None or not needs_stand_in(mesh):
+                continue
+            stand_in = stand_ins.get(mesh)
+            if stand_in is None or stand_in is mesh:
+                continue
+            if swapped is None:
+                swapped = scene.copy()
+            target = swapped.objects[i]  # the copy shares the meshes, so identity finds them
+            if target.geometry is mesh:
+                target.geometry = stand_in
+            target.parts = [replace(p, geometry=stand_in) if p.geometry is mesh else p for p in target.parts]
+            labels.append(f"{stand_in.face_count:,} of {mesh.face_count:,} faces")
     if swapped is None:
         return scene, None
     return swapped, "simplified while moving: " + "; ".join(labels)

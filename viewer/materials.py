@@ -304,6 +304,8 @@ def mesh_parts(parts: list[FilePart], smooth: bool, name: str, where: str):
     if any(p.colors is not None for p in parts):
         colors = np.concatenate([p.colors if p.colors is not None else np.ones((len(p.positions), 3)) for p in parts])
     whole = build_mesh(positions, faces, smooth, name, uvs, colors)
+    if len(parts) == 1:  # one material: the part is the whole (no second copy of a big mesh)
+        return whole, [(whole, parts[0].material, parts[0].name)]
     stops = np.cumsum([len(p.faces) for p in parts])
     out = []
     for part, start, stop in zip(parts, np.concatenate([[0], stops[:-1]]), stops):
