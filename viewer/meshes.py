@@ -226,6 +226,11 @@ def validate_arrays(positions: np.ndarray, faces: np.ndarray, where: str) -> Non
         raise MeshError(where, None, "mesh has non-finite (NaN or Inf) vertex coordinates")
 
 
+def resolve_mesh_path(spec: str, base_dir: str) -> str:
+    """The file a mesh path names: as given if absolute, else relative to ``base_dir``."""
+    return spec if os.path.isabs(spec) else os.path.join(base_dir, spec)
+
+
 def load_mesh(spec: str, base_dir: str, smooth: bool = True, where: str | None = None) -> Mesh:
     """Resolve ``builtin:NAME`` or a file path (relative to ``base_dir``) to a :class:`Mesh`."""
     if spec.startswith("builtin:"):
@@ -235,7 +240,7 @@ def load_mesh(spec: str, base_dir: str, smooth: bool = True, where: str | None =
                             + ", ".join("builtin:" + n for n in builtin_names()))
         positions, faces = _builtin_arrays(name)
         return build_mesh(positions, faces, smooth, spec)
-    path = spec if os.path.isabs(spec) else os.path.join(base_dir, spec)
+    path = resolve_mesh_path(spec, base_dir)
     if not os.path.exists(path):
         raise MeshError(path, None, "mesh file not found")
     if os.path.isdir(path):

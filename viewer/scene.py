@@ -11,13 +11,13 @@ import copy
 import math
 import os
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from . import transforms
 from .errors import MeshError, SceneError
-from .meshes import Mesh, load_mesh
+from .meshes import Mesh, load_mesh, resolve_mesh_path
 
 SPECULAR_MODELS = ("phong", "blinn")
 SHADING_MODES = ("fragment", "vertex")
@@ -91,6 +91,15 @@ class Attenuation:
         return tuple(self.coefficients)
 
 
+# What a light of each type does not use (and a scene file cannot hold for it).
+INACTIVE_LIGHT_FIELDS = {"point": ("direction",), "directional": ("position", "attenuation")}
+
+
+def _compared(obj, skip=()) -> tuple:
+    """The dataclass fields of ``obj`` that take part in equality, less ``skip``."""
+    return tuple(getattr(obj, f.name) for f in fields(obj) if f.compare and f.name not in skip)
+
+
 @dataclass
 class Light:
     type: str = "point"
@@ -105,6 +114,15 @@ class Light:
     def radiance(self) -> np.ndarray:
         """L_s = color * intensity."""
         return np.asarray(self.color, dtype=float) * self.intensity
+
+    def __eq__(self, other):
+        """Lights are equal when they light a scene alike: the fields their type does not use
+        (a point light's direction; a directional light's position and attenuation) are
+        ignored, as a scene file has no place for them."""
+        if not isinstance(other, Light):
+            return NotImplemented
+        skip = INACTIVE_LIGHT_FIELDS.get(self.type, ())
+        return _compared(self, skip) == _compared(other, skip)
 
 
 @dataclass
@@ -123,10 +141,21 @@ class SceneObject:
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
     smooth: bool = True
     material: Material = field(default_factory=Material)
-    geometry: Mesh | None = None  # resolved by load_scene
+    geometry: Mesh | None = field(default=None, compare=False)  # resolved by load_scene
+    # The mesh file's absolute path (None for built-ins); set by the loader, so a scene
+    # saved elsewhere can name the same file by another relative path.
+    mesh_file: str | None = field(default=None, compare=False, repr=False)
 
     def model_matrix(self) -> np.ndarray:
         return transforms.model_matrix(self.translate, self.rotate, self.scale)
+
+    def __eq__(self, other):
+        """Objects are equal when they place the same mesh (the same file, however its path
+        is spelled) the same way with the same material."""
+        if not isinstance(other, SceneObject):
+            return NotImplemented
+        return ((self.mesh_file or self.mesh, *_compared(self, ("mesh",)))
+                == (other.mesh_file or other.mesh, *_compared(other, ("mesh",))))
 
 
 @dataclass
@@ -137,7 +166,9 @@ class Scene:
     ambient: RGB = (0.05, 0.05, 0.05)
     eye_attenuation: Attenuation = field(default_factory=Attenuation)
     lights: list[Light] = field(default_factory=lambda: [Light()])
-    path: str | None = None
+    # Where the scene came from: not part of what it is (equality ignores them).
+    path: str | None = field(default=None, compare=False)
+    source_text: str | None = field(default=None, compare=False, repr=False)  # the TOML as read
 
     def copy(self) -> "Scene":
         """A deep copy that shares the (read-only) mesh arrays."""
@@ -310,6 +341,14 @@ def _read_camera(r: _Reader) -> Camera:
     return cam
 
 
+def validate_camera(camera: Camera) -> Camera:
+    """``camera`` checked by the rules of a scene file's [camera] (a :class:`SceneError`
+    names the field, e.g. ``camera.far``); returns it as the loader would read it."""
+    table = {f.name: list(getattr(camera, f.name)) if isinstance(getattr(camera, f.name), (tuple, list, np.ndarray))
+             else getattr(camera, f.name) for f in fields(camera)}
+    return _read_camera(_Reader(None, table, "camera"))
+
+
 def _read_light(r: _Reader) -> Light:
     kind = r.choice("type", "point", LIGHT_TYPES)
     common = {"type", "color", "intensity", "enabled"}
@@ -333,7 +372,7 @@ def _read_material(r: _Reader) -> Material:
                     shininess=r.number("shininess", 32.0, minimum=0.0, maximum=1e7))
 
 
-def _read_object(r: _Reader, base_dir: str, file: str | None) -> SceneObject:
+def _read_object(r: _Reader, base_dir: str, file: str | None, load_meshes: bool = True) -> SceneObject:
     r.check_keys({"mesh", "translate", "rotate", "scale", "smooth", "material"})
     mesh_spec = r.string("mesh")
     scale = r.table.get("scale", 1.0)
@@ -347,6 +386,10 @@ def _read_object(r: _Reader, base_dir: str, file: str | None) -> SceneObject:
     obj = SceneObject(mesh=mesh_spec, translate=r.vector("translate", [0.0, 0.0, 0.0]),
                       rotate=r.vector("rotate", [0.0, 0.0, 0.0]), scale=scale,
                       smooth=r.boolean("smooth", True), material=_read_material(r.sub("material")))
+    if not mesh_spec.startswith("builtin:"):
+        obj.mesh_file = os.path.abspath(resolve_mesh_path(mesh_spec, base_dir))
+    if not load_meshes:
+        return obj
     try:
         obj.geometry = load_mesh(mesh_spec, base_dir, obj.smooth, where=file)
     except MeshError as exc:
@@ -356,8 +399,10 @@ def _read_object(r: _Reader, base_dir: str, file: str | None) -> SceneObject:
     return obj
 
 
-def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None) -> Scene:
-    """Validate a parsed scene document (the TOML's dict) into a :class:`Scene`."""
+def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, load_meshes: bool = True) -> Scene:
+    """Validate a parsed scene document (the TOML's dict) into a :class:`Scene`.
+
+    ``load_meshes=False`` checks every field but reads no mesh (``geometry`` stays None)."""
     top = _Reader(file, data, "")
     top.check_keys({"render", "camera", "ambient", "eye_attenuation", "lights", "objects"})
     render = _read_render(top.sub("render"))
@@ -384,7 +429,7 @@ def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None) ->
         top.fail("objects", "is required: at least one [[objects]] table")
     if not isinstance(objects_data, list) or not objects_data:
         top.fail("objects", "must be a non-empty array of tables ([[objects]])")
-    objects = [_read_object(_Reader(file, t, f"objects[{i}]"), base_dir, file)
+    objects = [_read_object(_Reader(file, t, f"objects[{i}]"), base_dir, file, load_meshes)
                for i, t in enumerate(objects_data)]
     return Scene(objects=objects, render=render, camera=camera, ambient=ambient,
                  eye_attenuation=eye_attenuation, lights=lights, path=file)
@@ -403,12 +448,15 @@ def load_scene(path) -> Scene:
     except OSError as exc:
         raise SceneError(path, None, f"cannot read scene file: {exc.strerror or exc}") from None
     try:
-        data = tomllib.loads(raw.decode("utf-8"))
+        text = raw.decode("utf-8")
+        data = tomllib.loads(text)
     except UnicodeDecodeError as exc:
         raise SceneError(path, None, f"not UTF-8 text (byte {exc.start})") from None
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(path, None, f"TOML syntax error: {exc}") from None
-    return scene_from_dict(data, os.path.dirname(os.path.abspath(path)), path)
+    scene = scene_from_dict(data, os.path.dirname(os.path.abspath(path)), path)
+    scene.source_text = text
+    return scene
 
 
 def default_scene_path() -> str:
