@@ -6,6 +6,7 @@
     with viewer.HeadlessRenderer(size=(w, h)) as r:
         img = r.render(scene)
     ref = viewer.reference.render(scene, size=(w, h))
+    viewer.save_scene(scene, "out.toml")            # TOML that loads back equal
 
 Images are float32 (H, W, 4): linear radiance L_e and alpha = coverage, row 0 on top.
 """
@@ -16,18 +17,22 @@ from .errors import ContextError, MeshError, SceneError, ShaderError, ViewerErro
 from .features import Features, derive_features
 from .scene import Scene, load_scene, scene_from_dict
 
-__all__ = ["load_scene", "scene_from_dict", "render", "HeadlessRenderer", "reference", "Scene",
+__all__ = ["load_scene", "scene_from_dict", "save_scene", "render", "HeadlessRenderer", "reference", "Scene",
            "Features", "derive_features", "SceneError", "MeshError", "ShaderError", "ContextError",
            "ViewerError"]
 __version__ = "0.1.0"
 
 
 def __getattr__(name):
-    # moderngl and the reference load on first use, so `import viewer` stays fast.
+    # moderngl, the reference and tomlkit load on first use, so `import viewer` stays fast.
     if name in ("render", "HeadlessRenderer"):
         from . import renderer
 
         return getattr(renderer, name)
+    if name == "save_scene":  # tomlkit loads when a scene is first saved
+        from .scene_save import save_scene
+
+        return save_scene
     if name == "reference":
         import importlib
 
