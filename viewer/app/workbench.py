@@ -1,0 +1,197 @@
+"""Editing a scene as a document: save, save as, undo and redo, revert to the file, the
+unsaved-changes mark and the question before quitting, and lights dragged in the view.
+
+:class:`SceneEditing` is mixed into :class:`~viewer.app.app.App`, whose state it reads.
+Edits are recorded into :class:`~viewer.app.history.History` once each interaction has
+finished (:meth:`SceneEditing.commit_edits`, called after every frame), so a drag of a
+slider or of a light is one step. Saving writes the current view as the scene's
+[camera] through :func:`viewer.scene_save.write_scene` (atomic; a failure is one line in
+the status bar and the old file stays as it was).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+
+from ..errors import SceneError, ViewerError
+from ..scene import load_scene
+from .camera import scene_bounds
+from .history import History
+from .light_drag import LightDrag, light_at
+
+
+def suggested_save_path(scene, scene_path: str | None) -> str:
+    """Where Save puts a scene: its own file; a scene from a mesh beside the mesh, as
+    MESH.toml (MESH-2.toml ... if that exists)."""
+    if scene_path:
+        return scene_path
+    meshes = [o.mesh_file or os.path.abspath(o.mesh) for o in scene.objects if not o.mesh.startswith("builtin:")]
+    stem = os.path.splitext(meshes[0])[0] if meshes else os.path.abspath("scene")
+    candidate, n = stem + ".toml", 2
+    while os.path.exists(candidate):
+        candidate, n = f"{stem}-{n}.toml", n + 1
+    return candidate
+
+
+class SceneEditing:
+    def _init_editing(self) -> None:
+        self.history = History(self.scene)
+        self.save_as_path = ""          # the panel's "save as" field
+        self.quit_pending = False       # the unsaved-changes question is showing
+        self.light_drag: LightDrag | None = None
+
+    # -- state ---------------------------------------------------------------------------
+
+    @property
+    def unsaved(self) -> bool:
+        return self.history.dirty
+
+    def _editing(self) -> bool:
+        """An interaction is under way (a panel widget held, a light being dragged)."""
+        return self.light_drag is not None or (self.panel is not None and self.panel.item_active)
+
+    def commit_edits(self) -> bool:
+        """Record the scene as one undo step if an interaction finished and changed it."""
+        if self._editing():
+            return False
+        return self.history.record(self.scene)
+
+    def title_mark(self) -> str:
+        """What the title bar adds to the scene's name: `` *`` while there are unsaved changes."""
+        return " *" if self.unsaved else ""
+
+    # -- undo / redo ---------------------------------------------------------------------
+
+    def _adopt_edit_state(self, snapshot) -> None:
+        """Show ``snapshot``'s edits; the view, the file and its text stay the live scene's."""
+        live = self.scene
+        self.scene = replace(snapshot, camera=live.camera, path=live.path, source_text=live.source_text)
+        self.light_drag = None
+        self.clear_pick()
+        self._refresh_controls()
+        self._dirty = True
+
+    def undo(self) -> bool:
+        self.commit_edits()
+        snapshot = self.history.undo()
+        if snapshot is None:
+            self.message("nothing to undo")
+            return False
+        self._adopt_edit_state(snapshot)
+        return True
+
+    def redo(self) -> bool:
+        self.commit_edits()
+        snapshot = self.history.redo()
+        if snapshot is None:
+            self.message("nothing to redo")
+            return False
+        self._adopt_edit_state(snapshot)
+        return True
+
+    # -- saving --------------------------------------------------------------------------
+
+    def save(self, path: str | None = None) -> bool:
+        """Save the scene, with the current view as its [camera], to ``path`` (default: its
+        own file; a scene from a mesh goes beside the mesh). One status line either way."""
+        target = os.path.abspath(os.path.expanduser(path or suggested_save_path(self.scene, self.scene_path)))
+        from ..scene_save import write_scene
+
+        self.commit_edits()
+        scene = replace(self.scene, camera=replace(self.camera))
+        try:
+            text = write_scene(scene, target)
+        except (ViewerError, OSError) as exc:
+            self.message(f"not saved: {exc}", "error")
+            return False
+        self.scene.camera = scene.camera
+        self.scene.path, self.scene.source_text = target, text
+        self.orbit.home = replace(scene.camera)
+        if target != self.scene_path:
+            self.scene_path = target
+            self.scene_watcher.set_paths([target])
+        # the watcher must not take our own write for an edit to reload
+        self.scene_watcher.unwatch(target)
+        self.scene_watcher.watch(target, content=text)
+        self.history.mark_saved(self.scene)
+        self.save_as_path = target
+        self._update_title()
+        self.message(f"saved {target}")
+        return True
+
+    def save_as(self) -> bool:
+        """Save to the path in the panel's "save as" field (Ctrl+Shift+S)."""
+        path = self.save_as_path.strip()
+        if not path:
+            self.message("save as: type a path in the panel's Files section first", "error")
+            if self.panel is not None:
+                self.options.panel = True
+                self.panel.focus_save_as()
+            return False
+        return self.save(path)
+
+    def revert(self) -> bool:
+        """Load the scene's file again (an undoable step); the file's camera too."""
+        if not self.scene_path:
+            self.message("revert: this scene has no file yet", "error")
+            return False
+        try:
+            scene = load_scene(self.scene_path)
+        except SceneError as exc:
+            self.message(f"not reverted: {exc}", "error")
+            return False
+        self._set_scene(scene, self.scene_path)
+        self.message(f"reverted to {os.path.basename(self.scene_path)}")
+        return True
+
+    def _scene_replaced(self, same_file: bool) -> None:
+        """A scene was loaded (:meth:`_set_scene`): from the same file it is one undo step
+        and what the file holds; another file or a mesh starts a new history."""
+        if same_file:
+            self.history.mark_saved(self.scene)
+        else:
+            self.history.reset(self.scene)
+        self.save_as_path = self.scene_path or ""
+
+    # -- quitting ------------------------------------------------------------------------
+
+    def request_quit(self) -> None:
+        """Ctrl+Q or the window's close button: quit, or ask first if there are unsaved
+        changes (asked again, Ctrl+Q quits without saving)."""
+        self.commit_edits()
+        if not self.unsaved or self.quit_pending:
+            self.quit_requested = True
+            return
+        self.quit_pending = True
+        self.options.panel = True
+        self.message("unsaved changes: Ctrl+S saves; Ctrl+Q again quits without saving", "error")
+
+    def cancel_quit(self) -> None:
+        self.quit_pending = False
+
+    # -- lights in the view --------------------------------------------------------------
+
+    def start_light_drag(self, at) -> bool:
+        """A press at window point ``at`` on a light's marker grabs the light."""
+        if not self.options.markers:
+            return False
+        center, radius = scene_bounds(self.scene)
+        pixel = self.to_pixels(*at)
+        index = light_at(self.scene.lights, self.camera, self.view_size, pixel, center, radius)
+        if index is None:
+            return False
+        self.light_drag = LightDrag.start(index, self.scene.lights[index], self.camera, self.view_size, pixel,
+                                          center, radius)
+        return True
+
+    def move_light_drag(self, at) -> None:
+        drag = self.light_drag
+        change = drag.move(self.camera, self.view_size, self.to_pixels(*at))
+        if change is not None and drag.index < len(self.scene.lights):
+            for field, value in change.items():
+                self.set_control(f"lights[{drag.index}].{field}", value)
+
+    def end_light_drag(self) -> None:
+        self.light_drag = None
+        self.commit_edits()
