@@ -321,7 +321,9 @@ def test_keyboard_shortcuts(viewer_session):
     assert o.help
     app.on_key(K.KEY_ESCAPE)
     assert not o.help
-    app.on_key(ord("Q"), mods=K.MOD_CONTROL)
+    app.on_key(ord("Q"), mods=K.MOD_CONTROL)   # unsaved edits (G, 1, 2): it asks first
+    assert not app.quit_requested and app.quit_pending
+    app.on_key(ord("Q"), mods=K.MOD_CONTROL)   # asked again: quits without saving
     assert app.quit_requested
     # the help overlay lists every shortcut handled above
     listed = " ".join(keys for keys, _ in K.help_rows())

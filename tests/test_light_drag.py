@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from viewer.app.light_drag import HANDLE_DISTANCE, LightDrag, light_at, marker_anchor, project
+from viewer.app.light_drag import LightDrag, light_at, marker_anchor
 from viewer.app.picking import camera_ray
+from viewer.app.picking import view_pixel as project
 from viewer.scene import Camera, Light
 
 SIZE = (320, 240)
@@ -49,7 +50,7 @@ def test_a_directional_handle_stays_under_the_cursor_and_turns_the_light():
     drag = LightDrag.start(0, light, CAMERA, SIZE, (x, y), CENTER, RADIUS)
     direction = np.array(drag.move(CAMERA, SIZE, (x - 25.0, y + 10.0))["direction"])
     assert abs(np.linalg.norm(direction) - 1.0) < 1e-12
-    handle = CENTER - direction * RADIUS * HANDLE_DISTANCE
+    handle = marker_anchor(Light("directional", direction=tuple(direction)), CENTER, RADIUS)
     np.testing.assert_allclose(project(CAMERA, SIZE, handle), (x - 25.0, y + 10.0), atol=1e-7)
     # off the handle's sphere: it still turns, through the drag plane
     far = drag.move(CAMERA, SIZE, (5.0, 5.0))["direction"]

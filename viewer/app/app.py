@@ -33,6 +33,7 @@ from .events import EventQueue
 from .gpu import GpuTimer, LineOverlay, Presenter
 from .input import InputHandlers
 from .layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
+from .camera_controls import camera_controls
 from .loading import LoadJob, SceneLoading
 from .picking import pick, surface_report
 from .present import present
@@ -40,11 +41,12 @@ from .prewarm import Prewarmer
 from .reload import ShaderReloader
 from .status import Message, build_status
 from .view import ViewDrawer, halves
+from .workbench import SceneEditing
 
 REDRAW_AFTER_INPUT_S = 0.25    # imgui animates hover and active states for a moment after input
 
 
-class App(InputHandlers, SceneLoading, Screenshots):
+class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
@@ -72,7 +74,7 @@ class App(InputHandlers, SceneLoading, Screenshots):
         self.framebuffer_size = tuple(window.framebuffer_size())
         self.window_size = tuple(window.window_size())
         self.messages: deque[Message] = deque(maxlen=12)
-        self.controls = S.scene_controls(self.scene, self.options)
+        self.controls = self._build_controls()
         self._controls_shape = self._shape()
         self.cursor = (0.0, 0.0)
         self.drag = None
@@ -97,6 +99,7 @@ class App(InputHandlers, SceneLoading, Screenshots):
             from .panel import Panel
 
             self.panel = Panel(self, window.handle)
+        self._init_editing()
         self._title = None
         self._update_title()
 
@@ -165,9 +168,12 @@ class App(InputHandlers, SceneLoading, Screenshots):
         self._dirty = True
         return True
 
+    def _build_controls(self) -> list[S.Control]:
+        return S.scene_controls(self.scene, self.options) + camera_controls(self.orbit)
+
     def _refresh_controls(self) -> None:
         if self._shape() != self._controls_shape:
-            self.controls = S.scene_controls(self.scene, self.options)
+            self.controls = self._build_controls()
             self._controls_shape = self._shape()
 
     def wake(self, seconds: float = REDRAW_AFTER_INPUT_S) -> None:
@@ -247,6 +253,7 @@ class App(InputHandlers, SceneLoading, Screenshots):
         now = time.perf_counter()
         settle = self.errors.settle_deadline() if self.options.error_view else None
         return (self._dirty or self.options.continuous or now < self._redraw_until or self.drag is not None
+                or self.light_drag is not None
                 or self.errors.running or (settle is not None and now >= settle)
                 or (self.panel is not None and self.panel.input_pending))
 
@@ -289,6 +296,7 @@ class App(InputHandlers, SceneLoading, Screenshots):
         self.cpu_ms = (self.last_draw_at - start) * 1e3
         if self.timer.last_ms is not None:
             self.gpu_ms = self.timer.last_ms
+        self.commit_edits()
         self._update_title()
         self._check_gl_errors()
         return True
@@ -345,7 +353,11 @@ class App(InputHandlers, SceneLoading, Screenshots):
         """The event loop: draw when something changed (input, or an event posted from the
         background), else sleep in the window's event wait until one comes or a poll is due."""
         window = self.window
-        while not (window.should_close() or self.quit_requested):
+        while not self.quit_requested:
+            if window.should_close():  # the close button: ask first if there are unsaved changes
+                window.set_should_close(False)
+                self.request_quit()
+                continue
             if self.needs_frame():
                 window.poll_events()
             else:

@@ -24,19 +24,26 @@ class InputHandlers:
         self.cursor = (x, y)
         if self.panel is not None:
             self.panel.mouse_pos(x, y)
-        if self.drag is not None:
+        if self.light_drag is not None:
+            self.move_light_drag((x, y))
+        elif self.drag is not None:
             move_drag(self.drag, (x, y), self.layout, self.orbit, self.options)
 
     def on_mouse_button(self, button: int, action: int, mods: int = 0) -> None:
         """Left drag orbits, right / middle / Shift+left drag pans, a drag on the split
-        divider moves it; Ctrl+click (or any click with the vector overlay on) picks."""
+        divider moves it, a left drag on a light's marker moves the light; Ctrl+click (or
+        any click with the vector overlay on) picks."""
         self.wake()
         if self.panel is not None:
             self.panel.mouse_button(button, action == keymap.PRESS)
         if action == keymap.PRESS:
-            if self.drag is not None or self._ui_wants_mouse():
+            if self.drag is not None or self.light_drag is not None or self._ui_wants_mouse():
                 return
+            if button == keymap.MOUSE_LEFT and not mods and self.start_light_drag(self.cursor):
+                return  # on a light's marker: the drag moves the light
             self.drag = start_drag(button, mods, self.cursor, self.layout, self.options)
+        elif action == keymap.RELEASE and self.light_drag is not None and button == keymap.MOUSE_LEFT:
+            self.end_light_drag()
         elif action == keymap.RELEASE and self.drag is not None and button == self.drag.button:
             drag, self.drag = self.drag, None
             if drag.pick:
@@ -56,6 +63,8 @@ class InputHandlers:
             self.panel.focus(focused)
         if not focused:
             self.drag = None
+            if self.light_drag is not None:
+                self.end_light_drag()
 
     def on_char(self, codepoint: int) -> None:
         self.wake()

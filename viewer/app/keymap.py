@@ -60,7 +60,12 @@ def _set_help(value: bool):
 
 
 def _quit(app, _key):
-    app.quit_requested = True
+    app.request_quit()
+
+
+def _escape(app, _key):
+    app.options.help = False
+    app.cancel_quit()
 
 
 KEYMAP: tuple[Binding, ...] = (
@@ -82,8 +87,17 @@ KEYMAP: tuple[Binding, ...] = (
     Binding("S / F12", "screenshot: PNG + float .npy", (ord("S"), KEY_F12), lambda app, _key: app.screenshot()),
     Binding("F5", "reload shaders now", (KEY_F5,), lambda app, _key: app.reloader.reload(["(F5)"])),
     Binding("C", "continuous redraw (for FPS)", (ord("C"),), _toggle("continuous")),
-    Binding("Esc", "close help", (KEY_ESCAPE,), _set_help(False)),
-    Binding("Ctrl+Q", "quit", (ord("Q"),), _quit, mods=MOD_CONTROL),
+    Binding("Esc", "close help (or the quit question)", (KEY_ESCAPE,), _escape),
+    Binding("Ctrl+Q", "quit (asks first if there are unsaved changes)", (ord("Q"),), _quit, mods=MOD_CONTROL),
+    # with Shift before without: find_binding takes the first entry whose modifiers are held
+    Binding("Ctrl+Shift+S", "save as (the path in the panel's Scene file section)", (ord("S"),),
+            lambda app, _key: app.save_as(), mods=MOD_CONTROL | MOD_SHIFT),
+    Binding("Ctrl+S", "save the scene, with the current view, to its file", (ord("S"),),
+            lambda app, _key: app.save(), mods=MOD_CONTROL),
+    Binding("Ctrl+Shift+Z", "redo", (ord("Z"),), lambda app, _key: app.redo(), mods=MOD_CONTROL | MOD_SHIFT),
+    Binding("Ctrl+Z", "undo the last edit (panel, keys, lights moved)", (ord("Z"),), lambda app, _key: app.undo(),
+            mods=MOD_CONTROL),
+    Binding("Ctrl+Y", "redo", (ord("Y"),), lambda app, _key: app.redo(), mods=MOD_CONTROL),
     Binding("left drag", "orbit the camera about the target (speed: View section)"),
     Binding("right drag", "pan (also middle drag, Shift+left drag)"),
     Binding("wheel", "zoom"),

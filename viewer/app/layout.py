@@ -87,11 +87,7 @@ class Layout:
 
 def project(camera, layout: Layout, world_point) -> tuple[float, float] | None:
     """Window coordinates of a world point (for labels), or None behind the eye."""
-    w, h = layout.view_size
-    if not w or not h:
-        return None
-    clip = camera.projection_matrix(w / h) @ camera.view_matrix() @ np.append(world_point, 1.0)
-    if clip[3] <= 1e-9:
-        return None
-    ndc = clip[:3] / clip[3]
-    return layout.to_window((ndc[0] * 0.5 + 0.5) * w, (0.5 - ndc[1] * 0.5) * h)
+    from .picking import view_pixel
+
+    pixel = view_pixel(camera, layout.view_size, world_point)
+    return layout.to_window(*pixel) if pixel is not None else None

@@ -1,13 +1,12 @@
 """Moving lights in the view. GL-free float64.
 
-Every light has a marker (drawn by the App's overlay): a point light's at its position,
-a directional light's arrow handle at ``center - d * HANDLE_DISTANCE * radius`` (d the
-unit direction, center and radius the scene's bounding sphere), pointing the way the
-light travels. Pressing within :data:`GRAB_PIXELS` of a marker grabs it; dragging moves
+Every light has a marker (viewer/app/overlays.py): a point light's at its position, a
+directional light's arrow handle outside the scene's bounding sphere, pointing the way
+the light travels towards its centre. Pressing within :data:`GRAB_PIXELS` of a marker grabs it; dragging moves
 the marker in the plane through it that faces the camera (the grab point stays under the
 cursor). A point light goes where its marker goes. A directional light's handle moves on
-the sphere it lives on (radius HANDLE_DISTANCE * radius; in the plane where the cursor is
-off that sphere), and the light turns to shine from the handle towards the centre:
+the sphere about the centre it lives on (in the plane where the cursor is off that
+sphere), and the light turns to shine from the handle towards the centre:
 d = (center - handle) / |center - handle|.
 """
 
@@ -18,10 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..scene import Camera, Light
-from .picking import camera_ray
+from .overlays import directional_anchor
+from .picking import camera_ray, view_pixel
 
 GRAB_PIXELS = 10.0          # how near a marker (framebuffer pixels) a press grabs it
-HANDLE_DISTANCE = 1.8       # a directional light's handle, in bounding-sphere radii from the centre
 PARALLEL_EPSILON = 1e-9     # a ray this close to parallel to the drag plane moves nothing
 
 
@@ -29,28 +28,14 @@ def marker_anchor(light: Light, center, radius: float) -> np.ndarray:
     """Where the light's marker is drawn (world space)."""
     if light.type == "point":
         return np.asarray(light.position, dtype=np.float64)
-    d = np.asarray(light.direction, dtype=np.float64)
-    return np.asarray(center, dtype=np.float64) - d / np.linalg.norm(d) * radius * HANDLE_DISTANCE
-
-
-def project(camera: Camera, size: tuple[int, int], point) -> tuple[float, float] | None:
-    """Framebuffer pixel (x, y) from the view's top-left corner of a world point, or None
-    behind the eye. Inverse of :func:`viewer.app.picking.camera_ray`."""
-    width, height = size
-    if not width or not height:
-        return None
-    clip = camera.projection_matrix(width / height) @ camera.view_matrix() @ np.append(point, 1.0)
-    if clip[3] <= 1e-9:
-        return None
-    ndc = clip[:3] / clip[3]
-    return ((ndc[0] * 0.5 + 0.5) * width, (0.5 - ndc[1] * 0.5) * height)
+    return np.asarray(directional_anchor(light, np.asarray(center, dtype=np.float64), radius), dtype=np.float64)
 
 
 def light_at(lights, camera: Camera, size, pixel, center, radius: float, grab: float = GRAB_PIXELS) -> int | None:
     """Index of the light whose marker is nearest ``pixel`` within ``grab`` pixels, or None."""
     best, best_distance = None, grab
     for index, light in enumerate(lights):
-        xy = project(camera, size, marker_anchor(light, center, radius))
+        xy = view_pixel(camera, size, marker_anchor(light, center, radius))
         if xy is None:
             continue
         distance = float(np.hypot(xy[0] - pixel[0], xy[1] - pixel[1]))
@@ -76,8 +61,8 @@ class LightDrag:
         anchor = marker_anchor(light, center, radius)
         normal = np.subtract(camera.eye, camera.target)
         normal = normal / np.linalg.norm(normal)
-        drag = cls(index, light.type, np.asarray(center, dtype=np.float64), radius * HANDLE_DISTANCE, anchor, normal,
-                   np.zeros(3))
+        center = np.asarray(center, dtype=np.float64)
+        drag = cls(index, light.type, center, float(np.linalg.norm(anchor - center)), anchor, normal, np.zeros(3))
         hit = drag._plane_hit(camera, size, pixel)
         if hit is not None:
             drag.offset = anchor - hit

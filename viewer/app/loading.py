@@ -64,8 +64,8 @@ def scene_with_mesh(scene: Scene, path: str, mesh) -> Scene:
     """``scene`` with its objects replaced by ``mesh`` (keeping the first object's material)."""
     material = replace(scene.objects[0].material) if scene.objects else Material()
     new = scene.copy()
-    new.objects = [SceneObject(mesh=path, material=material, geometry=mesh)]
-    new.path = None
+    new.objects = [SceneObject(mesh=path, material=material, geometry=mesh, mesh_file=os.path.abspath(path))]
+    new.path = new.source_text = None  # saved, it is a new file (viewer/scene_save.py)
     return new
 
 
@@ -103,6 +103,7 @@ class SceneLoading:
             self.message(f"scene {os.path.basename(job.path)} loaded")
 
     def _set_scene(self, scene: Scene, path: str | None, keep_camera: bool = False, fit: bool = False) -> None:
+        same_file = bool(path) and os.path.abspath(path) == self.scene_path
         self.scene = scene
         self.scene_path = os.path.abspath(path) if path else None  # a mesh: no scene file to watch
         self.scene_watcher.set_paths([self.scene_path] if self.scene_path else [])
@@ -115,11 +116,12 @@ class SceneLoading:
         self.clear_pick()
         self.errors.forget()
         self._refresh_controls()
+        self._scene_replaced(same_file)
         self._update_title()
         self._dirty = True
 
     def _update_title(self) -> None:
-        title = f"{TITLE}: {scene_label(self.scene_path, self.scene)}"
+        title = f"{TITLE}: {scene_label(self.scene_path, self.scene)}{self.title_mark()}"
         if title != self._title and hasattr(self.window, "set_title"):
             self.window.set_title(title)
         self._title = title

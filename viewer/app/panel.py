@@ -17,6 +17,7 @@ import os
 import numpy as np
 
 from . import state as S
+from . import workbench_ui
 from .keymap import help_rows
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
 from .status import StatusView
@@ -48,6 +49,8 @@ class Panel:
         self.load_path = ""
         self.want_mouse = False
         self.want_keyboard = False
+        self.item_active = False
+        self._focus_save_as = False
         self.status = StatusView()
         self._built = False
         self._asked_width: float | None = None   # the width the panel was last set to
@@ -61,6 +64,10 @@ class Panel:
 
     def open_light(self, index: int) -> None:
         self._open_lights.add(index)
+
+    def focus_save_as(self) -> None:
+        """Put the keyboard in the "save as" field on the next frame."""
+        self._focus_save_as = True
 
     # -- input (forwarded by the App) ------------------------------------------------
 
@@ -110,11 +117,15 @@ class Panel:
             self._panel()
             self._status_bar()
         self._labels()
+        if self.app.options.error_view and self.status.error_stats is not None:
+            workbench_ui.heat_legend(self, self.app.layout.view_window_rect)
         if self.app.options.help:
             self._help()
+        workbench_ui.quit_question(self)
         io = imgui.get_io()
         self.want_mouse = bool(io.want_capture_mouse)
         self.want_keyboard = bool(io.want_text_input)
+        self.item_active = bool(imgui.is_any_item_active())  # a widget held: the edit is not finished
 
     def render(self) -> None:
         if not self._built:
@@ -156,8 +167,12 @@ class Panel:
         self.rects["panel"] = (lo.x, lo.y, lo.x + hi.x, lo.y + hi.y)
         imgui.push_item_width(-LABEL_WIDTH)
         self._shader_status()
+        if imgui.collapsing_header("Scene file", imgui.TreeNodeFlags_.default_open):
+            workbench_ui.scene_section(self)
         if imgui.collapsing_header("View", imgui.TreeNodeFlags_.default_open):
             self._view()
+        if imgui.collapsing_header("Camera"):
+            workbench_ui.camera_section(self)
         if imgui.collapsing_header("Shading", imgui.TreeNodeFlags_.default_open):
             for control in app.controls:
                 if control.group == "Shading" and S.control_applies(control, app.scene):

@@ -78,6 +78,19 @@ def camera_ray(camera: Camera, size: tuple[int, int], pixel: tuple[float, float]
     return near, direction / np.linalg.norm(direction)
 
 
+def view_pixel(camera: Camera, size: tuple[int, int], point) -> tuple[float, float] | None:
+    """The framebuffer point (x, y) from the top-left corner where the world ``point`` is
+    seen (the inverse of :func:`camera_ray`), or None behind the eye."""
+    width, height = size
+    if not width or not height:
+        return None
+    clip = camera.projection_matrix(width / height) @ camera.view_matrix() @ np.append(point, 1.0)
+    if clip[3] <= 1e-9:
+        return None
+    ndc = clip[:3] / clip[3]
+    return ((ndc[0] * 0.5 + 0.5) * width, (0.5 - ndc[1] * 0.5) * height)
+
+
 def intersect(origin, direction, corners: np.ndarray):
     """Moller-Trumbore for every triangle at once: (t, b1, b2) arrays, t = inf on a miss."""
     p0, p1, p2 = corners[:, 0], corners[:, 1], corners[:, 2]

@@ -86,6 +86,9 @@ class GlfwWindow:
     def should_close(self) -> bool:
         return bool(self.glfw.window_should_close(self.handle))
 
+    def set_should_close(self, value: bool) -> None:
+        self.glfw.set_window_should_close(self.handle, bool(value))
+
     def set_title(self, title: str) -> None:
         """The app names the scene or mesh it shows (it changes with every load)."""
         self.glfw.set_window_title(self.handle, title)

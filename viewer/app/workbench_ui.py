@@ -93,4 +93,4 @@ def heat_legend(panel, view_window_rect) -> None:
     x0, y0, x1, y1 = view_window_rect
     legend = legend_layout((x0, y0, x1 - x0, y1 - y0))
     if legend is not None:
-        draw_legend(panel.imgui, panel.imgui.get_foreground_draw_list(), legend)
+        draw_legend(panel.imgui, panel.imgui.get_background_draw_list(), legend)
