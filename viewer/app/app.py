@@ -354,9 +354,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         background), else sleep in the window's event wait until one comes or a poll is due."""
         window = self.window
         while not self.quit_requested:
-            if window.should_close():  # the close button: ask first if there are unsaved changes
-                window.set_should_close(False)
-                self.request_quit()
+            if self.answer_close_button():
                 continue
             if self.needs_frame():
                 window.poll_events()

@@ -26,7 +26,7 @@ class Legend:
     bar: tuple[float, float, float, float]                   # x0, y0, x1, y1 (y0 on top)
     slices: list[tuple[float, float, tuple[int, int, int]]]  # (y top, y bottom, sRGB 0..255)
     ticks: list[tuple[float, str]]                           # (y, label), high values on top
-    title: tuple[float, float, str]
+    title: tuple[float, float, str]                          # (right edge, y, text)
 
 
 def decade_label(exponent: int) -> str:
@@ -54,14 +54,16 @@ def legend_layout(view: tuple[float, float, float, float], limits=HEAT_RANGE) ->
               for k in range(BAR_SLICES)]
     ticks = [(at((e - low) / (high - low)), decade_label(e))
              for e in range(math.ceil(low), math.floor(high) + 1)]
-    return Legend((x0, top, x1, bottom), slices, ticks, (x1 - BAR_WIDTH - LABEL_WIDTH, y + BAR_MARGIN / 2, TITLE))
+    return Legend((x0, top, x1, bottom), slices, ticks, (x1, y + BAR_MARGIN / 2, TITLE))
 
 
 def draw_legend(imgui, draw_list, legend: Legend) -> None:
     """The bar, its ticks and labels, on ``draw_list`` (a dark backing keeps them legible)."""
     x0, y0, x1, y1 = legend.bar
     white = imgui.get_color_u32((1.0, 1.0, 1.0, 1.0))
-    draw_list.add_rect_filled((x0 - LABEL_WIDTH - 4, legend.title[1] - 2), (x1 + 4, y1 + 6),
+    right, title_y, title = legend.title
+    title_width = imgui.calc_text_size(title).x
+    draw_list.add_rect_filled((min(x0 - LABEL_WIDTH, right - title_width) - 4, title_y - 2), (x1 + 4, y1 + 6),
                               imgui.get_color_u32((0.0, 0.0, 0.0, 0.55)))
     for top, bottom, rgb in legend.slices:
         draw_list.add_rect_filled((x0, top), (x1, bottom), imgui.get_color_u32((*(c / 255.0 for c in rgb), 1.0)))
@@ -70,4 +72,4 @@ def draw_legend(imgui, draw_list, legend: Legend) -> None:
         draw_list.add_line((x0 - 4, y), (x0, y), white)
         size = imgui.calc_text_size(label)
         draw_list.add_text((x0 - 6 - size.x, y - size.y / 2), white, label)
-    draw_list.add_text(legend.title[:2], white, legend.title[2])
+    draw_list.add_text((right - title_width, title_y), white, title)

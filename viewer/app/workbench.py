@@ -15,6 +15,7 @@ import os
 from dataclasses import replace
 
 from ..errors import SceneError, ViewerError
+from ..scene import Scene
 from ..scene import load_scene
 from .camera import scene_bounds
 from .history import History
@@ -34,12 +35,30 @@ def suggested_save_path(scene, scene_path: str | None) -> str:
     return candidate
 
 
+KNOWN_TEXTS = 16   # texts of this session's loads and saves kept to write back verbatim
+
+
 class SceneEditing:
     def _init_editing(self) -> None:
         self.history = History(self.scene)
-        self.save_as_path = ""          # the panel's "save as" field
+        self.save_as_path = self.scene_path or ""   # the panel's "save as" field
         self.quit_pending = False       # the unsaved-changes question is showing
         self.light_drag: LightDrag | None = None
+        # (file, scene with its camera, text) of each text read or written this session: a
+        # scene undone back to one of them is saved as that very text (an edit and its undo
+        # leave no trace in the file, not even a key written out at its default value)
+        self._known_texts: list[tuple[str, Scene, str]] = []
+        self._remember_text(self.scene_path, self.scene)
+
+    def _remember_text(self, path: str | None, scene) -> None:
+        if path and scene.source_text:
+            self._known_texts = [*self._known_texts[-(KNOWN_TEXTS - 1):], (path, scene.copy(), scene.source_text)]
+
+    def _base_text(self, scene, path: str) -> str | None:
+        for known_path, known, text in reversed(self._known_texts):
+            if known_path == path and known == scene:
+                return text
+        return scene.source_text
 
     # -- state ---------------------------------------------------------------------------
 
@@ -100,6 +119,7 @@ class SceneEditing:
 
         self.commit_edits()
         scene = replace(self.scene, camera=replace(self.camera))
+        scene.source_text = self._base_text(scene, target)
         try:
             text = write_scene(scene, target)
         except (ViewerError, OSError) as exc:
@@ -115,6 +135,7 @@ class SceneEditing:
         self.scene_watcher.unwatch(target)
         self.scene_watcher.watch(target, content=text)
         self.history.mark_saved(self.scene)
+        self._remember_text(target, self.scene)
         self.save_as_path = target
         self._update_title()
         self.message(f"saved {target}")
@@ -152,6 +173,7 @@ class SceneEditing:
             self.history.mark_saved(self.scene)
         else:
             self.history.reset(self.scene)
+        self._remember_text(self.scene_path, self.scene)
         self.save_as_path = self.scene_path or ""
 
     # -- quitting ------------------------------------------------------------------------
@@ -169,6 +191,15 @@ class SceneEditing:
 
     def cancel_quit(self) -> None:
         self.quit_pending = False
+
+    def answer_close_button(self) -> bool:
+        """The window's close button was pressed: quit, or ask (:meth:`request_quit`). True
+        if it was."""
+        if not self.window.should_close():
+            return False
+        self.window.set_should_close(False)
+        self.request_quit()
+        return True
 
     # -- lights in the view --------------------------------------------------------------
 

@@ -23,10 +23,17 @@ def scene_section(panel) -> None:
         imgui.text_colored(WARN, "unsaved changes")
     else:
         imgui.text_colored(DIM, "saved" if app.scene_path else "not saved yet")
+    imgui.same_line()
+    imgui.text_colored(DIM, "(Ctrl+Z undo, Ctrl+Shift+Z / Ctrl+Y redo)")
     if imgui.button("Save (Ctrl+S)"):
         app.save()
     panel._track("button:save")
     imgui.same_line()
+    imgui.begin_disabled(not app.scene_path)
+    if imgui.button("Revert to file"):
+        app.revert()
+    panel._track("button:revert")
+    imgui.end_disabled()
     imgui.begin_disabled(history.undo_steps == 0)
     if imgui.button(f"Undo ({history.undo_steps})"):
         app.undo()
@@ -37,12 +44,6 @@ def scene_section(panel) -> None:
     if imgui.button(f"Redo ({history.redo_steps})"):
         app.redo()
     panel._track("button:redo")
-    imgui.end_disabled()
-    imgui.same_line()
-    imgui.begin_disabled(not app.scene_path)
-    if imgui.button("Revert to file"):
-        app.revert()
-    panel._track("button:revert")
     imgui.end_disabled()
     if getattr(panel, "_focus_save_as", False):
         imgui.set_keyboard_focus_here()

@@ -1,0 +1,255 @@
+"""The workbench in a real window (a private Xvfb; llvmpipe through GLX), driven by real X
+input from xdotool as a person would: edit a copy of a shipped scene in the panel and by
+keys, save it, undo, drag a light in the view, save where it cannot be written.
+
+The saved file is checked as text (exactly the edited lines changed, comments kept) and
+as a scene: it loads equal to the viewer's and ``python -m viewer render`` of it gives
+the viewer's screenshot .npy bit for bit (same driver, same shaders, float32 targets).
+"""
+
+from __future__ import annotations
+
+import difflib
+import os
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from app_harness import session
+from conftest import ROOT, SCENES
+
+import viewer
+from viewer.app import keymap as K
+
+WINDOW = (1000, 1000)
+
+
+@pytest.fixture(scope="module")
+def bench():
+    with session(WINDOW) as s:
+        yield s
+
+
+@pytest.fixture(autouse=True)
+def _window_checks(bench):
+    yield
+    if bench.app is not None:
+        assert bench.app.ctx.error == "GL_NO_ERROR"
+
+
+def scene_copy(tmp_path, name: str):
+    path = tmp_path / name
+    shutil.copy(os.path.join(SCENES, name), path)
+    return path
+
+
+class X:
+    """xdotool on the test's display; every call waits for the window to take the event."""
+
+    def __init__(self, s):
+        assert shutil.which("xdotool"), "xdotool is not installed (scripts/setup.sh --test installs it)"
+        self.s = s
+        self.env = dict(os.environ, DISPLAY=s.display)
+
+    def __call__(self, *args):
+        subprocess.run(["xdotool", *args], env=self.env, check=True, timeout=20)
+        self.s.pump(2)
+
+    def until(self, condition, what: str) -> None:
+        for _ in range(600):
+            self.s.pump()
+            if condition():
+                return
+            time.sleep(0.005)
+        raise AssertionError(f"timed out waiting for: {what}")
+
+    def move(self, x, y):
+        self("mousemove", "--sync", str(int(round(x))), str(int(round(y))))
+
+    def rect(self, key):
+        """The widget's rectangle, scrolling the panel (the wheel over it) until it is on screen."""
+        for _ in range(40):
+            rects = self.s.app.panel.rects
+            assert key in rects, f"widget {key!r} not in the panel: {sorted(rects)[:60]}"
+            x0, y0, x1, y1 = rects[key]
+            top, bottom = rects["panel"][1] + 20, rects["panel"][3] - 4
+            if y0 >= top and y1 <= bottom:
+                return rects[key]
+            self.move(100, 300)
+            self("click", "5" if y1 > bottom else "4")
+        raise AssertionError(f"cannot scroll {key!r} into view")
+
+    def type_into(self, key, text, dx=None):
+        """Ctrl+click a slider or drag field (imgui then takes typed text), type, Enter."""
+        x0, y0, x1, y1 = self.rect(key)
+        self.move(x0 + (dx if dx is not None else (x1 - x0) / 2), (y0 + y1) / 2)
+        self("keydown", "ctrl")
+        self("click", "1")
+        self("keyup", "ctrl")
+        self.until(lambda: self.s.app.panel.want_keyboard, f"{key} takes text")
+        self("key", "ctrl+a")
+        self("type", text)
+        self("key", "Return")
+        self.until(lambda: not self.s.app.panel.want_keyboard, f"{key} applied")
+
+    def key_in_view(self, *keys):
+        """Keys with the pointer over the 3D view (not a panel widget)."""
+        x0, y0, x1, y1 = self.s.app.layout.view_window_rect
+        self.move((x0 + x1) / 2, (y0 + y1) / 2)
+        for key in keys:
+            self("key", key)
+
+
+def changed_lines(before: str, after: str) -> tuple[list[str], list[str]]:
+    diff = list(difflib.ndiff(before.splitlines(), after.splitlines()))
+    return [d[2:] for d in diff if d.startswith("- ")], [d[2:] for d in diff if d.startswith("+ ")]
+
+
+def render_cli(path, size, tmp_path) -> np.ndarray:
+    out = tmp_path / "cli.npy"
+    r = subprocess.run([sys.executable, "-m", "viewer", "render", str(path), "-o", str(tmp_path / "cli.png"),
+                        "--npy", str(out), "--size", f"{size[0]}x{size[1]}"], capture_output=True, text=True,
+                       timeout=300, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    return np.load(out)
+
+
+def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
+    path = scene_copy(tmp_path, "phong.toml")
+    original = path.read_text()
+    app = bench.open(viewer.load_scene(path), scene_path=str(path))
+    app.options.screenshot_dir = str(tmp_path)
+    x = X(bench)
+    assert not app.unsaved and not app._title.endswith("*")
+
+    x.key_in_view("b")                                                   # Blinn
+    x.until(lambda: app.scene.render.specular == "blinn", "B switches to Blinn")
+    x.type_into("objects[0].material.shininess", "64")
+    x.until(lambda: app.scene.objects[0].material.shininess == 64.0, "shininess typed")
+    rect = x.rect("lights[0].color")
+    x.type_into("lights[0].color", "0.5", dx=12)                         # the R field of the colour
+    x.until(lambda: app.scene.lights[0].color == (0.5, 1.0, 1.0), "light colour typed")
+    assert rect and app.unsaved and app.history.undo_steps == 3          # three edits, three steps
+    assert app._title == "Phong viewer: phong.toml *"
+
+    x.key_in_view("ctrl+s")
+    x.until(lambda: not app.unsaved, "Ctrl+S saves")
+    saved = path.read_text()
+    removed, added = changed_lines(original, saved)
+    assert removed == ['specular = "phong"', "shininess = 32.0"]
+    assert sorted(added) == sorted(['specular = "blinn"', "shininess = 64.0", "color = [0.5, 1.0, 1.0]"])
+    assert saved.startswith("# Phong vs Blinn at the same shininess (32): compare blinn.toml.\n"
+                            "# Blinn's highlight is wider; shininess x4 roughly matches Phong's.\n")
+    assert not app._title.endswith("*")
+    name = subprocess.run(["xdotool", "search", "--name", "Phong viewer"], env=x.env, capture_output=True,
+                          text=True, timeout=20).stdout.split()
+    assert name  # the title the window manager sees carries no mark now
+    assert not subprocess.run(["xdotool", "getwindowname", name[0]], env=x.env, capture_output=True,
+                              text=True, timeout=20).stdout.strip().endswith("*")
+
+    loaded = viewer.load_scene(path)
+    assert loaded == replace(app.scene, camera=app.camera)
+    x.key_in_view("s")                                                   # the viewer's screenshot
+    x.until(lambda: app.last_screenshot is not None, "S writes a screenshot")
+    shot = np.load(app.last_screenshot[1])
+    np.testing.assert_array_equal(render_cli(path, app.view_size, tmp_path), shot)
+
+    x.key_in_view("ctrl+z", "ctrl+z", "ctrl+z")
+    x.until(lambda: app.history.undo_steps == 0, "three undos")
+    assert app.scene.render.specular == "phong" and app.unsaved
+    x.key_in_view("ctrl+shift+z")                                        # redo, then undo again
+    x.until(lambda: app.scene.render.specular == "blinn", "redo")
+    x.key_in_view("ctrl+z", "ctrl+s")
+    x.until(lambda: not app.unsaved, "saved after undo")
+    assert path.read_text() == original                                  # byte for byte
+
+
+def test_a_light_dragged_in_the_view_moves_in_the_saved_file(bench, tmp_path):
+    path = scene_copy(tmp_path, "attenuation_plausible.toml")
+    original = path.read_text()
+    app = bench.open(viewer.load_scene(path), scene_path=str(path))
+    x = X(bench)
+    before = app.scene.lights[1].position
+    camera = app.camera
+    start = app.layout.to_window(*viewer.app.picking.view_pixel(camera, app.view_size, before))
+    x.move(*start)
+    x("mousedown", "1")
+    x.move(start[0] + 30, start[1] + 10)
+    halfway = app.scene.lights[1].position
+    assert halfway != before and app.light_drag is not None             # live, while dragging
+    x.move(start[0] + 60, start[1] + 20)
+    x("mouseup", "1")
+    x.until(lambda: app.light_drag is None, "the drag ends")
+    after = app.scene.lights[1].position
+    assert app.camera == camera and app.history.undo_steps == 1        # one drag, one step; no orbit
+    seen = viewer.app.picking.view_pixel(camera, app.view_size, after)
+    np.testing.assert_allclose(app.layout.to_window(*seen), (start[0] + 60, start[1] + 20), atol=1.0)
+    x.key_in_view("ctrl+s")
+    x.until(lambda: not app.unsaved, "Ctrl+S saves")
+    removed, added = changed_lines(original, path.read_text())
+    assert removed == ["position = [1.2, 0.0, 0.5]"] and len(added) == 1 and added[0].startswith("position = [")
+    assert viewer.load_scene(path).lights[1].position == after
+
+
+def test_saving_into_a_missing_folder_is_one_line_and_writes_nothing(bench, tmp_path):
+    path = scene_copy(tmp_path, "blinn.toml")
+    original = path.read_bytes()
+    app = bench.open(viewer.load_scene(path), scene_path=str(path))
+    x = X(bench)
+    x.key_in_view("g")
+    x.until(lambda: app.scene.render.shading == "vertex", "G switches to Gouraud")
+    target = tmp_path / "missing" / "scene.toml"
+    x0, y0, x1, y1 = x.rect("files.save_as")
+    x.move((x0 + x1) / 2, (y0 + y1) / 2)
+    x("click", "1")
+    x.until(lambda: app.panel.want_keyboard, "the save-as field takes text")
+    x("key", "ctrl+a")
+    x("type", str(target))
+    x("key", "Return")
+    x.until(lambda: not app.panel.want_keyboard and app.save_as_path == str(target), "path typed")
+    x.key_in_view("ctrl+shift+s")
+    x.until(lambda: app.panel.status.latest is not None and app.panel.status.latest.level == "error",
+            "the failure is shown")
+    line = app.panel.status.latest.text
+    assert "\n" not in line and str(target) in line and "does not exist" in line
+    assert "status.latest" in app.panel.rects
+    assert not (tmp_path / "missing").exists() and path.read_bytes() == original
+    assert sorted(os.listdir(tmp_path)) == ["blinn.toml"]
+    assert app.unsaved and app.scene_path == str(path)                  # still the old file, still unsaved
+
+
+def test_quitting_with_unsaved_changes_asks_first(bench, tmp_path):
+    path = scene_copy(tmp_path, "blinn.toml")
+    app = bench.open(viewer.load_scene(path), scene_path=str(path))
+    x = X(bench)
+    x.key_in_view("p")
+    x.until(lambda: app.unsaved, "P is an unsaved edit")
+    x.key_in_view("ctrl+q")
+    x.until(lambda: app.quit_pending and "button:cancel_quit" in app.panel.rects, "the question shows")
+    assert not app.quit_requested
+    bench.click_widget("button:cancel_quit")
+    assert not app.quit_pending and not app.quit_requested
+    bench.window.glfw.set_window_should_close(bench.window.handle, True)  # the close button
+    assert app.answer_close_button() and app.quit_pending and not app.quit_requested
+    bench.pump(2)
+    bench.click_widget("button:quit_anyway")
+    assert app.quit_requested
+
+
+def test_revert_to_file_is_a_step_undo_can_take_back(bench, tmp_path):
+    path = scene_copy(tmp_path, "blinn.toml")
+    app = bench.open(viewer.load_scene(path), scene_path=str(path))
+    x = X(bench)
+    x.key_in_view("p")
+    x.until(lambda: app.unsaved, "P is an unsaved edit")
+    x.move(*(lambda r: ((r[0] + r[2]) / 2, (r[1] + r[3]) / 2))(x.rect("button:revert")))
+    x("click", "1")
+    x.until(lambda: not app.unsaved, "reverted")
+    assert app.scene == viewer.load_scene(path)
+    x.key_in_view("ctrl+z")
+    x.until(lambda: app.scene.render.specular == "phong", "undo takes the revert back")
+    assert app.unsaved
