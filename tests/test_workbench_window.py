@@ -25,7 +25,7 @@ from conftest import ROOT, SCENES
 import viewer
 from viewer.app import keymap as K
 
-WINDOW = (1000, 1000)
+WINDOW = (1000, 800)   # a panel wide enough for a colour's three fields
 
 
 @pytest.fixture(scope="module")
@@ -54,10 +54,21 @@ class X:
         assert shutil.which("xdotool"), "xdotool is not installed (scripts/setup.sh --test installs it)"
         self.s = s
         self.env = dict(os.environ, DISPLAY=s.display)
+        where = subprocess.run(["xdotool", "getmouselocation"], env=self.env, capture_output=True, text=True,
+                               check=True, timeout=20).stdout.split()        # "x:10 y:20 screen:0 window:..."
+        self.at = (int(where[0][2:]), int(where[1][2:]))
 
     def __call__(self, *args):
         subprocess.run(["xdotool", *args], env=self.env, check=True, timeout=20)
-        self.s.pump(2)
+        self.settle()
+
+    def settle(self) -> None:
+        """Frames until imgui has taken every queued event (it applies one a frame), and one more."""
+        for _ in range(50):
+            self.s.pump()
+            if not self.s.app.panel.input_pending:
+                break
+        self.s.pump()
 
     def until(self, condition, what: str) -> None:
         for _ in range(600):
@@ -68,7 +79,10 @@ class X:
         raise AssertionError(f"timed out waiting for: {what}")
 
     def move(self, x, y):
-        self("mousemove", "--sync", str(int(round(x))), str(int(round(y))))
+        at = (int(round(x)), int(round(y)))
+        if at != self.at:  # xdotool 3.2016's --sync waits seconds for a move to where the pointer is
+            self("mousemove", "--sync", *map(str, at))
+            self.at = at
 
     def rect(self, key):
         """The widget's rectangle, scrolling the panel (the wheel over it) until it is on screen."""
@@ -130,10 +144,10 @@ def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
     x.until(lambda: app.scene.render.specular == "blinn", "B switches to Blinn")
     x.type_into("objects[0].material.shininess", "64")
     x.until(lambda: app.scene.objects[0].material.shininess == 64.0, "shininess typed")
-    rect = x.rect("lights[0].color")
-    x.type_into("lights[0].color", "0.5", dx=12)                         # the R field of the colour
+    x0, y0, x1, y1 = x.rect("lights[0].color")    # three fields, then a square swatch
+    x.type_into("lights[0].color", "0.5", dx=(x1 - x0 - (y1 - y0)) / 6)  # the middle of R
     x.until(lambda: app.scene.lights[0].color == (0.5, 1.0, 1.0), "light colour typed")
-    assert rect and app.unsaved and app.history.undo_steps == 3          # three edits, three steps
+    assert app.unsaved and app.history.undo_steps == 3          # three edits, three steps
     assert app._title == "Phong viewer: phong.toml *"
 
     x.key_in_view("ctrl+s")
@@ -208,7 +222,7 @@ def test_saving_into_a_missing_folder_is_one_line_and_writes_nothing(bench, tmp_
     x("click", "1")
     x.until(lambda: app.panel.want_keyboard, "the save-as field takes text")
     x("key", "ctrl+a")
-    x("type", str(target))
+    x("type", "--delay", "1", str(target))
     x("key", "Return")
     x.until(lambda: not app.panel.want_keyboard and app.save_as_path == str(target), "path typed")
     x.key_in_view("ctrl+shift+s")
