@@ -25,7 +25,9 @@ from conftest import ROOT, SCENES
 import viewer
 from viewer.app import keymap as K
 
-WINDOW = (1000, 800)   # a panel wide enough for a colour's three fields
+# A panel wide enough for a colour's three fields (the Xvfb screen is 1280 wide), and a 3D
+# view wider than 4:3, so the viewer draws the scenes' own cameras (a narrower view widens fov_y).
+WINDOW = (1240, 640)
 
 
 @pytest.fixture(scope="module")
@@ -166,7 +168,7 @@ def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
                               text=True, timeout=20).stdout.strip().endswith("*")
 
     loaded = viewer.load_scene(path)
-    assert loaded == replace(app.scene, camera=app.camera)
+    assert app.camera == app.orbit.camera and loaded == replace(app.scene, camera=app.camera)
     x.key_in_view("s")                                                   # the viewer's screenshot
     x.until(lambda: app.last_screenshot is not None, "S writes a screenshot")
     shot = np.load(app.last_screenshot[1])

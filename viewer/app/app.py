@@ -1,14 +1,15 @@
-"""The viewer's logic: input dispatch, the frame, and the loop; the rooms it uses do the rest.
+"""The viewer's logic: its state, its actions, the frame and the loop; the rooms it uses do the rest.
 
 :class:`App` knows nothing about where its events come from: the glfw callbacks in
 :mod:`viewer.app.window` forward to ``on_mouse_button``, ``on_cursor_pos``, ``on_scroll``,
 ``on_key``, ``on_char``, ``on_drop``, ``on_framebuffer_size``, ``on_window_size`` and
 ``on_focus``, and tests call the same methods. ``frame()`` draws one frame.
 
-Keys are :mod:`viewer.app.keymap`, drags :mod:`viewer.app.mouse`, overlays
-:mod:`viewer.app.overlays`, background loads :mod:`viewer.app.loading`, the error view
-:mod:`viewer.app.error_controller`, warming :mod:`viewer.app.prewarm`, the window's
-arrangement :mod:`viewer.app.layout`, and what the UI shows :mod:`viewer.app.status`.
+The handlers are :mod:`viewer.app.input`, keys :mod:`viewer.app.keymap`, drags
+:mod:`viewer.app.mouse`, overlays :mod:`viewer.app.overlays`, background loads
+:mod:`viewer.app.loading`, the error view :mod:`viewer.app.error_controller`, warming
+:mod:`viewer.app.prewarm`, the window's arrangement :mod:`viewer.app.layout`, and what the
+UI shows :mod:`viewer.app.status`.
 Background work posts to one :class:`~viewer.app.events.EventQueue` that wakes the loop.
 """
 
@@ -25,7 +26,7 @@ from ..scene import Scene
 from ..watch import FileWatcher
 from . import overlays
 from . import state as S
-from .camera import OrbitCamera, scene_bounds
+from .camera import OrbitCamera, framed_for_view, scene_bounds
 from .capture import Screenshots
 from .error_controller import ErrorViewController
 from .errorview import ErrorJob
@@ -116,7 +117,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     @property
     def camera(self):
-        return self.orbit.camera
+        """The orbit's camera, its field widened in a view narrower than the scene's image."""
+        return framed_for_view(self.orbit.camera, self.view_size, self.scene.render.size)
 
     @property
     def ui_visible(self) -> bool:

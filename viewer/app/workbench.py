@@ -118,7 +118,8 @@ class SceneEditing:
         from ..scene_save import write_scene
 
         self.commit_edits()
-        scene = replace(self.scene, camera=replace(self.camera))
+        # the user's camera (the orbit's), not the one widened for a narrow window (App.camera)
+        scene = replace(self.scene, camera=replace(self.orbit.camera))
         scene.source_text = self._base_text(scene, target)
         try:
             text = write_scene(scene, target)
