@@ -168,7 +168,9 @@ class Panel:
             workbench_ui.scene_section(self)
         if imgui.collapsing_header("View", imgui.TreeNodeFlags_.default_open):
             self._view()
-        if imgui.collapsing_header("Camera"):
+        camera_open = imgui.collapsing_header("Camera")
+        self._track("header:camera")
+        if camera_open:
             workbench_ui.camera_section(self)
         if imgui.collapsing_header("Shading", imgui.TreeNodeFlags_.default_open):
             for control in app.controls:

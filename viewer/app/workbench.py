@@ -188,7 +188,7 @@ class SceneEditing:
             return
         self.quit_pending = True
         self.options.panel = True
-        self.message("unsaved changes: Ctrl+S saves; Ctrl+Q again quits without saving", "error")
+        self.message("unsaved changes: Ctrl+S saves; Ctrl+Q again quits without saving")
 
     def cancel_quit(self) -> None:
         self.quit_pending = False
