@@ -269,3 +269,34 @@ def test_revert_to_file_is_a_step_undo_can_take_back(bench, tmp_path):
     x.key_in_view("ctrl+z")
     x.until(lambda: app.scene.render.specular == "phong", "undo takes the revert back")
     assert app.unsaved
+
+
+def test_the_camera_typed_in_the_panel_is_checked_and_saved(bench, tmp_path):
+    path = scene_copy(tmp_path, "attenuation_plausible.toml")
+    app = bench.open(viewer.load_scene(path), scene_path=str(path))
+    x = X(bench)
+    x0, y0, x1, y1 = x.rect("header:camera")
+    x.move((x0 + x1) / 2, (y0 + y1) / 2)
+    x("click", "1")
+    x.until(lambda: "camera.fov_y" in app.panel.rects, "the Camera section opens")
+    x.type_into("camera.fov_y", "30")
+    x.until(lambda: app.orbit.camera.fov_y == 30.0, "fov_y typed")
+    x.type_into("camera.far", "0.05")                                    # not beyond near (0.1): refused
+    x.until(lambda: app.panel.status.latest is not None and "camera.far" in app.panel.status.latest.text,
+            "the refusal is shown")
+    assert app.orbit.camera.far == 100.0 and not app.unsaved            # a view change is not an edit
+    x.key_in_view("ctrl+s")
+    x.until(lambda: "saved" in app.panel.status.latest.text, "Ctrl+S saves")
+    assert viewer.load_scene(path).camera == app.orbit.camera and "fov_y = 30.0" in path.read_text()
+
+
+def test_an_edit_to_the_file_outside_the_viewer_is_an_undoable_step(bench, tmp_path):
+    path = scene_copy(tmp_path, "blinn.toml")
+    app = bench.open(viewer.load_scene(path), scene_path=str(path))
+    x = X(bench)
+    path.write_text(path.read_text().replace("shininess = 32.0", "shininess = 8.0", 1))
+    x.until(lambda: app.scene.objects[0].material.shininess == 8.0, "the file reloads")
+    assert not app.unsaved and app.history.undo_steps == 1              # the file holds what is shown
+    x.key_in_view("ctrl+z")
+    x.until(lambda: app.scene.objects[0].material.shininess == 32.0, "undo")
+    assert app.unsaved
