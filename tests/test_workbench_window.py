@@ -99,6 +99,11 @@ class X:
             self("click", "5" if y1 > bottom else "4")
         raise AssertionError(f"cannot scroll {key!r} into view")
 
+    def click(self, key):
+        x0, y0, x1, y1 = self.rect(key)
+        self.move((x0 + x1) / 2, (y0 + y1) / 2)
+        self("click", "1")
+
     def type_into(self, key, text, dx=None):
         """Ctrl+click a slider or drag field (imgui then takes typed text), type, Enter."""
         x0, y0, x1, y1 = self.rect(key)
@@ -219,9 +224,7 @@ def test_saving_into_a_missing_folder_is_one_line_and_writes_nothing(bench, tmp_
     x.key_in_view("g")
     x.until(lambda: app.scene.render.shading == "vertex", "G switches to Gouraud")
     target = tmp_path / "missing" / "scene.toml"
-    x0, y0, x1, y1 = x.rect("files.save_as")
-    x.move((x0 + x1) / 2, (y0 + y1) / 2)
-    x("click", "1")
+    x.click("files.save_as")
     x.until(lambda: app.panel.want_keyboard, "the save-as field takes text")
     x("key", "ctrl+a")
     x("type", "--delay", "1", str(target))
@@ -238,12 +241,18 @@ def test_saving_into_a_missing_folder_is_one_line_and_writes_nothing(bench, tmp_
     assert app.unsaved and app.scene_path == str(path)                  # still the old file, still unsaved
 
 
-def test_quitting_with_unsaved_changes_asks_first(bench, tmp_path):
+def blinn_switched_to_phong(bench, tmp_path):
+    """A copy of blinn.toml open in the window, P pressed: one unsaved edit."""
     path = scene_copy(tmp_path, "blinn.toml")
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     x = X(bench)
     x.key_in_view("p")
     x.until(lambda: app.unsaved, "P is an unsaved edit")
+    return path, app, x
+
+
+def test_quitting_with_unsaved_changes_asks_first(bench, tmp_path):
+    _, app, x = blinn_switched_to_phong(bench, tmp_path)
     x.key_in_view("ctrl+q")
     x.until(lambda: app.quit_pending and "button:cancel_quit" in app.panel.rects, "the question shows")
     assert not app.quit_requested
@@ -257,13 +266,8 @@ def test_quitting_with_unsaved_changes_asks_first(bench, tmp_path):
 
 
 def test_revert_to_file_is_a_step_undo_can_take_back(bench, tmp_path):
-    path = scene_copy(tmp_path, "blinn.toml")
-    app = bench.open(viewer.load_scene(path), scene_path=str(path))
-    x = X(bench)
-    x.key_in_view("p")
-    x.until(lambda: app.unsaved, "P is an unsaved edit")
-    x.move(*(lambda r: ((r[0] + r[2]) / 2, (r[1] + r[3]) / 2))(x.rect("button:revert")))
-    x("click", "1")
+    path, app, x = blinn_switched_to_phong(bench, tmp_path)
+    x.click("button:revert")
     x.until(lambda: not app.unsaved, "reverted")
     assert app.scene == viewer.load_scene(path)
     x.key_in_view("ctrl+z")
@@ -275,9 +279,7 @@ def test_the_camera_typed_in_the_panel_is_checked_and_saved(bench, tmp_path):
     path = scene_copy(tmp_path, "attenuation_plausible.toml")
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     x = X(bench)
-    x0, y0, x1, y1 = x.rect("header:camera")
-    x.move((x0 + x1) / 2, (y0 + y1) / 2)
-    x("click", "1")
+    x.click("header:camera")
     x.until(lambda: "camera.fov_y" in app.panel.rects, "the Camera section opens")
     x.type_into("camera.fov_y", "30")
     x.until(lambda: app.orbit.camera.fov_y == 30.0, "fov_y typed")

@@ -47,21 +47,20 @@ class History:
         self.current = scene.copy()
         return True
 
+    def _move(self, source: deque, target: deque) -> Scene | None:
+        if not source:
+            return None
+        target.append(self.current)
+        self.current = source.pop()
+        return self.current.copy()
+
     def undo(self) -> Scene | None:
         """The state before the last step (a copy to edit), or None if there is none."""
-        if not self._undo:
-            return None
-        self._redo.append(self.current)
-        self.current = self._undo.pop()
-        return self.current.copy()
+        return self._move(self._undo, self._redo)
 
     def redo(self) -> Scene | None:
         """The state an undo went back from (a copy), or None if there is none."""
-        if not self._redo:
-            return None
-        self._undo.append(self.current)
-        self.current = self._redo.pop()
-        return self.current.copy()
+        return self._move(self._redo, self._undo)
 
     def mark_saved(self, scene: Scene | None = None) -> None:
         """The file now holds ``scene`` (recorded first), or the current state."""

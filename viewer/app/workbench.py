@@ -91,23 +91,20 @@ class SceneEditing:
         self._refresh_controls()
         self._dirty = True
 
-    def undo(self) -> bool:
-        self.commit_edits()
-        snapshot = self.history.undo()
+    def _step(self, take, what: str) -> bool:
+        self.commit_edits()  # an edit not yet recorded is the step to undo
+        snapshot = take()
         if snapshot is None:
-            self.message("nothing to undo")
+            self.message(f"nothing to {what}")
             return False
         self._adopt_edit_state(snapshot)
         return True
 
+    def undo(self) -> bool:
+        return self._step(self.history.undo, "undo")
+
     def redo(self) -> bool:
-        self.commit_edits()
-        snapshot = self.history.redo()
-        if snapshot is None:
-            self.message("nothing to redo")
-            return False
-        self._adopt_edit_state(snapshot)
-        return True
+        return self._step(self.history.redo, "redo")
 
     # -- saving --------------------------------------------------------------------------
 

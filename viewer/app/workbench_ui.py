@@ -15,6 +15,18 @@ DIM = (0.7, 0.7, 0.7, 1.0)
 WARN = (1.0, 0.8, 0.35, 1.0)
 
 
+def _button(panel, label: str, key: str, action, enabled: bool = True, same_line: bool = False) -> None:
+    """A button (greyed out when not ``enabled``) whose rectangle goes into ``panel.rects[key]``."""
+    imgui = panel.imgui
+    if same_line:
+        imgui.same_line()
+    imgui.begin_disabled(not enabled)
+    if imgui.button(label):
+        action()
+    panel._track(key)
+    imgui.end_disabled()
+
+
 def scene_section(panel) -> None:
     """Save (Ctrl+S), save as, undo / redo, revert to file, and whether anything is unsaved."""
     imgui, app = panel.imgui, panel.app
@@ -25,34 +37,17 @@ def scene_section(panel) -> None:
         imgui.text_colored(DIM, "saved" if app.scene_path else "not saved yet")
     imgui.same_line()
     imgui.text_colored(DIM, "(Ctrl+Z undo, Ctrl+Shift+Z / Ctrl+Y redo)")
-    if imgui.button("Save (Ctrl+S)"):
-        app.save()
-    panel._track("button:save")
-    imgui.same_line()
-    imgui.begin_disabled(not app.scene_path)
-    if imgui.button("Revert to file"):
-        app.revert()
-    panel._track("button:revert")
-    imgui.end_disabled()
-    imgui.begin_disabled(history.undo_steps == 0)
-    if imgui.button(f"Undo ({history.undo_steps})"):
-        app.undo()
-    panel._track("button:undo")
-    imgui.end_disabled()
-    imgui.same_line()
-    imgui.begin_disabled(history.redo_steps == 0)
-    if imgui.button(f"Redo ({history.redo_steps})"):
-        app.redo()
-    panel._track("button:redo")
-    imgui.end_disabled()
+    _button(panel, "Save (Ctrl+S)", "button:save", app.save)
+    _button(panel, "Revert to file", "button:revert", app.revert, enabled=bool(app.scene_path), same_line=True)
+    _button(panel, f"Undo ({history.undo_steps})", "button:undo", app.undo, enabled=history.undo_steps > 0)
+    _button(panel, f"Redo ({history.redo_steps})", "button:redo", app.redo, enabled=history.redo_steps > 0,
+            same_line=True)
     if getattr(panel, "_focus_save_as", False):
         imgui.set_keyboard_focus_here()
         panel._focus_save_as = False
     _, app.save_as_path = imgui.input_text("save as", app.save_as_path)
     panel._track("files.save_as")
-    if imgui.button("Save as (Ctrl+Shift+S)"):
-        app.save_as()
-    panel._track("button:save_as")
+    _button(panel, "Save as (Ctrl+Shift+S)", "button:save_as", app.save_as)
 
 
 def camera_section(panel) -> None:
@@ -74,18 +69,9 @@ def quit_question(panel) -> None:
     imgui.begin("Unsaved changes###quit", None, flags)
     name = os.path.basename(app.scene_path) if app.scene_path else "this scene"
     imgui.text(f"{name} has changes that are not saved.")
-    if imgui.button("Save and quit"):
-        if app.save():
-            app.request_quit()
-    panel._track("button:save_and_quit")
-    imgui.same_line()
-    if imgui.button("Quit without saving"):
-        app.request_quit()
-    panel._track("button:quit_anyway")
-    imgui.same_line()
-    if imgui.button("Cancel"):
-        app.cancel_quit()
-    panel._track("button:cancel_quit")
+    _button(panel, "Save and quit", "button:save_and_quit", lambda: app.save() and app.request_quit())
+    _button(panel, "Quit without saving", "button:quit_anyway", app.request_quit, same_line=True)
+    _button(panel, "Cancel", "button:cancel_quit", app.cancel_quit, same_line=True)
     imgui.end()
 
 
