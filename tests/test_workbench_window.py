@@ -302,3 +302,21 @@ def test_an_edit_to_the_file_outside_the_viewer_is_an_undoable_step(bench, tmp_p
     x.key_in_view("ctrl+z")
     x.until(lambda: app.scene.objects[0].material.shininess == 32.0, "undo")
     assert app.unsaved
+
+
+def test_a_dropped_mesh_saves_as_a_new_scene_beside_it(bench, tmp_path):
+    mesh = tmp_path / "meshes" / "trefoil.obj"
+    mesh.parent.mkdir()
+    shutil.copy(os.path.join(ROOT, "assets", "meshes", "trefoil.obj"), mesh)
+    app = bench.open(viewer.load_scene(os.path.join(SCENES, "blinn.toml")))
+    x = X(bench)
+    app.on_drop([str(mesh)])                       # what glfw's drop callback passes
+    app.wait_for_load()
+    assert app.scene_path is None and not app.unsaved
+    x.key_in_view("ctrl+s")
+    saved = tmp_path / "meshes" / "trefoil.toml"
+    x.until(saved.exists, "Ctrl+S writes MESH.toml beside the mesh")
+    text = saved.read_text()
+    assert 'mesh = "trefoil.obj"' in text and "[camera]" in text and "[[lights]]" in text
+    assert viewer.load_scene(saved) == replace(app.scene, camera=app.orbit.camera)
+    assert app.scene_path == str(saved) and app._title == "Phong viewer: trefoil.toml"
