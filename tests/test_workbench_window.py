@@ -320,3 +320,28 @@ def test_a_dropped_mesh_saves_as_a_new_scene_beside_it(bench, tmp_path):
     assert 'mesh = "trefoil.obj"' in text and "[camera]" in text and "[[lights]]" in text
     assert viewer.load_scene(saved) == replace(app.scene, camera=app.orbit.camera)
     assert app.scene_path == str(saved) and app._title == "Phong viewer: trefoil.toml"
+
+
+def test_a_directional_lights_handle_turns_it(bench, tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text('# a key light from above the camera\n[[lights]]\ntype = "point"\nposition = [2.0, 2.0, 3.0]\n\n'
+                    '[[lights]]\ntype = "directional"\ndirection = [0.3, -0.5, -1.0]\n\n'
+                    '[[objects]]\nmesh = "builtin:sphere"\n')
+    app = bench.open(viewer.load_scene(path), scene_path=str(path))
+    x = X(bench)
+    light, before = app.scene.lights[1], app.scene.lights[1].direction
+    center, radius = viewer.app.camera.scene_bounds(app.scene)
+    handle = viewer.app.light_drag.marker_anchor(light, center, radius)
+    start = app.layout.to_window(*viewer.app.picking.view_pixel(app.camera, app.view_size, handle))
+    x.move(*start)
+    x("mousedown", "1")
+    x.move(start[0] + 20, start[1] - 25)
+    x("mouseup", "1")
+    x.until(lambda: app.light_drag is None, "the drag ends")
+    direction = np.array(app.scene.lights[1].direction)
+    assert abs(np.linalg.norm(direction) - 1.0) < 1e-12
+    assert not np.allclose(direction, np.array(before) / np.linalg.norm(before))        # it turned
+    x.key_in_view("ctrl+s")
+    x.until(lambda: not app.unsaved, "Ctrl+S saves")
+    assert viewer.load_scene(path).lights[1].direction == tuple(direction)
+    assert path.read_text().startswith("# a key light")
