@@ -6,6 +6,7 @@
     with viewer.HeadlessRenderer(size=(w, h)) as r:
         img = r.render(scene)
     ref = viewer.reference.render(scene, size=(w, h))
+    viewer.save_scene(scene, "out.toml")            # TOML that loads back equal
 
     viewer.show(x)                                   # the interactive window; returns when closed
 
@@ -21,8 +22,8 @@ from .errors import ContextError, MeshError, SceneError, ShaderError, ViewerErro
 from .features import Features, derive_features
 from .scene import Camera, Light, Material, Scene, SceneObject, load_scene, scene_from_dict
 
-__all__ = ["load_scene", "scene_from_dict", "render", "show", "HeadlessRenderer", "reference", "Scene",
-           "SceneObject", "Material", "Light", "Camera",
+__all__ = ["load_scene", "scene_from_dict", "save_scene", "render", "show", "HeadlessRenderer", "reference",
+           "Scene", "SceneObject", "Material", "Light", "Camera",
            "Features", "derive_features", "SceneError", "MeshError", "ShaderError", "ContextError",
            "ViewerError"]
 __version__ = "0.1.0"
@@ -37,11 +38,15 @@ def show(x, shader_dir: str | None = None, size=None) -> int:
 
 
 def __getattr__(name):
-    # moderngl and the reference load on first use, so `import viewer` stays fast.
+    # moderngl, the reference and tomlkit load on first use, so `import viewer` stays fast.
     if name in ("render", "HeadlessRenderer"):
         from . import renderer
 
         return getattr(renderer, name)
+    if name == "save_scene":  # tomlkit loads when a scene is first saved
+        from .scene_save import save_scene
+
+        return save_scene
     if name == "reference":
         import importlib
 

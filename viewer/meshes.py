@@ -331,10 +331,15 @@ def validate_arrays(positions: np.ndarray, faces: np.ndarray, where: str) -> Non
         raise MeshError(where, None, "mesh has non-finite (NaN or Inf) vertex coordinates")
 
 
+def resolve_mesh_path(spec: str, base_dir: str) -> str:
+    """The file a mesh path names: as given if absolute, else relative to ``base_dir``."""
+    return spec if os.path.isabs(spec) else os.path.join(base_dir, spec)
+
+
 def check_mesh_path(spec: str, base_dir: str) -> str:
     """The path of mesh file ``spec`` (relative to ``base_dir``); MeshError if it is missing,
     a directory or of a format not read."""
-    path = spec if os.path.isabs(spec) else os.path.join(base_dir, spec)
+    path = resolve_mesh_path(spec, base_dir)
     if not os.path.exists(path):
         raise MeshError(path, None, "mesh file not found")
     if os.path.isdir(path):
