@@ -206,7 +206,7 @@ vec3 light_contribution(vec3 n, vec3 l, vec3 v, vec3 light_radiance, Material ma
     return light_radiance * (diffuse + specular);
 }
 
-// Point light at position (view space): l = (position - p)/d, d = |position - p|.
+// Point light at position (p's coordinates: frame.glsl's shading coordinates): l = (position - p)/d, d = |position - p|.
 // Where d = 0 the light sits on the surface; l = n (head-on) is used.
 vec3 shade_point_light(vec3 p, vec3 n, vec3 v, vec3 position, vec3 light_radiance, vec3 F,
                        Material material, int specular_model) {

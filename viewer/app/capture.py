@@ -36,8 +36,8 @@ class Screenshots:
 
     def view_image(self) -> np.ndarray:
         """The current 3D view as rendered: (H, W, 4) float32 linear L_e, row 0 = top."""
-        if self.view.target is None or self.view.target.size != self.view_size:
-            self._render_view()
+        if self.view.target is None or self.view.target.size != self.view_size or self.drawn_simplified:
+            self._render_view(exact=True)  # screenshots and the error view see the exact meshes
         return self.view.target.read()
 
     def render_image(self, size: tuple[int, int]) -> np.ndarray:

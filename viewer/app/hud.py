@@ -8,6 +8,8 @@ new, add a field there and a line here.
 
 from __future__ import annotations
 
+import os
+
 from .keymap import help_rows
 from .layout import STATUS_HEIGHT
 
@@ -36,7 +38,10 @@ def status_bar(imgui, status, window_size, rects: dict) -> None:
     imgui.text(status.figures)
     _track(imgui, rects, "status.figures")
     latest = status.latest
-    if latest is not None:
+    if status.loading and not status.shader_errors:  # a load in the background: stage and share
+        imgui.progress_bar(status.loading_fraction, (min(ww * 0.5, 420), 0),
+                           f"loading {os.path.basename(status.loading)}: {status.loading_stage}")
+    elif latest is not None:
         imgui.text_colored(ERROR_RED if latest.level == "error" else DIM, latest.text)
     else:
         imgui.text_colored(OK_GREEN if status.reload_line.startswith("shaders reloaded") else DIM, status.reload_line)

@@ -38,11 +38,21 @@ class LoadJob:
         self.kind, self.path, self.keep_camera_if_same = kind, path, keep_camera_if_same
         self.result = None
         self.error: str | None = None
+        self.stage, self.fraction = "reading", 0.0  # a mesh load's progress (the status bar's)
         self.done = threading.Event()
         self._events = events
         threading.Thread(target=self._run, name=f"load-{kind}", daemon=True).start()
 
+    def _progress(self, stage: str, fraction: float) -> None:
+        self.stage, self.fraction = stage, fraction
+
     def _run(self):
+        from ..meshes import reporting_progress
+
+        with reporting_progress(self._progress):
+            self._load()
+
+    def _load(self):
         try:
             if self.kind == "mesh":
                 from ..materials import load_file_parts  # a dropped mesh is shown with its own materials
@@ -66,8 +76,8 @@ def scene_with_mesh(scene: Scene, path: str, mesh, parts=()) -> Scene:
     material = replace(scene.objects[0].material) if scene.objects else Material()
     new = scene.copy()
     new.objects = [SceneObject(mesh=path, material=material, geometry=mesh, materials="file" if parts else "scene",
-                               parts=list(parts))]
-    new.path = None
+                               parts=list(parts), mesh_file=os.path.abspath(path))]
+    new.path = new.source_text = None  # saved, it is a new file (viewer/scene_save.py)
     return new
 
 
@@ -106,6 +116,7 @@ class SceneLoading:
             self.message(f"scene {os.path.basename(job.path)} loaded")
 
     def _set_scene(self, scene: Scene, path: str | None, keep_camera: bool = False, fit: bool = False) -> None:
+        same_file = bool(path) and os.path.abspath(path) == self.scene_path
         self.scene = scene
         self.scene_path = os.path.abspath(path) if path else None  # a mesh: no scene file to watch
         self.scene_watcher.set_paths([self.scene_path] if self.scene_path else [])
@@ -114,15 +125,18 @@ class SceneLoading:
         if fit:
             self.fit_view()
             self.orbit.home = replace(self.orbit.current)
-        self.renderer.forget_meshes(keep=[mesh for _, mesh, _ in scene.drawables()])
+        kept = [mesh for _, mesh, _ in scene.drawables()]
+        self.renderer.forget_meshes(keep=kept)
+        self.stand_ins.forget(keep=kept)
         self.clear_pick()
         self.errors.forget()
         self._refresh_controls()
+        self._scene_replaced(same_file)
         self._update_title()
         self._dirty = True
 
     def _update_title(self) -> None:
-        title = f"{TITLE}: {scene_label(self.scene_path, self.scene)}"
+        title = f"{TITLE}: {scene_label(self.scene_path, self.scene)}{self.title_mark()}"
         if title != self._title and hasattr(self.window, "set_title"):
             self.window.set_title(title)
         self._title = title

@@ -36,6 +36,9 @@ class StatusView:
     last_screenshot: str | None = None     # absolute path of the PNG
     scene_name: str = "(none)"             # the scene file, or the mesh loaded
     loading: str | None = None             # the file being read in the background
+    loading_stage: str = ""                # its stage: reading, normals
+    loading_fraction: float = 0.0          # 0..1 of that stage
+    simplified: str | None = None          # what was drawn simplified while moving, or None
     error_progress: float | None = None    # 0..1 while the reference renders
     error_stats: object = None             # ErrorStats of the current view, or None
 
@@ -51,7 +54,10 @@ class StatusView:
             text += f"vs reference: max {self.error_stats.max_error:.2g} RMS {self.error_stats.rms_error:.2g} | "
         elif self.error_progress is not None:
             text += f"reference {self.error_progress * 100:.0f}% | "
-        return text + (self.programs or "no program")
+        text += self.programs or "no program"
+        if self.simplified:
+            text += f" | {self.simplified}"
+        return text
 
     @property
     def latest(self) -> Message | None:
@@ -94,5 +100,8 @@ def build_status(app) -> StatusView:
         last_screenshot=app.last_screenshot[0] if app.last_screenshot else None,
         scene_name=scene_label(app.scene_path, app.scene),
         loading=app.load_job.path if app.load_job is not None else None,
+        loading_stage=app.load_job.stage if app.load_job is not None else "",
+        loading_fraction=app.load_job.fraction if app.load_job is not None else 0.0,
+        simplified=app.drawn_simplified,
         error_progress=job.progress if job is not None and not job.done else None,
         error_stats=app.errors.stats() if app.errors.shows(app.signature) else None)

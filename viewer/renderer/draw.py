@@ -12,10 +12,10 @@ import numpy as np
 
 from .. import resources
 from ..features import Features, derive_features
-from ..mesh_analysis import coherent_order, encloses_volume
 from ..scene import MAX_LIGHTS, Camera, Scene
 from ..transforms import translation
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
+from .gpu_mesh import BackgroundAnalysis, GpuMesh
 from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
 from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, materials_dtype, object_dtype,
                        pack_frame, pack_objects, padded)
@@ -26,77 +26,13 @@ from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, mater
 # triangles, while the G-buffer costs 10-20 ns per covered pixel (two float32 RGBA writes and
 # reads). Two big triangles covering the frame: forward at any light count.
 DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
+# Mesh analyses (viewer/mesh_analysis.py) cost about as much as this many frames of the mesh
+# they speed up by a third at most (docs/speed.md, "Big meshes"), so a big mesh is analysed
+# only where that many frames are expected; below ANALYSE_ALWAYS_FACES they cost about 0.1 s.
+ANALYSIS_PAYBACK_FRAMES = 16
+ANALYSE_ALWAYS_FACES = 200_000
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
-
-
-class GpuMesh:
-    """Vertex and index buffers of one mesh; positions are stored relative to the mesh's
-    centre (folded back into the model matrix in float64) so float32 keeps its precision
-    for meshes far from the origin.
-
-    The buffers hold the triangles in a spatially coherent order (:func:`coherent_order`),
-    which lets the GL's vertex cache shade each vertex about once; ``face_order[k]`` is the
-    mesh face drawn as the k-th triangle (the mesh itself is not changed).
-    ``closed`` says whether back faces may be culled (:func:`encloses_volume`)."""
-
-    def __init__(self, ctx, mesh, reorder: bool = True):
-        self.mesh = mesh  # keeps id(mesh) valid for the cache
-        self.center = mesh.center
-        self.half_extent = mesh.positions.max(axis=0) - mesh.center
-        if reorder:
-            self.face_order, vertex_order, indices = coherent_order(mesh.positions, mesh.indices)
-        else:
-            self.face_order = np.arange(mesh.indices.shape[0])
-            vertex_order = np.arange(mesh.positions.shape[0])
-            indices = mesh.indices
-        interleaved = np.hstack([mesh.positions[vertex_order] - self.center, mesh.normals[vertex_order]]).astype("f4")
-        self.vbo = ctx.buffer(interleaved)
-        self.ibo = ctx.buffer(indices.astype("u4"))
-        self.index_count = mesh.indices.size
-        self.closed = encloses_volume(mesh.positions - self.center, mesh.indices)
-        self.vertex_order = vertex_order
-        self.material_vbo = None  # texture coordinates and colours, made when a program reads them
-        self.vaos: dict[int, object] = {}
-
-    def _material_buffer(self, ctx):
-        """(u, v, r, g, b) per vertex: (0, 0) without UVs, white without colours."""
-        if self.material_vbo is None:
-            mesh, count = self.mesh, self.mesh.vertex_count
-            uvs = mesh.uvs if mesh.uvs is not None else np.zeros((count, 2))
-            colors = mesh.colors if mesh.colors is not None else np.ones((count, 3))
-            self.material_vbo = ctx.buffer(np.hstack([uvs, colors])[self.vertex_order].astype("f4"))
-        return self.material_vbo
-
-    def vao(self, ctx, program):
-        vao = self.vaos.get(id(program))
-        if vao is None:
-            attributes = [name for name in ("in_position", "in_normal") if name in program]
-            fmt = " ".join("3f" if name in attributes else "12x" for name in ("in_position", "in_normal"))
-            buffers = [(self.vbo, fmt, *attributes)]
-            material = [name for name in ("in_uv", "in_color") if name in program]
-            if material:
-                fmt = " ".join(f"{k}f" if name in material else f"{4 * k}x"
-                               for name, k in (("in_uv", 2), ("in_color", 3)))
-                buffers.append((self._material_buffer(ctx), fmt, *material))
-            vao = ctx.vertex_array(program, buffers, self.ibo)
-            self.vaos[id(program)] = (vao, program)
-            return vao
-        return vao[0]
-
-    def forget_program(self, program) -> None:
-        entry = self.vaos.pop(id(program), None)
-        if entry:
-            entry[0].release()
-
-    def release(self) -> None:
-        for vao, _ in self.vaos.values():
-            vao.release()
-        self.vaos.clear()
-        self.vbo.release()
-        self.ibo.release()
-        if self.material_vbo is not None:
-            self.material_vbo.release()
 
 
 class _FramePlan:
@@ -127,6 +63,14 @@ class Renderer:
 
     cull_closed_back_faces = True
     reorder_meshes = True  # False: upload triangles in the mesh's own order (to measure the gain)
+    # Frames this renderer expects to draw of each mesh (None: many, an interactive session);
+    # 1 for a one-shot render. With "auto" analysis, a big mesh drawn for fewer frames than
+    # its analyses take to repay is uploaded as it is (ANALYSIS_PAYBACK_FRAMES).
+    expected_frames: int | None = None
+    analyse_meshes: bool | str = "auto"
+    # True (the viewer): a big mesh's analyses run in a thread; it draws at once unanalysed,
+    # and the analysed upload swaps in on the first draw after they finish (analyses_ready).
+    background_analyses = False
     # Deferred shading, when draw() is given its target: "auto" (DEFERRED_RULES), True, False.
     deferred: bool | str = "auto"
     # Where the coordinates lighting is computed in have their origin (frame.glsl): "object", each
@@ -142,6 +86,7 @@ class Renderer:
         self._shipped_shaders = os.path.realpath(self.programs.shader_dir) == os.path.realpath(resources.shader_dir())
         self._meshes: dict[int, GpuMesh] = {}
         self._textures: dict[int, tuple] = {}  # id(Texture) -> (GL texture, Texture)
+        self._analyses: dict[int, BackgroundAnalysis] = {}
         self._ubo = None
         self._ubo_alignment = max(16, int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)))
         self._max_block_bytes = int(ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384))  # 16384: GL's minimum
@@ -158,9 +103,38 @@ class Renderer:
     def gpu_mesh(self, mesh) -> GpuMesh:
         entry = self._meshes.get(id(mesh))
         if entry is None or entry.mesh is not mesh:
-            entry = GpuMesh(self.ctx, mesh, self.reorder_meshes)
+            analyse = self.analyses_pay(mesh)
+            if analyse and self.background_analyses and mesh.face_count > ANALYSE_ALWAYS_FACES:
+                # Drawn at once as it is; the analysed upload replaces it when its thread is done.
+                entry = GpuMesh(self.ctx, mesh, self.reorder_meshes, analyse=False)
+                self._analyses[id(mesh)] = BackgroundAnalysis(mesh, self.reorder_meshes)
+            else:
+                entry = GpuMesh(self.ctx, mesh, self.reorder_meshes, analyse)
             self._meshes[id(mesh)] = entry
+        elif not entry.analysed and id(mesh) in self._analyses:
+            job = self._analyses[id(mesh)]
+            if job.done.is_set() and job.mesh is mesh:
+                del self._analyses[id(mesh)]
+                if job.result is not None:
+                    entry.release()
+                    self._models.clear()  # its keys hold the replaced GpuMesh
+                    entry = self._meshes[id(mesh)] = GpuMesh(self.ctx, mesh, self.reorder_meshes,
+                                                             analysis=job.result)
         return entry
+
+    def analyses_ready(self) -> bool:
+        """Whether a background analysis finished since the last draw (a redraw swaps it in)."""
+        return any(job.done.is_set() for job in self._analyses.values())
+
+    def analyses_pay(self, mesh) -> bool:
+        """Whether ``mesh`` is uploaded analysed (coherent order, closed-mesh culling): always
+        when ``analyse_meshes`` is True, never when False; under "auto" when the mesh is small
+        (ANALYSE_ALWAYS_FACES: the analyses cost milliseconds) or the frames expected reach
+        ANALYSIS_PAYBACK_FRAMES."""
+        if self.analyse_meshes != "auto":
+            return bool(self.analyse_meshes)
+        return mesh.face_count <= ANALYSE_ALWAYS_FACES or self.expected_frames is None \
+            or self.expected_frames >= ANALYSIS_PAYBACK_FRAMES
 
     def forget_meshes(self, keep=()) -> None:
         """Release GPU buffers of meshes not in ``keep`` (after loading another scene), and
@@ -168,6 +142,7 @@ class Renderer:
         keep_ids = {id(m) for m in keep}
         for key in [k for k in self._meshes if k not in keep_ids]:
             self._meshes.pop(key).release()
+        self._analyses = {k: job for k, job in self._analyses.items() if k in keep_ids}
         self._models.clear()
         self._release_textures()
 
@@ -390,6 +365,7 @@ class Renderer:
             entry.release()
         self._meshes.clear()
         self._release_textures()
+        self._analyses.clear()
         self._models.clear()
         self._cameras.clear()
         self.programs.release()
