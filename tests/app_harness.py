@@ -100,11 +100,24 @@ class Session:
             app.quit_requested = False
         return frames
 
+    def widget_rect(self, key: str) -> tuple:
+        """The rectangle of panel widget ``key`` (see Panel.rects), the panel scrolled with the
+        wheel over it until the widget is wholly inside, as a user would scroll to it."""
+        for _ in range(40):
+            rects = self.app.panel.rects
+            assert key in rects, f"widget {key!r} not in the panel; visible: {sorted(rects)[:40]}"
+            x0, y0, x1, y1 = rects[key]
+            top, bottom = rects["panel"][1] + 20, rects["status"][1] - 4 if "status" in rects else rects["panel"][3] - 4
+            if y0 >= top and y1 <= bottom:
+                return rects[key]
+            self.app.on_cursor_pos(rects["panel"][0] + 20, (rects["panel"][1] + rects["panel"][3]) / 2)
+            self.app.on_scroll(0.0, -1.0 if y1 > bottom else 1.0)
+            self.pump(2)
+        raise AssertionError(f"cannot scroll {key!r} into view")
+
     def click_widget(self, key: str) -> None:
-        """Click the centre of the panel widget ``key`` (see Panel.rects)."""
-        rects = self.app.panel.rects
-        assert key in rects, f"widget {key!r} not on screen; visible: {sorted(rects)[:40]}"
-        x0, y0, x1, y1 = rects[key]
+        """Click the centre of the panel widget ``key``, scrolled into view first."""
+        x0, y0, x1, y1 = self.widget_rect(key)
         self.click((x0 + x1) / 2, (y0 + y1) / 2)
 
     def screen(self) -> np.ndarray:

@@ -211,7 +211,7 @@ def check_panel_widgets(viewer_session, app, window_headless):
     assert app.options.split
     viewer_session.click_widget("view.split")
     # the shininess log slider: dragging it right raises the exponent
-    x0, y0, x1, y1 = app.panel.rects["objects[0].material.shininess"]
+    x0, y0, x1, y1 = viewer_session.widget_rect("objects[0].material.shininess")
     before = app.scene.objects[0].material.shininess
     viewer_session.drag((x0 + 0.5 * (x1 - x0), (y0 + y1) / 2), (x0 + 0.8 * (x1 - x0), (y0 + y1) / 2))
     assert app.scene.objects[0].material.shininess > before

@@ -214,3 +214,23 @@ def test_validate_camera_applies_the_loaders_rules():
         with pytest.raises(SceneError) as caught:
             validate_camera(replace(good, **change))
         assert caught.value.field == field, (change, str(caught.value))
+
+
+def test_file_materials_save_as_file_with_only_their_overrides(tmp_path, headless):
+    """An object drawn with its file's materials saves as ``materials = "file"`` and writes only
+    the fields that override the file's: a saved full table would override every one."""
+    import tomllib
+
+    scene = viewer.load_scene(os.path.join(ROOT, "assets", "scenes", "textured_obj.toml"))
+    obj = scene.objects[0]
+    assert obj.materials == "file"
+    fresh = replace(scene, path=None, source_text=None)  # written in full, not into the old text
+    fresh.objects = [replace(obj, material=replace(obj.material, shininess=7.0), material_overrides=("shininess",))]
+    path = tmp_path / "sub" / "saved.toml"
+    path.parent.mkdir()
+    viewer.save_scene(fresh, path)
+    table = tomllib.loads(path.read_text())["objects"][0]
+    assert table["materials"] == "file" and table["material"] == {"shininess": 7.0}
+    saved = viewer.load_scene(path)
+    assert saved == fresh and saved.objects[0].material_overrides == ("shininess",)
+    np.testing.assert_array_equal(headless.render(saved, size=SMALL), headless.render(fresh, size=SMALL))

@@ -164,8 +164,15 @@ class SceneObject:
         is spelled) the same way with the same material."""
         if not isinstance(other, SceneObject):
             return NotImplemented
-        return ((self.mesh_file or self.mesh, *_compared(self, ("mesh",)))
-                == (other.mesh_file or other.mesh, *_compared(other, ("mesh",))))
+        return ((self.mesh_file or self.mesh, self._drawn_material(), *_compared(self, ("mesh", "material")))
+                == (other.mesh_file or other.mesh, other._drawn_material(), *_compared(other, ("mesh", "material"))))
+
+    def _drawn_material(self):
+        """What of ``material`` is drawn: all of it, or with the file's materials only the
+        fields that override them (the others are not used, and a scene file cannot hold them)."""
+        if self.materials == "file":
+            return tuple(getattr(self.material, name) for name in self.material_overrides or ())
+        return self.material
 
 
 @dataclass
