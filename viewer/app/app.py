@@ -203,26 +203,24 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.orbit.fit(center, radius, max(w / h if w and h else 1.0, sw / sh))
 
     def add_light(self, kind: str = "point") -> None:
-        """A new light where it visibly lights the scene (see state.add_light); its panel
-        section opens."""
+        """A new light where it visibly lights the scene (see state.add_light); its section opens."""
         center, radius = scene_bounds(self.scene)
         try:
             S.add_light(self.scene, kind, center, radius, self.camera)
+            self.message(f"light {len(self.scene.lights)} added ({kind})")  # an older line may count lights
         except ValueError as exc:
             self.message(str(exc), "error")
         else:
             if self.panel is not None:
                 self.panel.open_light(len(self.scene.lights) - 1)
-            self.message(f"light {len(self.scene.lights)} added ({kind})")  # an older line may count lights
         self._dirty = True
 
     def remove_light(self, index: int) -> None:
         try:
             S.remove_light(self.scene, index)
+            self.message(f"light {index + 1} removed ({len(self.scene.lights)} left)")
         except ValueError as exc:
             self.message(str(exc), "error")
-        else:
-            self.message(f"light {index + 1} removed ({len(self.scene.lights)} left)")
         self.pick_report = None
         self._dirty = True
 
@@ -302,8 +300,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
                 or self.renderer.analyses_ready()):
             self._render_view()
             self.signature = signature
-        elif self.timer.unread:  # the view is still: read its last draw's time, and show it next frame
-            self.timer.collect()
+        elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
             self._dirty = True
         self.errors.update(self.options.error_view, signature, self.options.error_scale, self._start_error_job)
         if self.errors.failure:
@@ -320,8 +317,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.frames += 1
         self.frame_times.append(self.last_draw_at)
         self.cpu_ms = (self.last_draw_at - start) * 1e3
-        if self.timer.last_ms is not None:
-            self.gpu_ms = self.timer.last_ms
+        self.gpu_ms = self.timer.last_ms  # None until the first draw's time is read
         self.commit_edits()
         self._update_title()
         self._check_gl_errors()

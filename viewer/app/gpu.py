@@ -158,11 +158,14 @@ class GpuTimer:
         else:
             self.unread = True
 
-    def collect(self) -> None:
-        """Read the newest query into last_ms (call it in a later frame: little or no wait)."""
-        if self.unread:
-            self.last_ms = self.queries[(self.index - 1) % self.RING].elapsed / 1e6
-            self.unread = False
+    def collect(self) -> bool:
+        """Read the newest query into last_ms (call it in a later frame: little or no wait).
+        True if there was one to read."""
+        if not self.unread:
+            return False
+        self.last_ms = self.queries[(self.index - 1) % self.RING].elapsed / 1e6
+        self.unread = False
+        return True
 
     def release(self) -> None:
         for q in self.queries:
