@@ -123,6 +123,20 @@ def test_the_error_views_figures_appear_without_input(viewer_session):
     assert "vs reference: max" in frames[-1][1].figures  # shown in the status bar
 
 
+def test_the_error_views_figures_fit_a_640_wide_status_bar_in_split_view(viewer_session):
+    app = viewer_session.open(make_scene())
+    app.errors.settle_s = 0.05
+    app.options.split = True   # two variants named at the line's end
+    app.on_key(ord("E"))
+    viewer_session.run_loop(until=lambda: app.panel.status.error_stats is not None, timeout=60)
+    figures = app.panel.status.figures
+    rms = figures.index("RMS ")
+    end = rms + len(f"RMS {app.panel.status.error_stats.rms_error:.2g}")
+    # imgui's default font is monospaced: the line's drawn width over its length is one character's
+    x0, _, x1, _ = app.panel.rects["status.figures"]
+    assert x0 + end * (x1 - x0) / len(figures) <= app.window_size[0], figures
+
+
 def test_a_finished_background_load_appears_without_input(viewer_session):
     app = viewer_session.open(make_scene())
     app.load(os.path.join(SCENES, "default.toml"))
@@ -180,6 +194,16 @@ def test_typing_at_20_ms_a_key_and_ctrl_a(viewer_session):
     assert app.scene.render.specular == "blinn"  # the letters went to the field, not the shortcuts
 
 
+def test_enter_in_the_path_field_loads_it(viewer_session):
+    app = viewer_session.open(make_scene())
+    _focus_path_field(viewer_session)
+    xdotool(viewer_session, "type", "--delay", "5", os.path.join(SCENES, "phong.toml"))
+    xdotool(viewer_session, "key", "Return")
+    viewer_session.run_loop(until=lambda: app.scene_path is not None and app.load_job is None, timeout=30)
+    assert app.scene_path == os.path.join(SCENES, "phong.toml")
+    assert app.messages[-1].text == "scene phong.toml loaded"
+
+
 # -- the status bar and the layout -----------------------------------------------------------
 
 
@@ -202,6 +226,20 @@ def test_the_status_bar_is_pinned_whatever_the_panel_scroll(viewer_session, tmp_
     assert status.last_screenshot == os.path.join(str(tmp_path), os.path.basename(status.last_screenshot))
     assert os.path.isabs(status.last_screenshot) and os.path.exists(status.last_screenshot)
     assert status.gpu_ms is not None and "GPU -" not in status.figures
+
+
+def test_the_status_bar_shows_the_gpu_time_of_the_last_draw_once_idle(viewer_session):
+    # the viewer draws on change: its last draw's timer query must be read once it idles
+    # (the ring of queries alone showed the draw two changes back, until the next change)
+    app = viewer_session.open(make_scene())
+    for split in (True, False, True):
+        app.options.split = split
+        app.wake()
+        viewer_session.run_loop(stop_when_idle=True)
+        timer = app.timer
+        newest = timer.queries[(timer.index - 1) % timer.RING].elapsed / 1e6
+        assert not timer.unread and app.gpu_ms == newest
+        assert f"GPU {newest:.2f} ms" in app.panel.status.figures
 
 
 def test_a_refusal_shows_in_the_status_bar(viewer_session):
@@ -301,6 +339,30 @@ def test_no_overlay_pixel_is_drawn_in_the_panel_or_the_status_bar(viewer_session
     assert inside_panel
 
 
+def test_every_light_in_the_default_scene_is_labelled(viewer_session):
+    # its directional light's arrow starts left of the view: the label goes to the arrow's head
+    app = viewer_session.open(viewer.load_scene(os.path.join(SCENES, "default.toml")))
+    labelled = {text for *_, text in app.labels()}
+    assert "L2" in labelled, labelled
+    x0, y0, x1, y1 = app.layout.view_window_rect
+    assert all(x0 <= x < x1 and y0 <= y < y1 for x, y, *_ in app.labels())
+
+
+def test_a_label_near_the_views_right_edge_is_not_cut_off(viewer_session):
+    app = viewer_session.open(make_scene())
+    x0, y0, x1, y1 = app.layout.view_window_rect
+    from viewer.app.layout import project
+
+    # a point light whose marker lands a few units left of the view's right edge
+    edge = next(p for p in ([k, 0.0, 0.0] for k in np.arange(0.5, 4.0, 0.005))
+                if x1 - 6 <= project(app.camera, app.layout, np.array(p))[0] < x1)
+    assert app.set_control("lights[0].position", tuple(edge))
+    viewer_session.pump()
+    (x, y, _, text), = [label for label in app.labels() if label[3] == "L1"]
+    bx0, _, bx1, _ = overlays.label_box(x, y, text)
+    assert x0 <= bx0 and bx1 <= x1, (bx0, bx1, x1)
+
+
 def test_vector_labels_never_overlap(viewer_session):
     app = viewer_session.open(make_scene())
     app.set_control("render.specular", "phong")
@@ -335,12 +397,16 @@ def test_a_new_light_lights_the_view_and_opens_its_section(viewer_session, kind)
     assert lit[covered][:, :3].mean() > dark[covered][:, :3].mean() + 0.1
     index = len(app.scene.lights) - 1
     assert f"lights[{index}].color" in app.panel.rects  # its section is open
+    assert app.panel.status.latest.text == f"light {index + 1} added ({kind})"
     if kind == "point":
         from viewer.app.layout import project
 
         x, y = project(app.camera, app.layout, app.scene.lights[index].position)
         vx0, vy0, vx1, vy1 = app.layout.view_window_rect
         assert vx0 < x < vx1 and vy0 < y < vy1  # its marker shows
+    app.remove_light(0)
+    viewer_session.pump()
+    assert app.panel.status.latest.text == f"light 1 removed ({index} left)"
 
 
 def test_orbit_speed_scales_a_drag(viewer_session):

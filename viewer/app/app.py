@@ -203,11 +203,11 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.orbit.fit(center, radius, max(w / h if w and h else 1.0, sw / sh))
 
     def add_light(self, kind: str = "point") -> None:
-        """A new light where it visibly lights the scene (see state.add_light); its panel
-        section opens."""
+        """A new light where it visibly lights the scene (see state.add_light); its section opens."""
         center, radius = scene_bounds(self.scene)
         try:
             S.add_light(self.scene, kind, center, radius, self.camera)
+            self.message(f"light {len(self.scene.lights)} added ({kind})")  # an older line may count lights
         except ValueError as exc:
             self.message(str(exc), "error")
         else:
@@ -218,6 +218,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
     def remove_light(self, index: int) -> None:
         try:
             S.remove_light(self.scene, index)
+            self.message(f"light {index + 1} removed ({len(self.scene.lights)} left)")
         except ValueError as exc:
             self.message(str(exc), "error")
         self.pick_report = None
@@ -270,7 +271,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         now = time.perf_counter()
         settle = self.errors.settle_deadline() if self.options.error_view else None
         return (self._dirty or self.options.continuous or now < self._redraw_until or self.drag is not None
-                or self.light_drag is not None
+                or self.light_drag is not None or self.timer.unread
                 or self.errors.running or (settle is not None and now >= settle)
                 or (self.panel is not None and self.panel.input_pending)
                 or self.load_job is not None or self.drawn_simplified is not None
@@ -299,6 +300,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
                 or self.renderer.analyses_ready()):
             self._render_view()
             self.signature = signature
+        elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
+            self._dirty = True
         self.errors.update(self.options.error_view, signature, self.options.error_scale, self._start_error_job)
         if self.errors.failure:
             self.message(self.errors.failure, "error")
@@ -314,8 +317,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.frames += 1
         self.frame_times.append(self.last_draw_at)
         self.cpu_ms = (self.last_draw_at - start) * 1e3
-        if self.timer.last_ms is not None:
-            self.gpu_ms = self.timer.last_ms
+        self.gpu_ms = self.timer.last_ms  # None until the first draw's time is read
         self.commit_edits()
         self._update_title()
         self._check_gl_errors()
