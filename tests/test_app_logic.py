@@ -408,3 +408,13 @@ def test_one_shininess_limit():
     control = next(c for c in S.scene_controls(scene, S.ViewOptions()) if c.key.endswith("shininess"))
     control.set(1e9)  # a drag past the limit stops at it
     assert scene.objects[0].material.shininess == rules.MAX_SHININESS
+
+
+def test_help_rows_list_every_binding_once_and_merge_those_that_do_the_same():
+    from viewer.app import keymap as K
+
+    rows = K.help_rows()
+    assert ("Ctrl+Shift+Z / Ctrl+Y", "redo") in rows
+    assert len({what for _, what in rows}) == len(rows)
+    listed = " / ".join(keys for keys, _ in rows).split(" / ")
+    assert sorted(listed) == sorted(" / ".join(b.label for b in K.KEYMAP).split(" / "))

@@ -37,7 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--shader-dir", help="load and hot-reload shaders from this folder")
     view.add_argument("--size", type=_size, help="window size WxH")
 
-    render = sub.add_parser("render", help="render a scene headless (EGL) to a PNG")
+    render = sub.add_parser("render", help="render a scene or mesh headless (EGL): PNG, EXR, or an animation with --turntable")
     render.add_argument("scene")
     render.add_argument("-o", "--output", required=True,
                         help="output .png (sRGB of the tone-mapped L_e) or .exr (linear float, alpha = coverage)")

@@ -133,5 +133,9 @@ def handle_key(app, key: int, mods: int = 0, keymap=KEYMAP) -> bool:
 
 
 def help_rows(keymap=KEYMAP) -> list[tuple[str, str]]:
-    """(keys, what they do) for the help overlay, in the table's order."""
-    return [(b.label, b.help) for b in keymap]
+    """(keys, what they do) for the help overlay, in the table's order; bindings that do the
+    same thing share a row ("Ctrl+Shift+Z / Ctrl+Y  redo"), so the list fits a small window."""
+    rows: dict[str, list[str]] = {}
+    for b in keymap:
+        rows.setdefault(b.help, []).append(b.label)
+    return [(" / ".join(labels), what) for what, labels in rows.items()]
