@@ -358,6 +358,15 @@ def test_screenshots_are_the_headless_render_and_written_atomically(viewer_sessi
     app.options.screenshot_size = (200, 150)
     png, npy = app.screenshot(stem=str(tmp_path / "chosen"))
     np.testing.assert_array_equal(np.load(npy), window_headless.render(app.scene, size=(200, 150), camera=app.camera))
+    # a window narrower than the scene's image widens the window's fov_y, not a chosen size's:
+    # the screenshot is what `render --size 200x150` gives of the scene with the orbit's camera
+    app.scene.render.size = (640, 240)
+    viewer_session.pump()
+    assert app.camera.fov_y > app.orbit.camera.fov_y
+    png, npy = app.screenshot(stem=str(tmp_path / "wide"))
+    np.testing.assert_array_equal(np.load(npy), window_headless.render(app.scene, size=(200, 150),
+                                                                       camera=app.orbit.camera))
+    app.scene.render.size = (640, 480)
     # the S key writes into the chosen folder, with fresh names
     app.options.screenshot_dir = str(tmp_path)
     app.on_key(ord("S"))

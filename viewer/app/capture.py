@@ -41,8 +41,10 @@ class Screenshots:
         return self.view.target.read()
 
     def render_image(self, size: tuple[int, int]) -> np.ndarray:
-        """The current view rendered off screen at ``size`` with the same renderer and state."""
-        return self.view.render_image(self.scene, self.camera, self.options, size, self.message)
+        """The current view rendered off screen at ``size`` with the same renderer and state,
+        from the orbit's own camera: the image ``render --size`` gives of the scene saved now
+        (the window's camera is widened for the window's shape, not this one's)."""
+        return self.view.render_image(self.scene, self.orbit.camera, self.options, size, self.message)
 
     def screenshot(self, stem: str | None = None, size: tuple[int, int] | None = None) -> tuple[str, str] | None:
         """Write the view as ``stem.png`` and ``stem.npy``, each atomically (absolute paths
