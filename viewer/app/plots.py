@@ -131,9 +131,13 @@ class Plots:
         if implot.begin_plot("##lobe", (width, PLOT_HEIGHT)):
             implot.setup_axes("angle between v and r (deg)", "S / k_s")
             implot.setup_axis_limits(implot.ImAxis_.y1, 0.0, 1.05, implot.Cond_.always)
+            # Blinn at 4s nearly coincides with Phong (the lesson): drawn first and wide, so the
+            # Phong line on top of it stays visible.
+            wide = implot.Spec()
+            wide.line_weight = 5.0
+            implot.plot_line("Blinn (n.h)^4s", lobe["alpha_deg"], lobe["blinn_4s"], wide)
             implot.plot_line("Phong (v.r)^s", lobe["alpha_deg"], lobe["phong"])
             implot.plot_line("Blinn (n.h)^s", lobe["alpha_deg"], lobe["blinn"])
-            implot.plot_line("Blinn (n.h)^4s", lobe["alpha_deg"], lobe["blinn_4s"])
             implot.end_plot()
             self.drawn.append("lobe")
         points = [(i, light) for i, light in enumerate(app.scene.lights) if light.enabled and light.type == "point"]
