@@ -18,6 +18,7 @@ from . import rules, transforms
 from .errors import MeshError, SceneError
 from .meshes import Mesh, load_mesh, resolve_mesh_path
 from .surface import Material, Part
+from .table_reader import TableReader
 from .textures import WARNING_CONTEXT
 
 SPECULAR_MODELS = ("phong", "blinn")
@@ -210,87 +211,21 @@ class Scene:
         return [light for light in self.lights if light.enabled]
 
 
-# --- validation helpers ---------------------------------------------------------
-
-
-class _Reader:
-    """Reads one TOML table, tracking the field path for error messages."""
-
-    def __init__(self, file: str | None, table: dict, where: str):
-        self.file, self.table, self.where = file, table, where
-        if not isinstance(table, dict):
-            self.fail(None, f"must be a table, got {_typename(table)}")
-
-    def name(self, key: str | None) -> str:
-        if key is None:
-            return self.where or "scene"
-        if not (isinstance(key, str) and key.isidentifier()):
-            return f"{self.where}[{key!r}]"  # a key no TOML bare key could be, quoted
-        return f"{self.where}.{key}" if self.where else key
-
-    def fail(self, key: str | None, message: str):
-        raise SceneError(self.file, self.name(key), message)
-
-    def check_keys(self, allowed) -> None:
-        for key in self.table:
-            if key not in allowed:
-                self.fail(key, "unknown field; expected one of " + ", ".join(sorted(allowed)))
-
-    def rule(self, key, rule, default, *args):
-        """``rule(value, *args)`` (:mod:`viewer.rules`) on the field; a refusal fails naming it."""
-        try:
-            return rule(self.table.get(key, default), *args)
-        except rules.RuleError as exc:
-            self.fail(key, str(exc))
-
-    def number(self, key, default, minimum=None, exclusive_min=None, maximum=None) -> float:
-        return self.rule(key, rules.number, default, minimum, exclusive_min, maximum)
-
-    def integer(self, key, default, allowed=None, minimum=None, maximum=None) -> int:
-        return self.rule(key, rules.integer, default, allowed, minimum, maximum)
-
-    def vector(self, key, default, length=3, minimum=None, nonzero=False) -> tuple:
-        return self.rule(key, rules.vector, default, length, minimum, nonzero)
-
-    def color(self, key, default) -> RGB:
-        return self.rule(key, rules.color, default)
-
-    def choice(self, key, default, options) -> str:
-        return self.rule(key, rules.choice, default, options)
-
-    def boolean(self, key, default) -> bool:
-        return self.rule(key, rules.boolean, default)
-
-    def string(self, key) -> str:
-        if key not in self.table:
-            self.fail(key, "is required")
-        value = self.table[key]
-        if not isinstance(value, str) or not value.strip():
-            self.fail(key, f"must be a non-empty string, got {_describe(value)}")
-        return value
-
-    def sub(self, key) -> "_Reader":
-        return _Reader(self.file, self.table.get(key, {}), self.name(key))
-
-
-_typename, _describe = rules.typename, rules.describe
-
-
 # --- sections -------------------------------------------------------------------
 
 
-def _read_attenuation(r: _Reader, model_key: str, default_coefficients) -> Attenuation:
+def _read_attenuation(r: TableReader, model_key: str, default_coefficients) -> Attenuation:
     model = r.choice(model_key, "none", ATTENUATION_MODELS)
     coefficients = r.rule("coefficients", rules.coefficients, default_coefficients, model)
     return Attenuation(model, coefficients)
 
 
-def _read_render(r: _Reader) -> RenderSettings:
+def _read_render(r: TableReader) -> RenderSettings:
     r.check_keys({"size", "specular", "shading", "background", "samples"})
     size = r.table.get("size", [640, 480])
     if (not isinstance(size, (list, tuple)) or len(size) != 2
             or any(isinstance(s, bool) or not isinstance(s, int) for s in size)):
-        r.fail("size", f"must be [width, height] in whole pixels, got {_describe(size)}")
+        r.fail("size", f"must be [width, height] in whole pixels, got {rules.describe(size)}")
     if not all(1 <= s <= MAX_IMAGE_SIZE for s in size):
         r.fail("size", f"each side must be between 1 and {MAX_IMAGE_SIZE}, got {list(size)}")
     return RenderSettings(
@@ -302,7 +237,7 @@ def _read_render(r: _Reader) -> RenderSettings:
     )
 
 
-def _read_camera(r: _Reader) -> Camera:
+def _read_camera(r: TableReader) -> Camera:
     r.check_keys({"eye", "target", "up", "fov_y", "near", "far"})
     cam = Camera(
         eye=r.vector("eye", [0.0, 0.0, 4.0]),
@@ -325,10 +260,10 @@ def validate_camera(camera: Camera) -> Camera:
     names the field, e.g. ``camera.far``); returns it as the loader would read it."""
     table = {f.name: list(getattr(camera, f.name)) if isinstance(getattr(camera, f.name), (tuple, list, np.ndarray))
              else getattr(camera, f.name) for f in fields(camera)}
-    return _read_camera(_Reader(None, table, "camera"))
+    return _read_camera(TableReader(None, table, "camera"))
 
 
-def _read_light(r: _Reader) -> Light:
+def _read_light(r: TableReader) -> Light:
     kind = r.choice("type", "point", LIGHT_TYPES)
     common = {"type", "color", "intensity", "enabled"}
     if kind == "point":
@@ -345,13 +280,13 @@ def _read_light(r: _Reader) -> Light:
                  enabled=r.boolean("enabled", True))
 
 
-def _read_material(r: _Reader) -> Material:
+def _read_material(r: TableReader) -> Material:
     r.check_keys({"ka", "kd", "ks", "shininess"})
     return Material(ka=r.color("ka", 1.0), kd=r.color("kd", 0.8), ks=r.color("ks", 0.5),
                     shininess=r.rule("shininess", rules.shininess, 32.0))
 
 
-def _read_object(r: _Reader, base_dir: str, file: str | None, load_meshes: bool = True) -> SceneObject:
+def _read_object(r: TableReader, base_dir: str, file: str | None, load_meshes: bool = True) -> SceneObject:
     r.check_keys({"mesh", "translate", "rotate", "scale", "smooth", "material", "materials"})
     mesh_spec = r.string("mesh")
     scale = r.table.get("scale", 1.0)
@@ -399,7 +334,7 @@ def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, lo
     """Validate a parsed scene document (the TOML's dict) into a :class:`Scene`.
 
     ``load_meshes=False`` checks every field but reads no mesh (``geometry`` stays None)."""
-    top = _Reader(file, data, "")
+    top = TableReader(file, data, "")
     top.check_keys({"render", "camera", "ambient", "eye_attenuation", "lights", "objects"})
     render = _read_render(top.sub("render"))
     camera = _read_camera(top.sub("camera"))
@@ -415,17 +350,17 @@ def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, lo
         lights = [Light()]
     else:
         if not isinstance(lights_data, list):
-            top.fail("lights", f"must be an array of tables ([[lights]]), got {_typename(lights_data)}")
+            top.fail("lights", f"must be an array of tables ([[lights]]), got {rules.typename(lights_data)}")
         if len(lights_data) > MAX_LIGHTS:
             top.fail("lights", f"at most {MAX_LIGHTS} lights are supported, got {len(lights_data)}")
-        lights = [_read_light(_Reader(file, t, f"lights[{i}]")) for i, t in enumerate(lights_data)]
+        lights = [_read_light(TableReader(file, t, f"lights[{i}]")) for i, t in enumerate(lights_data)]
 
     objects_data = data.get("objects")
     if objects_data is None:
         top.fail("objects", "is required: at least one [[objects]] table")
     if not isinstance(objects_data, list) or not objects_data:
         top.fail("objects", "must be a non-empty array of tables ([[objects]])")
-    objects = [_read_object(_Reader(file, t, f"objects[{i}]"), base_dir, file, load_meshes)
+    objects = [_read_object(TableReader(file, t, f"objects[{i}]"), base_dir, file, load_meshes)
                for i, t in enumerate(objects_data)]
     return Scene(objects=objects, render=render, camera=camera, ambient=ambient,
                  eye_attenuation=eye_attenuation, lights=lights, path=file)
