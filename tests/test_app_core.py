@@ -14,7 +14,8 @@ from viewer import ShaderError, resources
 from viewer.features import Features
 from viewer.renderer import ProgramCache, Renderer
 import viewer
-from viewer.shaders import compile_program, program_sources
+from viewer.renderer.programs import program_sources
+from viewer.shaders import compile_program
 
 
 @pytest.fixture
@@ -44,7 +45,7 @@ def test_failed_compiles_leave_no_gl_objects(gl_ctx, shader_copy):
     path = shader_copy / "lighting.glsl"
     path.write_text(path.read_text().replace("float lambert(vec3 n, vec3 l) {",
                                              "float lambert(vec3 n, vec3 l) {\n    not glsl;", 1))
-    vert, frag = program_sources(str(shader_copy), Features().defines())
+    vert, frag = program_sources(Features(), "mesh", str(shader_copy))
     before = live_programs_and_shaders(gl_ctx)
     for _ in range(20):
         with pytest.raises(ShaderError) as info:
@@ -62,7 +63,7 @@ def test_link_errors_name_the_line_of_the_identifier(gl_ctx, shader_copy):
     text = path.read_text().replace("void main() {", "vec3 undefined_helper(vec3 x);\nvoid main() {\n"
                                                      "    frag_color.rgb = undefined_helper(v_normal);", 1)
     path.write_text(text)
-    vert, frag = program_sources(str(shader_copy), Features().defines())
+    vert, frag = program_sources(Features(), "mesh", str(shader_copy))
     with pytest.raises(ShaderError) as info:
         compile_program(gl_ctx, vert, frag)
     file, line, message = info.value.errors[0]

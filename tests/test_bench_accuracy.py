@@ -24,7 +24,8 @@ from viewer.bench import metrics, results, variants
 from viewer.bench.analytic import render_sphere
 from viewer.features import Features, derive_features
 from viewer.reference import lighting as L
-from viewer.shaders import ShaderSource, compile_program, program_sources
+from viewer.renderer.programs import program_sources
+from viewer.shaders import ShaderSource, compile_program
 
 # -- the quick study, run once as a user would --------------------------------------------------
 
@@ -352,7 +353,7 @@ def test_schlick_frames_gpu_vs_reference(headless, specular, shading):
 
 def preprocessed(features: Features, tmp_path, stage: int) -> str:
     """The fragment or vertex shader for ``features`` after the GLSL preprocessor (Khronos' glslang)."""
-    sources = program_sources(resources.shader_dir(), features.defines())
+    sources = program_sources(features, "mesh", resources.shader_dir())
     path = tmp_path / ("mesh.vert", "mesh.frag")[stage]
     path.write_text(sources[stage].text)
     r = subprocess.run(["glslangValidator", "-E", str(path)], capture_output=True, text=True, timeout=60)

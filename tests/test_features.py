@@ -17,7 +17,7 @@ from frames import assert_frames_agree, frame_tolerance
 import viewer
 from viewer import reference, resources, scene_from_dict
 from viewer.features import derive_features
-from viewer.shaders import program_sources
+from viewer.renderer.programs import program_sources
 
 GLSLANG = shutil.which("glslangValidator")
 SPECULAR_CODE = ("phong_specular", "blinn_specular", "specular_power", "reflect_light", "half_vector", "pow(")
@@ -66,14 +66,14 @@ def test_diffuse_only_source_has_no_specular_or_attenuation_code(tmp_path):
     assert GLSLANG, "glslangValidator missing: scripts/setup.sh --test installs glslang-tools"
     scene = viewer.load_scene(os.path.join(os.path.dirname(shipped_scenes()[0]), "diffuse_only.toml"))
     features = derive_features(scene)
-    vert, frag = program_sources(resources.shader_dir(), features.defines())
+    vert, frag = program_sources(features, "mesh", resources.shader_dir())
     for src, stage in ((vert, "vert"), (frag, "frag")):
         code = code_only(preprocess(src.text, stage, tmp_path))
         for word in SPECULAR_CODE + ATTENUATION_CODE:
             assert word not in code, f"{stage}: {word} in a diffuse-only shader"
         assert "lambert" in code or stage == "vert"
     # ...while the uber shader has all of it
-    uvert, ufrag = program_sources(resources.shader_dir(), derive_features(scene, uber=True).defines())
+    uvert, ufrag = program_sources(derive_features(scene, uber=True), "mesh", resources.shader_dir())
     code = code_only(preprocess(ufrag.text, "frag", tmp_path))
     for word in SPECULAR_CODE + ATTENUATION_CODE:
         assert word in code
@@ -81,7 +81,7 @@ def test_diffuse_only_source_has_no_specular_or_attenuation_code(tmp_path):
 
 def test_phong_scene_has_no_blinn_code(tmp_path):
     scene = viewer.load_scene(os.path.join(os.path.dirname(shipped_scenes()[0]), "phong.toml"))
-    _, frag = program_sources(resources.shader_dir(), derive_features(scene).defines())
+    _, frag = program_sources(derive_features(scene), "mesh", resources.shader_dir())
     code = code_only(preprocess(frag.text, "frag", tmp_path))
     assert "phong_specular" in code and "blinn_specular" not in code and "half_vector" not in code
 
@@ -167,7 +167,7 @@ def test_every_variant_compiles_under_glslang_and_mesa(gl_ctx, tmp_path):
     assert len(variants) >= 20
     files = []
     for i, features in enumerate(variants):
-        vert, frag = program_sources(resources.shader_dir(), features.defines())
+        vert, frag = program_sources(features, "mesh", resources.shader_dir())
         program = gl_ctx.program(vertex_shader=vert.text, fragment_shader=frag.text)   # Mesa
         program.release()
         for src, stage in ((vert, "vert"), (frag, "frag")):

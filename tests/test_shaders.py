@@ -10,7 +10,8 @@ import pytest
 from viewer import ShaderError, resources
 from viewer.features import Features
 from viewer.renderer import ProgramCache
-from viewer.shaders import ShaderSource, compile_program, program_sources, source_line
+from viewer.renderer.programs import program_sources
+from viewer.shaders import ShaderSource, compile_program, source_line
 
 
 @pytest.fixture
@@ -70,7 +71,7 @@ def test_compile_error_points_at_the_edited_file_and_line(gl_ctx, shader_copy, t
     index = next(i for i, text in enumerate(lines) if text.startswith(marker))
     lines.insert(index + 1, "    this is not glsl;")
     path.write_text("\n".join(lines) + "\n")
-    vert, frag = program_sources(str(shader_copy), Features().defines())
+    vert, frag = program_sources(Features(), "mesh", str(shader_copy))
     with pytest.raises(ShaderError) as info:
         compile_program(gl_ctx, vert, frag)
     first = info.value.errors[0]
@@ -136,7 +137,7 @@ def test_every_message_kind_names_the_included_file_once(gl_ctx, shader_copy, ki
     assert LIGHTING_BODY in text
     path.write_text(text.replace(LIGHTING_BODY, replacement, 1))
     expected = next(i for i, line in enumerate(path.read_text().splitlines(), start=1) if marker in line)
-    vert, frag = program_sources(str(shader_copy), Features().defines())
+    vert, frag = program_sources(Features(), "mesh", str(shader_copy))
     with pytest.raises(ShaderError) as info:
         compile_program(gl_ctx, vert, frag)
     errors = info.value.errors
@@ -153,7 +154,7 @@ def test_a_link_error_in_an_included_file_names_it(gl_ctx, shader_copy):
                                  "float never_defined(vec3 x);\nfloat lambert(vec3 n, vec3 l) {\n"
                                  "    return never_defined(n) * max(dot(n, l), 0.0);", 1))
     expected = path.read_text().splitlines().index("float never_defined(vec3 x);") + 1
-    vert, frag = program_sources(str(shader_copy), Features().defines())
+    vert, frag = program_sources(Features(), "mesh", str(shader_copy))
     with pytest.raises(ShaderError) as info:
         compile_program(gl_ctx, vert, frag)
     assert info.value.stage == "link"

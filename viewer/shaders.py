@@ -141,8 +141,9 @@ class ShaderSource:
         return mapped
 
 
-def program_sources(shader_dir: str, defines: dict[str, str], name: str = "mesh") -> tuple[ShaderSource, ShaderSource]:
-    """The vertex and fragment stages of program ``name`` (``name.vert`` + ``name.frag``)."""
+def stage_sources(shader_dir: str, name: str, defines: dict[str, str] | None = None) -> tuple[ShaderSource, ShaderSource]:
+    """``name.vert`` and ``name.frag`` of ``shader_dir`` with ``defines``: a program outside the
+    renderer's table (viewer/renderer/programs.py builds those, with their features)."""
     vert = ShaderSource(os.path.join(shader_dir, f"{name}.vert"), defines, [shader_dir])
     frag = ShaderSource(os.path.join(shader_dir, f"{name}.frag"), defines, [shader_dir])
     return vert, frag

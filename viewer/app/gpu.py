@@ -15,7 +15,7 @@ import numpy as np
 
 from ..renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
 from ..resources import shader_dir
-from ..shaders import ShaderSource, program_sources
+from ..shaders import ShaderSource, stage_sources
 from ..transforms import translation
 
 
@@ -95,7 +95,7 @@ class LineOverlay:
 
     def __init__(self, ctx):
         self.ctx = ctx
-        vert, frag = program_sources(shader_dir(), {}, "overlay")  # shaders/overlay.vert + .frag
+        vert, frag = stage_sources(shader_dir(), "overlay")  # shaders/overlay.vert + .frag
         self.program = ctx.program(vertex_shader=vert.text, fragment_shader=frag.text)
         self.buffer = ctx.buffer(reserve=self.MAX_VERTICES * self.FLOATS * 4, dynamic=True)
         self.vao = ctx.vertex_array(self.program, [(self.buffer, "3f 4f", "in_position", "in_color")])
