@@ -1,21 +1,21 @@
 """Prints GPU-against-reference errors on the textured fixtures and shipped textured scenes,
-with the frame tolerance and its texture term (docs/materials.md's table).
+with the frame tolerance and its texture term (docs/materials.md's table). It lives beside the
+tests because it measures their fixtures against their tolerances (run as a script, this folder
+is on the path).
 
-    .venv/bin/python scripts/measure_texture_errors.py
+    .venv/bin/python tests/measure_texture_errors.py
 """
 
 import os
-import sys
 import tempfile
 
-ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-sys.path.insert(0, os.path.join(ROOT, "tests"))
+import viewer
+from frames import compare, frame_tolerance, texture_tolerance
+from material_fixtures import coloured_ply, scene_dict, textured_glb, three_group_obj
+from viewer import reference
+from viewer.renderer import HeadlessRenderer
 
-import viewer  # noqa: E402
-from frames import compare, frame_tolerance, texture_tolerance  # noqa: E402
-from material_fixtures import coloured_ply, scene_dict, textured_glb, three_group_obj  # noqa: E402
-from viewer import reference  # noqa: E402
-from viewer.renderer import HeadlessRenderer  # noqa: E402
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 VIEWS = {"magnified": (1.0, (0.3, 0.4, 3.0)), "minified": (40.0, (0.3, 0.4, 4.5)), "grazing": (4.0, (0.0, 4.0, 0.7))}
 
