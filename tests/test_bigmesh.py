@@ -81,7 +81,7 @@ def _weld_by_unique(p):
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
-def test_weld_matches_its_definition_even_when_hashes_collide(monkeypatch, dtype):
+def test_weld_matches_its_definition_even_when_hashes_collide(dtype):
     rng = np.random.default_rng(0)
     p = rng.random((3000, 3)).astype(dtype)
     p[::7] = p[1::7][:len(p[::7])]   # repeated positions
@@ -89,10 +89,8 @@ def test_weld_matches_its_definition_even_when_hashes_collide(monkeypatch, dtype
     grid = rng.integers(0, 3, (2000, 3)).astype(dtype)  # many repeats
     for points in (p, grid):
         np.testing.assert_array_equal(mesh_analysis.weld_positions(points), _weld_by_unique(points))
-    honest = mesh_analysis.sort_with_index
-    monkeypatch.setattr(mesh_analysis, "sort_with_index", lambda keys, bits: honest(keys & 3, bits))
     for points in (p, grid):  # four hash values for thousands of positions: collisions everywhere
-        np.testing.assert_array_equal(mesh_analysis.weld_positions(points), _weld_by_unique(points))
+        np.testing.assert_array_equal(mesh_analysis.weld_positions(points, hash_mask=3), _weld_by_unique(points))
 
 
 def test_smooth_normals_are_unchanged_by_the_float32_file_path():

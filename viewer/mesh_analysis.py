@@ -8,6 +8,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _mesh_kernels as _kernels
+
+# A piece encloses a volume when it exceeds this fraction of its bounding cube's (rounding
+# of a flat or inside-out piece stays far below it).
+MIN_PIECE_VOLUME = 1e-9
+# The kernels keep vertex ids in int32 (a mesh with more vertices would not fit in memory).
+MAX_KERNEL_VERTICES = 2**31
+ALL_HASH_BITS = 2**64 - 1
+
 
 def _spread_bits(x: np.ndarray) -> np.ndarray:
     """10-bit integers -> every third bit (the Morton interleave)."""
@@ -68,56 +77,57 @@ def coherent_order(positions: np.ndarray, indices: np.ndarray):
     return face_order, vertex_order, renumber[faces]
 
 
-def encloses_volume(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray | None = None) -> bool:
+def encloses_volume(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray | None = None,
+                    origin=(0.0, 0.0, 0.0)) -> bool:
     """True when the triangles bound solids seen from outside by their front faces.
 
     Conditions, after welding vertices at equal positions (seams; ``weld`` when the caller
     has it from :func:`weld_positions`) and dropping triangles that collapse in the weld:
     every directed edge (a, b) occurs exactly once and so does (b, a) (closed, consistently
     oriented), and every connected piece encloses a positive signed volume
-    V = sum p0.(p1 x p2) / 6 (front faces outward). A ray from an eye outside such a surface
-    enters it through a front face before it can reach a back face, so with the depth test,
-    culling back faces changes no pixel.
+    V = sum p0.(p1 x p2) / 6 > 1e-9 * (largest extent)^3, p relative to ``origin`` (the
+    mesh's centre: small coordinates, small rounding), so front faces point outward. A ray
+    from an eye outside such a surface enters it through a front face before it can reach a
+    back face, so with the depth test, culling back faces changes no pixel.
+    One pass in C (viewer/_mesh_kernels.c): per-vertex sorted edge lists, union-find pieces.
     """
-    weld = weld_positions(positions) if weld is None else weld
-    n = int(weld.max()) + 1
-    faces = weld.astype(_index_type(n), copy=False)[indices]
-    keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0])
-    if not keep.all():
-        faces = faces[keep]
-    if faces.shape[0] < 4:
+    positions, wide = _coordinates(positions)
+    indices, indices_wide = _ids(indices, positions.shape[0])
+    weld = weld_positions(positions) if weld is None else _weld_array(weld, positions.shape[0])
+    if positions.shape[0] == 0:
         return False
-    start, end = faces.ravel(), np.roll(faces, -1, axis=1).ravel()
-    # Each edge once as (low, high): the directed edges going up must be exactly the
-    # directed edges going down, reversed, each once.
-    up = start < end
-    upward = np.sort(start[up].astype(np.int64) * n + end[up])
-    downward = np.sort(end[~up].astype(np.int64) * n + start[~up])
-    if np.any(upward[1:] == upward[:-1]) or not np.array_equal(upward, downward):
-        return False
-    del upward, downward
-    piece = _connected_pieces(n, start[up], end[up])[faces[:, 0]]
-    # p0 . (p1 x p2) = p0 . ((p1 - p0) x (p2 - p0)), from float64 coordinate columns in steps.
-    signed = np.empty(faces.shape[0])
-    columns = [np.ascontiguousarray(positions[:, axis], dtype=np.float64) for axis in range(3)]
-    kept = indices if keep.all() else indices[keep]
-    for first in range(0, kept.shape[0], 1 << 16):
-        part = kept[first:first + (1 << 16)]
-        n = face_normal_columns(columns, part)
-        signed[first:first + part.shape[0]] = sum(np.take(c, part[:, 0]) * n_axis
-                                                  for c, n_axis in zip(columns, n)) / 6.0
-    volumes = np.bincount(piece, weights=signed)
-    scale = float(np.ptp(positions, axis=0).max()) ** 3
-    return bool(np.all(volumes[np.bincount(piece) > 0] > 1e-9 * scale))
+    lo, hi = _kernels.bounds(positions, wide)
+    scale = max(h - l for l, h in zip(lo, hi)) ** 3
+    return _kernels.encloses_volume(positions, wide, indices, indices_wide, weld,
+                                    tuple(float(x) for x in origin), MIN_PIECE_VOLUME * scale)
 
 
-def face_normal_columns(columns, faces) -> list[np.ndarray]:
-    """(p1 - p0) x (p2 - p0) of ``faces`` from the positions' three float64 coordinate
-    columns: [n_x, n_y, n_z], 1-D arrays (no (F, 3) temporaries)."""
-    p0 = [np.take(c, faces[:, 0]) for c in columns]
-    e1 = [np.take(c, faces[:, 1]) - q for c, q in zip(columns, p0)]
-    e2 = [np.take(c, faces[:, 2]) - q for c, q in zip(columns, p0)]
-    return [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]]
+def bounds(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(min, max) of (V, 3) positions per axis, float64 (exact: min and max only compare);
+    one pass in C, where NumPy's axis-0 reductions of a (V, 3) array stride slowly."""
+    positions, wide = _coordinates(positions)
+    lo, hi = _kernels.bounds(positions, wide)
+    return np.array(lo), np.array(hi)
+
+
+def vertex_normals(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray,
+                   degenerate_length: float, progress=None) -> tuple[np.ndarray, int, int]:
+    """(normals, degenerate faces, degenerate normals) of a smooth mesh, one pass in C.
+
+    n_v = normalize(sum over faces f at weld(v) of (p1 - p0) x (p2 - p0)) in float64, summed
+    in face order (area-weighted: |(p1 - p0) x (p2 - p0)| is twice the face's area); a sum no
+    longer than ``degenerate_length`` (a thin sheet whose faces cancel, or only zero-area faces)
+    takes the unit normal of the last face at that vertex (every face's corner 0, then corner
+    1, then corner 2), or +z; unused vertices get +z. A face is degenerate when its normal is
+    no longer than ``degenerate_length``. Normals have the positions' dtype, rounded once.
+    ``progress(fraction)`` is called every 65,536 faces."""
+    positions, wide = _coordinates(positions)
+    indices, indices_wide = _ids(indices, positions.shape[0])
+    normals = np.empty_like(positions)
+    degenerate_faces, degenerate_normals = _kernels.vertex_normals(
+        positions, wide, indices, indices_wide, _weld_array(weld, positions.shape[0]), normals,
+        float(degenerate_length), progress)
+    return normals, degenerate_faces, degenerate_normals
 
 
 def sort_with_index(keys: np.ndarray, bits: int) -> tuple[np.ndarray, np.ndarray]:
@@ -128,72 +138,51 @@ def sort_with_index(keys: np.ndarray, bits: int) -> tuple[np.ndarray, np.ndarray
     return packed >> np.int64(bits), packed & np.int64((1 << bits) - 1)
 
 
-def weld_positions(positions: np.ndarray) -> np.ndarray:
-    """For each vertex, the smallest index of a vertex at the same position (+ 0.0 turns
-    -0.0 into 0.0): equal for equal positions, and near the vertex's own index, so a pass
-    over neighbouring faces touches neighbouring ids.
+def weld_positions(positions: np.ndarray, hash_mask: int = ALL_HASH_BITS) -> np.ndarray:
+    """For each vertex, the smallest index of a vertex at the same position (int32; -0.0 and
+    0.0 are one position): equal for equal positions, and near the vertex's own index, so a
+    pass over neighbouring faces touches neighbouring ids.
 
-    Vertices are sorted by a hash of their coordinates' bits (:func:`sort_with_index`);
-    hash groups holding different positions (rare collisions) are told apart by sorting
-    their rows' bytes. np.unique(axis=0) is many times slower, and it imports numpy.ma
-    (14 ms) into the start-up."""
+    One pass in C: a hash table of the coordinates' bits, filled in index order.
+    ``hash_mask`` keeps only some bits of the hash (tests force collisions with it)."""
+    positions, wide = _coordinates(positions)
+    weld = np.empty(positions.shape[0], dtype=np.int32)
+    _kernels.weld(positions, wide, weld, hash_mask)
+    return weld
+
+
+def _coordinates(positions) -> tuple[np.ndarray, int]:
+    """(C-contiguous float32 or float64 (V, 3), 1 if float64): what the kernels read."""
     positions = np.asarray(positions)
     if positions.dtype != np.float32:
         positions = positions.astype(np.float64, copy=False)
-    bits = np.ascontiguousarray(positions + positions.dtype.type(0.0))
-    bits = bits.view(np.uint32 if bits.dtype == np.float32 else np.uint64)
-    count = bits.shape[0]
-    if count == 0:
-        return np.zeros(0, dtype=np.int64)
-    index_bits = max(1, (count - 1).bit_length())
-    key = bits[:, 0] * np.uint64(0x9E3779B97F4A7C15)
-    key ^= bits[:, 1] * np.uint64(0xC2B2AE3D27D4EB4F) + (key >> np.uint64(29))
-    key ^= bits[:, 2] * np.uint64(0x165667B19E3779F9) + (key >> np.uint64(31))
-    key ^= key >> np.uint64(32)
-    key *= np.uint64(0xD6E8FEB86659FD93)
-    hashes, order = sort_with_index((key >> np.uint64(index_bits + 1)).view(np.int64), index_bits)
-    del key
-    same = hashes[1:] == hashes[:-1]  # sorted neighbours with one hash: normally one position
-    del hashes
-    pairs = np.flatnonzero(same)
-    collided = pairs[np.any(bits[order[pairs]] != bits[order[pairs + 1]], axis=1)]
-    # Within a hash group the order is by index: its first member is the smallest index.
-    starts = np.flatnonzero(np.r_[True, ~same])
-    group = np.cumsum(np.r_[True, ~same]) - 1  # in sorted order
-    weld = np.empty(count, dtype=np.int64)
-    weld[order] = order[starts][group]
-    if collided.size:  # different positions under one hash: those groups by their bytes
-        members = np.sort(order[np.isin(group, group[collided])])
-        weld[members] = members[_weld_by_bytes(bits[members])]
+    if positions.ndim != 2 or positions.shape[1] != 3:
+        raise ValueError(f"positions must be (V, 3), not {positions.shape}")
+    if positions.shape[0] >= MAX_KERNEL_VERTICES:
+        raise ValueError(f"{positions.shape[0]} vertices: the mesh kernels take fewer than 2^31")
+    return np.ascontiguousarray(positions), int(positions.dtype == np.float64)
+
+
+def _ids(indices, count: int) -> tuple[np.ndarray, int]:
+    """(C-contiguous int32 or int64 (F, 3) triangles, 1 if int64), every id checked to be a
+    vertex below ``count``: the kernels index without bounds checks."""
+    indices = np.asarray(indices)
+    if indices.dtype != np.int32:
+        indices = indices.astype(np.int64, copy=False)
+    if indices.ndim != 2 or indices.shape[1] != 3:
+        raise ValueError(f"triangles must be (F, 3), not {indices.shape}")
+    _check_ids(indices, count, "triangle")
+    return np.ascontiguousarray(indices), int(indices.dtype == np.int64)
+
+
+def _weld_array(weld, count: int) -> np.ndarray:
+    weld = np.ascontiguousarray(weld, dtype=np.int32)
+    if weld.shape != (count,):
+        raise ValueError(f"weld must have one entry per vertex ({count}), not {weld.shape}")
+    _check_ids(weld, count, "weld")
     return weld
 
 
-def _weld_by_bytes(bits: np.ndarray) -> np.ndarray:
-    """weld_positions exactly, by a stable sort of the rows' bytes."""
-    rows = np.ascontiguousarray(bits).view(np.dtype((np.void, bits.itemsize * 3))).ravel()
-    order = np.argsort(rows, kind="stable")
-    ordered = rows[order]
-    first = np.empty(rows.size, dtype=bool)
-    first[:1] = True
-    first[1:] = ordered[1:] != ordered[:-1]
-    weld = np.empty(rows.size, dtype=np.int64)
-    weld[order] = order[np.flatnonzero(first)][np.cumsum(first) - 1]
-    return weld
-
-
-def _connected_pieces(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Connected-component label of each of ``n`` vertices under edges (a, b): hook each
-    root onto the smallest root it touches, then jump pointers until every vertex points
-    at a root; repeat until no edge spans two components."""
-    parent = np.arange(n, dtype=_index_type(n))
-    while True:
-        pa, pb = parent[a], parent[b]
-        differ = pa != pb
-        if not differ.any():
-            return parent
-        np.minimum.at(parent, np.maximum(pa, pb)[differ], np.minimum(pa, pb)[differ])
-        while True:
-            grand = parent[parent]
-            if np.array_equal(grand, parent):
-                break
-            parent = grand
+def _check_ids(ids: np.ndarray, count: int, what: str) -> None:
+    if ids.size and (int(ids.min()) < 0 or int(ids.max()) >= count):
+        raise ValueError(f"{what} ids must lie in [0, {count}), not [{int(ids.min())}, {int(ids.max())}]")

@@ -20,7 +20,8 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from .errors import MeshError
-from .mesh_analysis import face_normal_columns, weld_positions
+from . import mesh_analysis
+from .mesh_analysis import weld_positions
 from .mesh_readers import check_fits, read_direct
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
@@ -28,9 +29,6 @@ MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 # Normals shorter than this (after area-weighted averaging) are "degenerate":
 # a thin sheet whose faces cancel, or a vertex used only by zero-area faces.
 DEGENERATE_NORMAL_LENGTH = 1e-12
-# Faces per step of the normals' accumulation: its temporaries (a few MB) are reused from the
-# heap step after step instead of being faulted in afresh as one big array would be.
-NORMALS_CHUNK_FACES = 1 << 16
 
 
 # Where a load reports its progress: progress(stage, fraction) with the stage "reading" or
@@ -86,7 +84,8 @@ class Mesh:
     def center(self) -> np.ndarray:
         """The centre of the bounding box: where both renderers put the origin of the mesh's
         positions and of the coordinates it is lit in, so float32 keeps them exact."""
-        return (self.positions.min(axis=0).astype(np.float64) + self.positions.max(axis=0)) / 2.0
+        lo, hi = mesh_analysis.bounds(self.positions)
+        return (lo + hi) / 2.0
 
 
 def face_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
@@ -101,12 +100,6 @@ def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     length = np.linalg.norm(v, axis=-1, keepdims=True)
     ok = length > DEGENERATE_NORMAL_LENGTH
     return np.where(ok, v / np.where(ok, length, 1.0), fallback)
-
-
-def _chunks(count: int):
-    """Slices of at most NORMALS_CHUNK_FACES faces: bounds the temporaries of a big mesh."""
-    for start in range(0, count, NORMALS_CHUNK_FACES):
-        yield slice(start, min(start + NORMALS_CHUNK_FACES, count))
 
 
 def build_mesh(positions, indices, smooth: bool = True, name: str = "", uvs=None, colors=None,
@@ -138,45 +131,8 @@ def build_mesh(positions, indices, smooth: bool = True, name: str = "", uvs=None
                     *(None if a is None else np.asarray(a, np.float64)[indices].reshape(-1, a.shape[1])
                       for a in (uvs, colors)))
     weld = weld_positions(positions)
-    welded = int(weld.max()) + 1 if weld.size else 0
-    accum = np.zeros((3, welded))  # one row per axis: each is a contiguous bincount target
-    columns = [np.ascontiguousarray(positions[:, axis], dtype=np.float64) for axis in range(3)]
-    degenerate_faces = 0
-    for part in _chunks(indices.shape[0]):
-        faces = indices[part]
-        corner = [np.take(weld, faces[:, k]) for k in range(3)]
-        fn = face_normal_columns(columns, faces)
-        degenerate_faces += int(np.count_nonzero(np.sqrt(fn[0] * fn[0] + fn[1] * fn[1] + fn[2] * fn[2])
-                                                 <= DEGENERATE_NORMAL_LENGTH))
-        ids = np.concatenate(corner)
-        lo, hi = int(ids.min()), int(ids.max()) + 1
-        if hi - lo <= 4 * ids.size:  # neighbouring faces, nearby vertex ids: a short bincount
-            ids -= lo
-            for axis in range(3):
-                accum[axis, lo:hi] += np.bincount(ids, weights=np.tile(fn[axis], 3), minlength=hi - lo)
-        else:
-            for axis in range(3):
-                np.add.at(accum[axis], ids, np.tile(fn[axis], 3))
-        if progress:
-            progress(part.stop / indices.shape[0])
-    del columns
-    accum = np.ascontiguousarray(accum.T)
-    length = np.linalg.norm(accum, axis=1)
-    referenced = np.zeros(welded, dtype=bool)
-    referenced[weld[indices.ravel()]] = True
-    vanished = length <= DEGENERATE_NORMAL_LENGTH
-    degenerate = int(np.count_nonzero(referenced & vanished))
-    # Fallback for cancelled sums: the unit normal of the last face seen at that vertex
-    # (corner 0 of every face, then corner 1, then corner 2), computed only for those faces.
-    fallback = np.tile(up, (welded, 1)) if vanished.any() else None
-    if fallback is not None:
-        for k in range(3):
-            at = np.flatnonzero(vanished[weld[indices[:, k]]])
-            fallback[weld[indices[at, k]]] = _unit(face_normals(positions, indices[at]), up)
-    accum /= np.where(vanished, 1.0, length)[:, None]
-    if fallback is not None:
-        accum[vanished] = fallback[vanished]
-    vertex_normals = accum.astype(positions.dtype, copy=False)[weld]
+    vertex_normals, degenerate_faces, degenerate = mesh_analysis.vertex_normals(
+        positions, indices, weld, DEGENERATE_NORMAL_LENGTH, progress)
     return Mesh(positions, vertex_normals, indices, name,
                 {"degenerate_faces": degenerate_faces, "degenerate_normals": degenerate},
                 *(None if a is None else np.ascontiguousarray(a, np.float64) for a in (uvs, colors)), weld=weld)

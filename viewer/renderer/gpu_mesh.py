@@ -89,7 +89,7 @@ def analyse_for_upload(mesh, reorder: bool = True) -> tuple:
         face_order, vertex_order, indices = coherent_order(mesh.positions, mesh.indices)
     else:
         face_order, vertex_order, indices = None, None, mesh.indices
-    closed = encloses_volume(mesh.positions - mesh.center, mesh.indices, mesh.weld)
+    closed = encloses_volume(mesh.positions, mesh.indices, mesh.weld, origin=mesh.center)
     return face_order, vertex_order, indices, closed
 
 

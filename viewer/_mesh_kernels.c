@@ -1,0 +1,539 @@
+/* The O(n) passes over a big mesh, in C: its bounding box, the weld, the area-weighted vertex
+ * normals and the closed-mesh test. viewer/mesh_analysis.py wraps each one (its docstrings
+ * give the definitions); NumPy arrays arrive through the buffer protocol, C-contiguous, with
+ * their element widths passed alongside (checked by the wrappers). The GIL is released while
+ * a pass runs, so a loading or analysis thread leaves the window drawing.
+ *
+ * Vertex ids are below 2^31 (a mesh with more vertices would not fit in memory): ids are
+ * int32 inside, and every work array is sized per vertex or per directed edge.
+ * Arithmetic is double, in the order the docstrings state; compiled with -ffp-contract=off so
+ * no fused multiply-add changes a rounding from one machine to the next. */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define ALWAYS_INLINE inline __attribute__((always_inline))
+
+/* Read-only views: float32 or float64 coordinates (V, 3), int32 or int64 ids. */
+typedef struct { const void *data; int wide; } Coords;
+typedef struct { const void *data; int wide; } Ids;
+
+static ALWAYS_INLINE double coord(Coords c, int64_t i)
+{
+    return c.wide ? ((const double *)c.data)[i] : (double)((const float *)c.data)[i];
+}
+
+static ALWAYS_INLINE int32_t id_at(Ids x, int64_t i)
+{
+    return x.wide ? (int32_t)((const int64_t *)x.data)[i] : ((const int32_t *)x.data)[i];
+}
+
+/* The bits of coordinate i with -0.0 made +0.0 (equal positions weld, whatever the sign of 0). */
+static ALWAYS_INLINE uint64_t coord_bits(Coords c, int64_t i)
+{
+    if (c.wide) {
+        uint64_t b;
+        memcpy(&b, (const double *)c.data + i, 8);
+        return b == 0x8000000000000000ULL ? 0 : b;
+    }
+    uint32_t b;
+    memcpy(&b, (const float *)c.data + i, 4);
+    return b == 0x80000000U ? 0 : b;
+}
+
+static inline uint64_t mix64(uint64_t h)
+{
+    h ^= h >> 33;
+    h *= 0xff51afd7ed558ccdULL;
+    h ^= h >> 33;
+    h *= 0xc4ceb9fe1a85ec53ULL;
+    h ^= h >> 33;
+    return h;
+}
+
+static ALWAYS_INLINE uint64_t position_hash(Coords c, int64_t v)
+{
+    return mix64(coord_bits(c, 3 * v) * 0x9E3779B97F4A7C15ULL
+                 ^ mix64(coord_bits(c, 3 * v + 1) + 0xC2B2AE3D27D4EB4FULL)
+                 ^ (coord_bits(c, 3 * v + 2) * 0x165667B19E3779F9ULL));
+}
+
+static ALWAYS_INLINE int same_position(Coords c, int64_t a, int64_t b)
+{
+    return coord_bits(c, 3 * a) == coord_bits(c, 3 * b) && coord_bits(c, 3 * a + 1) == coord_bits(c, 3 * b + 1)
+           && coord_bits(c, 3 * a + 2) == coord_bits(c, 3 * b + 2);
+}
+
+/* Calls fn(c, faces, ...) with the two element widths as constants: the always-inline passes
+ * below are compiled once per combination (float32/float64 x int32/int64), each a tight loop. */
+#define DISPATCH(fn, c, faces, ...)                                                                    \
+    do {                                                                                               \
+        if ((c).wide)                                                                                  \
+            (faces).wide ? fn((Coords){(c).data, 1}, (Ids){(faces).data, 1}, __VA_ARGS__)              \
+                         : fn((Coords){(c).data, 1}, (Ids){(faces).data, 0}, __VA_ARGS__);             \
+        else                                                                                           \
+            (faces).wide ? fn((Coords){(c).data, 0}, (Ids){(faces).data, 1}, __VA_ARGS__)              \
+                         : fn((Coords){(c).data, 0}, (Ids){(faces).data, 0}, __VA_ARGS__);             \
+    } while (0)
+
+/* bounds(positions, wide) -> ((min x, y, z), (max x, y, z)); no vertices: zeros. */
+static PyObject *bounds(PyObject *self, PyObject *args)
+{
+    Py_buffer pos;
+    int wide;
+    if (!PyArg_ParseTuple(args, "y*i", &pos, &wide))
+        return NULL;
+    Coords c = {pos.buf, wide};
+    int64_t count = pos.len / (3 * (wide ? 8 : 4));
+    double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+    Py_BEGIN_ALLOW_THREADS
+    if (count > 0) {
+        for (int k = 0; k < 3; k++)
+            lo[k] = hi[k] = coord(c, k);
+        for (int64_t v = 1; v < count; v++)
+            for (int k = 0; k < 3; k++) {
+                double x = coord(c, 3 * v + k);
+                lo[k] = x < lo[k] ? x : lo[k];
+                hi[k] = x > hi[k] ? x : hi[k];
+            }
+    }
+    Py_END_ALLOW_THREADS
+    PyBuffer_Release(&pos);
+    return Py_BuildValue("(ddd)(ddd)", lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
+}
+
+/* weld(positions, wide, out int32, hash_mask) : out[v] = the smallest index at v's position.
+ * Open addressing over a table of 2^k >= 2V slots (index + 1; 0 is empty), filled in index
+ * order, so the first vertex found at a position is the smallest. Slots are prefetched a block
+ * ahead: the probes of a big mesh are cache misses, and their latencies then overlap.
+ * hash_mask keeps bits of the hash (all of them but in tests, which force collisions). */
+#define WELD_BLOCK 32
+
+static PyObject *weld(PyObject *self, PyObject *args)
+{
+    Py_buffer pos, out;
+    int wide;
+    unsigned long long hash_mask;
+    if (!PyArg_ParseTuple(args, "y*iw*K", &pos, &wide, &out, &hash_mask))
+        return NULL;
+    Coords c = {pos.buf, wide};
+    int64_t count = pos.len / (3 * (wide ? 8 : 4));
+    int32_t *weld_out = out.buf;
+    uint64_t size = 16;
+    while (size < 2 * (uint64_t)count)
+        size <<= 1;
+    uint32_t *table = calloc(size, sizeof(uint32_t));
+    if (table == NULL) {
+        PyBuffer_Release(&pos);
+        PyBuffer_Release(&out);
+        return PyErr_NoMemory();
+    }
+    uint64_t mask = size - 1;
+    Py_BEGIN_ALLOW_THREADS
+    uint64_t slots[WELD_BLOCK];
+    for (int64_t first = 0; first < count; first += WELD_BLOCK) {
+        int64_t n = count - first < WELD_BLOCK ? count - first : WELD_BLOCK;
+        for (int64_t k = 0; k < n; k++) {
+            slots[k] = (position_hash(c, first + k) & hash_mask) & mask;
+            __builtin_prefetch(table + slots[k], 1);
+        }
+        for (int64_t k = 0; k < n; k++) {
+            int64_t v = first + k;
+            uint64_t slot = slots[k];
+            for (;;) {
+                uint32_t held = table[slot];
+                if (held == 0) {
+                    table[slot] = (uint32_t)(v + 1);
+                    weld_out[v] = (int32_t)v;
+                    break;
+                }
+                if (same_position(c, held - 1, v)) {
+                    weld_out[v] = (int32_t)(held - 1);
+                    break;
+                }
+                slot = (slot + 1) & mask;
+            }
+        }
+    }
+    Py_END_ALLOW_THREADS
+    free(table);
+    PyBuffer_Release(&pos);
+    PyBuffer_Release(&out);
+    Py_RETURN_NONE;
+}
+
+/* (p1 - p0) x (p2 - p0) of face f, p relative to `origin` (double). */
+static ALWAYS_INLINE void face_normal(Coords c, Ids faces, int64_t f, const double origin[3], double n[3])
+{
+    int64_t i0 = id_at(faces, 3 * f), i1 = id_at(faces, 3 * f + 1), i2 = id_at(faces, 3 * f + 2);
+    double p0[3], e1[3], e2[3];
+    for (int k = 0; k < 3; k++) {
+        p0[k] = coord(c, 3 * i0 + k) - origin[k];
+        e1[k] = (coord(c, 3 * i1 + k) - origin[k]) - p0[k];
+        e2[k] = (coord(c, 3 * i2 + k) - origin[k]) - p0[k];
+    }
+    n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+    n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+    n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+}
+
+static ALWAYS_INLINE double length3(const double v[3])
+{
+    return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
+
+static ALWAYS_INLINE void accumulate_normals(Coords c, Ids faces, const int32_t *weld_of, int64_t first,
+                                             int64_t last, double degenerate_length, double *sum,
+                                             unsigned char *state, int64_t *degenerate_faces)
+{
+    const double origin[3] = {0, 0, 0};
+    int64_t degenerate = 0;
+    for (int64_t f = first; f < last; f++) {
+        double n[3];
+        face_normal(c, faces, f, origin, n);
+        degenerate += length3(n) <= degenerate_length;
+        for (int k = 0; k < 3; k++) {
+            int32_t w = weld_of[id_at(faces, 3 * f + k)];
+            double *s = sum + 3 * (int64_t)w;
+            s[0] += n[0];
+            s[1] += n[1];
+            s[2] += n[2];
+            state[w] = 1;
+        }
+    }
+    *degenerate_faces += degenerate;
+}
+
+/* Sums that vanished (state 2) take the unit normal of the last face at their vertex. Rare:
+ * not specialised. */
+static void fallback_normals(Coords c, Ids faces, const int32_t *weld_of, int64_t face_count,
+                             double degenerate_length, double *sum, const unsigned char *state)
+{
+    const double origin[3] = {0, 0, 0};
+    for (int k = 0; k < 3; k++)
+        for (int64_t f = 0; f < face_count; f++) {
+            int32_t w = weld_of[id_at(faces, 3 * f + k)];
+            if (state[w] != 2)
+                continue;
+            double n[3], *s = sum + 3 * (int64_t)w;
+            face_normal(c, faces, f, origin, n);
+            double length = length3(n);
+            if (length > degenerate_length) {
+                s[0] = n[0] / length;
+                s[1] = n[1] / length;
+                s[2] = n[2] / length;
+            } else {
+                s[0] = s[1] = 0.0;
+                s[2] = 1.0;
+            }
+        }
+}
+
+/* vertex_normals(positions, wide, faces, faces_wide, weld int32, out (V, 3) of positions' type,
+ *                degenerate_length, progress) -> (degenerate faces, degenerate normals)
+ * Area-weighted: the sum of the face normals at each welded vertex in face order, normalised;
+ * a sum no longer than degenerate_length takes the unit normal of the last face at that
+ * vertex (every face's corner 0, then corner 1, then corner 2), or +z; unused vertices +z.
+ * progress(fraction) is called after every PROGRESS_FACES faces (with the GIL). */
+#define PROGRESS_FACES (1 << 16) /* a few milliseconds of work between reports */
+
+static PyObject *vertex_normals(PyObject *self, PyObject *args)
+{
+    Py_buffer pos, tri, wb, out;
+    int wide, faces_wide;
+    double degenerate_length;
+    PyObject *progress;
+    if (!PyArg_ParseTuple(args, "y*iy*iy*w*dO", &pos, &wide, &tri, &faces_wide, &wb, &out, &degenerate_length,
+                          &progress))
+        return NULL;
+    Coords c = {pos.buf, wide};
+    Ids faces = {tri.buf, faces_wide};
+    const int32_t *weld_of = wb.buf;
+    int64_t count = pos.len / (3 * (wide ? 8 : 4));
+    int64_t face_count = tri.len / (3 * (faces_wide ? 8 : 4));
+    double *sum = calloc(3 * (size_t)(count ? count : 1), sizeof(double));
+    unsigned char *state = calloc((size_t)(count ? count : 1), 1); /* 1 used, 2 used and vanished */
+    PyObject *result = NULL;
+    if (sum == NULL || state == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    int64_t degenerate_faces = 0, degenerate_normals = 0, vanished = 0;
+    for (int64_t first = 0; first < face_count; first += PROGRESS_FACES) {
+        int64_t last = first + PROGRESS_FACES < face_count ? first + PROGRESS_FACES : face_count;
+        Py_BEGIN_ALLOW_THREADS
+        DISPATCH(accumulate_normals, c, faces, weld_of, first, last, degenerate_length, sum, state,
+                 &degenerate_faces);
+        Py_END_ALLOW_THREADS
+        if (progress != Py_None) {
+            PyObject *r = PyObject_CallFunction(progress, "d", (double)last / (double)face_count);
+            if (r == NULL)
+                goto done;
+            Py_DECREF(r);
+        }
+    }
+    Py_BEGIN_ALLOW_THREADS
+    for (int64_t v = 0; v < count; v++) {
+        if (weld_of[v] != v)
+            continue;
+        double *s = sum + 3 * v;
+        double length = length3(s);
+        if (length > degenerate_length) {
+            s[0] /= length;
+            s[1] /= length;
+            s[2] /= length;
+        } else {
+            s[0] = s[1] = 0.0;
+            s[2] = 1.0;
+            if (state[v]) {
+                state[v] = 2;
+                degenerate_normals++;
+                vanished++;
+            }
+        }
+    }
+    if (vanished)
+        fallback_normals(c, faces, weld_of, face_count, degenerate_length, sum, state);
+    for (int64_t v = 0; v < count; v++) {
+        const double *s = sum + 3 * (int64_t)weld_of[v];
+        if (wide) {
+            double *o = (double *)out.buf + 3 * v;
+            o[0] = s[0], o[1] = s[1], o[2] = s[2];
+        } else {
+            float *o = (float *)out.buf + 3 * v;
+            o[0] = (float)s[0], o[1] = (float)s[1], o[2] = (float)s[2];
+        }
+    }
+    Py_END_ALLOW_THREADS
+    result = Py_BuildValue("LL", (long long)degenerate_faces, (long long)degenerate_normals);
+done:
+    free(sum);
+    free(state);
+    PyBuffer_Release(&pos);
+    PyBuffer_Release(&tri);
+    PyBuffer_Release(&wb);
+    PyBuffer_Release(&out);
+    return result;
+}
+
+/* --- the closed-mesh test ------------------------------------------------------------------ */
+
+static int compare_ids(const void *a, const void *b)
+{
+    int32_t x = *(const int32_t *)a, y = *(const int32_t *)b;
+    return (x > y) - (x < y);
+}
+
+static void sort_ids(int32_t *ids, int64_t n)
+{
+    if (n > 16) {
+        qsort(ids, (size_t)n, sizeof(int32_t), compare_ids);
+        return;
+    }
+    for (int64_t i = 1; i < n; i++) { /* vertex degrees are mostly about 6 */
+        int32_t x = ids[i];
+        int64_t j = i;
+        for (; j > 0 && ids[j - 1] > x; j--)
+            ids[j] = ids[j - 1];
+        ids[j] = x;
+    }
+}
+
+static int contains(const int32_t *sorted, int64_t n, int32_t x)
+{
+    int64_t lo = 0, hi = n;
+    while (lo < hi) {
+        int64_t mid = (lo + hi) / 2;
+        if (sorted[mid] < x)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < n && sorted[lo] == x;
+}
+
+static int32_t find_root(int32_t *parent, int32_t v)
+{
+    while (parent[v] != v) {
+        parent[v] = parent[parent[v]]; /* path halving */
+        v = parent[v];
+    }
+    return v;
+}
+
+static ALWAYS_INLINE void welded_face(Ids faces, const int32_t *weld_of, int64_t f, int32_t w[3])
+{
+    for (int k = 0; k < 3; k++)
+        w[k] = weld_of[id_at(faces, 3 * f + k)];
+}
+
+/* Out-degree counts of the welded directed edges, start[v + 1] per vertex; *kept faces survive
+ * the weld. */
+static ALWAYS_INLINE void count_out_edges(Coords c, Ids faces, const int32_t *weld_of, int64_t face_count,
+                                          int64_t *start, int64_t *kept)
+{
+    int64_t survivors = 0;
+    for (int64_t f = 0; f < face_count; f++) {
+        int32_t w[3];
+        welded_face(faces, weld_of, f, w);
+        if (w[0] == w[1] || w[1] == w[2] || w[2] == w[0])
+            continue;
+        survivors++;
+        for (int k = 0; k < 3; k++)
+            start[w[k] + 1]++;
+    }
+    *kept = survivors;
+}
+
+static ALWAYS_INLINE void fill_out_edges(Coords c, Ids faces, const int32_t *weld_of, int64_t face_count,
+                                         int64_t *fill, int32_t *target)
+{
+    for (int64_t f = 0; f < face_count; f++) {
+        int32_t w[3];
+        welded_face(faces, weld_of, f, w);
+        if (w[0] == w[1] || w[1] == w[2] || w[2] == w[0])
+            continue;
+        for (int k = 0; k < 3; k++)
+            target[fill[w[k]]++] = w[(k + 1) % 3];
+    }
+}
+
+/* volume[root] += p0 . ((p1 - p0) x (p2 - p0)) / 6 over the kept faces of each piece. */
+static ALWAYS_INLINE void piece_volumes(Coords c, Ids faces, const int32_t *weld_of, int64_t face_count,
+                                        const double origin[3], int32_t *parent, double *volume,
+                                        unsigned char *has_face)
+{
+    for (int64_t f = 0; f < face_count; f++) {
+        int32_t w[3];
+        welded_face(faces, weld_of, f, w);
+        if (w[0] == w[1] || w[1] == w[2] || w[2] == w[0])
+            continue;
+        double n[3];
+        face_normal(c, faces, f, origin, n);
+        int64_t i0 = id_at(faces, 3 * f);
+        double p0[3] = {coord(c, 3 * i0) - origin[0], coord(c, 3 * i0 + 1) - origin[1],
+                        coord(c, 3 * i0 + 2) - origin[2]};
+        int32_t root = find_root(parent, w[0]);
+        volume[root] += (p0[0] * n[0] + p0[1] * n[1] + p0[2] * n[2]) / 6.0;
+        has_face[root] = 1;
+    }
+}
+
+/* encloses_volume(positions, wide, faces, faces_wide, weld int32, origin (x, y, z), min_volume)
+ * -> bool. Faces are welded and those collapsing in the weld dropped; then (1) every directed
+ * edge (a, b) occurs once and so does (b, a): each vertex's outgoing edges, sorted, hold no
+ * repeat and each target's list holds the way back; (2) union-find labels the connected
+ * pieces and each piece's signed volume sum p0 . ((p1 - p0) x (p2 - p0)) / 6, p relative to
+ * origin, exceeds min_volume. Fewer than 4 faces: False. */
+static PyObject *encloses_volume(PyObject *self, PyObject *args)
+{
+    Py_buffer pos, tri, wb;
+    int wide, faces_wide;
+    double origin[3], min_volume;
+    if (!PyArg_ParseTuple(args, "y*iy*iy*(ddd)d", &pos, &wide, &tri, &faces_wide, &wb, &origin[0], &origin[1],
+                          &origin[2], &min_volume))
+        return NULL;
+    Coords c = {pos.buf, wide};
+    Ids faces = {tri.buf, faces_wide};
+    const int32_t *weld_of = wb.buf;
+    int64_t count = pos.len / (3 * (wide ? 8 : 4));
+    int64_t face_count = tri.len / (3 * (faces_wide ? 8 : 4));
+    size_t vertices = (size_t)(count ? count : 1);
+    int64_t *start = calloc(vertices + 1, sizeof(int64_t)); /* outgoing edges of v: start[v] .. start[v+1] */
+    int32_t *parent = malloc(vertices * sizeof(int32_t));
+    double *volume = calloc(vertices, sizeof(double));
+    unsigned char *has_face = calloc(vertices, 1);
+    int32_t *target = NULL;
+    int64_t *fill = NULL;
+    int closed = 1;
+    PyObject *result = NULL;
+    if (start == NULL || parent == NULL || volume == NULL || has_face == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    int64_t kept = 0;
+    Py_BEGIN_ALLOW_THREADS
+    DISPATCH(count_out_edges, c, faces, weld_of, face_count, start, &kept);
+    for (int64_t v = 0; v < count; v++)
+        start[v + 1] += start[v];
+    Py_END_ALLOW_THREADS
+    if (kept < 4) {
+        closed = 0;
+        goto answer;
+    }
+    target = malloc((size_t)start[count] * sizeof(int32_t));
+    fill = malloc(vertices * sizeof(int64_t));
+    if (target == NULL || fill == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    memcpy(fill, start, (size_t)count * sizeof(int64_t));
+    DISPATCH(fill_out_edges, c, faces, weld_of, face_count, fill, target);
+    for (int64_t v = 0; v < count && closed; v++) {
+        int32_t *out = target + start[v];
+        int64_t n = start[v + 1] - start[v];
+        sort_ids(out, n);
+        for (int64_t i = 1; i < n; i++)
+            if (out[i] == out[i - 1])
+                closed = 0; /* a directed edge twice */
+    }
+    for (int64_t v = 0; v < count && closed; v++)
+        for (int64_t e = start[v]; e < start[v + 1]; e++) {
+            int32_t b = target[e];
+            if (!contains(target + start[b], start[b + 1] - start[b], (int32_t)v)) {
+                closed = 0; /* (v, b) without (b, v) */
+                break;
+            }
+        }
+    if (closed) {
+        for (int64_t v = 0; v < count; v++)
+            parent[v] = (int32_t)v;
+        for (int64_t v = 0; v < count; v++)
+            for (int64_t e = start[v]; e < start[v + 1]; e++) {
+                if (target[e] < v) /* closed: the same edge going up is also in the lists */
+                    continue;
+                int32_t a = find_root(parent, (int32_t)v), b = find_root(parent, target[e]);
+                if (a != b) /* the larger root hangs under the smaller */
+                    parent[a > b ? a : b] = a < b ? a : b;
+            }
+        DISPATCH(piece_volumes, c, faces, weld_of, face_count, origin, parent, volume, has_face);
+        for (int64_t v = 0; v < count; v++)
+            if (has_face[v] && !(volume[v] > min_volume))
+                closed = 0;
+    }
+    Py_END_ALLOW_THREADS
+answer:
+    result = PyBool_FromLong(closed);
+done:
+    free(start);
+    free(parent);
+    free(volume);
+    free(has_face);
+    free(target);
+    free(fill);
+    PyBuffer_Release(&pos);
+    PyBuffer_Release(&tri);
+    PyBuffer_Release(&wb);
+    return result;
+}
+
+static PyMethodDef methods[] = {
+    {"bounds", bounds, METH_VARARGS, "((min x, y, z), (max x, y, z)) of (V, 3) coordinates."},
+    {"weld", weld, METH_VARARGS, "The smallest index at each vertex's position."},
+    {"vertex_normals", vertex_normals, METH_VARARGS, "Area-weighted vertex normals over welded vertices."},
+    {"encloses_volume", encloses_volume, METH_VARARGS, "Closed, consistently oriented, positive volume."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_mesh_kernels",
+                                    "The O(n) passes over a big mesh (viewer/mesh_analysis.py wraps them).", -1,
+                                    methods, NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__mesh_kernels(void)
+{
+    return PyModule_Create(&module);
+}
