@@ -131,7 +131,7 @@ def test_analysed_and_unanalysed_uploads_give_the_same_image(headless, tmp_path)
         assert differ.mean() < 1e-3
 
 
-def test_one_shot_renders_skip_the_analyses_of_big_meshes_only():
+def test_one_shot_renders_skip_the_reordering_of_big_meshes_only():
     from viewer.renderer.draw import ANALYSE_ALWAYS_FACES, ANALYSIS_PAYBACK_FRAMES, Renderer
 
     class Big:
@@ -141,12 +141,43 @@ def test_one_shot_renders_skip_the_analyses_of_big_meshes_only():
         face_count = ANALYSE_ALWAYS_FACES
 
     renderer = Renderer.__new__(Renderer)  # the policy needs no context
+    renderer.analyse_meshes = "auto"
     renderer.expected_frames = 1
-    assert not renderer.analyses_pay(Big) and renderer.analyses_pay(Small)
+    assert not renderer.reorder_pays(Big) and renderer.reorder_pays(Small)
     renderer.expected_frames = ANALYSIS_PAYBACK_FRAMES
-    assert renderer.analyses_pay(Big)
+    assert renderer.reorder_pays(Big)
     renderer.expected_frames = None  # an interactive session
-    assert renderer.analyses_pay(Big)
+    assert renderer.reorder_pays(Big)
+
+
+def test_a_one_shot_render_of_a_big_closed_mesh_is_culled_in_its_own_order(headless, tmp_path, monkeypatch):
+    """The closed test runs in a thread from the load on (Mesh.closed); a one-shot render
+    culls with it and keeps the file's triangle order; the image is the reordered one."""
+    from viewer.renderer import draw
+
+    monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 1000)      # the 16k-face torus counts as big
+    monkeypatch.setattr(meshes, "CLOSED_TEST_THREAD_FACES", 1000)
+    positions, faces = _scrambled_torus()
+    write_binary_ply(str(tmp_path / "t.ply"), positions, faces)
+    (tmp_path / "s.toml").write_text(SCENE.format(mesh="t.ply"))
+    scene = viewer.load_scene(str(tmp_path / "s.toml"))
+    mesh = scene.objects[0].geometry
+    assert mesh.closed_test is not None
+    renderer = headless.renderer
+    try:
+        renderer.expected_frames = 1
+        image = headless.render(scene).copy()
+        gpu = renderer.gpu_mesh(mesh)
+        assert gpu.closed and gpu.face_order is None
+        renderer.forget_meshes()
+        renderer.expected_frames = None
+        reordered = headless.render(scene).copy()
+        assert renderer.gpu_mesh(mesh).face_order is not None
+    finally:
+        renderer.expected_frames = None
+        renderer.forget_meshes()
+    differ = (image != reordered).any(axis=-1)  # only where two triangles tie in depth
+    assert differ.mean() < 1e-3
 
 
 def test_background_analyses_swap_in_the_analysed_upload(headless, tmp_path, monkeypatch):
@@ -164,7 +195,7 @@ def test_background_analyses_swap_in_the_analysed_upload(headless, tmp_path, mon
     try:
         renderer.background_analyses = True
         first = headless.render(scene).copy()
-        assert not renderer.gpu_mesh(mesh).analysed
+        assert not renderer._meshes[id(mesh)].analysed  # as drawn (gpu_mesh() would swap a finished one in)
         renderer._analyses[id(mesh)].done.wait(60)
         assert renderer.analyses_ready()
         swapped = headless.render(scene).copy()

@@ -26,9 +26,10 @@ from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, mater
 # triangles, while the G-buffer costs 10-20 ns per covered pixel (two float32 RGBA writes and
 # reads). Two big triangles covering the frame: forward at any light count.
 DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
-# Mesh analyses (viewer/mesh_analysis.py) cost about as much as this many frames of the mesh
-# they speed up by a third at most (docs/speed.md, "Big meshes"), so a big mesh is analysed
-# only where that many frames are expected; below ANALYSE_ALWAYS_FACES they cost about 0.1 s.
+# The coherent triangle order (viewer/mesh_analysis.py) costs about as much as this many frames
+# of the mesh it speeds up, so a big mesh is reordered only where that many frames are
+# expected; below ANALYSE_ALWAYS_FACES it costs about 0.1 s. The closed-mesh test that
+# licenses culling is one C pass run beside the load (Mesh.closed): every mesh takes it.
 ANALYSIS_PAYBACK_FRAMES = 16
 ANALYSE_ALWAYS_FACES = 200_000
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
@@ -65,7 +66,8 @@ class Renderer:
     reorder_meshes = True  # False: upload triangles in the mesh's own order (to measure the gain)
     # Frames this renderer expects to draw of each mesh (None: many, an interactive session);
     # 1 for a one-shot render. With "auto" analysis, a big mesh drawn for fewer frames than
-    # its analyses take to repay is uploaded as it is (ANALYSIS_PAYBACK_FRAMES).
+    # its reordering takes to repay keeps its own order (ANALYSIS_PAYBACK_FRAMES); it is
+    # culled when closed either way. True: always reordered; False: the mesh as read, unculled.
     expected_frames: int | None = None
     analyse_meshes: bool | str = "auto"
     # True (the viewer): a big mesh's analyses run in a thread; it draws at once unanalysed,
@@ -103,13 +105,14 @@ class Renderer:
     def gpu_mesh(self, mesh) -> GpuMesh:
         entry = self._meshes.get(id(mesh))
         if entry is None or entry.mesh is not mesh:
-            analyse = self.analyses_pay(mesh)
-            if analyse and self.background_analyses and mesh.face_count > ANALYSE_ALWAYS_FACES:
+            analyse = self.analyse_meshes is not False
+            reorder = self.reorder_meshes and self.reorder_pays(mesh)
+            if reorder and self.background_analyses and mesh.face_count > ANALYSE_ALWAYS_FACES:
                 # Drawn at once as it is; the analysed upload replaces it when its thread is done.
-                entry = GpuMesh(self.ctx, mesh, self.reorder_meshes, analyse=False)
-                self._analyses[id(mesh)] = BackgroundAnalysis(mesh, self.reorder_meshes)
+                entry = GpuMesh(self.ctx, mesh, analyse=False)
+                self._analyses[id(mesh)] = BackgroundAnalysis(mesh, reorder)
             else:
-                entry = GpuMesh(self.ctx, mesh, self.reorder_meshes, analyse)
+                entry = GpuMesh(self.ctx, mesh, reorder, analyse)
             self._meshes[id(mesh)] = entry
         elif not entry.analysed and id(mesh) in self._analyses:
             job = self._analyses[id(mesh)]
@@ -126,11 +129,10 @@ class Renderer:
         """Whether a background analysis finished since the last draw (a redraw swaps it in)."""
         return any(job.done.is_set() for job in self._analyses.values())
 
-    def analyses_pay(self, mesh) -> bool:
-        """Whether ``mesh`` is uploaded analysed (coherent order, closed-mesh culling): always
-        when ``analyse_meshes`` is True, never when False; under "auto" when the mesh is small
-        (ANALYSE_ALWAYS_FACES: the analyses cost milliseconds) or the frames expected reach
-        ANALYSIS_PAYBACK_FRAMES."""
+    def reorder_pays(self, mesh) -> bool:
+        """Whether ``mesh`` is uploaded in the coherent order: always when ``analyse_meshes`` is
+        True, never when False; under "auto" when the mesh is small (ANALYSE_ALWAYS_FACES: the
+        sort costs milliseconds) or the frames expected reach ANALYSIS_PAYBACK_FRAMES."""
         if self.analyse_meshes != "auto":
             return bool(self.analyse_meshes)
         return mesh.face_count <= ANALYSE_ALWAYS_FACES or self.expected_frames is None \

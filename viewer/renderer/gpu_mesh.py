@@ -7,7 +7,7 @@ import threading
 
 import numpy as np
 
-from ..mesh_analysis import coherent_order, encloses_volume
+from ..mesh_analysis import coherent_order
 
 
 class GpuMesh:
@@ -19,16 +19,16 @@ class GpuMesh:
     which lets the GL's vertex cache shade each vertex about once; ``face_order[k]`` is the
     mesh face drawn as the k-th triangle (None: the mesh's own order; the mesh itself is
     not changed).
-    ``closed`` says whether back faces may be culled (:func:`encloses_volume`).
-    ``analyse=False`` skips both analyses (a mesh drawn once: they would cost more than
-    they save); the buffers then hold the mesh's own order and nothing is culled."""
+    ``closed`` says whether back faces may be culled (Mesh.closed).
+    ``reorder=False`` keeps the mesh's own order (a big mesh drawn once: sorting would cost
+    more than it saves); ``analyse=False`` skips both (the mesh as read, nothing culled)."""
 
     def __init__(self, ctx, mesh, reorder: bool = True, analyse: bool = True, analysis=None):
         self.mesh = mesh  # keeps id(mesh) valid for the cache
         self.center = mesh.center
         self.half_extent = mesh.positions.max(axis=0) - mesh.center
         if analysis is None and analyse:
-            analysis = analyse_for_upload(mesh, reorder)
+            analysis = (*triangle_order(mesh, reorder), None)  # closed: asked after the upload
         self.analysed = analysis is not None
         face_order, vertex_order, indices, closed = analysis or (None, None, mesh.indices, False)
         self.face_order = face_order
@@ -36,7 +36,8 @@ class GpuMesh:
         # int32 indices (validated non-negative) go up as they are, without a copy.
         self.ibo = ctx.buffer(indices.view("u4") if indices.dtype == np.int32 else indices.astype("u4"))
         self.index_count = mesh.indices.size
-        self.closed = closed
+        # A big mesh's closed test ran in a thread since its load (Mesh.closed), beside the upload.
+        self.closed = mesh.closed if closed is None else closed
         self.vertex_order = vertex_order  # None: uploaded in the mesh's own order
         self.material_vbo = None  # texture coordinates and colours, made when a program reads them
         self.vaos: dict[int, object] = {}
@@ -85,12 +86,15 @@ class GpuMesh:
 def analyse_for_upload(mesh, reorder: bool = True) -> tuple:
     """(face order or None, vertex order or None, indices to upload, closed): the analyses of
     :mod:`viewer.mesh_analysis` a GpuMesh needs; GL-free, so a thread can run them."""
+    return (*triangle_order(mesh, reorder), mesh.closed)
+
+
+def triangle_order(mesh, reorder: bool) -> tuple:
+    """(face order, vertex order, indices to upload): :func:`coherent_order`, or the mesh's
+    own order (None, None, its indices) when ``reorder`` is False."""
     if reorder:
-        face_order, vertex_order, indices = coherent_order(mesh.positions, mesh.indices)
-    else:
-        face_order, vertex_order, indices = None, None, mesh.indices
-    closed = encloses_volume(mesh.positions, mesh.indices, mesh.weld, origin=mesh.center)
-    return face_order, vertex_order, indices, closed
+        return coherent_order(mesh.positions, mesh.indices)
+    return None, None, mesh.indices
 
 
 def _interleaved(mesh, center, vertex_order=None) -> np.ndarray:

@@ -1,0 +1,131 @@
+"""The C passes (viewer/_mesh_kernels.c) against their definitions written in NumPy here."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from viewer import mesh_analysis, meshes
+from viewer.bench.bigmesh import torus_arrays
+
+
+def _normals_by_definition(positions, faces, weld):
+    """normalize(sum of (p1 - p0) x (p2 - p0) over the faces at each welded vertex), float64."""
+    p = np.asarray(positions, np.float64)
+    fn = np.cross(p[faces[:, 1]] - p[faces[:, 0]], p[faces[:, 2]] - p[faces[:, 0]])
+    total = np.zeros((len(p), 3))
+    for k in range(3):
+        np.add.at(total, weld[faces[:, k]], fn)
+    total = total[weld]
+    return total / np.linalg.norm(total, axis=1, keepdims=True)
+
+
+def _seamed_torus(dtype):
+    """A torus whose first ring of vertices is duplicated (a UV seam): the copies must weld."""
+    positions, faces = torus_arrays(24, 12)
+    copies = positions[:12]
+    positions = np.vstack([positions, copies]).astype(dtype)
+    faces = faces.copy()
+    ring = faces < 12
+    first_row = np.arange(len(faces)) < 2 * 12
+    faces[ring & first_row[:, None]] += len(positions) - 12  # the first row uses the copies
+    return positions, faces
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_vertex_normals_follow_their_definition_across_seams(dtype):
+    positions, faces = _seamed_torus(dtype)
+    weld = mesh_analysis.weld_positions(positions)
+    assert (weld[-12:] == np.arange(12)).all()  # the copies weld to the originals
+    normals, degenerate_faces, degenerate_normals = mesh_analysis.vertex_normals(positions, faces, weld, 1e-12)
+    assert normals.dtype == dtype and (degenerate_faces, degenerate_normals) == (0, 0)
+    expected = _normals_by_definition(positions, faces, weld)
+    # float64 sums in another order: a few units of 2^-52 before the one rounding to dtype
+    tolerance = 4 * np.finfo(dtype).eps if dtype == np.float32 else 1e-14
+    np.testing.assert_allclose(normals, expected, rtol=0, atol=tolerance)
+    np.testing.assert_array_equal(normals[-12:], normals[:12])  # one normal on both sides of the seam
+
+
+def test_a_vanished_sum_takes_a_face_normal_and_an_unused_vertex_plus_z():
+    # Two triangles on one vertex triple, facing opposite ways: every sum cancels.
+    positions = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [5, 5, 5]], np.float64)
+    faces = np.array([[0, 1, 2], [0, 2, 1]], np.int32)
+    mesh = meshes.build_mesh(positions, faces)
+    assert mesh.stats == {"degenerate_faces": 0, "degenerate_normals": 3}
+    # The last face seen at each vertex, going through every face's corner 0, then corner 1,
+    # then corner 2: vertex 0 is corner 0 of face 1 (-z), vertex 1 corner 2 of face 1 (-z),
+    # vertex 2 corner 2 of face 0 (+z).
+    np.testing.assert_array_equal(mesh.normals[:3], [[0.0, 0.0, -1.0], [0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
+    np.testing.assert_array_equal(mesh.normals[3], [0.0, 0.0, 1.0])  # vertex 3 is in no face
+
+
+def test_zero_area_faces_are_counted_and_do_not_bend_the_normals():
+    positions, faces = torus_arrays(16, 8)
+    flat = np.vstack([faces, [[0, 0, 1], [2, 2, 2]]]).astype(np.int32)
+    mesh = meshes.build_mesh(positions, flat)
+    assert mesh.stats["degenerate_faces"] == 2
+    np.testing.assert_array_equal(mesh.normals, meshes.build_mesh(positions, faces).normals)
+
+
+def test_closed_test_handles_shuffled_faces_and_a_vertex_of_high_degree():
+    # A cone: 2000 faces around its apex (the sorted edge lists take the qsort path), closed
+    # by a fan at the base's centre.
+    sides = 2000
+    angle = np.linspace(0, 2 * np.pi, sides, endpoint=False)
+    ring = np.stack([np.cos(angle), np.sin(angle), np.zeros(sides)], 1)
+    positions = np.vstack([ring, [[0, 0, 1]], [[0, 0, 0]]])
+    apex, centre = sides, sides + 1
+    i = np.arange(sides)
+    j = (i + 1) % sides
+    faces = np.vstack([np.stack([i, j, np.full(sides, apex)], 1), np.stack([j, i, np.full(sides, centre)], 1)])
+    assert mesh_analysis.encloses_volume(positions, faces)
+    shuffled = faces[np.random.default_rng(0).permutation(len(faces))]
+    assert mesh_analysis.encloses_volume(positions, shuffled)
+    assert not mesh_analysis.encloses_volume(positions, shuffled[1:])          # a hole
+    assert not mesh_analysis.encloses_volume(positions, faces[:, ::-1])        # inside out
+    twice = np.vstack([faces, faces + len(positions)])                          # two cones, one place
+    assert not mesh_analysis.encloses_volume(np.vstack([positions, positions]), twice[:, ::-1])
+    assert mesh_analysis.encloses_volume(np.vstack([positions, positions + 3.0]), twice)
+
+
+def test_bounds_are_numpys_min_and_max():
+    positions = np.random.default_rng(1).normal(size=(1001, 3)).astype(np.float32)
+    lo, hi = mesh_analysis.bounds(positions)
+    np.testing.assert_array_equal(lo, positions.min(axis=0))
+    np.testing.assert_array_equal(hi, positions.max(axis=0))
+
+
+def test_ids_outside_the_vertices_are_refused_before_any_kernel_reads_them():
+    positions, faces = torus_arrays(8, 4)
+    weld = mesh_analysis.weld_positions(positions)
+    for bad in (faces + 1, faces - 1):
+        with pytest.raises(ValueError, match="triangle ids must lie in"):
+            mesh_analysis.vertex_normals(positions, bad, weld, 1e-12)
+        with pytest.raises(ValueError, match="triangle ids must lie in"):
+            mesh_analysis.encloses_volume(positions, bad, weld)
+    with pytest.raises(ValueError, match="weld ids must lie in"):
+        mesh_analysis.vertex_normals(positions, faces, weld + 1, 1e-12)
+    with pytest.raises(ValueError, match="positions must be"):
+        mesh_analysis.weld_positions(positions[:, :2])
+
+
+def test_a_background_result_is_its_value_or_its_exception():
+    assert mesh_analysis.InBackground(lambda x, y=0: x + y, 1, y=2).result() == 3
+
+    def fails():
+        raise MemoryError("no room")
+
+    with pytest.raises(MemoryError, match="no room"):
+        mesh_analysis.InBackground(fails).result()
+
+
+def test_the_closed_test_begun_at_load_agrees_with_the_one_done_on_demand(monkeypatch):
+    positions, faces = torus_arrays(64, 32)
+    monkeypatch.setattr(meshes, "CLOSED_TEST_THREAD_FACES", 100)
+    threaded = meshes.build_mesh(positions, faces)
+    monkeypatch.setattr(meshes, "CLOSED_TEST_THREAD_FACES", 10**9)
+    direct = meshes.build_mesh(positions, faces)
+    assert threaded.closed_test is not None and direct.closed_test is None
+    assert threaded.closed is direct.closed is True
+    opened = meshes.build_mesh(positions, faces[1:])
+    assert opened.closed is False
