@@ -24,8 +24,13 @@ def import_graph() -> dict[str, set[str]]:
             if name.endswith(".py"):
                 path = os.path.join(folder, name)
                 modules[_module_name(path)] = path
+            elif name.endswith(".c"):  # a compiled module (viewer/_mesh_kernels.c): imports nothing of ours
+                modules[_module_name(os.path.join(folder, name[:-2] + ".py"))] = None
     graph = {}
     for module, path in modules.items():
+        if path is None:
+            graph[module] = set()
+            continue
         package = module if path.endswith("__init__.py") else module.rpartition(".")[0]
         with open(path, encoding="utf-8") as fh:
             tree = ast.parse(fh.read())

@@ -10,7 +10,11 @@ import threading
 
 import numpy as np
 
-from . import _mesh_kernels as _kernels
+try:
+    from . import _mesh_kernels as _kernels
+except ImportError as error:  # a source tree nobody built: say how to build it
+    raise ImportError("viewer._mesh_kernels (viewer/_mesh_kernels.c) is not built: run `sh scripts/setup.sh`, "
+                      "or `pip install -e .` with a C compiler and Python's headers") from error
 
 # A piece encloses a volume when it exceeds this fraction of its bounding cube's (rounding
 # of a flat or inside-out piece stays far below it).
