@@ -3,11 +3,14 @@ and unanalysed uploads. (The 1M-16M face runs are the bigmesh benchmark, not tes
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
 import viewer
 from viewer import mesh_analysis, meshes, reference
+from viewer.errors import MeshError
 from viewer.reference import silhouette_mask
 from viewer.bench.bigmesh import torus_arrays
 from viewer.mesh_readers import read_binary_ply, read_binary_stl, write_binary_ply
@@ -47,6 +50,52 @@ def test_binary_ply_reads_what_trimesh_reads(tmp_path):
     assert ours[0].dtype == np.float32 and ours[1].dtype == np.int32
     np.testing.assert_array_equal(ours[0], np.asarray(theirs.vertices))
     np.testing.assert_array_equal(ours[1], np.asarray(theirs.faces))
+
+
+def _ply(path, order: str, count_type: str, index_type: str, faces, corners=3, extra=""):
+    """A binary PLY written field by field: the layouts scanners and tools write."""
+    kinds = {"uchar": "u1", "ushort": "u2", "uint": "u4", "int": "i4"}
+    positions, _ = torus_arrays(8, 4)
+    fmt = {"<": "binary_little_endian", ">": "binary_big_endian"}[order]
+    header = (f"ply\nformat {fmt} 1.0\nelement vertex {len(positions)}\nproperty float x\nproperty float y\n"
+              f"property float z\nelement face {len(faces)}\nproperty list {count_type} {index_type} vertex_indices\n"
+              f"{extra}end_header\n")
+    fields = [("n", order + kinds[count_type]), ("v", order + kinds[index_type], corners)]
+    if extra:
+        fields.append(("flag", order + "u1"))
+    records = np.zeros(len(faces), np.dtype(fields))
+    records["n"], records["v"] = corners, faces
+    with open(path, "wb") as f:
+        f.write(header.encode())
+        f.write(positions.astype(order + "f4").tobytes())
+        f.write(records.tobytes())
+    return positions
+
+
+@pytest.mark.parametrize("order", ["<", ">"])
+@pytest.mark.parametrize("count_type,index_type", [("uchar", "int"), ("ushort", "uint"), ("uint", "int")])
+def test_binary_ply_face_layouts_read_exactly(tmp_path, order, count_type, index_type):
+    _, faces = torus_arrays(8, 4)
+    path = str(tmp_path / "t.ply")
+    positions = _ply(path, order, count_type, index_type, faces)
+    ours = read_binary_ply(path)
+    np.testing.assert_array_equal(ours[0], positions)
+    np.testing.assert_array_equal(ours[1], faces)
+    assert ours[1].flags.c_contiguous and ours[1].dtype == (np.uint32 if index_type == "uint" else np.int32)
+    _ply(path, order, count_type, index_type, faces, extra="property uchar flag\n")  # a per-face extra
+    np.testing.assert_array_equal(read_binary_ply(path)[1], faces)
+
+
+def test_binary_ply_quads_and_short_files(tmp_path):
+    path = str(tmp_path / "q.ply")
+    _ply(path, "<", "uchar", "int", np.zeros((4, 4), int), corners=4)
+    assert read_binary_ply(path) is None  # quads: trimesh triangulates them
+    _, faces = torus_arrays(8, 4)
+    _ply(path, "<", "uchar", "int", faces)
+    with open(path, "rb+") as f:
+        f.truncate(os.path.getsize(path) - 5)
+    with pytest.raises(MeshError, match="ends inside its face element"):
+        read_binary_ply(path)
 
 
 def test_binary_stl_reads_what_trimesh_reads(tmp_path):

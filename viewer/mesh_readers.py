@@ -119,7 +119,11 @@ def read_binary_ply(path: str):
             else:
                 fields.append((prop, order + kind))
         dtype = np.dtype(fields)
-        if name in ("vertex", "face"):
+        if name == "face" and len(fields) == 2 and np.dtype(fields[1][1]).itemsize == 4:
+            faces = _read_triangles(path, count, offset, np.dtype(fields[0][1]), np.dtype(fields[1][1]))
+            if faces is None:
+                return None  # polygons: trimesh triangulates them
+        elif name in ("vertex", "face"):
             data = np.fromfile(path, dtype=dtype, count=count, offset=offset)
             if data.shape[0] != count:
                 raise MeshError(path, None, f"PLY file ends inside its {name} element")
@@ -142,6 +146,28 @@ def read_binary_ply(path: str):
             del data
         offset += dtype.itemsize * count  # a fixed-size element before or between them: skipped
     return positions, faces
+
+
+def _read_triangles(path: str, count: int, offset: int, count_type: np.dtype, index_type: np.dtype):
+    """(F, 3) int32 or uint32 corners of a face element of bare [count, 3 x 4-byte index]
+    records, or ``None`` if a face is not a triangle. The records are read as raw bytes and
+    each face's 12 corner bytes copied out as one opaque item: a structured read copies the
+    unaligned int32 fields one by one, several times slower on a big mesh."""
+    width = count_type.itemsize
+    raw = np.fromfile(path, dtype=np.uint8, count=count * (width + 12), offset=offset)
+    if raw.size != count * (width + 12):
+        raise MeshError(path, None, "PLY file ends inside its face element")
+    raw = raw.reshape(count, width + 12)
+    counts = raw[:, 0] if width == 1 else np.ascontiguousarray(raw[:, :width]).view(count_type).ravel()
+    if count and not np.all(counts == 3):
+        return None
+    del counts
+    corner_bytes = np.dtype({"names": ["corners"], "formats": ["V12"], "offsets": [width], "itemsize": width + 12})
+    corners = np.ascontiguousarray(raw.reshape(-1).view(corner_bytes)["corners"]).view(index_type).reshape(count, 3)
+    del raw
+    if not index_type.isnative:
+        corners = corners.byteswap().view(index_type.newbyteorder("="))
+    return corners.view(np.uint32 if index_type.kind == "u" else np.int32)
 
 
 def read_binary_stl(path: str):
