@@ -129,3 +129,29 @@ def test_the_closed_test_begun_at_load_agrees_with_the_one_done_on_demand(monkey
     assert threaded.closed is direct.closed is True
     opened = meshes.build_mesh(positions, faces[1:])
     assert opened.closed is False
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_vertex_rows_are_the_float64_difference_rounded_once(dtype):
+    positions, faces = torus_arrays(32, 16)
+    mesh = meshes.build_mesh(positions.astype(dtype) + dtype(1e3), faces)
+    centre = mesh.center + 0.25
+    order = np.random.default_rng(2).permutation(mesh.vertex_count)
+    expected = np.hstack([(mesh.positions.astype(np.float64) - centre).astype(np.float32),
+                          mesh.normals.astype(np.float32)])
+    np.testing.assert_array_equal(mesh_analysis.interleave(mesh.positions, mesh.normals, centre), expected)
+    np.testing.assert_array_equal(mesh_analysis.interleave(mesh.positions, mesh.normals, centre, order, 7, 300),
+                                  expected[order][7:300])
+    with pytest.raises(ValueError, match="vertex order must lie in"):
+        mesh_analysis.interleave(mesh.positions, mesh.normals, centre, order + 1)
+
+
+def test_the_finite_check_tells_overflowing_sums_from_non_finite_coordinates():
+    faces = np.array([[0, 1, 2]])
+    huge = np.array([[1e308, 1e308, 1e308], [1e308, 0, 0], [0, 1e308, 0]])  # finite; its sum overflows
+    meshes.validate_arrays(huge, faces, "huge.ply")
+    for bad in (np.inf, -np.inf, np.nan):
+        broken = huge.copy()
+        broken[1, 2] = bad
+        with pytest.raises(meshes.MeshError, match="non-finite"):
+            meshes.validate_arrays(broken, faces, "broken.ply")

@@ -26,9 +26,30 @@ static ALWAYS_INLINE double coord(Coords c, int64_t i)
     return c.wide ? ((const double *)c.data)[i] : (double)((const float *)c.data)[i];
 }
 
-static ALWAYS_INLINE int32_t id_at(Ids x, int64_t i)
+static ALWAYS_INLINE int64_t id_at(Ids x, int64_t i)
 {
-    return x.wide ? (int32_t)((const int64_t *)x.data)[i] : ((const int32_t *)x.data)[i];
+    return x.wide ? ((const int64_t *)x.data)[i] : (int64_t)((const int32_t *)x.data)[i];
+}
+
+/* Ids are checked as the first pass over the faces reads them (no pass of their own): the
+ * position of the first id outside [0, count), or of the first weld entry outside it, stops
+ * the pass and raises ValueError. */
+typedef struct { int64_t triangle, weld; } Bad;
+
+static ALWAYS_INLINE int outside(int64_t id, int64_t count)
+{
+    return (uint64_t)id >= (uint64_t)count;
+}
+
+static PyObject *raise_bad(Bad bad, int64_t count)
+{
+    if (bad.triangle >= 0)
+        PyErr_Format(PyExc_ValueError, "triangle ids must lie in [0, %lld): face %lld has one outside",
+                     (long long)count, (long long)(bad.triangle / 3));
+    else
+        PyErr_Format(PyExc_ValueError, "weld ids must lie in [0, %lld): vertex %lld's is outside",
+                     (long long)count, (long long)bad.weld);
+    return NULL;
 }
 
 /* The bits of coordinate i with -0.0 made +0.0 (equal positions weld, whatever the sign of 0). */
@@ -79,6 +100,20 @@ static ALWAYS_INLINE int same_position(Coords c, int64_t a, int64_t b)
                          : fn((Coords){(c).data, 0}, (Ids){(faces).data, 0}, __VA_ARGS__);             \
     } while (0)
 
+static ALWAYS_INLINE void bounds_of(Coords c, int64_t count, double lo[3], double hi[3])
+{
+    if (count == 0)
+        return;
+    for (int k = 0; k < 3; k++)
+        lo[k] = hi[k] = coord(c, k);
+    for (int64_t v = 1; v < count; v++)
+        for (int k = 0; k < 3; k++) {
+            double x = coord(c, 3 * v + k);
+            lo[k] = x < lo[k] ? x : lo[k];
+            hi[k] = x > hi[k] ? x : hi[k];
+        }
+}
+
 /* bounds(positions, wide) -> ((min x, y, z), (max x, y, z)); no vertices: zeros. */
 static PyObject *bounds(PyObject *self, PyObject *args)
 {
@@ -90,16 +125,10 @@ static PyObject *bounds(PyObject *self, PyObject *args)
     int64_t count = pos.len / (3 * (wide ? 8 : 4));
     double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
     Py_BEGIN_ALLOW_THREADS
-    if (count > 0) {
-        for (int k = 0; k < 3; k++)
-            lo[k] = hi[k] = coord(c, k);
-        for (int64_t v = 1; v < count; v++)
-            for (int k = 0; k < 3; k++) {
-                double x = coord(c, 3 * v + k);
-                lo[k] = x < lo[k] ? x : lo[k];
-                hi[k] = x > hi[k] ? x : hi[k];
-            }
-    }
+    if (wide)
+        bounds_of((Coords){c.data, 1}, count, lo, hi);
+    else
+        bounds_of((Coords){c.data, 0}, count, lo, hi);
     Py_END_ALLOW_THREADS
     PyBuffer_Release(&pos);
     return Py_BuildValue("(ddd)(ddd)", lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
@@ -166,9 +195,9 @@ static PyObject *weld(PyObject *self, PyObject *args)
 }
 
 /* (p1 - p0) x (p2 - p0) of face f, p relative to `origin` (double). */
-static ALWAYS_INLINE void face_normal(Coords c, Ids faces, int64_t f, const double origin[3], double n[3])
+static ALWAYS_INLINE void corner_normal(Coords c, int64_t i0, int64_t i1, int64_t i2, const double origin[3],
+                                         double n[3])
 {
-    int64_t i0 = id_at(faces, 3 * f), i1 = id_at(faces, 3 * f + 1), i2 = id_at(faces, 3 * f + 2);
     double p0[3], e1[3], e2[3];
     for (int k = 0; k < 3; k++) {
         p0[k] = coord(c, 3 * i0 + k) - origin[k];
@@ -180,23 +209,50 @@ static ALWAYS_INLINE void face_normal(Coords c, Ids faces, int64_t f, const doub
     n[2] = e1[0] * e2[1] - e1[1] * e2[0];
 }
 
+static ALWAYS_INLINE void face_normal(Coords c, Ids faces, int64_t f, const double origin[3], double n[3])
+{
+    corner_normal(c, id_at(faces, 3 * f), id_at(faces, 3 * f + 1), id_at(faces, 3 * f + 2), origin, n);
+}
+
 static ALWAYS_INLINE double length3(const double v[3])
 {
     return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
-static ALWAYS_INLINE void accumulate_normals(Coords c, Ids faces, const int32_t *weld_of, int64_t first,
-                                             int64_t last, double degenerate_length, double *sum,
-                                             unsigned char *state, int64_t *degenerate_faces)
+/* The first vertex whose weld entry is outside [0, count), or -1 (a pass over V int32s). */
+static int64_t first_outside_weld(const int32_t *weld_of, int64_t count)
+{
+    int64_t bad = -1;
+    Py_BEGIN_ALLOW_THREADS
+    for (int64_t v = 0; v < count; v++)
+        if (outside(weld_of[v], count)) {
+            bad = v;
+            break;
+        }
+    Py_END_ALLOW_THREADS
+    return bad;
+}
+
+static ALWAYS_INLINE void accumulate_normals(Coords c, Ids faces, const int32_t *weld_of, int64_t count,
+                                             int64_t first, int64_t last, double degenerate_length, double *sum,
+                                             unsigned char *state, int64_t *degenerate_faces, Bad *bad)
 {
     const double origin[3] = {0, 0, 0};
     int64_t degenerate = 0;
     for (int64_t f = first; f < last; f++) {
+        int64_t i[3];
+        for (int k = 0; k < 3; k++) {
+            i[k] = id_at(faces, 3 * f + k);
+            if (outside(i[k], count)) {
+                bad->triangle = 3 * f + k;
+                return;
+            }
+        }
         double n[3];
-        face_normal(c, faces, f, origin, n);
+        corner_normal(c, i[0], i[1], i[2], origin, n);
         degenerate += length3(n) <= degenerate_length;
         for (int k = 0; k < 3; k++) {
-            int32_t w = weld_of[id_at(faces, 3 * f + k)];
+            int32_t w = weld_of[i[k]];
             double *s = sum + 3 * (int64_t)w;
             s[0] += n[0];
             s[1] += n[1];
@@ -262,12 +318,21 @@ static PyObject *vertex_normals(PyObject *self, PyObject *args)
         goto done;
     }
     int64_t degenerate_faces = 0, degenerate_normals = 0, vanished = 0;
+    Bad bad = {-1, first_outside_weld(weld_of, count)};
+    if (bad.weld >= 0) {
+        raise_bad(bad, count);
+        goto done;
+    }
     for (int64_t first = 0; first < face_count; first += PROGRESS_FACES) {
         int64_t last = first + PROGRESS_FACES < face_count ? first + PROGRESS_FACES : face_count;
         Py_BEGIN_ALLOW_THREADS
-        DISPATCH(accumulate_normals, c, faces, weld_of, first, last, degenerate_length, sum, state,
-                 &degenerate_faces);
+        DISPATCH(accumulate_normals, c, faces, weld_of, count, first, last, degenerate_length, sum, state,
+                 &degenerate_faces, &bad);
         Py_END_ALLOW_THREADS
+        if (bad.triangle >= 0) {
+            raise_bad(bad, count);
+            goto done;
+        }
         if (progress != Py_None) {
             PyObject *r = PyObject_CallFunction(progress, "d", (double)last / (double)face_count);
             if (r == NULL)
@@ -372,13 +437,20 @@ static ALWAYS_INLINE void welded_face(Ids faces, const int32_t *weld_of, int64_t
 
 /* Out-degree counts of the welded directed edges, start[v + 1] per vertex; *kept faces survive
  * the weld. */
-static ALWAYS_INLINE void count_out_edges(Coords c, Ids faces, const int32_t *weld_of, int64_t face_count,
-                                          int64_t *start, int64_t *kept)
+static ALWAYS_INLINE void count_out_edges(Coords c, Ids faces, const int32_t *weld_of, int64_t count,
+                                          int64_t face_count, int64_t *start, int64_t *kept, Bad *bad)
 {
     int64_t survivors = 0;
     for (int64_t f = 0; f < face_count; f++) {
         int32_t w[3];
-        welded_face(faces, weld_of, f, w);
+        for (int k = 0; k < 3; k++) {
+            int64_t i = id_at(faces, 3 * f + k);
+            if (outside(i, count)) {
+                bad->triangle = 3 * f + k;
+                return;
+            }
+            w[k] = weld_of[i];
+        }
         if (w[0] == w[1] || w[1] == w[2] || w[2] == w[0])
             continue;
         survivors++;
@@ -455,11 +527,23 @@ static PyObject *encloses_volume(PyObject *self, PyObject *args)
         goto done;
     }
     int64_t kept = 0;
+    Bad bad = {-1, first_outside_weld(weld_of, count)};
+    if (bad.weld >= 0) {
+        raise_bad(bad, count);
+        goto done;
+    }
     Py_BEGIN_ALLOW_THREADS
-    DISPATCH(count_out_edges, c, faces, weld_of, face_count, start, &kept);
+    DISPATCH(count_out_edges, c, faces, weld_of, count, face_count, start, &kept, &bad);
+    if (bad.triangle >= 0)
+        goto checked;
     for (int64_t v = 0; v < count; v++)
         start[v + 1] += start[v];
+checked:
     Py_END_ALLOW_THREADS
+    if (bad.triangle >= 0) {
+        raise_bad(bad, count);
+        goto done;
+    }
     if (kept < 4) {
         closed = 0;
         goto answer;
@@ -521,11 +605,62 @@ done:
     return result;
 }
 
+/* interleave(positions, wide, normals, order or None, order_wide, centre (x, y, z), start, stop, out)
+ * Rows start..stop of the vertex buffer: out[r] = (float32(p[v] - centre), float32(n[v])) with
+ * v = order[start + r] (or start + r), the difference taken in double. */
+static PyObject *interleave(PyObject *self, PyObject *args)
+{
+    Py_buffer pos, nrm, out, ord = {0};
+    int wide, order_wide;
+    PyObject *order;
+    double centre[3];
+    Py_ssize_t start, stop;
+    if (!PyArg_ParseTuple(args, "y*iy*Oi(ddd)nnw*", &pos, &wide, &nrm, &order, &order_wide, &centre[0], &centre[1],
+                          &centre[2], &start, &stop, &out))
+        return NULL;
+    PyObject *result = NULL;
+    if (order != Py_None && PyObject_GetBuffer(order, &ord, PyBUF_SIMPLE) < 0)
+        goto done;
+    Coords c = {pos.buf, wide}, n = {nrm.buf, wide};
+    Ids pick = {ord.buf, order_wide};
+    int64_t count = pos.len / (3 * (wide ? 8 : 4)), bad = -1;
+    float *rows = out.buf;
+    Py_BEGIN_ALLOW_THREADS
+    for (int64_t r = start; r < stop; r++) {
+        int64_t v = order == Py_None ? r : id_at(pick, r);
+        if (outside(v, count)) {
+            bad = r;
+            break;
+        }
+        float *row = rows + 6 * (r - start);
+        for (int k = 0; k < 3; k++) {
+            row[k] = (float)(coord(c, 3 * v + k) - centre[k]);
+            row[3 + k] = (float)coord(n, 3 * v + k);
+        }
+    }
+    Py_END_ALLOW_THREADS
+    if (bad >= 0)
+        PyErr_Format(PyExc_ValueError, "vertex order must lie in [0, %lld): row %lld is outside", (long long)count,
+                     (long long)bad);
+    else {
+        Py_INCREF(Py_None);
+        result = Py_None;
+    }
+done:
+    if (ord.obj != NULL)
+        PyBuffer_Release(&ord);
+    PyBuffer_Release(&pos);
+    PyBuffer_Release(&nrm);
+    PyBuffer_Release(&out);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"bounds", bounds, METH_VARARGS, "((min x, y, z), (max x, y, z)) of (V, 3) coordinates."},
     {"weld", weld, METH_VARARGS, "The smallest index at each vertex's position."},
     {"vertex_normals", vertex_normals, METH_VARARGS, "Area-weighted vertex normals over welded vertices."},
     {"encloses_volume", encloses_volume, METH_VARARGS, "Closed, consistently oriented, positive volume."},
+    {"interleave", interleave, METH_VARARGS, "Vertex buffer rows: position - centre, normal, float32."},
     {NULL, NULL, 0, NULL},
 };
 

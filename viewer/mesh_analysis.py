@@ -98,7 +98,7 @@ def encloses_volume(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray
     One pass in C (viewer/_mesh_kernels.c): per-vertex sorted edge lists, union-find pieces.
     """
     positions, wide = _coordinates(positions)
-    indices, indices_wide = _ids(indices, positions.shape[0])
+    indices, indices_wide = _triangles(indices)
     weld = weld_positions(positions) if weld is None else _weld_array(weld, positions.shape[0])
     if positions.shape[0] == 0:
         return False
@@ -150,7 +150,7 @@ def vertex_normals(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray,
     no longer than ``degenerate_length``. Normals have the positions' dtype, rounded once.
     ``progress(fraction)`` is called every 65,536 faces."""
     positions, wide = _coordinates(positions)
-    indices, indices_wide = _ids(indices, positions.shape[0])
+    indices, indices_wide = _triangles(indices)
     normals = np.empty_like(positions)
     degenerate_faces, degenerate_normals = _kernels.vertex_normals(
         positions, wide, indices, indices_wide, _weld_array(weld, positions.shape[0]), normals,
@@ -164,6 +164,24 @@ def sort_with_index(keys: np.ndarray, bits: int) -> tuple[np.ndarray, np.ndarray
     integer sort, several times faster than np.argsort here)."""
     packed = np.sort((keys << np.int64(bits)) | np.arange(keys.size, dtype=np.int64))
     return packed >> np.int64(bits), packed & np.int64((1 << bits) - 1)
+
+
+def interleave(positions: np.ndarray, normals: np.ndarray, center, order=None, start: int = 0,
+               stop: int | None = None) -> np.ndarray:
+    """Rows ``start:stop`` of a vertex buffer, (n, 6) float32: (p_v - centre, n_v) with
+    v = order[row] (or the row itself), the difference taken in float64, then rounded once.
+    One pass in C, no (V, 3) float64 temporaries."""
+    positions, wide = _coordinates(positions)
+    normals = np.ascontiguousarray(normals, dtype=positions.dtype)
+    if normals.shape != positions.shape:
+        raise ValueError(f"normals must be {positions.shape}, not {normals.shape}")
+    rows = positions.shape[0] if order is None else len(order)
+    stop = rows if stop is None else min(stop, rows)
+    order, order_wide = (None, 0) if order is None else _ids(order)
+    out = np.empty((max(stop - start, 0), 6), dtype=np.float32)
+    _kernels.interleave(positions, wide, normals, order, order_wide, tuple(float(x) for x in center),
+                        start, max(stop, start), out)
+    return out
 
 
 def weld_positions(positions: np.ndarray, hash_mask: int = ALL_HASH_BITS) -> np.ndarray:
@@ -191,26 +209,24 @@ def _coordinates(positions) -> tuple[np.ndarray, int]:
     return np.ascontiguousarray(positions), int(positions.dtype == np.float64)
 
 
-def _ids(indices, count: int) -> tuple[np.ndarray, int]:
-    """(C-contiguous int32 or int64 (F, 3) triangles, 1 if int64), every id checked to be a
-    vertex below ``count``: the kernels index without bounds checks."""
+def _ids(indices) -> tuple[np.ndarray, int]:
+    """(C-contiguous int32 or int64 ids, 1 if int64). The kernels check every id against the
+    vertex count as their first pass reads it (ValueError naming the face)."""
     indices = np.asarray(indices)
     if indices.dtype != np.int32:
         indices = indices.astype(np.int64, copy=False)
+    return np.ascontiguousarray(indices), int(indices.dtype == np.int64)
+
+
+def _triangles(indices) -> tuple[np.ndarray, int]:
+    indices, wide = _ids(indices)
     if indices.ndim != 2 or indices.shape[1] != 3:
         raise ValueError(f"triangles must be (F, 3), not {indices.shape}")
-    _check_ids(indices, count, "triangle")
-    return np.ascontiguousarray(indices), int(indices.dtype == np.int64)
+    return indices, wide
 
 
 def _weld_array(weld, count: int) -> np.ndarray:
     weld = np.ascontiguousarray(weld, dtype=np.int32)
     if weld.shape != (count,):
         raise ValueError(f"weld must have one entry per vertex ({count}), not {weld.shape}")
-    _check_ids(weld, count, "weld")
     return weld
-
-
-def _check_ids(ids: np.ndarray, count: int, what: str) -> None:
-    if ids.size and (int(ids.min()) < 0 or int(ids.max()) >= count):
-        raise ValueError(f"{what} ids must lie in [0, {count}), not [{int(ids.min())}, {int(ids.max())}]")

@@ -7,7 +7,7 @@ import threading
 
 import numpy as np
 
-from ..mesh_analysis import coherent_order
+from ..mesh_analysis import coherent_order, interleave
 
 
 class GpuMesh:
@@ -97,18 +97,10 @@ def triangle_order(mesh, reorder: bool) -> tuple:
     return None, None, mesh.indices
 
 
-def _interleaved(mesh, center, vertex_order=None) -> np.ndarray:
-    """(V, 6) float32 rows (position - centre, normal), in ``vertex_order`` if given; the
-    float64 differences are rounded per step, without (V, 3) float64 temporaries."""
-    count = mesh.positions.shape[0] if vertex_order is None else vertex_order.size
-    out = np.empty((count, 6), dtype="f4")
-    step = 1 << 16  # small steps: their temporaries are reused from the heap, not faulted in
-    for start in range(0, count, step):
-        rows = slice(start, min(start + step, count))
-        pick = rows if vertex_order is None else vertex_order[rows]
-        np.subtract(mesh.positions[pick], center, out=out[rows, :3], casting="unsafe")
-        out[rows, 3:] = mesh.normals[pick]
-    return out
+def _interleaved(mesh, center, vertex_order=None, start: int = 0, stop: int | None = None) -> np.ndarray:
+    """(V, 6) float32 rows (position - centre, normal), in ``vertex_order`` if given, rows
+    ``start:stop`` of it (all by default): :func:`viewer.mesh_analysis.interleave`."""
+    return interleave(mesh.positions, mesh.normals, center, vertex_order, start, stop)
 
 
 class BackgroundAnalysis:
