@@ -306,7 +306,9 @@ def validate_arrays(positions: np.ndarray, faces: np.ndarray, where: str) -> Non
         raise MeshError(where, None, f"face index out of range (mesh has {positions.shape[0]} vertices)")
     # A NaN or an Inf makes the sum NaN or Inf: one pass without a (V, 3) mask; only a sum
     # that overflowed on huge but finite float64 coordinates needs the element-wise test.
-    if not np.isfinite(positions.sum(dtype=np.float64)) and not np.isfinite(positions).all():
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = positions.sum(dtype=np.float64)
+    if not np.isfinite(total) and not np.isfinite(positions).all():
         raise MeshError(where, None, "mesh has non-finite (NaN or Inf) vertex coordinates")
 
 
