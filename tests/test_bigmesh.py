@@ -276,3 +276,65 @@ def test_bigmesh_study_table_takes_medians_and_ratios(tmp_path):
     assert line == "| 1,048,576 | 20 | 2.00 | 4.00 | 2.00 | 200 | 400 | 0.50 | 100 | — | — | 50,000 | 40 | 1.5 |"
     assert "- 1M polyscope_frames: exit 1: no EGL" in bigmesh.table([row])
     assert bigmesh.plot([row], str(tmp_path)) == "bigmesh.png" and (tmp_path / "bigmesh.png").stat().st_size > 0
+
+
+OBJ_TEXT = """# a cube's corners, written the ways OBJ files write them
+mtllib cube.mtl
+o cube
+v -1 -1 -1
+v 1 -1 -1\r
+v 1 1 -1 0.5 0.25 0.125
+v -1 1 -1
+vt 0 0
+vt 1 0
+vn 0 0 -1
+v\t-1 -1 1
+v 1 -1 1
+v 1 1 1
+v -1 1 1
+usemtl side
+s off
+f 1/1/1 4/2/1 3//1 2
+f -4 -3 -2 -1
+g rest
+f 1 2 6
+f 1 6 5\r
+l 1 2
+f 2 3 7 6"""
+
+
+def test_obj_geometry_reads_what_trimesh_reads(tmp_path):
+    import trimesh
+
+    path = tmp_path / "cube.obj"
+    path.write_text(OBJ_TEXT.replace("v\t", "v "))  # trimesh skips a v line with a tab; ours not
+    positions, faces = meshes.read_direct(str(path))
+    assert positions.dtype == np.float64 and faces.dtype == np.int64 and faces.shape == (8, 3)
+    theirs = trimesh.load(str(path), force="mesh", process=False)
+    # trimesh may split vertices by their vt/vn and starts a quad's second triangle at another
+    # corner: the triangles, each from its smallest corner, are what must agree
+    def triangles(corners):
+        rotated = []
+        for corner in corners.tolist():
+            k = corner.index(min(corner))
+            rotated.append(tuple(map(tuple, corner[k:] + corner[:k])))
+        return sorted(rotated)
+    assert triangles(positions[faces]) == triangles(np.asarray(theirs.vertices)[np.asarray(theirs.faces)])
+    path.write_text(OBJ_TEXT)  # the tab, and no newline at the end
+    np.testing.assert_array_equal(meshes.read_direct(str(path))[0], positions)
+    big_positions, big_faces = torus_arrays(64, 32)
+    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in big_positions.astype(np.float64).tolist()]
+    lines += [f"f {a} {b} {c}" for a, b, c in (big_faces + 1).tolist()]
+    (tmp_path / "torus.obj").write_text("\n".join(lines) + "\n")
+    positions, faces = meshes.read_direct(str(tmp_path / "torus.obj"))
+    np.testing.assert_array_equal(positions, big_positions)  # values as written
+    np.testing.assert_array_equal(faces, big_faces)
+
+
+@pytest.mark.parametrize("text,line", [("v 1 2 3\nv 1 2\nf 1 2 3\n", 2), ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 0 2\n", 4),
+                                       ("v 0 0 0\nf 1 x 2\n", 2), ("v 1 2 three\n", 1)])
+def test_obj_lines_that_cannot_be_read_are_named(tmp_path, text, line):
+    path = tmp_path / "bad.obj"
+    path.write_text(text)
+    with pytest.raises(MeshError, match=rf"bad.obj.*line {line}\)"):
+        meshes.read_direct(str(path))

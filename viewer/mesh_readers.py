@@ -1,4 +1,4 @@
-"""Direct NumPy readers for binary PLY and binary STL, and the memory a load needs.
+"""Direct readers for binary PLY, binary STL and OBJ geometry, and the memory a load needs.
 
 Big scanned meshes come as binary PLY or STL: their arrays are read straight from the
 file with one structured dtype (no Python loop over elements, no float64 working copy of
@@ -14,6 +14,7 @@ import os
 import numpy as np
 
 from .errors import MeshError
+from .mesh_analysis import _kernels  # the compiled passes (mesh_analysis says how to build them)
 
 _PLY_TYPES = {
     "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
@@ -188,13 +189,35 @@ def read_binary_stl(path: str):
     return positions, np.arange(3 * count, dtype=np.int32).reshape(-1, 3)
 
 
+def read_obj_geometry(path: str):
+    """(positions (V, 3) float64, faces (T, 3) int64) of an OBJ file's ``v`` and ``f``
+    statements, polygons as fans, in two C passes over its text (count, then fill): the
+    geometry a plain ``mesh = "x.obj"`` draws (vt, vn, usemtl and groups are skipped; a
+    mesh's own materials are read by viewer/obj_files.py). Numbers as written, in float64."""
+    with open(path, "rb") as f:
+        text = f.read()
+    if not text.endswith(b"\n"):
+        text += b"\n"  # every line ends in a newline: the C number parsers stop there
+    vertices, triangles = _kernels.obj_counts(text)
+    check_fits(path, vertices, triangles)
+    positions = np.empty((vertices, 3), dtype=np.float64)
+    faces = np.empty((triangles, 3), dtype=np.int64)
+    bad_line = _kernels.obj_fill(text, positions, faces)
+    if bad_line:
+        raise MeshError(path, None, f"cannot read mesh (line {bad_line}): a v line takes three numbers, "
+                        "an f line vertex numbers (from 1, or negative from the last)")
+    return positions, faces
+
+
 def read_direct(path: str):
-    """Arrays of a binary PLY or STL through the direct readers, else ``None``."""
+    """Arrays of a binary PLY or STL or an OBJ through the direct readers, else ``None``."""
     lower = path.lower()
     if lower.endswith(".ply"):
         return read_binary_ply(path)
     if lower.endswith(".stl"):
         return read_binary_stl(path)
+    if lower.endswith(".obj"):
+        return read_obj_geometry(path)
     return None
 
 
