@@ -24,12 +24,14 @@ _PLY_TYPES = {
 _STL_FACET = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
 
 # Bytes of process memory per face and per vertex from reading to the first frame, an upper
-# bound: a Mesh in float64 and int64 (48 B per vertex, 24 per face; a float32 file's takes
-# half), the GL's copies of the uploaded buffers (24 + 12), the arrays being read (about
-# 12 + 13) and the staging copies of the upload (24 + 12). Measured peaks are about half of
-# it (docs/speed.md, "Big meshes").
+# bound (float64/int64 arrays; a float32 file's take half): per face the Mesh's indices (24),
+# the GL's index buffer (12), the raw face records being read (13), the closed-mesh test's
+# directed edges (12) and slack (8); per vertex the Mesh's positions and normals (48) and weld
+# (4), the GL's vertex buffer (24), its interleaved staging rows (24) and the closed-mesh
+# test's work arrays (29; the test runs in a thread beside the upload). Measured peaks are
+# under half of it (docs/speed.md, "Big meshes").
 LOAD_BYTES_PER_FACE = 24 + 12 + 13 + 12 + 8
-LOAD_BYTES_PER_VERTEX = 48 + 24 + 12 + 24
+LOAD_BYTES_PER_VERTEX = 48 + 4 + 24 + 24 + 29
 # Ceiling of the shared process overhead (interpreter, GL driver, shaders, frame targets).
 LOAD_BYTES_BASE = 300 * 2**20
 
