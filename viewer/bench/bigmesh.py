@@ -178,6 +178,15 @@ def worker(kind: str, path: str, out: str) -> int:
     elif kind == "ours-first":
         import runpy
 
+        # `python -m viewer render` as a user runs it; it may end with os._exit once its files
+        # are written, so the peak is reported on the way out.
+        real_exit = os._exit
+
+        def report_and_exit(status):
+            print("BIGMESH " + json.dumps({"peak_mib": _hwm_mib()}), flush=True)
+            real_exit(status)
+
+        os._exit = report_and_exit
         sys.argv = ["viewer", "render", path, "-o", out]
         try:
             runpy.run_module("viewer", run_name="__main__")
