@@ -1,7 +1,10 @@
-"""GL-free analysis of triangle meshes: welding, the closed-mesh test, a cache-friendly order.
+"""GL-free analysis of triangle meshes: welding, vertex normals, the closed-mesh test, the
+vertex buffer's rows, a cache-friendly order.
 
 Used by :mod:`viewer.meshes` (smooth normals across seams) and the renderer (back-face
-culling of closed meshes, the triangle order uploaded to the GPU).
+culling of closed meshes, the rows and the triangle order uploaded to the GPU). The O(n)
+passes are C (viewer/_mesh_kernels.c, the GIL released); this module checks their inputs and
+states their definitions. The coherent order stays NumPy: only many frames repay it.
 """
 
 from __future__ import annotations
