@@ -21,6 +21,12 @@
 typedef struct { const void *data; int wide; } Coords;
 typedef struct { const void *data; int wide; } Ids;
 
+/* Rows of 3 elements, 8 bytes each if wide else 4, in a buffer. */
+static int64_t rows_of(const Py_buffer *b, int wide)
+{
+    return b->len / (3 * (wide ? 8 : 4));
+}
+
 static ALWAYS_INLINE double coord(Coords c, int64_t i)
 {
     return c.wide ? ((const double *)c.data)[i] : (double)((const float *)c.data)[i];
@@ -122,7 +128,7 @@ static PyObject *bounds(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "y*i", &pos, &wide))
         return NULL;
     Coords c = {pos.buf, wide};
-    int64_t count = pos.len / (3 * (wide ? 8 : 4));
+    int64_t count = rows_of(&pos, wide);
     double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
     Py_BEGIN_ALLOW_THREADS
     if (wide)
@@ -149,7 +155,7 @@ static PyObject *weld(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "y*iw*K", &pos, &wide, &out, &hash_mask))
         return NULL;
     Coords c = {pos.buf, wide};
-    int64_t count = pos.len / (3 * (wide ? 8 : 4));
+    int64_t count = rows_of(&pos, wide);
     int32_t *weld_out = out.buf;
     uint64_t size = 16;
     while (size < 2 * (uint64_t)count)
@@ -308,8 +314,7 @@ static PyObject *vertex_normals(PyObject *self, PyObject *args)
     Coords c = {pos.buf, wide};
     Ids faces = {tri.buf, faces_wide};
     const int32_t *weld_of = wb.buf;
-    int64_t count = pos.len / (3 * (wide ? 8 : 4));
-    int64_t face_count = tri.len / (3 * (faces_wide ? 8 : 4));
+    int64_t count = rows_of(&pos, wide), face_count = rows_of(&tri, faces_wide);
     double *sum = calloc(3 * (size_t)(count ? count : 1), sizeof(double));
     unsigned char *state = calloc((size_t)(count ? count : 1), 1); /* 1 used, 2 used and vanished */
     PyObject *result = NULL;
@@ -511,8 +516,7 @@ static PyObject *encloses_volume(PyObject *self, PyObject *args)
     Coords c = {pos.buf, wide};
     Ids faces = {tri.buf, faces_wide};
     const int32_t *weld_of = wb.buf;
-    int64_t count = pos.len / (3 * (wide ? 8 : 4));
-    int64_t face_count = tri.len / (3 * (faces_wide ? 8 : 4));
+    int64_t count = rows_of(&pos, wide), face_count = rows_of(&tri, faces_wide);
     size_t vertices = (size_t)(count ? count : 1);
     int64_t *start = calloc(vertices + 1, sizeof(int64_t)); /* outgoing edges of v: start[v] .. start[v+1] */
     int32_t *parent = malloc(vertices * sizeof(int32_t));
@@ -623,7 +627,7 @@ static PyObject *interleave(PyObject *self, PyObject *args)
         goto done;
     Coords c = {pos.buf, wide}, n = {nrm.buf, wide};
     Ids pick = {ord.buf, order_wide};
-    int64_t count = pos.len / (3 * (wide ? 8 : 4)), bad = -1;
+    int64_t count = rows_of(&pos, wide), bad = -1;
     float *rows = out.buf;
     Py_BEGIN_ALLOW_THREADS
     for (int64_t r = start; r < stop; r++) {
