@@ -140,3 +140,50 @@ def test_render_bad_exposure_writes_nothing(tmp_path):
     r = run("render", DEFAULT, "-o", str(out), "--exposure", "inf")
     assert r.returncode == 2 and "--exposure inf" in r.stderr and r.stderr.count("\n") == 1
     assert not out.exists()
+
+
+# -- the 8-bit tables: display_pixels of a big float32 image is display_pixels_exact, byte for byte
+
+F32_SPECIALS = np.array([0.0, -0.0, np.inf, -np.inf, np.nan, -np.nan, 1e-45, -1e-45, 1.1754944e-38,
+                         3.4028235e38, -3.4028235e38, 1.0, 0.0031308, 0.5, 2.0], dtype=np.float32)
+F32_PAYLOAD_NANS = np.array([0x7F800001, 0x7FBFFFFF, 0x7FC00000, 0x7FFFFFFF, 0xFF800001, 0xFFFFFFFF],
+                            dtype=np.uint32).view(np.float32)
+
+
+def _codes_at_every_change(stops, operator):
+    """Every float32 within 2048 values of a change of code, found on a grid of every 1024th
+    float32 from 2^-30 to 2^30 times 2^-stops (each level's threshold lies between two grid values
+    where the code differs; the window covers the whole gap and 1024 values beyond each side)."""
+    low, high = np.float32(2.0 ** (-30 - stops)), np.float32(2.0 ** (30 - stops))
+    grid = np.arange(low.view(np.uint32), high.view(np.uint32), 1024, dtype=np.uint32)
+    codes = tonemap.display_pixels_exact(grid.view(np.float32), stops, operator)
+    changes = grid[1:][codes[1:] != codes[:-1]].astype(np.int64)
+    window = (changes[:, None] + np.arange(-2048, 1024)[None, :]).ravel()
+    return window.astype(np.uint32).view(np.float32), changes.size
+
+
+@pytest.mark.parametrize("stops", [0.0, 1.5, -2.25, 0.1, 64.0, -64.0])
+@pytest.mark.parametrize("operator", OPERATORS)
+def test_display_tables_give_the_exact_codes(operator, stops):
+    assert tonemap.display_levels(stops, operator) is not None  # no bucket holds two levels
+    near, changes = _codes_at_every_change(stops, operator)
+    assert changes >= 200  # most of the 255 levels start inside the grid's range
+    random_bits = np.random.default_rng(7).integers(0, 2 ** 32, 1 << 20, dtype=np.uint64).astype(np.uint32)
+    image = np.concatenate([near, random_bits.view(np.float32), F32_SPECIALS, F32_PAYLOAD_NANS,
+                            RAMP.astype(np.float32), np.geomspace(1e-6, 1e6, 100_000, dtype=np.float32)])
+    assert image.size >= tonemap.LEVELS_MIN_VALUES  # display_pixels takes the tables
+    with np.errstate(invalid="ignore"):  # the signalling NaNs, widened to float64
+        expected = tonemap.display_pixels_exact(image, stops, operator)
+    np.testing.assert_array_equal(tonemap.display_pixels(image, stops, operator), expected)
+
+
+def test_display_tables_of_an_image_shape():
+    rng = np.random.default_rng(3)
+    image = (rng.random((300, 400, 4), dtype=np.float32) * 2.0)[..., :3]  # strided, as a frame's RGB
+    np.testing.assert_array_equal(tonemap.display_pixels(image), tonemap.display_pixels_exact(image))
+    assert tonemap.display_pixels(image).shape == (300, 400, 3)
+
+
+def test_two_levels_in_one_bucket_fall_back_to_the_exact_codes():
+    thresholds = np.array([0x3F000001, 0x3F000002] + [0x3F800000] * 253, dtype=np.uint32)
+    assert not tonemap.DisplayLevels(thresholds).exact

@@ -13,6 +13,7 @@ per channel on max(x, 0), NaN counting as 0.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -56,5 +57,78 @@ def srgb_encode(c) -> np.ndarray:
 
 
 def display_pixels(radiance, exposure_stops: float = 0.0, tonemap: str = "clamp") -> np.ndarray:
-    """8-bit sRGB of the tone-mapped radiance: what a PNG holds and the window shows."""
+    """8-bit sRGB of the tone-mapped radiance, round(255 srgb_encode(tone_map(L))): what a PNG
+    holds and the window shows. A big float32 image goes through :class:`DisplayLevels`, the
+    same bytes in a fraction of the time."""
+    radiance = np.asarray(radiance)
+    if radiance.dtype == np.float32 and radiance.size >= LEVELS_MIN_VALUES:
+        levels = display_levels(float(exposure_stops), tonemap)
+        if levels is not None:
+            return levels.encode(radiance)
+    return display_pixels_exact(radiance, exposure_stops, tonemap)
+
+
+def display_pixels_exact(radiance, exposure_stops: float = 0.0, tonemap: str = "clamp") -> np.ndarray:
+    """:func:`display_pixels` evaluated in float64 per value (the definition the tables reproduce)."""
     return np.round(srgb_encode(tone_map(radiance, exposure_stops, tonemap)) * 255.0).astype(np.uint8)
+
+
+# Below this many values the float64 evaluation is cheaper than building the tables.
+LEVELS_MIN_VALUES = 1 << 16
+# A float32's bits shifted right by this give its bucket: 9 of the 23 mantissa bits stay, so a
+# bucket spans at most 2^-9 of its value, well under the closest two levels (0.9% apart, at white).
+_BUCKET_SHIFT = 14
+_NEVER = np.uint32(0xFFFFFFFF)
+_POSITIVE_INF_BITS = 0x7F800000
+
+
+class DisplayLevels:
+    """:func:`display_pixels_exact` for float32 input, from where each 8-bit level starts.
+
+    The code is non-decreasing in L (every step of tone_map, srgb_encode and the rounding is),
+    and so is a non-negative float32's bit pattern read as an integer. So code(L) is the count of
+    levels k = 1..255 whose threshold bits t_k (the smallest float32 with code >= k, found by
+    bisection on the exact function) are <= bits(L). Per bucket of bits >> _BUCKET_SHIFT:
+    ``base`` counts the thresholds at or below the bucket's start, ``inside`` holds the one
+    threshold inside it less one (or _NEVER), so code = base + (bits > inside). Negative values
+    and NaNs (black) get base 0; the bucket of +inf (white) has base 255 and inside = bits(+inf),
+    so the NaNs that share it wrap round to 0 in uint8.
+    """
+
+    def __init__(self, thresholds: np.ndarray):
+        buckets = 1 << (32 - _BUCKET_SHIFT)
+        start = thresholds >> _BUCKET_SHIFT
+        at_start = (thresholds & ((1 << _BUCKET_SHIFT) - 1)) == 0
+        counted_from = np.where(at_start, start, start + 1)
+        self.base = np.cumsum(np.bincount(counted_from, minlength=buckets + 1)[:buckets]).astype(np.uint8)
+        self.inside = np.full(buckets, _NEVER, dtype=np.uint32)
+        self.inside[start[~at_start]] = thresholds[~at_start] - 1
+        infinite = _POSITIVE_INF_BITS >> _BUCKET_SHIFT
+        self.base[infinite + 1:] = 0
+        self.inside[infinite + 1:] = _NEVER
+        self.inside[infinite] = _POSITIVE_INF_BITS
+        # Exact only with at most one threshold inside any bucket (checked by display_levels).
+        self.exact = not np.any(np.diff(start[~at_start]) == 0)  # thresholds are sorted
+
+    def encode(self, radiance: np.ndarray) -> np.ndarray:
+        bits = np.ascontiguousarray(radiance, dtype=np.float32).view(np.uint32)  # strided reads cost 3x
+        bucket = bits >> _BUCKET_SHIFT
+        codes = self.base.take(bucket)
+        codes += bits > self.inside.take(bucket)
+        return codes
+
+
+@functools.lru_cache(maxsize=8)
+def display_levels(exposure_stops: float, tonemap: str) -> DisplayLevels | None:
+    """The :class:`DisplayLevels` of one exposure and operator, or None where two levels share a
+    bucket (then :func:`display_pixels` evaluates every value)."""
+    levels = np.arange(1, 256)
+    low = np.zeros(255, dtype=np.int64)                      # code(low) < k is not yet known
+    high = np.full(255, _POSITIVE_INF_BITS, dtype=np.int64)  # code(+inf) = 255 >= k
+    while np.any(low < high):
+        middle = (low + high) // 2
+        reached = display_pixels_exact(middle.astype(np.uint32).view(np.float32), exposure_stops, tonemap) >= levels
+        high = np.where(reached, middle, high)
+        low = np.where(reached, low, middle + 1)
+    table = DisplayLevels(high.astype(np.uint32))
+    return table if table.exact else None
