@@ -9,8 +9,10 @@ not the temporary file's private 0600.
 from __future__ import annotations
 
 import os
+import struct
 import tempfile
 import threading
+import zlib
 
 import numpy as np
 
@@ -61,10 +63,30 @@ def _atomic_write(path: str, write) -> None:
 
 def write_png(path: str, image: np.ndarray, exposure_stops: float = 0.0, tonemap: str = "clamp") -> None:
     """PNG of the (H, W, 3 or 4) linear image: sRGB-encoded tone-mapped L_e (default clamp(L_e, 0, 1)), RGB."""
-    from PIL import Image
-
     pixels = srgb_encode(image[..., :3], exposure_stops, tonemap)
-    _atomic_write(path, lambda fh: Image.fromarray(pixels, "RGB").save(fh, format="PNG"))
+    data = encode_png(pixels)
+    _atomic_write(path, lambda fh: fh.write(data))
+
+
+# zlib's own default level: files as small as Pillow's (its per-row filter search costs 2-4x
+# the time and saves under 10% on rendered frames; docs/speed.md).
+PNG_ZLIB_LEVEL = 6
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def encode_png(pixels: np.ndarray) -> bytes:
+    """The PNG file of (H, W, 3) uint8 RGB: IHDR (8 bits, colour type 2), one IDAT holding the
+    zlib stream of the rows, each with filter type 0 (none), and IEND."""
+    height, width, _ = pixels.shape
+    rows = np.zeros((height, 1 + 3 * width), dtype=np.uint8)  # the leading 0 of each row: no filter
+    rows[:, 1:] = pixels.reshape(height, 3 * width)
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    return b"".join((_PNG_SIGNATURE, _png_chunk(b"IHDR", header),
+                     _png_chunk(b"IDAT", zlib.compress(rows, PNG_ZLIB_LEVEL)), _png_chunk(b"IEND", b"")))
+
+
+def _png_chunk(kind: bytes, data: bytes) -> bytes:
+    return b"".join((struct.pack(">I", len(data)), kind, data, struct.pack(">I", zlib.crc32(data, zlib.crc32(kind)))))
 
 
 def write_npy(path: str, image: np.ndarray) -> None:
