@@ -14,8 +14,18 @@ from .context import DRIVER_ENV, DRIVERS
 from .errors import ViewerError
 
 class _Parser(argparse.ArgumentParser):
+    # A function adding this parser's arguments when it first parses, so that a command's module
+    # loads only when that command runs.
+    add_later = None
+
     def error(self, message):  # one line, exit 2 (argparse prints usage + message by default)
         raise ViewerError(f"{self.prog}: {message}")
+
+    def parse_known_args(self, args=None, namespace=None):
+        if self.add_later is not None:
+            add, self.add_later = self.add_later, None
+            add(self)
+        return super().parse_known_args(args, namespace)
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -70,10 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
     shaders.add_argument("--shader-dir")
 
     sweep = sub.add_parser("sweep", help="render a labelled grid of a scene with fields varied")
-    from .sweep import add_arguments
-
-    add_arguments(sweep)
-    sweep.add_argument("--size", type=_size, help="cell size WxH (default: the scene's)")
+    sweep.add_later = _sweep_arguments
 
     from .bench import STUDIES
 
@@ -82,6 +89,13 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--out", default="bench-results", help="folder for the study's results")
     bench.add_argument("--study", default="accuracy", help=f"which study to run ({', '.join(STUDIES)})")
     return parser
+
+
+def _sweep_arguments(parser) -> None:
+    from .sweep import add_arguments
+
+    add_arguments(parser)
+    parser.add_argument("--size", type=_size, help="cell size WxH (default: the scene's)")
 
 
 def _check_shader_dir(path: str | None) -> str | None:

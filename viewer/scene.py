@@ -322,9 +322,9 @@ def _read_object(r: TableReader, base_dir: str, file: str | None, load_meshes: b
 
 def resolve_geometry(obj: SceneObject, base_dir: str, where: str | None = None) -> None:
     """Load ``obj.mesh`` into ``obj.geometry`` (and, with ``materials = "file"``, its parts)."""
-    from .materials import load_file_parts
-
     if obj.materials == "file" and not obj.mesh.startswith("builtin:"):
+        from .materials import load_file_parts  # (and the OBJ/MTL readers) only where a file's materials are used
+
         obj.geometry, obj.parts = load_file_parts(obj.mesh, base_dir, obj.smooth, where)
     else:
         obj.geometry, obj.parts = load_mesh(obj.mesh, base_dir, obj.smooth, where=where), []
