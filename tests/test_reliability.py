@@ -256,6 +256,16 @@ def test_missing_gl_is_one_clear_message(tmp_path, env_extra, words):
     assert not out.exists()
 
 
+def test_a_bad_scene_is_reported_before_a_missing_gl(tmp_path):
+    # render makes its context while the scene loads; the scene's error still wins, as before
+    scene = tmp_path / "bad.toml"
+    scene.write_text('[render]\nsize = [1, 2, 3]\n[[objects]]\nmesh = "builtin:sphere"\n')
+    r = run_cli("render", str(scene), "-o", str(tmp_path / "o.png"),
+                env_extra={"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/egl_vendor.json"})
+    assert r.returncode == 2 and r.stderr.startswith(f"error: {scene}: render.size: must be [width, height]")
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "o.png").exists()
+
+
 def test_no_display_is_one_clear_message():
     r = run_cli("view", DEFAULT)
     assert r.returncode == 2 and "no display" in r.stderr and "Traceback" not in r.stderr
