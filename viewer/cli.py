@@ -82,12 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep = sub.add_parser("sweep", help="render a labelled grid of a scene with fields varied")
     sweep.add_later = _sweep_arguments
 
-    from .bench import STUDIES
-
     bench = sub.add_parser("bench", help="measure what accuracy costs in time, and speed")
-    bench.add_argument("--quick", action="store_true", help="a reduced run (under two minutes)")
-    bench.add_argument("--out", default="bench-results", help="folder for the study's results")
-    bench.add_argument("--study", default="accuracy", help=f"which study to run ({', '.join(STUDIES)})")
+    bench.add_later = _bench_arguments
     return parser
 
 
@@ -96,6 +92,14 @@ def _sweep_arguments(parser) -> None:
 
     add_arguments(parser)
     parser.add_argument("--size", type=_size, help="cell size WxH (default: the scene's)")
+
+
+def _bench_arguments(parser) -> None:
+    from .bench import STUDIES
+
+    parser.add_argument("--quick", action="store_true", help="a reduced run (under two minutes)")
+    parser.add_argument("--out", default="bench-results", help="folder for the study's results")
+    parser.add_argument("--study", default="accuracy", help=f"which study to run ({', '.join(STUDIES)})")
 
 
 def _check_shader_dir(path: str | None) -> str | None:
