@@ -1,5 +1,5 @@
 import sys
 
-from .cli import main
+from .cli import exit_process, main
 
-sys.exit(main())
+exit_process(sys.argv[1:], main())

@@ -226,6 +226,21 @@ def main(argv=None) -> int:
         return 130
 
 
+def exit_process(argv, status: int):
+    """End ``python -m viewer ARGV`` with ``status``. After ``render`` (its files written and
+    closed) the process ends at once, stdout and stderr flushed (os._exit): tearing down the
+    interpreter, NumPy and Mesa takes ~40 ms here (docs/speed.md) and does nothing a finished
+    render needs. Other commands, and main() called in-process, exit as usual."""
+    if argv[:1] == ["render"]:
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except OSError:  # a closed pipe: nothing more can be written anyway
+            pass
+        os._exit(status)
+    sys.exit(status)
+
+
 def _multiline_errors():
     from .errors import ShaderError
 
