@@ -68,9 +68,9 @@ def write_png(path: str, image: np.ndarray, exposure_stops: float = 0.0, tonemap
     _atomic_write(path, lambda fh: fh.write(data))
 
 
-# zlib's own default level: files as small as Pillow's (its per-row filter search costs 2-4x
-# the time and saves under 10% on rendered frames; docs/speed.md).
-PNG_ZLIB_LEVEL = 6
+# zlib level 4, no row filters: a 512x512 frame in ~4-12 ms, 15-40% larger than Pillow's
+# default (level 6 and a filter chosen per row, 20-60 ms); measured in docs/speed.md.
+PNG_ZLIB_LEVEL = 4
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
