@@ -257,7 +257,7 @@ def test_missing_gl_is_one_clear_message(tmp_path, env_extra, words):
 
 
 def test_a_bad_scene_is_reported_before_a_missing_gl(tmp_path):
-    # render makes its context while the scene loads; the scene's error still wins, as before
+    # the scene is checked before any context is made: its error wins
     scene = tmp_path / "bad.toml"
     scene.write_text('[render]\nsize = [1, 2, 3]\n[[objects]]\nmesh = "builtin:sphere"\n')
     r = run_cli("render", str(scene), "-o", str(tmp_path / "o.png"),

@@ -18,26 +18,15 @@ alpha = coverage, row 0 on top.
 
 from __future__ import annotations
 
-import importlib
-
 from .errors import ContextError, MeshError, SceneError, ShaderError, ViewerError
+from .features import Features, derive_features
+from .scene import Camera, Light, Material, Scene, SceneObject, load_scene, scene_from_dict
 
 __all__ = ["load_scene", "scene_from_dict", "save_scene", "render", "show", "HeadlessRenderer", "reference",
            "Scene", "SceneObject", "Material", "Light", "Camera",
            "Features", "derive_features", "SceneError", "MeshError", "ShaderError", "ContextError",
            "ViewerError"]
 __version__ = "0.1.0"
-
-# Everything else loads on first use: `import viewer` stays fast, and `python -m viewer render`
-# starts its EGL context before NumPy loads (viewer/cli.py). The module each name comes from:
-_LAZY = {"load_scene": "scene", "scene_from_dict": "scene", "Scene": "scene", "SceneObject": "scene",
-         "Material": "scene", "Light": "scene", "Camera": "scene",
-         "Features": "features", "derive_features": "features",
-         "render": "renderer", "HeadlessRenderer": "renderer",  # moderngl
-         "save_scene": "scene_save"}                          # tomlkit
-# Submodules reachable as attributes of a bare `import viewer`: the reference, and those the
-# names above used to load with it.
-_SUBMODULES = ("reference", "scene", "features", "meshes", "surface", "textures", "rules", "transforms")
 
 
 def show(x, shader_dir: str | None = None, size=None) -> int:
@@ -49,14 +38,17 @@ def show(x, shader_dir: str | None = None, size=None) -> int:
 
 
 def __getattr__(name):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    if name in _SUBMODULES:
-        return importlib.import_module(f".{name}", __name__)
+    # moderngl, the reference and tomlkit load on first use, so `import viewer` stays fast.
+    if name in ("render", "HeadlessRenderer"):
+        from . import renderer
+
+        return getattr(renderer, name)
+    if name == "save_scene":  # tomlkit loads when a scene is first saved
+        from .scene_save import save_scene
+
+        return save_scene
+    if name == "reference":
+        import importlib
+
+        return importlib.import_module(".reference", __name__)
     raise AttributeError(f"module 'viewer' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))

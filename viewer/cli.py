@@ -114,23 +114,6 @@ def _check_shader_dir(path: str | None) -> str | None:
 
 
 def cmd_render(args) -> int:
-    if args.driver:
-        os.environ[DRIVER_ENV] = args.driver   # every context this command makes
-    # A one-frame render makes its EGL context on a worker while this thread loads NumPy, the
-    # scene and its meshes (docs/speed.md); every error below still comes first, as without it.
-    context = None
-    if not args.reference and args.turntable is None:
-        from .context import BackgroundContext
-
-        context = BackgroundContext()
-    try:
-        return _render(args, context)
-    finally:
-        if context is not None:
-            context.close()
-
-
-def _render(args, context) -> int:
     from .features import derive_features
     from .imageio import image_writer, write_npy
     from .inputs import as_scene
@@ -139,6 +122,8 @@ def _render(args, context) -> int:
     scene = as_scene(args.scene, args.size)  # a scene file, or a mesh file with its own materials
     shader_dir = _check_shader_dir(args.shader_dir)
     args.exposure = check_exposure(args.exposure)
+    if args.driver:
+        os.environ[DRIVER_ENV] = args.driver   # every context this command makes
     for path in (args.output, args.npy):
         if path and os.path.isdir(path):
             raise ViewerError(f"{path}: is a directory, cannot write an image there")
@@ -160,14 +145,10 @@ def _render(args, context) -> int:
         from .context import describe_renderer
         from .renderer import HeadlessRenderer
 
-        ctx = context.take()
-        try:
-            with HeadlessRenderer(ctx=ctx, shader_dir=shader_dir, expected_frames=1) as renderer:
-                if args.info:
-                    print(f"renderer: {describe_renderer(renderer.ctx)}")
-                image = renderer.render(scene, size=args.size, features=features)
-        finally:
-            ctx.release()
+        with HeadlessRenderer(shader_dir=shader_dir, expected_frames=1) as renderer:
+            if args.info:
+                print(f"renderer: {describe_renderer(renderer.ctx)}")
+            image = renderer.render(scene, size=args.size, features=features)
     write(image)
     if args.npy:
         write_npy(args.npy, image)

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import ctypes
 import os
-import threading
 import weakref
 
 from .errors import ContextError
@@ -78,7 +77,6 @@ def create_headless_context(driver: str | None = None):
     try:
         # Set only while the display is made: windows (GLX) and child processes keep their own.
         _set_env("GALLIUM_DRIVER", gallium)
-        _initialise_display(key)
         ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL, libgl=_LIBGL, libegl=_LIBEGL,
                                                  **options)
     except Exception as exc:  # glcontext raises plain Exceptions with the EGL error
@@ -97,49 +95,6 @@ def create_headless_context(driver: str | None = None):
         raise ContextError(f"OpenGL driver {name} requested, EGL gave {renderer!r}")
     _live.setdefault(key, weakref.WeakSet()).add(ctx)
     return ctx
-
-
-class BackgroundContext:
-    """:func:`create_headless_context` on a worker thread, started at once, so the calling thread
-    can load a scene meanwhile (NumPy and file reads let the worker run; so does the display's
-    initialisation, see :func:`_initialise_display`).
-
-    EGL makes a context current on one thread: the worker lets go of it (:func:`detach_current_egl`)
-    and :meth:`take` makes it current on the caller's thread. ``take`` raises the worker's
-    ContextError, as create_headless_context would; :meth:`close` waits for the worker and
-    releases a context nobody took (call it whatever happens, e.g. after a bad scene).
-    """
-
-    def __init__(self, driver: str | None = None):
-        self._ctx = self._error = self._reattach = None
-        self._taken = False
-        self._thread = threading.Thread(target=self._create, args=(driver,), name="egl-context", daemon=True)
-        self._thread.start()
-
-    def _create(self, driver) -> None:
-        try:
-            self._ctx = create_headless_context(driver)
-            self._reattach = detach_current_egl()
-        except BaseException as exc:  # handed to the thread that takes the context
-            self._error = exc
-
-    def take(self):
-        """The context, current on this thread; raises what its creation raised."""
-        self._thread.join()
-        if self._error is not None:
-            raise self._error
-        self._reattach()
-        self._taken = True
-        return self._ctx
-
-    def close(self) -> None:
-        """Wait for the worker; release the context if it was never taken."""
-        self._thread.join()
-        if self._ctx is not None and not self._taken:
-            self._reattach()
-            self._ctx.release()
-            detach_current_egl()  # EGL frees a destroyed context once it is current nowhere
-        self._ctx = None
 
 
 def driver_name(ctx) -> str:
@@ -224,25 +179,6 @@ def _egl_devices() -> list[tuple[ctypes.c_void_p, str]]:
     if not query(32, devices, ctypes.byref(count)):
         return []
     return [(devices[i], (describe(devices[i], _EGL_EXTENSIONS) or b"").decode()) for i in range(count.value)]
-
-
-def _initialise_display(device: int) -> None:
-    """eglInitialize the display glcontext is about to use (EGL device ``device``), through ctypes,
-    which lets other Python threads run meanwhile (glcontext holds the GIL through the whole of its
-    create_context, and loading the driver here is half of it). glcontext's own eglInitialize of
-    that display then returns at once; any failure is left for glcontext to report."""
-    devices = _egl_devices()
-    if device >= len(devices):
-        return
-    egl = _egl()
-    address = egl.eglGetProcAddress(b"eglGetPlatformDisplayEXT")
-    if not address:
-        return
-    get_display = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p)(address)
-    display = get_display(_EGL_PLATFORM_DEVICE, devices[device][0], None)
-    if display:
-        egl.eglInitialize.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
-        egl.eglInitialize(display, None, None)
 
 
 def _software_device() -> int | None:
