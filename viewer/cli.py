@@ -14,8 +14,18 @@ from .context import DRIVER_ENV, DRIVERS
 from .errors import ViewerError
 
 class _Parser(argparse.ArgumentParser):
+    # A function adding this parser's arguments when it first parses, so that a command's module
+    # loads only when that command runs.
+    add_later = None
+
     def error(self, message):  # one line, exit 2 (argparse prints usage + message by default)
         raise ViewerError(f"{self.prog}: {message}")
+
+    def parse_known_args(self, args=None, namespace=None):
+        if self.add_later is not None:
+            add, self.add_later = self.add_later, None
+            add(self)
+        return super().parse_known_args(args, namespace)
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -70,18 +80,26 @@ def build_parser() -> argparse.ArgumentParser:
     shaders.add_argument("--shader-dir")
 
     sweep = sub.add_parser("sweep", help="render a labelled grid of a scene with fields varied")
-    from .sweep import add_arguments
-
-    add_arguments(sweep)
-    sweep.add_argument("--size", type=_size, help="cell size WxH (default: the scene's)")
-
-    from .bench import STUDIES
+    sweep.add_later = _sweep_arguments
 
     bench = sub.add_parser("bench", help="measure what accuracy costs in time, and speed")
-    bench.add_argument("--quick", action="store_true", help="a reduced run (under two minutes)")
-    bench.add_argument("--out", default="bench-results", help="folder for the study's results")
-    bench.add_argument("--study", default="accuracy", help=f"which study to run ({', '.join(STUDIES)})")
+    bench.add_later = _bench_arguments
     return parser
+
+
+def _sweep_arguments(parser) -> None:
+    from .sweep import add_arguments
+
+    add_arguments(parser)
+    parser.add_argument("--size", type=_size, help="cell size WxH (default: the scene's)")
+
+
+def _bench_arguments(parser) -> None:
+    from .bench import STUDIES
+
+    parser.add_argument("--quick", action="store_true", help="a reduced run (under two minutes)")
+    parser.add_argument("--out", default="bench-results", help="folder for the study's results")
+    parser.add_argument("--study", default="accuracy", help=f"which study to run ({', '.join(STUDIES)})")
 
 
 def _check_shader_dir(path: str | None) -> str | None:
@@ -187,6 +205,21 @@ def main(argv=None) -> int:
         return exc.exit_code
     except KeyboardInterrupt:
         return 130
+
+
+def exit_process(argv, status: int):
+    """End ``python -m viewer ARGV`` with ``status``. After ``render`` (its files written and
+    closed) the process ends at once, stdout and stderr flushed (os._exit): tearing down the
+    interpreter, NumPy and Mesa takes ~40 ms here (docs/speed.md) and does nothing a finished
+    render needs. Other commands, and main() called in-process, exit as usual."""
+    if argv[:1] == ["render"]:
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except OSError:  # a closed pipe: nothing more can be written anyway
+            pass
+        os._exit(status)
+    sys.exit(status)
 
 
 def _multiline_errors():

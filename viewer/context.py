@@ -26,6 +26,10 @@ DRIVER_ENV = "VIEWER_GL_DRIVER"
 SOFTWARE_DRIVERS = ("llvmpipe", "softpipe")
 DRIVERS = ("auto",) + SOFTWARE_DRIVERS
 
+# The libraries glcontext opens (named, so it need not run ldconfig to find them), unless
+# $GLCONTEXT_LINUX_LIBGL / $GLCONTEXT_LINUX_LIBEGL name others.
+_LIBGL = "libGL.so.1"
+_LIBEGL = "libEGL.so.1"
 _SETUP_HINT = "install Mesa's EGL and GL drivers (Debian: apt-get install libegl1 libgl1-mesa-dri)"
 _EGL_EXTENSIONS = 0x3055
 _EGL_PLATFORM_DEVICE = 0x313F
@@ -73,7 +77,8 @@ def create_headless_context(driver: str | None = None):
     try:
         # Set only while the display is made: windows (GLX) and child processes keep their own.
         _set_env("GALLIUM_DRIVER", gallium)
-        ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL, **options)
+        ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL, libgl=_LIBGL, libegl=_LIBEGL,
+                                                 **options)
     except Exception as exc:  # glcontext raises plain Exceptions with the EGL error
         message = " ".join(str(exc).split()) or type(exc).__name__
         if "eglCreateContext" in message:  # a display and driver exist, but not GL 3.3 core
@@ -122,7 +127,7 @@ def detach_current_egl():
     rendered headless before opening the viewer (a notebook, the test suite) needs this.
     """
     try:
-        egl = ctypes.CDLL("libEGL.so.1")
+        egl = ctypes.CDLL(_LIBEGL)
     except OSError:
         return lambda: None
     for name in ("eglGetCurrentContext", "eglGetCurrentDisplay", "eglGetCurrentSurface"):
@@ -151,7 +156,7 @@ def _set_env(name: str, value: str | None) -> None:
 
 
 def _egl():
-    egl = ctypes.CDLL("libEGL.so.1")
+    egl = ctypes.CDLL(_LIBEGL)
     egl.eglGetProcAddress.restype = ctypes.c_void_p
     egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
     return egl
