@@ -40,3 +40,6 @@ if ! { .venv/bin/python -m pip install -q --upgrade pip && .venv/bin/python -m p
     echo "setup: pip install failed (full log: $log)" >&2
     exit 1
 fi
+# An editable install compiles no bytecode (a plain one does): without it every run recompiles
+# the viewer's modules (~30-40 ms of each `render`). Stale files are recompiled as Python finds them.
+.venv/bin/python -m compileall -q viewer >/dev/null
