@@ -391,38 +391,25 @@ done:
 
 /* --- the closed-mesh test ------------------------------------------------------------------ */
 
-static int compare_ids(const void *a, const void *b)
+static int compare_entries(const void *a, const void *b)
 {
-    int32_t x = *(const int32_t *)a, y = *(const int32_t *)b;
+    uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
     return (x > y) - (x < y);
 }
 
-static void sort_ids(int32_t *ids, int64_t n)
+static void sort_entries(uint32_t *entries, int64_t n)
 {
     if (n > 16) {
-        qsort(ids, (size_t)n, sizeof(int32_t), compare_ids);
+        qsort(entries, (size_t)n, sizeof(uint32_t), compare_entries);
         return;
     }
-    for (int64_t i = 1; i < n; i++) { /* vertex degrees are mostly about 6 */
-        int32_t x = ids[i];
+    for (int64_t i = 1; i < n; i++) { /* a vertex files about 6 entries */
+        uint32_t x = entries[i];
         int64_t j = i;
-        for (; j > 0 && ids[j - 1] > x; j--)
-            ids[j] = ids[j - 1];
-        ids[j] = x;
+        for (; j > 0 && entries[j - 1] > x; j--)
+            entries[j] = entries[j - 1];
+        entries[j] = x;
     }
-}
-
-static int contains(const int32_t *sorted, int64_t n, int32_t x)
-{
-    int64_t lo = 0, hi = n;
-    while (lo < hi) {
-        int64_t mid = (lo + hi) / 2;
-        if (sorted[mid] < x)
-            lo = mid + 1;
-        else
-            hi = mid;
-    }
-    return lo < n && sorted[lo] == x;
 }
 
 static int32_t find_root(int32_t *parent, int32_t v)
@@ -440,10 +427,14 @@ static ALWAYS_INLINE void welded_face(Ids faces, const int32_t *weld_of, int64_t
         w[k] = weld_of[id_at(faces, 3 * f + k)];
 }
 
-/* Out-degree counts of the welded directed edges, start[v + 1] per vertex; *kept faces survive
- * the weld. */
-static ALWAYS_INLINE void count_out_edges(Coords c, Ids faces, const int32_t *weld_of, int64_t count,
-                                          int64_t face_count, int64_t *start, int64_t *kept, Bad *bad)
+/* Each welded directed edge (a, b) is filed under its lower end min(a, b) as the entry
+ * 2 max(a, b) + (a < b): a closed, consistently oriented mesh files every edge twice, once each
+ * way, so each vertex's sorted entries come in pairs (2o, 2o + 1) with no repeat. Entries fit
+ * uint32 (ids < 2^31). First the entries per vertex are counted (start[v + 1]); *kept faces
+ * survive the weld. */
+static ALWAYS_INLINE void count_edges(Coords c, Ids faces, const int32_t *weld_of, int64_t count,
+                                      int64_t face_count, const double origin[3], int64_t *start, int64_t *kept,
+                                      double *volume, unsigned char *has_face, Bad *bad)
 {
     int64_t survivors = 0;
     for (int64_t f = 0; f < face_count; f++) {
@@ -459,50 +450,42 @@ static ALWAYS_INLINE void count_out_edges(Coords c, Ids faces, const int32_t *we
         if (w[0] == w[1] || w[1] == w[2] || w[2] == w[0])
             continue;
         survivors++;
-        for (int k = 0; k < 3; k++)
-            start[w[k] + 1]++;
-    }
-    *kept = survivors;
-}
-
-static ALWAYS_INLINE void fill_out_edges(Coords c, Ids faces, const int32_t *weld_of, int64_t face_count,
-                                         int64_t *fill, int32_t *target)
-{
-    for (int64_t f = 0; f < face_count; f++) {
-        int32_t w[3];
-        welded_face(faces, weld_of, f, w);
-        if (w[0] == w[1] || w[1] == w[2] || w[2] == w[0])
-            continue;
-        for (int k = 0; k < 3; k++)
-            target[fill[w[k]]++] = w[(k + 1) % 3];
-    }
-}
-
-/* volume[root] += p0 . ((p1 - p0) x (p2 - p0)) / 6 over the kept faces of each piece. */
-static ALWAYS_INLINE void piece_volumes(Coords c, Ids faces, const int32_t *weld_of, int64_t face_count,
-                                        const double origin[3], int32_t *parent, double *volume,
-                                        unsigned char *has_face)
-{
-    for (int64_t f = 0; f < face_count; f++) {
-        int32_t w[3];
-        welded_face(faces, weld_of, f, w);
-        if (w[0] == w[1] || w[1] == w[2] || w[2] == w[0])
-            continue;
+        for (int k = 0; k < 3; k++) {
+            int32_t a = w[k], b = w[(k + 1) % 3];
+            start[(a < b ? a : b) + 1]++;
+        }
+        /* The face's signed volume goes to its first welded vertex, and later to that vertex's
+         * piece (encloses_volume): one pass over the faces fewer. */
         double n[3];
         face_normal(c, faces, f, origin, n);
         int64_t i0 = id_at(faces, 3 * f);
         double p0[3] = {coord(c, 3 * i0) - origin[0], coord(c, 3 * i0 + 1) - origin[1],
                         coord(c, 3 * i0 + 2) - origin[2]};
-        int32_t root = find_root(parent, w[0]);
-        volume[root] += (p0[0] * n[0] + p0[1] * n[1] + p0[2] * n[2]) / 6.0;
-        has_face[root] = 1;
+        volume[w[0]] += (p0[0] * n[0] + p0[1] * n[1] + p0[2] * n[2]) / 6.0;
+        has_face[w[0]] = 1;
+    }
+    *kept = survivors;
+}
+
+static ALWAYS_INLINE void fill_edges(Coords c, Ids faces, const int32_t *weld_of, int64_t face_count,
+                                     int64_t *fill, uint32_t *entry)
+{
+    for (int64_t f = 0; f < face_count; f++) {
+        int32_t w[3];
+        welded_face(faces, weld_of, f, w);
+        if (w[0] == w[1] || w[1] == w[2] || w[2] == w[0])
+            continue;
+        for (int k = 0; k < 3; k++) {
+            int32_t a = w[k], b = w[(k + 1) % 3];
+            entry[fill[a < b ? a : b]++] = 2u * (uint32_t)(a < b ? b : a) + (a < b);
+        }
     }
 }
 
 /* encloses_volume(positions, wide, faces, faces_wide, weld int32, origin (x, y, z), min_volume)
  * -> bool. Faces are welded and those collapsing in the weld dropped; then (1) every directed
- * edge (a, b) occurs once and so does (b, a): each vertex's outgoing edges, sorted, hold no
- * repeat and each target's list holds the way back; (2) union-find labels the connected
+ * edge (a, b) occurs once and so does (b, a): each vertex's sorted entries (count_edges) are
+ * pairs, one each way, without repeats; (2) union-find over those edges labels the connected
  * pieces and each piece's signed volume sum p0 . ((p1 - p0) x (p2 - p0)) / 6, p relative to
  * origin, exceeds min_volume. Fewer than 4 faces: False. */
 static PyObject *encloses_volume(PyObject *self, PyObject *args)
@@ -522,7 +505,7 @@ static PyObject *encloses_volume(PyObject *self, PyObject *args)
     int32_t *parent = malloc(vertices * sizeof(int32_t));
     double *volume = calloc(vertices, sizeof(double));
     unsigned char *has_face = calloc(vertices, 1);
-    int32_t *target = NULL;
+    uint32_t *entry = NULL;
     int64_t *fill = NULL;
     int closed = 1;
     PyObject *result = NULL;
@@ -537,7 +520,7 @@ static PyObject *encloses_volume(PyObject *self, PyObject *args)
         goto done;
     }
     Py_BEGIN_ALLOW_THREADS
-    DISPATCH(count_out_edges, c, faces, weld_of, count, face_count, start, &kept, &bad);
+    DISPATCH(count_edges, c, faces, weld_of, count, face_count, origin, start, &kept, volume, has_face, &bad);
     if (bad.triangle >= 0)
         goto checked;
     for (int64_t v = 0; v < count; v++)
@@ -552,45 +535,48 @@ checked:
         closed = 0;
         goto answer;
     }
-    target = malloc((size_t)start[count] * sizeof(int32_t));
+    entry = malloc((size_t)start[count] * sizeof(uint32_t));
     fill = malloc(vertices * sizeof(int64_t));
-    if (target == NULL || fill == NULL) {
+    if (entry == NULL || fill == NULL) {
         PyErr_NoMemory();
         goto done;
     }
     Py_BEGIN_ALLOW_THREADS
     memcpy(fill, start, (size_t)count * sizeof(int64_t));
-    DISPATCH(fill_out_edges, c, faces, weld_of, face_count, fill, target);
+    DISPATCH(fill_edges, c, faces, weld_of, face_count, fill, entry);
+    for (int64_t v = 0; v < count; v++)
+        parent[v] = (int32_t)v;
     for (int64_t v = 0; v < count && closed; v++) {
-        int32_t *out = target + start[v];
+        uint32_t *pairs = entry + start[v];
         int64_t n = start[v + 1] - start[v];
-        sort_ids(out, n);
-        for (int64_t i = 1; i < n; i++)
-            if (out[i] == out[i - 1])
-                closed = 0; /* a directed edge twice */
-    }
-    for (int64_t v = 0; v < count && closed; v++)
-        for (int64_t e = start[v]; e < start[v + 1]; e++) {
-            int32_t b = target[e];
-            if (!contains(target + start[b], start[b + 1] - start[b], (int32_t)v)) {
-                closed = 0; /* (v, b) without (b, v) */
+        sort_entries(pairs, n);
+        if (n % 2) {
+            closed = 0;
+            break;
+        }
+        for (int64_t i = 0; i < n; i += 2) {
+            /* (2o, 2o + 1): the edge to o once each way; anything else is a hole, a flip or a repeat */
+            if ((pairs[i] & 1u) || pairs[i + 1] != pairs[i] + 1 || (i + 2 < n && pairs[i + 2] <= pairs[i + 1])) {
+                closed = 0;
                 break;
             }
+            int32_t a = find_root(parent, (int32_t)v), b = find_root(parent, (int32_t)(pairs[i] >> 1));
+            if (a != b) /* the larger root hangs under the smaller */
+                parent[a > b ? a : b] = a < b ? a : b;
         }
+    }
     if (closed) {
-        for (int64_t v = 0; v < count; v++)
-            parent[v] = (int32_t)v;
-        for (int64_t v = 0; v < count; v++)
-            for (int64_t e = start[v]; e < start[v + 1]; e++) {
-                if (target[e] < v) /* closed: the same edge going up is also in the lists */
-                    continue;
-                int32_t a = find_root(parent, (int32_t)v), b = find_root(parent, target[e]);
-                if (a != b) /* the larger root hangs under the smaller */
-                    parent[a > b ? a : b] = a < b ? a : b;
+        /* Parents are never above their vertex: in one ascending pass each vertex finds its root
+         * flattened already, and hands its faces' volume to it. */
+        for (int64_t v = 0; v < count; v++) {
+            int32_t root = parent[v] = parent[parent[v]];
+            if (root != v && has_face[v]) {
+                volume[root] += volume[v];
+                has_face[root] = 1;
             }
-        DISPATCH(piece_volumes, c, faces, weld_of, face_count, origin, parent, volume, has_face);
+        }
         for (int64_t v = 0; v < count; v++)
-            if (has_face[v] && !(volume[v] > min_volume))
+            if (parent[v] == v && has_face[v] && !(volume[v] > min_volume))
                 closed = 0;
     }
     Py_END_ALLOW_THREADS
@@ -601,7 +587,7 @@ done:
     free(parent);
     free(volume);
     free(has_face);
-    free(target);
+    free(entry);
     free(fill);
     PyBuffer_Release(&pos);
     PyBuffer_Release(&tri);
