@@ -87,10 +87,15 @@ class Mesh:
         return int(self.positions.shape[0])
 
     @cached_property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(min, max) of the positions per axis, float64 (one pass in C)."""
+        return mesh_analysis.bounds(self.positions)
+
+    @cached_property
     def center(self) -> np.ndarray:
         """The centre of the bounding box: where both renderers put the origin of the mesh's
         positions and of the coordinates it is lit in, so float32 keeps them exact."""
-        lo, hi = mesh_analysis.bounds(self.positions)
+        lo, hi = self.bounds
         return (lo + hi) / 2.0
 
     @cached_property
@@ -131,7 +136,9 @@ def build_mesh(positions, indices, smooth: bool = True, name: str = "", uvs=None
     positions = np.asarray(positions)
     positions = np.ascontiguousarray(positions, dtype=np.float32 if positions.dtype == np.float32 else np.float64)
     indices = np.asarray(indices)
-    narrow = indices.dtype in (np.int32, np.uint32) and (indices.size == 0 or int(indices.max()) < 2**31)
+    # int32 ids stay as they are; uint32 ones only if they all fit (one pass over them)
+    narrow = indices.dtype == np.int32 or (indices.dtype == np.uint32 and (indices.size == 0
+                                                                           or int(indices.max()) < 2**31))
     indices = indices.view(np.int32) if narrow and indices.dtype == np.uint32 else indices
     indices = np.ascontiguousarray(indices, dtype=np.int32 if narrow else np.int64)
     up = np.array([0.0, 0.0, 1.0])

@@ -26,7 +26,7 @@ class GpuMesh:
     def __init__(self, ctx, mesh, reorder: bool = True, analyse: bool = True, analysis=None):
         self.mesh = mesh  # keeps id(mesh) valid for the cache
         self.center = mesh.center
-        self.half_extent = mesh.positions.max(axis=0) - mesh.center
+        self.half_extent = mesh.bounds[1] - mesh.center
         if analysis is None and analyse:
             analysis = (*triangle_order(mesh, reorder), None)  # closed: asked after the upload
         self.analysed = analysis is not None
