@@ -151,25 +151,37 @@ def read_binary_ply(path: str):
     return positions, faces
 
 
+# Bytes of face records read per step: a buffer this size is reused, where one read of the
+# whole element would fault in a fresh array as big as the file's faces and copy it again.
+FACE_READ_STEP_BYTES = 4 << 20
+
+
 def _read_triangles(path: str, count: int, offset: int, count_type: np.dtype, index_type: np.dtype):
     """(F, 3) int32 or uint32 corners of a face element of bare [count, 3 x 4-byte index]
-    records, or ``None`` if a face is not a triangle. The records are read as raw bytes and
-    each face's 12 corner bytes copied out as one opaque item: a structured read copies the
-    unaligned int32 fields one by one, several times slower on a big mesh."""
+    records, or ``None`` if a face is not a triangle. The records are read in steps into one
+    buffer, and each face's 12 corner bytes copied out as one opaque item: a structured read
+    copies the unaligned int32 fields one by one, several times slower on a big mesh."""
     width = count_type.itemsize
-    raw = np.fromfile(path, dtype=np.uint8, count=count * (width + 12), offset=offset)
-    if raw.size != count * (width + 12):
-        raise MeshError(path, None, "PLY file ends inside its face element")
-    raw = raw.reshape(count, width + 12)
-    counts = raw[:, 0] if width == 1 else np.ascontiguousarray(raw[:, :width]).view(count_type).ravel()
-    if count and not np.all(counts == 3):
-        return None
-    del counts
-    corner_bytes = np.dtype({"names": ["corners"], "formats": ["V12"], "offsets": [width], "itemsize": width + 12})
-    corners = np.ascontiguousarray(raw.reshape(-1).view(corner_bytes)["corners"]).view(index_type).reshape(count, 3)
-    del raw
+    stride = width + 12
+    record = np.dtype({"names": ["corners"], "formats": ["V12"], "offsets": [width], "itemsize": stride})
+    corners = np.empty((count, 3), dtype=index_type.newbyteorder("="))
+    rows = corners.view("V12").reshape(-1)
+    step = max(1, FACE_READ_STEP_BYTES // stride)
+    buffer = np.empty(min(step, max(count, 1)) * stride, dtype=np.uint8)
+    with open(path, "rb") as f:
+        f.seek(offset)
+        for first in range(0, count, step):
+            n = min(step, count - first)
+            chunk = buffer[:n * stride]
+            if f.readinto(memoryview(chunk)) != chunk.size:
+                raise MeshError(path, None, "PLY file ends inside its face element")
+            counts = chunk[::stride] if width == 1 else np.ascontiguousarray(
+                chunk.reshape(n, stride)[:, :width]).view(count_type).ravel()
+            if not np.all(counts == 3):
+                return None
+            rows[first:first + n] = chunk.view(record)["corners"]
     if not index_type.isnative:
-        corners = corners.byteswap().view(index_type.newbyteorder("="))
+        corners.byteswap(inplace=True)  # the bytes were copied as stored
     return corners.view(np.uint32 if index_type.kind == "u" else np.int32)
 
 
