@@ -155,3 +155,54 @@ def test_the_finite_check_tells_overflowing_sums_from_non_finite_coordinates():
         broken[1, 2] = bad
         with pytest.raises(meshes.MeshError, match="non-finite"):
             meshes.validate_arrays(broken, faces, "broken.ply")
+
+
+# -- the C readers and passes under mutated input: a mesh or one MeshError line, never a crash --
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+CUBE_OBJ = "".join(f"v {x} {y} {z}\n" for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)) + \
+    "f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n"
+MUTATIONS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+def _loads_or_refuses(path):
+    try:
+        mesh = meshes.load_mesh(str(path), ".")
+    except meshes.MeshError as exc:
+        assert str(exc).startswith(str(path)) and "\n" not in str(exc)
+        return
+    assert mesh.face_count > 0 and np.isfinite(mesh.normals).all()
+    mesh.closed  # the closed test runs on whatever loaded
+
+
+@MUTATIONS
+@given(st.data())
+def test_mutated_obj_text_loads_or_is_refused(tmp_path, data):
+    text = CUBE_OBJ
+    for _ in range(data.draw(st.integers(1, 5))):
+        i = data.draw(st.integers(0, len(text)))
+        j = data.draw(st.integers(i, min(len(text), i + 8)))
+        text = text[:i] + data.draw(st.text(alphabet="vf0123456789-+./eE \t\r\n#x", max_size=8)) + text[j:]
+    path = tmp_path / "m.obj"
+    path.write_text(text)
+    _loads_or_refuses(path)
+
+
+@MUTATIONS
+@given(st.data())
+def test_mutated_binary_ply_loads_or_is_refused(tmp_path, data):
+    from viewer.mesh_readers import write_binary_ply
+
+    positions, faces = torus_arrays(6, 4)
+    path = tmp_path / "m.ply"
+    write_binary_ply(str(path), positions, faces)
+    raw = bytearray(path.read_bytes())
+    body = raw.index(b"end_header\n") + len(b"end_header\n")
+    for _ in range(data.draw(st.integers(1, 6))):
+        at = data.draw(st.integers(body, len(raw) - 1))
+        raw[at] = data.draw(st.integers(0, 255))
+    cut = data.draw(st.integers(body, len(raw)))
+    path.write_bytes(bytes(raw[:cut]))
+    _loads_or_refuses(path)
