@@ -27,63 +27,25 @@ MAX_KERNEL_VERTICES = 2**31
 ALL_HASH_BITS = 2**64 - 1
 
 
-def _spread_bits(x: np.ndarray) -> np.ndarray:
-    """10-bit integers -> every third bit (the Morton interleave)."""
-    x = x & 0x3FF
-    x = (x | (x << 16)) & 0x30000FF
-    x = (x | (x << 8)) & 0x300F00F
-    x = (x | (x << 4)) & 0x30C30C3
-    return (x | (x << 2)) & 0x9249249
-
-
-def _index_type(count: int):
-    """int32 where ``count`` ids fit (half the memory of int64 for a big mesh's arrays)."""
-    return np.int32 if count < 2**31 else np.int64
-
-
-# Faces per step where a pass over the faces would otherwise make (F, 3, 3) temporaries.
-CHUNK_FACES = 1 << 20
-
-
-def morton_codes(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
-    """30-bit Morton code of each face's centroid in a 1024^3 grid over the centroids' box."""
-    centroids = np.empty((indices.shape[0], 3), dtype=np.float32)
-    for start in range(0, indices.shape[0], CHUNK_FACES):
-        part = indices[start:start + CHUNK_FACES]
-        np.add(positions[part[:, 0]], positions[part[:, 1]], out=centroids[start:start + part.shape[0]],
-               casting="unsafe")
-        centroids[start:start + part.shape[0]] += positions[part[:, 2]]
-    lo, hi = centroids.min(axis=0), centroids.max(axis=0)
-    scale = (1023.0 / np.maximum(hi - lo, 1e-30)).astype(np.float32)
-    code = np.zeros(indices.shape[0], dtype=np.int64)
-    for axis in range(3):
-        cells = ((centroids[:, axis] - lo[axis]) * scale[axis]).astype(np.int64)
-        code |= _spread_bits(np.clip(cells, 0, 1023)) << axis
-    return code
-
-
 def coherent_order(positions: np.ndarray, indices: np.ndarray):
-    """(face order, vertex order, renumbered indices): triangles sorted along a Morton curve
-    of their centroids, vertices renumbered in order of first use.
+    """(face order, vertex order, renumbered indices): triangles sorted (stably) along a Morton
+    curve of their centroids, vertices renumbered in order of first use. One pass in C with a
+    radix sort.
 
-    Neighbouring triangles then share vertices within the GL's small post-transform cache
-    (llvmpipe: about a third fewer vertex-shader runs and fetches on the built-in meshes,
-    whose subdivision order scatters neighbours). Only the order changes, so a pixel can come
-    out differently only where two triangles tie exactly in depth."""
-    face_count, vertex_count = indices.shape[0], positions.shape[0]
-    _, face_order = sort_with_index(morton_codes(positions, indices), max(1, (face_count - 1).bit_length()))
-    faces = indices[face_order]
-    flat = faces.ravel()
-    # First use of each vertex (unused: flat.size): assigned backwards, the earliest use is
-    # written last (repeated indices in an assignment take the last value).
-    first = np.full(vertex_count, flat.size, dtype=np.int64)
-    first[flat[::-1]] = np.arange(flat.size - 1, -1, -1, dtype=np.int64)
-    _, vertex_order = sort_with_index(first, max(1, (vertex_count - 1).bit_length()))
-    vertex_order = vertex_order[:np.count_nonzero(first < flat.size)]
-    del first
-    renumber = np.empty(vertex_count, dtype=_index_type(vertex_count))
-    renumber[vertex_order] = np.arange(vertex_order.size)
-    return face_order, vertex_order, renumber[faces]
+    The code of a face is the 30-bit Morton interleave of its centroid's cell in a 1024^3 grid
+    over the centroids' box (centroid p0 + p1 + p2 summed in float32; cell = clamp(int((c - lo)
+    * float32(1023 / max(hi - lo, 1e-30))), 0, 1023) per axis). Neighbouring triangles then
+    share vertices within the GL's small post-transform cache (llvmpipe: about a third fewer
+    vertex-shader runs and fetches on the built-in meshes, whose subdivision order scatters
+    neighbours). Only the order changes, so a pixel can come out differently only where two
+    triangles tie exactly in depth."""
+    positions, wide = _coordinates(positions)
+    indices, indices_wide = _triangles(indices)
+    face_order = np.empty(indices.shape[0], dtype=np.int64)
+    vertex_order = np.empty(positions.shape[0], dtype=np.int64)
+    renumbered = np.empty(indices.shape, dtype=np.int32)
+    used = _kernels.coherent_order(positions, wide, indices, indices_wide, face_order, vertex_order, renumbered)
+    return face_order, vertex_order[:used], renumbered
 
 
 def encloses_volume(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray | None = None,
@@ -159,14 +121,6 @@ def vertex_normals(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray,
         positions, wide, indices, indices_wide, _weld_array(weld, positions.shape[0]), normals,
         float(degenerate_length), progress)
     return normals, degenerate_faces, degenerate_normals
-
-
-def sort_with_index(keys: np.ndarray, bits: int) -> tuple[np.ndarray, np.ndarray]:
-    """(sorted keys' top ``64 - bits`` bits, the order): non-negative int64 ``keys`` < 2**(63 - bits)
-    with each element's index packed into the low ``bits`` bits, then one np.sort (a vectorised
-    integer sort, several times faster than np.argsort here)."""
-    packed = np.sort((keys << np.int64(bits)) | np.arange(keys.size, dtype=np.int64))
-    return packed >> np.int64(bits), packed & np.int64((1 << bits) - 1)
 
 
 def interleave(positions: np.ndarray, normals: np.ndarray, center, order=None, start: int = 0,
