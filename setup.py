@@ -4,8 +4,11 @@ else about the package is in pyproject.toml."""
 from setuptools import Extension, setup
 
 setup(ext_modules=[Extension(
-    "viewer._mesh_kernels", ["viewer/_mesh_kernels.c"],
+    "viewer._mesh_kernels",
+    [f"viewer/_mesh_kernels/{name}.c" for name in ("module", "normals", "closed", "order", "obj")],
+    depends=["viewer/_mesh_kernels/kernels.h"],
     # -O3: its unrolled loops take a third off the normals pass here (bit-identical results).
     # No fused multiply-adds: the normals round the same on every machine (x86-64, aarch64).
-    extra_compile_args=["-O3", "-ffp-contract=off"],
+    # Hidden symbols: the passes' names cannot clash with another library's in the process.
+    extra_compile_args=["-O3", "-ffp-contract=off", "-fvisibility=hidden"],
 )])

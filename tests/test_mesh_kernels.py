@@ -1,4 +1,4 @@
-"""The C passes (viewer/_mesh_kernels.c) against their definitions written in NumPy here."""
+"""The C passes (viewer/_mesh_kernels/) against their definitions written in NumPy here."""
 
 from __future__ import annotations
 

@@ -3,7 +3,7 @@ vertex buffer's rows, a cache-friendly order.
 
 Used by :mod:`viewer.meshes` (smooth normals across seams) and the renderer (back-face
 culling of closed meshes, the rows and the triangle order uploaded to the GPU). The O(n)
-passes are C (viewer/_mesh_kernels.c, the GIL released); this module checks their inputs and
+passes are C (viewer/_mesh_kernels/, the GIL released); this module checks their inputs and
 states their definitions. The coherent order stays NumPy: only many frames repay it.
 """
 
@@ -16,7 +16,7 @@ import numpy as np
 try:
     from . import _mesh_kernels as _kernels
 except ImportError as error:  # a source tree nobody built: say how to build it
-    raise ImportError("viewer._mesh_kernels (viewer/_mesh_kernels.c) is not built: run `sh scripts/setup.sh`, "
+    raise ImportError("viewer._mesh_kernels (viewer/_mesh_kernels/*.c) is not built: run `sh scripts/setup.sh`, "
                       "or `pip install -e .` with a C compiler and Python's headers") from error
 
 # A piece encloses a volume when it exceeds this fraction of its bounding cube's (rounding
@@ -60,7 +60,7 @@ def encloses_volume(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray
     mesh's centre: small coordinates, small rounding), so front faces point outward. A ray
     from an eye outside such a surface enters it through a front face before it can reach a
     back face, so with the depth test, culling back faces changes no pixel.
-    One pass in C (viewer/_mesh_kernels.c): per-vertex sorted edge lists, union-find pieces.
+    One pass in C (viewer/_mesh_kernels/closed.c): edges filed per vertex, union-find pieces.
     """
     positions, wide = _coordinates(positions)
     indices, indices_wide = _triangles(indices)
