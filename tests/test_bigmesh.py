@@ -199,34 +199,39 @@ def test_one_shot_renders_skip_the_reordering_of_big_meshes_only():
     assert renderer.reorder_pays(Big)
 
 
-def test_a_one_shot_render_of_a_big_closed_mesh_is_culled_in_its_own_order(headless, tmp_path, monkeypatch):
-    """The closed test runs in a thread from the load on (Mesh.closed); a one-shot render
-    culls with it and keeps the file's triangle order; the image is the reordered one."""
+def test_a_one_shot_render_culls_a_big_closed_mesh_in_its_own_order_while_it_pays(headless, tmp_path, monkeypatch):
+    """A one-shot render keeps a big mesh's own order; it culls it (the closed test) up to
+    ONE_SHOT_CULL_DENSITY faces a pixel; the image is the reordered one either way."""
     from viewer.renderer import draw
 
     monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 1000)      # the 16k-face torus counts as big
-    monkeypatch.setattr(meshes, "CLOSED_TEST_THREAD_FACES", 1000)
     positions, faces = _scrambled_torus()
     write_binary_ply(str(tmp_path / "t.ply"), positions, faces)
     (tmp_path / "s.toml").write_text(SCENE.format(mesh="t.ply"))
     scene = viewer.load_scene(str(tmp_path / "s.toml"))
     mesh = scene.objects[0].geometry
-    assert mesh.closed_test is not None
+    pixels = scene.render.size[0] * scene.render.size[1]
     renderer = headless.renderer
+    images = {}
     try:
         renderer.expected_frames = 1
-        image = headless.render(scene).copy()
-        gpu = renderer.gpu_mesh(mesh)
-        assert gpu.closed and gpu.face_order is None
-        renderer.forget_meshes()
+        for density, culled in ((mesh.face_count / pixels, True), (mesh.face_count / pixels / 2, False)):
+            monkeypatch.setattr(draw, "ONE_SHOT_CULL_DENSITY", density)
+            images[culled] = headless.render(scene).copy()
+            gpu = renderer.gpu_mesh(mesh)
+            assert gpu.face_order is None and gpu.closed is culled
+            renderer.forget_meshes()
         renderer.expected_frames = None
         reordered = headless.render(scene).copy()
-        assert renderer.gpu_mesh(mesh).face_order is not None
+        assert renderer.gpu_mesh(mesh).face_order is not None and renderer.gpu_mesh(mesh).closed
     finally:
         renderer.expected_frames = None
         renderer.forget_meshes()
-    differ = (image != reordered).any(axis=-1)  # only where two triangles tie in depth
-    assert differ.mean() < 1e-3
+    for image in images.values():
+        differ = (image != reordered).any(axis=-1)  # only on silhouettes, where triangles tie
+        if differ.any():
+            _, buffers = reference.render_buffers(scene)
+            assert not (differ & ~silhouette_mask(buffers)).any() and differ.mean() < 1e-3
 
 
 def test_background_analyses_swap_in_the_analysed_upload(headless, tmp_path, monkeypatch):

@@ -109,26 +109,12 @@ def test_ids_outside_the_vertices_are_refused_before_any_kernel_reads_them():
         mesh_analysis.weld_positions(positions[:, :2])
 
 
-def test_a_background_result_is_its_value_or_its_exception():
-    assert mesh_analysis.InBackground(lambda x, y=0: x + y, 1, y=2).result() == 3
-
-    def fails():
-        raise MemoryError("no room")
-
-    with pytest.raises(MemoryError, match="no room"):
-        mesh_analysis.InBackground(fails).result()
-
-
-def test_the_closed_test_begun_at_load_agrees_with_the_one_done_on_demand(monkeypatch):
+def test_mesh_closed_is_the_closed_test_about_the_centre():
     positions, faces = torus_arrays(64, 32)
-    monkeypatch.setattr(meshes, "CLOSED_TEST_THREAD_FACES", 100)
-    threaded = meshes.build_mesh(positions, faces)
-    monkeypatch.setattr(meshes, "CLOSED_TEST_THREAD_FACES", 10**9)
-    direct = meshes.build_mesh(positions, faces)
-    assert threaded.closed_test is not None and direct.closed_test is None
-    assert threaded.closed is direct.closed is True
-    opened = meshes.build_mesh(positions, faces[1:])
-    assert opened.closed is False
+    mesh = meshes.build_mesh(positions + np.float32(50.0), faces)
+    assert mesh.closed is True
+    assert meshes.build_mesh(positions, faces[1:]).closed is False
+    assert meshes.build_mesh(positions, faces[:, ::-1]).closed is False
 
 
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])

@@ -9,8 +9,6 @@ states their definitions. The coherent order stays NumPy: only many frames repay
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 
 try:
@@ -71,28 +69,6 @@ def encloses_volume(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray
     scale = max(h - l for l, h in zip(lo, hi)) ** 3
     return _kernels.encloses_volume(positions, wide, indices, indices_wide, weld,
                                     tuple(float(x) for x in origin), MIN_PIECE_VOLUME * scale)
-
-
-class InBackground:
-    """``fn(*args, **kwargs)`` in a daemon thread (the kernels release the GIL);
-    :meth:`result` waits for it and returns its value or raises its exception."""
-
-    def __init__(self, fn, *args, **kwargs):
-        self._value, self._error = None, None
-        self._thread = threading.Thread(target=self._run, args=(fn, args, kwargs), name=fn.__name__, daemon=True)
-        self._thread.start()
-
-    def _run(self, fn, args, kwargs) -> None:
-        try:
-            self._value = fn(*args, **kwargs)
-        except BaseException as error:  # handed to the caller of result()
-            self._error = error
-
-    def result(self):
-        self._thread.join()
-        if self._error is not None:
-            raise self._error
-        return self._value
 
 
 def bounds(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -29,10 +29,6 @@ MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 # Normals shorter than this (after area-weighted averaging) are "degenerate":
 # a thin sheet whose faces cancel, or a vertex used only by zero-area faces.
 DEGENERATE_NORMAL_LENGTH = 1e-12
-# Smooth meshes past this many faces start their closed-mesh test in a thread as soon as they
-# are welded: on a second core it runs beside the normals and the upload, so the back-face
-# culling it licenses pays even for a single frame (docs/speed.md, "Big meshes").
-CLOSED_TEST_THREAD_FACES = 100_000
 
 
 # Where a load reports its progress: progress(stage, fraction) with the stage "reading" or
@@ -75,8 +71,6 @@ class Mesh:
     # Per vertex the smallest index at the same position (weld_positions), kept from the
     # normals for the analyses.
     weld: np.ndarray | None = field(default=None, repr=False)
-    # The closed-mesh test started in a thread at load (build_mesh, big meshes), or None.
-    closed_test: mesh_analysis.InBackground | None = field(default=None, repr=False)
 
     @property
     def face_count(self) -> int:
@@ -101,10 +95,7 @@ class Mesh:
     @cached_property
     def closed(self) -> bool:
         """:func:`viewer.mesh_analysis.encloses_volume` of this mesh, about its centre: whether
-        a renderer may cull its back faces. Computed once; a big mesh's test was started in a
-        thread when it was loaded, so it ran beside the normals and the upload."""
-        if self.closed_test is not None:
-            return self.closed_test.result()
+        a renderer may cull its back faces. Computed once, when first asked."""
         return mesh_analysis.encloses_volume(self.positions, self.indices, self.weld, origin=self.center)
 
 
@@ -153,17 +144,11 @@ def build_mesh(positions, indices, smooth: bool = True, name: str = "", uvs=None
                     *(None if a is None else np.asarray(a, np.float64)[indices].reshape(-1, a.shape[1])
                       for a in (uvs, colors)))
     weld = weld_positions(positions)
-    closed_test = None
-    if indices.shape[0] > CLOSED_TEST_THREAD_FACES:
-        lo, hi = mesh_analysis.bounds(positions)
-        closed_test = mesh_analysis.InBackground(mesh_analysis.encloses_volume, positions, indices, weld,
-                                                 origin=(lo + hi) / 2.0)
     vertex_normals, degenerate_faces, degenerate = mesh_analysis.vertex_normals(
         positions, indices, weld, DEGENERATE_NORMAL_LENGTH, progress)
     return Mesh(positions, vertex_normals, indices, name,
                 {"degenerate_faces": degenerate_faces, "degenerate_normals": degenerate},
-                *(None if a is None else np.ascontiguousarray(a, np.float64) for a in (uvs, colors)), weld=weld,
-                closed_test=closed_test)
+                *(None if a is None else np.ascontiguousarray(a, np.float64) for a in (uvs, colors)), weld=weld)
 
 
 # --- built-in meshes -------------------------------------------------------------

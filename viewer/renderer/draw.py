@@ -28,10 +28,14 @@ from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, mater
 DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
 # The coherent triangle order (viewer/mesh_analysis.py) costs about as much as this many frames
 # of the mesh it speeds up, so a big mesh is reordered only where that many frames are
-# expected; below ANALYSE_ALWAYS_FACES it costs about 0.1 s. The closed-mesh test that
-# licenses culling is one C pass run beside the load (Mesh.closed): every mesh takes it.
+# expected; below ANALYSE_ALWAYS_FACES it costs about 0.1 s.
 ANALYSIS_PAYBACK_FRAMES = 16
 ANALYSE_ALWAYS_FACES = 200_000
+# A mesh drawn once in its own order is culled (after the closed-mesh test, Mesh.closed) only
+# up to this many faces per pixel of the frame: the test costs ~45 ns a face here, and culling
+# saved ~70 ns a face at 16 faces a pixel (4M faces at 512^2) but ~30 ns at 64 (16M), as the
+# vertex work it cannot save takes over from the triangle setup it can (docs/speed.md).
+ONE_SHOT_CULL_DENSITY = 32
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
 
@@ -66,8 +70,9 @@ class Renderer:
     reorder_meshes = True  # False: upload triangles in the mesh's own order (to measure the gain)
     # Frames this renderer expects to draw of each mesh (None: many, an interactive session);
     # 1 for a one-shot render. With "auto" analysis, a big mesh drawn for fewer frames than
-    # its reordering takes to repay keeps its own order (ANALYSIS_PAYBACK_FRAMES); it is
-    # culled when closed either way. True: always reordered; False: the mesh as read, unculled.
+    # its reordering takes to repay keeps its own order (ANALYSIS_PAYBACK_FRAMES), and is
+    # culled when closed where that pays (culling_pays). True: always reordered and culled when
+    # closed; False: the mesh as read, unculled.
     expected_frames: int | None = None
     analyse_meshes: bool | str = "auto"
     # True (the viewer): a big mesh's analyses run in a thread; it draws at once unanalysed,
@@ -102,11 +107,14 @@ class Renderer:
 
     # -- resources ---------------------------------------------------------------
 
-    def gpu_mesh(self, mesh) -> GpuMesh:
+    def gpu_mesh(self, mesh, pixels: int | None = None) -> GpuMesh:
+        """The GpuMesh of ``mesh``, made on first sight for frames of ``pixels`` pixels (None:
+        any; see :meth:`culling_pays`)."""
         entry = self._meshes.get(id(mesh))
         if entry is None or entry.mesh is not mesh:
-            analyse = self.analyse_meshes is not False
             reorder = self.reorder_meshes and self.reorder_pays(mesh)
+            analyse = self.analyse_meshes is True or (
+                self.analyse_meshes == "auto" and (reorder or self.culling_pays(mesh, pixels)))
             if reorder and self.background_analyses and mesh.face_count > ANALYSE_ALWAYS_FACES:
                 # Drawn at once as it is; the analysed upload replaces it when its thread is done.
                 entry = GpuMesh(self.ctx, mesh, analyse=False)
@@ -128,6 +136,12 @@ class Renderer:
     def analyses_ready(self) -> bool:
         """Whether a background analysis finished since the last draw (a redraw swaps it in)."""
         return any(job.done.is_set() for job in self._analyses.values())
+
+    def culling_pays(self, mesh, pixels: int | None) -> bool:
+        """Whether a mesh kept in its own order is worth its closed-mesh test: a small mesh
+        always, a big one while it has at most ONE_SHOT_CULL_DENSITY faces a pixel."""
+        return pixels is None or mesh.face_count <= ANALYSE_ALWAYS_FACES \
+            or mesh.face_count <= ONE_SHOT_CULL_DENSITY * pixels
 
     def reorder_pays(self, mesh) -> bool:
         """Whether ``mesh`` is uploaded in the coherent order: always when ``analyse_meshes`` is
@@ -233,7 +247,7 @@ class Renderer:
         objects = data[objects_offset:materials_offset].view(object_type)
 
         # One Object block per drawn part (Scene.drawables: an object, or each material of one).
-        gpus = [self.gpu_mesh(mesh) for _, mesh, _ in drawables]
+        gpus = [self.gpu_mesh(mesh, width * height) for _, mesh, _ in drawables]
         model_views = view @ np.array([self._model(scene.objects[i], gpu)
                                        for (i, _, _), gpu in zip(drawables, gpus)]).reshape(-1, 4, 4)
         # Shading coordinates: view axes, origin at each object's centre (or at the eye: view space).
