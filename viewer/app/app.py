@@ -7,10 +7,10 @@
 
 The handlers are :mod:`viewer.app.input`, keys :mod:`viewer.app.keymap`, drags
 :mod:`viewer.app.mouse`, overlays :mod:`viewer.app.overlays`, background loads
-:mod:`viewer.app.loading`, the error view :mod:`viewer.app.error_controller`, warming
-:mod:`viewer.app.prewarm`, the window's arrangement :mod:`viewer.app.layout`, and what the
-UI shows :mod:`viewer.app.status`.
-Background work posts to one :class:`~viewer.app.events.EventQueue` that wakes the loop.
+and uploads :mod:`viewer.app.loading`, the error view :mod:`viewer.app.error_controller`,
+warming :mod:`viewer.app.prewarm`, the window's arrangement :mod:`viewer.app.layout`, and
+what the UI shows :mod:`viewer.app.status`. Background work posts to one
+:class:`~viewer.app.events.EventQueue` that wakes the loop.
 """
 
 from __future__ import annotations
@@ -64,9 +64,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.orbit = OrbitCamera(scene.camera)
         self.events = EventQueue(getattr(window, "post_empty_event", None))
         self.renderer = Renderer(self.ctx, shader_dir)
-        self.renderer.background_analyses = True  # a big mesh draws at once, analysed later
-        # Simplified stand-ins of big meshes for the frames drawn while the camera moves; the
-        # status bar names them while they are drawn (drawn_simplified).
+        self.renderer.background_analyses = self.renderer.stepped_uploads = True  # big meshes: see loading.py
+        # stand-ins of big meshes, drawn while the camera moves; the status bar names them (drawn_simplified)
         self.stand_ins = StandIns()
         self.drawn_simplified: str | None = None
         self._drawn_camera = None
@@ -275,7 +274,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
                 or self.errors.running or (settle is not None and now >= settle)
                 or (self.panel is not None and self.panel.input_pending)
                 or self.load_job is not None or self.drawn_simplified is not None
-                or self.renderer.analyses_ready())
+                or self.renderer.analyses_ready() or self.renderer.uploads_pending())
 
     def _render_signature(self) -> tuple:
         o = self.options
@@ -287,6 +286,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         window is minimised (a 0x0 framebuffer): nothing is drawn then."""
         start = time.perf_counter()
         self.poll()
+        self.continue_upload()  # the loaded scene's meshes, then analysed uploads: one step
         self._dirty = False
         width, height = self.view_size
         if width <= 0 or height <= 0:

@@ -1,8 +1,11 @@
 """Loading scenes and meshes in the background (trimesh can take seconds).
 
 A :class:`LoadJob` reads in a thread and posts a ``"load"`` event when it is done; the
-frame loop then applies it (:func:`scene_with_mesh` for a mesh). A failure is a message,
-and the current scene stays.
+frame loop then uploads the new scene's meshes to the GPU a step a frame (its stage
+"upload", :meth:`~viewer.renderer.Renderer.upload_step`) and switches to it once they are
+all up (:func:`scene_with_mesh` for a mesh). Until then the current scene stays drawn and
+orbitable, as during the reading; a failure, reading or uploading, is a message, and the
+current scene stays.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from dataclasses import replace
 
 from ..errors import ViewerError
 from ..meshes import MESH_SUFFIXES
+from ..renderer.gpu_mesh import UPLOAD_STEP_BYTES
 from ..scene import Material, Scene, SceneObject, load_scene
 from .status import TITLE, scene_label
 
@@ -38,7 +42,8 @@ class LoadJob:
         self.kind, self.path, self.keep_camera_if_same = kind, path, keep_camera_if_same
         self.result = None
         self.error: str | None = None
-        self.stage, self.fraction = "reading", 0.0  # a mesh load's progress (the status bar's)
+        self.stage, self.fraction = "reading", 0.0  # a load's progress (the status bar's)
+        self.staged = None  # (scene, path, keep_camera, fit, message) while its meshes go up
         self.done = threading.Event()
         self._events = events
         threading.Thread(target=self._run, name=f"load-{kind}", daemon=True).start()
@@ -90,30 +95,63 @@ class SceneLoading:
         if kind is None:
             self.message(not_loadable_message(path), "error")
             return
+        self._drop_staged()
         self.load_job = LoadJob(kind, path, self.events)
         self.message(f"loading {os.path.basename(path)} ...")
 
     def wait_for_load(self, timeout: float = 30.0) -> None:
-        """Block until a background load finished and apply it (scripts and tests)."""
+        """Block until a background load finished and apply it, uploaded whole (scripts and tests)."""
         if self.load_job is not None:
             self.load_job.done.wait(timeout)
         self._apply_load()
+        self.continue_upload(max_bytes=None)
 
     def _apply_load(self) -> None:
+        """A finished read: an error is a message; a scene goes to the upload stage."""
         job = self.load_job
-        if job is None or not job.done.is_set():
+        if job is None or not job.done.is_set() or job.staged is not None:
             return
-        self.load_job = None
         if job.error:
+            self.load_job = None
             self.message(job.error, "error")
         elif job.kind == "mesh":
             geometry, parts = job.result
-            self._set_scene(scene_with_mesh(self.scene, job.path, geometry, parts), None, fit=True)
-            self.message(f"mesh {os.path.basename(job.path)}: {geometry.face_count} faces")
+            job.staged = (scene_with_mesh(self.scene, job.path, geometry, parts), None, False, True,
+                          f"mesh {os.path.basename(job.path)}: {geometry.face_count} faces")
         else:
             keep_camera = job.keep_camera_if_same is not None and job.result.camera == job.keep_camera_if_same
-            self._set_scene(job.result, job.path, keep_camera=keep_camera)
-            self.message(f"scene {os.path.basename(job.path)} loaded")
+            job.staged = (job.result, job.path, keep_camera, False, f"scene {os.path.basename(job.path)} loaded")
+        if job.staged is not None:
+            job.stage, job.fraction = "upload", 0.0
+
+    def continue_upload(self, max_bytes=UPLOAD_STEP_BYTES) -> None:
+        """One frame's step of the GPU uploads (None: all at once): the loaded scene's meshes,
+        then the analysed uploads of big meshes; the loaded scene replaces the current one
+        when its meshes are all up. A GL failure (out of memory) keeps the current scene."""
+        job = self.load_job
+        staged = job.staged if job is not None else None
+        meshes = [mesh for _, mesh, _ in staged[0].drawables()] if staged else []
+        try:
+            job_fraction = self.renderer.upload_step(meshes, 1 << 62 if max_bytes is None else max_bytes)
+        except Exception as exc:  # moderngl.Error: the buffers could not be made or filled
+            self._drop_staged()
+            self.message(f"{job.path if staged else 'upload'}: cannot upload to the GPU: {exc}", "error")
+            return
+        if staged:
+            job.fraction = job_fraction
+            if job_fraction >= 1.0:
+                self.load_job = None
+                scene, path, keep_camera, fit, text = staged
+                self._set_scene(scene, path, keep_camera=keep_camera, fit=fit)
+                self.message(text)
+
+    def _drop_staged(self) -> None:
+        """Forget a load whose meshes are going up (another load replaces it, or it failed)."""
+        job = self.load_job
+        if job is not None and job.staged is not None:
+            self.load_job = None
+            self.renderer.forget_meshes(keep=[mesh for _, mesh, _ in self.scene.drawables()])
+            self._dirty = True
 
     def _set_scene(self, scene: Scene, path: str | None, keep_camera: bool = False, fit: bool = False) -> None:
         same_file = bool(path) and os.path.abspath(path) == self.scene_path

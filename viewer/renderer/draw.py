@@ -15,7 +15,7 @@ from ..features import Features, derive_features
 from ..scene import MAX_LIGHTS, Camera, Scene
 from ..transforms import translation
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
-from .gpu_mesh import BackgroundAnalysis, GpuMesh
+from .gpu_mesh import UPLOAD_STEP_BYTES, BackgroundAnalysis, GpuMesh
 from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
 from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, materials_dtype, object_dtype,
                        pack_frame, pack_objects, padded)
@@ -71,6 +71,9 @@ class Renderer:
     # True (the viewer): a big mesh's analyses run in a thread; it draws at once unanalysed,
     # and the analysed upload swaps in on the first draw after they finish (analyses_ready).
     background_analyses = False
+    # True (the viewer): the analysed upload that replaces a big mesh is filled by upload_step,
+    # a slice a frame, and swapped in by the first draw after it is complete.
+    stepped_uploads = False
     # Deferred shading, when draw() is given its target: "auto" (DEFERRED_RULES), True, False.
     deferred: bool | str = "auto"
     # Where the coordinates lighting is computed in have their origin (frame.glsl): "object", each
@@ -100,31 +103,64 @@ class Renderer:
 
     # -- resources ---------------------------------------------------------------
 
-    def gpu_mesh(self, mesh) -> GpuMesh:
+    def gpu_mesh(self, mesh, stepped: bool = False) -> GpuMesh:
+        """The GpuMesh of ``mesh``, made on first sight; ``stepped``: its buffers made empty, for
+        :meth:`upload_step` to fill (a draw completes whatever is left first)."""
         entry = self._meshes.get(id(mesh))
         if entry is None or entry.mesh is not mesh:
             analyse = self.analyses_pay(mesh)
             if analyse and self.background_analyses and mesh.face_count > ANALYSE_ALWAYS_FACES:
                 # Drawn at once as it is; the analysed upload replaces it when its thread is done.
-                entry = GpuMesh(self.ctx, mesh, self.reorder_meshes, analyse=False)
+                entry = GpuMesh(self.ctx, mesh, self.reorder_meshes, analyse=False, stepped=stepped)
                 self._analyses[id(mesh)] = BackgroundAnalysis(mesh, self.reorder_meshes)
             else:
-                entry = GpuMesh(self.ctx, mesh, self.reorder_meshes, analyse)
+                entry = GpuMesh(self.ctx, mesh, self.reorder_meshes, analyse, stepped=stepped)
             self._meshes[id(mesh)] = entry
         elif not entry.analysed and id(mesh) in self._analyses:
             job = self._analyses[id(mesh)]
-            if job.done.is_set() and job.mesh is mesh:
+            if job.mesh is mesh and self._swappable(job):
                 del self._analyses[id(mesh)]
                 if job.result is not None:
+                    if job.upload is None:
+                        job.upload = GpuMesh(self.ctx, mesh, self.reorder_meshes, analysis=job.result)
+                    job.upload.upload()
                     entry.release()
                     self._models.clear()  # its keys hold the replaced GpuMesh
-                    entry = self._meshes[id(mesh)] = GpuMesh(self.ctx, mesh, self.reorder_meshes,
-                                                             analysis=job.result)
+                    entry = self._meshes[id(mesh)] = job.upload
+        if not stepped:
+            entry.upload()  # the rest of a stepped upload: a draw never sees a partly filled buffer
         return entry
 
+    def upload_step(self, meshes=(), max_bytes: int = UPLOAD_STEP_BYTES) -> float:
+        """One step of the uploads in progress (the viewer calls it once a frame): about
+        ``max_bytes`` of ``meshes``' buffers (made empty on first sight, in order), then of the
+        analysed uploads that replace big meshes (``stepped_uploads``). The share of
+        ``meshes``' bytes uploaded, 1.0 when all are complete."""
+        budget, done, total = max_bytes, 0, 0
+        for mesh in meshes:
+            entry = self.gpu_mesh(mesh, stepped=True)
+            budget -= entry.upload(budget) if budget > 0 else 0
+            done, total = done + entry.uploaded_bytes, total + entry.total_bytes
+        for job in list(self._analyses.values()) if self.stepped_uploads else ():
+            if budget > 0 and job.done.is_set() and job.result is not None:
+                if job.upload is None:
+                    job.upload = GpuMesh(self.ctx, job.mesh, self.reorder_meshes, analysis=job.result, stepped=True)
+                budget -= job.upload.upload(budget)
+        return done / total if total else 1.0
+
+    def uploads_pending(self) -> bool:
+        """Whether :meth:`upload_step` has an analysed upload left to fill."""
+        return any(job.done.is_set() and job.result is not None and not (job.upload and job.upload.complete)
+                   for job in self._analyses.values())
+
     def analyses_ready(self) -> bool:
-        """Whether a background analysis finished since the last draw (a redraw swaps it in)."""
-        return any(job.done.is_set() for job in self._analyses.values())
+        """Whether a background analysis finished since the last draw (a redraw swaps it in;
+        under ``stepped_uploads`` once upload_step has filled its buffers)."""
+        return any(self._swappable(job) for job in self._analyses.values())
+
+    def _swappable(self, job) -> bool:
+        return job.done.is_set() and (not self.stepped_uploads or job.result is None
+                                      or (job.upload is not None and job.upload.complete))
 
     def analyses_pay(self, mesh) -> bool:
         """Whether ``mesh`` is uploaded analysed (coherent order, closed-mesh culling): always
@@ -142,7 +178,8 @@ class Renderer:
         keep_ids = {id(m) for m in keep}
         for key in [k for k in self._meshes if k not in keep_ids]:
             self._meshes.pop(key).release()
-        self._analyses = {k: job for k, job in self._analyses.items() if k in keep_ids}
+        for key in [k for k in self._analyses if k not in keep_ids]:
+            self._analyses.pop(key).release()
         self._models.clear()
         self._release_textures()
 
@@ -365,6 +402,8 @@ class Renderer:
             entry.release()
         self._meshes.clear()
         self._release_textures()
+        for job in self._analyses.values():
+            job.release()
         self._analyses.clear()
         self._models.clear()
         self._cameras.clear()

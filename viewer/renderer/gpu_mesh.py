@@ -9,6 +9,11 @@ import numpy as np
 
 from ..mesh_analysis import coherent_order, encloses_volume
 
+VERTEX_BYTES = 24  # a vertex row: position - centre, normal, float32
+# Bytes a stepped upload fills per frame: about 7 ms of interleaving and buffer writes on
+# this machine (llvmpipe), so the viewer keeps drawing frames while a big mesh goes up.
+UPLOAD_STEP_BYTES = 8 << 20
+
 
 class GpuMesh:
     """Vertex and index buffers of one mesh; positions are stored relative to the mesh's
@@ -21,9 +26,14 @@ class GpuMesh:
     not changed).
     ``closed`` says whether back faces may be culled (:func:`encloses_volume`).
     ``analyse=False`` skips both analyses (a mesh drawn once: they would cost more than
-    they save); the buffers then hold the mesh's own order and nothing is culled."""
+    they save); the buffers then hold the mesh's own order and nothing is culled.
 
-    def __init__(self, ctx, mesh, reorder: bool = True, analyse: bool = True, analysis=None):
+    ``stepped=True`` (the viewer, for big meshes): the buffers are made at full size but
+    empty, and :meth:`upload` fills them slice by slice, each slice interleaved as it goes,
+    so no frame holds the whole interleaved copy or waits for all of it; ``complete`` says
+    when it may be drawn. The bytes are the same either way."""
+
+    def __init__(self, ctx, mesh, reorder: bool = True, analyse: bool = True, analysis=None, stepped: bool = False):
         self.mesh = mesh  # keeps id(mesh) valid for the cache
         self.center = mesh.center
         self.half_extent = mesh.positions.max(axis=0) - mesh.center
@@ -32,14 +42,54 @@ class GpuMesh:
         self.analysed = analysis is not None
         face_order, vertex_order, indices, closed = analysis or (None, None, mesh.indices, False)
         self.face_order = face_order
-        self.vbo = ctx.buffer(_interleaved(mesh, self.center, vertex_order))
         # int32 indices (validated non-negative) go up as they are, without a copy.
-        self.ibo = ctx.buffer(indices.view("u4") if indices.dtype == np.int32 else indices.astype("u4"))
+        indices = indices.view("u4") if indices.dtype == np.int32 else indices.astype("u4")
         self.index_count = mesh.indices.size
         self.closed = closed
         self.vertex_order = vertex_order  # None: uploaded in the mesh's own order
         self.material_vbo = None  # texture coordinates and colours, made when a program reads them
         self.vaos: dict[int, object] = {}
+        vertices = mesh.positions.shape[0] if vertex_order is None else vertex_order.size
+        self.total_bytes = vertices * VERTEX_BYTES + indices.nbytes
+        if stepped:
+            self.vbo = ctx.buffer(reserve=vertices * VERTEX_BYTES)
+            self.ibo = ctx.buffer(reserve=indices.nbytes)
+            self._pending = (vertices, indices.reshape(-1))
+            self.uploaded_bytes = 0
+        else:
+            self.vbo = ctx.buffer(_interleaved(mesh, self.center, vertex_order))
+            self.ibo = ctx.buffer(indices)
+            self._pending = None
+            self.uploaded_bytes = self.total_bytes
+
+    @property
+    def complete(self) -> bool:
+        """Whether both buffers are filled (a stepped upload's last slice written)."""
+        return self._pending is None
+
+    def upload(self, max_bytes: int | None = None) -> int:
+        """Fill the next slices of a stepped upload, vertex rows then indices, about
+        ``max_bytes`` in all (None: the rest); the bytes written."""
+        if self._pending is None:
+            return 0
+        vertices, indices = self._pending
+        budget = self.total_bytes if max_bytes is None else max(int(max_bytes), VERTEX_BYTES)
+        written, vertex_bytes = 0, vertices * VERTEX_BYTES
+        if self.uploaded_bytes < vertex_bytes:
+            start = self.uploaded_bytes // VERTEX_BYTES
+            stop = min(vertices, start + budget // VERTEX_BYTES)
+            self.vbo.write(_interleaved(self.mesh, self.center, self.vertex_order, start, stop),
+                           offset=start * VERTEX_BYTES)
+            written = (stop - start) * VERTEX_BYTES
+        if self.uploaded_bytes + written >= vertex_bytes and (budget - written) // 4:
+            start = (self.uploaded_bytes + written - vertex_bytes) // 4
+            stop = min(indices.size, start + (budget - written) // 4)
+            self.ibo.write(indices[start:stop], offset=start * 4)
+            written += (stop - start) * 4
+        self.uploaded_bytes += written
+        if self.uploaded_bytes >= self.total_bytes:
+            self._pending = None
+        return written
 
     def _material_buffer(self, ctx):
         """(u, v, r, g, b) per vertex: (0, 0) without UVs, white without colours."""
@@ -93,17 +143,20 @@ def analyse_for_upload(mesh, reorder: bool = True) -> tuple:
     return face_order, vertex_order, indices, closed
 
 
-def _interleaved(mesh, center, vertex_order=None) -> np.ndarray:
-    """(V, 6) float32 rows (position - centre, normal), in ``vertex_order`` if given; the
-    float64 differences are rounded per step, without (V, 3) float64 temporaries."""
+def _interleaved(mesh, center, vertex_order=None, start: int = 0, stop: int | None = None) -> np.ndarray:
+    """(V, 6) float32 rows (position - centre, normal), in ``vertex_order`` if given, rows
+    ``start:stop`` of it (all by default); the float64 differences are rounded per step,
+    without (V, 3) float64 temporaries."""
     count = mesh.positions.shape[0] if vertex_order is None else vertex_order.size
-    out = np.empty((count, 6), dtype="f4")
+    stop = count if stop is None else min(stop, count)
+    out = np.empty((stop - start, 6), dtype="f4")
     step = 1 << 16  # small steps: their temporaries are reused from the heap, not faulted in
-    for start in range(0, count, step):
-        rows = slice(start, min(start + step, count))
+    for first in range(start, stop, step):
+        rows = slice(first, min(first + step, stop))
         pick = rows if vertex_order is None else vertex_order[rows]
-        np.subtract(mesh.positions[pick], center, out=out[rows, :3], casting="unsafe")
-        out[rows, 3:] = mesh.normals[pick]
+        here = slice(rows.start - start, rows.stop - start)
+        np.subtract(mesh.positions[pick], center, out=out[here, :3], casting="unsafe")
+        out[here, 3:] = mesh.normals[pick]
     return out
 
 
@@ -112,6 +165,7 @@ class BackgroundAnalysis:
 
     def __init__(self, mesh, reorder: bool):
         self.mesh, self.result = mesh, None
+        self.upload = None  # the analysed GpuMesh once made (Renderer.upload_step fills it a step a frame)
         self.done = threading.Event()
         threading.Thread(target=self._run, args=(reorder,), name="mesh-analysis", daemon=True).start()
 
@@ -122,3 +176,9 @@ class BackgroundAnalysis:
             self.result = None
         finally:
             self.done.set()
+
+    def release(self) -> None:
+        """The analysed upload's buffers, if it was begun and is dropped before its swap."""
+        if self.upload is not None:
+            self.upload.release()
+            self.upload = None
