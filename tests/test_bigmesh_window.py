@@ -1,17 +1,24 @@
-"""The viewer with a big mesh (a modest one counted as big): loading shows its stage, a
-failed load keeps the scene, orbiting draws the simplified stand-in and says so, and the
-exact mesh is back once the camera stops; screenshots always see the exact mesh."""
+"""The viewer with a big mesh: loading a 1M-face file keeps frames coming in each of its
+stages (reading, normals, upload) with the progress bar on screen, the old scene drawn
+until the new one is up; a failed load or upload keeps the scene; orbiting (a modest mesh
+counted as big) draws the simplified stand-in and says so, and the exact mesh is back once
+the camera stops; screenshots always see the exact mesh."""
 
 from __future__ import annotations
 
+import collections
+import threading
+
 import numpy as np
 import pytest
+from PIL import Image
 
 import viewer
 from app_harness import session
 from viewer import lod
 from viewer.bench.bigmesh import torus_arrays
 from viewer.mesh_readers import write_binary_ply
+from viewer.app.loading import LoadJob
 from viewer.app.status import build_status
 from viewer.renderer import HeadlessRenderer, draw
 
@@ -24,7 +31,7 @@ def make_scene():
 
 @pytest.fixture(scope="module")
 def viewer_session():
-    with session((320, 240)) as s:
+    with session((640, 480)) as s:  # the status bar fits (it shows the load's progress)
         yield s
 
 
@@ -84,3 +91,90 @@ def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(vi
     assert app.scene.objects[0].geometry is exact_mesh
     assert app.messages[-1].level == "error" and "broken.ply" in app.messages[-1].text
     assert app.ctx.error == "GL_NO_ERROR"
+
+
+@pytest.fixture(scope="module")
+def million_faces(tmp_path_factory):
+    """A scene file with a 1,048,576-face torus (25 MB on the GPU: a few upload steps)."""
+    folder = tmp_path_factory.mktemp("million")
+    positions, faces = torus_arrays(1024, 512)
+    write_binary_ply(str(folder / "torus_1M.ply"), positions, faces)
+    (folder / "torus_1M.toml").write_text('[camera]\neye = [0.0, 1.6, 3.2]\n[[lights]]\ntype = "point"\n'
+                                          'position = [2.0, 3.0, 3.0]\n[[objects]]\nmesh = "torus_1M.ply"\n')
+    return str(folder / "torus_1M.toml")
+
+
+def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(viewer_session, million_faces, tmp_path,
+                                                                   monkeypatch):
+    """The app's own loop (App.run) draws the frames; the reading thread waits at each of
+    its stages until the window has drawn frames that show it, so a window blocked by the
+    load would stop the load itself (and fail here, with no timing involved)."""
+    frames_in = collections.Counter()
+    seen = threading.Condition()
+    report = LoadJob._progress
+
+    def progress(job, stage, fraction):
+        report(job, stage, fraction)
+        with seen:
+            seen.wait_for(lambda: frames_in[stage] >= 3, timeout=60)
+
+    monkeypatch.setattr(LoadJob, "_progress", progress)
+    s = viewer_session
+    app = s.open(make_scene(), panel=True)
+    old_scene = app.scene
+    shots, scenes_during_upload, bars = [], set(), []
+
+    def after_frame():
+        status = app.panel.status
+        stage = status.loading_stage if status.loading else None
+        with seen:
+            frames_in[stage] += 1
+            seen.notify_all()
+        if stage == "upload":
+            scenes_during_upload.add(id(app.scene))
+            x0, y0, x1, y1 = (int(round(v)) for v in app.panel.rects["status.latest"])
+            screen = s.screen()
+            bars.append((status.loading_fraction, screen[y0:y1, x0:x1].copy()))
+            if len(shots) < 2:
+                shots.append(str(tmp_path / f"upload-{len(shots)}.png"))
+                Image.fromarray(screen).save(shots[-1])
+        return app.load_job is None and frames_in["upload"] > 0
+
+    app.load(million_faces)
+    s.run_loop(until=after_frame, timeout=180)
+    assert frames_in["reading"] >= 3 and frames_in["normals"] >= 3, frames_in
+    # 25 MB in 8 MiB steps: frames between them, each showing the bar at its share.
+    assert frames_in["upload"] >= 2, frames_in
+    fractions = [f for f, _ in bars]
+    assert fractions == sorted(fractions) and 0.0 < fractions[0] < fractions[-1] < 1.0
+    assert not np.array_equal(bars[0][1], bars[-1][1])  # the bar's fill moved on screen
+    assert scenes_during_upload == {id(old_scene)}  # the old scene is drawn until the new is up
+    assert app.scene.objects[0].geometry.face_count == 1_048_576
+    # The analyses finish in the background; their upload goes up in steps, frames in between.
+    pending = []
+    s.run_loop(until=lambda: pending.append(app.renderer.uploads_pending())
+               or not (app.renderer._analyses or app.renderer.analyses_ready()), timeout=180)
+    gpu = app.renderer.gpu_mesh(app.scene.objects[0].geometry)
+    assert gpu.analysed and gpu.complete and sum(pending) >= 2
+    s.pump()
+    with HeadlessRenderer(ctx=app.ctx) as headless:
+        exact = headless.render(app.scene, size=app.view_size, camera=app.camera, features=app.features())
+    np.testing.assert_array_equal(app.view_image(), exact)
+    assert app.ctx.error == "GL_NO_ERROR"
+
+
+def test_a_failed_upload_keeps_the_scene(viewer_session, big, monkeypatch):
+    app = viewer_session.open(make_scene(), panel=True)
+    sphere = app.scene.objects[0].geometry
+
+    def refuse(*args, **kwargs):
+        raise RuntimeError("out of memory")  # as a buffer that cannot be made (moderngl.Error)
+
+    monkeypatch.setattr(app.renderer, "upload_step", refuse)
+    app.on_drop([big])
+    app.wait_for_load()
+    assert app.load_job is None and app.scene.objects[0].geometry is sphere
+    assert app.messages[-1].level == "error" and "cannot upload to the GPU: out of memory" in app.messages[-1].text
+    monkeypatch.undo()
+    viewer_session.pump(2)
+    assert app.scene.objects[0].geometry is sphere and app.ctx.error == "GL_NO_ERROR"

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
+import pytest
 
 from viewer import lod, meshes
 from viewer.bench.bigmesh import torus_arrays
@@ -63,3 +66,19 @@ def test_load_progress_reports_the_stages(tmp_path):
     seen.clear()
     meshes.load_mesh(str(tmp_path / "t.ply"), ".")  # outside the block: nobody is told
     assert seen == []
+
+
+def test_the_stand_in_made_in_a_child_process_is_the_same(monkeypatch):
+    exact = _torus_mesh()
+    here, apart = lod.simplify(exact, faces=2000), lod.simplify_apart(exact, faces=2000)
+    np.testing.assert_array_equal(apart.positions, here.positions)
+    np.testing.assert_array_equal(apart.indices, here.indices)
+    np.testing.assert_array_equal(apart.normals, here.normals)
+    assert apart.name == here.name and apart.stats["simplified_from"] == exact.face_count
+    # A failure in the child is an exception here (StandIns then draws the exact mesh).
+    monkeypatch.setattr(lod, "_simplified_arrays", lambda mesh, faces: 1 / 0)
+    with pytest.raises(RuntimeError, match="ZeroDivisionError"):
+        lod.simplify_apart(exact, faces=2000)
+    monkeypatch.setattr(lod, "_simplified_arrays", lambda mesh, faces: os._exit(3))  # a crash
+    with pytest.raises(RuntimeError, match="status 3"):
+        lod.simplify_apart(exact, faces=2000)

@@ -32,12 +32,63 @@ def simplify(mesh: Mesh, faces: int | None = None) -> Mesh:
     """A quadric-error simplification of ``mesh`` to about ``faces`` triangles, with smooth
     normals of its own (:func:`viewer.meshes.build_mesh`); ``stats["simplified_from"]`` is
     the exact mesh's face count."""
+    return _stand_in(mesh, *_simplified_arrays(mesh, faces))
+
+
+def simplify_apart(mesh: Mesh, faces: int | None = None) -> Mesh:
+    """:func:`simplify` in a short-lived child process, the same stand-in (the viewer's).
+
+    fast-simplification builds its own vertices, triangles and references (about 300 bytes
+    a face with a float64 copy of the positions) in C++ globals that keep their capacity
+    after the call: in the viewer's process they would stay for its lifetime (5 GiB after a
+    16 M-face mesh) and the call holds the GIL throughout. A forked child shares the mesh's
+    arrays without copying them, sends back only the stand-in's arrays, and gives all of
+    its memory back when it exits. Where fork is not available: in this process."""
+    import multiprocessing
+
+    try:
+        context = multiprocessing.get_context("fork")
+    except ValueError:
+        return simplify(mesh, faces)
+    import fast_simplification  # noqa: F401  (imported here, not in the child after the fork)
+
+    receive, send = context.Pipe(duplex=False)
+    child = context.Process(target=_simplify_in_child, args=(mesh, faces, send), name="stand-in", daemon=True)
+    child.start()
+    send.close()
+    try:
+        result = receive.recv()
+    except EOFError:  # it died without an answer (a crash in the library, or killed)
+        child.join()
+        result = f"the simplifying process ended with status {child.exitcode}"
+    finally:
+        receive.close()
+        child.join()
+    if isinstance(result, str):
+        raise RuntimeError(result)
+    return _stand_in(mesh, *result)
+
+
+def _simplify_in_child(mesh: Mesh, faces, send) -> None:
+    try:
+        send.send(_simplified_arrays(mesh, faces))
+    except Exception as exc:  # the parent draws the exact mesh while moving
+        send.send(f"{type(exc).__name__}: {exc}")
+    finally:
+        send.close()
+
+
+def _simplified_arrays(mesh: Mesh, faces: int | None):
+    """(points, triangles) of fast-simplification's quadric simplification to about ``faces``."""
     import fast_simplification  # imported only when a big mesh is drawn while moving
 
     faces = STAND_IN_FACES if faces is None else faces
-    points, triangles = fast_simplification.simplify(
-        np.asarray(mesh.positions, dtype=np.float64), np.asarray(mesh.indices, dtype=np.int32),
-        target_count=min(faces, mesh.face_count))
+    return fast_simplification.simplify(np.asarray(mesh.positions, dtype=np.float64),
+                                        np.asarray(mesh.indices, dtype=np.int32),
+                                        target_count=min(faces, mesh.face_count))
+
+
+def _stand_in(mesh: Mesh, points, triangles) -> Mesh:
     stand_in = build_mesh(points, triangles, True, mesh.name + SIMPLIFIED_SUFFIX)
     stand_in.stats["simplified_from"] = mesh.face_count
     return stand_in
@@ -46,7 +97,7 @@ def simplify(mesh: Mesh, faces: int | None = None) -> Mesh:
 class StandIns:
     """Stand-ins made in a background thread, one mesh at a time; :meth:`get` never waits."""
 
-    def __init__(self, make=simplify):
+    def __init__(self, make=simplify_apart):
         self._make = make
         self._done: dict[int, tuple[Mesh, Mesh]] = {}   # id(exact) -> (exact, stand-in)
         self._pending: list[Mesh] = []
