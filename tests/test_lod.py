@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 
@@ -75,10 +73,11 @@ def test_the_stand_in_made_in_a_child_process_is_the_same(monkeypatch):
     np.testing.assert_array_equal(apart.indices, here.indices)
     np.testing.assert_array_equal(apart.normals, here.normals)
     assert apart.name == here.name and apart.stats["simplified_from"] == exact.face_count
-    # A failure in the child is an exception here (StandIns then draws the exact mesh).
-    monkeypatch.setattr(lod, "_simplified_arrays", lambda mesh, faces: 1 / 0)
-    with pytest.raises(RuntimeError, match="ZeroDivisionError"):
+    # A failure in the child is an exception here, with its last line (StandIns then draws
+    # the exact mesh while moving).
+    monkeypatch.setattr(lod, "CHILD_CODE", "import sys; sys.exit('no memory left')")
+    with pytest.raises(RuntimeError, match="torus.ply failed: no memory left"):
         lod.simplify_apart(exact, faces=2000)
-    monkeypatch.setattr(lod, "_simplified_arrays", lambda mesh, faces: os._exit(3))  # a crash
-    with pytest.raises(RuntimeError, match="status 3"):
+    monkeypatch.setattr(lod, "CHILD_CODE", "import os; os._exit(3)")  # a crash: no message
+    with pytest.raises(RuntimeError, match="exit status 3"):
         lod.simplify_apart(exact, faces=2000)

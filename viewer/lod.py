@@ -10,6 +10,7 @@ call it.
 
 from __future__ import annotations
 
+import os
 import threading
 from dataclasses import replace
 
@@ -32,60 +33,61 @@ def simplify(mesh: Mesh, faces: int | None = None) -> Mesh:
     """A quadric-error simplification of ``mesh`` to about ``faces`` triangles, with smooth
     normals of its own (:func:`viewer.meshes.build_mesh`); ``stats["simplified_from"]`` is
     the exact mesh's face count."""
-    return _stand_in(mesh, *_simplified_arrays(mesh, faces))
+    return _stand_in(mesh, *_simplified_arrays(mesh.positions, mesh.indices, _target(mesh, faces)))
+
+
+# What the child process of simplify_apart runs: the folder and the face count are its arguments.
+CHILD_CODE = "import sys; from viewer.lod import simplify_files; simplify_files(sys.argv[1], int(sys.argv[2]))"
 
 
 def simplify_apart(mesh: Mesh, faces: int | None = None) -> Mesh:
-    """:func:`simplify` in a short-lived child process, the same stand-in (the viewer's).
+    """:func:`simplify` in a child process: the same stand-in (the viewer's).
 
     fast-simplification builds its own vertices, triangles and references (about 300 bytes
-    a face with a float64 copy of the positions) in C++ globals that keep their capacity
-    after the call: in the viewer's process they would stay for its lifetime (5 GiB after a
-    16 M-face mesh) and the call holds the GIL throughout. A forked child shares the mesh's
-    arrays without copying them, sends back only the stand-in's arrays, and gives all of
-    its memory back when it exits. Where fork is not available: in this process."""
-    import multiprocessing
+    a face, and a float64 copy of the positions) in C++ globals that keep their capacity
+    after the call: in the viewer's process they would stay for its lifetime (4.5 GiB after
+    a 16 M-face mesh), and the call holds the GIL throughout. The child (a fresh interpreter,
+    not a fork: a fork of this threaded process can deadlock its BLAS thread pool) reads the
+    arrays from .npy files written without a copy, writes back the stand-in's, and gives all
+    of its memory back when it exits."""
+    import subprocess
+    import sys
+    import tempfile
 
-    try:
-        context = multiprocessing.get_context("fork")
-    except ValueError:
-        return simplify(mesh, faces)
-    import fast_simplification  # noqa: F401  (imported here, not in the child after the fork)
-
-    receive, send = context.Pipe(duplex=False)
-    child = context.Process(target=_simplify_in_child, args=(mesh, faces, send), name="stand-in", daemon=True)
-    child.start()
-    send.close()
-    try:
-        result = receive.recv()
-    except EOFError:  # it died without an answer (a crash in the library, or killed)
-        child.join()
-        result = f"the simplifying process ended with status {child.exitcode}"
-    finally:
-        receive.close()
-        child.join()
-    if isinstance(result, str):
-        raise RuntimeError(result)
-    return _stand_in(mesh, *result)
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # where `viewer` is imported from
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p))
+    with tempfile.TemporaryDirectory(prefix="stand-in-") as folder:
+        np.save(os.path.join(folder, "positions.npy"), np.ascontiguousarray(mesh.positions))
+        np.save(os.path.join(folder, "indices.npy"), np.ascontiguousarray(mesh.indices))
+        done = subprocess.run([sys.executable, "-c", CHILD_CODE, folder, str(_target(mesh, faces))], env=env,
+                              stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        if done.returncode != 0:
+            last = (done.stderr.strip().splitlines() or [f"exit status {done.returncode}"])[-1]
+            raise RuntimeError(f"simplifying {mesh.name} failed: {last}")
+        with np.load(os.path.join(folder, "stand_in.npz")) as result:
+            points, triangles = result["points"], result["triangles"]
+    return _stand_in(mesh, points, triangles)
 
 
-def _simplify_in_child(mesh: Mesh, faces, send) -> None:
-    try:
-        send.send(_simplified_arrays(mesh, faces))
-    except Exception as exc:  # the parent draws the exact mesh while moving
-        send.send(f"{type(exc).__name__}: {exc}")
-    finally:
-        send.close()
+def simplify_files(folder: str, faces: int) -> None:
+    """The child's side of :func:`simplify_apart`: FOLDER/positions.npy and indices.npy in,
+    FOLDER/stand_in.npz (points, triangles) out."""
+    positions = np.load(os.path.join(folder, "positions.npy"))
+    indices = np.load(os.path.join(folder, "indices.npy"))  # writable: the library's buffers must be
+    points, triangles = _simplified_arrays(positions, indices, faces)
+    np.savez(os.path.join(folder, "stand_in.npz"), points=points, triangles=triangles)
 
 
-def _simplified_arrays(mesh: Mesh, faces: int | None):
-    """(points, triangles) of fast-simplification's quadric simplification to about ``faces``."""
+def _target(mesh: Mesh, faces: int | None) -> int:
+    return min(STAND_IN_FACES if faces is None else faces, mesh.face_count)
+
+
+def _simplified_arrays(positions, indices, faces: int):
+    """(points, triangles): fast-simplification's quadric simplification to about ``faces``."""
     import fast_simplification  # imported only when a big mesh is drawn while moving
 
-    faces = STAND_IN_FACES if faces is None else faces
-    return fast_simplification.simplify(np.asarray(mesh.positions, dtype=np.float64),
-                                        np.asarray(mesh.indices, dtype=np.int32),
-                                        target_count=min(faces, mesh.face_count))
+    return fast_simplification.simplify(np.asarray(positions, dtype=np.float64), np.asarray(indices, dtype=np.int32),
+                                        target_count=faces)
 
 
 def _stand_in(mesh: Mesh, points, triangles) -> Mesh:

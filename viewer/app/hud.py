@@ -39,8 +39,9 @@ def status_bar(imgui, status, window_size, rects: dict) -> None:
     _track(imgui, rects, "status.figures")
     latest = status.latest
     if status.loading and not status.shader_errors:  # a load in the background: stage and share
+        share = f" {status.loading_fraction:.0%}" if status.loading_fraction > 0 else ""  # reading: no share
         imgui.progress_bar(status.loading_fraction, (min(ww * 0.5, 420), 0),
-                           f"loading {os.path.basename(status.loading)}: {status.loading_stage}")
+                           f"loading {os.path.basename(status.loading)}: {status.loading_stage}{share}")
     elif latest is not None:
         imgui.text_colored(ERROR_RED if latest.level == "error" else DIM, latest.text)
     else:
