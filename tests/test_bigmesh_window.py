@@ -178,3 +178,30 @@ def test_a_failed_upload_keeps_the_scene(viewer_session, big, monkeypatch):
     monkeypatch.undo()
     viewer_session.pump(2)
     assert app.scene.objects[0].geometry is sphere and app.ctx.error == "GL_NO_ERROR"
+
+
+def test_scene_bounds_are_remembered_for_the_same_meshes_and_transforms():
+    """The light markers ask for the bounds every frame: a big mesh is not walked again."""
+    from dataclasses import replace
+
+    from viewer.app import camera
+
+    scene = make_scene()
+    first = camera.scene_bounds(scene)
+    calls = []
+    compute = camera._bounds
+    camera._bounds = lambda s: calls.append(s) or compute(s)
+    try:
+        again = camera.scene_bounds(scene)
+        assert calls == [] and np.array_equal(again[0], first[0]) and again[1] == first[1]
+        again[0][:] = 99.0  # the caller's copy
+        assert np.array_equal(camera.scene_bounds(scene)[0], first[0])
+        moved = scene.copy()
+        moved.objects[0] = replace(moved.objects[0], translate=(1.0, 0.0, 0.0))
+        center, radius = camera.scene_bounds(moved)
+        assert len(calls) == 1 and np.allclose(center, first[0] + (1.0, 0.0, 0.0)) and radius == pytest.approx(first[1])
+        other = viewer.scene_from_dict({"objects": [{"mesh": "builtin:cube"}]})
+        camera.scene_bounds(other)
+        assert len(calls) == 2  # another mesh: computed
+    finally:
+        camera._bounds = compute

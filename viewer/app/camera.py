@@ -8,6 +8,7 @@ camera *is* the scene's (bit for bit), and :meth:`OrbitCamera.reset` returns to 
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import replace
 
 import numpy as np
@@ -27,9 +28,25 @@ def _unit(v) -> np.ndarray:
     return pyrr.vector.normalise(np.asarray(v, dtype=np.float64))
 
 
+# The last scene_bounds answer and what it was computed from: the light markers and labels
+# ask every frame, and a pass over a big mesh's vertices costs a second at 4 M faces.
+_last_bounds: list = [None, None]
+
+
 def scene_bounds(scene: Scene) -> tuple[np.ndarray, float]:
     """World-space bounding sphere (centre, radius) of every object's transformed vertices:
-    centred on their bounding box, radius = the farthest vertex from that centre."""
+    centred on their bounding box, radius = the farthest vertex from that centre. Remembered
+    for the same meshes (by identity) under the same transforms."""
+    key = tuple((None if obj.geometry is None else weakref.ref(obj.geometry),  # not kept alive by this
+                 *(tuple(float(v) for v in values) for values in (obj.translate, obj.rotate, obj.scale)))
+                for obj in scene.objects)
+    if _last_bounds[0] != key:
+        _last_bounds[:] = [key, _bounds(scene)]
+    center, radius = _last_bounds[1]
+    return center.copy(), radius
+
+
+def _bounds(scene: Scene) -> tuple[np.ndarray, float]:
     points = []
     for obj in scene.objects:
         if obj.geometry is None:
