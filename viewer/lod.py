@@ -72,7 +72,7 @@ def simplify_apart(mesh: Mesh, faces: int | None = None) -> Mesh:
 def simplify_files(folder: str, faces: int) -> None:
     """The child's side of :func:`simplify_apart`: FOLDER/positions.npy and indices.npy in,
     FOLDER/stand_in.npz (points, triangles) out."""
-    positions = np.load(os.path.join(folder, "positions.npy"))
+    positions = np.load(os.path.join(folder, "positions.npy")).astype(np.float64)  # the library's type, one copy
     indices = np.load(os.path.join(folder, "indices.npy"))  # writable: the library's buffers must be
     points, triangles = _simplified_arrays(positions, indices, faces)
     np.savez(os.path.join(folder, "stand_in.npz"), points=points, triangles=triangles)
