@@ -45,8 +45,8 @@ def simplify_apart(mesh: Mesh, faces: int | None = None) -> Mesh:
 
     fast-simplification builds its own vertices, triangles and references (about 300 bytes
     a face, and a float64 copy of the positions) in C++ globals that keep their capacity
-    after the call: in the viewer's process they would stay for its lifetime (4.5 GiB after
-    a 16 M-face mesh), and the call holds the GIL throughout. The child (a fresh interpreter,
+    after the call: in the viewer's process they would stay for its lifetime (about 4.9 GiB
+    after a 16 M-face mesh, docs/viewer.md), and the call holds the GIL throughout. The child (a fresh interpreter,
     not a fork: a fork of this threaded process can deadlock its BLAS thread pool) reads the
     arrays from .npy files written without a copy, writes back the stand-in's, and gives all
     of its memory back when it exits."""
