@@ -115,3 +115,28 @@ def test_a_begun_analysed_upload_is_released_with_its_scene(headless, monkeypatc
         with pytest.raises(Exception):
             begun.vbo.read()  # released
     assert headless.ctx.error == "GL_NO_ERROR"
+
+
+def test_an_analysed_upload_that_fails_leaves_the_mesh_drawn_as_it_is(headless, monkeypatch):
+    monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 1_000)
+    mesh = _torus()
+    scene = _scene(mesh)
+    expected = headless.render(scene, size=(96, 72))
+    with HeadlessRenderer(ctx=headless.ctx) as drawer:
+        renderer = drawer.renderer
+        renderer.background_analyses = renderer.stepped_uploads = True
+        while renderer.upload_step([mesh], max_bytes=50_000) < 1.0:
+            pass
+        first = renderer.gpu_mesh(mesh)
+        renderer._analyses[id(mesh)].done.wait(60)
+
+        def refuse(self, max_bytes=None):
+            raise RuntimeError("out of memory")  # as a buffer the GL cannot make (moderngl.Error)
+
+        with monkeypatch.context() as patch:
+            patch.setattr(draw.GpuMesh, "upload", refuse)
+            renderer.upload_step(max_bytes=50_000)  # no exception: the step gives the analysed copy up
+        assert not renderer.uploads_pending() and renderer.analyses_ready()
+        np.testing.assert_array_equal(drawer.render(scene, size=(96, 72)), expected)
+        assert renderer.gpu_mesh(mesh) is first and not first.analysed and not renderer._analyses
+    assert headless.ctx.error == "GL_NO_ERROR"

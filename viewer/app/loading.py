@@ -133,9 +133,9 @@ class SceneLoading:
         meshes = [mesh for _, mesh, _ in staged[0].drawables()] if staged else []
         try:
             job_fraction = self.renderer.upload_step(meshes, 1 << 62 if max_bytes is None else max_bytes)
-        except Exception as exc:  # moderngl.Error: the buffers could not be made or filled
+        except Exception as exc:  # moderngl.Error: the loaded scene's buffers could not be made or filled
             self._drop_staged()
-            self.message(f"{job.path if staged else 'upload'}: cannot upload to the GPU: {exc}", "error")
+            self.message(f"{job.path}: cannot upload to the GPU: {exc}", "error")
             return
         if staged:
             job.fraction = job_fraction

@@ -143,9 +143,14 @@ class Renderer:
             done, total = done + entry.uploaded_bytes, total + entry.total_bytes
         for job in list(self._analyses.values()) if self.stepped_uploads else ():
             if budget > 0 and job.done.is_set() and job.result is not None:
-                if job.upload is None:
-                    job.upload = GpuMesh(self.ctx, job.mesh, self.reorder_meshes, analysis=job.result, stepped=True)
-                budget -= job.upload.upload(budget)
+                try:
+                    if job.upload is None:
+                        job.upload = GpuMesh(self.ctx, job.mesh, self.reorder_meshes, analysis=job.result,
+                                             stepped=True)
+                    budget -= job.upload.upload(budget)
+                except Exception:  # no room for a second copy: it stays drawn as it is (exact, slower)
+                    job.release()
+                    job.result = None
         return done / total if total else 1.0
 
     def uploads_pending(self) -> bool:
