@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from viewer import lod, meshes
 from viewer.bench.bigmesh import torus_arrays
@@ -63,3 +64,20 @@ def test_load_progress_reports_the_stages(tmp_path):
     seen.clear()
     meshes.load_mesh(str(tmp_path / "t.ply"), ".")  # outside the block: nobody is told
     assert seen == []
+
+
+def test_the_stand_in_made_in_a_child_process_is_the_same(monkeypatch):
+    exact = _torus_mesh()
+    here, apart = lod.simplify(exact, faces=2000), lod.simplify_apart(exact, faces=2000)
+    np.testing.assert_array_equal(apart.positions, here.positions)
+    np.testing.assert_array_equal(apart.indices, here.indices)
+    np.testing.assert_array_equal(apart.normals, here.normals)
+    assert apart.name == here.name and apart.stats["simplified_from"] == exact.face_count
+    # A failure in the child is an exception here, with its last line (StandIns then draws
+    # the exact mesh while moving).
+    monkeypatch.setattr(lod, "CHILD_CODE", "import sys; sys.exit('no memory left')")
+    with pytest.raises(RuntimeError, match="torus.ply failed: no memory left"):
+        lod.simplify_apart(exact, faces=2000)
+    monkeypatch.setattr(lod, "CHILD_CODE", "import os; os._exit(3)")  # a crash: no message
+    with pytest.raises(RuntimeError, match="exit status 3"):
+        lod.simplify_apart(exact, faces=2000)

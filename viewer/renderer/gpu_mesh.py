@@ -9,6 +9,11 @@ import numpy as np
 
 from ..mesh_analysis import coherent_order, interleave
 
+VERTEX_BYTES = 24  # a vertex row: position - centre, normal, float32
+# Bytes a stepped upload fills per frame: about 7 ms of interleaving and buffer writes on
+# this machine (llvmpipe), so the viewer keeps drawing frames while a big mesh goes up.
+UPLOAD_STEP_BYTES = 8 << 20
+
 
 class GpuMesh:
     """Vertex and index buffers of one mesh; positions are stored relative to the mesh's
@@ -21,26 +26,70 @@ class GpuMesh:
     not changed).
     ``closed`` says whether back faces may be culled (Mesh.closed).
     ``reorder=False`` keeps the mesh's own order (a big mesh drawn once: sorting would cost
-    more than it saves); ``analyse=False`` skips both (the mesh as read, nothing culled)."""
+    more than it saves); ``analyse=False`` skips both (the mesh as read, nothing culled).
 
-    def __init__(self, ctx, mesh, reorder: bool = True, analyse: bool = True, analysis=None):
+    ``stepped=True`` (the viewer, for big meshes): the buffers are made at full size but
+    empty, and :meth:`upload` fills them slice by slice, each slice interleaved as it goes,
+    so no frame holds the whole interleaved copy or waits for all of it; ``complete`` says
+    when it may be drawn. The bytes are the same either way."""
+
+    def __init__(self, ctx, mesh, reorder: bool = True, analyse: bool = True, analysis=None, stepped: bool = False):
         self.mesh = mesh  # keeps id(mesh) valid for the cache
         self.center = mesh.center
         self.half_extent = mesh.bounds[1] - mesh.center
         if analysis is None and analyse:
-            analysis = (*triangle_order(mesh, reorder), None)  # closed: asked after the upload
+            analysis = (*triangle_order(mesh, reorder), None)  # None: closed is Mesh.closed
         self.analysed = analysis is not None
         face_order, vertex_order, indices, closed = analysis or (None, None, mesh.indices, False)
         self.face_order = face_order
-        self.vbo = ctx.buffer(_interleaved(mesh, self.center, vertex_order))
         # int32 indices (validated non-negative) go up as they are, without a copy.
-        self.ibo = ctx.buffer(indices.view("u4") if indices.dtype == np.int32 else indices.astype("u4"))
+        indices = indices.view("u4") if indices.dtype == np.int32 else indices.astype("u4")
         self.index_count = mesh.indices.size
-        # A big mesh's closed test ran in a thread since its load (Mesh.closed), beside the upload.
         self.closed = mesh.closed if closed is None else closed
         self.vertex_order = vertex_order  # None: uploaded in the mesh's own order
         self.material_vbo = None  # texture coordinates and colours, made when a program reads them
         self.vaos: dict[int, object] = {}
+        vertices = mesh.positions.shape[0] if vertex_order is None else vertex_order.size
+        self.total_bytes = vertices * VERTEX_BYTES + indices.nbytes
+        if stepped:
+            self.vbo = ctx.buffer(reserve=vertices * VERTEX_BYTES)
+            self.ibo = ctx.buffer(reserve=indices.nbytes)
+            self._pending = (vertices, indices.reshape(-1))
+            self.uploaded_bytes = 0
+        else:
+            self.vbo = ctx.buffer(_interleaved(mesh, self.center, vertex_order))
+            self.ibo = ctx.buffer(indices)
+            self._pending = None
+            self.uploaded_bytes = self.total_bytes
+
+    @property
+    def complete(self) -> bool:
+        """Whether both buffers are filled (a stepped upload's last slice written)."""
+        return self._pending is None
+
+    def upload(self, max_bytes: int | None = None) -> int:
+        """Fill the next slices of a stepped upload, vertex rows then indices, about
+        ``max_bytes`` in all (None: the rest); the bytes written."""
+        if self._pending is None:
+            return 0
+        vertices, indices = self._pending
+        budget = self.total_bytes if max_bytes is None else max(int(max_bytes), VERTEX_BYTES)
+        written, vertex_bytes = 0, vertices * VERTEX_BYTES
+        if self.uploaded_bytes < vertex_bytes:
+            start = self.uploaded_bytes // VERTEX_BYTES
+            stop = min(vertices, start + budget // VERTEX_BYTES)
+            self.vbo.write(_interleaved(self.mesh, self.center, self.vertex_order, start, stop),
+                           offset=start * VERTEX_BYTES)
+            written = (stop - start) * VERTEX_BYTES
+        if self.uploaded_bytes + written >= vertex_bytes and (budget - written) // 4:
+            start = (self.uploaded_bytes + written - vertex_bytes) // 4
+            stop = min(indices.size, start + (budget - written) // 4)
+            self.ibo.write(indices[start:stop], offset=start * 4)
+            written += (stop - start) * 4
+        self.uploaded_bytes += written
+        if self.uploaded_bytes >= self.total_bytes:
+            self._pending = None
+        return written
 
     def _material_buffer(self, ctx):
         """(u, v, r, g, b) per vertex: (0, 0) without UVs, white without colours."""
@@ -108,6 +157,7 @@ class BackgroundAnalysis:
 
     def __init__(self, mesh, reorder: bool):
         self.mesh, self.result = mesh, None
+        self.upload = None  # the analysed GpuMesh once made (Renderer.upload_step fills it a step a frame)
         self.done = threading.Event()
         threading.Thread(target=self._run, args=(reorder,), name="mesh-analysis", daemon=True).start()
 
@@ -118,3 +168,9 @@ class BackgroundAnalysis:
             self.result = None
         finally:
             self.done.set()
+
+    def release(self) -> None:
+        """The analysed upload's buffers, if it was begun and is dropped before its swap."""
+        if self.upload is not None:
+            self.upload.release()
+            self.upload = None

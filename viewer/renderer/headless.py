@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import ViewerError
 from ..inputs import as_scene
 from ..features import Features, derive_features
-from ..scene import Camera, Scene
+from ..scene import Camera
 from .draw import Renderer
 from .gl_helpers import FloatTarget
 
