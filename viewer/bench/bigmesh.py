@@ -36,7 +36,7 @@ PEERS_PYTHON = os.environ.get("BIGMESH_PEERS_PYTHON", "/tmp/peers-venv/bin/pytho
 # (rings, sides): faces = 2 * rings * sides
 TORI = {"1M": (1024, 512), "4M": (2048, 1024), "16M": (4096, 2048)}
 QUICK_TORI = {"250k": (512, 256), "1M": (1024, 512)}
-ROUNDS = {"250k": 3, "1M": 3, "4M": 3, "16M": 3}  # fresh processes per round; medians reported
+ROUNDS = {"250k": 5, "1M": 5, "4M": 5, "16M": 5}  # fresh processes per round; medians reported
 ORBIT_SIZE = (880, 800)  # the viewer's window: frames of the stand-in drawn while orbiting
 SIZE = 512
 FRAMES = 5
@@ -231,6 +231,7 @@ def measure(label: str, rings: int, sides: int, scratch: str, peers_python: str 
     mesh_path = os.path.join(scratch, f"torus_{label}.ply")
     positions, faces = torus_arrays(rings, sides)
     write_binary_ply(mesh_path, positions, faces)
+    os.sync()  # the file's pages written back before any timing (no write-back during a measurement)
     row = {"label": label, "faces": int(faces.shape[0]), "vertices": int(positions.shape[0]),
            "file_mb": os.path.getsize(mesh_path) / 1e6}
     del positions, faces
