@@ -113,7 +113,22 @@ def _check_shader_dir(path: str | None) -> str | None:
     return path
 
 
+def _small_pages_for_new_arrays() -> None:
+    """NumPy asks the kernel for transparent huge pages for big arrays (madvise); a one-shot
+    render faults each of its big arrays in once, and on this machine (a VM) those faults cost
+    ~1.1 s of a 16M-face render: 3.5-3.8 s with 4 KB pages, 4.7-4.8 s with huge pages; no
+    difference at 1M-4M faces (docs/speed.md, "Big meshes"). NumPy's own switch
+    (NUMPY_MADVISE_HUGEPAGE) is read at its import, before the command is known."""
+    import numpy as np
+
+    multiarray = getattr(getattr(np, "_core", None), "multiarray", None)
+    setter = getattr(multiarray, "_set_madvise_hugepage", None)
+    if setter is not None and "NUMPY_MADVISE_HUGEPAGE" not in os.environ:  # the user's setting wins
+        setter(False)
+
+
 def cmd_render(args) -> int:
+    _small_pages_for_new_arrays()
     from .features import derive_features
     from .imageio import image_writer, write_npy
     from .inputs import as_scene
