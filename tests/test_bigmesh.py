@@ -343,3 +343,25 @@ def test_obj_lines_that_cannot_be_read_are_named(tmp_path, text, line):
     path.write_text(text)
     with pytest.raises(MeshError, match=rf"bad.obj.*line {line}\)"):
         meshes.read_direct(str(path))
+
+
+def test_a_dropped_geometry_only_ply_takes_the_direct_reader(tmp_path):
+    """Opening a mesh file in the viewer reads its own materials (viewer/materials.py); a PLY
+    with nothing but positions has none, so it is read directly, as stored, like a scene's."""
+    from viewer import materials
+
+    positions, faces = torus_arrays(32, 16)
+    path = str(tmp_path / "scan.ply")
+    write_binary_ply(path, positions, faces)
+    whole, parts = materials.load_file_parts(path, ".", True)
+    assert len(parts) == 1 and parts[0].material == viewer.Material()
+    assert whole.positions.dtype == np.float32 and whole.indices.dtype == np.int32
+    direct = meshes.load_mesh(path, ".")
+    np.testing.assert_array_equal(whole.positions, direct.positions)
+    np.testing.assert_array_equal(whole.normals, direct.normals)
+    np.testing.assert_array_equal(whole.indices, direct.indices)
+    coloured = tmp_path / "coloured.ply"  # a colour per vertex: the file's material, through trimesh
+    coloured.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+                         b"property float y\nproperty float z\nproperty uchar red\nelement face 1\n"
+                         b"property list uchar int vertex_indices\nend_header\n")
+    assert materials.ply_is_geometry_only(path) and not materials.ply_is_geometry_only(str(coloured))

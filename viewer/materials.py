@@ -29,6 +29,7 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import MeshError
+from .mesh_readers import ply_is_geometry_only, read_binary_ply
 from .obj_files import MtlMaterial, parse_mtl, read_obj
 from .rules import MAX_SHININESS
 from .surface import Material, Part
@@ -236,6 +237,10 @@ def _read_parts(path: str, mtime_ns: int, size: int) -> tuple:
     lower = path.lower()
     if lower.endswith(".obj"):
         return tuple(obj_parts(path))
+    if lower.endswith(".ply") and ply_is_geometry_only(path):  # a scan: no materials to take
+        arrays = read_binary_ply(path)  # as stored (float32 stays float32), without trimesh
+        if arrays is not None:
+            return (FilePart(arrays[0], arrays[1], Material()),)
     gltf = None
     if lower.endswith((".glb", ".gltf")):
         gltf, count = gltf_material_factors(path)
@@ -296,7 +301,7 @@ def mesh_parts(parts: list[FilePart], smooth: bool, name: str, where: str):
 
     offsets = np.cumsum([0] + [len(p.positions) for p in parts])
     positions = np.concatenate([p.positions for p in parts])
-    faces = np.concatenate([p.faces + o for p, o in zip(parts, offsets)])
+    faces = np.concatenate([p.faces + int(o) for p, o in zip(parts, offsets)])  # int32 stays int32
     validate_arrays(positions, faces, where)
     uvs = colors = None
     if any(p.uvs is not None for p in parts):

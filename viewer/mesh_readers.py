@@ -91,6 +91,21 @@ def _ply_header(f):
             return None
 
 
+# Vertex properties a PLY may hold and still be geometry only (normals are recomputed).
+GEOMETRY_ONLY_PROPERTIES = frozenset({"x", "y", "z", "nx", "ny", "nz"})
+
+
+def ply_is_geometry_only(path: str) -> bool:
+    """Whether a PLY's vertices carry nothing but positions (and normals): no colours or
+    texture coordinates for a mesh's own materials to take."""
+    with open(path, "rb") as f:
+        header = _ply_header(f)
+    if header is None:
+        return False
+    return all({prop for prop, _ in props} <= GEOMETRY_ONLY_PROPERTIES
+               for name, _, props in header[1] if name == "vertex")
+
+
 def read_binary_ply(path: str):
     """(positions (V, 3) float32 or float64 as stored, faces (F, 3) int32 or uint32) of a
     binary PLY of triangles, or ``None`` when the file is not one this reader handles."""
