@@ -1,0 +1,31 @@
+"""CPU seconds (the minimum of 5) of each pass over a big mesh, for the viewer checkout named:
+docs/speed.md, "Big meshes", compares a checkout from before the C passes with this one.
+
+    python scripts/measure_mesh_passes.py CHECKOUT MESH.ply
+"""
+import sys, time
+sys.path.insert(0, sys.argv[1])
+import numpy as np
+import viewer
+from viewer import mesh_analysis as ma, meshes
+from viewer.mesh_readers import read_binary_ply
+path = sys.argv[2]
+def best(fn, n=5):
+    ts = []
+    for _ in range(n):
+        t = time.thread_time(); fn(); ts.append(time.thread_time() - t)
+    return min(ts)
+p, f = read_binary_ply(path)[:2]
+out = {"read": best(lambda: read_binary_ply(path))}
+out["weld"] = best(lambda: ma.weld_positions(p))
+out["build_mesh (weld + normals)"] = best(lambda: meshes.build_mesh(p, f))
+m = meshes.build_mesh(p, f)
+if hasattr(ma, "vertex_normals"):
+    out["closed"] = best(lambda: ma.encloses_volume(m.positions, m.indices, m.weld, origin=m.center))
+else:
+    out["closed"] = best(lambda: ma.encloses_volume(m.positions - m.center, m.indices, m.weld))
+out["coherent order"] = best(lambda: ma.coherent_order(m.positions, m.indices))
+out["bounds"] = best(lambda: (m.positions.min(axis=0), m.positions.max(axis=0)) if not hasattr(ma, "bounds") else ma.bounds(m.positions))
+from viewer.renderer import gpu_mesh
+out["vertex rows"] = best(lambda: gpu_mesh._interleaved(m, m.center))
+print(sys.argv[1], {k: round(v, 3) for k, v in out.items()})
