@@ -39,6 +39,14 @@ def _scrambled_torus():
     return positions, faces[np.random.default_rng(3).permutation(len(faces))]
 
 
+def _scrambled_torus_scene(tmp_path):
+    """SCENE around the scrambled torus, written as a binary PLY beside it, loaded."""
+    positions, faces = _scrambled_torus()
+    write_binary_ply(str(tmp_path / "t.ply"), positions, faces)
+    (tmp_path / "s.toml").write_text(SCENE.format(mesh="t.ply"))
+    return viewer.load_scene(str(tmp_path / "s.toml"))
+
+
 def test_binary_ply_reads_what_trimesh_reads(tmp_path):
     import trimesh
 
@@ -156,10 +164,7 @@ def test_analysed_and_unanalysed_uploads_give_the_same_image(headless, tmp_path)
     """Coherent order + culling (an interactive session) against the mesh as read (a one-shot
     render of a big mesh): equal but on silhouette pixels the reference marks, where the
     unculled GL can show a back face through a crack (test_render_paths says why)."""
-    positions, faces = _scrambled_torus()
-    write_binary_ply(str(tmp_path / "t.ply"), positions, faces)
-    (tmp_path / "s.toml").write_text(SCENE.format(mesh="t.ply"))
-    scene = viewer.load_scene(str(tmp_path / "s.toml"))
+    scene = _scrambled_torus_scene(tmp_path)
     renderer = headless.renderer
     try:
         renderer.analyse_meshes = True
@@ -205,10 +210,7 @@ def test_a_one_shot_render_culls_a_big_closed_mesh_in_its_own_order_while_it_pay
     from viewer.renderer import draw
 
     monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 1000)      # the 16k-face torus counts as big
-    positions, faces = _scrambled_torus()
-    write_binary_ply(str(tmp_path / "t.ply"), positions, faces)
-    (tmp_path / "s.toml").write_text(SCENE.format(mesh="t.ply"))
-    scene = viewer.load_scene(str(tmp_path / "s.toml"))
+    scene = _scrambled_torus_scene(tmp_path)
     mesh = scene.objects[0].geometry
     pixels = scene.render.size[0] * scene.render.size[1]
     renderer = headless.renderer
@@ -240,10 +242,7 @@ def test_background_analyses_swap_in_the_analysed_upload(headless, tmp_path, mon
     from viewer.renderer import draw
 
     monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 1000)  # the 16k-face torus counts as big
-    positions, faces = _scrambled_torus()
-    write_binary_ply(str(tmp_path / "t.ply"), positions, faces)
-    (tmp_path / "s.toml").write_text(SCENE.format(mesh="t.ply"))
-    scene = viewer.load_scene(str(tmp_path / "s.toml"))
+    scene = _scrambled_torus_scene(tmp_path)
     mesh = scene.objects[0].geometry
     renderer = headless.renderer
     try:

@@ -5,6 +5,8 @@ by steps and swapped in only when complete."""
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import numpy as np
 import pytest
 
@@ -70,7 +72,11 @@ def test_upload_step_reports_its_share_and_a_draw_completes_the_rest(headless):
     assert headless.ctx.error == "GL_NO_ERROR"
 
 
-def test_the_analysed_upload_is_filled_by_steps_and_swapped_in_when_complete(headless, monkeypatch):
+@contextmanager
+def _big_torus_uploaded_in_steps(headless, monkeypatch):
+    """(HeadlessRenderer, mesh, scene, its image): a torus that counts as big, uploaded step by
+    step into a second renderer on the test's context with the viewer's settings (background
+    analyses, stepped uploads); the image is the test renderer's."""
     monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 1_000)  # the torus counts as big
     mesh = _torus()
     scene = _scene(mesh)
@@ -80,6 +86,12 @@ def test_the_analysed_upload_is_filled_by_steps_and_swapped_in_when_complete(hea
         renderer.background_analyses = renderer.stepped_uploads = True
         while renderer.upload_step([mesh], max_bytes=50_000) < 1.0:
             pass
+        yield drawer, mesh, scene, expected
+
+
+def test_the_analysed_upload_is_filled_by_steps_and_swapped_in_when_complete(headless, monkeypatch):
+    with _big_torus_uploaded_in_steps(headless, monkeypatch) as (drawer, mesh, scene, expected):
+        renderer = drawer.renderer
         first = renderer.gpu_mesh(mesh)
         assert not first.analysed
         renderer._analyses[id(mesh)].done.wait(60)
@@ -118,15 +130,8 @@ def test_a_begun_analysed_upload_is_released_with_its_scene(headless, monkeypatc
 
 
 def test_an_analysed_upload_that_fails_leaves_the_mesh_drawn_as_it_is(headless, monkeypatch):
-    monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 1_000)
-    mesh = _torus()
-    scene = _scene(mesh)
-    expected = headless.render(scene, size=(96, 72))
-    with HeadlessRenderer(ctx=headless.ctx) as drawer:
+    with _big_torus_uploaded_in_steps(headless, monkeypatch) as (drawer, mesh, scene, expected):
         renderer = drawer.renderer
-        renderer.background_analyses = renderer.stepped_uploads = True
-        while renderer.upload_step([mesh], max_bytes=50_000) < 1.0:
-            pass
         first = renderer.gpu_mesh(mesh)
         renderer._analyses[id(mesh)].done.wait(60)
 
