@@ -32,10 +32,11 @@ DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
 ANALYSIS_PAYBACK_FRAMES = 16
 ANALYSE_ALWAYS_FACES = 200_000
 # A mesh drawn once in its own order is culled (after the closed-mesh test, Mesh.closed) only
-# up to this many faces per pixel of the frame: the test costs ~45 ns a face here, and culling
-# saved ~70 ns a face at 16 faces a pixel (4M faces at 512^2) but ~30 ns at 64 (16M), as the
-# vertex work it cannot save takes over from the triangle setup it can (docs/speed.md).
-ONE_SHOT_CULL_DENSITY = 32
+# up to this many faces per pixel of the frame: the test costs ~40 ns a face here; what culling
+# saves shrinks as triangles shrink (the vertex work it cannot save takes over from the
+# triangle setup it can): a one-shot render came out a little faster culled at 4 faces a pixel,
+# even at 16, and 0.4-0.6 s slower at 64 (1M, 4M, 16M faces at 512^2; docs/speed.md).
+ONE_SHOT_CULL_DENSITY = 16
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
 
