@@ -201,6 +201,14 @@ def worker(kind: str, path: str, out: str) -> int:
 # --- the study --------------------------------------------------------------------------------
 
 
+def _warm(path: str) -> None:
+    """Read ``path`` once, so the next process finds it in the page cache: a big process before
+    it may have pushed the file out, and whoever ran first in a round would pay the disk."""
+    with open(path, "rb") as f:
+        while f.read(16 << 20):
+            pass
+
+
 def _run(args: list[str], env=None, cwd=None) -> dict:
     start = time.perf_counter()
     proc = subprocess.run(args, capture_output=True, text=True, env=env, cwd=cwd)
@@ -247,9 +255,11 @@ def measure(label: str, rings: int, sides: int, scratch: str, peers_python: str 
     runs: dict[str, list[dict]] = {}
     for _ in range(rounds):
         for kind in ("first", "frames"):
+            _warm(mesh_path)
             runs.setdefault(f"ours_{kind}", []).append(
                 _run([sys.executable, here, "--worker", f"ours-{kind}", scene_path, png], ours_env))
             if peers_python:
+                _warm(mesh_path)
                 runs.setdefault(f"polyscope_{kind}", []).append(
                     _run([peers_python, here, "--worker", f"polyscope-{kind}", mesh_path, png], peer_env, cwd))
     row.update({key: _median_of(values) for key, values in runs.items()})
