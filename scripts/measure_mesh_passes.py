@@ -21,7 +21,7 @@ out["weld"] = best(lambda: ma.weld_positions(p))
 out["build_mesh (weld + normals)"] = best(lambda: meshes.build_mesh(p, f))
 m = meshes.build_mesh(p, f)
 if hasattr(ma, "vertex_normals"):
-    out["closed"] = best(lambda: ma.encloses_volume(m.positions, m.indices, m.weld, origin=m.center))
+    out["closed"] = best(lambda: ma.encloses_volume(m.positions, m.indices, m.weld, m.bounds))
 else:
     out["closed"] = best(lambda: ma.encloses_volume(m.positions - m.center, m.indices, m.weld))
 out["coherent order"] = best(lambda: ma.coherent_order(m.positions, m.indices))

@@ -2,9 +2,9 @@
 vertex buffer's rows, a cache-friendly order.
 
 Used by :mod:`viewer.meshes` (smooth normals across seams) and the renderer (back-face
-culling of closed meshes, the rows and the triangle order uploaded to the GPU). The O(n)
-passes are C (viewer/_mesh_kernels/, the GIL released); this module checks their inputs and
-states their definitions. The coherent order stays NumPy: only many frames repay it.
+culling of closed meshes, the rows and the triangle order uploaded to the GPU). The passes
+are C (viewer/_mesh_kernels/, the GIL released); this module checks their inputs and states
+their definitions.
 """
 
 from __future__ import annotations
@@ -47,15 +47,16 @@ def coherent_order(positions: np.ndarray, indices: np.ndarray):
 
 
 def encloses_volume(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray | None = None,
-                    origin=(0.0, 0.0, 0.0)) -> bool:
+                    bounds: tuple[np.ndarray, np.ndarray] | None = None) -> bool:
     """True when the triangles bound solids seen from outside by their front faces.
 
     Conditions, after welding vertices at equal positions (seams; ``weld`` when the caller
     has it from :func:`weld_positions`) and dropping triangles that collapse in the weld:
     every directed edge (a, b) occurs exactly once and so does (b, a) (closed, consistently
     oriented), and every connected piece encloses a positive signed volume
-    V = sum p0.(p1 x p2) / 6 > 1e-9 * (largest extent)^3, p relative to ``origin`` (the
-    mesh's centre: small coordinates, small rounding), so front faces point outward. A ray
+    V = sum p0.(p1 x p2) / 6 > 1e-9 * (largest extent)^3, p relative to the centre of the
+    bounding box (small coordinates, small rounding; ``bounds`` when the caller has them from
+    :func:`bounds`), so front faces point outward. A ray
     from an eye outside such a surface enters it through a front face before it can reach a
     back face, so with the depth test, culling back faces changes no pixel.
     One pass in C (viewer/_mesh_kernels/closed.c): edges filed per vertex, union-find pieces.
@@ -65,10 +66,10 @@ def encloses_volume(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray
     weld = weld_positions(positions) if weld is None else _weld_array(weld, positions.shape[0])
     if positions.shape[0] == 0:
         return False
-    lo, hi = _kernels.bounds(positions, wide)
-    scale = max(h - l for l, h in zip(lo, hi)) ** 3
-    return _kernels.encloses_volume(positions, wide, indices, indices_wide, weld,
-                                    tuple(float(x) for x in origin), MIN_PIECE_VOLUME * scale)
+    lo, hi = bounds if bounds is not None else _kernels.bounds(positions, wide)
+    scale = max(float(h) - float(l) for l, h in zip(lo, hi)) ** 3
+    origin = tuple((float(l) + float(h)) / 2.0 for l, h in zip(lo, hi))
+    return _kernels.encloses_volume(positions, wide, indices, indices_wide, weld, origin, MIN_PIECE_VOLUME * scale)
 
 
 def bounds(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -1,10 +1,10 @@
 """Direct readers for binary PLY, binary STL and OBJ geometry, and the memory a load needs.
 
 Big scanned meshes come as binary PLY or STL: their arrays are read straight from the
-file with one structured dtype (no Python loop over elements, no float64 working copy of
-the file, no trimesh import). Anything these readers do not recognise (ASCII files,
-polygons other than triangles, extra list properties) returns ``None`` and is read
-through trimesh by :mod:`viewer.meshes`.
+file (structured reads, face records in steps; no Python loop over elements, no float64
+working copy of the file, no trimesh import); an OBJ's v/f lines by two C passes. Anything
+these readers do not recognise (ASCII PLY or STL, polygons other than triangles, extra list
+properties) returns ``None`` and is read through trimesh by :mod:`viewer.meshes`.
 """
 
 from __future__ import annotations
@@ -28,8 +28,7 @@ _STL_FACET = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attri
 # the GL's index buffer (12), the raw face records being read (13), the closed-mesh test's
 # directed edges (12) and slack (8); per vertex the Mesh's positions and normals (48) and weld
 # (4), the GL's vertex buffer (24), its interleaved staging rows (24) and the closed-mesh
-# test's work arrays (29; the test runs in a thread beside the upload). Measured peaks are
-# under half of it (docs/speed.md, "Big meshes").
+# test's work arrays (29). Measured peaks are under half of it (docs/speed.md, "Big meshes").
 LOAD_BYTES_PER_FACE = 24 + 12 + 13 + 12 + 8
 LOAD_BYTES_PER_VERTEX = 48 + 4 + 24 + 24 + 29
 # Ceiling of the shared process overhead (interpreter, GL driver, shaders, frame targets).

@@ -94,9 +94,9 @@ class Mesh:
 
     @cached_property
     def closed(self) -> bool:
-        """:func:`viewer.mesh_analysis.encloses_volume` of this mesh, about its centre: whether
-        a renderer may cull its back faces. Computed once, when first asked."""
-        return mesh_analysis.encloses_volume(self.positions, self.indices, self.weld, origin=self.center)
+        """:func:`viewer.mesh_analysis.encloses_volume` of this mesh: whether a renderer may
+        cull its back faces. Computed once, when first asked."""
+        return mesh_analysis.encloses_volume(self.positions, self.indices, self.weld, self.bounds)
 
 
 def face_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
