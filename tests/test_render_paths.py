@@ -76,11 +76,11 @@ def test_which_objects_are_culled(headless):
     scene = viewer.load_scene(shipped_scenes()[[scene_id(p) for p in shipped_scenes()].index("default")])
     plan = headless.renderer.prepare(scene, scene.render.size, flip_y=True)
     # both the torus and the sphere are closed, wound outwards and wholly beyond the near plane
-    assert [cull for _, _, _, cull in plan.draws] == [True, True]
+    assert [cull for _, _, _, cull, _ in plan.draws] == [True, True]
     inside_out = scene.copy()
     inside_out.objects[0].scale = (-0.8, 0.8, 0.8)  # mirrored: still closed, front faces still out
     plan = headless.renderer.prepare(inside_out, scene.render.size, flip_y=True)
-    assert [cull for _, _, _, cull in plan.draws] == [True, True]
+    assert [cull for _, _, _, cull, _ in plan.draws] == [True, True]
 
 
 def test_eye_inside_a_closed_mesh_sees_its_back_faces(headless):

@@ -23,6 +23,10 @@ MIN_PIECE_VOLUME = 1e-9
 # The kernels keep vertex ids in int32 (a mesh with more vertices would not fit in memory).
 MAX_KERNEL_VERTICES = 2**31
 ALL_HASH_BITS = 2**64 - 1
+# covering_triangles' work per vertex row (a sample range and a window position), and the
+# largest frame width or height it takes (its sample ranges are int16): viewer/_mesh_kernels/coverage.c.
+COVERING_WORK_BYTES = _kernels.COVERING_WORK_BYTES
+COVERING_MAX_FRAME = _kernels.COVERING_MAX_FRAME
 
 
 def coherent_order(positions: np.ndarray, indices: np.ndarray):
@@ -115,6 +119,50 @@ def interleave(positions: np.ndarray, normals: np.ndarray, center, order=None, s
     out = np.empty((max(stop - start, 0), 6), dtype=np.float32)
     _kernels.interleave(positions, wide, normals, order, order_wide, tuple(float(x) for x in center),
                         start, max(stop, start), out)
+    return out
+
+
+def covering_triangles(positions: np.ndarray, center, order, indices: np.ndarray, model_view_projection,
+                       size: tuple[int, int], front: int = 0, out: np.ndarray | None = None,
+                       work: np.ndarray | None = None, bounds: tuple | None = None) -> np.ndarray:
+    """The rows of ``indices`` (uint32 (F, 3), ids of vertex-buffer rows) that a GL could draw a
+    fragment of in a single-sampled ``size`` frame, in their order: a copy.
+
+    Row i of the vertex buffer is q = float32(p_v - centre), v = order[i] (or i), as
+    :func:`interleave` writes it; its window position is x = (c_x / c_w + 1) W / 2,
+    y = (c_y / c_w + 1) H / 2 with c = MVP (q, 1) in float64, known to within e of the GL's
+    float32 one (the rounding of every step bounded, the clip coordinates' through the largest
+    |q| from the positions' ``bounds``, plus a 1/64-pixel snap margin). A triangle
+    is dropped only where no sample centre (k + 1/2, l + 1/2) lies in its window box grown by
+    e, or, when ``front`` is +1 (counter-clockwise fronts) or -1 (clockwise) and back faces
+    are culled, where its doubled window area A = (x1 - x0)(y2 - y0) - (x2 - x0)(y1 - y0) has
+    front * A < -2 (2e (|x1 - x0| + |y1 - y0| + |x2 - x0| + |y2 - y0|) + 8 e^2). A triangle
+    with a vertex not safely in front of the eye (c_w <= 2 e_w) is kept: the GL clips it, and
+    a clipped part projects inside the whole. The triangles kept draw exactly the pixels all
+    of them draw. One pass in C over the vertex rows, one over the triangles.
+
+    ``out`` (uint32, at least (F, 3)) and ``work`` (uint8, COVERING_WORK_BYTES a vertex row),
+    kept from frame to frame, save the page faults of fresh arrays; the result is a view of
+    ``out``."""
+    positions, wide = _coordinates(positions)
+    order, order_wide = (None, 0) if order is None else _ids(order)
+    indices = np.ascontiguousarray(indices, dtype=np.uint32)
+    if indices.ndim != 2 or indices.shape[1] != 3:
+        raise ValueError(f"triangles must be (F, 3), not {indices.shape}")
+    matrix = np.asarray(model_view_projection, dtype=np.float64).reshape(16)
+    rows = positions.shape[0] if order is None else order.shape[0]
+    if out is None or out.dtype != np.uint32 or out.size < indices.size or not out.flags.c_contiguous:
+        out = np.empty(indices.shape, dtype=np.uint32)
+    if work is None or work.nbytes < rows * COVERING_WORK_BYTES or not work.flags.c_contiguous:
+        work = np.empty(rows * COVERING_WORK_BYTES, dtype=np.uint8)
+    lo, hi = bounds if bounds is not None else _kernels.bounds(positions, wide)
+    center = np.asarray(center, dtype=np.float64)
+    # every |q| is at most this: its float32 rounding included
+    extent = float(np.max(np.abs([np.subtract(lo, center), np.subtract(hi, center)]))) * (1.0 + 2.0**-20)
+    kept = _kernels.covering_triangles(positions, wide, order, order_wide, tuple(float(x) for x in center),
+                                       extent, indices, tuple(matrix.tolist()), float(size[0]), float(size[1]),
+                                       int(front), out, work)
+    out = out.reshape(-1)[:3 * kept].reshape(kept, 3)
     return out
 
 

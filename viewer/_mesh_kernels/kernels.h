@@ -100,5 +100,8 @@ PyObject *mk_encloses_volume(PyObject *self, PyObject *args);
 PyObject *mk_coherent_order(PyObject *self, PyObject *args);
 PyObject *mk_obj_counts(PyObject *self, PyObject *args);
 PyObject *mk_obj_fill(PyObject *self, PyObject *args);
+PyObject *mk_covering_triangles(PyObject *self, PyObject *args);
+int mk_covering_work_bytes(void);  /* work bytes covering_triangles needs per vertex row */
+int mk_covering_max_frame(void);   /* its largest frame width or height */
 
 #endif

@@ -34,6 +34,7 @@ static PyMethodDef methods[] = {
     {"coherent_order", mk_coherent_order, METH_VARARGS, "Faces along a Morton curve, vertices by first use."},
     {"obj_counts", mk_obj_counts, METH_VARARGS, "(vertices, triangles) of an OBJ text."},
     {"obj_fill", mk_obj_fill, METH_VARARGS, "An OBJ text's positions and fanned triangles; 0 or a bad line."},
+    {"covering_triangles", mk_covering_triangles, METH_VARARGS, "The triangles of a frame that can cover a sample."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -43,5 +44,11 @@ static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_mesh_kernels",
 
 PyMODINIT_FUNC PyInit__mesh_kernels(void)
 {
-    return PyModule_Create(&module);
+    PyObject *m = PyModule_Create(&module);
+    if (m && (PyModule_AddIntConstant(m, "COVERING_WORK_BYTES", mk_covering_work_bytes()) < 0
+              || PyModule_AddIntConstant(m, "COVERING_MAX_FRAME", mk_covering_max_frame()) < 0)) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
 }

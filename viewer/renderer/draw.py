@@ -15,6 +15,7 @@ from ..features import Features, derive_features
 from ..scene import MAX_LIGHTS, Camera, Scene
 from ..transforms import translation
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
+from .coverage import drawn_triangles
 from .gpu_mesh import UPLOAD_STEP_BYTES, BackgroundAnalysis, GpuMesh
 from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
 from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, materials_dtype, object_dtype,
@@ -65,10 +66,13 @@ class Renderer:
     one buffer write, and a draw per object. Back faces of closed meshes that lie wholly
     beyond the near plane are culled (``cull_closed_back_faces``): they are hidden by the
     mesh's own front faces, so the image is the same and the GL rasterises half the triangles.
+    Of a big mesh dense in the frame only the triangles that can cover a sample are drawn
+    (:mod:`viewer.renderer.coverage`): the same pixels again.
     """
 
     cull_closed_back_faces = True
     reorder_meshes = True  # False: upload triangles in the mesh's own order (to measure the gain)
+    filter_triangles = True  # big meshes: draw only triangles that can cover a sample (coverage.py)
     # Frames this renderer expects to draw of each mesh (None: many, an interactive session);
     # 1 for a one-shot render. With "auto" analysis, a big mesh drawn for fewer frames than
     # its reordering takes to repay keeps its own order (ANALYSIS_PAYBACK_FRAMES), and is
@@ -302,7 +306,7 @@ class Renderer:
                                                       np.array([gpu.half_extent for gpu in gpus]))
         beyond_near = farthest_z < -camera.near
         draws = [(gpu, objects_offset + object_type.itemsize * i, "cw" if (mirrored[i] != flip_y) else "ccw",
-                  bool(self.cull_closed_back_faces and gpu.closed and beyond_near[i]))
+                  bool(self.cull_closed_back_faces and gpu.closed and beyond_near[i]), projection @ model_views[i])
                  for i, gpu in enumerate(gpus)]
         textures = None
         if features.maps:
@@ -360,7 +364,7 @@ class Renderer:
         ctx.enable_only(ctx.DEPTH_TEST)
         culling = False
         ubo.bind_to_uniform_block(FRAME_BINDING, offset=0, size=plan.frame_bytes)
-        for k, (gpu, offset, front, cull) in enumerate(plan.draws):
+        for k, (gpu, offset, front, cull, model_view_projection) in enumerate(plan.draws):
             if plan.textures is not None:
                 for unit, texture in zip(MAP_UNITS, plan.textures[k]):
                     texture.use(unit)
@@ -369,7 +373,10 @@ class Renderer:
                 ctx.enable_only(ctx.DEPTH_TEST | ctx.CULL_FACE if cull else ctx.DEPTH_TEST)
                 culling = cull
             ubo.bind_to_uniform_block(OBJECT_BINDING, offset=offset, size=plan.object_bytes)
-            gpu.vao(ctx, plan.program).render()
+            vao, vertices = drawn_triangles(ctx, gpu, plan.program, model_view_projection, size, front, cull,
+                                            self.filter_triangles)
+            if vertices:
+                vao.render(vertices=vertices)
         ctx.front_face = "ccw"
         if culling:
             ctx.enable_only(ctx.DEPTH_TEST)

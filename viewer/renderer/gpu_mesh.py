@@ -45,6 +45,8 @@ class GpuMesh:
         # int32 indices (validated non-negative) go up as they are, without a copy.
         indices = indices.view("u4") if indices.dtype == np.int32 else indices.astype("u4")
         self.index_count = mesh.indices.size
+        self.indices = indices  # uint32 (F, 3) as uploaded: what CoveringTriangles filters per frame
+        self.covering = None    # its CoveringTriangles, made on the first frame that filters
         self.closed = mesh.closed if closed is None else closed
         self.vertex_order = vertex_order  # None: uploaded in the mesh's own order
         self.material_vbo = None  # texture coordinates and colours, made when a program reads them
@@ -101,18 +103,22 @@ class GpuMesh:
             self.material_vbo = ctx.buffer((rows if self.vertex_order is None else rows[self.vertex_order]).astype("f4"))
         return self.material_vbo
 
+    def vertex_buffers(self, ctx, program) -> list:
+        """The (buffer, format, attributes...) list of a VAO of ``program`` over this mesh."""
+        attributes = [name for name in ("in_position", "in_normal") if name in program]
+        fmt = " ".join("3f" if name in attributes else "12x" for name in ("in_position", "in_normal"))
+        buffers = [(self.vbo, fmt, *attributes)]
+        material = [name for name in ("in_uv", "in_color") if name in program]
+        if material:
+            fmt = " ".join(f"{k}f" if name in material else f"{4 * k}x"
+                           for name, k in (("in_uv", 2), ("in_color", 3)))
+            buffers.append((self._material_buffer(ctx), fmt, *material))
+        return buffers
+
     def vao(self, ctx, program):
         vao = self.vaos.get(id(program))
         if vao is None:
-            attributes = [name for name in ("in_position", "in_normal") if name in program]
-            fmt = " ".join("3f" if name in attributes else "12x" for name in ("in_position", "in_normal"))
-            buffers = [(self.vbo, fmt, *attributes)]
-            material = [name for name in ("in_uv", "in_color") if name in program]
-            if material:
-                fmt = " ".join(f"{k}f" if name in material else f"{4 * k}x"
-                               for name, k in (("in_uv", 2), ("in_color", 3)))
-                buffers.append((self._material_buffer(ctx), fmt, *material))
-            vao = ctx.vertex_array(program, buffers, self.ibo)
+            vao = ctx.vertex_array(program, self.vertex_buffers(ctx, program), self.ibo)
             self.vaos[id(program)] = (vao, program)
             return vao
         return vao[0]
@@ -121,8 +127,13 @@ class GpuMesh:
         entry = self.vaos.pop(id(program), None)
         if entry:
             entry[0].release()
+        if self.covering is not None:
+            self.covering.forget_program(program)
 
     def release(self) -> None:
+        if self.covering is not None:
+            self.covering.release()
+            self.covering = None
         for vao, _ in self.vaos.values():
             vao.release()
         self.vaos.clear()
