@@ -274,10 +274,14 @@ def test_bigmesh_study_table_takes_medians_and_ratios(tmp_path):
     assert median == {"wall_s": 2.0, "peak_mib": 200.0, "rounds": 3}
     row = {"label": "1M", "faces": 1_048_576, "file_mb": 20.0, "ours_first": median,
            "polyscope_first": {"wall_s": 4.0, "peak_mib": 400.0},
-           "ours_frames": {"frame_s": 0.1, "stand_in_faces": 50_000, "orbit_frame_s": 0.04, "simplify_s": 1.5},
+           "ours_frames": {"frame_s": 0.1, "moving_frame_s": 0.125, "stand_in_faces": 50_000,
+                           "orbit_frame_s": 0.04, "simplify_s": 1.5},
            "polyscope_frames": {"error": "exit 1: no EGL"}}
     line = bigmesh.table([row]).splitlines()[2]
-    assert line == "| 1,048,576 | 20 | 2.00 | 4.00 | 2.00 | 200 | 400 | 0.50 | 100 | — | — | 50,000 | 40 | 1.5 |"
+    assert line == ("| 1,048,576 | 20 | 2.00 | 4.00 | 2.00 | 200 | 400 | 0.50 | 100 | — | — | 125 | — | — | 50,000 | 40"
+                    " | 1.5 |")
+    row["polyscope_frames"] = {"frame_s": 0.3, "moving_frame_s": 0.25}
+    assert bigmesh.table([row]).splitlines()[2].split(" | ")[9:15] == ["100", "300", "3.00", "125", "250", "2.00"]
     assert "- 1M polyscope_frames: exit 1: no EGL" in bigmesh.table([row])
     assert bigmesh.plot([row], str(tmp_path)) == "bigmesh.png" and (tmp_path / "bigmesh.png").stat().st_size > 0
 

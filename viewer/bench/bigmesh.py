@@ -12,7 +12,9 @@ renderer, two fresh processes:
   script gets), ``register_surface_mesh``, ``screenshot``. Peak memory is the process's
   VmHWM as it exits (ru_maxrss would carry the forking parent's peak).
 - frames: load, one untimed frame (uploads, and for ours the analyses of an interactive
-  session), then the median of timed frames (render + readback to an array).
+  session), then the median of timed frames (render + readback to an array): still frames
+  of one camera, then moving ones, the eye turned ORBIT_STEP_DEG about the axis each frame
+  (ours then filters the mesh's triangles anew every frame: viewer/renderer/coverage.py).
 
 polyscope lives in a virtual environment of its own (never a project dependency)::
 
@@ -40,6 +42,7 @@ ROUNDS = {"250k": 5, "1M": 5, "4M": 5, "16M": 5}  # fresh processes per round; m
 ORBIT_SIZE = (880, 800)  # the viewer's window: frames of the stand-in drawn while orbiting
 SIZE = 512
 FRAMES = 5
+ORBIT_STEP_DEG = 1.0
 EYE, FOV_Y = (0.0, 1.6, 3.2), 40.0
 PLY_VERTEX = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
 PLY_FACE = [("n", "u1"), ("v", "<i4", 3)]
@@ -108,6 +111,22 @@ def _read_ply(path: str):
     return vertices.view("<f4").reshape(-1, 3), np.ascontiguousarray(faces)
 
 
+def _orbit_eye(step: int) -> tuple[float, float, float]:
+    """EYE turned step * ORBIT_STEP_DEG about the y axis."""
+    import math
+
+    a = math.radians(step * ORBIT_STEP_DEG)
+    return (EYE[0] * math.cos(a) + EYE[2] * math.sin(a), EYE[1], -EYE[0] * math.sin(a) + EYE[2] * math.cos(a))
+
+
+def _polyscope_camera(ps, eye):
+    import numpy as np
+
+    ps.set_view_camera_parameters(ps.CameraParameters(
+        ps.CameraIntrinsics(fov_vertical_deg=FOV_Y, aspect=1.0),
+        ps.CameraExtrinsics(root=eye, look_dir=np.negative(eye), up_dir=(0.0, 1.0, 0.0))))
+
+
 def _polyscope(mesh_path: str):
     import numpy as np
     import polyscope as ps
@@ -118,9 +137,7 @@ def _polyscope(mesh_path: str):
     ps.set_window_size(SIZE, SIZE)
     positions, faces = _read_ply(mesh_path)
     ps.register_surface_mesh("mesh", positions, faces, smooth_shade=True, color=(0.8, 0.6, 0.4))
-    ps.set_view_camera_parameters(ps.CameraParameters(
-        ps.CameraIntrinsics(fov_vertical_deg=FOV_Y, aspect=1.0),
-        ps.CameraExtrinsics(root=EYE, look_dir=np.negative(EYE), up_dir=(0.0, 1.0, 0.0))))
+    _polyscope_camera(ps, EYE)
     return ps
 
 
@@ -139,11 +156,18 @@ def worker(kind: str, path: str, out: str) -> int:
             ps.screenshot_to_buffer()
             times.append(time.perf_counter() - start)
         result["frame_s"] = sorted(times)[len(times) // 2]
+        times = []
+        for step in range(1, FRAMES + 1):
+            start = time.perf_counter()
+            _polyscope_camera(ps, _orbit_eye(step))
+            ps.screenshot_to_buffer()
+            times.append(time.perf_counter() - start)
+        result["moving_frame_s"] = sorted(times)[len(times) // 2]
     elif kind == "ours-frames":
         import numpy as np
 
         from viewer.renderer import HeadlessRenderer
-        from viewer.scene import load_scene
+        from viewer.scene import Camera, load_scene
 
         scene = load_scene(path)
         with HeadlessRenderer() as renderer:  # an interactive session: analyses on
@@ -158,6 +182,13 @@ def worker(kind: str, path: str, out: str) -> int:
                 times.append(time.perf_counter() - start)
             result["frame_s"] = sorted(times)[len(times) // 2]
             result["coverage"] = float((image[..., 3] > 0).mean())
+            times = []
+            for step in range(1, FRAMES + 1):
+                camera = Camera(eye=_orbit_eye(step), target=scene.camera.target, fov_y=FOV_Y)
+                start = time.perf_counter()
+                renderer.render(scene, camera=camera, out=image)
+                times.append(time.perf_counter() - start)
+            result["moving_frame_s"] = sorted(times)[len(times) // 2]
             from viewer import lod
 
             mesh = scene.objects[0].geometry
@@ -284,17 +315,22 @@ def table(rows: list[dict]) -> str:
     (ours / polyscope for memory)."""
     lines = ["| faces | file MB | first frame s: ours | polyscope | polyscope / ours | peak RSS MiB: ours"
              " | polyscope | ours / polyscope | frame ms: ours | polyscope | polyscope / ours"
+             " | camera moving, frame ms: ours | polyscope | polyscope / ours"
              " | orbit at 880x800: stand-in faces | ms | simplify s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         of, pf = r["ours_first"], r.get("polyscope_first", {})
         om, pm = r["ours_frames"], r.get("polyscope_frames", {})
         frame = {k: ({"ms": v["frame_s"] * 1e3} if "frame_s" in v else {}) for k, v in (("o", om), ("p", pm))}
+        moving = {k: ({"ms": v["moving_frame_s"] * 1e3} if "moving_frame_s" in v else {})
+                  for k, v in (("o", om), ("p", pm))}
         lines.append(f"| {r['faces']:,} | {r['file_mb']:.0f} | {_cell(of, 'wall_s', '.2f')} | "
                      f"{_cell(pf, 'wall_s', '.2f')} | {_ratio(pf, of, 'wall_s')} | {_cell(of, 'peak_mib', '.0f')} | "
                      f"{_cell(pf, 'peak_mib', '.0f')} | {_ratio(of, pf, 'peak_mib')} | "
                      f"{_cell(frame['o'], 'ms', '.0f')} | {_cell(frame['p'], 'ms', '.0f')} | "
-                     f"{_ratio(frame['p'], frame['o'], 'ms')} | {_cell(om, 'stand_in_faces', ',')} | "
+                     f"{_ratio(frame['p'], frame['o'], 'ms')} | {_cell(moving['o'], 'ms', '.0f')} | "
+                     f"{_cell(moving['p'], 'ms', '.0f')} | {_ratio(moving['p'], moving['o'], 'ms')} | "
+                     f"{_cell(om, 'stand_in_faces', ',')} | "
                      f"{_cell({'ms': om['orbit_frame_s'] * 1e3} if 'orbit_frame_s' in om else {}, 'ms', '.0f')} | "
                      f"{_cell(om, 'simplify_s', '.1f')} |")
     errors = [f"- {r['label']} {k}: {v['error']}" for r in rows for k, v in r.items()
@@ -311,9 +347,13 @@ def plot(rows: list[dict], out_dir: str) -> str:
     for ax, (title, key, scale, kinds) in zip(axes, (
             ("time to first frame (s)", "wall_s", 1.0, "first"), ("peak RSS (MiB)", "peak_mib", 1.0, "first"),
             ("frame time (ms)", "frame_s", 1e3, "frames"))):
-        for who, style in (("ours", "o-"), ("polyscope", "s--")):
-            values = [r.get(f"{who}_{kinds}", {}).get(key) for r in rows]
-            ax.plot(faces, [v * scale if v is not None else float("nan") for v in values], style, label=who)
+        curves = [(who, style, key, who) for who, style in (("ours", "o-"), ("polyscope", "s--"))]
+        if key == "frame_s":
+            curves += [(who, style, "moving_frame_s", f"{who}, camera moving")
+                       for who, style in (("ours", "o:"), ("polyscope", "s:"))]
+        for who, style, field, label in curves:
+            values = [r.get(f"{who}_{kinds}", {}).get(field) for r in rows]
+            ax.plot(faces, [v * scale if v is not None else float("nan") for v in values], style, label=label)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("faces")
