@@ -280,9 +280,9 @@ def test_bigmesh_study_table_takes_medians_and_ratios(tmp_path):
     line = bigmesh.table([row]).splitlines()[2]
     assert line == ("| 1,048,576 | 20 | 2.00 | 4.00 | 2.00 | 200 | 400 | 0.50 | 100 | — | — | 125 | — | — | 50,000 | 40"
                     " | 1.5 |")
+    assert "- 1M polyscope_frames: exit 1: no EGL" in bigmesh.table([row])
     row["polyscope_frames"] = {"frame_s": 0.3, "moving_frame_s": 0.25}
     assert bigmesh.table([row]).splitlines()[2].split(" | ")[8:14] == ["100", "300", "3.00", "125", "250", "2.00"]
-    assert "- 1M polyscope_frames: exit 1: no EGL" in bigmesh.table([row])
     assert bigmesh.plot([row], str(tmp_path)) == "bigmesh.png" and (tmp_path / "bigmesh.png").stat().st_size > 0
 
 
