@@ -50,12 +50,13 @@ def _by_definition(positions, center, order, indices, mvp, size, front, extent):
         first_l = np.clip(np.ceil((y - e) + 0.5) - 1, 0, height)
         last_l = np.clip(np.floor((y + e) + 0.5) - 1, -1, height - 1)
         first_k[unsafe], first_l[unsafe], last_k[unsafe], last_l[unsafe] = 0, 0, width - 1, height - 1
+        behind = w < -2.0 * d[3]
         xs, ys = x.astype(np.float32).astype(np.float64), y.astype(np.float32).astype(np.float64)
         es = (e * 1.0001).astype(np.float32).astype(np.float64)
         es[unsafe] = np.inf
         xs[unsafe] = ys[unsafe] = 0.0
     t = indices.astype(np.int64)
-    keep = (first_k[t].min(1) <= last_k[t].max(1)) & (first_l[t].min(1) <= last_l[t].max(1))
+    keep = (first_k[t].min(1) <= last_k[t].max(1)) & (first_l[t].min(1) <= last_l[t].max(1)) & ~behind[t].all(1)
     if front:
         with np.errstate(all="ignore"):
             u1, v1 = xs[t[:, 1]] - xs[t[:, 0]], ys[t[:, 1]] - ys[t[:, 0]]
@@ -79,7 +80,8 @@ def test_the_pass_follows_its_definition(dtype, rings):
     center = positions.mean(0)
     order = np.random.default_rng(1).permutation(len(positions))
     renumbered = np.argsort(order)[faces].astype(np.uint32)  # faces in the ids of the rows
-    for eye, front in (((0.0, 1.6, 3.2), 1), ((0.4, 0.2, 1.4), -1), ((0.0, 0.1, 1.0), 0)):
+    # outside; beside the tube; inside the ring, part of the torus behind the eye
+    for eye, front in (((0.0, 1.6, 3.2), 1), ((0.4, 0.2, 1.4), -1), ((0.0, 0.1, 0.5), 0)):
         mvp = _frame_matrix(eye) @ np.array([[1, 0, 0, center[0]], [0, 1, 0, center[1]], [0, 0, 1, center[2]],
                                               [0, 0, 0, 1.0]])
         extent = _extent(positions, center)
@@ -166,6 +168,7 @@ CASES = {
     "mirrored": {"objects": {"scale": [-1.0, 1.0, 1.0], "rotate": [20.0, 30.0, 0.0]}},
     "open mesh at a grazing angle": {"mesh": "builtin:plane_fine", "camera": {"eye": [0.0, 0.05, 2.0]}},
     "deferred, eight lights": {"lights": 8, "size": (48, 40)},
+    "looking away": {"camera": {"eye": [0.0, 0.0, 3.2], "target": [0.0, 0.0, 6.0]}},
 }
 
 
@@ -186,7 +189,9 @@ def test_frames_from_the_covering_triangles_equal_the_whole_meshes(headless, tor
     if case == "deferred, eight lights":
         assert renderer.deferrable(scene, viewer.derive_features(scene), scene.render.size)
     np.testing.assert_array_equal(filtered, whole)
-    assert (whole[..., 3] > 0).any(), "the frame shows the mesh"
+    assert (whole[..., 3] > 0).any() == (case != "looking away"), "the frame shows the mesh, or nothing"
+    if case == "looking away":
+        assert gpu.covering.count == 0, "nothing to draw (one triangle of the whole mesh is, for the GL's state)"
     if case == "small triangles":
         assert gpu.covering.count < 0.7 * gpu.index_count, "most triangles miss every sample centre"
 
@@ -209,6 +214,11 @@ def test_a_moved_camera_or_resized_frame_filters_again(headless, torus_dir, monk
         assert covering.key != key
         key = covering.key
     np.testing.assert_array_equal(headless.render(scene), first)
+    # the viewer's 1 x 1 warm-up frames between two of the view's do not push the view's list out
+    view_list = covering.lists[0]
+    headless.render(scene, size=(1, 1))
+    np.testing.assert_array_equal(headless.render(scene), first)
+    assert covering.lists[0] is view_list and covering.key == view_list.key
 
 
 def test_multisampled_and_small_frames_draw_the_whole_mesh(headless, torus_dir, monkeypatch):

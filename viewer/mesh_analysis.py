@@ -137,8 +137,9 @@ def covering_triangles(positions: np.ndarray, center, order, indices: np.ndarray
     e, or, when ``front`` is +1 (counter-clockwise fronts) or -1 (clockwise) and back faces
     are culled, where its doubled window area A = (x1 - x0)(y2 - y0) - (x2 - x0)(y1 - y0) has
     front * A < -2 (2e (|x1 - x0| + |y1 - y0| + |x2 - x0| + |y2 - y0|) + 8 e^2). A triangle
-    with a vertex not safely in front of the eye (c_w <= 2 e_w) is kept: the GL clips it, and
-    a clipped part projects inside the whole. The triangles kept draw exactly the pixels all
+    with a vertex not safely in front of the eye (c_w <= 2 d_w, d_w the bound on the GL's c_w)
+    is kept, the GL clips it, unless all three are surely behind it (c_w < -2 d_w); a clipped
+    part of a triangle in front of the eye projects inside the whole. The triangles kept draw exactly the pixels all
     of them draw. One pass in C over the vertex rows, one over the triangles.
 
     ``out`` (uint32, at least (F, 3)) and ``work`` (uint8, COVERING_WORK_BYTES a vertex row),

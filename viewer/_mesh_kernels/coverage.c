@@ -15,8 +15,10 @@
  * - no sample centre (k + 1/2, l + 1/2) of the W x H frame lies in its window box grown by e;
  * - or it is a back face and ``front`` says back faces are culled (+1: counter-clockwise
  *   fronts, -1: clockwise), with an area sign that e cannot flip.
- * A triangle with a vertex that is not safely in front of the eye (c_w <= 2 e_w) is kept:
- * the GL clips it, and a clipped part projects inside the whole. */
+ * A triangle with a vertex that is not safely in front of the eye (c_w <= 2 d_w, d_w the bound
+ * on the GL's c_w) is kept, the GL clips it, unless all three are surely behind it
+ * (c_w < -2 d_w): then no point of it is in the clip volume, where c_w >= 0. A clipped part of a
+ * triangle in front of the eye projects inside the whole. */
 
 /* Relative error allowed each float32 product or sum of the GL's vertex stage: 2^-24 per
  * rounding, 4 terms a row plus the matrix entry's own rounding, doubled. */
@@ -30,6 +32,10 @@
  * window position for the area test. A triangle's box grown by each vertex's own e holds a sample
  * centre exactly where min(first) <= max(last) on both axes. */
 typedef struct { int16_t first_k, last_k, first_l, last_l; } SampleRange;
+/* first_k of a vertex surely behind the eye (its range the whole frame otherwise, so a triangle
+ * reaching in front of the eye is kept): all bits set, so the AND of three is BEHIND only where
+ * all three are behind (first_k >= 0 elsewhere). */
+#define BEHIND (-1)
 #define MAX_FRAME 32767  /* the ranges' int16 (a GL's largest viewport is 16384 or less) */
 typedef struct { float x, y, e; } WindowVertex;  /* e: +inf where the vertex is not safely in front */
 
@@ -98,7 +104,8 @@ static ALWAYS_INLINE int64_t window_vertices(Coords c, Ids order, int64_t count,
         SampleRange *s = range + i;
         if (!(w > 2.0 * d_w) || !(e < INFINITY) || !(a < INFINITY)) {
             /* not safely in front: its triangles keep every sample, and no area test */
-            s->first_k = s->first_l = 0;
+            s->first_k = w < -2.0 * d_w ? BEHIND : 0;
+            s->first_l = 0;
             s->last_k = (int16_t)(width - 1);
             s->last_l = (int16_t)(height - 1);
             o->x = o->y = 0.0f;
@@ -154,7 +161,8 @@ static int64_t kept_triangles(const uint32_t *tri, int64_t start, int64_t stop, 
         }
         const SampleRange *p = range + a, *q = range + b, *r = range + c;
         int keep = (min3i(p->first_k, q->first_k, r->first_k) <= max3i(p->last_k, q->last_k, r->last_k))
-                   & (min3i(p->first_l, q->first_l, r->first_l) <= max3i(p->last_l, q->last_l, r->last_l));
+                   & (min3i(p->first_l, q->first_l, r->first_l) <= max3i(p->last_l, q->last_l, r->last_l))
+                   & ((p->first_k & q->first_k & r->first_k) != BEHIND);
         if (front)
             keep &= !surely_back(wv + a, wv + b, wv + c, front);
         out[3 * kept] = a;

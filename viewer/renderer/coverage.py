@@ -34,60 +34,55 @@ def filters(gpu, samples: int, size) -> bool:
         and max(size) <= COVERING_MAX_FRAME
 
 
+# Filtered lists kept per mesh, the most recent first: the view's frame and one more (the
+# viewer's warm-up draws each likely next program into a 1 x 1 frame between two of its own).
+KEPT_LISTS = 2
+
+
 def drawn_triangles(ctx, gpu, program, model_view_projection: np.ndarray, size, front: str, cull: bool,
                     enabled: bool = True) -> tuple:
     """(VAO, index count; -1: all) of ``gpu``'s triangles to draw with ``program`` in this
     frame into the bound framebuffer: those that can cover a sample where :func:`filters`
-    says so (and ``enabled``), else all of them."""
+    says so (and ``enabled``), else all of them. Where none can, one triangle of the whole
+    mesh is drawn (it draws no pixel), so the draw still builds the GL's state for ``program``
+    (llvmpipe compiles a program at its first draw)."""
     if enabled and filters(gpu, getattr(ctx.fbo, "samples", 0), size):
         gpu.covering = gpu.covering or CoveringTriangles(gpu)
-        return gpu.covering.vao(ctx, program, model_view_projection, size, front, cull)
+        vao, count = gpu.covering.vao(ctx, program, model_view_projection, size, front, cull)
+        if count:
+            return vao, count
+        return gpu.vao(ctx, program), 3
     return gpu.vao(ctx, program), -1
 
 
-class CoveringTriangles:
-    """The filtered index buffer of one GpuMesh and its VAOs, one per program."""
+class _KeptList:
+    """One frame's kept triangles on the GPU: their index buffer and its VAOs, one per program."""
 
-    def __init__(self, gpu):
-        self.gpu = gpu
-        self.key = None
-        self.count = 0  # indices in the buffer
-        self.ibo = None
+    def __init__(self):
+        self.key, self.count, self.ibo = None, 0, None
         self.vaos: dict[int, tuple] = {}
-        # The pass's arrays, kept from frame to frame (fresh pages cost a fault each, about as
-        # much as the pass): work rows of every vertex, and the kept triangles (only the pages
-        # written, about the kept count's, are ever resident).
-        self._out = self._work = None
 
-    def vao(self, ctx, program, model_view_projection: np.ndarray, size, front: str, cull: bool):
-        """(VAO, index count) drawing the triangles of this frame that can cover a sample."""
-        key = (model_view_projection.tobytes(), tuple(size), FRONTS[front] if cull else 0)
-        if key != self.key:
-            gpu = self.gpu
-            if self._out is None:
-                self._out = np.empty(gpu.indices.shape, np.uint32)
-                self._work = np.empty(len(gpu.vertex_order if gpu.vertex_order is not None else gpu.mesh.positions)
-                                      * COVERING_WORK_BYTES, np.uint8)
-            kept = covering_triangles(gpu.mesh.positions, gpu.center, gpu.vertex_order, gpu.indices,
-                                      model_view_projection, size, key[2], self._out, self._work, gpu.mesh.bounds)
-            if self.ibo is None or self.ibo.size < max(kept.nbytes, 4):
-                self._release_buffer()
-                self.ibo = ctx.buffer(reserve=max(kept.nbytes + kept.nbytes // 4, 4096), dynamic=True)
-            if kept.nbytes:
-                self.ibo.write(kept)
-            self.key, self.count = key, kept.size
+    def fill(self, ctx, key, kept: np.ndarray) -> None:
+        if self.ibo is None or self.ibo.size < max(kept.nbytes, 4):
+            self.release()
+            self.ibo = ctx.buffer(reserve=max(kept.nbytes + kept.nbytes // 4, 4096), dynamic=True)
+        if kept.nbytes:
+            self.ibo.write(kept)
+        self.key, self.count = key, kept.size
+
+    def vao(self, ctx, program, gpu):
         entry = self.vaos.get(id(program))
         if entry is None:
-            entry = self.vaos[id(program)] = (ctx.vertex_array(program, self.gpu.vertex_buffers(ctx, program),
-                                                               self.ibo), program)
-        return entry[0], self.count
+            entry = self.vaos[id(program)] = (ctx.vertex_array(program, gpu.vertex_buffers(ctx, program), self.ibo),
+                                              program)
+        return entry[0]
 
     def forget_program(self, program) -> None:
         entry = self.vaos.pop(id(program), None)
         if entry:
             entry[0].release()
 
-    def _release_buffer(self) -> None:
+    def release(self) -> None:
         for vao, _ in self.vaos.values():
             vao.release()
         self.vaos.clear()
@@ -95,6 +90,56 @@ class CoveringTriangles:
             self.ibo.release()
             self.ibo = None
 
+
+class CoveringTriangles:
+    """The filtered index buffers of one GpuMesh: the last KEPT_LISTS frames' (camera, object
+    transform and frame size: the key), the most recent first."""
+
+    def __init__(self, gpu):
+        self.gpu = gpu
+        self.lists: list[_KeptList] = []
+        # The pass's arrays, kept from frame to frame (fresh pages cost a fault each, about as
+        # much as the pass): work rows of every vertex, and the kept triangles (only the pages
+        # written, about the kept count's, are ever resident).
+        self._out = self._work = None
+
+    @property
+    def key(self):
+        """The key of the most recent frame's list (None before the first)."""
+        return self.lists[0].key if self.lists else None
+
+    @property
+    def count(self) -> int:
+        """Indices in the most recent frame's list."""
+        return self.lists[0].count if self.lists else 0
+
+    def vao(self, ctx, program, model_view_projection: np.ndarray, size, front: str, cull: bool):
+        """(VAO, index count) drawing the triangles of this frame that can cover a sample."""
+        key = (model_view_projection.tobytes(), tuple(size), FRONTS[front] if cull else 0)
+        hit = next((kept for kept in self.lists if kept.key == key), None)
+        if hit is None:
+            hit = self.lists.pop() if len(self.lists) >= KEPT_LISTS else _KeptList()
+            hit.fill(ctx, key, self._filter(model_view_projection, size, key[2]))
+        else:
+            self.lists.remove(hit)
+        self.lists.insert(0, hit)
+        return hit.vao(ctx, program, self.gpu), hit.count
+
+    def _filter(self, model_view_projection, size, front: int) -> np.ndarray:
+        gpu = self.gpu
+        if self._out is None:
+            rows = len(gpu.vertex_order if gpu.vertex_order is not None else gpu.mesh.positions)
+            self._out = np.empty(gpu.indices.shape, np.uint32)
+            self._work = np.empty(rows * COVERING_WORK_BYTES, np.uint8)
+        return covering_triangles(gpu.mesh.positions, gpu.center, gpu.vertex_order, gpu.indices,
+                                  model_view_projection, size, front, self._out, self._work, gpu.mesh.bounds)
+
+    def forget_program(self, program) -> None:
+        for kept in self.lists:
+            kept.forget_program(program)
+
     def release(self) -> None:
-        self._release_buffer()
-        self.key = self._out = self._work = None
+        for kept in self.lists:
+            kept.release()
+        self.lists.clear()
+        self._out = self._work = None
