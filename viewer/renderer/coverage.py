@@ -29,9 +29,12 @@ def filters(gpu, samples: int, size) -> bool:
     """Whether frames of ``gpu`` into a ``size`` target of ``samples`` samples a pixel are
     filtered: big meshes, dense in the frame, single-sampled targets (a multisampled one's
     sample positions are the GL's own)."""
-    faces = gpu.index_count // 3
-    return samples <= 1 and faces >= COVERING_MIN_FACES and faces >= COVERING_MIN_DENSITY * size[0] * size[1] \
-        and max(size) <= COVERING_MAX_FRAME
+    return samples <= 1 and dense(gpu.index_count // 3, size[0] * size[1]) and max(size) <= COVERING_MAX_FRAME
+
+
+def dense(faces: int, pixels: int) -> bool:
+    """Whether a mesh of ``faces`` is filtered in frames of ``pixels`` (single-sampled)."""
+    return faces >= COVERING_MIN_FACES and faces >= COVERING_MIN_DENSITY * pixels
 
 
 # Filtered lists kept per mesh, the most recent first: the view's frame and one more (the

@@ -15,6 +15,7 @@ from ..features import Features, derive_features
 from ..scene import MAX_LIGHTS, Camera, Scene
 from ..transforms import translation
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
+from . import coverage
 from .coverage import drawn_triangles
 from .gpu_mesh import UPLOAD_STEP_BYTES, BackgroundAnalysis, GpuMesh
 from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
@@ -32,12 +33,11 @@ DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
 # expected; below ANALYSE_ALWAYS_FACES it costs about 0.1 s.
 ANALYSIS_PAYBACK_FRAMES = 16
 ANALYSE_ALWAYS_FACES = 200_000
-# A mesh drawn once in its own order is culled (after the closed-mesh test, Mesh.closed) only
-# up to this many faces per pixel of the frame: the test costs ~40 ns a face here; what culling
-# saves shrinks as triangles shrink (the vertex work it cannot save takes over from the
-# triangle setup it can): a one-shot render came out a little faster culled at 4 faces a pixel,
-# even at 16, and 0.4-0.6 s slower at 64 (1M, 4M, 16M faces at 512^2; docs/speed.md).
-ONE_SHOT_CULL_DENSITY = 16
+# A mesh drawn once in its own order is culled (after the closed-mesh test, Mesh.closed, ~40 ns
+# a face here) only where its frames are not filtered (coverage.filters, from
+# COVERING_MIN_DENSITY faces a pixel): the filter drops most triangles a frame's samples miss,
+# and with them what culling saves (fresh renders at 1 M and 4 M faces, 512^2, came out even or
+# faster without the test: docs/speed.md).
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
 
@@ -184,9 +184,10 @@ class Renderer:
 
     def culling_pays(self, mesh, pixels: int | None) -> bool:
         """Whether a mesh kept in its own order is worth its closed-mesh test: a small mesh
-        always, a big one while it has at most ONE_SHOT_CULL_DENSITY faces a pixel."""
+        always, a big one while it has fewer than COVERING_MIN_DENSITY faces a pixel (denser,
+        its frames are filtered: viewer/renderer/coverage.py)."""
         return pixels is None or mesh.face_count <= ANALYSE_ALWAYS_FACES \
-            or mesh.face_count <= ONE_SHOT_CULL_DENSITY * pixels
+            or not (self.filter_triangles and coverage.dense(mesh.face_count, pixels))
 
     def reorder_pays(self, mesh) -> bool:
         """Whether ``mesh`` is uploaded in the coherent order: always when ``analyse_meshes`` is
