@@ -79,7 +79,8 @@ static ALWAYS_INLINE double error_bound(double ndc, double window, double inv_w,
     return bound[0] + (bound[1] + ndc * bound[2]) * inv_w + ndc * bound[3] + window * (5.0 / 8388608.0);
 }
 
-/* Rows start..stop of the work arrays; the first row whose order id is outside [0, count), or -1. */
+/* Rows start..stop of the work arrays (out NULL: no area test, no window positions written);
+ * the first row whose order id is outside [0, count), or -1. */
 static ALWAYS_INLINE int64_t window_vertices(Coords c, Ids order, int64_t count, int64_t start, int64_t stop,
                                              const double center[3], const double m[16], double d_w,
                                              const double bound[4], double width, double height, SampleRange *range,
@@ -100,7 +101,7 @@ static ALWAYS_INLINE int64_t window_vertices(Coords c, Ids order, int64_t count,
         double x = (nx + 1.0) * half_w, y = (ny + 1.0) * half_h;
         double n = fabs(nx) > fabs(ny) ? fabs(nx) : fabs(ny), a = fabs(x) > fabs(y) ? fabs(x) : fabs(y);
         double e = error_bound(n, a, inv_w, bound);
-        WindowVertex *o = out + i;
+        WindowVertex *o = out ? out + i : NULL;
         SampleRange *s = range + i;
         if (!(w > 2.0 * d_w) || !(e < INFINITY) || !(a < INFINITY)) {
             /* not safely in front: its triangles keep every sample, and no area test */
@@ -108,17 +109,21 @@ static ALWAYS_INLINE int64_t window_vertices(Coords c, Ids order, int64_t count,
             s->first_l = 0;
             s->last_k = (int16_t)(width - 1);
             s->last_l = (int16_t)(height - 1);
-            o->x = o->y = 0.0f;
-            o->e = INFINITY;
+            if (o) {
+                o->x = o->y = 0.0f;
+                o->e = INFINITY;
+            }
             continue;
         }
         s->first_k = first_centre(x - e, width);
         s->last_k = last_centre(x + e, width);
         s->first_l = first_centre(y - e, height);
         s->last_l = last_centre(y + e, height);
-        o->x = (float)x;
-        o->y = (float)y;
-        o->e = (float)(e * 1.0001);
+        if (o) {
+            o->x = (float)x;
+            o->y = (float)y;
+            o->e = (float)(e * 1.0001);
+        }
     }
     return -1;
 }
@@ -199,17 +204,18 @@ static void *vertex_part(void *arg)
     int64_t start = p->faces[0], stop = p->faces[1];  /* here: rows */
     Coords c = p->c;
     Ids o = p->order;
+    WindowVertex *wv = p->front ? p->wv : NULL;  /* untouched pages of work cost nothing */
     const double *q = p->center, *m = p->m, *b = p->bound;
     if (c.wide)
         p->bad_row = o.wide ? window_vertices((Coords){c.data, 1}, (Ids){o.data, 1}, p->count, start, stop, q, m,
-                                              p->d_w, b, p->width, p->height, p->range, p->wv)
+                                              p->d_w, b, p->width, p->height, p->range, wv)
                             : window_vertices((Coords){c.data, 1}, (Ids){o.data, 0}, p->count, start, stop, q, m,
-                                              p->d_w, b, p->width, p->height, p->range, p->wv);
+                                              p->d_w, b, p->width, p->height, p->range, wv);
     else
         p->bad_row = o.wide ? window_vertices((Coords){c.data, 0}, (Ids){o.data, 1}, p->count, start, stop, q, m,
-                                              p->d_w, b, p->width, p->height, p->range, p->wv)
+                                              p->d_w, b, p->width, p->height, p->range, wv)
                             : window_vertices((Coords){c.data, 0}, (Ids){o.data, 0}, p->count, start, stop, q, m,
-                                              p->d_w, b, p->width, p->height, p->range, p->wv);
+                                              p->d_w, b, p->width, p->height, p->range, wv);
     return NULL;
 }
 
