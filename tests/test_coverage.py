@@ -68,8 +68,9 @@ def _by_definition(positions, center, order, indices, mvp, size, front, extent):
 
 
 def _extent(positions, center):
-    lo, hi = positions.min(0), positions.max(0)
-    return float(np.max(np.abs([lo - center, hi - center]))) * (1.0 + 2.0**-20)
+    """The largest |q| as covering_triangles takes it: the bounds less the centre in float64."""
+    lo, hi, center = positions.min(0), positions.max(0), np.asarray(center, np.float64)
+    return float(np.max(np.abs([np.subtract(lo, center), np.subtract(hi, center)]))) * (1.0 + 2.0**-20)
 
 
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
@@ -241,3 +242,28 @@ def test_multisampled_and_small_frames_draw_the_whole_mesh(headless, torus_dir, 
         _filter_every_mesh(monkeypatch)
     headless.render(small)
     assert headless.renderer.gpu_mesh(small.objects[0].geometry).covering is not None
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), width=st.integers(1, 160), height=st.integers(1, 120),
+       fov=st.floats(0.5, 150.0), front=st.sampled_from([-1, 0, 1]), spread=st.sampled_from([1e-3, 1.0, 1e3]))
+def test_random_triangles_and_cameras_follow_the_definition(seed, width, height, fov, front, spread):
+    """Triangle soups (slivers, shared and degenerate corners) around eyes placed anywhere,
+    inside the soup included: the pass keeps exactly what its definition keeps."""
+    rng = np.random.default_rng(seed)
+    positions = (rng.standard_normal((300, 3)) * spread).astype(rng.choice([np.float32, np.float64]))
+    faces = rng.integers(0, len(positions), (600, 3)).astype(np.uint32)
+    center = positions.mean(0)
+    eye = rng.standard_normal(3) * spread * rng.choice([0.1, 2.0, 5.0])
+    target = eye + rng.standard_normal(3)
+    mvp = perspective(fov, width / height, 1e-3 * spread, 1e4 * spread) @ look_at(eye, target, (0.0, 1.0, 0.0))
+    mvp = mvp @ np.array([[1, 0, 0, center[0]], [0, 1, 0, center[1]], [0, 0, 1, center[2]], [0, 0, 0, 1.0]])
+    bounds = (positions.min(0), positions.max(0))
+    ours = mesh_analysis.covering_triangles(positions, center, None, faces, mvp, (width, height), front,
+                                            bounds=bounds)
+    expected = _by_definition(positions, center, None, faces, mvp, (width, height), front, _extent(positions, center))
+    np.testing.assert_array_equal(ours, expected)
