@@ -205,10 +205,9 @@ def test_one_shot_renders_skip_the_reordering_of_big_meshes_only():
 
 
 def test_a_one_shot_render_culls_a_big_closed_mesh_in_its_own_order_while_it_pays(headless, tmp_path, monkeypatch):
-    """A one-shot render keeps a big mesh's own order; it culls it (the closed test) below
-    COVERING_MIN_DENSITY faces a pixel, where its frames are not filtered; the image is the
-    reordered one either way."""
-    from viewer.renderer import coverage, draw
+    """A one-shot render keeps a big mesh's own order; it culls it (the closed test) up to
+    ONE_SHOT_CULL_DENSITY faces a pixel; the image is the reordered one either way."""
+    from viewer.renderer import draw
 
     monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 1000)      # the 16k-face torus counts as big
     scene = _scrambled_torus_scene(tmp_path)
@@ -218,9 +217,8 @@ def test_a_one_shot_render_culls_a_big_closed_mesh_in_its_own_order_while_it_pay
     images = {}
     try:
         renderer.expected_frames = 1
-        for density, culled in ((mesh.face_count / pixels * 1.01, True), (mesh.face_count / pixels, False)):
-            monkeypatch.setattr(coverage, "COVERING_MIN_DENSITY", density)
-            monkeypatch.setattr(coverage, "COVERING_MIN_FACES", 1000)
+        for density, culled in ((mesh.face_count / pixels, True), (mesh.face_count / pixels / 2, False)):
+            monkeypatch.setattr(draw, "ONE_SHOT_CULL_DENSITY", density)
             images[culled] = headless.render(scene).copy()
             gpu = renderer.gpu_mesh(mesh)
             assert gpu.face_order is None and gpu.closed is culled

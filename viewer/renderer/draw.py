@@ -15,7 +15,6 @@ from ..features import Features, derive_features
 from ..scene import MAX_LIGHTS, Camera, Scene
 from ..transforms import translation
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
-from . import coverage
 from .coverage import drawn_triangles
 from .gpu_mesh import UPLOAD_STEP_BYTES, BackgroundAnalysis, GpuMesh
 from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
@@ -34,10 +33,11 @@ DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
 ANALYSIS_PAYBACK_FRAMES = 16
 ANALYSE_ALWAYS_FACES = 200_000
 # A mesh drawn once in its own order is culled (after the closed-mesh test, Mesh.closed, ~40 ns
-# a face here) only where its frames are not filtered (coverage.filters, from
-# COVERING_MIN_DENSITY faces a pixel): the filter drops most triangles a frame's samples miss,
-# and with them what culling saves (fresh renders at 1 M and 4 M faces, 512^2, came out even or
-# faster without the test: docs/speed.md).
+# a face here) up to this many faces a pixel. Its frames are filtered (coverage.py) from a face a
+# pixel, and culling then saves only the back faces that cover a sample: about half the kept
+# triangles at 4 faces a pixel, few at 16 (fresh renders at 1 M, 4 M and 16 M faces, 512^2:
+# docs/speed.md).
+ONE_SHOT_CULL_DENSITY = 8
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
 
@@ -184,10 +184,9 @@ class Renderer:
 
     def culling_pays(self, mesh, pixels: int | None) -> bool:
         """Whether a mesh kept in its own order is worth its closed-mesh test: a small mesh
-        always, a big one while it has fewer than COVERING_MIN_DENSITY faces a pixel (denser,
-        its frames are filtered: viewer/renderer/coverage.py)."""
+        always, a big one while it has at most ONE_SHOT_CULL_DENSITY faces a pixel."""
         return pixels is None or mesh.face_count <= ANALYSE_ALWAYS_FACES \
-            or not (self.filter_triangles and coverage.dense(mesh.face_count, pixels))
+            or mesh.face_count <= ONE_SHOT_CULL_DENSITY * pixels
 
     def reorder_pays(self, mesh) -> bool:
         """Whether ``mesh`` is uploaded in the coherent order: always when ``analyse_meshes`` is
