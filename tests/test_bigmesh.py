@@ -121,9 +121,9 @@ def test_files_the_direct_readers_do_not_handle_go_through_trimesh(tmp_path):
     import trimesh
 
     positions, faces = torus_arrays(16, 8)
-    path = str(tmp_path / "ascii.ply")
-    trimesh.Trimesh(positions, faces, process=False).export(path, encoding="ascii")
-    assert read_binary_ply(path) is None
+    path = str(tmp_path / "torus.off")
+    trimesh.Trimesh(positions, faces, process=False).export(path)
+    assert meshes.read_direct(path) is None
     mesh = meshes.load_mesh(path, ".")
     assert mesh.face_count == len(faces) and mesh.positions.dtype == np.float64
 
@@ -359,8 +359,3 @@ def test_a_dropped_geometry_only_ply_takes_the_direct_reader(tmp_path):
     np.testing.assert_array_equal(whole.positions, direct.positions)
     np.testing.assert_array_equal(whole.normals, direct.normals)
     np.testing.assert_array_equal(whole.indices, direct.indices)
-    coloured = tmp_path / "coloured.ply"  # a colour per vertex: the file's material, through trimesh
-    coloured.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
-                         b"property float y\nproperty float z\nproperty uchar red\nelement face 1\n"
-                         b"property list uchar int vertex_indices\nend_header\n")
-    assert materials.ply_is_geometry_only(path) and not materials.ply_is_geometry_only(str(coloured))

@@ -12,7 +12,9 @@ texture coordinates, vertex colours and a :class:`~viewer.scene.Material`. The m
   k_s = F0 (s + 8)/8 with F0 = 0.04 (1 - metallic) + base metallic (the (s + 8)/8 keeps the
   lobe's energy, on the k_d-is-albedo convention of the lighting equation), k_a = k_d.
   ``baseColorTexture`` -> kd_map; a metallic-roughness texture is not used (the factors are).
-- Vertex colours (PLY, OFF, a trimesh with ColorVisuals): 8-bit sRGB, decoded, multiply k_d.
+- Vertex colours (PLY, OFF, a trimesh with ColorVisuals): sRGB (8-bit c as c/255; a PLY's
+  float colours as written), decoded, multiply k_d. PLY and STL are read without trimesh
+  (viewer/mesh_readers.py).
 
 Bad material input never stops a mesh from loading: one warning line names the file, and
 the documented fallback applies (a default material, a map dropped, UVs set to 0).
@@ -24,12 +26,11 @@ import json
 import os
 import struct
 from dataclasses import dataclass, replace
-from functools import lru_cache
 
 import numpy as np
 
 from .errors import MeshError
-from .mesh_readers import ply_is_geometry_only, read_binary_ply
+from .mesh_readers import read_ply, read_stl
 from .obj_files import MtlMaterial, parse_mtl, read_obj
 from .rules import MAX_SHININESS
 from .surface import Material, Part
@@ -173,6 +174,11 @@ def _vertex_colors(geometry) -> np.ndarray | None:
     return srgb_to_linear(colours[:, :3] / 255.0)
 
 
+def vertex_colour_material() -> Material:
+    """The material of a mesh coloured per vertex: the colours are its k_d (and k_a)."""
+    return Material(ka=(1.0, 1.0, 1.0), kd=(1.0, 1.0, 1.0), vertex_colors=True)
+
+
 def part_from_trimesh(geometry, where: str, mtl: dict | None = None, gltf: dict | None = None) -> FilePart:
     """A FilePart from one trimesh.Trimesh, its material taken from the MTL materials ``mtl``,
     the glTF factors ``gltf``, its own visual, or vertex colours."""
@@ -183,7 +189,7 @@ def part_from_trimesh(geometry, where: str, mtl: dict | None = None, gltf: dict 
     visual_material = getattr(geometry.visual, "material", None)
     name = getattr(visual_material, "name", None) or ""
     if colours is not None:
-        material = Material(ka=(1.0, 1.0, 1.0), kd=(1.0, 1.0, 1.0), vertex_colors=True)
+        material = vertex_colour_material()
     elif mtl is not None:
         spec = mtl.get(name)
         if spec is None and mtl:
@@ -230,17 +236,20 @@ def parts_from_trimesh(loaded, where: str, mtl: dict | None = None, gltf: dict |
     return parts
 
 
-@lru_cache(maxsize=16)
-def _read_parts(path: str, mtime_ns: int, size: int) -> tuple:
-    import trimesh
-
+def _read_parts(path: str) -> tuple:
     lower = path.lower()
     if lower.endswith(".obj"):
         return tuple(obj_parts(path))
-    if lower.endswith(".ply") and ply_is_geometry_only(path):  # a scan: no materials to take
-        arrays = read_binary_ply(path)  # as stored (float32 stays float32), without trimesh
+    if lower.endswith(".ply"):
+        ply = read_ply(path, attributes=True)  # as stored (float32 stays float32), without trimesh
+        if ply is not None:
+            return (ply_part(ply, path),)
+    if lower.endswith(".stl"):
+        arrays = read_stl(path)  # a triangle soup (welded for smooth normals by build_mesh)
         if arrays is not None:
-            return (FilePart(arrays[0], arrays[1], Material()),)
+            return (FilePart(*arrays, Material()),)  # STL holds no materials
+    import trimesh  # slow to import: only for the files the direct readers leave to it
+
     gltf = None
     if lower.endswith((".glb", ".gltf")):
         gltf, count = gltf_material_factors(path)
@@ -252,9 +261,32 @@ def _read_parts(path: str, mtime_ns: int, size: int) -> tuple:
     if gltf is not None and count == 0:
         # glTF's own default (base 1, metallic 1, roughness 1) is a black rough metal here.
         warn(path, "the glTF file has no materials; the default material is used")
-        parts = [replace(p, material=Material(kd=(1.0, 1.0, 1.0), vertex_colors=True) if p.colors is not None
+        parts = [replace(p, material=vertex_colour_material() if p.colors is not None
                          else Material()) for p in parts]
     return tuple(parts)
+
+
+# The sRGB decoding of every 8-bit value c/255: one look-up per channel.
+_SRGB_8BIT = srgb_to_linear(np.arange(256) / 255.0)
+
+
+def ply_part(ply, where: str) -> FilePart:
+    """A PLY's one part: its vertex colours (8-bit c as c/255, float as written: sRGB in
+    [0, 1], decoded) as a k_d factor of 1, else :class:`Material`'s default; its texture
+    coordinates kept (a scene's maps may use them)."""
+    uvs = None if ply.uvs is None else _finite_uvs(ply.uvs, where)
+    colours = ply.colours
+    if colours is not None and colours.dtype == np.uint8:
+        colours = _SRGB_8BIT[colours]
+    elif colours is not None:
+        bad = ~((colours >= 0.0) & (colours <= 1.0))  # NaN too
+        if bad.any():
+            warn(where, f"{int(bad.any(axis=1).sum())} vertex colours are outside [0, 1] or not numbers; "
+                 "they are clamped to [0, 1] (not a number: 0)")
+            colours = np.where(np.isnan(colours), 0.0, np.clip(colours, 0.0, 1.0))
+        colours = srgb_to_linear(colours)
+    material = vertex_colour_material() if colours is not None else Material()
+    return FilePart(ply.positions, ply.faces, material, uvs, colours)
 
 
 def obj_parts(path: str) -> list[FilePart]:
@@ -288,10 +320,28 @@ def _finite_uvs(uv: np.ndarray, where: str) -> np.ndarray:
     return uv
 
 
+# Parts read from files, by (path, mtime, size): a reloaded scene or a file dropped again
+# reuses them. Big meshes are not kept, as in viewer/meshes.py: their arrays would stay
+# alive beside every later load (a 4M-face coloured PLY's parts are about 150 MB).
+_PARTS_CACHE: dict[tuple, tuple] = {}
+PARTS_CACHE_ENTRIES = 16
+
+
 def read_file_parts(path: str) -> list[FilePart]:
-    """The parts of the mesh file at ``path`` (cached by path, modification time and size)."""
+    """The parts of the mesh file at ``path`` (cached by path, modification time and size,
+    up to :data:`viewer.meshes.FILE_CACHE_MAX_FACES` faces)."""
+    from .meshes import FILE_CACHE_MAX_FACES
+
     st = os.stat(path)
-    return list(_read_parts(path, st.st_mtime_ns, st.st_size))
+    key = (path, st.st_mtime_ns, st.st_size)
+    parts = _PARTS_CACHE.get(key)
+    if parts is None:
+        parts = _read_parts(path)
+        if sum(len(p.faces) for p in parts) <= FILE_CACHE_MAX_FACES:
+            if len(_PARTS_CACHE) >= PARTS_CACHE_ENTRIES:
+                _PARTS_CACHE.pop(next(iter(_PARTS_CACHE)))
+            _PARTS_CACHE[key] = parts
+    return list(parts)
 
 
 def mesh_parts(parts: list[FilePart], smooth: bool, name: str, where: str):

@@ -1,15 +1,19 @@
-"""Direct readers for binary PLY, binary STL and OBJ geometry, and the memory a load needs.
+"""Direct readers for PLY (binary and ASCII; positions, texture coordinates, vertex colours),
+STL (binary and ASCII) and OBJ geometry, and the memory a load needs.
 
 Big scanned meshes come as binary PLY or STL: their arrays are read straight from the
 file (structured reads, face records in steps; no Python loop over elements, no float64
-working copy of the file, no trimesh import); an OBJ's v/f lines by two C passes. Anything
-these readers do not recognise (ASCII PLY or STL, polygons other than triangles, extra list
-properties) returns ``None`` and is read through trimesh by :mod:`viewer.meshes`.
+working copy of the file, no trimesh import); an OBJ's v/f lines by two C passes; ASCII
+PLY and STL numbers by one C pass over the text. Anything these readers do not recognise
+(polygons other than triangles, extra list properties, a PLY naming a texture file) returns
+``None`` and is read through trimesh by :mod:`viewer.meshes` and :mod:`viewer.materials`.
 """
 
 from __future__ import annotations
 
 import os
+import re
+from typing import NamedTuple
 
 import numpy as np
 
@@ -61,22 +65,24 @@ def check_fits(path: str, vertices: int, faces: int) -> None:
 
 
 def _ply_header(f):
-    """(format, elements) where elements = [(name, count, [(prop name, dtype | (count dtype, item dtype))])]."""
+    """(format, elements, textured) where elements = [(name, count, [(prop name, dtype | (count
+    dtype, item dtype))])] and textured says whether a comment names a texture file."""
     if f.readline().strip() != b"ply":
         return None
-    fmt, elements = None, []
+    fmt, elements, textured = None, [], False
     while True:
         line = f.readline()
         if not line:
             return None
         words = line.decode("ascii", "replace").split()
         if not words or words[0] in ("comment", "obj_info"):
+            textured = textured or (len(words) > 1 and words[1].lower() == "texturefile")
             continue
         if words[0] == "end_header":
-            return fmt, elements
+            return fmt, elements, textured
         if words[0] == "format" and len(words) >= 2:
             fmt = words[1]
-        elif words[0] == "element" and len(words) == 3:
+        elif words[0] == "element" and len(words) == 3 and words[2].isdigit():
             elements.append((words[1], int(words[2]), []))
         elif words[0] == "property" and elements:
             if words[1] == "list" and len(words) == 5:
@@ -90,51 +96,103 @@ def _ply_header(f):
             return None
 
 
-# Vertex properties a PLY may hold and still be geometry only (normals are recomputed).
-GEOMETRY_ONLY_PROPERTIES = frozenset({"x", "y", "z", "nx", "ny", "nz"})
+# Vertex properties that carry texture coordinates, in the order they are looked for (the
+# names exporters write; trimesh's order), and the colour channels (alpha is not used).
+UV_PROPERTIES = (("texture_u", "texture_v"), ("u", "v"), ("s", "t"))
+COLOUR_PROPERTIES = ("red", "green", "blue")
 
 
-def ply_is_geometry_only(path: str) -> bool:
-    """Whether a PLY's vertices carry nothing but positions (and normals): no colours or
-    texture coordinates for a mesh's own materials to take."""
-    with open(path, "rb") as f:
-        header = _ply_header(f)
-    if header is None:
-        return False
-    return all({prop for prop, _ in props} <= GEOMETRY_ONLY_PROPERTIES
-               for name, _, props in header[1] if name == "vertex")
+class PlyMesh(NamedTuple):
+    """A PLY's arrays: positions (V, 3) float32 (all three stored as float) or float64; faces
+    (F, 3) int32 or uint32; uvs (V, 2) float64 or None; colours (V, 3) as stored, uint8 or
+    float64, or None (only when asked for)."""
+
+    positions: np.ndarray
+    faces: np.ndarray
+    uvs: np.ndarray | None = None
+    colours: np.ndarray | None = None
 
 
-def read_binary_ply(path: str):
-    """(positions (V, 3) float32 or float64 as stored, faces (F, 3) int32 or uint32) of a
-    binary PLY of triangles, or ``None`` when the file is not one this reader handles."""
+def read_ply(path: str, attributes: bool = False, ascii: bool = True) -> PlyMesh | None:
+    """The arrays of a PLY of triangles, binary (either byte order) or ASCII (``ascii``), the
+    vertices' texture coordinates and colours too with ``attributes``; ``None`` for a file
+    this reader leaves to trimesh (polygons, list properties besides the faces' corners, a
+    texture file named in a comment when ``attributes``, colours neither 8-bit nor float).
+    Binary elements are structured reads; ASCII numbers are parsed in one C pass (float64,
+    then each property in its declared type, as a binary file would hold it)."""
     with open(path, "rb") as f:
         header = _ply_header(f)
         if header is None:
             return None
-        fmt, elements = header
-        order = {"binary_little_endian": "<", "binary_big_endian": ">"}.get(fmt)
-        if order is None:
-            return None
+        fmt, elements, textured = header
         offset = f.tell()
+    order = {"binary_little_endian": "<", "binary_big_endian": ">"}.get(fmt)
+    if (order is None and not (ascii and fmt == "ascii")) or (attributes and textured):
+        return None
     counts = {name: count for name, count, _ in elements}
     if "vertex" not in counts or "face" not in counts:
         return None
     check_fits(path, counts["vertex"], counts["face"])
-    positions = faces = None
-    for name, count, props in elements:
-        fields, lists = [], 0
-        for prop, kind in props:
-            if kind is None:
-                return None
-            if isinstance(kind, tuple):
-                lists += 1
-                if name != "face" or lists > 1 or prop not in ("vertex_indices", "vertex_index"):
-                    return None
-                # Triangles only: the count byte is read per face and checked below.
-                fields += [("__count", order + kind[0]), ("__corners", order + kind[1], 3)]
+    read = _read_binary_elements if order else _read_ascii_elements
+    found = read(path, offset, elements, order)
+    if found is None:
+        return None
+    columns, faces = found  # columns(name) -> the vertex property's values, as declared
+    props = dict(next(props for name, _, props in elements if name == "vertex"))
+    if not {"x", "y", "z"} <= set(props):
+        return None
+    positions = columns(None)
+    if positions is None:
+        kind = np.float32 if all(props[axis] == "f4" for axis in "xyz") else np.float64
+        positions = _stack(columns, "xyz", kind)
+    uvs = colours = None
+    if attributes:
+        pair = next((pair for pair in UV_PROPERTIES if set(pair) <= set(props)), None)
+        uvs = None if pair is None else _stack(columns, pair, np.float64)
+        if set(COLOUR_PROPERTIES) <= set(props):
+            kinds = {props[channel] for channel in COLOUR_PROPERTIES}
+            if kinds == {"u1"}:
+                colours = _stack(columns, COLOUR_PROPERTIES, np.uint8)
+            elif kinds <= {"f4", "f8"}:
+                colours = _stack(columns, COLOUR_PROPERTIES, np.float64)
             else:
-                fields.append((prop, order + kind))
+                return None  # 16-bit or signed colours: trimesh's scaling applies
+    return PlyMesh(positions, faces, uvs, colours)
+
+
+def _stack(columns, names, dtype) -> np.ndarray:
+    out = np.empty((len(columns(names[0])), len(names)), dtype)
+    for k, name in enumerate(names):
+        out[:, k] = columns(name)
+    return out
+
+
+def _element_fields(name: str, props, order: str):
+    """The structured fields of an element's records, or ``None`` for a list this reader
+    does not take (the faces' corners are the only list; triangles, checked when read)."""
+    fields, lists = [], 0
+    for prop, kind in props:
+        if kind is None:
+            return None
+        if isinstance(kind, tuple):
+            lists += 1
+            if name != "face" or lists > 1 or prop not in ("vertex_indices", "vertex_index"):
+                return None
+            fields += [("__count", order + kind[0]), ("__corners", order + kind[1], 3)]
+        else:
+            fields.append((prop, order + kind))
+    if name == "face" and (not lists or any(prop in COLOUR_PROPERTIES for prop, _ in props)):
+        return None  # no corners, or face colours: trimesh's reading of them applies
+    return fields
+
+
+def _read_binary_elements(path: str, offset: int, elements, order: str):
+    """(columns, faces) of a binary PLY's vertex and face elements, else ``None``."""
+    vertices = faces = None
+    for name, count, props in elements:
+        fields = _element_fields(name, props, order)
+        if fields is None:
+            return None
         dtype = np.dtype(fields)
         if name == "face" and len(fields) == 2 and np.dtype(fields[1][1]).itemsize == 4:
             faces = _read_triangles(path, count, offset, np.dtype(fields[0][1]), np.dtype(fields[1][1]))
@@ -145,24 +203,86 @@ def read_binary_ply(path: str):
             if data.shape[0] != count:
                 raise MeshError(path, None, f"PLY file ends inside its {name} element")
             if name == "vertex":
-                if not {"x", "y", "z"} <= set(dtype.names):
-                    return None
-                kinds = {dtype["x"], dtype["y"], dtype["z"]}
-                out = np.float32 if kinds == {np.dtype(order + "f4")} else np.float64
-                if dtype.names == ("x", "y", "z") and out == np.float32 and dtype.isnative:
-                    positions = data.view(np.float32).reshape(count, 3)  # the file's rows as they are
-                else:
-                    positions = np.empty((count, 3), out)
-                    for k, axis in enumerate("xyz"):
-                        positions[:, k] = data[axis]
+                vertices = data
             else:
-                if "__corners" not in dtype.names or (count and not np.all(data["__count"] == 3)):
+                if count and not np.all(data["__count"] == 3):
                     return None  # polygons: trimesh triangulates them
                 faces = np.ascontiguousarray(data["__corners"]).astype(
                     np.uint32 if data["__corners"].dtype.kind == "u" else np.int32, copy=False)
-            del data
+                del data
         offset += dtype.itemsize * count  # a fixed-size element before or between them: skipped
-    return positions, faces
+
+    def columns(name):
+        if name is None:  # the positions as the file's rows are, where they are bare float32 xyz
+            bare = vertices.dtype.names == ("x", "y", "z") and vertices.dtype == np.dtype([(a, "=f4") for a in "xyz"])
+            return vertices.view(np.float32).reshape(-1, 3) if bare else None
+        return vertices[name]
+    return columns, faces
+
+
+def _read_ascii_elements(path: str, offset: int, elements, order=None):
+    """(columns, faces) of an ASCII PLY's vertex and face elements, else ``None``: every
+    number of the body parsed at once, then each element's rows cut from them (an element's
+    rows all hold as many numbers: triangles, scalar properties)."""
+    widths = []
+    for name, count, props in elements:
+        fields = _element_fields(name, props, "=")
+        if fields is None:
+            return None
+        widths.append(sum(3 if field[0] == "__corners" else 1 for field in fields))
+    with open(path, "rb") as f:
+        f.seek(offset)
+        body = f.read()
+    try:  # (a blank text would parse as [-1.0])
+        numbers = np.fromstring(body, sep=" ") if body and not body.isspace() else np.empty(0)
+    except ValueError:
+        raise MeshError(path, None, "ASCII PLY data holds something other than numbers") from None
+    del body
+    if numbers.size != sum(count * width for (_, count, _), width in zip(elements, widths)):
+        return None  # polygons (trimesh triangulates them), or a file trimesh reports on
+    at, rows = 0, {}
+    for (name, count, props), width in zip(elements, widths):
+        rows[name] = numbers[at:at + count * width].reshape(count, width)
+        at += count * width
+    face_props = dict(next(props for name, _, props in elements if name == "face"))
+    column = 0
+    for prop, kind in face_props.items():
+        if isinstance(kind, tuple):
+            break
+        column += 1
+    counts, corners = rows["face"][:, column], rows["face"][:, column + 1:column + 4]
+    if not np.all(counts == 3):
+        return None  # polygons: trimesh triangulates them
+    index_type = face_props[prop][1]
+    faces = _as_declared(path, "face", prop, corners, index_type if index_type[0] == "u" else "i4")
+    vertex_props = [prop for prop, _ in next(props for name, _, props in elements if name == "vertex")]
+    vertex_types = dict(next(props for name, _, props in elements if name == "vertex"))
+
+    def columns(name):
+        if name is None:
+            return None
+        return _as_declared(path, "vertex", name, rows["vertex"][:, vertex_props.index(name)], vertex_types[name])
+    return columns, faces
+
+
+def _as_declared(path: str, element: str, prop: str, values: np.ndarray, kind: str) -> np.ndarray:
+    """ASCII ``values`` (float64) in the property's declared type: floats rounded as a binary
+    file would store them, integers checked to be whole and in the type's range."""
+    kind = np.dtype(kind)
+    if kind.kind == "f":
+        return values.astype(kind, copy=False)
+    info = np.iinfo(kind)
+    if values.size and not (np.all(values == np.floor(values)) and values.min() >= info.min and values.max() <= info.max):
+        raise MeshError(path, None, f"PLY {element} property {prop!r} holds a value that is not an integer "
+                        f"{info.min}..{info.max} ({kind.name})")
+    return values.astype(kind)
+
+
+def read_binary_ply(path: str):
+    """(positions (V, 3) float32 or float64 as stored, faces (F, 3) int32 or uint32) of a
+    binary PLY of triangles, or ``None`` when the file is not one this reader handles."""
+    mesh = read_ply(path, ascii=False)
+    return None if mesh is None else (mesh.positions, mesh.faces)
 
 
 # Bytes of face records read per step: a buffer this size is reused, where one read of the
@@ -217,6 +337,55 @@ def read_binary_stl(path: str):
     return positions, np.arange(3 * count, dtype=np.int32).reshape(-1, 3)
 
 
+# The words of an ASCII STL besides its solids' names, longest first where one holds another.
+_STL_WORDS = (b"endfacet", b"endloop", b"facet", b"normal", b"outer", b"loop", b"vertex")
+
+
+def read_ascii_stl(path: str):
+    """(positions (3F, 3) float64 as written, faces (F, 3) int32) of an ASCII STL, every
+    solid's facets in order (a triangle soup, like a binary one), or ``None`` for a file not
+    starting with ``solid``. Its words (any case) become spaces, the solid lines are cut out
+    (their names are free text), and the numbers left are parsed in one C pass: per facet a
+    normal (not used) and three vertices."""
+    with open(path, "rb") as f:
+        text = f.read().lower()
+    if not re.match(rb"\s*solid", text):
+        return None
+    facets = text.count(b"endfacet")
+    if not facets:  # (what there is of one): a mesh without faces, refused as such
+        return np.empty((0, 3)), np.empty((0, 3), dtype=np.int32)
+    check_fits(path, 3 * facets, facets)
+    if text.count(b"vertex") != 3 * facets:
+        raise MeshError(path, None, f"ASCII STL has {text.count(b'vertex')} vertex lines for {facets} facets; "
+                        "a facet takes three")
+    pieces, at = [], 0
+    while (word := text.find(b"solid", at)) >= 0:  # a solid or endsolid line (a few a file)
+        pieces.append(text[at:word - 3 if text[word - 3:word] == b"end" else word])
+        end = text.find(b"\n", word)
+        at = len(text) if end < 0 else end
+    pieces.append(text[at:])
+    del text
+    body = b" ".join(pieces)
+    del pieces
+    for word in _STL_WORDS:
+        body = body.replace(word, b" ")
+    try:
+        numbers = np.fromstring(body, sep=" ") if body and not body.isspace() else np.empty(0)
+    except ValueError:
+        raise MeshError(path, None, "ASCII STL holds something other than its keywords and numbers") from None
+    del body
+    if numbers.size != 12 * facets:
+        raise MeshError(path, None, f"ASCII STL has {numbers.size} numbers for {facets} facets; "
+                        "a facet takes 12 (a normal and three vertices)")
+    positions = np.ascontiguousarray(numbers.reshape(facets, 12)[:, 3:]).reshape(-1, 3)
+    return positions, np.arange(3 * facets, dtype=np.int32).reshape(-1, 3)
+
+
+def read_stl(path: str):
+    """:func:`read_binary_stl`, else :func:`read_ascii_stl`."""
+    return read_binary_stl(path) or read_ascii_stl(path)
+
+
 def read_obj_geometry(path: str):
     """(positions (V, 3) float64, faces (T, 3) int64) of an OBJ file's ``v`` and ``f``
     statements, polygons as fans, in two C passes over its text (count, then fill): the
@@ -238,12 +407,13 @@ def read_obj_geometry(path: str):
 
 
 def read_direct(path: str):
-    """Arrays of a binary PLY or STL or an OBJ through the direct readers, else ``None``."""
+    """(positions, faces) of a PLY, STL or OBJ through the direct readers, else ``None``."""
     lower = path.lower()
     if lower.endswith(".ply"):
-        return read_binary_ply(path)
+        mesh = read_ply(path)
+        return None if mesh is None else (mesh.positions, mesh.faces)
     if lower.endswith(".stl"):
-        return read_binary_stl(path)
+        return read_stl(path)
     if lower.endswith(".obj"):
         return read_obj_geometry(path)
     return None
