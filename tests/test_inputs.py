@@ -3,6 +3,7 @@ scene and mesh paths, trimesh objects, arrays; a bare mesh's framing camera and 
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
@@ -13,7 +14,8 @@ from frames import assert_frames_agree, frame_tolerance
 from material_fixtures import coloured_ply, three_group_obj
 
 import viewer
-from viewer import reference
+from viewer import meshes, notebook, reference
+from viewer.bench.bigmesh import torus_arrays
 from viewer.inputs import DEFAULT_LIGHT_RIG, as_scene, framing_camera
 
 SIZE = (96, 72)
@@ -109,3 +111,47 @@ def test_bad_inputs_are_one_line_errors(bad, message):
 def test_framing_camera_of_a_point_cloud_like_mesh_is_valid():
     cam = framing_camera(np.array([[1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]), 1.0)
     assert 0.0 < cam.near < cam.far and np.isfinite(cam.view_matrix()).all()
+
+
+# -- framing from the mesh's bounds ---------------------------------------------------------
+
+def _framing_by_definition(positions, aspect, fov_y=40.0):
+    """framing_camera as it was written before Mesh.bounds: NumPy reductions, float64."""
+    p = np.asarray(positions, np.float64)
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    centre = (lo + hi) / 2.0
+    reach = float(np.sqrt(((p - centre) ** 2).sum(axis=1).max()))
+    radius = max(reach, 1e-6 * max(1.0, float(np.abs(centre).max())))
+    half_y = math.radians(fov_y) / 2.0
+    distance = 1.15 * radius / math.sin(min(half_y, math.atan(math.tan(half_y) * aspect)))
+    w = np.array([0.35, 0.3, 1.0]) / np.linalg.norm([0.35, 0.3, 1.0])
+    return tuple(centre + distance * w), tuple(centre), (distance - radius) * 0.5, (distance + radius) * 2.0
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_framing_camera_from_bounds_is_the_definitions(dtype, monkeypatch):
+    from viewer import inputs
+
+    positions, faces = torus_arrays(40, 20)
+    positions = (positions * [3.0, 1.0, 0.5] + [10.0, -2.0, 7.0]).astype(dtype)
+    mesh = meshes.build_mesh(positions, faces)
+    monkeypatch.setattr(inputs, "REACH_STEP_ROWS", 77)  # steps that do not divide the vertex count
+    for aspect in (0.5, 1.0, 16 / 9):
+        camera = framing_camera(mesh, aspect)
+        assert (camera.eye, camera.target, camera.near, camera.far) == _framing_by_definition(positions, aspect)
+        assert framing_camera(positions, aspect) == camera
+
+
+def test_notebook_framing_uses_the_bounds():
+    positions, faces = torus_arrays(40, 20)
+    mesh = meshes.build_mesh((positions * 2.0 + 5.0).astype(np.float32), faces)
+    p = mesh.positions.astype(np.float64)
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    scene = notebook.framed_scene(mesh)
+    radius = float(np.linalg.norm(hi - lo)) / 2.0
+    distance = 1.1 * radius / math.sin(math.radians(20.0))
+    assert scene.camera.target == tuple((lo + hi) / 2.0)
+    assert scene.camera.eye == tuple((lo + hi) / 2.0 + np.array([0.0, 0.0, distance]))
+    mesh.__dict__["bounds"] = (lo + 1.0, hi + 1.0)  # the cached bounds are what both frame
+    assert notebook.framed_scene(mesh).camera.target == tuple((lo + hi) / 2.0 + 1.0)
+    assert framing_camera(mesh, 1.0).target == tuple((lo + hi) / 2.0 + 1.0)

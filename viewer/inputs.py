@@ -22,6 +22,7 @@ import os
 
 import numpy as np
 
+from . import mesh_analysis
 from .errors import MeshError, SceneError
 from .scene import Camera, Light, Material, Part, Scene, SceneObject, load_scene
 
@@ -122,17 +123,18 @@ def mesh_scene(obj: SceneObject, size=None) -> Scene:
     if size is not None:
         scene.render.size = (int(size[0]), int(size[1]))
     width, height = scene.render.size
-    scene.camera = framing_camera(obj.geometry.positions, width / height)
+    scene.camera = framing_camera(obj.geometry, width / height)
     return scene
 
 
-def framing_camera(positions: np.ndarray, aspect: float, fov_y: float = 40.0) -> Camera:
+def framing_camera(geometry, aspect: float, fov_y: float = 40.0) -> Camera:
     """A camera looking at the bounding box's centre c (r: the farthest vertex from it) from c + d w, w the unit
-    FRAMING_DIRECTION, d = FRAMING_MARGIN r / sin(min(fov_y, fov_x)/2); near and far bracket the sphere."""
-    lo, hi = positions.min(axis=0), positions.max(axis=0)
+    FRAMING_DIRECTION, d = FRAMING_MARGIN r / sin(min(fov_y, fov_x)/2); near and far bracket the sphere.
+    ``geometry``: a Mesh (its cached bounds are used) or (V, 3) positions; float64 arithmetic either way."""
+    positions = getattr(geometry, "positions", geometry)
+    lo, hi = geometry.bounds if hasattr(geometry, "bounds") else mesh_analysis.bounds(positions)
     centre = (lo + hi) / 2.0
-    reach = float(np.sqrt(((positions - centre) ** 2).sum(axis=1).max()))  # about the box's centre
-    radius = max(reach, 1e-6 * max(1.0, float(np.abs(centre).max())))
+    radius = max(_reach(positions, centre), 1e-6 * max(1.0, float(np.abs(centre).max())))
     half_y = math.radians(fov_y) / 2.0
     half_x = math.atan(math.tan(half_y) * aspect)
     distance = FRAMING_MARGIN * radius / math.sin(min(half_y, half_x))
@@ -140,3 +142,16 @@ def framing_camera(positions: np.ndarray, aspect: float, fov_y: float = 40.0) ->
     eye = centre + distance * w
     return Camera(eye=tuple(float(v) for v in eye), target=tuple(float(v) for v in centre), up=(0.0, 1.0, 0.0),
                   fov_y=fov_y, near=(distance - radius) * 0.5, far=(distance + radius) * 2.0)
+
+
+# Vertices measured per step by _reach: its float64 temporaries stay this many rows.
+REACH_STEP_ROWS = 1 << 16
+
+
+def _reach(positions: np.ndarray, centre: np.ndarray) -> float:
+    """max_v |p_v - c| in float64, in steps of REACH_STEP_ROWS vertices (no (V, 3) temporary)."""
+    farthest = 0.0
+    for start in range(0, len(positions), REACH_STEP_ROWS):
+        offsets = positions[start:start + REACH_STEP_ROWS] - centre
+        farthest = max(farthest, float((offsets * offsets).sum(axis=1).max()))
+    return math.sqrt(farthest)

@@ -51,8 +51,9 @@ def scene_of(x) -> Scene:
 
 
 def framed_scene(mesh) -> Scene:
-    """One object, a camera that frames its bounding sphere, a point light above the eye."""
-    lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
+    """One object, a camera that frames its bounding sphere (about the box of ``mesh.bounds``,
+    float64), a point light above the eye."""
+    lo, hi = mesh.bounds
     center, radius = (lo + hi) / 2.0, max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-6)
     fov_y = 40.0
     distance = 1.1 * radius / math.sin(math.radians(fov_y) / 2.0)
