@@ -4,6 +4,8 @@ written, one clear line for bad input."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -251,11 +253,17 @@ def test_a_dropped_coloured_ply_draws_as_trimeshs_parts_did(tmp_path, headless, 
 def test_ascii_stl_errors_are_one_line(tmp_path):
     positions, faces = torus_arrays(4, 3)
     text = _ascii_stl(positions, faces)
+    nan_normal = re.sub(r"facet normal [^\n]*", "facet normal nan nan nan", text, count=1)
     path = tmp_path / "bad.stl"
+    path.write_text(nan_normal)  # degenerate facets' normals (some exporters write NaN): not used
+    assert np.isfinite(meshes.load_mesh(str(path), ".").positions).all()
     for broken, message in [(text.replace("vertex", "vertx", 1), "vertex lines"),
-                            (text.replace("vertex ", "vertex 1 ", 1), "numbers for"),
-                            (text.replace("outer loop", "outer lop", 1), "other than"),
-                            (text[:len(text) // 2], "ASCII STL")]:
+                            (text.replace("vertex ", "vertex 2x", 1), "without three numbers"),
+                            (re.sub(r"vertex \S+ \S+ \S+", "vertex 1 2", text, count=1), "without three numbers"),
+                            (nan_normal.replace("vertex ", "vertex nan ", 1), "non-finite"),
+                            (re.sub(r"vertex \S+", "vertex 1e999", text, count=1), "non-finite"),
+                            (text + "f 1 2 3\n", "vertex lines"),
+                            (text[:len(text) // 2], "vertex lines")]:
         path.write_text(broken)
         with pytest.raises(MeshError, match=message) as error:
             meshes.load_mesh(str(path), ".")

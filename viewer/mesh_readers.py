@@ -337,16 +337,12 @@ def read_binary_stl(path: str):
     return positions, np.arange(3 * count, dtype=np.int32).reshape(-1, 3)
 
 
-# The words of an ASCII STL besides its solids' names, longest first where one holds another.
-_STL_WORDS = (b"endfacet", b"endloop", b"facet", b"normal", b"outer", b"loop", b"vertex")
-
-
 def read_ascii_stl(path: str):
     """(positions (3F, 3) float64 as written, faces (F, 3) int32) of an ASCII STL, every
     solid's facets in order (a triangle soup, like a binary one), or ``None`` for a file not
-    starting with ``solid``. Its words (any case) become spaces, the solid lines are cut out
-    (their names are free text), and the numbers left are parsed in one C pass: per facet a
-    normal (not used) and three vertices."""
+    starting with ``solid``. Each ``vertex`` (any case) is made a line ``v x y z`` of its own,
+    which the OBJ kernels count and parse in C; every other line (facet normals, loops, solid
+    names) is skipped, as an OBJ's other statements are."""
     with open(path, "rb") as f:
         text = f.read().lower()
     if not re.match(rb"\s*solid", text):
@@ -355,30 +351,16 @@ def read_ascii_stl(path: str):
     if not facets:  # (what there is of one): a mesh without faces, refused as such
         return np.empty((0, 3)), np.empty((0, 3), dtype=np.int32)
     check_fits(path, 3 * facets, facets)
-    if text.count(b"vertex") != 3 * facets:
-        raise MeshError(path, None, f"ASCII STL has {text.count(b'vertex')} vertex lines for {facets} facets; "
-                        "a facet takes three")
-    pieces, at = [], 0
-    while (word := text.find(b"solid", at)) >= 0:  # a solid or endsolid line (a few a file)
-        pieces.append(text[at:word - 3 if text[word - 3:word] == b"end" else word])
-        end = text.find(b"\n", word)
-        at = len(text) if end < 0 else end
-    pieces.append(text[at:])
-    del text
-    body = b" ".join(pieces)
-    del pieces
-    for word in _STL_WORDS:
-        body = body.replace(word, b" ")
-    try:
-        numbers = np.fromstring(body, sep=" ") if body and not body.isspace() else np.empty(0)
-    except ValueError:
-        raise MeshError(path, None, "ASCII STL holds something other than its keywords and numbers") from None
-    del body
-    if numbers.size != 12 * facets:
-        raise MeshError(path, None, f"ASCII STL has {numbers.size} numbers for {facets} facets; "
-                        "a facet takes 12 (a normal and three vertices)")
-    positions = np.ascontiguousarray(numbers.reshape(facets, 12)[:, 3:]).reshape(-1, 3)
-    return positions, np.arange(3 * facets, dtype=np.int32).reshape(-1, 3)
+    text = text.replace(b"vertex", b"\nv")
+    if not text.endswith(b"\n"):
+        text += b"\n"  # the C number parsers stop at a newline
+    vertices, stray = _kernels.obj_counts(text)
+    if vertices != 3 * facets or stray:
+        raise MeshError(path, None, f"ASCII STL has {vertices} vertex lines for {facets} facets; a facet takes three")
+    positions = np.empty((vertices, 3), dtype=np.float64)
+    if _kernels.obj_fill(text, positions, np.empty((0, 3), dtype=np.int64)):
+        raise MeshError(path, None, "ASCII STL has a vertex line without three numbers")
+    return positions, np.arange(vertices, dtype=np.int32).reshape(-1, 3)
 
 
 def read_stl(path: str):
