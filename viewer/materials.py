@@ -322,7 +322,7 @@ def _finite_uvs(uv: np.ndarray, where: str) -> np.ndarray:
 
 # Parts read from files, by (path, mtime, size): a reloaded scene or a file dropped again
 # reuses them. Big meshes are not kept, as in viewer/meshes.py: their arrays would stay
-# alive beside every later load (a 4M-face coloured PLY's parts are about 150 MB).
+# alive beside every later load (a 4M-face coloured PLY's parts are 114 MiB; 183 through trimesh).
 _PARTS_CACHE: dict[tuple, tuple] = {}
 PARTS_CACHE_ENTRIES = 16
 

@@ -244,24 +244,19 @@ def _read_ascii_elements(path: str, offset: int, elements, order=None):
     for (name, count, props), width in zip(elements, widths):
         rows[name] = numbers[at:at + count * width].reshape(count, width)
         at += count * width
-    face_props = dict(next(props for name, _, props in elements if name == "face"))
-    column = 0
-    for prop, kind in face_props.items():
-        if isinstance(kind, tuple):
-            break
-        column += 1
-    counts, corners = rows["face"][:, column], rows["face"][:, column + 1:column + 4]
-    if not np.all(counts == 3):
+    types = {name: dict(props) for name, _, props in elements}
+    corners = next(k for k, kind in enumerate(types["face"].values()) if isinstance(kind, tuple))
+    prop, (_, index_type) = list(types["face"].items())[corners]
+    if not np.all(rows["face"][:, corners] == 3):
         return None  # polygons: trimesh triangulates them
-    index_type = face_props[prop][1]
-    faces = _as_declared(path, "face", prop, corners, index_type if index_type[0] == "u" else "i4")
-    vertex_props = [prop for prop, _ in next(props for name, _, props in elements if name == "vertex")]
-    vertex_types = dict(next(props for name, _, props in elements if name == "vertex"))
+    faces = _as_declared(path, "face", prop, rows["face"][:, corners + 1:corners + 4],
+                         "u4" if index_type[0] == "u" else "i4")
+    names = list(types["vertex"])
 
     def columns(name):
         if name is None:
             return None
-        return _as_declared(path, "vertex", name, rows["vertex"][:, vertex_props.index(name)], vertex_types[name])
+        return _as_declared(path, "vertex", name, rows["vertex"][:, names.index(name)], types["vertex"][name])
     return columns, faces
 
 
