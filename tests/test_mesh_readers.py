@@ -16,7 +16,7 @@ from viewer import materials, meshes
 from viewer.bench.bigmesh import torus_arrays
 from viewer.errors import MeshError
 from viewer.inputs import mesh_scene
-from viewer.mesh_readers import read_ascii_stl, read_ply, read_stl
+from viewer.mesh_readers import merge_corners, read_ascii_stl, read_ply, read_stl
 from viewer.scene import Part, SceneObject
 from viewer.textures import srgb_to_linear
 
@@ -203,13 +203,14 @@ def test_ascii_stl_reads_what_trimesh_reads(tmp_path):
     path.write_text(first + "\n" + _ascii_stl(positions, faces[100:], name="rest"))
     both = read_stl(str(path))
     np.testing.assert_array_equal(both[0], ours[0])
+    np.testing.assert_array_equal(both[1], ours[1])
     assert read_ascii_stl(str(tmp_path / "t.stl")) is not None
 
 
 @pytest.mark.parametrize("kind", ["binary", "ascii"])
-def test_a_dropped_stl_is_the_scenes_soup_and_draws_as_trimeshs_did(tmp_path, headless, kind):
-    """trimesh kept the soup too (process=False) but in float64; build_mesh welds by position
-    for the smooth normals either way, so the GPU's vertex buffer and the image are the same."""
+def test_a_dropped_stl_is_the_scenes_mesh_and_draws_as_trimeshs_soup_did(tmp_path, headless, kind):
+    """trimesh kept the soup (process=False), in float64; the corners merged by position are
+    the weld build_mesh sums smooth normals over, so the normals and the image are the same."""
     import trimesh
 
     positions, faces = torus_arrays(24, 12)
@@ -224,7 +225,7 @@ def test_a_dropped_stl_is_the_scenes_soup_and_draws_as_trimeshs_did(tmp_path, he
     np.testing.assert_array_equal(whole.positions, scene_mesh.positions)
     np.testing.assert_array_equal(whole.normals, scene_mesh.normals)
     assert whole.positions.dtype == (np.float32 if kind == "binary" else np.float64)
-    assert len(parts) == 1 and parts[0].material == viewer.Material() and whole.vertex_count == 3 * len(faces)
+    assert len(parts) == 1 and parts[0].material == viewer.Material() and whole.vertex_count == len(positions)
     old_whole, old_parts = materials.mesh_parts(trimesh_parts(path), True, "t.stl", path)
     ours = mesh_scene(SceneObject(mesh=path, geometry=whole, materials="file", parts=parts), (96, 80))
     theirs = mesh_scene(SceneObject(mesh=path, geometry=old_whole, materials="file",
@@ -248,6 +249,26 @@ def test_a_dropped_coloured_ply_draws_as_trimeshs_parts_did(tmp_path, headless, 
     image = headless.render(ours)
     assert np.ptp(image[image[..., 3] > 0][:, 0]) > 0.1  # the colours show
     np.testing.assert_array_equal(image, headless.render(theirs))
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_merged_corners_have_the_soups_normals(dtype):
+    positions, faces = torus_arrays(32, 16)
+    positions = positions.astype(dtype)
+    positions[5] = [0.0, -0.0, 0.0]  # -0.0 and 0.0 are one position
+    soup = positions[faces].reshape(-1, 3)
+    soup[np.flatnonzero((faces == 5).ravel())[1], 1] = 0.0
+    merged, indices = merge_corners(soup)
+    assert len(merged) == len(positions) and indices.dtype == np.int32
+    np.testing.assert_array_equal(merged[indices].reshape(-1, 3), soup)  # (== : -0.0 == 0.0)
+    ours, theirs = meshes.build_mesh(merged, indices), meshes.build_mesh(soup, np.arange(len(soup)).reshape(-1, 3))
+    np.testing.assert_array_equal(ours.normals[indices].reshape(-1, 3), theirs.normals)
+    assert ours.stats == theirs.stats and ours.closed and theirs.closed
+    sheet = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 0], [0, 1, 0], [1, 0, 0]], dtype)  # faces cancel
+    merged, indices = merge_corners(sheet)
+    ours, theirs = meshes.build_mesh(merged, indices), meshes.build_mesh(sheet, np.arange(6).reshape(2, 3))
+    np.testing.assert_array_equal(ours.normals[indices].reshape(-1, 3), theirs.normals)  # the same fallback
+    assert ours.stats == theirs.stats and ours.stats["degenerate_normals"] == 3
 
 
 def test_ascii_stl_errors_are_one_line(tmp_path):

@@ -19,6 +19,7 @@ import numpy as np
 
 from .errors import MeshError
 from .mesh_analysis import _kernels  # the compiled passes (mesh_analysis says how to build them)
+from .mesh_analysis import weld_positions
 
 _PLY_TYPES = {
     "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
@@ -359,8 +360,24 @@ def read_ascii_stl(path: str):
 
 
 def read_stl(path: str):
-    """:func:`read_binary_stl`, else :func:`read_ascii_stl`."""
-    return read_binary_stl(path) or read_ascii_stl(path)
+    """(positions, faces) of a binary or ASCII STL, its corners at equal positions made one
+    vertex (:func:`merge_corners`), or ``None`` for a file that is neither."""
+    soup = read_binary_stl(path) or read_ascii_stl(path)
+    return None if soup is None else merge_corners(soup[0])
+
+
+def merge_corners(corners: np.ndarray):
+    """(positions, faces (F, 3) int32) of a triangle soup's corners (3F, 3), the corners at
+    one position made one vertex, the first of them kept: the weld by which build_mesh sums
+    smooth normals (viewer/mesh_analysis.py, weld_positions), so the normals, and the image,
+    are the soup's; a closed STL keeps about a sixth of its 3F vertices."""
+    weld = weld_positions(corners)
+    first = weld == np.arange(len(weld), dtype=np.int32)
+    number = np.cumsum(first, dtype=np.int32)
+    number -= 1
+    faces = number[weld].reshape(-1, 3)
+    del weld, number
+    return corners[first], faces
 
 
 def read_obj_geometry(path: str):
