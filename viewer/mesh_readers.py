@@ -4,7 +4,8 @@ STL (binary and ASCII) and OBJ geometry, and the memory a load needs.
 Big scanned meshes come as binary PLY or STL: their arrays are read straight from the
 file (structured reads, face records in steps; no Python loop over elements, no float64
 working copy of the file, no trimesh import); an OBJ's v/f lines by two C passes; ASCII
-PLY and STL numbers by one C pass over the text. Anything these readers do not recognise
+PLY numbers by one C pass over the text, ASCII STL through the OBJ kernels; an STL's
+corners at one position become one vertex. Anything these readers do not recognise
 (polygons other than triangles, extra list properties, a PLY naming a texture file) returns
 ``None`` and is read through trimesh by :mod:`viewer.meshes` and :mod:`viewer.materials`.
 """
