@@ -34,10 +34,10 @@ ANALYSIS_PAYBACK_FRAMES = 16
 ANALYSE_ALWAYS_FACES = 200_000
 # A mesh drawn once in its own order is culled (after the closed-mesh test, Mesh.closed, ~40 ns
 # a face here) up to this many faces a pixel. Its frames are filtered (coverage.py) from a face a
-# pixel, and culling then saves only the back faces that cover a sample: about half the kept
-# triangles at 4 faces a pixel, few at 16 (fresh renders at 1 M, 4 M and 16 M faces, 512^2:
-# docs/speed.md).
-ONE_SHOT_CULL_DENSITY = 8
+# pixel, and culling then saves only the back faces that cover a sample: fresh renders at 512^2
+# came out even at 4 faces a pixel (1 M faces), 0.1 s slower culled at 16 (4 M) and 0.6 s at
+# 64 (16 M) (docs/speed.md).
+ONE_SHOT_CULL_DENSITY = 4
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
 
