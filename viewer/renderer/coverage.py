@@ -17,11 +17,12 @@ from ..mesh_analysis import COVERING_MAX_FRAME, COVERING_WORK_BYTES, covering_tr
 
 # Frames are filtered where the mesh has at least COVERING_MIN_DENSITY faces a pixel (and
 # COVERING_MIN_FACES faces): there most triangles miss every sample centre. Below it the pass
-# and the buffer write cost about what the GL saves: a torus at 880 x 800 drew as fast either
-# way at 0.02-0.37 faces a pixel, and at 512 x 512 faster filtered from 1 face a pixel, by
-# 1.16x still and 1.07x with the camera moving, 1.56x and 1.12x at 4 (docs/speed.md).
+# and the buffer write cost about what the GL saves with the camera moving: closed tori at
+# 512^2 drew 1.20x faster filtered still and 0.94x moving at 1 face a pixel, 1.37x and 1.07x at
+# 2, 1.58x and 1.17x at 4; at 880 x 800, 1.11x and 1.01x at 1.5 (scripts/measure_coverage.py,
+# docs/speed.md).
 COVERING_MIN_FACES = 65_536
-COVERING_MIN_DENSITY = 1.0
+COVERING_MIN_DENSITY = 2.0
 FRONTS = {"ccw": 1, "cw": -1}  # the window orientation of front faces, as the pass takes it
 
 
