@@ -312,12 +312,17 @@ def _read_object(r: TableReader, base_dir: str, file: str | None, load_meshes: b
     try:
         resolve_geometry(obj, base_dir, where=file)
     except MeshError as exc:
-        # Name the scene field too, so the user knows which object's mesh failed.
-        detail = exc.message if exc.file in (None, file) else f"{exc.file}: {exc.message}"
-        raise SceneError(file, r.name("mesh"), detail) from None
+        raise mesh_field_error(exc, file, r.name("mesh")) from None
     finally:
         WARNING_CONTEXT.reset(token)
     return obj
+
+
+def mesh_field_error(exc: MeshError, file: str | None, field: str) -> SceneError:
+    """A mesh's fault as the scene's: naming the scene field too, so the user knows which
+    object's mesh failed."""
+    detail = exc.message if exc.file in (None, file) else f"{exc.file}: {exc.message}"
+    return SceneError(file, field, detail)
 
 
 def resolve_geometry(obj: SceneObject, base_dir: str, where: str | None = None) -> None:
@@ -366,8 +371,9 @@ def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, lo
                  eye_attenuation=eye_attenuation, lights=lights, path=file)
 
 
-def load_scene(path) -> Scene:
-    """Read and validate a TOML scene file; raises :class:`SceneError` on any fault."""
+def load_scene(path, load_meshes: bool = True) -> Scene:
+    """Read and validate a TOML scene file; raises :class:`SceneError` on any fault.
+    ``load_meshes=False``: every field checked, no mesh read (see :func:`scene_from_dict`)."""
     path = os.fspath(path)
     try:
         with open(path, "rb") as fh:
@@ -385,7 +391,7 @@ def load_scene(path) -> Scene:
         raise SceneError(path, None, f"not UTF-8 text (byte {exc.start})") from None
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(path, None, f"TOML syntax error: {exc}") from None
-    scene = scene_from_dict(data, os.path.dirname(os.path.abspath(path)), path)
+    scene = scene_from_dict(data, os.path.dirname(os.path.abspath(path)), path, load_meshes)
     scene.source_text = text
     return scene
 
