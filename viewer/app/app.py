@@ -256,8 +256,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
             self.reloader.poll()
         except Exception as exc:  # a watcher must never take the viewer down
             self.message(f"shader reload failed: {type(exc).__name__}: {exc}", "error")
-        if self.scene_path and self.scene_watcher.poll() and self.load_job is None:
-            self.load_job = LoadJob("scene", self.scene_path, self.events, keep_camera_if_same=self.scene.camera)
+        self.reload_if_edited()
         events = self.events.drain()
         for event in events:
             if event.kind == "load" and event.payload is self.load_job:
@@ -302,6 +301,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
             self.signature = signature
         elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
             self._dirty = True
+        self.take_deferred_screenshot()  # the view just drawn is the loaded file's
         self.errors.update(self.options.error_view, signature, self.options.error_scale, self._start_error_job)
         if self.errors.failure:
             self.message(self.errors.failure, "error")
@@ -332,7 +332,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     def labels(self) -> list[tuple[float, float, tuple, str]]:
         """(x, y, rgba, text) in window coordinates for the panel to draw over the 3D view."""
-        return overlays.labels(self.scene, self.camera, self.layout, self.options, self.pick_report)
+        return self.placeholder_labels() or overlays.labels(self.scene, self.camera, self.layout, self.options, self.pick_report)
 
     def _check_gl_errors(self) -> None:
         for _ in range(8):
@@ -368,8 +368,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
     # -- the loop --------------------------------------------------------------------------
 
     def prewarm(self) -> bool:
-        return self.prewarmer.step(self.scene, self.camera, self.options.uber,
-                                   self.view.samples_for(self.scene, self.view_size))
+        return self.placeholder is None and self.prewarmer.step(  # a placeholder's variants are not the file's
+            self.scene, self.camera, self.options.uber, self.view.samples_for(self.scene, self.view_size))
 
     def run(self) -> None:
         """The event loop: draw when something changed (input, or an event posted from the

@@ -34,6 +34,8 @@ def write_screenshot(stem: str, image, exposure_stops: float = 0.0, tonemap: str
 class Screenshots:
     """Mixed into :class:`~viewer.app.app.App`: the view as an image, and screenshots of it."""
 
+    deferred_screenshot = None   # (stem, size) asked for while a placeholder showed
+
     def view_image(self) -> np.ndarray:
         """The current 3D view as rendered: (H, W, 4) float32 linear L_e, row 0 = top."""
         if self.view.target is None or self.view.target.size != self.view_size or self.drawn_simplified:
@@ -48,7 +50,13 @@ class Screenshots:
 
     def screenshot(self, stem: str | None = None, size: tuple[int, int] | None = None) -> tuple[str, str] | None:
         """Write the view as ``stem.png`` and ``stem.npy``, each atomically (absolute paths
-        returned). ``size`` None: the panel's choice (window or chosen size)."""
+        returned). ``size`` None: the panel's choice (window or chosen size). While the
+        window shows a placeholder for a file still loading, the screenshot is taken once
+        that file's scene is drawn (:meth:`take_deferred_screenshot`), and None returned."""
+        if self.placeholder is not None:
+            self.deferred_screenshot = (stem, size)
+            self.message(f"screenshot: taken once {os.path.basename(self.placeholder)} has loaded")
+            return None
         if size is None and not self.options.screenshot_at_window_size:
             size = tuple(self.options.screenshot_size)
         try:
@@ -69,4 +77,18 @@ class Screenshots:
         self.last_screenshot = (png, npy)
         self.message(f"screenshot {png} ({image.shape[1]}x{image.shape[0]}) + .npy")
         return png, npy
+
+    def take_deferred_screenshot(self) -> tuple[str, str] | None:
+        """The screenshot asked for during a placeholder, once the file's scene is shown
+        (called after each frame's drawing)."""
+        if self.deferred_screenshot is None or self.placeholder is not None:
+            return None
+        (stem, size), self.deferred_screenshot = self.deferred_screenshot, None
+        return self.screenshot(stem, size)
+
+    def _drop_deferred_screenshot(self) -> None:
+        """The file a screenshot waited for did not load: none is taken (of the placeholder)."""
+        if self.deferred_screenshot is not None:
+            self.deferred_screenshot = None
+            self.message(f"screenshot not taken: {os.path.basename(self.placeholder or '')} did not load", "error")
 

@@ -8,10 +8,9 @@ new, add a field there and a line here.
 
 from __future__ import annotations
 
-import os
-
 from .keymap import help_rows
 from .layout import STATUS_HEIGHT
+from .status import loading_text
 
 ERROR_RED = (1.0, 0.45, 0.4, 1.0)
 OK_GREEN = (0.5, 0.9, 0.5, 1.0)
@@ -39,9 +38,8 @@ def status_bar(imgui, status, window_size, rects: dict) -> None:
     _track(imgui, rects, "status.figures")
     latest = status.latest
     if status.loading and not status.shader_errors:  # a load in the background: stage and share
-        share = f" {status.loading_fraction:.0%}" if status.loading_fraction > 0 else ""  # reading: no share
         imgui.progress_bar(status.loading_fraction, (min(ww * 0.5, 420), 0),
-                           f"loading {os.path.basename(status.loading)}: {status.loading_stage}{share}")
+                           loading_text(status.loading, status.loading_stage, status.loading_fraction))
     elif latest is not None:
         imgui.text_colored(ERROR_RED if latest.level == "error" else DIM, latest.text)
     else:

@@ -15,10 +15,12 @@ import threading
 from dataclasses import replace
 
 from ..errors import ViewerError
+from ..features import derive_features
 from ..meshes import MESH_SUFFIXES
 from ..renderer.gpu_mesh import UPLOAD_STEP_BYTES
 from ..scene import Material, Scene, SceneObject, load_scene
-from .status import TITLE, scene_label
+from .overlays import centred_label
+from .status import TITLE, loading_text, scene_label
 
 
 def load_kind(path: str) -> str | None:
@@ -36,7 +38,9 @@ def not_loadable_message(path: str) -> str:
 
 
 class LoadJob:
-    """A scene or mesh read in a thread; ``events`` (an EventQueue) hears when it is done."""
+    """A file read in a thread; ``events`` (an EventQueue) hears when it is done. ``kind``:
+    "scene" (a .toml), "mesh" (shown in the current scene), "mesh scene" (a mesh in a scene
+    of its own, as :func:`viewer.inputs.as_scene` makes it)."""
 
     def __init__(self, kind: str, path: str, events=None, keep_camera_if_same=None):
         self.kind, self.path, self.keep_camera_if_same = kind, path, keep_camera_if_same
@@ -46,7 +50,17 @@ class LoadJob:
         self.staged = None  # (scene, path, keep_camera, fit, message) while its meshes go up
         self.done = threading.Event()
         self._events = events
+        self._lock = threading.Lock()  # between notify() and the end of the read
         threading.Thread(target=self._run, name=f"load-{kind}", daemon=True).start()
+
+    def notify(self, events) -> None:
+        """Post to ``events`` when done (at once if done already): a job started before the
+        window and its queue existed."""
+        with self._lock:
+            self._events = events
+            finished = self.done.is_set()
+        if finished:
+            events.post("load", self)
 
     def _progress(self, stage: str, fraction: float) -> None:
         self.stage, self.fraction = stage, fraction
@@ -63,6 +77,10 @@ class LoadJob:
                 from ..materials import load_file_parts  # a dropped mesh is shown with its own materials
 
                 self.result = load_file_parts(os.path.abspath(self.path), ".", True, where=self.path)
+            elif self.kind == "mesh scene":
+                from ..inputs import as_scene
+
+                self.result = as_scene(self.path)
             else:
                 self.result = load_scene(self.path)
         except ViewerError as exc:
@@ -70,9 +88,11 @@ class LoadJob:
         except Exception as exc:  # an unexpected reader failure is still just a message
             self.error = f"{self.path}: {type(exc).__name__}: {exc}"
         finally:
-            self.done.set()
-            if self._events is not None:
-                self._events.post("load", self)
+            with self._lock:
+                self.done.set()
+                events = self._events
+            if events is not None:
+                events.post("load", self)
 
 
 def scene_with_mesh(scene: Scene, path: str, mesh, parts=()) -> Scene:
@@ -89,6 +109,14 @@ def scene_with_mesh(scene: Scene, path: str, mesh, parts=()) -> Scene:
 class SceneLoading:
     """Mixed into :class:`~viewer.app.app.App`: loading files and switching scenes."""
 
+    placeholder: str | None = None   # the file whose placeholder is shown (show_while_loading)
+
+    def reload_if_edited(self) -> None:
+        """Load the scene's file again if it was edited. Not asked during a load: an edit
+        saved meanwhile reloads after it."""
+        if self.scene_path and self.load_job is None and self.scene_watcher.poll():
+            self.load_job = LoadJob("scene", self.scene_path, self.events, keep_camera_if_same=self.scene.camera)
+
     def load(self, path: str) -> None:
         """Load a scene (.toml) or a mesh file in the background; errors keep the current scene."""
         kind = load_kind(path)
@@ -98,6 +126,32 @@ class SceneLoading:
         self._drop_staged()
         self.load_job = LoadJob(kind, path, self.events)
         self.message(f"loading {os.path.basename(path)} ...")
+
+    def show_while_loading(self, job: LoadJob) -> None:
+        """Show the current scene, a placeholder (:func:`viewer.app.startup.start_loading`),
+        until ``job`` has read and uploaded the file it stands for. Meanwhile screenshots wait
+        for the file's scene and nothing is saved; a failed load keeps the placeholder."""
+        self.placeholder = job.path
+        if job.kind == "scene":
+            job.keep_camera_if_same = self.scene.camera  # a view the user chose meanwhile stays
+            # the text checked before the window opened: an edit saved since then reloads
+            self.scene_watcher.unwatch(job.path)
+            self.scene_watcher.watch(job.path, content=self.scene.source_text)
+        self.load_job = job
+        job.notify(self.events)
+        self._update_title()
+
+    def placeholder_line(self) -> str:
+        """What the view says while a placeholder shows: the load's progress, or why it failed."""
+        job = self.load_job
+        if job is not None:
+            return loading_text(job.path, job.stage, job.fraction)
+        errors = [m.text for m in self.messages if m.level == "error"]
+        return f"{os.path.basename(self.placeholder)} did not load" + (f": {errors[-1]}" if errors else "")
+
+    def placeholder_labels(self) -> list:
+        """Over a placeholder's view, what it waits for (the status bar may be hidden); else []."""
+        return [] if self.placeholder is None else [centred_label(self.layout, self.placeholder_line())]
 
     def wait_for_load(self, timeout: float = 30.0) -> None:
         """Block until a background load finished and apply it, uploaded whole (scripts and tests)."""
@@ -113,7 +167,11 @@ class SceneLoading:
             return
         if job.error:
             self.load_job = None
-            self.message(job.error, "error")
+            self._drop_deferred_screenshot()
+            self.message(job.error, "error")  # last: the status bar shows it
+        elif job.kind == "mesh scene":
+            faces = sum(mesh.face_count for _, mesh, _ in job.result.drawables())
+            job.staged = (job.result, None, False, False, f"mesh {os.path.basename(job.path)}: {faces} faces")
         elif job.kind == "mesh":
             geometry, parts = job.result
             job.staged = (scene_with_mesh(self.scene, job.path, geometry, parts), None, False, True,
@@ -135,6 +193,7 @@ class SceneLoading:
             job_fraction = self.renderer.upload_step(meshes, 1 << 62 if max_bytes is None else max_bytes)
         except Exception as exc:  # moderngl.Error: the loaded scene's buffers could not be made or filled
             self._drop_staged()
+            self._drop_deferred_screenshot()
             self.message(f"{job.path}: cannot upload to the GPU: {exc}", "error")
             return
         if staged:
@@ -154,7 +213,11 @@ class SceneLoading:
             self._dirty = True
 
     def _set_scene(self, scene: Scene, path: str | None, keep_camera: bool = False, fit: bool = False) -> None:
-        same_file = bool(path) and os.path.abspath(path) == self.scene_path
+        # the file's first scene after its placeholder starts the history (nothing to undo)
+        same_file = bool(path) and os.path.abspath(path) == self.scene_path and self.placeholder is None
+        if self.placeholder is not None:
+            self.placeholder = None
+            self.reloader.warm_fallback(derive_features(scene, uber=True))
         self.scene = scene
         self.scene_path = os.path.abspath(path) if path else None  # a mesh: no scene file to watch
         self.scene_watcher.set_paths([self.scene_path] if self.scene_path else [])

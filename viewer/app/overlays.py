@@ -79,7 +79,7 @@ def vector_segments(scene, report) -> list[tuple]:
 
 def world_segments(scene, options, report=None) -> np.ndarray:
     """(N, 7) line vertices (x y z r g b a) in world space: the markers and the vectors."""
-    out = marker_segments(scene) if options.markers else []
+    out = marker_segments(scene) if options.markers and scene.objects else []  # none in a placeholder's view
     if report is not None:
         out += vector_segments(scene, report)
     return np.array(out, dtype=np.float64).reshape(-1, 7)  # LineOverlay rounds them to float32 itself
@@ -123,7 +123,7 @@ def labels(scene, camera, layout: Layout, options, report=None) -> list[tuple[fl
     out = []
     center, radius = scene_bounds(scene)
     x0, y0, x1, y1 = layout.view_window_rect
-    if options.markers:
+    if options.markers and scene.objects:
         for j, light in enumerate(scene.lights):
             if light.type == "point":
                 anchors = [np.asarray(light.position)]
@@ -145,3 +145,10 @@ def labels(scene, camera, layout: Layout, options, report=None) -> list[tuple[fl
     inside = [(max(x0, min(x, x1 - CHAR_WIDTH * len(t))), y, c, t) for x, y, c, t in out
               if x0 <= x and y0 <= y and x < x1 and y < y1]
     return separate_labels(inside)
+
+
+def centred_label(layout: Layout, text: str, rgba=(1.0, 1.0, 1.0, 0.9)) -> tuple[float, float, tuple, str]:
+    """``text`` at the 3D view's centre (from its left edge where it is wider than the view)."""
+    x0, y0, x1, y1 = layout.view_window_rect
+    x = max(x0 + 8, (x0 + x1 - CHAR_WIDTH * len(text)) / 2)
+    return (x, (y0 + y1 - LINE_HEIGHT) / 2, rgba, text)

@@ -68,6 +68,12 @@ class StatusView:
         return self.messages[-1] if self.messages else None
 
 
+def loading_text(path: str, stage: str, fraction: float) -> str:
+    """A background load's progress line: "loading NAME: STAGE NN%" (reading has no share)."""
+    share = f" {fraction:.0%}" if fraction > 0 else ""
+    return f"loading {os.path.basename(path)}: {stage}{share}"
+
+
 def scene_label(scene_path: str | None, scene) -> str:
     """The scene's name for the title and the panel: its file, else its (single) mesh."""
     if scene_path:
@@ -98,7 +104,7 @@ def build_status(app) -> StatusView:
         shader_errors=[f"{os.path.basename(p)}:{line}: {text}" for p, line, text in reloader.errors],
         reload_line=reload_line, messages=list(app.messages),
         last_screenshot=app.last_screenshot[0] if app.last_screenshot else None,
-        scene_name=scene_label(app.scene_path, app.scene),
+        scene_name=scene_label(app.scene_path or app.placeholder, app.scene),
         loading=app.load_job.path if app.load_job is not None else None,
         loading_stage=app.load_job.stage if app.load_job is not None else "",
         loading_fraction=app.load_job.fraction if app.load_job is not None else 0.0,

@@ -40,7 +40,7 @@ class ViewDrawer:
         """Draw the scene into ``target``; ``report(text, level)`` hears why a part could not draw."""
         target.begin(scene.render.background)
         width, height = size
-        parts = halves(scene, options, width)
+        parts = halves(scene, options, width) if scene.objects else []  # a placeholder: its background
         requested, drawn = [], []
         for specular, x, w in parts:
             if w <= 0:

@@ -129,19 +129,25 @@ class GlfwWindow:
 
 def run(scene_path=None, shader_dir=None, size=None) -> int:
     """``python -m viewer view`` and ``viewer.show``: open the scene (default: the shipped
-    default; or anything viewer.inputs.as_scene accepts) and loop until the window closes."""
+    default; or anything viewer.inputs.as_scene accepts) and loop until the window closes.
+    A scene or mesh file opens the window at once and loads in the background
+    (viewer/app/startup.py); what is cheap to check fails here, before any window opens."""
     from ..inputs import as_scene
     from ..scene import default_scene_path
     from .app import App
+    from .startup import start_loading
 
     source = default_scene_path() if scene_path is None else scene_path
-    scene = as_scene(source)  # a bad scene fails here, before any window opens
+    started = start_loading(source)
+    scene, job = started if started is not None else (as_scene(source), None)
     path = scene.path  # only a scene file is watched and saved to
     name = os.path.basename(os.fspath(source)) if isinstance(source, (str, os.PathLike)) else type(source).__name__
     window = GlfwWindow(size or DEFAULT_SIZE, title=f"{TITLE}: {name}")
     app = None
     try:
         app = App(window, scene, scene_path=path, shader_dir=shader_dir)
+        if job is not None:
+            app.show_while_loading(job)
         window.attach(app)
         app.run()
     finally:

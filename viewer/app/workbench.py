@@ -111,6 +111,9 @@ class SceneEditing:
     def save(self, path: str | None = None) -> bool:
         """Save the scene, with the current view as its [camera], to ``path`` (default: its
         own file; a scene from a mesh goes beside the mesh). One status line either way."""
+        if self.placeholder is not None:  # an empty stand-in: it must never overwrite the file
+            self.message(f"not saved: {os.path.basename(self.placeholder)} has not loaded", "error")
+            return False
         target = os.path.abspath(os.path.expanduser(path or suggested_save_path(self.scene, self.scene_path)))
         from ..scene_save import write_scene
 

@@ -1,0 +1,248 @@
+"""A scene or mesh named on the viewer's command line: the window opens on a placeholder (the
+file's background, camera and lights, no objects) and the file loads through the window's
+own loading path, with its progress; a fault that is cheap to find still ends the command
+with its one line before any window; a mesh that fails later leaves the placeholder with
+the error; screenshots asked for meanwhile are of the loaded scene; the placeholder is
+never saved over the file, and hot reload of the file works from it."""
+
+from __future__ import annotations
+
+import collections
+import os
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import viewer
+from app_harness import private_display, session
+from viewer.app.events import EventQueue
+from viewer.app.loading import LoadJob
+from viewer.app.startup import check_scene_file, start_loading
+from viewer.bench.bigmesh import torus_arrays
+from viewer.errors import SceneError
+from viewer.inputs import as_scene
+from viewer.mesh_readers import write_binary_ply
+from viewer.renderer import HeadlessRenderer
+
+BACKGROUND = (0.1, 0.2, 0.3)
+TORUS_TOML = ("[render]\nbackground = [0.1, 0.2, 0.3]\n[camera]\neye = [0.0, 1.6, 3.2]\n"
+              '[[lights]]\ntype = "point"\nposition = [2.0, 3.0, 3.0]\n[[objects]]\nmesh = "torus.ply"\n')
+
+
+@pytest.fixture(scope="module")
+def torus_file(tmp_path_factory):
+    """A 262,144-face torus PLY and a scene file naming it."""
+    folder = tmp_path_factory.mktemp("startup")
+    positions, faces = torus_arrays(512, 256)
+    write_binary_ply(str(folder / "torus.ply"), positions, faces)
+    (folder / "torus.toml").write_text(TORUS_TOML)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def viewer_session():
+    with session((640, 480)) as s:  # the status bar fits (it shows the load's progress)
+        yield s
+
+
+def write(folder, name, text):
+    path = folder / name
+    path.write_text(text)
+    return str(path)
+
+
+# -- what is checked before the window opens ------------------------------------------------
+
+BAD_SCENES = {
+    "missing.toml": '[[objects]]\nmesh = "nothere.ply"\n',
+    "missing_file_materials.toml": '[[objects]]\nmesh = "nothere.obj"\nmaterials = "file"\n',
+    "builtin.toml": '[[objects]]\nmesh = "builtin:spher"\n',
+    "field.toml": '[render]\nsize = [1, 2, 3]\n[[objects]]\nmesh = "builtin:sphere"\n',
+    "suffix.toml": '[[objects]]\nmesh = "notes.txt"\n',
+    "syntax.toml": '[[objects]\nmesh = "builtin:sphere"\n',
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD_SCENES))
+def test_a_cheap_fault_gives_the_same_error_as_a_full_load(tmp_path, name):
+    (tmp_path / "notes.txt").write_text("not a mesh")
+    path = write(tmp_path, name, BAD_SCENES[name])
+    with pytest.raises(SceneError) as full:
+        viewer.load_scene(path)
+    with pytest.raises(SceneError) as cheap:
+        start_loading(path)
+    assert str(cheap.value) == str(full.value)
+
+
+def test_the_check_reads_no_mesh_file(tmp_path):
+    broken = tmp_path / "broken.ply"
+    broken.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 3\n")
+    path = write(tmp_path, "scene.toml", '[[objects]]\nmesh = "broken.ply"\n[[objects]]\nmesh = "builtin:cube"\n')
+    scene = check_scene_file(path)  # the broken file is found when it is read, in the background
+    assert scene.objects[0].geometry is None and scene.objects[0].mesh_file == str(broken)
+    with pytest.raises(SceneError, match="objects\\[0\\].mesh"):
+        viewer.load_scene(path)
+
+
+def test_a_missing_mesh_on_the_command_line_is_one_line_and_no_window(tmp_path):
+    path = write(tmp_path, "missing.toml", BAD_SCENES["missing.toml"])
+    with private_display() as display:
+        r = subprocess.run([sys.executable, "-m", "viewer", "view", path], env=dict(os.environ, DISPLAY=display),
+                           capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.strip().splitlines() == [f"error: {path}: objects[0].mesh: {tmp_path}/nothere.ply: "
+                                             "mesh file not found"]
+
+
+def test_a_job_finished_before_the_window_still_reports(tmp_path):
+    job = LoadJob("scene", write(tmp_path, "s.toml", '[[objects]]\nmesh = "builtin:cube"\n'))
+    assert job.done.wait(60)
+    events = EventQueue()
+    job.notify(events)
+    assert [(e.kind, e.payload) for e in events.drain()] == [("load", job)]
+
+
+# -- in the window ----------------------------------------------------------------------------------
+
+def open_loading(s, source, **kwargs):
+    placeholder, job = start_loading(source)
+    app = s.open(placeholder, scene_path=placeholder.path, frames=0, **kwargs)
+    app.show_while_loading(job)
+    return app, job
+
+
+def exact_image(app):
+    with HeadlessRenderer(ctx=app.ctx) as headless:
+        return headless.render(app.scene, size=app.view_size, camera=app.camera, features=app.features())
+
+
+def test_the_window_shows_the_placeholder_with_progress_then_the_scene(viewer_session, torus_file, tmp_path,
+                                                                       monkeypatch):
+    """The app's own loop draws the frames; the reading thread waits at each of its stages
+    until the window has drawn frames in it, so a window that waited for the load would
+    stop the load itself (and fail here, with no timing involved)."""
+    frames_in = collections.Counter()
+    seen = threading.Condition()
+    report = LoadJob._progress
+
+    def progress(job, stage, fraction):
+        report(job, stage, fraction)
+        with seen:
+            seen.wait_for(lambda: frames_in[stage] >= 2, timeout=60)
+
+    monkeypatch.setattr(LoadJob, "_progress", progress)
+    s = viewer_session
+    scene_file = str(torus_file / "torus.toml")
+    text_before = open(scene_file).read()
+    app, job = open_loading(s, scene_file)
+    placeholder_views, labels, shots, saved = [], [], [], []
+
+    def after_frame():
+        status = app.panel.status
+        stage = status.loading_stage if status.loading else None
+        if app.placeholder is not None and stage in ("reading", "normals"):
+            placeholder_views.append(app.view.target.read())
+            labels.append((status.scene_name, [text for *_, text in app.labels()]))
+            if not shots:
+                shots.append(app.screenshot(str(tmp_path / "early")))
+                saved.append(app.save())
+        with seen:
+            frames_in[stage] += 1
+            seen.notify_all()
+        return app.load_job is None and app.placeholder is None
+
+    s.run_loop(until=after_frame, timeout=180)
+    assert frames_in["reading"] >= 2 and frames_in["normals"] >= 2, frames_in
+    # the placeholder: the file's background, nothing covered; the view says what it waits for
+    for image in placeholder_views:
+        np.testing.assert_array_equal(image[..., :3], np.broadcast_to(np.float32(BACKGROUND), image[..., :3].shape))
+        assert not image[..., 3].any()
+    assert labels[0][0] == "torus.toml" and labels[0][1][0].startswith("loading torus.toml: ")
+    # a screenshot asked for meanwhile waits, a save is refused and the file is untouched
+    assert shots == [None] and saved == [False] and open(scene_file).read() == text_before
+    assert app.scene.objects[0].geometry.face_count == 262_144
+    assert app.scene.camera == viewer.load_scene(scene_file).camera
+    s.pump()
+    exact = exact_image(app)
+    assert exact[..., 3].any()  # the torus covers pixels: not the placeholder
+    np.testing.assert_array_equal(np.load(tmp_path / "early.npy"), exact)
+    assert os.path.exists(tmp_path / "early.png") and app.deferred_screenshot is None
+    np.testing.assert_array_equal(app.view_image(), exact)
+    # the file's scene starts the history: nothing to undo back to the placeholder, nothing unsaved
+    assert not app.unsaved and not app.undo() and app.scene.objects
+    assert app.ctx.error == "GL_NO_ERROR"
+
+
+def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer_session, tmp_path):
+    broken = tmp_path / "broken.ply"
+    broken.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 3\n")
+    text = TORUS_TOML.replace("torus.ply", "broken.ply")
+    scene_file = write(tmp_path, "scene.toml", text)
+    s = viewer_session
+    app, job = open_loading(s, scene_file)
+    assert app.screenshot(str(tmp_path / "shot")) is None  # waits for the file's scene
+    s.run_loop(until=lambda: app.load_job is None, timeout=60)
+    assert app.placeholder == scene_file and app.scene.objects == []
+    error = app.messages[-1]
+    assert error.level == "error" and "objects[0].mesh" in error.text and "broken.ply" in error.text
+    assert any("screenshot not taken" in m.text for m in app.messages) and app.deferred_screenshot is None
+    assert not os.path.exists(tmp_path / "shot.png")
+    assert app.placeholder_line().startswith("scene.toml did not load: ")
+    s.pump()
+    image = app.view_image()
+    assert not image[..., 3].any()  # still the placeholder
+    assert not app.save() and open(scene_file).read() == text
+    # hot reload from the placeholder: the fixed file loads
+    with open(scene_file, "w") as fh:
+        fh.write(text.replace('"broken.ply"', '"builtin:sphere"'))
+    s.run_loop(until=lambda: app.placeholder is None and app.load_job is None, timeout=60)
+    assert [o.mesh for o in app.scene.objects] == ["builtin:sphere"]
+    s.pump()
+    assert app.view_image()[..., 3].any() and not app.unsaved
+    assert app.ctx.error == "GL_NO_ERROR"
+
+
+def test_a_mesh_file_opens_in_a_scene_of_its_own(viewer_session, torus_file):
+    s = viewer_session
+    path = str(torus_file / "torus.ply")
+    app, job = open_loading(s, path)
+    assert app.scene.objects == [] and app.panel is not None
+    s.run_loop(until=lambda: app.load_job is None and app.placeholder is None, timeout=120)
+    expected = as_scene(path)  # what `render MESH` and viewer.show(MESH) frame
+    assert app.scene.camera == expected.camera and app.scene.lights == expected.lights
+    assert app.scene_path is None and app.scene.objects[0].geometry.face_count == 262_144
+    assert app.messages[-1].text == "mesh torus.ply: 262144 faces"
+
+
+def test_python_m_viewer_view_takes_a_screenshot_of_the_loaded_scene(tmp_path, torus_file):
+    """As an outside check does it: start the viewer on a scene file, press S as soon as the
+    window is there, quit; the screenshot is the scene, not the placeholder."""
+    scene_file = str(torus_file / "torus.toml")
+    with private_display() as display:
+        env = dict(os.environ, DISPLAY=display)
+        process = subprocess.Popen([sys.executable, "-m", "viewer", "view", scene_file, "--size", "640x480"],
+                                   env=env, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            found = subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", "Phong viewer"],
+                                   env=env, capture_output=True, text=True, timeout=60)
+            assert found.returncode == 0, found.stderr
+            subprocess.run(["xdotool", "mousemove", "--sync", "500", "200"], env=env, check=True, timeout=20)
+            subprocess.run(["xdotool", "key", "s"], env=env, check=True, timeout=20)
+            deadline = time.monotonic() + 120
+            while not list(tmp_path.glob("screenshot-*.npy")) and time.monotonic() < deadline:
+                time.sleep(0.1)
+            subprocess.run(["xdotool", "key", "ctrl+q"], env=env, check=True, timeout=20)
+            out, err = process.communicate(timeout=60)
+        finally:
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+    assert process.returncode == 0 and "Traceback" not in err, err
+    shots = list(tmp_path.glob("screenshot-*.npy"))
+    assert len(shots) == 1
+    image = np.load(shots[0])
+    assert image[..., 3].mean() > 0.05  # the torus covers the view's middle: the loaded scene
