@@ -8,6 +8,7 @@ camera *is* the scene's (bit for bit), and :meth:`OrbitCamera.reset` returns to 
 from __future__ import annotations
 
 import math
+import threading
 import weakref
 from dataclasses import replace
 
@@ -28,35 +29,48 @@ def _unit(v) -> np.ndarray:
     return pyrr.vector.normalise(np.asarray(v, dtype=np.float64))
 
 
-# The last scene_bounds answer and what it was computed from: the light markers and labels
-# ask every frame, and a pass over a big mesh's vertices costs a second at 4 M faces.
-_last_bounds: list = [None, None]
+# The latest scene_bounds answers and what they were computed from: the light markers and
+# labels ask every frame, and a pass over a big mesh's vertices costs seconds at 16 M faces.
+# A few, not one: a background load computes the next scene's (viewer/app/loading.py) while
+# the window asks for the current one's.
+_known_bounds: list = []       # [(key, (centre, radius))], the newest last
+KNOWN_BOUNDS = 4
+_bounds_lock = threading.Lock()
 
 
 def scene_bounds(scene: Scene) -> tuple[np.ndarray, float]:
     """World-space bounding sphere (centre, radius) of every object's transformed vertices:
     centred on their bounding box, radius = the farthest vertex from that centre. Remembered
-    for the same meshes (by identity) under the same transforms."""
+    for the same meshes (by identity) under the same transforms. Safe from any thread."""
     key = tuple((None if obj.geometry is None else weakref.ref(obj.geometry),  # not kept alive by this
                  *(tuple(float(v) for v in values) for values in (obj.translate, obj.rotate, obj.scale)))
                 for obj in scene.objects)
-    if _last_bounds[0] != key:
-        _last_bounds[:] = [key, _bounds(scene)]
-    center, radius = _last_bounds[1]
+    with _bounds_lock:
+        known = next((value for k, value in _known_bounds if k == key), None)
+    if known is None:
+        known = _bounds(scene)
+        with _bounds_lock:
+            _known_bounds[:] = [(k, v) for k, v in _known_bounds if k != key][-(KNOWN_BOUNDS - 1):] + [(key, known)]
+    center, radius = known
     return center.copy(), radius
 
 
 def _bounds(scene: Scene) -> tuple[np.ndarray, float]:
-    points = []
+    points, boxes = [], []
     for obj in scene.objects:
         if obj.geometry is None:
             continue
         m = obj.model_matrix()
+        if np.array_equal(m, np.eye(4)):  # the same numbers without the product's passes (p I + 0 = p exactly)
+            points.append(obj.geometry.positions)
+            boxes.append(obj.geometry.bounds)  # float64, cached on the mesh
+            continue
         points.append(obj.geometry.positions @ m[:3, :3].T + m[:3, 3])
+        boxes.append((points[-1].min(axis=0), points[-1].max(axis=0)))
     if not points:
         return np.zeros(3), 1.0
-    low = np.min([p.min(axis=0) for p in points], axis=0)
-    high = np.max([p.max(axis=0) for p in points], axis=0)
+    low = np.min([lo for lo, _ in boxes], axis=0)
+    high = np.max([hi for _, hi in boxes], axis=0)
     center = (low + high) / 2.0
     radius = max(float(np.sqrt(((p - center) ** 2).sum(axis=1).max())) for p in points)
     return center, max(radius, 1e-9)
