@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import viewer
+from viewer import lod
 from app_harness import private_display, session
 from viewer.app.events import EventQueue
 from viewer.app.loading import LoadJob
@@ -98,6 +99,45 @@ def test_a_missing_mesh_on_the_command_line_is_one_line_and_no_window(tmp_path):
                                              "mesh file not found"]
 
 
+def test_a_load_computes_the_new_scenes_bounds_in_its_thread(tmp_path, monkeypatch):
+    """The window's first frame of a loaded scene asks for its bounds (light markers, fit):
+    the pass over its vertices was made by the loading thread, not in that frame."""
+    from viewer.app import camera
+
+    path = write(tmp_path, "s.toml", '[[objects]]\nmesh = "builtin:sphere_fine"\n[[objects]]\nmesh = "builtin:cube"\n'
+                 'translate = [2.0, 0.0, 0.0]\n')
+    job = LoadJob("scene", path)
+    assert job.done.wait(60) and job.error is None
+    calls = []
+    compute = camera._bounds
+    monkeypatch.setattr(camera, "_bounds", lambda scene: calls.append(scene) or compute(scene))
+    center, radius = camera.scene_bounds(job.result)
+    assert calls == []
+    expected = compute(job.result)
+    assert np.array_equal(center, expected[0]) and radius == expected[1]
+
+
+def test_bounds_of_untransformed_meshes_are_the_transformed_pass_bit_for_bit():
+    """An object with the identity transform skips the product p M^T + t (exact: p 1 + 0 = p)
+    and takes its box from the mesh's cached bounds: the same float64 numbers."""
+    from viewer.app import camera
+
+    scene = viewer.scene_from_dict({"objects": [{"mesh": "builtin:torus"}, {"mesh": "builtin:sphere", "scale": 0.5,
+                                                                           "translate": [1.5, 0.2, 0.0]}]})
+    points = [o.geometry.positions @ o.model_matrix()[:3, :3].T + o.model_matrix()[:3, 3] for o in scene.objects]
+    low = np.min([p.min(axis=0) for p in points], axis=0)
+    high = np.max([p.max(axis=0) for p in points], axis=0)
+    center = (low + high) / 2.0
+    radius = max(float(np.sqrt(((p - center) ** 2).sum(axis=1).max())) for p in points)
+    got = camera._bounds(scene)
+    assert np.array_equal(got[0], center) and got[1] == radius
+    alone = viewer.scene_from_dict({"objects": [{"mesh": "builtin:torus"}]})
+    p = points[0]
+    c = (p.min(axis=0) + p.max(axis=0)) / 2.0
+    assert np.array_equal(camera._bounds(alone)[0], c)
+    assert camera._bounds(alone)[1] == float(np.sqrt(((p - c) ** 2).sum(axis=1).max()))
+
+
 def test_a_job_finished_before_the_window_still_reports(tmp_path):
     job = LoadJob("scene", write(tmp_path, "s.toml", '[[objects]]\nmesh = "builtin:cube"\n'))
     assert job.done.wait(60)
@@ -135,6 +175,7 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(viewer_se
             seen.wait_for(lambda: frames_in[stage] >= 2, timeout=60)
 
     monkeypatch.setattr(LoadJob, "_progress", progress)
+    monkeypatch.setattr(lod, "SIMPLIFY_ABOVE_FACES", 100_000)  # the torus counts as big: a "drawing" frame
     s = viewer_session
     scene_file = str(torus_file / "torus.toml")
     text_before = open(scene_file).read()
@@ -144,7 +185,7 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(viewer_se
     def after_frame():
         status = app.panel.status
         stage = status.loading_stage if status.loading else None
-        if app.placeholder is not None and stage in ("reading", "normals"):
+        if app.placeholder is not None and stage in ("reading", "normals", "drawing"):
             placeholder_views.append(app.view.target.read())
             labels.append((status.scene_name, [text for *_, text in app.labels()]))
             if not shots:
@@ -157,6 +198,8 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(viewer_se
 
     s.run_loop(until=after_frame, timeout=180)
     assert frames_in["reading"] >= 2 and frames_in["normals"] >= 2, frames_in
+    # a big mesh's first draw is announced by a frame of its own, still of the placeholder
+    assert frames_in["drawing"] == 1 and labels[-1][1] == ["loading torus.toml: drawing"], (frames_in, labels[-1])
     # the placeholder: the file's background, nothing covered; the view says what it waits for
     for image in placeholder_views:
         np.testing.assert_array_equal(image[..., :3], np.broadcast_to(np.float32(BACKGROUND), image[..., :3].shape))

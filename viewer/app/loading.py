@@ -3,9 +3,11 @@
 A :class:`LoadJob` reads in a thread and posts a ``"load"`` event when it is done; the
 frame loop then uploads the new scene's meshes to the GPU a step a frame (its stage
 "upload", :meth:`~viewer.renderer.Renderer.upload_step`) and switches to it once they are
-all up (:func:`scene_with_mesh` for a mesh). Until then the current scene stays drawn and
-orbitable, as during the reading; a failure, reading or uploading, is a message, and the
-current scene stays.
+all up (:func:`scene_with_mesh` for a mesh); a big mesh first shows a frame at the stage
+"drawing", since its first draw holds the window for seconds. Until then the current scene
+stays drawn and orbitable, as during the reading; a failure, reading or uploading, is a
+message, and the current scene stays. The window opening on a file shows a placeholder
+meanwhile (:mod:`viewer.app.startup`).
 """
 
 from __future__ import annotations
@@ -16,9 +18,11 @@ from dataclasses import replace
 
 from ..errors import ViewerError
 from ..features import derive_features
+from .. import lod
 from ..meshes import MESH_SUFFIXES
 from ..renderer.gpu_mesh import UPLOAD_STEP_BYTES
 from ..scene import Material, Scene, SceneObject, load_scene
+from .camera import scene_bounds
 from .overlays import centred_label
 from .status import TITLE, loading_text, scene_label
 
@@ -71,6 +75,15 @@ class LoadJob:
         with reporting_progress(self._progress):
             self._load()
 
+    def _remember_bounds(self) -> None:
+        """The new scene's bounds (scene_bounds remembers them), computed here rather than in
+        the frame that first shows it: a pass over every vertex, a second or more at 16M faces."""
+        if self.kind == "mesh":
+            geometry, _ = self.result
+            scene_bounds(Scene(objects=[SceneObject(mesh=self.path, geometry=geometry)]))  # as scene_with_mesh's
+        else:
+            scene_bounds(self.result)
+
     def _load(self):
         try:
             if self.kind == "mesh":
@@ -83,6 +96,7 @@ class LoadJob:
                 self.result = as_scene(self.path)
             else:
                 self.result = load_scene(self.path)
+            self._remember_bounds()
         except ViewerError as exc:
             self.error = str(exc)
         except Exception as exc:  # an unexpected reader failure is still just a message
@@ -159,6 +173,8 @@ class SceneLoading:
             self.load_job.done.wait(timeout)
         self._apply_load()
         self.continue_upload(max_bytes=None)
+        while self.load_job is not None and self.load_job.staged is not None:  # past its "drawing" step
+            self.continue_upload(max_bytes=None)
 
     def _apply_load(self) -> None:
         """A finished read: an error is a message; a scene goes to the upload stage."""
@@ -198,7 +214,11 @@ class SceneLoading:
             return
         if staged:
             job.fraction = job_fraction
-            if job_fraction >= 1.0:
+            big = max((mesh.face_count for mesh in meshes), default=0) > lod.SIMPLIFY_ABOVE_FACES
+            if job_fraction >= 1.0 and job.stage == "upload" and big:
+                # its first draw holds the frame for seconds: one frame says so before it starts
+                job.stage, job.fraction = "drawing", 0.0
+            elif job_fraction >= 1.0:
                 self.load_job = None
                 scene, path, keep_camera, fit, text = staged
                 self._set_scene(scene, path, keep_camera=keep_camera, fit=fit)

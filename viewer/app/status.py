@@ -36,7 +36,7 @@ class StatusView:
     last_screenshot: str | None = None     # absolute path of the PNG
     scene_name: str = "(none)"             # the scene file, or the mesh loaded
     loading: str | None = None             # the file being read in the background
-    loading_stage: str = ""                # its stage: reading, normals, upload
+    loading_stage: str = ""                # its stage: reading, normals, upload, drawing
     loading_fraction: float = 0.0          # 0..1 of that stage
     simplified: str | None = None          # what was drawn simplified while moving, or None
     error_progress: float | None = None    # 0..1 while the reference renders
