@@ -234,7 +234,9 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     assert error.level == "error" and "objects[0].mesh" in error.text and "broken.ply" in error.text
     assert any("screenshot not taken" in m.text for m in app.messages) and app.deferred_screenshot is None
     assert not os.path.exists(tmp_path / "shot.png")
-    assert app.placeholder_line().startswith("scene.toml did not load: ")
+    assert app.placeholder_text() == ("scene.toml did not load", error.text)
+    shown = [text for *_, text in app.labels()]  # in the view, wrapped to its width
+    assert shown[0] == "scene.toml did not load:" and "".join(shown[1:]).replace(" ", "") == error.text.replace(" ", "")
     s.pump()
     image = app.view_image()
     assert not image[..., 3].any()  # still the placeholder

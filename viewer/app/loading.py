@@ -13,6 +13,7 @@ meanwhile (:mod:`viewer.app.startup`).
 from __future__ import annotations
 
 import os
+import textwrap
 import threading
 from dataclasses import replace
 
@@ -23,7 +24,8 @@ from ..meshes import MESH_SUFFIXES
 from ..renderer.gpu_mesh import UPLOAD_STEP_BYTES
 from ..scene import Material, Scene, SceneObject, load_scene
 from .camera import scene_bounds
-from .overlays import centred_label
+from .hud import ERROR_RED
+from .overlays import CHAR_WIDTH, centred_lines
 from .status import TITLE, loading_text, scene_label
 
 
@@ -155,17 +157,25 @@ class SceneLoading:
         job.notify(self.events)
         self._update_title()
 
-    def placeholder_line(self) -> str:
-        """What the view says while a placeholder shows: the load's progress, or why it failed."""
+    def placeholder_text(self) -> tuple[str, str | None]:
+        """What the view says while a placeholder shows: the load's progress (and None), or
+        that it failed (and why: the latest error)."""
         job = self.load_job
         if job is not None:
-            return loading_text(job.path, job.stage, job.fraction)
+            return loading_text(job.path, job.stage, job.fraction), None
         errors = [m.text for m in self.messages if m.level == "error"]
-        return f"{os.path.basename(self.placeholder)} did not load" + (f": {errors[-1]}" if errors else "")
+        return f"{os.path.basename(self.placeholder)} did not load", errors[-1] if errors else None
 
     def placeholder_labels(self) -> list:
-        """Over a placeholder's view, what it waits for (the status bar may be hidden); else []."""
-        return [] if self.placeholder is None else [centred_label(self.layout, self.placeholder_line())]
+        """Over a placeholder's view, what it waits for (the status bar may be hidden), the
+        reason of a failure wrapped to the view's width; else []."""
+        if self.placeholder is None:
+            return []
+        head, reason = self.placeholder_text()
+        if reason is None:
+            return centred_lines(self.layout, [head])
+        width = max(20, int(self.layout.view_window_rect[2] - self.layout.view_window_rect[0]) // CHAR_WIDTH - 4)
+        return centred_lines(self.layout, [head + ":", *textwrap.wrap(reason, width)], ERROR_RED)
 
     def wait_for_load(self, timeout: float = 30.0) -> None:
         """Block until a background load finished and apply it, uploaded whole (scripts and tests)."""

@@ -147,8 +147,10 @@ def labels(scene, camera, layout: Layout, options, report=None) -> list[tuple[fl
     return separate_labels(inside)
 
 
-def centred_label(layout: Layout, text: str, rgba=(1.0, 1.0, 1.0, 0.9)) -> tuple[float, float, tuple, str]:
-    """``text`` at the 3D view's centre (from its left edge where it is wider than the view)."""
+def centred_lines(layout: Layout, lines, rgba=(1.0, 1.0, 1.0, 0.9)) -> list[tuple[float, float, tuple, str]]:
+    """``lines`` one under the other about the 3D view's centre, each centred (from the
+    view's left edge where it is wider than the view)."""
     x0, y0, x1, y1 = layout.view_window_rect
-    x = max(x0 + 8, (x0 + x1 - CHAR_WIDTH * len(text)) / 2)
-    return (x, (y0 + y1 - LINE_HEIGHT) / 2, rgba, text)
+    top = (y0 + y1 - LINE_HEIGHT * len(lines)) / 2
+    return [(max(x0 + 8, (x0 + x1 - CHAR_WIDTH * len(text)) / 2), top + k * LINE_HEIGHT, rgba, text)
+            for k, text in enumerate(lines)]
