@@ -23,6 +23,7 @@ from app_harness import private_display, session
 from viewer.app.events import EventQueue
 from viewer.app.loading import LoadJob
 from viewer.app.startup import check_scene_file, start_loading
+from viewer.app.status import build_status
 from viewer.bench.bigmesh import torus_arrays
 from viewer.errors import SceneError
 from viewer.inputs import as_scene
@@ -255,12 +256,13 @@ def test_a_mesh_file_opens_in_a_scene_of_its_own(viewer_session, torus_file):
     s = viewer_session
     path = str(torus_file / "torus.ply")
     app, job = open_loading(s, path)
-    assert app.scene.objects == [] and app.panel is not None
+    assert app.scene.objects == [] and app._title == "Phong viewer: torus.ply"  # not "(none)"
+    assert build_status(app).scene_name == "torus.ply"
     s.run_loop(until=lambda: app.load_job is None and app.placeholder is None, timeout=120)
     expected = as_scene(path)  # what `render MESH` and viewer.show(MESH) frame
     assert app.scene.camera == expected.camera and app.scene.lights == expected.lights
     assert app.scene_path is None and app.scene.objects[0].geometry.face_count == 262_144
-    assert app.messages[-1].text == "mesh torus.ply: 262144 faces"
+    assert app.messages[-1].text == "mesh torus.ply: 262144 faces" and app._title == "Phong viewer: torus.ply"
 
 
 def test_python_m_viewer_view_takes_a_screenshot_of_the_loaded_scene(tmp_path, torus_file):

@@ -267,7 +267,7 @@ class SceneLoading:
         self._dirty = True
 
     def _update_title(self) -> None:
-        title = f"{TITLE}: {scene_label(self.scene_path, self.scene)}{self.title_mark()}"
+        title = f"{TITLE}: {scene_label(self.scene_path or self.placeholder, self.scene)}{self.title_mark()}"
         if title != self._title and hasattr(self.window, "set_title"):
             self.window.set_title(title)
         self._title = title
