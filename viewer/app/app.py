@@ -36,7 +36,7 @@ from .gpu import GpuTimer, LineOverlay, Presenter
 from .input import InputHandlers
 from .layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
 from .camera_controls import camera_controls
-from .loading import LoadJob, SceneLoading
+from .loading import SceneLoading
 from .picking import pick, surface_report
 from .present import present
 from .prewarm import Prewarmer
@@ -92,7 +92,6 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.last_draw_at = 0.0                              # perf_counter after the last frame
         self.last_screenshot: tuple[str, str] | None = None
         self.pick_hit = self.pick_report = None
-        self.load_job: LoadJob | None = None
         self.scene_watcher = FileWatcher([self.scene_path] if self.scene_path else [])
         self.signature = None                    # of the view drawn last
         self._dirty = True
@@ -332,7 +331,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     def labels(self) -> list[tuple[float, float, tuple, str]]:
         """(x, y, rgba, text) in window coordinates for the panel to draw over the 3D view."""
-        return self.placeholder_labels() or overlays.labels(self.scene, self.camera, self.layout, self.options, self.pick_report)
+        return (self.placeholder_labels()
+                or overlays.labels(self.scene, self.camera, self.layout, self.options, self.pick_report))
 
     def _check_gl_errors(self) -> None:
         for _ in range(8):

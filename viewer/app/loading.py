@@ -125,6 +125,7 @@ def scene_with_mesh(scene: Scene, path: str, mesh, parts=()) -> Scene:
 class SceneLoading:
     """Mixed into :class:`~viewer.app.app.App`: loading files and switching scenes."""
 
+    load_job: LoadJob | None = None  # the load under way (reading, then its meshes going up)
     placeholder: str | None = None   # the file whose placeholder is shown (show_while_loading)
 
     def reload_if_edited(self) -> None:
@@ -211,9 +212,13 @@ class SceneLoading:
     def continue_upload(self, max_bytes=UPLOAD_STEP_BYTES) -> None:
         """One frame's step of the GPU uploads (None: all at once): the loaded scene's meshes,
         then the analysed uploads of big meshes; the loaded scene replaces the current one
-        when its meshes are all up. A GL failure (out of memory) keeps the current scene."""
+        when its meshes are all up (a big mesh's a frame later, the "drawing" one). A GL
+        failure (out of memory) keeps the current scene."""
         job = self.load_job
         staged = job.staged if job is not None else None
+        if staged and job.stage == "drawing":  # all up, and the frame that says so was shown
+            self._switch_to(staged)
+            return
         meshes = [mesh for _, mesh, _ in staged[0].drawables()] if staged else []
         try:
             job_fraction = self.renderer.upload_step(meshes, 1 << 62 if max_bytes is None else max_bytes)
@@ -224,15 +229,17 @@ class SceneLoading:
             return
         if staged:
             job.fraction = job_fraction
-            big = max((mesh.face_count for mesh in meshes), default=0) > lod.SIMPLIFY_ABOVE_FACES
-            if job_fraction >= 1.0 and job.stage == "upload" and big:
-                # its first draw holds the frame for seconds: one frame says so before it starts
+            if job_fraction >= 1.0 and max((mesh.face_count for mesh in meshes), default=0) > lod.SIMPLIFY_ABOVE_FACES:
+                # its first draw holds the window for seconds: a frame says so before it starts
                 job.stage, job.fraction = "drawing", 0.0
             elif job_fraction >= 1.0:
-                self.load_job = None
-                scene, path, keep_camera, fit, text = staged
-                self._set_scene(scene, path, keep_camera=keep_camera, fit=fit)
-                self.message(text)
+                self._switch_to(staged)
+
+    def _switch_to(self, staged) -> None:
+        self.load_job = None
+        scene, path, keep_camera, fit, text = staged
+        self._set_scene(scene, path, keep_camera=keep_camera, fit=fit)
+        self.message(text)
 
     def _drop_staged(self) -> None:
         """Forget a load whose meshes are going up (another load replaces it, or it failed)."""
