@@ -6,8 +6,12 @@ The private Xvfb is viewer/xvfb.py's (viewer/bench/reload.py uses it too).
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import os
+import subprocess
+import sys
+import threading
 import time
 
 import numpy as np
@@ -152,6 +156,55 @@ def session(size=(320, 240)):
             yield s
         finally:
             s.close()
+
+
+class StageGate:
+    """Makes a LoadJob's reading thread wait, at each stage it reports, until the window has
+    drawn ``frames`` frames showing that stage (the test calls :meth:`drawn` after each
+    frame): a window that waited for the load would stop the load itself, with no timing
+    involved. ``frames_in`` counts the frames drawn in each stage (None: no load)."""
+
+    def __init__(self, monkeypatch, frames: int):
+        from viewer.app.loading import LoadJob
+
+        self.frames_in = collections.Counter()
+        self._seen = threading.Condition()
+        report = LoadJob._progress
+
+        def progress(job, stage, fraction):
+            report(job, stage, fraction)
+            with self._seen:
+                self._seen.wait_for(lambda: self.frames_in[stage] >= frames, timeout=60)
+
+        monkeypatch.setattr(LoadJob, "_progress", progress)
+
+    def drawn(self, stage) -> None:
+        with self._seen:
+            self.frames_in[stage] += 1
+            self._seen.notify_all()
+
+
+@contextlib.contextmanager
+def viewer_process(args, cwd):
+    """``python -m viewer ARGS`` as a user starts it, in a private Xvfb: yields (env, process)
+    once its window is mapped (xdotool finds it); the process is killed if still running after."""
+    with private_display() as display:
+        env = dict(os.environ, DISPLAY=display)
+        process = subprocess.Popen([sys.executable, "-m", "viewer", *args], env=env, cwd=cwd,
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            found = subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", "Phong viewer"],
+                                   env=env, capture_output=True, text=True, timeout=60)
+            assert found.returncode == 0, found.stderr
+            yield env, process
+        finally:
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+
+
+def xdotool(env, *args) -> None:
+    subprocess.run(["xdotool", *args], env=env, check=True, timeout=20)
 
 
 def live_gl_objects() -> dict[str, int]:

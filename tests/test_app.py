@@ -566,25 +566,14 @@ def test_view_options_defaults():
 
 def test_python_m_viewer_opens_a_window_and_quits(tmp_path):
     """The README's first command, as a user runs it: the window appears, Ctrl+Q closes it."""
-    from app_harness import private_display
+    from app_harness import viewer_process, xdotool
 
-    with private_display() as display:
-        env = dict(os.environ, DISPLAY=display)
-        process = subprocess.Popen([sys.executable, "-m", "viewer", "view", "--size", "320x240"], env=env,
-                                   cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        try:
-            found = subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", "Phong viewer"],
-                                   env=env, capture_output=True, text=True, timeout=60)
-            assert found.returncode == 0, found.stderr
-            subprocess.run(["xdotool", "mousemove", "--sync", "100", "100"], env=env, check=True, timeout=20)
-            subprocess.run(["xdotool", "key", "ctrl+q"], env=env, check=True, timeout=20)
-            out, err = process.communicate(timeout=60)
-        finally:
-            if process.poll() is None:
-                process.kill()
-                process.wait()
-        assert process.returncode == 0, err
-        assert "Traceback" not in err
+    with viewer_process(["view", "--size", "320x240"], tmp_path) as (env, process):
+        xdotool(env, "mousemove", "--sync", "100", "100")
+        xdotool(env, "key", "ctrl+q")
+        out, err = process.communicate(timeout=60)
+    assert process.returncode == 0, err
+    assert "Traceback" not in err
 
 
 def test_view_with_an_unreachable_display_says_so_in_one_line(tmp_path):

@@ -6,19 +6,15 @@ the camera stops; screenshots always see the exact mesh."""
 
 from __future__ import annotations
 
-import collections
-import threading
-
 import numpy as np
 import pytest
 from PIL import Image
 
 import viewer
-from app_harness import session
+from app_harness import StageGate, session
 from viewer import lod
 from viewer.bench.bigmesh import torus_arrays
 from viewer.mesh_readers import write_binary_ply
-from viewer.app.loading import LoadJob
 from viewer.app.status import build_status
 from viewer.renderer import HeadlessRenderer, draw
 
@@ -109,16 +105,8 @@ def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(viewer_sessi
     """The app's own loop (App.run) draws the frames; the reading thread waits at each of
     its stages until the window has drawn frames that show it, so a window blocked by the
     load would stop the load itself (and fail here, with no timing involved)."""
-    frames_in = collections.Counter()
-    seen = threading.Condition()
-    report = LoadJob._progress
-
-    def progress(job, stage, fraction):
-        report(job, stage, fraction)
-        with seen:
-            seen.wait_for(lambda: frames_in[stage] >= 3, timeout=60)
-
-    monkeypatch.setattr(LoadJob, "_progress", progress)
+    gate = StageGate(monkeypatch, frames=3)
+    frames_in = gate.frames_in
     s = viewer_session
     app = s.open(make_scene(), panel=True)
     old_scene = app.scene
@@ -127,9 +115,7 @@ def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(viewer_sessi
     def after_frame():
         status = app.panel.status
         stage = status.loading_stage if status.loading else None
-        with seen:
-            frames_in[stage] += 1
-            seen.notify_all()
+        gate.drawn(stage)
         if stage == "upload":
             scenes_during_upload.add(id(app.scene))
             x0, y0, x1, y1 = (int(round(v)) for v in app.panel.rects["status.latest"])

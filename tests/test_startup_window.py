@@ -7,11 +7,9 @@ never saved over the file, and hot reload of the file works from it."""
 
 from __future__ import annotations
 
-import collections
 import os
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
@@ -19,7 +17,7 @@ import pytest
 
 import viewer
 from viewer import lod
-from app_harness import private_display, session
+from app_harness import StageGate, private_display, session, viewer_process, xdotool
 from viewer.app.events import EventQueue
 from viewer.app.loading import LoadJob
 from viewer.app.startup import check_scene_file, start_loading
@@ -166,16 +164,8 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(viewer_se
     """The app's own loop draws the frames; the reading thread waits at each of its stages
     until the window has drawn frames in it, so a window that waited for the load would
     stop the load itself (and fail here, with no timing involved)."""
-    frames_in = collections.Counter()
-    seen = threading.Condition()
-    report = LoadJob._progress
-
-    def progress(job, stage, fraction):
-        report(job, stage, fraction)
-        with seen:
-            seen.wait_for(lambda: frames_in[stage] >= 2, timeout=60)
-
-    monkeypatch.setattr(LoadJob, "_progress", progress)
+    gate = StageGate(monkeypatch, frames=2)
+    frames_in = gate.frames_in
     monkeypatch.setattr(lod, "SIMPLIFY_ABOVE_FACES", 100_000)  # the torus counts as big: a "drawing" frame
     s = viewer_session
     scene_file = str(torus_file / "torus.toml")
@@ -192,9 +182,7 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(viewer_se
             if not shots:
                 shots.append(app.screenshot(str(tmp_path / "early")))
                 saved.append(app.save())
-        with seen:
-            frames_in[stage] += 1
-            seen.notify_all()
+        gate.drawn(stage)
         return app.load_job is None and app.placeholder is None
 
     s.run_loop(until=after_frame, timeout=180)
@@ -269,25 +257,14 @@ def test_python_m_viewer_view_takes_a_screenshot_of_the_loaded_scene(tmp_path, t
     """As an outside check does it: start the viewer on a scene file, press S as soon as the
     window is there, quit; the screenshot is the scene, not the placeholder."""
     scene_file = str(torus_file / "torus.toml")
-    with private_display() as display:
-        env = dict(os.environ, DISPLAY=display)
-        process = subprocess.Popen([sys.executable, "-m", "viewer", "view", scene_file, "--size", "640x480"],
-                                   env=env, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        try:
-            found = subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", "Phong viewer"],
-                                   env=env, capture_output=True, text=True, timeout=60)
-            assert found.returncode == 0, found.stderr
-            subprocess.run(["xdotool", "mousemove", "--sync", "500", "200"], env=env, check=True, timeout=20)
-            subprocess.run(["xdotool", "key", "s"], env=env, check=True, timeout=20)
-            deadline = time.monotonic() + 120
-            while not list(tmp_path.glob("screenshot-*.npy")) and time.monotonic() < deadline:
-                time.sleep(0.1)
-            subprocess.run(["xdotool", "key", "ctrl+q"], env=env, check=True, timeout=20)
-            out, err = process.communicate(timeout=60)
-        finally:
-            if process.poll() is None:
-                process.kill()
-                process.wait()
+    with viewer_process(["view", scene_file, "--size", "640x480"], tmp_path) as (env, process):
+        xdotool(env, "mousemove", "--sync", "500", "200")
+        xdotool(env, "key", "s")
+        deadline = time.monotonic() + 120
+        while not list(tmp_path.glob("screenshot-*.npy")) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        xdotool(env, "key", "ctrl+q")
+        out, err = process.communicate(timeout=60)
     assert process.returncode == 0 and "Traceback" not in err, err
     shots = list(tmp_path.glob("screenshot-*.npy"))
     assert len(shots) == 1
