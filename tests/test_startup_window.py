@@ -240,6 +240,31 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     assert app.ctx.error == "GL_NO_ERROR"
 
 
+def test_revert_behind_a_placeholder_reads_the_file_again_in_the_background(viewer_session, tmp_path, monkeypatch):
+    """The scene file is fine, its mesh was not: once the mesh is fixed, Revert loads it
+    through the same background path (the reading thread waits for frames drawn meanwhile)."""
+    mesh = tmp_path / "model.ply"
+    mesh.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 3\n")
+    scene_file = write(tmp_path, "scene.toml", TORUS_TOML.replace("torus.ply", "model.ply"))
+    s = viewer_session
+    app, job = open_loading(s, scene_file)
+    s.run_loop(until=lambda: app.load_job is None, timeout=60)
+    assert app.placeholder == scene_file and app.messages[-1].level == "error"
+    positions, faces = torus_arrays(64, 32)
+    write_binary_ply(str(mesh), positions, faces)
+    gate = StageGate(monkeypatch, frames=2)
+    assert app.revert() and app.load_job is not None and app.placeholder == scene_file
+
+    def after_frame():
+        gate.drawn(app.load_job.stage if app.load_job is not None else None)
+        return app.placeholder is None
+
+    s.run_loop(until=after_frame, timeout=60)
+    assert gate.frames_in["reading"] >= 2 and gate.frames_in["normals"] >= 2, gate.frames_in
+    assert app.scene.objects[0].geometry.face_count == 4096 and not app.unsaved
+    assert app.revert() and app.scene.objects[0].geometry.face_count == 4096  # now the usual revert
+
+
 def test_a_mesh_file_opens_in_a_scene_of_its_own(viewer_session, torus_file):
     s = viewer_session
     path = str(torus_file / "torus.ply")

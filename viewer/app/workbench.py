@@ -20,6 +20,7 @@ from ..scene import load_scene
 from .camera import scene_bounds
 from .history import History
 from .light_drag import LightDrag, light_at
+from .loading import LoadJob, load_kind
 
 
 def suggested_save_path(scene, scene_path: str | None) -> str:
@@ -154,7 +155,13 @@ class SceneEditing:
         return self.save(path)
 
     def revert(self) -> bool:
-        """Load the scene's file again (an undoable step); the file's camera too."""
+        """Load the scene's file again (an undoable step); the file's camera too. Behind a
+        placeholder (its file failed, say a mesh since fixed) in the background, as at first."""
+        if self.placeholder is not None:
+            if self.load_job is None:
+                kind = "scene" if load_kind(self.placeholder) == "scene" else "mesh scene"
+                self.load_job = LoadJob(kind, self.placeholder, self.events, keep_camera_if_same=self.scene.camera)
+            return True
         if not self.scene_path:
             self.message("revert: this scene has no file yet", "error")
             return False
