@@ -271,7 +271,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
                 or self.light_drag is not None or self.timer.unread
                 or self.errors.running or (settle is not None and now >= settle)
                 or (self.panel is not None and self.panel.input_pending)
-                or self.load_job is not None or self.drawn_simplified is not None
+                or self.load_needs_frame() or self.drawn_simplified is not None
                 or self.renderer.analyses_ready() or self.renderer.uploads_pending())
 
     def _render_signature(self) -> tuple:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import os
 import textwrap
 import threading
+import time
 from dataclasses import replace
 
 from ..errors import ViewerError
@@ -122,6 +123,11 @@ def scene_with_mesh(scene: Scene, path: str, mesh, parts=()) -> Scene:
     return new
 
 
+# Frames that only show a reading's progress come at most this often: drawn back to back they
+# took a core and the GIL from the reading thread (a 16M-face read took about 3x as long).
+LOAD_PROGRESS_INTERVAL_S = 0.05
+
+
 class SceneLoading:
     """Mixed into :class:`~viewer.app.app.App`: loading files and switching scenes."""
 
@@ -133,6 +139,13 @@ class SceneLoading:
         saved meanwhile reloads after it."""
         if self.scene_path and self.load_job is None and self.scene_watcher.poll():
             self.load_job = LoadJob("scene", self.scene_path, self.events, keep_camera_if_same=self.scene.camera)
+
+    def load_needs_frame(self) -> bool:
+        """A load under way wants frames: each one while its meshes go up (a step a frame),
+        one every LOAD_PROGRESS_INTERVAL_S while it reads (its progress)."""
+        job = self.load_job
+        return job is not None and (job.staged is not None or job.done.is_set()
+                                    or time.perf_counter() - self.last_draw_at >= LOAD_PROGRESS_INTERVAL_S)
 
     def load(self, path: str) -> None:
         """Load a scene (.toml) or a mesh file in the background; errors keep the current scene."""
