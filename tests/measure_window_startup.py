@@ -10,8 +10,10 @@ window as they do (run as a script, this folder is on the path).
         fresh `python -m viewer view SCENE --size 880x600` processes under a private Xvfb
         (with --before, that checkout's code too, alternately): seconds from the launch to the
         window mapped, to its first frame (the status bar's pixels) and to the scene on screen
-        (over 2% of the 3D view's pixels lit), the screen polled every 0.2 s with ImageMagick's
-        import; medians. The scene's mesh files are read before each process (page cache).
+        (over 2% of the 3D view's pixels lit), the screen read every 0.1 s through Pillow's
+        ImageGrab (XCB, ~20 ms; ImageMagick's import held the X server and doubled a 16M-face
+        read); medians. The scene's mesh files are read before each process (page cache).
+        A --before checkout is one with its kernels built (or copied in: viewer/*.so).
 """
 
 from __future__ import annotations
@@ -64,7 +66,7 @@ def _read_meshes(scene_file: str) -> None:
 
 
 def _launch(scene_file: str, cwd: str, env: dict) -> tuple[float, float | None, float | None]:
-    from PIL import Image
+    from PIL import ImageGrab
 
     _read_meshes(scene_file)
     start = time.perf_counter()
@@ -73,18 +75,15 @@ def _launch(scene_file: str, cwd: str, env: dict) -> tuple[float, float | None, 
     subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", "Phong viewer"], env=env,
                    capture_output=True, timeout=300)
     mapped, first, scene = time.perf_counter() - start, None, None
-    shot = os.path.join(os.environ.get("TMPDIR", "/tmp"), f"startup-poll-{os.getpid()}.png")
     while time.perf_counter() - start < 300:
-        subprocess.run(["import", "-window", "root", "-crop", "{}x{}+0+0".format(*SIZE), shot], env=env)
+        grey = np.asarray(ImageGrab.grab(xdisplay=env["DISPLAY"]).convert("L"), dtype=np.float64)
         at = time.perf_counter() - start
-        grey = np.asarray(Image.open(shot).convert("L"), dtype=np.float64)
         if first is None and grey[STATUS].mean() > 5:
             first = at
         if (grey[VIEW] > 30).mean() > 0.02:
             scene = at
             break
-        time.sleep(0.2)
-    os.remove(shot)
+        time.sleep(0.1)
     subprocess.run(["xdotool", "mousemove", "100", "100"], env=env)
     subprocess.run(["xdotool", "key", "ctrl+q"], env=env)
     process.wait(timeout=60)
