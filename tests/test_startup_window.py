@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -263,6 +264,30 @@ def test_revert_behind_a_placeholder_reads_the_file_again_in_the_background(view
     assert gate.frames_in["reading"] >= 2 and gate.frames_in["normals"] >= 2, gate.frames_in
     assert app.scene.objects[0].geometry.face_count == 4096 and not app.unsaved
     assert app.revert() and app.scene.objects[0].geometry.face_count == 4096  # now the usual revert
+
+
+def test_a_reading_wants_a_frame_only_now_and_then_an_upload_every_frame(viewer_session, monkeypatch):
+    """Frames that only show a reading's progress are spaced (LOAD_PROGRESS_INTERVAL_S), so
+    the reading thread keeps its core; the upload, a step a frame, and a finished read get
+    every frame."""
+    from types import SimpleNamespace
+
+    from viewer.app import loading
+
+    app = viewer_session.open(viewer.scene_from_dict({"objects": [{"mesh": "builtin:cube"}]}))
+    reading = SimpleNamespace(staged=None, done=threading.Event())
+    app.load_job = reading
+    monkeypatch.setattr(loading, "LOAD_PROGRESS_INTERVAL_S", 1e9)
+    assert not app.load_needs_frame()
+    monkeypatch.setattr(loading, "LOAD_PROGRESS_INTERVAL_S", 0.0)
+    assert app.load_needs_frame()
+    monkeypatch.setattr(loading, "LOAD_PROGRESS_INTERVAL_S", 1e9)
+    reading.done.set()
+    assert app.load_needs_frame()  # its result is to be applied
+    app.load_job = SimpleNamespace(staged=("scene",), done=threading.Event())
+    assert app.load_needs_frame()  # uploading
+    app.load_job = None
+    assert not app.load_needs_frame()
 
 
 def test_a_mesh_file_opens_in_a_scene_of_its_own(viewer_session, torus_file):
