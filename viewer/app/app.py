@@ -36,7 +36,7 @@ from .gpu import GpuTimer, LineOverlay, Presenter
 from .input import InputHandlers
 from .layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
 from .camera_controls import camera_controls
-from .loading import LoadJob, SceneLoading
+from .loading import SceneLoading
 from .picking import pick, surface_report
 from .present import present
 from .prewarm import Prewarmer
@@ -92,7 +92,6 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.last_draw_at = 0.0                              # perf_counter after the last frame
         self.last_screenshot: tuple[str, str] | None = None
         self.pick_hit = self.pick_report = None
-        self.load_job: LoadJob | None = None
         self.scene_watcher = FileWatcher([self.scene_path] if self.scene_path else [])
         self.signature = None                    # of the view drawn last
         self._dirty = True
@@ -256,8 +255,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
             self.reloader.poll()
         except Exception as exc:  # a watcher must never take the viewer down
             self.message(f"shader reload failed: {type(exc).__name__}: {exc}", "error")
-        if self.scene_path and self.scene_watcher.poll() and self.load_job is None:
-            self.load_job = LoadJob("scene", self.scene_path, self.events, keep_camera_if_same=self.scene.camera)
+        self.reload_if_edited()
         events = self.events.drain()
         for event in events:
             if event.kind == "load" and event.payload is self.load_job:
@@ -273,7 +271,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
                 or self.light_drag is not None or self.timer.unread
                 or self.errors.running or (settle is not None and now >= settle)
                 or (self.panel is not None and self.panel.input_pending)
-                or self.load_job is not None or self.drawn_simplified is not None
+                or self.load_needs_frame() or self.drawn_simplified is not None
                 or self.renderer.analyses_ready() or self.renderer.uploads_pending())
 
     def _render_signature(self) -> tuple:
@@ -302,6 +300,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
             self.signature = signature
         elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
             self._dirty = True
+        self.take_deferred_screenshot()  # the view just drawn is the loaded file's
         self.errors.update(self.options.error_view, signature, self.options.error_scale, self._start_error_job)
         if self.errors.failure:
             self.message(self.errors.failure, "error")
@@ -332,7 +331,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     def labels(self) -> list[tuple[float, float, tuple, str]]:
         """(x, y, rgba, text) in window coordinates for the panel to draw over the 3D view."""
-        return overlays.labels(self.scene, self.camera, self.layout, self.options, self.pick_report)
+        return (self.placeholder_labels()
+                or overlays.labels(self.scene, self.camera, self.layout, self.options, self.pick_report))
 
     def _check_gl_errors(self) -> None:
         for _ in range(8):
@@ -368,8 +368,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
     # -- the loop --------------------------------------------------------------------------
 
     def prewarm(self) -> bool:
-        return self.prewarmer.step(self.scene, self.camera, self.options.uber,
-                                   self.view.samples_for(self.scene, self.view_size))
+        return self.placeholder is None and self.prewarmer.step(  # a placeholder's variants are not the file's
+            self.scene, self.camera, self.options.uber, self.view.samples_for(self.scene, self.view_size))
 
     def run(self) -> None:
         """The event loop: draw when something changed (input, or an event posted from the

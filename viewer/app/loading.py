@@ -3,22 +3,31 @@
 A :class:`LoadJob` reads in a thread and posts a ``"load"`` event when it is done; the
 frame loop then uploads the new scene's meshes to the GPU a step a frame (its stage
 "upload", :meth:`~viewer.renderer.Renderer.upload_step`) and switches to it once they are
-all up (:func:`scene_with_mesh` for a mesh). Until then the current scene stays drawn and
-orbitable, as during the reading; a failure, reading or uploading, is a message, and the
-current scene stays.
+all up (:func:`scene_with_mesh` for a mesh); a big mesh first shows a frame at the stage
+"drawing", since its first draw holds the window for seconds. Until then the current scene
+stays drawn and orbitable, as during the reading; a failure, reading or uploading, is a
+message, and the current scene stays. The window opening on a file shows a placeholder
+meanwhile (:mod:`viewer.app.startup`).
 """
 
 from __future__ import annotations
 
 import os
+import textwrap
 import threading
+import time
 from dataclasses import replace
 
 from ..errors import ViewerError
+from ..features import derive_features
+from .. import lod
 from ..meshes import MESH_SUFFIXES
 from ..renderer.gpu_mesh import UPLOAD_STEP_BYTES
 from ..scene import Material, Scene, SceneObject, load_scene
-from .status import TITLE, scene_label
+from .camera import scene_bounds
+from .hud import ERROR_RED
+from .overlays import CHAR_WIDTH, centred_lines
+from .status import TITLE, loading_text, scene_label
 
 
 def load_kind(path: str) -> str | None:
@@ -36,7 +45,9 @@ def not_loadable_message(path: str) -> str:
 
 
 class LoadJob:
-    """A scene or mesh read in a thread; ``events`` (an EventQueue) hears when it is done."""
+    """A file read in a thread; ``events`` (an EventQueue) hears when it is done. ``kind``:
+    "scene" (a .toml), "mesh" (shown in the current scene), "mesh scene" (a mesh in a scene
+    of its own, as :func:`viewer.inputs.as_scene` makes it)."""
 
     def __init__(self, kind: str, path: str, events=None, keep_camera_if_same=None):
         self.kind, self.path, self.keep_camera_if_same = kind, path, keep_camera_if_same
@@ -46,7 +57,17 @@ class LoadJob:
         self.staged = None  # (scene, path, keep_camera, fit, message) while its meshes go up
         self.done = threading.Event()
         self._events = events
+        self._lock = threading.Lock()  # between notify() and the end of the read
         threading.Thread(target=self._run, name=f"load-{kind}", daemon=True).start()
+
+    def notify(self, events) -> None:
+        """Post to ``events`` when done (at once if done already): a job started before the
+        window and its queue existed."""
+        with self._lock:
+            self._events = events
+            finished = self.done.is_set()
+        if finished:
+            events.post("load", self)
 
     def _progress(self, stage: str, fraction: float) -> None:
         self.stage, self.fraction = stage, fraction
@@ -57,22 +78,38 @@ class LoadJob:
         with reporting_progress(self._progress):
             self._load()
 
+    def _remember_bounds(self) -> None:
+        """The new scene's bounds (scene_bounds remembers them), computed here rather than in
+        the frame that first shows it: a pass over every vertex, a second or more at 16M faces."""
+        if self.kind == "mesh":
+            geometry, _ = self.result
+            scene_bounds(Scene(objects=[SceneObject(mesh=self.path, geometry=geometry)]))  # as scene_with_mesh's
+        else:
+            scene_bounds(self.result)
+
     def _load(self):
         try:
             if self.kind == "mesh":
                 from ..materials import load_file_parts  # a dropped mesh is shown with its own materials
 
                 self.result = load_file_parts(os.path.abspath(self.path), ".", True, where=self.path)
+            elif self.kind == "mesh scene":
+                from ..inputs import as_scene
+
+                self.result = as_scene(self.path)
             else:
                 self.result = load_scene(self.path)
+            self._remember_bounds()
         except ViewerError as exc:
             self.error = str(exc)
         except Exception as exc:  # an unexpected reader failure is still just a message
             self.error = f"{self.path}: {type(exc).__name__}: {exc}"
         finally:
-            self.done.set()
-            if self._events is not None:
-                self._events.post("load", self)
+            with self._lock:
+                self.done.set()
+                events = self._events
+            if events is not None:
+                events.post("load", self)
 
 
 def scene_with_mesh(scene: Scene, path: str, mesh, parts=()) -> Scene:
@@ -86,8 +123,29 @@ def scene_with_mesh(scene: Scene, path: str, mesh, parts=()) -> Scene:
     return new
 
 
+# Frames that only show a reading's progress come at most this often: drawn back to back they
+# took a core and the GIL from the reading thread (a 16M-face read took about 3x as long).
+LOAD_PROGRESS_INTERVAL_S = 0.05
+
+
 class SceneLoading:
     """Mixed into :class:`~viewer.app.app.App`: loading files and switching scenes."""
+
+    load_job: LoadJob | None = None  # the load under way (reading, then its meshes going up)
+    placeholder: str | None = None   # the file whose placeholder is shown (show_while_loading)
+
+    def reload_if_edited(self) -> None:
+        """Load the scene's file again if it was edited. Not asked during a load: an edit
+        saved meanwhile reloads after it."""
+        if self.scene_path and self.load_job is None and self.scene_watcher.poll():
+            self.load_job = LoadJob("scene", self.scene_path, self.events, keep_camera_if_same=self.scene.camera)
+
+    def load_needs_frame(self) -> bool:
+        """A load under way wants frames: each one while its meshes go up (a step a frame),
+        one every LOAD_PROGRESS_INTERVAL_S while it reads (its progress)."""
+        job = self.load_job
+        return job is not None and (job.staged is not None or job.done.is_set()
+                                    or time.perf_counter() - self.last_draw_at >= LOAD_PROGRESS_INTERVAL_S)
 
     def load(self, path: str) -> None:
         """Load a scene (.toml) or a mesh file in the background; errors keep the current scene."""
@@ -99,12 +157,48 @@ class SceneLoading:
         self.load_job = LoadJob(kind, path, self.events)
         self.message(f"loading {os.path.basename(path)} ...")
 
+    def show_while_loading(self, job: LoadJob) -> None:
+        """Show the current scene, a placeholder (:func:`viewer.app.startup.start_loading`),
+        until ``job`` has read and uploaded the file it stands for. Meanwhile screenshots wait
+        for the file's scene and nothing is saved; a failed load keeps the placeholder."""
+        self.placeholder = job.path
+        if job.kind == "scene":
+            job.keep_camera_if_same = self.scene.camera  # a view the user chose meanwhile stays
+            # the text checked before the window opened: an edit saved since then reloads
+            self.scene_watcher.unwatch(job.path)
+            self.scene_watcher.watch(job.path, content=self.scene.source_text)
+        self.load_job = job
+        job.notify(self.events)
+        self._update_title()
+
+    def placeholder_text(self) -> tuple[str, str | None]:
+        """What the view says while a placeholder shows: the load's progress (and None), or
+        that it failed (and why: the latest error)."""
+        job = self.load_job
+        if job is not None:
+            return loading_text(job.path, job.stage, job.fraction), None
+        errors = [m.text for m in self.messages if m.level == "error"]
+        return f"{os.path.basename(self.placeholder)} did not load", errors[-1] if errors else None
+
+    def placeholder_labels(self) -> list:
+        """Over a placeholder's view, what it waits for (the status bar may be hidden), the
+        reason of a failure wrapped to the view's width; else []."""
+        if self.placeholder is None:
+            return []
+        head, reason = self.placeholder_text()
+        if reason is None:
+            return centred_lines(self.layout, [head])
+        width = max(20, int(self.layout.view_window_rect[2] - self.layout.view_window_rect[0]) // CHAR_WIDTH - 4)
+        return centred_lines(self.layout, [head + ":", *textwrap.wrap(reason, width)], ERROR_RED)
+
     def wait_for_load(self, timeout: float = 30.0) -> None:
         """Block until a background load finished and apply it, uploaded whole (scripts and tests)."""
         if self.load_job is not None:
             self.load_job.done.wait(timeout)
         self._apply_load()
         self.continue_upload(max_bytes=None)
+        while self.load_job is not None and self.load_job.staged is not None:  # past its "drawing" step
+            self.continue_upload(max_bytes=None)
 
     def _apply_load(self) -> None:
         """A finished read: an error is a message; a scene goes to the upload stage."""
@@ -113,7 +207,11 @@ class SceneLoading:
             return
         if job.error:
             self.load_job = None
-            self.message(job.error, "error")
+            self._drop_deferred_screenshot()
+            self.message(job.error, "error")  # last: the status bar shows it
+        elif job.kind == "mesh scene":
+            faces = sum(mesh.face_count for _, mesh, _ in job.result.drawables())
+            job.staged = (job.result, None, False, False, f"mesh {os.path.basename(job.path)}: {faces} faces")
         elif job.kind == "mesh":
             geometry, parts = job.result
             job.staged = (scene_with_mesh(self.scene, job.path, geometry, parts), None, False, True,
@@ -127,23 +225,34 @@ class SceneLoading:
     def continue_upload(self, max_bytes=UPLOAD_STEP_BYTES) -> None:
         """One frame's step of the GPU uploads (None: all at once): the loaded scene's meshes,
         then the analysed uploads of big meshes; the loaded scene replaces the current one
-        when its meshes are all up. A GL failure (out of memory) keeps the current scene."""
+        when its meshes are all up (a big mesh's a frame later, the "drawing" one). A GL
+        failure (out of memory) keeps the current scene."""
         job = self.load_job
         staged = job.staged if job is not None else None
+        if staged and job.stage == "drawing":  # all up, and the frame that says so was shown
+            self._switch_to(staged)
+            return
         meshes = [mesh for _, mesh, _ in staged[0].drawables()] if staged else []
         try:
             job_fraction = self.renderer.upload_step(meshes, 1 << 62 if max_bytes is None else max_bytes)
         except Exception as exc:  # moderngl.Error: the loaded scene's buffers could not be made or filled
             self._drop_staged()
+            self._drop_deferred_screenshot()
             self.message(f"{job.path}: cannot upload to the GPU: {exc}", "error")
             return
         if staged:
             job.fraction = job_fraction
-            if job_fraction >= 1.0:
-                self.load_job = None
-                scene, path, keep_camera, fit, text = staged
-                self._set_scene(scene, path, keep_camera=keep_camera, fit=fit)
-                self.message(text)
+            if job_fraction >= 1.0 and max((mesh.face_count for mesh in meshes), default=0) > lod.SIMPLIFY_ABOVE_FACES:
+                # its first draw holds the window for seconds: a frame says so before it starts
+                job.stage, job.fraction = "drawing", 0.0
+            elif job_fraction >= 1.0:
+                self._switch_to(staged)
+
+    def _switch_to(self, staged) -> None:
+        self.load_job = None
+        scene, path, keep_camera, fit, text = staged
+        self._set_scene(scene, path, keep_camera=keep_camera, fit=fit)
+        self.message(text)
 
     def _drop_staged(self) -> None:
         """Forget a load whose meshes are going up (another load replaces it, or it failed)."""
@@ -154,7 +263,11 @@ class SceneLoading:
             self._dirty = True
 
     def _set_scene(self, scene: Scene, path: str | None, keep_camera: bool = False, fit: bool = False) -> None:
-        same_file = bool(path) and os.path.abspath(path) == self.scene_path
+        # the file's first scene after its placeholder starts the history (nothing to undo)
+        same_file = bool(path) and os.path.abspath(path) == self.scene_path and self.placeholder is None
+        if self.placeholder is not None:
+            self.placeholder = None
+            self.reloader.warm_fallback(derive_features(scene, uber=True))
         self.scene = scene
         self.scene_path = os.path.abspath(path) if path else None  # a mesh: no scene file to watch
         self.scene_watcher.set_paths([self.scene_path] if self.scene_path else [])
@@ -174,7 +287,7 @@ class SceneLoading:
         self._dirty = True
 
     def _update_title(self) -> None:
-        title = f"{TITLE}: {scene_label(self.scene_path, self.scene)}{self.title_mark()}"
+        title = f"{TITLE}: {scene_label(self.scene_path or self.placeholder, self.scene)}{self.title_mark()}"
         if title != self._title and hasattr(self.window, "set_title"):
             self.window.set_title(title)
         self._title = title

@@ -36,7 +36,7 @@ class StatusView:
     last_screenshot: str | None = None     # absolute path of the PNG
     scene_name: str = "(none)"             # the scene file, or the mesh loaded
     loading: str | None = None             # the file being read in the background
-    loading_stage: str = ""                # its stage: reading, normals, upload
+    loading_stage: str = ""                # its stage: reading, normals, upload, drawing
     loading_fraction: float = 0.0          # 0..1 of that stage
     simplified: str | None = None          # what was drawn simplified while moving, or None
     error_progress: float | None = None    # 0..1 while the reference renders
@@ -66,6 +66,12 @@ class StatusView:
             more = f"  (+{len(self.shader_errors) - 1} more in the panel)" if len(self.shader_errors) > 1 else ""
             return Message(0.0, "error", self.shader_errors[0] + more)
         return self.messages[-1] if self.messages else None
+
+
+def loading_text(path: str, stage: str, fraction: float) -> str:
+    """A background load's progress line: "loading NAME: STAGE NN%" (reading has no share)."""
+    share = f" {fraction:.0%}" if fraction > 0 else ""
+    return f"loading {os.path.basename(path)}: {stage}{share}"
 
 
 def scene_label(scene_path: str | None, scene) -> str:
@@ -98,7 +104,7 @@ def build_status(app) -> StatusView:
         shader_errors=[f"{os.path.basename(p)}:{line}: {text}" for p, line, text in reloader.errors],
         reload_line=reload_line, messages=list(app.messages),
         last_screenshot=app.last_screenshot[0] if app.last_screenshot else None,
-        scene_name=scene_label(app.scene_path, app.scene),
+        scene_name=scene_label(app.scene_path or app.placeholder, app.scene),
         loading=app.load_job.path if app.load_job is not None else None,
         loading_stage=app.load_job.stage if app.load_job is not None else "",
         loading_fraction=app.load_job.fraction if app.load_job is not None else 0.0,
