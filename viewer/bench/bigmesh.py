@@ -347,7 +347,8 @@ def plot(rows: list[dict], out_dir: str) -> str:
     for ax, (title, key, scale, kinds) in zip(axes, (
             ("time to first frame (s)", "wall_s", 1.0, "first"), ("peak RSS (MiB)", "peak_mib", 1.0, "first"),
             ("frame time (ms)", "frame_s", 1e3, "frames"))):
-        curves = [(who, style, key, who) for who, style in (("ours", "o-"), ("polyscope", "s--"))]
+        still = ", still camera" if key == "frame_s" else ""
+        curves = [(who, style, key, who + still) for who, style in (("ours", "o-"), ("polyscope", "s--"))]
         if key == "frame_s":
             curves += [(who, style, "moving_frame_s", f"{who}, camera moving")
                        for who, style in (("ours", "o:"), ("polyscope", "s:"))]
