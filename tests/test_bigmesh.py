@@ -186,7 +186,8 @@ def test_analysed_and_unanalysed_uploads_give_the_same_image(headless, tmp_path)
 
 
 def test_one_shot_renders_skip_the_reordering_of_big_meshes_only():
-    from viewer.renderer.draw import ANALYSE_ALWAYS_FACES, ANALYSIS_PAYBACK_FRAMES, Renderer
+    from viewer.renderer.analysis_policy import ANALYSE_ALWAYS_FACES, ANALYSIS_PAYBACK_FRAMES
+    from viewer.renderer.draw import Renderer
 
     class Big:
         face_count = ANALYSE_ALWAYS_FACES + 1
@@ -207,9 +208,9 @@ def test_one_shot_renders_skip_the_reordering_of_big_meshes_only():
 def test_a_one_shot_render_culls_a_big_closed_mesh_in_its_own_order_while_it_pays(headless, tmp_path, monkeypatch):
     """A one-shot render keeps a big mesh's own order; it culls it (the closed test) up to
     ONE_SHOT_CULL_DENSITY faces a pixel; the image is the reordered one either way."""
-    from viewer.renderer import draw
+    from viewer.renderer import analysis_policy
 
-    monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 1000)      # the 16k-face torus counts as big
+    monkeypatch.setattr(analysis_policy, "ANALYSE_ALWAYS_FACES", 1000)      # the 16k-face torus counts as big
     scene = _scrambled_torus_scene(tmp_path)
     mesh = scene.objects[0].geometry
     pixels = scene.render.size[0] * scene.render.size[1]
@@ -218,7 +219,7 @@ def test_a_one_shot_render_culls_a_big_closed_mesh_in_its_own_order_while_it_pay
     try:
         renderer.expected_frames = 1
         for density, culled in ((mesh.face_count / pixels, True), (mesh.face_count / pixels / 2, False)):
-            monkeypatch.setattr(draw, "ONE_SHOT_CULL_DENSITY", density)
+            monkeypatch.setattr(analysis_policy, "ONE_SHOT_CULL_DENSITY", density)
             images[culled] = headless.render(scene).copy()
             gpu = renderer.gpu_mesh(mesh)
             assert gpu.face_order is None and gpu.closed is culled
@@ -239,9 +240,9 @@ def test_a_one_shot_render_culls_a_big_closed_mesh_in_its_own_order_while_it_pay
 def test_background_analyses_swap_in_the_analysed_upload(headless, tmp_path, monkeypatch):
     """The viewer's renderer draws a big mesh at once as it is and swaps in the analysed
     upload when the analyses' thread is done; the images agree as above."""
-    from viewer.renderer import draw
+    from viewer.renderer import analysis_policy
 
-    monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 1000)  # the 16k-face torus counts as big
+    monkeypatch.setattr(analysis_policy, "ANALYSE_ALWAYS_FACES", 1000)  # the 16k-face torus counts as big
     scene = _scrambled_torus_scene(tmp_path)
     mesh = scene.objects[0].geometry
     renderer = headless.renderer

@@ -16,7 +16,7 @@ from viewer import lod
 from viewer.bench.bigmesh import torus_arrays
 from viewer.mesh_readers import write_binary_ply
 from viewer.app.status import build_status
-from viewer.renderer import HeadlessRenderer, draw
+from viewer.renderer import HeadlessRenderer, analysis_policy
 
 
 def make_scene():
@@ -36,7 +36,7 @@ def big(monkeypatch, tmp_path):
     """A 65k-face torus file, and the limits lowered so it counts as big."""
     monkeypatch.setattr(lod, "SIMPLIFY_ABOVE_FACES", 10_000)
     monkeypatch.setattr(lod, "STAND_IN_FACES", 2_000)
-    monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 10_000)
+    monkeypatch.setattr(analysis_policy, "ANALYSE_ALWAYS_FACES", 10_000)
     positions, faces = torus_arrays(256, 128)
     path = str(tmp_path / "torus.ply")
     write_binary_ply(path, positions, faces)

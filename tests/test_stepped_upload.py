@@ -12,7 +12,7 @@ import pytest
 
 from viewer import meshes
 from viewer.bench.bigmesh import torus_arrays
-from viewer.renderer import HeadlessRenderer, draw
+from viewer.renderer import HeadlessRenderer, analysis_policy, draw
 from viewer.renderer.gpu_mesh import VERTEX_BYTES, GpuMesh, analyse_for_upload
 from viewer.scene import Light, Scene, SceneObject
 
@@ -77,7 +77,7 @@ def _big_torus_uploaded_in_steps(headless, monkeypatch):
     """(HeadlessRenderer, mesh, scene, its image): a torus that counts as big, uploaded step by
     step into a second renderer on the test's context with the viewer's settings (background
     analyses, stepped uploads); the image is the test renderer's."""
-    monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 1_000)  # the torus counts as big
+    monkeypatch.setattr(analysis_policy, "ANALYSE_ALWAYS_FACES", 1_000)  # the torus counts as big
     mesh = _torus()
     scene = _scene(mesh)
     expected = headless.render(scene, size=(96, 72))
@@ -110,7 +110,7 @@ def test_the_analysed_upload_is_filled_by_steps_and_swapped_in_when_complete(hea
 
 
 def test_a_begun_analysed_upload_is_released_with_its_scene(headless, monkeypatch):
-    monkeypatch.setattr(draw, "ANALYSE_ALWAYS_FACES", 1_000)
+    monkeypatch.setattr(analysis_policy, "ANALYSE_ALWAYS_FACES", 1_000)
     mesh = _torus()
     with HeadlessRenderer(ctx=headless.ctx) as drawer:
         renderer = drawer.renderer

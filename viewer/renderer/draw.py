@@ -15,6 +15,7 @@ from ..features import Features, derive_features
 from ..scene import MAX_LIGHTS, Camera, Scene
 from ..transforms import translation
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
+from . import analysis_policy
 from .coverage import drawn_triangles
 from .gpu_mesh import UPLOAD_STEP_BYTES, BackgroundAnalysis, GpuMesh
 from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
@@ -27,17 +28,6 @@ from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, mater
 # triangles, while the G-buffer costs 10-20 ns per covered pixel (two float32 RGBA writes and
 # reads). Two big triangles covering the frame: forward at any light count.
 DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
-# The coherent triangle order (viewer/mesh_analysis.py) costs about as much as this many frames
-# of the mesh it speeds up, so a big mesh is reordered only where that many frames are
-# expected; below ANALYSE_ALWAYS_FACES it costs about 0.1 s.
-ANALYSIS_PAYBACK_FRAMES = 16
-ANALYSE_ALWAYS_FACES = 200_000
-# A mesh drawn once in its own order is culled (after the closed-mesh test, Mesh.closed, ~40 ns
-# a face here) up to this many faces a pixel. Its frames are filtered (coverage.py) from a face a
-# pixel, and culling then saves only the back faces that cover a sample: fresh renders at 512^2
-# came out even at 4 faces a pixel (1 M faces), 0.1 s slower culled at 16 (4 M) and 0.6 s at
-# 64 (16 M) (docs/speed.md).
-ONE_SHOT_CULL_DENSITY = 4
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
 
@@ -75,7 +65,7 @@ class Renderer:
     filter_triangles = True  # big meshes: draw only triangles that can cover a sample (coverage.py)
     # Frames this renderer expects to draw of each mesh (None: many, an interactive session);
     # 1 for a one-shot render. With "auto" analysis, a big mesh drawn for fewer frames than
-    # its reordering takes to repay keeps its own order (ANALYSIS_PAYBACK_FRAMES), and is
+    # its reordering takes to repay keeps its own order (analysis_policy.py), and is
     # culled when closed where that pays (culling_pays). True: always reordered and culled when
     # closed; False: the mesh as read, unculled.
     expected_frames: int | None = None
@@ -124,7 +114,7 @@ class Renderer:
             reorder = self.reorder_meshes and self.reorder_pays(mesh)
             analyse = self.analyse_meshes is True or (
                 self.analyse_meshes == "auto" and (reorder or self.culling_pays(mesh, pixels)))
-            if reorder and self.background_analyses and mesh.face_count > ANALYSE_ALWAYS_FACES:
+            if reorder and self.background_analyses and analysis_policy.analysed_in_background(mesh.face_count):
                 # Drawn at once as it is; the analysed upload replaces it when its thread is done.
                 entry = GpuMesh(self.ctx, mesh, analyse=False, stepped=stepped)
                 self._analyses[id(mesh)] = BackgroundAnalysis(mesh, reorder)
@@ -183,19 +173,14 @@ class Renderer:
                                       or (job.upload is not None and job.upload.complete))
 
     def culling_pays(self, mesh, pixels: int | None) -> bool:
-        """Whether a mesh kept in its own order is worth its closed-mesh test: a small mesh
-        always, a big one while it has at most ONE_SHOT_CULL_DENSITY faces a pixel."""
-        return pixels is None or mesh.face_count <= ANALYSE_ALWAYS_FACES \
-            or mesh.face_count <= ONE_SHOT_CULL_DENSITY * pixels
+        """Whether a mesh kept in its own order is worth its closed-mesh test
+        (:func:`viewer.renderer.analysis_policy.culling_pays`)."""
+        return analysis_policy.culling_pays(mesh.face_count, pixels)
 
     def reorder_pays(self, mesh) -> bool:
-        """Whether ``mesh`` is uploaded in the coherent order: always when ``analyse_meshes`` is
-        True, never when False; under "auto" when the mesh is small (ANALYSE_ALWAYS_FACES: the
-        sort costs milliseconds) or the frames expected reach ANALYSIS_PAYBACK_FRAMES."""
-        if self.analyse_meshes != "auto":
-            return bool(self.analyse_meshes)
-        return mesh.face_count <= ANALYSE_ALWAYS_FACES or self.expected_frames is None \
-            or self.expected_frames >= ANALYSIS_PAYBACK_FRAMES
+        """Whether ``mesh`` is uploaded in the coherent order, as ``analyse_meshes`` and
+        ``expected_frames`` say (:func:`viewer.renderer.analysis_policy.reorder_pays`)."""
+        return analysis_policy.reorder_pays(mesh.face_count, self.analyse_meshes, self.expected_frames)
 
     def forget_meshes(self, keep=()) -> None:
         """Release GPU buffers of meshes not in ``keep`` (after loading another scene), and
