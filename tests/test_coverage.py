@@ -35,7 +35,8 @@ def _by_definition(positions, center, order, indices, mvp, size, front, extent):
     width, height = float(size[0]), float(size[1])
     half, rounding = 0.5 * max(width, height), 10.0 / 16777216.0
     d = [rounding * ((abs(m[r, 0]) + abs(m[r, 1]) + abs(m[r, 2])) * extent + abs(m[r, 3])) for r in range(4)]
-    bound = (1.0 / 64.0 + 4.0 * half / 4194304.0, 4.0 * half * max(d[0], d[1]), 4.0 * half * d[3],
+    snap = 1.0 / 64.0  # the wrapper's default
+    bound = (snap + 4.0 * half / 4194304.0, 4.0 * half * max(d[0], d[1]), 4.0 * half * d[3],
              2.0 * half / 8388608.0)
     with np.errstate(all="ignore"):
         w = clip[2]
@@ -74,7 +75,7 @@ def _extent(positions, center):
 
 
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
-@pytest.mark.parametrize("rings", [64, 256])  # 8k faces in this thread; 131k in two threads
+@pytest.mark.parametrize("rings", [64, 384])  # 2k rows in this thread; 74k rows (147k faces) in two
 def test_the_pass_follows_its_definition(dtype, rings):
     positions, faces = torus_arrays(rings, rings // 2)
     positions = positions.astype(dtype) + dtype(0.25)
@@ -131,6 +132,31 @@ def test_bad_ids_and_frames_are_refused():
     for size in ((0, 10), (10, mesh_analysis.COVERING_MAX_FRAME + 1)):
         with pytest.raises(ValueError, match="frame size"):
             mesh_analysis.covering_triangles(positions, (0, 0, 0), None, ids, mvp, size)
+    for front, snap in ((2, 1.0 / 64.0), (1, -1.0), (0, float("nan"))):
+        with pytest.raises(ValueError, match="front must be"):
+            mesh_analysis.covering_triangles(positions, (0, 0, 0), None, ids, mvp, SIZE, front, snap=snap)
+
+
+def test_the_margin_is_four_steps_of_the_gls_subpixel_grid():
+    """llvmpipe's 8 bits: 1/64 pixel; softpipe's 4 (GL's least): 1/4; finer grids keep 1/64."""
+    class Ctx:
+        def __init__(self, bits):
+            self.info = {"GL_SUBPIXEL_BITS": bits}
+
+    assert [coverage.snap_margin(Ctx(b)) for b in (8, 4, 12, None)] == [1 / 64, 1 / 4, 1 / 64, 1 / 4]
+
+
+def test_the_plain_vertex_stages_are_the_shipped_ones():
+    """PLAIN_VERTEX_STAGES names the shipped vertex stages: after an edit of shaders/mesh.vert,
+    flat.vert or an include they use, put the digests this prints in viewer/renderer/coverage.py
+    (once gl_Position is still model_view_projection * vec4(in_position, 1.0))."""
+    from viewer.features import derive_features
+    from viewer.renderer.programs import program_sources
+
+    scene = _scene(".", mesh="builtin:sphere_coarse")
+    digests = {name: coverage.vertex_stage_digest(program_sources(derive_features(scene), name)[0])
+               for name in ("mesh", "flat", "gbuffer")}
+    assert set(digests.values()) == coverage.PLAIN_VERTEX_STAGES, digests
 
 
 # --- frames --------------------------------------------------------------------------------
@@ -207,7 +233,7 @@ def test_a_moved_camera_or_resized_frame_filters_again(headless, torus_dir, monk
     headless.render(scene)
     assert covering.key is key, "a still frame reuses the triangles it kept"
     moved = Camera(eye=(0.5, 1.2, 3.0))
-    for camera, size in ((moved, SIZE), (None, (64, 64))):
+    for camera, size in ((moved, SIZE), (None, (64, 64)), (None, (194, 122)), (None, SIZE)):
         monkeypatch.setattr(renderer, "filter_triangles", False)
         whole = headless.render(scene, camera=camera, size=size)
         monkeypatch.setattr(renderer, "filter_triangles", True)
@@ -216,10 +242,34 @@ def test_a_moved_camera_or_resized_frame_filters_again(headless, torus_dir, monk
         key = covering.key
     np.testing.assert_array_equal(headless.render(scene), first)
     # the viewer's 1 x 1 warm-up frames between two of the view's do not push the view's list out
-    view_list = covering.lists[0]
+    passes = []
+    real = covering._filter
+    monkeypatch.setattr(covering, "_filter", lambda *args: passes.append(args[1]) or real(*args))
     headless.render(scene, size=(1, 1))
     np.testing.assert_array_equal(headless.render(scene), first)
-    assert covering.lists[0] is view_list and covering.key == view_list.key
+    assert passes == [(1, 1)], "the view's frame after the warm-up one reused its list"
+
+
+def test_an_edited_vertex_stage_draws_the_whole_mesh(gl_ctx, torus_dir, tmp_path, monkeypatch):
+    """A vertex stage that is not a shipped one (here positions scaled by 1.15) may put its
+    triangles anywhere: its frames are not filtered, and equal the whole mesh's."""
+    import shutil
+
+    from viewer import resources
+    from viewer.renderer import HeadlessRenderer
+
+    shaders = tmp_path / "shaders"
+    shutil.copytree(resources.shader_dir(), shaders)
+    vert = (shaders / "mesh.vert").read_text()
+    assert "vec4(in_position, 1.0)" in vert
+    (shaders / "mesh.vert").write_text(vert.replace("vec4(in_position, 1.0)", "vec4(in_position * 1.15, 1.0)"))
+    scene = _scene(torus_dir)
+    _filter_every_mesh(monkeypatch)
+    with HeadlessRenderer(ctx=gl_ctx, shader_dir=str(shaders)) as edited:
+        filtered = edited.render(scene).copy()
+        assert edited.renderer.gpu_mesh(scene.objects[0].geometry).covering is None
+        edited.renderer.filter_triangles = False
+        np.testing.assert_array_equal(filtered, edited.render(scene))
 
 
 def test_multisampled_and_small_frames_draw_the_whole_mesh(headless, torus_dir, monkeypatch):

@@ -124,7 +124,8 @@ def interleave(positions: np.ndarray, normals: np.ndarray, center, order=None, s
 
 def covering_triangles(positions: np.ndarray, center, order, indices: np.ndarray, model_view_projection,
                        size: tuple[int, int], front: int = 0, out: np.ndarray | None = None,
-                       work: np.ndarray | None = None, bounds: tuple | None = None) -> np.ndarray:
+                       work: np.ndarray | None = None, bounds: tuple | None = None,
+                       snap: float = 1.0 / 64.0) -> np.ndarray:
     """The rows of ``indices`` (uint32 (F, 3), ids of vertex-buffer rows) that a GL could draw a
     fragment of in a single-sampled ``size`` frame, in their order: a copy.
 
@@ -132,7 +133,8 @@ def covering_triangles(positions: np.ndarray, center, order, indices: np.ndarray
     :func:`interleave` writes it; its window position is x = (c_x / c_w + 1) W / 2,
     y = (c_y / c_w + 1) H / 2 with c = MVP (q, 1) in float64, known to within e of the GL's
     float32 one (the rounding of every step bounded, the clip coordinates' through the largest
-    |q| from the positions' ``bounds``, plus a 1/64-pixel snap margin). A triangle
+    |q| from the positions' ``bounds``, which must hold every row, plus ``snap`` pixels for the
+    GL's snap to its subpixel grid: 1/64 is 4 steps of llvmpipe's 1/256). A triangle
     is dropped only where no sample centre (k + 1/2, l + 1/2) lies in its window box grown by
     e, or, when ``front`` is +1 (counter-clockwise fronts) or -1 (clockwise) and back faces
     are culled, where its doubled window area A = (x1 - x0)(y2 - y0) - (x2 - x0)(y1 - y0) has
@@ -162,7 +164,7 @@ def covering_triangles(positions: np.ndarray, center, order, indices: np.ndarray
     extent = float(np.max(np.abs([np.subtract(lo, center), np.subtract(hi, center)]))) * (1.0 + 2.0**-20)
     kept = _kernels.covering_triangles(positions, wide, order, order_wide, tuple(float(x) for x in center),
                                        extent, indices, tuple(matrix.tolist()), float(size[0]), float(size[1]),
-                                       int(front), out, work)
+                                       int(front), float(snap), out, work)
     out = out.reshape(-1)[:3 * kept].reshape(kept, 3)
     return out
 

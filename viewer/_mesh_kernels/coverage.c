@@ -4,7 +4,7 @@
 /* --- the triangles of a frame that can cover a sample -----------------------------------------
  * covering_triangles(positions, wide, order or None, order_wide, centre (3 doubles), extent,
  *                    indices uint32 (F, 3), mvp (16 doubles, row-major), width, height, front,
- *                    out uint32 (F, 3), work (COVERING_WORK_BYTES a row))
+ *                    snap, out uint32 (F, 3), work (COVERING_WORK_BYTES a row))
  *     -> triangles kept, written to the start of out in their order
  * (extent: the largest |q| of any row; width and height at most MAX_FRAME.)
  * Vertex row i of the GL buffer holds q = float32(p_v - centre), v = order[i] (or i): the
@@ -23,9 +23,8 @@
 /* Relative error allowed each float32 product or sum of the GL's vertex stage: 2^-24 per
  * rounding, 4 terms a row plus the matrix entry's own rounding, doubled. */
 #define GL_ROUNDING (10.0 / 16777216.0)
-/* llvmpipe snaps window coordinates to 1/256 pixel (other GLs to a finer or equal grid);
- * grown 4-fold, and the smallest margin any vertex gets. */
-#define SNAP_MARGIN (1.0 / 64.0)
+/* snap, the smallest margin any vertex gets, comes from the caller: 4 times the GL's subpixel
+ * step (GL_SUBPIXEL_BITS; llvmpipe's 8 bits snap to 1/256 pixel, margin 1/64). */
 
 /* Per vertex row: the first and last sample column (k) and row (l) whose centre lies within e
  * of it, clamped to the frame ([0, W] and [-1, W - 1]: an empty range past either edge), and its
@@ -72,7 +71,7 @@ static ALWAYS_INLINE int32_t last_centre(double t, double size)
  * the frame, d_c the larger of x's and y's), the division (1 / (w - d_w) <= 2 / w, as
  * w > 2 d_w), the viewport transform (W / 2 the larger half size), the snap, and the rounding
  * of storing the position as float:
- *   e = 2 (W/2 (2 (d_c + |n| d_w) / w + 2^-23 |n|) + 2^-22 (|x| + W)) + 2^-23 |x| + SNAP_MARGIN,
+ *   e = 2 (W/2 (2 (d_c + |n| d_w) / w + 2^-23 |n|) + 2^-22 (|x| + W)) + 2^-23 |x| + snap,
  * n the larger |ndc| and x the larger |window| coordinate of the vertex. */
 static ALWAYS_INLINE double error_bound(double ndc, double window, double inv_w, const double bound[4])
 {
@@ -247,11 +246,11 @@ PyObject *mk_covering_triangles(PyObject *self, PyObject *args)
     Py_buffer pos, tri, out, work;
     PyObject *order_obj;
     int wide, order_wide, front;
-    double center[3], m[16], width, height, extent;
-    if (!PyArg_ParseTuple(args, "y*iOi(ddd)dy*(dddddddddddddddd)ddiw*w*", &pos, &wide, &order_obj, &order_wide,
+    double center[3], m[16], width, height, extent, snap;
+    if (!PyArg_ParseTuple(args, "y*iOi(ddd)dy*(dddddddddddddddd)ddidw*w*", &pos, &wide, &order_obj, &order_wide,
                           &center[0], &center[1], &center[2], &extent, &tri, &m[0], &m[1], &m[2], &m[3], &m[4], &m[5],
                           &m[6], &m[7], &m[8], &m[9], &m[10], &m[11], &m[12], &m[13], &m[14], &m[15], &width,
-                          &height, &front, &out, &work))
+                          &height, &front, &snap, &out, &work))
         return NULL;
     Py_buffer order_buf = {0};
     int has_order = order_obj != Py_None;
@@ -263,7 +262,7 @@ PyObject *mk_covering_triangles(PyObject *self, PyObject *args)
     for (int r = 0; r < 4; r++)
         d[r] = GL_ROUNDING * ((fabs(m[4 * r]) + fabs(m[4 * r + 1]) + fabs(m[4 * r + 2])) * extent + fabs(m[4 * r + 3]));
     double half = 0.5 * (width > height ? width : height), d_c = d[0] > d[1] ? d[0] : d[1];
-    double bound[4] = {SNAP_MARGIN + 4.0 * half / 4194304.0, 4.0 * half * d_c, 4.0 * half * d[3],
+    double bound[4] = {snap + 4.0 * half / 4194304.0, 4.0 * half * d_c, 4.0 * half * d[3],
                        2.0 * half / 8388608.0};
     Coords c = {pos.buf, wide};
     Ids order = {has_order ? order_buf.buf : NULL, order_wide};
@@ -272,6 +271,10 @@ PyObject *mk_covering_triangles(PyObject *self, PyObject *args)
     int64_t face_count = tri.len / 12;
     if (!(width >= 1 && width <= MAX_FRAME && height >= 1 && height <= MAX_FRAME)) {
         PyErr_Format(PyExc_ValueError, "frame size must lie in [1, %d]", MAX_FRAME);
+        goto release;
+    }
+    if (front < -1 || front > 1 || !(snap >= 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "front must be -1, 0 or 1, and snap at least 0");
         goto release;
     }
     if (out.len < tri.len) {

@@ -12,8 +12,9 @@ from __future__ import annotations
 ANALYSIS_PAYBACK_FRAMES = 16
 ANALYSE_ALWAYS_FACES = 200_000
 # A mesh drawn once in its own order is culled (after the closed-mesh test, Mesh.closed, ~40 ns
-# a face here) up to this many faces a pixel. Its frames are filtered (coverage.py) from 2 faces
-# a pixel, and culling then saves only the back faces that cover a sample: fresh renders at
+# a face here) up to this many faces a pixel. Its frames are filtered (coverage.py, from
+# COVERING_MIN_DENSITY faces a pixel), and culling then saves only the back faces that cover a
+# sample: fresh renders at
 # 512^2 came out even at 4 faces a pixel (1 M faces), 0.1 s slower culled at 16 (4 M) and 0.6 s
 # at 64 (16 M).
 ONE_SHOT_CULL_DENSITY = 4

@@ -7,9 +7,14 @@ drops those triangles first, on the CPU (viewer.mesh_analysis.covering_triangles
 with bounds on the GL's own rounding), and draws the rest from an index buffer of its own:
 the same pixels, fewer triangles. The filtered list is kept while the camera, the object's
 transform and the frame size stay the same (a slider drag, a screenshot of a still view).
+Only gl_PrimitiveID changes (no shipped shader reads it); programs whose vertex stage is not a
+shipped one are never filtered (PLAIN_VERTEX_STAGES).
 """
 
 from __future__ import annotations
+
+import hashlib
+import os
 
 import numpy as np
 
@@ -24,6 +29,15 @@ from ..mesh_analysis import COVERING_MAX_FRAME, COVERING_WORK_BYTES, covering_tr
 COVERING_MIN_FACES = 65_536
 COVERING_MIN_DENSITY = 2.0
 FRONTS = {"ccw": 1, "cw": -1}  # the window orientation of front faces, as the pass takes it
+# The vertex stages whose gl_Position is model_view_projection * (q, 1), as the pass computes it:
+# the shipped mesh.vert and flat.vert with their includes, by vertex_stage_digest
+# (tests/test_coverage.py keeps them in step with shaders/). A program of any other text (a
+# --shader-dir, a hot-reloaded edit) draws whole meshes: its triangles could land elsewhere.
+PLAIN_VERTEX_STAGES = frozenset({
+    "3f39e801732107a97a6981a7437f307754e89227d222c74e5beedfa5ed5c19e7",  # mesh.vert (mesh, gbuffer)
+    "0bd86eff7569f13e7a5e41cc742e254d10e70a4ce16a9fb25f3c422c7ce89719",  # flat.vert
+})
+SNAP_STEPS = 4  # the pass's margin, in steps of the GL's subpixel grid
 
 
 def filters(gpu, samples: int, size) -> bool:
@@ -31,6 +45,22 @@ def filters(gpu, samples: int, size) -> bool:
     filtered: big meshes, dense in the frame, single-sampled targets (a multisampled one's
     sample positions are the GL's own)."""
     return samples <= 1 and dense(gpu.index_count // 3, size[0] * size[1]) and max(size) <= COVERING_MAX_FRAME
+
+
+def vertex_stage_digest(source) -> str:
+    """SHA-256 of a vertex stage's files (a viewer.shaders.ShaderSource's ``contents``), by
+    name, whatever their folder and the defines."""
+    digest = hashlib.sha256()
+    for path, text in sorted((os.path.basename(p), t) for p, t in source.contents.items()):
+        digest.update(f"{path}\0{text}\0".encode())
+    return digest.hexdigest()
+
+
+def snap_margin(ctx) -> float:
+    """SNAP_STEPS steps of the GL's subpixel grid (GL_SUBPIXEL_BITS, at least GL's 4), in
+    pixels; never under 4 steps of 8 bits' (the rounding bounds assume that slack)."""
+    bits = int(ctx.info.get("GL_SUBPIXEL_BITS") or 4)
+    return SNAP_STEPS / 2.0 ** min(max(bits, 4), 8)
 
 
 def dense(faces: int, pixels: int) -> bool:
@@ -47,11 +77,12 @@ def drawn_triangles(ctx, gpu, program, model_view_projection: np.ndarray, size, 
                     enabled: bool = True) -> tuple:
     """(VAO, index count; -1: all) of ``gpu``'s triangles to draw with ``program`` in this
     frame into the bound framebuffer: those that can cover a sample where :func:`filters`
-    says so (and ``enabled``), else all of them. Where none can, one triangle of the whole
+    says so (and ``enabled``: the renderer's switch, and ``program``'s vertex stage one of
+    PLAIN_VERTEX_STAGES), else all of them. Where none can, one triangle of the whole
     mesh is drawn (it draws no pixel), so the draw still builds the GL's state for ``program``
     (llvmpipe compiles a program at its first draw)."""
     if enabled and filters(gpu, getattr(ctx.fbo, "samples", 0), size):
-        gpu.covering = gpu.covering or CoveringTriangles(gpu)
+        gpu.covering = gpu.covering or CoveringTriangles(gpu, snap_margin(ctx))
         vao, count = gpu.covering.vao(ctx, program, model_view_projection, size, front, cull)
         if count:
             return vao, count
@@ -99,8 +130,8 @@ class CoveringTriangles:
     """The filtered index buffers of one GpuMesh: the last KEPT_LISTS frames' (camera, object
     transform and frame size: the key), the most recent first."""
 
-    def __init__(self, gpu):
-        self.gpu = gpu
+    def __init__(self, gpu, snap: float):
+        self.gpu, self.snap = gpu, snap
         self.lists: list[_KeptList] = []
         # The pass's arrays, kept from frame to frame (fresh pages cost a fault each, about as
         # much as the pass): work rows of every vertex, and the kept triangles (only the pages
@@ -136,7 +167,8 @@ class CoveringTriangles:
             self._out = np.empty(gpu.indices.shape, np.uint32)
             self._work = np.empty(rows * COVERING_WORK_BYTES, np.uint8)
         return covering_triangles(gpu.mesh.positions, gpu.center, gpu.vertex_order, gpu.indices,
-                                  model_view_projection, size, front, self._out, self._work, gpu.mesh.bounds)
+                                  model_view_projection, size, front, self._out, self._work, gpu.mesh.bounds,
+                                  self.snap)
 
     def forget_program(self, program) -> None:
         for kept in self.lists:

@@ -359,7 +359,7 @@ class Renderer:
                 culling = cull
             ubo.bind_to_uniform_block(OBJECT_BINDING, offset=offset, size=plan.object_bytes)
             vao, vertices = drawn_triangles(ctx, gpu, plan.program, model_view_projection, size, front, cull,
-                                            self.filter_triangles)
+                                            self.filter_triangles and self.programs.transforms_plainly(plan.program))
             if vertices:
                 vao.render(vertices=vertices)
         ctx.front_face = "ccw"

@@ -13,6 +13,7 @@ from .. import resources
 from ..features import Features
 from ..shaders import ShaderSource, compile_program
 from ..textures import MAP_NAMES
+from .coverage import PLAIN_VERTEX_STAGES, vertex_stage_digest
 from .uniforms import capacity_defines
 
 FRAME_BINDING = 0
@@ -57,6 +58,7 @@ class ProgramCache:
         self._by_features: dict[tuple, object] = {}  # (Features, name) -> program: the per-frame path
         self._by_defines: dict[tuple, tuple] = {}
         self._by_text: dict[tuple[str, str], object] = {}
+        self._plain: dict[int, bool] = {}  # id(program) -> its vertex stage is in PLAIN_VERTEX_STAGES
 
     def sources(self, features: Features, name: str = "mesh") -> tuple[ShaderSource, ShaderSource]:
         return program_sources(features, name, self.shader_dir)
@@ -94,9 +96,15 @@ class ProgramCache:
                 if f"{name}_map" in program:
                     program[f"{name}_map"].value = unit
             self._by_text[text_key] = program
+            self._plain[id(program)] = vertex_stage_digest(vert) in PLAIN_VERTEX_STAGES
         self._by_defines[key] = (program, vert, frag)
         self._by_features[(features, name)] = program
         return program
+
+    def transforms_plainly(self, program) -> bool:
+        """Whether ``program``'s vertex stage is a shipped one, gl_Position = MVP (q, 1)
+        (viewer/renderer/coverage.py filters only its frames)."""
+        return self._plain.get(id(program), False)
 
     def cached(self, features: Features, name: str = "mesh"):
         """The program cached for ``features``, or None; never reads files or compiles."""
@@ -132,6 +140,7 @@ class ProgramCache:
                     on_release(program)
                 program.release()
                 del self._by_text[text_key]
+                self._plain.pop(id(program), None)
                 released += 1
         return released
 
@@ -147,5 +156,6 @@ class ProgramCache:
         for program in self._by_text.values():
             program.release()
         self._by_text.clear()
+        self._plain.clear()
         self._by_defines.clear()
         self._by_features.clear()
