@@ -153,3 +153,15 @@ def tiny_scene():
 def assert_finite(image: np.ndarray, what: str = "image") -> None:
     bad = ~np.isfinite(image)
     assert not bad.any(), f"{what}: {bad.sum()} non-finite values"
+
+
+def mutated_bytes(raw: bytes, data, body: int, alphabet=None) -> bytes:
+    """``raw`` with 1-6 bytes at or after ``body`` replaced (any byte, or one of ``alphabet``)
+    and cut anywhere after ``body``: the fuzz tests' damaged files (``data``: hypothesis's)."""
+    from hypothesis import strategies as st
+
+    raw = bytearray(raw)
+    for _ in range(data.draw(st.integers(1, 6))):
+        at = data.draw(st.integers(body, len(raw) - 1))
+        raw[at] = data.draw(st.sampled_from(alphabet) if alphabet else st.integers(0, 255))
+    return bytes(raw[:data.draw(st.integers(body, len(raw)))])

@@ -147,6 +147,7 @@ def test_the_finite_check_tells_overflowing_sums_from_non_finite_coordinates():
 
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
+from conftest import mutated_bytes  # noqa: E402
 
 CUBE_OBJ = "".join(f"v {x} {y} {z}\n" for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)) + \
     "f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n"
@@ -184,13 +185,8 @@ def test_mutated_binary_ply_loads_or_is_refused(tmp_path, data):
     positions, faces = torus_arrays(6, 4)
     path = tmp_path / "m.ply"
     write_binary_ply(str(path), positions, faces)
-    raw = bytearray(path.read_bytes())
-    body = raw.index(b"end_header\n") + len(b"end_header\n")
-    for _ in range(data.draw(st.integers(1, 6))):
-        at = data.draw(st.integers(body, len(raw) - 1))
-        raw[at] = data.draw(st.integers(0, 255))
-    cut = data.draw(st.integers(body, len(raw)))
-    path.write_bytes(bytes(raw[:cut]))
+    raw = path.read_bytes()
+    path.write_bytes(mutated_bytes(raw, data, raw.index(b"end_header\n") + len(b"end_header\n")))
     _loads_or_refuses(path)
 
 

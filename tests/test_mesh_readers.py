@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from conftest import mutated_bytes
 
 import viewer
 from viewer import materials, meshes
@@ -325,14 +326,6 @@ def _reads_or_refuses(path):
         assert mesh.colors is None or np.isfinite(mesh.colors).all()
 
 
-def _mutated(raw: bytes, data, body: int, alphabet=None) -> bytes:
-    raw = bytearray(raw)
-    for _ in range(data.draw(st.integers(1, 6))):
-        at = data.draw(st.integers(body, len(raw) - 1))
-        raw[at] = data.draw(st.sampled_from(alphabet) if alphabet else st.integers(0, 255))
-    return bytes(raw[:data.draw(st.integers(body, len(raw)))])
-
-
 @MUTATIONS
 @given(st.data())
 def test_mutated_coloured_ply_loads_or_is_refused(tmp_path, data):
@@ -344,7 +337,7 @@ def test_mutated_coloured_ply_loads_or_is_refused(tmp_path, data):
     raw = path.read_bytes()
     body = raw.index(b"end_header\n") + len(b"end_header\n")
     alphabet = list(b"0123456789 .-+e\nnaifx") if fmt == "ascii" else None
-    mutated = _mutated(raw, data, body, alphabet)
+    mutated = mutated_bytes(raw, data, body, alphabet)
     if data.draw(st.booleans()):  # a wrong count in the header
         count = data.draw(st.sampled_from([b"0", b"1", b"2", b"99", b"4294967296", b"-3", b"x"]))
         element = data.draw(st.sampled_from([b"element vertex ", b"element face "]))
@@ -363,9 +356,9 @@ def test_mutated_stl_loads_or_is_refused(tmp_path, data):
     path = tmp_path / "m.stl"
     if data.draw(st.booleans()):
         raw = _ascii_stl(positions, faces).encode()
-        raw = _mutated(raw, data, 0, list(b"0123456789 .-+e\nvertexnormalfacetloopsolidinf"))
+        raw = mutated_bytes(raw, data, 0, list(b"0123456789 .-+e\nvertexnormalfacetloopsolidinf"))
     else:
         raw = trimesh.Trimesh(positions, faces, process=False).export(file_type="stl")
-        raw = _mutated(raw, data, 80)
+        raw = mutated_bytes(raw, data, 80)
     path.write_bytes(raw)
     _reads_or_refuses(path)

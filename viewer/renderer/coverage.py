@@ -44,7 +44,9 @@ def filters(gpu, samples: int, size) -> bool:
     """Whether frames of ``gpu`` into a ``size`` target of ``samples`` samples a pixel are
     filtered: big meshes, dense in the frame, single-sampled targets (a multisampled one's
     sample positions are the GL's own)."""
-    return samples <= 1 and dense(gpu.index_count // 3, size[0] * size[1]) and max(size) <= COVERING_MAX_FRAME
+    faces = gpu.index_count // 3
+    return samples <= 1 and faces >= COVERING_MIN_FACES and faces >= COVERING_MIN_DENSITY * size[0] * size[1] \
+        and max(size) <= COVERING_MAX_FRAME
 
 
 def vertex_stage_digest(source) -> str:
@@ -61,11 +63,6 @@ def snap_margin(ctx) -> float:
     pixels; never under 4 steps of 8 bits' (the rounding bounds assume that slack)."""
     bits = int(ctx.info.get("GL_SUBPIXEL_BITS") or 4)
     return SNAP_STEPS / 2.0 ** min(max(bits, 4), 8)
-
-
-def dense(faces: int, pixels: int) -> bool:
-    """Whether a mesh of ``faces`` is filtered in frames of ``pixels`` (single-sampled)."""
-    return faces >= COVERING_MIN_FACES and faces >= COVERING_MIN_DENSITY * pixels
 
 
 # Filtered lists kept per mesh, the most recent first: the view's frame and one more (the

@@ -283,7 +283,10 @@ class Renderer:
                                        for (i, _, _), gpu in zip(drawables, gpus)]).reshape(-1, 4, 4)
         # Shading coordinates: view axes, origin at each object's centre (or at the eye: view space).
         origins = model_views[:, :3, 3] if self.shading_origin == "object" else np.zeros((len(gpus), 3))
-        pack_objects(objects, model_views, projection, origins, point_positions, [m for _, _, m in drawables])
+        # one product for the Object blocks and the covering pass (coverage.py) alike
+        model_view_projections = projection @ model_views
+        pack_objects(objects, model_views, model_view_projections, origins, point_positions,
+                     [m for _, _, m in drawables])
         # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
         mirrored = np.linalg.det(model_views[:, :3, :3]) < 0.0
         # Wholly beyond the near plane: the eye is outside the mesh and nothing is clipped.
@@ -291,7 +294,7 @@ class Renderer:
                                                       np.array([gpu.half_extent for gpu in gpus]))
         beyond_near = farthest_z < -camera.near
         draws = [(gpu, objects_offset + object_type.itemsize * i, "cw" if (mirrored[i] != flip_y) else "ccw",
-                  bool(self.cull_closed_back_faces and gpu.closed and beyond_near[i]), projection @ model_views[i])
+                  bool(self.cull_closed_back_faces and gpu.closed and beyond_near[i]), model_view_projections[i])
                  for i, gpu in enumerate(gpus)]
         textures = None
         if features.maps:

@@ -118,18 +118,19 @@ def pack_frame(frame: np.ndarray, scene: Scene, features: Features, view: np.nda
     return positions
 
 
-def pack_objects(objects: np.ndarray, model_views: np.ndarray, projection: np.ndarray, origins: np.ndarray,
-                 point_positions: np.ndarray, materials: list) -> None:
+def pack_objects(objects: np.ndarray, model_views: np.ndarray, model_view_projections: np.ndarray,
+                 origins: np.ndarray, point_positions: np.ndarray, materials: list) -> None:
     """The Object blocks into the zeroed records ``objects`` (N,), one per object, all in float64
     and rounded once; object i's slot (ka.w) is i.
 
     ``model_views`` (N, 4, 4) map mesh coordinates to view space; ``origins`` (N, 3) are the
     view-space origins of the objects' shading coordinates (view axes), so x_shading =
     model_view x - origin, the eye is at -origin and point light j at point_positions[j] -
-    origin; clip = projection model_view x.
+    origin; ``model_view_projections`` (N, 4, 4) = projection model_view: clip from mesh
+    coordinates.
     """
     count = len(materials)
-    objects["model_view_projection"] = np.swapaxes(projection @ model_views, 1, 2)
+    objects["model_view_projection"] = np.swapaxes(model_view_projections, 1, 2)
     to_shading = model_views.copy()
     to_shading[:, :3, 3] -= origins
     objects["model_to_shading"] = np.swapaxes(to_shading, 1, 2)
