@@ -323,7 +323,7 @@ def test_scene_signature_sees_a_change_of_every_field():
     for where, _, name, value in leaves:
         copy = scene.copy()
         owner = next(o for w, o, n, _ in _leaf_fields(copy) if w == where)
-        setattr(owner, name, _changed(value))
+        object.__setattr__(owner, name, _changed(value))  # any change, past the rules (viewer/checked.py)
         if where == ".path":
             assert S.scene_signature(copy) == before  # the file's name does not change the picture
         else:

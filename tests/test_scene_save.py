@@ -188,7 +188,9 @@ def test_a_scene_no_file_may_hold_is_refused_and_the_old_file_kept(assets_copy):
     path = assets_copy / "default.toml"
     before = path.read_bytes()
     scene = viewer.load_scene(path)
-    scene.objects[0].material.shininess = float("nan")
+    with pytest.raises(SceneError, match="^shininess: must be finite"):
+        scene.objects[0].material.shininess = float("nan")  # refused when set (viewer/checked.py)
+    object.__setattr__(scene.objects[0].material, "shininess", float("nan"))  # past the setter: save refuses too
     with pytest.raises(SceneError) as caught:
         viewer.save_scene(scene, path)
     assert "objects[0].material.shininess" in str(caught.value) and "\n" not in str(caught.value)

@@ -115,3 +115,35 @@ def intensity(value) -> float:
 
 def direction(value) -> tuple[float, float, float]:
     return vector(value, 3, nonzero=True)
+
+
+def scale(value) -> tuple[float, float, float]:
+    """A scale: a number (uniform, s = sx = sy = sz) or [sx, sy, sz]; finite and non-zero on
+    every axis (a flat object has no normal matrix)."""
+    if _is_number(value):
+        s = number(value)
+        value = (s, s, s)
+    elif isinstance(value, (list, tuple)):
+        value = vector(value, 3)
+    else:
+        raise RuleError(f"must be a number or an array [sx, sy, sz], got {typename(value)}")
+    if any(abs(s) < 1e-30 for s in value):
+        raise RuleError("must be non-zero on every axis (a flat object has no normal matrix)")
+    return value
+
+
+def image_size(value, largest: int) -> tuple[int, int]:
+    """[width, height] in whole pixels, each 1 to ``largest``."""
+    if (not isinstance(value, (list, tuple)) or len(value) != 2
+            or any(isinstance(s, bool) or not isinstance(s, int) for s in value)):
+        raise RuleError(f"must be [width, height] in whole pixels, got {describe(value)}")
+    if not all(1 <= s <= largest for s in value):
+        raise RuleError(f"each side must be between 1 and {largest}, got {list(value)}")
+    return (int(value[0]), int(value[1]))
+
+
+def text(value) -> str:
+    """A non-empty string."""
+    if not isinstance(value, str) or not value.strip():
+        raise RuleError(f"must be a non-empty string, got {describe(value)}")
+    return value

@@ -11,10 +11,12 @@ import copy
 import os
 import tomllib
 from dataclasses import dataclass, field, fields
+from functools import partial
 
 import numpy as np
 
 from . import rules, transforms
+from .checked import Checked, field_error, instance_of, list_of
 from .errors import MeshError, SceneError
 from .meshes import Mesh, load_mesh, resolve_mesh_path
 from .surface import Material, Part
@@ -35,8 +37,19 @@ MAX_LIGHTS = 64
 RGB = tuple[float, float, float]
 
 
+# Every dataclass below checks its fields by FIELD_RULES when made or changed (viewer/checked.py);
+# the loader reads a file's fields through the same tables, so code and TOML share one rulebook.
+
+
 @dataclass
-class RenderSettings:
+class RenderSettings(Checked):
+    FIELD_PREFIX = "render."
+    FIELD_RULES = {"size": partial(rules.image_size, largest=MAX_IMAGE_SIZE),
+                   "specular": partial(rules.choice, options=SPECULAR_MODELS),
+                   "shading": partial(rules.choice, options=SHADING_MODES),
+                   "background": rules.color,
+                   "samples": partial(rules.integer, allowed=MSAA_SAMPLES)}
+
     size: tuple[int, int] = (640, 480)
     specular: str = "blinn"
     shading: str = "fragment"
@@ -45,13 +58,26 @@ class RenderSettings:
 
 
 @dataclass
-class Camera:
+class Camera(Checked):
+    FIELD_PREFIX = "camera."
+    FIELD_RULES = {"eye": rules.vector, "target": rules.vector, "up": partial(rules.vector, nonzero=True),
+                   "fov_y": partial(rules.number, exclusive_min=0.0, maximum=179.0),
+                   "near": partial(rules.number, exclusive_min=0.0), "far": partial(rules.number, exclusive_min=0.0)}
+    CROSS_FIELDS = frozenset(("eye", "target", "up", "near", "far"))
+
     eye: tuple[float, float, float] = (0.0, 0.0, 4.0)
     target: tuple[float, float, float] = (0.0, 0.0, 0.0)
     up: tuple[float, float, float] = (0.0, 1.0, 0.0)
     fov_y: float = 40.0
     near: float = 0.1
     far: float = 100.0
+
+    def check_together(self) -> None:
+        if self.far <= self.near:
+            raise self.refuse("far", f"must be greater than near ({self.near:g}), got {self.far:g}")
+        problem = camera_orientation_problem(self.eye, self.target, self.up)
+        if problem:
+            raise SceneError(None, *problem)
 
     def view_matrix(self) -> np.ndarray:
         """look_at(eye, target, up); a camera built in code without an orientation (the loader
@@ -80,8 +106,18 @@ def camera_orientation_problem(eye, target, up) -> tuple[str, str] | None:
 
 
 @dataclass
-class Attenuation:
+class Attenuation(Checked):
     """F_att(d): none = 1; physical = 1/d^2; plausible = 1/(F0 + F1 d + F2 d^2)."""
+
+    FIELD_RULES = {"model": partial(rules.choice, options=ATTENUATION_MODELS),
+                   "coefficients": partial(rules.vector, minimum=0.0)}
+    CROSS_FIELDS = frozenset(("model", "coefficients"))
+
+    def check_together(self) -> None:
+        try:
+            rules.coefficients(self.coefficients, self.model)
+        except rules.RuleError as exc:
+            raise self.refuse("coefficients", str(exc)) from None
 
     model: str = "none"
     coefficients: tuple[float, float, float] = (1.0, 0.0, 0.0)
@@ -104,14 +140,33 @@ def _compared(obj, skip=()) -> tuple:
     return tuple(getattr(obj, f.name) for f in fields(obj) if f.compare and f.name not in skip)
 
 
+def _light_attenuation(value) -> Attenuation:
+    """A light's attenuation: an Attenuation, or its model's name as a scene file writes it
+    (with the file's default coefficients)."""
+    if isinstance(value, str):
+        return Attenuation(rules.choice(value, ATTENUATION_MODELS), POINT_COEFFICIENTS)
+    return instance_of(Attenuation, "a model name or an Attenuation")(value)
+
+
+POINT_COEFFICIENTS = (1.0, 0.09, 0.032)   # a point light's F0, F1, F2 where a file gives none
+EYE_COEFFICIENTS = (1.0, 0.0, 0.01)
+
+
 @dataclass
-class Light:
+class Light(Checked):
+    """A point or directional light. ``Light("point", position=[3, 2, 3], attenuation="physical")``
+    is checked as a scene file's [[lights]] table is."""
+
+    FIELD_RULES = {"type": partial(rules.choice, options=LIGHT_TYPES), "position": rules.vector,
+                   "direction": rules.direction, "color": rules.color, "intensity": rules.intensity,
+                   "attenuation": _light_attenuation, "enabled": rules.boolean}
+
     type: str = "point"
     position: tuple[float, float, float] = (3.0, 3.0, 3.0)
     direction: tuple[float, float, float] = (-1.0, -1.0, -1.0)  # the way the light travels
     color: RGB = (1.0, 1.0, 1.0)
     intensity: float = 1.0
-    attenuation: Attenuation = field(default_factory=Attenuation)
+    attenuation: Attenuation = field(default_factory=lambda: Attenuation("none", POINT_COEFFICIENTS))
     enabled: bool = True
 
     @property
@@ -129,11 +184,34 @@ class Light:
         return _compared(self, skip) == _compared(other, skip)
 
 
+def _material(value) -> Material:
+    """An object's material: a Material, or a dict of its fields as [objects.material] holds them."""
+    if isinstance(value, dict):
+        unknown = sorted(set(value) - set(MATERIAL_FIELDS))
+        if unknown:
+            raise rules.RuleError(f"unknown field {unknown[0]!r}; expected one of {', '.join(MATERIAL_FIELDS)}")
+        return Material(**value)
+    return instance_of(Material, "a Material or a table of ka, kd, ks, shininess")(value)
+
+
+def _overrides(value):
+    if value is None:
+        return None
+    if not isinstance(value, (list, tuple)) or any(name not in MATERIAL_FIELDS for name in value):
+        raise rules.RuleError(f"must be None or names among {', '.join(MATERIAL_FIELDS)}, got {rules.describe(value)}")
+    return tuple(value)
+
+
 @dataclass
-class SceneObject:
+class SceneObject(Checked):
     """One mesh in the scene. Built in code, ``SceneObject("builtin:sphere")`` is a unit sphere
     at the origin with the default Material; its geometry loads on first render (or give
-    ``geometry``). ``materials="file"`` draws the mesh file's own materials (``parts``)."""
+    ``geometry``). ``materials="file"`` draws the mesh file's own materials (``parts``).
+    Checked as a scene file's [[objects]] table is: ``scale=2.0`` is (2.0, 2.0, 2.0)."""
+
+    FIELD_RULES = {"mesh": rules.text, "translate": rules.vector, "rotate": rules.vector, "scale": rules.scale,
+                   "smooth": rules.boolean, "material": _material,
+                   "materials": partial(rules.choice, options=MATERIAL_SOURCES), "material_overrides": _overrides}
 
     mesh: str
     translate: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -177,20 +255,47 @@ class SceneObject:
 
 
 @dataclass
-class Scene:
-    """A whole scene. ``Scene([SceneObject("builtin:cube")])`` renders with the defaults of each
-    part: RenderSettings (640x480, Blinn, per fragment), Camera (eye (0, 0, 4) looking at the
-    origin), ambient 0.05 and one white point light at (3, 3, 3)."""
+class Scene(Checked):
+    """A whole scene. ``Scene()`` has the defaults of an empty scene file: RenderSettings
+    (640x480, Blinn, per fragment), Camera (eye (0, 0, 4) looking at the origin), ambient 0.05
+    and one white point light at (3, 3, 3), there only while no light is added (as in a file
+    without [[lights]]). Build it with :meth:`add_mesh`, :meth:`add_light` and :meth:`frame`
+    (viewer/scene_build.py); every part is checked by the scene file's rules."""
 
-    objects: list[SceneObject]
+    FIELD_RULES = {"objects": list_of(SceneObject, "SceneObjects"), "render": instance_of(RenderSettings, "a RenderSettings"),
+                   "camera": instance_of(Camera, "a viewer.Camera"), "ambient": rules.color,
+                   "eye_attenuation": instance_of(Attenuation, "an Attenuation"),
+                   "lights": list_of(Light, "lights", MAX_LIGHTS)}
+
+    objects: list[SceneObject] = field(default_factory=list)
     render: RenderSettings = field(default_factory=RenderSettings)
     camera: Camera = field(default_factory=Camera)
     ambient: RGB = (0.05, 0.05, 0.05)
-    eye_attenuation: Attenuation = field(default_factory=Attenuation)
+    eye_attenuation: Attenuation = field(default_factory=lambda: Attenuation("none", EYE_COEFFICIENTS))
     lights: list[Light] = field(default_factory=lambda: [Light()])
     # Where the scene came from: not part of what it is (equality ignores them).
     path: str | None = field(default=None, compare=False)
     source_text: str | None = field(default=None, compare=False, repr=False)  # the TOML as read
+    # True while ``lights`` is the default light of a file without [[lights]]: add_light replaces it.
+    implicit_light: bool = field(default=True, compare=False, repr=False)
+
+    def add_mesh(self, source, **fields) -> SceneObject:
+        """Add a mesh and return its object (edit it in place); see viewer/scene_build.py."""
+        from .scene_build import add_mesh
+
+        return add_mesh(self, source, **fields)
+
+    def add_light(self, type: str = "point", **fields) -> Light:
+        """Add a light ([[lights]] fields) and return it; see viewer/scene_build.py."""
+        from .scene_build import add_light
+
+        return add_light(self, type, **fields)
+
+    def frame(self, aspect: float | None = None) -> Camera:
+        """Point the camera at all the objects (see viewer/scene_build.py); returns it."""
+        from .scene_build import frame
+
+        return frame(self, aspect)
 
     def copy(self) -> "Scene":
         """A deep copy that shares the (read-only) mesh arrays."""
@@ -212,47 +317,34 @@ class Scene:
 
 
 # --- sections -------------------------------------------------------------------
+# Each field is read through its class's FIELD_RULES (r.field), so a file's refusal names the
+# file and the field's path; the object is then made by the same class, whose rules between
+# fields (far > near, ...) refuse with the same words (r.make).
 
 
 def _read_attenuation(r: TableReader, model_key: str, default_coefficients) -> Attenuation:
-    model = r.choice(model_key, "none", ATTENUATION_MODELS)
-    coefficients = r.rule("coefficients", rules.coefficients, default_coefficients, model)
-    return Attenuation(model, coefficients)
+    model = r.field(Attenuation, model_key, "none", rule_name="model")
+    coefficients = r.field(Attenuation, "coefficients", default_coefficients)
+    return r.make(Attenuation, model=model, coefficients=coefficients,
+                  renamed={"model": model_key})
 
 
 def _read_render(r: TableReader) -> RenderSettings:
     r.check_keys({"size", "specular", "shading", "background", "samples"})
-    size = r.table.get("size", [640, 480])
-    if (not isinstance(size, (list, tuple)) or len(size) != 2
-            or any(isinstance(s, bool) or not isinstance(s, int) for s in size)):
-        r.fail("size", f"must be [width, height] in whole pixels, got {rules.describe(size)}")
-    if not all(1 <= s <= MAX_IMAGE_SIZE for s in size):
-        r.fail("size", f"each side must be between 1 and {MAX_IMAGE_SIZE}, got {list(size)}")
-    return RenderSettings(
-        size=(int(size[0]), int(size[1])),
-        specular=r.choice("specular", "blinn", SPECULAR_MODELS),
-        shading=r.choice("shading", "fragment", SHADING_MODES),
-        background=r.color("background", 0.0),
-        samples=r.integer("samples", 1, allowed=MSAA_SAMPLES),
-    )
+    defaults = RenderSettings()
+    return r.make(RenderSettings, **{name: r.field(RenderSettings, name, _as_written(getattr(defaults, name)))
+                                     for name in ("size", "specular", "shading", "background", "samples")})
+
+
+def _as_written(value):
+    return list(value) if isinstance(value, tuple) else value
 
 
 def _read_camera(r: TableReader) -> Camera:
-    r.check_keys({"eye", "target", "up", "fov_y", "near", "far"})
-    cam = Camera(
-        eye=r.vector("eye", [0.0, 0.0, 4.0]),
-        target=r.vector("target", [0.0, 0.0, 0.0]),
-        up=r.vector("up", [0.0, 1.0, 0.0], nonzero=True),
-        fov_y=r.number("fov_y", 40.0, exclusive_min=0.0, maximum=179.0),
-        near=r.number("near", 0.1, exclusive_min=0.0),
-        far=r.number("far", 100.0, exclusive_min=0.0),
-    )
-    if cam.far <= cam.near:
-        r.fail("far", f"must be greater than near ({cam.near:g}), got {cam.far:g}")
-    problem = camera_orientation_problem(cam.eye, cam.target, cam.up)
-    if problem:
-        r.fail(problem[0].split(".")[-1], problem[1])
-    return cam
+    names = ("eye", "target", "up", "fov_y", "near", "far")
+    r.check_keys(set(names))
+    defaults = Camera()
+    return r.make(Camera, **{name: r.field(Camera, name, _as_written(getattr(defaults, name))) for name in names})
 
 
 def validate_camera(camera: Camera) -> Camera:
@@ -264,43 +356,38 @@ def validate_camera(camera: Camera) -> Camera:
 
 
 def _read_light(r: TableReader) -> Light:
-    kind = r.choice("type", "point", LIGHT_TYPES)
+    kind = r.field(Light, "type", "point")
     common = {"type", "color", "intensity", "enabled"}
+    values = {"type": kind, "color": r.field(Light, "color", 1.0), "intensity": r.field(Light, "intensity", 1.0),
+              "enabled": r.field(Light, "enabled", True)}
     if kind == "point":
         r.check_keys(common | {"position", "attenuation", "coefficients"})
-        attenuation = _read_attenuation(r, "attenuation", [1.0, 0.09, 0.032])
-        return Light("point", position=r.vector("position", [3.0, 3.0, 3.0]),
-                     color=r.color("color", 1.0), intensity=r.rule("intensity", rules.intensity, 1.0),
-                     attenuation=attenuation, enabled=r.boolean("enabled", True))
-    r.check_keys(common | {"direction"})
-    if "direction" not in r.table:
-        r.fail("direction", "is required for a directional light")
-    return Light("directional", direction=r.rule("direction", rules.direction, None),
-                 color=r.color("color", 1.0), intensity=r.rule("intensity", rules.intensity, 1.0),
-                 enabled=r.boolean("enabled", True))
+        values.update(position=r.field(Light, "position", list(Light().position)),
+                      attenuation=_read_attenuation(r, "attenuation", list(POINT_COEFFICIENTS)))
+    else:
+        r.check_keys(common | {"direction"})
+        if "direction" not in r.table:
+            r.fail("direction", "is required for a directional light")
+        values["direction"] = r.field(Light, "direction", None)
+    return r.make(Light, **values)
 
 
 def _read_material(r: TableReader) -> Material:
-    r.check_keys({"ka", "kd", "ks", "shininess"})
-    return Material(ka=r.color("ka", 1.0), kd=r.color("kd", 0.8), ks=r.color("ks", 0.5),
-                    shininess=r.rule("shininess", rules.shininess, 32.0))
+    r.check_keys(set(MATERIAL_FIELDS))
+    defaults = Material()
+    return r.make(Material, **{name: r.field(Material, name, _as_written(getattr(defaults, name)))
+                               for name in MATERIAL_FIELDS})
 
 
 def _read_object(r: TableReader, base_dir: str, file: str | None, load_meshes: bool = True) -> SceneObject:
     r.check_keys({"mesh", "translate", "rotate", "scale", "smooth", "material", "materials"})
-    mesh_spec = r.string("mesh")
-    scale = r.table.get("scale", 1.0)
-    if isinstance(scale, (int, float)) and not isinstance(scale, bool):
-        s = r.number("scale", 1.0)
-        scale = (s, s, s)
-    else:
-        scale = r.vector("scale", scale)
-    if any(abs(s) < 1e-30 for s in scale):
-        r.fail("scale", "must be non-zero on every axis (a flat object has no normal matrix)")
-    obj = SceneObject(mesh=mesh_spec, translate=r.vector("translate", [0.0, 0.0, 0.0]),
-                      rotate=r.vector("rotate", [0.0, 0.0, 0.0]), scale=scale,
-                      smooth=r.boolean("smooth", True), material=_read_material(r.sub("material")),
-                      materials=r.choice("materials", "scene", MATERIAL_SOURCES))
+    if "mesh" not in r.table:
+        r.fail("mesh", "is required")
+    mesh_spec = r.field(SceneObject, "mesh", None)
+    obj = r.make(SceneObject, mesh=mesh_spec, translate=r.field(SceneObject, "translate", [0.0, 0.0, 0.0]),
+                 rotate=r.field(SceneObject, "rotate", [0.0, 0.0, 0.0]), scale=r.field(SceneObject, "scale", 1.0),
+                 smooth=r.field(SceneObject, "smooth", True), material=_read_material(r.sub("material")),
+                 materials=r.field(SceneObject, "materials", "scene"))
     if obj.materials == "file":
         given = r.table.get("material", {})
         obj.material_overrides = tuple(name for name in MATERIAL_FIELDS if name in given) or None
@@ -345,10 +432,10 @@ def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, lo
     camera = _read_camera(top.sub("camera"))
     amb = top.sub("ambient")
     amb.check_keys({"color"})
-    ambient = amb.color("color", 0.05)
+    ambient = amb.rule("color", Scene.FIELD_RULES["ambient"], 0.05)
     eye_r = top.sub("eye_attenuation")
     eye_r.check_keys({"model", "coefficients"})
-    eye_attenuation = _read_attenuation(eye_r, "model", [1.0, 0.0, 0.01])
+    eye_attenuation = _read_attenuation(eye_r, "model", list(EYE_COEFFICIENTS))
 
     lights_data = data.get("lights", None)
     if lights_data is None:
@@ -368,7 +455,7 @@ def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, lo
     objects = [_read_object(TableReader(file, t, f"objects[{i}]"), base_dir, file, load_meshes)
                for i, t in enumerate(objects_data)]
     return Scene(objects=objects, render=render, camera=camera, ambient=ambient,
-                 eye_attenuation=eye_attenuation, lights=lights, path=file)
+                 eye_attenuation=eye_attenuation, lights=lights, path=file, implicit_light=lights_data is None)
 
 
 def load_scene(path, load_meshes: bool = True) -> Scene:

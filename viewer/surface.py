@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+from . import rules
+from .checked import Checked
 from .meshes import Mesh
 from .textures import MAP_NAMES, Texture
 
@@ -14,9 +16,14 @@ RGB = tuple[float, float, float]
 
 
 @dataclass
-class Material:
+class Material(Checked):
     """k_a, k_d, k_s, shininess; optionally maps that multiply them (k_d = kd kd_map(uv) and
-    so on, viewer/textures.py) and ``vertex_colors``: k_d also times the mesh's vertex colours."""
+    so on, viewer/textures.py) and ``vertex_colors``: k_d also times the mesh's vertex colours.
+    Checked by the rules of a scene file's [objects.material] (viewer/checked.py): a colour is
+    a number or [r, g, b], ``Material(kd=0.5)`` is kd (0.5, 0.5, 0.5)."""
+
+    FIELD_RULES = {"ka": rules.color, "kd": rules.color, "ks": rules.color, "shininess": rules.shininess,
+                   "vertex_colors": rules.boolean}
 
     ka: RGB = (1.0, 1.0, 1.0)
     kd: RGB = (0.8, 0.8, 0.8)

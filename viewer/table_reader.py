@@ -39,6 +39,23 @@ class TableReader:
         except rules.RuleError as exc:
             self.fail(key, str(exc))
 
+    def field(self, cls, key, default, rule_name: str | None = None):
+        """The field read by the rule ``cls`` (a checked scene dataclass, viewer/checked.py) has
+        for it (``rule_name``: the class's name for a field the file calls ``key``)."""
+        return self.rule(key, cls.FIELD_RULES[rule_name or key], default)
+
+    def make(self, cls, renamed=None, **values):
+        """``cls(**values)``; a refusal by the rules between its fields names the file and field."""
+        from .checked import field_error
+
+        try:
+            return cls(**values)
+        except SceneError as exc:
+            if exc.file is not None:
+                raise
+            name, message = field_error(exc, cls)
+            self.fail((renamed or {}).get(name, name), message)
+
     def number(self, key, default, minimum=None, exclusive_min=None, maximum=None) -> float:
         return self.rule(key, rules.number, default, minimum, exclusive_min, maximum)
 
