@@ -8,7 +8,12 @@
     ref = viewer.reference.render(scene, size=(w, h))
     viewer.save_scene(scene, "out.toml")            # TOML that loads back equal
 
-    viewer.show(x)                                   # the interactive window; returns when closed
+    viewer.show(x)                                   # the interactive window; returns None when closed
+    h = viewer.show(x, block=False)                  # returns at once: h.update(scene), h.screenshot(path),
+                                                     # h.close(), h.wait() (viewer/window_handle.py)
+    scene = viewer.Scene()                           # built in code, checked as files are
+    obj = scene.add_mesh("builtin:torus", kd=0.5, scale=2.0); scene.add_light("point"); scene.frame()
+    rgba8 = viewer.to_srgb8(img)                     # the PNG's 8-bit pixels, alpha = coverage
 
 x may be a Scene, a scene path, a mesh path, a trimesh.Trimesh / trimesh.Scene, or
 (vertices, faces[, normals, colours]) arrays (viewer/inputs.py); a bare mesh gets a framing
@@ -21,28 +26,29 @@ from __future__ import annotations
 from .errors import ContextError, MeshError, SceneError, ShaderError, ViewerError
 from .features import Features, derive_features
 from .scene import Camera, Light, Material, Scene, SceneObject, load_scene, scene_from_dict
+from .window_handle import ShowHandle, show
 
-__all__ = ["load_scene", "scene_from_dict", "save_scene", "render", "show", "HeadlessRenderer", "reference",
-           "Scene", "SceneObject", "Material", "Light", "Camera",
+__all__ = ["load_scene", "scene_from_dict", "save_scene", "render", "show", "ShowHandle", "HeadlessRenderer",
+           "reference", "to_srgb8", "Scene", "SceneObject", "Material", "Light", "Camera",
            "Features", "derive_features", "SceneError", "MeshError", "ShaderError", "ContextError",
            "ViewerError"]
 __version__ = "0.1.0"
 
 
-def show(x, shader_dir: str | None = None, size=None) -> int:
-    """Open the interactive viewer on ``x`` (anything :func:`viewer.render` accepts) and
-    return when its window closes. Needs a display; raises ViewerError without one."""
-    from .app import run_viewer
-
-    return run_viewer(x, shader_dir=shader_dir, size=size)
-
-
 def __getattr__(name):
     # moderngl, the reference and tomlkit load on first use, so `import viewer` stays fast.
-    if name in ("render", "HeadlessRenderer"):
-        from . import renderer
+    if name == "render":
+        from .oneshot import render
 
-        return getattr(renderer, name)
+        return render
+    if name == "HeadlessRenderer":
+        from .renderer import HeadlessRenderer
+
+        return HeadlessRenderer
+    if name == "to_srgb8":
+        from .imageio import to_srgb8
+
+        return to_srgb8
     if name == "save_scene":  # tomlkit loads when a scene is first saved
         from .scene_save import save_scene
 

@@ -16,7 +16,7 @@ import zlib
 
 import numpy as np
 
-from .errors import OutputError
+from .errors import OutputError, ViewerError
 
 
 def srgb_encode(linear: np.ndarray, exposure_stops: float = 0.0, tonemap: str = "clamp") -> np.ndarray:
@@ -25,6 +25,27 @@ def srgb_encode(linear: np.ndarray, exposure_stops: float = 0.0, tonemap: str = 
     from .tonemap import display_pixels
 
     return display_pixels(linear, exposure_stops, tonemap)
+
+
+def to_srgb8(image, exposure: float = 0.0, tonemap: str = "clamp") -> np.ndarray:
+    """The 8-bit picture of a rendered (H, W, 4) float frame: uint8 (H, W, 4), RGB exactly as
+    :func:`write_png` stores it (:func:`srgb_encode` of the tone-mapped L_e: exposure in stops,
+    tone map clamp | reinhard | aces) and A = round(255 coverage). An (H, W, 3) image gets A = 255."""
+    from .tonemap import TONEMAP_CODES, check_exposure
+
+    image = np.asarray(image)
+    if image.ndim != 3 or image.shape[2] not in (3, 4):
+        raise ViewerError(f"to_srgb8: expected an (H, W, 4) or (H, W, 3) image, got shape {image.shape}")
+    if tonemap not in TONEMAP_CODES:
+        raise ViewerError(f"tonemap: must be one of {', '.join(TONEMAP_CODES)}, got {tonemap!r}")
+    out = np.empty(image.shape[:2] + (4,), dtype=np.uint8)
+    out[..., :3] = srgb_encode(image[..., :3], check_exposure(exposure), tonemap)
+    if image.shape[2] == 4:
+        coverage = np.nan_to_num(np.asarray(image[..., 3], dtype=np.float64), nan=0.0)
+        out[..., 3] = np.round(np.clip(coverage, 0.0, 1.0) * 255.0)
+    else:
+        out[..., 3] = 255
+    return out
 
 
 _UMASK_LOCK = threading.Lock()

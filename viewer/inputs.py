@@ -5,6 +5,7 @@
 - a Scene (returned as it is);
 - a scene path (``.toml``);
 - a mesh path (``.obj .ply .stl .off .glb .gltf``), drawn with the file's own materials;
+- ``"builtin:NAME"``, a built-in mesh with the default material;
 - a ``trimesh.Trimesh`` or ``trimesh.Scene`` (node transforms applied), with its materials;
 - arrays ``(vertices, faces)`` or ``(vertices, faces, normals)`` or ``(vertices, faces,
   normals, colours)``; normals may be None (then smooth normals are computed); colours are
@@ -46,15 +47,23 @@ def as_scene(x, size=None) -> Scene:
         path = os.fspath(x)
         if path.lower().endswith(".toml"):
             return load_scene(path)
+        if path.startswith("builtin:"):  # a built-in mesh, drawn with the default material
+            return mesh_scene(with_geometry(Scene([SceneObject(path)])).objects[0], size)
         from .materials import load_file_parts
 
         geometry, parts = load_file_parts(os.path.abspath(path), ".", True, where=path)
         return mesh_scene(SceneObject(mesh=path, geometry=geometry, materials="file", parts=parts), size)
+    return mesh_scene(as_mesh_object(x), size)
+
+
+def as_mesh_object(x) -> SceneObject:
+    """The object of a trimesh object or (vertices, faces[, normals, colours]) arrays, its
+    geometry built and its materials (trimesh's, vertex colours) its parts."""
     kind = type(x).__module__.split(".")[0]
     if kind == "trimesh":
-        return mesh_scene(_trimesh_object(x), size)
+        return _trimesh_object(x)
     if isinstance(x, (tuple, list)) and 2 <= len(x) <= 4:
-        return mesh_scene(_array_object(*x), size)
+        return _array_object(*x)
     raise SceneError(None, None, f"cannot show or render a {type(x).__name__}: give a Scene, a scene or mesh "
                      "path, a trimesh.Trimesh or trimesh.Scene, or (vertices, faces[, normals, colours]) arrays")
 
@@ -64,6 +73,8 @@ def with_geometry(scene: Scene) -> Scene:
     relative to the scene file's folder, or the working directory)."""
     from .scene import resolve_geometry
 
+    if not scene.objects:
+        raise SceneError(scene.path, "objects", "is required: at least one object (scene.add_mesh(...))")
     base = os.path.dirname(os.path.abspath(scene.path)) if scene.path else "."
     for obj in scene.objects:
         if obj.geometry is None:

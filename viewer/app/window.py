@@ -127,7 +127,7 @@ class GlfwWindow:
         self._reattach_egl()
 
 
-def run(scene_path=None, shader_dir=None, size=None) -> int:
+def run(scene_path=None, shader_dir=None, size=None, attach=None) -> int:
     """``python -m viewer view`` and ``viewer.show``: open the scene (default: the shipped
     default; or anything viewer.inputs.as_scene accepts) and loop until the window closes.
     A scene or mesh file opens the window at once and loads in the background
@@ -149,6 +149,8 @@ def run(scene_path=None, shader_dir=None, size=None) -> int:
         if job is not None:
             app.show_while_loading(job)
         window.attach(app)
+        if attach is not None:
+            attach(app)  # viewer.show(block=False): commands from the script (viewer/app/remote.py)
         app.run()
     finally:
         if app is not None:

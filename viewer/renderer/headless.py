@@ -24,12 +24,12 @@ class HeadlessRenderer:
     """
 
     def __init__(self, size: tuple[int, int] | None = None, shader_dir: str | None = None, ctx=None,
-                 expected_frames: int | None = None):
+                 expected_frames: int | None = None, driver: str | None = None):
         from ..context import create_headless_context
 
         self.size = tuple(size) if size else None
         self._owns_ctx = ctx is None
-        self.ctx = ctx or create_headless_context()
+        self.ctx = ctx or create_headless_context(driver)  # driver: auto | llvmpipe | softpipe (viewer/context.py)
         self.renderer = Renderer(self.ctx, shader_dir)
         self.renderer.expected_frames = expected_frames  # 1: one frame, analyses of big meshes skipped
         self._targets: dict[tuple, FloatTarget] = {}
