@@ -1,6 +1,8 @@
 """viewer.show(x) as a user calls it: a Python process opens a real window (a private Xvfb) for
-each kind of input in turn; xdotool types S (a screenshot) and Ctrl+Q; show returns and the
-next opens. Each screenshot is the frame the reference predicts for as_scene(x)."""
+each kind of input in turn; xdotool types S (a screenshot) and Ctrl+Q; show returns None and
+the next opens. Each screenshot is the frame the reference predicts for as_scene(x).
+show(x, block=False): a handle at once, driving the window in its own process (update,
+screenshot, close, wait), from a script and from IPython."""
 
 from __future__ import annotations
 
@@ -13,7 +15,9 @@ import sys
 import time
 
 import numpy as np
+import pytest
 from app_harness import private_display
+from PIL import Image, ImageGrab
 from frames import assert_frames_agree, frame_tolerance
 from material_fixtures import coloured_ply, three_group_obj
 
@@ -41,8 +45,8 @@ def inputs():
     yield (mesh.vertices, mesh.faces, None, np.abs(mesh.vertices))
 
 for k, x in enumerate(inputs()):
-    rc = viewer.show(x, size=(320, 240))
-    print("closed", k, rc, flush=True)
+    returned = viewer.show(x, size=(320, 240))
+    print("closed", k, returned, flush=True)
 """
 
 
@@ -84,7 +88,7 @@ def test_show_opens_each_kind_of_input_and_returns_when_closed(tmp_path):
                 npy = wait_for(lambda: sorted(glob.glob(str(shots / "*.npy")))[k:k + 1], f"screenshot of {kind}")
                 xdotool("key", "ctrl+q")
                 line = read_line(child, f"show({kind}) to return")
-                assert line == f"closed {k} 0", (kind, line)
+                assert line == f"closed {k} None", (kind, line)
                 check_screenshot(np.load(npy[0]), inputs_for_reference(tmp_path, paths)[k], kind)
             assert child.wait(WAIT_S) == 0
         finally:
@@ -140,3 +144,102 @@ def test_a_dropped_mesh_is_drawn_with_its_file_materials(tmp_path):
                                                 camera=app.camera)
         assert_frames_agree(image, ref, buffers, frame_tolerance(app.scene))
         s.close_app()
+
+
+def window_ids(display) -> list[str]:
+    found = subprocess.run(["xdotool", "search", "--onlyvisible", "--name", "Phong viewer"],
+                           env=dict(os.environ, DISPLAY=display), capture_output=True, text=True, timeout=WAIT_S)
+    return found.stdout.split()
+
+
+@pytest.fixture
+def request_close_at_end():
+    """Handles closed after the test, passed or failed, before its Xvfb goes."""
+    handles = []
+    yield handles.append
+    for handle in handles:
+        handle.close()
+
+
+def test_show_without_blocking_updates_takes_screenshots_and_closes(tmp_path, request_close_at_end):
+    import viewer
+    from viewer.imageio import to_srgb8
+
+    scene = viewer.Scene()
+    torus = scene.add_mesh("builtin:torus", kd=[0.8, 0.3, 0.2], rotate=[60, 0, 0])
+    scene.add_light("point", position=[3, 2, 3])
+    scene.frame(aspect=320 / 240)
+    with private_display() as display:
+        started = time.monotonic()
+        handle = viewer.show(scene, size=(320, 240), block=False)
+        request_close_at_end(handle)
+        assert isinstance(handle, viewer.ShowHandle) and time.monotonic() - started < WAIT_S
+        assert len(window_ids(display)) == 1  # a real window is up while this process goes on
+        first = handle.screenshot(tmp_path / "first.png")
+        check_screenshot(first, scene.copy(), "show(block=False)")
+        png = np.asarray(Image.open(tmp_path / "first.png").convert("RGB"))
+        assert np.array_equal(png, to_srgb8(first)[..., :3])  # the window's PNG: the same 8 bits
+        screen = np.asarray(ImageGrab.grab(xdisplay=display).convert("RGB"))
+        assert (screen.reshape(-1, 3)[:, None] == png.reshape(-1, 3)[::997][None]).all(-1).any(0).mean() > 0.9
+
+        torus.material.kd = [0.2, 0.4, 0.9]  # edited in place, then shown
+        handle.update(scene)
+        second = handle.screenshot()
+        check_screenshot(second, scene.copy(), "after update")
+        covered = second[..., 3] > 0
+        assert (second[covered, 2] >= first[covered, 2]).all() and second[covered, 2].mean() > 2 * first[covered, 2].mean()
+
+        handle.close()
+        assert handle.returncode == 0 and handle.closed
+        assert window_ids(display) == []
+        with pytest.raises(viewer.ViewerError, match="window is closed"):
+            handle.update(scene)
+        handle.close()  # a second close does nothing
+
+
+def test_show_without_blocking_waits_for_the_user_to_close_the_window(request_close_at_end):
+    import viewer
+
+    with private_display() as display:
+        handle = viewer.show("builtin:sphere", size=(320, 240), block=False)
+        request_close_at_end(handle)
+        window = window_ids(display)[0]
+        subprocess.run(["xdotool", "key", "--window", window, "ctrl+q"], env=dict(os.environ, DISPLAY=display),
+                       check=True, timeout=WAIT_S)
+        handle.wait()
+        assert handle.returncode == 0 and window_ids(display) == []
+
+
+def test_show_without_blocking_names_a_bad_input_at_once(tmp_path):
+    import viewer
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[[objects]]\nmesh = 'builtin:cube'\nscale = 0\n")
+    with private_display():
+        with pytest.raises(viewer.SceneError, match="scale: must be non-zero"):
+            viewer.show(viewer.Scene().add_mesh("builtin:cube", scale=0), block=False)
+        with pytest.raises(viewer.ViewerError, match=r"bad.toml: objects\[0\].scale: must be non-zero"):
+            viewer.show(bad, block=False)
+
+
+IPYTHON_SESSION = """
+import numpy as np, viewer
+scene = viewer.Scene(); obj = scene.add_mesh("builtin:cube", rotate=[20, 30, 0], kd=0.7); scene.frame()
+h = viewer.show(scene, size=(160, 120), block=False)
+a = h.screenshot()
+obj.material.kd = [0.9, 0.1, 0.1]; h.update(scene)
+b = h.screenshot()
+h.close()
+print("ipython-ok", a.shape, bool(a[..., 3].mean() > 0.05), bool((b[..., 0] >= a[..., 0]).all()), h.returncode)
+"""
+
+
+def test_show_without_blocking_from_ipython(tmp_path):
+    script = tmp_path / "session.ipy"
+    script.write_text(IPYTHON_SESSION)
+    with private_display() as display:
+        result = subprocess.run([sys.executable, "-m", "IPython", "--no-banner", "--quick", str(script)],
+                                env=dict(os.environ, DISPLAY=display), capture_output=True, text=True,
+                                timeout=WAIT_S)
+    assert "ipython-ok (120, 160, 4) True True 0" in result.stdout, result.stdout + result.stderr
+    assert "Traceback" not in result.stderr, result.stderr

@@ -45,7 +45,7 @@ def show(x=None, shader_dir: str | None = None, size=None, block: bool = True):
 def _sent(x):
     """What the child gets for ``x``: a path as a path (the window loads, watches and saves
     it), anything else as the validated Scene with its meshes."""
-    if x is None or isinstance(x, (str, os.PathLike)):
+    if x is None or (isinstance(x, (str, os.PathLike)) and not os.fspath(x).startswith("builtin:")):
         return None if x is None else os.path.abspath(os.fspath(x))
     from .inputs import as_scene
 

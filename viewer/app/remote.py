@@ -33,16 +33,25 @@ def send(stream, kind: str, payload=None) -> None:
     stream.flush()
 
 
+def _read_exactly(stream, count: int) -> bytes | None:
+    chunks, left = [], count
+    while left:
+        chunk = stream.read(left)
+        if not chunk:
+            return None
+        chunks.append(chunk)
+        left -= len(chunk)
+    return b"".join(chunks)
+
+
 def receive(stream):
-    """(kind, payload), or None at the end of the stream."""
-    header = stream.read(_LENGTH.size)
-    if len(header) < _LENGTH.size:
+    """(kind, payload), or None at the end of the stream (buffered or raw: a raw one may
+    return fewer bytes per read)."""
+    header = _read_exactly(stream, _LENGTH.size)
+    if header is None:
         return None
-    (length,) = _LENGTH.unpack(header)
-    data = stream.read(length)
-    if len(data) < length:
-        return None
-    return pickle.loads(data)
+    data = _read_exactly(stream, _LENGTH.unpack(header)[0])
+    return None if data is None else pickle.loads(data)
 
 
 def serve(app, commands: queue.SimpleQueue, replies) -> None:
@@ -103,7 +112,9 @@ def main() -> int:
     from . import require_display
     from .window import run
 
-    commands_in = sys.stdin.buffer
+    # Unbuffered: the reading thread may still wait in read() when the process ends, and a
+    # buffered reader's lock held then is a fatal error at interpreter shutdown.
+    commands_in = os.fdopen(os.dup(0), "rb", buffering=0)
     replies = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # a print anywhere in the viewer must not land on the reply pipe
     hello = receive(commands_in)
