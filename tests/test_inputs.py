@@ -9,7 +9,7 @@ import os
 import numpy as np
 import pytest
 import trimesh
-from conftest import SCENES, assert_finite
+from conftest import ROOT, SCENES, assert_finite
 from frames import assert_frames_agree, frame_tolerance
 from material_fixtures import coloured_ply, three_group_obj
 
@@ -142,16 +142,17 @@ def test_framing_camera_from_bounds_is_the_definitions(dtype, monkeypatch):
         assert framing_camera(positions, aspect) == camera
 
 
-def test_notebook_framing_uses_the_bounds():
-    positions, faces = torus_arrays(40, 20)
-    mesh = meshes.build_mesh((positions * 2.0 + 5.0).astype(np.float32), faces)
-    p = mesh.positions.astype(np.float64)
-    lo, hi = p.min(axis=0), p.max(axis=0)
-    scene = notebook.framed_scene(mesh)
-    radius = float(np.linalg.norm(hi - lo)) / 2.0
-    distance = 1.1 * radius / math.sin(math.radians(20.0))
-    assert scene.camera.target == tuple((lo + hi) / 2.0)
-    assert scene.camera.eye == tuple((lo + hi) / 2.0 + np.array([0.0, 0.0, distance]))
-    mesh.__dict__["bounds"] = (lo + 1.0, hi + 1.0)  # the cached bounds are what both frame
-    assert notebook.framed_scene(mesh).camera.target == tuple((lo + hi) / 2.0 + 1.0)
-    assert framing_camera(mesh, 1.0).target == tuple((lo + hi) / 2.0 + 1.0)
+def test_the_notebook_makes_scenes_by_the_same_code(tmp_path):
+    """viewer.notebook turns a mesh into a scene as render and show do (inputs.as_scene): the
+    same rig, framing, materials (globe.glb keeps its texture) and a trimesh.Scene accepted."""
+    mesh = sphere()
+    glb = os.path.join(ROOT, "assets", "meshes", "globe.glb")
+    for x in (three_group_obj(str(tmp_path)), glb, mesh, trimesh.Scene([mesh]), (mesh.vertices, mesh.faces)):
+        scene = notebook.scene_of(x, size=SIZE)
+        assert scene == as_scene(x, size=SIZE)
+        assert scene.camera == as_scene(x, size=SIZE).camera and scene.lights == list(DEFAULT_LIGHT_RIG)
+    globe = notebook.scene_of(glb)
+    assert any(material.kd_map is not None for _, _, material in globe.drawables())
+    given = viewer.load_scene(os.path.join(SCENES, "default.toml"))
+    copied = notebook.scene_of(given)
+    assert copied == given and copied is not given and copied.objects[0].material is not given.objects[0].material

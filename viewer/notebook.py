@@ -14,11 +14,10 @@ intensity. Needs the ``notebook`` extra (jupyter-rfb, ipywidgets).
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
-from .scene import Camera, Light, Scene, SceneObject
+from .scene import Camera, Scene
 from .turntable import orbit_camera, rotate_eye
 
 # Radians of orbit per pixel dragged; zoom factor per wheel step (jupyter-rfb's dy ~ 100 a notch).
@@ -29,39 +28,16 @@ POLE_MARGIN = 0.05
 SHININESS_MAX_EXPONENT = 4       # the shininess slider runs from 10^0 to 10^4
 
 
-def scene_of(x) -> Scene:
-    """A Scene from a Scene, a scene path (.toml), a mesh path, a trimesh.Trimesh or
-    (vertices, faces) arrays; a bare mesh gets a framing camera and one light over the eye."""
-    from .meshes import build_mesh, load_mesh
-    from .scene import load_scene
+def scene_of(x, size=None) -> Scene:
+    """A Scene from anything ``viewer.render`` and ``viewer.show`` take (viewer/inputs.py, the
+    one mesh -> scene path: the file's materials, a trimesh.Scene, the framing camera and the
+    default light rig); a Scene given is copied, so the widget's edits stay its own. ``size``
+    frames a bare mesh for the widget's aspect."""
+    from .inputs import as_scene
 
     if isinstance(x, Scene):
-        return x.copy()
-    if isinstance(x, (str, os.PathLike)):
-        path = os.fspath(x)
-        if path.lower().endswith(".toml"):
-            return load_scene(path)
-        mesh = load_mesh(os.path.abspath(path), ".")
-    elif hasattr(x, "vertices") and hasattr(x, "faces"):
-        mesh = build_mesh(np.asarray(x.vertices, float), np.asarray(x.faces, np.int64), name="trimesh")
-    else:
-        vertices, faces = x
-        mesh = build_mesh(np.asarray(vertices, float), np.asarray(faces, np.int64), name="arrays")
-    return framed_scene(mesh)
-
-
-def framed_scene(mesh) -> Scene:
-    """One object, a camera that frames its bounding sphere (about the box of ``mesh.bounds``,
-    float64), a point light above the eye."""
-    lo, hi = mesh.bounds
-    center, radius = (lo + hi) / 2.0, max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-6)
-    fov_y = 40.0
-    distance = 1.1 * radius / math.sin(math.radians(fov_y) / 2.0)
-    eye = center + np.array([0.0, 0.0, distance])
-    camera = Camera(eye=tuple(eye), target=tuple(center), fov_y=fov_y, near=distance / 100.0,
-                    far=distance * 10.0)
-    light = Light(position=tuple(center + np.array([radius, 2.0 * radius, distance])))
-    return Scene(objects=[SceneObject(mesh=mesh.name or "mesh", geometry=mesh)], camera=camera, lights=[light])
+        return as_scene(x.copy())
+    return as_scene(x, size=size)
 
 
 def orbit(camera: Camera, dx: float, dy: float) -> Camera:
@@ -97,8 +73,8 @@ class Viewer:
 
         from .renderer import HeadlessRenderer
 
-        self.scene = scene_of(scene_or_mesh)
         self.size = tuple(size)
+        self.scene = scene_of(scene_or_mesh, self.size)
         self._renderer = HeadlessRenderer()
         self._drag = None
         self.canvas = _canvas_class()(self)
