@@ -265,3 +265,14 @@ def test_to_srgb8_refuses_what_is_not_an_image():
     with pytest.raises(ViewerError, match="^tonemap: must be one of"):
         viewer.to_srgb8(np.zeros((4, 4, 4)), tonemap="filmic")
     assert math.isclose(viewer.to_srgb8(np.full((1, 1, 3), 0.5))[0, 0, 0], round(255 * (1.055 * 0.5 ** (1 / 2.4) - 0.055)))
+
+
+def test_an_object_made_directly_renders_as_the_file_says(headless):
+    """SceneObject("builtin:cube", scale=2.0) (a TypeError at render time before the rules
+    checked objects made in code) draws what `scale = 2.0` in a file draws."""
+    in_code = viewer.Scene([viewer.SceneObject("builtin:cube", scale=2.0, rotate=[30, 40, 0],
+                                               material=viewer.Material(kd=0.4))])
+    from_file = viewer.scene_from_dict({"objects": [{"mesh": "builtin:cube", "scale": 2.0, "rotate": [30, 40, 0],
+                                                     "material": {"kd": 0.4}}]})
+    assert in_code == from_file
+    assert np.array_equal(headless.render(in_code, size=SIZE), headless.render(from_file, size=SIZE))

@@ -53,6 +53,11 @@ def list_of(cls, what: str, most: int | None = None):
     return rule
 
 
+class FieldError(SceneError, ValueError):
+    """A value refused by a field's rules in code: a SceneError (one line naming the field)
+    and a ValueError, as Python code expects of a bad value."""
+
+
 class Checked:
     """Mixed into a scene dataclass: its fields are checked when set (see the module docstring)."""
 
@@ -63,8 +68,8 @@ class Checked:
     def check_together(self) -> None:
         """Rules between fields: raise :meth:`refuse` naming the field at fault."""
 
-    def refuse(self, name: str, message: str) -> SceneError:
-        return SceneError(None, self.FIELD_PREFIX + name, message)
+    def refuse(self, name: str, message: str) -> FieldError:
+        return FieldError(None, self.FIELD_PREFIX + name, message)
 
     def __setattr__(self, name, value):
         rule = self.FIELD_RULES.get(name)

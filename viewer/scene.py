@@ -77,7 +77,7 @@ class Camera(Checked):
             raise self.refuse("far", f"must be greater than near ({self.near:g}), got {self.far:g}")
         problem = camera_orientation_problem(self.eye, self.target, self.up)
         if problem:
-            raise SceneError(None, *problem)
+            raise self.refuse(problem[0].removeprefix(self.FIELD_PREFIX), problem[1])
 
     def view_matrix(self) -> np.ndarray:
         """look_at(eye, target, up); a camera built in code without an orientation (the loader
