@@ -26,6 +26,27 @@ def render(x, size=None, *, specular: str | None = None, shading: str | None = N
     reference instead of OpenGL. ``driver``: the headless OpenGL (auto | llvmpipe | softpipe,
     as ``--driver``). ``shader_dir``: shaders from DIR, as ``--shader-dir``.
     """
+    scene, features = prepare(x, size, specular, shading, term)
+    size = None if size is None else tuple(size)
+    if reference:
+        from . import reference as numpy_reference
+
+        image = numpy_reference.render(scene, size=size, features=features)
+    else:
+        from .renderer import HeadlessRenderer
+
+        with HeadlessRenderer(shader_dir=shader_dir, expected_frames=1, driver=driver) as renderer:
+            image = renderer.render(scene, size=size, features=features)
+    if exposure is None and tonemap is None:
+        return image
+    from .imageio import to_srgb8
+
+    return to_srgb8(image, 0.0 if exposure is None else exposure, tonemap or "clamp")
+
+
+def prepare(x, size=None, specular: str | None = None, shading: str | None = None, term: str | None = None):
+    """(scene, features) for rendering ``x`` with the public options, each checked (a
+    ViewerError naming the option); the viewer_snapshot plugin renders through it too."""
     from .features import derive_features
     from .inputs import as_scene
 
@@ -41,18 +62,4 @@ def render(x, size=None, *, specular: str | None = None, shading: str | None = N
         except rules.RuleError as exc:
             raise ViewerError(f"size: {exc}") from None
     scene = as_scene(x, size)
-    features = derive_features(scene, specular=specular, shading=shading, term=term)
-    if reference:
-        from . import reference as numpy_reference
-
-        image = numpy_reference.render(scene, size=size, features=features)
-    else:
-        from .renderer import HeadlessRenderer
-
-        with HeadlessRenderer(shader_dir=shader_dir, expected_frames=1, driver=driver) as renderer:
-            image = renderer.render(scene, size=size, features=features)
-    if exposure is None and tonemap is None:
-        return image
-    from .imageio import to_srgb8
-
-    return to_srgb8(image, 0.0 if exposure is None else exposure, tonemap or "clamp")
+    return scene, derive_features(scene, specular=specular, shading=shading, term=term)
