@@ -10,6 +10,8 @@ import os
 
 import numpy as np
 
+from viewer.snapshot import read_baseline, write_baseline
+
 pytest_plugins = "pytester"
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -60,8 +62,7 @@ def test_no_baseline_fails_naming_the_option_then_update_writes_them_and_the_nex
     update.assert_outcomes(passed=1)
     update.stdout.fnmatch_lines(["viewer_snapshot: wrote 2 baseline(s):", "*__snapshots__/test_look.npz",
                                  "*__snapshots__/test_look-2.npz"])
-    with np.load(pytester.path / "__snapshots__" / "test_look.npz") as stored:
-        image = stored["image"]
+    image = read_baseline(pytester.path / "__snapshots__" / "test_look.npz")
     assert image.dtype == np.float32 and image.shape == (90, 120, 4) and 0.05 < image[..., 3].mean() < 0.95
     run(pytester).assert_outcomes(passed=1)
 
@@ -104,3 +105,11 @@ def test_shipped_scenes_pass_against_the_reference_and_their_baselines_on_both_d
     assert len(list((pytester.path / "__snapshots__").glob("*.npz"))) == len(SCENES)
     other = run(pytester, driver="softpipe")
     other.assert_outcomes(passed=len(SCENES))
+
+
+def test_a_baseline_holds_the_frame_exactly(tmp_path):
+    image = np.random.default_rng(3).random((7, 5, 4), dtype=np.float32) * 40.0
+    image[2, 3] = [np.inf, 0.0, -0.0, 1e-38]
+    write_baseline(str(tmp_path / "a.npz"), image)
+    back = read_baseline(str(tmp_path / "a.npz"))
+    assert back.dtype == np.float32 and back.tobytes() == image.tobytes()

@@ -6,7 +6,7 @@ plugin, registered by the ``pytest11`` entry point, so no conftest is needed).
         viewer_snapshot("scenes/mine.toml", size=(160, 120), against="reference")  # vs float64
 
 A baseline is the frame as rendered, linear float32 RGB and coverage (the contract's
-(H, W, 4)), in a compressed ``.npz`` beside the test: ``__snapshots__/TEST[-N].npz``, N
+(H, W, 4)), exactly, in a compressed ``.npz`` (:func:`read_baseline` reads it) beside the test: ``__snapshots__/TEST[-N].npz``, N
 counting the test's calls from the second on. ``pytest --viewer-update`` writes or refreshes
 them; a missing one fails naming that option. ``against="reference"`` compares with the
 NumPy float64 reference instead (no baseline), with the tolerance the project states for
@@ -234,14 +234,13 @@ def viewer_snapshot(request):
         else:
             path = os.path.join(os.path.dirname(str(request.path)), SNAPSHOT_FOLDER, label + ".npz")
             if request.config.getoption("--viewer-update"):
-                _write_baseline(path, actual)
+                write_baseline(path, actual)
                 session.written.append(path)
                 return actual
             if not os.path.exists(path):
                 pytest.fail(f"viewer_snapshot: no baseline {path}: run pytest --viewer-update to write it",
                             pytrace=False)
-            with np.load(path) as stored:
-                expected = stored["image"]
+            expected = read_baseline(path)
             result = compare(actual, expected, limits, tolerance)
             what = f"baseline {os.path.relpath(path)}"
         if not result.passed:
@@ -253,12 +252,29 @@ def viewer_snapshot(request):
     return snapshot
 
 
-def _write_baseline(path: str, image: np.ndarray) -> None:
-    """The frame, float32 (H, W, 4), in a compressed .npz, written atomically."""
+BASELINE_FORMAT = "viewer-snapshot-1"
+
+
+def write_baseline(path: str, image: np.ndarray) -> None:
+    """The frame, float32 (H, W, 4), exactly, in a compressed .npz written atomically: its
+    bytes stored as 4 planes (every value's first byte, then its second...), which zlib packs
+    ~30% smaller than the plain array (the exponents and high bytes repeat; docs/snapshots.md)."""
     from .imageio import _atomic_write
 
+    image = np.ascontiguousarray(image, dtype="<f4")
+    planes = np.ascontiguousarray(image.view(np.uint8).reshape(-1, 4).T)
     os.makedirs(os.path.dirname(path), exist_ok=True)
-    _atomic_write(path, lambda fh: np.savez_compressed(fh, image=np.asarray(image, dtype=np.float32)))
+    _atomic_write(path, lambda fh: np.savez_compressed(fh, format=np.array(BASELINE_FORMAT), shape=np.array(image.shape),
+                                                       planes=planes))
+
+
+def read_baseline(path: str) -> np.ndarray:
+    """The float32 (H, W, 4) frame :func:`write_baseline` stored."""
+    with np.load(path) as stored:
+        if "planes" not in stored or str(stored.get("format", "")) != BASELINE_FORMAT:
+            raise ValueError(f"{path}: not a viewer_snapshot baseline ({BASELINE_FORMAT})")
+        shape = tuple(int(n) for n in stored["shape"])
+        return np.ascontiguousarray(stored["planes"].T).view("<f4").reshape(shape).astype(np.float32)
 
 
 def _report(session: _Session, nodeid: str, label: str, actual, expected, result: Comparison, what: str) -> str:
