@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -183,8 +184,9 @@ def _moved(scene, scale=1.0, offset=(0.0, 0.0, 0.0)):
     out = scene.copy()
     offset = np.asarray(offset)
     cam = out.camera
-    cam.eye, cam.target = tuple(np.multiply(cam.eye, scale) + offset), tuple(np.multiply(cam.target, scale) + offset)
-    cam.near, cam.far = cam.near * scale, cam.far * scale
+    out.camera = replace(cam, eye=tuple(np.multiply(cam.eye, scale) + offset),  # at once: far > near throughout
+                         target=tuple(np.multiply(cam.target, scale) + offset), near=cam.near * scale,
+                         far=cam.far * scale)
     for light in out.lights:
         light.position = tuple(np.multiply(light.position, scale) + offset)
     for obj in out.objects:
@@ -433,17 +435,24 @@ def test_camera_without_orientation_built_in_code_is_refused(headless):
     for eye, target, up, field in (((0, 4, 0), (0, 0, 0), (0, 1, 0), "camera.up"),
                                    ((1, 2, 3), (1, 2, 3), (0, 1, 0), "camera.target"),
                                    ((0, 0, 4), (0, 0, 0), (0, 0, 0), "camera.up")):
-        scene.camera.eye, scene.camera.target, scene.camera.up = eye, target, up
+        with pytest.raises(SceneError, match=field):  # refused when set (viewer/checked.py) ...
+            scene.camera = replace(scene.camera, eye=eye, target=target, up=up)
+        for name, value in (("eye", eye), ("target", target), ("up", up)):  # ... and, set past the rules,
+            object.__setattr__(scene.camera, name, value)                   # when rendered
         for render in (headless.render, reference.render):
             with pytest.raises(SceneError, match=field):
                 render(scene)
 
 
 def test_zero_direction_light_built_in_code_adds_nothing(headless):
-    """The loader refuses it; a scene edited in code gets l = 0 (n.l = 0: no light), not NaN."""
+    """The loader and the rules refuse it; a light that got one past them gets l = 0 (n.l = 0: no light), not NaN."""
     scene = _sphere_scene(None)
     without = scene.copy()
-    scene.lights.append(Light(type="directional", direction=(0.0, 0.0, 0.0), intensity=5.0))
+    with pytest.raises(SceneError, match="^direction: must not be the zero vector"):
+        Light(type="directional", direction=(0.0, 0.0, 0.0))  # code is refused too (viewer/checked.py) ...
+    light = Light(type="directional", intensity=5.0)
+    object.__setattr__(light, "direction", (0.0, 0.0, 0.0))  # ... so the renderers' guard is tested past the rules
+    scene.lights.append(light)
     for render in (headless.render, reference.render):
         image = render(scene)
         assert np.isfinite(image).all()

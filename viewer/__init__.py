@@ -26,6 +26,7 @@ from __future__ import annotations
 from .errors import ContextError, MeshError, SceneError, ShaderError, ViewerError
 from .features import Features, derive_features
 from .scene import Camera, Light, Material, Scene, SceneObject, load_scene, scene_from_dict
+from . import scene_build  # noqa: F401  (Scene.add_mesh, add_light, frame)
 from .window_handle import ShowHandle, show
 
 __all__ = ["load_scene", "scene_from_dict", "save_scene", "render", "show", "ShowHandle", "HeadlessRenderer",

@@ -259,8 +259,9 @@ class Scene(Checked):
     """A whole scene. ``Scene()`` has the defaults of an empty scene file: RenderSettings
     (640x480, Blinn, per fragment), Camera (eye (0, 0, 4) looking at the origin), ambient 0.05
     and one white point light at (3, 3, 3), there only while no light is added (as in a file
-    without [[lights]]). Build it with :meth:`add_mesh`, :meth:`add_light` and :meth:`frame`
-    (viewer/scene_build.py); every part is checked by the scene file's rules."""
+    without [[lights]]). Build it with ``add_mesh``, ``add_light`` and ``frame``, methods that
+    viewer/scene_build.py gives it (they need the inputs and the view's fit, which need this
+    module); every part is checked by the scene file's rules."""
 
     FIELD_RULES = {"objects": list_of(SceneObject, "SceneObjects"), "render": instance_of(RenderSettings, "a RenderSettings"),
                    "camera": instance_of(Camera, "a viewer.Camera"), "ambient": rules.color,
@@ -278,24 +279,6 @@ class Scene(Checked):
     source_text: str | None = field(default=None, compare=False, repr=False)  # the TOML as read
     # True while ``lights`` is the default light of a file without [[lights]]: add_light replaces it.
     implicit_light: bool = field(default=True, compare=False, repr=False)
-
-    def add_mesh(self, source, **fields) -> SceneObject:
-        """Add a mesh and return its object (edit it in place); see viewer/scene_build.py."""
-        from .scene_build import add_mesh
-
-        return add_mesh(self, source, **fields)
-
-    def add_light(self, type: str = "point", **fields) -> Light:
-        """Add a light ([[lights]] fields) and return it; see viewer/scene_build.py."""
-        from .scene_build import add_light
-
-        return add_light(self, type, **fields)
-
-    def frame(self, aspect: float | None = None) -> Camera:
-        """Point the camera at all the objects (see viewer/scene_build.py); returns it."""
-        from .scene_build import frame
-
-        return frame(self, aspect)
 
     def copy(self) -> "Scene":
         """A deep copy that shares the (read-only) mesh arrays."""

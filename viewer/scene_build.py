@@ -9,6 +9,10 @@ and the same scene written as TOML are equal and render bit for bit alike.
     obj = scene.add_mesh("builtin:torus", kd=[0.8, 0.3, 0.2], shininess=48.0, scale=2.0)
     scene.add_light("point", position=[3, 2, 3], attenuation="physical")
     scene.frame()
+
+They are :class:`~viewer.scene.Scene`'s methods from the moment this module is imported
+(``import viewer`` does): they need viewer/inputs.py and the view's fit, which import
+viewer/scene.py, so the data layer cannot import them itself without a cycle.
 """
 
 from __future__ import annotations
@@ -122,3 +126,8 @@ def frame(scene: Scene, aspect: float | None = None):
     orbit.fit(centre, radius, aspect or width / height)
     scene.camera = orbit.current
     return scene.camera
+
+
+Scene.add_mesh = add_mesh
+Scene.add_light = add_light
+Scene.frame = frame
