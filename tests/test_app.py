@@ -23,7 +23,7 @@ from frames import assert_frames_agree, frame_tolerance
 import viewer
 from viewer import reference
 from viewer.app import keymap as K
-from viewer.app.state import ViewOptions
+from viewer.app.controls import ViewOptions
 from viewer.imageio import srgb_encode
 from viewer.renderer import HeadlessRenderer
 

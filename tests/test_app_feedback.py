@@ -24,7 +24,7 @@ from viewer.app import keymap as K
 from viewer.app import overlays
 from viewer.app import app as app_module
 from viewer.app import present as present_module
-from viewer.app.layout import STATUS_HEIGHT
+from viewer.app.ui.layout import STATUS_HEIGHT
 
 LAMBERT_BODY = "    return max(dot(n, l), 0.0);"
 
@@ -332,7 +332,7 @@ def test_no_overlay_pixel_is_drawn_in_the_panel_or_the_status_bar(viewer_session
     assert changed[~ui].any(), "the markers drew nothing at all"
     assert not changed[ui].any(), np.argwhere(changed & ui)[:5]
     # and the lights do project into the panel: this checks clipping, not luck
-    from viewer.app.layout import project
+    from viewer.app.ui.layout import project
 
     inside_panel = [p for p in (project(app.camera, app.layout, light.position) for light in app.scene.lights
                                 if light.type == "point") if p is not None and p[0] < px1]
@@ -351,7 +351,7 @@ def test_every_light_in_the_default_scene_is_labelled(viewer_session):
 def test_a_label_near_the_views_right_edge_is_not_cut_off(viewer_session):
     app = viewer_session.open(make_scene())
     x0, y0, x1, y1 = app.layout.view_window_rect
-    from viewer.app.layout import project
+    from viewer.app.ui.layout import project
 
     # a point light whose marker lands a few units left of the view's right edge
     edge = next(p for p in ([k, 0.0, 0.0] for k in np.arange(0.5, 4.0, 0.005))
@@ -399,7 +399,7 @@ def test_a_new_light_lights_the_view_and_opens_its_section(viewer_session, kind)
     assert f"lights[{index}].color" in app.panel.rects  # its section is open
     assert app.panel.status.latest.text == f"light {index + 1} added ({kind})"
     if kind == "point":
-        from viewer.app.layout import project
+        from viewer.app.ui.layout import project
 
         x, y = project(app.camera, app.layout, app.scene.lights[index].position)
         vx0, vy0, vx1, vy1 = app.layout.view_window_rect

@@ -17,7 +17,7 @@ import pytest
 import viewer
 from conftest import SCENES
 from viewer import reference
-from viewer.app import state as S
+from viewer.app import controls as S
 from viewer.app.camera import MIN_POLAR_ANGLE, OrbitCamera, scene_bounds
 from viewer.app.errorview import error_stats, heat_colors, heat_legend, render_reference
 from viewer.app.picking import camera_ray, pick, surface_report

@@ -15,7 +15,7 @@ from app_harness import StageGate, session
 from viewer import lod
 from viewer.bench.bigmesh import torus_arrays
 from viewer.mesh_readers import write_binary_ply
-from viewer.app.status import build_status
+from viewer.app.ui.status import build_status
 from viewer.renderer import HeadlessRenderer, analysis_policy
 
 

@@ -1,4 +1,4 @@
-"""The camera in the panel (viewer/app/camera_controls.py), GL-free: the loader's rules,
+"""The camera in the panel (viewer/app/ui/camera_controls.py), GL-free: the loader's rules,
 and the numbers follow orbit and pan."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from viewer.app.camera import OrbitCamera
-from viewer.app.camera_controls import camera_controls
+from viewer.app.ui.camera_controls import camera_controls
 from viewer.scene import Camera
 
 

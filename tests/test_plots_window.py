@@ -14,7 +14,7 @@ from PIL import Image
 
 import viewer
 from viewer.app import keymap as K
-from viewer.app.plots import attenuation_curves, lobe_curves, radiance_histogram
+from viewer.app.ui.plots import attenuation_curves, lobe_curves, radiance_histogram
 from viewer.features import derive_features
 from viewer.reference import lighting as L
 from viewer.renderer import HeadlessRenderer

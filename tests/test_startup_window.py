@@ -22,7 +22,7 @@ from app_harness import StageGate, private_display, session, viewer_process, xdo
 from viewer.app.events import EventQueue
 from viewer.app.loading import LoadJob
 from viewer.app.startup import check_scene_file, start_loading
-from viewer.app.status import build_status
+from viewer.app.ui.status import build_status
 from viewer.bench.bigmesh import torus_arrays
 from viewer.errors import SceneError
 from viewer.inputs import as_scene

@@ -1,5 +1,5 @@
 """The rulebook for values: one function per kind of field, shared by the scene loader
-(:mod:`viewer.scene`) and the viewer's controls (:mod:`viewer.app.state`), so both accept
+(:mod:`viewer.scene`) and the viewer's controls (:mod:`viewer.app.controls`), so both accept
 and refuse the same values with the same words and limits.
 
 A rule returns the value as the scene stores it (floats, tuples) or raises

@@ -8,8 +8,8 @@
 The handlers are :mod:`viewer.app.input`, keys :mod:`viewer.app.keymap`, drags
 :mod:`viewer.app.mouse`, overlays :mod:`viewer.app.overlays`, background loads
 and uploads :mod:`viewer.app.loading`, the error view :mod:`viewer.app.error_controller`,
-warming :mod:`viewer.app.prewarm`, the window's arrangement :mod:`viewer.app.layout`, and
-what the UI shows :mod:`viewer.app.status`. Background work posts to one
+warming :mod:`viewer.app.prewarm`, the window's arrangement :mod:`viewer.app.ui.layout`, and
+what the UI shows :mod:`viewer.app.ui.status`. Background work posts to one
 :class:`~viewer.app.events.EventQueue` that wakes the loop.
 """
 
@@ -26,7 +26,7 @@ from ..renderer import Renderer
 from ..scene import Scene
 from ..watch import FileWatcher
 from . import overlays
-from . import state as S
+from . import controls as S
 from .camera import OrbitCamera, framed_for_view, scene_bounds
 from .capture import Screenshots
 from .error_controller import ErrorViewController
@@ -34,14 +34,14 @@ from .errorview import ErrorJob
 from .events import EventQueue
 from .gpu import GpuTimer, LineOverlay, Presenter
 from .input import InputHandlers
-from .layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
-from .camera_controls import camera_controls
+from .ui.layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
+from .ui.camera_controls import camera_controls
 from .loading import SceneLoading
 from .picking import pick, surface_report
 from .present import present
 from .prewarm import Prewarmer
 from .reload import ShaderReloader
-from .status import Message, build_status
+from .ui.status import Message, build_status
 from .view import ViewDrawer, halves
 from .workbench import SceneEditing
 
@@ -102,7 +102,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.reloader.warm_fallback(derive_features(self.scene, uber=True))
         self.panel = None
         if with_panel:
-            from .panel import Panel
+            from .ui.panel import Panel
 
             self.panel = Panel(self, window.handle)
         self._init_editing()

@@ -25,9 +25,9 @@ from ..meshes import MESH_SUFFIXES
 from ..renderer.gpu_mesh import UPLOAD_STEP_BYTES
 from ..scene import Material, Scene, SceneObject, load_scene
 from .camera import scene_bounds
-from .hud import ERROR_RED
+from .ui.hud import ERROR_RED
 from .overlays import CHAR_WIDTH, centred_lines
-from .status import TITLE, loading_text, scene_label
+from .ui.status import TITLE, loading_text, scene_label
 
 
 def load_kind(path: str) -> str | None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .camera import scene_bounds
-from .layout import LINE_HEIGHT, Layout, project
+from .ui.layout import LINE_HEIGHT, Layout, project
 
 VECTOR_COLOURS = {"n": (1.0, 1.0, 1.0), "l": (1.0, 0.85, 0.2), "v": (0.3, 0.9, 1.0), "r": (1.0, 0.35, 0.8),
                   "h": (0.4, 1.0, 0.4)}

@@ -9,7 +9,7 @@ import os
 
 from ..errors import ContextError
 
-from .status import TITLE
+from .ui.status import TITLE
 
 DEFAULT_SIZE = (1280, 800)
 MIN_SIZE = (640, 480)          # the smallest window the layout is made for

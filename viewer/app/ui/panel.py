@@ -1,7 +1,7 @@
 """The imgui control panel and the status bar (imgui-bundle; its Python glfw backend
 draws with PyOpenGL in the window's context, beside moderngl). UI only: every widget
-reads and writes a :class:`~viewer.app.state.Control` or calls an app action; what it
-shows about the app's state comes from one :class:`~viewer.app.status.StatusView`.
+reads and writes a :class:`~viewer.app.controls.Control` or calls an app action; what it
+shows about the app's state comes from one :class:`~viewer.app.ui.status.StatusView`.
 
 The panel is docked on the left (drag its right edge to change its width); the status
 bar is pinned along the bottom, whatever the panel's scroll.
@@ -16,8 +16,8 @@ import os
 
 import numpy as np
 
-from . import state as S
-from . import hud, workbench_ui
+from .. import controls as S
+from . import hud, document_panel as workbench_ui
 from .hud import DIM, ERROR_RED, OK_GREEN
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
 from .status import StatusView
@@ -54,7 +54,7 @@ class Panel:
         self._open_lights: set[int] = set()       # light sections to open on the next frame
         from .plots import Plots
 
-        self.plots = Plots(imgui)                 # the Display and Plots sections (viewer/app/plots.py)
+        self.plots = Plots(imgui)                 # the Display and Plots sections (viewer/app/ui/plots.py)
 
     @property
     def input_pending(self) -> bool:
@@ -379,7 +379,7 @@ class Panel:
             app.load(os.path.expanduser(self.load_path.strip()))
         self._track("button:load")
         imgui.text_colored(DIM, "or drop a .toml / mesh file on the window")
-        from ..resources import asset_path
+        from ...resources import asset_path
 
         try:
             shipped = sorted(f for f in os.listdir(asset_path("scenes")) if f.endswith(".toml"))

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from ..errors import SceneError
-from ..scene import validate_camera
-from .camera import OrbitCamera
-from .state import Control
+from ...errors import SceneError
+from ...scene import validate_camera
+from ..camera import OrbitCamera
+from ..controls import Control
 
 GROUP = "Camera"
 

@@ -1,7 +1,7 @@
 """The panel's document and camera sections, the unsaved-changes question, and the error
 view's legend (imgui). UI only: each widget calls a
 :class:`~viewer.app.workbench.SceneEditing` action or sets a control; the panel
-(:mod:`viewer.app.panel`) calls these functions where the sections sit.
+(:mod:`viewer.app.ui.panel`) calls these functions where the sections sit.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 
 from .camera_controls import GROUP as CAMERA_GROUP
-from .legend import draw_legend, legend_layout
+from ..legend import draw_legend, legend_layout
 
 DIM = (0.7, 0.7, 0.7, 1.0)
 WARN = (1.0, 0.8, 0.35, 1.0)

@@ -21,9 +21,9 @@ import math
 
 import numpy as np
 
-from ..features import TERM_CHOICES
-from ..reference import lighting as L
-from ..tonemap import EXPOSURE_STOPS_LIMIT, TONEMAP_CODES
+from ...features import TERM_CHOICES
+from ...reference import lighting as L
+from ...tonemap import EXPOSURE_STOPS_LIMIT, TONEMAP_CODES
 
 LOBE_SAMPLES = 361
 ATTENUATION_SAMPLES = 256
@@ -81,7 +81,7 @@ def picked_distance(scene, report, light) -> float | None:
 # -- drawing (imgui + ImPlot) ---------------------------------------------------------------
 
 class Plots:
-    """The panel's "Display" and "Plots" sections; one per :class:`~viewer.app.panel.Panel`
+    """The panel's "Display" and "Plots" sections; one per :class:`~viewer.app.ui.panel.Panel`
     (ImPlot keeps its own context beside imgui's)."""
 
     def __init__(self, imgui):

@@ -2,13 +2,13 @@
 3D view, and the help window. Functions of the status view-model, the layout and the
 options (UI only).
 
-The status bar shows :class:`~viewer.app.status.StatusView`'s lines; to show something
+The status bar shows :class:`~viewer.app.ui.status.StatusView`'s lines; to show something
 new, add a field there and a line here.
 """
 
 from __future__ import annotations
 
-from .keymap import help_rows
+from ..keymap import help_rows
 from .layout import STATUS_HEIGHT
 from .status import loading_text
 
