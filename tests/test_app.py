@@ -22,7 +22,7 @@ from frames import assert_frames_agree, frame_tolerance
 
 import viewer
 from viewer import reference
-from viewer.app import keymap as K
+from viewer.app.input import keymap as K
 from viewer.app.controls import ViewOptions
 from viewer.imageio import srgb_encode
 from viewer.renderer import HeadlessRenderer

@@ -20,7 +20,7 @@ from conftest import SCENES
 
 import viewer
 from viewer import resources
-from viewer.app import keymap as K
+from viewer.app.input import keymap as K
 from viewer.app import overlays
 from viewer.app import app as app_module
 from viewer.app import present as present_module

@@ -20,7 +20,7 @@ from viewer import reference
 from viewer.app import controls as S
 from viewer.app.camera import MIN_POLAR_ANGLE, OrbitCamera, scene_bounds
 from viewer.app.errorview import error_stats, heat_colors, heat_legend, render_reference
-from viewer.app.picking import camera_ray, pick, surface_report
+from viewer.app.input.picking import camera_ray, pick, surface_report
 from viewer.features import derive_features
 from viewer.scene import Camera
 from viewer import watch
@@ -411,7 +411,7 @@ def test_one_shininess_limit():
 
 
 def test_help_rows_list_every_binding_once_and_merge_those_that_do_the_same():
-    from viewer.app import keymap as K
+    from viewer.app.input import keymap as K
 
     rows = K.help_rows()
     assert ("Ctrl+Shift+Z / Ctrl+Y", "redo") in rows

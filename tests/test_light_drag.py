@@ -1,14 +1,14 @@
-"""Dragging lights in the view (viewer/app/light_drag.py), GL-free: the maths against the
-pixel convention of viewer/app/picking.py."""
+"""Dragging lights in the view (viewer/app/input/light_drag.py), GL-free: the maths against the
+pixel convention of viewer/app/input/picking.py."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from viewer.app.light_drag import LightDrag, light_at, marker_anchor
-from viewer.app.picking import camera_ray
-from viewer.app.picking import view_pixel as project
+from viewer.app.input.light_drag import LightDrag, light_at, marker_anchor
+from viewer.app.input.picking import camera_ray
+from viewer.app.input.picking import view_pixel as project
 from viewer.scene import Camera, Light
 
 SIZE = (320, 240)

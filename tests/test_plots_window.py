@@ -13,7 +13,7 @@ from conftest import SCENES
 from PIL import Image
 
 import viewer
-from viewer.app import keymap as K
+from viewer.app.input import keymap as K
 from viewer.app.ui.plots import attenuation_curves, lobe_curves, radiance_histogram
 from viewer.features import derive_features
 from viewer.reference import lighting as L

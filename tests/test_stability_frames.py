@@ -376,7 +376,7 @@ def _far_scene_pixel():
 
 def test_picking_agrees_with_the_far_frame(headless):
     """A click on the far scene reports the radiance both renderers put in that pixel."""
-    from viewer.app.picking import pick, surface_report
+    from viewer.app.input.picking import pick, surface_report
     from viewer.features import derive_features
 
     scene, ref, (row, col) = _far_scene_pixel()
@@ -392,7 +392,7 @@ def test_vector_overlay_starts_at_the_picked_pixel_far_away(gl_ctx):
     """The overlay's segments (world space, 3.7e6 from the origin, 1e7 from the eye) are drawn
     where the frame shows the point they start at: within a pixel of the clicked one."""
     from viewer.app.gpu import LineOverlay
-    from viewer.app.picking import pick
+    from viewer.app.input.picking import pick
     from viewer.renderer.gl_helpers import FloatTarget
 
     scene, _, (row, col) = _far_scene_pixel()

@@ -23,7 +23,7 @@ from app_harness import session
 from conftest import ROOT, SCENES
 
 import viewer
-from viewer.app import keymap as K
+from viewer.app.input import keymap as K
 
 # A panel wide enough for a colour's three fields (the Xvfb screen is 1280 wide), and a 3D
 # view wider than 4:3, so the viewer draws the scenes' own cameras (a narrower view widens fov_y).
@@ -196,7 +196,7 @@ def test_a_light_dragged_in_the_view_moves_in_the_saved_file(bench, tmp_path):
     x = X(bench)
     before = app.scene.lights[1].position
     camera = app.camera
-    start = app.layout.to_window(*viewer.app.picking.view_pixel(camera, app.view_size, before))
+    start = app.layout.to_window(*viewer.app.input.picking.view_pixel(camera, app.view_size, before))
     x.move(*start)
     x("mousedown", "1")
     x.move(start[0] + 30, start[1] + 10)
@@ -207,7 +207,7 @@ def test_a_light_dragged_in_the_view_moves_in_the_saved_file(bench, tmp_path):
     x.until(lambda: app.light_drag is None, "the drag ends")
     after = app.scene.lights[1].position
     assert app.camera == camera and app.history.undo_steps == 1        # one drag, one step; no orbit
-    seen = viewer.app.picking.view_pixel(camera, app.view_size, after)
+    seen = viewer.app.input.picking.view_pixel(camera, app.view_size, after)
     np.testing.assert_allclose(app.layout.to_window(*seen), (start[0] + 60, start[1] + 20), atol=1.0)
     x.key_in_view("ctrl+s")
     x.until(lambda: not app.unsaved, "Ctrl+S saves")
@@ -331,8 +331,8 @@ def test_a_directional_lights_handle_turns_it(bench, tmp_path):
     x = X(bench)
     light, before = app.scene.lights[1], app.scene.lights[1].direction
     center, radius = viewer.app.camera.scene_bounds(app.scene)
-    handle = viewer.app.light_drag.marker_anchor(light, center, radius)
-    start = app.layout.to_window(*viewer.app.picking.view_pixel(app.camera, app.view_size, handle))
+    handle = viewer.app.input.light_drag.marker_anchor(light, center, radius)
+    start = app.layout.to_window(*viewer.app.input.picking.view_pixel(app.camera, app.view_size, handle))
     x.move(*start)
     x("mousedown", "1")
     x.move(start[0] + 20, start[1] - 25)

@@ -5,8 +5,8 @@
 ``on_key``, ``on_char``, ``on_drop``, ``on_framebuffer_size``, ``on_window_size`` and
 ``on_focus``, and tests call the same methods. ``frame()`` draws one frame.
 
-The handlers are :mod:`viewer.app.input`, keys :mod:`viewer.app.keymap`, drags
-:mod:`viewer.app.mouse`, overlays :mod:`viewer.app.overlays`, background loads
+The handlers are :mod:`viewer.app.input.dispatch`, keys :mod:`viewer.app.input.keymap`, drags
+:mod:`viewer.app.input.mouse`, overlays :mod:`viewer.app.overlays`, background loads
 and uploads :mod:`viewer.app.loading`, the error view :mod:`viewer.app.error_controller`,
 warming :mod:`viewer.app.prewarm`, the window's arrangement :mod:`viewer.app.ui.layout`, and
 what the UI shows :mod:`viewer.app.ui.status`. Background work posts to one
@@ -33,11 +33,11 @@ from .error_controller import ErrorViewController
 from .errorview import ErrorJob
 from .events import EventQueue
 from .gpu import GpuTimer, LineOverlay, Presenter
-from .input import InputHandlers
+from .input.dispatch import InputHandlers
 from .ui.layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
 from .ui.camera_controls import camera_controls
 from .loading import SceneLoading
-from .picking import pick, surface_report
+from .input.picking import pick, surface_report
 from .present import present
 from .prewarm import Prewarmer
 from .reload import ShaderReloader

@@ -19,7 +19,7 @@ from ..scene import Scene
 from ..scene import load_scene
 from .camera import scene_bounds
 from .history import History
-from .light_drag import LightDrag, light_at
+from .input.light_drag import LightDrag, light_at
 from .loading import LoadJob, load_kind
 
 

@@ -8,7 +8,7 @@ new, add a field there and a line here.
 
 from __future__ import annotations
 
-from ..keymap import help_rows
+from ..input.keymap import help_rows
 from .layout import STATUS_HEIGHT
 from .status import loading_text
 

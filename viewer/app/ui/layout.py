@@ -87,7 +87,7 @@ class Layout:
 
 def project(camera, layout: Layout, world_point) -> tuple[float, float] | None:
     """Window coordinates of a world point (for labels), or None behind the eye."""
-    from ..picking import view_pixel
+    from ..input.picking import view_pixel
 
     pixel = view_pixel(camera, layout.view_size, world_point)
     return layout.to_window(*pixel) if pixel is not None else None

@@ -1,7 +1,7 @@
 """Input dispatch: the handlers the glfw callbacks in :mod:`viewer.app.window` forward to
 (tests call the same methods). Each feeds imgui first, then, unless the panel has the
-mouse or keyboard, the 3D view: keys through :mod:`viewer.app.keymap`, drags through
-:mod:`viewer.app.mouse`. Every event keeps frames coming until imgui has settled.
+mouse or keyboard, the 3D view: keys through :mod:`viewer.app.input.keymap`, drags through
+:mod:`viewer.app.input.mouse`. Every event keeps frames coming until imgui has settled.
 
 :class:`InputHandlers` is mixed into :class:`~viewer.app.app.App`, whose state it reads.
 """

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..scene import Camera, Light
-from .overlays import directional_anchor
+from ...scene import Camera, Light
+from ..overlays import directional_anchor
 from .picking import camera_ray, view_pixel
 
 GRAB_PIXELS = 10.0          # how near a marker (framebuffer pixels) a press grabs it

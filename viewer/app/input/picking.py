@@ -12,11 +12,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..features import SPECULAR_CODES, Features
-from ..reference import lighting as L
-from ..reference.pipeline import LightSet, object_material, shade_surface
-from ..scene import Camera, Scene
-from ..transforms import normal_matrix
+from ...features import SPECULAR_CODES, Features
+from ...reference import lighting as L
+from ...reference.pipeline import LightSet, object_material, shade_surface
+from ...scene import Camera, Scene
+from ...transforms import normal_matrix
 
 # Rays meeting a triangle's plane at |det| below this are parallel to it (no hit).
 PARALLEL_EPSILON = 1e-14
