@@ -13,7 +13,7 @@ import time
 import tracemalloc
 
 import viewer
-from viewer.app.history import History
+from viewer.app.document.history import History
 from viewer.scene_save import write_scene
 
 

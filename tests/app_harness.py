@@ -165,7 +165,7 @@ class StageGate:
     involved. ``frames_in`` counts the frames drawn in each stage (None: no load)."""
 
     def __init__(self, monkeypatch, frames: int):
-        from viewer.app.loading import LoadJob
+        from viewer.app.document.loading import LoadJob
 
         self.frames_in = collections.Counter()
         self._seen = threading.Condition()

@@ -35,7 +35,7 @@ STATUS = (slice(545, 560), slice(0, 300))  # the status bar's first line
 
 def stage_frames(scene_file: str) -> None:
     from app_harness import session
-    from viewer.app.startup import start_loading
+    from viewer.app.document.startup import start_loading
 
     with session(SIZE) as s:
         start = time.perf_counter()

@@ -23,8 +23,8 @@ from viewer.app.errorview import error_stats, heat_colors, heat_legend, render_r
 from viewer.app.input.picking import camera_ray, pick, surface_report
 from viewer.features import derive_features
 from viewer.scene import Camera
-from viewer import watch
-from viewer.watch import SETTLE_NS, FileWatcher
+from viewer.app.document import watch
+from viewer.app.document.watch import SETTLE_NS, FileWatcher
 
 
 def settled(watcher):

@@ -21,7 +21,7 @@ from frames import assert_frames_agree, frame_tolerance
 
 import viewer
 from viewer import reference, resources
-from viewer.watch import SETTLE_NS
+from viewer.app.document.watch import SETTLE_NS
 
 FRAG_OUTPUT = "    frag_color = vec4(shade_surface(v_position, n), 1.0);"
 LAMBERT = "float lambert(vec3 n, vec3 l) {"

@@ -20,8 +20,8 @@ import viewer
 from viewer import lod
 from app_harness import StageGate, private_display, session, viewer_process, xdotool
 from viewer.app.events import EventQueue
-from viewer.app.loading import LoadJob
-from viewer.app.startup import check_scene_file, start_loading
+from viewer.app.document.loading import LoadJob
+from viewer.app.document.startup import check_scene_file, start_loading
 from viewer.app.ui.status import build_status
 from viewer.bench.bigmesh import torus_arrays
 from viewer.errors import SceneError
@@ -272,7 +272,7 @@ def test_a_reading_wants_a_frame_only_now_and_then_an_upload_every_frame(viewer_
     every frame."""
     from types import SimpleNamespace
 
-    from viewer.app import loading
+    from viewer.app.document import loading
 
     app = viewer_session.open(viewer.scene_from_dict({"objects": [{"mesh": "builtin:cube"}]}))
     reading = SimpleNamespace(staged=None, done=threading.Event())

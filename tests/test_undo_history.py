@@ -1,4 +1,4 @@
-"""Undo / redo of scene edits (viewer/app/history.py), GL-free."""
+"""Undo / redo of scene edits (viewer/app/document/history.py), GL-free."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from dataclasses import replace
 from conftest import SCENES
 
 import viewer
-from viewer.app.history import History, same_edits
+from viewer.app.document.history import History, same_edits
 from viewer.scene import Light
 
 

@@ -7,7 +7,7 @@
 
 The handlers are :mod:`viewer.app.input.dispatch`, keys :mod:`viewer.app.input.keymap`, drags
 :mod:`viewer.app.input.mouse`, overlays :mod:`viewer.app.overlays`, background loads
-and uploads :mod:`viewer.app.loading`, the error view :mod:`viewer.app.error_controller`,
+and uploads :mod:`viewer.app.document.loading`, the error view :mod:`viewer.app.error_controller`,
 warming :mod:`viewer.app.prewarm`, the window's arrangement :mod:`viewer.app.ui.layout`, and
 what the UI shows :mod:`viewer.app.ui.status`. Background work posts to one
 :class:`~viewer.app.events.EventQueue` that wakes the loop.
@@ -24,11 +24,11 @@ from ..features import derive_features
 from ..lod import StandIns, moving_scene
 from ..renderer import Renderer
 from ..scene import Scene
-from ..watch import FileWatcher
+from .document.watch import FileWatcher
 from . import overlays
 from . import controls as S
 from .camera import OrbitCamera, framed_for_view, scene_bounds
-from .capture import Screenshots
+from .document.capture import Screenshots
 from .error_controller import ErrorViewController
 from .errorview import ErrorJob
 from .events import EventQueue
@@ -36,14 +36,14 @@ from .gpu import GpuTimer, LineOverlay, Presenter
 from .input.dispatch import InputHandlers
 from .ui.layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
 from .ui.camera_controls import camera_controls
-from .loading import SceneLoading
+from .document.loading import SceneLoading
 from .input.picking import pick, surface_report
 from .present import present
 from .prewarm import Prewarmer
-from .reload import ShaderReloader
+from .document.reload import ShaderReloader
 from .ui.status import Message, build_status
 from .view import ViewDrawer, halves
-from .workbench import SceneEditing
+from .document.editing import SceneEditing
 
 REDRAW_AFTER_INPUT_S = 0.25    # imgui animates hover and active states for a moment after input
 

@@ -31,7 +31,7 @@ def _unit(v) -> np.ndarray:
 
 # The latest scene_bounds answers and what they were computed from: the light markers and
 # labels ask every frame, and a pass over a big mesh's vertices costs seconds at 16 M faces.
-# A few, not one: a background load computes the next scene's (viewer/app/loading.py) while
+# A few, not one: a background load computes the next scene's (viewer/app/document/loading.py) while
 # the window asks for the current one's.
 _known_bounds: list = []       # [(key, (centre, radius))], the newest last
 KNOWN_BOUNDS = 4

@@ -131,11 +131,11 @@ def run(scene_path=None, shader_dir=None, size=None) -> int:
     """``python -m viewer view`` and ``viewer.show``: open the scene (default: the shipped
     default; or anything viewer.inputs.as_scene accepts) and loop until the window closes.
     A scene or mesh file opens the window at once and loads in the background
-    (viewer/app/startup.py); what is cheap to check fails here, before any window opens."""
+    (viewer/app/document/startup.py); what is cheap to check fails here, before any window opens."""
     from ..inputs import as_scene
     from ..scene import default_scene_path
     from .app import App
-    from .startup import start_loading
+    from .document.startup import start_loading
 
     source = default_scene_path() if scene_path is None else scene_path
     started = start_loading(source)

@@ -1,6 +1,6 @@
 """The panel's document and camera sections, the unsaved-changes question, and the error
 view's legend (imgui). UI only: each widget calls a
-:class:`~viewer.app.workbench.SceneEditing` action or sets a control; the panel
+:class:`~viewer.app.document.editing.SceneEditing` action or sets a control; the panel
 (:mod:`viewer.app.ui.panel`) calls these functions where the sections sit.
 """
 

@@ -2,7 +2,7 @@
 unsaved-changes mark and the question before quitting, and lights dragged in the view.
 
 :class:`SceneEditing` is mixed into :class:`~viewer.app.app.App`, whose state it reads.
-Edits are recorded into :class:`~viewer.app.history.History` once each interaction has
+Edits are recorded into :class:`~viewer.app.document.history.History` once each interaction has
 finished (:meth:`SceneEditing.commit_edits`, called after every frame), so a drag of a
 slider or of a light is one step. Saving writes the current view as the scene's
 [camera] through :func:`viewer.scene_save.write_scene` (atomic; a failure is one line in
@@ -14,12 +14,12 @@ from __future__ import annotations
 import os
 from dataclasses import replace
 
-from ..errors import SceneError, ViewerError
-from ..scene import Scene
-from ..scene import load_scene
-from .camera import scene_bounds
+from ...errors import SceneError, ViewerError
+from ...scene import Scene
+from ...scene import load_scene
+from ..camera import scene_bounds
 from .history import History
-from .input.light_drag import LightDrag, light_at
+from ..input.light_drag import LightDrag, light_at
 from .loading import LoadJob, load_kind
 
 
@@ -116,7 +116,7 @@ class SceneEditing:
             self.message(f"not saved: {os.path.basename(self.placeholder)} has not loaded", "error")
             return False
         target = os.path.abspath(os.path.expanduser(path or suggested_save_path(self.scene, self.scene_path)))
-        from ..scene_save import write_scene
+        from ...scene_save import write_scene
 
         self.commit_edits()
         # the user's camera (the orbit's), not the one widened for a narrow window (App.camera)

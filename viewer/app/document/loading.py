@@ -7,7 +7,7 @@ all up (:func:`scene_with_mesh` for a mesh); a big mesh first shows a frame at t
 "drawing", since its first draw holds the window for seconds. Until then the current scene
 stays drawn and orbitable, as during the reading; a failure, reading or uploading, is a
 message, and the current scene stays. The window opening on a file shows a placeholder
-meanwhile (:mod:`viewer.app.startup`).
+meanwhile (:mod:`viewer.app.document.startup`).
 """
 
 from __future__ import annotations
@@ -18,16 +18,16 @@ import threading
 import time
 from dataclasses import replace
 
-from ..errors import ViewerError
-from ..features import derive_features
-from .. import lod
-from ..meshes import MESH_SUFFIXES
-from ..renderer.gpu_mesh import UPLOAD_STEP_BYTES
-from ..scene import Material, Scene, SceneObject, load_scene
-from .camera import scene_bounds
-from .ui.hud import ERROR_RED
-from .overlays import CHAR_WIDTH, centred_lines
-from .ui.status import TITLE, loading_text, scene_label
+from ...errors import ViewerError
+from ...features import derive_features
+from ... import lod
+from ...meshes import MESH_SUFFIXES
+from ...renderer.gpu_mesh import UPLOAD_STEP_BYTES
+from ...scene import Material, Scene, SceneObject, load_scene
+from ..camera import scene_bounds
+from ..ui.hud import ERROR_RED
+from ..overlays import CHAR_WIDTH, centred_lines
+from ..ui.status import TITLE, loading_text, scene_label
 
 
 def load_kind(path: str) -> str | None:
@@ -73,7 +73,7 @@ class LoadJob:
         self.stage, self.fraction = stage, fraction
 
     def _run(self):
-        from ..meshes import reporting_progress
+        from ...meshes import reporting_progress
 
         with reporting_progress(self._progress):
             self._load()
@@ -90,11 +90,11 @@ class LoadJob:
     def _load(self):
         try:
             if self.kind == "mesh":
-                from ..materials import load_file_parts  # a dropped mesh is shown with its own materials
+                from ...materials import load_file_parts  # a dropped mesh is shown with its own materials
 
                 self.result = load_file_parts(os.path.abspath(self.path), ".", True, where=self.path)
             elif self.kind == "mesh scene":
-                from ..inputs import as_scene
+                from ...inputs import as_scene
 
                 self.result = as_scene(self.path)
             else:
@@ -158,7 +158,7 @@ class SceneLoading:
         self.message(f"loading {os.path.basename(path)} ...")
 
     def show_while_loading(self, job: LoadJob) -> None:
-        """Show the current scene, a placeholder (:func:`viewer.app.startup.start_loading`),
+        """Show the current scene, a placeholder (:func:`viewer.app.document.startup.start_loading`),
         until ``job`` has read and uploaded the file it stands for. Meanwhile screenshots wait
         for the file's scene and nothing is saved; a failed load keeps the placeholder."""
         self.placeholder = job.path

@@ -18,9 +18,9 @@ import sys
 import time
 from dataclasses import dataclass
 
-from ..errors import ShaderError
-from ..features import Features
-from ..watch import FileWatcher
+from ...errors import ShaderError
+from ...features import Features
+from .watch import FileWatcher
 
 SHADER_SUFFIXES = (".vert", ".frag", ".glsl", ".geom", ".tesc", ".tese", ".comp", ".inc")
 

@@ -1,6 +1,6 @@
 """Opening the window on a file at once: what is cheap to check is checked before the window
 opens (a bad scene file still ends the command with its one line), the meshes are read in
-the background through the window's own loading path (:mod:`viewer.app.loading`, with its
+the background through the window's own loading path (:mod:`viewer.app.document.loading`, with its
 progress bar), and meanwhile the window shows a placeholder.
 
 The placeholder is the scene file's own scene without its objects: the file's background,
@@ -14,10 +14,10 @@ from __future__ import annotations
 import copy
 import os
 
-from ..errors import MeshError
-from ..inputs import DEFAULT_LIGHT_RIG
-from ..meshes import check_mesh_path, load_mesh
-from ..scene import Scene, load_scene, mesh_field_error
+from ...errors import MeshError
+from ...inputs import DEFAULT_LIGHT_RIG
+from ...meshes import check_mesh_path, load_mesh
+from ...scene import Scene, load_scene, mesh_field_error
 from .loading import LoadJob, load_kind
 
 

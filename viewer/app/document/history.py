@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import replace
 
-from ..scene import Scene
+from ...scene import Scene
 
 HISTORY_LIMIT = 200   # steps kept for undo (the oldest are forgotten first)
 
