@@ -21,9 +21,9 @@ from conftest import SCENES
 import viewer
 from viewer import resources
 from viewer.app.input import keymap as K
-from viewer.app import overlays
+from viewer.app.gl import overlays
 from viewer.app import app as app_module
-from viewer.app import present as present_module
+from viewer.app.gl import present as present_module
 from viewer.app.ui.layout import STATUS_HEIGHT
 
 LAMBERT_BODY = "    return max(dot(n, l), 0.0);"

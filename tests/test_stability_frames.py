@@ -391,7 +391,7 @@ def test_picking_agrees_with_the_far_frame(headless):
 def test_vector_overlay_starts_at_the_picked_pixel_far_away(gl_ctx):
     """The overlay's segments (world space, 3.7e6 from the origin, 1e7 from the eye) are drawn
     where the frame shows the point they start at: within a pixel of the clicked one."""
-    from viewer.app.gpu import LineOverlay
+    from viewer.app.gl.pieces import LineOverlay
     from viewer.app.input.picking import pick
     from viewer.renderer.gl_helpers import FloatTarget
 

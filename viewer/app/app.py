@@ -6,9 +6,9 @@
 ``on_focus``, and tests call the same methods. ``frame()`` draws one frame.
 
 The handlers are :mod:`viewer.app.input.dispatch`, keys :mod:`viewer.app.input.keymap`, drags
-:mod:`viewer.app.input.mouse`, overlays :mod:`viewer.app.overlays`, background loads
+:mod:`viewer.app.input.mouse`, overlays :mod:`viewer.app.gl.overlays`, background loads
 and uploads :mod:`viewer.app.document.loading`, the error view :mod:`viewer.app.error_controller`,
-warming :mod:`viewer.app.prewarm`, the window's arrangement :mod:`viewer.app.ui.layout`, and
+warming :mod:`viewer.app.gl.prewarm`, the window's arrangement :mod:`viewer.app.ui.layout`, and
 what the UI shows :mod:`viewer.app.ui.status`. Background work posts to one
 :class:`~viewer.app.events.EventQueue` that wakes the loop.
 """
@@ -25,24 +25,24 @@ from ..lod import StandIns, moving_scene
 from ..renderer import Renderer
 from ..scene import Scene
 from .document.watch import FileWatcher
-from . import overlays
+from .gl import overlays
 from . import controls as S
 from .camera import OrbitCamera, framed_for_view, scene_bounds
 from .document.capture import Screenshots
 from .error_controller import ErrorViewController
 from .errorview import ErrorJob
 from .events import EventQueue
-from .gpu import GpuTimer, LineOverlay, Presenter
+from .gl.pieces import GpuTimer, LineOverlay, Presenter
 from .input.dispatch import InputHandlers
 from .ui.layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
 from .ui.camera_controls import camera_controls
 from .document.loading import SceneLoading
 from .input.picking import pick, surface_report
-from .present import present
-from .prewarm import Prewarmer
+from .gl.present import present
+from .gl.prewarm import Prewarmer
 from .document.reload import ShaderReloader
 from .ui.status import Message, build_status
-from .view import ViewDrawer, halves
+from .gl.view import ViewDrawer, halves
 from .document.editing import SceneEditing
 
 REDRAW_AFTER_INPUT_S = 0.25    # imgui animates hover and active states for a moment after input

@@ -26,7 +26,7 @@ from ...renderer.gpu_mesh import UPLOAD_STEP_BYTES
 from ...scene import Material, Scene, SceneObject, load_scene
 from ..camera import scene_bounds
 from ..ui.hud import ERROR_RED
-from ..overlays import CHAR_WIDTH, centred_lines
+from ..gl.overlays import CHAR_WIDTH, centred_lines
 from ..ui.status import TITLE, loading_text, scene_label
 
 

@@ -1,6 +1,6 @@
 """Moving lights in the view. GL-free float64.
 
-Every light has a marker (viewer/app/overlays.py): a point light's at its position, a
+Every light has a marker (viewer/app/gl/overlays.py): a point light's at its position, a
 directional light's arrow handle outside the scene's bounding sphere, pointing the way
 the light travels towards its centre. Pressing within :data:`GRAB_PIXELS` of a marker grabs it; dragging moves
 the marker in the plane through it that faces the camera (the grab point stays under the
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...scene import Camera, Light
-from ..overlays import directional_anchor
+from ..gl.overlays import directional_anchor
 from .picking import camera_ray, view_pixel
 
 GRAB_PIXELS = 10.0          # how near a marker (framebuffer pixels) a press grabs it

@@ -6,9 +6,9 @@ to the uber shader's last good program (:meth:`ShaderReloader.resolve`).
 
 from __future__ import annotations
 
-from ..errors import ShaderError
-from ..features import derive_features
-from .gpu import ViewTarget
+from ...errors import ShaderError
+from ...features import derive_features
+from .pieces import ViewTarget
 
 MAX_VIEW_BYTES = 1 << 30       # the window target (plus MSAA) stays under 1 GiB: fewer samples if needed
 

@@ -13,10 +13,10 @@ import os
 
 import numpy as np
 
-from ..renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
-from ..resources import shader_dir
-from ..shaders import ShaderSource, stage_sources
-from ..transforms import translation
+from ...renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
+from ...resources import shader_dir
+from ...shaders import ShaderSource, stage_sources
+from ...transforms import translation
 
 
 class ViewTarget:
@@ -57,7 +57,7 @@ class Presenter:
 
     def draw(self, texture, mode: int = 0, exposure_stops: float = 0.0, tonemap: str = "clamp") -> None:
         """``mode`` 0: linear radiance through the display transform (shaders/present.frag)."""
-        from ..tonemap import TONEMAP_CODES
+        from ...tonemap import TONEMAP_CODES
 
         self.ctx.disable(self.ctx.DEPTH_TEST | self.ctx.BLEND | self.ctx.CULL_FACE)
         texture.use(location=0)

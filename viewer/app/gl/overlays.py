@@ -1,15 +1,15 @@
 """What is drawn over the 3D view: light markers, the picked point's vectors, the split
 divider and their labels. Plain functions of the scene, the view and the options: they
 return geometry (world-space line vertices) and text positions; the app draws them
-clipped to the 3D view (:mod:`viewer.app.gpu` lines, imgui text).
+clipped to the 3D view (:mod:`viewer.app.gl.pieces` lines, imgui text).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .camera import scene_bounds
-from .ui.layout import LINE_HEIGHT, Layout, project
+from ..camera import scene_bounds
+from ..ui.layout import LINE_HEIGHT, Layout, project
 
 VECTOR_COLOURS = {"n": (1.0, 1.0, 1.0), "l": (1.0, 0.85, 0.2), "v": (0.3, 0.9, 1.0), "r": (1.0, 0.35, 0.8),
                   "h": (0.4, 1.0, 0.4)}

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import time
 
-from ..errors import ShaderError
-from ..features import derive_features
-from .gpu import ViewTarget
+from ...errors import ShaderError
+from ...features import derive_features
+from .pieces import ViewTarget
 
 PREWARM_AFTER_INPUT_S = 1.0
 PREWARM_AFTER_RELOAD_S = 5.0
