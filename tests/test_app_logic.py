@@ -19,7 +19,7 @@ from conftest import SCENES
 from viewer import reference
 from viewer.app import controls as S
 from viewer.app.camera import MIN_POLAR_ANGLE, OrbitCamera, scene_bounds
-from viewer.app.errorview import error_stats, heat_colors, heat_legend, render_reference
+from viewer.app.errorview.comparison import error_stats, heat_colors, heat_legend, render_reference
 from viewer.app.input.picking import camera_ray, pick, surface_report
 from viewer.features import derive_features
 from viewer.scene import Camera

@@ -1,11 +1,11 @@
-"""The error view's colour bar (viewer/app/legend.py), GL-free."""
+"""The error view's colour bar (viewer/app/errorview/legend.py), GL-free."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from viewer.app.errorview import HEAT_RANGE, heat_colors
-from viewer.app.legend import BAR_SLICES, legend_layout
+from viewer.app.errorview.comparison import HEAT_RANGE, heat_colors
+from viewer.app.errorview.legend import BAR_SLICES, legend_layout
 
 
 def test_a_tick_at_every_decade_where_the_heat_map_puts_it():

@@ -7,7 +7,7 @@
 
 The handlers are :mod:`viewer.app.input.dispatch`, keys :mod:`viewer.app.input.keymap`, drags
 :mod:`viewer.app.input.mouse`, overlays :mod:`viewer.app.gl.overlays`, background loads
-and uploads :mod:`viewer.app.document.loading`, the error view :mod:`viewer.app.error_controller`,
+and uploads :mod:`viewer.app.document.loading`, the error view :mod:`viewer.app.errorview.controller`,
 warming :mod:`viewer.app.gl.prewarm`, the window's arrangement :mod:`viewer.app.ui.layout`, and
 what the UI shows :mod:`viewer.app.ui.status`. Background work posts to one
 :class:`~viewer.app.events.EventQueue` that wakes the loop.
@@ -29,8 +29,8 @@ from .gl import overlays
 from . import controls as S
 from .camera import OrbitCamera, framed_for_view, scene_bounds
 from .document.capture import Screenshots
-from .error_controller import ErrorViewController
-from .errorview import ErrorJob
+from .errorview.controller import ErrorViewController
+from .errorview.comparison import ErrorJob
 from .events import EventQueue
 from .gl.pieces import GpuTimer, LineOverlay, Presenter
 from .input.dispatch import InputHandlers

@@ -1,5 +1,5 @@
 """The GPU-vs-reference error of a frame, per pixel: the one definition that the tests
-(tests/frames.py) and the viewer's error view (viewer/app/errorview.py) use.
+(tests/frames.py) and the viewer's error view (viewer/app/errorview/comparison.py) use.
 
     e = max over R, G, B of |L_gpu - L_ref| / max(1, |L_ref|)
 

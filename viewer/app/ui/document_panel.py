@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 
 from .camera_controls import GROUP as CAMERA_GROUP
-from ..legend import draw_legend, legend_layout
+from ..errorview.legend import draw_legend, legend_layout
 
 DIM = (0.7, 0.7, 0.7, 1.0)
 WARN = (1.0, 0.8, 0.35, 1.0)

@@ -1,5 +1,5 @@
 """The error view's colour bar, drawn in the view: the heat map's log scale with a tick
-and a label at every decade (viewer/app/errorview.py's HEAT_RANGE and colours).
+and a label at every decade (viewer/app/errorview/comparison.py's HEAT_RANGE and colours).
 
 :func:`legend_layout` is GL-free (rectangles and labels in window coordinates); the
 panel draws them with imgui's draw list.
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errorview import HEAT_RANGE, heat_colors
+from .comparison import HEAT_RANGE, heat_colors
 
 BAR_WIDTH = 14            # window units
 BAR_MARGIN = 12           # from the view's right, top and bottom edges

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 
-from .errorview import ErrorJob, heat_colors
+from .comparison import ErrorJob, heat_colors
 
 ERROR_VIEW_SETTLE_S = 0.25     # the reference waits until the view is still this long
 

@@ -13,11 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..features import Features
-from ..reference import silhouette_mask
-from ..reference.compare import pixel_error
-from ..reference.pipeline import render_frame
-from ..scene import Camera, Scene
+from ...features import Features
+from ...reference import silhouette_mask
+from ...reference.compare import pixel_error
+from ...reference.pipeline import render_frame
+from ...scene import Camera, Scene
 
 # The heat map's log scale: errors at or below the first value are black, at or above
 # the second white. float32 shading agrees with float64 to ~1e-6; silhouettes differ by O(1).
