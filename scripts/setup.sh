@@ -17,7 +17,7 @@ have_lib libGL.so.1 || need="$need libgl1"
     || ls /usr/lib/*/dri/swrast_dri.so >/dev/null 2>&1 || need="$need libgl1-mesa-dri libegl-mesa0"
 command -v python3 >/dev/null 2>&1 || need="$need python3"
 python3 -c "import venv, ensurepip" >/dev/null 2>&1 || need="$need python3-venv"
-# A C compiler and Python's headers build viewer/_mesh_kernels/ (the big-mesh passes).
+# A C compiler and Python's headers build viewer/mesh/_mesh_kernels/ (the big-mesh passes).
 command -v cc >/dev/null 2>&1 || need="$need gcc libc6-dev"
 python3 -c "import os, sysconfig; raise SystemExit(not os.path.exists(os.path.join(sysconfig.get_paths()['include'], 'Python.h')))" \
     >/dev/null 2>&1 || need="$need python3-dev"

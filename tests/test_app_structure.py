@@ -24,7 +24,7 @@ def import_graph() -> dict[str, set[str]]:
             if name.endswith(".py"):
                 path = os.path.join(folder, name)
                 modules[_module_name(path)] = path
-            elif name.endswith(".c"):  # a compiled module's sources (viewer/_mesh_kernels/): imports nothing of ours
+            elif name.endswith(".c"):  # a compiled module's sources (viewer/mesh/_mesh_kernels/): imports nothing of ours
                 modules[_module_name(folder + ".py")] = None
     graph = {}
     for module, path in modules.items():

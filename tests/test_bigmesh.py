@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 import viewer
-from viewer import mesh_analysis, meshes, reference
+from viewer.mesh import analysis as mesh_analysis, meshes
+from viewer import reference
 from viewer.errors import MeshError
 from viewer.reference import silhouette_mask
 from viewer.bench.bigmesh import torus_arrays

@@ -12,7 +12,7 @@ from PIL import Image
 
 import viewer
 from app_harness import StageGate, session
-from viewer import lod
+from viewer.mesh import standins as lod
 from viewer.bench.bigmesh import torus_arrays
 from viewer.mesh_readers import write_binary_ply
 from viewer.app.ui.status import build_status

@@ -1,5 +1,5 @@
 """The triangles of a frame that can cover a sample (viewer/renderer/coverage.py, the C pass of
-viewer/_mesh_kernels/coverage.c): the pass follows its definition, never drops a triangle whose
+viewer/mesh/_mesh_kernels/coverage.c): the pass follows its definition, never drops a triangle whose
 box reaches a sample centre, and frames drawn from what it keeps equal the whole mesh's, pixel
 for pixel, in the hard cases (near plane, eye inside, far from the origin, mirrored, deferred).
 """
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import viewer
-from viewer import mesh_analysis
+from viewer.mesh import analysis as mesh_analysis
 from viewer.bench.bigmesh import torus_arrays
 from viewer.mesh_readers import write_binary_ply
 from viewer.renderer import coverage

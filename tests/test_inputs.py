@@ -14,7 +14,8 @@ from frames import assert_frames_agree, frame_tolerance
 from material_fixtures import coloured_ply, three_group_obj
 
 import viewer
-from viewer import meshes, notebook, reference
+from viewer.mesh import meshes
+from viewer import notebook, reference
 from viewer.bench.bigmesh import torus_arrays
 from viewer.inputs import DEFAULT_LIGHT_RIG, as_scene, framing_camera
 

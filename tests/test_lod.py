@@ -1,11 +1,11 @@
-"""Stand-ins for big meshes while the camera moves (viewer/lod.py), on modest meshes."""
+"""Stand-ins for big meshes while the camera moves (viewer/mesh/standins.py), on modest meshes."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from viewer import lod, meshes
+from viewer.mesh import standins as lod, meshes
 from viewer.bench.bigmesh import torus_arrays
 from viewer.scene import Scene, SceneObject
 

@@ -1,11 +1,11 @@
-"""The C passes (viewer/_mesh_kernels/) against their definitions written in NumPy here."""
+"""The C passes (viewer/mesh/_mesh_kernels/) against their definitions written in NumPy here."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from viewer import mesh_analysis, meshes
+from viewer.mesh import analysis as mesh_analysis, meshes
 from viewer.bench.bigmesh import torus_arrays
 
 

@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 from conftest import mutated_bytes
 
 import viewer
-from viewer import materials, meshes
+from viewer import materials
+from viewer.mesh import meshes
 from viewer.bench.bigmesh import torus_arrays
 from viewer.errors import MeshError
 from viewer.inputs import mesh_scene

@@ -21,5 +21,5 @@ def test_wheel_contains_shaders_and_assets(tmp_path):
                      "viewer/assets/meshes/trefoil.obj", "viewer/reference/pipeline.py",
                      "viewer/shaders/downsample.frag", "viewer/bench/peer_worker.py", "viewer/bench/workload.py"):
         assert required in names, required
-    # the big-mesh passes, compiled from viewer/_mesh_kernels/ as the wheel is built
-    assert any(n.startswith("viewer/_mesh_kernels.") and n.endswith((".so", ".pyd")) for n in names), sorted(names)
+    # the big-mesh passes, compiled from viewer/mesh/_mesh_kernels/ as the wheel is built
+    assert any(n.startswith("viewer/mesh/_mesh_kernels.") and n.endswith((".so", ".pyd")) for n in names), sorted(names)

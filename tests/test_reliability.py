@@ -168,7 +168,7 @@ def test_out_of_range_indices_and_no_faces(tmp_path):
     (tmp_path / "oob.toml").write_text('[[objects]]\nmesh = "oob.obj"\n')
     with pytest.raises(SceneError, match="oob.obj"):
         viewer.load_scene(str(tmp_path / "oob.toml"))
-    from viewer.meshes import validate_arrays
+    from viewer.mesh.meshes import validate_arrays
     from viewer.errors import MeshError
 
     with pytest.raises(MeshError, match="out of range"):
@@ -180,7 +180,8 @@ def test_out_of_range_indices_and_no_faces(tmp_path):
 def test_mesh_too_large_for_memory_is_refused_in_one_line(tmp_path, monkeypatch):
     """No fixed face cap: a mesh is refused when its estimated load exceeds the available
     memory (faked here at 1 GiB), before its arrays are read, in one line naming the file."""
-    from viewer import mesh_readers, meshes
+    from viewer import mesh_readers
+    from viewer.mesh import meshes
     from viewer.errors import MeshError
     from viewer.mesh_readers import write_binary_ply
 

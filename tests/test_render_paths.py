@@ -8,8 +8,9 @@ import pytest
 from conftest import scene_id, shipped_scenes
 
 import viewer
-from viewer import meshes, reference
-from viewer.mesh_analysis import coherent_order, encloses_volume
+from viewer.mesh import meshes
+from viewer import reference
+from viewer.mesh.analysis import coherent_order, encloses_volume
 from viewer.reference import silhouette_mask
 from viewer.renderer.uniforms import materials_dtype
 from viewer.scene import MAX_LIGHTS, Light

@@ -10,7 +10,7 @@ from conftest import shipped_scenes
 
 import viewer
 from viewer import SceneError, scene_from_dict
-from viewer.meshes import load_mesh
+from viewer.mesh.meshes import load_mesh
 
 MINIMAL = "[[objects]]\nmesh = \"builtin:cube\"\n"
 
@@ -133,7 +133,7 @@ def test_flat_and_smooth_normals():
 
 def test_thin_sheet_normals_do_not_vanish():
     """Two faces back to back: their normals cancel; the vertex keeps a face's normal."""
-    from viewer.meshes import build_mesh
+    from viewer.mesh.meshes import build_mesh
 
     positions = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
     mesh = build_mesh(positions, np.array([[0, 1, 2], [0, 2, 1]]), smooth=True)

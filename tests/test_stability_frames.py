@@ -21,7 +21,7 @@ import viewer
 from viewer import reference
 from viewer.bench.distance import telephoto_scene
 from viewer.errors import SceneError
-from viewer.meshes import Mesh
+from viewer.mesh.meshes import Mesh
 from viewer.reference import lighting as L
 from viewer.scene import Light
 
@@ -252,7 +252,7 @@ def test_zero_length_normals_fall_back_to_the_facing_face_normal(headless, specu
     use the triangle's normal turned towards the eye, i.e. flat shading."""
     flat = _sphere_scene(None)
     flat.objects[0].smooth = False
-    flat.objects[0].geometry = viewer.meshes.load_mesh("builtin:sphere_coarse", ".", smooth=False)
+    flat.objects[0].geometry = viewer.mesh.meshes.load_mesh("builtin:sphere_coarse", ".", smooth=False)
     g = flat.objects[0].geometry
     zero = _sphere_scene(Mesh(g.positions, np.zeros_like(g.normals), g.indices))
     ref, buffers = reference.render_buffers(flat, specular=specular)

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import viewer
-from viewer import lod
+from viewer.mesh import standins as lod
 from app_harness import StageGate, private_display, session, viewer_process, xdotool
 from viewer.app.events import EventQueue
 from viewer.app.document.loading import LoadJob

@@ -10,7 +10,7 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 
-from viewer import meshes
+from viewer.mesh import meshes
 from viewer.bench.bigmesh import torus_arrays
 from viewer.renderer import HeadlessRenderer, analysis_policy, draw
 from viewer.renderer.gpu_mesh import VERTEX_BYTES, GpuMesh, analyse_for_upload

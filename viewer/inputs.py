@@ -22,7 +22,7 @@ import os
 
 import numpy as np
 
-from . import mesh_analysis
+from .mesh import analysis as mesh_analysis
 from .errors import MeshError, SceneError
 from .scene import Camera, Light, Material, Part, Scene, SceneObject, load_scene
 
@@ -81,7 +81,7 @@ def _trimesh_object(mesh) -> SceneObject:
 
 
 def _array_object(vertices, faces, normals=None, colours=None) -> SceneObject:
-    from .meshes import build_mesh, Mesh, validate_arrays
+    from .mesh.meshes import build_mesh, Mesh, validate_arrays
     from .textures import srgb_to_linear
 
     where = "<arrays>"

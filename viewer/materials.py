@@ -321,7 +321,7 @@ def _finite_uvs(uv: np.ndarray, where: str) -> np.ndarray:
 
 
 # Parts read from files, by (path, mtime, size): a reloaded scene or a file dropped again
-# reuses them. Big meshes are not kept, as in viewer/meshes.py: their arrays would stay
+# reuses them. Big meshes are not kept, as in viewer/mesh/meshes.py: their arrays would stay
 # alive beside every later load (a 4M-face coloured PLY's parts are 114 MiB; 183 through trimesh).
 _PARTS_CACHE: dict[tuple, tuple] = {}
 PARTS_CACHE_ENTRIES = 16
@@ -329,8 +329,8 @@ PARTS_CACHE_ENTRIES = 16
 
 def read_file_parts(path: str) -> list[FilePart]:
     """The parts of the mesh file at ``path`` (cached by path, modification time and size,
-    up to :data:`viewer.meshes.FILE_CACHE_MAX_FACES` faces)."""
-    from .meshes import FILE_CACHE_MAX_FACES
+    up to :data:`viewer.mesh.meshes.FILE_CACHE_MAX_FACES` faces)."""
+    from .mesh.meshes import FILE_CACHE_MAX_FACES
 
     st = os.stat(path)
     key = (path, st.st_mtime_ns, st.st_size)
@@ -347,7 +347,7 @@ def read_file_parts(path: str) -> list[FilePart]:
 def mesh_parts(parts: list[FilePart], smooth: bool, name: str, where: str):
     """(whole Mesh, [(part Mesh, Material, part name)]): normals are computed on the whole, so
     they stay smooth across part boundaries; each part keeps the vertices its faces use."""
-    from .meshes import build_mesh, validate_arrays
+    from .mesh.meshes import build_mesh, validate_arrays
 
     offsets = np.cumsum([0] + [len(p.positions) for p in parts])
     positions = np.concatenate([p.positions for p in parts])
@@ -369,7 +369,7 @@ def mesh_parts(parts: list[FilePart], smooth: bool, name: str, where: str):
 
 
 def _sub_mesh(mesh, start: int, stop: int, name: str):
-    from .meshes import Mesh
+    from .mesh.meshes import Mesh
 
     faces = mesh.indices[start:stop]
     used = np.flatnonzero(np.bincount(faces.ravel(), minlength=mesh.vertex_count))
@@ -382,8 +382,8 @@ def _sub_mesh(mesh, start: int, stop: int, name: str):
 
 def load_file_parts(spec: str, base_dir: str, smooth: bool, where: str | None = None):
     """(whole Mesh, [Part]) of the mesh file ``spec`` (relative to ``base_dir``), its materials
-    taken from the file; the same checks and messages as :func:`viewer.meshes.load_mesh`."""
-    from .meshes import check_mesh_path
+    taken from the file; the same checks and messages as :func:`viewer.mesh.meshes.load_mesh`."""
+    from .mesh.meshes import check_mesh_path
 
     path = check_mesh_path(spec, base_dir)
     whole, parts = mesh_parts(read_file_parts(path), smooth, os.path.basename(path), path)

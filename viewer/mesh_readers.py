@@ -7,7 +7,7 @@ working copy of the file, no trimesh import); an OBJ's v/f lines by two C passes
 PLY numbers by one C pass over the text, ASCII STL through the OBJ kernels; an STL's
 corners at one position become one vertex. Anything these readers do not recognise
 (polygons other than triangles, extra list properties, a PLY naming a texture file) returns
-``None`` and is read through trimesh by :mod:`viewer.meshes` and :mod:`viewer.materials`.
+``None`` and is read through trimesh by :mod:`viewer.mesh.meshes` and :mod:`viewer.materials`.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .errors import MeshError
-from .mesh_analysis import _kernels  # the compiled passes (mesh_analysis says how to build them)
-from .mesh_analysis import weld_positions
+from .mesh.analysis import _kernels  # the compiled passes (mesh_analysis says how to build them)
+from .mesh.analysis import weld_positions
 
 _PLY_TYPES = {
     "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
@@ -370,7 +370,7 @@ def read_stl(path: str):
 def merge_corners(corners: np.ndarray):
     """(positions, faces (F, 3) int32) of a triangle soup's corners (3F, 3), the corners at
     one position made one vertex, the first of them kept: the weld by which build_mesh sums
-    smooth normals (viewer/mesh_analysis.py, weld_positions), so the normals, and the image,
+    smooth normals (viewer/mesh/analysis.py, weld_positions), so the normals, and the image,
     are the soup's; a closed STL keeps about a sixth of its 3F vertices."""
     weld = weld_positions(corners)
     first = weld == np.arange(len(weld), dtype=np.int32)

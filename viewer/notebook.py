@@ -32,7 +32,7 @@ SHININESS_MAX_EXPONENT = 4       # the shininess slider runs from 10^0 to 10^4
 def scene_of(x) -> Scene:
     """A Scene from a Scene, a scene path (.toml), a mesh path, a trimesh.Trimesh or
     (vertices, faces) arrays; a bare mesh gets a framing camera and one light over the eye."""
-    from .meshes import build_mesh, load_mesh
+    from .mesh.meshes import build_mesh, load_mesh
     from .scene import load_scene
 
     if isinstance(x, Scene):

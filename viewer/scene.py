@@ -16,7 +16,7 @@ import numpy as np
 
 from . import rules, transforms
 from .errors import MeshError, SceneError
-from .meshes import Mesh, load_mesh, resolve_mesh_path
+from .mesh.meshes import Mesh, load_mesh, resolve_mesh_path
 from .surface import Material, Part
 from .table_reader import TableReader
 from .textures import WARNING_CONTEXT

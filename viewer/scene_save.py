@@ -27,7 +27,7 @@ import tomlkit.items
 
 from .errors import OutputError, SceneError
 from .imageio import _atomic_write
-from .meshes import resolve_mesh_path
+from .mesh.meshes import resolve_mesh_path
 from .scene import MATERIAL_FIELDS, Scene, scene_from_dict
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from .meshes import Mesh
+from .mesh.meshes import Mesh
 from .textures import MAP_NAMES, Texture
 
 RGB = tuple[float, float, float]

@@ -21,7 +21,7 @@ import time
 from collections import deque
 
 from ..features import derive_features
-from ..lod import StandIns, moving_scene
+from ..mesh.standins import StandIns, moving_scene
 from ..renderer import Renderer
 from ..scene import Scene
 from .document.watch import FileWatcher

@@ -189,7 +189,7 @@ def worker(kind: str, path: str, out: str) -> int:
                 renderer.render(scene, camera=camera, out=image)
                 times.append(time.perf_counter() - start)
             result["moving_frame_s"] = sorted(times)[len(times) // 2]
-            from viewer import lod
+            from viewer.mesh import standins as lod
 
             mesh = scene.objects[0].geometry
             if lod.needs_stand_in(mesh):  # what the viewer draws while orbiting, at its window size

@@ -118,7 +118,7 @@ def _worker_viewer():
 
     import viewer
     from viewer.features import derive_features
-    from viewer.meshes import Mesh
+    from viewer.mesh.meshes import Mesh
     from viewer.renderer import HeadlessRenderer
 
     workload = _workload()

@@ -97,7 +97,7 @@ def study_overhead(args) -> list[str]:
     G-buffer pass plus lighting pass)."""
     import numpy as np
 
-    from viewer import meshes
+    from viewer.mesh import meshes
     from viewer.features import derive_features
     from viewer.renderer import HeadlessRenderer
 
@@ -244,7 +244,7 @@ def study_scaling(args) -> list[str]:
     is the lighting's cost."""
     import numpy as np
 
-    from viewer import meshes
+    from viewer.mesh import meshes
     from viewer.features import derive_features
     from viewer.renderer import HeadlessRenderer
 

@@ -18,10 +18,10 @@ FOV_Y = 40.0
 def bench_meshes(quick_mesh: bool = False):
     """name -> viewer Mesh. The icosphere has 20,480 faces; the torus 512 x 160 x 2 = 163,840.
 
-    viewer.meshes.torus winds its triangles clockwise seen from outside (front faces inward;
+    viewer.mesh.meshes.torus winds its triangles clockwise seen from outside (front faces inward;
     two-sided lighting hides that); the benchmark's torus is wound the usual way round, as
     the peers expect (pyrender culls back faces)."""
-    from viewer import meshes
+    from viewer.mesh import meshes
 
     if quick_mesh:  # the test: tiny meshes, same code paths
         return {"icosphere2": meshes.load_mesh("builtin:icosphere2", ".")}

@@ -7,7 +7,7 @@
     gl_helpers.py  the full-screen triangle, float32 targets, releasing framebuffers safely
 
 The GL-free mesh analysis the renderer uses (welding, closed meshes, triangle order) is
-:mod:`viewer.mesh_analysis`.
+:mod:`viewer.mesh.analysis`.
 """
 
 from __future__ import annotations

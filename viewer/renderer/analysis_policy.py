@@ -1,4 +1,4 @@
-"""When a big mesh's upload analyses pay (viewer/mesh_analysis.py): the coherent triangle order
+"""When a big mesh's upload analyses pay (viewer/mesh/analysis.py): the coherent triangle order
 and the closed-mesh test behind back-face culling, chosen per mesh from its size, the frames a
 renderer expects to draw of it and the pixels of its frames. The figures are llvmpipe's on this
 machine (docs/speed.md); :class:`viewer.renderer.draw.Renderer` asks.

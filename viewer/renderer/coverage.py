@@ -3,7 +3,7 @@
 llvmpipe runs the vertex stage, the clip test and the triangle setup of every triangle on one
 thread, before it learns that a triangle smaller than a pixel covers no sample, or that a back
 face is culled: at a few faces a pixel that is most of a frame. :class:`CoveringTriangles`
-drops those triangles first, on the CPU (viewer.mesh_analysis.covering_triangles, a C pass
+drops those triangles first, on the CPU (viewer.mesh.analysis.covering_triangles, a C pass
 with bounds on the GL's own rounding), and draws the rest from an index buffer of its own:
 the same pixels, fewer triangles. The filtered list is kept while the camera, the object's
 transform and the frame size stay the same (a slider drag, a screenshot of a still view).
@@ -18,7 +18,7 @@ import os
 
 import numpy as np
 
-from ..mesh_analysis import COVERING_MAX_FRAME, COVERING_WORK_BYTES, covering_triangles
+from ..mesh.analysis import COVERING_MAX_FRAME, COVERING_WORK_BYTES, covering_triangles
 
 # Frames are filtered where the mesh has at least COVERING_MIN_DENSITY faces a pixel (and
 # COVERING_MIN_FACES faces): there most triangles miss every sample centre. Below it the pass

@@ -7,7 +7,7 @@ import threading
 
 import numpy as np
 
-from ..mesh_analysis import coherent_order, interleave
+from ..mesh.analysis import coherent_order, interleave
 
 VERTEX_BYTES = 24  # a vertex row: position - centre, normal, float32
 # Bytes a stepped upload fills per frame: about 7 ms of interleaving and buffer writes on
@@ -145,7 +145,7 @@ class GpuMesh:
 
 def analyse_for_upload(mesh, reorder: bool = True) -> tuple:
     """(face order or None, vertex order or None, indices to upload, closed): the analyses of
-    :mod:`viewer.mesh_analysis` a GpuMesh needs; GL-free, so a thread can run them."""
+    :mod:`viewer.mesh.analysis` a GpuMesh needs; GL-free, so a thread can run them."""
     return (*triangle_order(mesh, reorder), mesh.closed)
 
 
@@ -159,7 +159,7 @@ def triangle_order(mesh, reorder: bool) -> tuple:
 
 def _interleaved(mesh, center, vertex_order=None, start: int = 0, stop: int | None = None) -> np.ndarray:
     """(V, 6) float32 rows (position - centre, normal), in ``vertex_order`` if given, rows
-    ``start:stop`` of it (all by default): :func:`viewer.mesh_analysis.interleave`."""
+    ``start:stop`` of it (all by default): :func:`viewer.mesh.analysis.interleave`."""
     return interleave(mesh.positions, mesh.normals, center, vertex_order, start, stop)
 
 

@@ -20,8 +20,8 @@ from dataclasses import replace
 
 from ...errors import ViewerError
 from ...features import derive_features
-from ... import lod
-from ...meshes import MESH_SUFFIXES
+from ...mesh import standins as lod
+from ...mesh.meshes import MESH_SUFFIXES
 from ...renderer.gpu_mesh import UPLOAD_STEP_BYTES
 from ...scene import Material, Scene, SceneObject, load_scene
 from ..camera import scene_bounds
@@ -73,7 +73,7 @@ class LoadJob:
         self.stage, self.fraction = stage, fraction
 
     def _run(self):
-        from ...meshes import reporting_progress
+        from ...mesh.meshes import reporting_progress
 
         with reporting_progress(self._progress):
             self._load()

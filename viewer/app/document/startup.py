@@ -16,7 +16,7 @@ import os
 
 from ...errors import MeshError
 from ...inputs import DEFAULT_LIGHT_RIG
-from ...meshes import check_mesh_path, load_mesh
+from ...mesh.meshes import check_mesh_path, load_mesh
 from ...scene import Scene, load_scene, mesh_field_error
 from .loading import LoadJob, load_kind
 

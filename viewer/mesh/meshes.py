@@ -19,10 +19,10 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from .errors import MeshError
-from . import mesh_analysis
-from .mesh_analysis import weld_positions
-from .mesh_readers import check_fits, read_direct
+from ..errors import MeshError
+from . import analysis as mesh_analysis
+from .analysis import weld_positions
+from ..mesh_readers import check_fits, read_direct
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 
@@ -94,7 +94,7 @@ class Mesh:
 
     @cached_property
     def closed(self) -> bool:
-        """:func:`viewer.mesh_analysis.encloses_volume` of this mesh: whether a renderer may
+        """:func:`viewer.mesh.analysis.encloses_volume` of this mesh: whether a renderer may
         cull its back faces. Computed once, when first asked."""
         return mesh_analysis.encloses_volume(self.positions, self.indices, self.weld, self.bounds)
 

@@ -31,13 +31,13 @@ def needs_stand_in(mesh: Mesh) -> bool:
 
 def simplify(mesh: Mesh, faces: int | None = None) -> Mesh:
     """A quadric-error simplification of ``mesh`` to about ``faces`` triangles, with smooth
-    normals of its own (:func:`viewer.meshes.build_mesh`); ``stats["simplified_from"]`` is
+    normals of its own (:func:`viewer.mesh.meshes.build_mesh`); ``stats["simplified_from"]`` is
     the exact mesh's face count."""
     return _stand_in(mesh, *_simplified_arrays(mesh.positions, mesh.indices, _target(mesh, faces)))
 
 
 # What the child process of simplify_apart runs: the folder and the face count are its arguments.
-CHILD_CODE = "import sys; from viewer.lod import simplify_files; simplify_files(sys.argv[1], int(sys.argv[2]))"
+CHILD_CODE = "import sys; from viewer.mesh.standins import simplify_files; simplify_files(sys.argv[1], int(sys.argv[2]))"
 
 
 def simplify_apart(mesh: Mesh, faces: int | None = None) -> Mesh:

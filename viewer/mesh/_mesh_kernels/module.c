@@ -1,4 +1,4 @@
-/* The module viewer._mesh_kernels: its method table, and the id checks every file uses. */
+/* The module viewer.mesh._mesh_kernels: its method table, and the id checks every file uses. */
 #include "kernels.h"
 
 PyObject *mk_raise_bad(Bad bad, int64_t count)
@@ -39,7 +39,7 @@ static PyMethodDef methods[] = {
 };
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_mesh_kernels",
-                                    "The O(n) passes over a big mesh (viewer/mesh_analysis.py wraps them).", -1,
+                                    "The O(n) passes over a big mesh (viewer/mesh/analysis.py wraps them).", -1,
                                     methods, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__mesh_kernels(void)

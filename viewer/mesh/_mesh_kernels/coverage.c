@@ -8,7 +8,7 @@
  *     -> triangles kept, written to the start of out in their order
  * (extent: the largest |q| of any row; width and height at most MAX_FRAME.)
  * Vertex row i of the GL buffer holds q = float32(p_v - centre), v = order[i] (or i): the
- * values the GL transforms, recomputed here exactly (viewer/mesh_analysis.py interleave).
+ * values the GL transforms, recomputed here exactly (viewer/mesh/analysis.py interleave).
  * Each is taken to window coordinates in double, x = (c_x / c_w + 1) W / 2 (y likewise),
  * c = mvp (q, 1), with a bound e on how far the GL's own float32 arithmetic can land from it
  * (error_bound). A triangle is dropped only where no GL could draw a fragment of it:

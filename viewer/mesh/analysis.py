@@ -1,9 +1,9 @@
 """GL-free analysis of triangle meshes: welding, vertex normals, the closed-mesh test, the
 vertex buffer's rows, a cache-friendly order.
 
-Used by :mod:`viewer.meshes` (smooth normals across seams) and the renderer (back-face
+Used by :mod:`viewer.mesh.meshes` (smooth normals across seams) and the renderer (back-face
 culling of closed meshes, the rows and the triangle order uploaded to the GPU). The passes
-are C (viewer/_mesh_kernels/, the GIL released); this module checks their inputs and states
+are C (viewer/mesh/_mesh_kernels/, the GIL released); this module checks their inputs and states
 their definitions.
 """
 
@@ -14,7 +14,7 @@ import numpy as np
 try:
     from . import _mesh_kernels as _kernels
 except ImportError as error:  # a source tree nobody built: say how to build it
-    raise ImportError("viewer._mesh_kernels (viewer/_mesh_kernels/*.c) is not built: run `sh scripts/setup.sh`, "
+    raise ImportError("viewer.mesh._mesh_kernels (viewer/mesh/_mesh_kernels/*.c) is not built: run `sh scripts/setup.sh`, "
                       "or `pip install -e .` with a C compiler and Python's headers") from error
 
 # A piece encloses a volume when it exceeds this fraction of its bounding cube's (rounding
@@ -24,7 +24,7 @@ MIN_PIECE_VOLUME = 1e-9
 MAX_KERNEL_VERTICES = 2**31
 ALL_HASH_BITS = 2**64 - 1
 # covering_triangles' work per vertex row (a sample range and a window position), and the
-# largest frame width or height it takes (its sample ranges are int16): viewer/_mesh_kernels/coverage.c.
+# largest frame width or height it takes (its sample ranges are int16): viewer/mesh/_mesh_kernels/coverage.c.
 COVERING_WORK_BYTES = _kernels.COVERING_WORK_BYTES
 COVERING_MAX_FRAME = _kernels.COVERING_MAX_FRAME
 
@@ -63,7 +63,7 @@ def encloses_volume(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray
     :func:`bounds`), so front faces point outward. A ray
     from an eye outside such a surface enters it through a front face before it can reach a
     back face, so with the depth test, culling back faces changes no pixel.
-    One pass in C (viewer/_mesh_kernels/closed.c): edges filed per vertex, union-find pieces.
+    One pass in C (viewer/mesh/_mesh_kernels/closed.c): edges filed per vertex, union-find pieces.
     """
     positions, wide = _coordinates(positions)
     indices, indices_wide = _triangles(indices)
