@@ -6,7 +6,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 import viewer
-from viewer.imageio import srgb_encode, write_png
+from viewer.io.images import srgb_encode, write_png
 
 ROOT = os.path.join(os.path.dirname(__file__), "..")
 NAMES = ["diffuse_only", "diffuse_specular", "phong", "blinn", "coloured_lights", "many_lights",

@@ -8,7 +8,7 @@ sys.path.insert(0, sys.argv[1])
 import numpy as np
 import viewer
 from viewer.mesh import analysis as ma, meshes
-from viewer.mesh_readers import read_binary_ply
+from viewer.io.mesh_readers import read_binary_ply
 path = sys.argv[2]
 def best(fn, n=5):
     ts = []

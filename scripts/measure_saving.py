@@ -14,7 +14,7 @@ import tracemalloc
 
 import viewer
 from viewer.app.document.history import History
-from viewer.scene_save import write_scene
+from viewer.io.scene_save import write_scene
 
 
 def main() -> None:

@@ -24,7 +24,7 @@ import viewer
 from viewer import reference
 from viewer.app.input import keymap as K
 from viewer.app.controls import ViewOptions
-from viewer.imageio import srgb_encode
+from viewer.io.images import srgb_encode
 from viewer.renderer import HeadlessRenderer
 
 DEFAULT = os.path.join(SCENES, "default.toml")

@@ -333,7 +333,7 @@ def test_scene_signature_sees_a_change_of_every_field():
 
 @pytest.mark.parametrize("umask,mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
 def test_outputs_get_the_mode_an_ordinary_write_gives(tmp_path, umask, mode):
-    from viewer.imageio import write_npy, write_png
+    from viewer.io.images import write_npy, write_png
 
     image = np.zeros((2, 3, 4), dtype=np.float32)
     previous = os.umask(umask)

@@ -14,7 +14,7 @@ from viewer import reference
 from viewer.errors import MeshError
 from viewer.reference import silhouette_mask
 from viewer.bench.bigmesh import torus_arrays
-from viewer.mesh_readers import read_binary_ply, read_binary_stl, write_binary_ply
+from viewer.io.mesh_readers import read_binary_ply, read_binary_stl, write_binary_ply
 
 SCENE = """[render]
 size = [120, 100]
@@ -351,9 +351,9 @@ def test_obj_lines_that_cannot_be_read_are_named(tmp_path, text, line):
 
 
 def test_a_dropped_geometry_only_ply_takes_the_direct_reader(tmp_path):
-    """Opening a mesh file in the viewer reads its own materials (viewer/materials.py); a PLY
+    """Opening a mesh file in the viewer reads its own materials (viewer/io/materials.py); a PLY
     with nothing but positions has none, so it is read directly, as stored, like a scene's."""
-    from viewer import materials
+    from viewer.io import materials
 
     positions, faces = torus_arrays(32, 16)
     path = str(tmp_path / "scan.ply")

@@ -30,7 +30,7 @@ def test_render_png_and_npy(tmp_path):
     assert img.shape == (64, 96, 4) and img.dtype == np.float32
     pixels = np.asarray(Image.open(png))
     assert pixels.shape == (64, 96, 3)
-    from viewer.imageio import srgb_encode
+    from viewer.io.images import srgb_encode
 
     np.testing.assert_array_equal(pixels, srgb_encode(img[..., :3]))
 

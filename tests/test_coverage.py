@@ -12,7 +12,7 @@ import pytest
 import viewer
 from viewer.mesh import analysis as mesh_analysis
 from viewer.bench.bigmesh import torus_arrays
-from viewer.mesh_readers import write_binary_ply
+from viewer.io.mesh_readers import write_binary_ply
 from viewer.renderer import coverage
 from viewer.scene import Camera
 from viewer.transforms import look_at, perspective

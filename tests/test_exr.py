@@ -6,7 +6,7 @@ import numpy as np
 import OpenEXR
 from test_cli import DEFAULT, run
 
-from viewer.imageio import read_exr, write_exr
+from viewer.io.images import read_exr, write_exr
 
 
 def test_exr_round_trips_every_float32_value(tmp_path):

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from viewer.imageio import PNG_ZLIB_LEVEL, encode_png, write_png
+from viewer.io.images import PNG_ZLIB_LEVEL, encode_png, write_png
 from viewer.tonemap import display_pixels_exact
 
 

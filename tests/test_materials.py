@@ -17,9 +17,9 @@ from material_fixtures import (coloured_ply, scene_dict, textured_glb, three_gro
 import viewer
 from viewer import reference
 from viewer.features import derive_features
-from viewer.materials import metallic_roughness_material, parse_mtl
+from viewer.io.materials import metallic_roughness_material, parse_mtl
 from viewer.reference.texture import sample_bilinear
-from viewer.textures import MAX_TEXTURE_SIDE, load_texture, srgb_to_linear
+from viewer.io.textures import MAX_TEXTURE_SIDE, load_texture, srgb_to_linear
 
 
 def load(folder, mesh, **kw):

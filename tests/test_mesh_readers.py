@@ -1,5 +1,5 @@
-"""The direct PLY and STL readers (viewer/mesh_readers.py) where a file's materials are taken
-(viewer/materials.py) and where a scene names the file: what trimesh read before, values as
+"""The direct PLY and STL readers (viewer/io/mesh_readers.py) where a file's materials are taken
+(viewer/io/materials.py) and where a scene names the file: what trimesh read before, values as
 written, one clear line for bad input."""
 
 from __future__ import annotations
@@ -13,14 +13,14 @@ from hypothesis import strategies as st
 from conftest import mutated_bytes
 
 import viewer
-from viewer import materials
+from viewer.io import materials
 from viewer.mesh import meshes
 from viewer.bench.bigmesh import torus_arrays
 from viewer.errors import MeshError
 from viewer.inputs import mesh_scene
-from viewer.mesh_readers import merge_corners, read_ascii_stl, read_ply, read_stl
+from viewer.io.mesh_readers import merge_corners, read_ascii_stl, read_ply, read_stl
 from viewer.scene import Part, SceneObject
-from viewer.textures import srgb_to_linear
+from viewer.io.textures import srgb_to_linear
 
 RGB = [("red", "uchar", "u1"), ("green", "uchar", "u1"), ("blue", "uchar", "u1")]
 RGBA = RGB + [("alpha", "uchar", "u1")]
@@ -67,7 +67,7 @@ def write_ply(path, fmt, positions, faces, extra=(), values=None, comments="", f
 
 
 def trimesh_parts(path):
-    """The parts as the trimesh path made them (viewer/materials.py before the direct readers)."""
+    """The parts as the trimesh path made them (viewer/io/materials.py before the direct readers)."""
     import trimesh
 
     return materials.parts_from_trimesh(trimesh.load(path, process=False), path)

@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 import viewer
 from viewer import SceneError, scene_from_dict
 from viewer.errors import OutputError
-from viewer.imageio import write_npy, write_png
+from viewer.io.images import write_npy, write_png
 
 DEFAULT = os.path.join(SCENES, "default.toml")
 FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -180,10 +180,10 @@ def test_out_of_range_indices_and_no_faces(tmp_path):
 def test_mesh_too_large_for_memory_is_refused_in_one_line(tmp_path, monkeypatch):
     """No fixed face cap: a mesh is refused when its estimated load exceeds the available
     memory (faked here at 1 GiB), before its arrays are read, in one line naming the file."""
-    from viewer import mesh_readers
+    from viewer.io import mesh_readers
     from viewer.mesh import meshes
     from viewer.errors import MeshError
-    from viewer.mesh_readers import write_binary_ply
+    from viewer.io.mesh_readers import write_binary_ply
 
     path = tmp_path / "big.ply"
     positions, faces = meshes.icosphere(3)

@@ -16,7 +16,7 @@ import viewer
 from viewer import SceneError
 from viewer.errors import OutputError
 from viewer.scene import Camera, Light, SceneObject, validate_camera
-from viewer.scene_save import scene_toml
+from viewer.io.scene_save import scene_toml
 
 SMALL = (64, 48)
 

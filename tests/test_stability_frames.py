@@ -221,7 +221,7 @@ def test_scale_and_position_do_not_change_the_image(headless, case):
 def test_many_bright_lights_stay_finite_and_clamp_in_the_png(headless, tmp_path):
     from PIL import Image
 
-    from viewer.imageio import srgb_encode, write_png
+    from viewer.io.images import srgb_encode, write_png
 
     scene = load_hard("many_lights")
     assert len(scene.lights) == 64

@@ -26,7 +26,7 @@ from viewer.app.ui.status import build_status
 from viewer.bench.bigmesh import torus_arrays
 from viewer.errors import SceneError
 from viewer.inputs import as_scene
-from viewer.mesh_readers import write_binary_ply
+from viewer.io.mesh_readers import write_binary_ply
 from viewer.renderer import HeadlessRenderer
 
 BACKGROUND = (0.1, 0.2, 0.3)

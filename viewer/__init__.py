@@ -44,7 +44,7 @@ def __getattr__(name):
 
         return getattr(renderer, name)
     if name == "save_scene":  # tomlkit loads when a scene is first saved
-        from .scene_save import save_scene
+        from .io.scene_save import save_scene
 
         return save_scene
     if name == "reference":

@@ -130,7 +130,7 @@ def _small_pages_for_new_arrays() -> None:
 def cmd_render(args) -> int:
     _small_pages_for_new_arrays()
     from .features import derive_features
-    from .imageio import image_writer, write_npy
+    from .io.images import image_writer, write_npy
     from .inputs import as_scene
     from .tonemap import check_exposure
 

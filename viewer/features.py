@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass, replace
 
 from .errors import ViewerError
 from .scene import MAX_LIGHTS, Scene
-from .textures import MAP_NAMES
+from .io.textures import MAP_NAMES
 
 SPECULAR_CODES = {"none": 0, "phong": 1, "blinn": 2}
 # Term views: one term of L_o drawn alone (TERM_VIEW in shaders/lighting.glsl). "all" is the

@@ -46,7 +46,7 @@ def as_scene(x, size=None) -> Scene:
         path = os.fspath(x)
         if path.lower().endswith(".toml"):
             return load_scene(path)
-        from .materials import load_file_parts
+        from .io.materials import load_file_parts
 
         geometry, parts = load_file_parts(os.path.abspath(path), ".", True, where=path)
         return mesh_scene(SceneObject(mesh=path, geometry=geometry, materials="file", parts=parts), size)
@@ -72,7 +72,7 @@ def with_geometry(scene: Scene) -> Scene:
 
 
 def _trimesh_object(mesh) -> SceneObject:
-    from .materials import mesh_parts, parts_from_trimesh
+    from .io.materials import mesh_parts, parts_from_trimesh
 
     where = f"<{type(mesh).__name__}>"
     geometry, parts = mesh_parts(parts_from_trimesh(mesh, where), True, where, where)
@@ -82,7 +82,7 @@ def _trimesh_object(mesh) -> SceneObject:
 
 def _array_object(vertices, faces, normals=None, colours=None) -> SceneObject:
     from .mesh.meshes import build_mesh, Mesh, validate_arrays
-    from .textures import srgb_to_linear
+    from .io.textures import srgb_to_linear
 
     where = "<arrays>"
     try:

@@ -19,7 +19,7 @@ from .errors import MeshError, SceneError
 from .mesh.meshes import Mesh, load_mesh, resolve_mesh_path
 from .surface import Material, Part
 from .table_reader import TableReader
-from .textures import WARNING_CONTEXT
+from .io.textures import WARNING_CONTEXT
 
 SPECULAR_MODELS = ("phong", "blinn")
 SHADING_MODES = ("fragment", "vertex")
@@ -328,7 +328,7 @@ def mesh_field_error(exc: MeshError, file: str | None, field: str) -> SceneError
 def resolve_geometry(obj: SceneObject, base_dir: str, where: str | None = None) -> None:
     """Load ``obj.mesh`` into ``obj.geometry`` (and, with ``materials = "file"``, its parts)."""
     if obj.materials == "file" and not obj.mesh.startswith("builtin:"):
-        from .materials import load_file_parts  # (and the OBJ/MTL readers) only where a file's materials are used
+        from .io.materials import load_file_parts  # (and the OBJ/MTL readers) only where a file's materials are used
 
         obj.geometry, obj.parts = load_file_parts(obj.mesh, base_dir, obj.smooth, where)
     else:

@@ -1,6 +1,6 @@
 """What a surface is made of: a :class:`Material` (factors, maps, vertex colours) and a
 :class:`Part` (one material's triangles of an object whose materials come from its file).
-Plain data shared by the scene (viewer/scene.py) and the file readers (viewer/materials.py).
+Plain data shared by the scene (viewer/scene.py) and the file readers (viewer/io/materials.py).
 """
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from .mesh.meshes import Mesh
-from .textures import MAP_NAMES, Texture
+from .io.textures import MAP_NAMES, Texture
 
 RGB = tuple[float, float, float]
 
@@ -16,7 +16,7 @@ RGB = tuple[float, float, float]
 @dataclass
 class Material:
     """k_a, k_d, k_s, shininess; optionally maps that multiply them (k_d = kd kd_map(uv) and
-    so on, viewer/textures.py) and ``vertex_colors``: k_d also times the mesh's vertex colours."""
+    so on, viewer/io/textures.py) and ``vertex_colors``: k_d also times the mesh's vertex colours."""
 
     ka: RGB = (1.0, 1.0, 1.0)
     kd: RGB = (0.8, 0.8, 0.8)

@@ -256,7 +256,7 @@ def add_arguments(parser) -> None:
 def run(args, size) -> int:
     """``python -m viewer sweep``: validate everything, render every cell, then write."""
     from .bench.progress import Progress
-    from .imageio import _atomic_write, write_npy
+    from .io.images import _atomic_write, write_npy
     from .tonemap import check_exposure
 
     exposure = check_exposure(args.exposure)

@@ -73,7 +73,7 @@ def render_turntable(scene, count: int, size=None, features=None, reference: boo
 def run(args, scene, features, shader_dir) -> int:
     """``render --turntable N``: validate the outputs, render with a progress bar, then write."""
     from .bench.progress import Progress
-    from .imageio import animation_writer, write_npy
+    from .io.images import animation_writer, write_npy
     from .tonemap import display_pixels
 
     count = check_frame_count(args.turntable)

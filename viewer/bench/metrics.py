@@ -11,7 +11,7 @@ Regions (all from the ground truth, so every variant is judged on the same pixel
              the specular lobe inside its 10% contour, where cheap shading fails first.
 
 Linear errors are per channel on L_e (not clamped); 8-bit errors compare the sRGB
-encodings of clamp(L_e, 0, 1) (viewer.imageio.srgb_encode), as the PNG would show them.
+encodings of clamp(L_e, 0, 1) (viewer.io.images.srgb_encode), as the PNG would show them.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..imageio import srgb_encode
+from ..io.images import srgb_encode
 
 HIGHLIGHT_S = 0.1
 # "Off" in 8 bits: more than one code value (one code is rounding, two are visible in gradients).

@@ -226,7 +226,7 @@ t4 = time.perf_counter()
 from viewer.features import derive_features
 img = r.render(scene, features=derive_features(scene))
 t5 = time.perf_counter()
-from viewer.imageio import write_png
+from viewer.io.images import write_png
 write_png(%r, img)
 t6 = time.perf_counter()
 print(json.dumps({"import numpy": t1 - t0, "load scene (+ meshes)": t2 - t1, "import moderngl + renderer": t3 - t2,

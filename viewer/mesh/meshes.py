@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import MeshError
 from . import analysis as mesh_analysis
 from .analysis import weld_positions
-from ..mesh_readers import check_fits, read_direct
+from ..io.mesh_readers import check_fits, read_direct
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 

@@ -194,7 +194,7 @@ class Renderer:
         self._release_textures()
 
     def gl_texture(self, texture):
-        """The RGBA32F GL texture of a :class:`~viewer.textures.Texture` (None: one white
+        """The RGBA32F GL texture of a :class:`~viewer.io.textures.Texture` (None: one white
         texel), made once. shaders/texture.glsl reads it with texelFetch: no GL filtering."""
         key = id(texture)
         hit = self._textures.get(key)

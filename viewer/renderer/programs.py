@@ -12,7 +12,7 @@ import os
 from .. import resources
 from ..features import Features
 from ..shaders import ShaderSource, compile_program
-from ..textures import MAP_NAMES
+from ..io.textures import MAP_NAMES
 from .coverage import PLAIN_VERTEX_STAGES, vertex_stage_digest
 from .uniforms import capacity_defines
 

@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from ...errors import OutputError, ViewerError
-from ...imageio import write_npy, write_png
+from ...io.images import write_npy, write_png
 
 
 def next_screenshot_stem(directory: str) -> str:

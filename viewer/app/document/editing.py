@@ -5,7 +5,7 @@ unsaved-changes mark and the question before quitting, and lights dragged in the
 Edits are recorded into :class:`~viewer.app.document.history.History` once each interaction has
 finished (:meth:`SceneEditing.commit_edits`, called after every frame), so a drag of a
 slider or of a light is one step. Saving writes the current view as the scene's
-[camera] through :func:`viewer.scene_save.write_scene` (atomic; a failure is one line in
+[camera] through :func:`viewer.io.scene_save.write_scene` (atomic; a failure is one line in
 the status bar and the old file stays as it was).
 """
 
@@ -116,7 +116,7 @@ class SceneEditing:
             self.message(f"not saved: {os.path.basename(self.placeholder)} has not loaded", "error")
             return False
         target = os.path.abspath(os.path.expanduser(path or suggested_save_path(self.scene, self.scene_path)))
-        from ...scene_save import write_scene
+        from ...io.scene_save import write_scene
 
         self.commit_edits()
         # the user's camera (the orbit's), not the one widened for a narrow window (App.camera)

@@ -90,7 +90,7 @@ class LoadJob:
     def _load(self):
         try:
             if self.kind == "mesh":
-                from ...materials import load_file_parts  # a dropped mesh is shown with its own materials
+                from ...io.materials import load_file_parts  # a dropped mesh is shown with its own materials
 
                 self.result = load_file_parts(os.path.abspath(self.path), ".", True, where=self.path)
             elif self.kind == "mesh scene":
@@ -119,7 +119,7 @@ def scene_with_mesh(scene: Scene, path: str, mesh, parts=()) -> Scene:
     new = scene.copy()
     new.objects = [SceneObject(mesh=path, material=material, geometry=mesh, materials="file" if parts else "scene",
                                parts=list(parts), mesh_file=os.path.abspath(path))]
-    new.path = new.source_text = None  # saved, it is a new file (viewer/scene_save.py)
+    new.path = new.source_text = None  # saved, it is a new file (viewer/io/scene_save.py)
     return new
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...imageio import srgb_encode
+from ...io.images import srgb_encode
 from . import overlays
 
 

@@ -1,5 +1,5 @@
 /* Shared by the files of viewer/mesh/_mesh_kernels/, the C passes over a big mesh that
- * viewer/mesh/analysis.py and viewer/mesh_readers.py wrap (their docstrings give the
+ * viewer/mesh/analysis.py and viewer/io/mesh_readers.py wrap (their docstrings give the
  * definitions): NumPy arrays arrive through the buffer protocol, C-contiguous, with their
  * element widths passed alongside (checked by the wrappers). The GIL is released while a pass
  * runs, so a loading or analysis thread leaves the window drawing.

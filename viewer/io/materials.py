@@ -14,7 +14,7 @@ texture coordinates, vertex colours and a :class:`~viewer.scene.Material`. The m
   ``baseColorTexture`` -> kd_map; a metallic-roughness texture is not used (the factors are).
 - Vertex colours (PLY, OFF, a trimesh with ColorVisuals): sRGB (8-bit c as c/255; a PLY's
   float colours as written), decoded, multiply k_d. PLY and STL are read without trimesh
-  (viewer/mesh_readers.py).
+  (viewer/io/mesh_readers.py).
 
 Bad material input never stops a mesh from loading: one warning line names the file, and
 the documented fallback applies (a default material, a map dropped, UVs set to 0).
@@ -29,11 +29,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .errors import MeshError
+from ..errors import MeshError
 from .mesh_readers import read_ply, read_stl
-from .obj_files import MtlMaterial, parse_mtl, read_obj
-from .rules import MAX_SHININESS
-from .surface import Material, Part
+from .obj_mtl import MtlMaterial, parse_mtl, read_obj
+from ..rules import MAX_SHININESS
+from ..surface import Material, Part
 from .textures import COLOUR_MAPS, Texture, image_values, load_texture, srgb_to_linear, texture_from_array, warn
 
 MAX_FILE_SHININESS = 1e4       # glTF roughness 0 would be a mirror (s infinite)
@@ -330,7 +330,7 @@ PARTS_CACHE_ENTRIES = 16
 def read_file_parts(path: str) -> list[FilePart]:
     """The parts of the mesh file at ``path`` (cached by path, modification time and size,
     up to :data:`viewer.mesh.meshes.FILE_CACHE_MAX_FACES` faces)."""
-    from .mesh.meshes import FILE_CACHE_MAX_FACES
+    from ..mesh.meshes import FILE_CACHE_MAX_FACES
 
     st = os.stat(path)
     key = (path, st.st_mtime_ns, st.st_size)
@@ -347,7 +347,7 @@ def read_file_parts(path: str) -> list[FilePart]:
 def mesh_parts(parts: list[FilePart], smooth: bool, name: str, where: str):
     """(whole Mesh, [(part Mesh, Material, part name)]): normals are computed on the whole, so
     they stay smooth across part boundaries; each part keeps the vertices its faces use."""
-    from .mesh.meshes import build_mesh, validate_arrays
+    from ..mesh.meshes import build_mesh, validate_arrays
 
     offsets = np.cumsum([0] + [len(p.positions) for p in parts])
     positions = np.concatenate([p.positions for p in parts])
@@ -369,7 +369,7 @@ def mesh_parts(parts: list[FilePart], smooth: bool, name: str, where: str):
 
 
 def _sub_mesh(mesh, start: int, stop: int, name: str):
-    from .mesh.meshes import Mesh
+    from ..mesh.meshes import Mesh
 
     faces = mesh.indices[start:stop]
     used = np.flatnonzero(np.bincount(faces.ravel(), minlength=mesh.vertex_count))
@@ -383,7 +383,7 @@ def _sub_mesh(mesh, start: int, stop: int, name: str):
 def load_file_parts(spec: str, base_dir: str, smooth: bool, where: str | None = None):
     """(whole Mesh, [Part]) of the mesh file ``spec`` (relative to ``base_dir``), its materials
     taken from the file; the same checks and messages as :func:`viewer.mesh.meshes.load_mesh`."""
-    from .mesh.meshes import check_mesh_path
+    from ..mesh.meshes import check_mesh_path
 
     path = check_mesh_path(spec, base_dir)
     whole, parts = mesh_parts(read_file_parts(path), smooth, os.path.basename(path), path)

@@ -7,7 +7,7 @@ working copy of the file, no trimesh import); an OBJ's v/f lines by two C passes
 PLY numbers by one C pass over the text, ASCII STL through the OBJ kernels; an STL's
 corners at one position become one vertex. Anything these readers do not recognise
 (polygons other than triangles, extra list properties, a PLY naming a texture file) returns
-``None`` and is read through trimesh by :mod:`viewer.mesh.meshes` and :mod:`viewer.materials`.
+``None`` and is read through trimesh by :mod:`viewer.mesh.meshes` and :mod:`viewer.io.materials`.
 """
 
 from __future__ import annotations
@@ -18,9 +18,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .errors import MeshError
-from .mesh.analysis import _kernels  # the compiled passes (mesh_analysis says how to build them)
-from .mesh.analysis import weld_positions
+from ..errors import MeshError
+from ..mesh.analysis import _kernels  # the compiled passes (mesh_analysis says how to build them)
+from ..mesh.analysis import weld_positions
 
 _PLY_TYPES = {
     "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
@@ -385,7 +385,7 @@ def read_obj_geometry(path: str):
     """(positions (V, 3) float64, faces (T, 3) int64) of an OBJ file's ``v`` and ``f``
     statements, polygons as fans, in two C passes over its text (count, then fill): the
     geometry a plain ``mesh = "x.obj"`` draws (vt, vn, usemtl and groups are skipped; a
-    mesh's own materials are read by viewer/obj_files.py). Numbers as written, in float64."""
+    mesh's own materials are read by viewer/io/obj_mtl.py). Numbers as written, in float64."""
     with open(path, "rb") as f:
         text = f.read()
     if not text.endswith(b"\n"):

@@ -1,5 +1,5 @@
 """OBJ and MTL files read as written: the ``usemtl`` groups of an OBJ and the materials of
-its MTL libraries, as plain numbers and image paths (viewer/materials.py makes Materials of them).
+its MTL libraries, as plain numbers and image paths (viewer/io/materials.py makes Materials of them).
 
 trimesh is not used for these: it drops every material name when one MTL value is malformed,
 and keeps colours as 8-bit. Bad MTL input is one warning line (naming the file and line) and
@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import MeshError
-from .rules import MAX_SHININESS
+from ..errors import MeshError
+from ..rules import MAX_SHININESS
 from .textures import warn
 
 MTL_COLOURS = {"ka": "ka", "kd": "kd", "ks": "ks"}

@@ -16,13 +16,13 @@ import zlib
 
 import numpy as np
 
-from .errors import OutputError
+from ..errors import OutputError
 
 
 def srgb_encode(linear: np.ndarray, exposure_stops: float = 0.0, tonemap: str = "clamp") -> np.ndarray:
     """8-bit sRGB of the tone-mapped L (viewer/tonemap.py; by default clamp(L, 0, 1)):
     12.92 c below 0.0031308, else 1.055 c^(1/2.4) - 0.055."""
-    from .tonemap import display_pixels
+    from ..tonemap import display_pixels
 
     return display_pixels(linear, exposure_stops, tonemap)
 

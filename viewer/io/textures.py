@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import one_line
+from ..errors import one_line
 
 # A side longer than this is refused (GL_MAX_TEXTURE_SIZE is at least 16384 on llvmpipe;
 # 8192^2 float32 RGBA texels are already 1 GiB).

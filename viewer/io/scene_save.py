@@ -9,7 +9,7 @@ added or removed, matched to the old ones by content so each keeps its comments.
 with no text (built in code, or from a dropped mesh) is written in full.
 
 Before anything is written the new text is read back by the loader and must give a scene
-equal to the one saved; the write is atomic (viewer/imageio.py), so a failure leaves the
+equal to the one saved; the write is atomic (viewer/io/images.py), so a failure leaves the
 old file as it was.
 """
 
@@ -25,10 +25,10 @@ import numpy as np
 import tomlkit
 import tomlkit.items
 
-from .errors import OutputError, SceneError
-from .imageio import _atomic_write
-from .mesh.meshes import resolve_mesh_path
-from .scene import MATERIAL_FIELDS, Scene, scene_from_dict
+from ..errors import OutputError, SceneError
+from .images import _atomic_write
+from ..mesh.meshes import resolve_mesh_path
+from ..scene import MATERIAL_FIELDS, Scene, scene_from_dict
 
 
 def _plain(value):
