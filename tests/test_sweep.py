@@ -10,7 +10,7 @@ from test_cli import run
 
 import viewer
 from viewer.errors import ViewerError
-from viewer.sweep import grid_layout, parse_variation
+from viewer.figures.sweep import grid_layout, parse_variation
 from viewer.tonemap import display_pixels
 
 DEFAULT = f"{SCENES}/default.toml"

@@ -12,7 +12,7 @@ from test_cli import DEFAULT, run
 
 import viewer
 from viewer.scene import Camera
-from viewer.turntable import orbit_camera, turntable_cameras
+from viewer.figures.turntable import orbit_camera, turntable_cameras
 
 SIZE = "64x48"
 
@@ -108,7 +108,7 @@ def test_the_orbit_turns_about_up_through_the_target():
 def test_a_turntable_frame_is_a_render_from_the_orbit_camera(headless):
     scene = viewer.load_scene(DEFAULT)
     turned = turntable_cameras(scene.camera, 8)[3]
-    from viewer.turntable import render_turntable
+    from viewer.figures.turntable import render_turntable
 
     frames = {}
     render_turntable(scene, 8, (40, 30), on_frame=lambda k, image: frames.setdefault(k, image.copy()),

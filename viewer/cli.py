@@ -88,7 +88,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _sweep_arguments(parser) -> None:
-    from .sweep import add_arguments
+    from .figures.sweep import add_arguments
 
     add_arguments(parser)
     parser.add_argument("--size", type=_size, help="cell size WxH (default: the scene's)")
@@ -146,7 +146,7 @@ def cmd_render(args) -> int:
     if args.reference:
         features = features.with_(uber=False)
     if args.turntable is not None:
-        from .turntable import run
+        from .figures.turntable import run
 
         return run(args, scene, features, shader_dir)
     write = image_writer(args.output, args.exposure, args.tonemap)
@@ -194,7 +194,7 @@ def cmd_view(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .sweep import run
+    from .figures.sweep import run
 
     return run(args, args.size)
 

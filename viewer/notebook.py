@@ -19,7 +19,7 @@ import os
 import numpy as np
 
 from .scene import Camera, Light, Scene, SceneObject
-from .turntable import orbit_camera, rotate_eye
+from .figures.turntable import orbit_camera, rotate_eye
 
 # Radians of orbit per pixel dragged; zoom factor per wheel step (jupyter-rfb's dy ~ 100 a notch).
 ORBIT_PER_PIXEL = 0.01

@@ -11,8 +11,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from .errors import ViewerError
-from .scene import Camera
+from ..errors import ViewerError
+from ..scene import Camera
 
 MAX_FRAMES = 3600
 FRAMES_PER_SECOND = 25   # 40 ms a frame: GIF delays are whole centiseconds
@@ -54,12 +54,12 @@ def render_turntable(scene, count: int, size=None, features=None, reference: boo
     size = tuple(size or scene.render.size)
     cameras = turntable_cameras(scene.camera, count)
     if reference:
-        from . import reference as ref
+        from .. import reference as ref
 
         for k, camera in enumerate(cameras):
             on_frame(k, ref.render(scene, size=size, features=features, camera=camera))
         return
-    from .renderer import HeadlessRenderer
+    from ..renderer import HeadlessRenderer
 
     frame = np.empty((size[1], size[0], 4), dtype=np.float32)
     if renderer is not None:
@@ -72,9 +72,9 @@ def render_turntable(scene, count: int, size=None, features=None, reference: boo
 
 def run(args, scene, features, shader_dir) -> int:
     """``render --turntable N``: validate the outputs, render with a progress bar, then write."""
-    from .bench.progress import Progress
-    from .io.images import animation_writer, write_npy
-    from .tonemap import display_pixels
+    from ..bench.progress import Progress
+    from ..io.images import animation_writer, write_npy
+    from ..tonemap import display_pixels
 
     count = check_frame_count(args.turntable)
     write = animation_writer(args.output, FRAMES_PER_SECOND)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import SceneError, ViewerError
+from ..errors import SceneError, ViewerError
 
 MAX_VARIED = 2
 # One path step: a field name with any number of list indices, e.g. objects[0] or lights[1].
@@ -117,7 +117,7 @@ def apply_variation(data: dict, variation: Variation, value) -> None:
 
 def load_document(path: str) -> dict:
     """The scene file's TOML data (load_scene validates it first, so errors are the usual ones)."""
-    from .scene import load_scene
+    from ..scene import load_scene
 
     load_scene(path)
     with open(path, "rb") as fh:
@@ -126,7 +126,7 @@ def load_document(path: str) -> dict:
 
 def sweep_scenes(path: str, variations: list[Variation]):
     """The grid's scenes, row-major: [[Scene, ...] per row], each validated in full."""
-    from .scene import scene_from_dict
+    from ..scene import scene_from_dict
 
     if not 1 <= len(variations) <= MAX_VARIED:
         raise ViewerError(f"sweep: give one or two --vary (rows, then columns), got {len(variations)}")
@@ -172,14 +172,14 @@ def render_grid(grid, size=None, reference: bool = False, progress=None) -> np.n
     out = np.empty((len(grid), len(grid[0]), height, width, 4), dtype=np.float32)
     cells = list(itertools.product(range(len(grid)), range(len(grid[0]))))
     if reference:
-        from . import reference as ref
+        from .. import reference as ref
 
         for i, j in cells:
             out[i, j] = ref.render(grid[i][j], size=(width, height))
             if progress:
                 progress(f"cell {i + 1},{j + 1}")
         return out
-    from .renderer import HeadlessRenderer
+    from ..renderer import HeadlessRenderer
 
     with HeadlessRenderer() as renderer:
         for i, j in cells:
@@ -219,7 +219,7 @@ def grid_picture(images: np.ndarray, variations: list[Variation], exposure_stops
     """A PIL image of the labelled grid (:func:`grid_layout`): each cell the PNG ``render`` would write."""
     from PIL import Image, ImageDraw
 
-    from .tonemap import display_pixels
+    from ..tonemap import display_pixels
 
     rows, cols, height, width = images.shape[:4]
     layout = grid_layout(variations, width, height)
@@ -255,9 +255,9 @@ def add_arguments(parser) -> None:
 
 def run(args, size) -> int:
     """``python -m viewer sweep``: validate everything, render every cell, then write."""
-    from .bench.progress import Progress
-    from .io.images import _atomic_write, write_npy
-    from .tonemap import check_exposure
+    from ..bench.progress import Progress
+    from ..io.images import _atomic_write, write_npy
+    from ..tonemap import check_exposure
 
     exposure = check_exposure(args.exposure)
     if os.path.splitext(args.output)[1].lower() != ".png":
