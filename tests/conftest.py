@@ -107,8 +107,8 @@ def headless(gl_ctx):
 
 @pytest.fixture(scope="session")
 def glsl_twin(gl_ctx, tmp_path_factory):
-    """The lighting.glsl harness (viewer/glsl_twin.py), compiled once for the session."""
-    from viewer.glsl_twin import GlslTwin
+    """The lighting.glsl harness (viewer/renderer/glsl_twin.py), compiled once for the session."""
+    from viewer.renderer.glsl_twin import GlslTwin
 
     with gl_ctx:
         twin = GlslTwin(gl_ctx, str(tmp_path_factory.mktemp("twin")))

@@ -15,7 +15,7 @@ from viewer.features import Features
 from viewer.renderer import ProgramCache, Renderer
 import viewer
 from viewer.renderer.programs import program_sources
-from viewer.shaders import compile_program
+from viewer.renderer.glsl import compile_program
 
 
 @pytest.fixture

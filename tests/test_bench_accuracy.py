@@ -25,7 +25,7 @@ from viewer.bench.analytic import render_sphere
 from viewer.features import Features, derive_features
 from viewer.reference import lighting as L
 from viewer.renderer.programs import program_sources
-from viewer.shaders import ShaderSource, compile_program
+from viewer.renderer.glsl import ShaderSource, compile_program
 
 # -- the quick study, run once as a user would --------------------------------------------------
 

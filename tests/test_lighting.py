@@ -9,7 +9,7 @@ import re
 
 import numpy as np
 import pytest
-from viewer.glsl_twin import numpy_twin
+from viewer.renderer.glsl_twin import numpy_twin
 
 from viewer import resources
 from viewer.reference import lighting as L

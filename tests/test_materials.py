@@ -238,7 +238,7 @@ def test_glsl_sampling_equals_the_numpy_twin(gl_ctx, tmp_path, shape):
     and negative uv. Both compute t = fract(uv) size - 0.5 and two lerps; in float32 the GPU's t is
     off by ~size * 2^-24 and each lerp rounds once, so 4 size 2^-23 covers it (texels are in [0, 1])."""
     from viewer import resources
-    from viewer.shaders import ShaderSource, compile_program
+    from viewer.renderer.glsl import ShaderSource, compile_program
 
     rng = np.random.default_rng(11)
     h, w = shape

@@ -11,7 +11,7 @@ from viewer import ShaderError, resources
 from viewer.features import Features
 from viewer.renderer import ProgramCache
 from viewer.renderer.programs import program_sources
-from viewer.shaders import ShaderSource, compile_program, source_line
+from viewer.renderer.glsl import ShaderSource, compile_program, source_line
 
 
 @pytest.fixture
@@ -29,7 +29,7 @@ def test_version_first_then_defines_then_line(shader_copy):
     assert "#line 1 0" in lines
     assert [os.path.basename(f) for f in src.files] == ["mesh.frag", "lighting.glsl", "frame.glsl",
                                                           "material.glsl", "texture.glsl"]
-    # each file's lines are numbered apart from every other file's (see viewer/shaders.py)
+    # each file's lines are numbered apart from every other file's (see viewer/renderer/glsl.py)
     assert "#line 100001 1" in lines and "#line 200001 2" in lines
 
 

@@ -1,6 +1,6 @@
 """Property-based: the GLSL lighting functions (on the GPU, 4096 cases per draw) against their
 float64 NumPy twins, on random and adversarial inputs that hypothesis chooses per example
-(a family of hard inputs, a shininess, a seed; viewer/glsl_twin.py builds the batch).
+(a family of hard inputs, a shininess, a seed; viewer/renderer/glsl_twin.py builds the batch).
 
 Both twins get the same float32-rounded inputs, so what is measured is float32 arithmetic and
 the guards; every output must be finite, and within the bound stated next to each check.
@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from viewer.glsl_twin import FAMILIES, adversarial_batch, numpy_twin
+from viewer.renderer.glsl_twin import FAMILIES, adversarial_batch, numpy_twin
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 

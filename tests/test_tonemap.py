@@ -10,7 +10,7 @@ import pytest
 
 from viewer import resources, tonemap
 from viewer.errors import ViewerError
-from viewer.shaders import ShaderSource, compile_program
+from viewer.renderer.glsl import ShaderSource, compile_program
 
 OPERATORS = tuple(tonemap.TONEMAP_CODES)
 # Radiance from black to far past white, with the cases a frame may hold (NaN is guarded

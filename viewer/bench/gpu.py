@@ -25,7 +25,7 @@ from ..features import Features
 from ..renderer import HeadlessRenderer
 from ..renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
 from ..scene import Scene
-from ..shaders import ShaderSource
+from ..renderer.glsl import ShaderSource
 
 
 class Unavailable(Exception):

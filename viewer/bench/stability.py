@@ -21,7 +21,7 @@ import tempfile
 import numpy as np
 
 from ..context import create_headless_context
-from ..glsl_twin import GlslTwin, numpy_twin
+from ..renderer.glsl_twin import GlslTwin, numpy_twin
 from ..reference import lighting as L
 from .plots import pyplot, save_figure
 

@@ -50,7 +50,7 @@ def filters(gpu, samples: int, size) -> bool:
 
 
 def vertex_stage_digest(source) -> str:
-    """SHA-256 of a vertex stage's files (a viewer.shaders.ShaderSource's ``contents``), by
+    """SHA-256 of a vertex stage's files (a viewer.renderer.glsl.ShaderSource's ``contents``), by
     name, whatever their folder and the defines."""
     digest = hashlib.sha256()
     for path, text in sorted((os.path.basename(p), t) for p, t in source.contents.items()):

@@ -11,7 +11,7 @@ import os
 import numpy as np
 
 from .. import resources
-from ..shaders import ShaderSource
+from .glsl import ShaderSource
 
 FULLSCREEN_VERTEX = "fullscreen.vert"
 

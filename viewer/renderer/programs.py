@@ -11,7 +11,7 @@ import os
 
 from .. import resources
 from ..features import Features
-from ..shaders import ShaderSource, compile_program
+from .glsl import ShaderSource, compile_program
 from ..io.textures import MAP_NAMES
 from .coverage import PLAIN_VERTEX_STAGES, vertex_stage_digest
 from .uniforms import capacity_defines

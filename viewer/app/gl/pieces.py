@@ -15,7 +15,7 @@ import numpy as np
 
 from ...renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
 from ...resources import shader_dir
-from ...shaders import ShaderSource, stage_sources
+from ...renderer.glsl import ShaderSource, stage_sources
 from ...transforms import translation
 
 

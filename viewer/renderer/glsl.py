@@ -25,7 +25,7 @@ import ctypes
 import os
 import re
 
-from .errors import ShaderError
+from ..errors import ShaderError
 
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*(//.*)?$')
 _VERSION = re.compile(r"^\s*#\s*version\b")

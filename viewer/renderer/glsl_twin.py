@@ -11,7 +11,7 @@ import os
 import numpy as np
 
 from viewer import resources
-from viewer.shaders import ShaderSource, compile_program
+from viewer.renderer.glsl import ShaderSource, compile_program
 
 HARNESS_FRAG = """#version 330 core
 #include "lighting.glsl"
