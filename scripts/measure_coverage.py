@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 import viewer
-from viewer.bench.bigmesh import torus_arrays
+from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.io.mesh_readers import write_binary_ply
 from viewer.renderer import HeadlessRenderer, coverage
 

@@ -20,8 +20,9 @@ from conftest import ROOT
 from frames import compare, frame_tolerance
 
 from viewer import reference, resources, scene_from_dict
-from viewer.bench import metrics, results, variants
-from viewer.bench.analytic import render_sphere
+from viewer.bench.accuracy import metrics, variants
+from viewer.bench import results
+from viewer.bench.accuracy.analytic import render_sphere
 from viewer.features import Features, derive_features
 from viewer.reference import lighting as L
 from viewer.renderer.programs import program_sources

@@ -13,7 +13,7 @@ from viewer.mesh import analysis as mesh_analysis, meshes
 from viewer import reference
 from viewer.errors import MeshError
 from viewer.reference import silhouette_mask
-from viewer.bench.bigmesh import torus_arrays
+from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.io.mesh_readers import read_binary_ply, read_binary_stl, write_binary_ply
 
 SCENE = """[render]
@@ -268,7 +268,7 @@ def test_background_analyses_swap_in_the_analysed_upload(headless, tmp_path, mon
 
 def test_bigmesh_study_table_takes_medians_and_ratios(tmp_path):
     """The study's arithmetic on made-up rounds (the measurements themselves are benchmarks)."""
-    from viewer.bench import bigmesh
+    from viewer.bench.speed import bigmesh
 
     rounds = [{"wall_s": 3.0, "peak_mib": 100.0}, {"wall_s": 1.0, "peak_mib": 300.0},
               {"wall_s": 2.0, "peak_mib": 200.0}, {"error": "exit 1: crashed"}]

@@ -13,7 +13,7 @@ from PIL import Image
 import viewer
 from app_harness import StageGate, session
 from viewer.mesh import standins as lod
-from viewer.bench.bigmesh import torus_arrays
+from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.io.mesh_readers import write_binary_ply
 from viewer.app.ui.status import build_status
 from viewer.renderer import HeadlessRenderer, analysis_policy

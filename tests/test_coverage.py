@@ -11,7 +11,7 @@ import pytest
 
 import viewer
 from viewer.mesh import analysis as mesh_analysis
-from viewer.bench.bigmesh import torus_arrays
+from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.io.mesh_readers import write_binary_ply
 from viewer.renderer import coverage
 from viewer.scene import Camera

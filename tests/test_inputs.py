@@ -16,7 +16,7 @@ from material_fixtures import coloured_ply, three_group_obj
 import viewer
 from viewer.mesh import meshes
 from viewer import notebook, reference
-from viewer.bench.bigmesh import torus_arrays
+from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.inputs import DEFAULT_LIGHT_RIG, as_scene, framing_camera
 
 SIZE = (96, 72)

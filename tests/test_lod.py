@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from viewer.mesh import standins as lod, meshes
-from viewer.bench.bigmesh import torus_arrays
+from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.scene import Scene, SceneObject
 
 MAJOR, MINOR = 1.0, 0.35

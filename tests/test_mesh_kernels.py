@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from viewer.mesh import analysis as mesh_analysis, meshes
-from viewer.bench.bigmesh import torus_arrays
+from viewer.bench.speed.bigmesh import torus_arrays
 
 
 def _normals_by_definition(positions, faces, weld):

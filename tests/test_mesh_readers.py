@@ -15,7 +15,7 @@ from conftest import mutated_bytes
 import viewer
 from viewer.io import materials
 from viewer.mesh import meshes
-from viewer.bench.bigmesh import torus_arrays
+from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.errors import MeshError
 from viewer.inputs import mesh_scene
 from viewer.io.mesh_readers import merge_corners, read_ascii_stl, read_ply, read_stl

@@ -19,7 +19,7 @@ def test_wheel_contains_shaders_and_assets(tmp_path):
     for required in ("viewer/shaders/mesh.vert", "viewer/shaders/mesh.frag", "viewer/shaders/lighting.glsl",
                      "viewer/shaders/frame.glsl", "viewer/assets/scenes/default.toml",
                      "viewer/assets/meshes/trefoil.obj", "viewer/reference/pipeline.py",
-                     "viewer/shaders/downsample.frag", "viewer/bench/peer_worker.py", "viewer/bench/workload.py"):
+                     "viewer/shaders/downsample.frag", "viewer/bench/speed/peer_worker.py", "viewer/bench/speed/workload.py"):
         assert required in names, required
     # the big-mesh passes, compiled from viewer/mesh/_mesh_kernels/ as the wheel is built
     assert any(n.startswith("viewer/mesh/_mesh_kernels.") and n.endswith((".so", ".pyd")) for n in names), sorted(names)

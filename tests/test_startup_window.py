@@ -23,7 +23,7 @@ from viewer.app.events import EventQueue
 from viewer.app.document.loading import LoadJob
 from viewer.app.document.startup import check_scene_file, start_loading
 from viewer.app.ui.status import build_status
-from viewer.bench.bigmesh import torus_arrays
+from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.errors import SceneError
 from viewer.inputs import as_scene
 from viewer.io.mesh_readers import write_binary_ply

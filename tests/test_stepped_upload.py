@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from viewer.mesh import meshes
-from viewer.bench.bigmesh import torus_arrays
+from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.renderer import HeadlessRenderer, analysis_policy, draw
 from viewer.renderer.gpu_mesh import VERTEX_BYTES, GpuMesh, analyse_for_upload
 from viewer.scene import Light, Scene, SceneObject

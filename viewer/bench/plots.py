@@ -13,8 +13,8 @@ import os
 import numpy as np
 
 from ..errors import ViewerError
-from .metrics import pareto_front
-from .pareto import in_front
+from .accuracy.metrics import pareto_front
+from .accuracy.pareto import in_front
 
 GROUP_STYLE = {   # colour, marker
     "tessellation": ("tab:blue", "o"), "normalisation": ("tab:cyan", "v"), "specular": ("tab:purple", "D"),

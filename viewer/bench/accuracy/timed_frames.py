@@ -1,7 +1,7 @@
 """Timed GPU frames: one sample, MSAA, or supersampling (k x k the size, box-filtered on the GPU).
 
 Three times per variant, each the median over many frames after warm-up (the study takes
-them in interleaved rounds, see :mod:`viewer.bench.accuracy`):
+them in interleaved rounds, see :mod:`viewer.bench.accuracy.study`):
 
 - ``gpu_ms``: the GPU's own time from a timer query (GL_TIME_ELAPSED) around clear + draw
   (+ MSAA resolve or downsampling pass);
@@ -19,13 +19,13 @@ import time
 
 import numpy as np
 
-from .. import resources
-from ..errors import ViewerError
-from ..features import Features
-from ..renderer import HeadlessRenderer
-from ..renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
-from ..scene import Scene
-from ..renderer.glsl import ShaderSource
+from ... import resources
+from ...errors import ViewerError
+from ...features import Features
+from ...renderer import HeadlessRenderer
+from ...renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
+from ...scene import Scene
+from ...renderer.glsl import ShaderSource
 
 
 class Unavailable(Exception):

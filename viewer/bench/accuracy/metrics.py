@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..io.images import srgb_encode
+from ...io.images import srgb_encode
 
 HIGHLIGHT_S = 0.1
 # "Off" in 8 bits: more than one code value (one code is rounding, two are visible in gradients).

@@ -1,12 +1,12 @@
 """The peers' side of the peers study: one renderer served over JSON lines on stdin/stdout.
 
-    PEERS_PYTHON viewer/bench/peer_worker.py --worker pyrender|polyscope|viewer
+    PEERS_PYTHON viewer/bench/speed/peer_worker.py --worker pyrender|polyscope|viewer
 
 Run by path (never imported) under the peers' own interpreter, which has neither the project
 nor its dependencies: so this file imports only the standard library and, inside each worker,
 numpy and the peer. The "viewer" worker is our renderer from whatever checkout is on
 PYTHONPATH (the speed studies' --baseline), with the scene built by workload.py beside this
-file. The client side is viewer/bench/peers.py (PeerProcess).
+file. The client side is viewer/bench/speed/peers.py (PeerProcess).
 """
 
 from __future__ import annotations

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from ..features import derive_features
-from ..scene import scene_from_dict
+from ...features import derive_features
+from ...scene import scene_from_dict
 
 LIGHT_POSITION = [2.5, 2.0, 3.0]
 EYE = [0.0, 0.0, 3.2]

@@ -1,9 +1,9 @@
 """The peers study: our renderer against pyrender and polyscope, frame plus readback.
 
-The peers run in worker subprocesses under their own interpreter (viewer/bench/peer_worker.py,
+The peers run in worker subprocesses under their own interpreter (viewer/bench/speed/peer_worker.py,
 run by path); our renderer runs here. :func:`run_rounds` times every renderer in rounds,
 taking turns, so load from other processes falls on all of them alike. Options and the
-set-up of the peers' virtual environment: viewer/bench/speed.py.
+set-up of the peers' virtual environment: viewer/bench/speed/studies.py.
 """
 
 from __future__ import annotations
@@ -134,7 +134,7 @@ def start_peers(python: str | None, mesh_files: dict[str, str]):
             missing[name] = "not run (--peers-python none)"
             continue
         if not os.path.exists(python):
-            missing[name] = f"not installed: {python} does not exist (see the set-up lines in viewer/bench/speed.py)"
+            missing[name] = f"not installed: {python} does not exist (see the set-up lines in viewer/bench/speed/studies.py)"
             continue
         try:
             running.append(PeerProcess(name, python, mesh_files))

@@ -1,7 +1,7 @@
 """The speed studies' workload: meshes, lights, camera and scene, the same for every renderer.
 
-Imported by viewer/bench/peers.py and viewer/bench/speed.py, and loaded by path by
-viewer/bench/peer_worker.py (for a --baseline checkout's renderer): so it imports the
+Imported by viewer/bench/speed/peers.py and viewer/bench/speed/studies.py, and loaded by path by
+viewer/bench/speed/peer_worker.py (for a --baseline checkout's renderer): so it imports the
 project only inside functions, and never relatively.
 """
 

@@ -3,16 +3,16 @@ Python's overhead, where a frame's time goes, start-up, what each speed-up is wo
 
     python -m viewer bench --study speed [--quick] [--out DIR]   # all six, ~9 minutes on 2 cores
     python -m viewer bench --study peers|overhead|breakdown|startup|ablation|scaling [--quick]
-    python -m viewer.bench.speed --help                          # the same, with every option
+    python -m viewer.bench.speed.studies --help                          # the same, with every option
 
 The peers are never project dependencies: they live in a virtual environment of their own
-and run in worker subprocesses (viewer/bench/peer_worker.py, run by path under the peers'
+and run in worker subprocesses (viewer/bench/speed/peer_worker.py, run by path under the peers'
 interpreter; one per peer, each keeping its own EGL context):
 
     python -m venv /tmp/peers-venv
     /tmp/peers-venv/bin/pip install pyrender polyscope numpy
     mkdir /tmp/base && git archive 94ea27f | tar -x -C /tmp/base
-    python -m viewer.bench.speed --baseline /tmp/base   # + the code before, in the same rounds
+    python -m viewer.bench.speed.studies --baseline /tmp/base   # + the code before, in the same rounds
 
 Studies: peers (the table), overhead (Python per frame), breakdown (where a frame's time
 goes), startup (`python -m viewer render`, whole process), ablation (each speed-up switched
@@ -52,9 +52,9 @@ import sys
 import tempfile
 import time
 
-from .. import resources
+from ... import resources
 from .peers import DEFAULT_PEERS_PYTHON, OurRenderer, peers_table, run_rounds, study_peers
-from .results import write_text
+from ..results import write_text
 from .workload import bench_meshes, light_ring, machine_line, median_ms, our_scene
 
 WORKLOAD = os.path.join(os.path.dirname(os.path.abspath(__file__)), "workload.py")

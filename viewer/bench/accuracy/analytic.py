@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..features import SPECULAR_CODES, Features
-from ..reference import lighting as L
-from ..reference.pipeline import LightSet, object_material, shade_surface
-from ..scene import Scene
+from ...features import SPECULAR_CODES, Features
+from ...reference import lighting as L
+from ...reference.pipeline import LightSet, object_material, shade_surface
+from ...scene import Scene
 
 # Samples shaded per batch: bounds memory (a few hundred bytes a sample in float64).
 SAMPLES_PER_BATCH = 1 << 19

@@ -6,10 +6,10 @@ One scene, a sphere lit by one point light, rendered by every variant on the sam
 one run, each compared with the same ground truth: the analytic sphere (rays meet the true
 sphere, exact normals), float64, k x k samples per pixel (16 x 16 in the full sweep), with
 the variant's own exact lighting model (Blinn-Phong with shininess 4s is judged against Phong
-with s, the look it imitates). Variants: :mod:`viewer.bench.variants`; regions and metrics:
-:mod:`viewer.bench.metrics`; times: :mod:`viewer.bench.gpu` and :class:`Timing`; results.csv:
-:mod:`viewer.bench.results`; Pareto fronts: :mod:`viewer.bench.pareto`; summary.md:
-:mod:`viewer.bench.summary`; plots: :mod:`viewer.bench.plots`.
+with s, the look it imitates). Variants: :mod:`viewer.bench.accuracy.variants`; regions and metrics:
+:mod:`viewer.bench.accuracy.metrics`; times: :mod:`viewer.bench.accuracy.timed_frames` and :class:`Timing`; results.csv:
+:mod:`viewer.bench.results`; Pareto fronts: :mod:`viewer.bench.accuracy.pareto`; summary.md:
+:mod:`viewer.bench.accuracy.summary`; plots: :mod:`viewer.bench.plots`.
 """
 
 from __future__ import annotations
@@ -23,14 +23,14 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .. import reference
-from ..features import derive_features
+from ... import reference
+from ...features import derive_features
 from . import metrics
 from .analytic import render_sphere
-from .gpu import GpuBench, Unavailable
-from .progress import Progress
-from .results import COLUMN_NAMES, write_csv, write_text
-from .plots import write_plots
+from .timed_frames import GpuBench, Unavailable
+from ..progress import Progress
+from ..results import COLUMN_NAMES, write_csv, write_text
+from ..plots import write_plots
 from .summary import summarize
 from .variants import FULL, QUICK, Settings, Variant, build_variants, fmt_shininess, study_scene, variant_features
 

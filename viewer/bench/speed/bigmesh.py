@@ -339,7 +339,7 @@ def table(rows: list[dict]) -> str:
 
 
 def plot(rows: list[dict], out_dir: str) -> str:
-    from .plots import pyplot, save_figure
+    from ..plots import pyplot, save_figure
 
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
@@ -371,7 +371,7 @@ def run(quick: bool, out_dir: str) -> int:
     """The study; quick: 250k and 1M faces."""
     peers_python = PEERS_PYTHON if os.path.exists(PEERS_PYTHON) else None
     if peers_python is None:
-        print(f"polyscope not run: {PEERS_PYTHON} missing (see viewer/bench/bigmesh.py)", file=sys.stderr)
+        print(f"polyscope not run: {PEERS_PYTHON} missing (see viewer/bench/speed/bigmesh.py)", file=sys.stderr)
     scratch = tempfile.mkdtemp(prefix="bigmesh-")
     rows = []
     for label, (rings, sides) in (QUICK_TORI if quick else TORI).items():
@@ -380,7 +380,7 @@ def run(quick: bool, out_dir: str) -> int:
     shutil.rmtree(scratch, ignore_errors=True)
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     text = f"{time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, load average {load} at the end\n\n" + table(rows)
-    from .results import write_text
+    from ..results import write_text
 
     for name, body in (("bigmesh.md", text), ("bigmesh.json", json.dumps(rows, indent=1))):
         write_text(os.path.join(out_dir, name), body)
