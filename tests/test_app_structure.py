@@ -91,3 +91,27 @@ def test_no_import_cycle_in_the_package():
 def test_the_app_entry_file_stays_small():
     with open(os.path.join(PACKAGE, "app", "app.py"), encoding="utf-8") as fh:
         assert len(fh.readlines()) < 400
+
+
+MAX_MODULES_PER_FOLDER = 16  # a newcomer finds a module in one look (issue 26)
+
+
+def test_no_folder_holds_more_than_sixteen_modules():
+    crowded = {}
+    for folder, dirs, files in os.walk(PACKAGE):
+        dirs[:] = [d for d in dirs if d != "__pycache__"]
+        count = sum(name.endswith(".py") for name in files)
+        if count > MAX_MODULES_PER_FOLDER:
+            crowded[os.path.relpath(folder, os.path.dirname(PACKAGE))] = count
+    assert not crowded, crowded
+
+
+def test_every_package_is_installed():
+    """pyproject.toml lists its packages by hand: a new folder missing there is missing from a wheel."""
+    import tomllib
+
+    with open(os.path.join(os.path.dirname(PACKAGE), "pyproject.toml"), "rb") as fh:
+        listed = set(tomllib.load(fh)["tool"]["setuptools"]["packages"])
+    packages = {_module_name(os.path.join(folder, "__init__.py")) for folder, _, files in os.walk(PACKAGE)
+                if "__init__.py" in files}
+    assert packages <= listed, sorted(packages - listed)
