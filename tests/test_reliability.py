@@ -210,7 +210,7 @@ def test_two_million_face_mesh_loads_within_bounded_memory(tmp_path):
     script = f"""
 import sys, numpy as np, trimesh
 sys.path.insert(0, {os.getcwd()!r})
-from viewer import meshes
+from viewer.mesh import meshes
 n = 1000
 g = np.linspace(0, 1, n + 1)
 x, y = np.meshgrid(g, g, indexing="ij")

@@ -124,7 +124,7 @@ def study_overhead(args) -> list[str]:
         # workload.py by path: the package on this PYTHONPATH is the baseline's, without it
         code = ("import importlib.util, numpy as np; "
                 "spec = importlib.util.spec_from_file_location('bench_workload', %r); "
-                "w = importlib.util.module_from_spec(spec); spec.loader.exec_module(w); from viewer import meshes; "
+                "w = importlib.util.module_from_spec(spec); spec.loader.exec_module(w); from viewer.mesh import meshes; "
                 "from viewer.features import derive_features; from viewer.renderer import HeadlessRenderer; "
                 "s = w.our_scene(meshes.load_mesh('builtin:icosphere0', '.'), 'icosphere0', w.light_ring(16)); "
                 "f = derive_features(s); o = np.empty((1, 1, 4), np.float32); r = HeadlessRenderer(); "
