@@ -9,7 +9,7 @@ import numpy as np
 
 from viewer.reference import silhouette_mask
 from viewer.reference.compare import pixel_error
-# The frame tolerances live in the package: the viewer_snapshot plugin (viewer/snapshot.py) uses them too.
+# The frame tolerances live in the package: the viewer_snapshot plugin (viewer/api/snapshot.py) uses them too.
 from viewer.reference.tolerance import (ABSOLUTE_TOLERANCE, COVERAGE_MISMATCH_LIMIT,  # noqa: F401
                                         SHININESS_TOLERANCE, TEXCOORD_ULPS, frame_tolerance, texture_tolerance)
 

@@ -16,7 +16,7 @@ from PIL import Image
 
 import viewer
 from viewer import SceneError, ViewerError
-from viewer.scene_save import scene_document
+from viewer.io.scene_save import scene_document
 
 SIZE = (96, 72)
 

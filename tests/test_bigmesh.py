@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 
 import viewer
-from viewer import mesh_analysis, meshes, reference
+from viewer.mesh import analysis as mesh_analysis, meshes
+from viewer import reference
 from viewer.errors import MeshError
 from viewer.reference import silhouette_mask
-from viewer.bench.bigmesh import torus_arrays
-from viewer.mesh_readers import read_binary_ply, read_binary_stl, write_binary_ply
+from viewer.bench.speed.bigmesh import torus_arrays
+from viewer.io.mesh_readers import read_binary_ply, read_binary_stl, write_binary_ply
 
 SCENE = """[render]
 size = [120, 100]
@@ -267,7 +268,7 @@ def test_background_analyses_swap_in_the_analysed_upload(headless, tmp_path, mon
 
 def test_bigmesh_study_table_takes_medians_and_ratios(tmp_path):
     """The study's arithmetic on made-up rounds (the measurements themselves are benchmarks)."""
-    from viewer.bench import bigmesh
+    from viewer.bench.speed import bigmesh
 
     rounds = [{"wall_s": 3.0, "peak_mib": 100.0}, {"wall_s": 1.0, "peak_mib": 300.0},
               {"wall_s": 2.0, "peak_mib": 200.0}, {"error": "exit 1: crashed"}]
@@ -350,9 +351,9 @@ def test_obj_lines_that_cannot_be_read_are_named(tmp_path, text, line):
 
 
 def test_a_dropped_geometry_only_ply_takes_the_direct_reader(tmp_path):
-    """Opening a mesh file in the viewer reads its own materials (viewer/materials.py); a PLY
+    """Opening a mesh file in the viewer reads its own materials (viewer/io/materials.py); a PLY
     with nothing but positions has none, so it is read directly, as stored, like a scene's."""
-    from viewer import materials
+    from viewer.io import materials
 
     positions, faces = torus_arrays(32, 16)
     path = str(tmp_path / "scan.ply")

@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 import viewer
 from viewer import SceneError, scene_from_dict
 from viewer.errors import OutputError
-from viewer.imageio import write_npy, write_png
+from viewer.io.images import write_npy, write_png
 
 DEFAULT = os.path.join(SCENES, "default.toml")
 FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -168,7 +168,7 @@ def test_out_of_range_indices_and_no_faces(tmp_path):
     (tmp_path / "oob.toml").write_text('[[objects]]\nmesh = "oob.obj"\n')
     with pytest.raises(SceneError, match="oob.obj"):
         viewer.load_scene(str(tmp_path / "oob.toml"))
-    from viewer.meshes import validate_arrays
+    from viewer.mesh.meshes import validate_arrays
     from viewer.errors import MeshError
 
     with pytest.raises(MeshError, match="out of range"):
@@ -180,9 +180,10 @@ def test_out_of_range_indices_and_no_faces(tmp_path):
 def test_mesh_too_large_for_memory_is_refused_in_one_line(tmp_path, monkeypatch):
     """No fixed face cap: a mesh is refused when its estimated load exceeds the available
     memory (faked here at 1 GiB), before its arrays are read, in one line naming the file."""
-    from viewer import mesh_readers, meshes
+    from viewer.io import mesh_readers
+    from viewer.mesh import meshes
     from viewer.errors import MeshError
-    from viewer.mesh_readers import write_binary_ply
+    from viewer.io.mesh_readers import write_binary_ply
 
     path = tmp_path / "big.ply"
     positions, faces = meshes.icosphere(3)
@@ -209,7 +210,7 @@ def test_two_million_face_mesh_loads_within_bounded_memory(tmp_path):
     script = f"""
 import sys, numpy as np, trimesh
 sys.path.insert(0, {os.getcwd()!r})
-from viewer import meshes
+from viewer.mesh import meshes
 n = 1000
 g = np.linspace(0, 1, n + 1)
 x, y = np.meshgrid(g, g, indexing="ij")

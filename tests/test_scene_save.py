@@ -16,7 +16,7 @@ import viewer
 from viewer import SceneError
 from viewer.errors import OutputError
 from viewer.scene import Camera, Light, SceneObject, validate_camera
-from viewer.scene_save import scene_toml
+from viewer.io.scene_save import scene_toml
 
 SMALL = (64, 48)
 
@@ -189,7 +189,7 @@ def test_a_scene_no_file_may_hold_is_refused_and_the_old_file_kept(assets_copy):
     before = path.read_bytes()
     scene = viewer.load_scene(path)
     with pytest.raises(SceneError, match="^shininess: must be finite"):
-        scene.objects[0].material.shininess = float("nan")  # refused when set (viewer/checked.py)
+        scene.objects[0].material.shininess = float("nan")  # refused when set (viewer/rules.py)
     object.__setattr__(scene.objects[0].material, "shininess", float("nan"))  # past the setter: save refuses too
     with pytest.raises(SceneError) as caught:
         viewer.save_scene(scene, path)

@@ -163,7 +163,7 @@ def request_close_at_end():
 
 def test_show_without_blocking_updates_takes_screenshots_and_closes(tmp_path, request_close_at_end):
     import viewer
-    from viewer.imageio import to_srgb8
+    from viewer.io.images import to_srgb8
 
     scene = viewer.Scene()
     torus = scene.add_mesh("builtin:torus", kd=[0.8, 0.3, 0.2], rotate=[60, 0, 0])

@@ -1,4 +1,4 @@
-"""The viewer_snapshot pytest plugin (viewer/snapshot.py), run as a user's project runs it:
+"""The viewer_snapshot pytest plugin (viewer/api/snapshot.py), run as a user's project runs it:
 pytest's own pytester writes a test file in a scratch folder and runs pytest on it in a
 fresh process, the plugin loaded by its entry point (installing the project enables it)."""
 
@@ -10,7 +10,7 @@ import os
 
 import numpy as np
 
-from viewer.snapshot import read_baseline, write_baseline
+from viewer.api.snapshot import read_baseline, write_baseline
 
 pytest_plugins = "pytester"
 
@@ -48,7 +48,7 @@ def run(pytester, *args, driver="llvmpipe"):
 
 def test_the_plugin_is_registered_by_entry_point():
     points = importlib.metadata.entry_points(group="pytest11")
-    assert any(p.name == "viewer_snapshot" and p.value == "viewer.snapshot" for p in points)
+    assert any(p.name == "viewer.api.snapshot" and p.value == "viewer.api.snapshot" for p in points)
 
 
 def test_no_baseline_fails_naming_the_option_then_update_writes_them_and_the_next_run_passes(pytester):

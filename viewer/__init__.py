@@ -10,7 +10,7 @@
 
     viewer.show(x)                                   # the interactive window; returns None when closed
     h = viewer.show(x, block=False)                  # returns at once: h.update(scene), h.screenshot(path),
-                                                     # h.close(), h.wait() (viewer/window_handle.py)
+                                                     # h.close(), h.wait() (viewer/api/windows.py)
     scene = viewer.Scene()                           # built in code, checked as files are
     obj = scene.add_mesh("builtin:torus", kd=0.5, scale=2.0); scene.add_light("point"); scene.frame()
     rgba8 = viewer.to_srgb8(img)                     # the PNG's 8-bit pixels, alpha = coverage
@@ -26,8 +26,8 @@ from __future__ import annotations
 from .errors import ContextError, MeshError, SceneError, ShaderError, ViewerError
 from .features import Features, derive_features
 from .scene import Camera, Light, Material, Scene, SceneObject, load_scene, scene_from_dict
-from . import scene_build  # noqa: F401  (Scene.add_mesh, add_light, frame)
-from .window_handle import ShowHandle, show
+from .api import build  # noqa: F401  (Scene.add_mesh, add_light, frame)
+from .api.windows import ShowHandle, show
 
 __all__ = ["load_scene", "scene_from_dict", "save_scene", "render", "show", "ShowHandle", "HeadlessRenderer",
            "reference", "to_srgb8", "Scene", "SceneObject", "Material", "Light", "Camera",
@@ -39,7 +39,7 @@ __version__ = "0.1.0"
 def __getattr__(name):
     # moderngl, the reference and tomlkit load on first use, so `import viewer` stays fast.
     if name == "render":
-        from .oneshot import render
+        from .api.one_shot import render
 
         return render
     if name == "HeadlessRenderer":
@@ -47,11 +47,11 @@ def __getattr__(name):
 
         return HeadlessRenderer
     if name == "to_srgb8":
-        from .imageio import to_srgb8
+        from .io.images import to_srgb8
 
         return to_srgb8
     if name == "save_scene":  # tomlkit loads when a scene is first saved
-        from .scene_save import save_scene
+        from .io.scene_save import save_scene
 
         return save_scene
     if name == "reference":

@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from .scene import Camera, Scene
-from .turntable import orbit_camera, rotate_eye
+from .figures.turntable import orbit_camera, rotate_eye
 
 # Radians of orbit per pixel dragged; zoom factor per wheel step (jupyter-rfb's dy ~ 100 a notch).
 ORBIT_PER_PIXEL = 0.01

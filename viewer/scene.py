@@ -16,12 +16,12 @@ from functools import partial
 import numpy as np
 
 from . import rules, transforms
-from .checked import Checked, field_error, instance_of, list_of
+from .rules import Checked, instance_of, list_of
 from .errors import MeshError, SceneError
-from .meshes import Mesh, load_mesh, resolve_mesh_path
+from .mesh.meshes import Mesh, load_mesh, resolve_mesh_path
 from .surface import Material, Part
 from .table_reader import TableReader
-from .textures import WARNING_CONTEXT
+from .io.textures import WARNING_CONTEXT
 
 SPECULAR_MODELS = ("phong", "blinn")
 SHADING_MODES = ("fragment", "vertex")
@@ -37,7 +37,7 @@ MAX_LIGHTS = 64
 RGB = tuple[float, float, float]
 
 
-# Every dataclass below checks its fields by FIELD_RULES when made or changed (viewer/checked.py);
+# Every dataclass below checks its fields by FIELD_RULES when made or changed (viewer/rules.py);
 # the loader reads a file's fields through the same tables, so code and TOML share one rulebook.
 
 
@@ -260,7 +260,7 @@ class Scene(Checked):
     (640x480, Blinn, per fragment), Camera (eye (0, 0, 4) looking at the origin), ambient 0.05
     and one white point light at (3, 3, 3), there only while no light is added (as in a file
     without [[lights]]). Build it with ``add_mesh``, ``add_light`` and ``frame``, methods that
-    viewer/scene_build.py gives it (they need the inputs and the view's fit, which need this
+    viewer/api/build.py gives it (they need the inputs and the view's fit, which need this
     module); every part is checked by the scene file's rules."""
 
     FIELD_RULES = {"objects": list_of(SceneObject, "SceneObjects"), "render": instance_of(RenderSettings, "a RenderSettings"),
@@ -398,7 +398,7 @@ def mesh_field_error(exc: MeshError, file: str | None, field: str) -> SceneError
 def resolve_geometry(obj: SceneObject, base_dir: str, where: str | None = None) -> None:
     """Load ``obj.mesh`` into ``obj.geometry`` (and, with ``materials = "file"``, its parts)."""
     if obj.materials == "file" and not obj.mesh.startswith("builtin:"):
-        from .materials import load_file_parts  # (and the OBJ/MTL readers) only where a file's materials are used
+        from .io.materials import load_file_parts  # (and the OBJ/MTL readers) only where a file's materials are used
 
         obj.geometry, obj.parts = load_file_parts(obj.mesh, base_dir, obj.smooth, where)
     else:

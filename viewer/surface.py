@@ -1,6 +1,6 @@
 """What a surface is made of: a :class:`Material` (factors, maps, vertex colours) and a
 :class:`Part` (one material's triangles of an object whose materials come from its file).
-Plain data shared by the scene (viewer/scene.py) and the file readers (viewer/materials.py).
+Plain data shared by the scene (viewer/scene.py) and the file readers (viewer/io/materials.py).
 """
 
 from __future__ import annotations
@@ -8,9 +8,9 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from . import rules
-from .checked import Checked
-from .meshes import Mesh
-from .textures import MAP_NAMES, Texture
+from .rules import Checked
+from .io.textures import MAP_NAMES, Texture
+from .mesh.meshes import Mesh
 
 RGB = tuple[float, float, float]
 
@@ -18,8 +18,8 @@ RGB = tuple[float, float, float]
 @dataclass
 class Material(Checked):
     """k_a, k_d, k_s, shininess; optionally maps that multiply them (k_d = kd kd_map(uv) and
-    so on, viewer/textures.py) and ``vertex_colors``: k_d also times the mesh's vertex colours.
-    Checked by the rules of a scene file's [objects.material] (viewer/checked.py): a colour is
+    so on, viewer/io/textures.py) and ``vertex_colors``: k_d also times the mesh's vertex colours.
+    Checked by the rules of a scene file's [objects.material] (viewer/rules.py): a colour is
     a number or [r, g, b], ``Material(kd=0.5)`` is kd (0.5, 0.5, 0.5)."""
 
     FIELD_RULES = {"ka": rules.color, "kd": rules.color, "ks": rules.color, "shininess": rules.shininess,

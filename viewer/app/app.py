@@ -5,11 +5,11 @@
 ``on_key``, ``on_char``, ``on_drop``, ``on_framebuffer_size``, ``on_window_size`` and
 ``on_focus``, and tests call the same methods. ``frame()`` draws one frame.
 
-The handlers are :mod:`viewer.app.input`, keys :mod:`viewer.app.keymap`, drags
-:mod:`viewer.app.mouse`, overlays :mod:`viewer.app.overlays`, background loads
-and uploads :mod:`viewer.app.loading`, the error view :mod:`viewer.app.error_controller`,
-warming :mod:`viewer.app.prewarm`, the window's arrangement :mod:`viewer.app.layout`, and
-what the UI shows :mod:`viewer.app.status`. Background work posts to one
+The handlers are :mod:`viewer.app.input.dispatch`, keys :mod:`viewer.app.input.keymap`, drags
+:mod:`viewer.app.input.mouse`, overlays :mod:`viewer.app.gl.overlays`, background loads
+and uploads :mod:`viewer.app.document.loading`, the error view :mod:`viewer.app.errorview.controller`,
+warming :mod:`viewer.app.gl.prewarm`, the window's arrangement :mod:`viewer.app.ui.layout`, and
+what the UI shows :mod:`viewer.app.ui.status`. Background work posts to one
 :class:`~viewer.app.events.EventQueue` that wakes the loop.
 """
 
@@ -21,29 +21,29 @@ import time
 from collections import deque
 
 from ..features import derive_features
-from ..lod import StandIns, moving_scene
+from ..mesh.standins import StandIns, moving_scene
 from ..renderer import Renderer
 from ..scene import Scene
-from ..watch import FileWatcher
-from . import overlays
-from . import state as S
+from .document.watch import FileWatcher
+from .gl import overlays
+from . import controls as S
 from .camera import OrbitCamera, framed_for_view, scene_bounds
-from .capture import Screenshots
-from .error_controller import ErrorViewController
-from .errorview import ErrorJob
+from .document.capture import Screenshots
+from .errorview.controller import ErrorViewController
+from .errorview.comparison import ErrorJob
 from .events import EventQueue
-from .gpu import GpuTimer, LineOverlay, Presenter
-from .input import InputHandlers
-from .layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
-from .camera_controls import camera_controls
-from .loading import SceneLoading
-from .picking import pick, surface_report
-from .present import present
-from .prewarm import Prewarmer
-from .reload import ShaderReloader
-from .status import Message, build_status
-from .view import ViewDrawer, halves
-from .workbench import SceneEditing
+from .gl.pieces import GpuTimer, LineOverlay, Presenter
+from .input.dispatch import InputHandlers
+from .ui.layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
+from .ui.camera_controls import camera_controls
+from .document.loading import SceneLoading
+from .input.picking import pick, surface_report
+from .gl.present import present
+from .gl.prewarm import Prewarmer
+from .document.reload import ShaderReloader
+from .ui.status import Message, build_status
+from .gl.view import ViewDrawer, halves
+from .document.editing import SceneEditing
 
 REDRAW_AFTER_INPUT_S = 0.25    # imgui animates hover and active states for a moment after input
 
@@ -102,7 +102,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.reloader.warm_fallback(derive_features(self.scene, uber=True))
         self.panel = None
         if with_panel:
-            from .panel import Panel
+            from .ui.panel import Panel
 
             self.panel = Panel(self, window.handle)
         self._init_editing()

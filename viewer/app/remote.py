@@ -95,7 +95,7 @@ def _update(app, scene) -> None:
 def _screenshot(app, path):
     """The view as rendered now (float32 (H, W, 4)); written to ``path`` if given, in the
     format its extension names (PNG as the window shows it: its exposure and tone map)."""
-    from ..imageio import image_writer, write_npy
+    from ..io.images import image_writer, write_npy
 
     _settled(app)
     image = app.view_image()

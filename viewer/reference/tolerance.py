@@ -1,6 +1,6 @@
 """How far a GPU frame may differ from the float64 reference, per pixel: the tolerances the
 project's own frame tests state (tests/frames.py) and the viewer_snapshot plugin
-(viewer/snapshot.py) applies with ``against="reference"``. Errors are
+(viewer/api/snapshot.py) applies with ``against="reference"``. Errors are
 :func:`viewer.reference.compare.pixel_error`'s (relative to max(1, |L_ref|))."""
 
 from __future__ import annotations
