@@ -48,7 +48,7 @@ def run(pytester, *args, driver="llvmpipe"):
 
 def test_the_plugin_is_registered_by_entry_point():
     points = importlib.metadata.entry_points(group="pytest11")
-    assert any(p.name == "viewer.api.snapshot" and p.value == "viewer.api.snapshot" for p in points)
+    assert any(p.name == "viewer_snapshot" and p.value == "viewer.api.snapshot" for p in points)
 
 
 def test_no_baseline_fails_naming_the_option_then_update_writes_them_and_the_next_run_passes(pytester):
