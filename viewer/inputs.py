@@ -24,7 +24,7 @@ import numpy as np
 
 from . import mesh_analysis
 from .errors import MeshError, SceneError
-from .scene import Camera, Light, Material, Part, Scene, SceneObject, load_scene
+from .scene import MATERIAL_FIELDS, Camera, Light, Material, Part, Scene, SceneObject, load_scene
 
 # Directional lights (so the rig does not depend on the mesh's size): a key light from the
 # upper right front, a dimmer fill from the left and a rim light from behind.
@@ -33,6 +33,10 @@ DEFAULT_LIGHT_RIG = (
     Light("directional", direction=(1.0, -0.3, -0.6), color=(1.0, 1.0, 1.0), intensity=0.35),
     Light("directional", direction=(0.0, -0.5, 1.0), color=(1.0, 1.0, 1.0), intensity=0.25),
 )
+# A mesh whose file gives it no material (an STL, a plain PLY, a trimesh without colours):
+# a mid-tone blue grey, so the rig's lights leave it well short of white (k_d times the key
+# and fill, about 0.6) and the white labels over it stay legible.
+BARE_MESH_MATERIAL = Material(ka=(0.42, 0.48, 0.58), kd=(0.42, 0.48, 0.58), ks=(0.25, 0.25, 0.25), shininess=40.0)
 FRAMING_DIRECTION = (0.35, 0.3, 1.0)  # from the mesh's centre towards the eye
 FRAMING_MARGIN = 1.15                 # the bounding sphere fills 1/1.15 of the narrower field
 
@@ -75,9 +79,13 @@ def _trimesh_object(mesh) -> SceneObject:
     from .materials import mesh_parts, parts_from_trimesh
 
     where = f"<{type(mesh).__name__}>"
-    geometry, parts = mesh_parts(parts_from_trimesh(mesh, where), True, where, where)
-    return SceneObject(mesh=where, geometry=geometry, materials="file",
-                       parts=[Part(m, material, name) for m, material, name in parts])
+    file_parts = parts_from_trimesh(mesh, where)
+
+    def rebuild(smooth: bool):
+        geometry, parts = mesh_parts(file_parts, smooth, where, where)
+        return geometry, [Part(m, material, name) for m, material, name in parts]
+    geometry, parts = rebuild(True)
+    return SceneObject(mesh=where, geometry=geometry, materials="file", parts=parts, rebuild=rebuild)
 
 
 def _array_object(vertices, faces, normals=None, colours=None) -> SceneObject:
@@ -114,11 +122,22 @@ def _array_object(vertices, faces, normals=None, colours=None) -> SceneObject:
         n = np.where(length > 1e-12, n / np.where(length > 1e-12, length, 1.0), mesh.normals)
         mesh = Mesh(mesh.positions, n, mesh.indices, where, mesh.stats, None, colors)
     material = Material(kd=(1.0, 1.0, 1.0), vertex_colors=True) if colors is not None else Material()
-    return SceneObject(mesh=where, geometry=mesh, materials="file", parts=[Part(mesh, material, "")])
+    given = mesh
+
+    def rebuild(smooth: bool):  # smooth: the normals given (or computed); flat: the faces'
+        built = given if smooth else build_mesh(positions, indices, False, where, None, colors)
+        return built, [Part(built, material, "")]
+    return SceneObject(mesh=where, geometry=mesh, materials="file", parts=[Part(mesh, material, "")],
+                       rebuild=rebuild)
 
 
 def mesh_scene(obj: SceneObject, size=None) -> Scene:
-    """A scene of one mesh with a framing camera and the default light rig."""
+    """A scene of one mesh with a framing camera and the default light rig; a mesh without a
+    material of its own gets BARE_MESH_MATERIAL (as [objects.material] overrides, so a saved
+    scene draws it alike)."""
+    if obj.materials == "file" and obj.parts and all(p.material == Material() for p in obj.parts):
+        obj.material = copy.deepcopy(BARE_MESH_MATERIAL)
+        obj.material_overrides = MATERIAL_FIELDS
     scene = Scene(objects=[obj], lights=copy.deepcopy(list(DEFAULT_LIGHT_RIG)))
     if size is not None:
         scene.render.size = (int(size[0]), int(size[1]))

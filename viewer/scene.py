@@ -129,6 +129,14 @@ class Light:
         return _compared(self, skip) == _compared(other, skip)
 
 
+def part_keys(parts) -> list[str]:
+    """How [objects.parts.KEY] names each part: its material's name in the file where that is
+    given, unique and not a number; else its 1-based position among the parts."""
+    names = [p.name for p in parts]
+    return [name if name and names.count(name) == 1 and not name.isdigit() else str(k + 1)
+            for k, name in enumerate(names)]
+
+
 @dataclass
 class SceneObject:
     """One mesh in the scene. Built in code, ``SceneObject("builtin:sphere")`` is a unit sphere
@@ -144,10 +152,15 @@ class SceneObject:
     geometry: Mesh | None = field(default=None, compare=False)  # resolved by load_scene
     materials: str = "scene"      # "scene": ``material`` alone; "file": the parts' own (MATERIAL_SOURCES)
     material_overrides: tuple[str, ...] | None = None  # with "file": the fields [objects.material] gave
+    # with "file": [objects.parts.KEY] tables, part_keys(parts) -> {field: value}, over the object's overrides
+    part_materials: dict[str, dict] = field(default_factory=dict)
     parts: list[Part] = field(default_factory=list, compare=False)  # with "file": resolved by load_scene
     # The mesh file's absolute path (None for built-ins); set by the loader, so a scene
     # saved elsewhere can name the same file by another relative path.
     mesh_file: str | None = field(default=None, compare=False, repr=False)
+    # A mesh that exists only in memory (a trimesh, arrays): smooth -> (geometry, parts), as
+    # the file would be read again for a mesh that has one (set_smooth).
+    rebuild: object = field(default=None, compare=False, repr=False)
 
     def model_matrix(self) -> np.ndarray:
         return transforms.model_matrix(self.translate, self.rotate, self.scale)
@@ -156,9 +169,15 @@ class SceneObject:
         """(mesh, material) pairs to draw: the parts, each with the overridden fields taken from
         ``material``, or the whole geometry with ``material``."""
         if self.materials == "file" and self.parts:
-            return [(p.geometry, p.material.overridden(self.material, self.material_overrides or ()))
-                    for p in self.parts]
+            return [(p.geometry, self.part_material(k)) for k, p in enumerate(self.parts)]
         return [(self.geometry, self.material)]
+
+    def part_material(self, index: int) -> Material:
+        """Part ``index``'s material as drawn: the file's, then the fields [objects.material] gives,
+        then those of its own [objects.parts.KEY] table."""
+        drawn = self.parts[index].material.overridden(self.material, self.material_overrides or ())
+        own = self.part_materials.get(part_keys(self.parts)[index]) if self.part_materials else None
+        return drawn.overridden(Material(**own), tuple(own)) if own else drawn
 
     def __eq__(self, other):
         """Objects are equal when they place the same mesh (the same file, however its path
@@ -287,7 +306,7 @@ def _read_material(r: TableReader) -> Material:
 
 
 def _read_object(r: TableReader, base_dir: str, file: str | None, load_meshes: bool = True) -> SceneObject:
-    r.check_keys({"mesh", "translate", "rotate", "scale", "smooth", "material", "materials"})
+    r.check_keys({"mesh", "translate", "rotate", "scale", "smooth", "material", "materials", "parts"})
     mesh_spec = r.string("mesh")
     scale = r.table.get("scale", 1.0)
     if isinstance(scale, (int, float)) and not isinstance(scale, bool):
@@ -304,6 +323,7 @@ def _read_object(r: TableReader, base_dir: str, file: str | None, load_meshes: b
     if obj.materials == "file":
         given = r.table.get("material", {})
         obj.material_overrides = tuple(name for name in MATERIAL_FIELDS if name in given) or None
+    obj.part_materials = _read_part_materials(r, obj.materials)
     if not mesh_spec.startswith("builtin:"):
         obj.mesh_file = os.path.abspath(resolve_mesh_path(mesh_spec, base_dir))
     if not load_meshes:
@@ -315,7 +335,31 @@ def _read_object(r: TableReader, base_dir: str, file: str | None, load_meshes: b
         raise mesh_field_error(exc, file, r.name("mesh")) from None
     finally:
         WARNING_CONTEXT.reset(token)
+    keys = part_keys(obj.parts)
+    for key in obj.part_materials:
+        if key not in keys:
+            r.sub("parts").fail(key, f"the mesh has no such part; its parts: {', '.join(keys) or 'none'}")
     return obj
+
+
+def _read_part_materials(r: TableReader, materials: str) -> dict[str, dict]:
+    """[objects.parts.KEY] tables: the material fields given for one part of a mesh file's own
+    materials (only with materials = "file"), checked as [objects.material]'s."""
+    table = r.table.get("parts")
+    if table is None:
+        return {}
+    if materials != "file":
+        r.fail("parts", 'only an object with materials = "file" has parts')
+    if not isinstance(table, dict):
+        r.fail("parts", f"must be a table of part tables ([objects.parts.NAME]), got {rules.typename(table)}")
+    parts = r.sub("parts")
+    out = {}
+    for key, given in table.items():
+        if not isinstance(given, dict):
+            parts.fail(key, f"must be a table of material fields, got {rules.typename(given)}")
+        material = _read_material(parts.sub(key))
+        out[key] = {name: getattr(material, name) for name in MATERIAL_FIELDS if name in given}
+    return out
 
 
 def mesh_field_error(exc: MeshError, file: str | None, field: str) -> SceneError:
@@ -333,6 +377,20 @@ def resolve_geometry(obj: SceneObject, base_dir: str, where: str | None = None) 
         obj.geometry, obj.parts = load_file_parts(obj.mesh, base_dir, obj.smooth, where)
     else:
         obj.geometry, obj.parts = load_mesh(obj.mesh, base_dir, obj.smooth, where=where), []
+
+
+def set_smooth(obj: SceneObject, smooth: bool) -> None:
+    """Give ``obj`` smooth (averaged) or flat vertex normals: its mesh is built again, from its
+    file (cached readers) or, for a mesh only in memory, from the arrays it was made of."""
+    if obj.smooth == smooth and obj.geometry is not None:
+        return
+    if obj.rebuild is not None:
+        obj.geometry, obj.parts = obj.rebuild(smooth)
+    else:
+        again = SceneObject(mesh=obj.mesh_file or obj.mesh, smooth=smooth, materials=obj.materials)
+        resolve_geometry(again, ".")
+        obj.geometry, obj.parts = again.geometry, again.parts
+    obj.smooth = smooth
 
 
 def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, load_meshes: bool = True) -> Scene:

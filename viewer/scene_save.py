@@ -103,12 +103,16 @@ def _object(obj, base_dir: str | None, keep_absolute: bool) -> dict:
     """One [[objects]] table. With ``materials = "file"`` its [objects.material] holds only the
     fields that override the file's (the loader reads every field given there as one)."""
     out = {"mesh": _mesh_spec(obj, base_dir, keep_absolute),
-           **_table(obj, ("mesh", "geometry", "mesh_file", "material", "materials", "material_overrides", "parts"))}
+           **_table(obj, ("mesh", "geometry", "mesh_file", "material", "materials", "material_overrides", "parts",
+                          "part_materials", "rebuild"))}
     material = {name: _plain(getattr(obj.material, name)) for name in MATERIAL_FIELDS}
     if obj.materials == "file":
         out["materials"] = "file"
         material = {name: material[name] for name in obj.material_overrides or ()}
     out["material"] = material
+    if obj.materials == "file" and obj.part_materials:
+        out["parts"] = {key: {name: _plain(given[name]) for name in MATERIAL_FIELDS if name in given}
+                        for key, given in obj.part_materials.items()}
     return out
 
 
@@ -119,13 +123,32 @@ def _is_number(item) -> bool:
     return isinstance(item, (int, float)) and not isinstance(item, bool)
 
 
-def _value_item(value, existing):
-    """``value`` as a TOML item; a triple of equal numbers stays one number where the file
-    wrote one there (a grey colour, a uniform scale)."""
-    if (isinstance(value, list) and len(value) == 3 and _is_number(existing)
-            and all(_is_number(x) for x in value) and value[0] == value[1] == value[2]):
-        return tomlkit.item(value[0])
+def _number_item(value, existing):
+    """A number as a TOML item in the file's form: a whole number where the file wrote an integer
+    stays one (``32`` -> ``64``); floats as Python's shortest repr (``0.9``)."""
+    if isinstance(existing, int) and not isinstance(existing, bool) and float(value).is_integer():
+        return tomlkit.item(int(value))
     return tomlkit.item(value)
+
+
+def _set_value(table, key: str, value) -> None:
+    """Put ``value`` at ``table[key]``, changing no character of the file that need not change:
+    in an array of numbers only the elements whose value changed are rewritten (the others keep
+    their text); a triple of equal numbers stays one number where the file wrote one there (a
+    grey colour, a uniform scale); a number keeps its form (:func:`_number_item`)."""
+    existing = table.get(key)
+    numbers = isinstance(value, list) and all(_is_number(x) for x in value)
+    if numbers and isinstance(existing, tomlkit.items.Array) and len(existing) == len(value) \
+            and all(_is_number(x) for x in existing):
+        for i, (was, now) in enumerate(zip(list(existing), value)):
+            if was != now:
+                existing[i] = _number_item(now, was)
+        return
+    if numbers and len(value) == 3 and _is_number(existing) and value[0] == value[1] == value[2]:
+        if existing != value[0]:
+            table[key] = _number_item(value[0], existing)
+        return
+    table[key] = _number_item(value, existing) if _is_number(value) else tomlkit.item(value)
 
 
 def _fresh_table(values: dict, inline: bool = False, spaced: bool = False):
@@ -152,7 +175,7 @@ def _merge_table(table, new: dict, old: dict) -> None:
         elif key in ("lights", "objects"):
             _merge_list(table, key, value, old.get(key, []))
         elif key not in old or old[key] != value:
-            table[key] = _value_item(value, table.get(key))
+            _set_value(table, key, value)
     for key in [k for k in table if k not in new]:
         del table[key]  # a key the value no longer uses (a light that changed type)
 

@@ -21,6 +21,7 @@ from . import hud, workbench_ui
 from .hud import DIM, ERROR_RED, OK_GREEN
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
 from .status import StatusView
+from .widget_values import as_set, shortest
 
 LABEL_WIDTH = 110              # room for a widget's label right of it
 
@@ -250,6 +251,8 @@ class Panel:
     def _control(self, control: S.Control) -> None:
         imgui, app = self.imgui, self.app
         imgui.push_id(control.key)
+        if control.section:
+            imgui.text_colored(DIM, control.section)
         value = control.get()
         changed, new = False, value
         if control.kind == "choice":
@@ -269,20 +272,22 @@ class Panel:
             if toggled:
                 (app.options.monochrome.add if mono_now else app.options.monochrome.discard)(control.key)
                 if mono_now:
-                    grey = float(np.mean(value))
+                    grey = shortest(float(np.mean(value)))
                     changed, new = True, (grey, grey, grey)
             imgui.same_line()
             if mono_now:
-                c, grey = imgui.slider_float(control.label, float(np.mean(value)), 0.0, 1.0)
+                shown = value[0] if value[0] == value[1] == value[2] else float(np.mean(value))
+                c, grey = imgui.slider_float(control.label, float(shown), 0.0, 1.0)
                 if c:
+                    grey = as_set(grey, shown)
                     changed, new = True, (grey, grey, grey)
             else:
                 flags = imgui.ColorEditFlags_.float | imgui.ColorEditFlags_.hdr
                 if imgui.calc_item_width() < 150:  # too narrow for three fields: the swatch opens a picker
                     flags |= imgui.ColorEditFlags_.no_inputs
                 c, rgb = imgui.color_edit3(control.label, list(value), flags)
-                if c:
-                    changed, new = True, tuple(max(0.0, float(x)) for x in rgb)
+                if c:  # a negative component is the setter's to refuse, with its message
+                    changed, new = True, as_set(list(rgb), value)
             self._track(control.key)
         elif control.kind == "float":
             if control.logarithmic:
@@ -292,11 +297,14 @@ class Panel:
             else:
                 changed, new = imgui.drag_float(control.label, float(value), control.speed, control.minimum,
                                                 control.maximum, "%.3f")
+            new = as_set(new, value)
             self._track(control.key)
         elif control.kind == "vec3":
             changed, v = imgui.drag_float3(control.label, list(value), control.speed, control.minimum, 0.0, "%.3f")
-            new = tuple(float(x) for x in v)
+            new = as_set(list(v), value)
             self._track(control.key)
+        if changed and new == value and control.kind in ("color", "float", "vec3"):
+            changed = False  # the widget's float32 of the same value: nothing was set
         if changed:
             app.set_control(control.key, new)
         imgui.pop_id()

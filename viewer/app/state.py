@@ -17,6 +17,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import rules
+from ..errors import ViewerError
 from ..scene import (ATTENUATION_MODELS, LIGHT_TYPES, MAX_LIGHTS, SHADING_MODES, SPECULAR_MODELS, Attenuation,
                      Light, Scene)
 from ..surface import Material
@@ -62,6 +63,7 @@ class Control:
     maximum: float = 0.0           # 0 = unbounded
     logarithmic: bool = False
     speed: float = 0.01
+    section: str = ""              # a heading the panel draws before the first control of a section
 
 
 # Fields that never change the picture (every other dataclass field does, new ones included).
@@ -79,6 +81,8 @@ def _signature_of(value):
                                if (name, f.name) not in SIGNATURE_IGNORES)
     if isinstance(value, (list, tuple)):
         return tuple(_signature_of(v) for v in value)
+    if isinstance(value, dict):  # an object's part_materials
+        return tuple(sorted((k, _signature_of(v)) for k, v in value.items()))
     if isinstance(value, (str, int, float, bool, type(None))):
         return value
     return ("id", id(value))  # a mesh: read-only once loaded, so its identity says it all
@@ -157,18 +161,89 @@ def scene_controls(scene: Scene, options: ViewOptions) -> list[Control]:
                 group="Shading", minimum=0.0, speed=0.005),
     ]
     for i, obj in enumerate(scene.objects):
-        group = f"Object {i}: {obj.mesh}"
-        m = obj.material
-        for name, label in (("ka", "k_a ambient"), ("kd", "k_d diffuse"), ("ks", "k_s specular")):
-            controls.append(Control(f"objects[{i}].material.{name}", label, "color",
-                                    (lambda m=m, name=name: getattr(m, name)),
-                                    _setter(m, name, _ruled(rules.color, label)), group=group))
-        controls.append(Control(
-            f"objects[{i}].material.shininess", "shininess", "float", lambda m=m: m.shininess,
-            _setter(m, "shininess", _clamped(rules.shininess, "shininess", 0.0, rules.MAX_SHININESS)),
-            group=group, minimum=0.0, maximum=SHININESS_SLIDER_MAX, logarithmic=True))
+        controls += object_controls(i, obj)
     for j, light in enumerate(scene.lights):
         controls += light_controls(j, light)
+    return controls
+
+
+MATERIAL_LABELS = (("ka", "k_a ambient"), ("kd", "k_d diffuse"), ("ks", "k_s specular"), ("shininess", "shininess"))
+
+
+def _material_converter(name: str, label: str):
+    if name == "shininess":
+        return _clamped(rules.shininess, "shininess", 0.0, rules.MAX_SHININESS)
+    return _ruled(rules.color, label)
+
+
+def _material_control(key: str, name: str, label: str, get, put, group: str, section: str = "") -> Control:
+    """One material field's control: ``get()`` the value drawn, ``put(value)`` the checked value."""
+    convert = _material_converter(name, label)
+
+    def set_value(value):
+        put(convert(value))
+    if name == "shininess":
+        return Control(key, label, "float", get, set_value, group=group, minimum=0.0, maximum=SHININESS_SLIDER_MAX,
+                       logarithmic=True, section=section)
+    return Control(key, label, "color", get, set_value, group=group, section=section)
+
+
+def _maps_note(material) -> str:
+    """What of a file material multiplies its factors: maps, vertex colours (an edit of that
+    field replaces them, as an [objects.material] field does)."""
+    inputs = [f"{name} map" for name in material.maps()] + (["vertex colours"] if material.vertex_colors else [])
+    return f" (x {', '.join(inputs)}; an edit replaces it)" if inputs else ""
+
+
+def object_controls(i: int, obj) -> list[Control]:
+    """An object's material and smooth controls. With the scene's material: its fields. With its
+    mesh file's materials, each control shows the material drawn; an edit becomes an override
+    saved as the file's material is: one part's -> [objects.material], a part of several ->
+    [objects.parts.KEY] (viewer.scene.part_keys)."""
+    from ..scene import MATERIAL_FIELDS, part_keys
+
+    group = f"Object {i}: {obj.mesh}"
+    controls = []
+    if obj.materials == "file" and len(obj.parts) > 1:
+        for k, (key, part) in enumerate(zip(part_keys(obj.parts), obj.parts)):
+            section = f"part {k + 1}: {part.name or key}{_maps_note(part.material)}"
+
+            def put(value, key=key, name=None):
+                given = dict(obj.part_materials.get(key, {}))
+                given[name] = value
+                obj.part_materials = {**obj.part_materials, key: given}
+            for name, label in MATERIAL_LABELS:
+                controls.append(_material_control(
+                    f"objects[{i}].parts.{key}.{name}", name, label,
+                    (lambda k=k, name=name: getattr(obj.part_material(k), name)),
+                    (lambda value, put=put, name=name: put(value, name=name)), group,
+                    section if name == "ka" else ""))
+    elif obj.materials == "file" and obj.parts:
+        section = f"material from the file{_maps_note(obj.parts[0].material)}"
+
+        def put(value, name):
+            setattr(obj.material, name, value)
+            given = set(obj.material_overrides or ()) | {name}
+            obj.material_overrides = tuple(f for f in MATERIAL_FIELDS if f in given)
+        for name, label in MATERIAL_LABELS:
+            controls.append(_material_control(
+                f"objects[{i}].material.{name}", name, label, (lambda name=name: getattr(obj.part_material(0), name)),
+                (lambda value, name=name: put(value, name)), group, section if name == "ka" else ""))
+    else:
+        for name, label in MATERIAL_LABELS:
+            controls.append(_material_control(
+                f"objects[{i}].material.{name}", name, label, (lambda name=name: getattr(obj.material, name)),
+                (lambda value, name=name: setattr(obj.material, name, value)), group))
+
+    def set_smooth(value):
+        from ..scene import set_smooth as reshade
+
+        try:
+            reshade(obj, _ruled(rules.boolean, "smooth normals")(value))
+        except ViewerError as exc:
+            raise ValueError(f"smooth normals: {exc}") from None
+    controls.append(Control(f"objects[{i}].smooth", "smooth normals (off: flat faces)", "bool", lambda: obj.smooth,
+                            set_smooth, group=group))
     return controls
 
 

@@ -79,6 +79,10 @@ def scene_label(scene_path: str | None, scene) -> str:
     if scene_path:
         return os.path.basename(scene_path)
     meshes = [os.path.basename(o.mesh) for o in scene.objects]
+    if meshes and meshes[0].startswith("<") and meshes[0].endswith(">"):  # viewer.show(mesh): no file yet
+        obj = scene.objects[0]
+        faces = f", {obj.geometry.face_count:,} triangles" if obj.geometry is not None else ""
+        meshes[0] = f"{obj.mesh[1:-1]} in memory{faces}"
     if meshes:
         return meshes[0] + (f" (+{len(meshes) - 1} objects)" if len(meshes) > 1 else "")
     return "(none)"

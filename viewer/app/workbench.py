@@ -26,10 +26,14 @@ from .loading import LoadJob, load_kind
 def suggested_save_path(scene, scene_path: str | None) -> str:
     """Where Save puts a scene: its own file; a scene from a mesh beside the mesh, as
     MESH.toml (MESH-2.toml ... if that exists)."""
+    from ..mesh_export import in_memory, memory_name
+
     if scene_path:
         return scene_path
-    meshes = [o.mesh_file or os.path.abspath(o.mesh) for o in scene.objects if not o.mesh.startswith("builtin:")]
-    stem = os.path.splitext(meshes[0])[0] if meshes else os.path.abspath("scene")
+    meshes = [o.mesh_file or os.path.abspath(o.mesh) for o in scene.objects
+              if not o.mesh.startswith("builtin:") and not in_memory(o)]
+    memory = [memory_name(o) for o in scene.objects if in_memory(o)]  # show(trimesh): ./trimesh.toml
+    stem = os.path.splitext(meshes[0])[0] if meshes else os.path.abspath(memory[0] if memory else "scene")
     candidate, n = stem + ".toml", 2
     while os.path.exists(candidate):
         candidate, n = f"{stem}-{n}.toml", n + 1
@@ -116,17 +120,26 @@ class SceneEditing:
             self.message(f"not saved: {os.path.basename(self.placeholder)} has not loaded", "error")
             return False
         target = os.path.abspath(os.path.expanduser(path or suggested_save_path(self.scene, self.scene_path)))
+        from ..mesh_export import with_meshes_as_files, write_files
         from ..scene_save import write_scene
 
         self.commit_edits()
         # the user's camera (the orbit's), not the one widened for a narrow window (App.camera)
         scene = replace(self.scene, camera=replace(self.orbit.camera))
         scene.source_text = self._base_text(scene, target)
+        created = []
         try:
+            scene, meshes = with_meshes_as_files(scene, target)  # a mesh only in memory: a PLY beside
+            created = write_files(meshes)
             text = write_scene(scene, target)
         except (ViewerError, OSError) as exc:
+            for file in created:  # a failed save leaves nothing new behind
+                os.unlink(file)
             self.message(f"not saved: {exc}", "error")
             return False
+        if meshes:  # the objects now name their PLYs (same meshes, same materials drawn)
+            self.scene = replace(self.scene, objects=list(scene.objects))  # (the controls follow a new scene)
+            self.history.reset(self.scene)  # the steps before named meshes that no file holds
         self.scene.camera = scene.camera
         self.scene.path, self.scene.source_text = target, text
         self.orbit.home = replace(scene.camera)
