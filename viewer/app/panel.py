@@ -344,6 +344,12 @@ class Panel:
         imgui.text(f"object {hit.object_index + 1}, triangle {hit.triangle}, "
                    f"{'front' if report.front_facing else 'back'} face")
         imgui.text_colored(DIM, "view space; colours as drawn in the scene")
+        m = report.material
+        if m is not None:
+            imgui.text(f"{'part ' + report.part + ': ' if report.part else ''}material at the point")
+            self._track("vectors.material")
+            imgui.text(f"  k_d {_vec(m.kd)}   k_a {_vec(m.ka)}")
+            imgui.text(f"  k_s {_vec(m.ks)}   shininess {float(m.shininess):.4g}")
         imgui.text(f"n {_vec(report.n)}")
         imgui.text(f"v {_vec(report.v)}")
         for t in report.lights:

@@ -60,6 +60,8 @@ class SurfaceReport:
     lights: list[LightTerms] = field(default_factory=list)
     radiance: np.ndarray | None = None  # L_e, from the reference's shade_surface
     view_to_world: np.ndarray | None = None
+    material: object = None   # the lighting's Material at the point: the part's, its maps and colours applied
+    part: str = ""            # the part's name (an object drawn with its file's materials), else ""
 
     def world(self, vector: np.ndarray) -> np.ndarray:
         """A view-space direction in world space (the view matrix is a rotation + shift)."""
@@ -151,7 +153,8 @@ def surface_report(scene: Scene, camera: Camera, hit: Hit, features: Features) -
     n = L.safe_normalize(n, facing)
     v = L.safe_normalize(-p, n)
 
-    material = object_material(obj, np.float64)
+    part, drawn = drawn_part(obj, hit.triangle)
+    material = material_at(mesh, corners, hit.barycentric, drawn)
     lights = LightSet.from_scene(scene, view, np.float64)
     specular_model = SPECULAR_CODES[features.specular]
     report = SurfaceReport(hit, front, p, n, v,
@@ -187,4 +190,33 @@ def surface_report(scene: Scene, camera: Camera, hit: Hit, features: Features) -
             diffuse=attenuation * radiance * material.kd * float(L.lambert(n, l)),
             specular=attenuation * radiance * material.ks * s))
     report.radiance = shade_surface(p[None], n[None], material, lights, features)[0]
+    report.material, report.part = material, part
     return report
+
+
+def drawn_part(obj, triangle: int):
+    """(part name, Material drawn) of the object's ``triangle`` (an index into its whole mesh):
+    with the file's materials the part holding it (parts are consecutive runs of the whole's
+    triangles, viewer/materials.py mesh_parts), else the object's material."""
+    drawables = obj.drawables()
+    if len(drawables) == 1:
+        return (obj.parts[0].name if obj.materials == "file" and obj.parts else ""), drawables[0][1]
+    stops = np.cumsum([mesh.face_count for mesh, _ in drawables])
+    k = min(int(np.searchsorted(stops, triangle, side="right")), len(drawables) - 1)
+    return obj.parts[k].name, drawables[k][1]
+
+
+def material_at(mesh, corners, barycentric, drawn) -> L.Material:
+    """The lighting's Material at a point of ``mesh`` (float64): ``drawn``'s factors times its maps
+    at the point's texture coordinate and its vertex colours, as the shader's surface_material."""
+    from ..reference.texture import surface_material
+
+    factors = object_material(None, np.float64, drawn)
+    maps = {name: texture.texels for name, texture in drawn.maps().items()} if mesh.uvs is not None else {}
+    colours = mesh.colors if drawn.vertex_colors else None
+    if not maps and colours is None:
+        return factors
+    uv = (barycentric @ mesh.uvs[corners])[None] if mesh.uvs is not None else np.zeros((1, 2))
+    vertex_kd = None if colours is None else (barycentric @ colours[corners])[None]
+    at = surface_material(uv, vertex_kd, factors, maps)
+    return L.Material(at.ka, at.kd[0], at.ks[0], float(at.shininess[0]))
