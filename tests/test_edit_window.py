@@ -204,13 +204,25 @@ def test_ctrl_s_after_show_trimesh_writes_a_scene_that_loads_and_draws_the_same(
     assert app._title == "Phong viewer: trimesh.toml" and not app.unsaved
 
 
+def click_clear_of_the_scroll_bar(x, key):
+    """X.click, the panel scrolled until the widget is clear of its horizontal scroll bar too."""
+    for _ in range(10):
+        x0, y0, x1, y1 = x.rect(key)
+        if y1 <= x.s.app.panel.rects["panel"][3] - 20:
+            break
+        x.move(100, 300)
+        x("click", "5")
+    x.move((x0 + x1) / 2, (y0 + y1) / 2)
+    x("click", "1")
+
+
 def test_the_smooth_toggle_shows_flat_faces_undoes_and_saves(bench, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     app = bench.open(as_scene(annulus()))
     x = X(bench)
     assert app.scene.objects[0].smooth
     before = view_pixels(bench)
-    x.click("objects[0].smooth")
+    click_clear_of_the_scroll_bar(x, "objects[0].smooth")
     x.until(lambda: not app.scene.objects[0].smooth, "smooth turned off")
     flat = view_pixels(bench)
     assert np.any(flat != before) and app.unsaved and app.history.undo_steps == 1

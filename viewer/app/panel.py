@@ -20,7 +20,7 @@ from . import state as S
 from . import hud, workbench_ui
 from .hud import DIM, ERROR_RED, OK_GREEN
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
-from .status import StatusView
+from .status import StatusView, mesh_label
 from .widget_values import as_set, shortest
 
 LABEL_WIDTH = 110              # room for a widget's label right of it
@@ -186,7 +186,7 @@ class Panel:
                 if control.group == "Shading" and S.control_applies(control, app.scene):
                     self._control(control)
         for i, obj in enumerate(app.scene.objects):
-            if imgui.collapsing_header(f"Object {i + 1}: {os.path.basename(obj.mesh)}###object{i}",
+            if imgui.collapsing_header(f"Object {i + 1}: {mesh_label(obj)}###object{i}",
                                        imgui.TreeNodeFlags_.default_open if i == 0 else 0):
                 for control in app.controls:
                     if control.key.startswith(f"objects[{i}]."):
@@ -251,8 +251,12 @@ class Panel:
     def _control(self, control: S.Control) -> None:
         imgui, app = self.imgui, self.app
         imgui.push_id(control.key)
-        if control.section:
-            imgui.text_colored(DIM, control.section)
+        if control.section:  # a part's heading: wrapped, as its note on maps can be long
+            imgui.push_style_color(imgui.Col_.text, DIM)
+            imgui.push_text_wrap_pos(imgui.get_window_width() - 24)  # inside the scroll bar
+            imgui.text_wrapped(control.section)
+            imgui.pop_text_wrap_pos()
+            imgui.pop_style_color()
         value = control.get()
         changed, new = False, value
         if control.kind == "choice":

@@ -192,7 +192,7 @@ def _maps_note(material) -> str:
     """What of a file material multiplies its factors: maps, vertex colours (an edit of that
     field replaces them, as an [objects.material] field does)."""
     inputs = [f"{name} map" for name in material.maps()] + (["vertex colours"] if material.vertex_colors else [])
-    return f" (x {', '.join(inputs)}; an edit replaces it)" if inputs else ""
+    return f": factors x {', '.join(inputs)} (an edit of that field replaces them)" if inputs else ""
 
 
 def object_controls(i: int, obj) -> list[Control]:
@@ -219,7 +219,10 @@ def object_controls(i: int, obj) -> list[Control]:
                     (lambda value, put=put, name=name: put(value, name=name)), group,
                     section if name == "ka" else ""))
     elif obj.materials == "file" and obj.parts:
-        section = f"material from the file{_maps_note(obj.parts[0].material)}"
+        given = set(obj.material_overrides or ())
+        section = "" if given == set(MATERIAL_FIELDS) else (  # all set here: nothing of the file's is drawn
+            f"material from the file{'; ' + ', '.join(f for f in MATERIAL_FIELDS if f in given) + ' set here' if given else ''}"
+            f"{_maps_note(obj.parts[0].material)}")
 
         def put(value, name):
             setattr(obj.material, name, value)

@@ -74,15 +74,20 @@ def loading_text(path: str, stage: str, fraction: float) -> str:
     return f"loading {os.path.basename(path)}: {stage}{share}"
 
 
+def mesh_label(obj, with_faces: bool = False) -> str:
+    """An object's mesh for the UI: its file's name, or for one only in memory (viewer.show(mesh):
+    ``<Trimesh>``) what it is, ``Trimesh in memory`` (and its triangles)."""
+    if not (obj.mesh.startswith("<") and obj.mesh.endswith(">")):
+        return os.path.basename(obj.mesh)
+    faces = f", {obj.geometry.face_count:,} triangles" if with_faces and obj.geometry is not None else ""
+    return f"{obj.mesh[1:-1]} in memory{faces}"
+
+
 def scene_label(scene_path: str | None, scene) -> str:
     """The scene's name for the title and the panel: its file, else its (single) mesh."""
     if scene_path:
         return os.path.basename(scene_path)
-    meshes = [os.path.basename(o.mesh) for o in scene.objects]
-    if meshes and meshes[0].startswith("<") and meshes[0].endswith(">"):  # viewer.show(mesh): no file yet
-        obj = scene.objects[0]
-        faces = f", {obj.geometry.face_count:,} triangles" if obj.geometry is not None else ""
-        meshes[0] = f"{obj.mesh[1:-1]} in memory{faces}"
+    meshes = [mesh_label(o, with_faces=True) for o in scene.objects]
     if meshes:
         return meshes[0] + (f" (+{len(meshes) - 1} objects)" if len(meshes) > 1 else "")
     return "(none)"
