@@ -13,8 +13,8 @@ import time
 import tracemalloc
 
 import viewer
-from viewer.app.history import History
-from viewer.scene_save import write_scene
+from viewer.app.document.history import History
+from viewer.io.scene_save import write_scene
 
 
 def main() -> None:

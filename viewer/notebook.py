@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
+from .figures.turntable import orbit_camera, rotate_eye
 from .scene import Camera, Scene
-from .turntable import orbit_camera, rotate_eye
 
 # Radians of orbit per pixel dragged; zoom factor per wheel step (jupyter-rfb's dy ~ 100 a notch).
 ORBIT_PER_PIXEL = 0.01
