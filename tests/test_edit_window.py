@@ -242,7 +242,7 @@ def test_the_smooth_toggle_shows_flat_faces_undoes_and_saves(bench, tmp_path, mo
 def test_picking_a_part_reports_the_material_drawn_there(bench, tmp_path):
     path = textured_obj_copy(tmp_path)
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
-    from viewer.app.picking import pick, surface_report
+    from viewer.app.input.picking import pick, surface_report
 
     w, h = app.view_size
     found = {}
