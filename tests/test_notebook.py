@@ -73,3 +73,16 @@ def test_a_bare_mesh_is_framed():
     image = viewer.reference.render(scene, size=(48, 36))
     covered = image[..., 3] > 0.5
     assert 0.05 < covered.mean() < 0.95 and not covered[0].any() and not covered[-1].any()
+
+
+def test_the_sliders_edit_a_mesh_files_own_materials():
+    v = Viewer(os.path.join(ROOT, "assets", "meshes", "globe.glb"), size=(48, 36))
+    try:
+        assert any(m.kd_map is not None for _, _, m in v.scene.drawables())    # the file's texture is drawn
+        before = v.image()
+        v.shininess.value = 2.0
+        v.ks.value = 0.9
+        assert all(m.shininess == 2.0 and m.ks == (0.9, 0.9, 0.9) for _, _, m in v.scene.drawables())
+        assert not np.array_equal(v.image(), before)
+    finally:
+        v.close()

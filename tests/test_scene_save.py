@@ -10,13 +10,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import ROOT, scene_id, shipped_scenes
+from conftest import ROOT, SCENES, scene_id, shipped_scenes
 
 import viewer
 from viewer import SceneError
 from viewer.errors import OutputError
 from viewer.scene import Camera, Light, SceneObject, validate_camera
-from viewer.io.scene_save import scene_toml
+from viewer.io.scene_save import save_scene, scene_toml
 
 SMALL = (64, 48)
 
@@ -234,3 +234,93 @@ def test_file_materials_save_as_file_with_only_their_overrides(tmp_path, headles
     saved = viewer.load_scene(path)
     assert saved == fresh and saved.objects[0].material_overrides == ("shininess",)
     np.testing.assert_array_equal(headless.render(saved, size=SMALL), headless.render(fresh, size=SMALL))
+
+
+# --- file materials edited per part; values written as set -------------------------------------
+
+
+def _textured_obj(tmp_path):
+    (tmp_path / "scenes").mkdir()
+    shutil.copytree(os.path.join(ROOT, "assets", "meshes"), tmp_path / "meshes")
+    path = tmp_path / "scenes" / "textured_obj.toml"
+    shutil.copy(os.path.join(SCENES, "textured_obj.toml"), path)
+    return path
+
+
+def test_part_tables_load_override_one_part_and_save_back(tmp_path):
+    path = _textured_obj(tmp_path)
+    scene = viewer.load_scene(path)
+    bricks, plinth = (m for _, m in scene.objects[0].drawables())
+    scene.objects[0].part_materials = {"plinth": {"kd": (0.5, 0.25, 0.125)}}
+    save_scene(scene, path)
+    loaded = viewer.load_scene(path)
+    assert loaded == scene and "[objects.parts.plinth]\nkd = [0.5, 0.25, 0.125]\n" in path.read_text()
+    drawn = [m for _, m in loaded.objects[0].drawables()]
+    assert drawn[0] == bricks and drawn[1] == replace(plinth, kd=(0.5, 0.25, 0.125))
+    loaded.objects[0].set_material_field("kd", (0.1, 0.2, 0.3))     # every part: the part's own k_d gives way
+    assert loaded.objects[0].part_materials == {}
+    assert all(m.kd == (0.1, 0.2, 0.3) and m.kd_map is None for _, m in loaded.objects[0].drawables())
+
+
+@pytest.mark.parametrize("table, field, message", [
+    ('materials = "file"\n[objects.parts.nosuch]\nkd = 0.5\n', "objects[0].parts.nosuch", "its parts: bricks, plinth"),
+    ('[objects.parts.bricks]\nkd = 0.5\n', "objects[0].parts", 'materials = "file"'),
+    ('materials = "file"\n[objects.parts.bricks]\nkd = -0.5\n', "objects[0].parts.bricks.kd", ">= 0"),
+    ('materials = "file"\n[objects.parts.bricks]\nglow = 1.0\n', "objects[0].parts.bricks.glow", "unknown field"),
+])
+def test_bad_part_tables_are_one_line_errors(tmp_path, table, field, message):
+    path = _textured_obj(tmp_path)
+    text = path.read_text().replace('materials = "file"\n', "")
+    path.write_text(text + table)
+    with pytest.raises(viewer.SceneError) as err:
+        viewer.load_scene(path)
+    assert err.value.field == field and message in str(err.value) and "\n" not in str(err.value)
+
+
+def test_an_edited_array_keeps_the_text_of_its_untouched_elements_and_a_number_its_form(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text("[ambient]\ncolor = 0.03   # dim\n\n[[objects]]\nmesh = \"builtin:sphere\"\n"
+                    "[objects.material]\nkd = [ 0.80,0.3 , 0.6 ]  # warm\nshininess = 32\n")
+    scene = viewer.load_scene(path)
+    scene.objects[0].material.kd = (0.80, 0.35, 0.6)
+    scene.objects[0].material.shininess = 64.0
+    scene.ambient = (0.05, 0.05, 0.05)
+    save_scene(scene, path)
+    assert path.read_text() == ("[ambient]\ncolor = 0.05   # dim\n\n[[objects]]\nmesh = \"builtin:sphere\"\n"
+                                "[objects.material]\nkd = [ 0.80,0.35 , 0.6 ]  # warm\nshininess = 64\n")
+    assert viewer.load_scene(path) == scene
+
+
+def test_widget_values_come_back_as_set():
+    from viewer.app.ui.widget_values import as_set, shortest
+
+    f32 = lambda v: float(np.float32(v))  # noqa: E731 - what imgui hands back
+    assert shortest(f32(0.9)) == 0.9 and shortest(f32(40.1)) == 40.1
+    assert as_set([f32(0.9), f32(0.3), f32(0.6)], (0.2, 0.3, 0.6)) == (0.9, 0.3, 0.6)
+    assert as_set([f32(0.1 + 1e-9), 1.0, 2.0], (0.1, 1.0, 2.0)) == (0.1, 1.0, 2.0)   # float32 alike: kept
+    assert as_set(f32(48.0), 48) == 48 and type(as_set(f32(48.0), 48)) is int
+
+
+def test_an_in_memory_mesh_saves_as_a_ply_beside_the_scene(tmp_path):
+    import trimesh
+
+    from viewer.inputs import as_scene
+    from viewer.io.mesh_export import with_meshes_as_files, write_files
+
+    sphere = trimesh.creation.icosphere(2)
+    sphere.visual.vertex_colors = (np.abs(sphere.vertices) * 255).astype(np.uint8)
+    scene = as_scene(sphere)
+    target = str(tmp_path / "mine.toml")
+    saved, files = with_meshes_as_files(scene, target)
+    assert [os.path.basename(p) for p, _ in files] == ["mine.ply"] and saved.objects[0].mesh == "mine.ply"
+    write_files(files)
+    save_scene(saved, target)
+    loaded = viewer.load_scene(target)
+    (_, mesh, drawn), = scene.drawables()
+    (_, mesh2, drawn2), = loaded.drawables()
+    assert drawn2 == drawn and drawn.vertex_colors                      # the colours, exactly, as k_d
+    for name in ("positions", "indices", "normals", "colors"):
+        np.testing.assert_array_equal(getattr(mesh2, name), getattr(mesh, name))
+    two = as_scene(trimesh.Scene([sphere, trimesh.creation.box()]))       # two parts: refused, one line
+    with pytest.raises(viewer.ViewerError, match="has 2 materials, a PLY holds one"):
+        with_meshes_as_files(two, target)

@@ -79,7 +79,7 @@ class Viewer:
         self._drag = None
         self.canvas = _canvas_class()(self)
         self.canvas.css_width, self.canvas.css_height = f"{self.size[0]}px", f"{self.size[1]}px"
-        material = self.scene.objects[0].material
+        material = self.scene.drawables()[0][2]   # as drawn: the file's own material, for a mesh with one
         self.shininess = widgets.FloatLogSlider(value=material.shininess, base=10, min=0,
                                                 max=SHININESS_MAX_EXPONENT, step=0.01, description="shininess")
         self.ks = widgets.FloatSlider(value=float(max(material.ks)), min=0.0, max=1.0, step=0.01, description="k_s")
@@ -97,10 +97,11 @@ class Viewer:
         return self.widget._repr_mimebundle_(**kwargs)
 
     def _changed(self, _change=None) -> None:
-        """Copy the sliders into the scene (every object gets the shininess and a grey k_s)."""
+        """Copy the sliders into the scene (every object gets the shininess and a grey k_s; over
+        a mesh file's own materials, as [objects.material] overrides)."""
         for obj in self.scene.objects:
-            obj.material.shininess = float(self.shininess.value)
-            obj.material.ks = (float(self.ks.value),) * 3
+            obj.set_material_field("shininess", float(self.shininess.value))
+            obj.set_material_field("ks", (float(self.ks.value),) * 3)
         self.scene.render.specular = self.specular.value
         for light, slider in zip(self.scene.lights, self.intensities):
             light.intensity = float(slider.value)

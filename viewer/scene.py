@@ -172,6 +172,17 @@ class SceneObject:
             return [(p.geometry, self.part_material(k)) for k, p in enumerate(self.parts)]
         return [(self.geometry, self.material)]
 
+    def set_material_field(self, name: str, value) -> None:
+        """Set material field ``name`` (MATERIAL_FIELDS) for the whole object: the scene's material,
+        or with the file's materials an override of every part's (saved in [objects.material];
+        a part's own table gives that field up)."""
+        setattr(self.material, name, value)
+        if self.materials == "file":
+            given = set(self.material_overrides or ()) | {name}
+            self.material_overrides = tuple(f for f in MATERIAL_FIELDS if f in given)
+            self.part_materials = {key: {f: v for f, v in own.items() if f != name}
+                                   for key, own in self.part_materials.items() if set(own) - {name}}
+
     def part_material(self, index: int) -> Material:
         """Part ``index``'s material as drawn: the file's, then the fields [objects.material] gives,
         then those of its own [objects.parts.KEY] table."""

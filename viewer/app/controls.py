@@ -224,14 +224,10 @@ def object_controls(i: int, obj) -> list[Control]:
             f"material from the file{'; ' + ', '.join(f for f in MATERIAL_FIELDS if f in given) + ' set here' if given else ''}"
             f"{_maps_note(obj.parts[0].material)}")
 
-        def put(value, name):
-            setattr(obj.material, name, value)
-            given = set(obj.material_overrides or ()) | {name}
-            obj.material_overrides = tuple(f for f in MATERIAL_FIELDS if f in given)
         for name, label in MATERIAL_LABELS:
             controls.append(_material_control(
                 f"objects[{i}].material.{name}", name, label, (lambda name=name: getattr(obj.part_material(0), name)),
-                (lambda value, name=name: put(value, name)), group, section if name == "ka" else ""))
+                (lambda value, name=name: obj.set_material_field(name, value)), group, section if name == "ka" else ""))
     else:
         for name, label in MATERIAL_LABELS:
             controls.append(_material_control(
