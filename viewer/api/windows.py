@@ -49,7 +49,17 @@ def _sent(x):
         return None if x is None else os.path.abspath(os.fspath(x))
     from ..inputs import as_scene
 
-    return as_scene(x)
+    return _wire_copy(as_scene(x))
+
+
+def _wire_copy(scene):
+    """``scene`` as it goes down the pipe (a copy: later edits wait for the next update),
+    less what a pickle cannot carry: an in-memory mesh's rebuild closure (the window's
+    smooth toggle then rebuilds it from the geometry it has, as for a saved mesh)."""
+    scene = scene.copy()
+    for obj in scene.objects:
+        obj.rebuild = None
+    return scene
 
 
 class ShowHandle:
@@ -161,7 +171,7 @@ class ShowHandle:
 def _loaded(path):
     from ..inputs import as_scene
 
-    return as_scene(os.fspath(path))
+    return _wire_copy(as_scene(os.fspath(path)))
 
 
 @atexit.register
