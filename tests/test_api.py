@@ -167,7 +167,9 @@ def test_a_refused_edit_keeps_the_last_good_value():
     camera = viewer.Camera(near=0.5, far=10.0)
     with pytest.raises(SceneError, match="^camera.far: must be greater than near"):
         camera.far = 0.25
-    assert camera.far == 10.0
+    with pytest.raises(SceneError, match=r"^camera.near: must be less than far \(10\), got 20"):  # the field edited
+        camera.near = 20.0
+    assert (camera.near, camera.far) == (0.5, 10.0)
     material = viewer.Material(kd=0.3)
     with pytest.raises(SceneError, match="^kd:"):
         material.kd = [0.1, 0.2]

@@ -201,7 +201,9 @@ def test_show_without_blocking_waits_for_the_user_to_close_the_window(request_cl
     import viewer
 
     with private_display() as display:
-        handle = viewer.show("builtin:sphere", size=(320, 240), block=False)
+        import trimesh
+
+        handle = viewer.show(trimesh.creation.icosphere(2), size=(320, 240), block=False)  # an in-memory mesh
         request_close_at_end(handle)
         window = window_ids(display)[0]
         subprocess.run(["xdotool", "key", "--window", window, "ctrl+q"], env=dict(os.environ, DISPLAY=display),

@@ -216,6 +216,11 @@ class Checked:
     def check_together(self) -> None:
         """Rules between fields: raise :meth:`refuse` naming the field at fault."""
 
+    def refusal_for(self, name: str, exc: SceneError) -> SceneError:
+        """The refusal of a change to ``name`` that broke a rule between fields (``exc``): by
+        default ``exc``; a class may name the field edited instead (Camera: near above far)."""
+        return exc
+
     def refuse(self, name: str, message: str) -> FieldError:
         return FieldError(None, self.FIELD_PREFIX + name, message)
 
@@ -232,9 +237,10 @@ class Checked:
             object.__setattr__(self, name, value)
             try:
                 self.check_together()
-            except SceneError:
+            except SceneError as exc:
+                refusal = self.refusal_for(name, exc)
                 object.__setattr__(self, name, old)  # a refused change keeps the last good state
-                raise
+                raise refusal from None
             return
         object.__setattr__(self, name, value)
 

@@ -79,6 +79,11 @@ class Camera(Checked):
         if problem:
             raise self.refuse(problem[0].removeprefix(self.FIELD_PREFIX), problem[1])
 
+    def refusal_for(self, name: str, exc: SceneError) -> SceneError:
+        if name == "near" and exc.field == "camera.far":  # the rule is far's; near was edited
+            return self.refuse("near", f"must be less than far ({self.far:g}), got {self.near:g}")
+        return exc
+
     def view_matrix(self) -> np.ndarray:
         """look_at(eye, target, up); a camera built in code without an orientation (the loader
         refuses one) raises SceneError here rather than giving both renderers a NaN matrix."""

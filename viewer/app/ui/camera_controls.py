@@ -20,13 +20,11 @@ GROUP = "Camera"
 
 def _camera_setter(orbit: OrbitCamera, name: str, convert):
     def set_value(value):
-        candidate = replace(orbit.current, **{name: convert(value)})
+        candidate = replace(orbit.current)
         try:
+            setattr(candidate, name, convert(value))  # the rules name the field edited (Camera.refusal_for)
             validate_camera(candidate)
         except SceneError as exc:
-            if name == "near" and exc.field == "camera.far":  # the rule is far's; the user edited near
-                raise ValueError(f"camera.near: must be less than far ({candidate.far:g}), "
-                                 f"got {candidate.near:g}") from None
             raise ValueError(str(exc)) from None
         orbit.current = candidate
     return set_value
