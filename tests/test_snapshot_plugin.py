@@ -113,3 +113,15 @@ def test_a_baseline_holds_the_frame_exactly(tmp_path):
     write_baseline(str(tmp_path / "a.npz"), image)
     back = read_baseline(str(tmp_path / "a.npz"))
     assert back.dtype == np.float32 and back.tobytes() == image.tobytes()
+
+
+def test_the_documented_example_runs(pytester):
+    """docs/snapshots.md's test file, as written: --viewer-update writes its two baselines, then it passes."""
+    with open(os.path.join(ROOT, "docs", "snapshots.md"), encoding="utf-8") as fh:
+        text = fh.read()
+    code = text.split("```python\n", 1)[1].split("```", 1)[0]
+    tests = pytester.mkdir("tests")
+    (tests / "test_look.py").write_text(code)
+    run(pytester, "--viewer-update").assert_outcomes(passed=1)
+    assert sorted(p.name for p in (tests / "__snapshots__").iterdir()) == ["test_torus-2.npz", "test_torus.npz"]
+    run(pytester).assert_outcomes(passed=1)

@@ -14,7 +14,8 @@ its own frames (viewer/reference/tolerance.py) and its silhouette rule.
 
 The comparison (:class:`Limits`, :func:`compare`) is per pixel, e = max over RGB of
 |L - L_expected| / max(1, |L_expected|) (viewer/reference/compare.py), over the pixels both
-frames cover: a pixel is *over* when e > tolerance (default: the scene's frame tolerance);
+frames cover: a pixel is *over* when e > tolerance (default: the scene's frame tolerance against the
+reference, twice it against a baseline);
 a frame passes when the pixels over and the pixels whose coverage differs are each at most
 a share of the frame (silhouettes move by a pixel between drivers) and the 99th percentile
 of e is within its limit; max e and the RMS of e within theirs where the test sets them.
@@ -46,12 +47,17 @@ PIXELS_OVER_SHARE = 0.005
 # silhouette pixel that shows another surface (e ~ 1) dominates it (at 96x72, one pixel at
 # e = 0.78 on llvmpipe vs softpipe gave RMS 0.012; docs/snapshots.md).
 P99_FACTOR = 1.0
+# Against a baseline the tolerance is twice the scene's frame tolerance: two renderers each
+# within it of the float64 reference (as the project's suites show for every driver) differ
+# by at most twice it, so a baseline made on one passes on the other by that derivation.
+BASELINE_TOLERANCE_FACTOR = 2.0
 
 
 @dataclass(frozen=True)
 class Limits:
     """What a frame may differ by. ``tolerance`` None: the scene's frame tolerance
-    (viewer.reference.tolerance.frame_tolerance); ``p99`` None: the tolerance times P99_FACTOR;
+    (viewer.reference.tolerance.frame_tolerance), against a baseline times
+    BASELINE_TOLERANCE_FACTOR; ``p99`` None: the tolerance times P99_FACTOR;
     ``rms`` and ``max_error`` None: reported, not bounded (the share of pixels over bounds the
     outliers); ``pixels_over`` and ``coverage``: shares of the frame's pixels (``coverage``
     None: the project's COVERAGE_MISMATCH_LIMIT)."""
@@ -241,7 +247,7 @@ def viewer_snapshot(request):
                 pytest.fail(f"viewer_snapshot: no baseline {path}: run pytest --viewer-update to write it",
                             pytrace=False)
             expected = read_baseline(path)
-            result = compare(actual, expected, limits, tolerance)
+            result = compare(actual, expected, limits, tolerance * BASELINE_TOLERANCE_FACTOR)
             what = f"baseline {os.path.relpath(path)}"
         if not result.passed:
             page = _report(session, request.node.nodeid, label, actual, expected, result, what)
