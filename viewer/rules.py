@@ -197,7 +197,7 @@ def list_of(cls, what: str, most: int | None = None):
                                       f"got {typename(item)}")
         if most is not None and len(value) > most:
             raise RuleError(f"at most {most} {what} are supported, got {len(value)}")
-        return list(value)
+        return value if isinstance(value, list) else list(value)  # a list given is kept (not copied)
     return rule
 
 
