@@ -17,7 +17,7 @@ import numpy as np
 from . import rules, transforms
 from .errors import MeshError, SceneError
 from .mesh.meshes import Mesh, load_mesh, resolve_mesh_path
-from .surface import Material, Part
+from .surface import Material, Part, part_keys
 from .table_reader import TableReader
 from .io.textures import WARNING_CONTEXT
 
@@ -127,14 +127,6 @@ class Light:
             return NotImplemented
         skip = INACTIVE_LIGHT_FIELDS.get(self.type, ())
         return _compared(self, skip) == _compared(other, skip)
-
-
-def part_keys(parts) -> list[str]:
-    """How [objects.parts.KEY] names each part: its material's name in the file where that is
-    given, unique and not a number; else its 1-based position among the parts."""
-    names = [p.name for p in parts]
-    return [name if name and names.count(name) == 1 and not name.isdigit() else str(k + 1)
-            for k, name in enumerate(names)]
 
 
 @dataclass

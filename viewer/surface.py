@@ -50,3 +50,11 @@ class Part:
     geometry: Mesh
     material: Material
     name: str = ""
+
+
+def part_keys(parts) -> list[str]:
+    """How [objects.parts.KEY] names each part: its material's name in the file where that is
+    given, unique and not a number; else its 1-based position among the parts."""
+    names = [p.name for p in parts]
+    return [name if name and names.count(name) == 1 and not name.isdigit() else str(k + 1)
+            for k, name in enumerate(names)]
