@@ -162,6 +162,17 @@ def test_a_negative_colour_is_refused_with_a_message(bench, tmp_path):
             "the refusal is shown")
     assert "k_d diffuse" in app.panel.status.latest.text and ">= 0" in app.panel.status.latest.text
     assert app.scene.objects[0].material.kd == (0.2, 0.3, 0.6) and not app.unsaved
+    refusals = len([m for m in app.messages if m.level == "error"])
+    x0, y0, x1, y1 = x.rect("objects[0].material.kd")
+    start = (x0 + (x1 - x0 - (y1 - y0)) / 6, (y0 + y1) / 2)          # drag R left, well past 0
+    x.move(*start)
+    x("mousedown", "1")
+    for step in range(1, 9):
+        x.move(max(1, start[0] - 10 * step), start[1])
+    x("mouseup", "1")
+    x.settle()
+    assert 0.0 <= app.scene.objects[0].material.kd[0] < 0.2                  # it stopped at the last good value
+    assert len([m for m in app.messages if m.level == "error"]) == refusals + 1   # said once for the drag
 
 
 def test_near_beyond_far_names_near(bench, tmp_path):

@@ -165,12 +165,13 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
                 return c
         raise KeyError(key)
 
-    def set_control(self, key: str, value) -> bool:
-        """Apply ``value`` to the control ``key``; False (and a message) if it was refused."""
+    def set_control(self, key: str, value, report: bool = True) -> bool:
+        """Apply ``value`` to the control ``key``; False (and a message, if ``report``) if it was refused."""
         try:
             self.control(key).set(value)
         except ValueError as exc:
-            self.message(str(exc), "error")
+            if report:
+                self.message(str(exc), "error")
             return False
         self._dirty = True
         return True

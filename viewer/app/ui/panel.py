@@ -48,6 +48,7 @@ class Panel:
         self.want_mouse = False
         self.want_keyboard = False
         self.item_active = False
+        self._refused: str | None = None          # the control whose value was refused in this interaction
         self._focus_save_as = False
         self.status = StatusView()
         self._built = False
@@ -127,6 +128,8 @@ class Panel:
         self.want_mouse = bool(io.want_capture_mouse)
         self.want_keyboard = bool(io.want_text_input)
         self.item_active = bool(imgui.is_any_item_active())  # a widget held: the edit is not finished
+        if not self.item_active:
+            self._refused = None  # the interaction that was refused is over
 
     def render(self) -> None:
         if not self._built:
@@ -310,7 +313,11 @@ class Panel:
         if changed and new == value and control.kind in ("color", "float", "vec3"):
             changed = False  # the widget's float32 of the same value: nothing was set
         if changed:
-            app.set_control(control.key, new)
+            # a drag past a limit is refused at every step: the message once per interaction
+            if not app.set_control(control.key, new, report=self._refused != control.key):
+                self._refused = control.key
+            else:
+                self._refused = None
         imgui.pop_id()
 
     def _lights(self) -> None:
