@@ -19,7 +19,7 @@ from . import rules, transforms
 from .rules import Checked, instance_of, list_of
 from .errors import MeshError, SceneError
 from .mesh.meshes import Mesh, load_mesh, resolve_mesh_path
-from .surface import Material, Part
+from .surface import Material, Part, part_keys
 from .table_reader import TableReader
 from .io.textures import WARNING_CONTEXT
 
@@ -205,14 +205,6 @@ def _overrides(value):
     if not isinstance(value, (list, tuple)) or any(name not in MATERIAL_FIELDS for name in value):
         raise rules.RuleError(f"must be None or names among {', '.join(MATERIAL_FIELDS)}, got {rules.describe(value)}")
     return tuple(value)
-
-
-def part_keys(parts) -> list[str]:
-    """How [objects.parts.KEY] names each part: its material's name in the file where that is
-    given, unique and not a number; else its 1-based position among the parts."""
-    names = [p.name for p in parts]
-    return [name if name and names.count(name) == 1 and not name.isdigit() else str(k + 1)
-            for k, name in enumerate(names)]
 
 
 @dataclass
