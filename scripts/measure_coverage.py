@@ -1,6 +1,6 @@
 """Frames of closed tori drawn whole and drawn from the triangles that can cover a sample
 (viewer/renderer/coverage.py), one process, interleaved, medians: where the filter pays.
-docs/speed.md, "Big meshes", quotes a run; COVERING_MIN_DENSITY rests on it.
+docs/speed.md, "Big meshes", quotes a run; the software policy's covering_min_density rests on it.
 
     python scripts/measure_coverage.py [WIDTH HEIGHT] [SCRATCH]
 
@@ -12,13 +12,14 @@ import os
 import sys
 import tempfile
 import time
+from dataclasses import replace
 
 import numpy as np
 
 import viewer
 from viewer.bench.bigmesh import torus_arrays
 from viewer.mesh_readers import write_binary_ply
-from viewer.renderer import HeadlessRenderer, coverage
+from viewer.renderer import HeadlessRenderer
 
 TORI = ((128, 64), (362, 362), (512, 512), (1024, 512), (2048, 1024))  # 16k to 4M faces
 
@@ -26,9 +27,10 @@ TORI = ((128, 64), (362, 362), (512, 512), (1024, 512), (2048, 1024))  # 16k to 
 def main() -> None:
     size = (int(sys.argv[1]), int(sys.argv[2])) if len(sys.argv) > 2 else (512, 512)
     scratch = sys.argv[3] if len(sys.argv) > 3 else tempfile.mkdtemp(prefix="coverage-")
-    coverage.COVERING_MIN_FACES, coverage.COVERING_MIN_DENSITY = 0, 0.0  # measure every mesh both ways
     print(f"{size[0]}x{size[1]}; ms, median of 5 rounds (each the median of 5 frames)")
     with HeadlessRenderer() as headless:
+        # measure every mesh both ways
+        every = replace(headless.renderer.policy, covering_min_faces=0, covering_min_density=0.0)
         for rings, sides in TORI:
             positions, faces = torus_arrays(rings, sides)
             name = f"torus_{len(faces)}.ply"
@@ -42,7 +44,7 @@ def main() -> None:
             camera, times = copy.deepcopy(scene.camera), {}
             for _ in range(5):
                 for filtered in (False, True):
-                    headless.renderer.filter_triangles = filtered
+                    headless.renderer.use_policy(replace(every, filter_triangles=filtered))
                     for moving in (False, True):
                         frames = []
                         for _ in range(5):

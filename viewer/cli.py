@@ -65,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--tonemap", choices=("clamp", "reinhard", "aces"), default="clamp",
                         help="PNG tone mapping (default clamp)")
     render.add_argument("--driver", choices=DRIVERS, help=f"OpenGL driver (default: ${DRIVER_ENV}, else auto)")
-    render.add_argument("--info", action="store_true", help="print the OpenGL renderer in use (one line)")
+    render.add_argument("--info", action="store_true", help="print the OpenGL renderer, the context backend and the render policy in use (one line)")
 
     shaders = sub.add_parser("shaders", help="print the fragment shader exactly as compiled for a scene")
     shaders.add_argument("scene")
@@ -139,6 +139,9 @@ def cmd_render(args) -> int:
     args.exposure = check_exposure(args.exposure)
     if args.driver:
         os.environ[DRIVER_ENV] = args.driver   # every context this command makes
+    from .renderer.policy import requested_policy
+
+    requested_policy()  # a bad VIEWER_POLICY: one line, before any work
     for path in (args.output, args.npy):
         if path and os.path.isdir(path):
             raise ViewerError(f"{path}: is a directory, cannot write an image there")
@@ -157,12 +160,12 @@ def cmd_render(args) -> int:
         if args.info:
             print("renderer: the NumPy float64 reference (no OpenGL)")
     else:
-        from .context import describe_renderer
+        from .context import info_line
         from .renderer import HeadlessRenderer
 
         with HeadlessRenderer(shader_dir=shader_dir, expected_frames=1) as renderer:
             if args.info:
-                print(f"renderer: {describe_renderer(renderer.ctx)}")
+                print(info_line(renderer.ctx, renderer.renderer.policy))
             image = renderer.render(scene, size=args.size, features=features)
     write(image)
     if args.npy:

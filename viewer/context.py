@@ -109,6 +109,25 @@ def describe_renderer(ctx) -> str:
             f"| {info.get('GL_VENDOR', '?')}")
 
 
+def info_line(ctx, policy, backend: str | None = None) -> str:
+    """The one line ``render --info`` prints, a field for each fact: the OpenGL in use
+    (:func:`describe_renderer`), the context backend, the render policy in force:
+    "renderer: llvmpipe (...) | OpenGL 4.5 ... | Mesa | backend: egl | policy: software"."""
+    fields = [f"renderer: {describe_renderer(ctx)}", f"backend: {backend or context_backend(ctx)}",
+              f"policy: {policy.name}"]
+    return " | ".join(fields)
+
+
+def context_backend(ctx) -> str:
+    """The glcontext backend ``ctx`` was made with: "egl" for the headless contexts made here
+    (the only backend they use so far), "window" for a window's (wrap_current_context)."""
+    return "egl" if ctx in _all_live() else "window"
+
+
+def _all_live() -> set:
+    return {c for contexts in _live.values() for c in contexts}
+
+
 def wrap_current_context():
     """The context current on this thread (a glfw window's), as a moderngl Context."""
     import moderngl

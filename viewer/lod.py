@@ -18,18 +18,12 @@ import numpy as np
 
 from .meshes import Mesh, build_mesh
 
-# Meshes above this get a stand-in; below it the exact mesh draws at interactive rates.
-SIMPLIFY_ABOVE_FACES = 1_000_000
-# Faces of a stand-in: llvmpipe draws it at >= 10 FPS at 880 x 800 on this machine (docs/speed.md).
-STAND_IN_FACES = 50_000
+# Which meshes get a stand-in, of how many faces, and when the viewer draws them is the render
+# policy's (viewer/renderer/policy.py: stand_in_above_faces, stand_in_faces, stand_ins).
 SIMPLIFIED_SUFFIX = " (simplified)"
 
 
-def needs_stand_in(mesh: Mesh) -> bool:
-    return mesh.face_count > SIMPLIFY_ABOVE_FACES
-
-
-def simplify(mesh: Mesh, faces: int | None = None) -> Mesh:
+def simplify(mesh: Mesh, faces: int) -> Mesh:
     """A quadric-error simplification of ``mesh`` to about ``faces`` triangles, with smooth
     normals of its own (:func:`viewer.meshes.build_mesh`); ``stats["simplified_from"]`` is
     the exact mesh's face count."""
@@ -40,7 +34,7 @@ def simplify(mesh: Mesh, faces: int | None = None) -> Mesh:
 CHILD_CODE = "import sys; from viewer.lod import simplify_files; simplify_files(sys.argv[1], int(sys.argv[2]))"
 
 
-def simplify_apart(mesh: Mesh, faces: int | None = None) -> Mesh:
+def simplify_apart(mesh: Mesh, faces: int) -> Mesh:
     """:func:`simplify` in a child process: the same stand-in (the viewer's).
 
     fast-simplification builds its own vertices, triangles and references (about 300 bytes
@@ -78,8 +72,8 @@ def simplify_files(folder: str, faces: int) -> None:
     np.savez(os.path.join(folder, "stand_in.npz"), points=points, triangles=triangles)
 
 
-def _target(mesh: Mesh, faces: int | None) -> int:
-    return min(STAND_IN_FACES if faces is None else faces, mesh.face_count)
+def _target(mesh: Mesh, faces: int) -> int:
+    return min(faces, mesh.face_count)
 
 
 def _simplified_arrays(positions, indices, faces: int):
@@ -97,9 +91,12 @@ def _stand_in(mesh: Mesh, points, triangles) -> Mesh:
 
 
 class StandIns:
-    """Stand-ins made in a background thread, one mesh at a time; :meth:`get` never waits."""
+    """Stand-ins made in a background thread, one mesh at a time; :meth:`get` never waits.
+    ``policy`` (a RenderPolicy) says which meshes get one and of how many faces; ``make``
+    (mesh, faces) -> stand-in."""
 
-    def __init__(self, make=simplify_apart):
+    def __init__(self, policy, make=simplify_apart):
+        self.policy = policy
         self._make = make
         self._done: dict[int, tuple[Mesh, Mesh]] = {}   # id(exact) -> (exact, stand-in)
         self._pending: list[Mesh] = []
@@ -139,7 +136,7 @@ class StandIns:
                     return
                 mesh = self._pending[0]
             try:
-                stand_in = self._make(mesh)
+                stand_in = self._make(mesh, self.policy.stand_in_faces)
             except Exception:  # a mesh the simplifier cannot take: drawn exact while moving
                 stand_in = mesh
             with self._lock:
@@ -150,13 +147,13 @@ class StandIns:
 
 def moving_scene(scene, stand_ins: StandIns):
     """(scene to draw while the camera moves, label or None): a copy of ``scene`` whose big
-    drawn meshes (an object's geometry, or its file parts) are replaced by their stand-ins
-    where these are ready; the label names what is drawn simplified (for the status line),
-    None when everything drawn is exact."""
+    drawn meshes (an object's geometry, or its file parts; big as ``stand_ins.policy`` says)
+    are replaced by their stand-ins where these are ready; the label names what is drawn
+    simplified (for the status line), None when everything drawn is exact."""
     swapped, labels = None, []
     for i, obj in enumerate(scene.objects):
         for mesh, _ in obj.drawables():
-            if mesh is None or not needs_stand_in(mesh):
+            if mesh is None or not stand_ins.policy.needs_stand_in(mesh.face_count):
                 continue
             stand_in = stand_ins.get(mesh)
             if stand_in is None or stand_in is mesh:
@@ -171,3 +168,43 @@ def moving_scene(scene, stand_ins: StandIns):
     if swapped is None:
         return scene, None
     return swapped, "simplified while moving: " + "; ".join(labels)
+
+
+def has_big_meshes(scene, policy) -> bool:
+    """Whether ``scene`` draws a mesh that ``policy`` would replace by a stand-in while moving."""
+    return any(mesh is not None and policy.needs_stand_in(mesh.face_count) for _, mesh, _ in scene.drawables())
+
+
+class StandInGate:
+    """Whether the viewer draws stand-ins while the camera moves, as its render policy says:
+    always (``stand_ins`` True: a CPU rasteriser), never (False), or under "measure" only while
+    a measured exact frame of the view took longer than ``frame_budget_ms``, and again not
+    once one takes less than ``stand_in_off_share`` of it (hysteresis: a frame near the
+    budget does not flip it to and fro). A resize forgets the measurement (the next exact
+    frame decides again); so does another scene."""
+
+    def __init__(self, policy):
+        self.policy = policy
+        self.on: bool | None = None        # None: not measured yet ("measure": off meanwhile)
+        self.size = None                    # the view size of the measurement
+        self.last_ms: float | None = None   # the last exact frame's time that was measured
+
+    def wanted(self) -> bool:
+        mode = self.policy.stand_ins
+        return bool(self.on) if mode == "measure" else bool(mode)
+
+    def forget(self) -> None:
+        self.on = self.size = self.last_ms = None
+
+    def exact_frame(self, ms: float | None, size) -> None:
+        """An exact frame of big meshes took ``ms`` (GPU time; None: not known yet) at ``size``."""
+        if self.policy.stand_ins != "measure" or ms is None:
+            return
+        if self.size is not None and tuple(size) != self.size:
+            self.on = None  # measured again at the new size
+        self.size, self.last_ms = tuple(size), ms
+        budget = self.policy.frame_budget_ms
+        if ms > budget:
+            self.on = True
+        elif ms < budget * self.policy.stand_in_off_share or self.on is None:
+            self.on = False

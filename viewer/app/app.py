@@ -21,8 +21,9 @@ import time
 from collections import deque
 
 from ..features import derive_features
-from ..lod import StandIns, moving_scene
+from ..lod import StandInGate, StandIns, has_big_meshes, moving_scene
 from ..renderer import Renderer
+from ..renderer.policy import choose_policy
 from ..scene import Scene
 from ..watch import FileWatcher
 from . import overlays
@@ -54,7 +55,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
 
     def __init__(self, window, scene: Scene, scene_path: str | None = None, shader_dir: str | None = None,
-                 log=None, with_panel: bool = True):
+                 log=None, with_panel: bool = True, policy=None):
         self.window = window
         self.ctx = window.ctx
         self.log = log if log is not None else sys.stderr
@@ -63,10 +64,13 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.options = S.ViewOptions()
         self.orbit = OrbitCamera(scene.camera)
         self.events = EventQueue(getattr(window, "post_empty_event", None))
-        self.renderer = Renderer(self.ctx, shader_dir)
-        self.renderer.background_analyses = self.renderer.stepped_uploads = True  # big meshes: see loading.py
-        # stand-ins of big meshes, drawn while the camera moves; the status bar names them (drawn_simplified)
-        self.stand_ins = StandIns()
+        # the render policy (viewer/renderer/policy.py), for a session: big meshes' analyses in the
+        # background and their uploads in steps (loading.py)
+        self.renderer = Renderer(self.ctx, shader_dir, (policy or choose_policy(self.ctx)).interactive())
+        # stand-ins of big meshes, drawn while the camera moves where the policy's gate says so;
+        # the status bar names them (drawn_simplified)
+        self.stand_ins = StandIns(self.renderer.policy)
+        self.stand_in_gate = StandInGate(self.renderer.policy)
         self.drawn_simplified: str | None = None
         self._drawn_camera = None
         self.reloader = ShaderReloader(self.renderer, log=self.log)
@@ -243,8 +247,12 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
         camera = self.camera
         moving = not exact and (self.drag is not None or camera != self._drawn_camera)
-        scene, self.drawn_simplified = moving_scene(self.scene, self.stand_ins) if moving else (self.scene, None)
+        big = has_big_meshes(self.scene, self.renderer.policy)
+        scene, self.drawn_simplified = moving_scene(self.scene, self.stand_ins) \
+            if moving and big and self.stand_in_gate.wanted() else (self.scene, None)
         self._drawn_camera = camera
+        # which frames' GPU times measure an exact frame of big meshes (the stand-in gate's)
+        self.timer.label = (big and self.drawn_simplified is None, self.view_size)
         self.view.render_window_view(scene, camera, self.options, self.view_size, self.timer, self.message)
         self.pick_report = None
 
@@ -317,6 +325,9 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.frame_times.append(self.last_draw_at)
         self.cpu_ms = (self.last_draw_at - start) * 1e3
         self.gpu_ms = self.timer.last_ms  # None until the first draw's time is read
+        exact_big, size = self.timer.last_label or (False, None)
+        if exact_big:
+            self.stand_in_gate.exact_frame(self.gpu_ms, size)
         self.commit_edits()
         self._update_title()
         self._check_gl_errors()

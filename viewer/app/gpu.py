@@ -139,9 +139,13 @@ class GpuTimer:
         self.index = 0
         self.last_ms: float | None = None
         self.unread = False        # the newest query's time is not in last_ms yet
+        # What the caller says a timed block is (set before it), and that of last_ms's block.
+        self.label = self.last_label = None
+        self.labels = [None] * self.RING
 
     def __enter__(self):
         self.queries[self.index].__enter__()
+        self.labels[self.index] = self.label
         return self
 
     def __exit__(self, *exc):
@@ -151,10 +155,10 @@ class GpuTimer:
         self.index = (self.index + 1) % self.RING
         oldest = self.index  # the query written RING - 1 frames ago
         if self.used[oldest]:
-            self.last_ms = self.queries[oldest].elapsed / 1e6
+            self.last_ms, self.last_label = self.queries[oldest].elapsed / 1e6, self.labels[oldest]
             self.unread = True
         elif self.last_ms is None:  # the first draws: wait for this one, so a figure shows at once
-            self.last_ms = self.queries[latest].elapsed / 1e6
+            self.last_ms, self.last_label = self.queries[latest].elapsed / 1e6, self.labels[latest]
         else:
             self.unread = True
 
@@ -163,7 +167,8 @@ class GpuTimer:
         True if there was one to read."""
         if not self.unread:
             return False
-        self.last_ms = self.queries[(self.index - 1) % self.RING].elapsed / 1e6
+        newest = (self.index - 1) % self.RING
+        self.last_ms, self.last_label = self.queries[newest].elapsed / 1e6, self.labels[newest]
         self.unread = False
         return True
 

@@ -46,7 +46,7 @@ def status_bar(imgui, status, window_size, rects: dict) -> None:
         imgui.text_colored(OK_GREEN if status.reload_line.startswith("shaders reloaded") else DIM, status.reload_line)
     _track(imgui, rects, "status.latest")
     where = f"screenshot: {status.last_screenshot}" if status.last_screenshot else f"scene: {status.scene_name}"
-    imgui.text_colored(DIM, where)
+    imgui.text_colored(DIM, f"{where} | {status.renderer}" if status.renderer else where)
     _track(imgui, rects, "status.where")
     imgui.end()
 

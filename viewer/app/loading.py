@@ -20,9 +20,7 @@ from dataclasses import replace
 
 from ..errors import ViewerError
 from ..features import derive_features
-from .. import lod
 from ..meshes import MESH_SUFFIXES
-from ..renderer.gpu_mesh import UPLOAD_STEP_BYTES
 from ..scene import Material, Scene, SceneObject, load_scene
 from .camera import scene_bounds
 from .hud import ERROR_RED
@@ -196,9 +194,9 @@ class SceneLoading:
         if self.load_job is not None:
             self.load_job.done.wait(timeout)
         self._apply_load()
-        self.continue_upload(max_bytes=None)
+        self.continue_upload(all_at_once=True)
         while self.load_job is not None and self.load_job.staged is not None:  # past its "drawing" step
-            self.continue_upload(max_bytes=None)
+            self.continue_upload(all_at_once=True)
 
     def _apply_load(self) -> None:
         """A finished read: an error is a message; a scene goes to the upload stage."""
@@ -222,8 +220,9 @@ class SceneLoading:
         if job.staged is not None:
             job.stage, job.fraction = "upload", 0.0
 
-    def continue_upload(self, max_bytes=UPLOAD_STEP_BYTES) -> None:
-        """One frame's step of the GPU uploads (None: all at once): the loaded scene's meshes,
+    def continue_upload(self, all_at_once: bool = False) -> None:
+        """One frame's step of the GPU uploads (the render policy's upload_step_bytes; or all
+        at once): the loaded scene's meshes,
         then the analysed uploads of big meshes; the loaded scene replaces the current one
         when its meshes are all up (a big mesh's a frame later, the "drawing" one). A GL
         failure (out of memory) keeps the current scene."""
@@ -234,7 +233,7 @@ class SceneLoading:
             return
         meshes = [mesh for _, mesh, _ in staged[0].drawables()] if staged else []
         try:
-            job_fraction = self.renderer.upload_step(meshes, 1 << 62 if max_bytes is None else max_bytes)
+            job_fraction = self.renderer.upload_step(meshes, 1 << 62 if all_at_once else None)
         except Exception as exc:  # moderngl.Error: the loaded scene's buffers could not be made or filled
             self._drop_staged()
             self._drop_deferred_screenshot()
@@ -242,7 +241,7 @@ class SceneLoading:
             return
         if staged:
             job.fraction = job_fraction
-            if job_fraction >= 1.0 and max((mesh.face_count for mesh in meshes), default=0) > lod.SIMPLIFY_ABOVE_FACES:
+            if job_fraction >= 1.0 and any(self.renderer.policy.needs_stand_in(mesh.face_count) for mesh in meshes):
                 # its first draw holds the window for seconds: a frame says so before it starts
                 job.stage, job.fraction = "drawing", 0.0
             elif job_fraction >= 1.0:
@@ -279,6 +278,7 @@ class SceneLoading:
         kept = [mesh for _, mesh, _ in scene.drawables()]
         self.renderer.forget_meshes(keep=kept)
         self.stand_ins.forget(keep=kept)
+        self.stand_in_gate.forget()
         self.clear_pick()
         self.errors.forget()
         self._refresh_controls()

@@ -35,6 +35,7 @@ class StatusView:
     messages: list[Message] = field(default_factory=list)    # newest last
     last_screenshot: str | None = None     # absolute path of the PNG
     scene_name: str = "(none)"             # the scene file, or the mesh loaded
+    renderer: str = ""                     # the GL renderer and the render policy in force
     loading: str | None = None             # the file being read in the background
     loading_stage: str = ""                # its stage: reading, normals, upload, drawing
     loading_fraction: float = 0.0          # 0..1 of that stage
@@ -84,6 +85,13 @@ def scene_label(scene_path: str | None, scene) -> str:
     return "(none)"
 
 
+def renderer_label(ctx, policy) -> str:
+    """The status bar's name of the OpenGL in use and the render policy: "llvmpipe | policy: software"."""
+    from ..context import driver_name
+
+    return f"{driver_name(ctx)} | policy: {policy.name}"
+
+
 def build_status(app) -> StatusView:
     """What the panel and the status bar show, gathered once a frame."""
     # the rate over the last second only: the viewer draws on change, so older gaps are idleness
@@ -105,6 +113,7 @@ def build_status(app) -> StatusView:
         reload_line=reload_line, messages=list(app.messages),
         last_screenshot=app.last_screenshot[0] if app.last_screenshot else None,
         scene_name=scene_label(app.scene_path or app.placeholder, app.scene),
+        renderer=renderer_label(app.ctx, app.renderer.policy),
         loading=app.load_job.path if app.load_job is not None else None,
         loading_stage=app.load_job.stage if app.load_job is not None else "",
         loading_fraction=app.load_job.fraction if app.load_job is not None else 0.0,

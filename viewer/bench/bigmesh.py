@@ -192,9 +192,10 @@ def worker(kind: str, path: str, out: str) -> int:
             from viewer import lod
 
             mesh = scene.objects[0].geometry
-            if lod.needs_stand_in(mesh):  # what the viewer draws while orbiting, at its window size
+            policy = renderer.renderer.policy
+            if policy.needs_stand_in(mesh.face_count):  # what the viewer draws while orbiting, at its window size
                 start = time.perf_counter()
-                stand_in = lod.simplify(mesh)
+                stand_in = lod.simplify(mesh, policy.stand_in_faces)
                 result["simplify_s"] = time.perf_counter() - start
                 result["stand_in_faces"] = stand_in.face_count
                 scene.objects[0].geometry = stand_in

@@ -71,21 +71,18 @@ def measure(headless, distances, size) -> list[dict]:
     """One row per (distance, origin, specular model, shading mode)."""
     renderer = headless.renderer
     rows = []
-    try:
-        for distance in distances:
-            for specular in ("phong", "blinn"):
-                for shading in ("fragment", "vertex"):
-                    scene = telephoto_scene(distance, specular, shading, size)
-                    ref, buffers = reference.render_buffers(scene)
-                    for origin in ORIGINS:
-                        renderer.shading_origin = origin
+    for distance in distances:
+        for specular in ("phong", "blinn"):
+            for shading in ("fragment", "vertex"):
+                scene = telephoto_scene(distance, specular, shading, size)
+                ref, buffers = reference.render_buffers(scene)
+                for origin in ORIGINS:
+                    with renderer.using(shading_origin=origin):
                         errors = relative_errors(headless.render(scene), ref, buffers)
-                        rows.append({"distance": distance, "origin": origin, "specular": specular,
-                                     "shading": shading, "pixels": int(errors.size),
-                                     "median": float(np.median(errors)), "p99": float(np.quantile(errors, 0.99)),
-                                     "max": float(errors.max())})
-    finally:
-        renderer.shading_origin = "object"
+                    rows.append({"distance": distance, "origin": origin, "specular": specular,
+                                 "shading": shading, "pixels": int(errors.size),
+                                 "median": float(np.median(errors)), "p99": float(np.quantile(errors, 0.99)),
+                                 "max": float(errors.max())})
     return rows
 
 

@@ -28,14 +28,16 @@ class OurRenderer:
 
     def __init__(self, samples: int = 1, name: str | None = None, cull: bool = True, reorder: bool = True,
                  deferred="auto"):
+        from dataclasses import replace
+
         from viewer.renderer import HeadlessRenderer
 
         self.samples = samples
         self.name = name or ("ours" if samples == 1 else f"ours {samples}x")
         self.renderer = HeadlessRenderer()
-        self.renderer.renderer.cull_closed_back_faces = cull
-        self.renderer.renderer.reorder_meshes = reorder
-        self.renderer.renderer.deferred = deferred
+        renderer = self.renderer.renderer
+        renderer.use_policy(replace(renderer.policy, cull_closed_back_faces=cull, reorder_meshes=reorder,
+                                    deferred=deferred))
         self.scene = None
         self.out = None
 

@@ -108,10 +108,9 @@ def study_overhead(args) -> list[str]:
     with HeadlessRenderer() as r:
         results = {}
         for mode in (False, True):
-            r.renderer.deferred = mode
-            r.render(scene, size=(1, 1), features=features, out=out)
-            results[mode] = median_ms(lambda: r.render(scene, size=(1, 1), features=features, out=out), count)
-        r.renderer.deferred = "auto"
+            with r.renderer.using(deferred=mode):
+                r.render(scene, size=(1, 1), features=features, out=out)
+                results[mode] = median_ms(lambda: r.render(scene, size=(1, 1), features=features, out=out), count)
         prepare = median_ms(lambda: r.renderer.prepare(scene, (512, 512), features, None, True), count)
         derive = median_ms(lambda: derive_features(scene), count)
     lines = [f"16 point lights, one object, per frame (median of {count}):",
@@ -167,16 +166,15 @@ def study_breakdown(args) -> list[str]:
             scene = our_scene(mesh, mesh_name, light_ring(n))
             features = derive_features(scene)
             for mode in ("forward", "deferred"):
-                r.renderer.deferred = mode == "deferred"
-                frame = median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out), count)
-                prep = median_ms(lambda: r.renderer.prepare(scene, (size, size), features, None, True), count)
-                fixed = median_ms(clear_read, count)
-                geometry = median_ms(lambda: r.render(scene, size=(8, 8), features=features, out=small), count)
-                floor = median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out,
-                                                    program="flat"), count)
+                with r.renderer.using(deferred=mode == "deferred"):
+                    frame = median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out), count)
+                    prep = median_ms(lambda: r.renderer.prepare(scene, (size, size), features, None, True), count)
+                    fixed = median_ms(clear_read, count)
+                    geometry = median_ms(lambda: r.render(scene, size=(8, 8), features=features, out=small), count)
+                    floor = median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out,
+                                                        program="flat"), count)
                 lines.append(f"| {mode} | {n} | {frame:.2f} | {prep:.3f} | {fixed:.2f} | {geometry:.2f} | "
                              f"{floor:.2f} | {frame - floor:.2f} |")
-        r.renderer.deferred = "auto"
     return lines
 
 
@@ -239,7 +237,7 @@ print(json.dumps({"import numpy": t1 - t0, "load scene (+ meshes)": t2 - t1, "im
 
 def study_scaling(args) -> list[str]:
     """Frame time against triangles, pixels and lights: forward shading, deferred shading
-    (forced; "auto" picks between them, see viewer.renderer.draw.DEFERRED_RULES), and the floor:
+    (forced; "auto" picks between them, see RenderPolicy.deferred_rules), and the floor:
     the same geometry with the constant-colour program (shaders/flat.*). Shaded minus floor
     is the lighting's cost."""
     import numpy as np
@@ -254,13 +252,10 @@ def study_scaling(args) -> list[str]:
         def timed(scene, size, mode):
             features = derive_features(scene)
             out = np.empty((size, size, 4), np.float32)
-            r.renderer.deferred = mode == "deferred"
             program = "flat" if mode == "floor" else "mesh"
-            try:
+            with r.renderer.using(deferred=mode == "deferred"):
                 return median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out,
                                                    program=program), count)
-            finally:
-                r.renderer.deferred = "auto"
 
         def row(label, scene, size):  # the three modes in turn, for args.rounds rounds
             times = {mode: [] for mode in ("forward", "deferred", "floor")}

@@ -15,19 +15,14 @@ from __future__ import annotations
 
 import hashlib
 import os
+import time
 
 import numpy as np
 
 from ..mesh_analysis import COVERING_MAX_FRAME, COVERING_WORK_BYTES, covering_triangles
 
-# Frames are filtered where the mesh has at least COVERING_MIN_DENSITY faces a pixel (and
-# COVERING_MIN_FACES faces): there most triangles miss every sample centre. Below it the pass
-# and the buffer write cost about what the GL saves with the camera moving: closed tori at
-# 512^2 drew 1.20x faster filtered still and 0.94x moving at 1 face a pixel, 1.37x and 1.07x at
-# 2, 1.58x and 1.17x at 4; at 880 x 800, 1.11x and 1.01x at 1.5 (scripts/measure_coverage.py,
-# docs/speed.md).
-COVERING_MIN_FACES = 65_536
-COVERING_MIN_DENSITY = 2.0
+# Which frames are filtered is the render policy's (viewer/renderer/policy.py: covering_min_faces,
+# covering_min_density, filter_triangles).
 FRONTS = {"ccw": 1, "cw": -1}  # the window orientation of front faces, as the pass takes it
 # The vertex stages whose gl_Position is model_view_projection * (q, 1), as the pass computes it:
 # the shipped mesh.vert and flat.vert with their includes, by vertex_stage_digest
@@ -40,13 +35,11 @@ PLAIN_VERTEX_STAGES = frozenset({
 SNAP_STEPS = 4  # the pass's margin, in steps of the GL's subpixel grid
 
 
-def filters(gpu, samples: int, size) -> bool:
-    """Whether frames of ``gpu`` into a ``size`` target of ``samples`` samples a pixel are
-    filtered: big meshes, dense in the frame, single-sampled targets (a multisampled one's
-    sample positions are the GL's own)."""
-    faces = gpu.index_count // 3
-    return samples <= 1 and faces >= COVERING_MIN_FACES and faces >= COVERING_MIN_DENSITY * size[0] * size[1] \
-        and max(size) <= COVERING_MAX_FRAME
+def filters(gpu, samples: int, size, policy) -> bool:
+    """Whether frames of ``gpu`` into a ``size`` target of ``samples`` samples a pixel may be
+    filtered under ``policy`` (RenderPolicy.may_filter: big meshes, dense in the frame,
+    single-sampled targets)."""
+    return policy.may_filter(gpu.index_count // 3, samples, size, COVERING_MAX_FRAME)
 
 
 def vertex_stage_digest(source) -> str:
@@ -71,14 +64,14 @@ KEPT_LISTS = 2
 
 
 def drawn_triangles(ctx, gpu, program, model_view_projection: np.ndarray, size, front: str, cull: bool,
-                    enabled: bool = True) -> tuple:
+                    policy, enabled: bool) -> tuple:
     """(VAO, index count; -1: all) of ``gpu``'s triangles to draw with ``program`` in this
     frame into the bound framebuffer: those that can cover a sample where :func:`filters`
-    says so (and ``enabled``: the renderer's switch, and ``program``'s vertex stage one of
-    PLAIN_VERTEX_STAGES), else all of them. Where none can, one triangle of the whole
+    says so under ``policy`` (and ``enabled``: the policy's or its trial's choice, and
+    ``program``'s vertex stage one of PLAIN_VERTEX_STAGES), else all of them. Where none can, one triangle of the whole
     mesh is drawn (it draws no pixel), so the draw still builds the GL's state for ``program``
     (llvmpipe compiles a program at its first draw)."""
-    if enabled and filters(gpu, getattr(ctx.fbo, "samples", 0), size):
+    if enabled and filters(gpu, getattr(ctx.fbo, "samples", 0), size, policy):
         gpu.covering = gpu.covering or CoveringTriangles(gpu, snap_margin(ctx))
         vao, count = gpu.covering.vao(ctx, program, model_view_projection, size, front, cull)
         if count:
@@ -134,6 +127,7 @@ class CoveringTriangles:
         # much as the pass): work rows of every vertex, and the kept triangles (only the pages
         # written, about the kept count's, are ever resident).
         self._out = self._work = None
+        self.passes, self.last_pass_s = 0, 0.0  # passes run, and the last one's seconds (trials.py)
 
     @property
     def key(self):
@@ -151,7 +145,9 @@ class CoveringTriangles:
         hit = next((kept for kept in self.lists if kept.key == key), None)
         if hit is None:
             hit = self.lists.pop() if len(self.lists) >= KEPT_LISTS else _KeptList()
+            start = time.perf_counter()
             hit.fill(ctx, key, self._filter(model_view_projection, size, key[2]))
+            self.passes, self.last_pass_s = self.passes + 1, time.perf_counter() - start
         else:
             self.lists.remove(hit)
         self.lists.insert(0, hit)

@@ -7,6 +7,8 @@ form (an EGL context, arrays back) is :mod:`viewer.renderer.headless`.
 from __future__ import annotations
 
 import os
+from contextlib import contextmanager
+from dataclasses import replace
 
 import numpy as np
 
@@ -15,19 +17,14 @@ from ..features import Features, derive_features
 from ..scene import MAX_LIGHTS, Camera, Scene
 from ..transforms import translation
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
-from . import analysis_policy
 from .coverage import drawn_triangles
-from .gpu_mesh import UPLOAD_STEP_BYTES, BackgroundAnalysis, GpuMesh
+from .gpu_mesh import BackgroundAnalysis, GpuMesh
+from .policy import RenderPolicy, choose_policy
+from .trials import FilterTrials
 from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
 from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, materials_dtype, object_dtype,
                        pack_frame, pack_objects, padded)
 
-# Deferred shading pays from (lights, triangles per pixel of the viewport) on llvmpipe
-# (measured with `python -m viewer bench --study scaling`, docs/speed.md): forward shading lights every fragment of
-# every 4x4 block a triangle touches, so its waste grows with the lights and with smaller
-# triangles, while the G-buffer costs 10-20 ns per covered pixel (two float32 RGBA writes and
-# reads). Two big triangles covering the frame: forward at any light count.
-DEFERRED_RULES = ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
 
@@ -57,34 +54,15 @@ class Renderer:
     beyond the near plane are culled (``cull_closed_back_faces``): they are hidden by the
     mesh's own front faces, so the image is the same and the GL rasterises half the triangles.
     Of a big mesh dense in the frame only the triangles that can cover a sample are drawn
-    (:mod:`viewer.renderer.coverage`): the same pixels again.
+    (:mod:`viewer.renderer.coverage`): the same pixels again. What pays is ``policy``'s
+    (:class:`~viewer.renderer.policy.RenderPolicy`); :meth:`using` draws under a variant.
     """
 
-    cull_closed_back_faces = True
-    reorder_meshes = True  # False: upload triangles in the mesh's own order (to measure the gain)
-    filter_triangles = True  # big meshes: draw only triangles that can cover a sample (coverage.py)
-    # Frames this renderer expects to draw of each mesh (None: many, an interactive session);
-    # 1 for a one-shot render. With "auto" analysis, a big mesh drawn for fewer frames than
-    # its reordering takes to repay keeps its own order (analysis_policy.py), and is
-    # culled when closed where that pays (culling_pays). True: always reordered and culled when
-    # closed; False: the mesh as read, unculled.
-    expected_frames: int | None = None
-    analyse_meshes: bool | str = "auto"
-    # True (the viewer): a big mesh's analyses run in a thread; it draws at once unanalysed,
-    # and the analysed upload swaps in on the first draw after they finish (analyses_ready).
-    background_analyses = False
-    # True (the viewer): the analysed upload that replaces a big mesh is filled by upload_step,
-    # a slice a frame, and swapped in by the first draw after it is complete.
-    stepped_uploads = False
-    # Deferred shading, when draw() is given its target: "auto" (DEFERRED_RULES), True, False.
-    deferred: bool | str = "auto"
-    # Where the coordinates lighting is computed in have their origin (frame.glsl): "object", each
-    # object's centre, exact for far and telephoto cameras; "eye" is plain view space, kept to
-    # measure the difference (python -m viewer bench --study distance).
-    shading_origin = "object"
-
-    def __init__(self, ctx, shader_dir: str | None = None):
+    def __init__(self, ctx, shader_dir: str | None = None, policy: RenderPolicy | None = None):
         self.ctx = ctx
+        # Every speed decision (viewer/renderer/policy.py), chosen from the GL renderer unless given.
+        self.policy = policy or choose_policy(ctx)
+        self.trials = FilterTrials(ctx)  # the covering pass's timed trials, under filter_triangles="measure"
         self.programs = ProgramCache(ctx, shader_dir)
         # Deferred shading relies on the shipped mesh.frag's G-buffer variant and deferred.*:
         # shaders from another folder (--shader-dir, being edited) are always drawn forward.
@@ -111,10 +89,11 @@ class Renderer:
         :meth:`upload_step` to fill (a draw completes whatever is left first)."""
         entry = self._meshes.get(id(mesh))
         if entry is None or entry.mesh is not mesh:
-            reorder = self.reorder_meshes and self.reorder_pays(mesh)
-            analyse = self.analyse_meshes is True or (
-                self.analyse_meshes == "auto" and (reorder or self.culling_pays(mesh, pixels)))
-            if reorder and self.background_analyses and analysis_policy.analysed_in_background(mesh.face_count):
+            policy = self.policy
+            reorder = policy.reorder_meshes and self.reorder_pays(mesh)
+            analyse = policy.analyse_meshes is True or (
+                policy.analyse_meshes == "auto" and (reorder or self.culling_pays(mesh, pixels)))
+            if reorder and policy.background_analyses and policy.analysed_in_background(mesh.face_count):
                 # Drawn at once as it is; the analysed upload replaces it when its thread is done.
                 entry = GpuMesh(self.ctx, mesh, analyse=False, stepped=stepped)
                 self._analyses[id(mesh)] = BackgroundAnalysis(mesh, reorder)
@@ -127,7 +106,7 @@ class Renderer:
                 del self._analyses[id(mesh)]
                 if job.result is not None:
                     if job.upload is None:
-                        job.upload = GpuMesh(self.ctx, mesh, self.reorder_meshes, analysis=job.result)
+                        job.upload = GpuMesh(self.ctx, mesh, self.policy.reorder_meshes, analysis=job.result)
                     job.upload.upload()
                     entry.release()
                     self._models.clear()  # its keys hold the replaced GpuMesh
@@ -136,21 +115,22 @@ class Renderer:
             entry.upload()  # the rest of a stepped upload: a draw never sees a partly filled buffer
         return entry
 
-    def upload_step(self, meshes=(), max_bytes: int = UPLOAD_STEP_BYTES) -> float:
+    def upload_step(self, meshes=(), max_bytes: int | None = None) -> float:
         """One step of the uploads in progress (the viewer calls it once a frame): about
-        ``max_bytes`` of ``meshes``' buffers (made empty on first sight, in order), then of the
+        ``max_bytes`` (None: the policy's upload_step_bytes) of ``meshes``' buffers (made empty
+        on first sight, in order), then of the
         analysed uploads that replace big meshes (``stepped_uploads``). The share of
         ``meshes``' bytes uploaded, 1.0 when all are complete."""
-        budget, done, total = max_bytes, 0, 0
+        budget, done, total = self.policy.upload_step_bytes if max_bytes is None else max_bytes, 0, 0
         for mesh in meshes:
             entry = self.gpu_mesh(mesh, stepped=True)
             budget -= entry.upload(budget) if budget > 0 else 0
             done, total = done + entry.uploaded_bytes, total + entry.total_bytes
-        for job in list(self._analyses.values()) if self.stepped_uploads else ():
+        for job in list(self._analyses.values()) if self.policy.stepped_uploads else ():
             if budget > 0 and job.done.is_set() and job.result is not None:
                 try:
                     if job.upload is None:
-                        job.upload = GpuMesh(self.ctx, job.mesh, self.reorder_meshes, analysis=job.result,
+                        job.upload = GpuMesh(self.ctx, job.mesh, self.policy.reorder_meshes, analysis=job.result,
                                              stepped=True)
                     budget -= job.upload.upload(budget)
                 except Exception:  # no room for a second copy: it stays drawn as it is (exact, slower)
@@ -169,18 +149,33 @@ class Renderer:
         return any(self._swappable(job) for job in self._analyses.values())
 
     def _swappable(self, job) -> bool:
-        return job.done.is_set() and (not self.stepped_uploads or job.result is None
+        return job.done.is_set() and (not self.policy.stepped_uploads or job.result is None
                                       or (job.upload is not None and job.upload.complete))
 
     def culling_pays(self, mesh, pixels: int | None) -> bool:
         """Whether a mesh kept in its own order is worth its closed-mesh test
-        (:func:`viewer.renderer.analysis_policy.culling_pays`)."""
-        return analysis_policy.culling_pays(mesh.face_count, pixels)
+        (:meth:`viewer.renderer.policy.RenderPolicy.culling_pays`)."""
+        return self.policy.culling_pays(mesh.face_count, pixels)
 
     def reorder_pays(self, mesh) -> bool:
-        """Whether ``mesh`` is uploaded in the coherent order, as ``analyse_meshes`` and
-        ``expected_frames`` say (:func:`viewer.renderer.analysis_policy.reorder_pays`)."""
-        return analysis_policy.reorder_pays(mesh.face_count, self.analyse_meshes, self.expected_frames)
+        """Whether ``mesh`` is uploaded in the coherent order, as the policy's
+        ``analyse_meshes`` and ``expected_frames`` say (RenderPolicy.reorder_pays)."""
+        return self.policy.reorder_pays(mesh.face_count)
+
+    @contextmanager
+    def using(self, policy: RenderPolicy | None = None, **changes):
+        """Draw under ``policy`` (default: this one) with ``changes`` (RenderPolicy fields)
+        for the ``with`` block, then under the policy before it (tests, benchmarks)."""
+        before = self.policy
+        self.use_policy(replace(policy or before, **changes))
+        try:
+            yield self.policy
+        finally:
+            self.use_policy(before)
+
+    def use_policy(self, policy: RenderPolicy) -> None:
+        """Draw under ``policy`` from now on; meshes already uploaded keep their analyses."""
+        self.policy = policy
 
     def forget_meshes(self, keep=()) -> None:
         """Release GPU buffers of meshes not in ``keep`` (after loading another scene), and
@@ -191,6 +186,7 @@ class Renderer:
         for key in [k for k in self._analyses if k not in keep_ids]:
             self._analyses.pop(key).release()
         self._models.clear()
+        self.trials.forget()
         self._release_textures()
 
     def gl_texture(self, texture):
@@ -282,7 +278,7 @@ class Renderer:
         model_views = view @ np.array([self._model(scene.objects[i], gpu)
                                        for (i, _, _), gpu in zip(drawables, gpus)]).reshape(-1, 4, 4)
         # Shading coordinates: view axes, origin at each object's centre (or at the eye: view space).
-        origins = model_views[:, :3, 3] if self.shading_origin == "object" else np.zeros((len(gpus), 3))
+        origins = model_views[:, :3, 3] if self.policy.shading_origin == "object" else np.zeros((len(gpus), 3))
         # one product for the Object blocks and the covering pass (coverage.py) alike
         model_view_projections = projection @ model_views
         pack_objects(objects, model_views, model_view_projections, origins, point_positions,
@@ -294,7 +290,7 @@ class Renderer:
                                                       np.array([gpu.half_extent for gpu in gpus]))
         beyond_near = farthest_z < -camera.near
         draws = [(gpu, objects_offset + object_type.itemsize * i, "cw" if (mirrored[i] != flip_y) else "ccw",
-                  bool(self.cull_closed_back_faces and gpu.closed and beyond_near[i]), model_view_projections[i])
+                  bool(self.policy.cull_closed_back_faces and gpu.closed and beyond_near[i]), model_view_projections[i])
                  for i, gpu in enumerate(gpus)]
         textures = None
         if features.maps:
@@ -312,18 +308,18 @@ class Renderer:
         """Whether this frame is shaded deferred: it gives the same image where the lighting
         is per fragment and specialised (not uber), the objects' materials and shading frames
         fit one block, and the shaders are the shipped ones;
-        under ``deferred = "auto"`` only where it pays on llvmpipe (:data:`DEFERRED_RULES`):
+        under ``deferred = "auto"`` only where it pays (the policy's ``deferred_rules``, llvmpipe's):
         many lights, and triangles small enough that forward shading wastes lanes."""
-        if not self.deferred or not self._shipped_shaders or features.uber or features.shading != "fragment" \
+        deferred = self.policy.deferred
+        if not deferred or not self._shipped_shaders or features.uber or features.shading != "fragment" \
                 or features.material_inputs or len(scene.drawables()) > DEFERRED_MAX_OBJECTS \
                 or materials_dtype(features.point_lights).itemsize > self._max_block_bytes:
             return False
         lights = features.point_lights + features.directional_lights
-        if self.deferred != "auto":
+        if deferred != "auto":
             return lights > 0
         faces = sum(mesh.face_count for _, mesh, _ in scene.drawables())
-        density = faces / float(size[0] * size[1])
-        return any(lights >= n and density >= d for n, d in DEFERRED_RULES)
+        return self.policy.deferred_pays(lights, faces / float(size[0] * size[1]))
 
     def draw(self, scene: Scene, size: tuple[int, int], features: Features | None = None,
              camera: Camera | None = None, flip_y: bool = False, program: str = "mesh", target=None) -> None:
@@ -361,10 +357,9 @@ class Renderer:
                 ctx.enable_only(ctx.DEPTH_TEST | ctx.CULL_FACE if cull else ctx.DEPTH_TEST)
                 culling = cull
             ubo.bind_to_uniform_block(OBJECT_BINDING, offset=offset, size=plan.object_bytes)
-            vao, vertices = drawn_triangles(ctx, gpu, plan.program, model_view_projection, size, front, cull,
-                                            self.filter_triangles and self.programs.transforms_plainly(plan.program))
-            if vertices:
-                vao.render(vertices=vertices)
+            plain = self.programs.transforms_plainly(plan.program)
+            self.trials.draw(gpu, size, self.policy, lambda filtered: drawn_triangles(
+                ctx, gpu, plan.program, model_view_projection, size, front, cull, self.policy, filtered and plain))
         ctx.front_face = "ccw"
         if culling:
             ctx.enable_only(ctx.DEPTH_TEST)
@@ -423,6 +418,7 @@ class Renderer:
         self._analyses.clear()
         self._models.clear()
         self._cameras.clear()
+        self.trials.release()
         self.programs.release()
         if self._ubo is not None:
             self._ubo.release()

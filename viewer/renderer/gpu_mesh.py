@@ -10,9 +10,7 @@ import numpy as np
 from ..mesh_analysis import coherent_order, interleave
 
 VERTEX_BYTES = 24  # a vertex row: position - centre, normal, float32
-# Bytes a stepped upload fills per frame: about 7 ms of interleaving and buffer writes on
-# this machine (llvmpipe), so the viewer keeps drawing frames while a big mesh goes up.
-UPLOAD_STEP_BYTES = 8 << 20
+# How many bytes a stepped upload fills per frame is the render policy's (upload_step_bytes).
 
 
 class GpuMesh:

@@ -6,6 +6,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..errors import ViewerError
@@ -14,6 +16,7 @@ from ..features import Features, derive_features
 from ..scene import Camera
 from .draw import Renderer
 from .gl_helpers import FloatTarget
+from .policy import RenderPolicy, choose_policy
 
 
 class HeadlessRenderer:
@@ -24,14 +27,19 @@ class HeadlessRenderer:
     """
 
     def __init__(self, size: tuple[int, int] | None = None, shader_dir: str | None = None, ctx=None,
-                 expected_frames: int | None = None):
+                 expected_frames: int | None = None, policy: RenderPolicy | None = None):
+        """``policy``: the render policy (default: chosen from the GL renderer and
+        $VIEWER_POLICY, :func:`viewer.renderer.policy.choose_policy`); ``expected_frames``
+        replaces its own (1: one frame, analyses of big meshes skipped)."""
         from ..context import create_headless_context
 
         self.size = tuple(size) if size else None
         self._owns_ctx = ctx is None
         self.ctx = ctx or create_headless_context()
-        self.renderer = Renderer(self.ctx, shader_dir)
-        self.renderer.expected_frames = expected_frames  # 1: one frame, analyses of big meshes skipped
+        policy = policy or choose_policy(self.ctx)
+        if expected_frames is not None:
+            policy = replace(policy, expected_frames=expected_frames)
+        self.renderer = Renderer(self.ctx, shader_dir, policy)
         self._targets: dict[tuple, FloatTarget] = {}
         self.max_samples = int(self.ctx.info.get("GL_MAX_SAMPLES", 1))
 
