@@ -29,13 +29,14 @@ class Session:
         self.window = GlfwWindow(size, visible=True, position=(0, 0))
         self.app = None
 
-    def open(self, scene, scene_path=None, shader_dir=None, log=None, panel=True, frames=2):
-        """A fresh App on the window (the previous one is released first)."""
+    def open(self, scene, scene_path=None, shader_dir=None, log=None, panel=True, frames=2, policy=None):
+        """A fresh App on the window (the previous one is released first), under ``policy``
+        (a RenderPolicy; None: the one chosen from the GL renderer)."""
         from viewer.app.app import App
 
         self.close_app()
         self.app = App(self.window, scene, scene_path=scene_path, shader_dir=shader_dir, log=log,
-                       with_panel=panel)
+                       with_panel=panel, policy=policy)
         self.window.attach(self.app)
         self.pump(frames)
         return self.app

@@ -4,6 +4,7 @@ and unanalysed uploads. (The 1M-16M face runs are the bigmesh benchmark, not tes
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -167,15 +168,14 @@ def test_analysed_and_unanalysed_uploads_give_the_same_image(headless, tmp_path)
     scene = _scrambled_torus_scene(tmp_path)
     renderer = headless.renderer
     try:
-        renderer.analyse_meshes = True
-        analysed = headless.render(scene).copy()
-        assert renderer.gpu_mesh(scene.objects[0].geometry).closed
+        with renderer.using(analyse_meshes=True):
+            analysed = headless.render(scene).copy()
+            assert renderer.gpu_mesh(scene.objects[0].geometry).closed
         renderer.forget_meshes()
-        renderer.analyse_meshes = False
-        plain = headless.render(scene).copy()
-        assert not renderer.gpu_mesh(scene.objects[0].geometry).analysed
+        with renderer.using(analyse_meshes=False):
+            plain = headless.render(scene).copy()
+            assert not renderer.gpu_mesh(scene.objects[0].geometry).analysed
     finally:
-        renderer.analyse_meshes = "auto"
         renderer.forget_meshes()
     assert (analysed[..., 3] > 0).mean() > 0.3  # the torus is in view
     differ = (analysed != plain).any(axis=-1)
@@ -186,49 +186,38 @@ def test_analysed_and_unanalysed_uploads_give_the_same_image(headless, tmp_path)
 
 
 def test_one_shot_renders_skip_the_reordering_of_big_meshes_only():
-    from viewer.renderer.analysis_policy import ANALYSE_ALWAYS_FACES, ANALYSIS_PAYBACK_FRAMES
-    from viewer.renderer.draw import Renderer
+    from viewer.renderer.policy import HARDWARE, SOFTWARE
 
-    class Big:
-        face_count = ANALYSE_ALWAYS_FACES + 1
-
-    class Small:
-        face_count = ANALYSE_ALWAYS_FACES
-
-    renderer = Renderer.__new__(Renderer)  # the policy needs no context
-    renderer.analyse_meshes = "auto"
-    renderer.expected_frames = 1
-    assert not renderer.reorder_pays(Big) and renderer.reorder_pays(Small)
-    renderer.expected_frames = ANALYSIS_PAYBACK_FRAMES
-    assert renderer.reorder_pays(Big)
-    renderer.expected_frames = None  # an interactive session
-    assert renderer.reorder_pays(Big)
+    big, small = SOFTWARE.analyse_always_faces + 1, SOFTWARE.analyse_always_faces
+    one_shot = SOFTWARE.one_shot()
+    assert one_shot.expected_frames == 1 and not one_shot.reorder_pays(big) and one_shot.reorder_pays(small)
+    assert replace(SOFTWARE, expected_frames=SOFTWARE.analysis_payback_frames).reorder_pays(big)
+    assert SOFTWARE.interactive().reorder_pays(big)  # an interactive session
+    # On a GPU the sort never repays: big meshes keep their own order, small ones are sorted.
+    assert not HARDWARE.interactive().reorder_pays(big) and HARDWARE.interactive().reorder_pays(small)
+    assert HARDWARE.one_shot().culling_pays(big, big // 4) == SOFTWARE.one_shot().culling_pays(big, big // 4)
 
 
-def test_a_one_shot_render_culls_a_big_closed_mesh_in_its_own_order_while_it_pays(headless, tmp_path, monkeypatch):
+def test_a_one_shot_render_culls_a_big_closed_mesh_in_its_own_order_while_it_pays(headless, tmp_path):
     """A one-shot render keeps a big mesh's own order; it culls it (the closed test) up to
-    ONE_SHOT_CULL_DENSITY faces a pixel; the image is the reordered one either way."""
-    from viewer.renderer import analysis_policy
-
-    monkeypatch.setattr(analysis_policy, "ANALYSE_ALWAYS_FACES", 1000)      # the 16k-face torus counts as big
+    one_shot_cull_density faces a pixel; the image is the reordered one either way."""
     scene = _scrambled_torus_scene(tmp_path)
     mesh = scene.objects[0].geometry
     pixels = scene.render.size[0] * scene.render.size[1]
     renderer = headless.renderer
     images = {}
     try:
-        renderer.expected_frames = 1
         for density, culled in ((mesh.face_count / pixels, True), (mesh.face_count / pixels / 2, False)):
-            monkeypatch.setattr(analysis_policy, "ONE_SHOT_CULL_DENSITY", density)
-            images[culled] = headless.render(scene).copy()
-            gpu = renderer.gpu_mesh(mesh)
+            # the 16k-face torus counts as big
+            with renderer.using(analyse_always_faces=1000, one_shot_cull_density=density, expected_frames=1):
+                images[culled] = headless.render(scene).copy()
+                gpu = renderer.gpu_mesh(mesh)
             assert gpu.face_order is None and gpu.closed is culled
             renderer.forget_meshes()
-        renderer.expected_frames = None
-        reordered = headless.render(scene).copy()
-        assert renderer.gpu_mesh(mesh).face_order is not None and renderer.gpu_mesh(mesh).closed
+        with renderer.using(analyse_always_faces=1000, expected_frames=None):
+            reordered = headless.render(scene).copy()
+            assert renderer.gpu_mesh(mesh).face_order is not None and renderer.gpu_mesh(mesh).closed
     finally:
-        renderer.expected_frames = None
         renderer.forget_meshes()
     for image in images.values():
         differ = (image != reordered).any(axis=-1)  # only on silhouettes, where triangles tie
@@ -237,26 +226,22 @@ def test_a_one_shot_render_culls_a_big_closed_mesh_in_its_own_order_while_it_pay
             assert not (differ & ~silhouette_mask(buffers)).any() and differ.mean() < 1e-3
 
 
-def test_background_analyses_swap_in_the_analysed_upload(headless, tmp_path, monkeypatch):
+def test_background_analyses_swap_in_the_analysed_upload(headless, tmp_path):
     """The viewer's renderer draws a big mesh at once as it is and swaps in the analysed
     upload when the analyses' thread is done; the images agree as above."""
-    from viewer.renderer import analysis_policy
-
-    monkeypatch.setattr(analysis_policy, "ANALYSE_ALWAYS_FACES", 1000)  # the 16k-face torus counts as big
     scene = _scrambled_torus_scene(tmp_path)
     mesh = scene.objects[0].geometry
     renderer = headless.renderer
-    try:
-        renderer.background_analyses = True
-        first = headless.render(scene).copy()
-        assert not renderer._meshes[id(mesh)].analysed  # as drawn (gpu_mesh() would swap a finished one in)
-        renderer._analyses[id(mesh)].done.wait(60)
-        assert renderer.analyses_ready()
-        swapped = headless.render(scene).copy()
-        entry = renderer.gpu_mesh(mesh)
-        assert entry.analysed and entry.closed and not renderer.analyses_ready()
+    try:  # the 16k-face torus counts as big
+        with renderer.using(analyse_always_faces=1000, background_analyses=True):
+            first = headless.render(scene).copy()
+            assert not renderer._meshes[id(mesh)].analysed  # as drawn (gpu_mesh() would swap a finished one in)
+            renderer._analyses[id(mesh)].done.wait(60)
+            assert renderer.analyses_ready()
+            swapped = headless.render(scene).copy()
+            entry = renderer.gpu_mesh(mesh)
+            assert entry.analysed and entry.closed and not renderer.analyses_ready()
     finally:
-        renderer.background_analyses = False
         renderer.forget_meshes()
     differ = (first != swapped).any(axis=-1)
     if differ.any():

@@ -6,17 +6,19 @@ the camera stops; screenshots always see the exact mesh."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from PIL import Image
 
 import viewer
 from app_harness import StageGate, session
-from viewer import lod
 from viewer.bench.bigmesh import torus_arrays
 from viewer.mesh_readers import write_binary_ply
 from viewer.app.status import build_status
-from viewer.renderer import HeadlessRenderer, analysis_policy
+from viewer.renderer import HeadlessRenderer
+from viewer.renderer.policy import SOFTWARE
 
 
 def make_scene():
@@ -31,12 +33,13 @@ def viewer_session():
         yield s
 
 
+# The software policy with its limits lowered: a 65k-face torus counts as big.
+BIG_POLICY = replace(SOFTWARE, stand_in_above_faces=10_000, stand_in_faces=2_000, analyse_always_faces=10_000)
+
+
 @pytest.fixture
-def big(monkeypatch, tmp_path):
-    """A 65k-face torus file, and the limits lowered so it counts as big."""
-    monkeypatch.setattr(lod, "SIMPLIFY_ABOVE_FACES", 10_000)
-    monkeypatch.setattr(lod, "STAND_IN_FACES", 2_000)
-    monkeypatch.setattr(analysis_policy, "ANALYSE_ALWAYS_FACES", 10_000)
+def big(tmp_path):
+    """A 65k-face torus file (the policy's limits lowered so it counts as big: BIG_POLICY)."""
     positions, faces = torus_arrays(256, 128)
     path = str(tmp_path / "torus.ply")
     write_binary_ply(path, positions, faces)
@@ -44,7 +47,7 @@ def big(monkeypatch, tmp_path):
 
 
 def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(viewer_session, big, tmp_path):
-    app = viewer_session.open(make_scene(), panel=True)
+    app = viewer_session.open(make_scene(), panel=True, policy=BIG_POLICY)
     app.on_drop([big])
     assert app.load_job is not None and app.load_job.stage in ("reading", "normals")
     viewer_session.pump()  # the status bar draws the progress bar meanwhile
@@ -108,7 +111,7 @@ def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(viewer_sessi
     gate = StageGate(monkeypatch, frames=3)
     frames_in = gate.frames_in
     s = viewer_session
-    app = s.open(make_scene(), panel=True)
+    app = s.open(make_scene(), panel=True, policy=SOFTWARE)  # 8 MiB steps, analyses in the background
     old_scene = app.scene
     shots, scenes_during_upload, bars = [], set(), []
 
@@ -150,7 +153,7 @@ def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(viewer_sessi
 
 
 def test_a_failed_upload_keeps_the_scene(viewer_session, big, monkeypatch):
-    app = viewer_session.open(make_scene(), panel=True)
+    app = viewer_session.open(make_scene(), panel=True, policy=BIG_POLICY)
     sphere = app.scene.objects[0].geometry
 
     def refuse(*args, **kwargs):

@@ -6,6 +6,8 @@ for pixel, in the hard cases (near plane, eye inside, far from the origin, mirro
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -14,6 +16,7 @@ from viewer import mesh_analysis
 from viewer.bench.bigmesh import torus_arrays
 from viewer.mesh_readers import write_binary_ply
 from viewer.renderer import coverage
+from viewer.renderer.policy import SOFTWARE
 from viewer.scene import Camera
 from viewer.transforms import look_at, perspective
 
@@ -162,9 +165,9 @@ def test_the_plain_vertex_stages_are_the_shipped_ones():
 # --- frames --------------------------------------------------------------------------------
 
 
-def _filter_every_mesh(monkeypatch):
-    monkeypatch.setattr(coverage, "COVERING_MIN_FACES", 0)
-    monkeypatch.setattr(coverage, "COVERING_MIN_DENSITY", 0.0)
+def _every_mesh(renderer, **changes):
+    """The renderer's policy filtering every mesh (no size or density limit), with ``changes``."""
+    return renderer.using(covering_min_faces=0, covering_min_density=0.0, **changes)
 
 
 @pytest.fixture
@@ -200,21 +203,20 @@ CASES = {
 
 
 @pytest.mark.parametrize("case", CASES, ids=list(CASES))
-def test_frames_from_the_covering_triangles_equal_the_whole_meshes(headless, torus_dir, monkeypatch, case):
+def test_frames_from_the_covering_triangles_equal_the_whole_meshes(headless, torus_dir, case):
     """Exact equality (float32 readbacks, no tolerance): the pass drops only triangles no
     fragment of which could be drawn, and keeps the rest in their order."""
     scene = _scene(torus_dir, **CASES[case])
     mesh = scene.objects[0].geometry
     renderer = headless.renderer
-    _filter_every_mesh(monkeypatch)
-    monkeypatch.setattr(renderer, "filter_triangles", False)
-    whole = headless.render(scene)
-    monkeypatch.setattr(renderer, "filter_triangles", True)
-    filtered = headless.render(scene)
+    with _every_mesh(renderer, filter_triangles=False):
+        whole = headless.render(scene)
+    with _every_mesh(renderer, filter_triangles=True):
+        filtered = headless.render(scene)
+        if case == "deferred, eight lights":
+            assert renderer.deferrable(scene, viewer.derive_features(scene), scene.render.size)
     gpu = renderer.gpu_mesh(mesh)
     assert gpu.covering is not None and gpu.covering.key is not None, "the frame was drawn from the pass"
-    if case == "deferred, eight lights":
-        assert renderer.deferrable(scene, viewer.derive_features(scene), scene.render.size)
     np.testing.assert_array_equal(filtered, whole)
     assert (whole[..., 3] > 0).any() == (case != "looking away"), "the frame shows the mesh, or nothing"
     if case == "looking away":
@@ -226,7 +228,12 @@ def test_frames_from_the_covering_triangles_equal_the_whole_meshes(headless, tor
 def test_a_moved_camera_or_resized_frame_filters_again(headless, torus_dir, monkeypatch):
     scene = _scene(torus_dir)
     renderer = headless.renderer
-    _filter_every_mesh(monkeypatch)
+    with _every_mesh(renderer, filter_triangles=True):
+        _moved_camera_or_resized_frame(headless, scene, monkeypatch)
+
+
+def _moved_camera_or_resized_frame(headless, scene, monkeypatch):
+    renderer = headless.renderer
     first = headless.render(scene)
     covering = renderer.gpu_mesh(scene.objects[0].geometry).covering
     key = covering.key
@@ -234,9 +241,8 @@ def test_a_moved_camera_or_resized_frame_filters_again(headless, torus_dir, monk
     assert covering.key is key, "a still frame reuses the triangles it kept"
     moved = Camera(eye=(0.5, 1.2, 3.0))
     for camera, size in ((moved, SIZE), (None, (64, 64)), (None, (194, 122)), (None, SIZE)):
-        monkeypatch.setattr(renderer, "filter_triangles", False)
-        whole = headless.render(scene, camera=camera, size=size)
-        monkeypatch.setattr(renderer, "filter_triangles", True)
+        with renderer.using(filter_triangles=False):
+            whole = headless.render(scene, camera=camera, size=size)
         np.testing.assert_array_equal(headless.render(scene, camera=camera, size=size), whole)
         assert covering.key != key
         key = covering.key
@@ -250,7 +256,7 @@ def test_a_moved_camera_or_resized_frame_filters_again(headless, torus_dir, monk
     assert passes == [(1, 1)], "the view's frame after the warm-up one reused its list"
 
 
-def test_an_edited_vertex_stage_draws_the_whole_mesh(gl_ctx, torus_dir, tmp_path, monkeypatch):
+def test_an_edited_vertex_stage_draws_the_whole_mesh(gl_ctx, torus_dir, tmp_path):
     """A vertex stage that is not a shipped one (here positions scaled by 1.15) may put its
     triangles anywhere: its frames are not filtered, and equal the whole mesh's."""
     import shutil
@@ -264,34 +270,35 @@ def test_an_edited_vertex_stage_draws_the_whole_mesh(gl_ctx, torus_dir, tmp_path
     assert "vec4(in_position, 1.0)" in vert
     (shaders / "mesh.vert").write_text(vert.replace("vec4(in_position, 1.0)", "vec4(in_position * 1.15, 1.0)"))
     scene = _scene(torus_dir)
-    _filter_every_mesh(monkeypatch)
-    with HeadlessRenderer(ctx=gl_ctx, shader_dir=str(shaders)) as edited:
+    every = replace(SOFTWARE, covering_min_faces=0, covering_min_density=0.0)
+    with HeadlessRenderer(ctx=gl_ctx, shader_dir=str(shaders), policy=every) as edited:
         filtered = edited.render(scene).copy()
         assert edited.renderer.gpu_mesh(scene.objects[0].geometry).covering is None
-        edited.renderer.filter_triangles = False
-        np.testing.assert_array_equal(filtered, edited.render(scene))
+        with edited.renderer.using(filter_triangles=False):
+            np.testing.assert_array_equal(filtered, edited.render(scene))
 
 
-def test_multisampled_and_small_frames_draw_the_whole_mesh(headless, torus_dir, monkeypatch):
+def test_multisampled_and_small_frames_draw_the_whole_mesh(headless, torus_dir):
     """A multisampled target's sample positions are the GL's own; a mesh under
-    COVERING_MIN_FACES, or under COVERING_MIN_DENSITY faces a pixel, is drawn whole (the pass
+    covering_min_faces, or under covering_min_density faces a pixel, is drawn whole (the pass
     would cost what it saves)."""
+    renderer = headless.renderer
     scene = _scene(torus_dir, samples=4)
     headless.render(scene)
-    assert headless.renderer.gpu_mesh(scene.objects[0].geometry).covering is None
-    _filter_every_mesh(monkeypatch)
-    headless.render(scene)
-    assert headless.renderer.gpu_mesh(scene.objects[0].geometry).covering is None
+    assert renderer.gpu_mesh(scene.objects[0].geometry).covering is None
+    with _every_mesh(renderer):
+        headless.render(scene)
+    assert renderer.gpu_mesh(scene.objects[0].geometry).covering is None
     faces = scene.objects[0].geometry.face_count
-    for limits in ({"COVERING_MIN_FACES": faces + 1}, {"COVERING_MIN_DENSITY": faces / (SIZE[0] * SIZE[1]) * 1.01}):
+    for limits in ({"covering_min_faces": faces + 1}, {"covering_min_density": faces / (SIZE[0] * SIZE[1]) * 1.01}):
         small = _scene(torus_dir, samples=1)
-        for name, value in limits.items():
-            monkeypatch.setattr(coverage, name, value)
+        with _every_mesh(renderer):
+            with renderer.using(**limits):
+                headless.render(small)
+        assert renderer.gpu_mesh(small.objects[0].geometry).covering is None, limits
+    with _every_mesh(renderer):
         headless.render(small)
-        assert headless.renderer.gpu_mesh(small.objects[0].geometry).covering is None, limits
-        _filter_every_mesh(monkeypatch)
-    headless.render(small)
-    assert headless.renderer.gpu_mesh(small.objects[0].geometry).covering is not None
+    assert renderer.gpu_mesh(small.objects[0].geometry).covering is not None
 
 
 from hypothesis import given, settings  # noqa: E402

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from viewer import lod, meshes
+from viewer.renderer.policy import HARDWARE, SOFTWARE
 from viewer.bench.bigmesh import torus_arrays
 from viewer.scene import Scene, SceneObject
 
@@ -31,13 +34,14 @@ def test_simplified_mesh_keeps_the_shape_with_fewer_faces():
     np.testing.assert_allclose(np.linalg.norm(stand_in.normals, axis=1), 1.0, rtol=1e-6)
 
 
-def test_moving_scene_swaps_in_ready_stand_ins_only(monkeypatch):
+def test_moving_scene_swaps_in_ready_stand_ins_only():
     exact = _torus_mesh()
     small = meshes.load_mesh("builtin:sphere", ".")
     scene = Scene(objects=[SceneObject(mesh="torus.ply", geometry=exact),
                            SceneObject(mesh="builtin:sphere", geometry=small)])
-    monkeypatch.setattr(lod, "SIMPLIFY_ABOVE_FACES", 10_000)  # the torus is "big", the sphere not
-    stand_ins = lod.StandIns(make=lambda mesh: lod.simplify(mesh, faces=2000))
+    policy = replace(SOFTWARE, stand_in_above_faces=10_000, stand_in_faces=2000)  # the torus is "big", the sphere not
+    assert lod.has_big_meshes(scene, policy) and not lod.has_big_meshes(scene, SOFTWARE)
+    stand_ins = lod.StandIns(policy, make=lod.simplify)
     drawn, label = lod.moving_scene(scene, stand_ins)
     assert drawn is scene and label is None           # not ready yet: the exact mesh, no label
     stand_ins.wait(60)
@@ -81,3 +85,29 @@ def test_the_stand_in_made_in_a_child_process_is_the_same(monkeypatch):
     monkeypatch.setattr(lod, "CHILD_CODE", "import os; os._exit(3)")  # a crash: no message
     with pytest.raises(RuntimeError, match="exit status 3"):
         lod.simplify_apart(exact, faces=2000)
+
+
+def test_stand_ins_are_always_on_for_software_and_measured_for_hardware():
+    """Software draws a big mesh's stand-in whenever the camera moves; hardware only while a
+    measured exact frame exceeds the frame budget, off again below stand_in_off_share of it
+    (hysteresis), and measured again after a resize."""
+    assert lod.StandInGate(SOFTWARE).wanted()
+    assert not lod.StandInGate(replace(SOFTWARE, stand_ins=False)).wanted()
+    gate = lod.StandInGate(HARDWARE)
+    budget, off = HARDWARE.frame_budget_ms, HARDWARE.frame_budget_ms * HARDWARE.stand_in_off_share
+    assert not gate.wanted()                       # nothing measured: exact frames
+    gate.exact_frame(None, (800, 600))             # no time read yet: still nothing measured
+    assert gate.on is None
+    gate.exact_frame(budget * 0.9, (800, 600))
+    assert gate.on is False and not gate.wanted()  # within the budget
+    gate.exact_frame(budget * 1.1, (800, 600))
+    assert gate.wanted()                           # over it: stand-ins while moving
+    gate.exact_frame((budget + off) / 2, (800, 600))
+    assert gate.wanted()                           # between the two thresholds: it stays on
+    gate.exact_frame(off * 0.9, (800, 600))
+    assert not gate.wanted()                       # well under: off again
+    gate.exact_frame(budget * 1.1, (800, 600))
+    gate.exact_frame((budget + off) / 2, (400, 300))
+    assert not gate.wanted()                       # a resize measures again: that frame is in budget
+    gate.forget()
+    assert gate.on is None and not gate.wanted()

@@ -3,6 +3,8 @@ coherent triangle order, the cached matrices, and the flat (floor) program."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from conftest import scene_id, shipped_scenes
@@ -11,6 +13,7 @@ import viewer
 from viewer import meshes, reference
 from viewer.mesh_analysis import coherent_order, encloses_volume
 from viewer.reference import silhouette_mask
+from viewer.renderer.policy import choose_policy
 from viewer.renderer.uniforms import materials_dtype
 from viewer.scene import MAX_LIGHTS, Light
 
@@ -59,12 +62,9 @@ def test_culling_changes_only_silhouette_pixels(headless, path):
     scene = viewer.load_scene(path)
     size = tuple(max(16, s // 2) for s in scene.render.size)
     renderer = headless.renderer
-    try:
-        culled = headless.render(scene, size=size).copy()
-        renderer.cull_closed_back_faces = False
+    culled = headless.render(scene, size=size).copy()
+    with renderer.using(cull_closed_back_faces=False):
         plain = headless.render(scene, size=size).copy()
-    finally:
-        renderer.cull_closed_back_faces = True
     differ = (culled != plain).any(axis=-1)
     if differ.any():
         ref, buffers = reference.render_buffers(scene, size=size)
@@ -161,17 +161,14 @@ def test_deferred_shading_gives_the_forward_image(headless, record_worst, path):
     size = tuple(max(16, s // 2) for s in scene.render.size)
     renderer = headless.renderer
     features = viewer.derive_features(scene, shading="fragment")
-    try:
-        renderer.deferred = True
+    with renderer.using(deferred=True):
         if features.material_inputs:  # maps and vertex colours are not in the G-buffer: always forward
             assert not renderer.deferrable(scene, features, size)
             return
         assert renderer.deferrable(scene, features, size)
         deferred = headless.render(scene, size=size, features=features).copy()
-        renderer.deferred = False
+    with renderer.using(deferred=False):
         forward = headless.render(scene, size=size, features=features).copy()
-    finally:
-        renderer.deferred = "auto"
     np.testing.assert_array_equal(deferred[..., 3], forward[..., 3])
     error = (np.abs(deferred - forward) / np.maximum(1.0, np.abs(forward))).max()
     record_worst("deferred vs forward, / max(1, |L|)", error)
@@ -193,13 +190,10 @@ def test_deferred_shading_only_where_it_applies(headless):
     limit = int(headless.ctx.info["GL_MAX_UNIFORM_BLOCK_SIZE"])
     largest = max(n for n in range(1, MAX_LIGHTS + 1) if materials_dtype(n).itemsize <= limit)
     assert largest < MAX_LIGHTS
-    renderer.deferred = True
-    try:
+    with renderer.using(deferred=True):
         for count, fits in ((largest, True), (largest + 1, False)):
             scene.lights = [Light(type="point", position=(float(i), 1.0, 3.0)) for i in range(count)]
             assert renderer.deferrable(scene, viewer.derive_features(scene), size) == fits, count
-    finally:
-        renderer.deferred = "auto"
 
 
 def test_shaders_from_another_folder_are_always_drawn_forward(gl_ctx, tmp_path):
@@ -213,12 +207,11 @@ def test_shaders_from_another_folder_are_always_drawn_forward(gl_ctx, tmp_path):
         shutil.copy(f"{resources.shader_dir()}/{name}", tmp_path / name)
     scene = viewer.load_scene(shipped_scenes()[[scene_id(p) for p in shipped_scenes()].index("many_lights")])
     features = viewer.derive_features(scene)
-    elsewhere, shipped = Renderer(gl_ctx, str(tmp_path)), Renderer(gl_ctx)
-    elsewhere.deferred = shipped.deferred = True
+    always = replace(choose_policy(gl_ctx), deferred=True)
+    elsewhere, shipped = Renderer(gl_ctx, str(tmp_path), always), Renderer(gl_ctx, policy=always)
     assert shipped.deferrable(scene, features, scene.render.size)
     assert not elsewhere.deferrable(scene, features, scene.render.size)
-    with viewer.HeadlessRenderer(ctx=gl_ctx, shader_dir=str(tmp_path), size=(64, 48)) as r:
-        r.renderer.deferred = True
+    with viewer.HeadlessRenderer(ctx=gl_ctx, shader_dir=str(tmp_path), size=(64, 48), policy=always) as r:
         assert r.render(scene)[..., 3].any()  # drawn (forward), no deferred.* needed in that folder
     elsewhere.release()
     shipped.release()

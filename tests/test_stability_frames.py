@@ -303,11 +303,8 @@ def test_telephoto_frames_meet_the_frame_tolerance(headless, distance, specular,
     ref, buffers = reference.render_buffers(scene)
     c = assert_frames_agree(headless.render(scene), ref, buffers, frame_tolerance(scene), min_interior=20000)
     if distance >= 1e4:  # the same frame with lighting in view space: the test can fail
-        headless.renderer.shading_origin = "eye"
-        try:
+        with headless.renderer.using(shading_origin="eye"):
             view_space = compare(headless.render(scene), ref, buffers, frame_tolerance(scene))
-        finally:
-            headless.renderer.shading_origin = "object"
         assert view_space.interior_max_error > frame_tolerance(scene) > c.interior_max_error
 
 
@@ -316,11 +313,8 @@ def test_telephoto_hard_scenes_fail_with_view_space_lighting(headless, name):
     """The hard telephoto scenes can fail: lit in view space, they miss hard_tolerance by far."""
     scene = load_hard(name)
     ref, buffers = reference.render_buffers(scene)
-    headless.renderer.shading_origin = "eye"
-    try:
+    with headless.renderer.using(shading_origin="eye"):
         gpu = headless.render(scene)
-    finally:
-        headless.renderer.shading_origin = "object"
     c = compare_hard(gpu, ref, buffers, surface_samples(scene, scene.render.size), hard_tolerance(scene),
                      scene.render.specular)
     assert c.worst_margin > 10.0
@@ -353,14 +347,11 @@ def test_deferred_telephoto_frames_are_the_forward_ones(headless, name):
     scene = load_hard(name)
     features = viewer.derive_features(scene)
     renderer = headless.renderer
-    try:
-        renderer.deferred = True
+    with renderer.using(deferred=True):
         assert renderer.deferrable(scene, features, scene.render.size)
         deferred = headless.render(scene, features=features).copy()
-        renderer.deferred = False
+    with renderer.using(deferred=False):
         forward = headless.render(scene, features=features).copy()
-    finally:
-        renderer.deferred = "auto"
     np.testing.assert_array_equal(deferred[..., 3], forward[..., 3])
     assert (np.abs(deferred - forward) / np.maximum(1.0, np.abs(forward))).max() <= 1e-6
 

@@ -12,12 +12,12 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 import viewer
-from viewer import lod
 from app_harness import StageGate, private_display, session, viewer_process, xdotool
 from viewer.app.events import EventQueue
 from viewer.app.loading import LoadJob
@@ -28,6 +28,7 @@ from viewer.errors import SceneError
 from viewer.inputs import as_scene
 from viewer.mesh_readers import write_binary_ply
 from viewer.renderer import HeadlessRenderer
+from viewer.renderer.policy import SOFTWARE
 
 BACKGROUND = (0.1, 0.2, 0.3)
 TORUS_TOML = ("[render]\nbackground = [0.1, 0.2, 0.3]\n[camera]\neye = [0.0, 1.6, 3.2]\n"
@@ -167,11 +168,11 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(viewer_se
     stop the load itself (and fail here, with no timing involved)."""
     gate = StageGate(monkeypatch, frames=2)
     frames_in = gate.frames_in
-    monkeypatch.setattr(lod, "SIMPLIFY_ABOVE_FACES", 100_000)  # the torus counts as big: a "drawing" frame
     s = viewer_session
     scene_file = str(torus_file / "torus.toml")
     text_before = open(scene_file).read()
-    app, job = open_loading(s, scene_file)
+    # the torus counts as big: a "drawing" frame
+    app, job = open_loading(s, scene_file, policy=replace(SOFTWARE, stand_in_above_faces=100_000))
     placeholder_views, labels, shots, saved = [], [], [], []
 
     def after_frame():

@@ -6,13 +6,14 @@ by steps and swapped in only when complete."""
 from __future__ import annotations
 
 from contextlib import contextmanager
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from viewer import meshes
 from viewer.bench.bigmesh import torus_arrays
-from viewer.renderer import HeadlessRenderer, analysis_policy, draw
+from viewer.renderer import HeadlessRenderer, draw
 from viewer.renderer.gpu_mesh import VERTEX_BYTES, GpuMesh, analyse_for_upload
 from viewer.scene import Light, Scene, SceneObject
 
@@ -72,25 +73,42 @@ def test_upload_step_reports_its_share_and_a_draw_completes_the_rest(headless):
     assert headless.ctx.error == "GL_NO_ERROR"
 
 
+def _viewer_policy(headless):
+    """The viewer's settings (background analyses, stepped uploads), the torus counting as big."""
+    return replace(headless.renderer.policy.interactive(), analyse_always_faces=1_000)
+
+
+def test_a_step_is_the_policy_s_unless_given(headless):
+    """upload_step() fills the policy's upload_step_bytes (software: 8 MiB; hardware larger)."""
+    from viewer.renderer.policy import HARDWARE, SOFTWARE
+
+    assert SOFTWARE.upload_step_bytes == 8 << 20 < HARDWARE.upload_step_bytes
+    mesh = _torus()
+    for step in (40_000, 120_000):
+        with HeadlessRenderer(ctx=headless.ctx, policy=replace(SOFTWARE, upload_step_bytes=step)) as drawer:
+            drawer.renderer.upload_step([mesh])
+            # whole vertex rows (24 bytes) of the first buffer, as many as the step holds
+            assert drawer.renderer.gpu_mesh(mesh, stepped=True).uploaded_bytes == step // VERTEX_BYTES * VERTEX_BYTES
+    assert headless.ctx.error == "GL_NO_ERROR"
+
+
 @contextmanager
-def _big_torus_uploaded_in_steps(headless, monkeypatch):
+def _big_torus_uploaded_in_steps(headless):
     """(HeadlessRenderer, mesh, scene, its image): a torus that counts as big, uploaded step by
     step into a second renderer on the test's context with the viewer's settings (background
     analyses, stepped uploads); the image is the test renderer's."""
-    monkeypatch.setattr(analysis_policy, "ANALYSE_ALWAYS_FACES", 1_000)  # the torus counts as big
     mesh = _torus()
     scene = _scene(mesh)
     expected = headless.render(scene, size=(96, 72))
-    with HeadlessRenderer(ctx=headless.ctx) as drawer:
+    with HeadlessRenderer(ctx=headless.ctx, policy=_viewer_policy(headless)) as drawer:
         renderer = drawer.renderer
-        renderer.background_analyses = renderer.stepped_uploads = True
         while renderer.upload_step([mesh], max_bytes=50_000) < 1.0:
             pass
         yield drawer, mesh, scene, expected
 
 
-def test_the_analysed_upload_is_filled_by_steps_and_swapped_in_when_complete(headless, monkeypatch):
-    with _big_torus_uploaded_in_steps(headless, monkeypatch) as (drawer, mesh, scene, expected):
+def test_the_analysed_upload_is_filled_by_steps_and_swapped_in_when_complete(headless):
+    with _big_torus_uploaded_in_steps(headless) as (drawer, mesh, scene, expected):
         renderer = drawer.renderer
         first = renderer.gpu_mesh(mesh)
         assert not first.analysed
@@ -109,12 +127,10 @@ def test_the_analysed_upload_is_filled_by_steps_and_swapped_in_when_complete(hea
     assert headless.ctx.error == "GL_NO_ERROR"
 
 
-def test_a_begun_analysed_upload_is_released_with_its_scene(headless, monkeypatch):
-    monkeypatch.setattr(analysis_policy, "ANALYSE_ALWAYS_FACES", 1_000)
+def test_a_begun_analysed_upload_is_released_with_its_scene(headless):
     mesh = _torus()
-    with HeadlessRenderer(ctx=headless.ctx) as drawer:
+    with HeadlessRenderer(ctx=headless.ctx, policy=_viewer_policy(headless)) as drawer:
         renderer = drawer.renderer
-        renderer.background_analyses = renderer.stepped_uploads = True
         while renderer.upload_step([mesh], max_bytes=50_000) < 1.0:
             pass
         job = renderer._analyses[id(mesh)]
@@ -130,7 +146,7 @@ def test_a_begun_analysed_upload_is_released_with_its_scene(headless, monkeypatc
 
 
 def test_an_analysed_upload_that_fails_leaves_the_mesh_drawn_as_it_is(headless, monkeypatch):
-    with _big_torus_uploaded_in_steps(headless, monkeypatch) as (drawer, mesh, scene, expected):
+    with _big_torus_uploaded_in_steps(headless) as (drawer, mesh, scene, expected):
         renderer = drawer.renderer
         first = renderer.gpu_mesh(mesh)
         renderer._analyses[id(mesh)].done.wait(60)

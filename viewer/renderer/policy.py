@@ -22,9 +22,10 @@ from ..errors import ViewerError
 
 POLICY_ENV = "VIEWER_POLICY"
 POLICY_NAMES = ("auto", "software", "hardware")
-# GL_RENDERER strings of CPU rasterisers: Mesa's llvmpipe, softpipe and swrast, Google's
+# GL_RENDERER strings of CPU rasterisers: Mesa's llvmpipe, softpipe and swrast ("Software Rasterizer"), Google's
 # SwiftShader (Chromium's WebGL without a GPU), Windows' WARP ("Microsoft Basic Render Driver").
-SOFTWARE_RENDERERS = re.compile(r"llvmpipe|softpipe|swrast|swiftshader|microsoft basic render", re.IGNORECASE)
+SOFTWARE_RENDERERS = re.compile(r"llvmpipe|softpipe|swrast|software rasterizer|swiftshader|microsoft basic render",
+                                re.IGNORECASE)
 
 
 @dataclass(frozen=True)
@@ -41,7 +42,7 @@ class RenderPolicy:
     # sample; False: never; "measure": where timing its first exact draws both ways says the
     # pass pays (viewer/renderer/trials.py), decided again for each frame size.
     filter_triangles: bool | str = True
-    # Filtered (or tried) from COVERING_MIN_DENSITY faces a pixel and COVERING_MIN_FACES faces:
+    # Filtered (or tried) from covering_min_density faces a pixel and covering_min_faces faces:
     # below it the pass and the buffer write cost about what llvmpipe saves with the camera moving
     # (scripts/measure_coverage.py, docs/speed.md "Big meshes").
     covering_min_faces: int = 65_536
