@@ -18,7 +18,7 @@ from viewer.bench.bigmesh import torus_arrays
 from viewer.mesh_readers import write_binary_ply
 from viewer.app.status import build_status
 from viewer.renderer import HeadlessRenderer
-from viewer.renderer.policy import SOFTWARE
+from viewer.renderer.policy import HARDWARE, SOFTWARE
 
 
 def make_scene():
@@ -150,6 +150,41 @@ def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(viewer_sessi
         exact = headless.render(app.scene, size=app.view_size, camera=app.camera, features=app.features())
     np.testing.assert_array_equal(app.view_image(), exact)
     assert app.ctx.error == "GL_NO_ERROR"
+
+
+@pytest.mark.parametrize("budget_ms, slow", [(1e9, False), (1e-9, True)], ids=["within budget", "over budget"])
+def test_under_the_hardware_policy_a_stand_in_waits_for_a_measured_slow_frame(viewer_session, big, tmp_path,
+                                                                              budget_ms, slow):
+    """Hardware: exact frames while orbiting unless a measured exact frame of the view (its
+    timer query) exceeded the frame budget; within it no stand-in is even made. The status
+    bar names the renderer and the policy."""
+    policy = replace(HARDWARE, stand_in_above_faces=10_000, stand_in_faces=2_000, analyse_always_faces=10_000,
+                     frame_budget_ms=budget_ms)
+    app = viewer_session.open(make_scene(), panel=True, policy=policy)
+    app.on_drop([big])
+    app.wait_for_load()
+    viewer_session.pump(3)  # exact frames of the torus, their GPU times read
+    assert app.stand_in_gate.last_ms is not None and app.stand_in_gate.on is slow
+    app.options.panel = False  # the drag starts in the view, not on the panel
+    app.on_cursor_pos(100, 120)
+    viewer_session.pump()
+    app.on_mouse_button(0, 1, 0)
+    for x in range(140, 200, 20):  # the stand-in is made in a child process meanwhile (over budget)
+        app.on_cursor_pos(x, 110)
+        viewer_session.pump()
+        if slow:
+            app.stand_ins.wait(60)
+    viewer_session.pump()
+    assert (app.drawn_simplified is not None) is slow, app.drawn_simplified
+    if not slow:
+        assert not app.stand_ins._pending and not app.stand_ins._done, "no stand-in made"
+    status = build_status(app)
+    assert status.renderer == "llvmpipe | policy: hardware"
+    shot = str(tmp_path / "status.png")
+    Image.fromarray(viewer_session.screen()).save(shot)
+    app.on_mouse_button(0, 0, 0)
+    viewer_session.pump(2)
+    assert app.drawn_simplified is None
 
 
 def test_a_failed_upload_keeps_the_scene(viewer_session, big, monkeypatch):

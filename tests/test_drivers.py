@@ -3,6 +3,7 @@ every driver (conftest.DRIVER_SUITES), and scripts/gpu_check.sh run end to end (
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import subprocess
@@ -105,7 +106,8 @@ def test_gpu_check_script_writes_its_report(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     text = report.read_text()
     assert re.search(r"^- GL renderer \(auto\): llvmpipe .*\| OpenGL 4\.5", text, re.M), text[:500]
-    for step in ("render --info", "frame, stability and GLSL-twin suites", "speed study", "hot-reload latency"):
+    for step in ("render --info", "frame, stability and GLSL-twin suites", "speed study", "hot-reload latency",
+                 "render policy measurements"):
         assert re.search(rf"^- {step}.*: passed, \d+ s$", text, re.M), step
     assert re.search(r"^pytest: \d+ passed", text, re.M)
     for suite in ("frames", "stability_frames", "stability_lighting", "lighting"):
@@ -114,6 +116,14 @@ def test_gpu_check_script_writes_its_report(tmp_path):
     for name in map(scene_id, shipped_scenes()):
         assert re.search(rf"^\| {name} \| [0-9.]+ \| [0-9.]+ \|", text, re.M), name   # frame times
     assert re.search(r"save -> first frame with the new program: median [0-9.]+ ms", text)
+    # the render policy's decisions, one row per mesh, and every figure in policy.json beside the report
+    assert re.search(r"^renderer: llvmpipe .*; policy chosen: software; frame 256x192", text, re.M), text[-2000:]
+    for faces in ("65,536", "262,144"):
+        assert re.search(rf"^\| {faces} \| [0-9.]+ / [0-9.]+ \| .* \| filter_pays_still=(True|False), .*"
+                         rf"stand_in_needed=(True|False), .*upload_step_mib=\d+ \|$", text, re.M), faces
+    figures = json.loads((tmp_path / "check" / "policy.json").read_text())
+    assert figures["policy"] == "software" and [m["faces"] for m in figures["meshes"]] == [65_536, 262_144]
+    assert all(m["exact"]["first_gpu_ms"] > 0 and m["uploads"]["by_step_mib"] for m in figures["meshes"])
     assert oct(report.stat().st_mode & 0o777) == oct(0o666 & ~_umask())
 
 
