@@ -165,6 +165,8 @@ def test_under_the_hardware_policy_a_stand_in_waits_for_a_measured_slow_frame(vi
     app.wait_for_load()
     viewer_session.pump(3)  # exact frames of the torus, their GPU times read
     assert app.stand_in_gate.last_ms is not None and app.stand_in_gate.on is slow
+    assert build_status(app).renderer == "llvmpipe | policy: hardware"  # the status bar's third line
+    Image.fromarray(viewer_session.screen()).save(str(tmp_path / "status.png"))
     app.options.panel = False  # the drag starts in the view, not on the panel
     app.on_cursor_pos(100, 120)
     viewer_session.pump()
@@ -178,10 +180,6 @@ def test_under_the_hardware_policy_a_stand_in_waits_for_a_measured_slow_frame(vi
     assert (app.drawn_simplified is not None) is slow, app.drawn_simplified
     if not slow:
         assert not app.stand_ins._pending and not app.stand_ins._done, "no stand-in made"
-    status = build_status(app)
-    assert status.renderer == "llvmpipe | policy: hardware"
-    shot = str(tmp_path / "status.png")
-    Image.fromarray(viewer_session.screen()).save(shot)
     app.on_mouse_button(0, 0, 0)
     viewer_session.pump(2)
     assert app.drawn_simplified is None
