@@ -3,13 +3,13 @@
 For closed tori of each face count (1M, 4M, 16M by default) at the viewer's window size, one
 process, the same renderer throughout:
 
-- exact draws (the whole mesh, the mesh's own order as a big mesh is drawn under the hardware
-  policy): the first draw after the upload, then the median of the next ones; GPU time by a
+- exact draws (the whole mesh in its own order, as a big mesh is drawn under the hardware
+  policy, back faces culled): the first draw after the upload, then the median of the next ones; GPU time by a
   timer query (``ctx.query(time=True)``) and wall clock around ``ctx.finish()``;
 - the covering pass (viewer/renderer/coverage.py) on and off: a still camera (its list made
   once, then drawn) and a moving one (the pass every frame), with the pass's own CPU time;
 - stand-ins on and off (viewer/lod.py): making one (a child process) and drawing it;
-- the coherent order (viewer/mesh_analysis.py): its sort's seconds, and its exact draws;
+- the coherent order (viewer/mesh_analysis.py): its sort's seconds, and its exact draws (culled too);
 - stepped uploads (Renderer.upload_step): milliseconds a step of 8 to 512 MiB, and how many
   frames the mesh takes to go up at each.
 
@@ -130,8 +130,9 @@ def measure(faces: int, size, frames: int, stand_ins: bool) -> dict:
         chosen = choose_policy(headless.ctx)
         budget = chosen.frame_budget_ms
         result["uploads"] = measure_uploads(headless.ctx, mesh, budget)
-        # exact, the mesh's own order, nothing filtered (the hardware policy's big-mesh frames)
-        own = replace(chosen, filter_triangles=False, analyse_meshes=False, expected_frames=None)
+        # exact: the mesh's own order (a big mesh's under the hardware policy), back faces culled (it
+        # is closed), nothing filtered
+        own = replace(chosen, filter_triangles=False, analyse_meshes=True, reorder_meshes=False, expected_frames=None)
         headless.renderer.use_policy(own)
         timing = Timing(headless, scene, size)
         first_gpu, first_wall = timing.draw()
@@ -150,7 +151,7 @@ def measure(faces: int, size, frames: int, stand_ins: bool) -> dict:
                             "kept": covering.count / mesh.indices.size if applies else None}
         # the coherent order (what the software policy sorts a big mesh into in the viewer)
         start = time.perf_counter()
-        headless.renderer.use_policy(replace(own, analyse_meshes=True))
+        headless.renderer.use_policy(replace(own, reorder_meshes=True))
         headless.renderer.forget_meshes()
         headless.renderer.gpu_mesh(mesh)
         sort_s = time.perf_counter() - start

@@ -51,6 +51,21 @@ def test_viewer_policy_overrides_the_choice(monkeypatch):
         policy_for_renderer("llvmpipe")
 
 
+def test_a_renderer_takes_a_policy_or_its_name(gl_ctx, monkeypatch):
+    monkeypatch.delenv(POLICY_ENV, raising=False)
+    for policy, chosen in ((None, SOFTWARE), ("auto", SOFTWARE), ("hardware", HARDWARE), (HARDWARE, HARDWARE)):
+        with HeadlessRenderer(ctx=gl_ctx, policy=policy) as r:
+            assert r.renderer.policy is chosen
+    with HeadlessRenderer(ctx=gl_ctx, policy="hardware", expected_frames=1) as r:
+        assert r.renderer.policy == HARDWARE.one_shot()
+    monkeypatch.setenv(POLICY_ENV, "hardware")
+    with HeadlessRenderer(ctx=gl_ctx) as r:
+        assert r.renderer.policy is HARDWARE
+        with r.renderer.using(filter_triangles=False) as changed:
+            assert r.renderer.policy is changed and changed == dataclasses.replace(HARDWARE, filter_triangles=False)
+        assert r.renderer.policy is HARDWARE
+
+
 def test_a_policy_is_frozen_and_the_software_one_keeps_the_measured_figures():
     with pytest.raises(dataclasses.FrozenInstanceError):
         SOFTWARE.filter_triangles = False

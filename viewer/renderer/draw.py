@@ -58,10 +58,10 @@ class Renderer:
     (:class:`~viewer.renderer.policy.RenderPolicy`); :meth:`using` draws under a variant.
     """
 
-    def __init__(self, ctx, shader_dir: str | None = None, policy: RenderPolicy | None = None):
+    def __init__(self, ctx, shader_dir: str | None = None, policy: RenderPolicy | str | None = None):
         self.ctx = ctx
-        # Every speed decision (viewer/renderer/policy.py), chosen from the GL renderer unless given.
-        self.policy = policy or choose_policy(ctx)
+        # Every speed decision (viewer/renderer/policy.py): given, named, or chosen from the GL renderer.
+        self.policy = policy if isinstance(policy, RenderPolicy) else choose_policy(ctx, policy)
         self.trials = FilterTrials(ctx)  # the covering pass's timed trials, under filter_triangles="measure"
         self.programs = ProgramCache(ctx, shader_dir)
         # Deferred shading relies on the shipped mesh.frag's G-buffer variant and deferred.*:

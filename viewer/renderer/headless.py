@@ -27,16 +27,16 @@ class HeadlessRenderer:
     """
 
     def __init__(self, size: tuple[int, int] | None = None, shader_dir: str | None = None, ctx=None,
-                 expected_frames: int | None = None, policy: RenderPolicy | None = None):
-        """``policy``: the render policy (default: chosen from the GL renderer and
-        $VIEWER_POLICY, :func:`viewer.renderer.policy.choose_policy`); ``expected_frames``
-        replaces its own (1: one frame, analyses of big meshes skipped)."""
+                 expected_frames: int | None = None, policy: RenderPolicy | str | None = None):
+        """``policy``: the render policy, or its name ("auto", "software", "hardware"; default:
+        $VIEWER_POLICY, else chosen from the GL renderer, :func:`viewer.renderer.policy.choose_policy`);
+        ``expected_frames`` replaces its own (1: one frame, analyses of big meshes skipped)."""
         from ..context import create_headless_context
 
         self.size = tuple(size) if size else None
         self._owns_ctx = ctx is None
         self.ctx = ctx or create_headless_context()
-        policy = policy or choose_policy(self.ctx)
+        policy = policy if isinstance(policy, RenderPolicy) else choose_policy(self.ctx, policy)
         if expected_frames is not None:
             policy = replace(policy, expected_frames=expected_frames)
         self.renderer = Renderer(self.ctx, shader_dir, policy)
