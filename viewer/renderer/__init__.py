@@ -5,6 +5,8 @@
     draw.py        Renderer: a Scene into any framebuffer (forward, or deferred through a G-buffer)
     headless.py    HeadlessRenderer (an EGL context, float32 targets, arrays back) and render
     gl_helpers.py  the full-screen triangle, float32 targets, releasing framebuffers safely
+    policy.py      RenderPolicy: every speed decision, chosen from GL_RENDERER or VIEWER_POLICY
+    trials.py      timing a big mesh's first exact draws both ways: where the covering pass pays
 
 The GL-free mesh analysis the renderer uses (welding, closed meshes, triangle order) is
 :mod:`viewer.mesh_analysis`.
@@ -14,6 +16,8 @@ from __future__ import annotations
 
 from .draw import Renderer
 from .headless import HeadlessRenderer, render
+from .policy import HARDWARE, SOFTWARE, RenderPolicy, choose_policy
 from .programs import ProgramCache
 
-__all__ = ["Renderer", "HeadlessRenderer", "ProgramCache", "render"]
+__all__ = ["Renderer", "HeadlessRenderer", "ProgramCache", "RenderPolicy", "SOFTWARE", "HARDWARE", "choose_policy",
+           "render"]

@@ -118,9 +118,8 @@ class Renderer:
     def upload_step(self, meshes=(), max_bytes: int | None = None) -> float:
         """One step of the uploads in progress (the viewer calls it once a frame): about
         ``max_bytes`` (None: the policy's upload_step_bytes) of ``meshes``' buffers (made empty
-        on first sight, in order), then of the
-        analysed uploads that replace big meshes (``stepped_uploads``). The share of
-        ``meshes``' bytes uploaded, 1.0 when all are complete."""
+        on first sight, in order), then of the analysed uploads that replace big meshes
+        (``stepped_uploads``). The share of ``meshes``' bytes uploaded, 1.0 when all are complete."""
         budget, done, total = self.policy.upload_step_bytes if max_bytes is None else max_bytes, 0, 0
         for mesh in meshes:
             entry = self.gpu_mesh(mesh, stepped=True)
