@@ -8,8 +8,8 @@ process, the same renderer throughout:
   timer query (``ctx.query(time=True)``) and wall clock around ``ctx.finish()``;
 - the covering pass (viewer/renderer/coverage.py) on and off: a still camera (its list made
   once, then drawn) and a moving one (the pass every frame), with the pass's own CPU time;
-- stand-ins on and off (viewer/lod.py): making one (a child process) and drawing it;
-- the coherent order (viewer/mesh_analysis.py): its sort's seconds, and its exact draws (culled too);
+- stand-ins on and off (viewer/mesh/standins.py): making one (a child process) and drawing it;
+- the coherent order (viewer/mesh/analysis.py): its sort's seconds, and its exact draws (culled too);
 - stepped uploads (Renderer.upload_step): milliseconds a step of 8 to 512 MiB, and how many
   frames the mesh takes to go up at each.
 
@@ -34,11 +34,11 @@ from dataclasses import asdict, replace
 
 import numpy as np
 
-from viewer import lod
-from viewer.bench.bigmesh import torus_arrays
+from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.context import describe_renderer
 from viewer.features import derive_features
-from viewer.meshes import build_mesh
+from viewer.mesh import standins
+from viewer.mesh.meshes import build_mesh
 from viewer.renderer import HeadlessRenderer
 from viewer.renderer.gpu_mesh import GpuMesh
 from viewer.renderer.policy import SOFTWARE, choose_policy
@@ -163,7 +163,7 @@ def measure(faces: int, size, frames: int, stand_ins: bool) -> dict:
         headless.renderer.forget_meshes()
         if stand_ins:
             start = time.perf_counter()
-            stand_in = lod.simplify_apart(mesh, SOFTWARE.stand_in_faces)
+            stand_in = standins.simplify_apart(mesh, SOFTWARE.stand_in_faces)
             simplify_s = time.perf_counter() - start
             headless.renderer.use_policy(own)
             small = Timing(headless, scene_of(stand_in, size), size)

@@ -22,9 +22,9 @@ from frames import assert_frames_agree, frame_tolerance
 
 import viewer
 from viewer import reference
-from viewer.app import keymap as K
-from viewer.app.state import ViewOptions
-from viewer.imageio import srgb_encode
+from viewer.app.input import keymap as K
+from viewer.app.controls import ViewOptions
+from viewer.io.images import srgb_encode
 from viewer.renderer import HeadlessRenderer
 
 DEFAULT = os.path.join(SCENES, "default.toml")

@@ -24,7 +24,7 @@ def import_graph() -> dict[str, set[str]]:
             if name.endswith(".py"):
                 path = os.path.join(folder, name)
                 modules[_module_name(path)] = path
-            elif name.endswith(".c"):  # a compiled module's sources (viewer/_mesh_kernels/): imports nothing of ours
+            elif name.endswith(".c"):  # a compiled module's sources (viewer/mesh/_mesh_kernels/): imports nothing of ours
                 modules[_module_name(folder + ".py")] = None
     graph = {}
     for module, path in modules.items():
@@ -84,10 +84,34 @@ def test_the_cycle_finder_finds_a_cycle():
 
 def test_no_import_cycle_in_the_package():
     graph = import_graph()
-    assert "viewer.app.app" in graph and "viewer.app.panel" in graph["viewer.app.app"]
+    assert "viewer.app.app" in graph and "viewer.app.ui.panel" in graph["viewer.app.app"]
     assert find_cycle(graph) is None, " -> ".join(find_cycle(graph))
 
 
 def test_the_app_entry_file_stays_small():
     with open(os.path.join(PACKAGE, "app", "app.py"), encoding="utf-8") as fh:
         assert len(fh.readlines()) < 400
+
+
+MAX_MODULES_PER_FOLDER = 16  # a newcomer finds a module in one look (issue 26)
+
+
+def test_no_folder_holds_more_than_sixteen_modules():
+    crowded = {}
+    for folder, dirs, files in os.walk(PACKAGE):
+        dirs[:] = [d for d in dirs if d != "__pycache__"]
+        count = sum(name.endswith(".py") for name in files)
+        if count > MAX_MODULES_PER_FOLDER:
+            crowded[os.path.relpath(folder, os.path.dirname(PACKAGE))] = count
+    assert not crowded, crowded
+
+
+def test_every_package_is_installed():
+    """pyproject.toml lists its packages by hand: a new folder missing there is missing from a wheel."""
+    import tomllib
+
+    with open(os.path.join(os.path.dirname(PACKAGE), "pyproject.toml"), "rb") as fh:
+        listed = set(tomllib.load(fh)["tool"]["setuptools"]["packages"])
+    packages = {_module_name(os.path.join(folder, "__init__.py")) for folder, _, files in os.walk(PACKAGE)
+                if "__init__.py" in files}
+    assert packages <= listed, sorted(packages - listed)

@@ -14,9 +14,9 @@ from PIL import Image
 
 import viewer
 from app_harness import StageGate, session
-from viewer.bench.bigmesh import torus_arrays
-from viewer.mesh_readers import write_binary_ply
-from viewer.app.status import build_status
+from viewer.bench.speed.bigmesh import torus_arrays
+from viewer.io.mesh_readers import write_binary_ply
+from viewer.app.ui.status import build_status
 from viewer.renderer import HeadlessRenderer
 from viewer.renderer.policy import HARDWARE, SOFTWARE
 

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 import viewer
-from viewer.bench.bigmesh import torus_arrays
+from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.errors import ViewerError
-from viewer.mesh_readers import write_binary_ply
+from viewer.io.mesh_readers import write_binary_ply
 from viewer.renderer import HeadlessRenderer
 from viewer.renderer.policy import (HARDWARE, POLICY_ENV, SOFTWARE, RenderPolicy, is_software_renderer,
                                     policy_for_renderer)

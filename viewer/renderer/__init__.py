@@ -9,7 +9,7 @@
     trials.py      timing a big mesh's first exact draws both ways: where the covering pass pays
 
 The GL-free mesh analysis the renderer uses (welding, closed meshes, triangle order) is
-:mod:`viewer.mesh_analysis`.
+:mod:`viewer.mesh.analysis`.
 """
 
 from __future__ import annotations

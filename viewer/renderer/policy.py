@@ -4,7 +4,7 @@ A :class:`RenderPolicy` is chosen once per context from the GL renderer string
 (:func:`choose_policy`): a CPU rasteriser (llvmpipe, softpipe, swrast, SwiftShader, Microsoft's
 Basic Render Driver) gets :data:`SOFTWARE`, the figures measured on llvmpipe (docs/speed.md);
 anything else :data:`HARDWARE`, which draws exact meshes and switches a fast path on only where a
-measurement of the first exact draws says it pays (viewer/renderer/trials.py, viewer/lod.py's
+measurement of the first exact draws says it pays (viewer/renderer/trials.py, viewer/mesh/standins.py's
 StandInGate). ``VIEWER_POLICY=auto|software|hardware`` overrides the choice. Every decision
 here gives the same pixels (docs/drivers.md, "Render policies"): the covering pass is exact by
 construction, stand-ins are drawn only while the camera moves, and upload steps move the same
@@ -48,7 +48,7 @@ class RenderPolicy:
     covering_min_faces: int = 65_536
     covering_min_density: float = 2.0
 
-    # -- the upload analyses (viewer/mesh_analysis.py: coherent order, closed-mesh test) -------------
+    # -- the upload analyses (viewer/mesh/analysis.py: coherent order, closed-mesh test) -------------
     # "auto": as the rules below say; True: always reordered and culled when closed; False: the mesh
     # as read, unculled (to measure the gain).
     analyse_meshes: bool | str = "auto"
@@ -73,7 +73,7 @@ class RenderPolicy:
     # exact for far cameras) or "eye" (plain view space, `bench --study distance` measures it).
     shading_origin: str = "object"
 
-    # -- stand-ins while the camera moves (viewer/lod.py) -------------------------------------------
+    # -- stand-ins while the camera moves (viewer/mesh/standins.py) ---------------------------------
     # Meshes above this many faces get a stand-in (None: none).
     stand_in_above_faces: int | None = 1_000_000
     # Faces of a stand-in: llvmpipe draws it at >= 10 FPS at 880 x 800 (docs/speed.md).

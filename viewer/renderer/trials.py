@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 
-from ..mesh_analysis import COVERING_MAX_FRAME
+from ..mesh.analysis import COVERING_MAX_FRAME
 from .policy import is_software_renderer
 
 TRIAL_DRAWS = 2  # draws each way; the fastest of each counts (the first may compile the GL's state)

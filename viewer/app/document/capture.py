@@ -1,0 +1,94 @@
+"""Screenshots: where they go and how they are written (PNG + float .npy, atomically)."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from ...errors import OutputError, ViewerError
+from ...io.images import write_npy, write_png
+
+
+def next_screenshot_stem(directory: str) -> str:
+    """An absolute ``DIR/screenshot-STAMP-NNN`` that names no existing .png or .npy."""
+    directory = os.path.abspath(os.path.expanduser(directory or "."))
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    for n in range(1000):
+        stem = os.path.join(directory, f"screenshot-{stamp}-{n:03d}")
+        if not os.path.exists(stem + ".png") and not os.path.exists(stem + ".npy"):
+            return stem
+    return os.path.join(directory, f"screenshot-{stamp}-{time.time_ns()}")
+
+
+def write_screenshot(stem: str, image, exposure_stops: float = 0.0, tonemap: str = "clamp") -> tuple[str, str]:
+    """``stem.png`` (sRGB of the tone-mapped L_e, as the window shows it) and ``stem.npy``
+    (float32 as rendered); absolute paths."""
+    png, npy = os.path.abspath(stem + ".png"), os.path.abspath(stem + ".npy")
+    write_png(png, image, exposure_stops, tonemap)
+    write_npy(npy, image)
+    return png, npy
+
+
+class Screenshots:
+    """Mixed into :class:`~viewer.app.app.App`: the view as an image, and screenshots of it."""
+
+    deferred_screenshot = None   # (stem, size) asked for while a placeholder showed
+
+    def view_image(self) -> np.ndarray:
+        """The current 3D view as rendered: (H, W, 4) float32 linear L_e, row 0 = top."""
+        if self.view.target is None or self.view.target.size != self.view_size or self.drawn_simplified:
+            self._render_view(exact=True)  # screenshots and the error view see the exact meshes
+        return self.view.target.read()
+
+    def render_image(self, size: tuple[int, int]) -> np.ndarray:
+        """The current view rendered off screen at ``size`` with the same renderer and state,
+        from the orbit's own camera: the image ``render --size`` gives of the scene saved now
+        (the window's camera is widened for the window's shape, not this one's)."""
+        return self.view.render_image(self.scene, self.orbit.camera, self.options, size, self.message)
+
+    def screenshot(self, stem: str | None = None, size: tuple[int, int] | None = None) -> tuple[str, str] | None:
+        """Write the view as ``stem.png`` and ``stem.npy``, each atomically (absolute paths
+        returned). ``size`` None: the panel's choice (window or chosen size). While the
+        window shows a placeholder for a file still loading, the screenshot is taken once
+        that file's scene is drawn (:meth:`take_deferred_screenshot`), and None returned."""
+        if self.placeholder is not None:
+            self.deferred_screenshot = (stem, size)
+            self.message(f"screenshot: taken once {os.path.basename(self.placeholder)} has loaded")
+            return None
+        if size is None and not self.options.screenshot_at_window_size:
+            size = tuple(self.options.screenshot_size)
+        try:
+            if size is None or tuple(size) == self.view_size:
+                if not all(self.view_size):
+                    raise OutputError("the window is minimised: nothing to take a screenshot of")
+                image = self.view_image()
+            else:
+                w, h = (int(s) for s in size)
+                if not (1 <= w <= self.max_texture and 1 <= h <= self.max_texture):
+                    raise OutputError(f"screenshot size {w}x{h}: each side must be 1 to {self.max_texture}")
+                image = self.render_image((w, h))
+            png, npy = write_screenshot(stem or next_screenshot_stem(self.options.screenshot_dir), image,
+                                        self.options.exposure, self.options.tonemap)
+        except ViewerError as exc:
+            self.message(str(exc), "error")
+            return None
+        self.last_screenshot = (png, npy)
+        self.message(f"screenshot {png} ({image.shape[1]}x{image.shape[0]}) + .npy")
+        return png, npy
+
+    def take_deferred_screenshot(self) -> tuple[str, str] | None:
+        """The screenshot asked for during a placeholder, once the file's scene is shown
+        (called after each frame's drawing)."""
+        if self.deferred_screenshot is None or self.placeholder is not None:
+            return None
+        (stem, size), self.deferred_screenshot = self.deferred_screenshot, None
+        return self.screenshot(stem, size)
+
+    def _drop_deferred_screenshot(self) -> None:
+        """The file a screenshot waited for did not load: none is taken (of the placeholder)."""
+        if self.deferred_screenshot is not None:
+            self.deferred_screenshot = None
+            self.message(f"screenshot not taken: {os.path.basename(self.placeholder or '')} did not load", "error")
+
