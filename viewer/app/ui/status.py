@@ -87,7 +87,7 @@ def scene_label(scene_path: str | None, scene) -> str:
 
 def renderer_label(ctx, policy) -> str:
     """The status bar's name of the OpenGL in use and the render policy: "llvmpipe | policy: software"."""
-    from ..context import driver_name
+    from ...context import driver_name
 
     return f"{driver_name(ctx)} | policy: {policy.name}"
 
