@@ -21,9 +21,8 @@ import time
 from collections import deque
 
 from ..features import derive_features
-from ..mesh.standins import StandInGate, StandIns, has_big_meshes, moving_scene
-from ..renderer import Renderer
-from ..renderer.policy import choose_policy
+from ..mesh.standins import StandInGate, StandIns
+from ..renderer import Renderer, choose_policy
 from ..scene import Scene
 from .document.watch import FileWatcher
 from .gl import overlays
@@ -64,13 +63,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.options = S.ViewOptions()
         self.orbit = OrbitCamera(scene.camera)
         self.events = EventQueue(getattr(window, "post_empty_event", None))
-        # the render policy (viewer/renderer/policy.py), for a session: big meshes' analyses in the
-        # background and their uploads in steps (loading.py)
         self.renderer = Renderer(self.ctx, shader_dir, (policy or choose_policy(self.ctx)).interactive())
-        # stand-ins of big meshes, drawn while the camera moves where the policy's gate says so;
-        # the status bar names them (drawn_simplified)
-        self.stand_ins = StandIns(self.renderer.policy)
-        self.stand_in_gate = StandInGate(self.renderer.policy)
+        self.stand_ins, self.stand_in_gate = StandIns(self.renderer.policy), StandInGate(self.renderer.policy)
         self.drawn_simplified: str | None = None
         self._drawn_camera = None
         self.reloader = ShaderReloader(self.renderer, log=self.log)
@@ -247,12 +241,9 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
         camera = self.camera
         moving = not exact and (self.drag is not None or camera != self._drawn_camera)
-        big = has_big_meshes(self.scene, self.renderer.policy)
-        scene, self.drawn_simplified = moving_scene(self.scene, self.stand_ins) \
-            if moving and big and self.stand_in_gate.wanted() else (self.scene, None)
+        scene, self.drawn_simplified = self.stand_in_gate.scene_to_draw(self.scene, moving, self.stand_ins, self.timer,
+                                                                         self.view_size)
         self._drawn_camera = camera
-        # which frames' GPU times measure an exact frame of big meshes (the stand-in gate's)
-        self.timer.label = (big and self.drawn_simplified is None, self.view_size)
         self.view.render_window_view(scene, camera, self.options, self.view_size, self.timer, self.message)
         self.pick_report = None
 
@@ -325,9 +316,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.frame_times.append(self.last_draw_at)
         self.cpu_ms = (self.last_draw_at - start) * 1e3
         self.gpu_ms = self.timer.last_ms  # None until the first draw's time is read
-        exact_big, size = self.timer.last_label or (False, None)
-        if exact_big:
-            self.stand_in_gate.exact_frame(self.gpu_ms, size)
+        self.stand_in_gate.read(self.timer)
         self.commit_edits()
         self._update_title()
         self._check_gl_errors()

@@ -196,6 +196,21 @@ class StandInGate:
     def forget(self) -> None:
         self.on = self.size = self.last_ms = None
 
+    def scene_to_draw(self, scene, moving: bool, stand_ins: StandIns, timer, size):
+        """(scene, label) the view draws: :func:`moving_scene`'s while the camera moves and
+        stand-ins are wanted, else ``scene`` (and None). Labels ``timer``'s next block (the
+        view's timer queries) with whether it times an exact frame of big meshes, at ``size``."""
+        big = has_big_meshes(scene, self.policy)
+        drawn, label = moving_scene(scene, stand_ins) if moving and big and self.wanted() else (scene, None)
+        timer.label = (big and label is None, tuple(size))
+        return drawn, label
+
+    def read(self, timer) -> None:
+        """Take the time ``timer`` read last (``last_ms``) if its block was an exact frame of big meshes."""
+        exact_big, size = timer.last_label or (False, None)
+        if exact_big:
+            self.exact_frame(timer.last_ms, size)
+
     def exact_frame(self, ms: float | None, size) -> None:
         """An exact frame of big meshes took ``ms`` (GPU time; None: not known yet) at ``size``."""
         if self.policy.stand_ins != "measure" or ms is None:

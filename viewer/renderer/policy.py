@@ -54,13 +54,13 @@ class RenderPolicy:
     analyse_meshes: bool | str = "auto"
     reorder_meshes: bool = True          # False: the mesh's own order everywhere (to measure the gain)
     cull_closed_back_faces: bool = True  # back faces of closed meshes wholly beyond the near plane
-    # Meshes up to this many faces are always analysed (the sort costs ~0.1 s at most).
+    # Meshes up to this many faces are always analysed (their sort is cheap; docs/speed.md, "Big meshes").
     analyse_always_faces: int = 200_000
     # The coherent order costs about as many llvmpipe frames of the mesh as this: a bigger mesh is
     # reordered only where that many frames are expected (None: never, it does not repay).
     analysis_payback_frames: int | None = 16
-    # A big mesh in its own order is culled (its closed-mesh test, ~40 ns a face) up to this many
-    # faces a pixel: with the filter, fresh 512^2 renders came out even at 4 (docs/speed.md).
+    # A big mesh in its own order is culled (after its closed-mesh test) up to this many faces a
+    # pixel: fresh one-shot renders with and without culling, docs/speed.md ("Big meshes").
     one_shot_cull_density: float = 4.0
 
     # -- deferred shading (viewer/renderer/draw.py) ---------------------------------------------------
@@ -76,7 +76,7 @@ class RenderPolicy:
     # -- stand-ins while the camera moves (viewer/mesh/standins.py) ---------------------------------
     # Meshes above this many faces get a stand-in (None: none).
     stand_in_above_faces: int | None = 1_000_000
-    # Faces of a stand-in: llvmpipe draws it at >= 10 FPS at 880 x 800 (docs/speed.md).
+    # Faces of a stand-in: drawn at interactive rates on llvmpipe at the window's size (docs/speed.md).
     stand_in_faces: int = 50_000
     # True: a big mesh is always drawn as its stand-in while moving; "measure": only while a
     # measured exact frame of the view exceeds frame_budget_ms (off again below
@@ -86,7 +86,8 @@ class RenderPolicy:
     stand_in_off_share: float = 0.5
 
     # -- uploads (viewer/renderer/gpu_mesh.py) --------------------------------------------------------
-    # Bytes a stepped upload fills a frame: ~7 ms of interleaving and buffer writes on llvmpipe.
+    # Bytes a stepped upload fills a frame: a few ms of interleaving and buffer writes on llvmpipe
+    # (docs/viewer.md; scripts/measure_policy.py measures the steps on any GL).
     upload_step_bytes: int = 8 << 20
 
     # -- how this renderer is used (set by whoever makes it, not by the GL) ---------------------
@@ -150,9 +151,9 @@ class RenderPolicy:
 
 
 SOFTWARE = RenderPolicy()
-# A GPU draws 16M faces in a few ms: whole meshes, no stand-ins and no covering pass unless a
-# measured frame says otherwise, no coherent order for big meshes (sorting them costs the CPU
-# seconds to save the GPU milliseconds), uploads in large steps. The deferred rules are
+# A GPU draws big meshes whole at interactive rates: no stand-ins and no covering pass unless a
+# measured frame says otherwise, no coherent order for big meshes (the sort costs the CPU what
+# it saves the GPU many times over), uploads in large steps. The deferred rules are
 # llvmpipe's until a GPU run measures them (scripts/gpu_check.sh writes the figures).
 HARDWARE = replace(SOFTWARE, name="hardware", filter_triangles="measure", stand_ins="measure",
                    analysis_payback_frames=None, upload_step_bytes=256 << 20)
