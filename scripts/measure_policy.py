@@ -32,7 +32,6 @@ import sys
 import time
 from dataclasses import asdict, replace
 
-import numpy as np
 
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.context import describe_renderer

@@ -17,7 +17,6 @@ from ..features import Features, derive_features
 from ..scene import MAX_LIGHTS, Camera, Scene
 from ..transforms import translation
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
-from .coverage import drawn_triangles
 from .gpu_mesh import BackgroundAnalysis, GpuMesh
 from .policy import RenderPolicy, choose_policy
 from .trials import FilterTrials
@@ -356,9 +355,8 @@ class Renderer:
                 ctx.enable_only(ctx.DEPTH_TEST | ctx.CULL_FACE if cull else ctx.DEPTH_TEST)
                 culling = cull
             ubo.bind_to_uniform_block(OBJECT_BINDING, offset=offset, size=plan.object_bytes)
-            plain = self.programs.transforms_plainly(plan.program)
-            self.trials.draw(gpu, size, self.policy, lambda filtered: drawn_triangles(
-                ctx, gpu, plan.program, model_view_projection, size, front, cull, self.policy, filtered and plain))
+            self.trials.draw(gpu, plan.program, model_view_projection, size, front, cull, self.policy,
+                             self.programs.transforms_plainly(plan.program))
         ctx.front_face = "ccw"
         if culling:
             ctx.enable_only(ctx.DEPTH_TEST)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import time
 
 from ..mesh.analysis import COVERING_MAX_FRAME
+from .coverage import drawn_triangles
 from .policy import is_software_renderer
 
 TRIAL_DRAWS = 2  # draws each way; the fastest of each counts (the first may compile the GL's state)
@@ -65,18 +66,22 @@ class FilterTrials:
         self._query = None
         self._trials: dict[tuple, Trial] = {}  # (id(GpuMesh), frame size) -> Trial
 
-    def draw(self, gpu, size, policy, triangles) -> None:
-        """Draw ``gpu``'s triangles into the bound framebuffer as ``policy`` says;
-        ``triangles(filtered)`` gives (VAO, index count; -1: all) of the covering triangles
-        (True, where the pass applies) or of the whole mesh (False)."""
+    def draw(self, gpu, program, model_view_projection, size, front: str, cull: bool, policy, plain: bool) -> None:
+        """Draw ``gpu``'s triangles with ``program`` into the bound framebuffer as ``policy`` says:
+        the covering triangles (:func:`viewer.renderer.coverage.drawn_triangles`, where the pass
+        applies and ``plain``: the program's vertex stage is a shipped one) or the whole mesh."""
+        def triangles(filtered: bool):
+            return drawn_triangles(self.ctx, gpu, program, model_view_projection, size, front, cull, policy,
+                                   filtered and plain)
+
         mode = policy.filter_triangles
         if mode != "measure":
             _render(*triangles(bool(mode)))
             return
         samples = getattr(self.ctx.fbo, "samples", 0)
-        if policy.expected_frames == 1 or size[0] * size[1] < TRIAL_MIN_PIXELS \
+        if not plain or policy.expected_frames == 1 or size[0] * size[1] < TRIAL_MIN_PIXELS \
                 or not policy.may_filter(gpu.index_count // 3, samples, size, COVERING_MAX_FRAME):
-            _render(*triangles(False))  # one frame, or nothing to gain: the whole mesh
+            _render(*triangles(False))  # an edited vertex stage, one frame, or nothing to gain: whole
             return
         key = (id(gpu), tuple(size))
         trial = self._trials.get(key)
