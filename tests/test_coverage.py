@@ -16,7 +16,7 @@ from viewer.mesh import analysis as mesh_analysis
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.io.mesh_readers import write_binary_ply
 from viewer.renderer import coverage
-from viewer.renderer.policy import SOFTWARE
+from viewer.renderer.policy import HARDWARE, SOFTWARE
 from viewer.scene import Camera
 from viewer.transforms import look_at, perspective
 
@@ -276,6 +276,11 @@ def test_an_edited_vertex_stage_draws_the_whole_mesh(gl_ctx, torus_dir, tmp_path
         assert edited.renderer.gpu_mesh(scene.objects[0].geometry).covering is None
         with edited.renderer.using(filter_triangles=False):
             np.testing.assert_array_equal(filtered, edited.render(scene))
+        # the hardware policy does not even try the pass on it (no trial, nothing timed)
+        with edited.renderer.using(replace(HARDWARE, covering_min_faces=0, covering_min_density=0.0)):
+            for _ in range(5):
+                np.testing.assert_array_equal(filtered, edited.render(scene))
+        assert edited.renderer.trials.results() == []
 
 
 def test_multisampled_and_small_frames_draw_the_whole_mesh(headless, torus_dir):
