@@ -15,7 +15,7 @@ process, the same renderer throughout:
 
 From them, per mesh, the decisions: does the filter pay still / moving, is a stand-in needed
 (an exact frame over the frame budget), does the sort repay within a session, which upload step
-stays within half a frame budget. The JSON results file holds every figure; stdout a Markdown
+stays within half a frame budget; and what the hardware policy's own trial (trials.py) switches on. The JSON results file holds every figure; stdout a Markdown
 table (scripts/gpu_check.sh puts it in its report).
 
     python scripts/measure_policy.py [--faces 1M,4M,16M] [--size 1280x800] [--frames 5] [--out FILE.json]
@@ -40,7 +40,8 @@ from viewer.mesh import standins
 from viewer.mesh.meshes import build_mesh
 from viewer.renderer import HeadlessRenderer
 from viewer.renderer.gpu_mesh import GpuMesh
-from viewer.renderer.policy import SOFTWARE, choose_policy
+from viewer.renderer.policy import HARDWARE, SOFTWARE, choose_policy, is_software_renderer
+from viewer.renderer.trials import TRIAL_DRAWS
 from viewer.scene import Camera, Light, RenderSettings, Scene, SceneObject
 
 UPLOAD_STEPS_MIB = (8, 32, 128, 512)
@@ -127,6 +128,7 @@ def measure(faces: int, size, frames: int, stand_ins: bool) -> dict:
     result = {"faces": mesh.face_count, "size": list(size)}
     with HeadlessRenderer() as headless:
         chosen = choose_policy(headless.ctx)
+        software = is_software_renderer(headless.ctx.info.get("GL_RENDERER", ""))
         budget = chosen.frame_budget_ms
         result["uploads"] = measure_uploads(headless.ctx, mesh, budget)
         # exact: the mesh's own order (a big mesh's under the hardware policy), back faces culled (it
@@ -160,6 +162,11 @@ def measure(faces: int, size, frames: int, stand_ins: bool) -> dict:
         result["coherent_order"] = {"sort_and_upload_s": sort_s, **ordered,
                                     "frames_to_repay": sort_s * 1e3 / saved if saved > 0 else None}
         headless.renderer.forget_meshes()
+        # the hardware policy's own trial (viewer/renderer/trials.py) on this GL: what it switches on
+        with HeadlessRenderer(ctx=headless.ctx, policy=HARDWARE) as trying:
+            for _ in range(2 * TRIAL_DRAWS + 1):
+                trying.render(scene)
+            result["hardware_trial"] = (trying.renderer.trials.results() or [None])[0]
         if stand_ins:
             start = time.perf_counter()
             stand_in = standins.simplify_apart(mesh, SOFTWARE.stand_in_faces)
@@ -168,13 +175,16 @@ def measure(faces: int, size, frames: int, stand_ins: bool) -> dict:
             small = Timing(headless, scene_of(stand_in, size), size)
             small.draw()
             result["stand_in"] = {"faces": stand_in.face_count, "simplify_s": simplify_s, **small.medians(frames)}
-    exact_ms, filtered = result["exact"]["gpu_ms"], result["filter"]
+    # a frame's time as the policy's rules read it: the timer query's on a GPU, the wall clock's on a
+    # CPU rasteriser (llvmpipe's queries miss most of a frame: its binning and setup)
+    exact_ms, filtered = result["exact"]["wall_ms" if software else "gpu_ms"], result["filter"]
     result["decisions"] = {
         "filter_pays_still": applies and filtered["still"]["wall_ms"] < result["exact"]["wall_ms"],
         "filter_pays_moving": applies and filtered["moving"]["wall_ms"] < result["exact"]["wall_ms"],
         "stand_in_needed": exact_ms > budget,
         "coherent_order_repays_in_frames": result["coherent_order"]["frames_to_repay"],
         "upload_step_mib": result["uploads"]["largest_step_within_half_a_frame_mib"],
+        "hardware_trial_filters": result["hardware_trial"]["pays"] if result["hardware_trial"] else None,
     }
     return result
 

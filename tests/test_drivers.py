@@ -120,7 +120,8 @@ def test_gpu_check_script_writes_its_report(tmp_path):
     assert re.search(r"^renderer: llvmpipe .*; policy chosen: software; frame 256x192", text, re.M), text[-2000:]
     for faces in ("65,536", "262,144"):
         assert re.search(rf"^\| {faces} \| [0-9.]+ / [0-9.]+ \| .* \| filter_pays_still=(True|False), .*"
-                         rf"stand_in_needed=(True|False), .*upload_step_mib=\d+ \|$", text, re.M), faces
+                         rf"stand_in_needed=(True|False), .*upload_step_mib=\d+, "
+                         rf"hardware_trial_filters=(True|False|None) \|$", text, re.M), faces
     figures = json.loads((tmp_path / "check" / "policy.json").read_text())
     assert figures["policy"] == "software" and [m["faces"] for m in figures["meshes"]] == [65_536, 262_144]
     assert all(m["exact"]["first_gpu_ms"] > 0 and m["uploads"]["by_step_mib"] for m in figures["meshes"])
