@@ -164,7 +164,6 @@ def test_under_the_hardware_policy_a_stand_in_waits_for_a_measured_slow_frame(vi
     app.on_drop([big])
     app.wait_for_load()
     viewer_session.pump(3)  # exact frames of the torus, their GPU times read
-    assert app.stand_in_gate.last_ms is not None and app.stand_in_gate.on is slow
     assert build_status(app).renderer == "llvmpipe | policy: hardware"  # the status bar's third line
     Image.fromarray(viewer_session.screen()).save(str(tmp_path / "status.png"))
     app.options.panel = False  # the drag starts in the view, not on the panel
@@ -174,6 +173,8 @@ def test_under_the_hardware_policy_a_stand_in_waits_for_a_measured_slow_frame(vi
     for x in range(140, 200, 20):  # the stand-in is made in a child process meanwhile (over budget)
         app.on_cursor_pos(x, 110)
         viewer_session.pump()
+        # the first moving frame decided from the exact frames' time
+        assert app.stand_in_gate.last_ms is not None and app.stand_in_gate.on is slow
         if slow:
             app.stand_ins.wait(60)
     viewer_session.pump()

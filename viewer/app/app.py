@@ -317,7 +317,6 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.frame_times.append(self.last_draw_at)
         self.cpu_ms = (self.last_draw_at - start) * 1e3
         self.gpu_ms = self.timer.last_ms  # None until the first draw's time is read
-        self.stand_in_gate.read(self.timer)
         self.commit_edits()
         self._update_title()
         self._check_gl_errors()

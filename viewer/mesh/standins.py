@@ -198,8 +198,10 @@ class StandInGate:
 
     def scene_to_draw(self, scene, moving: bool, stand_ins: StandIns, timer, size):
         """(scene, label) the view draws: :func:`moving_scene`'s while the camera moves and
-        stand-ins are wanted, else ``scene`` (and None). Labels ``timer``'s next block (the
-        view's timer queries) with whether it times an exact frame of big meshes, at ``size``."""
+        stand-ins are wanted (as the latest time ``timer``, the view's timer queries, read of an
+        exact frame says), else ``scene`` (and None). Labels ``timer``'s next block with whether
+        it times an exact frame of big meshes, at ``size``."""
+        self.read(timer)
         big = has_big_meshes(scene, self.policy)
         drawn, label = moving_scene(scene, stand_ins) if moving and big and self.wanted() else (scene, None)
         timer.label = (big and label is None, tuple(size))
