@@ -21,8 +21,8 @@ import time
 from collections import deque
 
 from ..features import derive_features
-from ..mesh.standins import StandIns, moving_scene
-from ..renderer import Renderer
+from ..mesh.standins import StandInGate, StandIns
+from ..renderer import Renderer, choose_policy
 from ..scene import Scene
 from .document.watch import FileWatcher
 from .gl import overlays
@@ -54,7 +54,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
 
     def __init__(self, window, scene: Scene, scene_path: str | None = None, shader_dir: str | None = None,
-                 log=None, with_panel: bool = True):
+                 log=None, with_panel: bool = True, policy=None):
         self.window = window
         self.ctx = window.ctx
         self.log = log if log is not None else sys.stderr
@@ -63,10 +63,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.options = S.ViewOptions()
         self.orbit = OrbitCamera(scene.camera)
         self.events = EventQueue(getattr(window, "post_empty_event", None))
-        self.renderer = Renderer(self.ctx, shader_dir)
-        self.renderer.background_analyses = self.renderer.stepped_uploads = True  # big meshes: see loading.py
-        # stand-ins of big meshes, drawn while the camera moves; the status bar names them (drawn_simplified)
-        self.stand_ins = StandIns()
+        self.renderer = Renderer(self.ctx, shader_dir, (policy or choose_policy(self.ctx)).interactive())
+        self.stand_ins, self.stand_in_gate = StandIns(self.renderer.policy), StandInGate(self.renderer.policy)
         self.drawn_simplified: str | None = None
         self._drawn_camera = None
         self.reloader = ShaderReloader(self.renderer, log=self.log)
@@ -244,7 +242,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
         camera = self.camera
         moving = not exact and (self.drag is not None or camera != self._drawn_camera)
-        scene, self.drawn_simplified = moving_scene(self.scene, self.stand_ins) if moving else (self.scene, None)
+        scene, self.drawn_simplified = self.stand_in_gate.scene_to_draw(self.scene, moving, self.stand_ins, self.timer,
+                                                                         self.view_size)
         self._drawn_camera = camera
         self.view.render_window_view(scene, camera, self.options, self.view_size, self.timer, self.message)
         self.pick_report = None
