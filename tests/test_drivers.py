@@ -8,6 +8,7 @@ import re
 import subprocess
 import sys
 
+import numpy as np
 from conftest import DEFAULT_DRIVERS, ROOT, SCENES, scene_id, shipped_scenes
 
 DEFAULT = os.path.join(SCENES, "default.toml")
@@ -71,11 +72,52 @@ def test_render_info_names_the_renderer_in_one_line(tmp_path):
         assert r.returncode == 0 and r.stderr == "", r.stderr
         lines = r.stdout.splitlines()
         assert len(lines) == 1 and re.fullmatch(rf"renderer: {renderer}\b.* \| OpenGL \d\.\d.* \| .+", lines[0]), lines
+        assert "| backend: EGL" in lines[0], lines
         assert png.stat().st_size > 0
         png.unlink()
     r = python(*base, env=clean_env(VIEWER_GL_DRIVER="glide"))
     assert r.returncode == 2 and not png.exists()
     assert r.stderr == "error: VIEWER_GL_DRIVER: unknown OpenGL driver 'glide' (choose auto, llvmpipe, softpipe)\n"
+
+
+NO_EGL = {"GLCONTEXT_LINUX_LIBEGL": "/nonexistent/libEGL.so.1"}   # glcontext's egl backend reads it
+
+
+def test_without_egl_render_takes_the_display_and_draws_the_egl_frame(tmp_path):
+    # The same llvmpipe (and softpipe) draws through EGL and through GLX on an Xvfb display, so
+    # the frames are compared bit for bit; only the context backend differs.
+    from viewer.xvfb import private_display
+
+    with private_display() as display:
+        for driver in ("llvmpipe", "softpipe"):
+            frames = {}
+            for backend, extra in (("EGL", {}), ("GLX", NO_EGL)):
+                npy = tmp_path / f"{driver}-{backend}.npy"
+                r = python("-m", "viewer", "render", DEFAULT, "-o", str(tmp_path / "x.png"), "--npy", str(npy),
+                           "--size", "96x72", "--driver", driver, "--info",
+                           env=clean_env(DISPLAY=display, **extra))
+                assert r.returncode == 0 and r.stderr == "", r.stderr
+                assert re.fullmatch(rf"renderer: {driver}\b.* \| backend: {backend}", r.stdout.strip()), r.stdout
+                frames[backend] = np.load(npy)
+            assert frames["EGL"][..., 3].any()            # the object is drawn
+            assert np.array_equal(frames["EGL"], frames["GLX"]), driver
+
+
+def test_with_no_backend_the_error_names_each_one_tried(tmp_path):
+    png = tmp_path / "x.png"
+    r = python("-m", "viewer", "render", DEFAULT, "-o", str(png), "--size", "32x24", env=clean_env(**NO_EGL))
+    assert r.returncode == 2 and not png.exists()
+    assert r.stderr == ("error: cannot create a headless OpenGL context (tried EGL: /nonexistent/libEGL.so.1 not "
+                        "loaded; GLX: no X display (DISPLAY is not set)); install Mesa's EGL and GL drivers "
+                        "(Debian: apt-get install libegl1 libgl1-mesa-dri)\n"), r.stderr
+
+
+def test_headless_backends_are_tried_egl_first_then_the_platforms_own():
+    from viewer.context import headless_backends
+
+    assert headless_backends("Linux") == ["EGL", "GLX"]
+    assert headless_backends("Darwin") == ["EGL", "CGL"]
+    assert headless_backends("Windows") == ["EGL", "WGL"]
 
 
 def test_every_shipped_scene_and_hard_case_runs_on_every_driver():

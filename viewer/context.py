@@ -1,8 +1,10 @@
 """OpenGL context creation: the one module that makes contexts.
 
-Headless contexts come from EGL (Mesa's llvmpipe on machines without a GPU);
-the desktop app's window context comes from glfw in ``viewer.app``, which
-hands it to :func:`wrap_current_context`.
+Headless contexts come from the first backend that gives OpenGL 3.3 core, tried in the
+order of :func:`headless_backends`: EGL (no display needed; Mesa's llvmpipe on machines
+without a GPU), then the platform's own standalone context: GLX on the X display in
+$DISPLAY, CGL on macOS, WGL on Windows (docs/drivers.md). The desktop app's window context
+comes from glfw in ``viewer.app``, which hands it to :func:`wrap_current_context`.
 
 Which OpenGL renders headless frames is a choice (:data:`DRIVER_ENV`, or the ``driver``
 argument): ``auto`` is whatever EGL offers first (a GPU where there is one); ``llvmpipe``
@@ -17,11 +19,13 @@ from __future__ import annotations
 
 import ctypes
 import os
+import platform
 import weakref
 
 from .errors import ContextError
 
 REQUIRED_GL = 330
+_REQUIRED_NAME = f"{REQUIRED_GL // 100}.{REQUIRED_GL % 100 // 10}"
 DRIVER_ENV = "VIEWER_GL_DRIVER"
 SOFTWARE_DRIVERS = ("llvmpipe", "softpipe")
 DRIVERS = ("auto",) + SOFTWARE_DRIVERS
@@ -39,6 +43,7 @@ _EGL_SOFTWARE_DEVICE = "EGL_MESA_device_software"
 # runs), and the live contexts made on it here (a re-initialisation would destroy them).
 _display_driver: dict[int, tuple[str | None, str]] = {}
 _live: dict[int, weakref.WeakSet] = {}
+_backend_of: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()   # context -> backend name
 
 
 def check_version(ctx) -> None:
@@ -59,13 +64,69 @@ def requested_driver(driver: str | None = None) -> str:
 
 
 def create_headless_context(driver: str | None = None):
-    """A standalone OpenGL 3.3+ core context through EGL, on ``driver`` (see
-    :func:`requested_driver`); raises :class:`ContextError`."""
+    """A standalone OpenGL 3.3+ core context on ``driver`` (see :func:`requested_driver`), from
+    the first backend of :func:`headless_backends` that gives one; raises :class:`ContextError`
+    naming every backend tried and why each failed."""
     try:
-        import moderngl
+        import moderngl  # noqa: F401
     except ImportError as exc:  # pragma: no cover - a broken install
         raise ContextError(f"moderngl is not installed ({exc}); run: pip install .") from None
     name = requested_driver(driver)
+    failures, too_old = [], False
+    for backend in headless_backends():
+        try:
+            ctx = _create_egl(name) if backend == "EGL" else _create_platform(backend, name)
+        except _BackendFailed as failed:
+            failures.append(f"{backend}: {failed}")
+            too_old = too_old or failed.too_old
+            continue
+        _backend_of[ctx] = backend
+        return ctx
+    tried = "; ".join(failures)
+    if too_old:  # a driver exists, but not GL 3.3 core
+        raise ContextError(f"no OpenGL {_REQUIRED_NAME} core context (tried {tried}); "
+                           f"OpenGL {_REQUIRED_NAME} or newer is required")
+    raise ContextError(f"cannot create a headless OpenGL context (tried {tried}); {_SETUP_HINT}")
+
+
+def headless_backends(system: str | None = None) -> list[str]:
+    """The backends :func:`create_headless_context` tries, in order: EGL everywhere (no display
+    needed; Linux only in practice), then the platform's own: GLX on the X display in $DISPLAY
+    (Linux, glcontext's x11 backend), CGL on macOS, WGL on Windows (moderngl's default backend)."""
+    system = (system or platform.system()).lower()
+    if system.startswith("darwin"):
+        return ["EGL", "CGL"]
+    if system.startswith(("windows", "cygwin", "msys")):
+        return ["EGL", "WGL"]
+    return ["EGL", "GLX"]
+
+
+def context_backend(ctx) -> str:
+    """The backend that made ``ctx`` here (EGL, GLX, CGL, WGL), or ``window`` for a context wrapped
+    from the current one (a glfw window's)."""
+    return _backend_of.get(ctx, "window")
+
+
+def egl_library() -> str:
+    """The libEGL glcontext opens: $GLCONTEXT_LINUX_LIBEGL (glcontext reads it too), else libEGL.so.1."""
+    return os.environ.get("GLCONTEXT_LINUX_LIBEGL") or _LIBEGL
+
+
+class _BackendFailed(Exception):
+    """One backend gave no context; ``too_old``: it gave a driver, but below GL 3.3 core."""
+
+    def __init__(self, message: str, too_old: bool = False):
+        super().__init__(message)
+        self.too_old = too_old
+
+
+def _one_line(exc: Exception) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _create_egl(name: str):
+    import moderngl
+
     options, device, gallium = {}, None, os.environ.get("GALLIUM_DRIVER")
     if name in SOFTWARE_DRIVERS:
         device, gallium = _software_device(), name
@@ -77,24 +138,50 @@ def create_headless_context(driver: str | None = None):
     try:
         # Set only while the display is made: windows (GLX) and child processes keep their own.
         _set_env("GALLIUM_DRIVER", gallium)
-        ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL, libgl=_LIBGL, libegl=_LIBEGL,
-                                                 **options)
+        ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL, libgl=_LIBGL,
+                                                 libegl=egl_library(), **options)
     except Exception as exc:  # glcontext raises plain Exceptions with the EGL error
-        message = " ".join(str(exc).split()) or type(exc).__name__
-        if "eglCreateContext" in message:  # a display and driver exist, but not GL 3.3 core
-            raise ContextError(f"the EGL driver offers no OpenGL 3.3 core context ({message}); "
-                               f"OpenGL 3.3 or newer is required") from None
-        raise ContextError(f"cannot create a headless OpenGL context through EGL ({message}); {_SETUP_HINT}") from None
+        message = _one_line(exc)
+        # eglCreateContext failing: a display and driver exist, but not GL 3.3 core
+        raise _BackendFailed(message, too_old="eglCreateContext" in message) from None
     finally:
         _set_env("GALLIUM_DRIVER", saved)
-    check_version(ctx)
-    renderer = ctx.info.get("GL_RENDERER", "")
+    _check_backend_context(ctx, name)
     _display_driver.setdefault(key, (gallium, driver_name(ctx)))  # what the display was made with
-    if name in SOFTWARE_DRIVERS and not renderer.startswith(name):
-        ctx.release()
-        raise ContextError(f"OpenGL driver {name} requested, EGL gave {renderer!r}")
     _live.setdefault(key, weakref.WeakSet()).add(ctx)
     return ctx
+
+
+def _create_platform(backend: str, name: str):
+    """A standalone context from moderngl's default backend: glcontext's x11 (GLX, a hidden
+    window on $DISPLAY), darwin (CGL) or wgl (WGL)."""
+    import moderngl
+
+    if backend == "GLX" and not os.environ.get("DISPLAY"):
+        raise _BackendFailed("no X display (DISPLAY is not set)")
+    saved = os.environ.get("GALLIUM_DRIVER")
+    try:
+        if name in SOFTWARE_DRIVERS:
+            _set_env("GALLIUM_DRIVER", name)   # Mesa reads it when the X display's screen is made
+        ctx = moderngl.create_standalone_context(require=REQUIRED_GL)
+    except Exception as exc:  # glcontext: plain Exceptions; moderngl: ValueError below `require`
+        message = _one_line(exc)
+        raise _BackendFailed(message, too_old="glXCreateContext" in message or "Requested OpenGL" in message) from None
+    finally:
+        _set_env("GALLIUM_DRIVER", saved)
+    _check_backend_context(ctx, name)
+    return ctx
+
+
+def _check_backend_context(ctx, name: str) -> None:
+    if ctx.version_code < REQUIRED_GL:
+        version = ctx.info.get("GL_VERSION", ctx.version_code)
+        ctx.release()
+        raise _BackendFailed(f"this driver offers OpenGL {version}", too_old=True)
+    renderer = ctx.info.get("GL_RENDERER", "")
+    if name in SOFTWARE_DRIVERS and not renderer.startswith(name):
+        ctx.release()
+        raise ContextError(f"OpenGL driver {name} requested, the context runs {renderer!r}")
 
 
 def driver_name(ctx) -> str:
@@ -107,6 +194,17 @@ def describe_renderer(ctx) -> str:
     info = ctx.info
     return (f"{info.get('GL_RENDERER', '?')} | OpenGL {info.get('GL_VERSION', ctx.version_code)} "
             f"| {info.get('GL_VENDOR', '?')}")
+
+
+def info_fields(ctx, **more: str) -> dict[str, str]:
+    """The facts ``render --info`` prints, one field each: the renderer (with version and vendor),
+    the backend that made the context, then ``more`` (e.g. the policy) in the order given."""
+    return {"renderer": describe_renderer(ctx), "backend": context_backend(ctx), **more}
+
+
+def info_line(fields: dict[str, str]) -> str:
+    """The fields as one line: ``name: value`` joined by `` | ``."""
+    return " | ".join(f"{name}: {value}" for name, value in fields.items())
 
 
 def wrap_current_context():
@@ -127,7 +225,7 @@ def detach_current_egl():
     rendered headless before opening the viewer (a notebook, the test suite) needs this.
     """
     try:
-        egl = ctypes.CDLL(_LIBEGL)
+        egl = ctypes.CDLL(egl_library())
     except OSError:
         return lambda: None
     for name in ("eglGetCurrentContext", "eglGetCurrentDisplay", "eglGetCurrentSurface"):
@@ -156,7 +254,7 @@ def _set_env(name: str, value: str | None) -> None:
 
 
 def _egl():
-    egl = ctypes.CDLL(_LIBEGL)
+    egl = ctypes.CDLL(egl_library())
     egl.eglGetProcAddress.restype = ctypes.c_void_p
     egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
     return egl

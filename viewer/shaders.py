@@ -198,7 +198,9 @@ class _StageCompiler:
     @classmethod
     def current(cls) -> "_StageCompiler | None":
         """The compiler for the context current on this thread, or None where raw GL is unavailable."""
-        for api, library, current, getproc in (("egl", "libEGL.so.1", "eglGetCurrentContext", "eglGetProcAddress"),
+        from .context import egl_library
+
+        for api, library, current, getproc in (("egl", egl_library(), "eglGetCurrentContext", "eglGetProcAddress"),
                                                ("glx", "libGL.so.1", "glXGetCurrentContext", "glXGetProcAddressARB")):
             try:
                 lib = ctypes.CDLL(library)
