@@ -163,3 +163,77 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+# -- OpenGL 4.1 core, all macOS offers: Mesa told to offer no more (read when a context is made) ------
+
+GL41 = {"MESA_GL_VERSION_OVERRIDE": "4.1", "MESA_GLSL_VERSION_OVERRIDE": "410"}
+
+SHIPPED_FRAMES = r"""
+import sys
+import numpy as np
+from viewer.context import create_headless_context
+from viewer.errors import ContextError
+from viewer.renderer import HeadlessRenderer
+from viewer.scene import load_scene
+ctx = create_headless_context(require=int(sys.argv[2]))
+frames = {}
+with HeadlessRenderer(ctx=ctx) as r:
+    for path in sys.argv[3:]:
+        frames[path] = r.render(load_scene(path), size=(128, 96))
+        assert ctx.error == "GL_NO_ERROR", (path, ctx.error)
+np.savez(sys.argv[1], **{str(i): frames[p] for i, p in enumerate(sys.argv[3:])})
+print(ctx.version_code)
+try:
+    create_headless_context(require=ctx.version_code + 10)
+except ContextError as exc:
+    print(exc)
+"""
+
+
+def test_every_shipped_scene_renders_under_gl_4_1_core_as_under_4_5(tmp_path):
+    # The shaders are GLSL 3.30 and the renderer calls nothing past GL 3.3 (docs/drivers.md has
+    # the audit), so llvmpipe draws the same frames whatever version it is told to offer.
+    scenes = shipped_scenes()
+    versions = {}
+    for label, extra, require in (("4.5", {}, "330"), ("4.1", GL41, "410")):
+        r = python("-c", SHIPPED_FRAMES, str(tmp_path / f"{label}.npz"), require, *scenes, env=clean_env(**extra))
+        assert r.returncode == 0, r.stderr[-3000:]
+        versions[label] = r.stdout.splitlines()
+    assert versions["4.5"][0] == "450" and versions["4.1"][0] == "410"
+    # asked for more than it offers, each backend refuses (GLX: no display in this environment)
+    assert re.fullmatch(r"no OpenGL 4\.2 core context \(tried EGL: .*eglCreateContext.*; GLX: no X display "
+                        r"\(DISPLAY is not set\)\); OpenGL 4\.2 or newer is required", versions["4.1"][1]), versions
+    full, core41 = np.load(tmp_path / "4.5.npz"), np.load(tmp_path / "4.1.npz")
+    for i, path in enumerate(scenes):
+        assert full[str(i)][..., 3].any(), path
+        assert np.array_equal(full[str(i)], core41[str(i)]), path
+
+
+VIEWER_WINDOW = r"""
+import sys
+import numpy as np
+sys.path.insert(0, "tests")
+from app_harness import session
+import viewer
+with session((640, 480)) as s:
+    app = s.open(viewer.load_scene(sys.argv[2]), frames=6)
+    assert app.ctx.error == "GL_NO_ERROR", app.ctx.error
+    np.save(sys.argv[1], s.screen())
+    print(app.ctx.version_code, int(app.panel.rects["status"][1]))
+"""
+
+
+def test_the_viewer_opens_under_gl_4_1_core_and_shows_what_4_5_shows(tmp_path):
+    screens, tops = {}, {}
+    for label, extra in (("4.5", {}), ("4.1", GL41)):
+        r = python("-c", VIEWER_WINDOW, str(tmp_path / f"{label}.npy"), DEFAULT, env=clean_env(**extra))
+        assert r.returncode == 0, r.stderr[-3000:]
+        version, tops[label] = map(int, r.stdout.split())
+        assert version == int(label.replace(".", "")) * 10
+        screens[label] = np.load(tmp_path / f"{label}.npy")
+    top = tops["4.5"]
+    assert tops["4.1"] == top and 0 < top < 480
+    # the panel and the 3D view, pixel for pixel; below them the status bar shows measured times
+    assert np.array_equal(screens["4.5"][:top], screens["4.1"][:top])
+    assert (screens["4.1"][:top].astype(int).sum(axis=2) > 200).sum() > 10_000  # the scene and panel are drawn

@@ -25,7 +25,6 @@ import weakref
 from .errors import ContextError
 
 REQUIRED_GL = 330
-_REQUIRED_NAME = f"{REQUIRED_GL // 100}.{REQUIRED_GL % 100 // 10}"
 DRIVER_ENV = "VIEWER_GL_DRIVER"
 SOFTWARE_DRIVERS = ("llvmpipe", "softpipe")
 DRIVERS = ("auto",) + SOFTWARE_DRIVERS
@@ -63,10 +62,11 @@ def requested_driver(driver: str | None = None) -> str:
     return name
 
 
-def create_headless_context(driver: str | None = None):
-    """A standalone OpenGL 3.3+ core context on ``driver`` (see :func:`requested_driver`), from
-    the first backend of :func:`headless_backends` that gives one; raises :class:`ContextError`
-    naming every backend tried and why each failed."""
+def create_headless_context(driver: str | None = None, require: int = REQUIRED_GL):
+    """A standalone OpenGL core context of version ``require`` or newer (410: 4.1, all macOS
+    offers) on ``driver`` (see :func:`requested_driver`), from the first backend of
+    :func:`headless_backends` that gives one; raises :class:`ContextError` naming every
+    backend tried and why each failed."""
     try:
         import moderngl  # noqa: F401
     except ImportError as exc:  # pragma: no cover - a broken install
@@ -75,7 +75,7 @@ def create_headless_context(driver: str | None = None):
     failures, too_old = [], False
     for backend in headless_backends():
         try:
-            ctx = _create_egl(name) if backend == "EGL" else _create_platform(backend, name)
+            ctx = _create_egl(name, require) if backend == "EGL" else _create_platform(backend, name, require)
         except _BackendFailed as failed:
             failures.append(f"{backend}: {failed}")
             too_old = too_old or failed.too_old
@@ -83,9 +83,9 @@ def create_headless_context(driver: str | None = None):
         _backend_of[ctx] = backend
         return ctx
     tried = "; ".join(failures)
-    if too_old:  # a driver exists, but not GL 3.3 core
-        raise ContextError(f"no OpenGL {_REQUIRED_NAME} core context (tried {tried}); "
-                           f"OpenGL {_REQUIRED_NAME} or newer is required")
+    if too_old:  # a driver exists, but not this version's core profile
+        version = f"{require // 100}.{require % 100 // 10}"
+        raise ContextError(f"no OpenGL {version} core context (tried {tried}); OpenGL {version} or newer is required")
     raise ContextError(f"cannot create a headless OpenGL context (tried {tried}); {_SETUP_HINT}")
 
 
@@ -124,7 +124,7 @@ def _one_line(exc: Exception) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
-def _create_egl(name: str):
+def _create_egl(name: str, require: int):
     import moderngl
 
     options, device, gallium = {}, None, os.environ.get("GALLIUM_DRIVER")
@@ -138,7 +138,7 @@ def _create_egl(name: str):
     try:
         # Set only while the display is made: windows (GLX) and child processes keep their own.
         _set_env("GALLIUM_DRIVER", gallium)
-        ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL, libgl=_LIBGL,
+        ctx = moderngl.create_standalone_context(backend="egl", require=require, libgl=_LIBGL,
                                                  libegl=egl_library(), **options)
     except Exception as exc:  # glcontext raises plain Exceptions with the EGL error
         message = _one_line(exc)
@@ -146,13 +146,13 @@ def _create_egl(name: str):
         raise _BackendFailed(message, too_old="eglCreateContext" in message) from None
     finally:
         _set_env("GALLIUM_DRIVER", saved)
-    _check_backend_context(ctx, name)
+    _check_backend_context(ctx, name, require)
     _display_driver.setdefault(key, (gallium, driver_name(ctx)))  # what the display was made with
     _live.setdefault(key, weakref.WeakSet()).add(ctx)
     return ctx
 
 
-def _create_platform(backend: str, name: str):
+def _create_platform(backend: str, name: str, require: int):
     """A standalone context from moderngl's default backend: glcontext's x11 (GLX, a hidden
     window on $DISPLAY), darwin (CGL) or wgl (WGL)."""
     import moderngl
@@ -163,18 +163,18 @@ def _create_platform(backend: str, name: str):
     try:
         if name in SOFTWARE_DRIVERS:
             _set_env("GALLIUM_DRIVER", name)   # Mesa reads it when the X display's screen is made
-        ctx = moderngl.create_standalone_context(require=REQUIRED_GL)
+        ctx = moderngl.create_standalone_context(require=require)
     except Exception as exc:  # glcontext: plain Exceptions; moderngl: ValueError below `require`
         message = _one_line(exc)
         raise _BackendFailed(message, too_old="glXCreateContext" in message or "Requested OpenGL" in message) from None
     finally:
         _set_env("GALLIUM_DRIVER", saved)
-    _check_backend_context(ctx, name)
+    _check_backend_context(ctx, name, require)
     return ctx
 
 
-def _check_backend_context(ctx, name: str) -> None:
-    if ctx.version_code < REQUIRED_GL:
+def _check_backend_context(ctx, name: str, require: int) -> None:
+    if ctx.version_code < require:
         version = ctx.info.get("GL_VERSION", ctx.version_code)
         ctx.release()
         raise _BackendFailed(f"this driver offers OpenGL {version}", too_old=True)
