@@ -1,4 +1,5 @@
-"""The viewer's mouse camera: a turntable orbit about the target, pan and zoom (pyrr maths).
+"""The viewer's mouse camera: a turntable orbit about the target, pan and zoom (pyrr maths;
+pyrr is imported at the first orbit, not at start-up: 40-90 ms here).
 
 GL-free; it edits a :class:`viewer.scene.Camera`, the same one both renderers take, so
 a screenshot, the reference and the window all see one view. Until the first move the
@@ -13,7 +14,6 @@ import weakref
 from dataclasses import replace
 
 import numpy as np
-import pyrr
 
 from ..scene import Camera, Scene
 
@@ -26,7 +26,8 @@ FIT_MARGIN = 1.15             # fit leaves the bounding sphere 15% smaller than 
 
 
 def _unit(v) -> np.ndarray:
-    return pyrr.vector.normalise(np.asarray(v, dtype=np.float64))
+    v = np.asarray(v, dtype=np.float64)
+    return v / np.sqrt(np.sum(v ** 2, axis=-1))   # pyrr.vector.normalise's expression, bit for bit
 
 
 # The latest scene_bounds answers and what they were computed from: the light markers and
@@ -116,6 +117,8 @@ class OrbitCamera:
         eye goes left); the polar angle between the eye offset and ``up`` stays within
         [MIN_POLAR_ANGLE, pi - MIN_POLAR_ANGLE].
         """
+        import pyrr
+
         step = ORBIT_RADIANS_PER_PIXEL * speed
         up = _unit(self.current.up)
         offset = np.subtract(self.current.eye, self.current.target)

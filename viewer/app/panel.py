@@ -1,5 +1,5 @@
-"""The imgui control panel and the status bar (imgui-bundle; its Python glfw backend
-draws with PyOpenGL in the window's context, beside moderngl). UI only: every widget
+"""The imgui control panel and the status bar (imgui-bundle, fed and drawn in the window's
+context beside moderngl by :mod:`viewer.app.imgui_backend`). UI only: every widget
 reads and writes a :class:`~viewer.app.state.Control` or calls an app action; what it
 shows about the app's state comes from one :class:`~viewer.app.status.StatusView`.
 
@@ -32,7 +32,8 @@ def _vec(v) -> str:
 class Panel:
     def __init__(self, app, glfw_window):
         from imgui_bundle import imgui
-        from imgui_bundle.python_backends.glfw_backend import GlfwRenderer
+
+        from .imgui_backend import ImguiGlfwBackend
 
         self.imgui = imgui
         self.app = app
@@ -41,7 +42,7 @@ class Panel:
         io = imgui.get_io()
         io.set_ini_filename(None)  # no imgui.ini written into the user's folder
         imgui.style_colors_dark()
-        self.impl = GlfwRenderer(glfw_window, attach_callbacks=False)
+        self.impl = ImguiGlfwBackend(imgui, glfw_window)
         self.rects: dict[str, tuple[float, float, float, float]] = {}
         self.load_path = ""
         self.want_mouse = False

@@ -15,12 +15,40 @@ DEFAULT_SIZE = (1280, 800)
 MIN_SIZE = (640, 480)          # the smallest window the layout is made for
 
 
+def import_glfw():
+    """``import glfw``, naming the library its wheel bundles for this session (X11 or Wayland, as
+    pyGLFW itself would pick) unless $PYGLFW_LIBRARY names one: otherwise pyGLFW runs a Python
+    subprocess per libglfw it finds to read its version (40-90 ms of start-up here)."""
+    import importlib.util
+    import sys
+
+    if "glfw" in sys.modules or os.environ.get("PYGLFW_LIBRARY") or not sys.platform.startswith("linux"):
+        import glfw
+
+        return glfw
+    spec = importlib.util.find_spec("glfw")
+    variant = os.environ.get("PYGLFW_LIBRARY_VARIANT", "").lower()
+    if variant not in ("x11", "wayland"):
+        variant = "wayland" if os.environ.get("XDG_SESSION_TYPE") == "wayland" else "x11"
+    folders = spec.submodule_search_locations if spec is not None else None
+    bundled = os.path.join(list(folders)[0], variant, "libglfw.so") if folders else ""
+    if not os.path.isfile(bundled):
+        import glfw
+
+        return glfw
+    os.environ["PYGLFW_LIBRARY"] = bundled
+    try:
+        import glfw
+    finally:
+        del os.environ["PYGLFW_LIBRARY"]   # child processes choose for themselves
+    return glfw
+
+
 class GlfwWindow:
     """A glfw window and its moderngl context. ``visible=False`` for tests and benchmarks."""
 
     def __init__(self, size=DEFAULT_SIZE, title: str = TITLE, visible: bool = True, position=None):
-        import glfw
-
+        glfw = import_glfw()
         from ..context import detach_current_egl, wrap_current_context
 
         self.glfw = glfw
