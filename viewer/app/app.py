@@ -54,7 +54,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
 
     def __init__(self, window, scene: Scene, scene_path: str | None = None, shader_dir: str | None = None,
-                 log=None, with_panel: bool = True):
+                 log=None, with_panel: bool = True, panel_after_first_frame: bool = False):
         self.window = window
         self.ctx = window.ctx
         self.log = log if log is not None else sys.stderr
@@ -99,12 +99,14 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self._last_gl_error = None
         self.quit_requested = False
         self._last_input = time.perf_counter()
-        self.reloader.warm_fallback(derive_features(self.scene, uber=True))
+        # Start-up (docs/viewer.md): the first frame compiles only the program it draws with; the
+        # uber fallback (and, from the command line, the panel: importing imgui-bundle takes
+        # 0.3 s) come after it, the view laid out meanwhile where it will be beside the panel.
         self.panel = None
-        if with_panel:
-            from .panel import Panel
-
-            self.panel = Panel(self, window.handle)
+        self._panel_due = with_panel and panel_after_first_frame
+        self._first_frame_done = False
+        if with_panel and not panel_after_first_frame:
+            self._open_panel()
         self._init_editing()
         self._title = None
         self._update_title()
@@ -129,6 +131,19 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
     def ui_visible(self) -> bool:
         return self.panel is not None and self.options.panel and ui_fits(self.window_size)
 
+    def _open_panel(self) -> None:
+        from .panel import Panel
+
+        self.panel = Panel(self, self.window.handle)
+        self._panel_due = False
+        self._dirty = True
+
+    def _after_first_frame(self) -> None:
+        self._first_frame_done = True
+        self.reloader.warm_fallback(derive_features(self.scene, uber=True))
+        if self._panel_due:
+            self._open_panel()
+
     @property
     def panel_width(self) -> float:
         """The panel's width in window units (the user's, once dragged; bounded by the window)."""
@@ -139,7 +154,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     @property
     def layout(self) -> Layout:
-        shown = self.ui_visible
+        shown = self.ui_visible or (self._panel_due and self.options.panel and ui_fits(self.window_size))
         return Layout(self.framebuffer_size, self.window_size, self.panel_width if shown else 0.0,
                       STATUS_HEIGHT if shown else 0.0, self.max_texture)
 
@@ -320,6 +335,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.commit_edits()
         self._update_title()
         self._check_gl_errors()
+        if not self._first_frame_done:
+            self._after_first_frame()
         return True
 
     def _present(self) -> None:

@@ -173,7 +173,7 @@ def run(scene_path=None, shader_dir=None, size=None) -> int:
     window = GlfwWindow(size or DEFAULT_SIZE, title=f"{TITLE}: {name}")
     app = None
     try:
-        app = App(window, scene, scene_path=path, shader_dir=shader_dir)
+        app = App(window, scene, scene_path=path, shader_dir=shader_dir, panel_after_first_frame=True)
         if job is not None:
             app.show_while_loading(job)
         window.attach(app)

@@ -22,13 +22,14 @@ STUDIES: dict[str, str] = {
     "peers": "viewer.bench.speed:run_peers",          # against pyrender and polyscope
     "overhead": "viewer.bench.speed:run_overhead",    # Python's share of a frame
     "breakdown": "viewer.bench.speed:run_breakdown",  # where a frame's time goes
-    "startup": "viewer.bench.speed:run_startup",      # `python -m viewer render`, whole process
+    "render-startup": "viewer.bench.speed:run_startup",  # `python -m viewer render`, whole process
     "ablation": "viewer.bench.speed:run_ablation",    # each speed-up switched off in turn
     "scaling": "viewer.bench.speed:run_scaling",      # triangles, pixels, lights
     "stability": "viewer.bench.stability:run",        # float32 lighting error on the GPU (docs/stability.md)
     "reference-time": "viewer.bench.reference_time:run",  # the NumPy reference's frame time (docs/accuracy.md)
     "reload": "viewer.bench.reload:run",              # hot-reload latency in a window (docs/viewer.md)
     "distance": "viewer.bench.distance:run",          # lighting error against eye distance (docs/stability.md)
+    "startup": "viewer.bench.startup:run",            # the viewer's scene on screen vs a render (docs/viewer.md)
     "bigmesh": "viewer.bench.bigmesh:run",            # first frame, memory, frames vs faces, with polyscope (docs/speed.md)
 }
 

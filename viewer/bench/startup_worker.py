@@ -1,0 +1,96 @@
+"""The start-up study's in-process side: ``python -m viewer view SCENE --size WxH`` as the
+command runs it (viewer.app.window.run), with the time of each step written down.
+
+    PYTHONPATH=CHECKOUT python viewer/bench/startup_worker.py LAUNCH_TIME SCENE WxH
+
+Run by path (so nothing of the viewer is imported before the first mark) on a display, by
+viewer/bench/startup.py. LAUNCH_TIME is the parent's ``time.time()`` just before it started
+this process. The steps are marked by wrapping the window's, the App's and the panel's
+methods (the code is not changed); the process ends after the first frame that shows the
+panel, printing one JSON object: {"steps": [[name, seconds], ...], "scene_on_screen": s,
+"panel_on_screen": s}, times from the launch.
+"""
+
+from __future__ import annotations
+
+import time
+
+_marks = [("interpreter start-up", time.time())]
+
+
+def _mark(name: str) -> None:
+    _marks.append((name, time.time()))
+
+
+def main() -> None:
+    import json
+    import sys
+
+    launch, scene, size = float(sys.argv[1]), sys.argv[2], tuple(int(v) for v in sys.argv[3].split("x"))
+    import viewer.cli  # noqa: F401  (what `python -m viewer` imports first)
+
+    _mark("imports: viewer, NumPy, the command line")
+    from viewer.app import app as app_module
+    from viewer.app import window as window_module
+
+    _mark("imports: the app's modules")
+    App, GlfwWindow = app_module.App, window_module.GlfwWindow
+    apps, shown = [], {}
+
+    def wrap(cls, name, before=None, after=None):
+        method = getattr(cls, name)
+
+        def wrapped(self, *args, **kwargs):
+            if before:
+                _mark(before)
+            result = method(self, *args, **kwargs)
+            if after:
+                _mark(after)
+            return result
+
+        setattr(cls, name, wrapped)
+
+    def loaded() -> bool:
+        return bool(apps) and apps[0].placeholder is None and apps[0].load_job is None
+
+    wrap(GlfwWindow, "__init__", before="scene file checked (before the window)", after="window: glfw, GL context")
+    wrap(App, "__init__", after="App built: renderer, overlays (and the panel where it comes first)")
+    if hasattr(App, "_after_first_frame"):
+        wrap(App, "_after_first_frame", after="after the first frame: the uber fallback, the panel (imgui-bundle)")
+    init, frame, swap = App.__init__, App.frame, GlfwWindow.swap_buffers
+
+    def app_init(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        apps.append(self)
+
+    def counted_frame(self):
+        had_panel = self.panel is not None      # the panel is drawn in this frame
+        drawn = frame(self)
+        if had_panel and "scene" in shown:
+            shown["panel"] = shown["panel swap"]
+            self.quit_requested = True
+        return drawn
+
+    def marked_swap(self):
+        swap(self)
+        if loaded() and "scene" not in shown:
+            shown["scene"] = time.time()
+            _mark("first frame of the scene: compile, upload, draw, present, swap")
+        elif "scene" in shown and "panel swap" not in shown and apps[0].panel is not None:
+            shown["panel swap"] = time.time()
+            _mark("the next frame, with the panel")
+        if "scene" in shown and "panel swap" not in shown and apps[0].panel is not None and apps[0].frames == 0:
+            shown["panel swap"] = shown["scene"]   # the panel came with the first frame
+
+    App.__init__, App.frame, GlfwWindow.swap_buffers = app_init, counted_frame, marked_swap
+    window_module.run(scene, size=size)
+    steps, previous = [], launch
+    for name, at in _marks:
+        steps.append([name, at - previous])
+        previous = at
+    print(json.dumps({"steps": steps, "scene_on_screen": shown["scene"] - launch,
+                      "panel_on_screen": shown["panel"] - launch}))
+
+
+if __name__ == "__main__":
+    main()
