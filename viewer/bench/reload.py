@@ -205,8 +205,6 @@ def measure_all(saves: int, size: tuple[int, int]) -> None:
     os.environ["MESA_SHADER_CACHE_DIR"] = cache_dir
     context = contextlib.nullcontext() if os.environ.get("DISPLAY") else private_display()
     with context:
-        import OpenGL.GL  # noqa: F401  (imgui's backend; loaded before timing)
-
         os.environ["MESA_SHADER_CACHE_DISABLE"] = "true"
         measure(saves, size, "new")
         variant_switches(size)
