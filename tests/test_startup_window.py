@@ -320,3 +320,59 @@ def test_python_m_viewer_view_takes_a_screenshot_of_the_loaded_scene(tmp_path, t
     assert len(shots) == 1
     image = np.load(shots[0])
     assert image[..., 3].mean() > 0.05  # the torus covers the view's middle: the loaded scene
+
+
+# -- start-up: the scene first, the panel next (docs/viewer.md, "Start-up") --------------------
+
+def test_the_first_frame_shows_the_scene_where_it_stays_when_the_panel_comes(viewer_session):
+    """From the command line the panel (importing imgui-bundle) comes after the first frame: that
+    frame draws the scene alone, laid out where it stays, then the panel is drawn beside it with
+    the view's pixels unchanged; the uber fallback is compiled after the first frame too."""
+    from viewer.app.app import App
+    from viewer.features import derive_features
+
+    s = viewer_session
+    s.close_app()
+    scene = viewer.load_scene(os.path.join(os.path.dirname(__file__), "..", "assets", "scenes", "default.toml"))
+    app = s.app = App(s.window, scene, panel_after_first_frame=True)
+    s.window.attach(app)
+    uber = derive_features(scene, uber=True)
+    assert app.panel is None and app.renderer.programs.cached(uber) is None
+    before = app.view_rect
+    app.frame()
+    first = s.screen()
+    assert app.panel is not None and app.renderer.programs.cached(uber) is not None
+    assert app.needs_frame()                    # the panel is drawn next, without input
+    assert app.view_rect == before and app.ui_visible
+    app.frame()
+    second = s.screen()
+    x0, y0, w, h = app.view_rect                # framebuffer pixels from the bottom; the screen's row 0 is the top
+    rows = slice(first.shape[0] - y0 - h, first.shape[0] - y0)
+    view_first, view_second = first[rows, x0:x0 + w], second[rows, x0:x0 + w]
+    assert (view_first.astype(int).sum(axis=2) > 90).mean() > 0.1         # the scene is in the first frame
+    differ = (view_first != view_second).any(axis=2)
+    for lx, ly, _colour, _text in app.labels():    # the light labels are imgui's: they come with the panel
+        left, top = int(lx) - x0 - 4, int(ly) - rows.start - 12
+        differ[max(0, top):top + 24, max(0, left):left + 48] = False
+    assert not differ.any(), np.argwhere(differ)[:5]
+    panel_first, panel_second = first[:, :x0].astype(int), second[:, :x0].astype(int)
+    assert len(np.unique(panel_first.reshape(-1, 3), axis=0)) == 1          # the panel's place: background only
+    assert len(np.unique(panel_second.reshape(-1, 3), axis=0)) > 20       # the panel's widgets and text
+    assert app.ctx.error == "GL_NO_ERROR"
+
+
+def test_the_startup_study_reports_render_and_view_with_the_steps(tmp_path):
+    from viewer.bench import startup
+
+    assert startup.run(True, str(tmp_path), rounds=1) == 0
+    text = (tmp_path / "startup" / "startup.md").read_text()
+    for line in ("whole process:", ": window mapped ", ": scene on screen ", ": panel on screen ",
+                 "scene on screen / render: ", "| window: glfw, GL context |",
+                 "| first frame of the scene: compile, upload, draw, present, swap |",
+                 "| after the first frame: the uber fallback, the panel (imgui-bundle) |", "| EGL context |"):
+        assert line in text, line
+    import json
+
+    summary = json.loads((tmp_path / "startup" / "startup.json").read_text())["summary"]["now"]
+    assert 0 < summary["window mapped"] <= summary["scene on screen"] <= summary["panel on screen"]
+    assert summary["ratio"] == summary["scene on screen"] / summary["render_s"]
