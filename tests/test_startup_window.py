@@ -366,7 +366,7 @@ def test_the_startup_study_reports_render_and_view_with_the_steps(tmp_path):
 
     assert startup.run(True, str(tmp_path), rounds=1) == 0
     text = (tmp_path / "startup" / "startup.md").read_text()
-    for line in ("whole process:", ": window mapped ", ": scene on screen ", ": panel on screen ",
+    for line in ("whole process:", ": scene on screen ", ", panel on screen ", "(1 of 1 rounds checked on screen)",
                  "scene on screen / render: ", "| window: glfw, GL context |",
                  "| first frame of the scene: compile, upload, draw, present, swap |",
                  "| after the first frame: the uber fallback, the panel (imgui-bundle) |", "| EGL context |"):
@@ -374,5 +374,5 @@ def test_the_startup_study_reports_render_and_view_with_the_steps(tmp_path):
     import json
 
     summary = json.loads((tmp_path / "startup" / "startup.json").read_text())["summary"]["now"]
-    assert 0 < summary["window mapped"] <= summary["scene on screen"] <= summary["panel on screen"]
+    assert 0 < summary["scene on screen"] <= summary["panel on screen"] and summary["rounds shown"] == 1
     assert summary["ratio"] == summary["scene on screen"] / summary["render_s"]

@@ -5,14 +5,18 @@ same scene and size (docs/viewer.md, "Start-up").
 
 Fresh processes, interleaved in each round (render, then view), ROUNDS rounds (3 quick):
 - render: ``python -m viewer render SCENE --size WxH -o OUT.png``, from the launch to its exit;
-- view: ``python -m viewer view SCENE --size WxH`` on a private Xvfb, from the launch to the
-  window mapped (xdotool), the scene on screen (over 2 % of the pixels of the 3D view away from its
-  background, in a band through its middle) and the panel on screen (text in the status bar),
-  two small parts of the screen read every ~10 ms through Pillow's ImageGrab; then Ctrl+Q.
-Then the breakdown, medians of as many rounds again: the viewer's steps in process
-(viewer/bench/startup_worker.py wraps them), and a render's (viewer.bench.speed).
-Reported: medians and the ratio scene on screen / render, from the same run; the machine's
-load is printed with them. Writes startup.md and startup.json into OUT/startup.
+- view: ``view SCENE --size WxH`` on a private Xvfb, as the command runs it, with each step
+  marked in process (viewer/bench/startup_worker.py wraps the window's, the App's and the
+  panel's methods): from the launch to the swap that puts the scene on screen, and to the one
+  that puts the panel there. Right after each swap (untimed) the worker reads the screen once:
+  a band through the 3D view must be lit (over LIT_SHARE of its pixels away from the
+  background), the status bar must hold text, or the round is reported as not shown.
+Reading the screen from outside while the viewer starts (ImageGrab every 20-50 ms, as
+tests/measure_window_startup.py does) doubled its start-up on this 2-core machine (0.9-1.2 s
+-> 1.8-2.6 s, alternate runs), so the figures are the in-process marks.
+Reported: medians, the steps of each, and the ratio scene on screen / render, from the same
+run; the machine's load is printed with them. Writes startup.md and startup.json into
+OUT/startup.
 
     python -m viewer.bench.startup --baseline CHECKOUT [--rounds N] [--out DIR]
 
@@ -35,8 +39,7 @@ ROUNDS, QUICK_ROUNDS = 7, 3
 LIT_SHARE = 0.02          # the scene is on screen once this share of the band's pixels left the background
 LIT_STEP = 24             # ... by more than this many 8-bit steps in some channel
 TEXT_SHARE = 0.005        # the panel is on screen once this share of the status bar's pixels is text
-POLL_S = 0.01
-WINDOW_NAME = "Phong viewer"
+TEXT_STEP = 60            # ... away from the bar's median by more than this
 WORKER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "startup_worker.py")
 PACKAGE_PARENT = os.path.dirname(os.path.dirname(os.path.dirname(WORKER)))
 
@@ -68,47 +71,14 @@ def time_render(root: str, scene: str, size, out: str) -> float:
     return time.perf_counter() - start
 
 
-def time_view(root: str, scene: str, size, display: str) -> dict[str, float | None]:
-    """Seconds from the launch of `view` to the window mapped, the scene and the panel on screen."""
-    import numpy as np
-    from PIL import ImageGrab
-
-    env = _env(root, display)
-    view, status = _regions(size)
-    found = dict.fromkeys(("window mapped", "scene on screen", "panel on screen"))
-    start = time.perf_counter()
-    process = subprocess.Popen([sys.executable, "-m", "viewer", "view", scene, "--size", "x".join(map(str, size))],
-                               cwd=root, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        while time.perf_counter() - start < 120 and None in found.values():
-            if found["window mapped"] is None:   # (xdotool's own --sync polls only every 0.5 s)
-                search = subprocess.run(["xdotool", "search", "--onlyvisible", "--name", WINDOW_NAME], env=env,
-                                        capture_output=True)
-                if search.returncode == 0:
-                    found["window mapped"] = time.perf_counter() - start
-            band = np.asarray(ImageGrab.grab(bbox=view, xdisplay=display).convert("RGB"), dtype=np.int16)
-            bar = np.asarray(ImageGrab.grab(bbox=status, xdisplay=display).convert("L"), dtype=np.int16)
-            at = time.perf_counter() - start
-            away = (np.abs(band - band[0, -1]).max(axis=2) > LIT_STEP).mean()   # from the band's corner
-            if found["scene on screen"] is None and found["window mapped"] is not None and away > LIT_SHARE:
-                found["scene on screen"] = at
-            text = (np.abs(bar - np.median(bar)) > 60).mean()
-            if found["panel on screen"] is None and found["window mapped"] is not None and text > TEXT_SHARE:
-                found["panel on screen"] = at
-            time.sleep(POLL_S)
-        subprocess.run(["xdotool", "mousemove", "100", "100", "key", "ctrl+q"], env=env, capture_output=True)
-        process.wait(timeout=30)
-    finally:
-        if process.poll() is None:
-            process.kill()
-            process.wait()
-    return found
-
-
 def view_steps(root: str, scene: str, size, display: str) -> dict:
-    """The viewer's steps in process (startup_worker.py, wrapping ``root``'s code)."""
+    """The viewer's steps in process (startup_worker.py, wrapping ``root``'s code), times from the
+    launch, and what the screen showed right after the scene's and the panel's frames."""
+    view, status = _regions(size)
+    regions = json.dumps({"display": display, "view": view, "status": status,
+                          "step": {"view": LIT_STEP, "status": TEXT_STEP}})
     launch = time.time()
-    result = subprocess.run([sys.executable, WORKER, repr(launch), scene, "x".join(map(str, size))],
+    result = subprocess.run([sys.executable, WORKER, repr(launch), scene, "x".join(map(str, size)), regions],
                             check=True, capture_output=True, text=True, env=_env(root, display), cwd=root,
                             timeout=300)
     return json.loads(result.stdout.strip().splitlines()[-1])
@@ -140,17 +110,16 @@ def run(quick: bool, out_dir: str, baseline: str | None = None, rounds: int | No
     os.makedirs(out, exist_ok=True)
     png = os.path.join(tempfile.mkdtemp(prefix="startup-"), "render.png")
     load = os.getloadavg()[0]
-    renders, views, steps = ({name: [] for name in roots} for _ in range(3))
+    renders, steps = ({name: [] for name in roots} for _ in range(2))
     with private_display() as display:
         for _ in range(rounds):   # interleaved: load from other work falls on each alike
             for name, (root, scene) in roots.items():
                 renders[name].append(time_render(root, scene, SIZE, png))
-                views[name].append(time_view(root, scene, SIZE, display))
-                print(f"{name}: render {renders[name][-1]:.3f} s | view: "
-                      + ", ".join(f"{k} {_s(v)}" for k, v in views[name][-1].items()), flush=True)
-        for _ in range(rounds):
-            for name, (root, scene) in roots.items():
                 steps[name].append(view_steps(root, scene, SIZE, display))
+                last = steps[name][-1]
+                print(f"{name}: render {renders[name][-1]:.3f} s | view: scene on screen "
+                      f"{last['scene_on_screen']:.3f} s (lit {last['scene_lit']:.2f}), panel on screen "
+                      f"{last['panel_on_screen']:.3f} s (text {last['panel_text']:.3f})", flush=True)
     render_phases = [_startup_phases() for _ in range(rounds)]
     size = "x".join(map(str, SIZE))
     lines = [f"# Start-up: {SCENE[1]} at {size}, median of {rounds} fresh processes each, interleaved",
@@ -160,12 +129,16 @@ def run(quick: bool, out_dir: str, baseline: str | None = None, rounds: int | No
     summary = {}
     for name in roots:
         render_s = statistics.median(renders[name])
-        view_s = {key: _median(v[key] for v in views[name]) for key in views[name][0]}
-        ratio = view_s["scene on screen"] / render_s if view_s["scene on screen"] else None
-        summary[name] = {"render_s": render_s, **view_s, "ratio": ratio}
+        shown = [s for s in steps[name] if s["scene_lit"] > LIT_SHARE and s["panel_text"] > TEXT_SHARE]
+        scene_s = _median(s["scene_on_screen"] for s in shown)
+        panel_s = _median(s["panel_on_screen"] for s in shown)
+        ratio = scene_s / render_s if scene_s else None
+        summary[name] = {"render_s": render_s, "scene on screen": scene_s, "panel on screen": panel_s,
+                         "ratio": ratio, "rounds shown": len(shown)}
         lines += [f"**{name}** ({roots[name][0]}):", "",
                   f"- `python -m viewer render {SCENE[1]} --size {size} -o OUT.png`, whole process: {render_s:.3f} s",
-                  *(f"- `python -m viewer view {SCENE[1]} --size {size}`: {key} {_s(v)} s" for key, v in view_s.items()),
+                  f"- `python -m viewer view {SCENE[1]} --size {size}`: scene on screen {_s(scene_s)} s, "
+                  f"panel on screen {_s(panel_s)} s ({len(shown)} of {rounds} rounds checked on screen)",
                   f"- scene on screen / render: {_s(ratio)}", ""]
     lines += ["## The viewer's steps (in process, each since the one before, from the launch; medians)", "",
               "| step | " + " | ".join(f"{name} s" for name in roots) + " |", "|---|" + "---|" * len(roots)]
@@ -173,9 +146,6 @@ def run(quick: bool, out_dir: str, baseline: str | None = None, rounds: int | No
     for step in names:
         cells = [_s(_median(dict(s["steps"]).get(step) for s in steps[name])) for name in roots]
         lines.append(f"| {step} | " + " | ".join(cells) + " |")
-    for key in ("scene_on_screen", "panel_on_screen"):
-        cells = [_s(_median(s[key] for s in steps[name])) for name in roots]
-        lines.append(f"| {key.replace('_', ' ')} (in process, from the launch) | " + " | ".join(cells) + " |")
     phase_s = {step: statistics.median(p[step] for p in render_phases) for step in render_phases[0]}
     lines += ["", "## A render's steps, now (in process, after the interpreter, at the scene's own size; medians)", "",
               "| step | s |", "|---|---|", *(f"| {step} | {v:.3f} |" for step, v in phase_s.items())]
@@ -183,7 +153,7 @@ def run(quick: bool, out_dir: str, baseline: str | None = None, rounds: int | No
     write_text(os.path.join(out, "startup.md"), text)
     write_text(os.path.join(out, "startup.json"), json.dumps(
         {"scene": SCENE[1], "size": SIZE, "rounds": rounds, "load_average": load, "summary": summary,
-         "render_s": renders, "view_s": views, "view_steps": steps, "render_phases": render_phases}, indent=1))
+         "render_s": renders, "view_steps": steps, "render_phases": render_phases}, indent=1))
     print(text)
     return 0
 

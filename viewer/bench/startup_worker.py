@@ -1,14 +1,19 @@
 """The start-up study's in-process side: ``python -m viewer view SCENE --size WxH`` as the
 command runs it (viewer.app.window.run), with the time of each step written down.
 
-    PYTHONPATH=CHECKOUT python viewer/bench/startup_worker.py LAUNCH_TIME SCENE WxH
+    PYTHONPATH=CHECKOUT python viewer/bench/startup_worker.py LAUNCH_TIME SCENE WxH REGIONS
 
 Run by path (so nothing of the viewer is imported before the first mark) on a display, by
 viewer/bench/startup.py. LAUNCH_TIME is the parent's ``time.time()`` just before it started
 this process. The steps are marked by wrapping the window's, the App's and the panel's
 methods (the code is not changed); the process ends after the first frame that shows the
 panel, printing one JSON object: {"steps": [[name, seconds], ...], "scene_on_screen": s,
-"panel_on_screen": s}, times from the launch.
+"panel_on_screen": s, "scene_lit": share, "panel_text": share}, times from the launch.
+
+The scene and the panel are on screen when the swap returns (Mesa's GLX on Xvfb puts the frame
+to the X server within it); the screen is read once right after each, untimed, as a check:
+REGIONS (JSON, from viewer/bench/startup.py) names the band of the 3D view and the status
+bar's line read, and the shares are what was found there (lit pixels, text pixels).
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ def main() -> None:
     import sys
 
     launch, scene, size = float(sys.argv[1]), sys.argv[2], tuple(int(v) for v in sys.argv[3].split("x"))
+    regions = json.loads(sys.argv[4])
     import viewer.cli  # noqa: F401  (what `python -m viewer` imports first)
 
     _mark("imports: viewer, NumPy, the command line")
@@ -76,20 +82,43 @@ def main() -> None:
         if loaded() and "scene" not in shown:
             shown["scene"] = time.time()
             _mark("first frame of the scene: compile, upload, draw, present, swap")
+            shown["scene_lit"] = _share(regions, "view")
+            if apps[0].panel is not None:                 # the panel came with the first frame
+                shown["panel swap"], shown["panel_text"] = shown["scene"], _share(regions, "status")
+            _marks.append(("(reading the screen, untimed)", time.time()))
         elif "scene" in shown and "panel swap" not in shown and apps[0].panel is not None:
             shown["panel swap"] = time.time()
             _mark("the next frame, with the panel")
-        if "scene" in shown and "panel swap" not in shown and apps[0].panel is not None and apps[0].frames == 0:
-            shown["panel swap"] = shown["scene"]   # the panel came with the first frame
+            shown["panel_text"] = _share(regions, "status")
+            _marks.append(("(reading the screen, untimed)", time.time()))
 
     App.__init__, App.frame, GlfwWindow.swap_buffers = app_init, counted_frame, marked_swap
     window_module.run(scene, size=size)
-    steps, previous = [], launch
+    steps, previous, readings = [], launch, []
     for name, at in _marks:
-        steps.append([name, at - previous])
+        if name.startswith("(reading"):
+            readings.append((previous, at))
+        else:
+            steps.append([name, at - previous])
         previous = at
-    print(json.dumps({"steps": steps, "scene_on_screen": shown["scene"] - launch,
-                      "panel_on_screen": shown["panel"] - launch}))
+    scene_at = shown["scene"] - launch
+    panel_at = shown["panel"] - launch - sum(end - start for start, end in readings if end <= shown["panel"])
+    print(json.dumps({"steps": steps, "scene_on_screen": scene_at, "panel_on_screen": panel_at,
+                      "scene_lit": shown["scene_lit"], "panel_text": shown["panel_text"]}))
+
+
+def _share(regions: dict, name: str) -> float:
+    """The share of region ``name``'s pixels that are lit (the view's band: away from its corner
+    pixel by more than ``step``) or text (the status bar: away from its median by more than it)."""
+    import numpy as np
+    from PIL import ImageGrab
+
+    box, step = regions[name], regions["step"][name]
+    pixels = np.asarray(ImageGrab.grab(xdisplay=regions["display"]).convert("RGB"), dtype=np.int16)
+    x0, y0, x1, y1 = box
+    part = pixels[y0:y1, x0:x1]
+    reference = part[0, -1] if name == "view" else np.median(part.reshape(-1, 3), axis=0)
+    return float((np.abs(part - reference).max(axis=2) > step).mean())
 
 
 if __name__ == "__main__":
