@@ -2,7 +2,7 @@
 Python's overhead, where a frame's time goes, start-up, what each speed-up is worth, scaling.
 
     python -m viewer bench --study speed [--quick] [--out DIR]   # all six, ~9 minutes on 2 cores
-    python -m viewer bench --study peers|overhead|breakdown|startup|ablation|scaling [--quick]
+    python -m viewer bench --study peers|overhead|breakdown|render-startup|ablation|scaling [--quick]
     python -m viewer.bench.speed --help                          # the same, with every option
 
 The peers are never project dependencies: they live in a virtual environment of their own
