@@ -17,14 +17,14 @@ import pytest
 import viewer
 from conftest import SCENES
 from viewer import reference
-from viewer.app import state as S
+from viewer.app import controls as S
 from viewer.app.camera import MIN_POLAR_ANGLE, OrbitCamera, scene_bounds
-from viewer.app.errorview import error_stats, heat_colors, heat_legend, render_reference
-from viewer.app.picking import camera_ray, pick, surface_report
+from viewer.app.errorview.comparison import error_stats, heat_colors, heat_legend, render_reference
+from viewer.app.input.picking import camera_ray, pick, surface_report
 from viewer.features import derive_features
 from viewer.scene import Camera
-from viewer import watch
-from viewer.watch import SETTLE_NS, FileWatcher
+from viewer.app.document import watch
+from viewer.app.document.watch import SETTLE_NS, FileWatcher
 
 
 def settled(watcher):
@@ -333,7 +333,7 @@ def test_scene_signature_sees_a_change_of_every_field():
 
 @pytest.mark.parametrize("umask,mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
 def test_outputs_get_the_mode_an_ordinary_write_gives(tmp_path, umask, mode):
-    from viewer.imageio import write_npy, write_png
+    from viewer.io.images import write_npy, write_png
 
     image = np.zeros((2, 3, 4), dtype=np.float32)
     previous = os.umask(umask)
@@ -411,7 +411,7 @@ def test_one_shininess_limit():
 
 
 def test_help_rows_list_every_binding_once_and_merge_those_that_do_the_same():
-    from viewer.app import keymap as K
+    from viewer.app.input import keymap as K
 
     rows = K.help_rows()
     assert ("Ctrl+Shift+Z / Ctrl+Y", "redo") in rows
