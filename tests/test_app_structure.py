@@ -84,7 +84,8 @@ def test_the_cycle_finder_finds_a_cycle():
 
 def test_no_import_cycle_in_the_package():
     graph = import_graph()
-    assert "viewer.app.app" in graph and "viewer.app.ui.panel" in graph["viewer.app.app"]
+    assert "viewer.app.app" in graph and "viewer.app.ui.panel_opening" in graph["viewer.app.app"]
+    assert "viewer.app.ui.panel" in graph["viewer.app.ui.panel_opening"]   # imported inside a function
     assert find_cycle(graph) is None, " -> ".join(find_cycle(graph))
 
 

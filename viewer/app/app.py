@@ -34,6 +34,7 @@ from .errorview.comparison import ErrorJob
 from .events import EventQueue
 from .gl.pieces import GpuTimer, LineOverlay, Presenter
 from .input.dispatch import InputHandlers
+from .ui.panel_opening import PanelOpening
 from .ui.layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
 from .ui.camera_controls import camera_controls
 from .document.loading import SceneLoading
@@ -48,7 +49,7 @@ from .document.editing import SceneEditing
 REDRAW_AFTER_INPUT_S = 0.25    # imgui animates hover and active states for a moment after input
 
 
-class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
+class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening):
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
@@ -99,14 +100,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self._last_gl_error = None
         self.quit_requested = False
         self._last_input = time.perf_counter()
-        # Start-up (docs/viewer.md): the first frame compiles only the program it draws with; the
-        # uber fallback (and, from the command line, the panel: importing imgui-bundle takes
-        # 0.3 s) come after it, the view laid out meanwhile where it will be beside the panel.
-        self.panel = None
-        self._panel_due = with_panel and panel_after_first_frame
-        self._first_frame_done = False
-        if with_panel and not panel_after_first_frame:
-            self._open_panel()
+        self._init_panel(with_panel, panel_after_first_frame)   # at once, or after the first frame
         self._init_editing()
         self._title = None
         self._update_title()
@@ -131,19 +125,6 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
     def ui_visible(self) -> bool:
         return self.panel is not None and self.options.panel and ui_fits(self.window_size)
 
-    def _open_panel(self) -> None:
-        from .ui.panel import Panel
-
-        self.panel = Panel(self, self.window.handle)
-        self._panel_due = False
-        self._dirty = True
-
-    def _after_first_frame(self) -> None:
-        self._first_frame_done = True
-        self.reloader.warm_fallback(derive_features(self.scene, uber=True))
-        if self._panel_due:
-            self._open_panel()
-
     @property
     def panel_width(self) -> float:
         """The panel's width in window units (the user's, once dragged; bounded by the window)."""
@@ -154,7 +135,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     @property
     def layout(self) -> Layout:
-        shown = self.ui_visible or (self._panel_due and self.options.panel and ui_fits(self.window_size))
+        shown = self._panel_laid_out()
         return Layout(self.framebuffer_size, self.window_size, self.panel_width if shown else 0.0,
                       STATUS_HEIGHT if shown else 0.0, self.max_texture)
 
@@ -335,8 +316,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.commit_edits()
         self._update_title()
         self._check_gl_errors()
-        if not self._first_frame_done:
-            self._after_first_frame()
+        self.after_frame()
         return True
 
     def _present(self) -> None:

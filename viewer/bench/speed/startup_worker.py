@@ -61,8 +61,16 @@ def main() -> None:
 
     wrap(GlfwWindow, "__init__", before="scene file checked (before the window)", after="window: glfw, GL context")
     wrap(App, "__init__", after="App built: renderer, overlays (and the panel where it comes first)")
-    if hasattr(App, "_after_first_frame"):
-        wrap(App, "_after_first_frame", after="after the first frame: the uber fallback, the panel (imgui-bundle)")
+    if hasattr(App, "after_frame"):   # the code that defers work past the first frame
+        after_frame = App.after_frame
+
+        def first_after_frame(self):
+            first = not self._first_frame_done
+            after_frame(self)
+            if first:
+                _mark("after the first frame: the uber fallback, the panel (imgui-bundle)")
+
+        App.after_frame = first_after_frame
     init, frame, swap = App.__init__, App.frame, GlfwWindow.swap_buffers
 
     def app_init(self, *args, **kwargs):
