@@ -72,7 +72,7 @@ def test_render_info_names_the_renderer_in_one_line(tmp_path):
         assert r.returncode == 0 and r.stderr == "", r.stderr
         lines = r.stdout.splitlines()
         assert len(lines) == 1 and re.fullmatch(rf"renderer: {renderer}\b.* \| OpenGL \d\.\d.* \| .+", lines[0]), lines
-        assert "| backend: EGL" in lines[0], lines
+        assert lines[0].endswith(" | backend: egl"), lines
         assert png.stat().st_size > 0
         png.unlink()
     r = python(*base, env=clean_env(VIEWER_GL_DRIVER="glide"))
@@ -91,7 +91,7 @@ def test_without_egl_render_takes_the_display_and_draws_the_egl_frame(tmp_path):
     with private_display() as display:
         for driver in ("llvmpipe", "softpipe"):
             frames = {}
-            for backend, extra in (("EGL", {}), ("GLX", NO_EGL)):
+            for backend, extra in (("egl", {}), ("glx", NO_EGL)):
                 npy = tmp_path / f"{driver}-{backend}.npy"
                 r = python("-m", "viewer", "render", DEFAULT, "-o", str(tmp_path / "x.png"), "--npy", str(npy),
                            "--size", "96x72", "--driver", driver, "--info",
@@ -99,8 +99,8 @@ def test_without_egl_render_takes_the_display_and_draws_the_egl_frame(tmp_path):
                 assert r.returncode == 0 and r.stderr == "", r.stderr
                 assert re.fullmatch(rf"renderer: {driver}\b.* \| backend: {backend}", r.stdout.strip()), r.stdout
                 frames[backend] = np.load(npy)
-            assert frames["EGL"][..., 3].any()            # the object is drawn
-            assert np.array_equal(frames["EGL"], frames["GLX"]), driver
+            assert frames["egl"][..., 3].any()            # the object is drawn
+            assert np.array_equal(frames["egl"], frames["glx"]), driver
 
 
 def test_with_no_backend_the_error_names_each_one_tried(tmp_path):
@@ -115,9 +115,9 @@ def test_with_no_backend_the_error_names_each_one_tried(tmp_path):
 def test_headless_backends_are_tried_egl_first_then_the_platforms_own():
     from viewer.context import headless_backends
 
-    assert headless_backends("Linux") == ["EGL", "GLX"]
-    assert headless_backends("Darwin") == ["EGL", "CGL"]
-    assert headless_backends("Windows") == ["EGL", "WGL"]
+    assert headless_backends("Linux") == ["egl", "glx"]
+    assert headless_backends("Darwin") == ["egl", "cgl"]
+    assert headless_backends("Windows") == ["egl", "wgl"]
 
 
 def test_every_shipped_scene_and_hard_case_runs_on_every_driver():

@@ -157,12 +157,12 @@ def cmd_render(args) -> int:
         if args.info:
             print("renderer: the NumPy float64 reference (no OpenGL)")
     else:
-        from .context import info_fields, info_line
+        from .context import info_line
         from .renderer import HeadlessRenderer
 
         with HeadlessRenderer(shader_dir=shader_dir, expected_frames=1) as renderer:
             if args.info:
-                print(info_line(info_fields(renderer.ctx)))
+                print(info_line(renderer.ctx))
             image = renderer.render(scene, size=args.size, features=features)
     write(image)
     if args.npy:

@@ -75,9 +75,9 @@ def create_headless_context(driver: str | None = None, require: int = REQUIRED_G
     failures, too_old = [], False
     for backend in headless_backends():
         try:
-            ctx = _create_egl(name, require) if backend == "EGL" else _create_platform(backend, name, require)
+            ctx = _create_egl(name, require) if backend == "egl" else _create_platform(backend, name, require)
         except _BackendFailed as failed:
-            failures.append(f"{backend}: {failed}")
+            failures.append(f"{backend.upper()}: {failed}")
             too_old = too_old or failed.too_old
             continue
         _backend_of[ctx] = backend
@@ -95,14 +95,14 @@ def headless_backends(system: str | None = None) -> list[str]:
     (Linux, glcontext's x11 backend), CGL on macOS, WGL on Windows (moderngl's default backend)."""
     system = (system or platform.system()).lower()
     if system.startswith("darwin"):
-        return ["EGL", "CGL"]
+        return ["egl", "cgl"]
     if system.startswith(("windows", "cygwin", "msys")):
-        return ["EGL", "WGL"]
-    return ["EGL", "GLX"]
+        return ["egl", "wgl"]
+    return ["egl", "glx"]
 
 
 def context_backend(ctx) -> str:
-    """The backend that made ``ctx`` here (EGL, GLX, CGL, WGL), or ``window`` for a context wrapped
+    """The backend that made ``ctx`` here (egl, glx, cgl, wgl), or ``window`` for a context wrapped
     from the current one (a glfw window's)."""
     return _backend_of.get(ctx, "window")
 
@@ -146,8 +146,9 @@ def _create_egl(name: str, require: int):
         raise _BackendFailed(message, too_old="eglCreateContext" in message) from None
     finally:
         _set_env("GALLIUM_DRIVER", saved)
-    _check_backend_context(ctx, name, require)
+    _check_version(ctx, require)
     _display_driver.setdefault(key, (gallium, driver_name(ctx)))  # what the display was made with
+    _check_driver(ctx, name)
     _live.setdefault(key, weakref.WeakSet()).add(ctx)
     return ctx
 
@@ -157,7 +158,7 @@ def _create_platform(backend: str, name: str, require: int):
     window on $DISPLAY), darwin (CGL) or wgl (WGL)."""
     import moderngl
 
-    if backend == "GLX" and not os.environ.get("DISPLAY"):
+    if backend == "glx" and not os.environ.get("DISPLAY"):
         raise _BackendFailed("no X display (DISPLAY is not set)")
     saved = os.environ.get("GALLIUM_DRIVER")
     try:
@@ -169,15 +170,19 @@ def _create_platform(backend: str, name: str, require: int):
         raise _BackendFailed(message, too_old="glXCreateContext" in message or "Requested OpenGL" in message) from None
     finally:
         _set_env("GALLIUM_DRIVER", saved)
-    _check_backend_context(ctx, name, require)
+    _check_version(ctx, require)
+    _check_driver(ctx, name)
     return ctx
 
 
-def _check_backend_context(ctx, name: str, require: int) -> None:
+def _check_version(ctx, require: int) -> None:
     if ctx.version_code < require:
         version = ctx.info.get("GL_VERSION", ctx.version_code)
         ctx.release()
         raise _BackendFailed(f"this driver offers OpenGL {version}", too_old=True)
+
+
+def _check_driver(ctx, name: str) -> None:
     renderer = ctx.info.get("GL_RENDERER", "")
     if name in SOFTWARE_DRIVERS and not renderer.startswith(name):
         ctx.release()
@@ -196,14 +201,14 @@ def describe_renderer(ctx) -> str:
             f"| {info.get('GL_VENDOR', '?')}")
 
 
-def info_fields(ctx, **more: str) -> dict[str, str]:
-    """The facts ``render --info`` prints, one field each: the renderer (with version and vendor),
-    the backend that made the context, then ``more`` (e.g. the policy) in the order given."""
-    return {"renderer": describe_renderer(ctx), "backend": context_backend(ctx), **more}
-
-
-def info_line(fields: dict[str, str]) -> str:
-    """The fields as one line: ``name: value`` joined by `` | ``."""
+def info_line(ctx, policy=None, backend: str | None = None) -> str:
+    """The one line ``render --info`` prints, a field for each fact: the OpenGL in use
+    (:func:`describe_renderer`), the context backend (:func:`context_backend`), and the render
+    policy in force where one is given:
+    "renderer: llvmpipe (...) | OpenGL 4.5 ... | Mesa/X.org | backend: egl | policy: software"."""
+    fields = {"renderer": describe_renderer(ctx), "backend": backend or context_backend(ctx)}
+    if policy is not None:
+        fields["policy"] = policy.name
     return " | ".join(f"{name}: {value}" for name, value in fields.items())
 
 
