@@ -17,7 +17,7 @@ import numpy as np
 from . import rules, transforms
 from .errors import MeshError, SceneError
 from .mesh.meshes import Mesh, load_mesh, resolve_mesh_path
-from .surface import Material, Part
+from .surface import Material, Part, part_keys
 from .table_reader import TableReader
 from .io.textures import WARNING_CONTEXT
 
@@ -144,10 +144,15 @@ class SceneObject:
     geometry: Mesh | None = field(default=None, compare=False)  # resolved by load_scene
     materials: str = "scene"      # "scene": ``material`` alone; "file": the parts' own (MATERIAL_SOURCES)
     material_overrides: tuple[str, ...] | None = None  # with "file": the fields [objects.material] gave
+    # with "file": [objects.parts.KEY] tables, part_keys(parts) -> {field: value}, over the object's overrides
+    part_materials: dict[str, dict] = field(default_factory=dict)
     parts: list[Part] = field(default_factory=list, compare=False)  # with "file": resolved by load_scene
     # The mesh file's absolute path (None for built-ins); set by the loader, so a scene
     # saved elsewhere can name the same file by another relative path.
     mesh_file: str | None = field(default=None, compare=False, repr=False)
+    # A mesh that exists only in memory (a trimesh, arrays): smooth -> (geometry, parts), as
+    # the file would be read again for a mesh that has one (set_smooth).
+    rebuild: object = field(default=None, compare=False, repr=False)
 
     def model_matrix(self) -> np.ndarray:
         return transforms.model_matrix(self.translate, self.rotate, self.scale)
@@ -156,9 +161,26 @@ class SceneObject:
         """(mesh, material) pairs to draw: the parts, each with the overridden fields taken from
         ``material``, or the whole geometry with ``material``."""
         if self.materials == "file" and self.parts:
-            return [(p.geometry, p.material.overridden(self.material, self.material_overrides or ()))
-                    for p in self.parts]
+            return [(p.geometry, self.part_material(k)) for k, p in enumerate(self.parts)]
         return [(self.geometry, self.material)]
+
+    def set_material_field(self, name: str, value) -> None:
+        """Set material field ``name`` (MATERIAL_FIELDS) for the whole object: the scene's material,
+        or with the file's materials an override of every part's (saved in [objects.material];
+        a part's own table gives that field up)."""
+        setattr(self.material, name, value)
+        if self.materials == "file":
+            given = set(self.material_overrides or ()) | {name}
+            self.material_overrides = tuple(f for f in MATERIAL_FIELDS if f in given)
+            self.part_materials = {key: {f: v for f, v in own.items() if f != name}
+                                   for key, own in self.part_materials.items() if set(own) - {name}}
+
+    def part_material(self, index: int) -> Material:
+        """Part ``index``'s material as drawn: the file's, then the fields [objects.material] gives,
+        then those of its own [objects.parts.KEY] table."""
+        drawn = self.parts[index].material.overridden(self.material, self.material_overrides or ())
+        own = self.part_materials.get(part_keys(self.parts)[index]) if self.part_materials else None
+        return drawn.overridden(Material(**own), tuple(own)) if own else drawn
 
     def __eq__(self, other):
         """Objects are equal when they place the same mesh (the same file, however its path
@@ -287,7 +309,7 @@ def _read_material(r: TableReader) -> Material:
 
 
 def _read_object(r: TableReader, base_dir: str, file: str | None, load_meshes: bool = True) -> SceneObject:
-    r.check_keys({"mesh", "translate", "rotate", "scale", "smooth", "material", "materials"})
+    r.check_keys({"mesh", "translate", "rotate", "scale", "smooth", "material", "materials", "parts"})
     mesh_spec = r.string("mesh")
     scale = r.table.get("scale", 1.0)
     if isinstance(scale, (int, float)) and not isinstance(scale, bool):
@@ -304,6 +326,7 @@ def _read_object(r: TableReader, base_dir: str, file: str | None, load_meshes: b
     if obj.materials == "file":
         given = r.table.get("material", {})
         obj.material_overrides = tuple(name for name in MATERIAL_FIELDS if name in given) or None
+    obj.part_materials = _read_part_materials(r, obj.materials)
     if not mesh_spec.startswith("builtin:"):
         obj.mesh_file = os.path.abspath(resolve_mesh_path(mesh_spec, base_dir))
     if not load_meshes:
@@ -315,7 +338,31 @@ def _read_object(r: TableReader, base_dir: str, file: str | None, load_meshes: b
         raise mesh_field_error(exc, file, r.name("mesh")) from None
     finally:
         WARNING_CONTEXT.reset(token)
+    keys = part_keys(obj.parts)
+    for key in obj.part_materials:
+        if key not in keys:
+            r.sub("parts").fail(key, f"the mesh has no such part; its parts: {', '.join(keys) or 'none'}")
     return obj
+
+
+def _read_part_materials(r: TableReader, materials: str) -> dict[str, dict]:
+    """[objects.parts.KEY] tables: the material fields given for one part of a mesh file's own
+    materials (only with materials = "file"), checked as [objects.material]'s."""
+    table = r.table.get("parts")
+    if table is None:
+        return {}
+    if materials != "file":
+        r.fail("parts", 'only an object with materials = "file" has parts')
+    if not isinstance(table, dict):
+        r.fail("parts", f"must be a table of part tables ([objects.parts.NAME]), got {rules.typename(table)}")
+    parts = r.sub("parts")
+    out = {}
+    for key, given in table.items():
+        if not isinstance(given, dict):
+            parts.fail(key, f"must be a table of material fields, got {rules.typename(given)}")
+        material = _read_material(parts.sub(key))
+        out[key] = {name: getattr(material, name) for name in MATERIAL_FIELDS if name in given}
+    return out
 
 
 def mesh_field_error(exc: MeshError, file: str | None, field: str) -> SceneError:
@@ -333,6 +380,20 @@ def resolve_geometry(obj: SceneObject, base_dir: str, where: str | None = None) 
         obj.geometry, obj.parts = load_file_parts(obj.mesh, base_dir, obj.smooth, where)
     else:
         obj.geometry, obj.parts = load_mesh(obj.mesh, base_dir, obj.smooth, where=where), []
+
+
+def set_smooth(obj: SceneObject, smooth: bool) -> None:
+    """Give ``obj`` smooth (averaged) or flat vertex normals: its mesh is built again, from its
+    file (cached readers) or, for a mesh only in memory, from the arrays it was made of."""
+    if obj.smooth == smooth and obj.geometry is not None:
+        return
+    if obj.rebuild is not None:
+        obj.geometry, obj.parts = obj.rebuild(smooth)
+    else:
+        again = SceneObject(mesh=obj.mesh_file or obj.mesh, smooth=smooth, materials=obj.materials)
+        resolve_geometry(again, ".")
+        obj.geometry, obj.parts = again.geometry, again.parts
+    obj.smooth = smooth
 
 
 def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, load_meshes: bool = True) -> Scene:
