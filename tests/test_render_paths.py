@@ -203,7 +203,8 @@ def test_deferred_shading_only_where_it_applies(headless):
 
 
 def test_shaders_from_another_folder_are_always_drawn_forward(gl_ctx, tmp_path):
-    """An edited mesh.frag knows nothing of the G-buffer pass: --shader-dir means forward."""
+    """An edited mesh.frag knows nothing of the G-buffer pass: a --shader-dir that changes a
+    file the lighting reads means forward (an unchanged copy, e.g. just ejected, does not)."""
     import shutil
 
     from viewer import resources
@@ -213,6 +214,12 @@ def test_shaders_from_another_folder_are_always_drawn_forward(gl_ctx, tmp_path):
         shutil.copy(f"{resources.shader_dir()}/{name}", tmp_path / name)
     scene = viewer.load_scene(shipped_scenes()[[scene_id(p) for p in shipped_scenes()].index("many_lights")])
     features = viewer.derive_features(scene)
+    copy = Renderer(gl_ctx, str(tmp_path))
+    copy.deferred = True
+    assert copy.deferrable(scene, features, scene.render.size)
+    copy.release()
+    with open(tmp_path / "mesh.frag", "a") as fh:
+        fh.write("// edited\n")
     elsewhere, shipped = Renderer(gl_ctx, str(tmp_path)), Renderer(gl_ctx)
     elsewhere.deferred = shipped.deferred = True
     assert shipped.deferrable(scene, features, scene.render.size)

@@ -57,7 +57,10 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--shading", choices=("fragment", "vertex"))
     render.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
     render.add_argument("--uber", action="store_true", help="use the all-features uber shader")
-    render.add_argument("--shader-dir", help="load shaders from this folder")
+    render.add_argument("--shader-dir", help="load shaders from this folder (the files it lacks: the shipped ones)")
+    render.add_argument("--uniform", action="append", default=[], metavar="NAME=VALUE",
+                        help="set a user uniform of the shader (a number, a comma list for a vector, true/false); "
+                             "repeatable")
     render.add_argument("--turntable", type=int, metavar="N",
                         help="N frames orbiting once about the camera's up axis (-o .gif, .webp, .png, .mp4)")
     render.add_argument("--term", help="draw one term of L_o: ambient|diffuse|specular|light:N (1-based)")
@@ -68,7 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--info", action="store_true", help="print the OpenGL renderer in use (one line)")
 
     shaders = sub.add_parser("shaders", help="print the fragment shader exactly as compiled for a scene")
-    shaders.add_argument("scene")
+    shaders.add_argument("scene", nargs="?")
+    shaders.add_argument("--eject", metavar="DIR", help="copy the shipped shaders into DIR to start from")
     shaders.add_argument("--features", action="store_true", help="print the derived feature set instead")
     shaders.add_argument("--stage", choices=("frag", "vert"), default="frag")
     shaders.add_argument("--specular", choices=("phong", "blinn"))
@@ -107,10 +111,7 @@ def _check_shader_dir(path: str | None) -> str | None:
         return None
     if not os.path.isdir(path):
         raise ViewerError(f"--shader-dir {path}: not a directory")
-    for name in ("mesh.vert", "mesh.frag"):
-        if not os.path.isfile(os.path.join(path, name)):
-            raise ViewerError(f"--shader-dir {path}: {name} not found there")
-    return path
+    return path  # it may hold only the files it changes (renderer/programs.py: program_sources)
 
 
 def _small_pages_for_new_arrays() -> None:
@@ -134,8 +135,11 @@ def cmd_render(args) -> int:
     from .inputs import as_scene
     from .tonemap import check_exposure
 
+    from .user_uniforms import apply_overrides
+
     scene = as_scene(args.scene, args.size)  # a scene file, or a mesh file with its own materials
     shader_dir = _check_shader_dir(args.shader_dir)
+    given = apply_overrides(scene, args.uniform)
     args.exposure = check_exposure(args.exposure)
     if args.driver:
         os.environ[DRIVER_ENV] = args.driver   # every context this command makes
@@ -161,6 +165,7 @@ def cmd_render(args) -> int:
         from .renderer import HeadlessRenderer
 
         with HeadlessRenderer(shader_dir=shader_dir, expected_frames=1) as renderer:
+            renderer.renderer.uniform_values.option_names = set(given)  # their errors name --uniform
             if args.info:
                 print(f"renderer: {describe_renderer(renderer.ctx)}")
             image = renderer.render(scene, size=args.size, features=features)
@@ -176,13 +181,21 @@ def cmd_shaders(args) -> int:
     from .scene import load_scene
     from .renderer.programs import program_sources
 
+    if args.eject:
+        from .resources import eject_shaders
+
+        for name in eject_shaders(args.eject):
+            print(os.path.join(args.eject, name))
+        return 0
+    if args.scene is None:
+        raise ViewerError("shaders: give a SCENE (prints its fragment shader) or --eject DIR")
     scene = load_scene(args.scene)
     features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber, term=args.term)
     if args.features:
         print(features.describe())
         return 0
     shader_dir = _check_shader_dir(args.shader_dir) or resources.shader_dir()
-    vert, frag = program_sources(features, args.program, shader_dir)
+    vert, frag = program_sources(features, args.program, shader_dir)  # a one-file folder over the shipped
     sys.stdout.write((frag if args.stage == "frag" else vert).text)
     return 0
 

@@ -25,3 +25,28 @@ def shader_dir() -> str:
 
 def asset_path(*parts: str) -> str:
     return os.path.join(_locate("assets"), *parts)
+
+
+def eject_shaders(target: str) -> list[str]:
+    """Copy the shipped shader files into folder ``target`` (made if missing) to start a
+    --shader-dir from; returns the names copied. A file already there is never overwritten:
+    a ViewerError names it and nothing is copied."""
+    import shutil
+
+    from .errors import ViewerError
+
+    source = shader_dir()
+    names = sorted(n for n in os.listdir(source) if os.path.isfile(os.path.join(source, n)))
+    if os.path.exists(target) and not os.path.isdir(target):
+        raise ViewerError(f"shaders --eject {target}: not a directory")
+    existing = [n for n in names if os.path.exists(os.path.join(target, n))]
+    if existing:
+        raise ViewerError(f"shaders --eject {target}: {existing[0]} is already there "
+                          f"(nothing copied; eject into a new folder)")
+    try:
+        os.makedirs(target, exist_ok=True)
+        for name in names:
+            shutil.copyfile(os.path.join(source, name), os.path.join(target, name))
+    except OSError as exc:
+        raise ViewerError(f"shaders --eject {target}: {exc.strerror or exc}") from None
+    return names

@@ -188,6 +188,8 @@ class Scene:
     ambient: RGB = (0.05, 0.05, 0.05)
     eye_attenuation: Attenuation = field(default_factory=Attenuation)
     lights: list[Light] = field(default_factory=lambda: [Light()])
+    # [uniforms]: a custom shader's user uniforms, name -> value as written (viewer/user_uniforms.py)
+    uniforms: dict = field(default_factory=dict)
     # Where the scene came from: not part of what it is (equality ignores them).
     path: str | None = field(default=None, compare=False)
     source_text: str | None = field(default=None, compare=False, repr=False)  # the TOML as read
@@ -340,7 +342,7 @@ def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, lo
 
     ``load_meshes=False`` checks every field but reads no mesh (``geometry`` stays None)."""
     top = TableReader(file, data, "")
-    top.check_keys({"render", "camera", "ambient", "eye_attenuation", "lights", "objects"})
+    top.check_keys({"render", "camera", "ambient", "eye_attenuation", "lights", "objects", "uniforms"})
     render = _read_render(top.sub("render"))
     camera = _read_camera(top.sub("camera"))
     amb = top.sub("ambient")
@@ -367,8 +369,11 @@ def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, lo
         top.fail("objects", "must be a non-empty array of tables ([[objects]])")
     objects = [_read_object(TableReader(file, t, f"objects[{i}]"), base_dir, file, load_meshes)
                for i, t in enumerate(objects_data)]
+    from .user_uniforms import read_table
+
+    uniforms = read_table(top.sub("uniforms"))
     return Scene(objects=objects, render=render, camera=camera, ambient=ambient,
-                 eye_attenuation=eye_attenuation, lights=lights, path=file)
+                 eye_attenuation=eye_attenuation, lights=lights, uniforms=uniforms, path=file)
 
 
 def load_scene(path, load_meshes: bool = True) -> Scene:

@@ -89,7 +89,7 @@ def scene_document(scene: Scene, base_dir: str | None = None) -> dict:
     ones except those the scene's own text wrote absolute."""
     att = scene.eye_attenuation
     keep_absolute = scene.source_text is not None
-    return {
+    document = {
         "render": _table(scene.render),
         "camera": _table(scene.camera),
         "ambient": {"color": _plain(scene.ambient)},
@@ -97,6 +97,9 @@ def scene_document(scene: Scene, base_dir: str | None = None) -> dict:
         "lights": [_light(light) for light in scene.lights],
         "objects": [_object(o, base_dir, keep_absolute) for o in scene.objects],
     }
+    if scene.uniforms:  # [uniforms] only where the scene has some (viewer/user_uniforms.py)
+        document["uniforms"] = {name: _plain(value) for name, value in scene.uniforms.items()}
+    return document
 
 
 def _object(obj, base_dir: str | None, keep_absolute: bool) -> dict:

@@ -55,10 +55,13 @@ def source_line(reported_file: int, reported_line: int) -> tuple[int, int]:
 class ShaderSource:
     """One shader stage: ``path`` with its includes resolved and ``defines`` injected."""
 
-    def __init__(self, path: str, defines: dict[str, str] | None = None, search_dirs=()):
+    def __init__(self, path: str, defines: dict[str, str] | None = None, search_dirs=(), overlay: bool = False):
         self.path = os.path.abspath(path)
         self.defines = dict(defines or {})
         self.search_dirs = [os.path.dirname(self.path)] + [os.path.abspath(d) for d in search_dirs]
+        # overlay: ``search_dirs`` come before the including file's own folder, so a one-file
+        # --shader-dir's lighting.glsl replaces the shipped one in a shipped mesh.frag too.
+        self.overlay = overlay
         self.files: list[str] = []      # file id -> absolute path
         self.contents: dict[str, str] = {}
         body = self._expand(self.path, depth=0, stack=())
@@ -80,7 +83,8 @@ class ShaderSource:
         return text
 
     def _resolve(self, name: str, including: str) -> str | None:
-        for d in [os.path.dirname(including)] + self.search_dirs:
+        own = [os.path.dirname(including)]
+        for d in (self.search_dirs[1:] + own if self.overlay else own + self.search_dirs):
             candidate = os.path.join(d, name)
             if os.path.isfile(candidate):
                 return os.path.abspath(candidate)

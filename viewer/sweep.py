@@ -164,9 +164,9 @@ def _label_value(value) -> str:
     return str(value)
 
 
-def render_grid(grid, size=None, reference: bool = False, progress=None) -> np.ndarray:
+def render_grid(grid, size=None, reference: bool = False, progress=None, shader_dir: str | None = None) -> np.ndarray:
     """The float images of every cell: (rows, cols, H, W, 4) float32, as ``render`` gives them.
-    ``progress(label)`` is called after each cell."""
+    ``progress(label)`` is called after each cell; ``shader_dir`` as ``render --shader-dir``."""
     first = grid[0][0]
     width, height = tuple(size or first.render.size)
     out = np.empty((len(grid), len(grid[0]), height, width, 4), dtype=np.float32)
@@ -181,7 +181,7 @@ def render_grid(grid, size=None, reference: bool = False, progress=None) -> np.n
         return out
     from .renderer import HeadlessRenderer
 
-    with HeadlessRenderer() as renderer:
+    with HeadlessRenderer(shader_dir=shader_dir) as renderer:
         for i, j in cells:
             renderer.render(grid[i][j], size=(width, height), out=out[i, j])
             if progress:
@@ -251,6 +251,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
     parser.add_argument("--exposure", type=float, default=0.0, help="exposure of the grid's cells in stops")
     parser.add_argument("--tonemap", choices=("clamp", "reinhard", "aces"), default="clamp")
+    parser.add_argument("--shader-dir", help="load shaders from this folder (the files it lacks: the shipped ones)")
+    parser.add_argument("--uniform", action="append", default=[], metavar="NAME=VALUE",
+                        help="set a user uniform in every cell (a --vary of uniforms.NAME wins)")
 
 
 def run(args, size) -> int:
@@ -258,15 +261,23 @@ def run(args, size) -> int:
     from .bench.progress import Progress
     from .imageio import _atomic_write, write_npy
     from .tonemap import check_exposure
+    from .user_uniforms import parse_option
 
     exposure = check_exposure(args.exposure)
     if os.path.splitext(args.output)[1].lower() != ".png":
         raise ViewerError(f"{args.output}: the sweep grid is written as a PNG (.png)")
     variations = [parse_variation(text) for text in args.vary]
     grid = sweep_scenes(args.scene, variations)
+    overrides = dict(parse_option(text) for text in args.uniform)
+    varied = {v.path.split(".", 1)[1] for v in variations if v.path.startswith("uniforms.")}
+    for scene in (scene for row in grid for scene in row):
+        scene.uniforms.update({k: v for k, v in overrides.items() if k not in varied})
+    shader_dir = args.shader_dir
+    if shader_dir is not None and not os.path.isdir(shader_dir):
+        raise ViewerError(f"--shader-dir {shader_dir}: not a directory")
     count = len(grid) * len(grid[0])
     with Progress(count, "sweep") as bar:
-        images = render_grid(grid, size, args.reference, bar.step)
+        images = render_grid(grid, size, args.reference, bar.step, shader_dir)
     picture = grid_picture(images, variations, exposure, args.tonemap)
     _atomic_write(args.output, lambda fh: picture.save(fh, format="PNG"))
     if args.npy:

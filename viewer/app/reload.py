@@ -20,9 +20,8 @@ from dataclasses import dataclass
 
 from ..errors import ShaderError
 from ..features import Features
+from ..renderer.programs import SHADER_SUFFIXES
 from ..watch import FileWatcher
-
-SHADER_SUFFIXES = (".vert", ".frag", ".glsl", ".geom", ".tesc", ".tese", ".comp", ".inc")
 
 
 def _key(features: Features) -> tuple:
@@ -148,6 +147,7 @@ class ShaderReloader:
         self.attempts += 1
         start = time.perf_counter()
         variants = list(self.in_use.values())
+        self.cache.rescan()
         before = {_key(f): self.cache.cached(f) for f in variants}
         errors: list[tuple[str, int, str]] = []
         for features in variants:

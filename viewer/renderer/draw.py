@@ -6,11 +6,8 @@ form (an EGL context, arrays back) is :mod:`viewer.renderer.headless`.
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
-from .. import resources
 from ..features import Features, derive_features
 from ..scene import MAX_LIGHTS, Camera, Scene
 from ..transforms import translation
@@ -19,6 +16,7 @@ from . import analysis_policy
 from .coverage import drawn_triangles
 from .gpu_mesh import UPLOAD_STEP_BYTES, BackgroundAnalysis, GpuMesh
 from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
+from ..user_uniforms import UniformValues
 from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, materials_dtype, object_dtype,
                        pack_frame, pack_objects, padded)
 
@@ -86,9 +84,10 @@ class Renderer:
     def __init__(self, ctx, shader_dir: str | None = None):
         self.ctx = ctx
         self.programs = ProgramCache(ctx, shader_dir)
-        # Deferred shading relies on the shipped mesh.frag's G-buffer variant and deferred.*:
-        # shaders from another folder (--shader-dir, being edited) are always drawn forward.
-        self._shipped_shaders = os.path.realpath(self.programs.shader_dir) == os.path.realpath(resources.shader_dir())
+        # The values of the programs' user uniforms (the scene's [uniforms], built-ins); the
+        # viewer makes it lenient and feeds u_time, u_frame and u_mouse.
+        self.uniform_values = UniformValues(strict=True)
+        self.declared_uniforms: dict = {}  # the user uniforms of the latest mesh program drawn
         self._meshes: dict[int, GpuMesh] = {}
         self._textures: dict[int, tuple] = {}  # id(Texture) -> (GL texture, Texture)
         self._analyses: dict[int, BackgroundAnalysis] = {}
@@ -311,10 +310,11 @@ class Renderer:
     def deferrable(self, scene: Scene, features: Features, size: tuple[int, int]) -> bool:
         """Whether this frame is shaded deferred: it gives the same image where the lighting
         is per fragment and specialised (not uber), the objects' materials and shading frames
-        fit one block, and the shaders are the shipped ones;
+        fit one block, and the shader files it reads are the shipped ones (a --shader-dir's
+        changed files: ProgramCache.changed_in; an edited mesh.frag is drawn forward);
         under ``deferred = "auto"`` only where it pays on llvmpipe (:data:`DEFERRED_RULES`):
         many lights, and triangles small enough that forward shading wastes lanes."""
-        if not self.deferred or not self._shipped_shaders or features.uber or features.shading != "fragment" \
+        if not self.deferred or self.programs.changed_in(features) or features.uber or features.shading != "fragment" \
                 or features.material_inputs or len(scene.drawables()) > DEFERRED_MAX_OBJECTS \
                 or materials_dtype(features.point_lights).itemsize > self._max_block_bytes:
             return False
@@ -343,7 +343,17 @@ class Renderer:
             self._draw_deferred(scene, size, features, camera, flip_y, target)
             return
         plan = self.prepare(scene, size, features, camera, flip_y, program)
+        self._set_user_uniforms(plan.program, scene, size, program != "flat")
         self._draw_objects(plan, size)
+
+    def _set_user_uniforms(self, program, scene: Scene, size, lighting: bool) -> None:
+        """The program's user uniforms from the scene's [uniforms] and the built-ins
+        (:class:`~viewer.user_uniforms.UniformValues`); nothing to do for the shipped ones."""
+        declared = self.programs.user_uniforms(program)
+        if lighting:
+            self.declared_uniforms = declared
+        if declared or scene.uniforms:
+            self.uniform_values.apply(program, declared, scene, size)
 
     def _draw_objects(self, plan: _FramePlan, size) -> None:
         ubo = self._upload(plan.data)
@@ -371,6 +381,7 @@ class Renderer:
 
     def _draw_deferred(self, scene, size, features, camera, flip_y, target) -> None:
         plan = self.prepare(scene, size, features, camera, flip_y, "gbuffer")
+        self._set_user_uniforms(plan.program, scene, size, True)
         gbuffer, position_map, normal_map = self._gbuffer(target, size)
         gbuffer.use()  # shares the target's depth buffer, which the caller cleared
         self._draw_objects(plan, size)

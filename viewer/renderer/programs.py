@@ -13,8 +13,11 @@ from .. import resources
 from ..features import Features
 from ..shaders import ShaderSource, compile_program
 from ..textures import MAP_NAMES
+from ..user_uniforms import reflect
 from .coverage import PLAIN_VERTEX_STAGES, vertex_stage_digest
 from .uniforms import capacity_defines
+
+SHADER_SUFFIXES = (".vert", ".frag", ".glsl", ".geom", ".tesc", ".tese", ".comp", ".inc")
 
 FRAME_BINDING = 0
 OBJECT_BINDING = 1
@@ -37,9 +40,45 @@ def program_sources(features: Features, name: str = "mesh",
     ``features``: the features' defines, plus the program's own."""
     vert_name, frag_name, extra = PROGRAMS[name]
     defines = {**features.defines(), **extra}
-    d = shader_dir or resources.shader_dir()
-    return (ShaderSource(os.path.join(d, vert_name), defines, [d]),
-            ShaderSource(os.path.join(d, frag_name), defines, [d]))
+    shipped = resources.shader_dir()
+    d = shader_dir or shipped
+    if os.path.realpath(d) == os.path.realpath(shipped):
+        return (ShaderSource(os.path.join(d, vert_name), defines, [d]),
+                ShaderSource(os.path.join(d, frag_name), defines, [d]))
+    # A --shader-dir holds only the files it changes: each file (stages and includes) is the
+    # folder's where it has one, else the shipped one.
+    return tuple(ShaderSource(overlaid_path(d, stage), defines, [d, shipped], overlay=True)
+                 for stage in (vert_name, frag_name))
+
+
+def overlaid_path(shader_dir: str, name: str) -> str:
+    """``shader_dir``/``name`` where that file exists, else the shipped shader of that name."""
+    own = os.path.join(shader_dir, name)
+    return own if os.path.isfile(own) else os.path.join(resources.shader_dir(), name)
+
+
+def changed_files(shader_dir: str | None) -> list[str]:
+    """Names of the shader files in ``shader_dir`` whose text differs from the shipped file
+    of that name (or that have no shipped namesake), sorted; [] for the shipped folder."""
+    shipped = resources.shader_dir()
+    if shader_dir is None or os.path.realpath(shader_dir) == os.path.realpath(shipped):
+        return []
+    changed = []
+    try:
+        names = sorted(os.listdir(shader_dir))
+    except OSError:
+        return []
+    for name in names:
+        if not name.endswith(SHADER_SUFFIXES):
+            continue
+        try:
+            with open(os.path.join(shader_dir, name), "rb") as own, open(os.path.join(shipped, name), "rb") as stock:
+                if own.read() == stock.read():
+                    continue
+        except OSError:
+            pass
+        changed.append(name)
+    return changed
 
 
 class ProgramCache:
@@ -59,6 +98,8 @@ class ProgramCache:
         self._by_defines: dict[tuple, tuple] = {}
         self._by_text: dict[tuple[str, str], object] = {}
         self._plain: dict[int, bool] = {}  # id(program) -> its vertex stage is in PLAIN_VERTEX_STAGES
+        self._user: dict[int, dict] = {}   # id(program) -> its user uniforms (viewer/user_uniforms.py)
+        self.changed = changed_files(self.shader_dir)  # the folder's files that differ from the shipped ones
 
     def sources(self, features: Features, name: str = "mesh") -> tuple[ShaderSource, ShaderSource]:
         return program_sources(features, name, self.shader_dir)
@@ -97,6 +138,7 @@ class ProgramCache:
                     program[f"{name}_map"].value = unit
             self._by_text[text_key] = program
             self._plain[id(program)] = vertex_stage_digest(vert) in PLAIN_VERTEX_STAGES
+            self._user[id(program)] = reflect(program, (vert, frag))
         self._by_defines[key] = (program, vert, frag)
         self._by_features[(features, name)] = program
         return program
@@ -105,6 +147,10 @@ class ProgramCache:
         """Whether ``program``'s vertex stage is a shipped one, gl_Position = MVP (q, 1)
         (viewer/renderer/coverage.py filters only its frames)."""
         return self._plain.get(id(program), False)
+
+    def user_uniforms(self, program) -> dict:
+        """name -> :class:`~viewer.user_uniforms.Declared` of ``program``'s user uniforms."""
+        return self._user.get(id(program), {})
 
     def cached(self, features: Features, name: str = "mesh"):
         """The program cached for ``features``, or None; never reads files or compiles."""
@@ -141,6 +187,7 @@ class ProgramCache:
                 program.release()
                 del self._by_text[text_key]
                 self._plain.pop(id(program), None)
+                self._user.pop(id(program), None)
                 released += 1
         return released
 
@@ -148,14 +195,30 @@ class ProgramCache:
         """Every shader file (includes too) of the programs in use."""
         return {f for _, v, fr in self._by_defines.values() for f in v.files + fr.files}
 
+    def changed_in(self, features: Features, name: str = "mesh") -> list[str]:
+        """The folder's changed files (:func:`changed_files`) that program ``name`` of ``features``
+        reads, or that deferred shading's own passes read; [] with the shipped shaders."""
+        if not self.changed:
+            return []
+        sources = self.sources_of(features, name) or self.sources(features, name)
+        used = {os.path.basename(f) for source in sources for f in source.files}
+        used.update(PROGRAMS["deferred"][:2])
+        return [f for f in self.changed if f in used]
+
+    def rescan(self) -> None:
+        """Read the folder's files again for :attr:`changed` (after an edit)."""
+        self.changed = changed_files(self.shader_dir)
+
     def invalidate(self) -> None:
         self._by_features.clear()
         self._by_defines.clear()
+        self.rescan()
 
     def release(self) -> None:
         for program in self._by_text.values():
             program.release()
         self._by_text.clear()
         self._plain.clear()
+        self._user.clear()
         self._by_defines.clear()
         self._by_features.clear()
