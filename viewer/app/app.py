@@ -38,6 +38,7 @@ from .layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_with
 from .camera_controls import camera_controls
 from .loading import SceneLoading
 from .picking import pick, surface_report
+from .playground import Playground
 from .present import present
 from .prewarm import Prewarmer
 from .reload import ShaderReloader
@@ -100,6 +101,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.quit_requested = False
         self._last_input = time.perf_counter()
         self.reloader.warm_fallback(derive_features(self.scene, uber=True))
+        self.playground = Playground(self)  # user uniforms, built-ins, what a custom folder turns off
         self.panel = None
         if with_panel:
             from .panel import Panel
@@ -272,12 +274,12 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
                 or self.errors.running or (settle is not None and now >= settle)
                 or (self.panel is not None and self.panel.input_pending)
                 or self.load_needs_frame() or self.drawn_simplified is not None
-                or self.renderer.analyses_ready() or self.renderer.uploads_pending())
+                or self.renderer.analyses_ready() or self.renderer.uploads_pending() or self.playground.wants_frame())
 
     def _render_signature(self) -> tuple:
         o = self.options
         return (S.scene_signature(self.scene), self.camera, self.view_size, o.split, o.divider if o.split else None,
-                o.uber, o.term, self.reloader.generation, self.reloader.file_version)
+                o.uber, o.term, self.reloader.generation, self.reloader.file_version, self.playground.signature())
 
     def frame(self) -> bool:
         """Draw one frame (poll, panel, 3D view if it changed, present, swap). False if the
@@ -292,6 +294,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         if self.panel is not None:
             self.panel.build(build_status(self), visible=self.ui_visible)
         self._refresh_controls()
+        self.playground.before_frame()
         signature = self._render_signature()
         if (signature != self.signature or self.options.continuous or self.view.target is None
                 or self.view.target.size != (width, height) or self.drawn_simplified is not None
@@ -300,6 +303,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
             self.signature = signature
         elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
             self._dirty = True
+        self.playground.after_frame()
         self.take_deferred_screenshot()  # the view just drawn is the loaded file's
         self.errors.update(self.options.error_view, signature, self.options.error_scale, self._start_error_job)
         if self.errors.failure:

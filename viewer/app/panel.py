@@ -17,7 +17,7 @@ import os
 import numpy as np
 
 from . import state as S
-from . import hud, workbench_ui
+from . import hud, uniform_panel, workbench_ui
 from .hud import DIM, ERROR_RED, OK_GREEN
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
 from .status import StatusView
@@ -184,6 +184,7 @@ class Panel:
             for control in app.controls:
                 if control.group == "Shading" and S.control_applies(control, app.scene):
                     self._control(control)
+        uniform_panel.section(self)  # the user uniforms of a custom shader (viewer/app/uniform_panel.py)
         for i, obj in enumerate(app.scene.objects):
             if imgui.collapsing_header(f"Object {i + 1}: {os.path.basename(obj.mesh)}###object{i}",
                                        imgui.TreeNodeFlags_.default_open if i == 0 else 0):

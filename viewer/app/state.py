@@ -79,6 +79,8 @@ def _signature_of(value):
                                if (name, f.name) not in SIGNATURE_IGNORES)
     if isinstance(value, (list, tuple)):
         return tuple(_signature_of(v) for v in value)
+    if isinstance(value, dict):  # [uniforms]
+        return ("dict",) + tuple((k, _signature_of(v)) for k, v in sorted(value.items()))
     if isinstance(value, (str, int, float, bool, type(None))):
         return value
     return ("id", id(value))  # a mesh: read-only once loaded, so its identity says it all

@@ -39,6 +39,7 @@ class StatusView:
     loading_stage: str = ""                # its stage: reading, normals, upload, drawing
     loading_fraction: float = 0.0          # 0..1 of that stage
     simplified: str | None = None          # what was drawn simplified while moving, or None
+    shader_note: str | None = None         # what a custom shader turns off (viewer/app/playground.py)
     error_progress: float | None = None    # 0..1 while the reference renders
     error_stats: object = None             # ErrorStats of the current view, or None
 
@@ -57,6 +58,8 @@ class StatusView:
         text += self.programs or "no program"
         if self.simplified:
             text += f" | {self.simplified}"
+        if self.shader_note:
+            text += f" | {self.shader_note}"
         return text
 
     @property
@@ -108,6 +111,6 @@ def build_status(app) -> StatusView:
         loading=app.load_job.path if app.load_job is not None else None,
         loading_stage=app.load_job.stage if app.load_job is not None else "",
         loading_fraction=app.load_job.fraction if app.load_job is not None else 0.0,
-        simplified=app.drawn_simplified,
+        simplified=app.drawn_simplified, shader_note=app.playground.short_note,
         error_progress=job.progress if job is not None and not job.done else None,
         error_stats=app.errors.stats() if app.errors.shows(app.signature) else None)

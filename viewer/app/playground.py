@@ -1,0 +1,145 @@
+"""The shader writer's side of the viewer: the user uniforms' values between reloads, the
+built-ins (``u_time``, ``u_frame``, ``u_mouse``), what a custom shader folder turns off,
+and the notices about them. GL-free; the panel section is :mod:`viewer.app.uniform_panel`.
+
+Values live in ``scene.uniforms`` (so undo, redo, the title's ``*`` and save cover them);
+after a relink a value whose declaration changed type, or went away, leaves the scene and
+waits in a stash: it comes back if the declaration does, with its type.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+from ..user_uniforms import gl_value
+
+FRAME_INTERVAL_S = 1.0 / 60.0   # u_time animates at most at this rate (no vsync under Xvfb)
+
+
+def disabled_paths(renderer, features, program) -> list[tuple[str, str, str]]:
+    """(what, why in a few words, why) of each fast path the renderer turns off for this program."""
+    out = []
+    changed = renderer.programs.changed_in(features)
+    if changed and renderer.deferred:
+        out.append(("deferred shading", f"{', '.join(changed)} edited",
+                    f"{', '.join(changed)} {'is' if len(changed) == 1 else 'are'} not the shipped file (the "
+                    "G-buffer pass and deferred.frag light with the shipped ones)"))
+    if program is not None and renderer.filter_triangles and not renderer.programs.transforms_plainly(program):
+        out.append(("the covering filter", "own mesh.vert",
+                    "mesh.vert is not a shipped vertex stage (it may move triangles the filter would drop)"))
+    return out
+
+
+class Playground:
+    def __init__(self, app):
+        self.app = app
+        values = app.renderer.uniform_values
+        values.strict = False                # a bad value is a notice, never a closed window
+        values.notice = self._notice
+        self.started = time.perf_counter()
+        self.mouse = (0.0, 0.0)              # u_mouse: the last drag position, view pixels from the top left
+        self.declared: dict = {}             # of the program drawn last
+        self._stash: dict = {}               # name -> (type, value) of values whose declaration went away
+        self.notes: list[str] = []           # what a custom folder turns off, and why (the panel's)
+        self.short_note: str | None = None   # the same, in a few words (the status bar's)
+        self.reloaded_at: float | None = None   # perf_counter of the last reload that swapped a program
+        self.control_latency_s: float | None = None   # that reload -> the frame showing its new controls
+        self._seen_reload: float | None = None
+        self._printed: set[str] = set()
+
+    def _notice(self, text: str) -> None:
+        print(text, file=self.app.log)
+        self.app.message(text)
+
+    @property
+    def animating(self) -> bool:
+        """The program reads u_time: the view redraws on its own."""
+        return "u_time" in self.declared
+
+    def wants_frame(self) -> bool:
+        return self.animating and time.perf_counter() - self.app.last_draw_at >= FRAME_INTERVAL_S
+
+    def signature(self) -> tuple:
+        """What of the built-ins changes the picture (a part of the App's render signature)."""
+        b = self.app.renderer.uniform_values.builtins
+        return (b["u_time"] if self.animating else None, b["u_frame"] if "u_frame" in self.declared else None,
+                b["u_mouse"] if "u_mouse" in self.declared else None)
+
+    def before_frame(self) -> None:
+        app = self.app
+        history = app.reloader.history
+        if history and history[-1].swapped and history[-1].at != self._seen_reload:
+            self._seen_reload = self.reloaded_at = history[-1].at
+        if app.drag is not None:
+            self.mouse = tuple(float(x) for x in app.to_pixels(*app.cursor))
+        app.renderer.uniform_values.builtins.update(
+            u_time=time.perf_counter() - self.started, u_frame=app.frames, u_mouse=self.mouse)
+
+    def after_frame(self) -> None:
+        """After a draw: on a new program, carry the values over and say what it turns off."""
+        app = self.app
+        declared = app.renderer.declared_uniforms
+        if declared is self.declared:
+            return
+        before, self.declared = self.declared, declared
+        if self.reloaded_at is not None:
+            self.control_latency_s = time.perf_counter() - self.reloaded_at
+            self.reloaded_at = None
+        uniforms = app.scene.uniforms
+        for name, old in before.items():  # only what the previous program declared: a file's others stay
+            if name in uniforms and (name not in declared or declared[name].type != old.type):
+                self._stash[name] = (old.type, uniforms.pop(name))
+        for name, decl in declared.items():
+            kept = self._stash.get(name)
+            if kept is not None and kept[0] == decl.type and name not in uniforms:
+                uniforms[name] = self._stash.pop(name)[1]
+        features = next(iter(app.view.drawn_features), None) if app.view.drawn_features else None
+        program = app.renderer.programs.cached(features) if features is not None else None
+        paths = disabled_paths(app.renderer, features, program) if features is not None else []
+        self.notes = [f"{what} off: {why}" for what, _, why in paths]
+        self.short_note = "; ".join(f"{what} off ({brief})" for what, brief, _ in paths) or None
+        for note in self.notes:
+            if note not in self._printed:
+                self._printed.add(note)
+                print(f"note: {note}", file=app.log)
+        app._dirty = True
+
+    def set_value(self, name: str, value) -> bool:
+        """A control's new value (as a scene file writes it) into the scene."""
+        decl = self.declared.get(name)
+        if decl is None:
+            return False
+        try:
+            gl_value(decl, value)
+        except ValueError as exc:
+            self.app.message(f"{name} {exc}", "error")
+            return False
+        self.app.scene.uniforms[name] = value
+        self.app._dirty = True
+        return True
+
+    def value(self, name: str):
+        """The value the shader gets now (the scene's, else the built-in's, else the default)."""
+        from ..user_uniforms import as_written
+
+        decl = self.declared[name]
+        if name in self.app.scene.uniforms:
+            return self.app.scene.uniforms[name]
+        builtins = self.app.renderer.uniform_values.builtins
+        if name in builtins:
+            return builtins[name]
+        if name == "u_resolution":
+            return [float(x) for x in self.app.view_size]
+        return as_written(decl, decl.default)
+
+    def shader_files(self) -> list[str]:
+        """The files of the program drawn last (the editor pane offers them), user's first."""
+        app = self.app
+        features = next(iter(app.view.drawn_features), None) if app.view.drawn_features else None
+        sources = app.renderer.programs.sources_of(features) if features is not None else None
+        if not sources:
+            return []
+        files = list(dict.fromkeys(f for source in sources for f in source.files))
+        own = os.path.realpath(app.renderer.programs.shader_dir)
+        return sorted(files, key=lambda f: (os.path.dirname(os.path.realpath(f)) != own, f))
