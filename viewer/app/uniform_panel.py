@@ -30,7 +30,9 @@ def section(panel) -> None:
         return
     panel._track("header:uniforms")
     for note in playground.notes:
-        imgui.text_colored(DIM, note)
+        imgui.push_style_color(imgui.Col_.text, DIM)
+        imgui.text_wrapped(note)
+        imgui.pop_style_color()
     for name, decl in declared.items():
         imgui.push_id(f"uniform:{name}")
         _control(panel, playground, decl)

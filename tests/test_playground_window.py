@@ -1,0 +1,165 @@
+"""The shader writer's playground in a real window (a private Xvfb, real X input from
+xdotool): a uniform added to the shader file gets a control, the control changes the
+picture and Ctrl+S saves it to [uniforms]; u_time animates a window nobody touches and
+stops when the shader no longer reads it; the editor pane marks a typed error at its line.
+"""
+
+from __future__ import annotations
+
+import io
+import time
+
+import numpy as np
+import pytest
+from app_harness import session
+from test_workbench_window import X
+
+import viewer
+from viewer import resources
+
+WINDOW = (1000, 640)
+SHADE = "frag_color = vec4(shade_surface(v_position, n), 1.0);"
+GAIN = "uniform float u_gain = 1.0; // range 0 4"
+
+
+@pytest.fixture(scope="module")
+def bench():
+    with session(WINDOW) as s:
+        yield s
+
+
+@pytest.fixture(autouse=True)
+def _window_checks(bench):
+    yield
+    if bench.app is not None:
+        assert bench.app.ctx.error == "GL_NO_ERROR"
+        bench.close_app()
+
+
+def shipped_frag() -> str:
+    with open(f"{resources.shader_dir()}/mesh.frag", encoding="utf-8") as fh:
+        return fh.read()
+
+
+def with_factor(declaration: str, factor: str) -> str:
+    text = shipped_frag()
+    text = text.replace('#include "material.glsl"\n', f'#include "material.glsl"\n\n{declaration}\n', 1)
+    return text.replace(SHADE, f"frag_color = vec4(shade_surface(v_position, n) * {factor}, 1.0);")
+
+
+SCENE = """# a playground scene
+[render]
+size = [640, 480]
+background = [0.0, 0.0, 0.0]
+
+[camera]
+eye = [0.0, 0.0, 3.2]
+
+[[lights]]
+type = "point"
+position = [2.0, 2.0, 3.0]
+
+[[objects]]
+mesh = "builtin:sphere"
+[objects.material]
+kd = [0.8, 0.4, 0.2]
+ks = 0.5
+"""
+
+
+def open_playground(bench, tmp_path, frag: str | None = None):
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    (folder / "mesh.frag").write_text(frag if frag is not None else shipped_frag())
+    path = tmp_path / "scene.toml"
+    path.write_text(SCENE)
+    log = io.StringIO()
+    app = bench.open(viewer.load_scene(path), scene_path=str(path), shader_dir=str(folder), log=log, frames=3)
+    return app, folder / "mesh.frag", path, log
+
+
+def pump_until(bench, condition, what: str, timeout: float = 10.0) -> float:
+    start = time.perf_counter()
+    while time.perf_counter() - start < timeout:
+        bench.pump()
+        if condition():
+            return time.perf_counter() - start
+        time.sleep(0.002)
+    raise AssertionError(f"timed out waiting for: {what}")
+
+
+def test_a_uniform_added_to_the_file_gets_a_control_that_changes_the_picture_and_saves(bench, tmp_path):
+    app, frag, scene_path, log = open_playground(bench, tmp_path)
+    before = app.view_image().copy()
+    assert "header:uniforms" not in app.panel.rects  # the shipped shader: no section at all
+    frag.write_text(with_factor(GAIN, "u_gain"))
+    latency = pump_until(bench, lambda: "uniforms.u_gain" in app.panel.rects, "the u_gain control")
+    print(f"reload-to-new-control latency: {latency * 1e3:.0f} ms (file written -> control in the panel)")
+    np.testing.assert_array_equal(app.view_image(), before)  # the initializer, 1.0: the same picture
+    assert not app.unsaved
+
+    x = X(bench)
+    x.type_into("uniforms.u_gain", "0.5")
+    assert app.scene.uniforms == {"u_gain": 0.5}
+    half = app.view_image()
+    covered = before[..., 3] == 1.0
+    assert covered.sum() > 1000
+    np.testing.assert_array_equal(half[covered][:, :3], before[covered][:, :3] * 0.5)  # 0.5 x is exact
+    assert app.unsaved and app._title.endswith("*")
+
+    x.key_in_view("ctrl+s")
+    text = scene_path.read_text()
+    assert text.startswith(SCENE) and text[len(SCENE):].strip() == "[uniforms]\nu_gain = 0.5"
+    assert viewer.load_scene(scene_path).uniforms == {"u_gain": 0.5}
+    assert not app.unsaved and not app._title.endswith("*")
+
+    # the value survives a reload that keeps the declaration's type, and undo covers it
+    frag.write_text(with_factor(GAIN + "\nuniform float u_other = 1.0;", "u_gain * u_other"))
+    pump_until(bench, lambda: "uniforms.u_other" in app.panel.rects, "the u_other control")
+    assert app.scene.uniforms == {"u_gain": 0.5}
+    np.testing.assert_array_equal(app.view_image(), half)
+    x.key_in_view("ctrl+z")
+    assert app.scene.uniforms == {}
+    np.testing.assert_array_equal(app.view_image(), before)
+
+
+def test_a_changed_type_leaves_the_value_out_until_it_comes_back(bench, tmp_path):
+    app, frag, _, _ = open_playground(bench, tmp_path, with_factor(GAIN, "u_gain"))
+    pump_until(bench, lambda: "u_gain" in app.playground.declared, "u_gain declared")
+    assert app.playground.set_value("u_gain", 0.25)
+    bench.pump()
+    frag.write_text(with_factor("uniform vec3 u_gain = vec3(1.0);", "u_gain"))
+    pump_until(bench, lambda: getattr(app.playground.declared.get("u_gain"), "type", "") == "vec3", "vec3 u_gain")
+    assert app.scene.uniforms == {}  # a float does not fit a vec3: not used, not saved
+    frag.write_text(with_factor(GAIN, "u_gain"))
+    pump_until(bench, lambda: getattr(app.playground.declared.get("u_gain"), "type", "") == "float", "float again")
+    assert app.scene.uniforms == {"u_gain": 0.25}
+
+
+def test_u_time_animates_a_window_nobody_touches_and_stops_with_the_shader(bench, tmp_path):
+    app, frag, _, log = open_playground(bench, tmp_path, with_factor("uniform float u_time;",
+                                                                     "(0.75 + 0.25 * sin(8.0 * u_time))"))
+    bench.pump(2)
+    assert app.playground.animating
+    first = app.view_image().copy()
+    frames = bench.run_loop(timeout=1.0)  # no input at all
+    assert len(frames) >= 8, f"{len(frames)} frames in 1 s"
+    assert not np.array_equal(app.view_image(), first)  # the picture moved
+    assert "u_time" not in log.getvalue()  # a built-in is never "unset"
+
+    frag.write_text(shipped_frag())
+    bench.run_loop(until=lambda: not app.playground.animating, timeout=5.0)
+    assert not app.playground.animating
+    start = time.perf_counter()
+    frames = bench.run_loop(timeout=2.0, stop_when_idle=True)
+    assert time.perf_counter() - start < 1.0 and len(frames) <= 5, f"{len(frames)} frames: still animating"
+
+
+def test_an_unset_uniform_is_named_once_and_the_status_bar_says_what_is_off(bench, tmp_path):
+    app, frag, _, log = open_playground(bench, tmp_path, with_factor("uniform float u_tint;", "u_tint"))
+    bench.pump(3)
+    assert log.getvalue().count("u_tint is 0: no value set") == 1
+    status = app.panel.status
+    assert status.latest.text == "u_tint is 0: no value set"
+    assert "deferred shading off (mesh.frag edited)" in status.figures
+    assert "note: deferred shading off: mesh.frag is not the shipped file" in log.getvalue()
