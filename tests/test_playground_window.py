@@ -17,7 +17,7 @@ from test_workbench_window import X
 import viewer
 from viewer import resources
 
-WINDOW = (1000, 640)
+WINDOW = (1240, 640)  # a view wider than 4:3: the scene's own camera (see test_workbench_window.py)
 SHADE = "frag_color = vec4(shade_surface(v_position, n), 1.0);"
 GAIN = "uniform float u_gain = 1.0; // range 0 4"
 
@@ -163,3 +163,16 @@ def test_an_unset_uniform_is_named_once_and_the_status_bar_says_what_is_off(benc
     assert status.latest.text == "u_tint is 0: no value set"
     assert "deferred shading off (mesh.frag edited)" in status.figures
     assert "note: deferred shading off: mesh.frag is not the shipped file" in log.getvalue()
+
+
+def test_the_error_view_measures_your_shader_against_the_reference(bench, tmp_path):
+    """u_tint = 0.5 halves the radiance: the relative error vs the float64 reference is 0.5
+    wherever a pixel is lit, and the view says whose shader it measures."""
+    app, frag, _, _ = open_playground(bench, tmp_path, with_factor("uniform float u_tint = 0.5;", "u_tint"))
+    app.options.error_view = True
+    assert app.wait_for_error_view()
+    bench.pump(2)
+    stats = app.errors.stats()
+    assert stats.max_error == pytest.approx(0.5, abs=1e-3), stats
+    assert "your shader vs the reference: max 0.5" in app.panel.status.figures
+    assert app.panel.status.custom_shader

@@ -196,7 +196,9 @@ class Panel:
         if app.pick_report is not None and imgui.collapsing_header("Vectors at the picked point",
                                                                    imgui.TreeNodeFlags_.default_open):
             self._vectors()
-        if app.options.error_view and imgui.collapsing_header("Error vs reference", imgui.TreeNodeFlags_.default_open):
+        error_title = "Your shader vs the reference" if self.status.custom_shader else "Error vs reference"
+        if app.options.error_view and imgui.collapsing_header(error_title + "###errorview",
+                                                              imgui.TreeNodeFlags_.default_open):
             self._error_view()
         if imgui.collapsing_header("Files and screenshots", imgui.TreeNodeFlags_.default_open):
             self._files()

@@ -43,6 +43,7 @@ class Playground:
         self._stash: dict = {}               # name -> (type, value) of values whose declaration went away
         self.notes: list[str] = []           # what a custom folder turns off, and why (the panel's)
         self.short_note: str | None = None   # the same, in a few words (the status bar's)
+        self.custom = False                  # the program drawn reads an edited file (the error view says so)
         self.reloaded_at: float | None = None   # perf_counter of the last reload that swapped a program
         self.control_latency_s: float | None = None   # that reload -> the frame showing its new controls
         self._seen_reload: float | None = None
@@ -96,6 +97,7 @@ class Playground:
                 uniforms[name] = self._stash.pop(name)[1]
         features = next(iter(app.view.drawn_features), None) if app.view.drawn_features else None
         program = app.renderer.programs.cached(features) if features is not None else None
+        self.custom = features is not None and bool(app.renderer.programs.changed_in(features))
         paths = disabled_paths(app.renderer, features, program) if features is not None else []
         self.notes = [f"{what} off: {why}" for what, _, why in paths]
         self.short_note = "; ".join(f"{what} off ({brief})" for what, brief, _ in paths) or None

@@ -40,6 +40,7 @@ class StatusView:
     loading_fraction: float = 0.0          # 0..1 of that stage
     simplified: str | None = None          # what was drawn simplified while moving, or None
     shader_note: str | None = None         # what a custom shader turns off (viewer/app/playground.py)
+    custom_shader: bool = False            # the lighting drawn is the user's: the error view says so
     error_progress: float | None = None    # 0..1 while the reference renders
     error_stats: object = None             # ErrorStats of the current view, or None
 
@@ -52,7 +53,7 @@ class StatusView:
         text = f"{w}x{h} | GPU {gpu} | frame {frame} | {fps} | "
         # the error view's figures before the variants: on a narrow window the line's end is cut off
         if self.error_stats is not None:
-            text += f"vs reference: max {self.error_stats.max_error:.2g} RMS {self.error_stats.rms_error:.2g} | "
+            text += f"{'your shader vs the reference' if self.custom_shader else 'vs reference'}: max {self.error_stats.max_error:.2g} RMS {self.error_stats.rms_error:.2g} | "
         elif self.error_progress is not None:
             text += f"reference {self.error_progress * 100:.0f}% | "
         text += self.programs or "no program"
@@ -112,5 +113,6 @@ def build_status(app) -> StatusView:
         loading_stage=app.load_job.stage if app.load_job is not None else "",
         loading_fraction=app.load_job.fraction if app.load_job is not None else 0.0,
         simplified=app.drawn_simplified, shader_note=app.playground.short_note,
+        custom_shader=app.playground.custom,
         error_progress=job.progress if job is not None and not job.done else None,
         error_stats=app.errors.stats() if app.errors.shows(app.signature) else None)
