@@ -176,3 +176,35 @@ def test_the_error_view_measures_your_shader_against_the_reference(bench, tmp_pa
     assert stats.max_error == pytest.approx(0.5, abs=1e-3), stats
     assert "your shader vs the reference: max 0.5" in app.panel.status.figures
     assert app.panel.status.custom_shader
+
+
+def test_an_error_typed_in_the_editor_pane_is_marked_at_its_line_and_the_picture_stays(bench, tmp_path):
+    from imgui_bundle import imgui_color_text_edit
+
+    app, frag, scene_path, log = open_playground(bench, tmp_path, with_factor(GAIN, "u_gain"))
+    bench.pump(2)
+    good = app.view_image().copy()
+    scene_text = scene_path.read_text()
+    x = X(bench)
+    x.click("button:editor")
+    bench.pump(2)
+    pane = app.panel.editor
+    assert pane.open and pane.path == str(frag)
+    x0, y0, x1, y1 = app.panel.rects["editor.text"]
+    x.move((x0 + x1) / 2, (y0 + y1) / 2)
+    x("click", "1")                                                      # the pane takes the keyboard
+    assert pane.focused and app.panel.want_keyboard
+    line = next(i for i, text in enumerate(frag.read_text().splitlines(), start=1) if "void main()" in text) + 1
+    pane.editor.set_cursor(imgui_color_text_edit.TextEditor.DocPos(line - 1, 0))  # the caret to main's first line
+    x("type", "oops; ")
+    assert pane.modified and frag.read_text() != pane.text
+    attempts = app.reloader.attempts
+    x("key", "ctrl+s")                                                   # saves the file, not the scene
+    assert frag.read_text() == pane.text and "oops; " in frag.read_text().splitlines()[line - 1]
+    assert scene_path.read_text() == scene_text
+    pump_until(bench, lambda: app.reloader.attempts > attempts, "the reload of the saved file")
+    bench.pump(2)
+    assert [(p, n) for p, n, _ in app.reloader.errors] == [(str(frag), line)]
+    assert pane.marked == [line]
+    assert f"mesh.frag:{line}: " in log.getvalue()
+    np.testing.assert_array_equal(app.view_image(), good)               # the last good picture stays

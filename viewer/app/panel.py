@@ -55,6 +55,17 @@ class Panel:
         from .plots import Plots
 
         self.plots = Plots(imgui)                 # the Display and Plots sections (viewer/app/plots.py)
+        self.editor = None                        # the shader editor pane, made when first opened (editor_pane.py)
+
+    def open_editor(self, path: str | None = None) -> None:
+        """Show the shader editor pane (on ``path``, else the first file of the program drawn)."""
+        from .editor_pane import EditorPane
+
+        if self.editor is None:
+            self.editor = EditorPane(self.imgui)
+        if path is not None:
+            self.editor.show(path)
+        self.editor.open = True
 
     @property
     def input_pending(self) -> bool:
@@ -121,10 +132,13 @@ class Panel:
             workbench_ui.heat_legend(self, self.app.layout.view_window_rect)
         if self.app.options.help:
             hud.help_window(self.imgui, self.app.window_size, self.app.options)
+        if self.editor is not None and self.editor.open:
+            self.editor.draw(self, self.app)
         workbench_ui.quit_question(self)
         io = imgui.get_io()
         self.want_mouse = bool(io.want_capture_mouse)
-        self.want_keyboard = bool(io.want_text_input)
+        editing = self.editor is not None and self.editor.open and self.editor.focused
+        self.want_keyboard = bool(io.want_text_input) or editing
         self.item_active = bool(imgui.is_any_item_active())  # a widget held: the edit is not finished
 
     def render(self) -> None:

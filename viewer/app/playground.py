@@ -54,6 +54,13 @@ class Playground:
         self.app.message(text)
 
     @property
+    def own_folder(self) -> bool:
+        """The viewer draws with a --shader-dir (not the shipped folder)."""
+        from .. import resources
+
+        return os.path.realpath(self.app.renderer.programs.shader_dir) != os.path.realpath(resources.shader_dir())
+
+    @property
     def animating(self) -> bool:
         """The program reads u_time: the view redraws on its own."""
         return "u_time" in self.declared

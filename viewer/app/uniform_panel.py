@@ -24,11 +24,18 @@ def section(panel) -> None:
     imgui, app = panel.imgui, panel.app
     playground = app.playground
     declared = playground.declared
-    if not declared and not playground.notes and not app.scene.uniforms:
+    if not declared and not playground.notes and not app.scene.uniforms and not playground.own_folder:
         return
     if not imgui.collapsing_header("Shader uniforms", imgui.TreeNodeFlags_.default_open):
         return
     panel._track("header:uniforms")
+    editor = panel.editor
+    if imgui.button("Close the shader editor" if editor is not None and editor.open else "Edit the shaders here"):
+        if editor is not None and editor.open:
+            editor.open = False
+        else:
+            panel.open_editor()
+    panel._track("button:editor")
     for note in playground.notes:
         imgui.push_style_color(imgui.Col_.text, DIM)
         imgui.text_wrapped(note)
