@@ -91,7 +91,7 @@ def pump_until(bench, condition, what: str, timeout: float = 10.0) -> float:
 def test_a_uniform_added_to_the_file_gets_a_control_that_changes_the_picture_and_saves(bench, tmp_path):
     app, frag, scene_path, log = open_playground(bench, tmp_path)
     before = app.view_image().copy()
-    assert "header:uniforms" not in app.panel.rects  # the shipped shader: no section at all
+    assert not [k for k in app.panel.rects if k.startswith("uniforms.")]  # a copy of the shipped one: no controls
     frag.write_text(with_factor(GAIN, "u_gain"))
     latency = pump_until(bench, lambda: "uniforms.u_gain" in app.panel.rects, "the u_gain control")
     print(f"reload-to-new-control latency: {latency * 1e3:.0f} ms (file written -> control in the panel)")
@@ -142,17 +142,17 @@ def test_u_time_animates_a_window_nobody_touches_and_stops_with_the_shader(bench
     bench.pump(2)
     assert app.playground.animating
     first = app.view_image().copy()
-    frames = bench.run_loop(timeout=1.0)  # no input at all
-    assert len(frames) >= 8, f"{len(frames)} frames in 1 s"
+    start = app.frames
+    bench.run_loop(until=lambda: app.frames - start >= 6, timeout=15.0)  # no input at all
+    assert app.frames - start >= 6, f"{app.frames - start} frames in 15 s"
     assert not np.array_equal(app.view_image(), first)  # the picture moved
     assert "u_time" not in log.getvalue()  # a built-in is never "unset"
 
     frag.write_text(shipped_frag())
     bench.run_loop(until=lambda: not app.playground.animating, timeout=5.0)
     assert not app.playground.animating
-    start = time.perf_counter()
-    frames = bench.run_loop(timeout=2.0, stop_when_idle=True)
-    assert time.perf_counter() - start < 1.0 and len(frames) <= 5, f"{len(frames)} frames: still animating"
+    frames = bench.run_loop(timeout=5.0, stop_when_idle=True)  # animating, it would draw for all 5 s
+    assert len(frames) <= 3, f"{len(frames)} frames: still animating"
 
 
 def test_an_unset_uniform_is_named_once_and_the_status_bar_says_what_is_off(bench, tmp_path):

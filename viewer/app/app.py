@@ -25,7 +25,7 @@ from ..lod import StandIns, moving_scene
 from ..renderer import Renderer
 from ..scene import Scene
 from ..watch import FileWatcher
-from . import overlays
+from . import overlays, playground
 from . import state as S
 from .camera import OrbitCamera, framed_for_view, scene_bounds
 from .capture import Screenshots
@@ -38,7 +38,6 @@ from .layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_with
 from .camera_controls import camera_controls
 from .loading import SceneLoading
 from .picking import pick, surface_report
-from .playground import Playground
 from .present import present
 from .prewarm import Prewarmer
 from .reload import ShaderReloader
@@ -49,7 +48,7 @@ from .workbench import SceneEditing
 REDRAW_AFTER_INPUT_S = 0.25    # imgui animates hover and active states for a moment after input
 
 
-class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
+class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.ShaderPlayground):
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
@@ -101,7 +100,6 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.quit_requested = False
         self._last_input = time.perf_counter()
         self.reloader.warm_fallback(derive_features(self.scene, uber=True))
-        self.playground = Playground(self)  # user uniforms, built-ins, what a custom folder turns off
         self.panel = None
         if with_panel:
             from .panel import Panel
@@ -272,14 +270,14 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         return (self._dirty or self.options.continuous or now < self._redraw_until or self.drag is not None
                 or self.light_drag is not None or self.timer.unread
                 or self.errors.running or (settle is not None and now >= settle)
-                or (self.panel is not None and self.panel.input_pending)
+                or (self.panel is not None and self.panel.input_pending) or self.playground.wants_frame()
                 or self.load_needs_frame() or self.drawn_simplified is not None
-                or self.renderer.analyses_ready() or self.renderer.uploads_pending() or self.playground.wants_frame())
+                or self.renderer.analyses_ready() or self.renderer.uploads_pending())
 
     def _render_signature(self) -> tuple:
         o = self.options
         return (S.scene_signature(self.scene), self.camera, self.view_size, o.split, o.divider if o.split else None,
-                o.uber, o.term, self.reloader.generation, self.reloader.file_version, self.playground.signature())
+                o.uber, o.term, self.reloader.generation, self.reloader.file_version, self.playground.key())
 
     def frame(self) -> bool:
         """Draw one frame (poll, panel, 3D view if it changed, present, swap). False if the
@@ -294,7 +292,6 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         if self.panel is not None:
             self.panel.build(build_status(self), visible=self.ui_visible)
         self._refresh_controls()
-        self.playground.before_frame()
         signature = self._render_signature()
         if (signature != self.signature or self.options.continuous or self.view.target is None
                 or self.view.target.size != (width, height) or self.drawn_simplified is not None
@@ -303,7 +300,6 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
             self.signature = signature
         elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
             self._dirty = True
-        self.playground.after_frame()
         self.take_deferred_screenshot()  # the view just drawn is the loaded file's
         self.errors.update(self.options.error_view, signature, self.options.error_scale, self._start_error_job)
         if self.errors.failure:

@@ -11,21 +11,30 @@ from __future__ import annotations
 
 import os
 import time
+from functools import cached_property
 
 from ..user_uniforms import gl_value
 
 FRAME_INTERVAL_S = 1.0 / 60.0   # u_time animates at most at this rate (no vsync under Xvfb)
 
 
-def disabled_paths(renderer, features, program) -> list[tuple[str, str, str]]:
+class ShaderPlayground:
+    """Mixed into the App: ``app.playground``, made on first use (the first frame's status)."""
+
+    @cached_property
+    def playground(self) -> "Playground":
+        return Playground(self)
+
+
+def disabled_paths(renderer, program) -> list[tuple[str, str, str]]:
     """(what, why in a few words, why) of each fast path the renderer turns off for this program."""
     out = []
-    changed = renderer.programs.changed_in(features)
+    changed = renderer.programs.changed_in(None, program=program)
     if changed and renderer.deferred:
         out.append(("deferred shading", f"{', '.join(changed)} edited",
                     f"{', '.join(changed)} {'is' if len(changed) == 1 else 'are'} not the shipped file (the "
                     "G-buffer pass and deferred.frag light with the shipped ones)"))
-    if program is not None and renderer.filter_triangles and not renderer.programs.transforms_plainly(program):
+    if renderer.filter_triangles and not renderer.programs.transforms_plainly(program):
         out.append(("the covering filter", "own mesh.vert",
                     "mesh.vert is not a shipped vertex stage (it may move triangles the filter would drop)"))
     return out
@@ -37,9 +46,11 @@ class Playground:
         values = app.renderer.uniform_values
         values.strict = False                # a bad value is a notice, never a closed window
         values.notice = self._notice
+        app.renderer.on_new_program = self.on_new_program
         self.started = time.perf_counter()
         self.mouse = (0.0, 0.0)              # u_mouse: the last drag position, view pixels from the top left
         self.declared: dict = {}             # of the program drawn last
+        self.program = None                  # that program
         self._stash: dict = {}               # name -> (type, value) of values whose declaration went away
         self.notes: list[str] = []           # what a custom folder turns off, and why (the panel's)
         self.short_note: str | None = None   # the same, in a few words (the status bar's)
@@ -68,8 +79,10 @@ class Playground:
     def wants_frame(self) -> bool:
         return self.animating and time.perf_counter() - self.app.last_draw_at >= FRAME_INTERVAL_S
 
-    def signature(self) -> tuple:
-        """What of the built-ins changes the picture (a part of the App's render signature)."""
+    def key(self) -> tuple:
+        """The built-ins now, as far as they change the picture (a part of the App's render
+        signature, taken once a frame before the view is drawn)."""
+        self.before_frame()
         b = self.app.renderer.uniform_values.builtins
         return (b["u_time"] if self.animating else None, b["u_frame"] if "u_frame" in self.declared else None,
                 b["u_mouse"] if "u_mouse" in self.declared else None)
@@ -84,13 +97,13 @@ class Playground:
         app.renderer.uniform_values.builtins.update(
             u_time=time.perf_counter() - self.started, u_frame=app.frames, u_mouse=self.mouse)
 
-    def after_frame(self) -> None:
-        """After a draw: on a new program, carry the values over and say what it turns off."""
+    def on_new_program(self, program) -> None:
+        """A draw with another program than the last (a reload, another variant): carry the
+        values over and say what it turns off."""
         app = self.app
-        declared = app.renderer.declared_uniforms
-        if declared is self.declared:
-            return
-        before, self.declared = self.declared, declared
+        self.program = program
+        before, self.declared = self.declared, app.renderer.declared_uniforms
+        declared = self.declared
         if self.reloaded_at is not None:
             self.control_latency_s = time.perf_counter() - self.reloaded_at
             self.reloaded_at = None
@@ -102,10 +115,8 @@ class Playground:
             kept = self._stash.get(name)
             if kept is not None and kept[0] == decl.type and name not in uniforms:
                 uniforms[name] = self._stash.pop(name)[1]
-        features = next(iter(app.view.drawn_features), None) if app.view.drawn_features else None
-        program = app.renderer.programs.cached(features) if features is not None else None
-        self.custom = features is not None and bool(app.renderer.programs.changed_in(features))
-        paths = disabled_paths(app.renderer, features, program) if features is not None else []
+        self.custom = bool(app.renderer.programs.changed_in(None, program=program))
+        paths = disabled_paths(app.renderer, program)
         self.notes = [f"{what} off: {why}" for what, _, why in paths]
         self.short_note = "; ".join(f"{what} off ({brief})" for what, brief, _ in paths) or None
         for note in self.notes:
@@ -145,8 +156,7 @@ class Playground:
     def shader_files(self) -> list[str]:
         """The files of the program drawn last (the editor pane offers them), user's first."""
         app = self.app
-        features = next(iter(app.view.drawn_features), None) if app.view.drawn_features else None
-        sources = app.renderer.programs.sources_of(features) if features is not None else None
+        sources = app.renderer.programs.program_sources(self.program)
         if not sources:
             return []
         files = list(dict.fromkeys(f for source in sources for f in source.files))

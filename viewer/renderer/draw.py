@@ -88,6 +88,7 @@ class Renderer:
         # viewer makes it lenient and feeds u_time, u_frame and u_mouse.
         self.uniform_values = UniformValues(strict=True)
         self.declared_uniforms: dict = {}  # the user uniforms of the latest mesh program drawn
+        self.on_new_program = None         # on_new_program(program): a lighting program other than the last drawn
         self._meshes: dict[int, GpuMesh] = {}
         self._textures: dict[int, tuple] = {}  # id(Texture) -> (GL texture, Texture)
         self._analyses: dict[int, BackgroundAnalysis] = {}
@@ -350,10 +351,12 @@ class Renderer:
         """The program's user uniforms from the scene's [uniforms] and the built-ins
         (:class:`~viewer.user_uniforms.UniformValues`); nothing to do for the shipped ones."""
         declared = self.programs.user_uniforms(program)
-        if lighting:
-            self.declared_uniforms = declared
         if declared or scene.uniforms:
             self.uniform_values.apply(program, declared, scene, size)
+        if lighting and declared is not self.declared_uniforms:
+            self.declared_uniforms = declared
+            if self.on_new_program is not None:
+                self.on_new_program(program)
 
     def _draw_objects(self, plan: _FramePlan, size) -> None:
         ubo = self._upload(plan.data)

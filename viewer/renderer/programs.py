@@ -99,6 +99,7 @@ class ProgramCache:
         self._by_text: dict[tuple[str, str], object] = {}
         self._plain: dict[int, bool] = {}  # id(program) -> its vertex stage is in PLAIN_VERTEX_STAGES
         self._user: dict[int, dict] = {}   # id(program) -> its user uniforms (viewer/user_uniforms.py)
+        self._sources: dict[int, tuple] = {}  # id(program) -> (vertex, fragment) ShaderSource it was built from
         self.changed = changed_files(self.shader_dir)  # the folder's files that differ from the shipped ones
 
     def sources(self, features: Features, name: str = "mesh") -> tuple[ShaderSource, ShaderSource]:
@@ -139,6 +140,7 @@ class ProgramCache:
             self._by_text[text_key] = program
             self._plain[id(program)] = vertex_stage_digest(vert) in PLAIN_VERTEX_STAGES
             self._user[id(program)] = reflect(program, (vert, frag))
+            self._sources[id(program)] = (vert, frag)
         self._by_defines[key] = (program, vert, frag)
         self._by_features[(features, name)] = program
         return program
@@ -188,6 +190,7 @@ class ProgramCache:
                 del self._by_text[text_key]
                 self._plain.pop(id(program), None)
                 self._user.pop(id(program), None)
+                self._sources.pop(id(program), None)
                 released += 1
         return released
 
@@ -195,12 +198,18 @@ class ProgramCache:
         """Every shader file (includes too) of the programs in use."""
         return {f for _, v, fr in self._by_defines.values() for f in v.files + fr.files}
 
-    def changed_in(self, features: Features, name: str = "mesh") -> list[str]:
+    def program_sources(self, program) -> tuple:
+        """The (vertex, fragment) :class:`ShaderSource` ``program`` was compiled from, or ()."""
+        return self._sources.get(id(program), ())
+
+    def changed_in(self, features: Features, name: str = "mesh", program=None) -> list[str]:
         """The folder's changed files (:func:`changed_files`) that program ``name`` of ``features``
-        reads, or that deferred shading's own passes read; [] with the shipped shaders."""
+        (or the compiled ``program``) reads, or that deferred shading's own passes read; [] with
+        the shipped shaders."""
         if not self.changed:
             return []
-        sources = self.sources_of(features, name) or self.sources(features, name)
+        sources = (self.program_sources(program) if program is not None
+                   else self.sources_of(features, name) or self.sources(features, name))
         used = {os.path.basename(f) for source in sources for f in source.files}
         used.update(PROGRAMS["deferred"][:2])
         return [f for f in self.changed if f in used]
@@ -220,5 +229,6 @@ class ProgramCache:
         self._by_text.clear()
         self._plain.clear()
         self._user.clear()
+        self._sources.clear()
         self._by_defines.clear()
         self._by_features.clear()
