@@ -298,3 +298,18 @@ def test_shipped_shaders_declare_no_user_uniforms(gl_ctx, tmp_path):
         with pytest.raises(SceneError, match=r"uniforms\.u_gain: the shader declares no such uniform \(its uniforms: none\)"):
             stock.render(scene_from_dict({"render": {"size": [16, 16]}, "objects": [{"mesh": "builtin:cube"}],
                                           "uniforms": {"u_gain": 1.0}}))
+
+
+@pytest.mark.parametrize("command", ["turntable", "sweep"])
+def test_a_misspelt_option_names_the_option_in_turntables_and_sweeps(tmp_path, command):
+    folder = one_file_folder(tmp_path)
+    scene = tmp_path / "s.toml"
+    scene.write_text(scene_text("u_tint = 1.0"))
+    if command == "turntable":
+        args = ["render", str(scene), "-o", str(tmp_path / "t.gif"), "--turntable", "2"]
+    else:
+        args = ["sweep", str(scene), "--vary", "uniforms.u_tint=0.5,1", "-o", str(tmp_path / "g.png")]
+    r = run(*args, "--shader-dir", folder, "--uniform", "u_tnit=2")
+    assert r.returncode == 2
+    assert r.stderr.splitlines()[-1] == "error: --uniform u_tnit: the shader declares no such uniform (its uniforms: u_tint)"
+    assert not (tmp_path / "t.gif").exists() and not (tmp_path / "g.png").exists()

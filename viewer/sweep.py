@@ -164,9 +164,11 @@ def _label_value(value) -> str:
     return str(value)
 
 
-def render_grid(grid, size=None, reference: bool = False, progress=None, shader_dir: str | None = None) -> np.ndarray:
+def render_grid(grid, size=None, reference: bool = False, progress=None, shader_dir: str | None = None,
+                uniform_options=()) -> np.ndarray:
     """The float images of every cell: (rows, cols, H, W, 4) float32, as ``render`` gives them.
-    ``progress(label)`` is called after each cell; ``shader_dir`` as ``render --shader-dir``."""
+    ``progress(label)`` is called after each cell; ``shader_dir`` as ``render --shader-dir``;
+    ``uniform_options``: the names given as --uniform (their errors name the option)."""
     first = grid[0][0]
     width, height = tuple(size or first.render.size)
     out = np.empty((len(grid), len(grid[0]), height, width, 4), dtype=np.float32)
@@ -182,6 +184,7 @@ def render_grid(grid, size=None, reference: bool = False, progress=None, shader_
     from .renderer import HeadlessRenderer
 
     with HeadlessRenderer(shader_dir=shader_dir) as renderer:
+        renderer.renderer.uniform_values.option_names = set(uniform_options)
         for i, j in cells:
             renderer.render(grid[i][j], size=(width, height), out=out[i, j])
             if progress:
@@ -277,7 +280,7 @@ def run(args, size) -> int:
         raise ViewerError(f"--shader-dir {shader_dir}: not a directory")
     count = len(grid) * len(grid[0])
     with Progress(count, "sweep") as bar:
-        images = render_grid(grid, size, args.reference, bar.step, shader_dir)
+        images = render_grid(grid, size, args.reference, bar.step, shader_dir, set(overrides) - varied)
     picture = grid_picture(images, variations, exposure, args.tonemap)
     _atomic_write(args.output, lambda fh: picture.save(fh, format="PNG"))
     if args.npy:

@@ -47,10 +47,11 @@ def turntable_cameras(camera: Camera, count: int) -> list[Camera]:
 
 
 def render_turntable(scene, count: int, size=None, features=None, reference: bool = False,
-                     shader_dir: str | None = None, on_frame=None, renderer=None) -> None:
+                     shader_dir: str | None = None, on_frame=None, renderer=None, uniform_options=()) -> None:
     """Render the N frames; ``on_frame(k, image)`` receives each (H, W, 4) float32 frame as
     ``render`` gives it (the image may be reused for the next frame). ``renderer``: a
-    HeadlessRenderer to draw with (default: one made for the turntable)."""
+    HeadlessRenderer to draw with (default: one made for the turntable); ``uniform_options``: the
+    user uniforms given as --uniform (their errors name the option)."""
     size = tuple(size or scene.render.size)
     cameras = turntable_cameras(scene.camera, count)
     if reference:
@@ -67,6 +68,7 @@ def render_turntable(scene, count: int, size=None, features=None, reference: boo
             on_frame(k, renderer.render(scene, size=size, features=features, camera=camera, out=frame))
         return
     with HeadlessRenderer(shader_dir=shader_dir) as own:
+        own.renderer.uniform_values.option_names = set(uniform_options)
         render_turntable(scene, count, size, features, on_frame=on_frame, renderer=own)
 
 
@@ -89,7 +91,8 @@ def run(args, scene, features, shader_dir) -> int:
                 floats[k] = image
             bar.step(f"frame {k + 1}")
 
-        render_turntable(scene, count, size, features, args.reference, shader_dir, keep)
+        render_turntable(scene, count, size, features, args.reference, shader_dir, keep,
+                         uniform_options=[text.partition("=")[0].strip() for text in args.uniform])
     write(pixels)
     if args.npy:
         write_npy(args.npy, floats)
