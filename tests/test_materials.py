@@ -17,9 +17,9 @@ from material_fixtures import (coloured_ply, scene_dict, textured_glb, three_gro
 import viewer
 from viewer import reference
 from viewer.features import derive_features
-from viewer.materials import metallic_roughness_material, parse_mtl
+from viewer.io.materials import metallic_roughness_material, parse_mtl
 from viewer.reference.texture import sample_bilinear
-from viewer.textures import MAX_TEXTURE_SIDE, load_texture, srgb_to_linear
+from viewer.io.textures import MAX_TEXTURE_SIDE, load_texture, srgb_to_linear
 
 
 def load(folder, mesh, **kw):
@@ -238,7 +238,7 @@ def test_glsl_sampling_equals_the_numpy_twin(gl_ctx, tmp_path, shape):
     and negative uv. Both compute t = fract(uv) size - 0.5 and two lerps; in float32 the GPU's t is
     off by ~size * 2^-24 and each lerp rounds once, so 4 size 2^-23 covers it (texels are in [0, 1])."""
     from viewer import resources
-    from viewer.shaders import ShaderSource, compile_program
+    from viewer.renderer.glsl import ShaderSource, compile_program
 
     rng = np.random.default_rng(11)
     h, w = shape

@@ -1,12 +1,12 @@
-"""The C passes (viewer/_mesh_kernels/) against their definitions written in NumPy here."""
+"""The C passes (viewer/mesh/_mesh_kernels/) against their definitions written in NumPy here."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from viewer import mesh_analysis, meshes
-from viewer.bench.bigmesh import torus_arrays
+from viewer.mesh import analysis as mesh_analysis, meshes
+from viewer.bench.speed.bigmesh import torus_arrays
 
 
 def _normals_by_definition(positions, faces, weld):
@@ -180,7 +180,7 @@ def test_mutated_obj_text_loads_or_is_refused(tmp_path, data):
 @MUTATIONS
 @given(st.data())
 def test_mutated_binary_ply_loads_or_is_refused(tmp_path, data):
-    from viewer.mesh_readers import write_binary_ply
+    from viewer.io.mesh_readers import write_binary_ply
 
     positions, faces = torus_arrays(6, 4)
     path = tmp_path / "m.ply"

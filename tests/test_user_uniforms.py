@@ -1,5 +1,5 @@
 """User uniforms and one-file shader folders, headless: the shader writer's playground
-(viewer/user_uniforms.py, renderer/programs.py program_sources, `shaders --eject`)."""
+(viewer/renderer/user_uniforms.py, renderer/programs.py program_sources, `shaders --eject`)."""
 
 from __future__ import annotations
 

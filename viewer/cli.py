@@ -92,7 +92,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _sweep_arguments(parser) -> None:
-    from .sweep import add_arguments
+    from .figures.sweep import add_arguments
 
     add_arguments(parser)
     parser.add_argument("--size", type=_size, help="cell size WxH (default: the scene's)")
@@ -131,11 +131,11 @@ def _small_pages_for_new_arrays() -> None:
 def cmd_render(args) -> int:
     _small_pages_for_new_arrays()
     from .features import derive_features
-    from .imageio import image_writer, write_npy
+    from .io.images import image_writer, write_npy
     from .inputs import as_scene
     from .tonemap import check_exposure
 
-    from .user_uniforms import apply_overrides
+    from .renderer.user_uniforms import apply_overrides
 
     scene = as_scene(args.scene, args.size)  # a scene file, or a mesh file with its own materials
     shader_dir = _check_shader_dir(args.shader_dir)
@@ -150,7 +150,7 @@ def cmd_render(args) -> int:
     if args.reference:
         features = features.with_(uber=False)
     if args.turntable is not None:
-        from .turntable import run
+        from .figures.turntable import run
 
         return run(args, scene, features, shader_dir)
     write = image_writer(args.output, args.exposure, args.tonemap)
@@ -207,7 +207,7 @@ def cmd_view(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .sweep import run
+    from .figures.sweep import run
 
     return run(args, args.size)
 

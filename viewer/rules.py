@@ -1,5 +1,5 @@
 """The rulebook for values: one function per kind of field, shared by the scene loader
-(:mod:`viewer.scene`) and the viewer's controls (:mod:`viewer.app.state`), so both accept
+(:mod:`viewer.scene`) and the viewer's controls (:mod:`viewer.app.controls`), so both accept
 and refuse the same values with the same words and limits.
 
 A rule returns the value as the scene stores it (floats, tuples) or raises
@@ -115,3 +115,26 @@ def intensity(value) -> float:
 
 def direction(value) -> tuple[float, float, float]:
     return vector(value, 3, nonzero=True)
+
+
+MAX_UNIFORM_COMPONENTS = 16   # a mat4: the longest list a [uniforms] value may be
+
+
+def uniform_name(name) -> str:
+    """A user uniform's name ([uniforms], --uniform): a GLSL identifier not starting gl_."""
+    if not (isinstance(name, str) and name.isidentifier() and name.isascii()) or name.startswith("gl_"):
+        raise RuleError("is not a GLSL uniform name (letters, digits and _, not starting gl_)")
+    return name
+
+
+def uniform_value(value):
+    """A user uniform's value as written: a finite number, true/false, or a list of 2 to 16
+    numbers (a vector, a matrix) or booleans; which of them the shader needs is checked
+    against its declaration when it draws (viewer/renderer/user_uniforms.py)."""
+    if isinstance(value, bool) or (_is_number(value) and math.isfinite(value)):
+        return value
+    if isinstance(value, (list, tuple)) and 2 <= len(value) <= MAX_UNIFORM_COMPONENTS:
+        if all(_is_number(x) and math.isfinite(x) for x in value) or all(isinstance(x, bool) for x in value):
+            return list(value)
+    raise RuleError("must be a finite number, true/false, or a list of 2 to "
+                    f"{MAX_UNIFORM_COMPONENTS} numbers (a vector), got {describe(value)}")

@@ -16,10 +16,10 @@ import numpy as np
 
 from . import rules, transforms
 from .errors import MeshError, SceneError
-from .meshes import Mesh, load_mesh, resolve_mesh_path
+from .mesh.meshes import Mesh, load_mesh, resolve_mesh_path
 from .surface import Material, Part
 from .table_reader import TableReader
-from .textures import WARNING_CONTEXT
+from .io.textures import WARNING_CONTEXT
 
 SPECULAR_MODELS = ("phong", "blinn")
 SHADING_MODES = ("fragment", "vertex")
@@ -188,7 +188,7 @@ class Scene:
     ambient: RGB = (0.05, 0.05, 0.05)
     eye_attenuation: Attenuation = field(default_factory=Attenuation)
     lights: list[Light] = field(default_factory=lambda: [Light()])
-    # [uniforms]: a custom shader's user uniforms, name -> value as written (viewer/user_uniforms.py)
+    # [uniforms]: a custom shader's user uniforms, name -> value as written (viewer/renderer/user_uniforms.py)
     uniforms: dict = field(default_factory=dict)
     # Where the scene came from: not part of what it is (equality ignores them).
     path: str | None = field(default=None, compare=False)
@@ -282,6 +282,14 @@ def _read_light(r: TableReader) -> Light:
                  enabled=r.boolean("enabled", True))
 
 
+def _read_uniforms(r: TableReader) -> dict:
+    """[uniforms]: a custom shader's user uniforms, name -> value as written (checked against
+    the program's declarations when it draws: viewer/renderer/user_uniforms.py)."""
+    for key in r.table:
+        r.rule(key, lambda _: rules.uniform_name(key), None)
+    return {key: r.rule(key, rules.uniform_value, None) for key in r.table}
+
+
 def _read_material(r: TableReader) -> Material:
     r.check_keys({"ka", "kd", "ks", "shininess"})
     return Material(ka=r.color("ka", 1.0), kd=r.color("kd", 0.8), ks=r.color("ks", 0.5),
@@ -330,7 +338,7 @@ def mesh_field_error(exc: MeshError, file: str | None, field: str) -> SceneError
 def resolve_geometry(obj: SceneObject, base_dir: str, where: str | None = None) -> None:
     """Load ``obj.mesh`` into ``obj.geometry`` (and, with ``materials = "file"``, its parts)."""
     if obj.materials == "file" and not obj.mesh.startswith("builtin:"):
-        from .materials import load_file_parts  # (and the OBJ/MTL readers) only where a file's materials are used
+        from .io.materials import load_file_parts  # (and the OBJ/MTL readers) only where a file's materials are used
 
         obj.geometry, obj.parts = load_file_parts(obj.mesh, base_dir, obj.smooth, where)
     else:
@@ -369,9 +377,7 @@ def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, lo
         top.fail("objects", "must be a non-empty array of tables ([[objects]])")
     objects = [_read_object(TableReader(file, t, f"objects[{i}]"), base_dir, file, load_meshes)
                for i, t in enumerate(objects_data)]
-    from .user_uniforms import read_table
-
-    uniforms = read_table(top.sub("uniforms"))
+    uniforms = _read_uniforms(top.sub("uniforms"))
     return Scene(objects=objects, render=render, camera=camera, ambient=ambient,
                  eye_attenuation=eye_attenuation, lights=lights, uniforms=uniforms, path=file)
 

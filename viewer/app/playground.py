@@ -1,6 +1,6 @@
 """The shader writer's side of the viewer: the user uniforms' values between reloads, the
 built-ins (``u_time``, ``u_frame``, ``u_mouse``), what a custom shader folder turns off,
-and the notices about them. GL-free; the panel section is :mod:`viewer.app.uniform_panel`.
+and the notices about them. GL-free; the panel section is :mod:`viewer.app.ui.uniform_panel`.
 
 Values live in ``scene.uniforms`` (so undo, redo, the title's ``*`` and save cover them);
 after a relink a value whose declaration changed type, or went away, leaves the scene and
@@ -13,7 +13,7 @@ import os
 import time
 from functools import cached_property
 
-from ..user_uniforms import gl_value
+from ..renderer.user_uniforms import gl_value
 
 FRAME_INTERVAL_S = 1.0 / 60.0   # u_time animates at most at this rate (no vsync under Xvfb)
 
@@ -141,7 +141,7 @@ class Playground:
 
     def value(self, name: str):
         """The value the shader gets now (the scene's, else the built-in's, else the default)."""
-        from ..user_uniforms import as_written
+        from ..renderer.user_uniforms import as_written
 
         decl = self.declared[name]
         if name in self.app.scene.uniforms:

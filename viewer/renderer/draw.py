@@ -16,7 +16,7 @@ from . import analysis_policy
 from .coverage import drawn_triangles
 from .gpu_mesh import UPLOAD_STEP_BYTES, BackgroundAnalysis, GpuMesh
 from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
-from ..user_uniforms import UniformValues
+from .user_uniforms import UniformValues
 from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, materials_dtype, object_dtype,
                        pack_frame, pack_objects, padded)
 
@@ -194,7 +194,7 @@ class Renderer:
         self._release_textures()
 
     def gl_texture(self, texture):
-        """The RGBA32F GL texture of a :class:`~viewer.textures.Texture` (None: one white
+        """The RGBA32F GL texture of a :class:`~viewer.io.textures.Texture` (None: one white
         texel), made once. shaders/texture.glsl reads it with texelFetch: no GL filtering."""
         key = id(texture)
         hit = self._textures.get(key)
@@ -349,7 +349,7 @@ class Renderer:
 
     def _set_user_uniforms(self, program, scene: Scene, size, lighting: bool) -> None:
         """The program's user uniforms from the scene's [uniforms] and the built-ins
-        (:class:`~viewer.user_uniforms.UniformValues`); nothing to do for the shipped ones."""
+        (:class:`~viewer.renderer.user_uniforms.UniformValues`); nothing to do for the shipped ones."""
         declared = self.programs.user_uniforms(program)
         if declared or scene.uniforms:
             self.uniform_values.apply(program, declared, scene, size)

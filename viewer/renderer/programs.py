@@ -11,9 +11,9 @@ import os
 
 from .. import resources
 from ..features import Features
-from ..shaders import ShaderSource, compile_program
-from ..textures import MAP_NAMES
-from ..user_uniforms import reflect
+from .glsl import ShaderSource, compile_program
+from ..io.textures import MAP_NAMES
+from .user_uniforms import reflect
 from .coverage import PLAIN_VERTEX_STAGES, vertex_stage_digest
 from .uniforms import capacity_defines
 
@@ -98,7 +98,7 @@ class ProgramCache:
         self._by_defines: dict[tuple, tuple] = {}
         self._by_text: dict[tuple[str, str], object] = {}
         self._plain: dict[int, bool] = {}  # id(program) -> its vertex stage is in PLAIN_VERTEX_STAGES
-        self._user: dict[int, dict] = {}   # id(program) -> its user uniforms (viewer/user_uniforms.py)
+        self._user: dict[int, dict] = {}   # id(program) -> its user uniforms (viewer/renderer/user_uniforms.py)
         self._sources: dict[int, tuple] = {}  # id(program) -> (vertex, fragment) ShaderSource it was built from
         self.changed = changed_files(self.shader_dir)  # the folder's files that differ from the shipped ones
 
@@ -151,7 +151,7 @@ class ProgramCache:
         return self._plain.get(id(program), False)
 
     def user_uniforms(self, program) -> dict:
-        """name -> :class:`~viewer.user_uniforms.Declared` of ``program``'s user uniforms."""
+        """name -> :class:`~viewer.renderer.user_uniforms.Declared` of ``program``'s user uniforms."""
         return self._user.get(id(program), {})
 
     def cached(self, features: Features, name: str = "mesh"):
