@@ -119,12 +119,14 @@ def _split_names(text: str) -> list[str]:
 
 
 def reflect(program, sources) -> dict[str, Declared]:
-    """The user uniforms of ``program`` (active, not samplers), in name order."""
+    """The user uniforms of ``program`` (active, not samplers), in the order the files declare
+    them (the main file's first: its controls read as the shader does)."""
     import moderngl
 
     declarations = source_declarations(sources)
+    order = {name: i for i, name in enumerate(declarations)}
     out = {}
-    for name in sorted(program):
+    for name in sorted(program, key=lambda n: (order.get(n, len(order)), n)):
         member = program[name]
         if not isinstance(member, moderngl.Uniform) or member.gl_type not in GL_TYPES or name.startswith("gl_"):
             continue
