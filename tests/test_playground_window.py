@@ -208,3 +208,19 @@ def test_an_error_typed_in_the_editor_pane_is_marked_at_its_line_and_the_picture
     assert pane.marked == [line]
     assert f"mesh.frag:{line}: " in log.getvalue()
     np.testing.assert_array_equal(app.view_image(), good)               # the last good picture stays
+
+
+def test_u_mouse_is_the_last_drag_position_in_view_pixels(bench, tmp_path):
+    frag_text = with_factor("uniform vec2 u_mouse;", "1.0").replace(
+        "frag_color = vec4(shade_surface(v_position, n) * 1.0, 1.0);", "frag_color = vec4(u_mouse / 1024.0, 0.0, 1.0);")
+    app, _, _, _ = open_playground(bench, tmp_path, frag_text)
+    x0, y0, x1, y1 = app.layout.view_window_rect
+    start, end = ((x0 + x1) / 2, (y0 + y1) / 2), ((x0 + x1) / 2 + 40, (y0 + y1) / 2 + 24)
+    bench.drag(start, end)
+    bench.pump(2)
+    expected = tuple(float(v) for v in app.to_pixels(*end))
+    assert app.playground.mouse == expected
+    image = app.view_image()
+    lit = image[..., 3] == 1.0
+    assert lit.any()
+    np.testing.assert_array_equal(image[lit][:, :2], np.broadcast_to(np.array(expected, "f4") / 1024.0, (lit.sum(), 2)))

@@ -59,6 +59,7 @@ class Playground:
         self.control_latency_s: float | None = None   # that reload -> the frame showing its new controls
         self._seen_reload: float | None = None
         self._printed: set[str] = set()
+        self._shape = None
 
     def _notice(self, text: str) -> None:
         print(text, file=self.app.log)
@@ -123,7 +124,10 @@ class Playground:
             if note not in self._printed:
                 self._printed.add(note)
                 print(f"note: {note}", file=app.log)
-        app._dirty = True
+        shape = (tuple((n, d.type, d.hints) for n, d in declared.items()), tuple(self.notes))
+        if shape != self._shape:  # another variant of the same files (split view, prewarming) changes nothing
+            self._shape = shape
+            app._dirty = True  # the panel shows the new controls on the next frame
 
     def set_value(self, name: str, value) -> bool:
         """A control's new value (as a scene file writes it) into the scene."""
