@@ -313,3 +313,33 @@ def test_a_misspelt_option_names_the_option_in_turntables_and_sweeps(tmp_path, c
     assert r.returncode == 2
     assert r.stderr.splitlines()[-1] == "error: --uniform u_tnit: the shader declares no such uniform (its uniforms: u_tint)"
     assert not (tmp_path / "t.gif").exists() and not (tmp_path / "g.png").exists()
+
+
+def test_the_editor_pane_saves_a_shipped_file_into_the_folder_and_never_the_shipped_one(tmp_path):
+    """The pane's Ctrl+S (viewer/app/ui/editor_pane.py), without a window: the user's file is
+    written in place, atomically, keeping its mode; a shipped file goes into the --shader-dir
+    under its name; with no --shader-dir nothing is written."""
+    from imgui_bundle import imgui
+
+    from viewer.app.ui.editor_pane import EditorPane
+
+    pane = EditorPane(imgui)
+    shipped_lighting = os.path.join(resources.shader_dir(), "lighting.glsl")
+    before = shipped("lighting.glsl")
+    pane.show(shipped_lighting)
+    assert not pane.modified and pane.text == before
+    pane.editor.set_text(before + "// mine\n")
+    assert pane.modified
+    assert pane.save(None) is None and "read-only" in pane.last_save
+    assert shipped("lighting.glsl") == before
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    written = pane.save(str(folder))
+    assert written == str(folder / "lighting.glsl") and pane.path == written and not pane.modified
+    assert (folder / "lighting.glsl").read_text() == before + "// mine\n"
+    assert shipped("lighting.glsl") == before
+    os.chmod(written, 0o640)
+    pane.editor.set_text(before)
+    assert pane.save(str(folder)) == written
+    assert (folder / "lighting.glsl").read_text() == before and os.stat(written).st_mode & 0o777 == 0o640
+    assert sorted(os.listdir(folder)) == ["lighting.glsl"]  # no temporary left behind

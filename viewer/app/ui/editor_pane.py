@@ -119,14 +119,18 @@ class EditorPane:
         files = app.playground.shader_files()
         if self.path is None and files:
             self.show(files[0])
-        if self.path is not None and not self.modified:
+        changed_on_disk = False
+        if self.path is not None:
             try:
                 with open(self.path, encoding="utf-8", newline="") as fh:
                     on_disk = fh.read()
             except OSError:
                 on_disk = self.disk_text
-            if on_disk != self.disk_text:  # edited elsewhere: show what the file holds now
-                self._read()
+            if on_disk != self.disk_text:
+                if self.modified:
+                    changed_on_disk = True  # edited here and elsewhere: say so, keep the pane's text
+                else:
+                    self._read()  # edited elsewhere: show what the file holds now
         x0, y0, x1, y1 = app.layout.view_window_rect
         width = (x1 - x0) * PANE_SHARE
         imgui.set_next_window_pos((x1 - width, y0), imgui.Cond_.first_use_ever)
@@ -156,6 +160,8 @@ class EditorPane:
             imgui.text_colored(DIM, f"shipped file: Ctrl+S saves it into {user_dir}")
         else:
             imgui.text_colored(DIM, "Ctrl+S saves; the viewer reloads it")
+        if changed_on_disk:
+            imgui.text_colored(ERROR_RED, "the file changed on disk since: Ctrl+S here overwrites that edit")
         self._mark_errors(app.reloader.errors)
         for line in self.marked[:3]:
             message = next((m for p, n, m in app.reloader.errors if n == line and self._same(p)), "")
