@@ -343,3 +343,26 @@ def test_the_editor_pane_saves_a_shipped_file_into_the_folder_and_never_the_ship
     assert pane.save(str(folder)) == written
     assert (folder / "lighting.glsl").read_text() == before and os.stat(written).st_mode & 0o777 == 0o640
     assert sorted(os.listdir(folder)) == ["lighting.glsl"]  # no temporary left behind
+
+
+def test_what_a_custom_folder_turns_off_is_named_with_why(gl_ctx, tmp_path):
+    from viewer import load_scene
+    from viewer.app.playground import disabled_paths
+    from viewer.features import derive_features
+
+    scene = load_scene(DEFAULT)
+    features = derive_features(scene)
+    # mesh.vert includes lighting.glsl (Gouraud): an edit there is an edit of the vertex stage too
+    cases = {"mesh.vert": ["deferred shading", "the covering filter"],
+             "lighting.glsl": ["deferred shading", "the covering filter"], "flat.frag": []}
+    for name, expected in cases.items():
+        folder = tmp_path / name.replace(".", "_")
+        folder.mkdir()
+        (folder / name).write_text(shipped(name) + "\n// edited\n")
+        with HeadlessRenderer(ctx=gl_ctx, shader_dir=str(folder)) as mine:
+            program = mine.renderer.programs.get(features)
+            paths = disabled_paths(mine.renderer, program)
+            assert [what for what, _, _ in paths] == expected, name
+            assert all(brief == f"{name} edited" for _, brief, _ in paths)
+    with HeadlessRenderer(ctx=gl_ctx) as stock:
+        assert disabled_paths(stock.renderer, stock.renderer.programs.get(features)) == []

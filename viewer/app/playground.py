@@ -35,8 +35,11 @@ def disabled_paths(renderer, program) -> list[tuple[str, str, str]]:
                     f"{', '.join(changed)} {'is' if len(changed) == 1 else 'are'} not the shipped file (the "
                     "G-buffer pass and deferred.frag light with the shipped ones)"))
     if renderer.filter_triangles and not renderer.programs.transforms_plainly(program):
-        out.append(("the covering filter", "own mesh.vert",
-                    "mesh.vert is not a shipped vertex stage (it may move triangles the filter would drop)"))
+        sources = renderer.programs.program_sources(program)
+        vertex_files = {os.path.basename(f) for f in sources[0].files} if sources else set()
+        edited = ", ".join(f for f in renderer.programs.changed if f in vertex_files) or "mesh.vert"
+        out.append(("the covering filter", f"{edited} edited",
+                    f"the vertex stage ({edited}) is not a shipped one: it may move triangles the filter would drop"))
     return out
 
 
