@@ -101,12 +101,22 @@ class Playground:
         app.renderer.uniform_values.builtins.update(
             u_time=time.perf_counter() - self.started, u_frame=app.frames, u_mouse=self.mouse)
 
+    def refresh(self) -> "Playground":
+        """Before the panel is laid out: a program compiled by this frame's reload is taken up
+        now (its controls in this frame, not the next), though it is first drawn after."""
+        app = self.app
+        program = app.renderer.programs.cached(app.features())
+        if program is not None and program is not self.program:
+            app.renderer.declared_uniforms = app.renderer.programs.user_uniforms(program)
+            self.on_new_program(program)
+        return self
+
     def on_new_program(self, program) -> None:
         """A draw with another program than the last (a reload, another variant): carry the
         values over and say what it turns off."""
         app = self.app
         self.program = program
-        before, self.declared = self.declared, app.renderer.declared_uniforms
+        before, self.declared = self.declared, app.renderer.programs.user_uniforms(program)
         declared = self.declared
         if self.reloaded_at is not None:
             self.control_latency_s = time.perf_counter() - self.reloaded_at

@@ -112,7 +112,7 @@ def build_status(app) -> StatusView:
         loading=app.load_job.path if app.load_job is not None else None,
         loading_stage=app.load_job.stage if app.load_job is not None else "",
         loading_fraction=app.load_job.fraction if app.load_job is not None else 0.0,
-        simplified=app.drawn_simplified, shader_note=app.playground.short_note,
+        simplified=app.drawn_simplified, shader_note=app.playground.refresh().short_note,
         custom_shader=app.playground.custom,
         error_progress=job.progress if job is not None and not job.done else None,
         error_stats=app.errors.stats() if app.errors.shows(app.signature) else None)
