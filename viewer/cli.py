@@ -44,7 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     view = sub.add_parser("view", help="open the interactive viewer (the default command)")
     view.add_argument("scene", nargs="?", help="scene file (default: the shipped default scene)")
-    view.add_argument("--shader-dir", help="load and hot-reload shaders from this folder")
+    view.add_argument("--shader-dir",
+                      help="load and hot-reload shaders from this folder (the files it lacks: the shipped ones)")
     view.add_argument("--size", type=_size, help="window size WxH")
 
     render = sub.add_parser("render", help="render a scene or mesh headless (EGL): PNG, EXR, or an animation with --turntable")
