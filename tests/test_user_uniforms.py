@@ -88,12 +88,10 @@ def test_a_changed_lighting_file_turns_off_deferred_shading(gl_ctx, tmp_path):
     scene = load_scene(DEFAULT)
     features = derive_features(scene)
     folder = one_file_folder(tmp_path, "lighting.glsl", shipped("lighting.glsl") + "\n// edited\n")
-    with HeadlessRenderer(ctx=gl_ctx, shader_dir=folder) as mine:
-        mine.renderer.deferred = True
+    with HeadlessRenderer(ctx=gl_ctx, shader_dir=folder) as mine, mine.renderer.using(deferred=True):
         assert mine.renderer.programs.changed_in(features) == ["lighting.glsl"]
         assert not mine.renderer.deferrable(scene, features, (160, 120))
-    with HeadlessRenderer(ctx=gl_ctx) as stock:
-        stock.renderer.deferred = True
+    with HeadlessRenderer(ctx=gl_ctx) as stock, stock.renderer.using(deferred=True):
         assert stock.renderer.deferrable(scene, features, (160, 120))
 
 

@@ -30,11 +30,11 @@ def disabled_paths(renderer, program) -> list[tuple[str, str, str]]:
     """(what, why in a few words, why) of each fast path the renderer turns off for this program."""
     out = []
     changed = renderer.programs.changed_in(None, program=program)
-    if changed and renderer.deferred:
+    if changed and renderer.policy.deferred:
         out.append(("deferred shading", f"{', '.join(changed)} edited",
                     f"{', '.join(changed)} {'is' if len(changed) == 1 else 'are'} not the shipped file (the "
                     "G-buffer pass and deferred.frag light with the shipped ones)"))
-    if renderer.filter_triangles and not renderer.programs.transforms_plainly(program):
+    if renderer.policy.filter_triangles and not renderer.programs.transforms_plainly(program):
         sources = renderer.programs.program_sources(program)
         vertex_files = {os.path.basename(f) for f in sources[0].files} if sources else set()
         edited = ", ".join(f for f in renderer.programs.changed if f in vertex_files) or "mesh.vert"
