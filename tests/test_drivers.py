@@ -9,6 +9,7 @@ import re
 import subprocess
 import sys
 
+import numpy as np
 from conftest import DEFAULT_DRIVERS, ROOT, SCENES, scene_id, shipped_scenes
 
 DEFAULT = os.path.join(SCENES, "default.toml")
@@ -72,11 +73,53 @@ def test_render_info_names_the_renderer_in_one_line(tmp_path):
         assert r.returncode == 0 and r.stderr == "", r.stderr
         lines = r.stdout.splitlines()
         assert len(lines) == 1 and re.fullmatch(rf"renderer: {renderer}\b.* \| OpenGL \d\.\d.* \| .+", lines[0]), lines
+        assert re.search(r" \| backend: egl \| policy: software$", lines[0]), lines
         assert png.stat().st_size > 0
         png.unlink()
     r = python(*base, env=clean_env(VIEWER_GL_DRIVER="glide"))
     assert r.returncode == 2 and not png.exists()
     assert r.stderr == "error: VIEWER_GL_DRIVER: unknown OpenGL driver 'glide' (choose auto, llvmpipe, softpipe)\n"
+
+
+NO_EGL = {"GLCONTEXT_LINUX_LIBEGL": "/nonexistent/libEGL.so.1"}   # glcontext's egl backend reads it
+
+
+def test_without_egl_render_takes_the_display_and_draws_the_egl_frame(tmp_path):
+    # The same llvmpipe (and softpipe) draws through EGL and through GLX on an Xvfb display, so
+    # the frames are compared bit for bit; only the context backend differs.
+    from viewer.xvfb import private_display
+
+    with private_display() as display:
+        for driver in ("llvmpipe", "softpipe"):
+            frames = {}
+            for backend, extra in (("egl", {}), ("glx", NO_EGL)):
+                npy = tmp_path / f"{driver}-{backend}.npy"
+                r = python("-m", "viewer", "render", DEFAULT, "-o", str(tmp_path / "x.png"), "--npy", str(npy),
+                           "--size", "96x72", "--driver", driver, "--info",
+                           env=clean_env(DISPLAY=display, **extra))
+                assert r.returncode == 0 and r.stderr == "", r.stderr
+                assert re.fullmatch(rf"renderer: {driver}\b.* \| backend: {backend} \| policy: software",
+                                    r.stdout.strip()), r.stdout
+                frames[backend] = np.load(npy)
+            assert frames["egl"][..., 3].any()            # the object is drawn
+            assert np.array_equal(frames["egl"], frames["glx"]), driver
+
+
+def test_with_no_backend_the_error_names_each_one_tried(tmp_path):
+    png = tmp_path / "x.png"
+    r = python("-m", "viewer", "render", DEFAULT, "-o", str(png), "--size", "32x24", env=clean_env(**NO_EGL))
+    assert r.returncode == 2 and not png.exists()
+    assert r.stderr == ("error: cannot create a headless OpenGL context (tried EGL: /nonexistent/libEGL.so.1 not "
+                        "loaded; GLX: no X display (DISPLAY is not set)); install Mesa's EGL and GL drivers "
+                        "(Debian: apt-get install libegl1 libgl1-mesa-dri)\n"), r.stderr
+
+
+def test_headless_backends_are_tried_egl_first_then_the_platforms_own():
+    from viewer.context import headless_backends
+
+    assert headless_backends("Linux") == ["egl", "glx"]
+    assert headless_backends("Darwin") == ["egl", "cgl"]
+    assert headless_backends("Windows") == ["egl", "wgl"]
 
 
 def test_every_shipped_scene_and_hard_case_runs_on_every_driver():
@@ -132,3 +175,77 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+# -- OpenGL 4.1 core, all macOS offers: Mesa told to offer no more (read when a context is made) ------
+
+GL41 = {"MESA_GL_VERSION_OVERRIDE": "4.1", "MESA_GLSL_VERSION_OVERRIDE": "410"}
+
+SHIPPED_FRAMES = r"""
+import sys
+import numpy as np
+from viewer.context import create_headless_context
+from viewer.errors import ContextError
+from viewer.renderer import HeadlessRenderer
+from viewer.scene import load_scene
+ctx = create_headless_context(require=int(sys.argv[2]))
+frames = {}
+with HeadlessRenderer(ctx=ctx) as r:
+    for path in sys.argv[3:]:
+        frames[path] = r.render(load_scene(path), size=(128, 96))
+        assert ctx.error == "GL_NO_ERROR", (path, ctx.error)
+np.savez(sys.argv[1], **{str(i): frames[p] for i, p in enumerate(sys.argv[3:])})
+print(ctx.version_code)
+try:
+    create_headless_context(require=ctx.version_code + 10)
+except ContextError as exc:
+    print(exc)
+"""
+
+
+def test_every_shipped_scene_renders_under_gl_4_1_core_as_under_4_5(tmp_path):
+    # The shaders are GLSL 3.30 and the renderer calls nothing past GL 3.3 (docs/drivers.md has
+    # the audit), so llvmpipe draws the same frames whatever version it is told to offer.
+    scenes = shipped_scenes()
+    versions = {}
+    for label, extra, require in (("4.5", {}, "330"), ("4.1", GL41, "410")):
+        r = python("-c", SHIPPED_FRAMES, str(tmp_path / f"{label}.npz"), require, *scenes, env=clean_env(**extra))
+        assert r.returncode == 0, r.stderr[-3000:]
+        versions[label] = r.stdout.splitlines()
+    assert versions["4.5"][0] == "450" and versions["4.1"][0] == "410"
+    # asked for more than it offers, each backend refuses (GLX: no display in this environment)
+    assert re.fullmatch(r"no OpenGL 4\.2 core context \(tried EGL: .*eglCreateContext.*; GLX: no X display "
+                        r"\(DISPLAY is not set\)\); OpenGL 4\.2 or newer is required", versions["4.1"][1]), versions
+    full, core41 = np.load(tmp_path / "4.5.npz"), np.load(tmp_path / "4.1.npz")
+    for i, path in enumerate(scenes):
+        assert full[str(i)][..., 3].any(), path
+        assert np.array_equal(full[str(i)], core41[str(i)]), path
+
+
+VIEWER_WINDOW = r"""
+import sys
+import numpy as np
+sys.path.insert(0, "tests")
+from app_harness import session
+import viewer
+with session((640, 480)) as s:
+    app = s.open(viewer.load_scene(sys.argv[2]), frames=6)
+    assert app.ctx.error == "GL_NO_ERROR", app.ctx.error
+    np.save(sys.argv[1], s.screen())
+    print(app.ctx.version_code, int(app.panel.rects["status"][1]))
+"""
+
+
+def test_the_viewer_opens_under_gl_4_1_core_and_shows_what_4_5_shows(tmp_path):
+    screens, tops = {}, {}
+    for label, extra in (("4.5", {}), ("4.1", GL41)):
+        r = python("-c", VIEWER_WINDOW, str(tmp_path / f"{label}.npy"), DEFAULT, env=clean_env(**extra))
+        assert r.returncode == 0, r.stderr[-3000:]
+        version, tops[label] = map(int, r.stdout.split())
+        assert version == int(label.replace(".", "")) * 10
+        screens[label] = np.load(tmp_path / f"{label}.npy")
+    top = tops["4.5"]
+    assert tops["4.1"] == top and 0 < top < 480
+    # the panel and the 3D view, pixel for pixel; below them the status bar shows measured times
+    assert np.array_equal(screens["4.5"][:top], screens["4.1"][:top])
+    assert (screens["4.1"][:top].astype(int).sum(axis=2) > 200).sum() > 10_000  # the scene and panel are drawn
