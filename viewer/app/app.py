@@ -26,7 +26,7 @@ from ..renderer import Renderer, choose_policy
 from ..scene import Scene
 from .document.watch import FileWatcher
 from .gl import overlays
-from . import controls as S
+from . import controls as S, playground
 from .camera import OrbitCamera, framed_for_view, scene_bounds
 from .document.capture import Screenshots
 from .errorview.controller import ErrorViewController
@@ -49,7 +49,7 @@ from .document.editing import SceneEditing
 REDRAW_AFTER_INPUT_S = 0.25    # imgui animates hover and active states for a moment after input
 
 
-class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening):
+class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, playground.ShaderPlayground):
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
@@ -266,14 +266,14 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening):
         return (self._dirty or self.options.continuous or now < self._redraw_until or self.drag is not None
                 or self.light_drag is not None or self.timer.unread
                 or self.errors.running or (settle is not None and now >= settle)
-                or (self.panel is not None and self.panel.input_pending)
+                or (self.panel is not None and self.panel.input_pending) or self.playground.wants_frame()
                 or self.load_needs_frame() or self.drawn_simplified is not None
                 or self.renderer.analyses_ready() or self.renderer.uploads_pending())
 
     def _render_signature(self) -> tuple:
         o = self.options
         return (S.scene_signature(self.scene), self.camera, self.view_size, o.split, o.divider if o.split else None,
-                o.uber, o.term, self.reloader.generation, self.reloader.file_version)
+                o.uber, o.term, self.reloader.generation, self.reloader.file_version, self.playground.key())
 
     def frame(self) -> bool:
         """Draw one frame (poll, panel, 3D view if it changed, present, swap). False if the

@@ -17,7 +17,7 @@ import os
 import numpy as np
 
 from .. import controls as S
-from . import hud, document_panel as workbench_ui
+from . import hud, uniform_panel, document_panel as workbench_ui
 from .hud import DIM, ERROR_RED, OK_GREEN
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
 from .status import StatusView, mesh_label
@@ -58,6 +58,17 @@ class Panel:
         from .plots import Plots
 
         self.plots = Plots(imgui)                 # the Display and Plots sections (viewer/app/ui/plots.py)
+        self.editor = None                        # the shader editor pane, made when first opened (editor_pane.py)
+
+    def open_editor(self, path: str | None = None) -> None:
+        """Show the shader editor pane (on ``path``, else the first file of the program drawn)."""
+        from .editor_pane import EditorPane
+
+        if self.editor is None:
+            self.editor = EditorPane(self.imgui)
+        if path is not None:
+            self.editor.show(path)
+        self.editor.open = True
 
     @property
     def input_pending(self) -> bool:
@@ -124,10 +135,13 @@ class Panel:
             workbench_ui.heat_legend(self, self.app.layout.view_window_rect)
         if self.app.options.help:
             hud.help_window(self.imgui, self.app.window_size, self.app.options)
+        if self.editor is not None and self.editor.open:
+            self.editor.draw(self, self.app)
         workbench_ui.quit_question(self)
         io = imgui.get_io()
         self.want_mouse = bool(io.want_capture_mouse)
-        self.want_keyboard = bool(io.want_text_input)
+        editing = self.editor is not None and self.editor.open and self.editor.focused
+        self.want_keyboard = bool(io.want_text_input) or editing
         self.item_active = bool(imgui.is_any_item_active())  # a widget held: the edit is not finished
         if not self.item_active:
             self._refused = None  # the interaction that was refused is over
@@ -189,6 +203,7 @@ class Panel:
             for control in app.controls:
                 if control.group == "Shading" and S.control_applies(control, app.scene):
                     self._control(control)
+        uniform_panel.section(self)  # the user uniforms of a custom shader (viewer/app/ui/uniform_panel.py)
         for i, obj in enumerate(app.scene.objects):
             if imgui.collapsing_header(f"Object {i + 1}: {mesh_label(obj)}###object{i}",
                                        imgui.TreeNodeFlags_.default_open if i == 0 else 0):
@@ -200,7 +215,9 @@ class Panel:
         if app.pick_report is not None and imgui.collapsing_header("Vectors at the picked point",
                                                                    imgui.TreeNodeFlags_.default_open):
             self._vectors()
-        if app.options.error_view and imgui.collapsing_header("Error vs reference", imgui.TreeNodeFlags_.default_open):
+        error_title = "Your shader vs the reference" if self.status.custom_shader else "Error vs reference"
+        if app.options.error_view and imgui.collapsing_header(error_title + "###errorview",
+                                                              imgui.TreeNodeFlags_.default_open):
             self._error_view()
         if imgui.collapsing_header("Files and screenshots", imgui.TreeNodeFlags_.default_open):
             self._files()
