@@ -3,19 +3,19 @@ vertex buffer's rows, a cache-friendly order.
 
 Used by :mod:`viewer.meshes` (smooth normals across seams) and the renderer (back-face
 culling of closed meshes, the rows and the triangle order uploaded to the GPU). The passes
-are C (viewer/_mesh_kernels/, the GIL released); this module checks their inputs and states
-their definitions.
+are C (viewer/_mesh_kernels/, the GIL released) where they are built, else NumPy with the same
+results (viewer/mesh_kernels_numpy.py; viewer/mesh_kernels.py chooses, VIEWER_KERNELS=numpy forces
+it); this module checks their inputs and states their definitions.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-try:
-    from . import _mesh_kernels as _kernels
-except ImportError as error:  # a source tree nobody built: say how to build it
-    raise ImportError("viewer._mesh_kernels (viewer/_mesh_kernels/*.c) is not built: run `sh scripts/setup.sh`, "
-                      "or `pip install -e .` with a C compiler and Python's headers") from error
+from . import mesh_kernels
+
+# The passes in use: the compiled module or its NumPy twin (the same functions).
+_kernels = mesh_kernels.load()
 
 # A piece encloses a volume when it exceeds this fraction of its bounding cube's (rounding
 # of a flat or inside-out piece stays far below it).
@@ -98,6 +98,7 @@ def vertex_normals(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray,
     positions, wide = _coordinates(positions)
     indices, indices_wide = _triangles(indices)
     normals = np.empty_like(positions)
+    mesh_kernels.note_big_mesh(_kernels, indices.shape[0])
     degenerate_faces, degenerate_normals = _kernels.vertex_normals(
         positions, wide, indices, indices_wide, _weld_array(weld, positions.shape[0]), normals,
         float(degenerate_length), progress)
@@ -162,6 +163,7 @@ def covering_triangles(positions: np.ndarray, center, order, indices: np.ndarray
     center = np.asarray(center, dtype=np.float64)
     # every |q| is at most this: its float32 rounding included
     extent = float(np.max(np.abs([np.subtract(lo, center), np.subtract(hi, center)]))) * (1.0 + 2.0**-20)
+    mesh_kernels.note_big_mesh(_kernels, indices.shape[0])
     kept = _kernels.covering_triangles(positions, wide, order, order_wide, tuple(float(x) for x in center),
                                        extent, indices, tuple(matrix.tolist()), float(size[0]), float(size[1]),
                                        int(front), float(snap), out, work)

@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .errors import MeshError
-from .mesh_analysis import _kernels  # the compiled passes (mesh_analysis says how to build them)
+from . import mesh_analysis  # its _kernels: the compiled passes or their NumPy twin
 from .mesh_analysis import weld_positions
 
 _PLY_TYPES = {
@@ -351,11 +351,11 @@ def read_ascii_stl(path: str):
     text = text.replace(b"vertex", b"\nv")
     if not text.endswith(b"\n"):
         text += b"\n"  # the C number parsers stop at a newline
-    vertices, stray = _kernels.obj_counts(text)
+    vertices, stray = mesh_analysis._kernels.obj_counts(text)
     if vertices != 3 * facets or stray:
         raise MeshError(path, None, f"ASCII STL has {vertices} vertex lines for {facets} facets; a facet takes three")
     positions = np.empty((vertices, 3), dtype=np.float64)
-    if _kernels.obj_fill(text, positions, np.empty((0, 3), dtype=np.int64)):
+    if mesh_analysis._kernels.obj_fill(text, positions, np.empty((0, 3), dtype=np.int64)):
         raise MeshError(path, None, "ASCII STL has a vertex line without three numbers")
     return positions, np.arange(vertices, dtype=np.int32).reshape(-1, 3)
 
@@ -390,11 +390,11 @@ def read_obj_geometry(path: str):
         text = f.read()
     if not text.endswith(b"\n"):
         text += b"\n"  # every line ends in a newline: the C number parsers stop there
-    vertices, triangles = _kernels.obj_counts(text)
+    vertices, triangles = mesh_analysis._kernels.obj_counts(text)
     check_fits(path, vertices, triangles)
     positions = np.empty((vertices, 3), dtype=np.float64)
     faces = np.empty((triangles, 3), dtype=np.int64)
-    bad_line = _kernels.obj_fill(text, positions, faces)
+    bad_line = mesh_analysis._kernels.obj_fill(text, positions, faces)
     if bad_line:
         raise MeshError(path, None, f"cannot read mesh (line {bad_line}): a v line takes three numbers, "
                         "an f line vertex numbers (from 1, or negative from the last)")
