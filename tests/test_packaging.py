@@ -3,6 +3,7 @@ benchmarks run by path (the peers' worker)."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import zipfile
@@ -11,8 +12,10 @@ from conftest import ROOT
 
 
 def test_wheel_contains_shaders_and_assets(tmp_path):
+    # VIEWER_BUILD_EXTENSION=1: a failed compile is an error here, not a pure-Python wheel
     r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
-                        "-w", str(tmp_path), ROOT], capture_output=True, text=True, timeout=300)
+                        "-w", str(tmp_path), ROOT], capture_output=True, text=True, timeout=300,
+                       env={**os.environ, "VIEWER_BUILD_EXTENSION": "1"})
     assert r.returncode == 0, r.stderr[-2000:]
     wheel = next(tmp_path.glob("*.whl"))
     names = set(zipfile.ZipFile(wheel).namelist())
@@ -21,5 +24,9 @@ def test_wheel_contains_shaders_and_assets(tmp_path):
                      "viewer/assets/meshes/trefoil.obj", "viewer/reference/pipeline.py",
                      "viewer/shaders/downsample.frag", "viewer/bench/peer_worker.py", "viewer/bench/workload.py"):
         assert required in names, required
-    # the big-mesh passes, compiled from viewer/_mesh_kernels/ as the wheel is built
+    # the big-mesh passes, compiled from viewer/_mesh_kernels/ as the wheel is built, on Python's
+    # limited API: one wheel for 3.11 and every later Python
     assert any(n.startswith("viewer/_mesh_kernels.") and n.endswith((".so", ".pyd")) for n in names), sorted(names)
+    assert "viewer/_mesh_kernels.abi3.so" in names or "viewer/_mesh_kernels.pyd" in names, sorted(names)
+    assert "-cp311-abi3-" in wheel.name, wheel.name
+    assert "viewer/mesh_kernels_numpy.py" in names  # the passes where no compiled module loads

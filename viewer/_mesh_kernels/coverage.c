@@ -1,5 +1,4 @@
 #include "kernels.h"
-#include <pthread.h>
 
 /* --- the triangles of a frame that can cover a sample -----------------------------------------
  * covering_triangles(positions, wide, order or None, order_wide, centre (3 doubles), extent,
@@ -232,11 +231,11 @@ static void in_halves(void *(*fn)(void *), Part parts[2], int64_t total, int thr
     int64_t middle = threaded ? total / 2 : total;
     parts[0].faces[0] = 0, parts[0].faces[1] = middle;
     parts[1].faces[0] = middle, parts[1].faces[1] = total;
-    pthread_t thread;
-    int started = threaded && pthread_create(&thread, NULL, fn, &parts[1]) == 0;
+    mk_thread thread;
+    int started = threaded && mk_thread_start(&thread, fn, &parts[1]) == 0;
     fn(&parts[0]);
     if (started)
-        pthread_join(thread, NULL);
+        mk_thread_join(&thread);
     else if (middle < total)
         fn(&parts[1]);
 }

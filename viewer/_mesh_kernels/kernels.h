@@ -6,8 +6,12 @@
  *
  * Vertex ids are below 2^31 (a mesh with more vertices would not fit in memory): ids are
  * int32 inside, and every work array is sized per vertex or per directed edge.
- * Arithmetic is double, in the order the docstrings state; compiled with -ffp-contract=off so
- * no fused multiply-add changes a rounding from one machine to the next. */
+ * Arithmetic is double, in the order the docstrings state; compiled with -ffp-contract=off
+ * (MSVC: /fp:precise) so no fused multiply-add changes a rounding from one machine to the next:
+ * viewer/mesh_kernels_numpy.py, the same passes in NumPy, gives the same bits.
+ * Only Python's limited API (3.11) is used (setup.py defines Py_LIMITED_API): one abi3 build
+ * serves every later Python. GCC, Clang and MSVC: the compiler-specific parts are the macros
+ * below. */
 #ifndef MESH_KERNELS_H
 #define MESH_KERNELS_H
 #define PY_SSIZE_T_CLEAN
@@ -17,7 +21,61 @@
 #include <stdlib.h>
 #include <string.h>
 
+#if defined(_MSC_VER)
+#define ALWAYS_INLINE __forceinline
+#elif defined(__GNUC__) || defined(__clang__)
 #define ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define ALWAYS_INLINE inline
+#endif
+
+/* A hint that *p is about to be written (the weld's hash-table probes): a no-op where the
+ * compiler has no such hint. */
+#if defined(__GNUC__) || defined(__clang__)
+#define PREFETCH_FOR_WRITE(p) __builtin_prefetch((p), 1)
+#elif defined(_MSC_VER) && (defined(_M_X64) || defined(_M_IX86))
+#include <xmmintrin.h>
+#define PREFETCH_FOR_WRITE(p) _mm_prefetch((const char *)(p), _MM_HINT_T0)
+#else
+#define PREFETCH_FOR_WRITE(p) ((void)(p))
+#endif
+
+/* One more thread for a pass's second half (coverage.c): POSIX threads or Windows threads,
+ * the two calls a pass needs. mk_thread_start returns 0 when the thread runs; where it cannot
+ * start, the caller runs the work itself. */
+#if defined(_WIN32)
+#define WIN32_LEAN_AND_MEAN
+#include <windows.h>
+#include <process.h>
+typedef struct { HANDLE handle; void *(*fn)(void *); void *arg; } mk_thread;
+static inline unsigned __stdcall mk_thread_entry(void *t)
+{
+    ((mk_thread *)t)->fn(((mk_thread *)t)->arg);
+    return 0;
+}
+static inline int mk_thread_start(mk_thread *t, void *(*fn)(void *), void *arg)
+{
+    t->fn = fn, t->arg = arg;
+    t->handle = (HANDLE)_beginthreadex(NULL, 0, mk_thread_entry, t, 0, NULL);
+    return t->handle ? 0 : -1;
+}
+static inline void mk_thread_join(mk_thread *t)
+{
+    WaitForSingleObject(t->handle, INFINITE);
+    CloseHandle(t->handle);
+}
+#else
+#include <pthread.h>
+typedef struct { pthread_t handle; } mk_thread;
+static inline int mk_thread_start(mk_thread *t, void *(*fn)(void *), void *arg)
+{
+    return pthread_create(&t->handle, NULL, fn, arg);
+}
+static inline void mk_thread_join(mk_thread *t)
+{
+    pthread_join(t->handle, NULL);
+}
+#endif
 
 /* Read-only views: float32 or float64 coordinates (V, 3), int32 or int64 ids. */
 typedef struct { const void *data; int wide; } Coords;

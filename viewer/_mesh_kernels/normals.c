@@ -104,7 +104,7 @@ PyObject *mk_weld(PyObject *self, PyObject *args)
         int64_t n = count - first < WELD_BLOCK ? count - first : WELD_BLOCK;
         for (int64_t k = 0; k < n; k++) {
             slots[k] = (position_hash(c, first + k) & hash_mask) & mask;
-            __builtin_prefetch(table + slots[k], 1);
+            PREFETCH_FOR_WRITE(table + slots[k]);
         }
         for (int64_t k = 0; k < n; k++) {
             int64_t v = first + k;

@@ -1,0 +1,79 @@
+"""An install on a machine without a C compiler: `CC=/nonexistent pip install .` into a clean
+virtual environment gives a working viewer on the NumPy mesh passes (viewer/mesh_kernels_numpy.py),
+and a 600k-face PLY renders with the same pixels as the compiled build's."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+from viewer.bench.bigmesh import torus_arrays
+from viewer.mesh_readers import write_binary_ply
+
+SCENE = """[render]
+size = [320, 240]
+[camera]
+eye = [0.0, 1.6, 3.2]
+fov_y = 40.0
+[[lights]]
+type = "point"
+position = [2.0, 3.0, 3.0]
+[[objects]]
+mesh = "big.ply"
+rotate = [0.0, 30.0, 0.0]
+[objects.material]
+kd = [0.8, 0.6, 0.4]
+ks = 0.5
+"""
+# 600 x 500 x 2 = 600,000 faces, over the notice's threshold and the covering pass's
+RINGS, SIDES = 600, 500
+# what a copy of the source tree leaves out: a build here (a compiled module among it) must not
+# reach the install
+NOT_SOURCE = shutil.ignore_patterns(".venv", ".git", "build", "*.egg-info", "__pycache__", "*.so", "*.pyd")
+
+
+def _render(python, scene, out, env):
+    """(the frame's float values, stderr) of `python -m viewer render`, run beside the scene (from
+    the source tree, -m would import the source tree's viewer)."""
+    r = subprocess.run([python, "-m", "viewer", "render", scene, "-o", out + ".png", "--npy", out + ".npy"],
+                       capture_output=True, text=True, timeout=300, env=env, cwd=os.path.dirname(scene))
+    assert r.returncode == 0, r.stderr[-2000:]
+    return np.load(out + ".npy"), r.stderr
+
+
+def test_an_install_without_a_compiler_renders_a_big_ply_like_the_compiled_build(tmp_path):
+    try:
+        from viewer import _mesh_kernels  # noqa: F401
+    except ImportError:
+        pytest.fail("this suite's own install must have the compiled passes to compare with")
+    source = tmp_path / "source"
+    shutil.copytree(ROOT, source, ignore=NOT_SOURCE)
+    subprocess.run([sys.executable, "-m", "venv", str(tmp_path / "venv")], check=True, timeout=120)
+    python = str(tmp_path / "venv" / "bin" / "python")
+    env = {k: v for k, v in os.environ.items() if k not in ("VIEWER_KERNELS", "VIRTUAL_ENV", "PYTHONPATH")}
+    r = subprocess.run([python, "-m", "pip", "install", "-q", str(source)], capture_output=True, text=True,
+                       timeout=600, env={**env, "CC": "/nonexistent", "PIP_NO_INPUT": "1"})
+    assert r.returncode == 0, r.stderr[-3000:]
+    probe = subprocess.run([python, "-c", "import viewer, viewer.mesh_analysis as a, viewer.mesh_kernels as k; "
+                            "print(k.name(a._kernels), viewer.__file__)"],
+                           capture_output=True, text=True, timeout=60, env=env, cwd=str(tmp_path))
+    backend, where = probe.stdout.split()
+    assert backend == "numpy" and str(tmp_path / "venv") in where, probe.stdout + probe.stderr
+
+    positions, faces = torus_arrays(RINGS, SIDES)
+    write_binary_ply(str(tmp_path / "big.ply"), positions, faces)
+    (tmp_path / "big.toml").write_text(SCENE)
+    scene = str(tmp_path / "big.toml")
+    plain, notice = _render(python, scene, str(tmp_path / "plain"), env)
+    compiled, quiet = _render(sys.executable, scene, str(tmp_path / "compiled"), env)
+    assert f"{len(faces)} faces on the NumPy mesh passes (viewer._mesh_kernels is not built)" in notice
+    assert "NumPy mesh passes" not in quiet
+    assert plain.shape == (240, 320, 4) and np.isfinite(plain).all()
+    assert (plain != plain[0, 0]).any()  # the torus is in the frame
+    np.testing.assert_array_equal(plain, compiled)
