@@ -1,11 +1,13 @@
-"""The C passes (viewer/_mesh_kernels/) against their definitions written in NumPy here."""
+"""The mesh passes (viewer/_mesh_kernels/ where built, else viewer/mesh_kernels_numpy.py; CI runs
+this file under both) against their definitions; tests/test_kernel_backends.py holds the two
+backends against each other."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from viewer import mesh_analysis, meshes
+from viewer import mesh_analysis, mesh_kernels_numpy, meshes
 from viewer.bench.bigmesh import torus_arrays
 
 
@@ -190,36 +192,20 @@ def test_mutated_binary_ply_loads_or_is_refused(tmp_path, data):
     _loads_or_refuses(path)
 
 
-def _coherent_order_by_definition(positions, faces):
-    """Morton codes of float32 centroids, a stable sort, vertices by first use: in NumPy."""
-    p = np.asarray(positions)
-    centroid = (p[faces[:, 0]] + p[faces[:, 1]]).astype(np.float32) + p[faces[:, 2]]
-    centroid = centroid.astype(np.float32)
-    lo, hi = centroid.min(axis=0), centroid.max(axis=0)
-    scale = (np.float32(1023.0) / np.maximum(hi - lo, np.float32(1e-30))).astype(np.float32)
-    cells = np.clip(((centroid - lo) * scale).astype(np.int64), 0, 1023)
-    code = np.zeros(len(faces), np.int64)
-    for axis in range(3):
-        bits = np.zeros(len(faces), np.int64)
-        for b in range(10):
-            bits |= ((cells[:, axis] >> b) & 1) << (3 * b)
-        code |= bits << axis
-    face_order = np.argsort(code, kind="stable")
-    ordered = faces[face_order].ravel()
-    _, first = np.unique(ordered, return_index=True)
-    vertex_order = ordered[np.sort(first)]
-    renumber = np.empty(len(p), np.int64)
-    renumber[vertex_order] = np.arange(len(vertex_order))
-    return face_order, vertex_order, renumber[faces[face_order]]
-
-
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
 def test_the_coherent_order_follows_its_definition(dtype):
     positions, faces = torus_arrays(48, 24)
     positions = (positions * dtype(2.5) + dtype(10)).astype(dtype)
     faces = faces[np.random.default_rng(4).permutation(len(faces))]
     unused = np.vstack([positions, [[99.0, 99.0, 99.0]]]).astype(dtype)  # a vertex no face uses
-    for ours, theirs in zip(mesh_analysis.coherent_order(unused, faces), _coherent_order_by_definition(unused, faces)):
+    # the definition in NumPy (Morton codes of float32 centroids, a stable sort, vertices by
+    # first use) is the package's own pass where no compiled one is built
+    face_order, vertex_order, renumbered = (np.empty(len(faces), np.int64), np.empty(len(unused), np.int64),
+                                            np.empty(faces.shape, np.int32))
+    used = mesh_kernels_numpy.coherent_order(unused, 1 if dtype == np.float64 else 0, faces.astype(np.int64), 1,
+                                             face_order, vertex_order, renumbered)
+    assert used == len(unused) - 1
+    for ours, theirs in zip(mesh_analysis.coherent_order(unused, faces), (face_order, vertex_order[:used], renumbered)):
         np.testing.assert_array_equal(ours, theirs)
     with pytest.raises(ValueError, match="triangle ids must lie in"):
         mesh_analysis.coherent_order(positions, faces + 1)
