@@ -51,7 +51,9 @@ def bounds(positions, wide):
     p = _rows(positions, wide)
     if p.shape[0] == 0:
         return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
-    lo, hi = p.min(axis=0).astype(np.float64), p.max(axis=0).astype(np.float64)
+    # column by column: NumPy's axis-0 reductions of a (V, 3) array stride slowly
+    lo = np.array([p[:, k].min() for k in range(3)], dtype=np.float64)
+    hi = np.array([p[:, k].max() for k in range(3)], dtype=np.float64)
     for extreme in (lo, hi):  # the C keeps the first of equal values: of +0.0 and -0.0, the first met
         for k in np.nonzero(extreme == 0.0)[0]:
             extreme[k] = p[np.argmax(p[:, k] == 0.0), k]
@@ -82,15 +84,17 @@ def weld(positions, wide, out, hash_mask):
 
 def _face_normals(p, faces, origin=(0.0, 0.0, 0.0)):
     """(p1 - p0) x (p2 - p0) per face in float64, p relative to ``origin``: corner_normal's steps."""
-    o = np.asarray(origin, dtype=np.float64)
-    p0 = p[faces[:, 0]].astype(np.float64) - o
-    e1 = (p[faces[:, 1]].astype(np.float64) - o) - p0
-    e2 = (p[faces[:, 2]].astype(np.float64) - o) - p0
-    n = np.empty_like(p0)
-    n[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-    n[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
-    n[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    return n, p0
+    p0, e1, e2 = [], [], []
+    for k in range(3):  # a column at a time: gathers of single values, float64 once
+        column = p[:, k].astype(np.float64) - float(origin[k])
+        p0.append(column[faces[:, 0]])
+        e1.append(column[faces[:, 1]] - p0[k])
+        e2.append(column[faces[:, 2]] - p0[k])
+    n = np.empty((faces.shape[0], 3), dtype=np.float64)
+    n[:, 0] = e1[1] * e2[2] - e1[2] * e2[1]
+    n[:, 1] = e1[2] * e2[0] - e1[0] * e2[2]
+    n[:, 2] = e1[0] * e2[1] - e1[1] * e2[0]
+    return n, np.stack(p0, axis=1)
 
 
 def _length3(v):
@@ -164,7 +168,7 @@ def _components(count: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Union-find's result without its loop: each vertex's root, the smallest vertex of its
     connected piece (the C hangs the larger root under the smaller). Hooking by minimum and
     pointer jumping, until no edge joins two roots."""
-    parent = np.arange(count, dtype=np.int64)
+    parent = np.arange(count, dtype=np.int32)
     while True:
         pa, pb = parent[a], parent[b]
         differ = pa != pb
@@ -199,7 +203,8 @@ def encloses_volume(positions, wide, faces, faces_wide, weld_of, origin, min_vol
     if (key.size % 2 or (even & np.uint64(1)).any() or (odd != even + np.uint64(1)).any()
             or (even[1:] <= odd[:-1]).any()):
         return False
-    root = _components(count, a, b)
+    once = a < b  # closed: each edge's other direction joins the same two vertices
+    root = _components(count, a[once].astype(np.int32), b[once].astype(np.int32))
     n, p0 = _face_normals(p, kept, origin)
     face_volume = (p0[:, 0] * n[:, 0] + p0[:, 1] * n[:, 1] + p0[:, 2] * n[:, 2]) / 6.0
     volume = np.bincount(w[:, 0], weights=face_volume, minlength=count)  # face order, as the C
@@ -458,15 +463,15 @@ def covering_triangles(positions, wide, order, order_wide, center, extent, indic
         e = bound[0] + (bound[1] + n * bound[2]) * inv_w + n * bound[3] + a * (5.0 / 8388608.0)
         safe = (w > 2.0 * d_w) & (e < np.inf) & (a < np.inf)
         xs, ys, es = np.where(safe, x, 0.0), np.where(safe, y, 0.0), np.where(safe, e, 0.0)
-        first_k = np.where(safe, _first_centre(xs - es, width), np.where(w < -2.0 * d_w, -1, 0))
-        last_k = np.where(safe, _last_centre(xs + es, width), int(width - 1))
-        first_l = np.where(safe, _first_centre(ys - es, height), 0)
-        last_l = np.where(safe, _last_centre(ys + es, height), int(height - 1))
+        # int16 as the C's ranges: the gathers per triangle below move a quarter of int64's bytes
+        first_k = np.where(safe, _first_centre(xs - es, width), np.where(w < -2.0 * d_w, -1, 0)).astype(np.int16)
+        last_k = np.where(safe, _last_centre(xs + es, width), int(width - 1)).astype(np.int16)
+        first_l = np.where(safe, _first_centre(ys - es, height), 0).astype(np.int16)
+        last_l = np.where(safe, _last_centre(ys + es, height), int(height - 1)).astype(np.int16)
         del cx, cy, nx, ny, anx, any_, ax, ay, n, a, x, y
         if front:
-            wx = xs.astype(np.float32).astype(np.float64)
-            wy = ys.astype(np.float32).astype(np.float64)
-            we = np.where(safe, (e * 1.0001).astype(np.float32), np.float32(np.inf)).astype(np.float64)
+            wx, wy = xs.astype(np.float32), ys.astype(np.float32)  # the C's WindowVertex
+            we = np.where(safe, (e * 1.0001).astype(np.float32), np.float32(np.inf))
 
     bad = (tri >= rows).any(axis=1)
     if bad.any():
@@ -481,10 +486,12 @@ def covering_triangles(positions, wide, order, order_wide, center, extent, indic
         with np.errstate(invalid="ignore", over="ignore"):
             ea, eb, ec = we[ia], we[ib], we[ic]
             e3 = np.where(ea > eb, ea, eb)
-            e3 = np.where(e3 > ec, e3, ec)
+            e3 = np.where(e3 > ec, e3, ec).astype(np.float64)
             del ea, eb, ec
-            u1, v1 = wx[ib] - wx[ia], wy[ib] - wy[ia]
-            u2, v2 = wx[ic] - wx[ia], wy[ic] - wy[ia]
+            xa, ya = wx[ia].astype(np.float64), wy[ia].astype(np.float64)  # differences in double
+            u1, v1 = wx[ib].astype(np.float64) - xa, wy[ib].astype(np.float64) - ya
+            u2, v2 = wx[ic].astype(np.float64) - xa, wy[ic].astype(np.float64) - ya
+            del xa, ya
             slack = 2.0 * (2.0 * e3 * (np.abs(u1) + np.abs(v1) + np.abs(u2) + np.abs(v2)) + 8.0 * e3 * e3)
             keep &= ~(float(front) * (u1 * v2 - u2 * v1) < -slack)
     kept = tri[keep]
