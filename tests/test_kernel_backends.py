@@ -117,6 +117,19 @@ def test_every_pass_is_bit_identical_on_the_kernels_tests_meshes(monkeypatch, dt
 
 
 @needs_compiled
+def test_the_float64_centroids_round_to_float32_after_the_first_add(monkeypatch):
+    # face 1's x: float32(1.921875 + 1e6) = 1000001.9375, + 1e6 = 2000001.9375, a tie rounded to
+    # 2000002 (even); summed without the first rounding it would be 2000001.875, the top of the
+    # box, and face 1 would sort after face 2 (GCC 12 vectorised that rounding away, once)
+    positions = np.zeros((5, 3))
+    positions[2, 0], positions[4, 0] = 1.921875, 1e6
+    faces = np.array([(0, 0, 0), (2, 4, 4), (0, 4, 4)])
+    c_result, numpy_result = _both(monkeypatch, lambda: mesh_analysis.coherent_order(positions, faces))
+    _assert_same(c_result, numpy_result)
+    np.testing.assert_array_equal(c_result[0], [0, 1, 2])
+
+
+@needs_compiled
 def test_errors_are_the_same(monkeypatch):
     positions, faces = torus_arrays(8, 4)
     weld = mesh_analysis.weld_positions(positions)

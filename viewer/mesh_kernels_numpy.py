@@ -313,24 +313,94 @@ def _statement(line: bytes, kind: int) -> bool:
     return len(line) >= 2 and line[0] == kind and line[1] in _BLANK
 
 
+class _Lines:
+    """An OBJ text's lines as the C walks them (each up to its newline; none after the last),
+    with the `v` and `f` statements found by array operations."""
+
+    def __init__(self, text: bytes):
+        self.text = text
+        chars = np.frombuffer(text, dtype=np.uint8)
+        newlines = np.flatnonzero(chars == 10)
+        self.starts = np.concatenate([[0], newlines + 1])
+        self.ends = np.concatenate([newlines, [len(text)]])
+        if len(text) == 0 or text.endswith(b"\n"):  # the C stops at the end: no line after the last newline
+            self.starts, self.ends = self.starts[:-1], self.ends[:-1]
+        padded = np.concatenate([chars, np.zeros(2, np.uint8)])
+        long_enough = self.ends - self.starts >= 2
+        second_blank = np.isin(padded[self.starts + 1], np.frombuffer(_BLANK, np.uint8))
+        self.vertex_lines = np.flatnonzero(long_enough & (padded[self.starts] == 0x76) & second_blank)
+        self.face_lines = np.flatnonzero(long_enough & (padded[self.starts] == 0x66) & second_blank)
+
+    def joined(self, lines: np.ndarray) -> bytes:
+        """These lines, each ending in a newline."""
+        text = self.text
+        if not len(lines):
+            return b""
+        return b"\n".join([text[s:e] for s, e in zip(self.starts[lines].tolist(), self.ends[lines].tolist())]) + b"\n"
+
+    def corners(self, face_text: bytes, count: int) -> np.ndarray:
+        """Blank-separated words after the `f` of each of ``count`` joined face lines."""
+        chars = np.frombuffer(face_text, dtype=np.uint8)
+        newline = chars == 10
+        blank = np.isin(chars, np.frombuffer(_BLANK, np.uint8)) | newline
+        word = ~blank & np.concatenate([[True], blank[:-1]])  # a word starts after a blank or a line start
+        line = np.cumsum(newline) - newline  # the line each character is on
+        return np.bincount(line[word], minlength=count)[:count] - 1  # less the `f` itself
+
+
 def obj_counts(text):
     """(vertices, triangles) of an OBJ text: `v` statements, and each `f`'s corners less 2."""
-    vertices = triangles = 0
-    for line in bytes(text).split(b"\n"):
-        if _statement(line, 0x76):
-            vertices += 1
-        elif _statement(line, 0x66):
-            corners = line[1:].translate(_BLANKS_AS_SPACES).split(b" ")
-            triangles += max(len(corners) - corners.count(b"") - 2, 0)
-    return vertices, triangles
+    lines = _Lines(bytes(text))
+    corners = lines.corners(lines.joined(lines.face_lines), len(lines.face_lines))
+    return len(lines.vertex_lines), int(np.maximum(corners - 2, 0).sum())
+
+
+# The lines the fast path reads in bulk: exactly three plain decimals after `v`; after `f`
+# corners of at most 18 digits (no overflow), each perhaps with `/t/n`, blanks only between.
+_STRICT_VERTICES = re.compile(rb"(?:v(?:[ \t\r]+" + _DECIMAL + rb"){3}[ \t\r]*\n)*")
+_STRICT_FACES = re.compile(rb"(?:f(?:[ \t\r]+[+-]?[0-9]{1,18}(?:/[^ \t\r\n\v\f]*)?)+[ \t\r]*\n)*")
+_CORNER_TAIL = re.compile(rb"/[^ \t\r\n]*")
 
 
 def obj_fill(text, positions, faces):
     """An OBJ text's positions and fanned triangles into the arrays; 0, or the number of the
-    first line it cannot read (mk_obj_fill)."""
+    first line it cannot read (mk_obj_fill). Files of plain lines are read in bulk; any other
+    goes line by line through the C functions' rules (_obj_fill_lines)."""
     text = bytes(text)
     pos = np.asarray(positions).reshape(-1)
     tri = np.asarray(faces).reshape(-1)
+    lines = _Lines(text)
+    vertex_count, face_lines = len(lines.vertex_lines), lines.face_lines
+    vertex_text, face_text = lines.joined(lines.vertex_lines), lines.joined(face_lines)
+    if (vertex_count > pos.size // 3 or not _STRICT_VERTICES.fullmatch(vertex_text)
+            or not _STRICT_FACES.fullmatch(face_text)):
+        return _obj_fill_lines(text, pos, tri)
+    words = vertex_text.split()
+    del words[::4]
+    xyz = np.array(list(map(float, words)), dtype=np.float64)
+    words = np.array(_CORNER_TAIL.sub(b"", face_text).split())
+    is_f = words == b"f"
+    ids = words[~is_f].astype(np.int64)
+    per_line = np.diff(np.append(np.flatnonzero(is_f), len(words))) - 1
+    if (ids == 0).any() or np.maximum(per_line - 2, 0).sum() > tri.size // 3:
+        return _obj_fill_lines(text, pos, tri)  # the line it fails at, found as the C finds it
+    # negative ids count back from the vertices before the line
+    before = np.searchsorted(lines.vertex_lines, face_lines)
+    ids = np.where(ids > 0, ids - 1, np.repeat(before, per_line) + ids)
+    if (ids < 0).any():  # the C takes a corner before the first vertex for no corner at all
+        return _obj_fill_lines(text, pos, tri)
+    offset = np.cumsum(per_line) - per_line
+    fans = np.maximum(per_line - 2, 0)
+    first = np.repeat(offset, fans)
+    step = np.arange(fans.sum()) - np.repeat(np.cumsum(fans) - fans, fans) + 1
+    triangles = np.stack([ids[first], ids[first + step], ids[first + step + 1]], axis=1)
+    pos[:xyz.size] = xyz
+    tri[:triangles.size] = triangles.reshape(-1)
+    return 0
+
+
+def _obj_fill_lines(text: bytes, pos: np.ndarray, tri: np.ndarray) -> int:
+    """obj_fill line by line, every number read as strtod and strtoll read it."""
     vertex_room, triangle_room = pos.size // 3, tri.size // 3
     vertices = triangles = 0
     xyz, corners = [], []

@@ -19,8 +19,12 @@ static ALWAYS_INLINE uint32_t spread_bits(uint32_t x)
 
 static ALWAYS_INLINE float centroid_axis(Coords c, int64_t i0, int64_t i1, int64_t i2, int k)
 {
-    if (c.wide) /* the float64 sums rounded to float32 after each add */
-        return (float)((double)(float)(coord(c, 3 * i0 + k) + coord(c, 3 * i1 + k)) + coord(c, 3 * i2 + k));
+    if (c.wide) { /* the float64 sums rounded to float32 after each add */
+        /* volatile: GCC 12's vectorizer otherwise drops this rounding for x and y (addpd, addpd,
+         * cvtpd2ps), and the order would depend on the compiler */
+        volatile float pair = (float)(coord(c, 3 * i0 + k) + coord(c, 3 * i1 + k));
+        return (float)((double)pair + coord(c, 3 * i2 + k));
+    }
     const float *p = c.data;
     float sum = p[3 * i0 + k] + p[3 * i1 + k];
     return sum + p[3 * i2 + k];
