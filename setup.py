@@ -1,7 +1,7 @@
-"""The one compiled module, viewer._mesh_kernels (the O(n) passes over a big mesh), built where
+"""The one compiled module, viewer.mesh._mesh_kernels (the O(n) passes over a big mesh), built where
 a C compiler is found; everything else about the package is in pyproject.toml.
 
-The module is an accelerator: without it viewer/mesh_kernels_numpy.py gives the same results,
+The module is an accelerator: without it viewer/mesh/kernels_numpy.py gives the same results,
 slower. So a failed compile (no compiler, no Python headers, CC pointing nowhere) warns and
 leaves a pure-Python install, unless VIEWER_BUILD_EXTENSION=1 asks for the module (the wheel
 builds: a wheel without it would be a slow one). VIEWER_BUILD_EXTENSION=0 skips the compile.
@@ -38,22 +38,22 @@ class OptionalBuildExt(build_ext):
         try:
             super().build_extension(ext)
         except Exception as error:  # CompileError, LinkError, an absent compiler (ExecError, OSError)
-            self.warn(f"viewer._mesh_kernels was not compiled ({type(error).__name__}: {error}); the viewer "
+            self.warn(f"viewer.mesh._mesh_kernels was not compiled ({type(error).__name__}: {error}); the viewer "
                       "uses its NumPy passes, the same results, slower on big meshes. Set "
                       f"{BUILD_VARIABLE}=1 to make this an error.")
 
     def run(self):
         if os.environ.get(BUILD_VARIABLE) == "0":
-            self.warn(f"{BUILD_VARIABLE}=0: viewer._mesh_kernels not compiled; the viewer uses its NumPy passes")
+            self.warn(f"{BUILD_VARIABLE}=0: viewer.mesh._mesh_kernels not compiled; the viewer uses its NumPy passes")
             return
         super().run()
 
 
 setup(
     ext_modules=[Extension(
-        "viewer._mesh_kernels",
-        [f"viewer/_mesh_kernels/{name}.c" for name in ("module", "normals", "closed", "order", "obj", "coverage")],
-        depends=["viewer/_mesh_kernels/kernels.h"],
+        "viewer.mesh._mesh_kernels",
+        [f"viewer/mesh/_mesh_kernels/{name}.c" for name in ("module", "normals", "closed", "order", "obj", "coverage")],
+        depends=["viewer/mesh/_mesh_kernels/kernels.h"],
         define_macros=[("Py_LIMITED_API", LIMITED_API)],
         py_limited_api=True,
     )],

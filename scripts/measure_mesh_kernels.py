@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 
-from viewer.bench.bigmesh import torus_arrays
-from viewer.mesh_readers import write_binary_ply
+from viewer.bench.speed.bigmesh import torus_arrays
+from viewer.io.mesh_readers import write_binary_ply
 from viewer.transforms import look_at, perspective
 
 SCENE = """[render]
@@ -42,7 +42,7 @@ def _torus(faces: int):
 
 def _passes(kernels, positions, faces, size):
     """Seconds of each pass a load and a first frame run, on one backend."""
-    from viewer import mesh_analysis
+    from viewer.mesh import analysis as mesh_analysis
 
     mesh_analysis._kernels = kernels
     times = {}
@@ -73,7 +73,7 @@ def main() -> None:
     parser.add_argument("--size", default="512x512")
     args = parser.parse_args()
     size = tuple(int(x) for x in args.size.split("x"))
-    from viewer import _mesh_kernels, mesh_kernels_numpy
+    from viewer.mesh import _mesh_kernels, kernels_numpy as mesh_kernels_numpy
 
     backends = {"c": _mesh_kernels, "numpy": mesh_kernels_numpy}
     with tempfile.TemporaryDirectory() as tmp:

@@ -12,10 +12,10 @@ from PIL import Image
 
 import viewer
 from app_harness import StageGate, session
-from viewer import lod
-from viewer.bench.bigmesh import torus_arrays
-from viewer.mesh_readers import write_binary_ply
-from viewer.app.status import build_status
+from viewer.mesh import standins as lod
+from viewer.bench.speed.bigmesh import torus_arrays
+from viewer.io.mesh_readers import write_binary_ply
+from viewer.app.ui.status import build_status
 from viewer.renderer import HeadlessRenderer, analysis_policy
 
 

@@ -1,5 +1,5 @@
-"""The two implementations of the mesh passes, the compiled one (viewer/_mesh_kernels/*.c) and
-the NumPy one (viewer/mesh_kernels_numpy.py), against each other: every result bit for bit
+"""The two implementations of the mesh passes, the compiled one (viewer/mesh/_mesh_kernels/*.c) and
+the NumPy one (viewer/mesh/kernels_numpy.py), against each other: every result bit for bit
 equal (the NumPy passes take the C's floating-point steps in the C's order), every error the
 same, on the kernels tests' inputs and on fuzzed ones."""
 
@@ -10,16 +10,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from viewer import mesh_analysis, mesh_kernels, mesh_kernels_numpy
-from viewer.bench.bigmesh import torus_arrays
+from viewer.mesh import analysis as mesh_analysis, kernels as mesh_kernels, kernels_numpy as mesh_kernels_numpy
+from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.transforms import look_at, perspective
 
 try:
-    from viewer import _mesh_kernels as compiled
+    from viewer.mesh import _mesh_kernels as compiled
 except ImportError:  # a pure-Python install: test_no_compiler.py covers it
     compiled = None
 
-needs_compiled = pytest.mark.skipif(compiled is None, reason="viewer._mesh_kernels is not built")
+needs_compiled = pytest.mark.skipif(compiled is None, reason="viewer.mesh._mesh_kernels is not built")
 BACKENDS = {"numpy": mesh_kernels_numpy, "c": compiled}
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
@@ -28,7 +28,7 @@ FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthChe
 def kernels(request, monkeypatch):
     """mesh_analysis (and the readers through it) on one backend."""
     if BACKENDS[request.param] is None:
-        pytest.skip("viewer._mesh_kernels is not built")
+        pytest.skip("viewer.mesh._mesh_kernels is not built")
     monkeypatch.setattr(mesh_analysis, "_kernels", BACKENDS[request.param])
     return request.param
 

@@ -1,5 +1,5 @@
-"""The mesh passes (viewer/_mesh_kernels/ where built, else viewer/mesh_kernels_numpy.py; CI runs
-this file under both) against their definitions; tests/test_kernel_backends.py holds the two
+"""The mesh passes (viewer/mesh/_mesh_kernels/ where built, else viewer/mesh/kernels_numpy.py; CI
+runs this file under both) against their definitions; tests/test_kernel_backends.py holds the two
 backends against each other."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from viewer import mesh_analysis, mesh_kernels_numpy, meshes
-from viewer.bench.bigmesh import torus_arrays
+from viewer.mesh import analysis as mesh_analysis, kernels_numpy as mesh_kernels_numpy, meshes
+from viewer.bench.speed.bigmesh import torus_arrays
 
 
 def _normals_by_definition(positions, faces, weld):
@@ -182,7 +182,7 @@ def test_mutated_obj_text_loads_or_is_refused(tmp_path, data):
 @MUTATIONS
 @given(st.data())
 def test_mutated_binary_ply_loads_or_is_refused(tmp_path, data):
-    from viewer.mesh_readers import write_binary_ply
+    from viewer.io.mesh_readers import write_binary_ply
 
     positions, faces = torus_arrays(6, 4)
     path = tmp_path / "m.ply"

@@ -1,5 +1,5 @@
 """An install on a machine without a C compiler: `CC=/nonexistent pip install .` into a clean
-virtual environment gives a working viewer on the NumPy mesh passes (viewer/mesh_kernels_numpy.py),
+virtual environment gives a working viewer on the NumPy mesh passes (viewer/mesh/kernels_numpy.py),
 and a 600k-face PLY renders with the same pixels as the compiled build's."""
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from viewer.bench.bigmesh import torus_arrays
-from viewer.mesh_readers import write_binary_ply
+from viewer.bench.speed.bigmesh import torus_arrays
+from viewer.io.mesh_readers import write_binary_ply
 
 SCENE = """[render]
 size = [320, 240]
@@ -49,7 +49,7 @@ def _render(python, scene, out, env):
 
 def test_an_install_without_a_compiler_renders_a_big_ply_like_the_compiled_build(tmp_path):
     try:
-        from viewer import _mesh_kernels  # noqa: F401
+        from viewer.mesh import _mesh_kernels  # noqa: F401
     except ImportError:
         pytest.fail("this suite's own install must have the compiled passes to compare with")
     source = tmp_path / "source"
@@ -60,7 +60,7 @@ def test_an_install_without_a_compiler_renders_a_big_ply_like_the_compiled_build
     r = subprocess.run([python, "-m", "pip", "install", "-q", str(source)], capture_output=True, text=True,
                        timeout=600, env={**env, "CC": "/nonexistent", "PIP_NO_INPUT": "1"})
     assert r.returncode == 0, r.stderr[-3000:]
-    probe = subprocess.run([python, "-c", "import viewer, viewer.mesh_analysis as a, viewer.mesh_kernels as k; "
+    probe = subprocess.run([python, "-c", "import viewer, viewer.mesh.analysis as a, viewer.mesh.kernels as k; "
                             "print(k.name(a._kernels), viewer.__file__)"],
                            capture_output=True, text=True, timeout=60, env=env, cwd=str(tmp_path))
     backend, where = probe.stdout.split()
@@ -72,7 +72,7 @@ def test_an_install_without_a_compiler_renders_a_big_ply_like_the_compiled_build
     scene = str(tmp_path / "big.toml")
     plain, notice = _render(python, scene, str(tmp_path / "plain"), env)
     compiled, quiet = _render(sys.executable, scene, str(tmp_path / "compiled"), env)
-    assert f"{len(faces)} faces on the NumPy mesh passes (viewer._mesh_kernels is not built)" in notice
+    assert f"{len(faces)} faces on the NumPy mesh passes (viewer.mesh._mesh_kernels is not built)" in notice
     assert "NumPy mesh passes" not in quiet
     assert plain.shape == (240, 320, 4) and np.isfinite(plain).all()
     assert (plain != plain[0, 0]).any()  # the torus is in the frame

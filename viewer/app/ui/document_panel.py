@@ -1,0 +1,83 @@
+"""The panel's document and camera sections, the unsaved-changes question, and the error
+view's legend (imgui). UI only: each widget calls a
+:class:`~viewer.app.document.editing.SceneEditing` action or sets a control; the panel
+(:mod:`viewer.app.ui.panel`) calls these functions where the sections sit.
+"""
+
+from __future__ import annotations
+
+import os
+
+from .camera_controls import GROUP as CAMERA_GROUP
+from ..errorview.legend import draw_legend, legend_layout
+
+DIM = (0.7, 0.7, 0.7, 1.0)
+WARN = (1.0, 0.8, 0.35, 1.0)
+
+
+def _button(panel, label: str, key: str, action, enabled: bool = True, same_line: bool = False) -> None:
+    """A button (greyed out when not ``enabled``) whose rectangle goes into ``panel.rects[key]``."""
+    imgui = panel.imgui
+    if same_line:
+        imgui.same_line()
+    imgui.begin_disabled(not enabled)
+    if imgui.button(label):
+        action()
+    panel._track(key)
+    imgui.end_disabled()
+
+
+def scene_section(panel) -> None:
+    """Save (Ctrl+S), save as, undo / redo, revert to file, and whether anything is unsaved."""
+    imgui, app = panel.imgui, panel.app
+    history = app.history
+    if app.unsaved:
+        imgui.text_colored(WARN, "unsaved changes")
+    else:
+        imgui.text_colored(DIM, "saved" if app.scene_path else "not saved yet")
+    imgui.same_line()
+    imgui.text_colored(DIM, "(Ctrl+Z undo, Ctrl+Shift+Z / Ctrl+Y redo)")
+    _button(panel, "Save (Ctrl+S)", "button:save", app.save)
+    _button(panel, "Revert to file", "button:revert", app.revert, enabled=bool(app.scene_path), same_line=True)
+    _button(panel, f"Undo ({history.undo_steps})", "button:undo", app.undo, enabled=history.undo_steps > 0)
+    _button(panel, f"Redo ({history.redo_steps})", "button:redo", app.redo, enabled=history.redo_steps > 0,
+            same_line=True)
+    if getattr(panel, "_focus_save_as", False):
+        imgui.set_keyboard_focus_here()
+        panel._focus_save_as = False
+    _, app.save_as_path = imgui.input_text("save as", app.save_as_path)
+    panel._track("files.save_as")
+    _button(panel, "Save as (Ctrl+Shift+S)", "button:save_as", app.save_as)
+
+
+def camera_section(panel) -> None:
+    """eye, target, up, fov_y, near, far of the view (orbit and pan move the same numbers)."""
+    for control in panel.app.controls:
+        if control.group == CAMERA_GROUP:
+            panel._control(control)
+    panel.imgui.text_colored(DIM, "saved as the scene's [camera]; R returns to it")
+
+
+def quit_question(panel) -> None:
+    """A window in the middle of the screen while quitting waits on unsaved changes."""
+    imgui, app = panel.imgui, panel.app
+    if not app.quit_pending:
+        return
+    ww, wh = app.window_size
+    imgui.set_next_window_pos((ww / 2, wh / 2), imgui.Cond_.always, (0.5, 0.5))
+    flags = imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.no_move
+    imgui.begin("Unsaved changes###quit", None, flags)
+    name = os.path.basename(app.scene_path) if app.scene_path else "this scene"
+    imgui.text(f"{name} has changes that are not saved.")
+    _button(panel, "Save and quit", "button:save_and_quit", lambda: app.save() and app.request_quit())
+    _button(panel, "Quit without saving", "button:quit_anyway", app.request_quit, same_line=True)
+    _button(panel, "Cancel", "button:cancel_quit", app.cancel_quit, same_line=True)
+    imgui.end()
+
+
+def heat_legend(panel, view_window_rect) -> None:
+    """The error view's colour bar at the right edge of the 3D view (window units)."""
+    x0, y0, x1, y1 = view_window_rect
+    legend = legend_layout((x0, y0, x1 - x0, y1 - y0))
+    if legend is not None:
+        draw_legend(panel.imgui, panel.imgui.get_background_draw_list(), legend)
