@@ -209,7 +209,11 @@ def test_fuzzed_obj_text_reads_the_same(data):
                                   b"v 0x.8 0X1P-2 +.5e-3\nv 1 2\n3\nf 1 2 -1\n",
                                   b"v 1 2 3\nv 1 2 3\nv 1 2 3\nf 1 2 \x0b\n3\n",
                                   b"v 1 2 3\nf 99999999999999999999 1 2\nf +1 2 3/4/5 -1\n",
-                                  b"v\t1\t2\t3\r\nvn 0 0 1\nf 1//1 1//1 1//1\r\n"])
+                                  b"v\t1\t2\t3\r\nvn 0 0 1\nf 1//1 1//1 1//1\r\n",
+                                  # plain lines, read in bulk: quads, /t/n, negative ids, other statements
+                                  b"v 1 2 3\nv 4 5 6\nvt 0 0\nv 7 8 9e-3\n# c\nv -1 .5 1.\nf 1/1/1 2/2/2 3/3/3 4/4/4\n"
+                                  b"usemtl m\nf -1 -2 -3\nf 1 2\nv 0 0 0\nf 5 4 3 2 1\n",
+                                  b"v 1 2 3\nv 1_0 2 3\nf 1 1 1\n", b"v 1 2 3\nf 1 1 1_0\n", b"v 1 2 3\nf 1 1 0\n"])
 def test_the_obj_number_readers_follow_strtod_and_strtoll(text):
     counts = compiled.obj_counts(text)
     assert mesh_kernels_numpy.obj_counts(text) == counts

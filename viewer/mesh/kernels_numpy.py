@@ -318,48 +318,81 @@ class _Lines:
     with the `v` and `f` statements found by array operations."""
 
     def __init__(self, text: bytes):
+        if not text.endswith(b"\n"):
+            text += b"\n"  # the C reads a last line without one the same way
         self.text = text
-        chars = np.frombuffer(text, dtype=np.uint8)
-        newlines = np.flatnonzero(chars == 10)
-        self.starts = np.concatenate([[0], newlines + 1])
-        self.ends = np.concatenate([newlines, [len(text)]])
-        if len(text) == 0 or text.endswith(b"\n"):  # the C stops at the end: no line after the last newline
-            self.starts, self.ends = self.starts[:-1], self.ends[:-1]
-        padded = np.concatenate([chars, np.zeros(2, np.uint8)])
+        self.chars = np.frombuffer(text, dtype=np.uint8)
+        self.ends = np.flatnonzero(self.chars == 10)
+        self.starts = np.concatenate([[0], self.ends[:-1] + 1])
+        padded = np.concatenate([self.chars, np.zeros(2, np.uint8)])
         long_enough = self.ends - self.starts >= 2
-        second_blank = np.isin(padded[self.starts + 1], np.frombuffer(_BLANK, np.uint8))
+        second = padded[self.starts + 1]
+        second_blank = (second == 0x20) | (second == 0x09) | (second == 0x0D)
         self.vertex_lines = np.flatnonzero(long_enough & (padded[self.starts] == 0x76) & second_blank)
         self.face_lines = np.flatnonzero(long_enough & (padded[self.starts] == 0x66) & second_blank)
 
     def joined(self, lines: np.ndarray) -> bytes:
-        """These lines, each ending in a newline."""
-        text = self.text
-        if not len(lines):
-            return b""
-        return b"\n".join([text[s:e] for s, e in zip(self.starts[lines].tolist(), self.ends[lines].tolist())]) + b"\n"
+        """These lines, each with its newline."""
+        chosen = np.zeros(len(self.starts), dtype=bool)
+        chosen[lines] = True
+        return self.chars[np.repeat(chosen, self.ends - self.starts + 1)].tobytes()
 
-    def corners(self, face_text: bytes, count: int) -> np.ndarray:
-        """Blank-separated words after the `f` of each of ``count`` joined face lines."""
-        chars = np.frombuffer(face_text, dtype=np.uint8)
-        newline = chars == 10
-        blank = np.isin(chars, np.frombuffer(_BLANK, np.uint8)) | newline
-        word = ~blank & np.concatenate([[True], blank[:-1]])  # a word starts after a blank or a line start
-        line = np.cumsum(newline) - newline  # the line each character is on
-        return np.bincount(line[word], minlength=count)[:count] - 1  # less the `f` itself
+
+def _apart(chars: np.ndarray) -> np.ndarray:
+    """Where a character ends a word of an f line: a blank or a newline."""
+    return (chars == 0x20) | (chars == 0x09) | (chars == 0x0D) | (chars == 0x0A)
+
+
+def _words_per_line(text: bytes) -> np.ndarray:
+    """Blank-separated words (blanks: space, tab, CR) of each line of ``text`` (lines ending in
+    newlines), the C's way of counting a face's corners."""
+    chars = np.frombuffer(text, dtype=np.uint8)
+    newlines = np.flatnonzero(chars == 10)
+    apart = _apart(chars)
+    starts = np.flatnonzero(~apart & np.concatenate([[True], apart[:-1]]))
+    return np.bincount(np.searchsorted(newlines, starts), minlength=len(newlines))
 
 
 def obj_counts(text):
     """(vertices, triangles) of an OBJ text: `v` statements, and each `f`'s corners less 2."""
     lines = _Lines(bytes(text))
-    corners = lines.corners(lines.joined(lines.face_lines), len(lines.face_lines))
+    corners = _words_per_line(lines.joined(lines.face_lines)) - 1  # less the `f`
     return len(lines.vertex_lines), int(np.maximum(corners - 2, 0).sum())
 
 
-# The lines the fast path reads in bulk: exactly three plain decimals after `v`; after `f`
-# corners of at most 18 digits (no overflow), each perhaps with `/t/n`, blanks only between.
-_STRICT_VERTICES = re.compile(rb"(?:v(?:[ \t\r]+" + _DECIMAL + rb"){3}[ \t\r]*\n)*")
-_STRICT_FACES = re.compile(rb"(?:f(?:[ \t\r]+[+-]?[0-9]{1,18}(?:/[^ \t\r\n\v\f]*)?)+[ \t\r]*\n)*")
-_CORNER_TAIL = re.compile(rb"/[^ \t\r\n]*")
+def _plain_vertices(vertex_text: bytes, count: int):
+    """The coordinates of ``count`` v lines, each `v` and three numbers that Python's float()
+    reads as strtod does (no `_`, no hexadecimal), or None: read them line by line."""
+    words = vertex_text.split()  # strtod skips any space between numbers, \v and \f too
+    if len(words) != 4 * count or words.count(b"v") != count or words[::4].count(b"v") != count \
+            or b"_" in vertex_text:
+        return None
+    del words[::4]
+    try:
+        return np.array(list(map(float, words)), dtype=np.float64)
+    except ValueError:  # 0x1p3, 1e5x, ...: not a whole number to float()
+        return None
+
+
+def _plain_corners(face_text: bytes, count: int):
+    """(ids as written, corners per line) of ``count`` f lines whose corners are plain
+    integers, each perhaps followed by `/t/n`, or None: read them line by line."""
+    if b"\v" in face_text or b"\f" in face_text:  # not blanks to the C, spaces to split()
+        return None
+    if b"/" in face_text:  # drop each corner's /t/n: from a slash up to the next blank
+        chars = np.frombuffer(face_text, dtype=np.uint8)
+        at = np.arange(len(chars))
+        apart = np.maximum.accumulate(np.where(_apart(chars), at, -1))
+        slash = np.maximum.accumulate(np.where(chars == 0x2F, at, -1))
+        face_text = chars[slash <= apart].tobytes()
+    words = face_text.split()
+    if words.count(b"f") != count or b"_" in face_text:  # int() reads 1_0 as 10, strtoll as 1
+        return None
+    try:  # int() of [+-]digits is strtoll's value; anything else raises, or overflows int64
+        ids = np.array([int(word) for word in words if word != b"f"], dtype=np.int64)
+    except (ValueError, OverflowError):
+        return None
+    return ids, _words_per_line(face_text) - 1
 
 
 def obj_fill(text, positions, faces):
@@ -370,18 +403,13 @@ def obj_fill(text, positions, faces):
     pos = np.asarray(positions).reshape(-1)
     tri = np.asarray(faces).reshape(-1)
     lines = _Lines(text)
-    vertex_count, face_lines = len(lines.vertex_lines), lines.face_lines
-    vertex_text, face_text = lines.joined(lines.vertex_lines), lines.joined(face_lines)
-    if (vertex_count > pos.size // 3 or not _STRICT_VERTICES.fullmatch(vertex_text)
-            or not _STRICT_FACES.fullmatch(face_text)):
+    face_lines = lines.face_lines
+    xyz = _plain_vertices(lines.joined(lines.vertex_lines), len(lines.vertex_lines)) \
+        if len(lines.vertex_lines) <= pos.size // 3 else None
+    corners = _plain_corners(lines.joined(face_lines), len(face_lines)) if xyz is not None else None
+    if corners is None:
         return _obj_fill_lines(text, pos, tri)
-    words = vertex_text.split()
-    del words[::4]
-    xyz = np.array(list(map(float, words)), dtype=np.float64)
-    words = np.array(_CORNER_TAIL.sub(b"", face_text).split())
-    is_f = words == b"f"
-    ids = words[~is_f].astype(np.int64)
-    per_line = np.diff(np.append(np.flatnonzero(is_f), len(words))) - 1
+    ids, per_line = corners
     if (ids == 0).any() or np.maximum(per_line - 2, 0).sum() > tri.size // 3:
         return _obj_fill_lines(text, pos, tri)  # the line it fails at, found as the C finds it
     # negative ids count back from the vertices before the line
