@@ -20,7 +20,8 @@ from .. import controls as S
 from . import hud, document_panel as workbench_ui
 from .hud import DIM, ERROR_RED, OK_GREEN
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
-from .status import StatusView
+from .status import StatusView, mesh_label
+from .widget_values import as_set, shortest
 
 LABEL_WIDTH = 110              # room for a widget's label right of it
 
@@ -47,6 +48,7 @@ class Panel:
         self.want_mouse = False
         self.want_keyboard = False
         self.item_active = False
+        self._refused: str | None = None          # the control whose value was refused in this interaction
         self._focus_save_as = False
         self.status = StatusView()
         self._built = False
@@ -126,6 +128,8 @@ class Panel:
         self.want_mouse = bool(io.want_capture_mouse)
         self.want_keyboard = bool(io.want_text_input)
         self.item_active = bool(imgui.is_any_item_active())  # a widget held: the edit is not finished
+        if not self.item_active:
+            self._refused = None  # the interaction that was refused is over
 
     def render(self) -> None:
         if not self._built:
@@ -185,7 +189,7 @@ class Panel:
                 if control.group == "Shading" and S.control_applies(control, app.scene):
                     self._control(control)
         for i, obj in enumerate(app.scene.objects):
-            if imgui.collapsing_header(f"Object {i + 1}: {os.path.basename(obj.mesh)}###object{i}",
+            if imgui.collapsing_header(f"Object {i + 1}: {mesh_label(obj)}###object{i}",
                                        imgui.TreeNodeFlags_.default_open if i == 0 else 0):
                 for control in app.controls:
                     if control.key.startswith(f"objects[{i}]."):
@@ -250,6 +254,12 @@ class Panel:
     def _control(self, control: S.Control) -> None:
         imgui, app = self.imgui, self.app
         imgui.push_id(control.key)
+        if control.section:  # a part's heading: wrapped, as its note on maps can be long
+            imgui.push_style_color(imgui.Col_.text, DIM)
+            imgui.push_text_wrap_pos(imgui.get_window_width() - 24)  # inside the scroll bar
+            imgui.text_wrapped(control.section)
+            imgui.pop_text_wrap_pos()
+            imgui.pop_style_color()
         value = control.get()
         changed, new = False, value
         if control.kind == "choice":
@@ -269,20 +279,22 @@ class Panel:
             if toggled:
                 (app.options.monochrome.add if mono_now else app.options.monochrome.discard)(control.key)
                 if mono_now:
-                    grey = float(np.mean(value))
+                    grey = shortest(float(np.mean(value)))
                     changed, new = True, (grey, grey, grey)
             imgui.same_line()
             if mono_now:
-                c, grey = imgui.slider_float(control.label, float(np.mean(value)), 0.0, 1.0)
+                shown = value[0] if value[0] == value[1] == value[2] else float(np.mean(value))
+                c, grey = imgui.slider_float(control.label, float(shown), 0.0, 1.0)
                 if c:
+                    grey = as_set(grey, shown)
                     changed, new = True, (grey, grey, grey)
             else:
                 flags = imgui.ColorEditFlags_.float | imgui.ColorEditFlags_.hdr
                 if imgui.calc_item_width() < 150:  # too narrow for three fields: the swatch opens a picker
                     flags |= imgui.ColorEditFlags_.no_inputs
                 c, rgb = imgui.color_edit3(control.label, list(value), flags)
-                if c:
-                    changed, new = True, tuple(max(0.0, float(x)) for x in rgb)
+                if c:  # a negative component is the setter's to refuse, with its message
+                    changed, new = True, as_set(list(rgb), value)
             self._track(control.key)
         elif control.kind == "float":
             if control.logarithmic:
@@ -292,13 +304,20 @@ class Panel:
             else:
                 changed, new = imgui.drag_float(control.label, float(value), control.speed, control.minimum,
                                                 control.maximum, "%.3f")
+            new = as_set(new, value)
             self._track(control.key)
         elif control.kind == "vec3":
             changed, v = imgui.drag_float3(control.label, list(value), control.speed, control.minimum, 0.0, "%.3f")
-            new = tuple(float(x) for x in v)
+            new = as_set(list(v), value)
             self._track(control.key)
+        if changed and new == value and control.kind in ("color", "float", "vec3"):
+            changed = False  # the widget's float32 of the same value: nothing was set
         if changed:
-            app.set_control(control.key, new)
+            # a drag past a limit is refused at every step: the message once per interaction
+            if not app.set_control(control.key, new, report=self._refused != control.key):
+                self._refused = control.key
+            else:
+                self._refused = None
         imgui.pop_id()
 
     def _lights(self) -> None:
@@ -336,6 +355,12 @@ class Panel:
         imgui.text(f"object {hit.object_index + 1}, triangle {hit.triangle}, "
                    f"{'front' if report.front_facing else 'back'} face")
         imgui.text_colored(DIM, "view space; colours as drawn in the scene")
+        m = report.material
+        if m is not None:
+            imgui.text(f"{'part ' + report.part + ': ' if report.part else ''}material at the point")
+            self._track("vectors.material")
+            imgui.text(f"  k_d {_vec(m.kd)}   k_a {_vec(m.ka)}")
+            imgui.text(f"  k_s {_vec(m.ks)}   shininess {float(m.shininess):.4g}")
         imgui.text(f"n {_vec(report.n)}")
         imgui.text(f"v {_vec(report.v)}")
         for t in report.lights:
