@@ -12,6 +12,8 @@ read plain files in bulk and any other line by line).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .kernels_numpy_obj import obj_counts, obj_fill  # noqa: F401  (the module's OBJ passes)
@@ -22,6 +24,16 @@ COVERING_WORK_BYTES = 20
 COVERING_MAX_FRAME = 32767
 GL_ROUNDING = 10.0 / 16777216.0
 PROGRESS_FACES = 1 << 16
+
+
+def _quiet(kernel):
+    """The pass without NumPy's floating-point warnings: the C computes the same infinities and
+    NaNs silently (a mesh with them is refused or drawn as the C's would be)."""
+    @functools.wraps(kernel)
+    def quiet(*args):
+        with np.errstate(all="ignore"):
+            return kernel(*args)
+    return quiet
 
 
 def _bad_triangle(flat_position: int, count: int):
@@ -101,6 +113,7 @@ def _length3(v):
     return np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1] + v[:, 2] * v[:, 2])
 
 
+@_quiet
 def vertex_normals(positions, wide, faces, faces_wide, weld_of, out, degenerate_length, progress):
     """Area-weighted normals over welded vertices: mk_vertex_normals (normals.c)."""
     p = _rows(positions, wide)
@@ -148,6 +161,7 @@ def vertex_normals(positions, wide, faces, faces_wide, weld_of, out, degenerate_
     return degenerate_faces, degenerate_normals
 
 
+@_quiet
 def interleave(positions, wide, normals, order, order_wide, center, start, stop, out):
     """Vertex buffer rows start..stop: (float32(p_v - centre), float32(n_v)): mk_interleave."""
     p = _rows(positions, wide)
@@ -182,6 +196,7 @@ def _components(count: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
             parent = jumped
 
 
+@_quiet
 def encloses_volume(positions, wide, faces, faces_wide, weld_of, origin, min_volume):
     """Closed, consistently oriented, each piece's signed volume above min_volume: closed.c."""
     p = _rows(positions, wide)
@@ -226,6 +241,7 @@ def _spread_bits(x: np.ndarray) -> np.ndarray:
     return (x | (x << 2)) & 0x9249249
 
 
+@_quiet
 def coherent_order(positions, wide, faces, faces_wide, face_out, vertex_out, renumbered):
     """Faces by the Morton code of their float32 centroid (stable), vertices by first use:
     mk_coherent_order (order.c). Returns the number of vertices used."""
@@ -270,6 +286,7 @@ def _last_centre(t, size):
     return u.astype(np.int32) - 1
 
 
+@_quiet
 def covering_triangles(positions, wide, order, order_wide, center, extent, indices, m, width, height, front,
                        snap, out, work):
     """The triangles that can cover a sample, written to the start of ``out`` in their order;
