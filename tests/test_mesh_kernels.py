@@ -90,6 +90,14 @@ def test_closed_test_handles_shuffled_faces_and_a_vertex_of_high_degree():
     assert mesh_analysis.encloses_volume(np.vstack([positions, positions + 3.0]), twice)
 
 
+def test_a_mesh_too_big_to_cube_its_extent_is_not_closed():
+    # (1e110)^3 overflows a float: the volume threshold is infinite, nothing is culled (found by
+    # the mutated-OBJ test: `1E110` typed into a cube's coordinates raised OverflowError)
+    positions, faces = torus_arrays(16, 8)
+    assert mesh_analysis.encloses_volume(positions, faces)
+    assert not mesh_analysis.encloses_volume(positions.astype(np.float64) * 1e110, faces)
+
+
 def test_bounds_are_numpys_min_and_max():
     positions = np.random.default_rng(1).normal(size=(1001, 3)).astype(np.float32)
     lo, hi = mesh_analysis.bounds(positions)

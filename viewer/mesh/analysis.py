@@ -10,6 +10,8 @@ forces it); this module checks their inputs and states their definitions.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import kernels as mesh_kernels
@@ -71,7 +73,10 @@ def encloses_volume(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray
     if positions.shape[0] == 0:
         return False
     lo, hi = bounds if bounds is not None else _kernels.bounds(positions, wide)
-    scale = max(float(h) - float(l) for l, h in zip(lo, hi)) ** 3
+    try:
+        scale = max(float(h) - float(l) for l, h in zip(lo, hi)) ** 3
+    except OverflowError:  # an extent past 1e102: no volume can be told from rounding, so not closed
+        scale = math.inf
     origin = tuple((float(l) + float(h)) / 2.0 for l, h in zip(lo, hi))
     return _kernels.encloses_volume(positions, wide, indices, indices_wide, weld, origin, MIN_PIECE_VOLUME * scale)
 
