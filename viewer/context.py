@@ -1,8 +1,10 @@
 """OpenGL context creation: the one module that makes contexts.
 
-Headless contexts come from EGL (Mesa's llvmpipe on machines without a GPU);
-the desktop app's window context comes from glfw in ``viewer.app``, which
-hands it to :func:`wrap_current_context`.
+Headless contexts come from the first backend that gives OpenGL 3.3 core, tried in the
+order of :func:`headless_backends`: EGL (no display needed; Mesa's llvmpipe on machines
+without a GPU), then the platform's own standalone context: GLX on the X display in
+$DISPLAY, CGL on macOS, WGL on Windows (docs/drivers.md). The desktop app's window context
+comes from glfw in ``viewer.app``, which hands it to :func:`wrap_current_context`.
 
 Which OpenGL renders headless frames is a choice (:data:`DRIVER_ENV`, or the ``driver``
 argument): ``auto`` is whatever EGL offers first (a GPU where there is one); ``llvmpipe``
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import platform
 import weakref
 
 from .errors import ContextError
@@ -39,6 +42,7 @@ _EGL_SOFTWARE_DEVICE = "EGL_MESA_device_software"
 # runs), and the live contexts made on it here (a re-initialisation would destroy them).
 _display_driver: dict[int, tuple[str | None, str]] = {}
 _live: dict[int, weakref.WeakSet] = {}
+_backend_of: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()   # context -> backend name
 
 
 def check_version(ctx) -> None:
@@ -58,14 +62,71 @@ def requested_driver(driver: str | None = None) -> str:
     return name
 
 
-def create_headless_context(driver: str | None = None):
-    """A standalone OpenGL 3.3+ core context through EGL, on ``driver`` (see
-    :func:`requested_driver`); raises :class:`ContextError`."""
+def create_headless_context(driver: str | None = None, require: int = REQUIRED_GL):
+    """A standalone OpenGL core context of version ``require`` or newer (410: 4.1, all macOS
+    offers) on ``driver`` (see :func:`requested_driver`), from the first backend of
+    :func:`headless_backends` that gives one; raises :class:`ContextError` naming every
+    backend tried and why each failed."""
     try:
-        import moderngl
+        import moderngl  # noqa: F401
     except ImportError as exc:  # pragma: no cover - a broken install
         raise ContextError(f"moderngl is not installed ({exc}); run: pip install .") from None
     name = requested_driver(driver)
+    failures, too_old = [], False
+    for backend in headless_backends():
+        try:
+            ctx = _create_egl(name, require) if backend == "egl" else _create_platform(backend, name, require)
+        except _BackendFailed as failed:
+            failures.append(f"{backend.upper()}: {failed}")
+            too_old = too_old or failed.too_old
+            continue
+        _backend_of[ctx] = backend
+        return ctx
+    tried = "; ".join(failures)
+    if too_old:  # a driver exists, but not this version's core profile
+        version = f"{require // 100}.{require % 100 // 10}"
+        raise ContextError(f"no OpenGL {version} core context (tried {tried}); OpenGL {version} or newer is required")
+    raise ContextError(f"cannot create a headless OpenGL context (tried {tried}); {_SETUP_HINT}")
+
+
+def headless_backends(system: str | None = None) -> list[str]:
+    """The backends :func:`create_headless_context` tries, in order: EGL everywhere (no display
+    needed; Linux only in practice), then the platform's own: GLX on the X display in $DISPLAY
+    (Linux, glcontext's x11 backend), CGL on macOS, WGL on Windows (moderngl's default backend)."""
+    system = (system or platform.system()).lower()
+    if system.startswith("darwin"):
+        return ["egl", "cgl"]
+    if system.startswith(("windows", "cygwin", "msys")):
+        return ["egl", "wgl"]
+    return ["egl", "glx"]
+
+
+def context_backend(ctx) -> str:
+    """The backend that made ``ctx`` here (egl, glx, cgl, wgl), or ``window`` for a context wrapped
+    from the current one (a glfw window's)."""
+    return _backend_of.get(ctx, "window")
+
+
+def egl_library() -> str:
+    """The libEGL glcontext opens: $GLCONTEXT_LINUX_LIBEGL (glcontext reads it too), else libEGL.so.1."""
+    return os.environ.get("GLCONTEXT_LINUX_LIBEGL") or _LIBEGL
+
+
+class _BackendFailed(Exception):
+    """One backend gave no context; ``too_old``: it gave a driver, but below GL 3.3 core."""
+
+    def __init__(self, message: str, too_old: bool = False):
+        super().__init__(message)
+        self.too_old = too_old
+
+
+def _one_line(exc: Exception) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _create_egl(name: str, require: int):
+    import moderngl
+
     options, device, gallium = {}, None, os.environ.get("GALLIUM_DRIVER")
     if name in SOFTWARE_DRIVERS:
         device, gallium = _software_device(), name
@@ -77,24 +138,55 @@ def create_headless_context(driver: str | None = None):
     try:
         # Set only while the display is made: windows (GLX) and child processes keep their own.
         _set_env("GALLIUM_DRIVER", gallium)
-        ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL, libgl=_LIBGL, libegl=_LIBEGL,
-                                                 **options)
+        ctx = moderngl.create_standalone_context(backend="egl", require=require, libgl=_LIBGL,
+                                                 libegl=egl_library(), **options)
     except Exception as exc:  # glcontext raises plain Exceptions with the EGL error
-        message = " ".join(str(exc).split()) or type(exc).__name__
-        if "eglCreateContext" in message:  # a display and driver exist, but not GL 3.3 core
-            raise ContextError(f"the EGL driver offers no OpenGL 3.3 core context ({message}); "
-                               f"OpenGL 3.3 or newer is required") from None
-        raise ContextError(f"cannot create a headless OpenGL context through EGL ({message}); {_SETUP_HINT}") from None
+        message = _one_line(exc)
+        # eglCreateContext failing: a display and driver exist, but not GL 3.3 core
+        raise _BackendFailed(message, too_old="eglCreateContext" in message) from None
     finally:
         _set_env("GALLIUM_DRIVER", saved)
-    check_version(ctx)
-    renderer = ctx.info.get("GL_RENDERER", "")
+    _check_version(ctx, require)
     _display_driver.setdefault(key, (gallium, driver_name(ctx)))  # what the display was made with
-    if name in SOFTWARE_DRIVERS and not renderer.startswith(name):
-        ctx.release()
-        raise ContextError(f"OpenGL driver {name} requested, EGL gave {renderer!r}")
+    _check_driver(ctx, name)
     _live.setdefault(key, weakref.WeakSet()).add(ctx)
     return ctx
+
+
+def _create_platform(backend: str, name: str, require: int):
+    """A standalone context from moderngl's default backend: glcontext's x11 (GLX, a hidden
+    window on $DISPLAY), darwin (CGL) or wgl (WGL)."""
+    import moderngl
+
+    if backend == "glx" and not os.environ.get("DISPLAY"):
+        raise _BackendFailed("no X display (DISPLAY is not set)")
+    saved = os.environ.get("GALLIUM_DRIVER")
+    try:
+        if name in SOFTWARE_DRIVERS:
+            _set_env("GALLIUM_DRIVER", name)   # Mesa reads it when the X display's screen is made
+        ctx = moderngl.create_standalone_context(require=require)
+    except Exception as exc:  # glcontext: plain Exceptions; moderngl: ValueError below `require`
+        message = _one_line(exc)
+        raise _BackendFailed(message, too_old="glXCreateContext" in message or "Requested OpenGL" in message) from None
+    finally:
+        _set_env("GALLIUM_DRIVER", saved)
+    _check_version(ctx, require)
+    _check_driver(ctx, name)
+    return ctx
+
+
+def _check_version(ctx, require: int) -> None:
+    if ctx.version_code < require:
+        version = ctx.info.get("GL_VERSION", ctx.version_code)
+        ctx.release()
+        raise _BackendFailed(f"this driver offers OpenGL {version}", too_old=True)
+
+
+def _check_driver(ctx, name: str) -> None:
+    renderer = ctx.info.get("GL_RENDERER", "")
+    if name in SOFTWARE_DRIVERS and not renderer.startswith(name):
+        ctx.release()
+        raise ContextError(f"OpenGL driver {name} requested, the context runs {renderer!r}")
 
 
 def driver_name(ctx) -> str:
@@ -109,23 +201,15 @@ def describe_renderer(ctx) -> str:
             f"| {info.get('GL_VENDOR', '?')}")
 
 
-def info_line(ctx, policy, backend: str | None = None) -> str:
+def info_line(ctx, policy=None, backend: str | None = None) -> str:
     """The one line ``render --info`` prints, a field for each fact: the OpenGL in use
-    (:func:`describe_renderer`), the context backend, the render policy in force:
-    "renderer: llvmpipe (...) | OpenGL 4.5 ... | Mesa | backend: egl | policy: software"."""
-    fields = [f"renderer: {describe_renderer(ctx)}", f"backend: {backend or context_backend(ctx)}",
-              f"policy: {policy.name}"]
-    return " | ".join(fields)
-
-
-def context_backend(ctx) -> str:
-    """The glcontext backend ``ctx`` was made with: "egl" for the headless contexts made here
-    (the only backend they use so far), "window" for a window's (wrap_current_context)."""
-    return "egl" if ctx in _all_live() else "window"
-
-
-def _all_live() -> set:
-    return {c for contexts in _live.values() for c in contexts}
+    (:func:`describe_renderer`), the context backend (:func:`context_backend`), and the render
+    policy in force where one is given:
+    "renderer: llvmpipe (...) | OpenGL 4.5 ... | Mesa/X.org | backend: egl | policy: software"."""
+    fields = {"renderer": describe_renderer(ctx), "backend": backend or context_backend(ctx)}
+    if policy is not None:
+        fields["policy"] = policy.name
+    return " | ".join(f"{name}: {value}" for name, value in fields.items())
 
 
 def wrap_current_context():
@@ -146,7 +230,7 @@ def detach_current_egl():
     rendered headless before opening the viewer (a notebook, the test suite) needs this.
     """
     try:
-        egl = ctypes.CDLL(_LIBEGL)
+        egl = ctypes.CDLL(egl_library())
     except OSError:
         return lambda: None
     for name in ("eglGetCurrentContext", "eglGetCurrentDisplay", "eglGetCurrentSurface"):
@@ -175,7 +259,7 @@ def _set_env(name: str, value: str | None) -> None:
 
 
 def _egl():
-    egl = ctypes.CDLL(_LIBEGL)
+    egl = ctypes.CDLL(egl_library())
     egl.eglGetProcAddress.restype = ctypes.c_void_p
     egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
     return egl

@@ -34,6 +34,7 @@ from .errorview.comparison import ErrorJob
 from .events import EventQueue
 from .gl.pieces import GpuTimer, LineOverlay, Presenter
 from .input.dispatch import InputHandlers
+from .ui.panel_opening import PanelOpening
 from .ui.layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
 from .ui.camera_controls import camera_controls
 from .document.loading import SceneLoading
@@ -48,13 +49,13 @@ from .document.editing import SceneEditing
 REDRAW_AFTER_INPUT_S = 0.25    # imgui animates hover and active states for a moment after input
 
 
-class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
+class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening):
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
 
     def __init__(self, window, scene: Scene, scene_path: str | None = None, shader_dir: str | None = None,
-                 log=None, with_panel: bool = True, policy=None):
+                 log=None, with_panel: bool = True, policy=None, panel_after_first_frame: bool = False):
         self.window = window
         self.ctx = window.ctx
         self.log = log if log is not None else sys.stderr
@@ -97,12 +98,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self._last_gl_error = None
         self.quit_requested = False
         self._last_input = time.perf_counter()
-        self.reloader.warm_fallback(derive_features(self.scene, uber=True))
-        self.panel = None
-        if with_panel:
-            from .ui.panel import Panel
-
-            self.panel = Panel(self, window.handle)
+        self._init_panel(with_panel, panel_after_first_frame)   # at once, or after the first frame
         self._init_editing()
         self._title = None
         self._update_title()
@@ -137,7 +133,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     @property
     def layout(self) -> Layout:
-        shown = self.ui_visible
+        shown = self._panel_laid_out()
         return Layout(self.framebuffer_size, self.window_size, self.panel_width if shown else 0.0,
                       STATUS_HEIGHT if shown else 0.0, self.max_texture)
 
@@ -320,6 +316,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.commit_edits()
         self._update_title()
         self._check_gl_errors()
+        self.after_frame()
         return True
 
     def _present(self) -> None:
