@@ -35,6 +35,6 @@ def lines(store: dict) -> list[str]:
 
 def write_json(store: dict, path: str) -> None:
     """:func:`rows` as JSON, written atomically."""
-    from viewer.io.images import _atomic_write
+    from viewer.io.atomic import atomic_write_text
 
-    _atomic_write(path, lambda fh: fh.write(json.dumps(rows(store), indent=1).encode()))
+    atomic_write_text(path, json.dumps(rows(store), indent=1))

@@ -13,6 +13,7 @@ import os
 import numpy as np
 
 from ..errors import ViewerError
+from ..io.atomic import atomic_write
 from .accuracy.metrics import pareto_front
 from .accuracy.pareto import in_front
 
@@ -40,11 +41,8 @@ def _ok(rows):
 
 
 def save_figure(fig, path: str, dpi: int = 110) -> None:
-    """``fig`` as a PNG at ``path``, written atomically (a temporary file beside it, then a rename)."""
-    folder, name = os.path.split(path)
-    tmp = os.path.join(folder, f".tmp-{os.getpid()}-{name}")
-    fig.savefig(tmp, dpi=dpi, format="png")
-    os.replace(tmp, path)
+    """``fig`` as a PNG at ``path``, written atomically (:mod:`viewer.io.atomic`)."""
+    atomic_write(path, lambda fh: fig.savefig(fh, dpi=dpi, format="png"), "a figure")
 
 
 def _save(fig, out_dir: str, name: str) -> str:

@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import csv
 import io
-import os
 
 import numpy as np
+
+from ..io.atomic import atomic_write_text
 
 
 # (name, type, meaning): results.csv's columns, in order. Empty cell = not applicable.
@@ -87,9 +88,6 @@ def read_csv(path: str) -> list[dict]:
 
 
 def write_text(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (a temporary file beside it, then a rename)."""
-    tmp = f"{path}.tmp-{os.getpid()}"
-    with open(tmp, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    """Write ``text`` to ``path`` atomically (:mod:`viewer.io.atomic`)."""
+    atomic_write_text(path, text, "a result")
 

@@ -256,7 +256,8 @@ def add_arguments(parser) -> None:
 def run(args, size) -> int:
     """``python -m viewer sweep``: validate everything, render every cell, then write."""
     from ..bench.progress import Progress
-    from ..io.images import _atomic_write, write_npy
+    from ..io.atomic import atomic_write
+    from ..io.images import write_npy
     from ..tonemap import check_exposure
 
     exposure = check_exposure(args.exposure)
@@ -268,7 +269,7 @@ def run(args, size) -> int:
     with Progress(count, "sweep") as bar:
         images = render_grid(grid, size, args.reference, bar.step)
     picture = grid_picture(images, variations, exposure, args.tonemap)
-    _atomic_write(args.output, lambda fh: picture.save(fh, format="PNG"))
+    atomic_write(args.output, lambda fh: picture.save(fh, format="PNG"), "an image")
     if args.npy:
         write_npy(args.npy, images)
     return 0

@@ -1,22 +1,17 @@
-"""Image output: sRGB-encoded PNGs and float .npy files, written atomically.
-
-A write goes to a temporary file beside the target and is renamed over it, so
-a failure leaves no partial file and an existing file intact. The file gets the mode an
-ordinary ``open(path, "w")`` would give it (0666 less the umask; 0644 under umask 022),
-not the temporary file's private 0600.
-"""
+"""Image output: sRGB-encoded PNGs, float EXR and .npy files, animations; each written
+atomically with an ordinary file mode (:mod:`viewer.io.atomic`)."""
 
 from __future__ import annotations
 
 import os
 import struct
 import tempfile
-import threading
 import zlib
 
 import numpy as np
 
 from ..errors import OutputError
+from .atomic import atomic_write
 
 
 def srgb_encode(linear: np.ndarray, exposure_stops: float = 0.0, tonemap: str = "clamp") -> np.ndarray:
@@ -27,45 +22,11 @@ def srgb_encode(linear: np.ndarray, exposure_stops: float = 0.0, tonemap: str = 
     return display_pixels(linear, exposure_stops, tonemap)
 
 
-_UMASK_LOCK = threading.Lock()
-
-
-def ordinary_file_mode() -> int:
-    """0o666 less the process umask: the mode open() gives a new file."""
-    with _UMASK_LOCK:  # reading the umask means setting it; no other thread may see the 0
-        umask = os.umask(0)
-        os.umask(umask)
-    return 0o666 & ~umask
-
-
-def _atomic_write(path: str, write) -> None:
-    path = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(path))
-    if os.path.isdir(path):
-        raise OutputError(f"{path}: is a directory, cannot write an image there")
-    if not os.path.isdir(directory):
-        raise OutputError(f"{path}: cannot write: directory {directory} does not exist")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.splitext(path)[1], dir=directory)
-    except OSError as exc:
-        raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            os.fchmod(fh.fileno(), ordinary_file_mode())
-            write(fh)
-        os.replace(tmp, path)
-    except OSError as exc:
-        raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from None
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
 def write_png(path: str, image: np.ndarray, exposure_stops: float = 0.0, tonemap: str = "clamp") -> None:
     """PNG of the (H, W, 3 or 4) linear image: sRGB-encoded tone-mapped L_e (default clamp(L_e, 0, 1)), RGB."""
     pixels = srgb_encode(image[..., :3], exposure_stops, tonemap)
     data = encode_png(pixels)
-    _atomic_write(path, lambda fh: fh.write(data))
+    atomic_write(path, lambda fh: fh.write(data), "an image")
 
 
 # zlib level 4, no row filters: a 512x512 frame in ~4-12 ms, 15-40% larger than Pillow's
@@ -91,7 +52,7 @@ def _png_chunk(kind: bytes, data: bytes) -> bytes:
 
 def write_npy(path: str, image: np.ndarray) -> None:
     """The float32 (H, W, 4) array as rendered (linear, unclamped)."""
-    _atomic_write(path, lambda fh: np.save(fh, np.asarray(image, dtype=np.float32)))
+    atomic_write(path, lambda fh: np.save(fh, np.asarray(image, dtype=np.float32)), "an image")
 
 
 def write_exr(path: str, image: np.ndarray) -> None:
@@ -106,7 +67,7 @@ def write_exr(path: str, image: np.ndarray) -> None:
         with OpenEXR.File(header, {"RGBA": pixels}) as exr:
             exr.write(fh)
 
-    _atomic_write(path, write)
+    atomic_write(path, write, "an image")
 
 
 def read_exr(path: str) -> np.ndarray:
@@ -164,7 +125,7 @@ def _write_pillow_animation(path: str, frames: np.ndarray, fps: float, extension
         options.update(lossless=True, quality=100, method=4)
     if fmt == "GIF":
         options.update(optimize=False, disposal=1)
-    _atomic_write(path, lambda fh: images[0].save(fh, format=fmt, **options))
+    atomic_write(path, lambda fh: images[0].save(fh, format=fmt, **options), "an image")
 
 
 def _write_mp4(path: str, frames: np.ndarray, fps: float) -> None:
@@ -184,4 +145,4 @@ def _write_mp4(path: str, frames: np.ndarray, fps: float) -> None:
         writer.close()
         with open(movie, "rb") as fh:
             data = fh.read()
-    _atomic_write(path, lambda fh: fh.write(data))
+    atomic_write(path, lambda fh: fh.write(data), "an image")

@@ -26,7 +26,7 @@ import tomlkit
 import tomlkit.items
 
 from ..errors import OutputError, SceneError
-from .images import _atomic_write
+from .atomic import atomic_write_text
 from ..mesh.meshes import resolve_mesh_path
 from ..scene import MATERIAL_FIELDS, Scene, scene_from_dict
 
@@ -242,8 +242,7 @@ def write_scene(scene: Scene, path) -> str:
         obj.mesh_file = _mesh_file(obj)
     if reread != expected:  # a bug here, never the user's: refuse rather than lose values
         raise OutputError(f"{path}: not saved: the text would not load back as the same scene")
-    data = text.encode("utf-8")
-    _atomic_write(path, lambda fh: fh.write(data))
+    atomic_write_text(path, text, "the scene")
     return text
 
 
