@@ -6,7 +6,8 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 import viewer
-from viewer.io.images import srgb_encode, write_png
+from viewer.io.images import write_png
+from viewer.tonemap import display_pixels
 
 ROOT = os.path.join(os.path.dirname(__file__), "..")
 NAMES = ["diffuse_only", "diffuse_specular", "phong", "blinn", "coloured_lights", "many_lights",
@@ -22,7 +23,7 @@ with viewer.HeadlessRenderer() as renderer:
     for i, name in enumerate(NAMES):
         scene = viewer.load_scene(os.path.join(ROOT, f"assets/scenes/{name}.toml"))
         scene.render.samples = 4
-        tile = Image.fromarray(srgb_encode(renderer.render(scene, size=TILE)[..., :3]))
+        tile = Image.fromarray(display_pixels(renderer.render(scene, size=TILE)[..., :3]))
         ImageDraw.Draw(tile).text((6, 4), name, fill=(230, 230, 230))
         canvas.paste(tile, ((i % columns) * TILE[0], (i // columns) * TILE[1]))
     canvas.save(os.path.join(ROOT, "docs/images/scenes.png"))
@@ -34,7 +35,7 @@ with viewer.HeadlessRenderer() as renderer:
     for name in TEXTURED:
         scene = viewer.load_scene(os.path.join(ROOT, f"assets/scenes/{name}.toml"))
         scene.render.samples = 4
-        tiles.append(Image.fromarray(srgb_encode(renderer.render(scene, size=(360, 270))[..., :3])))
+        tiles.append(Image.fromarray(display_pixels(renderer.render(scene, size=(360, 270))[..., :3])))
     canvas = Image.new("RGB", (360 * len(tiles), 270))
     for i, tile in enumerate(tiles):
         canvas.paste(tile, (360 * i, 0))

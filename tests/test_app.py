@@ -24,7 +24,7 @@ import viewer
 from viewer import reference
 from viewer.app.input import keymap as K
 from viewer.app.controls import ViewOptions
-from viewer.io.images import srgb_encode
+from viewer.tonemap import display_pixels
 from viewer.renderer import HeadlessRenderer
 
 DEFAULT = os.path.join(SCENES, "default.toml")
@@ -107,7 +107,7 @@ def test_the_window_shows_the_srgb_of_the_view(viewer_session):
     app.on_key(ord("M"))       # and the light markers
     viewer_session.pump(2)
     shown = viewer_session.screen().astype(int)
-    expected = srgb_encode(app.view_image()[..., :3]).astype(int)
+    expected = display_pixels(app.view_image()[..., :3]).astype(int)
     # GLSL pow and NumPy's power may round the last bit apart: at most 1 of 255.
     assert np.abs(shown - expected).max() <= 1
     assert (shown != expected).mean() < 0.01
@@ -352,7 +352,7 @@ def test_screenshots_are_the_headless_render_and_written_atomically(viewer_sessi
     np.testing.assert_array_equal(image, window_headless.render(app.scene, size=(320, 240), camera=app.camera))
     from PIL import Image
 
-    np.testing.assert_array_equal(np.asarray(Image.open(png)), srgb_encode(image[..., :3]))
+    np.testing.assert_array_equal(np.asarray(Image.open(png)), display_pixels(image[..., :3]))
     # at a chosen resolution: rendered off screen by the same renderer
     app.options.screenshot_at_window_size = False
     app.options.screenshot_size = (200, 150)

@@ -30,9 +30,9 @@ def test_render_png_and_npy(tmp_path):
     assert img.shape == (64, 96, 4) and img.dtype == np.float32
     pixels = np.asarray(Image.open(png))
     assert pixels.shape == (64, 96, 3)
-    from viewer.io.images import srgb_encode
+    from viewer.tonemap import display_pixels
 
-    np.testing.assert_array_equal(pixels, srgb_encode(img[..., :3]))
+    np.testing.assert_array_equal(pixels, display_pixels(img[..., :3]))
 
 
 def test_render_reference_has_the_same_conventions(tmp_path):

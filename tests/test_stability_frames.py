@@ -221,7 +221,8 @@ def test_scale_and_position_do_not_change_the_image(headless, case):
 def test_many_bright_lights_stay_finite_and_clamp_in_the_png(headless, tmp_path):
     from PIL import Image
 
-    from viewer.io.images import srgb_encode, write_png
+    from viewer.io.images import write_png
+    from viewer.tonemap import display_pixels
 
     scene = load_hard("many_lights")
     assert len(scene.lights) == 64
@@ -231,7 +232,7 @@ def test_many_bright_lights_stay_finite_and_clamp_in_the_png(headless, tmp_path)
     png = np.asarray(Image.open(tmp_path / "hdr.png"))
     over = gpu[..., :3] >= 1.0
     assert over.mean() > 0.1 and (png[over] == 255).all()
-    np.testing.assert_array_equal(png, srgb_encode(np.clip(gpu[..., :3], 0.0, 1.0)))
+    np.testing.assert_array_equal(png, display_pixels(np.clip(gpu[..., :3], 0.0, 1.0)))
 
 
 # -- degenerate normals built in code ---------------------------------------------------------

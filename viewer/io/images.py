@@ -11,20 +11,13 @@ import zlib
 import numpy as np
 
 from ..errors import OutputError
+from ..tonemap import display_pixels
 from .atomic import atomic_write
-
-
-def srgb_encode(linear: np.ndarray, exposure_stops: float = 0.0, tonemap: str = "clamp") -> np.ndarray:
-    """8-bit sRGB of the tone-mapped L (viewer/tonemap.py; by default clamp(L, 0, 1)):
-    12.92 c below 0.0031308, else 1.055 c^(1/2.4) - 0.055."""
-    from ..tonemap import display_pixels
-
-    return display_pixels(linear, exposure_stops, tonemap)
 
 
 def write_png(path: str, image: np.ndarray, exposure_stops: float = 0.0, tonemap: str = "clamp") -> None:
     """PNG of the (H, W, 3 or 4) linear image: sRGB-encoded tone-mapped L_e (default clamp(L_e, 0, 1)), RGB."""
-    pixels = srgb_encode(image[..., :3], exposure_stops, tonemap)
+    pixels = display_pixels(image[..., :3], exposure_stops, tonemap)
     data = encode_png(pixels)
     atomic_write(path, lambda fh: fh.write(data), "an image")
 

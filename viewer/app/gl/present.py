@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...io.images import srgb_encode
+from ...tonemap import display_pixels
 from . import overlays
 
 
 def srgb_display(linear) -> tuple[float, float, float]:
     """The 8-bit display value (0..1) of a linear colour, as the present pass shows it."""
-    return tuple(float(c) / 255.0 for c in srgb_encode(np.asarray(linear, dtype=np.float64)))
+    return tuple(float(c) / 255.0 for c in display_pixels(np.asarray(linear, dtype=np.float64)))
 
 
 def present(ctx, layout, scene, camera, options, pick_report, texture, is_heat: bool, presenter, lines) -> None:

@@ -11,7 +11,7 @@ Regions (all from the ground truth, so every variant is judged on the same pixel
              the specular lobe inside its 10% contour, where cheap shading fails first.
 
 Linear errors are per channel on L_e (not clamped); 8-bit errors compare the sRGB
-encodings of clamp(L_e, 0, 1) (viewer.io.images.srgb_encode), as the PNG would show them.
+encodings of clamp(L_e, 0, 1) (viewer.tonemap.display_pixels), as the PNG would show them.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...io.images import srgb_encode
+from ...tonemap import display_pixels
 
 HIGHLIGHT_S = 0.1
 # "Off" in 8 bits: more than one code value (one code is rounding, two are visible in gradients).
@@ -65,7 +65,7 @@ def frame_errors(image: np.ndarray, truth: np.ndarray, regions: Regions) -> dict
     diff = image[..., :3].astype(np.float64) - truth[..., :3]
     obj = regions.truth_object | (image[..., 3] > 0.0)
     interior = obj & ~regions.edge
-    codes = srgb_encode(image[..., :3]).astype(np.int32) - srgb_encode(truth[..., :3]).astype(np.int32)
+    codes = display_pixels(image[..., :3]).astype(np.int32) - display_pixels(truth[..., :3]).astype(np.int32)
     mse_codes = float(np.mean(codes[obj].astype(np.float64) ** 2))
     psnr = 10.0 * np.log10(255.0 ** 2 / mse_codes) if mse_codes > 0 else float("inf")
     off = np.abs(codes).max(axis=-1) > SRGB_OFF_CODES
