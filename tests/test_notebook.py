@@ -66,6 +66,21 @@ def test_orbit_and_zoom_keep_the_target():
     assert math.dist(zoom(camera, 100.0).eye, camera.target) > distance > math.dist(zoom(camera, -100.0).eye, camera.target)
 
 
+def test_the_widget_orbits_as_the_window_does():
+    """One orbit (viewer/transforms.py): a drag down raises the eye in the widget as in the window."""
+    from viewer.app.camera import ORBIT_RADIANS_PER_PIXEL, OrbitCamera
+    from viewer.notebook import ORBIT_PER_PIXEL
+
+    camera = viewer.load_scene(f"{SCENES}/default.toml").camera
+    widget = orbit(camera, 30.0, 20.0)
+    window = OrbitCamera(camera)
+    k = ORBIT_PER_PIXEL / ORBIT_RADIANS_PER_PIXEL
+    window.orbit(30.0 * k, 20.0 * k)
+    np.testing.assert_allclose(widget.eye, window.camera.eye, rtol=0, atol=1e-12)
+    up = np.asarray(camera.up) / np.linalg.norm(camera.up)
+    assert np.dot(np.subtract(widget.eye, camera.eye), up) > 0.0
+
+
 def test_a_bare_mesh_is_framed():
     vertices = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0], [0, 0, 10]], float) + 100.0
     faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])

@@ -12,7 +12,8 @@ from test_cli import DEFAULT, run
 
 import viewer
 from viewer.scene import Camera
-from viewer.figures.turntable import orbit_camera, turntable_cameras
+from viewer.figures.turntable import turntable_cameras
+from viewer.transforms import orbit_camera
 
 SIZE = "64x48"
 

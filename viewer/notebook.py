@@ -19,7 +19,7 @@ import os
 import numpy as np
 
 from .scene import Camera, Light, Scene, SceneObject
-from .figures.turntable import orbit_camera, rotate_eye
+from .transforms import orbit as orbit_by
 
 # Radians of orbit per pixel dragged; zoom factor per wheel step (jupyter-rfb's dy ~ 100 a notch).
 ORBIT_PER_PIXEL = 0.01
@@ -66,18 +66,8 @@ def framed_scene(mesh) -> Scene:
 
 def orbit(camera: Camera, dx: float, dy: float) -> Camera:
     """Drag by (dx, dy) pixels: turn about the up axis (dx) and about the camera's right axis
-    (dy), keeping the eye off the up axis by POLE_MARGIN."""
-    turned = orbit_camera(camera, -dx * ORBIT_PER_PIXEL)
-    up = np.asarray(turned.up, float) / np.linalg.norm(turned.up)
-    offset = np.subtract(turned.eye, turned.target)
-    distance = np.linalg.norm(offset)
-    polar = math.acos(max(-1.0, min(1.0, float(np.dot(offset, up)) / distance)))
-    new_polar = min(max(polar - dy * ORBIT_PER_PIXEL, POLE_MARGIN), math.pi - POLE_MARGIN)
-    right = np.cross(up, offset)
-    if np.linalg.norm(right) < 1e-12 or new_polar == polar:
-        return turned
-    right /= np.linalg.norm(right)
-    return rotate_eye(turned, right, polar - new_polar)
+    (dy), as the window's mouse camera does, keeping the eye off the up axis by POLE_MARGIN."""
+    return orbit_by(camera, -dx * ORBIT_PER_PIXEL, dy * ORBIT_PER_PIXEL, POLE_MARGIN)
 
 
 def zoom(camera: Camera, wheel: float) -> Camera:

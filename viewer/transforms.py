@@ -1,12 +1,15 @@
-"""4x4 transforms in float64, column-vector convention (p' = M @ p).
+"""4x4 transforms in float64, column-vector convention (p' = M @ p), and a camera's orbit.
 
 Both renderers build their matrices here, so the GPU and the reference see the
-same camera and projection. Matrices go to GLSL (column-major) as ``M.T``.
+same camera and projection. Matrices go to GLSL (column-major) as ``M.T``. Every camera
+move that turns the eye about the target (the window's mouse camera, the notebook widget,
+turntables) is :func:`rotate_eye`, :func:`orbit_camera` or :func:`orbit` here.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -72,3 +75,40 @@ def normal_matrix(model_view: np.ndarray) -> np.ndarray:
     """N = (M_3x3^-1)^T: maps normals so they stay perpendicular to the surface (of one 4x4
     matrix, or of each in a stack (..., 4, 4))."""
     return np.swapaxes(np.linalg.inv(model_view[..., :3, :3]), -1, -2)
+
+
+# -- a camera's eye turned about its target -----------------------------------------
+# The functions take and return any camera dataclass with eye, target and up (viewer.scene.Camera);
+# target, up and the lens stay as they are.
+
+
+def rotate_eye(camera, axis, angle: float):
+    """``camera`` with its eye turned by ``angle`` radians about the unit ``axis`` through the
+    target (Rodrigues: e' = t + R(axis, angle) (e - t), right-handed)."""
+    axis = np.asarray(axis, dtype=float)
+    offset = np.subtract(camera.eye, camera.target)
+    c, s = math.cos(angle), math.sin(angle)
+    turned = offset * c + np.cross(axis, offset) * s + axis * np.dot(axis, offset) * (1.0 - c)
+    return replace(camera, eye=tuple(float(x) for x in np.add(camera.target, turned)))
+
+
+def orbit_camera(camera, angle: float):
+    """``camera`` with its eye turned by ``angle`` radians about the axis along ``up`` through
+    the target; the view stays on the target."""
+    axis = np.asarray(camera.up, dtype=float)
+    return rotate_eye(camera, axis / np.linalg.norm(axis), angle)
+
+
+def orbit(camera, yaw: float, pitch: float, min_polar: float):
+    """A turntable drag: ``yaw`` radians about ``up`` (:func:`orbit_camera`), then ``pitch``
+    radians toward ``up`` about the view's right axis, the polar angle between the eye offset
+    and ``up`` kept within [min_polar, pi - min_polar] (look_at needs up x (t - e) != 0)."""
+    turned = orbit_camera(camera, yaw)
+    up = np.asarray(turned.up, dtype=float) / np.linalg.norm(turned.up)
+    offset = np.subtract(turned.eye, turned.target)
+    polar = math.acos(float(np.clip(np.dot(offset, up) / np.linalg.norm(offset), -1.0, 1.0)))
+    new_polar = float(np.clip(polar - pitch, min_polar, math.pi - min_polar))
+    right = np.cross(up, offset)  # a positive turn about it moves the eye away from up
+    if new_polar == polar or np.linalg.norm(right) < 1e-12:
+        return turned
+    return rotate_eye(turned, right / np.linalg.norm(right), new_polar - polar)

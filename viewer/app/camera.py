@@ -1,4 +1,4 @@
-"""The viewer's mouse camera: a turntable orbit about the target, pan and zoom (pyrr maths).
+"""The viewer's mouse camera: a turntable orbit about the target (viewer/transforms.py), pan and zoom.
 
 GL-free; it edits a :class:`viewer.scene.Camera`, the same one both renderers take, so
 a screenshot, the reference and the window all see one view. Until the first move the
@@ -13,9 +13,9 @@ import weakref
 from dataclasses import replace
 
 import numpy as np
-import pyrr
 
 from ..scene import Camera, Scene
+from ..transforms import orbit
 
 # A 200 px drag turns the view about 45 degrees at speed 1 (the View section's orbit speed).
 ORBIT_RADIANS_PER_PIXEL = 0.004
@@ -26,7 +26,8 @@ FIT_MARGIN = 1.15             # fit leaves the bounding sphere 15% smaller than 
 
 
 def _unit(v) -> np.ndarray:
-    return pyrr.vector.normalise(np.asarray(v, dtype=np.float64))
+    v = np.asarray(v, dtype=np.float64)
+    return v / np.linalg.norm(v)
 
 
 # The latest scene_bounds answers and what they were computed from: the light markers and
@@ -117,16 +118,7 @@ class OrbitCamera:
         [MIN_POLAR_ANGLE, pi - MIN_POLAR_ANGLE].
         """
         step = ORBIT_RADIANS_PER_PIXEL * speed
-        up = _unit(self.current.up)
-        offset = np.subtract(self.current.eye, self.current.target)
-        yaw = pyrr.quaternion.create_from_axis_rotation(up, -dx * step)
-        offset = pyrr.quaternion.apply_to_vector(yaw, offset)
-        polar = math.acos(float(np.clip(np.dot(_unit(offset), up), -1.0, 1.0)))
-        new_polar = float(np.clip(polar - dy * step, MIN_POLAR_ANGLE, math.pi - MIN_POLAR_ANGLE))
-        right = _unit(np.cross(-offset, up))
-        pitch = pyrr.quaternion.create_from_axis_rotation(right, new_polar - polar)  # + = away from up
-        offset = pyrr.quaternion.apply_to_vector(pitch, offset)
-        self._set(np.add(self.current.target, offset))
+        self.current = orbit(self.current, -dx * step, dy * step, MIN_POLAR_ANGLE)
 
     def pan(self, dx: float, dy: float, viewport_height: int) -> None:
         """Move eye and target in the view plane so the target's depth follows the cursor:

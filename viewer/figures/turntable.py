@@ -7,12 +7,12 @@ The camera orbits once about its up axis through the target in N frames, frame k
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
 from ..errors import ViewerError
 from ..scene import Camera
+from ..transforms import orbit_camera
 
 MAX_FRAMES = 3600
 FRAMES_PER_SECOND = 25   # 40 ms a frame: GIF delays are whole centiseconds
@@ -22,23 +22,6 @@ def check_frame_count(count: int) -> int:
     if not 1 <= count <= MAX_FRAMES:
         raise ViewerError(f"--turntable {count}: the number of frames must be between 1 and {MAX_FRAMES}")
     return count
-
-
-def rotate_eye(camera: Camera, axis, angle: float) -> Camera:
-    """``camera`` with its eye turned by ``angle`` radians about the unit ``axis`` through the
-    target (Rodrigues: e' = t + R(axis, angle) (e - t)); target, up and the lens stay."""
-    axis = np.asarray(axis, dtype=float)
-    offset = np.subtract(camera.eye, camera.target)
-    c, s = math.cos(angle), math.sin(angle)
-    turned = offset * c + np.cross(axis, offset) * s + axis * np.dot(axis, offset) * (1.0 - c)
-    return replace(camera, eye=tuple(float(x) for x in np.add(camera.target, turned)))
-
-
-def orbit_camera(camera: Camera, angle: float) -> Camera:
-    """``camera`` with its eye turned by ``angle`` radians about the axis along ``up`` through
-    the target; the view stays on the target."""
-    axis = np.asarray(camera.up, dtype=float)
-    return rotate_eye(camera, axis / np.linalg.norm(axis), angle)
 
 
 def turntable_cameras(camera: Camera, count: int) -> list[Camera]:
