@@ -9,12 +9,16 @@ import zipfile
 
 from conftest import ROOT
 
+import viewer
+
 
 def test_wheel_contains_shaders_and_assets(tmp_path):
     r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
                         "-w", str(tmp_path), ROOT], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     wheel = next(tmp_path.glob("*.whl"))
+    # the version is written once, in viewer/__init__.py; pyproject.toml reads it from there
+    assert wheel.name.startswith(f"phong_viewer-{viewer.__version__}-"), wheel.name
     names = set(zipfile.ZipFile(wheel).namelist())
     for required in ("viewer/shaders/mesh.vert", "viewer/shaders/mesh.frag", "viewer/shaders/lighting.glsl",
                      "viewer/shaders/frame.glsl", "viewer/assets/scenes/default.toml",

@@ -26,7 +26,7 @@ __all__ = ["load_scene", "scene_from_dict", "save_scene", "render", "show", "Hea
            "Scene", "SceneObject", "Material", "Light", "Camera",
            "Features", "derive_features", "SceneError", "MeshError", "ShaderError", "ContextError",
            "ViewerError"]
-__version__ = "0.1.0"
+__version__ = "0.1.0"  # the package's version (pyproject.toml reads it from here)
 
 
 def show(x, shader_dir: str | None = None, size=None) -> int:

@@ -12,6 +12,7 @@ import sys
 
 from .context import DRIVER_ENV, DRIVERS
 from .errors import ViewerError
+from .scene import MAX_IMAGE_SIZE
 
 class _Parser(argparse.ArgumentParser):
     # A function adding this parser's arguments when it first parses, so that a command's module
@@ -33,8 +34,8 @@ def _size(text: str) -> tuple[int, int]:
         w, h = (int(x) for x in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"--size must be WIDTHxHEIGHT, e.g. 640x480, got {text!r}") from None
-    if not (1 <= w <= 8192 and 1 <= h <= 8192):
-        raise argparse.ArgumentTypeError(f"--size sides must be between 1 and 8192, got {text!r}")
+    if not (1 <= w <= MAX_IMAGE_SIZE and 1 <= h <= MAX_IMAGE_SIZE):
+        raise argparse.ArgumentTypeError(f"--size sides must be between 1 and {MAX_IMAGE_SIZE}, got {text!r}")
     return w, h
 
 

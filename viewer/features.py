@@ -14,10 +14,12 @@ from .scene import MAX_LIGHTS, Scene
 from .io.textures import MAP_NAMES
 
 SPECULAR_CODES = {"none": 0, "phong": 1, "blinn": 2}
-# Term views: one term of L_o drawn alone (TERM_VIEW in shaders/lighting.glsl). "all" is the
-# full image and adds no define, so the default shaders stay exactly as they were.
-TERM_CODES = {"all": 0, "ambient": 1, "diffuse": 2, "specular": 3, "light": 4}
-TERM_CHOICES = "ambient|diffuse|specular|light:N"
+# Term views: one term of L_o drawn alone (TERM_VIEW in shaders/lighting.glsl, whose TERM_* codes
+# are these names' places; test_terms keeps the GLSL, the reference's twins and this in step).
+# "all" is the full image and adds no define, so the default shaders stay exactly as they were.
+TERM_NAMES = ("all", "ambient", "diffuse", "specular", "light")
+TERM_CODES = {name: code for code, name in enumerate(TERM_NAMES)}
+TERM_CHOICES = "|".join(TERM_NAMES[1:-1] + ("light:N",))  # what --term takes besides "all"
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from ...features import TERM_CHOICES
+from ...features import TERM_NAMES
 from ...reference import lighting as L
 from ...tonemap import EXPOSURE_STOPS_LIMIT, TONEMAP_CODES
 
@@ -96,7 +96,7 @@ class Plots:
     def draw_display(self, panel, app) -> None:
         """Term view, exposure and tone map: the view and screenshots show what these give."""
         imgui, options = self.imgui, app.options
-        terms = ["all"] + [t for t in TERM_CHOICES.split("|") if t != "light:N"] + \
+        terms = [t for t in TERM_NAMES if t != "light"] + \
             [f"light:{i + 1}" for i, light in enumerate(app.scene.lights) if light.enabled]
         current = terms.index(options.term) if options.term in terms else 0
         changed, index = imgui.combo("term", current, terms)
