@@ -6,10 +6,13 @@ for pixel, in the hard cases (near plane, eye inside, far from the origin, mirro
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
 import viewer
+from viewer import resources
 from viewer.mesh import analysis as mesh_analysis
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.io.mesh_readers import write_binary_ply
@@ -147,9 +150,10 @@ def test_the_margin_is_four_steps_of_the_gls_subpixel_grid():
 
 
 def test_the_plain_vertex_stages_are_the_shipped_ones():
-    """PLAIN_VERTEX_STAGES names the shipped vertex stages: after an edit of shaders/mesh.vert,
-    flat.vert or an include they use, put the digests this prints in viewer/renderer/coverage.py
-    (once gl_Position is still model_view_projection * vec4(in_position, 1.0))."""
+    """PLAIN_VERTEX_STAGES are the digests of the vertex stages of the mesh, flat and gbuffer
+    programs (whatever their defines), and each of those files transforms plainly: its one
+    gl_Position is model_view_projection * vec4(in_position, 1.0), what the pass computes. An
+    edit of that line must come with a covering pass that follows it."""
     from viewer.features import derive_features
     from viewer.renderer.programs import program_sources
 
@@ -157,6 +161,27 @@ def test_the_plain_vertex_stages_are_the_shipped_ones():
     digests = {name: coverage.vertex_stage_digest(program_sources(derive_features(scene), name)[0])
                for name in ("mesh", "flat", "gbuffer")}
     assert set(digests.values()) == coverage.PLAIN_VERTEX_STAGES, digests
+    assert len(coverage.PLAIN_VERTEX_STAGES) == len(coverage.PLAIN_VERTEX_FILES)
+    for name in coverage.PLAIN_VERTEX_FILES:
+        with open(os.path.join(resources.shader_dir(), name), encoding="utf-8") as fh:
+            positions = [line.strip() for line in fh if "gl_Position" in line]
+        assert positions == ["gl_Position = model_view_projection * vec4(in_position, 1.0);"], (name, positions)
+
+
+def test_an_edited_vertex_stage_is_not_plain(tmp_path):
+    """A copy of mesh.vert with one character changed (a --shader-dir) is not a shipped stage."""
+    from viewer.renderer.glsl import ShaderSource
+
+    folder = resources.shader_dir()
+    for name in (n for n in os.listdir(folder) if os.path.isfile(os.path.join(folder, n))):
+        with open(os.path.join(folder, name), encoding="utf-8") as fh:
+            (tmp_path / name).write_text(fh.read())
+    assert coverage.vertex_stage_digest(ShaderSource(str(tmp_path / "mesh.vert"), {}, [str(tmp_path)])) \
+        in coverage.PLAIN_VERTEX_STAGES
+    text = (tmp_path / "mesh.vert").read_text()
+    (tmp_path / "mesh.vert").write_text(text.replace("vec4(in_position, 1.0)", "vec4(in_position * 1.01, 1.0)"))
+    assert coverage.vertex_stage_digest(ShaderSource(str(tmp_path / "mesh.vert"), {}, [str(tmp_path)])) \
+        not in coverage.PLAIN_VERTEX_STAGES
 
 
 # --- frames --------------------------------------------------------------------------------

@@ -30,13 +30,11 @@ COVERING_MIN_FACES = 65_536
 COVERING_MIN_DENSITY = 2.0
 FRONTS = {"ccw": 1, "cw": -1}  # the window orientation of front faces, as the pass takes it
 # The vertex stages whose gl_Position is model_view_projection * (q, 1), as the pass computes it:
-# the shipped mesh.vert and flat.vert with their includes, by vertex_stage_digest
-# (tests/test_coverage.py keeps them in step with shaders/). A program of any other text (a
-# --shader-dir, a hot-reloaded edit) draws whole meshes: its triangles could land elsewhere.
-PLAIN_VERTEX_STAGES = frozenset({
-    "3f39e801732107a97a6981a7437f307754e89227d222c74e5beedfa5ed5c19e7",  # mesh.vert (mesh, gbuffer)
-    "0bd86eff7569f13e7a5e41cc742e254d10e70a4ce16a9fb25f3c422c7ce89719",  # flat.vert
-})
+# the shipped mesh.vert (the mesh and gbuffer programs) and flat.vert with their includes
+# (tests/test_coverage.py checks their gl_Position), by vertex_stage_digest of the files as this
+# process found them at start. A program of any other text (a --shader-dir, a hot-reloaded edit)
+# draws whole meshes: its triangles could land elsewhere.
+PLAIN_VERTEX_FILES = ("mesh.vert", "flat.vert")
 SNAP_STEPS = 4  # the pass's margin, in steps of the GL's subpixel grid
 
 
@@ -56,6 +54,19 @@ def vertex_stage_digest(source) -> str:
     for path, text in sorted((os.path.basename(p), t) for p, t in source.contents.items()):
         digest.update(f"{path}\0{text}\0".encode())
     return digest.hexdigest()
+
+
+def shipped_vertex_stage_digests() -> frozenset[str]:
+    """vertex_stage_digest of each of PLAIN_VERTEX_FILES in the shipped shaders/ folder."""
+    from .. import resources
+    from .glsl import ShaderSource
+
+    folder = resources.shader_dir()
+    return frozenset(vertex_stage_digest(ShaderSource(os.path.join(folder, name), {}, [folder]))
+                     for name in PLAIN_VERTEX_FILES)
+
+
+PLAIN_VERTEX_STAGES = shipped_vertex_stage_digests()
 
 
 def snap_margin(ctx) -> float:
