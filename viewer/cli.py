@@ -116,9 +116,8 @@ def _check_shader_dir(path: str | None) -> str | None:
 
 def _small_pages_for_new_arrays() -> None:
     """NumPy asks the kernel for transparent huge pages for big arrays (madvise); a one-shot
-    render faults each of its big arrays in once, and on this machine (a VM) those faults cost
-    ~1.1 s of a 16M-face render: 3.5-3.8 s with 4 KB pages, 4.7-4.8 s with huge pages; no
-    difference at 1M-4M faces (docs/speed.md, "Big meshes"). NumPy's own switch
+    render faults each of its big arrays in once, and on a VM those faults cost a big mesh's
+    render about a quarter of its time (docs/speed.md, "Big meshes"). NumPy's own switch
     (NUMPY_MADVISE_HUGEPAGE) is read at its import, before the command is known."""
     import numpy as np
 
@@ -226,7 +225,7 @@ def main(argv=None) -> int:
 def exit_process(argv, status: int):
     """End ``python -m viewer ARGV`` with ``status``. After ``render`` (its files written and
     closed) the process ends at once, stdout and stderr flushed (os._exit): tearing down the
-    interpreter, NumPy and Mesa takes ~40 ms here (docs/speed.md) and does nothing a finished
+    interpreter, NumPy and Mesa takes tens of ms (docs/speed.md) and does nothing a finished
     render needs. Other commands, and main() called in-process, exit as usual."""
     if argv[:1] == ["render"]:
         try:

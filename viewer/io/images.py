@@ -22,8 +22,8 @@ def write_png(path: str, image: np.ndarray, exposure_stops: float = 0.0, tonemap
     atomic_write(path, lambda fh: fh.write(data), "an image")
 
 
-# zlib level 4, no row filters: a 512x512 frame in ~4-12 ms, 15-40% larger than Pillow's
-# default (level 6 and a filter chosen per row, 20-60 ms); measured in docs/speed.md.
+# zlib level 4, no row filters: several times faster than Pillow's default (level 6, a filter
+# chosen per row) for files somewhat larger (docs/speed.md, "Where the code's constants come from").
 PNG_ZLIB_LEVEL = 4
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

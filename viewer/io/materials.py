@@ -322,7 +322,7 @@ def _finite_uvs(uv: np.ndarray, where: str) -> np.ndarray:
 
 # Parts read from files, by (path, mtime, size): a reloaded scene or a file dropped again
 # reuses them. Big meshes are not kept, as in viewer/mesh/meshes.py: their arrays would stay
-# alive beside every later load (a 4M-face coloured PLY's parts are 114 MiB; 183 through trimesh).
+# alive beside every later load (a 4M-face coloured PLY's parts are over 100 MiB: docs/speed.md).
 _PARTS_CACHE: dict[tuple, tuple] = {}
 PARTS_CACHE_ENTRIES = 16
 

@@ -124,7 +124,8 @@ def scene_with_mesh(scene: Scene, path: str, mesh, parts=()) -> Scene:
 
 
 # Frames that only show a reading's progress come at most this often: drawn back to back they
-# took a core and the GIL from the reading thread (a 16M-face read took about 3x as long).
+# take a core and the GIL from the reading thread (docs/speed.md, "Where the code's constants
+# come from").
 LOAD_PROGRESS_INTERVAL_S = 0.05
 
 

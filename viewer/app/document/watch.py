@@ -28,7 +28,7 @@ RACY_WINDOW_NS = 2_500_000_000
 # then write): it is looked at again on the next poll instead of being read half-written.
 SETTLE_NS = 2_000_000
 # An empty file is usually a save caught between truncate and write (an editor starved of
-# CPU was seen to leave it empty for 0.4 s on the busy 2-core machine); wait this long for
+# CPU can leave it empty for a good part of a second: docs/viewer.md); wait this long for
 # content before reporting it. A file really emptied is reported then.
 EMPTY_GRACE_NS = 1_000_000_000
 

@@ -1,7 +1,8 @@
 """Warming shader variants beside hot reload: compile the variants one click away and
 draw each once off screen while the user is idle, so switching to one does not wait.
 
-Warming blocks the loop for the driver's first-draw compile (~0.1-0.3 s on llvmpipe), so
+Warming blocks the loop for the driver's first-draw compile (a fraction of a second on
+llvmpipe: ``bench --study reload``, docs/viewer.md), so
 it waits for a still user and for a pause in shader edits.
 """
 
@@ -43,7 +44,7 @@ class Prewarmer:
     def step(self, scene, camera, uber: bool, samples: int) -> bool:
         """Compile one likely next variant and draw it once into a 1x1 target of the view's
         formats, so the driver's own first-draw work (llvmpipe JIT-compiles a program at its
-        first draw: ~100 ms here) is done before the user asks for it. True if it did work."""
+        first draw) is done before the user asks for it. True if it did work."""
         if self.reloader.errors:
             return False
         cache = self.renderer.programs
