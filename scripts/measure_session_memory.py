@@ -17,9 +17,7 @@ import sys
 import threading
 import time
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "tests"))
-
-from app_harness import session  # noqa: E402
+from viewer.xvfb import private_display
 
 phase = ["start"]
 peaks: dict[str, float] = {}
@@ -66,13 +64,45 @@ def sample() -> None:
         time.sleep(0.01)
 
 
+def run_until(app, window, until, timeout: float) -> None:
+    """The app's own loop (App.run's body) until ``until()`` holds."""
+    deadline = time.perf_counter() + timeout
+    while not until():
+        if time.perf_counter() > deadline:
+            raise SystemExit(f"timed out after {timeout:.0f} s")
+        window.poll_events()
+        if app.poll() or app.needs_frame():
+            app.frame()
+        else:
+            window.wait_events(app.POLL_INTERVAL_S)
+
+
+class Session:
+    """The viewer on a real window: the App, and a pump of the window's events."""
+
+    def __init__(self, app, window):
+        self.app, self.window = app, window
+
+    def pump(self, frames: int = 1) -> None:
+        for _ in range(frames):
+            self.window.poll_events()
+
+    def run_loop(self, until, timeout: float) -> None:
+        run_until(self.app, self.window, until, timeout)
+
+
 def main(path: str) -> None:
-    from viewer.app.window import DEFAULT_SIZE
+    from viewer.app.app import App
+    from viewer.app.window import DEFAULT_SIZE, GlfwWindow
     from viewer.scene import default_scene_path, load_scene
 
     threading.Thread(target=sample, daemon=True).start()
-    with session(DEFAULT_SIZE) as s:
-        app = s.open(load_scene(default_scene_path()))
+    with private_display():
+        window = GlfwWindow(DEFAULT_SIZE, visible=True, position=(0, 0))
+        app = App(window, load_scene(default_scene_path()))
+        window.attach(app)
+        s = Session(app, window)
+        s.pump(2)
         phase[0] = "load"
         app.load(path)
         s.run_loop(until=lambda: app.load_job is None, timeout=600)
@@ -98,6 +128,8 @@ def main(path: str) -> None:
         s.pump(3)
         assert app.drawn_simplified is None
         faces = app.scene.objects[0].geometry.face_count
+        app.release()
+        window.close()
     print(f"{os.path.basename(path)}: {faces:,} faces; VmHWM {status_mib('VmHWM'):.0f} MiB; phase peaks "
           + ", ".join(f"{k} {v:.0f}" for k, v in peaks.items())
           + f"; stand-in child private {child_peak[0]:.0f}; viewer + child {child_peak[1]:.0f}", flush=True)

@@ -5,7 +5,6 @@ tolerance, with its texture term) in both shading modes."""
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -17,7 +16,7 @@ from material_fixtures import (coloured_ply, scene_dict, textured_glb, three_gro
 import viewer
 from viewer import reference
 from viewer.features import derive_features
-from viewer.io.materials import metallic_roughness_material, parse_mtl
+from viewer.io.materials import metallic_roughness_material
 from viewer.reference.texture import sample_bilinear
 from viewer.io.textures import MAX_TEXTURE_SIDE, load_texture, srgb_to_linear
 

@@ -161,7 +161,7 @@ def _loads_or_refuses(path):
         assert str(exc).startswith(str(path)) and "\n" not in str(exc)
         return
     assert mesh.face_count > 0 and np.isfinite(mesh.normals).all()
-    mesh.closed  # the closed test runs on whatever loaded
+    assert mesh.closed in (True, False)  # the closed test runs on whatever loaded
 
 
 @MUTATIONS

@@ -81,7 +81,7 @@ def test_show_opens_each_kind_of_input_and_returns_when_closed(tmp_path):
                 window = xdotool("search", "--sync", "--onlyvisible", "--name", "Phong viewer")[0]
                 xdotool("mousemove", "--window", window, "60", "60")
                 xdotool("key", "s")
-                npy = wait_for(lambda: sorted(glob.glob(str(shots / "*.npy")))[k:k + 1], f"screenshot of {kind}")
+                npy = wait_for(lambda: sorted(glob.glob(str(shots / "*.npy")))[k:k + 1], f"screenshot of {kind}")  # noqa: B023
                 xdotool("key", "ctrl+q")
                 line = read_line(child, f"show({kind}) to return")
                 assert line == f"closed {k} 0", (kind, line)

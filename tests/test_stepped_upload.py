@@ -124,7 +124,7 @@ def test_a_begun_analysed_upload_is_released_with_its_scene(headless, monkeypatc
         assert begun is not None and not begun.complete
         renderer.forget_meshes(keep=[])
         assert job.upload is None and not renderer._analyses
-        with pytest.raises(Exception):
+        with pytest.raises(Exception):  # noqa: B017 (moderngl raises its own error type for a released buffer)
             begun.vbo.read()  # released
     assert headless.ctx.error == "GL_NO_ERROR"
 

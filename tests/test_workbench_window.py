@@ -23,7 +23,6 @@ from app_harness import session
 from conftest import ROOT, SCENES
 
 import viewer
-from viewer.app.input import keymap as K
 
 # A panel wide enough for a colour's three fields (the Xvfb screen is 1280 wide), and a 3D
 # view wider than 4:3, so the viewer draws the scenes' own cameras (a narrower view widens fov_y).

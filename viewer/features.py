@@ -96,7 +96,7 @@ class Features:
         width = max(map(len, rows))
         return "\n".join(f"{k.ljust(width)}  {v}" for k, v in rows.items())
 
-    def with_(self, **changes) -> "Features":
+    def with_(self, **changes) -> Features:
         return replace(self, **changes)
 
 

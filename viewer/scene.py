@@ -192,7 +192,7 @@ class Scene:
     path: str | None = field(default=None, compare=False)
     source_text: str | None = field(default=None, compare=False, repr=False)  # the TOML as read
 
-    def copy(self) -> "Scene":
+    def copy(self) -> Scene:
         """A deep copy that shares the (read-only) mesh arrays."""
         memo = {id(o.geometry): o.geometry for o in self.objects if o.geometry is not None}
         for o in self.objects:

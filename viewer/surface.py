@@ -31,7 +31,7 @@ class Material:
         """name ("kd", "ks", "shininess") -> Texture, for the maps this material has."""
         return {name: getattr(self, f"{name}_map") for name in MAP_NAMES if getattr(self, f"{name}_map") is not None}
 
-    def overridden(self, scene_material: "Material", fields) -> "Material":
+    def overridden(self, scene_material: Material, fields) -> Material:
         """This material with ``fields`` taken from ``scene_material``; a field given replaces
         the file's value and its map (k_d: the vertex colours too)."""
         changes = {name: getattr(scene_material, name) for name in fields}

@@ -65,5 +65,5 @@ class TableReader:
             self.fail(key, f"must be a non-empty string, got {rules.describe(value)}")
         return value
 
-    def sub(self, key) -> "TableReader":
+    def sub(self, key) -> TableReader:
         return TableReader(self.file, self.table.get(key, {}), self.name(key))

@@ -227,7 +227,7 @@ def _read_ascii_elements(path: str, offset: int, elements, order=None):
     number of the body parsed at once, then each element's rows cut from them (an element's
     rows all hold as many numbers: triangles, scalar properties)."""
     widths = []
-    for name, count, props in elements:
+    for name, _count, props in elements:
         fields = _element_fields(name, props, "=")
         if fields is None:
             return None
@@ -243,7 +243,7 @@ def _read_ascii_elements(path: str, offset: int, elements, order=None):
     if numbers.size != sum(count * width for (_, count, _), width in zip(elements, widths)):
         return None  # polygons (trimesh triangulates them), or a file trimesh reports on
     at, rows = 0, {}
-    for (name, count, props), width in zip(elements, widths):
+    for (name, count, _props), width in zip(elements, widths):
         rows[name] = numbers[at:at + count * width].reshape(count, width)
         at += count * width
     types = {name: dict(props) for name, _, props in elements}

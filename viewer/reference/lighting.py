@@ -9,7 +9,9 @@ that they agree on many random inputs; tests/test_stability_lighting.py on adver
 from __future__ import annotations
 
 import contextvars
+from collections.abc import Mapping
 from contextlib import contextmanager
+from types import MappingProxyType
 from typing import NamedTuple
 
 import numpy as np
@@ -42,8 +44,9 @@ TERM_LIGHT = 4
 # program; their twin is this context variable, set for one frame by `compiled_with` (the reference
 # pipeline does it from Features). A ContextVar, not module state: the viewer runs the reference in
 # a background thread, and each thread sees only its own setting. All off by default, like the defines.
-_DEFINES: contextvars.ContextVar[dict] = contextvars.ContextVar(
-    "lighting_defines", default={"PRECISION_HALF": False, "SPECULAR_POW_SCHLICK": False, "TERM_VIEW": TERM_ALL})
+_DEFINES: contextvars.ContextVar[Mapping] = contextvars.ContextVar(
+    "lighting_defines",
+    default=MappingProxyType({"PRECISION_HALF": False, "SPECULAR_POW_SCHLICK": False, "TERM_VIEW": TERM_ALL}))
 HALF_MAX = 65504.0
 
 

@@ -44,7 +44,7 @@ class LightSet:
     eye: np.ndarray                # (3,)
 
     @classmethod
-    def from_scene(cls, scene: Scene, view: np.ndarray, dtype, origin=None) -> "LightSet":
+    def from_scene(cls, scene: Scene, view: np.ndarray, dtype, origin=None) -> LightSet:
         point = [x for x in scene.active_lights if x.type == "point"]
         directional = [x for x in scene.active_lights if x.type == "directional"]
 
@@ -61,7 +61,7 @@ class LightSet:
             dirs, arr([x.radiance for x in directional]), np.asarray(scene.ambient, float),
             np.asarray(scene.eye_attenuation.polynomial(), float), np.zeros(3)))).relative_to(origin, dtype)
 
-    def relative_to(self, origin, dtype) -> "LightSet":
+    def relative_to(self, origin, dtype) -> LightSet:
         """The same lights with the origin moved to ``origin`` (in this set's coordinates):
         positions and the eye shifted in float64, then rounded to ``dtype``."""
         shift = np.zeros(3) if origin is None else np.asarray(origin, np.float64)
@@ -197,8 +197,8 @@ def clip_near(clip: np.ndarray, indices: np.ndarray):
         d = np.take_along_axis(distance[sel], order, axis=1)
 
         def cut(i, j):
-            t = (d[:, i] / (d[:, i] - d[:, j]))[:, None]
-            return c[:, i] + t * (c[:, j] - c[:, i]), w[:, i] + t * (w[:, j] - w[:, i])
+            t = (d[:, i] / (d[:, i] - d[:, j]))[:, None]  # noqa: B023 (called at once)
+            return c[:, i] + t * (c[:, j] - c[:, i]), w[:, i] + t * (w[:, j] - w[:, i])  # noqa: B023 (called at once)
 
         (p01, w01), (p02, w02) = cut(0, 1), cut(0, 2)
         if n_inside == 1:     # A inside, B and C outside: one smaller triangle

@@ -75,7 +75,7 @@ class ShaderSource:
             with open(path, encoding="utf-8") as fh:
                 text = fh.read()
         except OSError as exc:
-            raise ShaderError("preprocess", [(path, 0, f"cannot read shader: {exc.strerror or exc}")], str(exc))
+            raise ShaderError("preprocess", [(path, 0, f"cannot read shader: {exc.strerror or exc}")], str(exc)) from None
         self.contents[path] = text
         return text
 
@@ -178,7 +178,7 @@ class _StageCompiler:
     the context current on this thread (libglvnd's stubs dispatch to it).
     """
 
-    _loaded: dict[str, "_StageCompiler | None"] = {}
+    _loaded: dict[str, _StageCompiler | None] = {}
 
     def __init__(self, proc):
         def fn(name, restype, *argtypes):
@@ -196,7 +196,7 @@ class _StageCompiler:
         self.delete = fn("glDeleteShader", None, u)
 
     @classmethod
-    def current(cls) -> "_StageCompiler | None":
+    def current(cls) -> _StageCompiler | None:
         """The compiler for the context current on this thread, or None where raw GL is unavailable."""
         for api, library, current, getproc in (("egl", "libEGL.so.1", "eglGetCurrentContext", "eglGetProcAddress"),
                                                ("glx", "libGL.so.1", "glXGetCurrentContext", "glXGetProcAddressARB")):

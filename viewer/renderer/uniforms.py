@@ -10,7 +10,7 @@ matrix field holds ``M.T``), so std140 packs them back to back.
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -41,7 +41,7 @@ def capacity_defines() -> dict[str, str]:
     return {"DEFERRED_MAX_OBJECTS": str(DEFERRED_MAX_OBJECTS)}
 
 
-@lru_cache(maxsize=None)
+@cache
 def frame_dtype(point_lights: int, directional_lights: int) -> np.dtype:
     """The Frame block for these array lengths (the uber shader's: MAX_LIGHTS of each)."""
     fields = [("ambient", *VEC4),          # L_a
@@ -54,7 +54,7 @@ def frame_dtype(point_lights: int, directional_lights: int) -> np.dtype:
     return np.dtype(fields)
 
 
-@lru_cache(maxsize=None)
+@cache
 def shading_frame_dtype(point_lights: int) -> np.dtype:
     """frame.glsl's ShadingFrame: the eye and the point lights in one object's shading coordinates."""
     fields = [("eye", *VEC4)]
@@ -63,7 +63,7 @@ def shading_frame_dtype(point_lights: int) -> np.dtype:
     return np.dtype(fields)
 
 
-@lru_cache(maxsize=None)
+@cache
 def object_dtype(point_lights: int) -> np.dtype:
     """The Object block: where the object is drawn (clip) and lit (shading coordinates)."""
     return np.dtype([
@@ -77,14 +77,14 @@ def object_dtype(point_lights: int) -> np.dtype:
     ])
 
 
-@lru_cache(maxsize=None)
+@cache
 def materials_dtype(point_lights: int) -> np.dtype:
     """deferred.frag's Materials block: each object's material and shading frame, by slot."""
     return np.dtype([("materials", OBJECT_MATERIAL, (DEFERRED_MAX_OBJECTS,)),
                      ("shading_frames", shading_frame_dtype(point_lights), (DEFERRED_MAX_OBJECTS,))])
 
 
-@lru_cache(maxsize=None)
+@cache
 def padded(dtype: np.dtype, alignment: int) -> np.dtype:
     """``dtype`` with its itemsize rounded up to ``alignment`` bytes: the stride of blocks
     placed one after another in a buffer bound at offsets (GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT)."""

@@ -146,7 +146,7 @@ class ErrorJob:
         self._done = threading.Event()
         self._thread = threading.Thread(target=self._run, name="error-vs-reference", daemon=True)
 
-    def start(self) -> "ErrorJob":
+    def start(self) -> ErrorJob:
         self._thread.start()
         return self
 

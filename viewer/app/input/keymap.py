@@ -11,7 +11,7 @@ To add a shortcut, add one :class:`Binding`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from collections.abc import Callable
 
 # glfw's codes (the window layer is glfw; the numbers are stable across versions).
 PRESS, RELEASE, REPEAT = 1, 0, 2

@@ -57,7 +57,7 @@ class LightDrag:
     offset: np.ndarray         # marker - grab point
 
     @classmethod
-    def start(cls, index: int, light: Light, camera: Camera, size, pixel, center, radius: float) -> "LightDrag":
+    def start(cls, index: int, light: Light, camera: Camera, size, pixel, center, radius: float) -> LightDrag:
         anchor = marker_anchor(light, center, radius)
         normal = np.subtract(camera.eye, camera.target)
         normal = normal / np.linalg.norm(normal)

@@ -34,7 +34,7 @@ class Regions:
     highlight: np.ndarray
 
     @classmethod
-    def from_truth(cls, alpha: np.ndarray, specular: np.ndarray) -> "Regions":
+    def from_truth(cls, alpha: np.ndarray, specular: np.ndarray) -> Regions:
         partial = (alpha > 0.0) & (alpha < 1.0)
         edge = grow(partial)
         highlight = (alpha >= 1.0) & ~edge & (specular >= HIGHLIGHT_S)

@@ -50,7 +50,7 @@ class GpuBench:
         info = self.ctx.info
         return f"{info.get('GL_RENDERER', '?')}; {info.get('GL_VERSION', '?')}"
 
-    def frame(self, scene: Scene, size, features: Features, samples: int = 1, supersample: int = 1) -> "GpuFrame":
+    def frame(self, scene: Scene, size, features: Features, samples: int = 1, supersample: int = 1) -> GpuFrame:
         if samples > 1 and samples > self.max_samples:
             raise Unavailable(f"{samples}x MSAA: this OpenGL allows at most {self.max_samples} samples")
         return GpuFrame(self, scene, tuple(size), features, samples, supersample)
@@ -148,7 +148,7 @@ class GpuFrame:
         for _ in range(frames):
             with query:
                 self.render()
-            query.elapsed
+            _ = query.elapsed  # reading it waits for the frame
 
     def time_frames(self, frames: int) -> dict[str, list[float]]:
         """Seconds per frame, ``frames`` of each: gpu (timer query), frame (to glFinish), wall (readback)."""

@@ -128,7 +128,6 @@ def _polyscope_camera(ps, eye):
 
 
 def _polyscope(mesh_path: str):
-    import numpy as np
     import polyscope as ps
 
     ps.set_allow_headless_backends(True)

@@ -174,7 +174,7 @@ def run_worker(name: str) -> int:
         version, setup, frame, coverage = {"pyrender": _worker_pyrender, "polyscope": _worker_polyscope,
                                            "viewer": _worker_viewer}[name]()
     except Exception as exc:
-        for line in sys.stdin:  # answer the hello with the reason, then stop
+        for _hello in sys.stdin:  # answer the hello with the reason, then stop
             reply(ok=False, error=f"{type(exc).__name__}: {exc}")
             return 1
         return 1

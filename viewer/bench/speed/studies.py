@@ -122,9 +122,12 @@ def study_overhead(args) -> list[str]:
              f"- derive_features (when render() is not given features): {derive:.3f} ms"]
     if args.baseline:
         # workload.py by path: the package on this PYTHONPATH is the baseline's, without it
-        code = ("import importlib.util, numpy as np; "
+        code = ("import importlib.util, numpy as np; "  # noqa: UP031 (a code template: % keeps it plain)
                 "spec = importlib.util.spec_from_file_location('bench_workload', %r); "
-                "w = importlib.util.module_from_spec(spec); spec.loader.exec_module(w); from viewer.mesh import meshes; "
+                "w = importlib.util.module_from_spec(spec); spec.loader.exec_module(w); "
+                # the baseline may be from before the rooms (issue 26): viewer.meshes then
+                "meshes = importlib.import_module('viewer.mesh.meshes' if importlib.util.find_spec('viewer.mesh') "
+                "else 'viewer.meshes'); "
                 "from viewer.features import derive_features; from viewer.renderer import HeadlessRenderer; "
                 "s = w.our_scene(meshes.load_mesh('builtin:icosphere0', '.'), 'icosphere0', w.light_ring(16)); "
                 "f = derive_features(s); o = np.empty((1, 1, 4), np.float32); r = HeadlessRenderer(); "
@@ -168,11 +171,11 @@ def study_breakdown(args) -> list[str]:
             features = derive_features(scene)
             for mode in ("forward", "deferred"):
                 r.renderer.deferred = mode == "deferred"
-                frame = median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out), count)
-                prep = median_ms(lambda: r.renderer.prepare(scene, (size, size), features, None, True), count)
+                frame = median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out), count)  # noqa: B023 (called at once)
+                prep = median_ms(lambda: r.renderer.prepare(scene, (size, size), features, None, True), count)  # noqa: B023 (called at once)
                 fixed = median_ms(clear_read, count)
-                geometry = median_ms(lambda: r.render(scene, size=(8, 8), features=features, out=small), count)
-                floor = median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out,
+                geometry = median_ms(lambda: r.render(scene, size=(8, 8), features=features, out=small), count)  # noqa: B023 (called at once)
+                floor = median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out,  # noqa: B023 (called at once)
                                                     program="flat"), count)
                 lines.append(f"| {mode} | {n} | {frame:.2f} | {prep:.3f} | {fixed:.2f} | {geometry:.2f} | "
                              f"{floor:.2f} | {frame - floor:.2f} |")
@@ -231,7 +234,7 @@ write_png(%r, img)
 t6 = time.perf_counter()
 print(json.dumps({"import numpy": t1 - t0, "load scene (+ meshes)": t2 - t1, "import moderngl + renderer": t3 - t2,
                   "EGL context": t4 - t3, "first frame (compile + upload + draw)": t5 - t4, "PNG": t6 - t5}))
-""" % (resources.asset_path("scenes", "default.toml"), os.path.join(tempfile.mkdtemp(), "x.png"))
+""" % (resources.asset_path("scenes", "default.toml"), os.path.join(tempfile.mkdtemp(), "x.png"))  # noqa: UP031 (a code template: % keeps it plain)
     res = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True,
                          env=_pythonpath(PACKAGE_PARENT))
     return json.loads(res.stdout)
