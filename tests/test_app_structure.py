@@ -115,3 +115,19 @@ def test_every_package_is_installed():
     packages = {_module_name(os.path.join(folder, "__init__.py")) for folder, _, files in os.walk(PACKAGE)
                 if "__init__.py" in files}
     assert packages <= listed, sorted(packages - listed)
+
+
+def test_the_architecture_page_lists_every_module():
+    """docs/architecture.md's Layout names every module of viewer/ by its path, and no module
+    that is gone: the page a newcomer reads first matches the tree."""
+    import re
+
+    root = os.path.dirname(PACKAGE)
+    with open(os.path.join(root, "docs", "architecture.md"), encoding="utf-8") as fh:
+        layout = fh.read().partition("## Layout")[2]
+    listed = set(re.findall(r"\bviewer/[\w/]+\.py\b", layout))
+    modules = {os.path.relpath(os.path.join(folder, name), root).replace(os.sep, "/")
+               for folder, dirs, files in os.walk(PACKAGE) if "__pycache__" not in folder
+               for name in files if name.endswith(".py") and name != "__init__.py"}
+    assert modules - listed == set(), sorted(modules - listed)
+    assert {p for p in listed if not os.path.exists(os.path.join(root, p))} == set()
