@@ -131,3 +131,22 @@ def test_the_architecture_page_lists_every_module():
                for name in files if name.endswith(".py") and name != "__init__.py"}
     assert modules - listed == set(), sorted(modules - listed)
     assert {p for p in listed if not os.path.exists(os.path.join(root, p))} == set()
+
+
+def test_scripts_never_import_the_tests():
+    """scripts/ stand on the package alone: no module of tests/ imported, tests/ never put on the path."""
+    root = os.path.dirname(PACKAGE)
+    test_modules = {name[:-3] for name in os.listdir(os.path.join(root, "tests")) if name.endswith(".py")}
+    for name in sorted(os.listdir(os.path.join(root, "scripts"))):
+        if not name.endswith(".py"):
+            continue
+        with open(os.path.join(root, "scripts", name), encoding="utf-8") as fh:
+            text = fh.read()
+        imported = set()
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.Import):
+                imported.update(a.name.partition(".")[0] for a in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                imported.add(node.module.partition(".")[0])
+        assert not imported & (test_modules | {"tests"}), (name, imported & test_modules)
+        assert '"tests")' not in text and "'tests')" not in text, name
