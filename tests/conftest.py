@@ -85,6 +85,40 @@ def pytest_terminal_summary(terminalreporter, config):
 # -- end of OpenGL drivers -----------------------------------------------------------------------
 
 
+# -- markers: `window` and `slow` (pyproject.toml registers them) --------------------------------
+# The quick loop, `pytest -m "not window and not slow"` (README), leaves out the tests that open a
+# real window (every test of a module that opens one through app_harness) and the slow ones: the
+# GL-vs-reference suites on their second driver (the first one runs in the loop), and the tests
+# below, each seconds long (a wheel built, a big mesh, a notebook or a study run in a process).
+SLOW_MODULES = frozenset({"test_packaging", "test_bigmesh", "test_bench_peers", "test_bench_distance",
+                          "test_bench_specialise", "test_notebook", "test_sweep", "test_turntable",
+                          "test_exr", "test_drivers", "test_stepped_upload"})
+SLOW_TESTS = frozenset({
+    "test_reliability.py::test_two_million_face_mesh_loads_within_bounded_memory",
+})
+WINDOW_HELPERS = ("session", "private_display", "viewer_process")
+
+
+def opens_a_window(module) -> bool:
+    import app_harness
+
+    return any(getattr(module, name, None) is getattr(app_harness, name) for name in WINDOW_HELPERS)
+
+
+def is_slow(item) -> bool:
+    driver = getattr(item, "callspec", None) and item.callspec.params.get("gl_driver")
+    return (item.module.__name__ in SLOW_MODULES or item.nodeid.rpartition("/")[2] in SLOW_TESTS
+            or (driver is not None and driver != gl_drivers(item.config)[0]))
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if opens_a_window(item.module):
+            item.add_marker(pytest.mark.window)
+        if is_slow(item):
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture(scope="session")
 def gl_ctx(gl_driver):
     from viewer.context import create_headless_context
