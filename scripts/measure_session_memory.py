@@ -17,7 +17,7 @@ import sys
 import threading
 import time
 
-from viewer.xvfb import private_display
+from viewer.app.xvfb import private_display
 
 phase = ["start"]
 peaks: dict[str, float] = {}

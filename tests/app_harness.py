@@ -1,7 +1,7 @@
 """Support for the desktop viewer's tests: a private Xvfb, a real glfw window, an App on it,
 and a count of the live GL objects.
 
-The private Xvfb is viewer/xvfb.py's (viewer/bench/reload.py uses it too).
+The private Xvfb is viewer/app/xvfb.py's (viewer/bench/reload.py uses it too).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from viewer.xvfb import private_display  # noqa: F401  (the tests import it from here)
+from viewer.app.xvfb import private_display  # noqa: F401  (the tests import it from here)
 
 
 class Session:

@@ -103,7 +103,8 @@ def test_no_folder_holds_more_than_sixteen_modules():
         count = sum(name.endswith(".py") for name in files)
         if count > MAX_MODULES_PER_FOLDER:
             crowded[os.path.relpath(folder, os.path.dirname(PACKAGE))] = count
-    assert not crowded, crowded
+    assert not crowded, (f"{crowded}: more than {MAX_MODULES_PER_FOLDER} modules; give a new module the room "
+                         "it belongs to (docs/architecture.md, Layout), or a new room")
 
 
 def test_every_package_is_installed():

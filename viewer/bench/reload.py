@@ -26,7 +26,7 @@ import threading
 import time
 
 from .. import resources
-from ..xvfb import private_display
+from ..app.xvfb import private_display
 
 FRAG_OUTPUT = "    frag_color = vec4(shade_surface(v_position, n), 1.0);"
 EDITOR = r'''
