@@ -90,11 +90,12 @@ def pytest_terminal_summary(terminalreporter, config):
 # real window (every test of a module that opens one through app_harness) and the slow ones: the
 # GL-vs-reference suites on their second driver (the first one runs in the loop), and the tests
 # below, each seconds long (a wheel built, a big mesh, a notebook or a study run in a process).
-SLOW_MODULES = frozenset({"test_packaging", "test_bigmesh", "test_bench_peers", "test_bench_distance",
-                          "test_bench_specialise", "test_notebook", "test_sweep", "test_turntable",
-                          "test_exr", "test_drivers", "test_stepped_upload"})
+SLOW_MODULES = frozenset({"test_packaging", "test_bigmesh", "test_bench_accuracy", "test_bench_peers",
+                          "test_bench_distance", "test_bench_specialise", "test_notebook", "test_sweep",
+                          "test_turntable", "test_exr", "test_drivers", "test_stepped_upload", "test_cli"})
 SLOW_TESTS = frozenset({
     "test_reliability.py::test_two_million_face_mesh_loads_within_bounded_memory",
+    "test_features.py::test_every_variant_compiles_under_glslang_and_mesa[llvmpipe]",
 })
 WINDOW_HELPERS = ("session", "private_display", "viewer_process")
 
