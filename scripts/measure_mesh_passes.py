@@ -12,9 +12,9 @@ try:
     from viewer.mesh import analysis as ma
     from viewer.mesh import meshes
 except ImportError:  # a checkout from before the rooms (issue 26)
-    from viewer import mesh_analysis as ma
-    from viewer import meshes
-    from viewer.mesh_readers import read_binary_ply
+    from viewer import mesh_analysis as ma  # (old layout)
+    from viewer import meshes  # (old layout)
+    from viewer.mesh_readers import read_binary_ply  # (old layout)
 path = sys.argv[2]
 
 

@@ -13,7 +13,6 @@ intensity. Needs the ``notebook`` extra (jupyter-rfb, ipywidgets).
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from .scene import Camera, Scene

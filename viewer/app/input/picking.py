@@ -197,7 +197,7 @@ def surface_report(scene: Scene, camera: Camera, hit: Hit, features: Features) -
 def drawn_part(obj, triangle: int):
     """(part name, Material drawn) of the object's ``triangle`` (an index into its whole mesh):
     with the file's materials the part holding it (parts are consecutive runs of the whole's
-    triangles, viewer/materials.py mesh_parts), else the object's material."""
+    triangles, viewer/io/materials.py mesh_parts), else the object's material."""
     drawables = obj.drawables()
     if len(drawables) == 1:
         return (obj.parts[0].name if obj.materials == "file" and obj.parts else ""), drawables[0][1]

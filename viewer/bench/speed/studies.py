@@ -125,9 +125,9 @@ def study_overhead(args) -> list[str]:
         code = ("import importlib.util, numpy as np; "  # noqa: UP031 (a code template: % keeps it plain)
                 "spec = importlib.util.spec_from_file_location('bench_workload', %r); "
                 "w = importlib.util.module_from_spec(spec); spec.loader.exec_module(w); "
-                # the baseline may be from before the rooms (issue 26): viewer.meshes then
+                # the baseline may be from before the rooms (issue 26): viewer.meshes then (old layout)
                 "meshes = importlib.import_module('viewer.mesh.meshes' if importlib.util.find_spec('viewer.mesh') "
-                "else 'viewer.meshes'); "
+                "else 'viewer.meshes'); "  # (old layout)
                 "from viewer.features import derive_features; from viewer.renderer import HeadlessRenderer; "
                 "s = w.our_scene(meshes.load_mesh('builtin:icosphere0', '.'), 'icosphere0', w.light_ring(16)); "
                 "f = derive_features(s); o = np.empty((1, 1, 4), np.float32); r = HeadlessRenderer(); "
