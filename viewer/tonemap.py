@@ -111,7 +111,7 @@ class DisplayLevels:
         self.exact = not np.any(np.diff(start[~at_start]) == 0)  # thresholds are sorted
 
     def encode(self, radiance: np.ndarray) -> np.ndarray:
-        bits = np.ascontiguousarray(radiance, dtype=np.float32).view(np.uint32)  # strided reads cost 3x
+        bits = np.ascontiguousarray(radiance, dtype=np.float32).view(np.uint32)  # contiguous: strided reads are slower
         bucket = bits >> _BUCKET_SHIFT
         codes = self.base.take(bucket)
         codes += bits > self.inside.take(bucket)
