@@ -45,3 +45,27 @@ def test_write_png_holds_the_display_pixels_of_the_frame(tmp_path):
     write_png(str(tmp_path / "f.png"), frame, 0.75, "aces")
     np.testing.assert_array_equal(np.asarray(Image.open(tmp_path / "f.png")),
                                   display_pixels_exact(frame[..., :3], 0.75, "aces"))
+
+
+def test_every_writer_is_the_one_atomic_write(tmp_path):
+    """Bench results and figures write as images and scenes do (viewer/io/atomic.py): the old file
+    intact and no temporary left when the write fails, one line naming the path, the ordinary mode."""
+    import os
+
+    from viewer.bench.results import write_text
+    from viewer.errors import OutputError
+    from viewer.io.atomic import atomic_write, ordinary_file_mode
+
+    path = tmp_path / "summary.md"
+    write_text(str(path), "first\n")
+    assert path.read_text() == "first\n" and (os.stat(path).st_mode & 0o777) == ordinary_file_mode()
+
+    def fails(fh):
+        fh.write(b"half")
+        raise OSError(28, "No space left on device")
+
+    with pytest.raises(OutputError, match=r"summary\.md: cannot write: No space left on device"):
+        atomic_write(str(path), fails)
+    assert path.read_text() == "first\n" and sorted(os.listdir(tmp_path)) == ["summary.md"]
+    with pytest.raises(OutputError, match="is a directory, cannot write a result there"):
+        write_text(str(tmp_path), "x")
