@@ -19,7 +19,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import OutputError
-from .images import _atomic_write
+from .atomic import atomic_write
 from ..scene import MATERIAL_FIELDS, Scene
 from .textures import srgb_to_linear
 
@@ -93,7 +93,7 @@ def _exported_object(obj, ply_path: str, spec: str, where: str):
     # the PLY as the loader will read it: written to a scratch file beside, read, removed
     scratch = ply_path + ".check.ply"
     try:
-        _atomic_write(scratch, lambda fh: fh.write(data))
+        atomic_write(scratch, lambda fh: fh.write(data), "a mesh")
         reread, parts = load_file_parts(scratch, ".", obj.smooth, where=scratch)
     finally:
         if os.path.exists(scratch):
@@ -136,7 +136,7 @@ def write_files(files: list[tuple[str, bytes]]) -> list[str]:
     created = []
     for path, data in files:
         existed = os.path.exists(path)
-        _atomic_write(path, lambda fh, data=data: fh.write(data))
+        atomic_write(path, lambda fh, data=data: fh.write(data), "a mesh")
         if not existed:
             created.append(path)
     return created
