@@ -87,7 +87,7 @@ NO_EGL = {"GLCONTEXT_LINUX_LIBEGL": "/nonexistent/libEGL.so.1"}   # glcontext's 
 def test_without_egl_render_takes_the_display_and_draws_the_egl_frame(tmp_path):
     # The same llvmpipe (and softpipe) draws through EGL and through GLX on an Xvfb display, so
     # the frames are compared bit for bit; only the context backend differs.
-    from viewer.xvfb import private_display
+    from viewer.app.xvfb import private_display
 
     with private_display() as display:
         for driver in ("llvmpipe", "softpipe"):

@@ -10,6 +10,8 @@ import zipfile
 
 from conftest import ROOT
 
+import viewer
+
 
 def test_wheel_contains_shaders_and_assets(tmp_path):
     # VIEWER_BUILD_EXTENSION=1: a failed compile is an error here, not a pure-Python wheel
@@ -18,6 +20,8 @@ def test_wheel_contains_shaders_and_assets(tmp_path):
                        env={**os.environ, "VIEWER_BUILD_EXTENSION": "1"})
     assert r.returncode == 0, r.stderr[-2000:]
     wheel = next(tmp_path.glob("*.whl"))
+    # the version is written once, in viewer/__init__.py; pyproject.toml reads it from there
+    assert wheel.name.startswith(f"phong_viewer-{viewer.__version__}-"), wheel.name
     names = set(zipfile.ZipFile(wheel).namelist())
     for required in ("viewer/shaders/mesh.vert", "viewer/shaders/mesh.frag", "viewer/shaders/lighting.glsl",
                      "viewer/shaders/frame.glsl", "viewer/assets/scenes/default.toml",

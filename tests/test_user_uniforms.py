@@ -246,7 +246,7 @@ def test_a_uniform_nothing_sets_is_named_once(tmp_path):
 def test_builtins_resolution_matches_the_pixel_grid(gl_ctx, tmp_path):
     """u_resolution is the target's size: gl_FragCoord.xy / u_resolution is the pixel centre's
     position in [0, 1], so the red channel steps by exactly 1/W across each row. The frame is
-    drawn flipped (in the window too: viewer/app/view.py), so gl_FragCoord.y counts from the top row."""
+    drawn flipped (in the window too: viewer/app/gl/view.py), so gl_FragCoord.y counts from the top row."""
     from viewer import scene_from_dict
 
     text = tinted_frag("uniform vec2 u_resolution;\nuniform float u_time;\nuniform int u_frame;", "1.0")

@@ -12,6 +12,7 @@ import sys
 
 from .context import DRIVER_ENV, DRIVERS
 from .errors import ViewerError
+from .scene import MAX_IMAGE_SIZE
 
 class _Parser(argparse.ArgumentParser):
     # A function adding this parser's arguments when it first parses, so that a command's module
@@ -33,8 +34,8 @@ def _size(text: str) -> tuple[int, int]:
         w, h = (int(x) for x in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"--size must be WIDTHxHEIGHT, e.g. 640x480, got {text!r}") from None
-    if not (1 <= w <= 8192 and 1 <= h <= 8192):
-        raise argparse.ArgumentTypeError(f"--size sides must be between 1 and 8192, got {text!r}")
+    if not (1 <= w <= MAX_IMAGE_SIZE and 1 <= h <= MAX_IMAGE_SIZE):
+        raise argparse.ArgumentTypeError(f"--size sides must be between 1 and {MAX_IMAGE_SIZE}, got {text!r}")
     return w, h
 
 
@@ -117,9 +118,8 @@ def _check_shader_dir(path: str | None) -> str | None:
 
 def _small_pages_for_new_arrays() -> None:
     """NumPy asks the kernel for transparent huge pages for big arrays (madvise); a one-shot
-    render faults each of its big arrays in once, and on this machine (a VM) those faults cost
-    ~1.1 s of a 16M-face render: 3.5-3.8 s with 4 KB pages, 4.7-4.8 s with huge pages; no
-    difference at 1M-4M faces (docs/speed.md, "Big meshes"). NumPy's own switch
+    render faults each of its big arrays in once, and on a VM those faults cost a big mesh's
+    render about a quarter of its time (docs/speed.md, "Big meshes"). NumPy's own switch
     (NUMPY_MADVISE_HUGEPAGE) is read at its import, before the command is known."""
     import numpy as np
 
@@ -242,7 +242,7 @@ def main(argv=None) -> int:
 def exit_process(argv, status: int):
     """End ``python -m viewer ARGV`` with ``status``. After ``render`` (its files written and
     closed) the process ends at once, stdout and stderr flushed (os._exit): tearing down the
-    interpreter, NumPy and Mesa takes ~40 ms here (docs/speed.md) and does nothing a finished
+    interpreter, NumPy and Mesa takes tens of ms (docs/speed.md) and does nothing a finished
     render needs. Other commands, and main() called in-process, exit as usual."""
     if argv[:1] == ["render"]:
         try:

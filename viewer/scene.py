@@ -309,7 +309,7 @@ class Scene(Checked):
     # True while ``lights`` is the default light of a file without [[lights]]: add_light replaces it.
     implicit_light: bool = field(default=True, compare=False, repr=False)
 
-    def copy(self) -> "Scene":
+    def copy(self) -> Scene:
         """A deep copy that shares the (read-only) mesh arrays."""
         memo = {id(o.geometry): o.geometry for o in self.objects if o.geometry is not None}
         for o in self.objects:

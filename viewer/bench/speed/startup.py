@@ -97,7 +97,7 @@ def run(quick: bool, out_dir: str, baseline: str | None = None, rounds: int | No
     """``python -m viewer bench --study startup``: into OUT_DIR/startup (see the module docstring).
     ``baseline``: another checkout (its kernels built), measured in the same rounds, alternately."""
     from ... import resources
-    from ...xvfb import private_display
+    from ...app.xvfb import private_display
     from ..results import write_text
     from .studies import _startup_phases
 
