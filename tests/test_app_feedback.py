@@ -294,7 +294,8 @@ def test_the_panel_width_follows_a_drag_of_its_edge(viewer_session):
         viewer_session.pump()
     app.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)
     viewer_session.pump(2)
-    assert app.options.panel_width == pytest.approx(x1 + 60, abs=2)
+    assert app.panel_width == pytest.approx(x1 + 60, abs=2)
+    assert app.options.panel_share == app.panel_width / app.window_size[0]  # kept as a share of the window
     assert app.view_rect[0] == round(app.panel.rects["panel"][2])
     assert app.orbit.camera == app.scene.camera  # the drag went to the panel, not the orbit
 

@@ -27,14 +27,13 @@ from ..scene import Scene
 from ..watch import FileWatcher
 from . import overlays
 from . import state as S
-from .camera import OrbitCamera, framed_for_view, scene_bounds
+from .camera import OrbitCamera, scene_bounds
 from .capture import Screenshots
-from .error_controller import ErrorViewController
-from .errorview import ErrorJob
+from .error_controller import ErrorViewController, error_job_for
 from .events import EventQueue
 from .gpu import GpuTimer, LineOverlay, Presenter
 from .input import InputHandlers
-from .layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
+from .layout import STATUS_HEIGHT, Layout, panel_width_for, ui_fits
 from .camera_controls import camera_controls
 from .loading import SceneLoading
 from .picking import pick, surface_report
@@ -42,7 +41,8 @@ from .present import present
 from .prewarm import Prewarmer
 from .reload import ShaderReloader
 from .status import Message, build_status
-from .view import ViewDrawer, halves
+from .view import ViewDrawer
+from .view_camera import ViewCamera
 from .workbench import SceneEditing
 
 REDRAW_AFTER_INPUT_S = 0.25    # imgui animates hover and active states for a moment after input
@@ -121,9 +121,16 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         return (len(self.scene.objects), len(self.scene.lights), id(self.scene))
 
     @property
+    def view_camera(self) -> ViewCamera:
+        """The camera this view shows (viewer/app/view_camera.py): the orbit's, at the view's
+        size, framed for the scene's image. The view, the error view, screenshots at window
+        size, picking, light drags and the overlays all take this one object."""
+        return ViewCamera.framed(self.orbit.camera, self.view_size, self.scene.render.size)
+
+    @property
     def camera(self):
-        """The orbit's camera, its field widened in a view narrower than the scene's image."""
-        return framed_for_view(self.orbit.camera, self.view_size, self.scene.render.size)
+        """The view camera's fields as a plain Camera (scripts, tests); the app passes view_camera."""
+        return self.view_camera.scene_camera()
 
     @property
     def ui_visible(self) -> bool:
@@ -131,11 +138,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     @property
     def panel_width(self) -> float:
-        """The panel's width in window units (the user's, once dragged; bounded by the window)."""
-        ww = self.window_size[0]
-        if self.options.panel_width is None:
-            return default_panel_width(ww)
-        return panel_width_within(self.options.panel_width, ww)
+        """The panel's width in window units: a share of the window (the user's, once dragged)."""
+        return panel_width_for(self.window_size[0], self.options.panel_share)
 
     @property
     def layout(self) -> Layout:
@@ -194,8 +198,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
     # -- actions --------------------------------------------------------------------
 
     def fit_view(self) -> None:
-        """Frame the objects. In a view narrower than the scene's image, ``camera`` keeps the
-        scene's horizontal field (framed_for_view), so the fit is for the scene's aspect."""
+        """Frame the objects. In a view narrower than the scene's image, the view camera keeps
+        the scene's horizontal field (ViewCamera.framed), so the fit is for the scene's aspect."""
         center, radius = scene_bounds(self.scene)
         (w, h), (sw, sh) = self.view_size, self.scene.render.size
         self.orbit.fit(center, radius, max(w / h if w and h else 1.0, sw / sh))
@@ -204,7 +208,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         """A new light where it visibly lights the scene (see state.add_light); its section opens."""
         center, radius = scene_bounds(self.scene)
         try:
-            S.add_light(self.scene, kind, center, radius, self.camera)
+            S.add_light(self.scene, kind, center, radius, self.view_camera)
             self.message(f"light {len(self.scene.lights)} added ({kind})")  # an older line may count lights
         except ValueError as exc:
             self.message(str(exc), "error")
@@ -224,10 +228,10 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     def pick_at(self, px: float, py: float) -> bool:
         """Pick the surface point under view pixel (px, py): the vector overlay shows it."""
-        w, h = self.view_size
-        if not w or not h:
+        camera = self.view_camera
+        if not all(camera.size):
             return False
-        self.pick_hit = pick(self.scene, self.camera, (w, h), (px, py))
+        self.pick_hit = pick(self.scene, camera, camera.size, (px, py))
         self.pick_report = None
         self._dirty = True
         if self.pick_hit is None:
@@ -241,11 +245,11 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
     def _render_view(self, exact: bool = False) -> None:
         """Draw the window's view; while the camera moves (a drag, or a camera other than the
         last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
-        camera = self.camera
+        camera = self.view_camera
         moving = not exact and (self.drag is not None or camera != self._drawn_camera)
         scene, self.drawn_simplified = moving_scene(self.scene, self.stand_ins) if moving else (self.scene, None)
         self._drawn_camera = camera
-        self.view.render_window_view(scene, camera, self.options, self.view_size, self.timer, self.message)
+        self.view.render_window_view(scene, camera, self.options, self.timer, self.message)
         self.pick_report = None
 
     def poll(self) -> bool:
@@ -276,7 +280,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     def _render_signature(self) -> tuple:
         o = self.options
-        return (S.scene_signature(self.scene), self.camera, self.view_size, o.split, o.divider if o.split else None,
+        return (S.scene_signature(self.scene), self.view_camera, o.split, o.divider if o.split else None,
                 o.uber, o.term, self.reloader.generation, self.reloader.file_version)
 
     def frame(self) -> bool:
@@ -301,13 +305,14 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
             self._dirty = True
         self.take_deferred_screenshot()  # the view just drawn is the loaded file's
-        self.errors.update(self.options.error_view, signature, self.options.error_scale, self._start_error_job)
+        self.errors.update(self.options.error_view, signature, self.options.error_scale,
+                           lambda key: error_job_for(self, key))
         if self.errors.failure:
             self.message(self.errors.failure, "error")
             self.errors.failure = None
         if self.pick_hit is not None and self.pick_report is None:
             try:
-                self.pick_report = surface_report(self.scene, self.camera, self.pick_hit, self.features())
+                self.pick_report = surface_report(self.scene, self.view_camera, self.pick_hit, self.features())
             except (IndexError, ValueError):
                 self.pick_hit = None  # the picked object went away
         self._present()
@@ -324,7 +329,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     def _present(self) -> None:
         heat = self.errors.heat_texture(self.options.error_view, self.signature)
-        present(self.ctx, self.layout, self.scene, self.camera, self.options, self.pick_report,
+        present(self.ctx, self.layout, self.scene, self.view_camera, self.options, self.pick_report,
                 heat if heat is not None else self.view.target.color, heat is not None, self.presenter, self.lines)
         if self.panel is not None:
             self.panel.render()
@@ -332,7 +337,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
     def labels(self) -> list[tuple[float, float, tuple, str]]:
         """(x, y, rgba, text) in window coordinates for the panel to draw over the 3D view."""
         return (self.placeholder_labels()
-                or overlays.labels(self.scene, self.camera, self.layout, self.options, self.pick_report))
+                or overlays.labels(self.scene, self.view_camera, self.layout, self.options, self.pick_report))
 
     def _check_gl_errors(self) -> None:
         for _ in range(8):
@@ -344,15 +349,6 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
                 self._last_gl_error = error
 
     # -- error vs reference ---------------------------------------------------------------
-
-    def _start_error_job(self, key) -> ErrorJob:
-        scale = max(1, int(self.options.error_scale))
-        w, h = self.view_size
-        size = (max(1, w // scale), max(1, h // scale))
-        gpu = self.view_image() if size == self.view_size else self.render_image(size)
-        columns = [(self.features(specular), x, w) for specular, x, w in halves(self.scene, self.options, size[0])
-                   if w > 0]
-        return ErrorJob(self.scene, self.camera, columns, gpu, signature=key)
 
     def wait_for_error_view(self, timeout: float = 60.0) -> bool:
         """Draw frames until the error view shows the current view's result (scripts, tests)."""
@@ -369,7 +365,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     def prewarm(self) -> bool:
         return self.placeholder is None and self.prewarmer.step(  # a placeholder's variants are not the file's
-            self.scene, self.camera, self.options.uber, self.view.samples_for(self.scene, self.view_size))
+            self.scene, self.view_camera.at((1, 1)), self.options.uber, self.view.samples_for(self.scene, self.view_size))
 
     def run(self) -> None:
         """The event loop: draw when something changed (input, or an event posted from the

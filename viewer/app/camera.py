@@ -128,11 +128,13 @@ class OrbitCamera:
         offset = pyrr.quaternion.apply_to_vector(pitch, offset)
         self._set(np.add(self.current.target, offset))
 
-    def pan(self, dx: float, dy: float, viewport_height: int) -> None:
+    def pan(self, dx: float, dy: float, viewport_height: int, fov_y: float | None = None) -> None:
         """Move eye and target in the view plane so the target's depth follows the cursor:
-        a pixel is 2 d tan(fov_y/2) / viewport_height world units at distance d."""
+        a pixel is 2 d tan(fov_y/2) / viewport_height world units at distance d (``fov_y``:
+        the field the view shows, default the camera's own)."""
         right, screen_up, _ = self._basis()
-        per_pixel = 2.0 * self.distance * math.tan(math.radians(self.current.fov_y) / 2.0) / max(viewport_height, 1)
+        fov_y = self.current.fov_y if fov_y is None else fov_y
+        per_pixel = 2.0 * self.distance * math.tan(math.radians(fov_y) / 2.0) / max(viewport_height, 1)
         shift = (-dx * right + dy * screen_up) * per_pixel
         self._set(np.add(self.current.eye, shift), np.add(self.current.target, shift))
 
@@ -166,18 +168,3 @@ class OrbitCamera:
         """A new scene camera: make it home and go there."""
         self.home = replace(home)
         self.current = replace(home)
-
-
-MAX_FRAMED_FOV_Y = 150.0       # degrees: framing a very narrow view widens the field this far at most
-
-
-def framed_for_view(camera: Camera, view_size, scene_size) -> Camera:
-    """``camera`` for a view narrower than the scene's own image (``[render] size``): the
-    vertical field widens so the horizontal one stays the scene's,
-    tan(fov_y'/2) = tan(fov_y/2) * (W_s/H_s) / (W_v/H_v); so what the scene frames stays in
-    a narrow window. Views as wide or wider keep the camera as it is."""
-    (vw, vh), (sw, sh) = view_size, scene_size
-    if not (vw and vh and sw and sh) or vw * sh >= sw * vh:
-        return camera
-    half = math.atan(math.tan(math.radians(camera.fov_y) / 2.0) * (sw / sh) / (vw / vh))
-    return replace(camera, fov_y=min(math.degrees(2.0 * half), MAX_FRAMED_FOV_Y))

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import OutputError, ViewerError
 from ..imageio import write_npy, write_png
+from .view_camera import ViewCamera
 
 
 def next_screenshot_stem(directory: str) -> str:
@@ -42,11 +43,17 @@ class Screenshots:
             self._render_view(exact=True)  # screenshots and the error view see the exact meshes
         return self.view.target.read()
 
-    def render_image(self, size: tuple[int, int]) -> np.ndarray:
-        """The current view rendered off screen at ``size`` with the same renderer and state,
-        from the orbit's own camera: the image ``render --size`` gives of the scene saved now
-        (the window's camera is widened for the window's shape, not this one's)."""
-        return self.view.render_image(self.scene, self.orbit.camera, self.options, size, self.message)
+    def image_camera(self, size: tuple[int, int]) -> ViewCamera:
+        """The camera of a screenshot at a chosen ``size``: what ``render --size WxH`` shows of
+        the scene saved now (the orbit's camera, framed for its own size: never widened)."""
+        return ViewCamera.for_image(self.orbit.camera, size)
+
+    def render_image(self, camera: ViewCamera) -> np.ndarray:
+        """The current scene and options rendered off screen as ``camera`` shows them (at its
+        size), with the window's renderer: (H, W, 4) float32, row 0 = top."""
+        if camera == self.view_camera:
+            return self.view_image()
+        return self.view.render_image(self.scene, camera, self.options, self.message)
 
     def screenshot(self, stem: str | None = None, size: tuple[int, int] | None = None) -> tuple[str, str] | None:
         """Write the view as ``stem.png`` and ``stem.npy``, each atomically (absolute paths
@@ -60,15 +67,15 @@ class Screenshots:
         if size is None and not self.options.screenshot_at_window_size:
             size = tuple(self.options.screenshot_size)
         try:
-            if size is None or tuple(size) == self.view_size:
+            if size is None:  # the view as shown
                 if not all(self.view_size):
                     raise OutputError("the window is minimised: nothing to take a screenshot of")
                 image = self.view_image()
-            else:
+            else:  # `render --size WxH` of the scene saved now (viewer/app/view_camera.py)
                 w, h = (int(s) for s in size)
                 if not (1 <= w <= self.max_texture and 1 <= h <= self.max_texture):
                     raise OutputError(f"screenshot size {w}x{h}: each side must be 1 to {self.max_texture}")
-                image = self.render_image((w, h))
+                image = self.render_image(self.image_camera((w, h)))
             png, npy = write_screenshot(stem or next_screenshot_stem(self.options.screenshot_dir), image,
                                         self.options.exposure, self.options.tonemap)
         except ViewerError as exc:

@@ -10,8 +10,22 @@ from __future__ import annotations
 import time
 
 from .errorview import ErrorJob, heat_colors
+from .view import halves
 
 ERROR_VIEW_SETTLE_S = 0.25     # the reference waits until the view is still this long
+
+
+def error_job_for(app, key) -> ErrorJob:
+    """The reference job of ``app``'s view at 1/k of its size (k = the panel's error_scale): the
+    GPU image and the reference are both drawn with the view's camera at that size
+    (ViewCamera.at), so they show one view."""
+    scale = max(1, int(app.options.error_scale))
+    w, h = app.view_size
+    camera = app.view_camera.at((max(1, w // scale), max(1, h // scale)))
+    gpu = app.render_image(camera)
+    columns = [(app.features(specular), x, width) for specular, x, width in halves(app.scene, app.options, camera.size[0])
+               if width > 0]
+    return ErrorJob(app.scene, camera, columns, gpu, signature=key)
 
 
 class ErrorViewController:

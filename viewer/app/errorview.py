@@ -141,6 +141,7 @@ class ErrorJob:
         self.progress = 0.0
         self.result: ErrorStats | None = None
         self.reference: np.ndarray | None = None
+        self.planes: dict | None = None  # the reference's depth planes (silhouettes)
         self.error: str | None = None
         self._cancel = threading.Event()
         self._done = threading.Event()
@@ -163,10 +164,13 @@ class ErrorJob:
     def _run(self) -> None:
         try:
             height, width = self.gpu_image.shape[:2]
+            size = getattr(self.camera, "size", (width, height))  # a ViewCamera names its size
+            if tuple(size) != (width, height):
+                raise ValueError(f"the GPU image is {width}x{height}, its camera's {size[0]}x{size[1]}")
             out = render_reference(self.scene, self.camera, (width, height), self.columns, self.strips,
                                    progress=self._set_progress, cancelled=self._cancel.is_set)
             if out is not None:
-                self.reference = out[0]
+                self.reference, self.planes = out
                 self.result = error_stats(self.gpu_image, out[0], out[1])
         except Exception as exc:  # the UI shows it; the viewer goes on
             self.error = f"{type(exc).__name__}: {exc}"

@@ -27,7 +27,7 @@ class InputHandlers:
         if self.light_drag is not None:
             self.move_light_drag((x, y))
         elif self.drag is not None:
-            move_drag(self.drag, (x, y), self.layout, self.orbit, self.options)
+            move_drag(self.drag, (x, y), self.layout, self.orbit, self.options, self.view_camera.fov_y)
 
     def on_mouse_button(self, button: int, action: int, mods: int = 0) -> None:
         """Left drag orbits, right / middle / Shift+left drag pans, a drag on the split

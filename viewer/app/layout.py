@@ -28,15 +28,24 @@ def ui_fits(window_size) -> bool:
     return ww >= PANEL_MIN_WIDTH + VIEW_MIN_WIDTH and wh >= STATUS_HEIGHT + VIEW_MIN_HEIGHT
 
 
+def panel_width_for(window_width: float, share: float | None = None) -> float:
+    """The panel's width in a window ``window_width`` units wide: ``share`` of it (the user's,
+    once they dragged the panel's edge, else PANEL_SHARE), bounded (panel_width_within). So
+    the panel follows the window both ways: a window made narrower gives the view its room
+    back, and a dragged width is kept as the same share."""
+    return panel_width_within((PANEL_SHARE if share is None else share) * window_width, window_width)
+
+
 def default_panel_width(window_width: float) -> float:
     """The panel's width until the user drags its edge: a share of the window, bounded."""
-    return panel_width_within(PANEL_SHARE * window_width, window_width)
+    return panel_width_for(window_width)
 
 
 def panel_width_within(width: float, window_width: float) -> float:
-    """``width`` bounded so the panel's labels fit and the 3D view keeps VIEW_MIN_WIDTH."""
+    """``width`` bounded so the panel's labels fit and the 3D view keeps VIEW_MIN_WIDTH, in
+    whole window units (imgui keeps a window's width whole: a fraction would read as a drag)."""
     upper = max(PANEL_MIN_WIDTH, min(PANEL_MAX_WIDTH, window_width - VIEW_MIN_WIDTH))
-    return float(np.clip(width, PANEL_MIN_WIDTH, upper))
+    return float(np.clip(round(width), PANEL_MIN_WIDTH, upper))
 
 
 @dataclass(frozen=True)

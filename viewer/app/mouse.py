@@ -37,8 +37,9 @@ def start_drag(button: int, mods: int, at, layout, options) -> Drag:
     return Drag(kind, button, tuple(at), tuple(at), pick=pick_on_click)
 
 
-def move_drag(drag: Drag, at, layout, orbit, options) -> None:
-    """Apply the motion from the drag's last point to ``at``."""
+def move_drag(drag: Drag, at, layout, orbit, options, view_fov_y: float | None = None) -> None:
+    """Apply the motion from the drag's last point to ``at`` (``view_fov_y``: the field the
+    view shows, so a pan keeps the target under the cursor)."""
     x, y = at
     if drag.pick:
         if math.hypot(x - drag.start[0], y - drag.start[1]) <= CLICK_SLOP_PIXELS:
@@ -51,6 +52,6 @@ def move_drag(drag: Drag, at, layout, orbit, options) -> None:
     if drag.kind == "orbit":
         orbit.orbit(dx, dy, options.orbit_speed)
     elif drag.kind == "pan":
-        orbit.pan(dx, dy, layout.view_size[1])
+        orbit.pan(dx, dy, layout.view_size[1], view_fov_y)
     elif drag.kind == "divider":
         options.divider = float(np.clip(px / max(layout.view_size[0], 1), 0.0, 1.0))

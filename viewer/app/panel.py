@@ -161,8 +161,9 @@ class Panel:
         flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.horizontal_scrollbar
         imgui.begin("Phong viewer  (H: help, Tab: hide)###panel", None, flags)
         dragged = imgui.get_window_width()
-        if abs(dragged - self._asked_width) > 0.5:  # the user dragged the panel's edge
-            app.options.panel_width = self._asked_width = panel_width_within(dragged, ww)
+        if abs(dragged - self._asked_width) > 0.5:  # the user dragged the panel's edge: kept as a share
+            self._asked_width = panel_width_within(dragged, ww)
+            app.options.panel_share = self._asked_width / ww
             app.wake()
         lo, hi = imgui.get_window_pos(), imgui.get_window_size()
         self.rects["panel"] = (lo.x, lo.y, lo.x + hi.x, lo.y + hi.y)

@@ -143,7 +143,7 @@ class Plots:
         points = [(i, light) for i, light in enumerate(app.scene.lights) if light.enabled and light.type == "point"]
         for i, light in points:
             d_pick = picked_distance(app.scene, report, light)
-            d_max = max(2.0 * (d_pick or 0.0), float(np.linalg.norm(np.subtract(light.position, app.camera.target))) * 2.0, 1.0)
+            d_max = max(2.0 * (d_pick or 0.0), float(np.linalg.norm(np.subtract(light.position, app.view_camera.target))) * 2.0, 1.0)
             curves = attenuation_curves(light.attenuation.polynomial(), d_max)
             f0, f1, f2 = light.attenuation.polynomial()
             imgui.text_wrapped(f"light {i + 1}: {light.attenuation.model}, F = ({f0:g}, {f1:g}, {f2:g})")

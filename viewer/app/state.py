@@ -41,7 +41,7 @@ class ViewOptions:
     screenshot_dir: str = "."
     monochrome: set = field(default_factory=set)  # control keys edited as one grey value
     orbit_speed: float = 1.0       # times camera.ORBIT_RADIANS_PER_PIXEL
-    panel_width: float | None = None  # window units, once the user dragged the panel's edge
+    panel_share: float | None = None  # the panel's share of the window's width, once the user dragged its edge
     term: str = "all"              # term view: all | ambient | diffuse | specular | light:N
     exposure: float = 0.0          # display and screenshot PNGs: stops (viewer/tonemap.py)
     tonemap: str = "clamp"         # clamp | reinhard | aces

@@ -36,8 +36,12 @@ class ViewDrawer:
             samples //= 2
         return samples
 
-    def draw(self, target: ViewTarget, scene, camera, options, size, report, record: bool = True) -> None:
-        """Draw the scene into ``target``; ``report(text, level)`` hears why a part could not draw."""
+    def draw(self, target: ViewTarget, scene, camera, options, report, record: bool = True) -> None:
+        """Draw the scene into ``target`` as :class:`~viewer.app.view_camera.ViewCamera` ``camera``
+        shows it (at its size); ``report(text, level)`` hears why a part could not draw."""
+        size = tuple(camera.size)
+        if tuple(target.size) != size:
+            raise ValueError(f"a {size[0]}x{size[1]} view camera drawn into a {target.size[0]}x{target.size[1]} target")
         target.begin(scene.render.background)
         width, height = size
         parts = halves(scene, options, width) if scene.objects else []  # a placeholder: its background
@@ -66,22 +70,24 @@ class ViewDrawer:
             self.reloader.set_in_use(requested)
             self.drawn_features = drawn
 
-    def render_window_view(self, scene, camera, options, size, timer, report) -> None:
-        """Draw the window's view into its own target (made or remade for ``size``)."""
+    def render_window_view(self, scene, camera, options, timer, report) -> None:
+        """Draw the window's view into its own target (made or remade for the camera's size)."""
+        size = tuple(camera.size)
         samples = self.samples_for(scene, size)
         if self.target is None or self.target.size != size or self.target.samples != samples:
             self.release()
             self.target = ViewTarget(self.ctx, size, samples)
         with timer:
-            self.draw(self.target, scene, camera, options, size, report)
+            self.draw(self.target, scene, camera, options, report)
         self.renders += 1
         self.drawn_generation = self.reloader.generation
 
-    def render_image(self, scene, camera, options, size, report):
-        """The view rendered off screen at ``size``: (H, W, 4) float32, row 0 = top."""
+    def render_image(self, scene, camera, options, report):
+        """The view of ``camera`` rendered off screen at its size: (H, W, 4) float32, row 0 = top."""
+        size = tuple(camera.size)
         target = ViewTarget(self.ctx, size, self.samples_for(scene, size))
         try:
-            self.draw(target, scene, camera, options, tuple(size), report, record=False)
+            self.draw(target, scene, camera, options, report, record=False)
             return target.read()
         finally:
             target.release()

@@ -119,7 +119,7 @@ class SceneEditing:
         from ..scene_save import write_scene
 
         self.commit_edits()
-        # the user's camera (the orbit's), not the one widened for a narrow window (App.camera)
+        # the user's camera (the orbit's), not the one framed for the window (App.view_camera)
         scene = replace(self.scene, camera=replace(self.orbit.camera))
         scene.source_text = self._base_text(scene, target)
         try:
@@ -217,16 +217,18 @@ class SceneEditing:
             return False
         center, radius = scene_bounds(self.scene)
         pixel = self.to_pixels(*at)
-        index = light_at(self.scene.lights, self.camera, self.view_size, pixel, center, radius)
+        camera = self.view_camera
+        index = light_at(self.scene.lights, camera, camera.size, pixel, center, radius)
         if index is None:
             return False
-        self.light_drag = LightDrag.start(index, self.scene.lights[index], self.camera, self.view_size, pixel,
+        self.light_drag = LightDrag.start(index, self.scene.lights[index], camera, camera.size, pixel,
                                           center, radius)
         return True
 
     def move_light_drag(self, at) -> None:
         drag = self.light_drag
-        change = drag.move(self.camera, self.view_size, self.to_pixels(*at))
+        camera = self.view_camera
+        change = drag.move(camera, camera.size, self.to_pixels(*at))
         if change is not None and drag.index < len(self.scene.lights):
             for field, value in change.items():
                 self.set_control(f"lights[{drag.index}].{field}", value)
