@@ -34,6 +34,7 @@ class ErrorViewController:
         self.events = events
         self.settle_s = settle_s
         self.job: ErrorJob | None = None
+        self.finished: ErrorJob | None = None  # the job whose result is shown (its images, for tests)
         self.result = None                 # (key, ErrorStats or None) shown; key = (signature, scale)
         self.failure: str | None = None    # the last job's error message, once
         self._wanted_since = None
@@ -74,6 +75,7 @@ class ErrorViewController:
                     self.result = (key, None)
                 elif job.result is not None:
                     self.result = (key, job.result)
+                    self.finished = job
                     self.presenter.set_heat(heat_colors(job.result.error))
                 return
             else:

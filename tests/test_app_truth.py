@@ -1,0 +1,190 @@
+"""The viewer tells the truth in every layout (issue 23, the view half), in a real window
+(a private Xvfb; llvmpipe through GLX) at the size a user gets, 1280x800:
+
+- the error view (E) agrees with the reference in the default layout (panel and status bar
+  beside a view narrower than the scene's image, whose field the view widens), after Tab
+  (the whole window) and at 700x500, on every shipped scene: the heat map on screen is dark
+  and the figures are the frames tolerance's (tests/frames.py);
+- a screenshot at a chosen size is ``python -m viewer render --size`` of the saved scene,
+  bit for bit (viewer/app/view_camera.py states the rule);
+- the panel's width follows the window: after 1280x800 -> 700x500 the view keeps at least
+  half of it.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from app_harness import session
+from conftest import ROOT, SCENES, scene_id, shipped_scenes
+from frames import COVERAGE_MISMATCH_LIMIT, compare, frame_tolerance
+
+import viewer
+from viewer.app import keymap as K
+from viewer.app.errorview import heat_colors
+from viewer.app.layout import PANEL_SHARE
+from viewer.app.legend import BAR_MARGIN, BAR_WIDTH, LABEL_WIDTH
+from viewer.app.view_camera import ViewCamera
+from viewer.app.window import DEFAULT_SIZE
+
+# A heat-map pixel this red or redder shows an error of about 5e-4 or more (heat_colors: red
+# is 1e-3); the frames tolerance is 2e-5 plus 6e-7 per unit of shininess, far below it.
+BRIGHT_RED = 200
+BRIGHT_ERROR = 5e-4
+
+
+@pytest.fixture(scope="module")
+def window():
+    with session(DEFAULT_SIZE) as s:
+        yield s
+
+
+@pytest.fixture(autouse=True)
+def _window_checks(window):
+    yield
+    if window.app is not None:
+        assert window.app.ctx.error == "GL_NO_ERROR"
+        window.close_app()
+    if window.window.window_size() != DEFAULT_SIZE:
+        resize(window, DEFAULT_SIZE)
+
+
+def resize(s, size) -> None:
+    """A real window resize; waits (bounded) for X to apply it."""
+    s.window.glfw.set_window_size(s.window.handle, *size)
+    for _ in range(400):
+        s.window.poll_events()
+        if s.window.window_size() == tuple(size):
+            break
+        time.sleep(0.005)
+    assert s.window.window_size() == tuple(size)
+    if s.app is not None:
+        s.pump(3)
+        assert s.app.window_size == tuple(size)
+
+
+def open_scene(s, path):
+    app = s.open(viewer.load_scene(path), scene_path=path, frames=3)
+    app.options.markers = False   # the heat map alone in the view (markers are drawn over it)
+    app.errors.settle_s = 0.0     # no wait for the view to settle: nothing moves here
+    return app
+
+
+def check_error_view(s, layout: str) -> str:
+    """E's result for the current view: GPU = reference by the frames rule, and dark on screen."""
+    app = s.app
+    assert app.wait_for_error_view(timeout=120), f"{layout}: no result"
+    s.pump()
+    job, stats = app.errors.finished, app.errors.stats()
+    camera = app.view_camera
+    assert job.camera == camera.at(job.camera.size)  # the view's camera, at 1/k of its size
+    c = compare(job.gpu_image, job.reference, job.planes, frame_tolerance(app.scene))
+    where = f"{layout} {app.view_size}: {c}"
+    assert c.interior_pixels >= 100, where  # as assert_frames_agree asks
+    assert c.interior_max_error <= c.tolerance, where
+    assert c.coverage_mismatch_off_silhouette == 0 and c.coverage_mismatch <= COVERAGE_MISMATCH_LIMIT, where
+    covered = (job.gpu_image[..., 3] > 0) | (job.reference[..., 3] > 0)
+    assert (stats.error > BRIGHT_ERROR).sum() <= COVERAGE_MISMATCH_LIMIT * covered.sum(), where
+    # the status bar shows these figures
+    figures = app.panel.status.figures if app.ui_visible else None
+    if figures is not None:
+        shown = re.search(r"vs reference: max (\S+) RMS (\S+) \|", figures)
+        assert shown and shown.groups() == (f"{stats.max_error:.2g}", f"{stats.rms_error:.2g}"), figures
+    # on screen: the heat map, dark (left of the legend's bar and its labels)
+    x0, y0, w, h = app.view_rect
+    fh = app.framebuffer_size[1]
+    legend = BAR_WIDTH + LABEL_WIDTH + 2 * BAR_MARGIN + 8
+    screen = s.screen()[fh - y0 - h:fh - y0, x0:x0 + w - legend]
+    assert (screen[..., 0] >= BRIGHT_RED).sum() <= COVERAGE_MISMATCH_LIMIT * covered.sum() * (w * h) / stats.error.size, \
+        where
+    # what is shown is this heat map, stretched over the view (nearest texel at each pixel centre)
+    hh, hw = stats.error.shape
+    rows = ((np.arange(h) + 0.5) * hh / h).astype(int)
+    cols = ((np.arange(screen.shape[1]) + 0.5) * hw / w).astype(int)
+    expected = heat_colors(stats.error)[rows][:, cols, :3]
+    assert (screen == expected).all(axis=-1).mean() > 0.99, where
+    return f"{layout} {app.view_size[0]}x{app.view_size[1]}: max {stats.max_error:.2g} " \
+           f"(off silhouettes {stats.max_off_silhouette:.2g}) RMS {stats.rms_error:.2g}"
+
+
+@pytest.mark.parametrize("path", shipped_scenes(), ids=scene_id)
+def test_the_error_view_agrees_in_every_layout(window, path):
+    app = open_scene(window, path)
+    assert app.ui_visible and app.view_size[0] < DEFAULT_SIZE[0]          # the default layout
+    app.on_key(ord("E"))
+    lines = [check_error_view(window, "default layout")]
+    app.on_key(K.KEY_TAB)                                                  # the whole window
+    window.pump(2)
+    assert not app.ui_visible and app.view_size == app.framebuffer_size
+    lines.append(check_error_view(window, "Tab"))
+    app.on_key(K.KEY_TAB)
+    resize(window, (700, 500))
+    assert app.ui_visible
+    lines.append(check_error_view(window, "700x500"))
+    print(f"{scene_id(path)}: " + "; ".join(lines))
+
+
+def test_the_default_layout_frames_its_narrow_view(window):
+    """The case the bug hid in: the view (window minus panel) is narrower than the scene's
+    image, so its camera's field is wider than the scene's; the error view uses that camera."""
+    app = open_scene(window, os.path.join(SCENES, "default.toml"))
+    camera = app.view_camera
+    assert camera.size == app.view_size and camera.fov_y > app.orbit.camera.fov_y
+    app.on_key(ord("E"))
+    check_error_view(window, "default layout")
+    assert app.errors.finished.camera.fov_y == camera.fov_y
+
+
+def render_cli(path, size, tmp_path) -> np.ndarray:
+    out = tmp_path / "cli.npy"
+    r = subprocess.run([sys.executable, "-m", "viewer", "render", str(path), "-o", str(tmp_path / "cli.png"),
+                        "--npy", str(out), "--size", f"{size[0]}x{size[1]}"], capture_output=True, text=True,
+                       timeout=300, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    return np.load(out)
+
+
+def test_a_screenshot_at_a_chosen_size_is_render_size_of_the_saved_scene(window, tmp_path):
+    path = tmp_path / "default.toml"
+    shutil.copy(os.path.join(SCENES, "default.toml"), path)
+    app = open_scene(window, str(path))
+    window.drag((900, 300), (960, 260))                  # a view only the window has, then saved
+    assert app.save()
+    size = app.view_size                                 # 819x739: the size the issue compared
+    assert app.view_camera.fov_y > app.orbit.camera.fov_y  # the window widens its narrow view ...
+    app.options.screenshot_at_window_size = False
+    app.options.screenshot_size = size
+    png, npy = app.screenshot(stem=str(tmp_path / "chosen"))
+    shot = np.load(npy)
+    np.testing.assert_array_equal(shot, render_cli(path, size, tmp_path))  # ... a chosen size does not
+    assert ViewCamera.for_image(viewer.load_scene(path).camera, size) == app.image_camera(size)
+    # another shape too, and the window-size screenshot is the view as shown
+    np.testing.assert_array_equal(np.load(app.screenshot(stem=str(tmp_path / "wide"), size=(320, 120))[1]),
+                                  render_cli(path, (320, 120), tmp_path))
+    app.options.screenshot_at_window_size = True
+    np.testing.assert_array_equal(np.load(app.screenshot(stem=str(tmp_path / "window"))[1]), app.view_image())
+
+
+def test_the_panel_gives_the_view_back_when_the_window_shrinks(window):
+    app = open_scene(window, os.path.join(SCENES, "default.toml"))
+    assert app.panel_width == round(PANEL_SHARE * DEFAULT_SIZE[0])
+    assert app.options.panel_share is None                # nothing was dragged at launch
+    resize(window, (700, 500))
+    x0, _, w, _ = app.view_rect
+    assert w >= 0.5 * 700 and x0 == round(app.panel.rects["panel"][2])
+    # by its pixels: the panel ends where the view begins (the view's background starts there)
+    window.pump(2)
+    row = window.screen()[100]
+    background = np.round(np.asarray(viewer.app.present.srgb_display(app.scene.render.background)) * 255)
+    assert (np.abs(row[x0 + 2].astype(int) - background) <= 1).all()
+    assert not (np.abs(row[x0 - 4].astype(int) - background) <= 1).all()
+    # and back: the same share of the larger window
+    resize(window, DEFAULT_SIZE)
+    assert app.panel_width == round(PANEL_SHARE * DEFAULT_SIZE[0])
