@@ -37,7 +37,8 @@ class InputHandlers:
         if self.panel is not None:
             self.panel.mouse_button(button, action == keymap.PRESS)
         if action == keymap.PRESS:
-            if self.drag is not None or self.light_drag is not None or self._ui_wants_mouse():
+            ui_wants = self._ui_wants_mouse() and self.panel.wants_press_at(*self.cursor)
+            if self.drag is not None or self.light_drag is not None or ui_wants:
                 return
             if button == keymap.MOUSE_LEFT and not mods and self.start_light_drag(self.cursor):
                 return  # on a light's marker: the drag moves the light

@@ -133,6 +133,7 @@ class SceneLoading:
 
     load_job: LoadJob | None = None  # the load under way (reading, then its meshes going up)
     placeholder: str | None = None   # the file whose placeholder is shown (show_while_loading)
+    load_failure: str | None = None  # why the last load failed, until another load starts (the view says it)
 
     def reload_if_edited(self) -> None:
         """Load the scene's file again if it was edited. Not asked during a load: an edit
@@ -155,13 +156,14 @@ class SceneLoading:
             return
         self._drop_staged()
         self.load_job = LoadJob(kind, path, self.events)
+        self.load_failure = None
         self.message(f"loading {os.path.basename(path)} ...")
 
     def show_while_loading(self, job: LoadJob) -> None:
         """Show the current scene, a placeholder (:func:`viewer.app.startup.start_loading`),
         until ``job`` has read and uploaded the file it stands for. Meanwhile screenshots wait
         for the file's scene and nothing is saved; a failed load keeps the placeholder."""
-        self.placeholder = job.path
+        self.placeholder, self.load_failure = job.path, None
         if job.kind == "scene":
             job.keep_camera_if_same = self.scene.camera  # a view the user chose meanwhile stays
             # the text checked before the window opened: an edit saved since then reloads
@@ -177,8 +179,8 @@ class SceneLoading:
         job = self.load_job
         if job is not None:
             return loading_text(job.path, job.stage, job.fraction), None
-        errors = [m.text for m in self.messages if m.level == "error"]
-        return f"{os.path.basename(self.placeholder)} did not load", errors[-1] if errors else None
+        # the load's own error, not the latest of any kind: a later message is about something else
+        return f"{os.path.basename(self.placeholder)} did not load", self.load_failure
 
     def placeholder_labels(self) -> list:
         """Over a placeholder's view, what it waits for (the status bar may be hidden), the
@@ -206,7 +208,7 @@ class SceneLoading:
         if job is None or not job.done.is_set() or job.staged is not None:
             return
         if job.error:
-            self.load_job = None
+            self.load_job, self.load_failure = None, job.error
             self._drop_deferred_screenshot()
             self.message(job.error, "error")  # last: the status bar shows it
         elif job.kind == "mesh scene":
@@ -238,7 +240,8 @@ class SceneLoading:
         except Exception as exc:  # moderngl.Error: the loaded scene's buffers could not be made or filled
             self._drop_staged()
             self._drop_deferred_screenshot()
-            self.message(f"{job.path}: cannot upload to the GPU: {exc}", "error")
+            self.load_failure = f"{job.path}: cannot upload to the GPU: {exc}"
+            self.message(self.load_failure, "error")
             return
         if staged:
             job.fraction = job_fraction

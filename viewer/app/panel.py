@@ -22,7 +22,8 @@ from .hud import DIM, ERROR_RED, OK_GREEN
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
 from .status import StatusView
 
-LABEL_WIDTH = 110              # room for a widget's label right of it
+LABEL_WIDTH = 122              # room for a widget's label right of it: "exposure (stops)" (16 characters) and a gap
+WINDOW_HOVER_PADDING = 4       # imgui's WINDOWS_HOVER_PADDING: a window's resize edge reaches this far out
 
 
 def _vec(v) -> str:
@@ -47,6 +48,7 @@ class Panel:
         self.want_mouse = False
         self.want_keyboard = False
         self.item_active = False
+        self.claims_everywhere = False
         self._focus_save_as = False
         self.status = StatusView()
         self._built = False
@@ -55,6 +57,19 @@ class Panel:
         from .plots import Plots
 
         self.plots = Plots(imgui)                 # the Display and Plots sections (viewer/app/plots.py)
+
+    def wants_press_at(self, x: float, y: float) -> bool:
+        """Whether a press at window point (x, y) is imgui's. want_mouse is the last frame's,
+        for where the cursor was then: a press just after the cursor left the panel would go
+        to imgui (and be lost), so outside the panel's and status bar's rectangles it is the
+        view's, unless a widget is held or a popup or centred window is open."""
+        if not self.want_mouse:
+            return False
+        if self.item_active or self.claims_everywhere:
+            return True
+        boxes = [self.rects[k] for k in ("panel", "status") if k in self.rects]
+        pad = WINDOW_HOVER_PADDING  # imgui grabs a window's edge (the panel's resize) this far outside it
+        return any(x0 - pad <= x < x1 + pad and y0 - pad <= y < y1 + pad for x0, y0, x1, y1 in boxes)
 
     @property
     def input_pending(self) -> bool:
@@ -126,6 +141,9 @@ class Panel:
         self.want_mouse = bool(io.want_capture_mouse)
         self.want_keyboard = bool(io.want_text_input)
         self.item_active = bool(imgui.is_any_item_active())  # a widget held: the edit is not finished
+        # a popup (an open combo) or a centred window takes any press; else only the panel's and status bar's
+        self.claims_everywhere = bool(imgui.is_popup_open("", imgui.PopupFlags_.any_popup_id)
+                                      or self.app.options.help or getattr(self.app, "quit_pending", False))
 
     def render(self) -> None:
         if not self._built:
@@ -167,7 +185,7 @@ class Panel:
             app.wake()
         lo, hi = imgui.get_window_pos(), imgui.get_window_size()
         self.rects["panel"] = (lo.x, lo.y, lo.x + hi.x, lo.y + hi.y)
-        imgui.push_item_width(-min(LABEL_WIDTH, 0.36 * width))  # narrow panels: room for the widgets too
+        imgui.push_item_width(-LABEL_WIDTH)  # every label whole, in the narrowest panel too (PANEL_MIN_WIDTH)
         self._shader_status()
         if imgui.collapsing_header("Scene file", imgui.TreeNodeFlags_.default_open):
             workbench_ui.scene_section(self)

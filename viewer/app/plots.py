@@ -104,7 +104,9 @@ class Plots:
         if changed:
             options.term = terms[index]
             app.wake()
-        changed, stops = imgui.slider_float("exposure (stops)", options.exposure, -8.0, 8.0)
+        # a drag field, not a slider: a slider's grab sits on the centred "0.000" at launch and reads
+        # as a text cursor in a focused field (issue 23); drag to change, double-click to type
+        changed, stops = imgui.drag_float("exposure (stops)", options.exposure, 0.02, -8.0, 8.0, "%+.2f")
         panel._track("view.exposure")
         if changed and math.isfinite(stops):
             options.exposure = float(min(max(stops, -EXPOSURE_STOPS_LIMIT), EXPOSURE_STOPS_LIMIT))

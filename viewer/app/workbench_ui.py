@@ -35,8 +35,16 @@ def scene_section(panel) -> None:
         imgui.text_colored(WARN, "unsaved changes")
     else:
         imgui.text_colored(DIM, "saved" if app.scene_path else "not saved yet")
+    hint = "(Ctrl+Z undo, Ctrl+Shift+Z / Ctrl+Y redo)"
+    style = imgui.get_style()
+    visible = imgui.get_window_width() - style.scrollbar_size - style.window_padding.x  # the panel scrolls sideways
     imgui.same_line()
-    imgui.text_colored(DIM, "(Ctrl+Z undo, Ctrl+Shift+Z / Ctrl+Y redo)")
+    if imgui.get_cursor_pos_x() + imgui.calc_text_size(hint).x > visible:
+        imgui.new_line()  # a narrow panel: on a line of its own, wrapped at the visible edge, not cut
+    imgui.push_text_wrap_pos(visible)
+    imgui.text_colored(DIM, hint)
+    imgui.pop_text_wrap_pos()
+    panel._track("text:undo_hint")
     _button(panel, "Save (Ctrl+S)", "button:save", app.save)
     _button(panel, "Revert to file", "button:revert", app.revert, enabled=bool(app.scene_path), same_line=True)
     _button(panel, f"Undo ({history.undo_steps})", "button:undo", app.undo, enabled=history.undo_steps > 0)
