@@ -188,3 +188,73 @@ def test_the_panel_gives_the_view_back_when_the_window_shrinks(window):
     # and back: the same share of the larger window
     resize(window, DEFAULT_SIZE)
     assert app.panel_width == round(PANEL_SHARE * DEFAULT_SIZE[0])
+
+
+# -- smaller things a new user hits ---------------------------------------------------------
+
+
+def test_nothing_holds_focus_at_launch_and_the_idle_window_stops_drawing(window):
+    app = open_scene(window, os.path.join(SCENES, "default.toml"))
+    frames = window.run_loop(timeout=20, stop_when_idle=True)
+    assert len(frames) < 10                                # the loop went idle by itself
+    assert not app.panel.want_keyboard and not app.panel.item_active and not app.needs_frame()
+    # by its pixels: the exposure field shows its value and nothing that reads as a cursor
+    # (a slider's grab sat on the centred "0.000"), and stays the same while idle
+    imgui = app.panel.imgui
+    x0, y0, x1, y1 = (int(round(v)) for v in window.widget_rect("view.exposure"))
+    window.pump(2)
+    field = window.screen()[y0:y1, x0:x1].astype(int)
+    for colour in (imgui.Col_.slider_grab, imgui.Col_.slider_grab_active):
+        c = imgui.get_style().color_(colour)
+        assert not (np.abs(field - np.round(np.array([c.x, c.y, c.z]) * 255)) <= 24).all(axis=-1).any()
+    time.sleep(0.7)                                        # a text cursor blinks every 0.6 s
+    window.pump()
+    assert (window.screen()[y0:y1, x0:x1] == field).all()
+
+
+def test_a_press_just_after_leaving_the_panel_reaches_the_view(window):
+    app = open_scene(window, os.path.join(SCENES, "default.toml"))
+    x0, y0, x1, y1 = window.widget_rect("view.exposure")
+    app.on_cursor_pos((x0 + x1) / 2, (y0 + y1) / 2)       # over a panel widget: imgui wants the mouse
+    window.pump(2)
+    assert app.panel.want_mouse
+    before = window.screen()
+    vx0, _, vx1, vy1 = app.layout.view_window_rect
+    start = ((vx0 + vx1) / 2, vy1 / 2)
+    app.on_cursor_pos(*start)                              # out of the panel, and pressed at once
+    app.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
+    assert app.drag is not None and app.drag.kind == "orbit"
+    app.on_cursor_pos(start[0] + 80, start[1])
+    app.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)
+    window.pump(2)
+    assert app.orbit.camera != app.scene.camera
+    x, y, w, h = app.view_rect
+    fh = app.framebuffer_size[1]
+    assert (window.screen()[fh - y - h:fh - y, x:x + w] != before[fh - y - h:fh - y, x:x + w]).any(axis=-1).mean() > 0.02
+
+
+def test_labels_are_whole_in_the_narrowest_panel(window):
+    resize(window, (640, 480))
+    app = open_scene(window, os.path.join(SCENES, "default.toml"))
+    assert app.panel_width == 270                           # PANEL_MIN_WIDTH
+    _, _, px1, _ = app.panel.rects["panel"]
+    visible = px1 - app.panel.imgui.get_style().scrollbar_size
+    for key in ("view.exposure", "view.term", "view.tonemap", "text:undo_hint", "objects[0].material.shininess"):
+        x0, y0, x1, y1 = window.widget_rect(key)
+        assert x1 <= visible, f"{key} ends at {x1}, the panel shows up to {visible}"
+
+
+def test_a_window_too_small_for_the_panel_says_so(window):
+    app = open_scene(window, os.path.join(SCENES, "default.toml"))
+    assert not any("panel hidden" in text for *_, text in app.labels())
+    resize(window, (400, 300))
+    assert not app.ui_visible and app.view_size == app.framebuffer_size
+    hint = [(x, y, text) for x, y, _, text in app.labels() if "panel hidden" in text or "for it" in text]
+    assert hint and " ".join(t for *_, t in hint).startswith("panel hidden: the window needs 430x181")
+    window.pump(2)
+    # by its pixels: the hint's amber text in the view's top-left corner
+    corner = window.screen()[:40, :240].astype(int)
+    assert (np.abs(corner - (255, 217, 77)) <= 40).all(axis=-1).sum() > 30
+    app.on_key(K.KEY_TAB)                                   # hidden on purpose: no hint
+    window.pump()
+    assert not any("panel hidden" in text for *_, text in app.labels())

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pytest
 from conftest import SCENES
@@ -23,6 +25,8 @@ def test_two_parameters_give_a_grid_of_single_renders(tmp_path, headless):
     r = run("sweep", DEFAULT, "--vary", SHININESS, "--vary", COLOURS, "-o", str(png), "--npy", str(npy),
             "--size", "48x36")
     assert r.returncode == 0, r.stderr
+    # not on a terminal (a pipe here): one summary line, not a line a cell
+    assert r.stderr.startswith("sweep: 6/6 in ") and r.stderr.count("\n") == 1, r.stderr
     stack = np.load(npy)
     assert stack.shape == (2, 3, 36, 48, 4) and stack.dtype == np.float32
     variations = [parse_variation(SHININESS), parse_variation(COLOURS)]
@@ -81,3 +85,21 @@ def test_values_are_numbers_colours_or_words():
     assert parse_variation("render.specular=phong,blinn").values == ("phong", "blinn")
     with pytest.raises(ViewerError, match="not a number"):
         parse_variation("objects[0].material.ks=1e")
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_is_redrawn_in_place_on_a_terminal_and_summed_up_elsewhere():
+    from viewer.bench.progress import Progress
+
+    terminal, log = _Terminal(), io.StringIO()
+    for stream in (terminal, log):
+        with Progress(3, "sweep", stream=stream, summary=True) as bar:
+            for k in range(3):
+                bar.step(f"cell {k}")
+    assert terminal.getvalue().count("\r") == 3 and terminal.getvalue().count("\n") == 1
+    assert "3/3" in terminal.getvalue().rsplit("\r", 1)[1]
+    assert log.getvalue().startswith("sweep: 3/3 in ") and log.getvalue().count("\n") == 1

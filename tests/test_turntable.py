@@ -32,7 +32,8 @@ def test_apng_has_n_frames_and_the_first_is_the_render(tmp_path):
     out, npy = tmp_path / "spin.png", tmp_path / "spin.npy"
     r = run("render", DEFAULT, "--turntable", "6", "-o", str(out), "--npy", str(npy), "--size", SIZE)
     assert r.returncode == 0, r.stderr
-    assert "turntable" in r.stderr and "6/6" in r.stderr          # the progress bar
+    # not on a terminal (a pipe here): one summary line, not a line a frame
+    assert r.stderr.startswith("turntable: 6/6 in ") and r.stderr.count("\n") == 1, r.stderr
     frames, stack = _frames(out), np.load(npy)
     png, image = _single(tmp_path)
     assert len(frames) == 6 and stack.shape == (6, 48, 64, 4)

@@ -265,7 +265,7 @@ def run(args, size) -> int:
     variations = [parse_variation(text) for text in args.vary]
     grid = sweep_scenes(args.scene, variations)
     count = len(grid) * len(grid[0])
-    with Progress(count, "sweep") as bar:
+    with Progress(count, "sweep", summary=True) as bar:
         images = render_grid(grid, size, args.reference, bar.step)
     picture = grid_picture(images, variations, exposure, args.tonemap)
     _atomic_write(args.output, lambda fh: picture.save(fh, format="PNG"))

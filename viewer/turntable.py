@@ -82,7 +82,7 @@ def run(args, scene, features, shader_dir) -> int:
     pixels = np.empty((count, size[1], size[0], 3), dtype=np.uint8)
     floats = np.empty((count, size[1], size[0], 4), dtype=np.float32) if args.npy else None
 
-    with Progress(count, "turntable") as bar:
+    with Progress(count, "turntable", summary=True) as bar:
         def keep(k, image):
             pixels[k] = display_pixels(image[..., :3], args.exposure, args.tonemap)
             if floats is not None:

@@ -336,8 +336,9 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     def labels(self) -> list[tuple[float, float, tuple, str]]:
         """(x, y, rgba, text) in window coordinates for the panel to draw over the 3D view."""
+        hint = overlays.small_window_hint(self.layout) if self.panel and self.options.panel and not self.ui_visible else []
         return (self.placeholder_labels()
-                or overlays.labels(self.scene, self.view_camera, self.layout, self.options, self.pick_report))
+                or overlays.labels(self.scene, self.view_camera, self.layout, self.options, self.pick_report)) + hint
 
     def _check_gl_errors(self) -> None:
         for _ in range(8):

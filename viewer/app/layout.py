@@ -21,11 +21,15 @@ LINE_HEIGHT = 17               # imgui's default font line with spacing, window 
 STATUS_HEIGHT = STATUS_LINES * LINE_HEIGHT + 10
 
 
+UI_MIN_SIZE = (PANEL_MIN_WIDTH + VIEW_MIN_WIDTH, STATUS_HEIGHT + VIEW_MIN_HEIGHT)
+
+
 def ui_fits(window_size) -> bool:
-    """Whether the panel and the status bar fit beside a usable 3D view; in a smaller window
-    (below the 640x480 the window asks for, e.g. a test's) the view takes the whole window."""
+    """Whether the panel and the status bar fit beside a usable 3D view (UI_MIN_SIZE); in a
+    smaller window (below the 640x480 the window asks for, e.g. a test's) the view takes the
+    whole window and says why (overlays.small_window_hint)."""
     ww, wh = window_size
-    return ww >= PANEL_MIN_WIDTH + VIEW_MIN_WIDTH and wh >= STATUS_HEIGHT + VIEW_MIN_HEIGHT
+    return ww >= UI_MIN_SIZE[0] and wh >= UI_MIN_SIZE[1]
 
 
 def panel_width_for(window_width: float, share: float | None = None) -> float:

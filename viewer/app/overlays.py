@@ -6,10 +6,12 @@ clipped to the 3D view (:mod:`viewer.app.gpu` lines, imgui text).
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
 from .camera import scene_bounds
-from .layout import LINE_HEIGHT, Layout, project
+from .layout import LINE_HEIGHT, UI_MIN_SIZE, Layout, project
 
 VECTOR_COLOURS = {"n": (1.0, 1.0, 1.0), "l": (1.0, 0.85, 0.2), "v": (0.3, 0.9, 1.0), "r": (1.0, 0.35, 0.8),
                   "h": (0.4, 1.0, 0.4)}
@@ -145,6 +147,15 @@ def labels(scene, camera, layout: Layout, options, report=None) -> list[tuple[fl
     inside = [(max(x0, min(x, x1 - CHAR_WIDTH * len(t))), y, c, t) for x, y, c, t in out
               if x0 <= x and y0 <= y and x < x1 and y < y1]
     return separate_labels(inside)
+
+
+def small_window_hint(layout: Layout) -> list[tuple[float, float, tuple, str]]:
+    """The line at the view's top-left corner saying why the panel and status bar are hidden
+    in a window too small for them (the user did not press Tab), wrapped to the view's width."""
+    x0, y0, x1, _ = layout.view_window_rect
+    text = f"panel hidden: the window needs {UI_MIN_SIZE[0]}x{UI_MIN_SIZE[1]} for it"
+    lines = textwrap.wrap(text, max(8, int((x1 - x0 - 8) // CHAR_WIDTH)))
+    return [(x0 + 4, y0 + 4 + k * LINE_HEIGHT, (1.0, 0.85, 0.3, 1.0), line) for k, line in enumerate(lines)]
 
 
 def centred_lines(layout: Layout, lines, rgba=(1.0, 1.0, 1.0, 0.9)) -> list[tuple[float, float, tuple, str]]:

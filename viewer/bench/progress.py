@@ -1,4 +1,5 @@
-"""A plain-text progress bar on stderr: redrawn in place on a terminal, one line a step elsewhere."""
+"""A plain-text progress bar on stderr: redrawn in place on a terminal; elsewhere (a log, a
+pipe) one line a step, or with ``summary=True`` one line at the end (sweep, turntable)."""
 
 from __future__ import annotations
 
@@ -11,8 +12,9 @@ class Progress:
 
     WIDTH = 30
 
-    def __init__(self, total: int, title: str, stream=None):
+    def __init__(self, total: int, title: str, stream=None, summary: bool = False):
         self.total, self.title = max(1, total), title
+        self.summary = summary     # off a terminal: no line a step, one "TITLE: N steps in S s" at the end
         self.stream = stream or sys.stderr
         self.done = 0
         self.start = time.perf_counter()
@@ -21,9 +23,11 @@ class Progress:
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, exc_type, *exc):
         if self.tty:
             self.stream.write("\n")
+        elif self.summary and exc_type is None:
+            self.stream.write(f"{self.title}: {self.done}/{self.total} in {time.perf_counter() - self.start:.1f} s\n")
         self.stream.flush()
 
     def line(self, label: str) -> str:
@@ -39,6 +43,8 @@ class Progress:
         if self.tty:
             columns = 120
             self.stream.write("\r" + self.line(label)[:columns].ljust(columns))
-        else:
+        elif not self.summary:
             self.stream.write(self.line(label) + "\n")
+        else:
+            return
         self.stream.flush()
