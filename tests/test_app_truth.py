@@ -27,10 +27,11 @@ from conftest import ROOT, SCENES, scene_id, shipped_scenes
 from frames import COVERAGE_MISMATCH_LIMIT, compare, frame_tolerance
 
 import viewer
-from viewer.app import keymap as K
-from viewer.app.errorview import heat_colors
-from viewer.app.layout import PANEL_SHARE
-from viewer.app.legend import BAR_MARGIN, BAR_WIDTH, LABEL_WIDTH
+from viewer.app.input import keymap as K
+from viewer.app.errorview.comparison import heat_colors
+from viewer.app.gl.present import srgb_display
+from viewer.app.ui.layout import PANEL_SHARE
+from viewer.app.errorview.legend import BAR_MARGIN, BAR_WIDTH, LABEL_WIDTH
 from viewer.app.view_camera import ViewCamera
 from viewer.app.window import DEFAULT_SIZE
 
@@ -182,7 +183,7 @@ def test_the_panel_gives_the_view_back_when_the_window_shrinks(window):
     # by its pixels: the panel ends where the view begins (the view's background starts there)
     window.pump(2)
     row = window.screen()[100]
-    background = np.round(np.asarray(viewer.app.present.srgb_display(app.scene.render.background)) * 255)
+    background = np.round(np.asarray(srgb_display(app.scene.render.background)) * 255)
     assert (np.abs(row[x0 + 2].astype(int) - background) <= 1).all()
     assert not (np.abs(row[x0 - 4].astype(int) - background) <= 1).all()
     # and back: the same share of the larger window

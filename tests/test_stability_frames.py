@@ -21,7 +21,7 @@ import viewer
 from viewer import reference
 from viewer.bench.distance import telephoto_scene
 from viewer.errors import SceneError
-from viewer.meshes import Mesh
+from viewer.mesh.meshes import Mesh
 from viewer.reference import lighting as L
 from viewer.scene import Light
 
@@ -221,7 +221,7 @@ def test_scale_and_position_do_not_change_the_image(headless, case):
 def test_many_bright_lights_stay_finite_and_clamp_in_the_png(headless, tmp_path):
     from PIL import Image
 
-    from viewer.imageio import srgb_encode, write_png
+    from viewer.io.images import srgb_encode, write_png
 
     scene = load_hard("many_lights")
     assert len(scene.lights) == 64
@@ -252,7 +252,7 @@ def test_zero_length_normals_fall_back_to_the_facing_face_normal(headless, specu
     use the triangle's normal turned towards the eye, i.e. flat shading."""
     flat = _sphere_scene(None)
     flat.objects[0].smooth = False
-    flat.objects[0].geometry = viewer.meshes.load_mesh("builtin:sphere_coarse", ".", smooth=False)
+    flat.objects[0].geometry = viewer.mesh.meshes.load_mesh("builtin:sphere_coarse", ".", smooth=False)
     g = flat.objects[0].geometry
     zero = _sphere_scene(Mesh(g.positions, np.zeros_like(g.normals), g.indices))
     ref, buffers = reference.render_buffers(flat, specular=specular)
@@ -376,7 +376,7 @@ def _far_scene_pixel():
 
 def test_picking_agrees_with_the_far_frame(headless):
     """A click on the far scene reports the radiance both renderers put in that pixel."""
-    from viewer.app.picking import pick, surface_report
+    from viewer.app.input.picking import pick, surface_report
     from viewer.features import derive_features
 
     scene, ref, (row, col) = _far_scene_pixel()
@@ -391,8 +391,8 @@ def test_picking_agrees_with_the_far_frame(headless):
 def test_vector_overlay_starts_at_the_picked_pixel_far_away(gl_ctx):
     """The overlay's segments (world space, 3.7e6 from the origin, 1e7 from the eye) are drawn
     where the frame shows the point they start at: within a pixel of the clicked one."""
-    from viewer.app.gpu import LineOverlay
-    from viewer.app.picking import pick
+    from viewer.app.gl.pieces import LineOverlay
+    from viewer.app.input.picking import pick
     from viewer.renderer.gl_helpers import FloatTarget
 
     scene, _, (row, col) = _far_scene_pixel()

@@ -1,0 +1,187 @@
+"""Image output: sRGB-encoded PNGs and float .npy files, written atomically.
+
+A write goes to a temporary file beside the target and is renamed over it, so
+a failure leaves no partial file and an existing file intact. The file gets the mode an
+ordinary ``open(path, "w")`` would give it (0666 less the umask; 0644 under umask 022),
+not the temporary file's private 0600.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+import tempfile
+import threading
+import zlib
+
+import numpy as np
+
+from ..errors import OutputError
+
+
+def srgb_encode(linear: np.ndarray, exposure_stops: float = 0.0, tonemap: str = "clamp") -> np.ndarray:
+    """8-bit sRGB of the tone-mapped L (viewer/tonemap.py; by default clamp(L, 0, 1)):
+    12.92 c below 0.0031308, else 1.055 c^(1/2.4) - 0.055."""
+    from ..tonemap import display_pixels
+
+    return display_pixels(linear, exposure_stops, tonemap)
+
+
+_UMASK_LOCK = threading.Lock()
+
+
+def ordinary_file_mode() -> int:
+    """0o666 less the process umask: the mode open() gives a new file."""
+    with _UMASK_LOCK:  # reading the umask means setting it; no other thread may see the 0
+        umask = os.umask(0)
+        os.umask(umask)
+    return 0o666 & ~umask
+
+
+def _atomic_write(path: str, write) -> None:
+    path = os.fspath(path)
+    directory = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise OutputError(f"{path}: is a directory, cannot write an image there")
+    if not os.path.isdir(directory):
+        raise OutputError(f"{path}: cannot write: directory {directory} does not exist")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.splitext(path)[1], dir=directory)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from None
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            os.fchmod(fh.fileno(), ordinary_file_mode())
+            write(fh)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from None
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def write_png(path: str, image: np.ndarray, exposure_stops: float = 0.0, tonemap: str = "clamp") -> None:
+    """PNG of the (H, W, 3 or 4) linear image: sRGB-encoded tone-mapped L_e (default clamp(L_e, 0, 1)), RGB."""
+    pixels = srgb_encode(image[..., :3], exposure_stops, tonemap)
+    data = encode_png(pixels)
+    _atomic_write(path, lambda fh: fh.write(data))
+
+
+# zlib level 4, no row filters: a 512x512 frame in ~4-12 ms, 15-40% larger than Pillow's
+# default (level 6 and a filter chosen per row, 20-60 ms); measured in docs/speed.md.
+PNG_ZLIB_LEVEL = 4
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def encode_png(pixels: np.ndarray) -> bytes:
+    """The PNG file of (H, W, 3) uint8 RGB: IHDR (8 bits, colour type 2), one IDAT holding the
+    zlib stream of the rows, each with filter type 0 (none), and IEND."""
+    height, width, _ = pixels.shape
+    rows = np.zeros((height, 1 + 3 * width), dtype=np.uint8)  # the leading 0 of each row: no filter
+    rows[:, 1:] = pixels.reshape(height, 3 * width)
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    return b"".join((_PNG_SIGNATURE, _png_chunk(b"IHDR", header),
+                     _png_chunk(b"IDAT", zlib.compress(rows, PNG_ZLIB_LEVEL)), _png_chunk(b"IEND", b"")))
+
+
+def _png_chunk(kind: bytes, data: bytes) -> bytes:
+    return b"".join((struct.pack(">I", len(data)), kind, data, struct.pack(">I", zlib.crc32(data, zlib.crc32(kind)))))
+
+
+def write_npy(path: str, image: np.ndarray) -> None:
+    """The float32 (H, W, 4) array as rendered (linear, unclamped)."""
+    _atomic_write(path, lambda fh: np.save(fh, np.asarray(image, dtype=np.float32)))
+
+
+def write_exr(path: str, image: np.ndarray) -> None:
+    """OpenEXR of the (H, W, 4) image as rendered: float32 R, G, B linear L_e and A = coverage,
+    ZIP-compressed (lossless), so reading it back gives the array bit for bit."""
+    import OpenEXR
+
+    pixels = np.ascontiguousarray(image, dtype=np.float32)
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+
+    def write(fh):
+        with OpenEXR.File(header, {"RGBA": pixels}) as exr:
+            exr.write(fh)
+
+    _atomic_write(path, write)
+
+
+def read_exr(path: str) -> np.ndarray:
+    """The (H, W, 4) float32 RGBA of an EXR written by :func:`write_exr`."""
+    import OpenEXR
+
+    with OpenEXR.File(os.fspath(path)) as exr:
+        return np.array(exr.channels()["RGBA"].pixels, dtype=np.float32)
+
+
+IMAGE_FORMATS = (".png", ".exr")
+
+
+def image_writer(path: str, exposure_stops: float = 0.0, tonemap: str = "clamp"):
+    """A function writing one (H, W, 4) image to ``path`` in the format its extension names
+    (PNG: tone-mapped 8-bit sRGB; EXR: linear float); OutputError for any other extension."""
+    extension = os.path.splitext(os.fspath(path))[1].lower()
+    if extension == ".png":
+        return lambda image: write_png(path, image, exposure_stops, tonemap)
+    if extension == ".exr":
+        return lambda image: write_exr(path, image)
+    raise OutputError(f"{path}: unknown image format {extension or '(no extension)'}; "
+                      f"expected one of {', '.join(IMAGE_FORMATS)}")
+
+
+ANIMATION_FORMATS = (".gif", ".webp", ".png", ".mp4")
+
+
+def animation_writer(path: str, fps: float):
+    """A function writing (N, H, W, 3) uint8 sRGB frames to ``path``, looping once through them:
+    GIF (256 colours a frame), lossless WebP, APNG for .png, H.264 MP4 where imageio-ffmpeg is
+    installed. Checked before anything is rendered: OutputError for another extension or MP4
+    without imageio-ffmpeg."""
+    extension = os.path.splitext(os.fspath(path))[1].lower()
+    if extension not in ANIMATION_FORMATS:
+        raise OutputError(f"{path}: unknown animation format {extension or '(no extension)'}; "
+                          f"expected one of {', '.join(ANIMATION_FORMATS)}")
+    if extension == ".mp4":
+        try:
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError:
+            raise OutputError(f"{path}: MP4 needs imageio-ffmpeg (pip install 'phong-viewer[video]'); "
+                              f"or write .gif, .webp or .png") from None
+        return lambda frames: _write_mp4(path, frames, fps)
+    return lambda frames: _write_pillow_animation(path, frames, fps, extension)
+
+
+def _write_pillow_animation(path: str, frames: np.ndarray, fps: float, extension: str) -> None:
+    from PIL import Image
+
+    images = [Image.fromarray(np.ascontiguousarray(f), "RGB") for f in frames]
+    options = {"save_all": True, "append_images": images[1:], "duration": round(1000.0 / fps), "loop": 0}
+    fmt = {".gif": "GIF", ".webp": "WEBP", ".png": "PNG"}[extension]
+    if fmt == "WEBP":
+        options.update(lossless=True, quality=100, method=4)
+    if fmt == "GIF":
+        options.update(optimize=False, disposal=1)
+    _atomic_write(path, lambda fh: images[0].save(fh, format=fmt, **options))
+
+
+def _write_mp4(path: str, frames: np.ndarray, fps: float) -> None:
+    """H.264 (yuv420p, so each side padded to an even size by repeating the last row/column);
+    ffmpeg writes a file by name: into a private temporary, copied into the atomic write."""
+    import imageio_ffmpeg
+
+    count, height, width = frames.shape[:3]
+    frames = np.pad(frames, ((0, 0), (0, height % 2), (0, width % 2), (0, 0)), mode="edge")
+    with tempfile.TemporaryDirectory(prefix="viewer-mp4-") as scratch:
+        movie = os.path.join(scratch, "movie.mp4")
+        writer = imageio_ffmpeg.write_frames(movie, (frames.shape[2], frames.shape[1]), fps=fps, quality=8,
+                                             macro_block_size=1)
+        writer.send(None)
+        for frame in frames:
+            writer.send(np.ascontiguousarray(frame))
+        writer.close()
+        with open(movie, "rb") as fh:
+            data = fh.read()
+    _atomic_write(path, lambda fh: fh.write(data))
