@@ -141,6 +141,9 @@ def test_the_default_layout_frames_its_narrow_view(window):
     app.on_key(ord("E"))
     check_error_view(window, "default layout")
     assert app.errors.finished.camera.fov_y == camera.fov_y
+    window.click_widget("header:camera")                   # the Camera section says what the view shows
+    window.pump(2)
+    assert "text:framed_fov" in app.panel.rects
 
 
 def render_cli(path, size, tmp_path) -> np.ndarray:

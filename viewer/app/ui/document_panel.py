@@ -64,6 +64,10 @@ def camera_section(panel) -> None:
         if control.group == CAMERA_GROUP:
             panel._control(control)
     panel.imgui.text_colored(DIM, "saved as the scene's [camera]; R returns to it")
+    shown, own = panel.app.view_camera.fov_y, panel.app.orbit.camera.fov_y
+    if shown != own:  # the view is narrower than the scene's image (viewer/app/view_camera.py)
+        panel.imgui.text_colored(DIM, f"the view shows fov_y {shown:.4g}: narrower than [render] size")
+        panel._track("text:framed_fov")
 
 
 def quit_question(panel) -> None:
