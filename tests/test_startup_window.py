@@ -227,6 +227,16 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     assert app.placeholder_text() == ("scene.toml did not load", error.text)
     shown = [text for *_, text in app.labels()]  # in the view, wrapped to its width
     assert shown[0] == "scene.toml did not load:" and "".join(shown[1:]).replace(" ", "") == error.text.replace(" ", "")
+    # an unrelated error later (here a refused value) goes to the status bar; the view keeps the load's reason
+    s.pump()
+    before = s.screen()
+    app.message("screenshot size 0x0: each side must be 1 to 8192", "error")
+    s.pump()
+    assert app.placeholder_text() == ("scene.toml did not load", error.text)
+    assert [text for *_, text in app.labels()] == shown
+    x, y, w, h = app.view_rect
+    fh = app.framebuffer_size[1]
+    np.testing.assert_array_equal(s.screen()[fh - y - h:fh - y, x:x + w], before[fh - y - h:fh - y, x:x + w])
     s.pump()
     image = app.view_image()
     assert not image[..., 3].any()  # still the placeholder
