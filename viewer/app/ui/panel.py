@@ -61,16 +61,15 @@ class Panel:
         self.plots = Plots(imgui)                 # the Display and Plots sections (viewer/app/ui/plots.py)
 
     def wants_press_at(self, x: float, y: float) -> bool:
-        """Whether a press at window point (x, y) is imgui's. want_mouse is the last frame's,
-        for where the cursor was then: a press just after the cursor left the panel would go
-        to imgui (and be lost), so outside the panel's and status bar's rectangles it is the
-        view's, unless a widget is held or a popup or centred window is open."""
+        """Whether a press at (x, y) is imgui's: want_mouse is for the last frame's cursor, so a
+        press just outside the panel and status bar is the view's (unless a widget is held, or
+        a popup or centred window is open)."""
         if not self.want_mouse:
             return False
         if self.item_active or self.claims_everywhere:
             return True
         boxes = [self.rects[k] for k in ("panel", "status") if k in self.rects]
-        pad = WINDOW_HOVER_PADDING  # imgui grabs a window's edge (the panel's resize) this far outside it
+        pad = WINDOW_HOVER_PADDING
         return any(x0 - pad <= x < x1 + pad and y0 - pad <= y < y1 + pad for x0, y0, x1, y1 in boxes)
 
     @property
