@@ -21,8 +21,8 @@ import time
 from collections import deque
 
 from ..features import derive_features
-from ..mesh.standins import StandIns, moving_scene
-from ..renderer import Renderer
+from ..mesh.standins import StandInGate, StandIns
+from ..renderer import Renderer, choose_policy
 from ..scene import Scene
 from .document.watch import FileWatcher
 from .gl import overlays
@@ -33,6 +33,7 @@ from .errorview.controller import ErrorViewController, error_job_for
 from .events import EventQueue
 from .gl.pieces import GpuTimer, LineOverlay, Presenter
 from .input.dispatch import InputHandlers
+from .ui.panel_opening import PanelOpening
 from .ui.layout import STATUS_HEIGHT, Layout, panel_width_for, ui_fits
 from .ui.camera_controls import camera_controls
 from .document.loading import SceneLoading
@@ -48,13 +49,13 @@ from .document.editing import SceneEditing
 REDRAW_AFTER_INPUT_S = 0.25    # imgui animates hover and active states for a moment after input
 
 
-class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
+class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening):
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
 
     def __init__(self, window, scene: Scene, scene_path: str | None = None, shader_dir: str | None = None,
-                 log=None, with_panel: bool = True):
+                 log=None, with_panel: bool = True, policy=None, panel_after_first_frame: bool = False):
         self.window = window
         self.ctx = window.ctx
         self.log = log if log is not None else sys.stderr
@@ -63,10 +64,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.options = S.ViewOptions()
         self.orbit = OrbitCamera(scene.camera)
         self.events = EventQueue(getattr(window, "post_empty_event", None))
-        self.renderer = Renderer(self.ctx, shader_dir)
-        self.renderer.background_analyses = self.renderer.stepped_uploads = True  # big meshes: see loading.py
-        # stand-ins of big meshes, drawn while the camera moves; the status bar names them (drawn_simplified)
-        self.stand_ins = StandIns()
+        self.renderer = Renderer(self.ctx, shader_dir, (policy or choose_policy(self.ctx)).interactive())
+        self.stand_ins, self.stand_in_gate = StandIns(self.renderer.policy), StandInGate(self.renderer.policy)
         self.drawn_simplified: str | None = None
         self._drawn_camera = None
         self.reloader = ShaderReloader(self.renderer, log=self.log)
@@ -99,12 +98,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self._last_gl_error = None
         self.quit_requested = False
         self._last_input = time.perf_counter()
-        self.reloader.warm_fallback(derive_features(self.scene, uber=True))
-        self.panel = None
-        if with_panel:
-            from .ui.panel import Panel
-
-            self.panel = Panel(self, window.handle)
+        self._init_panel(with_panel, panel_after_first_frame)   # at once, or after the first frame
         self._init_editing()
         self._title = None
         self._update_title()
@@ -143,7 +137,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     @property
     def layout(self) -> Layout:
-        shown = self.ui_visible
+        shown = self._panel_laid_out()
         return Layout(self.framebuffer_size, self.window_size, self.panel_width if shown else 0.0,
                       STATUS_HEIGHT if shown else 0.0, self.max_texture)
 
@@ -248,7 +242,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
         camera = self.view_camera
         moving = not exact and (self.drag is not None or camera != self._drawn_camera)
-        scene, self.drawn_simplified = moving_scene(self.scene, self.stand_ins) if moving else (self.scene, None)
+        scene, self.drawn_simplified = self.stand_in_gate.scene_to_draw(self.scene, moving, self.stand_ins, self.timer,
+                                                                         self.view_size)
         self._drawn_camera = camera
         self.view.render_window_view(scene, camera, self.options, self.timer, self.message)
         self.pick_report = None
@@ -326,6 +321,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.commit_edits()
         self._update_title()
         self._check_gl_errors()
+        self.after_frame()
         return True
 
     def _present(self) -> None:
