@@ -9,9 +9,23 @@ from __future__ import annotations
 
 import time
 
+from ..gl.view import halves
 from .comparison import ErrorJob, heat_colors
 
 ERROR_VIEW_SETTLE_S = 0.25     # the reference waits until the view is still this long
+
+
+def error_job_for(app, key) -> ErrorJob:
+    """The reference job of ``app``'s view at 1/k of its size (k = the panel's error_scale): the
+    GPU image and the reference are both drawn with the view's camera at that size
+    (ViewCamera.at), so they show one view."""
+    scale = max(1, int(app.options.error_scale))
+    w, h = app.view_size
+    camera = app.view_camera.at((max(1, w // scale), max(1, h // scale)))
+    gpu = app.render_image(camera)
+    columns = [(app.features(specular), x, width) for specular, x, width in halves(app.scene, app.options, camera.size[0])
+               if width > 0]
+    return ErrorJob(app.scene, camera, columns, gpu, signature=key)
 
 
 class ErrorViewController:
@@ -20,6 +34,7 @@ class ErrorViewController:
         self.events = events
         self.settle_s = settle_s
         self.job: ErrorJob | None = None
+        self.finished: ErrorJob | None = None  # the job whose result is shown (its images, for tests)
         self.result = None                 # (key, ErrorStats or None) shown; key = (signature, scale)
         self.failure: str | None = None    # the last job's error message, once
         self._wanted_since = None
@@ -60,6 +75,7 @@ class ErrorViewController:
                     self.result = (key, None)
                 elif job.result is not None:
                     self.result = (key, job.result)
+                    self.finished = job
                     self.presenter.set_heat(heat_colors(job.result.error))
                 return
             else:
