@@ -130,8 +130,8 @@ def test_the_error_views_figures_fit_a_640_wide_status_bar_in_split_view(viewer_
     app.on_key(ord("E"))
     viewer_session.run_loop(until=lambda: app.panel.status.error_stats is not None, timeout=60)
     figures = app.panel.status.figures
-    rms = figures.index("RMS ")
-    end = rms + len(f"RMS {app.panel.status.error_stats.rms_error:.2g}")
+    summary = app.panel.status.error_stats.summary
+    end = figures.index(summary) + len(summary)
     # imgui's default font is monospaced: the line's drawn width over its length is one character's
     x0, _, x1, _ = app.panel.rects["status.figures"]
     assert x0 + end * (x1 - x0) / len(figures) <= app.window_size[0], figures

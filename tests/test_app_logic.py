@@ -236,6 +236,16 @@ def test_error_stats_and_heat_colours():
     assert stats.max_error == pytest.approx(0.25 / max(1.0, abs(ref[row, col, 0])), rel=1e-6)
     assert stats.max_off_silhouette == stats.max_error
     assert stats.rms_error == pytest.approx(stats.max_error / math.sqrt(stats.covered), rel=1e-6)
+    assert stats.rms_off_silhouette == pytest.approx(stats.max_error / math.sqrt(interior.sum()), rel=1e-6)
+    assert stats.edge_pixels_over == 0
+    assert stats.summary == f"max {stats.max_error:.2g} RMS {stats.rms_off_silhouette:.2g}"
+    edges = (ref[..., 3] > 0) & reference.silhouette_mask(buffers)
+    edge_row, edge_col = np.argwhere(edges)[0]
+    with_edge = gpu.copy()
+    with_edge[edge_row, edge_col, 2] += 0.75   # a silhouette pixel: not in the figures, counted
+    edged = error_stats(with_edge, ref, buffers)
+    assert edged.max_off_silhouette == stats.max_off_silhouette and edged.edge_pixels_over == 1
+    assert edged.summary == stats.summary + ", 1 edge px"
     gpu[0, 0, 1] += 0.5                 # a background pixel: counted, but it is not interior
     stats = error_stats(gpu, ref, buffers)
     assert stats.max_error == pytest.approx(0.5, rel=1e-6) and stats.max_off_silhouette < 0.5

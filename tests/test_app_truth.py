@@ -96,8 +96,10 @@ def check_error_view(s, layout: str) -> str:
     # the status bar shows these figures
     figures = app.panel.status.figures if app.ui_visible else None
     if figures is not None:
-        shown = re.search(r"vs reference: max (\S+) RMS (\S+) \|", figures)
-        assert shown and shown.groups() == (f"{stats.max_error:.2g}", f"{stats.rms_error:.2g}"), figures
+        shown = re.search(r"vs reference: max (\S+) RMS (\S+?)(, \d+ edge px)? \|", figures)
+        assert shown and shown.group(0) == f"vs reference: {stats.summary} |", figures
+        # the figures are those off silhouettes: float32 rounding, within the frame tolerance
+        assert float(shown.group(1)) <= c.tolerance and float(shown.group(2)) <= c.tolerance, figures
     # on screen: the heat map, dark (left of the legend's bar and its labels)
     x0, y0, w, h = app.view_rect
     fh = app.framebuffer_size[1]

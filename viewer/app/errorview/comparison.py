@@ -17,6 +17,7 @@ from ...features import Features
 from ...reference import silhouette_mask
 from ...reference.compare import pixel_error
 from ...reference.pipeline import render_frame
+from ...reference.tolerance import ABSOLUTE_TOLERANCE
 from ...scene import Camera, Scene
 
 # The heat map's log scale: errors at or below the first value are black, at or above
@@ -84,7 +85,12 @@ def render_reference(scene: Scene, camera: Camera, size: tuple[int, int], column
 
 @dataclass
 class ErrorStats:
-    """Per-pixel error e = max over RGB of |L_gpu - L_ref| / max(1, |L_ref|) (viewer.reference.compare)."""
+    """Per-pixel error e = max over RGB of |L_gpu - L_ref| / max(1, |L_ref|) (viewer.reference.compare).
+
+    The status bar shows the figures off silhouettes, where the two renderers must agree to
+    float32 rounding, and counts the silhouette pixels that differ: there coverage is decided
+    by each rasteriser's own edge rule and an O(1) difference is expected (the frame tests'
+    rule, viewer/reference/tolerance.py)."""
 
     error: np.ndarray        # (H, W)
     max_error: float
@@ -92,16 +98,27 @@ class ErrorStats:
     max_off_silhouette: float  # pixels away from edges, where the two must agree closely
     worst_pixel: tuple[int, int]
     covered: int
+    rms_off_silhouette: float = 0.0  # over covered pixels away from edges
+    edge_pixels_over: int = 0        # silhouette pixels whose error exceeds ABSOLUTE_TOLERANCE
+
+    @property
+    def summary(self) -> str:
+        """``max M RMS R`` off silhouettes, then how many edge pixels differ (the status bar's figures)."""
+        text = f"max {self.max_off_silhouette:.2g} RMS {self.rms_off_silhouette:.2g}"
+        return text + (f", {self.edge_pixels_over} edge px" if self.edge_pixels_over else "")
 
 
 def error_stats(gpu: np.ndarray, ref: np.ndarray, planes: dict) -> ErrorStats:
     error = pixel_error(gpu, ref)
     covered = (gpu[..., 3] > 0) | (ref[..., 3] > 0)
-    interior = covered & ~silhouette_mask(planes)
+    edges = silhouette_mask(planes)
+    interior = covered & ~edges
     worst = np.unravel_index(int(np.argmax(error)), error.shape)
     rms = float(np.sqrt(np.mean(error[covered] ** 2))) if covered.any() else 0.0
+    rms_interior = float(np.sqrt(np.mean(error[interior] ** 2))) if interior.any() else 0.0
     return ErrorStats(error, float(error.max()), rms, float(error[interior].max()) if interior.any() else 0.0,
-                      (int(worst[0]), int(worst[1])), int(covered.sum()))
+                      (int(worst[0]), int(worst[1])), int(covered.sum()), rms_interior,
+                      int((edges & (error > ABSOLUTE_TOLERANCE)).sum()))
 
 
 def heat_colors(error: np.ndarray, limits=HEAT_RANGE) -> np.ndarray:

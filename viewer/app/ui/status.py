@@ -54,7 +54,7 @@ class StatusView:
         text = f"{w}x{h} | GPU {gpu} | frame {frame} | {fps} | "
         # the error view's figures before the variants: on a narrow window the line's end is cut off
         if self.error_stats is not None:
-            text += f"{'your shader vs the reference' if self.custom_shader else 'vs reference'}: max {self.error_stats.max_error:.2g} RMS {self.error_stats.rms_error:.2g} | "
+            text += f"{'your shader vs the reference' if self.custom_shader else 'vs reference'}: {self.error_stats.summary} | "
         elif self.error_progress is not None:
             text += f"reference {self.error_progress * 100:.0f}% | "
         text += self.programs or "no program"
