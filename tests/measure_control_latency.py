@@ -40,7 +40,7 @@ def main() -> None:
             attempts, first = app.reloader.attempts, app.frames
             written = time.perf_counter()
             frag.write_text(with_factor(f"uniform float {name} = 1.0; // range 0 4", name))
-            bench.run_loop(until=lambda: f"uniforms.{name}" in app.panel.rects, timeout=10.0)
+            bench.run_loop(until=lambda name=name: f"uniforms.{name}" in app.panel.rects, timeout=10.0)
             shown = time.perf_counter()
             assert f"uniforms.{name}" in app.panel.rects, f"no control for {name}"
             event = next(e for e in reversed(app.reloader.history) if e.swapped)

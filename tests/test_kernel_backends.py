@@ -112,7 +112,7 @@ def test_every_pass_is_bit_identical_on_the_kernels_tests_meshes(monkeypatch, dt
     cancelling = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [5, 5, 5]], dtype)
     meshes.append((cancelling, np.array([[0, 1, 2], [0, 2, 1]])))
     for positions, faces in meshes:
-        c_result, numpy_result = _both(monkeypatch, lambda: _every_pass(positions, faces.astype(ids)))
+        c_result, numpy_result = _both(monkeypatch, lambda p=positions, f=faces: _every_pass(p, f.astype(ids)))
         _assert_same(c_result, numpy_result)
 
 
@@ -189,7 +189,7 @@ _OBJ_ALPHABET = "vf0123456789-+./eExXpPinaf() \t\r\n\x0b#"
 def test_fuzzed_obj_text_reads_the_same(data):
     lines = data.draw(st.lists(st.one_of(
         st.tuples(st.floats(allow_nan=False, width=data.draw(st.sampled_from([32, 64]))),
-                  st.floats(-10, 10), st.floats(-1e30, 1e30)).map(lambda p: "v %r %r %r" % p),
+                  st.floats(-10, 10), st.floats(-1e30, 1e30)).map(lambda p: "v {!r} {!r} {!r}".format(*p)),
         st.lists(st.integers(-6, 9), min_size=1, max_size=6).map(lambda ids: "f " + " ".join(f"{i}/1" for i in ids)),
         st.text(alphabet=_OBJ_ALPHABET, max_size=24)), max_size=30))
     text = ("\n".join(lines) + "\n").encode()

@@ -388,7 +388,7 @@ def _read_uniforms(r: TableReader) -> dict:
     """[uniforms]: a custom shader's user uniforms, name -> value as written (checked against
     the program's declarations when it draws: viewer/renderer/user_uniforms.py)."""
     for key in r.table:
-        r.rule(key, lambda _: rules.uniform_name(key), None)
+        r.rule(key, lambda _, key=key: rules.uniform_name(key), None)
     return {key: r.rule(key, rules.uniform_value, None) for key in r.table}
 
 

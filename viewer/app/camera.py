@@ -117,8 +117,6 @@ class OrbitCamera:
         eye goes left); the polar angle between the eye offset and ``up`` stays within
         [MIN_POLAR_ANGLE, pi - MIN_POLAR_ANGLE].
         """
-        import pyrr
-
         step = ORBIT_RADIANS_PER_PIXEL * speed
         self.current = orbit(self.current, -dx * step, dy * step, MIN_POLAR_ANGLE)
 
