@@ -2,7 +2,7 @@
 # Set up a fresh Debian machine (as root, or with sudo) for the viewer and its tests:
 # system packages only when missing, then a virtual environment in .venv with the project.
 #   sh scripts/setup.sh          the viewer (window + control panel)
-#   sh scripts/setup.sh --test   also the test tools (pytest, hypothesis, glslang, Xvfb, xdotool)
+#   sh scripts/setup.sh --test   also the test tools (pytest, hypothesis, glslang, Xvfb, xdotool, Chromium)
 set -eu
 cd "$(dirname "$0")/.."
 extras="ui"
@@ -25,6 +25,9 @@ if [ "$extras" = "test" ]; then
     command -v Xvfb >/dev/null 2>&1 || need="$need xvfb"
     command -v xdotool >/dev/null 2>&1 || need="$need xdotool"
     command -v glslangValidator >/dev/null 2>&1 || need="$need glslang-tools"
+    # the web figure's browser test (tests/test_webfig_browser.py): Debian's Chromium, driven by
+    # Playwright's Python package; Playwright never downloads a browser of its own.
+    [ -x /usr/bin/chromium ] || need="$need chromium"
 fi
 if [ -n "$need" ]; then
     echo "setup: installing system packages:$need"
@@ -35,6 +38,7 @@ fi
 
 [ -x .venv/bin/python ] || python3 -m venv .venv
 log=.venv/setup.log
+export PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1   # the browser test uses /usr/bin/chromium
 if ! { .venv/bin/python -m pip install -q --upgrade pip && .venv/bin/python -m pip install -q -e ".[$extras]"; } >"$log" 2>&1; then
     tail -n 30 "$log" >&2
     echo "setup: pip install failed (full log: $log)" >&2

@@ -1,4 +1,4 @@
-"""Command line: ``python -m viewer [view|render|shaders|bench] ...`` (README.md lists the commands).
+"""Command line: ``python -m viewer [view|render|shaders|sweep|export|bench] ...`` (README.md lists the commands).
 
 Exit status 0 on success; 2 on bad input, with one line on stderr that names
 the file and the field, no traceback, and no output file written.
@@ -78,6 +78,11 @@ def build_parser() -> argparse.ArgumentParser:
     shaders.add_argument("--program", choices=("mesh", "flat", "gbuffer", "deferred"), default="mesh",
                          help="which of the renderer's programs (default: the lighting, mesh)")
     shaders.add_argument("--shader-dir")
+
+    export = sub.add_parser("export", help="write an interactive figure: one self-contained HTML file (WebGL2)")
+    export.add_argument("scene")
+    export.add_argument("-o", "--output", required=True, help="output .html")
+    export.add_argument("--size", type=_size, help="canvas size WxH (default: the scene's)")
 
     sweep = sub.add_parser("sweep", help="render a labelled grid of a scene with fields varied")
     sweep.add_later = _sweep_arguments
@@ -202,6 +207,12 @@ def cmd_sweep(args) -> int:
     return run(args, args.size)
 
 
+def cmd_export(args) -> int:
+    from .figures.webfig import run
+
+    return run(args)
+
+
 def cmd_bench(args) -> int:
     from .bench import run_bench
 
@@ -216,7 +227,7 @@ def main(argv=None) -> int:
         if args.command is None:
             args = build_parser().parse_args(["view"] + argv)
         return {"view": cmd_view, "render": cmd_render, "shaders": cmd_shaders, "sweep": cmd_sweep,
-                "bench": cmd_bench}[command](args)
+                "export": cmd_export, "bench": cmd_bench}[command](args)
     except ViewerError as exc:
         message = " ".join(str(exc).split()) if not isinstance(exc, _multiline_errors()) else str(exc)
         print(f"error: {message}", file=sys.stderr)
