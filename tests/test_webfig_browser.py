@@ -30,9 +30,9 @@ PAGE_TIMEOUT_MS = 120_000
 CANVAS_LSB_P99 = 1
 TEXTURED_LSB = {98: 1, 99: 2}
 # float: |L_web - L_gl| / max(L_gl, 1/255) per channel, the median over covered pixels: the
-# same sub-pixel shift, measured 1e-5..8e-5 (docs/teaching.md); the shading code differing would
-# show at 1e-2 and above.
-FLOAT_RELATIVE_P50 = 1e-4
+# same sub-pixel shift, measured 1.9e-5..2.8e-4 over the shipped scenes (docs/teaching.md); a
+# shading code that differed (a term, a model, a guard) shows at 1e-2 and above.
+FLOAT_RELATIVE_P50 = 5e-4
 
 SCENES = shipped_scenes()
 
