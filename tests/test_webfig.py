@@ -114,3 +114,16 @@ def test_an_old_file_survives_a_failed_export(tmp_path):
     out.write_text("old")
     r = run_cli("export", "no_such.toml", "-o", str(out))
     assert r.returncode == 2 and out.read_text() == "old"
+
+
+def test_the_page_orbits_with_the_viewers_rotation_sense():
+    """The page turns the eye by Rodrigues' formula (right-handed) times PYRR_ROTATION_SIGN;
+    viewer/app/camera.py turns it with pyrr's quaternions: they must turn the same way."""
+    import numpy as np
+    import pyrr
+
+    from viewer.figures.webfig import PYRR_ROTATION_SIGN
+
+    turn = pyrr.quaternion.create_from_axis_rotation(np.array([0.0, 0.0, 1.0]), np.pi / 2)
+    np.testing.assert_allclose(pyrr.quaternion.apply_to_vector(turn, np.array([1.0, 0.0, 0.0])),
+                               [0.0, PYRR_ROTATION_SIGN, 0.0], atol=1e-12)

@@ -282,7 +282,6 @@
   if (D.specular !== "none")
     select("specular", "specular", [["phong", "Phong"], ["blinn", "Blinn-Phong"]], state.specular, (v) => { state.specular = v; redraw(); });
   select("term", "term view", D.terms.map((t) => [t, t]), "all", (v) => { state.term = v; redraw(); });
-  const partControls = document.createElement("fieldset"), lightControls = document.createElement("fieldset");
   function buildPart(k) {
     const part = state.parts[k];
     slider("shininess", "shininess", 1, Math.max(512, part.shininess), 1, () => part.shininess, (v) => { part.shininess = v; });
@@ -302,7 +301,7 @@
     if (!names.length) return;
     const heading = document.createElement("h3"); heading.textContent = title; panel.append(heading);
     const choose = select(title + "_choice", title, names.map((n, k) => [k, n]), 0, (v) => { fill(+v); });
-    const box = document.createElement("div"); panel.append(box);
+    const box = document.createElement("section"); panel.append(box);
     function fill(k) { box.replaceChildren(); into = box; build(k); into = panel; }
     fill(0);
     return choose;
