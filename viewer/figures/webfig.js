@@ -322,9 +322,9 @@
       for (let y = 0; y < H; ++y) flipped.set(out.subarray((H - 1 - y) * W * 4, (H - y) * W * 4), y * W * 4);
       return base64(flipped);
     },
-    // the float target as float32 RGBA, row 0 on top (it is drawn upside down)
+    // the float target of the latest draw (the canvas's frame) as float32 RGBA, row 0 on top
+    // (it is drawn upside down)
     floatPixels() {
-      draw();
       const out = new Float32Array(W * H * 4);
       gl.bindFramebuffer(gl.FRAMEBUFFER, target);
       gl.readPixels(0, 0, W, H, gl.RGBA, gl.FLOAT, out);
