@@ -10,6 +10,11 @@ A rule returns the value as the scene stores it (floats, tuples) or raises
 from __future__ import annotations
 
 import math
+from typing import ClassVar
+
+import numpy as np
+
+from .errors import SceneError
 
 MAX_SHININESS = 1e7            # beyond it max(c, 0)^shininess is 0 for every c < 1 in float32 anyway
 
@@ -115,3 +120,137 @@ def intensity(value) -> float:
 
 def direction(value) -> tuple[float, float, float]:
     return vector(value, 3, nonzero=True)
+
+
+def scale(value) -> tuple[float, float, float]:
+    """A scale: a number (uniform, s = sx = sy = sz) or [sx, sy, sz]; finite and non-zero on
+    every axis (a flat object has no normal matrix)."""
+    if _is_number(value):
+        s = number(value)
+        value = (s, s, s)
+    elif isinstance(value, (list, tuple)):
+        value = vector(value, 3)
+    else:
+        raise RuleError(f"must be a number or an array [sx, sy, sz], got {typename(value)}")
+    if any(abs(s) < 1e-30 for s in value):
+        raise RuleError("must be non-zero on every axis (a flat object has no normal matrix)")
+    return value
+
+
+def image_size(value, largest: int) -> tuple[int, int]:
+    """[width, height] in whole pixels, each 1 to ``largest``."""
+    if (not isinstance(value, (list, tuple)) or len(value) != 2
+            or any(isinstance(s, bool) or not isinstance(s, int) for s in value)):
+        raise RuleError(f"must be [width, height] in whole pixels, got {describe(value)}")
+    if not all(1 <= s <= largest for s in value):
+        raise RuleError(f"each side must be between 1 and {largest}, got {list(value)}")
+    return (int(value[0]), int(value[1]))
+
+
+def text(value) -> str:
+    """A non-empty string."""
+    if not isinstance(value, str) or not value.strip():
+        raise RuleError(f"must be a non-empty string, got {describe(value)}")
+    return value
+
+
+# --- objects that check themselves --------------------------------------------------------
+# Scene dataclasses that check themselves by the scene file's rules.
+# Scene dataclasses that check themselves by the scene file's rules.
+#
+# A class lists its fields' rules once (``FIELD_RULES``: field -> a rule of
+# :mod:`viewer.rules`, returning the value as stored); the loader (viewer/scene.py) reads a
+# file's fields through the same table, so an object made in code and one read from TOML
+# are accepted, refused and normalised alike (``scale = 2.0`` becomes (2.0, 2.0, 2.0) in both).
+# Setting a field runs its rule; rules that tie fields together (``far > near``) run in
+# ``check_together`` when the object is made and after each later change, and a refused
+# change leaves the object as it was. A refusal is a :class:`SceneError` naming the field
+# (``FIELD_PREFIX`` + its name: ``scale``, ``kd``, ``camera.far``).
+
+
+def plain(value):
+    """NumPy arrays and scalars as the lists and numbers the rules (and TOML) take."""
+    if isinstance(value, np.ndarray):
+        return [plain(x) for x in value.tolist()] if value.ndim else value.item()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def instance_of(cls, what: str):
+    """A rule: the value must be a ``cls`` (``what`` names it in the message)."""
+    def rule(value):
+        if not isinstance(value, cls):
+            raise RuleError(f"must be {what}, got {typename(value)}")
+        return value
+    return rule
+
+
+def list_of(cls, what: str, most: int | None = None):
+    """A rule: a list (or tuple) of ``cls``, at most ``most`` long; stored as a list."""
+    def rule(value):
+        if not isinstance(value, (list, tuple)):
+            raise RuleError(f"must be a list of {what}, got {typename(value)}")
+        for i, item in enumerate(value):
+            if not isinstance(item, cls):
+                raise RuleError(f"element {i} must be {what[:-1] if what.endswith('s') else what}, "
+                                      f"got {typename(item)}")
+        if most is not None and len(value) > most:
+            raise RuleError(f"at most {most} {what} are supported, got {len(value)}")
+        return value if isinstance(value, list) else list(value)  # a list given is kept (not copied)
+    return rule
+
+
+class FieldError(SceneError, ValueError):
+    """A value refused by a field's rules in code: a SceneError (one line naming the field)
+    and a ValueError, as Python code expects of a bad value."""
+
+
+class Checked:
+    """Mixed into a scene dataclass: its fields are checked when set (see the module docstring)."""
+
+    FIELD_RULES: ClassVar[dict] = {}
+    FIELD_PREFIX: ClassVar[str] = ""
+    CROSS_FIELDS: ClassVar[frozenset] = frozenset()   # the fields check_together reads
+
+    def check_together(self) -> None:
+        """Rules between fields: raise :meth:`refuse` naming the field at fault."""
+
+    def refusal_for(self, name: str, exc: SceneError) -> SceneError:
+        """The refusal of a change to ``name`` that broke a rule between fields (``exc``): by
+        default ``exc``; a class may name the field edited instead (Camera: near above far)."""
+        return exc
+
+    def refuse(self, name: str, message: str) -> FieldError:
+        return FieldError(None, self.FIELD_PREFIX + name, message)
+
+    def __setattr__(self, name, value):
+        rule = self.FIELD_RULES.get(name)
+        if rule is not None:
+            try:
+                value = rule(plain(value))
+            except RuleError as exc:
+                raise self.refuse(name, str(exc)) from None
+        if name in self.CROSS_FIELDS and self.__dict__.get("_made"):
+            missing = object()
+            old = self.__dict__.get(name, missing)
+            object.__setattr__(self, name, value)
+            try:
+                self.check_together()
+            except SceneError as exc:
+                refusal = self.refusal_for(name, exc)
+                object.__setattr__(self, name, old)  # a refused change keeps the last good state
+                raise refusal from None
+            return
+        object.__setattr__(self, name, value)
+
+    def __post_init__(self):
+        self.check_together()
+        object.__setattr__(self, "_made", True)
+
+
+def field_error(exc: SceneError, cls) -> tuple[str, str]:
+    """(the field's name within its table, message) of a refusal by ``cls``'s rules."""
+    field = exc.field or ""
+    prefix = cls.FIELD_PREFIX
+    return (field[len(prefix):] if prefix and field.startswith(prefix) else field), exc.message
