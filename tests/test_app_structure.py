@@ -104,7 +104,8 @@ def test_no_folder_holds_more_than_sixteen_modules():
         count = sum(name.endswith(".py") for name in files)
         if count > MAX_MODULES_PER_FOLDER:
             crowded[os.path.relpath(folder, os.path.dirname(PACKAGE))] = count
-    assert not crowded, crowded
+    assert not crowded, (f"{crowded}: more than {MAX_MODULES_PER_FOLDER} modules; give a new module the room "
+                         "it belongs to (docs/architecture.md, Layout), or a new room")
 
 
 def test_every_package_is_installed():
@@ -116,3 +117,38 @@ def test_every_package_is_installed():
     packages = {_module_name(os.path.join(folder, "__init__.py")) for folder, _, files in os.walk(PACKAGE)
                 if "__init__.py" in files}
     assert packages <= listed, sorted(packages - listed)
+
+
+def test_the_architecture_page_lists_every_module():
+    """docs/architecture.md's Layout names every module of viewer/ by its path, and no module
+    that is gone: the page a newcomer reads first matches the tree."""
+    import re
+
+    root = os.path.dirname(PACKAGE)
+    with open(os.path.join(root, "docs", "architecture.md"), encoding="utf-8") as fh:
+        layout = fh.read().partition("## Layout")[2]
+    listed = set(re.findall(r"\bviewer/[\w/]+\.py\b", layout))
+    modules = {os.path.relpath(os.path.join(folder, name), root).replace(os.sep, "/")
+               for folder, dirs, files in os.walk(PACKAGE) if "__pycache__" not in folder
+               for name in files if name.endswith(".py") and name != "__init__.py"}
+    assert modules - listed == set(), sorted(modules - listed)
+    assert {p for p in listed if not os.path.exists(os.path.join(root, p))} == set()
+
+
+def test_scripts_never_import_the_tests():
+    """scripts/ stand on the package alone: no module of tests/ imported, tests/ never put on the path."""
+    root = os.path.dirname(PACKAGE)
+    test_modules = {name[:-3] for name in os.listdir(os.path.join(root, "tests")) if name.endswith(".py")}
+    for name in sorted(os.listdir(os.path.join(root, "scripts"))):
+        if not name.endswith(".py"):
+            continue
+        with open(os.path.join(root, "scripts", name), encoding="utf-8") as fh:
+            text = fh.read()
+        imported = set()
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.Import):
+                imported.update(a.name.partition(".")[0] for a in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                imported.add(node.module.partition(".")[0])
+        assert not imported & (test_modules | {"tests"}), (name, imported & test_modules)
+        assert '"tests")' not in text and "'tests')" not in text, name

@@ -46,8 +46,8 @@ def _umask() -> int:
 def test_the_page_holds_the_desktop_shaders_as_glsl_es(scene_path):
     """Every program of the page is `shaders` output with only the ES header changed, and
     glslang accepts it as GLSL ES 3.00."""
-    from viewer.figures.webfig import ES_HEADER, figure_data
     from viewer.features import derive_features
+    from viewer.figures.webfig import ES_HEADER, figure_data
     from viewer.inputs import as_scene
     from viewer.renderer.programs import program_sources
 
@@ -60,7 +60,7 @@ def test_the_page_holds_the_desktop_shaders_as_glsl_es(scene_path):
         assert es.startswith(ES_HEADER + "\n")
         desktop_body = desktop.split("\n", 1)[1]
         assert es.endswith(desktop_body)
-        added = es[len(ES_HEADER) + 1:-len(desktop_body)]
+        added = es[len(ES_HEADER) + 1 : -len(desktop_body)]
         assert re.fullmatch(r"(#ifndef (\w+)\n#define \2 0\n#endif\n)*\n?", added), added
 
 
@@ -79,10 +79,13 @@ def test_glslang_accepts_every_program_as_es(tmp_path):
             assert r.returncode == 0, (key, stage, r.stdout[-2000:])
 
 
-@pytest.mark.parametrize("args, message", [
-    (["no_such.toml"], "no_such.toml"),
-    ([os.path.join(SCENES, "phong.toml"), "--size", "0x10"], "--size"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["no_such.toml"], "no_such.toml"),
+        ([os.path.join(SCENES, "phong.toml"), "--size", "0x10"], "--size"),
+    ],
+)
 def test_bad_input_one_line_exit_2_nothing_written(tmp_path, args, message):
     out = tmp_path / "figure.html"
     r = run_cli("export", args[0], "-o", str(out), *args[1:])
@@ -125,5 +128,6 @@ def test_the_page_orbits_with_the_viewers_rotation_sense():
     from viewer.figures.webfig import PYRR_ROTATION_SIGN
 
     turn = pyrr.quaternion.create_from_axis_rotation(np.array([0.0, 0.0, 1.0]), np.pi / 2)
-    np.testing.assert_allclose(pyrr.quaternion.apply_to_vector(turn, np.array([1.0, 0.0, 0.0])),
-                               [0.0, PYRR_ROTATION_SIGN, 0.0], atol=1e-12)
+    np.testing.assert_allclose(
+        pyrr.quaternion.apply_to_vector(turn, np.array([1.0, 0.0, 0.0])), [0.0, PYRR_ROTATION_SIGN, 0.0], atol=1e-12
+    )

@@ -59,12 +59,15 @@ class Figure:
         self.page.on("console", lambda m: self.messages.append(f"{m.type}: {m.text}"))
         self.page.on("pageerror", lambda e: self.messages.append(f"pageerror: {e}"))
         self.page.goto("file://" + path)
-        self.page.wait_for_function("window.figure !== undefined || document.getElementById('status')"
-                                    ".textContent !== 'Loading...'", timeout=PAGE_TIMEOUT_MS)
+        self.page.wait_for_function(
+            "window.figure !== undefined || document.getElementById('status').textContent !== 'Loading...'",
+            timeout=PAGE_TIMEOUT_MS,
+        )
         status = self.page.text_content("#status")
         assert self.page.evaluate("window.figure !== undefined"), f"the page failed: {status}; {self.messages}"
-        self.size = tuple(self.page.evaluate("[document.getElementById('figure').width, "
-                                             "document.getElementById('figure').height]"))
+        self.size = tuple(
+            self.page.evaluate("[document.getElementById('figure').width, document.getElementById('figure').height]")
+        )
 
     def canvas(self) -> np.ndarray:
         width, height = self.size
@@ -126,8 +129,10 @@ def test_page_draws_what_render_draws(browser, exported, headless, scene_path):
         image = headless.render(scene)
         lsb, relative, covered = agreement(figure.canvas(), figure.float_frame(), image)
         p98, p99 = np.percentile(lsb, [98, 99])
-        print(f"{scene_id(scene_path)}: covered {covered} px, LSB p98 {p98:g} p99 {p99:g} max {lsb.max()}, "
-              f"median relative {relative:.1e}, {os.path.getsize(exported(scene_path)):,} bytes")
+        print(
+            f"{scene_id(scene_path)}: covered {covered} px, LSB p98 {p98:g} p99 {p99:g} max {lsb.max()}, "
+            f"median relative {relative:.1e}, {os.path.getsize(exported(scene_path)):,} bytes"
+        )
         assert covered > 0.05 * image.shape[0] * image.shape[1]
         if derive_features(scene).maps:
             assert p98 <= TEXTURED_LSB[98] and p99 <= TEXTURED_LSB[99]
@@ -153,13 +158,15 @@ def phong_figure(browser, exported):
 
 
 def set_range(figure, element_id: str, value: float) -> None:
-    figure.page.eval_on_selector(f"#{element_id}", "(e, v) => { e.value = v; e.dispatchEvent(new Event('input')); }",
-                                 value)
+    figure.page.eval_on_selector(
+        f"#{element_id}", "(e, v) => { e.value = v; e.dispatchEvent(new Event('input')); }", value
+    )
     figure.page.evaluate("new Promise(requestAnimationFrame)")
 
 
-@pytest.mark.parametrize("control, value", [("shininess", 4), ("kd_r", 1.0), ("ks_g", 0.0),
-                                            ("light_x", 3.0), ("light_g", 0.2)])
+@pytest.mark.parametrize(
+    "control, value", [("shininess", 4), ("kd_r", 1.0), ("ks_g", 0.0), ("light_x", 3.0), ("light_g", 0.2)]
+)
 def test_a_slider_changes_the_picture(phong_figure, control, value):
     before = phong_figure.canvas()
     old = phong_figure.page.eval_on_selector(f"#{control}", "e => e.value")

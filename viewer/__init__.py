@@ -33,7 +33,7 @@ __all__ = ["load_scene", "scene_from_dict", "save_scene", "render", "show", "Sho
            "reference", "to_srgb8", "Scene", "SceneObject", "Material", "Light", "Camera",
            "Features", "derive_features", "SceneError", "MeshError", "ShaderError", "ContextError",
            "ViewerError"]
-__version__ = "0.1.0"
+__version__ = "0.1.0"  # the package's version (pyproject.toml reads it from here)
 
 
 def __getattr__(name):

@@ -12,6 +12,7 @@ import sys
 
 from .context import DRIVER_ENV, DRIVERS
 from .errors import ViewerError
+from .scene import MAX_IMAGE_SIZE
 
 class _Parser(argparse.ArgumentParser):
     # A function adding this parser's arguments when it first parses, so that a command's module
@@ -33,8 +34,8 @@ def _size(text: str) -> tuple[int, int]:
         w, h = (int(x) for x in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"--size must be WIDTHxHEIGHT, e.g. 640x480, got {text!r}") from None
-    if not (1 <= w <= 8192 and 1 <= h <= 8192):
-        raise argparse.ArgumentTypeError(f"--size sides must be between 1 and 8192, got {text!r}")
+    if not (1 <= w <= MAX_IMAGE_SIZE and 1 <= h <= MAX_IMAGE_SIZE):
+        raise argparse.ArgumentTypeError(f"--size sides must be between 1 and {MAX_IMAGE_SIZE}, got {text!r}")
     return w, h
 
 
@@ -44,7 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     view = sub.add_parser("view", help="open the interactive viewer (the default command)")
     view.add_argument("scene", nargs="?", help="scene file (default: the shipped default scene)")
-    view.add_argument("--shader-dir", help="load and hot-reload shaders from this folder")
+    view.add_argument("--shader-dir",
+                      help="load and hot-reload shaders from this folder (the files it lacks: the shipped ones)")
     view.add_argument("--size", type=_size, help="window size WxH")
 
     render = sub.add_parser("render", help="render a scene or mesh headless (EGL): PNG, EXR, or an animation with --turntable")
@@ -57,7 +59,10 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--shading", choices=("fragment", "vertex"))
     render.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
     render.add_argument("--uber", action="store_true", help="use the all-features uber shader")
-    render.add_argument("--shader-dir", help="load shaders from this folder")
+    render.add_argument("--shader-dir", help="load shaders from this folder (the files it lacks: the shipped ones)")
+    render.add_argument("--uniform", action="append", default=[], metavar="NAME=VALUE",
+                        help="set a user uniform of the shader (a number, a comma list for a vector, true/false); "
+                             "repeatable")
     render.add_argument("--turntable", type=int, metavar="N",
                         help="N frames orbiting once about the camera's up axis (-o .gif, .webp, .png, .mp4)")
     render.add_argument("--term", help="draw one term of L_o: ambient|diffuse|specular|light:N (1-based)")
@@ -68,7 +73,8 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--info", action="store_true", help="print the OpenGL renderer, the context backend and the render policy in use (one line)")
 
     shaders = sub.add_parser("shaders", help="print the fragment shader exactly as compiled for a scene")
-    shaders.add_argument("scene")
+    shaders.add_argument("scene", nargs="?")
+    shaders.add_argument("--eject", metavar="DIR", help="copy the shipped shaders into DIR to start from")
     shaders.add_argument("--features", action="store_true", help="print the derived feature set instead")
     shaders.add_argument("--stage", choices=("frag", "vert"), default="frag")
     shaders.add_argument("--specular", choices=("phong", "blinn"))
@@ -112,17 +118,13 @@ def _check_shader_dir(path: str | None) -> str | None:
         return None
     if not os.path.isdir(path):
         raise ViewerError(f"--shader-dir {path}: not a directory")
-    for name in ("mesh.vert", "mesh.frag"):
-        if not os.path.isfile(os.path.join(path, name)):
-            raise ViewerError(f"--shader-dir {path}: {name} not found there")
-    return path
+    return path  # it may hold only the files it changes (renderer/programs.py: program_sources)
 
 
 def _small_pages_for_new_arrays() -> None:
     """NumPy asks the kernel for transparent huge pages for big arrays (madvise); a one-shot
-    render faults each of its big arrays in once, and on this machine (a VM) those faults cost
-    ~1.1 s of a 16M-face render: 3.5-3.8 s with 4 KB pages, 4.7-4.8 s with huge pages; no
-    difference at 1M-4M faces (docs/speed.md, "Big meshes"). NumPy's own switch
+    render faults each of its big arrays in once, and on a VM those faults cost a big mesh's
+    render about a quarter of its time (docs/speed.md, "Big meshes"). NumPy's own switch
     (NUMPY_MADVISE_HUGEPAGE) is read at its import, before the command is known."""
     import numpy as np
 
@@ -139,8 +141,11 @@ def cmd_render(args) -> int:
     from .inputs import as_scene
     from .tonemap import check_exposure
 
+    from .renderer.user_uniforms import apply_overrides
+
     scene = as_scene(args.scene, args.size)  # a scene file, or a mesh file with its own materials
     shader_dir = _check_shader_dir(args.shader_dir)
+    given = apply_overrides(scene, args.uniform)
     args.exposure = check_exposure(args.exposure)
     if args.driver:
         os.environ[DRIVER_ENV] = args.driver   # every context this command makes
@@ -169,6 +174,7 @@ def cmd_render(args) -> int:
         from .renderer import HeadlessRenderer
 
         with HeadlessRenderer(shader_dir=shader_dir, expected_frames=1) as renderer:
+            renderer.renderer.uniform_values.option_names = set(given)  # their errors name --uniform
             if args.info:
                 print(info_line(renderer.ctx, renderer.renderer.policy))
             image = renderer.render(scene, size=args.size, features=features)
@@ -184,13 +190,21 @@ def cmd_shaders(args) -> int:
     from .scene import load_scene
     from .renderer.programs import program_sources
 
+    if args.eject:
+        from .resources import eject_shaders
+
+        for name in eject_shaders(args.eject):
+            print(os.path.join(args.eject, name))
+        return 0
+    if args.scene is None:
+        raise ViewerError("shaders: give a SCENE (prints its fragment shader) or --eject DIR")
     scene = load_scene(args.scene)
     features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber, term=args.term)
     if args.features:
         print(features.describe())
         return 0
     shader_dir = _check_shader_dir(args.shader_dir) or resources.shader_dir()
-    vert, frag = program_sources(features, args.program, shader_dir)
+    vert, frag = program_sources(features, args.program, shader_dir)  # a one-file folder over the shipped
     sys.stdout.write((frag if args.stage == "frag" else vert).text)
     return 0
 
@@ -239,7 +253,7 @@ def main(argv=None) -> int:
 def exit_process(argv, status: int):
     """End ``python -m viewer ARGV`` with ``status``. After ``render`` (its files written and
     closed) the process ends at once, stdout and stderr flushed (os._exit): tearing down the
-    interpreter, NumPy and Mesa takes ~40 ms here (docs/speed.md) and does nothing a finished
+    interpreter, NumPy and Mesa takes tens of ms (docs/speed.md) and does nothing a finished
     render needs. Other commands, and main() called in-process, exit as usual."""
     if argv[:1] == ["render"]:
         try:

@@ -254,3 +254,40 @@ def field_error(exc: SceneError, cls) -> tuple[str, str]:
     field = exc.field or ""
     prefix = cls.FIELD_PREFIX
     return (field[len(prefix):] if prefix and field.startswith(prefix) else field), exc.message
+
+
+MAX_UNIFORM_COMPONENTS = 16   # a mat4: the longest list a [uniforms] value may be
+
+
+def uniform_name(name) -> str:
+    """A user uniform's name ([uniforms], --uniform): a GLSL identifier not starting gl_."""
+    if not (isinstance(name, str) and name.isidentifier() and name.isascii()) or name.startswith("gl_"):
+        raise RuleError("is not a GLSL uniform name (letters, digits and _, not starting gl_)")
+    return name
+
+
+def uniform_value(value):
+    """A user uniform's value as written: a finite number, true/false, or a list of 2 to 16
+    numbers (a vector, a matrix) or booleans; which of them the shader needs is checked
+    against its declaration when it draws (viewer/renderer/user_uniforms.py)."""
+    if isinstance(value, bool) or (_is_number(value) and math.isfinite(value)):
+        return value
+    if isinstance(value, (list, tuple)) and 2 <= len(value) <= MAX_UNIFORM_COMPONENTS:
+        if all(_is_number(x) and math.isfinite(x) for x in value) or all(isinstance(x, bool) for x in value):
+            return list(value)
+    raise RuleError("must be a finite number, true/false, or a list of 2 to "
+                    f"{MAX_UNIFORM_COMPONENTS} numbers (a vector), got {describe(value)}")
+
+
+def uniforms_table(value) -> dict:
+    """A scene's [uniforms] made in code: name -> value, each by :func:`uniform_name` and
+    :func:`uniform_value` (the loader reads the table key by key with the same two rules)."""
+    if not isinstance(value, dict):
+        raise RuleError(f"must be a table of uniform names to values, got {typename(value)}")
+    checked = {}
+    for name, item in value.items():
+        try:
+            checked[uniform_name(name)] = uniform_value(plain(item))
+        except RuleError as exc:
+            raise RuleError(f"{name}: {exc}") from None
+    return checked

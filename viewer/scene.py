@@ -293,7 +293,7 @@ class Scene(Checked):
     FIELD_RULES = {"objects": list_of(SceneObject, "SceneObjects"), "render": instance_of(RenderSettings, "a RenderSettings"),
                    "camera": instance_of(Camera, "a viewer.Camera"), "ambient": rules.color,
                    "eye_attenuation": instance_of(Attenuation, "an Attenuation"),
-                   "lights": list_of(Light, "lights", MAX_LIGHTS)}
+                   "lights": list_of(Light, "lights", MAX_LIGHTS), "uniforms": rules.uniforms_table}
 
     objects: list[SceneObject] = field(default_factory=list)
     render: RenderSettings = field(default_factory=RenderSettings)
@@ -301,13 +301,15 @@ class Scene(Checked):
     ambient: RGB = (0.05, 0.05, 0.05)
     eye_attenuation: Attenuation = field(default_factory=lambda: Attenuation("none", EYE_COEFFICIENTS))
     lights: list[Light] = field(default_factory=lambda: [Light()])
+    # [uniforms]: a custom shader's user uniforms, name -> value as written (viewer/renderer/user_uniforms.py)
+    uniforms: dict = field(default_factory=dict)
     # Where the scene came from: not part of what it is (equality ignores them).
     path: str | None = field(default=None, compare=False)
     source_text: str | None = field(default=None, compare=False, repr=False)  # the TOML as read
     # True while ``lights`` is the default light of a file without [[lights]]: add_light replaces it.
     implicit_light: bool = field(default=True, compare=False, repr=False)
 
-    def copy(self) -> "Scene":
+    def copy(self) -> Scene:
         """A deep copy that shares the (read-only) mesh arrays."""
         memo = {id(o.geometry): o.geometry for o in self.objects if o.geometry is not None}
         for o in self.objects:
@@ -380,6 +382,14 @@ def _read_light(r: TableReader) -> Light:
             r.fail("direction", "is required for a directional light")
         values["direction"] = r.field(Light, "direction", None)
     return r.make(Light, **values)
+
+
+def _read_uniforms(r: TableReader) -> dict:
+    """[uniforms]: a custom shader's user uniforms, name -> value as written (checked against
+    the program's declarations when it draws: viewer/renderer/user_uniforms.py)."""
+    for key in r.table:
+        r.rule(key, lambda _: rules.uniform_name(key), None)
+    return {key: r.rule(key, rules.uniform_value, None) for key in r.table}
 
 
 def _read_material(r: TableReader) -> Material:
@@ -476,7 +486,7 @@ def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, lo
 
     ``load_meshes=False`` checks every field but reads no mesh (``geometry`` stays None)."""
     top = TableReader(file, data, "")
-    top.check_keys({"render", "camera", "ambient", "eye_attenuation", "lights", "objects"})
+    top.check_keys({"render", "camera", "ambient", "eye_attenuation", "lights", "objects", "uniforms"})
     render = _read_render(top.sub("render"))
     camera = _read_camera(top.sub("camera"))
     amb = top.sub("ambient")
@@ -503,8 +513,10 @@ def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, lo
         top.fail("objects", "must be a non-empty array of tables ([[objects]])")
     objects = [_read_object(TableReader(file, t, f"objects[{i}]"), base_dir, file, load_meshes)
                for i, t in enumerate(objects_data)]
+    uniforms = _read_uniforms(top.sub("uniforms"))
     return Scene(objects=objects, render=render, camera=camera, ambient=ambient,
-                 eye_attenuation=eye_attenuation, lights=lights, path=file, implicit_light=lights_data is None)
+                 eye_attenuation=eye_attenuation, lights=lights, uniforms=uniforms, path=file,
+                 implicit_light=lights_data is None)
 
 
 def load_scene(path, load_meshes: bool = True) -> Scene:

@@ -265,13 +265,13 @@ def write_baseline(path: str, image: np.ndarray) -> None:
     """The frame, float32 (H, W, 4), exactly, in a compressed .npz written atomically: its
     bytes stored as 4 planes (every value's first byte, then its second...), which zlib packs
     ~30% smaller than the plain array (the exponents and high bytes repeat; docs/snapshots.md)."""
-    from ..io.images import _atomic_write
+    from ..io.atomic import atomic_write
 
     image = np.ascontiguousarray(image, dtype="<f4")
     planes = np.ascontiguousarray(image.view(np.uint8).reshape(-1, 4).T)
     os.makedirs(os.path.dirname(path), exist_ok=True)
-    _atomic_write(path, lambda fh: np.savez_compressed(fh, format=np.array(BASELINE_FORMAT), shape=np.array(image.shape),
-                                                       planes=planes))
+    atomic_write(path, lambda fh: np.savez_compressed(fh, format=np.array(BASELINE_FORMAT), shape=np.array(image.shape),
+                                                      planes=planes), "a baseline")
 
 
 def read_baseline(path: str) -> np.ndarray:

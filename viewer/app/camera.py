@@ -1,5 +1,4 @@
-"""The viewer's mouse camera: a turntable orbit about the target, pan and zoom (pyrr maths;
-pyrr is imported at the first orbit, not at start-up: 40-90 ms here).
+"""The viewer's mouse camera: a turntable orbit about the target (viewer/transforms.py), pan and zoom.
 
 GL-free; it edits a :class:`viewer.scene.Camera`, the same one both renderers take, so
 a screenshot, the reference and the window all see one view. Until the first move the
@@ -16,6 +15,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..scene import Camera, Scene
+from ..transforms import orbit
 
 # A 200 px drag turns the view about 45 degrees at speed 1 (the View section's orbit speed).
 ORBIT_RADIANS_PER_PIXEL = 0.004
@@ -27,7 +27,7 @@ FIT_MARGIN = 1.15             # fit leaves the bounding sphere 15% smaller than 
 
 def _unit(v) -> np.ndarray:
     v = np.asarray(v, dtype=np.float64)
-    return v / np.sqrt(np.sum(v ** 2, axis=-1))   # pyrr.vector.normalise's expression, bit for bit
+    return v / np.sqrt(np.sum(v ** 2, axis=-1))   # the orbit's normalisation as first written (pyrr's), bit for bit
 
 
 # The latest scene_bounds answers and what they were computed from: the light markers and
@@ -120,22 +120,15 @@ class OrbitCamera:
         import pyrr
 
         step = ORBIT_RADIANS_PER_PIXEL * speed
-        up = _unit(self.current.up)
-        offset = np.subtract(self.current.eye, self.current.target)
-        yaw = pyrr.quaternion.create_from_axis_rotation(up, -dx * step)
-        offset = pyrr.quaternion.apply_to_vector(yaw, offset)
-        polar = math.acos(float(np.clip(np.dot(_unit(offset), up), -1.0, 1.0)))
-        new_polar = float(np.clip(polar - dy * step, MIN_POLAR_ANGLE, math.pi - MIN_POLAR_ANGLE))
-        right = _unit(np.cross(-offset, up))
-        pitch = pyrr.quaternion.create_from_axis_rotation(right, new_polar - polar)  # + = away from up
-        offset = pyrr.quaternion.apply_to_vector(pitch, offset)
-        self._set(np.add(self.current.target, offset))
+        self.current = orbit(self.current, -dx * step, dy * step, MIN_POLAR_ANGLE)
 
-    def pan(self, dx: float, dy: float, viewport_height: int) -> None:
+    def pan(self, dx: float, dy: float, viewport_height: int, fov_y: float | None = None) -> None:
         """Move eye and target in the view plane so the target's depth follows the cursor:
-        a pixel is 2 d tan(fov_y/2) / viewport_height world units at distance d."""
+        a pixel is 2 d tan(fov_y/2) / viewport_height world units at distance d (``fov_y``:
+        the field the view shows, default the camera's own)."""
         right, screen_up, _ = self._basis()
-        per_pixel = 2.0 * self.distance * math.tan(math.radians(self.current.fov_y) / 2.0) / max(viewport_height, 1)
+        fov_y = self.current.fov_y if fov_y is None else fov_y
+        per_pixel = 2.0 * self.distance * math.tan(math.radians(fov_y) / 2.0) / max(viewport_height, 1)
         shift = (-dx * right + dy * screen_up) * per_pixel
         self._set(np.add(self.current.eye, shift), np.add(self.current.target, shift))
 
@@ -169,18 +162,3 @@ class OrbitCamera:
         """A new scene camera: make it home and go there."""
         self.home = replace(home)
         self.current = replace(home)
-
-
-MAX_FRAMED_FOV_Y = 150.0       # degrees: framing a very narrow view widens the field this far at most
-
-
-def framed_for_view(camera: Camera, view_size, scene_size) -> Camera:
-    """``camera`` for a view narrower than the scene's own image (``[render] size``): the
-    vertical field widens so the horizontal one stays the scene's,
-    tan(fov_y'/2) = tan(fov_y/2) * (W_s/H_s) / (W_v/H_v); so what the scene frames stays in
-    a narrow window. Views as wide or wider keep the camera as it is."""
-    (vw, vh), (sw, sh) = view_size, scene_size
-    if not (vw and vh and sw and sh) or vw * sh >= sw * vh:
-        return camera
-    half = math.atan(math.tan(math.radians(camera.fov_y) / 2.0) * (sw / sh) / (vw / vh))
-    return replace(camera, fov_y=min(math.degrees(2.0 * half), MAX_FRAMED_FOV_Y))

@@ -12,7 +12,8 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 
@@ -42,7 +43,7 @@ class ViewOptions:
     screenshot_dir: str = "."
     monochrome: set = field(default_factory=set)  # control keys edited as one grey value
     orbit_speed: float = 1.0       # times camera.ORBIT_RADIANS_PER_PIXEL
-    panel_width: float | None = None  # window units, once the user dragged the panel's edge
+    panel_share: float | None = None  # the panel's share of the window's width, once the user dragged its edge
     term: str = "all"              # term view: all | ambient | diffuse | specular | light:N
     exposure: float = 0.0          # display and screenshot PNGs: stops (viewer/tonemap.py)
     tonemap: str = "clamp"         # clamp | reinhard | aces
@@ -81,7 +82,7 @@ def _signature_of(value):
                                if (name, f.name) not in SIGNATURE_IGNORES)
     if isinstance(value, (list, tuple)):
         return tuple(_signature_of(v) for v in value)
-    if isinstance(value, dict):  # an object's part_materials
+    if isinstance(value, dict):  # an object's part_materials, the scene's [uniforms]
         return tuple(sorted((k, _signature_of(v)) for k, v in value.items()))
     if isinstance(value, (str, int, float, bool, type(None))):
         return value

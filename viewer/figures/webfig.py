@@ -82,8 +82,12 @@ def _layout(point_lights: int, directional_lights: int) -> dict:
     shading = obj.fields["shading"]
     layout["eye"] = shading[1] + shading[0].fields["eye"][1]
     layout["point_positions"] = shading[1] + (shading[0].fields["point_positions"][1] if point_lights else 0)
-    layout.update(frame_size=frame.itemsize, object_size=obj.itemsize, point_stride=POINT_LIGHT.itemsize,
-                  directional_stride=DIRECTIONAL_LIGHT.itemsize)
+    layout.update(
+        frame_size=frame.itemsize,
+        object_size=obj.itemsize,
+        point_stride=POINT_LIGHT.itemsize,
+        directional_stride=DIRECTIONAL_LIGHT.itemsize,
+    )
     layout.setdefault("point_lights", 0)
     layout.setdefault("directional_lights", 0)
     return layout
@@ -100,8 +104,10 @@ def figure_data(scene, size) -> dict:
     drawables = scene.drawables()
     faces = sum(mesh.face_count for _, mesh, _ in drawables)
     if faces > MAX_FIGURE_FACES:
-        raise ViewerError(f"export: the scene has {faces:,} triangles; a web figure holds at most "
-                          f"{MAX_FIGURE_FACES:,} (decimate the mesh first)")
+        raise ViewerError(
+            f"export: the scene has {faces:,} triangles; a web figure holds at most "
+            f"{MAX_FIGURE_FACES:,} (decimate the mesh first)"
+        )
     base = derive_features(scene)
     models = ["phong", "blinn"] if base.specular != "none" else [base.specular]
     programs = {}
@@ -115,9 +121,13 @@ def figure_data(scene, size) -> dict:
         key = str(id(mesh))
         if key not in meshes:
             center = np.asarray(mesh.center, dtype=float)
-            entry = {"positions": _b64(np.asarray(mesh.positions, dtype=float) - center, "<f4"),
-                     "normals": _b64(mesh.normals, "<f4"), "indices": _b64(mesh.indices, "<u4"),
-                     "center": [float(x) for x in center], "closed": bool(mesh.closed)}
+            entry = {
+                "positions": _b64(np.asarray(mesh.positions, dtype=float) - center, "<f4"),
+                "normals": _b64(mesh.normals, "<f4"),
+                "indices": _b64(mesh.indices, "<u4"),
+                "center": [float(x) for x in center],
+                "closed": bool(mesh.closed),
+            }
             if base.material_inputs:
                 count = mesh.vertex_count
                 uvs = mesh.uvs if mesh.uvs is not None else np.zeros((count, 2))
@@ -129,10 +139,21 @@ def figure_data(scene, size) -> dict:
             texture = material.maps().get(name)
             texels = np.ones((1, 1, 4)) if texture is None else texture.texels
             maps.append({"width": int(texels.shape[1]), "height": int(texels.shape[0]), "texels": _b64(texels, "<f4")})
-        parts.append({"mesh": key, "object": index, "name": f"{index + 1}: {getattr(mesh, 'name', '') or 'object'}",
-                      "translate": list(obj.translate), "rotate": list(obj.rotate), "scale": list(obj.scale),
-                      "ka": list(material.ka), "kd": list(material.kd), "ks": list(material.ks),
-                      "shininess": float(material.shininess), "maps": maps})
+        parts.append(
+            {
+                "mesh": key,
+                "object": index,
+                "name": f"{index + 1}: {getattr(mesh, 'name', '') or 'object'}",
+                "translate": list(obj.translate),
+                "rotate": list(obj.rotate),
+                "scale": list(obj.scale),
+                "ka": list(material.ka),
+                "kd": list(material.kd),
+                "ks": list(material.ks),
+                "shininess": float(material.shininess),
+                "maps": maps,
+            }
+        )
     camera = scene.camera
     lights = []
     for light in scene.active_lights:
@@ -146,20 +167,40 @@ def figure_data(scene, size) -> dict:
     return {
         "size": [int(size[0]), int(size[1])],
         "background": [float(x) for x in scene.render.background],
-        "camera": {"eye": list(camera.eye), "target": list(camera.target), "up": list(camera.up),
-                   "fov_y": camera.fov_y, "near": camera.near, "far": camera.far},
-        "orbit": {"radians_per_pixel": ORBIT_RADIANS_PER_PIXEL, "yaw_sign": PYRR_ROTATION_SIGN, "zoom_per_step": ZOOM_PER_STEP,
-                  "min_polar": MIN_POLAR_ANGLE},
+        "camera": {
+            "eye": list(camera.eye),
+            "target": list(camera.target),
+            "up": list(camera.up),
+            "fov_y": camera.fov_y,
+            "near": camera.near,
+            "far": camera.far,
+        },
+        "orbit": {
+            "radians_per_pixel": ORBIT_RADIANS_PER_PIXEL,
+            "yaw_sign": PYRR_ROTATION_SIGN,
+            "zoom_per_step": ZOOM_PER_STEP,
+            "min_polar": MIN_POLAR_ANGLE,
+        },
         "ambient": [float(x) for x in scene.ambient],
         "eye_attenuation": [float(x) for x in scene.eye_attenuation.polynomial()],
-        "specular": base.specular, "specular_codes": SPECULAR_CODES, "gouraud": base.shading == "vertex",
+        "specular": base.specular,
+        "specular_codes": SPECULAR_CODES,
+        "gouraud": base.shading == "vertex",
         "tonemap": TONEMAP_CODES["clamp"],
-        "layout": _layout(len([l for l in scene.active_lights if l.type == "point"]),
-                          len([l for l in scene.active_lights if l.type != "point"])),
+        "layout": _layout(
+            len([l for l in scene.active_lights if l.type == "point"]),
+            len([l for l in scene.active_lights if l.type != "point"]),
+        ),
         "bindings": {"frame": FRAME_BINDING, "object": OBJECT_BINDING},
-        "maps": list(base.maps), "map_units": list(MAP_UNITS[:len(base.maps)]),
-        "terms": term_choices(scene), "programs": programs, "present": _present_pair(),
-        "lights": lights, "meshes": meshes, "parts": parts, "faces": faces,
+        "maps": list(base.maps),
+        "map_units": list(MAP_UNITS[: len(base.maps)]),
+        "terms": term_choices(scene),
+        "programs": programs,
+        "present": _present_pair(),
+        "lights": lights,
+        "meshes": meshes,
+        "parts": parts,
+        "faces": faces,
     }
 
 
@@ -177,12 +218,12 @@ def figure_html(scene, size, title: str = "figure") -> str:
 def run(args) -> int:
     """The ``export`` command: one-line error and exit 2 on bad input, nothing written."""
     from ..inputs import as_scene
-    from ..io.images import _atomic_write
+    from ..io.atomic import atomic_write_text
 
     if not args.output.lower().endswith((".html", ".htm")):
         raise ViewerError(f"{args.output}: export writes an .html file")
     scene = as_scene(args.scene, args.size)
     size = tuple(args.size or scene.render.size)
     html = figure_html(scene, size, os.path.basename(str(args.scene)))
-    _atomic_write(args.output, lambda fh: fh.write(html.encode("utf-8")))
+    atomic_write_text(args.output, html, "a web figure")
     return 0

@@ -55,10 +55,13 @@ def source_line(reported_file: int, reported_line: int) -> tuple[int, int]:
 class ShaderSource:
     """One shader stage: ``path`` with its includes resolved and ``defines`` injected."""
 
-    def __init__(self, path: str, defines: dict[str, str] | None = None, search_dirs=()):
+    def __init__(self, path: str, defines: dict[str, str] | None = None, search_dirs=(), overlay: bool = False):
         self.path = os.path.abspath(path)
         self.defines = dict(defines or {})
         self.search_dirs = [os.path.dirname(self.path)] + [os.path.abspath(d) for d in search_dirs]
+        # overlay: ``search_dirs`` come before the including file's own folder, so a one-file
+        # --shader-dir's lighting.glsl replaces the shipped one in a shipped mesh.frag too.
+        self.overlay = overlay
         self.files: list[str] = []      # file id -> absolute path
         self.contents: dict[str, str] = {}
         body = self._expand(self.path, depth=0, stack=())
@@ -75,12 +78,13 @@ class ShaderSource:
             with open(path, encoding="utf-8") as fh:
                 text = fh.read()
         except OSError as exc:
-            raise ShaderError("preprocess", [(path, 0, f"cannot read shader: {exc.strerror or exc}")], str(exc))
+            raise ShaderError("preprocess", [(path, 0, f"cannot read shader: {exc.strerror or exc}")], str(exc)) from None
         self.contents[path] = text
         return text
 
     def _resolve(self, name: str, including: str) -> str | None:
-        for d in [os.path.dirname(including)] + self.search_dirs:
+        own = [os.path.dirname(including)]
+        for d in (self.search_dirs[1:] + own if self.overlay else own + self.search_dirs):
             candidate = os.path.join(d, name)
             if os.path.isfile(candidate):
                 return os.path.abspath(candidate)
@@ -178,7 +182,7 @@ class _StageCompiler:
     the context current on this thread (libglvnd's stubs dispatch to it).
     """
 
-    _loaded: dict[str, "_StageCompiler | None"] = {}
+    _loaded: dict[str, _StageCompiler | None] = {}
 
     def __init__(self, proc):
         def fn(name, restype, *argtypes):
@@ -196,7 +200,7 @@ class _StageCompiler:
         self.delete = fn("glDeleteShader", None, u)
 
     @classmethod
-    def current(cls) -> "_StageCompiler | None":
+    def current(cls) -> _StageCompiler | None:
         """The compiler for the context current on this thread, or None where raw GL is unavailable."""
         from ..context import egl_library
 

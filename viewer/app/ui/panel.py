@@ -17,13 +17,14 @@ import os
 import numpy as np
 
 from .. import controls as S
-from . import hud, document_panel as workbench_ui
+from . import hud, uniform_panel, document_panel as workbench_ui
 from .hud import DIM, ERROR_RED, OK_GREEN
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
 from .status import StatusView, mesh_label
 from .widget_values import as_set, shortest
 
-LABEL_WIDTH = 110              # room for a widget's label right of it
+LABEL_WIDTH = 122              # room for a widget's label right of it: "exposure (stops)" (16 characters) and a gap
+WINDOW_HOVER_PADDING = 4       # imgui's WINDOWS_HOVER_PADDING: a window's resize edge reaches this far out
 
 
 def _vec(v) -> str:
@@ -49,6 +50,7 @@ class Panel:
         self.want_mouse = False
         self.want_keyboard = False
         self.item_active = False
+        self.claims_everywhere = False
         self._refused: str | None = None          # the control whose value was refused in this interaction
         self._focus_save_as = False
         self.status = StatusView()
@@ -58,6 +60,29 @@ class Panel:
         from .plots import Plots
 
         self.plots = Plots(imgui)                 # the Display and Plots sections (viewer/app/ui/plots.py)
+        self.editor = None                        # the shader editor pane, made when first opened (editor_pane.py)
+
+    def open_editor(self, path: str | None = None) -> None:
+        """Show the shader editor pane (on ``path``, else the first file of the program drawn)."""
+        from .editor_pane import EditorPane
+
+        if self.editor is None:
+            self.editor = EditorPane(self.imgui)
+        if path is not None:
+            self.editor.show(path)
+        self.editor.open = True
+
+    def wants_press_at(self, x: float, y: float) -> bool:
+        """Whether a press at (x, y) is imgui's: want_mouse is for the last frame's cursor, so a
+        press just outside the panel and status bar is the view's (unless a widget is held, or
+        a popup or centred window is open)."""
+        if not self.want_mouse:
+            return False
+        if self.item_active or self.claims_everywhere:
+            return True
+        boxes = [self.rects[k] for k in ("panel", "status") if k in self.rects]
+        pad = WINDOW_HOVER_PADDING
+        return any(x0 - pad <= x < x1 + pad and y0 - pad <= y < y1 + pad for x0, y0, x1, y1 in boxes)
 
     @property
     def input_pending(self) -> bool:
@@ -124,11 +149,17 @@ class Panel:
             workbench_ui.heat_legend(self, self.app.layout.view_window_rect)
         if self.app.options.help:
             hud.help_window(self.imgui, self.app.window_size, self.app.options)
+        if self.editor is not None and self.editor.open:
+            self.editor.draw(self, self.app)
         workbench_ui.quit_question(self)
         io = imgui.get_io()
         self.want_mouse = bool(io.want_capture_mouse)
-        self.want_keyboard = bool(io.want_text_input)
+        editing = self.editor is not None and self.editor.open and self.editor.focused
+        self.want_keyboard = bool(io.want_text_input) or editing
         self.item_active = bool(imgui.is_any_item_active())  # a widget held: the edit is not finished
+        # a popup (an open combo) or a centred window takes any press; else only the panel's and status bar's
+        self.claims_everywhere = bool(imgui.is_popup_open("", imgui.PopupFlags_.any_popup_id)
+                                      or self.app.options.help or getattr(self.app, "quit_pending", False))
         if not self.item_active:
             self._refused = None  # the interaction that was refused is over
 
@@ -166,12 +197,13 @@ class Panel:
         flags = imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.horizontal_scrollbar
         imgui.begin("Phong viewer  (H: help, Tab: hide)###panel", None, flags)
         dragged = imgui.get_window_width()
-        if abs(dragged - self._asked_width) > 0.5:  # the user dragged the panel's edge
-            app.options.panel_width = self._asked_width = panel_width_within(dragged, ww)
+        if abs(dragged - self._asked_width) > 0.5:  # the user dragged the panel's edge: kept as a share
+            self._asked_width = panel_width_within(dragged, ww)
+            app.options.panel_share = self._asked_width / ww
             app.wake()
         lo, hi = imgui.get_window_pos(), imgui.get_window_size()
         self.rects["panel"] = (lo.x, lo.y, lo.x + hi.x, lo.y + hi.y)
-        imgui.push_item_width(-min(LABEL_WIDTH, 0.36 * width))  # narrow panels: room for the widgets too
+        imgui.push_item_width(-LABEL_WIDTH)  # every label whole, in the narrowest panel too (PANEL_MIN_WIDTH)
         self._shader_status()
         if imgui.collapsing_header("Scene file", imgui.TreeNodeFlags_.default_open):
             workbench_ui.scene_section(self)
@@ -189,6 +221,7 @@ class Panel:
             for control in app.controls:
                 if control.group == "Shading" and S.control_applies(control, app.scene):
                     self._control(control)
+        uniform_panel.section(self)  # the user uniforms of a custom shader (viewer/app/ui/uniform_panel.py)
         for i, obj in enumerate(app.scene.objects):
             if imgui.collapsing_header(f"Object {i + 1}: {mesh_label(obj)}###object{i}",
                                        imgui.TreeNodeFlags_.default_open if i == 0 else 0):
@@ -200,7 +233,9 @@ class Panel:
         if app.pick_report is not None and imgui.collapsing_header("Vectors at the picked point",
                                                                    imgui.TreeNodeFlags_.default_open):
             self._vectors()
-        if app.options.error_view and imgui.collapsing_header("Error vs reference", imgui.TreeNodeFlags_.default_open):
+        error_title = "Your shader vs the reference" if self.status.custom_shader else "Error vs reference"
+        if app.options.error_view and imgui.collapsing_header(error_title + "###errorview",
+                                                              imgui.TreeNodeFlags_.default_open):
             self._error_view()
         if imgui.collapsing_header("Files and screenshots", imgui.TreeNodeFlags_.default_open):
             self._files()

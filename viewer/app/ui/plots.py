@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from ...features import TERM_CHOICES
+from ...features import TERM_NAMES
 from ...reference import lighting as L
 from ...tonemap import EXPOSURE_STOPS_LIMIT, TONEMAP_CODES
 
@@ -96,7 +96,7 @@ class Plots:
     def draw_display(self, panel, app) -> None:
         """Term view, exposure and tone map: the view and screenshots show what these give."""
         imgui, options = self.imgui, app.options
-        terms = ["all"] + [t for t in TERM_CHOICES.split("|") if t != "light:N"] + \
+        terms = [t for t in TERM_NAMES if t != "light"] + \
             [f"light:{i + 1}" for i, light in enumerate(app.scene.lights) if light.enabled]
         current = terms.index(options.term) if options.term in terms else 0
         changed, index = imgui.combo("term", current, terms)
@@ -104,7 +104,9 @@ class Plots:
         if changed:
             options.term = terms[index]
             app.wake()
-        changed, stops = imgui.slider_float("exposure (stops)", options.exposure, -8.0, 8.0)
+        # a drag field, not a slider: a slider's grab sits on the centred "0.000" at launch and reads
+        # as a text cursor in a focused field (issue 23); drag to change, double-click to type
+        changed, stops = imgui.drag_float("exposure (stops)", options.exposure, 0.02, -8.0, 8.0, "%+.2f")
         panel._track("view.exposure")
         if changed and math.isfinite(stops):
             options.exposure = float(min(max(stops, -EXPOSURE_STOPS_LIMIT), EXPOSURE_STOPS_LIMIT))
@@ -143,7 +145,7 @@ class Plots:
         points = [(i, light) for i, light in enumerate(app.scene.lights) if light.enabled and light.type == "point"]
         for i, light in points:
             d_pick = picked_distance(app.scene, report, light)
-            d_max = max(2.0 * (d_pick or 0.0), float(np.linalg.norm(np.subtract(light.position, app.camera.target))) * 2.0, 1.0)
+            d_max = max(2.0 * (d_pick or 0.0), float(np.linalg.norm(np.subtract(light.position, app.view_camera.target))) * 2.0, 1.0)
             curves = attenuation_curves(light.attenuation.polynomial(), d_max)
             f0, f1, f2 = light.attenuation.polynomial()
             imgui.text_wrapped(f"light {i + 1}: {light.attenuation.model}, F = ({f0:g}, {f1:g}, {f2:g})")
