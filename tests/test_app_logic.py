@@ -245,7 +245,7 @@ def test_error_stats_and_heat_colours():
     with_edge[edge_row, edge_col, 2] += 0.75   # a silhouette pixel: not in the figures, counted
     edged = error_stats(with_edge, ref, buffers)
     assert edged.max_off_silhouette == stats.max_off_silhouette and edged.edge_pixels_over == 1
-    assert edged.summary == stats.summary + ", 1 edge px"
+    assert edged.summary == stats.summary and stats.edge_note == "" and edged.edge_note == "1 edge px differ"
     gpu[0, 0, 1] += 0.5                 # a background pixel: counted, but it is not interior
     stats = error_stats(gpu, ref, buffers)
     assert stats.max_error == pytest.approx(0.5, rel=1e-6) and stats.max_off_silhouette < 0.5

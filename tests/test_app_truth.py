@@ -96,8 +96,10 @@ def check_error_view(s, layout: str) -> str:
     # the status bar shows these figures
     figures = app.panel.status.figures if app.ui_visible else None
     if figures is not None:
-        shown = re.search(r"vs reference: max (\S+) RMS (\S+?)(, \d+ edge px)? \|", figures)
+        shown = re.search(r"vs reference: max (\S+) RMS (\S+) \|", figures)
         assert shown and shown.group(0) == f"vs reference: {stats.summary} |", figures
+        # the silhouette pixels that differ are counted at the line's end
+        assert figures.endswith(f" | {stats.edge_note}") if stats.edge_note else "edge px" not in figures, figures
         # the figures are those off silhouettes: float32 rounding, within the frame tolerance
         assert float(shown.group(1)) <= c.tolerance and float(shown.group(2)) <= c.tolerance, figures
     # on screen: the heat map, dark (left of the legend's bar and its labels)

@@ -103,9 +103,13 @@ class ErrorStats:
 
     @property
     def summary(self) -> str:
-        """``max M RMS R`` off silhouettes, then how many edge pixels differ (the status bar's figures)."""
-        text = f"max {self.max_off_silhouette:.2g} RMS {self.rms_off_silhouette:.2g}"
-        return text + (f", {self.edge_pixels_over} edge px" if self.edge_pixels_over else "")
+        """``max M RMS R`` off silhouettes: the status bar's figures."""
+        return f"max {self.max_off_silhouette:.2g} RMS {self.rms_off_silhouette:.2g}"
+
+    @property
+    def edge_note(self) -> str:
+        """How many silhouette pixels differ ("" for none): the status bar's line ends with it."""
+        return f"{self.edge_pixels_over} edge px differ" if self.edge_pixels_over else ""
 
 
 def error_stats(gpu: np.ndarray, ref: np.ndarray, planes: dict) -> ErrorStats:

@@ -62,6 +62,8 @@ class StatusView:
             text += f" | {self.simplified}"
         if self.shader_note:
             text += f" | {self.shader_note}"
+        if self.error_stats is not None and self.error_stats.edge_note:
+            text += f" | {self.error_stats.edge_note}"
         return text
 
     @property
