@@ -37,6 +37,9 @@ if [ -n "$need" ]; then
 fi
 
 [ -x .venv/bin/python ] || python3 -m venv .venv
+# Builds of the compiled passes from before they were abi3 and moved to viewer/mesh/ would shadow
+# the new one (Python prefers a cpython-311 suffix over abi3): remove them before the install.
+rm -f viewer/_mesh_kernels.*.so viewer/mesh/_mesh_kernels.cpython-*.so
 log=.venv/setup.log
 export PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1   # the browser test uses /usr/bin/chromium
 if ! { .venv/bin/python -m pip install -q --upgrade pip && .venv/bin/python -m pip install -q -e ".[$extras]"; } >"$log" 2>&1; then
