@@ -118,6 +118,13 @@ def glsl_twin(gl_ctx, tmp_path_factory):
 
 
 @pytest.fixture(autouse=True)
+def _private_state_dir(monkeypatch, tmp_path_factory):
+    """Recovery files (viewer/app/document/recovery.py) go to a folder of the test's own, never
+    the user's ~/.local/state, nor another test's."""
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path_factory.mktemp("state")))
+
+
+@pytest.fixture(autouse=True)
 def _gl_error_check(request):
     if not {"gl_ctx", "headless", "glsl_twin"} & set(request.fixturenames):
         yield

@@ -21,6 +21,7 @@ from ..camera import scene_bounds
 from .history import History
 from ..input.light_drag import LightDrag, light_at
 from .loading import LoadJob, load_kind
+from .recovering import SceneRecovering
 
 
 def suggested_save_path(scene, scene_path: str | None) -> str:
@@ -43,7 +44,7 @@ def suggested_save_path(scene, scene_path: str | None) -> str:
 KNOWN_TEXTS = 16   # texts of this session's loads and saves kept to write back verbatim
 
 
-class SceneEditing:
+class SceneEditing(SceneRecovering):
     def _init_editing(self) -> None:
         self.history = History(self.scene)
         self.save_as_path = self.scene_path or ""   # the panel's "save as" field
@@ -54,6 +55,8 @@ class SceneEditing:
         # leave no trace in the file, not even a key written out at its default value)
         self._known_texts: list[tuple[str, Scene, str]] = []
         self._remember_text(self.scene_path, self.scene)
+        self._init_recovery()
+        self._document_opened(same_file=False)  # its recovery file, if a crash left one, at the first poll
 
     def _remember_text(self, path: str | None, scene) -> None:
         if path and scene.source_text:
@@ -152,6 +155,7 @@ class SceneEditing:
         self.history.mark_saved(self.scene)
         self._remember_text(target, self.scene)
         self.save_as_path = target
+        self._saved_document()  # the recovery file goes
         self._update_title()
         self.message(f"saved {target}")
         return True
@@ -196,6 +200,7 @@ class SceneEditing:
             self.history.reset(self.scene)
         self._remember_text(self.scene_path, self.scene)
         self.save_as_path = self.scene_path or ""
+        self._document_opened(same_file)
 
     # -- quitting ------------------------------------------------------------------------
 

@@ -266,6 +266,7 @@ class SceneLoading:
         # the file's first scene after its placeholder starts the history (nothing to undo)
         same_file = bool(path) and os.path.abspath(path) == self.scene_path and self.placeholder is None
         if self.placeholder is not None:
+            self._note_placeholder_edits(scene)  # kept on the file's scene, or refused with a message
             self.placeholder = None
             self.reloader.warm_fallback(derive_features(scene, uber=True))
         self.scene = scene

@@ -39,6 +39,8 @@ def scene_section(panel) -> None:
     imgui.text_colored(DIM, "(Ctrl+Z undo, Ctrl+Shift+Z / Ctrl+Y redo)")
     _button(panel, "Save (Ctrl+S)", "button:save", app.save)
     _button(panel, "Revert to file", "button:revert", app.revert, enabled=bool(app.scene_path), same_line=True)
+    if app.recovered is not None and app.unsaved:
+        _button(panel, "Discard recovered edits", "button:discard_recovered", app.discard_recovered)
     _button(panel, f"Undo ({history.undo_steps})", "button:undo", app.undo, enabled=history.undo_steps > 0)
     _button(panel, f"Redo ({history.redo_steps})", "button:redo", app.redo, enabled=history.redo_steps > 0,
             same_line=True)
