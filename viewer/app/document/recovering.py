@@ -27,10 +27,14 @@ def document_key(scene_path: str | None, scene) -> str | None:
     scene built in code, an in-memory mesh)."""
     if scene_path:
         return os.path.abspath(scene_path)
-    files = [o.mesh_file for o in scene.objects if not o.mesh.startswith("builtin:")]
-    if len(files) == 1 and files[0] and os.path.isfile(files[0]):
+    files = [_mesh_file(o) for o in scene.objects if not o.mesh.startswith("builtin:")]
+    if len(files) == 1 and os.path.isfile(files[0]):
         return files[0]
     return None
+
+
+def _mesh_file(obj) -> str:
+    return obj.mesh_file or os.path.abspath(obj.mesh)  # as_scene(MESH) names it absolute, without mesh_file
 
 
 class SceneRecovering:
@@ -83,7 +87,7 @@ class SceneRecovering:
 
         scene = replace(self.scene, camera=replace(self.orbit.camera))
         scene.source_text = self._base_text(scene, key) if self.scene_path else None
-        meshes = sorted({o.mesh_file for o in scene.objects if o.mesh_file})
+        meshes = sorted({_mesh_file(o) for o in scene.objects if not o.mesh.startswith("builtin:")})
         try:
             self.recovery.write(key, self._recovery_base, scene_toml(scene, key), meshes, state)
             self.recovery.failure_reported = False
@@ -114,9 +118,12 @@ class SceneRecovering:
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"TOML syntax error: {exc}") from None
         scene = scene_from_dict(data, base_dir, key, load_meshes=False)
-        have = {(o.mesh_file or o.mesh, o.smooth, o.materials): o for o in self.scene.objects}
+        def same_mesh(o):
+            return (o.mesh if o.mesh.startswith("builtin:") else _mesh_file(o), o.smooth, o.materials)
+
+        have = {same_mesh(o): o for o in self.scene.objects}
         for obj in scene.objects:
-            same = have.get((obj.mesh_file or obj.mesh, obj.smooth, obj.materials))
+            same = have.get(same_mesh(obj))
             if same is not None and same.geometry is not None:
                 obj.geometry, obj.parts = same.geometry, same.parts
             else:
