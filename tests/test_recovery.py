@@ -131,7 +131,8 @@ def test_a_restore_is_an_undo_step_and_discard_is_one_click(bench, tmp_path):
     file_scene = viewer.load_scene(path)
     assert app.scene.objects[0].material.shininess == 64.0 and app.unsaved and app._title.endswith(" *")
     line = app.messages[-1].text
-    assert line.startswith("recovered unsaved edits from 20") and "objects[0].material.shininess" in line
+    assert line.startswith("recovered unsaved edits from 20") and line.endswith(" UTC: objects[0].material.shininess "
+                                                                          "(the panel's Discard or Ctrl+Z gives the file's)")
     assert path.read_text() == original
     assert app.undo() and same_edits(app.scene, file_scene) and not app.unsaved   # its undo: the file
     assert app.redo() and app.scene.objects[0].material.shininess == 64.0

@@ -41,17 +41,14 @@ class SceneRecovering:
     def _init_recovery(self) -> None:
         self.recovery = R.RecoveryKeeper()
         self.recovered: R.Recovered | None = None  # restored this session ("discard" offers to undo it)
-        self._recovery_base: dict | None = None    # file_facts of the document's file as opened
+        self._recovery_base: dict | None = None    # file_facts of the document's file (the edits' base)
         self._recovery_check = False               # a document opened: look for its recovery file
         self._placeholder_edits = None             # (fields, placeholder's first scene, its edited scene)
 
     def _document_opened(self, same_file: bool) -> None:
         """Called by _scene_replaced: a new document (or its file read again)."""
         key = document_key(self.scene_path, self.scene)
-        try:
-            self._recovery_base = R.file_facts(key) if key else None
-        except OSError:
-            self._recovery_base = None
+        self._recovery_base = None  # its file's facts, read at the first write (most sessions never edit)
         if not same_file:
             self.recovery.forget()
             self.recovered = None
@@ -81,7 +78,7 @@ class SceneRecovering:
             return
         state = self.history.current
         key = document_key(self.scene_path, self.scene)
-        if key is None or self._recovery_base is None or not self.recovery.due(state):
+        if key is None or not self.recovery.due(state):
             return
         from ...io.scene_save import scene_toml
 
@@ -89,6 +86,8 @@ class SceneRecovering:
         scene.source_text = self._base_text(scene, key) if self.scene_path else None
         meshes = sorted({_mesh_file(o) for o in scene.objects if not o.mesh.startswith("builtin:")})
         try:
+            if self._recovery_base is None:
+                self._recovery_base = R.file_facts(key)
             self.recovery.write(key, self._recovery_base, scene_toml(scene, key), meshes, state)
             self.recovery.failure_reported = False
         except (ViewerError, OSError) as exc:
@@ -152,8 +151,8 @@ class SceneRecovering:
         self.recovery.adopt(path, self.history.current)
         self.recovered = found
         what = R.changed_fields(file_scene, self.scene) or "the view"
-        text = (f"recovered unsaved edits from {found.written} ({what}); the panel's "
-                f"'Discard recovered edits' or Ctrl+Z gives the file's scene")
+        when = found.written.replace("T", " ").replace("Z", " UTC")
+        text = f"recovered unsaved edits from {when}: {what} (the panel's Discard or Ctrl+Z gives the file's)"
         self.message(text)
         print(f"{os.path.basename(key)}: {text}", file=self.log)  # the terminal hears it too
         if self.panel is not None:

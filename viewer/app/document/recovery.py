@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 FORMAT = 1
 WRITE_INTERVAL_S = 1.0          # at most one write a second: <= 1 s + one poll behind an edit (bound: 2 s)
-DIGEST_LIMIT_BYTES = 256 << 20  # bigger base files (a huge mesh) are matched by size and mtime alone
+DIGEST_LIMIT_BYTES = 64 << 20   # bigger base files (a huge mesh: ~0.2 s to hash) are matched by size and mtime
 HEADER_PREFIX = "# recovery."
 HEADER_END = "# recovery.end"
 
