@@ -10,6 +10,8 @@ docs/reliability.md is the same test run for 600 s (the command is there).
 
 from __future__ import annotations
 
+import ctypes
+import gc
 import os
 import random
 import shutil
@@ -103,6 +105,28 @@ class Storm:
         self.settle()
 
 
+def settled_rss(s, options) -> tuple[int, int]:
+    """(RSS, programs compiled) in one state whatever the storm did: the file's scene (undone all
+    the way, then redone), the options the storm started with, freed heap handed back
+    (malloc_trim). On llvmpipe render targets live in the process, so split view, MSAA or a
+    bigger image alone move RSS by tens of MiB; compared in one state, what is left is growth."""
+    app = s.app
+    storm_options, steps = app.options, 0
+    app.options = replace(options)
+    while app.history.undo_steps:
+        assert app.undo()
+        steps += 1
+    s.pump(3)
+    gc.collect()
+    ctypes.CDLL("libc.so.6").malloc_trim(0)
+    rss = rss_bytes()
+    for _ in range(steps):
+        assert app.redo()
+    app.options = storm_options
+    s.pump()
+    return rss, len(app.renderer.programs._by_text)
+
+
 def test_a_seeded_storm_of_input_leaves_the_viewer_alive_flat_and_undoable(tmp_path):
     path = tmp_path / "phong.toml"
     shutil.copy(os.path.join(SCENES, "phong.toml"), path)
@@ -111,25 +135,26 @@ def test_a_seeded_storm_of_input_leaves_the_viewer_alive_flat_and_undoable(tmp_p
         app = s.open(viewer.load_scene(path), scene_path=str(path))
         app.options.screenshot_dir = str(tmp_path / "shots")
         os.makedirs(app.options.screenshot_dir)
+        options = replace(app.options)
         storm = Storm(s, SEED)
         start = time.monotonic()
         rss_start = recorded = None
         while time.monotonic() - start < STORM_SECONDS:
             storm.step()
             if rss_start is None and time.monotonic() - start >= WARM_UP_SHARE * STORM_SECONDS:
-                rss_start = rss_bytes()
+                rss_start, programs_start = settled_rss(s, options)
             assert app.ctx.error == "GL_NO_ERROR"
             assert not app.quit_requested and not app.quit_pending
             recorded = max(recorded or 0, app.history.undo_steps)
+        rss_end, programs_end = settled_rss(s, options)
         app.options.continuous = False
-        s.pump(3)
-        rss_end = rss_bytes()
         events = sum(storm.events.values())
 
         # it answers: a key in the view does what it says
         app.options.panel = True
         s.pump(2)
-        storm.x("mousemove", *map(str, storm.point(app.layout.view_window_rect)))
+        storm.x("mousemove", *map(str, storm.point(app.layout.view_window_rect)), "click", "1")  # a field loses focus
+        storm.settle()
         want = "phong" if app.scene.render.specular == "blinn" else "blinn"
         storm.x("key", want[0])
         storm.settle()
@@ -164,9 +189,11 @@ def test_a_seeded_storm_of_input_leaves_the_viewer_alive_flat_and_undoable(tmp_p
         assert not os.path.exists(R.recovery_path(str(path)))
     # Bound: the history holds at most HISTORY_LIMIT snapshots of a 2-object scene (a few KB each,
     # the meshes shared), the messages 12 lines, the frame times 120; screenshots are written, not
-    # kept. What stays is Mesa's and imgui's: shader variants compiled (all seen in the warm-up)
-    # and driver caches. 32 MiB is over twice the largest growth measured (docs/reliability.md).
+    # kept. What may stay is Mesa's: each shader variant first compiled after the warm-up (llvmpipe's
+    # JIT code, the shader cache). Measured in one state (settled_rss): +9.1 and +9.8 MiB over 60 s
+    # with 3 programs compiled after the warm-up; 32 MiB is over three times that (docs/reliability.md).
     growth = rss_end - rss_start
     print(f"\nstorm seed {SEED}, {STORM_SECONDS:.0f} s: {events} events {storm.events}, {steps} undo steps "
-          f"walked back (most {recorded}), RSS {rss_start / 2**20:.1f} -> {rss_end / 2**20:.1f} MiB")
+          f"walked back (most {recorded}), RSS {rss_start / 2**20:.1f} -> {rss_end / 2**20:.1f} MiB, "
+          f"programs {programs_start} -> {programs_end}")
     assert growth < 32 * 2**20, f"RSS grew {growth / 2**20:.1f} MiB during the storm"

@@ -255,8 +255,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
             self.reloader.poll()
         except Exception as exc:  # a watcher must never take the viewer down
             self.message(f"shader reload failed: {type(exc).__name__}: {exc}", "error")
-        self.reload_if_edited()
-        self.keep_recovery()  # unsaved edits on disk, at most 2 s behind (document/recovering.py)
+        self.sync_document_files()  # the scene reloaded if edited outside; unsaved edits in a recovery file
         events = self.events.drain()
         for event in events:
             if event.kind == "load" and event.payload is self.load_job:
@@ -387,7 +386,6 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
                 self.frame()
             elif self.prewarmer.may_run(self._last_input):
                 self.prewarm()
-        self.end_recovery()  # a clean quit (an exception leaves the recovery file for the next view)
 
     def release(self) -> None:
         self.events.wake = lambda: None  # a job finishing after this must not touch the window

@@ -210,6 +210,7 @@ class SceneEditing(SceneRecovering):
         self.commit_edits()
         if not self.unsaved or self.quit_pending:
             self.quit_requested = True
+            self.end_recovery()  # a clean quit, saved or not: nothing to recover
             return
         self.quit_pending = True
         self.options.panel = True

@@ -62,6 +62,11 @@ class SceneRecovering:
 
     # -- keeping -------------------------------------------------------------------------
 
+    def sync_document_files(self) -> None:
+        """At each poll: the scene file loaded again if edited outside, the recovery file kept."""
+        self.reload_if_edited()
+        self.keep_recovery()
+
     def keep_recovery(self) -> None:
         """Called at each poll: restore a just-opened document's edits, then keep its recovery
         file in step (written when the recorded state changed, at most once a WRITE_INTERVAL_S;
@@ -97,7 +102,8 @@ class SceneRecovering:
                 self.recovery.failure_reported = True
 
     def end_recovery(self) -> None:
-        """A clean quit (saved or not, the user chose): the recovery file goes."""
+        """A clean quit (saved or not, the user chose; request_quit): the recovery file goes. An
+        exception that ends the viewer leaves it for the next view, as a kill does."""
         self.recovery.remove()
 
     # -- restoring -----------------------------------------------------------------------
