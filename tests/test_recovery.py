@@ -187,7 +187,8 @@ def test_a_revert_and_a_clean_quit_remove_the_recovery_file(bench, tmp_path):
     pump_until(bench, lambda: os.path.exists(recovery), "the recovery file")
     app.request_quit()
     app.request_quit()                                         # asked, then quit without saving
-    bench.run_loop(timeout=5)                                  # the loop ends as a quit ends it
+    assert app.quit_requested
+    bench.pump(3)                                              # the frames before the loop ends write nothing
     assert not os.path.exists(recovery)
 
 

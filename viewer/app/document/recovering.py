@@ -71,8 +71,8 @@ class SceneRecovering:
         """Called at each poll: restore a just-opened document's edits, then keep its recovery
         file in step (written when the recorded state changed, at most once a WRITE_INTERVAL_S;
         removed once nothing is unsaved)."""
-        if self.placeholder is not None:
-            return  # the file's scene is not here yet: nothing to write, nothing to remove
+        if self.placeholder is not None or self.quit_requested:
+            return  # the file's scene is not here yet, or the user quit (request_quit removed the file)
         if self._recovery_check or self._placeholder_edits is not None:
             self._recovery_check = False
             self._restore_recovery()
