@@ -198,7 +198,8 @@ def test_deferred_shading_only_where_it_applies(headless):
 
 
 def test_shaders_from_another_folder_are_always_drawn_forward(gl_ctx, tmp_path):
-    """An edited mesh.frag knows nothing of the G-buffer pass: --shader-dir means forward."""
+    """An edited mesh.frag knows nothing of the G-buffer pass: a --shader-dir that changes a
+    file the lighting reads means forward (an unchanged copy, e.g. just ejected, does not)."""
     import shutil
 
     from viewer import resources
@@ -209,6 +210,11 @@ def test_shaders_from_another_folder_are_always_drawn_forward(gl_ctx, tmp_path):
     scene = viewer.load_scene(shipped_scenes()[[scene_id(p) for p in shipped_scenes()].index("many_lights")])
     features = viewer.derive_features(scene)
     always = replace(choose_policy(gl_ctx), deferred=True)
+    copy = Renderer(gl_ctx, str(tmp_path), always)
+    assert copy.deferrable(scene, features, scene.render.size)  # an unchanged copy: every fast path
+    copy.release()
+    with open(tmp_path / "mesh.frag", "a") as fh:
+        fh.write("// edited\n")
     elsewhere, shipped = Renderer(gl_ctx, str(tmp_path), always), Renderer(gl_ctx, policy=always)
     assert shipped.deferrable(scene, features, scene.render.size)
     assert not elsewhere.deferrable(scene, features, scene.render.size)

@@ -20,6 +20,7 @@ import time
 import tomllib
 from dataclasses import replace
 
+import pytest
 from app_harness import rss_bytes, session
 from conftest import SCENES
 
@@ -27,6 +28,8 @@ import viewer
 from viewer.app.document import recovery as R
 from viewer.app.document.history import HISTORY_LIMIT, same_edits
 from viewer.scene import scene_from_dict
+
+pytestmark = pytest.mark.slow  # a minute of input (the quick loop leaves it out)
 
 STORM_SECONDS = float(os.environ.get("PHONG_STORM_SECONDS", "60"))
 SEED = int(os.environ.get("PHONG_STORM_SEED", "28"))

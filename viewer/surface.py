@@ -7,16 +7,23 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from .mesh.meshes import Mesh
+from . import rules
+from .rules import Checked
 from .io.textures import MAP_NAMES, Texture
+from .mesh.meshes import Mesh
 
 RGB = tuple[float, float, float]
 
 
 @dataclass
-class Material:
+class Material(Checked):
     """k_a, k_d, k_s, shininess; optionally maps that multiply them (k_d = kd kd_map(uv) and
-    so on, viewer/io/textures.py) and ``vertex_colors``: k_d also times the mesh's vertex colours."""
+    so on, viewer/io/textures.py) and ``vertex_colors``: k_d also times the mesh's vertex colours.
+    Checked by the rules of a scene file's [objects.material] (viewer/rules.py): a colour is
+    a number or [r, g, b], ``Material(kd=0.5)`` is kd (0.5, 0.5, 0.5)."""
+
+    FIELD_RULES = {"ka": rules.color, "kd": rules.color, "ks": rules.color, "shininess": rules.shininess,
+                   "vertex_colors": rules.boolean}
 
     ka: RGB = (1.0, 1.0, 1.0)
     kd: RGB = (0.8, 0.8, 0.8)
@@ -31,7 +38,7 @@ class Material:
         """name ("kd", "ks", "shininess") -> Texture, for the maps this material has."""
         return {name: getattr(self, f"{name}_map") for name in MAP_NAMES if getattr(self, f"{name}_map") is not None}
 
-    def overridden(self, scene_material: "Material", fields) -> "Material":
+    def overridden(self, scene_material: Material, fields) -> Material:
         """This material with ``fields`` taken from ``scene_material``; a field given replaces
         the file's value and its map (k_d: the vertex colours too)."""
         changes = {name: getattr(scene_material, name) for name in fields}

@@ -26,7 +26,7 @@ from ..renderer import Renderer, choose_policy
 from ..scene import Scene
 from .document.watch import FileWatcher
 from .gl import overlays
-from . import controls as S
+from . import controls as S, playground
 from .camera import OrbitCamera, framed_for_view, scene_bounds
 from .document.capture import Screenshots
 from .errorview.controller import ErrorViewController
@@ -34,6 +34,7 @@ from .errorview.comparison import ErrorJob
 from .events import EventQueue
 from .gl.pieces import GpuTimer, LineOverlay, Presenter
 from .input.dispatch import InputHandlers
+from .ui.panel_opening import PanelOpening
 from .ui.layout import STATUS_HEIGHT, Layout, default_panel_width, panel_width_within, ui_fits
 from .ui.camera_controls import camera_controls
 from .document.loading import SceneLoading
@@ -48,13 +49,13 @@ from .document.editing import SceneEditing
 REDRAW_AFTER_INPUT_S = 0.25    # imgui animates hover and active states for a moment after input
 
 
-class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
+class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, playground.ShaderPlayground):
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
 
     def __init__(self, window, scene: Scene, scene_path: str | None = None, shader_dir: str | None = None,
-                 log=None, with_panel: bool = True, policy=None):
+                 log=None, with_panel: bool = True, policy=None, panel_after_first_frame: bool = False):
         self.window = window
         self.ctx = window.ctx
         self.log = log if log is not None else sys.stderr
@@ -97,12 +98,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self._last_gl_error = None
         self.quit_requested = False
         self._last_input = time.perf_counter()
-        self.reloader.warm_fallback(derive_features(self.scene, uber=True))
-        self.panel = None
-        if with_panel:
-            from .ui.panel import Panel
-
-            self.panel = Panel(self, window.handle)
+        self._init_panel(with_panel, panel_after_first_frame)   # at once, or after the first frame
         self._init_editing()
         self._title = None
         self._update_title()
@@ -137,7 +133,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     @property
     def layout(self) -> Layout:
-        shown = self.ui_visible
+        shown = self._panel_laid_out()
         return Layout(self.framebuffer_size, self.window_size, self.panel_width if shown else 0.0,
                       STATUS_HEIGHT if shown else 0.0, self.max_texture)
 
@@ -270,14 +266,14 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         return (self._dirty or self.options.continuous or now < self._redraw_until or self.drag is not None
                 or self.light_drag is not None or self.timer.unread
                 or self.errors.running or (settle is not None and now >= settle)
-                or (self.panel is not None and self.panel.input_pending)
+                or (self.panel is not None and self.panel.input_pending) or self.playground.wants_frame()
                 or self.load_needs_frame() or self.drawn_simplified is not None
                 or self.renderer.analyses_ready() or self.renderer.uploads_pending())
 
     def _render_signature(self) -> tuple:
         o = self.options
         return (S.scene_signature(self.scene), self.camera, self.view_size, o.split, o.divider if o.split else None,
-                o.uber, o.term, self.reloader.generation, self.reloader.file_version)
+                o.uber, o.term, self.reloader.generation, self.reloader.file_version, self.playground.key())
 
     def frame(self) -> bool:
         """Draw one frame (poll, panel, 3D view if it changed, present, swap). False if the
@@ -320,6 +316,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.commit_edits()
         self._update_title()
         self._check_gl_errors()
+        self.after_frame()
         return True
 
     def _present(self) -> None:

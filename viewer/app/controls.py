@@ -12,7 +12,8 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 
@@ -81,7 +82,7 @@ def _signature_of(value):
                                if (name, f.name) not in SIGNATURE_IGNORES)
     if isinstance(value, (list, tuple)):
         return tuple(_signature_of(v) for v in value)
-    if isinstance(value, dict):  # an object's part_materials
+    if isinstance(value, dict):  # an object's part_materials, the scene's [uniforms]
         return tuple(sorted((k, _signature_of(v)) for k, v in value.items()))
     if isinstance(value, (str, int, float, bool, type(None))):
         return value

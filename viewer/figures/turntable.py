@@ -7,12 +7,12 @@ The camera orbits once about its up axis through the target in N frames, frame k
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
 from ..errors import ViewerError
 from ..scene import Camera
+from ..transforms import orbit_camera
 
 MAX_FRAMES = 3600
 FRAMES_PER_SECOND = 25   # 40 ms a frame: GIF delays are whole centiseconds
@@ -24,33 +24,17 @@ def check_frame_count(count: int) -> int:
     return count
 
 
-def rotate_eye(camera: Camera, axis, angle: float) -> Camera:
-    """``camera`` with its eye turned by ``angle`` radians about the unit ``axis`` through the
-    target (Rodrigues: e' = t + R(axis, angle) (e - t)); target, up and the lens stay."""
-    axis = np.asarray(axis, dtype=float)
-    offset = np.subtract(camera.eye, camera.target)
-    c, s = math.cos(angle), math.sin(angle)
-    turned = offset * c + np.cross(axis, offset) * s + axis * np.dot(axis, offset) * (1.0 - c)
-    return replace(camera, eye=tuple(float(x) for x in np.add(camera.target, turned)))
-
-
-def orbit_camera(camera: Camera, angle: float) -> Camera:
-    """``camera`` with its eye turned by ``angle`` radians about the axis along ``up`` through
-    the target; the view stays on the target."""
-    axis = np.asarray(camera.up, dtype=float)
-    return rotate_eye(camera, axis / np.linalg.norm(axis), angle)
-
-
 def turntable_cameras(camera: Camera, count: int) -> list[Camera]:
     """The N cameras of one orbit; the first is ``camera`` itself."""
     return [camera] + [orbit_camera(camera, 2.0 * math.pi * k / count) for k in range(1, count)]
 
 
 def render_turntable(scene, count: int, size=None, features=None, reference: bool = False,
-                     shader_dir: str | None = None, on_frame=None, renderer=None) -> None:
+                     shader_dir: str | None = None, on_frame=None, renderer=None, uniform_options=()) -> None:
     """Render the N frames; ``on_frame(k, image)`` receives each (H, W, 4) float32 frame as
     ``render`` gives it (the image may be reused for the next frame). ``renderer``: a
-    HeadlessRenderer to draw with (default: one made for the turntable)."""
+    HeadlessRenderer to draw with (default: one made for the turntable); ``uniform_options``: the
+    user uniforms given as --uniform (their errors name the option)."""
     size = tuple(size or scene.render.size)
     cameras = turntable_cameras(scene.camera, count)
     if reference:
@@ -67,6 +51,7 @@ def render_turntable(scene, count: int, size=None, features=None, reference: boo
             on_frame(k, renderer.render(scene, size=size, features=features, camera=camera, out=frame))
         return
     with HeadlessRenderer(shader_dir=shader_dir) as own:
+        own.renderer.uniform_values.option_names = set(uniform_options)
         render_turntable(scene, count, size, features, on_frame=on_frame, renderer=own)
 
 
@@ -89,7 +74,8 @@ def run(args, scene, features, shader_dir) -> int:
                 floats[k] = image
             bar.step(f"frame {k + 1}")
 
-        render_turntable(scene, count, size, features, args.reference, shader_dir, keep)
+        render_turntable(scene, count, size, features, args.reference, shader_dir, keep,
+                         uniform_options=[text.partition("=")[0].strip() for text in args.uniform])
     write(pixels)
     if args.npy:
         write_npy(args.npy, floats)

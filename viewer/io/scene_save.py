@@ -26,7 +26,7 @@ import tomlkit
 import tomlkit.items
 
 from ..errors import OutputError, SceneError
-from .images import _atomic_write
+from .atomic import atomic_write_text
 from ..mesh.meshes import resolve_mesh_path
 from ..scene import MATERIAL_FIELDS, Scene, scene_from_dict
 
@@ -89,7 +89,7 @@ def scene_document(scene: Scene, base_dir: str | None = None) -> dict:
     ones except those the scene's own text wrote absolute."""
     att = scene.eye_attenuation
     keep_absolute = scene.source_text is not None
-    return {
+    document = {
         "render": _table(scene.render),
         "camera": _table(scene.camera),
         "ambient": {"color": _plain(scene.ambient)},
@@ -97,6 +97,9 @@ def scene_document(scene: Scene, base_dir: str | None = None) -> dict:
         "lights": [_light(light) for light in scene.lights],
         "objects": [_object(o, base_dir, keep_absolute) for o in scene.objects],
     }
+    if scene.uniforms:  # [uniforms] only where the scene has some (viewer/renderer/user_uniforms.py)
+        document["uniforms"] = {name: _plain(value) for name, value in scene.uniforms.items()}
+    return document
 
 
 def _object(obj, base_dir: str | None, keep_absolute: bool) -> dict:
@@ -265,8 +268,7 @@ def write_scene(scene: Scene, path) -> str:
         obj.mesh_file = _mesh_file(obj)
     if reread != expected:  # a bug here, never the user's: refuse rather than lose values
         raise OutputError(f"{path}: not saved: the text would not load back as the same scene")
-    data = text.encode("utf-8")
-    _atomic_write(path, lambda fh: fh.write(data))
+    atomic_write_text(path, text, "the scene")
     return text
 
 

@@ -4,7 +4,7 @@ killed (a driver crash, an out-of-memory kill, a lost SSH session) loses nothing
 While the document has unsaved changes, :class:`RecoveryKeeper` writes the scene, as the
 TOML text Ctrl+S would write (:func:`viewer.io.scene_save.scene_toml`), to a recovery file
 in the user's state directory, at most :data:`WRITE_INTERVAL_S` (+ one poll) behind the last
-recorded edit, atomically (:func:`viewer.io.images._atomic_write`). A save, a revert, an
+recorded edit, atomically (:func:`viewer.io.atomic.atomic_write_text`). A save, a revert, an
 undo back to the file or a clean quit removes it. The next view of the same file reads it
 back (:func:`read_recovery`): all of it or nothing; one that does not load, or whose base
 file changed on disk since, is set aside as ``*.bad`` (:func:`set_aside`).
@@ -178,14 +178,13 @@ class RecoveryKeeper:
 
     def write(self, key: str, base: dict, scene_text: str, meshes: list[str], state) -> str:
         """Write the recovery file of ``key`` (atomically; the folder made if needed)."""
-        from ...io.images import _atomic_write
+        from ...io.atomic import atomic_write_text
 
         path = recovery_path(key)
         os.makedirs(os.path.dirname(path), exist_ok=True)
-        data = recovery_text(key, base, scene_text, meshes).encode("utf-8")
         self._last_write = time.monotonic()
         self._state = state
-        _atomic_write(path, lambda fh: fh.write(data))
+        atomic_write_text(path, recovery_text(key, base, scene_text, meshes), "a recovery file")
         if self.written_file and self.written_file != path:
             self.remove()
         self.written_file = path
