@@ -10,8 +10,6 @@ import shutil
 import time
 
 import pytest
-from app_harness import session
-from conftest import SCENES
 
 import viewer
 from viewer.app.document import recovery as R
@@ -20,6 +18,9 @@ from viewer.app.document.loading import LoadJob
 from viewer.app.document.startup import placeholder_of
 from viewer.inputs import as_scene
 from viewer.io.scene_save import scene_toml
+
+from app_harness import session
+from conftest import SCENES
 
 TETRA = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
 
@@ -79,8 +80,12 @@ def test_the_format_reads_back_and_is_keyed_by_the_absolute_path(tmp_path, monke
     path = tmp_path / "r.toml"
     path.write_text(text)
     back = R.read_recovery(str(path))
-    assert (back.scene, back.base, back.written, back.meshes) == ("/x/scene.toml", base, "1970-01-01T00:00:00Z",
-                                                                  ["/m/a b.ply"])
+    assert (back.scene, back.base, back.written, back.meshes) == (
+        "/x/scene.toml",
+        base,
+        "1970-01-01T00:00:00Z",
+        ["/m/a b.ply"],
+    )
     assert back.scene_text == '[render]\nspecular = "blinn"\n'
     path.write_text(text.split("# recovery.end")[0])  # cut short: refused whole
     with pytest.raises(ValueError, match="cut short"):
@@ -95,23 +100,24 @@ def test_unsaved_edits_are_on_disk_within_two_seconds_as_the_text_ctrl_s_writes(
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     recovery = R.recovery_path(str(path))
     bench.pump(5)
-    assert not os.path.exists(recovery)                      # nothing unsaved, nothing kept
+    assert not os.path.exists(recovery)  # nothing unsaved, nothing kept
     app.set_control("objects[0].material.shininess", 64.0)
     app.commit_edits()
     edited = time.monotonic()
     written = pump_until(bench, lambda: os.path.exists(recovery), "the recovery file")
     assert written - edited <= 2.0
-    assert sorted(os.listdir(tmp_path)) == ["phong.toml"]    # nothing beside the user's file
+    assert sorted(os.listdir(tmp_path)) == ["phong.toml"]  # nothing beside the user's file
     kept = R.read_recovery(recovery)
     assert kept.base == R.file_facts(str(path)) and kept.meshes == []
-    app.set_control("render.specular", "blinn")              # a second edit, a second write within 2 s
+    app.set_control("render.specular", "blinn")  # a second edit, a second write within 2 s
     app.commit_edits()
-    pump_until(bench, lambda: 'specular = "blinn"' in R.read_recovery(recovery).scene_text, "the second edit",
-               timeout=2.0)
+    pump_until(
+        bench, lambda: 'specular = "blinn"' in R.read_recovery(recovery).scene_text, "the second edit", timeout=2.0
+    )
     kept = R.read_recovery(recovery).scene_text
     assert app.save()
-    assert path.read_text() == kept                          # the text Ctrl+S writes
-    assert not os.path.exists(recovery)                      # and the save removed it
+    assert path.read_text() == kept  # the text Ctrl+S writes
+    assert not os.path.exists(recovery)  # and the save removed it
 
 
 def test_the_recovery_text_is_what_ctrl_s_writes(bench, tmp_path):
@@ -131,24 +137,25 @@ def test_a_restore_is_an_undo_step_and_discard_is_one_click(bench, tmp_path):
     file_scene = viewer.load_scene(path)
     assert app.scene.objects[0].material.shininess == 64.0 and app.unsaved and app._title.endswith(" *")
     line = app.messages[-1].text
-    assert line.startswith("recovered unsaved edits from 20") and line.endswith(" UTC: objects[0].material.shininess "
-                                                                          "(the panel's Discard or Ctrl+Z gives the file's)")
+    assert line.startswith("recovered unsaved edits from 20") and line.endswith(
+        " UTC: objects[0].material.shininess (the panel's Discard or Ctrl+Z gives the file's)"
+    )
     assert path.read_text() == original
-    assert app.undo() and same_edits(app.scene, file_scene) and not app.unsaved   # its undo: the file
+    assert app.undo() and same_edits(app.scene, file_scene) and not app.unsaved  # its undo: the file
     assert app.redo() and app.scene.objects[0].material.shininess == 64.0
     bench.click_widget("button:discard_recovered")
     assert same_edits(app.scene, file_scene) and not app.unsaved
     assert "button:discard_recovered" not in app.panel.rects or not app.unsaved
     bench.pump(2)
-    assert not os.path.exists(R.recovery_path(str(path)))   # clean again: nothing to keep
-    assert app.undo() and app.scene.objects[0].material.shininess == 64.0      # discard is undoable
+    assert not os.path.exists(R.recovery_path(str(path)))  # clean again: nothing to keep
+    assert app.undo() and app.scene.objects[0].material.shininess == 64.0  # discard is undoable
 
 
 def test_a_recovery_file_that_does_not_load_is_set_aside_never_applied_half(bench, tmp_path):
     path = scene_copy(tmp_path)
     recovery = crashed_with_edit(bench, path, lambda app: app.set_control("render.specular", "blinn"))
     text = open(recovery).read()
-    with open(recovery, "w") as fh:                           # a valid first edit, then a broken value
+    with open(recovery, "w") as fh:  # a valid first edit, then a broken value
         fh.write(text.replace("shininess = 32.0", "shininess = -5.0", 1))
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     assert app.scene.render.specular == "phong" and not app.unsaved and app.history.undo_steps == 0
@@ -160,7 +167,7 @@ def test_a_recovery_file_that_does_not_load_is_set_aside_never_applied_half(benc
 def test_a_recovery_file_whose_base_changed_on_disk_is_set_aside(bench, tmp_path):
     path = scene_copy(tmp_path)
     recovery = crashed_with_edit(bench, path, lambda app: app.set_control("render.specular", "blinn"))
-    path.write_text(path.read_text().replace("ks = 0.7", "ks = 0.6"))   # edited outside since
+    path.write_text(path.read_text().replace("ks = 0.7", "ks = 0.6"))  # edited outside since
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     assert app.scene.render.specular == "phong" and app.scene.objects[0].material.ks == (0.6, 0.6, 0.6)
     assert "phong.toml changed on disk since" in [m for m in app.messages if m.level == "error"][-1].text
@@ -186,9 +193,9 @@ def test_a_revert_and_a_clean_quit_remove_the_recovery_file(bench, tmp_path):
     app.commit_edits()
     pump_until(bench, lambda: os.path.exists(recovery), "the recovery file")
     app.request_quit()
-    app.request_quit()                                         # asked, then quit without saving
+    app.request_quit()  # asked, then quit without saving
     assert app.quit_requested
-    bench.pump(3)                                              # the frames before the loop ends write nothing
+    bench.pump(3)  # the frames before the loop ends write nothing
     assert not os.path.exists(recovery)
 
 
@@ -203,12 +210,12 @@ def test_a_mesh_dropped_in_the_session_is_recovered_as_its_path(bench, tmp_path)
     assert app.scene_path is None and app.scene.objects[0].mesh_file == str(mesh)
     app.set_control("objects[0].material.shininess", 5.0)
     app.commit_edits()
-    recovery = R.recovery_path(str(mesh))                    # keyed by the mesh the document shows
+    recovery = R.recovery_path(str(mesh))  # keyed by the mesh the document shows
     pump_until(bench, lambda: os.path.exists(recovery), "the dropped mesh's recovery file")
     kept = R.read_recovery(recovery)
     assert kept.meshes == [str(mesh)] and kept.scene == str(mesh)
     bench.close_app()
-    app = bench.open(as_scene(str(mesh)))      # `view tetra.obj` again
+    app = bench.open(as_scene(str(mesh)))  # `view tetra.obj` again
     assert app.unsaved and app.scene.objects[0].material.shininess == 5.0
     assert app.scene.objects[0].geometry.face_count == 4
 
@@ -217,7 +224,7 @@ def test_placeholder_light_edits_are_kept_when_the_file_arrives(bench, tmp_path)
     path = scene_copy(tmp_path)
     app = bench.open(placeholder_of(viewer.load_scene(path)), scene_path=str(path))
     app.show_while_loading(LoadJob("scene", str(path)))
-    app.set_control("lights[0].color", (1.0, 0.25, 0.25))   # while the file loads
+    app.set_control("lights[0].color", (1.0, 0.25, 0.25))  # while the file loads
     app.commit_edits()
     app.wait_for_load()
     bench.pump(2)

@@ -12,21 +12,23 @@ import signal
 import subprocess
 import time
 
+from viewer.app.document import recovery as R
+
 from app_harness import viewer_process, xdotool
 from conftest import SCENES
 
-from viewer.app.document import recovery as R
-
 SIZE = ["--size", "640x480"]
-IN_VIEW = ("500", "200")   # a point of the 3D view of a 640x480 window (the panel is on the left)
+IN_VIEW = ("500", "200")  # a point of the 3D view of a 640x480 window (the panel is on the left)
 
 
 def window_title(env) -> str:
-    ids = subprocess.run(["xdotool", "search", "--name", "Phong viewer"], env=env, capture_output=True, text=True,
-                         timeout=20).stdout.split()
+    ids = subprocess.run(
+        ["xdotool", "search", "--name", "Phong viewer"], env=env, capture_output=True, text=True, timeout=20
+    ).stdout.split()
     assert ids, "no viewer window"
-    return subprocess.run(["xdotool", "getwindowname", ids[0]], env=env, capture_output=True, text=True,
-                          timeout=20).stdout.strip()
+    return subprocess.run(
+        ["xdotool", "getwindowname", ids[0]], env=env, capture_output=True, text=True, timeout=20
+    ).stdout.strip()
 
 
 def wait_for(condition, what: str, timeout: float = 60.0) -> None:
@@ -51,13 +53,13 @@ def test_a_killed_viewer_gets_its_unsaved_edit_back(tmp_path):
     with viewer_process(["view", str(path), *SIZE], tmp_path) as (env, process):
         xdotool(env, "mousemove", "--sync", *IN_VIEW)
         wait_for(lambda: "phong.toml" in window_title(env), "the file's title")
-        xdotool(env, "key", "b")                                   # Phong -> Blinn: an unsaved edit
+        xdotool(env, "key", "b")  # Phong -> Blinn: an unsaved edit
         wait_for(lambda: window_title(env).endswith(" *"), "the unsaved mark")
-        time.sleep(3.0)                                            # the recovery file is <= 2 s behind
+        time.sleep(3.0)  # the recovery file is <= 2 s behind
         process.send_signal(signal.SIGKILL)
         process.wait(timeout=30)
     assert process.returncode == -signal.SIGKILL
-    assert path.read_bytes() == original                           # the user's file: untouched
+    assert path.read_bytes() == original  # the user's file: untouched
     files = recovery_files()
     assert files == [R.recovery_path(str(path))] and not os.path.dirname(files[0]).startswith(str(tmp_path))
     kept = R.read_recovery(files[0])
@@ -66,13 +68,13 @@ def test_a_killed_viewer_gets_its_unsaved_edit_back(tmp_path):
 
     with viewer_process(["view", str(path), *SIZE], tmp_path) as (env, process):
         wait_for(lambda: window_title(env) == "Phong viewer: phong.toml *", "the recovered edit's mark")
-        assert path.read_bytes() == original                       # restoring writes nothing there
+        assert path.read_bytes() == original  # restoring writes nothing there
         xdotool(env, "mousemove", "--sync", *IN_VIEW)
         xdotool(env, "key", "ctrl+s")
         wait_for(lambda: path.read_bytes() != original, "Ctrl+S saves")
         wait_for(lambda: window_title(env) == "Phong viewer: phong.toml", "no mark once saved")
         wait_for(lambda: not recovery_files(), "the save removes the recovery file", timeout=10)
-        xdotool(env, "key", "ctrl+q")                              # a clean quit
+        xdotool(env, "key", "ctrl+q")  # a clean quit
         out, err = process.communicate(timeout=60)
     assert process.returncode == 0 and "Traceback" not in err, err
     assert "phong.toml: recovered unsaved edits from " in err and "render.specular" in err, err
@@ -81,8 +83,8 @@ def test_a_killed_viewer_gets_its_unsaved_edit_back(tmp_path):
 
     with viewer_process(["view", str(path), *SIZE], tmp_path) as (env, process):
         xdotool(env, "mousemove", "--sync", *IN_VIEW)
-        time.sleep(3.0)                                            # time for a wrong restore to show
-        assert window_title(env) == "Phong viewer: phong.toml"     # clean: nothing to recover
+        time.sleep(3.0)  # time for a wrong restore to show
+        assert window_title(env) == "Phong viewer: phong.toml"  # clean: nothing to recover
         xdotool(env, "key", "ctrl+q")
         out, err = process.communicate(timeout=60)
     assert process.returncode == 0 and "recovered" not in err, err

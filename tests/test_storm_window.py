@@ -21,25 +21,49 @@ import tomllib
 from dataclasses import replace
 
 import pytest
-from app_harness import rss_bytes, session
-from conftest import SCENES
 
 import viewer
 from viewer.app.document import recovery as R
 from viewer.app.document.history import HISTORY_LIMIT, same_edits
 from viewer.scene import scene_from_dict
 
+from app_harness import rss_bytes, session
+from conftest import SCENES
+
 pytestmark = pytest.mark.slow  # a minute of input (the quick loop leaves it out)
 
 STORM_SECONDS = float(os.environ.get("PHONG_STORM_SECONDS", "60"))
 SEED = int(os.environ.get("PHONG_STORM_SEED", "28"))
-WINDOW = (720, 540)   # small frames: llvmpipe draws each one on 2 shared cores
-WARM_UP_SHARE = 0.2   # RSS is taken after this share of the storm (shader variants compiled, caches full)
+WINDOW = (720, 540)  # small frames: llvmpipe draws each one on 2 shared cores
+WARM_UP_SHARE = 0.2  # RSS is taken after this share of the storm (shader variants compiled, caches full)
 # Keys a user presses while working: every toggle and view key, undo and redo. Not saves or
 # Ctrl+Q (the test checks the walk back to the file), nor E (the error view's float64
 # reference takes seconds a change at this size on 2 shared cores; its own tests cover it).
-KEYS = ["p", "b", "g", "v", "n", "u", "m", "1", "2", "3", "r", "f", "plus", "minus", "h", "Escape", "Tab",
-        "ctrl+z", "ctrl+z", "ctrl+shift+z", "ctrl+y", "s", "c"]
+KEYS = [
+    "p",
+    "b",
+    "g",
+    "v",
+    "n",
+    "u",
+    "m",
+    "1",
+    "2",
+    "3",
+    "r",
+    "f",
+    "plus",
+    "minus",
+    "h",
+    "Escape",
+    "Tab",
+    "ctrl+z",
+    "ctrl+z",
+    "ctrl+shift+z",
+    "ctrl+y",
+    "s",
+    "c",
+]
 NO_CLICK = ("button:save", "button:save_as", "button:save_and_quit", "button:quit_anyway", "files.save_as")
 
 
@@ -70,8 +94,10 @@ class Storm:
             return None
         for _ in range(20):
             at = self.point(rects["panel"])
-            if not any(k in rects and rects[k][0] <= at[0] <= rects[k][2] and rects[k][1] <= at[1] <= rects[k][3]
-                       for k in NO_CLICK):
+            if not any(
+                k in rects and rects[k][0] <= at[0] <= rects[k][2] and rects[k][1] <= at[1] <= rects[k][3]
+                for k in NO_CLICK
+            ):
                 return at
         return None
 
@@ -88,15 +114,23 @@ class Storm:
             button = rng.choice(["1", "1", "3", "2"])
             self.x("mousemove", *map(str, start), "mousedown", button)
             for _ in range(rng.randint(2, 6)):
-                to = (min(max(start[0] + rng.randint(-120, 120), 0), WINDOW[0] - 1),
-                      min(max(start[1] + rng.randint(-90, 90), 0), WINDOW[1] - 1))
+                to = (
+                    min(max(start[0] + rng.randint(-120, 120), 0), WINDOW[0] - 1),
+                    min(max(start[1] + rng.randint(-90, 90), 0), WINDOW[1] - 1),
+                )
                 self.x("mousemove", *map(str, to))
                 self.s.pump()
             self.x("mouseup", button)
         elif kind == "wheel":
             at = self.panel_point() if rng.random() < 0.5 else self.point(view)
-            self.x("mousemove", *map(str, at or self.point(view)), "click", "--repeat", str(rng.randint(1, 4)),
-                   rng.choice(["4", "5"]))
+            self.x(
+                "mousemove",
+                *map(str, at or self.point(view)),
+                "click",
+                "--repeat",
+                str(rng.randint(1, 4)),
+                rng.choice(["4", "5"]),
+            )
         else:
             at = self.panel_point()
             if at is None:
@@ -196,7 +230,9 @@ def test_a_seeded_storm_of_input_leaves_the_viewer_alive_flat_and_undoable(tmp_p
     # JIT code, the shader cache). Measured in one state (settled_rss): +9.1 and +9.8 MiB over 60 s
     # with 3 programs compiled after the warm-up; 32 MiB is over three times that (docs/reliability.md).
     growth = rss_end - rss_start
-    print(f"\nstorm seed {SEED}, {STORM_SECONDS:.0f} s: {events} events {storm.events}, {steps} undo steps "
-          f"walked back (most {recorded}), RSS {rss_start / 2**20:.1f} -> {rss_end / 2**20:.1f} MiB, "
-          f"programs {programs_start} -> {programs_end}")
+    print(
+        f"\nstorm seed {SEED}, {STORM_SECONDS:.0f} s: {events} events {storm.events}, {steps} undo steps "
+        f"walked back (most {recorded}), RSS {rss_start / 2**20:.1f} -> {rss_end / 2**20:.1f} MiB, "
+        f"programs {programs_start} -> {programs_end}"
+    )
     assert growth < 32 * 2**20, f"RSS grew {growth / 2**20:.1f} MiB during the storm"

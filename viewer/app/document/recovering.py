@@ -41,9 +41,9 @@ class SceneRecovering:
     def _init_recovery(self) -> None:
         self.recovery = R.RecoveryKeeper()
         self.recovered: R.Recovered | None = None  # restored this session ("discard" offers to undo it)
-        self._recovery_base: dict | None = None    # file_facts of the document's file (the edits' base)
-        self._recovery_check = False               # a document opened: look for its recovery file
-        self._placeholder_edits = None             # (fields, placeholder's first scene, its edited scene)
+        self._recovery_base: dict | None = None  # file_facts of the document's file (the edits' base)
+        self._recovery_check = False  # a document opened: look for its recovery file
+        self._placeholder_edits = None  # (fields, placeholder's first scene, its edited scene)
 
     def _document_opened(self, same_file: bool) -> None:
         """Called by _scene_replaced: a new document (or its file read again)."""
@@ -123,6 +123,7 @@ class SceneRecovering:
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"TOML syntax error: {exc}") from None
         scene = scene_from_dict(data, base_dir, key, load_meshes=False)
+
         def same_mesh(o):
             return (o.mesh if o.mesh.startswith("builtin:") else _mesh_file(o), o.smooth, o.materials)
 
@@ -200,5 +201,8 @@ class SceneRecovering:
             self.history.record(self.scene)
             self.message(f"kept the edits made while {name} loaded ({', '.join(kept)}); Ctrl+Z takes them back")
         if refused:
-            self.message(f"edits made while {name} loaded not kept ({', '.join(refused)}): the file's "
-                         f"differ from what the placeholder showed", "error")
+            self.message(
+                f"edits made while {name} loaded not kept ({', '.join(refused)}): the file's "
+                f"differ from what the placeholder showed",
+                "error",
+            )

@@ -24,8 +24,8 @@ import tomllib
 from dataclasses import dataclass, field
 
 FORMAT = 1
-WRITE_INTERVAL_S = 1.0          # at most one write a second: <= 1 s + one poll behind an edit (bound: 2 s)
-DIGEST_LIMIT_BYTES = 64 << 20   # bigger base files (a huge mesh: ~0.2 s to hash) are matched by size and mtime
+WRITE_INTERVAL_S = 1.0  # at most one write a second: <= 1 s + one poll behind an edit (bound: 2 s)
+DIGEST_LIMIT_BYTES = 64 << 20  # bigger base files (a huge mesh: ~0.2 s to hash) are matched by size and mtime
 HEADER_PREFIX = "# recovery."
 HEADER_END = "# recovery.end"
 
@@ -79,8 +79,7 @@ def recovery_text(key: str, base: dict, scene_text: str, meshes: list[str], writ
     """The recovery file's text: the header, then ``scene_text`` unchanged."""
     written = time.time() if written is None else written
     stamp = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(written))
-    header = {"format": FORMAT, "scene": os.path.abspath(key), "base": base, "written": stamp,
-              "meshes": list(meshes)}
+    header = {"format": FORMAT, "scene": os.path.abspath(key), "base": base, "written": stamp, "meshes": list(meshes)}
     lines = ["# Phong viewer recovery file: unsaved edits of the scene below (docs/reliability.md)."]
     for name, value in header.items():
         if isinstance(value, dict):
@@ -112,10 +111,10 @@ def read_recovery(path: str) -> Recovered:
     lines = text.split("\n")
     for index, line in enumerate(lines):
         if line == HEADER_END:
-            rest = "\n".join(lines[index + 1:])
+            rest = "\n".join(lines[index + 1 :])
             break
         if line.startswith(HEADER_PREFIX):
-            name, _, value = line[len(HEADER_PREFIX):].partition(" = ")
+            name, _, value = line[len(HEADER_PREFIX) :].partition(" = ")
             try:
                 header[name] = tomllib.loads(f"v = {value}")["v"]
             except tomllib.TOMLDecodeError as exc:
@@ -127,8 +126,9 @@ def read_recovery(path: str) -> Recovered:
     missing = [k for k in ("scene", "base", "written") if k not in header]
     if missing:
         raise ValueError(f"header lacks {', '.join(missing)}")
-    return Recovered(path, header["scene"], dict(header["base"]), header["written"], list(header.get("meshes", [])),
-                     rest)
+    return Recovered(
+        path, header["scene"], dict(header["base"]), header["written"], list(header.get("meshes", [])), rest
+    )
 
 
 def set_aside(path: str) -> str:
@@ -168,8 +168,8 @@ class RecoveryKeeper:
     """Keeps one document's recovery file in step with its unsaved state (see the module)."""
 
     def __init__(self):
-        self.written_file: str | None = None   # the recovery file this session wrote last
-        self._state = None                     # the history state it holds
+        self.written_file: str | None = None  # the recovery file this session wrote last
+        self._state = None  # the history state it holds
         self._last_write = -1e9
         self.failure_reported = False
 
