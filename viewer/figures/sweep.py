@@ -280,7 +280,7 @@ def run(args, size) -> int:
     if shader_dir is not None and not os.path.isdir(shader_dir):
         raise ViewerError(f"--shader-dir {shader_dir}: not a directory")
     count = len(grid) * len(grid[0])
-    with Progress(count, "sweep") as bar:
+    with Progress(count, "sweep", summary=True) as bar:
         images = render_grid(grid, size, args.reference, bar.step, shader_dir, set(overrides) - varied)
     picture = grid_picture(images, variations, exposure, args.tonemap)
     atomic_write(args.output, lambda fh: picture.save(fh, format="PNG"), "an image")

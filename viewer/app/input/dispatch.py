@@ -27,7 +27,7 @@ class InputHandlers:
         if self.light_drag is not None:
             self.move_light_drag((x, y))
         elif self.drag is not None:
-            move_drag(self.drag, (x, y), self.layout, self.orbit, self.options)
+            move_drag(self.drag, (x, y), self.layout, self.orbit, self.options, self.view_camera.fov_y)
 
     def on_mouse_button(self, button: int, action: int, mods: int = 0) -> None:
         """Left drag orbits, right / middle / Shift+left drag pans, a drag on the split
@@ -37,7 +37,8 @@ class InputHandlers:
         if self.panel is not None:
             self.panel.mouse_button(button, action == keymap.PRESS)
         if action == keymap.PRESS:
-            if self.drag is not None or self.light_drag is not None or self._ui_wants_mouse():
+            ui_wants = self._ui_wants_mouse() and self.panel.wants_press_at(*self.cursor)
+            if self.drag is not None or self.light_drag is not None or ui_wants:
                 return
             if button == keymap.MOUSE_LEFT and not mods and self.start_light_drag(self.cursor):
                 return  # on a light's marker: the drag moves the light
