@@ -255,7 +255,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
             self.reloader.poll()
         except Exception as exc:  # a watcher must never take the viewer down
             self.message(f"shader reload failed: {type(exc).__name__}: {exc}", "error")
-        self.reload_if_edited()
+        self.sync_document_files()  # the scene reloaded if edited outside; unsaved edits in a recovery file
         events = self.events.drain()
         for event in events:
             if event.kind == "load" and event.payload is self.load_job:
