@@ -452,6 +452,23 @@ def test_error_view_heat_map(viewer_session):
     assert np.array_equal(viewer_session.screen(), plain)
 
 
+def test_error_view_reduced_in_a_narrow_window(viewer_session):
+    """At 1/2 size in a window narrower than the scene's image (its camera widened), the GPU
+    image compared is drawn from the window's camera, as the reference is: before, it was the
+    orbit's own camera and the heat map read max 1.4 with both renderers agreeing."""
+    app = viewer_session.open(make_scene(), panel=False)
+    resize(viewer_session, (240, 240))
+    assert app.camera.fov_y > app.orbit.camera.fov_y  # the window's camera is widened
+    app.errors.settle_s = 0.0
+    app.options.error_scale = 2
+    app.on_key(ord("E"))
+    assert app.wait_for_error_view(timeout=60)
+    stats = app.errors.stats()
+    assert stats.error.shape == (120, 120)
+    assert stats.max_off_silhouette <= frame_tolerance(app.scene)
+    app.on_key(ord("E"))
+
+
 def test_minimise_tiny_and_resize_storm(viewer_session, window_headless):
     app = viewer_session.open(make_scene())
     app.on_framebuffer_size(0, 0)  # minimised: nothing to draw into

@@ -346,7 +346,8 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening):
         scale = max(1, int(self.options.error_scale))
         w, h = self.view_size
         size = (max(1, w // scale), max(1, h // scale))
-        gpu = self.view_image() if size == self.view_size else self.render_image(size)
+        # the reference draws the window's camera; a reduced GPU image must too (not the orbit's)
+        gpu = self.view_image() if size == self.view_size else self.render_image(size, self.camera)
         columns = [(self.features(specular), x, w) for specular, x, w in halves(self.scene, self.options, size[0])
                    if w > 0]
         return ErrorJob(self.scene, self.camera, columns, gpu, signature=key)

@@ -42,11 +42,12 @@ class Screenshots:
             self._render_view(exact=True)  # screenshots and the error view see the exact meshes
         return self.view.target.read()
 
-    def render_image(self, size: tuple[int, int]) -> np.ndarray:
+    def render_image(self, size: tuple[int, int], camera=None) -> np.ndarray:
         """The current view rendered off screen at ``size`` with the same renderer and state,
-        from the orbit's own camera: the image ``render --size`` gives of the scene saved now
-        (the window's camera is widened for the window's shape, not this one's)."""
-        return self.view.render_image(self.scene, self.orbit.camera, self.options, size, self.message)
+        by default from the orbit's own camera: the image ``render --size`` gives of the scene
+        saved now (the window's camera is widened for the window's shape, not this one's)."""
+        camera = self.orbit.camera if camera is None else camera
+        return self.view.render_image(self.scene, camera, self.options, size, self.message)
 
     def screenshot(self, stem: str | None = None, size: tuple[int, int] | None = None) -> tuple[str, str] | None:
         """Write the view as ``stem.png`` and ``stem.npy``, each atomically (absolute paths
