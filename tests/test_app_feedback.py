@@ -281,6 +281,19 @@ def test_the_object_is_visible_beside_the_panel(viewer_session, size):
     assert rows.min() > 0 and cols.min() > 0 and rows.max() < h - 1 and cols.max() < w - 1
 
 
+def test_the_panel_keeps_its_share_through_resizes_without_a_drag(viewer_session):
+    """At 1280 wide the panel's share is 460.8 units and imgui truncates a window's size to
+    whole units: that 0.8 was taken for a drag of its edge, the width stuck at 460, and back
+    at 640x480 the view was 180 units wide. Undragged, the panel follows the window."""
+    app = viewer_session.open(make_scene())
+    resize(viewer_session, (1280, 800))
+    assert app.options.panel_width is None  # nobody dragged it
+    assert app.view_rect[0] == round(app.panel.rects["panel"][2])
+    resize(viewer_session, (640, 480))
+    assert app.options.panel_width is None
+    assert app.view_rect[2] >= 0.5 * 640 and app.view_rect[0] == round(app.panel.rects["panel"][2])
+
+
 def test_the_panel_width_follows_a_drag_of_its_edge(viewer_session):
     app = viewer_session.open(make_scene())
     _, _, x1, _ = app.panel.rects["panel"]

@@ -34,9 +34,10 @@ def default_panel_width(window_width: float) -> float:
 
 
 def panel_width_within(width: float, window_width: float) -> float:
-    """``width`` bounded so the panel's labels fit and the 3D view keeps VIEW_MIN_WIDTH."""
+    """``width`` bounded so the panel's labels fit and the 3D view keeps VIEW_MIN_WIDTH, in
+    whole units as imgui keeps a window's size (it truncates; a fraction read back as a drag)."""
     upper = max(PANEL_MIN_WIDTH, min(PANEL_MAX_WIDTH, window_width - VIEW_MIN_WIDTH))
-    return float(np.clip(width, PANEL_MIN_WIDTH, upper))
+    return float(np.floor(np.clip(width, PANEL_MIN_WIDTH, upper)))
 
 
 @dataclass(frozen=True)
