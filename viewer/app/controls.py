@@ -81,7 +81,7 @@ def _signature_of(value):
                                if (name, f.name) not in SIGNATURE_IGNORES)
     if isinstance(value, (list, tuple)):
         return tuple(_signature_of(v) for v in value)
-    if isinstance(value, dict):  # an object's part_materials
+    if isinstance(value, dict):  # an object's part_materials, the scene's [uniforms]
         return tuple(sorted((k, _signature_of(v)) for k, v in value.items()))
     if isinstance(value, (str, int, float, bool, type(None))):
         return value

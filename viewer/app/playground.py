@@ -1,0 +1,181 @@
+"""The shader writer's side of the viewer: the user uniforms' values between reloads, the
+built-ins (``u_time``, ``u_frame``, ``u_mouse``), what a custom shader folder turns off,
+and the notices about them. GL-free; the panel section is :mod:`viewer.app.ui.uniform_panel`.
+
+Values live in ``scene.uniforms`` (so undo, redo, the title's ``*`` and save cover them);
+after a relink a value whose declaration changed type, or went away, leaves the scene and
+waits in a stash: it comes back if the declaration does, with its type.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from functools import cached_property
+
+from ..renderer.user_uniforms import gl_value
+
+FRAME_INTERVAL_S = 1.0 / 60.0   # u_time animates at most at this rate (no vsync under Xvfb)
+
+
+class ShaderPlayground:
+    """Mixed into the App: ``app.playground``, made on first use (the first frame's status)."""
+
+    @cached_property
+    def playground(self) -> "Playground":
+        return Playground(self)
+
+
+def disabled_paths(renderer, program) -> list[tuple[str, str, str]]:
+    """(what, why in a few words, why) of each fast path the renderer turns off for this program."""
+    out = []
+    changed = renderer.programs.changed_in(None, program=program)
+    if changed and renderer.policy.deferred:
+        out.append(("deferred shading", f"{', '.join(changed)} edited",
+                    f"{', '.join(changed)} {'is' if len(changed) == 1 else 'are'} not the shipped file (the "
+                    "G-buffer pass and deferred.frag light with the shipped ones)"))
+    if renderer.policy.filter_triangles and not renderer.programs.transforms_plainly(program):
+        sources = renderer.programs.program_sources(program)
+        vertex_files = {os.path.basename(f) for f in sources[0].files} if sources else set()
+        edited = ", ".join(f for f in renderer.programs.changed if f in vertex_files) or "mesh.vert"
+        out.append(("the covering filter", f"{edited} edited",
+                    f"the vertex stage ({edited}) is not a shipped one: it may move triangles the filter would drop"))
+    return out
+
+
+class Playground:
+    def __init__(self, app):
+        self.app = app
+        values = app.renderer.uniform_values
+        values.strict = False                # a bad value is a notice, never a closed window
+        values.notice = self._notice
+        app.renderer.on_new_program = self.on_new_program
+        self.started = time.perf_counter()
+        self.mouse = (0.0, 0.0)              # u_mouse: the last drag position, view pixels from the top left
+        self.declared: dict = {}             # of the program drawn last
+        self.program = None                  # that program
+        self._stash: dict = {}               # name -> (type, value) of values whose declaration went away
+        self.notes: list[str] = []           # what a custom folder turns off, and why (the panel's)
+        self.short_note: str | None = None   # the same, in a few words (the status bar's)
+        self.custom = False                  # the program drawn reads an edited file (the error view says so)
+        self.reloaded_at: float | None = None   # perf_counter of the last reload that swapped a program
+        self.control_latency_s: float | None = None   # that reload -> the frame showing its new controls
+        self._seen_reload: float | None = None
+        self._printed: set[str] = set()
+        self._shape = None
+
+    def _notice(self, text: str) -> None:
+        print(text, file=self.app.log)
+        self.app.message(text)
+
+    @property
+    def own_folder(self) -> bool:
+        """The viewer draws with a --shader-dir (not the shipped folder)."""
+        from .. import resources
+
+        return os.path.realpath(self.app.renderer.programs.shader_dir) != os.path.realpath(resources.shader_dir())
+
+    @property
+    def animating(self) -> bool:
+        """The program reads u_time: the view redraws on its own."""
+        return "u_time" in self.declared
+
+    def wants_frame(self) -> bool:
+        return self.animating and time.perf_counter() - self.app.last_draw_at >= FRAME_INTERVAL_S
+
+    def key(self) -> tuple:
+        """The built-ins now, as far as they change the picture (a part of the App's render
+        signature, taken once a frame before the view is drawn)."""
+        self.before_frame()
+        b = self.app.renderer.uniform_values.builtins
+        return (b["u_time"] if self.animating else None, b["u_frame"] if "u_frame" in self.declared else None,
+                b["u_mouse"] if "u_mouse" in self.declared else None)
+
+    def before_frame(self) -> None:
+        app = self.app
+        history = app.reloader.history
+        if history and history[-1].swapped and history[-1].at != self._seen_reload:
+            self._seen_reload = self.reloaded_at = history[-1].at
+        if app.drag is not None:
+            self.mouse = tuple(float(x) for x in app.to_pixels(*app.cursor))
+        app.renderer.uniform_values.builtins.update(
+            u_time=time.perf_counter() - self.started, u_frame=app.frames, u_mouse=self.mouse)
+
+    def refresh(self) -> "Playground":
+        """Before the panel is laid out: a program compiled by this frame's reload is taken up
+        now (its controls in this frame, not the next), though it is first drawn after."""
+        app = self.app
+        program = app.renderer.programs.cached(app.features())
+        if program is not None and program is not self.program:
+            app.renderer.declared_uniforms = app.renderer.programs.user_uniforms(program)
+            self.on_new_program(program)
+        return self
+
+    def on_new_program(self, program) -> None:
+        """A draw with another program than the last (a reload, another variant): carry the
+        values over and say what it turns off."""
+        app = self.app
+        self.program = program
+        before, self.declared = self.declared, app.renderer.programs.user_uniforms(program)
+        declared = self.declared
+        if self.reloaded_at is not None:
+            self.control_latency_s = time.perf_counter() - self.reloaded_at
+            self.reloaded_at = None
+        uniforms = app.scene.uniforms
+        for name, old in before.items():  # only what the previous program declared: a file's others stay
+            if name in uniforms and (name not in declared or declared[name].type != old.type):
+                self._stash[name] = (old.type, uniforms.pop(name))
+        for name, decl in declared.items():
+            kept = self._stash.get(name)
+            if kept is not None and kept[0] == decl.type and name not in uniforms:
+                uniforms[name] = self._stash.pop(name)[1]
+        self.custom = bool(app.renderer.programs.changed_in(None, program=program))
+        paths = disabled_paths(app.renderer, program)
+        self.notes = [f"{what} off: {why}" for what, _, why in paths]
+        self.short_note = "; ".join(f"{what} off ({brief})" for what, brief, _ in paths) or None
+        for note in self.notes:
+            if note not in self._printed:
+                self._printed.add(note)
+                print(f"note: {note}", file=app.log)
+        shape = (tuple((n, d.type, d.hints) for n, d in declared.items()), tuple(self.notes))
+        if shape != self._shape:  # another variant of the same files (split view, prewarming) changes nothing
+            self._shape = shape
+            app._dirty = True  # the panel shows the new controls on the next frame
+
+    def set_value(self, name: str, value) -> bool:
+        """A control's new value (as a scene file writes it) into the scene."""
+        decl = self.declared.get(name)
+        if decl is None:
+            return False
+        try:
+            gl_value(decl, value)
+        except ValueError as exc:
+            self.app.message(f"{name} {exc}", "error")
+            return False
+        self.app.scene.uniforms[name] = value
+        self.app._dirty = True
+        return True
+
+    def value(self, name: str):
+        """The value the shader gets now (the scene's, else the built-in's, else the default)."""
+        from ..renderer.user_uniforms import as_written
+
+        decl = self.declared[name]
+        if name in self.app.scene.uniforms:
+            return self.app.scene.uniforms[name]
+        builtins = self.app.renderer.uniform_values.builtins
+        if name in builtins:
+            return builtins[name]
+        if name == "u_resolution":
+            return [float(x) for x in self.app.view_size]
+        return as_written(decl, decl.default)
+
+    def shader_files(self) -> list[str]:
+        """The files of the program drawn last (the editor pane offers them), user's first."""
+        app = self.app
+        sources = app.renderer.programs.program_sources(self.program)
+        if not sources:
+            return []
+        files = list(dict.fromkeys(f for source in sources for f in source.files))
+        own = os.path.realpath(app.renderer.programs.shader_dir)
+        return sorted(files, key=lambda f: (os.path.dirname(os.path.realpath(f)) != own, f))
