@@ -326,3 +326,24 @@ def test_an_in_memory_mesh_saves_as_a_ply_beside_the_scene(tmp_path):
     two = as_scene(trimesh.Scene([sphere, trimesh.creation.box()]))       # two parts: refused, one line
     with pytest.raises(viewer.ViewerError, match="has 2 materials, a PLY holds one"):
         with_meshes_as_files(two, target)
+
+
+def test_an_in_memory_mesh_never_overwrites_a_ply_of_the_users(tmp_path):
+    """SCENE.ply of the user's own stays as it was: the mesh goes to SCENE-2.ply; a re-save
+    replaces the viewer's own file (its header's comment says whose it is)."""
+    import trimesh
+
+    from viewer.inputs import as_scene
+    from viewer.io.mesh_export import with_meshes_as_files, write_files
+
+    theirs = tmp_path / "mine.ply"
+    trimesh.creation.box().export(theirs)
+    before = theirs.read_bytes()
+    scene = as_scene(trimesh.creation.icosphere(1))
+    target = str(tmp_path / "mine.toml")
+    saved, files = with_meshes_as_files(scene, target)
+    assert [os.path.basename(p) for p, _ in files] == ["mine-2.ply"] and saved.objects[0].mesh == "mine-2.ply"
+    write_files(files)
+    assert theirs.read_bytes() == before
+    again, files = with_meshes_as_files(scene, target)          # the viewer's own file: replaced
+    assert [os.path.basename(p) for p, _ in files] == ["mine-2.ply"]

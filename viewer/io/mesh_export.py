@@ -26,6 +26,10 @@ from .textures import srgb_to_linear
 _SRGB_CODES = srgb_to_linear(np.arange(256) / 255.0)   # what the PLY reader decodes 8-bit colours to
 
 
+# The comment in the header of every PLY this module writes: how a re-save knows its own file.
+OWN_COMMENT = "written by the Phong viewer (a mesh saved from memory)"
+
+
 def in_memory(obj) -> bool:
     """Whether ``obj``'s mesh exists only in memory (no file names it)."""
     return obj.rebuild is not None or (obj.mesh.startswith("<") and obj.mesh.endswith(">"))
@@ -47,7 +51,7 @@ def ply_bytes(positions, faces, colours=None) -> bytes:
     if colours is not None:
         colour_type = "uchar" if colours.dtype == np.uint8 else "double"
         fields += [(c, "u1" if colour_type == "uchar" else "<f8") for c in ("red", "green", "blue")]
-    header = ["ply", "format binary_little_endian 1.0", "comment written by the Phong viewer (a mesh saved from memory)",
+    header = ["ply", "format binary_little_endian 1.0", f"comment {OWN_COMMENT}",
               f"element vertex {len(positions)}", "property double x", "property double y", "property double z"]
     if colour_type:
         header += [f"property {colour_type} {c}" for c in ("red", "green", "blue")]
@@ -121,13 +125,30 @@ def with_meshes_as_files(scene: Scene, toml_path: str) -> tuple[Scene, list[tupl
     for a mesh a PLY cannot hold."""
     stem = os.path.splitext(os.path.abspath(toml_path))[0]
     objects, files = list(scene.objects), []
+    number = 1
     for k, obj in enumerate(objects):
         if not in_memory(obj) or obj.geometry is None:
             continue
-        ply_path = stem + (f"-{len(files) + 1}" if files else "") + ".ply"
+        # a PLY of the user's own by that name is never overwritten: the next free name is taken
+        while not _free_for_us(ply_path := stem + (f"-{number}" if number > 1 else "") + ".ply"):
+            number += 1
+        number += 1
         objects[k], data = _exported_object(obj, ply_path, os.path.basename(ply_path), toml_path)
         files.append((ply_path, data))
     return (replace(scene, objects=objects) if files else scene), files
+
+
+def _free_for_us(path: str) -> bool:
+    """Whether a mesh saved from memory may be written at ``path``: no file there, or a PLY this
+    module wrote (its header's comment says so; a re-save replaces its own file)."""
+    if not os.path.exists(path):
+        return True
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(512)
+    except OSError:
+        return False
+    return head.startswith(b"ply") and OWN_COMMENT.encode() in head.split(b"end_header")[0]
 
 
 def write_files(files: list[tuple[str, bytes]]) -> list[str]:
