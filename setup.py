@@ -38,9 +38,11 @@ class OptionalBuildExt(build_ext):
         try:
             super().build_extension(ext)
         except Exception as error:  # CompileError, LinkError, an absent compiler (ExecError, OSError)
-            self.warn(f"viewer.mesh._mesh_kernels was not compiled ({type(error).__name__}: {error}); the viewer "
-                      "uses its NumPy passes, the same results, slower on big meshes. Set "
-                      f"{BUILD_VARIABLE}=1 to make this an error.")
+            self.warn(
+                f"viewer.mesh._mesh_kernels was not compiled ({type(error).__name__}: {error}); the viewer "
+                "uses its NumPy passes, the same results, slower on big meshes. Set "
+                f"{BUILD_VARIABLE}=1 to make this an error."
+            )
 
     def run(self):
         if os.environ.get(BUILD_VARIABLE) == "0":
@@ -50,13 +52,18 @@ class OptionalBuildExt(build_ext):
 
 
 setup(
-    ext_modules=[Extension(
-        "viewer.mesh._mesh_kernels",
-        [f"viewer/mesh/_mesh_kernels/{name}.c" for name in ("module", "normals", "closed", "order", "obj", "coverage")],
-        depends=["viewer/mesh/_mesh_kernels/kernels.h"],
-        define_macros=[("Py_LIMITED_API", LIMITED_API)],
-        py_limited_api=True,
-    )],
+    ext_modules=[
+        Extension(
+            "viewer.mesh._mesh_kernels",
+            [
+                f"viewer/mesh/_mesh_kernels/{name}.c"
+                for name in ("module", "normals", "closed", "order", "obj", "coverage")
+            ],
+            depends=["viewer/mesh/_mesh_kernels/kernels.h"],
+            define_macros=[("Py_LIMITED_API", LIMITED_API)],
+            py_limited_api=True,
+        )
+    ],
     cmdclass={"build_ext": OptionalBuildExt},
     options={"bdist_wheel": {"py_limited_api": "cp311"}},
 )

@@ -20,7 +20,7 @@ normal = np.cross(tangent, [0.0, 0.0, 1.0])
 normal /= np.linalg.norm(normal, axis=1, keepdims=True)
 binormal = np.cross(tangent, normal)
 a = np.linspace(0, 2 * math.pi, SIDES, endpoint=False)
-v = (c[:, None] + RADIUS * (np.cos(a)[None, :, None] * normal[:, None] + np.sin(a)[None, :, None] * binormal[:, None]))
+v = c[:, None] + RADIUS * (np.cos(a)[None, :, None] * normal[:, None] + np.sin(a)[None, :, None] * binormal[:, None])
 v = v.reshape(-1, 3)
 i, j = np.meshgrid(np.arange(RINGS), np.arange(SIDES), indexing="ij")
 p00 = i * SIDES + j

@@ -9,13 +9,26 @@ from viewer.io.images import write_png
 from viewer.tonemap import display_pixels
 
 ROOT = os.path.join(os.path.dirname(__file__), "..")
-NAMES = ["diffuse_only", "diffuse_specular", "phong", "blinn", "coloured_lights", "many_lights",
-         "attenuation_physical", "attenuation_plausible", "eye_attenuation", "gouraud", "default"]
+NAMES = [
+    "diffuse_only",
+    "diffuse_specular",
+    "phong",
+    "blinn",
+    "coloured_lights",
+    "many_lights",
+    "attenuation_physical",
+    "attenuation_plausible",
+    "eye_attenuation",
+    "gouraud",
+    "default",
+]
 TILE = (256, 192)
 
 with viewer.HeadlessRenderer() as renderer:
-    write_png(os.path.join(ROOT, "docs/images/default.png"), renderer.render(viewer.load_scene(
-        os.path.join(ROOT, "assets/scenes/default.toml"))))
+    write_png(
+        os.path.join(ROOT, "docs/images/default.png"),
+        renderer.render(viewer.load_scene(os.path.join(ROOT, "assets/scenes/default.toml"))),
+    )
     columns = 4
     rows = -(-len(NAMES) // columns)
     canvas = Image.new("RGB", (TILE[0] * columns, TILE[1] * rows))

@@ -26,9 +26,18 @@ def viewer(*args):
     return time.perf_counter() - start
 
 
-seconds = viewer("sweep", SCENE, "--vary", "objects[0].material.shininess=4,16,64,256",
-                 "--vary", "objects[0].material.ks=0.2,0.5,1.0", "-o", os.path.join(IMAGES, "sweep.png"),
-                 "--size", "200x150")
+seconds = viewer(
+    "sweep",
+    SCENE,
+    "--vary",
+    "objects[0].material.shininess=4,16,64,256",
+    "--vary",
+    "objects[0].material.ks=0.2,0.5,1.0",
+    "-o",
+    os.path.join(IMAGES, "sweep.png"),
+    "--size",
+    "200x150",
+)
 print(f"sweep 4x3 cells of 200x150: {seconds:.2f} s (whole process)")
 
 with tempfile.TemporaryDirectory() as scratch:
@@ -41,6 +50,7 @@ with tempfile.TemporaryDirectory() as scratch:
         tiles.append(np.asarray(tile))
     Image.fromarray(np.concatenate(tiles, axis=1)).save(os.path.join(IMAGES, "terms.png"))
     for frames in (36,):
-        seconds = viewer("render", SCENE, "--turntable", str(frames), "-o", os.path.join(scratch, "spin.gif"),
-                         "--size", "320x240")
+        seconds = viewer(
+            "render", SCENE, "--turntable", str(frames), "-o", os.path.join(scratch, "spin.gif"), "--size", "320x240"
+        )
         print(f"turntable {frames} frames of 320x240 to GIF: {seconds:.2f} s (whole process)")

@@ -37,8 +37,22 @@ def plinth(y=-0.55, half=1.7, height=0.15):
     """A flat box under the torus, without UVs (its material has no maps)."""
     x = np.array([-half, half])
     corners = np.array([[cx, cy, cz] for cx in x for cy in (y - height, y) for cz in x])
-    faces = np.array([(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
-                      (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)])
+    faces = np.array(
+        [
+            (0, 1, 3),
+            (0, 3, 2),
+            (4, 6, 7),
+            (4, 7, 5),
+            (0, 4, 5),
+            (0, 5, 1),
+            (2, 3, 7),
+            (2, 7, 6),
+            (0, 2, 6),
+            (0, 6, 4),
+            (1, 5, 7),
+            (1, 7, 3),
+        ]
+    )
     return corners, faces
 
 
@@ -115,7 +129,7 @@ def globe_texture(width=256, height=128):
     image[land] = (70, 120, 50)
     image[land & (field > 0.7)] = (130, 110, 70)
     image[np.abs(la) > 1.25] = (235, 240, 245)
-    return Image.fromarray(image[::-1].astype(np.uint8))   # row 0 the north pole (glTF: v down)
+    return Image.fromarray(image[::-1].astype(np.uint8))  # row 0 the north pole (glTF: v down)
 
 
 def write_glb(path):
@@ -138,19 +152,30 @@ def write_glb(path):
     a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
     faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
     corners = p[faces]
-    faces = faces[np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1) > 1e-12]
+    faces = faces[
+        np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1) > 1e-12
+    ]
     sphere = trimesh.Trimesh(p, faces, process=False)
-    sphere.visual = TextureVisuals(uv=uv, material=PBRMaterial(
-        name="globe", baseColorTexture=globe_texture(), baseColorFactor=[255, 255, 255, 255],
-        metallicFactor=0.0, roughnessFactor=0.45))
+    sphere.visual = TextureVisuals(
+        uv=uv,
+        material=PBRMaterial(
+            name="globe",
+            baseColorTexture=globe_texture(),
+            baseColorFactor=[255, 255, 255, 255],
+            metallicFactor=0.0,
+            roughnessFactor=0.45,
+        ),
+    )
     stand = trimesh.creation.cylinder(radius=0.45, height=0.25, sections=48)
-    stand.visual = TextureVisuals(material=PBRMaterial(
-        name="brass", baseColorFactor=[230, 180, 80, 255], metallicFactor=1.0, roughnessFactor=0.5))
+    stand.visual = TextureVisuals(
+        material=PBRMaterial(name="brass", baseColorFactor=[230, 180, 80, 255], metallicFactor=1.0, roughnessFactor=0.5)
+    )
     scene = trimesh.Scene()
     tilt = trimesh.transformations.rotation_matrix(math.radians(23.4), [0, 0, 1])
     scene.add_geometry(sphere, node_name="globe", geom_name="globe", transform=tilt)
-    lift = trimesh.transformations.translation_matrix([0.0, -1.15, 0.0]) @ \
-        trimesh.transformations.rotation_matrix(math.radians(90), [1, 0, 0])
+    lift = trimesh.transformations.translation_matrix([0.0, -1.15, 0.0]) @ trimesh.transformations.rotation_matrix(
+        math.radians(90), [1, 0, 0]
+    )
     scene.add_geometry(stand, node_name="stand", geom_name="stand", transform=lift)
     with open(path, "wb") as fh:
         fh.write(scene.export(file_type="glb"))
@@ -160,8 +185,11 @@ def main():
     os.makedirs(ROOT, exist_ok=True)
     positions, uvs, faces = torus()
     base, base_faces = plinth()
-    write_obj(os.path.join(ROOT, "brick_torus.obj"),
-              [("bricks", positions, uvs, faces), ("plinth", base, None, base_faces)], "brick_torus.mtl")
+    write_obj(
+        os.path.join(ROOT, "brick_torus.obj"),
+        [("bricks", positions, uvs, faces), ("plinth", base, None, base_faces)],
+        "brick_torus.mtl",
+    )
     with open(os.path.join(ROOT, "brick_torus.mtl"), "w") as fh:
         fh.write(MTL)
     for image, name in zip(brick_maps(), ("brick_kd.png", "brick_ks.png", "brick_ns.png")):

@@ -7,6 +7,7 @@ docs/speed.md, "Big meshes", quotes a run; the software policy's covering_min_de
 Per torus: a still camera (the filtered list made once, then reused) and a moving one (the eye
 moved 1 mm a frame: the pass every frame), 5 rounds of 5 frames each way, render + readback.
 """
+
 import copy
 import os
 import sys
@@ -35,10 +36,15 @@ def main() -> None:
             positions, faces = torus_arrays(rings, sides)
             name = f"torus_{len(faces)}.ply"
             write_binary_ply(os.path.join(scratch, name), positions, faces)
-            scene = viewer.scene_from_dict({
-                "render": {"size": list(size)}, "camera": {"eye": [0.0, 1.6, 3.2]},
-                "lights": [{"type": "point", "position": [2.0, 3.0, 3.0]}], "objects": [{"mesh": name}]},
-                base_dir=scratch)
+            scene = viewer.scene_from_dict(
+                {
+                    "render": {"size": list(size)},
+                    "camera": {"eye": [0.0, 1.6, 3.2]},
+                    "lights": [{"type": "point", "position": [2.0, 3.0, 3.0]}],
+                    "objects": [{"mesh": name}],
+                },
+                base_dir=scratch,
+            )
             image = np.empty((size[1], size[0], 4), np.float32)
             headless.render(scene, out=image)  # the analyses and uploads
             camera, times = copy.deepcopy(scene.camera), {}
@@ -56,10 +62,12 @@ def main() -> None:
                         times.setdefault((filtered, moving), []).append(sorted(frames)[2])
             ms = {key: 1e3 * float(np.median(value)) for key, value in times.items()}
             kept = headless.renderer.gpu_mesh(scene.objects[0].geometry).covering.count / (3 * len(faces))
-            print(f"{len(faces):>9,} faces, {len(faces) / (size[0] * size[1]):5.2f} a pixel, {kept:4.0%} kept: "
-                  f"still {ms[False, False]:6.1f} -> {ms[True, False]:6.1f} ({ms[False, False] / ms[True, False]:.2f}x), "
-                  f"moving {ms[False, True]:6.1f} -> {ms[True, True]:6.1f} ({ms[False, True] / ms[True, True]:.2f}x)",
-                  flush=True)
+            print(
+                f"{len(faces):>9,} faces, {len(faces) / (size[0] * size[1]):5.2f} a pixel, {kept:4.0%} kept: "
+                f"still {ms[False, False]:6.1f} -> {ms[True, False]:6.1f} ({ms[False, False] / ms[True, False]:.2f}x), "
+                f"moving {ms[False, True]:6.1f} -> {ms[True, True]:6.1f} ({ms[False, True] / ms[True, True]:.2f}x)",
+                flush=True,
+            )
             headless.renderer.forget_meshes()
             os.remove(os.path.join(scratch, name))
 

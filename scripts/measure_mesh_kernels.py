@@ -73,7 +73,8 @@ def main() -> None:
     parser.add_argument("--size", default="512x512")
     args = parser.parse_args()
     size = tuple(int(x) for x in args.size.split("x"))
-    from viewer.mesh import _mesh_kernels, kernels_numpy as mesh_kernels_numpy
+    from viewer.mesh import _mesh_kernels
+    from viewer.mesh import kernels_numpy as mesh_kernels_numpy
 
     backends = {"c": _mesh_kernels, "numpy": mesh_kernels_numpy}
     with tempfile.TemporaryDirectory() as tmp:
@@ -89,12 +90,18 @@ def main() -> None:
                 for name in backends:
                     env = {**os.environ, "VIEWER_KERNELS": name}
                     start = time.perf_counter()
-                    subprocess.run([sys.executable, "-m", "viewer", "render", scene, "-o",
-                                    os.path.join(tmp, f"{name}.png")], check=True, env=env, cwd=tmp,
-                                   stderr=subprocess.DEVNULL)
+                    subprocess.run(
+                        [sys.executable, "-m", "viewer", "render", scene, "-o", os.path.join(tmp, f"{name}.png")],
+                        check=True,
+                        env=env,
+                        cwd=tmp,
+                        stderr=subprocess.DEVNULL,
+                    )
                     renders[name].append(time.perf_counter() - start)
-            passes = {name: [_passes(kernels, positions, faces, size) for _ in range(args.runs)]
-                      for name, kernels in backends.items()}
+            passes = {
+                name: [_passes(kernels, positions, faces, size) for _ in range(args.runs)]
+                for name, kernels in backends.items()
+            }
             print(f"{len(faces)} faces, {len(positions)} vertices, {size[0]}x{size[1]}, median of {args.runs}:")
             c, n = statistics.median(renders["c"]), statistics.median(renders["numpy"])
             print(f"  render (one-shot process)  c {c:7.3f} s   numpy {n:7.3f} s   x{n / c:5.2f}")

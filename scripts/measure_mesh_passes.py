@@ -3,6 +3,7 @@ docs/speed.md, "Big meshes", compares a checkout from before the C passes with t
 
     python scripts/measure_mesh_passes.py CHECKOUT MESH.ply
 """
+
 import sys
 import time
 
@@ -37,7 +38,10 @@ if hasattr(ma, "vertex_normals"):
 else:
     out["closed"] = best(lambda: ma.encloses_volume(m.positions - m.center, m.indices, m.weld))
 out["coherent order"] = best(lambda: ma.coherent_order(m.positions, m.indices))
-out["bounds"] = best(lambda: (m.positions.min(axis=0), m.positions.max(axis=0)) if not hasattr(ma, "bounds") else ma.bounds(m.positions))
+out["bounds"] = best(
+    lambda: (m.positions.min(axis=0), m.positions.max(axis=0)) if not hasattr(ma, "bounds") else ma.bounds(m.positions)
+)
 from viewer.renderer import gpu_mesh  # noqa: E402
+
 out["vertex rows"] = best(lambda: gpu_mesh._interleaved(m, m.center))
 print(sys.argv[1], {k: round(v, 3) for k, v in out.items()})

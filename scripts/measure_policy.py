@@ -32,7 +32,6 @@ import sys
 import time
 from dataclasses import asdict, replace
 
-
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.context import describe_renderer
 from viewer.features import derive_features
@@ -62,8 +61,12 @@ def torus(faces: int):
 
 
 def scene_of(mesh, size) -> Scene:
-    return Scene(objects=[SceneObject(mesh=mesh.name, geometry=mesh)], render=RenderSettings(size=tuple(size)),
-                 camera=Camera(eye=EYE), lights=[Light(type="point", position=(2.0, 3.0, 3.0))])
+    return Scene(
+        objects=[SceneObject(mesh=mesh.name, geometry=mesh)],
+        render=RenderSettings(size=tuple(size)),
+        camera=Camera(eye=EYE),
+        lights=[Light(type="point", position=(2.0, 3.0, 3.0))],
+    )
 
 
 class Timing:
@@ -114,12 +117,19 @@ def measure_uploads(ctx, mesh, budget_ms: float) -> dict:
             gpu.upload(mib << 20)
             ctx.finish()
             times.append((time.perf_counter() - start) * 1e3)
-        rows[mib] = {"steps": len(times), "median_step_ms": statistics.median(times), "total_ms": sum(times),
-                     "mb_per_s": total / 1e3 / sum(times) if sum(times) > 0 else None}
+        rows[mib] = {
+            "steps": len(times),
+            "median_step_ms": statistics.median(times),
+            "total_ms": sum(times),
+            "mb_per_s": total / 1e3 / sum(times) if sum(times) > 0 else None,
+        }
         gpu.release()
     fitting = [mib for mib, row in rows.items() if row["median_step_ms"] <= budget_ms / 2]
-    return {"total_bytes": total, "by_step_mib": rows,
-            "largest_step_within_half_a_frame_mib": max(fitting) if fitting else min(UPLOAD_STEPS_MIB)}
+    return {
+        "total_bytes": total,
+        "by_step_mib": rows,
+        "largest_step_within_half_a_frame_mib": max(fitting) if fitting else min(UPLOAD_STEPS_MIB),
+    }
 
 
 def measure(faces: int, size, frames: int, stand_ins: bool) -> dict:
@@ -147,9 +157,13 @@ def measure(faces: int, size, frames: int, stand_ins: bool) -> dict:
         moving = timing.medians(frames, cameras)
         covering = headless.renderer.gpu_mesh(mesh).covering
         applies = covering is not None
-        result["filter"] = {"applies": applies, "still": still, "moving": moving,
-                            "pass_ms": covering.last_pass_s * 1e3 if applies else None,
-                            "kept": covering.count / mesh.indices.size if applies else None}
+        result["filter"] = {
+            "applies": applies,
+            "still": still,
+            "moving": moving,
+            "pass_ms": covering.last_pass_s * 1e3 if applies else None,
+            "kept": covering.count / mesh.indices.size if applies else None,
+        }
         # the coherent order (what the software policy sorts a big mesh into in the viewer)
         start = time.perf_counter()
         headless.renderer.use_policy(replace(own, reorder_meshes=True))
@@ -159,8 +173,11 @@ def measure(faces: int, size, frames: int, stand_ins: bool) -> dict:
         timing.draw()
         ordered = timing.medians(frames)
         saved = result["exact"]["gpu_ms"] - ordered["gpu_ms"]
-        result["coherent_order"] = {"sort_and_upload_s": sort_s, **ordered,
-                                    "frames_to_repay": sort_s * 1e3 / saved if saved > 0 else None}
+        result["coherent_order"] = {
+            "sort_and_upload_s": sort_s,
+            **ordered,
+            "frames_to_repay": sort_s * 1e3 / saved if saved > 0 else None,
+        }
         headless.renderer.forget_meshes()
         # the hardware policy's own trial (viewer/renderer/trials.py) on this GL: what it switches on
         with HeadlessRenderer(ctx=headless.ctx, policy=HARDWARE) as trying:
@@ -190,23 +207,31 @@ def measure(faces: int, size, frames: int, stand_ins: bool) -> dict:
 
 
 def table(results: dict) -> list[str]:
-    lines = ["| faces | first exact draw GPU / wall ms | exact GPU / wall ms | filtered still / moving wall ms "
-             "(pass ms) | stand-in GPU ms (make s) | sort s (repays in frames) | upload step ms at "
-             + " / ".join(f"{m}" for m in UPLOAD_STEPS_MIB) + " MiB (mesh MB) | decisions |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| faces | first exact draw GPU / wall ms | exact GPU / wall ms | filtered still / moving wall ms "
+        "(pass ms) | stand-in GPU ms (make s) | sort s (repays in frames) | upload step ms at "
+        + " / ".join(f"{m}" for m in UPLOAD_STEPS_MIB)
+        + " MiB (mesh MB) | decisions |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in results["meshes"]:
         e, f, c, d = r["exact"], r["filter"], r["coherent_order"], r["decisions"]
         s = r.get("stand_in")
         steps = " / ".join(f"{r['uploads']['by_step_mib'][m]['median_step_ms']:.1f}" for m in UPLOAD_STEPS_MIB)
-        filt = (f"{f['still']['wall_ms']:.1f} / {f['moving']['wall_ms']:.1f} ({f['pass_ms']:.1f})"
-                if f["applies"] else "not filtered at this size")
+        filt = (
+            f"{f['still']['wall_ms']:.1f} / {f['moving']['wall_ms']:.1f} ({f['pass_ms']:.1f})"
+            if f["applies"]
+            else "not filtered at this size"
+        )
         repay = f"{c['frames_to_repay']:.0f}" if c["frames_to_repay"] else "never"
         decided = ", ".join(f"{k}={v:.0f}" if isinstance(v, float) else f"{k}={v}" for k, v in d.items())
-        lines.append(f"| {r['faces']:,} | {e['first_gpu_ms']:.1f} / {e['first_wall_ms']:.1f} | "
-                     f"{e['gpu_ms']:.2f} / {e['wall_ms']:.1f} | {filt} | "
-                     + (f"{s['gpu_ms']:.2f} ({s['simplify_s']:.1f})" if s else "-")
-                     + f" | {c['sort_and_upload_s']:.2f} ({repay}) | {steps} ({r['uploads']['total_bytes'] / 1e6:.0f}) "
-                     f"| {decided} |")
+        lines.append(
+            f"| {r['faces']:,} | {e['first_gpu_ms']:.1f} / {e['first_wall_ms']:.1f} | "
+            f"{e['gpu_ms']:.2f} / {e['wall_ms']:.1f} | {filt} | "
+            + (f"{s['gpu_ms']:.2f} ({s['simplify_s']:.1f})" if s else "-")
+            + f" | {c['sort_and_upload_s']:.2f} ({repay}) | {steps} ({r['uploads']['total_bytes'] / 1e6:.0f}) "
+            f"| {decided} |"
+        )
     return lines
 
 
@@ -221,11 +246,15 @@ def main(argv=None) -> int:
     size = tuple(int(v) for v in args.size.lower().split("x"))
     with HeadlessRenderer() as probe:
         chosen = choose_policy(probe.ctx)
-        results = {"renderer": describe_renderer(probe.ctx), "policy": chosen.name,
-                   "frame_budget_ms": chosen.frame_budget_ms, "size": list(size),
-                   "machine": {"cores": os.cpu_count(), "load_average": os.getloadavg()[0]},
-                   "policy_fields": {k: v for k, v in asdict(chosen).items() if not isinstance(v, tuple)},
-                   "meshes": []}
+        results = {
+            "renderer": describe_renderer(probe.ctx),
+            "policy": chosen.name,
+            "frame_budget_ms": chosen.frame_budget_ms,
+            "size": list(size),
+            "machine": {"cores": os.cpu_count(), "load_average": os.getloadavg()[0]},
+            "policy_fields": {k: v for k, v in asdict(chosen).items() if not isinstance(v, tuple)},
+            "meshes": [],
+        }
     for text in args.faces.split(","):
         print(f"measure_policy: {text} faces ...", file=sys.stderr, flush=True)
         results["meshes"].append(measure(face_count(text), size, args.frames, not args.no_stand_ins))
@@ -233,8 +262,10 @@ def main(argv=None) -> int:
     with open(tmp, "w") as fh:
         json.dump(results, fh, indent=1, default=float)
     os.replace(tmp, args.out)
-    print(f"renderer: {results['renderer']}; policy chosen: {results['policy']}; frame {size[0]}x{size[1]}, "
-          f"budget {results['frame_budget_ms']:.1f} ms")
+    print(
+        f"renderer: {results['renderer']}; policy chosen: {results['policy']}; frame {size[0]}x{size[1]}, "
+        f"budget {results['frame_budget_ms']:.1f} ms"
+    )
     print("\n".join(table(results)))
     return 0
 

@@ -41,9 +41,11 @@ def main() -> None:
         for _ in range(1000):
             history.record(scene)
         unchanged = (time.perf_counter() - start) / 1000
-        print(f"{name}: {len(scene.lights)} lights; save median {statistics.median(times) * 1e3:.1f} ms; "
-              f"an undo step {step * 1e3:.2f} ms, {grown / 200 / 1024:.1f} KiB; "
-              f"the per-frame check with nothing changed {unchanged * 1e6:.0f} us")
+        print(
+            f"{name}: {len(scene.lights)} lights; save median {statistics.median(times) * 1e3:.1f} ms; "
+            f"an undo step {step * 1e3:.2f} ms, {grown / 200 / 1024:.1f} KiB; "
+            f"the per-frame check with nothing changed {unchanged * 1e6:.0f} us"
+        )
 
 
 if __name__ == "__main__":

@@ -44,8 +44,10 @@ def child_private_mib() -> float:
                 if "Xvfb" in f.read():
                     continue
             with open(f"/proc/{pid}/smaps_rollup") as f:
-                total += sum(int(line.split()[1]) for line in f
-                             if line.startswith(("Private_Clean:", "Private_Dirty:"))) / 1024.0
+                total += (
+                    sum(int(line.split()[1]) for line in f if line.startswith(("Private_Clean:", "Private_Dirty:")))
+                    / 1024.0
+                )
         except OSError:
             pass
     return total
@@ -130,9 +132,12 @@ def main(path: str) -> None:
         faces = app.scene.objects[0].geometry.face_count
         app.release()
         window.close()
-    print(f"{os.path.basename(path)}: {faces:,} faces; VmHWM {status_mib('VmHWM'):.0f} MiB; phase peaks "
-          + ", ".join(f"{k} {v:.0f}" for k, v in peaks.items())
-          + f"; stand-in child private {child_peak[0]:.0f}; viewer + child {child_peak[1]:.0f}", flush=True)
+    print(
+        f"{os.path.basename(path)}: {faces:,} faces; VmHWM {status_mib('VmHWM'):.0f} MiB; phase peaks "
+        + ", ".join(f"{k} {v:.0f}" for k, v in peaks.items())
+        + f"; stand-in child private {child_peak[0]:.0f}; viewer + child {child_peak[1]:.0f}",
+        flush=True,
+    )
 
 
 if __name__ == "__main__":

@@ -54,11 +54,15 @@ def main() -> None:
             print(f"{os.path.basename(path):28s} {stored[-1] / 1024:7.1f} KiB ({plain[-1] / 1024:7.1f} KiB plain)")
     finally:
         renderer.release()
-    print(f"baseline per {size[0]}x{size[1]} frame: median {statistics.median(stored) / 1024:.0f} KiB, "
-          f"max {max(stored) / 1024:.0f} KiB (plain float32 .npz: {statistics.median(plain) / 1024:.0f} / "
-          f"{max(plain) / 1024:.0f} KiB)")
-    print(f"render median {statistics.median(renders) * 1e3:.1f} ms; load baseline + compare median "
-          f"{statistics.median(checks) * 1e3:.1f} ms")
+    print(
+        f"baseline per {size[0]}x{size[1]} frame: median {statistics.median(stored) / 1024:.0f} KiB, "
+        f"max {max(stored) / 1024:.0f} KiB (plain float32 .npz: {statistics.median(plain) / 1024:.0f} / "
+        f"{max(plain) / 1024:.0f} KiB)"
+    )
+    print(
+        f"render median {statistics.median(renders) * 1e3:.1f} ms; load baseline + compare median "
+        f"{statistics.median(checks) * 1e3:.1f} ms"
+    )
 
 
 if __name__ == "__main__":

@@ -35,8 +35,9 @@ class Session:
         from viewer.app.app import App
 
         self.close_app()
-        self.app = App(self.window, scene, scene_path=scene_path, shader_dir=shader_dir, log=log,
-                       with_panel=panel, policy=policy)
+        self.app = App(
+            self.window, scene, scene_path=scene_path, shader_dir=shader_dir, log=log, with_panel=panel, policy=policy
+        )
         self.window.attach(self.app)
         self.pump(frames)
         return self.app
@@ -191,11 +192,22 @@ def viewer_process(args, cwd):
     once its window is mapped (xdotool finds it); the process is killed if still running after."""
     with private_display() as display:
         env = dict(os.environ, DISPLAY=display)
-        process = subprocess.Popen([sys.executable, "-m", "viewer", *args], env=env, cwd=cwd,
-                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        process = subprocess.Popen(
+            [sys.executable, "-m", "viewer", *args],
+            env=env,
+            cwd=cwd,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         try:
-            found = subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", "Phong viewer"],
-                                   env=env, capture_output=True, text=True, timeout=60)
+            found = subprocess.run(
+                ["xdotool", "search", "--sync", "--onlyvisible", "--name", "Phong viewer"],
+                env=env,
+                capture_output=True,
+                text=True,
+                timeout=60,
+            )
             assert found.returncode == 0, found.stderr
             yield env, process
         finally:
@@ -222,13 +234,19 @@ def live_gl_objects() -> dict[str, int]:
         "program": (gl.glIsProgram, bound(gl.glCreateProgram, gl.glDeleteProgram)),
         "shader": (gl.glIsShader, bound(gl.glCreateProgram, gl.glDeleteProgram)),  # same namespace
         "buffer": (gl.glIsBuffer, bound(lambda: gl.glGenBuffers(1), lambda n: gl.glDeleteBuffers(1, [n]))),
-        "vertex array": (gl.glIsVertexArray,
-                         bound(lambda: gl.glGenVertexArrays(1), lambda n: gl.glDeleteVertexArrays(1, [n]))),
+        "vertex array": (
+            gl.glIsVertexArray,
+            bound(lambda: gl.glGenVertexArrays(1), lambda n: gl.glDeleteVertexArrays(1, [n])),
+        ),
         "texture": (gl.glIsTexture, bound(lambda: gl.glGenTextures(1), lambda n: gl.glDeleteTextures([n]))),
-        "framebuffer": (gl.glIsFramebuffer,
-                        bound(lambda: gl.glGenFramebuffers(1), lambda n: gl.glDeleteFramebuffers(1, [n]))),
-        "renderbuffer": (gl.glIsRenderbuffer,
-                         bound(lambda: gl.glGenRenderbuffers(1), lambda n: gl.glDeleteRenderbuffers(1, [n]))),
+        "framebuffer": (
+            gl.glIsFramebuffer,
+            bound(lambda: gl.glGenFramebuffers(1), lambda n: gl.glDeleteFramebuffers(1, [n])),
+        ),
+        "renderbuffer": (
+            gl.glIsRenderbuffer,
+            bound(lambda: gl.glGenRenderbuffers(1), lambda n: gl.glDeleteRenderbuffers(1, [n])),
+        ),
         "query": (gl.glIsQuery, bound(lambda: gl.glGenQueries(1), lambda n: gl.glDeleteQueries(1, [n]))),
     }
     return {kind: sum(1 for name in range(1, limit) if is_kind(name)) for kind, (is_kind, limit) in kinds.items()}

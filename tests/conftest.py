@@ -19,22 +19,33 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import worst_table  # noqa: E402  (tests/ is on the path from here on)
 
-
 # -- OpenGL drivers ------------------------------------------------------------------------------
 # These suites compare OpenGL with the reference (frames, hard cases, the GLSL twin): each of their
 # GL tests runs once per driver in --gl-drivers, default Mesa's llvmpipe (an LLVM JIT) and
 # softpipe (an interpreter: independent arithmetic, ~2x slower). Other GL tests use the first.
-DRIVER_SUITES = frozenset({"test_frames", "test_features", "test_render_paths", "test_lighting",
-                           "test_stability_frames", "test_stability_lighting"})
+DRIVER_SUITES = frozenset(
+    {
+        "test_frames",
+        "test_features",
+        "test_render_paths",
+        "test_lighting",
+        "test_stability_frames",
+        "test_stability_lighting",
+    }
+)
 DEFAULT_DRIVERS = "llvmpipe,softpipe"
 
 
 def pytest_addoption(parser):
-    parser.addoption("--gl-drivers", default=os.environ.get("VIEWER_TEST_GL_DRIVERS", DEFAULT_DRIVERS),
-                     help="comma-separated OpenGL drivers (viewer.context.DRIVERS) for the "
-                          f"GL-vs-reference suites; default {DEFAULT_DRIVERS}")
-    parser.addoption("--worst-errors-json", metavar="FILE",
-                     help="also write the worst errors per suite and driver to FILE (JSON)")
+    parser.addoption(
+        "--gl-drivers",
+        default=os.environ.get("VIEWER_TEST_GL_DRIVERS", DEFAULT_DRIVERS),
+        help="comma-separated OpenGL drivers (viewer.context.DRIVERS) for the "
+        f"GL-vs-reference suites; default {DEFAULT_DRIVERS}",
+    )
+    parser.addoption(
+        "--worst-errors-json", metavar="FILE", help="also write the worst errors per suite and driver to FILE (JSON)"
+    )
 
 
 def gl_drivers(config) -> list[str]:
@@ -55,7 +66,7 @@ def gl_driver(request):
     return getattr(request, "param", gl_drivers(request.config)[0])
 
 
-WORST_ERRORS = pytest.StashKey[dict]()   # {(suite, driver): {quantity: (worst error, where)}}
+WORST_ERRORS = pytest.StashKey[dict]()  # {(suite, driver): {quantity: (worst error, where)}}
 
 
 @pytest.fixture
@@ -76,12 +87,16 @@ def record_worst(request, gl_driver, worst_errors):
 def pytest_terminal_summary(terminalreporter, config):
     store = config.stash.get(WORST_ERRORS, {})
     if store:
-        terminalreporter.section("worst GL-vs-reference errors per suite and driver (relative as named; "
-                                 "stability_lighting: / max(1, |ref|), over the hypothesis examples)")
+        terminalreporter.section(
+            "worst GL-vs-reference errors per suite and driver (relative as named; "
+            "stability_lighting: / max(1, |ref|), over the hypothesis examples)"
+        )
         for line in worst_table.lines(store):
             terminalreporter.write_line(line)
     if config.getoption("--worst-errors-json"):
         worst_table.write_json(store, config.getoption("--worst-errors-json"))
+
+
 # -- end of OpenGL drivers -----------------------------------------------------------------------
 
 
@@ -90,13 +105,29 @@ def pytest_terminal_summary(terminalreporter, config):
 # real window (every test of a module that opens one through app_harness) and the slow ones: the
 # GL-vs-reference suites on their second driver (the first one runs in the loop), and the tests
 # below, each seconds long (a wheel built, a big mesh, a notebook or a study run in a process).
-SLOW_MODULES = frozenset({"test_packaging", "test_bigmesh", "test_bench_accuracy", "test_bench_peers",
-                          "test_bench_distance", "test_bench_specialise", "test_notebook", "test_sweep",
-                          "test_turntable", "test_exr", "test_drivers", "test_stepped_upload", "test_cli"})
-SLOW_TESTS = frozenset({
-    "test_reliability.py::test_two_million_face_mesh_loads_within_bounded_memory",
-    "test_features.py::test_every_variant_compiles_under_glslang_and_mesa[llvmpipe]",
-})
+SLOW_MODULES = frozenset(
+    {
+        "test_packaging",
+        "test_bigmesh",
+        "test_bench_accuracy",
+        "test_bench_peers",
+        "test_bench_distance",
+        "test_bench_specialise",
+        "test_notebook",
+        "test_sweep",
+        "test_turntable",
+        "test_exr",
+        "test_drivers",
+        "test_stepped_upload",
+        "test_cli",
+    }
+)
+SLOW_TESTS = frozenset(
+    {
+        "test_reliability.py::test_two_million_face_mesh_loads_within_bounded_memory",
+        "test_features.py::test_every_variant_compiles_under_glslang_and_mesa[llvmpipe]",
+    }
+)
 WINDOW_HELPERS = ("session", "private_display", "viewer_process")
 
 
@@ -108,8 +139,11 @@ def opens_a_window(module) -> bool:
 
 def is_slow(item) -> bool:
     driver = getattr(item, "callspec", None) and item.callspec.params.get("gl_driver")
-    return (item.module.__name__ in SLOW_MODULES or item.nodeid.rpartition("/")[2] in SLOW_TESTS
-            or (driver is not None and driver != gl_drivers(item.config)[0]))
+    return (
+        item.module.__name__ in SLOW_MODULES
+        or item.nodeid.rpartition("/")[2] in SLOW_TESTS
+        or (driver is not None and driver != gl_drivers(item.config)[0])
+    )
 
 
 def pytest_collection_modifyitems(config, items):
@@ -185,11 +219,13 @@ def tiny_scene():
     """A one-sphere scene built in code (fast), with one point light."""
     from viewer import scene_from_dict
 
-    return scene_from_dict({
-        "render": {"size": [64, 48]},
-        "lights": [{"type": "point", "position": [2.0, 2.0, 3.0]}],
-        "objects": [{"mesh": "builtin:sphere_coarse", "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5}}],
-    })
+    return scene_from_dict(
+        {
+            "render": {"size": [64, 48]},
+            "lights": [{"type": "point", "position": [2.0, 2.0, 3.0]}],
+            "objects": [{"mesh": "builtin:sphere_coarse", "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5}}],
+        }
+    )
 
 
 def assert_finite(image: np.ndarray, what: str = "image") -> None:
@@ -206,4 +242,4 @@ def mutated_bytes(raw: bytes, data, body: int, alphabet=None) -> bytes:
     for _ in range(data.draw(st.integers(1, 6))):
         at = data.draw(st.integers(body, len(raw) - 1))
         raw[at] = data.draw(st.sampled_from(alphabet) if alphabet else st.integers(0, 255))
-    return bytes(raw[:data.draw(st.integers(body, len(raw)))])
+    return bytes(raw[: data.draw(st.integers(body, len(raw)))])

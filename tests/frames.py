@@ -9,9 +9,17 @@ import numpy as np
 
 from viewer.reference import silhouette_mask
 from viewer.reference.compare import pixel_error
+
 # The frame tolerances live in the package: the viewer_snapshot plugin (viewer/api/snapshot.py) uses them too.
-from viewer.reference.tolerance import (ABSOLUTE_TOLERANCE, COVERAGE_MISMATCH_LIMIT,  # noqa: F401
-                                        SHININESS_TOLERANCE, TEXCOORD_ULPS, frame_tolerance, texture_tolerance)
+from viewer.reference.tolerance import (  # noqa: F401
+    ABSOLUTE_TOLERANCE,
+    COVERAGE_MISMATCH_LIMIT,
+    SHININESS_TOLERANCE,
+    TEXCOORD_ULPS,
+    frame_tolerance,
+    texture_tolerance,
+)
+
 
 @dataclass
 class Comparison:
@@ -32,25 +40,34 @@ def compare(gpu: np.ndarray, ref: np.ndarray, buffers: dict, tolerance: float) -
     interior = covered_gpu & covered_ref & ~silhouette
     error = np.where(interior, pixel_error(gpu, ref), 0.0)
     worst = np.unravel_index(np.argmax(error), error.shape)
-    return Comparison(float(error.max()), int(interior.sum()), tolerance, float(mismatch.mean()),
-                      int((mismatch & ~silhouette).sum()), tuple(int(i) for i in worst))
+    return Comparison(
+        float(error.max()),
+        int(interior.sum()),
+        tolerance,
+        float(mismatch.mean()),
+        int((mismatch & ~silhouette).sum()),
+        tuple(int(i) for i in worst),
+    )
 
 
 def assert_frames_agree(gpu, ref, buffers, tolerance, min_interior=100) -> Comparison:
     c = compare(gpu, ref, buffers, tolerance)
     assert np.isfinite(gpu).all() and np.isfinite(ref).all(), "non-finite pixels"
     assert c.interior_pixels >= min_interior, f"only {c.interior_pixels} interior pixels to compare"
-    assert c.coverage_mismatch_off_silhouette == 0, f"{c.coverage_mismatch_off_silhouette} coverage mismatches off silhouettes"
+    assert c.coverage_mismatch_off_silhouette == 0, (
+        f"{c.coverage_mismatch_off_silhouette} coverage mismatches off silhouettes"
+    )
     assert c.coverage_mismatch <= COVERAGE_MISMATCH_LIMIT, f"coverage mismatch {c.coverage_mismatch:.4%}"
     assert c.interior_max_error <= tolerance, (
         f"interior error {c.interior_max_error:.3g} > {tolerance:.3g} at pixel {c.worst_pixel}: "
-        f"gpu {gpu[c.worst_pixel]}, ref {ref[c.worst_pixel]}")
+        f"gpu {gpu[c.worst_pixel]}, ref {ref[c.worst_pixel]}"
+    )
     return c
 
 
 # -- hard cases: per-pixel conditioning --------------------------------------------------------
 
-FLOAT32_EPSILON = 2.0 ** -23        # spacing of float32 numbers at 1: positions carry ~|p| * this
+FLOAT32_EPSILON = 2.0**-23  # spacing of float32 numbers at 1: positions carry ~|p| * this
 # A light closer to a pixel's surface point than this many float32 position spacings
 # (|p| FLOAT32_EPSILON) sets its direction l and F_att from rounding noise alone (relative error
 # >= 1e-3): such pixels are checked for finiteness and bounds only.
@@ -137,7 +154,7 @@ def surface_samples(scene, size, shading: str = "fragment") -> Surface:
         idx = stage.indices[depth.triangle[pix]]
         bary = depth.bary[pix]
         p[pix] = np.einsum("nk,nkc->nc", bary, stage.position[idx])
-        sign = np.where(depth.front[pix], 1.0, -1.0)[:, None]      # two-sided lighting
+        sign = np.where(depth.front[pix], 1.0, -1.0)[:, None]  # two-sided lighting
         n[pix] = sign * np.einsum("nk,nkc->nc", bary, stage.normal[idx])
         magnitude = np.linalg.norm(stage.position[idx], axis=-1).max(axis=1)
         scale[pix], ulps[pix], terminator[pix] = conditioning(p[pix], n[pix], stage.lights, magnitude)
@@ -149,17 +166,23 @@ def surface_samples(scene, size, shading: str = "fragment") -> Surface:
                 ulps[pix] = np.minimum(ulps[pix], cu)
                 terminator[pix] = np.minimum(terminator[pix], ct)
     shape = (height, width)
-    return Surface(depth.object.reshape(shape) >= 0, p.reshape(shape + (3,)), n.reshape(shape + (3,)),
-                   scale.reshape(shape), ulps.reshape(shape), terminator.reshape(shape))
+    return Surface(
+        depth.object.reshape(shape) >= 0,
+        p.reshape(shape + (3,)),
+        n.reshape(shape + (3,)),
+        scale.reshape(shape),
+        ulps.reshape(shape),
+        terminator.reshape(shape),
+    )
 
 
 @dataclass
 class HardComparison:
-    worst_error: float              # relative to max(1, |L_ref|, radiance scale), over compared pixels
+    worst_error: float  # relative to max(1, |L_ref|, radiance scale), over compared pixels
     worst_pixel: tuple
-    worst_margin: float             # worst error / its pixel's tolerance (<= 1 passes)
+    worst_margin: float  # worst error / its pixel's tolerance (<= 1 passes)
     compared: int
-    singular: int                   # pixels near a light or with a short normal: bounds only
+    singular: int  # pixels near a light or with a short normal: bounds only
 
 
 def hard_tolerance(scene) -> float:
@@ -191,5 +214,6 @@ def compare_hard(gpu, ref, buffers, surface: Surface, tolerance: float, specular
     margin = np.where(compared, error / allowed, 0.0)
     error = np.where(compared, error, 0.0)
     worst = np.unravel_index(np.argmax(margin), margin.shape)
-    return HardComparison(float(error.max()), tuple(int(i) for i in worst), float(margin.max()),
-                          int(compared.sum()), int(singular.sum()))
+    return HardComparison(
+        float(error.max()), tuple(int(i) for i in worst), float(margin.max()), int(compared.sum()), int(singular.sum())
+    )

@@ -78,8 +78,9 @@ def three_group_obj(folder, uv_scale: float = 1.0, n: int = 8) -> str:
         fh.write(MTL)
     path = os.path.join(folder, "groups.obj")
     with open(path, "w") as fh:
-        fh.write(obj_text([("checker", positions, uvs, faces), ("red", left, None, faces),
-                           ("glossy", right, None, faces)]))
+        fh.write(
+            obj_text([("checker", positions, uvs, faces), ("red", left, None, faces), ("glossy", right, None, faces)])
+        )
     return path
 
 
@@ -107,16 +108,28 @@ def textured_glb(folder, materials: bool = True) -> str:
     square = trimesh.Trimesh(positions, faces, process=False)
     other = trimesh.Trimesh(positions.copy(), faces, process=False)
     if materials:
-        square.visual = TextureVisuals(uv=uvs, material=PBRMaterial(
-            name="painted", baseColorTexture=texture, metallicFactor=0.0, roughnessFactor=0.5))
-        other.visual = TextureVisuals(material=PBRMaterial(
-            name="metal", baseColorFactor=[200, 150, 100, 255], metallicFactor=1.0, roughnessFactor=0.6))
+        square.visual = TextureVisuals(
+            uv=uvs,
+            material=PBRMaterial(name="painted", baseColorTexture=texture, metallicFactor=0.0, roughnessFactor=0.5),
+        )
+        other.visual = TextureVisuals(
+            material=PBRMaterial(
+                name="metal", baseColorFactor=[200, 150, 100, 255], metallicFactor=1.0, roughnessFactor=0.6
+            )
+        )
     scene = trimesh.Scene()
-    scene.add_geometry(square, node_name="a", geom_name="a",
-                       transform=trimesh.transformations.rotation_matrix(math.radians(30), [0, 1, 0]))
-    scene.add_geometry(other, node_name="b", geom_name="b",
-                       transform=trimesh.transformations.translation_matrix([0.0, -1.5, -1.0])
-                       @ np.diag([2.0, 0.5, 1.0, 1.0]))
+    scene.add_geometry(
+        square,
+        node_name="a",
+        geom_name="a",
+        transform=trimesh.transformations.rotation_matrix(math.radians(30), [0, 1, 0]),
+    )
+    scene.add_geometry(
+        other,
+        node_name="b",
+        geom_name="b",
+        transform=trimesh.transformations.translation_matrix([0.0, -1.5, -1.0]) @ np.diag([2.0, 0.5, 1.0, 1.0]),
+    )
     path = os.path.join(folder, "nodes.glb" if materials else "bare.glb")
     with open(path, "wb") as fh:
         fh.write(scene.export(file_type="glb"))
@@ -124,8 +137,13 @@ def textured_glb(folder, materials: bool = True) -> str:
 
 
 def scene_dict(mesh: str, eye=(0.0, 0.5, 4.0), shading: str = "fragment", size=(128, 96), **object_fields) -> dict:
-    return {"render": {"size": list(size), "shading": shading}, "camera": {"eye": list(eye)},
-            "ambient": {"color": 0.1},
-            "lights": [{"type": "point", "position": [2.0, 3.0, 4.0]},
-                       {"type": "directional", "direction": [1.0, -0.2, -0.7], "color": 0.4}],
-            "objects": [{"mesh": mesh, "materials": "file", **object_fields}]}
+    return {
+        "render": {"size": list(size), "shading": shading},
+        "camera": {"eye": list(eye)},
+        "ambient": {"color": 0.1},
+        "lights": [
+            {"type": "point", "position": [2.0, 3.0, 4.0]},
+            {"type": "directional", "direction": [1.0, -0.2, -0.7], "color": 0.4},
+        ],
+        "objects": [{"mesh": mesh, "materials": "file", **object_fields}],
+    }

@@ -19,8 +19,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from app_harness import session
 from test_playground_window import open_playground, with_factor
+
+from app_harness import session
 
 
 def main() -> None:
@@ -48,13 +49,17 @@ def main() -> None:
             reloads.append(event.at - written)
             controls.append(shown - written)
             frames.append(app.frames - first)
-            print(f"save {k + 1}: reload done {reloads[-1] * 1e3:.0f} ms, control shown {controls[-1] * 1e3:.0f} ms "
-                  f"({frames[-1]} frames)")
+            print(
+                f"save {k + 1}: reload done {reloads[-1] * 1e3:.0f} ms, control shown {controls[-1] * 1e3:.0f} ms "
+                f"({frames[-1]} frames)"
+            )
             bench.run_loop(timeout=args.idle)  # idle: the prewarmer compiles the other variants again
-    print(f"{args.saves} saves, window {size[0]}x{size[1]}, view {view[0]}x{view[1]}: "
-          f"median reload done {statistics.median(reloads) * 1e3:.0f} ms, "
-          f"median control shown {statistics.median(controls) * 1e3:.0f} ms (longest {max(controls) * 1e3:.0f} ms), "
-          f"median {statistics.median(frames):.0f} frames")
+    print(
+        f"{args.saves} saves, window {size[0]}x{size[1]}, view {view[0]}x{view[1]}: "
+        f"median reload done {statistics.median(reloads) * 1e3:.0f} ms, "
+        f"median control shown {statistics.median(controls) * 1e3:.0f} ms (longest {max(controls) * 1e3:.0f} ms), "
+        f"median {statistics.median(frames):.0f} frames"
+    )
 
 
 if __name__ == "__main__":

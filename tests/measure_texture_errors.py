@@ -10,10 +10,11 @@ import os
 import tempfile
 
 import viewer
-from frames import compare, frame_tolerance, texture_tolerance
-from material_fixtures import coloured_ply, scene_dict, textured_glb, three_group_obj
 from viewer import reference
 from viewer.renderer import HeadlessRenderer
+
+from frames import compare, frame_tolerance, texture_tolerance
+from material_fixtures import coloured_ply, scene_dict, textured_glb, three_group_obj
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -40,5 +41,7 @@ with tempfile.TemporaryDirectory() as folder, HeadlessRenderer() as renderer:
         gpu = renderer.render(scene, shading=shading).copy()
         ref, buffers = reference.render_buffers(scene, shading=shading)
         c = compare(gpu, ref, buffers, frame_tolerance(scene))
-        print(f"{name:16s} {shading:8s} max error {c.interior_max_error:.2e}  tolerance {frame_tolerance(scene):.2e} "
-              f"(texture term {texture_tolerance(scene):.2e})  pixels {c.interior_pixels}")
+        print(
+            f"{name:16s} {shading:8s} max error {c.interior_max_error:.2e}  tolerance {frame_tolerance(scene):.2e} "
+            f"(texture term {texture_tolerance(scene):.2e})  pixels {c.interior_pixels}"
+        )

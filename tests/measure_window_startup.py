@@ -29,13 +29,14 @@ import time
 import numpy as np
 
 SIZE = (880, 600)
-VIEW = (slice(0, 530), slice(330, 880))   # rows, columns of the 3D view at this size (panel 36 %)
+VIEW = (slice(0, 530), slice(330, 880))  # rows, columns of the 3D view at this size (panel 36 %)
 STATUS = (slice(545, 560), slice(0, 300))  # the status bar's first line
 
 
 def stage_frames(scene_file: str) -> None:
-    from app_harness import session
     from viewer.app.document.startup import start_loading
+
+    from app_harness import session
 
     with session(SIZE) as s:
         start = time.perf_counter()
@@ -70,10 +71,19 @@ def _launch(scene_file: str, cwd: str, env: dict) -> tuple[float, float | None, 
 
     _read_meshes(scene_file)
     start = time.perf_counter()
-    process = subprocess.Popen([sys.executable, "-m", "viewer", "view", scene_file, "--size", "x".join(map(str, SIZE))],
-                               cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", "Phong viewer"], env=env,
-                   capture_output=True, timeout=300)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "viewer", "view", scene_file, "--size", "x".join(map(str, SIZE))],
+        cwd=cwd,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    subprocess.run(
+        ["xdotool", "search", "--sync", "--onlyvisible", "--name", "Phong viewer"],
+        env=env,
+        capture_output=True,
+        timeout=300,
+    )
     mapped, first, scene = time.perf_counter() - start, None, None
     while time.perf_counter() - start < 300:
         grey = np.asarray(ImageGrab.grab(xdisplay=env["DISPLAY"]).convert("L"), dtype=np.float64)
@@ -103,12 +113,16 @@ def launch(scenes: list[str], rounds: int, before: str | None) -> None:
                 for name, cwd in checkouts.items():  # `python -m viewer` imports the viewer/ in cwd
                     row = _launch(os.path.abspath(scene), cwd, env)
                     results[os.path.basename(scene), name].append(row)
-                    print(os.path.basename(scene), name, "mapped / first frame / scene (s):",
-                          " / ".join("-" if v is None else f"{v:.2f}" for v in row), flush=True)
+                    print(
+                        os.path.basename(scene),
+                        name,
+                        "mapped / first frame / scene (s):",
+                        " / ".join("-" if v is None else f"{v:.2f}" for v in row),
+                        flush=True,
+                    )
     print("medians (s): window mapped / first frame / scene on screen")
     for (scene, name), rows in results.items():
-        medians = [statistics.median(v) if (v := [r[i] for r in rows if r[i] is not None]) else None
-                   for i in range(3)]
+        medians = [statistics.median(v) if (v := [r[i] for r in rows if r[i] is not None]) else None for i in range(3)]
         print(f"{scene} {name}: " + " / ".join("-" if m is None else f"{m:.2f}" for m in medians))
 
 

@@ -67,8 +67,14 @@ def code_twin() -> viewer.Scene:
     scene = viewer.Scene()
     scene.render.size = (96, 72)
     scene.add_mesh("builtin:torus", kd=[0.8, 0.3, 0.2], ks=0.5, shininess=48.0, translate=[-0.6, 0, 0], scale=1.5)
-    scene.add_mesh("builtin:cube", translate=np.array([1.0, 0.0, 0.0]), rotate=[10, 20, 30], scale=[0.5, 0.7, 0.4],
-                   smooth=False, material={"kd": 0.6, "ka": [0.2, 0.1, 0.1]})
+    scene.add_mesh(
+        "builtin:cube",
+        translate=np.array([1.0, 0.0, 0.0]),
+        rotate=[10, 20, 30],
+        scale=[0.5, 0.7, 0.4],
+        smooth=False,
+        material={"kd": 0.6, "ka": [0.2, 0.1, 0.1]},
+    )
     scene.add_light("point", position=[3, 2, 3], color=1.0, attenuation="physical")
     scene.add_light("directional", direction=[1, -1, -0.5], color=[0.2, 0.3, 0.5])
     scene.camera = viewer.Camera(eye=[0, 0.5, 4.5], target=[0, 0, 0], up=[0, 1, 0], fov_y=40.0)
@@ -125,7 +131,12 @@ BAD_IN_CODE = [
     (lambda: viewer.SceneObject("builtin:cube", scale=0.0), "scale: must be non-zero"),
     (lambda: viewer.SceneObject("builtin:cube", scale="big"), "scale: must be a number or an array"),
     (lambda: viewer.SceneObject("builtin:cube", translate=[1, 2]), "translate: must be an array of 3 numbers"),
-    (lambda: viewer.SceneObject("", ), "mesh: must be a non-empty string"),
+    (
+        lambda: viewer.SceneObject(
+            "",
+        ),
+        "mesh: must be a non-empty string",
+    ),
     (lambda: viewer.Material(kd=[1, -1, 0]), "kd: element 1 must be >= 0"),
     (lambda: viewer.Material(shininess=float("nan")), "shininess: must be finite"),
     (lambda: viewer.Material(ks="shiny"), "ks: must be a number or an array"),
@@ -183,8 +194,9 @@ def test_a_refused_edit_keeps_the_last_good_value():
 def test_add_mesh_takes_arrays_and_trimesh_objects(headless):
     mesh = trimesh.creation.icosphere(2)
     scene = viewer.Scene()
-    arrays = scene.add_mesh((mesh.vertices, mesh.faces, None, np.full((len(mesh.vertices), 3), 0.5)),
-                            translate=[-1.2, 0, 0])
+    arrays = scene.add_mesh(
+        (mesh.vertices, mesh.faces, None, np.full((len(mesh.vertices), 3), 0.5)), translate=[-1.2, 0, 0]
+    )
     tri = scene.add_mesh(mesh, translate=[1.2, 0, 0], kd=[0.1, 0.9, 0.1])
     assert arrays.materials == "file" and arrays.material_overrides is None  # its vertex colours are drawn
     assert tri.material_overrides == ("kd",) and tri.drawables()[0][1].kd == (0.1, 0.9, 0.1)
@@ -230,17 +242,24 @@ def test_render_has_the_command_lines_options_and_no_internals():
 
 
 def test_render_driver_picks_the_headless_opengl():
-    code = ("import viewer, sys; sys.path.insert(0, 'tests'); from test_api import code_twin;"
-            "from viewer.renderer import HeadlessRenderer;"
-            "a = viewer.render(code_twin(), driver='softpipe');"
-            "from viewer.context import create_headless_context, driver_name;"
-            "print(driver_name(create_headless_context('softpipe')), a.shape, a[..., 3].mean() > 0.05)")
+    code = (
+        "import viewer, sys; sys.path.insert(0, 'tests'); from test_api import code_twin;"
+        "from viewer.renderer import HeadlessRenderer;"
+        "a = viewer.render(code_twin(), driver='softpipe');"
+        "from viewer.context import create_headless_context, driver_name;"
+        "print(driver_name(create_headless_context('softpipe')), a.shape, a[..., 3].mean() > 0.05)"
+    )
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     result = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     assert result.stdout.split() == ["softpipe", "(72,", "96,", "4)", "True"]
-    bad = subprocess.run([sys.executable, "-c", "import viewer; viewer.render('builtin:cube', driver='swrast')"],
-                         cwd=root, capture_output=True, text=True, timeout=300)
+    bad = subprocess.run(
+        [sys.executable, "-c", "import viewer; viewer.render('builtin:cube', driver='swrast')"],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert "driver: unknown OpenGL driver 'swrast'" in bad.stderr
 
 
@@ -249,9 +268,24 @@ def test_to_srgb8_is_the_png_render_writes(tmp_path, exposure, tonemap):
     path = tmp_path / "twin.toml"
     path.write_text(TWIN_TOML)
     png = tmp_path / "out.png"
-    result = subprocess.run([sys.executable, "-m", "viewer", "render", str(path), "-o", str(png),
-                             "--exposure", str(exposure), "--tonemap", tonemap], capture_output=True, text=True,
-                            timeout=300)
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "viewer",
+            "render",
+            str(path),
+            "-o",
+            str(png),
+            "--exposure",
+            str(exposure),
+            "--tonemap",
+            tonemap,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr
     rgba = viewer.to_srgb8(viewer.render(path), exposure=exposure, tonemap=tonemap)
     assert rgba.dtype == np.uint8 and rgba.shape == (72, 96, 4)
@@ -266,15 +300,19 @@ def test_to_srgb8_refuses_what_is_not_an_image():
         viewer.to_srgb8(np.zeros((4, 4)))
     with pytest.raises(ViewerError, match="^tonemap: must be one of"):
         viewer.to_srgb8(np.zeros((4, 4, 4)), tonemap="filmic")
-    assert math.isclose(viewer.to_srgb8(np.full((1, 1, 3), 0.5))[0, 0, 0], round(255 * (1.055 * 0.5 ** (1 / 2.4) - 0.055)))
+    assert math.isclose(
+        viewer.to_srgb8(np.full((1, 1, 3), 0.5))[0, 0, 0], round(255 * (1.055 * 0.5 ** (1 / 2.4) - 0.055))
+    )
 
 
 def test_an_object_made_directly_renders_as_the_file_says(headless):
     """SceneObject("builtin:cube", scale=2.0) (a TypeError at render time before the rules
     checked objects made in code) draws what `scale = 2.0` in a file draws."""
-    in_code = viewer.Scene([viewer.SceneObject("builtin:cube", scale=2.0, rotate=[30, 40, 0],
-                                               material=viewer.Material(kd=0.4))])
-    from_file = viewer.scene_from_dict({"objects": [{"mesh": "builtin:cube", "scale": 2.0, "rotate": [30, 40, 0],
-                                                     "material": {"kd": 0.4}}]})
+    in_code = viewer.Scene(
+        [viewer.SceneObject("builtin:cube", scale=2.0, rotate=[30, 40, 0], material=viewer.Material(kd=0.4))]
+    )
+    from_file = viewer.scene_from_dict(
+        {"objects": [{"mesh": "builtin:cube", "scale": 2.0, "rotate": [30, 40, 0], "material": {"kd": 0.4}}]}
+    )
     assert in_code == from_file
     assert np.array_equal(headless.render(in_code, size=SIZE), headless.render(from_file, size=SIZE))

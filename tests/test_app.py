@@ -16,19 +16,20 @@ import time
 
 import numpy as np
 import pytest
+
+import viewer
+from viewer import reference
+from viewer.app.controls import ViewOptions
+from viewer.app.input import keymap as K
+from viewer.renderer import HeadlessRenderer
+from viewer.tonemap import display_pixels
+
 from app_harness import live_gl_objects, session
 from conftest import SCENES
 from frames import assert_frames_agree, frame_tolerance
 
-import viewer
-from viewer import reference
-from viewer.app.input import keymap as K
-from viewer.app.controls import ViewOptions
-from viewer.tonemap import display_pixels
-from viewer.renderer import HeadlessRenderer
-
 DEFAULT = os.path.join(SCENES, "default.toml")
-SMALL = (96, 72)   # the reference renders each checked frame: keep them small
+SMALL = (96, 72)  # the reference renders each checked frame: keep them small
 
 
 @pytest.fixture(scope="module")
@@ -61,16 +62,28 @@ def window_headless(viewer_session):
 
 def make_scene():
     """A sphere under a point light (attenuated) and a directional light, with ambient."""
-    return viewer.scene_from_dict({
-        "render": {"background": [0.02, 0.03, 0.04]},
-        "camera": {"eye": [0.3, 0.4, 3.2]},
-        "ambient": {"color": 0.08},
-        "lights": [{"type": "point", "position": [2.0, 2.0, 3.0], "attenuation": "plausible",
-                    "coefficients": [1.0, 0.05, 0.01]},
-                   {"type": "directional", "direction": [1.0, -0.5, -0.6], "color": [0.3, 0.4, 0.7]}],
-        "objects": [{"mesh": "builtin:sphere", "material": {"ka": [0.9, 0.4, 0.2], "kd": [0.8, 0.4, 0.2],
-                                                              "ks": 0.5, "shininess": 40.0}}],
-    })
+    return viewer.scene_from_dict(
+        {
+            "render": {"background": [0.02, 0.03, 0.04]},
+            "camera": {"eye": [0.3, 0.4, 3.2]},
+            "ambient": {"color": 0.08},
+            "lights": [
+                {
+                    "type": "point",
+                    "position": [2.0, 2.0, 3.0],
+                    "attenuation": "plausible",
+                    "coefficients": [1.0, 0.05, 0.01],
+                },
+                {"type": "directional", "direction": [1.0, -0.5, -0.6], "color": [0.3, 0.4, 0.7]},
+            ],
+            "objects": [
+                {
+                    "mesh": "builtin:sphere",
+                    "material": {"ka": [0.9, 0.4, 0.2], "kd": [0.8, 0.4, 0.2], "ks": 0.5, "shininess": 40.0},
+                }
+            ],
+        }
+    )
 
 
 def resize(s, size) -> None:
@@ -86,8 +99,7 @@ def resize(s, size) -> None:
 
 def check_against_reference(app, min_interior=100):
     gpu = app.view_image()
-    ref, buffers = reference.render_buffers(app.scene, size=app.view_size, features=app.features(),
-                                            camera=app.camera)
+    ref, buffers = reference.render_buffers(app.scene, size=app.view_size, features=app.features(), camera=app.camera)
     assert_frames_agree(gpu, ref, buffers, frame_tolerance(app.scene), min_interior=min_interior)
     return gpu
 
@@ -103,8 +115,8 @@ def test_first_frame_is_the_headless_render_and_agrees_with_the_reference(viewer
 
 def test_the_window_shows_the_srgb_of_the_view(viewer_session):
     app = viewer_session.open(viewer.load_scene(DEFAULT))
-    app.on_key(K.KEY_TAB)      # hide the panel: the whole window is the 3D view
-    app.on_key(ord("M"))       # and the light markers
+    app.on_key(K.KEY_TAB)  # hide the panel: the whole window is the 3D view
+    app.on_key(ord("M"))  # and the light markers
     viewer_session.pump(2)
     shown = viewer_session.screen().astype(int)
     expected = display_pixels(app.view_image()[..., :3]).astype(int)
@@ -125,7 +137,7 @@ CONTROL_CHANGES = [
     ("objects[0].material.kd", (0.2, 0.3, 0.9)),
     ("objects[0].material.ks", (1.0, 0.2, 0.2)),
     ("objects[0].material.shininess", 400.0),
-    ("objects[0].material.ks", (0.0, 0.0, 0.0)),     # no specular code at all now
+    ("objects[0].material.ks", (0.0, 0.0, 0.0)),  # no specular code at all now
     ("objects[0].material.ks", (0.6, 0.6, 0.6)),
     ("lights[0].color", (1.0, 0.5, 0.2)),
     ("lights[0].intensity", 2.5),
@@ -159,8 +171,11 @@ def test_every_control_changes_the_frame_as_the_reference_predicts(viewer_sessio
         assert all(f.uber for f in app.view.drawn_features)
         app.set_control("view.uber", False)
         # add and remove lights
-        for action in (lambda: app.add_light("point"), lambda: app.add_light("directional"),
-                       lambda: app.remove_light(1)):  # light 0 is off: removing it changes nothing
+        for action in (
+            lambda: app.add_light("point"),
+            lambda: app.add_light("directional"),
+            lambda: app.remove_light(1),
+        ):  # light 0 is off: removing it changes nothing
             action()
             viewer_session.pump()
             after = check_against_reference(app)
@@ -173,9 +188,13 @@ def test_every_control_changes_the_frame_as_the_reference_predicts(viewer_sessio
 def test_controls_refuse_what_the_scene_loader_would_refuse(viewer_session):
     app = viewer_session.open(make_scene(), panel=False)
     scene = app.scene
-    for key, bad in (("objects[0].material.kd", (-0.1, 0.2, 0.3)), ("lights[1].direction", (0.0, 0.0, 0.0)),
-                     ("ambient", (float("nan"), 0.0, 0.0)), ("lights[0].coefficients", (0.0, 0.0, 0.0)),
-                     ("render.specular", "cook-torrance")):
+    for key, bad in (
+        ("objects[0].material.kd", (-0.1, 0.2, 0.3)),
+        ("lights[1].direction", (0.0, 0.0, 0.0)),
+        ("ambient", (float("nan"), 0.0, 0.0)),
+        ("lights[0].coefficients", (0.0, 0.0, 0.0)),
+        ("render.specular", "cook-torrance"),
+    ):
         before = app.control(key).get()
         assert not app.set_control(key, bad)
         assert app.control(key).get() == before
@@ -203,8 +222,9 @@ def check_panel_widgets(viewer_session, app, window_headless):
     assert app.scene.render.specular == "blinn"
     viewer_session.click_widget("render.specular=phong")
     assert app.scene.render.specular == "phong"
-    np.testing.assert_array_equal(app.view_image(), window_headless.render(app.scene, size=app.view_size,
-                                                                      camera=app.camera))
+    np.testing.assert_array_equal(
+        app.view_image(), window_headless.render(app.scene, size=app.view_size, camera=app.camera)
+    )
     viewer_session.click_widget("render.shading=vertex")
     assert app.scene.render.shading == "vertex"
     viewer_session.click_widget("view.split")
@@ -237,8 +257,9 @@ def test_mouse_orbit_pan_zoom_and_views(viewer_session, window_headless):
     viewer_session.pump()
     assert app.orbit.distance == pytest.approx(distance * 0.81, rel=1e-9)
     # whatever the camera did, the frame is the headless render from that camera
-    np.testing.assert_array_equal(app.view_image(), window_headless.render(app.scene, size=app.view_size,
-                                                                      camera=app.camera))
+    np.testing.assert_array_equal(
+        app.view_image(), window_headless.render(app.scene, size=app.view_size, camera=app.camera)
+    )
     app.on_key(ord("R"))
     viewer_session.pump()
     assert app.camera == home
@@ -256,7 +277,7 @@ def test_focus_loss_mid_drag_ends_the_drag(viewer_session):
     app.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
     app.on_cursor_pos(120, 100)
     moved = app.camera
-    app.on_focus(False)          # e.g. Alt+Tab: the release goes to another window
+    app.on_focus(False)  # e.g. Alt+Tab: the release goes to another window
     app.on_cursor_pos(200, 150)
     viewer_session.pump()
     assert app.camera == moved and app.drag is None
@@ -324,9 +345,9 @@ def test_keyboard_shortcuts(viewer_session):
     assert o.help
     app.on_key(K.KEY_ESCAPE)
     assert not o.help
-    app.on_key(ord("Q"), mods=K.MOD_CONTROL)   # unsaved edits (G, 1, 2): it asks first
+    app.on_key(ord("Q"), mods=K.MOD_CONTROL)  # unsaved edits (G, 1, 2): it asks first
     assert not app.quit_requested and app.quit_pending
-    app.on_key(ord("Q"), mods=K.MOD_CONTROL)   # asked again: quits without saving
+    app.on_key(ord("Q"), mods=K.MOD_CONTROL)  # asked again: quits without saving
     assert app.quit_requested
     # the help overlay lists every shortcut handled above
     listed = " ".join(keys for keys, _ in K.help_rows())
@@ -364,8 +385,9 @@ def test_screenshots_are_the_headless_render_and_written_atomically(viewer_sessi
     viewer_session.pump()
     assert app.camera.fov_y > app.orbit.camera.fov_y
     png, npy = app.screenshot(stem=str(tmp_path / "wide"))
-    np.testing.assert_array_equal(np.load(npy), window_headless.render(app.scene, size=(200, 150),
-                                                                       camera=app.orbit.camera))
+    np.testing.assert_array_equal(
+        np.load(npy), window_headless.render(app.scene, size=(200, 150), camera=app.orbit.camera)
+    )
     app.scene.render.size = (640, 480)
     # the S key writes into the chosen folder, with fresh names
     app.options.screenshot_dir = str(tmp_path)
@@ -510,7 +532,7 @@ def test_drop_mesh_and_scene_files(viewer_session, tmp_path):
     broken.write_text("v 0 0 0\nf 1 2 3\n")
     app.on_drop([str(broken)])
     app.wait_for_load()
-    assert [o.mesh for o in app.scene.objects] == [mesh]          # kept
+    assert [o.mesh for o in app.scene.objects] == [mesh]  # kept
     assert app.messages[-1].level == "error" and "broken.obj" in app.messages[-1].text
     app.on_drop([os.path.join(SCENES, "phong.toml")])
     app.wait_for_load()
@@ -595,8 +617,9 @@ def test_python_m_viewer_opens_a_window_and_quits(tmp_path):
 
 def test_view_with_an_unreachable_display_says_so_in_one_line(tmp_path):
     env = dict(os.environ, DISPLAY=":9999")  # no X server there
-    r = subprocess.run([sys.executable, "-m", "viewer", "view"], env=env, capture_output=True, text=True,
-                       timeout=120, cwd=tmp_path)
+    r = subprocess.run(
+        [sys.executable, "-m", "viewer", "view"], env=env, capture_output=True, text=True, timeout=120, cwd=tmp_path
+    )
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and ":9999" in lines[0] and "render" in lines[0], r.stderr
@@ -628,8 +651,14 @@ def test_a_process_that_rendered_headless_can_open_the_viewer_and_go_on(tmp_path
     from app_harness import private_display
 
     with private_display() as display:
-        r = subprocess.run([sys.executable, "-c", EGL_THEN_WINDOW], env=dict(os.environ, DISPLAY=display),
-                           capture_output=True, text=True, timeout=120, cwd=tmp_path)
+        r = subprocess.run(
+            [sys.executable, "-c", EGL_THEN_WINDOW],
+            env=dict(os.environ, DISPLAY=display),
+            capture_output=True,
+            text=True,
+            timeout=120,
+            cwd=tmp_path,
+        )
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
 
 

@@ -10,12 +10,12 @@ import shutil
 
 import pytest
 
+import viewer
 from viewer import ShaderError, resources
 from viewer.features import Features
 from viewer.renderer import ProgramCache, Renderer
-import viewer
-from viewer.renderer.programs import program_sources
 from viewer.renderer.glsl import compile_program
+from viewer.renderer.programs import program_sources
 
 
 @pytest.fixture
@@ -43,8 +43,9 @@ def live_programs_and_shaders(gl_ctx) -> int:
 
 def test_failed_compiles_leave_no_gl_objects(gl_ctx, shader_copy):
     path = shader_copy / "lighting.glsl"
-    path.write_text(path.read_text().replace("float lambert(vec3 n, vec3 l) {",
-                                             "float lambert(vec3 n, vec3 l) {\n    not glsl;", 1))
+    path.write_text(
+        path.read_text().replace("float lambert(vec3 n, vec3 l) {", "float lambert(vec3 n, vec3 l) {\n    not glsl;", 1)
+    )
     vert, frag = program_sources(Features(), "mesh", str(shader_copy))
     before = live_programs_and_shaders(gl_ctx)
     for _ in range(20):
@@ -60,8 +61,11 @@ def test_failed_compiles_leave_no_gl_objects(gl_ctx, shader_copy):
 
 def test_link_errors_name_the_line_of_the_identifier(gl_ctx, shader_copy):
     path = shader_copy / "mesh.frag"
-    text = path.read_text().replace("void main() {", "vec3 undefined_helper(vec3 x);\nvoid main() {\n"
-                                                     "    frag_color.rgb = undefined_helper(v_normal);", 1)
+    text = path.read_text().replace(
+        "void main() {",
+        "vec3 undefined_helper(vec3 x);\nvoid main() {\n    frag_color.rgb = undefined_helper(v_normal);",
+        1,
+    )
     path.write_text(text)
     vert, frag = program_sources(Features(), "mesh", str(shader_copy))
     with pytest.raises(ShaderError) as info:
@@ -75,21 +79,27 @@ def test_refresh_swaps_or_keeps_the_last_good_program_and_retain_releases(gl_ctx
     cache = ProgramCache(gl_ctx, str(shader_copy))
     one, two = Features(point_lights=1), Features(point_lights=2)
     a, b = cache.get(one), cache.get(two)
-    assert cache.cached(one) is a and cache.refresh(one) is a        # unchanged text: the same program
+    assert cache.cached(one) is a and cache.refresh(one) is a  # unchanged text: the same program
     path = shader_copy / "mesh.frag"
     good = path.read_text()
     path.write_text(good.replace("void main() {", "void main() {\n    broken", 1))
     with pytest.raises(ShaderError):
         cache.refresh(one)
-    assert cache.cached(one) is a                                    # the last good one stays
+    assert cache.cached(one) is a  # the last good one stays
     path.write_text(good + "\n// edited\n")
     new = cache.refresh(one)
     assert new is not a and cache.cached(one) is new
     released = []
-    assert cache.retain([one], on_release=released.append) == 2      # a (replaced) and b (not kept)
+    assert cache.retain([one], on_release=released.append) == 2  # a (replaced) and b (not kept)
     assert {id(p) for p in released} == {id(a), id(b)} and cache.cached(two) is None
-    assert {os.path.basename(f) for f in cache.watched_files()} == {"mesh.vert", "mesh.frag", "lighting.glsl",
-                                                                     "frame.glsl", "material.glsl", "texture.glsl"}
+    assert {os.path.basename(f) for f in cache.watched_files()} == {
+        "mesh.vert",
+        "mesh.frag",
+        "lighting.glsl",
+        "frame.glsl",
+        "material.glsl",
+        "texture.glsl",
+    }
     cache.release()
 
 
@@ -105,7 +115,7 @@ def test_renderer_retain_programs_releases_their_vertex_arrays(gl_ctx, headless,
     (shader_copy / "mesh.frag").write_text((shader_copy / "mesh.frag").read_text() + "\n// edited\n")
     renderer.programs.refresh(features)
     renderer.draw(tiny_scene, (32, 24), features)
-    assert len(gpu.vaos) == 2                                        # old and new program
+    assert len(gpu.vaos) == 2  # old and new program
     assert renderer.retain_programs([features]) == 1
     assert len(gpu.vaos) == 1
     renderer.release()

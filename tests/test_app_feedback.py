@@ -15,16 +15,17 @@ import time
 
 import numpy as np
 import pytest
-from app_harness import session
-from conftest import SCENES
 
 import viewer
 from viewer import resources
-from viewer.app.input import keymap as K
-from viewer.app.gl import overlays
 from viewer.app import app as app_module
+from viewer.app.gl import overlays
 from viewer.app.gl import present as present_module
+from viewer.app.input import keymap as K
 from viewer.app.ui.layout import STATUS_HEIGHT
+
+from app_harness import session
+from conftest import SCENES
 
 LAMBERT_BODY = "    return max(dot(n, l), 0.0);"
 
@@ -60,12 +61,16 @@ def resize(s, size) -> None:
 
 
 def make_scene():
-    return viewer.scene_from_dict({
-        "camera": {"eye": [0.3, 0.4, 3.2]},
-        "lights": [{"type": "point", "position": [2.0, 2.0, 3.0]},
-                   {"type": "directional", "direction": [1.0, -0.5, -0.6], "color": [0.3, 0.4, 0.7]}],
-        "objects": [{"mesh": "builtin:sphere", "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5, "shininess": 40.0}}],
-    })
+    return viewer.scene_from_dict(
+        {
+            "camera": {"eye": [0.3, 0.4, 3.2]},
+            "lights": [
+                {"type": "point", "position": [2.0, 2.0, 3.0]},
+                {"type": "directional", "direction": [1.0, -0.5, -0.6], "color": [0.3, 0.4, 0.7]},
+            ],
+            "objects": [{"mesh": "builtin:sphere", "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5, "shininess": 40.0}}],
+        }
+    )
 
 
 def xdotool(s, *args):
@@ -81,7 +86,7 @@ def test_a_broken_save_reaches_the_status_bar_without_input(viewer_session, tmp_
     shutil.copytree(resources.shader_dir(), shaders)
     log = io.StringIO()
     app = viewer_session.open(make_scene(), shader_dir=str(shaders), log=log)
-    viewer_session.run_loop(stop_when_idle=True)   # settle: the loop is idle, waiting
+    viewer_session.run_loop(stop_when_idle=True)  # settle: the loop is idle, waiting
     lighting = shaders / "lighting.glsl"
     broken = lighting.read_text().replace(LAMBERT_BODY, "    return max(dot(n, undeclared_thing), 0.0);", 1)
     line = next(i for i, t in enumerate(broken.splitlines(), start=1) if "undeclared_thing" in t)
@@ -92,12 +97,16 @@ def test_a_broken_save_reaches_the_status_bar_without_input(viewer_session, tmp_
         saved["at"] = time.perf_counter()
 
     threading.Timer(0.2, save).start()
-    frames = viewer_session.run_loop(until=lambda: bool(app.reloader.errors) and app.last_draw_at > app.reloader.history[-1].at,
-                                     timeout=30)
+    frames = viewer_session.run_loop(
+        until=lambda: bool(app.reloader.errors) and app.last_draw_at > app.reloader.history[-1].at, timeout=30
+    )
     assert app.reloader.errors, "the broken save was not seen"
     event = app.reloader.history[-1]
-    shown = [(t, st) for t, st in frames if st is not None and st.latest is not None
-             and st.latest.text.startswith(f"lighting.glsl:{line}: ")]
+    shown = [
+        (t, st)
+        for t, st in frames
+        if st is not None and st.latest is not None and st.latest.text.startswith(f"lighting.glsl:{line}: ")
+    ]
     assert shown, [st.latest for _, st in frames if st is not None]
     # the first frame drawn after the reload attempt already shows it: no frame in between
     first_after = next(t for t, _ in frames if t >= event.at)
@@ -109,8 +118,10 @@ def test_a_broken_save_reaches_the_status_bar_without_input(viewer_session, tmp_
     printed = [text for text in log.getvalue().splitlines() if text.startswith(f"{lighting}:{line}: ")]
     assert len(printed) == len(errors) == len(set(printed))
     latency = shown[0][0] - saved["at"]
-    print(f"save -> status bar: {latency * 1e3:.1f} ms (save -> reload done {(event.at - saved['at']) * 1e3:.1f} ms,"
-          f" of which the reload {event.seconds * 1e3:.1f} ms; then one frame)")
+    print(
+        f"save -> status bar: {latency * 1e3:.1f} ms (save -> reload done {(event.at - saved['at']) * 1e3:.1f} ms,"
+        f" of which the reload {event.seconds * 1e3:.1f} ms; then one frame)"
+    )
 
 
 def test_the_error_views_figures_appear_without_input(viewer_session):
@@ -126,7 +137,7 @@ def test_the_error_views_figures_appear_without_input(viewer_session):
 def test_the_error_views_figures_fit_a_640_wide_status_bar_in_split_view(viewer_session):
     app = viewer_session.open(make_scene())
     app.errors.settle_s = 0.05
-    app.options.split = True   # two variants named at the line's end
+    app.options.split = True  # two variants named at the line's end
     app.on_key(ord("E"))
     viewer_session.run_loop(until=lambda: app.panel.status.error_stats is not None, timeout=60)
     figures = app.panel.status.figures
@@ -157,7 +168,7 @@ def _focus_path_field(s):
             break
         app.on_cursor_pos(50, 200)
         app.on_scroll(0.0, -3.0)
-    xdotool(s, "mousemove", "--sync", "600", "100")   # a motion the new app sees, then to the field
+    xdotool(s, "mousemove", "--sync", "600", "100")  # a motion the new app sees, then to the field
     xdotool(s, "mousemove", "--sync", str(int((x0 + x1) / 2)), str(int((y0 + y1) / 2)))
     xdotool(s, "click", "1")
     s.run_loop(until=lambda: app.panel.want_keyboard, timeout=20)
@@ -186,8 +197,9 @@ def test_typing_at_20_ms_a_key_and_ctrl_a(viewer_session):
     assert app.panel.load_path == ""
     typed = "assets/scenes/default"
     done = threading.Event()
-    threading.Thread(target=lambda: (xdotool(viewer_session, "type", "--delay", "20", typed), done.set()),
-                     daemon=True).start()
+    threading.Thread(
+        target=lambda: (xdotool(viewer_session, "type", "--delay", "20", typed), done.set()), daemon=True
+    ).start()
     viewer_session.run_loop(until=lambda: done.is_set() and app.panel.load_path == typed, timeout=30)
     viewer_session.run_loop(stop_when_idle=True)
     assert app.panel.load_path == typed
@@ -243,9 +255,14 @@ def test_the_status_bar_shows_the_gpu_time_of_the_last_draw_once_idle(viewer_ses
 
 
 def test_a_refusal_shows_in_the_status_bar(viewer_session):
-    app = viewer_session.open(viewer.scene_from_dict({
-        "lights": [{"type": "point", "attenuation": "plausible", "coefficients": [1.0, 0.1, 0.0]}],
-        "objects": [{"mesh": "builtin:sphere"}]}))
+    app = viewer_session.open(
+        viewer.scene_from_dict(
+            {
+                "lights": [{"type": "point", "attenuation": "plausible", "coefficients": [1.0, 0.1, 0.0]}],
+                "objects": [{"mesh": "builtin:sphere"}],
+            }
+        )
+    )
     assert not app.set_control("lights[0].coefficients", (0.0, 0.0, 0.0))
     viewer_session.pump()
     assert app.panel.status.latest.level == "error" and "must not all be zero" in app.panel.status.latest.text
@@ -319,12 +336,15 @@ def test_the_panel_width_follows_a_drag_of_its_edge(viewer_session):
 def test_no_overlay_pixel_is_drawn_in_the_panel_or_the_status_bar(viewer_session, monkeypatch):
     scene = make_scene()
     # lights to the left and below the view: their markers and labels would fall on the UI
-    scene.lights += [viewer.scene_from_dict({"lights": [{"type": "point", "position": p}],
-                                             "objects": [{"mesh": "builtin:sphere"}]}).lights[0]
-                     for p in ([-2.5, 0.3, 0.5], [-3.2, -1.0, 0.0], [0.0, -1.6, 1.0])]
+    scene.lights += [
+        viewer.scene_from_dict(
+            {"lights": [{"type": "point", "position": p}], "objects": [{"mesh": "builtin:sphere"}]}
+        ).lights[0]
+        for p in ([-2.5, 0.3, 0.5], [-3.2, -1.0, 0.0], [0.0, -1.6, 1.0])
+    ]
     app = viewer_session.open(scene)
     app.set_control("render.specular", "phong")
-    app.options.split, app.options.divider = True, 0.0   # the divider on the view's left edge
+    app.options.split, app.options.divider = True, 0.0  # the divider on the view's left edge
     viewer_session.pump(4)
     frozen = app_module.build_status(app)  # the status bar's figures would change between frames
     monkeypatch.setattr(app_module, "build_status", lambda _app: frozen)
@@ -348,8 +368,13 @@ def test_no_overlay_pixel_is_drawn_in_the_panel_or_the_status_bar(viewer_session
     # and the lights do project into the panel: this checks clipping, not luck
     from viewer.app.ui.layout import project
 
-    inside_panel = [p for p in (project(app.camera, app.layout, light.position) for light in app.scene.lights
-                                if light.type == "point") if p is not None and p[0] < px1]
+    inside_panel = [
+        p
+        for p in (
+            project(app.camera, app.layout, light.position) for light in app.scene.lights if light.type == "point"
+        )
+        if p is not None and p[0] < px1
+    ]
     assert inside_panel
 
 
@@ -368,11 +393,14 @@ def test_a_label_near_the_views_right_edge_is_not_cut_off(viewer_session):
     from viewer.app.ui.layout import project
 
     # a point light whose marker lands a few units left of the view's right edge
-    edge = next(p for p in ([k, 0.0, 0.0] for k in np.arange(0.5, 4.0, 0.005))
-                if x1 - 6 <= project(app.camera, app.layout, np.array(p))[0] < x1)
+    edge = next(
+        p
+        for p in ([k, 0.0, 0.0] for k in np.arange(0.5, 4.0, 0.005))
+        if x1 - 6 <= project(app.camera, app.layout, np.array(p))[0] < x1
+    )
     assert app.set_control("lights[0].position", tuple(edge))
     viewer_session.pump()
-    (x, y, _, text), = [label for label in app.labels() if label[3] == "L1"]
+    ((x, y, _, text),) = [label for label in app.labels() if label[3] == "L1"]
     bx0, _, bx1, _ = overlays.label_box(x, y, text)
     assert x0 <= bx0 and bx1 <= x1, (bx0, bx1, x1)
 
@@ -389,7 +417,7 @@ def test_vector_labels_never_overlap(viewer_session):
     labels = app.labels()
     boxes = [overlays.label_box(x, y, text) for x, y, _, text in labels]
     for i, a in enumerate(boxes):
-        for b in boxes[i + 1:]:
+        for b in boxes[i + 1 :]:
             assert not (a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]), (labels, a, b)
     assert {"n", "v", "l1", "r1", "h1"} <= {text for *_, text in labels}
 
@@ -435,6 +463,6 @@ def test_orbit_speed_scales_a_drag(viewer_session):
         # the yaw about up (+y): the angle between the offsets' horizontal parts
         return abs(np.degrees(np.arctan2(after[0], after[2]) - np.arctan2(before[0], before[2])))
 
-    assert turn_after_drag(200) == pytest.approx(45.8, abs=1.0)   # 200 px * 0.004 rad at speed 1
+    assert turn_after_drag(200) == pytest.approx(45.8, abs=1.0)  # 200 px * 0.004 rad at speed 1
     app.options.orbit_speed = 0.5
     assert turn_after_drag(200) == pytest.approx(22.9, abs=1.0)

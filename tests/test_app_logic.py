@@ -4,8 +4,8 @@ terms, the error view's tiles and statistics, and the controls' validation."""
 from __future__ import annotations
 
 import math
-import re
 import os
+import re
 import stat
 import subprocess
 import sys
@@ -15,16 +15,17 @@ import numpy as np
 import pytest
 
 import viewer
-from conftest import SCENES
 from viewer import reference
 from viewer.app import controls as S
 from viewer.app.camera import MIN_POLAR_ANGLE, OrbitCamera, scene_bounds
+from viewer.app.document import watch
+from viewer.app.document.watch import SETTLE_NS, FileWatcher
 from viewer.app.errorview.comparison import error_stats, heat_colors, heat_legend, render_reference
 from viewer.app.input.picking import camera_ray, pick, surface_report
 from viewer.features import derive_features
 from viewer.scene import Camera
-from viewer.app.document import watch
-from viewer.app.document.watch import SETTLE_NS, FileWatcher
+
+from conftest import SCENES
 
 
 def settled(watcher):
@@ -34,15 +35,25 @@ def settled(watcher):
 
 
 def sphere_scene(**material):
-    return viewer.scene_from_dict({
-        "camera": {"eye": [0.4, 0.3, 3.0]},
-        "ambient": {"color": 0.1},
-        "eye_attenuation": {"model": "plausible", "coefficients": [1.0, 0.0, 0.02]},
-        "lights": [{"type": "point", "position": [2.0, 2.0, 3.0], "attenuation": "physical", "intensity": 12.0},
-                   {"type": "directional", "direction": [1.0, -0.5, -0.6], "color": [0.3, 0.4, 0.7]}],
-        "objects": [{"mesh": "builtin:sphere", "rotate": [10.0, 20.0, 0.0], "scale": [1.0, 0.8, 1.2],
-                     "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5, "shininess": 40.0, **material}}],
-    })
+    return viewer.scene_from_dict(
+        {
+            "camera": {"eye": [0.4, 0.3, 3.0]},
+            "ambient": {"color": 0.1},
+            "eye_attenuation": {"model": "plausible", "coefficients": [1.0, 0.0, 0.02]},
+            "lights": [
+                {"type": "point", "position": [2.0, 2.0, 3.0], "attenuation": "physical", "intensity": 12.0},
+                {"type": "directional", "direction": [1.0, -0.5, -0.6], "color": [0.3, 0.4, 0.7]},
+            ],
+            "objects": [
+                {
+                    "mesh": "builtin:sphere",
+                    "rotate": [10.0, 20.0, 0.0],
+                    "scale": [1.0, 0.8, 1.2],
+                    "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5, "shininess": 40.0, **material},
+                }
+            ],
+        }
+    )
 
 
 # --- the watcher -------------------------------------------------------------------
@@ -55,9 +66,9 @@ def test_watcher_reports_content_changes_once(tmp_path):
     assert settled(w) == []
     path.write_text("two")
     assert settled(w) == [str(path)]
-    assert settled(w) == []                     # once
-    os.utime(path)                              # a touch is not an edit
-    path.write_text("two")                      # nor is saving the same text
+    assert settled(w) == []  # once
+    os.utime(path)  # a touch is not an edit
+    path.write_text("two")  # nor is saving the same text
     assert settled(w) == []
 
 
@@ -77,12 +88,12 @@ def test_watcher_waits_for_a_save_in_progress(tmp_path, monkeypatch):
     path = tmp_path / "a.glsl"
     path.write_text("old text")
     w = FileWatcher([str(path)])
-    path.write_text("")                         # truncated...
-    assert settled(w) == []                     # ...an empty file gets a grace period
-    path.write_text("new text")                 # ...written
-    assert w.poll() == []                       # modified this instant: not yet
-    assert settled(w) == [str(path)]            # once, complete
-    path.write_text("")                         # really emptied: reported after the grace
+    path.write_text("")  # truncated...
+    assert settled(w) == []  # ...an empty file gets a grace period
+    path.write_text("new text")  # ...written
+    assert w.poll() == []  # modified this instant: not yet
+    assert settled(w) == [str(path)]  # once, complete
+    path.write_text("")  # really emptied: reported after the grace
     time.sleep(watch.EMPTY_GRACE_NS / 1e9 + 0.01)
     assert w.poll() == [str(path)]
 
@@ -93,13 +104,13 @@ def test_watcher_sees_saves_by_rename_and_deletion(tmp_path):
     w = FileWatcher([str(path)])
     tmp = tmp_path / "a.glsl.tmp"
     tmp.write_text("three")
-    os.replace(tmp, path)                       # how many editors save
+    os.replace(tmp, path)  # how many editors save
     assert settled(w) == [str(path)]
     path.unlink()
-    assert w.poll() == [str(path)]              # gone: a change (its content is "none")
+    assert w.poll() == [str(path)]  # gone: a change (its content is "none")
     assert w.poll() == []
     path.write_text("three")
-    assert settled(w) == [str(path)]            # back
+    assert settled(w) == [str(path)]  # back
 
 
 def test_watcher_baseline_is_the_text_actually_used(tmp_path):
@@ -125,12 +136,12 @@ def test_orbit_keeps_target_and_distance_and_stays_off_the_pole():
     c.orbit(80.0, 30.0)
     assert c.camera.target == home.target
     assert c.distance == pytest.approx(d, rel=1e-12)
-    assert c.camera.eye[0] < home.eye[0]          # dragging right moves the eye left
+    assert c.camera.eye[0] < home.eye[0]  # dragging right moves the eye left
     for dy, limit in ((1e6, MIN_POLAR_ANGLE), (-1e6, math.pi - MIN_POLAR_ANGLE)):  # far past the top, bottom
         c.orbit(0.0, dy)
         offset = np.subtract(c.camera.eye, c.camera.target)
         assert math.acos(offset[1] / np.linalg.norm(offset)) == pytest.approx(limit, abs=1e-9)
-        assert np.isfinite(c.camera.view_matrix()).all()   # look_at still well defined
+        assert np.isfinite(c.camera.view_matrix()).all()  # look_at still well defined
         assert c.distance == pytest.approx(d, rel=1e-12)
     c.reset()
     assert c.camera == home
@@ -138,7 +149,7 @@ def test_orbit_keeps_target_and_distance_and_stays_off_the_pole():
 
 def test_pan_moves_the_target_with_the_cursor():
     c = OrbitCamera(Camera(eye=(0.0, 0.0, 4.0), fov_y=40.0))
-    c.pan(-100.0, 0.0, viewport_height=200)        # drag left by half the viewport height
+    c.pan(-100.0, 0.0, viewport_height=200)  # drag left by half the viewport height
     per_pixel = 2 * 4.0 * math.tan(math.radians(20.0)) / 200
     np.testing.assert_allclose(c.camera.target, (100 * per_pixel, 0.0, 0.0), atol=1e-12)
     np.testing.assert_allclose(np.subtract(c.camera.eye, c.camera.target), (0.0, 0.0, 4.0), atol=1e-12)
@@ -149,19 +160,19 @@ def test_zoom_and_fit():
     c = OrbitCamera(scene.camera)
     d = c.distance
     c.zoom(3.0)
-    assert c.distance == pytest.approx(d * 0.9 ** 3)
+    assert c.distance == pytest.approx(d * 0.9**3)
     c.zoom(-1e6)
-    assert c.distance == pytest.approx(d * 1e3)   # clamped
+    assert c.distance == pytest.approx(d * 1e3)  # clamped
     center, radius = scene_bounds(scene)
-    c.fit(center, radius, aspect=0.5)              # a tall window: the horizontal view is narrower
+    c.fit(center, radius, aspect=0.5)  # a tall window: the horizontal view is narrower
     cam = c.camera
     positions = scene.objects[0].geometry.positions
     m = scene.objects[0].model_matrix()
     world = positions @ m[:3, :3].T + m[:3, 3]
     clip = np.hstack([world, np.ones((len(world), 1))]) @ (cam.projection_matrix(0.5) @ cam.view_matrix()).T
     ndc = clip[:, :3] / clip[:, 3:]
-    assert np.abs(ndc).max() < 1.0                 # every vertex inside the view
-    assert np.abs(ndc[:, 0]).max() > 0.6           # and it fills it
+    assert np.abs(ndc).max() < 1.0  # every vertex inside the view
+    assert np.abs(ndc[:, 0]).max() > 0.6  # and it fills it
 
 
 # --- picking and the vector overlay ---------------------------------------------------
@@ -230,7 +241,7 @@ def test_error_stats_and_heat_colours():
     interior = (ref[..., 3] > 0) & ~reference.silhouette_mask(buffers)
     row, col = np.argwhere(interior)[interior.sum() // 2]
     gpu = ref.copy()
-    gpu[row, col, 0] += 0.25            # one wrong pixel, inside the sphere
+    gpu[row, col, 0] += 0.25  # one wrong pixel, inside the sphere
     stats = error_stats(gpu, ref, buffers)
     assert stats.worst_pixel == (row, col)
     assert stats.max_error == pytest.approx(0.25 / max(1.0, abs(ref[row, col, 0])), rel=1e-6)
@@ -242,11 +253,11 @@ def test_error_stats_and_heat_colours():
     edges = (ref[..., 3] > 0) & reference.silhouette_mask(buffers)
     edge_row, edge_col = np.argwhere(edges)[0]
     with_edge = gpu.copy()
-    with_edge[edge_row, edge_col, 2] += 0.75   # a silhouette pixel: not in the figures, counted
+    with_edge[edge_row, edge_col, 2] += 0.75  # a silhouette pixel: not in the figures, counted
     edged = error_stats(with_edge, ref, buffers)
     assert edged.max_off_silhouette == stats.max_off_silhouette and edged.edge_pixels_over == 1
     assert edged.summary == stats.summary and stats.edge_note == "" and edged.edge_note == "1 edge px differ"
-    gpu[0, 0, 1] += 0.5                 # a background pixel: counted, but it is not interior
+    gpu[0, 0, 1] += 0.5  # a background pixel: counted, but it is not interior
     stats = error_stats(gpu, ref, buffers)
     assert stats.max_error == pytest.approx(0.5, rel=1e-6) and stats.max_off_silhouette < 0.5
     colours = heat_colors(np.array([[0.0, 1e-7, 1e-4, 1e-2, 1.0, 10.0]]))
@@ -261,8 +272,14 @@ def test_error_stats_and_heat_colours():
 def test_controls_cover_every_editable_quantity():
     scene = sphere_scene()
     keys = {c.key for c in S.scene_controls(scene, S.ViewOptions())}
-    assert {"render.specular", "render.shading", "view.uber", "ambient", "eye_attenuation.model",
-            "eye_attenuation.coefficients"} <= keys
+    assert {
+        "render.specular",
+        "render.shading",
+        "view.uber",
+        "ambient",
+        "eye_attenuation.model",
+        "eye_attenuation.coefficients",
+    } <= keys
     for name in ("ka", "kd", "ks", "shininess"):
         assert f"objects[0].material.{name}" in keys
     for j in (0, 1):
@@ -278,7 +295,7 @@ def test_controls_apply_only_where_they_mean_something():
     applies = {k for k, c in controls.items() if S.control_applies(c, scene)}
     assert "lights[0].position" in applies and "lights[0].direction" not in applies
     assert "lights[1].direction" in applies and "lights[1].attenuation" not in applies
-    assert "lights[0].coefficients" not in applies          # physical: no F0 F1 F2
+    assert "lights[0].coefficients" not in applies  # physical: no F0 F1 F2
     controls["lights[0].attenuation"].set("plausible")
     assert S.control_applies(controls["lights[0].coefficients"], scene)
     assert "eye_attenuation.coefficients" in applies
@@ -302,10 +319,15 @@ def _leaf_fields(obj, path=""):
     """(path, owner, field name, value) of every non-dataclass field under ``obj``."""
     import dataclasses
 
-    items = [(f"{path}[{i}]", v) for i, v in enumerate(obj)] if isinstance(obj, list) else \
-        [(f"{path}.{f.name}", getattr(obj, f.name)) for f in dataclasses.fields(obj)]
+    items = (
+        [(f"{path}[{i}]", v) for i, v in enumerate(obj)]
+        if isinstance(obj, list)
+        else [(f"{path}.{f.name}", getattr(obj, f.name)) for f in dataclasses.fields(obj)]
+    )
     for where, value in items:
-        if (dataclasses.is_dataclass(value) and type(value).__module__ in ("viewer.scene", "viewer.surface")) or isinstance(value, list):
+        if (
+            dataclasses.is_dataclass(value) and type(value).__module__ in ("viewer.scene", "viewer.surface")
+        ) or isinstance(value, list):
             yield from _leaf_fields(value, where)
         elif not isinstance(obj, list):
             yield where, obj, where.rsplit(".", 1)[1], value
@@ -362,8 +384,13 @@ def test_outputs_get_the_mode_an_ordinary_write_gives(tmp_path, umask, mode):
 def test_render_output_is_0644_under_umask_022(tmp_path):
     out = tmp_path / "out.png"
     scene = os.path.join(SCENES, "default.toml")
-    result = subprocess.run([sys.executable, "-m", "viewer", "render", scene, "-o", str(out), "--size", "16x12"],
-                            preexec_fn=lambda: os.umask(0o022), capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-m", "viewer", "render", scene, "-o", str(out), "--size", "16x12"],
+        preexec_fn=lambda: os.umask(0o022),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert result.returncode == 0, result.stderr
     assert stat.S_IMODE(os.stat(out).st_mode) == 0o644
 
@@ -391,11 +418,16 @@ def _set_field(data: dict, path: str, value):
 def test_the_loader_and_the_controls_refuse_with_the_same_words(key, field, bad):
     """One rulebook (viewer/rules.py): the loader's "FILE: FIELD: message" and the control's
     "LABEL: message" end in the same message."""
-    data = {"render": {}, "eye_attenuation": {"model": "plausible", "coefficients": [1.0, 0.0, 0.1]},
-            "ambient": {"color": 0.1},
-            "lights": [{"type": "point", "attenuation": "plausible", "coefficients": [1.0, 0.1, 0.0]},
-                       {"type": "directional", "direction": [0.0, -1.0, 0.0]}],
-            "objects": [{"mesh": "builtin:sphere", "material": {"kd": [0.5, 0.5, 0.5]}}]}
+    data = {
+        "render": {},
+        "eye_attenuation": {"model": "plausible", "coefficients": [1.0, 0.0, 0.1]},
+        "ambient": {"color": 0.1},
+        "lights": [
+            {"type": "point", "attenuation": "plausible", "coefficients": [1.0, 0.1, 0.0]},
+            {"type": "directional", "direction": [0.0, -1.0, 0.0]},
+        ],
+        "objects": [{"mesh": "builtin:sphere", "material": {"kd": [0.5, 0.5, 0.5]}}],
+    }
     scene = viewer.scene_from_dict(data)
     control = next(c for c in S.scene_controls(scene, S.ViewOptions()) if c.key == key)
     with pytest.raises(ValueError) as refused:

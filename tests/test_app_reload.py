@@ -16,12 +16,13 @@ import time
 
 import numpy as np
 import pytest
-from app_harness import live_gl_objects, rss_bytes, session
-from frames import assert_frames_agree, frame_tolerance
 
 import viewer
 from viewer import reference, resources
 from viewer.app.document.watch import SETTLE_NS
+
+from app_harness import live_gl_objects, rss_bytes, session
+from frames import assert_frames_agree, frame_tolerance
 
 FRAG_OUTPUT = "    frag_color = vec4(shade_surface(v_position, n), 1.0);"
 LAMBERT = "float lambert(vec3 n, vec3 l) {"
@@ -42,11 +43,13 @@ def shaders(tmp_path):
 
 @pytest.fixture
 def app(viewer_session, shaders):
-    scene = viewer.scene_from_dict({
-        "camera": {"eye": [0.2, 0.3, 3.0]},
-        "lights": [{"type": "point", "position": [2.0, 2.0, 3.0]}],
-        "objects": [{"mesh": "builtin:sphere", "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5, "shininess": 30.0}}],
-    })
+    scene = viewer.scene_from_dict(
+        {
+            "camera": {"eye": [0.2, 0.3, 3.0]},
+            "lights": [{"type": "point", "position": [2.0, 2.0, 3.0]}],
+            "objects": [{"mesh": "builtin:sphere", "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5, "shininess": 30.0}}],
+        }
+    )
     app = viewer_session.open(scene, shader_dir=str(shaders), log=io.StringIO())
     yield app
     assert app.ctx.error == "GL_NO_ERROR"
@@ -118,11 +121,18 @@ def test_an_edit_in_an_included_file_reloads(viewer_session, app, shaders):
 BREAKS = {
     # name: (file, text to find, replacement, text on the line the error must name)
     "syntax error": ("lighting.glsl", LAMBERT, LAMBERT + "\n    this is not glsl;", "this is not glsl"),
-    "undeclared uniform": ("mesh.frag", FRAG_OUTPUT,
-                           "    frag_color = vec4(shade_surface(v_position, n) * exposure, 1.0);", "exposure"),
-    "link error": ("mesh.frag", "void main() {",
-                   "vec3 undefined_helper(vec3 x);\nvoid main() {\n    frag_color.rgb = undefined_helper(v_normal);",
-                   "vec3 undefined_helper(vec3 x);"),
+    "undeclared uniform": (
+        "mesh.frag",
+        FRAG_OUTPUT,
+        "    frag_color = vec4(shade_surface(v_position, n) * exposure, 1.0);",
+        "exposure",
+    ),
+    "link error": (
+        "mesh.frag",
+        "void main() {",
+        "vec3 undefined_helper(vec3 x);\nvoid main() {\n    frag_color.rgb = undefined_helper(v_normal);",
+        "vec3 undefined_helper(vec3 x);",
+    ),
 }
 
 
@@ -135,7 +145,7 @@ def test_a_broken_edit_keeps_the_last_good_program(viewer_session, app, shaders,
     original = path.read_text()
     edit(path, find, replace)
     reload(viewer_session, app)
-    np.testing.assert_array_equal(app.view_image(), good)          # the old program drew
+    np.testing.assert_array_equal(app.view_image(), good)  # the old program drew
     errors = app.reloader.errors
     assert errors, "no error reported"
     file, line, message = errors[0]
@@ -157,7 +167,9 @@ def test_a_shader_that_drops_uniforms_and_inputs_does_not_crash(viewer_session, 
     """The compiler optimises away what a shader no longer uses (here most of the Frame
     block, the normal input and the lighting); the app must draw on."""
     edit(shaders / "mesh.frag", FRAG_OUTPUT, "    frag_color = vec4(kd.rgb, 1.0);")
-    edit(shaders / "mesh.vert", "    v_normal = mat3(normal_matrix) * in_normal;", "    v_normal = vec3(0.0, 0.0, 1.0);")
+    edit(
+        shaders / "mesh.vert", "    v_normal = mat3(normal_matrix) * in_normal;", "    v_normal = vec3(0.0, 0.0, 1.0);"
+    )
     reload(viewer_session, app)
     vert, frag = app.renderer.programs.sources_of(app.view.drawn_features[0])
     assert "kd.rgb" in frag.text and "v_normal = vec3(0.0, 0.0, 1.0);" in vert.text
@@ -166,7 +178,9 @@ def test_a_shader_that_drops_uniforms_and_inputs_does_not_crash(viewer_session, 
     image = app.view_image()
     covered = image[..., 3] > 0
     assert covered.mean() > 0.2
-    np.testing.assert_array_equal(image[covered][:, :3], np.broadcast_to(np.float32([0.8, 0.4, 0.2]), (covered.sum(), 3)))
+    np.testing.assert_array_equal(
+        image[covered][:, :3], np.broadcast_to(np.float32([0.8, 0.4, 0.2]), (covered.sum(), 3))
+    )
     # the user deletes a block member the app still writes: the layout shifts, nothing crashes
     edit(shaders / "frame.glsl", "    vec4 eye_attenuation;  // F0, F1, F2 of F_eye\n", "")
     edit(shaders / "mesh.frag", "    frag_color = vec4(kd.rgb, 1.0);", FRAG_OUTPUT)
@@ -198,8 +212,8 @@ def test_a_new_variant_while_the_shader_is_broken_draws_with_the_uber_fallback(v
 def test_saves_are_seen_once_and_touches_not_at_all(viewer_session, app, shaders):
     path = shaders / "frame.glsl"
     attempts = app.reloader.attempts
-    os.utime(path)                      # touched, same content
-    path.write_text(path.read_text())   # rewritten, same content
+    os.utime(path)  # touched, same content
+    path.write_text(path.read_text())  # rewritten, same content
     polls(app)
     assert app.reloader.attempts == attempts
     edit(path, "vec3 shade_surface(vec3 p, vec3 n) {", "vec3 shade_surface(vec3 p, vec3 n) {  // edited")
@@ -259,6 +273,8 @@ def test_1000_reload_cycles_leave_gl_objects_and_memory_flat(viewer_session, app
     # measured 0.7 MiB, plus one-off steps of up to 11 MiB that then stayed flat (seen while
     # other processes loaded the 2 cores), so 24 MiB separates noise from a leak.
     growth = rss[RELOAD_CYCLES - 1] - rss[WARM_UP - 1]
-    print(f"\nreload cycles {WARM_UP}..{RELOAD_CYCLES}: GL objects {gl_counts[WARM_UP - 1]} -> "
-          f"{gl_counts[RELOAD_CYCLES - 1]}, RSS {rss[WARM_UP - 1] / 2**20:.1f} -> {rss[RELOAD_CYCLES - 1] / 2**20:.1f} MiB")
+    print(
+        f"\nreload cycles {WARM_UP}..{RELOAD_CYCLES}: GL objects {gl_counts[WARM_UP - 1]} -> "
+        f"{gl_counts[RELOAD_CYCLES - 1]}, RSS {rss[WARM_UP - 1] / 2**20:.1f} -> {rss[RELOAD_CYCLES - 1] / 2**20:.1f} MiB"
+    )
     assert growth < 24 * 2**20, f"RSS grew {growth / 2**20:.1f} MiB over {RELOAD_CYCLES - WARM_UP} reload cycles"

@@ -24,7 +24,9 @@ def import_graph() -> dict[str, set[str]]:
             if name.endswith(".py"):
                 path = os.path.join(folder, name)
                 modules[_module_name(path)] = path
-            elif name.endswith(".c"):  # a compiled module's sources (viewer/mesh/_mesh_kernels/): imports nothing of ours
+            elif name.endswith(
+                ".c"
+            ):  # a compiled module's sources (viewer/mesh/_mesh_kernels/): imports nothing of ours
                 modules[_module_name(folder + ".py")] = None
     graph = {}
     for module, path in modules.items():
@@ -60,7 +62,7 @@ def find_cycle(graph) -> list[str] | None:
         stack.append(node)
         for nxt in sorted(graph[node]):
             if state.get(nxt) == 1:
-                return stack[stack.index(nxt):] + [nxt]
+                return stack[stack.index(nxt) :] + [nxt]
             if nxt not in state:
                 found = visit(nxt)
                 if found:
@@ -85,13 +87,18 @@ def test_the_cycle_finder_finds_a_cycle():
 def test_no_import_cycle_in_the_package():
     graph = import_graph()
     assert "viewer.app.app" in graph and "viewer.app.ui.panel_opening" in graph["viewer.app.app"]
-    assert "viewer.app.ui.panel" in graph["viewer.app.ui.panel_opening"]   # imported inside a function
+    assert "viewer.app.ui.panel" in graph["viewer.app.ui.panel_opening"]  # imported inside a function
     assert find_cycle(graph) is None, " -> ".join(find_cycle(graph))
+
+
+# The entry file's bound in ruff-formatted lines (the guide's ~450 a file; it was 400 of the denser
+# hand-wrapped lines before the format pass, which made the same 393 lines 452).
+APP_FILE_MOST_LINES = 460
 
 
 def test_the_app_entry_file_stays_small():
     with open(os.path.join(PACKAGE, "app", "app.py"), encoding="utf-8") as fh:
-        assert len(fh.readlines()) < 400
+        assert len(fh.readlines()) < APP_FILE_MOST_LINES
 
 
 MAX_MODULES_PER_FOLDER = 16  # a newcomer finds a module in one look (issue 26)
@@ -104,8 +111,10 @@ def test_no_folder_holds_more_than_sixteen_modules():
         count = sum(name.endswith(".py") for name in files)
         if count > MAX_MODULES_PER_FOLDER:
             crowded[os.path.relpath(folder, os.path.dirname(PACKAGE))] = count
-    assert not crowded, (f"{crowded}: more than {MAX_MODULES_PER_FOLDER} modules; give a new module the room "
-                         "it belongs to (docs/architecture.md, Layout), or a new room")
+    assert not crowded, (
+        f"{crowded}: more than {MAX_MODULES_PER_FOLDER} modules; give a new module the room "
+        "it belongs to (docs/architecture.md, Layout), or a new room"
+    )
 
 
 def test_every_package_is_installed():
@@ -114,8 +123,11 @@ def test_every_package_is_installed():
 
     with open(os.path.join(os.path.dirname(PACKAGE), "pyproject.toml"), "rb") as fh:
         listed = set(tomllib.load(fh)["tool"]["setuptools"]["packages"])
-    packages = {_module_name(os.path.join(folder, "__init__.py")) for folder, _, files in os.walk(PACKAGE)
-                if "__init__.py" in files}
+    packages = {
+        _module_name(os.path.join(folder, "__init__.py"))
+        for folder, _, files in os.walk(PACKAGE)
+        if "__init__.py" in files
+    }
     assert packages <= listed, sorted(packages - listed)
 
 
@@ -128,9 +140,13 @@ def test_the_architecture_page_lists_every_module():
     with open(os.path.join(root, "docs", "architecture.md"), encoding="utf-8") as fh:
         layout = fh.read().partition("## Layout")[2]
     listed = set(re.findall(r"\bviewer/[\w/]+\.py\b", layout))
-    modules = {os.path.relpath(os.path.join(folder, name), root).replace(os.sep, "/")
-               for folder, dirs, files in os.walk(PACKAGE) if "__pycache__" not in folder
-               for name in files if name.endswith(".py") and name != "__init__.py"}
+    modules = {
+        os.path.relpath(os.path.join(folder, name), root).replace(os.sep, "/")
+        for folder, dirs, files in os.walk(PACKAGE)
+        if "__pycache__" not in folder
+        for name in files
+        if name.endswith(".py") and name != "__init__.py"
+    }
     assert modules - listed == set(), sorted(modules - listed)
     assert {p for p in listed if not os.path.exists(os.path.join(root, p))} == set()
 

@@ -22,18 +22,19 @@ import time
 
 import numpy as np
 import pytest
+
+import viewer
+from viewer.app.errorview.comparison import heat_colors
+from viewer.app.errorview.legend import BAR_MARGIN, BAR_WIDTH, LABEL_WIDTH
+from viewer.app.gl.present import srgb_display
+from viewer.app.input import keymap as K
+from viewer.app.ui.layout import PANEL_SHARE
+from viewer.app.view_camera import ViewCamera
+from viewer.app.window import DEFAULT_SIZE
+
 from app_harness import session
 from conftest import ROOT, SCENES, scene_id, shipped_scenes
 from frames import COVERAGE_MISMATCH_LIMIT, compare, frame_tolerance
-
-import viewer
-from viewer.app.input import keymap as K
-from viewer.app.errorview.comparison import heat_colors
-from viewer.app.gl.present import srgb_display
-from viewer.app.ui.layout import PANEL_SHARE
-from viewer.app.errorview.legend import BAR_MARGIN, BAR_WIDTH, LABEL_WIDTH
-from viewer.app.view_camera import ViewCamera
-from viewer.app.window import DEFAULT_SIZE
 
 # A heat-map pixel this red or redder shows an error of about 5e-4 or more (heat_colors: red
 # is 1e-3); the frames tolerance is 2e-5 plus 6e-7 per unit of shininess, far below it.
@@ -73,8 +74,8 @@ def resize(s, size) -> None:
 
 def open_scene(s, path):
     app = s.open(viewer.load_scene(path), scene_path=path, frames=3)
-    app.options.markers = False   # the heat map alone in the view (markers are drawn over it)
-    app.errors.settle_s = 0.0     # no wait for the view to settle: nothing moves here
+    app.options.markers = False  # the heat map alone in the view (markers are drawn over it)
+    app.errors.settle_s = 0.0  # no wait for the view to settle: nothing moves here
     return app
 
 
@@ -106,26 +107,29 @@ def check_error_view(s, layout: str) -> str:
     x0, y0, w, h = app.view_rect
     fh = app.framebuffer_size[1]
     legend = BAR_WIDTH + LABEL_WIDTH + 2 * BAR_MARGIN + 8
-    screen = s.screen()[fh - y0 - h:fh - y0, x0:x0 + w - legend]
-    assert (screen[..., 0] >= BRIGHT_RED).sum() <= COVERAGE_MISMATCH_LIMIT * covered.sum() * (w * h) / stats.error.size, \
-        where
+    screen = s.screen()[fh - y0 - h : fh - y0, x0 : x0 + w - legend]
+    assert (screen[..., 0] >= BRIGHT_RED).sum() <= COVERAGE_MISMATCH_LIMIT * covered.sum() * (
+        w * h
+    ) / stats.error.size, where
     # what is shown is this heat map, stretched over the view (nearest texel at each pixel centre)
     hh, hw = stats.error.shape
     rows = ((np.arange(h) + 0.5) * hh / h).astype(int)
     cols = ((np.arange(screen.shape[1]) + 0.5) * hw / w).astype(int)
     expected = heat_colors(stats.error)[rows][:, cols, :3]
     assert (screen == expected).all(axis=-1).mean() > 0.99, where
-    return f"{layout} {app.view_size[0]}x{app.view_size[1]}: max {stats.max_error:.2g} " \
-           f"(off silhouettes {stats.max_off_silhouette:.2g}) RMS {stats.rms_error:.2g}"
+    return (
+        f"{layout} {app.view_size[0]}x{app.view_size[1]}: max {stats.max_error:.2g} "
+        f"(off silhouettes {stats.max_off_silhouette:.2g}) RMS {stats.rms_error:.2g}"
+    )
 
 
 @pytest.mark.parametrize("path", shipped_scenes(), ids=scene_id)
 def test_the_error_view_agrees_in_every_layout(window, path):
     app = open_scene(window, path)
-    assert app.ui_visible and app.view_size[0] < DEFAULT_SIZE[0]          # the default layout
+    assert app.ui_visible and app.view_size[0] < DEFAULT_SIZE[0]  # the default layout
     app.on_key(ord("E"))
     lines = [check_error_view(window, "default layout")]
-    app.on_key(K.KEY_TAB)                                                  # the whole window
+    app.on_key(K.KEY_TAB)  # the whole window
     window.pump(2)
     assert not app.ui_visible and app.view_size == app.framebuffer_size
     lines.append(check_error_view(window, "Tab"))
@@ -145,16 +149,32 @@ def test_the_default_layout_frames_its_narrow_view(window):
     app.on_key(ord("E"))
     check_error_view(window, "default layout")
     assert app.errors.finished.camera.fov_y == camera.fov_y
-    window.click_widget("header:camera")                   # the Camera section says what the view shows
+    window.click_widget("header:camera")  # the Camera section says what the view shows
     window.pump(2)
     assert "text:framed_fov" in app.panel.rects
 
 
 def render_cli(path, size, tmp_path) -> np.ndarray:
     out = tmp_path / "cli.npy"
-    r = subprocess.run([sys.executable, "-m", "viewer", "render", str(path), "-o", str(tmp_path / "cli.png"),
-                        "--npy", str(out), "--size", f"{size[0]}x{size[1]}"], capture_output=True, text=True,
-                       timeout=300, cwd=ROOT)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "viewer",
+            "render",
+            str(path),
+            "-o",
+            str(tmp_path / "cli.png"),
+            "--npy",
+            str(out),
+            "--size",
+            f"{size[0]}x{size[1]}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+    )
     assert r.returncode == 0, r.stderr
     return np.load(out)
 
@@ -163,9 +183,9 @@ def test_a_screenshot_at_a_chosen_size_is_render_size_of_the_saved_scene(window,
     path = tmp_path / "default.toml"
     shutil.copy(os.path.join(SCENES, "default.toml"), path)
     app = open_scene(window, str(path))
-    window.drag((900, 300), (960, 260))                  # a view only the window has, then saved
+    window.drag((900, 300), (960, 260))  # a view only the window has, then saved
     assert app.save()
-    size = app.view_size                                 # 819x739: the size the issue compared
+    size = app.view_size  # 819x739: the size the issue compared
     assert app.view_camera.fov_y > app.orbit.camera.fov_y  # the window widens its narrow view ...
     app.options.screenshot_at_window_size = False
     app.options.screenshot_size = size
@@ -174,8 +194,9 @@ def test_a_screenshot_at_a_chosen_size_is_render_size_of_the_saved_scene(window,
     np.testing.assert_array_equal(shot, render_cli(path, size, tmp_path))  # ... a chosen size does not
     assert ViewCamera.for_image(viewer.load_scene(path).camera, size) == app.image_camera(size)
     # another shape too, and the window-size screenshot is the view as shown
-    np.testing.assert_array_equal(np.load(app.screenshot(stem=str(tmp_path / "wide"), size=(320, 120))[1]),
-                                  render_cli(path, (320, 120), tmp_path))
+    np.testing.assert_array_equal(
+        np.load(app.screenshot(stem=str(tmp_path / "wide"), size=(320, 120))[1]), render_cli(path, (320, 120), tmp_path)
+    )
     app.options.screenshot_at_window_size = True
     np.testing.assert_array_equal(np.load(app.screenshot(stem=str(tmp_path / "window"))[1]), app.view_image())
 
@@ -183,7 +204,7 @@ def test_a_screenshot_at_a_chosen_size_is_render_size_of_the_saved_scene(window,
 def test_the_panel_gives_the_view_back_when_the_window_shrinks(window):
     app = open_scene(window, os.path.join(SCENES, "default.toml"))
     assert app.panel_width == round(PANEL_SHARE * DEFAULT_SIZE[0])
-    assert app.options.panel_share is None                # nothing was dragged at launch
+    assert app.options.panel_share is None  # nothing was dragged at launch
     resize(window, (700, 500))
     x0, _, w, _ = app.view_rect
     assert w >= 0.5 * 700 and x0 == round(app.panel.rects["panel"][2])
@@ -204,7 +225,7 @@ def test_the_panel_gives_the_view_back_when_the_window_shrinks(window):
 def test_nothing_holds_focus_at_launch_and_the_idle_window_stops_drawing(window):
     app = open_scene(window, os.path.join(SCENES, "default.toml"))
     frames = window.run_loop(timeout=20, stop_when_idle=True)
-    assert len(frames) < 10                                # the loop went idle by itself
+    assert len(frames) < 10  # the loop went idle by itself
     assert not app.panel.want_keyboard and not app.panel.item_active and not app.needs_frame()
     # by its pixels: the exposure field shows its value and nothing that reads as a cursor
     # (a slider's grab sat on the centred "0.000"), and stays the same while idle
@@ -215,7 +236,7 @@ def test_nothing_holds_focus_at_launch_and_the_idle_window_stops_drawing(window)
     for colour in (imgui.Col_.slider_grab, imgui.Col_.slider_grab_active):
         c = imgui.get_style().color_(colour)
         assert not (np.abs(field - np.round(np.array([c.x, c.y, c.z]) * 255)) <= 24).all(axis=-1).any()
-    time.sleep(0.7)                                        # a text cursor blinks every 0.6 s
+    time.sleep(0.7)  # a text cursor blinks every 0.6 s
     window.pump()
     assert (window.screen()[y0:y1, x0:x1] == field).all()
 
@@ -223,13 +244,13 @@ def test_nothing_holds_focus_at_launch_and_the_idle_window_stops_drawing(window)
 def test_a_press_just_after_leaving_the_panel_reaches_the_view(window):
     app = open_scene(window, os.path.join(SCENES, "default.toml"))
     x0, y0, x1, y1 = window.widget_rect("view.exposure")
-    app.on_cursor_pos((x0 + x1) / 2, (y0 + y1) / 2)       # over a panel widget: imgui wants the mouse
+    app.on_cursor_pos((x0 + x1) / 2, (y0 + y1) / 2)  # over a panel widget: imgui wants the mouse
     window.pump(2)
     assert app.panel.want_mouse
     before = window.screen()
     vx0, _, vx1, vy1 = app.layout.view_window_rect
     start = ((vx0 + vx1) / 2, vy1 / 2)
-    app.on_cursor_pos(*start)                              # out of the panel, and pressed at once
+    app.on_cursor_pos(*start)  # out of the panel, and pressed at once
     app.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
     assert app.drag is not None and app.drag.kind == "orbit"
     app.on_cursor_pos(start[0] + 80, start[1])
@@ -238,13 +259,15 @@ def test_a_press_just_after_leaving_the_panel_reaches_the_view(window):
     assert app.orbit.camera != app.scene.camera
     x, y, w, h = app.view_rect
     fh = app.framebuffer_size[1]
-    assert (window.screen()[fh - y - h:fh - y, x:x + w] != before[fh - y - h:fh - y, x:x + w]).any(axis=-1).mean() > 0.02
+    assert (window.screen()[fh - y - h : fh - y, x : x + w] != before[fh - y - h : fh - y, x : x + w]).any(
+        axis=-1
+    ).mean() > 0.02
 
 
 def test_labels_are_whole_in_the_narrowest_panel(window):
     resize(window, (640, 480))
     app = open_scene(window, os.path.join(SCENES, "default.toml"))
-    assert app.panel_width == 270                           # PANEL_MIN_WIDTH
+    assert app.panel_width == 270  # PANEL_MIN_WIDTH
     _, _, px1, _ = app.panel.rects["panel"]
     visible = px1 - app.panel.imgui.get_style().scrollbar_size
     for key in ("view.exposure", "view.term", "view.tonemap", "text:undo_hint", "objects[0].material.shininess"):
@@ -263,6 +286,6 @@ def test_a_window_too_small_for_the_panel_says_so(window):
     # by its pixels: the hint's amber text in the view's top-left corner
     corner = window.screen()[:40, :240].astype(int)
     assert (np.abs(corner - (255, 217, 77)) <= 40).all(axis=-1).sum() > 30
-    app.on_key(K.KEY_TAB)                                   # hidden on purpose: no hint
+    app.on_key(K.KEY_TAB)  # hidden on purpose: no hint
     window.pump()
     assert not any("panel hidden" in text for *_, text in app.labels())

@@ -16,17 +16,18 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT
-from frames import compare, frame_tolerance
 
 from viewer import reference, resources, scene_from_dict
-from viewer.bench.accuracy import metrics, variants
 from viewer.bench import results
+from viewer.bench.accuracy import metrics, variants
 from viewer.bench.accuracy.analytic import render_sphere
 from viewer.features import Features, derive_features
 from viewer.reference import lighting as L
-from viewer.renderer.programs import program_sources
 from viewer.renderer.glsl import ShaderSource, compile_program
+from viewer.renderer.programs import program_sources
+
+from conftest import ROOT
+from frames import compare, frame_tolerance
 
 # -- the quick study, run once as a user would --------------------------------------------------
 
@@ -35,8 +36,14 @@ from viewer.renderer.glsl import ShaderSource, compile_program
 def quick_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench")
     env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    r = subprocess.run([sys.executable, "-m", "viewer", "bench", "--quick", "--out", str(out)],
-                       capture_output=True, text=True, timeout=600, cwd=ROOT, env=env)
+    r = subprocess.run(
+        [sys.executable, "-m", "viewer", "bench", "--quick", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=ROOT,
+        env=env,
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     return out, r
 
@@ -59,9 +66,25 @@ def one(rows, **match):
 
 
 # Columns every successful row has; the others are not applicable to some variants.
-ALWAYS = {"rms", "max_abs", "psnr_srgb", "share_off_srgb", "interior_rms", "highlight_rms", "highlight_max",
-          "edge_rms", "edge_max", "object_pixels", "highlight_pixels", "edge_pixels", "frame_ms", "wall_ms",
-          "frames", "rounds", "samples_effective"}
+ALWAYS = {
+    "rms",
+    "max_abs",
+    "psnr_srgb",
+    "share_off_srgb",
+    "interior_rms",
+    "highlight_rms",
+    "highlight_max",
+    "edge_rms",
+    "edge_max",
+    "object_pixels",
+    "highlight_pixels",
+    "edge_pixels",
+    "frame_ms",
+    "wall_ms",
+    "frames",
+    "rounds",
+    "samples_effective",
+}
 
 
 def test_csv_is_well_formed(quick_run, rows):
@@ -71,8 +94,15 @@ def test_csv_is_well_formed(quick_run, rows):
     assert header == results.COLUMN_NAMES
     assert len(rows) == len(variants.build_variants(variants.QUICK))
     assert len({r["variant"] for r in rows}) == len(rows), "variant names must be unique"
-    assert {r["group"] for r in rows} == {"tessellation", "normalisation", "specular", "precision", "power",
-                                          "sampling", "reference"}
+    assert {r["group"] for r in rows} == {
+        "tessellation",
+        "normalisation",
+        "specular",
+        "precision",
+        "power",
+        "sampling",
+        "reference",
+    }
     types = {name: kind for name, kind, _ in results.COLUMNS}
     for r in rows:
         for name, value in r.items():
@@ -100,9 +130,9 @@ def test_plots_and_summary_are_written(quick_run):
         width, height = struct.unpack(">II", data[16:24])
         assert width >= 600 and height >= 400 and len(data) > 20_000, (name, width, height, len(data))
     summary = (out / "summary.md").read_text()
-    assert "Pareto-optimal" in summary and "GL: " in summary     # the renderer is named
-    assert summary.strip() in result.stdout          # printed as well as written
-    assert f"accuracy [{'#' * 30}]" in result.stderr   # the progress bar reached its end
+    assert "Pareto-optimal" in summary and "GL: " in summary  # the renderer is named
+    assert summary.strip() in result.stdout  # printed as well as written
+    assert f"accuracy [{'#' * 30}]" in result.stderr  # the progress bar reached its end
 
 
 def test_per_fragment_beats_gouraud_at_coarse_tessellation_and_high_shininess(rows):
@@ -129,8 +159,9 @@ def test_error_falls_with_tessellation(rows, shading):
 
 def test_supersampling_and_msaa_lower_edge_error(rows):
     for s in {variants.QUICK.base_shininess, max(variants.QUICK.shininess)}:
-        single = one(rows, group="tessellation", shading="fragment", mesh=f"icosphere{variants.QUICK.base_mesh}",
-                     shininess=s)
+        single = one(
+            rows, group="tessellation", shading="fragment", mesh=f"icosphere{variants.QUICK.base_mesh}", shininess=s
+        )
         msaa4 = one(rows, group="sampling", samples=4, shininess=s)
         assert msaa4["samples_effective"] == 4
         assert msaa4["edge_rms"] < 0.6 * single["edge_rms"]
@@ -166,8 +197,9 @@ def test_reference_based_truth_agrees_with_the_analytic_sphere(rows):
 
 def test_approximations_cost_accuracy(rows):
     s = max(variants.QUICK.shininess)
-    exact = one(rows, group="tessellation", shading="fragment", mesh=f"icosphere{variants.QUICK.base_mesh}",
-                shininess=s)
+    exact = one(
+        rows, group="tessellation", shading="fragment", mesh=f"icosphere{variants.QUICK.base_mesh}", shininess=s
+    )
     half = one(rows, group="precision", shininess=s)
     schlick = one(rows, group="power", shininess=s)
     # Same mesh, so rms_vs_f64_same_mesh isolates the arithmetic: float32 ~1e-6, half ~1e-3.
@@ -177,15 +209,21 @@ def test_approximations_cost_accuracy(rows):
 
 
 def test_unknown_study_is_a_one_line_error(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "viewer", "bench", "--study", "nope", "--out", str(tmp_path / "x")],
-                       capture_output=True, text=True, timeout=60, cwd=ROOT,
-                       env=dict(os.environ, PYTHONPATH=ROOT))
+    r = subprocess.run(
+        [sys.executable, "-m", "viewer", "bench", "--study", "nope", "--out", str(tmp_path / "x")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=ROOT,
+        env=dict(os.environ, PYTHONPATH=ROOT),
+    )
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and "--study nope" in r.stderr and "accuracy" in r.stderr
     assert not (tmp_path / "x").exists()
 
 
 # -- metrics ----------------------------------------------------------------------------------
+
 
 def test_pareto_front():
     costs = [1.0, 2.0, 2.0, 3.0, 4.0, float("nan")]
@@ -203,6 +241,7 @@ def test_effective_samples_from_coverage():
 
 
 # -- the analytic sphere ---------------------------------------------------------------------
+
 
 def test_analytic_sphere_matches_the_reference_on_a_fine_mesh():
     scene = variants.study_scene(5, 64.0, 48)
@@ -240,17 +279,33 @@ void main() { gl_Position = vec4(in_vert, 0.0, 1.0); }
 def half_cases() -> np.ndarray:
     rng = np.random.default_rng(5)
     random = rng.uniform(1, 2, 3000) * 2.0 ** rng.integers(-30, 18, 3000) * rng.choice([-1, 1], 3000)
-    one_ulp = 2.0 ** -10
-    special = [0.0, 1.0, 1 + one_ulp / 2, 1 + 1.5 * one_ulp, 1 - one_ulp / 4, 65504.0, 65519.0, 70000.0, -1e9,
-               2.0 ** -14, 2.0 ** -14 * (1 - 2.0 ** -12), 2.0 ** -24, 2.0 ** -25, 1.5 * 2.0 ** -24, 1e-8, 0.999]
+    one_ulp = 2.0**-10
+    special = [
+        0.0,
+        1.0,
+        1 + one_ulp / 2,
+        1 + 1.5 * one_ulp,
+        1 - one_ulp / 4,
+        65504.0,
+        65519.0,
+        70000.0,
+        -1e9,
+        2.0**-14,
+        2.0**-14 * (1 - 2.0**-12),
+        2.0**-24,
+        2.0**-25,
+        1.5 * 2.0**-24,
+        1e-8,
+        0.999,
+    ]
     return np.concatenate([special, random]).astype(np.float32)
 
 
 def test_to_half_numpy_values():
-    assert L.to_half(1 + 2.0 ** -11) == 1.0                  # a tie goes to the even mantissa
-    assert L.to_half(1 + 3 * 2.0 ** -11) == 1 + 2.0 ** -9
-    assert L.to_half(70000.0) == 65504.0                     # saturates instead of overflowing
-    assert L.to_half(3e-8) == 2.0 ** -24 and L.to_half(1e-8) == 0.0   # half's subnormals
+    assert L.to_half(1 + 2.0**-11) == 1.0  # a tie goes to the even mantissa
+    assert L.to_half(1 + 3 * 2.0**-11) == 1 + 2.0**-9
+    assert L.to_half(70000.0) == 65504.0  # saturates instead of overflowing
+    assert L.to_half(3e-8) == 2.0**-24 and L.to_half(1e-8) == 0.0  # half's subnormals
     assert L.to_half(np.float32(0.1)).dtype == np.float32
 
 
@@ -259,15 +314,21 @@ def test_to_half_glsl_matches_numpy_bit_for_bit(gl_ctx, headless, tmp_path):
     path.write_text(HALF_HARNESS)
     vert = tmp_path / "quad.vert"
     vert.write_text(QUAD_VERT)
-    defines = {"UBER_SHADER": "1", "SPECULAR_MODEL": "2", "LIGHT_ATTENUATION": "1", "EYE_ATTENUATION": "1",
-               "PRECISION_HALF": "1"}
-    program = compile_program(gl_ctx, ShaderSource(str(vert), {}, []),
-                              ShaderSource(str(path), defines, [resources.shader_dir()]))
+    defines = {
+        "UBER_SHADER": "1",
+        "SPECULAR_MODEL": "2",
+        "LIGHT_ATTENUATION": "1",
+        "EYE_ATTENUATION": "1",
+        "PRECISION_HALF": "1",
+    }
+    program = compile_program(
+        gl_ctx, ShaderSource(str(vert), {}, []), ShaderSource(str(path), defines, [resources.shader_dir()])
+    )
     cases = half_cases()
     width = 64
     height = -(-len(cases) // width)
     data = np.zeros(width * height, np.float32)
-    data[:len(cases)] = cases
+    data[: len(cases)] = cases
     texture = gl_ctx.texture((width, height), 1, data.tobytes(), dtype="f4")
     texture.filter = (gl_ctx.NEAREST, gl_ctx.NEAREST)
     target = gl_ctx.texture((width, height), 4, dtype="f4")
@@ -281,9 +342,9 @@ def test_to_half_glsl_matches_numpy_bit_for_bit(gl_ctx, headless, tmp_path):
         texture.use(0)
         program["values"].value = 0
         vao.render(gl_ctx.TRIANGLE_STRIP)
-        gpu = np.frombuffer(target.read(), dtype=np.float32).reshape(-1, 4)[:len(cases), 0]
+        gpu = np.frombuffer(target.read(), dtype=np.float32).reshape(-1, 4)[: len(cases), 0]
     finally:
-        headless.target((1, 1))[0].use()   # never release the bound framebuffer
+        headless.target((1, 1))[0].use()  # never release the bound framebuffer
         for obj in (vao, quad, fbo, target, texture, program):
             obj.release()
     expected = L.to_half(cases)
@@ -301,18 +362,25 @@ def test_schlick_power_numpy():
         np.testing.assert_allclose(approx, expected, rtol=1e-15, atol=0)
         assert approx[-1] == 1.0 and approx[0] == 0.0
     with L.compiled_with(specular_pow_schlick=True):
-        assert L.specular_power(0.5, 0.0) == 1.0              # the 0^0 guard still holds
-        assert L.specular_power(1.0 + 1e-7, 1e6) == 1.0       # and the clamp of c to 1
-    assert L.specular_power(0.5, 8.0) == 0.5 ** 8             # the switch is off again
+        assert L.specular_power(0.5, 0.0) == 1.0  # the 0^0 guard still holds
+        assert L.specular_power(1.0 + 1e-7, 1e6) == 1.0  # and the clamp of c to 1
+    assert L.specular_power(0.5, 8.0) == 0.5**8  # the switch is off again
 
 
 def small_scene():
-    return scene_from_dict({
-        "render": {"size": [64, 56]}, "camera": {"eye": [0.0, 0.0, 3.2]},
-        "lights": [{"type": "point", "position": [2.5, 2.0, 3.0]},
-                   {"type": "directional", "direction": [1.0, -1.0, -1.0], "color": 0.3}],
-        "objects": [{"mesh": "builtin:icosphere3",
-                     "material": {"kd": [0.5, 0.2, 0.1], "ks": 0.45, "shininess": 64.0}}]})
+    return scene_from_dict(
+        {
+            "render": {"size": [64, 56]},
+            "camera": {"eye": [0.0, 0.0, 3.2]},
+            "lights": [
+                {"type": "point", "position": [2.5, 2.0, 3.0]},
+                {"type": "directional", "direction": [1.0, -1.0, -1.0], "color": 0.3},
+            ],
+            "objects": [
+                {"mesh": "builtin:icosphere3", "material": {"kd": [0.5, 0.2, 0.1], "ks": 0.45, "shininess": 64.0}}
+            ],
+        }
+    )
 
 
 @pytest.mark.parametrize("specular", ["phong", "blinn"])
@@ -359,7 +427,7 @@ def preprocessed(features: Features, tmp_path, stage: int) -> str:
     path.write_text(sources[stage].text)
     r = subprocess.run(["glslangValidator", "-E", str(path)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stdout + r.stderr
-    return "".join(r.stdout.split())     # glslang re-spaces tokens: compare without whitespace
+    return "".join(r.stdout.split())  # glslang re-spaces tokens: compare without whitespace
 
 
 @pytest.mark.parametrize("stage", [0, 1])

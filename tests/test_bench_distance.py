@@ -11,11 +11,15 @@ from viewer.bench.distance import ORIGINS, QUICK_DISTANCES
 
 def test_distance_quick_writes_the_table_and_plot(tmp_path):
     # A subprocess: the study makes and releases its own GL context.
-    r = subprocess.run([sys.executable, "-m", "viewer", "bench", "--study", "distance", "--quick",
-                        "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [sys.executable, "-m", "viewer", "bench", "--study", "distance", "--quick", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     rows = list(csv.DictReader(open(tmp_path / "distance.csv")))
-    assert len(rows) == len(QUICK_DISTANCES) * len(ORIGINS) * 2 * 2   # models x shading modes
+    assert len(rows) == len(QUICK_DISTANCES) * len(ORIGINS) * 2 * 2  # models x shading modes
     assert (tmp_path / "distance.png").stat().st_size > 10_000
     for row in rows:
         assert int(row["pixels"]) > 5000 and 0.0 <= float(row["median"]) <= float(row["p99"]) <= float(row["max"])

@@ -19,9 +19,27 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 def test_benchmark_runs_and_writes_its_tables(tmp_path):
     # A subprocess: the studies make their own GL contexts, which must not disturb the suite's.
     result = subprocess.run(
-        [sys.executable, "-m", "viewer.bench.speed.studies", "--tiny", "--quick", "--sizes", "16", "--rounds", "1", "--frames", "1",
-         "--out", str(tmp_path)],
-        capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=ROOT), cwd=str(tmp_path), timeout=300)
+        [
+            sys.executable,
+            "-m",
+            "viewer.bench.speed.studies",
+            "--tiny",
+            "--quick",
+            "--sizes",
+            "16",
+            "--rounds",
+            "1",
+            "--frames",
+            "1",
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        env=dict(os.environ, PYTHONPATH=ROOT),
+        cwd=str(tmp_path),
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr[-2000:]
 
     table = (tmp_path / "peers.md").read_text()

@@ -4,17 +4,20 @@ from __future__ import annotations
 
 import csv
 import math
-
-from conftest import shipped_scenes
-
 import subprocess
 import sys
+
+from conftest import shipped_scenes
 
 
 def test_specialise_quick_writes_csv_and_table(tmp_path):
     # A subprocess: the study makes and releases its own GL context.
-    r = subprocess.run([sys.executable, "-m", "viewer", "bench", "--study", "specialise", "--quick",
-                        "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [sys.executable, "-m", "viewer", "bench", "--study", "specialise", "--quick", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     rows = list(csv.DictReader(open(tmp_path / "specialise.csv")))
     assert len(rows) == len(shipped_scenes())

@@ -10,12 +10,13 @@ import numpy as np
 import pytest
 
 import viewer
-from viewer.mesh import analysis as mesh_analysis, meshes
 from viewer import reference
-from viewer.errors import MeshError
-from viewer.reference import silhouette_mask
 from viewer.bench.speed.bigmesh import torus_arrays
+from viewer.errors import MeshError
 from viewer.io.mesh_readers import read_binary_ply, read_binary_stl, write_binary_ply
+from viewer.mesh import analysis as mesh_analysis
+from viewer.mesh import meshes
+from viewer.reference import silhouette_mask
 
 SCENE = """[render]
 size = [120, 100]
@@ -67,9 +68,11 @@ def _ply(path, order: str, count_type: str, index_type: str, faces, corners=3, e
     kinds = {"uchar": "u1", "ushort": "u2", "uint": "u4", "int": "i4"}
     positions, _ = torus_arrays(8, 4)
     fmt = {"<": "binary_little_endian", ">": "binary_big_endian"}[order]
-    header = (f"ply\nformat {fmt} 1.0\nelement vertex {len(positions)}\nproperty float x\nproperty float y\n"
-              f"property float z\nelement face {len(faces)}\nproperty list {count_type} {index_type} vertex_indices\n"
-              f"{extra}end_header\n")
+    header = (
+        f"ply\nformat {fmt} 1.0\nelement vertex {len(positions)}\nproperty float x\nproperty float y\n"
+        f"property float z\nelement face {len(faces)}\nproperty list {count_type} {index_type} vertex_indices\n"
+        f"{extra}end_header\n"
+    )
     fields = [("n", order + kinds[count_type]), ("v", order + kinds[index_type], corners)]
     if extra:
         fields.append(("flag", order + "u1"))
@@ -143,8 +146,8 @@ def _weld_by_unique(p):
 def test_weld_matches_its_definition_even_when_hashes_collide(dtype):
     rng = np.random.default_rng(0)
     p = rng.random((3000, 3)).astype(dtype)
-    p[::7] = p[1::7][:len(p[::7])]   # repeated positions
-    p[5], p[6] = -0.0, 0.0           # signed zeros weld
+    p[::7] = p[1::7][: len(p[::7])]  # repeated positions
+    p[5], p[6] = -0.0, 0.0  # signed zeros weld
     grid = rng.integers(0, 3, (2000, 3)).astype(dtype)  # many repeats
     for points in (p, grid):
         np.testing.assert_array_equal(mesh_analysis.weld_positions(points), _weld_by_unique(points))
@@ -255,18 +258,33 @@ def test_bigmesh_study_table_takes_medians_and_ratios(tmp_path):
     """The study's arithmetic on made-up rounds (the measurements themselves are benchmarks)."""
     from viewer.bench.speed import bigmesh
 
-    rounds = [{"wall_s": 3.0, "peak_mib": 100.0}, {"wall_s": 1.0, "peak_mib": 300.0},
-              {"wall_s": 2.0, "peak_mib": 200.0}, {"error": "exit 1: crashed"}]
+    rounds = [
+        {"wall_s": 3.0, "peak_mib": 100.0},
+        {"wall_s": 1.0, "peak_mib": 300.0},
+        {"wall_s": 2.0, "peak_mib": 200.0},
+        {"error": "exit 1: crashed"},
+    ]
     median = bigmesh._median_of(rounds)
     assert median == {"wall_s": 2.0, "peak_mib": 200.0, "rounds": 3}
-    row = {"label": "1M", "faces": 1_048_576, "file_mb": 20.0, "ours_first": median,
-           "polyscope_first": {"wall_s": 4.0, "peak_mib": 400.0},
-           "ours_frames": {"frame_s": 0.1, "moving_frame_s": 0.125, "stand_in_faces": 50_000,
-                           "orbit_frame_s": 0.04, "simplify_s": 1.5},
-           "polyscope_frames": {"error": "exit 1: no EGL"}}
+    row = {
+        "label": "1M",
+        "faces": 1_048_576,
+        "file_mb": 20.0,
+        "ours_first": median,
+        "polyscope_first": {"wall_s": 4.0, "peak_mib": 400.0},
+        "ours_frames": {
+            "frame_s": 0.1,
+            "moving_frame_s": 0.125,
+            "stand_in_faces": 50_000,
+            "orbit_frame_s": 0.04,
+            "simplify_s": 1.5,
+        },
+        "polyscope_frames": {"error": "exit 1: no EGL"},
+    }
     line = bigmesh.table([row]).splitlines()[2]
-    assert line == ("| 1,048,576 | 20 | 2.00 | 4.00 | 2.00 | 200 | 400 | 0.50 | 100 | — | — | 125 | — | — | 50,000 | 40"
-                    " | 1.5 |")
+    assert line == (
+        "| 1,048,576 | 20 | 2.00 | 4.00 | 2.00 | 200 | 400 | 0.50 | 100 | — | — | 125 | — | — | 50,000 | 40 | 1.5 |"
+    )
     assert "- 1M polyscope_frames: exit 1: no EGL" in bigmesh.table([row])
     row["polyscope_frames"] = {"frame_s": 0.3, "moving_frame_s": 0.25}
     assert bigmesh.table([row]).splitlines()[2].split(" | ")[8:14] == ["100", "300", "3.00", "125", "250", "2.00"]
@@ -306,6 +324,7 @@ def test_obj_geometry_reads_what_trimesh_reads(tmp_path):
     positions, faces = meshes.read_direct(str(path))
     assert positions.dtype == np.float64 and faces.dtype == np.int64 and faces.shape == (8, 3)
     theirs = trimesh.load(str(path), force="mesh", process=False)
+
     # trimesh may split vertices by their vt/vn and starts a quad's second triangle at another
     # corner: the triangles, each from its smallest corner, are what must agree
     def triangles(corners):
@@ -314,6 +333,7 @@ def test_obj_geometry_reads_what_trimesh_reads(tmp_path):
             k = corner.index(min(corner))
             rotated.append(tuple(map(tuple, corner[k:] + corner[:k])))
         return sorted(rotated)
+
     assert triangles(positions[faces]) == triangles(np.asarray(theirs.vertices)[np.asarray(theirs.faces)])
     path.write_text(OBJ_TEXT)  # the tab, and no newline at the end
     np.testing.assert_array_equal(meshes.read_direct(str(path))[0], positions)
@@ -326,8 +346,15 @@ def test_obj_geometry_reads_what_trimesh_reads(tmp_path):
     np.testing.assert_array_equal(faces, big_faces)
 
 
-@pytest.mark.parametrize("text,line", [("v 1 2 3\nv 1 2\nf 1 2 3\n", 2), ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 0 2\n", 4),
-                                       ("v 0 0 0\nf 1 x 2\n", 2), ("v 1 2 three\n", 1)])
+@pytest.mark.parametrize(
+    "text,line",
+    [
+        ("v 1 2 3\nv 1 2\nf 1 2 3\n", 2),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 0 2\n", 4),
+        ("v 0 0 0\nf 1 x 2\n", 2),
+        ("v 1 2 three\n", 1),
+    ],
+)
 def test_obj_lines_that_cannot_be_read_are_named(tmp_path, text, line):
     path = tmp_path / "bad.obj"
     path.write_text(text)

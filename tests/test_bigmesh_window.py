@@ -13,18 +13,23 @@ import pytest
 from PIL import Image
 
 import viewer
-from app_harness import StageGate, session
+from viewer.app.ui.status import build_status
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.io.mesh_readers import write_binary_ply
-from viewer.app.ui.status import build_status
 from viewer.renderer import HeadlessRenderer
 from viewer.renderer.policy import HARDWARE, SOFTWARE
 
+from app_harness import StageGate, session
+
 
 def make_scene():
-    return viewer.scene_from_dict({"camera": {"eye": [0.3, 0.4, 3.2]},
-                                   "lights": [{"type": "point", "position": [2.0, 2.0, 3.0]}],
-                                   "objects": [{"mesh": "builtin:sphere", "material": {"ks": 0.5}}]})
+    return viewer.scene_from_dict(
+        {
+            "camera": {"eye": [0.3, 0.4, 3.2]},
+            "lights": [{"type": "point", "position": [2.0, 2.0, 3.0]}],
+            "objects": [{"mesh": "builtin:sphere", "material": {"ks": 0.5}}],
+        }
+    )
 
 
 @pytest.fixture(scope="module")
@@ -98,13 +103,16 @@ def million_faces(tmp_path_factory):
     folder = tmp_path_factory.mktemp("million")
     positions, faces = torus_arrays(1024, 512)
     write_binary_ply(str(folder / "torus_1M.ply"), positions, faces)
-    (folder / "torus_1M.toml").write_text('[camera]\neye = [0.0, 1.6, 3.2]\n[[lights]]\ntype = "point"\n'
-                                          'position = [2.0, 3.0, 3.0]\n[[objects]]\nmesh = "torus_1M.ply"\n')
+    (folder / "torus_1M.toml").write_text(
+        '[camera]\neye = [0.0, 1.6, 3.2]\n[[lights]]\ntype = "point"\n'
+        'position = [2.0, 3.0, 3.0]\n[[objects]]\nmesh = "torus_1M.ply"\n'
+    )
     return str(folder / "torus_1M.toml")
 
 
-def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(viewer_session, million_faces, tmp_path,
-                                                                   monkeypatch):
+def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(
+    viewer_session, million_faces, tmp_path, monkeypatch
+):
     """The app's own loop (App.run) draws the frames; the reading thread waits at each of
     its stages until the window has drawn frames that show it, so a window blocked by the
     load would stop the load itself (and fail here, with no timing involved)."""
@@ -141,8 +149,13 @@ def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(viewer_sessi
     assert app.scene.objects[0].geometry.face_count == 1_048_576
     # The analyses finish in the background; their upload goes up in steps, frames in between.
     pending = []
-    s.run_loop(until=lambda: pending.append(app.renderer.uploads_pending())
-               or not (app.renderer._analyses or app.renderer.analyses_ready()), timeout=180)
+    s.run_loop(
+        until=lambda: (
+            pending.append(app.renderer.uploads_pending())
+            or not (app.renderer._analyses or app.renderer.analyses_ready())
+        ),
+        timeout=180,
+    )
     gpu = app.renderer.gpu_mesh(app.scene.objects[0].geometry)
     assert gpu.analysed and gpu.complete and sum(pending) >= 2
     s.pump()
@@ -153,13 +166,19 @@ def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(viewer_sessi
 
 
 @pytest.mark.parametrize("budget_ms, slow", [(1e9, False), (1e-9, True)], ids=["within budget", "over budget"])
-def test_under_the_hardware_policy_a_stand_in_waits_for_a_measured_slow_frame(viewer_session, big, tmp_path,
-                                                                              budget_ms, slow):
+def test_under_the_hardware_policy_a_stand_in_waits_for_a_measured_slow_frame(
+    viewer_session, big, tmp_path, budget_ms, slow
+):
     """Hardware: exact frames while orbiting unless a measured exact frame of the view (its
     timer query) exceeded the frame budget; within it no stand-in is even made. The status
     bar names the renderer and the policy."""
-    policy = replace(HARDWARE, stand_in_above_faces=10_000, stand_in_faces=2_000, analyse_always_faces=10_000,
-                     frame_budget_ms=budget_ms)
+    policy = replace(
+        HARDWARE,
+        stand_in_above_faces=10_000,
+        stand_in_faces=2_000,
+        analyse_always_faces=10_000,
+        frame_budget_ms=budget_ms,
+    )
     app = viewer_session.open(make_scene(), panel=True, policy=policy)
     app.on_drop([big])
     app.wait_for_load()

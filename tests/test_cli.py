@@ -8,8 +8,9 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import SCENES
 from PIL import Image
+
+from conftest import SCENES
 
 DEFAULT = os.path.join(SCENES, "default.toml")
 
@@ -17,8 +18,9 @@ DEFAULT = os.path.join(SCENES, "default.toml")
 def run(*args, cwd=None):
     env = dict(os.environ)
     env.pop("DISPLAY", None)
-    return subprocess.run([sys.executable, "-m", "viewer", *args], capture_output=True, text=True,
-                          cwd=cwd, env=env, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "viewer", *args], capture_output=True, text=True, cwd=cwd, env=env, timeout=120
+    )
 
 
 def test_render_png_and_npy(tmp_path):
@@ -47,16 +49,19 @@ def test_render_reference_has_the_same_conventions(tmp_path):
     assert np.median(np.abs(a - b)[both]) < 1e-5
 
 
-@pytest.mark.parametrize("args,words", [
-    (["render", "nothere.toml", "-o", "{tmp}/o.png"], "nothere.toml: scene file not found"),
-    (["render", DEFAULT, "-o", "{tmp}/o.png", "--size", "big"], "--size must be WIDTHxHEIGHT"),
-    (["render", DEFAULT, "-o", "{tmp}/o.png", "--specular", "cook"], "invalid choice"),
-    (["render", DEFAULT, "-o", "{tmp}/o.png", "--shader-dir", "{tmp}/none"], "not a directory"),
-    (["render", DEFAULT, "-o", "{tmp}/missing/dir/o.png"], "does not exist"),
-    (["render", "{tmp}/bad.toml", "-o", "{tmp}/o.png"], "bad.toml: camera.fov_y: must be a number"),
-    (["render", DEFAULT], "required: -o"),
-    (["frobnicate"], "invalid choice"),
-])
+@pytest.mark.parametrize(
+    "args,words",
+    [
+        (["render", "nothere.toml", "-o", "{tmp}/o.png"], "nothere.toml: scene file not found"),
+        (["render", DEFAULT, "-o", "{tmp}/o.png", "--size", "big"], "--size must be WIDTHxHEIGHT"),
+        (["render", DEFAULT, "-o", "{tmp}/o.png", "--specular", "cook"], "invalid choice"),
+        (["render", DEFAULT, "-o", "{tmp}/o.png", "--shader-dir", "{tmp}/none"], "not a directory"),
+        (["render", DEFAULT, "-o", "{tmp}/missing/dir/o.png"], "does not exist"),
+        (["render", "{tmp}/bad.toml", "-o", "{tmp}/o.png"], "bad.toml: camera.fov_y: must be a number"),
+        (["render", DEFAULT], "required: -o"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, args, words):
     (tmp_path / "bad.toml").write_text('[camera]\nfov_y = "wide"\n[[objects]]\nmesh = "builtin:cube"\n')
     args = [a.replace("{tmp}", str(tmp_path)) for a in args]
@@ -71,7 +76,7 @@ def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, args, words):
 def test_existing_output_survives_a_failed_render(tmp_path):
     out = tmp_path / "keep.png"
     out.write_bytes(b"precious")
-    (tmp_path / "bad.toml").write_text("[[objects]]\nmesh = \"builtin:nothing\"\n")
+    (tmp_path / "bad.toml").write_text('[[objects]]\nmesh = "builtin:nothing"\n')
     r = run("render", str(tmp_path / "bad.toml"), "-o", str(out))
     assert r.returncode == 2
     assert out.read_bytes() == b"precious"
@@ -127,15 +132,26 @@ def test_render_term_on_gpu_and_reference(tmp_path):
     for extra in ([], ["--reference"]):
         for term in ("all", "ambient", "diffuse", "specular"):
             out = tmp_path / f"{term}{len(extra)}.npy"
-            r = run("render", DEFAULT, "-o", str(tmp_path / "x.png"), "--npy", str(out), "--size", "64x48",
-                    "--term", term, *extra)
+            r = run(
+                "render",
+                DEFAULT,
+                "-o",
+                str(tmp_path / "x.png"),
+                "--npy",
+                str(out),
+                "--size",
+                "64x48",
+                "--term",
+                term,
+                *extra,
+            )
             assert r.returncode == 0, r.stderr
             images[term, bool(extra)] = np.load(out)
     for ref in (False, True):
         full = images["all", ref]
         covered = full[..., 3] > 0
         total = sum(images[t, ref][..., :3] for t in ("ambient", "diffuse", "specular"))
-        np.testing.assert_allclose(total[covered], full[covered][:, :3], rtol=0, atol=12 * 2.0 ** -24 * 3)
+        np.testing.assert_allclose(total[covered], full[covered][:, :3], rtol=0, atol=12 * 2.0**-24 * 3)
 
 
 def test_render_bad_term_is_one_line_and_writes_nothing(tmp_path):
@@ -149,6 +165,6 @@ def test_shaders_prints_a_term_view_with_its_define():
     plain = run("shaders", DEFAULT)
     term = run("shaders", DEFAULT, "--term", "light:1")
     assert plain.returncode == term.returncode == 0
-    injected = [text.split("// source 0")[0] for text in (plain.stdout, term.stdout)]   # the defines
+    injected = [text.split("// source 0")[0] for text in (plain.stdout, term.stdout)]  # the defines
     assert "TERM" not in injected[0]
     assert "#define TERM_VIEW 4\n#define TERM_POINT_LIGHT 0\n" in injected[1]

@@ -14,9 +14,9 @@ import pytest
 
 import viewer
 from viewer import resources
-from viewer.mesh import analysis as mesh_analysis
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.io.mesh_readers import write_binary_ply
+from viewer.mesh import analysis as mesh_analysis
 from viewer.renderer import coverage
 from viewer.renderer.policy import HARDWARE, SOFTWARE
 from viewer.scene import Camera
@@ -41,8 +41,7 @@ def _by_definition(positions, center, order, indices, mvp, size, front, extent):
     half, rounding = 0.5 * max(width, height), 10.0 / 16777216.0
     d = [rounding * ((abs(m[r, 0]) + abs(m[r, 1]) + abs(m[r, 2])) * extent + abs(m[r, 3])) for r in range(4)]
     snap = 1.0 / 64.0  # the wrapper's default
-    bound = (snap + 4.0 * half / 4194304.0, 4.0 * half * max(d[0], d[1]), 4.0 * half * d[3],
-             2.0 * half / 8388608.0)
+    bound = (snap + 4.0 * half / 4194304.0, 4.0 * half * max(d[0], d[1]), 4.0 * half * d[3], 2.0 * half / 8388608.0)
     with np.errstate(all="ignore"):
         w = clip[2]
         inv_w = 1.0 / w
@@ -89,12 +88,14 @@ def test_the_pass_follows_its_definition(dtype, rings):
     renumbered = np.argsort(order)[faces].astype(np.uint32)  # faces in the ids of the rows
     # outside; beside the tube; inside the ring, part of the torus behind the eye
     for eye, front in (((0.0, 1.6, 3.2), 1), ((0.4, 0.2, 1.4), -1), ((0.0, 0.1, 0.5), 0)):
-        mvp = _frame_matrix(eye) @ np.array([[1, 0, 0, center[0]], [0, 1, 0, center[1]], [0, 0, 1, center[2]],
-                                              [0, 0, 0, 1.0]])
+        mvp = _frame_matrix(eye) @ np.array(
+            [[1, 0, 0, center[0]], [0, 1, 0, center[1]], [0, 0, 1, center[2]], [0, 0, 0, 1.0]]
+        )
         extent = _extent(positions, center)
         for rows, ids, name in ((order, renumbered, "ordered rows"), (None, faces.astype(np.uint32), "own rows")):
-            ours = mesh_analysis.covering_triangles(positions, center, rows, ids, mvp, SIZE, front,
-                                                    bounds=(positions.min(0), positions.max(0)))
+            ours = mesh_analysis.covering_triangles(
+                positions, center, rows, ids, mvp, SIZE, front, bounds=(positions.min(0), positions.max(0))
+            )
             expected = _by_definition(positions, center, rows, ids, mvp, SIZE, front, extent)
             np.testing.assert_array_equal(ours, expected, err_msg=f"{name}, eye {eye}, front {front}")
         assert 0 < len(ours) < len(faces), "the frame keeps some triangles and drops others"
@@ -113,7 +114,7 @@ def test_no_triangle_reaching_a_sample_is_dropped_and_the_rest_are():
     def reaches(margin):
         lo, hi = window[faces].min(1) - margin, window[faces].max(1) + margin
         first, last = np.ceil(lo - 0.5), np.floor(hi - 0.5)
-        return ((np.maximum(first, 0) <= np.minimum(last, np.array(SIZE) - 1)).all(1))
+        return (np.maximum(first, 0) <= np.minimum(last, np.array(SIZE) - 1)).all(1)
 
     kept_rows = {tuple(t) for t in kept.tolist()}
     kept_mask = np.array([tuple(t) in kept_rows for t in faces.tolist()])
@@ -144,6 +145,7 @@ def test_bad_ids_and_frames_are_refused():
 
 def test_the_margin_is_four_steps_of_the_gls_subpixel_grid():
     """llvmpipe's 8 bits: 1/64 pixel; softpipe's 4 (GL's least): 1/4; finer grids keep 1/64."""
+
     class Ctx:
         def __init__(self, bits):
             self.info = {"GL_SUBPIXEL_BITS": bits}
@@ -160,8 +162,10 @@ def test_the_plain_vertex_stages_are_the_shipped_ones():
     from viewer.renderer.programs import program_sources
 
     scene = _scene(".", mesh="builtin:sphere_coarse")
-    digests = {name: coverage.vertex_stage_digest(program_sources(derive_features(scene), name)[0])
-               for name in ("mesh", "flat", "gbuffer")}
+    digests = {
+        name: coverage.vertex_stage_digest(program_sources(derive_features(scene), name)[0])
+        for name in ("mesh", "flat", "gbuffer")
+    }
     assert set(digests.values()) == coverage.PLAIN_VERTEX_STAGES, digests
     assert len(coverage.PLAIN_VERTEX_STAGES) == len(coverage.PLAIN_VERTEX_FILES)
     for name in coverage.PLAIN_VERTEX_FILES:
@@ -178,12 +182,16 @@ def test_an_edited_vertex_stage_is_not_plain(tmp_path):
     for name in (n for n in os.listdir(folder) if os.path.isfile(os.path.join(folder, n))):
         with open(os.path.join(folder, name), encoding="utf-8") as fh:
             (tmp_path / name).write_text(fh.read())
-    assert coverage.vertex_stage_digest(ShaderSource(str(tmp_path / "mesh.vert"), {}, [str(tmp_path)])) \
+    assert (
+        coverage.vertex_stage_digest(ShaderSource(str(tmp_path / "mesh.vert"), {}, [str(tmp_path)]))
         in coverage.PLAIN_VERTEX_STAGES
+    )
     text = (tmp_path / "mesh.vert").read_text()
     (tmp_path / "mesh.vert").write_text(text.replace("vec4(in_position, 1.0)", "vec4(in_position * 1.01, 1.0)"))
-    assert coverage.vertex_stage_digest(ShaderSource(str(tmp_path / "mesh.vert"), {}, [str(tmp_path)])) \
+    assert (
+        coverage.vertex_stage_digest(ShaderSource(str(tmp_path / "mesh.vert"), {}, [str(tmp_path)]))
         not in coverage.PLAIN_VERTEX_STAGES
+    )
 
 
 # --- frames --------------------------------------------------------------------------------
@@ -204,9 +212,15 @@ def torus_dir(tmp_path):
 def _scene(base_dir, mesh="t.ply", camera=None, objects=None, lights=1, samples=1, size=SIZE):
     lights = [{"type": "point", "position": [2.0 * np.cos(k), 3.0, 2.0 * np.sin(k) + 1.0]} for k in range(lights)]
     obj = {"mesh": mesh, "material": {"kd": [0.8, 0.6, 0.4], "ks": 0.5}, **(objects or {})}
-    return viewer.scene_from_dict({
-        "render": {"size": list(size), "samples": samples}, "camera": camera or {"eye": [0.0, 1.6, 3.2]},
-        "lights": lights, "objects": [obj]}, base_dir=str(base_dir))
+    return viewer.scene_from_dict(
+        {
+            "render": {"size": list(size), "samples": samples},
+            "camera": camera or {"eye": [0.0, 1.6, 3.2]},
+            "lights": lights,
+            "objects": [obj],
+        },
+        base_dir=str(base_dir),
+    )
 
 
 CASES = {
@@ -217,8 +231,10 @@ CASES = {
     "mostly off the frame": {"camera": {"eye": [0.0, 1.6, 3.2], "target": [1.5, 0.0, 0.0]}},
     "close-up, big triangles": {"camera": {"eye": [1.0, 0.5, 0.3], "target": [1.0, 0.0, 0.0], "fov_y": 20.0}},
     "far and telephoto": {"camera": {"eye": [0.0, 160.0, 320.0], "fov_y": 0.4, "near": 100.0, "far": 1000.0}},
-    "far from the origin": {"camera": {"eye": [1e5, 1.6, 3.2], "target": [1e5, 0.0, 0.0]},
-                            "objects": {"translate": [1e5, 0.0, 0.0]}},
+    "far from the origin": {
+        "camera": {"eye": [1e5, 1.6, 3.2], "target": [1e5, 0.0, 0.0]},
+        "objects": {"translate": [1e5, 0.0, 0.0]},
+    },
     "mirrored": {"objects": {"scale": [-1.0, 1.0, 1.0], "rotate": [20.0, 30.0, 0.0]}},
     "open mesh at a grazing angle": {"mesh": "builtin:plane_fine", "camera": {"eye": [0.0, 0.05, 2.0]}},
     "deferred, eight lights": {"lights": 8, "size": (48, 40)},
@@ -335,8 +351,14 @@ from hypothesis import strategies as st  # noqa: E402
 
 
 @settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), width=st.integers(1, 160), height=st.integers(1, 120),
-       fov=st.floats(0.5, 150.0), front=st.sampled_from([-1, 0, 1]), spread=st.sampled_from([1e-3, 1.0, 1e3]))
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    width=st.integers(1, 160),
+    height=st.integers(1, 120),
+    fov=st.floats(0.5, 150.0),
+    front=st.sampled_from([-1, 0, 1]),
+    spread=st.sampled_from([1e-3, 1.0, 1e3]),
+)
 def test_random_triangles_and_cameras_follow_the_definition(seed, width, height, fov, front, spread):
     """Triangle soups (slivers, shared and degenerate corners) around eyes placed anywhere,
     inside the soup included: the pass keeps exactly what its definition keeps."""
@@ -349,7 +371,6 @@ def test_random_triangles_and_cameras_follow_the_definition(seed, width, height,
     mvp = perspective(fov, width / height, 1e-3 * spread, 1e4 * spread) @ look_at(eye, target, (0.0, 1.0, 0.0))
     mvp = mvp @ np.array([[1, 0, 0, center[0]], [0, 1, 0, center[1]], [0, 0, 1, center[2]], [0, 0, 0, 1.0]])
     bounds = (positions.min(0), positions.max(0))
-    ours = mesh_analysis.covering_triangles(positions, center, None, faces, mvp, (width, height), front,
-                                            bounds=bounds)
+    ours = mesh_analysis.covering_triangles(positions, center, None, faces, mvp, (width, height), front, bounds=bounds)
     expected = _by_definition(positions, center, None, faces, mvp, (width, height), front, _extent(positions, center))
     np.testing.assert_array_equal(ours, expected)

@@ -10,6 +10,7 @@ import subprocess
 import sys
 
 import numpy as np
+
 from conftest import DEFAULT_DRIVERS, ROOT, SCENES, scene_id, shipped_scenes
 
 DEFAULT = os.path.join(SCENES, "default.toml")
@@ -24,8 +25,7 @@ def clean_env(**extra):
 
 def python(*args, env=None, timeout=300):
     env = env or clean_env()
-    return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT, env=env,
-                          timeout=timeout)
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT, env=env, timeout=timeout)
 
 
 SWITCH = r"""
@@ -58,7 +58,7 @@ def test_context_switches_driver_only_when_no_context_lives():
     out = dict(line.split(" ", 1) for line in r.stdout.splitlines())
     assert out["auto"].startswith("llvmpipe")
     assert "runs llvmpipe with 1 live context(s); release them before switching to softpipe" in out["refused"]
-    assert out["softpipe"] == "softpipe None"        # GALLIUM_DRIVER is set only while the display is made
+    assert out["softpipe"] == "softpipe None"  # GALLIUM_DRIVER is set only while the display is made
     assert out["auto-while-live"] == "softpipe"
     assert out["auto-after"].startswith("llvmpipe")
     assert out["unknown"] == "driver: unknown OpenGL driver 'glide' (choose auto, llvmpipe, softpipe)"
@@ -67,8 +67,12 @@ def test_context_switches_driver_only_when_no_context_lives():
 def test_render_info_names_the_renderer_in_one_line(tmp_path):
     png = tmp_path / "x.png"
     base = ["-m", "viewer", "render", DEFAULT, "-o", str(png), "--size", "32x24", "--info"]
-    for extra, variable, renderer in (([], None, "llvmpipe"), (["--driver", "softpipe"], None, "softpipe"),
-                                      ([], "softpipe", "softpipe"), (["--driver", "llvmpipe"], "softpipe", "llvmpipe")):
+    for extra, variable, renderer in (
+        ([], None, "llvmpipe"),
+        (["--driver", "softpipe"], None, "softpipe"),
+        ([], "softpipe", "softpipe"),
+        (["--driver", "llvmpipe"], "softpipe", "llvmpipe"),
+    ):
         r = python(*base, *extra, env=clean_env(**({"VIEWER_GL_DRIVER": variable} if variable else {})))
         assert r.returncode == 0 and r.stderr == "", r.stderr
         lines = r.stdout.splitlines()
@@ -81,7 +85,7 @@ def test_render_info_names_the_renderer_in_one_line(tmp_path):
     assert r.stderr == "error: VIEWER_GL_DRIVER: unknown OpenGL driver 'glide' (choose auto, llvmpipe, softpipe)\n"
 
 
-NO_EGL = {"GLCONTEXT_LINUX_LIBEGL": "/nonexistent/libEGL.so.1"}   # glcontext's egl backend reads it
+NO_EGL = {"GLCONTEXT_LINUX_LIBEGL": "/nonexistent/libEGL.so.1"}  # glcontext's egl backend reads it
 
 
 def test_without_egl_render_takes_the_display_and_draws_the_egl_frame(tmp_path):
@@ -94,14 +98,28 @@ def test_without_egl_render_takes_the_display_and_draws_the_egl_frame(tmp_path):
             frames = {}
             for backend, extra in (("egl", {}), ("glx", NO_EGL)):
                 npy = tmp_path / f"{driver}-{backend}.npy"
-                r = python("-m", "viewer", "render", DEFAULT, "-o", str(tmp_path / "x.png"), "--npy", str(npy),
-                           "--size", "96x72", "--driver", driver, "--info",
-                           env=clean_env(DISPLAY=display, **extra))
+                r = python(
+                    "-m",
+                    "viewer",
+                    "render",
+                    DEFAULT,
+                    "-o",
+                    str(tmp_path / "x.png"),
+                    "--npy",
+                    str(npy),
+                    "--size",
+                    "96x72",
+                    "--driver",
+                    driver,
+                    "--info",
+                    env=clean_env(DISPLAY=display, **extra),
+                )
                 assert r.returncode == 0 and r.stderr == "", r.stderr
-                assert re.fullmatch(rf"renderer: {driver}\b.* \| backend: {backend} \| policy: software",
-                                    r.stdout.strip()), r.stdout
+                assert re.fullmatch(
+                    rf"renderer: {driver}\b.* \| backend: {backend} \| policy: software", r.stdout.strip()
+                ), r.stdout
                 frames[backend] = np.load(npy)
-            assert frames["egl"][..., 3].any()            # the object is drawn
+            assert frames["egl"][..., 3].any()  # the object is drawn
             assert np.array_equal(frames["egl"], frames["glx"]), driver
 
 
@@ -109,9 +127,11 @@ def test_with_no_backend_the_error_names_each_one_tried(tmp_path):
     png = tmp_path / "x.png"
     r = python("-m", "viewer", "render", DEFAULT, "-o", str(png), "--size", "32x24", env=clean_env(**NO_EGL))
     assert r.returncode == 2 and not png.exists()
-    assert r.stderr == ("error: cannot create a headless OpenGL context (tried EGL: /nonexistent/libEGL.so.1 not "
-                        "loaded; GLX: no X display (DISPLAY is not set)); install Mesa's EGL and GL drivers "
-                        "(Debian: apt-get install libegl1 libgl1-mesa-dri)\n"), r.stderr
+    assert r.stderr == (
+        "error: cannot create a headless OpenGL context (tried EGL: /nonexistent/libEGL.so.1 not "
+        "loaded; GLX: no X display (DISPLAY is not set)); install Mesa's EGL and GL drivers "
+        "(Debian: apt-get install libegl1 libgl1-mesa-dri)\n"
+    ), r.stderr
 
 
 def test_headless_backends_are_tried_egl_first_then_the_platforms_own():
@@ -123,9 +143,21 @@ def test_headless_backends_are_tried_egl_first_then_the_platforms_own():
 
 
 def test_every_shipped_scene_and_hard_case_runs_on_every_driver():
-    r = python("-m", "pytest", "-q", "--collect-only", "-p", "no:cacheprovider",
-               "tests/test_frames.py", "tests/test_stability_frames.py", "tests/test_stability_lighting.py",
-               "tests/test_lighting.py", "tests/test_features.py", "tests/test_render_paths.py", timeout=120)
+    r = python(
+        "-m",
+        "pytest",
+        "-q",
+        "--collect-only",
+        "-p",
+        "no:cacheprovider",
+        "tests/test_frames.py",
+        "tests/test_stability_frames.py",
+        "tests/test_stability_lighting.py",
+        "tests/test_lighting.py",
+        "tests/test_features.py",
+        "tests/test_render_paths.py",
+        timeout=120,
+    )
     assert r.returncode == 0, r.stdout[-3000:]
     ids = r.stdout.splitlines()
     hard = sorted(f[:-5] for f in os.listdir(HARD) if f.endswith(".toml"))
@@ -133,38 +165,56 @@ def test_every_shipped_scene_and_hard_case_runs_on_every_driver():
         for name in map(scene_id, shipped_scenes()):
             for variant in ("phong-fragment", "phong-vertex", "blinn-fragment", "blinn-vertex"):
                 assert f"tests/test_frames.py::test_gpu_matches_reference[{driver}-{name}-{variant}]" in ids
-                assert f"tests/test_stability_frames.py::test_hard_scene_gpu_matches_reference[{driver}-" \
-                       f"{hard[0]}-{variant}]" in ids
+                assert (
+                    f"tests/test_stability_frames.py::test_hard_scene_gpu_matches_reference[{driver}-"
+                    f"{hard[0]}-{variant}]" in ids
+                )
         for name in hard:
             assert sum(f"test_hard_scene_gpu_matches_reference[{driver}-{name}-" in i for i in ids) == 4, name
-        for test in ("test_stability_lighting.py::test_glsl_twin_matches_float64_on_hard_inputs",
-                     "test_lighting.py::test_glsl_and_numpy_twins_agree"):
+        for test in (
+            "test_stability_lighting.py::test_glsl_twin_matches_float64_on_hard_inputs",
+            "test_lighting.py::test_glsl_and_numpy_twins_agree",
+        ):
             assert f"tests/{test}[{driver}]" in ids
 
 
 def test_gpu_check_script_writes_its_report(tmp_path):
     report = tmp_path / "check" / "report.md"
-    r = subprocess.run(["sh", os.path.join(ROOT, "scripts", "gpu_check.sh"), "--quick", "--out", str(report)],
-                       capture_output=True, text=True, timeout=480, env=clean_env())
+    r = subprocess.run(
+        ["sh", os.path.join(ROOT, "scripts", "gpu_check.sh"), "--quick", "--out", str(report)],
+        capture_output=True,
+        text=True,
+        timeout=480,
+        env=clean_env(),
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     text = report.read_text()
     assert re.search(r"^- GL renderer \(auto\): llvmpipe .*\| OpenGL 4\.5", text, re.M), text[:500]
-    for step in ("render --info", "frame, stability and GLSL-twin suites", "speed study", "hot-reload latency",
-                 "render policy measurements"):
+    for step in (
+        "render --info",
+        "frame, stability and GLSL-twin suites",
+        "speed study",
+        "hot-reload latency",
+        "render policy measurements",
+    ):
         assert re.search(rf"^- {step}.*: passed, \d+ s$", text, re.M), step
     assert re.search(r"^pytest: \d+ passed", text, re.M)
     for suite in ("frames", "stability_frames", "stability_lighting", "lighting"):
         match = re.search(rf"^\| {suite} \| .* \| ([0-9.e+-]+) \(", text, re.M)
         assert match and float(match.group(1)) >= 0.0, suite
     for name in map(scene_id, shipped_scenes()):
-        assert re.search(rf"^\| {name} \| [0-9.]+ \| [0-9.]+ \|", text, re.M), name   # frame times
+        assert re.search(rf"^\| {name} \| [0-9.]+ \| [0-9.]+ \|", text, re.M), name  # frame times
     assert re.search(r"save -> first frame with the new program: median [0-9.]+ ms", text)
     # the render policy's decisions, one row per mesh, and every figure in policy.json beside the report
     assert re.search(r"^renderer: llvmpipe .*; policy chosen: software; frame 256x192", text, re.M), text[-2000:]
     for faces in ("65,536", "262,144"):
-        assert re.search(rf"^\| {faces} \| [0-9.]+ / [0-9.]+ \| .* \| filter_pays_still=(True|False), .*"
-                         rf"stand_in_needed=(True|False), .*upload_step_mib=\d+, "
-                         rf"hardware_trial_filters=(True|False|None) \|$", text, re.M), faces
+        assert re.search(
+            rf"^\| {faces} \| [0-9.]+ / [0-9.]+ \| .* \| filter_pays_still=(True|False), .*"
+            rf"stand_in_needed=(True|False), .*upload_step_mib=\d+, "
+            rf"hardware_trial_filters=(True|False|None) \|$",
+            text,
+            re.M,
+        ), faces
     figures = json.loads((tmp_path / "check" / "policy.json").read_text())
     assert figures["policy"] == "software" and [m["faces"] for m in figures["meshes"]] == [65_536, 262_144]
     assert all(m["exact"]["first_gpu_ms"] > 0 and m["uploads"]["by_step_mib"] for m in figures["meshes"])
@@ -214,8 +264,11 @@ def test_every_shipped_scene_renders_under_gl_4_1_core_as_under_4_5(tmp_path):
         versions[label] = r.stdout.splitlines()
     assert versions["4.5"][0] == "450" and versions["4.1"][0] == "410"
     # asked for more than it offers, each backend refuses (GLX: no display in this environment)
-    assert re.fullmatch(r"no OpenGL 4\.2 core context \(tried EGL: .*eglCreateContext.*; GLX: no X display "
-                        r"\(DISPLAY is not set\)\); OpenGL 4\.2 or newer is required", versions["4.1"][1]), versions
+    assert re.fullmatch(
+        r"no OpenGL 4\.2 core context \(tried EGL: .*eglCreateContext.*; GLX: no X display "
+        r"\(DISPLAY is not set\)\); OpenGL 4\.2 or newer is required",
+        versions["4.1"][1],
+    ), versions
     full, core41 = np.load(tmp_path / "4.5.npz"), np.load(tmp_path / "4.1.npz")
     for i, path in enumerate(scenes):
         assert full[str(i)][..., 3].any(), path

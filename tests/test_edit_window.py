@@ -13,13 +13,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import trimesh
-from app_harness import session
-from conftest import ROOT, SCENES
-from material_fixtures import coloured_ply
 from test_workbench_window import WINDOW, X, changed_lines, render_cli, scene_copy
 
 import viewer
 from viewer.inputs import BARE_MESH_MATERIAL, as_scene
+
+from app_harness import session
+from conftest import ROOT
+from material_fixtures import coloured_ply
 
 
 @pytest.fixture(scope="module")
@@ -66,27 +67,28 @@ def test_a_part_edit_on_a_file_material_mesh_draws_undoes_and_saves(bench, tmp_p
     x.until(lambda: app.scene.objects[0].drawables()[0][1].shininess == 4.0, "shininess typed")
     edited = view_pixels(bench)
     changed = np.any(edited != before, axis=2)
-    assert changed.mean() > 0.05                               # the bricks' highlight spread: many pixels
-    assert app.scene.objects[0].drawables()[1][1] == plinth    # the other part is as it was
+    assert changed.mean() > 0.05  # the bricks' highlight spread: many pixels
+    assert app.scene.objects[0].drawables()[1][1] == plinth  # the other part is as it was
     assert app.unsaved and app._title.endswith(" *") and app.history.undo_steps == 1
 
     x.key_in_view("ctrl+z")
     x.until(lambda: not app.unsaved, "Ctrl+Z undoes it")
-    np.testing.assert_array_equal(view_pixels(bench), before)   # the same picture again
+    np.testing.assert_array_equal(view_pixels(bench), before)  # the same picture again
     assert not app._title.endswith("*")
     x.key_in_view("ctrl+shift+z")
     x.until(lambda: app.unsaved, "redo")
     np.testing.assert_array_equal(view_pixels(bench), edited)
 
     x0, y0, x1, y1 = x.rect("objects[0].parts.plinth.kd")
-    x.type_into("objects[0].parts.plinth.kd", "0.9", dx=(x1 - x0 - (y1 - y0)) / 6)   # the middle of R
+    x.type_into("objects[0].parts.plinth.kd", "0.9", dx=(x1 - x0 - (y1 - y0)) / 6)  # the middle of R
     x.until(lambda: app.scene.objects[0].drawables()[1][1].kd == (0.9, 0.32, 0.36), "plinth k_d R typed")
     x.key_in_view("ctrl+s")
     x.until(lambda: not app.unsaved, "Ctrl+S saves")
     saved = path.read_text()
-    assert saved.startswith(original)                          # every character of the file kept
-    assert saved[len(original):] == ("\n[objects.parts.bricks]\nshininess = 4.0\n"
-                                     "\n[objects.parts.plinth]\nkd = [0.9, 0.32, 0.36]\n")
+    assert saved.startswith(original)  # every character of the file kept
+    assert saved[len(original) :] == (
+        "\n[objects.parts.bricks]\nshininess = 4.0\n\n[objects.parts.plinth]\nkd = [0.9, 0.32, 0.36]\n"
+    )
     loaded = viewer.load_scene(path)
     assert loaded == replace(app.scene, camera=app.orbit.camera)
     assert [m for _, m in loaded.objects[0].drawables()] == [m for _, m in app.scene.objects[0].drawables()]
@@ -100,11 +102,11 @@ def test_an_edit_of_a_one_material_mesh_file_is_an_objects_material_override(ben
     app = bench.open(as_scene(mesh))
     x = X(bench)
     before = view_pixels(bench)
-    assert app.control("objects[0].material.kd").get() == (1.0, 1.0, 1.0)   # the factor the colours multiply
+    assert app.control("objects[0].material.kd").get() == (1.0, 1.0, 1.0)  # the factor the colours multiply
     x.type_into("objects[0].material.shininess", "3")
     x.until(lambda: app.scene.objects[0].drawables()[0][1].shininess == 3.0, "shininess typed")
     drawn = app.scene.objects[0].drawables()[0][1]
-    assert drawn.vertex_colors and app.unsaved and app._title.endswith(" *")   # the colours stay
+    assert drawn.vertex_colors and app.unsaved and app._title.endswith(" *")  # the colours stay
     assert np.any(view_pixels(bench) != before)
     x.key_in_view("ctrl+s")
     saved = tmp_path / "coloured.toml"
@@ -121,9 +123,9 @@ def test_typing_0_9_saves_0_9_and_changes_nothing_else(bench, tmp_path):
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     x = X(bench)
     x0, y0, x1, y1 = x.rect("objects[0].material.kd")
-    x.type_into("objects[0].material.kd", "0.9", dx=(x1 - x0 - (y1 - y0)) / 6)   # the middle of R
+    x.type_into("objects[0].material.kd", "0.9", dx=(x1 - x0 - (y1 - y0)) / 6)  # the middle of R
     x.until(lambda: app.scene.objects[0].material.kd[0] != 0.2, "k_d R typed")
-    assert app.scene.objects[0].material.kd == (0.9, 0.3, 0.6)                 # not float32's 0.8999999761581421
+    assert app.scene.objects[0].material.kd == (0.9, 0.3, 0.6)  # not float32's 0.8999999761581421
     x.type_into("objects[0].material.shininess", "40.1")
     x.until(lambda: app.scene.objects[0].material.shininess != 32.0, "shininess typed")
     assert app.scene.objects[0].material.shininess == 40.1
@@ -133,9 +135,10 @@ def test_typing_0_9_saves_0_9_and_changes_nothing_else(bench, tmp_path):
     assert removed == ["kd = [0.2, 0.3, 0.6]", "shininess = 32.0"]
     assert added == ["kd = [0.9, 0.3, 0.6]", "shininess = 40.1"]
     expected = original.replace("kd = [0.2, 0.3, 0.6]", "kd = [0.9, 0.3, 0.6]", 1).replace(
-        "shininess = 32.0", "shininess = 40.1", 1)
-    assert path.read_text() == expected                                    # every other character as it was
-    assert "color = 0.03" in expected                                      # untouched, still one number
+        "shininess = 32.0", "shininess = 40.1", 1
+    )
+    assert path.read_text() == expected  # every other character as it was
+    assert "color = 0.03" in expected  # untouched, still one number
 
 
 def type_text(x, key, text, dx):
@@ -158,21 +161,22 @@ def test_a_negative_colour_is_refused_with_a_message(bench, tmp_path):
     x = X(bench)
     x0, y0, x1, y1 = x.rect("objects[0].material.kd")
     type_text(x, "objects[0].material.kd", "-0.5", dx=(x1 - x0 - (y1 - y0)) / 6)
-    x.until(lambda: app.panel.status.latest is not None and app.panel.status.latest.level == "error",
-            "the refusal is shown")
+    x.until(
+        lambda: app.panel.status.latest is not None and app.panel.status.latest.level == "error", "the refusal is shown"
+    )
     assert "k_d diffuse" in app.panel.status.latest.text and ">= 0" in app.panel.status.latest.text
     assert app.scene.objects[0].material.kd == (0.2, 0.3, 0.6) and not app.unsaved
     refusals = len([m for m in app.messages if m.level == "error"])
     x0, y0, x1, y1 = x.rect("objects[0].material.kd")
-    start = (x0 + (x1 - x0 - (y1 - y0)) / 6, (y0 + y1) / 2)          # drag R left, well past 0
+    start = (x0 + (x1 - x0 - (y1 - y0)) / 6, (y0 + y1) / 2)  # drag R left, well past 0
     x.move(*start)
     x("mousedown", "1")
     for step in range(1, 9):
         x.move(max(1, start[0] - 10 * step), start[1])
     x("mouseup", "1")
     x.settle()
-    assert 0.0 <= app.scene.objects[0].material.kd[0] < 0.2                  # it stopped at the last good value
-    assert len([m for m in app.messages if m.level == "error"]) == refusals + 1   # said once for the drag
+    assert 0.0 <= app.scene.objects[0].material.kd[0] < 0.2  # it stopped at the last good value
+    assert len([m for m in app.messages if m.level == "error"]) == refusals + 1  # said once for the drag
 
 
 def test_near_beyond_far_names_near(bench, tmp_path):
@@ -182,8 +186,9 @@ def test_near_beyond_far_names_near(bench, tmp_path):
     x.click("header:camera")
     x.until(lambda: "camera.near" in app.panel.rects, "the Camera section opens")
     x.type_into("camera.near", "200")
-    x.until(lambda: app.panel.status.latest is not None and app.panel.status.latest.level == "error",
-            "the refusal is shown")
+    x.until(
+        lambda: app.panel.status.latest is not None and app.panel.status.latest.level == "error", "the refusal is shown"
+    )
     assert app.panel.status.latest.text.startswith("camera.near: must be less than far (100)")
     assert app.orbit.camera.near == 0.1
 
@@ -211,7 +216,7 @@ def test_ctrl_s_after_show_trimesh_writes_a_scene_that_loads_and_draws_the_same(
     assert 'mesh = "trimesh.ply"' in text and "<" not in text
     loaded = viewer.load_scene(saved)
     assert loaded == replace(app.scene, camera=app.orbit.camera)
-    np.testing.assert_array_equal(render_cli(saved, app.view_size, tmp_path), shot)   # draws the same
+    np.testing.assert_array_equal(render_cli(saved, app.view_size, tmp_path), shot)  # draws the same
     assert app._title == "Phong viewer: trimesh.toml" and not app.unsaved
 
 
@@ -268,5 +273,5 @@ def test_picking_a_part_reports_the_material_drawn_there(bench, tmp_path):
     assert set(found) == {"bricks", "plinth"}
     plinth = app.scene.objects[0].drawables()[1][1]
     np.testing.assert_array_equal(found["plinth"].material.kd, plinth.kd)
-    bricks = found["bricks"].material                          # the map times the factor 1, at the point
+    bricks = found["bricks"].material  # the map times the factor 1, at the point
     assert not np.allclose(bricks.kd, 1.0) and np.all(bricks.kd > 0.0)

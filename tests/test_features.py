@@ -11,13 +11,14 @@ import subprocess
 
 import numpy as np
 import pytest
-from conftest import scene_id, shipped_scenes
-from frames import assert_frames_agree, frame_tolerance
 
 import viewer
 from viewer import reference, resources, scene_from_dict
 from viewer.features import derive_features
 from viewer.renderer.programs import program_sources
+
+from conftest import scene_id, shipped_scenes
+from frames import assert_frames_agree, frame_tolerance
 
 GLSLANG = shutil.which("glslangValidator")
 SPECULAR_CODE = ("phong_specular", "blinn_specular", "specular_power", "reflect_light", "half_vector", "pow(")
@@ -36,9 +37,12 @@ def test_features_of_shipped_scenes():
 
 
 def test_disabled_lights_are_not_compiled():
-    s = scene_from_dict({"lights": [{"position": [1, 1, 1]}, {"position": [2, 2, 2], "enabled": False,
-                                                              "attenuation": "physical"}],
-                         "objects": [{"mesh": "builtin:cube"}]})
+    s = scene_from_dict(
+        {
+            "lights": [{"position": [1, 1, 1]}, {"position": [2, 2, 2], "enabled": False, "attenuation": "physical"}],
+            "objects": [{"mesh": "builtin:cube"}],
+        }
+    )
     f = derive_features(s)
     assert f.point_lights == 1 and not f.light_attenuation
 
@@ -88,36 +92,69 @@ def test_phong_scene_has_no_blinn_code(tmp_path):
 
 # -- generated feature combinations ----------------------------------------------------
 
+
 def combination_scene(point, directional, models, eye, shiny, specular, shading, ambient):
-    lights = [{"type": "point", "position": [2.0 * np.cos(i), 1.5, 2.0 + np.sin(i)], "color": [1.0, 0.8, 0.6],
-               "attenuation": models[i % len(models)], "coefficients": [1.0, 0.2, 0.1]} for i in range(point)]
+    lights = [
+        {
+            "type": "point",
+            "position": [2.0 * np.cos(i), 1.5, 2.0 + np.sin(i)],
+            "color": [1.0, 0.8, 0.6],
+            "attenuation": models[i % len(models)],
+            "coefficients": [1.0, 0.2, 0.1],
+        }
+        for i in range(point)
+    ]
     lights += [{"type": "directional", "direction": [-1.0, -1.0 + i, -1.0], "color": 0.5} for i in range(directional)]
-    return scene_from_dict({
-        "render": {"size": [72, 56], "specular": specular, "shading": shading},
-        "camera": {"eye": [0.0, 0.5, 3.0]},
-        "ambient": {"color": 0.1 if ambient else 0.0},
-        "eye_attenuation": {"model": "plausible" if eye else "none", "coefficients": [0.5, 0.1, 0.05]},
-        "lights": lights,
-        "objects": [{"mesh": "builtin:sphere_coarse", "translate": [-0.6, 0, 0], "scale": 0.7,
-                     "material": {"kd": [0.7, 0.5, 0.3], "ks": 0.6 if shiny else 0.0, "shininess": 24.0}},
-                    {"mesh": "builtin:cube", "translate": [0.8, 0, -0.5], "rotate": [30, 40, 0], "scale": 0.5,
-                     "smooth": False, "material": {"kd": 0.6, "ks": 0.3 if shiny else 0.0, "shininess": 8.0}}],
-    })
+    return scene_from_dict(
+        {
+            "render": {"size": [72, 56], "specular": specular, "shading": shading},
+            "camera": {"eye": [0.0, 0.5, 3.0]},
+            "ambient": {"color": 0.1 if ambient else 0.0},
+            "eye_attenuation": {"model": "plausible" if eye else "none", "coefficients": [0.5, 0.1, 0.05]},
+            "lights": lights,
+            "objects": [
+                {
+                    "mesh": "builtin:sphere_coarse",
+                    "translate": [-0.6, 0, 0],
+                    "scale": 0.7,
+                    "material": {"kd": [0.7, 0.5, 0.3], "ks": 0.6 if shiny else 0.0, "shininess": 24.0},
+                },
+                {
+                    "mesh": "builtin:cube",
+                    "translate": [0.8, 0, -0.5],
+                    "rotate": [30, 40, 0],
+                    "scale": 0.5,
+                    "smooth": False,
+                    "material": {"kd": 0.6, "ks": 0.3 if shiny else 0.0, "shininess": 8.0},
+                },
+            ],
+        }
+    )
 
 
 def combinations(count=24, seed=4):
-    space = list(itertools.product([0, 1, 3], [0, 1, 2], [("none",), ("physical",), ("plausible",),
-                                                           ("none", "physical", "plausible")],
-                                   [False, True], [False, True], ["phong", "blinn"], ["fragment", "vertex"],
-                                   [False, True]))
+    space = list(
+        itertools.product(
+            [0, 1, 3],
+            [0, 1, 2],
+            [("none",), ("physical",), ("plausible",), ("none", "physical", "plausible")],
+            [False, True],
+            [False, True],
+            ["phong", "blinn"],
+            ["fragment", "vertex"],
+            [False, True],
+        )
+    )
     space = [c for c in space if c[0] + c[1] > 0]
     return random.Random(seed).sample(space, count)
 
 
 def _combo_id(c):
     point, directional, models, eye, shiny, specular, shading, ambient = c
-    return f"p{point}d{directional}-{'+'.join(models)}-{'eye' if eye else ''}{'shiny' if shiny else 'matte'}" \
-           f"-{specular}-{shading}{'-amb' if ambient else ''}"
+    return (
+        f"p{point}d{directional}-{'+'.join(models)}-{'eye' if eye else ''}{'shiny' if shiny else 'matte'}"
+        f"-{specular}-{shading}{'-amb' if ambient else ''}"
+    )
 
 
 COMBOS = combinations()
@@ -168,7 +205,7 @@ def test_every_variant_compiles_under_glslang_and_mesa(gl_ctx, tmp_path):
     files = []
     for i, features in enumerate(variants):
         vert, frag = program_sources(features, "mesh", resources.shader_dir())
-        program = gl_ctx.program(vertex_shader=vert.text, fragment_shader=frag.text)   # Mesa
+        program = gl_ctx.program(vertex_shader=vert.text, fragment_shader=frag.text)  # Mesa
         program.release()
         for src, stage in ((vert, "vert"), (frag, "frag")):
             path = tmp_path / f"variant{i}.{stage}"
@@ -176,7 +213,11 @@ def test_every_variant_compiles_under_glslang_and_mesa(gl_ctx, tmp_path):
             files.append(str(path))
     # glslang: compile each stage and link the pair (-l), all in a few processes
     for i in range(len(variants)):
-        r = subprocess.run([GLSLANG, "-l", str(tmp_path / f"variant{i}.vert"), str(tmp_path / f"variant{i}.frag")],
-                           capture_output=True, text=True, timeout=60)
+        r = subprocess.run(
+            [GLSLANG, "-l", str(tmp_path / f"variant{i}.vert"), str(tmp_path / f"variant{i}.frag")],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         assert r.returncode == 0, f"variant {variants[i]}:\n{r.stdout}{r.stderr}"
         assert not re.search(r"\bERROR\b", r.stdout), r.stdout

@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import scene_id, shipped_scenes
-from frames import assert_frames_agree, frame_tolerance
 
 import viewer
 from viewer import reference
 from viewer.errors import ViewerError
+
+from conftest import scene_id, shipped_scenes
+from frames import assert_frames_agree, frame_tolerance
 
 # Half the shipped size keeps the suite fast on two cores; the pixel conventions are
 # the same at any size (test_full_size_default_scene checks one scene at full size).

@@ -14,7 +14,7 @@ def test_a_tick_at_every_decade_where_the_heat_map_puts_it():
     x0, top, x1, bottom = legend.bar
     assert 400 < x0 < x1 <= 1000 and 0 < top < bottom <= 500
     ys = [y for y, _ in legend.ticks]
-    assert ys[0] == bottom and ys[-1] == top                 # 1e-7 at the bottom, 1 on top
+    assert ys[0] == bottom and ys[-1] == top  # 1e-7 at the bottom, 1 on top
     np.testing.assert_allclose(np.diff(ys), (top - bottom) / 7)  # log scale: decades evenly spaced
 
 
@@ -27,8 +27,8 @@ def test_the_bar_shows_the_heat_maps_colours():
         position = (bottom - (y_top + y_bottom) / 2) / (bottom - top)
         expected = heat_colors(np.array([10.0 ** (low + position * (high - low))]))[0, :3]
         assert tuple(expected) == rgb
-    assert legend.slices[0][2] == (0, 0, 0) or sum(legend.slices[0][2]) < 30   # low errors dark
-    assert sum(legend.slices[-1][2]) > 700                                       # high errors near white
+    assert legend.slices[0][2] == (0, 0, 0) or sum(legend.slices[0][2]) < 30  # low errors dark
+    assert sum(legend.slices[-1][2]) > 700  # high errors near white
 
 
 def test_no_legend_in_a_view_too_small_for_it():

@@ -29,8 +29,8 @@ def test_png_holds_header_rows_and_end_only():
     data = encode_png(pixels)
     chunks, at = [], 8
     while at < len(data):
-        length, kind = struct.unpack(">I4s", data[at:at + 8])
-        chunks.append((kind, data[at + 8:at + 8 + length]))
+        length, kind = struct.unpack(">I4s", data[at : at + 8])
+        chunks.append((kind, data[at + 8 : at + 8 + length]))
         at += 12 + length
     assert [kind for kind, _ in chunks] == [b"IHDR", b"IDAT", b"IEND"]
     assert chunks[0][1] == struct.pack(">IIBBBBB", 4, 2, 8, 2, 0, 0, 0)
@@ -43,8 +43,9 @@ def test_write_png_holds_the_display_pixels_of_the_frame(tmp_path):
     frame = np.random.default_rng(5).random((300, 400, 4), dtype=np.float32) * 1.5  # over 2^16 values
     frame[0, 0, :3] = (np.nan, np.inf, -1.0)
     write_png(str(tmp_path / "f.png"), frame, 0.75, "aces")
-    np.testing.assert_array_equal(np.asarray(Image.open(tmp_path / "f.png")),
-                                  display_pixels_exact(frame[..., :3], 0.75, "aces"))
+    np.testing.assert_array_equal(
+        np.asarray(Image.open(tmp_path / "f.png")), display_pixels_exact(frame[..., :3], 0.75, "aces")
+    )
 
 
 def test_every_writer_is_the_one_atomic_write(tmp_path):

@@ -9,15 +9,16 @@ import os
 import numpy as np
 import pytest
 import trimesh
-from conftest import ROOT, SCENES, assert_finite
-from frames import assert_frames_agree, frame_tolerance
-from material_fixtures import coloured_ply, three_group_obj
 
 import viewer
-from viewer.mesh import meshes
 from viewer import notebook, reference
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.inputs import DEFAULT_LIGHT_RIG, as_scene, framing_camera
+from viewer.mesh import meshes
+
+from conftest import ROOT, SCENES, assert_finite
+from frames import assert_frames_agree, frame_tolerance
+from material_fixtures import coloured_ply, three_group_obj
 
 SIZE = (96, 72)
 
@@ -60,16 +61,21 @@ def test_bare_meshes_are_framed_and_lit():
     projection = cam.projection_matrix(SIZE[0] / SIZE[1])
     p = np.hstack([mesh.vertices, np.ones((len(mesh.vertices), 1))]) @ (projection @ view).T
     ndc = p[:, :3] / p[:, 3:]
-    assert (np.abs(ndc) < 1.0).all()                          # every vertex in view, inside near/far
-    assert np.abs(ndc[:, :2]).max() > 0.6                      # and the mesh fills a good part of it
+    assert (np.abs(ndc) < 1.0).all()  # every vertex in view, inside near/far
+    assert np.abs(ndc[:, :2]).max() > 0.6  # and the mesh fills a good part of it
     image = viewer.render(mesh, size=SIZE)
     assert 0.1 < image[..., 3].mean() < 0.9
 
 
 def test_render_takes_every_kind_and_agrees_with_the_reference(tmp_path, headless):
     mesh = sphere()
-    for x in (mesh, trimesh.Scene([mesh]), (mesh.vertices, mesh.faces), coloured_ply(str(tmp_path)),
-              three_group_obj(str(tmp_path))):
+    for x in (
+        mesh,
+        trimesh.Scene([mesh]),
+        (mesh.vertices, mesh.faces),
+        coloured_ply(str(tmp_path)),
+        three_group_obj(str(tmp_path)),
+    ):
         scene = as_scene(x, SIZE)
         gpu = headless.render(x, size=SIZE).copy()
         assert_finite(gpu)
@@ -96,13 +102,16 @@ def test_scenes_built_in_code_render_with_their_defaults(headless):
     assert np.abs(image - ref).max() < 1e-3
 
 
-@pytest.mark.parametrize("bad, message", [
-    (42, "cannot show or render a int"),
-    ((np.zeros((3, 3)), np.array([[0.0, 1.0, 2.0]])), "faces: must be integer vertex indices"),
-    ((np.zeros((3, 3)), np.array([[0, 1, 5]])), "face index out of range"),
-    ((np.zeros((3, 3)), np.array([[0, 1, 2]]), None, np.zeros((2, 3))), "colours: must be"),
-    ("missing.obj", "mesh file not found"),
-])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        (42, "cannot show or render a int"),
+        ((np.zeros((3, 3)), np.array([[0.0, 1.0, 2.0]])), "faces: must be integer vertex indices"),
+        ((np.zeros((3, 3)), np.array([[0, 1, 5]])), "face index out of range"),
+        ((np.zeros((3, 3)), np.array([[0, 1, 2]]), None, np.zeros((2, 3))), "colours: must be"),
+        ("missing.obj", "mesh file not found"),
+    ],
+)
 def test_bad_inputs_are_one_line_errors(bad, message):
     with pytest.raises(viewer.ViewerError) as info:
         as_scene(bad)
@@ -115,6 +124,7 @@ def test_framing_camera_of_a_point_cloud_like_mesh_is_valid():
 
 
 # -- framing from the mesh's bounds ---------------------------------------------------------
+
 
 def _framing_by_definition(positions, aspect, fov_y=40.0):
     """framing_camera as it was written before Mesh.bounds: NumPy reductions, float64."""

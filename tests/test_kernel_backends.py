@@ -10,8 +10,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from viewer.mesh import analysis as mesh_analysis, kernels as mesh_kernels, kernels_numpy as mesh_kernels_numpy
 from viewer.bench.speed.bigmesh import torus_arrays
+from viewer.mesh import analysis as mesh_analysis
+from viewer.mesh import kernels as mesh_kernels
+from viewer.mesh import kernels_numpy as mesh_kernels_numpy
 from viewer.transforms import look_at, perspective
 
 try:
@@ -89,10 +91,26 @@ def _every_pass(positions, faces, mvp=None, size=(97, 61), front=1):
     rows = mesh_analysis.interleave(positions, normals, center, vertex_order)
     if mvp is None:
         mvp = perspective(40.0, size[0] / size[1], 0.1, 100.0) @ look_at((0.3, 1.6, 3.2), (0, 0, 0), (0, 1, 0))
-    covering = [mesh_analysis.covering_triangles(positions, center, vertex_order, renumbered.astype(np.uint32),
-                                                 mvp, size, side).copy() for side in sorted({0, front})]
-    return (weld, normals, degenerate_faces, degenerate_normals, lo, hi, closed, face_order, vertex_order,
-            renumbered, rows, *covering)
+    covering = [
+        mesh_analysis.covering_triangles(
+            positions, center, vertex_order, renumbered.astype(np.uint32), mvp, size, side
+        ).copy()
+        for side in sorted({0, front})
+    ]
+    return (
+        weld,
+        normals,
+        degenerate_faces,
+        degenerate_normals,
+        lo,
+        hi,
+        closed,
+        face_order,
+        vertex_order,
+        renumbered,
+        rows,
+        *covering,
+    )
 
 
 @needs_compiled
@@ -107,8 +125,11 @@ def test_every_pass_is_bit_identical_on_the_kernels_tests_meshes(monkeypatch, dt
     cone = np.vstack([np.stack([np.cos(angle), np.sin(angle), np.zeros(sides)], 1), [[0, 0, 1]], [[0, 0, 0]]])
     i, j = np.arange(sides), (np.arange(sides) + 1) % sides
     cone_faces = np.vstack([np.stack([i, j, np.full(sides, sides)], 1), np.stack([j, i, np.full(sides, sides + 1)], 1)])
-    meshes += [(cone.astype(dtype), cone_faces), (cone.astype(dtype), cone_faces[1:]),
-               (cone.astype(dtype), cone_faces[:, ::-1])]
+    meshes += [
+        (cone.astype(dtype), cone_faces),
+        (cone.astype(dtype), cone_faces[1:]),
+        (cone.astype(dtype), cone_faces[:, ::-1]),
+    ]
     cancelling = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [5, 5, 5]], dtype)
     meshes.append((cancelling, np.array([[0, 1, 2], [0, 2, 1]])))
     for positions, faces in meshes:
@@ -134,19 +155,21 @@ def test_errors_are_the_same(monkeypatch):
     positions, faces = torus_arrays(8, 4)
     weld = mesh_analysis.weld_positions(positions)
     mvp = np.eye(4)
-    calls = [lambda: mesh_analysis.vertex_normals(positions, faces + 1, weld, 1e-12),
-             lambda: mesh_analysis.vertex_normals(positions, faces, weld + 1, 1e-12),
-             lambda: mesh_analysis.encloses_volume(positions, faces - 1, weld),
-             lambda: mesh_analysis.coherent_order(positions, faces + 1),
-             lambda: mesh_analysis.interleave(positions, positions, (0, 0, 0), np.arange(len(positions)) + 1),
-             lambda: mesh_analysis.covering_triangles(positions, (0, 0, 0), None, (faces + 1).astype(np.uint32),
-                                                      mvp, (8, 8)),
-             lambda: mesh_analysis.covering_triangles(positions, (0, 0, 0), np.arange(len(positions)) - 1,
-                                                      faces.astype(np.uint32), mvp, (8, 8)),
-             lambda: mesh_analysis.covering_triangles(positions, (0, 0, 0), None, faces.astype(np.uint32), mvp,
-                                                      (0, 8)),
-             lambda: mesh_analysis.covering_triangles(positions, (0, 0, 0), None, faces.astype(np.uint32), mvp,
-                                                      (8, 8), 2)]
+    calls = [
+        lambda: mesh_analysis.vertex_normals(positions, faces + 1, weld, 1e-12),
+        lambda: mesh_analysis.vertex_normals(positions, faces, weld + 1, 1e-12),
+        lambda: mesh_analysis.encloses_volume(positions, faces - 1, weld),
+        lambda: mesh_analysis.coherent_order(positions, faces + 1),
+        lambda: mesh_analysis.interleave(positions, positions, (0, 0, 0), np.arange(len(positions)) + 1),
+        lambda: mesh_analysis.covering_triangles(
+            positions, (0, 0, 0), None, (faces + 1).astype(np.uint32), mvp, (8, 8)
+        ),
+        lambda: mesh_analysis.covering_triangles(
+            positions, (0, 0, 0), np.arange(len(positions)) - 1, faces.astype(np.uint32), mvp, (8, 8)
+        ),
+        lambda: mesh_analysis.covering_triangles(positions, (0, 0, 0), None, faces.astype(np.uint32), mvp, (0, 8)),
+        lambda: mesh_analysis.covering_triangles(positions, (0, 0, 0), None, faces.astype(np.uint32), mvp, (8, 8), 2),
+    ]
     for call in calls:
         c_result, numpy_result = _both(monkeypatch, call)
         assert isinstance(c_result, Raised)
@@ -163,18 +186,21 @@ _VALUES = st.sampled_from([0.0, -0.0, 1.0, -1.0, 0.5, 2.0, 1e-3, 3.25, -7.5, 1e6
 def test_fuzzed_meshes_give_the_same_bits(monkeypatch, data):
     count = data.draw(st.integers(1, 12))
     dtype = data.draw(st.sampled_from([np.float32, np.float64]))
-    positions = np.array(data.draw(st.lists(st.tuples(_VALUES, _VALUES, _VALUES), min_size=count,
-                                            max_size=count)), dtype=dtype)
+    positions = np.array(
+        data.draw(st.lists(st.tuples(_VALUES, _VALUES, _VALUES), min_size=count, max_size=count)), dtype=dtype
+    )
     if data.draw(st.booleans()):
-        positions = positions + np.array(data.draw(st.lists(st.floats(-1, 1), min_size=count * 3,
-                                                            max_size=count * 3)), dtype).reshape(-1, 3)
+        positions = positions + np.array(
+            data.draw(st.lists(st.floats(-1, 1), min_size=count * 3, max_size=count * 3)), dtype
+        ).reshape(-1, 3)
     faces = np.array(data.draw(st.lists(st.tuples(*[st.integers(0, count - 1)] * 3), min_size=1, max_size=40)))
     eye = data.draw(st.tuples(*[st.floats(-5, 5)] * 3))
     size = data.draw(st.tuples(st.integers(1, 64), st.integers(1, 64)))
     if np.allclose(eye, 0):
         eye = (0.0, 0.0, 3.0)
-    mvp = perspective(data.draw(st.floats(5, 120)), size[0] / size[1], data.draw(st.floats(1e-3, 1)), 100.0) \
-        @ look_at(eye, (0.0, 0.0, 0.0), (0.0, 1.0, 0.0) if abs(eye[0]) + abs(eye[2]) > 1e-3 else (1.0, 0.0, 0.0))
+    mvp = perspective(data.draw(st.floats(5, 120)), size[0] / size[1], data.draw(st.floats(1e-3, 1)), 100.0) @ look_at(
+        eye, (0.0, 0.0, 0.0), (0.0, 1.0, 0.0) if abs(eye[0]) + abs(eye[2]) > 1e-3 else (1.0, 0.0, 0.0)
+    )
     front = data.draw(st.sampled_from([-1, 1]))
     c_result, numpy_result = _both(monkeypatch, lambda: _every_pass(positions, faces, mvp, size, front))
     _assert_same(c_result, numpy_result)
@@ -187,11 +213,22 @@ _OBJ_ALPHABET = "vf0123456789-+./eExXpPinaf() \t\r\n\x0b#"
 @FUZZ
 @given(st.data())
 def test_fuzzed_obj_text_reads_the_same(data):
-    lines = data.draw(st.lists(st.one_of(
-        st.tuples(st.floats(allow_nan=False, width=data.draw(st.sampled_from([32, 64]))),
-                  st.floats(-10, 10), st.floats(-1e30, 1e30)).map(lambda p: "v {!r} {!r} {!r}".format(*p)),
-        st.lists(st.integers(-6, 9), min_size=1, max_size=6).map(lambda ids: "f " + " ".join(f"{i}/1" for i in ids)),
-        st.text(alphabet=_OBJ_ALPHABET, max_size=24)), max_size=30))
+    lines = data.draw(
+        st.lists(
+            st.one_of(
+                st.tuples(
+                    st.floats(allow_nan=False, width=data.draw(st.sampled_from([32, 64]))),
+                    st.floats(-10, 10),
+                    st.floats(-1e30, 1e30),
+                ).map(lambda p: "v {!r} {!r} {!r}".format(*p)),
+                st.lists(st.integers(-6, 9), min_size=1, max_size=6).map(
+                    lambda ids: "f " + " ".join(f"{i}/1" for i in ids)
+                ),
+                st.text(alphabet=_OBJ_ALPHABET, max_size=24),
+            ),
+            max_size=30,
+        )
+    )
     text = ("\n".join(lines) + "\n").encode()
     counts = compiled.obj_counts(text)
     assert mesh_kernels_numpy.obj_counts(text) == counts
@@ -205,15 +242,22 @@ def test_fuzzed_obj_text_reads_the_same(data):
 
 
 @needs_compiled
-@pytest.mark.parametrize("text", [b"v 1 2 0x1p3\nv 1 2 3x\nv -inf nan 1e999\nv 1-2 3\nv 1,2 3 4\nf 1 2 3\n",
-                                  b"v 0x.8 0X1P-2 +.5e-3\nv 1 2\n3\nf 1 2 -1\n",
-                                  b"v 1 2 3\nv 1 2 3\nv 1 2 3\nf 1 2 \x0b\n3\n",
-                                  b"v 1 2 3\nf 99999999999999999999 1 2\nf +1 2 3/4/5 -1\n",
-                                  b"v\t1\t2\t3\r\nvn 0 0 1\nf 1//1 1//1 1//1\r\n",
-                                  # plain lines, read in bulk: quads, /t/n, negative ids, other statements
-                                  b"v 1 2 3\nv 4 5 6\nvt 0 0\nv 7 8 9e-3\n# c\nv -1 .5 1.\nf 1/1/1 2/2/2 3/3/3 4/4/4\n"
-                                  b"usemtl m\nf -1 -2 -3\nf 1 2\nv 0 0 0\nf 5 4 3 2 1\n",
-                                  b"v 1 2 3\nv 1_0 2 3\nf 1 1 1\n", b"v 1 2 3\nf 1 1 1_0\n", b"v 1 2 3\nf 1 1 0\n"])
+@pytest.mark.parametrize(
+    "text",
+    [
+        b"v 1 2 0x1p3\nv 1 2 3x\nv -inf nan 1e999\nv 1-2 3\nv 1,2 3 4\nf 1 2 3\n",
+        b"v 0x.8 0X1P-2 +.5e-3\nv 1 2\n3\nf 1 2 -1\n",
+        b"v 1 2 3\nv 1 2 3\nv 1 2 3\nf 1 2 \x0b\n3\n",
+        b"v 1 2 3\nf 99999999999999999999 1 2\nf +1 2 3/4/5 -1\n",
+        b"v\t1\t2\t3\r\nvn 0 0 1\nf 1//1 1//1 1//1\r\n",
+        # plain lines, read in bulk: quads, /t/n, negative ids, other statements
+        b"v 1 2 3\nv 4 5 6\nvt 0 0\nv 7 8 9e-3\n# c\nv -1 .5 1.\nf 1/1/1 2/2/2 3/3/3 4/4/4\n"
+        b"usemtl m\nf -1 -2 -3\nf 1 2\nv 0 0 0\nf 5 4 3 2 1\n",
+        b"v 1 2 3\nv 1_0 2 3\nf 1 1 1\n",
+        b"v 1 2 3\nf 1 1 1_0\n",
+        b"v 1 2 3\nf 1 1 0\n",
+    ],
+)
 def test_the_obj_number_readers_follow_strtod_and_strtoll(text):
     counts = compiled.obj_counts(text)
     assert mesh_kernels_numpy.obj_counts(text) == counts

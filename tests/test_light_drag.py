@@ -20,7 +20,7 @@ def test_project_inverts_camera_ray():
     for pixel in ((10.5, 20.5), (160.0, 120.0), (300.25, 5.75)):
         origin, direction = camera_ray(CAMERA, SIZE, pixel)
         np.testing.assert_allclose(project(CAMERA, SIZE, origin + 3.7 * direction), pixel, atol=1e-9)
-    assert project(CAMERA, SIZE, np.array([0.5, 1.0, 9.0])) is None   # behind the eye
+    assert project(CAMERA, SIZE, np.array([0.5, 1.0, 9.0])) is None  # behind the eye
 
 
 def test_a_press_grabs_the_nearest_marker_within_reach():
@@ -35,7 +35,7 @@ def test_a_press_grabs_the_nearest_marker_within_reach():
 def test_a_point_light_follows_the_cursor_in_the_plane_facing_the_camera():
     light = Light("point", position=(1.0, 1.0, 1.0))
     x, y = project(CAMERA, SIZE, marker_anchor(light, CENTER, RADIUS))
-    drag = LightDrag.start(0, light, CAMERA, SIZE, (x + 2.0, y + 1.0), CENTER, RADIUS)   # grabbed a bit off
+    drag = LightDrag.start(0, light, CAMERA, SIZE, (x + 2.0, y + 1.0), CENTER, RADIUS)  # grabbed a bit off
     moved = drag.move(CAMERA, SIZE, (x + 42.0, y - 29.0))["position"]
     np.testing.assert_allclose(project(CAMERA, SIZE, moved), (x + 40.0, y - 30.0), atol=1e-7)
     forward = np.subtract(CAMERA.target, CAMERA.eye)

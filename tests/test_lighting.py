@@ -9,12 +9,11 @@ import re
 
 import numpy as np
 import pytest
-from viewer.renderer.glsl_twin import numpy_twin
 
 from viewer import resources
 from viewer.reference import lighting as L
-from viewer.reference import pipeline
-from viewer.reference import texture
+from viewer.reference import pipeline, texture
+from viewer.renderer.glsl_twin import numpy_twin
 
 
 def unit(v):
@@ -23,6 +22,7 @@ def unit(v):
 
 
 # -- analytic cases (float64, exact up to rounding) -----------------------------------
+
 
 def test_head_on_light_gives_kd():
     n = l = v = np.array([0.0, 0.0, 1.0])
@@ -36,7 +36,7 @@ def test_phong_equals_blinn_along_the_mirror_direction():
     l = unit(n + rng.normal(scale=0.4, size=(500, 3)))
     keep = L.dot(n, l) > 0.05
     n, l = n[keep], l[keep]
-    v = L.reflect_light(n, l)          # the eye exactly on the mirror direction: v = r, h = n
+    v = L.reflect_light(n, l)  # the eye exactly on the mirror direction: v = r, h = n
     for s in (1.0, 32.0, 1000.0):
         np.testing.assert_allclose(L.phong_specular(n, l, v, s), 1.0, atol=1e-9)
         np.testing.assert_allclose(L.blinn_specular(n, l, v, s), 1.0, atol=1e-9)
@@ -50,9 +50,9 @@ def test_reflection_is_unit_and_symmetric():
 
 def test_phong_cosine_power():
     n = np.array([0.0, 0.0, 1.0])
-    l = unit([1.0, 0.0, 1.0])           # r = (-1, 0, 1)/sqrt2
+    l = unit([1.0, 0.0, 1.0])  # r = (-1, 0, 1)/sqrt2
     v = unit([-1.0, 0.0, 1.0 + 0.0])
-    v2 = np.array([0.0, 0.0, 1.0])      # angle 45 deg to r
+    v2 = np.array([0.0, 0.0, 1.0])  # angle 45 deg to r
     assert L.phong_specular(n, l, v, 10.0) == pytest.approx(1.0)
     assert L.phong_specular(n, l, v2, 10.0) == pytest.approx(math.cos(math.pi / 4) ** 10)
 
@@ -67,18 +67,21 @@ def test_blinn_half_vector():
 def test_light_behind_surface_gives_nothing():
     n = np.array([0.0, 0.0, 1.0])
     l = unit([0.0, 0.3, -1.0])
-    v = unit([0.0, -0.3, -1.0])         # Phong's v.r > 0 here: the guard must hold
+    v = unit([0.0, -0.3, -1.0])  # Phong's v.r > 0 here: the guard must hold
     assert L.dot(v, L.reflect_light(n, l)) > 0
     assert L.phong_specular(n, l, v, 4.0) == 0.0 and L.blinn_specular(n, l, v, 4.0) == 0.0
     assert L.lambert(n, l) == 0.0
 
 
-@pytest.mark.parametrize("d,F,expected", [
-    (2.0, (1.0, 0.0, 0.0), 1.0),                   # none
-    (2.0, (0.0, 0.0, 1.0), 0.25),                  # physical 1/d^2
-    (2.0, (1.0, 0.09, 0.032), 1 / (1 + 0.18 + 0.128)),
-    (0.0, (0.0, 0.0, 1.0), 1e12),                  # light on the surface: the guard's cap
-])
+@pytest.mark.parametrize(
+    "d,F,expected",
+    [
+        (2.0, (1.0, 0.0, 0.0), 1.0),  # none
+        (2.0, (0.0, 0.0, 1.0), 0.25),  # physical 1/d^2
+        (2.0, (1.0, 0.09, 0.032), 1 / (1 + 0.18 + 0.128)),
+        (0.0, (0.0, 0.0, 1.0), 1e12),  # light on the surface: the guard's cap
+    ],
+)
 def test_attenuation_values(d, F, expected):
     assert L.distance_attenuation(d, F) == pytest.approx(expected)
 
@@ -87,7 +90,7 @@ def test_zero_to_the_zero_is_one():
     assert L.specular_power(0.0, 0.0) == 1.0
     assert L.specular_power(-0.5, 0.0) == 1.0
     assert L.specular_power(0.0, 5.0) == 0.0
-    assert L.specular_power(1.0 + 1e-7, 1e6) == 1.0     # cosine rounded past 1 is clamped
+    assert L.specular_power(1.0 + 1e-7, 1e6) == 1.0  # cosine rounded past 1 is clamped
 
 
 def test_safe_normalize_fallback():
@@ -112,8 +115,10 @@ def shader_text(name: str) -> str:
 
 def glsl_functions(name: str) -> list[tuple[str, list[str]]]:
     """(function, argument names) for every function defined in the shader file, overloads too."""
-    return [(m.group(2), [a.split()[-1] for a in m.group(3).split(",") if a.strip()])
-            for m in GLSL_FUNCTION.finditer(shader_text(name))]
+    return [
+        (m.group(2), [a.split()[-1] for a in m.group(3).split(",") if a.strip()])
+        for m in GLSL_FUNCTION.finditer(shader_text(name))
+    ]
 
 
 @pytest.mark.parametrize("shader, module", TWINS, ids=[t[0] for t in TWINS])
@@ -125,7 +130,7 @@ def test_every_glsl_function_has_a_numpy_twin_with_the_same_arguments(shader, mo
     for name, args in functions:
         twin = getattr(module, name, None)
         assert twin is not None, f"{shader}'s {name} has no twin in {module.__name__}"
-        params = list(inspect.signature(twin).parameters)[:len(args)]
+        params = list(inspect.signature(twin).parameters)[: len(args)]
         assert params == args, f"{name}: GLSL ({', '.join(args)}) vs NumPy ({', '.join(params)})"
 
 
@@ -144,6 +149,7 @@ def test_guard_constants_are_the_same():
 
 
 # -- GLSL vs NumPy on many random vectors ------------------------------------------------
+
 
 @pytest.fixture
 def twin(glsl_twin):

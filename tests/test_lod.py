@@ -7,9 +7,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from viewer.mesh import standins as lod, meshes
-from viewer.renderer.policy import HARDWARE, SOFTWARE
 from viewer.bench.speed.bigmesh import torus_arrays
+from viewer.mesh import meshes
+from viewer.mesh import standins as lod
+from viewer.renderer.policy import HARDWARE, SOFTWARE
 from viewer.scene import Scene, SceneObject
 
 MAJOR, MINOR = 1.0, 0.35
@@ -37,18 +38,19 @@ def test_simplified_mesh_keeps_the_shape_with_fewer_faces():
 def test_moving_scene_swaps_in_ready_stand_ins_only():
     exact = _torus_mesh()
     small = meshes.load_mesh("builtin:sphere", ".")
-    scene = Scene(objects=[SceneObject(mesh="torus.ply", geometry=exact),
-                           SceneObject(mesh="builtin:sphere", geometry=small)])
+    scene = Scene(
+        objects=[SceneObject(mesh="torus.ply", geometry=exact), SceneObject(mesh="builtin:sphere", geometry=small)]
+    )
     policy = replace(SOFTWARE, stand_in_above_faces=10_000, stand_in_faces=2000)  # the torus is "big", the sphere not
     assert lod.has_big_meshes(scene, policy) and not lod.has_big_meshes(scene, SOFTWARE)
     stand_ins = lod.StandIns(policy, make=lod.simplify)
     drawn, label = lod.moving_scene(scene, stand_ins)
-    assert drawn is scene and label is None           # not ready yet: the exact mesh, no label
+    assert drawn is scene and label is None  # not ready yet: the exact mesh, no label
     stand_ins.wait(60)
     drawn, label = lod.moving_scene(scene, stand_ins)
     assert drawn is not scene and drawn.objects[0].geometry.face_count <= 2000
     assert drawn.objects[1].geometry is small
-    assert scene.objects[0].geometry is exact         # the scene itself keeps the exact mesh
+    assert scene.objects[0].geometry is exact  # the scene itself keeps the exact mesh
     assert label.startswith("simplified while moving") and f"{exact.face_count:,}" in label
     stand_ins.forget(keep=[])
     assert lod.moving_scene(scene, stand_ins)[1] is None
@@ -95,19 +97,19 @@ def test_stand_ins_are_always_on_for_software_and_measured_for_hardware():
     assert not lod.StandInGate(replace(SOFTWARE, stand_ins=False)).wanted()
     gate = lod.StandInGate(HARDWARE)
     budget, off = HARDWARE.frame_budget_ms, HARDWARE.frame_budget_ms * HARDWARE.stand_in_off_share
-    assert not gate.wanted()                       # nothing measured: exact frames
-    gate.exact_frame(None, (800, 600))             # no time read yet: still nothing measured
+    assert not gate.wanted()  # nothing measured: exact frames
+    gate.exact_frame(None, (800, 600))  # no time read yet: still nothing measured
     assert gate.on is None
     gate.exact_frame(budget * 0.9, (800, 600))
     assert gate.on is False and not gate.wanted()  # within the budget
     gate.exact_frame(budget * 1.1, (800, 600))
-    assert gate.wanted()                           # over it: stand-ins while moving
+    assert gate.wanted()  # over it: stand-ins while moving
     gate.exact_frame((budget + off) / 2, (800, 600))
-    assert gate.wanted()                           # between the two thresholds: it stays on
+    assert gate.wanted()  # between the two thresholds: it stays on
     gate.exact_frame(off * 0.9, (800, 600))
-    assert not gate.wanted()                       # well under: off again
+    assert not gate.wanted()  # well under: off again
     gate.exact_frame(budget * 1.1, (800, 600))
     gate.exact_frame((budget + off) / 2, (400, 300))
-    assert not gate.wanted()                       # a resize measures again: that frame is in budget
+    assert not gate.wanted()  # a resize measures again: that frame is in budget
     gate.forget()
     assert gate.on is None and not gate.wanted()

@@ -15,8 +15,13 @@ pytestmark = pytest.mark.slow  # two collections of the whole suite in processes
 
 
 def collected(*args) -> int:
-    r = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider", *args],
-                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        [sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     found = re.search(r"(\d+)(?:/(\d+))? tests? collected", r.stdout)
     assert found, r.stdout[-2000:]

@@ -7,8 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from viewer.mesh import analysis as mesh_analysis, kernels_numpy as mesh_kernels_numpy, meshes
 from viewer.bench.speed.bigmesh import torus_arrays
+from viewer.mesh import analysis as mesh_analysis
+from viewer.mesh import kernels_numpy as mesh_kernels_numpy
+from viewer.mesh import meshes
 
 
 def _normals_by_definition(positions, faces, weld):
@@ -83,9 +85,9 @@ def test_closed_test_handles_shuffled_faces_and_a_vertex_of_high_degree():
     assert mesh_analysis.encloses_volume(positions, faces)
     shuffled = faces[np.random.default_rng(0).permutation(len(faces))]
     assert mesh_analysis.encloses_volume(positions, shuffled)
-    assert not mesh_analysis.encloses_volume(positions, shuffled[1:])          # a hole
-    assert not mesh_analysis.encloses_volume(positions, faces[:, ::-1])        # inside out
-    twice = np.vstack([faces, faces + len(positions)])                          # two cones, one place
+    assert not mesh_analysis.encloses_volume(positions, shuffled[1:])  # a hole
+    assert not mesh_analysis.encloses_volume(positions, faces[:, ::-1])  # inside out
+    twice = np.vstack([faces, faces + len(positions)])  # two cones, one place
     assert not mesh_analysis.encloses_volume(np.vstack([positions, positions]), twice[:, ::-1])
     assert mesh_analysis.encloses_volume(np.vstack([positions, positions + 3.0]), twice)
 
@@ -133,11 +135,13 @@ def test_vertex_rows_are_the_float64_difference_rounded_once(dtype):
     mesh = meshes.build_mesh(positions.astype(dtype) + dtype(1e3), faces)
     centre = mesh.center + 0.25
     order = np.random.default_rng(2).permutation(mesh.vertex_count)
-    expected = np.hstack([(mesh.positions.astype(np.float64) - centre).astype(np.float32),
-                          mesh.normals.astype(np.float32)])
+    expected = np.hstack(
+        [(mesh.positions.astype(np.float64) - centre).astype(np.float32), mesh.normals.astype(np.float32)]
+    )
     np.testing.assert_array_equal(mesh_analysis.interleave(mesh.positions, mesh.normals, centre), expected)
-    np.testing.assert_array_equal(mesh_analysis.interleave(mesh.positions, mesh.normals, centre, order, 7, 300),
-                                  expected[order][7:300])
+    np.testing.assert_array_equal(
+        mesh_analysis.interleave(mesh.positions, mesh.normals, centre, order, 7, 300), expected[order][7:300]
+    )
     with pytest.raises(ValueError, match="vertex order must lie in"):
         mesh_analysis.interleave(mesh.positions, mesh.normals, centre, order + 1)
 
@@ -157,10 +161,13 @@ def test_the_finite_check_tells_overflowing_sums_from_non_finite_coordinates():
 
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
+
 from conftest import mutated_bytes  # noqa: E402
 
-CUBE_OBJ = "".join(f"v {x} {y} {z}\n" for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)) + \
-    "f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n"
+CUBE_OBJ = (
+    "".join(f"v {x} {y} {z}\n" for x in (-1, 1) for y in (-1, 1) for z in (-1, 1))
+    + "f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n"
+)
 MUTATIONS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
@@ -208,10 +215,14 @@ def test_the_coherent_order_follows_its_definition(dtype):
     unused = np.vstack([positions, [[99.0, 99.0, 99.0]]]).astype(dtype)  # a vertex no face uses
     # the definition in NumPy (Morton codes of float32 centroids, a stable sort, vertices by
     # first use) is the package's own pass where no compiled one is built
-    face_order, vertex_order, renumbered = (np.empty(len(faces), np.int64), np.empty(len(unused), np.int64),
-                                            np.empty(faces.shape, np.int32))
-    used = mesh_kernels_numpy.coherent_order(unused, 1 if dtype == np.float64 else 0, faces.astype(np.int64), 1,
-                                             face_order, vertex_order, renumbered)
+    face_order, vertex_order, renumbered = (
+        np.empty(len(faces), np.int64),
+        np.empty(len(unused), np.int64),
+        np.empty(faces.shape, np.int32),
+    )
+    used = mesh_kernels_numpy.coherent_order(
+        unused, 1 if dtype == np.float64 else 0, faces.astype(np.int64), 1, face_order, vertex_order, renumbered
+    )
     assert used == len(unused) - 1
     for ours, theirs in zip(mesh_analysis.coherent_order(unused, faces), (face_order, vertex_order[:used], renumbered)):
         np.testing.assert_array_equal(ours, theirs)

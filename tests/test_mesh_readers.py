@@ -10,17 +10,18 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from conftest import mutated_bytes
 
 import viewer
-from viewer.io import materials
-from viewer.mesh import meshes
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.errors import MeshError
 from viewer.inputs import mesh_scene
+from viewer.io import materials
 from viewer.io.mesh_readers import merge_corners, read_ascii_stl, read_ply, read_stl
-from viewer.scene import Part, SceneObject
 from viewer.io.textures import srgb_to_linear
+from viewer.mesh import meshes
+from viewer.scene import Part, SceneObject
+
+from conftest import mutated_bytes
 
 RGB = [("red", "uchar", "u1"), ("green", "uchar", "u1"), ("blue", "uchar", "u1")]
 RGBA = RGB + [("alpha", "uchar", "u1")]
@@ -35,9 +36,15 @@ FORMATS = ["binary_little_endian", "binary_big_endian", "ascii"]
 def vertex_values(extra, count, seed=1):
     """Per property a column: 8-bit colours 0..255, float ones in [0, 1], UVs in [-1, 2]."""
     rng = np.random.default_rng(seed)
-    return {name: rng.integers(0, 256, count).astype(kind) if kind == "u1" else
-            (rng.random(count) * (1.0 if name in ("red", "green", "blue") else 3.0) - (0.0 if name in
-             ("red", "green", "blue") else 1.0)).astype(kind) for name, _, kind in extra}
+    return {
+        name: rng.integers(0, 256, count).astype(kind)
+        if kind == "u1"
+        else (
+            rng.random(count) * (1.0 if name in ("red", "green", "blue") else 3.0)
+            - (0.0 if name in ("red", "green", "blue") else 1.0)
+        ).astype(kind)
+        for name, _, kind in extra
+    }
 
 
 def write_ply(path, fmt, positions, faces, extra=(), values=None, comments="", face_extra=""):
@@ -45,9 +52,11 @@ def write_ply(path, fmt, positions, faces, extra=(), values=None, comments="", f
     uchar-counted int triangles; binary in either byte order or ASCII (repr of each value)."""
     props = [("x", "float", "f4"), ("y", "float", "f4"), ("z", "float", "f4")] + list(extra)
     data = {"x": positions[:, 0], "y": positions[:, 1], "z": positions[:, 2], **(values or {})}
-    header = (f"ply\nformat {fmt} 1.0\n{comments}element vertex {len(positions)}\n"
-              + "".join(f"property {kind} {name}\n" for name, kind, _ in props)
-              + f"element face {len(faces)}\nproperty list uchar int vertex_indices\n{face_extra}end_header\n")
+    header = (
+        f"ply\nformat {fmt} 1.0\n{comments}element vertex {len(positions)}\n"
+        + "".join(f"property {kind} {name}\n" for name, kind, _ in props)
+        + f"element face {len(faces)}\nproperty list uchar int vertex_indices\n{face_extra}end_header\n"
+    )
     order = {"binary_little_endian": "<", "binary_big_endian": ">"}.get(fmt)
     with open(path, "wb") as f:
         f.write(header.encode())
@@ -123,35 +132,55 @@ def test_texture_coordinates_are_kept_and_the_material_is_the_files(tmp_path, fm
 def test_what_the_direct_ply_reader_leaves_to_trimesh(tmp_path):
     positions, faces = torus_arrays(8, 4)
     path = str(tmp_path / "t.ply")
-    write_ply(path, "binary_little_endian", positions, faces, ST, vertex_values(ST, len(positions)),
-              comments="comment TextureFile t.png\n")
+    write_ply(
+        path,
+        "binary_little_endian",
+        positions,
+        faces,
+        ST,
+        vertex_values(ST, len(positions)),
+        comments="comment TextureFile t.png\n",
+    )
     assert read_ply(path, attributes=True) is None and read_ply(path) is not None  # the image: trimesh
-    write_ply(path, "ascii", positions, faces, RGB, vertex_values(RGB, len(positions)),
-              face_extra="property uchar red\nproperty uchar green\nproperty uchar blue\n")
+    write_ply(
+        path,
+        "ascii",
+        positions,
+        faces,
+        RGB,
+        vertex_values(RGB, len(positions)),
+        face_extra="property uchar red\nproperty uchar green\nproperty uchar blue\n",
+    )
     assert read_ply(path) is None  # face colours (and here a face line too short for them)
     shorts = [("red", "ushort", "u2"), ("green", "ushort", "u2"), ("blue", "ushort", "u2")]
     write_ply(path, "binary_little_endian", positions, faces, shorts, vertex_values(shorts, len(positions)))
     assert read_ply(path, attributes=True) is None and read_ply(path) is not None
     with open(path, "w") as f:  # a quad in ASCII: trimesh triangulates it
-        f.write("ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
-                "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n"
-                "4 0 1 2 3\n")
+        f.write(
+            "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+            "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n"
+            "4 0 1 2 3\n"
+        )
     assert read_ply(path) is None and meshes.load_mesh(path, ".").face_count == 2
 
 
 def test_ascii_ply_values_take_their_declared_types(tmp_path):
     path = tmp_path / "a.ply"
-    head = ("ply\nformat ascii 1.0\ncomment made by hand\nelement vertex 3\nproperty double x\nproperty double y\n"
-            "property double z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
-            "element face 1\nproperty list uchar uint vertex_indices\nend_header\n")
+    head = (
+        "ply\nformat ascii 1.0\ncomment made by hand\nelement vertex 3\nproperty double x\nproperty double y\n"
+        "property double z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+        "element face 1\nproperty list uchar uint vertex_indices\nend_header\n"
+    )
     path.write_text(head + "0.1 0 0 255 0 0\n1 0 0 0 200 0\n0\t1 0 0 0 7\r\n3 0 1 2\n")
     mesh = read_ply(str(path), attributes=True)
     assert mesh.positions.dtype == np.float64 and mesh.positions[0, 0] == 0.1  # double: as written
     assert mesh.faces.dtype == np.uint32 and mesh.colours.dtype == np.uint8 and mesh.colours[2, 2] == 7
-    for body, field in [("0 0 0 256 0 0\n1 0 0 0 0 0\n0 1 0 0 0 0\n3 0 1 2\n", "'red'"),
-                        ("0 0 0 1.5 0 0\n1 0 0 0 0 0\n0 1 0 0 0 0\n3 0 1 2\n", "'red'"),
-                        ("0 0 0 0 0 0\n1 0 0 0 0 0\n0 1 0 0 0 0\n3 0 1 2.5\n", "'vertex_indices'"),
-                        ("0 0 0 0 0 0\n1 0 0 0 0 0\n0 1 0 0 0 x\n3 0 1 2\n", "other than numbers")]:
+    for body, field in [
+        ("0 0 0 256 0 0\n1 0 0 0 0 0\n0 1 0 0 0 0\n3 0 1 2\n", "'red'"),
+        ("0 0 0 1.5 0 0\n1 0 0 0 0 0\n0 1 0 0 0 0\n3 0 1 2\n", "'red'"),
+        ("0 0 0 0 0 0\n1 0 0 0 0 0\n0 1 0 0 0 0\n3 0 1 2.5\n", "'vertex_indices'"),
+        ("0 0 0 0 0 0\n1 0 0 0 0 0\n0 1 0 0 0 x\n3 0 1 2\n", "other than numbers"),
+    ]:
         path.write_text(head + body)
         with pytest.raises(MeshError, match=field) as error:
             materials.read_file_parts(str(path))
@@ -181,6 +210,7 @@ def test_non_finite_values_name_the_file(tmp_path, capsys):
 
 
 # -- STL ----------------------------------------------------------------------------------
+
 
 def _ascii_stl(positions, faces, name="torus", upper=False, newline="\n"):
     import trimesh
@@ -230,8 +260,12 @@ def test_a_dropped_stl_is_the_scenes_mesh_and_draws_as_trimeshs_soup_did(tmp_pat
     assert len(parts) == 1 and parts[0].material == viewer.Material() and whole.vertex_count == len(positions)
     old_whole, old_parts = materials.mesh_parts(trimesh_parts(path), True, "t.stl", path)
     ours = mesh_scene(SceneObject(mesh=path, geometry=whole, materials="file", parts=parts), (96, 80))
-    theirs = mesh_scene(SceneObject(mesh=path, geometry=old_whole, materials="file",
-                                    parts=[Part(m, mat, n) for m, mat, n in old_parts]), (96, 80))
+    theirs = mesh_scene(
+        SceneObject(
+            mesh=path, geometry=old_whole, materials="file", parts=[Part(m, mat, n) for m, mat, n in old_parts]
+        ),
+        (96, 80),
+    )
     assert ours.camera == theirs.camera
     image = headless.render(ours)
     assert image[..., 3].sum() > 1000
@@ -245,8 +279,12 @@ def test_a_dropped_coloured_ply_draws_as_trimeshs_parts_did(tmp_path, headless, 
     write_ply(path, fmt, positions, faces, RGBA, vertex_values(RGBA, len(positions)))
     ours = viewer.inputs.as_scene(path, (96, 80))
     old_whole, old_parts = materials.mesh_parts(trimesh_parts(path), True, "c.ply", path)
-    theirs = mesh_scene(SceneObject(mesh=path, geometry=old_whole, materials="file",
-                                    parts=[Part(m, mat, n) for m, mat, n in old_parts]), (96, 80))
+    theirs = mesh_scene(
+        SceneObject(
+            mesh=path, geometry=old_whole, materials="file", parts=[Part(m, mat, n) for m, mat, n in old_parts]
+        ),
+        (96, 80),
+    )
     assert ours.camera == theirs.camera and ours.objects[0].geometry.positions.dtype == np.float32
     image = headless.render(ours)
     assert np.ptp(image[image[..., 3] > 0][:, 0]) > 0.1  # the colours show
@@ -280,13 +318,15 @@ def test_ascii_stl_errors_are_one_line(tmp_path):
     path = tmp_path / "bad.stl"
     path.write_text(nan_normal)  # degenerate facets' normals (some exporters write NaN): not used
     assert np.isfinite(meshes.load_mesh(str(path), ".").positions).all()
-    for broken, message in [(text.replace("vertex", "vertx", 1), "vertex lines"),
-                            (text.replace("vertex ", "vertex 2x", 1), "without three numbers"),
-                            (re.sub(r"vertex \S+ \S+ \S+", "vertex 1 2", text, count=1), "without three numbers"),
-                            (nan_normal.replace("vertex ", "vertex nan ", 1), "non-finite"),
-                            (re.sub(r"vertex \S+", "vertex 1e999", text, count=1), "non-finite"),
-                            (text + "f 1 2 3\n", "vertex lines"),
-                            (text[:len(text) // 2], "vertex lines")]:
+    for broken, message in [
+        (text.replace("vertex", "vertx", 1), "vertex lines"),
+        (text.replace("vertex ", "vertex 2x", 1), "without three numbers"),
+        (re.sub(r"vertex \S+ \S+ \S+", "vertex 1 2", text, count=1), "without three numbers"),
+        (nan_normal.replace("vertex ", "vertex nan ", 1), "non-finite"),
+        (re.sub(r"vertex \S+", "vertex 1e999", text, count=1), "non-finite"),
+        (text + "f 1 2 3\n", "vertex lines"),
+        (text[: len(text) // 2], "vertex lines"),
+    ]:
         path.write_text(broken)
         with pytest.raises(MeshError, match=message) as error:
             meshes.load_mesh(str(path), ".")
@@ -294,6 +334,7 @@ def test_ascii_stl_errors_are_one_line(tmp_path):
 
 
 # -- the parts cache ---------------------------------------------------------------------
+
 
 def test_parts_are_cached_up_to_the_big_mesh_size(tmp_path, monkeypatch):
     positions, faces = torus_arrays(8, 4)
@@ -314,8 +355,7 @@ MUTATIONS = settings(max_examples=120, deadline=None, suppress_health_check=[Hea
 
 
 def _reads_or_refuses(path):
-    for load in (lambda: materials.load_file_parts(str(path), ".", True)[0],
-                 lambda: meshes.load_mesh(str(path), ".")):
+    for load in (lambda: materials.load_file_parts(str(path), ".", True)[0], lambda: meshes.load_mesh(str(path), ".")):
         materials._PARTS_CACHE.clear()
         meshes._FILE_CACHE.clear()
         try:
@@ -343,7 +383,7 @@ def test_mutated_coloured_ply_loads_or_is_refused(tmp_path, data):
         count = data.draw(st.sampled_from([b"0", b"1", b"2", b"99", b"4294967296", b"-3", b"x"]))
         element = data.draw(st.sampled_from([b"element vertex ", b"element face "]))
         at = mutated.index(element) + len(element)
-        mutated = mutated[:at] + count + mutated[mutated.index(b"\n", at):]
+        mutated = mutated[:at] + count + mutated[mutated.index(b"\n", at) :]
     path.write_bytes(mutated)
     _reads_or_refuses(path)
 

@@ -12,9 +12,10 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.io.mesh_readers import write_binary_ply
+
+from conftest import ROOT
 
 SCENE = """[render]
 size = [320, 240]
@@ -41,8 +42,14 @@ NOT_SOURCE = shutil.ignore_patterns(".venv", ".git", "build", "*.egg-info", "__p
 def _render(python, scene, out, env):
     """(the frame's float values, stderr) of `python -m viewer render`, run beside the scene (from
     the source tree, -m would import the source tree's viewer)."""
-    r = subprocess.run([python, "-m", "viewer", "render", scene, "-o", out + ".png", "--npy", out + ".npy"],
-                       capture_output=True, text=True, timeout=300, env=env, cwd=os.path.dirname(scene))
+    r = subprocess.run(
+        [python, "-m", "viewer", "render", scene, "-o", out + ".png", "--npy", out + ".npy"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        cwd=os.path.dirname(scene),
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     return np.load(out + ".npy"), r.stderr
 
@@ -57,12 +64,27 @@ def test_an_install_without_a_compiler_renders_a_big_ply_like_the_compiled_build
     subprocess.run([sys.executable, "-m", "venv", str(tmp_path / "venv")], check=True, timeout=120)
     python = str(tmp_path / "venv" / "bin" / "python")
     env = {k: v for k, v in os.environ.items() if k not in ("VIEWER_KERNELS", "VIRTUAL_ENV", "PYTHONPATH")}
-    r = subprocess.run([python, "-m", "pip", "install", "-q", str(source)], capture_output=True, text=True,
-                       timeout=600, env={**env, "CC": "/nonexistent", "PIP_NO_INPUT": "1"})
+    r = subprocess.run(
+        [python, "-m", "pip", "install", "-q", str(source)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**env, "CC": "/nonexistent", "PIP_NO_INPUT": "1"},
+    )
     assert r.returncode == 0, r.stderr[-3000:]
-    probe = subprocess.run([python, "-c", "import viewer, viewer.mesh.analysis as a, viewer.mesh.kernels as k; "
-                            "print(k.name(a._kernels), viewer.__file__)"],
-                           capture_output=True, text=True, timeout=60, env=env, cwd=str(tmp_path))
+    probe = subprocess.run(
+        [
+            python,
+            "-c",
+            "import viewer, viewer.mesh.analysis as a, viewer.mesh.kernels as k; "
+            "print(k.name(a._kernels), viewer.__file__)",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
+        cwd=str(tmp_path),
+    )
     backend, where = probe.stdout.split()
     assert backend == "numpy" and str(tmp_path / "venv") in where, probe.stdout + probe.stderr
 

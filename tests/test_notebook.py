@@ -9,26 +9,28 @@ import os
 import nbformat
 import numpy as np
 import pytest
-from conftest import ROOT, SCENES
 from nbclient import NotebookClient
 
 import viewer
 from viewer.notebook import Viewer, orbit, scene_of, zoom
 
+from conftest import ROOT, SCENES
+
 
 def test_the_example_notebook_runs(tmp_path):
     notebook = nbformat.read(os.path.join(ROOT, "docs", "notebook.ipynb"), as_version=4)
-    env_display = os.environ.pop("DISPLAY", None)       # headless, as in CI
+    env_display = os.environ.pop("DISPLAY", None)  # headless, as in CI
     try:
-        NotebookClient(notebook, timeout=180, kernel_name="python3",
-                       resources={"metadata": {"path": str(tmp_path)}}).execute()
+        NotebookClient(
+            notebook, timeout=180, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+        ).execute()
     finally:
         if env_display is not None:
             os.environ["DISPLAY"] = env_display
     outputs = [o for cell in notebook.cells if cell.cell_type == "code" for o in cell.outputs]
     assert not [o for o in outputs if o.output_type == "error"]
     shown = [o for o in outputs if o.output_type == "execute_result"]
-    assert any("application/vnd.jupyter.widget-view+json" in o.data for o in shown)   # the widget itself
+    assert any("application/vnd.jupyter.widget-view+json" in o.data for o in shown)  # the widget itself
     assert any("of the pixels show the scene" in o.get("text", "") for o in outputs if o.output_type == "stream")
 
 
@@ -58,12 +60,16 @@ def test_orbit_and_zoom_keep_the_target():
     moved = orbit(camera, 40.0, -25.0)
     assert moved.target == camera.target and moved.eye != camera.eye
     assert math.dist(moved.eye, moved.target) == pytest.approx(distance, rel=1e-12)
-    for _ in range(100):                                  # never over the pole
+    for _ in range(100):  # never over the pole
         moved = orbit(moved, 0.0, 1000.0)
     up = np.asarray(camera.up) / np.linalg.norm(camera.up)
     cosine = np.dot(np.subtract(moved.eye, moved.target), up) / distance
     assert abs(cosine) < math.cos(0.049)
-    assert math.dist(zoom(camera, 100.0).eye, camera.target) > distance > math.dist(zoom(camera, -100.0).eye, camera.target)
+    assert (
+        math.dist(zoom(camera, 100.0).eye, camera.target)
+        > distance
+        > math.dist(zoom(camera, -100.0).eye, camera.target)
+    )
 
 
 def test_the_widget_orbits_as_the_window_does():
@@ -93,7 +99,7 @@ def test_a_bare_mesh_is_framed():
 def test_the_sliders_edit_a_mesh_files_own_materials():
     v = Viewer(os.path.join(ROOT, "assets", "meshes", "globe.glb"), size=(48, 36))
     try:
-        assert any(m.kd_map is not None for _, _, m in v.scene.drawables())    # the file's texture is drawn
+        assert any(m.kd_map is not None for _, _, m in v.scene.drawables())  # the file's texture is drawn
         before = v.image()
         v.shininess.value = 2.0
         v.ks.value = 0.9

@@ -8,25 +8,37 @@ import subprocess
 import sys
 import zipfile
 
-from conftest import ROOT
-
 import viewer
+
+from conftest import ROOT
 
 
 def test_wheel_contains_shaders_and_assets(tmp_path):
     # VIEWER_BUILD_EXTENSION=1: a failed compile is an error here, not a pure-Python wheel
-    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
-                        "-w", str(tmp_path), ROOT], capture_output=True, text=True, timeout=300,
-                       env={**os.environ, "VIEWER_BUILD_EXTENSION": "1"})
+    r = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), ROOT],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "VIEWER_BUILD_EXTENSION": "1"},
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     wheel = next(tmp_path.glob("*.whl"))
     # the version is written once, in viewer/__init__.py; pyproject.toml reads it from there
     assert wheel.name.startswith(f"phong_viewer-{viewer.__version__}-"), wheel.name
     names = set(zipfile.ZipFile(wheel).namelist())
-    for required in ("viewer/shaders/mesh.vert", "viewer/shaders/mesh.frag", "viewer/shaders/lighting.glsl",
-                     "viewer/shaders/frame.glsl", "viewer/assets/scenes/default.toml",
-                     "viewer/assets/meshes/trefoil.obj", "viewer/reference/pipeline.py",
-                     "viewer/shaders/downsample.frag", "viewer/bench/speed/peer_worker.py", "viewer/bench/speed/workload.py"):
+    for required in (
+        "viewer/shaders/mesh.vert",
+        "viewer/shaders/mesh.frag",
+        "viewer/shaders/lighting.glsl",
+        "viewer/shaders/frame.glsl",
+        "viewer/assets/scenes/default.toml",
+        "viewer/assets/meshes/trefoil.obj",
+        "viewer/reference/pipeline.py",
+        "viewer/shaders/downsample.frag",
+        "viewer/bench/speed/peer_worker.py",
+        "viewer/bench/speed/workload.py",
+    ):
         assert required in names, required
     # the big-mesh passes, compiled from viewer/mesh/_mesh_kernels/ as the wheel is built, on Python's
     # limited API: one wheel for 3.11 and every later Python

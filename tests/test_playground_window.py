@@ -11,11 +11,12 @@ import time
 
 import numpy as np
 import pytest
-from app_harness import session
 from test_workbench_window import X
 
 import viewer
 from viewer import resources
+
+from app_harness import session
 
 WINDOW = (1240, 640)  # a view wider than 4:3: the scene's own camera (see test_workbench_window.py)
 SHADE = "frag_color = vec4(shade_surface(v_position, n), 1.0);"
@@ -109,7 +110,7 @@ def test_a_uniform_added_to_the_file_gets_a_control_that_changes_the_picture_and
 
     x.key_in_view("ctrl+s")
     text = scene_path.read_text()
-    assert text.startswith(SCENE) and text[len(SCENE):].strip() == "[uniforms]\nu_gain = 0.5"
+    assert text.startswith(SCENE) and text[len(SCENE) :].strip() == "[uniforms]\nu_gain = 0.5"
     assert viewer.load_scene(scene_path).uniforms == {"u_gain": 0.5}
     assert not app.unsaved and not app._title.endswith("*")
 
@@ -137,8 +138,9 @@ def test_a_changed_type_leaves_the_value_out_until_it_comes_back(bench, tmp_path
 
 
 def test_u_time_animates_a_window_nobody_touches_and_stops_with_the_shader(bench, tmp_path):
-    app, frag, _, log = open_playground(bench, tmp_path, with_factor("uniform float u_time;",
-                                                                     "(0.75 + 0.25 * sin(8.0 * u_time))"))
+    app, frag, _, log = open_playground(
+        bench, tmp_path, with_factor("uniform float u_time;", "(0.75 + 0.25 * sin(8.0 * u_time))")
+    )
     bench.pump(2)
     assert app.playground.animating
     first = app.view_image().copy()
@@ -192,14 +194,14 @@ def test_an_error_typed_in_the_editor_pane_is_marked_at_its_line_and_the_picture
     assert pane.open and pane.path == str(frag)
     x0, y0, x1, y1 = app.panel.rects["editor.text"]
     x.move((x0 + x1) / 2, (y0 + y1) / 2)
-    x("click", "1")                                                      # the pane takes the keyboard
+    x("click", "1")  # the pane takes the keyboard
     assert pane.focused and app.panel.want_keyboard
     line = next(i for i, text in enumerate(frag.read_text().splitlines(), start=1) if "void main()" in text) + 1
     pane.editor.set_cursor(imgui_color_text_edit.TextEditor.DocPos(line - 1, 0))  # the caret to main's first line
     x("type", "oops; ")
     assert pane.modified and frag.read_text() != pane.text
     attempts = app.reloader.attempts
-    x("key", "ctrl+s")                                                   # saves the file, not the scene
+    x("key", "ctrl+s")  # saves the file, not the scene
     assert frag.read_text() == pane.text and "oops; " in frag.read_text().splitlines()[line - 1]
     assert scene_path.read_text() == scene_text
     pump_until(bench, lambda: app.reloader.attempts > attempts, "the reload of the saved file")
@@ -207,12 +209,13 @@ def test_an_error_typed_in_the_editor_pane_is_marked_at_its_line_and_the_picture
     assert [(p, n) for p, n, _ in app.reloader.errors] == [(str(frag), line)]
     assert pane.marked == [line]
     assert f"mesh.frag:{line}: " in log.getvalue()
-    np.testing.assert_array_equal(app.view_image(), good)               # the last good picture stays
+    np.testing.assert_array_equal(app.view_image(), good)  # the last good picture stays
 
 
 def test_u_mouse_is_the_last_drag_position_in_view_pixels(bench, tmp_path):
     frag_text = with_factor("uniform vec2 u_mouse;", "1.0").replace(
-        "frag_color = vec4(shade_surface(v_position, n) * 1.0, 1.0);", "frag_color = vec4(u_mouse / 1024.0, 0.0, 1.0);")
+        "frag_color = vec4(shade_surface(v_position, n) * 1.0, 1.0);", "frag_color = vec4(u_mouse / 1024.0, 0.0, 1.0);"
+    )
     app, _, _, _ = open_playground(bench, tmp_path, frag_text)
     x0, y0, x1, y1 = app.layout.view_window_rect
     start, end = ((x0 + x1) / 2, (y0 + y1) / 2), ((x0 + x1) / 2 + 40, (y0 + y1) / 2 + 24)

@@ -18,21 +18,37 @@ from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.errors import ViewerError
 from viewer.io.mesh_readers import write_binary_ply
 from viewer.renderer import HeadlessRenderer
-from viewer.renderer.policy import (HARDWARE, POLICY_ENV, SOFTWARE, RenderPolicy, is_software_renderer,
-                                    policy_for_renderer)
+from viewer.renderer.policy import (
+    HARDWARE,
+    POLICY_ENV,
+    SOFTWARE,
+    RenderPolicy,
+    is_software_renderer,
+    policy_for_renderer,
+)
 from viewer.renderer.trials import TRIAL_DRAWS
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SIZE = (512, 384)  # 1M faces: 5.3 a pixel, filtered under the software policy
 
 
-@pytest.mark.parametrize("renderer, software", [
-    ("llvmpipe (LLVM 15.0.6, 256 bits)", True), ("softpipe", True), ("Software Rasterizer", True),
-    ("Mesa X11 swrast", True), ("Google SwiftShader", True),
-    ("ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device (Subzero) (0x0000C0DE)), SwiftShader driver)", True),
-    ("D3D12 (Microsoft Basic Render Driver)", True), ("NVIDIA H100 80GB HBM3/PCIe/SSE2", False),
-    ("AMD Radeon RX 7900 XTX (radeonsi, navi31, LLVM 15.0.6, DRM 3.54)", False),
-    ("Apple M2", False), ("Mesa Intel(R) UHD Graphics 620 (KBL GT2)", False), ("", False)])
+@pytest.mark.parametrize(
+    "renderer, software",
+    [
+        ("llvmpipe (LLVM 15.0.6, 256 bits)", True),
+        ("softpipe", True),
+        ("Software Rasterizer", True),
+        ("Mesa X11 swrast", True),
+        ("Google SwiftShader", True),
+        ("ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device (Subzero) (0x0000C0DE)), SwiftShader driver)", True),
+        ("D3D12 (Microsoft Basic Render Driver)", True),
+        ("NVIDIA H100 80GB HBM3/PCIe/SSE2", False),
+        ("AMD Radeon RX 7900 XTX (radeonsi, navi31, LLVM 15.0.6, DRM 3.54)", False),
+        ("Apple M2", False),
+        ("Mesa Intel(R) UHD Graphics 620 (KBL GT2)", False),
+        ("", False),
+    ],
+)
 def test_the_policy_is_chosen_from_the_renderer_string(renderer, software):
     assert is_software_renderer(renderer) is software
     assert policy_for_renderer(renderer, "auto") is (SOFTWARE if software else HARDWARE)
@@ -46,8 +62,11 @@ def test_viewer_policy_overrides_the_choice(monkeypatch):
     monkeypatch.setenv(POLICY_ENV, "auto")
     assert policy_for_renderer("NVIDIA H100") is HARDWARE
     monkeypatch.setenv(POLICY_ENV, "fast")
-    with pytest.raises(ViewerError, match=r"^VIEWER_POLICY: unknown render policy 'fast' "
-                                          r"\(choose auto, software, hardware\)$"):
+    with pytest.raises(
+        ViewerError,
+        match=r"^VIEWER_POLICY: unknown render policy 'fast' "
+        r"\(choose auto, software, hardware\)$",
+    ):
         policy_for_renderer("llvmpipe")
 
 
@@ -70,9 +89,16 @@ def test_a_policy_is_frozen_and_the_software_one_keeps_the_measured_figures():
     with pytest.raises(dataclasses.FrozenInstanceError):
         SOFTWARE.filter_triangles = False
     # llvmpipe's figures, as measured before the policy object existed (docs/speed.md)
-    assert (SOFTWARE.filter_triangles, SOFTWARE.covering_min_faces, SOFTWARE.covering_min_density) == (True, 65_536, 2.0)
-    assert (SOFTWARE.analyse_always_faces, SOFTWARE.analysis_payback_frames, SOFTWARE.one_shot_cull_density) \
-        == (200_000, 16, 4.0)
+    assert (SOFTWARE.filter_triangles, SOFTWARE.covering_min_faces, SOFTWARE.covering_min_density) == (
+        True,
+        65_536,
+        2.0,
+    )
+    assert (SOFTWARE.analyse_always_faces, SOFTWARE.analysis_payback_frames, SOFTWARE.one_shot_cull_density) == (
+        200_000,
+        16,
+        4.0,
+    )
     assert SOFTWARE.deferred_rules == ((8, 1.0 / 256.0), (4, 1.0 / 64.0), (2, 1.0 / 8.0))
     assert (SOFTWARE.stand_in_above_faces, SOFTWARE.stand_in_faces, SOFTWARE.stand_ins) == (1_000_000, 50_000, True)
     assert SOFTWARE.upload_step_bytes == 8 << 20
@@ -82,7 +108,12 @@ def test_a_policy_is_frozen_and_the_software_one_keeps_the_measured_figures():
     assert HARDWARE.upload_step_bytes >= 32 * SOFTWARE.upload_step_bytes
     # only the speed fields differ: the lighting conventions are the same
     same = {f.name for f in dataclasses.fields(RenderPolicy)} - {
-        "name", "filter_triangles", "stand_ins", "analysis_payback_frames", "upload_step_bytes"}
+        "name",
+        "filter_triangles",
+        "stand_ins",
+        "analysis_payback_frames",
+        "upload_step_bytes",
+    }
     assert all(getattr(SOFTWARE, n) == getattr(HARDWARE, n) for n in same)
 
 
@@ -93,8 +124,10 @@ def million(tmp_path_factory):
     positions, faces = torus_arrays(1024, 512)
     write_binary_ply(str(folder / "torus_1M.ply"), positions, faces)
     path = folder / "torus_1M.toml"
-    path.write_text(f'[render]\nsize = [{SIZE[0]}, {SIZE[1]}]\n[camera]\neye = [0.0, 1.6, 3.2]\n'
-                    '[[lights]]\ntype = "point"\nposition = [2.0, 3.0, 3.0]\n[[objects]]\nmesh = "torus_1M.ply"\n')
+    path.write_text(
+        f"[render]\nsize = [{SIZE[0]}, {SIZE[1]}]\n[camera]\neye = [0.0, 1.6, 3.2]\n"
+        '[[lights]]\ntype = "point"\nposition = [2.0, 3.0, 3.0]\n[[objects]]\nmesh = "torus_1M.ply"\n'
+    )
     return str(path), viewer.load_scene(str(path))
 
 
@@ -131,9 +164,25 @@ def _render(scene_path, out, policy):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", POLICY_ENV)}
     if policy:
         env[POLICY_ENV] = policy
-    return subprocess.run([sys.executable, "-m", "viewer", "render", scene_path, "-o", str(out) + ".png",
-                           "--npy", str(out) + ".npy", "--info"], capture_output=True, text=True, cwd=ROOT,
-                          env=env, timeout=300)
+    return subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "viewer",
+            "render",
+            scene_path,
+            "-o",
+            str(out) + ".png",
+            "--npy",
+            str(out) + ".npy",
+            "--info",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env=env,
+        timeout=300,
+    )
 
 
 def test_render_info_names_the_policy_and_the_pixels_are_the_same(million, tmp_path):

@@ -10,6 +10,7 @@ import os
 import re
 
 import pytest
+
 from app_harness import private_display
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -21,8 +22,8 @@ def examples(path: str, after: str | None = None) -> list[tuple[str, str | None]
     with open(path, encoding="utf-8") as fh:
         text = fh.read()
     if after is not None:
-        text = text[text.index(after):]
-        text = text[:text.find("\n## ", 1) if "\n## " in text[1:] else None]
+        text = text[text.index(after) :]
+        text = text[: text.find("\n## ", 1) if "\n## " in text[1:] else None]
     found = []
     for match in BLOCK.finditer(text):
         printed = match.group(2)

@@ -13,7 +13,6 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import SCENES
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -22,14 +21,19 @@ from viewer import SceneError, scene_from_dict
 from viewer.errors import OutputError
 from viewer.io.images import write_npy, write_png
 
+from conftest import SCENES
+
 DEFAULT = os.path.join(SCENES, "default.toml")
 FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 # -- the scene loader, fuzzed ------------------------------------------------------------
 
-numbers = st.one_of(st.integers(-10**20, 10**20), st.floats(allow_nan=True, allow_infinity=True),
-                    st.sampled_from([0, -1, 1e308, -1e-308, 5e-324, 2**63]))
+numbers = st.one_of(
+    st.integers(-(10**20), 10**20),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0, -1, 1e308, -1e-308, 5e-324, 2**63]),
+)
 scalars = st.one_of(numbers, st.booleans(), st.text(max_size=8), st.none())
 vectors = st.lists(numbers, min_size=0, max_size=5)
 values = st.one_of(scalars, vectors, st.dictionaries(st.text(max_size=6), scalars, max_size=3))
@@ -43,8 +47,16 @@ FIELDS = {
 LIGHT_FIELDS = ["type", "position", "direction", "color", "intensity", "attenuation", "coefficients", "enabled"]
 OBJECT_FIELDS = ["mesh", "translate", "rotate", "scale", "smooth"]
 MATERIAL_FIELDS = ["ka", "kd", "ks", "shininess"]
-GOOD_VALUES = {"specular": "phong", "shading": "vertex", "type": "directional", "attenuation": "physical",
-               "model": "plausible", "mesh": "builtin:cube", "size": [8, 8], "samples": 4}
+GOOD_VALUES = {
+    "specular": "phong",
+    "shading": "vertex",
+    "type": "directional",
+    "attenuation": "physical",
+    "model": "plausible",
+    "mesh": "builtin:cube",
+    "size": [8, 8],
+    "samples": 4,
+}
 
 
 def table(fields):
@@ -53,16 +65,28 @@ def table(fields):
     return st.dictionaries(keys, picks, max_size=len(fields) + 1)
 
 
-documents = st.fixed_dictionaries({}, optional={
-    **{section: table(fields) for section, fields in FIELDS.items()},
-    "lights": st.one_of(st.lists(table(LIGHT_FIELDS), max_size=3), values),
-    "objects": st.one_of(
-        st.lists(st.one_of(table(OBJECT_FIELDS),
-                           st.builds(lambda t, m: {**t, "mesh": "builtin:cube", "material": m},
-                                     table(OBJECT_FIELDS), table(MATERIAL_FIELDS))), max_size=2),
-        values),
-    "extra": values,
-})
+documents = st.fixed_dictionaries(
+    {},
+    optional={
+        **{section: table(fields) for section, fields in FIELDS.items()},
+        "lights": st.one_of(st.lists(table(LIGHT_FIELDS), max_size=3), values),
+        "objects": st.one_of(
+            st.lists(
+                st.one_of(
+                    table(OBJECT_FIELDS),
+                    st.builds(
+                        lambda t, m: {**t, "mesh": "builtin:cube", "material": m},
+                        table(OBJECT_FIELDS),
+                        table(MATERIAL_FIELDS),
+                    ),
+                ),
+                max_size=2,
+            ),
+            values,
+        ),
+        "extra": values,
+    },
+)
 
 
 @FUZZ
@@ -124,6 +148,7 @@ def test_scene_files_cannot_run_code(tmp_path):
 
 # -- mesh files: truncated, corrupted, degenerate, huge ------------------------------------
 
+
 def exported(tmp_path, fmt):
     import trimesh
 
@@ -168,8 +193,8 @@ def test_out_of_range_indices_and_no_faces(tmp_path):
     (tmp_path / "oob.toml").write_text('[[objects]]\nmesh = "oob.obj"\n')
     with pytest.raises(SceneError, match="oob.obj"):
         viewer.load_scene(str(tmp_path / "oob.toml"))
-    from viewer.mesh.meshes import validate_arrays
     from viewer.errors import MeshError
+    from viewer.mesh.meshes import validate_arrays
 
     with pytest.raises(MeshError, match="out of range"):
         validate_arrays(np.zeros((3, 3)), np.array([[0, 1, 3]]), "x.ply")
@@ -180,10 +205,10 @@ def test_out_of_range_indices_and_no_faces(tmp_path):
 def test_mesh_too_large_for_memory_is_refused_in_one_line(tmp_path, monkeypatch):
     """No fixed face cap: a mesh is refused when its estimated load exceeds the available
     memory (faked here at 1 GiB), before its arrays are read, in one line naming the file."""
-    from viewer.io import mesh_readers
-    from viewer.mesh import meshes
     from viewer.errors import MeshError
+    from viewer.io import mesh_readers
     from viewer.io.mesh_readers import write_binary_ply
+    from viewer.mesh import meshes
 
     path = tmp_path / "big.ply"
     positions, faces = meshes.icosphere(3)
@@ -218,14 +243,14 @@ v = np.stack([x.ravel(), y.ravel(), np.sin(7 * x.ravel()) * 0.1], 1)
 idx = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
 a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
 f = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
-trimesh.Trimesh(v, f, process=False).export({str(tmp_path / 'big.ply')!r})
+trimesh.Trimesh(v, f, process=False).export({str(tmp_path / "big.ply")!r})
 del v, f, a, b, c, d, idx, x, y
 def high_water_kib():
     # VmHWM belongs to this process image; ru_maxrss would also count the forking parent's
     # peak (Linux keeps it across exec), i.e. the whole pytest run's.
     return int(next(l for l in open("/proc/self/status") if l.startswith("VmHWM:")).split()[1])
 before = high_water_kib()
-m = meshes.load_mesh({str(tmp_path / 'big.ply')!r}, ".")
+m = meshes.load_mesh({str(tmp_path / "big.ply")!r}, ".")
 peak = high_water_kib()
 print(m.face_count, before // 1024, peak // 1024)
 """
@@ -238,17 +263,21 @@ print(m.face_count, before // 1024, peak // 1024)
 
 # -- the environment: no EGL, no display, GL below 3.3 -------------------------------------
 
+
 def run_cli(*args, env_extra=None, drop=("DISPLAY", "WAYLAND_DISPLAY")):
     env = {k: v for k, v in os.environ.items() if k not in drop}
     env.update(env_extra or {})
-    return subprocess.run([sys.executable, "-m", "viewer", *args], capture_output=True, text=True, env=env,
-                          timeout=120)
+    return subprocess.run([sys.executable, "-m", "viewer", *args], capture_output=True, text=True, env=env, timeout=120)
 
 
-@pytest.mark.parametrize("env_extra,words", [
-    ({"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/egl_vendor.json"}, "cannot create a headless OpenGL context"),
-    ({"MESA_GL_VERSION_OVERRIDE": "3.1"}, "OpenGL 3.3 or newer is required"),
-], ids=["no-egl", "gl-3.1"])
+@pytest.mark.parametrize(
+    "env_extra,words",
+    [
+        ({"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/egl_vendor.json"}, "cannot create a headless OpenGL context"),
+        ({"MESA_GL_VERSION_OVERRIDE": "3.1"}, "OpenGL 3.3 or newer is required"),
+    ],
+    ids=["no-egl", "gl-3.1"],
+)
 def test_missing_gl_is_one_clear_message(tmp_path, env_extra, words):
     out = tmp_path / "o.png"
     r = run_cli("render", DEFAULT, "-o", str(out), env_extra=env_extra)
@@ -261,8 +290,13 @@ def test_a_bad_scene_is_reported_before_a_missing_gl(tmp_path):
     # the scene is checked before any context is made: its error wins
     scene = tmp_path / "bad.toml"
     scene.write_text('[render]\nsize = [1, 2, 3]\n[[objects]]\nmesh = "builtin:sphere"\n')
-    r = run_cli("render", str(scene), "-o", str(tmp_path / "o.png"),
-                env_extra={"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/egl_vendor.json"})
+    r = run_cli(
+        "render",
+        str(scene),
+        "-o",
+        str(tmp_path / "o.png"),
+        env_extra={"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/egl_vendor.json"},
+    )
     assert r.returncode == 2 and r.stderr.startswith(f"error: {scene}: render.size: must be [width, height]")
     assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "o.png").exists()
 

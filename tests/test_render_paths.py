@@ -7,16 +7,17 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import scene_id, shipped_scenes
 
 import viewer
-from viewer.mesh import meshes
 from viewer import reference
+from viewer.mesh import meshes
 from viewer.mesh.analysis import coherent_order, encloses_volume
 from viewer.reference import silhouette_mask
 from viewer.renderer.policy import choose_policy
 from viewer.renderer.uniforms import materials_dtype
 from viewer.scene import MAX_LIGHTS, Light
+
+from conftest import scene_id, shipped_scenes
 
 
 def _mesh(name, smooth=True):
@@ -33,8 +34,8 @@ def test_closed_outward_meshes_enclose_volume(name):
 
 def test_open_inverted_or_mixed_meshes_do_not():
     m = _mesh("builtin:icosphere2")
-    assert not encloses_volume(m.positions, m.indices[1:])              # a hole
-    assert not encloses_volume(m.positions, m.indices[:, ::-1])         # front faces inward
+    assert not encloses_volume(m.positions, m.indices[1:])  # a hole
+    assert not encloses_volume(m.positions, m.indices[:, ::-1])  # front faces inward
     plane = _mesh("builtin:plane_fine")
     assert not encloses_volume(plane.positions, plane.indices)
     # two pieces, the second inside out: a visible back face from outside, so no culling
@@ -86,8 +87,13 @@ def test_which_objects_are_culled(headless):
 
 def test_eye_inside_a_closed_mesh_sees_its_back_faces(headless):
     """Inside a sphere every pixel shows a back face: culling there would blank the frame."""
-    scene = viewer.scene_from_dict({"render": {"size": [32, 24]}, "camera": {"eye": [0.0, 0.0, 0.5]},
-                                    "objects": [{"mesh": "builtin:icosphere3", "scale": 3.0}]})
+    scene = viewer.scene_from_dict(
+        {
+            "render": {"size": [32, 24]},
+            "camera": {"eye": [0.0, 0.0, 0.5]},
+            "objects": [{"mesh": "builtin:icosphere3", "scale": 3.0}],
+        }
+    )
     img = headless.render(scene)
     assert (img[..., 3] == 1.0).all()
     ref = reference.render(scene)
@@ -96,9 +102,13 @@ def test_eye_inside_a_closed_mesh_sees_its_back_faces(headless):
 
 def test_near_plane_cutting_a_closed_mesh_is_not_culled(headless):
     """The near plane slices the sphere open: its inside (back faces) shows through the cut."""
-    scene = viewer.scene_from_dict({"render": {"size": [32, 32]},
-                                    "camera": {"eye": [0.0, 0.0, 1.05], "near": 0.2},
-                                    "objects": [{"mesh": "builtin:icosphere3"}]})
+    scene = viewer.scene_from_dict(
+        {
+            "render": {"size": [32, 32]},
+            "camera": {"eye": [0.0, 0.0, 1.05], "near": 0.2},
+            "objects": [{"mesh": "builtin:icosphere3"}],
+        }
+    )
     plan = headless.renderer.prepare(scene, (32, 32), flip_y=True)
     assert not plan.draws[0][3]
     img = headless.render(scene)
@@ -140,11 +150,20 @@ def test_mirrored_closed_mesh_is_culled_and_still_matches_the_reference(headless
     the far side, not the near one."""
     from frames import assert_frames_agree, frame_tolerance
 
-    scene = viewer.scene_from_dict({"render": {"size": [64, 48]},
-                                    "lights": [{"type": "point", "position": [2.0, 2.0, 3.0]}],
-                                    "objects": [{"mesh": "builtin:sphere_coarse",
-                                                 "scale": [-1.0, 1.0, 1.0], "rotate": [20.0, 30.0, 0.0],
-                                                 "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5}}]})
+    scene = viewer.scene_from_dict(
+        {
+            "render": {"size": [64, 48]},
+            "lights": [{"type": "point", "position": [2.0, 2.0, 3.0]}],
+            "objects": [
+                {
+                    "mesh": "builtin:sphere_coarse",
+                    "scale": [-1.0, 1.0, 1.0],
+                    "rotate": [20.0, 30.0, 0.0],
+                    "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5},
+                }
+            ],
+        }
+    )
     plan = headless.renderer.prepare(scene, (64, 48), flip_y=True)
     assert plan.draws[0][3] and plan.draws[0][2] == "ccw"  # mirrored and flipped in y: ccw again
     gpu = headless.render(scene)
@@ -180,12 +199,12 @@ def test_deferred_shading_only_where_it_applies(headless):
     scene = viewer.load_scene(shipped_scenes()[[scene_id(p) for p in shipped_scenes()].index("many_lights")])
     renderer = headless.renderer
     size = scene.render.size  # 512 x 384 and 12,288 triangles: 1 per 16 pixels
-    assert renderer.deferrable(scene, viewer.derive_features(scene), size)       # 16 lights, per fragment
+    assert renderer.deferrable(scene, viewer.derive_features(scene), size)  # 16 lights, per fragment
     assert not renderer.deferrable(scene, viewer.derive_features(scene, shading="vertex"), size)
     assert not renderer.deferrable(scene, viewer.derive_features(scene, uber=True), size)
     assert not renderer.deferrable(scene, viewer.derive_features(scene), (2048, 2048))  # large triangles
     scene.lights = scene.lights[:2]
-    assert not renderer.deferrable(scene, viewer.derive_features(scene), size)   # two lights: forward pays
+    assert not renderer.deferrable(scene, viewer.derive_features(scene), size)  # two lights: forward pays
     # The Materials block holds every slot's shading frame (a position per point light): past the
     # GL's block size limit (64 KiB on llvmpipe: 60 point lights) the frame goes forward.
     limit = int(headless.ctx.info["GL_MAX_UNIFORM_BLOCK_SIZE"])

@@ -6,13 +6,14 @@ import os
 
 import numpy as np
 import pytest
-from conftest import shipped_scenes
 
 import viewer
 from viewer import SceneError, scene_from_dict
 from viewer.mesh.meshes import load_mesh
 
-MINIMAL = "[[objects]]\nmesh = \"builtin:cube\"\n"
+from conftest import shipped_scenes
+
+MINIMAL = '[[objects]]\nmesh = "builtin:cube"\n'
 
 
 def write(tmp_path, text, name="scene.toml"):
@@ -125,7 +126,7 @@ def test_flat_and_smooth_normals():
     smooth = load_mesh("builtin:cube", ".", smooth=True)
     flat = load_mesh("builtin:cube", ".", smooth=False)
     assert flat.vertex_count == 36
-    assert np.allclose(np.abs(flat.normals).max(axis=1), 1.0)        # axis-aligned face normals
+    assert np.allclose(np.abs(flat.normals).max(axis=1), 1.0)  # axis-aligned face normals
     # averaged at corners: unit length, pointing outwards, not along any one face's axis
     assert np.allclose(np.linalg.norm(smooth.normals, axis=1), 1.0)
     assert (np.sign(smooth.normals) == np.sign(smooth.positions)).all()
@@ -149,10 +150,10 @@ BAD_SCENES = [
     ("objects = []\n", "objects", "non-empty"),
     ("[render]\nsize = [640]\n" + MINIMAL, "render.size", "width, height"),
     ("[render]\nsize = [0, 10]\n" + MINIMAL, "render.size", "between"),
-    ("[render]\nspecular = \"cook\"\n" + MINIMAL, "render.specular", "one of"),
+    ('[render]\nspecular = "cook"\n' + MINIMAL, "render.specular", "one of"),
     ("[render]\nsamples = 3\n" + MINIMAL, "render.samples", "one of"),
     ("[render]\ncolour = 1\n" + MINIMAL, "render.colour", "unknown field"),
-    ("[camera]\nfov_y = \"wide\"\n" + MINIMAL, "camera.fov_y", "must be a number"),
+    ('[camera]\nfov_y = "wide"\n' + MINIMAL, "camera.fov_y", "must be a number"),
     ("[camera]\nfov_y = nan\n" + MINIMAL, "camera.fov_y", "finite"),
     ("[camera]\nnear = -1.0\n" + MINIMAL, "camera.near", "> 0"),
     ("[camera]\nnear = 5.0\nfar = 1.0\n" + MINIMAL, "camera.far", "greater than near"),
@@ -162,27 +163,42 @@ BAD_SCENES = [
     ("[ambient]\ncolor = -0.5\n" + MINIMAL, "ambient.color", ">= 0"),
     ("[ambient]\ncolor = [1, 2]\n" + MINIMAL, "ambient.color", "3 numbers"),
     ("[ambient]\ncolor = true\n" + MINIMAL, "ambient.color", "number or an array"),
-    ("[eye_attenuation]\nmodel = \"plausible\"\ncoefficients = [0, 0, 0]\n" + MINIMAL,
-     "eye_attenuation.coefficients", "not all be zero"),
-    ("[[lights]]\ntype = \"spot\"\n" + MINIMAL, "lights[0].type", "one of"),
-    ("[[lights]]\ntype = \"directional\"\n" + MINIMAL, "lights[0].direction", "required"),
-    ("[[lights]]\ntype = \"directional\"\ndirection = [0, 0, 0]\n" + MINIMAL, "lights[0].direction", "zero vector"),
-    ("[[lights]]\nposition = [1, 2, \"x\"]\n" + MINIMAL, "lights[0].position", "element 2"),
+    (
+        '[eye_attenuation]\nmodel = "plausible"\ncoefficients = [0, 0, 0]\n' + MINIMAL,
+        "eye_attenuation.coefficients",
+        "not all be zero",
+    ),
+    ('[[lights]]\ntype = "spot"\n' + MINIMAL, "lights[0].type", "one of"),
+    ('[[lights]]\ntype = "directional"\n' + MINIMAL, "lights[0].direction", "required"),
+    ('[[lights]]\ntype = "directional"\ndirection = [0, 0, 0]\n' + MINIMAL, "lights[0].direction", "zero vector"),
+    ('[[lights]]\nposition = [1, 2, "x"]\n' + MINIMAL, "lights[0].position", "element 2"),
     ("[[lights]]\ncoefficients = [1, -0.1, 0]\n" + MINIMAL, "lights[0].coefficients", ">= 0"),
     ("[[lights]]\nintensity = -1\n" + MINIMAL, "lights[0].intensity", ">= 0"),
-    ("[[lights]]\ntype = \"directional\"\ndirection = [0, -1, 0]\nposition = [1, 1, 1]\n" + MINIMAL,
-     "lights[0].position", "unknown field"),
+    (
+        '[[lights]]\ntype = "directional"\ndirection = [0, -1, 0]\nposition = [1, 1, 1]\n' + MINIMAL,
+        "lights[0].position",
+        "unknown field",
+    ),
     ("[[objects]]\nscale = 1\n", "objects[0].mesh", "required"),
-    ("[[objects]]\nmesh = \"builtin:teapot\"\n", "objects[0].mesh", "unknown built-in"),
-    ("[[objects]]\nmesh = \"nothere.obj\"\n", "objects[0].mesh", "not found"),
-    ("[[objects]]\nmesh = \"builtin:cube\"\nscale = 0\n", "objects[0].scale", "non-zero"),
-    ("[[objects]]\nmesh = \"builtin:cube\"\n[objects.material]\nshininess = -2\n",
-     "objects[0].material.shininess", ">= 0"),
-    ("[[objects]]\nmesh = \"builtin:cube\"\n[objects.material]\nkd = [0.5, nan, 0.5]\n",
-     "objects[0].material.kd", "finite"),
-    ("[[objects]]\nmesh = \"builtin:cube\"\nsmooth = 1\n", "objects[0].smooth", "true or false"),
-    ("[[objects]]\nmesh = \"builtin:cube\"\n[objects.material]\nks = 0.5\ngloss = 3\n",
-     "objects[0].material.gloss", "unknown field"),
+    ('[[objects]]\nmesh = "builtin:teapot"\n', "objects[0].mesh", "unknown built-in"),
+    ('[[objects]]\nmesh = "nothere.obj"\n', "objects[0].mesh", "not found"),
+    ('[[objects]]\nmesh = "builtin:cube"\nscale = 0\n', "objects[0].scale", "non-zero"),
+    (
+        '[[objects]]\nmesh = "builtin:cube"\n[objects.material]\nshininess = -2\n',
+        "objects[0].material.shininess",
+        ">= 0",
+    ),
+    (
+        '[[objects]]\nmesh = "builtin:cube"\n[objects.material]\nkd = [0.5, nan, 0.5]\n',
+        "objects[0].material.kd",
+        "finite",
+    ),
+    ('[[objects]]\nmesh = "builtin:cube"\nsmooth = 1\n', "objects[0].smooth", "true or false"),
+    (
+        '[[objects]]\nmesh = "builtin:cube"\n[objects.material]\nks = 0.5\ngloss = 3\n',
+        "objects[0].material.gloss",
+        "unknown field",
+    ),
 ]
 
 

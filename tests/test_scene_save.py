@@ -10,13 +10,14 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import ROOT, SCENES, scene_id, shipped_scenes
 
 import viewer
 from viewer import SceneError
 from viewer.errors import OutputError
-from viewer.scene import Camera, Light, SceneObject, validate_camera
 from viewer.io.scene_save import save_scene, scene_toml
+from viewer.scene import Camera, Light, SceneObject, validate_camera
+
+from conftest import ROOT, SCENES, scene_id, shipped_scenes
 
 SMALL = (64, 48)
 
@@ -66,11 +67,13 @@ def test_changed_values_replace_exactly_their_lines_and_keep_comments(assets_cop
     scene.lights[0].color = (0.5, 0.25, 1.0)
     viewer.save_scene(scene, path)
     after = path.read_text()
-    assert sorted(changed_lines(before, after)) == sorted([
-        ('specular = "blinn"', 'specular = "phong"'),
-        ("shininess = 128.0", "shininess = 77.5"),
-        ("color = [1.0, 0.92, 0.8]", "color = [0.5, 0.25, 1.0]"),
-    ])
+    assert sorted(changed_lines(before, after)) == sorted(
+        [
+            ('specular = "blinn"', 'specular = "phong"'),
+            ("shininess = 128.0", "shininess = 77.5"),
+            ("color = [1.0, 0.92, 0.8]", "color = [0.5, 0.25, 1.0]"),
+        ]
+    )
     assert after.startswith("# The default scene:")
     assert viewer.load_scene(path) == scene
 
@@ -78,7 +81,7 @@ def test_changed_values_replace_exactly_their_lines_and_keep_comments(assets_cop
 def test_a_grey_colour_written_as_one_number_stays_one_number(assets_copy):
     path = assets_copy / "default.toml"
     scene = viewer.load_scene(path)
-    scene.ambient = (0.1, 0.1, 0.1)              # the file says color = 0.06
+    scene.ambient = (0.1, 0.1, 0.1)  # the file says color = 0.06
     scene.objects[0].material.ks = (0.2, 0.3, 0.4)
     viewer.save_scene(scene, path)
     text = path.read_text()
@@ -87,10 +90,12 @@ def test_a_grey_colour_written_as_one_number_stays_one_number(assets_copy):
 
 
 def test_trailing_comments_inline_tables_and_dotted_keys_are_kept(tmp_path):
-    text = ('# mine\nrender.specular = "phong"   # dotted\n\ncamera = { eye = [0, 0, 5] }\n\n'
-            'lights = [ { type = "point", position = [1, 2, 3] },  # first\n'
-            '           { type = "directional", direction = [0, -1, 0] } ]\n\n'
-            '[[objects]]\nmesh = "builtin:sphere"   # the ball\nmaterial.kd = 0.5\n')
+    text = (
+        '# mine\nrender.specular = "phong"   # dotted\n\ncamera = { eye = [0, 0, 5] }\n\n'
+        'lights = [ { type = "point", position = [1, 2, 3] },  # first\n'
+        '           { type = "directional", direction = [0, -1, 0] } ]\n\n'
+        '[[objects]]\nmesh = "builtin:sphere"   # the ball\nmaterial.kd = 0.5\n'
+    )
     path = tmp_path / "s.toml"
     path.write_text(text)
     scene = viewer.load_scene(path)
@@ -109,10 +114,10 @@ def test_trailing_comments_inline_tables_and_dotted_keys_are_kept(tmp_path):
 def test_a_light_that_changes_type_loses_the_keys_it_no_longer_uses(assets_copy):
     path = assets_copy / "default.toml"
     scene = viewer.load_scene(path)
-    scene.lights[0].type = "directional"        # had position and attenuation
-    scene.lights[1].type = "point"              # had a direction
+    scene.lights[0].type = "directional"  # had position and attenuation
+    scene.lights[1].type = "point"  # had a direction
     viewer.save_scene(scene, path)
-    saved = viewer.load_scene(path)             # the loader refuses keys a type does not use
+    saved = viewer.load_scene(path)  # the loader refuses keys a type does not use
     assert saved == scene
     assert saved.lights[0].direction == scene.lights[0].direction
     assert saved.lights[1].position == scene.lights[1].position
@@ -120,8 +125,10 @@ def test_a_light_that_changes_type_loses_the_keys_it_no_longer_uses(assets_copy)
 
 def test_removed_and_added_lights_keep_the_other_lights_comments(tmp_path):
     path = tmp_path / "s.toml"
-    path.write_text('[[lights]]\nposition = [1.0, 1.0, 1.0]  # one\n\n[[lights]]\nposition = [2.0, 2.0, 2.0]  # two\n\n'
-                    '[[lights]]\nposition = [3.0, 3.0, 3.0]  # three\n\n[[objects]]\nmesh = "builtin:cube"  # box\n')
+    path.write_text(
+        "[[lights]]\nposition = [1.0, 1.0, 1.0]  # one\n\n[[lights]]\nposition = [2.0, 2.0, 2.0]  # two\n\n"
+        '[[lights]]\nposition = [3.0, 3.0, 3.0]  # three\n\n[[objects]]\nmesh = "builtin:cube"  # box\n'
+    )
     scene = viewer.load_scene(path)
     del scene.lights[1]
     scene.lights.append(Light("directional", direction=(0.0, 0.0, -1.0)))
@@ -147,13 +154,24 @@ def test_a_scene_without_a_file_is_written_in_full_with_relative_mesh_paths(tmp_
     """As a dropped mesh is saved: the object names the mesh file by its absolute path."""
     mesh = os.path.join(ROOT, "assets", "meshes", "trefoil.obj")
     scene = viewer.load_scene(os.path.join(ROOT, "assets", "scenes", "default.toml"))
-    scene = replace(scene, path=None, source_text=None,
-                    objects=[SceneObject(mesh=mesh, mesh_file=mesh, geometry=scene.objects[0].geometry)])
+    scene = replace(
+        scene,
+        path=None,
+        source_text=None,
+        objects=[SceneObject(mesh=mesh, mesh_file=mesh, geometry=scene.objects[0].geometry)],
+    )
     out = tmp_path / "new.toml"
     viewer.save_scene(scene, out)
     text = out.read_text()
-    for section in ("[render]", "[camera]", "[ambient]", "[eye_attenuation]", "[[lights]]", "[[objects]]",
-                    "[objects.material]"):
+    for section in (
+        "[render]",
+        "[camera]",
+        "[ambient]",
+        "[eye_attenuation]",
+        "[[lights]]",
+        "[[objects]]",
+        "[objects.material]",
+    ):
         assert section in text
     assert f'mesh = "{os.path.relpath(mesh, tmp_path)}"' in text
     assert viewer.load_scene(out) == scene
@@ -174,8 +192,11 @@ def test_a_failed_save_is_one_line_and_writes_nothing(tmp_path, where):
     scene = viewer.load_scene(os.path.join(ROOT, "assets", "scenes", "default.toml"))
     (tmp_path / "dir.toml").mkdir()
     (tmp_path / "file").write_text("x")
-    target = {"missing folder": tmp_path / "nope" / "s.toml", "directory in the way": tmp_path / "dir.toml",
-              "a file as the folder": tmp_path / "file" / "s.toml"}[where]
+    target = {
+        "missing folder": tmp_path / "nope" / "s.toml",
+        "directory in the way": tmp_path / "dir.toml",
+        "a file as the folder": tmp_path / "file" / "s.toml",
+    }[where]
     before = sorted(os.listdir(tmp_path))
     with pytest.raises(OutputError) as caught:
         viewer.save_scene(scene, target)
@@ -209,10 +230,15 @@ def test_scene_toml_is_what_save_writes(assets_copy):
 def test_validate_camera_applies_the_loaders_rules():
     good = Camera()
     assert validate_camera(good) == good
-    for change, field in ((dict(far=0.05), "camera.far"), (dict(near=0.0), "camera.near"),
-                          (dict(fov_y=180.0), "camera.fov_y"), (dict(up=(0.0, 0.0, 0.0)), "camera.up"),
-                          (dict(target=(0.0, 0.0, 4.0)), "camera.target"), (dict(up=(0.0, 0.0, 1.0)), "camera.up"),
-                          (dict(eye=(float("inf"), 0.0, 0.0)), "camera.eye")):
+    for change, field in (
+        (dict(far=0.05), "camera.far"),
+        (dict(near=0.0), "camera.near"),
+        (dict(fov_y=180.0), "camera.fov_y"),
+        (dict(up=(0.0, 0.0, 0.0)), "camera.up"),
+        (dict(target=(0.0, 0.0, 4.0)), "camera.target"),
+        (dict(up=(0.0, 0.0, 1.0)), "camera.up"),
+        (dict(eye=(float("inf"), 0.0, 0.0)), "camera.eye"),
+    ):
         with pytest.raises(SceneError) as caught:
             validate_camera(replace(good, **change))
         assert caught.value.field == field, (change, str(caught.value))
@@ -259,17 +285,24 @@ def test_part_tables_load_override_one_part_and_save_back(tmp_path):
     assert loaded == scene and "[objects.parts.plinth]\nkd = [0.5, 0.25, 0.125]\n" in path.read_text()
     drawn = [m for _, m in loaded.objects[0].drawables()]
     assert drawn[0] == bricks and drawn[1] == replace(plinth, kd=(0.5, 0.25, 0.125))
-    loaded.objects[0].set_material_field("kd", (0.1, 0.2, 0.3))     # every part: the part's own k_d gives way
+    loaded.objects[0].set_material_field("kd", (0.1, 0.2, 0.3))  # every part: the part's own k_d gives way
     assert loaded.objects[0].part_materials == {}
     assert all(m.kd == (0.1, 0.2, 0.3) and m.kd_map is None for _, m in loaded.objects[0].drawables())
 
 
-@pytest.mark.parametrize("table, field, message", [
-    ('materials = "file"\n[objects.parts.nosuch]\nkd = 0.5\n', "objects[0].parts.nosuch", "its parts: bricks, plinth"),
-    ('[objects.parts.bricks]\nkd = 0.5\n', "objects[0].parts", 'materials = "file"'),
-    ('materials = "file"\n[objects.parts.bricks]\nkd = -0.5\n', "objects[0].parts.bricks.kd", ">= 0"),
-    ('materials = "file"\n[objects.parts.bricks]\nglow = 1.0\n', "objects[0].parts.bricks.glow", "unknown field"),
-])
+@pytest.mark.parametrize(
+    "table, field, message",
+    [
+        (
+            'materials = "file"\n[objects.parts.nosuch]\nkd = 0.5\n',
+            "objects[0].parts.nosuch",
+            "its parts: bricks, plinth",
+        ),
+        ("[objects.parts.bricks]\nkd = 0.5\n", "objects[0].parts", 'materials = "file"'),
+        ('materials = "file"\n[objects.parts.bricks]\nkd = -0.5\n', "objects[0].parts.bricks.kd", ">= 0"),
+        ('materials = "file"\n[objects.parts.bricks]\nglow = 1.0\n', "objects[0].parts.bricks.glow", "unknown field"),
+    ],
+)
 def test_bad_part_tables_are_one_line_errors(tmp_path, table, field, message):
     path = _textured_obj(tmp_path)
     text = path.read_text().replace('materials = "file"\n', "")
@@ -281,15 +314,19 @@ def test_bad_part_tables_are_one_line_errors(tmp_path, table, field, message):
 
 def test_an_edited_array_keeps_the_text_of_its_untouched_elements_and_a_number_its_form(tmp_path):
     path = tmp_path / "s.toml"
-    path.write_text("[ambient]\ncolor = 0.03   # dim\n\n[[objects]]\nmesh = \"builtin:sphere\"\n"
-                    "[objects.material]\nkd = [ 0.80,0.3 , 0.6 ]  # warm\nshininess = 32\n")
+    path.write_text(
+        '[ambient]\ncolor = 0.03   # dim\n\n[[objects]]\nmesh = "builtin:sphere"\n'
+        "[objects.material]\nkd = [ 0.80,0.3 , 0.6 ]  # warm\nshininess = 32\n"
+    )
     scene = viewer.load_scene(path)
     scene.objects[0].material.kd = (0.80, 0.35, 0.6)
     scene.objects[0].material.shininess = 64.0
     scene.ambient = (0.05, 0.05, 0.05)
     save_scene(scene, path)
-    assert path.read_text() == ("[ambient]\ncolor = 0.05   # dim\n\n[[objects]]\nmesh = \"builtin:sphere\"\n"
-                                "[objects.material]\nkd = [ 0.80,0.35 , 0.6 ]  # warm\nshininess = 64\n")
+    assert path.read_text() == (
+        '[ambient]\ncolor = 0.05   # dim\n\n[[objects]]\nmesh = "builtin:sphere"\n'
+        "[objects.material]\nkd = [ 0.80,0.35 , 0.6 ]  # warm\nshininess = 64\n"
+    )
     assert viewer.load_scene(path) == scene
 
 
@@ -299,7 +336,7 @@ def test_widget_values_come_back_as_set():
     f32 = lambda v: float(np.float32(v))  # noqa: E731 - what imgui hands back
     assert shortest(f32(0.9)) == 0.9 and shortest(f32(40.1)) == 40.1
     assert as_set([f32(0.9), f32(0.3), f32(0.6)], (0.2, 0.3, 0.6)) == (0.9, 0.3, 0.6)
-    assert as_set([f32(0.1 + 1e-9), 1.0, 2.0], (0.1, 1.0, 2.0)) == (0.1, 1.0, 2.0)   # float32 alike: kept
+    assert as_set([f32(0.1 + 1e-9), 1.0, 2.0], (0.1, 1.0, 2.0)) == (0.1, 1.0, 2.0)  # float32 alike: kept
     assert as_set(f32(48.0), 48) == 48 and type(as_set(f32(48.0), 48)) is int
 
 
@@ -318,12 +355,12 @@ def test_an_in_memory_mesh_saves_as_a_ply_beside_the_scene(tmp_path):
     write_files(files)
     save_scene(saved, target)
     loaded = viewer.load_scene(target)
-    (_, mesh, drawn), = scene.drawables()
-    (_, mesh2, drawn2), = loaded.drawables()
-    assert drawn2 == drawn and drawn.vertex_colors                      # the colours, exactly, as k_d
+    ((_, mesh, drawn),) = scene.drawables()
+    ((_, mesh2, drawn2),) = loaded.drawables()
+    assert drawn2 == drawn and drawn.vertex_colors  # the colours, exactly, as k_d
     for name in ("positions", "indices", "normals", "colors"):
         np.testing.assert_array_equal(getattr(mesh2, name), getattr(mesh, name))
-    two = as_scene(trimesh.Scene([sphere, trimesh.creation.box()]))       # two parts: refused, one line
+    two = as_scene(trimesh.Scene([sphere, trimesh.creation.box()]))  # two parts: refused, one line
     with pytest.raises(viewer.ViewerError, match="has 2 materials, a PLY holds one"):
         with_meshes_as_files(two, target)
 
@@ -345,5 +382,5 @@ def test_an_in_memory_mesh_never_overwrites_a_ply_of_the_users(tmp_path):
     assert [os.path.basename(p) for p, _ in files] == ["mine-2.ply"] and saved.objects[0].mesh == "mine-2.ply"
     write_files(files)
     assert theirs.read_bytes() == before
-    again, files = with_meshes_as_files(scene, target)          # the viewer's own file: replaced
+    again, files = with_meshes_as_files(scene, target)  # the viewer's own file: replaced
     assert [os.path.basename(p) for p, _ in files] == ["mine-2.ply"]

@@ -10,8 +10,8 @@ import pytest
 from viewer import ShaderError, resources
 from viewer.features import Features
 from viewer.renderer import ProgramCache
-from viewer.renderer.programs import program_sources
 from viewer.renderer.glsl import ShaderSource, compile_program, source_line
+from viewer.renderer.programs import program_sources
 
 
 @pytest.fixture
@@ -27,8 +27,13 @@ def test_version_first_then_defines_then_line(shader_copy):
     assert lines[0] == "#version 330 core"
     assert lines[1] == "#define NUM_POINT_LIGHTS 3"
     assert "#line 1 0" in lines
-    assert [os.path.basename(f) for f in src.files] == ["mesh.frag", "lighting.glsl", "frame.glsl",
-                                                          "material.glsl", "texture.glsl"]
+    assert [os.path.basename(f) for f in src.files] == [
+        "mesh.frag",
+        "lighting.glsl",
+        "frame.glsl",
+        "material.glsl",
+        "texture.glsl",
+    ]
     # each file's lines are numbered apart from every other file's (see viewer/renderer/glsl.py)
     assert "#line 100001 1" in lines and "#line 200001 2" in lines
 
@@ -62,9 +67,14 @@ def test_line_directives_map_every_line_back_to_its_file(shader_copy):
     assert checked > 150
 
 
-@pytest.mark.parametrize("target,marker", [("lighting.glsl", "float lambert(vec3 n, vec3 l) {"),
-                                           ("mesh.frag", "void main() {"),
-                                           ("frame.glsl", "vec3 shade_surface(vec3 p, vec3 n) {")])
+@pytest.mark.parametrize(
+    "target,marker",
+    [
+        ("lighting.glsl", "float lambert(vec3 n, vec3 l) {"),
+        ("mesh.frag", "void main() {"),
+        ("frame.glsl", "vec3 shade_surface(vec3 p, vec3 n) {"),
+    ],
+)
 def test_compile_error_points_at_the_edited_file_and_line(gl_ctx, shader_copy, target, marker):
     path = shader_copy / target
     lines = path.read_text().splitlines()
@@ -111,8 +121,14 @@ def test_program_cache_keys_on_sources_and_defines(gl_ctx, shader_copy):
     path.write_text(path.read_text() + "\n// edited\n")
     cache.invalidate()
     assert cache.get(Features(point_lights=1)) is not a
-    assert {os.path.basename(f) for f in cache.watched_files()} == {"mesh.vert", "mesh.frag", "lighting.glsl",
-                                                                     "frame.glsl", "material.glsl", "texture.glsl"}
+    assert {os.path.basename(f) for f in cache.watched_files()} == {
+        "mesh.vert",
+        "mesh.frag",
+        "lighting.glsl",
+        "frame.glsl",
+        "material.glsl",
+        "texture.glsl",
+    }
     cache.release()
 
 
@@ -150,9 +166,14 @@ def test_every_message_kind_names_the_included_file_once(gl_ctx, shader_copy, ki
 def test_a_link_error_in_an_included_file_names_it(gl_ctx, shader_copy):
     path = shader_copy / "lighting.glsl"
     text = path.read_text()
-    path.write_text(text.replace("float lambert(vec3 n, vec3 l) {\n" + LIGHTING_BODY,
-                                 "float never_defined(vec3 x);\nfloat lambert(vec3 n, vec3 l) {\n"
-                                 "    return never_defined(n) * max(dot(n, l), 0.0);", 1))
+    path.write_text(
+        text.replace(
+            "float lambert(vec3 n, vec3 l) {\n" + LIGHTING_BODY,
+            "float never_defined(vec3 x);\nfloat lambert(vec3 n, vec3 l) {\n"
+            "    return never_defined(n) * max(dot(n, l), 0.0);",
+            1,
+        )
+    )
     expected = path.read_text().splitlines().index("float never_defined(vec3 x);") + 1
     vert, frag = program_sources(Features(), "mesh", str(shader_copy))
     with pytest.raises(ShaderError) as info:
@@ -162,6 +183,6 @@ def test_a_link_error_in_an_included_file_names_it(gl_ctx, shader_copy):
 
 
 def test_source_line_takes_the_file_from_the_line_number():
-    assert source_line(0, 100085) == (1, 85)      # Mesa's string 0 for an included file
+    assert source_line(0, 100085) == (1, 85)  # Mesa's string 0 for an included file
     assert source_line(1, 200003) == (2, 3)
-    assert source_line(1, 42) == (1, 42)          # a driver that numbers lines itself
+    assert source_line(1, 42) == (1, 42)  # a driver that numbers lines itself

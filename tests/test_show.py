@@ -16,13 +16,14 @@ import time
 
 import numpy as np
 import pytest
-from app_harness import private_display
 from PIL import Image, ImageGrab
-from frames import assert_frames_agree, frame_tolerance
-from material_fixtures import coloured_ply, three_group_obj
 
 from viewer import reference
 from viewer.inputs import as_scene
+
+from app_harness import private_display
+from frames import assert_frames_agree, frame_tolerance
+from material_fixtures import coloured_ply, three_group_obj
 
 KINDS = ("scene", "scene path", "obj path", "ply path", "glb path", "trimesh", "trimesh scene", "arrays")
 WAIT_S = 120.0  # a bound for slow, loaded machines; every wait ends as soon as its condition holds
@@ -56,36 +57,49 @@ def inputs_for_reference(tmp_path, paths):
     import viewer
 
     mesh = trimesh.creation.icosphere(2)
-    return [viewer.Scene([viewer.SceneObject("builtin:torus", material=viewer.Material(kd=(0.2, 0.6, 0.3)))]),
-            paths["default"], paths["obj"], paths["ply"], paths["glb"], mesh, trimesh.Scene([mesh]),
-            (mesh.vertices, mesh.faces, None, np.abs(mesh.vertices))]
+    return [
+        viewer.Scene([viewer.SceneObject("builtin:torus", material=viewer.Material(kd=(0.2, 0.6, 0.3)))]),
+        paths["default"],
+        paths["obj"],
+        paths["ply"],
+        paths["glb"],
+        mesh,
+        trimesh.Scene([mesh]),
+        (mesh.vertices, mesh.faces, None, np.abs(mesh.vertices)),
+    ]
 
 
 def test_show_opens_each_kind_of_input_and_returns_when_closed(tmp_path):
     assert shutil.which("xdotool"), "xdotool is not installed (scripts/setup.sh --test installs it)"
     here = os.path.dirname(os.path.abspath(__file__))
     root = os.path.dirname(here)
-    paths = {"default": os.path.join(root, "assets", "scenes", "default.toml"),
-             "obj": three_group_obj(str(tmp_path)), "ply": coloured_ply(str(tmp_path)),
-             "glb": os.path.join(root, "assets", "meshes", "globe.glb")}
+    paths = {
+        "default": os.path.join(root, "assets", "scenes", "default.toml"),
+        "obj": three_group_obj(str(tmp_path)),
+        "ply": coloured_ply(str(tmp_path)),
+        "glb": os.path.join(root, "assets", "meshes", "globe.glb"),
+    }
     script = tmp_path / "child.py"
     script.write_text(CHILD.format(tests=here, **paths))
     shots = tmp_path / "shots"
     shots.mkdir()
     with private_display() as display:
         env = dict(os.environ, DISPLAY=display)
-        child = subprocess.Popen([sys.executable, str(script)], cwd=shots, env=env, stdout=subprocess.PIPE,
-                                 stderr=subprocess.PIPE, text=True)
+        child = subprocess.Popen(
+            [sys.executable, str(script)], cwd=shots, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
         try:
+
             def xdotool(*args):
-                return subprocess.run(["xdotool", *args], env=env, check=True, timeout=WAIT_S,
-                                      capture_output=True, text=True).stdout.split()
+                return subprocess.run(
+                    ["xdotool", *args], env=env, check=True, timeout=WAIT_S, capture_output=True, text=True
+                ).stdout.split()
 
             for k, kind in enumerate(KINDS):
                 window = xdotool("search", "--sync", "--onlyvisible", "--name", "Phong viewer")[0]
                 xdotool("mousemove", "--window", window, "60", "60")
                 xdotool("key", "s")
-                npy = wait_for(lambda: sorted(glob.glob(str(shots / "*.npy")))[k:k + 1], f"screenshot of {kind}")  # noqa: B023
+                npy = wait_for(lambda: sorted(glob.glob(str(shots / "*.npy")))[k : k + 1], f"screenshot of {kind}")  # noqa: B023
                 xdotool("key", "ctrl+q")
                 line = read_line(child, f"show({kind}) to return")
                 assert line == f"closed {k} None", (kind, line)
@@ -126,9 +140,9 @@ def check_screenshot(image, x, kind):
 
 def test_a_dropped_mesh_is_drawn_with_its_file_materials(tmp_path):
     """Dropping an OBJ + MTL on the window: its usemtl groups and maps, not the scene's material."""
-    from app_harness import session
-
     import viewer
+
+    from app_harness import session
 
     mesh = three_group_obj(str(tmp_path))
     with session((320, 240)) as s:
@@ -140,15 +154,21 @@ def test_a_dropped_mesh_is_drawn_with_its_file_materials(tmp_path):
         assert "kd" in obj.parts[0].material.maps()
         s.pump()
         image = app.view_image()
-        ref, buffers = reference.render_buffers(app.scene, size=app.view_size, features=app.features(),
-                                                camera=app.camera)
+        ref, buffers = reference.render_buffers(
+            app.scene, size=app.view_size, features=app.features(), camera=app.camera
+        )
         assert_frames_agree(image, ref, buffers, frame_tolerance(app.scene))
         s.close_app()
 
 
 def window_ids(display) -> list[str]:
-    found = subprocess.run(["xdotool", "search", "--onlyvisible", "--name", "Phong viewer"],
-                           env=dict(os.environ, DISPLAY=display), capture_output=True, text=True, timeout=WAIT_S)
+    found = subprocess.run(
+        ["xdotool", "search", "--onlyvisible", "--name", "Phong viewer"],
+        env=dict(os.environ, DISPLAY=display),
+        capture_output=True,
+        text=True,
+        timeout=WAIT_S,
+    )
     return found.stdout.split()
 
 
@@ -187,7 +207,9 @@ def test_show_without_blocking_updates_takes_screenshots_and_closes(tmp_path, re
         second = handle.screenshot()
         check_screenshot(second, scene.copy(), "after update")
         covered = second[..., 3] > 0
-        assert (second[covered, 2] >= first[covered, 2]).all() and second[covered, 2].mean() > 2 * first[covered, 2].mean()
+        assert (second[covered, 2] >= first[covered, 2]).all() and second[covered, 2].mean() > 2 * first[
+            covered, 2
+        ].mean()
 
         handle.close()
         assert handle.returncode == 0 and handle.closed
@@ -206,8 +228,12 @@ def test_show_without_blocking_waits_for_the_user_to_close_the_window(request_cl
         handle = viewer.show(trimesh.creation.icosphere(2), size=(320, 240), block=False)  # an in-memory mesh
         request_close_at_end(handle)
         window = window_ids(display)[0]
-        subprocess.run(["xdotool", "key", "--window", window, "ctrl+q"], env=dict(os.environ, DISPLAY=display),
-                       check=True, timeout=WAIT_S)
+        subprocess.run(
+            ["xdotool", "key", "--window", window, "ctrl+q"],
+            env=dict(os.environ, DISPLAY=display),
+            check=True,
+            timeout=WAIT_S,
+        )
         handle.wait()
         assert handle.returncode == 0 and window_ids(display) == []
 
@@ -240,8 +266,12 @@ def test_show_without_blocking_from_ipython(tmp_path):
     script = tmp_path / "session.ipy"
     script.write_text(IPYTHON_SESSION)
     with private_display() as display:
-        result = subprocess.run([sys.executable, "-m", "IPython", "--no-banner", "--quick", str(script)],
-                                env=dict(os.environ, DISPLAY=display), capture_output=True, text=True,
-                                timeout=WAIT_S)
+        result = subprocess.run(
+            [sys.executable, "-m", "IPython", "--no-banner", "--quick", str(script)],
+            env=dict(os.environ, DISPLAY=display),
+            capture_output=True,
+            text=True,
+            timeout=WAIT_S,
+        )
     assert "ipython-ok (120, 160, 4) True True 0" in result.stdout, result.stdout + result.stderr
     assert "Traceback" not in result.stderr, result.stderr

@@ -60,8 +60,9 @@ def test_no_baseline_fails_naming_the_option_then_update_writes_them_and_the_nex
 
     update = run(pytester, "--viewer-update")
     update.assert_outcomes(passed=1)
-    update.stdout.fnmatch_lines(["viewer_snapshot: wrote 2 baseline(s):", "*__snapshots__/test_look.npz",
-                                 "*__snapshots__/test_look-2.npz"])
+    update.stdout.fnmatch_lines(
+        ["viewer_snapshot: wrote 2 baseline(s):", "*__snapshots__/test_look.npz", "*__snapshots__/test_look-2.npz"]
+    )
     image = read_baseline(pytester.path / "__snapshots__" / "test_look.npz")
     assert image.dtype == np.float32 and image.shape == (90, 120, 4) and 0.05 < image[..., 3].mean() < 0.95
     run(pytester).assert_outcomes(passed=1)

@@ -15,8 +15,6 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import ROOT
-from frames import assert_frames_agree, compare, compare_hard, frame_tolerance, hard_tolerance, surface_samples
 
 import viewer
 from viewer import reference
@@ -26,6 +24,9 @@ from viewer.mesh.meshes import Mesh
 from viewer.reference import lighting as L
 from viewer.scene import Light
 
+from conftest import ROOT
+from frames import assert_frames_agree, compare, compare_hard, frame_tolerance, hard_tolerance, surface_samples
+
 HARD = os.path.join(ROOT, "tests", "scenes", "hard")
 HARD_SCENES = sorted(f[:-5] for f in os.listdir(HARD) if f.endswith(".toml"))
 REJECTED = os.path.join(HARD, "rejected")
@@ -33,10 +34,15 @@ REJECTED = os.path.join(HARD, "rejected")
 # Variants where every pixel is singular, by construction: the lights lie in the lit faces'
 # planes (n.l = 0 exactly), where Blinn's S = 0-for-n.l<=0 step makes S rounding noise; and
 # Gouraud with a light at a vertex of every visible triangle (F_att and l at that vertex are noise).
-ALL_SINGULAR = {("light_on_surface", "blinn", "fragment"), ("light_on_surface", "blinn", "vertex"),
-                ("light_above_surface", "blinn", "fragment"), ("light_above_surface", "blinn", "vertex"),
-                ("light_at_vertex", "blinn", "fragment"), ("light_at_vertex", "blinn", "vertex"),
-                ("light_at_vertex", "phong", "vertex")}
+ALL_SINGULAR = {
+    ("light_on_surface", "blinn", "fragment"),
+    ("light_on_surface", "blinn", "vertex"),
+    ("light_above_surface", "blinn", "fragment"),
+    ("light_above_surface", "blinn", "vertex"),
+    ("light_at_vertex", "blinn", "fragment"),
+    ("light_at_vertex", "blinn", "vertex"),
+    ("light_at_vertex", "phong", "vertex"),
+}
 # Elsewhere singular pixels are rare: at most this share of the compared ones (measured: 1.8%,
 # grazing_light under Blinn and Gouraud, where +-1e-6 grazing lights put whole triangles near n.l = 0).
 SINGULAR_SHARE_LIMIT = 0.05
@@ -50,14 +56,14 @@ def load_hard(name):
 def value_bound(scene) -> float:
     """The largest value the guards allow: F_eye,max (k_a L_a + sum_i L_i F_att,max (k_d + k_s)),
     F_att,max = 1/max(F0, ATTENUATION_DENOMINATOR_MIN) (the cap); k_s bounds S (<= 1)."""
+
     def f_max(att):
         return 1.0 / max(att.polynomial()[0], L.ATTENUATION_DENOMINATOR_MIN)
 
     m = [o.material for o in scene.objects]
     ambient = max(max(x.ka) for x in m) * max(scene.ambient)
     reflect = max(max(x.kd) + max(x.ks) for x in m)
-    lights = sum(max(x.radiance) * (f_max(x.attenuation) if x.type == "point" else 1.0)
-                 for x in scene.active_lights)
+    lights = sum(max(x.radiance) * (f_max(x.attenuation) if x.type == "point" else 1.0) for x in scene.active_lights)
     return f_max(scene.eye_attenuation) * (ambient + lights * reflect)
 
 
@@ -70,7 +76,8 @@ def check_pair(gpu, ref, buffers, surface, scene, specular):
     c = compare_hard(gpu, ref, buffers, surface, hard_tolerance(scene), specular)
     assert c.worst_margin <= 1.0, (
         f"error {c.worst_error:.3g} at {c.worst_pixel} is {c.worst_margin:.3g} x its tolerance: "
-        f"gpu {gpu[c.worst_pixel]}, ref {ref[c.worst_pixel]}")
+        f"gpu {gpu[c.worst_pixel]}, ref {ref[c.worst_pixel]}"
+    )
     covered = (gpu[..., 3] > 0) & (ref[..., 3] > 0)
     bound = value_bound(scene) * (1.0 + 1e-5)
     for image in (gpu, ref):
@@ -96,6 +103,7 @@ def test_hard_scene_gpu_matches_reference(headless, record_worst, name, specular
 
 
 # -- what the guards must produce ------------------------------------------------------------
+
 
 @pytest.mark.parametrize("shading", ["fragment", "vertex"])
 def test_light_behind_surface_adds_nothing(headless, shading):
@@ -136,26 +144,41 @@ def test_zero_shininess_adds_ks_on_the_whole_lit_side(headless):
         values = only_specular[render(bright)[..., 3] > 0]
         lit = values.max(axis=-1) > 1e-3
         assert 0.2 < lit.mean() < 0.8
-        np.testing.assert_allclose(values[lit], 0.4, atol=1e-6)   # k_s, one float32 rounding
+        np.testing.assert_allclose(values[lit], 0.4, atol=1e-6)  # k_s, one float32 rounding
         np.testing.assert_allclose(values[~lit], 0.0, atol=1e-6)
 
 
 def test_mirrored_objects_are_lit_outside(headless):
     """Mirrored objects (negative scales, winding reversed) with the light mirrored too render the
     mirror image of the unmirrored scene: front faces stay front, and the outside is lit."""
+
     def scene(mirror):
         sign = -1.0 if mirror else 1.0
-        objects = [{"mesh": "builtin:sphere_coarse", "translate": [0.0, 0.6, 0.0], "scale": [0.7 * sign, 0.7, 0.7]},
-                   {"mesh": "builtin:torus", "translate": [0.0, -0.6, -1.0], "rotate": [60.0, 0.0, 0.0],
-                    "scale": [0.6 * sign, 0.6, 0.6]},
-                   # diag(-1, -1, -1) = mirror in x after a half turn about x
-                   {"mesh": "builtin:cube", "smooth": False, "translate": [0.0, 0.0, -3.0],
-                    "rotate": [20.0, 0.0, 0.0] if mirror else [200.0, 0.0, 0.0],
-                    "scale": -0.4 if mirror else 0.4}]
-        return viewer.scene_from_dict({
-            "render": {"size": [64, 64]}, "camera": {"eye": [0.0, 1.0, 4.5]},
-            "lights": [{"type": "point", "position": [2.0 * sign, 2.0, 3.0], "attenuation": "none"}],
-            "objects": [dict(o, material={"kd": [0.8, 0.4, 0.2], "ks": 0.5, "shininess": 16.0}) for o in objects]})
+        objects = [
+            {"mesh": "builtin:sphere_coarse", "translate": [0.0, 0.6, 0.0], "scale": [0.7 * sign, 0.7, 0.7]},
+            {
+                "mesh": "builtin:torus",
+                "translate": [0.0, -0.6, -1.0],
+                "rotate": [60.0, 0.0, 0.0],
+                "scale": [0.6 * sign, 0.6, 0.6],
+            },
+            # diag(-1, -1, -1) = mirror in x after a half turn about x
+            {
+                "mesh": "builtin:cube",
+                "smooth": False,
+                "translate": [0.0, 0.0, -3.0],
+                "rotate": [20.0, 0.0, 0.0] if mirror else [200.0, 0.0, 0.0],
+                "scale": -0.4 if mirror else 0.4,
+            },
+        ]
+        return viewer.scene_from_dict(
+            {
+                "render": {"size": [64, 64]},
+                "camera": {"eye": [0.0, 1.0, 4.5]},
+                "lights": [{"type": "point", "position": [2.0 * sign, 2.0, 3.0], "attenuation": "none"}],
+                "objects": [dict(o, material={"kd": [0.8, 0.4, 0.2], "ks": 0.5, "shininess": 16.0}) for o in objects],
+            }
+        )
 
     plain, mirrored = scene(False), scene(True)
     _, buffers = reference.render_buffers(plain)
@@ -184,9 +207,13 @@ def _moved(scene, scale=1.0, offset=(0.0, 0.0, 0.0)):
     out = scene.copy()
     offset = np.asarray(offset)
     cam = out.camera
-    out.camera = replace(cam, eye=tuple(np.multiply(cam.eye, scale) + offset),  # at once: far > near throughout
-                         target=tuple(np.multiply(cam.target, scale) + offset), near=cam.near * scale,
-                         far=cam.far * scale)
+    out.camera = replace(
+        cam,
+        eye=tuple(np.multiply(cam.eye, scale) + offset),  # at once: far > near throughout
+        target=tuple(np.multiply(cam.target, scale) + offset),
+        near=cam.near * scale,
+        far=cam.far * scale,
+    )
     for light in out.lights:
         light.position = tuple(np.multiply(light.position, scale) + offset)
     for obj in out.objects:
@@ -200,12 +227,12 @@ def test_scale_and_position_do_not_change_the_image(headless, case):
     """Tiny (1e-4 units) and far (1e5 from the origin) scenes render as their unit-size,
     centred twins do: lighting in view space, meshes stored relative to their centre."""
     scene = load_hard(case)
-    scene.ambient = (0.0, 0.0, 0.0)            # ambient does not scale with F_att: leave it out
+    scene.ambient = (0.0, 0.0, 0.0)  # ambient does not scale with F_att: leave it out
     if case == "tiny":
-        twin, factor = _moved(scene, scale=1e4), 1e4 ** 4  # F_att and F_eye are 1/d^2: x 1e8 each
+        twin, factor = _moved(scene, scale=1e4), 1e4**4  # F_att and F_eye are 1/d^2: x 1e8 each
     elif case == "far_translate":
         twin, factor = _moved(scene, offset=(-1e5, -1e5, -1e5)), 1.0
-    else:                                       # the offset is in the mesh, not the transform
+    else:  # the offset is in the mesh, not the transform
         twin = _moved(scene, offset=(-1e5, -1e5, -1e5))
         twin.objects[0].translate = (0.0, 0.0, 0.0)
         g = scene.objects[0].geometry
@@ -229,7 +256,7 @@ def test_many_bright_lights_stay_finite_and_clamp_in_the_png(headless, tmp_path)
     scene = load_hard("many_lights")
     assert len(scene.lights) == 64
     gpu = headless.render(scene)
-    assert np.isfinite(gpu).all() and gpu[..., :3].max() > 100.0   # far above 1: HDR kept
+    assert np.isfinite(gpu).all() and gpu[..., :3].max() > 100.0  # far above 1: HDR kept
     write_png(tmp_path / "hdr.png", gpu)
     png = np.asarray(Image.open(tmp_path / "hdr.png"))
     over = gpu[..., :3] >= 1.0
@@ -239,11 +266,15 @@ def test_many_bright_lights_stay_finite_and_clamp_in_the_png(headless, tmp_path)
 
 # -- degenerate normals built in code ---------------------------------------------------------
 
+
 def _sphere_scene(mesh, smooth_name="builtin:sphere_coarse"):
-    scene = viewer.scene_from_dict({
-        "render": {"size": [64, 64]},
-        "lights": [{"type": "point", "position": [2.0, 1.5, 3.0], "attenuation": "none"}],
-        "objects": [{"mesh": smooth_name, "material": {"kd": [0.8, 0.5, 0.3], "ks": 0.4, "shininess": 8.0}}]})
+    scene = viewer.scene_from_dict(
+        {
+            "render": {"size": [64, 64]},
+            "lights": [{"type": "point", "position": [2.0, 1.5, 3.0], "attenuation": "none"}],
+            "objects": [{"mesh": smooth_name, "material": {"kd": [0.8, 0.5, 0.3], "ks": 0.4, "shininess": 8.0}}],
+        }
+    )
     if mesh is not None:
         scene.objects[0].geometry = mesh
     return scene
@@ -318,8 +349,9 @@ def test_telephoto_hard_scenes_fail_with_view_space_lighting(headless, name):
     ref, buffers = reference.render_buffers(scene)
     with headless.renderer.using(shading_origin="eye"):
         gpu = headless.render(scene)
-    c = compare_hard(gpu, ref, buffers, surface_samples(scene, scene.render.size), hard_tolerance(scene),
-                     scene.render.specular)
+    c = compare_hard(
+        gpu, ref, buffers, surface_samples(scene, scene.render.size), hard_tolerance(scene), scene.render.specular
+    )
     assert c.worst_margin > 10.0
 
 
@@ -394,7 +426,7 @@ def test_vector_overlay_starts_at_the_picked_pixel_far_away(gl_ctx):
     hit = pick(scene, scene.camera, (width, height), (col + 0.5, row + 0.5))
     camera = scene.camera
     pixel = 2.0 * np.linalg.norm(np.subtract(camera.eye, hit.point)) * np.tan(np.radians(camera.fov_y) / 2) / height
-    up = camera.view_matrix()[1, :3] * 2.0 * pixel          # a segment two pixels long, upwards
+    up = camera.view_matrix()[1, :3] * 2.0 * pixel  # a segment two pixels long, upwards
     segment = np.array([[*hit.point, 1.0, 1.0, 1.0, 1.0], [*(hit.point + up), 1.0, 1.0, 1.0, 1.0]])
     target, lines = FloatTarget(gl_ctx, (width, height)), LineOverlay(gl_ctx)
     try:
@@ -402,7 +434,7 @@ def test_vector_overlay_starts_at_the_picked_pixel_far_away(gl_ctx):
         target.draw.clear(0.0, 0.0, 0.0, 0.0)
         gl_ctx.viewport = (0, 0, width, height)
         lines.draw(segment, scene.camera.projection_matrix(width / height) @ scene.camera.view_matrix())
-        lit = np.argwhere(target.read()[::-1, :, 3] > 0)   # GL rows bottom-up: flip to image rows
+        lit = np.argwhere(target.read()[::-1, :, 3] > 0)  # GL rows bottom-up: flip to image rows
     finally:
         lines.release()
         target.release()
@@ -411,6 +443,7 @@ def test_vector_overlay_starts_at_the_picked_pixel_far_away(gl_ctx):
 
 
 # -- refused, or handled, never NaN ------------------------------------------------------------
+
 
 @pytest.mark.parametrize("path", sorted(os.listdir(REJECTED)))
 def test_rejected_scenes_name_the_field(path):
@@ -424,13 +457,15 @@ def test_rejected_scenes_name_the_field(path):
 
 def test_camera_without_orientation_built_in_code_is_refused(headless):
     scene = _sphere_scene(None)
-    for eye, target, up, field in (((0, 4, 0), (0, 0, 0), (0, 1, 0), "camera.up"),
-                                   ((1, 2, 3), (1, 2, 3), (0, 1, 0), "camera.target"),
-                                   ((0, 0, 4), (0, 0, 0), (0, 0, 0), "camera.up")):
+    for eye, target, up, field in (
+        ((0, 4, 0), (0, 0, 0), (0, 1, 0), "camera.up"),
+        ((1, 2, 3), (1, 2, 3), (0, 1, 0), "camera.target"),
+        ((0, 0, 4), (0, 0, 0), (0, 0, 0), "camera.up"),
+    ):
         with pytest.raises(SceneError, match=field):  # refused when set (viewer/rules.py) ...
             scene.camera = replace(scene.camera, eye=eye, target=target, up=up)
         for name, value in (("eye", eye), ("target", target), ("up", up)):  # ... and, set past the rules,
-            object.__setattr__(scene.camera, name, value)                   # when rendered
+            object.__setattr__(scene.camera, name, value)  # when rendered
         for render in (headless.render, reference.render):
             with pytest.raises(SceneError, match=field):
                 render(scene)

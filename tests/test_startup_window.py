@@ -18,10 +18,9 @@ import numpy as np
 import pytest
 
 import viewer
-from app_harness import StageGate, private_display, session, viewer_process, xdotool
-from viewer.app.events import EventQueue
 from viewer.app.document.loading import LoadJob
 from viewer.app.document.startup import check_scene_file, start_loading
+from viewer.app.events import EventQueue
 from viewer.app.ui.status import build_status
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.errors import SceneError
@@ -30,9 +29,13 @@ from viewer.io.mesh_readers import write_binary_ply
 from viewer.renderer import HeadlessRenderer
 from viewer.renderer.policy import SOFTWARE
 
+from app_harness import StageGate, private_display, session, viewer_process, xdotool
+
 BACKGROUND = (0.1, 0.2, 0.3)
-TORUS_TOML = ("[render]\nbackground = [0.1, 0.2, 0.3]\n[camera]\neye = [0.0, 1.6, 3.2]\n"
-              '[[lights]]\ntype = "point"\nposition = [2.0, 3.0, 3.0]\n[[objects]]\nmesh = "torus.ply"\n')
+TORUS_TOML = (
+    "[render]\nbackground = [0.1, 0.2, 0.3]\n[camera]\neye = [0.0, 1.6, 3.2]\n"
+    '[[lights]]\ntype = "point"\nposition = [2.0, 3.0, 3.0]\n[[objects]]\nmesh = "torus.ply"\n'
+)
 
 
 @pytest.fixture(scope="module")
@@ -93,11 +96,17 @@ def test_the_check_reads_no_mesh_file(tmp_path):
 def test_a_missing_mesh_on_the_command_line_is_one_line_and_no_window(tmp_path):
     path = write(tmp_path, "missing.toml", BAD_SCENES["missing.toml"])
     with private_display() as display:
-        r = subprocess.run([sys.executable, "-m", "viewer", "view", path], env=dict(os.environ, DISPLAY=display),
-                           capture_output=True, text=True, timeout=120)
+        r = subprocess.run(
+            [sys.executable, "-m", "viewer", "view", path],
+            env=dict(os.environ, DISPLAY=display),
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert r.stderr.strip().splitlines() == [f"error: {path}: objects[0].mesh: {tmp_path}/nothere.ply: "
-                                             "mesh file not found"]
+    assert r.stderr.strip().splitlines() == [
+        f"error: {path}: objects[0].mesh: {tmp_path}/nothere.ply: mesh file not found"
+    ]
 
 
 def test_a_load_computes_the_new_scenes_bounds_in_its_thread(tmp_path, monkeypatch):
@@ -105,8 +114,11 @@ def test_a_load_computes_the_new_scenes_bounds_in_its_thread(tmp_path, monkeypat
     the pass over its vertices was made by the loading thread, not in that frame."""
     from viewer.app import camera
 
-    path = write(tmp_path, "s.toml", '[[objects]]\nmesh = "builtin:sphere_fine"\n[[objects]]\nmesh = "builtin:cube"\n'
-                 'translate = [2.0, 0.0, 0.0]\n')
+    path = write(
+        tmp_path,
+        "s.toml",
+        '[[objects]]\nmesh = "builtin:sphere_fine"\n[[objects]]\nmesh = "builtin:cube"\ntranslate = [2.0, 0.0, 0.0]\n',
+    )
     job = LoadJob("scene", path)
     assert job.done.wait(60) and job.error is None
     calls = []
@@ -123,8 +135,9 @@ def test_bounds_of_untransformed_meshes_are_the_transformed_pass_bit_for_bit():
     and takes its box from the mesh's cached bounds: the same float64 numbers."""
     from viewer.app import camera
 
-    scene = viewer.scene_from_dict({"objects": [{"mesh": "builtin:torus"}, {"mesh": "builtin:sphere", "scale": 0.5,
-                                                                           "translate": [1.5, 0.2, 0.0]}]})
+    scene = viewer.scene_from_dict(
+        {"objects": [{"mesh": "builtin:torus"}, {"mesh": "builtin:sphere", "scale": 0.5, "translate": [1.5, 0.2, 0.0]}]}
+    )
     points = [o.geometry.positions @ o.model_matrix()[:3, :3].T + o.model_matrix()[:3, 3] for o in scene.objects]
     low = np.min([p.min(axis=0) for p in points], axis=0)
     high = np.max([p.max(axis=0) for p in points], axis=0)
@@ -149,6 +162,7 @@ def test_a_job_finished_before_the_window_still_reports(tmp_path):
 
 # -- in the window ----------------------------------------------------------------------------------
 
+
 def open_loading(s, source, **kwargs):
     placeholder, job = start_loading(source)
     app = s.open(placeholder, scene_path=placeholder.path, frames=0, **kwargs)
@@ -161,8 +175,9 @@ def exact_image(app):
         return headless.render(app.scene, size=app.view_size, camera=app.camera, features=app.features())
 
 
-def test_the_window_shows_the_placeholder_with_progress_then_the_scene(viewer_session, torus_file, tmp_path,
-                                                                       monkeypatch):
+def test_the_window_shows_the_placeholder_with_progress_then_the_scene(
+    viewer_session, torus_file, tmp_path, monkeypatch
+):
     """The app's own loop draws the frames; the reading thread waits at each of its stages
     until the window has drawn frames in it, so a window that waited for the load would
     stop the load itself (and fail here, with no timing involved)."""
@@ -237,7 +252,7 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     assert [text for *_, text in app.labels()] == shown
     x, y, w, h = app.view_rect
     fh = app.framebuffer_size[1]
-    np.testing.assert_array_equal(s.screen()[fh - y - h:fh - y, x:x + w], before[fh - y - h:fh - y, x:x + w])
+    np.testing.assert_array_equal(s.screen()[fh - y - h : fh - y, x : x + w], before[fh - y - h : fh - y, x : x + w])
     s.pump()
     image = app.view_image()
     assert not image[..., 3].any()  # still the placeholder
@@ -335,6 +350,7 @@ def test_python_m_viewer_view_takes_a_screenshot_of_the_loaded_scene(tmp_path, t
 
 # -- start-up: the scene first, the panel next (docs/viewer.md, "Start-up") --------------------
 
+
 def test_the_first_frame_shows_the_scene_where_it_stays_when_the_panel_comes(viewer_session):
     """From the command line the panel (importing imgui-bundle) comes after the first frame: that
     frame draws the scene alone, laid out where it stays, then the panel is drawn beside it with
@@ -353,22 +369,22 @@ def test_the_first_frame_shows_the_scene_where_it_stays_when_the_panel_comes(vie
     app.frame()
     first = s.screen()
     assert app.panel is not None and app.renderer.programs.cached(uber) is not None
-    assert app.needs_frame()                    # the panel is drawn next, without input
+    assert app.needs_frame()  # the panel is drawn next, without input
     assert app.view_rect == before and app.ui_visible
     app.frame()
     second = s.screen()
-    x0, y0, w, h = app.view_rect                # framebuffer pixels from the bottom; the screen's row 0 is the top
+    x0, y0, w, h = app.view_rect  # framebuffer pixels from the bottom; the screen's row 0 is the top
     rows = slice(first.shape[0] - y0 - h, first.shape[0] - y0)
-    view_first, view_second = first[rows, x0:x0 + w], second[rows, x0:x0 + w]
-    assert (view_first.astype(int).sum(axis=2) > 90).mean() > 0.1         # the scene is in the first frame
+    view_first, view_second = first[rows, x0 : x0 + w], second[rows, x0 : x0 + w]
+    assert (view_first.astype(int).sum(axis=2) > 90).mean() > 0.1  # the scene is in the first frame
     differ = (view_first != view_second).any(axis=2)
-    for lx, ly, _colour, _text in app.labels():    # the light labels are imgui's: they come with the panel
+    for lx, ly, _colour, _text in app.labels():  # the light labels are imgui's: they come with the panel
         left, top = int(lx) - x0 - 4, int(ly) - rows.start - 12
-        differ[max(0, top):top + 24, max(0, left):left + 48] = False
+        differ[max(0, top) : top + 24, max(0, left) : left + 48] = False
     assert not differ.any(), np.argwhere(differ)[:5]
     panel_first, panel_second = first[:, :x0].astype(int), second[:, :x0].astype(int)
-    assert len(np.unique(panel_first.reshape(-1, 3), axis=0)) == 1          # the panel's place: background only
-    assert len(np.unique(panel_second.reshape(-1, 3), axis=0)) > 20       # the panel's widgets and text
+    assert len(np.unique(panel_first.reshape(-1, 3), axis=0)) == 1  # the panel's place: background only
+    assert len(np.unique(panel_second.reshape(-1, 3), axis=0)) > 20  # the panel's widgets and text
     assert app.ctx.error == "GL_NO_ERROR"
 
 
@@ -377,10 +393,17 @@ def test_the_startup_study_reports_render_and_view_with_the_steps(tmp_path):
 
     assert startup.run(True, str(tmp_path), rounds=1) == 0
     text = (tmp_path / "startup" / "startup.md").read_text()
-    for line in ("whole process:", ": scene on screen ", ", panel on screen ", "(1 of 1 rounds checked on screen)",
-                 "scene on screen / render: ", "| window: glfw, GL context |",
-                 "| first frame of the scene: compile, upload, draw, present, swap |",
-                 "| after the first frame: the uber fallback, the panel (imgui-bundle) |", "| EGL context |"):
+    for line in (
+        "whole process:",
+        ": scene on screen ",
+        ", panel on screen ",
+        "(1 of 1 rounds checked on screen)",
+        "scene on screen / render: ",
+        "| window: glfw, GL context |",
+        "| first frame of the scene: compile, upload, draw, present, swap |",
+        "| after the first frame: the uber fallback, the panel (imgui-bundle) |",
+        "| EGL context |",
+    ):
         assert line in text, line
     import json
 

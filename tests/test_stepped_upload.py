@@ -11,8 +11,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from viewer.mesh import meshes
 from viewer.bench.speed.bigmesh import torus_arrays
+from viewer.mesh import meshes
 from viewer.renderer import HeadlessRenderer, draw
 from viewer.renderer.gpu_mesh import VERTEX_BYTES, GpuMesh, analyse_for_upload
 from viewer.scene import Light, Scene, SceneObject
@@ -30,8 +30,9 @@ def _torus():
 
 
 def _scene(mesh):
-    return Scene(objects=[SceneObject(mesh="torus.ply", geometry=mesh)],
-                 lights=[Light(type="point", position=(2.0, 2.0, 3.0))])
+    return Scene(
+        objects=[SceneObject(mesh="torus.ply", geometry=mesh)], lights=[Light(type="point", position=(2.0, 2.0, 3.0))]
+    )
 
 
 @pytest.mark.parametrize("analysed", [False, True])

@@ -6,7 +6,6 @@ import io
 
 import numpy as np
 import pytest
-from conftest import SCENES
 from PIL import Image
 from test_cli import run
 
@@ -15,6 +14,8 @@ from viewer.errors import ViewerError
 from viewer.figures.sweep import grid_layout, parse_variation
 from viewer.tonemap import display_pixels
 
+from conftest import SCENES
+
 DEFAULT = f"{SCENES}/default.toml"
 SHININESS = "objects[0].material.shininess=1,64"
 COLOURS = "lights[0].color=[1,0.2,0.2],[0.2,0.2,1],0.5"
@@ -22,8 +23,9 @@ COLOURS = "lights[0].color=[1,0.2,0.2],[0.2,0.2,1],0.5"
 
 def test_two_parameters_give_a_grid_of_single_renders(tmp_path, headless):
     png, npy = tmp_path / "grid.png", tmp_path / "grid.npy"
-    r = run("sweep", DEFAULT, "--vary", SHININESS, "--vary", COLOURS, "-o", str(png), "--npy", str(npy),
-            "--size", "48x36")
+    r = run(
+        "sweep", DEFAULT, "--vary", SHININESS, "--vary", COLOURS, "-o", str(png), "--npy", str(npy), "--size", "48x36"
+    )
     assert r.returncode == 0, r.stderr
     # not on a terminal (a pipe here): one summary line, not a line a cell
     assert r.stderr.startswith("sweep: 6/6 in ") and r.stderr.count("\n") == 1, r.stderr
@@ -41,29 +43,43 @@ def test_two_parameters_give_a_grid_of_single_renders(tmp_path, headless):
             single = headless.render(scene, size=(48, 36))
             np.testing.assert_array_equal(stack[i, j], single, err_msg=f"cell {i},{j}")
             x, y = layout["cells"][i][j]
-            np.testing.assert_array_equal(picture[y:y + 36, x:x + 48], display_pixels(single[..., :3]))
-    assert len({stack[i, j].tobytes() for i in range(2) for j in range(3)}) == 6   # all cells differ
+            np.testing.assert_array_equal(picture[y : y + 36, x : x + 48], display_pixels(single[..., :3]))
+    assert len({stack[i, j].tobytes() for i in range(2) for j in range(3)}) == 6  # all cells differ
 
 
 def test_one_parameter_is_one_row(tmp_path):
     npy = tmp_path / "row.npy"
-    r = run("sweep", DEFAULT, "--vary", "render.specular=phong,blinn", "-o", str(tmp_path / "row.png"),
-            "--npy", str(npy), "--size", "32x24", "--reference")
+    r = run(
+        "sweep",
+        DEFAULT,
+        "--vary",
+        "render.specular=phong,blinn",
+        "-o",
+        str(tmp_path / "row.png"),
+        "--npy",
+        str(npy),
+        "--size",
+        "32x24",
+        "--reference",
+    )
     assert r.returncode == 0, r.stderr
     stack = np.load(npy)
     assert stack.shape == (1, 2, 24, 32, 4)
     assert not np.array_equal(stack[0, 0], stack[0, 1])
 
 
-@pytest.mark.parametrize("vary,words", [
-    ("objects[0].material.shinyness=1,2", "objects[0].material.shinyness: unknown field"),
-    ("objects[3].material.ks=0.5", "objects[3]: no such entry (the scene has 2)"),
-    ("objects[0].material.shininess=1,abc", "objects[0].material.shininess"),
-    ("objects[0].material.shininess=-1", "objects[0].material.shininess"),
-    ("lights[0].color=[1,0", "unbalanced '['"),
-    ("objects[0]..ks=1", "is not a field path"),
-    ("shininess", "expected PATH=V1,V2"),
-])
+@pytest.mark.parametrize(
+    "vary,words",
+    [
+        ("objects[0].material.shinyness=1,2", "objects[0].material.shinyness: unknown field"),
+        ("objects[3].material.ks=0.5", "objects[3]: no such entry (the scene has 2)"),
+        ("objects[0].material.shininess=1,abc", "objects[0].material.shininess"),
+        ("objects[0].material.shininess=-1", "objects[0].material.shininess"),
+        ("lights[0].color=[1,0", "unbalanced '['"),
+        ("objects[0]..ks=1", "is not a field path"),
+        ("shininess", "expected PATH=V1,V2"),
+    ],
+)
 def test_a_bad_path_or_value_is_one_line_naming_it(tmp_path, vary, words):
     out = tmp_path / "grid.png"
     r = run("sweep", DEFAULT, "--vary", vary, "-o", str(out), "--size", "16x12")

@@ -11,8 +11,6 @@ import re
 
 import numpy as np
 import pytest
-from conftest import SCENES, scene_id, shipped_scenes
-from frames import assert_frames_agree, frame_tolerance
 
 import viewer
 from viewer import reference, resources
@@ -22,9 +20,12 @@ from viewer.reference import lighting as L
 from viewer.reference import silhouette_mask
 from viewer.scene import Attenuation
 
+from conftest import SCENES, scene_id, shipped_scenes
+from frames import assert_frames_agree, frame_tolerance
+
 SIZE = (96, 72)
 TERMS = ("ambient", "diffuse", "specular")
-FLOAT32_ROUNDING = 2.0 ** -24   # half the float32 spacing at 1
+FLOAT32_ROUNDING = 2.0**-24  # half the float32 spacing at 1
 # Off silhouettes: each of the four images carries ~1 rounding of its own magnitude per
 # operation that differs (re-associated sums over up to 8 lights, the products with F_att and
 # F_eye); measured at most 8 on the shipped scenes, GPU and reference. Relative to max(1, sum of
@@ -43,8 +44,10 @@ def _with_eye_attenuation(scene, model):
 
 
 def _renderers(headless):
-    return {"gpu": lambda scene, f: headless.render(scene, size=SIZE, features=f),
-            "reference": lambda scene, f: reference.render(scene, size=SIZE, features=f)}
+    return {
+        "gpu": lambda scene, f: headless.render(scene, size=SIZE, features=f),
+        "reference": lambda scene, f: reference.render(scene, size=SIZE, features=f),
+    }
 
 
 def _identity_error(full, parts, silhouette):
@@ -63,7 +66,7 @@ def test_ambient_plus_diffuse_plus_specular_is_the_full_image(headless, path, ey
     draw = _renderers(headless)[renderer]
     full = draw(scene, derive_features(scene))
     parts = [draw(scene, derive_features(scene, term=t)) for t in TERMS]
-    for part in parts:   # the same pixels covered; background pixels show the background
+    for part in parts:  # the same pixels covered; background pixels show the background
         np.testing.assert_array_equal(part[..., 3], full[..., 3])
         np.testing.assert_array_equal(part[full[..., 3] == 0], full[full[..., 3] == 0])
     _, buffers = reference.render_buffers(scene, size=SIZE)
@@ -101,17 +104,22 @@ def test_term_views_agree_between_gpu_and_reference(headless, name, term):
 
 
 def test_a_light_term_of_a_directional_light(headless):
-    scene = viewer.scene_from_dict({
-        "lights": [{"type": "point", "position": [2.0, 2.0, 3.0]},
-                   {"type": "directional", "direction": [1.0, -1.0, -1.0], "color": [0.2, 0.4, 1.0]}],
-        "objects": [{"mesh": "builtin:sphere_coarse", "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5}}]})
+    scene = viewer.scene_from_dict(
+        {
+            "lights": [
+                {"type": "point", "position": [2.0, 2.0, 3.0]},
+                {"type": "directional", "direction": [1.0, -1.0, -1.0], "color": [0.2, 0.4, 1.0]},
+            ],
+            "objects": [{"mesh": "builtin:sphere_coarse", "material": {"kd": [0.8, 0.4, 0.2], "ks": 0.5}}],
+        }
+    )
     features = derive_features(scene, term="light:2")
     assert (features.term_point_light, features.term_directional_light) == (-1, 0)
     gpu = headless.render(scene, size=SIZE, features=features)
     ref, buffers = reference.render_buffers(scene, size=SIZE, features=features)
     assert_frames_agree(gpu, ref, buffers, frame_tolerance(scene))
     covered = gpu[..., 3] > 0.5
-    assert gpu[covered, 2].max() > 2.0 * gpu[covered, 0].max()   # the blue light alone
+    assert gpu[covered, 2].max() > 2.0 * gpu[covered, 0].max()  # the blue light alone
 
 
 def test_no_term_define_unless_a_term_is_chosen(tiny_scene):
@@ -127,13 +135,16 @@ def test_term_codes_are_the_same_in_glsl_numpy_and_features():
         assert int(glsl[name.upper()]) == code == getattr(L, f"TERM_{name.upper()}")
 
 
-@pytest.mark.parametrize("term,words", [
-    ("glossy", "ambient|diffuse|specular|light:N"),
-    ("light", "ambient|diffuse|specular|light:N"),
-    ("light:0", "light:1 to light:1"),
-    ("light:2", "the scene has 1 light"),
-    ("light:x", "light:1 to light:1"),
-])
+@pytest.mark.parametrize(
+    "term,words",
+    [
+        ("glossy", "ambient|diffuse|specular|light:N"),
+        ("light", "ambient|diffuse|specular|light:N"),
+        ("light:0", "light:1 to light:1"),
+        ("light:2", "the scene has 1 light"),
+        ("light:x", "light:1 to light:1"),
+    ],
+)
 def test_bad_terms_are_one_line_naming_the_option(tiny_scene, term, words):
     with pytest.raises(ViewerError, match=re.escape(words)) as info:
         derive_features(tiny_scene, term=term)

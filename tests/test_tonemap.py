@@ -116,21 +116,39 @@ def _vertex(tmp_path):
 
 # -- the command line: PNGs tone-mapped, float outputs untouched -------------------------------
 
+
 def test_render_exposure_and_tonemap_change_the_png_only(tmp_path):
     from PIL import Image
     from test_cli import DEFAULT, run
 
     plain = tmp_path / "plain.npy"
-    assert run("render", DEFAULT, "-o", str(tmp_path / "plain.png"), "--npy", str(plain), "--size", "64x48").returncode == 0
+    assert (
+        run("render", DEFAULT, "-o", str(tmp_path / "plain.png"), "--npy", str(plain), "--size", "64x48").returncode
+        == 0
+    )
     for op in OPERATORS:
         png, npy = tmp_path / f"{op}.png", tmp_path / f"{op}.npy"
-        r = run("render", DEFAULT, "-o", str(png), "--npy", str(npy), "--size", "64x48", "--exposure", "1.5",
-                "--tonemap", op)
+        r = run(
+            "render",
+            DEFAULT,
+            "-o",
+            str(png),
+            "--npy",
+            str(npy),
+            "--size",
+            "64x48",
+            "--exposure",
+            "1.5",
+            "--tonemap",
+            op,
+        )
         assert r.returncode == 0, r.stderr
-        np.testing.assert_array_equal(np.load(npy), np.load(plain))          # linear, untouched
+        np.testing.assert_array_equal(np.load(npy), np.load(plain))  # linear, untouched
         pixels = np.asarray(Image.open(png))
         np.testing.assert_array_equal(pixels, tonemap.display_pixels(np.load(npy)[..., :3], 1.5, op))
-    assert not np.array_equal(np.asarray(Image.open(tmp_path / "aces.png")), np.asarray(Image.open(tmp_path / "clamp.png")))
+    assert not np.array_equal(
+        np.asarray(Image.open(tmp_path / "aces.png")), np.asarray(Image.open(tmp_path / "clamp.png"))
+    )
 
 
 def test_render_bad_exposure_writes_nothing(tmp_path):
@@ -144,10 +162,29 @@ def test_render_bad_exposure_writes_nothing(tmp_path):
 
 # -- the 8-bit tables: display_pixels of a big float32 image is display_pixels_exact, byte for byte
 
-F32_SPECIALS = np.array([0.0, -0.0, np.inf, -np.inf, np.nan, -np.nan, 1e-45, -1e-45, 1.1754944e-38,
-                         3.4028235e38, -3.4028235e38, 1.0, 0.0031308, 0.5, 2.0], dtype=np.float32)
-F32_PAYLOAD_NANS = np.array([0x7F800001, 0x7FBFFFFF, 0x7FC00000, 0x7FFFFFFF, 0xFF800001, 0xFFFFFFFF],
-                            dtype=np.uint32).view(np.float32)
+F32_SPECIALS = np.array(
+    [
+        0.0,
+        -0.0,
+        np.inf,
+        -np.inf,
+        np.nan,
+        -np.nan,
+        1e-45,
+        -1e-45,
+        1.1754944e-38,
+        3.4028235e38,
+        -3.4028235e38,
+        1.0,
+        0.0031308,
+        0.5,
+        2.0,
+    ],
+    dtype=np.float32,
+)
+F32_PAYLOAD_NANS = np.array(
+    [0x7F800001, 0x7FBFFFFF, 0x7FC00000, 0x7FFFFFFF, 0xFF800001, 0xFFFFFFFF], dtype=np.uint32
+).view(np.float32)
 
 
 def _codes_at_every_change(stops, operator):
@@ -168,9 +205,17 @@ def test_display_tables_give_the_exact_codes(operator, stops):
     assert tonemap.display_levels(stops, operator) is not None  # no bucket holds two levels
     near, changes = _codes_at_every_change(stops, operator)
     assert changes >= 200  # most of the 255 levels start inside the grid's range
-    random_bits = np.random.default_rng(7).integers(0, 2 ** 32, 1 << 20, dtype=np.uint64).astype(np.uint32)
-    image = np.concatenate([near, random_bits.view(np.float32), F32_SPECIALS, F32_PAYLOAD_NANS,
-                            RAMP.astype(np.float32), np.geomspace(1e-6, 1e6, 100_000, dtype=np.float32)])
+    random_bits = np.random.default_rng(7).integers(0, 2**32, 1 << 20, dtype=np.uint64).astype(np.uint32)
+    image = np.concatenate(
+        [
+            near,
+            random_bits.view(np.float32),
+            F32_SPECIALS,
+            F32_PAYLOAD_NANS,
+            RAMP.astype(np.float32),
+            np.geomspace(1e-6, 1e6, 100_000, dtype=np.float32),
+        ]
+    )
     assert image.size >= tonemap.LEVELS_MIN_VALUES  # display_pixels takes the tables
     with np.errstate(invalid="ignore"):  # the signalling NaNs, widened to float64
         expected = tonemap.display_pixels_exact(image, stops, operator)

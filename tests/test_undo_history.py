@@ -5,11 +5,11 @@ from __future__ import annotations
 import os
 from dataclasses import replace
 
-from conftest import SCENES
-
 import viewer
 from viewer.app.document.history import History, same_edits
 from viewer.scene import Light
+
+from conftest import SCENES
 
 
 def scene():
@@ -20,16 +20,16 @@ def test_each_recorded_change_is_one_step_and_undo_redo_walk_them():
     live = scene()
     history = History(live)
     assert not history.dirty and history.undo() is None and history.redo() is None
-    assert not history.record(live)                      # nothing changed: no step
+    assert not history.record(live)  # nothing changed: no step
     live.render.specular = "phong"
     assert history.record(live)
     live.objects[0].material.shininess = 10.0
-    live.objects[0].material.shininess = 12.0            # many changes between records: one step
+    live.objects[0].material.shininess = 12.0  # many changes between records: one step
     assert history.record(live) and history.undo_steps == 2 and history.dirty
     back = history.undo()
     assert back.objects[0].material.shininess == 48.0 and back.render.specular == "phong"
     back = history.undo()
-    assert back == scene() and not history.dirty         # back where the file is: clean again
+    assert back == scene() and not history.dirty  # back where the file is: clean again
     assert history.undo() is None
     forward = history.redo()
     assert forward.render.specular == "phong" and forward.objects[0].material.shininess == 48.0
@@ -51,7 +51,7 @@ def test_snapshots_are_copies_the_live_scene_cannot_change():
     history = History(live)
     live.lights[0].color = (0.1, 0.2, 0.3)
     history.record(live)
-    live.lights[0].color = (0.9, 0.9, 0.9)               # edits the live scene only
+    live.lights[0].color = (0.9, 0.9, 0.9)  # edits the live scene only
     assert history.undo().lights[0].color == (1.0, 0.92, 0.8)
     assert history.redo().lights[0].color == (0.1, 0.2, 0.3)
 
@@ -83,7 +83,7 @@ def test_saving_moves_the_clean_point():
     history.mark_saved(live)
     assert not history.dirty and history.undo_steps == 1
     history.undo()
-    assert history.dirty                                # the file holds the vertex-shaded scene
+    assert history.dirty  # the file holds the vertex-shaded scene
     history.redo()
     assert not history.dirty
     history.reset(scene())

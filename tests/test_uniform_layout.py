@@ -27,8 +27,9 @@ VARIANTS = {
     "one_point": Features(),
     "no_lights": Features(point_lights=0, directional_lights=0, specular="none"),
     "directional_only": Features(point_lights=0, directional_lights=2, specular="phong"),
-    "mixed_gouraud": Features(point_lights=3, directional_lights=1, shading="vertex", light_attenuation=True,
-                              eye_attenuation=True),
+    "mixed_gouraud": Features(
+        point_lights=3, directional_lights=1, shading="vertex", light_attenuation=True, eye_attenuation=True
+    ),
     "approximations": Features(point_lights=2, precision="half", specular_power="schlick"),
     "uber": Features(uber=True),
 }
@@ -69,8 +70,9 @@ class _Introspection:
             self.uniforms_iv(program, count.value, indices, pname, out)
             return list(out)
 
-        blocks, offsets, types, sizes = (query(x) for x in (GL_UNIFORM_BLOCK_INDEX, GL_UNIFORM_OFFSET,
-                                                            GL_UNIFORM_TYPE, GL_UNIFORM_SIZE))
+        blocks, offsets, types, sizes = (
+            query(x) for x in (GL_UNIFORM_BLOCK_INDEX, GL_UNIFORM_OFFSET, GL_UNIFORM_TYPE, GL_UNIFORM_SIZE)
+        )
         array_strides, matrix_strides = query(GL_UNIFORM_ARRAY_STRIDE), query(GL_UNIFORM_MATRIX_STRIDE)
         members = {}
         for k in range(count.value):
@@ -123,8 +125,12 @@ def test_expected_members_flattens_structs_and_arrays():
 
 # Every (program, variant) the renderer can build; the uber shader is never shaded deferred
 # (Renderer.deferrable), and its Materials block (64 objects x 64 lights) would not link.
-PROGRAM_VARIANTS = [(program, variant) for program in sorted(PROGRAMS) for variant in sorted(VARIANTS)
-                    if (program, variant) != ("deferred", "uber")]
+PROGRAM_VARIANTS = [
+    (program, variant)
+    for program in sorted(PROGRAMS)
+    for variant in sorted(VARIANTS)
+    if (program, variant) != ("deferred", "uber")
+]
 
 
 @pytest.mark.parametrize("program, variant", PROGRAM_VARIANTS)
@@ -133,8 +139,11 @@ def test_block_dtypes_match_the_driver(gl_ctx, introspection, program, variant):
     compiled = ProgramCache(gl_ctx).get(features, program)
     n_point = MAX_LIGHTS if features.uber else features.point_lights
     n_directional = MAX_LIGHTS if features.uber else features.directional_lights
-    blocks = {"Frame": frame_dtype(n_point, n_directional), "Object": object_dtype(n_point),
-              "Materials": materials_dtype(n_point)}
+    blocks = {
+        "Frame": frame_dtype(n_point, n_directional),
+        "Object": object_dtype(n_point),
+        "Materials": materials_dtype(n_point),
+    }
     required = {"deferred": {"Frame", "Materials"}}.get(program, {"Frame", "Object"})
     checked = set()
     for name, dtype in blocks.items():

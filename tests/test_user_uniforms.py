@@ -9,11 +9,12 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import SCENES
 
 from viewer import resources
 from viewer.errors import SceneError
 from viewer.renderer import HeadlessRenderer
+
+from conftest import SCENES
 
 DEFAULT = os.path.join(SCENES, "default.toml")
 SHADE = "frag_color = vec4(shade_surface(v_position, n), 1.0);"
@@ -42,15 +43,16 @@ def one_file_folder(tmp_path, name="mesh.frag", text=None) -> str:
 def run(*args):
     env = dict(os.environ)
     env.pop("DISPLAY", None)
-    return subprocess.run([sys.executable, "-m", "viewer", *args], capture_output=True, text=True, env=env,
-                          timeout=120)
+    return subprocess.run([sys.executable, "-m", "viewer", *args], capture_output=True, text=True, env=env, timeout=120)
 
 
 def scene_text(uniforms: str = "", size=(96, 64)) -> str:
-    return (f"[render]\nsize = [{size[0]}, {size[1]}]\nbackground = [0.0, 0.0, 0.0]\n"
-            "[[lights]]\ntype = \"point\"\nposition = [2.0, 2.0, 3.0]\n"
-            "[[objects]]\nmesh = \"builtin:sphere\"\n[objects.material]\nkd = [0.8, 0.4, 0.2]\nks = 0.5\n"
-            + (f"[uniforms]\n{uniforms}\n" if uniforms else ""))
+    return (
+        f"[render]\nsize = [{size[0]}, {size[1]}]\nbackground = [0.0, 0.0, 0.0]\n"
+        '[[lights]]\ntype = "point"\nposition = [2.0, 2.0, 3.0]\n'
+        '[[objects]]\nmesh = "builtin:sphere"\n[objects.material]\nkd = [0.8, 0.4, 0.2]\nks = 0.5\n'
+        + (f"[uniforms]\n{uniforms}\n" if uniforms else "")
+    )
 
 
 # -- one-file folders ---------------------------------------------------------------------
@@ -121,11 +123,16 @@ def test_uniform_option_halves_and_the_table_quarters_the_image(tmp_path):
     quarter_scene = tmp_path / "q.toml"
     quarter_scene.write_text(scene_text("u_tint = 0.25"))
     images = {}
-    for label, path, extra in (("one", scene, ["--uniform", "u_tint=1"]), ("half", scene, ["--uniform", "u_tint=0.5"]),
-                               ("quarter", quarter_scene, []), ("option wins", quarter_scene, ["--uniform", "u_tint=1"])):
+    for label, path, extra in (
+        ("one", scene, ["--uniform", "u_tint=1"]),
+        ("half", scene, ["--uniform", "u_tint=0.5"]),
+        ("quarter", quarter_scene, []),
+        ("option wins", quarter_scene, ["--uniform", "u_tint=1"]),
+    ):
         out = tmp_path / f"{label}.npy"
-        r = run("render", str(path), "-o", str(tmp_path / f"{label}.png"), "--npy", str(out), "--shader-dir", folder,
-                *extra)
+        r = run(
+            "render", str(path), "-o", str(tmp_path / f"{label}.png"), "--npy", str(out), "--shader-dir", folder, *extra
+        )
         assert r.returncode == 0, r.stderr
         images[label] = np.load(out)
     one = images["one"]
@@ -153,12 +160,15 @@ def test_a_misspelt_name_is_one_line_and_exit_2(tmp_path):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("option, message", [
-    ("u_tint", "must be NAME=VALUE"),
-    ("u_tint=abc", "'abc' is not a number or true/false"),
-    ("u_tint=1,2", "u_tint is a float (needs value), got 2 values"),
-    ("u_tint=true", "u_tint is a float: give numbers, got true"),
-])
+@pytest.mark.parametrize(
+    "option, message",
+    [
+        ("u_tint", "must be NAME=VALUE"),
+        ("u_tint=abc", "'abc' is not a number or true/false"),
+        ("u_tint=1,2", "u_tint is a float (needs value), got 2 values"),
+        ("u_tint=true", "u_tint is a float: give numbers, got true"),
+    ],
+)
 def test_bad_uniform_options_are_one_line(tmp_path, option, message):
     folder = one_file_folder(tmp_path)
     scene = tmp_path / "s.toml"
@@ -168,12 +178,15 @@ def test_bad_uniform_options_are_one_line(tmp_path, option, message):
     assert message in r.stderr and "Traceback" not in r.stderr
 
 
-@pytest.mark.parametrize("table, field, message", [
-    ('u_tint = "red"', "uniforms.u_tint", "must be a finite number, true/false, or a list"),
-    ("u_tint = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17]", "uniforms.u_tint", "list of 2 to 16"),
-    ("gl_Thing = 1.0", "uniforms.gl_Thing", "is not a GLSL uniform name"),
-    ("u_tint = [1.0, true]", "uniforms.u_tint", "must be a finite number"),
-])
+@pytest.mark.parametrize(
+    "table, field, message",
+    [
+        ('u_tint = "red"', "uniforms.u_tint", "must be a finite number, true/false, or a list"),
+        ("u_tint = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17]", "uniforms.u_tint", "list of 2 to 16"),
+        ("gl_Thing = 1.0", "uniforms.gl_Thing", "is not a GLSL uniform name"),
+        ("u_tint = [1.0, true]", "uniforms.u_tint", "must be a finite number"),
+    ],
+)
 def test_the_loader_checks_the_uniforms_table(tmp_path, table, field, message):
     from viewer import load_scene
 
@@ -206,21 +219,29 @@ def test_types_counts_and_initializers(gl_ctx, tmp_path):
     are refused naming the uniform; bools and ints and vectors reach the shader."""
     from viewer import scene_from_dict
 
-    declaration = ("uniform vec3 u_color = vec3(1.0, 0.5, 0.25); // color\n"
-                   "uniform float u_gain = 2.0; // range 0 4\n"
-                   "uniform bool u_on = true;\nuniform int u_steps = 1;")
+    declaration = (
+        "uniform vec3 u_color = vec3(1.0, 0.5, 0.25); // color\n"
+        "uniform float u_gain = 2.0; // range 0 4\n"
+        "uniform bool u_on = true;\nuniform int u_steps = 1;"
+    )
     folder = one_file_folder(tmp_path, text=tinted_frag(declaration, "u_color * u_gain * float(u_on) * float(u_steps)"))
-    data = {"render": {"size": [48, 32], "background": [0.0, 0.0, 0.0]},
-            "objects": [{"mesh": "builtin:sphere_coarse"}]}
+    data = {"render": {"size": [48, 32], "background": [0.0, 0.0, 0.0]}, "objects": [{"mesh": "builtin:sphere_coarse"}]}
     with HeadlessRenderer(ctx=gl_ctx, shader_dir=folder) as mine:
         defaults = mine.render(scene_from_dict(data))
         declared = mine.renderer.declared_uniforms
         assert [(d.name, d.type, d.initialized) for d in declared.values()] == [
-            ("u_color", "vec3", True), ("u_gain", "float", True), ("u_on", "bool", True), ("u_steps", "int", True)]
+            ("u_color", "vec3", True),
+            ("u_gain", "float", True),
+            ("u_on", "bool", True),
+            ("u_steps", "int", True),
+        ]
         assert declared["u_gain"].hints.range == (0.0, 4.0) and declared["u_color"].hints.color
         assert declared["u_color"].default == (1.0, 0.5, 0.25)
-        set_values = mine.render(scene_from_dict({**data, "uniforms": {
-            "u_color": [0.5, 0.5, 0.5], "u_gain": 0.5, "u_on": True, "u_steps": 2}}))
+        set_values = mine.render(
+            scene_from_dict(
+                {**data, "uniforms": {"u_color": [0.5, 0.5, 0.5], "u_gain": 0.5, "u_on": True, "u_steps": 2}}
+            )
+        )
         off = mine.render(scene_from_dict({**data, "uniforms": {"u_on": False}}))
         with pytest.raises(SceneError, match=r"uniforms\.u_steps: u_steps is a int: give whole numbers"):
             mine.render(scene_from_dict({**data, "uniforms": {"u_steps": 1.5}}))
@@ -250,11 +271,16 @@ def test_builtins_resolution_matches_the_pixel_grid(gl_ctx, tmp_path):
     from viewer import scene_from_dict
 
     text = tinted_frag("uniform vec2 u_resolution;\nuniform float u_time;\nuniform int u_frame;", "1.0")
-    text = text.replace("frag_color = vec4(shade_surface(v_position, n) * 1.0, 1.0);",
-                        "frag_color = vec4(gl_FragCoord.xy / u_resolution, u_time + float(u_frame), 1.0);")
+    text = text.replace(
+        "frag_color = vec4(shade_surface(v_position, n) * 1.0, 1.0);",
+        "frag_color = vec4(gl_FragCoord.xy / u_resolution, u_time + float(u_frame), 1.0);",
+    )
     folder = one_file_folder(tmp_path, text=text)
-    data = {"render": {"size": [64, 40]}, "camera": {"eye": [0.0, 0.0, 1.2]},
-            "objects": [{"mesh": "builtin:plane", "scale": 8.0, "rotate": [90.0, 0.0, 0.0]}]}
+    data = {
+        "render": {"size": [64, 40]},
+        "camera": {"eye": [0.0, 0.0, 1.2]},
+        "objects": [{"mesh": "builtin:plane", "scale": 8.0, "rotate": [90.0, 0.0, 0.0]}],
+    }
     with HeadlessRenderer(ctx=gl_ctx, shader_dir=folder) as mine:
         image = mine.render(scene_from_dict(data))
         for size in ((64, 40), (33, 17)):
@@ -278,8 +304,18 @@ def test_sweep_varies_a_user_uniform(tmp_path):
     scene = tmp_path / "s.toml"
     scene.write_text(scene_text("u_tint = 1.0"))
     npy = tmp_path / "grid.npy"
-    r = run("sweep", str(scene), "--vary", "uniforms.u_tint=0.5,1,2", "-o", str(tmp_path / "g.png"),
-            "--npy", str(npy), "--shader-dir", folder)
+    r = run(
+        "sweep",
+        str(scene),
+        "--vary",
+        "uniforms.u_tint=0.5,1,2",
+        "-o",
+        str(tmp_path / "g.png"),
+        "--npy",
+        str(npy),
+        "--shader-dir",
+        folder,
+    )
     assert r.returncode == 0, r.stderr
     grid = np.load(npy)
     np.testing.assert_array_equal(grid[0, 0, ..., :3], grid[0, 1, ..., :3] * 0.5)
@@ -293,9 +329,14 @@ def test_shipped_shaders_declare_no_user_uniforms(gl_ctx, tmp_path):
     with HeadlessRenderer(ctx=gl_ctx) as stock:
         stock.render(scene_from_dict({"render": {"size": [16, 16]}, "objects": [{"mesh": "builtin:cube"}]}))
         assert stock.renderer.declared_uniforms == {}
-        with pytest.raises(SceneError, match=r"uniforms\.u_gain: the shader declares no such uniform \(its uniforms: none\)"):
-            stock.render(scene_from_dict({"render": {"size": [16, 16]}, "objects": [{"mesh": "builtin:cube"}],
-                                          "uniforms": {"u_gain": 1.0}}))
+        with pytest.raises(
+            SceneError, match=r"uniforms\.u_gain: the shader declares no such uniform \(its uniforms: none\)"
+        ):
+            stock.render(
+                scene_from_dict(
+                    {"render": {"size": [16, 16]}, "objects": [{"mesh": "builtin:cube"}], "uniforms": {"u_gain": 1.0}}
+                )
+            )
 
 
 @pytest.mark.parametrize("command", ["turntable", "sweep"])
@@ -309,7 +350,10 @@ def test_a_misspelt_option_names_the_option_in_turntables_and_sweeps(tmp_path, c
         args = ["sweep", str(scene), "--vary", "uniforms.u_tint=0.5,1", "-o", str(tmp_path / "g.png")]
     r = run(*args, "--shader-dir", folder, "--uniform", "u_tnit=2")
     assert r.returncode == 2
-    assert r.stderr.splitlines()[-1] == "error: --uniform u_tnit: the shader declares no such uniform (its uniforms: u_tint)"
+    assert (
+        r.stderr.splitlines()[-1]
+        == "error: --uniform u_tnit: the shader declares no such uniform (its uniforms: u_tint)"
+    )
     assert not (tmp_path / "t.gif").exists() and not (tmp_path / "g.png").exists()
 
 
@@ -351,8 +395,11 @@ def test_what_a_custom_folder_turns_off_is_named_with_why(gl_ctx, tmp_path):
     scene = load_scene(DEFAULT)
     features = derive_features(scene)
     # mesh.vert includes lighting.glsl (Gouraud): an edit there is an edit of the vertex stage too
-    cases = {"mesh.vert": ["deferred shading", "the covering filter"],
-             "lighting.glsl": ["deferred shading", "the covering filter"], "flat.frag": []}
+    cases = {
+        "mesh.vert": ["deferred shading", "the covering filter"],
+        "lighting.glsl": ["deferred shading", "the covering filter"],
+        "flat.frag": [],
+    }
     for name, expected in cases.items():
         folder = tmp_path / name.replace(".", "_")
         folder.mkdir()

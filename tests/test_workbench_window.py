@@ -19,10 +19,11 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from app_harness import session
-from conftest import ROOT, SCENES
 
 import viewer
+
+from app_harness import session
+from conftest import ROOT, SCENES
 
 # A panel wide enough for a colour's three fields (the Xvfb screen is 1280 wide), and a 3D
 # view wider than 4:3, so the viewer draws the scenes' own cameras (a narrower view widens fov_y).
@@ -55,8 +56,9 @@ class X:
         assert shutil.which("xdotool"), "xdotool is not installed (scripts/setup.sh --test installs it)"
         self.s = s
         self.env = dict(os.environ, DISPLAY=s.display)
-        where = subprocess.run(["xdotool", "getmouselocation"], env=self.env, capture_output=True, text=True,
-                               check=True, timeout=20).stdout.split()        # "x:10 y:20 screen:0 window:..."
+        where = subprocess.run(
+            ["xdotool", "getmouselocation"], env=self.env, capture_output=True, text=True, check=True, timeout=20
+        ).stdout.split()  # "x:10 y:20 screen:0 window:..."
         self.at = (int(where[0][2:]), int(where[1][2:]))
 
     def __call__(self, *args):
@@ -131,9 +133,25 @@ def changed_lines(before: str, after: str) -> tuple[list[str], list[str]]:
 
 def render_cli(path, size, tmp_path) -> np.ndarray:
     out = tmp_path / "cli.npy"
-    r = subprocess.run([sys.executable, "-m", "viewer", "render", str(path), "-o", str(tmp_path / "cli.png"),
-                        "--npy", str(out), "--size", f"{size[0]}x{size[1]}"], capture_output=True, text=True,
-                       timeout=300, cwd=ROOT)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "viewer",
+            "render",
+            str(path),
+            "-o",
+            str(tmp_path / "cli.png"),
+            "--npy",
+            str(out),
+            "--size",
+            f"{size[0]}x{size[1]}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+    )
     assert r.returncode == 0, r.stderr
     return np.load(out)
 
@@ -146,14 +164,14 @@ def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
     x = X(bench)
     assert not app.unsaved and not app._title.endswith("*")
 
-    x.key_in_view("b")                                                   # Blinn
+    x.key_in_view("b")  # Blinn
     x.until(lambda: app.scene.render.specular == "blinn", "B switches to Blinn")
     x.type_into("objects[0].material.shininess", "64")
     x.until(lambda: app.scene.objects[0].material.shininess == 64.0, "shininess typed")
-    x0, y0, x1, y1 = x.rect("lights[0].color")    # three fields, then a square swatch
+    x0, y0, x1, y1 = x.rect("lights[0].color")  # three fields, then a square swatch
     x.type_into("lights[0].color", "0.5", dx=(x1 - x0 - (y1 - y0)) / 6)  # the middle of R
     x.until(lambda: app.scene.lights[0].color == (0.5, 1.0, 1.0), "light colour typed")
-    assert app.unsaved and app.history.undo_steps == 3          # three edits, three steps
+    assert app.unsaved and app.history.undo_steps == 3  # three edits, three steps
     assert app._title == "Phong viewer: phong.toml *"
 
     x.key_in_view("ctrl+s")
@@ -162,18 +180,24 @@ def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
     removed, added = changed_lines(original, saved)
     assert removed == ['specular = "phong"', "shininess = 32.0"]
     assert sorted(added) == sorted(['specular = "blinn"', "shininess = 64.0", "color = [0.5, 1.0, 1.0]"])
-    assert saved.startswith("# Phong vs Blinn at the same shininess (32): compare blinn.toml.\n"
-                            "# Blinn's highlight is wider; shininess x4 roughly matches Phong's.\n")
+    assert saved.startswith(
+        "# Phong vs Blinn at the same shininess (32): compare blinn.toml.\n"
+        "# Blinn's highlight is wider; shininess x4 roughly matches Phong's.\n"
+    )
     assert not app._title.endswith("*")
-    name = subprocess.run(["xdotool", "search", "--name", "Phong viewer"], env=x.env, capture_output=True,
-                          text=True, timeout=20).stdout.split()
+    name = subprocess.run(
+        ["xdotool", "search", "--name", "Phong viewer"], env=x.env, capture_output=True, text=True, timeout=20
+    ).stdout.split()
     assert name  # the title the window manager sees carries no mark now
-    assert not subprocess.run(["xdotool", "getwindowname", name[0]], env=x.env, capture_output=True,
-                              text=True, timeout=20).stdout.strip().endswith("*")
+    assert (
+        not subprocess.run(["xdotool", "getwindowname", name[0]], env=x.env, capture_output=True, text=True, timeout=20)
+        .stdout.strip()
+        .endswith("*")
+    )
 
     loaded = viewer.load_scene(path)
     assert app.camera == app.orbit.camera and loaded == replace(app.scene, camera=app.camera)
-    x.key_in_view("s")                                                   # the viewer's screenshot
+    x.key_in_view("s")  # the viewer's screenshot
     x.until(lambda: app.last_screenshot is not None, "S writes a screenshot")
     shot = np.load(app.last_screenshot[1])
     np.testing.assert_array_equal(render_cli(path, app.view_size, tmp_path), shot)
@@ -181,11 +205,11 @@ def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
     x.key_in_view("ctrl+z", "ctrl+z", "ctrl+z")
     x.until(lambda: app.history.undo_steps == 0, "three undos")
     assert app.scene.render.specular == "phong" and app.unsaved
-    x.key_in_view("ctrl+shift+z")                                        # redo, then undo again
+    x.key_in_view("ctrl+shift+z")  # redo, then undo again
     x.until(lambda: app.scene.render.specular == "blinn", "redo")
     x.key_in_view("ctrl+z", "ctrl+s")
     x.until(lambda: not app.unsaved, "saved after undo")
-    assert path.read_text() == original                                  # byte for byte
+    assert path.read_text() == original  # byte for byte
 
 
 def test_a_light_dragged_in_the_view_moves_in_the_saved_file(bench, tmp_path):
@@ -200,12 +224,12 @@ def test_a_light_dragged_in_the_view_moves_in_the_saved_file(bench, tmp_path):
     x("mousedown", "1")
     x.move(start[0] + 30, start[1] + 10)
     halfway = app.scene.lights[1].position
-    assert halfway != before and app.light_drag is not None             # live, while dragging
+    assert halfway != before and app.light_drag is not None  # live, while dragging
     x.move(start[0] + 60, start[1] + 20)
     x("mouseup", "1")
     x.until(lambda: app.light_drag is None, "the drag ends")
     after = app.scene.lights[1].position
-    assert app.camera == camera and app.history.undo_steps == 1        # one drag, one step; no orbit
+    assert app.camera == camera and app.history.undo_steps == 1  # one drag, one step; no orbit
     seen = viewer.app.input.picking.view_pixel(camera, app.view_size, after)
     np.testing.assert_allclose(app.layout.to_window(*seen), (start[0] + 60, start[1] + 20), atol=1.0)
     x.key_in_view("ctrl+s")
@@ -230,14 +254,15 @@ def test_saving_into_a_missing_folder_is_one_line_and_writes_nothing(bench, tmp_
     x("key", "Return")
     x.until(lambda: not app.panel.want_keyboard and app.save_as_path == str(target), "path typed")
     x.key_in_view("ctrl+shift+s")
-    x.until(lambda: app.panel.status.latest is not None and app.panel.status.latest.level == "error",
-            "the failure is shown")
+    x.until(
+        lambda: app.panel.status.latest is not None and app.panel.status.latest.level == "error", "the failure is shown"
+    )
     line = app.panel.status.latest.text
     assert "\n" not in line and str(target) in line and "does not exist" in line
     assert "status.latest" in app.panel.rects
     assert not (tmp_path / "missing").exists() and path.read_bytes() == original
     assert sorted(os.listdir(tmp_path)) == ["blinn.toml"]
-    assert app.unsaved and app.scene_path == str(path)                  # still the old file, still unsaved
+    assert app.unsaved and app.scene_path == str(path)  # still the old file, still unsaved
 
 
 def blinn_switched_to_phong(bench, tmp_path):
@@ -282,10 +307,12 @@ def test_the_camera_typed_in_the_panel_is_checked_and_saved(bench, tmp_path):
     x.until(lambda: "camera.fov_y" in app.panel.rects, "the Camera section opens")
     x.type_into("camera.fov_y", "30")
     x.until(lambda: app.orbit.camera.fov_y == 30.0, "fov_y typed")
-    x.type_into("camera.far", "0.05")                                    # not beyond near (0.1): refused
-    x.until(lambda: app.panel.status.latest is not None and "camera.far" in app.panel.status.latest.text,
-            "the refusal is shown")
-    assert app.orbit.camera.far == 100.0 and not app.unsaved            # a view change is not an edit
+    x.type_into("camera.far", "0.05")  # not beyond near (0.1): refused
+    x.until(
+        lambda: app.panel.status.latest is not None and "camera.far" in app.panel.status.latest.text,
+        "the refusal is shown",
+    )
+    assert app.orbit.camera.far == 100.0 and not app.unsaved  # a view change is not an edit
     x.key_in_view("ctrl+s")
     x.until(lambda: "saved" in app.panel.status.latest.text, "Ctrl+S saves")
     assert viewer.load_scene(path).camera == app.orbit.camera and "fov_y = 30.0" in path.read_text()
@@ -297,7 +324,7 @@ def test_an_edit_to_the_file_outside_the_viewer_is_an_undoable_step(bench, tmp_p
     x = X(bench)
     path.write_text(path.read_text().replace("shininess = 32.0", "shininess = 8.0", 1))
     x.until(lambda: app.scene.objects[0].material.shininess == 8.0, "the file reloads")
-    assert not app.unsaved and app.history.undo_steps == 1              # the file holds what is shown
+    assert not app.unsaved and app.history.undo_steps == 1  # the file holds what is shown
     x.key_in_view("ctrl+z")
     x.until(lambda: app.scene.objects[0].material.shininess == 32.0, "undo")
     assert app.unsaved
@@ -309,7 +336,7 @@ def test_a_dropped_mesh_saves_as_a_new_scene_beside_it(bench, tmp_path):
     shutil.copy(os.path.join(ROOT, "assets", "meshes", "trefoil.obj"), mesh)
     app = bench.open(viewer.load_scene(os.path.join(SCENES, "blinn.toml")))
     x = X(bench)
-    app.on_drop([str(mesh)])                       # what glfw's drop callback passes
+    app.on_drop([str(mesh)])  # what glfw's drop callback passes
     app.wait_for_load()
     assert app.scene_path is None and not app.unsaved
     x.key_in_view("ctrl+s")
@@ -323,9 +350,11 @@ def test_a_dropped_mesh_saves_as_a_new_scene_beside_it(bench, tmp_path):
 
 def test_a_directional_lights_handle_turns_it(bench, tmp_path):
     path = tmp_path / "s.toml"
-    path.write_text('# a key light from above the camera\n[[lights]]\ntype = "point"\nposition = [2.0, 2.0, 3.0]\n\n'
-                    '[[lights]]\ntype = "directional"\ndirection = [0.3, -0.5, -1.0]\n\n'
-                    '[[objects]]\nmesh = "builtin:sphere"\n')
+    path.write_text(
+        '# a key light from above the camera\n[[lights]]\ntype = "point"\nposition = [2.0, 2.0, 3.0]\n\n'
+        '[[lights]]\ntype = "directional"\ndirection = [0.3, -0.5, -1.0]\n\n'
+        '[[objects]]\nmesh = "builtin:sphere"\n'
+    )
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     x = X(bench)
     light, before = app.scene.lights[1], app.scene.lights[1].direction
@@ -339,7 +368,7 @@ def test_a_directional_lights_handle_turns_it(bench, tmp_path):
     x.until(lambda: app.light_drag is None, "the drag ends")
     direction = np.array(app.scene.lights[1].direction)
     assert abs(np.linalg.norm(direction) - 1.0) < 1e-12
-    assert not np.allclose(direction, np.array(before) / np.linalg.norm(before))        # it turned
+    assert not np.allclose(direction, np.array(before) / np.linalg.norm(before))  # it turned
     x.key_in_view("ctrl+s")
     x.until(lambda: not app.unsaved, "Ctrl+S saves")
     assert viewer.load_scene(path).lights[1].direction == tuple(direction)

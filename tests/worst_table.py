@@ -15,8 +15,11 @@ def keep(table: dict, quantity: str, error: float, where: str) -> None:
 
 def rows(store: dict) -> list[dict]:
     """One {suite, quantity, driver, error, where} per entry, sorted."""
-    out = [{"suite": suite, "quantity": quantity, "driver": driver, "error": error, "where": where}
-           for (suite, driver), table in store.items() for quantity, (error, where) in table.items()]
+    out = [
+        {"suite": suite, "quantity": quantity, "driver": driver, "error": error, "where": where}
+        for (suite, driver), table in store.items()
+        for quantity, (error, where) in table.items()
+    ]
     return sorted(out, key=lambda r: (r["suite"], r["quantity"], r["driver"]))
 
 

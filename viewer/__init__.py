@@ -23,16 +23,35 @@ alpha = coverage, row 0 on top.
 
 from __future__ import annotations
 
+from .api import build  # noqa: F401  (Scene.add_mesh, add_light, frame)
+from .api.windows import ShowHandle, show
 from .errors import ContextError, MeshError, SceneError, ShaderError, ViewerError
 from .features import Features, derive_features
 from .scene import Camera, Light, Material, Scene, SceneObject, load_scene, scene_from_dict
-from .api import build  # noqa: F401  (Scene.add_mesh, add_light, frame)
-from .api.windows import ShowHandle, show
 
-__all__ = ["load_scene", "scene_from_dict", "save_scene", "render", "show", "ShowHandle", "HeadlessRenderer",
-           "reference", "to_srgb8", "Scene", "SceneObject", "Material", "Light", "Camera",
-           "Features", "derive_features", "SceneError", "MeshError", "ShaderError", "ContextError",
-           "ViewerError"]
+__all__ = [
+    "load_scene",
+    "scene_from_dict",
+    "save_scene",
+    "render",
+    "show",
+    "ShowHandle",
+    "HeadlessRenderer",
+    "reference",
+    "to_srgb8",
+    "Scene",
+    "SceneObject",
+    "Material",
+    "Light",
+    "Camera",
+    "Features",
+    "derive_features",
+    "SceneError",
+    "MeshError",
+    "ShaderError",
+    "ContextError",
+    "ViewerError",
+]
 __version__ = "0.1.0"  # the package's version (pyproject.toml reads it from here)
 
 

@@ -14,6 +14,7 @@ from .context import DRIVER_ENV, DRIVERS
 from .errors import ViewerError
 from .scene import MAX_IMAGE_SIZE
 
+
 class _Parser(argparse.ArgumentParser):
     # A function adding this parser's arguments when it first parses, so that a command's module
     # loads only when that command runs.
@@ -45,14 +46,21 @@ def build_parser() -> argparse.ArgumentParser:
 
     view = sub.add_parser("view", help="open the interactive viewer (the default command)")
     view.add_argument("scene", nargs="?", help="scene file (default: the shipped default scene)")
-    view.add_argument("--shader-dir",
-                      help="load and hot-reload shaders from this folder (the files it lacks: the shipped ones)")
+    view.add_argument(
+        "--shader-dir", help="load and hot-reload shaders from this folder (the files it lacks: the shipped ones)"
+    )
     view.add_argument("--size", type=_size, help="window size WxH")
 
-    render = sub.add_parser("render", help="render a scene or mesh headless (EGL): PNG, EXR, or an animation with --turntable")
+    render = sub.add_parser(
+        "render", help="render a scene or mesh headless (EGL): PNG, EXR, or an animation with --turntable"
+    )
     render.add_argument("scene")
-    render.add_argument("-o", "--output", required=True,
-                        help="output .png (sRGB of the tone-mapped L_e) or .exr (linear float, alpha = coverage)")
+    render.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        help="output .png (sRGB of the tone-mapped L_e) or .exr (linear float, alpha = coverage)",
+    )
     render.add_argument("--npy", help="also write the float32 (H, W, 4) linear image")
     render.add_argument("--size", type=_size, help="image size WxH (default: the scene's)")
     render.add_argument("--specular", choices=("phong", "blinn"))
@@ -60,17 +68,30 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
     render.add_argument("--uber", action="store_true", help="use the all-features uber shader")
     render.add_argument("--shader-dir", help="load shaders from this folder (the files it lacks: the shipped ones)")
-    render.add_argument("--uniform", action="append", default=[], metavar="NAME=VALUE",
-                        help="set a user uniform of the shader (a number, a comma list for a vector, true/false); "
-                             "repeatable")
-    render.add_argument("--turntable", type=int, metavar="N",
-                        help="N frames orbiting once about the camera's up axis (-o .gif, .webp, .png, .mp4)")
+    render.add_argument(
+        "--uniform",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set a user uniform of the shader (a number, a comma list for a vector, true/false); repeatable",
+    )
+    render.add_argument(
+        "--turntable",
+        type=int,
+        metavar="N",
+        help="N frames orbiting once about the camera's up axis (-o .gif, .webp, .png, .mp4)",
+    )
     render.add_argument("--term", help="draw one term of L_o: ambient|diffuse|specular|light:N (1-based)")
     render.add_argument("--exposure", type=float, default=0.0, help="PNG exposure in stops (the .npy/.exr stay linear)")
-    render.add_argument("--tonemap", choices=("clamp", "reinhard", "aces"), default="clamp",
-                        help="PNG tone mapping (default clamp)")
+    render.add_argument(
+        "--tonemap", choices=("clamp", "reinhard", "aces"), default="clamp", help="PNG tone mapping (default clamp)"
+    )
     render.add_argument("--driver", choices=DRIVERS, help=f"OpenGL driver (default: ${DRIVER_ENV}, else auto)")
-    render.add_argument("--info", action="store_true", help="print the OpenGL renderer, the context backend and the render policy in use (one line)")
+    render.add_argument(
+        "--info",
+        action="store_true",
+        help="print the OpenGL renderer, the context backend and the render policy in use (one line)",
+    )
 
     shaders = sub.add_parser("shaders", help="print the fragment shader exactly as compiled for a scene")
     shaders.add_argument("scene", nargs="?")
@@ -81,8 +102,12 @@ def build_parser() -> argparse.ArgumentParser:
     shaders.add_argument("--shading", choices=("fragment", "vertex"))
     shaders.add_argument("--uber", action="store_true")
     shaders.add_argument("--term", help="the shader of a term view: ambient|diffuse|specular|light:N")
-    shaders.add_argument("--program", choices=("mesh", "flat", "gbuffer", "deferred"), default="mesh",
-                         help="which of the renderer's programs (default: the lighting, mesh)")
+    shaders.add_argument(
+        "--program",
+        choices=("mesh", "flat", "gbuffer", "deferred"),
+        default="mesh",
+        help="which of the renderer's programs (default: the lighting, mesh)",
+    )
     shaders.add_argument("--shader-dir")
 
     export = sub.add_parser("export", help="write an interactive figure: one self-contained HTML file (WebGL2)")
@@ -137,18 +162,17 @@ def _small_pages_for_new_arrays() -> None:
 def cmd_render(args) -> int:
     _small_pages_for_new_arrays()
     from .features import derive_features
-    from .io.images import image_writer, write_npy
     from .inputs import as_scene
-    from .tonemap import check_exposure
-
+    from .io.images import image_writer, write_npy
     from .renderer.user_uniforms import apply_overrides
+    from .tonemap import check_exposure
 
     scene = as_scene(args.scene, args.size)  # a scene file, or a mesh file with its own materials
     shader_dir = _check_shader_dir(args.shader_dir)
     given = apply_overrides(scene, args.uniform)
     args.exposure = check_exposure(args.exposure)
     if args.driver:
-        os.environ[DRIVER_ENV] = args.driver   # every context this command makes
+        os.environ[DRIVER_ENV] = args.driver  # every context this command makes
     from .renderer.policy import requested_policy
 
     requested_policy()  # a bad VIEWER_POLICY: one line, before any work
@@ -187,8 +211,8 @@ def cmd_render(args) -> int:
 def cmd_shaders(args) -> int:
     from . import resources
     from .features import derive_features
-    from .scene import load_scene
     from .renderer.programs import program_sources
+    from .scene import load_scene
 
     if args.eject:
         from .resources import eject_shaders
@@ -240,8 +264,14 @@ def main(argv=None) -> int:
         command = args.command or "view"
         if args.command is None:
             args = build_parser().parse_args(["view"] + argv)
-        return {"view": cmd_view, "render": cmd_render, "shaders": cmd_shaders, "sweep": cmd_sweep,
-                "export": cmd_export, "bench": cmd_bench}[command](args)
+        return {
+            "view": cmd_view,
+            "render": cmd_render,
+            "shaders": cmd_shaders,
+            "sweep": cmd_sweep,
+            "export": cmd_export,
+            "bench": cmd_bench,
+        }[command](args)
     except ViewerError as exc:
         message = " ".join(str(exc).split()) if not isinstance(exc, _multiline_errors()) else str(exc)
         print(f"error: {message}", file=sys.stderr)

@@ -42,15 +42,16 @@ _EGL_SOFTWARE_DEVICE = "EGL_MESA_device_software"
 # runs), and the live contexts made on it here (a re-initialisation would destroy them).
 _display_driver: dict[int, tuple[str | None, str]] = {}
 _live: dict[int, weakref.WeakSet] = {}
-_backend_of: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()   # context -> backend name
+_backend_of: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # context -> backend name
 
 
 def check_version(ctx) -> None:
     if ctx.version_code < REQUIRED_GL:
         version = ctx.info.get("GL_VERSION", ctx.version_code)
         ctx.release()
-        raise ContextError(f"OpenGL {REQUIRED_GL // 100}.{REQUIRED_GL % 100 // 10} core is required, "
-                           f"this driver offers {version}")
+        raise ContextError(
+            f"OpenGL {REQUIRED_GL // 100}.{REQUIRED_GL % 100 // 10} core is required, this driver offers {version}"
+        )
 
 
 def requested_driver(driver: str | None = None) -> str:
@@ -138,8 +139,9 @@ def _create_egl(name: str, require: int):
     try:
         # Set only while the display is made: windows (GLX) and child processes keep their own.
         _set_env("GALLIUM_DRIVER", gallium)
-        ctx = moderngl.create_standalone_context(backend="egl", require=require, libgl=_LIBGL,
-                                                 libegl=egl_library(), **options)
+        ctx = moderngl.create_standalone_context(
+            backend="egl", require=require, libgl=_LIBGL, libegl=egl_library(), **options
+        )
     except Exception as exc:  # glcontext raises plain Exceptions with the EGL error
         message = _one_line(exc)
         # eglCreateContext failing: a display and driver exist, but not GL 3.3 core
@@ -163,7 +165,7 @@ def _create_platform(backend: str, name: str, require: int):
     saved = os.environ.get("GALLIUM_DRIVER")
     try:
         if name in SOFTWARE_DRIVERS:
-            _set_env("GALLIUM_DRIVER", name)   # Mesa reads it when the X display's screen is made
+            _set_env("GALLIUM_DRIVER", name)  # Mesa reads it when the X display's screen is made
         ctx = moderngl.create_standalone_context(require=require)
     except Exception as exc:  # glcontext: plain Exceptions; moderngl: ValueError below `require`
         message = _one_line(exc)
@@ -197,8 +199,10 @@ def driver_name(ctx) -> str:
 def describe_renderer(ctx) -> str:
     """One line naming the OpenGL in use: renderer, version and vendor, as the driver reports them."""
     info = ctx.info
-    return (f"{info.get('GL_RENDERER', '?')} | OpenGL {info.get('GL_VERSION', ctx.version_code)} "
-            f"| {info.get('GL_VENDOR', '?')}")
+    return (
+        f"{info.get('GL_RENDERER', '?')} | OpenGL {info.get('GL_VERSION', ctx.version_code)} "
+        f"| {info.get('GL_VENDOR', '?')}"
+    )
 
 
 def info_line(ctx, policy=None, backend: str | None = None) -> str:
@@ -275,8 +279,9 @@ def _egl_devices() -> list[tuple[ctypes.c_void_p, str]]:
     string_address = egl.eglGetProcAddress(b"eglQueryDeviceStringEXT")
     if not query_address or not string_address:
         return []
-    query = ctypes.CFUNCTYPE(ctypes.c_uint, ctypes.c_int, ctypes.POINTER(ctypes.c_void_p),
-                             ctypes.POINTER(ctypes.c_int))(query_address)
+    query = ctypes.CFUNCTYPE(
+        ctypes.c_uint, ctypes.c_int, ctypes.POINTER(ctypes.c_void_p), ctypes.POINTER(ctypes.c_int)
+    )(query_address)
     describe = ctypes.CFUNCTYPE(ctypes.c_char_p, ctypes.c_void_p, ctypes.c_int)(string_address)
     devices, count = (ctypes.c_void_p * 32)(), ctypes.c_int(0)
     if not query(32, devices, ctypes.byref(count)):
@@ -303,8 +308,10 @@ def _prepare_display(device: int, name: str, gallium: str | None) -> None:
     if name == running or (name == "auto" and (live or made_with == gallium)):
         return
     if live:
-        raise ContextError(f"{DRIVER_ENV}: this process's EGL display runs {running} with {len(live)} "
-                           f"live context(s); release them before switching to {name}")
+        raise ContextError(
+            f"{DRIVER_ENV}: this process's EGL display runs {running} with {len(live)} "
+            f"live context(s); release them before switching to {name}"
+        )
     devices = _egl_devices()
     egl = _egl()
     address = egl.eglGetProcAddress(b"eglGetPlatformDisplayEXT")

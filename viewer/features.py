@@ -10,8 +10,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 
 from .errors import ViewerError
-from .scene import MAX_LIGHTS, Scene
 from .io.textures import MAP_NAMES
+from .scene import MAX_LIGHTS, Scene
 
 SPECULAR_CODES = {"none": 0, "phong": 1, "blinn": 2}
 # Term views: one term of L_o drawn alone (TERM_VIEW in shaders/lighting.glsl, whose TERM_* codes
@@ -29,16 +29,16 @@ class Features:
     light_attenuation: bool = False
     attenuation_models: tuple[str, ...] = ()  # models among enabled point lights, sorted
     eye_attenuation: bool = False
-    specular: str = "blinn"        # "none" (no material shiny) | "phong" | "blinn"
-    shading: str = "fragment"      # "fragment" | "vertex" (Gouraud)
+    specular: str = "blinn"  # "none" (no material shiny) | "phong" | "blinn"
+    shading: str = "fragment"  # "fragment" | "vertex" (Gouraud)
     ambient: bool = True
     renormalize_normal: bool = True
-    maps: tuple[str, ...] = ()     # material maps some part uses: of "kd", "ks", "shininess" (textures.MAP_NAMES)
-    vertex_colors: bool = False    # some part's k_d is times its vertex colours
+    maps: tuple[str, ...] = ()  # material maps some part uses: of "kd", "ks", "shininess" (textures.MAP_NAMES)
+    vertex_colors: bool = False  # some part's k_d is times its vertex colours
     # Cheaper approximations, compiled in only when asked for (`python -m viewer bench` measures them):
-    precision: str = "float32"     # "float32" | "half": lighting inputs rounded to binary16 (mediump-like)
-    specular_power: str = "pow"    # "pow" | "schlick": c/(s - s c + c) instead of pow(c, s)
-    uber: bool = False             # every effect compiled in, uniforms switch them
+    precision: str = "float32"  # "float32" | "half": lighting inputs rounded to binary16 (mediump-like)
+    specular_power: str = "pow"  # "pow" | "schlick": c/(s - s c + c) instead of pow(c, s)
+    uber: bool = False  # every effect compiled in, uniforms switch them
     # Term view (TERM_CODES): "light" draws one light, the term_*_light-th point or directional one.
     term: str = "all"
     term_point_light: int = -1
@@ -51,16 +51,28 @@ class Features:
     def _term_defines(self) -> dict[str, str]:
         if self.term == "all":
             return {}
-        return {"TERM_VIEW": str(TERM_CODES[self.term]), "TERM_POINT_LIGHT": str(self.term_point_light),
-                "TERM_DIRECTIONAL_LIGHT": str(self.term_directional_light)}
+        return {
+            "TERM_VIEW": str(TERM_CODES[self.term]),
+            "TERM_POINT_LIGHT": str(self.term_point_light),
+            "TERM_DIRECTIONAL_LIGHT": str(self.term_directional_light),
+        }
 
     def _effect_defines(self) -> dict[str, str]:
         if self.uber:
-            return {"UBER_SHADER": "1", "NUM_POINT_LIGHTS": str(MAX_LIGHTS),
-                    "NUM_DIRECTIONAL_LIGHTS": str(MAX_LIGHTS), "SPECULAR_MODEL": "2",
-                    "LIGHT_ATTENUATION": "1", "EYE_ATTENUATION": "1", "AMBIENT": "1",
-                    "SHADING_GOURAUD": "0", "RENORMALIZE_NORMAL": "1", "PRECISION_HALF": "0",
-                    "SPECULAR_POW_SCHLICK": "0", **self._material_defines()}
+            return {
+                "UBER_SHADER": "1",
+                "NUM_POINT_LIGHTS": str(MAX_LIGHTS),
+                "NUM_DIRECTIONAL_LIGHTS": str(MAX_LIGHTS),
+                "SPECULAR_MODEL": "2",
+                "LIGHT_ATTENUATION": "1",
+                "EYE_ATTENUATION": "1",
+                "AMBIENT": "1",
+                "SHADING_GOURAUD": "0",
+                "RENORMALIZE_NORMAL": "1",
+                "PRECISION_HALF": "0",
+                "SPECULAR_POW_SCHLICK": "0",
+                **self._material_defines(),
+            }
         return {
             "UBER_SHADER": "0",
             "NUM_POINT_LIGHTS": str(self.point_lights),
@@ -78,8 +90,12 @@ class Features:
 
     def _material_defines(self) -> dict[str, str]:
         # The material's inputs follow the scene in the uber shader too: they are data, not switches.
-        return {"KD_MAP": str(int("kd" in self.maps)), "KS_MAP": str(int("ks" in self.maps)),
-                "SHININESS_MAP": str(int("shininess" in self.maps)), "VERTEX_COLOR": str(int(self.vertex_colors))}
+        return {
+            "KD_MAP": str(int("kd" in self.maps)),
+            "KS_MAP": str(int("ks" in self.maps)),
+            "SHININESS_MAP": str(int("shininess" in self.maps)),
+            "VERTEX_COLOR": str(int(self.vertex_colors)),
+        }
 
     @property
     def material_inputs(self) -> bool:
@@ -100,8 +116,14 @@ class Features:
         return replace(self, **changes)
 
 
-def derive_features(scene: Scene, specular: str | None = None, shading: str | None = None,
-                    uber: bool = False, renormalize_normal: bool = True, term: str | None = None) -> Features:
+def derive_features(
+    scene: Scene,
+    specular: str | None = None,
+    shading: str | None = None,
+    uber: bool = False,
+    renormalize_normal: bool = True,
+    term: str | None = None,
+) -> Features:
     """The feature set of ``scene`` (its render settings overridden by the arguments).
 
     ``term``: draw one term of L_o alone (see :func:`term_fields`); None or "all" the full image.

@@ -23,8 +23,8 @@ import os
 
 import numpy as np
 
-from .mesh import analysis as mesh_analysis
 from .errors import MeshError, SceneError
+from .mesh import analysis as mesh_analysis
 from .scene import MATERIAL_FIELDS, Camera, Light, Material, Part, Scene, SceneObject, load_scene
 
 # Directional lights (so the rig does not depend on the mesh's size): a key light from the
@@ -39,7 +39,7 @@ DEFAULT_LIGHT_RIG = (
 # and fill, about 0.6) and the white labels over it stay legible.
 BARE_MESH_MATERIAL = Material(ka=(0.42, 0.48, 0.58), kd=(0.42, 0.48, 0.58), ks=(0.25, 0.25, 0.25), shininess=40.0)
 FRAMING_DIRECTION = (0.35, 0.3, 1.0)  # from the mesh's centre towards the eye
-FRAMING_MARGIN = 1.15                 # the bounding sphere fills 1/1.15 of the narrower field
+FRAMING_MARGIN = 1.15  # the bounding sphere fills 1/1.15 of the narrower field
 
 
 def as_scene(x, size=None) -> Scene:
@@ -68,8 +68,12 @@ def as_mesh_object(x) -> SceneObject:
         return _trimesh_object(x)
     if isinstance(x, (tuple, list)) and 2 <= len(x) <= 4:
         return _array_object(*x)
-    raise SceneError(None, None, f"cannot show or render a {type(x).__name__}: give a Scene, a scene or mesh "
-                     "path, a trimesh.Trimesh or trimesh.Scene, or (vertices, faces[, normals, colours]) arrays")
+    raise SceneError(
+        None,
+        None,
+        f"cannot show or render a {type(x).__name__}: give a Scene, a scene or mesh "
+        "path, a trimesh.Trimesh or trimesh.Scene, or (vertices, faces[, normals, colours]) arrays",
+    )
 
 
 def with_geometry(scene: Scene) -> Scene:
@@ -95,13 +99,14 @@ def _trimesh_object(mesh) -> SceneObject:
     def rebuild(smooth: bool):
         geometry, parts = mesh_parts(file_parts, smooth, where, where)
         return geometry, [Part(m, material, name) for m, material, name in parts]
+
     geometry, parts = rebuild(True)
     return SceneObject(mesh=where, geometry=geometry, materials="file", parts=parts, rebuild=rebuild)
 
 
 def _array_object(vertices, faces, normals=None, colours=None) -> SceneObject:
-    from .mesh.meshes import build_mesh, Mesh, validate_arrays
     from .io.textures import srgb_to_linear
+    from .mesh.meshes import Mesh, build_mesh, validate_arrays
 
     where = "<arrays>"
     try:
@@ -138,8 +143,8 @@ def _array_object(vertices, faces, normals=None, colours=None) -> SceneObject:
     def rebuild(smooth: bool):  # smooth: the normals given (or computed); flat: the faces'
         built = given if smooth else build_mesh(positions, indices, False, where, None, colors)
         return built, [Part(built, material, "")]
-    return SceneObject(mesh=where, geometry=mesh, materials="file", parts=[Part(mesh, material, "")],
-                       rebuild=rebuild)
+
+    return SceneObject(mesh=where, geometry=mesh, materials="file", parts=[Part(mesh, material, "")], rebuild=rebuild)
 
 
 def mesh_scene(obj: SceneObject, size=None) -> Scene:
@@ -170,8 +175,14 @@ def framing_camera(geometry, aspect: float, fov_y: float = 40.0) -> Camera:
     distance = FRAMING_MARGIN * radius / math.sin(min(half_y, half_x))
     w = np.asarray(FRAMING_DIRECTION) / np.linalg.norm(FRAMING_DIRECTION)
     eye = centre + distance * w
-    return Camera(eye=tuple(float(v) for v in eye), target=tuple(float(v) for v in centre), up=(0.0, 1.0, 0.0),
-                  fov_y=fov_y, near=(distance - radius) * 0.5, far=(distance + radius) * 2.0)
+    return Camera(
+        eye=tuple(float(v) for v in eye),
+        target=tuple(float(v) for v in centre),
+        up=(0.0, 1.0, 0.0),
+        fov_y=fov_y,
+        near=(distance - radius) * 0.5,
+        far=(distance + radius) * 2.0,
+    )
 
 
 # Vertices measured per step by _reach: its float64 temporaries stay this many rows.
@@ -182,6 +193,6 @@ def _reach(positions: np.ndarray, centre: np.ndarray) -> float:
     """max_v |p_v - c| in float64, in steps of REACH_STEP_ROWS vertices (no (V, 3) temporary)."""
     farthest = 0.0
     for start in range(0, len(positions), REACH_STEP_ROWS):
-        offsets = positions[start:start + REACH_STEP_ROWS] - centre
+        offsets = positions[start : start + REACH_STEP_ROWS] - centre
         farthest = max(farthest, float((offsets * offsets).sum(axis=1).max()))
     return math.sqrt(farthest)

@@ -23,7 +23,7 @@ ORBIT_PER_PIXEL = 0.01
 ZOOM_PER_WHEEL_UNIT = 1.001
 # The eye stays this far (radians) from the up axis, so the view never flips over the pole.
 POLE_MARGIN = 0.05
-SHININESS_MAX_EXPONENT = 4       # the shininess slider runs from 10^0 to 10^4
+SHININESS_MAX_EXPONENT = 4  # the shininess slider runs from 10^0 to 10^4
 
 
 def scene_of(x, size=None) -> Scene:
@@ -48,7 +48,7 @@ def zoom(camera: Camera, wheel: float) -> Camera:
     """Wheel by ``wheel`` units: the eye moves along the view ray, the target stays."""
     from dataclasses import replace
 
-    factor = ZOOM_PER_WHEEL_UNIT ** wheel
+    factor = ZOOM_PER_WHEEL_UNIT**wheel
     offset = np.subtract(camera.eye, camera.target) * factor
     return replace(camera, eye=tuple(float(v) for v in np.add(camera.target, offset)))
 
@@ -67,19 +67,26 @@ class Viewer:
         self._drag = None
         self.canvas = _canvas_class()(self)
         self.canvas.css_width, self.canvas.css_height = f"{self.size[0]}px", f"{self.size[1]}px"
-        material = self.scene.drawables()[0][2]   # as drawn: the file's own material, for a mesh with one
-        self.shininess = widgets.FloatLogSlider(value=material.shininess, base=10, min=0,
-                                                max=SHININESS_MAX_EXPONENT, step=0.01, description="shininess")
+        material = self.scene.drawables()[0][2]  # as drawn: the file's own material, for a mesh with one
+        self.shininess = widgets.FloatLogSlider(
+            value=material.shininess, base=10, min=0, max=SHININESS_MAX_EXPONENT, step=0.01, description="shininess"
+        )
         self.ks = widgets.FloatSlider(value=float(max(material.ks)), min=0.0, max=1.0, step=0.01, description="k_s")
-        self.specular = widgets.ToggleButtons(options=["phong", "blinn"], value=self.scene.render.specular,
-                                              description="specular")
-        self.intensities = [widgets.FloatSlider(value=light.intensity, min=0.0, max=4.0, step=0.05,
-                                                description=f"light {i + 1}")
-                            for i, light in enumerate(self.scene.lights)]
+        self.specular = widgets.ToggleButtons(
+            options=["phong", "blinn"], value=self.scene.render.specular, description="specular"
+        )
+        self.intensities = [
+            widgets.FloatSlider(value=light.intensity, min=0.0, max=4.0, step=0.05, description=f"light {i + 1}")
+            for i, light in enumerate(self.scene.lights)
+        ]
         for control in [self.shininess, self.ks, self.specular, *self.intensities]:
             control.observe(self._changed, names="value")
-        self.widget = widgets.VBox([self.canvas, widgets.HBox([widgets.VBox([self.shininess, self.ks, self.specular]),
-                                                               widgets.VBox(self.intensities)])])
+        self.widget = widgets.VBox(
+            [
+                self.canvas,
+                widgets.HBox([widgets.VBox([self.shininess, self.ks, self.specular]), widgets.VBox(self.intensities)]),
+            ]
+        )
 
     def _repr_mimebundle_(self, **kwargs):
         return self.widget._repr_mimebundle_(**kwargs)
@@ -97,7 +104,7 @@ class Viewer:
 
     def image(self) -> np.ndarray:
         """The current frame: (H, W, 4) float32 linear L_e and coverage, as viewer.render gives it."""
-        with self._renderer.ctx:   # its own EGL context, current only while it draws
+        with self._renderer.ctx:  # its own EGL context, current only while it draws
             return self._renderer.render(self.scene, size=self.size)
 
     def frame(self) -> np.ndarray:
@@ -108,7 +115,7 @@ class Viewer:
 
     def handle_event(self, event: dict) -> None:
         """jupyter-rfb events: resize, drag to orbit, wheel to zoom."""
-        kind = event.get("type", event.get("event_type"))   # jupyter-rfb's new and old event names
+        kind = event.get("type", event.get("event_type"))  # jupyter-rfb's new and old event names
         if kind == "resize":
             self.size = (max(1, int(event["width"])), max(1, int(event["height"])))
         elif kind == "pointer_down":
@@ -129,7 +136,7 @@ class Viewer:
 
     def close(self) -> None:
         self.widget.close()
-        self._renderer.ctx.__enter__()   # current for the release, which ends it
+        self._renderer.ctx.__enter__()  # current for the release, which ends it
         self._renderer.release()
 
 

@@ -41,8 +41,9 @@ def eject_shaders(target: str) -> list[str]:
         raise ViewerError(f"shaders --eject {target}: not a directory")
     existing = [n for n in names if os.path.exists(os.path.join(target, n))]
     if existing:
-        raise ViewerError(f"shaders --eject {target}: {existing[0]} is already there "
-                          f"(nothing copied; eject into a new folder)")
+        raise ViewerError(
+            f"shaders --eject {target}: {existing[0]} is already there (nothing copied; eject into a new folder)"
+        )
     try:
         os.makedirs(target, exist_ok=True)
         for name in names:

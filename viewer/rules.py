@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import SceneError
 
-MAX_SHININESS = 1e7            # beyond it max(c, 0)^shininess is 0 for every c < 1 in float32 anyway
+MAX_SHININESS = 1e7  # beyond it max(c, 0)^shininess is 0 for every c < 1 in float32 anyway
 
 
 class RuleError(ValueError):
@@ -24,8 +24,15 @@ class RuleError(ValueError):
 
 
 def typename(value) -> str:
-    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
-            list: "an array", tuple: "an array", dict: "a table"}.get(type(value), type(value).__name__)
+    return {
+        bool: "a boolean",
+        int: "an integer",
+        float: "a number",
+        str: "a string",
+        list: "an array",
+        tuple: "an array",
+        dict: "a table",
+    }.get(type(value), type(value).__name__)
 
 
 def describe(value) -> str:
@@ -139,8 +146,11 @@ def scale(value) -> tuple[float, float, float]:
 
 def image_size(value, largest: int) -> tuple[int, int]:
     """[width, height] in whole pixels, each 1 to ``largest``."""
-    if (not isinstance(value, (list, tuple)) or len(value) != 2
-            or any(isinstance(s, bool) or not isinstance(s, int) for s in value)):
+    if (
+        not isinstance(value, (list, tuple))
+        or len(value) != 2
+        or any(isinstance(s, bool) or not isinstance(s, int) for s in value)
+    ):
         raise RuleError(f"must be [width, height] in whole pixels, got {describe(value)}")
     if not all(1 <= s <= largest for s in value):
         raise RuleError(f"each side must be between 1 and {largest}, got {list(value)}")
@@ -179,25 +189,30 @@ def plain(value):
 
 def instance_of(cls, what: str):
     """A rule: the value must be a ``cls`` (``what`` names it in the message)."""
+
     def rule(value):
         if not isinstance(value, cls):
             raise RuleError(f"must be {what}, got {typename(value)}")
         return value
+
     return rule
 
 
 def list_of(cls, what: str, most: int | None = None):
     """A rule: a list (or tuple) of ``cls``, at most ``most`` long; stored as a list."""
+
     def rule(value):
         if not isinstance(value, (list, tuple)):
             raise RuleError(f"must be a list of {what}, got {typename(value)}")
         for i, item in enumerate(value):
             if not isinstance(item, cls):
-                raise RuleError(f"element {i} must be {what[:-1] if what.endswith('s') else what}, "
-                                      f"got {typename(item)}")
+                raise RuleError(
+                    f"element {i} must be {what[:-1] if what.endswith('s') else what}, got {typename(item)}"
+                )
         if most is not None and len(value) > most:
             raise RuleError(f"at most {most} {what} are supported, got {len(value)}")
         return value if isinstance(value, list) else list(value)  # a list given is kept (not copied)
+
     return rule
 
 
@@ -211,7 +226,7 @@ class Checked:
 
     FIELD_RULES: ClassVar[dict] = {}
     FIELD_PREFIX: ClassVar[str] = ""
-    CROSS_FIELDS: ClassVar[frozenset] = frozenset()   # the fields check_together reads
+    CROSS_FIELDS: ClassVar[frozenset] = frozenset()  # the fields check_together reads
 
     def check_together(self) -> None:
         """Rules between fields: raise :meth:`refuse` naming the field at fault."""
@@ -253,10 +268,10 @@ def field_error(exc: SceneError, cls) -> tuple[str, str]:
     """(the field's name within its table, message) of a refusal by ``cls``'s rules."""
     field = exc.field or ""
     prefix = cls.FIELD_PREFIX
-    return (field[len(prefix):] if prefix and field.startswith(prefix) else field), exc.message
+    return (field[len(prefix) :] if prefix and field.startswith(prefix) else field), exc.message
 
 
-MAX_UNIFORM_COMPONENTS = 16   # a mat4: the longest list a [uniforms] value may be
+MAX_UNIFORM_COMPONENTS = 16  # a mat4: the longest list a [uniforms] value may be
 
 
 def uniform_name(name) -> str:
@@ -275,8 +290,10 @@ def uniform_value(value):
     if isinstance(value, (list, tuple)) and 2 <= len(value) <= MAX_UNIFORM_COMPONENTS:
         if all(_is_number(x) and math.isfinite(x) for x in value) or all(isinstance(x, bool) for x in value):
             return list(value)
-    raise RuleError("must be a finite number, true/false, or a list of 2 to "
-                    f"{MAX_UNIFORM_COMPONENTS} numbers (a vector), got {describe(value)}")
+    raise RuleError(
+        "must be a finite number, true/false, or a list of 2 to "
+        f"{MAX_UNIFORM_COMPONENTS} numbers (a vector), got {describe(value)}"
+    )
 
 
 def uniforms_table(value) -> dict:

@@ -16,12 +16,12 @@ from functools import partial
 import numpy as np
 
 from . import rules, transforms
-from .rules import Checked, instance_of, list_of
 from .errors import MeshError, SceneError
+from .io.textures import WARNING_CONTEXT
 from .mesh.meshes import Mesh, load_mesh, resolve_mesh_path
+from .rules import Checked, instance_of, list_of
 from .surface import Material, Part, part_keys
 from .table_reader import TableReader
-from .io.textures import WARNING_CONTEXT
 
 SPECULAR_MODELS = ("phong", "blinn")
 SHADING_MODES = ("fragment", "vertex")
@@ -44,11 +44,13 @@ RGB = tuple[float, float, float]
 @dataclass
 class RenderSettings(Checked):
     FIELD_PREFIX = "render."
-    FIELD_RULES = {"size": partial(rules.image_size, largest=MAX_IMAGE_SIZE),
-                   "specular": partial(rules.choice, options=SPECULAR_MODELS),
-                   "shading": partial(rules.choice, options=SHADING_MODES),
-                   "background": rules.color,
-                   "samples": partial(rules.integer, allowed=MSAA_SAMPLES)}
+    FIELD_RULES = {
+        "size": partial(rules.image_size, largest=MAX_IMAGE_SIZE),
+        "specular": partial(rules.choice, options=SPECULAR_MODELS),
+        "shading": partial(rules.choice, options=SHADING_MODES),
+        "background": rules.color,
+        "samples": partial(rules.integer, allowed=MSAA_SAMPLES),
+    }
 
     size: tuple[int, int] = (640, 480)
     specular: str = "blinn"
@@ -60,9 +62,14 @@ class RenderSettings(Checked):
 @dataclass
 class Camera(Checked):
     FIELD_PREFIX = "camera."
-    FIELD_RULES = {"eye": rules.vector, "target": rules.vector, "up": partial(rules.vector, nonzero=True),
-                   "fov_y": partial(rules.number, exclusive_min=0.0, maximum=179.0),
-                   "near": partial(rules.number, exclusive_min=0.0), "far": partial(rules.number, exclusive_min=0.0)}
+    FIELD_RULES = {
+        "eye": rules.vector,
+        "target": rules.vector,
+        "up": partial(rules.vector, nonzero=True),
+        "fov_y": partial(rules.number, exclusive_min=0.0, maximum=179.0),
+        "near": partial(rules.number, exclusive_min=0.0),
+        "far": partial(rules.number, exclusive_min=0.0),
+    }
     CROSS_FIELDS = frozenset(("eye", "target", "up", "near", "far"))
 
     eye: tuple[float, float, float] = (0.0, 0.0, 4.0)
@@ -114,8 +121,10 @@ def camera_orientation_problem(eye, target, up) -> tuple[str, str] | None:
 class Attenuation(Checked):
     """F_att(d): none = 1; physical = 1/d^2; plausible = 1/(F0 + F1 d + F2 d^2)."""
 
-    FIELD_RULES = {"model": partial(rules.choice, options=ATTENUATION_MODELS),
-                   "coefficients": partial(rules.vector, minimum=0.0)}
+    FIELD_RULES = {
+        "model": partial(rules.choice, options=ATTENUATION_MODELS),
+        "coefficients": partial(rules.vector, minimum=0.0),
+    }
     CROSS_FIELDS = frozenset(("model", "coefficients"))
 
     def check_together(self) -> None:
@@ -153,7 +162,7 @@ def _light_attenuation(value) -> Attenuation:
     return instance_of(Attenuation, "a model name or an Attenuation")(value)
 
 
-POINT_COEFFICIENTS = (1.0, 0.09, 0.032)   # a point light's F0, F1, F2 where a file gives none
+POINT_COEFFICIENTS = (1.0, 0.09, 0.032)  # a point light's F0, F1, F2 where a file gives none
 EYE_COEFFICIENTS = (1.0, 0.0, 0.01)
 
 
@@ -162,9 +171,15 @@ class Light(Checked):
     """A point or directional light. ``Light("point", position=[3, 2, 3], attenuation="physical")``
     is checked as a scene file's [[lights]] table is."""
 
-    FIELD_RULES = {"type": partial(rules.choice, options=LIGHT_TYPES), "position": rules.vector,
-                   "direction": rules.direction, "color": rules.color, "intensity": rules.intensity,
-                   "attenuation": _light_attenuation, "enabled": rules.boolean}
+    FIELD_RULES = {
+        "type": partial(rules.choice, options=LIGHT_TYPES),
+        "position": rules.vector,
+        "direction": rules.direction,
+        "color": rules.color,
+        "intensity": rules.intensity,
+        "attenuation": _light_attenuation,
+        "enabled": rules.boolean,
+    }
 
     type: str = "point"
     position: tuple[float, float, float] = (3.0, 3.0, 3.0)
@@ -214,9 +229,16 @@ class SceneObject(Checked):
     ``geometry``). ``materials="file"`` draws the mesh file's own materials (``parts``).
     Checked as a scene file's [[objects]] table is: ``scale=2.0`` is (2.0, 2.0, 2.0)."""
 
-    FIELD_RULES = {"mesh": rules.text, "translate": rules.vector, "rotate": rules.vector, "scale": rules.scale,
-                   "smooth": rules.boolean, "material": _material,
-                   "materials": partial(rules.choice, options=MATERIAL_SOURCES), "material_overrides": _overrides}
+    FIELD_RULES = {
+        "mesh": rules.text,
+        "translate": rules.vector,
+        "rotate": rules.vector,
+        "scale": rules.scale,
+        "smooth": rules.boolean,
+        "material": _material,
+        "materials": partial(rules.choice, options=MATERIAL_SOURCES),
+        "material_overrides": _overrides,
+    }
 
     mesh: str
     translate: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -225,7 +247,7 @@ class SceneObject(Checked):
     smooth: bool = True
     material: Material = field(default_factory=Material)
     geometry: Mesh | None = field(default=None, compare=False)  # resolved by load_scene
-    materials: str = "scene"      # "scene": ``material`` alone; "file": the parts' own (MATERIAL_SOURCES)
+    materials: str = "scene"  # "scene": ``material`` alone; "file": the parts' own (MATERIAL_SOURCES)
     material_overrides: tuple[str, ...] | None = None  # with "file": the fields [objects.material] gave
     # with "file": [objects.parts.KEY] tables, part_keys(parts) -> {field: value}, over the object's overrides
     part_materials: dict[str, dict] = field(default_factory=dict)
@@ -255,8 +277,11 @@ class SceneObject(Checked):
         if self.materials == "file":
             given = set(self.material_overrides or ()) | {name}
             self.material_overrides = tuple(f for f in MATERIAL_FIELDS if f in given)
-            self.part_materials = {key: {f: v for f, v in own.items() if f != name}
-                                   for key, own in self.part_materials.items() if set(own) - {name}}
+            self.part_materials = {
+                key: {f: v for f, v in own.items() if f != name}
+                for key, own in self.part_materials.items()
+                if set(own) - {name}
+            }
 
     def part_material(self, index: int) -> Material:
         """Part ``index``'s material as drawn: the file's, then the fields [objects.material] gives,
@@ -270,8 +295,11 @@ class SceneObject(Checked):
         is spelled) the same way with the same material."""
         if not isinstance(other, SceneObject):
             return NotImplemented
-        return ((self.mesh_file or self.mesh, self._drawn_material(), *_compared(self, ("mesh", "material")))
-                == (other.mesh_file or other.mesh, other._drawn_material(), *_compared(other, ("mesh", "material"))))
+        return (self.mesh_file or self.mesh, self._drawn_material(), *_compared(self, ("mesh", "material"))) == (
+            other.mesh_file or other.mesh,
+            other._drawn_material(),
+            *_compared(other, ("mesh", "material")),
+        )
 
     def _drawn_material(self):
         """What of ``material`` is drawn: all of it, or with the file's materials only the
@@ -290,10 +318,15 @@ class Scene(Checked):
     viewer/api/build.py gives it (they need the inputs and the view's fit, which need this
     module); every part is checked by the scene file's rules."""
 
-    FIELD_RULES = {"objects": list_of(SceneObject, "SceneObjects"), "render": instance_of(RenderSettings, "a RenderSettings"),
-                   "camera": instance_of(Camera, "a viewer.Camera"), "ambient": rules.color,
-                   "eye_attenuation": instance_of(Attenuation, "an Attenuation"),
-                   "lights": list_of(Light, "lights", MAX_LIGHTS), "uniforms": rules.uniforms_table}
+    FIELD_RULES = {
+        "objects": list_of(SceneObject, "SceneObjects"),
+        "render": instance_of(RenderSettings, "a RenderSettings"),
+        "camera": instance_of(Camera, "a viewer.Camera"),
+        "ambient": rules.color,
+        "eye_attenuation": instance_of(Attenuation, "an Attenuation"),
+        "lights": list_of(Light, "lights", MAX_LIGHTS),
+        "uniforms": rules.uniforms_table,
+    }
 
     objects: list[SceneObject] = field(default_factory=list)
     render: RenderSettings = field(default_factory=RenderSettings)
@@ -337,15 +370,19 @@ class Scene(Checked):
 def _read_attenuation(r: TableReader, model_key: str, default_coefficients) -> Attenuation:
     model = r.field(Attenuation, model_key, "none", rule_name="model")
     coefficients = r.field(Attenuation, "coefficients", default_coefficients)
-    return r.make(Attenuation, model=model, coefficients=coefficients,
-                  renamed={"model": model_key})
+    return r.make(Attenuation, model=model, coefficients=coefficients, renamed={"model": model_key})
 
 
 def _read_render(r: TableReader) -> RenderSettings:
     r.check_keys({"size", "specular", "shading", "background", "samples"})
     defaults = RenderSettings()
-    return r.make(RenderSettings, **{name: r.field(RenderSettings, name, _as_written(getattr(defaults, name)))
-                                     for name in ("size", "specular", "shading", "background", "samples")})
+    return r.make(
+        RenderSettings,
+        **{
+            name: r.field(RenderSettings, name, _as_written(getattr(defaults, name)))
+            for name in ("size", "specular", "shading", "background", "samples")
+        },
+    )
 
 
 def _as_written(value):
@@ -362,20 +399,30 @@ def _read_camera(r: TableReader) -> Camera:
 def validate_camera(camera: Camera) -> Camera:
     """``camera`` checked by the rules of a scene file's [camera] (a :class:`SceneError`
     names the field, e.g. ``camera.far``); returns it as the loader would read it."""
-    table = {f.name: list(getattr(camera, f.name)) if isinstance(getattr(camera, f.name), (tuple, list, np.ndarray))
-             else getattr(camera, f.name) for f in fields(camera)}
+    table = {
+        f.name: list(getattr(camera, f.name))
+        if isinstance(getattr(camera, f.name), (tuple, list, np.ndarray))
+        else getattr(camera, f.name)
+        for f in fields(camera)
+    }
     return _read_camera(TableReader(None, table, "camera"))
 
 
 def _read_light(r: TableReader) -> Light:
     kind = r.field(Light, "type", "point")
     common = {"type", "color", "intensity", "enabled"}
-    values = {"type": kind, "color": r.field(Light, "color", 1.0), "intensity": r.field(Light, "intensity", 1.0),
-              "enabled": r.field(Light, "enabled", True)}
+    values = {
+        "type": kind,
+        "color": r.field(Light, "color", 1.0),
+        "intensity": r.field(Light, "intensity", 1.0),
+        "enabled": r.field(Light, "enabled", True),
+    }
     if kind == "point":
         r.check_keys(common | {"position", "attenuation", "coefficients"})
-        values.update(position=r.field(Light, "position", list(Light().position)),
-                      attenuation=_read_attenuation(r, "attenuation", list(POINT_COEFFICIENTS)))
+        values.update(
+            position=r.field(Light, "position", list(Light().position)),
+            attenuation=_read_attenuation(r, "attenuation", list(POINT_COEFFICIENTS)),
+        )
     else:
         r.check_keys(common | {"direction"})
         if "direction" not in r.table:
@@ -395,8 +442,9 @@ def _read_uniforms(r: TableReader) -> dict:
 def _read_material(r: TableReader) -> Material:
     r.check_keys(set(MATERIAL_FIELDS))
     defaults = Material()
-    return r.make(Material, **{name: r.field(Material, name, _as_written(getattr(defaults, name)))
-                               for name in MATERIAL_FIELDS})
+    return r.make(
+        Material, **{name: r.field(Material, name, _as_written(getattr(defaults, name))) for name in MATERIAL_FIELDS}
+    )
 
 
 def _read_object(r: TableReader, base_dir: str, file: str | None, load_meshes: bool = True) -> SceneObject:
@@ -404,10 +452,16 @@ def _read_object(r: TableReader, base_dir: str, file: str | None, load_meshes: b
     if "mesh" not in r.table:
         r.fail("mesh", "is required")
     mesh_spec = r.field(SceneObject, "mesh", None)
-    obj = r.make(SceneObject, mesh=mesh_spec, translate=r.field(SceneObject, "translate", [0.0, 0.0, 0.0]),
-                 rotate=r.field(SceneObject, "rotate", [0.0, 0.0, 0.0]), scale=r.field(SceneObject, "scale", 1.0),
-                 smooth=r.field(SceneObject, "smooth", True), material=_read_material(r.sub("material")),
-                 materials=r.field(SceneObject, "materials", "scene"))
+    obj = r.make(
+        SceneObject,
+        mesh=mesh_spec,
+        translate=r.field(SceneObject, "translate", [0.0, 0.0, 0.0]),
+        rotate=r.field(SceneObject, "rotate", [0.0, 0.0, 0.0]),
+        scale=r.field(SceneObject, "scale", 1.0),
+        smooth=r.field(SceneObject, "smooth", True),
+        material=_read_material(r.sub("material")),
+        materials=r.field(SceneObject, "materials", "scene"),
+    )
     if obj.materials == "file":
         given = r.table.get("material", {})
         obj.material_overrides = tuple(name for name in MATERIAL_FIELDS if name in given) or None
@@ -511,12 +565,22 @@ def scene_from_dict(data: dict, base_dir: str = ".", file: str | None = None, lo
         top.fail("objects", "is required: at least one [[objects]] table")
     if not isinstance(objects_data, list) or not objects_data:
         top.fail("objects", "must be a non-empty array of tables ([[objects]])")
-    objects = [_read_object(TableReader(file, t, f"objects[{i}]"), base_dir, file, load_meshes)
-               for i, t in enumerate(objects_data)]
+    objects = [
+        _read_object(TableReader(file, t, f"objects[{i}]"), base_dir, file, load_meshes)
+        for i, t in enumerate(objects_data)
+    ]
     uniforms = _read_uniforms(top.sub("uniforms"))
-    return Scene(objects=objects, render=render, camera=camera, ambient=ambient,
-                 eye_attenuation=eye_attenuation, lights=lights, uniforms=uniforms, path=file,
-                 implicit_light=lights_data is None)
+    return Scene(
+        objects=objects,
+        render=render,
+        camera=camera,
+        ambient=ambient,
+        eye_attenuation=eye_attenuation,
+        lights=lights,
+        uniforms=uniforms,
+        path=file,
+        implicit_light=lights_data is None,
+    )
 
 
 def load_scene(path, load_meshes: bool = True) -> Scene:

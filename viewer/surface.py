@@ -8,9 +8,9 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from . import rules
-from .rules import Checked
 from .io.textures import MAP_NAMES, Texture
 from .mesh.meshes import Mesh
+from .rules import Checked
 
 RGB = tuple[float, float, float]
 
@@ -22,8 +22,13 @@ class Material(Checked):
     Checked by the rules of a scene file's [objects.material] (viewer/rules.py): a colour is
     a number or [r, g, b], ``Material(kd=0.5)`` is kd (0.5, 0.5, 0.5)."""
 
-    FIELD_RULES = {"ka": rules.color, "kd": rules.color, "ks": rules.color, "shininess": rules.shininess,
-                   "vertex_colors": rules.boolean}
+    FIELD_RULES = {
+        "ka": rules.color,
+        "kd": rules.color,
+        "ks": rules.color,
+        "shininess": rules.shininess,
+        "vertex_colors": rules.boolean,
+    }
 
     ka: RGB = (1.0, 1.0, 1.0)
     kd: RGB = (0.8, 0.8, 0.8)
@@ -63,5 +68,6 @@ def part_keys(parts) -> list[str]:
     """How [objects.parts.KEY] names each part: its material's name in the file where that is
     given, unique and not a number; else its 1-based position among the parts."""
     names = [p.name for p in parts]
-    return [name if name and names.count(name) == 1 and not name.isdigit() else str(k + 1)
-            for k, name in enumerate(names)]
+    return [
+        name if name and names.count(name) == 1 and not name.isdigit() else str(k + 1) for k, name in enumerate(names)
+    ]

@@ -33,8 +33,10 @@ EXPOSURE_STOPS_LIMIT = 64.0
 def check_exposure(stops: float) -> float:
     """``stops`` as a float, or ViewerError naming --exposure (one line)."""
     if not (isinstance(stops, (int, float)) and math.isfinite(stops) and abs(stops) <= EXPOSURE_STOPS_LIMIT):
-        raise ViewerError(f"--exposure {stops}: must be a number of stops between "
-                          f"-{EXPOSURE_STOPS_LIMIT:g} and {EXPOSURE_STOPS_LIMIT:g}")
+        raise ViewerError(
+            f"--exposure {stops}: must be a number of stops between "
+            f"-{EXPOSURE_STOPS_LIMIT:g} and {EXPOSURE_STOPS_LIMIT:g}"
+        )
     return float(stops)
 
 
@@ -42,7 +44,7 @@ def tone_map(radiance, exposure_stops: float = 0.0, operator: int | str = TONEMA
     """T(max(L 2^exposure_stops, 0)) per channel, in [0, 1] (float64)."""
     operator = TONEMAP_CODES[operator] if isinstance(operator, str) else operator
     x = np.nan_to_num(np.asarray(radiance, dtype=np.float64), nan=0.0, posinf=np.inf, neginf=0.0)
-    x = np.clip(x * 2.0 ** exposure_stops, 0.0, TONEMAP_RADIANCE_MAX)
+    x = np.clip(x * 2.0**exposure_stops, 0.0, TONEMAP_RADIANCE_MAX)
     if operator == TONEMAP_REINHARD:
         return x / (1.0 + x)
     if operator == TONEMAP_ACES:
@@ -104,8 +106,8 @@ class DisplayLevels:
         self.inside = np.full(buckets, _NEVER, dtype=np.uint32)
         self.inside[start[~at_start]] = thresholds[~at_start] - 1
         infinite = _POSITIVE_INF_BITS >> _BUCKET_SHIFT
-        self.base[infinite + 1:] = 0
-        self.inside[infinite + 1:] = _NEVER
+        self.base[infinite + 1 :] = 0
+        self.inside[infinite + 1 :] = _NEVER
         self.inside[infinite] = _POSITIVE_INF_BITS
         # Exact only with at most one threshold inside any bucket (checked by display_levels).
         self.exact = not np.any(np.diff(start[~at_start]) == 0)  # thresholds are sorted
@@ -123,7 +125,7 @@ def display_levels(exposure_stops: float, tonemap: str) -> DisplayLevels | None:
     """The :class:`DisplayLevels` of one exposure and operator, or None where two levels share a
     bucket (then :func:`display_pixels` evaluates every value)."""
     levels = np.arange(1, 256)
-    low = np.zeros(255, dtype=np.int64)                      # code(low) < k is not yet known
+    low = np.zeros(255, dtype=np.int64)  # code(low) < k is not yet known
     high = np.full(255, _POSITIVE_INF_BITS, dtype=np.int64)  # code(+inf) = 255 >= k
     while np.any(low < high):
         middle = (low + high) // 2

@@ -11,9 +11,19 @@ from ..errors import ViewerError
 from ..scene import MAX_IMAGE_SIZE, SHADING_MODES, SPECULAR_MODELS
 
 
-def render(x, size=None, *, specular: str | None = None, shading: str | None = None, term: str | None = None,
-           exposure: float | None = None, tonemap: str | None = None, reference: bool = False,
-           driver: str | None = None, shader_dir: str | None = None) -> np.ndarray:
+def render(
+    x,
+    size=None,
+    *,
+    specular: str | None = None,
+    shading: str | None = None,
+    term: str | None = None,
+    exposure: float | None = None,
+    tonemap: str | None = None,
+    reference: bool = False,
+    driver: str | None = None,
+    shader_dir: str | None = None,
+) -> np.ndarray:
     """Render ``x`` (a Scene, a scene or mesh path, a trimesh object, (V, F[, N, C]) arrays) once.
 
     Returns the contract's float32 (H, W, 4) frame: linear L_e, alpha = coverage, row 0 on

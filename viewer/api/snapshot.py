@@ -79,7 +79,7 @@ class Comparison:
     coverage_mismatch: int
     pixels: int
     tolerance: float
-    error: np.ndarray            # (H, W) e, 1 where the coverage differs
+    error: np.ndarray  # (H, W) e, 1 where the coverage differs
     failures: list
 
     @property
@@ -87,13 +87,16 @@ class Comparison:
         return not self.failures
 
     def summary(self) -> str:
-        return (f"max {self.max:.3g}, p99 {self.p99:.3g}, RMS {self.rms:.3g}, {self.over} pixels over "
-                f"{self.tolerance:.3g}, coverage mismatch {self.coverage_mismatch} pixels "
-                f"({self.coverage_mismatch / self.pixels:.2%})")
+        return (
+            f"max {self.max:.3g}, p99 {self.p99:.3g}, RMS {self.rms:.3g}, {self.over} pixels over "
+            f"{self.tolerance:.3g}, coverage mismatch {self.coverage_mismatch} pixels "
+            f"({self.coverage_mismatch / self.pixels:.2%})"
+        )
 
 
-def compare(actual: np.ndarray, expected: np.ndarray, limits: Limits, tolerance: float,
-            exclude: np.ndarray | None = None) -> Comparison:
+def compare(
+    actual: np.ndarray, expected: np.ndarray, limits: Limits, tolerance: float, exclude: np.ndarray | None = None
+) -> Comparison:
     """``actual`` against ``expected`` (both (H, W, 4) linear with coverage) by ``limits``;
     ``exclude``: pixels not compared (the reference's silhouettes)."""
     from ..reference.compare import pixel_error
@@ -101,9 +104,17 @@ def compare(actual: np.ndarray, expected: np.ndarray, limits: Limits, tolerance:
 
     if actual.shape != expected.shape:
         error = np.ones(actual.shape[:2] if actual.ndim == 3 else (1, 1))
-        return Comparison(1.0, 1.0, 1.0, error.size, 0, error.size, tolerance, error,
-                          [f"size {actual.shape[1]}x{actual.shape[0]} is not the expected "
-                           f"{expected.shape[1]}x{expected.shape[0]}"])
+        return Comparison(
+            1.0,
+            1.0,
+            1.0,
+            error.size,
+            0,
+            error.size,
+            tolerance,
+            error,
+            [f"size {actual.shape[1]}x{actual.shape[0]} is not the expected {expected.shape[1]}x{expected.shape[0]}"],
+        )
     tolerance = limits.tolerance if limits.tolerance is not None else tolerance
     covered_actual, covered_expected = actual[..., 3] > 0.5, expected[..., 3] > 0.5
     mismatch = covered_actual != covered_expected
@@ -136,8 +147,9 @@ def compare(actual: np.ndarray, expected: np.ndarray, limits: Limits, tolerance:
         failures.append(f"coverage mismatch > {coverage_budget:.2%}")
     if exclude is not None and (mismatch & ~exclude).any():
         failures.append(f"{int((mismatch & ~exclude).sum())} coverage mismatches off silhouettes")
-    return Comparison(worst, p99, rms, over, int(mismatch.sum()), pixels, tolerance,
-                      np.where(mismatch, 1.0, error), failures)
+    return Comparison(
+        worst, p99, rms, over, int(mismatch.sum()), pixels, tolerance, np.where(mismatch, 1.0, error), failures
+    )
 
 
 # --- pytest -------------------------------------------------------------------------------
@@ -145,11 +157,18 @@ def compare(actual: np.ndarray, expected: np.ndarray, limits: Limits, tolerance:
 
 def pytest_addoption(parser):
     group = parser.getgroup("viewer", "viewer_snapshot screenshot tests (phong-viewer)")
-    group.addoption("--viewer-update", action="store_true", default=False,
-                    help="write or refresh the viewer_snapshot baselines (beside the tests, in __snapshots__/)")
-    group.addoption("--viewer-results", default=DEFAULT_RESULTS, metavar="DIR",
-                    help=f"where failing snapshots write expected/actual/error PNGs and index.html "
-                         f"(default {DEFAULT_RESULTS})")
+    group.addoption(
+        "--viewer-update",
+        action="store_true",
+        default=False,
+        help="write or refresh the viewer_snapshot baselines (beside the tests, in __snapshots__/)",
+    )
+    group.addoption(
+        "--viewer-results",
+        default=DEFAULT_RESULTS,
+        metavar="DIR",
+        help=f"where failing snapshots write expected/actual/error PNGs and index.html (default {DEFAULT_RESULTS})",
+    )
 
 
 class _Session:
@@ -199,8 +218,10 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):
         for path in session.written:
             terminalreporter.write_line(f"  {path}")
     if session.failures:
-        terminalreporter.write_line(f"viewer_snapshot: {len(session.failures)} failing snapshot(s): "
-                                    f"{os.path.join(session.results_dir(), 'index.html')}")
+        terminalreporter.write_line(
+            f"viewer_snapshot: {len(session.failures)} failing snapshot(s): "
+            f"{os.path.join(session.results_dir(), 'index.html')}"
+        )
 
 
 def _safe(name: str) -> str:
@@ -217,10 +238,18 @@ def viewer_snapshot(request):
     session = request.config.stash[_SESSION]
     calls = [0]
 
-    def snapshot(x, size=None, against: str = "baseline", limits: Limits | None = None, specular=None,
-                 shading=None, term=None, **limit_fields):
-        from .one_shot import prepare
+    def snapshot(
+        x,
+        size=None,
+        against: str = "baseline",
+        limits: Limits | None = None,
+        specular=None,
+        shading=None,
+        term=None,
+        **limit_fields,
+    ):
         from ..reference.tolerance import frame_tolerance
+        from .one_shot import prepare
 
         if against not in ("baseline", "reference"):
             raise ValueError(f"against: must be 'baseline' or 'reference', got {against!r}")
@@ -244,15 +273,19 @@ def viewer_snapshot(request):
                 session.written.append(path)
                 return actual
             if not os.path.exists(path):
-                pytest.fail(f"viewer_snapshot: no baseline {path}: run pytest --viewer-update to write it",
-                            pytrace=False)
+                pytest.fail(
+                    f"viewer_snapshot: no baseline {path}: run pytest --viewer-update to write it", pytrace=False
+                )
             expected = read_baseline(path)
             result = compare(actual, expected, limits, tolerance * BASELINE_TOLERANCE_FACTOR)
             what = f"baseline {os.path.relpath(path)}"
         if not result.passed:
             page = _report(session, request.node.nodeid, label, actual, expected, result, what)
-            pytest.fail(f"viewer_snapshot {label} vs {what}: {result.summary()}; fails {', '.join(result.failures)}; "
-                        f"see {page}", pytrace=False)
+            pytest.fail(
+                f"viewer_snapshot {label} vs {what}: {result.summary()}; fails {', '.join(result.failures)}; "
+                f"see {page}",
+                pytrace=False,
+            )
         return actual
 
     return snapshot
@@ -270,8 +303,13 @@ def write_baseline(path: str, image: np.ndarray) -> None:
     image = np.ascontiguousarray(image, dtype="<f4")
     planes = np.ascontiguousarray(image.view(np.uint8).reshape(-1, 4).T)
     os.makedirs(os.path.dirname(path), exist_ok=True)
-    atomic_write(path, lambda fh: np.savez_compressed(fh, format=np.array(BASELINE_FORMAT), shape=np.array(image.shape),
-                                                      planes=planes), "a baseline")
+    atomic_write(
+        path,
+        lambda fh: np.savez_compressed(
+            fh, format=np.array(BASELINE_FORMAT), shape=np.array(image.shape), planes=planes
+        ),
+        "a baseline",
+    )
 
 
 def read_baseline(path: str) -> np.ndarray:
@@ -298,20 +336,33 @@ def _report(session: _Session, nodeid: str, label: str, actual, expected, result
     data = encode_png(np.ascontiguousarray(heat))
     with open(os.path.join(folder, "error.png"), "wb") as fh:
         fh.write(data)
-    session.failures.append({"nodeid": nodeid, "label": label, "what": what, "summary": result.summary(),
-                             "failures": ", ".join(result.failures)})
+    session.failures.append(
+        {
+            "nodeid": nodeid,
+            "label": label,
+            "what": what,
+            "summary": result.summary(),
+            "failures": ", ".join(result.failures),
+        }
+    )
     rows = "\n".join(
         f"<section><h2>{html.escape(f['nodeid'])} ({html.escape(f['label'])})</h2>"
         f"<p>vs {html.escape(f['what'])}: {html.escape(f['summary'])}; fails {html.escape(f['failures'])}</p>"
-        + "".join(f"<figure><img src='{html.escape(f['label'])}/{name}.png'><figcaption>{name}</figcaption></figure>"
-                  for name in ("expected", "actual", "error"))
-        + "</section>" for f in session.failures)
+        + "".join(
+            f"<figure><img src='{html.escape(f['label'])}/{name}.png'><figcaption>{name}</figcaption></figure>"
+            for name in ("expected", "actual", "error")
+        )
+        + "</section>"
+        for f in session.failures
+    )
     page = os.path.join(directory, "index.html")
     with open(page, "w", encoding="utf-8") as fh:
-        fh.write("<!doctype html><meta charset='utf-8'><title>viewer_snapshot failures</title>"
-                 "<style>body{font-family:sans-serif;background:#222;color:#eee}figure{display:inline-block;"
-                 "margin:4px}img{image-rendering:pixelated;min-width:240px}</style>"
-                 f"<h1>{len(session.failures)} failing snapshot(s)</h1>"
-                 "<p>error: e = max over RGB of |L - L_expected| / max(1, |L_expected|), log scale 1e-7 (black) "
-                 "to 1 (white); coverage mismatches white</p>\n" + rows)
+        fh.write(
+            "<!doctype html><meta charset='utf-8'><title>viewer_snapshot failures</title>"
+            "<style>body{font-family:sans-serif;background:#222;color:#eee}figure{display:inline-block;"
+            "margin:4px}img{image-rendering:pixelated;min-width:240px}</style>"
+            f"<h1>{len(session.failures)} failing snapshot(s)</h1>"
+            "<p>error: e = max over RGB of |L - L_expected| / max(1, |L_expected|), log scale 1e-7 (black) "
+            "to 1 (white); coverage mismatches white</p>\n" + rows
+        )
     return page

@@ -22,9 +22,9 @@ import weakref
 
 from ..errors import ViewerError
 
-CLOSE_TIMEOUT_S = 30.0       # for the window's process to end once its pipe is closed
+CLOSE_TIMEOUT_S = 30.0  # for the window's process to end once its pipe is closed
 
-_open_handles: "weakref.WeakSet[ShowHandle]" = weakref.WeakSet()
+_open_handles: weakref.WeakSet[ShowHandle] = weakref.WeakSet()
 
 
 def show(x=None, shader_dir: str | None = None, size=None, block: bool = True):
@@ -73,14 +73,22 @@ class ShowHandle:
         self.closed = False
         source = _sent(x)
         package_root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-        env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-            [package_root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
-        self.process = subprocess.Popen([sys.executable, "-m", "viewer.app.remote"], stdin=subprocess.PIPE,
-                                        stdout=subprocess.PIPE, env=env)
+        env = dict(
+            os.environ,
+            PYTHONPATH=os.pathsep.join(
+                [package_root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+            ),
+        )
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "viewer.app.remote"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env
+        )
         _open_handles.add(self)
         try:
-            send(self.process.stdin, "hello", {"source": source, "size": size,
-                                              "shader_dir": os.path.abspath(shader_dir) if shader_dir else None})
+            send(
+                self.process.stdin,
+                "hello",
+                {"source": source, "size": size, "shader_dir": os.path.abspath(shader_dir) if shader_dir else None},
+            )
         except OSError:
             pass  # the child already ended: its reply (or its end) says why
         reply = self._next()

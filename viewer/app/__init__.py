@@ -14,8 +14,10 @@ class NoDisplayError(ViewerError):
 
 def require_display() -> None:
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise NoDisplayError("no display found (DISPLAY is not set): the viewer needs a window; "
-                             "for headless images use: python -m viewer render SCENE -o OUT.png")
+        raise NoDisplayError(
+            "no display found (DISPLAY is not set): the viewer needs a window; "
+            "for headless images use: python -m viewer render SCENE -o OUT.png"
+        )
 
 
 def run_viewer(scene_path=None, shader_dir=None, size=None) -> int:

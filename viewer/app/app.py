@@ -24,29 +24,30 @@ from ..features import derive_features
 from ..mesh.standins import StandInGate, StandIns
 from ..renderer import Renderer, choose_policy
 from ..scene import Scene
-from .document.watch import FileWatcher
-from .gl import overlays
-from . import controls as S, playground
+from . import controls as S
+from . import playground
 from .camera import OrbitCamera, scene_bounds
 from .document.capture import Screenshots
+from .document.editing import SceneEditing
+from .document.loading import SceneLoading
+from .document.reload import ShaderReloader
+from .document.watch import FileWatcher
 from .errorview.controller import ErrorViewController, error_job_for
 from .events import EventQueue
+from .gl import overlays
 from .gl.pieces import GpuTimer, LineOverlay, Presenter
-from .input.dispatch import InputHandlers
-from .ui.panel_opening import PanelOpening
-from .ui.layout import STATUS_HEIGHT, Layout, panel_width_for, ui_fits
-from .ui.camera_controls import camera_controls
-from .document.loading import SceneLoading
-from .input.picking import pick, surface_report
 from .gl.present import present
 from .gl.prewarm import Prewarmer
-from .document.reload import ShaderReloader
-from .ui.status import Message, build_status
 from .gl.view import ViewDrawer
+from .input.dispatch import InputHandlers
+from .input.picking import pick, surface_report
+from .ui.camera_controls import camera_controls
+from .ui.layout import STATUS_HEIGHT, Layout, panel_width_for, ui_fits
+from .ui.panel_opening import PanelOpening
+from .ui.status import Message, build_status
 from .view_camera import ViewCamera
-from .document.editing import SceneEditing
 
-REDRAW_AFTER_INPUT_S = 0.25    # imgui animates hover and active states for a moment after input
+REDRAW_AFTER_INPUT_S = 0.25  # imgui animates hover and active states for a moment after input
 
 
 class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, playground.ShaderPlayground):
@@ -54,8 +55,17 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
 
-    def __init__(self, window, scene: Scene, scene_path: str | None = None, shader_dir: str | None = None,
-                 log=None, with_panel: bool = True, policy=None, panel_after_first_frame: bool = False):
+    def __init__(
+        self,
+        window,
+        scene: Scene,
+        scene_path: str | None = None,
+        shader_dir: str | None = None,
+        log=None,
+        with_panel: bool = True,
+        policy=None,
+        panel_after_first_frame: bool = False,
+    ):
         self.window = window
         self.ctx = window.ctx
         self.log = log if log is not None else sys.stderr
@@ -85,20 +95,20 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
         self.cursor = (0.0, 0.0)
         self.drag = None
         self.frames = 0
-        self.frame_times: deque[float] = deque(maxlen=120)   # perf_counter at each drawn frame
+        self.frame_times: deque[float] = deque(maxlen=120)  # perf_counter at each drawn frame
         self.cpu_ms: float | None = None
-        self.gpu_ms: float | None = None                     # the last valid GPU time
-        self.last_draw_at = 0.0                              # perf_counter after the last frame
+        self.gpu_ms: float | None = None  # the last valid GPU time
+        self.last_draw_at = 0.0  # perf_counter after the last frame
         self.last_screenshot: tuple[str, str] | None = None
         self.pick_hit = self.pick_report = None
         self.scene_watcher = FileWatcher([self.scene_path] if self.scene_path else [])
-        self.signature = None                    # of the view drawn last
+        self.signature = None  # of the view drawn last
         self._dirty = True
         self._redraw_until = 0.0
         self._last_gl_error = None
         self.quit_requested = False
         self._last_input = time.perf_counter()
-        self._init_panel(with_panel, panel_after_first_frame)   # at once, or after the first frame
+        self._init_panel(with_panel, panel_after_first_frame)  # at once, or after the first frame
         self._init_editing()
         self._title = None
         self._update_title()
@@ -138,8 +148,13 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
     @property
     def layout(self) -> Layout:
         shown = self._panel_laid_out()
-        return Layout(self.framebuffer_size, self.window_size, self.panel_width if shown else 0.0,
-                      STATUS_HEIGHT if shown else 0.0, self.max_texture)
+        return Layout(
+            self.framebuffer_size,
+            self.window_size,
+            self.panel_width if shown else 0.0,
+            STATUS_HEIGHT if shown else 0.0,
+            self.max_texture,
+        )
 
     @property
     def view_rect(self) -> tuple[int, int, int, int]:
@@ -242,8 +257,9 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
         last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
         camera = self.view_camera
         moving = not exact and (self.drag is not None or camera != self._drawn_camera)
-        scene, self.drawn_simplified = self.stand_in_gate.scene_to_draw(self.scene, moving, self.stand_ins, self.timer,
-                                                                         self.view_size)
+        scene, self.drawn_simplified = self.stand_in_gate.scene_to_draw(
+            self.scene, moving, self.stand_ins, self.timer, self.view_size
+        )
         self._drawn_camera = camera
         self.view.render_window_view(scene, camera, self.options, self.timer, self.message)
         self.pick_report = None
@@ -267,17 +283,36 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
     def needs_frame(self) -> bool:
         now = time.perf_counter()
         settle = self.errors.settle_deadline() if self.options.error_view else None
-        return (self._dirty or self.options.continuous or now < self._redraw_until or self.drag is not None
-                or self.light_drag is not None or self.timer.unread
-                or self.errors.running or (settle is not None and now >= settle)
-                or (self.panel is not None and self.panel.input_pending) or self.playground.wants_frame()
-                or self.load_needs_frame() or self.drawn_simplified is not None
-                or self.renderer.analyses_ready() or self.renderer.uploads_pending())
+        return (
+            self._dirty
+            or self.options.continuous
+            or now < self._redraw_until
+            or self.drag is not None
+            or self.light_drag is not None
+            or self.timer.unread
+            or self.errors.running
+            or (settle is not None and now >= settle)
+            or (self.panel is not None and self.panel.input_pending)
+            or self.playground.wants_frame()
+            or self.load_needs_frame()
+            or self.drawn_simplified is not None
+            or self.renderer.analyses_ready()
+            or self.renderer.uploads_pending()
+        )
 
     def _render_signature(self) -> tuple:
         o = self.options
-        return (S.scene_signature(self.scene), self.view_camera, o.split, o.divider if o.split else None,
-                o.uber, o.term, self.reloader.generation, self.reloader.file_version, self.playground.key())
+        return (
+            S.scene_signature(self.scene),
+            self.view_camera,
+            o.split,
+            o.divider if o.split else None,
+            o.uber,
+            o.term,
+            self.reloader.generation,
+            self.reloader.file_version,
+            self.playground.key(),
+        )
 
     def frame(self) -> bool:
         """Draw one frame (poll, panel, 3D view if it changed, present, swap). False if the
@@ -293,16 +328,22 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
             self.panel.build(build_status(self), visible=self.ui_visible)
         self._refresh_controls()
         signature = self._render_signature()
-        if (signature != self.signature or self.options.continuous or self.view.target is None
-                or self.view.target.size != (width, height) or self.drawn_simplified is not None
-                or self.renderer.analyses_ready()):
+        if (
+            signature != self.signature
+            or self.options.continuous
+            or self.view.target is None
+            or self.view.target.size != (width, height)
+            or self.drawn_simplified is not None
+            or self.renderer.analyses_ready()
+        ):
             self._render_view()
             self.signature = signature
         elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
             self._dirty = True
         self.take_deferred_screenshot()  # the view just drawn is the loaded file's
-        self.errors.update(self.options.error_view, signature, self.options.error_scale,
-                           lambda key: error_job_for(self, key))
+        self.errors.update(
+            self.options.error_view, signature, self.options.error_scale, lambda key: error_job_for(self, key)
+        )
         if self.errors.failure:
             self.message(self.errors.failure, "error")
             self.errors.failure = None
@@ -326,16 +367,30 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
 
     def _present(self) -> None:
         heat = self.errors.heat_texture(self.options.error_view, self.signature)
-        present(self.ctx, self.layout, self.scene, self.view_camera, self.options, self.pick_report,
-                heat if heat is not None else self.view.target.color, heat is not None, self.presenter, self.lines)
+        present(
+            self.ctx,
+            self.layout,
+            self.scene,
+            self.view_camera,
+            self.options,
+            self.pick_report,
+            heat if heat is not None else self.view.target.color,
+            heat is not None,
+            self.presenter,
+            self.lines,
+        )
         if self.panel is not None:
             self.panel.render()
 
     def labels(self) -> list[tuple[float, float, tuple, str]]:
         """(x, y, rgba, text) in window coordinates for the panel to draw over the 3D view."""
-        hint = overlays.small_window_hint(self.layout) if self.panel and self.options.panel and not self.ui_visible else []
-        return (self.placeholder_labels()
-                or overlays.labels(self.scene, self.view_camera, self.layout, self.options, self.pick_report)) + hint
+        hint = (
+            overlays.small_window_hint(self.layout) if self.panel and self.options.panel and not self.ui_visible else []
+        )
+        return (
+            self.placeholder_labels()
+            or overlays.labels(self.scene, self.view_camera, self.layout, self.options, self.pick_report)
+        ) + hint
 
     def _check_gl_errors(self) -> None:
         for _ in range(8):
@@ -363,7 +418,11 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
 
     def prewarm(self) -> bool:
         return self.placeholder is None and self.prewarmer.step(  # a placeholder's variants are not the file's
-            self.scene, self.view_camera.at((1, 1)), self.options.uber, self.view.samples_for(self.scene, self.view_size))
+            self.scene,
+            self.view_camera.at((1, 1)),
+            self.options.uber,
+            self.view.samples_for(self.scene, self.view_size),
+        )
 
     def run(self) -> None:
         """The event loop: draw when something changed (input, or an event posted from the

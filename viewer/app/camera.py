@@ -19,22 +19,22 @@ from ..transforms import orbit
 
 # A 200 px drag turns the view about 45 degrees at speed 1 (the View section's orbit speed).
 ORBIT_RADIANS_PER_PIXEL = 0.004
-ZOOM_PER_STEP = 0.9           # one wheel notch brings the eye 10% closer to the target
+ZOOM_PER_STEP = 0.9  # one wheel notch brings the eye 10% closer to the target
 # The eye stays this far from the up axis: look_at(eye, target, up) needs up x (target - eye) != 0.
 MIN_POLAR_ANGLE = math.radians(1.0)
-FIT_MARGIN = 1.15             # fit leaves the bounding sphere 15% smaller than the view
+FIT_MARGIN = 1.15  # fit leaves the bounding sphere 15% smaller than the view
 
 
 def _unit(v) -> np.ndarray:
     v = np.asarray(v, dtype=np.float64)
-    return v / np.sqrt(np.sum(v ** 2, axis=-1))   # the orbit's normalisation as first written (pyrr's), bit for bit
+    return v / np.sqrt(np.sum(v**2, axis=-1))  # the orbit's normalisation as first written (pyrr's), bit for bit
 
 
 # The latest scene_bounds answers and what they were computed from: the light markers and
 # labels ask every frame, and a pass over a big mesh's vertices costs seconds at 16 M faces.
 # A few, not one: a background load computes the next scene's (viewer/app/document/loading.py) while
 # the window asks for the current one's.
-_known_bounds: list = []       # [(key, (centre, radius))], the newest last
+_known_bounds: list = []  # [(key, (centre, radius))], the newest last
 KNOWN_BOUNDS = 4
 _bounds_lock = threading.Lock()
 
@@ -43,15 +43,19 @@ def scene_bounds(scene: Scene) -> tuple[np.ndarray, float]:
     """World-space bounding sphere (centre, radius) of every object's transformed vertices:
     centred on their bounding box, radius = the farthest vertex from that centre. Remembered
     for the same meshes (by identity) under the same transforms. Safe from any thread."""
-    key = tuple((None if obj.geometry is None else weakref.ref(obj.geometry),  # not kept alive by this
-                 *(tuple(float(v) for v in values) for values in (obj.translate, obj.rotate, obj.scale)))
-                for obj in scene.objects)
+    key = tuple(
+        (
+            None if obj.geometry is None else weakref.ref(obj.geometry),  # not kept alive by this
+            *(tuple(float(v) for v in values) for values in (obj.translate, obj.rotate, obj.scale)),
+        )
+        for obj in scene.objects
+    )
     with _bounds_lock:
         known = next((value for k, value in _known_bounds if k == key), None)
     if known is None:
         known = _bounds(scene)
         with _bounds_lock:
-            _known_bounds[:] = [(k, v) for k, v in _known_bounds if k != key][-(KNOWN_BOUNDS - 1):] + [(key, known)]
+            _known_bounds[:] = [(k, v) for k, v in _known_bounds if k != key][-(KNOWN_BOUNDS - 1) :] + [(key, known)]
     center, radius = known
     return center.copy(), radius
 
@@ -99,8 +103,9 @@ class OrbitCamera:
 
     def _set(self, eye, target=None, **changes) -> None:
         target = self.current.target if target is None else target
-        self.current = replace(self.current, eye=tuple(float(x) for x in eye),
-                               target=tuple(float(x) for x in target), **changes)
+        self.current = replace(
+            self.current, eye=tuple(float(x) for x in eye), target=tuple(float(x) for x in target), **changes
+        )
 
     def _basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(right, screen up, forward) unit vectors of the current view, in world space."""
@@ -135,7 +140,7 @@ class OrbitCamera:
         [1e-3, 1e3] times the home distance."""
         home = float(np.linalg.norm(np.subtract(self.home.eye, self.home.target)))
         steps = float(np.clip(steps, -1000.0, 1000.0))  # beyond the clamp anyway; no overflow
-        distance = float(np.clip(self.distance * ZOOM_PER_STEP ** steps, 1e-3 * home, 1e3 * home))
+        distance = float(np.clip(self.distance * ZOOM_PER_STEP**steps, 1e-3 * home, 1e3 * home))
         direction = _unit(np.subtract(self.current.eye, self.current.target))
         self._set(np.add(self.current.target, direction * distance))
 

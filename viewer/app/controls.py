@@ -11,60 +11,68 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
-from collections.abc import Callable
 
 import numpy as np
 
 from .. import rules
 from ..errors import ViewerError
-from ..scene import (ATTENUATION_MODELS, LIGHT_TYPES, MAX_LIGHTS, SHADING_MODES, SPECULAR_MODELS, Attenuation,
-                     Light, Scene)
+from ..scene import (
+    ATTENUATION_MODELS,
+    LIGHT_TYPES,
+    MAX_LIGHTS,
+    SHADING_MODES,
+    SPECULAR_MODELS,
+    Attenuation,
+    Light,
+    Scene,
+)
 from ..surface import Material
 
-SHININESS_SLIDER_MAX = 1e4     # the log slider's range; typed values may go up to rules.MAX_SHININESS
+SHININESS_SLIDER_MAX = 1e4  # the log slider's range; typed values may go up to rules.MAX_SHININESS
 
 
 @dataclass
 class ViewOptions:
-    split: bool = False            # Phong on the left, Blinn on the right
-    divider: float = 0.5           # share of the width on the Phong side
-    vectors: bool = False          # vector overlay: a click picks a surface point
-    error_view: bool = False       # heat map of |GPU - reference|
-    error_scale: int = 2           # the reference renders at 1/error_scale of the view size
-    uber: bool = False             # draw with the all-features uber shader
-    markers: bool = True           # light markers in the scene
+    split: bool = False  # Phong on the left, Blinn on the right
+    divider: float = 0.5  # share of the width on the Phong side
+    vectors: bool = False  # vector overlay: a click picks a surface point
+    error_view: bool = False  # heat map of |GPU - reference|
+    error_scale: int = 2  # the reference renders at 1/error_scale of the view size
+    uber: bool = False  # draw with the all-features uber shader
+    markers: bool = True  # light markers in the scene
     help: bool = False
     panel: bool = True
-    continuous: bool = False       # redraw every frame (for FPS); else only on change
+    continuous: bool = False  # redraw every frame (for FPS); else only on change
     screenshot_at_window_size: bool = True
     screenshot_size: tuple[int, int] = (1920, 1080)
     screenshot_dir: str = "."
     monochrome: set = field(default_factory=set)  # control keys edited as one grey value
-    orbit_speed: float = 1.0       # times camera.ORBIT_RADIANS_PER_PIXEL
+    orbit_speed: float = 1.0  # times camera.ORBIT_RADIANS_PER_PIXEL
     panel_share: float | None = None  # the panel's share of the window's width, once the user dragged its edge
-    term: str = "all"              # term view: all | ambient | diffuse | specular | light:N
-    exposure: float = 0.0          # display and screenshot PNGs: stops (viewer/tonemap.py)
-    tonemap: str = "clamp"         # clamp | reinhard | aces
-    plots: bool = False            # the Plots section starts open
+    term: str = "all"  # term view: all | ambient | diffuse | specular | light:N
+    exposure: float = 0.0  # display and screenshot PNGs: stops (viewer/tonemap.py)
+    tonemap: str = "clamp"  # clamp | reinhard | aces
+    plots: bool = False  # the Plots section starts open
 
 
 @dataclass
 class Control:
-    key: str                       # stable id, e.g. "objects[0].material.kd"
+    key: str  # stable id, e.g. "objects[0].material.kd"
     label: str
-    kind: str                      # "choice" | "bool" | "color" | "float" | "vec3"
+    kind: str  # "choice" | "bool" | "color" | "float" | "vec3"
     get: Callable[[], Any]
     set: Callable[[Any], None]
     group: str = ""
-    options: tuple = ()            # choice: the values; labels in option_labels
+    options: tuple = ()  # choice: the values; labels in option_labels
     option_labels: tuple = ()
     minimum: float = 0.0
-    maximum: float = 0.0           # 0 = unbounded
+    maximum: float = 0.0  # 0 = unbounded
     logarithmic: bool = False
     speed: float = 0.01
-    section: str = ""              # a heading the panel draws before the first control of a section
+    section: str = ""  # a heading the panel draws before the first control of a section
 
 
 # Fields that never change the picture (every other dataclass field does, new ones included).
@@ -78,8 +86,11 @@ SCENE_MODULES = (Scene.__module__, Material.__module__)
 def _signature_of(value):
     if dataclasses.is_dataclass(value) and type(value).__module__ in SCENE_MODULES:
         name = type(value).__name__
-        return (name,) + tuple(_signature_of(getattr(value, f.name)) for f in dataclasses.fields(value)
-                               if (name, f.name) not in SIGNATURE_IGNORES)
+        return (name,) + tuple(
+            _signature_of(getattr(value, f.name))
+            for f in dataclasses.fields(value)
+            if (name, f.name) not in SIGNATURE_IGNORES
+        )
     if isinstance(value, (list, tuple)):
         return tuple(_signature_of(v) for v in value)
     if isinstance(value, dict):  # an object's part_materials, the scene's [uniforms]
@@ -100,11 +111,13 @@ def scene_signature(scene: Scene) -> tuple:
 
 def _ruled(rule, what: str, *args):
     """A converter that applies ``rule`` and says which control refused what."""
+
     def convert(value):
         try:
             return rule(value, *args)
         except rules.RuleError as exc:
             raise ValueError(f"{what}: {exc}") from None
+
     return convert
 
 
@@ -117,6 +130,7 @@ def _clamped(rule, what: str, low: float, high: float = math.inf):
         if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
             value = min(max(float(value), low), high)
         return check(value)
+
     return convert
 
 
@@ -130,22 +144,49 @@ def _coefficients(value, model: str, what: str) -> tuple[float, float, float]:
 def _setter(obj, attribute: str, convert: Callable[[Any], Any]):
     def set_value(value):
         setattr(obj, attribute, convert(value))
+
     return set_value
 
 
 def scene_controls(scene: Scene, options: ViewOptions) -> list[Control]:
     """The panel's controls for ``scene`` (rebuilt when lights or objects are added or removed)."""
     controls = [
-        Control("render.specular", "specular model", "choice", lambda: scene.render.specular,
-                _setter(scene.render, "specular", _ruled(rules.choice, "specular model", SPECULAR_MODELS)),
-                group="Shading", options=("phong", "blinn"), option_labels=("Phong", "Blinn")),
-        Control("render.shading", "shading", "choice", lambda: scene.render.shading,
-                _setter(scene.render, "shading", _ruled(rules.choice, "shading", SHADING_MODES)),
-                group="Shading", options=("fragment", "vertex"), option_labels=("per fragment", "Gouraud")),
-        Control("view.uber", "uber shader (all features, switched by uniforms)", "bool", lambda: options.uber,
-                _setter(options, "uber", bool), group="Shading"),
-        Control("ambient", "ambient L_a", "color", lambda: scene.ambient,
-                _setter(scene, "ambient", _ruled(rules.color, "ambient L_a")), group="Shading"),
+        Control(
+            "render.specular",
+            "specular model",
+            "choice",
+            lambda: scene.render.specular,
+            _setter(scene.render, "specular", _ruled(rules.choice, "specular model", SPECULAR_MODELS)),
+            group="Shading",
+            options=("phong", "blinn"),
+            option_labels=("Phong", "Blinn"),
+        ),
+        Control(
+            "render.shading",
+            "shading",
+            "choice",
+            lambda: scene.render.shading,
+            _setter(scene.render, "shading", _ruled(rules.choice, "shading", SHADING_MODES)),
+            group="Shading",
+            options=("fragment", "vertex"),
+            option_labels=("per fragment", "Gouraud"),
+        ),
+        Control(
+            "view.uber",
+            "uber shader (all features, switched by uniforms)",
+            "bool",
+            lambda: options.uber,
+            _setter(options, "uber", bool),
+            group="Shading",
+        ),
+        Control(
+            "ambient",
+            "ambient L_a",
+            "color",
+            lambda: scene.ambient,
+            _setter(scene, "ambient", _ruled(rules.color, "ambient L_a")),
+            group="Shading",
+        ),
     ]
     eye = scene.eye_attenuation
 
@@ -155,11 +196,26 @@ def scene_controls(scene: Scene, options: ViewOptions) -> list[Control]:
         eye.model = model
 
     controls += [
-        Control("eye_attenuation.model", "eye attenuation", "choice", lambda: eye.model, set_eye_model,
-                group="Shading", options=ATTENUATION_MODELS, option_labels=ATTENUATION_MODELS),
-        Control("eye_attenuation.coefficients", "eye F0 F1 F2", "vec3", lambda: eye.coefficients,
-                _setter(eye, "coefficients", lambda v: _coefficients(v, eye.model, "eye attenuation")),
-                group="Shading", minimum=0.0, speed=0.005),
+        Control(
+            "eye_attenuation.model",
+            "eye attenuation",
+            "choice",
+            lambda: eye.model,
+            set_eye_model,
+            group="Shading",
+            options=ATTENUATION_MODELS,
+            option_labels=ATTENUATION_MODELS,
+        ),
+        Control(
+            "eye_attenuation.coefficients",
+            "eye F0 F1 F2",
+            "vec3",
+            lambda: eye.coefficients,
+            _setter(eye, "coefficients", lambda v: _coefficients(v, eye.model, "eye attenuation")),
+            group="Shading",
+            minimum=0.0,
+            speed=0.005,
+        ),
     ]
     for i, obj in enumerate(scene.objects):
         controls += object_controls(i, obj)
@@ -183,9 +239,20 @@ def _material_control(key: str, name: str, label: str, get, put, group: str, sec
 
     def set_value(value):
         put(convert(value))
+
     if name == "shininess":
-        return Control(key, label, "float", get, set_value, group=group, minimum=0.0, maximum=SHININESS_SLIDER_MAX,
-                       logarithmic=True, section=section)
+        return Control(
+            key,
+            label,
+            "float",
+            get,
+            set_value,
+            group=group,
+            minimum=0.0,
+            maximum=SHININESS_SLIDER_MAX,
+            logarithmic=True,
+            section=section,
+        )
     return Control(key, label, "color", get, set_value, group=group, section=section)
 
 
@@ -213,27 +280,55 @@ def object_controls(i: int, obj) -> list[Control]:
                 given = dict(obj.part_materials.get(key, {}))
                 given[name] = value
                 obj.part_materials = {**obj.part_materials, key: given}
+
             for name, label in MATERIAL_LABELS:
-                controls.append(_material_control(
-                    f"objects[{i}].parts.{key}.{name}", name, label,
-                    (lambda k=k, name=name: getattr(obj.part_material(k), name)),
-                    (lambda value, put=put, name=name: put(value, name=name)), group,
-                    section if name == "ka" else ""))
+                controls.append(
+                    _material_control(
+                        f"objects[{i}].parts.{key}.{name}",
+                        name,
+                        label,
+                        (lambda k=k, name=name: getattr(obj.part_material(k), name)),
+                        (lambda value, put=put, name=name: put(value, name=name)),
+                        group,
+                        section if name == "ka" else "",
+                    )
+                )
     elif obj.materials == "file" and obj.parts:
         given = set(obj.material_overrides or ())
-        section = "" if given == set(MATERIAL_FIELDS) else (  # all set here: nothing of the file's is drawn
-            f"material from the file{'; ' + ', '.join(f for f in MATERIAL_FIELDS if f in given) + ' set here' if given else ''}"
-            f"{_maps_note(obj.parts[0].material)}")
+        section = (
+            ""
+            if given == set(MATERIAL_FIELDS)
+            # all set here: nothing of the file's is drawn
+            else (
+                f"material from the file{'; ' + ', '.join(f for f in MATERIAL_FIELDS if f in given) + ' set here' if given else ''}"
+                f"{_maps_note(obj.parts[0].material)}"
+            )
+        )
 
         for name, label in MATERIAL_LABELS:
-            controls.append(_material_control(
-                f"objects[{i}].material.{name}", name, label, (lambda name=name: getattr(obj.part_material(0), name)),
-                (lambda value, name=name: obj.set_material_field(name, value)), group, section if name == "ka" else ""))
+            controls.append(
+                _material_control(
+                    f"objects[{i}].material.{name}",
+                    name,
+                    label,
+                    (lambda name=name: getattr(obj.part_material(0), name)),
+                    (lambda value, name=name: obj.set_material_field(name, value)),
+                    group,
+                    section if name == "ka" else "",
+                )
+            )
     else:
         for name, label in MATERIAL_LABELS:
-            controls.append(_material_control(
-                f"objects[{i}].material.{name}", name, label, (lambda name=name: getattr(obj.material, name)),
-                (lambda value, name=name: setattr(obj.material, name, value)), group))
+            controls.append(
+                _material_control(
+                    f"objects[{i}].material.{name}",
+                    name,
+                    label,
+                    (lambda name=name: getattr(obj.material, name)),
+                    (lambda value, name=name: setattr(obj.material, name, value)),
+                    group,
+                )
+            )
 
     def set_smooth(value):
         from ..scene import set_smooth as reshade
@@ -242,8 +337,17 @@ def object_controls(i: int, obj) -> list[Control]:
             reshade(obj, _ruled(rules.boolean, "smooth normals")(value))
         except ViewerError as exc:
             raise ValueError(f"smooth normals: {exc}") from None
-    controls.append(Control(f"objects[{i}].smooth", "smooth normals (off: flat faces)", "bool", lambda: obj.smooth,
-                            set_smooth, group=group))
+
+    controls.append(
+        Control(
+            f"objects[{i}].smooth",
+            "smooth normals (off: flat faces)",
+            "bool",
+            lambda: obj.smooth,
+            set_smooth,
+            group=group,
+        )
+    )
     return controls
 
 
@@ -257,26 +361,76 @@ def light_controls(j: int, light: Light) -> list[Control]:
         att.model = model
 
     controls = [
-        Control(f"lights[{j}].enabled", "on", "bool", lambda: light.enabled, _setter(light, "enabled", bool),
-                group=group),
-        Control(f"lights[{j}].type", "type", "choice", lambda: light.type,
-                _setter(light, "type", _ruled(rules.choice, "light type", LIGHT_TYPES)), group=group,
-                options=LIGHT_TYPES, option_labels=LIGHT_TYPES),
-        Control(f"lights[{j}].color", "colour", "color", lambda: light.color,
-                _setter(light, "color", _ruled(rules.color, "light colour")), group=group),
-        Control(f"lights[{j}].intensity", "intensity", "float", lambda: light.intensity,
-                _setter(light, "intensity", _clamped(rules.intensity, "intensity", 0.0)), group=group,
-                minimum=0.0, maximum=0.0, speed=0.01),
-        Control(f"lights[{j}].position", "position", "vec3", lambda: light.position,
-                _setter(light, "position", _ruled(rules.vector, "light position")), group=group, speed=0.02),
-        Control(f"lights[{j}].direction", "direction", "vec3", lambda: light.direction,
-                _setter(light, "direction", _ruled(rules.direction, "light direction")), group=group,
-                speed=0.01),
-        Control(f"lights[{j}].attenuation", "attenuation", "choice", lambda: att.model, set_model, group=group,
-                options=ATTENUATION_MODELS, option_labels=ATTENUATION_MODELS),
-        Control(f"lights[{j}].coefficients", "F0 F1 F2", "vec3", lambda: att.coefficients,
-                _setter(att, "coefficients", lambda v: _coefficients(v, att.model, "attenuation")), group=group,
-                minimum=0.0, speed=0.005),
+        Control(
+            f"lights[{j}].enabled", "on", "bool", lambda: light.enabled, _setter(light, "enabled", bool), group=group
+        ),
+        Control(
+            f"lights[{j}].type",
+            "type",
+            "choice",
+            lambda: light.type,
+            _setter(light, "type", _ruled(rules.choice, "light type", LIGHT_TYPES)),
+            group=group,
+            options=LIGHT_TYPES,
+            option_labels=LIGHT_TYPES,
+        ),
+        Control(
+            f"lights[{j}].color",
+            "colour",
+            "color",
+            lambda: light.color,
+            _setter(light, "color", _ruled(rules.color, "light colour")),
+            group=group,
+        ),
+        Control(
+            f"lights[{j}].intensity",
+            "intensity",
+            "float",
+            lambda: light.intensity,
+            _setter(light, "intensity", _clamped(rules.intensity, "intensity", 0.0)),
+            group=group,
+            minimum=0.0,
+            maximum=0.0,
+            speed=0.01,
+        ),
+        Control(
+            f"lights[{j}].position",
+            "position",
+            "vec3",
+            lambda: light.position,
+            _setter(light, "position", _ruled(rules.vector, "light position")),
+            group=group,
+            speed=0.02,
+        ),
+        Control(
+            f"lights[{j}].direction",
+            "direction",
+            "vec3",
+            lambda: light.direction,
+            _setter(light, "direction", _ruled(rules.direction, "light direction")),
+            group=group,
+            speed=0.01,
+        ),
+        Control(
+            f"lights[{j}].attenuation",
+            "attenuation",
+            "choice",
+            lambda: att.model,
+            set_model,
+            group=group,
+            options=ATTENUATION_MODELS,
+            option_labels=ATTENUATION_MODELS,
+        ),
+        Control(
+            f"lights[{j}].coefficients",
+            "F0 F1 F2",
+            "vec3",
+            lambda: att.coefficients,
+            _setter(att, "coefficients", lambda v: _coefficients(v, att.model, "attenuation")),
+            group=group,
+            minimum=0.0,
+            speed=0.005,
+        ),
     ]
     return controls
 
@@ -287,7 +441,7 @@ def control_applies(control: Control, scene: Scene) -> bool:
     only for the plausible model."""
     key = control.key
     if key.startswith("lights["):
-        light = scene.lights[int(key[7:key.index("]")])]
+        light = scene.lights[int(key[7 : key.index("]")])]
         if key.endswith((".position", ".attenuation")):
             return light.type == "point"
         if key.endswith(".direction"):
@@ -315,7 +469,7 @@ def new_light_position(center, radius: float, camera=None) -> tuple[float, float
     right = np.cross(forward, up)
     right = right / (np.linalg.norm(right) or 1.0)
     screen_up = np.cross(right, forward)
-    along = 0.5 * distance                    # from the eye
+    along = 0.5 * distance  # from the eye
     half_height = along * math.tan(math.radians(camera.fov_y) / 2.0)
     p = eye + forward * along + (0.45 * right + 0.55 * screen_up) * half_height
     return tuple(float(c) for c in p)
@@ -331,8 +485,14 @@ def add_light(scene: Scene, kind: str = "point", center=(0.0, 0.0, 0.0), radius:
     direction = tuple(float(c) for c in np.subtract(center, position))
     if not any(direction):
         direction = (-1.0, -1.0, -1.0)
-    light = Light(kind, position=position, direction=direction, color=(1.0, 1.0, 1.0), intensity=1.0,
-                  attenuation=Attenuation("none", (1.0, 0.09, 0.032)))
+    light = Light(
+        kind,
+        position=position,
+        direction=direction,
+        color=(1.0, 1.0, 1.0),
+        intensity=1.0,
+        attenuation=Attenuation("none", (1.0, 0.09, 0.032)),
+    )
     scene.lights.append(light)
     return light
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 @dataclass
 class Event:
-    kind: str                  # "reload" | "load" | "error-view" | "message"
+    kind: str  # "reload" | "load" | "error-view" | "message"
     payload: object = None
     at: float = field(default_factory=time.perf_counter)
 

@@ -15,14 +15,14 @@ from functools import cached_property
 
 from ..renderer.user_uniforms import gl_value
 
-FRAME_INTERVAL_S = 1.0 / 60.0   # u_time animates at most at this rate (no vsync under Xvfb)
+FRAME_INTERVAL_S = 1.0 / 60.0  # u_time animates at most at this rate (no vsync under Xvfb)
 
 
 class ShaderPlayground:
     """Mixed into the App: ``app.playground``, made on first use (the first frame's status)."""
 
     @cached_property
-    def playground(self) -> "Playground":
+    def playground(self) -> Playground:
         return Playground(self)
 
 
@@ -31,15 +31,25 @@ def disabled_paths(renderer, program) -> list[tuple[str, str, str]]:
     out = []
     changed = renderer.programs.changed_in(None, program=program)
     if changed and renderer.policy.deferred:
-        out.append(("deferred shading", f"{', '.join(changed)} edited",
-                    f"{', '.join(changed)} {'is' if len(changed) == 1 else 'are'} not the shipped file (the "
-                    "G-buffer pass and deferred.frag light with the shipped ones)"))
+        out.append(
+            (
+                "deferred shading",
+                f"{', '.join(changed)} edited",
+                f"{', '.join(changed)} {'is' if len(changed) == 1 else 'are'} not the shipped file (the "
+                "G-buffer pass and deferred.frag light with the shipped ones)",
+            )
+        )
     if renderer.policy.filter_triangles and not renderer.programs.transforms_plainly(program):
         sources = renderer.programs.program_sources(program)
         vertex_files = {os.path.basename(f) for f in sources[0].files} if sources else set()
         edited = ", ".join(f for f in renderer.programs.changed if f in vertex_files) or "mesh.vert"
-        out.append(("the covering filter", f"{edited} edited",
-                    f"the vertex stage ({edited}) is not a shipped one: it may move triangles the filter would drop"))
+        out.append(
+            (
+                "the covering filter",
+                f"{edited} edited",
+                f"the vertex stage ({edited}) is not a shipped one: it may move triangles the filter would drop",
+            )
+        )
     return out
 
 
@@ -47,19 +57,19 @@ class Playground:
     def __init__(self, app):
         self.app = app
         values = app.renderer.uniform_values
-        values.strict = False                # a bad value is a notice, never a closed window
+        values.strict = False  # a bad value is a notice, never a closed window
         values.notice = self._notice
         app.renderer.on_new_program = self.on_new_program
         self.started = time.perf_counter()
-        self.mouse = (0.0, 0.0)              # u_mouse: the last drag position, view pixels from the top left
-        self.declared: dict = {}             # of the program drawn last
-        self.program = None                  # that program
-        self._stash: dict = {}               # name -> (type, value) of values whose declaration went away
-        self.notes: list[str] = []           # what a custom folder turns off, and why (the panel's)
-        self.short_note: str | None = None   # the same, in a few words (the status bar's)
-        self.custom = False                  # the program drawn reads an edited file (the error view says so)
-        self.reloaded_at: float | None = None   # perf_counter of the last reload that swapped a program
-        self.control_latency_s: float | None = None   # that reload -> the frame showing its new controls
+        self.mouse = (0.0, 0.0)  # u_mouse: the last drag position, view pixels from the top left
+        self.declared: dict = {}  # of the program drawn last
+        self.program = None  # that program
+        self._stash: dict = {}  # name -> (type, value) of values whose declaration went away
+        self.notes: list[str] = []  # what a custom folder turns off, and why (the panel's)
+        self.short_note: str | None = None  # the same, in a few words (the status bar's)
+        self.custom = False  # the program drawn reads an edited file (the error view says so)
+        self.reloaded_at: float | None = None  # perf_counter of the last reload that swapped a program
+        self.control_latency_s: float | None = None  # that reload -> the frame showing its new controls
         self._seen_reload: float | None = None
         self._printed: set[str] = set()
         self._shape = None
@@ -88,8 +98,11 @@ class Playground:
         signature, taken once a frame before the view is drawn)."""
         self.before_frame()
         b = self.app.renderer.uniform_values.builtins
-        return (b["u_time"] if self.animating else None, b["u_frame"] if "u_frame" in self.declared else None,
-                b["u_mouse"] if "u_mouse" in self.declared else None)
+        return (
+            b["u_time"] if self.animating else None,
+            b["u_frame"] if "u_frame" in self.declared else None,
+            b["u_mouse"] if "u_mouse" in self.declared else None,
+        )
 
     def before_frame(self) -> None:
         app = self.app
@@ -99,9 +112,10 @@ class Playground:
         if app.drag is not None:
             self.mouse = tuple(float(x) for x in app.to_pixels(*app.cursor))
         app.renderer.uniform_values.builtins.update(
-            u_time=time.perf_counter() - self.started, u_frame=app.frames, u_mouse=self.mouse)
+            u_time=time.perf_counter() - self.started, u_frame=app.frames, u_mouse=self.mouse
+        )
 
-    def refresh(self) -> "Playground":
+    def refresh(self) -> Playground:
         """Before the panel is laid out: a program compiled by this frame's reload is taken up
         now (its controls in this frame, not the next), though it is first drawn after."""
         app = self.app

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..scene import Camera
 
-MAX_FRAMED_FOV_Y = 150.0       # degrees: framing a very narrow view widens the field this far at most
+MAX_FRAMED_FOV_Y = 150.0  # degrees: framing a very narrow view widens the field this far at most
 
 
 def framed_fov_y(fov_y: float, size, frame_size) -> float:
@@ -58,19 +58,25 @@ class ViewCamera:
     size: tuple[int, int]
 
     @classmethod
-    def framed(cls, camera: Camera, size, frame_size) -> "ViewCamera":
+    def framed(cls, camera: Camera, size, frame_size) -> ViewCamera:
         """``camera`` seen in an image of ``size`` framed for one of ``frame_size``."""
         size = (int(size[0]), int(size[1]))
-        return cls(tuple(float(v) for v in camera.eye), tuple(float(v) for v in camera.target),
-                   tuple(float(v) for v in camera.up), framed_fov_y(camera.fov_y, size, frame_size),
-                   float(camera.near), float(camera.far), size)
+        return cls(
+            tuple(float(v) for v in camera.eye),
+            tuple(float(v) for v in camera.target),
+            tuple(float(v) for v in camera.up),
+            framed_fov_y(camera.fov_y, size, frame_size),
+            float(camera.near),
+            float(camera.far),
+            size,
+        )
 
     @classmethod
-    def for_image(cls, camera: Camera, size) -> "ViewCamera":
+    def for_image(cls, camera: Camera, size) -> ViewCamera:
         """What ``render --size WxH`` shows of a scene with ``camera``: framed for its own size."""
         return cls.framed(camera, size, size)
 
-    def at(self, size) -> "ViewCamera":
+    def at(self, size) -> ViewCamera:
         """The same camera (field included) drawn at another pixel size, e.g. the error view's
         1/k image: the aspect follows the new size."""
         return replace(self, size=(int(size[0]), int(size[1])))
@@ -91,8 +97,10 @@ class ViewCamera:
         """The perspective of this camera at its own aspect; ``aspect`` (what a renderer computes
         from its target) must be that one: a target of another shape would show another view."""
         if aspect is not None and not math.isclose(aspect, self.aspect, rel_tol=1e-12):
-            raise ValueError(f"a view camera for {self.size[0]}x{self.size[1]} (aspect {self.aspect:.6g}) "
-                             f"drawn at aspect {aspect:.6g}")
+            raise ValueError(
+                f"a view camera for {self.size[0]}x{self.size[1]} (aspect {self.aspect:.6g}) "
+                f"drawn at aspect {aspect:.6g}"
+            )
         return self.scene_camera().projection_matrix(self.aspect)
 
     def view_projection(self) -> np.ndarray:

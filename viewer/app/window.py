@@ -8,11 +8,10 @@ from __future__ import annotations
 import os
 
 from ..errors import ContextError
-
 from .ui.status import TITLE
 
 DEFAULT_SIZE = (1280, 800)
-MIN_SIZE = (640, 480)          # the smallest window the layout is made for
+MIN_SIZE = (640, 480)  # the smallest window the layout is made for
 
 
 def import_glfw():
@@ -40,7 +39,7 @@ def import_glfw():
     try:
         import glfw
     finally:
-        del os.environ["PYGLFW_LIBRARY"]   # child processes choose for themselves
+        del os.environ["PYGLFW_LIBRARY"]  # child processes choose for themselves
     return glfw
 
 
@@ -53,19 +52,24 @@ class GlfwWindow:
 
         self.glfw = glfw
         self._errors: list[str] = []
-        glfw.set_error_callback(lambda code, text: self._errors.append(
-            text.decode(errors="replace") if isinstance(text, bytes) else str(text)))
+        glfw.set_error_callback(
+            lambda code, text: self._errors.append(
+                text.decode(errors="replace") if isinstance(text, bytes) else str(text)
+            )
+        )
         display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") or "?"
         if not glfw.init():
-            raise ContextError(f"cannot open a window on display {display} ({self._last_error()}); "
-                               "for headless images use: python -m viewer render SCENE -o OUT.png")
+            raise ContextError(
+                f"cannot open a window on display {display} ({self._last_error()}); "
+                "for headless images use: python -m viewer render SCENE -o OUT.png"
+            )
         glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
         glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
         glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
         glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
-        glfw.window_hint(glfw.SCALE_TO_MONITOR, True)   # high-DPI: a larger framebuffer
+        glfw.window_hint(glfw.SCALE_TO_MONITOR, True)  # high-DPI: a larger framebuffer
         glfw.window_hint(glfw.VISIBLE, bool(visible))
-        glfw.window_hint(glfw.DEPTH_BITS, 0)            # the 3D view has its own depth buffer
+        glfw.window_hint(glfw.DEPTH_BITS, 0)  # the 3D view has its own depth buffer
         width, height = (int(s) for s in size)
         # before create_window: glfw makes the new context current to read its attributes
         self._reattach_egl = detach_current_egl()

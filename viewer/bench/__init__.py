@@ -15,22 +15,22 @@ import os
 from ..errors import ViewerError
 
 STUDIES: dict[str, str] = {
-    "accuracy": "viewer.bench.accuracy.study:run",          # what accuracy costs in time (docs/accuracy.md)
-    "specialise": "viewer.bench.specialise:run",      # scene-specialised vs uber shader (docs/specialisation.md)
+    "accuracy": "viewer.bench.accuracy.study:run",  # what accuracy costs in time (docs/accuracy.md)
+    "specialise": "viewer.bench.specialise:run",  # scene-specialised vs uber shader (docs/specialisation.md)
     # speed (docs/speed.md): all six below, or one of them
     "speed": "viewer.bench.speed.studies:run_all",
-    "peers": "viewer.bench.speed.studies:run_peers",          # against pyrender and polyscope
-    "overhead": "viewer.bench.speed.studies:run_overhead",    # Python's share of a frame
+    "peers": "viewer.bench.speed.studies:run_peers",  # against pyrender and polyscope
+    "overhead": "viewer.bench.speed.studies:run_overhead",  # Python's share of a frame
     "breakdown": "viewer.bench.speed.studies:run_breakdown",  # where a frame's time goes
     "render-startup": "viewer.bench.speed.studies:run_startup",  # `python -m viewer render`, whole process
-    "ablation": "viewer.bench.speed.studies:run_ablation",    # each speed-up switched off in turn
-    "scaling": "viewer.bench.speed.studies:run_scaling",      # triangles, pixels, lights
-    "stability": "viewer.bench.stability:run",        # float32 lighting error on the GPU (docs/stability.md)
+    "ablation": "viewer.bench.speed.studies:run_ablation",  # each speed-up switched off in turn
+    "scaling": "viewer.bench.speed.studies:run_scaling",  # triangles, pixels, lights
+    "stability": "viewer.bench.stability:run",  # float32 lighting error on the GPU (docs/stability.md)
     "reference-time": "viewer.bench.reference_time:run",  # the NumPy reference's frame time (docs/accuracy.md)
-    "reload": "viewer.bench.reload:run",              # hot-reload latency in a window (docs/viewer.md)
-    "distance": "viewer.bench.distance:run",          # lighting error against eye distance (docs/stability.md)
-    "startup": "viewer.bench.speed.startup:run",      # the viewer's scene on screen vs a render (docs/viewer.md)
-    "bigmesh": "viewer.bench.speed.bigmesh:run",            # first frame, memory, frames vs faces, with polyscope (docs/speed.md)
+    "reload": "viewer.bench.reload:run",  # hot-reload latency in a window (docs/viewer.md)
+    "distance": "viewer.bench.distance:run",  # lighting error against eye distance (docs/stability.md)
+    "startup": "viewer.bench.speed.startup:run",  # the viewer's scene on screen vs a render (docs/viewer.md)
+    "bigmesh": "viewer.bench.speed.bigmesh:run",  # first frame, memory, frames vs faces, with polyscope (docs/speed.md)
 }
 
 

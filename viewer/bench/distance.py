@@ -35,9 +35,16 @@ COLUMNS = ("distance", "origin", "specular", "shading", "pixels", "median", "p99
 FILL = 1.1
 
 
-def telephoto_scene(distance: float, specular: str = "phong", shading: str = "fragment", size=(256, 256),
-                    center=(0.0, 0.0, 0.0), light=(2.0, 2.0, 3.0), intensity: float = 16.0,
-                    directional: bool = False) -> Scene:
+def telephoto_scene(
+    distance: float,
+    specular: str = "phong",
+    shading: str = "fragment",
+    size=(256, 256),
+    center=(0.0, 0.0, 0.0),
+    light=(2.0, 2.0, 3.0),
+    intensity: float = 16.0,
+    directional: bool = False,
+) -> Scene:
     """A unit sphere at ``center`` seen from ``distance`` along +z, filling the frame.
 
     ``light``: a point light's position relative to the sphere's centre (F_att = 1/d^2, L_s =
@@ -48,17 +55,36 @@ def telephoto_scene(distance: float, specular: str = "phong", shading: str = "fr
     if directional:
         lights = [{"type": "directional", "direction": list(map(float, light))}]
     else:
-        lights = [{"type": "point", "position": list(map(float, c + light)), "color": [1.0, 1.0, 1.0],
-                   "intensity": intensity, "attenuation": "physical"}]
-    return scene_from_dict({
-        "render": {"size": list(size), "specular": specular, "shading": shading},
-        "camera": {"eye": list(map(float, c + (0.0, 0.0, distance))), "target": list(map(float, c)),
-                   "fov_y": 2.0 * half_angle, "near": distance - 2.0, "far": distance + 2.0},
-        "ambient": {"color": 0.02},
-        "lights": lights,
-        "objects": [{"mesh": "builtin:sphere", "translate": list(map(float, c)),
-                     "material": {"ka": 1.0, "kd": [0.8, 0.5, 0.3], "ks": 0.6, "shininess": 200.0}}],
-    })
+        lights = [
+            {
+                "type": "point",
+                "position": list(map(float, c + light)),
+                "color": [1.0, 1.0, 1.0],
+                "intensity": intensity,
+                "attenuation": "physical",
+            }
+        ]
+    return scene_from_dict(
+        {
+            "render": {"size": list(size), "specular": specular, "shading": shading},
+            "camera": {
+                "eye": list(map(float, c + (0.0, 0.0, distance))),
+                "target": list(map(float, c)),
+                "fov_y": 2.0 * half_angle,
+                "near": distance - 2.0,
+                "far": distance + 2.0,
+            },
+            "ambient": {"color": 0.02},
+            "lights": lights,
+            "objects": [
+                {
+                    "mesh": "builtin:sphere",
+                    "translate": list(map(float, c)),
+                    "material": {"ka": 1.0, "kd": [0.8, 0.5, 0.3], "ks": 0.6, "shininess": 200.0},
+                }
+            ],
+        }
+    )
 
 
 def relative_errors(gpu: np.ndarray, ref: np.ndarray, buffers: dict) -> np.ndarray:
@@ -79,10 +105,18 @@ def measure(headless, distances, size) -> list[dict]:
                 for origin in ORIGINS:
                     with renderer.using(shading_origin=origin):
                         errors = relative_errors(headless.render(scene), ref, buffers)
-                    rows.append({"distance": distance, "origin": origin, "specular": specular,
-                                 "shading": shading, "pixels": int(errors.size),
-                                 "median": float(np.median(errors)), "p99": float(np.quantile(errors, 0.99)),
-                                 "max": float(errors.max())})
+                    rows.append(
+                        {
+                            "distance": distance,
+                            "origin": origin,
+                            "specular": specular,
+                            "shading": shading,
+                            "pixels": int(errors.size),
+                            "median": float(np.median(errors)),
+                            "p99": float(np.quantile(errors, 0.99)),
+                            "max": float(errors.max()),
+                        }
+                    )
     return rows
 
 
@@ -99,14 +133,24 @@ def write_plot(path: str, rows: list[dict]) -> None:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 4.5))
     colours = {"eye": "tab:red", "object": "tab:blue"}
-    styles = {("phong", "fragment"): "-o", ("blinn", "fragment"): "--s", ("phong", "vertex"): ":^",
-              ("blinn", "vertex"): "-.D"}
+    styles = {
+        ("phong", "fragment"): "-o",
+        ("blinn", "fragment"): "--s",
+        ("phong", "vertex"): ":^",
+        ("blinn", "vertex"): "-.D",
+    }
     for origin in ORIGINS:
         for (specular, shading), style in styles.items():
             series = [r for r in rows if (r["origin"], r["specular"], r["shading"]) == (origin, specular, shading)]
-            ax.plot([r["distance"] for r in series], [max(r["max"], 1e-9) for r in series], style,
-                    color=colours[origin], markersize=4, linewidth=1.2,
-                    label=f"{'view space' if origin == 'eye' else 'object-centred'}, {specular}, {shading}")
+            ax.plot(
+                [r["distance"] for r in series],
+                [max(r["max"], 1e-9) for r in series],
+                style,
+                color=colours[origin],
+                markersize=4,
+                linewidth=1.2,
+                label=f"{'view space' if origin == 'eye' else 'object-centred'}, {specular}, {shading}",
+            )
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_ylim(top=1e3)  # room for the legend above the curves
@@ -133,8 +177,10 @@ def run(quick: bool, out_dir: str) -> int:
     print(f"GPU vs float64 reference, {size[0]}x{size[1]}: relative error on covered interior pixels")
     print(f"{'D':>8} {'origin':>7} {'specular':>8} {'shading':>8} {'median':>9} {'p99':>9} {'max':>9}")
     for r in rows:
-        print(f"{r['distance']:8.0e} {r['origin']:>7} {r['specular']:>8} {r['shading']:>8} "
-              f"{r['median']:9.2e} {r['p99']:9.2e} {r['max']:9.2e}")
+        print(
+            f"{r['distance']:8.0e} {r['origin']:>7} {r['specular']:>8} {r['shading']:>8} "
+            f"{r['median']:9.2e} {r['p99']:9.2e} {r['max']:9.2e}"
+        )
     print(f"wrote {table}")
     plot = os.path.join(out_dir, "distance.png")
     try:

@@ -14,7 +14,7 @@ class Progress:
 
     def __init__(self, total: int, title: str, stream=None, summary: bool = False):
         self.total, self.title = max(1, total), title
-        self.summary = summary     # off a terminal: no line a step, one "TITLE: N steps in S s" at the end
+        self.summary = summary  # off a terminal: no line a step, one "TITLE: N steps in S s" at the end
         self.stream = stream or sys.stderr
         self.done = 0
         self.start = time.perf_counter()
@@ -35,8 +35,7 @@ class Progress:
         filled = round(self.WIDTH * self.done / self.total)
         eta = elapsed / self.done * (self.total - self.done) if self.done else 0.0
         bar = "#" * filled + "." * (self.WIDTH - filled)
-        return (f"{self.title} [{bar}] {self.done}/{self.total} {elapsed:5.0f} s, "
-                f"~{eta:.0f} s left  {label}")
+        return f"{self.title} [{bar}] {self.done}/{self.total} {elapsed:5.0f} s, ~{eta:.0f} s left  {label}"
 
     def step(self, label: str = "") -> None:
         self.done = min(self.total, self.done + 1)

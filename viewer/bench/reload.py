@@ -29,7 +29,7 @@ from .. import resources
 from ..app.xvfb import private_display
 
 FRAG_OUTPUT = "    frag_color = vec4(shade_surface(v_position, n), 1.0);"
-EDITOR = r'''
+EDITOR = r"""
 import random, sys, time
 path, saves, mode, versions = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4:]
 texts = [open(v).read() for v in versions]
@@ -41,7 +41,7 @@ for i in range(saves):
     with open(path, "w") as fh:       # an editor's plain save: truncate, write
         fh.write(texts[i % len(texts)].replace("// SAVE", marker))
     print(time.monotonic(), flush=True)
-'''
+"""
 
 
 def percentile(values, q):
@@ -89,23 +89,24 @@ def measure(saves: int, size: tuple[int, int], mode: str) -> None:
     app.frame = timed_frame
     for _ in range(3):
         app.frame()
-    editor = subprocess.Popen([sys.executable, "-c", EDITOR, frag, str(saves), mode, *versions],
-                              stdout=subprocess.PIPE, text=True)
+    editor = subprocess.Popen(
+        [sys.executable, "-c", EDITOR, frag, str(saves), mode, *versions], stdout=subprocess.PIPE, text=True
+    )
     save_times: list[float] = []
 
     def read_editor():
         for line in editor.stdout:
             save_times.append(float(line))
         editor.wait()
-        time.sleep(0.8)                           # let the last save reach the screen
+        time.sleep(0.8)  # let the last save reach the screen
         app.quit_requested = True
-        window.glfw.post_empty_event()            # wake the event wait
+        window.glfw.post_empty_event()  # wake the event wait
 
     reader = threading.Thread(target=read_editor, daemon=True)
     reader.start()
     app.run()
     reader.join()
-    app.options.continuous = True   # a few frames that re-render the view with the same program
+    app.options.continuous = True  # a few frames that re-render the view with the same program
     for _ in range(6):
         app.frame()
     view = app.view_size
@@ -127,19 +128,34 @@ def measure(saves: int, size: tuple[int, int], mode: str) -> None:
         if started:
             waits.append((min(started) - t_save) * 1e3)
     compile_ms = [e.seconds * 1e3 for e in events if e.swapped]
-    steady = [(end - start) * 1e3 for (start, end, k, rendered), (_, _, k_prev, _) in zip(frames[1:], frames)
-              if k == k_prev and rendered]
+    steady = [
+        (end - start) * 1e3
+        for (start, end, k, rendered), (_, _, k_prev, _) in zip(frames[1:], frames)
+        if k == k_prev and rendered
+    ]
     errors = sum(1 for e in events if e.errors)
     what = "every save a new text" if mode == "new" else "saves alternating between two texts seen before"
-    print(f"hot reload, {what}: {len(save_times)} saves, {len(latencies)} shown, {superseded} superseded, "
-          f"{errors} failed reloads; view {view[0]}x{view[1]}, default scene")
-    print(f"  save -> first frame with the new program: median {statistics.median(latencies):.1f} ms, "
-          f"p90 {percentile(latencies, 0.9):.1f} ms, min {min(latencies):.1f}, max {max(latencies):.1f}")
-    print(f"    until the watcher starts the reload (5 ms polls, 2 ms settle): median {statistics.median(waits):.1f} ms")
-    print(f"    re-read + preprocess + compile + link of the variant in use: median {statistics.median(compile_ms):.1f} ms")
-    print(f"    the frame drawing it (first draw of a program: the driver's JIT): median "
-          f"{statistics.median(first_frames):.1f} ms; a frame re-rendering the view with a program "
-          f"drawn before: {statistics.median(steady):.1f} ms" if steady else "")
+    print(
+        f"hot reload, {what}: {len(save_times)} saves, {len(latencies)} shown, {superseded} superseded, "
+        f"{errors} failed reloads; view {view[0]}x{view[1]}, default scene"
+    )
+    print(
+        f"  save -> first frame with the new program: median {statistics.median(latencies):.1f} ms, "
+        f"p90 {percentile(latencies, 0.9):.1f} ms, min {min(latencies):.1f}, max {max(latencies):.1f}"
+    )
+    print(
+        f"    until the watcher starts the reload (5 ms polls, 2 ms settle): median {statistics.median(waits):.1f} ms"
+    )
+    print(
+        f"    re-read + preprocess + compile + link of the variant in use: median {statistics.median(compile_ms):.1f} ms"
+    )
+    print(
+        f"    the frame drawing it (first draw of a program: the driver's JIT): median "
+        f"{statistics.median(first_frames):.1f} ms; a frame re-rendering the view with a program "
+        f"drawn before: {statistics.median(steady):.1f} ms"
+        if steady
+        else ""
+    )
 
 
 def variant_switches(size: tuple[int, int]) -> None:
@@ -162,11 +178,21 @@ def variant_switches(size: tuple[int, int]) -> None:
         return (time.perf_counter() - start) * 1e3
 
     # never drawn, not warmed: compile + link + the driver's first-draw work in that frame
-    cold = [frame_after(k, v) for k, v in (("lights[1].enabled", False), ("lights[0].attenuation", "physical"),
-                                           ("eye_attenuation.model", "physical"),
-                                           ("objects[0].material.ks", (0.0, 0.0, 0.0)))]
-    for k, v in (("objects[0].material.ks", (0.6, 0.6, 0.6)), ("eye_attenuation.model", "none"),
-                 ("lights[0].attenuation", "none"), ("lights[1].enabled", True)):
+    cold = [
+        frame_after(k, v)
+        for k, v in (
+            ("lights[1].enabled", False),
+            ("lights[0].attenuation", "physical"),
+            ("eye_attenuation.model", "physical"),
+            ("objects[0].material.ks", (0.0, 0.0, 0.0)),
+        )
+    ]
+    for k, v in (
+        ("objects[0].material.ks", (0.6, 0.6, 0.6)),
+        ("eye_attenuation.model", "none"),
+        ("lights[0].attenuation", "none"),
+        ("lights[1].enabled", True),
+    ):
         app.set_control(k, v)
     app.frame()
     # what the idle loop does before the user clicks: warm the variants one click away
@@ -176,20 +202,34 @@ def variant_switches(size: tuple[int, int]) -> None:
         if not app.prewarm():
             break
         warm_ms.append((time.perf_counter() - start) * 1e3)
-    warmed = [frame_after("render.shading", "vertex"), frame_after("render.shading", "fragment"),
-              frame_after("render.specular", "phong"), frame_after("view.uber", True)]
-    cached = [frame_after(k, v) for k, v in (("view.uber", False), ("render.specular", "blinn"),
-                                             ("render.shading", "vertex"), ("render.shading", "fragment"))]
+    warmed = [
+        frame_after("render.shading", "vertex"),
+        frame_after("render.shading", "fragment"),
+        frame_after("render.specular", "phong"),
+        frame_after("view.uber", True),
+    ]
+    cached = [
+        frame_after(k, v)
+        for k, v in (
+            ("view.uber", False),
+            ("render.specular", "blinn"),
+            ("render.shading", "vertex"),
+            ("render.shading", "fragment"),
+        )
+    ]
     plain = [frame_after("objects[0].material.kd", (0.5, 0.5, k / 10)) for k in range(5)]
     view = app.view_size
     app.release()
     window.close()
-    print(f"variant switches from the panel, view {view[0]}x{view[1]}, default scene "
-          "(the frame that shows the change: poll + panel + 3D view + present + swap)")
-    print(f"  to a variant never drawn: median {statistics.median(cold):.1f} ms (n={len(cold)}, "
-          f"max {max(cold):.1f})")
-    print(f"  to a variant the idle loop warmed (other specular, other shading, uber; warming took "
-          f"{statistics.median(warm_ms):.1f} ms each while idle): median {statistics.median(warmed):.1f} ms")
+    print(
+        f"variant switches from the panel, view {view[0]}x{view[1]}, default scene "
+        "(the frame that shows the change: poll + panel + 3D view + present + swap)"
+    )
+    print(f"  to a variant never drawn: median {statistics.median(cold):.1f} ms (n={len(cold)}, max {max(cold):.1f})")
+    print(
+        f"  to a variant the idle loop warmed (other specular, other shading, uber; warming took "
+        f"{statistics.median(warm_ms):.1f} ms each while idle): median {statistics.median(warmed):.1f} ms"
+    )
     print(f"  to a variant drawn before: median {statistics.median(cached):.1f} ms")
     print(f"  a change that keeps the variant (a colour): median {statistics.median(plain):.1f} ms")
 
@@ -211,8 +251,10 @@ def measure_all(saves: int, size: tuple[int, int]) -> None:
         os.environ["MESA_SHADER_CACHE_DISABLE"] = "false"
         measure(saves, size, "revisit")
     shutil.rmtree(cache_dir, ignore_errors=True)
-    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}, Python "
-          f"{platform.python_version()}, {time.strftime('%Y-%m-%d')}")
+    print(
+        f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}, Python "
+        f"{platform.python_version()}, {time.strftime('%Y-%m-%d')}"
+    )
 
 
 def run(quick: bool, out_dir: str) -> int:

@@ -10,7 +10,6 @@ import numpy as np
 
 from ..io.atomic import atomic_write_text
 
-
 # (name, type, meaning): results.csv's columns, in order. Empty cell = not applicable.
 COLUMNS = [
     ("variant", str, "what was rendered"),
@@ -42,8 +41,12 @@ COLUMNS = [
     ("highlight_max", float, "max abs error in the highlight, linear"),
     ("edge_rms", float, "RMS error in the silhouette band, linear"),
     ("edge_max", float, "max abs error in the silhouette band, linear"),
-    ("rms_vs_f64_same_mesh", float, "RMS vs the float64 reference of the same mesh with the exact model "
-                                    "(interior, one sample): the shading/arithmetic error alone"),
+    (
+        "rms_vs_f64_same_mesh",
+        float,
+        "RMS vs the float64 reference of the same mesh with the exact model "
+        "(interior, one sample): the shading/arithmetic error alone",
+    ),
     ("object_pixels", int, "pixels in the object region"),
     ("highlight_pixels", int, "pixels in the highlight region"),
     ("edge_pixels", int, "pixels in the silhouette band"),
@@ -82,12 +85,12 @@ def read_csv(path: str) -> list[dict]:
     types = dict((name, kind) for name, kind, _ in COLUMNS)
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(fh))
-    return [{k: (types[k](float(v)) if types[k] is int else types[k](v)) if v != "" else None
-             for k, v in row.items()} for row in rows]
-
+    return [
+        {k: (types[k](float(v)) if types[k] is int else types[k](v)) if v != "" else None for k, v in row.items()}
+        for row in rows
+    ]
 
 
 def write_text(path: str, text: str) -> None:
     """Write ``text`` to ``path`` atomically (:mod:`viewer.io.atomic`)."""
     atomic_write_text(path, text, "a result")
-

@@ -53,20 +53,33 @@ def run(quick: bool, out_dir: str) -> int:
             scene = viewer.load_scene(path)
             variants = {"specialised": derive_features(scene), "uber": derive_features(scene, uber=True)}
             t = time_frames(renderer, scene, size, variants, frames)
-            rows.append({"scene": os.path.splitext(os.path.basename(path))[0], "specialised_ms": t["specialised"],
-                         "uber_ms": t["uber"], "uber_over_specialised": t["uber"] / t["specialised"]})
-            print(f"[{i + 1}/{len(scenes)}] {rows[-1]['scene']:24s} specialised {t['specialised']:8.2f} ms   "
-                  f"uber {t['uber']:8.2f} ms   uber/specialised {rows[-1]['uber_over_specialised']:.2f}x",
-                  file=sys.stderr)
+            rows.append(
+                {
+                    "scene": os.path.splitext(os.path.basename(path))[0],
+                    "specialised_ms": t["specialised"],
+                    "uber_ms": t["uber"],
+                    "uber_over_specialised": t["uber"] / t["specialised"],
+                }
+            )
+            print(
+                f"[{i + 1}/{len(scenes)}] {rows[-1]['scene']:24s} specialised {t['specialised']:8.2f} ms   "
+                f"uber {t['uber']:8.2f} ms   uber/specialised {rows[-1]['uber_over_specialised']:.2f}x",
+                file=sys.stderr,
+            )
     with open(os.path.join(out_dir, "specialise.csv"), "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    lines = [f"{size[0]}x{size[1]}, {gl}, wall time of clear + draw + glFinish, "
-             f"median of {frames} alternating frames", "",
-             "| scene | specialised (ms) | uber (ms) | uber / specialised |", "|---|---|---|---|"]
-    lines += [f"| {r['scene']} | {r['specialised_ms']:.1f} | {r['uber_ms']:.1f} | {r['uber_over_specialised']:.2f}x |"
-              for r in rows]
+    lines = [
+        f"{size[0]}x{size[1]}, {gl}, wall time of clear + draw + glFinish, median of {frames} alternating frames",
+        "",
+        "| scene | specialised (ms) | uber (ms) | uber / specialised |",
+        "|---|---|---|---|",
+    ]
+    lines += [
+        f"| {r['scene']} | {r['specialised_ms']:.1f} | {r['uber_ms']:.1f} | {r['uber_over_specialised']:.2f}x |"
+        for r in rows
+    ]
     with open(os.path.join(out_dir, "specialise.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -21,8 +21,8 @@ import tempfile
 import numpy as np
 
 from ..context import create_headless_context
-from ..renderer.glsl_twin import GlslTwin, numpy_twin
 from ..reference import lighting as L
+from ..renderer.glsl_twin import GlslTwin, numpy_twin
 from .plots import pyplot, save_figure
 
 COUNT = 4096
@@ -56,11 +56,15 @@ def shininess_sweep(twin, rng):
         cosine = np.asarray(np.sum(v * r, -1), np.float32).astype(np.float64)
         cases = (n, l, v, s, d, cosine, F, model)
         gpu = twin.evaluate(*cases)
-        front = np.sum(n * l, -1) > 0          # S = 0 behind in both; pow alone knows no n.l
-        rows.append((shininess,
-                     np.abs(gpu["phong_specular"] - L.phong_specular(n, l, v, s)).max(),
-                     np.abs(gpu["blinn_specular"] - L.blinn_specular(n, l, v, s)).max(),
-                     np.abs(gpu["specular_power"] - L.phong_specular(n, l, v, s))[front].max()))
+        front = np.sum(n * l, -1) > 0  # S = 0 behind in both; pow alone knows no n.l
+        rows.append(
+            (
+                shininess,
+                np.abs(gpu["phong_specular"] - L.phong_specular(n, l, v, s)).max(),
+                np.abs(gpu["blinn_specular"] - L.blinn_specular(n, l, v, s)).max(),
+                np.abs(gpu["specular_power"] - L.phong_specular(n, l, v, s))[front].max(),
+            )
+        )
     return rows
 
 
@@ -77,8 +81,15 @@ def grazing_sweep(twin, rng):
         lit = ref["lambert"] > 0
         error = np.abs(gpu["lambert"] - ref["lambert"])
         behind = ~lit
-        rows.append((angle, error[lit].max(), (error[lit] / ref["lambert"][lit]).max(),
-                     gpu["lambert"][behind].max(), gpu["phong_specular"][behind].max()))
+        rows.append(
+            (
+                angle,
+                error[lit].max(),
+                (error[lit] / ref["lambert"][lit]).max(),
+                gpu["lambert"][behind].max(),
+                gpu["phong_specular"][behind].max(),
+            )
+        )
     return rows
 
 

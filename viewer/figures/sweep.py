@@ -57,8 +57,9 @@ def parse_variation(text: str) -> Variation:
     for part in path.split("."):
         m = _STEP.match(part)
         if not m:
-            raise ViewerError(f"--vary {text}: {path!r} is not a field path (names, dots and [index], "
-                              f"e.g. lights[1].color)")
+            raise ViewerError(
+                f"--vary {text}: {path!r} is not a field path (names, dots and [index], e.g. lights[1].color)"
+            )
         steps.append(m.group(1))
         steps += [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
     return Variation(text, path, tuple(steps), tuple(_parse_value(text, v) for v in _split_values(text, values_text)))
@@ -84,7 +85,7 @@ def _split_values(text: str, values: str) -> list[str]:
 
 def _parse_value(text: str, value: str):
     if re.fullmatch(r"[A-Za-z_][\w-]*", value) and value not in ("true", "false", "inf", "nan"):
-        return value                                    # a choice: phong, plausible, builtin:...
+        return value  # a choice: phong, plausible, builtin:...
     try:
         return tomllib.loads(f"v = {value}")["v"]
     except tomllib.TOMLDecodeError:
@@ -134,7 +135,7 @@ def sweep_scenes(path: str, variations: list[Variation]):
     axes = [v.values for v in variations] if len(variations) == 2 else [(None,), variations[0].values]
     varied = variations if len(variations) == 2 else [None, variations[0]]
     base_dir = os.path.dirname(os.path.abspath(path))
-    meshes: dict = {}   # (mesh, smooth) -> the first cell's Mesh: one upload to the GPU for all cells
+    meshes: dict = {}  # (mesh, smooth) -> the first cell's Mesh: one upload to the GPU for all cells
     grid = []
     for row_value in axes[0]:
         row = []
@@ -146,8 +147,9 @@ def sweep_scenes(path: str, variations: list[Variation]):
             try:
                 scene = scene_from_dict(data, base_dir, path)
             except SceneError as exc:
-                spec = ", ".join(f"{v.path}={_label_value(x)}" for v, x in zip(varied, (row_value, col_value))
-                                 if v is not None)
+                spec = ", ".join(
+                    f"{v.path}={_label_value(x)}" for v, x in zip(varied, (row_value, col_value)) if v is not None
+                )
                 raise ViewerError(f"--vary {spec}: {exc}") from None
             for obj in scene.objects:
                 obj.geometry = meshes.setdefault((obj.mesh, obj.smooth), obj.geometry)
@@ -164,8 +166,9 @@ def _label_value(value) -> str:
     return str(value)
 
 
-def render_grid(grid, size=None, reference: bool = False, progress=None, shader_dir: str | None = None,
-                uniform_options=()) -> np.ndarray:
+def render_grid(
+    grid, size=None, reference: bool = False, progress=None, shader_dir: str | None = None, uniform_options=()
+) -> np.ndarray:
     """The float images of every cell: (rows, cols, H, W, 4) float32, as ``render`` gives them.
     ``progress(label)`` is called after each cell; ``shader_dir`` as ``render --shader-dir``;
     ``uniform_options``: the names given as --uniform (their errors name the option)."""
@@ -202,8 +205,10 @@ def grid_layout(variations: list[Variation], width: int, height: int) -> dict:
     if len(variations) == 2:
         font = _font()
         left += int(max(font.getlength(_label(variations[0], v)) for v in variations[0].values)) + 2 * CELL_GAP
-    cells = [[(left + j * (width + CELL_GAP), LABEL_BAND + i * (height + CELL_GAP)) for j in range(cols)]
-             for i in range(rows)]
+    cells = [
+        [(left + j * (width + CELL_GAP), LABEL_BAND + i * (height + CELL_GAP)) for j in range(cols)]
+        for i in range(rows)
+    ]
     return {"size": (left + cols * (width + CELL_GAP), LABEL_BAND + rows * (height + CELL_GAP)), "cells": cells}
 
 
@@ -217,8 +222,7 @@ def _label(variation: Variation, value) -> str:
     return f"{variation.name} = {_label_value(value)}"
 
 
-def grid_picture(images: np.ndarray, variations: list[Variation], exposure_stops: float = 0.0,
-                 tonemap: str = "clamp"):
+def grid_picture(images: np.ndarray, variations: list[Variation], exposure_stops: float = 0.0, tonemap: str = "clamp"):
     """A PIL image of the labelled grid (:func:`grid_layout`): each cell the PNG ``render`` would write."""
     from PIL import Image, ImageDraw
 
@@ -232,31 +236,52 @@ def grid_picture(images: np.ndarray, variations: list[Variation], exposure_stops
     for i in range(rows):
         for j in range(cols):
             x, y = layout["cells"][i][j]
-            picture.paste(Image.fromarray(display_pixels(images[i, j, ..., :3], exposure_stops, tonemap), "RGB"), (x, y))
+            picture.paste(
+                Image.fromarray(display_pixels(images[i, j, ..., :3], exposure_stops, tonemap), "RGB"), (x, y)
+            )
             if i == 0:
-                draw.text((x + width // 2, LABEL_BAND // 2), _label(variations[-1], variations[-1].values[j]),
-                          fill=LABEL_COLOR, font=font, anchor="mm")
+                draw.text(
+                    (x + width // 2, LABEL_BAND // 2),
+                    _label(variations[-1], variations[-1].values[j]),
+                    fill=LABEL_COLOR,
+                    font=font,
+                    anchor="mm",
+                )
         if len(variations) == 2:
             x, y = layout["cells"][i][0]
-            draw.text((x - 2 * CELL_GAP, y + height // 2), _label(variations[0], variations[0].values[i]),
-                      fill=LABEL_COLOR, font=font, anchor="rm")
+            draw.text(
+                (x - 2 * CELL_GAP, y + height // 2),
+                _label(variations[0], variations[0].values[i]),
+                fill=LABEL_COLOR,
+                font=font,
+                anchor="rm",
+            )
     return picture
 
 
 def add_arguments(parser) -> None:
     """The ``sweep`` command's options (viewer/cli.py)."""
     parser.add_argument("scene")
-    parser.add_argument("--vary", action="append", required=True, metavar="PATH=V1,V2,...",
-                        help="a scene field and its values, e.g. objects[0].material.shininess=1,8,64 "
-                             "(first: rows, second: columns)")
+    parser.add_argument(
+        "--vary",
+        action="append",
+        required=True,
+        metavar="PATH=V1,V2,...",
+        help="a scene field and its values, e.g. objects[0].material.shininess=1,8,64 (first: rows, second: columns)",
+    )
     parser.add_argument("-o", "--output", required=True, help="the labelled grid, a PNG")
     parser.add_argument("--npy", help="also write the float32 images stacked (rows, cols, H, W, 4)")
     parser.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
     parser.add_argument("--exposure", type=float, default=0.0, help="exposure of the grid's cells in stops")
     parser.add_argument("--tonemap", choices=("clamp", "reinhard", "aces"), default="clamp")
     parser.add_argument("--shader-dir", help="load shaders from this folder (the files it lacks: the shipped ones)")
-    parser.add_argument("--uniform", action="append", default=[], metavar="NAME=VALUE",
-                        help="set a user uniform in every cell (a --vary of uniforms.NAME wins)")
+    parser.add_argument(
+        "--uniform",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set a user uniform in every cell (a --vary of uniforms.NAME wins)",
+    )
 
 
 def run(args, size) -> int:
@@ -264,8 +289,8 @@ def run(args, size) -> int:
     from ..bench.progress import Progress
     from ..io.atomic import atomic_write
     from ..io.images import write_npy
-    from ..tonemap import check_exposure
     from ..renderer.user_uniforms import parse_option
+    from ..tonemap import check_exposure
 
     exposure = check_exposure(args.exposure)
     if os.path.splitext(args.output)[1].lower() != ".png":

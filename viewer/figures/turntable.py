@@ -15,7 +15,7 @@ from ..scene import Camera
 from ..transforms import orbit_camera
 
 MAX_FRAMES = 3600
-FRAMES_PER_SECOND = 25   # 40 ms a frame: GIF delays are whole centiseconds
+FRAMES_PER_SECOND = 25  # 40 ms a frame: GIF delays are whole centiseconds
 
 
 def check_frame_count(count: int) -> int:
@@ -29,8 +29,17 @@ def turntable_cameras(camera: Camera, count: int) -> list[Camera]:
     return [camera] + [orbit_camera(camera, 2.0 * math.pi * k / count) for k in range(1, count)]
 
 
-def render_turntable(scene, count: int, size=None, features=None, reference: bool = False,
-                     shader_dir: str | None = None, on_frame=None, renderer=None, uniform_options=()) -> None:
+def render_turntable(
+    scene,
+    count: int,
+    size=None,
+    features=None,
+    reference: bool = False,
+    shader_dir: str | None = None,
+    on_frame=None,
+    renderer=None,
+    uniform_options=(),
+) -> None:
     """Render the N frames; ``on_frame(k, image)`` receives each (H, W, 4) float32 frame as
     ``render`` gives it (the image may be reused for the next frame). ``renderer``: a
     HeadlessRenderer to draw with (default: one made for the turntable); ``uniform_options``: the
@@ -68,14 +77,23 @@ def run(args, scene, features, shader_dir) -> int:
     floats = np.empty((count, size[1], size[0], 4), dtype=np.float32) if args.npy else None
 
     with Progress(count, "turntable", summary=True) as bar:
+
         def keep(k, image):
             pixels[k] = display_pixels(image[..., :3], args.exposure, args.tonemap)
             if floats is not None:
                 floats[k] = image
             bar.step(f"frame {k + 1}")
 
-        render_turntable(scene, count, size, features, args.reference, shader_dir, keep,
-                         uniform_options=[text.partition("=")[0].strip() for text in args.uniform])
+        render_turntable(
+            scene,
+            count,
+            size,
+            features,
+            args.reference,
+            shader_dir,
+            keep,
+            uniform_options=[text.partition("=")[0].strip() for text in args.uniform],
+        )
     write(pixels)
     if args.npy:
         write_npy(args.npy, floats)

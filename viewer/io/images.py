@@ -56,8 +56,14 @@ def encode_png(pixels: np.ndarray) -> bytes:
     rows = np.zeros((height, 1 + 3 * width), dtype=np.uint8)  # the leading 0 of each row: no filter
     rows[:, 1:] = pixels.reshape(height, 3 * width)
     header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
-    return b"".join((_PNG_SIGNATURE, _png_chunk(b"IHDR", header),
-                     _png_chunk(b"IDAT", zlib.compress(rows, PNG_ZLIB_LEVEL)), _png_chunk(b"IEND", b"")))
+    return b"".join(
+        (
+            _PNG_SIGNATURE,
+            _png_chunk(b"IHDR", header),
+            _png_chunk(b"IDAT", zlib.compress(rows, PNG_ZLIB_LEVEL)),
+            _png_chunk(b"IEND", b""),
+        )
+    )
 
 
 def _png_chunk(kind: bytes, data: bytes) -> bytes:
@@ -103,8 +109,9 @@ def image_writer(path: str, exposure_stops: float = 0.0, tonemap: str = "clamp")
         return lambda image: write_png(path, image, exposure_stops, tonemap)
     if extension == ".exr":
         return lambda image: write_exr(path, image)
-    raise OutputError(f"{path}: unknown image format {extension or '(no extension)'}; "
-                      f"expected one of {', '.join(IMAGE_FORMATS)}")
+    raise OutputError(
+        f"{path}: unknown image format {extension or '(no extension)'}; expected one of {', '.join(IMAGE_FORMATS)}"
+    )
 
 
 ANIMATION_FORMATS = (".gif", ".webp", ".png", ".mp4")
@@ -117,14 +124,17 @@ def animation_writer(path: str, fps: float):
     without imageio-ffmpeg."""
     extension = os.path.splitext(os.fspath(path))[1].lower()
     if extension not in ANIMATION_FORMATS:
-        raise OutputError(f"{path}: unknown animation format {extension or '(no extension)'}; "
-                          f"expected one of {', '.join(ANIMATION_FORMATS)}")
+        raise OutputError(
+            f"{path}: unknown animation format {extension or '(no extension)'}; "
+            f"expected one of {', '.join(ANIMATION_FORMATS)}"
+        )
     if extension == ".mp4":
         try:
             import imageio_ffmpeg  # noqa: F401
         except ImportError:
-            raise OutputError(f"{path}: MP4 needs imageio-ffmpeg (pip install 'phong-viewer[video]'); "
-                              f"or write .gif, .webp or .png") from None
+            raise OutputError(
+                f"{path}: MP4 needs imageio-ffmpeg (pip install 'phong-viewer[video]'); or write .gif, .webp or .png"
+            ) from None
         return lambda frames: _write_mp4(path, frames, fps)
     return lambda frames: _write_pillow_animation(path, frames, fps, extension)
 
@@ -151,8 +161,9 @@ def _write_mp4(path: str, frames: np.ndarray, fps: float) -> None:
     frames = np.pad(frames, ((0, 0), (0, height % 2), (0, width % 2), (0, 0)), mode="edge")
     with tempfile.TemporaryDirectory(prefix="viewer-mp4-") as scratch:
         movie = os.path.join(scratch, "movie.mp4")
-        writer = imageio_ffmpeg.write_frames(movie, (frames.shape[2], frames.shape[1]), fps=fps, quality=8,
-                                             macro_block_size=1)
+        writer = imageio_ffmpeg.write_frames(
+            movie, (frames.shape[2], frames.shape[1]), fps=fps, quality=8, macro_block_size=1
+        )
         writer.send(None)
         for frame in frames:
             writer.send(np.ascontiguousarray(frame))

@@ -30,13 +30,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import MeshError
-from .mesh_readers import read_ply, read_stl
-from .obj_mtl import MtlMaterial, parse_mtl, read_obj
 from ..rules import MAX_SHININESS
 from ..surface import Material, Part
+from .mesh_readers import read_ply, read_stl
+from .obj_mtl import MtlMaterial, parse_mtl, read_obj
 from .textures import COLOUR_MAPS, Texture, image_values, load_texture, srgb_to_linear, texture_from_array, warn
 
-MAX_FILE_SHININESS = 1e4       # glTF roughness 0 would be a mirror (s infinite)
+MAX_FILE_SHININESS = 1e4  # glTF roughness 0 would be a mirror (s infinite)
 DIELECTRIC_F0 = 0.04
 
 
@@ -61,8 +61,11 @@ def mtl_material(spec: MtlMaterial | None, where: str, has_uvs: bool):
     maps = {}
     for name, image in spec.maps.items():
         if not has_uvs:
-            warn(where, f"map_{name.capitalize() if name != 'shininess' else 'Ns'} {os.path.basename(image)} "
-                 "needs texture coordinates (vt) and the mesh has none; the map is ignored")
+            warn(
+                where,
+                f"map_{name.capitalize() if name != 'shininess' else 'Ns'} {os.path.basename(image)} "
+                "needs texture coordinates (vt) and the mesh has none; the map is ignored",
+            )
             continue
         texture = load_texture(image, name in COLOUR_MAPS, where)
         if texture is not None:
@@ -85,7 +88,7 @@ def gltf_material_factors(path: str) -> tuple[dict[str, dict], int]:
             data = fh.read()
         if data[:4] == b"glTF":
             length, _ = struct.unpack_from("<I4s", data, 12)
-            document = json.loads(data[20:20 + length].decode("utf-8"))
+            document = json.loads(data[20 : 20 + length].decode("utf-8"))
         else:
             document = json.loads(data.decode("utf-8"))
         materials = document.get("materials", []) or []
@@ -124,8 +127,9 @@ def _pbr_material(visual_material, factors: dict, where: str, has_uvs: bool):
         metallic = 1.0 if metallic is None else metallic
         roughness = 1.0 if roughness is None else roughness
     material = metallic_roughness_material(base, metallic, roughness)
-    return _with_kd_image(material, getattr(visual_material, "baseColorTexture", None), where, has_uvs,
-                          "baseColorTexture")
+    return _with_kd_image(
+        material, getattr(visual_material, "baseColorTexture", None), where, has_uvs, "baseColorTexture"
+    )
 
 
 def _with_kd_image(material, image, where: str, has_uvs: bool, what: str):
@@ -261,8 +265,7 @@ def _read_parts(path: str) -> tuple:
     if gltf is not None and count == 0:
         # glTF's own default (base 1, metallic 1, roughness 1) is a black rough metal here.
         warn(path, "the glTF file has no materials; the default material is used")
-        parts = [replace(p, material=vertex_colour_material() if p.colors is not None
-                         else Material()) for p in parts]
+        parts = [replace(p, material=vertex_colour_material() if p.colors is not None else Material()) for p in parts]
     return tuple(parts)
 
 
@@ -281,8 +284,11 @@ def ply_part(ply, where: str) -> FilePart:
     elif colours is not None:
         bad = ~((colours >= 0.0) & (colours <= 1.0))  # NaN too
         if bad.any():
-            warn(where, f"{int(bad.any(axis=1).sum())} vertex colours are outside [0, 1] or not numbers; "
-                 "they are clamped to [0, 1] (not a number: 0)")
+            warn(
+                where,
+                f"{int(bad.any(axis=1).sum())} vertex colours are outside [0, 1] or not numbers; "
+                "they are clamped to [0, 1] (not a number: 0)",
+            )
             colours = np.where(np.isnan(colours), 0.0, np.clip(colours, 0.0, 1.0))
         colours = srgb_to_linear(colours)
     material = vertex_colour_material() if colours is not None else Material()
@@ -375,9 +381,16 @@ def _sub_mesh(mesh, start: int, stop: int, name: str):
     used = np.flatnonzero(np.bincount(faces.ravel(), minlength=mesh.vertex_count))
     remap = np.full(mesh.vertex_count, -1, dtype=np.int64)
     remap[used] = np.arange(len(used))
-    pick = (lambda a: None if a is None else np.ascontiguousarray(a[used]))
-    return Mesh(mesh.positions[used], mesh.normals[used], remap[faces], name, dict(mesh.stats),
-                pick(mesh.uvs), pick(mesh.colors))
+    pick = lambda a: None if a is None else np.ascontiguousarray(a[used])
+    return Mesh(
+        mesh.positions[used],
+        mesh.normals[used],
+        remap[faces],
+        name,
+        dict(mesh.stats),
+        pick(mesh.uvs),
+        pick(mesh.colors),
+    )
 
 
 def load_file_parts(spec: str, base_dir: str, smooth: bool, where: str | None = None):

@@ -19,11 +19,11 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import OutputError
-from .atomic import atomic_write
 from ..scene import MATERIAL_FIELDS, Scene
+from .atomic import atomic_write
 from .textures import srgb_to_linear
 
-_SRGB_CODES = srgb_to_linear(np.arange(256) / 255.0)   # what the PLY reader decodes 8-bit colours to
+_SRGB_CODES = srgb_to_linear(np.arange(256) / 255.0)  # what the PLY reader decodes 8-bit colours to
 
 
 # The comment in the header of every PLY this module writes: how a re-save knows its own file.
@@ -51,8 +51,15 @@ def ply_bytes(positions, faces, colours=None) -> bytes:
     if colours is not None:
         colour_type = "uchar" if colours.dtype == np.uint8 else "double"
         fields += [(c, "u1" if colour_type == "uchar" else "<f8") for c in ("red", "green", "blue")]
-    header = ["ply", "format binary_little_endian 1.0", f"comment {OWN_COMMENT}",
-              f"element vertex {len(positions)}", "property double x", "property double y", "property double z"]
+    header = [
+        "ply",
+        "format binary_little_endian 1.0",
+        f"comment {OWN_COMMENT}",
+        f"element vertex {len(positions)}",
+        "property double x",
+        "property double y",
+        "property double z",
+    ]
     if colour_type:
         header += [f"property {colour_type} {c}" for c in ("red", "green", "blue")]
     header += [f"element face {len(faces)}", "property list uchar int vertex_indices", "end_header"]
@@ -102,10 +109,13 @@ def _exported_object(obj, ply_path: str, spec: str, where: str):
     finally:
         if os.path.exists(scratch):
             os.unlink(scratch)
-    same = (np.array_equal(reread.positions, geometry.positions) and np.array_equal(reread.indices, geometry.indices)
-            and np.array_equal(reread.normals, geometry.normals)
-            and (colours is None) == (reread.colors is None)
-            and (colours is None or np.array_equal(reread.colors.astype(np.float32), colours.astype(np.float32))))
+    same = (
+        np.array_equal(reread.positions, geometry.positions)
+        and np.array_equal(reread.indices, geometry.indices)
+        and np.array_equal(reread.normals, geometry.normals)
+        and (colours is None) == (reread.colors is None)
+        and (colours is None or np.array_equal(reread.colors.astype(np.float32), colours.astype(np.float32)))
+    )
     if not same:
         _refuse(where, f"its mesh {obj.mesh} (normals given in code, say) would not load back as drawn from a PLY")
     # the PLY's own material, then every field the window drew as an override (k_d stays the
@@ -114,8 +124,15 @@ def _exported_object(obj, ply_path: str, spec: str, where: str):
     if drawn.vertex_colors and tuple(drawn.kd) != tuple(parts[0].material.kd):
         _refuse(where, f"its mesh {obj.mesh} has vertex colours times a k_d factor, a PLY holds the colours alone")
     material = replace(obj.material, **{n: getattr(drawn, n) for n in names})
-    saved = replace(obj, mesh=spec, mesh_file=os.path.abspath(ply_path), material=material, material_overrides=names,
-                    part_materials={}, rebuild=None)
+    saved = replace(
+        obj,
+        mesh=spec,
+        mesh_file=os.path.abspath(ply_path),
+        material=material,
+        material_overrides=names,
+        part_materials={},
+        rebuild=None,
+    )
     return saved, data
 
 

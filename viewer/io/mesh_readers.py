@@ -23,9 +23,22 @@ from ..mesh import analysis as mesh_analysis  # its _kernels: the compiled passe
 from ..mesh.analysis import weld_positions
 
 _PLY_TYPES = {
-    "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
-    "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
-    "float": "f4", "float32": "f4", "double": "f8", "float64": "f8",
+    "char": "i1",
+    "int8": "i1",
+    "uchar": "u1",
+    "uint8": "u1",
+    "short": "i2",
+    "int16": "i2",
+    "ushort": "u2",
+    "uint16": "u2",
+    "int": "i4",
+    "int32": "i4",
+    "uint": "u4",
+    "uint32": "u4",
+    "float": "f4",
+    "float32": "f4",
+    "double": "f8",
+    "float64": "f8",
 }
 _STL_FACET = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
 
@@ -62,8 +75,12 @@ def check_fits(path: str, vertices: int, faces: int) -> None:
     """Refuse, before reading the arrays, a mesh whose load would not fit in memory."""
     need, have = load_bytes(vertices, faces), available_memory()
     if need > have:
-        raise MeshError(path, None, f"mesh too large for memory: {faces:,} faces and {vertices:,} vertices "
-                        f"need about {need / 2**30:.1f} GiB, {have / 2**30:.1f} GiB is available")
+        raise MeshError(
+            path,
+            None,
+            f"mesh too large for memory: {faces:,} faces and {vertices:,} vertices "
+            f"need about {need / 2**30:.1f} GiB, {have / 2**30:.1f} GiB is available",
+        )
 
 
 def _ply_header(f):
@@ -210,7 +227,8 @@ def _read_binary_elements(path: str, offset: int, elements, order: str):
                 if count and not np.all(data["__count"] == 3):
                     return None  # polygons: trimesh triangulates them
                 faces = np.ascontiguousarray(data["__corners"]).astype(
-                    np.uint32 if data["__corners"].dtype.kind == "u" else np.int32, copy=False)
+                    np.uint32 if data["__corners"].dtype.kind == "u" else np.int32, copy=False
+                )
                 del data
         offset += dtype.itemsize * count  # a fixed-size element before or between them: skipped
 
@@ -219,6 +237,7 @@ def _read_binary_elements(path: str, offset: int, elements, order: str):
             bare = vertices.dtype.names == ("x", "y", "z") and vertices.dtype == np.dtype([(a, "=f4") for a in "xyz"])
             return vertices.view(np.float32).reshape(-1, 3) if bare else None
         return vertices[name]
+
     return columns, faces
 
 
@@ -244,21 +263,23 @@ def _read_ascii_elements(path: str, offset: int, elements, order=None):
         return None  # polygons (trimesh triangulates them), or a file trimesh reports on
     at, rows = 0, {}
     for (name, count, _props), width in zip(elements, widths):
-        rows[name] = numbers[at:at + count * width].reshape(count, width)
+        rows[name] = numbers[at : at + count * width].reshape(count, width)
         at += count * width
     types = {name: dict(props) for name, _, props in elements}
     corners = next(k for k, kind in enumerate(types["face"].values()) if isinstance(kind, tuple))
     prop, (_, index_type) = list(types["face"].items())[corners]
     if not np.all(rows["face"][:, corners] == 3):
         return None  # polygons: trimesh triangulates them
-    faces = _as_declared(path, "face", prop, rows["face"][:, corners + 1:corners + 4],
-                         "u4" if index_type[0] == "u" else "i4")
+    faces = _as_declared(
+        path, "face", prop, rows["face"][:, corners + 1 : corners + 4], "u4" if index_type[0] == "u" else "i4"
+    )
     names = list(types["vertex"])
 
     def columns(name):
         if name is None:
             return None
         return _as_declared(path, "vertex", name, rows["vertex"][:, names.index(name)], types["vertex"][name])
+
     return columns, faces
 
 
@@ -269,9 +290,15 @@ def _as_declared(path: str, element: str, prop: str, values: np.ndarray, kind: s
     if kind.kind == "f":
         return values.astype(kind, copy=False)
     info = np.iinfo(kind)
-    if values.size and not (np.all(values == np.floor(values)) and values.min() >= info.min and values.max() <= info.max):
-        raise MeshError(path, None, f"PLY {element} property {prop!r} holds a value that is not an integer "
-                        f"{info.min}..{info.max} ({kind.name})")
+    if values.size and not (
+        np.all(values == np.floor(values)) and values.min() >= info.min and values.max() <= info.max
+    ):
+        raise MeshError(
+            path,
+            None,
+            f"PLY {element} property {prop!r} holds a value that is not an integer "
+            f"{info.min}..{info.max} ({kind.name})",
+        )
     return values.astype(kind)
 
 
@@ -303,14 +330,17 @@ def _read_triangles(path: str, count: int, offset: int, count_type: np.dtype, in
         f.seek(offset)
         for first in range(0, count, step):
             n = min(step, count - first)
-            chunk = buffer[:n * stride]
+            chunk = buffer[: n * stride]
             if f.readinto(memoryview(chunk)) != chunk.size:
                 raise MeshError(path, None, "PLY file ends inside its face element")
-            counts = chunk[::stride] if width == 1 else np.ascontiguousarray(
-                chunk.reshape(n, stride)[:, :width]).view(count_type).ravel()
+            counts = (
+                chunk[::stride]
+                if width == 1
+                else np.ascontiguousarray(chunk.reshape(n, stride)[:, :width]).view(count_type).ravel()
+            )
             if not np.all(counts == 3):
                 return None
-            rows[first:first + n] = chunk.view(record)["corners"]
+            rows[first : first + n] = chunk.view(record)["corners"]
     if not index_type.isnative:
         corners.byteswap(inplace=True)  # the bytes were copied as stored
     return corners.view(np.uint32 if index_type.kind == "u" else np.int32)
@@ -396,8 +426,12 @@ def read_obj_geometry(path: str):
     faces = np.empty((triangles, 3), dtype=np.int64)
     bad_line = mesh_analysis._kernels.obj_fill(text, positions, faces)
     if bad_line:
-        raise MeshError(path, None, f"cannot read mesh (line {bad_line}): a v line takes three numbers, "
-                        "an f line vertex numbers (from 1, or negative from the last)")
+        raise MeshError(
+            path,
+            None,
+            f"cannot read mesh (line {bad_line}): a v line takes three numbers, "
+            "an f line vertex numbers (from 1, or negative from the last)",
+        )
     return positions, faces
 
 
@@ -421,9 +455,11 @@ def write_binary_ply(path: str, positions: np.ndarray, faces: np.ndarray) -> Non
     record = np.empty(len(faces), np.dtype([("n", "u1"), ("v", "<i4", 3)]))
     record["n"] = 3
     record["v"] = faces
-    header = ("ply\nformat binary_little_endian 1.0\n"
-              f"element vertex {len(positions)}\nproperty float x\nproperty float y\nproperty float z\n"
-              f"element face {len(faces)}\nproperty list uchar int vertex_indices\nend_header\n")
+    header = (
+        "ply\nformat binary_little_endian 1.0\n"
+        f"element vertex {len(positions)}\nproperty float x\nproperty float y\nproperty float z\n"
+        f"element face {len(faces)}\nproperty list uchar int vertex_indices\nend_header\n"
+    )
     with open(path, "wb") as f:
         f.write(header.encode("ascii"))
         positions.tofile(f)

@@ -20,15 +20,41 @@ from .textures import warn
 MTL_COLOURS = {"ka": "ka", "kd": "kd", "ks": "ks"}
 MTL_MAPS = {"map_kd": "kd", "map_ks": "ks", "map_ns": "shininess"}
 # Statements of the MTL format this viewer has no use for: skipped without a warning.
-MTL_IGNORED = {"newmtl", "ke", "ni", "d", "tr", "tf", "illum", "map_ka", "map_d", "map_bump", "bump", "disp",
-               "decal", "refl", "map_ke", "pr", "pm", "ps", "pc", "pcr", "aniso", "anisor", "norm", "map_pr",
-               "map_pm", "map_refl", "sharpness"}
+MTL_IGNORED = {
+    "newmtl",
+    "ke",
+    "ni",
+    "d",
+    "tr",
+    "tf",
+    "illum",
+    "map_ka",
+    "map_d",
+    "map_bump",
+    "bump",
+    "disp",
+    "decal",
+    "refl",
+    "map_ke",
+    "pr",
+    "pm",
+    "ps",
+    "pc",
+    "pcr",
+    "aniso",
+    "anisor",
+    "norm",
+    "map_pr",
+    "map_pm",
+    "map_refl",
+    "sharpness",
+}
 
 
 @dataclass
 class MtlMaterial:
-    values: dict = field(default_factory=dict)   # ka/kd/ks -> rgb, shininess -> float
-    maps: dict = field(default_factory=dict)     # kd/ks/shininess -> image path
+    values: dict = field(default_factory=dict)  # ka/kd/ks -> rgb, shininess -> float
+    maps: dict = field(default_factory=dict)  # kd/ks/shininess -> image path
 
 
 def parse_mtl(path: str) -> dict[str, MtlMaterial]:
@@ -139,8 +165,14 @@ def read_obj(path: str) -> tuple[list[str], list[tuple[str, np.ndarray, np.ndarr
         ti = _resolve(rows[:, 3:6], len(uvs), path, rows[:, 6], "texture coordinate") if has_uv else np.zeros_like(vi)
         keys = vi * (len(uvs) + 1) + ti
         unique, inverse = np.unique(keys.ravel(), return_inverse=True)
-        groups.append((name, positions[unique // (len(uvs) + 1)],
-                       uvs[unique % (len(uvs) + 1)] if has_uv else None, inverse.reshape(-1, 3)))
+        groups.append(
+            (
+                name,
+                positions[unique // (len(uvs) + 1)],
+                uvs[unique % (len(uvs) + 1)] if has_uv else None,
+                inverse.reshape(-1, 3),
+            )
+        )
     return libraries, groups
 
 

@@ -26,9 +26,9 @@ import tomlkit
 import tomlkit.items
 
 from ..errors import OutputError, SceneError
-from .atomic import atomic_write_text
 from ..mesh.meshes import resolve_mesh_path
 from ..scene import MATERIAL_FIELDS, Scene, scene_from_dict
+from .atomic import atomic_write_text
 
 
 def _plain(value):
@@ -105,17 +105,33 @@ def scene_document(scene: Scene, base_dir: str | None = None) -> dict:
 def _object(obj, base_dir: str | None, keep_absolute: bool) -> dict:
     """One [[objects]] table. With ``materials = "file"`` its [objects.material] holds only the
     fields that override the file's (the loader reads every field given there as one)."""
-    out = {"mesh": _mesh_spec(obj, base_dir, keep_absolute),
-           **_table(obj, ("mesh", "geometry", "mesh_file", "material", "materials", "material_overrides", "parts",
-                          "part_materials", "rebuild"))}
+    out = {
+        "mesh": _mesh_spec(obj, base_dir, keep_absolute),
+        **_table(
+            obj,
+            (
+                "mesh",
+                "geometry",
+                "mesh_file",
+                "material",
+                "materials",
+                "material_overrides",
+                "parts",
+                "part_materials",
+                "rebuild",
+            ),
+        ),
+    }
     material = {name: _plain(getattr(obj.material, name)) for name in MATERIAL_FIELDS}
     if obj.materials == "file":
         out["materials"] = "file"
         material = {name: material[name] for name in obj.material_overrides or ()}
     out["material"] = material
     if obj.materials == "file" and obj.part_materials:
-        out["parts"] = {key: {name: _plain(given[name]) for name in MATERIAL_FIELDS if name in given}
-                        for key, given in obj.part_materials.items()}
+        out["parts"] = {
+            key: {name: _plain(given[name]) for name in MATERIAL_FIELDS if name in given}
+            for key, given in obj.part_materials.items()
+        }
     return out
 
 
@@ -141,8 +157,12 @@ def _set_value(table, key: str, value) -> None:
     grey colour, a uniform scale); a number keeps its form (:func:`_number_item`)."""
     existing = table.get(key)
     numbers = isinstance(value, list) and all(_is_number(x) for x in value)
-    if numbers and isinstance(existing, tomlkit.items.Array) and len(existing) == len(value) \
-            and all(_is_number(x) for x in existing):
+    if (
+        numbers
+        and isinstance(existing, tomlkit.items.Array)
+        and len(existing) == len(value)
+        and all(_is_number(x) for x in existing)
+    ):
         for i, (was, now) in enumerate(zip(list(existing), value)):
             if was != now:
                 existing[i] = _number_item(now, was)
@@ -201,8 +221,9 @@ def _merge_list(table, key: str, new: list, old: list) -> None:
         return
     inline = isinstance(array, tomlkit.items.Array)
     pairs = []  # (old index, new index) kept, in order
-    matcher = difflib.SequenceMatcher(None, [_fingerprint(x) for x in old], [_fingerprint(x) for x in new],
-                                      autojunk=False)
+    matcher = difflib.SequenceMatcher(
+        None, [_fingerprint(x) for x in old], [_fingerprint(x) for x in new], autojunk=False
+    )
     for tag, i1, i2, j1, j2 in matcher.get_opcodes():
         if tag in ("equal", "replace"):
             pairs += list(zip(range(i1, i2), range(j1, j2)))

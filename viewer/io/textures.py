@@ -86,8 +86,11 @@ def load_texture(path: str, colour: bool, where: str) -> Texture | None:
     try:
         with Image.open(path) as image:
             if max(image.size) > MAX_TEXTURE_SIDE:
-                warn(where, f"texture {path} is {image.size[0]}x{image.size[1]}, larger than "
-                     f"{MAX_TEXTURE_SIDE} on a side; the map is ignored")
+                warn(
+                    where,
+                    f"texture {path} is {image.size[0]}x{image.size[1]}, larger than "
+                    f"{MAX_TEXTURE_SIDE} on a side; the map is ignored",
+                )
                 return None
             encoded = image_values(image)
     except Exception as exc:  # PIL raises many kinds (and DecompressionBombError): all mean unusable

@@ -52,8 +52,12 @@ def coherent_order(positions: np.ndarray, indices: np.ndarray):
     return face_order, vertex_order[:used], renumbered
 
 
-def encloses_volume(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray | None = None,
-                    bounds: tuple[np.ndarray, np.ndarray] | None = None) -> bool:
+def encloses_volume(
+    positions: np.ndarray,
+    indices: np.ndarray,
+    weld: np.ndarray | None = None,
+    bounds: tuple[np.ndarray, np.ndarray] | None = None,
+) -> bool:
     """True when the triangles bound solids seen from outside by their front faces.
 
     Conditions, after welding vertices at equal positions (seams; ``weld`` when the caller
@@ -89,8 +93,9 @@ def bounds(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.array(lo), np.array(hi)
 
 
-def vertex_normals(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray,
-                   degenerate_length: float, progress=None) -> tuple[np.ndarray, int, int]:
+def vertex_normals(
+    positions: np.ndarray, indices: np.ndarray, weld: np.ndarray, degenerate_length: float, progress=None
+) -> tuple[np.ndarray, int, int]:
     """(normals, degenerate faces, degenerate normals) of a smooth mesh, one pass in C.
 
     n_v = normalize(sum over faces f at weld(v) of (p1 - p0) x (p2 - p0)) in float64, summed
@@ -105,13 +110,21 @@ def vertex_normals(positions: np.ndarray, indices: np.ndarray, weld: np.ndarray,
     normals = np.empty_like(positions)
     mesh_kernels.note_big_mesh(_kernels, indices.shape[0])
     degenerate_faces, degenerate_normals = _kernels.vertex_normals(
-        positions, wide, indices, indices_wide, _weld_array(weld, positions.shape[0]), normals,
-        float(degenerate_length), progress)
+        positions,
+        wide,
+        indices,
+        indices_wide,
+        _weld_array(weld, positions.shape[0]),
+        normals,
+        float(degenerate_length),
+        progress,
+    )
     return normals, degenerate_faces, degenerate_normals
 
 
-def interleave(positions: np.ndarray, normals: np.ndarray, center, order=None, start: int = 0,
-               stop: int | None = None) -> np.ndarray:
+def interleave(
+    positions: np.ndarray, normals: np.ndarray, center, order=None, start: int = 0, stop: int | None = None
+) -> np.ndarray:
     """Rows ``start:stop`` of a vertex buffer, (n, 6) float32: (p_v - centre, n_v) with
     v = order[row] (or the row itself), the difference taken in float64, then rounded once.
     One pass in C, no (V, 3) float64 temporaries."""
@@ -123,15 +136,25 @@ def interleave(positions: np.ndarray, normals: np.ndarray, center, order=None, s
     stop = rows if stop is None else min(stop, rows)
     order, order_wide = (None, 0) if order is None else _ids(order)
     out = np.empty((max(stop - start, 0), 6), dtype=np.float32)
-    _kernels.interleave(positions, wide, normals, order, order_wide, tuple(float(x) for x in center),
-                        start, max(stop, start), out)
+    _kernels.interleave(
+        positions, wide, normals, order, order_wide, tuple(float(x) for x in center), start, max(stop, start), out
+    )
     return out
 
 
-def covering_triangles(positions: np.ndarray, center, order, indices: np.ndarray, model_view_projection,
-                       size: tuple[int, int], front: int = 0, out: np.ndarray | None = None,
-                       work: np.ndarray | None = None, bounds: tuple | None = None,
-                       snap: float = 1.0 / 64.0) -> np.ndarray:
+def covering_triangles(
+    positions: np.ndarray,
+    center,
+    order,
+    indices: np.ndarray,
+    model_view_projection,
+    size: tuple[int, int],
+    front: int = 0,
+    out: np.ndarray | None = None,
+    work: np.ndarray | None = None,
+    bounds: tuple | None = None,
+    snap: float = 1.0 / 64.0,
+) -> np.ndarray:
     """The rows of ``indices`` (uint32 (F, 3), ids of vertex-buffer rows) that a GL could draw a
     fragment of in a single-sampled ``size`` frame, in their order: a copy.
 
@@ -169,10 +192,23 @@ def covering_triangles(positions: np.ndarray, center, order, indices: np.ndarray
     # every |q| is at most this: its float32 rounding included
     extent = float(np.max(np.abs([np.subtract(lo, center), np.subtract(hi, center)]))) * (1.0 + 2.0**-20)
     mesh_kernels.note_big_mesh(_kernels, indices.shape[0])
-    kept = _kernels.covering_triangles(positions, wide, order, order_wide, tuple(float(x) for x in center),
-                                       extent, indices, tuple(matrix.tolist()), float(size[0]), float(size[1]),
-                                       int(front), float(snap), out, work)
-    out = out.reshape(-1)[:3 * kept].reshape(kept, 3)
+    kept = _kernels.covering_triangles(
+        positions,
+        wide,
+        order,
+        order_wide,
+        tuple(float(x) for x in center),
+        extent,
+        indices,
+        tuple(matrix.tolist()),
+        float(size[0]),
+        float(size[1]),
+        int(front),
+        float(snap),
+        out,
+        work,
+    )
+    out = out.reshape(-1)[: 3 * kept].reshape(kept, 3)
     return out
 
 

@@ -28,12 +28,16 @@ def load(choice: str | None = None) -> ModuleType:
     if choice != "numpy":
         try:
             from . import _mesh_kernels
+
             return _mesh_kernels
         except ImportError as error:
             if choice == "c":
-                raise ImportError(f"{KERNELS_VARIABLE}=c but viewer.mesh._mesh_kernels (viewer/mesh/_mesh_kernels/*.c) is "
-                                  "not built: `pip install .` with a C compiler and Python's headers") from error
+                raise ImportError(
+                    f"{KERNELS_VARIABLE}=c but viewer.mesh._mesh_kernels (viewer/mesh/_mesh_kernels/*.c) is "
+                    "not built: `pip install .` with a C compiler and Python's headers"
+                ) from error
     from . import kernels_numpy
+
     return kernels_numpy
 
 
@@ -48,7 +52,13 @@ def note_big_mesh(kernels: ModuleType, faces: int) -> None:
     if faces < SLOW_PATH_NOTICE_FACES or name(kernels) != "numpy" or "numpy" in _noticed:
         return
     _noticed.add("numpy")
-    why = ("VIEWER_KERNELS=numpy" if os.environ.get(KERNELS_VARIABLE) == "numpy"
-           else "viewer.mesh._mesh_kernels is not built")
-    print(f"viewer: {faces} faces on the NumPy mesh passes ({why}); an install with a C compiler "
-          "prepares big meshes several times faster", file=sys.stderr)
+    why = (
+        "VIEWER_KERNELS=numpy"
+        if os.environ.get(KERNELS_VARIABLE) == "numpy"
+        else "viewer.mesh._mesh_kernels is not built"
+    )
+    print(
+        f"viewer: {faces} faces on the NumPy mesh passes ({why}); an install with a C compiler "
+        "prepares big meshes several times faster",
+        file=sys.stderr,
+    )

@@ -29,10 +29,12 @@ PROGRESS_FACES = 1 << 16
 def _quiet(kernel):
     """The pass without NumPy's floating-point warnings: the C computes the same infinities and
     NaNs silently (a mesh with them is refused or drawn as the C's would be)."""
+
     @functools.wraps(kernel)
     def quiet(*args):
         with np.errstate(all="ignore"):
             return kernel(*args)
+
     return quiet
 
 
@@ -215,8 +217,12 @@ def encloses_volume(positions, wide, faces, faces_wide, weld_of, origin, min_vol
     # the C's entries, 2 max(a, b) + (a < b) filed under min(a, b), sorted: pairs (2o, 2o + 1)
     key = np.sort((lo.astype(np.uint64) << np.uint64(32)) | (2 * hi + (a < b)).astype(np.uint64))
     even, odd = key[0::2], key[1::2]
-    if (key.size % 2 or (even & np.uint64(1)).any() or (odd != even + np.uint64(1)).any()
-            or (even[1:] <= odd[:-1]).any()):
+    if (
+        key.size % 2
+        or (even & np.uint64(1)).any()
+        or (odd != even + np.uint64(1)).any()
+        or (even[1:] <= odd[:-1]).any()
+    ):
         return False
     once = a < b  # closed: each edge's other direction joins the same two vertices
     root = _components(count, a[once].astype(np.int32), b[once].astype(np.int32))
@@ -267,12 +273,13 @@ def coherent_order(positions, wide, faces, faces_wide, face_out, vertex_out, ren
     new_id = np.empty(count, dtype=np.int32)
     new_id[vertex_order] = np.arange(vertex_order.size, dtype=np.int32)
     face_out[...] = face_order
-    vertex_out[:vertex_order.size] = vertex_order
+    vertex_out[: vertex_order.size] = vertex_order
     renumbered[...] = new_id[ordered].reshape(-1, 3)
     return int(vertex_order.size)
 
 
 # --- the triangles of a frame that can cover a sample (coverage.c) ---------------------------
+
 
 def _first_centre(t, size):
     u = np.clip(t + 0.5, 0.0, size + 1.0)
@@ -287,8 +294,9 @@ def _last_centre(t, size):
 
 
 @_quiet
-def covering_triangles(positions, wide, order, order_wide, center, extent, indices, m, width, height, front,
-                       snap, out, work):
+def covering_triangles(
+    positions, wide, order, order_wide, center, extent, indices, m, width, height, front, snap, out, work
+):
     """The triangles that can cover a sample, written to the start of ``out`` in their order;
     returns how many (mk_covering_triangles: its comment states the test)."""
     p = _rows(positions, wide)
@@ -303,8 +311,10 @@ def covering_triangles(positions, wide, order, order_wide, center, extent, indic
         raise ValueError("out must hold as many triangles as indices")
     if np.asarray(work).nbytes < rows * COVERING_WORK_BYTES:
         raise ValueError("work must hold COVERING_WORK_BYTES per vertex row")
-    d = [GL_ROUNDING * ((abs(m[4 * r]) + abs(m[4 * r + 1]) + abs(m[4 * r + 2])) * extent + abs(m[4 * r + 3]))
-         for r in range(4)]
+    d = [
+        GL_ROUNDING * ((abs(m[4 * r]) + abs(m[4 * r + 1]) + abs(m[4 * r + 2])) * extent + abs(m[4 * r + 3]))
+        for r in range(4)
+    ]
     half = 0.5 * (width if width > height else height)
     d_c = d[0] if d[0] > d[1] else d[1]
     bound = (snap + 4.0 * half / 4194304.0, 4.0 * half * d_c, 4.0 * half * d[3], 2.0 * half / 8388608.0)
@@ -346,8 +356,10 @@ def covering_triangles(positions, wide, order, order_wide, center, extent, indic
     if bad.any():
         raise _bad_triangle(3 * int(np.argmax(bad)), rows)
     ia, ib, ic = tri[:, 0], tri[:, 1], tri[:, 2]
-    box = lambda lo_, hi_: (np.minimum(np.minimum(lo_[ia], lo_[ib]), lo_[ic])  # noqa: E731
-                            <= np.maximum(np.maximum(hi_[ia], hi_[ib]), hi_[ic]))
+    box = lambda lo_, hi_: (
+        np.minimum(np.minimum(lo_[ia], lo_[ib]), lo_[ic])  # noqa: E731
+        <= np.maximum(np.maximum(hi_[ia], hi_[ib]), hi_[ic])
+    )
     keep = box(first_k, last_k)
     keep &= box(first_l, last_l)
     keep &= (first_k[ia] & first_k[ib] & first_k[ic]) != -1
@@ -364,5 +376,5 @@ def covering_triangles(positions, wide, order, order_wide, center, extent, indic
             slack = 2.0 * (2.0 * e3 * (np.abs(u1) + np.abs(v1) + np.abs(u2) + np.abs(v2)) + 8.0 * e3 * e3)
             keep &= ~(float(front) * (u1 * v2 - u2 * v1) < -slack)
     kept = tri[keep]
-    np.asarray(out).reshape(-1)[:kept.size] = kept.reshape(-1)
+    np.asarray(out).reshape(-1)[: kept.size] = kept.reshape(-1)
     return int(kept.shape[0])

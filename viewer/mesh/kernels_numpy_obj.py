@@ -114,8 +114,7 @@ def _plain_vertices(vertex_text: bytes, count: int):
     """The coordinates of ``count`` v lines, each `v` and three numbers that Python's float()
     reads as strtod does (no `_`, no hexadecimal), or None: read them line by line."""
     words = vertex_text.split()  # strtod skips any space between numbers, \v and \f too
-    if len(words) != 4 * count or words.count(b"v") != count or words[::4].count(b"v") != count \
-            or b"_" in vertex_text:
+    if len(words) != 4 * count or words.count(b"v") != count or words[::4].count(b"v") != count or b"_" in vertex_text:
         return None
     del words[::4]
     try:
@@ -154,8 +153,11 @@ def obj_fill(text, positions, faces):
     tri = np.asarray(faces).reshape(-1)
     lines = _Lines(text)
     face_lines = lines.face_lines
-    xyz = _plain_vertices(lines.joined(lines.vertex_lines), len(lines.vertex_lines)) \
-        if len(lines.vertex_lines) <= pos.size // 3 else None
+    xyz = (
+        _plain_vertices(lines.joined(lines.vertex_lines), len(lines.vertex_lines))
+        if len(lines.vertex_lines) <= pos.size // 3
+        else None
+    )
     corners = _plain_corners(lines.joined(face_lines), len(face_lines)) if xyz is not None else None
     if corners is None:
         return _obj_fill_lines(text, pos, tri)
@@ -172,8 +174,8 @@ def obj_fill(text, positions, faces):
     first = np.repeat(offset, fans)
     step = np.arange(fans.sum()) - np.repeat(np.cumsum(fans) - fans, fans) + 1
     triangles = np.stack([ids[first], ids[first + step], ids[first + step + 1]], axis=1)
-    pos[:xyz.size] = xyz
-    tri[:triangles.size] = triangles.reshape(-1)
+    pos[: xyz.size] = xyz
+    tri[: triangles.size] = triangles.reshape(-1)
     return 0
 
 
@@ -247,6 +249,6 @@ def _obj_fill_lines(text: bytes, pos: np.ndarray, tri: np.ndarray) -> int:
             if bad:
                 break
         line_start = eol + 1
-    pos[:len(xyz)] = xyz
-    tri[:len(corners)] = corners
+    pos[: len(xyz)] = xyz
+    tri[: len(corners)] = corners
     return bad

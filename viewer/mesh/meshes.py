@@ -20,9 +20,9 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from ..errors import MeshError
+from ..io.mesh_readers import check_fits, read_direct
 from . import analysis as mesh_analysis
 from .analysis import weld_positions
-from ..io.mesh_readers import check_fits, read_direct
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 
@@ -113,8 +113,7 @@ def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     return np.where(ok, v / np.where(ok, length, 1.0), fallback)
 
 
-def build_mesh(positions, indices, smooth: bool = True, name: str = "", uvs=None, colors=None,
-               progress=None) -> Mesh:
+def build_mesh(positions, indices, smooth: bool = True, name: str = "", uvs=None, colors=None, progress=None) -> Mesh:
     """Vertex normals for a triangle soup.
 
     smooth: n_v = normalize(sum over faces at p_v of (p1-p0)x(p2-p0)), area-weighted,
@@ -128,8 +127,9 @@ def build_mesh(positions, indices, smooth: bool = True, name: str = "", uvs=None
     positions = np.ascontiguousarray(positions, dtype=np.float32 if positions.dtype == np.float32 else np.float64)
     indices = np.asarray(indices)
     # int32 ids stay as they are; uint32 ones only if they all fit (one pass over them)
-    narrow = indices.dtype == np.int32 or (indices.dtype == np.uint32 and (indices.size == 0
-                                                                           or int(indices.max()) < 2**31))
+    narrow = indices.dtype == np.int32 or (
+        indices.dtype == np.uint32 and (indices.size == 0 or int(indices.max()) < 2**31)
+    )
     indices = indices.view(np.int32) if narrow and indices.dtype == np.uint32 else indices
     indices = np.ascontiguousarray(indices, dtype=np.int32 if narrow else np.int64)
     up = np.array([0.0, 0.0, 1.0])
@@ -139,16 +139,27 @@ def build_mesh(positions, indices, smooth: bool = True, name: str = "", uvs=None
         flat_positions = positions[indices].reshape(-1, 3)
         flat_normals = np.repeat(_unit(fn, up), 3, axis=0).astype(positions.dtype, copy=False)
         flat_indices = np.arange(flat_positions.shape[0], dtype=indices.dtype).reshape(-1, 3)
-        return Mesh(flat_positions, flat_normals, flat_indices, name,
-                    {"degenerate_faces": degenerate_faces, "degenerate_normals": 0},
-                    *(None if a is None else np.asarray(a, np.float64)[indices].reshape(-1, a.shape[1])
-                      for a in (uvs, colors)))
+        return Mesh(
+            flat_positions,
+            flat_normals,
+            flat_indices,
+            name,
+            {"degenerate_faces": degenerate_faces, "degenerate_normals": 0},
+            *(None if a is None else np.asarray(a, np.float64)[indices].reshape(-1, a.shape[1]) for a in (uvs, colors)),
+        )
     weld = weld_positions(positions)
     vertex_normals, degenerate_faces, degenerate = mesh_analysis.vertex_normals(
-        positions, indices, weld, DEGENERATE_NORMAL_LENGTH, progress)
-    return Mesh(positions, vertex_normals, indices, name,
-                {"degenerate_faces": degenerate_faces, "degenerate_normals": degenerate},
-                *(None if a is None else np.ascontiguousarray(a, np.float64) for a in (uvs, colors)), weld=weld)
+        positions, indices, weld, DEGENERATE_NORMAL_LENGTH, progress
+    )
+    return Mesh(
+        positions,
+        vertex_normals,
+        indices,
+        name,
+        {"degenerate_faces": degenerate_faces, "degenerate_normals": degenerate},
+        *(None if a is None else np.ascontiguousarray(a, np.float64) for a in (uvs, colors)),
+        weld=weld,
+    )
 
 
 # --- built-in meshes -------------------------------------------------------------
@@ -157,12 +168,45 @@ def build_mesh(positions, indices, smooth: bool = True, name: str = "", uvs=None
 def icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
     """Unit icosphere: 20 * 4**subdivisions faces."""
     t = (1.0 + math.sqrt(5.0)) / 2.0
-    verts = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
-             (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
-    faces = np.array([(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9),
-                      (5, 11, 4), (11, 10, 2), (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2),
-                      (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5), (2, 4, 11), (6, 2, 10),
-                      (8, 6, 7), (9, 8, 1)], dtype=np.int64)
+    verts = [
+        (-1, t, 0),
+        (1, t, 0),
+        (-1, -t, 0),
+        (1, -t, 0),
+        (0, -1, t),
+        (0, 1, t),
+        (0, -1, -t),
+        (0, 1, -t),
+        (t, 0, -1),
+        (t, 0, 1),
+        (-t, 0, -1),
+        (-t, 0, 1),
+    ]
+    faces = np.array(
+        [
+            (0, 11, 5),
+            (0, 5, 1),
+            (0, 1, 7),
+            (0, 7, 10),
+            (0, 10, 11),
+            (1, 5, 9),
+            (5, 11, 4),
+            (11, 10, 2),
+            (10, 7, 6),
+            (7, 1, 8),
+            (3, 9, 4),
+            (3, 4, 2),
+            (3, 2, 6),
+            (3, 6, 8),
+            (3, 8, 9),
+            (4, 9, 5),
+            (2, 4, 11),
+            (6, 2, 10),
+            (8, 6, 7),
+            (9, 8, 1),
+        ],
+        dtype=np.int64,
+    )
     v = np.array(verts, dtype=float)
     v /= np.linalg.norm(v, axis=1, keepdims=True)
     for _ in range(subdivisions):
@@ -173,8 +217,9 @@ def icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
         mid /= np.linalg.norm(mid, axis=1, keepdims=True)
         m01, m12, m20 = (edge_index[k] + len(v) for k in range(3))
         a, b, c = faces[:, 0], faces[:, 1], faces[:, 2]
-        faces = np.concatenate([np.stack(f, axis=1) for f in
-                                ((a, m01, m20), (b, m12, m01), (c, m20, m12), (m01, m12, m20))])
+        faces = np.concatenate(
+            [np.stack(f, axis=1) for f in ((a, m01, m20), (b, m12, m01), (c, m20, m12), (m01, m12, m20))]
+        )
         v = np.concatenate([v, mid])
     return v, faces
 
@@ -196,8 +241,23 @@ def uv_sphere(stacks: int, slices: int) -> tuple[np.ndarray, np.ndarray]:
 def cube() -> tuple[np.ndarray, np.ndarray]:
     """Cube [-1, 1]^3, 12 faces, CCW seen from outside."""
     v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
-    faces = np.array([(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
-                      (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)], dtype=np.int64)
+    faces = np.array(
+        [
+            (0, 1, 3),
+            (0, 3, 2),
+            (4, 6, 7),
+            (4, 7, 5),
+            (0, 4, 5),
+            (0, 5, 1),
+            (2, 3, 7),
+            (2, 7, 6),
+            (0, 2, 6),
+            (0, 6, 4),
+            (1, 5, 7),
+            (1, 7, 3),
+        ],
+        dtype=np.int64,
+    )
     return v, faces
 
 
@@ -229,9 +289,9 @@ def plane(n: int = 1) -> tuple[np.ndarray, np.ndarray]:
 
 
 BUILTINS = {
-    "sphere": lambda: icosphere(4),          # 5,120 faces
-    "sphere_coarse": lambda: icosphere(1),   # 80 faces: shows Gouraud's limits
-    "sphere_fine": lambda: icosphere(6),     # 81,920 faces
+    "sphere": lambda: icosphere(4),  # 5,120 faces
+    "sphere_coarse": lambda: icosphere(1),  # 80 faces: shows Gouraud's limits
+    "sphere_fine": lambda: icosphere(6),  # 81,920 faces
     "uv_sphere": lambda: uv_sphere(32, 64),
     "cube": cube,
     "torus": torus,
@@ -325,10 +385,13 @@ def check_mesh_path(spec: str, base_dir: str) -> str:
 def load_mesh(spec: str, base_dir: str, smooth: bool = True, where: str | None = None) -> Mesh:
     """Resolve ``builtin:NAME`` or a file path (relative to ``base_dir``) to a :class:`Mesh`."""
     if spec.startswith("builtin:"):
-        name = spec[len("builtin:"):]
+        name = spec[len("builtin:") :]
         if name not in BUILTINS and not _ICOSPHERE.match(name):
-            raise MeshError(where, None, f"unknown built-in mesh {spec!r}; known: "
-                            + ", ".join("builtin:" + n for n in builtin_names()))
+            raise MeshError(
+                where,
+                None,
+                f"unknown built-in mesh {spec!r}; known: " + ", ".join("builtin:" + n for n in builtin_names()),
+            )
         positions, faces = _builtin_arrays(name)
         return build_mesh(positions, faces, smooth, spec)
     path = check_mesh_path(spec, base_dir)
@@ -337,5 +400,6 @@ def load_mesh(spec: str, base_dir: str, smooth: bool = True, where: str | None =
     positions, faces = _file_arrays(path, st.st_mtime_ns, st.st_size)
     validate_arrays(positions, faces, path)
     _report("normals", 0.0)
-    return build_mesh(positions, faces, smooth, os.path.basename(path),
-                      progress=lambda fraction: _report("normals", fraction))
+    return build_mesh(
+        positions, faces, smooth, os.path.basename(path), progress=lambda fraction: _report("normals", fraction)
+    )

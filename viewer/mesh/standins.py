@@ -31,7 +31,9 @@ def simplify(mesh: Mesh, faces: int) -> Mesh:
 
 
 # What the child process of simplify_apart runs: the folder and the face count are its arguments.
-CHILD_CODE = "import sys; from viewer.mesh.standins import simplify_files; simplify_files(sys.argv[1], int(sys.argv[2]))"
+CHILD_CODE = (
+    "import sys; from viewer.mesh.standins import simplify_files; simplify_files(sys.argv[1], int(sys.argv[2]))"
+)
 
 
 def simplify_apart(mesh: Mesh, faces: int) -> Mesh:
@@ -53,8 +55,14 @@ def simplify_apart(mesh: Mesh, faces: int) -> Mesh:
     with tempfile.TemporaryDirectory(prefix="stand-in-") as folder:
         np.save(os.path.join(folder, "positions.npy"), np.ascontiguousarray(mesh.positions))
         np.save(os.path.join(folder, "indices.npy"), np.ascontiguousarray(mesh.indices))
-        done = subprocess.run([sys.executable, "-c", CHILD_CODE, folder, str(_target(mesh, faces))], env=env,
-                              stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        done = subprocess.run(
+            [sys.executable, "-c", CHILD_CODE, folder, str(_target(mesh, faces))],
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         if done.returncode != 0:
             last = (done.stderr.strip().splitlines() or [f"exit status {done.returncode}"])[-1]
             raise RuntimeError(f"simplifying {mesh.name} failed: {last}")
@@ -80,8 +88,9 @@ def _simplified_arrays(positions, indices, faces: int):
     """(points, triangles): fast-simplification's quadric simplification to about ``faces``."""
     import fast_simplification  # imported only when a big mesh is drawn while moving
 
-    return fast_simplification.simplify(np.asarray(positions, dtype=np.float64), np.asarray(indices, dtype=np.int32),
-                                        target_count=faces)
+    return fast_simplification.simplify(
+        np.asarray(positions, dtype=np.float64), np.asarray(indices, dtype=np.int32), target_count=faces
+    )
 
 
 def _stand_in(mesh: Mesh, points, triangles) -> Mesh:
@@ -98,7 +107,7 @@ class StandIns:
     def __init__(self, policy, make=simplify_apart):
         self.policy = policy
         self._make = make
-        self._done: dict[int, tuple[Mesh, Mesh]] = {}   # id(exact) -> (exact, stand-in)
+        self._done: dict[int, tuple[Mesh, Mesh]] = {}  # id(exact) -> (exact, stand-in)
         self._pending: list[Mesh] = []
         self._lock = threading.Lock()
         self._worker: threading.Thread | None = None
@@ -185,9 +194,9 @@ class StandInGate:
 
     def __init__(self, policy):
         self.policy = policy
-        self.on: bool | None = None        # None: not measured yet ("measure": off meanwhile)
-        self.size = None                    # the view size of the measurement
-        self.last_ms: float | None = None   # the last exact frame's time that was measured
+        self.on: bool | None = None  # None: not measured yet ("measure": off meanwhile)
+        self.size = None  # the view size of the measurement
+        self.last_ms: float | None = None  # the last exact frame's time that was measured
 
     def wanted(self) -> bool:
         mode = self.policy.stand_ins

@@ -19,9 +19,16 @@ from .pipeline import render_frame
 __all__ = ["render", "render_buffers", "silhouette_mask", "lighting"]
 
 
-def render(scene, size=None, specular: str | None = None, shading: str | None = None,
-           features: Features | None = None, camera: Camera | None = None, supersample: int = 1,
-           dtype=np.float64) -> np.ndarray:
+def render(
+    scene,
+    size=None,
+    specular: str | None = None,
+    shading: str | None = None,
+    features: Features | None = None,
+    camera: Camera | None = None,
+    supersample: int = 1,
+    dtype=np.float64,
+) -> np.ndarray:
     """Render ``scene`` in NumPy: (H, W, 4) float32, linear L_e and alpha = coverage.
 
     ``scene``: a Scene or anything :func:`viewer.inputs.as_scene` accepts, like the GPU's render.
@@ -41,8 +48,9 @@ def render(scene, size=None, specular: str | None = None, shading: str | None = 
     return image.astype(np.float32)
 
 
-def render_buffers(scene: Scene, size=None, specular=None, shading=None, features=None, camera=None,
-                   dtype=np.float64) -> tuple[np.ndarray, dict]:
+def render_buffers(
+    scene: Scene, size=None, specular=None, shading=None, features=None, camera=None, dtype=np.float64
+) -> tuple[np.ndarray, dict]:
     """Like :func:`render` (one sample per pixel), also returning the depth-buffer planes."""
     scene = as_scene(scene, size)
     width, height = tuple(size or scene.render.size)
@@ -79,8 +87,11 @@ def silhouette_mask(buffers: dict) -> np.ndarray:
             edge[:, :-1] |= change
         first = np.abs(np.diff(z, axis=axis))
         second = np.abs(np.diff(z, n=2, axis=axis))
-        jump = second > DEPTH_JUMP_RATIO * (first[:-1] + first[1:]) + 1e-12 if axis == 0 else \
-            second > DEPTH_JUMP_RATIO * (first[:, :-1] + first[:, 1:]) + 1e-12
+        jump = (
+            second > DEPTH_JUMP_RATIO * (first[:-1] + first[1:]) + 1e-12
+            if axis == 0
+            else second > DEPTH_JUMP_RATIO * (first[:, :-1] + first[:, 1:]) + 1e-12
+        )
         if axis == 0:
             edge[1:-1] |= jump
         else:

@@ -46,15 +46,21 @@ TERM_LIGHT = 4
 # a background thread, and each thread sees only its own setting. All off by default, like the defines.
 _DEFINES: contextvars.ContextVar[Mapping] = contextvars.ContextVar(
     "lighting_defines",
-    default=MappingProxyType({"PRECISION_HALF": False, "SPECULAR_POW_SCHLICK": False, "TERM_VIEW": TERM_ALL}))
+    default=MappingProxyType({"PRECISION_HALF": False, "SPECULAR_POW_SCHLICK": False, "TERM_VIEW": TERM_ALL}),
+)
 HALF_MAX = 65504.0
 
 
 @contextmanager
 def compiled_with(precision_half: bool = False, specular_pow_schlick: bool = False, term_view: int = TERM_ALL):
     """Evaluate the functions below as lighting.glsl compiled with these defines."""
-    token = _DEFINES.set({"PRECISION_HALF": bool(precision_half), "SPECULAR_POW_SCHLICK": bool(specular_pow_schlick),
-                          "TERM_VIEW": int(term_view)})
+    token = _DEFINES.set(
+        {
+            "PRECISION_HALF": bool(precision_half),
+            "SPECULAR_POW_SCHLICK": bool(specular_pow_schlick),
+            "TERM_VIEW": int(term_view),
+        }
+    )
     try:
         yield
     finally:
@@ -131,7 +137,7 @@ def specular_lobe(a, b, shininess):
         return specular_power(c, shininess)  # the cheap variants model the plain pow path
     d = a - b
     unit = (np.abs(dot(a, a) - 1.0) <= UNIT_LENGTH_TOLERANCE) & (np.abs(dot(b, b) - 1.0) <= UNIT_LENGTH_TOLERANCE)
-    k = np.where(unit, 0.5 * dot(d, d), 1.0)       # only unit vectors take the series
+    k = np.where(unit, 0.5 * dot(d, d), 1.0)  # only unit vectors take the series
     near = (k < LOBE_SERIES_LIMIT) & (shininess >= MIN_SHININESS)
     log_cosine = -k * (1.0 + k * (0.5 + k * (1.0 / 3.0 + k * (0.25 + k * 0.2))))
     with np.errstate(over="ignore", under="ignore"):
@@ -176,14 +182,15 @@ def light_contribution(n, l, v, light_radiance, material: Material, specular_mod
     elif specular_model == SPECULAR_BLINN:
         specular = material.ks * blinn_specular(n, l, v, material.shininess)[..., None]
     else:
-        specular = np.zeros_like(diffuse)   # no material is shiny
+        specular = np.zeros_like(diffuse)  # no material is shiny
     if term == TERM_SPECULAR:
         return light_radiance * specular
     return light_radiance * (diffuse + specular)
 
 
-def shade_point_light(p, n, v, position, light_radiance, F, material: Material, specular_model: int,
-                      light_attenuation: bool = True):
+def shade_point_light(
+    p, n, v, position, light_radiance, F, material: Material, specular_model: int, light_attenuation: bool = True
+):
     """Point light: l = (position - p)/d, d = |position - p|; l = n where d = 0."""
     to_light = position - p
     l = safe_normalize(to_light, n)

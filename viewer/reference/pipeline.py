@@ -34,14 +34,14 @@ class LightSet:
     ``origin`` in view space; shaders/frame.glsl), as the shader's Frame block and an object's
     ShadingFrame hold them. ``from_scene`` without an origin gives plain view space (eye at 0)."""
 
-    point_positions: np.ndarray    # (P, 3)
-    point_radiance: np.ndarray     # (P, 3)
+    point_positions: np.ndarray  # (P, 3)
+    point_radiance: np.ndarray  # (P, 3)
     point_attenuation: np.ndarray  # (P, 3) F0, F1, F2
-    directional_l: np.ndarray      # (D, 3) unit vectors towards the light
+    directional_l: np.ndarray  # (D, 3) unit vectors towards the light
     directional_radiance: np.ndarray
-    ambient: np.ndarray            # (3,)
-    eye_attenuation: np.ndarray    # (3,)
-    eye: np.ndarray                # (3,)
+    ambient: np.ndarray  # (3,)
+    eye_attenuation: np.ndarray  # (3,)
+    eye: np.ndarray  # (3,)
 
     @classmethod
     def from_scene(cls, scene: Scene, view: np.ndarray, dtype, origin=None) -> LightSet:
@@ -56,20 +56,38 @@ class LightSet:
         lengths = np.maximum(np.linalg.norm(dirs, axis=1, keepdims=True), 1e-300)
         dirs = -(dirs @ view[:3, :3].T) / lengths if len(dirs) else dirs
         positions = arr([(view @ np.append(x.position, 1.0))[:3] for x in point])
-        return cls(*(a.astype(dtype) for a in (
-            positions, arr([x.radiance for x in point]), arr([x.attenuation.polynomial() for x in point]),
-            dirs, arr([x.radiance for x in directional]), np.asarray(scene.ambient, float),
-            np.asarray(scene.eye_attenuation.polynomial(), float), np.zeros(3)))).relative_to(origin, dtype)
+        return cls(
+            *(
+                a.astype(dtype)
+                for a in (
+                    positions,
+                    arr([x.radiance for x in point]),
+                    arr([x.attenuation.polynomial() for x in point]),
+                    dirs,
+                    arr([x.radiance for x in directional]),
+                    np.asarray(scene.ambient, float),
+                    np.asarray(scene.eye_attenuation.polynomial(), float),
+                    np.zeros(3),
+                )
+            )
+        ).relative_to(origin, dtype)
 
     def relative_to(self, origin, dtype) -> LightSet:
         """The same lights with the origin moved to ``origin`` (in this set's coordinates):
         positions and the eye shifted in float64, then rounded to ``dtype``."""
         shift = np.zeros(3) if origin is None else np.asarray(origin, np.float64)
-        return LightSet(*((self.point_positions.astype(np.float64) - shift).astype(dtype),
-                          self.point_radiance.astype(dtype), self.point_attenuation.astype(dtype),
-                          self.directional_l.astype(dtype), self.directional_radiance.astype(dtype),
-                          self.ambient.astype(dtype), self.eye_attenuation.astype(dtype),
-                          (self.eye.astype(np.float64) - shift).astype(dtype)))
+        return LightSet(
+            *(
+                (self.point_positions.astype(np.float64) - shift).astype(dtype),
+                self.point_radiance.astype(dtype),
+                self.point_attenuation.astype(dtype),
+                self.directional_l.astype(dtype),
+                self.directional_radiance.astype(dtype),
+                self.ambient.astype(dtype),
+                self.eye_attenuation.astype(dtype),
+                (self.eye.astype(np.float64) - shift).astype(dtype),
+            )
+        )
 
 
 def shade_surface(p, n, material: L.Material, lights: LightSet, features: Features):
@@ -85,18 +103,27 @@ def shade_surface(p, n, material: L.Material, lights: LightSet, features: Featur
     to_eye = lights.eye - p
     v = L.safe_normalize(to_eye, n)
     specular_model = SPECULAR_CODES[features.specular]
-    outgoing = np.zeros_like(p)                                                 # L_o, then L_e
+    outgoing = np.zeros_like(p)  # L_o, then L_e
     if features.ambient and features.term in ("all", "ambient"):
-        outgoing = outgoing + material.ka * lights.ambient                       # ambient
+        outgoing = outgoing + material.ka * lights.ambient  # ambient
     point, directional = _lights_drawn(features)
-    for i in point:                                                              # diffuse + specular
+    for i in point:  # diffuse + specular
         outgoing = outgoing + L.shade_point_light(
-            p, n, v, lights.point_positions[i], lights.point_radiance[i], lights.point_attenuation[i],
-            material, specular_model, features.light_attenuation)
+            p,
+            n,
+            v,
+            lights.point_positions[i],
+            lights.point_radiance[i],
+            lights.point_attenuation[i],
+            material,
+            specular_model,
+            features.light_attenuation,
+        )
     for i in directional:
         outgoing = outgoing + L.shade_directional_light(
-            n, v, lights.directional_l[i], lights.directional_radiance[i], material, specular_model)
-    if features.eye_attenuation:                                                 # eye attenuation
+            n, v, lights.directional_l[i], lights.directional_radiance[i], material, specular_model
+        )
+    if features.eye_attenuation:  # eye attenuation
         outgoing = outgoing * L.distance_attenuation(np.sqrt(L.dot(to_eye, to_eye)), lights.eye_attenuation)[..., None]
     return outgoing
 
@@ -115,8 +142,12 @@ def _lights_drawn(features: Features) -> tuple[range, range]:
 def object_material(obj, dtype, material=None) -> L.Material:
     """The lighting's Material of ``material`` (default: the object's own), in ``dtype``."""
     m = obj.material if material is None else material
-    return L.Material(np.asarray(m.ka, dtype), np.asarray(m.kd, dtype), np.asarray(m.ks, dtype),
-                      dtype(m.shininess) if isinstance(dtype, type) else np.asarray(m.shininess, dtype))
+    return L.Material(
+        np.asarray(m.ka, dtype),
+        np.asarray(m.kd, dtype),
+        np.asarray(m.ks, dtype),
+        dtype(m.shininess) if isinstance(dtype, type) else np.asarray(m.shininess, dtype),
+    )
 
 
 def material_maps(material, features: Features) -> dict:
@@ -134,14 +165,13 @@ class VertexStage:
     ``lights``: the frame's lights in view space, float64 (:meth:`LightSet.from_scene`);
     ``self.lights`` holds them in this object's shading coordinates."""
 
-    def __init__(self, obj, view, projection, features: Features, lights: LightSet, dtype,
-                 mesh=None, material=None):
+    def __init__(self, obj, view, projection, features: Features, lights: LightSet, dtype, mesh=None, material=None):
         mesh = obj.geometry if mesh is None else mesh
         material = obj.material if material is None else material
         model_view = view @ obj.model_matrix()
         self.mirrored = bool(np.linalg.det(model_view[:3, :3]) < 0.0)
         self.indices = mesh.indices
-        self.origin = model_view[:3, :3] @ mesh.center + model_view[:3, 3]   # view space
+        self.origin = model_view[:3, :3] @ mesh.center + model_view[:3, 3]  # view space
         centred = mesh.positions - mesh.center
         self.position = (centred @ model_view[:3, :3].T).astype(dtype)
         self.normal = (mesh.normals @ normal_matrix(model_view).T).astype(dtype)
@@ -176,7 +206,7 @@ def clip_near(clip: np.ndarray, indices: np.ndarray):
     Returns (corners (T, 3, 4) clip coordinates, weights (T, 3, 3) barycentrics of each
     corner in its source triangle, source (T,) index of the source triangle).
     """
-    corners = clip[indices]                                   # (F, 3, 4)
+    corners = clip[indices]  # (F, 3, 4)
     distance = corners[..., 2] + corners[..., 3]
     inside = distance >= 0.0
     count = inside.sum(axis=1)
@@ -201,11 +231,11 @@ def clip_near(clip: np.ndarray, indices: np.ndarray):
             return c[:, i] + t * (c[:, j] - c[:, i]), w[:, i] + t * (w[:, j] - w[:, i])  # noqa: B023 (called at once)
 
         (p01, w01), (p02, w02) = cut(0, 1), cut(0, 2)
-        if n_inside == 1:     # A inside, B and C outside: one smaller triangle
+        if n_inside == 1:  # A inside, B and C outside: one smaller triangle
             out_c.append(np.stack([c[:, 0], p01, p02], 1))
             out_w.append(np.stack([w[:, 0], w01, w02], 1))
             out_s.append(sel)
-        else:                 # A outside: the quad P01 B C P02, as two triangles
+        else:  # A outside: the quad P01 B C P02, as two triangles
             out_c += [np.stack([p01, c[:, 1], c[:, 2]], 1), np.stack([p01, c[:, 2], p02], 1)]
             out_w += [np.stack([w01, w[:, 1], w[:, 2]], 1), np.stack([w01, w[:, 2], w02], 1)]
             out_s += [sel, sel]
@@ -287,17 +317,17 @@ class Rasterizer:
         e1 = (xs[:, 0] - xs[:, 2]) * (cy - ys[:, 2]) - (ys[:, 0] - ys[:, 2]) * (cx - xs[:, 2])
         e2 = (xs[:, 1] - xs[:, 0]) * (cy - ys[:, 0]) - (ys[:, 1] - ys[:, 0]) * (cx - xs[:, 0])
         a = area[tri]
-        b = np.stack([e0, e1, e2], axis=1) / a[:, None]        # screen-space barycentrics
+        b = np.stack([e0, e1, e2], axis=1) / a[:, None]  # screen-space barycentrics
         inside = (b >= 0.0).all(axis=1)
         depth = (b * z[tri]).sum(axis=1)
-        inside &= (depth >= 0.0) & (depth <= 1.0)               # GL clips to the depth range
+        inside &= (depth >= 0.0) & (depth <= 1.0)  # GL clips to the depth range
         b, tri, px, py, depth = b[inside], tri[inside], px[inside], py[inside], depth[inside]
         # Perspective-correct: weights b_k / w_k, renormalised; then into the source triangle.
         pb = b / w[tri]
         pb /= pb.sum(axis=1, keepdims=True)
         source_bary = np.einsum("fk,fkj->fj", pb, weights[tri])
         front = (a[inside] > 0.0) != mirrored
-        row = self.height - 1 - py                              # image row 0 is the top
+        row = self.height - 1 - py  # image row 0 is the top
         self.depth.merge(row * self.width + px, depth, object_index, source[tri], source_bary, front)
 
 
@@ -308,7 +338,7 @@ class FragmentStage:
         self.features, self.dtype = features, dtype
 
     def shade(self, stage: VertexStage, triangle: np.ndarray, bary: np.ndarray, front: np.ndarray):
-        idx = stage.indices[triangle]                            # (N, 3) vertex indices
+        idx = stage.indices[triangle]  # (N, 3) vertex indices
         bary = bary.astype(self.dtype)
         if self.features.shading == "vertex":
             f = np.einsum("nk,nkc->nc", bary, stage.radiance_front[idx])
@@ -316,7 +346,7 @@ class FragmentStage:
             return np.where(front[:, None], f, bk)
         p = np.einsum("nk,nkc->nc", bary, stage.position[idx])
         n = np.einsum("nk,nkc->nc", bary, stage.normal[idx])
-        n = np.where(front[:, None], n, -n)                      # two-sided lighting
+        n = np.where(front[:, None], n, -n)  # two-sided lighting
         if self.features.renormalize_normal:
             n = L.safe_normalize(n, facing_face_normal(stage.position[idx], p, stage.lights.eye))
         material = stage.material
@@ -334,17 +364,20 @@ def facing_face_normal(corners: np.ndarray, p: np.ndarray, eye: np.ndarray) -> n
     return np.where((L.dot(face, eye - p) < 0.0)[:, None], -face, face)
 
 
-def render_frame(scene: Scene, width: int, height: int, features: Features, camera, dtype,
-                 buffers: dict | None = None) -> np.ndarray:
+def render_frame(
+    scene: Scene, width: int, height: int, features: Features, camera, dtype, buffers: dict | None = None
+) -> np.ndarray:
     """Run the pipeline: (H, W, 4) linear L_e and coverage, row 0 on top.
 
     ``buffers``, if given, receives the depth buffer's planes (H, W): ``depth`` (window
     depth, inf on background), ``object`` (the index of the drawn part, Scene.drawables, -1 on
     background) and ``front``.
     """
-    with L.compiled_with(precision_half=features.precision == "half",
-                         specular_pow_schlick=features.specular_power == "schlick",
-                         term_view=TERM_CODES[features.term]):
+    with L.compiled_with(
+        precision_half=features.precision == "half",
+        specular_pow_schlick=features.specular_power == "schlick",
+        term_view=TERM_CODES[features.term],
+    ):
         return _render_frame(scene, width, height, features, camera, dtype, buffers)
 
 
@@ -352,8 +385,10 @@ def _render_frame(scene, width, height, features, camera, dtype, buffers):
     view = camera.view_matrix()
     projection = camera.projection_matrix(width / height)
     lights = LightSet.from_scene(scene, view, np.float64)
-    stages = [VertexStage(scene.objects[i], view, projection, features, lights, dtype, mesh, material)
-              for i, mesh, material in scene.drawables()]
+    stages = [
+        VertexStage(scene.objects[i], view, projection, features, lights, dtype, mesh, material)
+        for i, mesh, material in scene.drawables()
+    ]
     depth = DepthBuffer(width, height)
     rasterizer = Rasterizer(width, height, depth)
     for k, stage in enumerate(stages):
@@ -367,6 +402,9 @@ def _render_frame(scene, width, height, features, camera, dtype, buffers):
             image[pix, :3] = fragments.shade(stage, depth.triangle[pix], depth.bary[pix], depth.front[pix])
             image[pix, 3] = 1.0
     if buffers is not None:
-        buffers.update(depth=depth.depth.reshape(height, width), object=depth.object.reshape(height, width),
-                       front=depth.front.reshape(height, width))
+        buffers.update(
+            depth=depth.depth.reshape(height, width),
+            object=depth.object.reshape(height, width),
+            front=depth.front.reshape(height, width),
+        )
     return image.reshape(height, width, 4)

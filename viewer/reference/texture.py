@@ -49,5 +49,9 @@ def surface_material(uv, vertex_kd, material: L.Material, maps: dict) -> L.Mater
         ks = ks * sample_bilinear(maps["ks"], uv)[:, :3]
     if "shininess" in maps:
         shininess = shininess * sample_bilinear(maps["shininess"], uv)[:, 0]
-    return L.Material(material.ka, kd.astype(material.kd.dtype), ks.astype(material.ks.dtype),
-                      shininess.astype(np.asarray(material.shininess).dtype))
+    return L.Material(
+        material.ka,
+        kd.astype(material.kd.dtype),
+        ks.astype(material.ks.dtype),
+        shininess.astype(np.asarray(material.shininess).dtype),
+    )

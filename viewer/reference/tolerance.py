@@ -9,13 +9,13 @@ import math
 
 import numpy as np
 
-FLOAT32_EPSILON = 2.0 ** -23        # spacing of float32 numbers at 1
+FLOAT32_EPSILON = 2.0**-23  # spacing of float32 numbers at 1
 
 # float32 arithmetic: unit roundoff 6e-8; the lighting chain (normalise, dot, reflect)
 # accumulates ~10 roundings, so a cosine is good to ~1e-6 relative. Diffuse and ambient
 # terms inherit that; pow(c, s) multiplies a relative error in c by s. Hence:
-ABSOLUTE_TOLERANCE = 2e-5            # per channel, on values of order 1
-SHININESS_TOLERANCE = 6e-7           # times the largest shininess in the scene
+ABSOLUTE_TOLERANCE = 2e-5  # per channel, on values of order 1
+SHININESS_TOLERANCE = 6e-7  # times the largest shininess in the scene
 # Coverage may differ only on silhouette pixels; and at most this share of all pixels.
 COVERAGE_MISMATCH_LIMIT = 0.005
 
@@ -66,5 +66,7 @@ def texture_tolerance(scene) -> float:
                 total += max(material.ks) * step * light
             else:
                 s_low = max(material.shininess * float(texture.texels[..., 0].min()), 1.0)
-                total += max(material.ks) * _map_max(material, "ks") * material.shininess * step / (math.e * s_low) * light
+                total += (
+                    max(material.ks) * _map_max(material, "ks") * material.shininess * step / (math.e * s_low) * light
+                )
     return total

@@ -19,5 +19,13 @@ from .headless import HeadlessRenderer, render
 from .policy import HARDWARE, SOFTWARE, RenderPolicy, choose_policy
 from .programs import ProgramCache
 
-__all__ = ["Renderer", "HeadlessRenderer", "ProgramCache", "RenderPolicy", "SOFTWARE", "HARDWARE", "choose_policy",
-           "render"]
+__all__ = [
+    "Renderer",
+    "HeadlessRenderer",
+    "ProgramCache",
+    "RenderPolicy",
+    "SOFTWARE",
+    "HARDWARE",
+    "choose_policy",
+    "render",
+]

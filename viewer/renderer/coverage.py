@@ -55,8 +55,9 @@ def shipped_vertex_stage_digests() -> frozenset[str]:
     from .glsl import ShaderSource
 
     folder = resources.shader_dir()
-    return frozenset(vertex_stage_digest(ShaderSource(os.path.join(folder, name), {}, [folder]))
-                     for name in PLAIN_VERTEX_FILES)
+    return frozenset(
+        vertex_stage_digest(ShaderSource(os.path.join(folder, name), {}, [folder])) for name in PLAIN_VERTEX_FILES
+    )
 
 
 PLAIN_VERTEX_STAGES = shipped_vertex_stage_digests()
@@ -74,8 +75,9 @@ def snap_margin(ctx) -> float:
 KEPT_LISTS = 2
 
 
-def drawn_triangles(ctx, gpu, program, model_view_projection: np.ndarray, size, front: str, cull: bool,
-                    policy, enabled: bool) -> tuple:
+def drawn_triangles(
+    ctx, gpu, program, model_view_projection: np.ndarray, size, front: str, cull: bool, policy, enabled: bool
+) -> tuple:
     """(VAO, index count; -1: all) of ``gpu``'s triangles to draw with ``program`` in this
     frame into the bound framebuffer: those that can cover a sample where :func:`filters`
     says so under ``policy`` (and ``enabled``: the policy's or its trial's choice, and
@@ -109,8 +111,10 @@ class _KeptList:
     def vao(self, ctx, program, gpu):
         entry = self.vaos.get(id(program))
         if entry is None:
-            entry = self.vaos[id(program)] = (ctx.vertex_array(program, gpu.vertex_buffers(ctx, program), self.ibo),
-                                              program)
+            entry = self.vaos[id(program)] = (
+                ctx.vertex_array(program, gpu.vertex_buffers(ctx, program), self.ibo),
+                program,
+            )
         return entry[0]
 
     def forget_program(self, program) -> None:
@@ -170,9 +174,19 @@ class CoveringTriangles:
             rows = len(gpu.vertex_order if gpu.vertex_order is not None else gpu.mesh.positions)
             self._out = np.empty(gpu.indices.shape, np.uint32)
             self._work = np.empty(rows * COVERING_WORK_BYTES, np.uint8)
-        return covering_triangles(gpu.mesh.positions, gpu.center, gpu.vertex_order, gpu.indices,
-                                  model_view_projection, size, front, self._out, self._work, gpu.mesh.bounds,
-                                  self.snap)
+        return covering_triangles(
+            gpu.mesh.positions,
+            gpu.center,
+            gpu.vertex_order,
+            gpu.indices,
+            model_view_projection,
+            size,
+            front,
+            self._out,
+            self._work,
+            gpu.mesh.bounds,
+            self.snap,
+        )
 
     def forget_program(self, program) -> None:
         for kept in self.lists:

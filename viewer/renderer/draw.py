@@ -17,11 +17,19 @@ from ..transforms import translation
 from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
 from .gpu_mesh import BackgroundAnalysis, GpuMesh
 from .policy import RenderPolicy, choose_policy
-from .trials import FilterTrials
 from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
+from .trials import FilterTrials
+from .uniforms import (
+    DEFERRED_MAX_OBJECTS,
+    OBJECT_MATERIAL,
+    frame_dtype,
+    materials_dtype,
+    object_dtype,
+    pack_frame,
+    pack_objects,
+    padded,
+)
 from .user_uniforms import UniformValues
-from .uniforms import (DEFERRED_MAX_OBJECTS, OBJECT_MATERIAL, frame_dtype, materials_dtype, object_dtype,
-                       pack_frame, pack_objects, padded)
 
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
@@ -32,11 +40,20 @@ class _FramePlan:
     uniform blocks (bytes, :mod:`viewer.renderer.uniforms`), and per object (GPU mesh, byte offset of its Object block, front
     face winding, whether back faces may be culled)."""
 
-    __slots__ = ("program", "data", "frame_bytes", "object_bytes", "draws", "materials_offset", "materials_bytes",
-                 "textures")
+    __slots__ = (
+        "program",
+        "data",
+        "frame_bytes",
+        "object_bytes",
+        "draws",
+        "materials_offset",
+        "materials_bytes",
+        "textures",
+    )
 
-    def __init__(self, program, data, frame_bytes, object_bytes, draws, materials_offset, materials_bytes,
-                 textures=None):
+    def __init__(
+        self, program, data, frame_bytes, object_bytes, draws, materials_offset, materials_bytes, textures=None
+    ):
         self.program, self.data, self.frame_bytes = program, data, frame_bytes
         self.object_bytes, self.draws = object_bytes, draws
         self.materials_offset, self.materials_bytes = materials_offset, materials_bytes
@@ -66,7 +83,7 @@ class Renderer:
         # viewer makes it lenient and feeds u_time, u_frame and u_mouse.
         self.uniform_values = UniformValues(strict=True)
         self.declared_uniforms: dict = {}  # the user uniforms of the latest mesh program drawn
-        self.on_new_program = None         # on_new_program(program): a lighting program other than the last drawn
+        self.on_new_program = None  # on_new_program(program): a lighting program other than the last drawn
         self._meshes: dict[int, GpuMesh] = {}
         self._textures: dict[int, tuple] = {}  # id(Texture) -> (GL texture, Texture)
         self._analyses: dict[int, BackgroundAnalysis] = {}
@@ -79,7 +96,7 @@ class Renderer:
         # Matrices cached by the values they are made of (scene vectors are tuples), so an
         # unchanged camera or object costs a dict lookup instead of a look-at or five products.
         self._models: dict[tuple, np.ndarray] = {}  # (GpuMesh, translate, rotate, scale) -> model @ T(centre)
-        self._cameras: dict[tuple, tuple] = {}      # (camera values, aspect, flip_y) -> (view, projection)
+        self._cameras: dict[tuple, tuple] = {}  # (camera values, aspect, flip_y) -> (view, projection)
 
     # -- resources ---------------------------------------------------------------
 
@@ -92,7 +109,8 @@ class Renderer:
             policy = self.policy
             reorder = policy.reorder_meshes and self.reorder_pays(mesh)
             analyse = policy.analyse_meshes is True or (
-                policy.analyse_meshes == "auto" and (reorder or self.culling_pays(mesh, pixels)))
+                policy.analyse_meshes == "auto" and (reorder or self.culling_pays(mesh, pixels))
+            )
             if reorder and policy.background_analyses and policy.analysed_in_background(mesh.face_count):
                 # Drawn at once as it is; the analysed upload replaces it when its thread is done.
                 entry = GpuMesh(self.ctx, mesh, analyse=False, stepped=stepped)
@@ -129,8 +147,9 @@ class Renderer:
             if budget > 0 and job.done.is_set() and job.result is not None:
                 try:
                     if job.upload is None:
-                        job.upload = GpuMesh(self.ctx, job.mesh, self.policy.reorder_meshes, analysis=job.result,
-                                             stepped=True)
+                        job.upload = GpuMesh(
+                            self.ctx, job.mesh, self.policy.reorder_meshes, analysis=job.result, stepped=True
+                        )
                     budget -= job.upload.upload(budget)
                 except Exception:  # no room for a second copy: it stays drawn as it is (exact, slower)
                     job.release()
@@ -139,8 +158,10 @@ class Renderer:
 
     def uploads_pending(self) -> bool:
         """Whether :meth:`upload_step` has an analysed upload left to fill."""
-        return any(job.done.is_set() and job.result is not None and not (job.upload and job.upload.complete)
-                   for job in self._analyses.values())
+        return any(
+            job.done.is_set() and job.result is not None and not (job.upload and job.upload.complete)
+            for job in self._analyses.values()
+        )
 
     def analyses_ready(self) -> bool:
         """Whether a background analysis finished since the last draw (a redraw swaps it in;
@@ -148,8 +169,9 @@ class Renderer:
         return any(self._swappable(job) for job in self._analyses.values())
 
     def _swappable(self, job) -> bool:
-        return job.done.is_set() and (not self.policy.stepped_uploads or job.result is None
-                                      or (job.upload is not None and job.upload.complete))
+        return job.done.is_set() and (
+            not self.policy.stepped_uploads or job.result is None or (job.upload is not None and job.upload.complete)
+        )
 
     def culling_pays(self, mesh, pixels: int | None) -> bool:
         """Whether a mesh kept in its own order is worth its closed-mesh test
@@ -233,11 +255,15 @@ class Renderer:
     def _model(self, obj, gpu: GpuMesh) -> np.ndarray:
         """M T(centre), float64 (SceneObject.model_matrix reads translate, rotate and scale:
         the cache key)."""
-        return _cached(self._models, (gpu, obj.translate, obj.rotate, obj.scale),
-                       lambda: obj.model_matrix() @ translation(gpu.center))
+        return _cached(
+            self._models,
+            (gpu, obj.translate, obj.rotate, obj.scale),
+            lambda: obj.model_matrix() @ translation(gpu.center),
+        )
 
     def _camera(self, camera: Camera, aspect: float, flip_y: bool) -> tuple[np.ndarray, np.ndarray]:
         """(view, projection), float64; the projection flipped in y when asked."""
+
         def make():
             projection = camera.projection_matrix(aspect)
             return camera.view_matrix(), (Y_FLIP @ projection if flip_y else projection)
@@ -246,8 +272,15 @@ class Renderer:
 
     # -- drawing -----------------------------------------------------------------
 
-    def prepare(self, scene: Scene, size: tuple[int, int], features: Features | None = None,
-                camera: Camera | None = None, flip_y: bool = False, program: str = "mesh") -> _FramePlan:
+    def prepare(
+        self,
+        scene: Scene,
+        size: tuple[int, int],
+        features: Features | None = None,
+        camera: Camera | None = None,
+        flip_y: bool = False,
+        program: str = "mesh",
+    ) -> _FramePlan:
         """The CPU side of a frame (no GL calls but mesh uploads on first sight): the program,
         the lights, and per object its matrices and shading frame, packed as the std140 blocks."""
         features = features or derive_features(scene)
@@ -268,29 +301,40 @@ class Renderer:
         materials_offset = objects_offset + object_type.itemsize * len(drawables)  # the deferred pass's
         materials_type = materials_dtype(n_point) if program == "gbuffer" else None
         data = self._staging_bytes(materials_offset + (materials_type.itemsize if materials_type else 0))
-        point_positions = pack_frame(data[:frame_type.itemsize].view(frame_type)[0], scene, features, view,
-                                     point, directional)
+        point_positions = pack_frame(
+            data[: frame_type.itemsize].view(frame_type)[0], scene, features, view, point, directional
+        )
         objects = data[objects_offset:materials_offset].view(object_type)
 
         # One Object block per drawn part (Scene.drawables: an object, or each material of one).
         gpus = [self.gpu_mesh(mesh, width * height) for _, mesh, _ in drawables]
-        model_views = view @ np.array([self._model(scene.objects[i], gpu)
-                                       for (i, _, _), gpu in zip(drawables, gpus)]).reshape(-1, 4, 4)
+        model_views = view @ np.array(
+            [self._model(scene.objects[i], gpu) for (i, _, _), gpu in zip(drawables, gpus)]
+        ).reshape(-1, 4, 4)
         # Shading coordinates: view axes, origin at each object's centre (or at the eye: view space).
         origins = model_views[:, :3, 3] if self.policy.shading_origin == "object" else np.zeros((len(gpus), 3))
         # one product for the Object blocks and the covering pass (coverage.py) alike
         model_view_projections = projection @ model_views
-        pack_objects(objects, model_views, model_view_projections, origins, point_positions,
-                     [m for _, _, m in drawables])
+        pack_objects(
+            objects, model_views, model_view_projections, origins, point_positions, [m for _, _, m in drawables]
+        )
         # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
         mirrored = np.linalg.det(model_views[:, :3, :3]) < 0.0
         # Wholly beyond the near plane: the eye is outside the mesh and nothing is clipped.
-        farthest_z = model_views[:, 2, 3] + np.einsum("ij,ij->i", np.abs(model_views[:, 2, :3]),
-                                                      np.array([gpu.half_extent for gpu in gpus]))
+        farthest_z = model_views[:, 2, 3] + np.einsum(
+            "ij,ij->i", np.abs(model_views[:, 2, :3]), np.array([gpu.half_extent for gpu in gpus])
+        )
         beyond_near = farthest_z < -camera.near
-        draws = [(gpu, objects_offset + object_type.itemsize * i, "cw" if (mirrored[i] != flip_y) else "ccw",
-                  bool(self.policy.cull_closed_back_faces and gpu.closed and beyond_near[i]), model_view_projections[i])
-                 for i, gpu in enumerate(gpus)]
+        draws = [
+            (
+                gpu,
+                objects_offset + object_type.itemsize * i,
+                "cw" if (mirrored[i] != flip_y) else "ccw",
+                bool(self.policy.cull_closed_back_faces and gpu.closed and beyond_near[i]),
+                model_view_projections[i],
+            )
+            for i, gpu in enumerate(gpus)
+        ]
         textures = None
         if features.maps:
             textures = [[self.gl_texture(m.maps().get(name)) for name in features.maps] for _, _, m in drawables]
@@ -300,8 +344,16 @@ class Renderer:
             for name in OBJECT_MATERIAL.names:
                 materials["materials"][name][:count] = objects[name]
             materials["shading_frames"][:count] = objects["shading"]
-        return _FramePlan(compiled, data, frame_type.itemsize, object_dtype(n_point).itemsize, draws, materials_offset,
-                          materials_type.itemsize if materials_type else 0, textures)
+        return _FramePlan(
+            compiled,
+            data,
+            frame_type.itemsize,
+            object_dtype(n_point).itemsize,
+            draws,
+            materials_offset,
+            materials_type.itemsize if materials_type else 0,
+            textures,
+        )
 
     def deferrable(self, scene: Scene, features: Features, size: tuple[int, int]) -> bool:
         """Whether this frame is shaded deferred: it gives the same image where the lighting
@@ -311,9 +363,15 @@ class Renderer:
         under ``deferred = "auto"`` only where it pays (the policy's ``deferred_rules``, llvmpipe's):
         many lights, and triangles small enough that forward shading wastes lanes."""
         deferred = self.policy.deferred
-        if not deferred or self.programs.changed_in(features) or features.uber or features.shading != "fragment" \
-                or features.material_inputs or len(scene.drawables()) > DEFERRED_MAX_OBJECTS \
-                or materials_dtype(features.point_lights).itemsize > self._max_block_bytes:
+        if (
+            not deferred
+            or self.programs.changed_in(features)
+            or features.uber
+            or features.shading != "fragment"
+            or features.material_inputs
+            or len(scene.drawables()) > DEFERRED_MAX_OBJECTS
+            or materials_dtype(features.point_lights).itemsize > self._max_block_bytes
+        ):
             return False
         lights = features.point_lights + features.directional_lights
         if deferred != "auto":
@@ -321,8 +379,16 @@ class Renderer:
         faces = sum(mesh.face_count for _, mesh, _ in scene.drawables())
         return self.policy.deferred_pays(lights, faces / float(size[0] * size[1]))
 
-    def draw(self, scene: Scene, size: tuple[int, int], features: Features | None = None,
-             camera: Camera | None = None, flip_y: bool = False, program: str = "mesh", target=None) -> None:
+    def draw(
+        self,
+        scene: Scene,
+        size: tuple[int, int],
+        features: Features | None = None,
+        camera: Camera | None = None,
+        flip_y: bool = False,
+        program: str = "mesh",
+        target=None,
+    ) -> None:
         """Draw ``scene`` into the bound framebuffer (viewport ``size``), depth-tested.
 
         ``flip_y`` renders upside down so a readback's row 0 is the image's top row.
@@ -369,8 +435,16 @@ class Renderer:
                 ctx.enable_only(ctx.DEPTH_TEST | ctx.CULL_FACE if cull else ctx.DEPTH_TEST)
                 culling = cull
             ubo.bind_to_uniform_block(OBJECT_BINDING, offset=offset, size=plan.object_bytes)
-            self.trials.draw(gpu, plan.program, model_view_projection, size, front, cull, self.policy,
-                             self.programs.transforms_plainly(plan.program))
+            self.trials.draw(
+                gpu,
+                plan.program,
+                model_view_projection,
+                size,
+                front,
+                cull,
+                self.policy,
+                self.programs.transforms_plainly(plan.program),
+            )
         ctx.front_face = "ccw"
         if culling:
             ctx.enable_only(ctx.DEPTH_TEST)

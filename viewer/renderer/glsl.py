@@ -36,7 +36,7 @@ _LOG_PATTERNS = (
     re.compile(r"^(?:ERROR|WARNING):\s*(?P<file>\d+):(?P<line>\d+):\s*(?P<msg>.*)$"),
 )
 MAX_INCLUDE_DEPTH = 16
-LINE_STRIDE = 100_000          # file k's lines are numbered from k * LINE_STRIDE + 1
+LINE_STRIDE = 100_000  # file k's lines are numbered from k * LINE_STRIDE + 1
 
 
 def compiled_line(file_id: int, line: int) -> int:
@@ -62,13 +62,12 @@ class ShaderSource:
         # overlay: ``search_dirs`` come before the including file's own folder, so a one-file
         # --shader-dir's lighting.glsl replaces the shipped one in a shipped mesh.frag too.
         self.overlay = overlay
-        self.files: list[str] = []      # file id -> absolute path
+        self.files: list[str] = []  # file id -> absolute path
         self.contents: dict[str, str] = {}
         body = self._expand(self.path, depth=0, stack=())
         version, body = self._split_version(body)
         file_table = [f"// source {i}: {os.path.basename(f)}" for i, f in enumerate(self.files)]
-        lines = ([version] + [f"#define {k} {v}" for k, v in self.defines.items()] + file_table
-                 + ["#line 1 0"] + body)
+        lines = [version] + [f"#define {k} {v}" for k, v in self.defines.items()] + file_table + ["#line 1 0"] + body
         self.text = "\n".join(lines) + "\n"
 
     # -- building --------------------------------------------------------------
@@ -78,13 +77,15 @@ class ShaderSource:
             with open(path, encoding="utf-8") as fh:
                 text = fh.read()
         except OSError as exc:
-            raise ShaderError("preprocess", [(path, 0, f"cannot read shader: {exc.strerror or exc}")], str(exc)) from None
+            raise ShaderError(
+                "preprocess", [(path, 0, f"cannot read shader: {exc.strerror or exc}")], str(exc)
+            ) from None
         self.contents[path] = text
         return text
 
     def _resolve(self, name: str, including: str) -> str | None:
         own = [os.path.dirname(including)]
-        for d in (self.search_dirs[1:] + own if self.overlay else own + self.search_dirs):
+        for d in self.search_dirs[1:] + own if self.overlay else own + self.search_dirs:
             candidate = os.path.join(d, name)
             if os.path.isfile(candidate):
                 return os.path.abspath(candidate)
@@ -123,7 +124,7 @@ class ShaderSource:
             if line.startswith("#line"):
                 break  # an include came first: no #version before it
             if _VERSION.match(line):
-                return line.strip(), body[:i] + [""] + body[i + 1:]
+                return line.strip(), body[:i] + [""] + body[i + 1 :]
         raise ShaderError("preprocess", [(self.path, 1, "missing #version directive (it must come first)")], "")
 
     # -- errors ------------------------------------------------------------------
@@ -145,7 +146,9 @@ class ShaderSource:
         return mapped
 
 
-def stage_sources(shader_dir: str, name: str, defines: dict[str, str] | None = None) -> tuple[ShaderSource, ShaderSource]:
+def stage_sources(
+    shader_dir: str, name: str, defines: dict[str, str] | None = None
+) -> tuple[ShaderSource, ShaderSource]:
     """``name.vert`` and ``name.frag`` of ``shader_dir`` with ``defines``: a program outside the
     renderer's table (viewer/renderer/programs.py builds those, with their features)."""
     vert = ShaderSource(os.path.join(shader_dir, f"{name}.vert"), defines, [shader_dir])
@@ -204,8 +207,10 @@ class _StageCompiler:
         """The compiler for the context current on this thread, or None where raw GL is unavailable."""
         from ..context import egl_library
 
-        for api, library, current, getproc in (("egl", egl_library(), "eglGetCurrentContext", "eglGetProcAddress"),
-                                               ("glx", "libGL.so.1", "glXGetCurrentContext", "glXGetProcAddressARB")):
+        for api, library, current, getproc in (
+            ("egl", egl_library(), "eglGetCurrentContext", "eglGetProcAddress"),
+            ("glx", "libGL.so.1", "glXGetCurrentContext", "glXGetProcAddressARB"),
+        ):
             try:
                 lib = ctypes.CDLL(library)
                 getattr(lib, current).restype = ctypes.c_void_p
@@ -299,8 +304,10 @@ def compile_program(ctx, vert: ShaderSource, frag: ShaderSource):
     checker = _StageCompiler.current()
     if checker is not None:
         errors, logs = [], []
-        for name, kind, source in (("vertex_shader", _GL_VERTEX_SHADER, vert),
-                                   ("fragment_shader", _GL_FRAGMENT_SHADER, frag)):
+        for name, kind, source in (
+            ("vertex_shader", _GL_VERTEX_SHADER, vert),
+            ("fragment_shader", _GL_FRAGMENT_SHADER, frag),
+        ):
             log = checker.check(kind, source.text)
             if log is not None:
                 logs.append(f"{name}\n{'=' * len(name)}\n{log}")

@@ -96,10 +96,18 @@ class GlslTwin:
         # elsewhere would then raise GL_INVALID_OPERATION. Rebind what GL now has bound (0).
         ctx.detect_framebuffer().use()
         s, a, nz, ct = result
-        return {"lambert": s[:, 0], "phong_specular": s[:, 1], "blinn_specular": s[:, 2],
-                "specular_power": s[:, 3], "distance_attenuation": a[:, 0], "reflect_length": a[:, 1],
-                "n_dot_h": a[:, 2], "specular_lobe": a[:, 3], "safe_normalize": nz[:, :3],
-                "light_contribution": ct[:, :3]}
+        return {
+            "lambert": s[:, 0],
+            "phong_specular": s[:, 1],
+            "blinn_specular": s[:, 2],
+            "specular_power": s[:, 3],
+            "distance_attenuation": a[:, 0],
+            "reflect_length": a[:, 1],
+            "n_dot_h": a[:, 2],
+            "specular_lobe": a[:, 3],
+            "safe_normalize": nz[:, :3],
+            "light_contribution": ct[:, :3],
+        }
 
     def release(self):
         self.vao.release()
@@ -111,19 +119,27 @@ def numpy_twin(n, l, v, shininess, d, c, F, specular_model) -> dict[str, np.ndar
     """The same quantities from viewer.reference.lighting in float64."""
     from viewer.reference import lighting as L
 
-    material = L.Material(np.full(3, 0.25), np.array([0.5, 0.6, 0.7]), np.array([0.9, 0.8, 0.7]),
-                          np.asarray(shininess, float))
+    material = L.Material(
+        np.full(3, 0.25), np.array([0.5, 0.6, 0.7]), np.array([0.9, 0.8, 0.7]), np.asarray(shininess, float)
+    )
     # Both models over all cases at once, then each case's own (same values as case by case).
-    contribution = np.where((np.asarray(specular_model) == L.SPECULAR_PHONG)[:, None],
-                            L.light_contribution(n, l, v, np.ones(3), material, L.SPECULAR_PHONG),
-                            L.light_contribution(n, l, v, np.ones(3), material, L.SPECULAR_BLINN))
-    return {"lambert": L.lambert(n, l), "phong_specular": L.phong_specular(n, l, v, shininess),
-            "blinn_specular": L.blinn_specular(n, l, v, shininess), "specular_power": L.specular_power(c, shininess),
-            "distance_attenuation": L.distance_attenuation(d, F),
-            "reflect_length": np.linalg.norm(L.reflect_light(n, l), axis=-1),
-            "n_dot_h": L.dot(n, L.half_vector(l, v, n)), "specular_lobe": L.specular_lobe(n, v, shininess),
-            "safe_normalize": L.safe_normalize(n, l),
-            "light_contribution": contribution}
+    contribution = np.where(
+        (np.asarray(specular_model) == L.SPECULAR_PHONG)[:, None],
+        L.light_contribution(n, l, v, np.ones(3), material, L.SPECULAR_PHONG),
+        L.light_contribution(n, l, v, np.ones(3), material, L.SPECULAR_BLINN),
+    )
+    return {
+        "lambert": L.lambert(n, l),
+        "phong_specular": L.phong_specular(n, l, v, shininess),
+        "blinn_specular": L.blinn_specular(n, l, v, shininess),
+        "specular_power": L.specular_power(c, shininess),
+        "distance_attenuation": L.distance_attenuation(d, F),
+        "reflect_length": np.linalg.norm(L.reflect_light(n, l), axis=-1),
+        "n_dot_h": L.dot(n, L.half_vector(l, v, n)),
+        "specular_lobe": L.specular_lobe(n, v, shininess),
+        "safe_normalize": L.safe_normalize(n, l),
+        "light_contribution": contribution,
+    }
 
 
 # -- adversarial inputs (tests/test_stability_lighting.py) ----------------------------------------

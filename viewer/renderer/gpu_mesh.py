@@ -44,7 +44,7 @@ class GpuMesh:
         indices = indices.view("u4") if indices.dtype == np.int32 else indices.astype("u4")
         self.index_count = mesh.indices.size
         self.indices = indices  # uint32 (F, 3) as uploaded: what CoveringTriangles filters per frame
-        self.covering = None    # its CoveringTriangles, made on the first frame that filters
+        self.covering = None  # its CoveringTriangles, made on the first frame that filters
         self.closed = mesh.closed if closed is None else closed
         self.vertex_order = vertex_order  # None: uploaded in the mesh's own order
         self.material_vbo = None  # texture coordinates and colours, made when a program reads them
@@ -78,8 +78,9 @@ class GpuMesh:
         if self.uploaded_bytes < vertex_bytes:
             start = self.uploaded_bytes // VERTEX_BYTES
             stop = min(vertices, start + budget // VERTEX_BYTES)
-            self.vbo.write(_interleaved(self.mesh, self.center, self.vertex_order, start, stop),
-                           offset=start * VERTEX_BYTES)
+            self.vbo.write(
+                _interleaved(self.mesh, self.center, self.vertex_order, start, stop), offset=start * VERTEX_BYTES
+            )
             written = (stop - start) * VERTEX_BYTES
         if self.uploaded_bytes + written >= vertex_bytes and (budget - written) // 4:
             start = (self.uploaded_bytes + written - vertex_bytes) // 4
@@ -98,7 +99,9 @@ class GpuMesh:
             uvs = mesh.uvs if mesh.uvs is not None else np.zeros((count, 2))
             colors = mesh.colors if mesh.colors is not None else np.ones((count, 3))
             rows = np.hstack([uvs, colors])
-            self.material_vbo = ctx.buffer((rows if self.vertex_order is None else rows[self.vertex_order]).astype("f4"))
+            self.material_vbo = ctx.buffer(
+                (rows if self.vertex_order is None else rows[self.vertex_order]).astype("f4")
+            )
         return self.material_vbo
 
     def vertex_buffers(self, ctx, program) -> list:
@@ -108,8 +111,7 @@ class GpuMesh:
         buffers = [(self.vbo, fmt, *attributes)]
         material = [name for name in ("in_uv", "in_color") if name in program]
         if material:
-            fmt = " ".join(f"{k}f" if name in material else f"{4 * k}x"
-                           for name, k in (("in_uv", 2), ("in_color", 3)))
+            fmt = " ".join(f"{k}f" if name in material else f"{4 * k}x" for name, k in (("in_uv", 2), ("in_color", 3)))
             buffers.append((self._material_buffer(ctx), fmt, *material))
         return buffers
 

@@ -11,8 +11,8 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import ViewerError
-from ..inputs import as_scene
 from ..features import Features, derive_features
+from ..inputs import as_scene
 from ..scene import Camera
 from .draw import Renderer
 from .gl_helpers import FloatTarget
@@ -26,9 +26,15 @@ class HeadlessRenderer:
     ...     img = r.render(scene)          # (H, W, 4) float32, row 0 = top
     """
 
-    def __init__(self, size: tuple[int, int] | None = None, shader_dir: str | None = None, ctx=None,
-                 expected_frames: int | None = None, policy: RenderPolicy | str | None = None,
-                 driver: str | None = None):
+    def __init__(
+        self,
+        size: tuple[int, int] | None = None,
+        shader_dir: str | None = None,
+        ctx=None,
+        expected_frames: int | None = None,
+        policy: RenderPolicy | str | None = None,
+        driver: str | None = None,
+    ):
         """``policy``: the render policy, or its name ("auto", "software", "hardware"; default:
         $VIEWER_POLICY, else chosen from the GL renderer, :func:`viewer.renderer.policy.choose_policy`);
         ``expected_frames`` replaces its own (1: one frame, analyses of big meshes skipped);
@@ -57,14 +63,24 @@ class HeadlessRenderer:
         hit = self._targets.get(key)
         if hit is None:
             if samples > self.max_samples:
-                raise ViewerError(f"render.samples: {samples} MSAA samples requested, "
-                                  f"this OpenGL allows at most {self.max_samples}")
+                raise ViewerError(
+                    f"render.samples: {samples} MSAA samples requested, this OpenGL allows at most {self.max_samples}"
+                )
             hit = self._targets[key] = FloatTarget(self.ctx, size, samples)
         return hit.draw, hit.resolve
 
-    def render(self, scene, size=None, specular: str | None = None, shading: str | None = None,
-               features: Features | None = None, camera: Camera | None = None, samples: int | None = None,
-               out: np.ndarray | None = None, program: str = "mesh") -> np.ndarray:
+    def render(
+        self,
+        scene,
+        size=None,
+        specular: str | None = None,
+        shading: str | None = None,
+        features: Features | None = None,
+        camera: Camera | None = None,
+        samples: int | None = None,
+        out: np.ndarray | None = None,
+        program: str = "mesh",
+    ) -> np.ndarray:
         """Render ``scene`` and read it back: (H, W, 4) float32 linear L_e, alpha = coverage.
 
         ``scene``: a Scene, or anything :func:`viewer.inputs.as_scene` accepts (a scene or mesh
@@ -81,8 +97,9 @@ class HeadlessRenderer:
         draw.use()
         bg = scene.render.background
         draw.clear(bg[0], bg[1], bg[2], 0.0, depth=1.0)
-        self.renderer.draw(scene, size, features, camera, flip_y=True, program=program,
-                           target=draw if samples == 1 else None)
+        self.renderer.draw(
+            scene, size, features, camera, flip_y=True, program=program, target=draw if samples == 1 else None
+        )
         if resolve is not None:
             self.ctx.copy_framebuffer(resolve, draw)
             draw = resolve

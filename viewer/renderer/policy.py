@@ -24,8 +24,9 @@ POLICY_ENV = "VIEWER_POLICY"
 POLICY_NAMES = ("auto", "software", "hardware")
 # GL_RENDERER strings of CPU rasterisers: Mesa's llvmpipe, softpipe and swrast ("Software Rasterizer"), Google's
 # SwiftShader (Chromium's WebGL without a GPU), Windows' WARP ("Microsoft Basic Render Driver").
-SOFTWARE_RENDERERS = re.compile(r"llvmpipe|softpipe|swrast|software rasterizer|swiftshader|microsoft basic render",
-                                re.IGNORECASE)
+SOFTWARE_RENDERERS = re.compile(
+    r"llvmpipe|softpipe|swrast|software rasterizer|swiftshader|microsoft basic render", re.IGNORECASE
+)
 
 
 @dataclass(frozen=True)
@@ -52,7 +53,7 @@ class RenderPolicy:
     # "auto": as the rules below say; True: always reordered and culled when closed; False: the mesh
     # as read, unculled (to measure the gain).
     analyse_meshes: bool | str = "auto"
-    reorder_meshes: bool = True          # False: the mesh's own order everywhere (to measure the gain)
+    reorder_meshes: bool = True  # False: the mesh's own order everywhere (to measure the gain)
     cull_closed_back_faces: bool = True  # back faces of closed meshes wholly beyond the near plane
     # Meshes up to this many faces are always analysed (their sort is cheap; docs/speed.md, "Big meshes").
     analyse_always_faces: int = 200_000
@@ -109,14 +110,18 @@ class RenderPolicy:
         if face_count <= self.analyse_always_faces:
             return True
         return self.analysis_payback_frames is not None and (
-            self.expected_frames is None or self.expected_frames >= self.analysis_payback_frames)
+            self.expected_frames is None or self.expected_frames >= self.analysis_payback_frames
+        )
 
     def culling_pays(self, face_count: int, pixels: int | None) -> bool:
         """Whether a mesh kept in its own order is worth its closed-mesh test in frames of
         ``pixels`` pixels (None: any): a small mesh always, a big one while it has at most
         one_shot_cull_density faces a pixel."""
-        return pixels is None or face_count <= self.analyse_always_faces \
+        return (
+            pixels is None
+            or face_count <= self.analyse_always_faces
             or face_count <= self.one_shot_cull_density * pixels
+        )
 
     def analysed_in_background(self, face_count: int) -> bool:
         """Whether a reordered mesh's analyses are worth a thread of their own in the viewer
@@ -127,8 +132,13 @@ class RenderPolicy:
         """Whether frames of a mesh of ``faces`` triangles into a ``size`` target of ``samples``
         samples a pixel may be filtered (or tried, under "measure"): big meshes, dense in the
         frame, single-sampled targets (a multisampled one's sample positions are the GL's own)."""
-        return bool(self.filter_triangles) and samples <= 1 and faces >= self.covering_min_faces \
-            and faces >= self.covering_min_density * size[0] * size[1] and max(size) <= max_frame
+        return (
+            bool(self.filter_triangles)
+            and samples <= 1
+            and faces >= self.covering_min_faces
+            and faces >= self.covering_min_density * size[0] * size[1]
+            and max(size) <= max_frame
+        )
 
     def deferred_pays(self, lights: int, faces_per_pixel: float) -> bool:
         """Under ``deferred = "auto"``: whether this many lights at this density shade deferred."""
@@ -136,8 +146,7 @@ class RenderPolicy:
 
     def needs_stand_in(self, face_count: int) -> bool:
         """Whether a mesh this big is one a stand-in may replace while the camera moves."""
-        return bool(self.stand_ins) and self.stand_in_above_faces is not None \
-            and face_count > self.stand_in_above_faces
+        return bool(self.stand_ins) and self.stand_in_above_faces is not None and face_count > self.stand_in_above_faces
 
     # -- variants ------------------------------------------------------------------------------------
 
@@ -155,8 +164,14 @@ SOFTWARE = RenderPolicy()
 # measured frame says otherwise, no coherent order for big meshes (the sort costs the CPU what
 # it saves the GPU many times over), uploads in large steps. The deferred rules are
 # llvmpipe's until a GPU run measures them (scripts/gpu_check.sh writes the figures).
-HARDWARE = replace(SOFTWARE, name="hardware", filter_triangles="measure", stand_ins="measure",
-                   analysis_payback_frames=None, upload_step_bytes=256 << 20)
+HARDWARE = replace(
+    SOFTWARE,
+    name="hardware",
+    filter_triangles="measure",
+    stand_ins="measure",
+    analysis_payback_frames=None,
+    upload_step_bytes=256 << 20,
+)
 POLICIES = {"software": SOFTWARE, "hardware": HARDWARE}
 
 

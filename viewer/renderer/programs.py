@@ -11,11 +11,11 @@ import os
 
 from .. import resources
 from ..features import Features
-from .glsl import ShaderSource, compile_program
 from ..io.textures import MAP_NAMES
-from .user_uniforms import reflect
 from .coverage import PLAIN_VERTEX_STAGES, vertex_stage_digest
+from .glsl import ShaderSource, compile_program
 from .uniforms import capacity_defines
+from .user_uniforms import reflect
 
 SHADER_SUFFIXES = (".vert", ".frag", ".glsl", ".geom", ".tesc", ".tese", ".comp", ".inc")
 
@@ -34,8 +34,9 @@ PROGRAMS = {
 }
 
 
-def program_sources(features: Features, name: str = "mesh",
-                    shader_dir: str | None = None) -> tuple[ShaderSource, ShaderSource]:
+def program_sources(
+    features: Features, name: str = "mesh", shader_dir: str | None = None
+) -> tuple[ShaderSource, ShaderSource]:
     """(vertex, fragment) :class:`ShaderSource` of program ``name`` (:data:`PROGRAMS`) for
     ``features``: the features' defines, plus the program's own."""
     vert_name, frag_name, extra = PROGRAMS[name]
@@ -43,12 +44,15 @@ def program_sources(features: Features, name: str = "mesh",
     shipped = resources.shader_dir()
     d = shader_dir or shipped
     if os.path.realpath(d) == os.path.realpath(shipped):
-        return (ShaderSource(os.path.join(d, vert_name), defines, [d]),
-                ShaderSource(os.path.join(d, frag_name), defines, [d]))
+        return (
+            ShaderSource(os.path.join(d, vert_name), defines, [d]),
+            ShaderSource(os.path.join(d, frag_name), defines, [d]),
+        )
     # A --shader-dir holds only the files it changes: each file (stages and includes) is the
     # folder's where it has one, else the shipped one.
-    return tuple(ShaderSource(overlaid_path(d, stage), defines, [d, shipped], overlay=True)
-                 for stage in (vert_name, frag_name))
+    return tuple(
+        ShaderSource(overlaid_path(d, stage), defines, [d, shipped], overlay=True) for stage in (vert_name, frag_name)
+    )
 
 
 def overlaid_path(shader_dir: str, name: str) -> str:
@@ -98,7 +102,7 @@ class ProgramCache:
         self._by_defines: dict[tuple, tuple] = {}
         self._by_text: dict[tuple[str, str], object] = {}
         self._plain: dict[int, bool] = {}  # id(program) -> its vertex stage is in PLAIN_VERTEX_STAGES
-        self._user: dict[int, dict] = {}   # id(program) -> its user uniforms (viewer/renderer/user_uniforms.py)
+        self._user: dict[int, dict] = {}  # id(program) -> its user uniforms (viewer/renderer/user_uniforms.py)
         self._sources: dict[int, tuple] = {}  # id(program) -> (vertex, fragment) ShaderSource it was built from
         self.changed = changed_files(self.shader_dir)  # the folder's files that differ from the shipped ones
 
@@ -126,8 +130,11 @@ class ProgramCache:
         program = self._by_text.get(text_key)
         if program is None:
             program = compile_program(self.ctx, vert, frag)
-            for block, binding in (("Frame", FRAME_BINDING), ("Object", OBJECT_BINDING),
-                                   ("Materials", MATERIALS_BINDING)):
+            for block, binding in (
+                ("Frame", FRAME_BINDING),
+                ("Object", OBJECT_BINDING),
+                ("Materials", MATERIALS_BINDING),
+            ):
                 if block in program:  # a block the compiler dropped is simply not bound
                     program[block].binding = binding
             for unit, sampler in enumerate(("g_position_map", "g_normal_map")):
@@ -208,8 +215,11 @@ class ProgramCache:
         the shipped shaders."""
         if not self.changed:
             return []
-        sources = (self.program_sources(program) if program is not None
-                   else self.sources_of(features, name) or self.sources(features, name))
+        sources = (
+            self.program_sources(program)
+            if program is not None
+            else self.sources_of(features, name) or self.sources(features, name)
+        )
         used = {os.path.basename(f) for source in sources for f in source.files}
         used.update(PROGRAMS["deferred"][:2])
         return [f for f in self.changed if f in used]

@@ -32,8 +32,8 @@ class Trial:
         self.gpu, self.faces, self.size = gpu, gpu.index_count // 3, tuple(size)
         self.whole_s: list[float] = []
         self.filtered_s: list[float] = []  # the filtered draws (the GL's time only)
-        self.pass_s: list[float] = []      # the covering passes run for them (CPU)
-        self.pays: bool | None = None      # None: still measuring
+        self.pass_s: list[float] = []  # the covering passes run for them (CPU)
+        self.pays: bool | None = None  # None: still measuring
 
     def next_way(self) -> bool:
         """Whether the next trial draw is the filtered one: whole first, then alternating."""
@@ -52,9 +52,14 @@ class Trial:
         return (min(self.pass_s) if self.pass_s else 0.0) + min(self.filtered_s)
 
     def summary(self) -> dict:
-        return {"faces": self.faces, "size": list(self.size), "whole_ms": min(self.whole_s) * 1e3,
-                "filtered_ms": min(self.filtered_s) * 1e3,
-                "pass_ms": min(self.pass_s) * 1e3 if self.pass_s else None, "pays": self.pays}
+        return {
+            "faces": self.faces,
+            "size": list(self.size),
+            "whole_ms": min(self.whole_s) * 1e3,
+            "filtered_ms": min(self.filtered_s) * 1e3,
+            "pass_ms": min(self.pass_s) * 1e3 if self.pass_s else None,
+            "pays": self.pays,
+        }
 
 
 class FilterTrials:
@@ -70,17 +75,23 @@ class FilterTrials:
         """Draw ``gpu``'s triangles with ``program`` into the bound framebuffer as ``policy`` says:
         the covering triangles (:func:`viewer.renderer.coverage.drawn_triangles`, where the pass
         applies and ``plain``: the program's vertex stage is a shipped one) or the whole mesh."""
+
         def triangles(filtered: bool):
-            return drawn_triangles(self.ctx, gpu, program, model_view_projection, size, front, cull, policy,
-                                   filtered and plain)
+            return drawn_triangles(
+                self.ctx, gpu, program, model_view_projection, size, front, cull, policy, filtered and plain
+            )
 
         mode = policy.filter_triangles
         if mode != "measure":
             _render(*triangles(bool(mode)))
             return
         samples = getattr(self.ctx.fbo, "samples", 0)
-        if not plain or policy.expected_frames == 1 or size[0] * size[1] < TRIAL_MIN_PIXELS \
-                or not policy.may_filter(gpu.index_count // 3, samples, size, COVERING_MAX_FRAME):
+        if (
+            not plain
+            or policy.expected_frames == 1
+            or size[0] * size[1] < TRIAL_MIN_PIXELS
+            or not policy.may_filter(gpu.index_count // 3, samples, size, COVERING_MAX_FRAME)
+        ):
             _render(*triangles(False))  # an edited vertex stage, one frame, or nothing to gain: whole
             return
         key = (id(gpu), tuple(size))

@@ -25,15 +25,19 @@ DEFERRED_MAX_OBJECTS = 64
 VEC4 = ("<f4", (4,))
 MAT4 = ("<f4", (4, 4))
 
-POINT_LIGHT = np.dtype([
-    ("radiance", *VEC4),      # L_s = colour * intensity
-    ("attenuation", *VEC4),   # F0, F1, F2 of F_att
-])
-DIRECTIONAL_LIGHT = np.dtype([
-    ("to_light", *VEC4),      # l = -direction/|direction|, view (= shading) axes
-    ("radiance", *VEC4),
-])
-OBJECT_MATERIAL = np.dtype([("ka", *VEC4), ("kd", *VEC4), ("ks", *VEC4)])   # ks.w: shininess
+POINT_LIGHT = np.dtype(
+    [
+        ("radiance", *VEC4),  # L_s = colour * intensity
+        ("attenuation", *VEC4),  # F0, F1, F2 of F_att
+    ]
+)
+DIRECTIONAL_LIGHT = np.dtype(
+    [
+        ("to_light", *VEC4),  # l = -direction/|direction|, view (= shading) axes
+        ("radiance", *VEC4),
+    ]
+)
+OBJECT_MATERIAL = np.dtype([("ka", *VEC4), ("kd", *VEC4), ("ks", *VEC4)])  # ks.w: shininess
 
 
 def capacity_defines() -> dict[str, str]:
@@ -44,9 +48,11 @@ def capacity_defines() -> dict[str, str]:
 @cache
 def frame_dtype(point_lights: int, directional_lights: int) -> np.dtype:
     """The Frame block for these array lengths (the uber shader's: MAX_LIGHTS of each)."""
-    fields = [("ambient", *VEC4),          # L_a
-              ("eye_attenuation", *VEC4),  # F0, F1, F2 of F_eye
-              ("switches", "<i4", (4,))]   # uber shader: point lights, directional lights, specular model, Gouraud
+    fields = [
+        ("ambient", *VEC4),  # L_a
+        ("eye_attenuation", *VEC4),  # F0, F1, F2 of F_eye
+        ("switches", "<i4", (4,)),
+    ]  # uber shader: point lights, directional lights, specular model, Gouraud
     if point_lights:
         fields.append(("point_lights", POINT_LIGHT, (point_lights,)))
     if directional_lights:
@@ -66,50 +72,66 @@ def shading_frame_dtype(point_lights: int) -> np.dtype:
 @cache
 def object_dtype(point_lights: int) -> np.dtype:
     """The Object block: where the object is drawn (clip) and lit (shading coordinates)."""
-    return np.dtype([
-        ("model_view_projection", *MAT4),  # clip from mesh coordinates, composed in float64
-        ("model_to_shading", *MAT4),       # shading from mesh coordinates
-        ("normal_matrix", *MAT4),          # inverse transpose of model_to_shading's 3x3, upper left
-        ("ka", *VEC4),                     # w: the object's slot, which the G-buffer pass stores per pixel
-        ("kd", *VEC4),
-        ("ks", *VEC4),                     # w: shininess
-        ("shading", shading_frame_dtype(point_lights)),
-    ])
+    return np.dtype(
+        [
+            ("model_view_projection", *MAT4),  # clip from mesh coordinates, composed in float64
+            ("model_to_shading", *MAT4),  # shading from mesh coordinates
+            ("normal_matrix", *MAT4),  # inverse transpose of model_to_shading's 3x3, upper left
+            ("ka", *VEC4),  # w: the object's slot, which the G-buffer pass stores per pixel
+            ("kd", *VEC4),
+            ("ks", *VEC4),  # w: shininess
+            ("shading", shading_frame_dtype(point_lights)),
+        ]
+    )
 
 
 @cache
 def materials_dtype(point_lights: int) -> np.dtype:
     """deferred.frag's Materials block: each object's material and shading frame, by slot."""
-    return np.dtype([("materials", OBJECT_MATERIAL, (DEFERRED_MAX_OBJECTS,)),
-                     ("shading_frames", shading_frame_dtype(point_lights), (DEFERRED_MAX_OBJECTS,))])
+    return np.dtype(
+        [
+            ("materials", OBJECT_MATERIAL, (DEFERRED_MAX_OBJECTS,)),
+            ("shading_frames", shading_frame_dtype(point_lights), (DEFERRED_MAX_OBJECTS,)),
+        ]
+    )
 
 
 @cache
 def padded(dtype: np.dtype, alignment: int) -> np.dtype:
     """``dtype`` with its itemsize rounded up to ``alignment`` bytes: the stride of blocks
     placed one after another in a buffer bound at offsets (GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT)."""
-    return np.dtype({"names": dtype.names, "formats": [dtype.fields[n][0] for n in dtype.names],
-                     "offsets": [dtype.fields[n][1] for n in dtype.names],
-                     "itemsize": -(-dtype.itemsize // alignment) * alignment})
+    return np.dtype(
+        {
+            "names": dtype.names,
+            "formats": [dtype.fields[n][0] for n in dtype.names],
+            "offsets": [dtype.fields[n][1] for n in dtype.names],
+            "itemsize": -(-dtype.itemsize // alignment) * alignment,
+        }
+    )
 
 
-def pack_frame(frame: np.ndarray, scene: Scene, features: Features, view: np.ndarray,
-               point: list, directional: list) -> np.ndarray:
+def pack_frame(
+    frame: np.ndarray, scene: Scene, features: Features, view: np.ndarray, point: list, directional: list
+) -> np.ndarray:
     """The Frame block into the zeroed record ``frame``: L_a, F_eye, switches, then the lights
     (point: L_s, F; directional: l = -d/|d| in view axes, L_s). Returns the point lights'
     view-space positions (P, 3), float64, which each object's shading frame is made from."""
     frame["ambient"][:3] = scene.ambient
     frame["eye_attenuation"][:3] = scene.eye_attenuation.polynomial()
-    frame["switches"] = (len(point), len(directional), SPECULAR_CODES[features.specular],
-                         int(features.shading == "vertex"))
+    frame["switches"] = (
+        len(point),
+        len(directional),
+        SPECULAR_CODES[features.specular],
+        int(features.shading == "vertex"),
+    )
     positions = np.zeros((0, 3))
     if point:
-        lights = frame["point_lights"][:len(point)]
+        lights = frame["point_lights"][: len(point)]
         positions = np.array([light.position for light in point], dtype=float) @ view[:3, :3].T + view[:3, 3]
         lights["radiance"][:, :3] = [light.radiance for light in point]
         lights["attenuation"][:, :3] = [light.attenuation.polynomial() for light in point]
     if directional:
-        lights = frame["directional_lights"][:len(directional)]
+        lights = frame["directional_lights"][: len(directional)]
         d = np.array([light.direction for light in directional], dtype=float)
         # A zero direction (the loader refuses it; code may build one) gives l = 0: no light.
         d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
@@ -118,8 +140,14 @@ def pack_frame(frame: np.ndarray, scene: Scene, features: Features, view: np.nda
     return positions
 
 
-def pack_objects(objects: np.ndarray, model_views: np.ndarray, model_view_projections: np.ndarray,
-                 origins: np.ndarray, point_positions: np.ndarray, materials: list) -> None:
+def pack_objects(
+    objects: np.ndarray,
+    model_views: np.ndarray,
+    model_view_projections: np.ndarray,
+    origins: np.ndarray,
+    point_positions: np.ndarray,
+    materials: list,
+) -> None:
     """The Object blocks into the zeroed records ``objects`` (N,), one per object, all in float64
     and rounded once; object i's slot (ka.w) is i.
 
@@ -145,4 +173,4 @@ def pack_objects(objects: np.ndarray, model_views: np.ndarray, model_view_projec
     shading = objects["shading"]
     shading["eye"][:, :3] = -origins
     if len(point_positions):
-        shading["point_positions"][:, :len(point_positions), :3] = point_positions[None] - origins[:, None]
+        shading["point_positions"][:, : len(point_positions), :3] = point_positions[None] - origins[:, None]

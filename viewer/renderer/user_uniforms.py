@@ -23,14 +23,25 @@ from ..errors import SceneError, ViewerError
 # GL type enum -> (GLSL type, scalar kind, components). Samplers and images are absent: the
 # renderer binds those itself (material maps, G-buffer).
 GL_TYPES = {
-    0x1406: ("float", "float", 1), 0x8B50: ("vec2", "float", 2), 0x8B51: ("vec3", "float", 3),
+    0x1406: ("float", "float", 1),
+    0x8B50: ("vec2", "float", 2),
+    0x8B51: ("vec3", "float", 3),
     0x8B52: ("vec4", "float", 4),
-    0x1404: ("int", "int", 1), 0x8B53: ("ivec2", "int", 2), 0x8B54: ("ivec3", "int", 3), 0x8B55: ("ivec4", "int", 4),
-    0x1405: ("uint", "uint", 1), 0x8DC6: ("uvec2", "uint", 2), 0x8DC7: ("uvec3", "uint", 3),
+    0x1404: ("int", "int", 1),
+    0x8B53: ("ivec2", "int", 2),
+    0x8B54: ("ivec3", "int", 3),
+    0x8B55: ("ivec4", "int", 4),
+    0x1405: ("uint", "uint", 1),
+    0x8DC6: ("uvec2", "uint", 2),
+    0x8DC7: ("uvec3", "uint", 3),
     0x8DC8: ("uvec4", "uint", 4),
-    0x8B56: ("bool", "bool", 1), 0x8B57: ("bvec2", "bool", 2), 0x8B58: ("bvec3", "bool", 3),
+    0x8B56: ("bool", "bool", 1),
+    0x8B57: ("bvec2", "bool", 2),
+    0x8B58: ("bvec3", "bool", 3),
     0x8B59: ("bvec4", "bool", 4),
-    0x8B5A: ("mat2", "mat", 4), 0x8B5B: ("mat3", "mat", 9), 0x8B5C: ("mat4", "mat", 16),
+    0x8B5A: ("mat2", "mat", 4),
+    0x8B5B: ("mat3", "mat", 9),
+    0x8B5C: ("mat4", "mat", 16),
 }
 BUILTINS = {"u_time": "float", "u_frame": "int", "u_resolution": "vec2", "u_mouse": "vec2"}
 
@@ -49,8 +60,8 @@ class Hints:
     """What a comment on the declaration line asks of its control."""
 
     range: tuple[float, float] | None = None  # // range A B: a slider from A to B
-    log: bool = False                          # // log: the slider moves in ratios
-    color: bool = False                        # // color (or a name saying colour): a colour picker
+    log: bool = False  # // log: the slider moves in ratios
+    color: bool = False  # // color (or a name saying colour): a colour picker
 
 
 @dataclass(frozen=True)
@@ -58,12 +69,12 @@ class Declared:
     """One user uniform of a linked program."""
 
     name: str
-    type: str                 # GLSL type: float, vec3, int, bool, mat4, ...
-    kind: str                 # float | int | uint | bool | mat
+    type: str  # GLSL type: float, vec3, int, bool, mat4, ...
+    kind: str  # float | int | uint | bool | mat
     components: int
     array_length: int
-    default: object           # its value after linking: the initializer, else 0
-    initialized: bool         # the source gives it an initializer
+    default: object  # its value after linking: the initializer, else 0
+    initialized: bool  # the source gives it an initializer
     hints: Hints
 
     @property
@@ -82,8 +93,7 @@ def _parse_hints(comment: str, name: str, components: int) -> Hints:
     if low_high is not None and not low_high[0] < low_high[1]:
         low_high = None
     colourish = "colo" in name.lower() or re.search(r"\bcolou?r\b", text) is not None
-    return Hints(range=low_high, log=re.search(r"\blog\b", text) is not None,
-                 color=colourish and components in (3, 4))
+    return Hints(range=low_high, log=re.search(r"\blog\b", text) is not None, color=colourish and components in (3, 4))
 
 
 def source_declarations(sources) -> dict[str, tuple[bool, str]]:
@@ -132,8 +142,16 @@ def reflect(program, sources) -> dict[str, Declared]:
             continue
         glsl, kind, components = GL_TYPES[member.gl_type]
         initialized, comment = declarations.get(name, (False, ""))
-        out[name] = Declared(name, glsl, kind, components, member.array_length, member.value, initialized,
-                             _parse_hints(comment, name, components))
+        out[name] = Declared(
+            name,
+            glsl,
+            kind,
+            components,
+            member.array_length,
+            member.value,
+            initialized,
+            _parse_hints(comment, name, components),
+        )
     return out
 
 
@@ -199,7 +217,7 @@ def gl_value(declared: Declared, value):
         items = [float(x) for x in items]
     if declared.array_length > 1:
         n = declared.components
-        return items if n == 1 else [tuple(items[i:i + n]) for i in range(0, len(items), n)]
+        return items if n == 1 else [tuple(items[i : i + n]) for i in range(0, len(items), n)]
     return items[0] if declared.count == 1 else tuple(items)
 
 
@@ -235,11 +253,11 @@ class UniformValues:
 
     def __init__(self, strict: bool = True, notice=None):
         self.strict = strict
-        self.notice = notice      # notice(message); None: print on stderr
+        self.notice = notice  # notice(message); None: print on stderr
         self.builtins = {"u_time": 0.0, "u_frame": 0, "u_mouse": (0.0, 0.0)}
-        self.option_names: set[str] = set()   # names given as --uniform (their errors name the option)
+        self.option_names: set[str] = set()  # names given as --uniform (their errors name the option)
         self._told: set[str] = set()
-        self.problems: list[str] = []   # of the latest apply (the viewer's status bar)
+        self.problems: list[str] = []  # of the latest apply (the viewer's status bar)
 
     def tell(self, message: str) -> None:
         if message in self._told:

@@ -35,7 +35,7 @@ def write_screenshot(stem: str, image, exposure_stops: float = 0.0, tonemap: str
 class Screenshots:
     """Mixed into :class:`~viewer.app.app.App`: the view as an image, and screenshots of it."""
 
-    deferred_screenshot = None   # (stem, size) asked for while a placeholder showed
+    deferred_screenshot = None  # (stem, size) asked for while a placeholder showed
 
     def view_image(self) -> np.ndarray:
         """The current 3D view as rendered: (H, W, 4) float32 linear L_e, row 0 = top."""
@@ -76,8 +76,12 @@ class Screenshots:
                 if not (1 <= w <= self.max_texture and 1 <= h <= self.max_texture):
                     raise OutputError(f"screenshot size {w}x{h}: each side must be 1 to {self.max_texture}")
                 image = self.render_image(self.image_camera((w, h)))
-            png, npy = write_screenshot(stem or next_screenshot_stem(self.options.screenshot_dir), image,
-                                        self.options.exposure, self.options.tonemap)
+            png, npy = write_screenshot(
+                stem or next_screenshot_stem(self.options.screenshot_dir),
+                image,
+                self.options.exposure,
+                self.options.tonemap,
+            )
         except ViewerError as exc:
             self.message(str(exc), "error")
             return None
@@ -98,4 +102,3 @@ class Screenshots:
         if self.deferred_screenshot is not None:
             self.deferred_screenshot = None
             self.message(f"screenshot not taken: {os.path.basename(self.placeholder or '')} did not load", "error")
-

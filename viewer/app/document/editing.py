@@ -15,11 +15,10 @@ import os
 from dataclasses import replace
 
 from ...errors import SceneError, ViewerError
-from ...scene import Scene
-from ...scene import load_scene
+from ...scene import Scene, load_scene
 from ..camera import scene_bounds
-from .history import History
 from ..input.light_drag import LightDrag, light_at
+from .history import History
 from .loading import LoadJob, load_kind
 from .recovering import SceneRecovering
 
@@ -31,8 +30,11 @@ def suggested_save_path(scene, scene_path: str | None) -> str:
 
     if scene_path:
         return scene_path
-    meshes = [o.mesh_file or os.path.abspath(o.mesh) for o in scene.objects
-              if not o.mesh.startswith("builtin:") and not in_memory(o)]
+    meshes = [
+        o.mesh_file or os.path.abspath(o.mesh)
+        for o in scene.objects
+        if not o.mesh.startswith("builtin:") and not in_memory(o)
+    ]
     memory = [memory_name(o) for o in scene.objects if in_memory(o)]  # show(trimesh): ./trimesh.toml
     stem = os.path.splitext(meshes[0])[0] if meshes else os.path.abspath(memory[0] if memory else "scene")
     candidate, n = stem + ".toml", 2
@@ -41,14 +43,14 @@ def suggested_save_path(scene, scene_path: str | None) -> str:
     return candidate
 
 
-KNOWN_TEXTS = 16   # texts of this session's loads and saves kept to write back verbatim
+KNOWN_TEXTS = 16  # texts of this session's loads and saves kept to write back verbatim
 
 
 class SceneEditing(SceneRecovering):
     def _init_editing(self) -> None:
         self.history = History(self.scene)
-        self.save_as_path = self.scene_path or ""   # the panel's "save as" field
-        self.quit_pending = False       # the unsaved-changes question is showing
+        self.save_as_path = self.scene_path or ""  # the panel's "save as" field
+        self.quit_pending = False  # the unsaved-changes question is showing
         self.light_drag: LightDrag | None = None
         # (file, scene with its camera, text) of each text read or written this session: a
         # scene undone back to one of them is saved as that very text (an edit and its undo
@@ -60,7 +62,7 @@ class SceneEditing(SceneRecovering):
 
     def _remember_text(self, path: str | None, scene) -> None:
         if path and scene.source_text:
-            self._known_texts = [*self._known_texts[-(KNOWN_TEXTS - 1):], (path, scene.copy(), scene.source_text)]
+            self._known_texts = [*self._known_texts[-(KNOWN_TEXTS - 1) :], (path, scene.copy(), scene.source_text)]
 
     def _base_text(self, scene, path: str) -> str | None:
         for known_path, known, text in reversed(self._known_texts):
@@ -240,8 +242,7 @@ class SceneEditing(SceneRecovering):
         index = light_at(self.scene.lights, camera, camera.size, pixel, center, radius)
         if index is None:
             return False
-        self.light_drag = LightDrag.start(index, self.scene.lights[index], camera, camera.size, pixel,
-                                          center, radius)
+        self.light_drag = LightDrag.start(index, self.scene.lights[index], camera, camera.size, pixel, center, radius)
         return True
 
     def move_light_drag(self, at) -> None:

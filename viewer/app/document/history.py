@@ -14,7 +14,7 @@ from dataclasses import replace
 
 from ...scene import Scene
 
-HISTORY_LIMIT = 200   # steps kept for undo (the oldest are forgotten first)
+HISTORY_LIMIT = 200  # steps kept for undo (the oldest are forgotten first)
 
 
 def same_edits(a: Scene | None, b: Scene | None) -> bool:

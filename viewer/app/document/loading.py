@@ -23,13 +23,13 @@ from ...features import derive_features
 from ...mesh.meshes import MESH_SUFFIXES
 from ...scene import Material, Scene, SceneObject, load_scene
 from ..camera import scene_bounds
-from ..ui.hud import ERROR_RED
 from ..gl.overlays import CHAR_WIDTH, centred_lines
+from ..ui.hud import ERROR_RED
 from ..ui.status import TITLE, loading_text, scene_label
 
 
 def load_kind(path: str) -> str | None:
-    """"scene" for a .toml, "mesh" for a mesh file, None for anything else."""
+    """ "scene" for a .toml, "mesh" for a mesh file, None for anything else."""
     lower = path.lower()
     if lower.endswith(".toml"):
         return "scene"
@@ -115,8 +115,16 @@ def scene_with_mesh(scene: Scene, path: str, mesh, parts=()) -> Scene:
     materials) where given, else with the first object's material."""
     material = replace(scene.objects[0].material) if scene.objects else Material()
     new = scene.copy()
-    new.objects = [SceneObject(mesh=path, material=material, geometry=mesh, materials="file" if parts else "scene",
-                               parts=list(parts), mesh_file=os.path.abspath(path))]
+    new.objects = [
+        SceneObject(
+            mesh=path,
+            material=material,
+            geometry=mesh,
+            materials="file" if parts else "scene",
+            parts=list(parts),
+            mesh_file=os.path.abspath(path),
+        )
+    ]
     new.path = new.source_text = None  # saved, it is a new file (viewer/io/scene_save.py)
     return new
 
@@ -131,7 +139,7 @@ class SceneLoading:
     """Mixed into :class:`~viewer.app.app.App`: loading files and switching scenes."""
 
     load_job: LoadJob | None = None  # the load under way (reading, then its meshes going up)
-    placeholder: str | None = None   # the file whose placeholder is shown (show_while_loading)
+    placeholder: str | None = None  # the file whose placeholder is shown (show_while_loading)
     load_failure: str | None = None  # why the last load failed, until another load starts (the view says it)
 
     def reload_if_edited(self) -> None:
@@ -144,8 +152,11 @@ class SceneLoading:
         """A load under way wants frames: each one while its meshes go up (a step a frame),
         one every LOAD_PROGRESS_INTERVAL_S while it reads (its progress)."""
         job = self.load_job
-        return job is not None and (job.staged is not None or job.done.is_set()
-                                    or time.perf_counter() - self.last_draw_at >= LOAD_PROGRESS_INTERVAL_S)
+        return job is not None and (
+            job.staged is not None
+            or job.done.is_set()
+            or time.perf_counter() - self.last_draw_at >= LOAD_PROGRESS_INTERVAL_S
+        )
 
     def load(self, path: str) -> None:
         """Load a scene (.toml) or a mesh file in the background; errors keep the current scene."""
@@ -215,8 +226,13 @@ class SceneLoading:
             job.staged = (job.result, None, False, False, f"mesh {os.path.basename(job.path)}: {faces} faces")
         elif job.kind == "mesh":
             geometry, parts = job.result
-            job.staged = (scene_with_mesh(self.scene, job.path, geometry, parts), None, False, True,
-                          f"mesh {os.path.basename(job.path)}: {geometry.face_count} faces")
+            job.staged = (
+                scene_with_mesh(self.scene, job.path, geometry, parts),
+                None,
+                False,
+                True,
+                f"mesh {os.path.basename(job.path)}: {geometry.face_count} faces",
+            )
         else:
             keep_camera = job.keep_camera_if_same is not None and job.result.camera == job.keep_camera_if_same
             job.staged = (job.result, job.path, keep_camera, False, f"scene {os.path.basename(job.path)} loaded")
@@ -296,4 +312,3 @@ class SceneLoading:
         if title != self._title and hasattr(self.window, "set_title"):
             self.window.set_title(title)
         self._title = title
-

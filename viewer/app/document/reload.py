@@ -32,10 +32,10 @@ def _key(features: Features) -> tuple:
 class ReloadEvent:
     """One reload attempt, for the panel and the latency benchmark."""
 
-    at: float                 # time.perf_counter() when the attempt finished
+    at: float  # time.perf_counter() when the attempt finished
     files: list[str]
-    seconds: float            # re-read + compile + link
-    swapped: int              # programs replaced
+    seconds: float  # re-read + compile + link
+    swapped: int  # programs replaced
     errors: list[tuple[str, int, str]]
 
 
@@ -46,16 +46,16 @@ class ShaderReloader:
         self.shader_dir = os.path.abspath(self.cache.shader_dir)
         self.log = log if log is not None else sys.stderr
         self.watcher = FileWatcher()
-        self.errors: list[tuple[str, int, str]] = []   # of the variants in use; [] when all compile
-        self.generation = 0        # bumps whenever a new program is swapped in
-        self.file_version = 0      # bumps whenever a watched file changes
-        self.history: list[ReloadEvent] = []   # the latest attempts (at most 50)
-        self.attempts = 0          # reload attempts so far
+        self.errors: list[tuple[str, int, str]] = []  # of the variants in use; [] when all compile
+        self.generation = 0  # bumps whenever a new program is swapped in
+        self.file_version = 0  # bumps whenever a watched file changes
+        self.history: list[ReloadEvent] = []  # the latest attempts (at most 50)
+        self.attempts = 0  # reload attempts so far
         self.in_use: dict[tuple, Features] = {}
-        self._failed: dict[tuple, int] = {}   # variant -> file_version at which it failed
+        self._failed: dict[tuple, int] = {}  # variant -> file_version at which it failed
         self._uber: Features | None = None
         self._fallback_stale = False
-        self.on_reload = None      # on_reload(ReloadEvent) after every attempt, failed ones too
+        self.on_reload = None  # on_reload(ReloadEvent) after every attempt, failed ones too
 
     # -- choosing what to draw with ------------------------------------------------
 

@@ -24,8 +24,16 @@ from ...scene import Camera, Scene
 # the second white. float32 shading agrees with float64 to ~1e-6; silhouettes differ by O(1).
 HEAT_RANGE = (1e-7, 1.0)
 # (position on the log scale, RGB): black - purple - red - orange - yellow - white.
-_HEAT_STOPS = np.array([[0.0, 0.0, 0.0, 0.0], [0.25, 0.33, 0.05, 0.50], [0.5, 0.85, 0.15, 0.25],
-                        [0.7, 0.98, 0.50, 0.05], [0.85, 1.0, 0.85, 0.15], [1.0, 1.0, 1.0, 1.0]])
+_HEAT_STOPS = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0],
+        [0.25, 0.33, 0.05, 0.50],
+        [0.5, 0.85, 0.15, 0.25],
+        [0.7, 0.98, 0.50, 0.05],
+        [0.85, 1.0, 0.85, 0.15],
+        [1.0, 1.0, 1.0, 1.0],
+    ]
+)
 
 
 class _TileCamera:
@@ -49,8 +57,9 @@ class _TileCamera:
         return self.crop @ self.camera.projection_matrix(width / height)
 
 
-def render_reference(scene: Scene, camera: Camera, size: tuple[int, int], columns, strips: int = 16,
-                     progress=None, cancelled=None) -> tuple[np.ndarray, dict] | None:
+def render_reference(
+    scene: Scene, camera: Camera, size: tuple[int, int], columns, strips: int = 16, progress=None, cancelled=None
+) -> tuple[np.ndarray, dict] | None:
     """The float64 reference of the view (H, W, 4) and its depth planes, in bands of rows.
 
     ``columns``: a :class:`Features`, or [(features, first column, columns), ...] for a view
@@ -65,19 +74,26 @@ def render_reference(scene: Scene, camera: Camera, size: tuple[int, int], column
     strips = max(1, min(strips, height))
     bounds = np.linspace(0, height, strips + 1).round().astype(int)
     image = np.zeros((height, width, 4), dtype=np.float64)
-    planes = {"depth": np.full((height, width), np.inf), "object": np.full((height, width), -1, dtype=np.int32),
-              "front": np.zeros((height, width), dtype=bool)}
-    tiles = [(features, x0, w, bounds[k], bounds[k + 1]) for k in range(strips) for features, x0, w in columns
-             if w > 0 and bounds[k + 1] > bounds[k]]
+    planes = {
+        "depth": np.full((height, width), np.inf),
+        "object": np.full((height, width), -1, dtype=np.int32),
+        "front": np.zeros((height, width), dtype=bool),
+    }
+    tiles = [
+        (features, x0, w, bounds[k], bounds[k + 1])
+        for k in range(strips)
+        for features, x0, w in columns
+        if w > 0 and bounds[k + 1] > bounds[k]
+    ]
     for n, (features, x0, w, top, bottom) in enumerate(tiles):  # top, bottom: image rows, 0 = top
         if cancelled is not None and cancelled():
             return None
         rows = bottom - top
         buffers: dict = {}
         tile = _TileCamera(camera, size, x0, height - bottom, w, rows)
-        image[top:bottom, x0:x0 + w] = render_frame(scene, w, rows, features, tile, np.float64, buffers)
+        image[top:bottom, x0 : x0 + w] = render_frame(scene, w, rows, features, tile, np.float64, buffers)
         for name in planes:
-            planes[name][top:bottom, x0:x0 + w] = buffers[name]
+            planes[name][top:bottom, x0 : x0 + w] = buffers[name]
         if progress is not None:
             progress((n + 1) / len(tiles))
     return image.astype(np.float32), planes
@@ -92,14 +108,14 @@ class ErrorStats:
     by each rasteriser's own edge rule and an O(1) difference is expected (the frame tests'
     rule, viewer/reference/tolerance.py)."""
 
-    error: np.ndarray        # (H, W)
+    error: np.ndarray  # (H, W)
     max_error: float
-    rms_error: float         # over pixels either renderer covers
+    rms_error: float  # over pixels either renderer covers
     max_off_silhouette: float  # pixels away from edges, where the two must agree closely
     worst_pixel: tuple[int, int]
     covered: int
     rms_off_silhouette: float = 0.0  # over covered pixels away from edges
-    edge_pixels_over: int = 0        # silhouette pixels whose error exceeds ABSOLUTE_TOLERANCE
+    edge_pixels_over: int = 0  # silhouette pixels whose error exceeds ABSOLUTE_TOLERANCE
 
     @property
     def summary(self) -> str:
@@ -120,9 +136,16 @@ def error_stats(gpu: np.ndarray, ref: np.ndarray, planes: dict) -> ErrorStats:
     worst = np.unravel_index(int(np.argmax(error)), error.shape)
     rms = float(np.sqrt(np.mean(error[covered] ** 2))) if covered.any() else 0.0
     rms_interior = float(np.sqrt(np.mean(error[interior] ** 2))) if interior.any() else 0.0
-    return ErrorStats(error, float(error.max()), rms, float(error[interior].max()) if interior.any() else 0.0,
-                      (int(worst[0]), int(worst[1])), int(covered.sum()), rms_interior,
-                      int((edges & (error > ABSOLUTE_TOLERANCE)).sum()))
+    return ErrorStats(
+        error,
+        float(error.max()),
+        rms,
+        float(error[interior].max()) if interior.any() else 0.0,
+        (int(worst[0]), int(worst[1])),
+        int(covered.sum()),
+        rms_interior,
+        int((edges & (error > ABSOLUTE_TOLERANCE)).sum()),
+    )
 
 
 def heat_colors(error: np.ndarray, limits=HEAT_RANGE) -> np.ndarray:
@@ -150,15 +173,23 @@ class ErrorJob:
     the frame loop; :meth:`cancel` stops the thread at the next strip.
     """
 
-    def __init__(self, scene: Scene, camera: Camera, columns, gpu_image: np.ndarray,
-                 signature=None, strips: int = 16, on_done=None):
-        self.scene = scene.copy()      # the UI may edit the live scene meanwhile
+    def __init__(
+        self,
+        scene: Scene,
+        camera: Camera,
+        columns,
+        gpu_image: np.ndarray,
+        signature=None,
+        strips: int = 16,
+        on_done=None,
+    ):
+        self.scene = scene.copy()  # the UI may edit the live scene meanwhile
         self.camera = camera
-        self.columns = columns         # Features, or [(features, first column, columns)]
+        self.columns = columns  # Features, or [(features, first column, columns)]
         self.gpu_image = gpu_image
         self.signature = signature
         self.strips = strips
-        self.on_done = on_done         # called from the thread when the job ends (wakes the loop)
+        self.on_done = on_done  # called from the thread when the job ends (wakes the loop)
         self.progress = 0.0
         self.result: ErrorStats | None = None
         self.reference: np.ndarray | None = None
@@ -188,8 +219,15 @@ class ErrorJob:
             size = getattr(self.camera, "size", (width, height))  # a ViewCamera names its size
             if tuple(size) != (width, height):
                 raise ValueError(f"the GPU image is {width}x{height}, its camera's {size[0]}x{size[1]}")
-            out = render_reference(self.scene, self.camera, (width, height), self.columns, self.strips,
-                                   progress=self._set_progress, cancelled=self._cancel.is_set)
+            out = render_reference(
+                self.scene,
+                self.camera,
+                (width, height),
+                self.columns,
+                self.strips,
+                progress=self._set_progress,
+                cancelled=self._cancel.is_set,
+            )
             if out is not None:
                 self.reference, self.planes = out
                 self.result = error_stats(self.gpu_image, out[0], out[1])

@@ -12,7 +12,7 @@ import time
 from ..gl.view import halves
 from .comparison import ErrorJob, heat_colors
 
-ERROR_VIEW_SETTLE_S = 0.25     # the reference waits until the view is still this long
+ERROR_VIEW_SETTLE_S = 0.25  # the reference waits until the view is still this long
 
 
 def error_job_for(app, key) -> ErrorJob:
@@ -23,8 +23,11 @@ def error_job_for(app, key) -> ErrorJob:
     w, h = app.view_size
     camera = app.view_camera.at((max(1, w // scale), max(1, h // scale)))
     gpu = app.render_image(camera)
-    columns = [(app.features(specular), x, width) for specular, x, width in halves(app.scene, app.options, camera.size[0])
-               if width > 0]
+    columns = [
+        (app.features(specular), x, width)
+        for specular, x, width in halves(app.scene, app.options, camera.size[0])
+        if width > 0
+    ]
     return ErrorJob(app.scene, camera, columns, gpu, signature=key)
 
 
@@ -35,8 +38,8 @@ class ErrorViewController:
         self.settle_s = settle_s
         self.job: ErrorJob | None = None
         self.finished: ErrorJob | None = None  # the job whose result is shown (its images, for tests)
-        self.result = None                 # (key, ErrorStats or None) shown; key = (signature, scale)
-        self.failure: str | None = None    # the last job's error message, once
+        self.result = None  # (key, ErrorStats or None) shown; key = (signature, scale)
+        self.failure: str | None = None  # the last job's error message, once
         self._wanted_since = None
 
     @property

@@ -14,19 +14,19 @@ import numpy as np
 
 from .comparison import HEAT_RANGE, heat_colors
 
-BAR_WIDTH = 14            # window units
-BAR_MARGIN = 12           # from the view's right, top and bottom edges
-BAR_SLICES = 64           # colour steps along the bar
-LABEL_WIDTH = 40          # room left of the bar for "1e-7"
+BAR_WIDTH = 14  # window units
+BAR_MARGIN = 12  # from the view's right, top and bottom edges
+BAR_SLICES = 64  # colour steps along the bar
+LABEL_WIDTH = 40  # room left of the bar for "1e-7"
 TITLE = "error (log)"
 
 
 @dataclass
 class Legend:
-    bar: tuple[float, float, float, float]                   # x0, y0, x1, y1 (y0 on top)
+    bar: tuple[float, float, float, float]  # x0, y0, x1, y1 (y0 on top)
     slices: list[tuple[float, float, tuple[int, int, int]]]  # (y top, y bottom, sRGB 0..255)
-    ticks: list[tuple[float, str]]                           # (y, label), high values on top
-    title: tuple[float, float, str]                          # (right edge, y, text)
+    ticks: list[tuple[float, str]]  # (y, label), high values on top
+    title: tuple[float, float, str]  # (right edge, y, text)
 
 
 def decade_label(exponent: int) -> str:
@@ -50,10 +50,10 @@ def legend_layout(view: tuple[float, float, float, float], limits=HEAT_RANGE) ->
 
     centres = (np.arange(BAR_SLICES) + 0.5) / BAR_SLICES
     colours = heat_colors(10.0 ** (low + centres * (high - low)), limits)[..., :3]
-    slices = [(at((k + 1) / BAR_SLICES), at(k / BAR_SLICES), tuple(int(c) for c in colours[k]))
-              for k in range(BAR_SLICES)]
-    ticks = [(at((e - low) / (high - low)), decade_label(e))
-             for e in range(math.ceil(low), math.floor(high) + 1)]
+    slices = [
+        (at((k + 1) / BAR_SLICES), at(k / BAR_SLICES), tuple(int(c) for c in colours[k])) for k in range(BAR_SLICES)
+    ]
+    ticks = [(at((e - low) / (high - low)), decade_label(e)) for e in range(math.ceil(low), math.floor(high) + 1)]
     return Legend((x0, top, x1, bottom), slices, ticks, (x1, y + BAR_MARGIN / 2, TITLE))
 
 
@@ -63,8 +63,11 @@ def draw_legend(imgui, draw_list, legend: Legend) -> None:
     white = imgui.get_color_u32((1.0, 1.0, 1.0, 1.0))
     right, title_y, title = legend.title
     title_width = imgui.calc_text_size(title).x
-    draw_list.add_rect_filled((min(x0 - LABEL_WIDTH, right - title_width) - 4, title_y - 2), (x1 + 4, y1 + 6),
-                              imgui.get_color_u32((0.0, 0.0, 0.0, 0.55)))
+    draw_list.add_rect_filled(
+        (min(x0 - LABEL_WIDTH, right - title_width) - 4, title_y - 2),
+        (x1 + 4, y1 + 6),
+        imgui.get_color_u32((0.0, 0.0, 0.0, 0.55)),
+    )
     for top, bottom, rgb in legend.slices:
         draw_list.add_rect_filled((x0, top), (x1, bottom), imgui.get_color_u32((*(c / 255.0 for c in rgb), 1.0)))
     draw_list.add_rect((x0, y0), (x1, y1), white)

@@ -13,11 +13,16 @@ import numpy as np
 from ..camera import scene_bounds
 from ..ui.layout import LINE_HEIGHT, UI_MIN_SIZE, Layout, project
 
-VECTOR_COLOURS = {"n": (1.0, 1.0, 1.0), "l": (1.0, 0.85, 0.2), "v": (0.3, 0.9, 1.0), "r": (1.0, 0.35, 0.8),
-                  "h": (0.4, 1.0, 0.4)}
-MARKER_SIZE = 0.08             # of the scene's bounding radius
-VECTOR_LENGTH = 0.35           # of the scene's bounding radius
-CHAR_WIDTH = 7                 # imgui's default font, window units (label boxes for overlap tests)
+VECTOR_COLOURS = {
+    "n": (1.0, 1.0, 1.0),
+    "l": (1.0, 0.85, 0.2),
+    "v": (0.3, 0.9, 1.0),
+    "r": (1.0, 0.35, 0.8),
+    "h": (0.4, 1.0, 0.4),
+}
+MARKER_SIZE = 0.08  # of the scene's bounding radius
+VECTOR_LENGTH = 0.35  # of the scene's bounding radius
+CHAR_WIDTH = 7  # imgui's default font, window units (label boxes for overlap tests)
 
 
 def _marker_colour(light) -> tuple:
@@ -55,8 +60,14 @@ def marker_segments(scene) -> list[tuple]:
             side = np.cross(d, [0, 1, 0] if abs(d[1]) < 0.9 else [1, 0, 0])
             side = side / np.linalg.norm(side) * radius * MARKER_SIZE
             back = end - d * radius * 0.15
-            out += [(*start, *rgba), (*end, *rgba), (*end, *rgba), (*(back + side), *rgba),
-                    (*end, *rgba), (*(back - side), *rgba)]
+            out += [
+                (*start, *rgba),
+                (*end, *rgba),
+                (*end, *rgba),
+                (*(back + side), *rgba),
+                (*end, *rgba),
+                (*(back - side), *rgba),
+            ]
     return out
 
 
@@ -144,8 +155,11 @@ def labels(scene, camera, layout: Layout, options, report=None) -> list[tuple[fl
         x, _ = layout.to_window(options.divider * layout.view_size[0], 0)
         out += [(x - 52, 8, (1, 1, 1, 1), "Phong"), (x + 10, 8, (1, 1, 1, 1), "Blinn")]
     # anchored inside, and moved left where the text would run past the view's right edge
-    inside = [(max(x0, min(x, x1 - CHAR_WIDTH * len(t))), y, c, t) for x, y, c, t in out
-              if x0 <= x and y0 <= y and x < x1 and y < y1]
+    inside = [
+        (max(x0, min(x, x1 - CHAR_WIDTH * len(t))), y, c, t)
+        for x, y, c, t in out
+        if x0 <= x and y0 <= y and x < x1 and y < y1
+    ]
     return separate_labels(inside)
 
 
@@ -163,5 +177,7 @@ def centred_lines(layout: Layout, lines, rgba=(1.0, 1.0, 1.0, 0.9)) -> list[tupl
     view's left edge where it is wider than the view)."""
     x0, y0, x1, y1 = layout.view_window_rect
     top = (y0 + y1 - LINE_HEIGHT * len(lines)) / 2
-    return [(max(x0 + 8, (x0 + x1 - CHAR_WIDTH * len(text)) / 2), top + k * LINE_HEIGHT, rgba, text)
-            for k, text in enumerate(lines)]
+    return [
+        (max(x0 + 8, (x0 + x1 - CHAR_WIDTH * len(text)) / 2), top + k * LINE_HEIGHT, rgba, text)
+        for k, text in enumerate(lines)
+    ]

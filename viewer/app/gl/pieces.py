@@ -14,8 +14,8 @@ import os
 import numpy as np
 
 from ...renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
-from ...resources import shader_dir
 from ...renderer.glsl import ShaderSource, stage_sources
+from ...resources import shader_dir
 from ...transforms import translation
 
 
@@ -138,7 +138,7 @@ class GpuTimer:
         self.used = [False] * self.RING
         self.index = 0
         self.last_ms: float | None = None
-        self.unread = False        # the newest query's time is not in last_ms yet
+        self.unread = False  # the newest query's time is not in last_ms yet
         # What the caller says a timed block is (set before it), and that of last_ms's block.
         self.label = self.last_label = None
         self.labels = [None] * self.RING

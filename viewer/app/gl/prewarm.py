@@ -24,16 +24,18 @@ def likely_variants(scene, uber: bool):
     r = scene.render
     other_specular = "phong" if r.specular == "blinn" else "blinn"
     other_shading = "vertex" if r.shading == "fragment" else "fragment"
-    return [derive_features(scene, specular=other_specular, uber=uber),
-            derive_features(scene, shading=other_shading, uber=uber),
-            derive_features(scene, uber=True)]
+    return [
+        derive_features(scene, specular=other_specular, uber=uber),
+        derive_features(scene, shading=other_shading, uber=uber),
+        derive_features(scene, uber=True),
+    ]
 
 
 class Prewarmer:
     def __init__(self, ctx, renderer, reloader):
         self.ctx, self.renderer, self.reloader = ctx, renderer, reloader
         self._target: ViewTarget | None = None
-        self._warmed: dict = {}        # defines -> (features, program) drawn once off screen
+        self._warmed: dict = {}  # defines -> (features, program) drawn once off screen
 
     def may_run(self, last_input: float) -> bool:
         now = time.perf_counter()

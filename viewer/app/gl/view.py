@@ -10,7 +10,7 @@ from ...errors import ShaderError
 from ...features import derive_features
 from .pieces import ViewTarget
 
-MAX_VIEW_BYTES = 1 << 30       # the window target (plus MSAA) stays under 1 GiB: fewer samples if needed
+MAX_VIEW_BYTES = 1 << 30  # the window target (plus MSAA) stays under 1 GiB: fewer samples if needed
 
 
 def halves(scene, options, width: int) -> list[tuple[str, int, int]]:
@@ -26,9 +26,9 @@ class ViewDrawer:
         self.ctx, self.renderer, self.reloader = ctx, renderer, reloader
         self.max_samples = int(ctx.info.get("GL_MAX_SAMPLES", 1))
         self.target: ViewTarget | None = None
-        self.renders = 0                   # how often the window's view was drawn
-        self.drawn_features = []           # features of the last draw
-        self.drawn_generation = -1         # reloader generation of the last draw
+        self.renders = 0  # how often the window's view was drawn
+        self.drawn_features = []  # features of the last draw
+        self.drawn_generation = -1  # reloader generation of the last draw
 
     def samples_for(self, scene, size) -> int:
         samples = max(1, min(scene.render.samples, self.max_samples))

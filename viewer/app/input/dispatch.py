@@ -93,4 +93,3 @@ class InputHandlers:
     def on_window_size(self, width: int, height: int) -> None:
         self.window_size = (max(0, int(width)), max(0, int(height)))
         self.wake()
-

@@ -10,8 +10,8 @@ To add a shortcut, add one :class:`Binding`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from collections.abc import Callable
+from dataclasses import dataclass
 
 # glfw's codes (the window layer is glfw; the numbers are stable across versions).
 PRESS, RELEASE, REPEAT = 1, 0, 2
@@ -24,16 +24,17 @@ KEY_DIGITS = tuple(range(ord("1"), ord("9") + 1))
 
 @dataclass(frozen=True)
 class Binding:
-    label: str                                   # the keys as the help overlay shows them
+    label: str  # the keys as the help overlay shows them
     help: str
-    keys: tuple[int, ...] = ()                   # glfw key codes; () = documentation only
-    action: Callable | None = None               # action(app, key)
-    mods: int = 0                                # modifiers that must be held (Ctrl for Ctrl+Q)
+    keys: tuple[int, ...] = ()  # glfw key codes; () = documentation only
+    action: Callable | None = None  # action(app, key)
+    mods: int = 0  # modifiers that must be held (Ctrl for Ctrl+Q)
 
 
 def _toggle(attribute: str):
     def action(app, _key):
         setattr(app.options, attribute, not getattr(app.options, attribute))
+
     return action
 
 
@@ -59,6 +60,7 @@ def _toggle_light(app, key):
 def _set_help(value: bool):
     def action(app, _key):
         app.options.help = (not app.options.help) if value is None else value
+
     return action
 
 
@@ -74,8 +76,12 @@ def _escape(app, _key):
 KEYMAP: tuple[Binding, ...] = (
     Binding("H / F1", "help: this list", (ord("H"), KEY_F1), _set_help(None)),
     Binding("Tab", "show / hide the panel", (KEY_TAB,), _toggle("panel")),
-    Binding("P / B", "Phong / Blinn-Phong specular", (ord("P"), ord("B")),
-            lambda app, key: app.set_control("render.specular", "phong" if key == ord("P") else "blinn")),
+    Binding(
+        "P / B",
+        "Phong / Blinn-Phong specular",
+        (ord("P"), ord("B")),
+        lambda app, key: app.set_control("render.specular", "phong" if key == ord("P") else "blinn"),
+    ),
     Binding("G", "Gouraud / per-fragment shading", (ord("G"),), _toggle_shading),
     Binding("V", "split view: Phong | Blinn (drag the divider)", (ord("V"),), _toggle("split")),
     Binding("N", "vector overlay: click a surface point for n, l, v, r, h", (ord("N"),), _toggle_vectors),
@@ -83,23 +89,46 @@ KEYMAP: tuple[Binding, ...] = (
     Binding("U", "uber shader (all features)", (ord("U"),), _toggle("uber")),
     Binding("M", "light markers", (ord("M"),), _toggle("markers")),
     Binding("1 .. 9", "light 1..9 on / off", KEY_DIGITS, _toggle_light),
-    Binding("R / F", "reset view / fit to objects", (ord("R"), ord("F")),
-            lambda app, key: app.orbit.reset() if key == ord("R") else app.fit_view()),
-    Binding("+ / -", "zoom", (KEY_EQUAL, KEY_KP_ADD, KEY_MINUS, KEY_KP_SUBTRACT),
-            lambda app, key: app.orbit.zoom(1.0 if key in (KEY_EQUAL, KEY_KP_ADD) else -1.0)),
+    Binding(
+        "R / F",
+        "reset view / fit to objects",
+        (ord("R"), ord("F")),
+        lambda app, key: app.orbit.reset() if key == ord("R") else app.fit_view(),
+    ),
+    Binding(
+        "+ / -",
+        "zoom",
+        (KEY_EQUAL, KEY_KP_ADD, KEY_MINUS, KEY_KP_SUBTRACT),
+        lambda app, key: app.orbit.zoom(1.0 if key in (KEY_EQUAL, KEY_KP_ADD) else -1.0),
+    ),
     Binding("S / F12", "screenshot: PNG + float .npy", (ord("S"), KEY_F12), lambda app, _key: app.screenshot()),
     Binding("F5", "reload shaders now", (KEY_F5,), lambda app, _key: app.reloader.reload(["(F5)"])),
     Binding("C", "continuous redraw (for FPS)", (ord("C"),), _toggle("continuous")),
     Binding("Esc", "close help (or the quit question)", (KEY_ESCAPE,), _escape),
     Binding("Ctrl+Q", "quit (asks first if there are unsaved changes)", (ord("Q"),), _quit, mods=MOD_CONTROL),
     # with Shift before without: find_binding takes the first entry whose modifiers are held
-    Binding("Ctrl+Shift+S", "save as (the path in the panel's Scene file section)", (ord("S"),),
-            lambda app, _key: app.save_as(), mods=MOD_CONTROL | MOD_SHIFT),
-    Binding("Ctrl+S", "save the scene, with the current view, to its file", (ord("S"),),
-            lambda app, _key: app.save(), mods=MOD_CONTROL),
+    Binding(
+        "Ctrl+Shift+S",
+        "save as (the path in the panel's Scene file section)",
+        (ord("S"),),
+        lambda app, _key: app.save_as(),
+        mods=MOD_CONTROL | MOD_SHIFT,
+    ),
+    Binding(
+        "Ctrl+S",
+        "save the scene, with the current view, to its file",
+        (ord("S"),),
+        lambda app, _key: app.save(),
+        mods=MOD_CONTROL,
+    ),
     Binding("Ctrl+Shift+Z", "redo", (ord("Z"),), lambda app, _key: app.redo(), mods=MOD_CONTROL | MOD_SHIFT),
-    Binding("Ctrl+Z", "undo the last edit (panel, keys, lights moved)", (ord("Z"),), lambda app, _key: app.undo(),
-            mods=MOD_CONTROL),
+    Binding(
+        "Ctrl+Z",
+        "undo the last edit (panel, keys, lights moved)",
+        (ord("Z"),),
+        lambda app, _key: app.undo(),
+        mods=MOD_CONTROL,
+    ),
     Binding("Ctrl+Y", "redo", (ord("Y"),), lambda app, _key: app.redo(), mods=MOD_CONTROL),
     Binding("left drag", "orbit the camera about the target (speed: View section)"),
     Binding("right drag", "pan (also middle drag, Shift+left drag)"),

@@ -20,8 +20,8 @@ from ...scene import Camera, Light
 from ..gl.overlays import directional_anchor
 from .picking import camera_ray, view_pixel
 
-GRAB_PIXELS = 10.0          # how near a marker (framebuffer pixels) a press grabs it
-PARALLEL_EPSILON = 1e-9     # a ray this close to parallel to the drag plane moves nothing
+GRAB_PIXELS = 10.0  # how near a marker (framebuffer pixels) a press grabs it
+PARALLEL_EPSILON = 1e-9  # a ray this close to parallel to the drag plane moves nothing
 
 
 def marker_anchor(light: Light, center, radius: float) -> np.ndarray:
@@ -49,12 +49,12 @@ class LightDrag:
     """One drag of light ``index``'s marker; the plane and the grab offset are fixed at the press."""
 
     index: int
-    kind: str                  # "point" | "directional"
+    kind: str  # "point" | "directional"
     center: np.ndarray
-    handle_radius: float       # a directional light's handle sphere
+    handle_radius: float  # a directional light's handle sphere
     plane_point: np.ndarray
-    plane_normal: np.ndarray   # towards the eye
-    offset: np.ndarray         # marker - grab point
+    plane_normal: np.ndarray  # towards the eye
+    offset: np.ndarray  # marker - grab point
 
     @classmethod
     def start(cls, index: int, light: Light, camera: Camera, size, pixel, center, radius: float) -> LightDrag:
@@ -82,7 +82,7 @@ class LightDrag:
         origin, direction = camera_ray(camera, size, pixel)
         to_origin = origin - self.center
         b = float(direction @ to_origin)
-        c = float(to_origin @ to_origin) - self.handle_radius ** 2
+        c = float(to_origin @ to_origin) - self.handle_radius**2
         disc = b * b - c
         if disc < 0.0:
             return None

@@ -12,17 +12,17 @@ import numpy as np
 
 from .keymap import MOD_CONTROL, MOD_SHIFT, MOUSE_LEFT
 
-CLICK_SLOP_PIXELS = 4          # a press and release closer than this is a click, not a drag
-DIVIDER_GRAB_PIXELS = 6        # how near the split divider a press grabs it
+CLICK_SLOP_PIXELS = 4  # a press and release closer than this is a click, not a drag
+DIVIDER_GRAB_PIXELS = 6  # how near the split divider a press grabs it
 
 
 @dataclass
 class Drag:
-    kind: str              # "orbit" | "pan" | "divider"
+    kind: str  # "orbit" | "pan" | "divider"
     button: int
     start: tuple[float, float]
     last: tuple[float, float]
-    pick: bool = False     # a click (no motion past CLICK_SLOP_PIXELS) picks a surface point
+    pick: bool = False  # a click (no motion past CLICK_SLOP_PIXELS) picks a surface point
 
 
 def start_drag(button: int, mods: int, at, layout, options) -> Drag:

@@ -26,24 +26,24 @@ PARALLEL_EPSILON = 1e-14
 class Hit:
     object_index: int
     triangle: int
-    barycentric: np.ndarray   # (3,) weights of the triangle's corners
-    point: np.ndarray         # world space
-    distance: float           # along the (unit) ray
+    barycentric: np.ndarray  # (3,) weights of the triangle's corners
+    point: np.ndarray  # world space
+    distance: float  # along the (unit) ray
 
 
 @dataclass
 class LightTerms:
-    index: int                # in scene.lights
+    index: int  # in scene.lights
     type: str
-    l: np.ndarray             # unit vector to the light (view space)
-    r: np.ndarray             # mirror of l about n
-    h: np.ndarray             # half vector (l + v)/|l + v|
+    l: np.ndarray  # unit vector to the light (view space)
+    r: np.ndarray  # mirror of l about n
+    h: np.ndarray  # half vector (l + v)/|l + v|
     n_dot_l: float
     v_dot_r: float
     n_dot_h: float
-    attenuation: float        # F_att(d), 1 for directional lights or without attenuation
-    diffuse: np.ndarray       # F_att L_s k_d max(n.l, 0)
-    specular: np.ndarray      # F_att L_s k_s S
+    attenuation: float  # F_att(d), 1 for directional lights or without attenuation
+    diffuse: np.ndarray  # F_att L_s k_d max(n.l, 0)
+    specular: np.ndarray  # F_att L_s k_s S
 
 
 @dataclass
@@ -53,15 +53,15 @@ class SurfaceReport:
     hit: Hit
     front_facing: bool
     p_view: np.ndarray
-    n: np.ndarray             # view space, unit, towards the side seen
+    n: np.ndarray  # view space, unit, towards the side seen
     v: np.ndarray
-    ambient: np.ndarray       # k_a L_a (0 when the scene has no ambient term)
+    ambient: np.ndarray  # k_a L_a (0 when the scene has no ambient term)
     eye_attenuation: float
     lights: list[LightTerms] = field(default_factory=list)
     radiance: np.ndarray | None = None  # L_e, from the reference's shade_surface
     view_to_world: np.ndarray | None = None
-    material: object = None   # the lighting's Material at the point: the part's, its maps and colours applied
-    part: str = ""            # the part's name (an object drawn with its file's materials), else ""
+    material: object = None  # the lighting's Material at the point: the part's, its maps and colours applied
+    part: str = ""  # the part's name (an object drawn with its file's materials), else ""
 
     def world(self, vector: np.ndarray) -> np.ndarray:
         """A view-space direction in world space (the view matrix is a rotation + shift)."""
@@ -157,11 +157,18 @@ def surface_report(scene: Scene, camera: Camera, hit: Hit, features: Features) -
     material = material_at(mesh, corners, hit.barycentric, drawn)
     lights = LightSet.from_scene(scene, view, np.float64)
     specular_model = SPECULAR_CODES[features.specular]
-    report = SurfaceReport(hit, front, p, n, v,
-                           ambient=material.ka * lights.ambient if features.ambient else np.zeros(3),
-                           eye_attenuation=float(L.distance_attenuation(np.linalg.norm(p), lights.eye_attenuation))
-                           if features.eye_attenuation else 1.0,
-                           view_to_world=np.linalg.inv(view))
+    report = SurfaceReport(
+        hit,
+        front,
+        p,
+        n,
+        v,
+        ambient=material.ka * lights.ambient if features.ambient else np.zeros(3),
+        eye_attenuation=float(L.distance_attenuation(np.linalg.norm(p), lights.eye_attenuation))
+        if features.eye_attenuation
+        else 1.0,
+        view_to_world=np.linalg.inv(view),
+    )
     point_index = directional_index = 0
     for index, light in enumerate(scene.lights):
         if not light.enabled:
@@ -169,8 +176,11 @@ def surface_report(scene: Scene, camera: Camera, hit: Hit, features: Features) -
         if light.type == "point":
             to_light = lights.point_positions[point_index] - p
             l = L.safe_normalize(to_light, n)
-            attenuation = float(L.distance_attenuation(np.linalg.norm(to_light), lights.point_attenuation[point_index])) \
-                if features.light_attenuation else 1.0
+            attenuation = (
+                float(L.distance_attenuation(np.linalg.norm(to_light), lights.point_attenuation[point_index]))
+                if features.light_attenuation
+                else 1.0
+            )
             radiance = lights.point_radiance[point_index]
             point_index += 1
         else:
@@ -185,10 +195,21 @@ def surface_report(scene: Scene, camera: Camera, hit: Hit, features: Features) -
         else:
             s = 0.0
         r, h = L.reflect_light(n, l), L.half_vector(l, v, n)
-        report.lights.append(LightTerms(
-            index, light.type, l, r, h, float(L.dot(n, l)), float(L.dot(v, r)), float(L.dot(n, h)), attenuation,
-            diffuse=attenuation * radiance * material.kd * float(L.lambert(n, l)),
-            specular=attenuation * radiance * material.ks * s))
+        report.lights.append(
+            LightTerms(
+                index,
+                light.type,
+                l,
+                r,
+                h,
+                float(L.dot(n, l)),
+                float(L.dot(v, r)),
+                float(L.dot(n, h)),
+                attenuation,
+                diffuse=attenuation * radiance * material.kd * float(L.lambert(n, l)),
+                specular=attenuation * radiance * material.ks * s,
+            )
+        )
     report.radiance = shade_surface(p[None], n[None], material, lights, features)[0]
     report.material, report.part = material, part
     return report

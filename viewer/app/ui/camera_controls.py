@@ -27,6 +27,7 @@ def _camera_setter(orbit: OrbitCamera, name: str, convert):
         except SceneError as exc:
             raise ValueError(str(exc)) from None
         orbit.current = candidate
+
     return set_value
 
 
@@ -37,15 +38,49 @@ def _vector(value) -> tuple[float, float, float]:
 def camera_controls(orbit: OrbitCamera) -> list[Control]:
     """The camera's controls (keys ``camera.eye`` ... ``camera.far``)."""
     current = lambda: orbit.current  # noqa: E731 - read at each call: orbit replaces its camera
-    controls = [Control(f"camera.{name}", name, "vec3", (lambda name=name: getattr(current(), name)),
-                        _camera_setter(orbit, name, _vector), group=GROUP, speed=0.02)
-                for name in ("eye", "target", "up")]
+    controls = [
+        Control(
+            f"camera.{name}",
+            name,
+            "vec3",
+            (lambda name=name: getattr(current(), name)),
+            _camera_setter(orbit, name, _vector),
+            group=GROUP,
+            speed=0.02,
+        )
+        for name in ("eye", "target", "up")
+    ]
     controls += [
-        Control("camera.fov_y", "fov_y (degrees)", "float", lambda: current().fov_y,
-                _camera_setter(orbit, "fov_y", float), group=GROUP, minimum=1.0, maximum=179.0, speed=0.2),
-        Control("camera.near", "near", "float", lambda: current().near, _camera_setter(orbit, "near", float),
-                group=GROUP, minimum=0.0, speed=0.005),
-        Control("camera.far", "far", "float", lambda: current().far, _camera_setter(orbit, "far", float),
-                group=GROUP, minimum=0.0, speed=0.5),
+        Control(
+            "camera.fov_y",
+            "fov_y (degrees)",
+            "float",
+            lambda: current().fov_y,
+            _camera_setter(orbit, "fov_y", float),
+            group=GROUP,
+            minimum=1.0,
+            maximum=179.0,
+            speed=0.2,
+        ),
+        Control(
+            "camera.near",
+            "near",
+            "float",
+            lambda: current().near,
+            _camera_setter(orbit, "near", float),
+            group=GROUP,
+            minimum=0.0,
+            speed=0.005,
+        ),
+        Control(
+            "camera.far",
+            "far",
+            "float",
+            lambda: current().far,
+            _camera_setter(orbit, "far", float),
+            group=GROUP,
+            minimum=0.0,
+            speed=0.5,
+        ),
     ]
     return controls

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import os
 
-from .camera_controls import GROUP as CAMERA_GROUP
 from ..errorview.legend import draw_legend, legend_layout
+from .camera_controls import GROUP as CAMERA_GROUP
 
 DIM = (0.7, 0.7, 0.7, 1.0)
 WARN = (1.0, 0.8, 0.35, 1.0)
@@ -50,8 +50,9 @@ def scene_section(panel) -> None:
     if app.recovered is not None and app.unsaved:
         _button(panel, "Discard recovered edits", "button:discard_recovered", app.discard_recovered)
     _button(panel, f"Undo ({history.undo_steps})", "button:undo", app.undo, enabled=history.undo_steps > 0)
-    _button(panel, f"Redo ({history.redo_steps})", "button:redo", app.redo, enabled=history.redo_steps > 0,
-            same_line=True)
+    _button(
+        panel, f"Redo ({history.redo_steps})", "button:redo", app.redo, enabled=history.redo_steps > 0, same_line=True
+    )
     if getattr(panel, "_focus_save_as", False):
         imgui.set_keyboard_focus_here()
         panel._focus_save_as = False

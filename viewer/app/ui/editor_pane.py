@@ -15,8 +15,8 @@ import tempfile
 from ... import resources
 from .hud import DIM, ERROR_RED
 
-ERROR_MARK = 0xFF3030E0   # ABGR: the line number and the text of a line with an error
-PANE_SHARE = 0.55         # of the 3D view's width, at first
+ERROR_MARK = 0xFF3030E0  # ABGR: the line number and the text of a line with an error
+PANE_SHARE = 0.55  # of the 3D view's width, at first
 
 
 def write_atomically(path: str, text: str) -> None:
@@ -52,10 +52,10 @@ class EditorPane:
         self.editor.set_palette(Editor.get_dark_palette())
         self.editor.set_show_whitespaces_enabled(False)
         self.open = False
-        self.path: str | None = None       # the file shown
-        self.disk_text = ""                # its text on disk when read or saved
-        self.focused = False               # the pane has the keyboard (the App's keys stay out)
-        self.marked: list[int] = []        # 1-based lines marked with the compiler's errors
+        self.path: str | None = None  # the file shown
+        self.disk_text = ""  # its text on disk when read or saved
+        self.focused = False  # the pane has the keyboard (the App's keys stay out)
+        self.marked: list[int] = []  # 1-based lines marked with the compiler's errors
         self._marks_key = None
         self.last_save: str | None = None  # the path of the latest save, or an error
 

@@ -29,8 +29,13 @@ def status_bar(imgui, status, window_size, rects: dict) -> None:
     imgui.set_next_window_pos((0, max(wh - STATUS_HEIGHT, 0)), imgui.Cond_.always)
     imgui.set_next_window_size((max(ww, 1), STATUS_HEIGHT), imgui.Cond_.always)
     imgui.set_next_window_bg_alpha(0.96)
-    flags = (imgui.WindowFlags_.no_decoration | imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_saved_settings
-             | imgui.WindowFlags_.no_focus_on_appearing | imgui.WindowFlags_.no_nav)
+    flags = (
+        imgui.WindowFlags_.no_decoration
+        | imgui.WindowFlags_.no_move
+        | imgui.WindowFlags_.no_saved_settings
+        | imgui.WindowFlags_.no_focus_on_appearing
+        | imgui.WindowFlags_.no_nav
+    )
     imgui.begin("###status", None, flags)
     lo, hi = imgui.get_window_pos(), imgui.get_window_size()
     rects["status"] = (lo.x, lo.y, lo.x + hi.x, lo.y + hi.y)
@@ -38,8 +43,11 @@ def status_bar(imgui, status, window_size, rects: dict) -> None:
     _track(imgui, rects, "status.figures")
     latest = status.latest
     if status.loading and not status.shader_errors:  # a load in the background: stage and share
-        imgui.progress_bar(status.loading_fraction, (min(ww * 0.5, 420), 0),
-                           loading_text(status.loading, status.loading_stage, status.loading_fraction))
+        imgui.progress_bar(
+            status.loading_fraction,
+            (min(ww * 0.5, 420), 0),
+            loading_text(status.loading, status.loading_stage, status.loading_fraction),
+        )
     elif latest is not None:
         imgui.text_colored(ERROR_RED if latest.level == "error" else DIM, latest.text)
     else:

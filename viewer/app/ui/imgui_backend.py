@@ -9,27 +9,59 @@ The key map and the per-frame display size and time are the Python backend's.
 
 from __future__ import annotations
 
-GLSL_VERSION = "#version 330"   # GL 3.3 core and up, macOS's 4.1 core included
+GLSL_VERSION = "#version 330"  # GL 3.3 core and up, macOS's 4.1 core included
 
 
 def _key_map(glfw, imgui) -> dict[int, object]:
     key = imgui.Key
     named = {
-        "TAB": key.tab, "BACKSPACE": key.backspace, "ENTER": key.enter, "ESCAPE": key.escape,
-        "INSERT": key.insert, "DELETE": key.delete, "SPACE": key.space,
-        "LEFT": key.left_arrow, "RIGHT": key.right_arrow, "UP": key.up_arrow, "DOWN": key.down_arrow,
-        "PAGE_UP": key.page_up, "PAGE_DOWN": key.page_down, "HOME": key.home, "END": key.end,
-        "KP_ENTER": key.keypad_enter, "KP_DECIMAL": key.keypad_decimal, "KP_DIVIDE": key.keypad_divide,
-        "KP_MULTIPLY": key.keypad_multiply, "KP_SUBTRACT": key.keypad_subtract, "KP_ADD": key.keypad_add,
+        "TAB": key.tab,
+        "BACKSPACE": key.backspace,
+        "ENTER": key.enter,
+        "ESCAPE": key.escape,
+        "INSERT": key.insert,
+        "DELETE": key.delete,
+        "SPACE": key.space,
+        "LEFT": key.left_arrow,
+        "RIGHT": key.right_arrow,
+        "UP": key.up_arrow,
+        "DOWN": key.down_arrow,
+        "PAGE_UP": key.page_up,
+        "PAGE_DOWN": key.page_down,
+        "HOME": key.home,
+        "END": key.end,
+        "KP_ENTER": key.keypad_enter,
+        "KP_DECIMAL": key.keypad_decimal,
+        "KP_DIVIDE": key.keypad_divide,
+        "KP_MULTIPLY": key.keypad_multiply,
+        "KP_SUBTRACT": key.keypad_subtract,
+        "KP_ADD": key.keypad_add,
         "KP_EQUAL": key.keypad_equal,
-        "LEFT_CONTROL": key.left_ctrl, "RIGHT_CONTROL": key.right_ctrl, "LEFT_SHIFT": key.left_shift,
-        "RIGHT_SHIFT": key.right_shift, "LEFT_ALT": key.left_alt, "RIGHT_ALT": key.right_alt,
-        "LEFT_SUPER": key.left_super, "RIGHT_SUPER": key.right_super,
-        "APOSTROPHE": key.apostrophe, "COMMA": key.comma, "MINUS": key.minus, "PERIOD": key.period,
-        "SLASH": key.slash, "SEMICOLON": key.semicolon, "EQUAL": key.equal, "LEFT_BRACKET": key.left_bracket,
-        "BACKSLASH": key.backslash, "RIGHT_BRACKET": key.right_bracket, "GRAVE_ACCENT": key.grave_accent,
-        "CAPS_LOCK": key.caps_lock, "SCROLL_LOCK": key.scroll_lock, "NUM_LOCK": key.num_lock,
-        "PRINT_SCREEN": key.print_screen, "PAUSE": key.pause, "MENU": key.menu,
+        "LEFT_CONTROL": key.left_ctrl,
+        "RIGHT_CONTROL": key.right_ctrl,
+        "LEFT_SHIFT": key.left_shift,
+        "RIGHT_SHIFT": key.right_shift,
+        "LEFT_ALT": key.left_alt,
+        "RIGHT_ALT": key.right_alt,
+        "LEFT_SUPER": key.left_super,
+        "RIGHT_SUPER": key.right_super,
+        "APOSTROPHE": key.apostrophe,
+        "COMMA": key.comma,
+        "MINUS": key.minus,
+        "PERIOD": key.period,
+        "SLASH": key.slash,
+        "SEMICOLON": key.semicolon,
+        "EQUAL": key.equal,
+        "LEFT_BRACKET": key.left_bracket,
+        "BACKSLASH": key.backslash,
+        "RIGHT_BRACKET": key.right_bracket,
+        "GRAVE_ACCENT": key.grave_accent,
+        "CAPS_LOCK": key.caps_lock,
+        "SCROLL_LOCK": key.scroll_lock,
+        "NUM_LOCK": key.num_lock,
+        "PRINT_SCREEN": key.print_screen,
+        "PAUSE": key.pause,
+        "MENU": key.menu,
     }
     named.update({f"F{n}": getattr(key, f"f{n}") for n in range(1, 13)})
     named.update({str(n): getattr(key, f"_{n}") for n in range(10)})
@@ -49,10 +81,16 @@ class ImguiGlfwBackend:
         self.io = imgui.get_io()
         self.key_map = _key_map(glfw, imgui)
         key = imgui.Key
-        self._modifiers = {key.left_ctrl: key.mod_ctrl, key.right_ctrl: key.mod_ctrl,
-                           key.left_shift: key.mod_shift, key.right_shift: key.mod_shift,
-                           key.left_alt: key.mod_alt, key.right_alt: key.mod_alt,
-                           key.left_super: key.mod_super, key.right_super: key.mod_super}
+        self._modifiers = {
+            key.left_ctrl: key.mod_ctrl,
+            key.right_ctrl: key.mod_ctrl,
+            key.left_shift: key.mod_shift,
+            key.right_shift: key.mod_shift,
+            key.left_alt: key.mod_alt,
+            key.right_alt: key.mod_alt,
+            key.left_super: key.mod_super,
+            key.right_super: key.mod_super,
+        }
         platform_io = imgui.get_platform_io()
         platform_io.platform_get_clipboard_text_fn = lambda _ctx: (glfw.get_clipboard_string(window) or b"").decode()
         platform_io.platform_set_clipboard_text_fn = lambda _ctx, text: glfw.set_clipboard_string(window, text)

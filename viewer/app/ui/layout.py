@@ -11,13 +11,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-PANEL_MIN_WIDTH = 270          # window units: narrower and the widgets' labels do not fit
+PANEL_MIN_WIDTH = 270  # window units: narrower and the widgets' labels do not fit
 PANEL_MAX_WIDTH = 520
-PANEL_SHARE = 0.36             # the panel's width before the user drags it: this share of the window
-VIEW_MIN_WIDTH = 160           # the panel never leaves the 3D view less than this
+PANEL_SHARE = 0.36  # the panel's width before the user drags it: this share of the window
+VIEW_MIN_WIDTH = 160  # the panel never leaves the 3D view less than this
 VIEW_MIN_HEIGHT = 120
-STATUS_LINES = 3               # figures; the latest message or error; the last screenshot
-LINE_HEIGHT = 17               # imgui's default font line with spacing, window units
+STATUS_LINES = 3  # figures; the latest message or error; the last screenshot
+LINE_HEIGHT = 17  # imgui's default font line with spacing, window units
 STATUS_HEIGHT = STATUS_LINES * LINE_HEIGHT + 10
 
 
@@ -56,8 +56,8 @@ def panel_width_within(width: float, window_width: float) -> float:
 class Layout:
     framebuffer: tuple[int, int]
     window: tuple[int, int]
-    panel_width: float             # window units; 0 when the panel is hidden
-    status_height: float           # window units; 0 when the status bar is hidden
+    panel_width: float  # window units; 0 when the panel is hidden
+    status_height: float  # window units; 0 when the status bar is hidden
     max_texture: int = 8192
 
     @property

@@ -17,14 +17,15 @@ import os
 import numpy as np
 
 from .. import controls as S
-from . import hud, uniform_panel, document_panel as workbench_ui
+from . import document_panel as workbench_ui
+from . import hud, uniform_panel
 from .hud import DIM, ERROR_RED, OK_GREEN
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
 from .status import StatusView, mesh_label
 from .widget_values import as_set, shortest
 
-LABEL_WIDTH = 122              # room for a widget's label right of it: "exposure (stops)" (16 characters) and a gap
-WINDOW_HOVER_PADDING = 4       # imgui's WINDOWS_HOVER_PADDING: a window's resize edge reaches this far out
+LABEL_WIDTH = 122  # room for a widget's label right of it: "exposure (stops)" (16 characters) and a gap
+WINDOW_HOVER_PADDING = 4  # imgui's WINDOWS_HOVER_PADDING: a window's resize edge reaches this far out
 
 
 def _vec(v) -> str:
@@ -51,16 +52,16 @@ class Panel:
         self.want_keyboard = False
         self.item_active = False
         self.claims_everywhere = False
-        self._refused: str | None = None          # the control whose value was refused in this interaction
+        self._refused: str | None = None  # the control whose value was refused in this interaction
         self._focus_save_as = False
         self.status = StatusView()
         self._built = False
-        self._asked_width: float | None = None   # the width the panel was last set to
-        self._open_lights: set[int] = set()       # light sections to open on the next frame
+        self._asked_width: float | None = None  # the width the panel was last set to
+        self._open_lights: set[int] = set()  # light sections to open on the next frame
         from .plots import Plots
 
-        self.plots = Plots(imgui)                 # the Display and Plots sections (viewer/app/ui/plots.py)
-        self.editor = None                        # the shader editor pane, made when first opened (editor_pane.py)
+        self.plots = Plots(imgui)  # the Display and Plots sections (viewer/app/ui/plots.py)
+        self.editor = None  # the shader editor pane, made when first opened (editor_pane.py)
 
     def open_editor(self, path: str | None = None) -> None:
         """Show the shader editor pane (on ``path``, else the first file of the program drawn)."""
@@ -158,8 +159,11 @@ class Panel:
         self.want_keyboard = bool(io.want_text_input) or editing
         self.item_active = bool(imgui.is_any_item_active())  # a widget held: the edit is not finished
         # a popup (an open combo) or a centred window takes any press; else only the panel's and status bar's
-        self.claims_everywhere = bool(imgui.is_popup_open("", imgui.PopupFlags_.any_popup_id)
-                                      or self.app.options.help or getattr(self.app, "quit_pending", False))
+        self.claims_everywhere = bool(
+            imgui.is_popup_open("", imgui.PopupFlags_.any_popup_id)
+            or self.app.options.help
+            or getattr(self.app, "quit_pending", False)
+        )
         if not self.item_active:
             self._refused = None  # the interaction that was refused is over
 
@@ -223,19 +227,22 @@ class Panel:
                     self._control(control)
         uniform_panel.section(self)  # the user uniforms of a custom shader (viewer/app/ui/uniform_panel.py)
         for i, obj in enumerate(app.scene.objects):
-            if imgui.collapsing_header(f"Object {i + 1}: {mesh_label(obj)}###object{i}",
-                                       imgui.TreeNodeFlags_.default_open if i == 0 else 0):
+            if imgui.collapsing_header(
+                f"Object {i + 1}: {mesh_label(obj)}###object{i}", imgui.TreeNodeFlags_.default_open if i == 0 else 0
+            ):
                 for control in app.controls:
                     if control.key.startswith(f"objects[{i}]."):
                         self._control(control)
         if imgui.collapsing_header("Lights", imgui.TreeNodeFlags_.default_open):
             self._lights()
-        if app.pick_report is not None and imgui.collapsing_header("Vectors at the picked point",
-                                                                   imgui.TreeNodeFlags_.default_open):
+        if app.pick_report is not None and imgui.collapsing_header(
+            "Vectors at the picked point", imgui.TreeNodeFlags_.default_open
+        ):
             self._vectors()
         error_title = "Your shader vs the reference" if self.status.custom_shader else "Error vs reference"
-        if app.options.error_view and imgui.collapsing_header(error_title + "###errorview",
-                                                              imgui.TreeNodeFlags_.default_open):
+        if app.options.error_view and imgui.collapsing_header(
+            error_title + "###errorview", imgui.TreeNodeFlags_.default_open
+        ):
             self._error_view()
         if imgui.collapsing_header("Files and screenshots", imgui.TreeNodeFlags_.default_open):
             self._files()
@@ -255,8 +262,9 @@ class Panel:
             for line in status.shader_errors[:12]:
                 imgui.text_wrapped(line)
         else:
-            imgui.text_colored(OK_GREEN if status.reload_line.startswith("shaders reloaded") else DIM,
-                               status.reload_line)
+            imgui.text_colored(
+                OK_GREEN if status.reload_line.startswith("shaders reloaded") else DIM, status.reload_line
+            )
 
     def _view(self) -> None:
         imgui, app, o = self.imgui, self.app, self.app.options
@@ -270,9 +278,13 @@ class Panel:
         imgui.same_line()
         if imgui.button("Help (H)"):
             o.help = not o.help
-        for attribute, label in (("split", "split view Phong | Blinn (V)"), ("vectors", "vector overlay (N)"),
-                                 ("error_view", "error vs reference (E)"), ("markers", "light markers (M)"),
-                                 ("continuous", "continuous redraw (C)")):
+        for attribute, label in (
+            ("split", "split view Phong | Blinn (V)"),
+            ("vectors", "vector overlay (N)"),
+            ("error_view", "error vs reference (E)"),
+            ("markers", "light markers (M)"),
+            ("continuous", "continuous redraw (C)"),
+        ):
             changed, value = imgui.checkbox(label, getattr(o, attribute))
             self._track(f"view.{attribute}")
             if changed:
@@ -281,8 +293,9 @@ class Panel:
             changed, value = imgui.slider_float("divider", o.divider, 0.0, 1.0)
             if changed:
                 o.divider = value
-        changed, value = imgui.slider_float("orbit speed", o.orbit_speed, 0.1, 4.0, "%.2f",
-                                            imgui.SliderFlags_.logarithmic)
+        changed, value = imgui.slider_float(
+            "orbit speed", o.orbit_speed, 0.1, 4.0, "%.2f", imgui.SliderFlags_.logarithmic
+        )
         self._track("view.orbit_speed")
         if changed:
             o.orbit_speed = value
@@ -335,11 +348,13 @@ class Panel:
         elif control.kind == "float":
             if control.logarithmic:
                 flags = imgui.SliderFlags_.logarithmic | imgui.SliderFlags_.no_round_to_format
-                changed, new = imgui.slider_float(control.label, float(value), control.minimum, control.maximum,
-                                                  "%.2f", flags)
+                changed, new = imgui.slider_float(
+                    control.label, float(value), control.minimum, control.maximum, "%.2f", flags
+                )
             else:
-                changed, new = imgui.drag_float(control.label, float(value), control.speed, control.minimum,
-                                                control.maximum, "%.3f")
+                changed, new = imgui.drag_float(
+                    control.label, float(value), control.speed, control.minimum, control.maximum, "%.3f"
+                )
             new = as_set(new, value)
             self._track(control.key)
         elif control.kind == "vec3":
@@ -371,8 +386,9 @@ class Panel:
             if j in self._open_lights:
                 imgui.set_next_item_open(True)
                 self._open_lights.discard(j)
-            if imgui.tree_node_ex(f"Light {j + 1}: {light.type}, {state}###light{j}",
-                                  imgui.TreeNodeFlags_.default_open if j < 2 else 0):
+            if imgui.tree_node_ex(
+                f"Light {j + 1}: {light.type}, {state}###light{j}", imgui.TreeNodeFlags_.default_open if j < 2 else 0
+            ):
                 for control in app.controls:
                     if control.key.startswith(f"lights[{j}].") and S.control_applies(control, app.scene):
                         self._control(control)
@@ -388,8 +404,9 @@ class Panel:
     def _vectors(self) -> None:
         imgui, report = self.imgui, self.app.pick_report
         hit = report.hit
-        imgui.text(f"object {hit.object_index + 1}, triangle {hit.triangle}, "
-                   f"{'front' if report.front_facing else 'back'} face")
+        imgui.text(
+            f"object {hit.object_index + 1}, triangle {hit.triangle}, {'front' if report.front_facing else 'back'} face"
+        )
         imgui.text_colored(DIM, "view space; colours as drawn in the scene")
         m = report.material
         if m is not None:

@@ -47,8 +47,12 @@ def lobe_curves(shininess: float, incidence_deg: float = DEFAULT_INCIDENCE_DEG, 
     view_angle = theta + alpha
     v = np.stack([np.sin(view_angle), np.zeros_like(alpha), np.cos(view_angle)], axis=-1)
     s = float(shininess)
-    return {"alpha_deg": np.degrees(alpha), "phong": L.phong_specular(n, l, v, s),
-            "blinn": L.blinn_specular(n, l, v, s), "blinn_4s": L.blinn_specular(n, l, v, 4.0 * s)}
+    return {
+        "alpha_deg": np.degrees(alpha),
+        "phong": L.phong_specular(n, l, v, s),
+        "blinn": L.blinn_specular(n, l, v, s),
+        "blinn_4s": L.blinn_specular(n, l, v, 4.0 * s),
+    }
 
 
 def attenuation_curves(coefficients, d_max: float, samples: int = ATTENUATION_SAMPLES) -> dict:
@@ -56,19 +60,28 @@ def attenuation_curves(coefficients, d_max: float, samples: int = ATTENUATION_SA
     distance_attenuation) and ``inverse_square`` = 1/d^2, from INVERSE_SQUARE_START d_max on."""
     d = np.linspace(d_max / samples, d_max, samples)
     inverse_square = np.where(d >= INVERSE_SQUARE_START * d_max, 1.0 / (d * d), np.nan)
-    return {"d": d, "f_att": L.distance_attenuation(d, np.asarray(coefficients, float)),
-            "inverse_square": inverse_square}
+    return {
+        "d": d,
+        "f_att": L.distance_attenuation(d, np.asarray(coefficients, float)),
+        "inverse_square": inverse_square,
+    }
 
 
 def radiance_histogram(image: np.ndarray, bins: int = HISTOGRAM_BINS) -> dict:
     """Histogram of max(R, G, B) over covered pixels (alpha > 0.5): ``edges``, ``counts``,
     ``above_one`` the share of them beyond 1 (clamped to white by the clamp operator)."""
     covered = image[..., 3] > 0.5
-    peak = np.nan_to_num(image[..., :3].max(axis=-1)[covered].astype(np.float64), nan=0.0, posinf=np.finfo(np.float32).max)
+    peak = np.nan_to_num(
+        image[..., :3].max(axis=-1)[covered].astype(np.float64), nan=0.0, posinf=np.finfo(np.float32).max
+    )
     top = max(2.0, float(np.percentile(peak, 99.5)) if peak.size else 2.0)
     counts, edges = np.histogram(np.clip(peak, 0.0, top), bins=bins, range=(0.0, top))
-    return {"edges": edges, "counts": counts, "pixels": int(peak.size),
-            "above_one": float((peak > 1.0).mean()) if peak.size else 0.0}
+    return {
+        "edges": edges,
+        "counts": counts,
+        "pixels": int(peak.size),
+        "above_one": float((peak > 1.0).mean()) if peak.size else 0.0,
+    }
 
 
 def picked_distance(scene, report, light) -> float | None:
@@ -79,6 +92,7 @@ def picked_distance(scene, report, light) -> float | None:
 
 
 # -- drawing (imgui + ImPlot) ---------------------------------------------------------------
+
 
 class Plots:
     """The panel's "Display" and "Plots" sections; one per :class:`~viewer.app.ui.panel.Panel`
@@ -91,13 +105,14 @@ class Plots:
         self.context = implot.create_context()
         self.histogram: dict | None = None
         self._histogram_key = None
-        self.drawn: list[str] = []          # the plots drawn this frame (tests read it)
+        self.drawn: list[str] = []  # the plots drawn this frame (tests read it)
 
     def draw_display(self, panel, app) -> None:
         """Term view, exposure and tone map: the view and screenshots show what these give."""
         imgui, options = self.imgui, app.options
-        terms = [t for t in TERM_NAMES if t != "light"] + \
-            [f"light:{i + 1}" for i, light in enumerate(app.scene.lights) if light.enabled]
+        terms = [t for t in TERM_NAMES if t != "light"] + [
+            f"light:{i + 1}" for i, light in enumerate(app.scene.lights) if light.enabled
+        ]
         current = terms.index(options.term) if options.term in terms else 0
         changed, index = imgui.combo("term", current, terms)
         panel._track("view.term")
@@ -145,7 +160,11 @@ class Plots:
         points = [(i, light) for i, light in enumerate(app.scene.lights) if light.enabled and light.type == "point"]
         for i, light in points:
             d_pick = picked_distance(app.scene, report, light)
-            d_max = max(2.0 * (d_pick or 0.0), float(np.linalg.norm(np.subtract(light.position, app.view_camera.target))) * 2.0, 1.0)
+            d_max = max(
+                2.0 * (d_pick or 0.0),
+                float(np.linalg.norm(np.subtract(light.position, app.view_camera.target))) * 2.0,
+                1.0,
+            )
             curves = attenuation_curves(light.attenuation.polynomial(), d_max)
             f0, f1, f2 = light.attenuation.polynomial()
             imgui.text_wrapped(f"light {i + 1}: {light.attenuation.model}, F = ({f0:g}, {f1:g}, {f2:g})")
@@ -162,7 +181,7 @@ class Plots:
 
     def _draw_histogram(self, app) -> None:
         implot, imgui = self.implot, self.imgui
-        key = (app.signature, app.view.renders)   # a new frame was drawn: read it back once
+        key = (app.signature, app.view.renders)  # a new frame was drawn: read it back once
         if key != self._histogram_key and app.view.target is not None:
             self.histogram = radiance_histogram(app.view.target.read())
             self._histogram_key = key

@@ -18,32 +18,32 @@ FPS_WINDOW_S = 1.0
 @dataclass
 class Message:
     at: float
-    level: str   # "info" | "error"
+    level: str  # "info" | "error"
     text: str
 
 
 @dataclass
 class StatusView:
     view_size: tuple[int, int] = (0, 0)
-    gpu_ms: float | None = None            # the last valid GPU time of the 3D view
-    frame_ms: float | None = None          # CPU time of the last frame
-    fps: float | None = None               # frames drawn in the last second, per second; None: idle
+    gpu_ms: float | None = None  # the last valid GPU time of the 3D view
+    frame_ms: float | None = None  # CPU time of the last frame
+    fps: float | None = None  # frames drawn in the last second, per second; None: idle
     continuous: bool = False
-    programs: str = ""                     # the variants that drew the last frame
-    shader_errors: list[str] = field(default_factory=list)   # "FILE:LINE: message"
-    reload_line: str = ""                  # "shaders reloaded: ..." or "watching N shader files"
-    messages: list[Message] = field(default_factory=list)    # newest last
-    last_screenshot: str | None = None     # absolute path of the PNG
-    scene_name: str = "(none)"             # the scene file, or the mesh loaded
-    renderer: str = ""                     # the GL renderer and the render policy in force
-    loading: str | None = None             # the file being read in the background
-    loading_stage: str = ""                # its stage: reading, normals, upload, drawing
-    loading_fraction: float = 0.0          # 0..1 of that stage
-    simplified: str | None = None          # what was drawn simplified while moving, or None
-    shader_note: str | None = None         # what a custom shader turns off (viewer/app/playground.py)
-    custom_shader: bool = False            # the lighting drawn is the user's: the error view says so
-    error_progress: float | None = None    # 0..1 while the reference renders
-    error_stats: object = None             # ErrorStats of the current view, or None
+    programs: str = ""  # the variants that drew the last frame
+    shader_errors: list[str] = field(default_factory=list)  # "FILE:LINE: message"
+    reload_line: str = ""  # "shaders reloaded: ..." or "watching N shader files"
+    messages: list[Message] = field(default_factory=list)  # newest last
+    last_screenshot: str | None = None  # absolute path of the PNG
+    scene_name: str = "(none)"  # the scene file, or the mesh loaded
+    renderer: str = ""  # the GL renderer and the render policy in force
+    loading: str | None = None  # the file being read in the background
+    loading_stage: str = ""  # its stage: reading, normals, upload, drawing
+    loading_fraction: float = 0.0  # 0..1 of that stage
+    simplified: str | None = None  # what was drawn simplified while moving, or None
+    shader_note: str | None = None  # what a custom shader turns off (viewer/app/playground.py)
+    custom_shader: bool = False  # the lighting drawn is the user's: the error view says so
+    error_progress: float | None = None  # 0..1 while the reference renders
+    error_stats: object = None  # ErrorStats of the current view, or None
 
     @property
     def figures(self) -> str:
@@ -120,19 +120,26 @@ def build_status(app) -> StatusView:
         reload_line = f"watching {len(reloader.watcher.paths)} shader files for edits"
     job = app.errors.job
     return StatusView(
-        view_size=app.view_size, gpu_ms=app.gpu_ms, frame_ms=app.cpu_ms, fps=fps,
+        view_size=app.view_size,
+        gpu_ms=app.gpu_ms,
+        frame_ms=app.cpu_ms,
+        fps=fps,
         continuous=app.options.continuous,
-        programs=", ".join(sorted({"uber" if f.uber else f"{f.specular}/{f.shading}"
-                                   for f in app.view.drawn_features})),
+        programs=", ".join(
+            sorted({"uber" if f.uber else f"{f.specular}/{f.shading}" for f in app.view.drawn_features})
+        ),
         shader_errors=[f"{os.path.basename(p)}:{line}: {text}" for p, line, text in reloader.errors],
-        reload_line=reload_line, messages=list(app.messages),
+        reload_line=reload_line,
+        messages=list(app.messages),
         last_screenshot=app.last_screenshot[0] if app.last_screenshot else None,
         scene_name=scene_label(app.scene_path or app.placeholder, app.scene),
         renderer=renderer_label(app.ctx, app.renderer.policy),
         loading=app.load_job.path if app.load_job is not None else None,
         loading_stage=app.load_job.stage if app.load_job is not None else "",
         loading_fraction=app.load_job.fraction if app.load_job is not None else 0.0,
-        simplified=app.drawn_simplified, shader_note=app.playground.refresh().short_note,
+        simplified=app.drawn_simplified,
+        shader_note=app.playground.refresh().short_note,
         custom_shader=app.playground.custom,
         error_progress=job.progress if job is not None and not job.done else None,
-        error_stats=app.errors.stats() if app.errors.shows(app.signature) else None)
+        error_stats=app.errors.stats() if app.errors.shows(app.signature) else None,
+    )

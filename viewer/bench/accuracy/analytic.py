@@ -25,8 +25,8 @@ SAMPLES_PER_BATCH = 1 << 19
 class SphereFrame:
     """An analytic frame: (H, W, 4) radiance + coverage, and the pixel-mean specular factor S."""
 
-    image: np.ndarray       # float64 (H, W, 4): linear L_e averaged over the samples, alpha = covered share
-    specular: np.ndarray    # float64 (H, W): mean over the pixel's samples of max_i S_i (0 on background)
+    image: np.ndarray  # float64 (H, W, 4): linear L_e averaged over the samples, alpha = covered share
+    specular: np.ndarray  # float64 (H, W): mean over the pixel's samples of max_i S_i (0 on background)
 
 
 def sphere_in_view_space(scene: Scene, view: np.ndarray) -> tuple[np.ndarray, float]:
@@ -49,9 +49,9 @@ def sample_rays(width: int, height: int, rows: np.ndarray, samples: int, project
     Shape (len(rows), k, W, k, 3): rows, sub-rows, columns, sub-columns.
     """
     offsets = (np.arange(samples) + 0.5) / samples
-    x = (np.arange(width)[:, None] + offsets[None, :]).reshape(-1)                  # (W k,)
+    x = (np.arange(width)[:, None] + offsets[None, :]).reshape(-1)  # (W k,)
     # Sub-row b counts downwards inside the pixel, as image rows do.
-    y = ((height - 1 - rows)[:, None] + (1.0 - offsets)[None, :]).reshape(-1)       # (R k,)
+    y = ((height - 1 - rows)[:, None] + (1.0 - offsets)[None, :]).reshape(-1)  # (R k,)
     ndc_x = 2.0 * x / width - 1.0
     ndc_y = 2.0 * y / height - 1.0
     xx, yy = np.meshgrid(ndc_x, ndc_y)
@@ -77,8 +77,9 @@ def specular_factor(p, n, lights: LightSet, features: Features, shininess: float
     return best
 
 
-def render_sphere(scene: Scene, features: Features, size: tuple[int, int] | None = None,
-                  samples: int = 1) -> SphereFrame:
+def render_sphere(
+    scene: Scene, features: Features, size: tuple[int, int] | None = None, samples: int = 1
+) -> SphereFrame:
     """The exact frame of the scene's sphere, ``samples`` x ``samples`` rays per pixel, float64.
 
     L_e(pixel) = mean over its samples of L_e(ray), background where a ray misses; the
@@ -105,7 +106,7 @@ def render_sphere(scene: Scene, features: Features, size: tuple[int, int] | None
         hit = discriminant >= 0.0
         t = dc - np.sqrt(np.where(hit, discriminant, 0.0))
         p = t[..., None] * d
-        hit &= -p[..., 2] >= camera.near          # GL clips at the near plane, not a distance
+        hit &= -p[..., 2] >= camera.near  # GL clips at the near plane, not a distance
         n = (p - centre) / radius
         radiance = np.broadcast_to(background, d.shape).copy()
         s = np.zeros(d.shape[:-1])

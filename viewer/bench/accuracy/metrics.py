@@ -29,7 +29,7 @@ SRGB_OFF_CODES = 1
 
 @dataclass
 class Regions:
-    truth_object: np.ndarray   # (H, W) bool: truth alpha > 0
+    truth_object: np.ndarray  # (H, W) bool: truth alpha > 0
     edge: np.ndarray
     highlight: np.ndarray
 
@@ -67,7 +67,7 @@ def frame_errors(image: np.ndarray, truth: np.ndarray, regions: Regions) -> dict
     interior = obj & ~regions.edge
     codes = display_pixels(image[..., :3]).astype(np.int32) - display_pixels(truth[..., :3]).astype(np.int32)
     mse_codes = float(np.mean(codes[obj].astype(np.float64) ** 2))
-    psnr = 10.0 * np.log10(255.0 ** 2 / mse_codes) if mse_codes > 0 else float("inf")
+    psnr = 10.0 * np.log10(255.0**2 / mse_codes) if mse_codes > 0 else float("inf")
     off = np.abs(codes).max(axis=-1) > SRGB_OFF_CODES
     return {
         "rms": _rms(diff, obj),

@@ -25,14 +25,15 @@ import numpy as np
 
 from ... import reference
 from ...features import derive_features
-from . import metrics
-from .analytic import render_sphere
-from .timed_frames import GpuBench, Unavailable
+from ..plots import write_plots
 from ..progress import Progress
 from ..results import COLUMN_NAMES, write_csv, write_text
-from ..plots import write_plots
+from . import metrics
+from .analytic import render_sphere
 from .summary import summarize
+from .timed_frames import GpuBench, Unavailable
 from .variants import FULL, QUICK, Settings, Variant, build_variants, fmt_shininess, study_scene, variant_features
+
 
 @dataclass
 class Truth:
@@ -45,8 +46,8 @@ class Truth:
 class Study:
     settings: Settings
     variants: list[Variant]
-    truths: dict = field(default_factory=dict)       # (specular, shininess) -> Truth
-    same_mesh: dict = field(default_factory=dict)    # (mesh, specular, shininess) -> (image, silhouette)
+    truths: dict = field(default_factory=dict)  # (specular, shininess) -> Truth
+    same_mesh: dict = field(default_factory=dict)  # (mesh, specular, shininess) -> (image, silhouette)
 
     def truth(self, key) -> Truth:
         hit = self.truths.get(key)
@@ -54,11 +55,15 @@ class Study:
             specular, shininess = key
             scene = study_scene(self.settings.base_mesh, shininess, self.settings.size)
             start = time.perf_counter()
-            sphere = render_sphere(scene, derive_features(scene, specular=specular, shading="fragment"),
-                                   samples=self.settings.truth_samples)
+            sphere = render_sphere(
+                scene,
+                derive_features(scene, specular=specular, shading="fragment"),
+                samples=self.settings.truth_samples,
+            )
             seconds = time.perf_counter() - start
-            hit = self.truths[key] = Truth(sphere.image, metrics.Regions.from_truth(sphere.image[..., 3],
-                                                                                    sphere.specular), seconds)
+            hit = self.truths[key] = Truth(
+                sphere.image, metrics.Regions.from_truth(sphere.image[..., 3], sphere.specular), seconds
+            )
         return hit
 
     def same_mesh_reference(self, key):
@@ -66,8 +71,9 @@ class Study:
         if hit is None:
             mesh, specular, shininess = key
             scene = study_scene(mesh, shininess, self.settings.size)
-            image, buffers = reference.render_buffers(scene, features=derive_features(scene, specular=specular,
-                                                                                      shading="fragment"))
+            image, buffers = reference.render_buffers(
+                scene, features=derive_features(scene, specular=specular, shading="fragment")
+            )
             hit = self.same_mesh[key] = (image, reference.silhouette_mask(buffers))
         return hit
 
@@ -81,14 +87,14 @@ class Timing:
     spreads it evenly over the variants, so their ratios stay fair.
     """
 
-    frame: object = None           # GpuFrame, for GPU variants
-    render: object = None          # a callable, for NumPy renderers timed per round
+    frame: object = None  # GpuFrame, for GPU variants
+    render: object = None  # a callable, for NumPy renderers timed per round
     samples: dict = field(default_factory=lambda: {"gpu": [], "frame": [], "wall": []})
     rounds: int = 0
 
     def run_round(self, frames: int) -> None:
         if self.frame is not None:
-            self.frame.warm_up(1)   # another variant ran in between: its program, its caches
+            self.frame.warm_up(1)  # another variant ran in between: its program, its caches
             for key, values in self.frame.time_frames(frames).items():
                 self.samples[key] += values
         else:
@@ -103,8 +109,13 @@ class Timing:
             return statistics.median(values) * 1e3 if values else float("nan")
 
         wall = ms("wall")
-        return {"gpu_ms": ms("gpu"), "frame_ms": ms("frame") if self.frame is not None else wall,
-                "wall_ms": wall, "frames": len(self.samples["wall"]), "rounds": max(1, self.rounds)}
+        return {
+            "gpu_ms": ms("gpu"),
+            "frame_ms": ms("frame") if self.frame is not None else wall,
+            "wall_ms": wall,
+            "frames": len(self.samples["wall"]),
+            "rounds": max(1, self.rounds),
+        }
 
 
 def render_variant(study: Study, gpu: GpuBench, v: Variant) -> tuple[np.ndarray, Timing]:
@@ -118,16 +129,18 @@ def render_variant(study: Study, gpu: GpuBench, v: Variant) -> tuple[np.ndarray,
         frame.warm_up(settings.warmup)
         return frame.whole_frame(), Timing(frame=frame)
     if v.renderer == "reference":
+
         def render():
-            return reference.render(scene, features=features, supersample=v.supersample,
-                                    dtype=np.dtype(v.dtype).type)
+            return reference.render(scene, features=features, supersample=v.supersample, dtype=np.dtype(v.dtype).type)
     else:
+
         def render():
             return render_sphere(scene, features, samples=1).image
+
     start = time.perf_counter()
     image = render()
     seconds = time.perf_counter() - start
-    if v.supersample > 1:   # seconds a frame: timed once, not again in the rounds
+    if v.supersample > 1:  # seconds a frame: timed once, not again in the rounds
         timing = Timing()
         timing.samples["wall"].append(seconds)
         return image, timing
@@ -140,10 +153,16 @@ def run_variant(study: Study, gpu: GpuBench, v: Variant) -> tuple[dict, Timing |
     scene = study_scene(max(v.mesh, 0), v.shininess, settings.size)
     truth_specular, truth_shininess = v.truth
     row = {name: value for name, value in asdict(v).items() if name in COLUMN_NAMES}
-    row.update(variant=v.name, mesh=f"icosphere{v.mesh}" if v.renderer != "analytic" else "exact",
-               faces=scene.objects[0].geometry.face_count if v.renderer != "analytic" else 0,
-               truth_specular=truth_specular, truth_shininess=truth_shininess, width=settings.size,
-               height=settings.size, status="ok")
+    row.update(
+        variant=v.name,
+        mesh=f"icosphere{v.mesh}" if v.renderer != "analytic" else "exact",
+        faces=scene.objects[0].geometry.face_count if v.renderer != "analytic" else 0,
+        truth_specular=truth_specular,
+        truth_shininess=truth_shininess,
+        width=settings.size,
+        height=settings.size,
+        status="ok",
+    )
     try:
         image, timing = render_variant(study, gpu, v)
     except Unavailable as exc:
@@ -166,10 +185,12 @@ def _load_average() -> str:
 
 
 def machine_description(gpu: GpuBench) -> dict[str, str]:
-    return {"machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()} {platform.release()}",
-            "renderer": gpu.renderer_name(),
-            "date": datetime.date.today().isoformat(),
-            "load": _load_average()}
+    return {
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()} {platform.release()}",
+        "renderer": gpu.renderer_name(),
+        "date": datetime.date.today().isoformat(),
+        "load": _load_average(),
+    }
 
 
 def run(quick: bool, out_dir: str) -> int:
@@ -213,5 +234,3 @@ def run(quick: bool, out_dir: str) -> int:
     print(summary)
     print(f"wrote {os.path.join(out_dir, 'results.csv')}, {', '.join(plots)} and summary.md in {out_dir}")
     return 0
-
-

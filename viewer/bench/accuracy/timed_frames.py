@@ -24,8 +24,8 @@ from ...errors import ViewerError
 from ...features import Features
 from ...renderer import HeadlessRenderer
 from ...renderer.gl_helpers import FloatTarget, FullscreenPass, fullscreen_vertex_source
-from ...scene import Scene
 from ...renderer.glsl import ShaderSource
+from ...scene import Scene
 
 
 class Unavailable(Exception):
@@ -63,7 +63,8 @@ class GpuBench:
             width, height = size
             hit = self._supersample_targets[key] = (
                 FloatTarget(self.ctx, (width * factor, height * factor), texture=True),
-                FloatTarget(self.ctx, size, depth=False))
+                FloatTarget(self.ctx, size, depth=False),
+            )
         return hit
 
     def downsample_program(self) -> FullscreenPass:

@@ -106,8 +106,7 @@ def _read_ply(path: str):
         offset = f.tell()
     counts = {line.split()[1]: int(line.split()[2]) for line in header if line.startswith("element")}
     vertices = np.fromfile(path, np.dtype(PLY_VERTEX), counts["vertex"], offset=offset)
-    faces = np.fromfile(path, np.dtype(PLY_FACE), counts["face"],
-                        offset=offset + vertices.nbytes)["v"]
+    faces = np.fromfile(path, np.dtype(PLY_FACE), counts["face"], offset=offset + vertices.nbytes)["v"]
     return vertices.view("<f4").reshape(-1, 3), np.ascontiguousarray(faces)
 
 
@@ -122,9 +121,12 @@ def _orbit_eye(step: int) -> tuple[float, float, float]:
 def _polyscope_camera(ps, eye):
     import numpy as np
 
-    ps.set_view_camera_parameters(ps.CameraParameters(
-        ps.CameraIntrinsics(fov_vertical_deg=FOV_Y, aspect=1.0),
-        ps.CameraExtrinsics(root=eye, look_dir=np.negative(eye), up_dir=(0.0, 1.0, 0.0))))
+    ps.set_view_camera_parameters(
+        ps.CameraParameters(
+            ps.CameraIntrinsics(fov_vertical_deg=FOV_Y, aspect=1.0),
+            ps.CameraExtrinsics(root=eye, look_dir=np.negative(eye), up_dir=(0.0, 1.0, 0.0)),
+        )
+    )
 
 
 def _polyscope(mesh_path: str):
@@ -248,7 +250,7 @@ def _run(args: list[str], env=None, cwd=None) -> dict:
     if proc.returncode != 0 or line is None:
         tail = " | ".join((proc.stderr or proc.stdout).strip().splitlines()[-3:])
         return {"error": f"exit {proc.returncode}: {tail}"}
-    return dict(json.loads(line[len("BIGMESH "):]), wall_s=wall)
+    return dict(json.loads(line[len("BIGMESH ") :]), wall_s=wall)
 
 
 def _median_of(rounds: list[dict]) -> dict:
@@ -271,8 +273,12 @@ def measure(label: str, rings: int, sides: int, scratch: str, peers_python: str 
     positions, faces = torus_arrays(rings, sides)
     write_binary_ply(mesh_path, positions, faces)
     os.sync()  # the file's pages written back before any timing (no write-back during a measurement)
-    row = {"label": label, "faces": int(faces.shape[0]), "vertices": int(positions.shape[0]),
-           "file_mb": os.path.getsize(mesh_path) / 1e6}
+    row = {
+        "label": label,
+        "faces": int(faces.shape[0]),
+        "vertices": int(positions.shape[0]),
+        "file_mb": os.path.getsize(mesh_path) / 1e6,
+    }
     del positions, faces
     scene_path = os.path.join(scratch, f"torus_{label}.toml")
     with open(scene_path, "w") as f:
@@ -288,11 +294,13 @@ def measure(label: str, rings: int, sides: int, scratch: str, peers_python: str 
         for kind in ("first", "frames"):
             _warm(mesh_path)
             runs.setdefault(f"ours_{kind}", []).append(
-                _run([sys.executable, here, "--worker", f"ours-{kind}", scene_path, png], ours_env))
+                _run([sys.executable, here, "--worker", f"ours-{kind}", scene_path, png], ours_env)
+            )
             if peers_python:
                 _warm(mesh_path)
                 runs.setdefault(f"polyscope_{kind}", []).append(
-                    _run([peers_python, here, "--worker", f"polyscope-{kind}", mesh_path, png], peer_env, cwd))
+                    _run([peers_python, here, "--worker", f"polyscope-{kind}", mesh_path, png], peer_env, cwd)
+                )
     row.update({key: _median_of(values) for key, values in runs.items()})
     os.remove(mesh_path)
     shutil.rmtree(cwd, ignore_errors=True)
@@ -313,28 +321,34 @@ def _ratio(a: dict, b: dict, key: str) -> str:
 def table(rows: list[dict]) -> str:
     """The Markdown table: per face count, ours and polyscope, and the ratios polyscope / ours
     (ours / polyscope for memory)."""
-    lines = ["| faces | file MB | first frame s: ours | polyscope | polyscope / ours | peak RSS MiB: ours"
-             " | polyscope | ours / polyscope | frame ms: ours | polyscope | polyscope / ours"
-             " | camera moving, frame ms: ours | polyscope | polyscope / ours"
-             " | orbit at 880x800: stand-in faces | ms | simplify s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| faces | file MB | first frame s: ours | polyscope | polyscope / ours | peak RSS MiB: ours"
+        " | polyscope | ours / polyscope | frame ms: ours | polyscope | polyscope / ours"
+        " | camera moving, frame ms: ours | polyscope | polyscope / ours"
+        " | orbit at 880x800: stand-in faces | ms | simplify s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         of, pf = r["ours_first"], r.get("polyscope_first", {})
         om, pm = r["ours_frames"], r.get("polyscope_frames", {})
         frame = {k: ({"ms": v["frame_s"] * 1e3} if "frame_s" in v else {}) for k, v in (("o", om), ("p", pm))}
-        moving = {k: ({"ms": v["moving_frame_s"] * 1e3} if "moving_frame_s" in v else {})
-                  for k, v in (("o", om), ("p", pm))}
-        lines.append(f"| {r['faces']:,} | {r['file_mb']:.0f} | {_cell(of, 'wall_s', '.2f')} | "
-                     f"{_cell(pf, 'wall_s', '.2f')} | {_ratio(pf, of, 'wall_s')} | {_cell(of, 'peak_mib', '.0f')} | "
-                     f"{_cell(pf, 'peak_mib', '.0f')} | {_ratio(of, pf, 'peak_mib')} | "
-                     f"{_cell(frame['o'], 'ms', '.0f')} | {_cell(frame['p'], 'ms', '.0f')} | "
-                     f"{_ratio(frame['p'], frame['o'], 'ms')} | {_cell(moving['o'], 'ms', '.0f')} | "
-                     f"{_cell(moving['p'], 'ms', '.0f')} | {_ratio(moving['p'], moving['o'], 'ms')} | "
-                     f"{_cell(om, 'stand_in_faces', ',')} | "
-                     f"{_cell({'ms': om['orbit_frame_s'] * 1e3} if 'orbit_frame_s' in om else {}, 'ms', '.0f')} | "
-                     f"{_cell(om, 'simplify_s', '.1f')} |")
-    errors = [f"- {r['label']} {k}: {v['error']}" for r in rows for k, v in r.items()
-              if isinstance(v, dict) and "error" in v]
+        moving = {
+            k: ({"ms": v["moving_frame_s"] * 1e3} if "moving_frame_s" in v else {}) for k, v in (("o", om), ("p", pm))
+        }
+        lines.append(
+            f"| {r['faces']:,} | {r['file_mb']:.0f} | {_cell(of, 'wall_s', '.2f')} | "
+            f"{_cell(pf, 'wall_s', '.2f')} | {_ratio(pf, of, 'wall_s')} | {_cell(of, 'peak_mib', '.0f')} | "
+            f"{_cell(pf, 'peak_mib', '.0f')} | {_ratio(of, pf, 'peak_mib')} | "
+            f"{_cell(frame['o'], 'ms', '.0f')} | {_cell(frame['p'], 'ms', '.0f')} | "
+            f"{_ratio(frame['p'], frame['o'], 'ms')} | {_cell(moving['o'], 'ms', '.0f')} | "
+            f"{_cell(moving['p'], 'ms', '.0f')} | {_ratio(moving['p'], moving['o'], 'ms')} | "
+            f"{_cell(om, 'stand_in_faces', ',')} | "
+            f"{_cell({'ms': om['orbit_frame_s'] * 1e3} if 'orbit_frame_s' in om else {}, 'ms', '.0f')} | "
+            f"{_cell(om, 'simplify_s', '.1f')} |"
+        )
+    errors = [
+        f"- {r['label']} {k}: {v['error']}" for r in rows for k, v in r.items() if isinstance(v, dict) and "error" in v
+    ]
     return "\n".join(lines + ([""] + errors if errors else [])) + "\n"
 
 
@@ -344,14 +358,21 @@ def plot(rows: list[dict], out_dir: str) -> str:
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     faces = [r["faces"] for r in rows]
-    for ax, (title, key, scale, kinds) in zip(axes, (
-            ("time to first frame (s)", "wall_s", 1.0, "first"), ("peak RSS (MiB)", "peak_mib", 1.0, "first"),
-            ("frame time (ms)", "frame_s", 1e3, "frames"))):
+    for ax, (title, key, scale, kinds) in zip(
+        axes,
+        (
+            ("time to first frame (s)", "wall_s", 1.0, "first"),
+            ("peak RSS (MiB)", "peak_mib", 1.0, "first"),
+            ("frame time (ms)", "frame_s", 1e3, "frames"),
+        ),
+    ):
         still = ", still camera" if key == "frame_s" else ""
         curves = [(who, style, key, who + still) for who, style in (("ours", "o-"), ("polyscope", "s--"))]
         if key == "frame_s":
-            curves += [(who, style, "moving_frame_s", f"{who}, camera moving")
-                       for who, style in (("ours", "o:"), ("polyscope", "s:"))]
+            curves += [
+                (who, style, "moving_frame_s", f"{who}, camera moving")
+                for who, style in (("ours", "o:"), ("polyscope", "s:"))
+            ]
         for who, style, field, label in curves:
             values = [r.get(f"{who}_{kinds}", {}).get(field) for r in rows]
             ax.plot(faces, [v * scale if v is not None else float("nan") for v in values], style, label=label)
@@ -379,7 +400,9 @@ def run(quick: bool, out_dir: str) -> int:
         print(json.dumps(rows[-1]), flush=True)
     shutil.rmtree(scratch, ignore_errors=True)
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-    text = f"{time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, load average {load} at the end\n\n" + table(rows)
+    text = f"{time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, load average {load} at the end\n\n" + table(
+        rows
+    )
     from ..results import write_text
 
     for name, body in (("bigmesh.md", text), ("bigmesh.json", json.dumps(rows, indent=1))):

@@ -34,16 +34,22 @@ def _worker_pyrender():
 
     def setup(msg):
         data = np.load(msg["mesh"])
-        material = pyrender.MetallicRoughnessMaterial(baseColorFactor=[0.8, 0.6, 0.4, 1.0], metallicFactor=0.0,
-                                                      roughnessFactor=0.5)
-        primitive = pyrender.Primitive(positions=data["positions"].astype(np.float32),
-                                       normals=data["normals"].astype(np.float32),
-                                       indices=data["indices"].astype(np.uint32), material=material)
+        material = pyrender.MetallicRoughnessMaterial(
+            baseColorFactor=[0.8, 0.6, 0.4, 1.0], metallicFactor=0.0, roughnessFactor=0.5
+        )
+        primitive = pyrender.Primitive(
+            positions=data["positions"].astype(np.float32),
+            normals=data["normals"].astype(np.float32),
+            indices=data["indices"].astype(np.uint32),
+            material=material,
+        )
         scene = pyrender.Scene(ambient_light=[0.03, 0.03, 0.03], bg_color=[0.0, 0.0, 0.0, 0.0])
         scene.add(pyrender.Mesh([primitive]))
         cam = msg["camera"]
-        scene.add(pyrender.PerspectiveCamera(yfov=math.radians(msg["fov_y"]), aspectRatio=1.0, znear=0.1, zfar=100.0),
-                  pose=np.linalg.inv(_look_at(cam["eye"], cam["target"], cam["up"])))
+        scene.add(
+            pyrender.PerspectiveCamera(yfov=math.radians(msg["fov_y"]), aspectRatio=1.0, znear=0.1, zfar=100.0),
+            pose=np.linalg.inv(_look_at(cam["eye"], cam["target"], cam["up"])),
+        )
         for light in msg["lights"]:
             pose = np.eye(4)
             pose[:3, 3] = light["position"]
@@ -78,17 +84,19 @@ def _worker_polyscope():
     def setup(msg):
         data = np.load(msg["mesh"])
         ps.remove_all_structures()
-        ps.register_surface_mesh("mesh", data["positions"], data["indices"], smooth_shade=True,
-                                 color=(0.8, 0.6, 0.4))
+        ps.register_surface_mesh("mesh", data["positions"], data["indices"], smooth_shade=True, color=(0.8, 0.6, 0.4))
         size = msg["size"]
         ps.set_window_size(size, size)
         ps.set_length_scale(2.0)
         ps.set_bounding_box((-1.5, -1.5, -1.5), (1.5, 1.5, 1.5))
         cam = msg["camera"]
         look = np.subtract(cam["target"], cam["eye"])
-        ps.set_view_camera_parameters(ps.CameraParameters(
-            ps.CameraIntrinsics(fov_vertical_deg=msg["fov_y"], aspect=1.0),
-            ps.CameraExtrinsics(root=cam["eye"], look_dir=look, up_dir=cam["up"])))
+        ps.set_view_camera_parameters(
+            ps.CameraParameters(
+                ps.CameraIntrinsics(fov_vertical_deg=msg["fov_y"], aspect=1.0),
+                ps.CameraExtrinsics(root=cam["eye"], look_dir=look, up_dir=cam["up"]),
+            )
+        )
 
     def frame():
         image = ps.screenshot_to_buffer(transparent_bg=True)  # (H, W, 4) uint8, alpha = coverage
@@ -101,7 +109,6 @@ def _worker_polyscope():
     import importlib.metadata
 
     return importlib.metadata.version("polyscope"), setup, frame, coverage
-
 
 
 def _workload():
@@ -130,8 +137,9 @@ def _worker_viewer():
         mesh = Mesh(data["positions"], data["normals"], data["indices"], "bench")
         scene = workload.our_scene(mesh, "bench", msg["lights"], msg["camera"])
         size = msg["size"]
-        state.update(scene=scene, features=derive_features(scene), size=(size, size),
-                     out=np.empty((size, size, 4), np.float32))
+        state.update(
+            scene=scene, features=derive_features(scene), size=(size, size), out=np.empty((size, size, 4), np.float32)
+        )
 
     def frame():
         return renderer.render(state["scene"], size=state["size"], features=state["features"], out=state["out"])
@@ -171,8 +179,11 @@ def run_worker(name: str) -> int:
         replies.write(json.dumps(fields) + "\n")
 
     try:
-        version, setup, frame, coverage = {"pyrender": _worker_pyrender, "polyscope": _worker_polyscope,
-                                           "viewer": _worker_viewer}[name]()
+        version, setup, frame, coverage = {
+            "pyrender": _worker_pyrender,
+            "polyscope": _worker_polyscope,
+            "viewer": _worker_viewer,
+        }[name]()
     except Exception as exc:
         for _hello in sys.stdin:  # answer the hello with the reason, then stop
             reply(ok=False, error=f"{type(exc).__name__}: {exc}")
@@ -200,7 +211,6 @@ def run_worker(name: str) -> int:
 
 
 # --- the peers study -------------------------------------------------------------------------
-
 
 
 def main(argv=None) -> int:

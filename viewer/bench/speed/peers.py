@@ -26,8 +26,9 @@ PEERS = ("pyrender", "polyscope")
 class OurRenderer:
     """Our HeadlessRenderer with a preallocated readback array per size."""
 
-    def __init__(self, samples: int = 1, name: str | None = None, cull: bool = True, reorder: bool = True,
-                 deferred="auto"):
+    def __init__(
+        self, samples: int = 1, name: str | None = None, cull: bool = True, reorder: bool = True, deferred="auto"
+    ):
         from dataclasses import replace
 
         from viewer.renderer import HeadlessRenderer
@@ -36,8 +37,9 @@ class OurRenderer:
         self.name = name or ("ours" if samples == 1 else f"ours {samples}x")
         self.renderer = HeadlessRenderer()
         renderer = self.renderer.renderer
-        renderer.use_policy(replace(renderer.policy, cull_closed_back_faces=cull, reorder_meshes=reorder,
-                                    deferred=deferred))
+        renderer.use_policy(
+            replace(renderer.policy, cull_closed_back_faces=cull, reorder_meshes=reorder, deferred=deferred)
+        )
         self.scene = None
         self.out = None
 
@@ -73,8 +75,9 @@ class OurRenderer:
 class PeerProcess:
     """A worker (peer_worker.py --worker NAME) under the peers' Python, spoken to in JSON lines."""
 
-    def __init__(self, name: str, python: str, mesh_files: dict[str, str], kind: str | None = None,
-                 pythonpath: str | None = None):
+    def __init__(
+        self, name: str, python: str, mesh_files: dict[str, str], kind: str | None = None, pythonpath: str | None = None
+    ):
         self.name = name
         kind = kind or name
         self.mesh_files = mesh_files
@@ -86,9 +89,15 @@ class PeerProcess:
             env["PYOPENGL_PLATFORM"] = "egl"
         # In a scratch folder: polyscope (imgui) writes an imgui.ini into the working directory.
         self.scratch = tempfile.mkdtemp(prefix=f"{name}-worker-")
-        self.proc = subprocess.Popen([python, WORKER, "--worker", kind],
-                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                     text=True, env=env, cwd=self.scratch)
+        self.proc = subprocess.Popen(
+            [python, WORKER, "--worker", kind],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+            cwd=self.scratch,
+        )
         self.version = self._call({"cmd": "hello"})["version"]
 
     def _call(self, message: dict) -> dict:
@@ -108,8 +117,16 @@ class PeerProcess:
         return reply
 
     def setup(self, mesh, mesh_name, size, lights):
-        self._call({"cmd": "setup", "mesh": self.mesh_files[mesh_name], "camera": camera_for(mesh_name),
-                    "fov_y": FOV_Y, "size": size, "lights": lights})
+        self._call(
+            {
+                "cmd": "setup",
+                "mesh": self.mesh_files[mesh_name],
+                "camera": camera_for(mesh_name),
+                "fov_y": FOV_Y,
+                "size": size,
+                "lights": lights,
+            }
+        )
 
     def frames(self, count: int) -> list[float]:
         reply = self._call({"cmd": "frames", "count": count})
@@ -136,7 +153,9 @@ def start_peers(python: str | None, mesh_files: dict[str, str]):
             missing[name] = "not run (--peers-python none)"
             continue
         if not os.path.exists(python):
-            missing[name] = f"not installed: {python} does not exist (see the set-up lines in viewer/bench/speed/studies.py)"
+            missing[name] = (
+                f"not installed: {python} does not exist (see the set-up lines in viewer/bench/speed/studies.py)"
+            )
             continue
         try:
             running.append(PeerProcess(name, python, mesh_files))
@@ -187,18 +206,24 @@ def run_rounds(renderers, mesh_dict, light_counts, sizes, args) -> list[dict]:
                         failed[r.name] = str(exc)
                         active.remove(r)
                 for k in range(args.rounds):
-                    order = active[k % len(active):] + active[:k % len(active)]
+                    order = active[k % len(active) :] + active[: k % len(active)]
                     for r in order:
                         times[r.name] += r.frames(args.frames)
                 for r in active:
                     coverage[r.name] = r.coverage()
-                row = {"mesh": mesh_name, "faces": mesh.face_count, "lights": n_lights, "size": size,
-                       "median_ms": {n: statistics.median(t) for n, t in times.items() if t},
-                       "n": {n: len(t) for n, t in times.items()}, "coverage": coverage, "failed": failed}
+                row = {
+                    "mesh": mesh_name,
+                    "faces": mesh.face_count,
+                    "lights": n_lights,
+                    "size": size,
+                    "median_ms": {n: statistics.median(t) for n, t in times.items() if t},
+                    "n": {n: len(t) for n, t in times.items()},
+                    "coverage": coverage,
+                    "failed": failed,
+                }
                 rows.append(row)
                 print(_row_line(row), flush=True)
     return rows
-
 
 
 def _row_line(row) -> str:

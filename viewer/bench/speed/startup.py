@@ -36,10 +36,10 @@ import time
 SCENE = ("scenes", "default.toml")
 SIZE = (880, 600)
 ROUNDS, QUICK_ROUNDS = 7, 3
-LIT_SHARE = 0.02          # the scene is on screen once this share of the band's pixels left the background
-LIT_STEP = 24             # ... by more than this many 8-bit steps in some channel
-TEXT_SHARE = 0.005        # the panel is on screen once this share of the status bar's pixels is text
-TEXT_STEP = 60            # ... away from the bar's median by more than this
+LIT_SHARE = 0.02  # the scene is on screen once this share of the band's pixels left the background
+LIT_STEP = 24  # ... by more than this many 8-bit steps in some channel
+TEXT_SHARE = 0.005  # the panel is on screen once this share of the status bar's pixels is text
+TEXT_STEP = 60  # ... away from the bar's median by more than this
 WORKER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "startup_worker.py")
 PACKAGE_PARENT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(WORKER))))
 
@@ -66,8 +66,13 @@ def _regions(size):
 
 def time_render(root: str, scene: str, size, out: str) -> float:
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "viewer", "render", scene, "--size", "x".join(map(str, size)), "-o", out],
-                   check=True, env=_env(root), cwd=root, stdout=subprocess.DEVNULL)
+    subprocess.run(
+        [sys.executable, "-m", "viewer", "render", scene, "--size", "x".join(map(str, size)), "-o", out],
+        check=True,
+        env=_env(root),
+        cwd=root,
+        stdout=subprocess.DEVNULL,
+    )
     return time.perf_counter() - start
 
 
@@ -75,12 +80,19 @@ def view_steps(root: str, scene: str, size, display: str) -> dict:
     """The viewer's steps in process (startup_worker.py, wrapping ``root``'s code), times from the
     launch, and what the screen showed right after the scene's and the panel's frames."""
     view, status = _regions(size)
-    regions = json.dumps({"display": display, "view": view, "status": status,
-                          "step": {"view": LIT_STEP, "status": TEXT_STEP}})
+    regions = json.dumps(
+        {"display": display, "view": view, "status": status, "step": {"view": LIT_STEP, "status": TEXT_STEP}}
+    )
     launch = time.time()
-    result = subprocess.run([sys.executable, WORKER, repr(launch), scene, "x".join(map(str, size)), regions],
-                            check=True, capture_output=True, text=True, env=_env(root, display), cwd=root,
-                            timeout=300)
+    result = subprocess.run(
+        [sys.executable, WORKER, repr(launch), scene, "x".join(map(str, size)), regions],
+        check=True,
+        capture_output=True,
+        text=True,
+        env=_env(root, display),
+        cwd=root,
+        timeout=300,
+    )
     return json.loads(result.stdout.strip().splitlines()[-1])
 
 
@@ -112,20 +124,26 @@ def run(quick: bool, out_dir: str, baseline: str | None = None, rounds: int | No
     load = os.getloadavg()[0]
     renders, steps = ({name: [] for name in roots} for _ in range(2))
     with private_display() as display:
-        for _ in range(rounds):   # interleaved: load from other work falls on each alike
+        for _ in range(rounds):  # interleaved: load from other work falls on each alike
             for name, (root, scene) in roots.items():
                 renders[name].append(time_render(root, scene, SIZE, png))
                 steps[name].append(view_steps(root, scene, SIZE, display))
                 last = steps[name][-1]
-                print(f"{name}: render {renders[name][-1]:.3f} s | view: scene on screen "
-                      f"{last['scene_on_screen']:.3f} s (lit {last['scene_lit']:.2f}), panel on screen "
-                      f"{last['panel_on_screen']:.3f} s (text {last['panel_text']:.3f})", flush=True)
+                print(
+                    f"{name}: render {renders[name][-1]:.3f} s | view: scene on screen "
+                    f"{last['scene_on_screen']:.3f} s (lit {last['scene_lit']:.2f}), panel on screen "
+                    f"{last['panel_on_screen']:.3f} s (text {last['panel_text']:.3f})",
+                    flush=True,
+                )
     render_phases = [_startup_phases() for _ in range(rounds)]
     size = "x".join(map(str, SIZE))
-    lines = [f"# Start-up: {SCENE[1]} at {size}, median of {rounds} fresh processes each, interleaved",
-             "",
-             f"load average {load:.2f} at the start ({os.cpu_count()} cores, shared with other work: "
-             "figures from one run, compare ratios)", ""]
+    lines = [
+        f"# Start-up: {SCENE[1]} at {size}, median of {rounds} fresh processes each, interleaved",
+        "",
+        f"load average {load:.2f} at the start ({os.cpu_count()} cores, shared with other work: "
+        "figures from one run, compare ratios)",
+        "",
+    ]
     summary = {}
     for name in roots:
         render_s = statistics.median(renders[name])
@@ -133,27 +151,59 @@ def run(quick: bool, out_dir: str, baseline: str | None = None, rounds: int | No
         scene_s = _median(s["scene_on_screen"] for s in shown)
         panel_s = _median(s["panel_on_screen"] for s in shown)
         ratio = scene_s / render_s if scene_s else None
-        summary[name] = {"render_s": render_s, "scene on screen": scene_s, "panel on screen": panel_s,
-                         "ratio": ratio, "rounds shown": len(shown)}
-        lines += [f"**{name}** ({roots[name][0]}):", "",
-                  f"- `python -m viewer render {SCENE[1]} --size {size} -o OUT.png`, whole process: {render_s:.3f} s",
-                  f"- `python -m viewer view {SCENE[1]} --size {size}`: scene on screen {_s(scene_s)} s, "
-                  f"panel on screen {_s(panel_s)} s ({len(shown)} of {rounds} rounds checked on screen)",
-                  f"- scene on screen / render: {_s(ratio)}", ""]
-    lines += ["## The viewer's steps (in process, each since the one before, from the launch; medians)", "",
-              "| step | " + " | ".join(f"{name} s" for name in roots) + " |", "|---|" + "---|" * len(roots)]
+        summary[name] = {
+            "render_s": render_s,
+            "scene on screen": scene_s,
+            "panel on screen": panel_s,
+            "ratio": ratio,
+            "rounds shown": len(shown),
+        }
+        lines += [
+            f"**{name}** ({roots[name][0]}):",
+            "",
+            f"- `python -m viewer render {SCENE[1]} --size {size} -o OUT.png`, whole process: {render_s:.3f} s",
+            f"- `python -m viewer view {SCENE[1]} --size {size}`: scene on screen {_s(scene_s)} s, "
+            f"panel on screen {_s(panel_s)} s ({len(shown)} of {rounds} rounds checked on screen)",
+            f"- scene on screen / render: {_s(ratio)}",
+            "",
+        ]
+    lines += [
+        "## The viewer's steps (in process, each since the one before, from the launch; medians)",
+        "",
+        "| step | " + " | ".join(f"{name} s" for name in roots) + " |",
+        "|---|" + "---|" * len(roots),
+    ]
     names = list(dict.fromkeys(n for name in roots for s in steps[name] for n, _ in s["steps"]))
     for step in names:
         cells = [_s(_median(dict(s["steps"]).get(step) for s in steps[name])) for name in roots]
         lines.append(f"| {step} | " + " | ".join(cells) + " |")
     phase_s = {step: statistics.median(p[step] for p in render_phases) for step in render_phases[0]}
-    lines += ["", "## A render's steps, now (in process, after the interpreter, at the scene's own size; medians)", "",
-              "| step | s |", "|---|---|", *(f"| {step} | {v:.3f} |" for step, v in phase_s.items())]
+    lines += [
+        "",
+        "## A render's steps, now (in process, after the interpreter, at the scene's own size; medians)",
+        "",
+        "| step | s |",
+        "|---|---|",
+        *(f"| {step} | {v:.3f} |" for step, v in phase_s.items()),
+    ]
     text = "\n".join(lines) + "\n"
     write_text(os.path.join(out, "startup.md"), text)
-    write_text(os.path.join(out, "startup.json"), json.dumps(
-        {"scene": SCENE[1], "size": SIZE, "rounds": rounds, "load_average": load, "summary": summary,
-         "render_s": renders, "view_steps": steps, "render_phases": render_phases}, indent=1))
+    write_text(
+        os.path.join(out, "startup.json"),
+        json.dumps(
+            {
+                "scene": SCENE[1],
+                "size": SIZE,
+                "rounds": rounds,
+                "load_average": load,
+                "summary": summary,
+                "render_s": renders,
+                "view_steps": steps,
+                "render_phases": render_phases,
+            },
+            indent=1,
+        ),
+    )
     print(text)
     return 0
 
@@ -163,7 +213,9 @@ def main(argv=None) -> int:
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--rounds", type=int, help=f"fresh processes of each kind (default {ROUNDS}, quick {QUICK_ROUNDS})")
+    parser.add_argument(
+        "--rounds", type=int, help=f"fresh processes of each kind (default {ROUNDS}, quick {QUICK_ROUNDS})"
+    )
     parser.add_argument("--baseline", help="a checkout of the code before (its kernels built), measured alternately")
     parser.add_argument("--out", default="bench-results")
     args = parser.parse_args(argv)

@@ -61,7 +61,7 @@ def main() -> None:
 
     wrap(GlfwWindow, "__init__", before="scene file checked (before the window)", after="window: glfw, GL context")
     wrap(App, "__init__", after="App built: renderer, overlays (and the panel where it comes first)")
-    if hasattr(App, "after_frame"):   # the code that defers work past the first frame
+    if hasattr(App, "after_frame"):  # the code that defers work past the first frame
         after_frame = App.after_frame
 
         def first_after_frame(self):
@@ -78,7 +78,7 @@ def main() -> None:
         apps.append(self)
 
     def counted_frame(self):
-        had_panel = self.panel is not None      # the panel is drawn in this frame
+        had_panel = self.panel is not None  # the panel is drawn in this frame
         drawn = frame(self)
         if had_panel and "scene" in shown:
             shown["panel"] = shown["panel swap"]
@@ -91,7 +91,7 @@ def main() -> None:
             shown["scene"] = time.time()
             _mark("first frame of the scene: compile, upload, draw, present, swap")
             shown["scene_lit"] = _share(regions, "view")
-            if apps[0].panel is not None:                 # the panel came with the first frame
+            if apps[0].panel is not None:  # the panel came with the first frame
                 shown["panel swap"], shown["panel_text"] = shown["scene"], _share(regions, "status")
             _marks.append(("(reading the screen, untimed)", time.time()))
         elif "scene" in shown and "panel swap" not in shown and apps[0].panel is not None:
@@ -111,8 +111,17 @@ def main() -> None:
         previous = at
     scene_at = shown["scene"] - launch
     panel_at = shown["panel"] - launch - sum(end - start for start, end in readings if end <= shown["panel"])
-    print(json.dumps({"steps": steps, "scene_on_screen": scene_at, "panel_on_screen": panel_at,
-                      "scene_lit": shown["scene_lit"], "panel_text": shown["panel_text"]}))
+    print(
+        json.dumps(
+            {
+                "steps": steps,
+                "scene_on_screen": scene_at,
+                "panel_on_screen": panel_at,
+                "scene_lit": shown["scene_lit"],
+                "panel_text": shown["panel_text"],
+            }
+        )
+    )
 
 
 def _share(regions: dict, name: str) -> float:

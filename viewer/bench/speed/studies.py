@@ -53,8 +53,8 @@ import tempfile
 import time
 
 from ... import resources
-from .peers import DEFAULT_PEERS_PYTHON, OurRenderer, peers_table, run_rounds, study_peers
 from ..results import write_text
+from .peers import DEFAULT_PEERS_PYTHON, OurRenderer, peers_table, run_rounds, study_peers
 from .workload import bench_meshes, light_ring, machine_line, median_ms, our_scene
 
 WORKLOAD = os.path.join(os.path.dirname(os.path.abspath(__file__)), "workload.py")
@@ -72,21 +72,25 @@ def study_ablation(args) -> list[str]:
     """What each change is worth: our renderer with all of them, and with one switched off
     at a time (culling, triangle order, deferred shading), then with all three off; same
     rounds, 512², the peers' two meshes."""
-    variants = [OurRenderer(name="all"), OurRenderer(name="no culling", cull=False),
-                OurRenderer(name="no reorder", reorder=False), OurRenderer(name="forward only", deferred=False),
-                OurRenderer(name="none", cull=False, reorder=False, deferred=False)]
+    variants = [
+        OurRenderer(name="all"),
+        OurRenderer(name="no culling", cull=False),
+        OurRenderer(name="no reorder", reorder=False),
+        OurRenderer(name="forward only", deferred=False),
+        OurRenderer(name="none", cull=False, reorder=False, deferred=False),
+    ]
     try:
         rows = run_rounds(variants, bench_meshes(args.tiny), args.lights, [args.scale_size], args)
     finally:
         for r in variants:
             r.close()
     names = [r.name for r in variants]
-    lines = ["| mesh | lights | size | " + " | ".join(f"{n} ms" for n in names) + " |",
-             "|" + "---|" * (3 + len(names))]
+    lines = ["| mesh | lights | size | " + " | ".join(f"{n} ms" for n in names) + " |", "|" + "---|" * (3 + len(names))]
     for row in rows:
         med = row["median_ms"]
-        lines.append(f"| {row['mesh']} | {row['lights']} | {row['size']}² | "
-                     + " | ".join(f"{med[n]:.1f}" for n in names) + " |")
+        lines.append(
+            f"| {row['mesh']} | {row['lights']} | {row['size']}² | " + " | ".join(f"{med[n]:.1f}" for n in names) + " |"
+        )
     return lines
 
 
@@ -97,8 +101,8 @@ def study_overhead(args) -> list[str]:
     G-buffer pass plus lighting pass)."""
     import numpy as np
 
-    from viewer.mesh import meshes
     from viewer.features import derive_features
+    from viewer.mesh import meshes
     from viewer.renderer import HeadlessRenderer
 
     scene = our_scene(meshes.load_mesh("builtin:icosphere0", "."), "icosphere0", light_ring(16))
@@ -113,28 +117,39 @@ def study_overhead(args) -> list[str]:
                 results[mode] = median_ms(lambda: r.render(scene, size=(1, 1), features=features, out=out), count)
         prepare = median_ms(lambda: r.renderer.prepare(scene, (512, 512), features, None, True), count)
         derive = median_ms(lambda: derive_features(scene), count)
-    lines = [f"16 point lights, one object, per frame (median of {count}):",
-             f"- Renderer.prepare (program lookup, matrices, lights and materials packed into the uniform "
-             f"block): {prepare:.3f} ms",
-             f"- whole HeadlessRenderer.render, 20 triangles into 1x1 pixels, forward: {results[False]:.3f} ms; "
-             f"deferred: {results[True]:.3f} ms",
-             f"- derive_features (when render() is not given features): {derive:.3f} ms"]
+    lines = [
+        f"16 point lights, one object, per frame (median of {count}):",
+        f"- Renderer.prepare (program lookup, matrices, lights and materials packed into the uniform "
+        f"block): {prepare:.3f} ms",
+        f"- whole HeadlessRenderer.render, 20 triangles into 1x1 pixels, forward: {results[False]:.3f} ms; "
+        f"deferred: {results[True]:.3f} ms",
+        f"- derive_features (when render() is not given features): {derive:.3f} ms",
+    ]
     if args.baseline:
         # workload.py by path: the package on this PYTHONPATH is the baseline's, without it
-        code = ("import importlib.util, numpy as np; "  # noqa: UP031 (a code template: % keeps it plain)
-                "spec = importlib.util.spec_from_file_location('bench_workload', %r); "
-                "w = importlib.util.module_from_spec(spec); spec.loader.exec_module(w); "
-                # the baseline may be from before the rooms (issue 26): viewer.meshes then (old layout)
-                "meshes = importlib.import_module('viewer.mesh.meshes' if importlib.util.find_spec('viewer.mesh') "
-                "else 'viewer.meshes'); "  # (old layout)
-                "from viewer.features import derive_features; from viewer.renderer import HeadlessRenderer; "
-                "s = w.our_scene(meshes.load_mesh('builtin:icosphere0', '.'), 'icosphere0', w.light_ring(16)); "
-                "f = derive_features(s); o = np.empty((1, 1, 4), np.float32); r = HeadlessRenderer(); "
-                "print(w.median_ms(lambda: r.render(s, size=(1, 1), features=f, out=o), %d))") % (WORKLOAD, count)
-        res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                             env=dict(os.environ, PYTHONPATH=os.path.abspath(args.baseline)))
-        lines.append(f"- the same whole render() call with the baseline ({args.baseline}): "
-                     f"{float(res.stdout.split()[-1]):.3f} ms")
+        code = (
+            "import importlib.util, numpy as np; "  # noqa: UP031 (a code template: % keeps it plain)
+            "spec = importlib.util.spec_from_file_location('bench_workload', %r); "
+            "w = importlib.util.module_from_spec(spec); spec.loader.exec_module(w); "
+            # the baseline may be from before the rooms (issue 26): viewer.meshes then (old layout)
+            "meshes = importlib.import_module('viewer.mesh.meshes' if importlib.util.find_spec('viewer.mesh') "
+            "else 'viewer.meshes'); "  # (old layout)
+            "from viewer.features import derive_features; from viewer.renderer import HeadlessRenderer; "
+            "s = w.our_scene(meshes.load_mesh('builtin:icosphere0', '.'), 'icosphere0', w.light_ring(16)); "
+            "f = derive_features(s); o = np.empty((1, 1, 4), np.float32); r = HeadlessRenderer(); "
+            "print(w.median_ms(lambda: r.render(s, size=(1, 1), features=f, out=o), %d))"
+        ) % (WORKLOAD, count)
+        res = subprocess.run(
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            check=True,
+            env=dict(os.environ, PYTHONPATH=os.path.abspath(args.baseline)),
+        )
+        lines.append(
+            f"- the same whole render() call with the baseline ({args.baseline}): "
+            f"{float(res.stdout.split()[-1]):.3f} ms"
+        )
     return lines
 
 
@@ -153,8 +168,11 @@ def study_breakdown(args) -> list[str]:
     mesh = bench_meshes(args.tiny)
     mesh_name, mesh = next(iter(mesh.items()))
     count = args.frames * args.rounds
-    lines = [f"| {mesh_name}, {size}² | lights | frame ms | Python prepare | clear + readback | geometry (8x8 frame) "
-             f"| floor (flat, full size) | lighting = frame - floor |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"| {mesh_name}, {size}² | lights | frame ms | Python prepare | clear + readback | geometry (8x8 frame) "
+        f"| floor (flat, full size) | lighting = frame - floor |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     with HeadlessRenderer() as r:
         out = np.empty((size, size, 4), np.float32)
         small = np.empty((8, 8, 4), np.float32)
@@ -174,10 +192,16 @@ def study_breakdown(args) -> list[str]:
                     prep = median_ms(lambda: r.renderer.prepare(scene, (size, size), features, None, True), count)  # noqa: B023 (called at once)
                     fixed = median_ms(clear_read, count)
                     geometry = median_ms(lambda: r.render(scene, size=(8, 8), features=features, out=small), count)  # noqa: B023 (called at once)
-                    floor = median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out,  # noqa: B023 (called at once)
-                                                        program="flat"), count)
-                lines.append(f"| {mode} | {n} | {frame:.2f} | {prep:.3f} | {fixed:.2f} | {geometry:.2f} | "
-                             f"{floor:.2f} | {frame - floor:.2f} |")
+                    floor = median_ms(
+                        lambda scene=scene, features=features: r.render(
+                            scene, size=(size, size), features=features, out=out, program="flat"
+                        ),
+                        count,
+                    )
+                lines.append(
+                    f"| {mode} | {n} | {frame:.2f} | {prep:.3f} | {fixed:.2f} | {geometry:.2f} | "
+                    f"{floor:.2f} | {frame - floor:.2f} |"
+                )
     return lines
 
 
@@ -194,8 +218,12 @@ def study_startup(args) -> list[str]:
     for _ in range(runs):  # alternating, when there is a baseline
         for name, (root, scene) in roots.items():
             t = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "viewer", "render", scene, "-o", out],
-                           check=True, env=_pythonpath(root), cwd=root)
+            subprocess.run(
+                [sys.executable, "-m", "viewer", "render", scene, "-o", out],
+                check=True,
+                env=_pythonpath(root),
+                cwd=root,
+            )
             times[name].append(time.perf_counter() - t)
     bare = []
     for _ in range(runs):
@@ -203,10 +231,15 @@ def study_startup(args) -> list[str]:
         subprocess.run([sys.executable, "-c", "pass"], check=True)
         bare.append(time.perf_counter() - t)
     phases = _startup_phases()
-    lines = [f"python -m viewer render default.toml -o default.png ({name}): median {statistics.median(t):.3f} s "
-             f"(min {min(t):.3f}, n={runs})" for name, t in times.items()]
-    return lines + [f"a bare `python -c pass`: {statistics.median(bare):.3f} s",
-                    "in-process phases: " + ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in phases.items())]
+    lines = [
+        f"python -m viewer render default.toml -o default.png ({name}): median {statistics.median(t):.3f} s "
+        f"(min {min(t):.3f}, n={runs})"
+        for name, t in times.items()
+    ]
+    return lines + [
+        f"a bare `python -c pass`: {statistics.median(bare):.3f} s",
+        "in-process phases: " + ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in phases.items()),
+    ]
 
 
 def _startup_phases() -> dict[str, float]:
@@ -233,8 +266,9 @@ t6 = time.perf_counter()
 print(json.dumps({"import numpy": t1 - t0, "load scene (+ meshes)": t2 - t1, "import moderngl + renderer": t3 - t2,
                   "EGL context": t4 - t3, "first frame (compile + upload + draw)": t5 - t4, "PNG": t6 - t5}))
 """ % (resources.asset_path("scenes", "default.toml"), os.path.join(tempfile.mkdtemp(), "x.png"))  # noqa: UP031 (a code template: % keeps it plain)
-    res = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True,
-                         env=_pythonpath(PACKAGE_PARENT))
+    res = subprocess.run(
+        [sys.executable, "-c", code], check=True, capture_output=True, text=True, env=_pythonpath(PACKAGE_PARENT)
+    )
     return json.loads(res.stdout)
 
 
@@ -245,20 +279,22 @@ def study_scaling(args) -> list[str]:
     is the lighting's cost."""
     import numpy as np
 
-    from viewer.mesh import meshes
     from viewer.features import derive_features
+    from viewer.mesh import meshes
     from viewer.renderer import HeadlessRenderer
 
     count = args.frames
     lines = []
     with HeadlessRenderer() as r:
+
         def timed(scene, size, mode):
             features = derive_features(scene)
             out = np.empty((size, size, 4), np.float32)
             program = "flat" if mode == "floor" else "mesh"
             with r.renderer.using(deferred=mode == "deferred"):
-                return median_ms(lambda: r.render(scene, size=(size, size), features=features, out=out,
-                                                   program=program), count)
+                return median_ms(
+                    lambda: r.render(scene, size=(size, size), features=features, out=out, program=program), count
+                )
 
         def row(label, scene, size):  # the three modes in turn, for args.rounds rounds
             times = {mode: [] for mode in ("forward", "deferred", "floor")}
@@ -277,15 +313,15 @@ def study_scaling(args) -> list[str]:
             lines.append(row(f"{mesh.face_count:,}", our_scene(mesh, "icosphere", light_ring(1)), args.scale_size))
         mesh = meshes.load_mesh("builtin:icosphere2" if args.tiny else "builtin:icosphere5", ".")
         lines += ["", f"| pixels ({mesh.name[8:]}, 1 light)" + head, rule]
-        for size in ((16, 32) if args.tiny else (128, 256, 512) if args.quick else (128, 256, 512, 1024, 2048)):
+        for size in (16, 32) if args.tiny else (128, 256, 512) if args.quick else (128, 256, 512, 1024, 2048):
             lines.append(row(f"{size}² = {size * size:,}", our_scene(mesh, "icosphere", light_ring(1)), size))
         lines += ["", f"| lights ({mesh.name[8:]}, {args.scale_size}²)" + head, rule]
-        for n in ((1, 2) if args.tiny else (1, 4, 16) if args.quick else (1, 2, 4, 8, 16)):
+        for n in (1, 2) if args.tiny else (1, 4, 16) if args.quick else (1, 2, 4, 8, 16):
             lines.append(row(str(n), our_scene(mesh, "icosphere", light_ring(n)), args.scale_size))
         if not args.tiny:
             torus = bench_meshes()["torus164k"]
             lines += ["", f"| lights (torus164k, {args.scale_size}²)" + head, rule]
-            for n in ((1, 4, 16) if args.quick else (1, 2, 4, 8, 16)):
+            for n in (1, 4, 16) if args.quick else (1, 2, 4, 8, 16):
                 lines.append(row(str(n), our_scene(torus, "torus164k", light_ring(n)), args.scale_size))
     return lines
 
@@ -304,8 +340,11 @@ def parse_args(argv=None):
     p.add_argument("--rounds", type=int)
     p.add_argument("--frames", type=int, help="frames per renderer per round")
     p.add_argument("--tiny", action="store_true", help="tiny meshes (for the test)")
-    p.add_argument("--baseline", help="a checkout of this project (e.g. `git archive 94ea27f | tar -x -C DIR`): "
-                                      "its renderer runs as a column 'before', in the same rounds")
+    p.add_argument(
+        "--baseline",
+        help="a checkout of this project (e.g. `git archive 94ea27f | tar -x -C DIR`): "
+        "its renderer runs as a column 'before', in the same rounds",
+    )
     args = p.parse_args(argv)
     if args.peers_python in ("none", ""):
         args.peers_python = None
@@ -327,18 +366,27 @@ def main(argv=None) -> int:
         results["peers"] = peers
         table = peers_table(peers)
         versions = ", ".join(f"{k} {v}" for k, v in peers["peer_versions"].items())
-        write_text(os.path.join(args.out, "peers.md"), f"{header}\npeers: {versions or 'none'}; median of "
-                   f"{args.rounds} rounds x {args.frames} frames\n\n" + table)
+        write_text(
+            os.path.join(args.out, "peers.md"),
+            f"{header}\npeers: {versions or 'none'}; median of {args.rounds} rounds x {args.frames} frames\n\n" + table,
+        )
         csv_lines = ["mesh,faces,lights,size,renderer,median_ms,frames,coverage"]
         for row in peers["rows"]:
             for name, ms in row["median_ms"].items():
-                csv_lines.append(f"{row['mesh']},{row['faces']},{row['lights']},{row['size']},{name},{ms:.3f},"
-                                 f"{row['n'][name]},{row['coverage'].get(name, float('nan')):.4f}")
+                csv_lines.append(
+                    f"{row['mesh']},{row['faces']},{row['lights']},{row['size']},{name},{ms:.3f},"
+                    f"{row['n'][name]},{row['coverage'].get(name, float('nan')):.4f}"
+                )
         write_text(os.path.join(args.out, "peers.csv"), "\n".join(csv_lines) + "\n")
         print(table)
     studies = []
-    for name, fn in (("overhead", study_overhead), ("breakdown", study_breakdown), ("startup", study_startup),
-                     ("ablation", study_ablation), ("scaling", study_scaling)):
+    for name, fn in (
+        ("overhead", study_overhead),
+        ("breakdown", study_breakdown),
+        ("startup", study_startup),
+        ("ablation", study_ablation),
+        ("scaling", study_scaling),
+    ):
         if args.study in ("all", name):
             lines = fn(args)
             results[name] = lines

@@ -44,28 +44,48 @@ def light_ring(count: int) -> list[dict]:
     lights = []
     for i in range(count):
         a = 2.0 * math.pi * i / count + 0.6
-        lights.append({"position": [3.0 * math.cos(a), 2.0, 1.5 + 2.0 * math.sin(a)],
-                       "color": [1.0, 1.0, 1.0], "intensity": 12.0 / count})
+        lights.append(
+            {
+                "position": [3.0 * math.cos(a), 2.0, 1.5 + 2.0 * math.sin(a)],
+                "color": [1.0, 1.0, 1.0],
+                "intensity": 12.0 / count,
+            }
+        )
     return lights
 
 
 def our_scene(mesh, mesh_name: str, lights: list[dict], camera: dict | None = None):
     import viewer
 
-    scene = viewer.scene_from_dict({
-        "render": {"specular": "blinn", "shading": "fragment"},
-        "camera": dict(camera or camera_for(mesh_name), fov_y=FOV_Y, near=0.1, far=100.0),
-        "ambient": {"color": 0.03},
-        "lights": [{"type": "point", "position": l["position"], "color": l["color"], "intensity": l["intensity"],
-                    "attenuation": "physical"} for l in lights],
-        "objects": [{"mesh": "builtin:icosphere0", "material": {"ka": 1.0, "kd": [0.8, 0.6, 0.4], "ks": 0.4,
-                                                                  "shininess": 32.0}}],
-    })
+    scene = viewer.scene_from_dict(
+        {
+            "render": {"specular": "blinn", "shading": "fragment"},
+            "camera": dict(camera or camera_for(mesh_name), fov_y=FOV_Y, near=0.1, far=100.0),
+            "ambient": {"color": 0.03},
+            "lights": [
+                {
+                    "type": "point",
+                    "position": l["position"],
+                    "color": l["color"],
+                    "intensity": l["intensity"],
+                    "attenuation": "physical",
+                }
+                for l in lights
+            ],
+            "objects": [
+                {
+                    "mesh": "builtin:icosphere0",
+                    "material": {"ka": 1.0, "kd": [0.8, 0.6, 0.4], "ks": 0.4, "shininess": 32.0},
+                }
+            ],
+        }
+    )
     scene.objects[0].geometry = mesh
     return scene
 
 
 # --- timing ours ---------------------------------------------------------------------------
+
 
 def median_ms(fn, count: int) -> float:
     """Median wall time of ``count`` calls of ``fn`` (after one untimed call), in ms."""
@@ -84,5 +104,7 @@ def machine_line() -> str:
     ctx = create_headless_context()
     renderer, version = ctx.info["GL_RENDERER"], ctx.info["GL_VERSION"]
     ctx.release()
-    return (f"{time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, GL_RENDERER {renderer}, GL_VERSION {version}, "
-            f"load average {os.getloadavg()[0]:.2f} at start")
+    return (
+        f"{time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, GL_RENDERER {renderer}, GL_VERSION {version}, "
+        f"load average {os.getloadavg()[0]:.2f} at start"
+    )
