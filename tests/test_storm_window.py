@@ -164,6 +164,21 @@ def settled_rss(s, options) -> tuple[int, int]:
     return rss, len(app.renderer.programs._by_text)
 
 
+def differences(a, b, where="scene") -> list[str]:
+    """The fields where two scenes differ (the camera aside): what a failed comparison names."""
+    import dataclasses
+
+    if dataclasses.is_dataclass(a) and type(a) is type(b):
+        out = []
+        for f in dataclasses.fields(a):
+            if f.compare and not (where == "scene" and f.name == "camera"):
+                out += differences(getattr(a, f.name), getattr(b, f.name), f"{where}.{f.name}")
+        return out
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)) and len(a) == len(b):
+        return [d for i, (x, y) in enumerate(zip(a, b)) for d in differences(x, y, f"{where}[{i}]")]
+    return [] if a == b else [f"{where}: {a!r} != {b!r}"]
+
+
 def test_a_seeded_storm_of_input_leaves_the_viewer_alive_flat_and_undoable(tmp_path):
     path = tmp_path / "phong.toml"
     shutil.copy(os.path.join(SCENES, "phong.toml"), path)
@@ -199,7 +214,13 @@ def test_a_seeded_storm_of_input_leaves_the_viewer_alive_flat_and_undoable(tmp_p
         storm.x("key", "ctrl+z")
         storm.settle()
 
-        # nothing lost: the recovery file holds the state shown (<= 2 s behind)
+        # nothing lost: the recovery file holds the state shown (<= 2 s behind). The state is
+        # taken once the X events already sent have landed (a key still queued when the state
+        # was read would change it afterwards, and the file would rightly follow it).
+        drained = time.monotonic() + 0.5
+        while time.monotonic() < drained:
+            s.pump()
+            time.sleep(0.02)
         end_state = app.scene.copy()
         deadline = time.monotonic() + 2.0
         while time.monotonic() < deadline:
@@ -208,7 +229,7 @@ def test_a_seeded_storm_of_input_leaves_the_viewer_alive_flat_and_undoable(tmp_p
         if app.unsaved:
             kept = R.read_recovery(R.recovery_path(str(path)))
             back = scene_from_dict(tomllib.loads(kept.scene_text), str(tmp_path), str(path), load_meshes=False)
-            assert same_edits(back, end_state)
+            assert same_edits(back, end_state), differences(back, end_state)
         # the undo history walks back to the file's scene exactly (the storm stayed within its limit)
         assert recorded < HISTORY_LIMIT, f"{recorded} steps: the walk back would stop at the limit"
         steps = 0

@@ -120,14 +120,14 @@ def test_an_old_file_survives_a_failed_export(tmp_path):
 
 
 def test_the_page_orbits_with_the_viewers_rotation_sense():
-    """The page turns the eye by Rodrigues' formula (right-handed) times PYRR_ROTATION_SIGN;
-    viewer/app/camera.py turns it with pyrr's quaternions: they must turn the same way."""
+    """The page turns the eye by Rodrigues' formula (right-handed) times ORBIT_ROTATION_SIGN;
+    the viewer's orbit turns it with viewer.transforms.rotate_eye: they must turn the same way."""
     import numpy as np
-    import pyrr
 
-    from viewer.figures.webfig import PYRR_ROTATION_SIGN
+    from viewer.figures.webfig import ORBIT_ROTATION_SIGN
+    from viewer.scene import Camera
+    from viewer.transforms import rotate_eye
 
-    turn = pyrr.quaternion.create_from_axis_rotation(np.array([0.0, 0.0, 1.0]), np.pi / 2)
-    np.testing.assert_allclose(
-        pyrr.quaternion.apply_to_vector(turn, np.array([1.0, 0.0, 0.0])), [0.0, PYRR_ROTATION_SIGN, 0.0], atol=1e-12
-    )
+    camera = Camera(eye=(1.0, 0.0, 0.0), target=(0.0, 0.0, 0.0), up=(0.0, 0.0, 1.0))
+    turned = rotate_eye(camera, (0.0, 0.0, 1.0), np.pi / 2)
+    np.testing.assert_allclose(turned.eye, [0.0, ORBIT_ROTATION_SIGN, 0.0], atol=1e-12)

@@ -35,9 +35,9 @@ _VERSION_LINE = re.compile(r"^\s*#\s*version\b.*$", re.M)
 _IF_NAMES = re.compile(r"^\s*#\s*(?:el)?if\b(.*)$", re.M)
 _NAME = re.compile(r"\b[A-Za-z_]\w*\b")
 _DEFINED = re.compile(r"^\s*#\s*define\s+(\w+)", re.M)
-# pyrr's create_from_axis_rotation(axis, a) turns vectors by this sign times a (right-handed);
-# the page turns them by Rodrigues' formula (viewer/app/camera.py orbits with pyrr).
-PYRR_ROTATION_SIGN = 1.0
+# The page turns the eye by Rodrigues' formula times this sign; the viewer's orbit
+# (viewer.transforms.rotate_eye, right-handed) turns it by +1 times the angle.
+ORBIT_ROTATION_SIGN = 1.0
 ES_HEADER = "#version 300 es\nprecision highp float;\nprecision highp int;\nprecision highp sampler2D;"
 
 
@@ -177,7 +177,7 @@ def figure_data(scene, size) -> dict:
         },
         "orbit": {
             "radians_per_pixel": ORBIT_RADIANS_PER_PIXEL,
-            "yaw_sign": PYRR_ROTATION_SIGN,
+            "yaw_sign": ORBIT_ROTATION_SIGN,
             "zoom_per_step": ZOOM_PER_STEP,
             "min_polar": MIN_POLAR_ANGLE,
         },
