@@ -11,17 +11,15 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from viewer.bench.speed.bigmesh import torus_arrays
+
+# The suite runs where scripts/setup.sh built the compiled passes: a missing build is a broken
+# set-up and fails here (a pure-Python install is tests/test_no_compiler.py's, in its own venv).
+from viewer.mesh import _mesh_kernels as compiled
 from viewer.mesh import analysis as mesh_analysis
 from viewer.mesh import kernels as mesh_kernels
 from viewer.mesh import kernels_numpy as mesh_kernels_numpy
 from viewer.transforms import look_at, perspective
 
-try:
-    from viewer.mesh import _mesh_kernels as compiled
-except ImportError:  # a pure-Python install: test_no_compiler.py covers it
-    compiled = None
-
-needs_compiled = pytest.mark.skipif(compiled is None, reason="viewer.mesh._mesh_kernels is not built")
 BACKENDS = {"numpy": mesh_kernels_numpy, "c": compiled}
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
@@ -29,8 +27,6 @@ FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthChe
 @pytest.fixture(params=["c", "numpy"])
 def kernels(request, monkeypatch):
     """mesh_analysis (and the readers through it) on one backend."""
-    if BACKENDS[request.param] is None:
-        pytest.skip("viewer.mesh._mesh_kernels is not built")
     monkeypatch.setattr(mesh_analysis, "_kernels", BACKENDS[request.param])
     return request.param
 
@@ -113,7 +109,6 @@ def _every_pass(positions, faces, mvp=None, size=(97, 61), front=1):
     )
 
 
-@needs_compiled
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
 @pytest.mark.parametrize("ids", [np.int32, np.int64])
 def test_every_pass_is_bit_identical_on_the_kernels_tests_meshes(monkeypatch, dtype, ids):
@@ -137,7 +132,6 @@ def test_every_pass_is_bit_identical_on_the_kernels_tests_meshes(monkeypatch, dt
         _assert_same(c_result, numpy_result)
 
 
-@needs_compiled
 def test_the_float64_centroids_round_to_float32_after_the_first_add(monkeypatch):
     # face 1's x: float32(1.921875 + 1e6) = 1000001.9375, + 1e6 = 2000001.9375, a tie rounded to
     # 2000002 (even); summed without the first rounding it would be 2000001.875, the top of the
@@ -150,7 +144,6 @@ def test_the_float64_centroids_round_to_float32_after_the_first_add(monkeypatch)
     np.testing.assert_array_equal(c_result[0], [0, 1, 2])
 
 
-@needs_compiled
 def test_errors_are_the_same(monkeypatch):
     positions, faces = torus_arrays(8, 4)
     weld = mesh_analysis.weld_positions(positions)
@@ -180,7 +173,6 @@ def test_errors_are_the_same(monkeypatch):
 _VALUES = st.sampled_from([0.0, -0.0, 1.0, -1.0, 0.5, 2.0, 1e-3, 3.25, -7.5, 1e6, 1e-300])
 
 
-@needs_compiled
 @FUZZ
 @given(st.data())
 def test_fuzzed_meshes_give_the_same_bits(monkeypatch, data):
@@ -209,7 +201,6 @@ def test_fuzzed_meshes_give_the_same_bits(monkeypatch, data):
 _OBJ_ALPHABET = "vf0123456789-+./eExXpPinaf() \t\r\n\x0b#"
 
 
-@needs_compiled
 @FUZZ
 @given(st.data())
 def test_fuzzed_obj_text_reads_the_same(data):
@@ -241,7 +232,6 @@ def test_fuzzed_obj_text_reads_the_same(data):
                 np.testing.assert_array_equal(_bits(ours), _bits(theirs))
 
 
-@needs_compiled
 @pytest.mark.parametrize(
     "text",
     [
