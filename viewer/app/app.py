@@ -420,8 +420,10 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
         return self.placeholder is None and self.prewarmer.step(  # a placeholder's variants are not the file's
             self.scene,
             self.view_camera.at((1, 1)),
-            self.options.uber,
+            self.options,
             self.view.samples_for(self.scene, self.view_size),
+            picked=self.pick_hit.object_index if self.pick_hit is not None else None,
+            state=self.signature,
         )
 
     def run(self) -> None:
