@@ -14,6 +14,7 @@ it waits for a still user and for a pause in shader edits.
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass, replace
 
@@ -55,11 +56,25 @@ class ObjectEdit:
     value: tuple
 
     def apply(self, scene):
-        """A copy of ``scene`` (meshes shared) with the edit made as the panel makes it."""
-        edited = scene.copy()
-        control = next(c for c in S.object_controls(self.index, edited.objects[self.index]) if c.key == self.key)
+        """(the scene with the edit made as the panel makes it, the edited object alone in it):
+        shallow copies of ``scene`` around a copy of the object (meshes and maps shared)."""
+        obj = _copy_object(scene.objects[self.index])
+        control = next(c for c in S.object_controls(self.index, obj) if c.key == self.key)
         control.set(self.value)
-        return edited
+        edited, alone = copy.copy(scene), copy.copy(scene)
+        edited.objects = [obj if k == self.index else o for k, o in enumerate(scene.objects)]
+        alone.objects = [obj]
+        return edited, alone
+
+
+def _copy_object(obj):
+    """A deep copy of scene object ``obj`` that shares its (read-only) meshes and maps."""
+    memo = {id(obj.geometry): obj.geometry}
+    for part in obj.parts:
+        memo[id(part.geometry)] = part.geometry
+    for material in [obj.material] + [p.material for p in obj.parts]:
+        memo.update({id(t): t for t in material.maps().values()})
+    return copy.deepcopy(obj, memo)
 
 
 def object_neighbours(scene, index: int) -> list[ObjectEdit]:
@@ -141,11 +156,9 @@ class Prewarmer:
         edits = [e for i in self.focus(scene, picked) for e in object_neighbours(scene, i)][:MAX_OBJECT_EDITS]
         for edit in edits:
             try:
-                edited = edit.apply(scene)
+                edited, alone = edit.apply(scene)
             except ValueError:
                 continue
-            alone = edited.copy()
-            alone.objects = [alone.objects[edit.index]]
             for model in specular:
                 yield alone, derive_features(edited, specular=model, uber=options.uber, term=term)
 
