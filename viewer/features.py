@@ -3,11 +3,19 @@
 Both renderers take a :class:`Features`: the GPU as preprocessor defines
 (injected after ``#version``), the NumPy reference as plain flags, so neither
 computes an effect the scene does not call for.
+
+A feature set has a frame part (:data:`FRAME_FIELDS`: the lights, attenuation, the eye,
+the shading model, the term view, the approximations, uber) and an object part
+(:data:`OBJECT_FIELDS`: the specular lobe, ambient, maps, vertex colours), which one
+drawable's material decides (:class:`ObjectPart`). Under ``specialise="object"`` each
+drawable is drawn with the frame's features narrowed to its own part
+(:func:`drawable_features`); under ``"scene"`` with their union (:func:`derive_features`).
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, fields, replace
+from functools import lru_cache
 
 from .errors import ViewerError
 from .io.textures import MAP_NAMES
@@ -20,6 +28,9 @@ SPECULAR_CODES = {"none": 0, "phong": 1, "blinn": 2}
 TERM_NAMES = ("all", "ambient", "diffuse", "specular", "light")
 TERM_CODES = {name: code for code, name in enumerate(TERM_NAMES)}
 TERM_CHOICES = "|".join(TERM_NAMES[1:-1] + ("light:N",))  # what --term takes besides "all"
+# What each drawable is compiled for: its own effects ("object") or the scene's union ("scene").
+SPECIALISE_MODES = ("object", "scene")
+DEFAULT_SPECIALISE = "object"
 
 
 @dataclass(frozen=True)
@@ -115,6 +126,103 @@ class Features:
     def with_(self, **changes) -> Features:
         return replace(self, **changes)
 
+    def object_part(self) -> ObjectPart:
+        """The effects of :data:`OBJECT_FIELDS` this feature set compiles in."""
+        return ObjectPart(self.specular != "none", self.ambient, self.maps, self.vertex_colors)
+
+    def frame_part(self) -> dict:
+        """The fields of :data:`FRAME_FIELDS`, name -> value."""
+        return {name: getattr(self, name) for name in FRAME_FIELDS}
+
+
+# The fields an object's (or a file part's) material decides; every other field is the frame's.
+OBJECT_FIELDS = ("specular", "ambient", "maps", "vertex_colors")
+FRAME_FIELDS = tuple(f.name for f in fields(Features) if f.name not in OBJECT_FIELDS)
+
+
+@dataclass(frozen=True)
+class ObjectPart:
+    """What one drawable's material calls for: the specular lobe (k_s > 0), ambient (k_a > 0),
+    its maps (of MAP_NAMES, in that order) and vertex colours. Frame features narrowed to it
+    (:func:`specialise_features`) draw the same pixels: a dropped effect multiplied by zero."""
+
+    specular: bool = True
+    ambient: bool = True
+    maps: tuple[str, ...] = ()
+    vertex_colors: bool = False
+
+    @staticmethod
+    def of(material) -> ObjectPart:
+        """The part ``material`` (a :class:`~viewer.surface.Material`) calls for."""
+        own = material.maps()
+        return ObjectPart(
+            specular=max(material.ks) > 0.0,
+            ambient=max(material.ka) > 0.0,
+            maps=tuple(name for name in MAP_NAMES if name in own),
+            vertex_colors=bool(material.vertex_colors),
+        )
+
+    @staticmethod
+    def union(parts) -> ObjectPart:
+        """The effects any of ``parts`` calls for (no parts: none)."""
+        parts = list(parts)
+        used = {name for p in parts for name in p.maps}
+        return ObjectPart(
+            specular=any(p.specular for p in parts),
+            ambient=any(p.ambient for p in parts),
+            maps=tuple(name for name in MAP_NAMES if name in used),
+            vertex_colors=any(p.vertex_colors for p in parts),
+        )
+
+
+@lru_cache(maxsize=4096)
+def specialise_features(features: Features, part: ObjectPart) -> Features:
+    """``features`` (a frame's, e.g. the scene union) narrowed to ``part``: an effect stays
+    compiled in where both have it. Without the lobe the k_s and shininess maps are not read.
+    The uber shader is one program for every object: returned as it is."""
+    if features.uber:
+        return features
+    specular = features.specular if part.specular else "none"
+    maps = tuple(name for name in features.maps if name in part.maps and (specular != "none" or name == "kd"))
+    return replace(
+        features,
+        specular=specular,
+        ambient=features.ambient and part.ambient,
+        maps=maps,
+        vertex_colors=features.vertex_colors and part.vertex_colors,
+    )
+
+
+def check_specialise(mode: str) -> str:
+    """``mode`` if it is one of SPECIALISE_MODES, else a one-line ViewerError."""
+    if mode not in SPECIALISE_MODES:
+        raise ViewerError(f"specialise {mode!r}: expected {' or '.join(SPECIALISE_MODES)}")
+    return mode
+
+
+def drawable_features(scene: Scene, features: Features | None = None, specialise: str = DEFAULT_SPECIALISE) -> list:
+    """The Features each of ``scene.drawables()`` is drawn with: ``features`` (default: the
+    scene's, :func:`derive_features`) narrowed to the drawable's material under "object",
+    ``features`` itself for every drawable under "scene"."""
+    features = features or derive_features(scene)
+    if check_specialise(specialise) == "scene":
+        return [features] * len(scene.drawables())
+    return [specialise_features(features, ObjectPart.of(m)) for _, _, m in scene.drawables()]
+
+
+def object_features(
+    scene: Scene, index: int, features: Features | None = None, specialise: str = DEFAULT_SPECIALISE
+) -> Features:
+    """Object ``index``'s feature set: ``features`` (default: the scene's) narrowed to the
+    union of its parts' materials (one part: that drawable's features; see drawable_features)."""
+    if not 0 <= index < len(scene.objects):
+        raise ViewerError(f"object {index}: the scene has {len(scene.objects)} objects (0 to {len(scene.objects) - 1})")
+    features = features or derive_features(scene)
+    if check_specialise(specialise) == "scene":
+        return features
+    part = ObjectPart.union(ObjectPart.of(m) for _, m in scene.objects[index].drawables())
+    return specialise_features(features, part)
+
 
 def derive_features(
     scene: Scene,
@@ -124,7 +232,8 @@ def derive_features(
     renormalize_normal: bool = True,
     term: str | None = None,
 ) -> Features:
-    """The feature set of ``scene`` (its render settings overridden by the arguments).
+    """The feature set of ``scene`` (its render settings overridden by the arguments): the
+    union of every drawable's effects, what ``specialise="scene"`` draws every object with.
 
     ``term``: draw one term of L_o alone (see :func:`term_fields`); None or "all" the full image.
     """
@@ -132,10 +241,9 @@ def derive_features(
     point = [light for light in lights if light.type == "point"]
     directional = [light for light in lights if light.type == "directional"]
     models = sorted({light.attenuation.model for light in point} - {"none"})
-    materials = [material for _, _, material in scene.drawables()]
-    shiny = any(max(m.ks) > 0.0 for m in materials) and bool(lights)
-    ambient = max(scene.ambient) > 0.0 and any(max(m.ka) > 0.0 for m in materials)
-    used_maps = {name for m in materials for name in m.maps()}
+    part = ObjectPart.union(ObjectPart.of(material) for _, _, material in scene.drawables())
+    shiny = part.specular and bool(lights)
+    ambient = max(scene.ambient) > 0.0 and part.ambient
     return Features(
         point_lights=len(point),
         directional_lights=len(directional),
@@ -146,8 +254,8 @@ def derive_features(
         shading=shading or scene.render.shading,
         ambient=ambient,
         renormalize_normal=renormalize_normal,
-        maps=tuple(name for name in MAP_NAMES if name in used_maps),
-        vertex_colors=any(m.vertex_colors for m in materials),
+        maps=part.maps,
+        vertex_colors=part.vertex_colors,
         uber=uber,
         **term_fields(scene, term or "all"),
     )

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..features import Features, derive_features
+from ..features import DEFAULT_SPECIALISE, Features, derive_features
 from ..inputs import as_scene
 from ..scene import Camera, Scene
 from . import lighting
@@ -28,6 +28,7 @@ def render(
     camera: Camera | None = None,
     supersample: int = 1,
     dtype=np.float64,
+    specialise: str = DEFAULT_SPECIALISE,
 ) -> np.ndarray:
     """Render ``scene`` in NumPy: (H, W, 4) float32, linear L_e and alpha = coverage.
 
@@ -35,28 +36,37 @@ def render(
 
     ``supersample`` k renders k x k samples per pixel (ordered grid) and averages them
     (alpha then is the covered fraction). ``dtype`` float32 shows what float32 costs.
+    ``specialise``: "object" (each part shaded with its own variant, as the GPU draws it) or
+    "scene" (every part with the scene's union), :data:`viewer.features.SPECIALISE_MODES`.
     """
     scene = as_scene(scene, size)
     width, height = tuple(size or scene.render.size)
     features = features or derive_features(scene, specular=specular, shading=shading)
     camera = camera or scene.camera
     if supersample > 1:
-        big = render_frame(scene, width * supersample, height * supersample, features, camera, dtype)
+        big = render_frame(scene, width * supersample, height * supersample, features, camera, dtype, None, specialise)
         image = big.reshape(height, supersample, width, supersample, 4).mean(axis=(1, 3))
     else:
-        image = render_frame(scene, width, height, features, camera, dtype)
+        image = render_frame(scene, width, height, features, camera, dtype, None, specialise)
     return image.astype(np.float32)
 
 
 def render_buffers(
-    scene: Scene, size=None, specular=None, shading=None, features=None, camera=None, dtype=np.float64
+    scene: Scene,
+    size=None,
+    specular=None,
+    shading=None,
+    features=None,
+    camera=None,
+    dtype=np.float64,
+    specialise: str = DEFAULT_SPECIALISE,
 ) -> tuple[np.ndarray, dict]:
     """Like :func:`render` (one sample per pixel), also returning the depth-buffer planes."""
     scene = as_scene(scene, size)
     width, height = tuple(size or scene.render.size)
     features = features or derive_features(scene, specular=specular, shading=shading)
     buffers: dict = {}
-    image = render_frame(scene, width, height, features, camera or scene.camera, dtype, buffers)
+    image = render_frame(scene, width, height, features, camera or scene.camera, dtype, buffers, specialise)
     return image.astype(np.float32), buffers
 
 

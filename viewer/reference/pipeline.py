@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..features import SPECULAR_CODES, TERM_CODES, Features
+from ..features import DEFAULT_SPECIALISE, SPECULAR_CODES, TERM_CODES, Features, drawable_features
 from ..scene import Scene
 from ..transforms import normal_matrix
 from . import lighting as L
@@ -178,6 +178,7 @@ class VertexStage:
         self.lights = lights.relative_to(self.origin, dtype)
         homogeneous = np.hstack([centred @ model_view[:3, :3].T + self.origin, np.ones((len(centred), 1))])
         self.clip = homogeneous @ projection.T
+        self.features = features  # this part's variant (features.drawable_features)
         self.material = object_material(obj, dtype, material)
         self.maps = material_maps(material, features)
         count = len(mesh.positions)
@@ -332,29 +333,31 @@ class Rasterizer:
 
 
 class FragmentStage:
-    """Interpolated varyings and per-fragment lighting for the winning fragments."""
+    """Interpolated varyings and per-fragment lighting for the winning fragments, each part's
+    with its own variant (``stage.features``), as the GPU draws each with its own program."""
 
-    def __init__(self, features: Features, dtype):
-        self.features, self.dtype = features, dtype
+    def __init__(self, dtype):
+        self.dtype = dtype
 
     def shade(self, stage: VertexStage, triangle: np.ndarray, bary: np.ndarray, front: np.ndarray):
+        features = stage.features
         idx = stage.indices[triangle]  # (N, 3) vertex indices
         bary = bary.astype(self.dtype)
-        if self.features.shading == "vertex":
+        if features.shading == "vertex":
             f = np.einsum("nk,nkc->nc", bary, stage.radiance_front[idx])
             bk = np.einsum("nk,nkc->nc", bary, stage.radiance_back[idx])
             return np.where(front[:, None], f, bk)
         p = np.einsum("nk,nkc->nc", bary, stage.position[idx])
         n = np.einsum("nk,nkc->nc", bary, stage.normal[idx])
         n = np.where(front[:, None], n, -n)  # two-sided lighting
-        if self.features.renormalize_normal:
+        if features.renormalize_normal:
             n = L.safe_normalize(n, facing_face_normal(stage.position[idx], p, stage.lights.eye))
         material = stage.material
-        if self.features.material_inputs:
+        if features.material_inputs:
             uv = np.einsum("nk,nkc->nc", bary, stage.uv[idx])
             vertex_kd = None if stage.vertex_kd is None else np.einsum("nk,nkc->nc", bary, stage.vertex_kd[idx])
-            material = stage.material_at(uv, vertex_kd, self.features)
-        return shade_surface(p, n, material, stage.lights, self.features)
+            material = stage.material_at(uv, vertex_kd, features)
+        return shade_surface(p, n, material, stage.lights, features)
 
 
 def facing_face_normal(corners: np.ndarray, p: np.ndarray, eye: np.ndarray) -> np.ndarray:
@@ -365,9 +368,19 @@ def facing_face_normal(corners: np.ndarray, p: np.ndarray, eye: np.ndarray) -> n
 
 
 def render_frame(
-    scene: Scene, width: int, height: int, features: Features, camera, dtype, buffers: dict | None = None
+    scene: Scene,
+    width: int,
+    height: int,
+    features: Features,
+    camera,
+    dtype,
+    buffers: dict | None = None,
+    specialise: str = DEFAULT_SPECIALISE,
 ) -> np.ndarray:
     """Run the pipeline: (H, W, 4) linear L_e and coverage, row 0 on top.
+
+    ``features`` are the frame's; ``specialise`` "object" shades each part with them narrowed
+    to its material (:func:`~viewer.features.drawable_features`), "scene" with them as they are.
 
     ``buffers``, if given, receives the depth buffer's planes (H, W): ``depth`` (window
     depth, inf on background), ``object`` (the index of the drawn part, Scene.drawables, -1 on
@@ -378,16 +391,16 @@ def render_frame(
         specular_pow_schlick=features.specular_power == "schlick",
         term_view=TERM_CODES[features.term],
     ):
-        return _render_frame(scene, width, height, features, camera, dtype, buffers)
+        return _render_frame(scene, width, height, features, camera, dtype, buffers, specialise)
 
 
-def _render_frame(scene, width, height, features, camera, dtype, buffers):
+def _render_frame(scene, width, height, features, camera, dtype, buffers, specialise):
     view = camera.view_matrix()
     projection = camera.projection_matrix(width / height)
     lights = LightSet.from_scene(scene, view, np.float64)
     stages = [
-        VertexStage(scene.objects[i], view, projection, features, lights, dtype, mesh, material)
-        for i, mesh, material in scene.drawables()
+        VertexStage(scene.objects[i], view, projection, own, lights, dtype, mesh, material)
+        for (i, mesh, material), own in zip(scene.drawables(), drawable_features(scene, features, specialise))
     ]
     depth = DepthBuffer(width, height)
     rasterizer = Rasterizer(width, height, depth)
@@ -395,7 +408,7 @@ def _render_frame(scene, width, height, features, camera, dtype, buffers):
         rasterizer.draw(k, stage.clip, stage.indices, stage.mirrored)
     image = np.zeros((height * width, 4), dtype=np.float64)
     image[:, :3] = scene.render.background
-    fragments = FragmentStage(features, dtype)
+    fragments = FragmentStage(dtype)
     for k, stage in enumerate(stages):
         pix = np.nonzero(depth.object == k)[0]
         if len(pix):

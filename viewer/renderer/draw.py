@@ -11,16 +11,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..features import Features, derive_features
+from ..features import DEFAULT_SPECIALISE, Features, derive_features
 from ..scene import MAX_LIGHTS, Camera, Scene
 from ..transforms import translation
-from .gl_helpers import FullscreenPass, float_texture, release_framebuffers
+from .deferred import DeferredShading
 from .gpu_mesh import BackgroundAnalysis, GpuMesh
 from .policy import RenderPolicy, choose_policy
-from .programs import FRAME_BINDING, MAP_UNITS, MATERIALS_BINDING, OBJECT_BINDING, ProgramCache
+from .programs import FRAME_BINDING, MAP_UNITS, OBJECT_BINDING, ProgramCache
 from .trials import FilterTrials
 from .uniforms import (
-    DEFERRED_MAX_OBJECTS,
     OBJECT_MATERIAL,
     frame_dtype,
     materials_dtype,
@@ -30,13 +29,14 @@ from .uniforms import (
     padded,
 )
 from .user_uniforms import UniformValues
+from .variants import VariantChooser
 
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
 
 
 class _FramePlan:
-    """What :meth:`Renderer.prepare` computed for one frame: the program, the packed
+    """What :meth:`Renderer.prepare` computed for one frame: the programs, the packed
     uniform blocks (bytes, :mod:`viewer.renderer.uniforms`), and per object (GPU mesh, byte offset of its Object block, front
     face winding, whether back faces may be culled)."""
 
@@ -49,19 +49,33 @@ class _FramePlan:
         "materials_offset",
         "materials_bytes",
         "textures",
+        "programs",
+        "features",
     )
 
     def __init__(
-        self, program, data, frame_bytes, object_bytes, draws, materials_offset, materials_bytes, textures=None
+        self,
+        program,
+        data,
+        frame_bytes,
+        object_bytes,
+        draws,
+        materials_offset,
+        materials_bytes,
+        textures=None,
+        programs=None,
+        features=None,
     ):
         self.program, self.data, self.frame_bytes = program, data, frame_bytes
         self.object_bytes, self.draws = object_bytes, draws
         self.materials_offset, self.materials_bytes = materials_offset, materials_bytes
-        self.textures = textures  # per draw: the GL textures of the features' maps, in MAP_NAMES order
+        self.textures = textures  # per draw: the GL textures of its variant's maps, in MAP_NAMES order
+        self.programs = programs or []  # per draw: the program it is drawn with (the first: ``program``)
+        self.features = features or []  # per draw: the Features of that program
 
 
 class Renderer:
-    """Draws scenes into framebuffers of ``ctx`` with the scene-specialised program.
+    """Draws scenes into framebuffers of ``ctx``, each object with its specialised program.
 
     Per frame: one lookup of the compiled program, the matrices and the lights packed into
     one persistent std140 staging array (Frame block, then one Object block per object),
@@ -73,12 +87,22 @@ class Renderer:
     (:class:`~viewer.renderer.policy.RenderPolicy`); :meth:`using` draws under a variant.
     """
 
-    def __init__(self, ctx, shader_dir: str | None = None, policy: RenderPolicy | str | None = None):
+    def __init__(
+        self,
+        ctx,
+        shader_dir: str | None = None,
+        policy: RenderPolicy | str | None = None,
+        specialise: str = DEFAULT_SPECIALISE,
+    ):
+        """``specialise``: "object" (each part drawn with its own variant) or "scene"
+        (every part with the frame's features; :mod:`viewer.renderer.variants`)."""
         self.ctx = ctx
         # Every speed decision (viewer/renderer/policy.py): given, named, or chosen from the GL renderer.
         self.policy = policy if isinstance(policy, RenderPolicy) else choose_policy(ctx, policy)
         self.trials = FilterTrials(ctx)  # the covering pass's timed trials, under filter_triangles="measure"
         self.programs = ProgramCache(ctx, shader_dir)
+        self.variants = VariantChooser(self.programs, specialise)  # which program draws each part
+        self.deferred = DeferredShading(ctx)
         # The values of the programs' user uniforms (the scene's [uniforms], built-ins); the
         # viewer makes it lenient and feeds u_time, u_frame and u_mouse.
         self.uniform_values = UniformValues(strict=True)
@@ -89,10 +113,7 @@ class Renderer:
         self._analyses: dict[int, BackgroundAnalysis] = {}
         self._ubo = None
         self._ubo_alignment = max(16, int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)))
-        self._max_block_bytes = int(ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384))  # 16384: GL's minimum
         self._staging = np.zeros(0, np.uint8)
-        self._gbuffers: dict[tuple, tuple] = {}
-        self._fullscreen: dict[int, object] = {}
         # Matrices cached by the values they are made of (scene vectors are tuples), so an
         # unchanged camera or object costs a dict lookup instead of a look-at or five products.
         self._models: dict[tuple, np.ndarray] = {}  # (GpuMesh, translate, rotate, scale) -> model @ T(centre)
@@ -281,10 +302,10 @@ class Renderer:
         flip_y: bool = False,
         program: str = "mesh",
     ) -> _FramePlan:
-        """The CPU side of a frame (no GL calls but mesh uploads on first sight): the program,
-        the lights, and per object its matrices and shading frame, packed as the std140 blocks."""
+        """The CPU side of a frame (no GL calls but mesh uploads on first sight): each part's
+        program (its own variant, :mod:`viewer.renderer.variants`), the lights, and per object
+        its matrices and shading frame, packed as the std140 blocks."""
         features = features or derive_features(scene)
-        compiled = self.programs.get(features, program)
         camera = camera or scene.camera
         width, height = size
         view, projection = self._camera(camera, width / height, flip_y)
@@ -293,11 +314,14 @@ class Renderer:
         point = [light for light in lights if light.type == "point"]
         directional = [light for light in lights if light.type == "directional"]
         # The uber shader declares MAX_LIGHTS of each; a specialised one exactly the scene's counts.
+        # The blocks' layout is the frame's alone: every variant of a frame reads the same bytes.
         n_point = MAX_LIGHTS if features.uber else len(point)
         frame_type = frame_dtype(n_point, MAX_LIGHTS if features.uber else len(directional))
         object_type = padded(object_dtype(n_point), self._ubo_alignment)
         objects_offset = padded(frame_type, self._ubo_alignment).itemsize
         drawables = scene.drawables()
+        draw_features = self.variants.features_for(scene, features, program)
+        programs = self.variants.programs_for(draw_features, features, program)
         materials_offset = objects_offset + object_type.itemsize * len(drawables)  # the deferred pass's
         materials_type = materials_dtype(n_point) if program == "gbuffer" else None
         data = self._staging_bytes(materials_offset + (materials_type.itemsize if materials_type else 0))
@@ -336,8 +360,11 @@ class Renderer:
             for i, gpu in enumerate(gpus)
         ]
         textures = None
-        if features.maps:
-            textures = [[self.gl_texture(m.maps().get(name)) for name in features.maps] for _, _, m in drawables]
+        if features.maps:  # each part's maps its own variant samples (units in features.maps order)
+            textures = [
+                [self.gl_texture(m.maps().get(name)) for name in own.maps]
+                for (_, _, m), own in zip(drawables, draw_features)
+            ]
         if materials_type is not None:
             materials = data[materials_offset:].view(materials_type)[0]
             count = len(drawables)
@@ -345,7 +372,7 @@ class Renderer:
                 materials["materials"][name][:count] = objects[name]
             materials["shading_frames"][:count] = objects["shading"]
         return _FramePlan(
-            compiled,
+            programs[0] if programs else self.programs.get(features, program),
             data,
             frame_type.itemsize,
             object_dtype(n_point).itemsize,
@@ -353,6 +380,8 @@ class Renderer:
             materials_offset,
             materials_type.itemsize if materials_type else 0,
             textures,
+            programs,
+            draw_features,
         )
 
     def deferrable(self, scene: Scene, features: Features, size: tuple[int, int]) -> bool:
@@ -361,23 +390,9 @@ class Renderer:
         fit one block, and the shader files it reads are the shipped ones (a --shader-dir's
         changed files: ProgramCache.changed_in; an edited mesh.frag is drawn forward);
         under ``deferred = "auto"`` only where it pays (the policy's ``deferred_rules``, llvmpipe's):
-        many lights, and triangles small enough that forward shading wastes lanes."""
-        deferred = self.policy.deferred
-        if (
-            not deferred
-            or self.programs.changed_in(features)
-            or features.uber
-            or features.shading != "fragment"
-            or features.material_inputs
-            or len(scene.drawables()) > DEFERRED_MAX_OBJECTS
-            or materials_dtype(features.point_lights).itemsize > self._max_block_bytes
-        ):
-            return False
-        lights = features.point_lights + features.directional_lights
-        if deferred != "auto":
-            return lights > 0
-        faces = sum(mesh.face_count for _, mesh, _ in scene.drawables())
-        return self.policy.deferred_pays(lights, faces / float(size[0] * size[1]))
+        many lights, and triangles small enough that forward shading wastes lanes.
+        Both passes are compiled for ``features`` (:mod:`viewer.renderer.deferred`)."""
+        return self.deferred.deferrable(self.policy, self.programs, scene, features, size)
 
     def draw(
         self,
@@ -391,6 +406,8 @@ class Renderer:
     ) -> None:
         """Draw ``scene`` into the bound framebuffer (viewport ``size``), depth-tested.
 
+        ``features``: the frame's (default: the scene's, :func:`~viewer.features.derive_features`);
+        under :attr:`specialise` "object" each part is drawn with them narrowed to its material.
         ``flip_y`` renders upside down so a readback's row 0 is the image's top row.
         ``program``: ``mesh`` (the lighting) or ``flat`` (constant k_d, the benchmarks' floor).
         ``target``: the bound framebuffer, cleared, single-sampled; given, a scene with many
@@ -405,19 +422,30 @@ class Renderer:
             self._draw_deferred(scene, size, features, camera, flip_y, target)
             return
         plan = self.prepare(scene, size, features, camera, flip_y, program)
-        self._set_user_uniforms(plan.program, scene, size, program != "flat")
+        self._set_user_uniforms(plan, scene, size, program != "flat")
         self._draw_objects(plan, size)
 
-    def _set_user_uniforms(self, program, scene: Scene, size, lighting: bool) -> None:
-        """The program's user uniforms from the scene's [uniforms] and the built-ins
-        (:class:`~viewer.renderer.user_uniforms.UniformValues`); nothing to do for the shipped ones."""
-        declared = self.programs.user_uniforms(program)
-        if declared or scene.uniforms:
-            self.uniform_values.apply(program, declared, scene, size)
-        if lighting and declared is not self.declared_uniforms:
-            self.declared_uniforms = declared
-            if self.on_new_program is not None:
-                self.on_new_program(program)
+    @property
+    def specialise(self) -> str:
+        """ "object" (each part drawn with its own variant) or "scene" (every part with the frame's)."""
+        return self.variants.specialise
+
+    @specialise.setter
+    def specialise(self, mode: str) -> None:
+        self.variants.specialise = mode
+
+    def _set_user_uniforms(self, plan: _FramePlan, scene: Scene, size, lighting: bool) -> None:
+        """Each program's user uniforms from the scene's [uniforms] and the built-ins
+        (:class:`~viewer.renderer.user_uniforms.UniformValues`); nothing to do for the shipped ones.
+        ``on_new_program`` hears of the frame's first program when it is another than the last."""
+        for k, program in enumerate(dict.fromkeys(plan.programs or [plan.program])):
+            declared = self.programs.user_uniforms(program)
+            if declared or scene.uniforms:
+                self.uniform_values.apply(program, declared, scene, size)
+            if k == 0 and lighting and declared is not self.declared_uniforms:
+                self.declared_uniforms = declared
+                if self.on_new_program is not None:
+                    self.on_new_program(program)
 
     def _draw_objects(self, plan: _FramePlan, size) -> None:
         ubo = self._upload(plan.data)
@@ -427,6 +455,7 @@ class Renderer:
         culling = False
         ubo.bind_to_uniform_block(FRAME_BINDING, offset=0, size=plan.frame_bytes)
         for k, (gpu, offset, front, cull, model_view_projection) in enumerate(plan.draws):
+            program = plan.programs[k]
             if plan.textures is not None:
                 for unit, texture in zip(MAP_UNITS, plan.textures[k]):
                     texture.use(unit)
@@ -437,13 +466,13 @@ class Renderer:
             ubo.bind_to_uniform_block(OBJECT_BINDING, offset=offset, size=plan.object_bytes)
             self.trials.draw(
                 gpu,
-                plan.program,
+                program,
                 model_view_projection,
                 size,
                 front,
                 cull,
                 self.policy,
-                self.programs.transforms_plainly(plan.program),
+                self.programs.transforms_plainly(program),
             )
         ctx.front_face = "ccw"
         if culling:
@@ -451,50 +480,15 @@ class Renderer:
 
     def _draw_deferred(self, scene, size, features, camera, flip_y, target) -> None:
         plan = self.prepare(scene, size, features, camera, flip_y, "gbuffer")
-        self._set_user_uniforms(plan.program, scene, size, True)
-        gbuffer, position_map, normal_map = self._gbuffer(target, size)
+        self._set_user_uniforms(plan, scene, size, True)
+        gbuffer, position_map, normal_map = self.deferred.gbuffer(target, size)
         gbuffer.use()  # shares the target's depth buffer, which the caller cleared
         self._draw_objects(plan, size)
-        ctx = self.ctx
-        target.use()
-        # The full-screen triangle lies at depth 1: the test "1 > stored depth" passes exactly
-        # on covered pixels, and llvmpipe skips whole background blocks before shading. The
-        # G-buffer's colours are therefore never cleared: only covered texels are read.
-        ctx.enable_only(ctx.DEPTH_TEST)
-        ctx.depth_func = ">"
-        ctx.depth_mask = False
-        position_map.use(0)
-        normal_map.use(1)
-        self._ubo.bind_to_uniform_block(MATERIALS_BINDING, offset=plan.materials_offset, size=plan.materials_bytes)
         lighting = self.programs.get(features, "deferred")
-        full_screen = self._fullscreen.get(id(lighting))
-        if full_screen is None:
-            full_screen = self._fullscreen[id(lighting)] = FullscreenPass(self.ctx, lighting)
-        full_screen.render()
-        ctx.depth_func = "<"
-        ctx.depth_mask = True
-
-    def _gbuffer(self, target, size):
-        """(framebuffer, position texture, normal texture) for ``target``, made once: two
-        float32 RGBA textures of ``size`` and the target's own depth buffer."""
-        key = (id(target), tuple(size))
-        hit = self._gbuffers.get(key)
-        if hit is None:
-            ctx = self.ctx
-            position_map, normal_map = float_texture(ctx, size), float_texture(ctx, size)
-            fbo = ctx.framebuffer([position_map, normal_map], target.depth_attachment)
-            hit = self._gbuffers[key] = (fbo, position_map, normal_map, target)
-        return hit[:3]
+        self.deferred.light(lighting, target, self._ubo, plan, position_map, normal_map)
 
     def release(self) -> None:
-        for fbo, position_map, normal_map, _ in self._gbuffers.values():
-            release_framebuffers(self.ctx, [fbo], attachments=False)  # the depth buffer is the target's
-            position_map.release()
-            normal_map.release()
-        self._gbuffers.clear()
-        for full_screen in self._fullscreen.values():
-            full_screen.release()
-        self._fullscreen.clear()
+        self.deferred.release()
         for entry in self._meshes.values():
             entry.release()
         self._meshes.clear()

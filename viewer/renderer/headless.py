@@ -11,7 +11,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import ViewerError
-from ..features import Features, derive_features
+from ..features import DEFAULT_SPECIALISE, Features, check_specialise, derive_features
 from ..inputs import as_scene
 from ..scene import Camera
 from .draw import Renderer
@@ -34,20 +34,24 @@ class HeadlessRenderer:
         expected_frames: int | None = None,
         policy: RenderPolicy | str | None = None,
         driver: str | None = None,
+        specialise: str = DEFAULT_SPECIALISE,
     ):
         """``policy``: the render policy, or its name ("auto", "software", "hardware"; default:
         $VIEWER_POLICY, else chosen from the GL renderer, :func:`viewer.renderer.policy.choose_policy`);
         ``expected_frames`` replaces its own (1: one frame, analyses of big meshes skipped);
-        ``driver``: the headless OpenGL (auto | llvmpipe | softpipe, viewer/context.py)."""
+        ``driver``: the headless OpenGL (auto | llvmpipe | softpipe, viewer/context.py);
+        ``specialise``: "object" (each part drawn with its own variant) or "scene" (every part
+        with the scene's union; :data:`viewer.features.SPECIALISE_MODES`)."""
         from ..context import create_headless_context
 
+        check_specialise(specialise)  # before a context is made
         self.size = tuple(size) if size else None
         self._owns_ctx = ctx is None
         self.ctx = ctx or create_headless_context(driver)
         policy = policy if isinstance(policy, RenderPolicy) else choose_policy(self.ctx, policy)
         if expected_frames is not None:
             policy = replace(policy, expected_frames=expected_frames)
-        self.renderer = Renderer(self.ctx, shader_dir, policy)
+        self.renderer = Renderer(self.ctx, shader_dir, policy, specialise)
         self._targets: dict[tuple, FloatTarget] = {}
         self.max_samples = int(self.ctx.info.get("GL_MAX_SAMPLES", 1))
 

@@ -105,6 +105,7 @@ class ProgramCache:
         self._user: dict[int, dict] = {}  # id(program) -> its user uniforms (viewer/renderer/user_uniforms.py)
         self._sources: dict[int, tuple] = {}  # id(program) -> (vertex, fragment) ShaderSource it was built from
         self.changed = changed_files(self.shader_dir)  # the folder's files that differ from the shipped ones
+        self.generation = 0  # counts the times the files were read again (rescan) or variants dropped
 
     def sources(self, features: Features, name: str = "mesh") -> tuple[ShaderSource, ShaderSource]:
         return program_sources(features, name, self.shader_dir)
@@ -182,6 +183,7 @@ class ProgramCache:
         programs no kept variant uses (after calling ``on_release(program)``, e.g. to drop its
         VAOs first). Returns how many programs were released. Long hot-reload sessions stay
         flat in GL objects this way."""
+        self.generation += 1
         keep_defines = {tuple(f.defines().items()) for f in keep}
         for key in [k for k in self._by_defines if k[1:] not in keep_defines]:
             del self._by_defines[key]
@@ -226,6 +228,7 @@ class ProgramCache:
 
     def rescan(self) -> None:
         """Read the folder's files again for :attr:`changed` (after an edit)."""
+        self.generation += 1
         self.changed = changed_files(self.shader_dir)
 
     def invalidate(self) -> None:
