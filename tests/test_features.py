@@ -14,7 +14,7 @@ import pytest
 
 import viewer
 from viewer import reference, resources, scene_from_dict
-from viewer.features import derive_features
+from viewer.features import derive_features, drawable_features
 from viewer.renderer.programs import program_sources
 
 from conftest import scene_id, shipped_scenes
@@ -190,9 +190,12 @@ def all_variant_sources():
         f = derive_features(combination_scene(*combo))
         seen[tuple(f.defines().items())] = f
     for path in shipped_scenes():
+        scene = viewer.load_scene(path)
         for shading in ("fragment", "vertex"):
-            f = derive_features(viewer.load_scene(path), shading=shading)
+            f = derive_features(scene, shading=shading)
             seen[tuple(f.defines().items())] = f
+            for own in drawable_features(scene, f):  # the per-object variants (issue 30)
+                seen[tuple(own.defines().items())] = own
     f = derive_features(viewer.load_scene(shipped_scenes()[0]), uber=True)
     seen[tuple(f.defines().items())] = f
     return list(seen.values())

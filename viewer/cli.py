@@ -12,6 +12,7 @@ import sys
 
 from .context import DRIVER_ENV, DRIVERS
 from .errors import ViewerError
+from .features import DEFAULT_SPECIALISE, SPECIALISE_MODES
 from .scene import MAX_IMAGE_SIZE
 
 
@@ -67,6 +68,12 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--shading", choices=("fragment", "vertex"))
     render.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
     render.add_argument("--uber", action="store_true", help="use the all-features uber shader")
+    render.add_argument(
+        "--specialise",
+        choices=SPECIALISE_MODES,
+        default=DEFAULT_SPECIALISE,
+        help=f"compile each object's own effects (object) or the scene's union for all (scene); default {DEFAULT_SPECIALISE}",
+    )
     render.add_argument("--shader-dir", help="load shaders from this folder (the files it lacks: the shipped ones)")
     render.add_argument(
         "--uniform",
@@ -97,6 +104,12 @@ def build_parser() -> argparse.ArgumentParser:
     shaders.add_argument("scene", nargs="?")
     shaders.add_argument("--eject", metavar="DIR", help="copy the shipped shaders into DIR to start from")
     shaders.add_argument("--features", action="store_true", help="print the derived feature set instead")
+    shaders.add_argument(
+        "--object",
+        type=int,
+        metavar="N",
+        help="the program object N (0-based, as [[objects]] are listed) is drawn with (default: the scene's union)",
+    )
     shaders.add_argument("--stage", choices=("frag", "vert"), default="frag")
     shaders.add_argument("--specular", choices=("phong", "blinn"))
     shaders.add_argument("--shading", choices=("fragment", "vertex"))
@@ -190,14 +203,14 @@ def cmd_render(args) -> int:
     if args.reference:
         from . import reference
 
-        image = reference.render(scene, size=args.size, features=features)
+        image = reference.render(scene, size=args.size, features=features, specialise=args.specialise)
         if args.info:
             print("renderer: the NumPy float64 reference (no OpenGL)")
     else:
         from .context import info_line
         from .renderer import HeadlessRenderer
 
-        with HeadlessRenderer(shader_dir=shader_dir, expected_frames=1) as renderer:
+        with HeadlessRenderer(shader_dir=shader_dir, expected_frames=1, specialise=args.specialise) as renderer:
             renderer.renderer.uniform_values.option_names = set(given)  # their errors name --uniform
             if args.info:
                 print(info_line(renderer.ctx, renderer.renderer.policy))
@@ -210,7 +223,7 @@ def cmd_render(args) -> int:
 
 def cmd_shaders(args) -> int:
     from . import resources
-    from .features import derive_features
+    from .features import derive_features, object_features
     from .renderer.programs import program_sources
     from .scene import load_scene
 
@@ -224,6 +237,11 @@ def cmd_shaders(args) -> int:
         raise ViewerError("shaders: give a SCENE (prints its fragment shader) or --eject DIR")
     scene = load_scene(args.scene)
     features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber, term=args.term)
+    if args.object is not None:
+        try:
+            features = object_features(scene, args.object, features)
+        except ViewerError as exc:
+            raise ViewerError(f"shaders --object {args.object}: {str(exc).partition(': ')[2]}") from None
     if args.features:
         print(features.describe())
         return 0

@@ -8,6 +8,7 @@ import numpy as np
 
 from .. import rules
 from ..errors import ViewerError
+from ..features import DEFAULT_SPECIALISE, check_specialise
 from ..scene import MAX_IMAGE_SIZE, SHADING_MODES, SPECULAR_MODELS
 
 
@@ -23,6 +24,7 @@ def render(
     reference: bool = False,
     driver: str | None = None,
     shader_dir: str | None = None,
+    specialise: str = DEFAULT_SPECIALISE,
 ) -> np.ndarray:
     """Render ``x`` (a Scene, a scene or mesh path, a trimesh object, (V, F[, N, C]) arrays) once.
 
@@ -34,18 +36,23 @@ def render(
     phong | blinn and ``shading`` fragment | vertex override the scene's; ``term`` draws one
     term of L_o (ambient | diffuse | specular | light:N). ``reference``: the NumPy float64
     reference instead of OpenGL. ``driver``: the headless OpenGL (auto | llvmpipe | softpipe,
-    as ``--driver``). ``shader_dir``: shaders from DIR, as ``--shader-dir``.
+    as ``--driver``). ``shader_dir``: shaders from DIR, as ``--shader-dir``. ``specialise``:
+    object (each object's own effects compiled, the default) | scene (the scene's union for
+    every object), as ``--specialise``; the image is the same.
     """
+    check_specialise(specialise)  # a ViewerError naming the option, before any work
     scene, features = prepare(x, size, specular, shading, term)
     size = None if size is None else tuple(size)
     if reference:
         from .. import reference as numpy_reference
 
-        image = numpy_reference.render(scene, size=size, features=features)
+        image = numpy_reference.render(scene, size=size, features=features, specialise=specialise)
     else:
         from ..renderer import HeadlessRenderer
 
-        with HeadlessRenderer(shader_dir=shader_dir, expected_frames=1, driver=driver) as renderer:
+        with HeadlessRenderer(
+            shader_dir=shader_dir, expected_frames=1, driver=driver, specialise=specialise
+        ) as renderer:
             image = renderer.render(scene, size=size, features=features)
     if exposure is None and tonemap is None:
         return image

@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from ..errors import ViewerError
+from ..features import DEFAULT_SPECIALISE
 from ..scene import Camera
 from ..transforms import orbit_camera
 
@@ -39,18 +40,19 @@ def render_turntable(
     on_frame=None,
     renderer=None,
     uniform_options=(),
+    specialise: str = DEFAULT_SPECIALISE,
 ) -> None:
     """Render the N frames; ``on_frame(k, image)`` receives each (H, W, 4) float32 frame as
     ``render`` gives it (the image may be reused for the next frame). ``renderer``: a
     HeadlessRenderer to draw with (default: one made for the turntable); ``uniform_options``: the
-    user uniforms given as --uniform (their errors name the option)."""
+    user uniforms given as --uniform (their errors name the option); ``specialise``: object | scene."""
     size = tuple(size or scene.render.size)
     cameras = turntable_cameras(scene.camera, count)
     if reference:
         from .. import reference as ref
 
         for k, camera in enumerate(cameras):
-            on_frame(k, ref.render(scene, size=size, features=features, camera=camera))
+            on_frame(k, ref.render(scene, size=size, features=features, camera=camera, specialise=specialise))
         return
     from ..renderer import HeadlessRenderer
 
@@ -59,7 +61,7 @@ def render_turntable(
         for k, camera in enumerate(cameras):
             on_frame(k, renderer.render(scene, size=size, features=features, camera=camera, out=frame))
         return
-    with HeadlessRenderer(shader_dir=shader_dir) as own:
+    with HeadlessRenderer(shader_dir=shader_dir, specialise=specialise) as own:
         own.renderer.uniform_values.option_names = set(uniform_options)
         render_turntable(scene, count, size, features, on_frame=on_frame, renderer=own)
 
@@ -93,6 +95,7 @@ def run(args, scene, features, shader_dir) -> int:
             shader_dir,
             keep,
             uniform_options=[text.partition("=")[0].strip() for text in args.uniform],
+            specialise=args.specialise,
         )
     write(pixels)
     if args.npy:

@@ -12,22 +12,14 @@ from dataclasses import replace
 import numpy as np
 
 from ..features import DEFAULT_SPECIALISE, Features, derive_features
-from ..scene import MAX_LIGHTS, Camera, Scene
+from ..scene import Camera, Scene
 from ..transforms import translation
 from .deferred import DeferredShading
+from .frame_plan import FramePlan, draw_plan, plan_frame
 from .gpu_mesh import BackgroundAnalysis, GpuMesh
 from .policy import RenderPolicy, choose_policy
-from .programs import FRAME_BINDING, MAP_UNITS, OBJECT_BINDING, ProgramCache
+from .programs import ProgramCache
 from .trials import FilterTrials
-from .uniforms import (
-    OBJECT_MATERIAL,
-    frame_dtype,
-    materials_dtype,
-    object_dtype,
-    pack_frame,
-    pack_objects,
-    padded,
-)
 from .user_uniforms import UniformValues
 from .variants import VariantChooser
 
@@ -35,51 +27,13 @@ Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
 WHITE_TEXEL = np.ones((1, 1, 4), dtype="f4")  # a part without a map the program samples: factor x 1
 
 
-class _FramePlan:
-    """What :meth:`Renderer.prepare` computed for one frame: the programs, the packed
-    uniform blocks (bytes, :mod:`viewer.renderer.uniforms`), and per object (GPU mesh, byte offset of its Object block, front
-    face winding, whether back faces may be culled)."""
-
-    __slots__ = (
-        "program",
-        "data",
-        "frame_bytes",
-        "object_bytes",
-        "draws",
-        "materials_offset",
-        "materials_bytes",
-        "textures",
-        "programs",
-        "features",
-    )
-
-    def __init__(
-        self,
-        program,
-        data,
-        frame_bytes,
-        object_bytes,
-        draws,
-        materials_offset,
-        materials_bytes,
-        textures=None,
-        programs=None,
-        features=None,
-    ):
-        self.program, self.data, self.frame_bytes = program, data, frame_bytes
-        self.object_bytes, self.draws = object_bytes, draws
-        self.materials_offset, self.materials_bytes = materials_offset, materials_bytes
-        self.textures = textures  # per draw: the GL textures of its variant's maps, in MAP_NAMES order
-        self.programs = programs or []  # per draw: the program it is drawn with (the first: ``program``)
-        self.features = features or []  # per draw: the Features of that program
-
-
 class Renderer:
     """Draws scenes into framebuffers of ``ctx``, each object with its specialised program.
 
-    Per frame: one lookup of the compiled program, the matrices and the lights packed into
-    one persistent std140 staging array (Frame block, then one Object block per object),
-    one buffer write, and a draw per object. Back faces of closed meshes that lie wholly
+    Per frame: one lookup of each part's compiled program (its own variant under
+    ``specialise="object"``, :mod:`viewer.renderer.variants`), the matrices and the lights
+    packed into one persistent std140 staging array (Frame block, then one Object block per
+    object), one buffer write, and a draw per object (:mod:`viewer.renderer.frame_plan`). Back faces of closed meshes that lie wholly
     beyond the near plane are culled (``cull_closed_back_faces``): they are hidden by the
     mesh's own front faces, so the image is the same and the GL rasterises half the triangles.
     Of a big mesh dense in the frame only the triangles that can cover a sample are drawn
@@ -301,88 +255,11 @@ class Renderer:
         camera: Camera | None = None,
         flip_y: bool = False,
         program: str = "mesh",
-    ) -> _FramePlan:
+    ) -> FramePlan:
         """The CPU side of a frame (no GL calls but mesh uploads on first sight): each part's
         program (its own variant, :mod:`viewer.renderer.variants`), the lights, and per object
-        its matrices and shading frame, packed as the std140 blocks."""
-        features = features or derive_features(scene)
-        camera = camera or scene.camera
-        width, height = size
-        view, projection = self._camera(camera, width / height, flip_y)
-
-        lights = scene.active_lights
-        point = [light for light in lights if light.type == "point"]
-        directional = [light for light in lights if light.type == "directional"]
-        # The uber shader declares MAX_LIGHTS of each; a specialised one exactly the scene's counts.
-        # The blocks' layout is the frame's alone: every variant of a frame reads the same bytes.
-        n_point = MAX_LIGHTS if features.uber else len(point)
-        frame_type = frame_dtype(n_point, MAX_LIGHTS if features.uber else len(directional))
-        object_type = padded(object_dtype(n_point), self._ubo_alignment)
-        objects_offset = padded(frame_type, self._ubo_alignment).itemsize
-        drawables = scene.drawables()
-        draw_features = self.variants.features_for(scene, features, program)
-        programs = self.variants.programs_for(draw_features, features, program)
-        materials_offset = objects_offset + object_type.itemsize * len(drawables)  # the deferred pass's
-        materials_type = materials_dtype(n_point) if program == "gbuffer" else None
-        data = self._staging_bytes(materials_offset + (materials_type.itemsize if materials_type else 0))
-        point_positions = pack_frame(
-            data[: frame_type.itemsize].view(frame_type)[0], scene, features, view, point, directional
-        )
-        objects = data[objects_offset:materials_offset].view(object_type)
-
-        # One Object block per drawn part (Scene.drawables: an object, or each material of one).
-        gpus = [self.gpu_mesh(mesh, width * height) for _, mesh, _ in drawables]
-        model_views = view @ np.array(
-            [self._model(scene.objects[i], gpu) for (i, _, _), gpu in zip(drawables, gpus)]
-        ).reshape(-1, 4, 4)
-        # Shading coordinates: view axes, origin at each object's centre (or at the eye: view space).
-        origins = model_views[:, :3, 3] if self.policy.shading_origin == "object" else np.zeros((len(gpus), 3))
-        # one product for the Object blocks and the covering pass (coverage.py) alike
-        model_view_projections = projection @ model_views
-        pack_objects(
-            objects, model_views, model_view_projections, origins, point_positions, [m for _, _, m in drawables]
-        )
-        # Front faces are CCW on screen; a mirrored transform or the y flip reverses that.
-        mirrored = np.linalg.det(model_views[:, :3, :3]) < 0.0
-        # Wholly beyond the near plane: the eye is outside the mesh and nothing is clipped.
-        farthest_z = model_views[:, 2, 3] + np.einsum(
-            "ij,ij->i", np.abs(model_views[:, 2, :3]), np.array([gpu.half_extent for gpu in gpus])
-        )
-        beyond_near = farthest_z < -camera.near
-        draws = [
-            (
-                gpu,
-                objects_offset + object_type.itemsize * i,
-                "cw" if (mirrored[i] != flip_y) else "ccw",
-                bool(self.policy.cull_closed_back_faces and gpu.closed and beyond_near[i]),
-                model_view_projections[i],
-            )
-            for i, gpu in enumerate(gpus)
-        ]
-        textures = None
-        if features.maps:  # each part's maps its own variant samples (units in features.maps order)
-            textures = [
-                [self.gl_texture(m.maps().get(name)) for name in own.maps]
-                for (_, _, m), own in zip(drawables, draw_features)
-            ]
-        if materials_type is not None:
-            materials = data[materials_offset:].view(materials_type)[0]
-            count = len(drawables)
-            for name in OBJECT_MATERIAL.names:
-                materials["materials"][name][:count] = objects[name]
-            materials["shading_frames"][:count] = objects["shading"]
-        return _FramePlan(
-            programs[0] if programs else self.programs.get(features, program),
-            data,
-            frame_type.itemsize,
-            object_dtype(n_point).itemsize,
-            draws,
-            materials_offset,
-            materials_type.itemsize if materials_type else 0,
-            textures,
-            programs,
-            draw_features,
-        )
+        its matrices and shading frame, packed as the std140 blocks (:func:`plan_frame`)."""
+        return plan_frame(self, scene, size, features or derive_features(scene), camera, flip_y, program)
 
     def deferrable(self, scene: Scene, features: Features, size: tuple[int, int]) -> bool:
         """Whether this frame is shaded deferred: it gives the same image where the lighting
@@ -423,7 +300,7 @@ class Renderer:
             return
         plan = self.prepare(scene, size, features, camera, flip_y, program)
         self._set_user_uniforms(plan, scene, size, program != "flat")
-        self._draw_objects(plan, size)
+        draw_plan(self, plan, size)
 
     @property
     def specialise(self) -> str:
@@ -434,7 +311,7 @@ class Renderer:
     def specialise(self, mode: str) -> None:
         self.variants.specialise = mode
 
-    def _set_user_uniforms(self, plan: _FramePlan, scene: Scene, size, lighting: bool) -> None:
+    def _set_user_uniforms(self, plan: FramePlan, scene: Scene, size, lighting: bool) -> None:
         """Each program's user uniforms from the scene's [uniforms] and the built-ins
         (:class:`~viewer.renderer.user_uniforms.UniformValues`); nothing to do for the shipped ones.
         ``on_new_program`` hears of the frame's first program when it is another than the last."""
@@ -447,43 +324,12 @@ class Renderer:
                 if self.on_new_program is not None:
                     self.on_new_program(program)
 
-    def _draw_objects(self, plan: _FramePlan, size) -> None:
-        ubo = self._upload(plan.data)
-        ctx = self.ctx
-        ctx.viewport = (0, 0, size[0], size[1])
-        ctx.enable_only(ctx.DEPTH_TEST)
-        culling = False
-        ubo.bind_to_uniform_block(FRAME_BINDING, offset=0, size=plan.frame_bytes)
-        for k, (gpu, offset, front, cull, model_view_projection) in enumerate(plan.draws):
-            program = plan.programs[k]
-            if plan.textures is not None:
-                for unit, texture in zip(MAP_UNITS, plan.textures[k]):
-                    texture.use(unit)
-            ctx.front_face = front
-            if cull != culling:
-                ctx.enable_only(ctx.DEPTH_TEST | ctx.CULL_FACE if cull else ctx.DEPTH_TEST)
-                culling = cull
-            ubo.bind_to_uniform_block(OBJECT_BINDING, offset=offset, size=plan.object_bytes)
-            self.trials.draw(
-                gpu,
-                program,
-                model_view_projection,
-                size,
-                front,
-                cull,
-                self.policy,
-                self.programs.transforms_plainly(program),
-            )
-        ctx.front_face = "ccw"
-        if culling:
-            ctx.enable_only(ctx.DEPTH_TEST)
-
     def _draw_deferred(self, scene, size, features, camera, flip_y, target) -> None:
         plan = self.prepare(scene, size, features, camera, flip_y, "gbuffer")
         self._set_user_uniforms(plan, scene, size, True)
         gbuffer, position_map, normal_map = self.deferred.gbuffer(target, size)
         gbuffer.use()  # shares the target's depth buffer, which the caller cleared
-        self._draw_objects(plan, size)
+        draw_plan(self, plan, size)
         lighting = self.programs.get(features, "deferred")
         self.deferred.light(lighting, target, self._ubo, plan, position_map, normal_map)
 
