@@ -59,6 +59,8 @@ class ViewDrawer:
                 self.ctx.scissor = (x, 0, w, height)
             try:
                 self.renderer.draw(scene, size, use, camera, flip_y=True)
+                if use == want:  # each object's own variant (viewer/renderer/variants.py): reloaded too
+                    requested += [f for f in self.renderer.variants.in_use() if f != want]
             except (ShaderError, ValueError, KeyError) as exc:
                 report(f"cannot draw with this program: {exc}", "error")
             except Exception as exc:  # moderngl.Error (e.g. a shader with no inputs left)
