@@ -128,7 +128,8 @@ class Prewarmer:
         last_reload = history[-1].at if history else 0.0
         return now - last_input > PREWARM_AFTER_INPUT_S and now - last_reload > PREWARM_AFTER_RELOAD_S
 
-    def _note_edits(self, scene) -> None:
+    def note_edits(self, scene) -> None:
+        """Move the objects whose materials changed since the last call to the front of the focus."""
         materials = [tuple(m for _, m in obj.drawables()) for obj in scene.objects]
         if len(materials) != len(self._materials):
             self._recent = []
@@ -173,7 +174,7 @@ class Prewarmer:
         state = None if state is None else (state, picked, self.objects)
         if state is not None and state == self._done_for:
             return False  # nothing edited since (the state holds the materials): nothing new to warm
-        self._note_edits(scene)
+        self.note_edits(scene)
         cache = self.renderer.programs
         # forget warm-ups of programs since replaced (hot reload) or released
         self._warmed = {k: (f, p) for k, (f, p) in self._warmed.items() if cache.cached(f) is p}
@@ -186,6 +187,7 @@ class Prewarmer:
                 self._target = ViewTarget(self.ctx, (1, 1), samples)
             self._target.begin(drawn.render.background)
             try:
+                cache.get(features)  # compiled, not drawn, if no object draws with it (as the view does)
                 self.renderer.draw(drawn, (1, 1), features, camera, flip_y=True)
             except Exception:  # a variant that cannot draw is simply not warmed (nor tried again)
                 pass
@@ -198,8 +200,10 @@ class Prewarmer:
         return False
 
     def programs_drawn(self, scene, features) -> list:
-        """The distinct feature sets whose programs draw ``scene``'s objects for frame ``features``."""
-        return [features]
+        """The distinct feature sets whose programs a frame of ``scene`` with frame ``features``
+        needs: the frame's own (the view compiles it to check the shaders and to fall back to)
+        and each object's variant (viewer/renderer/variants.py; the frame's under "scene")."""
+        return list(dict.fromkeys([features, *self.renderer.variants.features_for(scene, features)]))
 
     def release(self) -> None:
         if self._target is not None:
