@@ -1,5 +1,6 @@
 """Editing stays smooth across a change of shader variant (issue 30, the viewer's half), in a
-real window (a private Xvfb; llvmpipe through GLX) driven by xdotool as a person would.
+real window (a private Xvfb; llvmpipe through GLX) driven by xdotool as a person would; the
+panel names each object's variant and the status bar counts them.
 
 On diffuse_only.toml (every k_s = 0: no object compiles a specular lobe) the sphere's k_s is
 typed 0 -> 0.1 -> 0 in the panel under continuous redraw (C), so every frame draws the 3D
@@ -129,10 +130,17 @@ def cross_zero(bench, monkeypatch, objects_warmed: bool, back: bool = True):
     log = FrameLog(app, monkeypatch)
     x.type_into(KS, "0.1")
     x.until(lambda: max(app.scene.objects[0].material.ks) > 0, "k_s typed")
+    x.settle()
+    status = app.panel.status  # the panel names the sphere's variant, the status bar counts them
+    assert status.object_programs["objects[0]"] == "ambient + diffuse + blinn lobe", status.object_programs
+    assert status.object_programs["objects[1]"] == "ambient + diffuse, no lobe (k_s = 0)"
+    assert status.programs == "blinn/fragment (2 variants)"
     if back:
         x.type_into(KS, "0")
         x.until(lambda: max(app.scene.objects[0].material.ks) == 0, "k_s typed back")
-    x.settle()
+        x.settle()
+        assert app.panel.status.object_programs["objects[0]"] == "ambient + diffuse, no lobe (k_s = 0)"
+        assert app.panel.status.programs == "none/fragment"
     x.key_in_view("c")
     return app, log
 

@@ -230,6 +230,7 @@ class Panel:
             if imgui.collapsing_header(
                 f"Object {i + 1}: {mesh_label(obj)}###object{i}", imgui.TreeNodeFlags_.default_open if i == 0 else 0
             ):
+                self._program_line(f"objects[{i}]")  # the object's own variant (issue 30)
                 for control in app.controls:
                     if control.key.startswith(f"objects[{i}]."):
                         self._control(control)
@@ -309,6 +310,7 @@ class Panel:
             imgui.text_wrapped(control.section)
             imgui.pop_text_wrap_pos()
             imgui.pop_style_color()
+            self._program_line(control.key.rpartition(".")[0])  # a part's own variant
         value = control.get()
         changed, new = False, value
         if control.kind == "choice":
@@ -370,6 +372,14 @@ class Panel:
             else:
                 self._refused = None
         imgui.pop_id()
+
+    def _program_line(self, key: str) -> None:
+        """The variant drawing object or part ``key`` (StatusView.object_programs), dim, if known."""
+        label = self.status.object_programs.get(key)
+        if label is not None:
+            self.imgui.push_style_color(self.imgui.Col_.text, DIM)
+            self.imgui.text_wrapped(f"program: {label}")
+            self.imgui.pop_style_color()
 
     def _lights(self) -> None:
         imgui, app = self.imgui, self.app

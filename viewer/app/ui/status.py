@@ -30,6 +30,8 @@ class StatusView:
     fps: float | None = None  # frames drawn in the last second, per second; None: idle
     continuous: bool = False
     programs: str = ""  # the variants that drew the last frame
+    # "objects[N]" (one material) or "objects[N].parts.KEY" -> the variant drawing it (variant_label)
+    object_programs: dict[str, str] = field(default_factory=dict)
     shader_errors: list[str] = field(default_factory=list)  # "FILE:LINE: message"
     reload_line: str = ""  # "shaders reloaded: ..." or "watching N shader files"
     messages: list[Message] = field(default_factory=list)  # newest last
@@ -107,6 +109,39 @@ def renderer_label(ctx, policy) -> str:
     return f"{driver_name(ctx)} | policy: {policy.name}"
 
 
+def variant_label(features) -> str:
+    """What a program computes, for an object's section of the panel: "ambient + diffuse +
+    blinn lobe", "diffuse, no lobe (k_s = 0)", with its maps and vertex colours."""
+    if features.uber:
+        return "uber shader (every effect, switched by uniforms)"
+    terms = (["ambient"] if features.ambient else []) + ["diffuse"]
+    terms += [f"{name} map" for name in features.maps] + (["vertex colours"] if features.vertex_colors else [])
+    text = " + ".join(terms)
+    return text + (f" + {features.specular} lobe" if features.specular != "none" else ", no lobe (k_s = 0)")
+
+
+def _variants(app) -> tuple[str, dict[str, str]]:
+    """The status bar's programs ("blinn/fragment (2 variants)") and the variant of each object,
+    or of each part of an object of several (keyed as the panel's controls of it are)."""
+    from ...features import drawable_features
+    from ...surface import part_keys
+
+    drawn, mode, scene = app.view.drawn_features, app.renderer.specialise, app.scene
+    models = ", ".join(sorted({"uber" if f.uber else f"{f.specular}/{f.shading}" for f in drawn}))
+    if not drawn or not scene.objects:
+        return models, {}
+    count = len({own for f in drawn for own in drawable_features(scene, f, mode)})
+    own = iter(drawable_features(scene, drawn[-1], mode))  # one per drawable, in scene.drawables() order
+    labels = {}
+    for i, obj in enumerate(scene.objects):
+        parts = [variant_label(next(own)) for _ in obj.drawables()]
+        if len(parts) == 1:
+            labels[f"objects[{i}]"] = parts[0]
+        else:
+            labels.update({f"objects[{i}].parts.{key}": label for key, label in zip(part_keys(obj.parts), parts)})
+    return models + (f" ({count} variants)" if count > 1 else ""), labels
+
+
 def build_status(app) -> StatusView:
     """What the panel and the status bar show, gathered once a frame."""
     # the rate over the last second only: the viewer draws on change, so older gaps are idleness
@@ -119,15 +154,15 @@ def build_status(app) -> StatusView:
     else:
         reload_line = f"watching {len(reloader.watcher.paths)} shader files for edits"
     job = app.errors.job
+    programs, object_programs = _variants(app)
     return StatusView(
         view_size=app.view_size,
         gpu_ms=app.gpu_ms,
         frame_ms=app.cpu_ms,
         fps=fps,
         continuous=app.options.continuous,
-        programs=", ".join(
-            sorted({"uber" if f.uber else f"{f.specular}/{f.shading}" for f in app.view.drawn_features})
-        ),
+        programs=programs,
+        object_programs=object_programs,
         shader_errors=[f"{os.path.basename(p)}:{line}: {text}" for p, line, text in reloader.errors],
         reload_line=reload_line,
         messages=list(app.messages),
