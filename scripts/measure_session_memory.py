@@ -96,7 +96,7 @@ class Session:
 def main(path: str) -> None:
     from viewer.app.app import App
     from viewer.app.window import DEFAULT_SIZE, GlfwWindow
-    from viewer.scene import default_scene_path, load_scene
+    from viewer.io.scene_load import default_scene_path, load_scene
 
     threading.Thread(target=sample, daemon=True).start()
     with private_display():

@@ -629,7 +629,7 @@ EGL_THEN_WINDOW = r"""
 import numpy as np, viewer
 from viewer.app.app import App
 from viewer.app.window import GlfwWindow
-scene = viewer.load_scene(viewer.scene.default_scene_path())
+scene = viewer.load_scene(viewer.io.scene_load.default_scene_path())
 with viewer.HeadlessRenderer(size=(64, 48)) as headless:      # an EGL context, current
     before = headless.render(scene)
     window = GlfwWindow((64, 48), visible=True)               # GLX: the EGL one is detached

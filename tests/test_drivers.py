@@ -237,7 +237,7 @@ import numpy as np
 from viewer.context import create_headless_context
 from viewer.errors import ContextError
 from viewer.renderer import HeadlessRenderer
-from viewer.scene import load_scene
+from viewer.io.scene_load import load_scene
 ctx = create_headless_context(require=int(sys.argv[2]))
 frames = {}
 with HeadlessRenderer(ctx=ctx) as r:

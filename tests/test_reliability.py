@@ -139,11 +139,13 @@ def test_scene_files_cannot_run_code(tmp_path):
     with pytest.raises(SceneError):
         viewer.load_scene(str(path))
     assert not marker.exists()
-    import viewer.scene as scene_module
+    from viewer import scene
+    from viewer.io import scene_load, scene_meshes
 
-    source = open(scene_module.__file__).read()
-    for forbidden in ("eval(", "exec(", "pickle", "yaml", "import_module"):
-        assert forbidden not in source
+    for module in (scene, scene_load, scene_meshes):  # the classes and the loader
+        source = open(module.__file__).read()
+        for forbidden in ("eval(", "exec(", "pickle", "yaml", "import_module"):
+            assert forbidden not in source, (module.__name__, forbidden)
 
 
 # -- mesh files: truncated, corrupted, degenerate, huge ------------------------------------

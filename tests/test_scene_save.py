@@ -14,8 +14,9 @@ import pytest
 import viewer
 from viewer import SceneError
 from viewer.errors import OutputError
+from viewer.io.scene_load import validate_camera
 from viewer.io.scene_save import save_scene, scene_toml
-from viewer.scene import Camera, Light, SceneObject, validate_camera
+from viewer.scene import Camera, Light, SceneObject
 
 from conftest import ROOT, SCENES, scene_id, shipped_scenes
 

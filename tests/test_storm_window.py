@@ -25,7 +25,7 @@ import pytest
 import viewer
 from viewer.app.document import recovery as R
 from viewer.app.document.history import HISTORY_LIMIT, same_edits
-from viewer.scene import scene_from_dict
+from viewer.io.scene_load import scene_from_dict
 
 from app_harness import rss_bytes, session
 from conftest import SCENES

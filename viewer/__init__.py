@@ -27,7 +27,8 @@ from .api import build  # noqa: F401  (Scene.add_mesh, add_light, frame)
 from .api.windows import ShowHandle, show
 from .errors import ContextError, MeshError, SceneError, ShaderError, ViewerError
 from .features import Features, derive_features
-from .scene import Camera, Light, Material, Scene, SceneObject, load_scene, scene_from_dict
+from .io.scene_load import load_scene, scene_from_dict
+from .scene import Camera, Light, Material, Scene, SceneObject
 
 __all__ = [
     "load_scene",

@@ -211,8 +211,8 @@ def cmd_render(args) -> int:
 def cmd_shaders(args) -> int:
     from . import resources
     from .features import derive_features
+    from .io.scene_load import load_scene
     from .renderer.programs import program_sources
-    from .scene import load_scene
 
     if args.eject:
         from .resources import eject_shaders

@@ -24,8 +24,9 @@ import os
 import numpy as np
 
 from .errors import MeshError, SceneError
+from .io.scene_load import load_scene
 from .mesh import analysis as mesh_analysis
-from .scene import MATERIAL_FIELDS, Camera, Light, Material, Part, Scene, SceneObject, load_scene
+from .scene import MATERIAL_FIELDS, Camera, Light, Material, Part, Scene, SceneObject
 
 # Directional lights (so the rig does not depend on the mesh's size): a key light from the
 # upper right front, a dimmer fill from the left and a rim light from behind.
@@ -79,7 +80,7 @@ def as_mesh_object(x) -> SceneObject:
 def with_geometry(scene: Scene) -> Scene:
     """``scene`` with the mesh of every object built in code without one loaded (``mesh``
     relative to the scene file's folder, or the working directory)."""
-    from .scene import resolve_geometry
+    from .io.scene_meshes import resolve_geometry
 
     if not scene.objects:
         raise SceneError(scene.path, "objects", "is required: at least one object (scene.add_mesh(...))")

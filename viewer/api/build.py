@@ -19,8 +19,9 @@ from __future__ import annotations
 
 import os
 
+from ..io.scene_load import _read_light, _read_object
 from ..rules import plain
-from ..scene import MATERIAL_FIELDS, MAX_LIGHTS, Light, Material, Scene, SceneObject, _read_light, _read_object
+from ..scene import MATERIAL_FIELDS, MAX_LIGHTS, Light, Material, Scene, SceneObject
 from ..table_reader import TableReader
 
 OBJECT_FIELDS = ("translate", "rotate", "scale", "smooth", "materials", "material")

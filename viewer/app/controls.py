@@ -331,7 +331,7 @@ def object_controls(i: int, obj) -> list[Control]:
             )
 
     def set_smooth(value):
-        from ..scene import set_smooth as reshade
+        from ..io.scene_meshes import set_smooth as reshade
 
         try:
             reshade(obj, _ruled(rules.boolean, "smooth normals")(value))

@@ -165,7 +165,7 @@ def run(scene_path=None, shader_dir=None, size=None, attach=None) -> int:
     A scene or mesh file opens the window at once and loads in the background
     (viewer/app/document/startup.py); what is cheap to check fails here, before any window opens."""
     from ..inputs import as_scene
-    from ..scene import default_scene_path
+    from ..io.scene_load import default_scene_path
     from .app import App
     from .document.startup import start_loading
 

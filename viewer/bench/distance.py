@@ -22,8 +22,9 @@ import numpy as np
 
 from .. import reference
 from ..errors import ViewerError
+from ..io.scene_load import scene_from_dict
 from ..reference.compare import pixel_error
-from ..scene import Scene, scene_from_dict
+from ..scene import Scene
 from .plots import pyplot, save_figure
 from .results import write_text
 

@@ -10,7 +10,7 @@ import statistics
 import time
 
 from .. import reference
-from ..scene import scene_from_dict
+from ..io.scene_load import scene_from_dict
 from .results import write_text
 
 

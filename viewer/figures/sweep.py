@@ -118,7 +118,7 @@ def apply_variation(data: dict, variation: Variation, value) -> None:
 
 def load_document(path: str) -> dict:
     """The scene file's TOML data (load_scene validates it first, so errors are the usual ones)."""
-    from ..scene import load_scene
+    from ..io.scene_load import load_scene
 
     load_scene(path)
     with open(path, "rb") as fh:
@@ -127,7 +127,7 @@ def load_document(path: str) -> dict:
 
 def sweep_scenes(path: str, variations: list[Variation]):
     """The grid's scenes, row-major: [[Scene, ...] per row], each validated in full."""
-    from ..scene import scene_from_dict
+    from ..io.scene_load import scene_from_dict
 
     if not 1 <= len(variations) <= MAX_VARIED:
         raise ViewerError(f"sweep: give one or two --vary (rows, then columns), got {len(variations)}")

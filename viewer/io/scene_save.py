@@ -27,8 +27,9 @@ import tomlkit.items
 
 from ..errors import OutputError, SceneError
 from ..mesh.meshes import resolve_mesh_path
-from ..scene import MATERIAL_FIELDS, Scene, scene_from_dict
+from ..scene import MATERIAL_FIELDS, Scene
 from .atomic import atomic_write_text
+from .scene_load import scene_from_dict
 
 
 def _plain(value):

@@ -15,7 +15,8 @@ import os
 from dataclasses import replace
 
 from ...errors import SceneError, ViewerError
-from ...scene import Scene, load_scene
+from ...io.scene_load import load_scene
+from ...scene import Scene
 from ..camera import scene_bounds
 from ..input.light_drag import LightDrag, light_at
 from .history import History

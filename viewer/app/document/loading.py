@@ -20,8 +20,9 @@ from dataclasses import replace
 
 from ...errors import ViewerError
 from ...features import derive_features
+from ...io.scene_load import load_scene
 from ...mesh.meshes import MESH_SUFFIXES
-from ...scene import Material, Scene, SceneObject, load_scene
+from ...scene import Material, Scene, SceneObject
 from ..camera import scene_bounds
 from ..gl.overlays import CHAR_WIDTH, centred_lines
 from ..ui.hud import ERROR_RED

@@ -111,7 +111,8 @@ class SceneRecovering:
     def _recovered_scene(self, found: R.Recovered, key: str):
         """The scene a recovery file holds, whole (meshes the file's scene has are shared, others
         read); raises ValueError/ViewerError/OSError for anything that keeps it from applying."""
-        from ...scene import resolve_geometry, scene_from_dict
+        from ...io.scene_load import scene_from_dict
+        from ...io.scene_meshes import resolve_geometry
 
         if os.path.abspath(found.scene) != key:
             raise ValueError(f"it is for {found.scene}")

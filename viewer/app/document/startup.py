@@ -16,15 +16,17 @@ import os
 
 from ...errors import MeshError
 from ...inputs import DEFAULT_LIGHT_RIG
+from ...io.scene_load import load_scene
+from ...io.scene_meshes import mesh_field_error
 from ...mesh.meshes import check_mesh_path, load_mesh
-from ...scene import Scene, load_scene, mesh_field_error
+from ...scene import Scene
 from .loading import LoadJob, load_kind
 
 
 def check_scene_file(path: str) -> Scene:
     """The scene file at ``path`` validated as far as it is cheap: the TOML, every field,
     each mesh file's presence and format, built-in mesh names. Raises the SceneError that
-    :func:`~viewer.scene.load_scene` gives for the same fault; no mesh file is read."""
+    :func:`~viewer.io.scene_load.load_scene` gives for the same fault; no mesh file is read."""
     scene = load_scene(path, load_meshes=False)
     base = os.path.dirname(os.path.abspath(path))
     for index, obj in enumerate(scene.objects):

@@ -3,7 +3,7 @@
 They edit the view (:class:`~viewer.app.camera.OrbitCamera`'s current camera), the one
 orbit and pan move too, so the numbers follow the mouse and the mouse starts from the
 numbers. A value is checked by the rules of a scene file's [camera]
-(:func:`viewer.scene.validate_camera`): a refused one leaves the view as it was.
+(:func:`viewer.io.scene_load.validate_camera`): a refused one leaves the view as it was.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from ...errors import SceneError
-from ...scene import validate_camera
+from ...io.scene_load import validate_camera
 from ..camera import OrbitCamera
 from ..controls import Control
 

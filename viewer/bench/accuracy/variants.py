@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from ...features import derive_features
-from ...scene import scene_from_dict
+from ...io.scene_load import scene_from_dict
 
 LIGHT_POSITION = [2.5, 2.0, 3.0]
 EYE = [0.0, 0.0, 3.2]

@@ -167,8 +167,9 @@ def worker(kind: str, path: str, out: str) -> int:
     elif kind == "ours-frames":
         import numpy as np
 
+        from viewer.io.scene_load import load_scene
         from viewer.renderer import HeadlessRenderer
-        from viewer.scene import Camera, load_scene
+        from viewer.scene import Camera
 
         scene = load_scene(path)
         with HeadlessRenderer() as renderer:  # an interactive session: analyses on

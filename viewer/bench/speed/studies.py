@@ -249,7 +249,7 @@ t0 = time.perf_counter()
 import numpy
 t1 = time.perf_counter()
 import viewer.cli, viewer.scene
-from viewer.scene import load_scene
+from viewer.io.scene_load import load_scene
 scene = load_scene(%r)
 t2 = time.perf_counter()
 import moderngl
