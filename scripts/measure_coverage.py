@@ -19,7 +19,7 @@ import numpy as np
 
 import viewer
 from viewer.bench.speed.bigmesh import torus_arrays
-from viewer.io.mesh_readers import write_binary_ply
+from viewer.io.ply import write_binary_ply
 from viewer.renderer import HeadlessRenderer
 
 TORI = ((128, 64), (362, 362), (512, 512), (1024, 512), (2048, 1024))  # 16k to 4M faces

@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from viewer.bench.speed.bigmesh import torus_arrays
-from viewer.io.mesh_readers import write_binary_ply
+from viewer.io.ply import write_binary_ply
 from viewer.transforms import look_at, perspective
 
 SCENE = """[render]

@@ -9,7 +9,10 @@ import time
 
 sys.path.insert(0, sys.argv[1])
 try:
-    from viewer.io.mesh_readers import read_binary_ply
+    try:
+        from viewer.io.ply import read_binary_ply
+    except ImportError:  # before the PLY reader had its own module
+        from viewer.io.mesh_readers import read_binary_ply
     from viewer.mesh import analysis as ma
     from viewer.mesh import meshes
 except ImportError:  # a checkout from before the rooms (issue 26)

@@ -13,7 +13,8 @@ import viewer
 from viewer import reference
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.errors import MeshError
-from viewer.io.mesh_readers import read_binary_ply, read_binary_stl, write_binary_ply
+from viewer.io.ply import read_binary_ply, write_binary_ply
+from viewer.io.stl import read_binary_stl
 from viewer.mesh import analysis as mesh_analysis
 from viewer.mesh import meshes
 from viewer.reference import silhouette_mask

@@ -15,7 +15,7 @@ from PIL import Image
 import viewer
 from viewer.app.ui.status import build_status
 from viewer.bench.speed.bigmesh import torus_arrays
-from viewer.io.mesh_readers import write_binary_ply
+from viewer.io.ply import write_binary_ply
 from viewer.renderer import HeadlessRenderer
 from viewer.renderer.policy import HARDWARE, SOFTWARE
 

@@ -15,7 +15,7 @@ import pytest
 import viewer
 from viewer import resources
 from viewer.bench.speed.bigmesh import torus_arrays
-from viewer.io.mesh_readers import write_binary_ply
+from viewer.io.ply import write_binary_ply
 from viewer.mesh import analysis as mesh_analysis
 from viewer.renderer import coverage
 from viewer.renderer.policy import HARDWARE, SOFTWARE

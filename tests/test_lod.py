@@ -57,7 +57,7 @@ def test_moving_scene_swaps_in_ready_stand_ins_only():
 
 
 def test_load_progress_reports_the_stages(tmp_path):
-    from viewer.io.mesh_readers import write_binary_ply
+    from viewer.io.ply import write_binary_ply
 
     positions, faces = torus_arrays(512, 256)  # 262,144 faces: four steps of the normals
     write_binary_ply(str(tmp_path / "t.ply"), positions, faces)

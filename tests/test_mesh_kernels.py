@@ -197,7 +197,7 @@ def test_mutated_obj_text_loads_or_is_refused(tmp_path, data):
 @MUTATIONS
 @given(st.data())
 def test_mutated_binary_ply_loads_or_is_refused(tmp_path, data):
-    from viewer.io.mesh_readers import write_binary_ply
+    from viewer.io.ply import write_binary_ply
 
     positions, faces = torus_arrays(6, 4)
     path = tmp_path / "m.ply"

@@ -1,4 +1,4 @@
-"""The direct PLY and STL readers (viewer/io/mesh_readers.py) where a file's materials are taken
+"""The direct PLY and STL readers (viewer/io/ply.py, viewer/io/stl.py) where a file's materials are taken
 (viewer/io/materials.py) and where a scene names the file: what trimesh read before, values as
 written, one clear line for bad input."""
 
@@ -16,7 +16,8 @@ from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.errors import MeshError
 from viewer.inputs import mesh_scene
 from viewer.io import materials
-from viewer.io.mesh_readers import merge_corners, read_ascii_stl, read_ply, read_stl
+from viewer.io.ply import read_ply
+from viewer.io.stl import merge_corners, read_ascii_stl, read_stl
 from viewer.io.textures import srgb_to_linear
 from viewer.mesh import meshes
 from viewer.scene import Part, SceneObject

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from viewer.bench.speed.bigmesh import torus_arrays
-from viewer.io.mesh_readers import write_binary_ply
+from viewer.io.ply import write_binary_ply
 
 from conftest import ROOT
 

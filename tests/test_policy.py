@@ -16,7 +16,7 @@ import pytest
 import viewer
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.errors import ViewerError
-from viewer.io.mesh_readers import write_binary_ply
+from viewer.io.ply import write_binary_ply
 from viewer.renderer import HeadlessRenderer
 from viewer.renderer.policy import (
     HARDWARE,

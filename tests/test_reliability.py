@@ -208,8 +208,8 @@ def test_mesh_too_large_for_memory_is_refused_in_one_line(tmp_path, monkeypatch)
     """No fixed face cap: a mesh is refused when its estimated load exceeds the available
     memory (faked here at 1 GiB), before its arrays are read, in one line naming the file."""
     from viewer.errors import MeshError
-    from viewer.io import mesh_readers
-    from viewer.io.mesh_readers import write_binary_ply
+    from viewer.io import mesh_memory
+    from viewer.io.ply import write_binary_ply
     from viewer.mesh import meshes
 
     path = tmp_path / "big.ply"
@@ -218,7 +218,7 @@ def test_mesh_too_large_for_memory_is_refused_in_one_line(tmp_path, monkeypatch)
     faces_claimed = 20_000_000  # the header claims 20 M faces; the body is never read
     body = path.read_bytes().replace(f"element face {len(faces)}".encode(), f"element face {faces_claimed}".encode())
     path.write_bytes(body)
-    monkeypatch.setattr(mesh_readers, "available_memory", lambda: 2**30)
+    monkeypatch.setattr(mesh_memory, "available_memory", lambda: 2**30)
     monkeypatch.setattr(np, "fromfile", None)  # reading the arrays would fail differently
     with pytest.raises(MeshError) as info:
         meshes.load_mesh(str(path), ".")

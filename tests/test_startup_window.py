@@ -25,7 +25,7 @@ from viewer.app.ui.status import build_status
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.errors import SceneError
 from viewer.inputs import as_scene
-from viewer.io.mesh_readers import write_binary_ply
+from viewer.io.ply import write_binary_ply
 from viewer.renderer import HeadlessRenderer
 from viewer.renderer.policy import SOFTWARE
 

@@ -14,7 +14,7 @@ texture coordinates, vertex colours and a :class:`~viewer.scene.Material`. The m
   ``baseColorTexture`` -> kd_map; a metallic-roughness texture is not used (the factors are).
 - Vertex colours (PLY, OFF, a trimesh with ColorVisuals): sRGB (8-bit c as c/255; a PLY's
   float colours as written), decoded, multiply k_d. PLY and STL are read without trimesh
-  (viewer/io/mesh_readers.py).
+  (viewer/io/ply.py, viewer/io/stl.py).
 
 Bad material input never stops a mesh from loading: one warning line names the file, and
 the documented fallback applies (a default material, a map dropped, UVs set to 0).
@@ -32,8 +32,9 @@ import numpy as np
 from ..errors import MeshError
 from ..rules import MAX_SHININESS
 from ..surface import Material, Part
-from .mesh_readers import read_ply, read_stl
 from .obj_mtl import MtlMaterial, parse_mtl, read_obj
+from .ply import read_ply
+from .stl import read_stl
 from .textures import COLOUR_MAPS, Texture, image_values, load_texture, srgb_to_linear, texture_from_array, warn
 
 MAX_FILE_SHININESS = 1e4  # glTF roughness 0 would be a mirror (s infinite)

@@ -1,6 +1,6 @@
 """The mesh passes of viewer/mesh/_mesh_kernels/*.c in NumPy: the same functions with the same
 arguments, results and errors, for an install without a C compiler (viewer/mesh/kernels.py
-picks one). viewer/mesh/analysis.py and viewer/io/mesh_readers.py state the definitions.
+picks one). viewer/mesh/analysis.py and viewer/io/ (mesh_readers.py, ply.py, stl.py) state the definitions.
 
 Every result is the C pass's, bit for bit: each floating-point step is the same IEEE
 operation in the same order (NumPy's elementwise ufuncs never fuse a multiply and an add, as

@@ -1,6 +1,6 @@
 """The OBJ text passes of viewer/mesh/_mesh_kernels/obj.c in NumPy (obj_counts, obj_fill), the
 same arguments, results and line numbers; viewer/mesh/kernels_numpy.py carries them with the
-other passes, viewer/io/mesh_readers.py states what they read."""
+other passes, viewer/io/mesh_readers.py and viewer/io/stl.py state what they read."""
 
 from __future__ import annotations
 

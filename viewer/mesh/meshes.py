@@ -20,7 +20,8 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from ..errors import MeshError
-from ..io.mesh_readers import check_fits, read_direct
+from ..io.mesh_memory import check_fits
+from ..io.mesh_readers import read_direct
 from . import analysis as mesh_analysis
 from .analysis import weld_positions
 

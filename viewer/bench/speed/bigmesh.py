@@ -268,7 +268,7 @@ def _median_of(rounds: list[dict]) -> dict:
 def measure(label: str, rings: int, sides: int, scratch: str, peers_python: str | None, rounds: int = 1) -> dict:
     """One row: the mesh written, then per round ours and polyscope in turn, first frame
     then frames, each in a fresh process; the medians over the rounds."""
-    from viewer.io.mesh_readers import write_binary_ply
+    from viewer.io.ply import write_binary_ply
 
     mesh_path = os.path.join(scratch, f"torus_{label}.ply")
     positions, faces = torus_arrays(rings, sides)
