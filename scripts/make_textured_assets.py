@@ -14,6 +14,9 @@ import os
 import numpy as np
 from PIL import Image
 
+from viewer.mesh.meshes import cube
+from viewer.tonemap import srgb_encode
+
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "assets", "meshes")
 
 
@@ -35,24 +38,8 @@ def torus(major=1.0, minor=0.38, rings=96, sides=48):
 
 def plinth(y=-0.55, half=1.7, height=0.15):
     """A flat box under the torus, without UVs (its material has no maps)."""
-    x = np.array([-half, half])
-    corners = np.array([[cx, cy, cz] for cx in x for cy in (y - height, y) for cz in x])
-    faces = np.array(
-        [
-            (0, 1, 3),
-            (0, 3, 2),
-            (4, 6, 7),
-            (4, 7, 5),
-            (0, 4, 5),
-            (0, 5, 1),
-            (2, 3, 7),
-            (2, 7, 6),
-            (0, 2, 6),
-            (0, 6, 4),
-            (1, 5, 7),
-            (1, 7, 3),
-        ]
-    )
+    unit, faces = cube()  # the built-in cube's corners and triangles, stretched into the box
+    corners = np.column_stack([half * unit[:, 0], np.where(unit[:, 1] < 0, y - height, y), half * unit[:, 2]])
     return corners, faces
 
 
@@ -71,8 +58,7 @@ def brick_maps(width=128, height=64):
     specular = np.where(mortar, 0.05, 0.8)[..., None].repeat(3, -1)
     shininess = np.where(mortar, 0.1, 1.0)
     to8 = lambda a: Image.fromarray(np.clip(np.round(a * 255.0), 0, 255).astype(np.uint8))
-    srgb = np.where(colour <= 0.0031308, colour * 12.92, 1.055 * np.clip(colour, 0, None) ** (1 / 2.4) - 0.055)
-    return to8(srgb), to8(specular), to8(shininess)
+    return to8(srgb_encode(colour)), to8(specular), to8(shininess)
 
 
 def write_obj(path, groups, mtllib):

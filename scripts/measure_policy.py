@@ -35,6 +35,7 @@ from dataclasses import asdict, replace
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.context import describe_renderer
 from viewer.features import derive_features
+from viewer.io.atomic import atomic_write_text
 from viewer.mesh import standins
 from viewer.mesh.meshes import build_mesh
 from viewer.renderer import HeadlessRenderer
@@ -258,10 +259,7 @@ def main(argv=None) -> int:
     for text in args.faces.split(","):
         print(f"measure_policy: {text} faces ...", file=sys.stderr, flush=True)
         results["meshes"].append(measure(face_count(text), size, args.frames, not args.no_stand_ins))
-    tmp = args.out + ".tmp"
-    with open(tmp, "w") as fh:
-        json.dump(results, fh, indent=1, default=float)
-    os.replace(tmp, args.out)
+    atomic_write_text(args.out, json.dumps(results, indent=1, default=float), "the results")
     print(
         f"renderer: {results['renderer']}; policy chosen: {results['policy']}; frame {size[0]}x{size[1]}, "
         f"budget {results['frame_budget_ms']:.1f} ms"

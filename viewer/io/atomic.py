@@ -24,8 +24,10 @@ def ordinary_file_mode() -> int:
     return 0o666 & ~umask
 
 
-def atomic_write(path, write, what: str = "a file") -> None:
-    """Call ``write(fh)`` on a binary file that replaces ``path`` only once it is complete.
+def atomic_write(path, write, what: str = "a file", keep_mode: bool = False) -> None:
+    """Call ``write(fh)`` on a binary file that replaces ``path`` only once it is complete,
+    with the ordinary mode, or with ``keep_mode`` the mode of the file it replaces (a user's
+    own file edited in place).
 
     Raises :class:`OutputError`, one line naming ``path`` (``what`` says what was to be
     written there), when the path is a directory, its folder is missing or the write fails."""
@@ -41,7 +43,7 @@ def atomic_write(path, write, what: str = "a file") -> None:
         raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from None
     try:
         with os.fdopen(fd, "wb") as fh:
-            os.fchmod(fh.fileno(), ordinary_file_mode())
+            os.fchmod(fh.fileno(), _replaced_mode(path) if keep_mode else ordinary_file_mode())
             write(fh)
         os.replace(tmp, path)
     except OSError as exc:
@@ -51,7 +53,15 @@ def atomic_write(path, write, what: str = "a file") -> None:
             os.unlink(tmp)
 
 
-def atomic_write_text(path, text: str, what: str = "a file") -> None:
+def _replaced_mode(path: str) -> int:
+    """The permission bits of the file at ``path``, or the ordinary mode where there is none."""
+    try:
+        return os.stat(path).st_mode & 0o7777
+    except OSError:
+        return ordinary_file_mode()
+
+
+def atomic_write_text(path, text: str, what: str = "a file", keep_mode: bool = False) -> None:
     """``text`` as UTF-8 at ``path``, written atomically (:func:`atomic_write`)."""
     data = text.encode("utf-8")
-    atomic_write(path, lambda fh: fh.write(data), what)
+    atomic_write(path, lambda fh: fh.write(data), what, keep_mode)

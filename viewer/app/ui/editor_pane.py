@@ -10,35 +10,14 @@ the pane is read-only (the shipped shaders are never written).
 from __future__ import annotations
 
 import os
-import tempfile
 
 from ... import resources
+from ...errors import OutputError
+from ...io.atomic import atomic_write_text
 from .hud import DIM, ERROR_RED
 
 ERROR_MARK = 0xFF3030E0  # ABGR: the line number and the text of a line with an error
 PANE_SHARE = 0.55  # of the 3D view's width, at first
-
-
-def write_atomically(path: str, text: str) -> None:
-    """``text`` into ``path`` by a rename over it (a failed write leaves the old file), with
-    the old file's mode (or an ordinary one for a new file)."""
-    folder = os.path.dirname(os.path.abspath(path))
-    try:
-        mode = os.stat(path).st_mode & 0o7777
-    except OSError:
-        umask = os.umask(0)
-        os.umask(umask)
-        mode = 0o666 & ~umask
-    fd, temporary = tempfile.mkstemp(dir=folder, prefix=".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.chmod(temporary, mode)
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
 
 
 class EditorPane:
@@ -104,10 +83,10 @@ class EditorPane:
             self.last_save = "read-only: the shipped shaders (start with --shader-dir DIR to edit)"
             return None
         text = self.text
-        try:
-            write_atomically(target, text)
-        except OSError as exc:
-            self.last_save = f"not saved: {target}: {exc.strerror or exc}"
+        try:  # a rename over the file (a failed write leaves the old one), keeping its mode
+            atomic_write_text(target, text, "the shader", keep_mode=True)
+        except OutputError as exc:  # one line: the path and why
+            self.last_save = f"not saved: {exc}"
             return None
         self.path, self.disk_text, self.last_save = os.path.abspath(target), text, target
         return target
