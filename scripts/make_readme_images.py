@@ -1,4 +1,5 @@
-"""Renders the README's pictures: docs/images/default.png and the scene gallery docs/images/scenes.png."""
+"""Renders the docs' pictures: docs/images/default.png (docs/commands.md), the scene gallery
+docs/images/scenes.png (docs/teaching.md) and docs/images/textured.png (docs/materials.md)."""
 
 import os
 
