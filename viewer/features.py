@@ -153,14 +153,19 @@ class ObjectPart:
 
     @staticmethod
     def of(material) -> ObjectPart:
-        """The part ``material`` (a :class:`~viewer.surface.Material`) calls for."""
-        own = material.maps()
-        return ObjectPart(
-            specular=max(material.ks) > 0.0,
-            ambient=max(material.ka) > 0.0,
-            maps=tuple(name for name in MAP_NAMES if name in own),
-            vertex_colors=bool(material.vertex_colors),
+        """The part ``material`` (a :class:`~viewer.surface.Material`) calls for (one per kind,
+        shared: a frame asks this of every drawable)."""
+        key = (
+            max(material.ks) > 0.0,
+            max(material.ka) > 0.0,
+            bool(material.vertex_colors),
+            *(getattr(material, attr) is not None for attr in _MAP_ATTRIBUTES),
         )
+        part = _PARTS.get(key)
+        if part is None:
+            maps = tuple(name for name, has in zip(MAP_NAMES, key[3:]) if has)
+            part = _PARTS[key] = ObjectPart(key[0], key[1], maps, key[2])
+        return part
 
     @staticmethod
     def union(parts) -> ObjectPart:
@@ -173,6 +178,11 @@ class ObjectPart:
             maps=tuple(name for name in MAP_NAMES if name in used),
             vertex_colors=any(p.vertex_colors for p in parts),
         )
+
+
+_MAP_ATTRIBUTES = tuple(f"{name}_map" for name in MAP_NAMES)  # Material's fields of the maps
+_PARTS: dict[tuple, ObjectPart] = {}  # ObjectPart.of's, by what it reads (at most 2^6)
+_NARROWED: dict[Features, dict] = {}  # frame features -> {ObjectPart: narrowed features}
 
 
 @lru_cache(maxsize=4096)
@@ -205,9 +215,22 @@ def drawable_features(scene: Scene, features: Features | None = None, specialise
     scene's, :func:`derive_features`) narrowed to the drawable's material under "object",
     ``features`` itself for every drawable under "scene"."""
     features = features or derive_features(scene)
+    drawables = scene.drawables()
     if check_specialise(specialise) == "scene":
-        return [features] * len(scene.drawables())
-    return [specialise_features(features, ObjectPart.of(m)) for _, _, m in scene.drawables()]
+        return [features] * len(drawables)
+    narrowed = _NARROWED.get(features)
+    if narrowed is None:
+        if len(_NARROWED) > 1024:  # feature sets come and go with edits: keep memory bounded
+            _NARROWED.clear()
+        narrowed = _NARROWED[features] = {}
+    out = []
+    for _, _, material in drawables:
+        part = ObjectPart.of(material)
+        own = narrowed.get(part)
+        if own is None:
+            own = narrowed[part] = specialise_features(features, part)
+        out.append(own)
+    return out
 
 
 def object_features(
