@@ -11,7 +11,8 @@ from __future__ import annotations
 import math
 
 from .. import resources
-from ..scene import Scene, scene_from_dict
+from ..io.scene_load import scene_from_dict
+from ..scene import Scene
 
 THREE_LIGHTS = [
     {"type": "point", "position": [-3.0, 4.0, 4.0], "color": [1.0, 0.95, 0.9]},
