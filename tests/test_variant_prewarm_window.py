@@ -21,14 +21,17 @@ from __future__ import annotations
 import statistics
 import time
 
+import numpy as np
 import pytest
 from test_workbench_window import X
 
 import viewer
 import viewer.renderer.programs as programs_module
+from viewer.bench.mixed_scenes import plane_and_sphere
 
 from app_harness import session
 from conftest import SCENES
+from frames import frame_tolerance
 
 # On llvmpipe a frame of this window is ~10-40 ms (shared 2-core machine); a program's compile,
 # link and first-draw JIT is 100-300 ms (docs/speed.md): three frames' time plus 40 ms is
@@ -171,3 +174,27 @@ def test_without_the_objects_pre_warm_the_crossing_stalls(bench, monkeypatch):
     print(describe(log, up))
     assert log.rows[up][2] > 0, describe(log, up)  # the lobe's program compiled in that frame
     assert stalled(log, up) and log.rows[up][0] > STALL_FACTOR * log.around(up) + STALL_SLACK_MS, describe(log, up)
+
+
+def test_the_error_view_and_the_view_agree_per_object_in_both_modes(bench):
+    """The issue's plane and sphere (one diffuse, one shiny: two variants): the view drawn per
+    object is the view drawn per scene bit for bit, and the error view's reference shades each
+    object with the variant the GPU drew it with, agreeing within the frames tolerance."""
+    app = bench.open(plane_and_sphere((640, 480)), panel=False)
+    app.errors.settle_s = 0.0
+    app.options.error_scale = 4  # the reference at 1/4 of the view: a second, not a minute
+    images = {}
+    for mode in ("object", "scene"):
+        app.renderer.specialise = mode
+        bench.pump()
+        images[mode] = app.view_image()
+        app.options.error_view = True
+        assert app.wait_for_error_view(timeout=60)
+        assert app.errors.finished.specialise == mode
+        assert app.errors.stats().max_off_silhouette <= frame_tolerance(app.scene)
+        app.options.error_view = False
+    assert len(set(app.renderer.variants.in_use())) == 1  # "scene": one program for both
+    np.testing.assert_array_equal(images["object"], images["scene"])
+    app.renderer.specialise = "object"
+    bench.pump()
+    assert len(set(app.renderer.variants.in_use())) == 2

@@ -309,6 +309,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
             o.divider if o.split else None,
             o.uber,
             o.term,
+            self.renderer.specialise,  # each object's variant or the scene's (viewer/renderer/variants.py)
             self.reloader.generation,
             self.reloader.file_version,
             self.playground.key(),

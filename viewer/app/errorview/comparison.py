@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...features import Features
+from ...features import DEFAULT_SPECIALISE, Features
 from ...reference import silhouette_mask
 from ...reference.compare import pixel_error
 from ...reference.pipeline import render_frame
@@ -58,7 +58,14 @@ class _TileCamera:
 
 
 def render_reference(
-    scene: Scene, camera: Camera, size: tuple[int, int], columns, strips: int = 16, progress=None, cancelled=None
+    scene: Scene,
+    camera: Camera,
+    size: tuple[int, int],
+    columns,
+    strips: int = 16,
+    progress=None,
+    cancelled=None,
+    specialise: str = DEFAULT_SPECIALISE,
 ) -> tuple[np.ndarray, dict] | None:
     """The float64 reference of the view (H, W, 4) and its depth planes, in bands of rows.
 
@@ -66,7 +73,8 @@ def render_reference(
     whose parts use different variants (the split view). ``progress(fraction)`` is called
     after each band; ``cancelled()`` returning True stops the work (the result is None).
     Every pixel centre, so every sample, is the full frame's: the result is the same as
-    one ``reference.render`` of the whole view.
+    one ``reference.render`` of the whole view. ``specialise``: each part shaded with its own
+    variant ("object") or the scene's ("scene"), as the GPU view drew it (viewer/renderer/variants.py).
     """
     width, height = size
     if isinstance(columns, Features):
@@ -91,7 +99,7 @@ def render_reference(
         rows = bottom - top
         buffers: dict = {}
         tile = _TileCamera(camera, size, x0, height - bottom, w, rows)
-        image[top:bottom, x0 : x0 + w] = render_frame(scene, w, rows, features, tile, np.float64, buffers)
+        image[top:bottom, x0 : x0 + w] = render_frame(scene, w, rows, features, tile, np.float64, buffers, specialise)
         for name in planes:
             planes[name][top:bottom, x0 : x0 + w] = buffers[name]
         if progress is not None:
@@ -182,8 +190,10 @@ class ErrorJob:
         signature=None,
         strips: int = 16,
         on_done=None,
+        specialise: str = DEFAULT_SPECIALISE,
     ):
         self.scene = scene.copy()  # the UI may edit the live scene meanwhile
+        self.specialise = specialise  # the GPU view's mode: each object's variant, or the scene's
         self.camera = camera
         self.columns = columns  # Features, or [(features, first column, columns)]
         self.gpu_image = gpu_image
@@ -227,6 +237,7 @@ class ErrorJob:
                 self.strips,
                 progress=self._set_progress,
                 cancelled=self._cancel.is_set,
+                specialise=self.specialise,
             )
             if out is not None:
                 self.reference, self.planes = out

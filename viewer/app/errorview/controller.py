@@ -28,7 +28,7 @@ def error_job_for(app, key) -> ErrorJob:
         for specular, x, width in halves(app.scene, app.options, camera.size[0])
         if width > 0
     ]
-    return ErrorJob(app.scene, camera, columns, gpu, signature=key)
+    return ErrorJob(app.scene, camera, columns, gpu, signature=key, specialise=app.renderer.specialise)
 
 
 class ErrorViewController:
