@@ -50,7 +50,7 @@ from .view_camera import ViewCamera
 REDRAW_AFTER_INPUT_S = 0.25  # imgui animates hover and active states for a moment after input
 
 
-class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, playground.ShaderPlayground):
+class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.ShaderPlayground):
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
@@ -108,7 +108,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
         self._last_gl_error = None
         self.quit_requested = False
         self._last_input = time.perf_counter()
-        self._init_panel(with_panel, panel_after_first_frame)  # at once, or after the first frame
+        self.panels = PanelOpening(self, window, with_panel, panel_after_first_frame)  # now, or after frame 1
         self._init_editing()
         self._title = None
         self._update_title()
@@ -137,6 +137,11 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
         return self.view_camera.scene_camera()
 
     @property
+    def panel(self):
+        """The panel (:class:`~viewer.app.ui.panel.Panel`), None until made or without one."""
+        return self.panels.panel
+
+    @property
     def ui_visible(self) -> bool:
         return self.panel is not None and self.options.panel and ui_fits(self.window_size)
 
@@ -147,7 +152,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
 
     @property
     def layout(self) -> Layout:
-        shown = self._panel_laid_out()
+        shown = self.panels.expected and self.options.panel and ui_fits(self.window_size)
         return Layout(
             self.framebuffer_size,
             self.window_size,
@@ -365,6 +370,15 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
         self.after_frame()
         return True
 
+    def after_frame(self) -> None:
+        """The end of every frame; the first one's is followed by the work deferred past it: the
+        uber shader (the fallback of a broken edit) and a panel made after the first frame."""
+        if self.frames != 1:
+            return
+        self.reloader.warm_fallback(derive_features(self.scene, uber=True))
+        if self.panels.open_if_due():
+            self._dirty = True
+
     def _present(self) -> None:
         heat = self.errors.heat_texture(self.options.error_view, self.signature)
         present(
@@ -443,9 +457,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
     def release(self) -> None:
         self.events.wake = lambda: None  # a job finishing after this must not touch the window
         self.errors.cancel()
-        if self.panel is not None:
-            self.panel.shutdown()
-            self.panel = None
+        self.panels.shutdown()
         self.view.release()
         self.prewarmer.release()
         for part in (self.timer, self.lines, self.presenter, self.renderer):

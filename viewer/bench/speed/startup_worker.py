@@ -65,7 +65,7 @@ def main() -> None:
         after_frame = App.after_frame
 
         def first_after_frame(self):
-            first = not self._first_frame_done
+            first = self.frames == 1
             after_frame(self)
             if first:
                 _mark("after the first frame: the uber fallback, the panel (imgui-bundle)")
