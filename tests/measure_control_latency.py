@@ -38,7 +38,7 @@ def main() -> None:
         view = app.view_size
         for k in range(args.saves):
             name = f"u_gain_{k}"
-            attempts, first = app.reloader.attempts, app.frames
+            attempts, first = app.reloader.attempts, app.clock.frames
             written = time.perf_counter()
             frag.write_text(with_factor(f"uniform float {name} = 1.0; // range 0 4", name))
             bench.run_loop(until=lambda name=name: f"uniforms.{name}" in app.panel.rects, timeout=10.0)
@@ -48,7 +48,7 @@ def main() -> None:
             assert app.reloader.attempts > attempts
             reloads.append(event.at - written)
             controls.append(shown - written)
-            frames.append(app.frames - first)
+            frames.append(app.clock.frames - first)
             print(
                 f"save {k + 1}: reload done {reloads[-1] * 1e3:.0f} ms, control shown {controls[-1] * 1e3:.0f} ms "
                 f"({frames[-1]} frames)"

@@ -46,8 +46,8 @@ def stage_frames(scene_file: str) -> None:
         times = collections.defaultdict(list)
 
         def after_frame():
-            times[app.load_job.stage if app.load_job is not None else "first frame of the scene"].append(app.cpu_ms)
-            return app.load_job is None and app.placeholder is None
+            times[app.load_job.stage if app.load_job is not None else "first frame of the scene"].append(app.clock.cpu_ms)
+            return app.load_job is None and app.document.placeholder is None
 
         s.run_loop(until=after_frame, timeout=600)
         total = time.perf_counter() - start

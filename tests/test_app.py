@@ -524,7 +524,7 @@ def test_drop_mesh_and_scene_files(viewer_session, tmp_path):
     app.on_drop([mesh])
     app.wait_for_load()
     assert [o.mesh for o in app.scene.objects] == [mesh] and len(app.scene.lights) == 2
-    assert app.scene_path is None and app.scene_watcher.paths == set()
+    assert app.document.path is None and app.document.watcher.paths == set()
     viewer_session.pump()
     check_against_reference(app)
     assert app.view_image()[..., 3].mean() > 0.1  # fitted into view
@@ -536,7 +536,7 @@ def test_drop_mesh_and_scene_files(viewer_session, tmp_path):
     assert app.messages[-1].level == "error" and "broken.obj" in app.messages[-1].text
     app.on_drop([os.path.join(SCENES, "phong.toml")])
     app.wait_for_load()
-    assert app.scene_path.endswith("phong.toml")
+    assert app.document.path.endswith("phong.toml")
     app.on_drop([str(tmp_path / "notes.txt")])
     assert "not a scene" in app.messages[-1].text
 
@@ -593,7 +593,7 @@ def test_frame_time_and_fps_are_measured(viewer_session):
     app.options.continuous = True
     viewer_session.pump(5)
     assert app.timer.last_ms is not None and app.timer.last_ms > 0
-    assert len(app.frame_times) >= 5 and app.cpu_ms > 0
+    assert len(app.clock.frame_times) >= 5 and app.clock.cpu_ms > 0
     assert app.needs_frame()
     app.options.continuous = False
 

@@ -98,7 +98,7 @@ def test_a_broken_save_reaches_the_status_bar_without_input(viewer_session, tmp_
 
     threading.Timer(0.2, save).start()
     frames = viewer_session.run_loop(
-        until=lambda: bool(app.reloader.errors) and app.last_draw_at > app.reloader.history[-1].at, timeout=30
+        until=lambda: bool(app.reloader.errors) and app.clock.last_draw_at > app.reloader.history[-1].at, timeout=30
     )
     assert app.reloader.errors, "the broken save was not seen"
     event = app.reloader.history[-1]
@@ -211,8 +211,8 @@ def test_enter_in_the_path_field_loads_it(viewer_session):
     _focus_path_field(viewer_session)
     xdotool(viewer_session, "type", "--delay", "5", os.path.join(SCENES, "phong.toml"))
     xdotool(viewer_session, "key", "Return")
-    viewer_session.run_loop(until=lambda: app.scene_path is not None and app.load_job is None, timeout=30)
-    assert app.scene_path == os.path.join(SCENES, "phong.toml")
+    viewer_session.run_loop(until=lambda: app.document.path is not None and app.load_job is None, timeout=30)
+    assert app.document.path == os.path.join(SCENES, "phong.toml")
     assert app.messages[-1].text == "scene phong.toml loaded"
 
 
@@ -250,7 +250,7 @@ def test_the_status_bar_shows_the_gpu_time_of_the_last_draw_once_idle(viewer_ses
         viewer_session.run_loop(stop_when_idle=True)
         timer = app.timer
         newest = timer.queries[(timer.index - 1) % timer.RING].elapsed / 1e6
-        assert not timer.unread and app.gpu_ms == newest
+        assert not timer.unread and app.clock.gpu_ms == newest
         assert f"GPU {newest:.2f} ms" in app.panel.status.figures
 
 

@@ -144,9 +144,9 @@ def test_u_time_animates_a_window_nobody_touches_and_stops_with_the_shader(bench
     bench.pump(2)
     assert app.playground.animating
     first = app.view_image().copy()
-    start = app.frames
-    bench.run_loop(until=lambda: app.frames - start >= 6, timeout=15.0)  # no input at all
-    assert app.frames - start >= 6, f"{app.frames - start} frames in 15 s"
+    start = app.clock.frames
+    bench.run_loop(until=lambda: app.clock.frames - start >= 6, timeout=15.0)  # no input at all
+    assert app.clock.frames - start >= 6, f"{app.clock.frames - start} frames in 15 s"
     assert not np.array_equal(app.view_image(), first)  # the picture moved
     assert "u_time" not in log.getvalue()  # a built-in is never "unset"
 

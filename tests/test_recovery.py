@@ -207,7 +207,7 @@ def test_a_mesh_dropped_in_the_session_is_recovered_as_its_path(bench, tmp_path)
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     app.on_drop([str(mesh)])
     app.wait_for_load()
-    assert app.scene_path is None and app.scene.objects[0].mesh_file == str(mesh)
+    assert app.document.path is None and app.scene.objects[0].mesh_file == str(mesh)
     app.set_control("objects[0].material.shininess", 5.0)
     app.commit_edits()
     recovery = R.recovery_path(str(mesh))  # keyed by the mesh the document shows

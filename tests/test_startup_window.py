@@ -193,14 +193,14 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(
     def after_frame():
         status = app.panel.status
         stage = status.loading_stage if status.loading else None
-        if app.placeholder is not None and stage in ("reading", "normals", "drawing"):
+        if app.document.placeholder is not None and stage in ("reading", "normals", "drawing"):
             placeholder_views.append(app.view.target.read())
             labels.append((status.scene_name, [text for *_, text in app.labels()]))
             if not shots:
                 shots.append(app.screenshot(str(tmp_path / "early")))
                 saved.append(app.save())
         gate.drawn(stage)
-        return app.load_job is None and app.placeholder is None
+        return app.load_job is None and app.document.placeholder is None
 
     s.run_loop(until=after_frame, timeout=180)
     assert frames_in["reading"] >= 2 and frames_in["normals"] >= 2, frames_in
@@ -235,7 +235,7 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     app, job = open_loading(s, scene_file)
     assert app.screenshot(str(tmp_path / "shot")) is None  # waits for the file's scene
     s.run_loop(until=lambda: app.load_job is None, timeout=60)
-    assert app.placeholder == scene_file and app.scene.objects == []
+    assert app.document.placeholder == scene_file and app.scene.objects == []
     error = app.messages[-1]
     assert error.level == "error" and "objects[0].mesh" in error.text and "broken.ply" in error.text
     assert any("screenshot not taken" in m.text for m in app.messages) and app.deferred_screenshot is None
@@ -260,7 +260,7 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     # hot reload from the placeholder: the fixed file loads
     with open(scene_file, "w") as fh:
         fh.write(text.replace('"broken.ply"', '"builtin:sphere"'))
-    s.run_loop(until=lambda: app.placeholder is None and app.load_job is None, timeout=60)
+    s.run_loop(until=lambda: app.document.placeholder is None and app.load_job is None, timeout=60)
     assert [o.mesh for o in app.scene.objects] == ["builtin:sphere"]
     s.pump()
     assert app.view_image()[..., 3].any() and not app.unsaved
@@ -276,15 +276,15 @@ def test_revert_behind_a_placeholder_reads_the_file_again_in_the_background(view
     s = viewer_session
     app, job = open_loading(s, scene_file)
     s.run_loop(until=lambda: app.load_job is None, timeout=60)
-    assert app.placeholder == scene_file and app.messages[-1].level == "error"
+    assert app.document.placeholder == scene_file and app.messages[-1].level == "error"
     positions, faces = torus_arrays(64, 32)
     write_binary_ply(str(mesh), positions, faces)
     gate = StageGate(monkeypatch, frames=2)
-    assert app.revert() and app.load_job is not None and app.placeholder == scene_file
+    assert app.revert() and app.load_job is not None and app.document.placeholder == scene_file
 
     def after_frame():
         gate.drawn(app.load_job.stage if app.load_job is not None else None)
-        return app.placeholder is None
+        return app.document.placeholder is None
 
     s.run_loop(until=after_frame, timeout=60)
     assert gate.frames_in["reading"] >= 2 and gate.frames_in["normals"] >= 2, gate.frames_in
@@ -322,10 +322,10 @@ def test_a_mesh_file_opens_in_a_scene_of_its_own(viewer_session, torus_file):
     app, job = open_loading(s, path)
     assert app.scene.objects == [] and app._title == "Phong viewer: torus.ply"  # not "(none)"
     assert build_status(app).scene_name == "torus.ply"
-    s.run_loop(until=lambda: app.load_job is None and app.placeholder is None, timeout=120)
+    s.run_loop(until=lambda: app.load_job is None and app.document.placeholder is None, timeout=120)
     expected = as_scene(path)  # what `render MESH` and viewer.show(MESH) frame
     assert app.scene.camera == expected.camera and app.scene.lights == expected.lights
-    assert app.scene_path is None and app.scene.objects[0].geometry.face_count == 262_144
+    assert app.document.path is None and app.scene.objects[0].geometry.face_count == 262_144
     assert app.messages[-1].text == "mesh torus.ply: 262144 faces" and app._title == "Phong viewer: torus.ply"
 
 

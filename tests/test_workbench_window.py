@@ -262,7 +262,7 @@ def test_saving_into_a_missing_folder_is_one_line_and_writes_nothing(bench, tmp_
     assert "status.latest" in app.panel.rects
     assert not (tmp_path / "missing").exists() and path.read_bytes() == original
     assert sorted(os.listdir(tmp_path)) == ["blinn.toml"]
-    assert app.unsaved and app.scene_path == str(path)  # still the old file, still unsaved
+    assert app.unsaved and app.document.path == str(path)  # still the old file, still unsaved
 
 
 def blinn_switched_to_phong(bench, tmp_path):
@@ -338,14 +338,14 @@ def test_a_dropped_mesh_saves_as_a_new_scene_beside_it(bench, tmp_path):
     x = X(bench)
     app.on_drop([str(mesh)])  # what glfw's drop callback passes
     app.wait_for_load()
-    assert app.scene_path is None and not app.unsaved
+    assert app.document.path is None and not app.unsaved
     x.key_in_view("ctrl+s")
     saved = tmp_path / "meshes" / "trefoil.toml"
     x.until(saved.exists, "Ctrl+S writes MESH.toml beside the mesh")
     text = saved.read_text()
     assert 'mesh = "trefoil.obj"' in text and "[camera]" in text and "[[lights]]" in text
     assert viewer.load_scene(saved) == replace(app.scene, camera=app.orbit.camera)
-    assert app.scene_path == str(saved) and app._title == "Phong viewer: trefoil.toml"
+    assert app.document.path == str(saved) and app._title == "Phong viewer: trefoil.toml"
 
 
 def test_a_directional_lights_handle_turns_it(bench, tmp_path):

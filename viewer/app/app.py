@@ -15,10 +15,8 @@ what the UI shows :mod:`viewer.app.ui.status`. Background work posts to one
 
 from __future__ import annotations
 
-import os
 import sys
 import time
-from collections import deque
 
 from ..features import derive_features
 from ..mesh.standins import StandInGate, StandIns
@@ -28,10 +26,10 @@ from . import controls as S
 from . import playground
 from .camera import OrbitCamera, scene_bounds
 from .document.capture import Screenshots
+from .document.document import Document
 from .document.editing import SceneEditing
 from .document.loading import SceneLoading
 from .document.reload import ShaderReloader
-from .document.watch import FileWatcher
 from .errorview.controller import ErrorViewController, error_job_for
 from .events import EventQueue
 from .gl import overlays
@@ -41,13 +39,12 @@ from .gl.prewarm import Prewarmer
 from .gl.view import ViewDrawer
 from .input.dispatch import InputHandlers
 from .input.picking import pick, surface_report
+from .shared import REDRAW_AFTER_INPUT_S, FrameClock, MessageLog
 from .ui.camera_controls import camera_controls
 from .ui.layout import STATUS_HEIGHT, Layout, panel_width_for, ui_fits
 from .ui.panel_opening import PanelOpening
-from .ui.status import Message, build_status
+from .ui.status import build_status
 from .view_camera import ViewCamera
-
-REDRAW_AFTER_INPUT_S = 0.25  # imgui animates hover and active states for a moment after input
 
 
 class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.ShaderPlayground):
@@ -69,8 +66,9 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
         self.window = window
         self.ctx = window.ctx
         self.log = log if log is not None else sys.stderr
-        self.scene = scene
-        self.scene_path = os.path.abspath(scene_path) if scene_path else None
+        self.document = Document(scene, scene_path)
+        self.clock = FrameClock()
+        self.messages = MessageLog(self.log, self.clock)
         self.options = S.ViewOptions()
         self.orbit = OrbitCamera(scene.camera)
         self.events = EventQueue(getattr(window, "post_empty_event", None))
@@ -89,25 +87,15 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
         self.max_texture = int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192))
         self.framebuffer_size = tuple(window.framebuffer_size())
         self.window_size = tuple(window.window_size())
-        self.messages: deque[Message] = deque(maxlen=12)
         self.controls = self._build_controls()
         self._controls_shape = self._shape()
         self.cursor = (0.0, 0.0)
         self.drag = None
-        self.frames = 0
-        self.frame_times: deque[float] = deque(maxlen=120)  # perf_counter at each drawn frame
-        self.cpu_ms: float | None = None
-        self.gpu_ms: float | None = None  # the last valid GPU time
-        self.last_draw_at = 0.0  # perf_counter after the last frame
         self.last_screenshot: tuple[str, str] | None = None
         self.pick_hit = self.pick_report = None
-        self.scene_watcher = FileWatcher([self.scene_path] if self.scene_path else [])
         self.signature = None  # of the view drawn last
-        self._dirty = True
-        self._redraw_until = 0.0
         self._last_gl_error = None
         self.quit_requested = False
-        self._last_input = time.perf_counter()
         self.panels = PanelOpening(self, window, with_panel, panel_after_first_frame)  # now, or after frame 1
         self._init_editing()
         self._title = None
@@ -116,10 +104,12 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
     # -- small helpers --------------------------------------------------------------
 
     def message(self, text: str, level: str = "info") -> None:
-        self.messages.append(Message(time.time(), level, text))
-        if level == "error":
-            print(f"error: {text}", file=self.log)
-        self._dirty = True
+        self.messages.say(text, level)
+
+    @property
+    def scene(self) -> Scene:
+        """The document's scene (:attr:`document`: the one the parts share)."""
+        return self.document.scene
 
     def _shape(self) -> tuple:
         return (len(self.scene.objects), len(self.scene.lights), id(self.scene))
@@ -191,7 +181,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
             if report:
                 self.message(str(exc), "error")
             return False
-        self._dirty = True
+        self.clock.dirty = True
         return True
 
     def _build_controls(self) -> list[S.Control]:
@@ -203,9 +193,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
             self._controls_shape = self._shape()
 
     def wake(self, seconds: float = REDRAW_AFTER_INPUT_S) -> None:
-        self._dirty = True
-        self._last_input = time.perf_counter()
-        self._redraw_until = max(self._redraw_until, self._last_input + seconds)
+        self.clock.wake(seconds)
 
     def clear_pick(self) -> None:
         self.pick_hit = self.pick_report = None
@@ -230,7 +218,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
         else:
             if self.panel is not None:
                 self.panel.open_light(len(self.scene.lights) - 1)
-        self._dirty = True
+        self.clock.dirty = True
 
     def remove_light(self, index: int) -> None:
         try:
@@ -239,7 +227,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
         except ValueError as exc:
             self.message(str(exc), "error")
         self.pick_report = None
-        self._dirty = True
+        self.clock.dirty = True
 
     def pick_at(self, px: float, py: float) -> bool:
         """Pick the surface point under view pixel (px, py): the vector overlay shows it."""
@@ -248,7 +236,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
             return False
         self.pick_hit = pick(self.scene, camera, camera.size, (px, py))
         self.pick_report = None
-        self._dirty = True
+        self.clock.dirty = True
         if self.pick_hit is None:
             self.message("no surface under the cursor")
             return False
@@ -282,16 +270,16 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
             if event.kind == "load" and event.payload is self.load_job:
                 self._apply_load()
         if events:
-            self._dirty = True
+            self.clock.dirty = True
         return bool(events)
 
     def needs_frame(self) -> bool:
         now = time.perf_counter()
         settle = self.errors.settle_deadline() if self.options.error_view else None
         return (
-            self._dirty
+            self.clock.dirty
             or self.options.continuous
-            or now < self._redraw_until
+            or self.clock.settling(now)
             or self.drag is not None
             or self.light_drag is not None
             or self.timer.unread
@@ -325,7 +313,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
         start = time.perf_counter()
         self.poll()
         self.continue_upload()  # the loaded scene's meshes, then analysed uploads: one step
-        self._dirty = False
+        self.clock.dirty = False
         width, height = self.view_size
         if width <= 0 or height <= 0:
             return False
@@ -344,7 +332,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
             self._render_view()
             self.signature = signature
         elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
-            self._dirty = True
+            self.clock.dirty = True
         self.take_deferred_screenshot()  # the view just drawn is the loaded file's
         self.errors.update(
             self.options.error_view, signature, self.options.error_scale, lambda key: error_job_for(self, key)
@@ -359,11 +347,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
                 self.pick_hit = None  # the picked object went away
         self._present()
         self.window.swap_buffers()
-        self.last_draw_at = time.perf_counter()
-        self.frames += 1
-        self.frame_times.append(self.last_draw_at)
-        self.cpu_ms = (self.last_draw_at - start) * 1e3
-        self.gpu_ms = self.timer.last_ms  # None until the first draw's time is read
+        self.clock.drawn(start, self.timer.last_ms)
         self.commit_edits()
         self._update_title()
         self._check_gl_errors()
@@ -373,11 +357,11 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
     def after_frame(self) -> None:
         """The end of every frame; the first one's is followed by the work deferred past it: the
         uber shader (the fallback of a broken edit) and a panel made after the first frame."""
-        if self.frames != 1:
+        if self.clock.frames != 1:
             return
         self.reloader.warm_fallback(derive_features(self.scene, uber=True))
         if self.panels.open_if_due():
-            self._dirty = True
+            self.clock.dirty = True
 
     def _present(self) -> None:
         heat = self.errors.heat_texture(self.options.error_view, self.signature)
@@ -431,7 +415,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
     # -- the loop --------------------------------------------------------------------------
 
     def prewarm(self) -> bool:
-        return self.placeholder is None and self.prewarmer.step(  # a placeholder's variants are not the file's
+        return self.document.placeholder is None and self.prewarmer.step(  # a placeholder's variants are not the file's
             self.scene,
             self.view_camera.at((1, 1)),
             self.options.uber,
@@ -451,7 +435,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
                 window.wait_events(self.POLL_INTERVAL_S)
             if self.poll() or self.needs_frame():
                 self.frame()
-            elif self.prewarmer.may_run(self._last_input):
+            elif self.prewarmer.may_run(self.clock.last_input):
                 self.prewarm()
 
     def release(self) -> None:

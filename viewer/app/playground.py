@@ -91,7 +91,7 @@ class Playground:
         return "u_time" in self.declared
 
     def wants_frame(self) -> bool:
-        return self.animating and time.perf_counter() - self.app.last_draw_at >= FRAME_INTERVAL_S
+        return self.animating and time.perf_counter() - self.app.clock.last_draw_at >= FRAME_INTERVAL_S
 
     def key(self) -> tuple:
         """The built-ins now, as far as they change the picture (a part of the App's render
@@ -112,7 +112,7 @@ class Playground:
         if app.drag is not None:
             self.mouse = tuple(float(x) for x in app.to_pixels(*app.cursor))
         app.renderer.uniform_values.builtins.update(
-            u_time=time.perf_counter() - self.started, u_frame=app.frames, u_mouse=self.mouse
+            u_time=time.perf_counter() - self.started, u_frame=app.clock.frames, u_mouse=self.mouse
         )
 
     def refresh(self) -> Playground:
@@ -154,7 +154,7 @@ class Playground:
         shape = (tuple((n, d.type, d.hints) for n, d in declared.items()), tuple(self.notes))
         if shape != self._shape:  # another variant of the same files (split view, prewarming) changes nothing
             self._shape = shape
-            app._dirty = True  # the panel shows the new controls on the next frame
+            app.clock.dirty = True  # the panel shows the new controls on the next frame
 
     def set_value(self, name: str, value) -> bool:
         """A control's new value (as a scene file writes it) into the scene."""
@@ -167,7 +167,7 @@ class Playground:
             self.app.message(f"{name} {exc}", "error")
             return False
         self.app.scene.uniforms[name] = value
-        self.app._dirty = True
+        self.app.clock.dirty = True
         return True
 
     def value(self, name: str):

@@ -60,9 +60,9 @@ class Screenshots:
         returned). ``size`` None: the panel's choice (window or chosen size). While the
         window shows a placeholder for a file still loading, the screenshot is taken once
         that file's scene is drawn (:meth:`take_deferred_screenshot`), and None returned."""
-        if self.placeholder is not None:
+        if self.document.placeholder is not None:
             self.deferred_screenshot = (stem, size)
-            self.message(f"screenshot: taken once {os.path.basename(self.placeholder)} has loaded")
+            self.message(f"screenshot: taken once {os.path.basename(self.document.placeholder)} has loaded")
             return None
         if size is None and not self.options.screenshot_at_window_size:
             size = tuple(self.options.screenshot_size)
@@ -92,7 +92,7 @@ class Screenshots:
     def take_deferred_screenshot(self) -> tuple[str, str] | None:
         """The screenshot asked for during a placeholder, once the file's scene is shown
         (called after each frame's drawing)."""
-        if self.deferred_screenshot is None or self.placeholder is not None:
+        if self.deferred_screenshot is None or self.document.placeholder is not None:
             return None
         (stem, size), self.deferred_screenshot = self.deferred_screenshot, None
         return self.screenshot(stem, size)
@@ -101,4 +101,4 @@ class Screenshots:
         """The file a screenshot waited for did not load: none is taken (of the placeholder)."""
         if self.deferred_screenshot is not None:
             self.deferred_screenshot = None
-            self.message(f"screenshot not taken: {os.path.basename(self.placeholder or '')} did not load", "error")
+            self.message(f"screenshot not taken: {os.path.basename(self.document.placeholder or '')} did not load", "error")

@@ -49,14 +49,14 @@ KNOWN_TEXTS = 16  # texts of this session's loads and saves kept to write back v
 class SceneEditing(SceneRecovering):
     def _init_editing(self) -> None:
         self.history = History(self.scene)
-        self.save_as_path = self.scene_path or ""  # the panel's "save as" field
+        self.save_as_path = self.document.path or ""  # the panel's "save as" field
         self.quit_pending = False  # the unsaved-changes question is showing
         self.light_drag: LightDrag | None = None
         # (file, scene with its camera, text) of each text read or written this session: a
         # scene undone back to one of them is saved as that very text (an edit and its undo
         # leave no trace in the file, not even a key written out at its default value)
         self._known_texts: list[tuple[str, Scene, str]] = []
-        self._remember_text(self.scene_path, self.scene)
+        self._remember_text(self.document.path, self.scene)
         self._init_recovery()
         self._document_opened(same_file=False)  # its recovery file, if a crash left one, at the first poll
 
@@ -95,11 +95,11 @@ class SceneEditing(SceneRecovering):
     def _adopt_edit_state(self, snapshot) -> None:
         """Show ``snapshot``'s edits; the view, the file and its text stay the live scene's."""
         live = self.scene
-        self.scene = replace(snapshot, camera=live.camera, path=live.path, source_text=live.source_text)
+        self.document.scene = replace(snapshot, camera=live.camera, path=live.path, source_text=live.source_text)
         self.light_drag = None
         self.clear_pick()
         self._refresh_controls()
-        self._dirty = True
+        self.clock.dirty = True
 
     def _step(self, take, what: str) -> bool:
         self.commit_edits()  # an edit not yet recorded is the step to undo
@@ -121,10 +121,10 @@ class SceneEditing(SceneRecovering):
     def save(self, path: str | None = None) -> bool:
         """Save the scene, with the current view as its [camera], to ``path`` (default: its
         own file; a scene from a mesh goes beside the mesh). One status line either way."""
-        if self.placeholder is not None:  # an empty stand-in: it must never overwrite the file
-            self.message(f"not saved: {os.path.basename(self.placeholder)} has not loaded", "error")
+        if self.document.placeholder is not None:  # an empty stand-in: it must never overwrite the file
+            self.message(f"not saved: {os.path.basename(self.document.placeholder)} has not loaded", "error")
             return False
-        target = os.path.abspath(os.path.expanduser(path or suggested_save_path(self.scene, self.scene_path)))
+        target = os.path.abspath(os.path.expanduser(path or suggested_save_path(self.scene, self.document.path)))
         from ...io.mesh_export import with_meshes_as_files, write_files
         from ...io.scene_save import write_scene
 
@@ -143,17 +143,17 @@ class SceneEditing(SceneRecovering):
             self.message(f"not saved: {exc}", "error")
             return False
         if meshes:  # the objects now name their PLYs (same meshes, same materials drawn)
-            self.scene = replace(self.scene, objects=list(scene.objects))  # (the controls follow a new scene)
+            self.document.scene = replace(self.scene, objects=list(scene.objects))  # (the controls follow a new scene)
             self.history.reset(self.scene)  # the steps before named meshes that no file holds
         self.scene.camera = scene.camera
         self.scene.path, self.scene.source_text = target, text
         self.orbit.home = replace(scene.camera)
-        if target != self.scene_path:
-            self.scene_path = target
-            self.scene_watcher.set_paths([target])
+        if target != self.document.path:
+            self.document.path = target
+            self.document.watcher.set_paths([target])
         # the watcher must not take our own write for an edit to reload
-        self.scene_watcher.unwatch(target)
-        self.scene_watcher.watch(target, content=text)
+        self.document.watcher.unwatch(target)
+        self.document.watcher.watch(target, content=text)
         self.history.mark_saved(self.scene)
         self._remember_text(target, self.scene)
         self.save_as_path = target
@@ -176,21 +176,21 @@ class SceneEditing(SceneRecovering):
     def revert(self) -> bool:
         """Load the scene's file again (an undoable step); the file's camera too. Behind a
         placeholder (its file failed, say a mesh since fixed) in the background, as at first."""
-        if self.placeholder is not None:
+        if self.document.placeholder is not None:
             if self.load_job is None:
-                kind = "scene" if load_kind(self.placeholder) == "scene" else "mesh scene"
-                self.load_job = LoadJob(kind, self.placeholder, self.events, keep_camera_if_same=self.scene.camera)
+                kind = "scene" if load_kind(self.document.placeholder) == "scene" else "mesh scene"
+                self.load_job = LoadJob(kind, self.document.placeholder, self.events, keep_camera_if_same=self.scene.camera)
             return True
-        if not self.scene_path:
+        if not self.document.path:
             self.message("revert: this scene has no file yet", "error")
             return False
         try:
-            scene = load_scene(self.scene_path)
+            scene = load_scene(self.document.path)
         except SceneError as exc:
             self.message(f"not reverted: {exc}", "error")
             return False
-        self._set_scene(scene, self.scene_path)
-        self.message(f"reverted to {os.path.basename(self.scene_path)}")
+        self._set_scene(scene, self.document.path)
+        self.message(f"reverted to {os.path.basename(self.document.path)}")
         return True
 
     def _scene_replaced(self, same_file: bool) -> None:
@@ -200,8 +200,8 @@ class SceneEditing(SceneRecovering):
             self.history.mark_saved(self.scene)
         else:
             self.history.reset(self.scene)
-        self._remember_text(self.scene_path, self.scene)
-        self.save_as_path = self.scene_path or ""
+        self._remember_text(self.document.path, self.scene)
+        self.save_as_path = self.document.path or ""
         self._document_opened(same_file)
 
     # -- quitting ------------------------------------------------------------------------

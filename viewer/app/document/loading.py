@@ -145,8 +145,8 @@ class SceneLoading:
     def reload_if_edited(self) -> None:
         """Load the scene's file again if it was edited. Not asked during a load: an edit
         saved meanwhile reloads after it."""
-        if self.scene_path and self.load_job is None and self.scene_watcher.poll():
-            self.load_job = LoadJob("scene", self.scene_path, self.events, keep_camera_if_same=self.scene.camera)
+        if self.document.path and self.load_job is None and self.document.watcher.poll():
+            self.load_job = LoadJob("scene", self.document.path, self.events, keep_camera_if_same=self.scene.camera)
 
     def load_needs_frame(self) -> bool:
         """A load under way wants frames: each one while its meshes go up (a step a frame),
@@ -155,7 +155,7 @@ class SceneLoading:
         return job is not None and (
             job.staged is not None
             or job.done.is_set()
-            or time.perf_counter() - self.last_draw_at >= LOAD_PROGRESS_INTERVAL_S
+            or time.perf_counter() - self.clock.last_draw_at >= LOAD_PROGRESS_INTERVAL_S
         )
 
     def load(self, path: str) -> None:
@@ -173,12 +173,12 @@ class SceneLoading:
         """Show the current scene, a placeholder (:func:`viewer.app.document.startup.start_loading`),
         until ``job`` has read and uploaded the file it stands for. Meanwhile screenshots wait
         for the file's scene and nothing is saved; a failed load keeps the placeholder."""
-        self.placeholder, self.load_failure = job.path, None
+        self.document.placeholder, self.load_failure = job.path, None
         if job.kind == "scene":
             job.keep_camera_if_same = self.scene.camera  # a view the user chose meanwhile stays
             # the text checked before the window opened: an edit saved since then reloads
-            self.scene_watcher.unwatch(job.path)
-            self.scene_watcher.watch(job.path, content=self.scene.source_text)
+            self.document.watcher.unwatch(job.path)
+            self.document.watcher.watch(job.path, content=self.scene.source_text)
         self.load_job = job
         job.notify(self.events)
         self._update_title()
@@ -190,12 +190,12 @@ class SceneLoading:
         if job is not None:
             return loading_text(job.path, job.stage, job.fraction), None
         # the load's own error, not the latest of any kind: a later message is about something else
-        return f"{os.path.basename(self.placeholder)} did not load", self.load_failure
+        return f"{os.path.basename(self.document.placeholder)} did not load", self.load_failure
 
     def placeholder_labels(self) -> list:
         """Over a placeholder's view, what it waits for (the status bar may be hidden), the
         reason of a failure wrapped to the view's width; else []."""
-        if self.placeholder is None:
+        if self.document.placeholder is None:
             return []
         head, reason = self.placeholder_text()
         if reason is None:
@@ -279,18 +279,18 @@ class SceneLoading:
         if job is not None and job.staged is not None:
             self.load_job = None
             self.renderer.forget_meshes(keep=[mesh for _, mesh, _ in self.scene.drawables()])
-            self._dirty = True
+            self.clock.dirty = True
 
     def _set_scene(self, scene: Scene, path: str | None, keep_camera: bool = False, fit: bool = False) -> None:
         # the file's first scene after its placeholder starts the history (nothing to undo)
-        same_file = bool(path) and os.path.abspath(path) == self.scene_path and self.placeholder is None
-        if self.placeholder is not None:
+        same_file = bool(path) and os.path.abspath(path) == self.document.path and self.document.placeholder is None
+        if self.document.placeholder is not None:
             self._note_placeholder_edits(scene)  # kept on the file's scene, or refused with a message
-            self.placeholder = None
+            self.document.placeholder = None
             self.reloader.warm_fallback(derive_features(scene, uber=True))
-        self.scene = scene
-        self.scene_path = os.path.abspath(path) if path else None  # a mesh: no scene file to watch
-        self.scene_watcher.set_paths([self.scene_path] if self.scene_path else [])
+        self.document.scene = scene
+        self.document.path = os.path.abspath(path) if path else None  # a mesh: no scene file to watch
+        self.document.watcher.set_paths([self.document.path] if self.document.path else [])
         if not keep_camera:
             self.orbit.rehome(scene.camera)
         if fit:
@@ -305,10 +305,10 @@ class SceneLoading:
         self._refresh_controls()
         self._scene_replaced(same_file)
         self._update_title()
-        self._dirty = True
+        self.clock.dirty = True
 
     def _update_title(self) -> None:
-        title = f"{TITLE}: {scene_label(self.scene_path or self.placeholder, self.scene)}{self.title_mark()}"
+        title = f"{TITLE}: {scene_label(self.document.path or self.document.placeholder, self.scene)}{self.title_mark()}"
         if title != self._title and hasattr(self.window, "set_title"):
             self.window.set_title(title)
         self._title = title

@@ -47,7 +47,7 @@ class SceneRecovering:
 
     def _document_opened(self, same_file: bool) -> None:
         """Called by _scene_replaced: a new document (or its file read again)."""
-        key = document_key(self.scene_path, self.scene)
+        key = document_key(self.document.path, self.scene)
         self._recovery_base = None  # its file's facts, read at the first write (most sessions never edit)
         if not same_file:
             self.recovery.forget()
@@ -71,7 +71,7 @@ class SceneRecovering:
         """Called at each poll: restore a just-opened document's edits, then keep its recovery
         file in step (written when the recorded state changed, at most once a WRITE_INTERVAL_S;
         removed once nothing is unsaved)."""
-        if self.placeholder is not None or self.quit_requested:
+        if self.document.placeholder is not None or self.quit_requested:
             return  # the file's scene is not here yet, or the user quit (request_quit removed the file)
         if self._recovery_check or self._placeholder_edits is not None:
             self._recovery_check = False
@@ -82,13 +82,13 @@ class SceneRecovering:
                 self.recovery.remove()
             return
         state = self.history.current
-        key = document_key(self.scene_path, self.scene)
+        key = document_key(self.document.path, self.scene)
         if key is None or not self.recovery.due(state):
             return
         from ...io.scene_save import scene_toml
 
         scene = replace(self.scene, camera=replace(self.orbit.camera))
-        scene.source_text = self._base_text(scene, key) if self.scene_path else None
+        scene.source_text = self._base_text(scene, key) if self.document.path else None
         meshes = sorted({_mesh_file(o) for o in scene.objects if not o.mesh.startswith("builtin:")})
         try:
             if self._recovery_base is None:
@@ -137,7 +137,7 @@ class SceneRecovering:
         return scene
 
     def _restore_recovery(self) -> bool:
-        key = document_key(self.scene_path, self.scene)
+        key = document_key(self.document.path, self.scene)
         path = R.recovery_path(key) if key else None
         if path is None or not os.path.exists(path):
             return False
@@ -188,7 +188,7 @@ class SceneRecovering:
             return
         changed, first, edited = self._placeholder_edits
         self._placeholder_edits = None
-        name = os.path.basename(self.scene_path or "the mesh")
+        name = os.path.basename(self.document.path or "the mesh")
         # kept only where the file's scene still has what the placeholder started from
         base = self.history.saved
         refused = [f for f in changed if getattr(base, f) != getattr(first, f)]

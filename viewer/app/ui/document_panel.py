@@ -34,7 +34,7 @@ def scene_section(panel) -> None:
     if app.unsaved:
         imgui.text_colored(WARN, "unsaved changes")
     else:
-        imgui.text_colored(DIM, "saved" if app.scene_path else "not saved yet")
+        imgui.text_colored(DIM, "saved" if app.document.path else "not saved yet")
     hint = "(Ctrl+Z undo, Ctrl+Shift+Z / Ctrl+Y redo)"
     style = imgui.get_style()
     visible = imgui.get_window_width() - style.scrollbar_size - style.window_padding.x  # the panel scrolls sideways
@@ -46,7 +46,7 @@ def scene_section(panel) -> None:
     imgui.pop_text_wrap_pos()
     panel._track("text:undo_hint")
     _button(panel, "Save (Ctrl+S)", "button:save", app.save)
-    _button(panel, "Revert to file", "button:revert", app.revert, enabled=bool(app.scene_path), same_line=True)
+    _button(panel, "Revert to file", "button:revert", app.revert, enabled=bool(app.document.path), same_line=True)
     if app.recovered is not None and app.unsaved:
         _button(panel, "Discard recovered edits", "button:discard_recovered", app.discard_recovered)
     _button(panel, f"Undo ({history.undo_steps})", "button:undo", app.undo, enabled=history.undo_steps > 0)
@@ -82,7 +82,7 @@ def quit_question(panel) -> None:
     imgui.set_next_window_pos((ww / 2, wh / 2), imgui.Cond_.always, (0.5, 0.5))
     flags = imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.no_move
     imgui.begin("Unsaved changes###quit", None, flags)
-    name = os.path.basename(app.scene_path) if app.scene_path else "this scene"
+    name = os.path.basename(app.document.path) if app.document.path else "this scene"
     imgui.text(f"{name} has changes that are not saved.")
     _button(panel, "Save and quit", "button:save_and_quit", lambda: app.save() and app.request_quit())
     _button(panel, "Quit without saving", "button:quit_anyway", app.request_quit, same_line=True)

@@ -449,7 +449,7 @@ class Panel:
 
     def _files(self) -> None:
         imgui, app, o = self.imgui, self.app, self.app.options
-        imgui.text_wrapped(f"scene: {app.scene_path or self.status.scene_name}")
+        imgui.text_wrapped(f"scene: {app.document.path or self.status.scene_name}")
         self._track("files.scene")
         entered, self.load_path = imgui.input_text("path", self.load_path, imgui.InputTextFlags_.enter_returns_true)
         self._track("files.path")

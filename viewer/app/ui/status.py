@@ -110,7 +110,7 @@ def renderer_label(ctx, policy) -> str:
 def build_status(app) -> StatusView:
     """What the panel and the status bar show, gathered once a frame."""
     # the rate over the last second only: the viewer draws on change, so older gaps are idleness
-    recent = [t for t in app.frame_times if t > time.perf_counter() - FPS_WINDOW_S]
+    recent = [t for t in app.clock.frame_times if t > time.perf_counter() - FPS_WINDOW_S]
     fps = (len(recent) - 1) / (recent[-1] - recent[0]) if len(recent) > 2 and recent[-1] > recent[0] else None
     reloader = app.reloader
     if reloader.history and not reloader.errors:
@@ -121,8 +121,8 @@ def build_status(app) -> StatusView:
     job = app.errors.job
     return StatusView(
         view_size=app.view_size,
-        gpu_ms=app.gpu_ms,
-        frame_ms=app.cpu_ms,
+        gpu_ms=app.clock.gpu_ms,
+        frame_ms=app.clock.cpu_ms,
         fps=fps,
         continuous=app.options.continuous,
         programs=", ".join(
@@ -132,7 +132,7 @@ def build_status(app) -> StatusView:
         reload_line=reload_line,
         messages=list(app.messages),
         last_screenshot=app.last_screenshot[0] if app.last_screenshot else None,
-        scene_name=scene_label(app.scene_path or app.placeholder, app.scene),
+        scene_name=scene_label(app.document.path or app.document.placeholder, app.scene),
         renderer=renderer_label(app.ctx, app.renderer.policy),
         loading=app.load_job.path if app.load_job is not None else None,
         loading_stage=app.load_job.stage if app.load_job is not None else "",

@@ -57,7 +57,7 @@ def main() -> None:
         setattr(cls, name, wrapped)
 
     def loaded() -> bool:
-        return bool(apps) and apps[0].placeholder is None and apps[0].load_job is None
+        return bool(apps) and apps[0].document.placeholder is None and apps[0].load_job is None
 
     wrap(GlfwWindow, "__init__", before="scene file checked (before the window)", after="window: glfw, GL context")
     wrap(App, "__init__", after="App built: renderer, overlays (and the panel where it comes first)")
@@ -65,7 +65,7 @@ def main() -> None:
         after_frame = App.after_frame
 
         def first_after_frame(self):
-            first = self.frames == 1
+            first = self.clock.frames == 1
             after_frame(self)
             if first:
                 _mark("after the first frame: the uber fallback, the panel (imgui-bundle)")
