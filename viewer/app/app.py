@@ -23,7 +23,6 @@ from ..mesh.standins import StandInGate, StandIns
 from ..renderer import Renderer, choose_policy
 from ..scene import Scene
 from . import controls as S
-from . import playground
 from .camera import OrbitCamera, scene_bounds
 from .document.capture import Screenshots
 from .document.document import Document
@@ -39,6 +38,7 @@ from .gl.prewarm import Prewarmer
 from .gl.view import ViewDrawer
 from .input.dispatch import InputHandlers
 from .input.picking import pick, surface_report
+from .playground import Playground
 from .shared import REDRAW_AFTER_INPUT_S, FrameClock, MessageLog
 from .ui.camera_controls import camera_controls
 from .ui.layout import STATUS_HEIGHT, Layout, panel_width_for, ui_fits
@@ -47,7 +47,7 @@ from .ui.status import build_status
 from .view_camera import ViewCamera
 
 
-class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.ShaderPlayground):
+class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
@@ -83,6 +83,9 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
         self.timer = GpuTimer(self.ctx)
         self.view = ViewDrawer(self.ctx, self.renderer, self.reloader)
         self.errors = ErrorViewController(self.presenter, self.events)
+        self.playground = Playground(
+            self.renderer, self.reloader, self.document, self.clock, self.message, self.log, self.features
+        )
         self.prewarmer = Prewarmer(self.ctx, self.renderer, self.reloader)
         self.max_texture = int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192))
         self.framebuffer_size = tuple(window.framebuffer_size())
@@ -304,7 +307,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, playground.Sha
             o.term,
             self.reloader.generation,
             self.reloader.file_version,
-            self.playground.key(),
+            self.playground.key(self.to_pixels(*self.cursor) if self.drag is not None else None),
         )
 
     def frame(self) -> bool:

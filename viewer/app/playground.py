@@ -11,19 +11,10 @@ from __future__ import annotations
 
 import os
 import time
-from functools import cached_property
 
 from ..renderer.user_uniforms import gl_value
 
 FRAME_INTERVAL_S = 1.0 / 60.0  # u_time animates at most at this rate (no vsync under Xvfb)
-
-
-class ShaderPlayground:
-    """Mixed into the App: ``app.playground``, made on first use (the first frame's status)."""
-
-    @cached_property
-    def playground(self) -> Playground:
-        return Playground(self)
 
 
 def disabled_paths(renderer, program) -> list[tuple[str, str, str]]:
@@ -54,12 +45,18 @@ def disabled_paths(renderer, program) -> list[tuple[str, str, str]]:
 
 
 class Playground:
-    def __init__(self, app):
-        self.app = app
-        values = app.renderer.uniform_values
+    """A part of :class:`~viewer.app.app.App` (``app.playground``). Given the renderer (whose
+    uniform values and new programs it takes over), the reloader (its history of swaps), the
+    document (``scene.uniforms`` holds the values), the frame clock, ``message(text, level)``,
+    the log and ``features()``: the features of the view drawn."""
+
+    def __init__(self, renderer, reloader, document, clock, message, log, features):
+        self.renderer, self.reloader, self.document, self.clock = renderer, reloader, document, clock
+        self._message, self._log, self._features = message, log, features
+        values = renderer.uniform_values
         values.strict = False  # a bad value is a notice, never a closed window
         values.notice = self._notice
-        app.renderer.on_new_program = self.on_new_program
+        renderer.on_new_program = self.on_new_program
         self.started = time.perf_counter()
         self.mouse = (0.0, 0.0)  # u_mouse: the last drag position, view pixels from the top left
         self.declared: dict = {}  # of the program drawn last
@@ -75,15 +72,15 @@ class Playground:
         self._shape = None
 
     def _notice(self, text: str) -> None:
-        print(text, file=self.app.log)
-        self.app.message(text)
+        print(text, file=self._log)
+        self._message(text)
 
     @property
     def own_folder(self) -> bool:
         """The viewer draws with a --shader-dir (not the shipped folder)."""
         from .. import resources
 
-        return os.path.realpath(self.app.renderer.programs.shader_dir) != os.path.realpath(resources.shader_dir())
+        return os.path.realpath(self.renderer.programs.shader_dir) != os.path.realpath(resources.shader_dir())
 
     @property
     def animating(self) -> bool:
@@ -91,51 +88,51 @@ class Playground:
         return "u_time" in self.declared
 
     def wants_frame(self) -> bool:
-        return self.animating and time.perf_counter() - self.app.clock.last_draw_at >= FRAME_INTERVAL_S
+        return self.animating and time.perf_counter() - self.clock.last_draw_at >= FRAME_INTERVAL_S
 
-    def key(self) -> tuple:
+    def key(self, drag_at: tuple[float, float] | None) -> tuple:
         """The built-ins now, as far as they change the picture (a part of the App's render
-        signature, taken once a frame before the view is drawn)."""
-        self.before_frame()
-        b = self.app.renderer.uniform_values.builtins
+        signature, taken once a frame before the view is drawn). ``drag_at``: the cursor in
+        view pixels while a drag is under way (u_mouse follows it), else None."""
+        self.before_frame(drag_at)
+        b = self.renderer.uniform_values.builtins
         return (
             b["u_time"] if self.animating else None,
             b["u_frame"] if "u_frame" in self.declared else None,
             b["u_mouse"] if "u_mouse" in self.declared else None,
         )
 
-    def before_frame(self) -> None:
-        app = self.app
-        history = app.reloader.history
+    def before_frame(self, drag_at: tuple[float, float] | None) -> None:
+        history = self.reloader.history
         if history and history[-1].swapped and history[-1].at != self._seen_reload:
             self._seen_reload = self.reloaded_at = history[-1].at
-        if app.drag is not None:
-            self.mouse = tuple(float(x) for x in app.to_pixels(*app.cursor))
-        app.renderer.uniform_values.builtins.update(
-            u_time=time.perf_counter() - self.started, u_frame=app.clock.frames, u_mouse=self.mouse
+        if drag_at is not None:
+            self.mouse = tuple(float(x) for x in drag_at)
+        self.renderer.uniform_values.builtins.update(
+            u_time=time.perf_counter() - self.started, u_frame=self.clock.frames, u_mouse=self.mouse
         )
 
     def refresh(self) -> Playground:
         """Before the panel is laid out: a program compiled by this frame's reload is taken up
         now (its controls in this frame, not the next), though it is first drawn after."""
-        app = self.app
-        program = app.renderer.programs.cached(app.features())
+        renderer = self.renderer
+        program = renderer.programs.cached(self._features())
         if program is not None and program is not self.program:
-            app.renderer.declared_uniforms = app.renderer.programs.user_uniforms(program)
+            renderer.declared_uniforms = renderer.programs.user_uniforms(program)
             self.on_new_program(program)
         return self
 
     def on_new_program(self, program) -> None:
         """A draw with another program than the last (a reload, another variant): carry the
         values over and say what it turns off."""
-        app = self.app
+        renderer = self.renderer
         self.program = program
-        before, self.declared = self.declared, app.renderer.programs.user_uniforms(program)
+        before, self.declared = self.declared, renderer.programs.user_uniforms(program)
         declared = self.declared
         if self.reloaded_at is not None:
             self.control_latency_s = time.perf_counter() - self.reloaded_at
             self.reloaded_at = None
-        uniforms = app.scene.uniforms
+        uniforms = self.document.scene.uniforms
         for name, old in before.items():  # only what the previous program declared: a file's others stay
             if name in uniforms and (name not in declared or declared[name].type != old.type):
                 self._stash[name] = (old.type, uniforms.pop(name))
@@ -143,18 +140,18 @@ class Playground:
             kept = self._stash.get(name)
             if kept is not None and kept[0] == decl.type and name not in uniforms:
                 uniforms[name] = self._stash.pop(name)[1]
-        self.custom = bool(app.renderer.programs.changed_in(None, program=program))
-        paths = disabled_paths(app.renderer, program)
+        self.custom = bool(renderer.programs.changed_in(None, program=program))
+        paths = disabled_paths(renderer, program)
         self.notes = [f"{what} off: {why}" for what, _, why in paths]
         self.short_note = "; ".join(f"{what} off ({brief})" for what, brief, _ in paths) or None
         for note in self.notes:
             if note not in self._printed:
                 self._printed.add(note)
-                print(f"note: {note}", file=app.log)
+                print(f"note: {note}", file=self._log)
         shape = (tuple((n, d.type, d.hints) for n, d in declared.items()), tuple(self.notes))
         if shape != self._shape:  # another variant of the same files (split view, prewarming) changes nothing
             self._shape = shape
-            app.clock.dirty = True  # the panel shows the new controls on the next frame
+            self.clock.dirty = True  # the panel shows the new controls on the next frame
 
     def set_value(self, name: str, value) -> bool:
         """A control's new value (as a scene file writes it) into the scene."""
@@ -164,32 +161,34 @@ class Playground:
         try:
             gl_value(decl, value)
         except ValueError as exc:
-            self.app.message(f"{name} {exc}", "error")
+            self._message(f"{name} {exc}", "error")
             return False
-        self.app.scene.uniforms[name] = value
-        self.app.clock.dirty = True
+        self.document.scene.uniforms[name] = value
+        self.clock.dirty = True
         return True
 
-    def value(self, name: str):
-        """The value the shader gets now (the scene's, else the built-in's, else the default)."""
+    def value(self, name: str, view_size: tuple[int, int]):
+        """The value the shader gets now (the scene's, else the built-in's, else the default;
+        u_resolution: ``view_size``)."""
         from ..renderer.user_uniforms import as_written
 
         decl = self.declared[name]
-        if name in self.app.scene.uniforms:
-            return self.app.scene.uniforms[name]
-        builtins = self.app.renderer.uniform_values.builtins
+        uniforms = self.document.scene.uniforms
+        if name in uniforms:
+            return uniforms[name]
+        builtins = self.renderer.uniform_values.builtins
         if name in builtins:
             return builtins[name]
         if name == "u_resolution":
-            return [float(x) for x in self.app.view_size]
+            return [float(x) for x in view_size]
         return as_written(decl, decl.default)
 
     def shader_files(self) -> list[str]:
         """The files of the program drawn last (the editor pane offers them), user's first."""
-        app = self.app
-        sources = app.renderer.programs.program_sources(self.program)
+        programs = self.renderer.programs
+        sources = programs.program_sources(self.program)
         if not sources:
             return []
         files = list(dict.fromkeys(f for source in sources for f in source.files))
-        own = os.path.realpath(app.renderer.programs.shader_dir)
+        own = os.path.realpath(programs.shader_dir)
         return sorted(files, key=lambda f: (os.path.dirname(os.path.realpath(f)) != own, f))
