@@ -368,7 +368,7 @@ def test_help_overlay_is_drawn(viewer_session):
 def test_screenshots_are_the_headless_render_and_written_atomically(viewer_session, window_headless, tmp_path):
     app = viewer_session.open(make_scene())
     viewer_session.drag((100, 120), (150, 100))  # a camera only the app has
-    png, npy = app.screenshot(stem=str(tmp_path / "window"))
+    png, npy = app.screenshots.take(stem=str(tmp_path / "window"))
     image = np.load(npy)
     np.testing.assert_array_equal(image, window_headless.render(app.scene, size=(320, 240), camera=app.camera))
     from PIL import Image
@@ -377,14 +377,14 @@ def test_screenshots_are_the_headless_render_and_written_atomically(viewer_sessi
     # at a chosen resolution: rendered off screen by the same renderer
     app.options.screenshot_at_window_size = False
     app.options.screenshot_size = (200, 150)
-    png, npy = app.screenshot(stem=str(tmp_path / "chosen"))
+    png, npy = app.screenshots.take(stem=str(tmp_path / "chosen"))
     np.testing.assert_array_equal(np.load(npy), window_headless.render(app.scene, size=(200, 150), camera=app.camera))
     # a window narrower than the scene's image widens the window's fov_y, not a chosen size's:
     # the screenshot is what `render --size 200x150` gives of the scene with the orbit's camera
     app.scene.render.size = (640, 240)
     viewer_session.pump()
     assert app.camera.fov_y > app.orbit.camera.fov_y
-    png, npy = app.screenshot(stem=str(tmp_path / "wide"))
+    png, npy = app.screenshots.take(stem=str(tmp_path / "wide"))
     np.testing.assert_array_equal(
         np.load(npy), window_headless.render(app.scene, size=(200, 150), camera=app.orbit.camera)
     )
@@ -403,7 +403,7 @@ def test_screenshots_are_the_headless_render_and_written_atomically(viewer_sessi
             stem = str(tmp_path / "missing" / "shot")
         else:
             stem = str(tmp_path / "keep")
-        assert app.screenshot(stem=stem) is None
+        assert app.screenshots.take(stem=stem) is None
     finally:
         os.chmod(tmp_path, 0o700)
     assert "cannot write" in app.messages[-1].text and app.messages[-1].level == "error"
@@ -495,7 +495,7 @@ def test_minimise_tiny_and_resize_storm(viewer_session, window_headless):
     app = viewer_session.open(make_scene())
     app.on_framebuffer_size(0, 0)  # minimised: nothing to draw into
     assert app.frame() is False
-    assert app.screenshot(stem="/nonexistent/x") is None
+    assert app.screenshots.take(stem="/nonexistent/x") is None
     resize(viewer_session, (1, 1))
     np.testing.assert_array_equal(app.view_image(), window_headless.render(app.scene, size=(1, 1), camera=app.camera))
     counts = None

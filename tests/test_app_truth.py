@@ -189,16 +189,16 @@ def test_a_screenshot_at_a_chosen_size_is_render_size_of_the_saved_scene(window,
     assert app.view_camera.fov_y > app.orbit.camera.fov_y  # the window widens its narrow view ...
     app.options.screenshot_at_window_size = False
     app.options.screenshot_size = size
-    png, npy = app.screenshot(stem=str(tmp_path / "chosen"))
+    png, npy = app.screenshots.take(stem=str(tmp_path / "chosen"))
     shot = np.load(npy)
     np.testing.assert_array_equal(shot, render_cli(path, size, tmp_path))  # ... a chosen size does not
-    assert ViewCamera.for_image(viewer.load_scene(path).camera, size) == app.image_camera(size)
+    assert ViewCamera.for_image(viewer.load_scene(path).camera, size) == app.screenshots.image_camera(size)
     # another shape too, and the window-size screenshot is the view as shown
     np.testing.assert_array_equal(
-        np.load(app.screenshot(stem=str(tmp_path / "wide"), size=(320, 120))[1]), render_cli(path, (320, 120), tmp_path)
+        np.load(app.screenshots.take(stem=str(tmp_path / "wide"), size=(320, 120))[1]), render_cli(path, (320, 120), tmp_path)
     )
     app.options.screenshot_at_window_size = True
-    np.testing.assert_array_equal(np.load(app.screenshot(stem=str(tmp_path / "window"))[1]), app.view_image())
+    np.testing.assert_array_equal(np.load(app.screenshots.take(stem=str(tmp_path / "window"))[1]), app.view_image())
 
 
 def test_the_panel_gives_the_view_back_when_the_window_shrinks(window):

@@ -80,7 +80,7 @@ def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(vi
         exact = headless.render(app.scene, size=app.view_size, camera=app.camera, features=app.features())
         assert not np.array_equal(moving, exact)  # it really drew something else
         # A screenshot while moving is the exact mesh.
-        png, npy = app.screenshot(str(tmp_path / "shot"))
+        png, npy = app.screenshots.take(str(tmp_path / "shot"))
         np.testing.assert_array_equal(np.load(npy), exact)
         app.on_mouse_button(0, 0, 0)
         viewer_session.pump(2)

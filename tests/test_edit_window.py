@@ -93,8 +93,8 @@ def test_a_part_edit_on_a_file_material_mesh_draws_undoes_and_saves(bench, tmp_p
     assert loaded == replace(app.scene, camera=app.orbit.camera)
     assert [m for _, m in loaded.objects[0].drawables()] == [m for _, m in app.scene.objects[0].drawables()]
     x.key_in_view("s")
-    x.until(lambda: app.last_screenshot is not None, "S writes a screenshot")
-    np.testing.assert_array_equal(render_cli(path, app.view_size, tmp_path), np.load(app.last_screenshot[1]))
+    x.until(lambda: app.screenshots.last is not None, "S writes a screenshot")
+    np.testing.assert_array_equal(render_cli(path, app.view_size, tmp_path), np.load(app.screenshots.last[1]))
 
 
 def test_an_edit_of_a_one_material_mesh_file_is_an_objects_material_override(bench, tmp_path, monkeypatch):
@@ -206,8 +206,8 @@ def test_ctrl_s_after_show_trimesh_writes_a_scene_that_loads_and_draws_the_same(
     assert app.scene.objects[0].drawables()[0][1] == replace(BARE_MESH_MATERIAL)
     app.options.screenshot_dir = str(tmp_path)
     x.key_in_view("s")
-    x.until(lambda: app.last_screenshot is not None, "S writes a screenshot")
-    shot = np.load(app.last_screenshot[1])
+    x.until(lambda: app.screenshots.last is not None, "S writes a screenshot")
+    shot = np.load(app.screenshots.last[1])
     x.key_in_view("ctrl+s")
     saved = tmp_path / "trimesh.toml"
     x.until(saved.exists, "Ctrl+S writes trimesh.toml")

@@ -197,7 +197,7 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(
             placeholder_views.append(app.view.target.read())
             labels.append((status.scene_name, [text for *_, text in app.labels()]))
             if not shots:
-                shots.append(app.screenshot(str(tmp_path / "early")))
+                shots.append(app.screenshots.take(str(tmp_path / "early")))
                 saved.append(app.save())
         gate.drawn(stage)
         return app.load_job is None and app.document.placeholder is None
@@ -219,7 +219,7 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(
     exact = exact_image(app)
     assert exact[..., 3].any()  # the torus covers pixels: not the placeholder
     np.testing.assert_array_equal(np.load(tmp_path / "early.npy"), exact)
-    assert os.path.exists(tmp_path / "early.png") and app.deferred_screenshot is None
+    assert os.path.exists(tmp_path / "early.png") and app.screenshots.deferred is None
     np.testing.assert_array_equal(app.view_image(), exact)
     # the file's scene starts the history: nothing to undo back to the placeholder, nothing unsaved
     assert not app.unsaved and not app.undo() and app.scene.objects
@@ -233,12 +233,12 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     scene_file = write(tmp_path, "scene.toml", text)
     s = viewer_session
     app, job = open_loading(s, scene_file)
-    assert app.screenshot(str(tmp_path / "shot")) is None  # waits for the file's scene
+    assert app.screenshots.take(str(tmp_path / "shot")) is None  # waits for the file's scene
     s.run_loop(until=lambda: app.load_job is None, timeout=60)
     assert app.document.placeholder == scene_file and app.scene.objects == []
     error = app.messages[-1]
     assert error.level == "error" and "objects[0].mesh" in error.text and "broken.ply" in error.text
-    assert any("screenshot not taken" in m.text for m in app.messages) and app.deferred_screenshot is None
+    assert any("screenshot not taken" in m.text for m in app.messages) and app.screenshots.deferred is None
     assert not os.path.exists(tmp_path / "shot.png")
     assert app.placeholder_text() == ("scene.toml did not load", error.text)
     shown = [text for *_, text in app.labels()]  # in the view, wrapped to its width

@@ -142,14 +142,23 @@ class Storm:
         self.settle()
 
 
+def assign_options(target, source) -> None:
+    """``target`` (a ViewOptions) takes ``source``'s values, each copied (a set stays its own)."""
+    import copy
+    import dataclasses
+
+    for f in dataclasses.fields(source):
+        setattr(target, f.name, copy.copy(getattr(source, f.name)))
+
+
 def settled_rss(s, options) -> tuple[int, int]:
     """(RSS, programs compiled) in one state whatever the storm did: the file's scene (undone all
     the way, then redone), the options the storm started with, freed heap handed back
     (malloc_trim). On llvmpipe render targets live in the process, so split view, MSAA or a
     bigger image alone move RSS by tens of MiB; compared in one state, what is left is growth."""
     app = s.app
-    storm_options, steps = app.options, 0
-    app.options = replace(options)
+    storm_options, steps = replace(app.options), 0
+    assign_options(app.options, options)  # in place: the App's parts share its one ViewOptions
     while app.history.undo_steps:
         assert app.undo()
         steps += 1
@@ -159,7 +168,7 @@ def settled_rss(s, options) -> tuple[int, int]:
     rss = rss_bytes()
     for _ in range(steps):
         assert app.redo()
-    app.options = storm_options
+    assign_options(app.options, storm_options)
     s.pump()
     return rss, len(app.renderer.programs._by_text)
 

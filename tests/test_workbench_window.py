@@ -198,8 +198,8 @@ def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
     loaded = viewer.load_scene(path)
     assert app.camera == app.orbit.camera and loaded == replace(app.scene, camera=app.camera)
     x.key_in_view("s")  # the viewer's screenshot
-    x.until(lambda: app.last_screenshot is not None, "S writes a screenshot")
-    shot = np.load(app.last_screenshot[1])
+    x.until(lambda: app.screenshots.last is not None, "S writes a screenshot")
+    shot = np.load(app.screenshots.last[1])
     np.testing.assert_array_equal(render_cli(path, app.view_size, tmp_path), shot)
 
     x.key_in_view("ctrl+z", "ctrl+z", "ctrl+z")

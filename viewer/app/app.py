@@ -18,6 +18,8 @@ from __future__ import annotations
 import sys
 import time
 
+import numpy as np
+
 from ..features import derive_features
 from ..mesh.standins import StandInGate, StandIns
 from ..renderer import Renderer, choose_policy
@@ -47,7 +49,7 @@ from .ui.status import build_status
 from .view_camera import ViewCamera
 
 
-class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
+class App(InputHandlers, SceneLoading, SceneEditing):
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
@@ -90,11 +92,20 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
         self.max_texture = int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192))
         self.framebuffer_size = tuple(window.framebuffer_size())
         self.window_size = tuple(window.window_size())
+        self.screenshots = Screenshots(
+            self.document,
+            self.options,
+            self.orbit,
+            self.message,
+            self.max_texture,
+            self.view_image,
+            self.render_image,
+            lambda: self.view_size,
+        )
         self.controls = self._build_controls()
         self._controls_shape = self._shape()
         self.cursor = (0.0, 0.0)
         self.drag = None
-        self.last_screenshot: tuple[str, str] | None = None
         self.pick_hit = self.pick_report = None
         self.signature = None  # of the view drawn last
         self._last_gl_error = None
@@ -248,6 +259,19 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
 
     # -- the frame ------------------------------------------------------------------
 
+    def view_image(self) -> np.ndarray:
+        """The current 3D view as rendered: (H, W, 4) float32 linear L_e, row 0 = top."""
+        if self.view.target is None or self.view.target.size != self.view_size or self.drawn_simplified:
+            self._render_view(exact=True)  # screenshots and the error view see the exact meshes
+        return self.view.target.read()
+
+    def render_image(self, camera: ViewCamera) -> np.ndarray:
+        """The current scene and options rendered off screen as ``camera`` shows them (at its
+        size), with the window's renderer: (H, W, 4) float32, row 0 = top."""
+        if camera == self.view_camera:
+            return self.view_image()
+        return self.view.render_image(self.scene, camera, self.options, self.message)
+
     def _render_view(self, exact: bool = False) -> None:
         """Draw the window's view; while the camera moves (a drag, or a camera other than the
         last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
@@ -336,7 +360,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing):
             self.signature = signature
         elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
             self.clock.dirty = True
-        self.take_deferred_screenshot()  # the view just drawn is the loaded file's
+        self.screenshots.take_deferred()  # the view just drawn is the loaded file's
         self.errors.update(
             self.options.error_view, signature, self.options.error_scale, lambda key: error_job_for(self, key)
         )

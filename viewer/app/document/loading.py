@@ -219,7 +219,7 @@ class SceneLoading:
             return
         if job.error:
             self.load_job, self.load_failure = None, job.error
-            self._drop_deferred_screenshot()
+            self.screenshots.drop_deferred()
             self.message(job.error, "error")  # last: the status bar shows it
         elif job.kind == "mesh scene":
             faces = sum(mesh.face_count for _, mesh, _ in job.result.drawables())
@@ -255,7 +255,7 @@ class SceneLoading:
             job_fraction = self.renderer.upload_step(meshes, 1 << 62 if all_at_once else None)
         except Exception as exc:  # moderngl.Error: the loaded scene's buffers could not be made or filled
             self._drop_staged()
-            self._drop_deferred_screenshot()
+            self.screenshots.drop_deferred()
             self.load_failure = f"{job.path}: cannot upload to the GPU: {exc}"
             self.message(self.load_failure, "error")
             return

@@ -101,7 +101,7 @@ KEYMAP: tuple[Binding, ...] = (
         (KEY_EQUAL, KEY_KP_ADD, KEY_MINUS, KEY_KP_SUBTRACT),
         lambda app, key: app.orbit.zoom(1.0 if key in (KEY_EQUAL, KEY_KP_ADD) else -1.0),
     ),
-    Binding("S / F12", "screenshot: PNG + float .npy", (ord("S"), KEY_F12), lambda app, _key: app.screenshot()),
+    Binding("S / F12", "screenshot: PNG + float .npy", (ord("S"), KEY_F12), lambda app, _key: app.screenshots.take()),
     Binding("F5", "reload shaders now", (KEY_F5,), lambda app, _key: app.reloader.reload(["(F5)"])),
     Binding("C", "continuous redraw (for FPS)", (ord("C"),), _toggle("continuous")),
     Binding("Esc", "close help (or the quit question)", (KEY_ESCAPE,), _escape),

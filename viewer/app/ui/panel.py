@@ -479,7 +479,7 @@ class Panel:
         if changed:
             o.screenshot_dir = directory
         if imgui.button("Screenshot (S): PNG + .npy"):
-            app.screenshot()
+            app.screenshots.take()
         self._track("button:screenshot")
         if self.status.last_screenshot:
             imgui.text_wrapped(f"last: {self.status.last_screenshot}")

@@ -131,7 +131,7 @@ def build_status(app) -> StatusView:
         shader_errors=[f"{os.path.basename(p)}:{line}: {text}" for p, line, text in reloader.errors],
         reload_line=reload_line,
         messages=list(app.messages),
-        last_screenshot=app.last_screenshot[0] if app.last_screenshot else None,
+        last_screenshot=app.screenshots.last[0] if app.screenshots.last else None,
         scene_name=scene_label(app.document.path or app.document.placeholder, app.scene),
         renderer=renderer_label(app.ctx, app.renderer.policy),
         loading=app.load_job.path if app.load_job is not None else None,
