@@ -106,8 +106,8 @@ def main(path: str) -> None:
         s = Session(app, window)
         s.pump(2)
         phase[0] = "load"
-        app.load(path)
-        s.run_loop(until=lambda: app.load_job is None, timeout=600)
+        app.loader.load(path)
+        s.run_loop(until=lambda: app.loader.job is None, timeout=600)
         phase[0] = "analyses"
         s.run_loop(until=lambda: not (app.renderer._analyses or app.renderer.analyses_ready()), timeout=600)
         phase[0] = "stand-in"

@@ -42,12 +42,12 @@ def stage_frames(scene_file: str) -> None:
         start = time.perf_counter()
         placeholder, job = start_loading(scene_file)
         app = s.open(placeholder, scene_path=placeholder.path, frames=0)
-        app.show_while_loading(job)
+        app.loader.show_while_loading(job)
         times = collections.defaultdict(list)
 
         def after_frame():
-            times[app.load_job.stage if app.load_job is not None else "first frame of the scene"].append(app.clock.cpu_ms)
-            return app.load_job is None and app.document.placeholder is None
+            times[app.loader.job.stage if app.loader.job is not None else "first frame of the scene"].append(app.clock.cpu_ms)
+            return app.loader.job is None and app.document.placeholder is None
 
         s.run_loop(until=after_frame, timeout=600)
         total = time.perf_counter() - start

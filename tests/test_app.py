@@ -522,7 +522,7 @@ def test_drop_mesh_and_scene_files(viewer_session, tmp_path):
     app = viewer_session.open(make_scene(), panel=False)
     mesh = os.path.join(os.path.dirname(SCENES), "meshes", "trefoil.obj")
     app.on_drop([mesh])
-    app.wait_for_load()
+    app.loader.wait_for_load()
     assert [o.mesh for o in app.scene.objects] == [mesh] and len(app.scene.lights) == 2
     assert app.document.path is None and app.document.watcher.paths == set()
     viewer_session.pump()
@@ -531,11 +531,11 @@ def test_drop_mesh_and_scene_files(viewer_session, tmp_path):
     broken = tmp_path / "broken.obj"
     broken.write_text("v 0 0 0\nf 1 2 3\n")
     app.on_drop([str(broken)])
-    app.wait_for_load()
+    app.loader.wait_for_load()
     assert [o.mesh for o in app.scene.objects] == [mesh]  # kept
     assert app.messages[-1].level == "error" and "broken.obj" in app.messages[-1].text
     app.on_drop([os.path.join(SCENES, "phong.toml")])
-    app.wait_for_load()
+    app.loader.wait_for_load()
     assert app.document.path.endswith("phong.toml")
     app.on_drop([str(tmp_path / "notes.txt")])
     assert "not a scene" in app.messages[-1].text
@@ -567,7 +567,7 @@ def test_scene_file_hot_reload(viewer_session, tmp_path):
     def pump_until(condition):
         for _ in range(200):
             app.poll()
-            app.wait_for_load()
+            app.loader.wait_for_load()
             viewer_session.pump()
             if condition():
                 return True

@@ -150,7 +150,7 @@ def test_the_error_views_figures_fit_a_640_wide_status_bar_in_split_view(viewer_
 
 def test_a_finished_background_load_appears_without_input(viewer_session):
     app = viewer_session.open(make_scene())
-    app.load(os.path.join(SCENES, "default.toml"))
+    app.loader.load(os.path.join(SCENES, "default.toml"))
     frames = viewer_session.run_loop(until=lambda: app.panel.status.scene_name == "default.toml", timeout=30)
     assert frames[-1][1].scene_name == "default.toml"
     assert viewer_session.window.title() == "Phong viewer: default.toml"
@@ -211,7 +211,7 @@ def test_enter_in_the_path_field_loads_it(viewer_session):
     _focus_path_field(viewer_session)
     xdotool(viewer_session, "type", "--delay", "5", os.path.join(SCENES, "phong.toml"))
     xdotool(viewer_session, "key", "Return")
-    viewer_session.run_loop(until=lambda: app.document.path is not None and app.load_job is None, timeout=30)
+    viewer_session.run_loop(until=lambda: app.document.path is not None and app.loader.job is None, timeout=30)
     assert app.document.path == os.path.join(SCENES, "phong.toml")
     assert app.messages[-1].text == "scene phong.toml loaded"
 
@@ -275,8 +275,8 @@ def test_after_a_mesh_load_the_title_and_panel_name_the_mesh(viewer_session, tmp
     trimesh.creation.icosphere(subdivisions=1).export(path)
     app = viewer_session.open(make_scene(), scene_path=os.path.join(SCENES, "default.toml"))
     assert viewer_session.window.title() == "Phong viewer: default.toml"
-    app.load(str(path))
-    viewer_session.run_loop(until=lambda: app.load_job is None and app.scene.objects[0].mesh == str(path))
+    app.loader.load(str(path))
+    viewer_session.run_loop(until=lambda: app.loader.job is None and app.scene.objects[0].mesh == str(path))
     viewer_session.pump()
     assert viewer_session.window.title() == "Phong viewer: tetra.obj"
     assert app.panel.status.scene_name == "tetra.obj"

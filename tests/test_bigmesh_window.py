@@ -54,11 +54,11 @@ def big(tmp_path):
 def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(viewer_session, big, tmp_path):
     app = viewer_session.open(make_scene(), panel=True, policy=BIG_POLICY)
     app.on_drop([big])
-    assert app.load_job is not None and app.load_job.stage in ("reading", "normals")
+    assert app.loader.job is not None and app.loader.job.stage in ("reading", "normals")
     viewer_session.pump()  # the status bar draws the progress bar meanwhile
     status = build_status(app)
-    assert status.loading == big or app.load_job is None
-    app.wait_for_load()
+    assert status.loading == big or app.loader.job is None
+    app.loader.wait_for_load()
     assert [o.geometry.face_count for o in app.scene.objects] == [65_536]
     exact_mesh = app.scene.objects[0].geometry
     viewer_session.pump()
@@ -91,7 +91,7 @@ def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(vi
     broken = tmp_path / "broken.ply"
     broken.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 3\n")
     app.on_drop([str(broken)])
-    app.wait_for_load()
+    app.loader.wait_for_load()
     assert app.scene.objects[0].geometry is exact_mesh
     assert app.messages[-1].level == "error" and "broken.ply" in app.messages[-1].text
     assert app.ctx.error == "GL_NO_ERROR"
@@ -135,9 +135,9 @@ def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(
             if len(shots) < 2:
                 shots.append(str(tmp_path / f"upload-{len(shots)}.png"))
                 Image.fromarray(screen).save(shots[-1])
-        return app.load_job is None and frames_in["upload"] > 0
+        return app.loader.job is None and frames_in["upload"] > 0
 
-    app.load(million_faces)
+    app.loader.load(million_faces)
     s.run_loop(until=after_frame, timeout=180)
     assert frames_in["reading"] >= 3 and frames_in["normals"] >= 3, frames_in
     # 25 MB in 8 MiB steps: frames between them, each showing the bar at its share.
@@ -181,7 +181,7 @@ def test_under_the_hardware_policy_a_stand_in_waits_for_a_measured_slow_frame(
     )
     app = viewer_session.open(make_scene(), panel=True, policy=policy)
     app.on_drop([big])
-    app.wait_for_load()
+    app.loader.wait_for_load()
     viewer_session.pump(3)  # exact frames of the torus, their GPU times read
     assert build_status(app).renderer == "llvmpipe | policy: hardware"  # the status bar's third line
     Image.fromarray(viewer_session.screen()).save(str(tmp_path / "status.png"))
@@ -214,8 +214,8 @@ def test_a_failed_upload_keeps_the_scene(viewer_session, big, monkeypatch):
 
     monkeypatch.setattr(app.renderer, "upload_step", refuse)
     app.on_drop([big])
-    app.wait_for_load()
-    assert app.load_job is None and app.scene.objects[0].geometry is sphere
+    app.loader.wait_for_load()
+    assert app.loader.job is None and app.scene.objects[0].geometry is sphere
     assert app.messages[-1].level == "error" and "cannot upload to the GPU: out of memory" in app.messages[-1].text
     monkeypatch.undo()
     viewer_session.pump(2)

@@ -166,7 +166,7 @@ def test_a_job_finished_before_the_window_still_reports(tmp_path):
 def open_loading(s, source, **kwargs):
     placeholder, job = start_loading(source)
     app = s.open(placeholder, scene_path=placeholder.path, frames=0, **kwargs)
-    app.show_while_loading(job)
+    app.loader.show_while_loading(job)
     return app, job
 
 
@@ -200,7 +200,7 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(
                 shots.append(app.screenshots.take(str(tmp_path / "early")))
                 saved.append(app.save())
         gate.drawn(stage)
-        return app.load_job is None and app.document.placeholder is None
+        return app.loader.job is None and app.document.placeholder is None
 
     s.run_loop(until=after_frame, timeout=180)
     assert frames_in["reading"] >= 2 and frames_in["normals"] >= 2, frames_in
@@ -234,13 +234,13 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     s = viewer_session
     app, job = open_loading(s, scene_file)
     assert app.screenshots.take(str(tmp_path / "shot")) is None  # waits for the file's scene
-    s.run_loop(until=lambda: app.load_job is None, timeout=60)
+    s.run_loop(until=lambda: app.loader.job is None, timeout=60)
     assert app.document.placeholder == scene_file and app.scene.objects == []
     error = app.messages[-1]
     assert error.level == "error" and "objects[0].mesh" in error.text and "broken.ply" in error.text
     assert any("screenshot not taken" in m.text for m in app.messages) and app.screenshots.deferred is None
     assert not os.path.exists(tmp_path / "shot.png")
-    assert app.placeholder_text() == ("scene.toml did not load", error.text)
+    assert app.loader.placeholder_text() == ("scene.toml did not load", error.text)
     shown = [text for *_, text in app.labels()]  # in the view, wrapped to its width
     assert shown[0] == "scene.toml did not load:" and "".join(shown[1:]).replace(" ", "") == error.text.replace(" ", "")
     # an unrelated error later (here a refused value) goes to the status bar; the view keeps the load's reason
@@ -248,7 +248,7 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     before = s.screen()
     app.message("screenshot size 0x0: each side must be 1 to 8192", "error")
     s.pump()
-    assert app.placeholder_text() == ("scene.toml did not load", error.text)
+    assert app.loader.placeholder_text() == ("scene.toml did not load", error.text)
     assert [text for *_, text in app.labels()] == shown
     x, y, w, h = app.view_rect
     fh = app.framebuffer_size[1]
@@ -260,7 +260,7 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     # hot reload from the placeholder: the fixed file loads
     with open(scene_file, "w") as fh:
         fh.write(text.replace('"broken.ply"', '"builtin:sphere"'))
-    s.run_loop(until=lambda: app.document.placeholder is None and app.load_job is None, timeout=60)
+    s.run_loop(until=lambda: app.document.placeholder is None and app.loader.job is None, timeout=60)
     assert [o.mesh for o in app.scene.objects] == ["builtin:sphere"]
     s.pump()
     assert app.view_image()[..., 3].any() and not app.unsaved
@@ -275,15 +275,15 @@ def test_revert_behind_a_placeholder_reads_the_file_again_in_the_background(view
     scene_file = write(tmp_path, "scene.toml", TORUS_TOML.replace("torus.ply", "model.ply"))
     s = viewer_session
     app, job = open_loading(s, scene_file)
-    s.run_loop(until=lambda: app.load_job is None, timeout=60)
+    s.run_loop(until=lambda: app.loader.job is None, timeout=60)
     assert app.document.placeholder == scene_file and app.messages[-1].level == "error"
     positions, faces = torus_arrays(64, 32)
     write_binary_ply(str(mesh), positions, faces)
     gate = StageGate(monkeypatch, frames=2)
-    assert app.revert() and app.load_job is not None and app.document.placeholder == scene_file
+    assert app.revert() and app.loader.job is not None and app.document.placeholder == scene_file
 
     def after_frame():
-        gate.drawn(app.load_job.stage if app.load_job is not None else None)
+        gate.drawn(app.loader.job.stage if app.loader.job is not None else None)
         return app.document.placeholder is None
 
     s.run_loop(until=after_frame, timeout=60)
@@ -302,18 +302,18 @@ def test_a_reading_wants_a_frame_only_now_and_then_an_upload_every_frame(viewer_
 
     app = viewer_session.open(viewer.scene_from_dict({"objects": [{"mesh": "builtin:cube"}]}))
     reading = SimpleNamespace(staged=None, done=threading.Event())
-    app.load_job = reading
+    app.loader.job = reading
     monkeypatch.setattr(loading, "LOAD_PROGRESS_INTERVAL_S", 1e9)
-    assert not app.load_needs_frame()
+    assert not app.loader.needs_frame()
     monkeypatch.setattr(loading, "LOAD_PROGRESS_INTERVAL_S", 0.0)
-    assert app.load_needs_frame()
+    assert app.loader.needs_frame()
     monkeypatch.setattr(loading, "LOAD_PROGRESS_INTERVAL_S", 1e9)
     reading.done.set()
-    assert app.load_needs_frame()  # its result is to be applied
-    app.load_job = SimpleNamespace(staged=("scene",), done=threading.Event())
-    assert app.load_needs_frame()  # uploading
-    app.load_job = None
-    assert not app.load_needs_frame()
+    assert app.loader.needs_frame()  # its result is to be applied
+    app.loader.job = SimpleNamespace(staged=("scene",), done=threading.Event())
+    assert app.loader.needs_frame()  # uploading
+    app.loader.job = None
+    assert not app.loader.needs_frame()
 
 
 def test_a_mesh_file_opens_in_a_scene_of_its_own(viewer_session, torus_file):
@@ -322,7 +322,7 @@ def test_a_mesh_file_opens_in_a_scene_of_its_own(viewer_session, torus_file):
     app, job = open_loading(s, path)
     assert app.scene.objects == [] and app._title == "Phong viewer: torus.ply"  # not "(none)"
     assert build_status(app).scene_name == "torus.ply"
-    s.run_loop(until=lambda: app.load_job is None and app.document.placeholder is None, timeout=120)
+    s.run_loop(until=lambda: app.loader.job is None and app.document.placeholder is None, timeout=120)
     expected = as_scene(path)  # what `render MESH` and viewer.show(MESH) frame
     assert app.scene.camera == expected.camera and app.scene.lights == expected.lights
     assert app.document.path is None and app.scene.objects[0].geometry.face_count == 262_144

@@ -337,7 +337,7 @@ def test_a_dropped_mesh_saves_as_a_new_scene_beside_it(bench, tmp_path):
     app = bench.open(viewer.load_scene(os.path.join(SCENES, "blinn.toml")))
     x = X(bench)
     app.on_drop([str(mesh)])  # what glfw's drop callback passes
-    app.wait_for_load()
+    app.loader.wait_for_load()
     assert app.document.path is None and not app.unsaved
     x.key_in_view("ctrl+s")
     saved = tmp_path / "meshes" / "trefoil.toml"

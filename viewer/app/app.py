@@ -15,8 +15,10 @@ what the UI shows :mod:`viewer.app.ui.status`. Background work posts to one
 
 from __future__ import annotations
 
+import os
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -29,7 +31,7 @@ from .camera import OrbitCamera, scene_bounds
 from .document.capture import Screenshots
 from .document.document import Document
 from .document.editing import SceneEditing
-from .document.loading import SceneLoading
+from .document.loading import Loader
 from .document.reload import ShaderReloader
 from .errorview.controller import ErrorViewController, error_job_for
 from .events import EventQueue
@@ -45,11 +47,11 @@ from .shared import REDRAW_AFTER_INPUT_S, FrameClock, MessageLog
 from .ui.camera_controls import camera_controls
 from .ui.layout import STATUS_HEIGHT, Layout, panel_width_for, ui_fits
 from .ui.panel_opening import PanelOpening
-from .ui.status import build_status
+from .ui.status import TITLE, build_status, scene_label
 from .view_camera import ViewCamera
 
 
-class App(InputHandlers, SceneLoading, SceneEditing):
+class App(InputHandlers, SceneEditing):
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
@@ -101,6 +103,9 @@ class App(InputHandlers, SceneLoading, SceneEditing):
             self.view_image,
             self.render_image,
             lambda: self.view_size,
+        )
+        self.loader = Loader(
+            self.document, self.events, self.renderer, self.clock, self.message, self.screenshots, self.set_scene
         )
         self.controls = self._build_controls()
         self._controls_shape = self._shape()
@@ -257,6 +262,40 @@ class App(InputHandlers, SceneLoading, SceneEditing):
         self.options.vectors = True
         return True
 
+    def set_scene(self, scene: Scene, path: str | None, keep_camera: bool = False, fit: bool = False) -> None:
+        """Show ``scene`` (from file ``path``), loaded or read again: every part hears of it."""
+        document = self.document
+        # the file's first scene after its placeholder starts the history (nothing to undo)
+        same_file = bool(path) and os.path.abspath(path) == document.path and document.placeholder is None
+        if document.placeholder is not None:
+            self._note_placeholder_edits(scene)  # kept on the file's scene, or refused with a message
+            document.placeholder = None
+            self.reloader.warm_fallback(derive_features(scene, uber=True))
+        document.scene = scene
+        document.set_path(path)  # a mesh: no scene file to watch
+        if not keep_camera:
+            self.orbit.rehome(scene.camera)
+        if fit:
+            self.fit_view()
+            self.orbit.home = replace(self.orbit.current)
+        kept = [mesh for _, mesh, _ in scene.drawables()]
+        self.renderer.forget_meshes(keep=kept)
+        self.stand_ins.forget(keep=kept)
+        self.stand_in_gate.forget()
+        self.clear_pick()
+        self.errors.forget()
+        self._refresh_controls()
+        self._scene_replaced(same_file)
+        self._update_title()
+        self.clock.dirty = True
+
+    def _update_title(self) -> None:
+        document = self.document
+        title = f"{TITLE}: {scene_label(document.path or document.placeholder, document.scene)}{self.title_mark()}"
+        if title != self._title and hasattr(self.window, "set_title"):
+            self.window.set_title(title)
+        self._title = title
+
     # -- the frame ------------------------------------------------------------------
 
     def view_image(self) -> np.ndarray:
@@ -294,8 +333,8 @@ class App(InputHandlers, SceneLoading, SceneEditing):
         self.sync_document_files()  # the scene reloaded if edited outside; unsaved edits in a recovery file
         events = self.events.drain()
         for event in events:
-            if event.kind == "load" and event.payload is self.load_job:
-                self._apply_load()
+            if event.kind == "load":
+                self.loader.apply(event.payload)
         if events:
             self.clock.dirty = True
         return bool(events)
@@ -314,7 +353,7 @@ class App(InputHandlers, SceneLoading, SceneEditing):
             or (settle is not None and now >= settle)
             or (self.panel is not None and self.panel.input_pending)
             or self.playground.wants_frame()
-            or self.load_needs_frame()
+            or self.loader.needs_frame()
             or self.drawn_simplified is not None
             or self.renderer.analyses_ready()
             or self.renderer.uploads_pending()
@@ -339,7 +378,7 @@ class App(InputHandlers, SceneLoading, SceneEditing):
         window is minimised (a 0x0 framebuffer): nothing is drawn then."""
         start = time.perf_counter()
         self.poll()
-        self.continue_upload()  # the loaded scene's meshes, then analysed uploads: one step
+        self.loader.continue_upload()  # the loaded scene's meshes, then analysed uploads: one step
         self.clock.dirty = False
         width, height = self.view_size
         if width <= 0 or height <= 0:
@@ -413,7 +452,7 @@ class App(InputHandlers, SceneLoading, SceneEditing):
             overlays.small_window_hint(self.layout) if self.panel and self.options.panel and not self.ui_visible else []
         )
         return (
-            self.placeholder_labels()
+            self.loader.placeholder_labels(self.layout)
             or overlays.labels(self.scene, self.view_camera, self.layout, self.options, self.pick_report)
         ) + hint
 

@@ -80,15 +80,15 @@ def serve(app, commands: queue.SimpleQueue, replies) -> None:
 
 def _settled(app) -> None:
     """Whatever is loading loaded and drawn, so what follows sees the scene shown."""
-    if app.load_job is not None:
-        app.wait_for_load()
+    if app.loader.job is not None:
+        app.loader.wait_for_load()
     app.frame()
 
 
 def _update(app, scene) -> None:
     """Show ``scene``; the user's view stays where the new scene's camera did not change."""
     _settled(app)
-    app._set_scene(scene, scene.path, keep_camera=scene.camera == app.scene.camera)
+    app.set_scene(scene, scene.path, keep_camera=scene.camera == app.scene.camera)
     app.frame()
 
 

@@ -19,7 +19,7 @@ from ...scene import Scene, load_scene
 from ..camera import scene_bounds
 from ..input.light_drag import LightDrag, light_at
 from .history import History
-from .loading import LoadJob, load_kind
+from .loading import load_kind
 from .recovering import SceneRecovering
 
 
@@ -177,9 +177,9 @@ class SceneEditing(SceneRecovering):
         """Load the scene's file again (an undoable step); the file's camera too. Behind a
         placeholder (its file failed, say a mesh since fixed) in the background, as at first."""
         if self.document.placeholder is not None:
-            if self.load_job is None:
+            if self.loader.job is None:
                 kind = "scene" if load_kind(self.document.placeholder) == "scene" else "mesh scene"
-                self.load_job = LoadJob(kind, self.document.placeholder, self.events, keep_camera_if_same=self.scene.camera)
+                self.loader.start(kind, self.document.placeholder)
             return True
         if not self.document.path:
             self.message("revert: this scene has no file yet", "error")
@@ -189,12 +189,12 @@ class SceneEditing(SceneRecovering):
         except SceneError as exc:
             self.message(f"not reverted: {exc}", "error")
             return False
-        self._set_scene(scene, self.document.path)
+        self.set_scene(scene, self.document.path)
         self.message(f"reverted to {os.path.basename(self.document.path)}")
         return True
 
     def _scene_replaced(self, same_file: bool) -> None:
-        """A scene was loaded (:meth:`_set_scene`): from the same file it is one undo step
+        """A scene was loaded (:meth:`~viewer.app.app.App.set_scene`): from the same file it is one undo step
         and what the file holds; another file or a mesh starts a new history."""
         if same_file:
             self.history.mark_saved(self.scene)

@@ -19,13 +19,12 @@ import time
 from dataclasses import replace
 
 from ...errors import ViewerError
-from ...features import derive_features
 from ...mesh.meshes import MESH_SUFFIXES
 from ...scene import Material, Scene, SceneObject, load_scene
 from ..camera import scene_bounds
 from ..gl.overlays import CHAR_WIDTH, centred_lines
 from ..ui.hud import ERROR_RED
-from ..ui.status import TITLE, loading_text, scene_label
+from ..ui.status import loading_text
 
 
 def load_kind(path: str) -> str | None:
@@ -135,23 +134,36 @@ def scene_with_mesh(scene: Scene, path: str, mesh, parts=()) -> Scene:
 LOAD_PROGRESS_INTERVAL_S = 0.05
 
 
-class SceneLoading:
-    """Mixed into :class:`~viewer.app.app.App`: loading files and switching scenes."""
+class Loader:
+    """A part of :class:`~viewer.app.app.App` (``app.loader``): the load under way (``job``:
+    reading, then its meshes going up) and why the last one failed (``failure``, until another
+    starts: the view says it). Given the document, the event queue (a finished read posts
+    there), the renderer (uploads), the frame clock, ``message(text, level)``, the screenshots
+    (one waiting for the file is dropped if it fails) and ``switch_to(scene, path, keep_camera,
+    fit)``: the App's switch to a loaded scene once its meshes are up."""
 
-    load_job: LoadJob | None = None  # the load under way (reading, then its meshes going up)
-    placeholder: str | None = None  # the file whose placeholder is shown (show_while_loading)
-    load_failure: str | None = None  # why the last load failed, until another load starts (the view says it)
+    def __init__(self, document, events, renderer, clock, message, screenshots, switch_to):
+        self.document, self.events, self.renderer, self.clock = document, events, renderer, clock
+        self._message, self._screenshots, self._switch = message, screenshots, switch_to
+        self.job: LoadJob | None = None
+        self.failure: str | None = None
+
+    def start(self, kind: str, path: str) -> None:
+        """Read ``path`` again in the background, keeping the view if the file's camera is the
+        one shown (the scene edited outside; a revert behind a placeholder)."""
+        self.job = LoadJob(kind, path, self.events, keep_camera_if_same=self.document.scene.camera)
 
     def reload_if_edited(self) -> None:
         """Load the scene's file again if it was edited. Not asked during a load: an edit
         saved meanwhile reloads after it."""
-        if self.document.path and self.load_job is None and self.document.watcher.poll():
-            self.load_job = LoadJob("scene", self.document.path, self.events, keep_camera_if_same=self.scene.camera)
+        document = self.document
+        if document.path and self.job is None and document.watcher.poll():
+            self.start("scene", document.path)
 
-    def load_needs_frame(self) -> bool:
+    def needs_frame(self) -> bool:
         """A load under way wants frames: each one while its meshes go up (a step a frame),
         one every LOAD_PROGRESS_INTERVAL_S while it reads (its progress)."""
-        job = self.load_job
+        job = self.job
         return job is not None and (
             job.staged is not None
             or job.done.is_set()
@@ -162,72 +174,71 @@ class SceneLoading:
         """Load a scene (.toml) or a mesh file in the background; errors keep the current scene."""
         kind = load_kind(path)
         if kind is None:
-            self.message(not_loadable_message(path), "error")
+            self._message(not_loadable_message(path), "error")
             return
         self._drop_staged()
-        self.load_job = LoadJob(kind, path, self.events)
-        self.load_failure = None
-        self.message(f"loading {os.path.basename(path)} ...")
+        self.job = LoadJob(kind, path, self.events)
+        self.failure = None
+        self._message(f"loading {os.path.basename(path)} ...")
 
     def show_while_loading(self, job: LoadJob) -> None:
         """Show the current scene, a placeholder (:func:`viewer.app.document.startup.start_loading`),
         until ``job`` has read and uploaded the file it stands for. Meanwhile screenshots wait
         for the file's scene and nothing is saved; a failed load keeps the placeholder."""
-        self.document.placeholder, self.load_failure = job.path, None
+        document = self.document
+        document.placeholder, self.failure = job.path, None
         if job.kind == "scene":
-            job.keep_camera_if_same = self.scene.camera  # a view the user chose meanwhile stays
+            job.keep_camera_if_same = document.scene.camera  # a view the user chose meanwhile stays
             # the text checked before the window opened: an edit saved since then reloads
-            self.document.watcher.unwatch(job.path)
-            self.document.watcher.watch(job.path, content=self.scene.source_text)
-        self.load_job = job
+            document.watch_own_write(job.path, document.scene.source_text)
+        self.job = job
         job.notify(self.events)
-        self._update_title()
 
     def placeholder_text(self) -> tuple[str, str | None]:
         """What the view says while a placeholder shows: the load's progress (and None), or
         that it failed (and why: the latest error)."""
-        job = self.load_job
+        job = self.job
         if job is not None:
             return loading_text(job.path, job.stage, job.fraction), None
         # the load's own error, not the latest of any kind: a later message is about something else
-        return f"{os.path.basename(self.document.placeholder)} did not load", self.load_failure
+        return f"{os.path.basename(self.document.placeholder)} did not load", self.failure
 
-    def placeholder_labels(self) -> list:
+    def placeholder_labels(self, layout) -> list:
         """Over a placeholder's view, what it waits for (the status bar may be hidden), the
         reason of a failure wrapped to the view's width; else []."""
         if self.document.placeholder is None:
             return []
         head, reason = self.placeholder_text()
         if reason is None:
-            return centred_lines(self.layout, [head])
-        width = max(20, int(self.layout.view_window_rect[2] - self.layout.view_window_rect[0]) // CHAR_WIDTH - 4)
-        return centred_lines(self.layout, [head + ":", *textwrap.wrap(reason, width)], ERROR_RED)
+            return centred_lines(layout, [head])
+        width = max(20, int(layout.view_window_rect[2] - layout.view_window_rect[0]) // CHAR_WIDTH - 4)
+        return centred_lines(layout, [head + ":", *textwrap.wrap(reason, width)], ERROR_RED)
 
     def wait_for_load(self, timeout: float = 30.0) -> None:
         """Block until a background load finished and apply it, uploaded whole (scripts and tests)."""
-        if self.load_job is not None:
-            self.load_job.done.wait(timeout)
-        self._apply_load()
+        if self.job is not None:
+            self.job.done.wait(timeout)
+        self.apply(self.job)
         self.continue_upload(all_at_once=True)
-        while self.load_job is not None and self.load_job.staged is not None:  # past its "drawing" step
+        while self.job is not None and self.job.staged is not None:  # past its "drawing" step
             self.continue_upload(all_at_once=True)
 
-    def _apply_load(self) -> None:
-        """A finished read: an error is a message; a scene goes to the upload stage."""
-        job = self.load_job
-        if job is None or not job.done.is_set() or job.staged is not None:
+    def apply(self, job) -> None:
+        """A finished read (``job``, if it is the load under way): an error is a message; a
+        scene goes to the upload stage."""
+        if job is None or job is not self.job or not job.done.is_set() or job.staged is not None:
             return
         if job.error:
-            self.load_job, self.load_failure = None, job.error
-            self.screenshots.drop_deferred()
-            self.message(job.error, "error")  # last: the status bar shows it
+            self.job, self.failure = None, job.error
+            self._screenshots.drop_deferred()
+            self._message(job.error, "error")  # last: the status bar shows it
         elif job.kind == "mesh scene":
             faces = sum(mesh.face_count for _, mesh, _ in job.result.drawables())
             job.staged = (job.result, None, False, False, f"mesh {os.path.basename(job.path)}: {faces} faces")
         elif job.kind == "mesh":
             geometry, parts = job.result
             job.staged = (
-                scene_with_mesh(self.scene, job.path, geometry, parts),
+                scene_with_mesh(self.document.scene, job.path, geometry, parts),
                 None,
                 False,
                 True,
@@ -241,11 +252,10 @@ class SceneLoading:
 
     def continue_upload(self, all_at_once: bool = False) -> None:
         """One frame's step of the GPU uploads (the render policy's upload_step_bytes; or all
-        at once): the loaded scene's meshes,
-        then the analysed uploads of big meshes; the loaded scene replaces the current one
-        when its meshes are all up (a big mesh's a frame later, the "drawing" one). A GL
-        failure (out of memory) keeps the current scene."""
-        job = self.load_job
+        at once): the loaded scene's meshes, then the analysed uploads of big meshes; the loaded
+        scene replaces the current one when its meshes are all up (a big mesh's a frame later,
+        the "drawing" one). A GL failure (out of memory) keeps the current scene."""
+        job = self.job
         staged = job.staged if job is not None else None
         if staged and job.stage == "drawing":  # all up, and the frame that says so was shown
             self._switch_to(staged)
@@ -255,9 +265,9 @@ class SceneLoading:
             job_fraction = self.renderer.upload_step(meshes, 1 << 62 if all_at_once else None)
         except Exception as exc:  # moderngl.Error: the loaded scene's buffers could not be made or filled
             self._drop_staged()
-            self.screenshots.drop_deferred()
-            self.load_failure = f"{job.path}: cannot upload to the GPU: {exc}"
-            self.message(self.load_failure, "error")
+            self._screenshots.drop_deferred()
+            self.failure = f"{job.path}: cannot upload to the GPU: {exc}"
+            self._message(self.failure, "error")
             return
         if staged:
             job.fraction = job_fraction
@@ -268,47 +278,15 @@ class SceneLoading:
                 self._switch_to(staged)
 
     def _switch_to(self, staged) -> None:
-        self.load_job = None
+        self.job = None
         scene, path, keep_camera, fit, text = staged
-        self._set_scene(scene, path, keep_camera=keep_camera, fit=fit)
-        self.message(text)
+        self._switch(scene, path, keep_camera=keep_camera, fit=fit)
+        self._message(text)
 
     def _drop_staged(self) -> None:
         """Forget a load whose meshes are going up (another load replaces it, or it failed)."""
-        job = self.load_job
+        job = self.job
         if job is not None and job.staged is not None:
-            self.load_job = None
-            self.renderer.forget_meshes(keep=[mesh for _, mesh, _ in self.scene.drawables()])
+            self.job = None
+            self.renderer.forget_meshes(keep=[mesh for _, mesh, _ in self.document.scene.drawables()])
             self.clock.dirty = True
-
-    def _set_scene(self, scene: Scene, path: str | None, keep_camera: bool = False, fit: bool = False) -> None:
-        # the file's first scene after its placeholder starts the history (nothing to undo)
-        same_file = bool(path) and os.path.abspath(path) == self.document.path and self.document.placeholder is None
-        if self.document.placeholder is not None:
-            self._note_placeholder_edits(scene)  # kept on the file's scene, or refused with a message
-            self.document.placeholder = None
-            self.reloader.warm_fallback(derive_features(scene, uber=True))
-        self.document.scene = scene
-        self.document.path = os.path.abspath(path) if path else None  # a mesh: no scene file to watch
-        self.document.watcher.set_paths([self.document.path] if self.document.path else [])
-        if not keep_camera:
-            self.orbit.rehome(scene.camera)
-        if fit:
-            self.fit_view()
-            self.orbit.home = replace(self.orbit.current)
-        kept = [mesh for _, mesh, _ in scene.drawables()]
-        self.renderer.forget_meshes(keep=kept)
-        self.stand_ins.forget(keep=kept)
-        self.stand_in_gate.forget()
-        self.clear_pick()
-        self.errors.forget()
-        self._refresh_controls()
-        self._scene_replaced(same_file)
-        self._update_title()
-        self.clock.dirty = True
-
-    def _update_title(self) -> None:
-        title = f"{TITLE}: {scene_label(self.document.path or self.document.placeholder, self.scene)}{self.title_mark()}"
-        if title != self._title and hasattr(self.window, "set_title"):
-            self.window.set_title(title)
-        self._title = title

@@ -64,7 +64,7 @@ class SceneRecovering:
 
     def sync_document_files(self) -> None:
         """At each poll: the scene file loaded again if edited outside, the recovery file kept."""
-        self.reload_if_edited()
+        self.loader.reload_if_edited()
         self.keep_recovery()
 
     def keep_recovery(self) -> None:

@@ -83,7 +83,7 @@ class InputHandlers:
         """A file dropped on the window: a .toml loads as a scene, a mesh replaces the objects."""
         self.wake()
         for path in paths:
-            self.load(path)
+            self.loader.load(path)
             break
 
     def on_framebuffer_size(self, width: int, height: int) -> None:

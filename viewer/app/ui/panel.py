@@ -454,7 +454,7 @@ class Panel:
         entered, self.load_path = imgui.input_text("path", self.load_path, imgui.InputTextFlags_.enter_returns_true)
         self._track("files.path")
         if (imgui.button("Load scene or mesh (Enter)") or entered) and self.load_path.strip():
-            app.load(os.path.expanduser(self.load_path.strip()))
+            app.loader.load(os.path.expanduser(self.load_path.strip()))
         self._track("button:load")
         imgui.text_colored(DIM, "or drop a .toml / mesh file on the window")
         from ...resources import asset_path
@@ -466,7 +466,7 @@ class Panel:
         if shipped:
             changed, index = imgui.combo("shipped scenes", -1, shipped)
             if changed and index >= 0:
-                app.load(asset_path("scenes", shipped[index]))
+                app.loader.load(asset_path("scenes", shipped[index]))
         imgui.separator()
         changed, value = imgui.checkbox("at window size", o.screenshot_at_window_size)
         if changed:

@@ -57,7 +57,7 @@ def main() -> None:
         setattr(cls, name, wrapped)
 
     def loaded() -> bool:
-        return bool(apps) and apps[0].document.placeholder is None and apps[0].load_job is None
+        return bool(apps) and apps[0].document.placeholder is None and apps[0].loader.job is None
 
     wrap(GlfwWindow, "__init__", before="scene file checked (before the window)", after="window: glfw, GL context")
     wrap(App, "__init__", after="App built: renderer, overlays (and the panel where it comes first)")
