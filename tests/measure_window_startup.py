@@ -46,7 +46,9 @@ def stage_frames(scene_file: str) -> None:
         times = collections.defaultdict(list)
 
         def after_frame():
-            times[app.loader.job.stage if app.loader.job is not None else "first frame of the scene"].append(app.clock.cpu_ms)
+            times[app.loader.job.stage if app.loader.job is not None else "first frame of the scene"].append(
+                app.clock.cpu_ms
+            )
             return app.loader.job is None and app.document.placeholder is None
 
         s.run_loop(until=after_frame, timeout=600)

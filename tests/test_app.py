@@ -346,7 +346,7 @@ def test_keyboard_shortcuts(viewer_session):
     app.on_key(K.KEY_ESCAPE)
     assert not o.help
     app.on_key(ord("Q"), mods=K.MOD_CONTROL)  # unsaved edits (G, 1, 2): it asks first
-    assert not app.quit_requested and app.quit_pending
+    assert not app.quit_requested and app.editor.quit_pending
     app.on_key(ord("Q"), mods=K.MOD_CONTROL)  # asked again: quits without saving
     assert app.quit_requested
     # the help overlay lists every shortcut handled above

@@ -184,7 +184,7 @@ def test_a_screenshot_at_a_chosen_size_is_render_size_of_the_saved_scene(window,
     shutil.copy(os.path.join(SCENES, "default.toml"), path)
     app = open_scene(window, str(path))
     window.drag((900, 300), (960, 260))  # a view only the window has, then saved
-    assert app.save()
+    assert app.editor.save()
     size = app.view_size  # 819x739: the size the issue compared
     assert app.view_camera.fov_y > app.orbit.camera.fov_y  # the window widens its narrow view ...
     app.options.screenshot_at_window_size = False
@@ -195,7 +195,8 @@ def test_a_screenshot_at_a_chosen_size_is_render_size_of_the_saved_scene(window,
     assert ViewCamera.for_image(viewer.load_scene(path).camera, size) == app.screenshots.image_camera(size)
     # another shape too, and the window-size screenshot is the view as shown
     np.testing.assert_array_equal(
-        np.load(app.screenshots.take(stem=str(tmp_path / "wide"), size=(320, 120))[1]), render_cli(path, (320, 120), tmp_path)
+        np.load(app.screenshots.take(stem=str(tmp_path / "wide"), size=(320, 120))[1]),
+        render_cli(path, (320, 120), tmp_path),
     )
     app.options.screenshot_at_window_size = True
     np.testing.assert_array_equal(np.load(app.screenshots.take(stem=str(tmp_path / "window"))[1]), app.view_image())

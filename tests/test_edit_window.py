@@ -69,21 +69,21 @@ def test_a_part_edit_on_a_file_material_mesh_draws_undoes_and_saves(bench, tmp_p
     changed = np.any(edited != before, axis=2)
     assert changed.mean() > 0.05  # the bricks' highlight spread: many pixels
     assert app.scene.objects[0].drawables()[1][1] == plinth  # the other part is as it was
-    assert app.unsaved and app._title.endswith(" *") and app.history.undo_steps == 1
+    assert app.editor.unsaved and app._title.endswith(" *") and app.editor.history.undo_steps == 1
 
     x.key_in_view("ctrl+z")
-    x.until(lambda: not app.unsaved, "Ctrl+Z undoes it")
+    x.until(lambda: not app.editor.unsaved, "Ctrl+Z undoes it")
     np.testing.assert_array_equal(view_pixels(bench), before)  # the same picture again
     assert not app._title.endswith("*")
     x.key_in_view("ctrl+shift+z")
-    x.until(lambda: app.unsaved, "redo")
+    x.until(lambda: app.editor.unsaved, "redo")
     np.testing.assert_array_equal(view_pixels(bench), edited)
 
     x0, y0, x1, y1 = x.rect("objects[0].parts.plinth.kd")
     x.type_into("objects[0].parts.plinth.kd", "0.9", dx=(x1 - x0 - (y1 - y0)) / 6)  # the middle of R
     x.until(lambda: app.scene.objects[0].drawables()[1][1].kd == (0.9, 0.32, 0.36), "plinth k_d R typed")
     x.key_in_view("ctrl+s")
-    x.until(lambda: not app.unsaved, "Ctrl+S saves")
+    x.until(lambda: not app.editor.unsaved, "Ctrl+S saves")
     saved = path.read_text()
     assert saved.startswith(original)  # every character of the file kept
     assert saved[len(original) :] == (
@@ -106,7 +106,7 @@ def test_an_edit_of_a_one_material_mesh_file_is_an_objects_material_override(ben
     x.type_into("objects[0].material.shininess", "3")
     x.until(lambda: app.scene.objects[0].drawables()[0][1].shininess == 3.0, "shininess typed")
     drawn = app.scene.objects[0].drawables()[0][1]
-    assert drawn.vertex_colors and app.unsaved and app._title.endswith(" *")  # the colours stay
+    assert drawn.vertex_colors and app.editor.unsaved and app._title.endswith(" *")  # the colours stay
     assert np.any(view_pixels(bench) != before)
     x.key_in_view("ctrl+s")
     saved = tmp_path / "coloured.toml"
@@ -130,7 +130,7 @@ def test_typing_0_9_saves_0_9_and_changes_nothing_else(bench, tmp_path):
     x.until(lambda: app.scene.objects[0].material.shininess != 32.0, "shininess typed")
     assert app.scene.objects[0].material.shininess == 40.1
     x.key_in_view("ctrl+s")
-    x.until(lambda: not app.unsaved, "Ctrl+S saves")
+    x.until(lambda: not app.editor.unsaved, "Ctrl+S saves")
     removed, added = changed_lines(original, path.read_text())
     assert removed == ["kd = [0.2, 0.3, 0.6]", "shininess = 32.0"]
     assert added == ["kd = [0.9, 0.3, 0.6]", "shininess = 40.1"]
@@ -165,7 +165,7 @@ def test_a_negative_colour_is_refused_with_a_message(bench, tmp_path):
         lambda: app.panel.status.latest is not None and app.panel.status.latest.level == "error", "the refusal is shown"
     )
     assert "k_d diffuse" in app.panel.status.latest.text and ">= 0" in app.panel.status.latest.text
-    assert app.scene.objects[0].material.kd == (0.2, 0.3, 0.6) and not app.unsaved
+    assert app.scene.objects[0].material.kd == (0.2, 0.3, 0.6) and not app.editor.unsaved
     refusals = len([m for m in app.messages if m.level == "error"])
     x0, y0, x1, y1 = x.rect("objects[0].material.kd")
     start = (x0 + (x1 - x0 - (y1 - y0)) / 6, (y0 + y1) / 2)  # drag R left, well past 0
@@ -217,7 +217,7 @@ def test_ctrl_s_after_show_trimesh_writes_a_scene_that_loads_and_draws_the_same(
     loaded = viewer.load_scene(saved)
     assert loaded == replace(app.scene, camera=app.orbit.camera)
     np.testing.assert_array_equal(render_cli(saved, app.view_size, tmp_path), shot)  # draws the same
-    assert app._title == "Phong viewer: trimesh.toml" and not app.unsaved
+    assert app._title == "Phong viewer: trimesh.toml" and not app.editor.unsaved
 
 
 def click_clear_of_the_scroll_bar(x, key):
@@ -241,7 +241,7 @@ def test_the_smooth_toggle_shows_flat_faces_undoes_and_saves(bench, tmp_path, mo
     click_clear_of_the_scroll_bar(x, "objects[0].smooth")
     x.until(lambda: not app.scene.objects[0].smooth, "smooth turned off")
     flat = view_pixels(bench)
-    assert np.any(flat != before) and app.unsaved and app.history.undo_steps == 1
+    assert np.any(flat != before) and app.editor.unsaved and app.editor.history.undo_steps == 1
     x.key_in_view("ctrl+z")
     x.until(lambda: app.scene.objects[0].smooth, "undo")
     np.testing.assert_array_equal(view_pixels(bench), before)

@@ -97,7 +97,7 @@ def test_a_uniform_added_to_the_file_gets_a_control_that_changes_the_picture_and
     latency = pump_until(bench, lambda: "uniforms.u_gain" in app.panel.rects, "the u_gain control")
     print(f"reload-to-new-control latency: {latency * 1e3:.0f} ms (file written -> control in the panel)")
     np.testing.assert_array_equal(app.view_image(), before)  # the initializer, 1.0: the same picture
-    assert not app.unsaved
+    assert not app.editor.unsaved
 
     x = X(bench)
     x.type_into("uniforms.u_gain", "0.5")
@@ -106,13 +106,13 @@ def test_a_uniform_added_to_the_file_gets_a_control_that_changes_the_picture_and
     covered = before[..., 3] == 1.0
     assert covered.sum() > 1000
     np.testing.assert_array_equal(half[covered][:, :3], before[covered][:, :3] * 0.5)  # 0.5 x is exact
-    assert app.unsaved and app._title.endswith("*")
+    assert app.editor.unsaved and app._title.endswith("*")
 
     x.key_in_view("ctrl+s")
     text = scene_path.read_text()
     assert text.startswith(SCENE) and text[len(SCENE) :].strip() == "[uniforms]\nu_gain = 0.5"
     assert viewer.load_scene(scene_path).uniforms == {"u_gain": 0.5}
-    assert not app.unsaved and not app._title.endswith("*")
+    assert not app.editor.unsaved and not app._title.endswith("*")
 
     # the value survives a reload that keeps the declaration's type, and undo covers it
     frag.write_text(with_factor(GAIN + "\nuniform float u_other = 1.0;", "u_gain * u_other"))

@@ -59,7 +59,7 @@ def crashed_with_edit(bench, path, edit):
     drops it (released, never quit: release() leaves the file)."""
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     edit(app)
-    app.commit_edits()
+    app.editor.commit_edits()
     pump_until(bench, lambda: os.path.exists(R.recovery_path(str(path))), "the recovery file")
     bench.close_app()
     return R.recovery_path(str(path))
@@ -102,7 +102,7 @@ def test_unsaved_edits_are_on_disk_within_two_seconds_as_the_text_ctrl_s_writes(
     bench.pump(5)
     assert not os.path.exists(recovery)  # nothing unsaved, nothing kept
     app.set_control("objects[0].material.shininess", 64.0)
-    app.commit_edits()
+    app.editor.commit_edits()
     edited = time.monotonic()
     written = pump_until(bench, lambda: os.path.exists(recovery), "the recovery file")
     assert written - edited <= 2.0
@@ -110,12 +110,12 @@ def test_unsaved_edits_are_on_disk_within_two_seconds_as_the_text_ctrl_s_writes(
     kept = R.read_recovery(recovery)
     assert kept.base == R.file_facts(str(path)) and kept.meshes == []
     app.set_control("render.specular", "blinn")  # a second edit, a second write within 2 s
-    app.commit_edits()
+    app.editor.commit_edits()
     pump_until(
         bench, lambda: 'specular = "blinn"' in R.read_recovery(recovery).scene_text, "the second edit", timeout=2.0
     )
     kept = R.read_recovery(recovery).scene_text
-    assert app.save()
+    assert app.editor.save()
     assert path.read_text() == kept  # the text Ctrl+S writes
     assert not os.path.exists(recovery)  # and the save removed it
 
@@ -125,7 +125,7 @@ def test_the_recovery_text_is_what_ctrl_s_writes(bench, tmp_path):
     recovery = crashed_with_edit(bench, path, lambda app: app.set_control("lights[0].color", (0.5, 1.0, 1.0)))
     kept = R.read_recovery(recovery).scene_text
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
-    assert app.unsaved and app.save()
+    assert app.editor.unsaved and app.editor.save()
     assert path.read_text() == kept
 
 
@@ -135,20 +135,20 @@ def test_a_restore_is_an_undo_step_and_discard_is_one_click(bench, tmp_path):
     crashed_with_edit(bench, path, lambda app: app.set_control("objects[0].material.shininess", 64.0))
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     file_scene = viewer.load_scene(path)
-    assert app.scene.objects[0].material.shininess == 64.0 and app.unsaved and app._title.endswith(" *")
+    assert app.scene.objects[0].material.shininess == 64.0 and app.editor.unsaved and app._title.endswith(" *")
     line = app.messages[-1].text
     assert line.startswith("recovered unsaved edits from 20") and line.endswith(
         " UTC: objects[0].material.shininess (the panel's Discard or Ctrl+Z gives the file's)"
     )
     assert path.read_text() == original
-    assert app.undo() and same_edits(app.scene, file_scene) and not app.unsaved  # its undo: the file
-    assert app.redo() and app.scene.objects[0].material.shininess == 64.0
+    assert app.editor.undo() and same_edits(app.scene, file_scene) and not app.editor.unsaved  # its undo: the file
+    assert app.editor.redo() and app.scene.objects[0].material.shininess == 64.0
     bench.click_widget("button:discard_recovered")
-    assert same_edits(app.scene, file_scene) and not app.unsaved
-    assert "button:discard_recovered" not in app.panel.rects or not app.unsaved
+    assert same_edits(app.scene, file_scene) and not app.editor.unsaved
+    assert "button:discard_recovered" not in app.panel.rects or not app.editor.unsaved
     bench.pump(2)
     assert not os.path.exists(R.recovery_path(str(path)))  # clean again: nothing to keep
-    assert app.undo() and app.scene.objects[0].material.shininess == 64.0  # discard is undoable
+    assert app.editor.undo() and app.scene.objects[0].material.shininess == 64.0  # discard is undoable
 
 
 def test_a_recovery_file_that_does_not_load_is_set_aside_never_applied_half(bench, tmp_path):
@@ -158,7 +158,7 @@ def test_a_recovery_file_that_does_not_load_is_set_aside_never_applied_half(benc
     with open(recovery, "w") as fh:  # a valid first edit, then a broken value
         fh.write(text.replace("shininess = 32.0", "shininess = -5.0", 1))
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
-    assert app.scene.render.specular == "phong" and not app.unsaved and app.history.undo_steps == 0
+    assert app.scene.render.specular == "phong" and not app.editor.unsaved and app.editor.history.undo_steps == 0
     error = [m for m in app.messages if m.level == "error"][-1].text
     assert error.startswith("recovery file not applied: ") and "shininess" in error and error.endswith(".bad")
     assert not os.path.exists(recovery) and os.path.exists(recovery + ".bad")
@@ -171,7 +171,7 @@ def test_a_recovery_file_whose_base_changed_on_disk_is_set_aside(bench, tmp_path
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     assert app.scene.render.specular == "phong" and app.scene.objects[0].material.ks == (0.6, 0.6, 0.6)
     assert "phong.toml changed on disk since" in [m for m in app.messages if m.level == "error"][-1].text
-    assert os.path.exists(recovery + ".bad") and not app.unsaved
+    assert os.path.exists(recovery + ".bad") and not app.editor.unsaved
 
 
 def test_a_touched_but_unchanged_file_still_takes_its_recovery(bench, tmp_path):
@@ -179,18 +179,18 @@ def test_a_touched_but_unchanged_file_still_takes_its_recovery(bench, tmp_path):
     crashed_with_edit(bench, path, lambda app: app.set_control("render.specular", "blinn"))
     os.utime(path, (1e9, 1e9))
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
-    assert app.scene.render.specular == "blinn" and app.unsaved
+    assert app.scene.render.specular == "blinn" and app.editor.unsaved
 
 
 def test_a_revert_and_a_clean_quit_remove_the_recovery_file(bench, tmp_path):
     path = scene_copy(tmp_path)
     recovery = crashed_with_edit(bench, path, lambda app: app.set_control("render.specular", "blinn"))
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
-    assert app.unsaved and app.revert()
+    assert app.editor.unsaved and app.editor.revert()
     bench.pump()
     assert not os.path.exists(recovery)
     app.set_control("render.specular", "blinn")
-    app.commit_edits()
+    app.editor.commit_edits()
     pump_until(bench, lambda: os.path.exists(recovery), "the recovery file")
     app.request_quit()
     app.request_quit()  # asked, then quit without saving
@@ -209,14 +209,14 @@ def test_a_mesh_dropped_in_the_session_is_recovered_as_its_path(bench, tmp_path)
     app.loader.wait_for_load()
     assert app.document.path is None and app.scene.objects[0].mesh_file == str(mesh)
     app.set_control("objects[0].material.shininess", 5.0)
-    app.commit_edits()
+    app.editor.commit_edits()
     recovery = R.recovery_path(str(mesh))  # keyed by the mesh the document shows
     pump_until(bench, lambda: os.path.exists(recovery), "the dropped mesh's recovery file")
     kept = R.read_recovery(recovery)
     assert kept.meshes == [str(mesh)] and kept.scene == str(mesh)
     bench.close_app()
     app = bench.open(as_scene(str(mesh)))  # `view tetra.obj` again
-    assert app.unsaved and app.scene.objects[0].material.shininess == 5.0
+    assert app.editor.unsaved and app.scene.objects[0].material.shininess == 5.0
     assert app.scene.objects[0].geometry.face_count == 4
 
 
@@ -225,12 +225,12 @@ def test_placeholder_light_edits_are_kept_when_the_file_arrives(bench, tmp_path)
     app = bench.open(placeholder_of(viewer.load_scene(path)), scene_path=str(path))
     app.loader.show_while_loading(LoadJob("scene", str(path)))
     app.set_control("lights[0].color", (1.0, 0.25, 0.25))  # while the file loads
-    app.commit_edits()
+    app.editor.commit_edits()
     app.loader.wait_for_load()
     bench.pump(2)
-    assert len(app.scene.objects) == 2 and app.scene.lights[0].color == (1.0, 0.25, 0.25) and app.unsaved
+    assert len(app.scene.objects) == 2 and app.scene.lights[0].color == (1.0, 0.25, 0.25) and app.editor.unsaved
     assert app.messages[-1].text.startswith("kept the edits made while phong.toml loaded (lights)")
-    assert app.undo() and same_edits(app.scene, viewer.load_scene(path))
+    assert app.editor.undo() and same_edits(app.scene, viewer.load_scene(path))
 
 
 def test_placeholder_edits_are_refused_with_a_message_when_the_file_differs(bench, tmp_path):
@@ -240,7 +240,7 @@ def test_placeholder_edits_are_refused_with_a_message_when_the_file_differs(benc
     app = bench.open(placeholder, scene_path=str(path))
     app.loader.show_while_loading(LoadJob("scene", str(path)))
     app.set_control("lights[0].intensity", 2.0)
-    app.commit_edits()
+    app.editor.commit_edits()
     app.loader.wait_for_load()
     bench.pump(2)
     assert app.scene.lights[0].position == (3.0, 2.0, 2.0) and app.scene.lights[0].intensity == 1.0

@@ -198,7 +198,7 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(
             labels.append((status.scene_name, [text for *_, text in app.labels()]))
             if not shots:
                 shots.append(app.screenshots.take(str(tmp_path / "early")))
-                saved.append(app.save())
+                saved.append(app.editor.save())
         gate.drawn(stage)
         return app.loader.job is None and app.document.placeholder is None
 
@@ -222,7 +222,7 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(
     assert os.path.exists(tmp_path / "early.png") and app.screenshots.deferred is None
     np.testing.assert_array_equal(app.view_image(), exact)
     # the file's scene starts the history: nothing to undo back to the placeholder, nothing unsaved
-    assert not app.unsaved and not app.undo() and app.scene.objects
+    assert not app.editor.unsaved and not app.editor.undo() and app.scene.objects
     assert app.ctx.error == "GL_NO_ERROR"
 
 
@@ -256,14 +256,14 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     s.pump()
     image = app.view_image()
     assert not image[..., 3].any()  # still the placeholder
-    assert not app.save() and open(scene_file).read() == text
+    assert not app.editor.save() and open(scene_file).read() == text
     # hot reload from the placeholder: the fixed file loads
     with open(scene_file, "w") as fh:
         fh.write(text.replace('"broken.ply"', '"builtin:sphere"'))
     s.run_loop(until=lambda: app.document.placeholder is None and app.loader.job is None, timeout=60)
     assert [o.mesh for o in app.scene.objects] == ["builtin:sphere"]
     s.pump()
-    assert app.view_image()[..., 3].any() and not app.unsaved
+    assert app.view_image()[..., 3].any() and not app.editor.unsaved
     assert app.ctx.error == "GL_NO_ERROR"
 
 
@@ -280,7 +280,7 @@ def test_revert_behind_a_placeholder_reads_the_file_again_in_the_background(view
     positions, faces = torus_arrays(64, 32)
     write_binary_ply(str(mesh), positions, faces)
     gate = StageGate(monkeypatch, frames=2)
-    assert app.revert() and app.loader.job is not None and app.document.placeholder == scene_file
+    assert app.editor.revert() and app.loader.job is not None and app.document.placeholder == scene_file
 
     def after_frame():
         gate.drawn(app.loader.job.stage if app.loader.job is not None else None)
@@ -288,8 +288,8 @@ def test_revert_behind_a_placeholder_reads_the_file_again_in_the_background(view
 
     s.run_loop(until=after_frame, timeout=60)
     assert gate.frames_in["reading"] >= 2 and gate.frames_in["normals"] >= 2, gate.frames_in
-    assert app.scene.objects[0].geometry.face_count == 4096 and not app.unsaved
-    assert app.revert() and app.scene.objects[0].geometry.face_count == 4096  # now the usual revert
+    assert app.scene.objects[0].geometry.face_count == 4096 and not app.editor.unsaved
+    assert app.editor.revert() and app.scene.objects[0].geometry.face_count == 4096  # now the usual revert
 
 
 def test_a_reading_wants_a_frame_only_now_and_then_an_upload_every_frame(viewer_session, monkeypatch):

@@ -159,15 +159,15 @@ def settled_rss(s, options) -> tuple[int, int]:
     app = s.app
     storm_options, steps = replace(app.options), 0
     assign_options(app.options, options)  # in place: the App's parts share its one ViewOptions
-    while app.history.undo_steps:
-        assert app.undo()
+    while app.editor.history.undo_steps:
+        assert app.editor.undo()
         steps += 1
     s.pump(3)
     gc.collect()
     ctypes.CDLL("libc.so.6").malloc_trim(0)
     rss = rss_bytes()
     for _ in range(steps):
-        assert app.redo()
+        assert app.editor.redo()
     assign_options(app.options, storm_options)
     s.pump()
     return rss, len(app.renderer.programs._by_text)
@@ -205,8 +205,8 @@ def test_a_seeded_storm_of_input_leaves_the_viewer_alive_flat_and_undoable(tmp_p
             if rss_start is None and time.monotonic() - start >= WARM_UP_SHARE * STORM_SECONDS:
                 rss_start, programs_start = settled_rss(s, options)
             assert app.ctx.error == "GL_NO_ERROR"
-            assert not app.quit_requested and not app.quit_pending
-            recorded = max(recorded or 0, app.history.undo_steps)
+            assert not app.quit_requested and not app.editor.quit_pending
+            recorded = max(recorded or 0, app.editor.history.undo_steps)
         rss_end, programs_end = settled_rss(s, options)
         app.options.continuous = False
         events = sum(storm.events.values())
@@ -235,23 +235,23 @@ def test_a_seeded_storm_of_input_leaves_the_viewer_alive_flat_and_undoable(tmp_p
         while time.monotonic() < deadline:
             s.pump()
             time.sleep(0.02)
-        if app.unsaved:
+        if app.editor.unsaved:
             kept = R.read_recovery(R.recovery_path(str(path)))
             back = scene_from_dict(tomllib.loads(kept.scene_text), str(tmp_path), str(path), load_meshes=False)
             assert same_edits(back, end_state), differences(back, end_state)
         # the undo history walks back to the file's scene exactly (the storm stayed within its limit)
         assert recorded < HISTORY_LIMIT, f"{recorded} steps: the walk back would stop at the limit"
         steps = 0
-        while app.history.undo_steps:
-            assert app.undo()
+        while app.editor.history.undo_steps:
+            assert app.editor.undo()
             steps += 1
-        assert steps > 0 and same_edits(app.scene, viewer.load_scene(path)) and not app.unsaved
+        assert steps > 0 and same_edits(app.scene, viewer.load_scene(path)) and not app.editor.unsaved
         assert path.read_text() == original
         for _ in range(steps):  # and forward again to where the storm left it
-            assert app.redo()
+            assert app.editor.redo()
         assert same_edits(app.scene, end_state)
         # a save loads as the scene shown
-        assert app.save(), app.messages[-1].text
+        assert app.editor.save(), app.messages[-1].text
         assert viewer.load_scene(path) == replace(app.scene, camera=app.orbit.camera)
         assert not os.path.exists(R.recovery_path(str(path)))
     # Bound: the history holds at most HISTORY_LIMIT snapshots of a 2-object scene (a few KB each,

@@ -162,7 +162,7 @@ def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     app.options.screenshot_dir = str(tmp_path)
     x = X(bench)
-    assert not app.unsaved and not app._title.endswith("*")
+    assert not app.editor.unsaved and not app._title.endswith("*")
 
     x.key_in_view("b")  # Blinn
     x.until(lambda: app.scene.render.specular == "blinn", "B switches to Blinn")
@@ -171,11 +171,11 @@ def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
     x0, y0, x1, y1 = x.rect("lights[0].color")  # three fields, then a square swatch
     x.type_into("lights[0].color", "0.5", dx=(x1 - x0 - (y1 - y0)) / 6)  # the middle of R
     x.until(lambda: app.scene.lights[0].color == (0.5, 1.0, 1.0), "light colour typed")
-    assert app.unsaved and app.history.undo_steps == 3  # three edits, three steps
+    assert app.editor.unsaved and app.editor.history.undo_steps == 3  # three edits, three steps
     assert app._title == "Phong viewer: phong.toml *"
 
     x.key_in_view("ctrl+s")
-    x.until(lambda: not app.unsaved, "Ctrl+S saves")
+    x.until(lambda: not app.editor.unsaved, "Ctrl+S saves")
     saved = path.read_text()
     removed, added = changed_lines(original, saved)
     assert removed == ['specular = "phong"', "shininess = 32.0"]
@@ -203,12 +203,12 @@ def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
     np.testing.assert_array_equal(render_cli(path, app.view_size, tmp_path), shot)
 
     x.key_in_view("ctrl+z", "ctrl+z", "ctrl+z")
-    x.until(lambda: app.history.undo_steps == 0, "three undos")
-    assert app.scene.render.specular == "phong" and app.unsaved
+    x.until(lambda: app.editor.history.undo_steps == 0, "three undos")
+    assert app.scene.render.specular == "phong" and app.editor.unsaved
     x.key_in_view("ctrl+shift+z")  # redo, then undo again
     x.until(lambda: app.scene.render.specular == "blinn", "redo")
     x.key_in_view("ctrl+z", "ctrl+s")
-    x.until(lambda: not app.unsaved, "saved after undo")
+    x.until(lambda: not app.editor.unsaved, "saved after undo")
     assert path.read_text() == original  # byte for byte
 
 
@@ -229,11 +229,11 @@ def test_a_light_dragged_in_the_view_moves_in_the_saved_file(bench, tmp_path):
     x("mouseup", "1")
     x.until(lambda: app.light_drag is None, "the drag ends")
     after = app.scene.lights[1].position
-    assert app.camera == camera and app.history.undo_steps == 1  # one drag, one step; no orbit
+    assert app.camera == camera and app.editor.history.undo_steps == 1  # one drag, one step; no orbit
     seen = viewer.app.input.picking.view_pixel(camera, app.view_size, after)
     np.testing.assert_allclose(app.layout.to_window(*seen), (start[0] + 60, start[1] + 20), atol=1.0)
     x.key_in_view("ctrl+s")
-    x.until(lambda: not app.unsaved, "Ctrl+S saves")
+    x.until(lambda: not app.editor.unsaved, "Ctrl+S saves")
     removed, added = changed_lines(original, path.read_text())
     assert removed == ["position = [1.2, 0.0, 0.5]"] and len(added) == 1 and added[0].startswith("position = [")
     assert viewer.load_scene(path).lights[1].position == after
@@ -252,7 +252,7 @@ def test_saving_into_a_missing_folder_is_one_line_and_writes_nothing(bench, tmp_
     x("key", "ctrl+a")
     x("type", "--delay", "1", str(target))
     x("key", "Return")
-    x.until(lambda: not app.panel.want_keyboard and app.save_as_path == str(target), "path typed")
+    x.until(lambda: not app.panel.want_keyboard and app.editor.save_as_path == str(target), "path typed")
     x.key_in_view("ctrl+shift+s")
     x.until(
         lambda: app.panel.status.latest is not None and app.panel.status.latest.level == "error", "the failure is shown"
@@ -262,7 +262,7 @@ def test_saving_into_a_missing_folder_is_one_line_and_writes_nothing(bench, tmp_
     assert "status.latest" in app.panel.rects
     assert not (tmp_path / "missing").exists() and path.read_bytes() == original
     assert sorted(os.listdir(tmp_path)) == ["blinn.toml"]
-    assert app.unsaved and app.document.path == str(path)  # still the old file, still unsaved
+    assert app.editor.unsaved and app.document.path == str(path)  # still the old file, still unsaved
 
 
 def blinn_switched_to_phong(bench, tmp_path):
@@ -271,19 +271,19 @@ def blinn_switched_to_phong(bench, tmp_path):
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     x = X(bench)
     x.key_in_view("p")
-    x.until(lambda: app.unsaved, "P is an unsaved edit")
+    x.until(lambda: app.editor.unsaved, "P is an unsaved edit")
     return path, app, x
 
 
 def test_quitting_with_unsaved_changes_asks_first(bench, tmp_path):
     _, app, x = blinn_switched_to_phong(bench, tmp_path)
     x.key_in_view("ctrl+q")
-    x.until(lambda: app.quit_pending and "button:cancel_quit" in app.panel.rects, "the question shows")
+    x.until(lambda: app.editor.quit_pending and "button:cancel_quit" in app.panel.rects, "the question shows")
     assert not app.quit_requested
     bench.click_widget("button:cancel_quit")
-    assert not app.quit_pending and not app.quit_requested
+    assert not app.editor.quit_pending and not app.quit_requested
     bench.window.glfw.set_window_should_close(bench.window.handle, True)  # the close button
-    assert app.answer_close_button() and app.quit_pending and not app.quit_requested
+    assert app.answer_close_button() and app.editor.quit_pending and not app.quit_requested
     bench.pump(2)
     bench.click_widget("button:quit_anyway")
     assert app.quit_requested
@@ -292,11 +292,11 @@ def test_quitting_with_unsaved_changes_asks_first(bench, tmp_path):
 def test_revert_to_file_is_a_step_undo_can_take_back(bench, tmp_path):
     path, app, x = blinn_switched_to_phong(bench, tmp_path)
     x.click("button:revert")
-    x.until(lambda: not app.unsaved, "reverted")
+    x.until(lambda: not app.editor.unsaved, "reverted")
     assert app.scene == viewer.load_scene(path)
     x.key_in_view("ctrl+z")
     x.until(lambda: app.scene.render.specular == "phong", "undo takes the revert back")
-    assert app.unsaved
+    assert app.editor.unsaved
 
 
 def test_the_camera_typed_in_the_panel_is_checked_and_saved(bench, tmp_path):
@@ -312,7 +312,7 @@ def test_the_camera_typed_in_the_panel_is_checked_and_saved(bench, tmp_path):
         lambda: app.panel.status.latest is not None and "camera.far" in app.panel.status.latest.text,
         "the refusal is shown",
     )
-    assert app.orbit.camera.far == 100.0 and not app.unsaved  # a view change is not an edit
+    assert app.orbit.camera.far == 100.0 and not app.editor.unsaved  # a view change is not an edit
     x.key_in_view("ctrl+s")
     x.until(lambda: "saved" in app.panel.status.latest.text, "Ctrl+S saves")
     assert viewer.load_scene(path).camera == app.orbit.camera and "fov_y = 30.0" in path.read_text()
@@ -324,10 +324,10 @@ def test_an_edit_to_the_file_outside_the_viewer_is_an_undoable_step(bench, tmp_p
     x = X(bench)
     path.write_text(path.read_text().replace("shininess = 32.0", "shininess = 8.0", 1))
     x.until(lambda: app.scene.objects[0].material.shininess == 8.0, "the file reloads")
-    assert not app.unsaved and app.history.undo_steps == 1  # the file holds what is shown
+    assert not app.editor.unsaved and app.editor.history.undo_steps == 1  # the file holds what is shown
     x.key_in_view("ctrl+z")
     x.until(lambda: app.scene.objects[0].material.shininess == 32.0, "undo")
-    assert app.unsaved
+    assert app.editor.unsaved
 
 
 def test_a_dropped_mesh_saves_as_a_new_scene_beside_it(bench, tmp_path):
@@ -338,7 +338,7 @@ def test_a_dropped_mesh_saves_as_a_new_scene_beside_it(bench, tmp_path):
     x = X(bench)
     app.on_drop([str(mesh)])  # what glfw's drop callback passes
     app.loader.wait_for_load()
-    assert app.document.path is None and not app.unsaved
+    assert app.document.path is None and not app.editor.unsaved
     x.key_in_view("ctrl+s")
     saved = tmp_path / "meshes" / "trefoil.toml"
     x.until(saved.exists, "Ctrl+S writes MESH.toml beside the mesh")
@@ -370,6 +370,6 @@ def test_a_directional_lights_handle_turns_it(bench, tmp_path):
     assert abs(np.linalg.norm(direction) - 1.0) < 1e-12
     assert not np.allclose(direction, np.array(before) / np.linalg.norm(before))  # it turned
     x.key_in_view("ctrl+s")
-    x.until(lambda: not app.unsaved, "Ctrl+S saves")
+    x.until(lambda: not app.editor.unsaved, "Ctrl+S saves")
     assert viewer.load_scene(path).lights[1].direction == tuple(direction)
     assert path.read_text().startswith("# a key light")

@@ -30,8 +30,10 @@ from . import controls as S
 from .camera import OrbitCamera, scene_bounds
 from .document.capture import Screenshots
 from .document.document import Document
-from .document.editing import SceneEditing
+from .document.editing import Editor, KnownTexts
+from .document.history import History
 from .document.loading import Loader
+from .document.recovering import Recovery
 from .document.reload import ShaderReloader
 from .errorview.controller import ErrorViewController, error_job_for
 from .events import EventQueue
@@ -51,7 +53,7 @@ from .ui.status import TITLE, build_status, scene_label
 from .view_camera import ViewCamera
 
 
-class App(InputHandlers, SceneEditing):
+class App(InputHandlers):
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
@@ -116,7 +118,31 @@ class App(InputHandlers, SceneEditing):
         self._last_gl_error = None
         self.quit_requested = False
         self.panels = PanelOpening(self, window, with_panel, panel_after_first_frame)  # now, or after frame 1
-        self._init_editing()
+        self.light_drag = None  # a light's marker being dragged (viewer/app/input/light_drag.py)
+        history, texts = History(scene), KnownTexts()  # the editor's and the recovery's
+        self.recovery = Recovery(
+            self.document,
+            history,
+            texts,
+            self.orbit,
+            self.options,
+            self.message,
+            self.log,
+            self.panels,
+            self.show_edits,
+            self._interacting,
+        )
+        self.editor = Editor(
+            self.document,
+            history,
+            texts,
+            self.recovery,
+            self.orbit,
+            self.options,
+            self.message,
+            self.loader,
+            (self.set_scene, self.show_edits, self._interacting, self._focus_save_as),
+        )
         self._title = None
         self._update_title()
 
@@ -268,7 +294,7 @@ class App(InputHandlers, SceneEditing):
         # the file's first scene after its placeholder starts the history (nothing to undo)
         same_file = bool(path) and os.path.abspath(path) == document.path and document.placeholder is None
         if document.placeholder is not None:
-            self._note_placeholder_edits(scene)  # kept on the file's scene, or refused with a message
+            self.recovery.note_placeholder_edits()  # kept on the file's scene, or refused with a message
             document.placeholder = None
             self.reloader.warm_fallback(derive_features(scene, uber=True))
         document.scene = scene
@@ -285,13 +311,49 @@ class App(InputHandlers, SceneEditing):
         self.clear_pick()
         self.errors.forget()
         self._refresh_controls()
-        self._scene_replaced(same_file)
+        self.editor.scene_replaced(same_file)
         self._update_title()
         self.clock.dirty = True
 
+    def show_edits(self, snapshot: Scene) -> None:
+        """Show ``snapshot``'s edits (an undo, a recovery); the view, the file and its text
+        stay the live scene's."""
+        live = self.document.scene
+        self.document.scene = replace(snapshot, camera=live.camera, path=live.path, source_text=live.source_text)
+        self.light_drag = None
+        self.clear_pick()
+        self._refresh_controls()
+        self.clock.dirty = True
+
+    def _interacting(self) -> bool:
+        """An interaction is under way (a panel widget held, a light being dragged): no undo step yet."""
+        return self.light_drag is not None or (self.panel is not None and self.panel.item_active)
+
+    def _focus_save_as(self) -> None:
+        if self.panel is not None:
+            self.options.panel = True
+            self.panel.focus_save_as()
+
+    def request_quit(self) -> None:
+        """Ctrl+Q or the window's close button: quit, or ask first if there are unsaved
+        changes (asked again, Ctrl+Q quits without saving)."""
+        if self.editor.may_quit():
+            self.quit_requested = True
+            self.recovery.end()  # a clean quit, saved or not: nothing to recover
+
+    def answer_close_button(self) -> bool:
+        """The window's close button was pressed: quit, or ask (:meth:`request_quit`). True if it was."""
+        if not self.window.should_close():
+            return False
+        self.window.set_should_close(False)
+        self.request_quit()
+        return True
+
     def _update_title(self) -> None:
         document = self.document
-        title = f"{TITLE}: {scene_label(document.path or document.placeholder, document.scene)}{self.title_mark()}"
+        title = (
+            f"{TITLE}: {scene_label(document.path or document.placeholder, document.scene)}{self.editor.title_mark()}"
+        )
         if title != self._title and hasattr(self.window, "set_title"):
             self.window.set_title(title)
         self._title = title
@@ -330,7 +392,9 @@ class App(InputHandlers, SceneEditing):
             self.reloader.poll()
         except Exception as exc:  # a watcher must never take the viewer down
             self.message(f"shader reload failed: {type(exc).__name__}: {exc}", "error")
-        self.sync_document_files()  # the scene reloaded if edited outside; unsaved edits in a recovery file
+        self.loader.reload_if_edited()  # the scene's file edited outside
+        if not self.quit_requested:  # (a quit removed the recovery file)
+            self.recovery.keep()  # unsaved edits in a recovery file
         events = self.events.drain()
         for event in events:
             if event.kind == "load":
@@ -414,7 +478,7 @@ class App(InputHandlers, SceneEditing):
         self._present()
         self.window.swap_buffers()
         self.clock.drawn(start, self.timer.last_ms)
-        self.commit_edits()
+        self.editor.commit_edits()
         self._update_title()
         self._check_gl_errors()
         self.after_frame()

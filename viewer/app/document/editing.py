@@ -1,10 +1,10 @@
 """Editing a scene as a document: save, save as, undo and redo, revert to the file, the
-unsaved-changes mark and the question before quitting, and lights dragged in the view.
+unsaved-changes mark and the question before quitting.
 
-:class:`SceneEditing` is mixed into :class:`~viewer.app.app.App`, whose state it reads.
-Edits are recorded into :class:`~viewer.app.document.history.History` once each interaction has
-finished (:meth:`SceneEditing.commit_edits`, called after every frame), so a drag of a
-slider or of a light is one step. Saving writes the current view as the scene's
+:class:`Editor` is a part of :class:`~viewer.app.app.App`. Edits are recorded into
+:class:`~viewer.app.document.history.History` once each interaction has finished
+(:meth:`Editor.commit_edits`, called after every frame), so a drag of a slider or of a light
+is one step. Saving writes the current view as the scene's
 [camera] through :func:`viewer.io.scene_save.write_scene` (atomic; a failure is one line in
 the status bar and the old file stays as it was).
 """
@@ -16,11 +16,7 @@ from dataclasses import replace
 
 from ...errors import SceneError, ViewerError
 from ...scene import Scene, load_scene
-from ..camera import scene_bounds
-from ..input.light_drag import LightDrag, light_at
-from .history import History
 from .loading import load_kind
-from .recovering import SceneRecovering
 
 
 def suggested_save_path(scene, scene_path: str | None) -> str:
@@ -46,29 +42,43 @@ def suggested_save_path(scene, scene_path: str | None) -> str:
 KNOWN_TEXTS = 16  # texts of this session's loads and saves kept to write back verbatim
 
 
-class SceneEditing(SceneRecovering):
-    def _init_editing(self) -> None:
-        self.history = History(self.scene)
-        self.save_as_path = self.document.path or ""  # the panel's "save as" field
-        self.quit_pending = False  # the unsaved-changes question is showing
-        self.light_drag: LightDrag | None = None
-        # (file, scene with its camera, text) of each text read or written this session: a
-        # scene undone back to one of them is saved as that very text (an edit and its undo
-        # leave no trace in the file, not even a key written out at its default value)
-        self._known_texts: list[tuple[str, Scene, str]] = []
-        self._remember_text(self.document.path, self.scene)
-        self._init_recovery()
-        self._document_opened(same_file=False)  # its recovery file, if a crash left one, at the first poll
+class KnownTexts:
+    """(file, scene with its camera, text) of each text read or written this session: a scene
+    undone back to one of them is saved as that very text (an edit and its undo leave no trace
+    in the file, not even a key written out at its default value). Shared by the editor (save)
+    and the recovery (the text a recovery file holds)."""
 
-    def _remember_text(self, path: str | None, scene) -> None:
+    def __init__(self):
+        self._texts: list[tuple[str, Scene, str]] = []
+
+    def remember(self, path: str | None, scene) -> None:
         if path and scene.source_text:
-            self._known_texts = [*self._known_texts[-(KNOWN_TEXTS - 1) :], (path, scene.copy(), scene.source_text)]
+            self._texts = [*self._texts[-(KNOWN_TEXTS - 1) :], (path, scene.copy(), scene.source_text)]
 
-    def _base_text(self, scene, path: str) -> str | None:
-        for known_path, known, text in reversed(self._known_texts):
+    def base_text(self, scene, path: str) -> str | None:
+        for known_path, known, text in reversed(self._texts):
             if known_path == path and known == scene:
                 return text
         return scene.source_text
+
+
+class Editor:
+    """A part of :class:`~viewer.app.app.App` (``app.editor``): the undo history, the panel's
+    "save as" field, whether the unsaved-changes question is showing, and the texts known.
+    Given the document, its history and known texts (shared with the recovery), the recovery
+    (a save or a new document tells it), the orbit camera (saved as the [camera]), the view
+    options (the panel opens for a question), ``message(text, level)``, the loader (a revert
+    behind a placeholder) and four of the App's: ``set_scene`` (a revert), ``show_edits(scene)``
+    (an undo shows a snapshot), ``interacting()`` (a widget held, a light dragged: not yet a
+    step) and ``focus_save_as()`` (the panel's field takes the keyboard)."""
+
+    def __init__(self, document, history, texts, recovery, orbit, options, message, loader, app_hooks):
+        self.document, self.history, self.texts, self._recovery = document, history, texts, recovery
+        self.orbit, self.options, self._message, self._loader = orbit, options, message, loader
+        self._set_scene, self._show_edits, self._interacting, self._focus_save_as = app_hooks
+        self.save_as_path = document.path or ""  # the panel's "save as" field
+        self.quit_pending = False  # the unsaved-changes question is showing
+        texts.remember(document.path, document.scene)
 
     # -- state ---------------------------------------------------------------------------
 
@@ -76,15 +86,11 @@ class SceneEditing(SceneRecovering):
     def unsaved(self) -> bool:
         return self.history.dirty
 
-    def _editing(self) -> bool:
-        """An interaction is under way (a panel widget held, a light being dragged)."""
-        return self.light_drag is not None or (self.panel is not None and self.panel.item_active)
-
     def commit_edits(self) -> bool:
         """Record the scene as one undo step if an interaction finished and changed it."""
-        if self._editing():
+        if self._interacting():
             return False
-        return self.history.record(self.scene)
+        return self.history.record(self.document.scene)
 
     def title_mark(self) -> str:
         """What the title bar adds to the scene's name: `` *`` while there are unsaved changes."""
@@ -92,22 +98,13 @@ class SceneEditing(SceneRecovering):
 
     # -- undo / redo ---------------------------------------------------------------------
 
-    def _adopt_edit_state(self, snapshot) -> None:
-        """Show ``snapshot``'s edits; the view, the file and its text stay the live scene's."""
-        live = self.scene
-        self.document.scene = replace(snapshot, camera=live.camera, path=live.path, source_text=live.source_text)
-        self.light_drag = None
-        self.clear_pick()
-        self._refresh_controls()
-        self.clock.dirty = True
-
     def _step(self, take, what: str) -> bool:
         self.commit_edits()  # an edit not yet recorded is the step to undo
         snapshot = take()
         if snapshot is None:
-            self.message(f"nothing to {what}")
+            self._message(f"nothing to {what}")
             return False
-        self._adopt_edit_state(snapshot)
+        self._show_edits(snapshot)
         return True
 
     def undo(self) -> bool:
@@ -121,17 +118,18 @@ class SceneEditing(SceneRecovering):
     def save(self, path: str | None = None) -> bool:
         """Save the scene, with the current view as its [camera], to ``path`` (default: its
         own file; a scene from a mesh goes beside the mesh). One status line either way."""
-        if self.document.placeholder is not None:  # an empty stand-in: it must never overwrite the file
-            self.message(f"not saved: {os.path.basename(self.document.placeholder)} has not loaded", "error")
+        document = self.document
+        if document.placeholder is not None:  # an empty stand-in: it must never overwrite the file
+            self._message(f"not saved: {os.path.basename(document.placeholder)} has not loaded", "error")
             return False
-        target = os.path.abspath(os.path.expanduser(path or suggested_save_path(self.scene, self.document.path)))
+        target = os.path.abspath(os.path.expanduser(path or suggested_save_path(document.scene, document.path)))
         from ...io.mesh_export import with_meshes_as_files, write_files
         from ...io.scene_save import write_scene
 
         self.commit_edits()
         # the user's camera (the orbit's), not the one framed for the window (App.view_camera)
-        scene = replace(self.scene, camera=replace(self.orbit.camera))
-        scene.source_text = self._base_text(scene, target)
+        scene = replace(document.scene, camera=replace(self.orbit.camera))
+        scene.source_text = self.texts.base_text(scene, target)
         created = []
         try:
             scene, meshes = with_meshes_as_files(scene, target)  # a mesh only in memory: a PLY beside
@@ -140,119 +138,78 @@ class SceneEditing(SceneRecovering):
         except (ViewerError, OSError) as exc:
             for file in created:  # a failed save leaves nothing new behind
                 os.unlink(file)
-            self.message(f"not saved: {exc}", "error")
+            self._message(f"not saved: {exc}", "error")
             return False
         if meshes:  # the objects now name their PLYs (same meshes, same materials drawn)
-            self.document.scene = replace(self.scene, objects=list(scene.objects))  # (the controls follow a new scene)
-            self.history.reset(self.scene)  # the steps before named meshes that no file holds
-        self.scene.camera = scene.camera
-        self.scene.path, self.scene.source_text = target, text
+            document.scene = replace(document.scene, objects=list(scene.objects))  # (the controls follow a new scene)
+            self.history.reset(document.scene)  # the steps before named meshes that no file holds
+        document.scene.camera = scene.camera
+        document.scene.path, document.scene.source_text = target, text
         self.orbit.home = replace(scene.camera)
-        if target != self.document.path:
-            self.document.path = target
-            self.document.watcher.set_paths([target])
-        # the watcher must not take our own write for an edit to reload
-        self.document.watcher.unwatch(target)
-        self.document.watcher.watch(target, content=text)
-        self.history.mark_saved(self.scene)
-        self._remember_text(target, self.scene)
+        if target != document.path:
+            document.set_path(target)
+        document.watch_own_write(target, text)  # the watcher must not take our own write for an edit to reload
+        self.history.mark_saved(document.scene)
+        self.texts.remember(target, document.scene)
         self.save_as_path = target
-        self._saved_document()  # the recovery file goes
-        self._update_title()
-        self.message(f"saved {target}")
+        self._recovery.saved_document()  # the recovery file goes
+        self._message(f"saved {target}")
         return True
 
     def save_as(self) -> bool:
         """Save to the path in the panel's "save as" field (Ctrl+Shift+S)."""
         path = self.save_as_path.strip()
         if not path:
-            self.message("save as: type a path in the panel's Files section first", "error")
-            if self.panel is not None:
-                self.options.panel = True
-                self.panel.focus_save_as()
+            self._message("save as: type a path in the panel's Files section first", "error")
+            self._focus_save_as()
             return False
         return self.save(path)
 
     def revert(self) -> bool:
         """Load the scene's file again (an undoable step); the file's camera too. Behind a
         placeholder (its file failed, say a mesh since fixed) in the background, as at first."""
-        if self.document.placeholder is not None:
-            if self.loader.job is None:
-                kind = "scene" if load_kind(self.document.placeholder) == "scene" else "mesh scene"
-                self.loader.start(kind, self.document.placeholder)
+        document = self.document
+        if document.placeholder is not None:
+            if self._loader.job is None:
+                kind = "scene" if load_kind(document.placeholder) == "scene" else "mesh scene"
+                self._loader.start(kind, document.placeholder)
             return True
-        if not self.document.path:
-            self.message("revert: this scene has no file yet", "error")
+        if not document.path:
+            self._message("revert: this scene has no file yet", "error")
             return False
         try:
-            scene = load_scene(self.document.path)
+            scene = load_scene(document.path)
         except SceneError as exc:
-            self.message(f"not reverted: {exc}", "error")
+            self._message(f"not reverted: {exc}", "error")
             return False
-        self.set_scene(scene, self.document.path)
-        self.message(f"reverted to {os.path.basename(self.document.path)}")
+        self._set_scene(scene, document.path)
+        self._message(f"reverted to {os.path.basename(document.path)}")
         return True
 
-    def _scene_replaced(self, same_file: bool) -> None:
-        """A scene was loaded (:meth:`~viewer.app.app.App.set_scene`): from the same file it is one undo step
-        and what the file holds; another file or a mesh starts a new history."""
+    def scene_replaced(self, same_file: bool) -> None:
+        """A scene was loaded (:meth:`~viewer.app.app.App.set_scene`): from the same file it is
+        one undo step and what the file holds; another file or a mesh starts a new history."""
+        document = self.document
         if same_file:
-            self.history.mark_saved(self.scene)
+            self.history.mark_saved(document.scene)
         else:
-            self.history.reset(self.scene)
-        self._remember_text(self.document.path, self.scene)
-        self.save_as_path = self.document.path or ""
-        self._document_opened(same_file)
+            self.history.reset(document.scene)
+        self.texts.remember(document.path, document.scene)
+        self.save_as_path = document.path or ""
+        self._recovery.document_opened(same_file)
 
     # -- quitting ------------------------------------------------------------------------
 
-    def request_quit(self) -> None:
-        """Ctrl+Q or the window's close button: quit, or ask first if there are unsaved
-        changes (asked again, Ctrl+Q quits without saving)."""
+    def may_quit(self) -> bool:
+        """Ctrl+Q or the window's close button (App.request_quit): True to quit now; with
+        unsaved changes the question shows first (asked again, Ctrl+Q quits without saving)."""
         self.commit_edits()
         if not self.unsaved or self.quit_pending:
-            self.quit_requested = True
-            self.end_recovery()  # a clean quit, saved or not: nothing to recover
-            return
+            return True
         self.quit_pending = True
         self.options.panel = True
-        self.message("unsaved changes: Ctrl+S saves; Ctrl+Q again quits without saving")
+        self._message("unsaved changes: Ctrl+S saves; Ctrl+Q again quits without saving")
+        return False
 
     def cancel_quit(self) -> None:
         self.quit_pending = False
-
-    def answer_close_button(self) -> bool:
-        """The window's close button was pressed: quit, or ask (:meth:`request_quit`). True
-        if it was."""
-        if not self.window.should_close():
-            return False
-        self.window.set_should_close(False)
-        self.request_quit()
-        return True
-
-    # -- lights in the view --------------------------------------------------------------
-
-    def start_light_drag(self, at) -> bool:
-        """A press at window point ``at`` on a light's marker grabs the light."""
-        if not self.options.markers:
-            return False
-        center, radius = scene_bounds(self.scene)
-        pixel = self.to_pixels(*at)
-        camera = self.view_camera
-        index = light_at(self.scene.lights, camera, camera.size, pixel, center, radius)
-        if index is None:
-            return False
-        self.light_drag = LightDrag.start(index, self.scene.lights[index], camera, camera.size, pixel, center, radius)
-        return True
-
-    def move_light_drag(self, at) -> None:
-        drag = self.light_drag
-        camera = self.view_camera
-        change = drag.move(camera, camera.size, self.to_pixels(*at))
-        if change is not None and drag.index < len(self.scene.lights):
-            for field, value in change.items():
-                self.set_control(f"lights[{drag.index}].{field}", value)
-
-    def end_light_drag(self) -> None:
-        self.light_drag = None
-        self.commit_edits()

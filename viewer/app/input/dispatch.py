@@ -8,7 +8,9 @@ mouse or keyboard, the 3D view: keys through :mod:`viewer.app.input.keymap`, dra
 
 from __future__ import annotations
 
+from ..camera import scene_bounds
 from . import keymap
+from .light_drag import LightDrag, light_at
 from .mouse import move_drag, start_drag
 
 
@@ -93,3 +95,30 @@ class InputHandlers:
     def on_window_size(self, width: int, height: int) -> None:
         self.window_size = (max(0, int(width)), max(0, int(height)))
         self.wake()
+
+    # -- lights in the view --------------------------------------------------------------
+
+    def start_light_drag(self, at) -> bool:
+        """A press at window point ``at`` on a light's marker grabs the light."""
+        if not self.options.markers:
+            return False
+        center, radius = scene_bounds(self.scene)
+        pixel = self.to_pixels(*at)
+        camera = self.view_camera
+        index = light_at(self.scene.lights, camera, camera.size, pixel, center, radius)
+        if index is None:
+            return False
+        self.light_drag = LightDrag.start(index, self.scene.lights[index], camera, camera.size, pixel, center, radius)
+        return True
+
+    def move_light_drag(self, at) -> None:
+        drag = self.light_drag
+        camera = self.view_camera
+        change = drag.move(camera, camera.size, self.to_pixels(*at))
+        if change is not None and drag.index < len(self.scene.lights):
+            for field, value in change.items():
+                self.set_control(f"lights[{drag.index}].{field}", value)
+
+    def end_light_drag(self) -> None:
+        self.light_drag = None
+        self.editor.commit_edits()

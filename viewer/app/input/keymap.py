@@ -70,7 +70,7 @@ def _quit(app, _key):
 
 def _escape(app, _key):
     app.options.help = False
-    app.cancel_quit()
+    app.editor.cancel_quit()
 
 
 KEYMAP: tuple[Binding, ...] = (
@@ -111,25 +111,25 @@ KEYMAP: tuple[Binding, ...] = (
         "Ctrl+Shift+S",
         "save as (the path in the panel's Scene file section)",
         (ord("S"),),
-        lambda app, _key: app.save_as(),
+        lambda app, _key: app.editor.save_as(),
         mods=MOD_CONTROL | MOD_SHIFT,
     ),
     Binding(
         "Ctrl+S",
         "save the scene, with the current view, to its file",
         (ord("S"),),
-        lambda app, _key: app.save(),
+        lambda app, _key: app.editor.save(),
         mods=MOD_CONTROL,
     ),
-    Binding("Ctrl+Shift+Z", "redo", (ord("Z"),), lambda app, _key: app.redo(), mods=MOD_CONTROL | MOD_SHIFT),
+    Binding("Ctrl+Shift+Z", "redo", (ord("Z"),), lambda app, _key: app.editor.redo(), mods=MOD_CONTROL | MOD_SHIFT),
     Binding(
         "Ctrl+Z",
         "undo the last edit (panel, keys, lights moved)",
         (ord("Z"),),
-        lambda app, _key: app.undo(),
+        lambda app, _key: app.editor.undo(),
         mods=MOD_CONTROL,
     ),
-    Binding("Ctrl+Y", "redo", (ord("Y"),), lambda app, _key: app.redo(), mods=MOD_CONTROL),
+    Binding("Ctrl+Y", "redo", (ord("Y"),), lambda app, _key: app.editor.redo(), mods=MOD_CONTROL),
     Binding("left drag", "orbit the camera about the target (speed: View section)"),
     Binding("right drag", "pan (also middle drag, Shift+left drag)"),
     Binding("wheel", "zoom"),

@@ -30,8 +30,8 @@ def _button(panel, label: str, key: str, action, enabled: bool = True, same_line
 def scene_section(panel) -> None:
     """Save (Ctrl+S), save as, undo / redo, revert to file, and whether anything is unsaved."""
     imgui, app = panel.imgui, panel.app
-    history = app.history
-    if app.unsaved:
+    history = app.editor.history
+    if app.editor.unsaved:
         imgui.text_colored(WARN, "unsaved changes")
     else:
         imgui.text_colored(DIM, "saved" if app.document.path else "not saved yet")
@@ -45,20 +45,27 @@ def scene_section(panel) -> None:
     imgui.text_colored(DIM, hint)
     imgui.pop_text_wrap_pos()
     panel._track("text:undo_hint")
-    _button(panel, "Save (Ctrl+S)", "button:save", app.save)
-    _button(panel, "Revert to file", "button:revert", app.revert, enabled=bool(app.document.path), same_line=True)
-    if app.recovered is not None and app.unsaved:
-        _button(panel, "Discard recovered edits", "button:discard_recovered", app.discard_recovered)
-    _button(panel, f"Undo ({history.undo_steps})", "button:undo", app.undo, enabled=history.undo_steps > 0)
+    _button(panel, "Save (Ctrl+S)", "button:save", app.editor.save)
     _button(
-        panel, f"Redo ({history.redo_steps})", "button:redo", app.redo, enabled=history.redo_steps > 0, same_line=True
+        panel, "Revert to file", "button:revert", app.editor.revert, enabled=bool(app.document.path), same_line=True
+    )
+    if app.recovery.recovered is not None and app.editor.unsaved:
+        _button(panel, "Discard recovered edits", "button:discard_recovered", app.recovery.discard)
+    _button(panel, f"Undo ({history.undo_steps})", "button:undo", app.editor.undo, enabled=history.undo_steps > 0)
+    _button(
+        panel,
+        f"Redo ({history.redo_steps})",
+        "button:redo",
+        app.editor.redo,
+        enabled=history.redo_steps > 0,
+        same_line=True,
     )
     if getattr(panel, "_focus_save_as", False):
         imgui.set_keyboard_focus_here()
         panel._focus_save_as = False
-    _, app.save_as_path = imgui.input_text("save as", app.save_as_path)
+    _, app.editor.save_as_path = imgui.input_text("save as", app.editor.save_as_path)
     panel._track("files.save_as")
-    _button(panel, "Save as (Ctrl+Shift+S)", "button:save_as", app.save_as)
+    _button(panel, "Save as (Ctrl+Shift+S)", "button:save_as", app.editor.save_as)
 
 
 def camera_section(panel) -> None:
@@ -76,7 +83,7 @@ def camera_section(panel) -> None:
 def quit_question(panel) -> None:
     """A window in the middle of the screen while quitting waits on unsaved changes."""
     imgui, app = panel.imgui, panel.app
-    if not app.quit_pending:
+    if not app.editor.quit_pending:
         return
     ww, wh = app.window_size
     imgui.set_next_window_pos((ww / 2, wh / 2), imgui.Cond_.always, (0.5, 0.5))
@@ -84,9 +91,9 @@ def quit_question(panel) -> None:
     imgui.begin("Unsaved changes###quit", None, flags)
     name = os.path.basename(app.document.path) if app.document.path else "this scene"
     imgui.text(f"{name} has changes that are not saved.")
-    _button(panel, "Save and quit", "button:save_and_quit", lambda: app.save() and app.request_quit())
+    _button(panel, "Save and quit", "button:save_and_quit", lambda: app.editor.save() and app.request_quit())
     _button(panel, "Quit without saving", "button:quit_anyway", app.request_quit, same_line=True)
-    _button(panel, "Cancel", "button:cancel_quit", app.cancel_quit, same_line=True)
+    _button(panel, "Cancel", "button:cancel_quit", app.editor.cancel_quit, same_line=True)
     imgui.end()
 
 
