@@ -315,6 +315,12 @@ class App(InputHandlers):
         self._update_title()
         self.clock.dirty = True
 
+    def show_while_loading(self, job) -> None:
+        """The window opens on a file still loading (viewer/app/document/startup.py): a placeholder
+        shows until ``job`` has loaded it (Loader.show_while_loading); the title names the file now."""
+        self.loader.show_while_loading(job)
+        self._update_title()
+
     def show_edits(self, snapshot: Scene) -> None:
         """Show ``snapshot``'s edits (an undo, a recovery); the view, the file and its text
         stay the live scene's."""
