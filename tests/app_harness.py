@@ -50,23 +50,23 @@ class Session:
     def click(self, x: float, y: float, button: int = 0, mods: int = 0) -> None:
         """Move there, press, release, with a frame after each (as imgui needs)."""
         app = self.app
-        app.on_cursor_pos(x, y)
+        app.input.on_cursor_pos(x, y)
         self.pump()
-        app.on_mouse_button(button, 1, mods)
+        app.input.on_mouse_button(button, 1, mods)
         self.pump()
-        app.on_mouse_button(button, 0, mods)
+        app.input.on_mouse_button(button, 0, mods)
         self.pump()
 
     def drag(self, start, end, button: int = 0, mods: int = 0, steps: int = 4) -> None:
         app = self.app
-        app.on_cursor_pos(*start)
+        app.input.on_cursor_pos(*start)
         self.pump()
-        app.on_mouse_button(button, 1, mods)
+        app.input.on_mouse_button(button, 1, mods)
         for k in range(1, steps + 1):
             t = k / steps
-            app.on_cursor_pos(start[0] + t * (end[0] - start[0]), start[1] + t * (end[1] - start[1]))
+            app.input.on_cursor_pos(start[0] + t * (end[0] - start[0]), start[1] + t * (end[1] - start[1]))
         self.pump()
-        app.on_mouse_button(button, 0, mods)
+        app.input.on_mouse_button(button, 0, mods)
         self.pump()
 
     def run_loop(self, until=None, timeout: float = 20.0, stop_when_idle: bool = False) -> list:
@@ -116,8 +116,8 @@ class Session:
             top, bottom = rects["panel"][1] + 20, rects["status"][1] - 4 if "status" in rects else rects["panel"][3] - 4
             if y0 >= top and y1 <= bottom:
                 return rects[key]
-            self.app.on_cursor_pos(rects["panel"][0] + 20, (rects["panel"][1] + rects["panel"][3]) / 2)
-            self.app.on_scroll(0.0, -1.0 if y1 > bottom else 1.0)
+            self.app.input.on_cursor_pos(rects["panel"][0] + 20, (rects["panel"][1] + rects["panel"][3]) / 2)
+            self.app.input.on_scroll(0.0, -1.0 if y1 > bottom else 1.0)
             self.pump(2)
         raise AssertionError(f"cannot scroll {key!r} into view")
 

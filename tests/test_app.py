@@ -115,8 +115,8 @@ def test_first_frame_is_the_headless_render_and_agrees_with_the_reference(viewer
 
 def test_the_window_shows_the_srgb_of_the_view(viewer_session):
     app = viewer_session.open(viewer.load_scene(DEFAULT))
-    app.on_key(K.KEY_TAB)  # hide the panel: the whole window is the 3D view
-    app.on_key(ord("M"))  # and the light markers
+    app.input.on_key(K.KEY_TAB)  # hide the panel: the whole window is the 3D view
+    app.input.on_key(ord("M"))  # and the light markers
     viewer_session.pump(2)
     shown = viewer_session.screen().astype(int)
     expected = display_pixels(app.view_image()[..., :3]).astype(int)
@@ -253,17 +253,17 @@ def test_mouse_orbit_pan_zoom_and_views(viewer_session, window_headless):
     assert app.orbit.distance == pytest.approx(distance, rel=1e-12)
     viewer_session.drag((100, 120), (130, 120), button=K.MOUSE_RIGHT)
     assert app.camera.target != home.target
-    app.on_scroll(0.0, 2.0)
+    app.input.on_scroll(0.0, 2.0)
     viewer_session.pump()
     assert app.orbit.distance == pytest.approx(distance * 0.81, rel=1e-9)
     # whatever the camera did, the frame is the headless render from that camera
     np.testing.assert_array_equal(
         app.view_image(), window_headless.render(app.scene, size=app.view_size, camera=app.camera)
     )
-    app.on_key(ord("R"))
+    app.input.on_key(ord("R"))
     viewer_session.pump()
     assert app.camera == home
-    app.on_key(ord("F"))
+    app.input.on_key(ord("F"))
     viewer_session.pump()
     covered = app.view_image()[..., 3] > 0
     rows, cols = np.nonzero(covered)
@@ -273,16 +273,16 @@ def test_mouse_orbit_pan_zoom_and_views(viewer_session, window_headless):
 
 def test_focus_loss_mid_drag_ends_the_drag(viewer_session):
     app = viewer_session.open(make_scene(), panel=False)
-    app.on_cursor_pos(100, 100)
-    app.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
-    app.on_cursor_pos(120, 100)
+    app.input.on_cursor_pos(100, 100)
+    app.input.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
+    app.input.on_cursor_pos(120, 100)
     moved = app.camera
-    app.on_focus(False)  # e.g. Alt+Tab: the release goes to another window
-    app.on_cursor_pos(200, 150)
+    app.input.on_focus(False)  # e.g. Alt+Tab: the release goes to another window
+    app.input.on_cursor_pos(200, 150)
     viewer_session.pump()
-    assert app.camera == moved and app.drag is None
-    app.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)  # a stray release is ignored
-    app.on_focus(True)
+    assert app.camera == moved and app.input.drag is None
+    app.input.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)  # a stray release is ignored
+    app.input.on_focus(True)
     viewer_session.drag((100, 100), (110, 100))  # and the next drag works
     assert app.camera != moved
 
@@ -310,7 +310,7 @@ def test_xdotool_drag_and_key_reach_the_app(viewer_session):
     for x in (120, 140, 160):
         xdotool("mousemove", "--sync", str(x), "120")
     xdotool("mouseup", "1")
-    assert pump_until(lambda: app.camera.eye != home.eye and app.drag is None)
+    assert pump_until(lambda: app.camera.eye != home.eye and app.input.drag is None)
     assert app.camera.target == home.target
     xdotool("key", "p")
     assert pump_until(lambda: app.scene.render.specular == "phong")
@@ -322,32 +322,32 @@ def test_keyboard_shortcuts(viewer_session):
     toggles = {"V": "split", "N": "vectors", "U": "uber", "M": "markers", "C": "continuous", "H": "help"}
     for key, attribute in toggles.items():
         before = getattr(o, attribute)
-        app.on_key(ord(key))
+        app.input.on_key(ord(key))
         viewer_session.pump()
         assert getattr(o, attribute) != before, key
-        app.on_key(ord(key))
+        app.input.on_key(ord(key))
         assert getattr(o, attribute) == before, key
-    app.on_key(ord("P"))
+    app.input.on_key(ord("P"))
     assert app.scene.render.specular == "phong"
-    app.on_key(ord("B"))
+    app.input.on_key(ord("B"))
     assert app.scene.render.specular == "blinn"
-    app.on_key(ord("G"))
+    app.input.on_key(ord("G"))
     assert app.scene.render.shading == "vertex"
-    app.on_key(ord("1"))
+    app.input.on_key(ord("1"))
     assert not app.scene.lights[0].enabled
-    app.on_key(ord("2"))
+    app.input.on_key(ord("2"))
     assert not app.scene.lights[1].enabled
     enabled = [light.enabled for light in app.scene.lights]
-    app.on_key(ord("9"))  # no ninth light: nothing changes, and the status bar says why
+    app.input.on_key(ord("9"))  # no ninth light: nothing changes, and the status bar says why
     assert [light.enabled for light in app.scene.lights] == enabled
     assert app.messages[-1].text == f"no light 9: the scene has {len(enabled)} lights"
-    app.on_key(K.KEY_F1)
+    app.input.on_key(K.KEY_F1)
     assert o.help
-    app.on_key(K.KEY_ESCAPE)
+    app.input.on_key(K.KEY_ESCAPE)
     assert not o.help
-    app.on_key(ord("Q"), mods=K.MOD_CONTROL)  # unsaved edits (G, 1, 2): it asks first
+    app.input.on_key(ord("Q"), mods=K.MOD_CONTROL)  # unsaved edits (G, 1, 2): it asks first
     assert not app.quit_requested and app.editor.quit_pending
-    app.on_key(ord("Q"), mods=K.MOD_CONTROL)  # asked again: quits without saving
+    app.input.on_key(ord("Q"), mods=K.MOD_CONTROL)  # asked again: quits without saving
     assert app.quit_requested
     # the help overlay lists every shortcut handled above
     listed = " ".join(keys for keys, _ in K.help_rows())
@@ -357,10 +357,10 @@ def test_keyboard_shortcuts(viewer_session):
 
 def test_help_overlay_is_drawn(viewer_session):
     app = viewer_session.open(make_scene())
-    app.on_key(K.KEY_TAB)  # the help shows with the panel hidden too
+    app.input.on_key(K.KEY_TAB)  # the help shows with the panel hidden too
     viewer_session.pump()
     plain = viewer_session.screen()
-    app.on_key(K.KEY_F1)
+    app.input.on_key(K.KEY_F1)
     viewer_session.pump(2)
     assert (viewer_session.screen() != plain).any(axis=-1).mean() > 0.05
 
@@ -391,8 +391,8 @@ def test_screenshots_are_the_headless_render_and_written_atomically(viewer_sessi
     app.scene.render.size = (640, 480)
     # the S key writes into the chosen folder, with fresh names
     app.options.screenshot_dir = str(tmp_path)
-    app.on_key(ord("S"))
-    app.on_key(K.KEY_F12)
+    app.input.on_key(ord("S"))
+    app.input.on_key(K.KEY_F12)
     shots = sorted(p for p in os.listdir(tmp_path) if p.startswith("screenshot-"))
     assert len(shots) == 4 and {os.path.splitext(p)[1] for p in shots} == {".png", ".npy"}
     # a path that cannot be written: a clear message, no file, the old file intact
@@ -413,7 +413,7 @@ def test_screenshots_are_the_headless_render_and_written_atomically(viewer_sessi
 
 def test_split_view_is_phong_left_and_blinn_right(viewer_session, window_headless):
     app = viewer_session.open(make_scene(), panel=False)
-    app.on_key(ord("V"))
+    app.input.on_key(ord("V"))
     viewer_session.pump()
     width = app.view_size[0]
     phong = window_headless.render(app.scene, size=app.view_size, specular="phong", camera=app.camera)
@@ -460,7 +460,7 @@ def test_error_view_heat_map(viewer_session):
     plain = viewer_session.screen()
     app.errors.settle_s = 0.0
     app.options.error_scale = 1
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
     assert app.wait_for_error_view(timeout=60)
     stats = app.errors.stats()
     # away from silhouettes the GPU agrees with the reference within the frames tolerance
@@ -469,7 +469,7 @@ def test_error_view_heat_map(viewer_session):
     assert stats.error.shape == (240, 320)
     viewer_session.pump()
     assert (viewer_session.screen() != plain).any(axis=-1).mean() > 0.2  # the heat map is shown
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
     viewer_session.pump(2)
     assert np.array_equal(viewer_session.screen(), plain)
 
@@ -483,12 +483,12 @@ def test_error_view_reduced_in_a_narrow_window(viewer_session):
     assert app.camera.fov_y > app.orbit.camera.fov_y  # the window's camera is widened
     app.errors.settle_s = 0.0
     app.options.error_scale = 2
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
     assert app.wait_for_error_view(timeout=60)
     stats = app.errors.stats()
     assert stats.error.shape == (120, 120)
     assert stats.max_off_silhouette <= frame_tolerance(app.scene)
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
 
 
 def test_minimise_tiny_and_resize_storm(viewer_session, window_headless):
@@ -521,7 +521,7 @@ def test_high_dpi_framebuffer_maps_the_cursor(viewer_session):
 def test_drop_mesh_and_scene_files(viewer_session, tmp_path):
     app = viewer_session.open(make_scene(), panel=False)
     mesh = os.path.join(os.path.dirname(SCENES), "meshes", "trefoil.obj")
-    app.on_drop([mesh])
+    app.input.on_drop([mesh])
     app.loader.wait_for_load()
     assert [o.mesh for o in app.scene.objects] == [mesh] and len(app.scene.lights) == 2
     assert app.document.path is None and app.document.watcher.paths == set()
@@ -530,14 +530,14 @@ def test_drop_mesh_and_scene_files(viewer_session, tmp_path):
     assert app.view_image()[..., 3].mean() > 0.1  # fitted into view
     broken = tmp_path / "broken.obj"
     broken.write_text("v 0 0 0\nf 1 2 3\n")
-    app.on_drop([str(broken)])
+    app.input.on_drop([str(broken)])
     app.loader.wait_for_load()
     assert [o.mesh for o in app.scene.objects] == [mesh]  # kept
     assert app.messages[-1].level == "error" and "broken.obj" in app.messages[-1].text
-    app.on_drop([os.path.join(SCENES, "phong.toml")])
+    app.input.on_drop([os.path.join(SCENES, "phong.toml")])
     app.loader.wait_for_load()
     assert app.document.path.endswith("phong.toml")
-    app.on_drop([str(tmp_path / "notes.txt")])
+    app.input.on_drop([str(tmp_path / "notes.txt")])
     assert "not a scene" in app.messages[-1].text
 
 

@@ -127,7 +127,7 @@ def test_a_broken_save_reaches_the_status_bar_without_input(viewer_session, tmp_
 def test_the_error_views_figures_appear_without_input(viewer_session):
     app = viewer_session.open(make_scene())
     app.errors.settle_s = 0.05
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
     frames = viewer_session.run_loop(until=lambda: app.panel.status.error_stats is not None, timeout=60)
     assert frames[-1][1].error_stats is not None
     assert frames[-1][1].error_stats.max_error < 1.0
@@ -138,7 +138,7 @@ def test_the_error_views_figures_fit_a_640_wide_status_bar_in_split_view(viewer_
     app = viewer_session.open(make_scene())
     app.errors.settle_s = 0.05
     app.options.split = True  # two variants named at the line's end
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
     viewer_session.run_loop(until=lambda: app.panel.status.error_stats is not None, timeout=60)
     figures = app.panel.status.figures
     summary = app.panel.status.error_stats.summary
@@ -166,8 +166,8 @@ def _focus_path_field(s):
         x0, y0, x1, y1 = app.panel.rects["files.path"]
         if y1 < app.window_size[1] - STATUS_HEIGHT - 4:
             break
-        app.on_cursor_pos(50, 200)
-        app.on_scroll(0.0, -3.0)
+        app.input.on_cursor_pos(50, 200)
+        app.input.on_scroll(0.0, -3.0)
     xdotool(s, "mousemove", "--sync", "600", "100")  # a motion the new app sees, then to the field
     xdotool(s, "mousemove", "--sync", str(int((x0 + x1) / 2)), str(int((y0 + y1) / 2)))
     xdotool(s, "click", "1")
@@ -222,12 +222,12 @@ def test_enter_in_the_path_field_loads_it(viewer_session):
 def test_the_status_bar_is_pinned_whatever_the_panel_scroll(viewer_session, tmp_path):
     app = viewer_session.open(make_scene())
     app.options.screenshot_dir = str(tmp_path)
-    app.on_key(ord("S"))
+    app.input.on_key(ord("S"))
     viewer_session.pump(2)
     before = dict(app.panel.rects)
-    app.on_cursor_pos(50, 200)
+    app.input.on_cursor_pos(50, 200)
     for _ in range(10):
-        app.on_scroll(0.0, -5.0)
+        app.input.on_scroll(0.0, -5.0)
         viewer_session.pump()
     assert app.panel.rects["files.path"][1] < before["files.path"][1], "the panel did not scroll"
     for key in ("status", "status.figures", "status.latest", "status.where"):
@@ -246,7 +246,7 @@ def test_the_status_bar_shows_the_gpu_time_of_the_last_draw_once_idle(viewer_ses
     app = viewer_session.open(make_scene())
     for split in (True, False, True):
         app.options.split = split
-        app.wake()
+        app.clock.wake()
         viewer_session.run_loop(stop_when_idle=True)
         timer = app.timer
         newest = timer.queries[(timer.index - 1) % timer.RING].elapsed / 1e6
@@ -315,14 +315,14 @@ def test_the_panel_width_follows_a_drag_of_its_edge(viewer_session):
     app = viewer_session.open(make_scene())
     _, _, x1, _ = app.panel.rects["panel"]
     y = 200
-    app.on_cursor_pos(x1 - 1, y)
+    app.input.on_cursor_pos(x1 - 1, y)
     viewer_session.pump(2)
-    app.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
+    app.input.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
     viewer_session.pump()
     for k in range(1, 6):
-        app.on_cursor_pos(x1 - 1 + 12 * k, y)
+        app.input.on_cursor_pos(x1 - 1 + 12 * k, y)
         viewer_session.pump()
-    app.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)
+    app.input.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)
     viewer_session.pump(2)
     assert app.panel_width == pytest.approx(x1 + 60, abs=2)
     assert app.options.panel_share == app.panel_width / app.window_size[0]  # kept as a share of the window
@@ -354,7 +354,7 @@ def test_no_overlay_pixel_is_drawn_in_the_panel_or_the_status_bar(viewer_session
     monkeypatch.setattr(app, "labels", lambda: [])
     monkeypatch.setattr(present_module.overlays, "world_segments", lambda *a: np.zeros((0, 7), "f4"))
     monkeypatch.setattr(present_module.overlays, "divider_segment", lambda *a: None)
-    app.wake()
+    app.clock.wake()
     viewer_session.pump(4)
     without = viewer_session.screen()
     ui = np.zeros(with_overlays.shape[:2], dtype=bool)

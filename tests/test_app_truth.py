@@ -127,13 +127,13 @@ def check_error_view(s, layout: str) -> str:
 def test_the_error_view_agrees_in_every_layout(window, path):
     app = open_scene(window, path)
     assert app.ui_visible and app.view_size[0] < DEFAULT_SIZE[0]  # the default layout
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
     lines = [check_error_view(window, "default layout")]
-    app.on_key(K.KEY_TAB)  # the whole window
+    app.input.on_key(K.KEY_TAB)  # the whole window
     window.pump(2)
     assert not app.ui_visible and app.view_size == app.framebuffer_size
     lines.append(check_error_view(window, "Tab"))
-    app.on_key(K.KEY_TAB)
+    app.input.on_key(K.KEY_TAB)
     resize(window, (700, 500))
     assert app.ui_visible
     lines.append(check_error_view(window, "700x500"))
@@ -146,7 +146,7 @@ def test_the_default_layout_frames_its_narrow_view(window):
     app = open_scene(window, os.path.join(SCENES, "default.toml"))
     camera = app.view_camera
     assert camera.size == app.view_size and camera.fov_y > app.orbit.camera.fov_y
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
     check_error_view(window, "default layout")
     assert app.errors.finished.camera.fov_y == camera.fov_y
     window.click_widget("header:camera")  # the Camera section says what the view shows
@@ -245,17 +245,17 @@ def test_nothing_holds_focus_at_launch_and_the_idle_window_stops_drawing(window)
 def test_a_press_just_after_leaving_the_panel_reaches_the_view(window):
     app = open_scene(window, os.path.join(SCENES, "default.toml"))
     x0, y0, x1, y1 = window.widget_rect("view.exposure")
-    app.on_cursor_pos((x0 + x1) / 2, (y0 + y1) / 2)  # over a panel widget: imgui wants the mouse
+    app.input.on_cursor_pos((x0 + x1) / 2, (y0 + y1) / 2)  # over a panel widget: imgui wants the mouse
     window.pump(2)
     assert app.panel.want_mouse
     before = window.screen()
     vx0, _, vx1, vy1 = app.layout.view_window_rect
     start = ((vx0 + vx1) / 2, vy1 / 2)
-    app.on_cursor_pos(*start)  # out of the panel, and pressed at once
-    app.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
-    assert app.drag is not None and app.drag.kind == "orbit"
-    app.on_cursor_pos(start[0] + 80, start[1])
-    app.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)
+    app.input.on_cursor_pos(*start)  # out of the panel, and pressed at once
+    app.input.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
+    assert app.input.drag is not None and app.input.drag.kind == "orbit"
+    app.input.on_cursor_pos(start[0] + 80, start[1])
+    app.input.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)
     window.pump(2)
     assert app.orbit.camera != app.scene.camera
     x, y, w, h = app.view_rect
@@ -287,6 +287,6 @@ def test_a_window_too_small_for_the_panel_says_so(window):
     # by its pixels: the hint's amber text in the view's top-left corner
     corner = window.screen()[:40, :240].astype(int)
     assert (np.abs(corner - (255, 217, 77)) <= 40).all(axis=-1).sum() > 30
-    app.on_key(K.KEY_TAB)  # hidden on purpose: no hint
+    app.input.on_key(K.KEY_TAB)  # hidden on purpose: no hint
     window.pump()
     assert not any("panel hidden" in text for *_, text in app.labels())

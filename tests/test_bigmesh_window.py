@@ -53,7 +53,7 @@ def big(tmp_path):
 
 def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(viewer_session, big, tmp_path):
     app = viewer_session.open(make_scene(), panel=True, policy=BIG_POLICY)
-    app.on_drop([big])
+    app.input.on_drop([big])
     assert app.loader.job is not None and app.loader.job.stage in ("reading", "normals")
     viewer_session.pump()  # the status bar draws the progress bar meanwhile
     status = build_status(app)
@@ -68,10 +68,10 @@ def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(vi
     app.options.panel = False  # the drag starts in the view, not on the panel
     viewer_session.pump()
     # Orbit, holding the button: the frames drawn meanwhile are the stand-in's, labelled.
-    app.on_cursor_pos(100, 120)
+    app.input.on_cursor_pos(100, 120)
     viewer_session.pump()
-    app.on_mouse_button(0, 1, 0)
-    app.on_cursor_pos(140, 110)
+    app.input.on_mouse_button(0, 1, 0)
+    app.input.on_cursor_pos(140, 110)
     viewer_session.pump()
     assert app.drawn_simplified is not None and "65,536" in app.drawn_simplified
     assert app.drawn_simplified in build_status(app).figures  # the status bar's first line
@@ -82,7 +82,7 @@ def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(vi
         # A screenshot while moving is the exact mesh.
         png, npy = app.screenshots.take(str(tmp_path / "shot"))
         np.testing.assert_array_equal(np.load(npy), exact)
-        app.on_mouse_button(0, 0, 0)
+        app.input.on_mouse_button(0, 0, 0)
         viewer_session.pump(2)
         assert app.drawn_simplified is None
         np.testing.assert_array_equal(app.view.target.read(), exact)
@@ -90,7 +90,7 @@ def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(vi
     # A failed load leaves the scene as it was.
     broken = tmp_path / "broken.ply"
     broken.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 3\n")
-    app.on_drop([str(broken)])
+    app.input.on_drop([str(broken)])
     app.loader.wait_for_load()
     assert app.scene.objects[0].geometry is exact_mesh
     assert app.messages[-1].level == "error" and "broken.ply" in app.messages[-1].text
@@ -180,17 +180,17 @@ def test_under_the_hardware_policy_a_stand_in_waits_for_a_measured_slow_frame(
         frame_budget_ms=budget_ms,
     )
     app = viewer_session.open(make_scene(), panel=True, policy=policy)
-    app.on_drop([big])
+    app.input.on_drop([big])
     app.loader.wait_for_load()
     viewer_session.pump(3)  # exact frames of the torus, their GPU times read
     assert build_status(app).renderer == "llvmpipe | policy: hardware"  # the status bar's third line
     Image.fromarray(viewer_session.screen()).save(str(tmp_path / "status.png"))
     app.options.panel = False  # the drag starts in the view, not on the panel
-    app.on_cursor_pos(100, 120)
+    app.input.on_cursor_pos(100, 120)
     viewer_session.pump()
-    app.on_mouse_button(0, 1, 0)
+    app.input.on_mouse_button(0, 1, 0)
     for x in range(140, 200, 20):  # the stand-in is made in a child process meanwhile (over budget)
-        app.on_cursor_pos(x, 110)
+        app.input.on_cursor_pos(x, 110)
         viewer_session.pump()
         # the first moving frame decided from the exact frames' time
         assert app.stand_in_gate.last_ms is not None and app.stand_in_gate.on is slow
@@ -200,7 +200,7 @@ def test_under_the_hardware_policy_a_stand_in_waits_for_a_measured_slow_frame(
     assert (app.drawn_simplified is not None) is slow, app.drawn_simplified
     if not slow:
         assert not app.stand_ins._pending and not app.stand_ins._done, "no stand-in made"
-    app.on_mouse_button(0, 0, 0)
+    app.input.on_mouse_button(0, 0, 0)
     viewer_session.pump(2)
     assert app.drawn_simplified is None
 
@@ -213,7 +213,7 @@ def test_a_failed_upload_keeps_the_scene(viewer_session, big, monkeypatch):
         raise RuntimeError("out of memory")  # as a buffer that cannot be made (moderngl.Error)
 
     monkeypatch.setattr(app.renderer, "upload_step", refuse)
-    app.on_drop([big])
+    app.input.on_drop([big])
     app.loader.wait_for_load()
     assert app.loader.job is None and app.scene.objects[0].geometry is sphere
     assert app.messages[-1].level == "error" and "cannot upload to the GPU: out of memory" in app.messages[-1].text

@@ -118,7 +118,7 @@ def test_the_term_selector_draws_one_term(big_session):
 def test_the_window_shows_the_png_display_transform(big_session, operator, stops):
     app = big_session.open(viewer.load_scene(DEFAULT), scene_path=DEFAULT, panel=False)
     app.options.exposure, app.options.tonemap = stops, operator
-    app.on_key(ord("M"))  # no light markers
+    app.input.on_key(ord("M"))  # no light markers
     big_session.pump(2)
     shown = big_session.screen().astype(int)
     expected = display_pixels(app.view_image()[..., :3], stops, operator).astype(int)

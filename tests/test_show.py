@@ -147,7 +147,7 @@ def test_a_dropped_mesh_is_drawn_with_its_file_materials(tmp_path):
     mesh = three_group_obj(str(tmp_path))
     with session((320, 240)) as s:
         app = s.open(viewer.scene_from_dict({"objects": [{"mesh": "builtin:sphere"}]}), panel=False)
-        app.on_drop([mesh])
+        app.input.on_drop([mesh])
         app.loader.wait_for_load()
         obj = app.scene.objects[0]
         assert obj.materials == "file" and [p.name for p in obj.parts] == ["checker", "red", "glossy"]

@@ -246,7 +246,7 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     # an unrelated error later (here a refused value) goes to the status bar; the view keeps the load's reason
     s.pump()
     before = s.screen()
-    app.message("screenshot size 0x0: each side must be 1 to 8192", "error")
+    app.messages.say("screenshot size 0x0: each side must be 1 to 8192", "error")
     s.pump()
     assert app.loader.placeholder_text() == ("scene.toml did not load", error.text)
     assert [text for *_, text in app.labels()] == shown

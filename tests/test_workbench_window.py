@@ -224,10 +224,10 @@ def test_a_light_dragged_in_the_view_moves_in_the_saved_file(bench, tmp_path):
     x("mousedown", "1")
     x.move(start[0] + 30, start[1] + 10)
     halfway = app.scene.lights[1].position
-    assert halfway != before and app.light_drag is not None  # live, while dragging
+    assert halfway != before and app.input.light_drag is not None  # live, while dragging
     x.move(start[0] + 60, start[1] + 20)
     x("mouseup", "1")
-    x.until(lambda: app.light_drag is None, "the drag ends")
+    x.until(lambda: app.input.light_drag is None, "the drag ends")
     after = app.scene.lights[1].position
     assert app.camera == camera and app.editor.history.undo_steps == 1  # one drag, one step; no orbit
     seen = viewer.app.input.picking.view_pixel(camera, app.view_size, after)
@@ -336,7 +336,7 @@ def test_a_dropped_mesh_saves_as_a_new_scene_beside_it(bench, tmp_path):
     shutil.copy(os.path.join(ROOT, "assets", "meshes", "trefoil.obj"), mesh)
     app = bench.open(viewer.load_scene(os.path.join(SCENES, "blinn.toml")))
     x = X(bench)
-    app.on_drop([str(mesh)])  # what glfw's drop callback passes
+    app.input.on_drop([str(mesh)])  # what glfw's drop callback passes
     app.loader.wait_for_load()
     assert app.document.path is None and not app.editor.unsaved
     x.key_in_view("ctrl+s")
@@ -365,7 +365,7 @@ def test_a_directional_lights_handle_turns_it(bench, tmp_path):
     x("mousedown", "1")
     x.move(start[0] + 20, start[1] - 25)
     x("mouseup", "1")
-    x.until(lambda: app.light_drag is None, "the drag ends")
+    x.until(lambda: app.input.light_drag is None, "the drag ends")
     direction = np.array(app.scene.lights[1].direction)
     assert abs(np.linalg.norm(direction) - 1.0) < 1e-12
     assert not np.allclose(direction, np.array(before) / np.linalg.norm(before))  # it turned

@@ -42,10 +42,10 @@ from .gl.pieces import GpuTimer, LineOverlay, Presenter
 from .gl.present import present
 from .gl.prewarm import Prewarmer
 from .gl.view import ViewDrawer
-from .input.dispatch import InputHandlers
+from .input.dispatch import Input
 from .input.picking import pick, surface_report
 from .playground import Playground
-from .shared import REDRAW_AFTER_INPUT_S, FrameClock, MessageLog
+from .shared import FrameClock, MessageLog
 from .ui.camera_controls import camera_controls
 from .ui.layout import STATUS_HEIGHT, Layout, panel_width_for, ui_fits
 from .ui.panel_opening import PanelOpening
@@ -53,7 +53,7 @@ from .ui.status import TITLE, build_status, scene_label
 from .view_camera import ViewCamera
 
 
-class App(InputHandlers):
+class App:
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
@@ -90,7 +90,7 @@ class App(InputHandlers):
         self.view = ViewDrawer(self.ctx, self.renderer, self.reloader)
         self.errors = ErrorViewController(self.presenter, self.events)
         self.playground = Playground(
-            self.renderer, self.reloader, self.document, self.clock, self.message, self.log, self.features
+            self.renderer, self.reloader, self.document, self.clock, self.messages.say, self.log, self.features
         )
         self.prewarmer = Prewarmer(self.ctx, self.renderer, self.reloader)
         self.max_texture = int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192))
@@ -100,25 +100,22 @@ class App(InputHandlers):
             self.document,
             self.options,
             self.orbit,
-            self.message,
+            self.messages.say,
             self.max_texture,
             self.view_image,
             self.render_image,
             lambda: self.view_size,
         )
         self.loader = Loader(
-            self.document, self.events, self.renderer, self.clock, self.message, self.screenshots, self.set_scene
+            self.document, self.events, self.renderer, self.clock, self.messages.say, self.screenshots, self.set_scene
         )
         self.controls = self._build_controls()
         self._controls_shape = self._shape()
-        self.cursor = (0.0, 0.0)
-        self.drag = None
         self.pick_hit = self.pick_report = None
         self.signature = None  # of the view drawn last
         self._last_gl_error = None
         self.quit_requested = False
         self.panels = PanelOpening(self, window, with_panel, panel_after_first_frame)  # now, or after frame 1
-        self.light_drag = None  # a light's marker being dragged (viewer/app/input/light_drag.py)
         history, texts = History(scene), KnownTexts()  # the editor's and the recovery's
         self.recovery = Recovery(
             self.document,
@@ -126,7 +123,7 @@ class App(InputHandlers):
             texts,
             self.orbit,
             self.options,
-            self.message,
+            self.messages.say,
             self.log,
             self.panels,
             self.show_edits,
@@ -139,17 +136,24 @@ class App(InputHandlers):
             self.recovery,
             self.orbit,
             self.options,
-            self.message,
+            self.messages.say,
             self.loader,
             (self.set_scene, self.show_edits, self._interacting, self._focus_save_as),
+        )
+        self.input = Input(
+            self,
+            self.document,
+            self.options,
+            self.orbit,
+            self.clock,
+            self.panels,
+            self.loader,
+            self.editor.commit_edits,
         )
         self._title = None
         self._update_title()
 
     # -- small helpers --------------------------------------------------------------
-
-    def message(self, text: str, level: str = "info") -> None:
-        self.messages.say(text, level)
 
     @property
     def scene(self) -> Scene:
@@ -224,7 +228,7 @@ class App(InputHandlers):
             self.control(key).set(value)
         except ValueError as exc:
             if report:
-                self.message(str(exc), "error")
+                self.messages.say(str(exc), "error")
             return False
         self.clock.dirty = True
         return True
@@ -237,8 +241,13 @@ class App(InputHandlers):
             self.controls = self._build_controls()
             self._controls_shape = self._shape()
 
-    def wake(self, seconds: float = REDRAW_AFTER_INPUT_S) -> None:
-        self.clock.wake(seconds)
+    def on_framebuffer_size(self, width: int, height: int) -> None:
+        self.framebuffer_size = (max(0, int(width)), max(0, int(height)))
+        self.clock.wake()
+
+    def on_window_size(self, width: int, height: int) -> None:
+        self.window_size = (max(0, int(width)), max(0, int(height)))
+        self.clock.wake()
 
     def clear_pick(self) -> None:
         self.pick_hit = self.pick_report = None
@@ -257,9 +266,9 @@ class App(InputHandlers):
         center, radius = scene_bounds(self.scene)
         try:
             S.add_light(self.scene, kind, center, radius, self.view_camera)
-            self.message(f"light {len(self.scene.lights)} added ({kind})")  # an older line may count lights
+            self.messages.say(f"light {len(self.scene.lights)} added ({kind})")  # an older line may count lights
         except ValueError as exc:
-            self.message(str(exc), "error")
+            self.messages.say(str(exc), "error")
         else:
             if self.panel is not None:
                 self.panel.open_light(len(self.scene.lights) - 1)
@@ -268,9 +277,9 @@ class App(InputHandlers):
     def remove_light(self, index: int) -> None:
         try:
             S.remove_light(self.scene, index)
-            self.message(f"light {index + 1} removed ({len(self.scene.lights)} left)")
+            self.messages.say(f"light {index + 1} removed ({len(self.scene.lights)} left)")
         except ValueError as exc:
-            self.message(str(exc), "error")
+            self.messages.say(str(exc), "error")
         self.pick_report = None
         self.clock.dirty = True
 
@@ -283,7 +292,7 @@ class App(InputHandlers):
         self.pick_report = None
         self.clock.dirty = True
         if self.pick_hit is None:
-            self.message("no surface under the cursor")
+            self.messages.say("no surface under the cursor")
             return False
         self.options.vectors = True
         return True
@@ -326,14 +335,14 @@ class App(InputHandlers):
         stay the live scene's."""
         live = self.document.scene
         self.document.scene = replace(snapshot, camera=live.camera, path=live.path, source_text=live.source_text)
-        self.light_drag = None
+        self.input.light_drag = None  # its light may be gone
         self.clear_pick()
         self._refresh_controls()
         self.clock.dirty = True
 
     def _interacting(self) -> bool:
         """An interaction is under way (a panel widget held, a light being dragged): no undo step yet."""
-        return self.light_drag is not None or (self.panel is not None and self.panel.item_active)
+        return self.input.light_drag is not None or (self.panel is not None and self.panel.item_active)
 
     def _focus_save_as(self) -> None:
         if self.panel is not None:
@@ -377,18 +386,18 @@ class App(InputHandlers):
         size), with the window's renderer: (H, W, 4) float32, row 0 = top."""
         if camera == self.view_camera:
             return self.view_image()
-        return self.view.render_image(self.scene, camera, self.options, self.message)
+        return self.view.render_image(self.scene, camera, self.options, self.messages.say)
 
     def _render_view(self, exact: bool = False) -> None:
         """Draw the window's view; while the camera moves (a drag, or a camera other than the
         last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
         camera = self.view_camera
-        moving = not exact and (self.drag is not None or camera != self._drawn_camera)
+        moving = not exact and (self.input.drag is not None or camera != self._drawn_camera)
         scene, self.drawn_simplified = self.stand_in_gate.scene_to_draw(
             self.scene, moving, self.stand_ins, self.timer, self.view_size
         )
         self._drawn_camera = camera
-        self.view.render_window_view(scene, camera, self.options, self.timer, self.message)
+        self.view.render_window_view(scene, camera, self.options, self.timer, self.messages.say)
         self.pick_report = None
 
     def poll(self) -> bool:
@@ -397,7 +406,7 @@ class App(InputHandlers):
         try:
             self.reloader.poll()
         except Exception as exc:  # a watcher must never take the viewer down
-            self.message(f"shader reload failed: {type(exc).__name__}: {exc}", "error")
+            self.messages.say(f"shader reload failed: {type(exc).__name__}: {exc}", "error")
         self.loader.reload_if_edited()  # the scene's file edited outside
         if not self.quit_requested:  # (a quit removed the recovery file)
             self.recovery.keep()  # unsaved edits in a recovery file
@@ -416,8 +425,8 @@ class App(InputHandlers):
             self.clock.dirty
             or self.options.continuous
             or self.clock.settling(now)
-            or self.drag is not None
-            or self.light_drag is not None
+            or self.input.drag is not None
+            or self.input.light_drag is not None
             or self.timer.unread
             or self.errors.running
             or (settle is not None and now >= settle)
@@ -440,7 +449,7 @@ class App(InputHandlers):
             o.term,
             self.reloader.generation,
             self.reloader.file_version,
-            self.playground.key(self.to_pixels(*self.cursor) if self.drag is not None else None),
+            self.playground.key(self.input.drag_at()),
         )
 
     def frame(self) -> bool:
@@ -474,7 +483,7 @@ class App(InputHandlers):
             self.options.error_view, signature, self.options.error_scale, lambda key: error_job_for(self, key)
         )
         if self.errors.failure:
-            self.message(self.errors.failure, "error")
+            self.messages.say(self.errors.failure, "error")
             self.errors.failure = None
         if self.pick_hit is not None and self.pick_report is None:
             try:
@@ -532,7 +541,7 @@ class App(InputHandlers):
             if error == "GL_NO_ERROR":
                 return
             if error != self._last_gl_error:
-                self.message(f"OpenGL reported {error}", "error")
+                self.messages.say(f"OpenGL reported {error}", "error")
                 self._last_gl_error = error
 
     # -- error vs reference ---------------------------------------------------------------

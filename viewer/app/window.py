@@ -134,17 +134,19 @@ class GlfwWindow:
     def attach(self, app) -> None:
         """Forward every glfw callback to ``app``'s handlers (and nothing else)."""
         glfw, h = self.glfw, self.handle
-        glfw.set_cursor_pos_callback(h, lambda _w, x, y: app.on_cursor_pos(x, y))
-        glfw.set_mouse_button_callback(h, lambda _w, button, action, mods: app.on_mouse_button(button, action, mods))
-        glfw.set_scroll_callback(h, lambda _w, dx, dy: app.on_scroll(dx, dy))
-        glfw.set_key_callback(h, lambda _w, key, scancode, action, mods: app.on_key(key, scancode, action, mods))
-        glfw.set_char_callback(h, lambda _w, codepoint: app.on_char(codepoint))
-        glfw.set_drop_callback(h, lambda _w, paths: app.on_drop(list(paths)))
+        glfw.set_cursor_pos_callback(h, lambda _w, x, y: app.input.on_cursor_pos(x, y))
+        glfw.set_mouse_button_callback(
+            h, lambda _w, button, action, mods: app.input.on_mouse_button(button, action, mods)
+        )
+        glfw.set_scroll_callback(h, lambda _w, dx, dy: app.input.on_scroll(dx, dy))
+        glfw.set_key_callback(h, lambda _w, key, scancode, action, mods: app.input.on_key(key, scancode, action, mods))
+        glfw.set_char_callback(h, lambda _w, codepoint: app.input.on_char(codepoint))
+        glfw.set_drop_callback(h, lambda _w, paths: app.input.on_drop(list(paths)))
         glfw.set_framebuffer_size_callback(h, lambda _w, w, hh: app.on_framebuffer_size(w, hh))
         glfw.set_window_size_callback(h, lambda _w, w, hh: app.on_window_size(w, hh))
-        glfw.set_window_focus_callback(h, lambda _w, focused: app.on_focus(bool(focused)))
-        glfw.set_window_iconify_callback(h, lambda _w, iconified: app.wake())
-        glfw.set_window_refresh_callback(h, lambda _w: app.wake())
+        glfw.set_window_focus_callback(h, lambda _w, focused: app.input.on_focus(bool(focused)))
+        glfw.set_window_iconify_callback(h, lambda _w, iconified: app.clock.wake())
+        glfw.set_window_refresh_callback(h, lambda _w: app.clock.wake())
 
     def close(self) -> None:
         glfw = self.glfw

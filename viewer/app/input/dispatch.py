@@ -1,9 +1,8 @@
 """Input dispatch: the handlers the glfw callbacks in :mod:`viewer.app.window` forward to
 (tests call the same methods). Each feeds imgui first, then, unless the panel has the
 mouse or keyboard, the 3D view: keys through :mod:`viewer.app.input.keymap`, drags through
-:mod:`viewer.app.input.mouse`. Every event keeps frames coming until imgui has settled.
-
-:class:`InputHandlers` is mixed into :class:`~viewer.app.app.App`, whose state it reads.
+:mod:`viewer.app.input.mouse`, lights through :mod:`viewer.app.input.light_drag`. Every event
+keeps frames coming until imgui has settled.
 """
 
 from __future__ import annotations
@@ -11,90 +10,105 @@ from __future__ import annotations
 from ..camera import scene_bounds
 from . import keymap
 from .light_drag import LightDrag, light_at
-from .mouse import move_drag, start_drag
+from .mouse import Drag, move_drag, start_drag
 
 
-class InputHandlers:
+class Input:
+    """A part of :class:`~viewer.app.app.App` (``app.input``): the cursor, the drag under way
+    (orbit, pan, divider) and the light being dragged. Given the App it drives (its view's
+    geometry: ``layout``, ``view_camera``, ``ui_visible``; its verbs: ``set_control``,
+    ``pick_at``; the keymap's actions take it), the document, the view options, the orbit
+    camera, the frame clock (input wakes it), the panel's opening (imgui hears input first),
+    the loader (a dropped file) and ``commit()`` (a light drag ends: one undo step)."""
+
+    def __init__(self, app, document, options, orbit, clock, panels, loader, commit):
+        self.app, self.document, self.options, self.orbit, self.clock = app, document, options, orbit, clock
+        self._panels, self._loader, self._commit = panels, loader, commit
+        self.cursor = (0.0, 0.0)
+        self.drag: Drag | None = None
+        self.light_drag: LightDrag | None = None
+
+    @property
+    def _panel(self):
+        return self._panels.panel
+
     def _ui_wants_mouse(self) -> bool:
-        return self.ui_visible and self.panel.want_mouse
+        return self.app.ui_visible and self._panel.want_mouse
 
     def _ui_wants_keyboard(self) -> bool:
-        return self.ui_visible and self.panel.want_keyboard
+        return self.app.ui_visible and self._panel.want_keyboard
+
+    def drag_at(self) -> tuple[float, float] | None:
+        """The cursor in view pixels while a drag is under way (u_mouse follows it), else None."""
+        return self.app.to_pixels(*self.cursor) if self.drag is not None else None
 
     def on_cursor_pos(self, x: float, y: float) -> None:
-        self.wake()
+        self.clock.wake()
         self.cursor = (x, y)
-        if self.panel is not None:
-            self.panel.mouse_pos(x, y)
+        if self._panel is not None:
+            self._panel.mouse_pos(x, y)
         if self.light_drag is not None:
             self.move_light_drag((x, y))
         elif self.drag is not None:
-            move_drag(self.drag, (x, y), self.layout, self.orbit, self.options, self.view_camera.fov_y)
+            move_drag(self.drag, (x, y), self.app.layout, self.orbit, self.options, self.app.view_camera.fov_y)
 
     def on_mouse_button(self, button: int, action: int, mods: int = 0) -> None:
         """Left drag orbits, right / middle / Shift+left drag pans, a drag on the split
         divider moves it, a left drag on a light's marker moves the light; Ctrl+click (or
         any click with the vector overlay on) picks."""
-        self.wake()
-        if self.panel is not None:
-            self.panel.mouse_button(button, action == keymap.PRESS)
+        self.clock.wake()
+        panel = self._panel
+        if panel is not None:
+            panel.mouse_button(button, action == keymap.PRESS)
         if action == keymap.PRESS:
-            ui_wants = self._ui_wants_mouse() and self.panel.wants_press_at(*self.cursor)
+            ui_wants = self._ui_wants_mouse() and panel.wants_press_at(*self.cursor)
             if self.drag is not None or self.light_drag is not None or ui_wants:
                 return
             if button == keymap.MOUSE_LEFT and not mods and self.start_light_drag(self.cursor):
                 return  # on a light's marker: the drag moves the light
-            self.drag = start_drag(button, mods, self.cursor, self.layout, self.options)
+            self.drag = start_drag(button, mods, self.cursor, self.app.layout, self.options)
         elif action == keymap.RELEASE and self.light_drag is not None and button == keymap.MOUSE_LEFT:
             self.end_light_drag()
         elif action == keymap.RELEASE and self.drag is not None and button == self.drag.button:
             drag, self.drag = self.drag, None
             if drag.pick:
-                self.pick_at(*self.to_pixels(*drag.start))
+                self.app.pick_at(*self.app.to_pixels(*drag.start))
 
     def on_scroll(self, dx: float, dy: float) -> None:
-        self.wake()
-        if self.panel is not None:
-            self.panel.scroll(dx, dy)
+        self.clock.wake()
+        if self._panel is not None:
+            self._panel.scroll(dx, dy)
         if not self._ui_wants_mouse():
             self.orbit.zoom(dy)
 
     def on_focus(self, focused: bool) -> None:
         """Losing focus mid-drag ends the drag: the release may never come."""
-        self.wake()
-        if self.panel is not None:
-            self.panel.focus(focused)
+        self.clock.wake()
+        if self._panel is not None:
+            self._panel.focus(focused)
         if not focused:
             self.drag = None
             if self.light_drag is not None:
                 self.end_light_drag()
 
     def on_char(self, codepoint: int) -> None:
-        self.wake()
-        if self.panel is not None:
-            self.panel.char(codepoint)
+        self.clock.wake()
+        if self._panel is not None:
+            self._panel.char(codepoint)
 
     def on_key(self, key: int, scancode: int = 0, action: int = keymap.PRESS, mods: int = 0) -> None:
-        self.wake()
-        if self.panel is not None:
-            self.panel.key(key, scancode, action, mods)
+        self.clock.wake()
+        if self._panel is not None:
+            self._panel.key(key, scancode, action, mods)
         if action == keymap.PRESS and not self._ui_wants_keyboard():
-            keymap.handle_key(self, key, mods)
+            keymap.handle_key(self.app, key, mods)
 
     def on_drop(self, paths) -> None:
         """A file dropped on the window: a .toml loads as a scene, a mesh replaces the objects."""
-        self.wake()
+        self.clock.wake()
         for path in paths:
-            self.loader.load(path)
+            self._loader.load(path)
             break
-
-    def on_framebuffer_size(self, width: int, height: int) -> None:
-        self.framebuffer_size = (max(0, int(width)), max(0, int(height)))
-        self.wake()
-
-    def on_window_size(self, width: int, height: int) -> None:
-        self.window_size = (max(0, int(width)), max(0, int(height)))
-        self.wake()
 
     # -- lights in the view --------------------------------------------------------------
 
@@ -102,23 +116,24 @@ class InputHandlers:
         """A press at window point ``at`` on a light's marker grabs the light."""
         if not self.options.markers:
             return False
-        center, radius = scene_bounds(self.scene)
-        pixel = self.to_pixels(*at)
-        camera = self.view_camera
-        index = light_at(self.scene.lights, camera, camera.size, pixel, center, radius)
+        scene = self.document.scene
+        center, radius = scene_bounds(scene)
+        pixel = self.app.to_pixels(*at)
+        camera = self.app.view_camera
+        index = light_at(scene.lights, camera, camera.size, pixel, center, radius)
         if index is None:
             return False
-        self.light_drag = LightDrag.start(index, self.scene.lights[index], camera, camera.size, pixel, center, radius)
+        self.light_drag = LightDrag.start(index, scene.lights[index], camera, camera.size, pixel, center, radius)
         return True
 
     def move_light_drag(self, at) -> None:
         drag = self.light_drag
-        camera = self.view_camera
-        change = drag.move(camera, camera.size, self.to_pixels(*at))
-        if change is not None and drag.index < len(self.scene.lights):
+        camera = self.app.view_camera
+        change = drag.move(camera, camera.size, self.app.to_pixels(*at))
+        if change is not None and drag.index < len(self.document.scene.lights):
             for field, value in change.items():
-                self.set_control(f"lights[{drag.index}].{field}", value)
+                self.app.set_control(f"lights[{drag.index}].{field}", value)
 
     def end_light_drag(self) -> None:
         self.light_drag = None
-        self.editor.commit_edits()
+        self._commit()

@@ -54,7 +54,7 @@ def _toggle_light(app, key):
     if index < count:
         app.set_control(f"lights[{index}].enabled", not app.scene.lights[index].enabled)
     else:  # say why the key did nothing
-        app.message(f"no light {index + 1}: the scene has {count} light{'' if count == 1 else 's'}")
+        app.messages.say(f"no light {index + 1}: the scene has {count} light{'' if count == 1 else 's'}")
 
 
 def _set_help(value: bool):

@@ -171,7 +171,7 @@ class EditorPane:
         self.focused = imgui.is_window_focused(imgui.FocusedFlags_.root_and_child_windows)
         if self.focused and imgui.is_key_chord_pressed(imgui.Key.mod_ctrl | imgui.Key.s):
             written = self.save(user_dir)
-            app.message(f"saved {written}" if written else self.last_save, "info" if written else "error")
+            app.messages.say(f"saved {written}" if written else self.last_save, "info" if written else "error")
         imgui.end()
 
     def _user_dir(self, app) -> str | None:

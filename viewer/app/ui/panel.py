@@ -204,7 +204,7 @@ class Panel:
         if abs(dragged - self._asked_width) > 0.5:  # the user dragged the panel's edge: kept as a share
             self._asked_width = panel_width_within(dragged, ww)
             app.options.panel_share = self._asked_width / ww
-            app.wake()
+            app.clock.wake()
         lo, hi = imgui.get_window_pos(), imgui.get_window_size()
         self.rects["panel"] = (lo.x, lo.y, lo.x + hi.x, lo.y + hi.y)
         imgui.push_item_width(-LABEL_WIDTH)  # every label whole, in the narrowest panel too (PANEL_MIN_WIDTH)

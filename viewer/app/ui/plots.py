@@ -118,20 +118,20 @@ class Plots:
         panel._track("view.term")
         if changed:
             options.term = terms[index]
-            app.wake()
+            app.clock.wake()
         # a drag field, not a slider: a slider's grab sits on the centred "0.000" at launch and reads
         # as a text cursor in a focused field (issue 23); drag to change, double-click to type
         changed, stops = imgui.drag_float("exposure (stops)", options.exposure, 0.02, -8.0, 8.0, "%+.2f")
         panel._track("view.exposure")
         if changed and math.isfinite(stops):
             options.exposure = float(min(max(stops, -EXPOSURE_STOPS_LIMIT), EXPOSURE_STOPS_LIMIT))
-            app.wake()
+            app.clock.wake()
         operators = list(TONEMAP_CODES)
         changed, index = imgui.combo("tone map", operators.index(options.tonemap), operators)
         panel._track("view.tonemap")
         if changed:
             options.tonemap = operators[index]
-            app.wake()
+            app.clock.wake()
 
     def draw_plots(self, panel, app) -> None:
         implot, imgui = self.implot, self.imgui
