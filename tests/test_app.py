@@ -159,17 +159,17 @@ def test_every_control_changes_the_frame_as_the_reference_predicts(viewer_sessio
     try:
         before = check_against_reference(app)
         for key, value in CONTROL_CHANGES:
-            assert app.set_control(key, value), app.messages
+            assert app.controls.set(key, value), app.messages
             viewer_session.pump()
             after = check_against_reference(app)
             assert not np.array_equal(before, after), f"{key} = {value} left the frame unchanged"
             before = after
         # the uber shader draws the same equations through uniforms
-        assert app.set_control("view.uber", True)
+        assert app.controls.set("view.uber", True)
         viewer_session.pump()
         check_against_reference(app)
         assert all(f.uber for f in app.view.drawn_features)
-        app.set_control("view.uber", False)
+        app.controls.set("view.uber", False)
         # add and remove lights
         for action in (
             lambda: app.add_light("point"),
@@ -195,11 +195,11 @@ def test_controls_refuse_what_the_scene_loader_would_refuse(viewer_session):
         ("lights[0].coefficients", (0.0, 0.0, 0.0)),
         ("render.specular", "cook-torrance"),
     ):
-        before = app.control(key).get()
-        assert not app.set_control(key, bad)
-        assert app.control(key).get() == before
+        before = app.controls.get(key).get()
+        assert not app.controls.set(key, bad)
+        assert app.controls.get(key).get() == before
         assert app.messages[-1].level == "error"
-    assert app.set_control("objects[0].material.shininess", 1e9)
+    assert app.controls.set("objects[0].material.shininess", 1e9)
     assert scene.objects[0].material.shininess == 1e7  # clamped to the loader's maximum
 
 

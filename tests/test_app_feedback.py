@@ -263,7 +263,7 @@ def test_a_refusal_shows_in_the_status_bar(viewer_session):
             }
         )
     )
-    assert not app.set_control("lights[0].coefficients", (0.0, 0.0, 0.0))
+    assert not app.controls.set("lights[0].coefficients", (0.0, 0.0, 0.0))
     viewer_session.pump()
     assert app.panel.status.latest.level == "error" and "must not all be zero" in app.panel.status.latest.text
 
@@ -343,7 +343,7 @@ def test_no_overlay_pixel_is_drawn_in_the_panel_or_the_status_bar(viewer_session
         for p in ([-2.5, 0.3, 0.5], [-3.2, -1.0, 0.0], [0.0, -1.6, 1.0])
     ]
     app = viewer_session.open(scene)
-    app.set_control("render.specular", "phong")
+    app.controls.set("render.specular", "phong")
     app.options.split, app.options.divider = True, 0.0  # the divider on the view's left edge
     viewer_session.pump(4)
     frozen = app_module.build_status(app)  # the status bar's figures would change between frames
@@ -398,7 +398,7 @@ def test_a_label_near_the_views_right_edge_is_not_cut_off(viewer_session):
         for p in ([k, 0.0, 0.0] for k in np.arange(0.5, 4.0, 0.005))
         if x1 - 6 <= project(app.camera, app.layout, np.array(p))[0] < x1
     )
-    assert app.set_control("lights[0].position", tuple(edge))
+    assert app.controls.set("lights[0].position", tuple(edge))
     viewer_session.pump()
     ((x, y, _, text),) = [label for label in app.labels() if label[3] == "L1"]
     bx0, _, bx1, _ = overlays.label_box(x, y, text)
@@ -407,7 +407,7 @@ def test_a_label_near_the_views_right_edge_is_not_cut_off(viewer_session):
 
 def test_vector_labels_never_overlap(viewer_session):
     app = viewer_session.open(make_scene())
-    app.set_control("render.specular", "phong")
+    app.controls.set("render.specular", "phong")
     # the highlight of light 1 on the sphere: there n and h, and v and r, nearly coincide
     w, h = app.view_size
     image = app.view_image()

@@ -16,6 +16,7 @@ import pytest
 
 import viewer
 from viewer import reference
+from viewer.app import control_table as T
 from viewer.app import controls as S
 from viewer.app.camera import MIN_POLAR_ANGLE, OrbitCamera, scene_bounds
 from viewer.app.document import watch
@@ -271,7 +272,7 @@ def test_error_stats_and_heat_colours():
 
 def test_controls_cover_every_editable_quantity():
     scene = sphere_scene()
-    keys = {c.key for c in S.scene_controls(scene, S.ViewOptions())}
+    keys = {c.key for c in T.scene_controls(scene, S.ViewOptions())}
     assert {
         "render.specular",
         "render.shading",
@@ -285,34 +286,34 @@ def test_controls_cover_every_editable_quantity():
     for j in (0, 1):
         for name in ("enabled", "type", "color", "intensity", "position", "direction", "attenuation", "coefficients"):
             assert f"lights[{j}].{name}" in keys
-    shininess = next(c for c in S.scene_controls(scene, S.ViewOptions()) if c.key.endswith("shininess"))
+    shininess = next(c for c in T.scene_controls(scene, S.ViewOptions()) if c.key.endswith("shininess"))
     assert shininess.logarithmic and shininess.minimum == 0.0 and shininess.maximum >= 1e4
 
 
 def test_controls_apply_only_where_they_mean_something():
     scene = sphere_scene()
-    controls = {c.key: c for c in S.scene_controls(scene, S.ViewOptions())}
-    applies = {k for k, c in controls.items() if S.control_applies(c, scene)}
+    controls = {c.key: c for c in T.scene_controls(scene, S.ViewOptions())}
+    applies = {k for k, c in controls.items() if T.control_applies(c, scene)}
     assert "lights[0].position" in applies and "lights[0].direction" not in applies
     assert "lights[1].direction" in applies and "lights[1].attenuation" not in applies
     assert "lights[0].coefficients" not in applies  # physical: no F0 F1 F2
     controls["lights[0].attenuation"].set("plausible")
-    assert S.control_applies(controls["lights[0].coefficients"], scene)
+    assert T.control_applies(controls["lights[0].coefficients"], scene)
     assert "eye_attenuation.coefficients" in applies
 
 
 def test_adding_and_removing_lights():
     scene = sphere_scene()
-    light = S.add_light(scene, "directional")
+    light = T.add_light(scene, "directional")
     assert scene.lights[-1] is light and light.type == "directional"
-    S.remove_light(scene, 0)
+    T.remove_light(scene, 0)
     assert len(scene.lights) == 2
     with pytest.raises(ValueError):
-        S.remove_light(scene, 5)
+        T.remove_light(scene, 5)
     while len(scene.lights) < viewer.scene.MAX_LIGHTS:
-        S.add_light(scene)
+        T.add_light(scene)
     with pytest.raises(ValueError, match="at most"):
-        S.add_light(scene)
+        T.add_light(scene)
 
 
 def _leaf_fields(obj, path=""):
@@ -429,7 +430,7 @@ def test_the_loader_and_the_controls_refuse_with_the_same_words(key, field, bad)
         "objects": [{"mesh": "builtin:sphere", "material": {"kd": [0.5, 0.5, 0.5]}}],
     }
     scene = viewer.scene_from_dict(data)
-    control = next(c for c in S.scene_controls(scene, S.ViewOptions()) if c.key == key)
+    control = next(c for c in T.scene_controls(scene, S.ViewOptions()) if c.key == key)
     with pytest.raises(ValueError) as refused:
         control.set(bad)
     _set_field(data, field, bad)
@@ -447,7 +448,7 @@ def test_one_shininess_limit():
     with pytest.raises(viewer.SceneError, match=re.escape(f"<= {rules.MAX_SHININESS:g}")):
         viewer.scene_from_dict({"objects": [{"mesh": "builtin:sphere", "material": {"shininess": 2e7}}]})
     scene = sphere_scene()
-    control = next(c for c in S.scene_controls(scene, S.ViewOptions()) if c.key.endswith("shininess"))
+    control = next(c for c in T.scene_controls(scene, S.ViewOptions()) if c.key.endswith("shininess"))
     control.set(1e9)  # a drag past the limit stops at it
     assert scene.objects[0].material.shininess == rules.MAX_SHININESS
 

@@ -196,7 +196,7 @@ def test_a_new_variant_while_the_shader_is_broken_draws_with_the_uber_fallback(v
     reload(viewer_session, app)
     assert app.reloader.errors
     # Gouraud needs a variant never compiled: the broken files cannot give it
-    assert app.set_control("render.shading", "vertex")
+    assert app.controls.set("render.shading", "vertex")
     viewer_session.pump()
     assert [f.uber for f in app.view.drawn_features] == [True]
     gpu = app.view_image()

@@ -59,8 +59,8 @@ def test_a_part_edit_on_a_file_material_mesh_draws_undoes_and_saves(bench, tmp_p
     obj = app.scene.objects[0]
     plinth = obj.drawables()[1][1]
     # the panel shows each part's material as drawn, not the scene's default (k_d 0.8)
-    assert app.control("objects[0].parts.plinth.kd").get() == plinth.kd == (0.3, 0.32, 0.36)
-    assert app.control("objects[0].parts.bricks.shininess").get() == 60.0
+    assert app.controls.get("objects[0].parts.plinth.kd").get() == plinth.kd == (0.3, 0.32, 0.36)
+    assert app.controls.get("objects[0].parts.bricks.shininess").get() == 60.0
     before = view_pixels(bench)
 
     x.type_into("objects[0].parts.bricks.shininess", "4")
@@ -102,7 +102,7 @@ def test_an_edit_of_a_one_material_mesh_file_is_an_objects_material_override(ben
     app = bench.open(as_scene(mesh))
     x = X(bench)
     before = view_pixels(bench)
-    assert app.control("objects[0].material.kd").get() == (1.0, 1.0, 1.0)  # the factor the colours multiply
+    assert app.controls.get("objects[0].material.kd").get() == (1.0, 1.0, 1.0)  # the factor the colours multiply
     x.type_into("objects[0].material.shininess", "3")
     x.until(lambda: app.scene.objects[0].drawables()[0][1].shininess == 3.0, "shininess typed")
     drawn = app.scene.objects[0].drawables()[0][1]

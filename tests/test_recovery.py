@@ -101,7 +101,7 @@ def test_unsaved_edits_are_on_disk_within_two_seconds_as_the_text_ctrl_s_writes(
     recovery = R.recovery_path(str(path))
     bench.pump(5)
     assert not os.path.exists(recovery)  # nothing unsaved, nothing kept
-    app.set_control("objects[0].material.shininess", 64.0)
+    app.controls.set("objects[0].material.shininess", 64.0)
     app.editor.commit_edits()
     edited = time.monotonic()
     written = pump_until(bench, lambda: os.path.exists(recovery), "the recovery file")
@@ -109,7 +109,7 @@ def test_unsaved_edits_are_on_disk_within_two_seconds_as_the_text_ctrl_s_writes(
     assert sorted(os.listdir(tmp_path)) == ["phong.toml"]  # nothing beside the user's file
     kept = R.read_recovery(recovery)
     assert kept.base == R.file_facts(str(path)) and kept.meshes == []
-    app.set_control("render.specular", "blinn")  # a second edit, a second write within 2 s
+    app.controls.set("render.specular", "blinn")  # a second edit, a second write within 2 s
     app.editor.commit_edits()
     pump_until(
         bench, lambda: 'specular = "blinn"' in R.read_recovery(recovery).scene_text, "the second edit", timeout=2.0
@@ -122,7 +122,7 @@ def test_unsaved_edits_are_on_disk_within_two_seconds_as_the_text_ctrl_s_writes(
 
 def test_the_recovery_text_is_what_ctrl_s_writes(bench, tmp_path):
     path = scene_copy(tmp_path)
-    recovery = crashed_with_edit(bench, path, lambda app: app.set_control("lights[0].color", (0.5, 1.0, 1.0)))
+    recovery = crashed_with_edit(bench, path, lambda app: app.controls.set("lights[0].color", (0.5, 1.0, 1.0)))
     kept = R.read_recovery(recovery).scene_text
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     assert app.editor.unsaved and app.editor.save()
@@ -132,7 +132,7 @@ def test_the_recovery_text_is_what_ctrl_s_writes(bench, tmp_path):
 def test_a_restore_is_an_undo_step_and_discard_is_one_click(bench, tmp_path):
     path = scene_copy(tmp_path)
     original = path.read_text()
-    crashed_with_edit(bench, path, lambda app: app.set_control("objects[0].material.shininess", 64.0))
+    crashed_with_edit(bench, path, lambda app: app.controls.set("objects[0].material.shininess", 64.0))
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     file_scene = viewer.load_scene(path)
     assert app.scene.objects[0].material.shininess == 64.0 and app.editor.unsaved and app._title.endswith(" *")
@@ -153,7 +153,7 @@ def test_a_restore_is_an_undo_step_and_discard_is_one_click(bench, tmp_path):
 
 def test_a_recovery_file_that_does_not_load_is_set_aside_never_applied_half(bench, tmp_path):
     path = scene_copy(tmp_path)
-    recovery = crashed_with_edit(bench, path, lambda app: app.set_control("render.specular", "blinn"))
+    recovery = crashed_with_edit(bench, path, lambda app: app.controls.set("render.specular", "blinn"))
     text = open(recovery).read()
     with open(recovery, "w") as fh:  # a valid first edit, then a broken value
         fh.write(text.replace("shininess = 32.0", "shininess = -5.0", 1))
@@ -166,7 +166,7 @@ def test_a_recovery_file_that_does_not_load_is_set_aside_never_applied_half(benc
 
 def test_a_recovery_file_whose_base_changed_on_disk_is_set_aside(bench, tmp_path):
     path = scene_copy(tmp_path)
-    recovery = crashed_with_edit(bench, path, lambda app: app.set_control("render.specular", "blinn"))
+    recovery = crashed_with_edit(bench, path, lambda app: app.controls.set("render.specular", "blinn"))
     path.write_text(path.read_text().replace("ks = 0.7", "ks = 0.6"))  # edited outside since
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     assert app.scene.render.specular == "phong" and app.scene.objects[0].material.ks == (0.6, 0.6, 0.6)
@@ -176,7 +176,7 @@ def test_a_recovery_file_whose_base_changed_on_disk_is_set_aside(bench, tmp_path
 
 def test_a_touched_but_unchanged_file_still_takes_its_recovery(bench, tmp_path):
     path = scene_copy(tmp_path)
-    crashed_with_edit(bench, path, lambda app: app.set_control("render.specular", "blinn"))
+    crashed_with_edit(bench, path, lambda app: app.controls.set("render.specular", "blinn"))
     os.utime(path, (1e9, 1e9))
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     assert app.scene.render.specular == "blinn" and app.editor.unsaved
@@ -184,12 +184,12 @@ def test_a_touched_but_unchanged_file_still_takes_its_recovery(bench, tmp_path):
 
 def test_a_revert_and_a_clean_quit_remove_the_recovery_file(bench, tmp_path):
     path = scene_copy(tmp_path)
-    recovery = crashed_with_edit(bench, path, lambda app: app.set_control("render.specular", "blinn"))
+    recovery = crashed_with_edit(bench, path, lambda app: app.controls.set("render.specular", "blinn"))
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     assert app.editor.unsaved and app.editor.revert()
     bench.pump()
     assert not os.path.exists(recovery)
-    app.set_control("render.specular", "blinn")
+    app.controls.set("render.specular", "blinn")
     app.editor.commit_edits()
     pump_until(bench, lambda: os.path.exists(recovery), "the recovery file")
     app.request_quit()
@@ -208,7 +208,7 @@ def test_a_mesh_dropped_in_the_session_is_recovered_as_its_path(bench, tmp_path)
     app.input.on_drop([str(mesh)])
     app.loader.wait_for_load()
     assert app.document.path is None and app.scene.objects[0].mesh_file == str(mesh)
-    app.set_control("objects[0].material.shininess", 5.0)
+    app.controls.set("objects[0].material.shininess", 5.0)
     app.editor.commit_edits()
     recovery = R.recovery_path(str(mesh))  # keyed by the mesh the document shows
     pump_until(bench, lambda: os.path.exists(recovery), "the dropped mesh's recovery file")
@@ -224,7 +224,7 @@ def test_placeholder_light_edits_are_kept_when_the_file_arrives(bench, tmp_path)
     path = scene_copy(tmp_path)
     app = bench.open(placeholder_of(viewer.load_scene(path)), scene_path=str(path))
     app.show_while_loading(LoadJob("scene", str(path)))
-    app.set_control("lights[0].color", (1.0, 0.25, 0.25))  # while the file loads
+    app.controls.set("lights[0].color", (1.0, 0.25, 0.25))  # while the file loads
     app.editor.commit_edits()
     app.loader.wait_for_load()
     bench.pump(2)
@@ -239,7 +239,7 @@ def test_placeholder_edits_are_refused_with_a_message_when_the_file_differs(benc
     path.write_text(path.read_text().replace("position = [-3.0, 2.0, 2.0]", "position = [3.0, 2.0, 2.0]"))
     app = bench.open(placeholder, scene_path=str(path))
     app.show_while_loading(LoadJob("scene", str(path)))
-    app.set_control("lights[0].intensity", 2.0)
+    app.controls.set("lights[0].intensity", 2.0)
     app.editor.commit_edits()
     app.loader.wait_for_load()
     bench.pump(2)

@@ -26,8 +26,10 @@ from ..features import derive_features
 from ..mesh.standins import StandInGate, StandIns
 from ..renderer import Renderer, choose_policy
 from ..scene import Scene
+from . import control_table as T
 from . import controls as S
 from .camera import OrbitCamera, scene_bounds
+from .control_table import ControlTable
 from .document.capture import Screenshots
 from .document.document import Document
 from .document.editing import Editor, KnownTexts
@@ -46,7 +48,6 @@ from .input.dispatch import Input
 from .input.picking import pick, surface_report
 from .playground import Playground
 from .shared import FrameClock, MessageLog
-from .ui.camera_controls import camera_controls
 from .ui.layout import STATUS_HEIGHT, Layout, panel_width_for, ui_fits
 from .ui.panel_opening import PanelOpening
 from .ui.status import TITLE, build_status, scene_label
@@ -109,8 +110,7 @@ class App:
         self.loader = Loader(
             self.document, self.events, self.renderer, self.clock, self.messages.say, self.screenshots, self.set_scene
         )
-        self.controls = self._build_controls()
-        self._controls_shape = self._shape()
+        self.controls = ControlTable(self.document, self.options, self.orbit, self.messages.say, self.clock)
         self.pick_hit = self.pick_report = None
         self.signature = None  # of the view drawn last
         self._last_gl_error = None
@@ -148,6 +148,7 @@ class App:
             self.clock,
             self.panels,
             self.loader,
+            self.controls,
             self.editor.commit_edits,
         )
         self._title = None
@@ -159,9 +160,6 @@ class App:
     def scene(self) -> Scene:
         """The document's scene (:attr:`document`: the one the parts share)."""
         return self.document.scene
-
-    def _shape(self) -> tuple:
-        return (len(self.scene.objects), len(self.scene.lights), id(self.scene))
 
     @property
     def view_camera(self) -> ViewCamera:
@@ -215,32 +213,6 @@ class App:
     def features(self, specular: str | None = None):
         return derive_features(self.scene, specular=specular, uber=self.options.uber, term=self.options.term)
 
-    def control(self, key: str) -> S.Control:
-        self._refresh_controls()
-        for c in self.controls:
-            if c.key == key:
-                return c
-        raise KeyError(key)
-
-    def set_control(self, key: str, value, report: bool = True) -> bool:
-        """Apply ``value`` to the control ``key``; False (and a message, if ``report``) if it was refused."""
-        try:
-            self.control(key).set(value)
-        except ValueError as exc:
-            if report:
-                self.messages.say(str(exc), "error")
-            return False
-        self.clock.dirty = True
-        return True
-
-    def _build_controls(self) -> list[S.Control]:
-        return S.scene_controls(self.scene, self.options) + camera_controls(self.orbit)
-
-    def _refresh_controls(self) -> None:
-        if self._shape() != self._controls_shape:
-            self.controls = self._build_controls()
-            self._controls_shape = self._shape()
-
     def on_framebuffer_size(self, width: int, height: int) -> None:
         self.framebuffer_size = (max(0, int(width)), max(0, int(height)))
         self.clock.wake()
@@ -265,7 +237,7 @@ class App:
         """A new light where it visibly lights the scene (see state.add_light); its section opens."""
         center, radius = scene_bounds(self.scene)
         try:
-            S.add_light(self.scene, kind, center, radius, self.view_camera)
+            T.add_light(self.scene, kind, center, radius, self.view_camera)
             self.messages.say(f"light {len(self.scene.lights)} added ({kind})")  # an older line may count lights
         except ValueError as exc:
             self.messages.say(str(exc), "error")
@@ -276,7 +248,7 @@ class App:
 
     def remove_light(self, index: int) -> None:
         try:
-            S.remove_light(self.scene, index)
+            T.remove_light(self.scene, index)
             self.messages.say(f"light {index + 1} removed ({len(self.scene.lights)} left)")
         except ValueError as exc:
             self.messages.say(str(exc), "error")
@@ -319,7 +291,7 @@ class App:
         self.stand_in_gate.forget()
         self.clear_pick()
         self.errors.forget()
-        self._refresh_controls()
+        self.controls.refresh()
         self.editor.scene_replaced(same_file)
         self._update_title()
         self.clock.dirty = True
@@ -337,7 +309,7 @@ class App:
         self.document.scene = replace(snapshot, camera=live.camera, path=live.path, source_text=live.source_text)
         self.input.light_drag = None  # its light may be gone
         self.clear_pick()
-        self._refresh_controls()
+        self.controls.refresh()
         self.clock.dirty = True
 
     def _interacting(self) -> bool:
@@ -464,7 +436,7 @@ class App:
             return False
         if self.panel is not None:
             self.panel.build(build_status(self), visible=self.ui_visible)
-        self._refresh_controls()
+        self.controls.refresh()
         signature = self._render_signature()
         if (
             signature != self.signature

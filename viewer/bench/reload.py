@@ -172,7 +172,7 @@ def variant_switches(size: tuple[int, int]) -> None:
         app.frame()
 
     def frame_after(key, value):
-        app.set_control(key, value)
+        app.controls.set(key, value)
         start = time.perf_counter()
         app.frame()
         return (time.perf_counter() - start) * 1e3
@@ -193,7 +193,7 @@ def variant_switches(size: tuple[int, int]) -> None:
         ("lights[0].attenuation", "none"),
         ("lights[1].enabled", True),
     ):
-        app.set_control(k, v)
+        app.controls.set(k, v)
     app.frame()
     # what the idle loop does before the user clicks: warm the variants one click away
     warm_ms = []

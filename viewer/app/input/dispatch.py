@@ -16,14 +16,15 @@ from .mouse import Drag, move_drag, start_drag
 class Input:
     """A part of :class:`~viewer.app.app.App` (``app.input``): the cursor, the drag under way
     (orbit, pan, divider) and the light being dragged. Given the App it drives (its view's
-    geometry: ``layout``, ``view_camera``, ``ui_visible``; its verbs: ``set_control``,
-    ``pick_at``; the keymap's actions take it), the document, the view options, the orbit
-    camera, the frame clock (input wakes it), the panel's opening (imgui hears input first),
-    the loader (a dropped file) and ``commit()`` (a light drag ends: one undo step)."""
+    geometry: ``layout``, ``view_camera``, ``ui_visible``, ``to_pixels``; ``pick_at``; the
+    keymap's actions take it), the document, the view options, the orbit camera, the frame
+    clock (input wakes it), the panel's opening (imgui hears input first), the loader (a
+    dropped file), the control table (a dragged light's new position) and ``commit()`` (a
+    light drag ends: one undo step)."""
 
-    def __init__(self, app, document, options, orbit, clock, panels, loader, commit):
+    def __init__(self, app, document, options, orbit, clock, panels, loader, controls, commit):
         self.app, self.document, self.options, self.orbit, self.clock = app, document, options, orbit, clock
-        self._panels, self._loader, self._commit = panels, loader, commit
+        self._panels, self._loader, self._controls, self._commit = panels, loader, controls, commit
         self.cursor = (0.0, 0.0)
         self.drag: Drag | None = None
         self.light_drag: LightDrag | None = None
@@ -132,7 +133,7 @@ class Input:
         change = drag.move(camera, camera.size, self.app.to_pixels(*at))
         if change is not None and drag.index < len(self.document.scene.lights):
             for field, value in change.items():
-                self.app.set_control(f"lights[{drag.index}].{field}", value)
+                self._controls.set(f"lights[{drag.index}].{field}", value)
 
     def end_light_drag(self) -> None:
         self.light_drag = None

@@ -45,14 +45,14 @@ def _toggle_vectors(app, _key):
 
 
 def _toggle_shading(app, _key):
-    app.set_control("render.shading", "vertex" if app.scene.render.shading == "fragment" else "fragment")
+    app.controls.set("render.shading", "vertex" if app.scene.render.shading == "fragment" else "fragment")
 
 
 def _toggle_light(app, key):
     index = key - ord("1")
     count = len(app.scene.lights)
     if index < count:
-        app.set_control(f"lights[{index}].enabled", not app.scene.lights[index].enabled)
+        app.controls.set(f"lights[{index}].enabled", not app.scene.lights[index].enabled)
     else:  # say why the key did nothing
         app.messages.say(f"no light {index + 1}: the scene has {count} light{'' if count == 1 else 's'}")
 
@@ -80,7 +80,7 @@ KEYMAP: tuple[Binding, ...] = (
         "P / B",
         "Phong / Blinn-Phong specular",
         (ord("P"), ord("B")),
-        lambda app, key: app.set_control("render.specular", "phong" if key == ord("P") else "blinn"),
+        lambda app, key: app.controls.set("render.specular", "phong" if key == ord("P") else "blinn"),
     ),
     Binding("G", "Gouraud / per-fragment shading", (ord("G"),), _toggle_shading),
     Binding("V", "split view: Phong | Blinn (drag the divider)", (ord("V"),), _toggle("split")),

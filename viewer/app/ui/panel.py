@@ -16,6 +16,7 @@ import os
 
 import numpy as np
 
+from .. import control_table as T
 from .. import controls as S
 from . import document_panel as workbench_ui
 from . import hud, uniform_panel
@@ -223,7 +224,7 @@ class Panel:
             workbench_ui.camera_section(self)
         if imgui.collapsing_header("Shading", imgui.TreeNodeFlags_.default_open):
             for control in app.controls:
-                if control.group == "Shading" and S.control_applies(control, app.scene):
+                if control.group == "Shading" and T.control_applies(control, app.scene):
                     self._control(control)
         uniform_panel.section(self)  # the user uniforms of a custom shader (viewer/app/ui/uniform_panel.py)
         for i, obj in enumerate(app.scene.objects):
@@ -365,7 +366,7 @@ class Panel:
             changed = False  # the widget's float32 of the same value: nothing was set
         if changed:
             # a drag past a limit is refused at every step: the message once per interaction
-            if not app.set_control(control.key, new, report=self._refused != control.key):
+            if not app.controls.set(control.key, new, report=self._refused != control.key):
                 self._refused = control.key
             else:
                 self._refused = None
@@ -390,7 +391,7 @@ class Panel:
                 f"Light {j + 1}: {light.type}, {state}###light{j}", imgui.TreeNodeFlags_.default_open if j < 2 else 0
             ):
                 for control in app.controls:
-                    if control.key.startswith(f"lights[{j}].") and S.control_applies(control, app.scene):
+                    if control.key.startswith(f"lights[{j}].") and T.control_applies(control, app.scene):
                         self._control(control)
                 imgui.push_id(f"remove{j}")
                 if imgui.button("remove this light"):
