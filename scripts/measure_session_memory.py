@@ -113,22 +113,22 @@ def main(path: str) -> None:
         phase[0] = "stand-in"
         app.options.panel = False
         s.pump()
-        w, h = app.window_size
+        w, h = app.area.window_size
         app.input.on_cursor_pos(w / 2, h / 2)
         s.pump()
         app.input.on_mouse_button(0, 1, 0)
         deadline = time.perf_counter() + 600
         step = 0
-        while app.drawn_simplified is None and time.perf_counter() < deadline:
+        while app.view.drawn_simplified is None and time.perf_counter() < deadline:
             step += 1
             app.input.on_cursor_pos(w / 2 + step % 40, h / 2)
             s.pump()
             time.sleep(0.05)
-        assert app.drawn_simplified is not None, "no stand-in within 600 s"
+        assert app.view.drawn_simplified is not None, "no stand-in within 600 s"
         phase[0] = "still"
         app.input.on_mouse_button(0, 0, 0)
         s.pump(3)
-        assert app.drawn_simplified is None
+        assert app.view.drawn_simplified is None
         faces = app.scene.objects[0].geometry.face_count
         app.release()
         window.close()

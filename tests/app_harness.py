@@ -129,7 +129,7 @@ class Session:
     def screen(self) -> np.ndarray:
         """The window's back buffer as shown: (H, W, 3) uint8, row 0 = top."""
         ctx = self.app.ctx
-        width, height = self.app.framebuffer_size
+        width, height = self.app.area.framebuffer_size
         rb = ctx.renderbuffer((width, height), 4)
         fbo = ctx.framebuffer([rb])
         try:

@@ -35,7 +35,7 @@ def main() -> None:
     with session(size) as bench, tempfile.TemporaryDirectory() as tmp:
         app, frag, _, _ = open_playground(bench, Path(tmp), None)
         bench.run_loop(timeout=args.idle)
-        view = app.view_size
+        view = app.area.view_size
         for k in range(args.saves):
             name = f"u_gain_{k}"
             attempts, first = app.reloader.attempts, app.clock.frames

@@ -91,22 +91,24 @@ def resize(s, size) -> None:
     s.window.glfw.set_window_size(s.window.handle, *size)
     for _ in range(200):
         s.pump()
-        if s.app.framebuffer_size == tuple(size):
+        if s.app.area.framebuffer_size == tuple(size):
             return
         time.sleep(0.005)
-    raise AssertionError(f"window did not resize to {size}: {s.app.framebuffer_size}")
+    raise AssertionError(f"window did not resize to {size}: {s.app.area.framebuffer_size}")
 
 
 def check_against_reference(app, min_interior=100):
     gpu = app.view_image()
-    ref, buffers = reference.render_buffers(app.scene, size=app.view_size, features=app.features(), camera=app.camera)
+    ref, buffers = reference.render_buffers(
+        app.scene, size=app.area.view_size, features=app.features(), camera=app.camera
+    )
     assert_frames_agree(gpu, ref, buffers, frame_tolerance(app.scene), min_interior=min_interior)
     return gpu
 
 
 def test_first_frame_is_the_headless_render_and_agrees_with_the_reference(viewer_session, window_headless):
     app = viewer_session.open(viewer.load_scene(DEFAULT), scene_path=DEFAULT)
-    assert app.view_size == (320, 240) and app.ctx.error == "GL_NO_ERROR"
+    assert app.area.view_size == (320, 240) and app.ctx.error == "GL_NO_ERROR"
     image = app.view_image()
     assert app.camera == app.scene.camera  # untouched: exactly the scene's camera
     np.testing.assert_array_equal(image, window_headless.render(app.scene, size=(320, 240)))
@@ -218,12 +220,12 @@ def check_panel_widgets(viewer_session, app, window_headless):
     px0, py0, px1, py1 = app.panel.rects["panel"]
     sx0, sy0, sx1, sy1 = app.panel.rects["status"]
     assert (px0, py0, sx0, sx1, sy1) == (0, 0, 0, 800, 760) and py1 == sy0
-    assert app.view_rect == (round(px1), round(sy1 - sy0), 800 - round(px1), round(sy0))
+    assert app.area.view_rect == (round(px1), round(sy1 - sy0), 800 - round(px1), round(sy0))
     assert app.scene.render.specular == "blinn"
     viewer_session.click_widget("render.specular=phong")
     assert app.scene.render.specular == "phong"
     np.testing.assert_array_equal(
-        app.view_image(), window_headless.render(app.scene, size=app.view_size, camera=app.camera)
+        app.view_image(), window_headless.render(app.scene, size=app.area.view_size, camera=app.camera)
     )
     viewer_session.click_widget("render.shading=vertex")
     assert app.scene.render.shading == "vertex"
@@ -258,7 +260,7 @@ def test_mouse_orbit_pan_zoom_and_views(viewer_session, window_headless):
     assert app.orbit.distance == pytest.approx(distance * 0.81, rel=1e-9)
     # whatever the camera did, the frame is the headless render from that camera
     np.testing.assert_array_equal(
-        app.view_image(), window_headless.render(app.scene, size=app.view_size, camera=app.camera)
+        app.view_image(), window_headless.render(app.scene, size=app.area.view_size, camera=app.camera)
     )
     app.input.on_key(ord("R"))
     viewer_session.pump()
@@ -415,9 +417,9 @@ def test_split_view_is_phong_left_and_blinn_right(viewer_session, window_headles
     app = viewer_session.open(make_scene(), panel=False)
     app.input.on_key(ord("V"))
     viewer_session.pump()
-    width = app.view_size[0]
-    phong = window_headless.render(app.scene, size=app.view_size, specular="phong", camera=app.camera)
-    blinn = window_headless.render(app.scene, size=app.view_size, specular="blinn", camera=app.camera)
+    width = app.area.view_size[0]
+    phong = window_headless.render(app.scene, size=app.area.view_size, specular="phong", camera=app.camera)
+    blinn = window_headless.render(app.scene, size=app.area.view_size, specular="blinn", camera=app.camera)
     assert not np.array_equal(phong, blinn)
     image = app.view_image()
     left = int(round(0.5 * width))
@@ -438,7 +440,7 @@ def test_vector_overlay_shows_the_terms_of_the_clicked_pixel(viewer_session):
     plain = viewer_session.screen()
     row, col = 100, 150
     viewer_session.click(col + 0.5, row + 0.5, mods=K.MOD_CONTROL)  # the pixel's centre
-    report = app.pick_report
+    report = app.picking.report
     assert report is not None and report.front_facing and app.options.vectors
     assert app.camera == app.scene.camera  # a click does not orbit
     gpu = app.view_image()[row, col, :3]
@@ -493,7 +495,7 @@ def test_error_view_reduced_in_a_narrow_window(viewer_session):
 
 def test_minimise_tiny_and_resize_storm(viewer_session, window_headless):
     app = viewer_session.open(make_scene())
-    app.on_framebuffer_size(0, 0)  # minimised: nothing to draw into
+    app.area.on_framebuffer_size(0, 0)  # minimised: nothing to draw into
     assert app.frame() is False
     assert app.screenshots.take(stem="/nonexistent/x") is None
     resize(viewer_session, (1, 1))
@@ -510,11 +512,11 @@ def test_minimise_tiny_and_resize_storm(viewer_session, window_headless):
 
 def test_high_dpi_framebuffer_maps_the_cursor(viewer_session):
     app = viewer_session.open(make_scene(), panel=False)
-    app.on_framebuffer_size(640, 480)  # as glfw reports on a 200% screen
-    assert app.to_pixels(100.0, 50.0) == (200.0, 100.0)
+    app.area.on_framebuffer_size(640, 480)  # as glfw reports on a 200% screen
+    assert app.area.to_pixels(100.0, 50.0) == (200.0, 100.0)
     viewer_session.pump()
-    assert app.view_size == (640, 480) and app.view.target.size == (640, 480)
-    app.on_framebuffer_size(320, 240)
+    assert app.area.view_size == (640, 480) and app.view.target.size == (640, 480)
+    app.area.on_framebuffer_size(320, 240)
     viewer_session.pump()
 
 
@@ -667,7 +669,7 @@ def test_a_4096_square_framebuffer_renders_like_the_headless_renderer(viewer_ses
     app = viewer_session.open(make_scene(), panel=False)
     try:
         resize(viewer_session, (4096, 4096))
-        assert app.view_size == (4096, 4096) and app.view.target.size == (4096, 4096)
+        assert app.area.view_size == (4096, 4096) and app.view.target.size == (4096, 4096)
         image = app.view_image()
         np.testing.assert_array_equal(image, window_headless.render(app.scene, size=(4096, 4096), camera=app.camera))
         assert np.isfinite(image).all() and image[..., 3].mean() > 0.05

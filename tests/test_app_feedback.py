@@ -55,8 +55,8 @@ def resize(s, size) -> None:
             break
         time.sleep(0.005)
     if s.app is not None:
-        s.app.on_window_size(*s.window.window_size())
-        s.app.on_framebuffer_size(*s.window.framebuffer_size())
+        s.app.area.on_window_size(*s.window.window_size())
+        s.app.area.on_framebuffer_size(*s.window.framebuffer_size())
         s.pump(3)
 
 
@@ -145,7 +145,7 @@ def test_the_error_views_figures_fit_a_640_wide_status_bar_in_split_view(viewer_
     end = figures.index(summary) + len(summary)
     # imgui's default font is monospaced: the line's drawn width over its length is one character's
     x0, _, x1, _ = app.panel.rects["status.figures"]
-    assert x0 + end * (x1 - x0) / len(figures) <= app.window_size[0], figures
+    assert x0 + end * (x1 - x0) / len(figures) <= app.area.window_size[0], figures
 
 
 def test_a_finished_background_load_appears_without_input(viewer_session):
@@ -164,7 +164,7 @@ def _focus_path_field(s):
     for _ in range(40):  # scroll the panel until the field is on screen
         s.pump()
         x0, y0, x1, y1 = app.panel.rects["files.path"]
-        if y1 < app.window_size[1] - STATUS_HEIGHT - 4:
+        if y1 < app.area.window_size[1] - STATUS_HEIGHT - 4:
             break
         app.input.on_cursor_pos(50, 200)
         app.input.on_scroll(0.0, -3.0)
@@ -287,8 +287,8 @@ def test_after_a_mesh_load_the_title_and_panel_name_the_mesh(viewer_session, tmp
 def test_the_object_is_visible_beside_the_panel(viewer_session, size):
     app = viewer_session.open(viewer.load_scene(os.path.join(SCENES, "default.toml")))
     resize(viewer_session, size)
-    assert app.window_size == size
-    x0, y0, w, h = app.view_rect
+    assert app.area.window_size == size
+    x0, y0, w, h = app.area.view_rect
     px0, py0, px1, py1 = app.panel.rects["panel"]
     assert x0 == round(px1) and w >= 0.5 * size[0] and y0 == STATUS_HEIGHT
     covered = app.view_image()[..., 3] > 0
@@ -305,10 +305,10 @@ def test_the_panel_keeps_its_share_through_resizes_without_a_drag(viewer_session
     app = viewer_session.open(make_scene())
     resize(viewer_session, (1280, 800))
     assert app.options.panel_share is None  # nobody dragged it
-    assert app.view_rect[0] == round(app.panel.rects["panel"][2])
+    assert app.area.view_rect[0] == round(app.panel.rects["panel"][2])
     resize(viewer_session, (640, 480))
     assert app.options.panel_share is None
-    assert app.view_rect[2] >= 0.5 * 640 and app.view_rect[0] == round(app.panel.rects["panel"][2])
+    assert app.area.view_rect[2] >= 0.5 * 640 and app.area.view_rect[0] == round(app.panel.rects["panel"][2])
 
 
 def test_the_panel_width_follows_a_drag_of_its_edge(viewer_session):
@@ -324,9 +324,9 @@ def test_the_panel_width_follows_a_drag_of_its_edge(viewer_session):
         viewer_session.pump()
     app.input.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)
     viewer_session.pump(2)
-    assert app.panel_width == pytest.approx(x1 + 60, abs=2)
-    assert app.options.panel_share == app.panel_width / app.window_size[0]  # kept as a share of the window
-    assert app.view_rect[0] == round(app.panel.rects["panel"][2])
+    assert app.area.panel_width == pytest.approx(x1 + 60, abs=2)
+    assert app.options.panel_share == app.area.panel_width / app.area.window_size[0]  # kept as a share of the window
+    assert app.area.view_rect[0] == round(app.panel.rects["panel"][2])
     assert app.orbit.camera == app.scene.camera  # the drag went to the panel, not the orbit
 
 
@@ -371,7 +371,7 @@ def test_no_overlay_pixel_is_drawn_in_the_panel_or_the_status_bar(viewer_session
     inside_panel = [
         p
         for p in (
-            project(app.camera, app.layout, light.position) for light in app.scene.lights if light.type == "point"
+            project(app.camera, app.area.layout, light.position) for light in app.scene.lights if light.type == "point"
         )
         if p is not None and p[0] < px1
     ]
@@ -383,20 +383,20 @@ def test_every_light_in_the_default_scene_is_labelled(viewer_session):
     app = viewer_session.open(viewer.load_scene(os.path.join(SCENES, "default.toml")))
     labelled = {text for *_, text in app.labels()}
     assert "L2" in labelled, labelled
-    x0, y0, x1, y1 = app.layout.view_window_rect
+    x0, y0, x1, y1 = app.area.layout.view_window_rect
     assert all(x0 <= x < x1 and y0 <= y < y1 for x, y, *_ in app.labels())
 
 
 def test_a_label_near_the_views_right_edge_is_not_cut_off(viewer_session):
     app = viewer_session.open(make_scene())
-    x0, y0, x1, y1 = app.layout.view_window_rect
+    x0, y0, x1, y1 = app.area.layout.view_window_rect
     from viewer.app.ui.layout import project
 
     # a point light whose marker lands a few units left of the view's right edge
     edge = next(
         p
         for p in ([k, 0.0, 0.0] for k in np.arange(0.5, 4.0, 0.005))
-        if x1 - 6 <= project(app.camera, app.layout, np.array(p))[0] < x1
+        if x1 - 6 <= project(app.camera, app.area.layout, np.array(p))[0] < x1
     )
     assert app.controls.set("lights[0].position", tuple(edge))
     viewer_session.pump()
@@ -409,10 +409,10 @@ def test_vector_labels_never_overlap(viewer_session):
     app = viewer_session.open(make_scene())
     app.controls.set("render.specular", "phong")
     # the highlight of light 1 on the sphere: there n and h, and v and r, nearly coincide
-    w, h = app.view_size
+    w, h = app.area.view_size
     image = app.view_image()
     row, col = np.unravel_index(int(np.argmax(image[..., :3].sum(axis=-1))), image.shape[:2])
-    assert app.pick_at(col + 0.5, row + 0.5)
+    assert app.picking.pick_at(col + 0.5, row + 0.5)
     viewer_session.pump(2)
     labels = app.labels()
     boxes = [overlays.label_box(x, y, text) for x, y, _, text in labels]
@@ -443,8 +443,8 @@ def test_a_new_light_lights_the_view_and_opens_its_section(viewer_session, kind)
     if kind == "point":
         from viewer.app.ui.layout import project
 
-        x, y = project(app.camera, app.layout, app.scene.lights[index].position)
-        vx0, vy0, vx1, vy1 = app.layout.view_window_rect
+        x, y = project(app.camera, app.area.layout, app.scene.lights[index].position)
+        vx0, vy0, vx1, vy1 = app.area.layout.view_window_rect
         assert vx0 < x < vx1 and vy0 < y < vy1  # its marker shows
     app.remove_light(0)
     viewer_session.pump()

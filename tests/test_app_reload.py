@@ -200,7 +200,9 @@ def test_a_new_variant_while_the_shader_is_broken_draws_with_the_uber_fallback(v
     viewer_session.pump()
     assert [f.uber for f in app.view.drawn_features] == [True]
     gpu = app.view_image()
-    ref, buffers = reference.render_buffers(app.scene, size=app.view_size, features=app.features(), camera=app.camera)
+    ref, buffers = reference.render_buffers(
+        app.scene, size=app.area.view_size, features=app.features(), camera=app.camera
+    )
     assert_frames_agree(gpu, ref, buffers, frame_tolerance(app.scene))
     path.write_text(original)
     reload(viewer_session, app)

@@ -69,7 +69,7 @@ def resize(s, size) -> None:
     assert s.window.window_size() == tuple(size)
     if s.app is not None:
         s.pump(3)
-        assert s.app.window_size == tuple(size)
+        assert s.app.area.window_size == tuple(size)
 
 
 def open_scene(s, path):
@@ -88,14 +88,14 @@ def check_error_view(s, layout: str) -> str:
     camera = app.view_camera
     assert job.camera == camera.at(job.camera.size)  # the view's camera, at 1/k of its size
     c = compare(job.gpu_image, job.reference, job.planes, frame_tolerance(app.scene))
-    where = f"{layout} {app.view_size}: {c}"
+    where = f"{layout} {app.area.view_size}: {c}"
     assert c.interior_pixels >= 100, where  # as assert_frames_agree asks
     assert c.interior_max_error <= c.tolerance, where
     assert c.coverage_mismatch_off_silhouette == 0 and c.coverage_mismatch <= COVERAGE_MISMATCH_LIMIT, where
     covered = (job.gpu_image[..., 3] > 0) | (job.reference[..., 3] > 0)
     assert (stats.error > BRIGHT_ERROR).sum() <= COVERAGE_MISMATCH_LIMIT * covered.sum(), where
     # the status bar shows these figures
-    figures = app.panel.status.figures if app.ui_visible else None
+    figures = app.panel.status.figures if app.area.ui_visible else None
     if figures is not None:
         shown = re.search(r"vs reference: max (\S+) RMS (\S+) \|", figures)
         assert shown and shown.group(0) == f"vs reference: {stats.summary} |", figures
@@ -104,8 +104,8 @@ def check_error_view(s, layout: str) -> str:
         # the figures are those off silhouettes: float32 rounding, within the frame tolerance
         assert float(shown.group(1)) <= c.tolerance and float(shown.group(2)) <= c.tolerance, figures
     # on screen: the heat map, dark (left of the legend's bar and its labels)
-    x0, y0, w, h = app.view_rect
-    fh = app.framebuffer_size[1]
+    x0, y0, w, h = app.area.view_rect
+    fh = app.area.framebuffer_size[1]
     legend = BAR_WIDTH + LABEL_WIDTH + 2 * BAR_MARGIN + 8
     screen = s.screen()[fh - y0 - h : fh - y0, x0 : x0 + w - legend]
     assert (screen[..., 0] >= BRIGHT_RED).sum() <= COVERAGE_MISMATCH_LIMIT * covered.sum() * (
@@ -118,7 +118,7 @@ def check_error_view(s, layout: str) -> str:
     expected = heat_colors(stats.error)[rows][:, cols, :3]
     assert (screen == expected).all(axis=-1).mean() > 0.99, where
     return (
-        f"{layout} {app.view_size[0]}x{app.view_size[1]}: max {stats.max_error:.2g} "
+        f"{layout} {app.area.view_size[0]}x{app.area.view_size[1]}: max {stats.max_error:.2g} "
         f"(off silhouettes {stats.max_off_silhouette:.2g}) RMS {stats.rms_error:.2g}"
     )
 
@@ -126,16 +126,16 @@ def check_error_view(s, layout: str) -> str:
 @pytest.mark.parametrize("path", shipped_scenes(), ids=scene_id)
 def test_the_error_view_agrees_in_every_layout(window, path):
     app = open_scene(window, path)
-    assert app.ui_visible and app.view_size[0] < DEFAULT_SIZE[0]  # the default layout
+    assert app.area.ui_visible and app.area.view_size[0] < DEFAULT_SIZE[0]  # the default layout
     app.input.on_key(ord("E"))
     lines = [check_error_view(window, "default layout")]
     app.input.on_key(K.KEY_TAB)  # the whole window
     window.pump(2)
-    assert not app.ui_visible and app.view_size == app.framebuffer_size
+    assert not app.area.ui_visible and app.area.view_size == app.area.framebuffer_size
     lines.append(check_error_view(window, "Tab"))
     app.input.on_key(K.KEY_TAB)
     resize(window, (700, 500))
-    assert app.ui_visible
+    assert app.area.ui_visible
     lines.append(check_error_view(window, "700x500"))
     print(f"{scene_id(path)}: " + "; ".join(lines))
 
@@ -145,7 +145,7 @@ def test_the_default_layout_frames_its_narrow_view(window):
     image, so its camera's field is wider than the scene's; the error view uses that camera."""
     app = open_scene(window, os.path.join(SCENES, "default.toml"))
     camera = app.view_camera
-    assert camera.size == app.view_size and camera.fov_y > app.orbit.camera.fov_y
+    assert camera.size == app.area.view_size and camera.fov_y > app.orbit.camera.fov_y
     app.input.on_key(ord("E"))
     check_error_view(window, "default layout")
     assert app.errors.finished.camera.fov_y == camera.fov_y
@@ -185,7 +185,7 @@ def test_a_screenshot_at_a_chosen_size_is_render_size_of_the_saved_scene(window,
     app = open_scene(window, str(path))
     window.drag((900, 300), (960, 260))  # a view only the window has, then saved
     assert app.editor.save()
-    size = app.view_size  # 819x739: the size the issue compared
+    size = app.area.view_size  # 819x739: the size the issue compared
     assert app.view_camera.fov_y > app.orbit.camera.fov_y  # the window widens its narrow view ...
     app.options.screenshot_at_window_size = False
     app.options.screenshot_size = size
@@ -204,10 +204,10 @@ def test_a_screenshot_at_a_chosen_size_is_render_size_of_the_saved_scene(window,
 
 def test_the_panel_gives_the_view_back_when_the_window_shrinks(window):
     app = open_scene(window, os.path.join(SCENES, "default.toml"))
-    assert app.panel_width == round(PANEL_SHARE * DEFAULT_SIZE[0])
+    assert app.area.panel_width == round(PANEL_SHARE * DEFAULT_SIZE[0])
     assert app.options.panel_share is None  # nothing was dragged at launch
     resize(window, (700, 500))
-    x0, _, w, _ = app.view_rect
+    x0, _, w, _ = app.area.view_rect
     assert w >= 0.5 * 700 and x0 == round(app.panel.rects["panel"][2])
     # by its pixels: the panel ends where the view begins (the view's background starts there)
     window.pump(2)
@@ -217,7 +217,7 @@ def test_the_panel_gives_the_view_back_when_the_window_shrinks(window):
     assert not (np.abs(row[x0 - 4].astype(int) - background) <= 1).all()
     # and back: the same share of the larger window
     resize(window, DEFAULT_SIZE)
-    assert app.panel_width == round(PANEL_SHARE * DEFAULT_SIZE[0])
+    assert app.area.panel_width == round(PANEL_SHARE * DEFAULT_SIZE[0])
 
 
 # -- smaller things a new user hits ---------------------------------------------------------
@@ -249,7 +249,7 @@ def test_a_press_just_after_leaving_the_panel_reaches_the_view(window):
     window.pump(2)
     assert app.panel.want_mouse
     before = window.screen()
-    vx0, _, vx1, vy1 = app.layout.view_window_rect
+    vx0, _, vx1, vy1 = app.area.layout.view_window_rect
     start = ((vx0 + vx1) / 2, vy1 / 2)
     app.input.on_cursor_pos(*start)  # out of the panel, and pressed at once
     app.input.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
@@ -258,8 +258,8 @@ def test_a_press_just_after_leaving_the_panel_reaches_the_view(window):
     app.input.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)
     window.pump(2)
     assert app.orbit.camera != app.scene.camera
-    x, y, w, h = app.view_rect
-    fh = app.framebuffer_size[1]
+    x, y, w, h = app.area.view_rect
+    fh = app.area.framebuffer_size[1]
     assert (window.screen()[fh - y - h : fh - y, x : x + w] != before[fh - y - h : fh - y, x : x + w]).any(
         axis=-1
     ).mean() > 0.02
@@ -268,7 +268,7 @@ def test_a_press_just_after_leaving_the_panel_reaches_the_view(window):
 def test_labels_are_whole_in_the_narrowest_panel(window):
     resize(window, (640, 480))
     app = open_scene(window, os.path.join(SCENES, "default.toml"))
-    assert app.panel_width == 270  # PANEL_MIN_WIDTH
+    assert app.area.panel_width == 270  # PANEL_MIN_WIDTH
     _, _, px1, _ = app.panel.rects["panel"]
     visible = px1 - app.panel.imgui.get_style().scrollbar_size
     for key in ("view.exposure", "view.term", "view.tonemap", "text:undo_hint", "objects[0].material.shininess"):
@@ -280,7 +280,7 @@ def test_a_window_too_small_for_the_panel_says_so(window):
     app = open_scene(window, os.path.join(SCENES, "default.toml"))
     assert not any("panel hidden" in text for *_, text in app.labels())
     resize(window, (400, 300))
-    assert not app.ui_visible and app.view_size == app.framebuffer_size
+    assert not app.area.ui_visible and app.area.view_size == app.area.framebuffer_size
     hint = [(x, y, text) for x, y, _, text in app.labels() if "panel hidden" in text or "for it" in text]
     assert hint and " ".join(t for *_, t in hint).startswith("panel hidden: the window needs 430x181")
     window.pump(2)

@@ -62,9 +62,9 @@ def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(vi
     assert [o.geometry.face_count for o in app.scene.objects] == [65_536]
     exact_mesh = app.scene.objects[0].geometry
     viewer_session.pump()
-    assert app.drawn_simplified is None
-    app.stand_ins.get(exact_mesh)
-    app.stand_ins.wait(60)
+    assert app.view.drawn_simplified is None
+    app.view.stand_ins.get(exact_mesh)
+    app.view.stand_ins.wait(60)
     app.options.panel = False  # the drag starts in the view, not on the panel
     viewer_session.pump()
     # Orbit, holding the button: the frames drawn meanwhile are the stand-in's, labelled.
@@ -73,18 +73,18 @@ def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(vi
     app.input.on_mouse_button(0, 1, 0)
     app.input.on_cursor_pos(140, 110)
     viewer_session.pump()
-    assert app.drawn_simplified is not None and "65,536" in app.drawn_simplified
-    assert app.drawn_simplified in build_status(app).figures  # the status bar's first line
+    assert app.view.drawn_simplified is not None and "65,536" in app.view.drawn_simplified
+    assert app.view.drawn_simplified in build_status(app).figures  # the status bar's first line
     moving = app.view.target.read()
     with HeadlessRenderer(ctx=app.ctx) as headless:
-        exact = headless.render(app.scene, size=app.view_size, camera=app.camera, features=app.features())
+        exact = headless.render(app.scene, size=app.area.view_size, camera=app.camera, features=app.features())
         assert not np.array_equal(moving, exact)  # it really drew something else
         # A screenshot while moving is the exact mesh.
         png, npy = app.screenshots.take(str(tmp_path / "shot"))
         np.testing.assert_array_equal(np.load(npy), exact)
         app.input.on_mouse_button(0, 0, 0)
         viewer_session.pump(2)
-        assert app.drawn_simplified is None
+        assert app.view.drawn_simplified is None
         np.testing.assert_array_equal(app.view.target.read(), exact)
     assert app.scene.objects[0].geometry is exact_mesh
     # A failed load leaves the scene as it was.
@@ -160,7 +160,7 @@ def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(
     assert gpu.analysed and gpu.complete and sum(pending) >= 2
     s.pump()
     with HeadlessRenderer(ctx=app.ctx) as headless:
-        exact = headless.render(app.scene, size=app.view_size, camera=app.camera, features=app.features())
+        exact = headless.render(app.scene, size=app.area.view_size, camera=app.camera, features=app.features())
     np.testing.assert_array_equal(app.view_image(), exact)
     assert app.ctx.error == "GL_NO_ERROR"
 
@@ -193,16 +193,16 @@ def test_under_the_hardware_policy_a_stand_in_waits_for_a_measured_slow_frame(
         app.input.on_cursor_pos(x, 110)
         viewer_session.pump()
         # the first moving frame decided from the exact frames' time
-        assert app.stand_in_gate.last_ms is not None and app.stand_in_gate.on is slow
+        assert app.view.stand_in_gate.last_ms is not None and app.view.stand_in_gate.on is slow
         if slow:
-            app.stand_ins.wait(60)
+            app.view.stand_ins.wait(60)
     viewer_session.pump()
-    assert (app.drawn_simplified is not None) is slow, app.drawn_simplified
+    assert (app.view.drawn_simplified is not None) is slow, app.view.drawn_simplified
     if not slow:
-        assert not app.stand_ins._pending and not app.stand_ins._done, "no stand-in made"
+        assert not app.view.stand_ins._pending and not app.view.stand_ins._done, "no stand-in made"
     app.input.on_mouse_button(0, 0, 0)
     viewer_session.pump(2)
-    assert app.drawn_simplified is None
+    assert app.view.drawn_simplified is None
 
 
 def test_a_failed_upload_keeps_the_scene(viewer_session, big, monkeypatch):

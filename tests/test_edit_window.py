@@ -39,7 +39,7 @@ def _window_checks(bench):
 def view_pixels(bench) -> np.ndarray:
     """The 3D view's part of the window as shown (uint8 RGB)."""
     bench.pump(2)
-    x0, y0, x1, y1 = (int(round(v)) for v in bench.app.layout.view_window_rect)
+    x0, y0, x1, y1 = (int(round(v)) for v in bench.app.area.layout.view_window_rect)
     return bench.screen()[y0:y1, x0:x1].copy()
 
 
@@ -94,7 +94,7 @@ def test_a_part_edit_on_a_file_material_mesh_draws_undoes_and_saves(bench, tmp_p
     assert [m for _, m in loaded.objects[0].drawables()] == [m for _, m in app.scene.objects[0].drawables()]
     x.key_in_view("s")
     x.until(lambda: app.screenshots.last is not None, "S writes a screenshot")
-    np.testing.assert_array_equal(render_cli(path, app.view_size, tmp_path), np.load(app.screenshots.last[1]))
+    np.testing.assert_array_equal(render_cli(path, app.area.view_size, tmp_path), np.load(app.screenshots.last[1]))
 
 
 def test_an_edit_of_a_one_material_mesh_file_is_an_objects_material_override(bench, tmp_path, monkeypatch):
@@ -216,7 +216,7 @@ def test_ctrl_s_after_show_trimesh_writes_a_scene_that_loads_and_draws_the_same(
     assert 'mesh = "trimesh.ply"' in text and "<" not in text
     loaded = viewer.load_scene(saved)
     assert loaded == replace(app.scene, camera=app.orbit.camera)
-    np.testing.assert_array_equal(render_cli(saved, app.view_size, tmp_path), shot)  # draws the same
+    np.testing.assert_array_equal(render_cli(saved, app.area.view_size, tmp_path), shot)  # draws the same
     assert app._title == "Phong viewer: trimesh.toml" and not app.editor.unsaved
 
 
@@ -260,7 +260,7 @@ def test_picking_a_part_reports_the_material_drawn_there(bench, tmp_path):
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     from viewer.app.input.picking import pick, surface_report
 
-    w, h = app.view_size
+    w, h = app.area.view_size
     found = {}
     for py in range(h // 8, h, max(1, h // 40)):
         for px in range(w // 8, w, max(1, w // 40)):

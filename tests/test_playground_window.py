@@ -217,11 +217,11 @@ def test_u_mouse_is_the_last_drag_position_in_view_pixels(bench, tmp_path):
         "frag_color = vec4(shade_surface(v_position, n) * 1.0, 1.0);", "frag_color = vec4(u_mouse / 1024.0, 0.0, 1.0);"
     )
     app, _, _, _ = open_playground(bench, tmp_path, frag_text)
-    x0, y0, x1, y1 = app.layout.view_window_rect
+    x0, y0, x1, y1 = app.area.layout.view_window_rect
     start, end = ((x0 + x1) / 2, (y0 + y1) / 2), ((x0 + x1) / 2 + 40, (y0 + y1) / 2 + 24)
     bench.drag(start, end)
     bench.pump(2)
-    expected = tuple(float(v) for v in app.to_pixels(*end))
+    expected = tuple(float(v) for v in app.area.to_pixels(*end))
     assert app.playground.mouse == expected
     image = app.view_image()
     lit = image[..., 3] == 1.0

@@ -82,13 +82,13 @@ def test_the_plots_are_drawn_in_the_panel(big_session, tmp_path):
     app = big_session.open(viewer.load_scene(DEFAULT), scene_path=DEFAULT)
     before = big_session.screen()
     app.options.plots = True
-    x0, y0, width, height = app.view_rect
-    top = app.window_size[1] - (y0 + height)  # the view's top row in window coordinates
+    x0, y0, width, height = app.area.view_rect
+    top = app.area.window_size[1] - (y0 + height)  # the view's top row in window coordinates
     rows, cols = np.nonzero(app.view_image()[..., 3] > 0.5)
     k = np.argsort(cols)[len(cols) // 4]  # a covered pixel, left of the middle (the torus)
     big_session.click(x0 + cols[k] + 0.5, top + rows[k] + 0.5, mods=K.MOD_CONTROL)
     big_session.pump(4)
-    assert app.pick_report is not None
+    assert app.picking.report is not None
     plots = app.panel.plots
     point_lights = [i for i, light in enumerate(app.scene.lights) if light.type == "point" and light.enabled]
     assert plots.drawn == ["lobe"] + [f"attenuation{i}" for i in point_lights] + ["histogram"]
@@ -108,7 +108,7 @@ def test_the_term_selector_draws_one_term(big_session):
     big_session.pump(2)
     with HeadlessRenderer(ctx=app.ctx) as headless:
         expected = headless.render(
-            app.scene, size=app.view_size, features=derive_features(app.scene, term="specular"), camera=app.camera
+            app.scene, size=app.area.view_size, features=derive_features(app.scene, term="specular"), camera=app.camera
         )
     np.testing.assert_array_equal(app.view_image(), expected)
     assert "view.term" in app.panel.rects and "view.exposure" in app.panel.rects

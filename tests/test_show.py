@@ -155,7 +155,7 @@ def test_a_dropped_mesh_is_drawn_with_its_file_materials(tmp_path):
         s.pump()
         image = app.view_image()
         ref, buffers = reference.render_buffers(
-            app.scene, size=app.view_size, features=app.features(), camera=app.camera
+            app.scene, size=app.area.view_size, features=app.features(), camera=app.camera
         )
         assert_frames_agree(image, ref, buffers, frame_tolerance(app.scene))
         s.close_app()

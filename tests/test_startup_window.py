@@ -172,7 +172,7 @@ def open_loading(s, source, **kwargs):
 
 def exact_image(app):
     with HeadlessRenderer(ctx=app.ctx) as headless:
-        return headless.render(app.scene, size=app.view_size, camera=app.camera, features=app.features())
+        return headless.render(app.scene, size=app.area.view_size, camera=app.camera, features=app.features())
 
 
 def test_the_window_shows_the_placeholder_with_progress_then_the_scene(
@@ -250,8 +250,8 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     s.pump()
     assert app.loader.placeholder_text() == ("scene.toml did not load", error.text)
     assert [text for *_, text in app.labels()] == shown
-    x, y, w, h = app.view_rect
-    fh = app.framebuffer_size[1]
+    x, y, w, h = app.area.view_rect
+    fh = app.area.framebuffer_size[1]
     np.testing.assert_array_equal(s.screen()[fh - y - h : fh - y, x : x + w], before[fh - y - h : fh - y, x : x + w])
     s.pump()
     image = app.view_image()
@@ -365,15 +365,15 @@ def test_the_first_frame_shows_the_scene_where_it_stays_when_the_panel_comes(vie
     s.window.attach(app)
     uber = derive_features(scene, uber=True)
     assert app.panel is None and app.renderer.programs.cached(uber) is None
-    before = app.view_rect
+    before = app.area.view_rect
     app.frame()
     first = s.screen()
     assert app.panel is not None and app.renderer.programs.cached(uber) is not None
     assert app.needs_frame()  # the panel is drawn next, without input
-    assert app.view_rect == before and app.ui_visible
+    assert app.area.view_rect == before and app.area.ui_visible
     app.frame()
     second = s.screen()
-    x0, y0, w, h = app.view_rect  # framebuffer pixels from the bottom; the screen's row 0 is the top
+    x0, y0, w, h = app.area.view_rect  # framebuffer pixels from the bottom; the screen's row 0 is the top
     rows = slice(first.shape[0] - y0 - h, first.shape[0] - y0)
     view_first, view_second = first[rows, x0 : x0 + w], second[rows, x0 : x0 + w]
     assert (view_first.astype(int).sum(axis=2) > 90).mean() > 0.1  # the scene is in the first frame

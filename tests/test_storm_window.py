@@ -89,7 +89,7 @@ class Storm:
 
     def panel_point(self) -> tuple[int, int] | None:
         app = self.s.app
-        rects = app.panel.rects if app.ui_visible else {}
+        rects = app.panel.rects if app.area.ui_visible else {}
         if "panel" not in rects:
             return None
         for _ in range(20):
@@ -103,7 +103,7 @@ class Storm:
 
     def step(self) -> None:
         app, rng = self.s.app, self.rng
-        view = app.layout.view_window_rect
+        view = app.area.layout.view_window_rect
         kind = rng.choices(["key", "drag", "wheel", "panel click"], weights=[4, 3, 2, 3])[0]
         if kind == "key":
             self.x("mousemove", *map(str, self.point(view)))
@@ -214,7 +214,9 @@ def test_a_seeded_storm_of_input_leaves_the_viewer_alive_flat_and_undoable(tmp_p
         # it answers: a key in the view does what it says
         app.options.panel = True
         s.pump(2)
-        storm.x("mousemove", *map(str, storm.point(app.layout.view_window_rect)), "click", "1")  # a field loses focus
+        storm.x(
+            "mousemove", *map(str, storm.point(app.area.layout.view_window_rect)), "click", "1"
+        )  # a field loses focus
         storm.settle()
         want = "phong" if app.scene.render.specular == "blinn" else "blinn"
         storm.x("key", want[0])

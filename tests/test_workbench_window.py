@@ -120,7 +120,7 @@ class X:
 
     def key_in_view(self, *keys):
         """Keys with the pointer over the 3D view (not a panel widget)."""
-        x0, y0, x1, y1 = self.s.app.layout.view_window_rect
+        x0, y0, x1, y1 = self.s.app.area.layout.view_window_rect
         self.move((x0 + x1) / 2, (y0 + y1) / 2)
         for key in keys:
             self("key", key)
@@ -200,7 +200,7 @@ def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
     x.key_in_view("s")  # the viewer's screenshot
     x.until(lambda: app.screenshots.last is not None, "S writes a screenshot")
     shot = np.load(app.screenshots.last[1])
-    np.testing.assert_array_equal(render_cli(path, app.view_size, tmp_path), shot)
+    np.testing.assert_array_equal(render_cli(path, app.area.view_size, tmp_path), shot)
 
     x.key_in_view("ctrl+z", "ctrl+z", "ctrl+z")
     x.until(lambda: app.editor.history.undo_steps == 0, "three undos")
@@ -219,7 +219,7 @@ def test_a_light_dragged_in_the_view_moves_in_the_saved_file(bench, tmp_path):
     x = X(bench)
     before = app.scene.lights[1].position
     camera = app.camera
-    start = app.layout.to_window(*viewer.app.input.picking.view_pixel(camera, app.view_size, before))
+    start = app.area.layout.to_window(*viewer.app.input.picking.view_pixel(camera, app.area.view_size, before))
     x.move(*start)
     x("mousedown", "1")
     x.move(start[0] + 30, start[1] + 10)
@@ -230,8 +230,8 @@ def test_a_light_dragged_in_the_view_moves_in_the_saved_file(bench, tmp_path):
     x.until(lambda: app.input.light_drag is None, "the drag ends")
     after = app.scene.lights[1].position
     assert app.camera == camera and app.editor.history.undo_steps == 1  # one drag, one step; no orbit
-    seen = viewer.app.input.picking.view_pixel(camera, app.view_size, after)
-    np.testing.assert_allclose(app.layout.to_window(*seen), (start[0] + 60, start[1] + 20), atol=1.0)
+    seen = viewer.app.input.picking.view_pixel(camera, app.area.view_size, after)
+    np.testing.assert_allclose(app.area.layout.to_window(*seen), (start[0] + 60, start[1] + 20), atol=1.0)
     x.key_in_view("ctrl+s")
     x.until(lambda: not app.editor.unsaved, "Ctrl+S saves")
     removed, added = changed_lines(original, path.read_text())
@@ -360,7 +360,7 @@ def test_a_directional_lights_handle_turns_it(bench, tmp_path):
     light, before = app.scene.lights[1], app.scene.lights[1].direction
     center, radius = viewer.app.camera.scene_bounds(app.scene)
     handle = viewer.app.input.light_drag.marker_anchor(light, center, radius)
-    start = app.layout.to_window(*viewer.app.input.picking.view_pixel(app.camera, app.view_size, handle))
+    start = app.area.layout.to_window(*viewer.app.input.picking.view_pixel(app.camera, app.area.view_size, handle))
     x.move(*start)
     x("mousedown", "1")
     x.move(start[0] + 20, start[1] - 25)

@@ -23,10 +23,8 @@ from dataclasses import replace
 import numpy as np
 
 from ..features import derive_features
-from ..mesh.standins import StandInGate, StandIns
 from ..renderer import Renderer, choose_policy
 from ..scene import Scene
-from . import control_table as T
 from . import controls as S
 from .camera import OrbitCamera, scene_bounds
 from .control_table import ControlTable
@@ -45,12 +43,12 @@ from .gl.present import present
 from .gl.prewarm import Prewarmer
 from .gl.view import ViewDrawer
 from .input.dispatch import Input
-from .input.picking import pick, surface_report
+from .input.picking import Picking
 from .playground import Playground
 from .shared import FrameClock, MessageLog
-from .ui.layout import STATUS_HEIGHT, Layout, panel_width_for, ui_fits
+from .ui.layout import WindowArea
 from .ui.panel_opening import PanelOpening
-from .ui.status import TITLE, build_status, scene_label
+from .ui.status import build_status, window_title
 from .view_camera import ViewCamera
 
 
@@ -73,84 +71,44 @@ class App:
         self.window = window
         self.ctx = window.ctx
         self.log = log if log is not None else sys.stderr
-        self.document = Document(scene, scene_path)
-        self.clock = FrameClock()
-        self.messages = MessageLog(self.log, self.clock)
-        self.options = S.ViewOptions()
-        self.orbit = OrbitCamera(scene.camera)
+        self.document = document = Document(scene, scene_path)
+        self.clock = clock = FrameClock()
+        self.messages = MessageLog(self.log, clock)
+        say = self.messages.say
+        self.options = options = S.ViewOptions()
+        self.orbit = orbit = OrbitCamera(scene.camera)
         self.events = EventQueue(getattr(window, "post_empty_event", None))
         self.renderer = Renderer(self.ctx, shader_dir, (policy or choose_policy(self.ctx)).interactive())
-        self.stand_ins, self.stand_in_gate = StandIns(self.renderer.policy), StandInGate(self.renderer.policy)
-        self.drawn_simplified: str | None = None
-        self._drawn_camera = None
         self.reloader = ShaderReloader(self.renderer, log=self.log)
         self.reloader.on_reload = lambda event: self.events.post("reload", event)
-        self.presenter = Presenter(self.ctx)
-        self.lines = LineOverlay(self.ctx)
-        self.timer = GpuTimer(self.ctx)
+        self.presenter, self.lines, self.timer = Presenter(self.ctx), LineOverlay(self.ctx), GpuTimer(self.ctx)
         self.view = ViewDrawer(self.ctx, self.renderer, self.reloader)
         self.errors = ErrorViewController(self.presenter, self.events)
-        self.playground = Playground(
-            self.renderer, self.reloader, self.document, self.clock, self.messages.say, self.log, self.features
-        )
         self.prewarmer = Prewarmer(self.ctx, self.renderer, self.reloader)
-        self.max_texture = int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192))
-        self.framebuffer_size = tuple(window.framebuffer_size())
-        self.window_size = tuple(window.window_size())
-        self.screenshots = Screenshots(
-            self.document,
-            self.options,
-            self.orbit,
-            self.messages.say,
-            self.max_texture,
-            self.view_image,
-            self.render_image,
-            lambda: self.view_size,
-        )
-        self.loader = Loader(
-            self.document, self.events, self.renderer, self.clock, self.messages.say, self.screenshots, self.set_scene
-        )
-        self.controls = ControlTable(self.document, self.options, self.orbit, self.messages.say, self.clock)
-        self.pick_hit = self.pick_report = None
         self.signature = None  # of the view drawn last
         self._last_gl_error = None
         self.quit_requested = False
+        # the parts (docs/architecture.md, "The App's parts"), each given what it needs
+        self.playground = Playground(self.renderer, self.reloader, document, clock, say, self.log, self.features)
         self.panels = PanelOpening(self, window, with_panel, panel_after_first_frame)  # now, or after frame 1
+        max_texture = int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192))
+        self.area = WindowArea(window, options, self.panels, clock, max_texture)
+        view_size = lambda: self.area.view_size  # noqa: E731
+        self.screenshots = Screenshots(
+            document, options, orbit, say, max_texture, self.view_image, self.render_image, view_size
+        )
+        self.loader = Loader(document, self.events, self.renderer, clock, say, self.screenshots, self.set_scene)
+        self.controls = ControlTable(document, options, orbit, say, clock)
+        self.picking = Picking(document, options, say, clock, lambda: self.view_camera, self.features)
         history, texts = History(scene), KnownTexts()  # the editor's and the recovery's
+        interacting = self._interacting
         self.recovery = Recovery(
-            self.document,
-            history,
-            texts,
-            self.orbit,
-            self.options,
-            self.messages.say,
-            self.log,
-            self.panels,
-            self.show_edits,
-            self._interacting,
+            document, history, texts, orbit, options, say, self.log, self.panels, self.show_edits, interacting
         )
-        self.editor = Editor(
-            self.document,
-            history,
-            texts,
-            self.recovery,
-            self.orbit,
-            self.options,
-            self.messages.say,
-            self.loader,
-            (self.set_scene, self.show_edits, self._interacting, self._focus_save_as),
-        )
-        self.input = Input(
-            self,
-            self.document,
-            self.options,
-            self.orbit,
-            self.clock,
-            self.panels,
-            self.loader,
-            self.controls,
-            self.editor.commit_edits,
-        )
+        hooks = (self.set_scene, self.show_edits, interacting, self._focus_save_as)
+        self.editor = Editor(document, history, texts, self.recovery, orbit, options, say, self.loader, hooks)
+        parts = (self.panels, self.area, self.loader, self.controls, self.picking)
+        self.input = Input(self, document, options, orbit, clock, *parts, self.editor.commit_edits)
         self._title = None
         self._update_title()
 
@@ -166,7 +124,7 @@ class App:
         """The camera this view shows (viewer/app/view_camera.py): the orbit's, at the view's
         size, framed for the scene's image. The view, the error view, screenshots at window
         size, picking, light drags and the overlays all take this one object."""
-        return ViewCamera.framed(self.orbit.camera, self.view_size, self.scene.render.size)
+        return ViewCamera.framed(self.orbit.camera, self.area.view_size, self.scene.render.size)
 
     @property
     def camera(self):
@@ -178,51 +136,8 @@ class App:
         """The panel (:class:`~viewer.app.ui.panel.Panel`), None until made or without one."""
         return self.panels.panel
 
-    @property
-    def ui_visible(self) -> bool:
-        return self.panel is not None and self.options.panel and ui_fits(self.window_size)
-
-    @property
-    def panel_width(self) -> float:
-        """The panel's width in window units: a share of the window (the user's, once dragged)."""
-        return panel_width_for(self.window_size[0], self.options.panel_share)
-
-    @property
-    def layout(self) -> Layout:
-        shown = self.panels.expected and self.options.panel and ui_fits(self.window_size)
-        return Layout(
-            self.framebuffer_size,
-            self.window_size,
-            self.panel_width if shown else 0.0,
-            STATUS_HEIGHT if shown else 0.0,
-            self.max_texture,
-        )
-
-    @property
-    def view_rect(self) -> tuple[int, int, int, int]:
-        return self.layout.view_rect
-
-    @property
-    def view_size(self) -> tuple[int, int]:
-        return self.layout.view_size
-
-    def to_pixels(self, x: float, y: float) -> tuple[float, float]:
-        """Window coordinates (the cursor's) -> 3D view pixels, from the view's top-left corner."""
-        return self.layout.to_view_pixels(x, y)
-
     def features(self, specular: str | None = None):
         return derive_features(self.scene, specular=specular, uber=self.options.uber, term=self.options.term)
-
-    def on_framebuffer_size(self, width: int, height: int) -> None:
-        self.framebuffer_size = (max(0, int(width)), max(0, int(height)))
-        self.clock.wake()
-
-    def on_window_size(self, width: int, height: int) -> None:
-        self.window_size = (max(0, int(width)), max(0, int(height)))
-        self.clock.wake()
-
-    def clear_pick(self) -> None:
-        self.pick_hit = self.pick_report = None
 
     # -- actions --------------------------------------------------------------------
 
@@ -230,44 +145,17 @@ class App:
         """Frame the objects. In a view narrower than the scene's image, the view camera keeps
         the scene's horizontal field (ViewCamera.framed), so the fit is for the scene's aspect."""
         center, radius = scene_bounds(self.scene)
-        (w, h), (sw, sh) = self.view_size, self.scene.render.size
+        (w, h), (sw, sh) = self.area.view_size, self.scene.render.size
         self.orbit.fit(center, radius, max(w / h if w and h else 1.0, sw / sh))
 
     def add_light(self, kind: str = "point") -> None:
-        """A new light where it visibly lights the scene (see state.add_light); its section opens."""
-        center, radius = scene_bounds(self.scene)
-        try:
-            T.add_light(self.scene, kind, center, radius, self.view_camera)
-            self.messages.say(f"light {len(self.scene.lights)} added ({kind})")  # an older line may count lights
-        except ValueError as exc:
-            self.messages.say(str(exc), "error")
-        else:
-            if self.panel is not None:
-                self.panel.open_light(len(self.scene.lights) - 1)
-        self.clock.dirty = True
+        """A new light where it visibly lights the scene (ControlTable.add_light); its section opens."""
+        if self.controls.add_light(kind, self.view_camera) and self.panel is not None:
+            self.panel.open_light(len(self.scene.lights) - 1)
 
     def remove_light(self, index: int) -> None:
-        try:
-            T.remove_light(self.scene, index)
-            self.messages.say(f"light {index + 1} removed ({len(self.scene.lights)} left)")
-        except ValueError as exc:
-            self.messages.say(str(exc), "error")
-        self.pick_report = None
-        self.clock.dirty = True
-
-    def pick_at(self, px: float, py: float) -> bool:
-        """Pick the surface point under view pixel (px, py): the vector overlay shows it."""
-        camera = self.view_camera
-        if not all(camera.size):
-            return False
-        self.pick_hit = pick(self.scene, camera, camera.size, (px, py))
-        self.pick_report = None
-        self.clock.dirty = True
-        if self.pick_hit is None:
-            self.messages.say("no surface under the cursor")
-            return False
-        self.options.vectors = True
-        return True
+        self.controls.remove_light(index)
+        self.picking.report = None  # its vectors named the lights
 
     def set_scene(self, scene: Scene, path: str | None, keep_camera: bool = False, fit: bool = False) -> None:
         """Show ``scene`` (from file ``path``), loaded or read again: every part hears of it."""
@@ -287,9 +175,8 @@ class App:
             self.orbit.home = replace(self.orbit.current)
         kept = [mesh for _, mesh, _ in scene.drawables()]
         self.renderer.forget_meshes(keep=kept)
-        self.stand_ins.forget(keep=kept)
-        self.stand_in_gate.forget()
-        self.clear_pick()
+        self.view.forget(keep=kept)
+        self.picking.clear()
         self.errors.forget()
         self.controls.refresh()
         self.editor.scene_replaced(same_file)
@@ -308,7 +195,7 @@ class App:
         live = self.document.scene
         self.document.scene = replace(snapshot, camera=live.camera, path=live.path, source_text=live.source_text)
         self.input.light_drag = None  # its light may be gone
-        self.clear_pick()
+        self.picking.clear()
         self.controls.refresh()
         self.clock.dirty = True
 
@@ -337,10 +224,7 @@ class App:
         return True
 
     def _update_title(self) -> None:
-        document = self.document
-        title = (
-            f"{TITLE}: {scene_label(document.path or document.placeholder, document.scene)}{self.editor.title_mark()}"
-        )
+        title = window_title(self.document, self.editor.unsaved)
         if title != self._title and hasattr(self.window, "set_title"):
             self.window.set_title(title)
         self._title = title
@@ -349,7 +233,7 @@ class App:
 
     def view_image(self) -> np.ndarray:
         """The current 3D view as rendered: (H, W, 4) float32 linear L_e, row 0 = top."""
-        if self.view.target is None or self.view.target.size != self.view_size or self.drawn_simplified:
+        if self.view.target is None or self.view.target.size != self.area.view_size or self.view.drawn_simplified:
             self._render_view(exact=True)  # screenshots and the error view see the exact meshes
         return self.view.target.read()
 
@@ -363,14 +247,11 @@ class App:
     def _render_view(self, exact: bool = False) -> None:
         """Draw the window's view; while the camera moves (a drag, or a camera other than the
         last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
-        camera = self.view_camera
-        moving = not exact and (self.input.drag is not None or camera != self._drawn_camera)
-        scene, self.drawn_simplified = self.stand_in_gate.scene_to_draw(
-            self.scene, moving, self.stand_ins, self.timer, self.view_size
+        dragging = self.input.drag is not None
+        self.view.render_window_view(
+            self.scene, self.view_camera, self.options, self.timer, self.messages.say, exact, dragging
         )
-        self._drawn_camera = camera
-        self.view.render_window_view(scene, camera, self.options, self.timer, self.messages.say)
-        self.pick_report = None
+        self.picking.report = None
 
     def poll(self) -> bool:
         """Background work that needs no drawing: file watchers, then the event queue
@@ -405,7 +286,7 @@ class App:
             or (self.panel is not None and self.panel.input_pending)
             or self.playground.wants_frame()
             or self.loader.needs_frame()
-            or self.drawn_simplified is not None
+            or self.view.drawn_simplified is not None
             or self.renderer.analyses_ready()
             or self.renderer.uploads_pending()
         )
@@ -431,11 +312,11 @@ class App:
         self.poll()
         self.loader.continue_upload()  # the loaded scene's meshes, then analysed uploads: one step
         self.clock.dirty = False
-        width, height = self.view_size
+        width, height = self.area.view_size
         if width <= 0 or height <= 0:
             return False
         if self.panel is not None:
-            self.panel.build(build_status(self), visible=self.ui_visible)
+            self.panel.build(build_status(self), visible=self.area.ui_visible)
         self.controls.refresh()
         signature = self._render_signature()
         if (
@@ -443,7 +324,7 @@ class App:
             or self.options.continuous
             or self.view.target is None
             or self.view.target.size != (width, height)
-            or self.drawn_simplified is not None
+            or self.view.drawn_simplified is not None
             or self.renderer.analyses_ready()
         ):
             self._render_view()
@@ -457,11 +338,7 @@ class App:
         if self.errors.failure:
             self.messages.say(self.errors.failure, "error")
             self.errors.failure = None
-        if self.pick_hit is not None and self.pick_report is None:
-            try:
-                self.pick_report = surface_report(self.scene, self.view_camera, self.pick_hit, self.features())
-            except (IndexError, ValueError):
-                self.pick_hit = None  # the picked object went away
+        self.picking.update_report()
         self._present()
         self.window.swap_buffers()
         self.clock.drawn(start, self.timer.last_ms)
@@ -484,11 +361,11 @@ class App:
         heat = self.errors.heat_texture(self.options.error_view, self.signature)
         present(
             self.ctx,
-            self.layout,
+            self.area.layout,
             self.scene,
             self.view_camera,
             self.options,
-            self.pick_report,
+            self.picking.report,
             heat if heat is not None else self.view.target.color,
             heat is not None,
             self.presenter,
@@ -500,11 +377,13 @@ class App:
     def labels(self) -> list[tuple[float, float, tuple, str]]:
         """(x, y, rgba, text) in window coordinates for the panel to draw over the 3D view."""
         hint = (
-            overlays.small_window_hint(self.layout) if self.panel and self.options.panel and not self.ui_visible else []
+            overlays.small_window_hint(self.area.layout)
+            if self.panel and self.options.panel and not self.area.ui_visible
+            else []
         )
         return (
-            self.loader.placeholder_labels(self.layout)
-            or overlays.labels(self.scene, self.view_camera, self.layout, self.options, self.pick_report)
+            self.loader.placeholder_labels(self.area.layout)
+            or overlays.labels(self.scene, self.view_camera, self.area.layout, self.options, self.picking.report)
         ) + hint
 
     def _check_gl_errors(self) -> None:
@@ -520,14 +399,7 @@ class App:
 
     def wait_for_error_view(self, timeout: float = 60.0) -> bool:
         """Draw frames until the error view shows the current view's result (scripts, tests)."""
-        deadline = time.perf_counter() + timeout
-        while time.perf_counter() < deadline:
-            self.frame()
-            if self.errors.shows(self.signature):
-                return True
-            if self.errors.job is not None:
-                self.errors.job.wait(min(0.05, max(0.0, deadline - time.perf_counter())))
-        return False
+        return self.errors.wait_until_shown(self.frame, lambda: self.signature, timeout)
 
     # -- the loop --------------------------------------------------------------------------
 
@@ -536,7 +408,7 @@ class App:
             self.scene,
             self.view_camera.at((1, 1)),
             self.options.uber,
-            self.view.samples_for(self.scene, self.view_size),
+            self.view.samples_for(self.scene, self.area.view_size),
         )
 
     def run(self) -> None:

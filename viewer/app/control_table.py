@@ -24,6 +24,7 @@ from ..scene import (
     Light,
     Scene,
 )
+from .camera import scene_bounds
 from .controls import Control, ViewOptions, clamped, coefficients, ruled, setter
 
 SHININESS_SLIDER_MAX = 1e4  # the log slider's range; typed values may go up to rules.MAX_SHININESS
@@ -427,4 +428,29 @@ class ControlTable:
                 self._message(str(exc), "error")
             return False
         self._clock.dirty = True
+        return True
+
+    def add_light(self, kind: str, camera) -> bool:
+        """A new light where it visibly lights the scene from ``camera`` (:func:`add_light`); False
+        (and a message) if the scene has no room for one."""
+        scene = self.document.scene
+        center, radius = scene_bounds(scene)
+        self._clock.dirty = True
+        try:
+            add_light(scene, kind, center, radius, camera)
+        except ValueError as exc:
+            self._message(str(exc), "error")
+            return False
+        self._message(f"light {len(scene.lights)} added ({kind})")  # an older line may count lights
+        return True
+
+    def remove_light(self, index: int) -> bool:
+        scene = self.document.scene
+        self._clock.dirty = True
+        try:
+            remove_light(scene, index)
+        except ValueError as exc:
+            self._message(str(exc), "error")
+            return False
+        self._message(f"light {index + 1} removed ({len(scene.lights)} left)")
         return True

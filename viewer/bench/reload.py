@@ -109,7 +109,7 @@ def measure(saves: int, size: tuple[int, int], mode: str) -> None:
     app.options.continuous = True  # a few frames that re-render the view with the same program
     for _ in range(6):
         app.frame()
-    view = app.view_size
+    view = app.area.view_size
     events = list(app.reloader.history)
     app.release()
     window.close()
@@ -218,7 +218,7 @@ def variant_switches(size: tuple[int, int]) -> None:
         )
     ]
     plain = [frame_after("objects[0].material.kd", (0.5, 0.5, k / 10)) for k in range(5)]
-    view = app.view_size
+    view = app.area.view_size
     app.release()
     window.close()
     print(

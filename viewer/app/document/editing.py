@@ -92,10 +92,6 @@ class Editor:
             return False
         return self.history.record(self.document.scene)
 
-    def title_mark(self) -> str:
-        """What the title bar adds to the scene's name: `` *`` while there are unsaved changes."""
-        return " *" if self.unsaved else ""
-
     # -- undo / redo ---------------------------------------------------------------------
 
     def _step(self, take, what: str) -> bool:

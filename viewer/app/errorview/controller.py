@@ -20,7 +20,7 @@ def error_job_for(app, key) -> ErrorJob:
     GPU image and the reference are both drawn with the view's camera at that size
     (ViewCamera.at), so they show one view."""
     scale = max(1, int(app.options.error_scale))
-    w, h = app.view_size
+    w, h = app.area.view_size
     camera = app.view_camera.at((max(1, w // scale), max(1, h // scale)))
     gpu = app.render_image(camera)
     columns = [
@@ -112,3 +112,15 @@ class ErrorViewController:
 
     def shows(self, signature) -> bool:
         return self.result is not None and self.result[0][0] == signature
+
+    def wait_until_shown(self, draw_frame, signature, timeout: float = 60.0) -> bool:
+        """Call ``draw_frame()`` until the error view shows the result for ``signature()`` (the
+        view drawn last): scripts and tests. False after ``timeout`` seconds."""
+        deadline = time.perf_counter() + timeout
+        while time.perf_counter() < deadline:
+            draw_frame()
+            if self.shows(signature()):
+                return True
+            if self.job is not None:
+                self.job.wait(min(0.05, max(0.0, deadline - time.perf_counter())))
+        return False

@@ -1,13 +1,15 @@
 """Drawing the 3D view: the scene (both halves in split view) into a float32 target with
 :class:`~viewer.renderer.Renderer`, exactly as the headless renderer draws, so a
 screenshot of the window is the headless render bit for bit. A broken shader falls back
-to the uber shader's last good program (:meth:`ShaderReloader.resolve`).
+to the uber shader's last good program (:meth:`ShaderReloader.resolve`). While the camera
+moves, big meshes are drawn as their stand-ins (:mod:`viewer.mesh.standins`).
 """
 
 from __future__ import annotations
 
 from ...errors import ShaderError
 from ...features import derive_features
+from ...mesh.standins import StandInGate, StandIns
 from .pieces import ViewTarget
 
 MAX_VIEW_BYTES = 1 << 30  # the window target (plus MSAA) stays under 1 GiB: fewer samples if needed
@@ -22,8 +24,15 @@ def halves(scene, options, width: int) -> list[tuple[str, int, int]]:
 
 
 class ViewDrawer:
+    """A part of :class:`~viewer.app.app.App` (``app.view``): the window's view target, what the
+    last draw used (its programs, its stand-ins, its camera) and the stand-ins of big meshes.
+    Given the GL context, the renderer and the shader reloader (the programs to draw with)."""
+
     def __init__(self, ctx, renderer, reloader):
         self.ctx, self.renderer, self.reloader = ctx, renderer, reloader
+        self.stand_ins, self.stand_in_gate = StandIns(renderer.policy), StandInGate(renderer.policy)
+        self.drawn_simplified: str | None = None  # the stand-ins the last window draw showed, if any
+        self.drawn_camera = None  # the camera of the last window draw
         self.max_samples = int(ctx.info.get("GL_MAX_SAMPLES", 1))
         self.target: ViewTarget | None = None
         self.renders = 0  # how often the window's view was drawn
@@ -70,8 +79,20 @@ class ViewDrawer:
             self.reloader.set_in_use(requested)
             self.drawn_features = drawn
 
-    def render_window_view(self, scene, camera, options, timer, report) -> None:
-        """Draw the window's view into its own target (made or remade for the camera's size)."""
+    def forget(self, keep) -> None:
+        """A new scene: the stand-ins of meshes not in ``keep`` go."""
+        self.stand_ins.forget(keep=keep)
+        self.stand_in_gate.forget()
+
+    def render_window_view(self, scene, camera, options, timer, report, exact=False, dragging=False) -> None:
+        """Draw the window's view into its own target (made or remade for the camera's size);
+        while the camera moves (``dragging``, or a camera other than the last draw's) big
+        meshes are drawn as their stand-ins, unless ``exact``."""
+        moving = not exact and (dragging or camera != self.drawn_camera)
+        scene, self.drawn_simplified = self.stand_in_gate.scene_to_draw(
+            scene, moving, self.stand_ins, timer, tuple(camera.size)
+        )
+        self.drawn_camera = camera
         size = tuple(camera.size)
         samples = self.samples_for(scene, size)
         if self.target is None or self.target.size != size or self.target.samples != samples:

@@ -15,16 +15,17 @@ from .mouse import Drag, move_drag, start_drag
 
 class Input:
     """A part of :class:`~viewer.app.app.App` (``app.input``): the cursor, the drag under way
-    (orbit, pan, divider) and the light being dragged. Given the App it drives (its view's
-    geometry: ``layout``, ``view_camera``, ``ui_visible``, ``to_pixels``; ``pick_at``; the
-    keymap's actions take it), the document, the view options, the orbit camera, the frame
-    clock (input wakes it), the panel's opening (imgui hears input first), the loader (a
-    dropped file), the control table (a dragged light's new position) and ``commit()`` (a
-    light drag ends: one undo step)."""
+    (orbit, pan, divider) and the light being dragged. Given the App (the keymap's actions
+    take it), the document, the view options, the orbit camera, the frame clock (input wakes
+    it), the panel's opening (imgui hears input first), the window's area (where the view
+    is), the loader (a dropped file), the control table (a dragged light's new position), the
+    picking (a click picks) and ``commit()`` (a light drag ends: one undo step). The App's
+    ``view_camera`` is the camera drags and light drags move in."""
 
-    def __init__(self, app, document, options, orbit, clock, panels, loader, controls, commit):
+    def __init__(self, app, document, options, orbit, clock, panels, area, loader, controls, picking, commit):
         self.app, self.document, self.options, self.orbit, self.clock = app, document, options, orbit, clock
-        self._panels, self._loader, self._controls, self._commit = panels, loader, controls, commit
+        self._panels, self.area, self._loader, self._controls = panels, area, loader, controls
+        self._picking, self._commit = picking, commit
         self.cursor = (0.0, 0.0)
         self.drag: Drag | None = None
         self.light_drag: LightDrag | None = None
@@ -34,14 +35,14 @@ class Input:
         return self._panels.panel
 
     def _ui_wants_mouse(self) -> bool:
-        return self.app.ui_visible and self._panel.want_mouse
+        return self.area.ui_visible and self._panel.want_mouse
 
     def _ui_wants_keyboard(self) -> bool:
-        return self.app.ui_visible and self._panel.want_keyboard
+        return self.area.ui_visible and self._panel.want_keyboard
 
     def drag_at(self) -> tuple[float, float] | None:
         """The cursor in view pixels while a drag is under way (u_mouse follows it), else None."""
-        return self.app.to_pixels(*self.cursor) if self.drag is not None else None
+        return self.area.to_pixels(*self.cursor) if self.drag is not None else None
 
     def on_cursor_pos(self, x: float, y: float) -> None:
         self.clock.wake()
@@ -51,7 +52,7 @@ class Input:
         if self.light_drag is not None:
             self.move_light_drag((x, y))
         elif self.drag is not None:
-            move_drag(self.drag, (x, y), self.app.layout, self.orbit, self.options, self.app.view_camera.fov_y)
+            move_drag(self.drag, (x, y), self.area.layout, self.orbit, self.options, self.app.view_camera.fov_y)
 
     def on_mouse_button(self, button: int, action: int, mods: int = 0) -> None:
         """Left drag orbits, right / middle / Shift+left drag pans, a drag on the split
@@ -67,13 +68,13 @@ class Input:
                 return
             if button == keymap.MOUSE_LEFT and not mods and self.start_light_drag(self.cursor):
                 return  # on a light's marker: the drag moves the light
-            self.drag = start_drag(button, mods, self.cursor, self.app.layout, self.options)
+            self.drag = start_drag(button, mods, self.cursor, self.area.layout, self.options)
         elif action == keymap.RELEASE and self.light_drag is not None and button == keymap.MOUSE_LEFT:
             self.end_light_drag()
         elif action == keymap.RELEASE and self.drag is not None and button == self.drag.button:
             drag, self.drag = self.drag, None
             if drag.pick:
-                self.app.pick_at(*self.app.to_pixels(*drag.start))
+                self._picking.pick_at(*self.area.to_pixels(*drag.start))
 
     def on_scroll(self, dx: float, dy: float) -> None:
         self.clock.wake()
@@ -119,7 +120,7 @@ class Input:
             return False
         scene = self.document.scene
         center, radius = scene_bounds(scene)
-        pixel = self.app.to_pixels(*at)
+        pixel = self.area.to_pixels(*at)
         camera = self.app.view_camera
         index = light_at(scene.lights, camera, camera.size, pixel, center, radius)
         if index is None:
@@ -130,7 +131,7 @@ class Input:
     def move_light_drag(self, at) -> None:
         drag = self.light_drag
         camera = self.app.view_camera
-        change = drag.move(camera, camera.size, self.app.to_pixels(*at))
+        change = drag.move(camera, camera.size, self.area.to_pixels(*at))
         if change is not None and drag.index < len(self.document.scene.lights):
             for field, value in change.items():
                 self._controls.set(f"lights[{drag.index}].{field}", value)

@@ -41,7 +41,7 @@ def _toggle(attribute: str):
 def _toggle_vectors(app, _key):
     app.options.vectors = not app.options.vectors
     if not app.options.vectors:
-        app.clear_pick()
+        app.picking.clear()
 
 
 def _toggle_shading(app, _key):

@@ -241,3 +241,42 @@ def material_at(mesh, corners, barycentric, drawn) -> L.Material:
     vertex_kd = None if colours is None else (barycentric @ colours[corners])[None]
     at = surface_material(uv, vertex_kd, factors, maps)
     return L.Material(at.ka, at.kd[0], at.ks[0], float(at.shininess[0]))
+
+
+class Picking:
+    """A part of :class:`~viewer.app.app.App` (``app.picking``): the surface point picked
+    (``hit``) and the lighting vectors there (``report``: recomputed after a draw, since an
+    edit may have changed them). Given the document, the view options (picking turns the
+    vector overlay on), ``message(text, level)``, the frame clock and two of the App's:
+    ``view_camera()`` and ``features()`` (the view's shader features: the terms reported)."""
+
+    def __init__(self, document, options, message, clock, view_camera, features):
+        self.document, self.options, self._message, self._clock = document, options, message, clock
+        self._view_camera, self._features = view_camera, features
+        self.hit: Hit | None = None
+        self.report: SurfaceReport | None = None
+
+    def clear(self) -> None:
+        self.hit = self.report = None
+
+    def pick_at(self, px: float, py: float) -> bool:
+        """Pick the surface point under view pixel (px, py): the vector overlay shows it."""
+        camera = self._view_camera()
+        if not all(camera.size):
+            return False
+        self.hit = pick(self.document.scene, camera, camera.size, (px, py))
+        self.report = None
+        self._clock.dirty = True
+        if self.hit is None:
+            self._message("no surface under the cursor")
+            return False
+        self.options.vectors = True
+        return True
+
+    def update_report(self) -> None:
+        """After a frame's draw: the picked point's vectors in the scene drawn."""
+        if self.hit is not None and self.report is None:
+            try:
+                self.report = surface_report(self.document.scene, self._view_camera(), self.hit, self._features())
+            except (IndexError, ValueError):
+                self.hit = None  # the picked object went away

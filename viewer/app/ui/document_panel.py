@@ -85,7 +85,7 @@ def quit_question(panel) -> None:
     imgui, app = panel.imgui, panel.app
     if not app.editor.quit_pending:
         return
-    ww, wh = app.window_size
+    ww, wh = app.area.window_size
     imgui.set_next_window_pos((ww / 2, wh / 2), imgui.Cond_.always, (0.5, 0.5))
     flags = imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.no_move
     imgui.begin("Unsaved changes###quit", None, flags)

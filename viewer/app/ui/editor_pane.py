@@ -131,7 +131,7 @@ class EditorPane:
                     changed_on_disk = True  # edited here and elsewhere: say so, keep the pane's text
                 else:
                     self._read()  # edited elsewhere: show what the file holds now
-        x0, y0, x1, y1 = app.layout.view_window_rect
+        x0, y0, x1, y1 = app.area.layout.view_window_rect
         width = (x1 - x0) * PANE_SHARE
         imgui.set_next_window_pos((x1 - width, y0), imgui.Cond_.first_use_ever)
         imgui.set_next_window_size((width, max(y1 - y0, 100)), imgui.Cond_.first_use_ever)

@@ -104,3 +104,56 @@ def project(camera, layout: Layout, world_point) -> tuple[float, float] | None:
 
     pixel = view_pixel(camera, layout.view_size, world_point)
     return layout.to_window(*pixel) if pixel is not None else None
+
+
+class WindowArea:
+    """A part of :class:`~viewer.app.app.App` (``app.area``): the window's size in window units
+    and in framebuffer pixels, and where the panel, the status bar and the 3D view sit in it.
+    Given the window (its first sizes), the view options (the panel shown, its share), the
+    panel's opening (the view keeps to the side of a panel made or due), the frame clock (a
+    resize asks for frames) and the GL's largest texture side."""
+
+    def __init__(self, window, options, panels, clock, max_texture: int):
+        self.options, self._panels, self._clock, self.max_texture = options, panels, clock, max_texture
+        self.framebuffer_size = tuple(window.framebuffer_size())
+        self.window_size = tuple(window.window_size())
+
+    def on_framebuffer_size(self, width: int, height: int) -> None:
+        self.framebuffer_size = (max(0, int(width)), max(0, int(height)))
+        self._clock.wake()
+
+    def on_window_size(self, width: int, height: int) -> None:
+        self.window_size = (max(0, int(width)), max(0, int(height)))
+        self._clock.wake()
+
+    @property
+    def ui_visible(self) -> bool:
+        return self._panels.panel is not None and self.options.panel and ui_fits(self.window_size)
+
+    @property
+    def panel_width(self) -> float:
+        """The panel's width in window units: a share of the window (the user's, once dragged)."""
+        return panel_width_for(self.window_size[0], self.options.panel_share)
+
+    @property
+    def layout(self) -> Layout:
+        shown = self._panels.expected and self.options.panel and ui_fits(self.window_size)
+        return Layout(
+            self.framebuffer_size,
+            self.window_size,
+            self.panel_width if shown else 0.0,
+            STATUS_HEIGHT if shown else 0.0,
+            self.max_texture,
+        )
+
+    @property
+    def view_rect(self) -> tuple[int, int, int, int]:
+        return self.layout.view_rect
+
+    @property
+    def view_size(self) -> tuple[int, int]:
+        return self.layout.view_size
+
+    def to_pixels(self, x: float, y: float) -> tuple[float, float]:
+        """Window coordinates (the cursor's) -> 3D view pixels, from the view's top-left corner."""
+        return self.layout.to_view_pixels(x, y)

@@ -145,12 +145,12 @@ class Panel:
             self.status = status
         if visible:
             self._panel()
-            hud.status_bar(self.imgui, self.status, self.app.window_size, self.rects)
-        hud.labels(self.imgui, self.app.layout.view_window_rect, self.app.labels())
+            hud.status_bar(self.imgui, self.status, self.app.area.window_size, self.rects)
+        hud.labels(self.imgui, self.app.area.layout.view_window_rect, self.app.labels())
         if self.app.options.error_view and self.status.error_stats is not None:
-            workbench_ui.heat_legend(self, self.app.layout.view_window_rect)
+            workbench_ui.heat_legend(self, self.app.area.layout.view_window_rect)
         if self.app.options.help:
-            hud.help_window(self.imgui, self.app.window_size, self.app.options)
+            hud.help_window(self.imgui, self.app.area.window_size, self.app.options)
         if self.editor is not None and self.editor.open:
             self.editor.draw(self, self.app)
         workbench_ui.quit_question(self)
@@ -189,9 +189,9 @@ class Panel:
 
     def _panel(self) -> None:
         imgui, app = self.imgui, self.app
-        ww, wh = app.window_size
+        ww, wh = app.area.window_size
         height = max(wh - STATUS_HEIGHT, 1)
-        width = app.panel_width
+        width = app.area.panel_width
         upper = panel_width_within(1e9, ww)
         imgui.set_next_window_pos((0, 0), imgui.Cond_.always)
         imgui.set_next_window_size_constraints((PANEL_MIN_WIDTH, height), (upper, height))
@@ -236,7 +236,7 @@ class Panel:
                         self._control(control)
         if imgui.collapsing_header("Lights", imgui.TreeNodeFlags_.default_open):
             self._lights()
-        if app.pick_report is not None and imgui.collapsing_header(
+        if app.picking.report is not None and imgui.collapsing_header(
             "Vectors at the picked point", imgui.TreeNodeFlags_.default_open
         ):
             self._vectors()
@@ -403,7 +403,7 @@ class Panel:
             app.remove_light(remove)
 
     def _vectors(self) -> None:
-        imgui, report = self.imgui, self.app.pick_report
+        imgui, report = self.imgui, self.app.picking.report
         hit = report.hit
         imgui.text(
             f"object {hit.object_index + 1}, triangle {hit.triangle}, {'front' if report.front_facing else 'back'} face"

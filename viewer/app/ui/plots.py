@@ -137,7 +137,7 @@ class Plots:
         implot, imgui = self.implot, self.imgui
         implot.set_current_context(self.context)
         self.drawn = []
-        report = app.pick_report
+        report = app.picking.report
         obj = app.scene.objects[report.hit.object_index if report is not None else 0]
         incidence = DEFAULT_INCIDENCE_DEG
         if report is not None and report.lights:

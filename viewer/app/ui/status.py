@@ -100,6 +100,12 @@ def scene_label(scene_path: str | None, scene) -> str:
     return "(none)"
 
 
+def window_title(document, unsaved: bool) -> str:
+    """The window's title: the viewer, the document's name (its file, the file its placeholder
+    stands for, else its mesh) and `` *`` while there are unsaved changes."""
+    return f"{TITLE}: {scene_label(document.path or document.placeholder, document.scene)}{' *' if unsaved else ''}"
+
+
 def renderer_label(ctx, policy) -> str:
     """The status bar's name of the OpenGL in use and the render policy: "llvmpipe | policy: software"."""
     from ...context import driver_name
@@ -120,7 +126,7 @@ def build_status(app) -> StatusView:
         reload_line = f"watching {len(reloader.watcher.paths)} shader files for edits"
     job = app.errors.job
     return StatusView(
-        view_size=app.view_size,
+        view_size=app.area.view_size,
         gpu_ms=app.clock.gpu_ms,
         frame_ms=app.clock.cpu_ms,
         fps=fps,
@@ -137,7 +143,7 @@ def build_status(app) -> StatusView:
         loading=app.loader.job.path if app.loader.job is not None else None,
         loading_stage=app.loader.job.stage if app.loader.job is not None else "",
         loading_fraction=app.loader.job.fraction if app.loader.job is not None else 0.0,
-        simplified=app.drawn_simplified,
+        simplified=app.view.drawn_simplified,
         shader_note=app.playground.refresh().short_note,
         custom_shader=app.playground.custom,
         error_progress=job.progress if job is not None and not job.done else None,

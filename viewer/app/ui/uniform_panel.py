@@ -55,7 +55,7 @@ def section(panel) -> None:
 def _control(panel, playground, decl) -> None:
     imgui = panel.imgui
     name = decl.name
-    value = playground.value(name, panel.app.view_size)
+    value = playground.value(name, panel.app.area.view_size)
     if decl.builtin:
         shown = value if not isinstance(value, (list, tuple)) else ", ".join(f"{x:.4g}" for x in value)
         imgui.text(f"{name} = {shown:.4g}" if isinstance(shown, float) else f"{name} = {shown}")
