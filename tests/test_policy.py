@@ -201,3 +201,46 @@ def test_render_info_names_the_policy_and_the_pixels_are_the_same(million, tmp_p
     r = _render(scene_path, tmp_path / "bad", "fastest")
     assert r.returncode == 2 and not (tmp_path / "bad.png").exists()
     assert r.stderr == "error: VIEWER_POLICY: unknown render policy 'fastest' (choose auto, software, hardware)\n"
+
+
+def test_a_trial_keeps_no_mesh_alive_once_the_renderer_drops_it(gl_ctx, monkeypatch):
+    """The hardware policy's trials hold their timings, not the GpuMesh they timed: when the
+    renderer replaces a mesh's upload (here its background analysis swapped in, as in the
+    viewer) the replaced GpuMesh is freed, and the new one is measured afresh. A small torus
+    stands in for a big mesh (the policy's thresholds lowered), at TRIAL_MIN_PIXELS."""
+    import gc
+    import threading
+    import weakref
+
+    from viewer.renderer import gpu_mesh
+    from viewer.renderer.trials import TRIAL_MIN_PIXELS
+
+    analysed, release = gpu_mesh.analyse_for_upload, threading.Event()
+    monkeypatch.setattr(gpu_mesh, "analyse_for_upload", lambda *a: release.wait(10) and analysed(*a))
+
+    size = (int(TRIAL_MIN_PIXELS**0.5),) * 2
+    policy = dataclasses.replace(
+        HARDWARE,
+        covering_min_faces=0,
+        covering_min_density=0.0,
+        analyse_meshes=True,
+        analyse_always_faces=0,
+        background_analyses=True,
+    )
+    scene = viewer.Scene()
+    scene.add_mesh("builtin:torus")
+    with HeadlessRenderer(ctx=gl_ctx, size=size, policy=policy) as r:
+        mesh = scene.objects[0].geometry
+        r.render(scene)  # drawn unanalysed, its first trial draw timed, while the analysis runs
+        first = weakref.ref(r.renderer._meshes[id(mesh)])  # read without swapping the upload in
+        assert not first().analysed
+        release.set()
+        r.renderer._analyses[id(mesh)].done.wait(10)
+        for _ in range(2 * TRIAL_DRAWS):  # the analysed upload replaces the first, then its trial
+            r.render(scene)
+        assert r.renderer.gpu_mesh(mesh).analysed
+        gc.collect()
+        assert first() is None, "the trial kept the replaced GpuMesh alive"
+        [result] = r.renderer.trials.results()  # the new upload's, decided
+        assert result["size"] == list(size) and result["pays"] in (True, False)
+        assert gl_ctx.error == "GL_NO_ERROR"

@@ -13,6 +13,7 @@ again (the key is the frame size). Under True / False nothing is timed.
 from __future__ import annotations
 
 import time
+import weakref
 
 from ..mesh.analysis import COVERING_MAX_FRAME
 from .coverage import drawn_triangles
@@ -24,12 +25,13 @@ TRIAL_MIN_PIXELS = 64 * 64
 
 
 class Trial:
-    """The timed draws of one mesh into frames of one size, and the decision once made."""
+    """The timed draws of one mesh into frames of one size, and the decision once made.
+    It holds no reference to the mesh: a trial never keeps a replaced mesh's buffers alive."""
 
-    __slots__ = ("gpu", "faces", "size", "whole_s", "filtered_s", "pass_s", "pays")
+    __slots__ = ("faces", "size", "whole_s", "filtered_s", "pass_s", "pays")
 
-    def __init__(self, gpu, size):
-        self.gpu, self.faces, self.size = gpu, gpu.index_count // 3, tuple(size)
+    def __init__(self, faces: int, size):
+        self.faces, self.size = faces, tuple(size)
         self.whole_s: list[float] = []
         self.filtered_s: list[float] = []  # the filtered draws (the GL's time only)
         self.pass_s: list[float] = []  # the covering passes run for them (CPU)
@@ -69,7 +71,9 @@ class FilterTrials:
         self.ctx = ctx
         self.timer_queries = not is_software_renderer(ctx.info.get("GL_RENDERER", ""))
         self._query = None
-        self._trials: dict[tuple, Trial] = {}  # (id(GpuMesh), frame size) -> Trial
+        # GpuMesh -> {frame size: Trial}, weakly: a mesh the renderer drops or replaces (its
+        # analysed upload swapped in, another scene loaded) takes its trials with it.
+        self._trials: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
     def draw(self, gpu, program, model_view_projection, size, front: str, cull: bool, policy, plain: bool) -> None:
         """Draw ``gpu``'s triangles with ``program`` into the bound framebuffer as ``policy`` says:
@@ -94,10 +98,12 @@ class FilterTrials:
         ):
             _render(*triangles(False))  # an edited vertex stage, one frame, or nothing to gain: whole
             return
-        key = (id(gpu), tuple(size))
-        trial = self._trials.get(key)
-        if trial is None or trial.gpu is not gpu:
-            trial = self._trials[key] = Trial(gpu, size)
+        by_size = self._trials.get(gpu)
+        if by_size is None:
+            by_size = self._trials[gpu] = {}
+        trial = by_size.get(tuple(size))
+        if trial is None:
+            trial = by_size[tuple(size)] = Trial(gpu.index_count // 3, size)
         if trial.pays is not None:
             _render(*triangles(trial.pays))
             return
@@ -123,7 +129,7 @@ class FilterTrials:
 
     def results(self) -> list[dict]:
         """The trials decided so far (for gpu_check and the docs)."""
-        return [t.summary() for t in self._trials.values() if t.pays is not None]
+        return [t.summary() for by_size in self._trials.values() for t in by_size.values() if t.pays is not None]
 
     def forget(self) -> None:
         self._trials.clear()
