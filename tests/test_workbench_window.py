@@ -265,6 +265,28 @@ def test_saving_into_a_missing_folder_is_one_line_and_writes_nothing(bench, tmp_
     assert app.unsaved and app.scene_path == str(path)  # still the old file, still unsaved
 
 
+def test_ctrl_shift_s_saves_as_while_the_path_is_still_being_typed(bench, tmp_path):
+    """Type a path into "save as" and press Ctrl+Shift+S without leaving the field (found by
+    the review: the field kept the keyboard and the chord did nothing). Plain keys still go
+    to the field: the S typed in the path takes no screenshot."""
+    path = scene_copy(tmp_path, "blinn.toml")
+    app = bench.open(viewer.load_scene(path), scene_path=str(path))
+    x = X(bench)
+    x.key_in_view("p")
+    x.until(lambda: app.scene.render.specular == "phong", "P switches to Phong")
+    target = tmp_path / "Saved as.toml"
+    x.click("files.save_as")
+    x.until(lambda: app.panel.want_keyboard, "the save-as field takes text")
+    x("key", "ctrl+a")
+    x("type", "--delay", "1", str(target))
+    x.until(lambda: app.save_as_path == str(target), "path typed")
+    assert app.panel.want_keyboard and app.panel.status.last_screenshot is None
+    x("key", "ctrl+shift+s")
+    x.until(lambda: target.exists(), "Ctrl+Shift+S saves from inside the field")
+    assert viewer.load_scene(target).render.specular == "phong"
+    assert app.scene_path == str(target) and not app.unsaved
+
+
 def blinn_switched_to_phong(bench, tmp_path):
     """A copy of blinn.toml open in the window, P pressed: one unsaved edit."""
     path = scene_copy(tmp_path, "blinn.toml")

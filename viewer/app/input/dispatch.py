@@ -78,6 +78,8 @@ class InputHandlers:
             self.panel.key(key, scancode, action, mods)
         if action == keymap.PRESS and not self._ui_wants_keyboard():
             keymap.handle_key(self, key, mods)
+        elif action == keymap.PRESS and self.panel.text_field_has_keyboard:  # Ctrl+S, Ctrl+Shift+S, Ctrl+Q
+            keymap.handle_key(self, key, mods, in_text_field=True)
 
     def on_drop(self, paths) -> None:
         """A file dropped on the window: a .toml loads as a scene, a mesh replaces the objects."""

@@ -28,7 +28,10 @@ class Binding:
     help: str
     keys: tuple[int, ...] = ()  # glfw key codes; () = documentation only
     action: Callable | None = None  # action(app, key)
-    mods: int = 0  # modifiers that must be held (Ctrl for Ctrl+Q)
+    mods: int = 0  # modifiers that must be held (Ctrl+Q)
+    # also while a panel text field has the keyboard (a chord a text field has no use for:
+    # type a path into "save as", then Ctrl+Shift+S)
+    in_text_field: bool = False
 
 
 def _toggle(attribute: str):
@@ -105,7 +108,14 @@ KEYMAP: tuple[Binding, ...] = (
     Binding("F5", "reload shaders now", (KEY_F5,), lambda app, _key: app.reloader.reload(["(F5)"])),
     Binding("C", "continuous redraw (for FPS)", (ord("C"),), _toggle("continuous")),
     Binding("Esc", "close help (or the quit question)", (KEY_ESCAPE,), _escape),
-    Binding("Ctrl+Q", "quit (asks first if there are unsaved changes)", (ord("Q"),), _quit, mods=MOD_CONTROL),
+    Binding(
+        "Ctrl+Q",
+        "quit (asks first if there are unsaved changes)",
+        (ord("Q"),),
+        _quit,
+        mods=MOD_CONTROL,
+        in_text_field=True,
+    ),
     # with Shift before without: find_binding takes the first entry whose modifiers are held
     Binding(
         "Ctrl+Shift+S",
@@ -113,6 +123,7 @@ KEYMAP: tuple[Binding, ...] = (
         (ord("S"),),
         lambda app, _key: app.save_as(),
         mods=MOD_CONTROL | MOD_SHIFT,
+        in_text_field=True,
     ),
     Binding(
         "Ctrl+S",
@@ -120,6 +131,7 @@ KEYMAP: tuple[Binding, ...] = (
         (ord("S"),),
         lambda app, _key: app.save(),
         mods=MOD_CONTROL,
+        in_text_field=True,
     ),
     Binding("Ctrl+Shift+Z", "redo", (ord("Z"),), lambda app, _key: app.redo(), mods=MOD_CONTROL | MOD_SHIFT),
     Binding(
@@ -152,10 +164,11 @@ def find_binding(key: int, mods: int = 0, keymap=KEYMAP) -> Binding | None:
     return plain
 
 
-def handle_key(app, key: int, mods: int = 0, keymap=KEYMAP) -> bool:
-    """Run the action bound to ``key``; True if one was."""
+def handle_key(app, key: int, mods: int = 0, keymap=KEYMAP, in_text_field: bool = False) -> bool:
+    """Run the action bound to ``key``; True if one was. ``in_text_field``: a panel text
+    field has the keyboard, and only the bindings marked ``in_text_field`` run."""
     binding = find_binding(key, mods, keymap)
-    if binding is None:
+    if binding is None or (in_text_field and not binding.in_text_field):
         return False
     binding.action(app, key)
     return True

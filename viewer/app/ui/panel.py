@@ -50,6 +50,7 @@ class Panel:
         self.load_path = ""
         self.want_mouse = False
         self.want_keyboard = False
+        self.text_field_has_keyboard = False
         self.item_active = False
         self.claims_everywhere = False
         self._refused: str | None = None  # the control whose value was refused in this interaction
@@ -157,6 +158,7 @@ class Panel:
         self.want_mouse = bool(io.want_capture_mouse)
         editing = self.editor is not None and self.editor.open and self.editor.focused
         self.want_keyboard = bool(io.want_text_input) or editing
+        self.text_field_has_keyboard = bool(io.want_text_input) and not editing  # the editor's Ctrl+S is its own
         self.item_active = bool(imgui.is_any_item_active())  # a widget held: the edit is not finished
         # a popup (an open combo) or a centred window takes any press; else only the panel's and status bar's
         self.claims_everywhere = bool(
