@@ -287,6 +287,21 @@ def test_ctrl_shift_s_saves_as_while_the_path_is_still_being_typed(bench, tmp_pa
     assert app.scene_path == str(target) and not app.unsaved
 
 
+def test_the_path_fields_span_the_panel(bench):
+    """The save-as and load fields take the panel's whole width (found by the review: a path
+    of 45 characters was cut at 0.65 of it, beside a label). Their right edge is the panel's
+    content edge, and a 50-character path fits whole in a 1240-wide window's panel."""
+    app = bench.open(viewer.load_scene(os.path.join(SCENES, "blinn.toml")))
+    x = X(bench)
+    imgui, style = app.panel.imgui, app.panel.imgui.get_style()
+    panel = app.panel.rects["panel"]
+    content_right = panel[2] - style.window_padding.x - style.scrollbar_size
+    for key in ("files.save_as", "files.path"):
+        x0, _, x1, _ = x.rect(key)
+        assert x1 >= content_right - 1, (key, x1, content_right)
+        assert x1 - x0 >= imgui.calc_text_size("x" * 50).x + 2 * style.frame_padding.x, key
+
+
 def blinn_switched_to_phong(bench, tmp_path):
     """A copy of blinn.toml open in the window, P pressed: one unsaved edit."""
     path = scene_copy(tmp_path, "blinn.toml")

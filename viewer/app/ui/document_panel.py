@@ -13,6 +13,14 @@ from .camera_controls import GROUP as CAMERA_GROUP
 
 DIM = (0.7, 0.7, 0.7, 1.0)
 WARN = (1.0, 0.8, 0.35, 1.0)
+FULL_WIDTH = 1e-30  # imgui's item width -FLT_MIN: to the window's right edge
+
+
+def path_field(imgui, key: str, hint: str, value: str, flags: int = 0) -> tuple[bool, str]:
+    """A text field for a file path across the panel's whole width (no label beside it: the
+    button under it names it), so a typical path shows whole; ``hint`` shows while empty."""
+    imgui.set_next_item_width(-FULL_WIDTH)
+    return imgui.input_text_with_hint(f"##{key}", hint, value, flags)
 
 
 def _button(panel, label: str, key: str, action, enabled: bool = True, same_line: bool = False) -> None:
@@ -56,7 +64,7 @@ def scene_section(panel) -> None:
     if getattr(panel, "_focus_save_as", False):
         imgui.set_keyboard_focus_here()
         panel._focus_save_as = False
-    _, app.save_as_path = imgui.input_text("save as", app.save_as_path)
+    _, app.save_as_path = path_field(imgui, "save_as", "a path to save the scene as", app.save_as_path)
     panel._track("files.save_as")
     _button(panel, "Save as (Ctrl+Shift+S)", "button:save_as", app.save_as)
 

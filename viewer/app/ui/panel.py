@@ -453,7 +453,9 @@ class Panel:
         imgui, app, o = self.imgui, self.app, self.app.options
         imgui.text_wrapped(f"scene: {app.scene_path or self.status.scene_name}")
         self._track("files.scene")
-        entered, self.load_path = imgui.input_text("path", self.load_path, imgui.InputTextFlags_.enter_returns_true)
+        entered, self.load_path = workbench_ui.path_field(
+            imgui, "path", "a scene or mesh path", self.load_path, imgui.InputTextFlags_.enter_returns_true
+        )
         self._track("files.path")
         if (imgui.button("Load scene or mesh (Enter)") or entered) and self.load_path.strip():
             app.load(os.path.expanduser(self.load_path.strip()))
