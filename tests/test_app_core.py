@@ -8,6 +8,7 @@ import ctypes
 import os
 import shutil
 
+import numpy as np
 import pytest
 
 import viewer
@@ -118,4 +119,71 @@ def test_renderer_retain_programs_releases_their_vertex_arrays(gl_ctx, headless,
     assert len(gpu.vaos) == 2  # old and new program
     assert renderer.retain_programs([features]) == 1
     assert len(gpu.vaos) == 1
+    renderer.release()
+
+
+def test_the_program_cache_is_bounded_least_recently_used_first_never_a_pinned_one(gl_ctx):
+    """Past ``capacity`` the least recently used program goes (a use is a ``get``), with
+    ``on_release`` first (its VAOs); a pinned one stays however old; an evicted variant
+    compiles again when next asked for."""
+    released = []
+    cache = ProgramCache(gl_ctx, capacity=2, on_release=released.append)
+    one, two, three, four = (Features(point_lights=n) for n in (1, 2, 3, 4))
+    a, b = cache.get(one), cache.get(two)
+    assert cache.get(one) is a  # one is now the most recent
+    c = cache.get(three)
+    assert released == [b] and cache.cached(two) is None and cache.cached(one) is a and cache.cached(three) is c
+    cache.pin("test", [one])
+    cache.get(three)  # one is the least recent, but pinned
+    d = cache.get(four)
+    assert released == [b, c] and cache.cached(one) is a and cache.cached(four) is d and cache.evicted == 2
+    assert cache.get(two) is not None and cache.cached(one) is a  # compiled again; four went
+    assert released[-1] is d and len(cache._by_text) == 2
+    assert gl_ctx.error == "GL_NO_ERROR"
+    cache.release()
+
+
+def test_an_evicted_program_takes_its_vertex_arrays_and_the_pixels_stay(gl_ctx, headless, tiny_scene):
+    renderer = Renderer(gl_ctx)
+    renderer.programs.capacity = 1
+    target = headless.target((32, 24))[0]
+    target.use()
+    phong, blinn = (viewer.derive_features(tiny_scene, specular=s) for s in ("phong", "blinn"))
+    frames = []
+    for features in (phong, blinn, phong):
+        target.clear()
+        renderer.draw(tiny_scene, (32, 24), features)
+        frames.append(np.frombuffer(target.read(components=4, dtype="f4"), "f4"))
+        gpu = renderer.gpu_mesh(tiny_scene.objects[0].geometry)
+        assert len(gpu.vaos) == 1 and len(renderer.programs._by_text) == 1
+    assert renderer.programs.evicted == 2
+    np.testing.assert_array_equal(frames[2], frames[0])
+    assert not np.array_equal(frames[1], frames[0])  # the two variants draw differently
+    assert gl_ctx.error == "GL_NO_ERROR"
+    renderer.release()
+
+
+def test_the_viewers_variants_in_use_its_fallback_and_the_prewarmed_are_pinned(gl_ctx, headless, tiny_scene):
+    from viewer.app.document.reload import ShaderReloader
+    from viewer.app.gl.prewarm import Prewarmer, likely_variants
+
+    renderer = Renderer(gl_ctx)
+    renderer.programs.capacity = 1
+    reloader = ShaderReloader(renderer)
+    uber, drawn = viewer.derive_features(tiny_scene, uber=True), viewer.derive_features(tiny_scene)
+    reloader.warm_fallback(uber)
+    reloader.set_in_use([drawn])
+    assert reloader.resolve(drawn) == drawn
+    prewarmer = Prewarmer(gl_ctx, renderer, reloader)
+    assert prewarmer.step(tiny_scene, tiny_scene.camera, uber=False, samples=1)  # warms the first likely one
+    headless.target((32, 24))[0].use()  # not the prewarmer's target, released below
+    warmed = likely_variants(tiny_scene, uber=False)[0]
+    kept = [renderer.programs.cached(f) for f in (uber, drawn, warmed)]
+    assert None not in kept
+    for other in (Features(point_lights=2), Features(point_lights=3)):
+        renderer.programs.get(other)
+    assert [renderer.programs.cached(f) for f in (uber, drawn, warmed)] == kept
+    assert renderer.programs.cached(Features(point_lights=2)) is None
+    assert gl_ctx.error == "GL_NO_ERROR"
+    prewarmer.release()
     renderer.release()

@@ -78,7 +78,7 @@ class Renderer:
         # Every speed decision (viewer/renderer/policy.py): given, named, or chosen from the GL renderer.
         self.policy = policy if isinstance(policy, RenderPolicy) else choose_policy(ctx, policy)
         self.trials = FilterTrials(ctx)  # the covering pass's timed trials, under filter_triangles="measure"
-        self.programs = ProgramCache(ctx, shader_dir)
+        self.programs = ProgramCache(ctx, shader_dir, on_release=self.forget_program)
         # The values of the programs' user uniforms (the scene's [uniforms], built-ins); the
         # viewer makes it lenient and feeds u_time, u_frame and u_mouse.
         self.uniform_values = UniformValues(strict=True)

@@ -8,6 +8,7 @@ built by :func:`program_sources` from the scene's feature defines, so what
 from __future__ import annotations
 
 import os
+from collections import OrderedDict
 
 from .. import resources
 from ..features import Features
@@ -85,8 +86,24 @@ def changed_files(shader_dir: str | None) -> list[str]:
     return changed
 
 
+# Compiled programs a cache keeps at most; past it the least recently used one that is not
+# pinned is released (with its VAOs: ``on_release``). The variants grow without end as a
+# user goes through lights (1..9), term views, Phong / Blinn and Gouraud, and each costs the
+# driver memory: 2.8 MiB on llvmpipe, 0.8 s to compile and first draw (30 ms when Mesa's disk
+# cache has it; scripts/measure_program_memory.py). 32 holds every term view of a two-light
+# scene under both specular and both shading models (24), the pre-warmed neighbours, the uber
+# fallback and deferred shading's pair: a lesson's toggling compiles each variant once, in
+# about 90 MiB at most.
+MAX_PROGRAMS = 32
+
+
 class ProgramCache:
-    """Compiled programs, cached by (preprocessed sources, defines).
+    """Compiled programs, cached by (preprocessed sources, defines), at most ``capacity``
+    of them (least recently used released first, :data:`MAX_PROGRAMS`).
+
+    What must stay compiled is pinned (:meth:`pin`: the viewer's variants in use and the
+    uber fallback, the pre-warmed ones) and never evicted; the programs of the frame being
+    drawn are the most recently used, so they go last.
 
     ``get`` is cheap once a feature set has been seen (one dict lookup, no file reads);
     :meth:`invalidate` (hot reload) re-reads the files on the next ``get`` and
@@ -95,8 +112,13 @@ class ProgramCache:
     benchmarks' floor), ``gbuffer`` and ``deferred`` (the two passes of deferred shading).
     """
 
-    def __init__(self, ctx, shader_dir: str | None = None):
+    def __init__(self, ctx, shader_dir: str | None = None, capacity: int = MAX_PROGRAMS, on_release=None):
         self.ctx = ctx
+        self.capacity = capacity
+        self.on_release = on_release  # on_release(program) before an evicted program is released (its VAOs)
+        self._recent: OrderedDict[int, tuple] = OrderedDict()  # id(program) -> text key, least recent first
+        self._pins: dict[str, set[tuple]] = {}  # owner -> cache keys whose programs are never evicted
+        self.evicted = 0  # programs released to stay within capacity
         self.shader_dir = shader_dir or resources.shader_dir()
         self._by_features: dict[tuple, object] = {}  # (Features, name) -> program: the per-frame path
         self._by_defines: dict[tuple, tuple] = {}
@@ -116,13 +138,20 @@ class ProgramCache:
     def get(self, features: Features, name: str = "mesh"):
         program = self._by_features.get((features, name))
         if program is not None:
+            self._recent.move_to_end(id(program))
             return program
         key = self._key(features, name)
         hit = self._by_defines.get(key)
         if hit is not None:
             self._by_features[(features, name)] = hit[0]
+            self._recent.move_to_end(id(hit[0]))
             return hit[0]
         return self._load(key, features, name)
+
+    def pin(self, owner: str, variants, name: str = "mesh") -> None:
+        """Keep the programs of ``variants`` (Features of program ``name``) compiled while
+        ``owner`` says so: each call replaces ``owner``'s pins; ``()`` lifts them."""
+        self._pins[owner] = {self._key(f, name) for f in variants}
 
     def _load(self, key: tuple, features: Features, name: str = "mesh"):
         vert, frag = self.sources(features, name)
@@ -148,9 +177,38 @@ class ProgramCache:
             self._plain[id(program)] = vertex_stage_digest(vert) in PLAIN_VERTEX_STAGES
             self._user[id(program)] = reflect(program, (vert, frag))
             self._sources[id(program)] = (vert, frag)
+        self._recent[id(program)] = text_key
+        self._recent.move_to_end(id(program))
         self._by_defines[key] = (program, vert, frag)
         self._by_features[(features, name)] = program
+        self._evict(keep=program)
         return program
+
+    def _evict(self, keep) -> None:
+        """Release least recently used programs past ``capacity``, never a pinned one or ``keep``."""
+        excess = len(self._by_text) - self.capacity
+        if excess <= 0:
+            return
+        pinned = {key for keys in self._pins.values() for key in keys}
+        held = {id(keep)} | {id(hit[0]) for key, hit in self._by_defines.items() if key in pinned}
+        for victim in [i for i in self._recent if i not in held][:excess]:
+            program = self._by_text[self._recent[victim]]
+            for key in [k for k, hit in self._by_defines.items() if hit[0] is program]:
+                del self._by_defines[key]
+            for key in [k for k, p in self._by_features.items() if p is program]:
+                del self._by_features[key]
+            self._release(program, self.on_release)
+            self.evicted += 1
+
+    def _release(self, program, on_release=None) -> None:
+        """Release one cached program (after ``on_release(program)``) and forget it."""
+        if on_release is not None:
+            on_release(program)
+        del self._by_text[self._recent.pop(id(program))]
+        program.release()
+        self._plain.pop(id(program), None)
+        self._user.pop(id(program), None)
+        self._sources.pop(id(program), None)
 
     def transforms_plainly(self, program) -> bool:
         """Whether ``program``'s vertex stage is a shipped one, gl_Position = MVP (q, 1)
@@ -189,15 +247,9 @@ class ProgramCache:
         for key in [k for k, program in self._by_features.items() if id(program) not in used]:
             del self._by_features[key]
         released = 0
-        for text_key, program in list(self._by_text.items()):
+        for program in list(self._by_text.values()):
             if id(program) not in used:
-                if on_release is not None:
-                    on_release(program)
-                program.release()
-                del self._by_text[text_key]
-                self._plain.pop(id(program), None)
-                self._user.pop(id(program), None)
-                self._sources.pop(id(program), None)
+                self._release(program, on_release)
                 released += 1
         return released
 
@@ -237,6 +289,7 @@ class ProgramCache:
         for program in self._by_text.values():
             program.release()
         self._by_text.clear()
+        self._recent.clear()
         self._plain.clear()
         self._user.clear()
         self._sources.clear()

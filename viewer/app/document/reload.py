@@ -90,6 +90,7 @@ class ShaderReloader:
     def set_in_use(self, variants) -> None:
         """The variants the latest frame asked for (hot reload recompiles exactly these)."""
         self.in_use = {_key(f): f for f in variants}
+        self.cache.pin("in use", [*self.in_use.values(), *([self._uber] if self._uber is not None else [])])
 
     # -- watching -----------------------------------------------------------------
 

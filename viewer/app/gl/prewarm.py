@@ -52,7 +52,9 @@ class Prewarmer:
         cache = self.renderer.programs
         # forget warm-ups of programs since replaced (hot reload) or released
         self._warmed = {k: (f, p) for k, (f, p) in self._warmed.items() if cache.cached(f) is p}
-        for features in likely_variants(scene, uber):
+        variants = likely_variants(scene, uber)
+        cache.pin("prewarm", variants)  # the cache keeps them while they are one click away
+        for features in variants:
             key = tuple(features.defines().items())
             if key in self._warmed:
                 continue
