@@ -21,6 +21,7 @@ import viewer
 from viewer import reference
 from viewer.app.controls import ViewOptions
 from viewer.app.input import keymap as K
+from viewer.app.ui.status import build_status
 from viewer.renderer import HeadlessRenderer
 from viewer.tonemap import display_pixels
 
@@ -423,6 +424,7 @@ def test_split_view_is_phong_left_and_blinn_right(viewer_session, window_headles
     left = int(round(0.5 * width))
     np.testing.assert_array_equal(image[:, :left], phong[:, :left])
     np.testing.assert_array_equal(image[:, left:], blinn[:, left:])
+    assert build_status(app).programs == "phong/fragment, blinn/fragment"  # the status bar reads left to right
     # drag the divider to 3/4 of the width
     viewer_session.drag((left, 120), (0.75 * width, 120))
     assert app.options.divider == pytest.approx(0.75, abs=1e-9)

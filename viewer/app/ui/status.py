@@ -125,8 +125,8 @@ def build_status(app) -> StatusView:
         frame_ms=app.cpu_ms,
         fps=fps,
         continuous=app.options.continuous,
-        programs=", ".join(
-            sorted({"uber" if f.uber else f"{f.specular}/{f.shading}" for f in app.view.drawn_features})
+        programs=", ".join(  # in the view's order, left to right: "phong/fragment, blinn/fragment" in split view
+            dict.fromkeys("uber" if f.uber else f"{f.specular}/{f.shading}" for f in app.view.drawn_features)
         ),
         shader_errors=[f"{os.path.basename(p)}:{line}: {text}" for p, line, text in reloader.errors],
         reload_line=reload_line,
