@@ -7,6 +7,8 @@ stops when the shader no longer reads it; the editor pane marks a typed error at
 from __future__ import annotations
 
 import io
+import os
+import shutil
 import time
 
 import numpy as np
@@ -210,6 +212,21 @@ def test_an_error_typed_in_the_editor_pane_is_marked_at_its_line_and_the_picture
     assert pane.marked == [line]
     assert f"mesh.frag:{line}: " in log.getvalue()
     np.testing.assert_array_equal(app.view_image(), good)  # the last good picture stays
+
+
+def test_the_editor_pane_opens_an_ejected_copy_on_its_fragment_stage(bench, tmp_path):
+    """`shaders --eject DIR` then `view --shader-dir DIR` (the README's way): the pane opens on
+    mesh.frag, then offers mesh.vert and the includes (it opened frame.glsl, the first by name)."""
+    folder = tmp_path / "ejected"
+    shutil.copytree(resources.shader_dir(), folder)
+    path = tmp_path / "scene.toml"
+    path.write_text(SCENE)
+    app = bench.open(viewer.load_scene(path), scene_path=str(path), shader_dir=str(folder), log=io.StringIO())
+    files = [os.path.basename(f) for f in app.playground.shader_files()]
+    assert files[:3] == ["mesh.frag", "mesh.vert", "lighting.glsl"]
+    X(bench).click("button:editor")
+    bench.pump(2)
+    assert app.panel.editor.path == str(folder / "mesh.frag")
 
 
 def test_u_mouse_is_the_last_drag_position_in_view_pixels(bench, tmp_path):

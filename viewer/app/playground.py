@@ -185,11 +185,14 @@ class Playground:
         return as_written(decl, decl.default)
 
     def shader_files(self) -> list[str]:
-        """The files of the program drawn last (the editor pane offers them), user's first."""
+        """The files of the program drawn last (the editor pane offers them, and opens the
+        first): the user's first; among them the fragment stage, the vertex stage, then the
+        includes in the order they are pulled in (an ejected copy opens on mesh.frag)."""
         app = self.app
         sources = app.renderer.programs.program_sources(self.program)
         if not sources:
             return []
-        files = list(dict.fromkeys(f for source in sources for f in source.files))
+        stages = [source.path for source in reversed(sources)]  # (vertex, fragment): the fragment first
+        files = list(dict.fromkeys([*stages, *(f for source in sources for f in source.files)]))
         own = os.path.realpath(app.renderer.programs.shader_dir)
-        return sorted(files, key=lambda f: (os.path.dirname(os.path.realpath(f)) != own, f))
+        return sorted(files, key=lambda f: os.path.dirname(os.path.realpath(f)) != own)  # stable
