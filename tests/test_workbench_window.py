@@ -265,6 +265,43 @@ def test_saving_into_a_missing_folder_is_one_line_and_writes_nothing(bench, tmp_
     assert app.editor.unsaved and app.document.path == str(path)  # still the old file, still unsaved
 
 
+def test_ctrl_shift_s_saves_as_while_the_path_is_still_being_typed(bench, tmp_path):
+    """Type a path into "save as" and press Ctrl+Shift+S without leaving the field (found by
+    the review: the field kept the keyboard and the chord did nothing). Plain keys still go
+    to the field: the S typed in the path takes no screenshot."""
+    path = scene_copy(tmp_path, "blinn.toml")
+    app = bench.open(viewer.load_scene(path), scene_path=str(path))
+    x = X(bench)
+    x.key_in_view("p")
+    x.until(lambda: app.scene.render.specular == "phong", "P switches to Phong")
+    target = tmp_path / "Saved as.toml"
+    x.click("files.save_as")
+    x.until(lambda: app.panel.want_keyboard, "the save-as field takes text")
+    x("key", "ctrl+a")
+    x("type", "--delay", "1", str(target))
+    x.until(lambda: app.editor.save_as_path == str(target), "path typed")
+    assert app.panel.want_keyboard and app.panel.status.last_screenshot is None
+    x("key", "ctrl+shift+s")
+    x.until(lambda: target.exists(), "Ctrl+Shift+S saves from inside the field")
+    assert viewer.load_scene(target).render.specular == "phong"
+    assert app.document.path == str(target) and not app.editor.unsaved
+
+
+def test_the_path_fields_span_the_panel(bench):
+    """The save-as and load fields take the panel's whole width (found by the review: a path
+    of 45 characters was cut at 0.65 of it, beside a label). Their right edge is the panel's
+    content edge, and a 50-character path fits whole in a 1240-wide window's panel."""
+    app = bench.open(viewer.load_scene(os.path.join(SCENES, "blinn.toml")))
+    x = X(bench)
+    imgui, style = app.panel.imgui, app.panel.imgui.get_style()
+    panel = app.panel.rects["panel"]
+    content_right = panel[2] - style.window_padding.x - style.scrollbar_size
+    for key in ("files.save_as", "files.path"):
+        x0, _, x1, _ = x.rect(key)
+        assert x1 >= content_right - 1, (key, x1, content_right)
+        assert x1 - x0 >= imgui.calc_text_size("x" * 50).x + 2 * style.frame_padding.x, key
+
+
 def blinn_switched_to_phong(bench, tmp_path):
     """A copy of blinn.toml open in the window, P pressed: one unsaved edit."""
     path = scene_copy(tmp_path, "blinn.toml")

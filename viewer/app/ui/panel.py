@@ -51,6 +51,7 @@ class Panel:
         self.load_path = ""
         self.want_mouse = False
         self.want_keyboard = False
+        self.text_field_has_keyboard = False
         self.item_active = False
         self.claims_everywhere = False
         self._refused: str | None = None  # the control whose value was refused in this interaction
@@ -158,6 +159,7 @@ class Panel:
         self.want_mouse = bool(io.want_capture_mouse)
         editing = self.editor is not None and self.editor.open and self.editor.focused
         self.want_keyboard = bool(io.want_text_input) or editing
+        self.text_field_has_keyboard = bool(io.want_text_input) and not editing  # the editor's Ctrl+S is its own
         self.item_active = bool(imgui.is_any_item_active())  # a widget held: the edit is not finished
         # a popup (an open combo) or a centred window takes any press; else only the panel's and status bar's
         self.claims_everywhere = bool(
@@ -452,7 +454,9 @@ class Panel:
         imgui, app, o = self.imgui, self.app, self.app.options
         imgui.text_wrapped(f"scene: {app.document.path or self.status.scene_name}")
         self._track("files.scene")
-        entered, self.load_path = imgui.input_text("path", self.load_path, imgui.InputTextFlags_.enter_returns_true)
+        entered, self.load_path = workbench_ui.path_field(
+            imgui, "path", "a scene or mesh path", self.load_path, imgui.InputTextFlags_.enter_returns_true
+        )
         self._track("files.path")
         if (imgui.button("Load scene or mesh (Enter)") or entered) and self.load_path.strip():
             app.loader.load(os.path.expanduser(self.load_path.strip()))
