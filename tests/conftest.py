@@ -126,6 +126,7 @@ SLOW_TESTS = frozenset(
     {
         "test_reliability.py::test_two_million_face_mesh_loads_within_bounded_memory",
         "test_features.py::test_every_variant_compiles_under_glslang_and_mesa[llvmpipe]",
+        "test_snapshot_plugin.py::test_the_docs_ci_job_runs_here",
     }
 )
 WINDOW_HELPERS = ("session", "private_display", "viewer_process")
@@ -184,6 +185,39 @@ def glsl_twin(gl_ctx, tmp_path_factory):
     yield twin
     with gl_ctx:
         twin.release()
+
+
+# what a copy of the source tree leaves out: a build here (a compiled module among it) must not
+# reach the install
+NOT_SOURCE = (".venv", ".git", "build", "*.egg-info", "__pycache__", "*.so", "*.pyd")
+CLEAN_INSTALL_EXTRAS = ("pytest",)  # besides the project: what the docs' CI job installs with it
+
+
+@pytest.fixture(scope="session")
+def clean_install(tmp_path_factory):
+    """A fresh virtual environment (``.python``, ``.bin``, ``.env`` to run it with) holding the
+    project, installed by pip from a copy of the source where no C compiler is (CC=/nonexistent),
+    and CLEAN_INSTALL_EXTRAS: the one install (about a minute) the tests that need one share
+    (test_no_compiler.py: the NumPy passes; test_snapshot_plugin.py: the docs' CI job)."""
+    import shutil
+    import subprocess
+    import types
+
+    root = tmp_path_factory.mktemp("clean_install")
+    source = root / "source"
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(*NOT_SOURCE))
+    subprocess.run([sys.executable, "-m", "venv", str(root / "venv")], check=True, timeout=120)
+    python = str(root / "venv" / "bin" / "python")
+    env = {k: v for k, v in os.environ.items() if k not in ("VIEWER_KERNELS", "VIRTUAL_ENV", "PYTHONPATH")}
+    r = subprocess.run(
+        [python, "-m", "pip", "install", "-q", str(source), *CLEAN_INSTALL_EXTRAS],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**env, "CC": "/nonexistent", "PIP_NO_INPUT": "1"},
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    return types.SimpleNamespace(python=python, bin=os.path.dirname(python), env=env)
 
 
 @pytest.fixture(autouse=True)

@@ -1,11 +1,11 @@
 """An install on a machine without a C compiler: `CC=/nonexistent pip install .` into a clean
-virtual environment gives a working viewer on the NumPy mesh passes (viewer/mesh/kernels_numpy.py),
-and a 600k-face PLY renders with the same pixels as the compiled build's."""
+virtual environment (conftest's clean_install, shared with the docs' CI job) gives a working
+viewer on the NumPy mesh passes (viewer/mesh/kernels_numpy.py), and a 600k-face PLY renders
+with the same pixels as the compiled build's."""
 
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 
@@ -14,8 +14,6 @@ import pytest
 
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.io.mesh_readers import write_binary_ply
-
-from conftest import ROOT
 
 SCENE = """[render]
 size = [320, 240]
@@ -34,9 +32,6 @@ ks = 0.5
 """
 # 600 x 500 x 2 = 600,000 faces, over the notice's threshold and the covering pass's
 RINGS, SIDES = 600, 500
-# what a copy of the source tree leaves out: a build here (a compiled module among it) must not
-# reach the install
-NOT_SOURCE = shutil.ignore_patterns(".venv", ".git", "build", "*.egg-info", "__pycache__", "*.so", "*.pyd")
 
 
 def _render(python, scene, out, env):
@@ -54,24 +49,12 @@ def _render(python, scene, out, env):
     return np.load(out + ".npy"), r.stderr
 
 
-def test_an_install_without_a_compiler_renders_a_big_ply_like_the_compiled_build(tmp_path):
+def test_an_install_without_a_compiler_renders_a_big_ply_like_the_compiled_build(tmp_path, clean_install):
     try:
         from viewer.mesh import _mesh_kernels  # noqa: F401
     except ImportError:
         pytest.fail("this suite's own install must have the compiled passes to compare with")
-    source = tmp_path / "source"
-    shutil.copytree(ROOT, source, ignore=NOT_SOURCE)
-    subprocess.run([sys.executable, "-m", "venv", str(tmp_path / "venv")], check=True, timeout=120)
-    python = str(tmp_path / "venv" / "bin" / "python")
-    env = {k: v for k, v in os.environ.items() if k not in ("VIEWER_KERNELS", "VIRTUAL_ENV", "PYTHONPATH")}
-    r = subprocess.run(
-        [python, "-m", "pip", "install", "-q", str(source)],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        env={**env, "CC": "/nonexistent", "PIP_NO_INPUT": "1"},
-    )
-    assert r.returncode == 0, r.stderr[-3000:]
+    python, env = clean_install.python, clean_install.env
     probe = subprocess.run(
         [
             python,
@@ -86,7 +69,7 @@ def test_an_install_without_a_compiler_renders_a_big_ply_like_the_compiled_build
         cwd=str(tmp_path),
     )
     backend, where = probe.stdout.split()
-    assert backend == "numpy" and str(tmp_path / "venv") in where, probe.stdout + probe.stderr
+    assert backend == "numpy" and os.path.dirname(clean_install.bin) in where, probe.stdout + probe.stderr
 
     positions, faces = torus_arrays(RINGS, SIDES)
     write_binary_ply(str(tmp_path / "big.ply"), positions, faces)

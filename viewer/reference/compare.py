@@ -14,6 +14,10 @@ import numpy as np
 
 def pixel_error(gpu: np.ndarray, ref: np.ndarray) -> np.ndarray:
     """(H, W) float64: e (above) of two (H, W, >= 3) frames of linear L_e."""
-    gpu_rgb = np.asarray(gpu[..., :3], np.float64)
-    ref_rgb = np.asarray(ref[..., :3], np.float64)
-    return (np.abs(gpu_rgb - ref_rgb) / np.maximum(1.0, np.abs(ref_rgb))).max(axis=-1)
+    error = None
+    for channel in range(3):  # a channel at a time: the (H, W, 3) float64 temporaries cost ~20x more
+        gpu_c = np.asarray(gpu[..., channel], np.float64)
+        ref_c = np.asarray(ref[..., channel], np.float64)
+        relative = np.abs(gpu_c - ref_c) / np.maximum(1.0, np.abs(ref_c))
+        error = relative if error is None else np.maximum(error, relative, out=error)
+    return error
