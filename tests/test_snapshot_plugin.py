@@ -146,6 +146,9 @@ def test_resized(viewer_snapshot):
 
 def test_same(viewer_snapshot):
     viewer_snapshot(scene(), size=(40, 30))
+
+def test_broken(viewer_snapshot):
+    viewer_snapshot(scene(), size=(40, 30))
 """
 MISSPELT = """
 import pytest
@@ -167,7 +170,7 @@ def test_limits_by_ini_marker_and_call_a_resized_frame_and_unused_baselines(pyte
     pytester.makeini("[pytest]\nviewer_snapshot_tolerance = 0.05\n")
     pytester.makepyfile(test_limits=LIMITS)
     results = pytester.path / "out"
-    inprocess("--viewer-update").assert_outcomes(passed=6)
+    inprocess("--viewer-update").assert_outcomes(passed=7)
     folder = pytester.path / "__snapshots__" / "test_limits"
     for name in ("test_ini", "test_defaults", "test_marked", "test_called"):
         frame = read_baseline(folder / f"{name}.npz")
@@ -175,6 +178,7 @@ def test_limits_by_ini_marker_and_call_a_resized_frame_and_unused_baselines(pyte
         write_baseline(str(folder / f"{name}.npz"), frame)
     write_baseline(str(folder / "test_resized.npz"), read_baseline(folder / "test_resized.npz")[:28])
     write_baseline(str(folder / "test_gone.npz"), np.zeros((2, 2, 4), np.float32))
+    (folder / "test_broken.npz").write_bytes(b"not a baseline")
     (results / "old.test_x").mkdir(parents=True)  # a failure of an earlier run: goes
     (results / "old.test_x" / "actual.png").write_bytes(b"png")
     (results / "notes").mkdir()  # not the plugin's: stays
@@ -182,7 +186,7 @@ def test_limits_by_ini_marker_and_call_a_resized_frame_and_unused_baselines(pyte
     (results / "notes" / "mine.txt").write_text("mine")
 
     checked = inprocess()
-    checked.assert_outcomes(passed=3, failed=3)
+    checked.assert_outcomes(passed=3, failed=4)
     out = checked.stdout.str()
     scene_own = 2 * (ABSOLUTE_TOLERANCE + SHININESS_TOLERANCE * 40.0)  # against a baseline: twice the frame's
     assert "viewer_snapshot test_defaults vs baseline __snapshots__/test_limits/test_defaults.npz" in out
@@ -192,6 +196,8 @@ def test_limits_by_ini_marker_and_call_a_resized_frame_and_unused_baselines(pyte
             "*test_marked vs baseline*pixels over 0.001*fails pixels over > 0.50%, p99 > 0.001*",
             "viewer_snapshot test_resized: the frame is 40x30, baseline __snapshots__/test_limits/test_resized.npz "
             "is 40x28: run pytest --viewer-update to rewrite it; see *",
+            f"viewer_snapshot test_broken: {folder / 'test_broken.npz'}: not a viewer_snapshot baseline "
+            "(viewer-snapshot-1): run pytest --viewer-update to rewrite it",
         ]
     )
     assert "unused baseline" not in out  # test_limits.py did not pass whole: nothing can be called unused
@@ -200,16 +206,16 @@ def test_limits_by_ini_marker_and_call_a_resized_frame_and_unused_baselines(pyte
     assert "test_limits.py::test_resized" in (results / "index.html").read_text()
 
     update = inprocess("--viewer-update")
-    update.assert_outcomes(passed=6)
+    update.assert_outcomes(passed=7)
     update.stdout.fnmatch_lines(
         [
-            "viewer_snapshot: wrote 5 baseline(s), 1 unchanged:",
+            "viewer_snapshot: wrote 6 baseline(s), 1 unchanged:",
             "viewer_snapshot: removed 1 unused baseline(s):",
             f"  {folder / 'test_gone.npz'}",
         ]
     )
     assert sorted(p.name for p in folder.iterdir()) == [
-        f"test_{n}.npz" for n in sorted(("called", "defaults", "ini", "marked", "resized", "same"))
+        f"test_{n}.npz" for n in sorted(("broken", "called", "defaults", "ini", "marked", "resized", "same"))
     ]
     assert not (results / "index.html").exists()  # no failures this run: no page of old ones
 

@@ -311,13 +311,25 @@ def viewer_snapshot(request):
         else:
             path = os.path.join(_baseline_folder(str(request.path)), label + ".npz")
             entry["baseline"] = path
-            stored = read_baseline(path) if os.path.exists(path) else None
-            if request.config.getoption("--viewer-update"):
-                if stored is not None and stored.shape == actual.shape and stored.tobytes() == actual.tobytes():
+            update = request.config.getoption("--viewer-update")
+            try:
+                stored = read_baseline(path) if os.path.exists(path) else None
+            except (OSError, ValueError) as exc:
+                if not update:
+                    pytest.fail(
+                        f"viewer_snapshot {label}: {exc}: run pytest --viewer-update to rewrite it", pytrace=False
+                    )
+                stored = exc
+            if update:
+                if (
+                    isinstance(stored, np.ndarray)
+                    and stored.shape == actual.shape
+                    and stored.tobytes() == actual.tobytes()
+                ):
                     entry["update"] = "unchanged"
                 else:
                     write_baseline(path, actual)
-                    entry["update"] = "changed" if stored is not None else "new"
+                    entry["update"] = "new" if stored is None else "changed"
                 return actual
             if stored is None:
                 pytest.fail(
