@@ -18,20 +18,23 @@ from __future__ import annotations
 import os
 import sys
 import time
-from collections import deque
+from dataclasses import replace
+
+import numpy as np
 
 from ..features import derive_features
-from ..mesh.standins import StandInGate, StandIns
 from ..renderer import Renderer, choose_policy
 from ..scene import Scene
 from . import controls as S
-from . import playground
 from .camera import OrbitCamera, scene_bounds
+from .control_table import ControlTable
 from .document.capture import Screenshots
-from .document.editing import SceneEditing
-from .document.loading import SceneLoading
+from .document.document import Document
+from .document.editing import Editor, KnownTexts
+from .document.history import History
+from .document.loading import Loader
+from .document.recovering import Recovery
 from .document.reload import ShaderReloader
-from .document.watch import FileWatcher
 from .errorview.controller import ErrorViewController, error_job_for
 from .events import EventQueue
 from .gl import overlays
@@ -39,18 +42,17 @@ from .gl.pieces import GpuTimer, LineOverlay, Presenter
 from .gl.present import present
 from .gl.prewarm import Prewarmer
 from .gl.view import ViewDrawer
-from .input.dispatch import InputHandlers
-from .input.picking import pick, surface_report
-from .ui.camera_controls import camera_controls
-from .ui.layout import STATUS_HEIGHT, Layout, panel_width_for, ui_fits
+from .input.dispatch import Input
+from .input.picking import Picking
+from .playground import Playground
+from .shared import FrameClock, MessageLog
+from .ui.layout import WindowArea
 from .ui.panel_opening import PanelOpening
-from .ui.status import Message, build_status
+from .ui.status import build_status, window_title
 from .view_camera import ViewCamera
 
-REDRAW_AFTER_INPUT_S = 0.25  # imgui animates hover and active states for a moment after input
 
-
-class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, playground.ShaderPlayground):
+class App:
     """The interactive viewer on an open window (see :mod:`viewer.app.window`)."""
 
     POLL_INTERVAL_S = 0.005  # file checks while idle: bounds the hot-reload latency
@@ -69,67 +71,60 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
         self.window = window
         self.ctx = window.ctx
         self.log = log if log is not None else sys.stderr
-        self.scene = scene
-        self.scene_path = os.path.abspath(scene_path) if scene_path else None
-        self.options = S.ViewOptions()
-        self.orbit = OrbitCamera(scene.camera)
+        self.document = document = Document(scene, scene_path)
+        self.clock = clock = FrameClock()
+        self.messages = MessageLog(self.log, clock)
+        say = self.messages.say
+        self.options = options = S.ViewOptions()
+        self.orbit = orbit = OrbitCamera(scene.camera)
         self.events = EventQueue(getattr(window, "post_empty_event", None))
         self.renderer = Renderer(self.ctx, shader_dir, (policy or choose_policy(self.ctx)).interactive())
-        self.stand_ins, self.stand_in_gate = StandIns(self.renderer.policy), StandInGate(self.renderer.policy)
-        self.drawn_simplified: str | None = None
-        self._drawn_camera = None
         self.reloader = ShaderReloader(self.renderer, log=self.log)
         self.reloader.on_reload = lambda event: self.events.post("reload", event)
-        self.presenter = Presenter(self.ctx)
-        self.lines = LineOverlay(self.ctx)
-        self.timer = GpuTimer(self.ctx)
+        self.presenter, self.lines, self.timer = Presenter(self.ctx), LineOverlay(self.ctx), GpuTimer(self.ctx)
         self.view = ViewDrawer(self.ctx, self.renderer, self.reloader)
         self.errors = ErrorViewController(self.presenter, self.events)
         self.prewarmer = Prewarmer(self.ctx, self.renderer, self.reloader)
-        self.max_texture = int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192))
-        self.framebuffer_size = tuple(window.framebuffer_size())
-        self.window_size = tuple(window.window_size())
-        self.messages: deque[Message] = deque(maxlen=12)
-        self.controls = self._build_controls()
-        self._controls_shape = self._shape()
-        self.cursor = (0.0, 0.0)
-        self.drag = None
-        self.frames = 0
-        self.frame_times: deque[float] = deque(maxlen=120)  # perf_counter at each drawn frame
-        self.cpu_ms: float | None = None
-        self.gpu_ms: float | None = None  # the last valid GPU time
-        self.last_draw_at = 0.0  # perf_counter after the last frame
-        self.last_screenshot: tuple[str, str] | None = None
-        self.pick_hit = self.pick_report = None
-        self.scene_watcher = FileWatcher([self.scene_path] if self.scene_path else [])
         self.signature = None  # of the view drawn last
-        self._dirty = True
-        self._redraw_until = 0.0
         self._last_gl_error = None
         self.quit_requested = False
-        self._last_input = time.perf_counter()
-        self._init_panel(with_panel, panel_after_first_frame)  # at once, or after the first frame
-        self._init_editing()
+        # the parts (docs/architecture.md, "The App's parts"), each given what it needs
+        self.playground = Playground(self.renderer, self.reloader, document, clock, say, self.log, self.features)
+        self.panels = PanelOpening(self, window, with_panel, panel_after_first_frame)  # now, or after frame 1
+        max_texture = int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192))
+        self.area = WindowArea(window, options, self.panels, clock, max_texture)
+        view_size = lambda: self.area.view_size  # noqa: E731
+        self.screenshots = Screenshots(
+            document, options, orbit, say, max_texture, self.view_image, self.render_image, view_size
+        )
+        self.loader = Loader(document, self.events, self.renderer, clock, say, self.screenshots, self.set_scene)
+        self.controls = ControlTable(document, options, orbit, say, clock)
+        self.picking = Picking(document, options, say, clock, lambda: self.view_camera, self.features)
+        history, texts = History(scene), KnownTexts()  # the editor's and the recovery's
+        interacting = self._interacting
+        self.recovery = Recovery(
+            document, history, texts, orbit, options, say, self.log, self.panels, self.show_edits, interacting
+        )
+        hooks = (self.set_scene, self.show_edits, interacting, self._focus_save_as)
+        self.editor = Editor(document, history, texts, self.recovery, orbit, options, say, self.loader, hooks)
+        parts = (self.panels, self.area, self.loader, self.controls, self.picking)
+        self.input = Input(self, document, options, orbit, clock, *parts, self.editor.commit_edits)
         self._title = None
         self._update_title()
 
     # -- small helpers --------------------------------------------------------------
 
-    def message(self, text: str, level: str = "info") -> None:
-        self.messages.append(Message(time.time(), level, text))
-        if level == "error":
-            print(f"error: {text}", file=self.log)
-        self._dirty = True
-
-    def _shape(self) -> tuple:
-        return (len(self.scene.objects), len(self.scene.lights), id(self.scene))
+    @property
+    def scene(self) -> Scene:
+        """The document's scene (:attr:`document`: the one the parts share)."""
+        return self.document.scene
 
     @property
     def view_camera(self) -> ViewCamera:
         """The camera this view shows (viewer/app/view_camera.py): the orbit's, at the view's
         size, framed for the scene's image. The view, the error view, screenshots at window
         size, picking, light drags and the overlays all take this one object."""
-        return ViewCamera.framed(self.orbit.camera, self.view_size, self.scene.render.size)
+        return ViewCamera.framed(self.orbit.camera, self.area.view_size, self.scene.render.size)
 
     @property
     def camera(self):
@@ -137,73 +132,12 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
         return self.view_camera.scene_camera()
 
     @property
-    def ui_visible(self) -> bool:
-        return self.panel is not None and self.options.panel and ui_fits(self.window_size)
-
-    @property
-    def panel_width(self) -> float:
-        """The panel's width in window units: a share of the window (the user's, once dragged)."""
-        return panel_width_for(self.window_size[0], self.options.panel_share)
-
-    @property
-    def layout(self) -> Layout:
-        shown = self._panel_laid_out()
-        return Layout(
-            self.framebuffer_size,
-            self.window_size,
-            self.panel_width if shown else 0.0,
-            STATUS_HEIGHT if shown else 0.0,
-            self.max_texture,
-        )
-
-    @property
-    def view_rect(self) -> tuple[int, int, int, int]:
-        return self.layout.view_rect
-
-    @property
-    def view_size(self) -> tuple[int, int]:
-        return self.layout.view_size
-
-    def to_pixels(self, x: float, y: float) -> tuple[float, float]:
-        """Window coordinates (the cursor's) -> 3D view pixels, from the view's top-left corner."""
-        return self.layout.to_view_pixels(x, y)
+    def panel(self):
+        """The panel (:class:`~viewer.app.ui.panel.Panel`), None until made or without one."""
+        return self.panels.panel
 
     def features(self, specular: str | None = None):
         return derive_features(self.scene, specular=specular, uber=self.options.uber, term=self.options.term)
-
-    def control(self, key: str) -> S.Control:
-        self._refresh_controls()
-        for c in self.controls:
-            if c.key == key:
-                return c
-        raise KeyError(key)
-
-    def set_control(self, key: str, value, report: bool = True) -> bool:
-        """Apply ``value`` to the control ``key``; False (and a message, if ``report``) if it was refused."""
-        try:
-            self.control(key).set(value)
-        except ValueError as exc:
-            if report:
-                self.message(str(exc), "error")
-            return False
-        self._dirty = True
-        return True
-
-    def _build_controls(self) -> list[S.Control]:
-        return S.scene_controls(self.scene, self.options) + camera_controls(self.orbit)
-
-    def _refresh_controls(self) -> None:
-        if self._shape() != self._controls_shape:
-            self.controls = self._build_controls()
-            self._controls_shape = self._shape()
-
-    def wake(self, seconds: float = REDRAW_AFTER_INPUT_S) -> None:
-        self._dirty = True
-        self._last_input = time.perf_counter()
-        self._redraw_until = max(self._redraw_until, self._last_input + seconds)
-
-    def clear_pick(self) -> None:
-        self.pick_hit = self.pick_report = None
 
     # -- actions --------------------------------------------------------------------
 
@@ -211,58 +145,113 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
         """Frame the objects. In a view narrower than the scene's image, the view camera keeps
         the scene's horizontal field (ViewCamera.framed), so the fit is for the scene's aspect."""
         center, radius = scene_bounds(self.scene)
-        (w, h), (sw, sh) = self.view_size, self.scene.render.size
+        (w, h), (sw, sh) = self.area.view_size, self.scene.render.size
         self.orbit.fit(center, radius, max(w / h if w and h else 1.0, sw / sh))
 
     def add_light(self, kind: str = "point") -> None:
-        """A new light where it visibly lights the scene (see state.add_light); its section opens."""
-        center, radius = scene_bounds(self.scene)
-        try:
-            S.add_light(self.scene, kind, center, radius, self.view_camera)
-            self.message(f"light {len(self.scene.lights)} added ({kind})")  # an older line may count lights
-        except ValueError as exc:
-            self.message(str(exc), "error")
-        else:
-            if self.panel is not None:
-                self.panel.open_light(len(self.scene.lights) - 1)
-        self._dirty = True
+        """A new light where it visibly lights the scene (ControlTable.add_light); its section opens."""
+        if self.controls.add_light(kind, self.view_camera) and self.panel is not None:
+            self.panel.open_light(len(self.scene.lights) - 1)
 
     def remove_light(self, index: int) -> None:
-        try:
-            S.remove_light(self.scene, index)
-            self.message(f"light {index + 1} removed ({len(self.scene.lights)} left)")
-        except ValueError as exc:
-            self.message(str(exc), "error")
-        self.pick_report = None
-        self._dirty = True
+        self.controls.remove_light(index)
+        self.picking.report = None  # its vectors named the lights
 
-    def pick_at(self, px: float, py: float) -> bool:
-        """Pick the surface point under view pixel (px, py): the vector overlay shows it."""
-        camera = self.view_camera
-        if not all(camera.size):
+    def set_scene(self, scene: Scene, path: str | None, keep_camera: bool = False, fit: bool = False) -> None:
+        """Show ``scene`` (from file ``path``), loaded or read again: every part hears of it."""
+        document = self.document
+        # the file's first scene after its placeholder starts the history (nothing to undo)
+        same_file = bool(path) and os.path.abspath(path) == document.path and document.placeholder is None
+        if document.placeholder is not None:
+            self.recovery.note_placeholder_edits()  # kept on the file's scene, or refused with a message
+            document.placeholder = None
+            self.reloader.warm_fallback(derive_features(scene, uber=True))
+        document.scene = scene
+        document.set_path(path)  # a mesh: no scene file to watch
+        if not keep_camera:
+            self.orbit.rehome(scene.camera)
+        if fit:
+            self.fit_view()
+            self.orbit.home = replace(self.orbit.current)
+        kept = [mesh for _, mesh, _ in scene.drawables()]
+        self.renderer.forget_meshes(keep=kept)
+        self.view.forget(keep=kept)
+        self.picking.clear()
+        self.errors.forget()
+        self.controls.refresh()
+        self.editor.scene_replaced(same_file)
+        self._update_title()
+        self.clock.dirty = True
+
+    def show_while_loading(self, job) -> None:
+        """The window opens on a file still loading (viewer/app/document/startup.py): a placeholder
+        shows until ``job`` has loaded it (Loader.show_while_loading); the title names the file now."""
+        self.loader.show_while_loading(job)
+        self._update_title()
+
+    def show_edits(self, snapshot: Scene) -> None:
+        """Show ``snapshot``'s edits (an undo, a recovery); the view, the file and its text
+        stay the live scene's."""
+        live = self.document.scene
+        self.document.scene = replace(snapshot, camera=live.camera, path=live.path, source_text=live.source_text)
+        self.input.light_drag = None  # its light may be gone
+        self.picking.clear()
+        self.controls.refresh()
+        self.clock.dirty = True
+
+    def _interacting(self) -> bool:
+        """An interaction is under way (a panel widget held, a light being dragged): no undo step yet."""
+        return self.input.light_drag is not None or (self.panel is not None and self.panel.item_active)
+
+    def _focus_save_as(self) -> None:
+        if self.panel is not None:
+            self.options.panel = True
+            self.panel.focus_save_as()
+
+    def request_quit(self) -> None:
+        """Ctrl+Q or the window's close button: quit, or ask first if there are unsaved
+        changes (asked again, Ctrl+Q quits without saving)."""
+        if self.editor.may_quit():
+            self.quit_requested = True
+            self.recovery.end()  # a clean quit, saved or not: nothing to recover
+
+    def answer_close_button(self) -> bool:
+        """The window's close button was pressed: quit, or ask (:meth:`request_quit`). True if it was."""
+        if not self.window.should_close():
             return False
-        self.pick_hit = pick(self.scene, camera, camera.size, (px, py))
-        self.pick_report = None
-        self._dirty = True
-        if self.pick_hit is None:
-            self.message("no surface under the cursor")
-            return False
-        self.options.vectors = True
+        self.window.set_should_close(False)
+        self.request_quit()
         return True
 
+    def _update_title(self) -> None:
+        title = window_title(self.document, self.editor.unsaved)
+        if title != self._title and hasattr(self.window, "set_title"):
+            self.window.set_title(title)
+        self._title = title
+
     # -- the frame ------------------------------------------------------------------
+
+    def view_image(self) -> np.ndarray:
+        """The current 3D view as rendered: (H, W, 4) float32 linear L_e, row 0 = top."""
+        if self.view.target is None or self.view.target.size != self.area.view_size or self.view.drawn_simplified:
+            self._render_view(exact=True)  # screenshots and the error view see the exact meshes
+        return self.view.target.read()
+
+    def render_image(self, camera: ViewCamera) -> np.ndarray:
+        """The current scene and options rendered off screen as ``camera`` shows them (at its
+        size), with the window's renderer: (H, W, 4) float32, row 0 = top."""
+        if camera == self.view_camera:
+            return self.view_image()
+        return self.view.render_image(self.scene, camera, self.options, self.messages.say)
 
     def _render_view(self, exact: bool = False) -> None:
         """Draw the window's view; while the camera moves (a drag, or a camera other than the
         last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
-        camera = self.view_camera
-        moving = not exact and (self.drag is not None or camera != self._drawn_camera)
-        scene, self.drawn_simplified = self.stand_in_gate.scene_to_draw(
-            self.scene, moving, self.stand_ins, self.timer, self.view_size
+        dragging = self.input.drag is not None
+        self.view.render_window_view(
+            self.scene, self.view_camera, self.options, self.timer, self.messages.say, exact, dragging
         )
-        self._drawn_camera = camera
-        self.view.render_window_view(scene, camera, self.options, self.timer, self.message)
-        self.pick_report = None
+        self.picking.report = None
 
     def poll(self) -> bool:
         """Background work that needs no drawing: file watchers, then the event queue
@@ -270,32 +259,34 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
         try:
             self.reloader.poll()
         except Exception as exc:  # a watcher must never take the viewer down
-            self.message(f"shader reload failed: {type(exc).__name__}: {exc}", "error")
-        self.sync_document_files()  # the scene reloaded if edited outside; unsaved edits in a recovery file
+            self.messages.say(f"shader reload failed: {type(exc).__name__}: {exc}", "error")
+        self.loader.reload_if_edited()  # the scene's file edited outside
+        if not self.quit_requested:  # (a quit removed the recovery file)
+            self.recovery.keep()  # unsaved edits in a recovery file
         events = self.events.drain()
         for event in events:
-            if event.kind == "load" and event.payload is self.load_job:
-                self._apply_load()
+            if event.kind == "load":
+                self.loader.apply(event.payload)
         if events:
-            self._dirty = True
+            self.clock.dirty = True
         return bool(events)
 
     def needs_frame(self) -> bool:
         now = time.perf_counter()
         settle = self.errors.settle_deadline() if self.options.error_view else None
         return (
-            self._dirty
+            self.clock.dirty
             or self.options.continuous
-            or now < self._redraw_until
-            or self.drag is not None
-            or self.light_drag is not None
+            or self.clock.settling(now)
+            or self.input.drag is not None
+            or self.input.light_drag is not None
             or self.timer.unread
             or self.errors.running
             or (settle is not None and now >= settle)
             or (self.panel is not None and self.panel.input_pending)
             or self.playground.wants_frame()
-            or self.load_needs_frame()
-            or self.drawn_simplified is not None
+            or self.loader.needs_frame()
+            or self.view.drawn_simplified is not None
             or self.renderer.analyses_ready()
             or self.renderer.uploads_pending()
         )
@@ -312,7 +303,7 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
             self.renderer.specialise,  # each object's variant or the scene's (viewer/renderer/variants.py)
             self.reloader.generation,
             self.reloader.file_version,
-            self.playground.key(),
+            self.playground.key(self.input.drag_at()),
         )
 
     def frame(self) -> bool:
@@ -320,61 +311,62 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
         window is minimised (a 0x0 framebuffer): nothing is drawn then."""
         start = time.perf_counter()
         self.poll()
-        self.continue_upload()  # the loaded scene's meshes, then analysed uploads: one step
-        self._dirty = False
-        width, height = self.view_size
+        self.loader.continue_upload()  # the loaded scene's meshes, then analysed uploads: one step
+        self.clock.dirty = False
+        width, height = self.area.view_size
         if width <= 0 or height <= 0:
             return False
         if self.panel is not None:
-            self.panel.build(build_status(self), visible=self.ui_visible)
-        self._refresh_controls()
+            self.panel.build(build_status(self), visible=self.area.ui_visible)
+        self.controls.refresh()
         signature = self._render_signature()
         if (
             signature != self.signature
             or self.options.continuous
             or self.view.target is None
             or self.view.target.size != (width, height)
-            or self.drawn_simplified is not None
+            or self.view.drawn_simplified is not None
             or self.renderer.analyses_ready()
         ):
             self._render_view()
             self.signature = signature
         elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
-            self._dirty = True
-        self.take_deferred_screenshot()  # the view just drawn is the loaded file's
+            self.clock.dirty = True
+        self.screenshots.take_deferred()  # the view just drawn is the loaded file's
         self.errors.update(
             self.options.error_view, signature, self.options.error_scale, lambda key: error_job_for(self, key)
         )
         if self.errors.failure:
-            self.message(self.errors.failure, "error")
+            self.messages.say(self.errors.failure, "error")
             self.errors.failure = None
-        if self.pick_hit is not None and self.pick_report is None:
-            try:
-                self.pick_report = surface_report(self.scene, self.view_camera, self.pick_hit, self.features())
-            except (IndexError, ValueError):
-                self.pick_hit = None  # the picked object went away
+        self.picking.update_report()
         self._present()
         self.window.swap_buffers()
-        self.last_draw_at = time.perf_counter()
-        self.frames += 1
-        self.frame_times.append(self.last_draw_at)
-        self.cpu_ms = (self.last_draw_at - start) * 1e3
-        self.gpu_ms = self.timer.last_ms  # None until the first draw's time is read
-        self.commit_edits()
+        self.clock.drawn(start, self.timer.last_ms)
+        self.editor.commit_edits()
         self._update_title()
         self._check_gl_errors()
         self.after_frame()
         return True
 
+    def after_frame(self) -> None:
+        """The end of every frame; the first one's is followed by the work deferred past it: the
+        uber shader (the fallback of a broken edit) and a panel made after the first frame."""
+        if self.clock.frames != 1:
+            return
+        self.reloader.warm_fallback(derive_features(self.scene, uber=True))
+        if self.panels.open_if_due():
+            self.clock.dirty = True
+
     def _present(self) -> None:
         heat = self.errors.heat_texture(self.options.error_view, self.signature)
         present(
             self.ctx,
-            self.layout,
+            self.area.layout,
             self.scene,
             self.view_camera,
             self.options,
-            self.pick_report,
+            self.picking.report,
             heat if heat is not None else self.view.target.color,
             heat is not None,
             self.presenter,
@@ -386,11 +378,13 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
     def labels(self) -> list[tuple[float, float, tuple, str]]:
         """(x, y, rgba, text) in window coordinates for the panel to draw over the 3D view."""
         hint = (
-            overlays.small_window_hint(self.layout) if self.panel and self.options.panel and not self.ui_visible else []
+            overlays.small_window_hint(self.area.layout)
+            if self.panel and self.options.panel and not self.area.ui_visible
+            else []
         )
         return (
-            self.placeholder_labels()
-            or overlays.labels(self.scene, self.view_camera, self.layout, self.options, self.pick_report)
+            self.loader.placeholder_labels(self.area.layout)
+            or overlays.labels(self.scene, self.view_camera, self.area.layout, self.options, self.picking.report)
         ) + hint
 
     def _check_gl_errors(self) -> None:
@@ -399,31 +393,24 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
             if error == "GL_NO_ERROR":
                 return
             if error != self._last_gl_error:
-                self.message(f"OpenGL reported {error}", "error")
+                self.messages.say(f"OpenGL reported {error}", "error")
                 self._last_gl_error = error
 
     # -- error vs reference ---------------------------------------------------------------
 
     def wait_for_error_view(self, timeout: float = 60.0) -> bool:
         """Draw frames until the error view shows the current view's result (scripts, tests)."""
-        deadline = time.perf_counter() + timeout
-        while time.perf_counter() < deadline:
-            self.frame()
-            if self.errors.shows(self.signature):
-                return True
-            if self.errors.job is not None:
-                self.errors.job.wait(min(0.05, max(0.0, deadline - time.perf_counter())))
-        return False
+        return self.errors.wait_until_shown(self.frame, lambda: self.signature, timeout)
 
     # -- the loop --------------------------------------------------------------------------
 
     def prewarm(self) -> bool:
-        return self.placeholder is None and self.prewarmer.step(  # a placeholder's variants are not the file's
+        return self.document.placeholder is None and self.prewarmer.step(  # a placeholder's variants are not the file's
             self.scene,
             self.view_camera.at((1, 1)),
             self.options,
-            self.view.samples_for(self.scene, self.view_size),
-            picked=self.pick_hit.object_index if self.pick_hit is not None else None,
+            self.view.samples_for(self.scene, self.area.view_size),
+            picked=self.picking.hit.object_index if self.picking.hit is not None else None,
             state=self.signature,
         )
 
@@ -440,15 +427,13 @@ class App(InputHandlers, SceneLoading, Screenshots, SceneEditing, PanelOpening, 
                 window.wait_events(self.POLL_INTERVAL_S)
             if self.poll() or self.needs_frame():
                 self.frame()
-            elif self.prewarmer.may_run(self._last_input):
+            elif self.prewarmer.may_run(self.clock.last_input):
                 self.prewarm()
 
     def release(self) -> None:
         self.events.wake = lambda: None  # a job finishing after this must not touch the window
         self.errors.cancel()
-        if self.panel is not None:
-            self.panel.shutdown()
-            self.panel = None
+        self.panels.shutdown()
         self.view.release()
         self.prewarmer.release()
         for part in (self.timer, self.lines, self.presenter, self.renderer):

@@ -109,7 +109,7 @@ def measure(saves: int, size: tuple[int, int], mode: str) -> None:
     app.options.continuous = True  # a few frames that re-render the view with the same program
     for _ in range(6):
         app.frame()
-    view = app.view_size
+    view = app.area.view_size
     events = list(app.reloader.history)
     app.release()
     window.close()
@@ -172,7 +172,7 @@ def variant_switches(size: tuple[int, int]) -> None:
         app.frame()
 
     def frame_after(key, value):
-        app.set_control(key, value)
+        app.controls.set(key, value)
         start = time.perf_counter()
         app.frame()
         return (time.perf_counter() - start) * 1e3
@@ -193,7 +193,7 @@ def variant_switches(size: tuple[int, int]) -> None:
         ("lights[0].attenuation", "none"),
         ("lights[1].enabled", True),
     ):
-        app.set_control(k, v)
+        app.controls.set(k, v)
     app.frame()
     # what the idle loop does before the user clicks: warm the variants one click away
     warm_ms = []
@@ -218,7 +218,7 @@ def variant_switches(size: tuple[int, int]) -> None:
         )
     ]
     plain = [frame_after("objects[0].material.kd", (0.5, 0.5, k / 10)) for k in range(5)]
-    view = app.view_size
+    view = app.area.view_size
     app.release()
     window.close()
     print(

@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 
 from ...features import derive_features
 from ...surface import part_keys
-from .. import controls as S
+from ..control_table import object_controls
 from .pieces import ViewTarget
 
 PREWARM_AFTER_INPUT_S = 1.0
@@ -59,7 +59,7 @@ class ObjectEdit:
         """(the scene with the edit made as the panel makes it, the edited object alone in it):
         shallow copies of ``scene`` around a copy of the object (meshes and maps shared)."""
         obj = _copy_object(scene.objects[self.index])
-        control = next(c for c in S.object_controls(self.index, obj) if c.key == self.key)
+        control = next(c for c in object_controls(self.index, obj) if c.key == self.key)
         control.set(self.value)
         edited, alone = copy.copy(scene), copy.copy(scene)
         edited.objects = [obj if k == self.index else o for k, o in enumerate(scene.objects)]
@@ -83,7 +83,7 @@ def object_neighbours(scene, index: int) -> list[ObjectEdit]:
     where a map (k_d: or vertex colours) multiplies it, which replaces the map (the value drawn is kept)."""
     obj = scene.objects[index]
     edits = []
-    for control in S.object_controls(index, obj):
+    for control in object_controls(index, obj):
         name, value = control.key.rpartition(".")[2], control.get()
         if name in ("ks", "ka"):
             edits.append(ObjectEdit(index, control.key, (0.0,) * 3 if max(value) > 0.0 else (LOBE_ON,) * 3))
@@ -178,8 +178,12 @@ class Prewarmer:
         cache = self.renderer.programs
         # forget warm-ups of programs since replaced (hot reload) or released
         self._warmed = {k: (f, p) for k, (f, p) in self._warmed.items() if cache.cached(f) is p}
-        for drawn, features in self.candidates(scene, options, picked):
-            used = [f for f in self.programs_drawn(drawn, features) if _key(f) not in self._warmed]
+        warm_ups = [(d, f, self.programs_drawn(d, f)) for d, f in self.candidates(scene, options, picked)]
+        # the cache keeps them while they are one click away, the likeliest first, in half its room
+        pinned = list(dict.fromkeys(f for _, _, used in warm_ups for f in used))
+        cache.pin("prewarm", pinned[: max(1, cache.capacity // 2)])
+        for drawn, features, used in warm_ups:
+            used = [f for f in used if _key(f) not in self._warmed]
             if not used:
                 continue
             if self._target is None or self._target.samples != samples:

@@ -28,7 +28,10 @@ class Binding:
     help: str
     keys: tuple[int, ...] = ()  # glfw key codes; () = documentation only
     action: Callable | None = None  # action(app, key)
-    mods: int = 0  # modifiers that must be held (Ctrl for Ctrl+Q)
+    mods: int = 0  # modifiers that must be held (Ctrl+Q)
+    # also while a panel text field has the keyboard (a chord a text field has no use for:
+    # type a path into "save as", then Ctrl+Shift+S)
+    in_text_field: bool = False
 
 
 def _toggle(attribute: str):
@@ -41,20 +44,20 @@ def _toggle(attribute: str):
 def _toggle_vectors(app, _key):
     app.options.vectors = not app.options.vectors
     if not app.options.vectors:
-        app.clear_pick()
+        app.picking.clear()
 
 
 def _toggle_shading(app, _key):
-    app.set_control("render.shading", "vertex" if app.scene.render.shading == "fragment" else "fragment")
+    app.controls.set("render.shading", "vertex" if app.scene.render.shading == "fragment" else "fragment")
 
 
 def _toggle_light(app, key):
     index = key - ord("1")
     count = len(app.scene.lights)
     if index < count:
-        app.set_control(f"lights[{index}].enabled", not app.scene.lights[index].enabled)
+        app.controls.set(f"lights[{index}].enabled", not app.scene.lights[index].enabled)
     else:  # say why the key did nothing
-        app.message(f"no light {index + 1}: the scene has {count} light{'' if count == 1 else 's'}")
+        app.messages.say(f"no light {index + 1}: the scene has {count} light{'' if count == 1 else 's'}")
 
 
 def _set_help(value: bool):
@@ -70,7 +73,7 @@ def _quit(app, _key):
 
 def _escape(app, _key):
     app.options.help = False
-    app.cancel_quit()
+    app.editor.cancel_quit()
 
 
 KEYMAP: tuple[Binding, ...] = (
@@ -80,7 +83,7 @@ KEYMAP: tuple[Binding, ...] = (
         "P / B",
         "Phong / Blinn-Phong specular",
         (ord("P"), ord("B")),
-        lambda app, key: app.set_control("render.specular", "phong" if key == ord("P") else "blinn"),
+        lambda app, key: app.controls.set("render.specular", "phong" if key == ord("P") else "blinn"),
     ),
     Binding("G", "Gouraud / per-fragment shading", (ord("G"),), _toggle_shading),
     Binding("V", "split view: Phong | Blinn (drag the divider)", (ord("V"),), _toggle("split")),
@@ -101,35 +104,44 @@ KEYMAP: tuple[Binding, ...] = (
         (KEY_EQUAL, KEY_KP_ADD, KEY_MINUS, KEY_KP_SUBTRACT),
         lambda app, key: app.orbit.zoom(1.0 if key in (KEY_EQUAL, KEY_KP_ADD) else -1.0),
     ),
-    Binding("S / F12", "screenshot: PNG + float .npy", (ord("S"), KEY_F12), lambda app, _key: app.screenshot()),
+    Binding("S / F12", "screenshot: PNG + float .npy", (ord("S"), KEY_F12), lambda app, _key: app.screenshots.take()),
     Binding("F5", "reload shaders now", (KEY_F5,), lambda app, _key: app.reloader.reload(["(F5)"])),
     Binding("C", "continuous redraw (for FPS)", (ord("C"),), _toggle("continuous")),
     Binding("Esc", "close help (or the quit question)", (KEY_ESCAPE,), _escape),
-    Binding("Ctrl+Q", "quit (asks first if there are unsaved changes)", (ord("Q"),), _quit, mods=MOD_CONTROL),
+    Binding(
+        "Ctrl+Q",
+        "quit (asks first if there are unsaved changes)",
+        (ord("Q"),),
+        _quit,
+        mods=MOD_CONTROL,
+        in_text_field=True,
+    ),
     # with Shift before without: find_binding takes the first entry whose modifiers are held
     Binding(
         "Ctrl+Shift+S",
         "save as (the path in the panel's Scene file section)",
         (ord("S"),),
-        lambda app, _key: app.save_as(),
+        lambda app, _key: app.editor.save_as(),
         mods=MOD_CONTROL | MOD_SHIFT,
+        in_text_field=True,
     ),
     Binding(
         "Ctrl+S",
         "save the scene, with the current view, to its file",
         (ord("S"),),
-        lambda app, _key: app.save(),
+        lambda app, _key: app.editor.save(),
         mods=MOD_CONTROL,
+        in_text_field=True,
     ),
-    Binding("Ctrl+Shift+Z", "redo", (ord("Z"),), lambda app, _key: app.redo(), mods=MOD_CONTROL | MOD_SHIFT),
+    Binding("Ctrl+Shift+Z", "redo", (ord("Z"),), lambda app, _key: app.editor.redo(), mods=MOD_CONTROL | MOD_SHIFT),
     Binding(
         "Ctrl+Z",
         "undo the last edit (panel, keys, lights moved)",
         (ord("Z"),),
-        lambda app, _key: app.undo(),
+        lambda app, _key: app.editor.undo(),
         mods=MOD_CONTROL,
     ),
-    Binding("Ctrl+Y", "redo", (ord("Y"),), lambda app, _key: app.redo(), mods=MOD_CONTROL),
+    Binding("Ctrl+Y", "redo", (ord("Y"),), lambda app, _key: app.editor.redo(), mods=MOD_CONTROL),
     Binding("left drag", "orbit the camera about the target (speed: View section)"),
     Binding("right drag", "pan (also middle drag, Shift+left drag)"),
     Binding("wheel", "zoom"),
@@ -152,10 +164,11 @@ def find_binding(key: int, mods: int = 0, keymap=KEYMAP) -> Binding | None:
     return plain
 
 
-def handle_key(app, key: int, mods: int = 0, keymap=KEYMAP) -> bool:
-    """Run the action bound to ``key``; True if one was."""
+def handle_key(app, key: int, mods: int = 0, keymap=KEYMAP, in_text_field: bool = False) -> bool:
+    """Run the action bound to ``key``; True if one was. ``in_text_field``: a panel text
+    field has the keyboard, and only the bindings marked ``in_text_field`` run."""
     binding = find_binding(key, mods, keymap)
-    if binding is None:
+    if binding is None or (in_text_field and not binding.in_text_field):
         return False
     binding.action(app, key)
     return True
