@@ -127,7 +127,8 @@ def variant_label(features) -> str:
 
 
 def _variants(app) -> tuple[str, dict[str, str]]:
-    """The status bar's programs ("blinn/fragment (2 variants)") and the variant of each object,
+    """The status bar's programs ("blinn/fragment (2 variants)": the objects' variants counted
+    where there are more than the frame's programs named) and the variant of each object,
     or of each part of an object of several (keyed as the panel's controls of it are)."""
     from ...features import drawable_features
     from ...surface import part_keys
@@ -146,7 +147,8 @@ def _variants(app) -> tuple[str, dict[str, str]]:
             labels[f"objects[{i}]"] = parts[0]
         else:
             labels.update({f"objects[{i}].parts.{key}": label for key, label in zip(part_keys(obj.parts), parts)})
-    return models + (f" ({count} variants)" if count > 1 else ""), labels
+    more = count > len(set(drawn))  # objects drawn with variants of their own, beyond the frame's programs
+    return models + (f" ({count} variants)" if more else ""), labels
 
 
 def build_status(app) -> StatusView:
