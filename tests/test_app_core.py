@@ -164,6 +164,7 @@ def test_an_evicted_program_takes_its_vertex_arrays_and_the_pixels_stay(gl_ctx, 
 
 
 def test_the_viewers_variants_in_use_its_fallback_and_the_prewarmed_are_pinned(gl_ctx, headless, tiny_scene):
+    from viewer.app.controls import ViewOptions
     from viewer.app.document.reload import ShaderReloader
     from viewer.app.gl.prewarm import Prewarmer, likely_variants
 
@@ -175,7 +176,7 @@ def test_the_viewers_variants_in_use_its_fallback_and_the_prewarmed_are_pinned(g
     reloader.set_in_use([drawn])
     assert reloader.resolve(drawn) == drawn
     prewarmer = Prewarmer(gl_ctx, renderer, reloader)
-    assert prewarmer.step(tiny_scene, tiny_scene.camera, uber=False, samples=1)  # warms the first likely one
+    assert prewarmer.step(tiny_scene, tiny_scene.camera, ViewOptions(), samples=1)  # warms the first likely one
     headless.target((32, 24))[0].use()  # not the prewarmer's target, released below
     warmed = likely_variants(tiny_scene, uber=False)[0]
     kept = [renderer.programs.cached(f) for f in (uber, drawn, warmed)]

@@ -300,6 +300,7 @@ class App:
             o.divider if o.split else None,
             o.uber,
             o.term,
+            self.renderer.specialise,  # each object's variant or the scene's (viewer/renderer/variants.py)
             self.reloader.generation,
             self.reloader.file_version,
             self.playground.key(self.input.drag_at()),
@@ -407,8 +408,10 @@ class App:
         return self.document.placeholder is None and self.prewarmer.step(  # a placeholder's variants are not the file's
             self.scene,
             self.view_camera.at((1, 1)),
-            self.options.uber,
+            self.options,
             self.view.samples_for(self.scene, self.area.view_size),
+            picked=self.picking.hit.object_index if self.picking.hit is not None else None,
+            state=self.signature,
         )
 
     def run(self) -> None:
