@@ -42,7 +42,7 @@ def stage_frames(scene_file: str) -> None:
         start = time.perf_counter()
         placeholder, job = start_loading(scene_file)
         app = s.open(placeholder, scene_path=placeholder.path, frames=0)
-        app.show_while_loading(job)
+        app.loader.show_while_loading(job)
         times = collections.defaultdict(list)
 
         def after_frame():

@@ -223,7 +223,7 @@ def test_a_mesh_dropped_in_the_session_is_recovered_as_its_path(bench, tmp_path)
 def test_placeholder_light_edits_are_kept_when_the_file_arrives(bench, tmp_path):
     path = scene_copy(tmp_path)
     app = bench.open(placeholder_of(viewer.load_scene(path)), scene_path=str(path))
-    app.show_while_loading(LoadJob("scene", str(path)))
+    app.loader.show_while_loading(LoadJob("scene", str(path)))
     app.controls.set("lights[0].color", (1.0, 0.25, 0.25))  # while the file loads
     app.editor.commit_edits()
     app.loader.wait_for_load()
@@ -238,7 +238,7 @@ def test_placeholder_edits_are_refused_with_a_message_when_the_file_differs(benc
     placeholder = placeholder_of(viewer.load_scene(path))
     path.write_text(path.read_text().replace("position = [-3.0, 2.0, 2.0]", "position = [3.0, 2.0, 2.0]"))
     app = bench.open(placeholder, scene_path=str(path))
-    app.show_while_loading(LoadJob("scene", str(path)))
+    app.loader.show_while_loading(LoadJob("scene", str(path)))
     app.controls.set("lights[0].intensity", 2.0)
     app.editor.commit_edits()
     app.loader.wait_for_load()

@@ -166,7 +166,7 @@ def test_a_job_finished_before_the_window_still_reports(tmp_path):
 def open_loading(s, source, **kwargs):
     placeholder, job = start_loading(source)
     app = s.open(placeholder, scene_path=placeholder.path, frames=0, **kwargs)
-    app.show_while_loading(job)
+    app.loader.show_while_loading(job)
     return app, job
 
 

@@ -37,9 +37,8 @@ from .document.recovering import Recovery
 from .document.reload import ShaderReloader
 from .errorview.controller import ErrorViewController, error_job_for
 from .events import EventQueue
-from .gl import overlays
-from .gl.pieces import GpuTimer, LineOverlay, Presenter
-from .gl.present import present
+from .gl.pieces import GpuTimer
+from .gl.present import Screen
 from .gl.prewarm import Prewarmer
 from .gl.view import ViewDrawer
 from .input.dispatch import Input
@@ -81,12 +80,10 @@ class App:
         self.renderer = Renderer(self.ctx, shader_dir, (policy or choose_policy(self.ctx)).interactive())
         self.reloader = ShaderReloader(self.renderer, log=self.log)
         self.reloader.on_reload = lambda event: self.events.post("reload", event)
-        self.presenter, self.lines, self.timer = Presenter(self.ctx), LineOverlay(self.ctx), GpuTimer(self.ctx)
+        self.timer = GpuTimer(self.ctx)
         self.view = ViewDrawer(self.ctx, self.renderer, self.reloader)
-        self.errors = ErrorViewController(self.presenter, self.events)
         self.prewarmer = Prewarmer(self.ctx, self.renderer, self.reloader)
         self.signature = None  # of the view drawn last
-        self._last_gl_error = None
         self.quit_requested = False
         # the parts (docs/architecture.md, "The App's parts"), each given what it needs
         self.playground = Playground(self.renderer, self.reloader, document, clock, say, self.log, self.features)
@@ -97,16 +94,21 @@ class App:
         self.screenshots = Screenshots(
             document, options, orbit, say, max_texture, self.view_image, self.render_image, view_size
         )
-        self.loader = Loader(document, self.events, self.renderer, clock, say, self.screenshots, self.set_scene)
+        loaded = (self.set_scene, self._update_title)
+        self.loader = Loader(document, self.events, self.renderer, clock, say, self.screenshots, *loaded)
         self.controls = ControlTable(document, options, orbit, say, clock)
         self.picking = Picking(document, options, say, clock, lambda: self.view_camera, self.features)
+        self.screen = Screen(self.ctx, self.area, options, self.view, self.picking, self.loader, self.panels, say)
+        self.errors = ErrorViewController(self.screen.presenter, self.events)
         history, texts = History(scene), KnownTexts()  # the editor's and the recovery's
         interacting = self._interacting
         self.recovery = Recovery(
             document, history, texts, orbit, options, say, self.log, self.panels, self.show_edits, interacting
         )
-        hooks = (self.set_scene, self.show_edits, interacting, self._focus_save_as)
-        self.editor = Editor(document, history, texts, self.recovery, orbit, options, say, self.loader, hooks)
+        hooks = (self.set_scene, self.show_edits, interacting)
+        self.editor = Editor(
+            document, history, texts, self.recovery, orbit, options, say, self.loader, self.panels, hooks
+        )
         parts = (self.panels, self.area, self.loader, self.controls, self.picking)
         self.input = Input(self, document, options, orbit, clock, *parts, self.editor.commit_edits)
         self._title = None
@@ -183,12 +185,6 @@ class App:
         self._update_title()
         self.clock.dirty = True
 
-    def show_while_loading(self, job) -> None:
-        """The window opens on a file still loading (viewer/app/document/startup.py): a placeholder
-        shows until ``job`` has loaded it (Loader.show_while_loading); the title names the file now."""
-        self.loader.show_while_loading(job)
-        self._update_title()
-
     def show_edits(self, snapshot: Scene) -> None:
         """Show ``snapshot``'s edits (an undo, a recovery); the view, the file and its text
         stay the live scene's."""
@@ -203,17 +199,9 @@ class App:
         """An interaction is under way (a panel widget held, a light being dragged): no undo step yet."""
         return self.input.light_drag is not None or (self.panel is not None and self.panel.item_active)
 
-    def _focus_save_as(self) -> None:
-        if self.panel is not None:
-            self.options.panel = True
-            self.panel.focus_save_as()
-
     def request_quit(self) -> None:
-        """Ctrl+Q or the window's close button: quit, or ask first if there are unsaved
-        changes (asked again, Ctrl+Q quits without saving)."""
-        if self.editor.may_quit():
-            self.quit_requested = True
-            self.recovery.end()  # a clean quit, saved or not: nothing to recover
+        """Ctrl+Q or the window's close button: quit, or ask first if there are unsaved changes."""
+        self.quit_requested = self.editor.request_quit() or self.quit_requested
 
     def answer_close_button(self) -> bool:
         """The window's close button was pressed: quit, or ask (:meth:`request_quit`). True if it was."""
@@ -278,8 +266,7 @@ class App:
             self.clock.dirty
             or self.options.continuous
             or self.clock.settling(now)
-            or self.input.drag is not None
-            or self.input.light_drag is not None
+            or self.input.dragging
             or self.timer.unread
             or self.errors.running
             or (settle is not None and now >= settle)
@@ -339,12 +326,16 @@ class App:
             self.messages.say(self.errors.failure, "error")
             self.errors.failure = None
         self.picking.update_report()
-        self._present()
+        self.screen.present(
+            self.scene, self.view_camera, self.errors.heat_texture(self.options.error_view, self.signature)
+        )
+        if self.panel is not None:
+            self.panel.render()
         self.window.swap_buffers()
         self.clock.drawn(start, self.timer.last_ms)
         self.editor.commit_edits()
         self._update_title()
-        self._check_gl_errors()
+        self.screen.check_gl_errors()
         self.after_frame()
         return True
 
@@ -357,43 +348,9 @@ class App:
         if self.panels.open_if_due():
             self.clock.dirty = True
 
-    def _present(self) -> None:
-        heat = self.errors.heat_texture(self.options.error_view, self.signature)
-        present(
-            self.ctx,
-            self.area.layout,
-            self.scene,
-            self.view_camera,
-            self.options,
-            self.picking.report,
-            heat if heat is not None else self.view.target.color,
-            heat is not None,
-            self.presenter,
-            self.lines,
-        )
-        if self.panel is not None:
-            self.panel.render()
-
     def labels(self) -> list[tuple[float, float, tuple, str]]:
         """(x, y, rgba, text) in window coordinates for the panel to draw over the 3D view."""
-        hint = (
-            overlays.small_window_hint(self.area.layout)
-            if self.panel and self.options.panel and not self.area.ui_visible
-            else []
-        )
-        return (
-            self.loader.placeholder_labels(self.area.layout)
-            or overlays.labels(self.scene, self.view_camera, self.area.layout, self.options, self.picking.report)
-        ) + hint
-
-    def _check_gl_errors(self) -> None:
-        for _ in range(8):
-            error = self.ctx.error
-            if error == "GL_NO_ERROR":
-                return
-            if error != self._last_gl_error:
-                self.messages.say(f"OpenGL reported {error}", "error")
-                self._last_gl_error = error
+        return self.screen.labels(self.scene, self.view_camera)
 
     # -- error vs reference ---------------------------------------------------------------
 
@@ -433,5 +390,5 @@ class App:
         self.panels.shutdown()
         self.view.release()
         self.prewarmer.release()
-        for part in (self.timer, self.lines, self.presenter, self.renderer):
+        for part in (self.timer, self.screen, self.renderer):
             part.release()

@@ -181,7 +181,7 @@ def run(scene_path=None, shader_dir=None, size=None, attach=None) -> int:
     try:
         app = App(window, scene, scene_path=path, shader_dir=shader_dir, panel_after_first_frame=True)
         if job is not None:
-            app.show_while_loading(job)
+            app.loader.show_while_loading(job)
         window.attach(app)
         if attach is not None:
             attach(app)  # viewer.show(block=False): commands from the script (viewer/app/remote.py)

@@ -68,14 +68,14 @@ class Editor:
     Given the document, its history and known texts (shared with the recovery), the recovery
     (a save or a new document tells it), the orbit camera (saved as the [camera]), the view
     options (the panel opens for a question), ``message(text, level)``, the loader (a revert
-    behind a placeholder) and four of the App's: ``set_scene`` (a revert), ``show_edits(scene)``
-    (an undo shows a snapshot), ``interacting()`` (a widget held, a light dragged: not yet a
-    step) and ``focus_save_as()`` (the panel's field takes the keyboard)."""
+    behind a placeholder), the panel's opening (save as without a path focuses its field) and
+    three of the App's: ``set_scene`` (a revert), ``show_edits(scene)`` (an undo shows a
+    snapshot) and ``interacting()`` (a widget held, a light dragged: not yet a step)."""
 
-    def __init__(self, document, history, texts, recovery, orbit, options, message, loader, app_hooks):
+    def __init__(self, document, history, texts, recovery, orbit, options, message, loader, panels, app_hooks):
         self.document, self.history, self.texts, self._recovery = document, history, texts, recovery
-        self.orbit, self.options, self._message, self._loader = orbit, options, message, loader
-        self._set_scene, self._show_edits, self._interacting, self._focus_save_as = app_hooks
+        self.orbit, self.options, self._message, self._loader, self._panels = orbit, options, message, loader, panels
+        self._set_scene, self._show_edits, self._interacting = app_hooks
         self.save_as_path = document.path or ""  # the panel's "save as" field
         self.quit_pending = False  # the unsaved-changes question is showing
         texts.remember(document.path, document.scene)
@@ -157,7 +157,10 @@ class Editor:
         path = self.save_as_path.strip()
         if not path:
             self._message("save as: type a path in the panel's Files section first", "error")
-            self._focus_save_as()
+            panel = self._panels.panel
+            if panel is not None:
+                self.options.panel = True
+                panel.focus_save_as()
             return False
         return self.save(path)
 
@@ -196,11 +199,13 @@ class Editor:
 
     # -- quitting ------------------------------------------------------------------------
 
-    def may_quit(self) -> bool:
-        """Ctrl+Q or the window's close button (App.request_quit): True to quit now; with
-        unsaved changes the question shows first (asked again, Ctrl+Q quits without saving)."""
+    def request_quit(self) -> bool:
+        """Ctrl+Q or the window's close button (App.request_quit): True to quit now (the recovery
+        file goes: a clean quit, saved or not, leaves nothing to recover); with unsaved changes
+        the question shows first (asked again, Ctrl+Q quits without saving)."""
         self.commit_edits()
         if not self.unsaved or self.quit_pending:
+            self._recovery.end()
             return True
         self.quit_pending = True
         self.options.panel = True

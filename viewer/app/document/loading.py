@@ -139,12 +139,13 @@ class Loader:
     reading, then its meshes going up) and why the last one failed (``failure``, until another
     starts: the view says it). Given the document, the event queue (a finished read posts
     there), the renderer (uploads), the frame clock, ``message(text, level)``, the screenshots
-    (one waiting for the file is dropped if it fails) and ``switch_to(scene, path, keep_camera,
-    fit)``: the App's switch to a loaded scene once its meshes are up."""
+    (one waiting for the file is dropped if it fails) and two of the App's: ``switch_to(scene,
+    path, keep_camera, fit)``, the switch to a loaded scene once its meshes are up, and
+    ``retitle()`` (the window names a placeholder's file before the first frame)."""
 
-    def __init__(self, document, events, renderer, clock, message, screenshots, switch_to):
+    def __init__(self, document, events, renderer, clock, message, screenshots, switch_to, retitle):
         self.document, self.events, self.renderer, self.clock = document, events, renderer, clock
-        self._message, self._screenshots, self._switch = message, screenshots, switch_to
+        self._message, self._screenshots, self._switch, self._retitle = message, screenshots, switch_to, retitle
         self.job: LoadJob | None = None
         self.failure: str | None = None
 
@@ -193,6 +194,7 @@ class Loader:
             document.watch_own_write(job.path, document.scene.source_text)
         self.job = job
         job.notify(self.events)
+        self._retitle()
 
     def placeholder_text(self) -> tuple[str, str | None]:
         """What the view says while a placeholder shows: the load's progress (and None), or

@@ -40,6 +40,11 @@ class Input:
     def _ui_wants_keyboard(self) -> bool:
         return self.area.ui_visible and self._panel.want_keyboard
 
+    @property
+    def dragging(self) -> bool:
+        """A drag of the view or of a light is under way: frames keep coming."""
+        return self.drag is not None or self.light_drag is not None
+
     def drag_at(self) -> tuple[float, float] | None:
         """The cursor in view pixels while a drag is under way (u_mouse follows it), else None."""
         return self.area.to_pixels(*self.cursor) if self.drag is not None else None
