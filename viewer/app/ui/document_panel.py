@@ -1,7 +1,8 @@
-"""The panel's document and camera sections, the unsaved-changes question, and the error
-view's legend (imgui). UI only: each widget calls a
-:class:`~viewer.app.document.editing.SceneEditing` action or sets a control; the panel
-(:mod:`viewer.app.ui.panel`) calls these functions where the sections sit.
+"""The panel's document sections (the scene file, loading files and screenshots), the camera
+section, the unsaved-changes question, and the error view's legend (imgui). UI only: each
+widget calls a part's action (:class:`~viewer.app.document.editing.Editor`, the loader, the
+screenshots) or sets a control; the panel (:mod:`viewer.app.ui.panel`) calls these functions
+where the sections sit.
 """
 
 from __future__ import annotations
@@ -103,3 +104,42 @@ def heat_legend(panel, view_window_rect) -> None:
     legend = legend_layout((x0, y0, x1 - x0, y1 - y0))
     if legend is not None:
         draw_legend(panel.imgui, panel.imgui.get_background_draw_list(), legend)
+
+
+def files_section(panel) -> None:
+    """Loading a file (typed, dropped, shipped) and taking screenshots (where, what size)."""
+    imgui, app, o = panel.imgui, panel.app, panel.app.options
+    imgui.text_wrapped(f"scene: {app.document.path or panel.status.scene_name}")
+    panel._track("files.scene")
+    entered, panel.load_path = imgui.input_text("path", panel.load_path, imgui.InputTextFlags_.enter_returns_true)
+    panel._track("files.path")
+    if (imgui.button("Load scene or mesh (Enter)") or entered) and panel.load_path.strip():
+        app.loader.load(os.path.expanduser(panel.load_path.strip()))
+    panel._track("button:load")
+    imgui.text_colored(DIM, "or drop a .toml / mesh file on the window")
+    from ...resources import asset_path
+
+    try:
+        shipped = sorted(f for f in os.listdir(asset_path("scenes")) if f.endswith(".toml"))
+    except OSError:
+        shipped = []
+    if shipped:
+        changed, index = imgui.combo("shipped scenes", -1, shipped)
+        if changed and index >= 0:
+            app.loader.load(asset_path("scenes", shipped[index]))
+    imgui.separator()
+    changed, value = imgui.checkbox("at window size", o.screenshot_at_window_size)
+    if changed:
+        o.screenshot_at_window_size = value
+    if not o.screenshot_at_window_size:
+        changed, size = imgui.input_int2("size WxH", list(o.screenshot_size))
+        if changed:
+            o.screenshot_size = (max(1, size[0]), max(1, size[1]))
+    changed, directory = imgui.input_text("folder", o.screenshot_dir)
+    if changed:
+        o.screenshot_dir = directory
+    if imgui.button("Screenshot (S): PNG + .npy"):
+        app.screenshots.take()
+    panel._track("button:screenshot")
+    if panel.status.last_screenshot:
+        imgui.text_wrapped(f"last: {panel.status.last_screenshot}")

@@ -12,14 +12,12 @@ label), so tests can click exactly where a user would.
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
 from .. import control_table as T
 from .. import controls as S
 from . import document_panel as workbench_ui
-from . import hud, uniform_panel
+from . import hud, inspect_panel, uniform_panel
 from .hud import DIM, ERROR_RED, OK_GREEN
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
 from .status import StatusView, mesh_label
@@ -27,10 +25,6 @@ from .widget_values import as_set, shortest
 
 LABEL_WIDTH = 122  # room for a widget's label right of it: "exposure (stops)" (16 characters) and a gap
 WINDOW_HOVER_PADDING = 4  # imgui's WINDOWS_HOVER_PADDING: a window's resize edge reaches this far out
-
-
-def _vec(v) -> str:
-    return "(" + ", ".join(f"{x:+.3f}" for x in v) + ")"
 
 
 class Panel:
@@ -239,14 +233,14 @@ class Panel:
         if app.picking.report is not None and imgui.collapsing_header(
             "Vectors at the picked point", imgui.TreeNodeFlags_.default_open
         ):
-            self._vectors()
+            inspect_panel.vectors_section(self)
         error_title = "Your shader vs the reference" if self.status.custom_shader else "Error vs reference"
         if app.options.error_view and imgui.collapsing_header(
             error_title + "###errorview", imgui.TreeNodeFlags_.default_open
         ):
-            self._error_view()
+            inspect_panel.error_view_section(self)
         if imgui.collapsing_header("Files and screenshots", imgui.TreeNodeFlags_.default_open):
-            self._files()
+            workbench_ui.files_section(self)
         if self.status.messages:
             imgui.separator()
             for message in self.status.messages[-5:]:
@@ -401,86 +395,3 @@ class Panel:
                 imgui.tree_pop()
         if remove is not None:
             app.remove_light(remove)
-
-    def _vectors(self) -> None:
-        imgui, report = self.imgui, self.app.picking.report
-        hit = report.hit
-        imgui.text(
-            f"object {hit.object_index + 1}, triangle {hit.triangle}, {'front' if report.front_facing else 'back'} face"
-        )
-        imgui.text_colored(DIM, "view space; colours as drawn in the scene")
-        m = report.material
-        if m is not None:
-            imgui.text(f"{'part ' + report.part + ': ' if report.part else ''}material at the point")
-            self._track("vectors.material")
-            imgui.text(f"  k_d {_vec(m.kd)}   k_a {_vec(m.ka)}")
-            imgui.text(f"  k_s {_vec(m.ks)}   shininess {float(m.shininess):.4g}")
-        imgui.text(f"n {_vec(report.n)}")
-        imgui.text(f"v {_vec(report.v)}")
-        for t in report.lights:
-            imgui.separator()
-            imgui.text(f"light {t.index + 1} ({t.type})   F_att {t.attenuation:.4g}")
-            imgui.text(f"  l {_vec(t.l)}")
-            imgui.text(f"  r {_vec(t.r)}   v.r {t.v_dot_r:+.4f}")
-            imgui.text(f"  h {_vec(t.h)}   n.h {t.n_dot_h:+.4f}")
-            imgui.text(f"  n.l {t.n_dot_l:+.4f}")
-            imgui.text(f"  diffuse  {_vec(t.diffuse)}")
-            imgui.text(f"  specular {_vec(t.specular)}")
-        imgui.separator()
-        imgui.text(f"k_a L_a {_vec(report.ambient)}   F_eye {report.eye_attenuation:.4g}")
-        imgui.text(f"L_e {_vec(report.radiance)}")
-        if self.app.scene.render.shading == "vertex":
-            imgui.text_colored(DIM, "Gouraud: the pixel interpolates vertex colours; these are the per-fragment terms")
-
-    def _error_view(self) -> None:
-        imgui, app = self.imgui, self.app
-        changed, scale = imgui.slider_int("size 1/k", app.options.error_scale, 1, 8)
-        if changed:
-            app.options.error_scale = scale
-        progress = self.status.error_progress
-        if progress is not None:
-            imgui.progress_bar(progress, (-1, 0), f"reference {progress * 100:.0f}%")
-        result = self.status.error_stats
-        if result is not None:
-            imgui.text(f"max {result.max_error:.3g}   RMS {result.rms_error:.3g}   ({result.covered} px covered)")
-            imgui.text(f"max away from silhouettes {result.max_off_silhouette:.3g}")
-            imgui.text(f"worst pixel (row, column) {result.worst_pixel}")
-            imgui.text_colored(DIM, "log scale: black 1e-7, purple, red,")
-            imgui.text_colored(DIM, "yellow, white 1 (relative error)")
-
-    def _files(self) -> None:
-        imgui, app, o = self.imgui, self.app, self.app.options
-        imgui.text_wrapped(f"scene: {app.document.path or self.status.scene_name}")
-        self._track("files.scene")
-        entered, self.load_path = imgui.input_text("path", self.load_path, imgui.InputTextFlags_.enter_returns_true)
-        self._track("files.path")
-        if (imgui.button("Load scene or mesh (Enter)") or entered) and self.load_path.strip():
-            app.loader.load(os.path.expanduser(self.load_path.strip()))
-        self._track("button:load")
-        imgui.text_colored(DIM, "or drop a .toml / mesh file on the window")
-        from ...resources import asset_path
-
-        try:
-            shipped = sorted(f for f in os.listdir(asset_path("scenes")) if f.endswith(".toml"))
-        except OSError:
-            shipped = []
-        if shipped:
-            changed, index = imgui.combo("shipped scenes", -1, shipped)
-            if changed and index >= 0:
-                app.loader.load(asset_path("scenes", shipped[index]))
-        imgui.separator()
-        changed, value = imgui.checkbox("at window size", o.screenshot_at_window_size)
-        if changed:
-            o.screenshot_at_window_size = value
-        if not o.screenshot_at_window_size:
-            changed, size = imgui.input_int2("size WxH", list(o.screenshot_size))
-            if changed:
-                o.screenshot_size = (max(1, size[0]), max(1, size[1]))
-        changed, directory = imgui.input_text("folder", o.screenshot_dir)
-        if changed:
-            o.screenshot_dir = directory
-        if imgui.button("Screenshot (S): PNG + .npy"):
-            app.screenshots.take()
-        self._track("button:screenshot")
-        if self.status.last_screenshot:
-            imgui.text_wrapped(f"last: {self.status.last_screenshot}")
