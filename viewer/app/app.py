@@ -1,16 +1,25 @@
-"""The viewer's logic: its state, its actions, the frame and the loop; the rooms it uses do the rest.
+"""The viewer: an :class:`App` made of parts, each an object with its own state, given what
+it needs of the others when the App makes it (docs/architecture.md, "The App's parts"):
 
-:class:`App` knows nothing about where its events come from: the glfw callbacks in
-:mod:`viewer.app.window` forward to ``on_mouse_button``, ``on_cursor_pos``, ``on_scroll``,
-``on_key``, ``on_char``, ``on_drop``, ``on_framebuffer_size``, ``on_window_size`` and
-``on_focus``, and tests call the same methods. ``frame()`` draws one frame.
+==============  ====================================================================
+``document``    the scene shown and its file (the state the parts share, with ``clock``
+                and ``messages``: :mod:`viewer.app.shared`)
+``input``       the cursor, drags, light drags: what the glfw callbacks forward to
+``controls``    the controls of the live scene (:mod:`viewer.app.control_table`)
+``loader``      loads in the background and their uploads; a placeholder meanwhile
+``editor``      save, undo, revert, the quit question; ``recovery``: the recovery file
+``screenshots`` the view as PNG + .npy; ``picking``: the point picked
+``area``        the window's sizes and layout; ``panels``: the panel, made now or later
+``view``        the 3D view drawn (stand-ins while moving); ``screen``: it on the window
+``playground``  the shader writer's uniforms and built-ins
+==============  ====================================================================
 
-The handlers are :mod:`viewer.app.input.dispatch`, keys :mod:`viewer.app.input.keymap`, drags
-:mod:`viewer.app.input.mouse`, overlays :mod:`viewer.app.gl.overlays`, background loads
-and uploads :mod:`viewer.app.document.loading`, the error view :mod:`viewer.app.errorview.controller`,
-warming :mod:`viewer.app.gl.prewarm`, the window's arrangement :mod:`viewer.app.ui.layout`, and
-what the UI shows :mod:`viewer.app.ui.status`. Background work posts to one
-:class:`~viewer.app.events.EventQueue` that wakes the loop.
+The App owns them and wires them: a new scene (:meth:`App.set_scene`), a snapshot shown
+(:meth:`App.show_edits`), quitting, the frame (:meth:`App.frame`) and the loop
+(:meth:`App.run`). No part reads another's state through the App. The App knows nothing
+about where its events come from: :mod:`viewer.app.window` forwards glfw's callbacks to
+``app.input`` and ``app.area``, and tests call the same methods. Background work posts to
+one :class:`~viewer.app.events.EventQueue` that wakes the loop.
 """
 
 from __future__ import annotations
@@ -88,12 +97,8 @@ class App:
         # the parts (docs/architecture.md, "The App's parts"), each given what it needs
         self.playground = Playground(self.renderer, self.reloader, document, clock, say, self.log, self.features)
         self.panels = PanelOpening(self, window, with_panel, panel_after_first_frame)  # now, or after frame 1
-        max_texture = int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192))
-        self.area = WindowArea(window, options, self.panels, clock, max_texture)
-        view_size = lambda: self.area.view_size  # noqa: E731
-        self.screenshots = Screenshots(
-            document, options, orbit, say, max_texture, self.view_image, self.render_image, view_size
-        )
+        self.area = WindowArea(window, options, self.panels, clock, int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192)))
+        self.screenshots = Screenshots(document, options, orbit, say, self.area, self.view_image, self.render_image)
         loaded = (self.set_scene, self._update_title)
         self.loader = Loader(document, self.events, self.renderer, clock, say, self.screenshots, *loaded)
         self.controls = ControlTable(document, options, orbit, say, clock)
@@ -220,10 +225,9 @@ class App:
     # -- the frame ------------------------------------------------------------------
 
     def view_image(self) -> np.ndarray:
-        """The current 3D view as rendered: (H, W, 4) float32 linear L_e, row 0 = top."""
-        if self.view.target is None or self.view.target.size != self.area.view_size or self.view.drawn_simplified:
-            self._render_view(exact=True)  # screenshots and the error view see the exact meshes
-        return self.view.target.read()
+        """The current 3D view as rendered, exact (screenshots and the error view never see
+        stand-ins): (H, W, 4) float32 linear L_e, row 0 = top."""
+        return self.view.window_image(self.scene, self.view_camera, self.options, self.timer, self.messages.say)
 
     def render_image(self, camera: ViewCamera) -> np.ndarray:
         """The current scene and options rendered off screen as ``camera`` shows them (at its
@@ -231,15 +235,6 @@ class App:
         if camera == self.view_camera:
             return self.view_image()
         return self.view.render_image(self.scene, camera, self.options, self.messages.say)
-
-    def _render_view(self, exact: bool = False) -> None:
-        """Draw the window's view; while the camera moves (a drag, or a camera other than the
-        last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
-        dragging = self.input.drag is not None
-        self.view.render_window_view(
-            self.scene, self.view_camera, self.options, self.timer, self.messages.say, exact, dragging
-        )
-        self.picking.report = None
 
     def poll(self) -> bool:
         """Background work that needs no drawing: file watchers, then the event queue
@@ -261,15 +256,13 @@ class App:
 
     def needs_frame(self) -> bool:
         now = time.perf_counter()
-        settle = self.errors.settle_deadline() if self.options.error_view else None
         return (
             self.clock.dirty
             or self.options.continuous
             or self.clock.settling(now)
             or self.input.dragging
             or self.timer.unread
-            or self.errors.running
-            or (settle is not None and now >= settle)
+            or self.errors.wants_frame(self.options.error_view, now)
             or (self.panel is not None and self.panel.input_pending)
             or self.playground.wants_frame()
             or self.loader.needs_frame()
@@ -314,7 +307,15 @@ class App:
             or self.view.drawn_simplified is not None
             or self.renderer.analyses_ready()
         ):
-            self._render_view()
+            self.view.render_window_view(  # while the camera moves, big meshes as their stand-ins
+                self.scene,
+                self.view_camera,
+                self.options,
+                self.timer,
+                self.messages.say,
+                dragging=self.input.drag is not None,
+            )
+            self.picking.report = None  # recomputed for the scene drawn
             self.signature = signature
         elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
             self.clock.dirty = True

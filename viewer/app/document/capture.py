@@ -34,14 +34,13 @@ class Screenshots:
     """A part of :class:`~viewer.app.app.App` (``app.screenshots``): screenshots of the view,
     the last one written and one asked for while a placeholder showed. Given the document
     (its placeholder), the view options (where, what size, the tone map), the orbit camera (a
-    chosen size frames its camera), ``message(text, level)``, the largest texture side, and
-    the App's ``view_image()`` (the view as shown, exact), ``render_image(camera)`` and
-    ``view_size()``."""
+    chosen size frames its camera), ``message(text, level)``, the window's area (the view's
+    size, the largest texture side) and the App's ``view_image()`` (the view as shown, exact)
+    and ``render_image(camera)``."""
 
-    def __init__(self, document, options, orbit, message, max_texture, view_image, render_image, view_size):
-        self.document, self.options, self.orbit, self._message = document, options, orbit, message
-        self.max_texture = max_texture
-        self._view_image, self._render_image, self._view_size = view_image, render_image, view_size
+    def __init__(self, document, options, orbit, message, area, view_image, render_image):
+        self.document, self.options, self.orbit, self._message, self.area = document, options, orbit, message, area
+        self._view_image, self._render_image = view_image, render_image
         self.last: tuple[str, str] | None = None  # (png, npy) of the last screenshot
         self.deferred = None  # (stem, size) asked for while a placeholder showed
 
@@ -64,13 +63,14 @@ class Screenshots:
             size = tuple(options.screenshot_size)
         try:
             if size is None:  # the view as shown
-                if not all(self._view_size()):
+                if not all(self.area.view_size):
                     raise OutputError("the window is minimised: nothing to take a screenshot of")
                 image = self._view_image()
             else:  # `render --size WxH` of the scene saved now (viewer/app/view_camera.py)
                 w, h = (int(s) for s in size)
-                if not (1 <= w <= self.max_texture and 1 <= h <= self.max_texture):
-                    raise OutputError(f"screenshot size {w}x{h}: each side must be 1 to {self.max_texture}")
+                most = self.area.max_texture
+                if not (1 <= w <= most and 1 <= h <= most):
+                    raise OutputError(f"screenshot size {w}x{h}: each side must be 1 to {most}")
                 image = self._render_image(self.image_camera((w, h)))
             png, npy = write_screenshot(
                 stem or next_screenshot_stem(options.screenshot_dir), image, options.exposure, options.tonemap

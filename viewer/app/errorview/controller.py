@@ -103,6 +103,12 @@ class ErrorViewController:
             return None
         return self._wanted_since[1] + self.settle_s
 
+    def wants_frame(self, enabled: bool, now: float) -> bool:
+        """A reference runs (its progress shows), or one wanted is due to start (``enabled``: the
+        error view is on)."""
+        settle = self.settle_deadline() if enabled else None
+        return self.running or (settle is not None and now >= settle)
+
     def heat_texture(self, enabled: bool, signature):
         if not enabled or self.result is None or self.result[1] is None:
             return None

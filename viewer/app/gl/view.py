@@ -103,6 +103,13 @@ class ViewDrawer:
         self.renders += 1
         self.drawn_generation = self.reloader.generation
 
+    def window_image(self, scene, camera, options, timer, report):
+        """The window's view as ``camera`` shows it, with the exact meshes (drawn again if the
+        last draw showed stand-ins, or another size): (H, W, 4) float32, row 0 = top."""
+        if self.target is None or self.target.size != tuple(camera.size) or self.drawn_simplified:
+            self.render_window_view(scene, camera, options, timer, report, exact=True)
+        return self.target.read()
+
     def render_image(self, scene, camera, options, report):
         """The view of ``camera`` rendered off screen at its size: (H, W, 4) float32, row 0 = top."""
         size = tuple(camera.size)
