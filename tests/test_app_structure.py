@@ -1,5 +1,6 @@
 """The package's shape: no import cycle anywhere in viewer/ (function-level imports
-count too: they cycle at run time), and the app's entry file stays small."""
+count too: they cycle at run time), the app's entry file stays small, and the App is made
+of parts with explicit state, not of mixins sharing it."""
 
 from __future__ import annotations
 
@@ -91,9 +92,9 @@ def test_no_import_cycle_in_the_package():
     assert find_cycle(graph) is None, " -> ".join(find_cycle(graph))
 
 
-# The entry file's bound in ruff-formatted lines (the guide's ~450 a file; it was 400 of the denser
-# hand-wrapped lines before the format pass, which made the same 393 lines 452).
-APP_FILE_MOST_LINES = 460
+# The entry file's bound in ruff-formatted lines (the guide's ~450 a file). The App makes and wires
+# its parts, draws a frame and runs the loop; what a part holds lives in the part's own module.
+APP_FILE_MOST_LINES = 400
 
 
 def test_the_app_entry_file_stays_small():
@@ -168,3 +169,83 @@ def test_scripts_never_import_the_tests():
                 imported.add(node.module.partition(".")[0])
         assert not imported & (test_modules | {"tests"}), (name, imported & test_modules)
         assert '"tests")' not in text and "'tests')" not in text, name
+
+
+def _app_parts() -> dict[str, tuple[str, str]]:
+    """attribute -> (module, class) of each part App.__init__ makes (``self.NAME = Class(...)``
+    with Class imported from a viewer.app module)."""
+    path = os.path.join(PACKAGE, "app", "app.py")
+    with open(path, encoding="utf-8") as fh:
+        tree = ast.parse(fh.read())
+    imported = {}
+    for node in tree.body:
+        if isinstance(node, ast.ImportFrom) and node.level == 1:
+            for alias in node.names:
+                imported[alias.asname or alias.name] = f"viewer.app.{node.module}"
+    (app,) = [n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "App"]
+    (init,) = [n for n in app.body if isinstance(n, ast.FunctionDef) and n.name == "__init__"]
+    parts = {}
+    for node in ast.walk(init):
+        if isinstance(node, ast.Assign) and isinstance(node.value, ast.Call) and isinstance(node.value.func, ast.Name):
+            name = node.value.func.id
+            for target in node.targets:
+                if isinstance(target, ast.Attribute) and isinstance(target.value, ast.Name) and name in imported:
+                    if target.value.id == "self":
+                        parts[target.attr] = (imported[name], name)
+    return parts
+
+
+def test_the_app_has_no_mixin_bases():
+    """App inherits nothing: its behaviour is its parts' (docs/architecture.md, "The App's parts")."""
+    from viewer.app.app import App
+
+    assert App.__bases__ == (object,)
+    parts = _app_parts()
+    assert {"document", "input", "loader", "editor", "recovery", "screenshots", "playground", "panels"} <= set(parts)
+
+
+def test_no_part_keeps_state_in_class_attributes():
+    """A part's state is its instance's, set in __init__: no class-level data a part (or the App)
+    could share by accident (a mutable default, a None that instances later shadow). Constants
+    are named in capitals."""
+    import importlib
+    import inspect
+
+    from viewer.app.app import App
+
+    classes = [App] + [getattr(importlib.import_module(m), c) for m, c in _app_parts().values()]
+    for cls in classes:
+        for klass in (k for k in cls.__mro__ if k.__module__.startswith("viewer.")):
+            for name, value in vars(klass).items():
+                if name.startswith("__") or name.isupper():
+                    continue
+                is_code = inspect.isfunction(value) or isinstance(value, (property, staticmethod, classmethod))
+                assert is_code, f"{klass.__name__}.{name} = {value!r}: class-level state (make it the instance's)"
+
+
+def test_no_part_reaches_another_through_the_app():
+    """A part is given what it needs of the others when the App makes it; a part that holds the
+    App (Input: the keymap's actions take it; PanelOpening: the panel it makes) uses only the
+    App's own properties and verbs, never another part's state through it (``self.app.loader``).
+    The panel, the status view-model and the keymap are views of the whole App: they may."""
+    import importlib
+
+    parts = _app_parts()
+    for module, name in set(parts.values()):
+        cls = getattr(importlib.import_module(module), name)
+        tree = ast.parse(inspect_source(cls))
+        for node in ast.walk(tree):
+            if (
+                isinstance(node, ast.Attribute)
+                and node.attr in parts
+                and isinstance(node.value, ast.Attribute)
+                and node.value.attr in ("app", "_app")
+            ):
+                raise AssertionError(f"{name} reads app.{node.attr}: give it the part when the App makes it")
+
+
+def inspect_source(cls) -> str:
+    import inspect
+    import textwrap
+
+    return textwrap.dedent(inspect.getsource(cls))

@@ -104,7 +104,7 @@ class App:
         self.controls = ControlTable(document, options, orbit, say, clock)
         self.picking = Picking(document, options, say, clock, lambda: self.view_camera, self.features)
         self.screen = Screen(self.ctx, self.area, options, self.view, self.picking, self.loader, self.panels, say)
-        self.errors = ErrorViewController(self.screen.presenter, self.events)
+        self.errors = ErrorViewController(self.screen.presenter, self.events, say)
         history, texts = History(scene), KnownTexts()  # the editor's and the recovery's
         interacting = self._interacting
         self.recovery = Recovery(
@@ -299,37 +299,19 @@ class App:
             self.panel.build(build_status(self), visible=self.area.ui_visible)
         self.controls.refresh()
         signature = self._render_signature()
-        if (
-            signature != self.signature
-            or self.options.continuous
-            or self.view.target is None
-            or self.view.target.size != (width, height)
-            or self.view.drawn_simplified is not None
-            or self.renderer.analyses_ready()
-        ):
-            self.view.render_window_view(  # while the camera moves, big meshes as their stand-ins
-                self.scene,
-                self.view_camera,
-                self.options,
-                self.timer,
-                self.messages.say,
-                dragging=self.input.drag is not None,
-            )
+        scene, camera, options = self.scene, self.view_camera, self.options
+        stale = self.view.stale((width, height)) or self.renderer.analyses_ready()
+        if signature != self.signature or options.continuous or stale:
+            dragging = self.input.drag is not None  # while the camera moves, big meshes as their stand-ins
+            self.view.render_window_view(scene, camera, options, self.timer, self.messages.say, dragging=dragging)
             self.picking.report = None  # recomputed for the scene drawn
             self.signature = signature
         elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
             self.clock.dirty = True
         self.screenshots.take_deferred()  # the view just drawn is the loaded file's
-        self.errors.update(
-            self.options.error_view, signature, self.options.error_scale, lambda key: error_job_for(self, key)
-        )
-        if self.errors.failure:
-            self.messages.say(self.errors.failure, "error")
-            self.errors.failure = None
+        self.errors.update(options.error_view, signature, options.error_scale, lambda key: error_job_for(self, key))
         self.picking.update_report()
-        self.screen.present(
-            self.scene, self.view_camera, self.errors.heat_texture(self.options.error_view, self.signature)
-        )
+        self.screen.present(scene, camera, self.errors.heat_texture(options.error_view, self.signature))
         if self.panel is not None:
             self.panel.render()
         self.window.swap_buffers()

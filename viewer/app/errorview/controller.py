@@ -32,14 +32,19 @@ def error_job_for(app, key) -> ErrorJob:
 
 
 class ErrorViewController:
-    def __init__(self, presenter, events=None, settle_s: float = ERROR_VIEW_SETTLE_S):
+    """A part of :class:`~viewer.app.app.App` (``app.errors``): the reference job under way and
+    the result shown. Given the presenter (it holds the heat map), the event queue (a finished
+    job wakes the loop) and ``message(text, level)`` (a reference that failed says why, once)."""
+
+    def __init__(self, presenter, events=None, message=None, settle_s: float = ERROR_VIEW_SETTLE_S):
         self.presenter = presenter
         self.events = events
+        self._message = message
         self.settle_s = settle_s
         self.job: ErrorJob | None = None
         self.finished: ErrorJob | None = None  # the job whose result is shown (its images, for tests)
         self.result = None  # (key, ErrorStats or None) shown; key = (signature, scale)
-        self.failure: str | None = None  # the last job's error message, once
+        self.failure: str | None = None  # the last failed job's error message (said once, when it failed)
         self._wanted_since = None
 
     @property
@@ -75,6 +80,8 @@ class ErrorViewController:
                 self.job = None
                 if job.error:
                     self.failure = f"reference: {job.error}"
+                    if self._message is not None:
+                        self._message(self.failure, "error")
                     self.result = (key, None)
                 elif job.result is not None:
                     self.result = (key, job.result)

@@ -79,6 +79,11 @@ class ViewDrawer:
             self.reloader.set_in_use(requested)
             self.drawn_features = drawn
 
+    def stale(self, size) -> bool:
+        """The window's view must be drawn again whatever changed: no target yet, or another
+        size, or the last draw showed stand-ins (the exact meshes follow once still)."""
+        return self.target is None or self.target.size != tuple(size) or self.drawn_simplified is not None
+
     def forget(self, keep) -> None:
         """A new scene: the stand-ins of meshes not in ``keep`` go."""
         self.stand_ins.forget(keep=keep)
