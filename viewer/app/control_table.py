@@ -213,7 +213,7 @@ def object_controls(i: int, obj) -> list[Control]:
             )
 
     def set_smooth(value):
-        from ..scene import set_smooth as reshade
+        from ..io.scene_meshes import set_smooth as reshade
 
         try:
             reshade(obj, ruled(rules.boolean, "smooth normals")(value))

@@ -167,8 +167,9 @@ def worker(kind: str, path: str, out: str) -> int:
     elif kind == "ours-frames":
         import numpy as np
 
+        from viewer.io.scene_load import load_scene
         from viewer.renderer import HeadlessRenderer
-        from viewer.scene import Camera, load_scene
+        from viewer.scene import Camera
 
         scene = load_scene(path)
         with HeadlessRenderer() as renderer:  # an interactive session: analyses on
@@ -267,7 +268,7 @@ def _median_of(rounds: list[dict]) -> dict:
 def measure(label: str, rings: int, sides: int, scratch: str, peers_python: str | None, rounds: int = 1) -> dict:
     """One row: the mesh written, then per round ours and polyscope in turn, first frame
     then frames, each in a fresh process; the medians over the rounds."""
-    from viewer.io.mesh_readers import write_binary_ply
+    from viewer.io.ply import write_binary_ply
 
     mesh_path = os.path.join(scratch, f"torus_{label}.ply")
     positions, faces = torus_arrays(rings, sides)
