@@ -19,8 +19,8 @@ import time
 from dataclasses import replace
 
 from ...errors import ViewerError
-from ...mesh.meshes import MESH_SUFFIXES
 from ...io.scene_load import load_scene
+from ...mesh.meshes import MESH_SUFFIXES
 from ...scene import Material, Scene, SceneObject
 from ..camera import scene_bounds
 from ..gl.overlays import CHAR_WIDTH, centred_lines
