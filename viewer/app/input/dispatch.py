@@ -109,6 +109,8 @@ class Input:
             self._panel.key(key, scancode, action, mods)
         if action == keymap.PRESS and not self._ui_wants_keyboard():
             keymap.handle_key(self.app, key, mods)
+        elif action == keymap.PRESS and self._panel is not None and self._panel.text_field_has_keyboard:
+            keymap.handle_key(self.app, key, mods, in_text_field=True)  # Ctrl+S, Ctrl+Shift+S, Ctrl+Q
 
     def on_drop(self, paths) -> None:
         """A file dropped on the window: a .toml loads as a scene, a mesh replaces the objects."""

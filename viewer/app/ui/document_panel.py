@@ -14,6 +14,14 @@ from .camera_controls import GROUP as CAMERA_GROUP
 
 DIM = (0.7, 0.7, 0.7, 1.0)
 WARN = (1.0, 0.8, 0.35, 1.0)
+FULL_WIDTH = 1e-30  # imgui's item width -FLT_MIN: to the window's right edge
+
+
+def path_field(imgui, key: str, hint: str, value: str, flags: int = 0) -> tuple[bool, str]:
+    """A text field for a file path across the panel's whole width (no label beside it: the
+    button under it names it), so a typical path shows whole; ``hint`` shows while empty."""
+    imgui.set_next_item_width(-FULL_WIDTH)
+    return imgui.input_text_with_hint(f"##{key}", hint, value, flags)
 
 
 def _button(panel, label: str, key: str, action, enabled: bool = True, same_line: bool = False) -> None:
@@ -64,7 +72,7 @@ def scene_section(panel) -> None:
     if getattr(panel, "_focus_save_as", False):
         imgui.set_keyboard_focus_here()
         panel._focus_save_as = False
-    _, app.editor.save_as_path = imgui.input_text("save as", app.editor.save_as_path)
+    _, app.editor.save_as_path = path_field(imgui, "save_as", "a path to save the scene as", app.editor.save_as_path)
     panel._track("files.save_as")
     _button(panel, "Save as (Ctrl+Shift+S)", "button:save_as", app.editor.save_as)
 
@@ -111,7 +119,9 @@ def files_section(panel) -> None:
     imgui, app, o = panel.imgui, panel.app, panel.app.options
     imgui.text_wrapped(f"scene: {app.document.path or panel.status.scene_name}")
     panel._track("files.scene")
-    entered, panel.load_path = imgui.input_text("path", panel.load_path, imgui.InputTextFlags_.enter_returns_true)
+    entered, panel.load_path = path_field(
+        imgui, "path", "a scene or mesh path", panel.load_path, imgui.InputTextFlags_.enter_returns_true
+    )
     panel._track("files.path")
     if (imgui.button("Load scene or mesh (Enter)") or entered) and panel.load_path.strip():
         app.loader.load(os.path.expanduser(panel.load_path.strip()))
