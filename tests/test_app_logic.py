@@ -18,6 +18,7 @@ import viewer
 from viewer import reference
 from viewer.app import control_table as T
 from viewer.app import controls as S
+from viewer.app import lights as L
 from viewer.app.camera import MIN_POLAR_ANGLE, OrbitCamera, scene_bounds
 from viewer.app.document import watch
 from viewer.app.document.watch import SETTLE_NS, FileWatcher
@@ -304,16 +305,16 @@ def test_controls_apply_only_where_they_mean_something():
 
 def test_adding_and_removing_lights():
     scene = sphere_scene()
-    light = T.add_light(scene, "directional")
+    light = L.add_light(scene, "directional")
     assert scene.lights[-1] is light and light.type == "directional"
-    T.remove_light(scene, 0)
+    L.remove_light(scene, 0)
     assert len(scene.lights) == 2
     with pytest.raises(ValueError):
-        T.remove_light(scene, 5)
+        L.remove_light(scene, 5)
     while len(scene.lights) < viewer.scene.MAX_LIGHTS:
-        T.add_light(scene)
+        L.add_light(scene)
     with pytest.raises(ValueError, match="at most"):
-        T.add_light(scene)
+        L.add_light(scene)
 
 
 def _leaf_fields(obj, path=""):
