@@ -1,8 +1,8 @@
 """The status view-model: everything the panel and the status bar show about the app's
-state, gathered by the app in one place (:meth:`viewer.app.app.App.status`), so the UI
-never reaches into the timer, the reloader or the error view.
+state, gathered from the App's parts in one place (:func:`build_status`, once a frame), so
+the UI never reaches into the timer, the reloader or the error view.
 
-To show something new, add a field here and fill it in ``App.status``.
+To show something new, add a field here and fill it in :func:`build_status`.
 """
 
 from __future__ import annotations
