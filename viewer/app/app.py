@@ -96,26 +96,28 @@ class App:
         self.quit_requested = False
         # the parts (docs/architecture.md, "The App's parts"), each given what it needs
         self.playground = Playground(self.renderer, self.reloader, document, clock, say, self.log, self.features)
-        self.panels = PanelOpening(self, window, with_panel, panel_after_first_frame)  # now, or after frame 1
-        self.area = WindowArea(window, options, self.panels, clock, int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192)))
-        self.screenshots = Screenshots(document, options, orbit, say, self.area, self.view_image, self.render_image)
-        loaded = (self.set_scene, self._update_title)
-        self.loader = Loader(document, self.events, self.renderer, clock, say, self.screenshots, *loaded)
-        self.controls = ControlTable(document, options, orbit, say, clock)
-        self.picking = Picking(document, options, say, clock, lambda: self.view_camera, self.features)
-        self.screen = Screen(self.ctx, self.area, options, self.view, self.picking, self.loader, self.panels, say)
+        self.panels = panels = PanelOpening(self, window, with_panel, panel_after_first_frame)  # now, or after frame 1
+        self.area = area = WindowArea(
+            window, options, panels, clock, int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192))
+        )
+        self.screenshots = Screenshots(document, options, orbit, say, area, self.view_image, self.render_image)
+        self.loader = loader = Loader(
+            document, self.events, self.renderer, clock, say, self.screenshots, self.set_scene, self._update_title
+        )
+        self.controls = controls = ControlTable(document, options, orbit, say, clock)
+        self.picking = picking = Picking(document, options, say, clock, lambda: self.view_camera, self.features)
+        self.screen = Screen(self.ctx, area, options, self.view, picking, loader, panels, say)
         self.errors = ErrorViewController(self.screen.presenter, self.events, say)
         history, texts = History(scene), KnownTexts()  # the editor's and the recovery's
         interacting = self._interacting
-        self.recovery = Recovery(
-            document, history, texts, orbit, options, say, self.log, self.panels, self.show_edits, interacting
+        self.recovery = recovery = Recovery(
+            document, history, texts, orbit, options, say, self.log, panels, self.show_edits, interacting
         )
         hooks = (self.set_scene, self.show_edits, interacting)
-        self.editor = Editor(
-            document, history, texts, self.recovery, orbit, options, say, self.loader, self.panels, hooks
+        self.editor = Editor(document, history, texts, recovery, orbit, options, say, loader, panels, hooks)
+        self.input = Input(
+            self, document, options, orbit, clock, panels, area, loader, controls, picking, self.editor.commit_edits
         )
-        parts = (self.panels, self.area, self.loader, self.controls, self.picking)
-        self.input = Input(self, document, options, orbit, clock, *parts, self.editor.commit_edits)
         self._title = None
         self._update_title()
 
