@@ -13,7 +13,8 @@ import sys
 from .context import DRIVER_ENV, DRIVERS
 from .errors import ViewerError
 from .features import DEFAULT_SPECIALISE, SPECIALISE_MODES
-from .scene import MAX_IMAGE_SIZE
+from .scene import MAX_IMAGE_SIZE, SHADING_MODES, SPECULAR_MODELS
+from .tonemap import TONEMAP_CODES
 
 
 class _Parser(argparse.ArgumentParser):
@@ -64,9 +65,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     render.add_argument("--npy", help="also write the float32 (H, W, 4) linear image")
     render.add_argument("--size", type=_size, help="image size WxH (default: the scene's)")
-    render.add_argument("--specular", choices=("phong", "blinn"))
-    render.add_argument("--shading", choices=("fragment", "vertex"))
-    render.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
+    render.add_argument("--specular", choices=SPECULAR_MODELS)
+    render.add_argument("--shading", choices=SHADING_MODES)
+    _renderer_arguments(render)
     render.add_argument("--uber", action="store_true", help="use the all-features uber shader")
     render.add_argument(
         "--specialise",
@@ -74,7 +75,6 @@ def build_parser() -> argparse.ArgumentParser:
         default=DEFAULT_SPECIALISE,
         help=f"compile each object's own effects (object) or the scene's union for all (scene); default {DEFAULT_SPECIALISE}",
     )
-    render.add_argument("--shader-dir", help="load shaders from this folder (the files it lacks: the shipped ones)")
     render.add_argument(
         "--uniform",
         action="append",
@@ -91,7 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--term", help="draw one term of L_o: ambient|diffuse|specular|light:N (1-based)")
     render.add_argument("--exposure", type=float, default=0.0, help="PNG exposure in stops (the .npy/.exr stay linear)")
     render.add_argument(
-        "--tonemap", choices=("clamp", "reinhard", "aces"), default="clamp", help="PNG tone mapping (default clamp)"
+        "--tonemap", choices=tuple(TONEMAP_CODES), default="clamp", help="PNG tone mapping (default clamp)"
     )
     render.add_argument("--driver", choices=DRIVERS, help=f"OpenGL driver (default: ${DRIVER_ENV}, else auto)")
     render.add_argument(
@@ -111,8 +111,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="the program object N (0-based, as [[objects]] are listed) is drawn with (default: the scene's union)",
     )
     shaders.add_argument("--stage", choices=("frag", "vert"), default="frag")
-    shaders.add_argument("--specular", choices=("phong", "blinn"))
-    shaders.add_argument("--shading", choices=("fragment", "vertex"))
+    shaders.add_argument("--specular", choices=SPECULAR_MODELS)
+    shaders.add_argument("--shading", choices=SHADING_MODES)
     shaders.add_argument("--uber", action="store_true")
     shaders.add_argument("--term", help="the shader of a term view: ambient|diffuse|specular|light:N")
     shaders.add_argument(
@@ -136,10 +136,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _renderer_arguments(parser) -> None:
+    """The options render and sweep share: which renderer draws, from which shaders."""
+    parser.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
+    parser.add_argument("--shader-dir", help="load shaders from this folder (the files it lacks: the shipped ones)")
+
+
 def _sweep_arguments(parser) -> None:
     from .figures.sweep import add_arguments
 
     add_arguments(parser)
+    _renderer_arguments(parser)
     parser.add_argument("--size", type=_size, help="cell size WxH (default: the scene's)")
 
 

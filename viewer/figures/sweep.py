@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SceneError, ViewerError
+from ..tonemap import TONEMAP_CODES
 
 MAX_VARIED = 2
 # One path step: a field name with any number of list indices, e.g. objects[0] or lights[1].
@@ -260,7 +261,7 @@ def grid_picture(images: np.ndarray, variations: list[Variation], exposure_stops
 
 
 def add_arguments(parser) -> None:
-    """The ``sweep`` command's options (viewer/cli.py)."""
+    """The ``sweep`` command's own options (viewer/cli.py adds --size, --reference and --shader-dir)."""
     parser.add_argument("scene")
     parser.add_argument(
         "--vary",
@@ -271,10 +272,8 @@ def add_arguments(parser) -> None:
     )
     parser.add_argument("-o", "--output", required=True, help="the labelled grid, a PNG")
     parser.add_argument("--npy", help="also write the float32 images stacked (rows, cols, H, W, 4)")
-    parser.add_argument("--reference", action="store_true", help="use the NumPy float64 reference renderer")
     parser.add_argument("--exposure", type=float, default=0.0, help="exposure of the grid's cells in stops")
-    parser.add_argument("--tonemap", choices=("clamp", "reinhard", "aces"), default="clamp")
-    parser.add_argument("--shader-dir", help="load shaders from this folder (the files it lacks: the shipped ones)")
+    parser.add_argument("--tonemap", choices=tuple(TONEMAP_CODES), default="clamp")
     parser.add_argument(
         "--uniform",
         action="append",
