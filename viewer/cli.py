@@ -1,4 +1,4 @@
-"""Command line: ``python -m viewer [view|render|shaders|sweep|export|bench] ...`` (README.md lists the commands).
+"""Command line: ``python -m viewer [view|render|shaders|sweep|export|bench] ...`` (docs/commands.md).
 
 Exit status 0 on success; 2 on bad input, with one line on stderr that names
 the file and the field, no traceback, and no output file written.
