@@ -251,6 +251,6 @@ def load_scene(path, load_meshes: bool = True) -> Scene:
 
 
 def default_scene_path() -> str:
-    from .resources import asset_path
+    from ..resources import asset_path
 
     return asset_path("scenes", "default.toml")
