@@ -39,7 +39,7 @@ def _window_checks(bench):
 def view_pixels(bench) -> np.ndarray:
     """The 3D view's part of the window as shown (uint8 RGB)."""
     bench.pump(2)
-    x0, y0, x1, y1 = (int(round(v)) for v in bench.app.layout.view_window_rect)
+    x0, y0, x1, y1 = (int(round(v)) for v in bench.app.area.layout.view_window_rect)
     return bench.screen()[y0:y1, x0:x1].copy()
 
 
@@ -59,8 +59,8 @@ def test_a_part_edit_on_a_file_material_mesh_draws_undoes_and_saves(bench, tmp_p
     obj = app.scene.objects[0]
     plinth = obj.drawables()[1][1]
     # the panel shows each part's material as drawn, not the scene's default (k_d 0.8)
-    assert app.control("objects[0].parts.plinth.kd").get() == plinth.kd == (0.3, 0.32, 0.36)
-    assert app.control("objects[0].parts.bricks.shininess").get() == 60.0
+    assert app.controls.get("objects[0].parts.plinth.kd").get() == plinth.kd == (0.3, 0.32, 0.36)
+    assert app.controls.get("objects[0].parts.bricks.shininess").get() == 60.0
     before = view_pixels(bench)
 
     x.type_into("objects[0].parts.bricks.shininess", "4")
@@ -69,21 +69,21 @@ def test_a_part_edit_on_a_file_material_mesh_draws_undoes_and_saves(bench, tmp_p
     changed = np.any(edited != before, axis=2)
     assert changed.mean() > 0.05  # the bricks' highlight spread: many pixels
     assert app.scene.objects[0].drawables()[1][1] == plinth  # the other part is as it was
-    assert app.unsaved and app._title.endswith(" *") and app.history.undo_steps == 1
+    assert app.editor.unsaved and app._title.endswith(" *") and app.editor.history.undo_steps == 1
 
     x.key_in_view("ctrl+z")
-    x.until(lambda: not app.unsaved, "Ctrl+Z undoes it")
+    x.until(lambda: not app.editor.unsaved, "Ctrl+Z undoes it")
     np.testing.assert_array_equal(view_pixels(bench), before)  # the same picture again
     assert not app._title.endswith("*")
     x.key_in_view("ctrl+shift+z")
-    x.until(lambda: app.unsaved, "redo")
+    x.until(lambda: app.editor.unsaved, "redo")
     np.testing.assert_array_equal(view_pixels(bench), edited)
 
     x0, y0, x1, y1 = x.rect("objects[0].parts.plinth.kd")
     x.type_into("objects[0].parts.plinth.kd", "0.9", dx=(x1 - x0 - (y1 - y0)) / 6)  # the middle of R
     x.until(lambda: app.scene.objects[0].drawables()[1][1].kd == (0.9, 0.32, 0.36), "plinth k_d R typed")
     x.key_in_view("ctrl+s")
-    x.until(lambda: not app.unsaved, "Ctrl+S saves")
+    x.until(lambda: not app.editor.unsaved, "Ctrl+S saves")
     saved = path.read_text()
     assert saved.startswith(original)  # every character of the file kept
     assert saved[len(original) :] == (
@@ -93,8 +93,8 @@ def test_a_part_edit_on_a_file_material_mesh_draws_undoes_and_saves(bench, tmp_p
     assert loaded == replace(app.scene, camera=app.orbit.camera)
     assert [m for _, m in loaded.objects[0].drawables()] == [m for _, m in app.scene.objects[0].drawables()]
     x.key_in_view("s")
-    x.until(lambda: app.last_screenshot is not None, "S writes a screenshot")
-    np.testing.assert_array_equal(render_cli(path, app.view_size, tmp_path), np.load(app.last_screenshot[1]))
+    x.until(lambda: app.screenshots.last is not None, "S writes a screenshot")
+    np.testing.assert_array_equal(render_cli(path, app.area.view_size, tmp_path), np.load(app.screenshots.last[1]))
 
 
 def test_an_edit_of_a_one_material_mesh_file_is_an_objects_material_override(bench, tmp_path, monkeypatch):
@@ -102,11 +102,11 @@ def test_an_edit_of_a_one_material_mesh_file_is_an_objects_material_override(ben
     app = bench.open(as_scene(mesh))
     x = X(bench)
     before = view_pixels(bench)
-    assert app.control("objects[0].material.kd").get() == (1.0, 1.0, 1.0)  # the factor the colours multiply
+    assert app.controls.get("objects[0].material.kd").get() == (1.0, 1.0, 1.0)  # the factor the colours multiply
     x.type_into("objects[0].material.shininess", "3")
     x.until(lambda: app.scene.objects[0].drawables()[0][1].shininess == 3.0, "shininess typed")
     drawn = app.scene.objects[0].drawables()[0][1]
-    assert drawn.vertex_colors and app.unsaved and app._title.endswith(" *")  # the colours stay
+    assert drawn.vertex_colors and app.editor.unsaved and app._title.endswith(" *")  # the colours stay
     assert np.any(view_pixels(bench) != before)
     x.key_in_view("ctrl+s")
     saved = tmp_path / "coloured.toml"
@@ -130,7 +130,7 @@ def test_typing_0_9_saves_0_9_and_changes_nothing_else(bench, tmp_path):
     x.until(lambda: app.scene.objects[0].material.shininess != 32.0, "shininess typed")
     assert app.scene.objects[0].material.shininess == 40.1
     x.key_in_view("ctrl+s")
-    x.until(lambda: not app.unsaved, "Ctrl+S saves")
+    x.until(lambda: not app.editor.unsaved, "Ctrl+S saves")
     removed, added = changed_lines(original, path.read_text())
     assert removed == ["kd = [0.2, 0.3, 0.6]", "shininess = 32.0"]
     assert added == ["kd = [0.9, 0.3, 0.6]", "shininess = 40.1"]
@@ -165,7 +165,7 @@ def test_a_negative_colour_is_refused_with_a_message(bench, tmp_path):
         lambda: app.panel.status.latest is not None and app.panel.status.latest.level == "error", "the refusal is shown"
     )
     assert "k_d diffuse" in app.panel.status.latest.text and ">= 0" in app.panel.status.latest.text
-    assert app.scene.objects[0].material.kd == (0.2, 0.3, 0.6) and not app.unsaved
+    assert app.scene.objects[0].material.kd == (0.2, 0.3, 0.6) and not app.editor.unsaved
     refusals = len([m for m in app.messages if m.level == "error"])
     x0, y0, x1, y1 = x.rect("objects[0].material.kd")
     start = (x0 + (x1 - x0 - (y1 - y0)) / 6, (y0 + y1) / 2)  # drag R left, well past 0
@@ -206,8 +206,8 @@ def test_ctrl_s_after_show_trimesh_writes_a_scene_that_loads_and_draws_the_same(
     assert app.scene.objects[0].drawables()[0][1] == replace(BARE_MESH_MATERIAL)
     app.options.screenshot_dir = str(tmp_path)
     x.key_in_view("s")
-    x.until(lambda: app.last_screenshot is not None, "S writes a screenshot")
-    shot = np.load(app.last_screenshot[1])
+    x.until(lambda: app.screenshots.last is not None, "S writes a screenshot")
+    shot = np.load(app.screenshots.last[1])
     x.key_in_view("ctrl+s")
     saved = tmp_path / "trimesh.toml"
     x.until(saved.exists, "Ctrl+S writes trimesh.toml")
@@ -216,8 +216,8 @@ def test_ctrl_s_after_show_trimesh_writes_a_scene_that_loads_and_draws_the_same(
     assert 'mesh = "trimesh.ply"' in text and "<" not in text
     loaded = viewer.load_scene(saved)
     assert loaded == replace(app.scene, camera=app.orbit.camera)
-    np.testing.assert_array_equal(render_cli(saved, app.view_size, tmp_path), shot)  # draws the same
-    assert app._title == "Phong viewer: trimesh.toml" and not app.unsaved
+    np.testing.assert_array_equal(render_cli(saved, app.area.view_size, tmp_path), shot)  # draws the same
+    assert app._title == "Phong viewer: trimesh.toml" and not app.editor.unsaved
 
 
 def click_clear_of_the_scroll_bar(x, key):
@@ -241,7 +241,7 @@ def test_the_smooth_toggle_shows_flat_faces_undoes_and_saves(bench, tmp_path, mo
     click_clear_of_the_scroll_bar(x, "objects[0].smooth")
     x.until(lambda: not app.scene.objects[0].smooth, "smooth turned off")
     flat = view_pixels(bench)
-    assert np.any(flat != before) and app.unsaved and app.history.undo_steps == 1
+    assert np.any(flat != before) and app.editor.unsaved and app.editor.history.undo_steps == 1
     x.key_in_view("ctrl+z")
     x.until(lambda: app.scene.objects[0].smooth, "undo")
     np.testing.assert_array_equal(view_pixels(bench), before)
@@ -260,7 +260,7 @@ def test_picking_a_part_reports_the_material_drawn_there(bench, tmp_path):
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     from viewer.app.input.picking import pick, surface_report
 
-    w, h = app.view_size
+    w, h = app.area.view_size
     found = {}
     for py in range(h // 8, h, max(1, h // 40)):
         for px in range(w // 8, w, max(1, w // 40)):

@@ -16,6 +16,7 @@ import os
 
 import numpy as np
 
+from .. import control_table as T
 from .. import controls as S
 from . import document_panel as workbench_ui
 from . import hud, uniform_panel
@@ -50,6 +51,7 @@ class Panel:
         self.load_path = ""
         self.want_mouse = False
         self.want_keyboard = False
+        self.text_field_has_keyboard = False
         self.item_active = False
         self.claims_everywhere = False
         self._refused: str | None = None  # the control whose value was refused in this interaction
@@ -144,12 +146,12 @@ class Panel:
             self.status = status
         if visible:
             self._panel()
-            hud.status_bar(self.imgui, self.status, self.app.window_size, self.rects)
-        hud.labels(self.imgui, self.app.layout.view_window_rect, self.app.labels())
+            hud.status_bar(self.imgui, self.status, self.app.area.window_size, self.rects)
+        hud.labels(self.imgui, self.app.area.layout.view_window_rect, self.app.labels())
         if self.app.options.error_view and self.status.error_stats is not None:
-            workbench_ui.heat_legend(self, self.app.layout.view_window_rect)
+            workbench_ui.heat_legend(self, self.app.area.layout.view_window_rect)
         if self.app.options.help:
-            hud.help_window(self.imgui, self.app.window_size, self.app.options)
+            hud.help_window(self.imgui, self.app.area.window_size, self.app.options)
         if self.editor is not None and self.editor.open:
             self.editor.draw(self, self.app)
         workbench_ui.quit_question(self)
@@ -157,6 +159,7 @@ class Panel:
         self.want_mouse = bool(io.want_capture_mouse)
         editing = self.editor is not None and self.editor.open and self.editor.focused
         self.want_keyboard = bool(io.want_text_input) or editing
+        self.text_field_has_keyboard = bool(io.want_text_input) and not editing  # the editor's Ctrl+S is its own
         self.item_active = bool(imgui.is_any_item_active())  # a widget held: the edit is not finished
         # a popup (an open combo) or a centred window takes any press; else only the panel's and status bar's
         self.claims_everywhere = bool(
@@ -188,9 +191,9 @@ class Panel:
 
     def _panel(self) -> None:
         imgui, app = self.imgui, self.app
-        ww, wh = app.window_size
+        ww, wh = app.area.window_size
         height = max(wh - STATUS_HEIGHT, 1)
-        width = app.panel_width
+        width = app.area.panel_width
         upper = panel_width_within(1e9, ww)
         imgui.set_next_window_pos((0, 0), imgui.Cond_.always)
         imgui.set_next_window_size_constraints((PANEL_MIN_WIDTH, height), (upper, height))
@@ -204,7 +207,7 @@ class Panel:
         if abs(dragged - self._asked_width) > 0.5:  # the user dragged the panel's edge: kept as a share
             self._asked_width = panel_width_within(dragged, ww)
             app.options.panel_share = self._asked_width / ww
-            app.wake()
+            app.clock.wake()
         lo, hi = imgui.get_window_pos(), imgui.get_window_size()
         self.rects["panel"] = (lo.x, lo.y, lo.x + hi.x, lo.y + hi.y)
         imgui.push_item_width(-LABEL_WIDTH)  # every label whole, in the narrowest panel too (PANEL_MIN_WIDTH)
@@ -223,7 +226,7 @@ class Panel:
             workbench_ui.camera_section(self)
         if imgui.collapsing_header("Shading", imgui.TreeNodeFlags_.default_open):
             for control in app.controls:
-                if control.group == "Shading" and S.control_applies(control, app.scene):
+                if control.group == "Shading" and T.control_applies(control, app.scene):
                     self._control(control)
         uniform_panel.section(self)  # the user uniforms of a custom shader (viewer/app/ui/uniform_panel.py)
         for i, obj in enumerate(app.scene.objects):
@@ -235,7 +238,7 @@ class Panel:
                         self._control(control)
         if imgui.collapsing_header("Lights", imgui.TreeNodeFlags_.default_open):
             self._lights()
-        if app.pick_report is not None and imgui.collapsing_header(
+        if app.picking.report is not None and imgui.collapsing_header(
             "Vectors at the picked point", imgui.TreeNodeFlags_.default_open
         ):
             self._vectors()
@@ -365,7 +368,7 @@ class Panel:
             changed = False  # the widget's float32 of the same value: nothing was set
         if changed:
             # a drag past a limit is refused at every step: the message once per interaction
-            if not app.set_control(control.key, new, report=self._refused != control.key):
+            if not app.controls.set(control.key, new, report=self._refused != control.key):
                 self._refused = control.key
             else:
                 self._refused = None
@@ -390,7 +393,7 @@ class Panel:
                 f"Light {j + 1}: {light.type}, {state}###light{j}", imgui.TreeNodeFlags_.default_open if j < 2 else 0
             ):
                 for control in app.controls:
-                    if control.key.startswith(f"lights[{j}].") and S.control_applies(control, app.scene):
+                    if control.key.startswith(f"lights[{j}].") and T.control_applies(control, app.scene):
                         self._control(control)
                 imgui.push_id(f"remove{j}")
                 if imgui.button("remove this light"):
@@ -402,7 +405,7 @@ class Panel:
             app.remove_light(remove)
 
     def _vectors(self) -> None:
-        imgui, report = self.imgui, self.app.pick_report
+        imgui, report = self.imgui, self.app.picking.report
         hit = report.hit
         imgui.text(
             f"object {hit.object_index + 1}, triangle {hit.triangle}, {'front' if report.front_facing else 'back'} face"
@@ -449,12 +452,14 @@ class Panel:
 
     def _files(self) -> None:
         imgui, app, o = self.imgui, self.app, self.app.options
-        imgui.text_wrapped(f"scene: {app.scene_path or self.status.scene_name}")
+        imgui.text_wrapped(f"scene: {app.document.path or self.status.scene_name}")
         self._track("files.scene")
-        entered, self.load_path = imgui.input_text("path", self.load_path, imgui.InputTextFlags_.enter_returns_true)
+        entered, self.load_path = workbench_ui.path_field(
+            imgui, "path", "a scene or mesh path", self.load_path, imgui.InputTextFlags_.enter_returns_true
+        )
         self._track("files.path")
         if (imgui.button("Load scene or mesh (Enter)") or entered) and self.load_path.strip():
-            app.load(os.path.expanduser(self.load_path.strip()))
+            app.loader.load(os.path.expanduser(self.load_path.strip()))
         self._track("button:load")
         imgui.text_colored(DIM, "or drop a .toml / mesh file on the window")
         from ...resources import asset_path
@@ -466,7 +471,7 @@ class Panel:
         if shipped:
             changed, index = imgui.combo("shipped scenes", -1, shipped)
             if changed and index >= 0:
-                app.load(asset_path("scenes", shipped[index]))
+                app.loader.load(asset_path("scenes", shipped[index]))
         imgui.separator()
         changed, value = imgui.checkbox("at window size", o.screenshot_at_window_size)
         if changed:
@@ -479,7 +484,7 @@ class Panel:
         if changed:
             o.screenshot_dir = directory
         if imgui.button("Screenshot (S): PNG + .npy"):
-            app.screenshot()
+            app.screenshots.take()
         self._track("button:screenshot")
         if self.status.last_screenshot:
             imgui.text_wrapped(f"last: {self.status.last_screenshot}")
