@@ -106,6 +106,20 @@ class Session:
             app.quit_requested = False
         return frames
 
+    def wait_for_error_view(self, timeout: float = 60.0) -> bool:
+        """App.wait_for_error_view, with the reference waited for without drawing meanwhile:
+        llvmpipe draws each frame on the CPU (~0.1 s at 1280x800 on 2 shared cores), so frames
+        drawn while the reference thread runs only slow it down; the viewer's own loop draws
+        nothing then either (it waits for the job's event). Then the frames that show it."""
+        app, deadline = self.app, time.perf_counter() + timeout
+        for _ in range(3):  # the frame that starts the job (the view settled)
+            if app.errors.job is not None or app.errors.shows(app.signature):
+                break
+            self.pump()
+        if app.errors.job is not None:
+            app.errors.job.wait(max(0.0, deadline - time.perf_counter()))
+        return app.wait_for_error_view(timeout=max(0.0, deadline - time.perf_counter()))
+
     def widget_rect(self, key: str) -> tuple:
         """The rectangle of panel widget ``key`` (see Panel.rects), the panel scrolled with the
         wheel over it until the widget is wholly inside, as a user would scroll to it."""

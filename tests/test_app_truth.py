@@ -82,7 +82,7 @@ def open_scene(s, path):
 def check_error_view(s, layout: str) -> str:
     """E's result for the current view: GPU = reference by the frames rule, and dark on screen."""
     app = s.app
-    assert app.wait_for_error_view(timeout=120), f"{layout}: no result"
+    assert s.wait_for_error_view(timeout=120), f"{layout}: no result"
     s.pump()
     job, stats = app.errors.finished, app.errors.stats()
     camera = app.view_camera

@@ -172,7 +172,7 @@ def test_the_error_view_measures_your_shader_against_the_reference(bench, tmp_pa
     wherever a pixel is lit, and the view says whose shader it measures."""
     app, frag, _, _ = open_playground(bench, tmp_path, with_factor("uniform float u_tint = 0.5;", "u_tint"))
     app.options.error_view = True
-    assert app.wait_for_error_view()
+    assert bench.wait_for_error_view()
     bench.pump(2)
     stats = app.errors.stats()
     assert stats.max_error == pytest.approx(0.5, abs=1e-3), stats
