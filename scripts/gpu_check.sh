@@ -85,7 +85,7 @@ lines = [f"# GPU check{' (quick)' if quick else ''}, {time.strftime('%Y-%m-%d %H
          f"- machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}, Python {platform.python_version()}",
          "", "## Steps", ""]
 for name, what in (("renderer", "render --info"), ("suites", "frame, stability and GLSL-twin suites"),
-                   ("speed", "speed study (specialised vs uber shader)"), ("reload", "hot-reload latency"),
+                   ("speed", "speed study (specialised vs uber shader, per object vs per scene)"), ("reload", "hot-reload latency"),
                    ("policy", "render policy measurements")):
     lines.append(f"- {what}: {status(name)}")
 summary = [l for l in text("suites").splitlines() if " passed" in l or " failed" in l or " error" in l]
@@ -118,6 +118,11 @@ try:
     lines += open(os.path.join(work, "speed", "specialise.md")).read().strip().splitlines()
 except OSError:
     lines += ["(no results)"] + text("speed").strip().splitlines()[-5:]
+lines += ["", "## Per-object variants vs the scene's union (speed study)", ""]
+try:
+    lines += open(os.path.join(work, "speed", "specialise_objects.md")).read().strip().splitlines()
+except OSError:
+    lines += ["(no results)"]
 lines += ["", "## Hot-reload latency (viewer window)", "", "```"]
 lines += [l for l in text("reload").splitlines() if l.strip()][-30:] + ["```", ""]
 lines += ["## Render policy: the decisions measured on this GL (scripts/measure_policy.py)", "",

@@ -204,6 +204,7 @@ def test_gpu_check_script_writes_its_report(tmp_path):
         assert match and float(match.group(1)) >= 0.0, suite
     for name in map(scene_id, shipped_scenes()):
         assert re.search(rf"^\| {name} \| [0-9.]+ \| [0-9.]+ \|", text, re.M), name  # frame times
+    assert re.search(r"^\| plane_and_sphere \| \d+x\d+ \| [0-9.]+ \| [0-9.]+ \| [0-9.]+x \|", text, re.M)  # per object
     assert re.search(r"save -> first frame with the new program: median [0-9.]+ ms", text)
     # the render policy's decisions, one row per mesh, and every figure in policy.json beside the report
     assert re.search(r"^renderer: llvmpipe .*; policy chosen: software; frame 256x192", text, re.M), text[-2000:]

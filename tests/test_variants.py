@@ -192,13 +192,15 @@ def test_shaders_command_prints_an_object_s_program_and_features(capsys):
 
     path = asset_path("scenes", "diffuse_specular.toml")
     scene = viewer.load_scene(path)
-    assert main(["shaders", path, "--object", "0"]) == 0
+    assert main(["shaders", path, "--object", "1"]) == 0  # 1-based (CONTRACT.md), the matte sphere
     frag = capsys.readouterr().out
     assert frag == program_sources(object_features(scene, 0))[1].text and "#define SPECULAR_MODEL 0" in frag
-    assert main(["shaders", path, "--object", "3", "--features"]) == 0
+    assert main(["shaders", path, "--object", "4", "--features"]) == 0
     assert capsys.readouterr().out == object_features(scene, 3).describe() + "\n"
-    assert main(["shaders", path, "--object", "7"]) == 2
-    assert "shaders --object 7: the scene has 4 objects (0 to 3)" in capsys.readouterr().err
+    assert "specular            phong" in object_features(scene, 3).describe()
+    for wrong in ("0", "5"):
+        assert main(["shaders", path, "--object", wrong]) == 2
+        assert f"shaders --object {wrong}: the scene has 4 objects (1 to 4)" in capsys.readouterr().err
 
 
 def test_render_command_and_api_take_the_switch(tmp_path):

@@ -108,7 +108,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--object",
         type=int,
         metavar="N",
-        help="the program object N (0-based, as [[objects]] are listed) is drawn with (default: the scene's union)",
+        help="the program object N (1-based, in the file's order) is drawn with (default: the scene's union)",
     )
     shaders.add_argument("--stage", choices=("frag", "vert"), default="frag")
     shaders.add_argument("--specular", choices=("phong", "blinn"))
@@ -237,11 +237,11 @@ def cmd_shaders(args) -> int:
         raise ViewerError("shaders: give a SCENE (prints its fragment shader) or --eject DIR")
     scene = load_scene(args.scene)
     features = derive_features(scene, specular=args.specular, shading=args.shading, uber=args.uber, term=args.term)
-    if args.object is not None:
-        try:
-            features = object_features(scene, args.object, features)
-        except ViewerError as exc:
-            raise ViewerError(f"shaders --object {args.object}: {str(exc).partition(': ')[2]}") from None
+    if args.object is not None:  # 1-based, as [[objects]] are counted in the file (and light:N)
+        count = len(scene.objects)
+        if not 1 <= args.object <= count:
+            raise ViewerError(f"shaders --object {args.object}: the scene has {count} objects (1 to {count})")
+        features = object_features(scene, args.object - 1, features)
     if args.features:
         print(features.describe())
         return 0
