@@ -89,7 +89,7 @@ class Storm:
 
     def panel_point(self) -> tuple[int, int] | None:
         app = self.s.app
-        rects = app.panel.rects if app.ui_visible else {}
+        rects = app.panel.rects if app.area.ui_visible else {}
         if "panel" not in rects:
             return None
         for _ in range(20):
@@ -103,7 +103,7 @@ class Storm:
 
     def step(self) -> None:
         app, rng = self.s.app, self.rng
-        view = app.layout.view_window_rect
+        view = app.area.layout.view_window_rect
         kind = rng.choices(["key", "drag", "wheel", "panel click"], weights=[4, 3, 2, 3])[0]
         if kind == "key":
             self.x("mousemove", *map(str, self.point(view)))
@@ -142,24 +142,33 @@ class Storm:
         self.settle()
 
 
+def assign_options(target, source) -> None:
+    """``target`` (a ViewOptions) takes ``source``'s values, each copied (a set stays its own)."""
+    import copy
+    import dataclasses
+
+    for f in dataclasses.fields(source):
+        setattr(target, f.name, copy.copy(getattr(source, f.name)))
+
+
 def settled_rss(s, options) -> tuple[int, int]:
     """(RSS, programs compiled) in one state whatever the storm did: the file's scene (undone all
     the way, then redone), the options the storm started with, freed heap handed back
     (malloc_trim). On llvmpipe render targets live in the process, so split view, MSAA or a
     bigger image alone move RSS by tens of MiB; compared in one state, what is left is growth."""
     app = s.app
-    storm_options, steps = app.options, 0
-    app.options = replace(options)
-    while app.history.undo_steps:
-        assert app.undo()
+    storm_options, steps = replace(app.options), 0
+    assign_options(app.options, options)  # in place: the App's parts share its one ViewOptions
+    while app.editor.history.undo_steps:
+        assert app.editor.undo()
         steps += 1
     s.pump(3)
     gc.collect()
     ctypes.CDLL("libc.so.6").malloc_trim(0)
     rss = rss_bytes()
     for _ in range(steps):
-        assert app.redo()
-    app.options = storm_options
+        assert app.editor.redo()
+    assign_options(app.options, storm_options)
     s.pump()
     return rss, len(app.renderer.programs._by_text)
 
@@ -196,8 +205,8 @@ def test_a_seeded_storm_of_input_leaves_the_viewer_alive_flat_and_undoable(tmp_p
             if rss_start is None and time.monotonic() - start >= WARM_UP_SHARE * STORM_SECONDS:
                 rss_start, programs_start = settled_rss(s, options)
             assert app.ctx.error == "GL_NO_ERROR"
-            assert not app.quit_requested and not app.quit_pending
-            recorded = max(recorded or 0, app.history.undo_steps)
+            assert not app.quit_requested and not app.editor.quit_pending
+            recorded = max(recorded or 0, app.editor.history.undo_steps)
         rss_end, programs_end = settled_rss(s, options)
         app.options.continuous = False
         events = sum(storm.events.values())
@@ -205,7 +214,9 @@ def test_a_seeded_storm_of_input_leaves_the_viewer_alive_flat_and_undoable(tmp_p
         # it answers: a key in the view does what it says
         app.options.panel = True
         s.pump(2)
-        storm.x("mousemove", *map(str, storm.point(app.layout.view_window_rect)), "click", "1")  # a field loses focus
+        storm.x(
+            "mousemove", *map(str, storm.point(app.area.layout.view_window_rect)), "click", "1"
+        )  # a field loses focus
         storm.settle()
         want = "phong" if app.scene.render.specular == "blinn" else "blinn"
         storm.x("key", want[0])
@@ -226,23 +237,23 @@ def test_a_seeded_storm_of_input_leaves_the_viewer_alive_flat_and_undoable(tmp_p
         while time.monotonic() < deadline:
             s.pump()
             time.sleep(0.02)
-        if app.unsaved:
+        if app.editor.unsaved:
             kept = R.read_recovery(R.recovery_path(str(path)))
             back = scene_from_dict(tomllib.loads(kept.scene_text), str(tmp_path), str(path), load_meshes=False)
             assert same_edits(back, end_state), differences(back, end_state)
         # the undo history walks back to the file's scene exactly (the storm stayed within its limit)
         assert recorded < HISTORY_LIMIT, f"{recorded} steps: the walk back would stop at the limit"
         steps = 0
-        while app.history.undo_steps:
-            assert app.undo()
+        while app.editor.history.undo_steps:
+            assert app.editor.undo()
             steps += 1
-        assert steps > 0 and same_edits(app.scene, viewer.load_scene(path)) and not app.unsaved
+        assert steps > 0 and same_edits(app.scene, viewer.load_scene(path)) and not app.editor.unsaved
         assert path.read_text() == original
         for _ in range(steps):  # and forward again to where the storm left it
-            assert app.redo()
+            assert app.editor.redo()
         assert same_edits(app.scene, end_state)
         # a save loads as the scene shown
-        assert app.save(), app.messages[-1].text
+        assert app.editor.save(), app.messages[-1].text
         assert viewer.load_scene(path) == replace(app.scene, camera=app.orbit.camera)
         assert not os.path.exists(R.recovery_path(str(path)))
     # Bound: the history holds at most HISTORY_LIMIT snapshots of a 2-object scene (a few KB each,

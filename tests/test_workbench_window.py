@@ -120,7 +120,7 @@ class X:
 
     def key_in_view(self, *keys):
         """Keys with the pointer over the 3D view (not a panel widget)."""
-        x0, y0, x1, y1 = self.s.app.layout.view_window_rect
+        x0, y0, x1, y1 = self.s.app.area.layout.view_window_rect
         self.move((x0 + x1) / 2, (y0 + y1) / 2)
         for key in keys:
             self("key", key)
@@ -162,7 +162,7 @@ def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     app.options.screenshot_dir = str(tmp_path)
     x = X(bench)
-    assert not app.unsaved and not app._title.endswith("*")
+    assert not app.editor.unsaved and not app._title.endswith("*")
 
     x.key_in_view("b")  # Blinn
     x.until(lambda: app.scene.render.specular == "blinn", "B switches to Blinn")
@@ -171,11 +171,11 @@ def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
     x0, y0, x1, y1 = x.rect("lights[0].color")  # three fields, then a square swatch
     x.type_into("lights[0].color", "0.5", dx=(x1 - x0 - (y1 - y0)) / 6)  # the middle of R
     x.until(lambda: app.scene.lights[0].color == (0.5, 1.0, 1.0), "light colour typed")
-    assert app.unsaved and app.history.undo_steps == 3  # three edits, three steps
+    assert app.editor.unsaved and app.editor.history.undo_steps == 3  # three edits, three steps
     assert app._title == "Phong viewer: phong.toml *"
 
     x.key_in_view("ctrl+s")
-    x.until(lambda: not app.unsaved, "Ctrl+S saves")
+    x.until(lambda: not app.editor.unsaved, "Ctrl+S saves")
     saved = path.read_text()
     removed, added = changed_lines(original, saved)
     assert removed == ['specular = "phong"', "shininess = 32.0"]
@@ -198,17 +198,17 @@ def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
     loaded = viewer.load_scene(path)
     assert app.camera == app.orbit.camera and loaded == replace(app.scene, camera=app.camera)
     x.key_in_view("s")  # the viewer's screenshot
-    x.until(lambda: app.last_screenshot is not None, "S writes a screenshot")
-    shot = np.load(app.last_screenshot[1])
-    np.testing.assert_array_equal(render_cli(path, app.view_size, tmp_path), shot)
+    x.until(lambda: app.screenshots.last is not None, "S writes a screenshot")
+    shot = np.load(app.screenshots.last[1])
+    np.testing.assert_array_equal(render_cli(path, app.area.view_size, tmp_path), shot)
 
     x.key_in_view("ctrl+z", "ctrl+z", "ctrl+z")
-    x.until(lambda: app.history.undo_steps == 0, "three undos")
-    assert app.scene.render.specular == "phong" and app.unsaved
+    x.until(lambda: app.editor.history.undo_steps == 0, "three undos")
+    assert app.scene.render.specular == "phong" and app.editor.unsaved
     x.key_in_view("ctrl+shift+z")  # redo, then undo again
     x.until(lambda: app.scene.render.specular == "blinn", "redo")
     x.key_in_view("ctrl+z", "ctrl+s")
-    x.until(lambda: not app.unsaved, "saved after undo")
+    x.until(lambda: not app.editor.unsaved, "saved after undo")
     assert path.read_text() == original  # byte for byte
 
 
@@ -219,21 +219,21 @@ def test_a_light_dragged_in_the_view_moves_in_the_saved_file(bench, tmp_path):
     x = X(bench)
     before = app.scene.lights[1].position
     camera = app.camera
-    start = app.layout.to_window(*viewer.app.input.picking.view_pixel(camera, app.view_size, before))
+    start = app.area.layout.to_window(*viewer.app.input.picking.view_pixel(camera, app.area.view_size, before))
     x.move(*start)
     x("mousedown", "1")
     x.move(start[0] + 30, start[1] + 10)
     halfway = app.scene.lights[1].position
-    assert halfway != before and app.light_drag is not None  # live, while dragging
+    assert halfway != before and app.input.light_drag is not None  # live, while dragging
     x.move(start[0] + 60, start[1] + 20)
     x("mouseup", "1")
-    x.until(lambda: app.light_drag is None, "the drag ends")
+    x.until(lambda: app.input.light_drag is None, "the drag ends")
     after = app.scene.lights[1].position
-    assert app.camera == camera and app.history.undo_steps == 1  # one drag, one step; no orbit
-    seen = viewer.app.input.picking.view_pixel(camera, app.view_size, after)
-    np.testing.assert_allclose(app.layout.to_window(*seen), (start[0] + 60, start[1] + 20), atol=1.0)
+    assert app.camera == camera and app.editor.history.undo_steps == 1  # one drag, one step; no orbit
+    seen = viewer.app.input.picking.view_pixel(camera, app.area.view_size, after)
+    np.testing.assert_allclose(app.area.layout.to_window(*seen), (start[0] + 60, start[1] + 20), atol=1.0)
     x.key_in_view("ctrl+s")
-    x.until(lambda: not app.unsaved, "Ctrl+S saves")
+    x.until(lambda: not app.editor.unsaved, "Ctrl+S saves")
     removed, added = changed_lines(original, path.read_text())
     assert removed == ["position = [1.2, 0.0, 0.5]"] and len(added) == 1 and added[0].startswith("position = [")
     assert viewer.load_scene(path).lights[1].position == after
@@ -252,7 +252,7 @@ def test_saving_into_a_missing_folder_is_one_line_and_writes_nothing(bench, tmp_
     x("key", "ctrl+a")
     x("type", "--delay", "1", str(target))
     x("key", "Return")
-    x.until(lambda: not app.panel.want_keyboard and app.save_as_path == str(target), "path typed")
+    x.until(lambda: not app.panel.want_keyboard and app.editor.save_as_path == str(target), "path typed")
     x.key_in_view("ctrl+shift+s")
     x.until(
         lambda: app.panel.status.latest is not None and app.panel.status.latest.level == "error", "the failure is shown"
@@ -262,7 +262,44 @@ def test_saving_into_a_missing_folder_is_one_line_and_writes_nothing(bench, tmp_
     assert "status.latest" in app.panel.rects
     assert not (tmp_path / "missing").exists() and path.read_bytes() == original
     assert sorted(os.listdir(tmp_path)) == ["blinn.toml"]
-    assert app.unsaved and app.scene_path == str(path)  # still the old file, still unsaved
+    assert app.editor.unsaved and app.document.path == str(path)  # still the old file, still unsaved
+
+
+def test_ctrl_shift_s_saves_as_while_the_path_is_still_being_typed(bench, tmp_path):
+    """Type a path into "save as" and press Ctrl+Shift+S without leaving the field (found by
+    the review: the field kept the keyboard and the chord did nothing). Plain keys still go
+    to the field: the S typed in the path takes no screenshot."""
+    path = scene_copy(tmp_path, "blinn.toml")
+    app = bench.open(viewer.load_scene(path), scene_path=str(path))
+    x = X(bench)
+    x.key_in_view("p")
+    x.until(lambda: app.scene.render.specular == "phong", "P switches to Phong")
+    target = tmp_path / "Saved as.toml"
+    x.click("files.save_as")
+    x.until(lambda: app.panel.want_keyboard, "the save-as field takes text")
+    x("key", "ctrl+a")
+    x("type", "--delay", "1", str(target))
+    x.until(lambda: app.editor.save_as_path == str(target), "path typed")
+    assert app.panel.want_keyboard and app.panel.status.last_screenshot is None
+    x("key", "ctrl+shift+s")
+    x.until(lambda: target.exists(), "Ctrl+Shift+S saves from inside the field")
+    assert viewer.load_scene(target).render.specular == "phong"
+    assert app.document.path == str(target) and not app.editor.unsaved
+
+
+def test_the_path_fields_span_the_panel(bench):
+    """The save-as and load fields take the panel's whole width (found by the review: a path
+    of 45 characters was cut at 0.65 of it, beside a label). Their right edge is the panel's
+    content edge, and a 50-character path fits whole in a 1240-wide window's panel."""
+    app = bench.open(viewer.load_scene(os.path.join(SCENES, "blinn.toml")))
+    x = X(bench)
+    imgui, style = app.panel.imgui, app.panel.imgui.get_style()
+    panel = app.panel.rects["panel"]
+    content_right = panel[2] - style.window_padding.x - style.scrollbar_size
+    for key in ("files.save_as", "files.path"):
+        x0, _, x1, _ = x.rect(key)
+        assert x1 >= content_right - 1, (key, x1, content_right)
+        assert x1 - x0 >= imgui.calc_text_size("x" * 50).x + 2 * style.frame_padding.x, key
 
 
 def blinn_switched_to_phong(bench, tmp_path):
@@ -271,19 +308,19 @@ def blinn_switched_to_phong(bench, tmp_path):
     app = bench.open(viewer.load_scene(path), scene_path=str(path))
     x = X(bench)
     x.key_in_view("p")
-    x.until(lambda: app.unsaved, "P is an unsaved edit")
+    x.until(lambda: app.editor.unsaved, "P is an unsaved edit")
     return path, app, x
 
 
 def test_quitting_with_unsaved_changes_asks_first(bench, tmp_path):
     _, app, x = blinn_switched_to_phong(bench, tmp_path)
     x.key_in_view("ctrl+q")
-    x.until(lambda: app.quit_pending and "button:cancel_quit" in app.panel.rects, "the question shows")
+    x.until(lambda: app.editor.quit_pending and "button:cancel_quit" in app.panel.rects, "the question shows")
     assert not app.quit_requested
     bench.click_widget("button:cancel_quit")
-    assert not app.quit_pending and not app.quit_requested
+    assert not app.editor.quit_pending and not app.quit_requested
     bench.window.glfw.set_window_should_close(bench.window.handle, True)  # the close button
-    assert app.answer_close_button() and app.quit_pending and not app.quit_requested
+    assert app.answer_close_button() and app.editor.quit_pending and not app.quit_requested
     bench.pump(2)
     bench.click_widget("button:quit_anyway")
     assert app.quit_requested
@@ -292,11 +329,11 @@ def test_quitting_with_unsaved_changes_asks_first(bench, tmp_path):
 def test_revert_to_file_is_a_step_undo_can_take_back(bench, tmp_path):
     path, app, x = blinn_switched_to_phong(bench, tmp_path)
     x.click("button:revert")
-    x.until(lambda: not app.unsaved, "reverted")
+    x.until(lambda: not app.editor.unsaved, "reverted")
     assert app.scene == viewer.load_scene(path)
     x.key_in_view("ctrl+z")
     x.until(lambda: app.scene.render.specular == "phong", "undo takes the revert back")
-    assert app.unsaved
+    assert app.editor.unsaved
 
 
 def test_the_camera_typed_in_the_panel_is_checked_and_saved(bench, tmp_path):
@@ -312,7 +349,7 @@ def test_the_camera_typed_in_the_panel_is_checked_and_saved(bench, tmp_path):
         lambda: app.panel.status.latest is not None and "camera.far" in app.panel.status.latest.text,
         "the refusal is shown",
     )
-    assert app.orbit.camera.far == 100.0 and not app.unsaved  # a view change is not an edit
+    assert app.orbit.camera.far == 100.0 and not app.editor.unsaved  # a view change is not an edit
     x.key_in_view("ctrl+s")
     x.until(lambda: "saved" in app.panel.status.latest.text, "Ctrl+S saves")
     assert viewer.load_scene(path).camera == app.orbit.camera and "fov_y = 30.0" in path.read_text()
@@ -324,10 +361,10 @@ def test_an_edit_to_the_file_outside_the_viewer_is_an_undoable_step(bench, tmp_p
     x = X(bench)
     path.write_text(path.read_text().replace("shininess = 32.0", "shininess = 8.0", 1))
     x.until(lambda: app.scene.objects[0].material.shininess == 8.0, "the file reloads")
-    assert not app.unsaved and app.history.undo_steps == 1  # the file holds what is shown
+    assert not app.editor.unsaved and app.editor.history.undo_steps == 1  # the file holds what is shown
     x.key_in_view("ctrl+z")
     x.until(lambda: app.scene.objects[0].material.shininess == 32.0, "undo")
-    assert app.unsaved
+    assert app.editor.unsaved
 
 
 def test_a_dropped_mesh_saves_as_a_new_scene_beside_it(bench, tmp_path):
@@ -336,16 +373,16 @@ def test_a_dropped_mesh_saves_as_a_new_scene_beside_it(bench, tmp_path):
     shutil.copy(os.path.join(ROOT, "assets", "meshes", "trefoil.obj"), mesh)
     app = bench.open(viewer.load_scene(os.path.join(SCENES, "blinn.toml")))
     x = X(bench)
-    app.on_drop([str(mesh)])  # what glfw's drop callback passes
-    app.wait_for_load()
-    assert app.scene_path is None and not app.unsaved
+    app.input.on_drop([str(mesh)])  # what glfw's drop callback passes
+    app.loader.wait_for_load()
+    assert app.document.path is None and not app.editor.unsaved
     x.key_in_view("ctrl+s")
     saved = tmp_path / "meshes" / "trefoil.toml"
     x.until(saved.exists, "Ctrl+S writes MESH.toml beside the mesh")
     text = saved.read_text()
     assert 'mesh = "trefoil.obj"' in text and "[camera]" in text and "[[lights]]" in text
     assert viewer.load_scene(saved) == replace(app.scene, camera=app.orbit.camera)
-    assert app.scene_path == str(saved) and app._title == "Phong viewer: trefoil.toml"
+    assert app.document.path == str(saved) and app._title == "Phong viewer: trefoil.toml"
 
 
 def test_a_directional_lights_handle_turns_it(bench, tmp_path):
@@ -360,16 +397,16 @@ def test_a_directional_lights_handle_turns_it(bench, tmp_path):
     light, before = app.scene.lights[1], app.scene.lights[1].direction
     center, radius = viewer.app.camera.scene_bounds(app.scene)
     handle = viewer.app.input.light_drag.marker_anchor(light, center, radius)
-    start = app.layout.to_window(*viewer.app.input.picking.view_pixel(app.camera, app.view_size, handle))
+    start = app.area.layout.to_window(*viewer.app.input.picking.view_pixel(app.camera, app.area.view_size, handle))
     x.move(*start)
     x("mousedown", "1")
     x.move(start[0] + 20, start[1] - 25)
     x("mouseup", "1")
-    x.until(lambda: app.light_drag is None, "the drag ends")
+    x.until(lambda: app.input.light_drag is None, "the drag ends")
     direction = np.array(app.scene.lights[1].direction)
     assert abs(np.linalg.norm(direction) - 1.0) < 1e-12
     assert not np.allclose(direction, np.array(before) / np.linalg.norm(before))  # it turned
     x.key_in_view("ctrl+s")
-    x.until(lambda: not app.unsaved, "Ctrl+S saves")
+    x.until(lambda: not app.editor.unsaved, "Ctrl+S saves")
     assert viewer.load_scene(path).lights[1].direction == tuple(direction)
     assert path.read_text().startswith("# a key light")
