@@ -76,6 +76,12 @@ class DeferredShading:
         ctx.depth_func = "<"
         ctx.depth_mask = True
 
+    def forget_program(self, program) -> None:
+        """Release the full-screen pass made for ``program`` (a released program's id may be reused)."""
+        full_screen = self._fullscreen.pop(id(program), None)
+        if full_screen is not None:
+            full_screen.release()
+
     def release(self) -> None:
         for fbo, position_map, normal_map, _ in self._gbuffers.values():
             release_framebuffers(self.ctx, [fbo], attachments=False)  # the depth buffer is the target's
