@@ -127,6 +127,7 @@ SLOW_TESTS = frozenset(
         "test_reliability.py::test_two_million_face_mesh_loads_within_bounded_memory",
         "test_features.py::test_every_variant_compiles_under_glslang_and_mesa[llvmpipe]",
         "test_snapshot_plugin.py::test_the_docs_ci_job_runs_here",
+        "test_snapshot_plugin.py::test_shipped_scenes_pass_against_the_reference_and_their_baselines_on_both_drivers",
     }
 )
 WINDOW_HELPERS = ("session", "private_display", "viewer_process")
