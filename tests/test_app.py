@@ -21,6 +21,7 @@ import viewer
 from viewer import reference
 from viewer.app.controls import ViewOptions
 from viewer.app.input import keymap as K
+from viewer.app.ui.status import build_status
 from viewer.renderer import HeadlessRenderer
 from viewer.tonemap import display_pixels
 
@@ -91,22 +92,24 @@ def resize(s, size) -> None:
     s.window.glfw.set_window_size(s.window.handle, *size)
     for _ in range(200):
         s.pump()
-        if s.app.framebuffer_size == tuple(size):
+        if s.app.area.framebuffer_size == tuple(size):
             return
         time.sleep(0.005)
-    raise AssertionError(f"window did not resize to {size}: {s.app.framebuffer_size}")
+    raise AssertionError(f"window did not resize to {size}: {s.app.area.framebuffer_size}")
 
 
 def check_against_reference(app, min_interior=100):
     gpu = app.view_image()
-    ref, buffers = reference.render_buffers(app.scene, size=app.view_size, features=app.features(), camera=app.camera)
+    ref, buffers = reference.render_buffers(
+        app.scene, size=app.area.view_size, features=app.features(), camera=app.camera
+    )
     assert_frames_agree(gpu, ref, buffers, frame_tolerance(app.scene), min_interior=min_interior)
     return gpu
 
 
 def test_first_frame_is_the_headless_render_and_agrees_with_the_reference(viewer_session, window_headless):
     app = viewer_session.open(viewer.load_scene(DEFAULT), scene_path=DEFAULT)
-    assert app.view_size == (320, 240) and app.ctx.error == "GL_NO_ERROR"
+    assert app.area.view_size == (320, 240) and app.ctx.error == "GL_NO_ERROR"
     image = app.view_image()
     assert app.camera == app.scene.camera  # untouched: exactly the scene's camera
     np.testing.assert_array_equal(image, window_headless.render(app.scene, size=(320, 240)))
@@ -115,8 +118,8 @@ def test_first_frame_is_the_headless_render_and_agrees_with_the_reference(viewer
 
 def test_the_window_shows_the_srgb_of_the_view(viewer_session):
     app = viewer_session.open(viewer.load_scene(DEFAULT))
-    app.on_key(K.KEY_TAB)  # hide the panel: the whole window is the 3D view
-    app.on_key(ord("M"))  # and the light markers
+    app.input.on_key(K.KEY_TAB)  # hide the panel: the whole window is the 3D view
+    app.input.on_key(ord("M"))  # and the light markers
     viewer_session.pump(2)
     shown = viewer_session.screen().astype(int)
     expected = display_pixels(app.view_image()[..., :3]).astype(int)
@@ -159,17 +162,17 @@ def test_every_control_changes_the_frame_as_the_reference_predicts(viewer_sessio
     try:
         before = check_against_reference(app)
         for key, value in CONTROL_CHANGES:
-            assert app.set_control(key, value), app.messages
+            assert app.controls.set(key, value), app.messages
             viewer_session.pump()
             after = check_against_reference(app)
             assert not np.array_equal(before, after), f"{key} = {value} left the frame unchanged"
             before = after
         # the uber shader draws the same equations through uniforms
-        assert app.set_control("view.uber", True)
+        assert app.controls.set("view.uber", True)
         viewer_session.pump()
         check_against_reference(app)
         assert all(f.uber for f in app.view.drawn_features)
-        app.set_control("view.uber", False)
+        app.controls.set("view.uber", False)
         # add and remove lights
         for action in (
             lambda: app.add_light("point"),
@@ -195,11 +198,11 @@ def test_controls_refuse_what_the_scene_loader_would_refuse(viewer_session):
         ("lights[0].coefficients", (0.0, 0.0, 0.0)),
         ("render.specular", "cook-torrance"),
     ):
-        before = app.control(key).get()
-        assert not app.set_control(key, bad)
-        assert app.control(key).get() == before
+        before = app.controls.get(key).get()
+        assert not app.controls.set(key, bad)
+        assert app.controls.get(key).get() == before
         assert app.messages[-1].level == "error"
-    assert app.set_control("objects[0].material.shininess", 1e9)
+    assert app.controls.set("objects[0].material.shininess", 1e9)
     assert scene.objects[0].material.shininess == 1e7  # clamped to the loader's maximum
 
 
@@ -218,12 +221,12 @@ def check_panel_widgets(viewer_session, app, window_headless):
     px0, py0, px1, py1 = app.panel.rects["panel"]
     sx0, sy0, sx1, sy1 = app.panel.rects["status"]
     assert (px0, py0, sx0, sx1, sy1) == (0, 0, 0, 800, 760) and py1 == sy0
-    assert app.view_rect == (round(px1), round(sy1 - sy0), 800 - round(px1), round(sy0))
+    assert app.area.view_rect == (round(px1), round(sy1 - sy0), 800 - round(px1), round(sy0))
     assert app.scene.render.specular == "blinn"
     viewer_session.click_widget("render.specular=phong")
     assert app.scene.render.specular == "phong"
     np.testing.assert_array_equal(
-        app.view_image(), window_headless.render(app.scene, size=app.view_size, camera=app.camera)
+        app.view_image(), window_headless.render(app.scene, size=app.area.view_size, camera=app.camera)
     )
     viewer_session.click_widget("render.shading=vertex")
     assert app.scene.render.shading == "vertex"
@@ -253,17 +256,17 @@ def test_mouse_orbit_pan_zoom_and_views(viewer_session, window_headless):
     assert app.orbit.distance == pytest.approx(distance, rel=1e-12)
     viewer_session.drag((100, 120), (130, 120), button=K.MOUSE_RIGHT)
     assert app.camera.target != home.target
-    app.on_scroll(0.0, 2.0)
+    app.input.on_scroll(0.0, 2.0)
     viewer_session.pump()
     assert app.orbit.distance == pytest.approx(distance * 0.81, rel=1e-9)
     # whatever the camera did, the frame is the headless render from that camera
     np.testing.assert_array_equal(
-        app.view_image(), window_headless.render(app.scene, size=app.view_size, camera=app.camera)
+        app.view_image(), window_headless.render(app.scene, size=app.area.view_size, camera=app.camera)
     )
-    app.on_key(ord("R"))
+    app.input.on_key(ord("R"))
     viewer_session.pump()
     assert app.camera == home
-    app.on_key(ord("F"))
+    app.input.on_key(ord("F"))
     viewer_session.pump()
     covered = app.view_image()[..., 3] > 0
     rows, cols = np.nonzero(covered)
@@ -273,16 +276,16 @@ def test_mouse_orbit_pan_zoom_and_views(viewer_session, window_headless):
 
 def test_focus_loss_mid_drag_ends_the_drag(viewer_session):
     app = viewer_session.open(make_scene(), panel=False)
-    app.on_cursor_pos(100, 100)
-    app.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
-    app.on_cursor_pos(120, 100)
+    app.input.on_cursor_pos(100, 100)
+    app.input.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
+    app.input.on_cursor_pos(120, 100)
     moved = app.camera
-    app.on_focus(False)  # e.g. Alt+Tab: the release goes to another window
-    app.on_cursor_pos(200, 150)
+    app.input.on_focus(False)  # e.g. Alt+Tab: the release goes to another window
+    app.input.on_cursor_pos(200, 150)
     viewer_session.pump()
-    assert app.camera == moved and app.drag is None
-    app.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)  # a stray release is ignored
-    app.on_focus(True)
+    assert app.camera == moved and app.input.drag is None
+    app.input.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)  # a stray release is ignored
+    app.input.on_focus(True)
     viewer_session.drag((100, 100), (110, 100))  # and the next drag works
     assert app.camera != moved
 
@@ -310,7 +313,7 @@ def test_xdotool_drag_and_key_reach_the_app(viewer_session):
     for x in (120, 140, 160):
         xdotool("mousemove", "--sync", str(x), "120")
     xdotool("mouseup", "1")
-    assert pump_until(lambda: app.camera.eye != home.eye and app.drag is None)
+    assert pump_until(lambda: app.camera.eye != home.eye and app.input.drag is None)
     assert app.camera.target == home.target
     xdotool("key", "p")
     assert pump_until(lambda: app.scene.render.specular == "phong")
@@ -322,32 +325,32 @@ def test_keyboard_shortcuts(viewer_session):
     toggles = {"V": "split", "N": "vectors", "U": "uber", "M": "markers", "C": "continuous", "H": "help"}
     for key, attribute in toggles.items():
         before = getattr(o, attribute)
-        app.on_key(ord(key))
+        app.input.on_key(ord(key))
         viewer_session.pump()
         assert getattr(o, attribute) != before, key
-        app.on_key(ord(key))
+        app.input.on_key(ord(key))
         assert getattr(o, attribute) == before, key
-    app.on_key(ord("P"))
+    app.input.on_key(ord("P"))
     assert app.scene.render.specular == "phong"
-    app.on_key(ord("B"))
+    app.input.on_key(ord("B"))
     assert app.scene.render.specular == "blinn"
-    app.on_key(ord("G"))
+    app.input.on_key(ord("G"))
     assert app.scene.render.shading == "vertex"
-    app.on_key(ord("1"))
+    app.input.on_key(ord("1"))
     assert not app.scene.lights[0].enabled
-    app.on_key(ord("2"))
+    app.input.on_key(ord("2"))
     assert not app.scene.lights[1].enabled
     enabled = [light.enabled for light in app.scene.lights]
-    app.on_key(ord("9"))  # no ninth light: nothing changes, and the status bar says why
+    app.input.on_key(ord("9"))  # no ninth light: nothing changes, and the status bar says why
     assert [light.enabled for light in app.scene.lights] == enabled
     assert app.messages[-1].text == f"no light 9: the scene has {len(enabled)} lights"
-    app.on_key(K.KEY_F1)
+    app.input.on_key(K.KEY_F1)
     assert o.help
-    app.on_key(K.KEY_ESCAPE)
+    app.input.on_key(K.KEY_ESCAPE)
     assert not o.help
-    app.on_key(ord("Q"), mods=K.MOD_CONTROL)  # unsaved edits (G, 1, 2): it asks first
-    assert not app.quit_requested and app.quit_pending
-    app.on_key(ord("Q"), mods=K.MOD_CONTROL)  # asked again: quits without saving
+    app.input.on_key(ord("Q"), mods=K.MOD_CONTROL)  # unsaved edits (G, 1, 2): it asks first
+    assert not app.quit_requested and app.editor.quit_pending
+    app.input.on_key(ord("Q"), mods=K.MOD_CONTROL)  # asked again: quits without saving
     assert app.quit_requested
     # the help overlay lists every shortcut handled above
     listed = " ".join(keys for keys, _ in K.help_rows())
@@ -357,10 +360,10 @@ def test_keyboard_shortcuts(viewer_session):
 
 def test_help_overlay_is_drawn(viewer_session):
     app = viewer_session.open(make_scene())
-    app.on_key(K.KEY_TAB)  # the help shows with the panel hidden too
+    app.input.on_key(K.KEY_TAB)  # the help shows with the panel hidden too
     viewer_session.pump()
     plain = viewer_session.screen()
-    app.on_key(K.KEY_F1)
+    app.input.on_key(K.KEY_F1)
     viewer_session.pump(2)
     assert (viewer_session.screen() != plain).any(axis=-1).mean() > 0.05
 
@@ -368,7 +371,7 @@ def test_help_overlay_is_drawn(viewer_session):
 def test_screenshots_are_the_headless_render_and_written_atomically(viewer_session, window_headless, tmp_path):
     app = viewer_session.open(make_scene())
     viewer_session.drag((100, 120), (150, 100))  # a camera only the app has
-    png, npy = app.screenshot(stem=str(tmp_path / "window"))
+    png, npy = app.screenshots.take(stem=str(tmp_path / "window"))
     image = np.load(npy)
     np.testing.assert_array_equal(image, window_headless.render(app.scene, size=(320, 240), camera=app.camera))
     from PIL import Image
@@ -377,22 +380,22 @@ def test_screenshots_are_the_headless_render_and_written_atomically(viewer_sessi
     # at a chosen resolution: rendered off screen by the same renderer
     app.options.screenshot_at_window_size = False
     app.options.screenshot_size = (200, 150)
-    png, npy = app.screenshot(stem=str(tmp_path / "chosen"))
+    png, npy = app.screenshots.take(stem=str(tmp_path / "chosen"))
     np.testing.assert_array_equal(np.load(npy), window_headless.render(app.scene, size=(200, 150), camera=app.camera))
     # a window narrower than the scene's image widens the window's fov_y, not a chosen size's:
     # the screenshot is what `render --size 200x150` gives of the scene with the orbit's camera
     app.scene.render.size = (640, 240)
     viewer_session.pump()
     assert app.camera.fov_y > app.orbit.camera.fov_y
-    png, npy = app.screenshot(stem=str(tmp_path / "wide"))
+    png, npy = app.screenshots.take(stem=str(tmp_path / "wide"))
     np.testing.assert_array_equal(
         np.load(npy), window_headless.render(app.scene, size=(200, 150), camera=app.orbit.camera)
     )
     app.scene.render.size = (640, 480)
     # the S key writes into the chosen folder, with fresh names
     app.options.screenshot_dir = str(tmp_path)
-    app.on_key(ord("S"))
-    app.on_key(K.KEY_F12)
+    app.input.on_key(ord("S"))
+    app.input.on_key(K.KEY_F12)
     shots = sorted(p for p in os.listdir(tmp_path) if p.startswith("screenshot-"))
     assert len(shots) == 4 and {os.path.splitext(p)[1] for p in shots} == {".png", ".npy"}
     # a path that cannot be written: a clear message, no file, the old file intact
@@ -403,7 +406,7 @@ def test_screenshots_are_the_headless_render_and_written_atomically(viewer_sessi
             stem = str(tmp_path / "missing" / "shot")
         else:
             stem = str(tmp_path / "keep")
-        assert app.screenshot(stem=stem) is None
+        assert app.screenshots.take(stem=stem) is None
     finally:
         os.chmod(tmp_path, 0o700)
     assert "cannot write" in app.messages[-1].text and app.messages[-1].level == "error"
@@ -413,16 +416,17 @@ def test_screenshots_are_the_headless_render_and_written_atomically(viewer_sessi
 
 def test_split_view_is_phong_left_and_blinn_right(viewer_session, window_headless):
     app = viewer_session.open(make_scene(), panel=False)
-    app.on_key(ord("V"))
+    app.input.on_key(ord("V"))
     viewer_session.pump()
-    width = app.view_size[0]
-    phong = window_headless.render(app.scene, size=app.view_size, specular="phong", camera=app.camera)
-    blinn = window_headless.render(app.scene, size=app.view_size, specular="blinn", camera=app.camera)
+    width = app.area.view_size[0]
+    phong = window_headless.render(app.scene, size=app.area.view_size, specular="phong", camera=app.camera)
+    blinn = window_headless.render(app.scene, size=app.area.view_size, specular="blinn", camera=app.camera)
     assert not np.array_equal(phong, blinn)
     image = app.view_image()
     left = int(round(0.5 * width))
     np.testing.assert_array_equal(image[:, :left], phong[:, :left])
     np.testing.assert_array_equal(image[:, left:], blinn[:, left:])
+    assert build_status(app).programs == "phong/fragment, blinn/fragment"  # the status bar reads left to right
     # drag the divider to 3/4 of the width
     viewer_session.drag((left, 120), (0.75 * width, 120))
     assert app.options.divider == pytest.approx(0.75, abs=1e-9)
@@ -438,7 +442,7 @@ def test_vector_overlay_shows_the_terms_of_the_clicked_pixel(viewer_session):
     plain = viewer_session.screen()
     row, col = 100, 150
     viewer_session.click(col + 0.5, row + 0.5, mods=K.MOD_CONTROL)  # the pixel's centre
-    report = app.pick_report
+    report = app.picking.report
     assert report is not None and report.front_facing and app.options.vectors
     assert app.camera == app.scene.camera  # a click does not orbit
     gpu = app.view_image()[row, col, :3]
@@ -460,7 +464,7 @@ def test_error_view_heat_map(viewer_session):
     plain = viewer_session.screen()
     app.errors.settle_s = 0.0
     app.options.error_scale = 1
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
     assert app.wait_for_error_view(timeout=60)
     stats = app.errors.stats()
     # away from silhouettes the GPU agrees with the reference within the frames tolerance
@@ -469,7 +473,7 @@ def test_error_view_heat_map(viewer_session):
     assert stats.error.shape == (240, 320)
     viewer_session.pump()
     assert (viewer_session.screen() != plain).any(axis=-1).mean() > 0.2  # the heat map is shown
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
     viewer_session.pump(2)
     assert np.array_equal(viewer_session.screen(), plain)
 
@@ -483,19 +487,19 @@ def test_error_view_reduced_in_a_narrow_window(viewer_session):
     assert app.camera.fov_y > app.orbit.camera.fov_y  # the window's camera is widened
     app.errors.settle_s = 0.0
     app.options.error_scale = 2
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
     assert app.wait_for_error_view(timeout=60)
     stats = app.errors.stats()
     assert stats.error.shape == (120, 120)
     assert stats.max_off_silhouette <= frame_tolerance(app.scene)
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
 
 
 def test_minimise_tiny_and_resize_storm(viewer_session, window_headless):
     app = viewer_session.open(make_scene())
-    app.on_framebuffer_size(0, 0)  # minimised: nothing to draw into
+    app.area.on_framebuffer_size(0, 0)  # minimised: nothing to draw into
     assert app.frame() is False
-    assert app.screenshot(stem="/nonexistent/x") is None
+    assert app.screenshots.take(stem="/nonexistent/x") is None
     resize(viewer_session, (1, 1))
     np.testing.assert_array_equal(app.view_image(), window_headless.render(app.scene, size=(1, 1), camera=app.camera))
     counts = None
@@ -510,34 +514,34 @@ def test_minimise_tiny_and_resize_storm(viewer_session, window_headless):
 
 def test_high_dpi_framebuffer_maps_the_cursor(viewer_session):
     app = viewer_session.open(make_scene(), panel=False)
-    app.on_framebuffer_size(640, 480)  # as glfw reports on a 200% screen
-    assert app.to_pixels(100.0, 50.0) == (200.0, 100.0)
+    app.area.on_framebuffer_size(640, 480)  # as glfw reports on a 200% screen
+    assert app.area.to_pixels(100.0, 50.0) == (200.0, 100.0)
     viewer_session.pump()
-    assert app.view_size == (640, 480) and app.view.target.size == (640, 480)
-    app.on_framebuffer_size(320, 240)
+    assert app.area.view_size == (640, 480) and app.view.target.size == (640, 480)
+    app.area.on_framebuffer_size(320, 240)
     viewer_session.pump()
 
 
 def test_drop_mesh_and_scene_files(viewer_session, tmp_path):
     app = viewer_session.open(make_scene(), panel=False)
     mesh = os.path.join(os.path.dirname(SCENES), "meshes", "trefoil.obj")
-    app.on_drop([mesh])
-    app.wait_for_load()
+    app.input.on_drop([mesh])
+    app.loader.wait_for_load()
     assert [o.mesh for o in app.scene.objects] == [mesh] and len(app.scene.lights) == 2
-    assert app.scene_path is None and app.scene_watcher.paths == set()
+    assert app.document.path is None and app.document.watcher.paths == set()
     viewer_session.pump()
     check_against_reference(app)
     assert app.view_image()[..., 3].mean() > 0.1  # fitted into view
     broken = tmp_path / "broken.obj"
     broken.write_text("v 0 0 0\nf 1 2 3\n")
-    app.on_drop([str(broken)])
-    app.wait_for_load()
+    app.input.on_drop([str(broken)])
+    app.loader.wait_for_load()
     assert [o.mesh for o in app.scene.objects] == [mesh]  # kept
     assert app.messages[-1].level == "error" and "broken.obj" in app.messages[-1].text
-    app.on_drop([os.path.join(SCENES, "phong.toml")])
-    app.wait_for_load()
-    assert app.scene_path.endswith("phong.toml")
-    app.on_drop([str(tmp_path / "notes.txt")])
+    app.input.on_drop([os.path.join(SCENES, "phong.toml")])
+    app.loader.wait_for_load()
+    assert app.document.path.endswith("phong.toml")
+    app.input.on_drop([str(tmp_path / "notes.txt")])
     assert "not a scene" in app.messages[-1].text
 
 
@@ -567,7 +571,7 @@ def test_scene_file_hot_reload(viewer_session, tmp_path):
     def pump_until(condition):
         for _ in range(200):
             app.poll()
-            app.wait_for_load()
+            app.loader.wait_for_load()
             viewer_session.pump()
             if condition():
                 return True
@@ -593,7 +597,7 @@ def test_frame_time_and_fps_are_measured(viewer_session):
     app.options.continuous = True
     viewer_session.pump(5)
     assert app.timer.last_ms is not None and app.timer.last_ms > 0
-    assert len(app.frame_times) >= 5 and app.cpu_ms > 0
+    assert len(app.clock.frame_times) >= 5 and app.clock.cpu_ms > 0
     assert app.needs_frame()
     app.options.continuous = False
 
@@ -667,7 +671,7 @@ def test_a_4096_square_framebuffer_renders_like_the_headless_renderer(viewer_ses
     app = viewer_session.open(make_scene(), panel=False)
     try:
         resize(viewer_session, (4096, 4096))
-        assert app.view_size == (4096, 4096) and app.view.target.size == (4096, 4096)
+        assert app.area.view_size == (4096, 4096) and app.view.target.size == (4096, 4096)
         image = app.view_image()
         np.testing.assert_array_equal(image, window_headless.render(app.scene, size=(4096, 4096), camera=app.camera))
         assert np.isfinite(image).all() and image[..., 3].mean() > 0.05

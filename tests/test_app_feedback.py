@@ -55,8 +55,8 @@ def resize(s, size) -> None:
             break
         time.sleep(0.005)
     if s.app is not None:
-        s.app.on_window_size(*s.window.window_size())
-        s.app.on_framebuffer_size(*s.window.framebuffer_size())
+        s.app.area.on_window_size(*s.window.window_size())
+        s.app.area.on_framebuffer_size(*s.window.framebuffer_size())
         s.pump(3)
 
 
@@ -98,7 +98,7 @@ def test_a_broken_save_reaches_the_status_bar_without_input(viewer_session, tmp_
 
     threading.Timer(0.2, save).start()
     frames = viewer_session.run_loop(
-        until=lambda: bool(app.reloader.errors) and app.last_draw_at > app.reloader.history[-1].at, timeout=30
+        until=lambda: bool(app.reloader.errors) and app.clock.last_draw_at > app.reloader.history[-1].at, timeout=30
     )
     assert app.reloader.errors, "the broken save was not seen"
     event = app.reloader.history[-1]
@@ -127,7 +127,7 @@ def test_a_broken_save_reaches_the_status_bar_without_input(viewer_session, tmp_
 def test_the_error_views_figures_appear_without_input(viewer_session):
     app = viewer_session.open(make_scene())
     app.errors.settle_s = 0.05
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
     frames = viewer_session.run_loop(until=lambda: app.panel.status.error_stats is not None, timeout=60)
     assert frames[-1][1].error_stats is not None
     assert frames[-1][1].error_stats.max_error < 1.0
@@ -138,19 +138,19 @@ def test_the_error_views_figures_fit_a_640_wide_status_bar_in_split_view(viewer_
     app = viewer_session.open(make_scene())
     app.errors.settle_s = 0.05
     app.options.split = True  # two variants named at the line's end
-    app.on_key(ord("E"))
+    app.input.on_key(ord("E"))
     viewer_session.run_loop(until=lambda: app.panel.status.error_stats is not None, timeout=60)
     figures = app.panel.status.figures
     summary = app.panel.status.error_stats.summary
     end = figures.index(summary) + len(summary)
     # imgui's default font is monospaced: the line's drawn width over its length is one character's
     x0, _, x1, _ = app.panel.rects["status.figures"]
-    assert x0 + end * (x1 - x0) / len(figures) <= app.window_size[0], figures
+    assert x0 + end * (x1 - x0) / len(figures) <= app.area.window_size[0], figures
 
 
 def test_a_finished_background_load_appears_without_input(viewer_session):
     app = viewer_session.open(make_scene())
-    app.load(os.path.join(SCENES, "default.toml"))
+    app.loader.load(os.path.join(SCENES, "default.toml"))
     frames = viewer_session.run_loop(until=lambda: app.panel.status.scene_name == "default.toml", timeout=30)
     assert frames[-1][1].scene_name == "default.toml"
     assert viewer_session.window.title() == "Phong viewer: default.toml"
@@ -164,10 +164,10 @@ def _focus_path_field(s):
     for _ in range(40):  # scroll the panel until the field is on screen
         s.pump()
         x0, y0, x1, y1 = app.panel.rects["files.path"]
-        if y1 < app.window_size[1] - STATUS_HEIGHT - 4:
+        if y1 < app.area.window_size[1] - STATUS_HEIGHT - 4:
             break
-        app.on_cursor_pos(50, 200)
-        app.on_scroll(0.0, -3.0)
+        app.input.on_cursor_pos(50, 200)
+        app.input.on_scroll(0.0, -3.0)
     xdotool(s, "mousemove", "--sync", "600", "100")  # a motion the new app sees, then to the field
     xdotool(s, "mousemove", "--sync", str(int((x0 + x1) / 2)), str(int((y0 + y1) / 2)))
     xdotool(s, "click", "1")
@@ -211,8 +211,8 @@ def test_enter_in_the_path_field_loads_it(viewer_session):
     _focus_path_field(viewer_session)
     xdotool(viewer_session, "type", "--delay", "5", os.path.join(SCENES, "phong.toml"))
     xdotool(viewer_session, "key", "Return")
-    viewer_session.run_loop(until=lambda: app.scene_path is not None and app.load_job is None, timeout=30)
-    assert app.scene_path == os.path.join(SCENES, "phong.toml")
+    viewer_session.run_loop(until=lambda: app.document.path is not None and app.loader.job is None, timeout=30)
+    assert app.document.path == os.path.join(SCENES, "phong.toml")
     assert app.messages[-1].text == "scene phong.toml loaded"
 
 
@@ -222,12 +222,12 @@ def test_enter_in_the_path_field_loads_it(viewer_session):
 def test_the_status_bar_is_pinned_whatever_the_panel_scroll(viewer_session, tmp_path):
     app = viewer_session.open(make_scene())
     app.options.screenshot_dir = str(tmp_path)
-    app.on_key(ord("S"))
+    app.input.on_key(ord("S"))
     viewer_session.pump(2)
     before = dict(app.panel.rects)
-    app.on_cursor_pos(50, 200)
+    app.input.on_cursor_pos(50, 200)
     for _ in range(10):
-        app.on_scroll(0.0, -5.0)
+        app.input.on_scroll(0.0, -5.0)
         viewer_session.pump()
     assert app.panel.rects["files.path"][1] < before["files.path"][1], "the panel did not scroll"
     for key in ("status", "status.figures", "status.latest", "status.where"):
@@ -246,11 +246,11 @@ def test_the_status_bar_shows_the_gpu_time_of_the_last_draw_once_idle(viewer_ses
     app = viewer_session.open(make_scene())
     for split in (True, False, True):
         app.options.split = split
-        app.wake()
+        app.clock.wake()
         viewer_session.run_loop(stop_when_idle=True)
         timer = app.timer
         newest = timer.queries[(timer.index - 1) % timer.RING].elapsed / 1e6
-        assert not timer.unread and app.gpu_ms == newest
+        assert not timer.unread and app.clock.gpu_ms == newest
         assert f"GPU {newest:.2f} ms" in app.panel.status.figures
 
 
@@ -263,7 +263,7 @@ def test_a_refusal_shows_in_the_status_bar(viewer_session):
             }
         )
     )
-    assert not app.set_control("lights[0].coefficients", (0.0, 0.0, 0.0))
+    assert not app.controls.set("lights[0].coefficients", (0.0, 0.0, 0.0))
     viewer_session.pump()
     assert app.panel.status.latest.level == "error" and "must not all be zero" in app.panel.status.latest.text
 
@@ -275,8 +275,8 @@ def test_after_a_mesh_load_the_title_and_panel_name_the_mesh(viewer_session, tmp
     trimesh.creation.icosphere(subdivisions=1).export(path)
     app = viewer_session.open(make_scene(), scene_path=os.path.join(SCENES, "default.toml"))
     assert viewer_session.window.title() == "Phong viewer: default.toml"
-    app.load(str(path))
-    viewer_session.run_loop(until=lambda: app.load_job is None and app.scene.objects[0].mesh == str(path))
+    app.loader.load(str(path))
+    viewer_session.run_loop(until=lambda: app.loader.job is None and app.scene.objects[0].mesh == str(path))
     viewer_session.pump()
     assert viewer_session.window.title() == "Phong viewer: tetra.obj"
     assert app.panel.status.scene_name == "tetra.obj"
@@ -287,8 +287,8 @@ def test_after_a_mesh_load_the_title_and_panel_name_the_mesh(viewer_session, tmp
 def test_the_object_is_visible_beside_the_panel(viewer_session, size):
     app = viewer_session.open(viewer.load_scene(os.path.join(SCENES, "default.toml")))
     resize(viewer_session, size)
-    assert app.window_size == size
-    x0, y0, w, h = app.view_rect
+    assert app.area.window_size == size
+    x0, y0, w, h = app.area.view_rect
     px0, py0, px1, py1 = app.panel.rects["panel"]
     assert x0 == round(px1) and w >= 0.5 * size[0] and y0 == STATUS_HEIGHT
     covered = app.view_image()[..., 3] > 0
@@ -305,28 +305,28 @@ def test_the_panel_keeps_its_share_through_resizes_without_a_drag(viewer_session
     app = viewer_session.open(make_scene())
     resize(viewer_session, (1280, 800))
     assert app.options.panel_share is None  # nobody dragged it
-    assert app.view_rect[0] == round(app.panel.rects["panel"][2])
+    assert app.area.view_rect[0] == round(app.panel.rects["panel"][2])
     resize(viewer_session, (640, 480))
     assert app.options.panel_share is None
-    assert app.view_rect[2] >= 0.5 * 640 and app.view_rect[0] == round(app.panel.rects["panel"][2])
+    assert app.area.view_rect[2] >= 0.5 * 640 and app.area.view_rect[0] == round(app.panel.rects["panel"][2])
 
 
 def test_the_panel_width_follows_a_drag_of_its_edge(viewer_session):
     app = viewer_session.open(make_scene())
     _, _, x1, _ = app.panel.rects["panel"]
     y = 200
-    app.on_cursor_pos(x1 - 1, y)
+    app.input.on_cursor_pos(x1 - 1, y)
     viewer_session.pump(2)
-    app.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
+    app.input.on_mouse_button(K.MOUSE_LEFT, K.PRESS)
     viewer_session.pump()
     for k in range(1, 6):
-        app.on_cursor_pos(x1 - 1 + 12 * k, y)
+        app.input.on_cursor_pos(x1 - 1 + 12 * k, y)
         viewer_session.pump()
-    app.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)
+    app.input.on_mouse_button(K.MOUSE_LEFT, K.RELEASE)
     viewer_session.pump(2)
-    assert app.panel_width == pytest.approx(x1 + 60, abs=2)
-    assert app.options.panel_share == app.panel_width / app.window_size[0]  # kept as a share of the window
-    assert app.view_rect[0] == round(app.panel.rects["panel"][2])
+    assert app.area.panel_width == pytest.approx(x1 + 60, abs=2)
+    assert app.options.panel_share == app.area.panel_width / app.area.window_size[0]  # kept as a share of the window
+    assert app.area.view_rect[0] == round(app.panel.rects["panel"][2])
     assert app.orbit.camera == app.scene.camera  # the drag went to the panel, not the orbit
 
 
@@ -343,7 +343,7 @@ def test_no_overlay_pixel_is_drawn_in_the_panel_or_the_status_bar(viewer_session
         for p in ([-2.5, 0.3, 0.5], [-3.2, -1.0, 0.0], [0.0, -1.6, 1.0])
     ]
     app = viewer_session.open(scene)
-    app.set_control("render.specular", "phong")
+    app.controls.set("render.specular", "phong")
     app.options.split, app.options.divider = True, 0.0  # the divider on the view's left edge
     viewer_session.pump(4)
     frozen = app_module.build_status(app)  # the status bar's figures would change between frames
@@ -354,7 +354,7 @@ def test_no_overlay_pixel_is_drawn_in_the_panel_or_the_status_bar(viewer_session
     monkeypatch.setattr(app, "labels", lambda: [])
     monkeypatch.setattr(present_module.overlays, "world_segments", lambda *a: np.zeros((0, 7), "f4"))
     monkeypatch.setattr(present_module.overlays, "divider_segment", lambda *a: None)
-    app.wake()
+    app.clock.wake()
     viewer_session.pump(4)
     without = viewer_session.screen()
     ui = np.zeros(with_overlays.shape[:2], dtype=bool)
@@ -371,7 +371,7 @@ def test_no_overlay_pixel_is_drawn_in_the_panel_or_the_status_bar(viewer_session
     inside_panel = [
         p
         for p in (
-            project(app.camera, app.layout, light.position) for light in app.scene.lights if light.type == "point"
+            project(app.camera, app.area.layout, light.position) for light in app.scene.lights if light.type == "point"
         )
         if p is not None and p[0] < px1
     ]
@@ -383,22 +383,22 @@ def test_every_light_in_the_default_scene_is_labelled(viewer_session):
     app = viewer_session.open(viewer.load_scene(os.path.join(SCENES, "default.toml")))
     labelled = {text for *_, text in app.labels()}
     assert "L2" in labelled, labelled
-    x0, y0, x1, y1 = app.layout.view_window_rect
+    x0, y0, x1, y1 = app.area.layout.view_window_rect
     assert all(x0 <= x < x1 and y0 <= y < y1 for x, y, *_ in app.labels())
 
 
 def test_a_label_near_the_views_right_edge_is_not_cut_off(viewer_session):
     app = viewer_session.open(make_scene())
-    x0, y0, x1, y1 = app.layout.view_window_rect
+    x0, y0, x1, y1 = app.area.layout.view_window_rect
     from viewer.app.ui.layout import project
 
     # a point light whose marker lands a few units left of the view's right edge
     edge = next(
         p
         for p in ([k, 0.0, 0.0] for k in np.arange(0.5, 4.0, 0.005))
-        if x1 - 6 <= project(app.camera, app.layout, np.array(p))[0] < x1
+        if x1 - 6 <= project(app.camera, app.area.layout, np.array(p))[0] < x1
     )
-    assert app.set_control("lights[0].position", tuple(edge))
+    assert app.controls.set("lights[0].position", tuple(edge))
     viewer_session.pump()
     ((x, y, _, text),) = [label for label in app.labels() if label[3] == "L1"]
     bx0, _, bx1, _ = overlays.label_box(x, y, text)
@@ -407,12 +407,12 @@ def test_a_label_near_the_views_right_edge_is_not_cut_off(viewer_session):
 
 def test_vector_labels_never_overlap(viewer_session):
     app = viewer_session.open(make_scene())
-    app.set_control("render.specular", "phong")
+    app.controls.set("render.specular", "phong")
     # the highlight of light 1 on the sphere: there n and h, and v and r, nearly coincide
-    w, h = app.view_size
+    w, h = app.area.view_size
     image = app.view_image()
     row, col = np.unravel_index(int(np.argmax(image[..., :3].sum(axis=-1))), image.shape[:2])
-    assert app.pick_at(col + 0.5, row + 0.5)
+    assert app.picking.pick_at(col + 0.5, row + 0.5)
     viewer_session.pump(2)
     labels = app.labels()
     boxes = [overlays.label_box(x, y, text) for x, y, _, text in labels]
@@ -443,8 +443,8 @@ def test_a_new_light_lights_the_view_and_opens_its_section(viewer_session, kind)
     if kind == "point":
         from viewer.app.ui.layout import project
 
-        x, y = project(app.camera, app.layout, app.scene.lights[index].position)
-        vx0, vy0, vx1, vy1 = app.layout.view_window_rect
+        x, y = project(app.camera, app.area.layout, app.scene.lights[index].position)
+        vx0, vy0, vx1, vy1 = app.area.layout.view_window_rect
         assert vx0 < x < vx1 and vy0 < y < vy1  # its marker shows
     app.remove_light(0)
     viewer_session.pump()

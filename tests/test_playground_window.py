@@ -7,6 +7,8 @@ stops when the shader no longer reads it; the editor pane marks a typed error at
 from __future__ import annotations
 
 import io
+import os
+import shutil
 import time
 
 import numpy as np
@@ -97,7 +99,7 @@ def test_a_uniform_added_to_the_file_gets_a_control_that_changes_the_picture_and
     latency = pump_until(bench, lambda: "uniforms.u_gain" in app.panel.rects, "the u_gain control")
     print(f"reload-to-new-control latency: {latency * 1e3:.0f} ms (file written -> control in the panel)")
     np.testing.assert_array_equal(app.view_image(), before)  # the initializer, 1.0: the same picture
-    assert not app.unsaved
+    assert not app.editor.unsaved
 
     x = X(bench)
     x.type_into("uniforms.u_gain", "0.5")
@@ -106,13 +108,13 @@ def test_a_uniform_added_to_the_file_gets_a_control_that_changes_the_picture_and
     covered = before[..., 3] == 1.0
     assert covered.sum() > 1000
     np.testing.assert_array_equal(half[covered][:, :3], before[covered][:, :3] * 0.5)  # 0.5 x is exact
-    assert app.unsaved and app._title.endswith("*")
+    assert app.editor.unsaved and app._title.endswith("*")
 
     x.key_in_view("ctrl+s")
     text = scene_path.read_text()
     assert text.startswith(SCENE) and text[len(SCENE) :].strip() == "[uniforms]\nu_gain = 0.5"
     assert viewer.load_scene(scene_path).uniforms == {"u_gain": 0.5}
-    assert not app.unsaved and not app._title.endswith("*")
+    assert not app.editor.unsaved and not app._title.endswith("*")
 
     # the value survives a reload that keeps the declaration's type, and undo covers it
     frag.write_text(with_factor(GAIN + "\nuniform float u_other = 1.0;", "u_gain * u_other"))
@@ -144,9 +146,9 @@ def test_u_time_animates_a_window_nobody_touches_and_stops_with_the_shader(bench
     bench.pump(2)
     assert app.playground.animating
     first = app.view_image().copy()
-    start = app.frames
-    bench.run_loop(until=lambda: app.frames - start >= 6, timeout=15.0)  # no input at all
-    assert app.frames - start >= 6, f"{app.frames - start} frames in 15 s"
+    start = app.clock.frames
+    bench.run_loop(until=lambda: app.clock.frames - start >= 6, timeout=15.0)  # no input at all
+    assert app.clock.frames - start >= 6, f"{app.clock.frames - start} frames in 15 s"
     assert not np.array_equal(app.view_image(), first)  # the picture moved
     assert "u_time" not in log.getvalue()  # a built-in is never "unset"
 
@@ -212,16 +214,31 @@ def test_an_error_typed_in_the_editor_pane_is_marked_at_its_line_and_the_picture
     np.testing.assert_array_equal(app.view_image(), good)  # the last good picture stays
 
 
+def test_the_editor_pane_opens_an_ejected_copy_on_its_fragment_stage(bench, tmp_path):
+    """`shaders --eject DIR` then `view --shader-dir DIR` (the README's way): the pane opens on
+    mesh.frag, then offers mesh.vert and the includes (it opened frame.glsl, the first by name)."""
+    folder = tmp_path / "ejected"
+    shutil.copytree(resources.shader_dir(), folder)
+    path = tmp_path / "scene.toml"
+    path.write_text(SCENE)
+    app = bench.open(viewer.load_scene(path), scene_path=str(path), shader_dir=str(folder), log=io.StringIO())
+    files = [os.path.basename(f) for f in app.playground.shader_files()]
+    assert files[:3] == ["mesh.frag", "mesh.vert", "lighting.glsl"]
+    X(bench).click("button:editor")
+    bench.pump(2)
+    assert app.panel.editor.path == str(folder / "mesh.frag")
+
+
 def test_u_mouse_is_the_last_drag_position_in_view_pixels(bench, tmp_path):
     frag_text = with_factor("uniform vec2 u_mouse;", "1.0").replace(
         "frag_color = vec4(shade_surface(v_position, n) * 1.0, 1.0);", "frag_color = vec4(u_mouse / 1024.0, 0.0, 1.0);"
     )
     app, _, _, _ = open_playground(bench, tmp_path, frag_text)
-    x0, y0, x1, y1 = app.layout.view_window_rect
+    x0, y0, x1, y1 = app.area.layout.view_window_rect
     start, end = ((x0 + x1) / 2, (y0 + y1) / 2), ((x0 + x1) / 2 + 40, (y0 + y1) / 2 + 24)
     bench.drag(start, end)
     bench.pump(2)
-    expected = tuple(float(v) for v in app.to_pixels(*end))
+    expected = tuple(float(v) for v in app.area.to_pixels(*end))
     assert app.playground.mouse == expected
     image = app.view_image()
     lit = image[..., 3] == 1.0
