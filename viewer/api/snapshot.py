@@ -36,7 +36,7 @@ import shutil
 import numpy as np
 import pytest
 
-from .snapshot_compare import BASELINE_TOLERANCE_FACTOR, Limits, compare, limit_names
+from .snapshot_compare import BASELINE_TOLERANCE_FACTOR, Limits, check_limit, compare, limit_names
 from .snapshot_files import (
     PICTURE_FILES,
     PICTURES,
@@ -85,19 +85,20 @@ def pytest_addoption(parser):
 
 
 def _ini_limits(config) -> Limits:
-    limits = Limits()
+    """The limits the ini sets (``viewer_snapshot_NAME = NUMBER``); a bad value stops the run naming it."""
+    values = {}
     for name in limit_names():
         key = INI_PREFIX + name
         raw = str(config.getini(key)).strip()
         if not raw:
             continue
         try:
-            limits = limits.updated(key, **{name: float(raw)})
+            values[name] = float(raw)
+            check_limit(name, values[name])
         except ValueError as exc:
-            raise pytest.UsageError(
-                f"{config.inipath}: {key} = {raw!r}: {exc}".replace(f"{key}: {name}: ", "")
-            ) from None
-    return limits
+            reason = exc if name in values else "not a number"
+            raise pytest.UsageError(f"{config.inipath}: {key} = {raw!r}: {reason}") from None
+    return Limits(**values)
 
 
 class _Session:

@@ -49,13 +49,10 @@ class Limits:
 
     def __post_init__(self):
         for name in limit_names():
-            value = getattr(self, name)
-            if value is None:
-                continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ValueError(f"{name}: must be a number >= 0, got {value!r}")
-            if name in SHARES and value > 1:
-                raise ValueError(f"{name}: a share of the frame's pixels, at most 1, got {value!r}")
+            try:
+                check_limit(name, getattr(self, name))
+            except ValueError as exc:
+                raise ValueError(f"{name}: {exc}") from None
 
     def updated(self, where: str, **values) -> Limits:
         """These limits with ``values`` changed; an unknown name raises naming ``where``."""
@@ -66,6 +63,16 @@ class Limits:
             return replace(self, **values)
         except ValueError as exc:
             raise ValueError(f"{where}: {exc}") from None
+
+
+def check_limit(name: str, value) -> None:
+    """Raise ValueError (the reason) unless ``value`` may be limit ``name``: None, or a number >= 0, a share at most 1."""
+    if value is None:
+        return
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+        raise ValueError(f"must be a number >= 0, got {value!r}")
+    if name in SHARES and value > 1:
+        raise ValueError(f"a share of the frame's pixels, at most 1, got {value!r}")
 
 
 def limit_names() -> tuple[str, ...]:
