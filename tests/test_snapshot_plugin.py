@@ -109,6 +109,7 @@ def test_missing_baselines_fail_then_update_writes_them_the_next_run_passes_and_
             assert (results / folder / f"{name}.png").stat().st_size > 100
     assert not (results / "test_look.test_look-2").exists()  # the first snapshot failed: the second never ran
     page = (results / "index.html").read_text()
+    assert "<img src='legend.png'" in page and (results / "legend.png").stat().st_size > 100  # the colour scale
     for nodeid, folder in (
         ("test_look.py::test_look", "test_look.test_look"),
         ("test_look.py::TestShelf::test_look", "test_look.TestShelf.test_look"),
@@ -217,7 +218,7 @@ def test_limits_by_ini_marker_and_call_a_resized_frame_and_unused_baselines(pyte
     assert sorted(p.name for p in folder.iterdir()) == [
         f"test_{n}.npz" for n in sorted(("broken", "called", "defaults", "ini", "marked", "resized", "same"))
     ]
-    assert not (results / "index.html").exists()  # no failures this run: no page of old ones
+    assert not (results / "index.html").exists() and not (results / "legend.png").exists()  # no old page
 
     pytester.makepyfile(test_limits="", test_misspelt=MISSPELT)
     inprocess().stdout.fnmatch_lines(

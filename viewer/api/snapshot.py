@@ -38,6 +38,7 @@ import pytest
 
 from .snapshot_compare import BASELINE_TOLERANCE_FACTOR, Limits, check_limit, compare, limit_names
 from .snapshot_files import (
+    LEGEND,
     PICTURE_FILES,
     PICTURES,
     is_index,
@@ -155,6 +156,8 @@ class _Session:
             return
         if is_index(os.path.join(directory, "index.html")):
             os.remove(os.path.join(directory, "index.html"))
+            if os.path.isfile(os.path.join(directory, LEGEND)):
+                os.remove(os.path.join(directory, LEGEND))
         for name in os.listdir(directory):
             folder = os.path.join(directory, name)
             if os.path.isdir(folder) and 0 < len(os.listdir(folder)) and set(os.listdir(folder)) <= PICTURE_FILES:

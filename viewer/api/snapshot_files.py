@@ -13,6 +13,7 @@ import numpy as np
 BASELINE_FORMAT = "viewer-snapshot-1"
 PICTURES = ("expected", "actual", "error")
 PICTURE_FILES = frozenset(name + ".png" for name in PICTURES)
+LEGEND = "legend.png"  # the error pictures' colour scale, beside index.html
 INDEX_START = "<!doctype html><meta charset='utf-8'><title>viewer_snapshot failures</title>"
 
 
@@ -82,8 +83,10 @@ def write_pictures(folder: str, actual: np.ndarray, expected: np.ndarray, error:
 
 def write_index(path: str, failures: list[dict]) -> None:
     """The HTML page of ``failures`` (dicts: nodeid, folder, line, pictures), each linking its pictures."""
+    from ..app.errorview.comparison import HEAT_RANGE
     from ..io.atomic import atomic_write
 
+    low, high = HEAT_RANGE
     directory = os.path.dirname(path)
     sections = []
     for failure in failures:
@@ -107,11 +110,24 @@ def write_index(path: str, failures: list[dict]) -> None:
         + "<style>body{font-family:sans-serif;background:#222;color:#eee}a{color:#9cf}figure{display:inline-block;"
         "margin:4px}img{image-rendering:pixelated;min-width:240px}</style>"
         f"<h1>{len(failures)} failing snapshot(s)</h1><ul>{contents}</ul>"
-        "<p>error: e = max over RGB of |L - L_expected| / max(1, |L_expected|), log scale 1e-7 (black) "
-        "to 1 (white); coverage mismatches white</p>\n" + "\n".join(sections)
+        "<p>error: e = max over RGB of |L - L_expected| / max(1, |L_expected|), log scale; coverage "
+        f"mismatches white</p><p>{low:g} <img src='{LEGEND}' style='min-width:256px;vertical-align:middle'> "
+        f"{high:g}</p>\n" + "\n".join(sections)
     )
     os.makedirs(directory, exist_ok=True)
+    write_legend(os.path.join(directory, LEGEND))
     atomic_write(path, lambda fh: fh.write(page.encode("utf-8")), "the results page")
+
+
+def write_legend(path: str) -> None:
+    """The error pictures' colour scale, low to high (the error view's heat_legend), 256 x 16."""
+    from ..app.errorview.comparison import heat_legend
+    from ..io.atomic import atomic_write
+    from ..io.images import encode_png
+
+    strip = np.repeat(heat_legend(256)[..., :3], 16, axis=0)
+    data = encode_png(np.ascontiguousarray(strip))
+    atomic_write(path, lambda fh: fh.write(data), "the colour scale")
 
 
 def is_index(path: str) -> bool:
