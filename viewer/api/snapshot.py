@@ -277,8 +277,9 @@ def viewer_snapshot(request):
     """``viewer_snapshot(x, size=None, against="baseline", limits=None, **render_options)``:
     render ``x`` (anything viewer.render takes) headless and compare it with the test's
     baseline, or with the float64 reference (``against="reference"``). ``render_options``:
-    specular, shading, term (as viewer.render); ``limits``: a :class:`Limits`, or its fields
-    as keywords (tolerance, max_error, p99, rms, pixels_over, coverage). Returns the frame."""
+    specular, shading, term (as viewer.render); ``limits``: a :class:`Limits` (replacing the
+    ini's and the marker's), or its fields as keywords (tolerance, max_error, p99, rms,
+    pixels_over, coverage) over those. Returns the frame."""
     session = request.config.stash[_SESSION]
     calls = [0]
 
