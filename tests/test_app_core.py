@@ -124,21 +124,26 @@ def test_renderer_retain_programs_releases_their_vertex_arrays(gl_ctx, headless,
 
 def test_the_program_cache_is_bounded_least_recently_used_first_never_a_pinned_one(gl_ctx):
     """Past ``capacity`` the least recently used program goes (a use is a ``get``), with
-    ``on_release`` first (its VAOs); a pinned one stays however old; an evicted variant
+    ``on_release`` first (its VAOs); a pinned one stays however old, and so does every
+    program the draw in progress got (begin_draw: each draw begins so); an evicted variant
     compiles again when next asked for."""
     released = []
     cache = ProgramCache(gl_ctx, capacity=2, on_release=released.append)
     one, two, three, four = (Features(point_lights=n) for n in (1, 2, 3, 4))
-    a, b = cache.get(one), cache.get(two)
-    assert cache.get(one) is a  # one is now the most recent
-    c = cache.get(three)
-    assert released == [b] and cache.cached(two) is None and cache.cached(one) is a and cache.cached(three) is c
-    cache.pin("test", [one])
-    cache.get(three)  # one is the least recent, but pinned
-    d = cache.get(four)
-    assert released == [b, c] and cache.cached(one) is a and cache.cached(four) is d and cache.evicted == 2
-    assert cache.get(two) is not None and cache.cached(one) is a  # compiled again; four went
-    assert released[-1] is d and len(cache._by_text) == 2
+
+    def drawn(*variants):  # one draw asking for these variants
+        cache.begin_draw()
+        return [cache.get(f) for f in variants]
+
+    a, b, c = drawn(one, two, three)  # a draw needing more than capacity gets them all
+    assert released == [] and len(cache._by_text) == 3
+    assert drawn(one) == [a] and released == []  # a hit evicts nothing: only a compile does
+    cache.pin("test", [two])
+    (d,) = drawn(four)  # back within the bound: three and one are the least recent; two is pinned
+    assert released == [c, a] and cache.evicted == 2 and len(cache._by_text) == 2
+    assert cache.cached(two) is b and cache.cached(four) is d and cache.cached(one) is None
+    (again,) = drawn(one)  # compiled again; four, the least recent unpinned, goes
+    assert released == [c, a, d] and cache.cached(one) is again and cache.cached(two) is b
     assert gl_ctx.error == "GL_NO_ERROR"
     cache.release()
 
@@ -181,6 +186,7 @@ def test_the_viewers_variants_in_use_its_fallback_and_the_prewarmed_are_pinned(g
     kept = [renderer.programs.cached(f) for f in (uber, drawn, warmed)]
     assert None not in kept
     for other in (Features(point_lights=2), Features(point_lights=3)):
+        renderer.programs.begin_draw()  # as each frame's draw does
         renderer.programs.get(other)
     assert [renderer.programs.cached(f) for f in (uber, drawn, warmed)] == kept
     assert renderer.programs.cached(Features(point_lights=2)) is None

@@ -294,6 +294,7 @@ class Renderer:
         the lighting for every fragment of every triangle llvmpipe touches, in 4x4 blocks,
         and small triangles leave most of a block's lanes wasted.
         """
+        self.programs.begin_draw()  # the programs this draw gets are not evicted while it runs
         features = features or derive_features(scene)
         if target is not None and program == "mesh" and self.deferrable(scene, features, size):
             self._draw_deferred(scene, size, features, camera, flip_y, target)

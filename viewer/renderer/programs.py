@@ -102,8 +102,8 @@ class ProgramCache:
     of them (least recently used released first, :data:`MAX_PROGRAMS`).
 
     What must stay compiled is pinned (:meth:`pin`: the viewer's variants in use and the
-    uber fallback, the pre-warmed ones) and never evicted; the programs of the frame being
-    drawn are the most recently used, so they go last.
+    uber fallback, the pre-warmed ones) and never evicted, nor are the programs of the draw
+    in progress (:meth:`begin_draw`); past the bound only while those alone exceed it.
 
     ``get`` is cheap once a feature set has been seen (one dict lookup, no file reads);
     :meth:`invalidate` (hot reload) re-reads the files on the next ``get`` and
@@ -118,6 +118,7 @@ class ProgramCache:
         self.on_release = on_release  # on_release(program) before an evicted program is released (its VAOs)
         self._recent: OrderedDict[int, tuple] = OrderedDict()  # id(program) -> text key, least recent first
         self._pins: dict[str, set[tuple]] = {}  # owner -> cache keys whose programs are never evicted
+        self._drawing: set[int] = set()  # id(program) of those got since begin_draw: never evicted
         self.evicted = 0  # programs released to stay within capacity
         self.shader_dir = shader_dir or resources.shader_dir()
         self._by_features: dict[tuple, object] = {}  # (Features, name) -> program: the per-frame path
@@ -140,14 +141,21 @@ class ProgramCache:
         program = self._by_features.get((features, name))
         if program is not None:
             self._recent.move_to_end(id(program))
+            self._drawing.add(id(program))
             return program
         key = self._key(features, name)
         hit = self._by_defines.get(key)
         if hit is not None:
             self._by_features[(features, name)] = hit[0]
             self._recent.move_to_end(id(hit[0]))
+            self._drawing.add(id(hit[0]))
             return hit[0]
         return self._load(key, features, name)
+
+    def begin_draw(self) -> None:
+        """A draw begins (Renderer.draw): the programs it gets stay until the next begins, so
+        compiling one part's variant never evicts another part's of the same frame."""
+        self._drawing.clear()
 
     def pin(self, owner: str, variants, name: str = "mesh") -> None:
         """Keep the programs of ``variants`` (Features of program ``name``) compiled while
@@ -182,16 +190,18 @@ class ProgramCache:
         self._recent.move_to_end(id(program))
         self._by_defines[key] = (program, vert, frag)
         self._by_features[(features, name)] = program
-        self._evict(keep=program)
+        self._drawing.add(id(program))
+        self._evict()
         return program
 
-    def _evict(self, keep) -> None:
-        """Release least recently used programs past ``capacity``, never a pinned one or ``keep``."""
+    def _evict(self) -> None:
+        """Release least recently used programs past ``capacity``, never a pinned one or one
+        the draw in progress got."""
         excess = len(self._by_text) - self.capacity
         if excess <= 0:
             return
         pinned = {key for keys in self._pins.values() for key in keys}
-        held = {id(keep)} | {id(hit[0]) for key, hit in self._by_defines.items() if key in pinned}
+        held = self._drawing | {id(hit[0]) for key, hit in self._by_defines.items() if key in pinned}
         for victim in [i for i in self._recent if i not in held][:excess]:
             program = self._by_text[self._recent[victim]]
             for key in [k for k, hit in self._by_defines.items() if hit[0] is program]:
@@ -206,6 +216,7 @@ class ProgramCache:
         if on_release is not None:
             on_release(program)
         del self._by_text[self._recent.pop(id(program))]
+        self._drawing.discard(id(program))
         program.release()
         self._plain.pop(id(program), None)
         self._user.pop(id(program), None)
@@ -293,6 +304,7 @@ class ProgramCache:
             program.release()
         self._by_text.clear()
         self._recent.clear()
+        self._drawing.clear()
         self._plain.clear()
         self._user.clear()
         self._sources.clear()
