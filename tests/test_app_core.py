@@ -5,6 +5,7 @@ that name a line."""
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import os
 import shutil
 
@@ -16,6 +17,7 @@ from viewer import ShaderError, resources
 from viewer.features import Features
 from viewer.renderer import ProgramCache, Renderer
 from viewer.renderer.glsl import compile_program
+from viewer.renderer.policy import choose_policy
 from viewer.renderer.programs import program_sources
 
 
@@ -164,6 +166,27 @@ def test_an_evicted_program_takes_its_vertex_arrays_and_the_pixels_stay(gl_ctx, 
     assert renderer.programs.evicted == 2
     np.testing.assert_array_equal(frames[2], frames[0])
     assert not np.array_equal(frames[1], frames[0])  # the two variants draw differently
+    assert gl_ctx.error == "GL_NO_ERROR"
+    renderer.release()
+
+
+def test_an_evicted_deferred_program_takes_its_full_screen_pass(gl_ctx, headless, tiny_scene):
+    """Deferred shading's full-screen passes are kept by program: one whose program is
+    released (evicted, or dropped by a hot reload) goes with it, and the pixels stay."""
+    renderer = Renderer(gl_ctx, policy=dataclasses.replace(choose_policy(gl_ctx), deferred=True))
+    renderer.programs.capacity = 2
+    target = headless.target((32, 24))[0]
+    target.use()
+    phong, blinn = (viewer.derive_features(tiny_scene, specular=s) for s in ("phong", "blinn"))
+    frames = []
+    for features in (phong, blinn, phong):
+        target.clear()
+        renderer.draw(tiny_scene, (32, 24), features, target=target)
+        frames.append(np.frombuffer(target.read(components=4, dtype="f4"), "f4"))
+        alive = {id(p) for p in renderer.programs._by_text.values()}
+        assert set(renderer.deferred._fullscreen) <= alive
+    assert renderer.programs.evicted >= 2
+    np.testing.assert_array_equal(frames[2], frames[0])
     assert gl_ctx.error == "GL_NO_ERROR"
     renderer.release()
 

@@ -76,6 +76,13 @@ class DeferredShading:
         ctx.depth_func = "<"
         ctx.depth_mask = True
 
+    def forget_program(self, program) -> None:
+        """Release the full-screen pass of ``program``, which is being released (keyed by its id,
+        which a later program may take)."""
+        full_screen = self._fullscreen.pop(id(program), None)
+        if full_screen is not None:
+            full_screen.release()
+
     def release(self) -> None:
         for fbo, position_map, normal_map, _ in self._gbuffers.values():
             release_framebuffers(self.ctx, [fbo], attachments=False)  # the depth buffer is the target's

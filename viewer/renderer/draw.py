@@ -203,8 +203,10 @@ class Renderer:
         self._textures.clear()
 
     def forget_program(self, program) -> None:
+        """Drop what was made for ``program`` (its VAOs, its full-screen pass): it is being released."""
         for entry in self._meshes.values():
             entry.forget_program(program)
+        self.deferred.forget_program(program)
 
     def retain_programs(self, keep) -> int:
         """Keep only the variants in ``keep``; release other programs and their VAOs."""
