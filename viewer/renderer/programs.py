@@ -92,8 +92,8 @@ def changed_files(shader_dir: str | None) -> list[str]:
 # driver memory: 2.8 MiB on llvmpipe, 0.8 s to compile and first draw (30 ms when Mesa's disk
 # cache has it; scripts/measure_program_memory.py). 32 holds every term view of a two-light
 # scene under both specular and both shading models (24), the pre-warmed neighbours, the uber
-# fallback and deferred shading's pair: a lesson's toggling compiles each variant once, in
-# about 90 MiB at most.
+# fallback and deferred shading's pair (the shipped scenes draw at most 2 per-object variants
+# a frame): a lesson's toggling compiles each variant once, in about 90 MiB at most.
 MAX_PROGRAMS = 32
 
 
