@@ -99,7 +99,7 @@ def test_a_uniform_added_to_the_file_gets_a_control_that_changes_the_picture_and
     latency = pump_until(bench, lambda: "uniforms.u_gain" in app.panel.rects, "the u_gain control")
     print(f"reload-to-new-control latency: {latency * 1e3:.0f} ms (file written -> control in the panel)")
     np.testing.assert_array_equal(app.view_image(), before)  # the initializer, 1.0: the same picture
-    assert not app.unsaved
+    assert not app.editor.unsaved
 
     x = X(bench)
     x.type_into("uniforms.u_gain", "0.5")
@@ -108,13 +108,13 @@ def test_a_uniform_added_to_the_file_gets_a_control_that_changes_the_picture_and
     covered = before[..., 3] == 1.0
     assert covered.sum() > 1000
     np.testing.assert_array_equal(half[covered][:, :3], before[covered][:, :3] * 0.5)  # 0.5 x is exact
-    assert app.unsaved and app._title.endswith("*")
+    assert app.editor.unsaved and app._title.endswith("*")
 
     x.key_in_view("ctrl+s")
     text = scene_path.read_text()
     assert text.startswith(SCENE) and text[len(SCENE) :].strip() == "[uniforms]\nu_gain = 0.5"
     assert viewer.load_scene(scene_path).uniforms == {"u_gain": 0.5}
-    assert not app.unsaved and not app._title.endswith("*")
+    assert not app.editor.unsaved and not app._title.endswith("*")
 
     # the value survives a reload that keeps the declaration's type, and undo covers it
     frag.write_text(with_factor(GAIN + "\nuniform float u_other = 1.0;", "u_gain * u_other"))
@@ -146,9 +146,9 @@ def test_u_time_animates_a_window_nobody_touches_and_stops_with_the_shader(bench
     bench.pump(2)
     assert app.playground.animating
     first = app.view_image().copy()
-    start = app.frames
-    bench.run_loop(until=lambda: app.frames - start >= 6, timeout=15.0)  # no input at all
-    assert app.frames - start >= 6, f"{app.frames - start} frames in 15 s"
+    start = app.clock.frames
+    bench.run_loop(until=lambda: app.clock.frames - start >= 6, timeout=15.0)  # no input at all
+    assert app.clock.frames - start >= 6, f"{app.clock.frames - start} frames in 15 s"
     assert not np.array_equal(app.view_image(), first)  # the picture moved
     assert "u_time" not in log.getvalue()  # a built-in is never "unset"
 
@@ -234,11 +234,11 @@ def test_u_mouse_is_the_last_drag_position_in_view_pixels(bench, tmp_path):
         "frag_color = vec4(shade_surface(v_position, n) * 1.0, 1.0);", "frag_color = vec4(u_mouse / 1024.0, 0.0, 1.0);"
     )
     app, _, _, _ = open_playground(bench, tmp_path, frag_text)
-    x0, y0, x1, y1 = app.layout.view_window_rect
+    x0, y0, x1, y1 = app.area.layout.view_window_rect
     start, end = ((x0 + x1) / 2, (y0 + y1) / 2), ((x0 + x1) / 2 + 40, (y0 + y1) / 2 + 24)
     bench.drag(start, end)
     bench.pump(2)
-    expected = tuple(float(v) for v in app.to_pixels(*end))
+    expected = tuple(float(v) for v in app.area.to_pixels(*end))
     assert app.playground.mouse == expected
     image = app.view_image()
     lit = image[..., 3] == 1.0

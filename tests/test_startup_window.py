@@ -172,7 +172,7 @@ def open_loading(s, source, **kwargs):
 
 def exact_image(app):
     with HeadlessRenderer(ctx=app.ctx) as headless:
-        return headless.render(app.scene, size=app.view_size, camera=app.camera, features=app.features())
+        return headless.render(app.scene, size=app.area.view_size, camera=app.camera, features=app.features())
 
 
 def test_the_window_shows_the_placeholder_with_progress_then_the_scene(
@@ -193,14 +193,14 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(
     def after_frame():
         status = app.panel.status
         stage = status.loading_stage if status.loading else None
-        if app.placeholder is not None and stage in ("reading", "normals", "drawing"):
+        if app.document.placeholder is not None and stage in ("reading", "normals", "drawing"):
             placeholder_views.append(app.view.target.read())
             labels.append((status.scene_name, [text for *_, text in app.labels()]))
             if not shots:
-                shots.append(app.screenshot(str(tmp_path / "early")))
-                saved.append(app.save())
+                shots.append(app.screenshots.take(str(tmp_path / "early")))
+                saved.append(app.editor.save())
         gate.drawn(stage)
-        return app.load_job is None and app.placeholder is None
+        return app.loader.job is None and app.document.placeholder is None
 
     s.run_loop(until=after_frame, timeout=180)
     assert frames_in["reading"] >= 2 and frames_in["normals"] >= 2, frames_in
@@ -219,10 +219,10 @@ def test_the_window_shows_the_placeholder_with_progress_then_the_scene(
     exact = exact_image(app)
     assert exact[..., 3].any()  # the torus covers pixels: not the placeholder
     np.testing.assert_array_equal(np.load(tmp_path / "early.npy"), exact)
-    assert os.path.exists(tmp_path / "early.png") and app.deferred_screenshot is None
+    assert os.path.exists(tmp_path / "early.png") and app.screenshots.deferred is None
     np.testing.assert_array_equal(app.view_image(), exact)
     # the file's scene starts the history: nothing to undo back to the placeholder, nothing unsaved
-    assert not app.unsaved and not app.undo() and app.scene.objects
+    assert not app.editor.unsaved and not app.editor.undo() and app.scene.objects
     assert app.ctx.error == "GL_NO_ERROR"
 
 
@@ -233,37 +233,37 @@ def test_a_mesh_that_fails_keeps_the_placeholder_and_a_fixed_file_reloads(viewer
     scene_file = write(tmp_path, "scene.toml", text)
     s = viewer_session
     app, job = open_loading(s, scene_file)
-    assert app.screenshot(str(tmp_path / "shot")) is None  # waits for the file's scene
-    s.run_loop(until=lambda: app.load_job is None, timeout=60)
-    assert app.placeholder == scene_file and app.scene.objects == []
+    assert app.screenshots.take(str(tmp_path / "shot")) is None  # waits for the file's scene
+    s.run_loop(until=lambda: app.loader.job is None, timeout=60)
+    assert app.document.placeholder == scene_file and app.scene.objects == []
     error = app.messages[-1]
     assert error.level == "error" and "objects[0].mesh" in error.text and "broken.ply" in error.text
-    assert any("screenshot not taken" in m.text for m in app.messages) and app.deferred_screenshot is None
+    assert any("screenshot not taken" in m.text for m in app.messages) and app.screenshots.deferred is None
     assert not os.path.exists(tmp_path / "shot.png")
-    assert app.placeholder_text() == ("scene.toml did not load", error.text)
+    assert app.loader.placeholder_text() == ("scene.toml did not load", error.text)
     shown = [text for *_, text in app.labels()]  # in the view, wrapped to its width
     assert shown[0] == "scene.toml did not load:" and "".join(shown[1:]).replace(" ", "") == error.text.replace(" ", "")
     # an unrelated error later (here a refused value) goes to the status bar; the view keeps the load's reason
     s.pump()
     before = s.screen()
-    app.message("screenshot size 0x0: each side must be 1 to 8192", "error")
+    app.messages.say("screenshot size 0x0: each side must be 1 to 8192", "error")
     s.pump()
-    assert app.placeholder_text() == ("scene.toml did not load", error.text)
+    assert app.loader.placeholder_text() == ("scene.toml did not load", error.text)
     assert [text for *_, text in app.labels()] == shown
-    x, y, w, h = app.view_rect
-    fh = app.framebuffer_size[1]
+    x, y, w, h = app.area.view_rect
+    fh = app.area.framebuffer_size[1]
     np.testing.assert_array_equal(s.screen()[fh - y - h : fh - y, x : x + w], before[fh - y - h : fh - y, x : x + w])
     s.pump()
     image = app.view_image()
     assert not image[..., 3].any()  # still the placeholder
-    assert not app.save() and open(scene_file).read() == text
+    assert not app.editor.save() and open(scene_file).read() == text
     # hot reload from the placeholder: the fixed file loads
     with open(scene_file, "w") as fh:
         fh.write(text.replace('"broken.ply"', '"builtin:sphere"'))
-    s.run_loop(until=lambda: app.placeholder is None and app.load_job is None, timeout=60)
+    s.run_loop(until=lambda: app.document.placeholder is None and app.loader.job is None, timeout=60)
     assert [o.mesh for o in app.scene.objects] == ["builtin:sphere"]
     s.pump()
-    assert app.view_image()[..., 3].any() and not app.unsaved
+    assert app.view_image()[..., 3].any() and not app.editor.unsaved
     assert app.ctx.error == "GL_NO_ERROR"
 
 
@@ -275,21 +275,21 @@ def test_revert_behind_a_placeholder_reads_the_file_again_in_the_background(view
     scene_file = write(tmp_path, "scene.toml", TORUS_TOML.replace("torus.ply", "model.ply"))
     s = viewer_session
     app, job = open_loading(s, scene_file)
-    s.run_loop(until=lambda: app.load_job is None, timeout=60)
-    assert app.placeholder == scene_file and app.messages[-1].level == "error"
+    s.run_loop(until=lambda: app.loader.job is None, timeout=60)
+    assert app.document.placeholder == scene_file and app.messages[-1].level == "error"
     positions, faces = torus_arrays(64, 32)
     write_binary_ply(str(mesh), positions, faces)
     gate = StageGate(monkeypatch, frames=2)
-    assert app.revert() and app.load_job is not None and app.placeholder == scene_file
+    assert app.editor.revert() and app.loader.job is not None and app.document.placeholder == scene_file
 
     def after_frame():
-        gate.drawn(app.load_job.stage if app.load_job is not None else None)
-        return app.placeholder is None
+        gate.drawn(app.loader.job.stage if app.loader.job is not None else None)
+        return app.document.placeholder is None
 
     s.run_loop(until=after_frame, timeout=60)
     assert gate.frames_in["reading"] >= 2 and gate.frames_in["normals"] >= 2, gate.frames_in
-    assert app.scene.objects[0].geometry.face_count == 4096 and not app.unsaved
-    assert app.revert() and app.scene.objects[0].geometry.face_count == 4096  # now the usual revert
+    assert app.scene.objects[0].geometry.face_count == 4096 and not app.editor.unsaved
+    assert app.editor.revert() and app.scene.objects[0].geometry.face_count == 4096  # now the usual revert
 
 
 def test_a_reading_wants_a_frame_only_now_and_then_an_upload_every_frame(viewer_session, monkeypatch):
@@ -302,18 +302,18 @@ def test_a_reading_wants_a_frame_only_now_and_then_an_upload_every_frame(viewer_
 
     app = viewer_session.open(viewer.scene_from_dict({"objects": [{"mesh": "builtin:cube"}]}))
     reading = SimpleNamespace(staged=None, done=threading.Event())
-    app.load_job = reading
+    app.loader.job = reading
     monkeypatch.setattr(loading, "LOAD_PROGRESS_INTERVAL_S", 1e9)
-    assert not app.load_needs_frame()
+    assert not app.loader.needs_frame()
     monkeypatch.setattr(loading, "LOAD_PROGRESS_INTERVAL_S", 0.0)
-    assert app.load_needs_frame()
+    assert app.loader.needs_frame()
     monkeypatch.setattr(loading, "LOAD_PROGRESS_INTERVAL_S", 1e9)
     reading.done.set()
-    assert app.load_needs_frame()  # its result is to be applied
-    app.load_job = SimpleNamespace(staged=("scene",), done=threading.Event())
-    assert app.load_needs_frame()  # uploading
-    app.load_job = None
-    assert not app.load_needs_frame()
+    assert app.loader.needs_frame()  # its result is to be applied
+    app.loader.job = SimpleNamespace(staged=("scene",), done=threading.Event())
+    assert app.loader.needs_frame()  # uploading
+    app.loader.job = None
+    assert not app.loader.needs_frame()
 
 
 def test_a_mesh_file_opens_in_a_scene_of_its_own(viewer_session, torus_file):
@@ -322,10 +322,10 @@ def test_a_mesh_file_opens_in_a_scene_of_its_own(viewer_session, torus_file):
     app, job = open_loading(s, path)
     assert app.scene.objects == [] and app._title == "Phong viewer: torus.ply"  # not "(none)"
     assert build_status(app).scene_name == "torus.ply"
-    s.run_loop(until=lambda: app.load_job is None and app.placeholder is None, timeout=120)
+    s.run_loop(until=lambda: app.loader.job is None and app.document.placeholder is None, timeout=120)
     expected = as_scene(path)  # what `render MESH` and viewer.show(MESH) frame
     assert app.scene.camera == expected.camera and app.scene.lights == expected.lights
-    assert app.scene_path is None and app.scene.objects[0].geometry.face_count == 262_144
+    assert app.document.path is None and app.scene.objects[0].geometry.face_count == 262_144
     assert app.messages[-1].text == "mesh torus.ply: 262144 faces" and app._title == "Phong viewer: torus.ply"
 
 
@@ -365,15 +365,15 @@ def test_the_first_frame_shows_the_scene_where_it_stays_when_the_panel_comes(vie
     s.window.attach(app)
     uber = derive_features(scene, uber=True)
     assert app.panel is None and app.renderer.programs.cached(uber) is None
-    before = app.view_rect
+    before = app.area.view_rect
     app.frame()
     first = s.screen()
     assert app.panel is not None and app.renderer.programs.cached(uber) is not None
     assert app.needs_frame()  # the panel is drawn next, without input
-    assert app.view_rect == before and app.ui_visible
+    assert app.area.view_rect == before and app.area.ui_visible
     app.frame()
     second = s.screen()
-    x0, y0, w, h = app.view_rect  # framebuffer pixels from the bottom; the screen's row 0 is the top
+    x0, y0, w, h = app.area.view_rect  # framebuffer pixels from the bottom; the screen's row 0 is the top
     rows = slice(first.shape[0] - y0 - h, first.shape[0] - y0)
     view_first, view_second = first[rows, x0 : x0 + w], second[rows, x0 : x0 + w]
     assert (view_first.astype(int).sum(axis=2) > 90).mean() > 0.1  # the scene is in the first frame

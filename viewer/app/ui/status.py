@@ -100,6 +100,12 @@ def scene_label(scene_path: str | None, scene) -> str:
     return "(none)"
 
 
+def window_title(document, unsaved: bool) -> str:
+    """The window's title: the viewer, the document's name (its file, the file its placeholder
+    stands for, else its mesh) and `` *`` while there are unsaved changes."""
+    return f"{TITLE}: {scene_label(document.path or document.placeholder, document.scene)}{' *' if unsaved else ''}"
+
+
 def renderer_label(ctx, policy) -> str:
     """The status bar's name of the OpenGL in use and the render policy: "llvmpipe | policy: software"."""
     from ...context import driver_name
@@ -110,7 +116,7 @@ def renderer_label(ctx, policy) -> str:
 def build_status(app) -> StatusView:
     """What the panel and the status bar show, gathered once a frame."""
     # the rate over the last second only: the viewer draws on change, so older gaps are idleness
-    recent = [t for t in app.frame_times if t > time.perf_counter() - FPS_WINDOW_S]
+    recent = [t for t in app.clock.frame_times if t > time.perf_counter() - FPS_WINDOW_S]
     fps = (len(recent) - 1) / (recent[-1] - recent[0]) if len(recent) > 2 and recent[-1] > recent[0] else None
     reloader = app.reloader
     if reloader.history and not reloader.errors:
@@ -120,9 +126,9 @@ def build_status(app) -> StatusView:
         reload_line = f"watching {len(reloader.watcher.paths)} shader files for edits"
     job = app.errors.job
     return StatusView(
-        view_size=app.view_size,
-        gpu_ms=app.gpu_ms,
-        frame_ms=app.cpu_ms,
+        view_size=app.area.view_size,
+        gpu_ms=app.clock.gpu_ms,
+        frame_ms=app.clock.cpu_ms,
         fps=fps,
         continuous=app.options.continuous,
         programs=", ".join(  # in the view's order, left to right: "phong/fragment, blinn/fragment" in split view
@@ -131,13 +137,13 @@ def build_status(app) -> StatusView:
         shader_errors=[f"{os.path.basename(p)}:{line}: {text}" for p, line, text in reloader.errors],
         reload_line=reload_line,
         messages=list(app.messages),
-        last_screenshot=app.last_screenshot[0] if app.last_screenshot else None,
-        scene_name=scene_label(app.scene_path or app.placeholder, app.scene),
+        last_screenshot=app.screenshots.last[0] if app.screenshots.last else None,
+        scene_name=scene_label(app.document.path or app.document.placeholder, app.scene),
         renderer=renderer_label(app.ctx, app.renderer.policy),
-        loading=app.load_job.path if app.load_job is not None else None,
-        loading_stage=app.load_job.stage if app.load_job is not None else "",
-        loading_fraction=app.load_job.fraction if app.load_job is not None else 0.0,
-        simplified=app.drawn_simplified,
+        loading=app.loader.job.path if app.loader.job is not None else None,
+        loading_stage=app.loader.job.stage if app.loader.job is not None else "",
+        loading_fraction=app.loader.job.fraction if app.loader.job is not None else 0.0,
+        simplified=app.view.drawn_simplified,
         shader_note=app.playground.refresh().short_note,
         custom_shader=app.playground.custom,
         error_progress=job.progress if job is not None and not job.done else None,
