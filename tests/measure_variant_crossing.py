@@ -41,7 +41,7 @@ def main() -> None:
                     f"{log.around(up):.1f} ms"
                     + (f"; 0.1 -> 0 frame {log.rows[log.crossing(False)][0]:.1f} ms" if warmed else "")
                 )
-        view = bench.app.view_size
+        view = bench.app.area.view_size
     for warmed, rows in results.items():
         print(
             f"pre-warm {'on ' if warmed else 'off'} (window {WINDOW[0]}x{WINDOW[1]}, view {view[0]}x{view[1]}): "

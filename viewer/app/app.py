@@ -1,16 +1,25 @@
-"""The viewer's logic: its state, its actions, the frame and the loop; the rooms it uses do the rest.
+"""The viewer: an :class:`App` made of parts, each an object with its own state, given what
+it needs of the others when the App makes it (docs/architecture.md, "The App's parts"):
 
-:class:`App` knows nothing about where its events come from: the glfw callbacks in
-:mod:`viewer.app.window` forward to ``on_mouse_button``, ``on_cursor_pos``, ``on_scroll``,
-``on_key``, ``on_char``, ``on_drop``, ``on_framebuffer_size``, ``on_window_size`` and
-``on_focus``, and tests call the same methods. ``frame()`` draws one frame.
+==============  ====================================================================
+``document``    the scene shown and its file (the state the parts share, with ``clock``
+                and ``messages``: :mod:`viewer.app.shared`)
+``input``       the cursor, drags, light drags: what the glfw callbacks forward to
+``controls``    the controls of the live scene (:mod:`viewer.app.control_table`)
+``loader``      loads in the background and their uploads; a placeholder meanwhile
+``editor``      save, undo, revert, the quit question; ``recovery``: the recovery file
+``screenshots`` the view as PNG + .npy; ``picking``: the point picked
+``area``        the window's sizes and layout; ``panels``: the panel, made now or later
+``view``        the 3D view drawn (stand-ins while moving); ``screen``: it on the window
+``playground``  the shader writer's uniforms and built-ins
+==============  ====================================================================
 
-The handlers are :mod:`viewer.app.input.dispatch`, keys :mod:`viewer.app.input.keymap`, drags
-:mod:`viewer.app.input.mouse`, overlays :mod:`viewer.app.gl.overlays`, background loads
-and uploads :mod:`viewer.app.document.loading`, the error view :mod:`viewer.app.errorview.controller`,
-warming :mod:`viewer.app.gl.prewarm`, the window's arrangement :mod:`viewer.app.ui.layout`, and
-what the UI shows :mod:`viewer.app.ui.status`. Background work posts to one
-:class:`~viewer.app.events.EventQueue` that wakes the loop.
+The App owns them and wires them: a new scene (:meth:`App.set_scene`), a snapshot shown
+(:meth:`App.show_edits`), quitting, the frame (:meth:`App.frame`) and the loop
+(:meth:`App.run`). No part reads another's state through the App. The App knows nothing
+about where its events come from: :mod:`viewer.app.window` forwards glfw's callbacks to
+``app.input`` and ``app.area``, and tests call the same methods. Background work posts to
+one :class:`~viewer.app.events.EventQueue` that wakes the loop.
 """
 
 from __future__ import annotations
@@ -37,9 +46,8 @@ from .document.recovering import Recovery
 from .document.reload import ShaderReloader
 from .errorview.controller import ErrorViewController, error_job_for
 from .events import EventQueue
-from .gl import overlays
-from .gl.pieces import GpuTimer, LineOverlay, Presenter
-from .gl.present import present
+from .gl.pieces import GpuTimer
+from .gl.present import Screen
 from .gl.prewarm import Prewarmer
 from .gl.view import ViewDrawer
 from .input.dispatch import Input
@@ -81,34 +89,35 @@ class App:
         self.renderer = Renderer(self.ctx, shader_dir, (policy or choose_policy(self.ctx)).interactive())
         self.reloader = ShaderReloader(self.renderer, log=self.log)
         self.reloader.on_reload = lambda event: self.events.post("reload", event)
-        self.presenter, self.lines, self.timer = Presenter(self.ctx), LineOverlay(self.ctx), GpuTimer(self.ctx)
+        self.timer = GpuTimer(self.ctx)
         self.view = ViewDrawer(self.ctx, self.renderer, self.reloader)
-        self.errors = ErrorViewController(self.presenter, self.events)
         self.prewarmer = Prewarmer(self.ctx, self.renderer, self.reloader)
         self.signature = None  # of the view drawn last
-        self._last_gl_error = None
         self.quit_requested = False
         # the parts (docs/architecture.md, "The App's parts"), each given what it needs
         self.playground = Playground(self.renderer, self.reloader, document, clock, say, self.log, self.features)
-        self.panels = PanelOpening(self, window, with_panel, panel_after_first_frame)  # now, or after frame 1
-        max_texture = int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192))
-        self.area = WindowArea(window, options, self.panels, clock, max_texture)
-        view_size = lambda: self.area.view_size  # noqa: E731
-        self.screenshots = Screenshots(
-            document, options, orbit, say, max_texture, self.view_image, self.render_image, view_size
+        self.panels = panels = PanelOpening(self, window, with_panel, panel_after_first_frame)  # now, or after frame 1
+        self.area = area = WindowArea(
+            window, options, panels, clock, int(self.ctx.info.get("GL_MAX_TEXTURE_SIZE", 8192))
         )
-        self.loader = Loader(document, self.events, self.renderer, clock, say, self.screenshots, self.set_scene)
-        self.controls = ControlTable(document, options, orbit, say, clock)
-        self.picking = Picking(document, options, say, clock, lambda: self.view_camera, self.features)
+        self.screenshots = Screenshots(document, options, orbit, say, area, self.view_image, self.render_image)
+        self.loader = loader = Loader(
+            document, self.events, self.renderer, clock, say, self.screenshots, self.set_scene, self._update_title
+        )
+        self.controls = controls = ControlTable(document, options, orbit, say, clock)
+        self.picking = picking = Picking(document, options, say, clock, lambda: self.view_camera, self.features)
+        self.screen = Screen(self.ctx, area, options, self.view, picking, loader, panels, say)
+        self.errors = ErrorViewController(self.screen.presenter, self.events, say)
         history, texts = History(scene), KnownTexts()  # the editor's and the recovery's
         interacting = self._interacting
-        self.recovery = Recovery(
-            document, history, texts, orbit, options, say, self.log, self.panels, self.show_edits, interacting
+        self.recovery = recovery = Recovery(
+            document, history, texts, orbit, options, say, self.log, panels, self.show_edits, interacting
         )
-        hooks = (self.set_scene, self.show_edits, interacting, self._focus_save_as)
-        self.editor = Editor(document, history, texts, self.recovery, orbit, options, say, self.loader, hooks)
-        parts = (self.panels, self.area, self.loader, self.controls, self.picking)
-        self.input = Input(self, document, options, orbit, clock, *parts, self.editor.commit_edits)
+        hooks = (self.set_scene, self.show_edits, interacting)
+        self.editor = Editor(document, history, texts, recovery, orbit, options, say, loader, panels, hooks)
+        self.input = Input(
+            self, document, options, orbit, clock, panels, area, loader, controls, picking, self.editor.commit_edits
+        )
         self._title = None
         self._update_title()
 
@@ -183,12 +192,6 @@ class App:
         self._update_title()
         self.clock.dirty = True
 
-    def show_while_loading(self, job) -> None:
-        """The window opens on a file still loading (viewer/app/document/startup.py): a placeholder
-        shows until ``job`` has loaded it (Loader.show_while_loading); the title names the file now."""
-        self.loader.show_while_loading(job)
-        self._update_title()
-
     def show_edits(self, snapshot: Scene) -> None:
         """Show ``snapshot``'s edits (an undo, a recovery); the view, the file and its text
         stay the live scene's."""
@@ -203,17 +206,9 @@ class App:
         """An interaction is under way (a panel widget held, a light being dragged): no undo step yet."""
         return self.input.light_drag is not None or (self.panel is not None and self.panel.item_active)
 
-    def _focus_save_as(self) -> None:
-        if self.panel is not None:
-            self.options.panel = True
-            self.panel.focus_save_as()
-
     def request_quit(self) -> None:
-        """Ctrl+Q or the window's close button: quit, or ask first if there are unsaved
-        changes (asked again, Ctrl+Q quits without saving)."""
-        if self.editor.may_quit():
-            self.quit_requested = True
-            self.recovery.end()  # a clean quit, saved or not: nothing to recover
+        """Ctrl+Q or the window's close button: quit, or ask first if there are unsaved changes."""
+        self.quit_requested = self.editor.request_quit() or self.quit_requested
 
     def answer_close_button(self) -> bool:
         """The window's close button was pressed: quit, or ask (:meth:`request_quit`). True if it was."""
@@ -232,10 +227,9 @@ class App:
     # -- the frame ------------------------------------------------------------------
 
     def view_image(self) -> np.ndarray:
-        """The current 3D view as rendered: (H, W, 4) float32 linear L_e, row 0 = top."""
-        if self.view.target is None or self.view.target.size != self.area.view_size or self.view.drawn_simplified:
-            self._render_view(exact=True)  # screenshots and the error view see the exact meshes
-        return self.view.target.read()
+        """The current 3D view as rendered, exact (screenshots and the error view never see
+        stand-ins): (H, W, 4) float32 linear L_e, row 0 = top."""
+        return self.view.window_image(self.scene, self.view_camera, self.options, self.timer, self.messages.say)
 
     def render_image(self, camera: ViewCamera) -> np.ndarray:
         """The current scene and options rendered off screen as ``camera`` shows them (at its
@@ -243,15 +237,6 @@ class App:
         if camera == self.view_camera:
             return self.view_image()
         return self.view.render_image(self.scene, camera, self.options, self.messages.say)
-
-    def _render_view(self, exact: bool = False) -> None:
-        """Draw the window's view; while the camera moves (a drag, or a camera other than the
-        last frame's) big meshes are drawn as their stand-ins, unless ``exact``."""
-        dragging = self.input.drag is not None
-        self.view.render_window_view(
-            self.scene, self.view_camera, self.options, self.timer, self.messages.say, exact, dragging
-        )
-        self.picking.report = None
 
     def poll(self) -> bool:
         """Background work that needs no drawing: file watchers, then the event queue
@@ -273,16 +258,13 @@ class App:
 
     def needs_frame(self) -> bool:
         now = time.perf_counter()
-        settle = self.errors.settle_deadline() if self.options.error_view else None
         return (
             self.clock.dirty
             or self.options.continuous
             or self.clock.settling(now)
-            or self.input.drag is not None
-            or self.input.light_drag is not None
+            or self.input.dragging
             or self.timer.unread
-            or self.errors.running
-            or (settle is not None and now >= settle)
+            or self.errors.wants_frame(self.options.error_view, now)
             or (self.panel is not None and self.panel.input_pending)
             or self.playground.wants_frame()
             or self.loader.needs_frame()
@@ -320,32 +302,26 @@ class App:
             self.panel.build(build_status(self), visible=self.area.ui_visible)
         self.controls.refresh()
         signature = self._render_signature()
-        if (
-            signature != self.signature
-            or self.options.continuous
-            or self.view.target is None
-            or self.view.target.size != (width, height)
-            or self.view.drawn_simplified is not None
-            or self.renderer.analyses_ready()
-        ):
-            self._render_view()
+        scene, camera, options = self.scene, self.view_camera, self.options
+        stale = self.view.stale((width, height)) or self.renderer.analyses_ready()
+        if signature != self.signature or options.continuous or stale:
+            dragging = self.input.drag is not None  # while the camera moves, big meshes as their stand-ins
+            self.view.render_window_view(scene, camera, options, self.timer, self.messages.say, dragging=dragging)
+            self.picking.report = None  # recomputed for the scene drawn
             self.signature = signature
         elif self.timer.collect():  # the view is still: its last draw's GPU time, shown next frame
             self.clock.dirty = True
         self.screenshots.take_deferred()  # the view just drawn is the loaded file's
-        self.errors.update(
-            self.options.error_view, signature, self.options.error_scale, lambda key: error_job_for(self, key)
-        )
-        if self.errors.failure:
-            self.messages.say(self.errors.failure, "error")
-            self.errors.failure = None
+        self.errors.update(options.error_view, signature, options.error_scale, lambda key: error_job_for(self, key))
         self.picking.update_report()
-        self._present()
+        self.screen.present(scene, camera, self.errors.heat_texture(options.error_view, self.signature))
+        if self.panel is not None:
+            self.panel.render()
         self.window.swap_buffers()
         self.clock.drawn(start, self.timer.last_ms)
         self.editor.commit_edits()
         self._update_title()
-        self._check_gl_errors()
+        self.screen.check_gl_errors()
         self.after_frame()
         return True
 
@@ -358,43 +334,9 @@ class App:
         if self.panels.open_if_due():
             self.clock.dirty = True
 
-    def _present(self) -> None:
-        heat = self.errors.heat_texture(self.options.error_view, self.signature)
-        present(
-            self.ctx,
-            self.area.layout,
-            self.scene,
-            self.view_camera,
-            self.options,
-            self.picking.report,
-            heat if heat is not None else self.view.target.color,
-            heat is not None,
-            self.presenter,
-            self.lines,
-        )
-        if self.panel is not None:
-            self.panel.render()
-
     def labels(self) -> list[tuple[float, float, tuple, str]]:
         """(x, y, rgba, text) in window coordinates for the panel to draw over the 3D view."""
-        hint = (
-            overlays.small_window_hint(self.area.layout)
-            if self.panel and self.options.panel and not self.area.ui_visible
-            else []
-        )
-        return (
-            self.loader.placeholder_labels(self.area.layout)
-            or overlays.labels(self.scene, self.view_camera, self.area.layout, self.options, self.picking.report)
-        ) + hint
-
-    def _check_gl_errors(self) -> None:
-        for _ in range(8):
-            error = self.ctx.error
-            if error == "GL_NO_ERROR":
-                return
-            if error != self._last_gl_error:
-                self.messages.say(f"OpenGL reported {error}", "error")
-                self._last_gl_error = error
+        return self.screen.labels(self.scene, self.view_camera)
 
     # -- error vs reference ---------------------------------------------------------------
 
@@ -436,5 +378,5 @@ class App:
         self.panels.shutdown()
         self.view.release()
         self.prewarmer.release()
-        for part in (self.timer, self.lines, self.presenter, self.renderer):
+        for part in (self.timer, self.screen, self.renderer):
             part.release()

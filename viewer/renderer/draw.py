@@ -203,8 +203,10 @@ class Renderer:
         self._textures.clear()
 
     def forget_program(self, program) -> None:
+        """Release what was made for ``program`` (its VAOs, its full-screen pass) before it goes."""
         for entry in self._meshes.values():
             entry.forget_program(program)
+        self.deferred.forget_program(program)
 
     def retain_programs(self, keep) -> int:
         """Keep only the variants in ``keep``; release other programs and their VAOs."""
@@ -294,6 +296,7 @@ class Renderer:
         the lighting for every fragment of every triangle llvmpipe touches, in 4x4 blocks,
         and small triangles leave most of a block's lanes wasted.
         """
+        self.programs.begin_draw()  # the programs this draw gets are not evicted while it runs
         features = features or derive_features(scene)
         if target is not None and program == "mesh" and self.deferrable(scene, features, size):
             self._draw_deferred(scene, size, features, camera, flip_y, target)

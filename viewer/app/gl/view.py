@@ -81,6 +81,11 @@ class ViewDrawer:
             self.reloader.set_in_use(requested)
             self.drawn_features = drawn
 
+    def stale(self, size) -> bool:
+        """The window's view must be drawn again whatever changed: no target yet, or another
+        size, or the last draw showed stand-ins (the exact meshes follow once still)."""
+        return self.target is None or self.target.size != tuple(size) or self.drawn_simplified is not None
+
     def forget(self, keep) -> None:
         """A new scene: the stand-ins of meshes not in ``keep`` go."""
         self.stand_ins.forget(keep=keep)
@@ -104,6 +109,13 @@ class ViewDrawer:
             self.draw(self.target, scene, camera, options, report)
         self.renders += 1
         self.drawn_generation = self.reloader.generation
+
+    def window_image(self, scene, camera, options, timer, report):
+        """The window's view as ``camera`` shows it, with the exact meshes (drawn again if the
+        last draw showed stand-ins, or another size): (H, W, 4) float32, row 0 = top."""
+        if self.target is None or self.target.size != tuple(camera.size) or self.drawn_simplified:
+            self.render_window_view(scene, camera, options, timer, report, exact=True)
+        return self.target.read()
 
     def render_image(self, scene, camera, options, report):
         """The view of ``camera`` rendered off screen at its size: (H, W, 4) float32, row 0 = top."""
