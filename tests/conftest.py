@@ -104,7 +104,8 @@ def pytest_terminal_summary(terminalreporter, config):
 # The quick loop, `pytest -m "not window and not slow"` (README), leaves out the tests that open a
 # real window (every test of a module that opens one through app_harness) and the slow ones: the
 # GL-vs-reference suites on their second driver (the first one runs in the loop), and the tests
-# below, each seconds long (a wheel built, a big mesh, a notebook or a study run in a process).
+# below, each seconds long (a wheel built, a big mesh, a notebook or a study run in a process),
+# chosen from the quick loop's own `--durations` (docs/architecture.md, "Working on it").
 SLOW_MODULES = frozenset(
     {
         "test_packaging",
@@ -120,15 +121,23 @@ SLOW_MODULES = frozenset(
         "test_drivers",
         "test_stepped_upload",
         "test_cli",
+        "test_no_compiler",  # a clean venv, pip install without a compiler, a 600k-face render twice
+        "test_webfig_browser",  # a real browser: ~5 s a page on SwiftShader
+        "test_snapshot_plugin",  # pytest runs in processes of their own, both drivers
     }
 )
 SLOW_TESTS = frozenset(
     {
         "test_reliability.py::test_two_million_face_mesh_loads_within_bounded_memory",
         "test_features.py::test_every_variant_compiles_under_glslang_and_mesa[llvmpipe]",
+        "test_webfig.py::test_glslang_accepts_every_program_as_es",
+        "test_policy.py::test_every_policy_draws_the_same_pixels_of_a_million_faces",
+        "test_policy.py::test_render_info_names_the_policy_and_the_pixels_are_the_same",
+        "test_user_uniforms.py::test_uniform_option_halves_and_the_table_quarters_the_image",
+        "test_tonemap.py::test_render_exposure_and_tonemap_change_the_png_only",
     }
 )
-WINDOW_HELPERS = ("session", "private_display", "viewer_process")
+WINDOW_HELPERS = ("session", "window_fixtures", "private_display", "viewer_process")
 
 
 def opens_a_window(module) -> bool:
