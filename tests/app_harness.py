@@ -15,6 +15,7 @@ import threading
 import time
 
 import numpy as np
+import pytest
 
 from viewer.app.xvfb import private_display  # noqa: F401  (the tests import it from here)
 
@@ -154,6 +155,33 @@ class Session:
             rb.release()
         return pixels[::-1]
 
+    def resize(self, size) -> None:
+        """A real window resize: waits (bounded) for X to apply it, and for the App's callbacks."""
+        size = tuple(size)
+        self.window.glfw.set_window_size(self.window.handle, *size)
+        for _ in range(400):
+            self.window.poll_events()
+            if self.window.window_size() == size:
+                break
+            time.sleep(0.005)
+        assert self.window.window_size() == size, f"window did not resize to {size}: {self.window.window_size()}"
+        if self.app is not None:
+            self.pump(3)
+            assert self.app.window_size == size and self.app.framebuffer_size == size, (
+                self.app.window_size,
+                self.app.framebuffer_size,
+            )
+
+    def after_test(self, size=None, close_app: bool = False) -> None:
+        """What every window test leaves: no GL error; the App released (``close_app``); the
+        window back at ``size`` (None: as the test left it)."""
+        if self.app is not None:
+            assert self.app.ctx.error == "GL_NO_ERROR"
+            if close_app:
+                self.close_app()
+        if size is not None and self.window.window_size() != tuple(size):
+            self.resize(size)
+
     def close_app(self) -> None:
         if self.app is not None:
             self.app.release()
@@ -172,6 +200,26 @@ def session(size=(320, 240)):
             yield s
         finally:
             s.close()
+
+
+def window_fixtures(size, name: str = "bench", close_app: bool = False, restore_size: bool = False):
+    """The two fixtures a real-window module needs (each module wrote them out): ``name``, one
+    Session (a private Xvfb and a glfw window of ``size``) kept for the whole module, and an
+    autouse one that after each test calls Session.after_test. In the module:
+    ``bench, _bench_checks = window_fixtures(WINDOW)``."""
+
+    @pytest.fixture(scope="module", name=name)
+    def window_session():
+        with session(size) as s:
+            yield s
+
+    @pytest.fixture(autouse=True, name=f"_{name}_checks")
+    def window_checks(request):
+        s = request.getfixturevalue(name)
+        yield
+        s.after_test(size if restore_size else None, close_app=close_app)
+
+    return window_session, window_checks
 
 
 class StageGate:

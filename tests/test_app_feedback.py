@@ -24,40 +24,17 @@ from viewer.app.gl import present as present_module
 from viewer.app.input import keymap as K
 from viewer.app.ui.layout import STATUS_HEIGHT
 
-from app_harness import session
+from app_harness import window_fixtures
 from conftest import SCENES
 
 LAMBERT_BODY = "    return max(dot(n, l), 0.0);"
 
 
-@pytest.fixture(scope="module")
-def viewer_session():
-    with session((640, 480)) as s:
-        yield s
-
-
-@pytest.fixture(autouse=True)
-def _window_checks(viewer_session):
-    yield
-    app = viewer_session.app
-    if app is not None:
-        assert app.ctx.error == "GL_NO_ERROR"
-        viewer_session.close_app()
-    if viewer_session.window.window_size() != (640, 480):
-        resize(viewer_session, (640, 480))
+viewer_session, _window_checks = window_fixtures((640, 480), name="viewer_session", close_app=True, restore_size=True)
 
 
 def resize(s, size) -> None:
-    s.window.glfw.set_window_size(s.window.handle, *size)
-    for _ in range(200):
-        s.window.poll_events()
-        if s.window.window_size() == tuple(size):
-            break
-        time.sleep(0.005)
-    if s.app is not None:
-        s.app.on_window_size(*s.window.window_size())
-        s.app.on_framebuffer_size(*s.window.framebuffer_size())
-        s.pump(3)
+    s.resize(size)
 
 
 def make_scene():

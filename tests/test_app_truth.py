@@ -32,7 +32,7 @@ from viewer.app.ui.layout import PANEL_SHARE
 from viewer.app.view_camera import ViewCamera
 from viewer.app.window import DEFAULT_SIZE
 
-from app_harness import session
+from app_harness import window_fixtures
 from conftest import ROOT, SCENES, scene_id, shipped_scenes
 from frames import COVERAGE_MISMATCH_LIMIT, compare, frame_tolerance
 
@@ -42,34 +42,11 @@ BRIGHT_RED = 200
 BRIGHT_ERROR = 5e-4
 
 
-@pytest.fixture(scope="module")
-def window():
-    with session(DEFAULT_SIZE) as s:
-        yield s
-
-
-@pytest.fixture(autouse=True)
-def _window_checks(window):
-    yield
-    if window.app is not None:
-        assert window.app.ctx.error == "GL_NO_ERROR"
-        window.close_app()
-    if window.window.window_size() != DEFAULT_SIZE:
-        resize(window, DEFAULT_SIZE)
+window, _window_checks = window_fixtures(DEFAULT_SIZE, name="window", close_app=True, restore_size=True)
 
 
 def resize(s, size) -> None:
-    """A real window resize; waits (bounded) for X to apply it."""
-    s.window.glfw.set_window_size(s.window.handle, *size)
-    for _ in range(400):
-        s.window.poll_events()
-        if s.window.window_size() == tuple(size):
-            break
-        time.sleep(0.005)
-    assert s.window.window_size() == tuple(size)
-    if s.app is not None:
-        s.pump(3)
-        assert s.app.window_size == tuple(size)
+    s.resize(size)
 
 
 def open_scene(s, path):

@@ -11,29 +11,17 @@ import shutil
 from dataclasses import replace
 
 import numpy as np
-import pytest
 import trimesh
 from test_workbench_window import WINDOW, X, changed_lines, render_cli, scene_copy
 
 import viewer
 from viewer.inputs import BARE_MESH_MATERIAL, as_scene
 
-from app_harness import session
+from app_harness import window_fixtures
 from conftest import ROOT
 from material_fixtures import coloured_ply
 
-
-@pytest.fixture(scope="module")
-def bench():
-    with session(WINDOW) as s:
-        yield s
-
-
-@pytest.fixture(autouse=True)
-def _window_checks(bench):
-    yield
-    if bench.app is not None:
-        assert bench.app.ctx.error == "GL_NO_ERROR"
+bench, _bench_checks = window_fixtures(WINDOW)
 
 
 def view_pixels(bench) -> np.ndarray:

@@ -16,25 +16,14 @@ from test_workbench_window import X
 import viewer
 from viewer import resources
 
-from app_harness import session
+from app_harness import window_fixtures
 
 WINDOW = (1240, 640)  # a view wider than 4:3: the scene's own camera (see test_workbench_window.py)
 SHADE = "frag_color = vec4(shade_surface(v_position, n), 1.0);"
 GAIN = "uniform float u_gain = 1.0; // range 0 4"
 
 
-@pytest.fixture(scope="module")
-def bench():
-    with session(WINDOW) as s:
-        yield s
-
-
-@pytest.fixture(autouse=True)
-def _window_checks(bench):
-    yield
-    if bench.app is not None:
-        assert bench.app.ctx.error == "GL_NO_ERROR"
-        bench.close_app()
+bench, _bench_checks = window_fixtures(WINDOW, close_app=True)
 
 
 def shipped_frag() -> str:

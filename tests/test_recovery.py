@@ -19,23 +19,13 @@ from viewer.app.document.startup import placeholder_of
 from viewer.inputs import as_scene
 from viewer.io.scene_save import scene_toml
 
-from app_harness import session
+from app_harness import window_fixtures
 from conftest import SCENES
 
 TETRA = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
 
 
-@pytest.fixture(scope="module")
-def bench():
-    with session((900, 600)) as s:
-        yield s
-
-
-@pytest.fixture(autouse=True)
-def _window_checks(bench):
-    yield
-    if bench.app is not None:
-        assert bench.app.ctx.error == "GL_NO_ERROR"
+bench, _bench_checks = window_fixtures((900, 600))
 
 
 def scene_copy(tmp_path, name="phong.toml"):

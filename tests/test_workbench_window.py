@@ -18,11 +18,10 @@ import time
 from dataclasses import replace
 
 import numpy as np
-import pytest
 
 import viewer
 
-from app_harness import session
+from app_harness import window_fixtures
 from conftest import ROOT, SCENES
 
 # A panel wide enough for a colour's three fields (the Xvfb screen is 1280 wide), and a 3D
@@ -30,17 +29,7 @@ from conftest import ROOT, SCENES
 WINDOW = (1240, 640)
 
 
-@pytest.fixture(scope="module")
-def bench():
-    with session(WINDOW) as s:
-        yield s
-
-
-@pytest.fixture(autouse=True)
-def _window_checks(bench):
-    yield
-    if bench.app is not None:
-        assert bench.app.ctx.error == "GL_NO_ERROR"
+bench, _bench_checks = window_fixtures(WINDOW)
 
 
 def scene_copy(tmp_path, name: str):
