@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from torus_scenes import torus_scene_text
 
 import viewer
 from viewer import reference
@@ -18,21 +19,7 @@ from viewer.mesh import analysis as mesh_analysis
 from viewer.mesh import meshes
 from viewer.reference import silhouette_mask
 
-SCENE = """[render]
-size = [120, 100]
-[camera]
-eye = [0.0, 1.6, 3.2]
-fov_y = 40.0
-[[lights]]
-type = "point"
-position = [2.0, 3.0, 3.0]
-[[objects]]
-mesh = "{mesh}"
-rotate = [0.0, 30.0, 0.0]
-[objects.material]
-kd = [0.8, 0.6, 0.4]
-ks = 0.5
-"""
+SIZE = (120, 100)
 
 
 def _scrambled_torus():
@@ -43,10 +30,10 @@ def _scrambled_torus():
 
 
 def _scrambled_torus_scene(tmp_path):
-    """SCENE around the scrambled torus, written as a binary PLY beside it, loaded."""
+    """The torus scene (tests/torus_scenes.py) around the scrambled torus, written as a binary PLY beside it, loaded."""
     positions, faces = _scrambled_torus()
     write_binary_ply(str(tmp_path / "t.ply"), positions, faces)
-    (tmp_path / "s.toml").write_text(SCENE.format(mesh="t.ply"))
+    (tmp_path / "s.toml").write_text(torus_scene_text("t.ply", SIZE))
     return viewer.load_scene(str(tmp_path / "s.toml"))
 
 

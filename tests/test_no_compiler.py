@@ -11,27 +11,11 @@ import sys
 
 import numpy as np
 import pytest
-
-from viewer.bench.speed.bigmesh import torus_arrays
-from viewer.io.mesh_readers import write_binary_ply
+from torus_scenes import torus_scene_text, write_torus_ply
 
 from conftest import ROOT
 
-SCENE = """[render]
-size = [320, 240]
-[camera]
-eye = [0.0, 1.6, 3.2]
-fov_y = 40.0
-[[lights]]
-type = "point"
-position = [2.0, 3.0, 3.0]
-[[objects]]
-mesh = "big.ply"
-rotate = [0.0, 30.0, 0.0]
-[objects.material]
-kd = [0.8, 0.6, 0.4]
-ks = 0.5
-"""
+SIZE = (320, 240)
 # 600 x 500 x 2 = 600,000 faces, over the notice's threshold and the covering pass's
 RINGS, SIDES = 600, 500
 # what a copy of the source tree leaves out: a build here (a compiled module among it) must not
@@ -88,14 +72,13 @@ def test_an_install_without_a_compiler_renders_a_big_ply_like_the_compiled_build
     backend, where = probe.stdout.split()
     assert backend == "numpy" and str(tmp_path / "venv") in where, probe.stdout + probe.stderr
 
-    positions, faces = torus_arrays(RINGS, SIDES)
-    write_binary_ply(str(tmp_path / "big.ply"), positions, faces)
-    (tmp_path / "big.toml").write_text(SCENE)
+    _, faces = write_torus_ply(tmp_path / "big.ply", RINGS, SIDES)
+    (tmp_path / "big.toml").write_text(torus_scene_text("big.ply", SIZE))
     scene = str(tmp_path / "big.toml")
     plain, notice = _render(python, scene, str(tmp_path / "plain"), env)
     compiled, quiet = _render(sys.executable, scene, str(tmp_path / "compiled"), env)
     assert f"{len(faces)} faces on the NumPy mesh passes (viewer.mesh._mesh_kernels is not built)" in notice
     assert "NumPy mesh passes" not in quiet
-    assert plain.shape == (240, 320, 4) and np.isfinite(plain).all()
+    assert plain.shape == (SIZE[1], SIZE[0], 4) and np.isfinite(plain).all()
     assert (plain != plain[0, 0]).any()  # the torus is in the frame
     np.testing.assert_array_equal(plain, compiled)
