@@ -8,16 +8,18 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from torus_scenes import torus_scene_text
 
 import viewer
 from viewer import reference
 from viewer.bench.speed.bigmesh import torus_arrays
 from viewer.errors import MeshError
-from viewer.io.mesh_readers import read_binary_ply, read_binary_stl, write_binary_ply
+from viewer.io.ply import read_binary_ply, write_binary_ply
+from viewer.io.stl import read_binary_stl
 from viewer.mesh import analysis as mesh_analysis
 from viewer.mesh import meshes
 from viewer.reference import silhouette_mask
+
+from torus_scenes import torus_scene_text
 
 SIZE = (120, 100)
 

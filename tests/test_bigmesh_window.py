@@ -15,7 +15,7 @@ from PIL import Image
 import viewer
 from viewer.app.ui.status import build_status
 from viewer.bench.speed.bigmesh import torus_arrays
-from viewer.io.mesh_readers import write_binary_ply
+from viewer.io.ply import write_binary_ply
 from viewer.renderer import HeadlessRenderer
 from viewer.renderer.policy import HARDWARE, SOFTWARE
 
@@ -53,45 +53,45 @@ def big(tmp_path):
 
 def test_orbiting_a_big_mesh_draws_its_stand_in_and_the_exact_mesh_when_still(viewer_session, big, tmp_path):
     app = viewer_session.open(make_scene(), panel=True, policy=BIG_POLICY)
-    app.on_drop([big])
-    assert app.load_job is not None and app.load_job.stage in ("reading", "normals")
+    app.input.on_drop([big])
+    assert app.loader.job is not None and app.loader.job.stage in ("reading", "normals")
     viewer_session.pump()  # the status bar draws the progress bar meanwhile
     status = build_status(app)
-    assert status.loading == big or app.load_job is None
-    app.wait_for_load()
+    assert status.loading == big or app.loader.job is None
+    app.loader.wait_for_load()
     assert [o.geometry.face_count for o in app.scene.objects] == [65_536]
     exact_mesh = app.scene.objects[0].geometry
     viewer_session.pump()
-    assert app.drawn_simplified is None
-    app.stand_ins.get(exact_mesh)
-    app.stand_ins.wait(60)
+    assert app.view.drawn_simplified is None
+    app.view.stand_ins.get(exact_mesh)
+    app.view.stand_ins.wait(60)
     app.options.panel = False  # the drag starts in the view, not on the panel
     viewer_session.pump()
     # Orbit, holding the button: the frames drawn meanwhile are the stand-in's, labelled.
-    app.on_cursor_pos(100, 120)
+    app.input.on_cursor_pos(100, 120)
     viewer_session.pump()
-    app.on_mouse_button(0, 1, 0)
-    app.on_cursor_pos(140, 110)
+    app.input.on_mouse_button(0, 1, 0)
+    app.input.on_cursor_pos(140, 110)
     viewer_session.pump()
-    assert app.drawn_simplified is not None and "65,536" in app.drawn_simplified
-    assert app.drawn_simplified in build_status(app).figures  # the status bar's first line
+    assert app.view.drawn_simplified is not None and "65,536" in app.view.drawn_simplified
+    assert app.view.drawn_simplified in build_status(app).figures  # the status bar's first line
     moving = app.view.target.read()
     with HeadlessRenderer(ctx=app.ctx) as headless:
-        exact = headless.render(app.scene, size=app.view_size, camera=app.camera, features=app.features())
+        exact = headless.render(app.scene, size=app.area.view_size, camera=app.camera, features=app.features())
         assert not np.array_equal(moving, exact)  # it really drew something else
         # A screenshot while moving is the exact mesh.
-        png, npy = app.screenshot(str(tmp_path / "shot"))
+        png, npy = app.screenshots.take(str(tmp_path / "shot"))
         np.testing.assert_array_equal(np.load(npy), exact)
-        app.on_mouse_button(0, 0, 0)
+        app.input.on_mouse_button(0, 0, 0)
         viewer_session.pump(2)
-        assert app.drawn_simplified is None
+        assert app.view.drawn_simplified is None
         np.testing.assert_array_equal(app.view.target.read(), exact)
     assert app.scene.objects[0].geometry is exact_mesh
     # A failed load leaves the scene as it was.
     broken = tmp_path / "broken.ply"
     broken.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 3\n")
-    app.on_drop([str(broken)])
-    app.wait_for_load()
+    app.input.on_drop([str(broken)])
+    app.loader.wait_for_load()
     assert app.scene.objects[0].geometry is exact_mesh
     assert app.messages[-1].level == "error" and "broken.ply" in app.messages[-1].text
     assert app.ctx.error == "GL_NO_ERROR"
@@ -135,9 +135,9 @@ def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(
             if len(shots) < 2:
                 shots.append(str(tmp_path / f"upload-{len(shots)}.png"))
                 Image.fromarray(screen).save(shots[-1])
-        return app.load_job is None and frames_in["upload"] > 0
+        return app.loader.job is None and frames_in["upload"] > 0
 
-    app.load(million_faces)
+    app.loader.load(million_faces)
     s.run_loop(until=after_frame, timeout=180)
     assert frames_in["reading"] >= 3 and frames_in["normals"] >= 3, frames_in
     # 25 MB in 8 MiB steps: frames between them, each showing the bar at its share.
@@ -160,7 +160,7 @@ def test_loading_a_big_mesh_keeps_the_window_drawing_in_every_stage(
     assert gpu.analysed and gpu.complete and sum(pending) >= 2
     s.pump()
     with HeadlessRenderer(ctx=app.ctx) as headless:
-        exact = headless.render(app.scene, size=app.view_size, camera=app.camera, features=app.features())
+        exact = headless.render(app.scene, size=app.area.view_size, camera=app.camera, features=app.features())
     np.testing.assert_array_equal(app.view_image(), exact)
     assert app.ctx.error == "GL_NO_ERROR"
 
@@ -180,29 +180,29 @@ def test_under_the_hardware_policy_a_stand_in_waits_for_a_measured_slow_frame(
         frame_budget_ms=budget_ms,
     )
     app = viewer_session.open(make_scene(), panel=True, policy=policy)
-    app.on_drop([big])
-    app.wait_for_load()
+    app.input.on_drop([big])
+    app.loader.wait_for_load()
     viewer_session.pump(3)  # exact frames of the torus, their GPU times read
     assert build_status(app).renderer == "llvmpipe | policy: hardware"  # the status bar's third line
     Image.fromarray(viewer_session.screen()).save(str(tmp_path / "status.png"))
     app.options.panel = False  # the drag starts in the view, not on the panel
-    app.on_cursor_pos(100, 120)
+    app.input.on_cursor_pos(100, 120)
     viewer_session.pump()
-    app.on_mouse_button(0, 1, 0)
+    app.input.on_mouse_button(0, 1, 0)
     for x in range(140, 200, 20):  # the stand-in is made in a child process meanwhile (over budget)
-        app.on_cursor_pos(x, 110)
+        app.input.on_cursor_pos(x, 110)
         viewer_session.pump()
         # the first moving frame decided from the exact frames' time
-        assert app.stand_in_gate.last_ms is not None and app.stand_in_gate.on is slow
+        assert app.view.stand_in_gate.last_ms is not None and app.view.stand_in_gate.on is slow
         if slow:
-            app.stand_ins.wait(60)
+            app.view.stand_ins.wait(60)
     viewer_session.pump()
-    assert (app.drawn_simplified is not None) is slow, app.drawn_simplified
+    assert (app.view.drawn_simplified is not None) is slow, app.view.drawn_simplified
     if not slow:
-        assert not app.stand_ins._pending and not app.stand_ins._done, "no stand-in made"
-    app.on_mouse_button(0, 0, 0)
+        assert not app.view.stand_ins._pending and not app.view.stand_ins._done, "no stand-in made"
+    app.input.on_mouse_button(0, 0, 0)
     viewer_session.pump(2)
-    assert app.drawn_simplified is None
+    assert app.view.drawn_simplified is None
 
 
 def test_a_failed_upload_keeps_the_scene(viewer_session, big, monkeypatch):
@@ -213,9 +213,9 @@ def test_a_failed_upload_keeps_the_scene(viewer_session, big, monkeypatch):
         raise RuntimeError("out of memory")  # as a buffer that cannot be made (moderngl.Error)
 
     monkeypatch.setattr(app.renderer, "upload_step", refuse)
-    app.on_drop([big])
-    app.wait_for_load()
-    assert app.load_job is None and app.scene.objects[0].geometry is sphere
+    app.input.on_drop([big])
+    app.loader.wait_for_load()
+    assert app.loader.job is None and app.scene.objects[0].geometry is sphere
     assert app.messages[-1].level == "error" and "cannot upload to the GPU: out of memory" in app.messages[-1].text
     monkeypatch.undo()
     viewer_session.pump(2)

@@ -1,26 +1,22 @@
 """An install on a machine without a C compiler: `CC=/nonexistent pip install .` into a clean
-virtual environment gives a working viewer on the NumPy mesh passes (viewer/mesh/kernels_numpy.py),
-and a 600k-face PLY renders with the same pixels as the compiled build's."""
+virtual environment (conftest's clean_install, shared with the docs' CI job) gives a working
+viewer on the NumPy mesh passes (viewer/mesh/kernels_numpy.py), and a 600k-face PLY renders
+with the same pixels as the compiled build's."""
 
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-from torus_scenes import torus_scene_text, write_torus_ply
 
-from conftest import ROOT
+from torus_scenes import torus_scene_text, write_torus_ply
 
 SIZE = (320, 240)
 # 600 x 500 x 2 = 600,000 faces, over the notice's threshold and the covering pass's
 RINGS, SIDES = 600, 500
-# what a copy of the source tree leaves out: a build here (a compiled module among it) must not
-# reach the install
-NOT_SOURCE = shutil.ignore_patterns(".venv", ".git", "build", "*.egg-info", "__pycache__", "*.so", "*.pyd")
 
 
 def _render(python, scene, out, env):
@@ -38,24 +34,12 @@ def _render(python, scene, out, env):
     return np.load(out + ".npy"), r.stderr
 
 
-def test_an_install_without_a_compiler_renders_a_big_ply_like_the_compiled_build(tmp_path):
+def test_an_install_without_a_compiler_renders_a_big_ply_like_the_compiled_build(tmp_path, clean_install):
     try:
         from viewer.mesh import _mesh_kernels  # noqa: F401
     except ImportError:
         pytest.fail("this suite's own install must have the compiled passes to compare with")
-    source = tmp_path / "source"
-    shutil.copytree(ROOT, source, ignore=NOT_SOURCE)
-    subprocess.run([sys.executable, "-m", "venv", str(tmp_path / "venv")], check=True, timeout=120)
-    python = str(tmp_path / "venv" / "bin" / "python")
-    env = {k: v for k, v in os.environ.items() if k not in ("VIEWER_KERNELS", "VIRTUAL_ENV", "PYTHONPATH")}
-    r = subprocess.run(
-        [python, "-m", "pip", "install", "-q", str(source)],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        env={**env, "CC": "/nonexistent", "PIP_NO_INPUT": "1"},
-    )
-    assert r.returncode == 0, r.stderr[-3000:]
+    python, env = clean_install.python, clean_install.env
     probe = subprocess.run(
         [
             python,
@@ -70,7 +54,7 @@ def test_an_install_without_a_compiler_renders_a_big_ply_like_the_compiled_build
         cwd=str(tmp_path),
     )
     backend, where = probe.stdout.split()
-    assert backend == "numpy" and str(tmp_path / "venv") in where, probe.stdout + probe.stderr
+    assert backend == "numpy" and os.path.dirname(clean_install.bin) in where, probe.stdout + probe.stderr
 
     _, faces = write_torus_ply(tmp_path / "big.ply", RINGS, SIDES)
     (tmp_path / "big.toml").write_text(torus_scene_text("big.ply", SIZE))

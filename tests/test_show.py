@@ -147,15 +147,15 @@ def test_a_dropped_mesh_is_drawn_with_its_file_materials(tmp_path):
     mesh = three_group_obj(str(tmp_path))
     with session((320, 240)) as s:
         app = s.open(viewer.scene_from_dict({"objects": [{"mesh": "builtin:sphere"}]}), panel=False)
-        app.on_drop([mesh])
-        app.wait_for_load()
+        app.input.on_drop([mesh])
+        app.loader.wait_for_load()
         obj = app.scene.objects[0]
         assert obj.materials == "file" and [p.name for p in obj.parts] == ["checker", "red", "glossy"]
         assert "kd" in obj.parts[0].material.maps()
         s.pump()
         image = app.view_image()
         ref, buffers = reference.render_buffers(
-            app.scene, size=app.view_size, features=app.features(), camera=app.camera
+            app.scene, size=app.area.view_size, features=app.features(), camera=app.camera
         )
         assert_frames_agree(image, ref, buffers, frame_tolerance(app.scene))
         s.close_app()

@@ -5,7 +5,7 @@ edge-on."""
 from __future__ import annotations
 
 from viewer.bench.speed.bigmesh import torus_arrays
-from viewer.io.mesh_readers import write_binary_ply
+from viewer.io.ply import write_binary_ply
 
 TORUS_SCENE = """[render]
 size = [{width}, {height}]

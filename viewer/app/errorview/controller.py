@@ -20,7 +20,7 @@ def error_job_for(app, key) -> ErrorJob:
     GPU image and the reference are both drawn with the view's camera at that size
     (ViewCamera.at), so they show one view."""
     scale = max(1, int(app.options.error_scale))
-    w, h = app.view_size
+    w, h = app.area.view_size
     camera = app.view_camera.at((max(1, w // scale), max(1, h // scale)))
     gpu = app.render_image(camera)
     columns = [
@@ -28,18 +28,23 @@ def error_job_for(app, key) -> ErrorJob:
         for specular, x, width in halves(app.scene, app.options, camera.size[0])
         if width > 0
     ]
-    return ErrorJob(app.scene, camera, columns, gpu, signature=key)
+    return ErrorJob(app.scene, camera, columns, gpu, signature=key, specialise=app.renderer.specialise)
 
 
 class ErrorViewController:
-    def __init__(self, presenter, events=None, settle_s: float = ERROR_VIEW_SETTLE_S):
+    """A part of :class:`~viewer.app.app.App` (``app.errors``): the reference job under way and
+    the result shown. Given the presenter (it holds the heat map), the event queue (a finished
+    job wakes the loop) and ``message(text, level)`` (a reference that failed says why, once)."""
+
+    def __init__(self, presenter, events=None, message=None, settle_s: float = ERROR_VIEW_SETTLE_S):
         self.presenter = presenter
         self.events = events
+        self._message = message
         self.settle_s = settle_s
         self.job: ErrorJob | None = None
         self.finished: ErrorJob | None = None  # the job whose result is shown (its images, for tests)
         self.result = None  # (key, ErrorStats or None) shown; key = (signature, scale)
-        self.failure: str | None = None  # the last job's error message, once
+        self.failure: str | None = None  # the last failed job's error message (said once, when it failed)
         self._wanted_since = None
 
     @property
@@ -75,6 +80,8 @@ class ErrorViewController:
                 self.job = None
                 if job.error:
                     self.failure = f"reference: {job.error}"
+                    if self._message is not None:
+                        self._message(self.failure, "error")
                     self.result = (key, None)
                 elif job.result is not None:
                     self.result = (key, job.result)
@@ -103,6 +110,12 @@ class ErrorViewController:
             return None
         return self._wanted_since[1] + self.settle_s
 
+    def wants_frame(self, enabled: bool, now: float) -> bool:
+        """A reference runs (its progress shows), or one wanted is due to start (``enabled``: the
+        error view is on)."""
+        settle = self.settle_deadline() if enabled else None
+        return self.running or (settle is not None and now >= settle)
+
     def heat_texture(self, enabled: bool, signature):
         if not enabled or self.result is None or self.result[1] is None:
             return None
@@ -112,3 +125,15 @@ class ErrorViewController:
 
     def shows(self, signature) -> bool:
         return self.result is not None and self.result[0][0] == signature
+
+    def wait_until_shown(self, draw_frame, signature, timeout: float = 60.0) -> bool:
+        """Call ``draw_frame()`` until the error view shows the result for ``signature()`` (the
+        view drawn last): scripts and tests. False after ``timeout`` seconds."""
+        deadline = time.perf_counter() + timeout
+        while time.perf_counter() < deadline:
+            draw_frame()
+            if self.shows(signature()):
+                return True
+            if self.job is not None:
+                self.job.wait(min(0.05, max(0.0, deadline - time.perf_counter())))
+        return False

@@ -10,35 +10,14 @@ the pane is read-only (the shipped shaders are never written).
 from __future__ import annotations
 
 import os
-import tempfile
 
 from ... import resources
+from ...errors import OutputError
+from ...io.atomic import atomic_write_text
 from .hud import DIM, ERROR_RED
 
 ERROR_MARK = 0xFF3030E0  # ABGR: the line number and the text of a line with an error
 PANE_SHARE = 0.55  # of the 3D view's width, at first
-
-
-def write_atomically(path: str, text: str) -> None:
-    """``text`` into ``path`` by a rename over it (a failed write leaves the old file), with
-    the old file's mode (or an ordinary one for a new file)."""
-    folder = os.path.dirname(os.path.abspath(path))
-    try:
-        mode = os.stat(path).st_mode & 0o7777
-    except OSError:
-        umask = os.umask(0)
-        os.umask(umask)
-        mode = 0o666 & ~umask
-    fd, temporary = tempfile.mkstemp(dir=folder, prefix=".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.chmod(temporary, mode)
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
 
 
 class EditorPane:
@@ -104,10 +83,10 @@ class EditorPane:
             self.last_save = "read-only: the shipped shaders (start with --shader-dir DIR to edit)"
             return None
         text = self.text
-        try:
-            write_atomically(target, text)
-        except OSError as exc:
-            self.last_save = f"not saved: {target}: {exc.strerror or exc}"
+        try:  # a rename over the file (a failed write leaves the old one), keeping its mode
+            atomic_write_text(target, text, "the shader", keep_mode=True)
+        except OutputError as exc:  # one line: the path and why
+            self.last_save = f"not saved: {exc}"
             return None
         self.path, self.disk_text, self.last_save = os.path.abspath(target), text, target
         return target
@@ -131,7 +110,7 @@ class EditorPane:
                     changed_on_disk = True  # edited here and elsewhere: say so, keep the pane's text
                 else:
                     self._read()  # edited elsewhere: show what the file holds now
-        x0, y0, x1, y1 = app.layout.view_window_rect
+        x0, y0, x1, y1 = app.area.layout.view_window_rect
         width = (x1 - x0) * PANE_SHARE
         imgui.set_next_window_pos((x1 - width, y0), imgui.Cond_.first_use_ever)
         imgui.set_next_window_size((width, max(y1 - y0, 100)), imgui.Cond_.first_use_ever)
@@ -171,7 +150,7 @@ class EditorPane:
         self.focused = imgui.is_window_focused(imgui.FocusedFlags_.root_and_child_windows)
         if self.focused and imgui.is_key_chord_pressed(imgui.Key.mod_ctrl | imgui.Key.s):
             written = self.save(user_dir)
-            app.message(f"saved {written}" if written else self.last_save, "info" if written else "error")
+            app.messages.say(f"saved {written}" if written else self.last_save, "info" if written else "error")
         imgui.end()
 
     def _user_dir(self, app) -> str | None:

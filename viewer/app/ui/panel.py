@@ -12,13 +12,12 @@ label), so tests can click exactly where a user would.
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
+from .. import control_table as T
 from .. import controls as S
 from . import document_panel as workbench_ui
-from . import hud, uniform_panel
+from . import hud, inspect_panel, uniform_panel
 from .hud import DIM, ERROR_RED, OK_GREEN
 from .layout import PANEL_MIN_WIDTH, STATUS_HEIGHT, panel_width_within
 from .status import StatusView, mesh_label
@@ -26,10 +25,6 @@ from .widget_values import as_set, shortest
 
 LABEL_WIDTH = 122  # room for a widget's label right of it: "exposure (stops)" (16 characters) and a gap
 WINDOW_HOVER_PADDING = 4  # imgui's WINDOWS_HOVER_PADDING: a window's resize edge reaches this far out
-
-
-def _vec(v) -> str:
-    return "(" + ", ".join(f"{x:+.3f}" for x in v) + ")"
 
 
 class Panel:
@@ -50,6 +45,7 @@ class Panel:
         self.load_path = ""
         self.want_mouse = False
         self.want_keyboard = False
+        self.text_field_has_keyboard = False
         self.item_active = False
         self.claims_everywhere = False
         self._refused: str | None = None  # the control whose value was refused in this interaction
@@ -144,12 +140,12 @@ class Panel:
             self.status = status
         if visible:
             self._panel()
-            hud.status_bar(self.imgui, self.status, self.app.window_size, self.rects)
-        hud.labels(self.imgui, self.app.layout.view_window_rect, self.app.labels())
+            hud.status_bar(self.imgui, self.status, self.app.area.window_size, self.rects)
+        hud.labels(self.imgui, self.app.area.layout.view_window_rect, self.app.labels())
         if self.app.options.error_view and self.status.error_stats is not None:
-            workbench_ui.heat_legend(self, self.app.layout.view_window_rect)
+            workbench_ui.heat_legend(self, self.app.area.layout.view_window_rect)
         if self.app.options.help:
-            hud.help_window(self.imgui, self.app.window_size, self.app.options)
+            hud.help_window(self.imgui, self.app.area.window_size, self.app.options)
         if self.editor is not None and self.editor.open:
             self.editor.draw(self, self.app)
         workbench_ui.quit_question(self)
@@ -157,6 +153,7 @@ class Panel:
         self.want_mouse = bool(io.want_capture_mouse)
         editing = self.editor is not None and self.editor.open and self.editor.focused
         self.want_keyboard = bool(io.want_text_input) or editing
+        self.text_field_has_keyboard = bool(io.want_text_input) and not editing  # the editor's Ctrl+S is its own
         self.item_active = bool(imgui.is_any_item_active())  # a widget held: the edit is not finished
         # a popup (an open combo) or a centred window takes any press; else only the panel's and status bar's
         self.claims_everywhere = bool(
@@ -188,9 +185,9 @@ class Panel:
 
     def _panel(self) -> None:
         imgui, app = self.imgui, self.app
-        ww, wh = app.window_size
+        ww, wh = app.area.window_size
         height = max(wh - STATUS_HEIGHT, 1)
-        width = app.panel_width
+        width = app.area.panel_width
         upper = panel_width_within(1e9, ww)
         imgui.set_next_window_pos((0, 0), imgui.Cond_.always)
         imgui.set_next_window_size_constraints((PANEL_MIN_WIDTH, height), (upper, height))
@@ -204,7 +201,7 @@ class Panel:
         if abs(dragged - self._asked_width) > 0.5:  # the user dragged the panel's edge: kept as a share
             self._asked_width = panel_width_within(dragged, ww)
             app.options.panel_share = self._asked_width / ww
-            app.wake()
+            app.clock.wake()
         lo, hi = imgui.get_window_pos(), imgui.get_window_size()
         self.rects["panel"] = (lo.x, lo.y, lo.x + hi.x, lo.y + hi.y)
         imgui.push_item_width(-LABEL_WIDTH)  # every label whole, in the narrowest panel too (PANEL_MIN_WIDTH)
@@ -223,29 +220,30 @@ class Panel:
             workbench_ui.camera_section(self)
         if imgui.collapsing_header("Shading", imgui.TreeNodeFlags_.default_open):
             for control in app.controls:
-                if control.group == "Shading" and S.control_applies(control, app.scene):
+                if control.group == "Shading" and T.control_applies(control, app.scene):
                     self._control(control)
         uniform_panel.section(self)  # the user uniforms of a custom shader (viewer/app/ui/uniform_panel.py)
         for i, obj in enumerate(app.scene.objects):
             if imgui.collapsing_header(
                 f"Object {i + 1}: {mesh_label(obj)}###object{i}", imgui.TreeNodeFlags_.default_open if i == 0 else 0
             ):
+                self._program_line(f"objects[{i}]")  # the object's own variant (issue 30)
                 for control in app.controls:
                     if control.key.startswith(f"objects[{i}]."):
                         self._control(control)
         if imgui.collapsing_header("Lights", imgui.TreeNodeFlags_.default_open):
             self._lights()
-        if app.pick_report is not None and imgui.collapsing_header(
+        if app.picking.report is not None and imgui.collapsing_header(
             "Vectors at the picked point", imgui.TreeNodeFlags_.default_open
         ):
-            self._vectors()
+            inspect_panel.vectors_section(self)
         error_title = "Your shader vs the reference" if self.status.custom_shader else "Error vs reference"
         if app.options.error_view and imgui.collapsing_header(
             error_title + "###errorview", imgui.TreeNodeFlags_.default_open
         ):
-            self._error_view()
+            inspect_panel.error_view_section(self)
         if imgui.collapsing_header("Files and screenshots", imgui.TreeNodeFlags_.default_open):
-            self._files()
+            workbench_ui.files_section(self)
         if self.status.messages:
             imgui.separator()
             for message in self.status.messages[-5:]:
@@ -309,6 +307,7 @@ class Panel:
             imgui.text_wrapped(control.section)
             imgui.pop_text_wrap_pos()
             imgui.pop_style_color()
+            self._program_line(control.key.rpartition(".")[0])  # a part's own variant
         value = control.get()
         changed, new = False, value
         if control.kind == "choice":
@@ -365,11 +364,19 @@ class Panel:
             changed = False  # the widget's float32 of the same value: nothing was set
         if changed:
             # a drag past a limit is refused at every step: the message once per interaction
-            if not app.set_control(control.key, new, report=self._refused != control.key):
+            if not app.controls.set(control.key, new, report=self._refused != control.key):
                 self._refused = control.key
             else:
                 self._refused = None
         imgui.pop_id()
+
+    def _program_line(self, key: str) -> None:
+        """The variant drawing object or part ``key`` (StatusView.object_programs), dim, if known."""
+        label = self.status.object_programs.get(key)
+        if label is not None:
+            self.imgui.push_style_color(self.imgui.Col_.text, DIM)
+            self.imgui.text_wrapped(f"program: {label}")
+            self.imgui.pop_style_color()
 
     def _lights(self) -> None:
         imgui, app = self.imgui, self.app
@@ -390,7 +397,7 @@ class Panel:
                 f"Light {j + 1}: {light.type}, {state}###light{j}", imgui.TreeNodeFlags_.default_open if j < 2 else 0
             ):
                 for control in app.controls:
-                    if control.key.startswith(f"lights[{j}].") and S.control_applies(control, app.scene):
+                    if control.key.startswith(f"lights[{j}].") and T.control_applies(control, app.scene):
                         self._control(control)
                 imgui.push_id(f"remove{j}")
                 if imgui.button("remove this light"):
@@ -400,86 +407,3 @@ class Panel:
                 imgui.tree_pop()
         if remove is not None:
             app.remove_light(remove)
-
-    def _vectors(self) -> None:
-        imgui, report = self.imgui, self.app.pick_report
-        hit = report.hit
-        imgui.text(
-            f"object {hit.object_index + 1}, triangle {hit.triangle}, {'front' if report.front_facing else 'back'} face"
-        )
-        imgui.text_colored(DIM, "view space; colours as drawn in the scene")
-        m = report.material
-        if m is not None:
-            imgui.text(f"{'part ' + report.part + ': ' if report.part else ''}material at the point")
-            self._track("vectors.material")
-            imgui.text(f"  k_d {_vec(m.kd)}   k_a {_vec(m.ka)}")
-            imgui.text(f"  k_s {_vec(m.ks)}   shininess {float(m.shininess):.4g}")
-        imgui.text(f"n {_vec(report.n)}")
-        imgui.text(f"v {_vec(report.v)}")
-        for t in report.lights:
-            imgui.separator()
-            imgui.text(f"light {t.index + 1} ({t.type})   F_att {t.attenuation:.4g}")
-            imgui.text(f"  l {_vec(t.l)}")
-            imgui.text(f"  r {_vec(t.r)}   v.r {t.v_dot_r:+.4f}")
-            imgui.text(f"  h {_vec(t.h)}   n.h {t.n_dot_h:+.4f}")
-            imgui.text(f"  n.l {t.n_dot_l:+.4f}")
-            imgui.text(f"  diffuse  {_vec(t.diffuse)}")
-            imgui.text(f"  specular {_vec(t.specular)}")
-        imgui.separator()
-        imgui.text(f"k_a L_a {_vec(report.ambient)}   F_eye {report.eye_attenuation:.4g}")
-        imgui.text(f"L_e {_vec(report.radiance)}")
-        if self.app.scene.render.shading == "vertex":
-            imgui.text_colored(DIM, "Gouraud: the pixel interpolates vertex colours; these are the per-fragment terms")
-
-    def _error_view(self) -> None:
-        imgui, app = self.imgui, self.app
-        changed, scale = imgui.slider_int("size 1/k", app.options.error_scale, 1, 8)
-        if changed:
-            app.options.error_scale = scale
-        progress = self.status.error_progress
-        if progress is not None:
-            imgui.progress_bar(progress, (-1, 0), f"reference {progress * 100:.0f}%")
-        result = self.status.error_stats
-        if result is not None:
-            imgui.text(f"max {result.max_error:.3g}   RMS {result.rms_error:.3g}   ({result.covered} px covered)")
-            imgui.text(f"max away from silhouettes {result.max_off_silhouette:.3g}")
-            imgui.text(f"worst pixel (row, column) {result.worst_pixel}")
-            imgui.text_colored(DIM, "log scale: black 1e-7, purple, red,")
-            imgui.text_colored(DIM, "yellow, white 1 (relative error)")
-
-    def _files(self) -> None:
-        imgui, app, o = self.imgui, self.app, self.app.options
-        imgui.text_wrapped(f"scene: {app.scene_path or self.status.scene_name}")
-        self._track("files.scene")
-        entered, self.load_path = imgui.input_text("path", self.load_path, imgui.InputTextFlags_.enter_returns_true)
-        self._track("files.path")
-        if (imgui.button("Load scene or mesh (Enter)") or entered) and self.load_path.strip():
-            app.load(os.path.expanduser(self.load_path.strip()))
-        self._track("button:load")
-        imgui.text_colored(DIM, "or drop a .toml / mesh file on the window")
-        from ...resources import asset_path
-
-        try:
-            shipped = sorted(f for f in os.listdir(asset_path("scenes")) if f.endswith(".toml"))
-        except OSError:
-            shipped = []
-        if shipped:
-            changed, index = imgui.combo("shipped scenes", -1, shipped)
-            if changed and index >= 0:
-                app.load(asset_path("scenes", shipped[index]))
-        imgui.separator()
-        changed, value = imgui.checkbox("at window size", o.screenshot_at_window_size)
-        if changed:
-            o.screenshot_at_window_size = value
-        if not o.screenshot_at_window_size:
-            changed, size = imgui.input_int2("size WxH", list(o.screenshot_size))
-            if changed:
-                o.screenshot_size = (max(1, size[0]), max(1, size[1]))
-        changed, directory = imgui.input_text("folder", o.screenshot_dir)
-        if changed:
-            o.screenshot_dir = directory
-        if imgui.button("Screenshot (S): PNG + .npy"):
-            app.screenshot()
-        self._track("button:screenshot")
-        if self.status.last_screenshot:
-            imgui.text_wrapped(f"last: {self.status.last_screenshot}")

@@ -1,8 +1,8 @@
 """The status view-model: everything the panel and the status bar show about the app's
-state, gathered by the app in one place (:meth:`viewer.app.app.App.status`), so the UI
-never reaches into the timer, the reloader or the error view.
+state, gathered from the App's parts in one place (:func:`build_status`, once a frame), so
+the UI never reaches into the timer, the reloader or the error view.
 
-To show something new, add a field here and fill it in ``App.status``.
+To show something new, add a field here and fill it in :func:`build_status`.
 """
 
 from __future__ import annotations
@@ -30,6 +30,8 @@ class StatusView:
     fps: float | None = None  # frames drawn in the last second, per second; None: idle
     continuous: bool = False
     programs: str = ""  # the variants that drew the last frame
+    # "objects[N]" (one material) or "objects[N].parts.KEY" -> the variant drawing it (variant_label)
+    object_programs: dict[str, str] = field(default_factory=dict)
     shader_errors: list[str] = field(default_factory=list)  # "FILE:LINE: message"
     reload_line: str = ""  # "shaders reloaded: ..." or "watching N shader files"
     messages: list[Message] = field(default_factory=list)  # newest last
@@ -100,6 +102,12 @@ def scene_label(scene_path: str | None, scene) -> str:
     return "(none)"
 
 
+def window_title(document, unsaved: bool) -> str:
+    """The window's title: the viewer, the document's name (its file, the file its placeholder
+    stands for, else its mesh) and `` *`` while there are unsaved changes."""
+    return f"{TITLE}: {scene_label(document.path or document.placeholder, document.scene)}{' *' if unsaved else ''}"
+
+
 def renderer_label(ctx, policy) -> str:
     """The status bar's name of the OpenGL in use and the render policy: "llvmpipe | policy: software"."""
     from ...context import driver_name
@@ -107,10 +115,44 @@ def renderer_label(ctx, policy) -> str:
     return f"{driver_name(ctx)} | policy: {policy.name}"
 
 
+def variant_label(features) -> str:
+    """What a program computes, for an object's section of the panel: "ambient + diffuse +
+    blinn lobe", "diffuse, no lobe (k_s = 0)", with its maps and vertex colours."""
+    if features.uber:
+        return "uber shader (every effect, switched by uniforms)"
+    terms = (["ambient"] if features.ambient else []) + ["diffuse"]
+    terms += [f"{name} map" for name in features.maps] + (["vertex colours"] if features.vertex_colors else [])
+    text = " + ".join(terms)
+    return text + (f" + {features.specular} lobe" if features.specular != "none" else ", no lobe (k_s = 0)")
+
+
+def _variants(app) -> tuple[str, dict[str, str]]:
+    """The status bar's programs ("blinn/fragment (2 variants)") and the variant of each object,
+    or of each part of an object of several (keyed as the panel's controls of it are)."""
+    from ...features import drawable_features
+    from ...surface import part_keys
+
+    drawn, mode, scene = app.view.drawn_features, app.renderer.specialise, app.scene
+    # in the view's order, left to right: "phong/fragment, blinn/fragment" in split view
+    models = ", ".join(dict.fromkeys("uber" if f.uber else f"{f.specular}/{f.shading}" for f in drawn))
+    if not drawn or not scene.objects:
+        return models, {}
+    count = len({own for f in drawn for own in drawable_features(scene, f, mode)})
+    own = iter(drawable_features(scene, drawn[-1], mode))  # one per drawable, in scene.drawables() order
+    labels = {}
+    for i, obj in enumerate(scene.objects):
+        parts = [variant_label(next(own)) for _ in obj.drawables()]
+        if len(parts) == 1:
+            labels[f"objects[{i}]"] = parts[0]
+        else:
+            labels.update({f"objects[{i}].parts.{key}": label for key, label in zip(part_keys(obj.parts), parts)})
+    return models + (f" ({count} variants)" if count > 1 else ""), labels
+
+
 def build_status(app) -> StatusView:
     """What the panel and the status bar show, gathered once a frame."""
     # the rate over the last second only: the viewer draws on change, so older gaps are idleness
-    recent = [t for t in app.frame_times if t > time.perf_counter() - FPS_WINDOW_S]
+    recent = [t for t in app.clock.frame_times if t > time.perf_counter() - FPS_WINDOW_S]
     fps = (len(recent) - 1) / (recent[-1] - recent[0]) if len(recent) > 2 and recent[-1] > recent[0] else None
     reloader = app.reloader
     if reloader.history and not reloader.errors:
@@ -119,25 +161,25 @@ def build_status(app) -> StatusView:
     else:
         reload_line = f"watching {len(reloader.watcher.paths)} shader files for edits"
     job = app.errors.job
+    programs, object_programs = _variants(app)
     return StatusView(
-        view_size=app.view_size,
-        gpu_ms=app.gpu_ms,
-        frame_ms=app.cpu_ms,
+        view_size=app.area.view_size,
+        gpu_ms=app.clock.gpu_ms,
+        frame_ms=app.clock.cpu_ms,
         fps=fps,
         continuous=app.options.continuous,
-        programs=", ".join(
-            sorted({"uber" if f.uber else f"{f.specular}/{f.shading}" for f in app.view.drawn_features})
-        ),
+        programs=programs,
+        object_programs=object_programs,
         shader_errors=[f"{os.path.basename(p)}:{line}: {text}" for p, line, text in reloader.errors],
         reload_line=reload_line,
         messages=list(app.messages),
-        last_screenshot=app.last_screenshot[0] if app.last_screenshot else None,
-        scene_name=scene_label(app.scene_path or app.placeholder, app.scene),
+        last_screenshot=app.screenshots.last[0] if app.screenshots.last else None,
+        scene_name=scene_label(app.document.path or app.document.placeholder, app.scene),
         renderer=renderer_label(app.ctx, app.renderer.policy),
-        loading=app.load_job.path if app.load_job is not None else None,
-        loading_stage=app.load_job.stage if app.load_job is not None else "",
-        loading_fraction=app.load_job.fraction if app.load_job is not None else 0.0,
-        simplified=app.drawn_simplified,
+        loading=app.loader.job.path if app.loader.job is not None else None,
+        loading_stage=app.loader.job.stage if app.loader.job is not None else "",
+        loading_fraction=app.loader.job.fraction if app.loader.job is not None else 0.0,
+        simplified=app.view.drawn_simplified,
         shader_note=app.playground.refresh().short_note,
         custom_shader=app.playground.custom,
         error_progress=job.progress if job is not None and not job.done else None,
