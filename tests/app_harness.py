@@ -276,6 +276,22 @@ def viewer_process(args, cwd):
                 process.wait()
 
 
+def render_cli(path, size, tmp_path) -> np.ndarray:
+    """The float frame ``python -m viewer render PATH --size WxH`` writes (--npy), run from the
+    repository: what the window's screenshots are compared with, bit for bit."""
+    out = tmp_path / "cli.npy"
+    r = subprocess.run(
+        [sys.executable, "-m", "viewer", "render", str(path), "-o", str(tmp_path / "cli.png"), "--npy", str(out)]
+        + ["--size", f"{size[0]}x{size[1]}"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+    )
+    assert r.returncode == 0, r.stderr
+    return np.load(out)
+
+
 def xdotool(env, *args) -> None:
     subprocess.run(["xdotool", *args], env=env, check=True, timeout=20)
 

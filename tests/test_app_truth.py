@@ -16,8 +16,6 @@ from __future__ import annotations
 import os
 import re
 import shutil
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -32,8 +30,8 @@ from viewer.app.ui.layout import PANEL_SHARE
 from viewer.app.view_camera import ViewCamera
 from viewer.app.window import DEFAULT_SIZE
 
-from app_harness import window_fixtures
-from conftest import ROOT, SCENES, scene_id, shipped_scenes
+from app_harness import render_cli, window_fixtures
+from conftest import SCENES, scene_id, shipped_scenes
 from frames import COVERAGE_MISMATCH_LIMIT, compare, frame_tolerance
 
 # A heat-map pixel this red or redder shows an error of about 5e-4 or more (heat_colors: red
@@ -129,31 +127,6 @@ def test_the_default_layout_frames_its_narrow_view(window):
     window.click_widget("header:camera")  # the Camera section says what the view shows
     window.pump(2)
     assert "text:framed_fov" in app.panel.rects
-
-
-def render_cli(path, size, tmp_path) -> np.ndarray:
-    out = tmp_path / "cli.npy"
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "viewer",
-            "render",
-            str(path),
-            "-o",
-            str(tmp_path / "cli.png"),
-            "--npy",
-            str(out),
-            "--size",
-            f"{size[0]}x{size[1]}",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=ROOT,
-    )
-    assert r.returncode == 0, r.stderr
-    return np.load(out)
 
 
 def test_a_screenshot_at_a_chosen_size_is_render_size_of_the_saved_scene(window, tmp_path):

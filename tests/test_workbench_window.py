@@ -13,7 +13,6 @@ import difflib
 import os
 import shutil
 import subprocess
-import sys
 import time
 from dataclasses import replace
 
@@ -21,7 +20,7 @@ import numpy as np
 
 import viewer
 
-from app_harness import window_fixtures
+from app_harness import render_cli, window_fixtures
 from conftest import ROOT, SCENES
 
 # A panel wide enough for a colour's three fields (the Xvfb screen is 1280 wide), and a 3D
@@ -118,31 +117,6 @@ class X:
 def changed_lines(before: str, after: str) -> tuple[list[str], list[str]]:
     diff = list(difflib.ndiff(before.splitlines(), after.splitlines()))
     return [d[2:] for d in diff if d.startswith("- ")], [d[2:] for d in diff if d.startswith("+ ")]
-
-
-def render_cli(path, size, tmp_path) -> np.ndarray:
-    out = tmp_path / "cli.npy"
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "viewer",
-            "render",
-            str(path),
-            "-o",
-            str(tmp_path / "cli.png"),
-            "--npy",
-            str(out),
-            "--size",
-            f"{size[0]}x{size[1]}",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=ROOT,
-    )
-    assert r.returncode == 0, r.stderr
-    return np.load(out)
 
 
 def test_edit_save_undo_save_in_a_real_window(bench, tmp_path):
