@@ -16,8 +16,6 @@ from __future__ import annotations
 import os
 import re
 import shutil
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -32,8 +30,8 @@ from viewer.app.ui.layout import PANEL_SHARE
 from viewer.app.view_camera import ViewCamera
 from viewer.app.window import DEFAULT_SIZE
 
-from app_harness import session
-from conftest import ROOT, SCENES, scene_id, shipped_scenes
+from app_harness import render_cli, window_fixtures
+from conftest import SCENES, scene_id, shipped_scenes
 from frames import COVERAGE_MISMATCH_LIMIT, compare, frame_tolerance
 
 # A heat-map pixel this red or redder shows an error of about 5e-4 or more (heat_colors: red
@@ -42,34 +40,11 @@ BRIGHT_RED = 200
 BRIGHT_ERROR = 5e-4
 
 
-@pytest.fixture(scope="module")
-def window():
-    with session(DEFAULT_SIZE) as s:
-        yield s
-
-
-@pytest.fixture(autouse=True)
-def _window_checks(window):
-    yield
-    if window.app is not None:
-        assert window.app.ctx.error == "GL_NO_ERROR"
-        window.close_app()
-    if window.window.window_size() != DEFAULT_SIZE:
-        resize(window, DEFAULT_SIZE)
+window, _window_checks = window_fixtures(DEFAULT_SIZE, name="window", close_app=True, restore_size=True)
 
 
 def resize(s, size) -> None:
-    """A real window resize; waits (bounded) for X to apply it."""
-    s.window.glfw.set_window_size(s.window.handle, *size)
-    for _ in range(400):
-        s.window.poll_events()
-        if s.window.window_size() == tuple(size):
-            break
-        time.sleep(0.005)
-    assert s.window.window_size() == tuple(size)
-    if s.app is not None:
-        s.pump(3)
-        assert s.app.area.window_size == tuple(size)
+    s.resize(size)
 
 
 def open_scene(s, path):
@@ -152,31 +127,6 @@ def test_the_default_layout_frames_its_narrow_view(window):
     window.click_widget("header:camera")  # the Camera section says what the view shows
     window.pump(2)
     assert "text:framed_fov" in app.panel.rects
-
-
-def render_cli(path, size, tmp_path) -> np.ndarray:
-    out = tmp_path / "cli.npy"
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "viewer",
-            "render",
-            str(path),
-            "-o",
-            str(tmp_path / "cli.png"),
-            "--npy",
-            str(out),
-            "--size",
-            f"{size[0]}x{size[1]}",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=ROOT,
-    )
-    assert r.returncode == 0, r.stderr
-    return np.load(out)
 
 
 def test_a_screenshot_at_a_chosen_size_is_render_size_of_the_saved_scene(window, tmp_path):
