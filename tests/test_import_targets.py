@@ -53,9 +53,9 @@ def _probes(tree) -> set[int]:
     return allowed
 
 
-def test_every_import_of_ours_names_a_module_that_exists():
-    modules = _modules()
-    missing = []
+def _imports(modules: dict[str, str]):
+    """(importing file, import node, the module a ``from`` import reads, None for ``import``) of
+    every import in viewer/ and scripts/ outside an ImportError probe."""
     for module, package, path in _importers(modules):
         with open(path, encoding="utf-8") as fh:
             tree = ast.parse(fh.read())
@@ -64,21 +64,22 @@ def test_every_import_of_ours_names_a_module_that_exists():
             if id(node) in probes:
                 continue
             if isinstance(node, ast.Import):
-                targets = [a.name for a in node.names if a.name.split(".")[0] == "viewer"]
+                yield module, node, None
             elif isinstance(node, ast.ImportFrom):
                 base = package
                 for _ in range(node.level - 1):
                     base = base.rpartition(".")[0]
-                stem = f"{base}.{node.module}" if node.level and node.module else (node.module or base)
-                if stem.split(".")[0] != "viewer":
-                    continue
-                # "from X import y": X must exist; y is a name in it or a submodule
-                targets = [stem]
-                if stem in modules and modules[stem] is not None and modules[stem].endswith("__init__.py"):
-                    continue  # a package: its names are checked where they are defined
-            else:
-                continue
-            missing += [f"{module}:{node.lineno} imports {t}" for t in targets if t not in modules]
+                yield module, node, f"{base}.{node.module}" if node.level and node.module else (node.module or base)
+
+
+def test_every_import_of_ours_names_a_module_that_exists():
+    modules = _modules()
+    missing = []
+    for module, node, stem in _imports(modules):
+        targets = [a.name for a in node.names] if stem is None else [stem]
+        missing += [
+            f"{module}:{node.lineno} imports {t}" for t in targets if t.split(".")[0] == "viewer" and t not in modules
+        ]
     assert not missing, missing
 
 
@@ -112,22 +113,12 @@ def test_the_names_imported_from_our_modules_exist():
             names.add("*")  # a module that makes names on demand
         defined[module] = names
     missing = []
-    for module, package, path in _importers(modules):
-        with open(path, encoding="utf-8") as fh:
-            tree = ast.parse(fh.read())
-        probes = _probes(tree)
-        for node in ast.walk(tree):
-            if not isinstance(node, ast.ImportFrom) or id(node) in probes:
-                continue
-            base = package
-            for _ in range(node.level - 1):
-                base = base.rpartition(".")[0]
-            stem = f"{base}.{node.module}" if node.level and node.module else (node.module or base)
-            if stem not in defined:
-                continue  # not ours, or a missing module (the test above)
-            for alias in node.names:
-                name = alias.name
-                if name != "*" and name not in defined[stem] and "*" not in defined[stem]:
-                    if f"{stem}.{name}" not in modules:
-                        missing.append(f"{module}:{node.lineno} imports {name} from {stem}")
+    for module, node, stem in _imports(modules):
+        if stem not in defined:
+            continue  # an `import`, not ours, or a missing module (the test above)
+        for alias in node.names:
+            name = alias.name
+            if name != "*" and name not in defined[stem] and "*" not in defined[stem]:
+                if f"{stem}.{name}" not in modules:
+                    missing.append(f"{module}:{node.lineno} imports {name} from {stem}")
     assert not missing, missing
