@@ -219,6 +219,7 @@ def variant_switches(size: tuple[int, int]) -> None:
     ]
     plain = [frame_after("objects[0].material.kd", (0.5, 0.5, k / 10)) for k in range(5)]
     view = app.area.view_size
+    app.recovery.end()  # the study's edits of the shipped scene are nobody's to recover
     app.release()
     window.close()
     print(
