@@ -7,6 +7,7 @@ baseline checkout's) is allowed."""
 from __future__ import annotations
 
 import ast
+import functools
 import os
 
 import viewer
@@ -41,6 +42,14 @@ def _importers(modules: dict[str, str]):
             yield f"scripts/{name}", "", os.path.join(scripts, name)
 
 
+@functools.cache
+def _parsed(path: str):
+    """(the file's ast, its _probes): each file parsed once for both tests (~300 files)."""
+    with open(path, encoding="utf-8") as fh:
+        tree = ast.parse(fh.read())
+    return tree, _probes(tree)
+
+
 def _probes(tree) -> set[int]:
     """ids of the import nodes inside a try whose handlers catch ImportError, and in those handlers."""
     allowed = set()
@@ -57,9 +66,7 @@ def test_every_import_of_ours_names_a_module_that_exists():
     modules = _modules()
     missing = []
     for module, package, path in _importers(modules):
-        with open(path, encoding="utf-8") as fh:
-            tree = ast.parse(fh.read())
-        probes = _probes(tree)
+        tree, probes = _parsed(path)
         for node in ast.walk(tree):
             if id(node) in probes:
                 continue
@@ -89,8 +96,7 @@ def test_the_names_imported_from_our_modules_exist():
     for module, path in modules.items():
         if path is None:
             continue
-        with open(path, encoding="utf-8") as fh:
-            tree = ast.parse(fh.read())
+        tree, _ = _parsed(path)
         names = set()
         for node in tree.body:
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
@@ -113,9 +119,7 @@ def test_the_names_imported_from_our_modules_exist():
         defined[module] = names
     missing = []
     for module, package, path in _importers(modules):
-        with open(path, encoding="utf-8") as fh:
-            tree = ast.parse(fh.read())
-        probes = _probes(tree)
+        tree, probes = _parsed(path)
         for node in ast.walk(tree):
             if not isinstance(node, ast.ImportFrom) or id(node) in probes:
                 continue
