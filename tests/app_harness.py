@@ -107,6 +107,14 @@ class Session:
             app.quit_requested = False
         return frames
 
+    def settle_input(self) -> None:
+        """Frames until imgui has taken every queued event (it applies one a frame), and one more."""
+        for _ in range(50):
+            self.pump()
+            if not self.app.panel.input_pending:
+                break
+        self.pump()
+
     def wait_for_error_view(self, timeout: float = 60.0) -> bool:
         """App.wait_for_error_view, with the reference waited for without drawing meanwhile:
         llvmpipe draws each frame on the CPU (~0.1 s at 1280x800 on 2 shared cores), so frames

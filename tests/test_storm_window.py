@@ -77,11 +77,7 @@ class Storm:
         subprocess.run(["xdotool", *args], env=self.env, check=True, timeout=20)
 
     def settle(self) -> None:
-        for _ in range(50):
-            self.s.pump()
-            if not self.s.app.panel.input_pending:
-                break
-        self.s.pump()
+        self.s.settle_input()
 
     def point(self, rect) -> tuple[int, int]:
         x0, y0, x1, y1 = rect

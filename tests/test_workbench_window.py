@@ -54,12 +54,7 @@ class X:
         self.settle()
 
     def settle(self) -> None:
-        """Frames until imgui has taken every queued event (it applies one a frame), and one more."""
-        for _ in range(50):
-            self.s.pump()
-            if not self.s.app.panel.input_pending:
-                break
-        self.s.pump()
+        self.s.settle_input()
 
     def until(self, condition, what: str) -> None:
         for _ in range(600):
