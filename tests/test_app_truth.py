@@ -271,7 +271,8 @@ def test_labels_are_whole_in_the_narrowest_panel(window):
     assert app.area.panel_width == 270  # PANEL_MIN_WIDTH
     _, _, px1, _ = app.panel.rects["panel"]
     visible = px1 - app.panel.imgui.get_style().scrollbar_size
-    for key in ("view.exposure", "view.term", "view.tonemap", "text:undo_hint", "objects[0].material.shininess"):
+    keys = ("view.exposure", "view.term", "view.tonemap", "text:undo_hint", "objects[0].material.shininess")
+    for key in (*keys, "program:objects[0]"):  # "program: ambient + diffuse + blinn lobe", wrapped
         x0, y0, x1, y1 = window.widget_rect(key)
         assert x1 <= visible, f"{key} ends at {x1}, the panel shows up to {visible}"
 

@@ -372,11 +372,16 @@ class Panel:
 
     def _program_line(self, key: str) -> None:
         """The variant drawing object or part ``key`` (StatusView.object_programs), dim, if known."""
-        label = self.status.object_programs.get(key)
+        imgui, label = self.imgui, self.status.object_programs.get(key)
         if label is not None:
-            self.imgui.push_style_color(self.imgui.Col_.text, DIM)
-            self.imgui.text_wrapped(f"program: {label}")
-            self.imgui.pop_style_color()
+            style = imgui.get_style()
+            # the panel scrolls sideways, so text_wrapped alone wraps past its visible edge
+            imgui.push_text_wrap_pos(imgui.get_window_width() - style.scrollbar_size - style.window_padding.x)
+            imgui.push_style_color(imgui.Col_.text, DIM)
+            imgui.text_wrapped(f"program: {label}")
+            imgui.pop_style_color()
+            imgui.pop_text_wrap_pos()
+            self._track(f"program:{key}")
 
     def _lights(self) -> None:
         imgui, app = self.imgui, self.app
