@@ -200,7 +200,7 @@ def test_shaders_command_prints_an_object_s_program_and_features(capsys):
     assert "specular            phong" in object_features(scene, 3).describe()
     for wrong in ("0", "5"):
         assert main(["shaders", path, "--object", wrong]) == 2
-        assert f"shaders --object {wrong}: the scene has 4 objects (1 to 4)" in capsys.readouterr().err
+        assert f"{path}: shaders --object {wrong}: the scene has 4 objects (1 to 4)" in capsys.readouterr().err
 
 
 def test_render_command_and_api_take_the_switch(tmp_path):

@@ -247,7 +247,9 @@ def cmd_shaders(args) -> int:
     if args.object is not None:  # 1-based, as [[objects]] are counted in the file (and light:N)
         count = len(scene.objects)
         if not 1 <= args.object <= count:
-            raise ViewerError(f"shaders --object {args.object}: the scene has {count} objects (1 to {count})")
+            raise ViewerError(
+                f"{args.scene}: shaders --object {args.object}: the scene has {count} objects (1 to {count})"
+            )
         features = object_features(scene, args.object - 1, features)
     if args.features:
         print(features.describe())
