@@ -123,6 +123,11 @@ def check_error_view(s, layout: str) -> str:
     )
 
 
+def waiting_line(app) -> list[str]:
+    """The view's line saying the error view waits for its reference (only while the status bar is hidden)."""
+    return [text for *_, text in app.labels() if text.startswith("error view: computing the reference")]
+
+
 @pytest.mark.parametrize("path", shipped_scenes(), ids=scene_id)
 def test_the_error_view_agrees_in_every_layout(window, path):
     app = open_scene(window, path)
@@ -132,7 +137,10 @@ def test_the_error_view_agrees_in_every_layout(window, path):
     app.input.on_key(K.KEY_TAB)  # the whole window
     window.pump(2)
     assert not app.area.ui_visible and app.area.view_size == app.area.framebuffer_size
+    # a bigger view: a new reference, the live picture meanwhile, and no status bar to say so
+    assert waiting_line(app), app.labels()
     lines.append(check_error_view(window, "Tab"))
+    assert not waiting_line(app)
     app.input.on_key(K.KEY_TAB)
     resize(window, (700, 500))
     assert app.area.ui_visible

@@ -46,6 +46,7 @@ from .document.recovering import Recovery
 from .document.reload import ShaderReloader
 from .errorview.controller import ErrorViewController, error_job_for
 from .events import EventQueue
+from .gl import overlays
 from .gl.pieces import GpuTimer
 from .gl.present import Screen
 from .gl.prewarm import Prewarmer
@@ -336,7 +337,13 @@ class App:
 
     def labels(self) -> list[tuple[float, float, tuple, str]]:
         """(x, y, rgba, text) in window coordinates for the panel to draw over the 3D view."""
-        return self.screen.labels(self.scene, self.view_camera)
+        shown = self.screen.labels(self.scene, self.view_camera)
+        if self.options.error_view and not self.area.ui_visible and not self.errors.shows(self.signature):
+            job = self.errors.job
+            shown += overlays.error_view_wait(
+                self.area.layout, job.progress if job is not None and not job.done else None
+            )
+        return shown
 
     # -- error vs reference ---------------------------------------------------------------
 

@@ -172,6 +172,16 @@ def small_window_hint(layout: Layout) -> list[tuple[float, float, tuple, str]]:
     return [(x0 + 4, y0 + 4 + k * LINE_HEIGHT, (1.0, 0.85, 0.3, 1.0), line) for k, line in enumerate(lines)]
 
 
+def error_view_wait(layout: Layout, progress) -> list[tuple[float, float, tuple, str]]:
+    """The line at the view's bottom-left corner while the error view waits for its reference
+    and the status bar (which shows that progress) is hidden: the view shows the live picture
+    meanwhile (after Tab a new view size needs a new reference), so without it the error view
+    looks switched off for the seconds the reference takes."""
+    x0, _, _, y1 = layout.view_window_rect
+    share = "" if progress is None else f" {progress * 100:.0f}%"
+    return [(x0 + 4, y1 - LINE_HEIGHT - 4, (1.0, 0.85, 0.3, 1.0), f"error view: computing the reference{share}")]
+
+
 def centred_lines(layout: Layout, lines, rgba=(1.0, 1.0, 1.0, 0.9)) -> list[tuple[float, float, tuple, str]]:
     """``lines`` one under the other about the 3D view's centre, each centred (from the
     view's left edge where it is wider than the view)."""
