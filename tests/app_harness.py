@@ -15,6 +15,7 @@ import threading
 import time
 
 import numpy as np
+import pytest
 
 from viewer.app.xvfb import private_display  # noqa: F401  (the tests import it from here)
 
@@ -154,6 +155,31 @@ class Session:
             rb.release()
         return pixels[::-1]
 
+    def resize(self, size) -> None:
+        """A real window resize: waits (bounded) for X to apply it, and for the App's callbacks."""
+        size = tuple(size)
+        self.window.glfw.set_window_size(self.window.handle, *size)
+        for _ in range(400):
+            self.window.poll_events()
+            if self.window.window_size() == size:
+                break
+            time.sleep(0.005)
+        assert self.window.window_size() == size, f"window did not resize to {size}: {self.window.window_size()}"
+        if self.app is not None:
+            self.pump(3)
+            area = self.app.area
+            assert area.window_size == size and area.framebuffer_size == size, (area.window_size, area.framebuffer_size)
+
+    def after_test(self, size=None, close_app: bool = False) -> None:
+        """What every window test leaves: no GL error; the App released (``close_app``); the
+        window back at ``size`` (None: as the test left it)."""
+        if self.app is not None:
+            assert self.app.ctx.error == "GL_NO_ERROR"
+            if close_app:
+                self.close_app()
+        if size is not None and self.window.window_size() != tuple(size):
+            self.resize(size)
+
     def close_app(self) -> None:
         if self.app is not None:
             self.app.release()
@@ -172,6 +198,26 @@ def session(size=(320, 240)):
             yield s
         finally:
             s.close()
+
+
+def window_fixtures(size, name: str = "bench", close_app: bool = False, restore_size: bool = False):
+    """The two fixtures a real-window module needs (each module wrote them out): ``name``, one
+    Session (a private Xvfb and a glfw window of ``size``) kept for the whole module, and an
+    autouse one that after each test calls Session.after_test. In the module:
+    ``bench, _bench_checks = window_fixtures(WINDOW)``."""
+
+    @pytest.fixture(scope="module", name=name)
+    def window_session():
+        with session(size) as s:
+            yield s
+
+    @pytest.fixture(autouse=True, name=f"_{name}_checks")
+    def window_checks(request):
+        s = request.getfixturevalue(name)
+        yield
+        s.after_test(size if restore_size else None, close_app=close_app)
+
+    return window_session, window_checks
 
 
 class StageGate:
@@ -228,6 +274,22 @@ def viewer_process(args, cwd):
             if process.poll() is None:
                 process.kill()
                 process.wait()
+
+
+def render_cli(path, size, tmp_path) -> np.ndarray:
+    """The float frame ``python -m viewer render PATH --size WxH`` writes (--npy), run from the
+    repository: what the window's screenshots are compared with, bit for bit."""
+    out = tmp_path / "cli.npy"
+    r = subprocess.run(
+        [sys.executable, "-m", "viewer", "render", str(path), "-o", str(tmp_path / "cli.png"), "--npy", str(out)]
+        + ["--size", f"{size[0]}x{size[1]}"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+    )
+    assert r.returncode == 0, r.stderr
+    return np.load(out)
 
 
 def xdotool(env, *args) -> None:

@@ -178,10 +178,12 @@ class Prewarmer:
         cache = self.renderer.programs
         # forget warm-ups of programs since replaced (hot reload) or released
         self._warmed = {k: (f, p) for k, (f, p) in self._warmed.items() if cache.cached(f) is p}
-        candidates = [(drawn, f, self.programs_drawn(drawn, f)) for drawn, f in self.candidates(scene, options, picked)]
-        cache.pin("prewarm", [f for _, _, programs in candidates for f in programs])  # kept while one click away
-        for drawn, features, programs in candidates:
-            used = [f for f in programs if _key(f) not in self._warmed]
+        warm_ups = [(d, f, self.programs_drawn(d, f)) for d, f in self.candidates(scene, options, picked)]
+        # the cache keeps them while they are one click away, the likeliest first, in half its room
+        pinned = list(dict.fromkeys(f for _, _, used in warm_ups for f in used))
+        cache.pin("prewarm", pinned[: max(1, cache.capacity // 2)])
+        for drawn, features, used in warm_ups:
+            used = [f for f in used if _key(f) not in self._warmed]
             if not used:
                 continue
             if self._target is None or self._target.samples != samples:
