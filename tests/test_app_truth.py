@@ -98,6 +98,11 @@ def check_error_view(s, layout: str) -> str:
     )
 
 
+def waiting_line(app) -> list[str]:
+    """The view's line saying the error view waits for its reference (only while the status bar is hidden)."""
+    return [text for *_, text in app.labels() if text.startswith("error view: computing the reference")]
+
+
 @pytest.mark.parametrize("path", shipped_scenes(), ids=scene_id)
 def test_the_error_view_agrees_in_every_layout(window, path):
     app = open_scene(window, path)
@@ -107,7 +112,10 @@ def test_the_error_view_agrees_in_every_layout(window, path):
     app.input.on_key(K.KEY_TAB)  # the whole window
     window.pump(2)
     assert not app.area.ui_visible and app.area.view_size == app.area.framebuffer_size
+    # a bigger view: a new reference, the live picture meanwhile, and no status bar to say so
+    assert waiting_line(app), app.labels()
     lines.append(check_error_view(window, "Tab"))
+    assert not waiting_line(app)
     app.input.on_key(K.KEY_TAB)
     resize(window, (700, 500))
     assert app.area.ui_visible
@@ -221,7 +229,8 @@ def test_labels_are_whole_in_the_narrowest_panel(window):
     assert app.area.panel_width == 270  # PANEL_MIN_WIDTH
     _, _, px1, _ = app.panel.rects["panel"]
     visible = px1 - app.panel.imgui.get_style().scrollbar_size
-    for key in ("view.exposure", "view.term", "view.tonemap", "text:undo_hint", "objects[0].material.shininess"):
+    keys = ("view.exposure", "view.term", "view.tonemap", "text:undo_hint", "objects[0].material.shininess")
+    for key in (*keys, "program:objects[0]"):  # "program: ambient + diffuse + blinn lobe", wrapped
         x0, y0, x1, y1 = window.widget_rect(key)
         assert x1 <= visible, f"{key} ends at {x1}, the panel shows up to {visible}"
 
