@@ -287,6 +287,37 @@ def test_ctrl_shift_s_saves_as_while_the_path_is_still_being_typed(bench, tmp_pa
     assert app.document.path == str(target) and not app.editor.unsaved
 
 
+def test_ctrl_a_in_a_text_field_selects_all_when_ctrl_is_let_go_in_the_same_burst(bench, tmp_path):
+    """Click "save as", press Ctrl+A, type: the field holds what was typed. GLFW on X11 hands
+    a quick Ctrl+A over as A pressed, Ctrl released, A released in one poll (seen with
+    xdotool on an idle viewer); imgui applied A and Ctrl's release in one frame, saw a plain
+    A, and the typed text went into the old path (found in the trial). The events are fed
+    in that order here, as the window gets them."""
+    from viewer.app.input import keymap as K
+
+    path = scene_copy(tmp_path, "blinn.toml")
+    app = bench.open(viewer.load_scene(path), scene_path=str(path))
+    x = X(bench)
+    v0, w0, v1, w1 = app.area.layout.view_window_rect
+    x.move((v0 + v1) / 2, (w0 + w1) / 2)  # the new App has seen no pointer yet: move it in, then click
+    x.click("files.save_as")
+    x.until(lambda: app.panel.want_keyboard, "the save-as field takes text")
+    left_ctrl, key_a = 341, ord("A")  # glfw's codes
+    app.input.on_key(left_ctrl, 0, K.PRESS, 0)
+    bench.pump()
+    app.input.on_key(key_a, 0, K.PRESS, K.MOD_CONTROL)
+    app.input.on_key(left_ctrl, 0, K.RELEASE, K.MOD_CONTROL)
+    app.input.on_key(key_a, 0, K.RELEASE, 0)
+    x.settle()
+    for c in "new.toml":
+        app.input.on_char(ord(c))
+    x.settle()
+    assert app.editor.save_as_path == "new.toml"
+    app.input.on_char(ord("x"))  # Ctrl is up again: a plain key types
+    x.settle()
+    assert app.editor.save_as_path == "new.tomlx" and not app.panel.input_pending
+
+
 def test_the_path_fields_span_the_panel(bench):
     """The save-as and load fields take the panel's whole width (found by the review: a path
     of 45 characters was cut at 0.65 of it, beside a label). Their right edge is the panel's

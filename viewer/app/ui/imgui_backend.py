@@ -98,20 +98,48 @@ class ImguiGlfwBackend:
         self.io.delta_time = 1.0 / 60.0
         imgui.backends.opengl3_init(GLSL_VERSION)
         self._gui_time = None
+        self._pressed_since_frame = False  # a key (not a modifier) pressed since the last frame began
+        self._held_releases: list = []  # modifier releases held back this frame
+        self._releasing: list = []  # ... and those to send before the next one
 
     def keyboard_callback(self, _window, glfw_key: int, _scancode, action, _mods) -> None:
         imgui_key = self.key_map.get(glfw_key)
         if imgui_key is None:
             return
         down = action != self.glfw.RELEASE
-        self.io.add_key_event(imgui_key, down)
         modifier = self._modifiers.get(imgui_key)
+        if modifier is not None and not down and self._pressed_since_frame:
+            # A chord's modifier let go in the same burst as its key (GLFW on X11 reports
+            # Ctrl's release before A's): imgui applies a press and another key's release in
+            # one frame, so it would see A without Ctrl. The release waits a frame.
+            self._held_releases.append((imgui_key, modifier))
+            return
+        if modifier is not None and down:  # pressed again before its held release went out
+            self._held_releases = [r for r in self._held_releases if r[0] != imgui_key]
+            self._releasing = [r for r in self._releasing if r[0] != imgui_key]
+        self.io.add_key_event(imgui_key, down)
         if modifier is not None:  # imgui keeps the modifier state as keys of their own
             self.io.add_key_event(modifier, down)
+        elif down:
+            self._pressed_since_frame = True
+
+    @property
+    def input_held(self) -> bool:
+        """Modifier releases held back for the next frame (the loop must draw it)."""
+        return bool(self._held_releases or self._releasing)
+
+    def _release_held(self) -> None:
+        """Before a frame: send the releases held during the one before it."""
+        for imgui_key, modifier in self._releasing:
+            self.io.add_key_event(imgui_key, False)
+            self.io.add_key_event(modifier, False)
+        self._releasing, self._held_releases = self._held_releases, []
+        self._pressed_since_frame = False
 
     def process_inputs(self) -> None:
         """Before ``imgui.new_frame``: display size and scale, the time since the last frame."""
         imgui, glfw, io = self.imgui, self.glfw, self.io
+        self._release_held()
         window_size = glfw.get_window_size(self.window)
         fb_size = glfw.get_framebuffer_size(self.window)
         io.display_size = imgui.ImVec2(*window_size)

@@ -91,7 +91,7 @@ class Panel:
     def input_pending(self) -> bool:
         """imgui still holds input it has not applied (it trickles bursts one event a frame):
         the loop keeps drawing until this is False, so no key of a burst is applied late."""
-        return len(self.context.input_events_queue) > 0
+        return len(self.context.input_events_queue) > 0 or self.impl.input_held
 
     def open_light(self, index: int) -> None:
         self._open_lights.add(index)
