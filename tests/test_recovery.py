@@ -19,23 +19,13 @@ from viewer.app.document.startup import placeholder_of
 from viewer.inputs import as_scene
 from viewer.io.scene_save import scene_toml
 
-from app_harness import session
+from app_harness import window_fixtures
 from conftest import SCENES
 
 TETRA = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
 
 
-@pytest.fixture(scope="module")
-def bench():
-    with session((900, 600)) as s:
-        yield s
-
-
-@pytest.fixture(autouse=True)
-def _window_checks(bench):
-    yield
-    if bench.app is not None:
-        assert bench.app.ctx.error == "GL_NO_ERROR"
+bench, _bench_checks = window_fixtures((900, 600))
 
 
 def scene_copy(tmp_path, name="phong.toml"):
@@ -223,7 +213,7 @@ def test_a_mesh_dropped_in_the_session_is_recovered_as_its_path(bench, tmp_path)
 def test_placeholder_light_edits_are_kept_when_the_file_arrives(bench, tmp_path):
     path = scene_copy(tmp_path)
     app = bench.open(placeholder_of(viewer.load_scene(path)), scene_path=str(path))
-    app.show_while_loading(LoadJob("scene", str(path)))
+    app.loader.show_while_loading(LoadJob("scene", str(path)))
     app.controls.set("lights[0].color", (1.0, 0.25, 0.25))  # while the file loads
     app.editor.commit_edits()
     app.loader.wait_for_load()
@@ -238,7 +228,7 @@ def test_placeholder_edits_are_refused_with_a_message_when_the_file_differs(benc
     placeholder = placeholder_of(viewer.load_scene(path))
     path.write_text(path.read_text().replace("position = [-3.0, 2.0, 2.0]", "position = [3.0, 2.0, 2.0]"))
     app = bench.open(placeholder, scene_path=str(path))
-    app.show_while_loading(LoadJob("scene", str(path)))
+    app.loader.show_while_loading(LoadJob("scene", str(path)))
     app.controls.set("lights[0].intensity", 2.0)
     app.editor.commit_edits()
     app.loader.wait_for_load()

@@ -36,8 +36,9 @@ import shutil
 import numpy as np
 import pytest
 
-from .snapshot_compare import BASELINE_TOLERANCE_FACTOR, Limits, compare, limit_names
+from .snapshot_compare import BASELINE_TOLERANCE_FACTOR, Limits, check_limit, compare, limit_names
 from .snapshot_files import (
+    LEGEND,
     PICTURE_FILES,
     PICTURES,
     is_index,
@@ -85,19 +86,20 @@ def pytest_addoption(parser):
 
 
 def _ini_limits(config) -> Limits:
-    limits = Limits()
+    """The limits the ini sets (``viewer_snapshot_NAME = NUMBER``); a bad value stops the run naming it."""
+    values = {}
     for name in limit_names():
         key = INI_PREFIX + name
         raw = str(config.getini(key)).strip()
         if not raw:
             continue
         try:
-            limits = limits.updated(key, **{name: float(raw)})
+            values[name] = float(raw)
+            check_limit(name, values[name])
         except ValueError as exc:
-            raise pytest.UsageError(
-                f"{config.inipath}: {key} = {raw!r}: {exc}".replace(f"{key}: {name}: ", "")
-            ) from None
-    return limits
+            reason = exc if name in values else "not a number"
+            raise pytest.UsageError(f"{config.inipath}: {key} = {raw!r}: {reason}") from None
+    return Limits(**values)
 
 
 class _Session:
@@ -154,6 +156,8 @@ class _Session:
             return
         if is_index(os.path.join(directory, "index.html")):
             os.remove(os.path.join(directory, "index.html"))
+            if os.path.isfile(os.path.join(directory, LEGEND)):
+                os.remove(os.path.join(directory, LEGEND))
         for name in os.listdir(directory):
             folder = os.path.join(directory, name)
             if os.path.isdir(folder) and 0 < len(os.listdir(folder)) and set(os.listdir(folder)) <= PICTURE_FILES:
@@ -273,8 +277,9 @@ def viewer_snapshot(request):
     """``viewer_snapshot(x, size=None, against="baseline", limits=None, **render_options)``:
     render ``x`` (anything viewer.render takes) headless and compare it with the test's
     baseline, or with the float64 reference (``against="reference"``). ``render_options``:
-    specular, shading, term (as viewer.render); ``limits``: a :class:`Limits`, or its fields
-    as keywords (tolerance, max_error, p99, rms, pixels_over, coverage). Returns the frame."""
+    specular, shading, term (as viewer.render); ``limits``: a :class:`Limits` (replacing the
+    ini's and the marker's), or its fields as keywords (tolerance, max_error, p99, rms,
+    pixels_over, coverage) over those. Returns the frame."""
     session = request.config.stash[_SESSION]
     calls = [0]
 

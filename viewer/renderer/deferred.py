@@ -77,8 +77,7 @@ class DeferredShading:
         ctx.depth_mask = True
 
     def forget_program(self, program) -> None:
-        """Release the full-screen pass of ``program``, which is being released (keyed by its id,
-        which a later program may take)."""
+        """Release the full-screen pass made for ``program`` (a released program's id may be reused)."""
         full_screen = self._fullscreen.pop(id(program), None)
         if full_screen is not None:
             full_screen.release()

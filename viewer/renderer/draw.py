@@ -203,7 +203,7 @@ class Renderer:
         self._textures.clear()
 
     def forget_program(self, program) -> None:
-        """Drop what was made for ``program`` (its VAOs, its full-screen pass): it is being released."""
+        """Release what was made for ``program`` (its VAOs, its full-screen pass) before it goes."""
         for entry in self._meshes.values():
             entry.forget_program(program)
         self.deferred.forget_program(program)
