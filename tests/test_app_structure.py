@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ast
 import os
+import re
 
 import viewer
 
@@ -116,6 +117,23 @@ def test_no_folder_holds_more_than_sixteen_modules():
         f"{crowded}: more than {MAX_MODULES_PER_FOLDER} modules; give a new module the room "
         "it belongs to (docs/architecture.md, Layout), or a new room"
     )
+
+
+DIGEST_LITERAL = re.compile(r"""[bru]?(['"])[0-9a-fA-F]{16,}\1""")  # a pasted hash (issue 26: computed from the files)
+MACHINE_FIGURE = re.compile(r"this machine", re.IGNORECASE)  # a measurement's figure belongs in docs/
+
+
+def test_no_digest_literal_or_machine_figure_in_the_package():
+    found = []
+    for folder, dirs, files in os.walk(PACKAGE):
+        dirs[:] = [d for d in dirs if d != "__pycache__"]
+        for name in sorted(n for n in files if n.endswith(".py")):
+            path = os.path.join(folder, name)
+            with open(path, encoding="utf-8") as fh:
+                for number, line in enumerate(fh, 1):
+                    if DIGEST_LITERAL.search(line) or MACHINE_FIGURE.search(line):
+                        found.append(f"{os.path.relpath(path, os.path.dirname(PACKAGE))}:{number}: {line.strip()}")
+    assert not found, found
 
 
 def test_every_package_is_installed():
