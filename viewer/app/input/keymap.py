@@ -78,7 +78,7 @@ def _escape(app, _key):
 
 KEYMAP: tuple[Binding, ...] = (
     Binding("H / F1", "help: this list", (ord("H"), KEY_F1), _set_help(None)),
-    Binding("Tab", "show / hide the panel", (KEY_TAB,), _toggle("panel")),
+    Binding("Tab", "show / hide the panel and the status bar", (KEY_TAB,), _toggle("panel")),
     Binding(
         "P / B",
         "Phong / Blinn-Phong specular",
