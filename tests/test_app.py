@@ -426,7 +426,10 @@ def test_split_view_is_phong_left_and_blinn_right(viewer_session, window_headles
     left = int(round(0.5 * width))
     np.testing.assert_array_equal(image[:, :left], phong[:, :left])
     np.testing.assert_array_equal(image[:, left:], blinn[:, left:])
-    assert build_status(app).programs == "phong/fragment, blinn/fragment"  # the status bar reads left to right
+    status = build_status(app)
+    assert status.programs == "phong/fragment, blinn/fragment"  # the status bar reads left to right
+    # each object's line names both halves' programs, as the view shows them (it named the right half's alone)
+    assert set(status.object_programs.values()) == {"ambient + diffuse + phong lobe | ambient + diffuse + blinn lobe"}
     # drag the divider to 3/4 of the width
     viewer_session.drag((left, 120), (0.75 * width, 120))
     assert app.options.divider == pytest.approx(0.75, abs=1e-9)

@@ -139,10 +139,11 @@ def _variants(app) -> tuple[str, dict[str, str]]:
     if not drawn or not scene.objects:
         return models, {}
     count = len({own for f in drawn for own in drawable_features(scene, f, mode)})
-    own = iter(drawable_features(scene, drawn[-1], mode))  # one per drawable, in scene.drawables() order
+    # one per drawable, in scene.drawables() order; in split view each half's, left to right
+    halves = [iter(drawable_features(scene, f, mode)) for f in dict.fromkeys(drawn)]
     labels = {}
     for i, obj in enumerate(scene.objects):
-        parts = [variant_label(next(own)) for _ in obj.drawables()]
+        parts = [" | ".join(dict.fromkeys(variant_label(next(own)) for own in halves)) for _ in obj.drawables()]
         if len(parts) == 1:
             labels[f"objects[{i}]"] = parts[0]
         else:
