@@ -157,13 +157,6 @@ def phong_figure(browser, exported):
     figure.close()
 
 
-@pytest.fixture(scope="module")
-def home_picture(phong_figure):
-    """The page's canvas at its home state, read once (each read redraws and reads back
-    480x360 on SwiftShader): every test below changes the picture and must come back to it."""
-    return phong_figure.canvas()
-
-
 def set_range(figure, element_id: str, value: float) -> None:
     figure.page.eval_on_selector(
         f"#{element_id}", "(e, v) => { e.value = v; e.dispatchEvent(new Event('input')); }", value
@@ -171,25 +164,23 @@ def set_range(figure, element_id: str, value: float) -> None:
     figure.page.evaluate("new Promise(requestAnimationFrame)")
 
 
-# One test walks the sliders (it was one test per slider): each starts from the home picture,
-# which the previous slider's reset was shown to restore exactly, so each is checked as alone.
-SLIDERS = [("shininess", 4), ("kd_r", 1.0), ("ks_g", 0.0), ("light_x", 3.0), ("light_g", 0.2)]
-
-
-def test_each_slider_changes_the_picture_and_its_reset_restores_it(phong_figure, home_picture):
-    for control, value in SLIDERS:
-        old = phong_figure.page.eval_on_selector(f"#{control}", "e => e.value")
-        set_range(phong_figure, control, value)
-        try:
-            assert changed_share(home_picture, phong_figure.canvas()) > 0.002, (control, value)
-        finally:
-            set_range(phong_figure, control, old)
-        assert np.array_equal(home_picture, phong_figure.canvas()), control  # back: the same picture
+@pytest.mark.parametrize(
+    "control, value", [("shininess", 4), ("kd_r", 1.0), ("ks_g", 0.0), ("light_x", 3.0), ("light_g", 0.2)]
+)
+def test_a_slider_changes_the_picture(phong_figure, control, value):
+    before = phong_figure.canvas()
+    old = phong_figure.page.eval_on_selector(f"#{control}", "e => e.value")
+    set_range(phong_figure, control, value)
+    try:
+        assert changed_share(before, phong_figure.canvas()) > 0.002
+    finally:
+        set_range(phong_figure, control, old)
+    assert np.array_equal(before, phong_figure.canvas())  # back where it was: the same picture
     assert phong_figure.errors() == []
 
 
-def test_switches_change_the_picture(phong_figure, home_picture):
-    before = home_picture
+def test_switches_change_the_picture(phong_figure):
+    before = phong_figure.canvas()
     for element_id, value in (("specular", "blinn"), ("term", "diffuse"), ("term", "ambient")):
         phong_figure.page.select_option(f"#{element_id}", value)
         phong_figure.page.evaluate("new Promise(requestAnimationFrame)")
@@ -201,9 +192,9 @@ def test_switches_change_the_picture(phong_figure, home_picture):
     assert phong_figure.errors() == []
 
 
-def test_drag_and_wheel_move_the_camera(phong_figure, home_picture):
+def test_drag_and_wheel_move_the_camera(phong_figure):
     page = phong_figure.page
-    before = home_picture
+    before = phong_figure.canvas()
     box = page.locator("#figure").bounding_box()
     x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
     page.mouse.move(x, y)
