@@ -211,6 +211,38 @@ def test_a_new_variant_while_the_shader_is_broken_draws_with_the_uber_fallback(v
     assert [f.uber for f in app.view.drawn_features] == [False] and app.view.drawn_features[0].shading == "vertex"
 
 
+def test_a_variant_that_fails_alone_is_said_in_the_log_and_the_status_bar(viewer_session, shaders):
+    """A folder whose diffuse variant does not compile while the scene's union does (a matte and
+    a shiny sphere): the view draws as with the shipped shaders (the union's program draws the
+    matte one), the log says it in one line, and the status bar shows the error as the variant's."""
+    from viewer.app.ui.status import build_status
+    from viewer.bench.mixed_scenes import plane_and_sphere
+
+    path = shaders / "mesh.frag"
+    head, _, rest = path.read_text().partition("\n")
+    scene = plane_and_sphere((160, 120))
+    stock = viewer_session.open(scene, log=io.StringIO())
+    good = stock.view_image()
+    path.write_text(f"{head}\n#if SPECULAR_MODEL == 0\n#error no lobe\n#endif\n{rest}")
+    app = viewer_session.open(scene, shader_dir=str(shaders), log=io.StringIO())
+    try:
+        np.testing.assert_array_equal(app.view_image(), good)
+        warned = [line for line in app.log.getvalue().splitlines() if "no lobe" in line]
+        assert len(warned) == 1 and warned[0].startswith("warning: the mesh variant 'ambient + diffuse, no lobe"), (
+            warned
+        )
+        assert app.reloader.errors == []  # the union compiled: the reloader alone never heard of it
+        errors = build_status(app).shader_errors
+        assert errors == [
+            "mesh.frag:3: preprocessor error: #error no lobe (the 'ambient + diffuse, no lobe (k_s = 0)' variant:"
+            " the scene's program draws it)"
+        ], errors
+        assert build_status(app).latest.text == errors[0]
+        assert app.ctx.error == "GL_NO_ERROR"
+    finally:
+        viewer_session.close_app()
+
+
 def test_saves_are_seen_once_and_touches_not_at_all(viewer_session, app, shaders):
     path = shaders / "frame.glsl"
     attempts = app.reloader.attempts

@@ -166,8 +166,9 @@ def test_deferred_shading_compiles_the_frame_s_features(headless):
     np.testing.assert_allclose(frames[1], frames[0], rtol=0, atol=2e-6)  # test_render_paths: deferred vs forward
 
 
-def test_a_variant_that_fails_to_compile_draws_with_the_frame_s_program(tmp_path, gl_ctx):
-    """A --shader-dir edit that breaks only the diffuse variant: the union's program draws it (same pixels)."""
+def test_a_variant_that_fails_to_compile_draws_with_the_frame_s_program(tmp_path, gl_ctx, capsys):
+    """A --shader-dir edit that breaks only the diffuse variant: the union's program draws it (same
+    pixels), and one warning line on stderr says so, once until the files are read again."""
     from viewer.renderer import HeadlessRenderer
     from viewer.resources import shader_dir
 
@@ -181,9 +182,16 @@ def test_a_variant_that_fails_to_compile_draws_with_the_frame_s_program(tmp_path
         image = mine.render(scene)
         assert mine.renderer.variants.in_use() == drawable_features(scene)
         np.testing.assert_array_equal(image, stock.render(scene))
+        warned = capsys.readouterr().err.splitlines()
+        assert warned == [
+            "warning: the mesh variant 'ambient + diffuse, no lobe (k_s = 0)' does not compile, drawn with the"
+            f" scene's program: {tmp_path / 'mesh.frag'}:3: preprocessor error: #error no lobe"
+        ], warned
+        assert [own for own, _ in mine.renderer.variants.fell_back] == [drawable_features(scene)[0]]
         generation = mine.renderer.programs.generation
-        mine.render(scene)  # not compiled again until the files are read again
+        mine.render(scene)  # not compiled again until the files are read again, nor said again
         assert mine.renderer.programs.generation == generation
+        assert capsys.readouterr().err == "" and len(mine.renderer.variants.fell_back) == 1
 
 
 def test_shaders_command_prints_an_object_s_program_and_features(capsys):

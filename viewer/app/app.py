@@ -89,6 +89,7 @@ class App:
         self.events = EventQueue(getattr(window, "post_empty_event", None))
         self.renderer = Renderer(self.ctx, shader_dir, (policy or choose_policy(self.ctx)).interactive())
         self.reloader = ShaderReloader(self.renderer, log=self.log)
+        self.renderer.variants.warn = lambda text: print(text, file=self.log)  # once; the status bar keeps it
         self.reloader.on_reload = lambda event: self.events.post("reload", event)
         self.timer = GpuTimer(self.ctx)
         self.view = ViewDrawer(self.ctx, self.renderer, self.reloader)

@@ -38,6 +38,7 @@ class ViewDrawer:
         self.renders = 0  # how often the window's view was drawn
         self.drawn_features = []  # features of the last draw
         self.drawn_generation = -1  # reloader generation of the last draw
+        self.drawn_fallbacks: list = []  # (variant, ShaderError) the last draw drew with the frame's program
 
     def samples_for(self, scene, size) -> int:
         samples = max(1, min(scene.render.samples, self.max_samples))
@@ -54,7 +55,7 @@ class ViewDrawer:
         target.begin(scene.render.background)
         width, height = size
         parts = halves(scene, options, width) if scene.objects else []  # a placeholder: its background
-        requested, drawn = [], []
+        requested, drawn, fell_back = [], [], []
         for specular, x, w in parts:
             if w <= 0:
                 continue
@@ -70,6 +71,7 @@ class ViewDrawer:
                 self.renderer.draw(scene, size, use, camera, flip_y=True)
                 if use == want:  # each object's own variant (viewer/renderer/variants.py): reloaded too
                     requested += [f for f in self.renderer.variants.in_use() if f != want]
+                    fell_back += self.renderer.variants.fell_back  # drawn with ``use``'s program instead
             except (ShaderError, ValueError, KeyError) as exc:
                 report(f"cannot draw with this program: {exc}", "error")
             except Exception as exc:  # moderngl.Error (e.g. a shader with no inputs left)
@@ -80,6 +82,7 @@ class ViewDrawer:
         if record:
             self.reloader.set_in_use(requested)
             self.drawn_features = drawn
+            self.drawn_fallbacks = fell_back
 
     def stale(self, size) -> bool:
         """The window's view must be drawn again whatever changed: no target yet, or another

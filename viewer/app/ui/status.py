@@ -11,6 +11,8 @@ import os
 import time
 from dataclasses import dataclass, field
 
+from ...renderer.variants import variant_label
+
 TITLE = "Phong viewer"
 FPS_WINDOW_S = 1.0
 
@@ -115,17 +117,6 @@ def renderer_label(ctx, policy) -> str:
     return f"{driver_name(ctx)} | policy: {policy.name}"
 
 
-def variant_label(features) -> str:
-    """What a program computes, for an object's section of the panel: "ambient + diffuse +
-    blinn lobe", "diffuse, no lobe (k_s = 0)", with its maps and vertex colours."""
-    if features.uber:
-        return "uber shader (every effect, switched by uniforms)"
-    terms = (["ambient"] if features.ambient else []) + ["diffuse"]
-    terms += [f"{name} map" for name in features.maps] + (["vertex colours"] if features.vertex_colors else [])
-    text = " + ".join(terms)
-    return text + (f" + {features.specular} lobe" if features.specular != "none" else ", no lobe (k_s = 0)")
-
-
 def _variants(app) -> tuple[str, dict[str, str]]:
     """The status bar's programs ("blinn/fragment (2 variants)": the objects' variants counted
     where there are more than the frame's programs named) and the variant of each object,
@@ -151,6 +142,22 @@ def _variants(app) -> tuple[str, dict[str, str]]:
     return models + (f" ({count} variants)" if more else ""), labels
 
 
+def _shader_errors(app) -> list[str]:
+    """The reloader's errors, then those of the variants the view drew with the scene's program
+    instead (viewer/renderer/variants.py), each said once and named as such."""
+    fell_back = {}
+    for own, exc in app.view.drawn_fallbacks:
+        for error in exc.errors or [(exc.stage, 0, str(exc).splitlines()[0] if str(exc) else exc.stage)]:
+            fell_back.setdefault(tuple(error), own)
+    errors = [*map(tuple, app.reloader.errors), *(e for e in fell_back if e not in app.reloader.errors)]
+    out = []
+    for path, line, text in dict.fromkeys(errors):
+        own = fell_back.get((path, line, text))
+        why = f" (the '{variant_label(own)}' variant: the scene's program draws it)" if own is not None else ""
+        out.append(f"{os.path.basename(path)}:{line}: {text}{why}")
+    return out
+
+
 def build_status(app) -> StatusView:
     """What the panel and the status bar show, gathered once a frame."""
     # the rate over the last second only: the viewer draws on change, so older gaps are idleness
@@ -172,7 +179,7 @@ def build_status(app) -> StatusView:
         continuous=app.options.continuous,
         programs=programs,
         object_programs=object_programs,
-        shader_errors=[f"{os.path.basename(p)}:{line}: {text}" for p, line, text in reloader.errors],
+        shader_errors=_shader_errors(app),
         reload_line=reload_line,
         messages=list(app.messages),
         last_screenshot=app.screenshots.last[0] if app.screenshots.last else None,
