@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import io
 import os
 import subprocess
 import sys
@@ -411,3 +412,46 @@ def test_what_a_custom_folder_turns_off_is_named_with_why(gl_ctx, tmp_path):
             assert all(brief == f"{name} edited" for _, brief, _ in paths)
     with HeadlessRenderer(ctx=gl_ctx) as stock:
         assert disabled_paths(stock.renderer, stock.renderer.programs.get(features)) == []
+
+
+SHINY_AND_MATTE = {  # the matte sphere first: the frame's first program is the variant without the lobe
+    "render": {"size": [64, 32], "background": [0.0, 0.0, 0.0]},
+    "lights": [{"type": "point", "position": [2.0, 3.0, 4.0]}],
+    "objects": [
+        {"mesh": "builtin:sphere", "translate": [-0.8, 0.0, 0.0], "scale": 0.6, "material": {"ks": 0.0}},
+        {"mesh": "builtin:sphere", "translate": [0.8, 0.0, 0.0], "scale": 0.6, "material": {"ks": 0.5}},
+    ],
+}
+
+
+def test_a_uniform_only_the_lobe_variant_declares_gets_its_control_and_drives_the_shiny_object(gl_ctx, tmp_path):
+    """Per-object variants: the frame's user uniforms are the union over every object's program,
+    each set where declared. u_gloss exists only under SPECULAR_MODEL != 0: its control exists
+    (the playground's, though the matte sphere's program comes first) and 0.5 halves the shiny
+    sphere's pixels (a power of two: exact) while the matte one's stay as they were."""
+    from types import SimpleNamespace
+
+    from viewer import scene_from_dict
+    from viewer.app.playground import Playground
+
+    declaration = (
+        "#if SPECULAR_MODEL != 0\nuniform float u_gloss = 1.0;  // range 0 2\n#define GLOSS u_gloss\n"
+        "#else\n#define GLOSS 1.0\n#endif"
+    )
+    folder = one_file_folder(tmp_path, text=tinted_frag(declaration, "GLOSS"))
+    with HeadlessRenderer(ctx=gl_ctx, shader_dir=folder) as mine:
+        renderer = mine.renderer
+        clock = SimpleNamespace(dirty=False, last_draw_at=0.0, frames=0)
+        document = SimpleNamespace(scene=scene_from_dict(SHINY_AND_MATTE))
+        playground = Playground(renderer, None, document, clock, lambda *a: None, io.StringIO(), lambda: None)
+        renderer.uniform_values.strict = True  # headless: a name no program declares is an error
+        before = mine.render(document.scene)
+        assert len(set(renderer.variants.in_use())) == 2
+        assert list(renderer.declared_uniforms) == ["u_gloss"] and list(playground.declared) == ["u_gloss"]
+        assert playground.declared["u_gloss"].hints.range == (0.0, 2.0) and clock.dirty
+        assert playground.set_value("u_gloss", 0.5)
+        after = mine.render(document.scene)  # set on the shiny sphere's program; the matte one's has none
+    left, right = slice(0, 32), slice(32, 64)
+    assert (before[:, right, 3] == 1.0).sum() > 100 and (before[:, left, 3] == 1.0).sum() > 100
+    np.testing.assert_array_equal(after[:, left], before[:, left])
+    np.testing.assert_array_equal(after[:, right, :3], before[:, right, :3] * 0.5)

@@ -60,7 +60,8 @@ class Playground:
         self.started = time.perf_counter()
         self.mouse = (0.0, 0.0)  # u_mouse: the last drag position, view pixels from the top left
         self.declared: dict = {}  # of the program drawn last
-        self.program = None  # that program
+        self.program = None  # that program (the frame's first)
+        self._frame_program = None  # the frame's features' program, as refresh last saw it
         self._stash: dict = {}  # name -> (type, value) of values whose declaration went away
         self.notes: list[str] = []  # what a custom folder turns off, and why (the panel's)
         self.short_note: str | None = None  # the same, in a few words (the status bar's)
@@ -117,17 +118,22 @@ class Playground:
         now (its controls in this frame, not the next), though it is first drawn after."""
         renderer = self.renderer
         program = renderer.programs.cached(self._features())
-        if program is not None and program is not self.program:
-            renderer.declared_uniforms = renderer.programs.user_uniforms(program)
-            self.on_new_program(program)
+        if program is not None and program is not self._frame_program:  # a new one: taken once
+            self._frame_program = program
+            if program is not self.program:
+                renderer.declared_uniforms = renderer.programs.user_uniforms(program)
+                self.on_new_program(program)  # the next draw adds the objects' own variants' (their union)
         return self
 
-    def on_new_program(self, program) -> None:
-        """A draw with another program than the last (a reload, another variant): carry the
-        values over and say what it turns off."""
+    def on_new_program(self, program, declared=None) -> None:
+        """A draw with other programs than the last (a reload, another variant): carry the
+        values over and say what it turns off. ``declared``: the user uniforms of the frame's
+        programs (every object's variant; default ``program``'s own)."""
         renderer = self.renderer
         self.program = program
-        before, self.declared = self.declared, renderer.programs.user_uniforms(program)
+        if declared is None:
+            declared = renderer.programs.user_uniforms(program)
+        before, self.declared = self.declared, declared
         declared = self.declared
         if self.reloaded_at is not None:
             self.control_latency_s = time.perf_counter() - self.reloaded_at

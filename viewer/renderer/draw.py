@@ -20,7 +20,7 @@ from .gpu_mesh import BackgroundAnalysis, GpuMesh
 from .policy import RenderPolicy, choose_policy
 from .programs import ProgramCache
 from .trials import FilterTrials
-from .user_uniforms import UniformValues
+from .user_uniforms import UniformValues, union
 from .variants import VariantChooser
 
 Y_FLIP = np.diag([1.0, -1.0, 1.0, 1.0])
@@ -60,8 +60,9 @@ class Renderer:
         # The values of the programs' user uniforms (the scene's [uniforms], built-ins); the
         # viewer makes it lenient and feeds u_time, u_frame and u_mouse.
         self.uniform_values = UniformValues(strict=True)
-        self.declared_uniforms: dict = {}  # the user uniforms of the latest mesh program drawn
-        self.on_new_program = None  # on_new_program(program): a lighting program other than the last drawn
+        self.declared_uniforms: dict = {}  # the user uniforms of the latest lighting frame (its programs' union)
+        self.on_new_program = None  # on_new_program(program, declared): another set of lighting programs drawn
+        self._unions: dict[tuple, tuple] = {}  # ids of declarations -> (them, their union)
         self._meshes: dict[int, GpuMesh] = {}
         self._textures: dict[int, tuple] = {}  # id(Texture) -> (GL texture, Texture)
         self._analyses: dict[int, BackgroundAnalysis] = {}
@@ -317,15 +318,30 @@ class Renderer:
     def _set_user_uniforms(self, plan: FramePlan, scene: Scene, size, lighting: bool) -> None:
         """Each program's user uniforms from the scene's [uniforms] and the built-ins
         (:class:`~viewer.renderer.user_uniforms.UniformValues`); nothing to do for the shipped ones.
-        ``on_new_program`` hears of the frame's first program when it is another than the last."""
-        for k, program in enumerate(dict.fromkeys(plan.programs or [plan.program])):
-            declared = self.programs.user_uniforms(program)
-            if declared or scene.uniforms:
-                self.uniform_values.apply(program, declared, scene, size)
-            if k == 0 and lighting and declared is not self.declared_uniforms:
-                self.declared_uniforms = declared
-                if self.on_new_program is not None:
-                    self.on_new_program(program)
+        :attr:`declared_uniforms` is the union over the frame's programs (every object's variant);
+        ``on_new_program(first program, that union)`` hears when it is another than the last."""
+        programs = list(dict.fromkeys(plan.programs or [plan.program]))
+        each = [(program, self.programs.user_uniforms(program)) for program in programs]
+        declared = self._declared_union([d for _, d in each])
+        if declared or scene.uniforms:
+            self.uniform_values.apply_frame(each, declared, scene, size)
+        if lighting and declared is not self.declared_uniforms:
+            self.declared_uniforms = declared
+            if self.on_new_program is not None:
+                self.on_new_program(programs[0], declared)
+
+    def _declared_union(self, declared_each: list[dict]) -> dict:
+        """The union of the programs' declarations, the same dict while they are the same (one
+        program: its own), so :meth:`_set_user_uniforms` tells only of a change."""
+        if len(declared_each) == 1 or not any(declared_each):
+            return declared_each[0] if declared_each else {}
+        key = tuple(id(d) for d in declared_each)
+        hit = self._unions.get(key)
+        if hit is None or any(a is not b for a, b in zip(hit[0], declared_each)):
+            if len(self._unions) > 64:
+                self._unions.clear()
+            hit = self._unions[key] = (declared_each, union(declared_each))
+        return hit[1]
 
     def _draw_deferred(self, scene, size, features, camera, flip_y, target) -> None:
         plan = self.prepare(scene, size, features, camera, flip_y, "gbuffer")

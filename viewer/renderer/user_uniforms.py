@@ -271,12 +271,24 @@ class UniformValues:
             print(message, file=sys.stderr)
 
     def apply(self, program, declared: dict[str, Declared], scene, size) -> None:
+        """Set ``program``'s user uniforms (``declared``) for a frame drawn with it alone."""
+        self.apply_frame([(program, declared)], declared, scene, size)
+
+    def apply_frame(self, programs, declared: dict[str, Declared], scene, size) -> None:
+        """Set the user uniforms of each (program, its declared) of a frame; ``declared``: their
+        union (:func:`union`), which a name in ``scene.uniforms`` must be in (a uniform one
+        variant declares, e.g. under ``#if SPECULAR_MODEL != 0``, is set where declared)."""
         values = scene.uniforms
         self.problems = []
         for name in values:
             if name not in declared:
                 listed = ", ".join(declared) or "none"
                 self._problem(scene, name, f"the shader declares no such uniform (its uniforms: {listed})")
+        for program, own in programs:
+            self._set(program, own, scene, size)
+
+    def _set(self, program, declared: dict[str, Declared], scene, size) -> None:
+        values = scene.uniforms
         for name, decl in declared.items():
             if name in values:
                 try:
@@ -299,5 +311,16 @@ class UniformValues:
                 raise UniformError(f"--uniform {name}: {message}")
             raise SceneError(scene.path, f"uniforms.{name}", message)
         text = f"uniforms.{name}: {message}"
-        self.problems.append(text)
+        if text not in self.problems:  # each program of a frame that declares it
+            self.problems.append(text)
         self.tell(text)
+
+
+def union(declared_each) -> dict[str, Declared]:
+    """The user uniforms of several programs (a frame's variants): each name once, its first
+    declaration's, in the order the programs come."""
+    out: dict[str, Declared] = {}
+    for declared in declared_each:
+        for name, decl in declared.items():
+            out.setdefault(name, decl)
+    return out
