@@ -2,7 +2,8 @@
 
 GL tests never skip: a missing EGL is a broken set-up, and the fixture fails loudly.
 Every test that used the context is checked for a clean ``ctx.error`` afterwards.
-The GL-vs-reference suites (DRIVER_SUITES) run once per OpenGL driver in ``--gl-drivers``.
+The GL-vs-reference suites (DRIVER_SUITES, and the single tests of DRIVER_TESTS) run once per
+OpenGL driver in ``--gl-drivers``.
 """
 
 from __future__ import annotations
@@ -33,6 +34,14 @@ DRIVER_SUITES = frozenset(
         "test_stability_lighting",
     }
 )
+# Single tests of other modules that run per driver too ("module::test"): the cheap, meaningful part
+# of a suite whose rest stays on the first driver.
+DRIVER_TESTS = frozenset(
+    {
+        "test_variants::test_mixed_scenes_bit_equal_and_agree_with_the_reference",  # per-object variants, <1 s
+        "test_variants::test_shipped_scenes_are_bit_equal_per_object_and_per_scene",  # ~2 s on softpipe
+    }
+)
 DEFAULT_DRIVERS = "llvmpipe,softpipe"
 
 
@@ -55,7 +64,9 @@ def gl_drivers(config) -> list[str]:
 
 
 def pytest_generate_tests(metafunc):
-    if "gl_driver" in metafunc.fixturenames and metafunc.module.__name__ in DRIVER_SUITES:
+    per_driver = metafunc.module.__name__ in DRIVER_SUITES
+    per_driver = per_driver or f"{metafunc.module.__name__}::{metafunc.function.__name__}" in DRIVER_TESTS
+    if "gl_driver" in metafunc.fixturenames and per_driver:
         # Session scope: pytest groups the tests by driver, so each driver's context is made once.
         metafunc.parametrize("gl_driver", gl_drivers(metafunc.config), indirect=True, scope="session")
 

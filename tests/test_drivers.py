@@ -156,6 +156,7 @@ def test_every_shipped_scene_and_hard_case_runs_on_every_driver():
         "tests/test_lighting.py",
         "tests/test_features.py",
         "tests/test_render_paths.py",
+        "tests/test_variants.py",
         timeout=120,
     )
     assert r.returncode == 0, r.stdout[-3000:]
@@ -176,6 +177,14 @@ def test_every_shipped_scene_and_hard_case_runs_on_every_driver():
             "test_lighting.py::test_glsl_and_numpy_twins_agree",
         ):
             assert f"tests/{test}[{driver}]" in ids
+        # conftest.DRIVER_TESTS: per-object variants (mixed scenes, the shipped ones) on each driver too
+        assert (
+            f"tests/test_variants.py::test_mixed_scenes_bit_equal_and_agree_with_the_reference[{driver}-plane_and_sphere]"
+            in ids
+        )
+        assert sum(f"test_shipped_scenes_are_bit_equal_per_object_and_per_scene[{driver}-" in i for i in ids) == len(
+            shipped_scenes()
+        )
 
 
 def test_gpu_check_script_writes_its_report(tmp_path):
