@@ -209,6 +209,10 @@ def test_shaders_command_prints_an_object_s_program_and_features(capsys):
     for wrong in ("0", "5"):
         assert main(["shaders", path, "--object", wrong]) == 2
         assert f"{path}: shaders --object {wrong}: the scene has 4 objects (1 to 4)" in capsys.readouterr().err
+    # the deferred pass lights every object with the scene's union: an object's is not a thing to print
+    assert main(["shaders", path, "--object", "1", "--program", "deferred"]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: shaders --object 1 --program deferred:" in err and "union" in err and len(err.splitlines()) == 1
 
 
 def test_render_command_and_api_take_the_switch(tmp_path):

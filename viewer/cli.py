@@ -250,6 +250,11 @@ def cmd_shaders(args) -> int:
             raise ViewerError(
                 f"{args.scene}: shaders --object {args.object}: the scene has {count} objects (1 to {count})"
             )
+        if args.program == "deferred":  # docs/specialisation.md: its one full-screen pass lights every object
+            raise ViewerError(
+                f"{args.scene}: shaders --object {args.object} --program deferred: the deferred pass lights"
+                " every object with the scene's union; leave out --object to print it"
+            )
         features = object_features(scene, args.object - 1, features)
     if args.features:
         print(features.describe())
