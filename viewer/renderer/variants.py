@@ -15,6 +15,8 @@ once: one warning line (stderr headless; the viewer's log) and, for the view's f
 
 from __future__ import annotations
 
+import sys
+
 from ..errors import ShaderError
 from ..features import DEFAULT_SPECIALISE, Features, check_specialise, drawable_features
 
@@ -85,8 +87,6 @@ class VariantChooser:
         if self.warn is not None:
             self.warn(message)
         else:
-            import sys
-
             print(message, file=sys.stderr)
 
     def in_use(self) -> list[Features]:
